@@ -1,0 +1,82 @@
+"""The ``spreadsim`` command: one subcommand per stage, plus ``run`` for the chain.
+
+Each subcommand lives in ``spreadsim.commands.<name>`` and provides
+``register(subparsers)``; this module only builds the parser and maps errors to
+exit codes: 2 for bad input (one line, no traceback), 1 for a run-time failure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from . import __version__
+from .errors import SpreadsimError
+from .scenario import Scenario, ScenarioError, load_scenario
+
+__all__ = ["main", "add_scenario_arguments", "scenario_from_args"]
+
+#: Subcommand modules in ``spreadsim.commands``, in the order ``--help`` lists them.
+COMMANDS: tuple[str, ...] = ("init", "equations", "simulate", "run")
+
+PAPER_SCENARIO = "paper"
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # argparse's own usage errors: exit 2, one line
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``SCENARIO`` and repeatable ``--set key=value`` to a subcommand."""
+    parser.add_argument(
+        "scenario",
+        metavar="SCENARIO",
+        help=f"scenario TOML file, or '{PAPER_SCENARIO}' for the built-in paper spreader",
+    )
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario value (dotted key, TOML value), repeatable",
+    )
+
+
+def scenario_from_args(args: argparse.Namespace) -> Scenario:
+    """Load the scenario named on the command line, with its ``--set`` overrides."""
+    path = None if args.scenario == PAPER_SCENARIO else args.scenario
+    return load_scenario(path, args.overrides)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="spreadsim", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"spreadsim {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for name in COMMANDS:
+        importlib.import_module(f"spreadsim.commands.{name}").register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``spreadsim`` console script; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except ScenarioError as exc:
+        print(f"spreadsim: error: {exc}", file=sys.stderr)
+        return 2
+    except SpreadsimError as exc:
+        print(f"spreadsim: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("spreadsim: interrupted; no results written", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

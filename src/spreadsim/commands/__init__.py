@@ -1,0 +1,1 @@
+"""Subcommands of the ``spreadsim`` CLI; each module provides ``register(subparsers)``."""

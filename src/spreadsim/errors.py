@@ -1,0 +1,31 @@
+"""Exception types shared by all stages."""
+
+from __future__ import annotations
+
+__all__ = ["SpreadsimError", "SimulationError", "StageError"]
+
+
+class SpreadsimError(RuntimeError):
+    """A run-time failure with a message meant for the user (the CLI prints it, exit 1)."""
+
+
+class SimulationError(SpreadsimError):
+    """Time integration failed; ``t_reached`` is the last accepted time [s]."""
+
+    def __init__(self, message: str, t_reached: float = float("nan"), status: str = "failed") -> None:
+        self.t_reached = t_reached
+        self.status = status
+        super().__init__(message)
+
+
+class StageError(SpreadsimError):
+    """A stage of the chain failed; ``log_tail`` holds the last lines of its log."""
+
+    def __init__(self, stage: str, reason: str, log_tail: str = "") -> None:
+        self.stage = stage
+        self.reason = reason
+        self.log_tail = log_tail
+        text = f"stage {stage!r} failed: {reason}"
+        if log_tail:
+            text += "\n--- log tail ---\n" + log_tail
+        super().__init__(text)

@@ -1,0 +1,407 @@
+"""Scenario files: schema, TOML loading, ``--set`` overrides and validation.
+
+A scenario describes one machine and one job in SI units (angles in radians).
+It is validated into a frozen, typed tree of pydantic models; unknown keys, wrong
+types, non-finite numbers and physically impossible values are rejected with a
+:class:`ScenarioError` that names the dotted key and what is accepted.
+
+The defaults are the paper's spreader (Zhang et al. 2021) completed with assumed
+values; ``docs/scenario.md`` lists every assumed value and the reason for it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+__all__ = [
+    "Scenario",
+    "ScenarioError",
+    "load_scenario",
+    "parse_scenario",
+    "default_scenario_text",
+    "apply_overrides",
+    "scenario_hash",
+]
+
+
+class ScenarioError(ValueError):
+    """Invalid scenario input; ``key`` is the dotted key at fault (or ``""``)."""
+
+    def __init__(self, key: str, message: str) -> None:
+        self.key = key
+        self.message = message
+        super().__init__(f"{key}: {message}" if key else message)
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
+
+
+PositiveFloat = Field(gt=0.0)
+
+
+# --------------------------------------------------------------------------- machine
+class Material(_Section):
+    """Linear-elastic isotropic material (default Q235 steel, paper §8)."""
+
+    E: float = Field(212e9, gt=0.0, description="Young's modulus [Pa]")
+    nu: float = Field(0.28, gt=-1.0, lt=0.5, description="Poisson's ratio [-]")
+    rho: float = Field(7850.0, gt=0.0, description="density [kg/m^3]")
+    yield_strength: float = Field(235e6, gt=0.0, description="yield strength [Pa]")
+
+
+class Section(_Section):
+    """Cart-beam cross-section: welded doubly symmetric I-beam with a guide-rail bar
+    and a (smeared) gear-rack bar on the top flange. All dimensions in metres."""
+
+    height: float = Field(0.50, gt=0.0, description="overall I-beam height (flange outer faces) [m]")
+    flange_width: float = Field(0.25, gt=0.0, description="flange width [m]")
+    flange_thickness: float = Field(0.020, gt=0.0, description="flange thickness [m]")
+    web_thickness: float = Field(0.010, gt=0.0, description="web thickness [m]")
+    rail_width: float = Field(0.050, gt=0.0, description="guide-rail bar width [m]")
+    rail_height: float = Field(0.040, gt=0.0, description="guide-rail bar height [m]")
+    rail_offset: float = Field(0.0, description="rail centre line offset from web plane [m]")
+    rack_width: float = Field(0.030, gt=0.0, description="rack bar width [m]")
+    rack_height: float = Field(0.050, gt=0.0, description="equivalent (smeared-teeth) rack bar height [m]")
+    rack_offset: float = Field(0.090, description="rack centre line offset from web plane [m]")
+
+
+class BeamMesh(_Section):
+    """Hexahedral mesh density of one beam (FE stage)."""
+
+    elements_along: int = Field(80, ge=2, le=5000, description="hexahedra along the span [-]")
+    flange_elements_width: int = Field(6, ge=1, le=200, description="hexahedra across the flange width [-]")
+    web_elements_height: int = Field(8, ge=1, le=200, description="hexahedra over the web height [-]")
+    thickness_elements: int = Field(1, ge=1, le=20, description="hexahedra through plate thickness [-]")
+
+
+class Beams(_Section):
+    """The cart's two flexible beams along X, on which the trolley runs."""
+
+    span: float = Field(8.0, gt=0.0, description="support-to-support span r [m]")
+    gauge: float = Field(2.0, gt=0.0, description="distance between the two beams' rail lines [m]")
+    end_clearance: float = Field(0.5, gt=0.0, description="closest allowed wheel distance to a support [m]")
+    damping_ratio: float = Field(0.02, ge=0.0, lt=1.0, description="damping ratio of the beam-bounce contact [-]")
+    material: Material = Material()
+    section: Section = Section()
+    mesh: BeamMesh = BeamMesh()
+
+
+class Trolley(_Section):
+    mass: float = Field(2000.0, gt=0.0, description="trolley mass M [kg]")
+    roll_inertia: float = Field(800.0, gt=0.0, description="trolley roll inertia J about X through its centroid [kg m^2]")
+    suspension_offset: float = Field(0.4, ge=0.0, description="depth h of the hopper suspension point below the trolley centroid [m]")
+
+
+class HopperGeometry(_Section):
+    """Inner geometry of the dispersing device (slosh stage)."""
+
+    shape: Literal["rectangular", "funnel"] = Field("rectangular", description="cross-section in the XZ plane")
+    width: float = Field(1.6, gt=0.0, description="inner width along X (travel direction) [m]")
+    depth: float = Field(2.4, gt=0.0, description="inner length along Y [m]")
+    height: float = Field(1.2, gt=0.0, description="wall height [m]")
+    fill_height: float = Field(0.6, gt=0.0, description="concrete fill height at rest [m]")
+    outlet_width: float = Field(0.4, gt=0.0, description="funnel outlet width at the bottom [m]")
+    funnel_height: float = Field(0.4, gt=0.0, description="height of the sloped funnel walls [m]")
+
+
+class Hopper(_Section):
+    mass: float = Field(7000.0, gt=0.0, description="loaded dispersing-device mass m [kg]")
+    length: float = Field(1.2, gt=0.0, description="static length l, suspension point -> hopper centroid [m]")
+    suspension_stiffness: float = Field(5.0e6, gt=0.0, description="axial stiffness of the suspension along l [N/m]")
+    geometry: HopperGeometry = HopperGeometry()
+
+
+class Damping(_Section):
+    x: float = Field(500.0, ge=0.0, description="B_x, viscous resistance of trolley travel [N s/m]")
+    y: float = Field(800.0, ge=0.0, description="B_y, viscous resistance of cart travel [N s/m]")
+    l: float = Field(1.9e4, ge=0.0, description="B_l, damping of the suspension along l [N s/m]")
+
+
+class Cart(_Section):
+    mass: float = Field(0.0, ge=0.0, description="cart mass moving in Y, 0 as the paper assumes [kg]")
+
+
+class Frame(_Section):
+    rail_length: float = Field(30.0, gt=0.0, description="length of the frame rails along Y (cart travel 0..rail_length) [m]")
+
+
+class Machine(_Section):
+    trolley: Trolley = Trolley()
+    hopper: Hopper = Hopper()
+    damping: Damping = Damping()
+    beams: Beams = Beams()
+    cart: Cart = Cart()
+    frame: Frame = Frame()
+
+
+# --------------------------------------------------------------------------- materials
+class Concrete(_Section):
+    density: float = Field(2400.0, gt=0.0, description="fresh concrete density [kg/m^3]")
+    viscosity: float = Field(20.0, gt=0.0, description="(plastic) dynamic viscosity [Pa s]")
+    rheology: Literal["newtonian", "bingham", "herschel_bulkley"] = Field("newtonian")
+    yield_stress: float = Field(0.0, ge=0.0, description="yield stress tau0 [Pa]")
+    flow_index: float = Field(1.0, gt=0.0, description="Herschel-Bulkley flow index n [-]")
+    viscosity_cap: float = Field(0.05, gt=0.0, description="regularization cap of kinematic viscosity nu0 [m^2/s]")
+
+
+# --------------------------------------------------------------------------- job
+class Initial(_Section):
+    x: float = Field(1.0, description="trolley position along the beams, from the left support [m]")
+    y: float = Field(5.0, description="cart position along the frame rails [m]")
+    theta_x: float = Field(0.0, ge=-1.5, le=1.5, description="sway angle in the XZ plane [rad]")
+    theta_y: float = Field(0.0, ge=-1.5, le=1.5, description="sway angle out of the XZ plane [rad]")
+    x_dot: float = Field(0.0, description="trolley speed [m/s]")
+    y_dot: float = Field(0.0, description="cart speed [m/s]")
+    theta_x_dot: float = Field(0.0, description="[rad/s]")
+    theta_y_dot: float = Field(0.0, description="[rad/s]")
+    l_offset: float = Field(0.0, description="initial l minus its static value [m]")
+    settle: bool = Field(True, description="start beams and suspension in static equilibrium")
+
+
+class Drive(_Section):
+    """Drive of one axis: ``free`` (no force), ``force`` (constant/step/table) or
+    ``velocity`` (trapezoidal speed profile tracked by a servo speed controller)."""
+
+    mode: Literal["free", "force", "velocity"] = "velocity"
+    # force mode
+    force: float = Field(0.0, description="force level in force mode [N]")
+    force_start: float = Field(0.0, ge=0.0, description="force switched on at [s]")
+    force_end: float = Field(1e9, gt=0.0, description="force switched off at [s]")
+    force_table: list[list[float]] = Field(
+        default_factory=list, description="[[t, f], ...] linear interpolation, overrides force [s, N]"
+    )
+    # velocity mode
+    distance: float = Field(4.0, description="signed travel distance of the move [m]")
+    v_max: float = Field(0.4, gt=0.0, description="maximum speed of the move [m/s]")
+    a_max: float = Field(0.4, gt=0.0, description="maximum acceleration of the move [m/s^2]")
+    start_time: float = Field(0.5, ge=0.0, description="move starts at [s]")
+    bandwidth: float = Field(2.0, gt=0.0, description="closed-loop bandwidth of the speed/position controller [Hz]")
+    force_limit: float = Field(5.0e4, gt=0.0, description="drive force saturation [N]")
+
+
+class Drives(_Section):
+    x: Drive = Drive()
+    y: Drive = Drive(mode="free", distance=0.0)
+
+
+class Simulation(_Section):
+    t_end: float = Field(20.0, gt=0.0, le=1e5, description="simulated time [s]")
+    rtol: float = Field(1e-8, gt=0.0, lt=1.0, description="relative tolerance [-]")
+    atol: float = Field(1e-10, gt=0.0, description="absolute tolerance [state units]")
+    output_dt: float = Field(0.01, gt=0.0, description="output sample interval [s]")
+    max_steps: int = Field(10_000_000, ge=10, description="integrator step limit [-]")
+
+
+class Environment(_Section):
+    gravity: float = Field(9.80665, gt=0.0, description="gravitational acceleration g [m/s^2]")
+
+
+class Scenario(_Section):
+    """A complete, validated spreadsim scenario (SI units, angles in radians)."""
+
+    name: str = "paper-spreader"
+    description: str = ""
+    machine: Machine = Machine()
+    concrete: Concrete = Concrete()
+    environment: Environment = Environment()
+    initial: Initial = Initial()
+    drive: Drives = Drives()
+    simulation: Simulation = Simulation()
+
+    # ------------------------------------------------------------------ derived
+    @property
+    def travel_range(self) -> tuple[float, float]:
+        """Allowed trolley positions ``(x_min, x_max)`` along the beams [m]."""
+        b = self.machine.beams
+        return b.end_clearance, b.span - b.end_clearance
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain nested dict of all values (defaults included)."""
+        return self.model_dump(mode="json")
+
+
+# --------------------------------------------------------------------------- loading
+def default_scenario_text() -> str:
+    """Text of the commented paper-spreader scenario written by ``spreadsim init``."""
+    return resources.files("spreadsim").joinpath("data/paper_spreader.toml").read_text(encoding="utf-8")
+
+
+def _parse_override_value(raw: str) -> Any:
+    try:
+        return tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        return raw  # bare word such as velocity: the schema decides whether a string is accepted
+
+
+def apply_overrides(data: dict[str, Any], overrides: list[str] | tuple[str, ...]) -> dict[str, Any]:
+    """Return a copy of ``data`` with ``key=value`` overrides applied (values in TOML syntax)."""
+    result = json.loads(json.dumps(data))
+    for item in overrides:
+        if "=" not in item:
+            raise ScenarioError("", f"--set expects key=value, got {item!r}")
+        key, raw = (s.strip() for s in item.split("=", 1))
+        if not key or any(not part for part in key.split(".")):
+            raise ScenarioError(key, "empty key in --set")
+        node = result
+        parts = key.split(".")
+        for part in parts[:-1]:
+            child = node.setdefault(part, {})
+            if not isinstance(child, dict):
+                raise ScenarioError(key, f"{part!r} is a value, not a table")
+            node = child
+        node[parts[-1]] = _parse_override_value(raw)
+    return result
+
+
+def _accepted_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str]:
+    cls: Any = model
+    for part in loc[:-1]:
+        field = cls.model_fields.get(part) if isinstance(part, str) else None
+        if field is None or not (isinstance(field.annotation, type) and issubclass(field.annotation, BaseModel)):
+            return []
+        cls = field.annotation
+    return sorted(cls.model_fields)
+
+
+def _describe(error: dict[str, Any]) -> tuple[str, str]:
+    loc = tuple(error["loc"])
+    key = ".".join(str(p) for p in loc)
+    kind = error["type"]
+    if kind == "extra_forbidden":
+        accepted = _accepted_keys(Scenario, loc)
+        return key, "unknown key; accepted here: " + ", ".join(accepted)
+    got = error.get("input")
+    got_text = repr(got)
+    if len(got_text) > 60:
+        got_text = got_text[:57] + "..."
+    ctx = error.get("ctx") or {}
+    if kind == "literal_error":
+        return key, f"must be one of {ctx.get('expected')} (got {got_text})"
+    if kind == "missing":
+        return key, "missing value"
+    return key, f"{error['msg'].rstrip('.').lower()} (got {got_text})"
+
+
+def _check_consistency(s: Scenario) -> None:
+    """Cross-field checks that a schema of independent fields cannot express."""
+    b = s.machine.beams
+    sec = b.section
+    x_min, x_max = s.travel_range
+    if 2.0 * b.end_clearance >= b.span:
+        raise ScenarioError("machine.beams.end_clearance", f"must be < span/2 = {b.span / 2:g} m (got {b.end_clearance:g})")
+    if sec.web_thickness >= sec.flange_width:
+        raise ScenarioError("machine.beams.section.web_thickness", f"must be < flange_width = {sec.flange_width:g} m (got {sec.web_thickness:g})")
+    if 2.0 * sec.flange_thickness >= sec.height:
+        raise ScenarioError("machine.beams.section.flange_thickness", f"must be < height/2 = {sec.height / 2:g} m (got {sec.flange_thickness:g})")
+    for bar in ("rail", "rack"):
+        offset = getattr(sec, f"{bar}_offset")
+        width = getattr(sec, f"{bar}_width")
+        if abs(offset) + width / 2 > sec.flange_width / 2 + 1e-12:
+            raise ScenarioError(f"machine.beams.section.{bar}_offset", f"{bar} bar must sit on the top flange: |offset| + width/2 <= flange_width/2 = {sec.flange_width / 2:g} m")
+    if not x_min <= s.initial.x <= x_max:
+        raise ScenarioError("initial.x", f"trolley outside its travel range: must be in [{x_min:g}, {x_max:g}] m (span minus end clearance), got {s.initial.x:g}")
+    if not 0.0 <= s.initial.y <= s.machine.frame.rail_length:
+        raise ScenarioError("initial.y", f"cart outside the frame rails: must be in [0, {s.machine.frame.rail_length:g}] m, got {s.initial.y:g}")
+    if s.machine.hopper.length + s.initial.l_offset <= 0.0:
+        raise ScenarioError("initial.l_offset", "initial length l must stay > 0")
+    g = s.environment.gravity
+    if s.machine.hopper.mass * g / s.machine.hopper.suspension_stiffness >= s.machine.hopper.length:
+        raise ScenarioError("machine.hopper.suspension_stiffness", f"too soft: static stretch m g / k must be < length (needs > {s.machine.hopper.mass * g / s.machine.hopper.length:.4g} N/m)")
+    for axis, start, lo, hi in (("x", s.initial.x, x_min, x_max), ("y", s.initial.y, 0.0, s.machine.frame.rail_length)):
+        d = getattr(s.drive, axis)
+        if d.mode == "velocity" and not lo <= start + d.distance <= hi:
+            raise ScenarioError(f"drive.{axis}.distance", f"move ends outside the travel range [{lo:g}, {hi:g}] m: start {start:g} + distance {d.distance:g}")
+        if d.mode == "force":
+            if d.force_end <= d.force_start:
+                raise ScenarioError(f"drive.{axis}.force_end", f"must be > force_start = {d.force_start:g} s")
+            table = d.force_table
+            if table:
+                if any(len(row) != 2 or not all(math.isfinite(v) for v in row) for row in table):
+                    raise ScenarioError(f"drive.{axis}.force_table", "rows must be finite [t, f] pairs")
+                times = [row[0] for row in table]
+                if any(t1 <= t0 for t0, t1 in zip(times, times[1:])):
+                    raise ScenarioError(f"drive.{axis}.force_table", "times must increase strictly")
+    geo = s.machine.hopper.geometry
+    if geo.fill_height >= geo.height:
+        raise ScenarioError("machine.hopper.geometry.fill_height", f"must be < wall height {geo.height:g} m")
+    if geo.shape == "funnel":
+        if geo.outlet_width >= geo.width:
+            raise ScenarioError("machine.hopper.geometry.outlet_width", f"must be < width {geo.width:g} m")
+        if geo.funnel_height >= geo.height:
+            raise ScenarioError("machine.hopper.geometry.funnel_height", f"must be < height {geo.height:g} m")
+    if s.simulation.output_dt > s.simulation.t_end:
+        raise ScenarioError("simulation.output_dt", f"must be <= t_end = {s.simulation.t_end:g} s")
+    if s.simulation.t_end / s.simulation.output_dt > 5_000_000:
+        raise ScenarioError("simulation.output_dt", "more than 5e6 output samples; increase output_dt")
+
+
+def parse_scenario(data: dict[str, Any]) -> Scenario:
+    """Validate a nested dict into a :class:`Scenario`.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the first offending dotted key and what it accepts.
+    """
+    if not isinstance(data, dict):
+        raise ScenarioError("", "scenario must be a table of keys")
+    try:
+        scenario = Scenario.model_validate(data)
+    except ValidationError as exc:
+        key, message = _describe(exc.errors()[0])
+        raise ScenarioError(key, message) from None
+    _check_consistency(scenario)
+    return scenario
+
+
+def load_scenario(path: str | Path | None = None, overrides: list[str] | tuple[str, ...] = ()) -> Scenario:
+    """Load and validate a scenario TOML file (``None``: the paper's spreader).
+
+    Parameters
+    ----------
+    path
+        TOML file, or ``None`` for the built-in paper scenario.
+    overrides
+        ``key=value`` strings (TOML value syntax) applied after loading.
+    """
+    if path is None:
+        text, origin = default_scenario_text(), "<paper scenario>"
+    else:
+        p = Path(path)
+        if not p.is_file():
+            raise ScenarioError("", f"scenario file not found: {p}")
+        try:
+            text = p.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ScenarioError("", f"cannot read scenario file {p}: {exc}") from None
+        origin = str(p)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError("", f"TOML syntax error in {origin}: {exc}") from None
+    return parse_scenario(apply_overrides(data, list(overrides)))
+
+
+def scenario_hash(scenario: Scenario, keys: tuple[str, ...] | None = None) -> str:
+    """SHA-256 (hex, 16 chars) of the scenario's canonical JSON, optionally of a subset of
+    top-level dotted sub-trees ``keys`` (e.g. ``("machine.beams",)``)."""
+    data = scenario.to_dict()
+    if keys is not None:
+        picked = {}
+        for key in keys:
+            node: Any = data
+            for part in key.split("."):
+                node = node[part]
+            picked[key] = node
+        data = picked
+    blob = json.dumps(data, sort_keys=True, separators=(",", ":")).encode()
+    return hashlib.sha256(blob).hexdigest()[:16]
