@@ -1,0 +1,373 @@
+"""Time integration of the analytic models: ``simulate(model, scenario) -> SimulationResults``.
+
+The model (symbolic → compiled, :mod:`spreadsim.codegen`), the solver (the compiled
+Dormand–Prince kernel) and the result (:class:`SimulationResults`, an xarray Dataset
+plus a summary) are separate; this module only assembles the numeric inputs from a
+scenario, calls the kernel and packs its output.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from .codegen.numba_backend import compiled_model
+from .errors import SimulationError
+from .results import provenance, write_summary
+from .scenario import Drive, Scenario
+from .symbolic.models import MODELS, build_model, parameter_values
+
+__all__ = ["SimulationResults", "NumericInputs", "numeric_inputs", "simulate", "simulate_batch", "move_end_time"]
+
+_STATUS_TEXT = {
+    0: "success",
+    2: "left the allowed travel range (wheels too close to a beam support or cart off its rails)",
+    3: "state became non-finite",
+    4: "step limit (simulation.max_steps) reached",
+    5: "step size underflow (the equations became too stiff or singular)",
+}
+
+_UNITS = {
+    "x": "m", "y": "m", "l": "m", "theta_x": "rad", "theta_y": "rad", "z": "m", "theta_M": "rad",
+    "x_dot": "m/s", "y_dot": "m/s", "l_dot": "m/s", "theta_x_dot": "rad/s", "theta_y_dot": "rad/s",
+    "z_dot": "m/s", "theta_M_dot": "rad/s", "f_x": "N", "f_y": "N",
+    "kinetic_energy": "J", "potential_energy": "J", "hopper_x": "m", "hopper_y": "m", "hopper_z": "m",
+    "beam_stiffness": "N/m", "deflection_left": "m", "deflection_right": "m",
+}  # fmt: skip
+
+_N_DRIVE = 16
+
+
+@dataclass(frozen=True)
+class NumericInputs:
+    """Everything the compiled kernel needs for one run (arrays in kernel layout)."""
+
+    model: str
+    state0: np.ndarray
+    params: np.ndarray
+    drive: np.ndarray
+    tables: np.ndarray
+    limits: np.ndarray
+    breaks: np.ndarray
+    t_out: np.ndarray
+    move_end: float
+    rtol: float
+    atol: float
+    max_steps: int
+
+
+def _move_duration(d: Drive) -> float:
+    dist = abs(d.distance)
+    if dist == 0.0:
+        return 0.0
+    if d.v_max**2 / d.a_max > dist:
+        return 2.0 * math.sqrt(dist / d.a_max)
+    return 2.0 * d.v_max / d.a_max + (dist - d.v_max**2 / d.a_max) / d.v_max
+
+
+def _drive_breaks(d: Drive) -> list[float]:
+    if d.mode == "velocity" and d.distance != 0.0:
+        dist = abs(d.distance)
+        if d.v_max**2 / d.a_max > dist:
+            t_a, t_c = math.sqrt(dist / d.a_max), 0.0
+        else:
+            t_a, t_c = d.v_max / d.a_max, (dist - d.v_max**2 / d.a_max) / d.v_max
+        return [d.start_time + v for v in (0.0, t_a, t_a + t_c, 2 * t_a + t_c)]
+    if d.mode == "force":
+        if d.force_table:
+            return [row[0] for row in d.force_table]
+        return [d.force_start, d.force_end]
+    return []
+
+
+def move_end_time(scenario: Scenario) -> float:
+    """Time [s] after which no drive changes its command any more (end of the last move)."""
+    ends = [0.0]
+    for d in (scenario.drive.x, scenario.drive.y):
+        if d.mode == "velocity":
+            ends.append(d.start_time + _move_duration(d))
+        elif d.mode == "force":
+            ends.append(d.force_table[-1][0] if d.force_table else d.force_end)
+    return max(ends)
+
+
+def _drive_row(d: Drive, start: float, feed_mass: float, resistance: float) -> np.ndarray:
+    row = np.zeros(_N_DRIVE)
+    row[0] = {"free": 0.0, "force": 1.0, "velocity": 2.0}[d.mode]
+    row[1], row[2], row[3] = d.force, d.force_start, d.force_end
+    row[4] = len(d.force_table)
+    omega = 2.0 * math.pi * d.bandwidth
+    row[5], row[6], row[7], row[8], row[9] = start, d.distance, d.v_max, d.a_max, d.start_time
+    row[10] = feed_mass * omega**2
+    row[11] = 2.0 * feed_mass * omega
+    row[12] = feed_mass
+    row[13] = d.force_limit
+    row[14] = resistance
+    return row
+
+
+def _initial_state(model: str, scenario: Scenario, values: dict[str, float]) -> np.ndarray:
+    ini = scenario.initial
+    l_static = scenario.machine.hopper.length
+    q = {"x": ini.x, "y": ini.y, "l": l_static + ini.l_offset, "theta_x": ini.theta_x, "theta_y": ini.theta_y, "z": 0.0, "theta_M": 0.0}
+    if model == "flex7" and ini.settle:
+        k = 3.0 * values["E"] * values["I"] * values["r"] / (ini.x**2 * (values["r"] - ini.x) ** 2)
+        q["z"] = -(values["M"] + values["m"]) * values["g"] / (2.0 * k)
+    rates = {"x": ini.x_dot, "y": ini.y_dot, "theta_x": ini.theta_x_dot, "theta_y": ini.theta_y_dot}
+    names = [c.name for c in build_model(model).coordinates]
+    return np.array([q[n] for n in names] + [rates.get(n, 0.0) for n in names], dtype=float)
+
+
+def numeric_inputs(model: str, scenario: Scenario) -> NumericInputs:
+    """Arrays for the compiled kernel of ``model`` from a validated scenario."""
+    if model not in MODELS:
+        raise ValueError(f"unknown model {model!r}; accepted: {', '.join(MODELS)}")
+    values = parameter_values(model, scenario)
+    params = np.array(list(values.values()), dtype=float)
+    mach = scenario.machine
+    moving = mach.trolley.mass + mach.hopper.mass
+    drive = np.stack(
+        [
+            _drive_row(scenario.drive.x, scenario.initial.x, moving, mach.damping.x),
+            _drive_row(scenario.drive.y, scenario.initial.y, moving + mach.cart.mass, mach.damping.y),
+        ]
+    )
+    n_tab = max(1, len(scenario.drive.x.force_table), len(scenario.drive.y.force_table))
+    tables = np.zeros((2, 2, n_tab))
+    for axis, d in enumerate((scenario.drive.x, scenario.drive.y)):
+        if d.force_table:
+            arr = np.asarray(d.force_table, dtype=float)
+            tables[axis, 0, : len(arr)] = arr[:, 0]
+            tables[axis, 1, : len(arr)] = arr[:, 1]
+    x_min, x_max = scenario.travel_range
+    limits = np.array([x_min, x_max, 0.0, mach.frame.rail_length])
+    sim = scenario.simulation
+    breaks = sorted({t for d in (scenario.drive.x, scenario.drive.y) for t in _drive_breaks(d) if 0.0 < t < sim.t_end})
+    n_out = int(math.floor(sim.t_end / sim.output_dt + 1e-9)) + 1
+    t_out = np.arange(n_out) * sim.output_dt
+    if t_out[-1] < sim.t_end - 1e-12:
+        t_out = np.append(t_out, sim.t_end)
+    return NumericInputs(
+        model=model,
+        state0=_initial_state(model, scenario, values),
+        params=params,
+        drive=drive,
+        tables=tables,
+        limits=limits,
+        breaks=np.asarray(breaks, dtype=float),
+        t_out=t_out,
+        move_end=move_end_time(scenario),
+        rtol=sim.rtol,
+        atol=sim.atol,
+        max_steps=sim.max_steps,
+    )
+
+
+@dataclass
+class SimulationResults:
+    """Time series and key scalars of one simulation.
+
+    Attributes
+    ----------
+    dataset : xarray.Dataset over time ``t`` [s] with every state, rate, drive force,
+        energy and hopper position, each with a ``units`` attribute.
+    summary : key scalars (peak sway, residual sway, peak z, energy drift, solver
+        statistics, provenance); written as ``summary.json``.
+    """
+
+    model: str
+    dataset: xr.Dataset
+    summary: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def status(self) -> str:
+        return str(self.summary["solver"]["status"])
+
+    def to_xarray(self) -> xr.Dataset:
+        return self.dataset
+
+    def write(self, folder: str | Path) -> None:
+        """Write ``timeseries.nc``, ``timeseries.csv`` and ``summary.json`` into ``folder``."""
+        folder = Path(folder)
+        self.dataset.to_netcdf(folder / "timeseries.nc", engine="h5netcdf")
+        columns = ["t"] + [v for v in self.dataset.data_vars]
+        table = np.column_stack([self.dataset["t"].values] + [self.dataset[v].values for v in self.dataset.data_vars])
+        np.savetxt(folder / "timeseries.csv", table, delimiter=",", header=",".join(columns), comments="", fmt="%.10g")
+        write_summary(folder, self.summary)
+
+
+def _summary(model: str, scenario: Scenario, inputs: NumericInputs, ds: xr.Dataset, stats: np.ndarray, wall: float) -> dict[str, Any]:
+    t = ds["t"].values
+    after = t >= inputs.move_end
+    tx, ty = np.abs(ds["theta_x"].values), np.abs(ds["theta_y"].values)
+    l_static = scenario.machine.hopper.length
+    energy = ds["kinetic_energy"].values + ds["potential_energy"].values
+    mach = scenario.machine
+    conservative = (
+        mach.damping.x == 0 and mach.damping.y == 0 and mach.damping.l == 0
+        and (model != "flex7" or mach.beams.damping_ratio == 0)
+        and scenario.drive.x.mode == "free" and scenario.drive.y.mode == "free"
+    )  # fmt: skip
+    kinetic_scale = max(float(ds["kinetic_energy"].values.max()), 1e-300)
+    summary: dict[str, Any] = {
+        "model": model,
+        "t_end_s": float(t[-1]),
+        "peak_theta_x_rad": float(tx.max()),
+        "peak_theta_y_rad": float(ty.max()),
+        "peak_sway_x_m": float(l_static * np.sin(tx.max())),
+        "move_end_s": inputs.move_end,
+        "residual_theta_x_rad": float(tx[after].max()) if after.any() and inputs.move_end < t[-1] else None,
+        "residual_theta_y_rad": float(ty[after].max()) if after.any() and inputs.move_end < t[-1] else None,
+        "peak_f_x_N": float(np.abs(ds["f_x"].values).max()),
+        "peak_f_y_N": float(np.abs(ds["f_y"].values).max()),
+        "final_x_m": float(ds["x"].values[-1]),
+        "final_y_m": float(ds["y"].values[-1]),
+        "energy_change_J": float(energy[-1] - energy[0]),
+        "energy_drift_rel": float(np.abs(energy - energy[0]).max() / kinetic_scale) if conservative else None,
+        "energy_drift_note": "max|E(t)-E(0)| / max T(t); only for undamped, undriven runs",
+        "solver": {
+            "method": "Dormand-Prince 5(4), PI step control, dense output (numba)",
+            "status": "success",
+            "message": _STATUS_TEXT[0],
+            "rtol": inputs.rtol,
+            "atol": inputs.atol,
+            "n_accepted": int(stats[2]),
+            "n_rejected": int(stats[3]),
+            "n_rhs": int(stats[4]),
+            "wall_time_s": wall,
+        },
+        "provenance": provenance(scenario, model=model),
+    }
+    if summary["residual_theta_x_rad"] is not None:
+        summary["residual_sway_amplitude_rad"] = max(summary["residual_theta_x_rad"], summary["residual_theta_y_rad"])
+        summary["residual_sway_amplitude_m"] = l_static * math.sin(summary["residual_sway_amplitude_rad"])
+    else:
+        summary["residual_sway_amplitude_rad"] = None
+        summary["residual_sway_amplitude_m"] = None
+    if "z" in ds:
+        z = ds["z"].values
+        summary["peak_z_m"] = float(np.abs(z).max())
+        summary["min_z_m"] = float(z.min())
+        summary["peak_theta_M_rad"] = float(np.abs(ds["theta_M"].values).max())
+    return summary
+
+
+def simulate(model: str, scenario: Scenario) -> SimulationResults:
+    """Simulate ``model`` (``rigid5`` or ``flex7``) over the scenario's time span.
+
+    Raises
+    ------
+    SimulationError
+        With the time reached and the reason, when the integration fails (travel range
+        left, non-finite state, step limit, step underflow). No partial result is returned.
+    """
+    inputs = numeric_inputs(model, scenario)
+    kernel = compiled_model(model)
+    n_state = inputs.state0.shape[0]
+    s_out = np.zeros((inputs.t_out.shape[0], n_state))
+    stats = np.zeros(5)
+    start = time.perf_counter()
+    status = kernel.integrate(
+        inputs.state0, 0.0, inputs.t_out, inputs.params, inputs.drive, inputs.tables, inputs.limits,
+        inputs.breaks, inputs.rtol, inputs.atol, inputs.max_steps, s_out, stats,
+    )  # fmt: skip
+    wall = time.perf_counter() - start
+    if status != 0:
+        where = ""
+        if status == 2:
+            x_min, x_max = scenario.travel_range
+            where = f"; allowed x in [{x_min:g}, {x_max:g}] m, y in [0, {scenario.machine.frame.rail_length:g}] m"
+        raise SimulationError(
+            f"{model} integration stopped at t = {stats[1]:.6g} s of {inputs.t_out[-1]:g} s: {_STATUS_TEXT.get(int(status), 'unknown failure')}{where}",
+            t_reached=float(stats[1]),
+            status=_STATUS_TEXT.get(int(status), "failed"),
+        )
+    names = list(kernel.STATE_NAMES)
+    forces = kernel.drive_force_series(inputs.t_out, s_out, inputs.drive, inputs.tables)
+    energies = kernel.energy_series(s_out, inputs.params)
+    extras = kernel.extra_series(s_out, inputs.params)
+    data: dict[str, tuple[str, np.ndarray]] = {n: ("t", s_out[:, i]) for i, n in enumerate(names)}
+    data["f_x"] = ("t", forces[:, 0])
+    data["f_y"] = ("t", forces[:, 1])
+    data["kinetic_energy"] = ("t", energies[:, 0])
+    data["potential_energy"] = ("t", energies[:, 1])
+    for i, n in enumerate(kernel.EXTRA_OUTPUT_NAMES):
+        data[n] = ("t", extras[:, i])
+    ds = xr.Dataset(data, coords={"t": inputs.t_out})
+    ds["t"].attrs.update(units="s", long_name="time")
+    for n in ds.data_vars:
+        ds[n].attrs["units"] = _UNITS.get(n, "")
+    ds.attrs.update(model=model, scenario_name=scenario.name, title=f"spreadsim {model} simulation")
+    summary = _summary(model, scenario, inputs, ds, stats, wall)
+    ds.attrs["scenario_hash"] = summary["provenance"]["scenario_hash"]
+    ds.attrs["spreadsim_version"] = summary["provenance"]["spreadsim_version"]
+    return SimulationResults(model=model, dataset=ds, summary=summary)
+
+
+def simulate_batch(model: str, scenarios: list[Scenario]) -> xr.Dataset:
+    """Simulate many variants of one model in parallel (numba ``prange``), keeping metrics only.
+
+    All variants must share the output grid, tolerances and force tables; they may
+    differ in every machine parameter, initial condition and move. Returns a Dataset
+    over ``variant`` with the status and the sway/deflection metrics of each variant.
+    """
+    if not scenarios:
+        raise ValueError("simulate_batch needs at least one scenario")
+    all_inputs = [numeric_inputs(model, s) for s in scenarios]
+    first = all_inputs[0]
+    for other in all_inputs[1:]:
+        if other.t_out.shape != first.t_out.shape or not np.array_equal(other.t_out, first.t_out):
+            raise ValueError("simulate_batch: all variants need the same simulation.t_end and output_dt")
+        if (other.rtol, other.atol) != (first.rtol, first.atol) or not np.array_equal(other.tables, first.tables):
+            raise ValueError("simulate_batch: all variants need the same tolerances and force tables")
+    kernel = compiled_model(model)
+    n_breaks = max(1, max(len(i.breaks) for i in all_inputs))
+    breaks = np.full((len(all_inputs), n_breaks), np.inf)
+    for b, inp in enumerate(all_inputs):
+        breaks[b, : len(inp.breaks)] = inp.breaks
+    s0 = np.stack([i.state0 for i in all_inputs])
+    params = np.stack([i.params for i in all_inputs])
+    drive = np.stack([i.drive for i in all_inputs])
+    limits = np.stack([i.limits for i in all_inputs])
+    move_end = np.array([i.move_end for i in all_inputs])
+    final_state = np.zeros_like(s0)
+    metrics = np.zeros((len(all_inputs), len(kernel.BATCH_METRICS)))
+    kernel.integrate_batch(
+        s0, first.t_out, params, drive, first.tables, limits, breaks, move_end,
+        first.rtol, first.atol, max(i.max_steps for i in all_inputs), final_state, metrics,
+    )  # fmt: skip
+    ds = xr.Dataset(
+        {name: ("variant", metrics[:, k]) for k, name in enumerate(kernel.BATCH_METRICS)},
+        coords={"variant": np.arange(len(all_inputs))},
+    )
+    ds["final_state"] = (("variant", "state"), final_state)
+    ds = ds.assign_coords(state=list(kernel.STATE_NAMES))
+    return ds
+
+
+# --------------------------------------------------------------------------- stages
+def _stage(model: str, scenario: Scenario, folder: Path, fast: bool) -> dict[str, Any]:
+    from .plot.timeseries import plot_simulation
+
+    if fast:
+        scenario = scenario.model_copy(update={"simulation": scenario.simulation.model_copy(update={"rtol": max(scenario.simulation.rtol, 1e-6)})})
+    results = simulate(model, scenario)
+    results.write(folder)
+    plot_simulation(results.dataset, folder)
+    return results.summary
+
+
+def stage_rigid5(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
+    """``spreadsim run`` stage: simulate rigid5 and write its results and figures."""
+    return _stage("rigid5", scenario, folder, options.fast)
+
+
+def stage_flex7(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
+    """``spreadsim run`` stage: simulate flex7 and write its results and figures."""
+    return _stage("flex7", scenario, folder, options.fast)

@@ -1,0 +1,105 @@
+"""Euler–Lagrange equations from energies, stopping at ``M(q, p) q̈ = f(q, q̇, t, u, p)``.
+
+A :class:`LagrangeModel` holds the kinetic energy ``T``, potential energy ``V``,
+Rayleigh dissipation ``D`` and generalized input forces ``Q`` in plain sympy symbols
+(coordinates ``q``, speeds ``u = q̇``). :func:`derive` forms
+
+    d/dt ∂L/∂q̇ − ∂L/∂q + ∂D/∂q̇ = Q,    L = T − V,
+
+and splits it into the mass matrix ``M = ∂²T/∂q̇∂q̇`` and the forcing ``f`` (everything
+that does not multiply ``q̈``, moved to the right-hand side). The time derivative is
+taken by the chain rule over (q, q̇), so no ``Function`` objects leak into the result.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+__all__ = ["LagrangeModel", "EquationsOfMotion", "derive"]
+
+
+@dataclass(frozen=True)
+class LagrangeModel:
+    """Energies and generalized forces of a holonomic mechanical system.
+
+    Attributes
+    ----------
+    name : model identifier (``rigid5``, ``flex7``)
+    coordinates : generalized coordinates q, in state order
+    speeds : their time derivatives q̇ (symbols named ``<q>_dot``)
+    parameters : model parameters in the order of the numeric parameter vector
+    inputs : external inputs (drive forces) in the order of the input vector
+    T, V, D : kinetic energy, potential energy, Rayleigh dissipation function
+    Q : generalized forces of the inputs, one per coordinate
+    descriptions : human-readable meaning + unit of every symbol name
+    """
+
+    name: str
+    coordinates: tuple[sp.Symbol, ...]
+    speeds: tuple[sp.Symbol, ...]
+    parameters: tuple[sp.Symbol, ...]
+    inputs: tuple[sp.Symbol, ...]
+    T: sp.Expr
+    V: sp.Expr
+    D: sp.Expr
+    Q: tuple[sp.Expr, ...]
+    descriptions: dict[str, str] = field(default_factory=dict)
+    extra_outputs: dict[str, sp.Expr] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class EquationsOfMotion:
+    """``M q̈ = f`` of a :class:`LagrangeModel` (``M`` symmetric positive definite)."""
+
+    model: LagrangeModel
+    mass_matrix: sp.Matrix
+    forcing: sp.Matrix
+
+    @property
+    def accelerations(self) -> tuple[sp.Symbol, ...]:
+        return tuple(sp.Symbol(f"{q.name}_ddot") for q in self.model.coordinates)
+
+    def residual(self) -> sp.Matrix:
+        """``M q̈ − f`` with q̈ as ``<q>_ddot`` symbols: the left side of the EL equations."""
+        qdd = sp.Matrix(self.accelerations)
+        return self.mass_matrix * qdd - self.forcing
+
+
+def _time_derivative(expr: sp.Expr, q: tuple[sp.Symbol, ...], u: tuple[sp.Symbol, ...], udot: tuple[sp.Symbol, ...]) -> sp.Expr:
+    return sum((sp.diff(expr, qi) * ui + sp.diff(expr, ui) * udi for qi, ui, udi in zip(q, u, udot)), sp.Integer(0))
+
+
+def _tidy(expr: sp.Expr) -> sp.Expr:
+    """Collapse sin²+cos² pairs (``trigsimp``) and pull out common factors."""
+    return sp.factor_terms(sp.expand(sp.trigsimp(sp.expand(expr))))
+
+
+def derive(model: LagrangeModel, simplify: bool = True) -> EquationsOfMotion:
+    """Derive ``M`` and ``f`` of ``model`` from its Lagrangian.
+
+    Parameters
+    ----------
+    model
+        Energies and generalized forces.
+    simplify
+        Collapse sin²+cos² pairs and factor common terms; this changes no value
+        and keeps the generated code short.
+    """
+    q, u = model.coordinates, model.speeds
+    qdd = tuple(sp.Symbol(f"{qi.name}_ddot") for qi in q)
+    lagrangian = model.T - model.V
+    rows = []
+    for i, (qi, ui) in enumerate(zip(q, u)):
+        dL_du = sp.diff(lagrangian, ui)
+        row = _time_derivative(dL_du, q, u, qdd) - sp.diff(lagrangian, qi) + sp.diff(model.D, ui) - model.Q[i]
+        rows.append(sp.expand(row))
+    residual = sp.Matrix(rows)
+    mass = residual.jacobian(qdd)
+    forcing = -(residual - mass * sp.Matrix(qdd))
+    forcing = forcing.applyfunc(sp.expand)
+    if simplify:
+        mass = mass.applyfunc(_tidy)
+        forcing = forcing.applyfunc(_tidy)
+    return EquationsOfMotion(model=model, mass_matrix=mass, forcing=forcing)

@@ -1,0 +1,208 @@
+"""The spreader's Lagrange models: ``rigid5`` (paper eq. 9) and ``flex7`` (paper §5).
+
+Conventions (see ``docs/equations.md`` for the derivation and the paper's typos):
+
+* World axes: X along the cart beams (trolley travel), Y along the frame rails (cart
+  travel), Z up. The trolley centroid is at (x, y, 0) in ``rigid5`` and (x, y, z) in
+  ``flex7``; x is measured from the left beam support.
+* The loaded dispersing device is a point mass m at distance l from the suspension
+  point, in the direction (sin θx cos θy, sin θy, −cos θx cos θy) (paper eq. 2).
+* l is held by an axial spring ``k_s`` about the rest length ``l_0`` (the paper's
+  Q_l = 0 lets the load fall) with damping ``B_l``; potential V_g = −m g l cos θx cos θy
+  (paper eq. 9; eq. 6's extra + m g l is not a constant when l is a coordinate).
+* ``flex7`` adds the trolley's vertical displacement z and roll θM about X. Each of the
+  two beams (rail lines at ±b/2) acts as the point stiffness k(x) = 3EIr/(x²(r−x)²)
+  (paper eq. 16, a simply supported beam under a point load at x) and a damper
+  c(x) = 2ζ sqrt(k(x)(M+m)/2). The suspension point hangs h below the trolley centroid,
+  so it moves sideways when the trolley rolls: this is the θM–load coupling.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import sympy as sp
+
+from ..scenario import Scenario
+from .lagrange import EquationsOfMotion, LagrangeModel, derive
+
+__all__ = ["MODELS", "build_model", "equations", "parameter_values", "stiffness_k"]
+
+MODELS: tuple[str, ...] = ("rigid5", "flex7")
+
+_S = sp.Symbol
+
+# Parameters in the paper's notation where it has one.
+M, m, g = _S("M"), _S("m"), _S("g")
+B_x, B_y, B_l = _S("B_x"), _S("B_y"), _S("B_l")
+k_s, l_0, M_c = _S("k_s"), _S("l_0"), _S("M_c")
+E, I, r, b, J, h, zeta_b = _S("E"), _S("I"), _S("r"), _S("b"), _S("J"), _S("h"), _S("zeta_b")
+f_x, f_y = _S("f_x"), _S("f_y")
+
+_DESCRIPTIONS = {
+    "x": "trolley position along the beams from the left support [m]",
+    "y": "cart position along the frame rails [m]",
+    "l": "suspension point -> hopper centroid distance [m]",
+    "theta_x": "sway angle in the XZ plane [rad]",
+    "theta_y": "sway angle out of the XZ plane [rad]",
+    "z": "vertical displacement of the trolley centroid (beam deflection, up +) [m]",
+    "theta_M": "roll of the trolley about X [rad]",
+    "M": "trolley mass [kg]",
+    "m": "loaded dispersing-device mass [kg]",
+    "g": "gravitational acceleration [m/s^2]",
+    "B_x": "trolley travel damping [N s/m]",
+    "B_y": "cart travel damping [N s/m]",
+    "B_l": "suspension damping along l [N s/m]",
+    "k_s": "suspension stiffness along l [N/m]",
+    "l_0": "unstretched suspension length [m]",
+    "M_c": "cart mass moving in Y [kg]",
+    "E": "Young's modulus of the cart beams [Pa]",
+    "I": "second moment of area of a cart beam for vertical bending [m^4]",
+    "r": "beam span [m]",
+    "b": "distance between the two beams (gauge) [m]",
+    "J": "trolley roll inertia about X [kg m^2]",
+    "h": "suspension point depth below the trolley centroid [m]",
+    "zeta_b": "damping ratio of the beam contact [-]",
+    "f_x": "drive force on the trolley along X [N]",
+    "f_y": "drive force on the cart along Y [N]",
+}
+
+
+def stiffness_k(x: sp.Expr) -> sp.Expr:
+    """Point stiffness of one simply supported beam at x (paper eq. 16) [N/m]."""
+    return 3 * E * I * r / (x**2 * (r - x) ** 2)
+
+
+def _coords(names: tuple[str, ...]) -> tuple[tuple[sp.Symbol, ...], tuple[sp.Symbol, ...]]:
+    q = tuple(_S(n) for n in names)
+    u = tuple(_S(f"{n}_dot") for n in names)
+    return q, u
+
+
+def _hopper_direction(theta_x: sp.Symbol, theta_y: sp.Symbol) -> sp.Matrix:
+    return sp.Matrix([sp.sin(theta_x) * sp.cos(theta_y), sp.sin(theta_y), -sp.cos(theta_x) * sp.cos(theta_y)])
+
+
+def _velocity(position: sp.Matrix, q: tuple[sp.Symbol, ...], u: tuple[sp.Symbol, ...]) -> sp.Matrix:
+    return position.jacobian(sp.Matrix(q)) * sp.Matrix(u)
+
+
+def _rigid5() -> LagrangeModel:
+    q, u = _coords(("x", "y", "l", "theta_x", "theta_y"))
+    x, y, l, tx, ty = q
+    xd, yd, ld, _, _ = u
+    trolley = sp.Matrix([x, y, 0])
+    hopper = trolley + l * _hopper_direction(tx, ty)
+    v_t, v_h = _velocity(trolley, q, u), _velocity(hopper, q, u)
+    T = sp.Rational(1, 2) * M * (v_t.T * v_t)[0] + sp.Rational(1, 2) * M_c * yd**2 + sp.Rational(1, 2) * m * (v_h.T * v_h)[0]
+    V = m * g * hopper[2] + sp.Rational(1, 2) * k_s * (l - l_0) ** 2
+    D = sp.Rational(1, 2) * (B_x * xd**2 + B_y * yd**2 + B_l * ld**2)
+    Q = (f_x, f_y, sp.Integer(0), sp.Integer(0), sp.Integer(0))
+    return LagrangeModel(
+        name="rigid5",
+        coordinates=q,
+        speeds=u,
+        parameters=(M, m, g, B_x, B_y, B_l, k_s, l_0, M_c),
+        inputs=(f_x, f_y),
+        T=T,
+        V=V,
+        D=D,
+        Q=Q,
+        descriptions=_DESCRIPTIONS,
+        extra_outputs={"hopper_x": hopper[0], "hopper_y": hopper[1], "hopper_z": hopper[2]},
+    )
+
+
+def _flex7() -> LagrangeModel:
+    q, u = _coords(("x", "y", "l", "theta_x", "theta_y", "z", "theta_M"))
+    x, y, l, tx, ty, z, tM = q
+    xd, yd, ld, _, _, zd, tMd = u
+    trolley = sp.Matrix([x, y, z])
+    suspension = trolley + sp.Matrix([0, h * sp.sin(tM), -h * sp.cos(tM)])
+    hopper = suspension + l * _hopper_direction(tx, ty)
+    v_t, v_h = _velocity(trolley, q, u), _velocity(hopper, q, u)
+    T = (
+        sp.Rational(1, 2) * M * (v_t.T * v_t)[0]
+        + sp.Rational(1, 2) * J * tMd**2
+        + sp.Rational(1, 2) * M_c * yd**2
+        + sp.Rational(1, 2) * m * (v_h.T * v_h)[0]
+    )
+    k = stiffness_k(x)
+    w_left = z - b / 2 * sp.sin(tM)  # beam deflection under the wheels at -b/2 and +b/2
+    w_right = z + b / 2 * sp.sin(tM)
+    V = M * g * z + m * g * hopper[2] + sp.Rational(1, 2) * k * (w_left**2 + w_right**2) + sp.Rational(1, 2) * k_s * (l - l_0) ** 2
+    c = 2 * zeta_b * sp.sqrt(k * (M + m) / 2)
+    wd_left = _velocity(sp.Matrix([w_left]), q, u)[0]
+    wd_right = _velocity(sp.Matrix([w_right]), q, u)[0]
+    D = sp.Rational(1, 2) * (B_x * xd**2 + B_y * yd**2 + B_l * ld**2) + sp.Rational(1, 2) * c * (wd_left**2 + wd_right**2)
+    Q = (f_x, f_y) + (sp.Integer(0),) * 5
+    return LagrangeModel(
+        name="flex7",
+        coordinates=q,
+        speeds=u,
+        parameters=(M, m, g, B_x, B_y, B_l, k_s, l_0, M_c, E, I, r, b, J, h, zeta_b),
+        inputs=(f_x, f_y),
+        T=T,
+        V=V,
+        D=D,
+        Q=Q,
+        descriptions=_DESCRIPTIONS,
+        extra_outputs={
+            "hopper_x": hopper[0],
+            "hopper_y": hopper[1],
+            "hopper_z": hopper[2],
+            "beam_stiffness": k,
+            "deflection_left": w_left,
+            "deflection_right": w_right,
+        },
+    )
+
+
+_BUILDERS = {"rigid5": _rigid5, "flex7": _flex7}
+
+
+def build_model(name: str) -> LagrangeModel:
+    """The energies of model ``name`` (one of :data:`MODELS`)."""
+    try:
+        return _BUILDERS[name]()
+    except KeyError:
+        raise ValueError(f"unknown model {name!r}; accepted: {', '.join(MODELS)}") from None
+
+
+@functools.lru_cache(maxsize=None)
+def equations(name: str) -> EquationsOfMotion:
+    """Derived ``M q̈ = f`` of model ``name`` (cached per process)."""
+    return derive(build_model(name))
+
+
+def parameter_values(name: str, scenario: Scenario) -> dict[str, float]:
+    """Numeric values of model ``name``'s parameters from a scenario (SI units)."""
+    from ..section import section_properties
+
+    mach = scenario.machine
+    grav = scenario.environment.gravity
+    values = {
+        "M": mach.trolley.mass,
+        "m": mach.hopper.mass,
+        "g": grav,
+        "B_x": mach.damping.x,
+        "B_y": mach.damping.y,
+        "B_l": mach.damping.l,
+        "k_s": mach.hopper.suspension_stiffness,
+        "l_0": mach.hopper.length - mach.hopper.mass * grav / mach.hopper.suspension_stiffness,
+        "M_c": mach.cart.mass,
+    }
+    if name == "flex7":
+        values.update(
+            {
+                "E": mach.beams.material.E,
+                "I": section_properties(mach.beams.section).I_yy,
+                "r": mach.beams.span,
+                "b": mach.beams.gauge,
+                "J": mach.trolley.roll_inertia,
+                "h": mach.trolley.suspension_offset,
+                "zeta_b": mach.beams.damping_ratio,
+            }
+        )
+    model = build_model(name)
+    return {p.name: float(values[p.name]) for p in model.parameters}
