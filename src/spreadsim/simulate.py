@@ -117,7 +117,7 @@ def _initial_state(model: str, scenario: Scenario, values: dict[str, float]) -> 
     l_static = scenario.machine.hopper.length
     q = {"x": ini.x, "y": ini.y, "l": l_static + ini.l_offset, "theta_x": ini.theta_x, "theta_y": ini.theta_y, "z": 0.0, "theta_M": 0.0}
     if model == "flex7" and ini.settle:
-        k = 3.0 * values["E"] * values["I"] * values["r"] / (ini.x**2 * (values["r"] - ini.x) ** 2)
+        k = 3.0 * values["EI"] * values["r"] / (ini.x**2 * (values["r"] - ini.x) ** 2)
         q["z"] = -(values["M"] + values["m"]) * values["g"] / (2.0 * k)
     rates = {"x": ini.x_dot, "y": ini.y_dot, "theta_x": ini.theta_x_dot, "theta_y": ini.theta_y_dot}
     names = [c.name for c in build_model(model).coordinates]

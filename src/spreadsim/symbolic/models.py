@@ -12,7 +12,8 @@ Conventions (see ``docs/equations.md`` for the derivation and the paper's typos)
   (paper eq. 9; eq. 6's extra + m g l is not a constant when l is a coordinate).
 * ``flex7`` adds the trolley's vertical displacement z and roll θM about X. Each of the
   two beams (rail lines at ±b/2) acts as the point stiffness k(x) = 3EIr/(x²(r−x)²)
-  (paper eq. 16, a simply supported beam under a point load at x) and a damper
+  (paper eq. 16 with EI as one symbol, so that every exported string sympifies
+  without E and I turning into Euler's number and the imaginary unit) and a damper
   c(x) = 2ζ sqrt(k(x)(M+m)/2). The suspension point hangs h below the trolley centroid,
   so it moves sideways when the trolley rolls: this is the θM–load coupling.
 """
@@ -36,7 +37,7 @@ _S = sp.Symbol
 M, m, g = _S("M"), _S("m"), _S("g")
 B_x, B_y, B_l = _S("B_x"), _S("B_y"), _S("B_l")
 k_s, l_0, M_c = _S("k_s"), _S("l_0"), _S("M_c")
-E, I, r, b, J, h, zeta_b = _S("E"), _S("I"), _S("r"), _S("b"), _S("J"), _S("h"), _S("zeta_b")
+EI, r, b, J, h, zeta_b = _S("EI"), _S("r"), _S("b"), _S("J"), _S("h"), _S("zeta_b")
 f_x, f_y = _S("f_x"), _S("f_y")
 
 _DESCRIPTIONS = {
@@ -56,8 +57,7 @@ _DESCRIPTIONS = {
     "k_s": "suspension stiffness along l [N/m]",
     "l_0": "unstretched suspension length [m]",
     "M_c": "cart mass moving in Y [kg]",
-    "E": "Young's modulus of the cart beams [Pa]",
-    "I": "second moment of area of a cart beam for vertical bending [m^4]",
+    "EI": "flexural rigidity E*I of one cart beam for vertical bending [N m^2]",
     "r": "beam span [m]",
     "b": "distance between the two beams (gauge) [m]",
     "J": "trolley roll inertia about X [kg m^2]",
@@ -70,7 +70,7 @@ _DESCRIPTIONS = {
 
 def stiffness_k(x: sp.Expr) -> sp.Expr:
     """Point stiffness of one simply supported beam at x (paper eq. 16) [N/m]."""
-    return 3 * E * I * r / (x**2 * (r - x) ** 2)
+    return 3 * EI * r / (x**2 * (r - x) ** 2)
 
 
 def _coords(names: tuple[str, ...]) -> tuple[tuple[sp.Symbol, ...], tuple[sp.Symbol, ...]]:
@@ -140,7 +140,7 @@ def _flex7() -> LagrangeModel:
         name="flex7",
         coordinates=q,
         speeds=u,
-        parameters=(M, m, g, B_x, B_y, B_l, k_s, l_0, M_c, E, I, r, b, J, h, zeta_b),
+        parameters=(M, m, g, B_x, B_y, B_l, k_s, l_0, M_c, EI, r, b, J, h, zeta_b),
         inputs=(f_x, f_y),
         T=T,
         V=V,
@@ -195,8 +195,7 @@ def parameter_values(name: str, scenario: Scenario) -> dict[str, float]:
     if name == "flex7":
         values.update(
             {
-                "E": mach.beams.material.E,
-                "I": section_properties(mach.beams.section).I_yy,
+                "EI": mach.beams.material.E * section_properties(mach.beams.section).I_yy,
                 "r": mach.beams.span,
                 "b": mach.beams.gauge,
                 "J": mach.trolley.roll_inertia,
