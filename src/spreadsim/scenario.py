@@ -90,6 +90,13 @@ class Beams(_Section):
     gauge: float = Field(2.0, gt=0.0, description="distance between the two beams' rail lines [m]")
     end_clearance: float = Field(0.5, gt=0.0, description="closest allowed wheel distance to a support [m]")
     damping_ratio: float = Field(0.02, ge=0.0, lt=1.0, description="damping ratio of the beam-bounce contact [-]")
+    support: Literal["simply_supported", "clamped", "free_free"] = Field("simply_supported", description="beam-end support of the FE modal analysis")
+    tie: Literal["rbe3", "rbe2"] = Field("rbe3", description="end-face tie of the interface nodes: rbe3 distributing (warping free) or rbe2 rigid")
+    n_modes: int = Field(20, ge=1, le=200, description="modes computed by the FE stage [-]")
+    cb_modes: int = Field(30, ge=0, le=500, description="fixed-interface modes kept by the Craig-Bampton reduction [-]")
+    interface_stations: int = Field(17, ge=2, le=1000, description="rail-line interface nodes of the reduction (equally spaced, ends included) [-]")
+    interface_mass: float = Field(0.0, ge=0.0, description="point mass on each end interface node (mass21) [kg]")
+    interface_inertia: float = Field(0.0, ge=0.0, description="rotary inertia about each axis on each end interface node [kg m^2]")
     material: Material = Material()
     section: Section = Section()
     mesh: BeamMesh = BeamMesh()
@@ -153,6 +160,32 @@ class Concrete(_Section):
     viscosity_cap: float = Field(0.05, gt=0.0, description="regularization cap of kinematic viscosity nu0 [m^2/s]")
 
 
+# --------------------------------------------------------------------------- slosh CFD
+class Slosh(_Section):
+    """Free-surface CFD of the concrete in the hopper (OpenFOAM interFoam, 2D XZ section)."""
+
+    loading: Literal["initial_velocity", "acceleration"] = Field(
+        "initial_velocity", description="paper's relative method, or a prescribed hopper acceleration"
+    )
+    initial_velocity: float = Field(-0.4, description="concrete velocity in X at t = 0 in the hopper frame [m/s] [paper]")
+    acceleration_table: list[list[float]] = Field(
+        default_factory=list,
+        description="[[t, a_x, a_z], ...] hopper acceleration; empty: the trapezoidal move of drive.x [s, m/s^2]",
+    )
+    cells_x: int = Field(120, ge=4, le=2000, description="cells across the width [-]")
+    cells_z: int = Field(80, ge=4, le=2000, description="cells over the wall height [-]")
+    t_end: float = Field(4.0, gt=0.0, le=1e4, description="simulated time [s] [paper: 4 s]")
+    write_interval: float = Field(0.05, gt=0.0, description="interval of field snapshots [s]")
+    sample_interval: float = Field(0.005, gt=0.0, description="interval of surface and wall-pressure samples [s]")
+    max_courant: float = Field(0.5, gt=0.0, le=5.0, description="maximum Courant number of the adaptive time step [-]")
+    observation_offset: float = Field(0.05, gt=0.0, description="distance of the observation sections from the walls [m]")
+    wall: Literal["no_slip", "slip"] = Field("no_slip", description="velocity condition on the hopper walls")
+    n_procs: int = Field(0, ge=0, le=64, description="MPI ranks; 0 chooses 1 or 2 from the mesh size and cores [-]")
+    air_density: float = Field(1.2, gt=0.0, description="air density [kg/m^3]")
+    air_viscosity: float = Field(1.5e-5, gt=0.0, description="air kinematic viscosity [m^2/s]")
+    surface_tension: float = Field(0.0, ge=0.0, description="concrete-air surface tension [N/m]")
+
+
 # --------------------------------------------------------------------------- job
 class Initial(_Section):
     x: float = Field(1.0, description="trolley position along the beams, from the left support [m]")
@@ -209,13 +242,14 @@ class Scenario(_Section):
     """A complete, validated spreadsim scenario (SI units, angles in radians)."""
 
     name: str = "paper-spreader"
-    description: str = ""
+    description: str = "Heavy-duty concrete spreader of a precast-concrete line (Zhang et al. 2021)"
     machine: Machine = Machine()
     concrete: Concrete = Concrete()
     environment: Environment = Environment()
     initial: Initial = Initial()
     drive: Drives = Drives()
     simulation: Simulation = Simulation()
+    slosh: Slosh = Slosh()
 
     # ------------------------------------------------------------------ derived
     @property
@@ -274,7 +308,7 @@ def _accepted_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str]:
 
 def _describe(error: dict[str, Any]) -> tuple[str, str]:
     loc = tuple(error["loc"])
-    key = ".".join(str(p) for p in loc)
+    key = ".".join(p if isinstance(p, str) and p.isidentifier() else repr(p) for p in loc)
     kind = error["type"]
     if kind == "extra_forbidden":
         accepted = _accepted_keys(Scenario, loc)
@@ -302,6 +336,10 @@ def _check_consistency(s: Scenario) -> None:
         raise ScenarioError("machine.beams.section.web_thickness", f"must be < flange_width = {sec.flange_width:g} m (got {sec.web_thickness:g})")
     if 2.0 * sec.flange_thickness >= sec.height:
         raise ScenarioError("machine.beams.section.flange_thickness", f"must be < height/2 = {sec.height / 2:g} m (got {sec.flange_thickness:g})")
+    if abs(sec.rail_offset - sec.rack_offset) < (sec.rail_width + sec.rack_width) / 2:
+        raise ScenarioError("machine.beams.section.rack_offset", f"rack bar overlaps the rail bar: |rack_offset - rail_offset| must be >= (rail_width + rack_width)/2 = {(sec.rail_width + sec.rack_width) / 2:g} m")
+    if b.interface_stations > b.mesh.elements_along + 1:
+        raise ScenarioError("machine.beams.interface_stations", f"must be <= mesh.elements_along + 1 = {b.mesh.elements_along + 1}")
     for bar in ("rail", "rack"):
         offset = getattr(sec, f"{bar}_offset")
         width = getattr(sec, f"{bar}_width")
@@ -320,16 +358,15 @@ def _check_consistency(s: Scenario) -> None:
         d = getattr(s.drive, axis)
         if d.mode == "velocity" and not lo <= start + d.distance <= hi:
             raise ScenarioError(f"drive.{axis}.distance", f"move ends outside the travel range [{lo:g}, {hi:g}] m: start {start:g} + distance {d.distance:g}")
-        if d.mode == "force":
-            if d.force_end <= d.force_start:
-                raise ScenarioError(f"drive.{axis}.force_end", f"must be > force_start = {d.force_start:g} s")
-            table = d.force_table
-            if table:
-                if any(len(row) != 2 or not all(math.isfinite(v) for v in row) for row in table):
-                    raise ScenarioError(f"drive.{axis}.force_table", "rows must be finite [t, f] pairs")
-                times = [row[0] for row in table]
-                if any(t1 <= t0 for t0, t1 in zip(times, times[1:])):
-                    raise ScenarioError(f"drive.{axis}.force_table", "times must increase strictly")
+        if d.mode == "force" and d.force_end <= d.force_start:
+            raise ScenarioError(f"drive.{axis}.force_end", f"must be > force_start = {d.force_start:g} s")
+        table = d.force_table
+        if table:
+            if any(len(row) != 2 or not all(math.isfinite(v) for v in row) for row in table):
+                raise ScenarioError(f"drive.{axis}.force_table", "rows must be finite [t, f] pairs")
+            times = [row[0] for row in table]
+            if any(t1 <= t0 for t0, t1 in zip(times, times[1:])):
+                raise ScenarioError(f"drive.{axis}.force_table", "times must increase strictly")
     geo = s.machine.hopper.geometry
     if geo.fill_height >= geo.height:
         raise ScenarioError("machine.hopper.geometry.fill_height", f"must be < wall height {geo.height:g} m")
@@ -338,6 +375,19 @@ def _check_consistency(s: Scenario) -> None:
             raise ScenarioError("machine.hopper.geometry.outlet_width", f"must be < width {geo.width:g} m")
         if geo.funnel_height >= geo.height:
             raise ScenarioError("machine.hopper.geometry.funnel_height", f"must be < height {geo.height:g} m")
+    sl = s.slosh
+    if sl.write_interval > sl.t_end:
+        raise ScenarioError("slosh.write_interval", f"must be <= t_end = {sl.t_end:g} s")
+    if sl.sample_interval > sl.write_interval:
+        raise ScenarioError("slosh.sample_interval", f"must be <= write_interval = {sl.write_interval:g} s")
+    if 2.0 * sl.observation_offset >= geo.width:
+        raise ScenarioError("slosh.observation_offset", f"must be < width/2 = {geo.width / 2:g} m")
+    if sl.acceleration_table:
+        if any(len(row) != 3 or not all(math.isfinite(v) for v in row) for row in sl.acceleration_table):
+            raise ScenarioError("slosh.acceleration_table", "rows must be finite [t, a_x, a_z] triples")
+        times = [row[0] for row in sl.acceleration_table]
+        if any(t1 <= t0 for t0, t1 in zip(times, times[1:])):
+            raise ScenarioError("slosh.acceleration_table", "times must increase strictly")
     if s.simulation.output_dt > s.simulation.t_end:
         raise ScenarioError("simulation.output_dt", f"must be <= t_end = {s.simulation.t_end:g} s")
     if s.simulation.t_end / s.simulation.output_dt > 5_000_000:
