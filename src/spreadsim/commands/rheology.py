@@ -1,0 +1,43 @@
+"""``spreadsim rheology --slump-flow D``: yield stress of fresh concrete from a slump-flow test."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+from ..scenario import ScenarioError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("rheology", help="yield stress from the slump-flow diameter (Roussel & Coussot 2005)")
+    p.add_argument("--slump-flow", dest="slump_flow", type=float, required=True, metavar="D",
+                   help="final spread diameter [m] (values > 5 are read as mm)")
+    p.add_argument("--density", type=float, default=2400.0, help="concrete density [kg/m^3] (default 2400)")
+    p.add_argument("--volume", type=float, default=None, help="sample volume [m^3] (default: Abrams cone, 5.5 L)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from ..slosh.rheology import ABRAMS_CONE_VOLUME, yield_stress_from_slump_flow
+
+    d = args.slump_flow
+    if not math.isfinite(d) or d <= 0:
+        raise ScenarioError("--slump-flow", f"must be a positive diameter (got {d:g})")
+    if d > 5.0:  # given in mm
+        d = d / 1000.0
+    if not math.isfinite(args.density) or args.density <= 0:
+        raise ScenarioError("--density", f"must be > 0 (got {args.density:g})")
+    volume = ABRAMS_CONE_VOLUME if args.volume is None else args.volume
+    if not math.isfinite(volume) or volume <= 0:
+        raise ScenarioError("--volume", f"must be > 0 (got {volume:g})")
+    cal = yield_stress_from_slump_flow(d, density=args.density, volume=volume)
+    if args.json:
+        print(json.dumps(cal.as_dict(), indent=2))
+    else:
+        print(f"slump flow D = {1000 * d:.0f} mm, rho = {args.density:g} kg/m^3, volume = {1000 * volume:.2f} L")
+        print(f"yield stress tau0 = {cal.yield_stress:.1f} Pa   (Roussel & Coussot 2005: tau0 = 225 rho g V^2 / (128 pi^2 R^5))")
+        print(f"mean final thickness {1000 * cal.mean_thickness:.1f} mm, h/R = {cal.aspect_ratio:.3f}: {cal.note}")
+        print(f"use: --set concrete.rheology=\"bingham\" --set concrete.yield_stress={cal.yield_stress:.1f}")
+    return 0

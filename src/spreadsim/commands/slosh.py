@@ -1,0 +1,64 @@
+"""``spreadsim slosh SCENARIO -o OUT``: concrete sloshing in the hopper (OpenFOAM interFoam).
+
+``spreadsim slosh --case dambreak -o OUT`` runs the dam-break validation instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..results import atomic_output_dir, provenance, write_summary
+from ..scenario import ScenarioError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("slosh", help="free-surface CFD of the concrete in the hopper (interFoam); or --case dambreak")
+    p.add_argument("scenario", metavar="SCENARIO", nargs="?", default=None,
+                   help="scenario TOML file, or 'paper' for the built-in paper spreader")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario value (dotted key, TOML value), repeatable")
+    p.add_argument("--case", choices=["scenario", "dambreak"], default="scenario",
+                   help="'dambreak': the Martin & Moyce (1952) validation instead of the scenario")
+    p.add_argument("-o", "--output", required=True, metavar="OUT", help="output folder (written atomically)")
+    p.add_argument("--fast", action="store_true", help="coarse mesh and 1 s (smoke run)")
+    p.add_argument("--no-figures", action="store_true", help="skip PNG/GIF figures")
+    p.add_argument("--no-vtk", action="store_true", help="skip the VTK export")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from ..cli import scenario_from_args
+
+    if args.case == "dambreak":
+        from ..slosh.dambreak import run_dambreak
+
+        with atomic_output_dir(args.output) as folder:
+            summary = run_dambreak(folder, progress=not args.quiet, fast=args.fast)
+            summary["provenance"] = provenance(None, stage="slosh-dambreak")
+            write_summary(folder, summary)
+        print(f"dam break: front at T = {summary['T_end']:.2f}: Z = {summary['Z_end']:.2f}; "
+              f"RMS deviation from Martin & Moyce (1952) {summary['rms_dZ_vs_martin_moyce']:.3f}; "
+              f"wrote {Path(args.output)}")
+        return 0
+    if args.scenario is None:
+        raise ScenarioError("", "spreadsim slosh needs SCENARIO (a TOML file or 'paper') unless --case dambreak")
+    scenario = scenario_from_args(args)
+    from ..slosh.case import case_from_scenario
+    from ..slosh.stage import run_case
+
+    case = case_from_scenario(scenario, fast=args.fast)
+    with atomic_output_dir(args.output) as folder:
+        summary = run_case(case, folder, progress=not args.quiet, depth=scenario.machine.hopper.geometry.depth,
+                           figures=not args.no_figures, vtk=not args.no_vtk)
+        summary["provenance"] = provenance(scenario, stage="slosh")
+        write_summary(folder, summary)
+    print(
+        f"slosh: peak {1000 * summary['peak_height_m']:.1f} mm above the rest level at t = {summary['peak_time_s']:.2f} s "
+        f"(observation section x = {summary['observation_x_m']:.3f} m), first mode {summary['first_mode_hz']:.3f} Hz "
+        f"(potential theory {summary['first_mode_potential_theory_hz']:.3f} Hz), settle time "
+        f"{summary['settle_time_s']:.2f} s, volume change {100 * summary['volume_change_rel']:.3f} %, "
+        f"{summary['wall_time_s']:.1f} s wall; wrote {Path(args.output)}"
+    )
+    return 0

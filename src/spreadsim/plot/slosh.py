@@ -1,0 +1,154 @@
+"""Figures of the slosh CFD: Fig. 7-like snapshots, Fig. 8-like peak map, time series, GIF.
+
+matplotlib is imported lazily with the Agg backend; functions take a
+:class:`spreadsim.slosh.result.SloshResult` and write files.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["snapshot_figure", "peak_map_figure", "series_figure", "animation_gif", "PAPER_TIMES"]
+
+#: Times of the paper's Fig. 7 [s].
+PAPER_TIMES = (0.0, 0.5, 1.5, 2.5, 3.5, 4.0)
+
+
+def _plt() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _vertex_grid(result: Any) -> tuple[np.ndarray, np.ndarray]:
+    m = result.case.mesh
+    zf = m.z_faces
+    xl, xr = result.case.section.x_bounds(zf)
+    frac = np.arange(m.cells_x + 1) / m.cells_x
+    X = xl[:, None] + frac[None, :] * (xr - xl)[:, None]
+    Z = np.repeat(zf[:, None], m.cells_x + 1, axis=1)
+    return X, Z
+
+
+def _draw(ax: Any, result: Any, j: int) -> Any:
+    m = result.case.mesh
+    X, Z = _vertex_grid(result)
+    a = result.alpha_fields[j].reshape(m.cells_z, m.cells_x)
+    pc = ax.pcolormesh(X, Z, a, cmap="RdBu_r", vmin=0.0, vmax=1.0, shading="flat")
+    zf = result.case.section.fill_height
+    ax.plot(result.x_profile, result.eta_profile[j] + zf, color="k", lw=1.2)
+    ax.axhline(zf, color="0.4", lw=0.6, ls="--")
+    ax.set_aspect("equal")
+    ax.set_title(f"t = {result.t_fields[j]:.2f} s", fontsize=9)
+    return pc
+
+
+def _nearest(times: np.ndarray, wanted: Sequence[float]) -> list[int]:
+    return [int(np.argmin(np.abs(times - t))) for t in wanted if t <= times[-1] + 1e-9]
+
+
+def snapshot_figure(result: Any, path: str | Path, times: Sequence[float] = PAPER_TIMES) -> Path:
+    """Phase fraction with the surface line at ``times`` (like the paper's Fig. 7)."""
+    plt = _plt()
+    idx = _nearest(result.t_fields, times) or [0]
+    ncol = 3
+    nrow = int(np.ceil(len(idx) / ncol))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(10, 3.0 * nrow), squeeze=False)
+    pc = None
+    for ax, j in zip(axes.flat, idx):
+        pc = _draw(ax, result, j)
+        ax.set_xlabel("x [m]", fontsize=8)
+        ax.set_ylabel("z [m]", fontsize=8)
+    for ax in list(axes.flat)[len(idx):]:
+        ax.axis("off")
+    if pc is not None:
+        fig.colorbar(pc, ax=axes, shrink=0.8, label="concrete phase fraction")
+    fig.suptitle("Concrete in the hopper (interFoam), surface line = column sums of the phase fraction", fontsize=10)
+    out = Path(path)
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return out
+
+
+def peak_map_figure(result: Any, path: str | Path) -> Path:
+    """Surface at the peak time with the observation section and the peak height (Fig. 8-like)."""
+    plt = _plt()
+    s = result.summary()
+    j = int(np.argmin(np.abs(result.t_fields - s["peak_time_s"])))
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 3.8))
+    _draw(ax, result, j)
+    zf = result.case.section.fill_height
+    xo = s["observation_x_m"]
+    ax.axvline(xo, color="m", lw=1.0, label=f"observation section x = {xo:.3f} m")
+    ax.annotate("", xy=(xo, zf + s["peak_height_m"]), xytext=(xo, zf),
+                arrowprops={"arrowstyle": "<->", "color": "m"})
+    ax.text(xo + 0.02, zf + 0.5 * s["peak_height_m"], f"{1000 * s['peak_height_m']:.0f} mm", color="m", fontsize=8)
+    ax.legend(fontsize=7, loc="upper right")
+    ax2.plot(result.t, 1000 * result.observation, label=f"observation section ({s['peak_side']})")
+    wall = result.eta["left_wall" if s["peak_side"] == "left" else "right_wall"]
+    ax2.plot(result.t, 1000 * wall, lw=0.8, label="wall column")
+    ax2.plot([s["peak_time_s"]], [1000 * s["peak_height_m"]], "mo")
+    ax2.axhline(0, color="0.5", lw=0.5)
+    ax2.set_xlabel("t [s]")
+    ax2.set_ylabel("elevation above rest level [mm]")
+    ax2.legend(fontsize=7)
+    ax2.set_title(f"peak {1000 * s['peak_height_m']:.1f} mm at t = {s['peak_time_s']:.2f} s", fontsize=9)
+    fig.tight_layout()
+    out = Path(path)
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return out
+
+
+def series_figure(result: Any, path: str | Path) -> Path:
+    """Elevations, net wall force and moment, and volume change vs time."""
+    plt = _plt()
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    for name, eta in result.eta.items():
+        axes[0].plot(result.t, 1000 * eta, lw=0.9, label=f"{name} (x = {result.columns[name]:.3f} m)")
+    axes[0].set_ylabel("elevation [mm]")
+    axes[0].legend(fontsize=7, ncol=2)
+    late = result.t_forces >= 0.01
+    axes[1].plot(result.t_forces[late], result.force[late, 0] / 1000, label="F_x")
+    axes[1].plot(result.t_forces[late], result.moment[late, 1] / 1000, label="M_y about ref.")
+    axes[1].set_ylabel("per unit depth [kN/m, kN m/m]")
+    axes[1].legend(fontsize=7)
+    v0 = result.volume[0]
+    axes[2].plot(result.t_volume, 100 * (result.volume - v0) / v0)
+    axes[2].set_ylabel("volume change [%]")
+    axes[2].set_xlabel("t [s]")
+    fig.tight_layout()
+    out = Path(path)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def animation_gif(result: Any, path: str | Path, max_frames: int = 41, fps: int = 10) -> Path | None:
+    """Animated GIF of the phase fraction (Pillow writer); None if Pillow is missing."""
+    plt = _plt()
+    from matplotlib import animation
+
+    if not animation.PillowWriter.isAvailable():
+        return None
+    n = len(result.t_fields)
+    frames = np.unique(np.linspace(0, n - 1, min(n, max_frames)).round().astype(int))
+    fig, ax = plt.subplots(figsize=(6, 4))
+
+    def draw(j: int) -> list:
+        ax.clear()
+        _draw(ax, result, int(j))
+        return []
+
+    anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
+    out = Path(path)
+    anim.save(out, writer=animation.PillowWriter(fps=fps))
+    plt.close(fig)
+    return out

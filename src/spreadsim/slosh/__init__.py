@@ -1,0 +1,29 @@
+"""Free-surface CFD of the concrete in the hopper (OpenFOAM interFoam), driven from Python.
+
+The nouns: :class:`~spreadsim.slosh.case.SloshCase` (what to compute),
+:func:`~spreadsim.slosh.solve.solve` (the verb: write, mesh, run, read) and
+:class:`~spreadsim.slosh.result.SloshResult` (time series, profiles, loads, summary).
+:func:`~spreadsim.slosh.case.case_from_scenario` builds the case of a scenario;
+:class:`~spreadsim.slosh.cosim.SloshSubsystem` advances the CFD in macro-steps for a
+co-simulation master. OpenFOAM is only needed when a case is solved.
+"""
+
+from __future__ import annotations
+
+from .case import SloshCase, case_from_scenario, write_case
+from .mesh import ColumnMesh, HopperSection
+from .result import SloshResult
+from .rheology import Rheology, yield_stress_from_slump_flow
+from .solve import solve
+
+__all__ = [
+    "SloshCase",
+    "case_from_scenario",
+    "write_case",
+    "ColumnMesh",
+    "HopperSection",
+    "SloshResult",
+    "Rheology",
+    "yield_stress_from_slump_flow",
+    "solve",
+]

@@ -1,0 +1,416 @@
+"""OpenFOAM ``interFoam`` case for concrete sloshing in the hopper: specification and writer.
+
+:class:`SloshCase` is the plain-data description of one CFD run (section, mesh,
+rheology, loading, times); :func:`case_from_scenario` builds it from a scenario and
+:func:`write_case` writes the OpenFOAM case directory: ``blockMeshDict``,
+``setFieldsDict``, initial fields, transport properties, the optional
+``tabulatedAccelerationSource`` (``constant/fvOptions``) and the function objects in
+``system/functions`` (``#include``-d from ``controlDict``, so that readers of
+``controlDict`` do not parse hundreds of probe points). Dictionaries are serialized
+with foamlib.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .mesh import ColumnMesh, HopperSection
+from .rheology import Rheology, rheology_from_concrete, viscosity_model_dict
+
+__all__ = ["SloshCase", "case_from_scenario", "write_case", "trapezoid_acceleration", "PHASE"]
+
+#: Name of the concrete phase (field ``alpha.concrete``).
+PHASE = "concrete"
+ALPHA = f"alpha.{PHASE}"
+#: Wall-pressure sample points per vertical wall.
+WALL_PRESSURE_POINTS = 24
+
+
+@dataclass(frozen=True)
+class SloshCase:
+    """Everything one interFoam run needs (SI units, hopper frame: x across, z up).
+
+    Parameters
+    ----------
+    mesh
+        Section and cell counts.
+    rheology
+        Concrete rheology.
+    gravity
+        g [m/s^2].
+    initial_velocity
+        Uniform concrete velocity in x at t = 0 [m/s] (the paper's relative method).
+    acceleration
+        Hopper acceleration table, rows ``(t, a_x, a_z)`` [s, m/s^2]; empty: none.
+        Applied as the body force ``-a`` in the hopper frame.
+    t_end, write_interval, sample_interval
+        End time, field-snapshot interval, probe interval [s].
+    max_courant
+        Adaptive time-step limit [-].
+    wall
+        ``"no_slip"`` or ``"slip"``.
+    observation_offset
+        Distance of the observation sections from the walls [m].
+    surface_amplitude, surface_mode
+        Initial free surface ``fill + a cos(n pi x / W)`` (a = 0: flat, set by setFields).
+    fill_width
+        Concrete only for ``x <= fill_width`` at t = 0 (dam break); ``None``: full width.
+    air_density, air_viscosity, surface_tension
+        Air phase and interface.
+    n_procs
+        MPI ranks (1 = serial).
+    moment_reference
+        Moment reference point ``(x, z)`` [m]; ``None``: centre of the floor.
+    """
+
+    mesh: ColumnMesh
+    rheology: Rheology
+    gravity: float = 9.80665
+    initial_velocity: float = 0.0
+    acceleration: tuple[tuple[float, float, float], ...] = ()
+    t_end: float = 4.0
+    write_interval: float = 0.05
+    sample_interval: float = 0.005
+    max_courant: float = 0.5
+    wall: str = "no_slip"
+    observation_offset: float = 0.05
+    surface_amplitude: float = 0.0
+    surface_mode: int = 1
+    fill_width: float | None = None
+    air_density: float = 1.2
+    air_viscosity: float = 1.5e-5
+    surface_tension: float = 0.0
+    n_procs: int = 1
+    moment_reference: tuple[float, float] | None = None
+    extra: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def section(self) -> HopperSection:
+        return self.mesh.section
+
+    @property
+    def reference_point(self) -> tuple[float, float]:
+        """Moment reference ``(x, z)`` [m]."""
+        if self.moment_reference is not None:
+            return self.moment_reference
+        return (0.5 * self.section.width, 0.0)
+
+    @property
+    def observation_x(self) -> tuple[float, float]:
+        """x of the left and right observation sections [m]."""
+        return (self.observation_offset, self.section.width - self.observation_offset)
+
+    def sample_columns(self) -> dict[str, int]:
+        """Columns sampled at every ``sample_interval``: walls, observation sections, centre."""
+        m = self.mesh
+        zf = self.section.fill_height
+        xl, xr = (float(v) for v in self.section.x_bounds(zf))
+        return {
+            "left_wall": 0,
+            "left_obs": m.column_of(xl + self.observation_offset, zf),
+            "centre": m.cells_x // 2,
+            "right_obs": m.column_of(xr - self.observation_offset, zf),
+            "right_wall": m.cells_x - 1,
+        }
+
+    @property
+    def uses_set_fields(self) -> bool:
+        """True when ``setFields`` makes the initial fields (flat rest level)."""
+        return self.surface_amplitude == 0.0
+
+    def with_(self, **changes: Any) -> SloshCase:
+        """Copy with fields replaced."""
+        return replace(self, **changes)
+
+
+def trapezoid_acceleration(distance: float, v_max: float, a_max: float, start_time: float, t_end: float) -> np.ndarray:
+    """Acceleration table ``(t, a_x, a_z)`` of an ideal trapezoidal (or triangular) move.
+
+    Parameters
+    ----------
+    distance
+        Signed travel distance [m].
+    v_max, a_max
+        Speed and acceleration limits [m/s, m/s^2].
+    start_time
+        Start of the move [s].
+    t_end
+        Last time of the table [s].
+    """
+    s = math.copysign(1.0, distance) if distance else 0.0
+    d = abs(distance)
+    if d == 0.0:
+        return np.array([[0.0, 0.0, 0.0], [max(t_end, 1e-6), 0.0, 0.0]])
+    t_acc = v_max / a_max
+    if a_max * t_acc**2 >= d:  # triangular profile
+        t_acc = math.sqrt(d / a_max)
+        t_cruise = 0.0
+    else:
+        t_cruise = (d - a_max * t_acc**2) / v_max
+    eps = 1e-4
+    t0, t1, t2, t3 = start_time, start_time + t_acc, start_time + t_acc + t_cruise, start_time + 2 * t_acc + t_cruise
+    a = s * a_max
+    rows = [(0.0, 0.0), (t0, 0.0), (t0 + eps, a), (t1, a), (t1 + eps, 0.0), (t2, 0.0), (t2 + eps, -a), (t3, -a), (t3 + eps, 0.0)]
+    rows = [(t, v) for t, v in rows if t >= 0.0]
+    if rows[-1][0] < t_end:
+        rows.append((t_end, 0.0))
+    out, last = [], -1.0
+    for t, v in rows:
+        if t > last + 1e-12:
+            out.append((t, v, 0.0))
+            last = t
+    return np.array(out)
+
+
+def case_from_scenario(scenario: Any, fast: bool = False) -> SloshCase:
+    """Build the :class:`SloshCase` of a scenario (``fast``: quarter mesh, 1 s)."""
+    geo = scenario.machine.hopper.geometry
+    sl = scenario.slosh
+    section = HopperSection(
+        width=geo.width, height=geo.height, fill_height=geo.fill_height, shape=geo.shape,
+        outlet_width=geo.outlet_width if geo.shape == "funnel" else 0.0,
+        funnel_height=geo.funnel_height if geo.shape == "funnel" else 0.0,
+    )
+    nx, nz, t_end = sl.cells_x, sl.cells_z, sl.t_end
+    if fast:
+        nx, nz, t_end = max(8, nx // 3), max(6, nz // 3), min(t_end, 1.0)
+    mesh = ColumnMesh(section, nx, nz)
+    accel: tuple[tuple[float, float, float], ...] = ()
+    u0 = 0.0
+    if sl.loading == "initial_velocity":
+        u0 = sl.initial_velocity
+    else:
+        if sl.acceleration_table:
+            table = np.array(sl.acceleration_table, dtype=float)
+        else:
+            d = scenario.drive.x
+            table = trapezoid_acceleration(d.distance, d.v_max, d.a_max, d.start_time, t_end)
+        accel = tuple((float(r[0]), float(r[1]), float(r[2])) for r in table)
+    n_procs = sl.n_procs or auto_procs(mesh.n_cells)
+    return SloshCase(
+        mesh=mesh, rheology=rheology_from_concrete(scenario.concrete), gravity=scenario.environment.gravity,
+        initial_velocity=u0, acceleration=accel, t_end=t_end, write_interval=min(sl.write_interval, t_end),
+        sample_interval=sl.sample_interval, max_courant=sl.max_courant, wall=sl.wall,
+        observation_offset=sl.observation_offset, air_density=sl.air_density, air_viscosity=sl.air_viscosity,
+        surface_tension=sl.surface_tension, n_procs=n_procs,
+    )
+
+
+def auto_procs(n_cells: int) -> int:
+    """1 rank for small meshes, 2 when the mesh is large enough to gain and 2 cores exist."""
+    import os
+
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return 2 if cores >= 2 and n_cells >= 6000 else 1
+
+
+# --------------------------------------------------------------------------- writer
+def _header(cls: str, obj: str, location: str) -> dict[str, Any]:
+    return {"version": 2.0, "format": "ascii", "class": cls, "location": f'"{location}"', "object": obj}
+
+
+_SWITCHES = {"yes": True, "no": False, "on": True, "off": False}
+
+
+def _foam_value(value: Any) -> Any:
+    """Turn the compact notation used here into foamlib data.
+
+    ``"a b"`` becomes the token sequence ``a b``, ``"[0 1 -1 0 0 0 0]"`` a dimension set,
+    ``"uniform X"`` the value X (for the field keywords that foamlib writes as uniform
+    fields) and ``"yes"/"no"`` switches.
+    """
+    from foamlib import DimensionSet
+
+    if isinstance(value, Mapping):
+        return {k: _foam_value(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_foam_value(v) for v in value]
+    if isinstance(value, str):
+        if value in _SWITCHES:
+            return _SWITCHES[value]
+        if value.startswith("[") and value.endswith("]"):
+            m, kg_len, t, temp, mol, cur, lum = (float(v) for v in value[1:-1].split())
+            return DimensionSet(mass=m, length=kg_len, time=t, temperature=temp, moles=mol, current=cur,
+                                luminous_intensity=lum)
+        if value.startswith("uniform "):
+            raw = value[len("uniform "):].strip()
+            val: Any = [float(v) for v in raw.strip("()").split()] if raw.startswith("(") else float(raw)
+            return np.array(val) if isinstance(val, list) else val  # foamlib writes "uniform" itself
+        if " " in value:
+            return tuple(_number_or_word(v) for v in value.split())
+    return value
+
+
+def _number_or_word(token: str) -> float | str:
+    try:
+        return float(token)
+    except ValueError:
+        return token
+
+
+def _write(path: Path, content: Mapping[str, Any], cls: str = "dictionary") -> None:
+    from foamlib import FoamFile
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    data = {"FoamFile": _header(cls, path.name, path.parent.name), **_foam_value(dict(content))}
+    path.write_bytes(FoamFile.dumps(data, ensure_header=False) + b"\n")
+
+
+def _boundary(case: SloshCase, kinds: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for patch in case.mesh.wall_patches:
+        out[patch] = dict(kinds["wall"])
+    out["atmosphere"] = dict(kinds["atmosphere"])
+    out["frontAndBack"] = {"type": "empty"}
+    return out
+
+
+def _initial_alpha(case: SloshCase) -> np.ndarray | None:
+    """Cell phase fractions of a non-flat initial surface (None: let setFields fill)."""
+    if case.surface_amplitude == 0.0:
+        return None
+    m = case.mesh
+    if case.section.is_funnel:
+        raise ValueError("an initial surface wave is only supported in the rectangular section")
+    w = case.section.width
+    # exact column average of fill + a cos(n pi x / W) over each column (analytic integral)
+    xf = np.linspace(0.0, w, m.cells_x + 1)
+    k = case.surface_mode * math.pi / w
+    eta = case.section.fill_height + case.surface_amplitude * (np.sin(k * xf[1:]) - np.sin(k * xf[:-1])) / (k * np.diff(xf))
+    lo, hi = m.z_faces[:-1], m.z_faces[1:]
+    frac = np.clip((eta[None, :] - lo[:, None]) / (hi - lo)[:, None], 0.0, 1.0)
+    return frac.ravel()
+
+
+def function_objects(case: SloshCase) -> dict[str, Any]:
+    """Function objects of the run (written to ``system/functions``)."""
+    m = case.mesh
+    cols = case.sample_columns()
+    zc = m.z_centres
+    points = []
+    for i in cols.values():
+        xc = m.column_x(zc)[:, i]
+        points += [[float(x), 0.5 * m.thickness, float(z)] for x, z in zip(xc, zc)]
+    sample = {"writeControl": "adjustableRunTime", "writeInterval": case.sample_interval}
+    H = case.section.height
+    zs = (np.arange(WALL_PRESSURE_POINTS) + 0.5) / WALL_PRESSURE_POINTS * H
+    w_left = [[float(case.section.x_bounds(z)[0]), 0.5 * m.thickness, float(z)] for z in zs]
+    w_right = [[float(case.section.x_bounds(z)[1]), 0.5 * m.thickness, float(z)] for z in zs]
+    xr, zr = case.reference_point
+    fo: dict[str, Any] = {
+        "surfaceProbes": {"type": "probes", "libs": ['"libsampling.so"'], "fields": [ALPHA],
+                          "probeLocations": points, **sample},
+        "wallPressure": {"type": "patchProbes", "libs": ['"libsampling.so"'], "patches": ["leftWall", "rightWall"],
+                         "fields": ["p"], "probeLocations": w_left + w_right, **sample},
+        "volume": {"type": "volFieldValue", "libs": ['"libfieldFunctionObjects.so"'], "fields": [ALPHA],
+                   "operation": "volIntegrate", "regionType": "all", "writeFields": False, "log": False,
+                   "writeControl": "timeStep", "writeInterval": 1},
+    }
+    groups = {"forces": list(m.wall_patches), "forcesLeft": ["leftWall"], "forcesRight": ["rightWall"]}
+    for name, patches in groups.items():
+        fo[name] = {"type": "forces", "libs": ['"libforces.so"'], "patches": patches, "rho": "rho",
+                    "CofR": [xr, 0.0, zr], "writeControl": "timeStep", "writeInterval": 1, "log": False}
+    return fo
+
+
+def write_case(case: SloshCase, directory: str | Path) -> Path:
+    """Write the OpenFOAM case of ``case`` into ``directory`` (created; must be empty).
+
+    Returns
+    -------
+    pathlib.Path
+        The case directory.
+    """
+    root = Path(directory)
+    root.mkdir(parents=True, exist_ok=True)
+    if any(root.iterdir()):
+        raise FileExistsError(f"case directory {root} is not empty")
+    system, constant, zero = root / "system", root / "constant", root / "0"
+    m = case.mesh
+    _write(system / "blockMeshDict", m.block_mesh_dict())
+    control = {
+        "application": "interFoam", "startFrom": "latestTime", "startTime": 0, "stopAt": "endTime",
+        "endTime": case.t_end, "deltaT": 1e-4, "writeControl": "adjustableRunTime",
+        "writeInterval": case.write_interval, "purgeWrite": 0, "writeFormat": "ascii", "writePrecision": 8,
+        "writeCompression": "off", "timeFormat": "general", "timePrecision": 8, "runTimeModifiable": "no",
+        "adjustTimeStep": "yes", "maxCo": case.max_courant, "maxAlphaCo": case.max_courant,
+        "maxDeltaT": min(case.sample_interval, 0.01),
+        "functions": {"#include": '"functions"'},
+    }
+    _write(system / "controlDict", control)
+    _write(system / "functions", function_objects(case))
+    _write(system / "fvSchemes", {
+        "ddtSchemes": {"default": "CrankNicolson 0.9"}, "gradSchemes": {"default": "Gauss linear"},
+        "divSchemes": {"div(rhoPhi,U)": "Gauss linearUpwind grad(U)", "div(phi,alpha)": "Gauss vanLeer",
+                       "div(phirb,alpha)": "Gauss linear", "div(((rho*nuEff)*dev2(T(grad(U)))))": "Gauss linear"},
+        "laplacianSchemes": {"default": "Gauss linear corrected"}, "interpolationSchemes": {"default": "linear"},
+        "snGradSchemes": {"default": "corrected"},
+    })
+    _write(system / "fvSolution", {
+        "solvers": {
+            '"alpha.concrete.*"': {"nAlphaCorr": 2, "nAlphaSubCycles": 1, "cAlpha": 1, "MULESCorr": "yes",
+                                   "nLimiterIter": 5, "solver": "smoothSolver", "smoother": "symGaussSeidel",
+                                   "tolerance": 1e-8, "relTol": 0},
+            '"pcorr.*"': {"solver": "PCG", "preconditioner": "DIC", "tolerance": 1e-5, "relTol": 0},
+            "p_rgh": {"solver": "PCG", "preconditioner": "DIC", "tolerance": 1e-7, "relTol": 0.05},
+            "p_rghFinal": {"solver": "PCG", "preconditioner": "DIC", "tolerance": 1e-7, "relTol": 0},
+            '"U.*"': {"solver": "smoothSolver", "smoother": "symGaussSeidel", "tolerance": 1e-7, "relTol": 0},
+        },
+        "PIMPLE": {"momentumPredictor": "yes", "nOuterCorrectors": 1, "nCorrectors": 3, "nNonOrthogonalCorrectors": 0},
+        "relaxationFactors": {"equations": {'".*"': 1}},
+    })
+    _write(system / "decomposeParDict", {"numberOfSubdomains": max(1, case.n_procs), "method": "simple",
+                                         "coeffs": {"n": [max(1, case.n_procs), 1, 1]},
+                                         "simpleCoeffs": {"n": [max(1, case.n_procs), 1, 1], "delta": 0.001}})
+    fill_x = case.fill_width if case.fill_width is not None else case.section.width + 1.0
+    _write(system / "setFieldsDict", {
+        "defaultFieldValues": ["volScalarFieldValue", ALPHA, 0, "volVectorFieldValue", "U", [0, 0, 0]],
+        "regions": ["boxToCell", {"box": ([-1.0, -1.0, -1.0], [fill_x, 1.0e3, case.section.fill_height]),
+                                  "fieldValues": ["volScalarFieldValue", ALPHA, 1,
+                                                  "volVectorFieldValue", "U", [case.initial_velocity, 0, 0]]}],
+    })
+    _write(constant / "g", {"dimensions": "[0 1 -2 0 0 0 0]", "value": [0.0, 0.0, -case.gravity]},
+           cls="uniformDimensionedVectorField")
+    _write(constant / "turbulenceProperties", {"simulationType": "laminar"})
+    _write(constant / "transportProperties", {
+        "phases": [PHASE, "air"],
+        PHASE: viscosity_model_dict(case.rheology),
+        "air": {"transportModel": "Newtonian", "nu": case.air_viscosity, "rho": case.air_density},
+        "sigma": case.surface_tension,
+    })
+    if case.acceleration:
+        rows = "\n".join(f"({t:.9g} (({ax:.9g} 0 {az:.9g}) (0 0 0) (0 0 0)))" for t, ax, az in case.acceleration)
+        (constant / "acceleration.dat").write_text(f"(\n{rows}\n)\n")
+        _write(constant / "fvOptions", {"hopperAcceleration": {
+            "type": "tabulatedAccelerationSource", "active": "yes",
+            "tabulatedAccelerationSourceCoeffs": {"timeDataFileName": '"<constant>/acceleration.dat"'}}})
+    wall_u = {"type": "noSlip"} if case.wall == "no_slip" else {"type": "slip"}
+    _write(zero / "U", {"dimensions": "[0 1 -1 0 0 0 0]", "internalField": "uniform (0 0 0)",
+                        "boundaryField": _boundary(case, {"wall": wall_u, "atmosphere": {
+                            "type": "pressureInletOutletVelocity", "value": "uniform (0 0 0)"}})}, cls="volVectorField")
+    _write(zero / "p_rgh", {"dimensions": "[1 -1 -2 0 0 0 0]", "internalField": "uniform 0",
+                            "boundaryField": _boundary(case, {"wall": {"type": "fixedFluxPressure", "value": "uniform 0"},
+                                                              "atmosphere": {"type": "totalPressure", "p0": ("uniform", 0.0)}})},
+           cls="volScalarField")
+    alpha = _initial_alpha(case)
+    alpha_bf = _boundary(case, {"wall": {"type": "zeroGradient"},
+                                "atmosphere": {"type": "inletOutlet", "inletValue": "uniform 0", "value": "uniform 0"}})
+    _write(zero / ALPHA, {"dimensions": "[0 0 0 0 0 0 0]", "internalField": "uniform 0", "boundaryField": alpha_bf},
+           cls="volScalarField")
+    if alpha is not None:
+        _write_nonuniform(zero / ALPHA, alpha)
+    (root / "case.foam").write_text("")
+    return root
+
+
+def _write_nonuniform(path: Path, values: np.ndarray) -> None:
+    """Set ``internalField`` of a scalar field file to a nonuniform list (via foamlib)."""
+    from foamlib import FoamFieldFile
+
+    FoamFieldFile(path).internal_field = np.asarray(values, dtype=float)

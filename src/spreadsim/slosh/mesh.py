@@ -1,0 +1,227 @@
+"""Geometry and structured mesh of the hopper's 2D cross-section (XZ plane).
+
+The section is meshed as a stack of blockMesh blocks, one per horizontal layer
+between the levels ``0 < [funnel_height] < fill_height < height``: every layer has
+the same ``cells_x`` cells across, so cells form columns from the floor to the open
+top, and the rest level lies on cell faces (``setFields`` then fills the concrete
+exactly). In the funnel shape the lowest layer is a trapezoid whose sloped sides run
+from the outlet gates to the vertical walls; its columns are skewed strips with
+horizontal top and bottom faces, so a column sum of the phase fraction times the
+layer thickness is still the height of the concrete in that strip.
+
+OpenFOAM coordinates are the hopper frame: x across the width (travel direction X),
+z up, y the one-cell thickness direction (``empty`` patches, 2D).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+__all__ = ["HopperSection", "ColumnMesh"]
+
+
+@dataclass(frozen=True)
+class HopperSection:
+    """Inner cross-section of the hopper in the XZ plane [m].
+
+    Parameters
+    ----------
+    width
+        Inner width along X.
+    height
+        Wall height (the open top is at ``z = height``).
+    fill_height
+        Concrete level at rest.
+    shape
+        ``"rectangular"`` or ``"funnel"`` (sloped lower walls down to the outlet).
+    outlet_width, funnel_height
+        Funnel outlet width at ``z = 0`` and height of the sloped walls (funnel only).
+    """
+
+    width: float
+    height: float
+    fill_height: float
+    shape: str = "rectangular"
+    outlet_width: float = 0.0
+    funnel_height: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.shape not in ("rectangular", "funnel"):
+            raise ValueError(f"shape must be 'rectangular' or 'funnel', got {self.shape!r}")
+        if not 0.0 < self.fill_height < self.height:
+            raise ValueError("fill_height must lie between 0 and height")
+        if self.shape == "funnel":
+            if not 0.0 < self.outlet_width < self.width:
+                raise ValueError("outlet_width must lie between 0 and width")
+            if not 0.0 < self.funnel_height < self.height:
+                raise ValueError("funnel_height must lie between 0 and height")
+            if abs(self.funnel_height - self.fill_height) < 1e-9:
+                raise ValueError("fill_height must differ from funnel_height")
+
+    @property
+    def is_funnel(self) -> bool:
+        return self.shape == "funnel"
+
+    def x_bounds(self, z: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Left and right wall positions ``x_l(z), x_r(z)`` at height ``z``."""
+        z = np.asarray(z, dtype=float)
+        if not self.is_funnel:
+            return np.zeros_like(z), np.full_like(z, self.width)
+        s = np.clip(z / self.funnel_height, 0.0, 1.0)
+        half = 0.5 * self.outlet_width + s * 0.5 * (self.width - self.outlet_width)
+        return 0.5 * self.width - half, 0.5 * self.width + half
+
+    def area_below(self, z: float) -> float:
+        """Cross-section area below level ``z`` [m^2]."""
+        zz = np.linspace(0.0, z, 2001)
+        xl, xr = self.x_bounds(zz)
+        return float(np.trapezoid(xr - xl, zz))
+
+    @property
+    def levels(self) -> tuple[float, ...]:
+        """Block levels from the floor to the top."""
+        pts = {0.0, self.fill_height, self.height}
+        if self.is_funnel:
+            pts.add(self.funnel_height)
+        return tuple(sorted(pts))
+
+
+@dataclass(frozen=True)
+class ColumnMesh:
+    """Structured column mesh of a :class:`HopperSection` (``cells_x`` × ``cells_z``)."""
+
+    section: HopperSection
+    cells_x: int
+    cells_z: int
+
+    def __post_init__(self) -> None:
+        if self.cells_x < 2 or self.cells_z < len(self.section.levels) - 1:
+            raise ValueError("too few cells for the section")
+
+    @property
+    def thickness(self) -> float:
+        """Thickness of the one-cell y direction [m] (one cell width)."""
+        return self.section.width / self.cells_x
+
+    @cached_property
+    def layer_cells(self) -> tuple[int, ...]:
+        """Cells over the height of each block layer (about uniform spacing)."""
+        lv = np.array(self.section.levels)
+        h = np.diff(lv)
+        raw = h / lv[-1] * self.cells_z
+        n = np.maximum(1, np.round(raw).astype(int))
+        while n.sum() > self.cells_z:
+            j = int(np.argmax(n - raw))
+            n[j] -= 1
+        while n.sum() < self.cells_z:
+            j = int(np.argmax(raw - n))
+            n[j] += 1
+        return tuple(int(v) for v in n)
+
+    @cached_property
+    def z_faces(self) -> np.ndarray:
+        """Heights of the horizontal cell faces, floor to top (``cells_z + 1``)."""
+        lv = self.section.levels
+        parts = [np.linspace(lv[j], lv[j + 1], n + 1)[:-1] for j, n in enumerate(self.layer_cells)]
+        return np.concatenate([*parts, [lv[-1]]])
+
+    @property
+    def dz(self) -> np.ndarray:
+        """Cell heights per row (``cells_z``,)."""
+        return np.diff(self.z_faces)
+
+    @property
+    def z_centres(self) -> np.ndarray:
+        return 0.5 * (self.z_faces[1:] + self.z_faces[:-1])
+
+    @property
+    def n_cells(self) -> int:
+        return self.cells_x * self.cells_z
+
+    def cell_index(self, i: int | np.ndarray, k: int | np.ndarray) -> np.ndarray:
+        """Global OpenFOAM cell index of column ``i``, row ``k`` (blockMesh order)."""
+        return np.asarray(i) + self.cells_x * np.asarray(k)
+
+    def column_x(self, z: float | np.ndarray) -> np.ndarray:
+        """x of the column centre lines at height(s) ``z``: shape ``(..., cells_x)``."""
+        xl, xr = self.section.x_bounds(np.asarray(z, dtype=float))
+        frac = (np.arange(self.cells_x) + 0.5) / self.cells_x
+        return xl[..., None] + frac * (xr - xl)[..., None]
+
+    @cached_property
+    def cell_centres(self) -> np.ndarray:
+        """Approximate cell centres (n_cells, 3) in OpenFOAM order (x, y, z)."""
+        zc = self.z_centres
+        xc = self.column_x(zc)  # (nz, nx)
+        out = np.empty((self.n_cells, 3))
+        out[:, 0] = xc.ravel()
+        out[:, 1] = 0.5 * self.thickness
+        out[:, 2] = np.repeat(zc, self.cells_x)
+        return out
+
+    def column_heights(self, alpha: np.ndarray) -> np.ndarray:
+        """Concrete height in every column from cell phase fractions.
+
+        Parameters
+        ----------
+        alpha
+            Phase fraction, shape ``(..., n_cells)`` in OpenFOAM cell order.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``sum_k alpha[i, k] * dz[k]``, shape ``(..., cells_x)`` [m].
+        """
+        a = np.asarray(alpha, dtype=float)
+        a = a.reshape(*a.shape[:-1], self.cells_z, self.cells_x)
+        return np.einsum("...ki,k->...i", a, self.dz)
+
+    def column_of(self, x: float, z: float | None = None) -> int:
+        """Index of the column whose centre line is nearest to ``x`` (at height ``z``)."""
+        zz = self.section.fill_height if z is None else z
+        return int(np.argmin(np.abs(self.column_x(zz) - x)))
+
+    def block_mesh_dict(self) -> dict:
+        """The ``blockMeshDict`` entries (vertices, blocks, boundary) as Python data."""
+        sec = self.section
+        t = self.thickness
+        lv = sec.levels
+        vertices: list[list[float]] = []
+        for z in lv:
+            xl, xr = (float(v) for v in sec.x_bounds(z))
+            vertices += [[xl, 0.0, z], [xr, 0.0, z], [xr, t, z], [xl, t, z]]
+        blocks: list = []
+        faces: dict[str, list[list[int]]] = {
+            "leftWall": [], "rightWall": [], "leftSlope": [], "rightSlope": [],
+            "bottom": [], "atmosphere": [], "frontAndBack": [],
+        }
+        for j, nz in enumerate(self.layer_cells):
+            a, b, c, d = (4 * j + m for m in range(4))
+            A, B, C, D = (4 * (j + 1) + m for m in range(4))
+            blocks += ["hex", [a, b, c, d, A, B, C, D], [self.cells_x, 1, nz], "simpleGrading", [1, 1, 1]]
+            sloped = sec.is_funnel and lv[j + 1] <= sec.funnel_height + 1e-12
+            faces["leftSlope" if sloped else "leftWall"].append([a, A, D, d])
+            faces["rightSlope" if sloped else "rightWall"].append([b, c, C, B])
+            faces["frontAndBack"] += [[a, b, B, A], [d, D, C, c]]
+            if j == 0:
+                faces["bottom"].append([a, d, c, b])
+            if j == len(self.layer_cells) - 1:
+                faces["atmosphere"].append([A, B, C, D])
+        types = {"atmosphere": "patch", "frontAndBack": "empty"}
+        boundary = []
+        for name, fl in faces.items():
+            if fl:
+                boundary += [name, {"type": types.get(name, "wall"), "faces": fl}]
+        return {"convertToMeters": 1, "vertices": vertices, "blocks": blocks, "edges": [],
+                "boundary": boundary, "mergePatchPairs": []}
+
+    @property
+    def wall_patches(self) -> tuple[str, ...]:
+        """Names of the wall patches of this mesh."""
+        names = ["leftWall", "rightWall", "bottom"]
+        if self.section.is_funnel:
+            names[2:2] = ["leftSlope", "rightSlope"]
+        return tuple(names)

@@ -1,0 +1,215 @@
+"""Results of one slosh run: time series, profiles, loads, and their summary."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import analysis
+from .case import ALPHA, WALL_PRESSURE_POINTS, SloshCase
+from .read import read_field_series, read_forces, read_table
+from .run import RunInfo
+
+__all__ = ["SloshResult", "read_result"]
+
+#: Forces within this time of the start are the impulsive start (initial-velocity loading).
+IMPULSE_WINDOW = 0.01
+
+
+@dataclass
+class SloshResult:
+    """Everything measured in one run, per unit hopper depth unless noted (SI units).
+
+    Elevations ``eta`` are heights above the rest level at the sampled columns
+    (``columns``: name -> x at the rest level). Forces are the net fluid force on all
+    hopper walls ``(F_x, F_z)`` [N/m] and the moment about the reference point
+    ``M_y`` [N m / m] (OpenFOAM sign: ``M = r x F``).
+    """
+
+    case: SloshCase
+    t: np.ndarray
+    eta: dict[str, np.ndarray]
+    columns: dict[str, float]
+    t_fields: np.ndarray
+    x_profile: np.ndarray
+    eta_profile: np.ndarray
+    alpha_fields: np.ndarray
+    t_forces: np.ndarray
+    force: np.ndarray
+    moment: np.ndarray
+    force_left: np.ndarray
+    force_right: np.ndarray
+    t_volume: np.ndarray
+    volume: np.ndarray
+    t_pressure: np.ndarray
+    z_pressure: np.ndarray
+    p_left: np.ndarray
+    p_right: np.ndarray
+    run: RunInfo | None = None
+    python_time: float = 0.0
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    # ------------------------------------------------------------------ metrics
+    @property
+    def observation(self) -> np.ndarray:
+        """Elevation at the observation section where it peaks higher (left or right)."""
+        left, right = self.eta["left_obs"], self.eta["right_obs"]
+        return left if np.max(left) >= np.max(right) else right
+
+    @property
+    def observation_side(self) -> str:
+        return "left" if np.max(self.eta["left_obs"]) >= np.max(self.eta["right_obs"]) else "right"
+
+    @property
+    def antisymmetric(self) -> np.ndarray:
+        """``(eta_left_obs - eta_right_obs) / 2``: the odd (first-mode) part."""
+        return 0.5 * (self.eta["left_obs"] - self.eta["right_obs"])
+
+    def first_mode(self) -> analysis.DampedSine | None:
+        """Damped-sine fit of the antisymmetric elevation (None if it cannot be fitted)."""
+        try:
+            return analysis.fit_damped_sine(self.t, self.antisymmetric, t_min=min(0.05, self.t[-1] / 4))
+        except (ValueError, RuntimeError):
+            return None
+
+    def summary(self) -> dict[str, Any]:
+        """Scalar results for ``summary.json``."""
+        c = self.case
+        sec = c.section
+        depth = float(self.extra.get("depth", 1.0))
+        obs = self.observation
+        peak_h, peak_t = analysis.peak(self.t, obs)
+        wall_name = "left_wall" if self.observation_side == "left" else "right_wall"
+        wall_h, wall_t = analysis.peak(self.t, self.eta[wall_name])
+        prof_peak = float(np.max(self.eta_profile)) if self.eta_profile.size else float("nan")
+        fit = self.first_mode()
+        late = self.t_forces >= IMPULSE_WINDOW
+        fx = self.force[:, 0]
+        fx_late = fx[late] if late.any() else fx
+        j = int(np.argmax(np.abs(fx_late)))
+        early = ~late
+        impulse = float(np.trapezoid(fx[early], self.t_forces[early])) if early.sum() > 1 else 0.0
+        v0 = float(self.volume[0]) if self.volume.size else float("nan")
+        vol_rel = (self.volume - v0) / v0 if self.volume.size else np.array([np.nan])
+        mean_depth = sec.area_below(sec.fill_height) / sec.width
+        f_theory = analysis.potential_frequency(sec.width, mean_depth, c.gravity)
+        out: dict[str, Any] = {
+            "peak_height_m": peak_h,
+            "peak_time_s": peak_t,
+            "peak_side": self.observation_side,
+            "observation_offset_m": c.observation_offset,
+            "observation_x_m": self.columns["left_obs" if self.observation_side == "left" else "right_obs"],
+            "wall_peak_height_m": wall_h,
+            "wall_peak_time_s": wall_t,
+            "profile_peak_height_m": prof_peak,
+            "settle_time_s": analysis.settle_time(self.t, obs, 0.05),
+            "first_mode_hz": fit.frequency if fit else float("nan"),
+            "first_mode_decay_per_s": fit.decay if fit else float("nan"),
+            "first_mode_damping_ratio": fit.damping_ratio if fit else float("nan"),
+            "first_mode_potential_theory_hz": f_theory,
+            "max_force_x_N_per_m": float(fx_late[j]),
+            "max_force_x_time_s": float(self.t_forces[late][j]) if late.any() else float(self.t_forces[j]),
+            "max_force_x_N": float(fx_late[j]) * depth,
+            "max_abs_moment_y_Nm_per_m": float(np.max(np.abs(self.moment[late, 1]))) if late.any() else float("nan"),
+            "start_impulse_x_Ns_per_m": impulse,
+            "volume_change_rel": float(vol_rel[-1]),
+            "volume_change_max_rel": float(np.max(np.abs(vol_rel))),
+            "area_m2": v0,
+            "mesh_cells": c.mesh.n_cells,
+            "mesh_cells_x": c.mesh.cells_x,
+            "mesh_cells_z": c.mesh.cells_z,
+            "cell_size_m": [sec.width / c.mesh.cells_x, float(np.mean(c.mesh.dz))],
+            "t_end_s": c.t_end,
+            "shape": sec.shape,
+            "rheology": c.rheology.model,
+            "loading": "acceleration" if c.acceleration else "initial_velocity",
+            "initial_velocity_m_s": c.initial_velocity,
+            "moment_reference_xz_m": list(c.reference_point),
+            "depth_m": depth,
+        }
+        if self.run is not None:
+            out.update({
+                "wall_time_s": self.run.wall_time + self.python_time,
+                "solver_wall_time_s": self.run.wall_time,
+                "python_time_s": self.python_time,
+                "n_procs": self.run.n_procs,
+                "time_steps": self.run.n_steps,
+                "max_courant": self.run.max_courant,
+            })
+        return out
+
+    def to_xarray(self) -> Any:
+        """All series as an :class:`xarray.Dataset` (one time coordinate per sampling)."""
+        import xarray as xr
+
+        names = list(self.eta)
+        ds = xr.Dataset(
+            {
+                "eta": (("t", "column"), np.stack([self.eta[n] for n in names], axis=1)),
+                "eta_profile": (("t_field", "x"), self.eta_profile),
+                "force_x": (("t_force",), self.force[:, 0]),
+                "force_z": (("t_force",), self.force[:, 1]),
+                "moment_y": (("t_force",), self.moment[:, 1]),
+                "force_x_left_wall": (("t_force",), self.force_left[:, 0]),
+                "force_x_right_wall": (("t_force",), self.force_right[:, 0]),
+                "area": (("t_volume",), self.volume),
+                "p_left_wall": (("t_pressure", "z_wall"), self.p_left),
+                "p_right_wall": (("t_pressure", "z_wall"), self.p_right),
+            },
+            coords={"t": self.t, "column": names, "x_column": ("column", [self.columns[n] for n in names]),
+                    "t_field": self.t_fields, "x": self.x_profile, "t_force": self.t_forces,
+                    "t_volume": self.t_volume, "t_pressure": self.t_pressure, "z_wall": self.z_pressure},
+        )
+        units = {"eta": "m", "eta_profile": "m", "force_x": "N/m", "force_z": "N/m", "moment_y": "N m/m",
+                 "force_x_left_wall": "N/m", "force_x_right_wall": "N/m", "area": "m^2",
+                 "p_left_wall": "Pa", "p_right_wall": "Pa", "t": "s", "t_field": "s", "x": "m"}
+        for k, u in units.items():
+            ds[k].attrs["units"] = u
+        return ds
+
+
+def read_result(case_dir: Path, case: SloshCase, run: RunInfo | None = None, depth: float = 1.0) -> SloshResult:
+    """Read the outputs of a finished run of ``case`` in ``case_dir``."""
+    m = case.mesh
+    thick = m.thickness
+    cols = case.sample_columns()
+    probes = read_table(case_dir, "surfaceProbes", ALPHA)
+    t = probes[:, 0]
+    data = probes[:, 1:]
+    nz = m.cells_z
+    eta: dict[str, np.ndarray] = {}
+    columns: dict[str, float] = {}
+    zf = case.section.fill_height
+    for j, (name, i) in enumerate(cols.items()):
+        block = data[:, j * nz:(j + 1) * nz]
+        eta[name] = block @ m.dz - zf
+        columns[name] = float(m.column_x(zf)[i])
+    t_fields, alpha = read_field_series(case_dir, ALPHA)
+    eta_profile = m.column_heights(alpha) - zf if alpha.size else np.empty((0, m.cells_x))
+    fo = read_forces(case_dir, "forces")
+    fl = read_forces(case_dir, "forcesLeft")
+    fr = read_forces(case_dir, "forcesRight")
+    n = min(len(fo["t"]), len(fl["t"]), len(fr["t"]))
+    vol = read_table(case_dir, "volume", "volFieldValue.dat")
+    wp = read_table(case_dir, "wallPressure", "p")
+    npw = WALL_PRESSURE_POINTS
+    zs = (np.arange(npw) + 0.5) / npw * case.section.height
+    sel = [0, 2]
+    res = SloshResult(
+        case=case, t=t, eta=eta, columns=columns, t_fields=t_fields, x_profile=m.column_x(zf),
+        eta_profile=eta_profile, alpha_fields=alpha, t_forces=fo["t"][:n],
+        force=fo["force"][:n][:, sel] / thick, moment=fo["moment"][:n] / thick,
+        force_left=fl["force"][:n][:, sel] / thick, force_right=fr["force"][:n][:, sel] / thick,
+        t_volume=vol[:, 0], volume=vol[:, 1] / thick, t_pressure=wp[:, 0], z_pressure=zs,
+        p_left=wp[:, 1:1 + npw], p_right=wp[:, 1 + npw:1 + 2 * npw], run=run,
+    )
+    res.extra["depth"] = depth
+    if not all(np.all(np.isfinite(v)) for v in (res.force, res.volume, t)):
+        raise ValueError("non-finite values in the solver output")
+    if not math.isfinite(float(np.sum(eta_profile))):
+        raise ValueError("non-finite phase fraction in the fields")
+    return res

@@ -1,0 +1,59 @@
+"""One verb joining the case and the engine: :func:`solve` a :class:`SloshCase`."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from ..errors import StageError
+from .case import SloshCase, write_case
+from .result import SloshResult, read_result
+from .run import STAGE, check_openfoam, log_tail, run_solver, run_utility
+
+__all__ = ["solve"]
+
+
+def solve(
+    case: SloshCase,
+    workdir: str | Path,
+    progress: Callable[[float], None] | None = None,
+    timeout: float | None = None,
+    depth: float = 1.0,
+) -> SloshResult:
+    """Write, mesh, initialize and run ``case`` in ``workdir`` and read its results.
+
+    Parameters
+    ----------
+    case
+        The CFD case.
+    workdir
+        Empty (or new) directory that becomes the OpenFOAM case.
+    progress
+        Called with the simulated time [s] after each solver step.
+    timeout
+        Wall-time limit of the solver [s].
+    depth
+        Hopper depth along Y [m], to scale per-metre loads to the whole hopper.
+
+    Raises
+    ------
+    spreadsim.errors.StageError
+        OpenFOAM missing, a failed utility, a diverged or killed solver (with the log tail).
+    """
+    check_openfoam(parallel=case.n_procs > 1)
+    root = Path(workdir)
+    t0 = time.perf_counter()
+    write_case(case, root)
+    py_time = time.perf_counter() - t0
+    run_utility(root, "blockMesh")
+    if case.uses_set_fields:
+        run_utility(root, "setFields")
+    info = run_solver(root, "interFoam", n_procs=case.n_procs, t_end=case.t_end, progress=progress, timeout=timeout)
+    t1 = time.perf_counter()
+    try:
+        result = read_result(root, case, info, depth=depth)
+    except (ValueError, FileNotFoundError, IndexError) as exc:
+        raise StageError(STAGE, f"cannot read the solver output: {exc}", log_tail(info.log)) from exc
+    result.python_time = py_time + time.perf_counter() - t1
+    return result

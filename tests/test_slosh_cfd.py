@@ -1,0 +1,150 @@
+"""Slosh CFD with OpenFOAM interFoam on small meshes: physics against theory and experiment.
+
+These tests run the real engine (installed by scripts/setup.sh); each takes a few seconds.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spreadsim.scenario import load_scenario
+from spreadsim.slosh import analysis
+from spreadsim.slosh.case import SloshCase, case_from_scenario
+from spreadsim.slosh.dambreak import MARTIN_MOYCE_T, MARTIN_MOYCE_Z, run_dambreak
+from spreadsim.slosh.loads import read_loads
+from spreadsim.slosh.mesh import ColumnMesh, HopperSection
+from spreadsim.slosh.rheology import Rheology
+from spreadsim.slosh.solve import solve
+
+W, H, DEPTH, A0 = 0.5, 0.4, 0.25, 0.005  # small tank for the standing-wave tests [m]
+
+
+def standing_wave(nu: float, periods: float = 2.2, cells: tuple[int, int] = (50, 40)) -> SloshCase:
+    """Mode-1 standing wave of amplitude A0 released from rest, free-slip walls."""
+    f1 = analysis.potential_frequency(W, DEPTH)
+    return SloshCase(mesh=ColumnMesh(HopperSection(W, H, DEPTH), *cells),
+                     rheology=Rheology("newtonian", 1000.0, 1000.0 * nu), t_end=periods / f1,
+                     write_interval=0.1, sample_interval=0.005, wall="slip", surface_amplitude=A0,
+                     observation_offset=0.01)
+
+
+def wall_signal(result) -> np.ndarray:
+    return 0.5 * (result.eta["left_wall"] - result.eta["right_wall"])
+
+
+def test_first_mode_frequency_matches_linear_potential_theory(tmp_path: Path) -> None:
+    r = solve(standing_wave(1.0e-6), tmp_path / "case")
+    fit = analysis.fit_damped_sine(r.t, wall_signal(r))
+    f1 = analysis.potential_frequency(W, DEPTH)
+    assert fit.frequency == pytest.approx(f1, rel=0.02)
+    assert fit.amplitude == pytest.approx(A0, rel=0.1)
+
+
+def test_viscous_decay_matches_linear_viscous_solution(tmp_path: Path) -> None:
+    """Wu, Eatock Taylor & Greaves (2001): the amplitude of a small standing wave in a
+    viscous liquid decays at the rate of the linear viscous normal mode (2 nu k^2 for small nu)."""
+    nu = 5.0e-3
+    r = solve(standing_wave(nu), tmp_path / "case")
+    decay, freq = analysis.viscous_wave_root(W, DEPTH, nu)
+    y = wall_signal(r)
+    fit = analysis.fit_damped_sine(r.t, y)
+    assert fit.decay == pytest.approx(decay, rel=0.10)
+    assert fit.frequency == pytest.approx(freq, rel=0.02)
+    # amplitudes at the extrema over the first two periods, against a0 exp(-decay t)
+    i = np.nonzero((np.abs(y[1:-1]) >= np.abs(y[:-2])) & (np.abs(y[1:-1]) >= np.abs(y[2:])))[0] + 1
+    i = i[(r.t[i] > 0.1) & (r.t[i] < 2.0 / freq)]
+    assert i.size >= 3
+    np.testing.assert_allclose(np.abs(y[i]), A0 * np.exp(-decay * r.t[i]), rtol=0.10)
+    # and the inviscid amplitude would be far off: the test can tell viscous from not
+    assert np.all(np.abs(y[i][-1]) < 0.8 * A0)
+
+
+def test_paper_case_conserves_volume_and_sloshes_toward_the_initial_velocity(tmp_path: Path) -> None:
+    s = load_scenario(None, ["slosh.cells_x=60", "slosh.cells_z=40", "slosh.n_procs=1"])
+    r = solve(case_from_scenario(s), tmp_path / "case", depth=s.machine.hopper.geometry.depth)
+    summ = r.summary()
+    assert abs(summ["volume_change_max_rel"]) < 0.005  # mass conservation over the 4 s
+    # concrete moving in -x piles up at the left wall first, a quarter period or so later
+    assert summ["peak_side"] == "left"
+    f1 = analysis.potential_frequency(1.6, 0.6)
+    assert 0.15 / f1 < summ["peak_time_s"] < 0.4 / f1
+    # linear impulse estimate: the surge is of order |u0| / omega * k h-scale; 5-20 cm here
+    assert 0.05 < summ["peak_height_m"] < 0.2
+    # first mode measured from the signal: below the inviscid value (viscous boundary layers) but close
+    assert 0.85 * f1 < summ["first_mode_hz"] < 1.0 * f1
+    # mean x-force over whole periods of a free oscillation ~ 0 (no net acceleration of the hopper)
+    assert summ["wall_time_s"] > 0 and summ["mesh_cells"] == 2400
+
+
+def test_prescribed_acceleration_gives_the_inertial_force_and_tilt(tmp_path: Path) -> None:
+    """Hopper accelerating at a constant a_x: on average the walls carry -rho A a_x and the
+    surface tilts by a_x / g (quasi-static)."""
+    a = 1.0
+    s = load_scenario(None, ["slosh.cells_x=32", "slosh.cells_z=24", "slosh.n_procs=1", "slosh.t_end=3.0",
+                             "slosh.loading='acceleration'", "slosh.acceleration_table=[[0.0, 1.0, 0.0], [10.0, 1.0, 0.0]]"])
+    case = case_from_scenario(s)
+    r = solve(case, tmp_path / "case")
+    rho, area = 2400.0, 1.6 * 0.6
+    # average over whole periods of the sloshing that the start excites
+    f = analysis.fit_damped_sine(r.t, r.antisymmetric).frequency
+    t0 = 0.2
+    t1 = t0 + math.floor((r.t[-1] - t0) * f) / f
+    late = (r.t_forces >= t0) & (r.t_forces <= t1)
+    fx_mean = np.trapezoid(r.force[late, 0], r.t_forces[late]) / (r.t_forces[late][-1] - r.t_forces[late][0])
+    assert fx_mean == pytest.approx(-rho * area * a, rel=0.05)
+    sel = (r.t >= t0) & (r.t <= t1)
+    tilt = np.mean((r.eta["left_obs"] - r.eta["right_obs"])[sel]) / (r.columns["right_obs"] - r.columns["left_obs"])
+    assert tilt == pytest.approx(a / 9.80665, rel=0.1)
+
+
+def test_dambreak_front_follows_martin_and_moyce(tmp_path: Path) -> None:
+    summary = run_dambreak(tmp_path, progress=False, fast=True)
+    front = np.loadtxt(tmp_path / "front.csv", delimiter=",", skiprows=1)
+    T, Z = front[:, 2], front[:, 3]
+    assert np.all(np.diff(Z) >= -0.05)  # the front advances
+    Zi = np.interp(MARTIN_MOYCE_T, T, Z)
+    # front speed dZ/dT over the run-out (T >= 1.4) within 10 % of the experiment
+    late = MARTIN_MOYCE_T >= 1.4
+    s_exp = np.polyfit(MARTIN_MOYCE_T[late], MARTIN_MOYCE_Z[late], 1)[0]
+    s_num = np.polyfit(MARTIN_MOYCE_T[late], Zi[late], 1)[0]
+    assert s_num == pytest.approx(s_exp, rel=0.10)
+    # position: the simulation leads the experiment (its gate needed time to lift) by < 0.45 a
+    dZ = Zi - MARTIN_MOYCE_Z
+    assert np.all(np.abs(dZ) < 0.45)
+    assert summary["rms_dZ_vs_martin_moyce"] < 0.35
+    assert abs(summary["volume_change_rel"]) < 0.005
+
+
+def test_cli_slosh_writes_a_complete_result_folder(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "spreadsim", "slosh", "paper", "--fast", "--quiet", "-o", str(out),
+                           "--set", "slosh.n_procs=2"], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("peak_height_m", "peak_time_s", "settle_time_s", "first_mode_hz", "max_force_x_N",
+                "volume_change_rel", "mesh_cells", "wall_time_s", "provenance"):
+        assert key in summary
+    assert summary["n_procs"] == 2
+    for name in ("surface.csv", "loads.csv", "wall_pressure.csv", "volume.csv", "slosh.nc", "snapshots.png",
+                 "peak_map.png", ".complete"):
+        assert (out / name).is_file(), name
+    loads = read_loads(out / "loads.csv")
+    assert loads.depth == 2.4
+    # loads at rest: the concrete's weight on the hopper (rho g A depth)
+    assert loads.static[1] == pytest.approx(-2400 * 9.80665 * 0.96 * 2.4, rel=1e-3)
+    assert not any(p.name.startswith(".out.partial") for p in tmp_path.iterdir())
+
+
+def test_cli_slosh_reports_bad_input_in_one_line(tmp_path: Path) -> None:
+    proc = subprocess.run([sys.executable, "-m", "spreadsim", "slosh", "paper", "-o", str(tmp_path / "o"),
+                           "--set", "slosh.cells_x=1"], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "slosh.cells_x" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()

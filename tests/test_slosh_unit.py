@@ -1,0 +1,180 @@
+"""Slosh stage without the CFD engine: mesh, rheology, slump flow, analysis, loads, runner failures."""
+
+from __future__ import annotations
+
+import math
+import os
+import stat
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spreadsim.errors import StageError
+from spreadsim.scenario import ScenarioError, load_scenario
+from spreadsim.slosh import analysis
+from spreadsim.slosh.case import case_from_scenario, trapezoid_acceleration
+from spreadsim.slosh.loads import LoadTable, read_loads, write_loads
+from spreadsim.slosh.mesh import ColumnMesh, HopperSection
+from spreadsim.slosh.rheology import Rheology, viscosity_model_dict, yield_stress_from_slump_flow
+from spreadsim.slosh.run import OpenFOAMNotFound, SolverDiverged, SolverKilled, run_solver
+
+
+# --------------------------------------------------------------------------- mesh
+@pytest.mark.parametrize("shape", ["rectangular", "funnel"])
+def test_full_columns_sum_to_wall_height_and_rest_level_on_faces(shape: str) -> None:
+    sec = HopperSection(1.6, 1.2, 0.6, shape, 0.4, 0.4)
+    m = ColumnMesh(sec, 24, 17)
+    assert m.n_cells == 24 * 17
+    np.testing.assert_allclose(m.column_heights(np.ones(m.n_cells)), 1.2, rtol=1e-12)
+    assert np.min(np.abs(m.z_faces - 0.6)) < 1e-12  # setFields fills exactly to the rest level
+    full = (m.cell_centres[:, 2] < 0.6).astype(float)
+    np.testing.assert_allclose(m.column_heights(full), 0.6, rtol=1e-12)
+
+
+def test_funnel_area_is_trapezoid_plus_rectangle() -> None:
+    sec = HopperSection(1.6, 1.2, 0.6, "funnel", 0.4, 0.4)
+    expected = 0.5 * (1.6 + 0.4) * 0.4 + 1.6 * 0.2
+    assert sec.area_below(0.6) == pytest.approx(expected, rel=1e-6)
+    xl, xr = sec.x_bounds(0.0)
+    assert float(xr - xl) == pytest.approx(0.4)
+
+
+def test_block_mesh_patches_of_funnel() -> None:
+    m = ColumnMesh(HopperSection(1.6, 1.2, 0.6, "funnel", 0.4, 0.4), 10, 12)
+    bd = m.block_mesh_dict()
+    names = bd["boundary"][::2]
+    assert set(names) == {"leftWall", "rightWall", "leftSlope", "rightSlope", "bottom", "atmosphere", "frontAndBack"}
+    assert len(bd["blocks"]) == 5 * len(m.layer_cells)
+    assert sum(m.layer_cells) == 12
+
+
+# --------------------------------------------------------------------------- rheology
+def test_bingham_maps_to_herschel_bulkley_kinematic_parameters() -> None:
+    rh = Rheology("bingham", 2400.0, 20.0, yield_stress=48.0, viscosity_cap=0.05)
+    d = viscosity_model_dict(rh)
+    assert d["transportModel"] == "HerschelBulkley"
+    c = d["HerschelBulkleyCoeffs"]
+    assert c["n"] == 1.0
+    assert c["k"] == pytest.approx(20.0 / 2400.0)
+    assert c["tau0"] == pytest.approx(0.02)
+    # apparent viscosity: capped at low shear, tends to mu_p/rho at high shear
+    assert rh.apparent_viscosity(1e-6) == pytest.approx(0.05)
+    assert rh.apparent_viscosity(1e6) == pytest.approx(20.0 / 2400.0, rel=1e-3)
+    with pytest.raises(ValueError, match="cap"):
+        viscosity_model_dict(Rheology("bingham", 2400.0, 200.0, yield_stress=1.0, viscosity_cap=0.05))
+
+
+def test_slump_flow_relation_inverts_the_thin_layer_spread_profile() -> None:
+    """Integrate the static thin-layer profile h(r) = sqrt(2 tau0 (R - r) / (rho g)) of a
+    yield-stress fluid to its volume; the relation must give back tau0."""
+    rho, g, tau0, R = 2350.0, 9.81, 40.0, 0.33
+    r = np.linspace(0.0, R, 200001)
+    h = np.sqrt(2.0 * tau0 * (R - r) / (rho * g))
+    volume = float(np.trapezoid(2.0 * np.pi * r * h, r))
+    cal = yield_stress_from_slump_flow(2 * R, density=rho, volume=volume, gravity=g)
+    assert cal.yield_stress == pytest.approx(tau0, rel=1e-3)
+    assert cal.valid
+    thick = yield_stress_from_slump_flow(0.35)
+    assert not thick.valid
+
+
+# --------------------------------------------------------------------------- analysis
+def test_damped_sine_fit_recovers_frequency_and_decay() -> None:
+    t = np.linspace(0, 4, 801)
+    y = 0.07 * np.exp(-0.3 * t) * np.cos(2 * np.pi * 0.61 * t + 0.4) + 0.002
+    fit = analysis.fit_damped_sine(t, y)
+    assert fit.frequency == pytest.approx(0.61, rel=1e-4)
+    assert fit.decay == pytest.approx(0.3, rel=1e-3)
+
+
+def test_settle_time_and_potential_frequency() -> None:
+    t = np.linspace(0, 10, 1001)
+    y = np.exp(-t) * np.cos(2 * np.pi * t)
+    ts = analysis.settle_time(t, y, 0.05)
+    assert math.log(1 / 0.05) - 0.5 < ts <= math.log(1 / 0.05) + 0.01
+    assert math.isnan(analysis.settle_time(t, np.cos(t)))
+    # deep-water limit of the potential-theory frequency: sqrt(g k) / (2 pi)
+    assert analysis.potential_frequency(1.0, 50.0, 9.81) == pytest.approx(math.sqrt(9.81 * math.pi) / (2 * math.pi))
+
+
+def test_trapezoid_acceleration_integrates_to_the_move() -> None:
+    tab = trapezoid_acceleration(4.0, 0.4, 0.4, 0.5, 20.0)
+    t, a = tab[:, 0], tab[:, 1]
+    tt = np.linspace(0, 20, 400001)
+    aa = np.interp(tt, t, a)
+    v = np.concatenate([[0], np.cumsum(0.5 * (aa[1:] + aa[:-1]) * np.diff(tt))])
+    x = np.trapezoid(v, tt)
+    assert abs(v[-1]) < 1e-3 and v.max() == pytest.approx(0.4, rel=1e-3)
+    assert x == pytest.approx(4.0, rel=2e-3)
+
+
+# --------------------------------------------------------------------------- loads file
+def test_load_table_round_trip(tmp_path: Path) -> None:
+    t = np.array([0.0, 0.1, 0.25])
+    tab = LoadTable(t=t, force=np.array([[1.0, -5.0], [2.0, -6.0], [0.0, -5.5]]), moment=np.array([0.5, 0.1, -0.2]),
+                    static=(0.0, -5.0, 0.0), reference_point=(0.8, 0.0), depth=2.4)
+    back = read_loads(write_loads(tmp_path / "loads.csv", tab))
+    np.testing.assert_allclose(back.force, tab.force)
+    assert back.reference_point == (0.8, 0.0) and back.depth == 2.4
+    assert back.at(0.05) == pytest.approx((1.5, -0.5, 0.3))
+    (tmp_path / "bad.csv").write_text("# something else\n")
+    with pytest.raises(ValueError):
+        read_loads(tmp_path / "bad.csv")
+
+
+# --------------------------------------------------------------------------- scenario
+def test_scenario_slosh_section_and_checks() -> None:
+    s = load_scenario(None)
+    assert s.slosh.initial_velocity == -0.4 and s.slosh.t_end == 4.0
+    case = case_from_scenario(s)
+    assert case.initial_velocity == -0.4 and not case.acceleration
+    acc = case_from_scenario(load_scenario(None, ["slosh.loading='acceleration'"]))
+    assert acc.initial_velocity == 0.0 and len(acc.acceleration) > 4
+    with pytest.raises(ScenarioError, match="slosh.observation_offset"):
+        load_scenario(None, ["slosh.observation_offset=0.9"])
+    with pytest.raises(ScenarioError, match="slosh.acceleration_table"):
+        load_scenario(None, ["slosh.acceleration_table=[[0.0, 1.0]]"])
+
+
+# --------------------------------------------------------------------------- runner failures
+def _fake(bin_dir: Path, name: str, body: str) -> None:
+    p = bin_dir / name
+    p.write_text("#!/bin/sh\n" + body)
+    p.chmod(p.stat().st_mode | stat.S_IEXEC)
+
+
+@pytest.fixture
+def fake_path(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    monkeypatch.setenv("PATH", f"{bin_dir}:/usr/bin/nonexistent")
+    return bin_dir
+
+
+def test_missing_openfoam_is_a_clear_error(fake_path: Path, tmp_path: Path) -> None:
+    with pytest.raises(OpenFOAMNotFound, match="openfoam"):
+        run_solver(tmp_path, "interFoam")
+
+
+def test_courant_blow_up_is_reported_with_log_tail(fake_path: Path, tmp_path: Path) -> None:
+    _fake(fake_path, "interFoam", 'echo "Time = 0.1"\necho "Courant Number mean: 3 max: 1e+05"\n/bin/sleep 5\n')
+    case = tmp_path / "case"
+    case.mkdir()
+    with pytest.raises(SolverDiverged, match="Courant") as info:
+        run_solver(case, "interFoam")
+    assert "Courant Number mean" in info.value.log_tail
+
+
+def test_killed_and_short_runs_fail(fake_path: Path, tmp_path: Path) -> None:
+    case = tmp_path / "case"
+    case.mkdir()
+    _fake(fake_path, "interFoam", 'echo "Time = 0.2"\nkill -9 $$\n')
+    with pytest.raises(SolverKilled, match="signal 9"):
+        run_solver(case, "interFoam")
+    _fake(fake_path, "interFoam", 'echo "Time = 0.2"\nexit 0\n')
+    with pytest.raises(StageError, match="before t_end"):
+        run_solver(case, "interFoam", t_end=4.0)
+    _fake(fake_path, "interFoam", 'echo "Time = 0.2"\n/bin/sleep 30\n')
+    with pytest.raises(SolverKilled, match="wall-time limit"):
+        run_solver(case, "interFoam", timeout=0.5)
