@@ -128,7 +128,7 @@ def numeric_inputs(model: str, scenario: Scenario) -> NumericInputs:
     """Arrays for the compiled kernel of ``model`` from a validated scenario."""
     if model not in MODELS:
         raise ValueError(f"unknown model {model!r}; accepted: {', '.join(MODELS)}")
-    values = parameter_values(model, scenario)
+    values = parameter_values(model, scenario)  # also validates the model name
     params = np.array(list(values.values()), dtype=float)
     mach = scenario.machine
     moving = mach.trolley.mass + mach.hopper.mass

@@ -161,8 +161,9 @@ def _flex7() -> LagrangeModel:
 _BUILDERS = {"rigid5": _rigid5, "flex7": _flex7}
 
 
+@functools.lru_cache(maxsize=None)
 def build_model(name: str) -> LagrangeModel:
-    """The energies of model ``name`` (one of :data:`MODELS`)."""
+    """The energies of model ``name`` (one of :data:`MODELS`); cached, the model is immutable."""
     try:
         return _BUILDERS[name]()
     except KeyError:
