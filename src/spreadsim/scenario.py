@@ -94,7 +94,7 @@ class Beams(_Section):
     tie: Literal["rbe3", "rbe2"] = Field("rbe3", description="end-face tie of the interface nodes: rbe3 distributing (warping free) or rbe2 rigid")
     n_modes: int = Field(20, ge=1, le=200, description="modes computed by the FE stage [-]")
     cb_modes: int = Field(30, ge=0, le=500, description="fixed-interface modes kept by the Craig-Bampton reduction [-]")
-    interface_stations: int = Field(17, ge=2, le=1000, description="rail-line interface nodes of the reduction (equally spaced, ends included) [-]")
+    interface_stations: int = Field(17, ge=2, le=1000, description="rail-line interface nodes of the reduction (equally spaced between the supports, ends excluded) [-]")
     interface_mass: float = Field(0.0, ge=0.0, description="point mass on each end interface node (mass21) [kg]")
     interface_inertia: float = Field(0.0, ge=0.0, description="rotary inertia about each axis on each end interface node [kg m^2]")
     material: Material = Material()
@@ -338,8 +338,6 @@ def _check_consistency(s: Scenario) -> None:
         raise ScenarioError("machine.beams.section.flange_thickness", f"must be < height/2 = {sec.height / 2:g} m (got {sec.flange_thickness:g})")
     if abs(sec.rail_offset - sec.rack_offset) < (sec.rail_width + sec.rack_width) / 2:
         raise ScenarioError("machine.beams.section.rack_offset", f"rack bar overlaps the rail bar: |rack_offset - rail_offset| must be >= (rail_width + rack_width)/2 = {(sec.rail_width + sec.rack_width) / 2:g} m")
-    if b.interface_stations > b.mesh.elements_along + 1:
-        raise ScenarioError("machine.beams.interface_stations", f"must be <= mesh.elements_along + 1 = {b.mesh.elements_along + 1}")
     for bar in ("rail", "rack"):
         offset = getattr(sec, f"{bar}_offset")
         width = getattr(sec, f"{bar}_width")

@@ -42,6 +42,7 @@ STAGES: tuple[Stage, ...] = (
     Stage("simulate_rigid5", "5-DOF liquid-solid Lagrange model (paper eq. 9)", "spreadsim.simulate:stage_rigid5"),
     Stage("simulate_flex7", "7-DOF rigid-flexible Lagrange model (paper §5)", "spreadsim.simulate:stage_flex7"),
     Stage("slosh", "free-surface CFD of the concrete in the hopper (OpenFOAM interFoam, paper §7)", "spreadsim.slosh.stage:run_stage"),
+    Stage("beam", "beam FE chain: hex mesh, modes, Craig-Bampton, open modal file (paper §8)", "spreadsim.fem.stage:run_stage"),
 )
 
 

@@ -1,0 +1,51 @@
+"""``spreadsim beam SCENARIO -o OUT``: the beam FE chain (mesh, modes, Craig-Bampton, modal file)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+from ..cli import add_scenario_arguments, scenario_from_args
+from ..results import atomic_output_dir, write_summary
+from ..scenario import ScenarioError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "beam",
+        help="hex mesh, modes, Craig-Bampton reduction and open modal file of a cart beam",
+        description="Mesh the cart beam (I-beam + guide rail + rack) with HexS2 solids, compute its modes, "
+        "reduce it (Craig-Bampton) and write OUT/beam_modal.npz, VTU files, figures and OUT/summary.json.",
+    )
+    add_scenario_arguments(p)
+    p.add_argument("-o", "--output", required=True, metavar="OUT", help="output folder (written atomically)")
+    p.add_argument(
+        "--moving-load",
+        type=float,
+        default=None,
+        metavar="SPEED",
+        help="also run the trolley weight across the simply supported beam at SPEED [m/s] (OUT/moving_load.csv)",
+    )
+    p.add_argument("--fast", action="store_true", help="coarse mesh for a quick look")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    scenario = scenario_from_args(args)
+    speed = args.moving_load
+    if speed is not None and not (math.isfinite(speed) and speed > 0):
+        raise ScenarioError("--moving-load", f"speed must be a finite number > 0 m/s (got {speed!r})")
+    from ..fem.stage import analyse_beam, write_beam_outputs
+
+    result = analyse_beam(scenario, fast=args.fast, moving_load_speed=speed)
+    out = Path(args.output)
+    with atomic_output_dir(out) as folder:
+        summary = write_beam_outputs(result, folder, plots=not args.no_plots)
+        write_summary(folder, summary)
+    f = ", ".join(f"{x:.2f}" for x in summary["frequencies_hz"][:6])
+    print(f"beam: {summary['n_dofs']} DOFs, first modes [Hz]: {f} -> {out}")
+    if speed is not None:
+        print(f"beam: moving load at {speed:g} m/s, DAF = {summary['moving_load_daf']:.4f}")
+    return 0

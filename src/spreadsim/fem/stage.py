@@ -1,0 +1,386 @@
+"""The beam FE stage: mesh -> assembly -> supports/ties -> modes -> Craig-Bampton -> files.
+
+:func:`analyse_beam` computes (no file I/O); :func:`write_beam_outputs` writes the modal
+file, VTU files, figures and CSV; :func:`run_stage` is the ``spreadsim run`` / ``spreadsim
+beam`` entry point.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import SpreadsimError
+from ..scenario import BeamMesh, Scenario, ScenarioError
+from ..section import section_properties, section_rectangles
+from . import assembly, bc, modal, reduction, timoshenko
+from .mesh import BeamMeshData, estimate_dofs, mesh_beam
+from .moving_load import MovingLoadResult, fryba_daf, modal_moving_load
+
+__all__ = ["BeamAnalysis", "analyse_beam", "write_beam_outputs", "run_stage", "estimate_memory", "stage_mesh"]
+
+SS_DROP = {
+    "simply_supported": ["left.ux", "left.uy", "left.uz", "left.rx", "right.uy", "right.uz", "right.rx"],
+    "clamped": [f"{e}.{d}" for e in ("left", "right") for d in bc.DOF_NAMES],
+    "free_free": [],
+}
+
+
+def stage_mesh(scenario: Scenario, fast: bool) -> BeamMesh:
+    """The mesh request of the stage (``fast``: a coarse mesh for a quick look)."""
+    m = scenario.machine.beams.mesh
+    if not fast:
+        return m
+    return BeamMesh(
+        elements_along=max(10, m.elements_along // 4),
+        flange_elements_width=max(2, m.flange_elements_width // 2),
+        web_elements_height=max(2, m.web_elements_height // 2),
+        thickness_elements=1,
+    )
+
+
+def _available_memory() -> int:
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+
+
+def estimate_memory(n_dofs: int, elements_along: int, n_vectors: int) -> int:
+    """Peak memory estimate [bytes] of the stage for ``n_dofs`` DOFs.
+
+    Sparse K, M and their constrained copies (about 132 non-zeros per row for HexS2), the
+    sparse factor (a slender beam orders like a band of about 2.3 section-layer widths),
+    and the dense reduction basis of ``n_vectors`` columns.
+    """
+    layer = n_dofs / (2 * elements_along + 1)
+    nnz = 132.0 * n_dofs
+    factor = 2.3 * layer * n_dofs * 2
+    return int(12 * (6 * nnz + 1.5 * factor) + 8 * n_dofs * 3 * n_vectors)
+
+
+@dataclass
+class BeamAnalysis:
+    """Everything the beam stage computed (arrays in SI units)."""
+
+    scenario: Scenario
+    mesh: BeamMeshData
+    fe: assembly.FEModel
+    supported: bc.ConstrainedModel
+    modes: modal.ModalResult
+    classes: list[str]
+    effective_mass: np.ndarray
+    modal_stress: np.ndarray
+    cb: reduction.CraigBampton
+    cb_model: bc.ConstrainedModel
+    rail_line: np.ndarray
+    stations: np.ndarray
+    beam1d_hz: np.ndarray
+    analytic: dict[str, float]
+    cb_supported_hz: np.ndarray
+    timing: dict[str, float]
+    moving_load: MovingLoadResult | None = None
+    moving_load_fryba_daf: float | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        return self.modes.frequencies_hz
+
+    def mode_node_displacements(self) -> np.ndarray:
+        """(n_basis_nodes, 3, n_modes)."""
+        return self.supported.node_displacements(self.modes.shapes)
+
+
+def analyse_beam(
+    scenario: Scenario,
+    fast: bool = False,
+    moving_load_speed: float | None = None,
+    mesh_request: BeamMesh | None = None,
+) -> BeamAnalysis:
+    """Run the beam FE chain of one cart beam.
+
+    Parameters
+    ----------
+    scenario
+        Validated scenario (``machine.beams``).
+    fast
+        Coarse mesh for a quick look.
+    moving_load_speed
+        If given, run the trolley weight across the simply supported beam at this speed [m/s].
+    mesh_request
+        Overrides the scenario's mesh densities.
+
+    Raises
+    ------
+    ScenarioError
+        When the estimated memory exceeds what the machine has free.
+    """
+    b = scenario.machine.beams
+    sec = b.section
+    req = mesh_request or stage_mesh(scenario, fast)
+    rects = section_rectangles(sec)
+    n_est = estimate_dofs(rects, req)
+    need = estimate_memory(n_est, req.elements_along, 6 * 2 + 3 * b.interface_stations + b.cb_modes + b.n_modes)
+    avail = _available_memory()
+    if need > 0.8 * avail:
+        raise ScenarioError(
+            "machine.beams.mesh",
+            f"mesh too large: about {n_est} DOFs need an estimated {need / 2**30:.1f} GiB, "
+            f"more than the {0.8 * avail / 2**30:.1f} GiB usable here; reduce the element counts",
+        )
+    timing: dict[str, float] = {}
+    t0 = time.perf_counter()
+    mesh = mesh_beam(sec, b.span, req)
+    timing["mesh"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    fe = assembly.build_fe_model(mesh, b.material)
+    timing["assembly"] = time.perf_counter() - t0
+    props = section_properties(sec)
+    centroid = (props.centroid_y, props.centroid_z)
+    t0 = time.perf_counter()
+    ties = bc.end_ties(fe, b.tie, centroid)
+    supported = bc.constrain(fe, ties, bc.SUPPORT_FIXED[b.support], b.interface_mass, b.interface_inertia)
+    timing["constraints"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    sigma = 0.0 if b.support != "free_free" else -((2 * np.pi * 0.5) ** 2)
+    n_modes = min(b.n_modes, 10) if fast else b.n_modes
+    if b.support == "free_free":
+        n_modes += 6
+    factor = modal.ShiftInvert(supported.K, supported.M, sigma)
+    modes = modal.solve_modes(supported.K, supported.M, n_modes, factor=factor)
+    timing["modal"] = time.perf_counter() - t0
+    disp = supported.node_displacements(modes.shapes)
+    nodes = fe.nodes
+    web = (np.abs(nodes[:, 1]) < sec.web_thickness / 2 * (1 + 1e-9)) & (nodes[:, 2] > sec.flange_thickness * (1 + 1e-9)) & (nodes[:, 2] < (sec.height - sec.flange_thickness) * (1 - 1e-9))
+    classes = modal.classify_modes(disp, nodes, centroid, modes.omega2, web)
+    origin = np.array([b.span / 2, centroid[0], centroid[1]])
+    u_ext = supported.T @ modes.shapes
+    L = u_ext.T @ (supported.M_ext @ supported.rigid_vectors(origin))
+    eff = L**2
+    stress = assembly.element_stress(fe, u_ext[: fe.n_dofs])
+    # Craig-Bampton of the free beam, supports applied to the reduced model
+    t0 = time.perf_counter()
+    rail_line = reduction.rail_line_nodes(supported, sec.rail_offset, sec.height + sec.rail_height)
+    stations = reduction.rail_stations(supported, rail_line, b.interface_stations)
+    st_ties = reduction.station_ties(fe, sec, stations)
+    free = bc.constrain(fe, (*ties, *st_ties), ((),) * (2 + len(st_ties)), b.interface_mass, b.interface_inertia)
+    cb = reduction.craig_bampton(free, min(b.cb_modes, 20) if fast else b.cb_modes)
+    cb_hz = cb.frequencies_hz(SS_DROP[b.support])
+    timing["reduction"] = time.perf_counter() - t0
+    # 1D Timoshenko cross-check and analytic values
+    bp = timoshenko.beam_properties(sec, b.material)
+    beam1d = timoshenko.timoshenko_1d(bp, b.span, 200, b.support)
+    beam1d_hz = beam1d.modes(min(len(modes.omega2), 20))[0]
+    analytic = {
+        "vertical_bending_1_hz": timoshenko.timoshenko_ss_frequency(1, b.span, bp.E, bp.rho, bp.A, bp.I_yy, bp.kGA_z),
+        "lateral_bending_1_hz": timoshenko.timoshenko_ss_frequency(1, b.span, bp.E, bp.rho, bp.A, bp.I_zz, bp.kGA_y),
+        "torsion_1_hz": timoshenko.torsion_ss_frequency(1, b.span, bp.G, bp.E, bp.rho, bp.J_t, bp.I_w, bp.I_p),
+        "vertical_bending_1_euler_hz": timoshenko.euler_ss_frequency(1, b.span, bp.E, bp.rho, bp.A, bp.I_yy),
+    }
+    result = BeamAnalysis(
+        scenario, mesh, fe, supported, modes, classes, eff, stress, cb, free, rail_line, stations,
+        beam1d_hz, analytic, cb_hz, timing,
+    )
+    if moving_load_speed is not None:
+        if b.support != "simply_supported":
+            raise ScenarioError("machine.beams.support", "the moving-load run needs a simply supported beam")
+        t0 = time.perf_counter()
+        ml = moving_load_on(result, factor, moving_load_speed)
+        result.moving_load = ml
+        first_vertical = next((f for f, c in zip(modes.frequencies_hz, classes) if c == "vertical_bending"), None)
+        if first_vertical is not None:
+            result.moving_load_fryba_daf = fryba_daf(moving_load_speed, b.span, 2 * np.pi * first_vertical)
+        timing["moving_load"] = time.perf_counter() - t0
+    return result
+
+
+def moving_load_on(result: BeamAnalysis, factor: modal.ShiftInvert, speed: float, zeta: float | None = None) -> MovingLoadResult:
+    """The trolley weight crossing the beam along the rail line on the supported modal model."""
+    s = result.scenario
+    b = s.machine.beams
+    sup = result.supported
+    fe = result.fe
+    line = result.rail_line
+    x_line = fe.nodes[line, 0]
+    disp = result.mode_node_displacements()
+    phi_z = disp[line, 2, :]
+    mid = line[np.argmin(np.abs(x_line - b.span / 2))]
+    phi_mid = disp[mid, 2, :]
+    # static influence line of the mid-span deflection (Maxwell): unit downward load at mid
+    f_ext = np.zeros(sup.T.shape[0])
+    f_ext[fe.node_dofs[mid, 2]] = -1.0
+    u = sup.node_displacements(factor.solve(sup.T.T @ f_ext))
+    influence = -u[line, 2]
+    P = s.machine.trolley.mass * s.environment.gravity
+    omega = np.sqrt(np.clip(result.modes.omega2, 0, None))
+    return modal_moving_load(x_line, phi_z, omega, phi_mid, influence, P, speed, b.span, b.damping_ratio if zeta is None else zeta)
+
+
+def write_beam_outputs(result: BeamAnalysis, folder: Path, plots: bool = True) -> dict[str, Any]:
+    """Write modal file, VTU files, figures (and ``moving_load.csv``); return the summary."""
+    from ..results import provenance
+    from .modalfile import UNITS, write_modal_file
+
+    t0 = time.perf_counter()
+    s = result.scenario
+    b = s.machine.beams
+    fe = result.fe
+    nv = result.mesh.n_nodes
+    if not np.allclose(fe.nodes[:nv], result.mesh.points):
+        raise SpreadsimError("basis vertex nodes do not match the mesh points")
+    disp = result.mode_node_displacements()
+    cb_u = result.cb_model.node_displacements(result.cb.basis)
+    ext = result.cb_model.T @ result.cb.basis
+    n = fe.n_dofs
+    names, coords, node_idx, ishapes = [], [], [], []
+    for t, tie in enumerate(result.cb_model.ties):
+        names.append(tie.name)
+        coords.append(tie.master)
+        station = int(result.stations[t - 2]) if t >= 2 else -1
+        node_idx.append(station if 0 <= station < nv else -1)
+        ishapes.append(ext[n + 6 * t : n + 6 * t + 6])
+    line = result.rail_line
+    data = {
+        "nodes": result.mesh.points,
+        "elements": result.mesh.hexes.astype(np.int64),
+        "element_part": result.mesh.part.astype(np.int64),
+        "part_names": np.array(result.mesh.part_names),
+        "interface_names": np.array(names),
+        "interface_coords": np.array(coords),
+        "interface_node": np.array(node_idx, dtype=np.int64),
+        "boundary_labels": np.array(result.cb.boundary_labels),
+        "reduced_stiffness": result.cb.K,
+        "reduced_mass": result.cb.M,
+        "cb_shapes": cb_u[:nv],
+        "interface_shapes": np.array(ishapes),
+        "fixed_interface_hz": result.cb.fixed_interface_hz,
+        "frequencies_hz": result.frequencies_hz,
+        "mode_shapes": disp[:nv],
+        "mode_classes": np.array(result.classes),
+        "effective_mass": result.effective_mass,
+        "modal_stress": result.modal_stress,
+        "rail_line_x": fe.nodes[line, 0],
+        "rail_line_shapes": disp[line],
+        "material": b.material.model_dump(),
+        "units": UNITS,
+        "provenance": provenance(s),
+        "model": {
+            "element": "ElementHexS2 (20-node serendipity hexahedron), consistent mass",
+            "support": b.support,
+            "tie": b.tie,
+            "span_m": b.span,
+            "n_dofs": fe.n_dofs,
+            "rail_line": {"y_m": b.section.rail_offset, "z_m": b.section.height + b.section.rail_height},
+            "shapes_at": "mesh vertices",
+            "modal_stress_at": "element centroids, Voigt xx yy zz yz xz xy",
+        },
+    }
+    write_modal_file(folder / "beam_modal.npz", data)
+    _write_vtu(folder, result, disp[:nv])
+    if plots:
+        from ..plot.beam import plot_modes
+
+        plot_modes(folder / "modes.png", fe.nodes[line, 0], disp[line], result.frequencies_hz, result.classes)
+    summary = beam_summary(result)
+    if result.moving_load is not None:
+        ml = result.moving_load
+        np.savetxt(
+            folder / "moving_load.csv",
+            np.column_stack([ml.t, ml.w_mid, ml.w_static_mid]),
+            delimiter=",",
+            header="t_s,w_mid_m,w_static_mid_m",
+            comments="",
+        )
+        if plots:
+            from ..plot.beam import plot_moving_load
+
+            plot_moving_load(folder / "moving_load.png", ml.t, ml.w_mid, ml.w_static_mid)
+    result.timing["write"] = time.perf_counter() - t0
+    summary["timing_s"] = dict(result.timing)
+    summary["provenance"] = provenance(s)
+    return summary
+
+
+def _write_vtu(folder: Path, result: BeamAnalysis, disp: np.ndarray) -> None:
+    import meshio
+
+    cells = [("hexahedron", result.mesh.hexes)]
+    part = [result.mesh.part.astype(np.int32)]
+    meshio.write(folder / "mesh.vtu", meshio.Mesh(result.mesh.points, cells, cell_data={"part": part}))
+    vtu = folder / "modes"
+    vtu.mkdir(exist_ok=True)
+    stress = result.modal_stress
+    for k in range(disp.shape[2]):
+        s = stress[:, :, k]
+        vm = np.sqrt(0.5 * ((s[:, 0] - s[:, 1]) ** 2 + (s[:, 1] - s[:, 2]) ** 2 + (s[:, 2] - s[:, 0]) ** 2) + 3 * (s[:, 3] ** 2 + s[:, 4] ** 2 + s[:, 5] ** 2))
+        meshio.write(
+            vtu / f"mode_{k + 1:02d}.vtu",
+            meshio.Mesh(
+                result.mesh.points,
+                cells,
+                point_data={"displacement": disp[:, :, k]},
+                cell_data={"part": part, "von_mises_modal_stress": [vm]},
+                field_data={"frequency_hz": np.array([result.frequencies_hz[k]])},
+            ),
+        )
+
+
+def beam_summary(result: BeamAnalysis) -> dict[str, Any]:
+    """Scalars and short lists for ``summary.json``."""
+    b = result.scenario.machine.beams
+    f = result.frequencies_hz
+    n_cmp = min(10, len(f), len(result.cb_supported_hz))
+    offset = 6 if b.support == "free_free" else 0
+    cb_err = np.abs(result.cb_supported_hz[offset:n_cmp] / f[offset:n_cmp] - 1) if n_cmp > offset else np.zeros(0)
+    first = {}
+    for name in ("vertical_bending", "lateral_bending", "torsion"):
+        hit = [fk for fk, c in zip(f, result.classes) if c == name]
+        first[name] = hit[0] if hit else None
+    out: dict[str, Any] = {
+        "frequencies_hz": [float(x) for x in f],
+        "mode_classes": list(result.classes),
+        "n_dofs": result.fe.n_dofs,
+        "n_elements": result.mesh.n_elements,
+        "n_nodes": int(result.fe.nodes.shape[0]),
+        "element": "HexS2",
+        "support": b.support,
+        "tie": b.tie,
+        "mesh_volume_relative_error": result.mesh.volume() / (section_properties(b.section).area * b.span) - 1.0,
+        "first_frequency_by_class_hz": first,
+        "analytic_ss_hz": result.analytic,
+        "timoshenko_1d_hz": [float(x) for x in result.beam1d_hz],
+        "effective_mass_kg": {d: [float(v) for v in result.effective_mass[:, k]] for k, d in enumerate(("x", "y", "z"))},
+        "beam_mass_kg": float(b.material.rho * section_properties(b.section).area * b.span),
+        "craig_bampton": {
+            "n_boundary_dofs": result.cb.n_boundary,
+            "n_fixed_interface_modes": int(len(result.cb.fixed_interface_hz)),
+            "reduced_size": int(result.cb.K.shape[0]),
+            "frequencies_hz": [float(x) for x in result.cb_supported_hz[: len(f)]],
+            "max_relative_error_first_10": float(cb_err.max()) if cb_err.size else None,
+        },
+        "modal_file": "beam_modal.npz",
+        "timing_s": dict(result.timing),
+    }
+    if result.moving_load is not None:
+        out["moving_load_daf"] = result.moving_load.daf
+        out["moving_load_speed_m_s"] = result.moving_load.speed
+        out["moving_load_force_n"] = result.moving_load.force
+        out["moving_load_daf_fryba_undamped"] = result.moving_load_fryba_daf
+        out["moving_load_damping_ratio"] = b.damping_ratio
+    return out
+
+
+def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
+    """Stage entry point for ``spreadsim run`` (``options.fast``: coarse mesh)."""
+    result = analyse_beam(scenario, fast=bool(getattr(options, "fast", False)))
+    return write_beam_outputs(result, Path(folder))
