@@ -64,7 +64,7 @@ def lambdify_baseline(model: str, inputs) -> tuple[float, np.ndarray, int]:
         return max(-row[13], min(row[13], f))
 
     def rhs(t, y):
-        u = [drive(t, y[0], y[n], dp[0]), drive(t, y[1], y[n + 1], dp[1])]
+        u = [drive(t, y[0], y[n], dp[0]), drive(t, y[1], y[n + 1], dp[1]), 0.0, 0.0, 0.0]
         vals = list(y) + p + u
         qdd = np.linalg.solve(np.asarray(mass_fn(*vals), dtype=float), np.asarray(forcing_fn(*vals), dtype=float).ravel())
         return np.concatenate([y[n:], qdd])
@@ -83,7 +83,7 @@ def compiled_run(model: str, inputs, repeats: int = 20) -> tuple[float, np.ndarr
     stats = np.zeros(5)
 
     def once():
-        kernel.integrate(inputs.state0, 0.0, inputs.t_out, inputs.params, inputs.drive, inputs.tables, inputs.limits, inputs.breaks, inputs.rtol, inputs.atol, inputs.max_steps, s_out, stats)
+        kernel.integrate(inputs.state0, 0.0, inputs.t_out, inputs.params, inputs.drive, inputs.tables, inputs.loads, inputs.limits, inputs.breaks, inputs.rtol, inputs.atol, inputs.max_steps, s_out, stats)
 
     once()  # JIT / cache load
     best = math.inf

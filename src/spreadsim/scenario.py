@@ -178,6 +178,7 @@ class Slosh(_Section):
     write_interval: float = Field(0.05, gt=0.0, description="interval of field snapshots [s]")
     sample_interval: float = Field(0.005, gt=0.0, description="interval of surface and wall-pressure samples [s]")
     max_courant: float = Field(0.5, gt=0.0, le=5.0, description="maximum Courant number of the adaptive time step [-]")
+    max_time_step: float = Field(0.002, gt=0.0, le=0.05, description="upper limit of the adaptive time step [s]")
     observation_offset: float = Field(0.05, gt=0.0, description="distance of the observation sections from the walls [m]")
     wall: Literal["no_slip", "slip"] = Field("no_slip", description="velocity condition on the hopper walls")
     n_procs: int = Field(0, ge=0, le=64, description="MPI ranks; 0 chooses 1 or 2 from the mesh size and cores [-]")
@@ -226,6 +227,15 @@ class Drives(_Section):
     y: Drive = Drive(mode="free", distance=0.0)
 
 
+class Excitation(_Section):
+    """External loads on the analytic models (e.g. concrete slosh forces, test signals)."""
+
+    hopper_force_table: list[list[float]] = Field(
+        default_factory=list,
+        description="[[t, F_x, F_y, F_z], ...] force on the hopper centroid, linear interpolation, zero outside [s, N]",
+    )
+
+
 class Simulation(_Section):
     t_end: float = Field(20.0, gt=0.0, le=1e5, description="simulated time [s]")
     rtol: float = Field(1e-8, gt=0.0, lt=1.0, description="relative tolerance [-]")
@@ -248,6 +258,7 @@ class Scenario(_Section):
     environment: Environment = Environment()
     initial: Initial = Initial()
     drive: Drives = Drives()
+    excitation: Excitation = Excitation()
     simulation: Simulation = Simulation()
     slosh: Slosh = Slosh()
 
@@ -365,6 +376,12 @@ def _check_consistency(s: Scenario) -> None:
             times = [row[0] for row in table]
             if any(t1 <= t0 for t0, t1 in zip(times, times[1:])):
                 raise ScenarioError(f"drive.{axis}.force_table", "times must increase strictly")
+    loads = s.excitation.hopper_force_table
+    if loads:
+        if any(len(row) != 4 or not all(math.isfinite(v) for v in row) for row in loads):
+            raise ScenarioError("excitation.hopper_force_table", "rows must be finite [t, F_x, F_y, F_z]")
+        if any(b[0] <= a[0] for a, b in zip(loads, loads[1:])):
+            raise ScenarioError("excitation.hopper_force_table", "times must increase strictly")
     geo = s.machine.hopper.geometry
     if geo.fill_height >= geo.height:
         raise ScenarioError("machine.hopper.geometry.fill_height", f"must be < wall height {geo.height:g} m")

@@ -36,7 +36,8 @@ _STATUS_TEXT = {
 _UNITS = {
     "x": "m", "y": "m", "l": "m", "theta_x": "rad", "theta_y": "rad", "z": "m", "theta_M": "rad",
     "x_dot": "m/s", "y_dot": "m/s", "l_dot": "m/s", "theta_x_dot": "rad/s", "theta_y_dot": "rad/s",
-    "z_dot": "m/s", "theta_M_dot": "rad/s", "f_x": "N", "f_y": "N",
+    "z_dot": "m/s", "theta_M_dot": "rad/s", "f_x": "N", "f_y": "N", "F_hx": "N", "F_hy": "N", "F_hz": "N",
+    "hopper_ax": "m/s^2", "hopper_ay": "m/s^2", "hopper_az": "m/s^2",
     "kinetic_energy": "J", "potential_energy": "J", "hopper_x": "m", "hopper_y": "m", "hopper_z": "m",
     "beam_stiffness": "N/m", "deflection_left": "m", "deflection_right": "m",
 }  # fmt: skip
@@ -53,6 +54,7 @@ class NumericInputs:
     params: np.ndarray
     drive: np.ndarray
     tables: np.ndarray
+    loads: np.ndarray
     limits: np.ndarray
     breaks: np.ndarray
     t_out: np.ndarray
@@ -145,6 +147,7 @@ def numeric_inputs(model: str, scenario: Scenario) -> NumericInputs:
             arr = np.asarray(d.force_table, dtype=float)
             tables[axis, 0, : len(arr)] = arr[:, 0]
             tables[axis, 1, : len(arr)] = arr[:, 1]
+    loads = np.asarray(scenario.excitation.hopper_force_table, dtype=float).reshape(-1, 4)
     x_min, x_max = scenario.travel_range
     limits = np.array([x_min, x_max, 0.0, mach.frame.rail_length])
     sim = scenario.simulation
@@ -159,6 +162,7 @@ def numeric_inputs(model: str, scenario: Scenario) -> NumericInputs:
         params=params,
         drive=drive,
         tables=tables,
+        loads=loads,
         limits=limits,
         breaks=np.asarray(breaks, dtype=float),
         t_out=t_out,
@@ -274,8 +278,8 @@ def simulate(model: str, scenario: Scenario) -> SimulationResults:
     stats = np.zeros(5)
     start = time.perf_counter()
     status = kernel.integrate(
-        inputs.state0, 0.0, inputs.t_out, inputs.params, inputs.drive, inputs.tables, inputs.limits,
-        inputs.breaks, inputs.rtol, inputs.atol, inputs.max_steps, s_out, stats,
+        inputs.state0, 0.0, inputs.t_out, inputs.params, inputs.drive, inputs.tables, inputs.loads,
+        inputs.limits, inputs.breaks, inputs.rtol, inputs.atol, inputs.max_steps, s_out, stats,
     )  # fmt: skip
     wall = time.perf_counter() - start
     if status != 0:
@@ -289,16 +293,20 @@ def simulate(model: str, scenario: Scenario) -> SimulationResults:
             status=_STATUS_TEXT.get(int(status), "failed"),
         )
     names = list(kernel.STATE_NAMES)
-    forces = kernel.drive_force_series(inputs.t_out, s_out, inputs.drive, inputs.tables)
+    forces = kernel.input_series(inputs.t_out, s_out, inputs.drive, inputs.tables, inputs.loads)
     energies = kernel.energy_series(s_out, inputs.params)
     extras = kernel.extra_series(s_out, inputs.params)
+    rates = kernel.rate_series(inputs.t_out, s_out, inputs.params, inputs.drive, inputs.tables, inputs.loads)
+    accelerations = kernel.hopper_acceleration_series(s_out, rates, inputs.params)
     data: dict[str, tuple[str, np.ndarray]] = {n: ("t", s_out[:, i]) for i, n in enumerate(names)}
-    data["f_x"] = ("t", forces[:, 0])
-    data["f_y"] = ("t", forces[:, 1])
+    for i, n in enumerate(kernel.INPUT_NAMES):
+        data[n] = ("t", forces[:, i])
     data["kinetic_energy"] = ("t", energies[:, 0])
     data["potential_energy"] = ("t", energies[:, 1])
     for i, n in enumerate(kernel.EXTRA_OUTPUT_NAMES):
         data[n] = ("t", extras[:, i])
+    for i, c in enumerate("xyz"):
+        data[f"hopper_a{c}"] = ("t", accelerations[:, i])
     ds = xr.Dataset(data, coords={"t": inputs.t_out})
     ds["t"].attrs.update(units="s", long_name="time")
     for n in ds.data_vars:
@@ -324,8 +332,9 @@ def simulate_batch(model: str, scenarios: list[Scenario]) -> xr.Dataset:
     for other in all_inputs[1:]:
         if other.t_out.shape != first.t_out.shape or not np.array_equal(other.t_out, first.t_out):
             raise ValueError("simulate_batch: all variants need the same simulation.t_end and output_dt")
-        if (other.rtol, other.atol) != (first.rtol, first.atol) or not np.array_equal(other.tables, first.tables):
-            raise ValueError("simulate_batch: all variants need the same tolerances and force tables")
+        same_tables = np.array_equal(other.tables, first.tables) and np.array_equal(other.loads, first.loads)
+        if (other.rtol, other.atol) != (first.rtol, first.atol) or not same_tables:
+            raise ValueError("simulate_batch: all variants need the same tolerances, force tables and hopper loads")
     kernel = compiled_model(model)
     n_breaks = max(1, max(len(i.breaks) for i in all_inputs))
     breaks = np.full((len(all_inputs), n_breaks), np.inf)
@@ -339,7 +348,7 @@ def simulate_batch(model: str, scenarios: list[Scenario]) -> xr.Dataset:
     final_state = np.zeros_like(s0)
     metrics = np.zeros((len(all_inputs), len(kernel.BATCH_METRICS)))
     kernel.integrate_batch(
-        s0, first.t_out, params, drive, first.tables, limits, breaks, move_end,
+        s0, first.t_out, params, drive, first.tables, first.loads, limits, breaks, move_end,
         first.rtol, first.atol, max(i.max_steps for i in all_inputs), final_state, metrics,
     )  # fmt: skip
     ds = xr.Dataset(

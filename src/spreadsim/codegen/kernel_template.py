@@ -3,6 +3,7 @@
 The generated module defines, before this text:
 
 * ``N_Q`` — number of coordinates; the state is ``s = [q (N_Q), q̇ (N_Q)]``;
+* ``N_INPUTS`` — number of inputs (5);
 * ``mass_forcing(t, s, p, u, Mo, fo)`` — fills the mass matrix ``Mo`` and forcing ``fo``;
 * ``X_INDEX, Y_INDEX`` — positions of the drive coordinates x, y in q.
 
@@ -18,11 +19,14 @@ Drive parameter rows ``dp[axis, :]`` (axis 0 = x, 1 = y):
 11 speed gain [N s/m], 12 feed-forward mass [kg], 13 force limit [N],
 14 viscous resistance fed forward [N s/m], 15 unused.
 ``tables[axis, 0, :n]`` are table times, ``tables[axis, 1, :n]`` forces.
+``loads[k] = [t, F_hx, F_hy, F_hz]`` is the external hopper force history (linear
+interpolation, zero outside its time range; zero rows: no load). Inputs
+``u = [f_x, f_y, F_hx, F_hy, F_hz]``.
 
 Status codes: 0 ok, 2 left the travel range, 3 non-finite state, 4 step limit,
 5 step size underflow.
 """
-# ruff: noqa: F821  (N_Q, mass_forcing, X_INDEX, Y_INDEX come from the generated header)
+# ruff: noqa: F821  (N_Q, N_INPUTS, mass_forcing, *_INDEX come from the generated header)
 
 import math
 
@@ -105,9 +109,32 @@ def axis_force(t, pos, vel, dp, tables, axis):
 
 
 @njit(cache=True, inline="always")
-def drive_forces(t, s, dp, tables, u):
+def hopper_loads(t, loads, u):
+    n = loads.shape[0]
+    u[2] = 0.0
+    u[3] = 0.0
+    u[4] = 0.0
+    if n == 0 or t < loads[0, 0] or t > loads[n - 1, 0]:
+        return
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if loads[mid, 0] <= t:
+            lo = mid
+        else:
+            hi = mid
+    span = loads[hi, 0] - loads[lo, 0]
+    w = (t - loads[lo, 0]) / span if span > 0.0 else 0.0
+    for k in range(3):
+        u[2 + k] = loads[lo, 1 + k] + w * (loads[hi, 1 + k] - loads[lo, 1 + k])
+
+
+@njit(cache=True, inline="always")
+def drive_forces(t, s, dp, tables, loads, u):
     u[0] = axis_force(t, s[X_INDEX], s[N_Q + X_INDEX], dp, tables, 0)
     u[1] = axis_force(t, s[Y_INDEX], s[N_Q + Y_INDEX], dp, tables, 1)
+    hopper_loads(t, loads, u)
 
 
 @njit(cache=True, inline="always")
@@ -138,8 +165,8 @@ def solve_spd(a, b):
 
 
 @njit(cache=True)
-def rhs(t, s, p, dp, tables, out, mw, fw, u):
-    drive_forces(t, s, dp, tables, u)
+def rhs(t, s, p, dp, tables, loads, out, mw, fw, u):
+    drive_forces(t, s, dp, tables, loads, u)
     mass_forcing(t, s, p, u, mw, fw)
     solve_spd(mw, fw)
     for i in range(N_Q):
@@ -148,11 +175,24 @@ def rhs(t, s, p, dp, tables, out, mw, fw, u):
 
 
 @njit(cache=True)
-def rhs_alloc(t, s, p, dp, tables):
+def rhs_alloc(t, s, p, dp, tables, loads):
     """Right-hand side ``ds/dt`` (allocating; for tests and baselines)."""
     out = np.empty(2 * N_Q)
-    rhs(t, s, p, dp, tables, out, np.empty((N_Q, N_Q)), np.empty(N_Q), np.empty(2))
+    rhs(t, s, p, dp, tables, loads, out, np.empty((N_Q, N_Q)), np.empty(N_Q), np.empty(N_INPUTS))
     return out
+
+
+@njit(cache=True)
+def rate_series(t_out, s_out, p, dp, tables, loads):
+    """``ds/dt`` at every output sample (accelerations in the second half)."""
+    n_out = t_out.shape[0]
+    rates = np.empty(s_out.shape)
+    mw = np.empty((N_Q, N_Q))
+    fw = np.empty(N_Q)
+    u = np.empty(N_INPUTS)
+    for j in range(n_out):
+        rhs(t_out[j], s_out[j], p, dp, tables, loads, rates[j], mw, fw, u)
+    return rates
 
 
 @njit(cache=True)
@@ -167,7 +207,7 @@ def _error_norm(y, y_new, err_vec, rtol, atol):
 
 
 @njit(cache=True)
-def integrate(s0, t0, t_out, p, dp, tables, limits, breaks, rtol, atol, max_steps, s_out, stats):
+def integrate(s0, t0, t_out, p, dp, tables, loads, limits, breaks, rtol, atol, max_steps, s_out, stats):
     """Integrate from ``(t0, s0)``, writing the state at each ``t_out[j]`` into ``s_out[j]``.
 
     ``limits = [x_min, x_max, y_min, y_max]`` is the allowed travel; ``breaks`` are
@@ -193,7 +233,7 @@ def integrate(s0, t0, t_out, p, dp, tables, limits, breaks, rtol, atol, max_step
     r5 = np.empty(n)
     mw = np.empty((N_Q, N_Q))
     fw = np.empty(N_Q)
-    u = np.empty(2)
+    u = np.empty(N_INPUTS)
 
     n_out = t_out.shape[0]
     t_end = t_out[n_out - 1]
@@ -211,7 +251,7 @@ def integrate(s0, t0, t_out, p, dp, tables, limits, breaks, rtol, atol, max_step
     while ib < breaks.shape[0] and breaks[ib] <= t:
         ib += 1
 
-    rhs(t, y, p, dp, tables, k1, mw, fw, u)
+    rhs(t, y, p, dp, tables, loads, k1, mw, fw, u)
     n_f += 1
     # Initial step (Hairer & Wanner, II.4).
     d0 = 0.0
@@ -226,7 +266,7 @@ def integrate(s0, t0, t_out, p, dp, tables, limits, breaks, rtol, atol, max_step
     h = min(h, t_end - t)
     for i in range(n):
         tmp[i] = y[i] + h * k1[i]
-    rhs(t + h, tmp, p, dp, tables, k2, mw, fw, u)
+    rhs(t + h, tmp, p, dp, tables, loads, k2, mw, fw, u)
     n_f += 1
     d2 = 0.0
     for i in range(n):
@@ -256,28 +296,28 @@ def integrate(s0, t0, t_out, p, dp, tables, limits, breaks, rtol, atol, max_step
             hit_break = True
         for i in range(n):
             tmp[i] = y[i] + h * 0.2 * k1[i]
-        rhs(t + 0.2 * h, tmp, p, dp, tables, k2, mw, fw, u)
+        rhs(t + 0.2 * h, tmp, p, dp, tables, loads, k2, mw, fw, u)
         for i in range(n):
             tmp[i] = y[i] + h * (3.0 / 40.0 * k1[i] + 9.0 / 40.0 * k2[i])
-        rhs(t + 0.3 * h, tmp, p, dp, tables, k3, mw, fw, u)
+        rhs(t + 0.3 * h, tmp, p, dp, tables, loads, k3, mw, fw, u)
         for i in range(n):
             tmp[i] = y[i] + h * (44.0 / 45.0 * k1[i] - 56.0 / 15.0 * k2[i] + 32.0 / 9.0 * k3[i])
-        rhs(t + 0.8 * h, tmp, p, dp, tables, k4, mw, fw, u)
+        rhs(t + 0.8 * h, tmp, p, dp, tables, loads, k4, mw, fw, u)
         for i in range(n):
             tmp[i] = y[i] + h * (19372.0 / 6561.0 * k1[i] - 25360.0 / 2187.0 * k2[i] + 64448.0 / 6561.0 * k3[i] - 212.0 / 729.0 * k4[i])
-        rhs(t + 8.0 / 9.0 * h, tmp, p, dp, tables, k5, mw, fw, u)
+        rhs(t + 8.0 / 9.0 * h, tmp, p, dp, tables, loads, k5, mw, fw, u)
         for i in range(n):
             tmp[i] = y[i] + h * (
                 9017.0 / 3168.0 * k1[i] - 355.0 / 33.0 * k2[i] + 46732.0 / 5247.0 * k3[i] + 49.0 / 176.0 * k4[i] - 5103.0 / 18656.0 * k5[i]
             )
         t_new = t_next_break if hit_break else t + h
-        rhs(t_new, tmp, p, dp, tables, k6, mw, fw, u)
+        rhs(t_new, tmp, p, dp, tables, loads, k6, mw, fw, u)
         for i in range(n):
             y_new[i] = y[i] + h * (
                 35.0 / 384.0 * k1[i] + 500.0 / 1113.0 * k3[i] + 125.0 / 192.0 * k4[i] - 2187.0 / 6784.0 * k5[i] + 11.0 / 84.0 * k6[i]
             )
         # k7 is evaluated at the left limit of a breakpoint (FSAL); the right limit follows.
-        rhs(t_new, y_new, p, dp, tables, k7, mw, fw, u)
+        rhs(t_new, y_new, p, dp, tables, loads, k7, mw, fw, u)
         n_f += 6
         for i in range(n):
             err[i] = h * (
@@ -334,7 +374,7 @@ def integrate(s0, t0, t_out, p, dp, tables, limits, breaks, rtol, atol, max_step
                 ib += 1
                 while ib < breaks.shape[0] and breaks[ib] <= t:
                     ib += 1
-                rhs(t, y, p, dp, tables, k1, mw, fw, u)
+                rhs(t, y, p, dp, tables, loads, k1, mw, fw, u)
                 n_f += 1
             else:
                 for i in range(n):
@@ -356,16 +396,13 @@ def integrate(s0, t0, t_out, p, dp, tables, limits, breaks, rtol, atol, max_step
 
 
 @njit(cache=True)
-def drive_force_series(t_out, s_out, dp, tables):
-    """Drive forces ``[f_x, f_y]`` at every output sample."""
+def input_series(t_out, s_out, dp, tables, loads):
+    """Inputs ``[f_x, f_y, F_hx, F_hy, F_hz]`` at every output sample."""
     n_out = t_out.shape[0]
-    forces = np.empty((n_out, 2))
-    u = np.empty(2)
+    inputs = np.empty((n_out, N_INPUTS))
     for j in range(n_out):
-        drive_forces(t_out[j], s_out[j], dp, tables, u)
-        forces[j, 0] = u[0]
-        forces[j, 1] = u[1]
-    return forces
+        drive_forces(t_out[j], s_out[j], dp, tables, loads, inputs[j])
+    return inputs
 
 
 #: columns of :func:`integrate_batch`'s metrics
@@ -382,7 +419,7 @@ BATCH_METRICS = (
 
 
 @njit(cache=True, parallel=True)
-def integrate_batch(s0, t_out, p, dp, tables, limits, breaks, move_end, rtol, atol, max_steps, final_state, metrics):
+def integrate_batch(s0, t_out, p, dp, tables, loads, limits, breaks, move_end, rtol, atol, max_steps, final_state, metrics):
     """Integrate ``B`` variants in parallel (row b of ``s0``, ``p``, ``dp``, ``move_end``).
 
     Writes each variant's final state and the :data:`BATCH_METRICS` into ``metrics[b]``;
@@ -394,7 +431,7 @@ def integrate_batch(s0, t_out, p, dp, tables, limits, breaks, move_end, rtol, at
     for b in prange(n_var):
         s_out = np.empty((n_out, n))
         stats = np.zeros(5)
-        integrate(s0[b], t_out[0], t_out, p[b], dp[b], tables, limits[b], breaks[b], rtol, atol, max_steps, s_out, stats)
+        integrate(s0[b], t_out[0], t_out, p[b], dp[b], tables, loads, limits[b], breaks[b], rtol, atol, max_steps, s_out, stats)
         last = n_out
         if stats[0] != STATUS_OK:
             last = 0

@@ -105,6 +105,7 @@ from numba import njit, prange
 
 MODEL_NAME = {name!r}
 N_Q = {n}
+N_INPUTS = {len(inputs)}
 STATE_NAMES = {tuple(names)!r}
 PARAMETER_NAMES = {tuple(p.name for p in params)!r}
 INPUT_NAMES = {tuple(i.name for i in inputs)!r}
@@ -137,6 +138,28 @@ def mass_forcing(t, s, p, u, Mo, fo):
     lines.append('    """Fill out with the EXTRA_OUTPUT_NAMES quantities."""')
     lines += _assignments(q + u, "s") + _assignments(params, "p")
     lines += body([model.extra_outputs[k] for k in extra_names], [f"out[{i}]" for i in range(len(extra_names))])
+    lines.append("")
+    lines.append("")
+    # hopper centroid acceleration a = J q_ddot + (d(J q_dot)/dq) q_dot
+    hopper = sp.Matrix([model.extra_outputs[f"hopper_{c}"] for c in "xyz"])
+    jac = hopper.jacobian(sp.Matrix(q))
+    qdd = [sp.Symbol(f"{qi.name}_ddot") for qi in q]
+    vel = jac * sp.Matrix(u)
+    acc = jac * sp.Matrix(qdd) + vel.jacobian(sp.Matrix(q)) * sp.Matrix(u)
+    lines.append("@njit(cache=True)")
+    lines.append("def hopper_acceleration(s, qdd, p, out):")
+    lines.append('    """Acceleration of the hopper centroid [m/s^2] from the state and q_ddot."""')
+    lines += _assignments(q + u, "s") + _assignments(params, "p") + _assignments(qdd, "qdd")
+    lines += body(list(acc), [f"out[{i}]" for i in range(3)])
+    lines.append("")
+    lines.append("")
+    lines.append("@njit(cache=True)")
+    lines.append("def hopper_acceleration_series(s_out, rates, p):")
+    lines.append("    n_out = s_out.shape[0]")
+    lines.append("    a = np.empty((n_out, 3))")
+    lines.append("    for j in range(n_out):")
+    lines.append("        hopper_acceleration(s_out[j], rates[j, N_Q:], p, a[j])")
+    lines.append("    return a")
     lines.append("")
     lines.append("")
     lines.append("@njit(cache=True)")

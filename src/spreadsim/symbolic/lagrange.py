@@ -34,6 +34,9 @@ class LagrangeModel:
     T, V, D : kinetic energy, potential energy, Rayleigh dissipation function
     Q : generalized forces of the inputs, one per coordinate
     descriptions : human-readable meaning + unit of every symbol name
+    extra_outputs : named expressions of (q, q̇, p) to output (hopper position, ...)
+    energy_parts : ``{"kinetic"|"potential"|"dissipation": {part: expr}}`` whose sums
+        are T, V, D; used for the modal energy tables of the vibration analysis
     """
 
     name: str
@@ -47,6 +50,7 @@ class LagrangeModel:
     Q: tuple[sp.Expr, ...]
     descriptions: dict[str, str] = field(default_factory=dict)
     extra_outputs: dict[str, sp.Expr] = field(default_factory=dict)
+    energy_parts: dict[str, dict[str, sp.Expr]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

@@ -39,6 +39,7 @@ B_x, B_y, B_l = _S("B_x"), _S("B_y"), _S("B_l")
 k_s, l_0, M_c = _S("k_s"), _S("l_0"), _S("M_c")
 EI, r, b, J, h, zeta_b = _S("EI"), _S("r"), _S("b"), _S("J"), _S("h"), _S("zeta_b")
 f_x, f_y = _S("f_x"), _S("f_y")
+F_hx, F_hy, F_hz = _S("F_hx"), _S("F_hy"), _S("F_hz")
 
 _DESCRIPTIONS = {
     "x": "trolley position along the beams from the left support [m]",
@@ -65,7 +66,18 @@ _DESCRIPTIONS = {
     "zeta_b": "damping ratio of the beam contact [-]",
     "f_x": "drive force on the trolley along X [N]",
     "f_y": "drive force on the cart along Y [N]",
+    "F_hx": "external force on the hopper centroid along X, e.g. concrete slosh load [N]",
+    "F_hy": "external force on the hopper centroid along Y [N]",
+    "F_hz": "external force on the hopper centroid along Z (up) [N]",
 }
+
+INPUTS = (f_x, f_y, F_hx, F_hy, F_hz)
+
+
+def _hopper_load(hopper: sp.Matrix, q: tuple[sp.Symbol, ...]) -> list[sp.Expr]:
+    """Generalized forces of a force (F_hx, F_hy, F_hz) applied at the hopper centroid."""
+    force = sp.Matrix([F_hx, F_hy, F_hz])
+    return list(hopper.jacobian(sp.Matrix(q)).T * force)
 
 
 def stiffness_k(x: sp.Expr) -> sp.Expr:
@@ -97,19 +109,33 @@ def _rigid5() -> LagrangeModel:
     T = sp.Rational(1, 2) * M * (v_t.T * v_t)[0] + sp.Rational(1, 2) * M_c * yd**2 + sp.Rational(1, 2) * m * (v_h.T * v_h)[0]
     V = m * g * hopper[2] + sp.Rational(1, 2) * k_s * (l - l_0) ** 2
     D = sp.Rational(1, 2) * (B_x * xd**2 + B_y * yd**2 + B_l * ld**2)
-    Q = (f_x, f_y, sp.Integer(0), sp.Integer(0), sp.Integer(0))
+    drive = [f_x, f_y, 0, 0, 0]
+    Q = tuple(sp.sympify(a) + b for a, b in zip(drive, _hopper_load(hopper, q)))
     return LagrangeModel(
         name="rigid5",
         coordinates=q,
         speeds=u,
         parameters=(M, m, g, B_x, B_y, B_l, k_s, l_0, M_c),
-        inputs=(f_x, f_y),
+        inputs=INPUTS,
         T=T,
         V=V,
         D=D,
         Q=Q,
         descriptions=_DESCRIPTIONS,
         extra_outputs={"hopper_x": hopper[0], "hopper_y": hopper[1], "hopper_z": hopper[2]},
+        energy_parts={
+            "kinetic": {
+                "trolley": sp.Rational(1, 2) * M * (v_t.T * v_t)[0],
+                "cart": sp.Rational(1, 2) * M_c * yd**2,
+                "hopper": sp.Rational(1, 2) * m * (v_h.T * v_h)[0],
+            },
+            "potential": {"gravity (pendulum)": m * g * hopper[2], "suspension": sp.Rational(1, 2) * k_s * (l - l_0) ** 2},
+            "dissipation": {
+                "trolley travel": sp.Rational(1, 2) * B_x * xd**2,
+                "cart travel": sp.Rational(1, 2) * B_y * yd**2,
+                "suspension": sp.Rational(1, 2) * B_l * ld**2,
+            },
+        },
     )
 
 
@@ -135,13 +161,14 @@ def _flex7() -> LagrangeModel:
     wd_left = _velocity(sp.Matrix([w_left]), q, u)[0]
     wd_right = _velocity(sp.Matrix([w_right]), q, u)[0]
     D = sp.Rational(1, 2) * (B_x * xd**2 + B_y * yd**2 + B_l * ld**2) + sp.Rational(1, 2) * c * (wd_left**2 + wd_right**2)
-    Q = (f_x, f_y) + (sp.Integer(0),) * 5
+    drive = [f_x, f_y, 0, 0, 0, 0, 0]
+    Q = tuple(sp.sympify(a) + b for a, b in zip(drive, _hopper_load(hopper, q)))
     return LagrangeModel(
         name="flex7",
         coordinates=q,
         speeds=u,
         parameters=(M, m, g, B_x, B_y, B_l, k_s, l_0, M_c, EI, r, b, J, h, zeta_b),
-        inputs=(f_x, f_y),
+        inputs=INPUTS,
         T=T,
         V=V,
         D=D,
@@ -154,6 +181,24 @@ def _flex7() -> LagrangeModel:
             "beam_stiffness": k,
             "deflection_left": w_left,
             "deflection_right": w_right,
+        },
+        energy_parts={
+            "kinetic": {
+                "trolley": sp.Rational(1, 2) * M * (v_t.T * v_t)[0] + sp.Rational(1, 2) * J * tMd**2,
+                "cart": sp.Rational(1, 2) * M_c * yd**2,
+                "hopper": sp.Rational(1, 2) * m * (v_h.T * v_h)[0],
+            },
+            "potential": {
+                "gravity": M * g * z + m * g * hopper[2],
+                "beams": sp.Rational(1, 2) * k * (w_left**2 + w_right**2),
+                "suspension": sp.Rational(1, 2) * k_s * (l - l_0) ** 2,
+            },
+            "dissipation": {
+                "trolley travel": sp.Rational(1, 2) * B_x * xd**2,
+                "cart travel": sp.Rational(1, 2) * B_y * yd**2,
+                "suspension": sp.Rational(1, 2) * B_l * ld**2,
+                "beams": sp.Rational(1, 2) * c * (wd_left**2 + wd_right**2),
+            },
         },
     )
 
