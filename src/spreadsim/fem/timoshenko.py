@@ -23,11 +23,12 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..scenario import Material, Section
-from ..section import SectionProperties, section_properties
+from ..section import Rectangle, SectionProperties, section_properties, section_rectangles
 
 __all__ = [
     "BeamProperties",
     "beam_properties",
+    "rectangles_properties",
     "cowper_shear_coefficient",
     "timoshenko_ss_frequency",
     "euler_ss_frequency",
@@ -68,15 +69,37 @@ class BeamProperties:
     props: SectionProperties
 
 
-def beam_properties(section: Section, material: Material) -> BeamProperties:
-    """1D properties of the composite section (I-beam + rail + rack)."""
-    p = section_properties(section)
+def beam_properties(section: Section, material: Material, include_bars: bool = True) -> BeamProperties:
+    """1D properties of the composite section (I-beam + rail + rack), or of the bare
+    I-beam with ``include_bars=False`` (for verification against the solid model)."""
     G = material.E / (2 * (1 + material.nu))
     b, tf, tw, h = section.flange_width, section.flange_thickness, section.web_thickness, section.height
     A_i = 2 * b * tf + (h - 2 * tf) * tw
     kGA_z = cowper_shear_coefficient(section, material.nu) * A_i * G
     kGA_y = 5.0 / 6.0 * 2 * b * tf * G
+    rects = section_rectangles(section)
+    if not include_bars:
+        rects = rects[:3]
+    p = rectangles_properties(rects, section)
     return BeamProperties(material.E, G, material.rho, p.area, p.I_yy, p.I_zz, p.J_t, p.I_w, p.I_yy + p.I_zz, kGA_z, kGA_y, p)
+
+
+def rectangles_properties(rects: list[Rectangle], section: Section) -> SectionProperties:
+    """Section properties of a union of rectangles (same formulas as :mod:`spreadsim.section`)."""
+    areas = np.array([r.area for r in rects])
+    cy = np.array([(r.y0 + r.y1) / 2 for r in rects])
+    cz = np.array([(r.z0 + r.z1) / 2 for r in rects])
+    w = np.array([r.y1 - r.y0 for r in rects])
+    t = np.array([r.z1 - r.z0 for r in rects])
+    A = float(areas.sum())
+    yc = float((areas * cy).sum() / A)
+    zc = float((areas * cz).sum() / A)
+    I_yy = float((w * t**3 / 12 + areas * (cz - zc) ** 2).sum())
+    I_zz = float((t * w**3 / 12 + areas * (cy - yc) ** 2).sum())
+    lo, sh = np.maximum(w, t), np.minimum(w, t)
+    J_t = float((lo * sh**3 / 3 * (1 - 0.63 * sh / lo)).sum())
+    full = section_properties(section)
+    return SectionProperties(A, yc, zc, I_yy, I_zz, J_t, full.I_w, full.shear_area_z, full.shear_area_y)
 
 
 def timoshenko_ss_frequency(n: int, L: float, E: float, rho: float, A: float, I: float, kGA: float) -> float:

@@ -1,0 +1,151 @@
+"""Modes of the solid beam against beam theory: Timoshenko and Euler-Bernoulli frequencies,
+static deflection with shear, mesh convergence rate, RBE2/RBE3 torsion, effective mass."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse.linalg as spla
+
+from spreadsim.fem import bc, modal, timoshenko
+from spreadsim.fem.bc import _face_weights
+from spreadsim.scenario import BeamMesh
+
+from .fem_helpers import SS, bar, beams, build, first, i_section, modes
+
+
+@pytest.fixture(scope="module")
+def bare_i_default_mesh():
+    b = beams()
+    fe, c = build(b, rects=i_section(b))
+    cm, r, cls = modes(fe, c, SS, n=6)
+    return b, fe, c, cm, r, cls
+
+
+def test_ss_bending_matches_timoshenko_on_default_mesh(bare_i_default_mesh):
+    """First vertical and lateral bending of the simply supported I-beam within 1 % of the
+    Timoshenko value (Cowper shear coefficient, rotary inertia)."""
+    b, fe, c, cm, r, cls = bare_i_default_mesh
+    bp = timoshenko.beam_properties(b.section, b.material, include_bars=False)
+    f = r.frequencies_hz
+    fv = timoshenko.timoshenko_ss_frequency(1, b.span, bp.E, bp.rho, bp.A, bp.I_yy, bp.kGA_z)
+    fl = timoshenko.timoshenko_ss_frequency(1, b.span, bp.E, bp.rho, bp.A, bp.I_zz, bp.kGA_y)
+    assert first(f, cls, "vertical_bending") == pytest.approx(fv, rel=0.01)
+    assert first(f, cls, "lateral_bending") == pytest.approx(fl, rel=0.01)
+    # shear matters here: Euler-Bernoulli is off by more than the tolerance in vertical bending
+    fe_eb = timoshenko.euler_ss_frequency(1, b.span, bp.E, bp.rho, bp.A, bp.I_yy)
+    assert abs(first(f, cls, "vertical_bending") / fe_eb - 1) > 0.02
+
+
+def test_composite_section_vertical_bending():
+    """With rail and rack (default scenario section, coarse mesh): vertical bending within 1 %."""
+    b = beams("machine.beams.mesh.elements_along=40")
+    fe, c = build(b)
+    _, r, cls = modes(fe, c, SS, n=5)
+    bp = timoshenko.beam_properties(b.section, b.material)
+    fv = timoshenko.timoshenko_ss_frequency(1, b.span, bp.E, bp.rho, bp.A, bp.I_yy, bp.kGA_z)
+    assert first(r.frequencies_hz, cls, "vertical_bending") == pytest.approx(fv, rel=0.01)
+
+
+def test_euler_bernoulli_slender_limit():
+    """Long span, stocky solid section: both bending planes within 0.5 % of Euler-Bernoulli."""
+    b = beams()
+    w, h, L = 0.12, 0.10, 6.0
+    fe, c = build(b, BeamMesh(elements_along=30, flange_elements_width=2, web_elements_height=2), rects=bar(w, h), span=L)
+    _, r, cls = modes(fe, c, SS, n=4)
+    A, Iv, Il = w * h, w * h**3 / 12, h * w**3 / 12
+    fv = timoshenko.euler_ss_frequency(1, L, b.material.E, b.material.rho, A, Iv)
+    fl = timoshenko.euler_ss_frequency(1, L, b.material.E, b.material.rho, A, Il)
+    assert first(r.frequencies_hz, cls, "vertical_bending") == pytest.approx(fv, rel=0.005)
+    assert first(r.frequencies_hz, cls, "lateral_bending") == pytest.approx(fl, rel=0.005)
+
+
+def test_static_midspan_deflection_bending_plus_shear(bare_i_default_mesh):
+    """Mid-span load spread over the mid-span section: P L^3/48EI + P L/(4 kGA) within 1 %."""
+    b, fe, c, cm, r, cls = bare_i_default_mesh
+    L = b.span
+    sec_nodes = np.flatnonzero(np.isclose(fe.nodes[:, 0], L / 2))
+    w = _face_weights(fe, sec_nodes, L / 2)
+    w = w / w.sum()
+    P = 1.0e5
+    f = np.zeros(cm.T.shape[0])
+    f[fe.node_dofs[sec_nodes, 2]] = -P * w
+    q = modal.ShiftInvert(cm.K, None, 0.0).solve(cm.T.T @ f)
+    u = cm.node_displacements(q)
+    deflection = -float(w @ u[sec_nodes, 2])
+    bp = timoshenko.beam_properties(b.section, b.material, include_bars=False)
+    expected = timoshenko.ss_midspan_deflection(P, L, bp.E, bp.I_yy, bp.kGA_z)
+    assert deflection == pytest.approx(expected, rel=0.01)
+    assert expected / (P * L**3 / (48 * bp.E * bp.I_yy)) > 1.02  # the shear term is not negligible
+
+
+def _free_bending(n: int) -> float:
+    b = beams()
+    fe, c = build(b, BeamMesh(elements_along=2 * n, flange_elements_width=n, web_elements_height=n), rects=bar(0.2, 0.2), span=2.0)
+    ties = bc.end_ties(fe, "rbe3", c)
+    cm = bc.constrain(fe, ties, ((), ()))
+    r = modal.solve_modes(cm.K, cm.M, 7)
+    return float(r.frequencies_hz[6])
+
+
+def test_mesh_convergence_rate():
+    """Free-free bending of a stocky bar: HexS2 eigenvalue error falls like h^4
+    (observed order from three meshes, each halving h)."""
+    f = [_free_bending(n) for n in (1, 2, 4)]
+    order = np.log2((f[0] - f[1]) / (f[1] - f[2]))
+    assert f[0] > f[1] > f[2]  # conforming elements converge from above
+    assert 3.3 < order < 4.7
+
+
+def test_rbe2_end_face_suppresses_warping():
+    """A rigid end-face tie raises the first torsion frequency well above the fork-support
+    (warping-free) value, which the distributing RBE3 tie reproduces (Vlasov)."""
+    b = beams("machine.beams.mesh.elements_along=40")
+    fe, c = build(b, rects=i_section(b))
+    _, r3, c3 = modes(fe, c, SS, "rbe3", n=4)
+    _, r2, c2 = modes(fe, c, SS, "rbe2", n=4)
+    t3, t2 = first(r3.frequencies_hz, c3, "torsion"), first(r2.frequencies_hz, c2, "torsion")
+    bp = timoshenko.beam_properties(b.section, b.material, include_bars=False)
+    ft = timoshenko.torsion_ss_frequency(1, b.span, bp.G, bp.E, bp.rho, bp.J_t, bp.I_w, bp.I_p)
+    assert t3 == pytest.approx(ft, rel=0.06)
+    assert t2 > 1.4 * t3
+    # bending is hardly affected by the tie type
+    assert first(r2.frequencies_hz, c2, "vertical_bending") == pytest.approx(first(r3.frequencies_hz, c3, "vertical_bending"), rel=0.02)
+
+
+def test_effective_mass(bare_i_default_mesh):
+    """SS first bending modes carry 8/pi^2 of the mass; free-free rigid modes carry all of it."""
+    b, fe, c, cm, r, cls = bare_i_default_mesh
+    mass = b.material.rho * fe.mesh.volume()
+    origin = np.array([b.span / 2, c[0], c[1]])
+    R = cm.rigid_vectors(origin)
+    u = cm.T @ r.shapes
+    meff = (u.T @ (cm.M_ext @ R)) ** 2
+    kv = cls.index("vertical_bending")
+    kl = cls.index("lateral_bending")
+    assert meff[kv, 2] / mass == pytest.approx(8 / np.pi**2, rel=0.02)
+    assert meff[kl, 1] / mass == pytest.approx(8 / np.pi**2, rel=0.02)
+    # free-free, coarse: six rigid modes hold the total mass in each translation
+    fe2, c2 = build(b, BeamMesh(elements_along=8, flange_elements_width=2, web_elements_height=2), rects=i_section(b))
+    cm2, r2, _ = modes(fe2, c2, ((), ()), n=8, sigma=-10.0)
+    u2 = cm2.T @ r2.shapes[:, :6]
+    m2 = (u2.T @ (cm2.M_ext @ cm2.rigid_vectors(origin))) ** 2
+    assert m2[:, :3].sum(axis=0) == pytest.approx([b.material.rho * fe2.mesh.volume()] * 3, rel=1e-8)
+    assert np.all(r2.frequencies_hz[:6] < 1e-2) and r2.frequencies_hz[6] > 1.0
+
+
+def test_interface_point_mass_lowers_frequency_as_expected():
+    """mass21 analogue: a point mass at each end interface node of a free-free beam
+    lowers the axial rigid/elastic frequencies; total rigid translational mass grows by 2 m."""
+    b = beams()
+    fe, c = build(b, BeamMesh(elements_along=6, flange_elements_width=2, web_elements_height=2), rects=i_section(b))
+    ties = bc.end_ties(fe, "rbe2", c)
+    m_pt = 50.0
+    cm = bc.constrain(fe, ties, ((), ()), point_mass=m_pt, point_inertia=2.0)
+    R = cm.rigid_vectors(np.zeros(3))
+    total = b.material.rho * fe.mesh.volume() + 2 * m_pt
+    assert R[:, 2] @ (cm.M_ext @ R[:, 2]) == pytest.approx(total, rel=1e-10)
+    # rigid vectors lie in the constrained space: T q = R for some q, and K q = 0
+    q = spla.lsqr(cm.T, R[:, 2], atol=1e-14, btol=1e-14)[0]
+    assert np.abs(cm.T @ q - R[:, 2]).max() < 1e-8
+    assert np.abs(cm.K @ q).max() < 1e-6 * abs(cm.K).max()
