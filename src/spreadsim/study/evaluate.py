@@ -1,0 +1,281 @@
+"""Evaluation of a batch of design points by a stage: the function a dask task runs.
+
+Three kinds of stage:
+
+* ``simulate_rigid5`` / ``simulate_flex7``: the variants of a batch are integrated
+  together by :func:`spreadsim.simulate.simulate_batch` (numba ``prange``) when every
+  response is one of its metrics (:data:`BATCH_RESPONSES`), else one
+  :func:`spreadsim.simulate.simulate` per point; the responses carry the names of
+  ``simulate``'s ``summary.json`` either way.
+* any other stage of :data:`spreadsim.stages.STAGES`: its function runs per point in a
+  temporary folder and its summary (nested keys joined by dots) is read.
+* ``python:module:function``: ``function(values) -> dict`` with the values keyed by
+  variable name; for testing the machinery on analytic functions.
+
+A point whose scenario does not validate is ``invalid`` with the validation error; a
+point whose run raises is ``failed`` with the error; neither stops the batch.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..errors import SpreadsimError
+from ..scenario import Scenario, ScenarioError, parse_scenario
+from .spec import PYTHON_STAGE_PREFIX, SIMULATE_STAGES
+
+__all__ = ["PointResult", "BatchJob", "evaluate_batch", "scenario_responses", "BATCH_RESPONSES", "flatten"]
+
+STATUS_OK = "ok"
+STATUS_INVALID = "invalid"
+STATUS_FAILED = "failed"
+
+#: responses available from a vectorized batch (summary key of ``simulate`` -> how)
+BATCH_RESPONSES: tuple[str, ...] = (
+    "peak_theta_x_rad",
+    "peak_theta_y_rad",
+    "peak_sway_x_m",
+    "residual_theta_x_rad",
+    "residual_theta_y_rad",
+    "residual_sway_amplitude_rad",
+    "residual_sway_amplitude_m",
+    "peak_z_m",
+    "t_end_s",
+    "move_end_s",
+    "solver.n_accepted",
+)
+
+#: responses computed from the scenario alone, added to every scenario stage's summary
+SCENARIO_RESPONSES: tuple[str, ...] = ("beam_steel_mass_kg", "beam_static_deflection_m", "span_over_750_m", "move_end_s")
+
+
+@dataclass(frozen=True)
+class PointResult:
+    """Outcome of one design point: ``status`` ``ok``/``invalid``/``failed``."""
+
+    key: str
+    status: str
+    responses: dict[str, float] = field(default_factory=dict)
+    error: str = ""
+    wall_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class BatchJob:
+    """A batch of design points for one task (plain data, cheap to ship to a worker)."""
+
+    stage: str
+    names: tuple[str, ...]
+    responses: tuple[str, ...]
+    base: dict[str, Any]
+    keys: tuple[str, ...]
+    points: tuple[tuple[Any, ...], ...]
+    fast: bool = False
+    numba_threads: int = 0
+
+
+def flatten(summary: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested summary dict -> ``{"a.b": value}``."""
+    out: dict[str, Any] = {}
+    for key, value in summary.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(flatten(value, name + "."))
+        else:
+            out[name] = value
+    return out
+
+
+def _number(value: Any) -> float:
+    if value is None:
+        return math.nan
+    if isinstance(value, bool):
+        return float(value)
+    return float(value)
+
+
+def _set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
+    node = data
+    parts = key.split(".")
+    for part in parts[:-1]:
+        child = node.setdefault(part, {})
+        if not isinstance(child, dict):
+            raise ScenarioError(key, f"{part!r} is a value, not a table")
+        node = child
+    node[parts[-1]] = value
+
+
+def point_scenario(base: dict[str, Any], names: Sequence[str], point: Sequence[Any]) -> Scenario:
+    """The base scenario with the design variables set to ``point``, validated."""
+    import copy
+
+    data = copy.deepcopy(base)
+    for key, value in zip(names, point):
+        _set_dotted(data, key, value)
+    return parse_scenario(data)
+
+
+def scenario_responses(scenario: Scenario) -> dict[str, float]:
+    """Responses that follow from the scenario alone: steel mass of the two cart beams
+    [kg], static midspan deflection under trolley + hopper weight split on the two beams
+    (simply supported, 48 EI) [m], the deflection limit span/750 [m] and the move end [s]."""
+    from ..section import section_properties
+    from ..simulate import move_end_time
+
+    beams = scenario.machine.beams
+    props = section_properties(beams.section)
+    weight = (scenario.machine.trolley.mass + scenario.machine.hopper.mass) * scenario.environment.gravity
+    EI = beams.material.E * props.I_yy
+    return {
+        "beam_steel_mass_kg": 2.0 * props.area * beams.span * beams.material.rho,
+        "beam_static_deflection_m": 0.5 * weight * beams.span**3 / (48.0 * EI),
+        "span_over_750_m": beams.span / 750.0,
+        "move_end_s": move_end_time(scenario),
+    }
+
+
+def _pick(summary: dict[str, Any], responses: Sequence[str]) -> dict[str, float]:
+    flat = flatten(summary)
+    missing = [r for r in responses if r not in flat]
+    if missing:
+        available = ", ".join(sorted(k for k, v in flat.items() if isinstance(v, (int, float)) or v is None))
+        raise SpreadsimError(f"response(s) {', '.join(missing)} not in the stage summary; available: {available}")
+    return {r: _number(flat[r]) for r in responses}
+
+
+def _error_text(exc: BaseException) -> str:
+    if isinstance(exc, ScenarioError):
+        return f"invalid scenario: {exc}"
+    return f"{type(exc).__name__}: {exc}"
+
+
+def _load_callable(stage: str) -> Callable[[dict[str, Any]], dict[str, Any]]:
+    _, module, function = stage.split(":")
+    return getattr(importlib.import_module(module), function)
+
+
+def _evaluate_python(job: BatchJob) -> list[PointResult]:
+    func = _load_callable(job.stage)
+    out = []
+    for key, point in zip(job.keys, job.points):
+        start = time.perf_counter()
+        try:
+            result = func(dict(zip(job.names, point)))
+            out.append(PointResult(key, STATUS_OK, _pick(result, job.responses), wall_s=time.perf_counter() - start))
+        except ScenarioError as exc:
+            out.append(PointResult(key, STATUS_INVALID, error=_error_text(exc)))
+        except Exception as exc:  # a failing point is recorded, not raised
+            out.append(PointResult(key, STATUS_FAILED, error=_error_text(exc), wall_s=time.perf_counter() - start))
+    return out
+
+
+def _validated(job: BatchJob) -> tuple[list[PointResult], list[tuple[str, Scenario]]]:
+    invalid, valid = [], []
+    for key, point in zip(job.keys, job.points):
+        try:
+            valid.append((key, point_scenario(job.base, job.names, point)))
+        except ScenarioError as exc:
+            invalid.append(PointResult(key, STATUS_INVALID, error=_error_text(exc)))
+    return invalid, valid
+
+
+def _batch_group(scenario: Scenario) -> tuple[Any, ...]:
+    sim = scenario.simulation
+    tables = (tuple(map(tuple, scenario.drive.x.force_table)), tuple(map(tuple, scenario.drive.y.force_table)))
+    return (sim.t_end, sim.output_dt, sim.rtol, sim.atol, tables)
+
+
+def _simulate_batched(model: str, job: BatchJob, valid: list[tuple[str, Scenario]]) -> list[PointResult]:
+    import numpy as np
+
+    from ..simulate import _STATUS_TEXT, simulate_batch
+
+    groups: dict[tuple[Any, ...], list[tuple[str, Scenario]]] = {}
+    for key, scenario in valid:
+        groups.setdefault(_batch_group(scenario), []).append((key, scenario))
+    out = []
+    for members in groups.values():
+        start = time.perf_counter()
+        ds = simulate_batch(model, [s for _, s in members])
+        wall = (time.perf_counter() - start) / len(members)
+        for b, (key, scenario) in enumerate(members):
+            m = {name: float(ds[name].values[b]) for name in ("status", "t_reached", "n_accepted", "peak_theta_x", "peak_theta_y", "residual_theta_x", "residual_theta_y", "peak_abs_z")}
+            if m["status"] != 0:
+                text = _STATUS_TEXT.get(int(m["status"]), "unknown failure")
+                out.append(PointResult(key, STATUS_FAILED, error=f"SimulationError: {model} integration stopped at t = {m['t_reached']:.6g} s: {text}", wall_s=wall))
+                continue
+            derived = scenario_responses(scenario)
+            l_static = scenario.machine.hopper.length
+            has_residual = derived["move_end_s"] < m["t_reached"]
+            res_x = m["residual_theta_x"] if has_residual else math.nan
+            res_y = m["residual_theta_y"] if has_residual else math.nan
+            values = {
+                "peak_theta_x_rad": m["peak_theta_x"],
+                "peak_theta_y_rad": m["peak_theta_y"],
+                "peak_sway_x_m": l_static * math.sin(m["peak_theta_x"]),
+                "residual_theta_x_rad": res_x,
+                "residual_theta_y_rad": res_y,
+                "residual_sway_amplitude_rad": max(res_x, res_y),
+                "residual_sway_amplitude_m": l_static * math.sin(max(res_x, res_y)),
+                "peak_z_m": m["peak_abs_z"] if model == "flex7" else math.nan,
+                "t_end_s": float(ds["t_reached"].values[b]),
+                "solver.n_accepted": m["n_accepted"],
+                **derived,
+            }
+            out.append(PointResult(key, STATUS_OK, {r: float(np.float64(values[r])) for r in job.responses}, wall_s=wall))
+    return out
+
+
+def _run_per_point(job: BatchJob, valid: list[tuple[str, Scenario]], run: Callable[[Scenario], dict[str, Any]]) -> list[PointResult]:
+    out = []
+    for key, scenario in valid:
+        start = time.perf_counter()
+        try:
+            summary = {**scenario_responses(scenario), **run(scenario)}
+            out.append(PointResult(key, STATUS_OK, _pick(summary, job.responses), wall_s=time.perf_counter() - start))
+        except ScenarioError as exc:
+            out.append(PointResult(key, STATUS_INVALID, error=_error_text(exc)))
+        except Exception as exc:  # a failing point is recorded, not raised
+            out.append(PointResult(key, STATUS_FAILED, error=_error_text(exc), wall_s=time.perf_counter() - start))
+    return out
+
+
+def _stage_runner(job: BatchJob) -> Callable[[Scenario], dict[str, Any]]:
+    from ..stages import StageOptions, stage_by_name
+
+    function = stage_by_name(job.stage).load()
+    options = StageOptions(fast=job.fast, progress=False)
+
+    def run(scenario: Scenario) -> dict[str, Any]:
+        with tempfile.TemporaryDirectory(prefix="spreadsim-study-") as folder:
+            return function(scenario, Path(folder), options)
+
+    return run
+
+
+def evaluate_batch(job: BatchJob) -> list[PointResult]:
+    """Evaluate every point of ``job``; never raises for a single point's failure."""
+    if job.numba_threads > 0:
+        import numba
+
+        numba.set_num_threads(min(job.numba_threads, numba.config.NUMBA_NUM_THREADS))
+    if job.stage.startswith(PYTHON_STAGE_PREFIX):
+        return _evaluate_python(job)
+    invalid, valid = _validated(job)
+    if not valid:
+        return invalid
+    model = SIMULATE_STAGES.get(job.stage)
+    if model is not None:
+        if set(job.responses) <= set(BATCH_RESPONSES) | set(SCENARIO_RESPONSES):
+            return invalid + _simulate_batched(model, job, valid)
+        from ..simulate import simulate
+
+        return invalid + _run_per_point(job, valid, lambda s: simulate(model, s).summary)
+    return invalid + _run_per_point(job, valid, _stage_runner(job))

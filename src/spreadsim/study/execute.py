@@ -1,0 +1,175 @@
+"""Running design points on dask.distributed, in batches, storing results as they finish.
+
+:func:`open_client` gives a client on a ``LocalCluster`` sized to the machine (one
+single-threaded worker process per core) or on an existing scheduler. An
+:class:`Executor` evaluates lists of design points: the points already in the store
+are not computed again, the others are cut into batches (one dask task each, a
+vectorized batch for the analytic models), and each finished batch is written to the
+store at once, with a progress bar.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import math
+import os
+from collections.abc import Iterator, Sequence
+from typing import Any
+
+import pandas as pd
+
+from .designs import point_key
+from .evaluate import BatchJob, PointResult, evaluate_batch
+from .spec import SIMULATE_STAGES, StudySpec
+from .store import PointStore
+
+__all__ = ["open_client", "Executor", "machine_cores"]
+
+log = logging.getLogger(__name__)
+
+
+def machine_cores() -> int:
+    """Cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+@contextlib.contextmanager
+def open_client(scheduler: str | None = None, n_workers: int | None = None, processes: bool = True) -> Iterator[Any]:
+    """A dask client: on ``scheduler`` (an address such as ``tcp://host:8786``) or else on
+    a fresh ``LocalCluster`` of ``n_workers`` (default: one per core) single-threaded
+    worker processes, closed on exit."""
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        client = Client(scheduler)
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    cluster = LocalCluster(
+        n_workers=n_workers or machine_cores(),
+        threads_per_worker=1,
+        processes=processes,
+        dashboard_address=None,
+        worker_dashboard_address=None,
+        silence_logs=logging.ERROR,
+    )
+    try:
+        with Client(cluster) as client:
+            yield client
+    finally:
+        cluster.close()
+
+
+def _worker_threads(client: Any) -> tuple[int, int]:
+    """(number of workers, smallest thread count of a worker)."""
+    workers = client.scheduler_info(n_workers=-1).get("workers", {}) if _accepts_n_workers(client) else client.scheduler_info().get("workers", {})
+    if not workers:
+        return 1, 1
+    return len(workers), max(1, min(w.get("nthreads", 1) for w in workers.values()))
+
+
+def _accepts_n_workers(client: Any) -> bool:
+    import inspect
+
+    return "n_workers" in inspect.signature(client.scheduler_info).parameters
+
+
+class Executor:
+    """Evaluates design points of a study on a dask client, through a :class:`PointStore`.
+
+    Parameters
+    ----------
+    spec
+        The study.
+    store
+        Where results go (and where points already done are found).
+    client
+        A ``dask.distributed.Client``.
+    progress
+        Show a progress bar (tqdm, on stderr).
+    """
+
+    def __init__(self, spec: StudySpec, store: PointStore, client: Any, progress: bool = True) -> None:
+        self.spec = spec
+        self.store = store
+        self.client = client
+        self.progress = progress
+        self.base = spec.base_scenario_dict()
+        self.n_workers, self.threads = _worker_threads(client)
+        self.lost: dict[str, str] = {}
+        self.computed = 0
+
+    def batch_size(self, n_points: int) -> int:
+        """Points per task: the study's ``execution.batch_size``, else about four tasks per
+        worker, at most 256 for the analytic models, 1 for other stages."""
+        if self.spec.execution.batch_size:
+            return self.spec.execution.batch_size
+        if not (self.spec.is_python or self.spec.stage in SIMULATE_STAGES):
+            return 1
+        cap = 2000 if self.spec.is_python else 256
+        return max(1, min(cap, math.ceil(n_points / (4 * self.n_workers))))
+
+    def evaluate(self, points: Sequence[tuple[Any, ...]], phase: str) -> pd.DataFrame:
+        """Rows (store columns) of ``points`` in their order, computing the missing ones.
+
+        Points lost to an infrastructure failure (a batch whose task itself failed, e.g.
+        its worker died repeatedly) are not stored, so ``--resume`` retries them; they are
+        returned with status ``lost``.
+        """
+        keys = [point_key(p) for p in points]
+        by_key = dict(zip(keys, (tuple(p) for p in points)))
+        todo = [k for k in dict.fromkeys(keys) if k not in self.store.done]
+        if todo:
+            self._run(todo, by_key, phase)
+        stored = self.store.done
+        rows = self.store.lookup([k for k in dict.fromkeys(keys) if k in stored])
+        missing = [k for k in dict.fromkeys(keys) if k not in stored]
+        if missing:
+            lost = pd.DataFrame(
+                [{"key": k, "status": "lost", "error": self.lost.get(k, "not evaluated"), "phase": phase, "wall_s": 0.0, **dict(zip(self.spec.names, by_key[k]))} for k in missing]
+            )
+            rows = pd.concat([rows, lost], ignore_index=True)
+        return rows.set_index("key").loc[keys].reset_index()
+
+    def _run(self, todo: list[str], by_key: dict[str, tuple[Any, ...]], phase: str) -> None:
+        from dask.distributed import as_completed
+        from tqdm import tqdm
+
+        size = self.batch_size(len(todo))
+        futures = {}
+        for start in range(0, len(todo), size):
+            chunk = todo[start : start + size]
+            job = BatchJob(
+                stage=self.spec.stage,
+                names=tuple(self.spec.names),
+                responses=tuple(self.spec.responses),
+                base=self.base,
+                keys=tuple(chunk),
+                points=tuple(by_key[k] for k in chunk),
+                fast=self.spec.execution.fast,
+                numba_threads=self.threads,
+            )
+            futures[self.client.submit(evaluate_batch, job, pure=False)] = chunk
+        bar = tqdm(total=len(todo), desc=f"{self.spec.name} {phase}", unit="pt", disable=not self.progress, leave=False)
+        try:
+            for future in as_completed(futures):
+                chunk = futures[future]
+                try:
+                    results: list[PointResult] = future.result()
+                except Exception as exc:  # the task itself failed (worker lost, ...): retry on resume
+                    for k in chunk:
+                        self.lost[k] = f"{type(exc).__name__}: {exc}"
+                    log.warning("batch of %d points lost: %s", len(chunk), exc)
+                else:
+                    self.computed += self.store.append(results, by_key, phase)
+                bar.update(len(chunk))
+        finally:
+            bar.close()
+            for future in futures:
+                future.release()

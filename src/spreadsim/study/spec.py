@@ -1,0 +1,336 @@
+"""Study files: the TOML description of a design study, validated into a frozen spec.
+
+A study names a base scenario, the design variables (dotted scenario keys with a range
+and a distribution, or a list of levels), the stage to run per design point, the
+responses to collect (keys of that stage's ``summary.json``, nested keys joined with
+dots), constraints on responses, objectives, and the analyses to run (a design of
+experiments, a sensitivity analysis, an optimization). See ``docs/study.md``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import tomllib
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from ..scenario import ScenarioError, load_scenario
+
+__all__ = [
+    "Variable",
+    "Constraint",
+    "Objective",
+    "DesignSpec",
+    "SensitivitySpec",
+    "OptimizeSpec",
+    "ExecutionSpec",
+    "StudySpec",
+    "load_study",
+    "parse_study",
+    "study_hash",
+    "PYTHON_STAGE_PREFIX",
+    "SIMULATE_STAGES",
+]
+
+#: ``stage = "python:module:function"`` runs a plain Python callable (no scenario).
+PYTHON_STAGE_PREFIX = "python:"
+
+#: Stages evaluated in vectorized batches with :func:`spreadsim.simulate.simulate_batch`.
+SIMULATE_STAGES: dict[str, str] = {"simulate_rigid5": "rigid5", "simulate_flex7": "flex7"}
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class Variable(_Section):
+    """One design variable.
+
+    ``key`` is the dotted scenario key (for a Python stage: the argument name). Either
+    ``range = [low, high]`` (with ``distribution``) or ``levels = [...]`` is given.
+    ``distribution`` ``uniform`` and ``loguniform`` use the range; ``normal`` uses
+    ``mean`` and ``std`` and is truncated to the range when a range is given.
+    """
+
+    key: str
+    range: tuple[float, float] | None = None
+    levels: tuple[float | int | str | bool, ...] | None = None
+    distribution: Literal["uniform", "loguniform", "normal"] = "uniform"
+    mean: float | None = None
+    std: float | None = Field(None, gt=0.0)
+    integer: bool = False
+    nominal: float | int | str | bool | None = None
+
+    @model_validator(mode="after")
+    def _check(self) -> Variable:
+        if (self.range is None) == (self.levels is None):
+            raise ValueError("give either range = [low, high] or levels = [...]")
+        if self.range is not None:
+            lo, hi = self.range
+            if not hi > lo:
+                raise ValueError(f"range must be [low, high] with high > low (got {list(self.range)})")
+            if self.distribution == "loguniform" and lo <= 0.0:
+                raise ValueError("loguniform needs a range with low > 0")
+        if self.levels is not None and len(self.levels) < 1:
+            raise ValueError("levels must not be empty")
+        if self.distribution == "normal" and (self.mean is None or self.std is None):
+            raise ValueError("distribution 'normal' needs mean and std")
+        return self
+
+    @property
+    def is_continuous(self) -> bool:
+        return self.range is not None
+
+    def bounds(self) -> tuple[float, float]:
+        """Range of a ranged variable (``normal`` without range: mean +- 3 std)."""
+        if self.range is not None:
+            return self.range
+        raise ValueError(f"variable {self.key!r} has levels, not a range")
+
+    def nominal_value(self, base: Any = None) -> Any:
+        """The value held fixed in one-at-a-time studies: ``nominal``, else the base
+        scenario's value when it lies in the range, else the mid-range / middle level."""
+        if self.nominal is not None:
+            return self.nominal
+        if self.range is not None:
+            lo, hi = self.range
+            if isinstance(base, (int, float)) and not isinstance(base, bool) and lo <= base <= hi:
+                return base
+            mid = self.mean if self.distribution == "normal" and self.mean is not None else 0.5 * (lo + hi)
+            return round(mid) if self.integer else mid
+        assert self.levels is not None
+        if base in self.levels:
+            return base
+        return self.levels[len(self.levels) // 2]
+
+
+class Constraint(_Section):
+    """A bound on a response: ``min <= response <= max`` (either or both)."""
+
+    response: str
+    max: float | None = None
+    min: float | None = None
+
+    @model_validator(mode="after")
+    def _check(self) -> Constraint:
+        if self.max is None and self.min is None:
+            raise ValueError("a constraint needs max or min")
+        return self
+
+    def violation(self, value: float) -> float:
+        """Amount by which ``value`` violates the constraint (0 when satisfied, inf for NaN)."""
+        if value is None or not math.isfinite(value):
+            return math.inf
+        v = 0.0
+        if self.max is not None:
+            v = max(v, value - self.max)
+        if self.min is not None:
+            v = max(v, self.min - value)
+        return v
+
+
+class Objective(_Section):
+    response: str
+    sense: Literal["min", "max"] = "min"
+
+
+class DesignSpec(_Section):
+    """Design of experiments: ``full_factorial``, ``lhs`` (Latin hypercube), ``sobol``
+    (scrambled Sobol sequence) or ``random``; ``samples`` points (not for full factorial,
+    where ranged variables get ``levels`` equally spaced values)."""
+
+    method: Literal["full_factorial", "lhs", "sobol", "random"] = "lhs"
+    samples: int = Field(64, ge=1, le=10_000_000)
+    levels: int = Field(3, ge=2, le=1000)
+    scramble: bool = True
+
+
+class SensitivitySpec(_Section):
+    """``sobol``: Saltelli/Sobol sampling and Sobol indices (SALib) with ``samples`` base
+    points (a power of 2; N(D+2) runs, N(2D+2) with second order). ``oat``: one variable
+    at a time over ``steps`` values (or its levels), the others at their nominal value."""
+
+    method: Literal["sobol", "oat"] = "sobol"
+    samples: int = Field(1024, ge=2, le=10_000_000)
+    steps: int = Field(5, ge=2, le=1000)
+    second_order: bool = False
+    responses: tuple[str, ...] | None = None
+
+    @model_validator(mode="after")
+    def _check(self) -> SensitivitySpec:
+        if self.method == "sobol" and self.samples & (self.samples - 1):
+            raise ValueError(f"samples must be a power of 2 for Sobol indices (got {self.samples})")
+        return self
+
+
+class OptimizeSpec(_Section):
+    """Single objective: ``differential_evolution`` (population evaluated in parallel) or a
+    local ``scipy.optimize.minimize`` method (``nelder-mead``, ``powell``). Several
+    objectives: ``nsga2`` (pymoo), giving the Pareto set."""
+
+    method: Literal["differential_evolution", "nelder-mead", "powell", "nsga2"] | None = None
+    max_iterations: int = Field(50, ge=1, le=100_000)
+    population: int = Field(16, ge=4, le=100_000)
+    tolerance: float = Field(1e-6, ge=0.0)
+    penalty: float = Field(1e6, ge=0.0)
+
+
+class ExecutionSpec(_Section):
+    """``batch_size`` points per dask task (0: chosen from the stage and the design size)."""
+
+    batch_size: int = Field(0, ge=0, le=1_000_000)
+    fast: bool = False
+
+
+class Base(_Section):
+    scenario: str = "paper"
+    set: tuple[str, ...] = ()
+
+
+class StudySpec(_Section):
+    """A validated study file. ``folder`` is where relative paths are resolved from."""
+
+    name: str = "study"
+    description: str = ""
+    stage: str
+    seed: int = 0
+    base: Base = Base()
+    variables: tuple[Variable, ...]
+    responses: tuple[str, ...]
+    constraints: tuple[Constraint, ...] = ()
+    objectives: tuple[Objective, ...] = ()
+    design: DesignSpec | None = None
+    sensitivity: SensitivitySpec | None = None
+    optimize: OptimizeSpec | None = None
+    execution: ExecutionSpec = ExecutionSpec()
+    folder: str = "."
+
+    @model_validator(mode="after")
+    def _check(self) -> StudySpec:
+        keys = [v.key for v in self.variables]
+        if not keys:
+            raise ValueError("at least one design variable is needed")
+        if len(set(keys)) != len(keys):
+            raise ValueError("design variables must be distinct")
+        if not self.responses:
+            raise ValueError("at least one response is needed")
+        for item in list(self.constraints) + list(self.objectives):
+            if item.response not in self.responses:
+                raise ValueError(f"{item.response!r} is not among responses {list(self.responses)}")
+        if self.sensitivity is not None:
+            for r in self.sensitivity.responses or ():
+                if r not in self.responses:
+                    raise ValueError(f"sensitivity response {r!r} is not among responses")
+            if self.sensitivity.method == "sobol" and not all(v.is_continuous for v in self.variables):
+                raise ValueError("Sobol indices need ranged variables (no levels)")
+        if self.optimize is not None:
+            if not self.objectives:
+                raise ValueError("[optimize] needs objectives = [{response = ..., sense = 'min'}]")
+            if not all(v.is_continuous for v in self.variables):
+                raise ValueError("optimization needs ranged variables (no levels)")
+            method = self.optimize.method
+            if len(self.objectives) > 1 and method not in (None, "nsga2"):
+                raise ValueError(f"method {method!r} is single-objective; use 'nsga2' for {len(self.objectives)} objectives")
+        if self.design is None and self.sensitivity is None and self.optimize is None:
+            raise ValueError("nothing to do: give [design], [sensitivity] or [optimize]")
+        if not (self.stage.startswith(PYTHON_STAGE_PREFIX) or self.stage in _stage_names()):
+            raise ValueError(f"unknown stage {self.stage!r}; accepted: {', '.join(_stage_names())} or python:module:function")
+        if self.stage.startswith(PYTHON_STAGE_PREFIX) and self.stage.count(":") != 2:
+            raise ValueError("a Python stage is written 'python:module:function'")
+        return self
+
+    @property
+    def names(self) -> list[str]:
+        return [v.key for v in self.variables]
+
+    @property
+    def is_python(self) -> bool:
+        return self.stage.startswith(PYTHON_STAGE_PREFIX)
+
+    @property
+    def optimize_method(self) -> str | None:
+        if self.optimize is None:
+            return None
+        if self.optimize.method is not None:
+            return self.optimize.method
+        return "nsga2" if len(self.objectives) > 1 else "differential_evolution"
+
+    def base_scenario_dict(self) -> dict[str, Any]:
+        """The validated base scenario as a nested dict (``{}`` for a Python stage)."""
+        if self.is_python:
+            return {}
+        path = None if self.base.scenario == "paper" else Path(self.folder) / self.base.scenario
+        return load_scenario(path, list(self.base.set)).to_dict()
+
+
+def _stage_names() -> list[str]:
+    from ..stages import STAGES
+
+    return [s.name for s in STAGES]
+
+
+def _normalize(data: dict[str, Any]) -> dict[str, Any]:
+    """Accept ``[variables."a.b"]`` tables as well as ``[[variables]] key = ...``."""
+    data = dict(data)
+    variables = data.get("variables")
+    if isinstance(variables, dict):
+        data["variables"] = [{"key": key, **(value if isinstance(value, dict) else {"levels": value})} for key, value in variables.items()]
+    return data
+
+
+def parse_study(data: dict[str, Any], folder: str | Path = ".") -> StudySpec:
+    """Validate a study table into a :class:`StudySpec`.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the offending key of the study file.
+    """
+    if not isinstance(data, dict):
+        raise ScenarioError("", "a study must be a table of keys")
+    try:
+        spec = StudySpec.model_validate({**_normalize(data), "folder": str(folder)})
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        loc = list(err["loc"])
+        variables = _normalize(data).get("variables")
+        if len(loc) >= 2 and loc[0] == "variables" and isinstance(loc[1], int) and isinstance(variables, list) and loc[1] < len(variables):
+            loc[1] = repr(variables[loc[1]].get("key", loc[1])) if isinstance(variables[loc[1]], dict) else loc[1]
+        key = ".".join(str(p) for p in loc)
+        msg = err["msg"].removeprefix("Value error, ")
+        if err["type"] == "extra_forbidden":
+            msg = "unknown key"
+        raise ScenarioError(f"study {key}" if key else "study", msg) from None
+    return spec
+
+
+def load_study(path: str | Path) -> StudySpec:
+    """Read and validate a study TOML file; also validates its base scenario."""
+    p = Path(path)
+    if not p.is_file():
+        raise ScenarioError("", f"study file not found: {p}")
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ScenarioError("", f"cannot read study file {p}: {exc}") from None
+    spec = parse_study(data, p.resolve().parent)
+    spec.base_scenario_dict()  # fail early on a bad base scenario
+    return spec
+
+
+def study_hash(spec: StudySpec) -> str:
+    """Hash of what determines the value of a design point: stage, base scenario,
+    variable keys and responses (not the design or the analyses, so adding points to a
+    study reuses the points already computed)."""
+    blob = {
+        "stage": spec.stage,
+        "base": spec.base_scenario_dict(),
+        "variables": spec.names,
+        "responses": list(spec.responses),
+        "fast": spec.execution.fast,
+    }
+    return hashlib.sha256(json.dumps(blob, sort_keys=True).encode()).hexdigest()[:16]

@@ -1,0 +1,56 @@
+"""Analytic functions with known answers, as ``python:`` stages of a study.
+
+They test the study machinery (designs, sensitivity, optimization, resume) without
+the physics: ``stage = "python:spreadsim.study.testfunctions:ishigami"``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+__all__ = ["ishigami", "ishigami_slow", "ishigami_exact", "schaffer", "failing_half"]
+
+ISHIGAMI_A = 7.0
+ISHIGAMI_B = 0.1
+
+
+def ishigami(values: dict[str, Any]) -> dict[str, float]:
+    """Ishigami function ``f = sin x1 + a sin^2 x2 + b x3^4 sin x1`` (a = 7, b = 0.1) of
+    ``x1, x2, x3`` uniform in [-pi, pi]; minimum ``-1 - b pi^4`` at ``x1 = -pi/2``,
+    ``x3 = +-pi``, ``sin x2 = 0``."""
+    x1, x2, x3 = float(values["x1"]), float(values["x2"]), float(values["x3"])
+    f = math.sin(x1) + ISHIGAMI_A * math.sin(x2) ** 2 + ISHIGAMI_B * x3**4 * math.sin(x1)
+    return {"f": f, "x1_sq": x1 * x1}
+
+
+def ishigami_slow(values: dict[str, Any]) -> dict[str, float]:
+    """:func:`ishigami` taking 20 ms, to interrupt a study while it runs."""
+    time.sleep(0.02)
+    return ishigami(values)
+
+
+def ishigami_exact(a: float = ISHIGAMI_A, b: float = ISHIGAMI_B) -> dict[str, tuple[float, float, float]]:
+    """Exact first-order and total Sobol indices of the Ishigami function."""
+    pi = math.pi
+    v1 = 0.5 * (1.0 + b * pi**4 / 5.0) ** 2
+    v2 = a**2 / 8.0
+    v13 = b**2 * pi**8 * (1.0 / 18.0 - 1.0 / 50.0)
+    total = v1 + v2 + v13
+    return {"S1": (v1 / total, v2 / total, 0.0), "ST": ((v1 + v13) / total, v2 / total, v13 / total)}
+
+
+def schaffer(values: dict[str, Any]) -> dict[str, float]:
+    """Schaffer's bi-objective problem: ``f1 = x^2``, ``f2 = (x - 2)^2``; Pareto set
+    ``0 <= x <= 2``, front ``f2 = (sqrt(f1) - 2)^2``."""
+    x = float(values["x"])
+    return {"f1": x * x, "f2": (x - 2.0) ** 2}
+
+
+def failing_half(values: dict[str, Any]) -> dict[str, float]:
+    """``f = x`` for ``x < 0.5``; raises for ``x >= 0.5`` (a failing design point)."""
+    x = float(values["x"])
+    if x >= 0.5:
+        raise ValueError(f"x = {x:g} is out of this function's domain")
+    return {"f": x}
