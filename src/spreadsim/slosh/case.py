@@ -65,6 +65,13 @@ class SloshCase:
         Air phase and interface.
     n_procs
         MPI ranks (1 = serial).
+    time_scheme
+        ``"euler"`` (implicit Euler; clean impulsive starts) or ``"crank_nicolson"``
+        (CrankNicolson 0.9: second order, allows ~5x larger steps for viscous decay, but
+        rings for several steps after the impulsive start of the paper's loading).
+    max_time_step
+        Upper limit of the adaptive time step [s]; the implicit-Euler damping error of a
+        viscous wave grows with it (see docs/slosh.md).
     moment_reference
         Moment reference point ``(x, z)`` [m]; ``None``: centre of the floor.
     """
@@ -87,6 +94,8 @@ class SloshCase:
     air_viscosity: float = 1.5e-5
     surface_tension: float = 0.0
     n_procs: int = 1
+    time_scheme: str = "euler"
+    max_time_step: float = 0.002
     moment_reference: tuple[float, float] | None = None
     extra: Mapping[str, Any] = field(default_factory=dict)
 
@@ -168,10 +177,21 @@ def trapezoid_acceleration(distance: float, v_max: float, a_max: float, start_ti
     return np.array(out)
 
 
-def case_from_scenario(scenario: Any, fast: bool = False) -> SloshCase:
-    """Build the :class:`SloshCase` of a scenario (``fast``: quarter mesh, 1 s)."""
+def case_from_scenario(scenario: Any, fast: bool = False, allow_funnel: bool = False) -> SloshCase:
+    """Build the :class:`SloshCase` of a scenario (``fast``: a third of the cells each way, 1 s).
+
+    ``allow_funnel`` lets the (experimental, currently diverging) funnel section through.
+    """
     geo = scenario.machine.hopper.geometry
     sl = scenario.slosh
+    if geo.shape == "funnel" and not allow_funnel:
+        from ..scenario import ScenarioError
+
+        raise ScenarioError(
+            "machine.hopper.geometry.shape",
+            "the slosh CFD supports the rectangular section only for now: the funnel mesh is written, but "
+            "interFoam v1912 diverges on its sloped layer (see docs/slosh.md)",
+        )
     section = HopperSection(
         width=geo.width, height=geo.height, fill_height=geo.fill_height, shape=geo.shape,
         outlet_width=geo.outlet_width if geo.shape == "funnel" else 0.0,
@@ -196,7 +216,7 @@ def case_from_scenario(scenario: Any, fast: bool = False) -> SloshCase:
     return SloshCase(
         mesh=mesh, rheology=rheology_from_concrete(scenario.concrete), gravity=scenario.environment.gravity,
         initial_velocity=u0, acceleration=accel, t_end=t_end, write_interval=min(sl.write_interval, t_end),
-        sample_interval=sl.sample_interval, max_courant=sl.max_courant, wall=sl.wall,
+        sample_interval=sl.sample_interval, max_courant=sl.max_courant, max_time_step=sl.max_time_step, wall=sl.wall,
         observation_offset=sl.observation_offset, air_density=sl.air_density, air_viscosity=sl.air_viscosity,
         surface_tension=sl.surface_tension, n_procs=n_procs,
     )
@@ -340,17 +360,20 @@ def write_case(case: SloshCase, directory: str | Path) -> Path:
         "writeInterval": case.write_interval, "purgeWrite": 0, "writeFormat": "ascii", "writePrecision": 8,
         "writeCompression": "off", "timeFormat": "general", "timePrecision": 8, "runTimeModifiable": "no",
         "adjustTimeStep": "yes", "maxCo": case.max_courant, "maxAlphaCo": case.max_courant,
-        "maxDeltaT": min(case.sample_interval, 0.01),
+        "maxDeltaT": min(case.sample_interval, case.max_time_step),
         "functions": {"#include": '"functions"'},
     }
     _write(system / "controlDict", control)
     _write(system / "functions", function_objects(case))
+    # the funnel's trapezoid layer has skewed, non-orthogonal cells: limit the correction
+    sn_grad = "limited corrected 0.5" if case.section.is_funnel else "corrected"
+    n_non_orth = 1 if case.section.is_funnel else 0
     _write(system / "fvSchemes", {
-        "ddtSchemes": {"default": "CrankNicolson 0.9"}, "gradSchemes": {"default": "Gauss linear"},
+        "ddtSchemes": {"default": "Euler" if case.time_scheme == "euler" else "CrankNicolson 0.9"}, "gradSchemes": {"default": "Gauss linear"},
         "divSchemes": {"div(rhoPhi,U)": "Gauss linearUpwind grad(U)", "div(phi,alpha)": "Gauss vanLeer",
                        "div(phirb,alpha)": "Gauss linear", "div(((rho*nuEff)*dev2(T(grad(U)))))": "Gauss linear"},
-        "laplacianSchemes": {"default": "Gauss linear corrected"}, "interpolationSchemes": {"default": "linear"},
-        "snGradSchemes": {"default": "corrected"},
+        "laplacianSchemes": {"default": f"Gauss linear {sn_grad}"}, "interpolationSchemes": {"default": "linear"},
+        "snGradSchemes": {"default": sn_grad},
     })
     _write(system / "fvSolution", {
         "solvers": {
@@ -362,7 +385,7 @@ def write_case(case: SloshCase, directory: str | Path) -> Path:
             "p_rghFinal": {"solver": "PCG", "preconditioner": "DIC", "tolerance": 1e-7, "relTol": 0},
             '"U.*"': {"solver": "smoothSolver", "smoother": "symGaussSeidel", "tolerance": 1e-7, "relTol": 0},
         },
-        "PIMPLE": {"momentumPredictor": "yes", "nOuterCorrectors": 1, "nCorrectors": 3, "nNonOrthogonalCorrectors": 0},
+        "PIMPLE": {"momentumPredictor": "yes", "nOuterCorrectors": 1, "nCorrectors": 3, "nNonOrthogonalCorrectors": n_non_orth},
         "relaxationFactors": {"equations": {'".*"': 1}},
     })
     _write(system / "decomposeParDict", {"numberOfSubdomains": max(1, case.n_procs), "method": "simple",

@@ -43,6 +43,7 @@ STAGE = "slosh"
 #: Courant number above which a run counts as diverged.
 COURANT_LIMIT = 50.0
 _TIME_RE = re.compile(r"^Time = ([-+0-9.eE]+)\s*$")
+_DT_RE = re.compile(r"^deltaT = ([-+0-9.eE]+)")
 _CO_RE = re.compile(r"^Courant Number mean: (\S+) max: (\S+)")
 _NAN_RE = re.compile(r"\b(nan|-nan|inf)\b", re.IGNORECASE)
 DEFAULT_WM_PROJECT_DIR = "/usr/share/openfoam"
@@ -77,6 +78,7 @@ class RunInfo:
     t_reached: float = 0.0  #: last simulated time [s]
     n_steps: int = 0
     max_courant: float = 0.0
+    last_dt: float = 0.0  #: last time step [s]
     log: Path = field(default_factory=Path)
 
 
@@ -191,6 +193,10 @@ def run_solver(
                     if progress is not None:
                         progress(info.t_reached)
                     continue
+                m = _DT_RE.match(line)
+                if m:
+                    info.last_dt = float(m.group(1))
+                    continue
                 m = _CO_RE.match(line)
                 if m:
                     try:
@@ -228,7 +234,8 @@ def run_solver(
         raise SolverKilled(STAGE, f"{application} was killed (signal {sig}) at t = {info.t_reached:g} s", text_tail)
     if rc != 0 or "FOAM FATAL" in text_tail:
         raise StageError(STAGE, f"{application} failed (exit code {rc}) at t = {info.t_reached:g} s", text_tail)
-    if t_end is not None and info.t_reached < t_end * (1 - 1e-6) - 1e-9:
+    # OpenFOAM stops once t >= endTime - deltaT / 2
+    if t_end is not None and info.t_reached < t_end * (1 - 1e-6) - 0.51 * info.last_dt - 1e-9:
         raise StageError(STAGE, f"{application} stopped at t = {info.t_reached:g} s before t_end = {t_end:g} s", text_tail)
     if n_procs > 1:
         run_utility(case, "reconstructPar", ["-newTimes"])
