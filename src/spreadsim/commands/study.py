@@ -1,4 +1,4 @@
-"""``spreadsim study STUDY.toml -o OUT [--scheduler ADDR] [--workers N] [--resume]``."""
+"""``spreadsim study STUDY.toml -o OUT [--scheduler ADDR] [--workers N] [--resume] [--set KEY=VALUE]``."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--output", required=True, metavar="OUT", help="output folder (holds the resumable point store)")
     p.add_argument("--scheduler", metavar="ADDR", default=None, help="address of an existing dask scheduler (default: a LocalCluster, one worker per core)")
     p.add_argument("--workers", type=int, default=None, metavar="N", help="workers of the LocalCluster (default: one per core)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a study-file value (dotted key, TOML value), repeatable; e.g. design.samples=8")
     p.add_argument("--resume", action="store_true", help="continue the study in OUT, computing only the points not stored yet")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
@@ -22,7 +23,7 @@ def _run(args: argparse.Namespace) -> int:
     from ..scenario import ScenarioError
     from ..study import load_study, open_client, run_study, write_outputs
 
-    spec = load_study(args.study)
+    spec = load_study(args.study, args.overrides)
     if args.workers is not None and args.workers < 1:
         raise ScenarioError("--workers", "must be >= 1")
     try:

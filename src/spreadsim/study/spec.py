@@ -18,7 +18,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from ..scenario import ScenarioError, load_scenario
+from ..scenario import ScenarioError, apply_overrides, load_scenario
 
 __all__ = [
     "Variable",
@@ -308,8 +308,17 @@ def parse_study(data: dict[str, Any], folder: str | Path = ".") -> StudySpec:
     return spec
 
 
-def load_study(path: str | Path) -> StudySpec:
-    """Read and validate a study TOML file; also validates its base scenario."""
+def load_study(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> StudySpec:
+    """Read and validate a study TOML file; also validates its base scenario.
+
+    Parameters
+    ----------
+    path
+        The study file; relative paths in it are resolved from its folder.
+    overrides
+        ``key=value`` strings (dotted study keys, TOML values) applied after reading,
+        e.g. ``design.samples=8`` to cut a study down.
+    """
     p = Path(path)
     if not p.is_file():
         raise ScenarioError("", f"study file not found: {p}")
@@ -317,6 +326,8 @@ def load_study(path: str | Path) -> StudySpec:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ScenarioError("", f"cannot read study file {p}: {exc}") from None
+    if overrides:
+        data = apply_overrides(data, list(overrides))
     spec = parse_study(data, p.resolve().parent)
     spec.base_scenario_dict()  # fail early on a bad base scenario
     return spec

@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import math
 import time
+from pathlib import Path
 from typing import Any
 
-__all__ = ["ishigami", "ishigami_slow", "ishigami_exact", "schaffer", "failing_half"]
+__all__ = ["ishigami", "ishigami_slow", "ishigami_exact", "schaffer", "failing_half", "weight_stage"]
 
 ISHIGAMI_A = 7.0
 ISHIGAMI_B = 0.1
@@ -54,3 +55,13 @@ def failing_half(values: dict[str, Any]) -> dict[str, float]:
     if x >= 0.5:
         raise ValueError(f"x = {x:g} is out of this function's domain")
     return {"f": x}
+
+
+def weight_stage(scenario: Any, folder: Path, options: Any) -> dict[str, Any]:
+    """A stage in the form of :data:`spreadsim.stages.STAGES` (``run(scenario, folder,
+    options) -> summary``) with a nested summary: the weight of trolley and hopper [N].
+    Lets tests add a stage to the registry and study it like any other."""
+    mach = scenario.machine
+    g = scenario.environment.gravity
+    (Path(folder) / "weight.txt").write_text(f"{(mach.trolley.mass + mach.hopper.mass) * g}\n", encoding="utf-8")
+    return {"weight": {"trolley_N": mach.trolley.mass * g, "hopper_N": mach.hopper.mass * g}, "label": scenario.name}
