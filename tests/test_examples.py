@@ -35,3 +35,32 @@ def test_every_example_is_run_by_some_test():
     tests_text = "".join(p.read_text() for p in Path(__file__).parent.glob("test_*.py"))
     for example in EXAMPLES.glob("*.py"):
         assert example.name in tests_text, f"no test runs examples/{example.name}"
+
+
+def test_study_beam_section_example(tmp_path):
+    """examples/study_beam_section.toml, cut down with --set: the one-at-a-time sweeps give
+    the steel mass slopes of the I-section (web: 2 t_w L rho per metre of height; flange:
+    2 (2 b_f - 2 t_w) L rho per metre of thickness) and a deflection falling with height."""
+    import json
+
+    from spreadsim.scenario import load_scenario
+
+    cut = ["design.samples=4", "sensitivity.steps=3", "optimize.population=4", "optimize.max_iterations=2"]
+    cmd = [sys.executable, "-m", "spreadsim", "study", str(EXAMPLES / "study_beam_section.toml"), "-o", str(tmp_path), "--workers", "2", "--no-progress"]
+    res = subprocess.run(cmd + [a for s in cut for a in ("--set", s)], capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["n_ok"] == summary["n_points"] > 0 and summary["n_feasible"] > 0
+    beams = load_scenario(None).machine.beams
+    sweeps = summary["sensitivity"]["responses"]
+    mass = sweeps["beam_steel_mass_kg"]["sweeps"]
+    h, m_h = mass["machine.beams.section.height"]["x"], mass["machine.beams.section.height"]["y"]
+    slope_h = 2 * beams.section.web_thickness * beams.span * beams.material.rho
+    assert (m_h[-1] - m_h[0]) / (h[-1] - h[0]) == pytest.approx(slope_h, rel=1e-9)
+    t, m_t = mass["machine.beams.section.flange_thickness"]["x"], mass["machine.beams.section.flange_thickness"]["y"]
+    slope_t = 2 * (2 * beams.section.flange_width - 2 * beams.section.web_thickness) * beams.span * beams.material.rho
+    assert (m_t[-1] - m_t[0]) / (t[-1] - t[0]) == pytest.approx(slope_t, rel=1e-9)
+    z = sweeps["peak_z_m"]["sweeps"]["machine.beams.section.height"]["y"]
+    assert z[0] > z[1] > z[2] > 0.0  # deeper beam, stiffer, less deflection
+    for figure in ("scatter_matrix.png", "pareto.png", "sensitivity.png"):
+        assert (tmp_path / figure).is_file()
