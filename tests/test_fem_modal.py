@@ -8,7 +8,7 @@ import pytest
 import scipy.sparse.linalg as spla
 
 from spreadsim.fem import bc, modal, timoshenko
-from spreadsim.fem.bc import _face_weights
+from spreadsim.fem.bc import face_weights
 from spreadsim.scenario import BeamMesh
 
 from .fem_helpers import SS, bar, beams, build, first, i_section, modes
@@ -65,7 +65,7 @@ def test_static_midspan_deflection_bending_plus_shear(bare_i_default_mesh):
     b, fe, c, cm, r, cls = bare_i_default_mesh
     L = b.span
     sec_nodes = np.flatnonzero(np.isclose(fe.nodes[:, 0], L / 2))
-    w = _face_weights(fe, sec_nodes, L / 2)
+    w = face_weights(fe, sec_nodes, L / 2)
     w = w / w.sum()
     P = 1.0e5
     f = np.zeros(cm.T.shape[0])

@@ -36,7 +36,7 @@ import scipy.sparse as sp
 
 from .assembly import FEModel
 
-__all__ = ["Tie", "ConstrainedModel", "end_ties", "constrain", "SUPPORT_FIXED", "DOF_NAMES"]
+__all__ = ["Tie", "ConstrainedModel", "end_ties", "constrain", "face_weights", "SUPPORT_FIXED", "DOF_NAMES"]
 
 DOF_NAMES = ("ux", "uy", "uz", "rx", "ry", "rz")
 Support = Literal["simply_supported", "clamped", "free_free"]
@@ -119,9 +119,11 @@ class ConstrainedModel:
         return u[:n].reshape((-1, 3) + u.shape[1:])
 
 
-def _face_weights(fe: FEModel, face_nodes: np.ndarray, x_face: float) -> np.ndarray:
-    """Area weights of the end-face vertex nodes (quarter of each face quad to its corners);
-    mid-edge nodes share the quads' areas too (one eighth per node of the 8-node face)."""
+def face_weights(fe: FEModel, face_nodes: np.ndarray, x_face: float) -> np.ndarray:
+    """Area weights of the nodes of the cross-section at ``x_face`` (an end face or any
+    mesh station): each face quadrilateral gives one eighth of its area to each of its
+    eight serendipity nodes (four corners, four edge midpoints); the weights add up to the
+    section area."""
     pts = fe.mesh.points
     hexes = fe.mesh.hexes
     on = np.isclose(pts[:, 0], x_face, atol=1e-9 * max(1.0, fe.mesh.span))
@@ -153,7 +155,7 @@ def end_ties(fe: FEModel, kind: TieKind, centroid_yz: tuple[float, float]) -> tu
     ties = []
     for name, xf in (("left", 0.0), ("right", fe.mesh.span)):
         slaves = np.flatnonzero(np.abs(x - xf) < tol)
-        w = _face_weights(fe, slaves, xf)
+        w = face_weights(fe, slaves, xf)
         if not np.isclose(w.sum(), fe.mesh.volume() / fe.mesh.span, rtol=1e-6):
             raise RuntimeError("end-face weights do not add up to the section area")
         ties.append(Tie(name, kind, np.array([xf, centroid_yz[0], centroid_yz[1]]), slaves, w))

@@ -20,7 +20,7 @@ from ..scenario import BeamMesh, Scenario, ScenarioError
 from ..section import section_properties, section_rectangles
 from . import assembly, bc, modal, reduction, timoshenko
 from .mesh import BeamMeshData, estimate_dofs, mesh_beam
-from .moving_load import MovingLoadResult, fryba_daf, modal_moving_load
+from .moving_load import MovingLoadResult, fe_moving_load, fryba_daf
 
 __all__ = ["BeamAnalysis", "analyse_beam", "write_beam_outputs", "run_stage", "estimate_memory", "stage_mesh"]
 
@@ -208,22 +208,8 @@ def moving_load_on(result: BeamAnalysis, factor: modal.ShiftInvert, speed: float
     """The trolley weight crossing the beam along the rail line on the supported modal model."""
     s = result.scenario
     b = s.machine.beams
-    sup = result.supported
-    fe = result.fe
-    line = result.rail_line
-    x_line = fe.nodes[line, 0]
-    disp = result.mode_node_displacements()
-    phi_z = disp[line, 2, :]
-    mid = line[np.argmin(np.abs(x_line - b.span / 2))]
-    phi_mid = disp[mid, 2, :]
-    # static influence line of the mid-span deflection (Maxwell): unit downward load at mid
-    f_ext = np.zeros(sup.T.shape[0])
-    f_ext[fe.node_dofs[mid, 2]] = -1.0
-    u = sup.node_displacements(factor.solve(sup.T.T @ f_ext))
-    influence = -u[line, 2]
     P = s.machine.trolley.mass * s.environment.gravity
-    omega = np.sqrt(np.clip(result.modes.omega2, 0, None))
-    return modal_moving_load(x_line, phi_z, omega, phi_mid, influence, P, speed, b.span, b.damping_ratio if zeta is None else zeta)
+    return fe_moving_load(result.supported, result.modes, result.rail_line, factor, P, speed, b.damping_ratio if zeta is None else zeta)
 
 
 def write_beam_outputs(result: BeamAnalysis, folder: Path, plots: bool = True) -> dict[str, Any]:
