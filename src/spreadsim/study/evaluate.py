@@ -102,21 +102,24 @@ def _number(value: Any) -> float:
 
 
 def _set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
+    """Set ``data[a][b]... = value`` for ``key = "a.b..."``, copying (not modifying) the
+    tables on the way, so ``data`` may share every other table with the base scenario."""
     node = data
     parts = key.split(".")
     for part in parts[:-1]:
-        child = node.setdefault(part, {})
+        child = node.get(part, {})
         if not isinstance(child, dict):
             raise ScenarioError(key, f"{part!r} is a value, not a table")
+        child = dict(child)
+        node[part] = child
         node = child
     node[parts[-1]] = value
 
 
 def point_scenario(base: dict[str, Any], names: Sequence[str], point: Sequence[Any]) -> Scenario:
-    """The base scenario with the design variables set to ``point``, validated."""
-    import copy
-
-    data = copy.deepcopy(base)
+    """The base scenario with the design variables set to ``point``, validated
+    (``base`` is not modified)."""
+    data = dict(base)
     for key, value in zip(names, point):
         _set_dotted(data, key, value)
     return parse_scenario(data)
@@ -205,8 +208,9 @@ def _simulate_batched(model: str, job: BatchJob, valid: list[tuple[str, Scenario
         start = time.perf_counter()
         ds = simulate_batch(model, [s for _, s in members])
         wall = (time.perf_counter() - start) / len(members)
+        metrics = {name: ds[name].values for name in ("status", "t_reached", "n_accepted", "peak_theta_x", "peak_theta_y", "residual_theta_x", "residual_theta_y", "peak_abs_z")}
         for b, (key, scenario) in enumerate(members):
-            m = {name: float(ds[name].values[b]) for name in ("status", "t_reached", "n_accepted", "peak_theta_x", "peak_theta_y", "residual_theta_x", "residual_theta_y", "peak_abs_z")}
+            m = {name: float(values[b]) for name, values in metrics.items()}
             if m["status"] != 0:
                 text = _STATUS_TEXT.get(int(m["status"]), "unknown failure")
                 out.append(PointResult(key, STATUS_FAILED, error=f"SimulationError: {model} integration stopped at t = {m['t_reached']:.6g} s: {text}", wall_s=wall))
@@ -225,7 +229,7 @@ def _simulate_batched(model: str, job: BatchJob, valid: list[tuple[str, Scenario
                 "residual_sway_amplitude_rad": max(res_x, res_y),
                 "residual_sway_amplitude_m": l_static * math.sin(max(res_x, res_y)),
                 "peak_z_m": m["peak_abs_z"] if model == "flex7" else math.nan,
-                "t_end_s": float(ds["t_reached"].values[b]),
+                "t_end_s": m["t_reached"],
                 "solver.n_accepted": m["n_accepted"],
                 **derived,
             }

@@ -1,0 +1,128 @@
+"""Benchmark: a design study of flex7 variants on dask.distributed vs a single-process loop.
+
+    python benchmarks/bench_study.py [--variants 10000] [--loop-variants N] [--workers 1,2]
+                                     [--scheduler ADDR]
+
+The study: ``stage = "simulate_flex7"`` on the paper scenario (20 s, the paper's move,
+rtol 1e-8), a Latin hypercube over beam height, flange thickness, trolley acceleration
+and hopper mass, responses peak beam deflection, residual sway and steel mass. It is
+run
+
+1. as the plain single-process loop a user would write (validate each variant's
+   scenario, ``simulate("flex7", scenario)``, keep the summary values), on the first
+   ``--loop-variants`` points (default: all);
+2. with :func:`spreadsim.study.run_study` on a fresh ``LocalCluster`` of 1 and of 2
+   single-threaded workers (vectorized ``simulate_batch`` batches, one task each, the
+   Parquet point store written as batches finish), timed from cluster start to the last
+   point stored, and without the cluster start-up.
+
+Prints variants/s of each, the speed-up over the loop, the 1 -> 2 worker scaling, the
+largest relative difference between the loop's and the study's responses, and the
+10,000-variant time against the 60 s goal. The machine's load average is printed too:
+other processes on the cores slow every figure down.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from spreadsim.simulate import simulate
+from spreadsim.study import StudySpec, open_client, parse_study, run_study
+from spreadsim.study.designs import build_design, point_key
+from spreadsim.study.evaluate import point_scenario, scenario_responses
+
+RESPONSES = ["peak_z_m", "residual_sway_amplitude_rad", "peak_theta_x_rad", "beam_steel_mass_kg"]
+
+
+def study_table(n: int, batch_size: int) -> dict[str, Any]:
+    return {
+        "name": "bench_flex7",
+        "stage": "simulate_flex7",
+        "seed": 1,
+        "variables": {
+            "machine.beams.section.height": {"range": [0.40, 0.60]},
+            "machine.beams.section.flange_thickness": {"range": [0.015, 0.025]},
+            "drive.x.a_max": {"range": [0.3, 0.5]},
+            "machine.hopper.mass": {"range": [700.0, 1100.0]},
+        },
+        "responses": RESPONSES,
+        "design": {"method": "lhs", "samples": n},
+        "execution": {"batch_size": batch_size},
+    }
+
+
+def loop(spec: StudySpec, points: list[tuple[Any, ...]]) -> tuple[float, np.ndarray]:
+    """The single-process loop: one validated scenario and one simulate() per variant."""
+    import numba
+
+    numba.set_num_threads(1)
+    base = spec.base_scenario_dict()
+    simulate("flex7", point_scenario(base, spec.names, points[0]))  # load the compiled kernel
+    values = np.empty((len(points), len(RESPONSES)))
+    start = time.perf_counter()
+    for i, p in enumerate(points):
+        scenario = point_scenario(base, spec.names, p)
+        summary = {**scenario_responses(scenario), **simulate("flex7", scenario).summary}
+        values[i] = [summary[r] for r in RESPONSES]
+    return time.perf_counter() - start, values
+
+
+def study(spec: StudySpec, workers: int | None, scheduler: str | None) -> tuple[float, float, dict[str, Any], pd.DataFrame]:
+    """(wall from cluster start, wall of run_study, summary, frame)."""
+    start = time.perf_counter()
+    with open_client(scheduler, workers) as client:
+        client.wait_for_workers(workers or 1)
+        ready = time.perf_counter()
+        with tempfile.TemporaryDirectory(prefix="bench-study-") as out:
+            result = run_study(spec, Path(out), client, progress=False)
+        done = time.perf_counter()
+    return done - start, done - ready, result.summary, result.frame
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--variants", type=int, default=10_000)
+    parser.add_argument("--loop-variants", type=int, default=None, help="points of the single-process loop (default: all)")
+    parser.add_argument("--workers", default="1,2", help="LocalCluster sizes to run, comma separated")
+    parser.add_argument("--batch-size", type=int, default=0, help="variants per task (0: the study's choice)")
+    parser.add_argument("--scheduler", default=None, help="run once on an existing dask scheduler instead")
+    args = parser.parse_args()
+
+    spec = parse_study(study_table(args.variants, args.batch_size))
+    points = build_design(spec.variables, spec.design, spec.seed).points
+    print(f"{args.variants} flex7 variants, 20 s each (paper move, rtol 1e-8); load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+
+    n_loop = min(args.loop_variants or len(points), len(points))
+    t_loop, loop_values = loop(spec, points[:n_loop])
+    rate_loop = n_loop / t_loop
+    print(f"single-process loop (simulate per variant): {n_loop} variants in {t_loop:.1f} s = {rate_loop:.1f} variants/s")
+
+    runs = [(None, args.scheduler)] if args.scheduler else [(int(w), None) for w in args.workers.split(",")]
+    rates: dict[int | None, float] = {}
+    for workers, scheduler in runs:
+        total, compute, summary, frame = study(spec, workers, scheduler)
+        assert summary["n_ok"] == args.variants, summary["failures"][:3]
+        rates[workers] = args.variants / compute
+        study_values = frame.set_index("key").loc[[point_key(p) for p in points[:n_loop]], RESPONSES].to_numpy(dtype=float)
+        diff = np.nanmax(np.abs(study_values - loop_values) / np.maximum(np.abs(loop_values), 1e-300))
+        label = f"{workers} worker{'s' if workers != 1 else ''}" if workers else f"scheduler {scheduler}"
+        print(
+            f"study, {label}: {args.variants} variants in {compute:.1f} s = {rates[workers]:.1f} variants/s "
+            f"({rates[workers] / rate_loop:.2f}x the loop); {total:.1f} s with cluster start-up; "
+            f"10,000 variants: {10_000 / args.variants * total:.0f} s (goal 60 s); largest rel. difference to the loop {diff:.1e}"
+        )
+    if 1 in rates and 2 in rates:
+        print(f"scaling 1 -> 2 workers: {rates[2] / rates[1]:.2f}x")
+    print(f"load average at the end {os.getloadavg()[0]:.2f}")
+
+
+if __name__ == "__main__":
+    main()
