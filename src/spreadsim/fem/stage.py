@@ -128,6 +128,15 @@ def analyse_beam(
     b = scenario.machine.beams
     sec = b.section
     req = mesh_request or stage_mesh(scenario, fast)
+    # refuse what cannot work before any meshing
+    if moving_load_speed is not None and b.support != "simply_supported":
+        raise ScenarioError("machine.beams.support", "the moving-load run needs a simply supported beam")
+    if b.interface_stations > 2 * req.elements_along - 1:  # interior rail-line nodes of a HexS2 mesh
+        raise ScenarioError(
+            "machine.beams.interface_stations",
+            f"{b.interface_stations} rail-line stations exceed the {2 * req.elements_along - 1} rail-line nodes between "
+            "the supports: raise machine.beams.mesh.elements_along or lower the count",
+        )
     rects = section_rectangles(sec)
     n_est = estimate_dofs(rects, req)
     need = estimate_memory(n_est, req.elements_along, 6 * 2 + 3 * b.interface_stations + b.cb_modes + b.n_modes)
@@ -172,6 +181,12 @@ def analyse_beam(
     t0 = time.perf_counter()
     rail_line = reduction.rail_line_nodes(supported, sec.rail_offset, sec.height + sec.rail_height)
     stations = reduction.rail_stations(supported, rail_line, b.interface_stations)
+    if len(stations) < b.interface_stations:
+        raise ScenarioError(
+            "machine.beams.interface_stations",
+            f"{b.interface_stations} rail-line stations need at least as many distinct rail-line nodes between the "
+            f"supports; this mesh has {len(stations)} usable ones: raise machine.beams.mesh.elements_along or lower the count",
+        )
     st_ties = reduction.station_ties(fe, sec, stations)
     free = bc.constrain(fe, (*ties, *st_ties), ((),) * (2 + len(st_ties)), b.interface_mass, b.interface_inertia)
     cb = reduction.craig_bampton(free, min(b.cb_modes, 20) if fast else b.cb_modes)
@@ -192,8 +207,6 @@ def analyse_beam(
         beam1d_hz, analytic, cb_hz, timing,
     )
     if moving_load_speed is not None:
-        if b.support != "simply_supported":
-            raise ScenarioError("machine.beams.support", "the moving-load run needs a simply supported beam")
         t0 = time.perf_counter()
         ml = moving_load_on(result, factor, moving_load_speed)
         result.moving_load = ml
@@ -316,9 +329,17 @@ def _write_vtu(folder: Path, result: BeamAnalysis, disp: np.ndarray) -> None:
                 cells,
                 point_data={"displacement": disp[:, :, k]},
                 cell_data={"part": part, "von_mises_modal_stress": [vm]},
-                field_data={"frequency_hz": np.array([result.frequencies_hz[k]])},
             ),
         )
+    # meshio's VTU writer drops field data: a ParaView collection carries the frequencies,
+    # so the modes can be stepped through as "time" = frequency [Hz]
+    entries = "\n".join(
+        f'    <DataSet timestep="{result.frequencies_hz[k]:.9g}" part="0" file="mode_{k + 1:02d}.vtu"/>' for k in range(disp.shape[2])
+    )
+    (vtu / "modes.pvd").write_text(
+        f'<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n{entries}\n  </Collection>\n</VTKFile>\n',
+        encoding="utf-8",
+    )
 
 
 def beam_summary(result: BeamAnalysis) -> dict[str, Any]:
