@@ -201,3 +201,25 @@ def test_a_stage_added_to_the_registry_is_studied_without_changes(monkeypatch):
     bad = BatchJob(spec.stage, tuple(spec.names), ("weight.nope",), spec.base_scenario_dict(), ("a",), ((100.0,),))
     (res,) = evaluate_batch(bad)
     assert res.status == "failed" and "weight.nope" in res.error and "weight.hopper_N" in res.error
+
+
+@pytest.mark.parametrize(("method", "constraints", "x_opt"), [("nelder-mead", [], 0.0), ("powell", [], 0.0), ("differential_evolution", [{"response": "f2", "max": 1.0}], 1.0)])
+def test_single_objective_optimizers_and_constraint_penalty(client, tmp_path, method, constraints, x_opt):
+    # min x^2 over [-4, 6]: x = 0; with (x - 2)^2 <= 1 (x in [1, 3]): x = 1 on the constraint
+    spec = parse_study(
+        {
+            "stage": "python:spreadsim.study.testfunctions:schaffer",
+            "seed": 4,
+            "variables": {"x": {"range": [-4.0, 6.0], "nominal": 3.0}},
+            "responses": ["f1", "f2"],
+            "objectives": [{"response": "f1"}],
+            "constraints": constraints,
+            "optimize": {"method": method, "max_iterations": 200, "population": 20, "tolerance": 1e-8, "penalty": 100.0},
+        }
+    )
+    result = run_study(spec, tmp_path, client, progress=False)
+    opt = result.optimization
+    assert opt["best"]["x"] == pytest.approx(x_opt, abs=2e-3)
+    assert opt["feasible"]
+    assert opt["n_evaluations"] >= result.summary["n_points"]  # repeated points come from the store
+    assert result.summary["best_designs"][0]["x"] == pytest.approx(x_opt, abs=2e-3)

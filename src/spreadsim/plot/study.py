@@ -117,8 +117,12 @@ def plot_sensitivity(sensitivity: dict[str, Any], path: str | Path) -> Path | No
     if not responses:
         return None
     plt = _pyplot()
-    fig, axes = plt.subplots(1, len(responses), figsize=(4.2 * len(responses) + 0.5, 3.8), squeeze=False)
-    for ax, (resp, entry) in zip(axes[0], responses.items()):
+    n_cols = min(2, len(responses))
+    n_rows = -(-len(responses) // n_cols)
+    fig, axes = plt.subplots(n_rows, n_cols, figsize=(5.2 * n_cols, 3.6 * n_rows + 0.4), squeeze=False)
+    for ax in axes.flat[len(responses) :]:
+        ax.set_visible(False)
+    for ax, (resp, entry) in zip(axes.flat, responses.items()):
         names = entry["variables"]
         pos = np.arange(len(names))
         if sensitivity["method"] == "sobol":
@@ -128,8 +132,8 @@ def plot_sensitivity(sensitivity: dict[str, Any], path: str | Path) -> Path | No
             ax.legend(fontsize=8)
         else:
             ax.bar(pos, entry["range"], 0.6, color="C2")
-            ax.set_ylabel(f"range of {resp} over the sweep")
-        ax.set_xticks(pos, names, rotation=30, ha="right", fontsize=8)
+            ax.set_ylabel("max - min over the sweep")
+        ax.set_xticks(pos, [n.rsplit(".", 1)[-1] for n in names], rotation=20, ha="right", fontsize=8)
         ax.set_title(resp, fontsize=9)
     fig.suptitle("sensitivity: " + ("Sobol indices" if sensitivity["method"] == "sobol" else "one at a time"))
     return _save(fig, Path(path), plt)

@@ -89,7 +89,7 @@ def optimize_single(spec: StudySpec, evaluate: Evaluate) -> dict[str, Any]:
             integrality=[var.integer for var in spec.variables],
         )
     else:
-        x0 = np.array([float(var.nominal_value()) for var in spec.variables])
+        x0 = np.array([float(v) for v in spec.nominal_point()])
         res = minimize(
             lambda x: float(objective_columns(np.asarray(x)[:, None])[0]),
             x0,

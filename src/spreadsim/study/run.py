@@ -74,8 +74,7 @@ def run_study(spec: StudySpec, out: str | Path, client: Any, resume: bool = Fals
             rows = executor.evaluate(design.points, "sensitivity")
             sensitivity = {"method": "sobol", "samples": sens.samples, "n_points": len(design.points), "responses": sobol_indices(spec.variables, rows, responses, sens.second_order, spec.seed)}
         else:
-            base = spec.base_scenario_dict()
-            nominal = [var.nominal_value(_dotted(base, var.key)) for var in spec.variables]
+            nominal = spec.nominal_point()
             design = oat_design(spec.variables, sens.steps, nominal)
             rows = executor.evaluate(design.points, "sensitivity")
             sensitivity = {"method": "oat", "nominal": dict(zip(spec.names, nominal)), "responses": oat_effects(spec.variables, design, rows, responses)}
@@ -88,15 +87,6 @@ def run_study(spec: StudySpec, out: str | Path, client: Any, resume: bool = Fals
     result = StudyResult(spec, frame, sensitivity, optimization, lost=dict(executor.lost))
     result.summary = _summary(result, computed=executor.computed, reused=n_before, wall=time.perf_counter() - start)
     return result
-
-
-def _dotted(data: dict[str, Any], key: str) -> Any:
-    node: Any = data
-    for part in key.split("."):
-        if not isinstance(node, dict) or part not in node:
-            return None
-        node = node[part]
-    return node
 
 
 def with_constraints(spec: StudySpec, frame: pd.DataFrame) -> pd.DataFrame:

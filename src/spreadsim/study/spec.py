@@ -259,12 +259,29 @@ class StudySpec(_Section):
             return self.optimize.method
         return "nsga2" if len(self.objectives) > 1 else "differential_evolution"
 
+    def nominal_point(self) -> list[Any]:
+        """Each variable's nominal value (:meth:`Variable.nominal_value`, against the base
+        scenario's value at its key): the fixed point of one-at-a-time sweeps and the
+        start of the local optimizers."""
+        base = self.base_scenario_dict()
+        return [var.nominal_value(_dotted(base, var.key)) for var in self.variables]
+
     def base_scenario_dict(self) -> dict[str, Any]:
         """The validated base scenario as a nested dict (``{}`` for a Python stage)."""
         if self.is_python:
             return {}
         path = None if self.base.scenario == "paper" else Path(self.folder) / self.base.scenario
         return load_scenario(path, list(self.base.set)).to_dict()
+
+
+def _dotted(data: dict[str, Any], key: str) -> Any:
+    """``data[a][b]...`` for ``key = "a.b..."``; ``None`` when absent."""
+    node: Any = data
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return None
+        node = node[part]
+    return node
 
 
 def _stage_names() -> list[str]:
