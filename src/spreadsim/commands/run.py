@@ -1,55 +1,54 @@
-"""``spreadsim run SCENARIO -o OUT``: every stage of the chain in dependency order."""
+"""``spreadsim run SCENARIO -o OUT``: every stage of the chain in dependency order.
+
+Results are cached per stage (see :mod:`spreadsim.orchestrate`); ``OUT/summary.json``
+merges the stages' summaries and ``OUT/report.html`` shows them.
+"""
 
 from __future__ import annotations
 
 import argparse
-import time
+import sys
 from pathlib import Path
 
+from .. import stages as stages_module
 from ..cli import add_scenario_arguments, scenario_from_args
-from ..errors import SpreadsimError, StageError
-from ..results import atomic_output_dir, provenance, write_summary
-from ..scenario import ScenarioError
-from ..stages import STAGES, StageOptions
+from ..errors import StageError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("run", help="run the whole chain (all stages) on a scenario")
+    p = sub.add_parser("run", help="run the whole chain (all stages) on a scenario, with caching and a report")
     add_scenario_arguments(p)
     p.add_argument("-o", "--output", required=True, metavar="OUT", help="output folder; each stage writes OUT/<stage>/")
-    names = [s.name for s in STAGES]
-    p.add_argument("--only", action="append", choices=names, default=[], metavar="STAGE", help=f"run only these stages ({', '.join(names)})")
-    p.add_argument("--skip", action="append", choices=names, default=[], metavar="STAGE", help="skip these stages")
-    p.add_argument("--fast", action="store_true", help="coarse meshes and loose tolerances for a first look")
+    names = [s.name for s in stages_module.STAGES]
+    p.add_argument("--only", action="append", choices=names, default=[], metavar="STAGE", help=f"run only these stages ({', '.join(names)}); repeatable")
+    p.add_argument("--skip", action="append", choices=names, default=[], metavar="STAGE", help="skip these stages (and what needs them); repeatable")
+    p.add_argument("--fast", action="store_true", help="coarse meshes and short times for a first look")
+    p.add_argument("--force", action="store_true", help="re-run the selected stages even if their cached results are current")
+    p.add_argument("--no-report", dest="report", action="store_false", help="do not write OUT/report.html")
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
+    from ..orchestrate import run_chain
+
     scenario = scenario_from_args(args)
     out = Path(args.output)
-    selected = [s for s in STAGES if (not args.only or s.name in args.only) and s.name not in args.skip]
-    options = StageOptions(fast=args.fast)
-    merged: dict = {"stages": {}, "provenance": provenance(scenario)}
-    t_all = time.perf_counter()
-    for k, stage in enumerate(selected, 1):
-        print(f"[{k}/{len(selected)}] {stage.name}: {stage.description} ...", flush=True)
-        t0 = time.perf_counter()
-        try:
-            function = stage.load()
-            with atomic_output_dir(out / stage.name) as folder:
-                summary = function(scenario, folder, options)
-                summary.setdefault("provenance", provenance(scenario, stage=stage.name))
-                summary["stage_wall_time_s"] = time.perf_counter() - t0
-                write_summary(folder, summary)
-        except (ScenarioError, StageError):
-            raise
-        except SpreadsimError as exc:
-            raise StageError(stage.name, str(exc)) from exc
-        dt = time.perf_counter() - t0
-        merged["stages"][stage.name] = {k2: v for k2, v in summary.items() if k2 != "provenance"}
-        print(f"[{k}/{len(selected)}] {stage.name}: done in {dt:.1f} s -> {out / stage.name}", flush=True)
-    merged["wall_time_s"] = time.perf_counter() - t_all
-    out.mkdir(parents=True, exist_ok=True)
-    write_summary(out, merged)
-    print(f"all {len(selected)} stages done in {merged['wall_time_s']:.1f} s; summary: {out / 'summary.json'}")
+    try:
+        result = run_chain(scenario, out, fast=args.fast, only=args.only, skip=args.skip, force=args.force, report=args.report)
+    except StageError as exc:
+        print(
+            f"spreadsim: error: stage {exc.stage!r} failed: {exc.reason}\n"
+            f"--- last lines of {out / 'logs' / (exc.stage + '.log')} ---\n{exc.log_tail}\n---\n"
+            f"earlier stages' results in {out} are complete and will be reused by the next run",
+            file=sys.stderr,
+        )
+        return 1
+    except KeyboardInterrupt:
+        print(f"spreadsim: interrupted; the running stage left nothing, completed stages in {out} are kept", file=sys.stderr)
+        return 130
+    ran = sum(r.status == "ran" for r in result.records)
+    cached = sum(r.status == "cached" for r in result.records)
+    print(f"chain done in {result.wall_time_s:.1f} s: {ran} stage(s) ran, {cached} reused from the cache; summary: {result.summary_path}")
+    if result.report_path is not None:
+        print(f"report: {result.report_path}")
     return 0

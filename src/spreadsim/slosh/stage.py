@@ -37,13 +37,14 @@ def progress_printer(t_end: float, label: str = "slosh", stream: Any = None) -> 
     return show
 
 
-def run_case(case: SloshCase, folder: Path, progress: bool = True, depth: float = 1.0,
+def run_case(case: SloshCase, folder: Path, progress: bool | Callable[[float], None] = True, depth: float = 1.0,
              figures: bool = True, vtk: bool = True) -> dict[str, Any]:
     """Solve ``case`` with its OpenFOAM case in ``folder/case`` and write the result files.
 
+    ``progress``: print the simulated time (True), a ``callback(t)`` instead, or nothing.
     Returns the summary dict (without provenance).
     """
-    cb = progress_printer(case.t_end) if progress else None
+    cb = progress if callable(progress) else (progress_printer(case.t_end) if progress else None)
     t0 = time.perf_counter()
     result = solve(case, folder / "case", progress=cb, depth=depth)
     t1 = time.perf_counter()
@@ -58,4 +59,5 @@ def run_case(case: SloshCase, folder: Path, progress: bool = True, depth: float 
 def run_stage(scenario: Scenario, folder: Path, options: StageOptions) -> dict[str, Any]:
     """Stage entry point for ``spreadsim run`` (``options.fast``: coarse mesh, 1 s)."""
     case = case_from_scenario(scenario, fast=options.fast)
-    return run_case(case, Path(folder), progress=options.progress, depth=scenario.machine.hopper.geometry.depth)
+    progress = options.progress_callback(case.t_end, "s simulated") or options.progress
+    return run_case(case, Path(folder), progress=progress, depth=scenario.machine.hopper.geometry.depth)
