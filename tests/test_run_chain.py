@@ -1,0 +1,314 @@
+"""The chain master of ``spreadsim run`` on cheap fake stages: order, cache keys, partial
+re-runs, failures, interruptions, logs, progress and the lock."""
+
+from __future__ import annotations
+
+import fcntl
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from spreadsim import stages as stages_module
+from spreadsim.cli import main
+from spreadsim.errors import SpreadsimError, StageError
+from spreadsim.orchestrate import ProgressDisplay, order_stages, run_chain, stage_keys, stored_key
+from spreadsim.results import is_complete, read_summary
+from spreadsim.scenario import load_scenario
+from spreadsim.stages import Stage, StageOptions
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+# --------------------------------------------------------------------------- fake stages
+def _called(name: str) -> None:
+    calls = os.environ.get("FAKE_CALLS")
+    if calls:
+        with open(calls, "a", encoding="utf-8") as fh:
+            fh.write(name + "\n")
+
+
+def _behave(name: str, folder: Path) -> None:
+    _called(name)
+    print(f"{name}: python stdout line")
+    print(f"{name}: python stderr line", file=sys.stderr)
+    os.write(1, f"{name}: fd-1 line\n".encode())
+    subprocess.run(["sh", "-c", f"echo '{name}: subprocess line'"], check=True)
+    (folder / "partial.txt").write_text("half-written\n")
+    if os.environ.get("FAKE_FAIL") == name:
+        raise RuntimeError(f"{name} diverged at t = 0.42 s")
+    if os.environ.get("FAKE_INTERRUPT") == name:
+        raise KeyboardInterrupt
+    if os.environ.get("FAKE_SLEEP") == name:
+        time.sleep(60)
+
+
+def fake_drive(scenario, folder: Path, options: StageOptions) -> dict:
+    """Reads drive.x only."""
+    _behave("drive", folder)
+    cb = options.progress_callback(2.0, "s simulated")
+    for t in (0.5, 1.0, 2.0):
+        if cb is not None:
+            cb(t)
+    return {"v_max": scenario.drive.x.v_max}
+
+
+def fake_beam(scenario, folder: Path, options: StageOptions) -> dict:
+    """Reads machine.beams only."""
+    _behave("beam", folder)
+    return {"span": scenario.machine.beams.span, "fast": options.fast}
+
+
+def fake_join(scenario, folder: Path, options: StageOptions) -> dict:
+    """Needs both upstream results."""
+    _behave("join", folder)
+    up = {name: read_summary(path) for name, path in options.inputs.items()}
+    return {"product": up["drive"]["v_max"] * up["beam"]["span"]}
+
+
+def fake_everything(scenario, folder: Path, options: StageOptions) -> dict:
+    """Declares nothing: keyed on the whole scenario."""
+    _behave("whole", folder)
+    return {"name": scenario.name}
+
+
+FAKES = (
+    Stage("join", "needs drive and beam", f"{__name__}:fake_join", reads=(), after=("drive", "beam")),
+    Stage("drive", "reads drive.x", f"{__name__}:fake_drive", reads=("drive.x",), estimate_s=(1.0, 1.0)),
+    Stage("beam", "reads machine.beams", f"{__name__}:fake_beam", reads=("machine.beams",)),
+    Stage("whole", "declares no reads", f"{__name__}:fake_everything"),
+)
+
+
+@pytest.fixture
+def fakes(monkeypatch, tmp_path):
+    monkeypatch.setattr(stages_module, "STAGES", FAKES)
+    calls = tmp_path / "calls.txt"
+    monkeypatch.setenv("FAKE_CALLS", str(calls))
+    for var in ("FAKE_FAIL", "FAKE_INTERRUPT", "FAKE_SLEEP"):
+        monkeypatch.delenv(var, raising=False)
+
+    def read_calls() -> list[str]:
+        text = calls.read_text() if calls.exists() else ""
+        calls.write_text("")
+        return text.split()
+
+    return read_calls
+
+
+def _chain(out: Path, overrides: tuple[str, ...] = (), **kw):
+    return run_chain(load_scenario(None, list(overrides)), out, stream=io.StringIO(), report=False, **kw)
+
+
+# --------------------------------------------------------------------------- order and keys
+def test_stages_run_in_dependency_order_and_bad_graphs_are_refused():
+    assert [s.name for s in order_stages(FAKES)] == ["drive", "beam", "join", "whole"]
+    with pytest.raises(SpreadsimError, match="cycle"):
+        order_stages((Stage("a", "", "m:f", after=("b",)), Stage("b", "", "m:f", after=("a",))))
+    with pytest.raises(SpreadsimError, match="'nope', which is no stage"):
+        order_stages((Stage("a", "", "m:f", after=("nope",)),))
+    with pytest.raises(SpreadsimError, match="duplicate"):
+        order_stages((Stage("a", "", "m:f"), Stage("a", "", "m:f")))
+
+
+def test_cache_keys_follow_declared_reads_and_upstream_keys():
+    chain = order_stages(FAKES)
+    base = stage_keys(chain, load_scenario(None), fast=False)
+    speed = stage_keys(chain, load_scenario(None, ["drive.x.v_max=0.5"]), fast=False)
+    span = stage_keys(chain, load_scenario(None, ["machine.beams.span=9.0"]), fast=False)
+    gravity = stage_keys(chain, load_scenario(None, ["environment.gravity=9.81"]), fast=False)
+    fast = stage_keys(chain, load_scenario(None), fast=True)
+    assert base == stage_keys(chain, load_scenario(None), fast=False)  # deterministic
+    changed = lambda k: {n for n in base if base[n] != k[n]}  # noqa: E731
+    assert changed(speed) == {"drive", "join", "whole"}  # join through its upstream key
+    assert changed(span) == {"beam", "join", "whole"}
+    assert changed(gravity) == {"whole"}  # nobody declared it, except the whole-scenario stage
+    assert changed(fast) == set(base)
+
+
+def test_real_stages_declare_existing_scenario_keys_and_upstreams():
+    scenario = load_scenario(None)
+    chain = order_stages(stages_module.STAGES)  # raises on unknown upstream names
+    keys = stage_keys(chain, scenario, fast=False)  # raises on a mistyped scenario key
+    assert len(set(keys.values())) == len(chain)
+    slosh = stages_module.stage_by_name("slosh")
+    assert "drive.x" not in slosh.scenario_keys(scenario)  # the paper's initial-velocity loading
+    accel = load_scenario(None, ["slosh.loading='acceleration'"])
+    assert "drive.x" in slosh.scenario_keys(accel)
+
+
+def test_a_mistyped_reads_key_is_an_error(tmp_path, monkeypatch):
+    monkeypatch.setattr(stages_module, "STAGES", (Stage("bad", "", f"{__name__}:fake_beam", reads=("machine.beam",)),))
+    with pytest.raises(SpreadsimError, match="'machine.beam', which is not a scenario key"):
+        _chain(tmp_path / "out")
+
+
+# --------------------------------------------------------------------------- caching
+def test_second_run_reuses_every_stage_and_a_change_reruns_only_dependents(fakes, tmp_path):
+    out = tmp_path / "out"
+    first = _chain(out)
+    assert sorted(fakes()) == ["beam", "drive", "join", "whole"]
+    assert {r.status for r in first.records} == {"ran"}
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["stages"]["join"]["product"] == pytest.approx(0.4 * 8.0)
+    assert all(is_complete(out / n) for n in ("drive", "beam", "join", "whole"))
+
+    second = _chain(out)
+    assert fakes() == []
+    assert {r.status for r in second.records} == {"cached"}
+
+    third = _chain(out, ("drive.x.v_max=0.5",))
+    assert sorted(fakes()) == ["drive", "join", "whole"]
+    assert third.record("beam").status == "cached"
+    assert json.loads((out / "summary.json").read_text())["stages"]["join"]["product"] == pytest.approx(0.5 * 8.0)
+
+    forced = _chain(out, ("drive.x.v_max=0.5",), force=True)
+    assert sorted(fakes()) == ["beam", "drive", "join", "whole"]
+    assert {r.status for r in forced.records} == {"ran"}
+
+    _chain(out, ("drive.x.v_max=0.5",), fast=True)  # --fast results are different results
+    assert sorted(fakes()) == ["beam", "drive", "join", "whole"]
+
+
+def test_only_and_skip(fakes, tmp_path):
+    out = tmp_path / "out"
+    with pytest.raises(SpreadsimError, match=r"needs the results of drive \(not run\), beam \(not run\)"):
+        _chain(out, only=["join"])
+    assert fakes() == []
+    res = _chain(out, skip=["drive"])
+    assert sorted(fakes()) == ["beam", "whole"]
+    assert res.record("join").status == "skipped" and "needs drive" in res.record("join").message
+    assert not (out / "join").exists()
+    res = _chain(out, only=["drive"])
+    assert fakes() == ["drive"]
+    assert res.record("beam").status == "kept"
+    res = _chain(out, only=["join"])  # upstream results now present and current
+    assert fakes() == ["join"]
+    with pytest.raises(SpreadsimError, match=r"needs the results of drive \(not run\)"):  # ... but not for another speed
+        _chain(out, ("drive.x.v_max=0.5",), only=["join"])
+    assert fakes() == []
+
+
+# --------------------------------------------------------------------------- failures
+def test_failure_stops_the_chain_with_reason_and_log_tail_and_keeps_earlier_results(fakes, tmp_path, monkeypatch, capsys):
+    out = tmp_path / "out"
+    monkeypatch.setenv("FAKE_FAIL", "join")
+    with pytest.raises(StageError) as info:
+        _chain(out)
+    err = info.value
+    assert err.stage == "join"
+    assert "RuntimeError: join diverged at t = 0.42 s" in err.reason
+    assert "join: subprocess line" in err.log_tail and "Traceback" in err.log_tail
+    assert sorted(fakes()) == ["beam", "drive", "join"]  # 'whole' did not run after the failure
+    assert not (out / "join").exists() and not list(out.glob(".join.*"))
+    assert stored_key(out / "drive") is not None and stored_key(out / "beam") is not None
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and summary["error"]["stage"] == "join"
+    assert set(summary["stages"]) == {"drive", "beam"}
+
+    # the command line: exit code 1, stage, reason and log tail on stderr
+    code = main(["run", "paper", "-o", str(out), "--no-report"])
+    assert code == 1
+    stderr = capsys.readouterr().err
+    assert "stage 'join' failed: RuntimeError: join diverged at t = 0.42 s" in stderr
+    assert "join: python stderr line" in stderr and "reused" in stderr
+    assert fakes() == ["join"]  # drive and beam came from the cache
+
+    monkeypatch.delenv("FAKE_FAIL")
+    res = _chain(out)
+    assert sorted(fakes()) == ["join", "whole"]
+    assert res.record("drive").status == "cached" and res.record("join").status == "ran"
+
+
+def test_interrupted_stage_leaves_nothing_complete(fakes, tmp_path, monkeypatch):
+    out = tmp_path / "out"
+    monkeypatch.setenv("FAKE_INTERRUPT", "beam")
+    with pytest.raises(KeyboardInterrupt):
+        _chain(out)
+    assert not (out / "beam").exists() and not list(out.glob(".beam.*"))
+    assert is_complete(out / "drive")
+    assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
+    monkeypatch.delenv("FAKE_INTERRUPT")
+    fakes()
+    _chain(out)
+    assert sorted(fakes()) == ["beam", "join", "whole"]
+
+
+def test_killed_run_leaves_no_result_a_later_run_takes_as_complete(tmp_path):
+    out = tmp_path / "out"
+    script = tmp_path / "chain.py"
+    script.write_text(textwrap.dedent(f"""
+        import sys
+        sys.path.insert(0, {str(REPO)!r})
+        from spreadsim import stages
+        import tests.test_run_chain as fakes
+        stages.STAGES = fakes.FAKES
+        from spreadsim.cli import main
+        sys.exit(main(["run", "paper", "-o", {str(out)!r}, "--no-report"]))
+    """))
+    env = dict(os.environ, FAKE_SLEEP="beam", FAKE_CALLS=str(tmp_path / "calls.txt"))
+    proc = subprocess.Popen([sys.executable, str(script)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and not list(out.glob(".beam.partial-*/partial.txt")):
+            time.sleep(0.05)
+        assert list(out.glob(".beam.partial-*/partial.txt")), "the fake beam stage never started"
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+    assert not (out / "beam").exists()
+    assert is_complete(out / "drive")
+    env.pop("FAKE_SLEEP")
+    (tmp_path / "calls.txt").write_text("")
+    done = subprocess.run([sys.executable, str(script)], env=env, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert sorted((tmp_path / "calls.txt").read_text().split()) == ["beam", "join", "whole"]
+    assert not list(out.glob(".beam.*"))  # the killed run's temporary folder was cleaned up
+
+
+# --------------------------------------------------------------------------- logs, progress, lock
+def test_each_stage_logs_its_python_fd_and_subprocess_output(fakes, tmp_path):
+    out = tmp_path / "out"
+    stream = io.StringIO()
+    run_chain(load_scenario(None), out, stream=stream, report=False)
+    log = (out / "logs" / "drive.log").read_text()
+    for line in ("python stdout line", "python stderr line", "fd-1 line", "subprocess line"):
+        assert f"drive: {line}" in log
+        assert line not in stream.getvalue()  # the terminal shows progress, not stage output
+    assert "beam:" not in log
+    shown = stream.getvalue()
+    assert "[1/4] drive" in shown and "done in" in shown and "ETA" in shown
+
+
+def test_progress_eta_uses_the_stage_progress_then_the_estimates():
+    stream = io.StringIO()
+    display = ProgressDisplay(stream, {"a": 10.0, "b": 20.0}, tty=False)
+    display.start_stage("a", "[1/2] a")
+    display._t_stage -= 4.0  # 4 s into stage a
+    stage_left, total_left = display.eta()
+    assert stage_left == pytest.approx(6.0, abs=0.1)  # from the estimate
+    assert total_left == pytest.approx(26.0, abs=0.1)
+    display.update(2.0, 4.0, "s simulated")  # half done after 4 s
+    stage_left, total_left = display.eta()
+    assert stage_left == pytest.approx(4.0, abs=0.1)
+    assert total_left == pytest.approx(24.0, abs=0.1)
+    display.end_stage("[1/2] a: done")
+    display.close()
+    assert "[1/2] a" in stream.getvalue()
+
+
+def test_a_second_concurrent_run_on_the_same_folder_is_refused(fakes, tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    with open(out / ".lock", "w") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        with pytest.raises(SpreadsimError, match="another spreadsim run is writing"):
+            _chain(out)
+    assert fakes() == []
