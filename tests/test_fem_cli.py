@@ -54,6 +54,11 @@ def test_summary_physics(out):
     assert first["vertical_bending"] == pytest.approx(s["analytic_ss_hz"]["vertical_bending_1_hz"], rel=0.01)
     assert first["lateral_bending"] == pytest.approx(s["analytic_ss_hz"]["lateral_bending_1_hz"], rel=0.02)
     assert s["craig_bampton"]["max_relative_error_first_10"] < 0.005
+    # the 1D Timoshenko/Vlasov cross-check of the same section
+    one_d = dict(zip(reversed(s["timoshenko_1d_classes"]), reversed(s["timoshenko_1d_hz"])))  # first of each class
+    assert first["vertical_bending"] == pytest.approx(one_d["vertical_bending"], rel=0.01)
+    assert first["lateral_bending"] == pytest.approx(one_d["lateral_bending"], rel=0.02)
+    assert first["torsion"] == pytest.approx(one_d["torsion"], rel=0.03)
     # SS first bending modes carry 8/pi^2 of the beam mass in their direction
     kv = s["mode_classes"].index("vertical_bending")
     assert s["effective_mass_kg"]["z"][kv] / s["beam_mass_kg"] == pytest.approx(8 / np.pi**2, rel=0.03)

@@ -60,6 +60,19 @@ def test_euler_bernoulli_slender_limit():
     assert first(r.frequencies_hz, cls, "lateral_bending") == pytest.approx(fl, rel=0.005)
 
 
+def test_clamped_slender_bar_matches_euler_bernoulli():
+    """Both interface nodes clamped with rigid (RBE2) end faces: first bending in both planes
+    at (4.730 / L)^2 sqrt(EI / rho A) within 0.5 % (L/h = 60, shear negligible)."""
+    b = beams()
+    w, h, L = 0.12, 0.10, 6.0
+    fe, c = build(b, BeamMesh(elements_along=30, flange_elements_width=2, web_elements_height=2), rects=bar(w, h), span=L)
+    _, r, cls = modes(fe, c, bc.SUPPORT_FIXED["clamped"], "rbe2", n=4)
+    beta = 4.730040745
+    for name, I in (("vertical_bending", w * h**3 / 12), ("lateral_bending", h * w**3 / 12)):
+        ref = beta**2 / L**2 * np.sqrt(b.material.E * I / (b.material.rho * w * h)) / (2 * np.pi)
+        assert first(r.frequencies_hz, cls, name) == pytest.approx(ref, rel=0.005)
+
+
 def test_static_midspan_deflection_bending_plus_shear(bare_i_default_mesh):
     """Mid-span load spread over the mid-span section: P L^3/48EI + P L/(4 kGA) within 1 %."""
     b, fe, c, cm, r, cls = bare_i_default_mesh

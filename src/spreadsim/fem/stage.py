@@ -195,7 +195,8 @@ def analyse_beam(
     # 1D Timoshenko cross-check and analytic values
     bp = timoshenko.beam_properties(sec, b.material)
     beam1d = timoshenko.timoshenko_1d(bp, b.span, 200, b.support)
-    beam1d_hz = beam1d.modes(min(len(modes.omega2), 20))[0]
+    beam1d_hz, beam1d_shapes = beam1d.modes(min(len(modes.omega2), 20))
+    beam1d_classes = beam1d.classify(beam1d_shapes)
     analytic = {
         "vertical_bending_1_hz": timoshenko.timoshenko_ss_frequency(1, b.span, bp.E, bp.rho, bp.A, bp.I_yy, bp.kGA_z),
         "lateral_bending_1_hz": timoshenko.timoshenko_ss_frequency(1, b.span, bp.E, bp.rho, bp.A, bp.I_zz, bp.kGA_y),
@@ -206,6 +207,7 @@ def analyse_beam(
         scenario, mesh, fe, supported, modes, classes, eff, stress, cb, free, rail_line, stations,
         beam1d_hz, analytic, cb_hz, timing,
     )
+    result.extra["timoshenko_1d_classes"] = beam1d_classes
     if moving_load_speed is not None:
         t0 = time.perf_counter()
         ml = moving_load_on(result, factor, moving_load_speed)
@@ -366,6 +368,7 @@ def beam_summary(result: BeamAnalysis) -> dict[str, Any]:
         "first_frequency_by_class_hz": first,
         "analytic_ss_hz": result.analytic,
         "timoshenko_1d_hz": [float(x) for x in result.beam1d_hz],
+        "timoshenko_1d_classes": list(result.extra.get("timoshenko_1d_classes", [])),
         "effective_mass_kg": {d: [float(v) for v in result.effective_mass[:, k]] for k, d in enumerate(("x", "y", "z"))},
         "beam_mass_kg": float(b.material.rho * section_properties(b.section).area * b.span),
         "craig_bampton": {

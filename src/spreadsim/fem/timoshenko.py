@@ -150,6 +150,37 @@ class Timoshenko1D:
         full[self.free] = vec
         return np.sqrt(np.clip(w2, 0, None)) / (2 * np.pi), full
 
+    def classify(self, shapes: np.ndarray) -> list[str]:
+        """Name each mode after the DOF family with the largest kinetic energy
+        (``axial``, ``lateral_bending``, ``vertical_bending``, ``torsion``), the names of
+        :func:`spreadsim.fem.modal.classify_modes`."""
+        Mfull = np.zeros((7 * self.n_nodes,) * 2)
+        Mfull[np.ix_(self.free, self.free)] = self.M
+        families = {"axial": [0], "lateral_bending": [1, 5], "vertical_bending": [2, 4], "torsion": [3, 6]}
+        names = []
+        for k in range(shapes.shape[1]):
+            phi = shapes[:, k]
+            energy = {}
+            for name, comps in families.items():
+                mask = np.zeros(7 * self.n_nodes, dtype=bool)
+                for c in comps:
+                    mask[c::7] = True
+                part = np.where(mask, phi, 0.0)
+                energy[name] = float(part @ Mfull @ part)
+            names.append(max(energy, key=energy.get))
+        return names
+
+    def point_displacements(self, shapes: np.ndarray, y: float, z: float) -> np.ndarray:
+        """Displacements ``(n_nodes, 3, n_modes)`` of the section point ``(y, z)``, given
+        relative to the centroid, for shapes of :meth:`modes` -- e.g. the rail line, the
+        mode shapes the analytic models take (``u_y = v - z phi``, ``u_z = w + y phi``,
+        ``u_x = u - z psi - y chi``; warping displacement left out)."""
+        s = shapes.reshape(self.n_nodes, 7, -1)
+        ux = s[:, 0] - z * s[:, 4] - y * s[:, 5]
+        uy = s[:, 1] - z * s[:, 3]
+        uz = s[:, 2] + y * s[:, 3]
+        return np.stack([ux, uy, uz], axis=1)
+
 
 def _bar(k: float, m: float, le: float) -> tuple[np.ndarray, np.ndarray]:
     return k / le * np.array([[1, -1], [-1, 1.0]]), m * le / 6 * np.array([[2, 1], [1, 2.0]])
