@@ -223,3 +223,26 @@ def test_single_objective_optimizers_and_constraint_penalty(client, tmp_path, me
     assert opt["feasible"]
     assert opt["n_evaluations"] >= result.summary["n_points"]  # repeated points come from the store
     assert result.summary["best_designs"][0]["x"] == pytest.approx(x_opt, abs=2e-3)
+
+
+def test_point_that_kills_its_worker_is_recorded_as_failed(tmp_path):
+    """A point whose evaluation kills the worker process (as a segfault would) is isolated
+    from its batch and stored as failed; the rest of the study completes."""
+    import dask
+
+    spec = parse_study(
+        {
+            "stage": "python:spreadsim.study.testfunctions:crashing_top",
+            "variables": {"x": {"range": [0.0, 1.0]}},
+            "responses": ["f"],
+            "design": {"method": "full_factorial", "levels": 12},
+            "execution": {"batch_size": 4},
+        }
+    )
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), open_client(n_workers=2) as own:
+        result = run_study(spec, tmp_path, own, progress=False)
+    frame = result.frame.sort_values("x")
+    assert len(frame) == 12 and not result.lost
+    assert list(frame["status"]) == ["ok"] * 11 + ["failed"]
+    np.testing.assert_array_equal(frame["f"].to_numpy()[:11], frame["x"].to_numpy()[:11])
+    assert frame["error"].iloc[-1].startswith("KilledWorker: ")

@@ -20,7 +20,7 @@ from typing import Any
 import pandas as pd
 
 from .designs import point_key
-from .evaluate import BatchJob, PointResult, evaluate_batch
+from .evaluate import STATUS_FAILED, BatchJob, PointResult, evaluate_batch
 from .spec import SIMULATE_STAGES, StudySpec
 from .store import PointStore
 
@@ -137,37 +137,61 @@ class Executor:
             rows = pd.concat([rows, lost], ignore_index=True)
         return rows.set_index("key").loc[keys].reset_index()
 
+    def _job(self, keys: Sequence[str], by_key: dict[str, tuple[Any, ...]]) -> BatchJob:
+        return BatchJob(
+            stage=self.spec.stage,
+            names=tuple(self.spec.names),
+            responses=tuple(self.spec.responses),
+            base=self.base,
+            keys=tuple(keys),
+            points=tuple(by_key[k] for k in keys),
+            fast=self.spec.execution.fast,
+            numba_threads=self.threads,
+        )
+
     def _run(self, todo: list[str], by_key: dict[str, tuple[Any, ...]], phase: str) -> None:
-        from dask.distributed import as_completed
+        """Submit ``todo`` in batches and store each batch as it finishes.
+
+        A batch whose workers kept dying (``KilledWorker``: dask already retried it
+        ``distributed.scheduler.allowed-failures`` times) is split into one task per point;
+        a single point that still kills its worker is stored as ``failed`` (a crash in
+        native code or running out of memory is a property of the point). Other task
+        failures (scheduler lost, cancelled) leave the points unstored for ``--resume``.
+        """
+        from dask.distributed import KilledWorker, as_completed
         from tqdm import tqdm
 
         size = self.batch_size(len(todo))
-        futures = {}
+        futures: dict[Any, list[str]] = {}
         for start in range(0, len(todo), size):
             chunk = todo[start : start + size]
-            job = BatchJob(
-                stage=self.spec.stage,
-                names=tuple(self.spec.names),
-                responses=tuple(self.spec.responses),
-                base=self.base,
-                keys=tuple(chunk),
-                points=tuple(by_key[k] for k in chunk),
-                fast=self.spec.execution.fast,
-                numba_threads=self.threads,
-            )
-            futures[self.client.submit(evaluate_batch, job, pure=False)] = chunk
+            futures[self.client.submit(evaluate_batch, self._job(chunk, by_key), pure=False)] = chunk
         bar = tqdm(total=len(todo), desc=f"{self.spec.name} {phase}", unit="pt", disable=not self.progress, leave=False)
+        pending = as_completed(list(futures))
         try:
-            for future in as_completed(futures):
-                chunk = futures[future]
+            for future in pending:
+                chunk = futures.pop(future)
                 try:
                     results: list[PointResult] = future.result()
-                except Exception as exc:  # the task itself failed (worker lost, ...): retry on resume
+                except KilledWorker as exc:
+                    if len(chunk) > 1:  # find the point(s) that kill their worker
+                        log.warning("batch of %d points killed its workers; retrying them one by one", len(chunk))
+                        for k in chunk:
+                            single = self.client.submit(evaluate_batch, self._job([k], by_key), pure=False)
+                            futures[single] = [k]
+                            pending.add(single)
+                        continue
+                    error = f"KilledWorker: every worker that ran this point died ({exc}); a crash in native code or out of memory?"
+                    results = [PointResult(chunk[0], STATUS_FAILED, error=error)]
+                except Exception as exc:  # the task itself failed (scheduler lost, ...): retry on resume
                     for k in chunk:
                         self.lost[k] = f"{type(exc).__name__}: {exc}"
                     log.warning("batch of %d points lost: %s", len(chunk), exc)
-                else:
-                    self.computed += self.store.append(results, by_key, phase)
+                    bar.update(len(chunk))
+                    continue
+                finally:
+                    future.release()
+                self.computed += self.store.append(results, by_key, phase)
                 bar.update(len(chunk))
         finally:
             bar.close()

@@ -7,11 +7,12 @@ the physics: ``stage = "python:spreadsim.study.testfunctions:ishigami"``.
 from __future__ import annotations
 
 import math
+import os
 import time
 from pathlib import Path
 from typing import Any
 
-__all__ = ["ishigami", "ishigami_slow", "ishigami_exact", "schaffer", "failing_half", "weight_stage"]
+__all__ = ["ishigami", "ishigami_slow", "ishigami_exact", "schaffer", "failing_half", "crashing_top", "weight_stage"]
 
 ISHIGAMI_A = 7.0
 ISHIGAMI_B = 0.1
@@ -54,6 +55,15 @@ def failing_half(values: dict[str, Any]) -> dict[str, float]:
     x = float(values["x"])
     if x >= 0.5:
         raise ValueError(f"x = {x:g} is out of this function's domain")
+    return {"f": x}
+
+
+def crashing_top(values: dict[str, Any]) -> dict[str, float]:
+    """``f = x`` for ``x < 0.95``; for ``x >= 0.95`` the process dies at once
+    (``os._exit``), as a segfaulting native solver would: a point that kills its worker."""
+    x = float(values["x"])
+    if x >= 0.95:
+        os._exit(3)
     return {"f": x}
 
 
