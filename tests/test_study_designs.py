@@ -110,9 +110,21 @@ def test_same_seed_same_design():
         ({"variables": {"x1": {"levels": [1, 2]}}, "sensitivity": {"samples": 64}}, "study", "ranged variables"),
         ({"sensitivity": {"samples": 100}}, "study sensitivity", "power of 2"),
         ({"optimize": {}}, "study", "objectives"),
+        ({"constraints": [{"response": "f", "max": "g"}]}, "study", "bound 'g' is not among responses"),
+        ({"constraints": [{"response": "f", "max": 1.0}, {"response": "f", "min": 0.0}]}, "study", "one constraint per response"),
     ],
 )
 def test_bad_study_names_the_key(change, key, text):
     with pytest.raises(ScenarioError) as err:
         _spec(**change)
     assert str(err.value).startswith(key) and text in str(err.value)
+
+
+def test_constraint_bounds_may_be_other_responses():
+    import pandas as pd
+
+    from spreadsim.study.optimize import constraint_matrix
+
+    spec = _spec(responses=["f", "limit"], constraints=[{"response": "f", "max": "limit", "min": -1.0}])
+    frame = pd.DataFrame({"f": [0.5, 2.0, -3.0, 1.0, np.nan], "limit": [1.0, 1.5, 1.0, np.nan, 1.0]})
+    np.testing.assert_array_equal(constraint_matrix(spec, frame)[:, 0], [0.0, 0.5, 2.0, np.inf, np.inf])

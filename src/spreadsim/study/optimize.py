@@ -33,7 +33,11 @@ def objective_matrix(spec: StudySpec, frame: pd.DataFrame) -> np.ndarray:
 
 def constraint_matrix(spec: StudySpec, frame: pd.DataFrame) -> np.ndarray:
     """Constraint violations ``(n, n_con)``, 0 where satisfied (inf where unknown)."""
-    cols = [np.array([c.violation(v) for v in frame[c.response].to_numpy(dtype=float)]) for c in spec.constraints]
+    cols = []
+    for c in spec.constraints:
+        values = frame[c.response].to_numpy(dtype=float)
+        bounds = {b: frame[b].to_numpy(dtype=float) for b in c.bound_responses}
+        cols.append(np.array([c.violation(v, {b: col[i] for b, col in bounds.items()}) for i, v in enumerate(values)]))
     return np.column_stack(cols) if cols else np.zeros((len(frame), 0))
 
 

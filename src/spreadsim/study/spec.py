@@ -109,11 +109,13 @@ class Variable(_Section):
 
 
 class Constraint(_Section):
-    """A bound on a response: ``min <= response <= max`` (either or both)."""
+    """A bound on a response: ``min <= response <= max`` (either or both). A bound is a
+    number or the name of another response, e.g. ``max = "span_over_750_m"`` for a
+    deflection limit that follows the span of each design point."""
 
     response: str
-    max: float | None = None
-    min: float | None = None
+    max: float | str | None = None
+    min: float | str | None = None
 
     @model_validator(mode="after")
     def _check(self) -> Constraint:
@@ -121,15 +123,28 @@ class Constraint(_Section):
             raise ValueError("a constraint needs max or min")
         return self
 
-    def violation(self, value: float) -> float:
-        """Amount by which ``value`` violates the constraint (0 when satisfied, inf for NaN)."""
+    @property
+    def bound_responses(self) -> list[str]:
+        """Responses the bounds refer to."""
+        return [b for b in (self.max, self.min) if isinstance(b, str)]
+
+    def violation(self, value: float, row: dict[str, float] | None = None) -> float:
+        """Amount by which ``value`` violates the constraint (0 when satisfied, inf when
+        the value or a bound is NaN); ``row`` holds the responses a bound refers to."""
+
+        def bound(b: float | str) -> float:
+            return float(row[b]) if isinstance(b, str) and row is not None else float(b)
+
         if value is None or not math.isfinite(value):
             return math.inf
         v = 0.0
-        if self.max is not None:
-            v = max(v, value - self.max)
-        if self.min is not None:
-            v = max(v, self.min - value)
+        for b, sign in ((self.max, 1.0), (self.min, -1.0)):
+            if b is None:
+                continue
+            limit = bound(b)
+            if not math.isfinite(limit):
+                return math.inf
+            v = max(v, sign * (value - limit))
         return v
 
 
@@ -221,6 +236,13 @@ class StudySpec(_Section):
         for item in list(self.constraints) + list(self.objectives):
             if item.response not in self.responses:
                 raise ValueError(f"{item.response!r} is not among responses {list(self.responses)}")
+        for c in self.constraints:
+            for b in c.bound_responses:
+                if b not in self.responses:
+                    raise ValueError(f"constraint bound {b!r} is not among responses {list(self.responses)}")
+        constrained = [c.response for c in self.constraints]
+        if len(set(constrained)) != len(constrained):
+            raise ValueError("one constraint per response (give min and max in the same table)")
         if self.sensitivity is not None:
             for r in self.sensitivity.responses or ():
                 if r not in self.responses:
