@@ -179,7 +179,7 @@ def test_second_run_reuses_every_stage_and_a_change_reruns_only_dependents(fakes
 
 def test_only_and_skip(fakes, tmp_path):
     out = tmp_path / "out"
-    with pytest.raises(SpreadsimError, match=r"needs the results of drive \(not run\), beam \(not run\)"):
+    with pytest.raises(SpreadsimError, match=r"needs the results of drive \(skipped\), beam \(skipped\)"):
         _chain(out, only=["join"])
     assert fakes() == []
     res = _chain(out, skip=["drive"])
@@ -191,7 +191,7 @@ def test_only_and_skip(fakes, tmp_path):
     assert res.record("beam").status == "kept"
     res = _chain(out, only=["join"])  # upstream results now present and current
     assert fakes() == ["join"]
-    with pytest.raises(SpreadsimError, match=r"needs the results of drive \(not run\)"):  # ... but not for another speed
+    with pytest.raises(SpreadsimError, match=r"needs the results of drive \(skipped\)"):  # ... but not for another speed
         _chain(out, ("drive.x.v_max=0.5",), only=["join"])
     assert fakes() == []
 

@@ -500,7 +500,8 @@ def run_chain(
             current = stored_key(out / stage.name) == keys[stage.name]
             missing = [u for u in stage.after if plan[u][0] not in ("run", "cached", "kept")]
             if stage.name not in selected:
-                plan[stage.name] = ("kept", "not selected; current result reused") if current else ("not run", "not selected")
+                why = "--skip" if stage.name in skip else "not in --only"
+                plan[stage.name] = ("kept", f"{why}; current result kept") if current else ("skipped", why)
             elif missing:
                 why = ", ".join(f"{u} ({plan[u][0]})" for u in missing)
                 if only and stage.name in only:
