@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import tempfile
 import time
 from pathlib import Path
@@ -38,8 +39,12 @@ def bench(n_procs: int, cells: tuple[int, int], t_end: float, workdir: Path) -> 
     run_utility(root, "setFields")
     t["mesh_setfields_of"] = time.perf_counter() - t0
     t0 = time.perf_counter()
+    cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     info = run_solver(root, "interFoam", n_procs=n_procs, t_end=case.t_end)
     t["interfoam_of"] = time.perf_counter() - t0  # includes decomposePar/reconstructPar when parallel
+    cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    # CPU seconds of the solver processes (all ranks): independent of other load on the machine
+    t["interfoam_cpu_s"] = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
     t0 = time.perf_counter()
     result = read_result(root, case, info, depth=s.machine.hopper.geometry.depth)
     summary = result.summary()
@@ -59,6 +64,9 @@ def bench(n_procs: int, cells: tuple[int, int], t_end: float, workdir: Path) -> 
     t["time_steps"] = info.n_steps
     t["peak_height_m"] = summary["peak_height_m"]
     t["peak_time_s"] = summary["peak_time_s"]
+    t["first_mode_hz"] = summary["first_mode_hz"]
+    t["first_mode_damping_ratio"] = summary["first_mode_damping_ratio"]
+    t["load_average_1min"] = os.getloadavg()[0]
     return t
 
 

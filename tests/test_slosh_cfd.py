@@ -18,6 +18,7 @@ from spreadsim.scenario import load_scenario
 from spreadsim.slosh import analysis
 from spreadsim.slosh.case import SloshCase, case_from_scenario
 from spreadsim.slosh.dambreak import MARTIN_MOYCE_T, MARTIN_MOYCE_Z, run_dambreak
+from spreadsim.slosh.equivalent import EquivalentSloshModel, damping_from_cfd
 from spreadsim.slosh.loads import read_loads
 from spreadsim.slosh.mesh import ColumnMesh, HopperSection
 from spreadsim.slosh.rheology import Rheology
@@ -83,14 +84,19 @@ def test_paper_case_conserves_volume_and_sloshes_toward_the_initial_velocity(tmp
     assert summ["wall_time_s"] > 0 and summ["mesh_cells"] == 2400
 
 
-def test_prescribed_acceleration_gives_the_inertial_force_and_tilt(tmp_path: Path) -> None:
+@pytest.fixture(scope="module")
+def accelerated(tmp_path_factory: pytest.TempPathFactory):
+    """Paper hopper (coarse) accelerating at a constant a_x = 1 m/s^2 from rest, 3 s."""
+    s = load_scenario(None, ["slosh.cells_x=32", "slosh.cells_z=24", "slosh.n_procs=1", "slosh.t_end=3.0",
+                             "slosh.loading='acceleration'", "slosh.acceleration_table=[[0.0, 1.0, 0.0], [10.0, 1.0, 0.0]]"])
+    return solve(case_from_scenario(s), tmp_path_factory.mktemp("accel") / "case")
+
+
+def test_prescribed_acceleration_gives_the_inertial_force_and_tilt(accelerated) -> None:
     """Hopper accelerating at a constant a_x: on average the walls carry -rho A a_x and the
     surface tilts by a_x / g (quasi-static)."""
     a = 1.0
-    s = load_scenario(None, ["slosh.cells_x=32", "slosh.cells_z=24", "slosh.n_procs=1", "slosh.t_end=3.0",
-                             "slosh.loading='acceleration'", "slosh.acceleration_table=[[0.0, 1.0, 0.0], [10.0, 1.0, 0.0]]"])
-    case = case_from_scenario(s)
-    r = solve(case, tmp_path / "case")
+    r = accelerated
     rho, area = 2400.0, 1.6 * 0.6
     # average over whole periods of the sloshing that the start excites
     f = analysis.fit_damped_sine(r.t, r.antisymmetric).frequency
@@ -102,6 +108,89 @@ def test_prescribed_acceleration_gives_the_inertial_force_and_tilt(tmp_path: Pat
     sel = (r.t >= t0) & (r.t <= t1)
     tilt = np.mean((r.eta["left_obs"] - r.eta["right_obs"])[sel]) / (r.columns["right_obs"] - r.columns["left_obs"])
     assert tilt == pytest.approx(a / 9.80665, rel=0.1)
+
+
+def test_equivalent_model_with_fitted_damping_reproduces_the_cfd_loads(accelerated) -> None:
+    """Spring-mass model (potential-theory masses, frequencies and moment arms; damping
+    fitted to this CFD run) against the CFD's force and moment histories."""
+    r = accelerated
+    zeta = damping_from_cfd(r)
+    assert 0.0 < zeta < 0.3
+    mdl = EquivalentSloshModel(1.6, 1.0, 0.6, 2400.0, n_modes=3, damping_ratio=zeta, axes="x")
+    mdl.init(0.0, (1.0, 0.0, 0.0))
+    t = np.arange(0.02, 3.0, 0.02)
+    fx, my = [], []
+    for tn in t:
+        mdl.step(float(tn), (1.0, 0.0, 0.0))
+        o = mdl.outputs()
+        fx.append(o["force"][0])
+        my.append(o["moment"][1])
+    fx_cfd = np.interp(t, r.t_forces, r.force[:, 0])
+    my_cfd = np.interp(t, r.t_forces, r.moment[:, 1])
+    m = 2400.0 * 1.6 * 0.6
+    # the sloshing parts (loads minus the steady inertial load) agree in shape and size
+    d_fx = np.asarray(fx) + m
+    d_fx_cfd = fx_cfd + m
+    sel = t > 0.1
+    amp = np.max(np.abs(d_fx_cfd[sel]))
+    assert amp > 100.0  # the start excites the slosh: the comparison is not of zeros
+    assert np.sqrt(np.mean((d_fx[sel] - d_fx_cfd[sel]) ** 2)) < 0.25 * amp
+    my_steady = -m * (0.3 + 1.6**2 / (12 * 0.6))
+    d_my, d_my_cfd = np.asarray(my) - my_steady, my_cfd - my_steady
+    amp_m = np.max(np.abs(d_my_cfd[sel]))
+    assert np.sqrt(np.mean((d_my[sel] - d_my_cfd[sel]) ** 2)) < 0.25 * amp_m
+    # over whole periods the mean moment is the steady (tilted-surface) one, floor pressure included
+    f1 = r.first_mode().frequency
+    whole = (t >= 0.2) & (t <= 0.2 + 1.0 / f1)
+    assert np.mean(my_cfd[whole]) == pytest.approx(my_steady, rel=0.03)
+
+
+def test_bingham_plug_barely_moves_and_creeps_as_stokes_flow_at_the_viscosity_cap(tmp_path: Path) -> None:
+    """A tilted surface (mode-1 cosine, amplitude A) in concrete whose yield stress far exceeds the
+    gravity shear ~ rho g h k A does not level (plug). The regularized model lets it creep like a
+    Newtonian liquid of viscosity nu0: at the Stokes-flow relaxation rate, proportional to 1/nu0."""
+    a0, w, h = 0.02, 0.5, 0.25
+    k = math.pi / w
+    assert 2000.0 > 2 * 2400 * 9.80665 * h * k * a0  # yield stress well above the driving stress
+
+    def run(rheology: Rheology, name: str, t_end: float = 0.6) -> tuple[np.ndarray, np.ndarray]:
+        case = SloshCase(mesh=ColumnMesh(HopperSection(w, 0.4, h), 25, 20), rheology=rheology, t_end=t_end,
+                         write_interval=t_end, sample_interval=0.01, surface_amplitude=a0, wall="slip")
+        res = solve(case, tmp_path / name)
+        return res.t, 0.5 * (res.eta["left_wall"] - res.eta["right_wall"])
+
+    t_n, y_n = run(Rheology("newtonian", 2400.0, 20.0), "newtonian")
+    rates = {}
+    for cap in (2.0, 4.0):
+        t_b, y_b = run(Rheology("bingham", 2400.0, 20.0, yield_stress=2000.0, viscosity_cap=cap), f"bingham{cap:g}")
+        y0 = y_b[0]
+        assert y0 == pytest.approx(a0, rel=0.01)
+        assert np.all(np.abs(y_b - y0) < 0.2 * y0)  # the plug keeps its tilt
+        sel = t_b > 0.1
+        rates[cap] = -np.polyfit(t_b[sel], np.log(np.abs(y_b[sel])), 1)[0]
+        assert rates[cap] == pytest.approx(analysis.creep_relaxation_rate(w, h, cap, bottom="slip"), rel=0.10)
+    assert rates[2.0] / rates[4.0] == pytest.approx(2.0, rel=0.10)
+    # the Newtonian paper concrete levels and overshoots within the same time
+    assert np.min(y_n) < 0.0 < y_n[0]
+
+
+@pytest.mark.slow
+def test_paper_case_mesh_convergence_of_peak_height_and_time(tmp_path: Path) -> None:
+    """Three meshes (refinement 1.5): peak height and time at the observation section 5 cm
+    off the wall change less from the middle to the fine mesh than from coarse to middle."""
+    peaks = []
+    for nx, nz in ((40, 27), (60, 40), (90, 60)):
+        s = load_scenario(None, [f"slosh.cells_x={nx}", f"slosh.cells_z={nz}", "slosh.n_procs=1", "slosh.t_end=0.8",
+                                 "slosh.write_interval=0.4"])
+        summ = solve(case_from_scenario(s), tmp_path / f"m{nx}").summary()
+        assert summ["peak_side"] == "left" and summ["observation_offset_m"] == 0.05
+        peaks.append((summ["peak_height_m"], summ["peak_time_s"]))
+    (h1, t1), (h2, t2), (h3, t3) = peaks
+    assert abs(h3 - h2) < abs(h2 - h1) or abs(h3 - h2) < 0.01 * h3
+    assert abs(h3 - h2) < 0.05 * h3  # fine-mesh peak height within 5 %
+    assert abs(t3 - t2) <= max(abs(t2 - t1), 0.011)  # peak time settled to the sample interval
+    f1 = analysis.potential_frequency(1.6, 0.6)
+    assert 0.15 / f1 < t3 < 0.3 / f1
 
 
 def test_dambreak_front_follows_martin_and_moyce(tmp_path: Path) -> None:

@@ -10,6 +10,7 @@ import pytest
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh.case import case_from_scenario
 from spreadsim.slosh.cosim import SloshSubsystem
+from spreadsim.slosh.equivalent import EquivalentSloshModel
 from spreadsim.slosh.solve import solve
 
 
@@ -18,22 +19,46 @@ def test_macro_steps_match_a_continuous_run_and_respond_to_new_inputs(tmp_path: 
                              "slosh.loading='acceleration'", "slosh.acceleration_table=[[0.0, 1.0, 0.0], [10.0, 1.0, 0.0]]"])
     case = case_from_scenario(s)
     ref = solve(case, tmp_path / "ref")
-    sub = SloshSubsystem(case.with_(acceleration=()), tmp_path / "cosim", depth=1.0)
-    sub.init(0.0, (1.0, 0.0), macro_step=0.2)
+    depth = 2.0
+    sub = SloshSubsystem(case.with_(acceleration=()), tmp_path / "cosim", depth=depth)
+    sub.init(0.0, (1.0, 0.0, 0.0), macro_step=0.2)
+    at_rest = sub.outputs()
+    weight = -2400 * 9.80665 * 1.6 * 0.6 * depth
+    assert at_rest["force"] == pytest.approx([0.0, 0.0, weight])
     outs = []
     for k in range(1, 5):
-        sub.step(0.2 * k, (1.0, 0.0))
+        sub.step(0.2 * k, (1.0, 0.0, 0.0))
         outs.append(sub.outputs())
     last = outs[-1]
     assert last["t"] == pytest.approx(0.8)
+    assert last["force"].shape == (3,) and last["moment"].shape == (3,)
     assert last["eta_left_wall"] == pytest.approx(ref.eta["left_wall"][-1], abs=2e-3)
-    assert last["F_x"] == pytest.approx(ref.force[-1, 0], rel=0.02)
+    assert last["force"][0] == pytest.approx(ref.force[-1, 0] * depth, rel=0.02)
+    assert last["moment"][1] == pytest.approx(ref.moment[-1, 1] * depth, rel=0.05, abs=50.0)
     # the step means integrate to the impulse of the continuous run
-    imp = sum(o["F_x_mean"] * 0.2 for o in outs)
+    imp = sum(o["force_mean"][0] * 0.2 for o in outs)
     sel = ref.t_forces <= 0.8
-    assert imp == pytest.approx(np.trapezoid(ref.force[sel, 0], ref.t_forces[sel]), rel=0.02)
-    # two-way: reversing the acceleration in the next macro-step reverses the load's trend
-    sub.step(1.0, (-1.0, 0.0))
-    assert sub.outputs()["F_x_mean"] > last["F_x_mean"] + 500.0
+    assert imp == pytest.approx(depth * np.trapezoid(ref.force[sel, 0], ref.t_forces[sel]), rel=0.02)
+    # no a_y: no Y load; the weight is carried by the floor
+    assert abs(last["force"][1]) < 1e-9 and last["force"][2] == pytest.approx(weight, rel=0.05)
+    # two-way: reversing the acceleration in the next macro-step reverses the load's trend;
+    # a rolled-back and repeated step gives the same loads
+    sub.step(1.0, (-1.0, 0.5, 0.0))
+    rev = sub.outputs()
+    assert rev["force_mean"][0] > last["force_mean"][0] + 500.0 * depth
+    sub.rollback()
+    assert sub.t == pytest.approx(0.8) and sub.outputs()["force"] == pytest.approx(last["force"])
+    sub.step(1.0, (-1.0, 0.5, 0.0))
+    again = sub.outputs()
+    np.testing.assert_allclose(again["force_mean"], rev["force_mean"], rtol=1e-6)
+    # the Y load comes from the equivalent model's Y modes (the 2D section cannot slosh in Y)
+    y = EquivalentSloshModel(1.6, depth, 0.6, 2400.0, axes="y")
+    y.init(0.0, (0.0, 0.0, 0.0))
+    y.step(0.8, (0.0, 0.0, 0.0))
+    y.step(1.0, (-1.0, 0.5, 0.0))
+    assert again["force"][1] == pytest.approx(y.outputs()["force"][1], rel=1e-9)
+    assert again["force"][1] < 0.0
     with pytest.raises(ValueError):
-        sub.step(0.5, (0.0, 0.0))
+        sub.step(0.5, (0.0, 0.0, 0.0))
+    with pytest.raises(ValueError):
+        sub.step(1.2, (0.0, 0.0))

@@ -178,3 +178,52 @@ def test_killed_and_short_runs_fail(fake_path: Path, tmp_path: Path) -> None:
     _fake(fake_path, "interFoam", 'echo "Time = 0.2"\n/bin/sleep 30\n')
     with pytest.raises(SolverKilled, match="wall-time limit"):
         run_solver(case, "interFoam", timeout=0.5)
+
+
+def test_creep_relaxation_rate_limits() -> None:
+    """Deep layer: g / (2 nu k) for either bottom; shallow no-slip layer: lubrication g k^2 h^3 / (3 nu)."""
+    nu, w = 2.0, 0.5
+    k = math.pi / w
+    for bottom in ("slip", "no_slip"):
+        assert analysis.creep_relaxation_rate(w, 20.0, nu, bottom=bottom) == pytest.approx(9.80665 / (2 * nu * k), rel=1e-9)
+    h = 1e-3
+    assert analysis.creep_relaxation_rate(w, h, nu, bottom="no_slip") == pytest.approx(9.80665 * k**2 * h**3 / (3 * nu), rel=1e-3)
+    # a free-slip bottom lets a shallow layer stretch instead of shear: much faster creep
+    assert analysis.creep_relaxation_rate(w, 0.05, nu) > 5 * analysis.creep_relaxation_rate(w, 0.05, nu, bottom="no_slip")
+
+
+def test_swaying_hopper_frame_cancels_the_lateral_gravity_of_a_quasi_static_pendulum() -> None:
+    """A hanger at the steady angle tan(theta) = -a/g of a trolley accelerating at a: the effective
+    gravity in the hopper frame is axial (no lateral body force, |g_eff| = sqrt(g^2 + a^2));
+    without sway the table is the plain acceleration; a turning frame moves the origin's acceleration."""
+    from spreadsim.slosh.case import swaying_hopper_frame
+
+    g, a = 9.80665, 1.2
+    t = np.array([0.0, 1.0])
+    th = math.atan(-a / g)
+    acc, rot = swaying_hopper_frame(t, np.full(2, a), np.zeros(2), np.full(2, th), np.zeros(2), np.zeros(2), 1.6, 0.3)
+    g_eff = np.array([0.0, -g]) - acc[:, 1:]
+    np.testing.assert_allclose(g_eff[:, 0], 0.0, atol=1e-12)
+    np.testing.assert_allclose(g_eff[:, 1], -math.hypot(g, a), rtol=1e-12)
+    assert np.all(rot[:, 1:] == 0.0)
+    acc0, _ = swaying_hopper_frame(t, np.full(2, a), np.full(2, 0.5), np.zeros(2), np.zeros(2), np.zeros(2), 1.6, 0.3)
+    np.testing.assert_allclose(acc0[:, 1:], [[a, 0.5], [a, 0.5]], atol=1e-12)
+    # pure angular acceleration about P: the origin (0.8 m left of, 0.3 m below P) accelerates
+    # at alpha x r with phi'' = -theta'' : a_O = phi'' (r_z, -r_x) = -2 (-0.3, 0.8)
+    accr, rotr = swaying_hopper_frame(t, np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2), np.full(2, 2.0), 1.6, 0.3)
+    np.testing.assert_allclose(accr[0, 1:], [0.6, -1.6], atol=1e-12)
+    assert rotr[0, 2] == -2.0
+
+
+def test_simulation_loading_takes_the_rigid5_sway_of_the_scenario_move() -> None:
+    s = load_scenario(None, ["slosh.loading='simulation'", "slosh.t_end=3.0"])
+    case = case_from_scenario(s)
+    acc, rot = np.array(case.acceleration), np.array(case.rotation)
+    assert acc.shape == rot.shape and acc[-1, 0] == pytest.approx(3.0)
+    assert case.initial_velocity == 0.0
+    # at rest before the move starts (drive.x.start_time = 0.5 s): no body force, no rotation
+    rest = acc[:, 0] < 0.4
+    np.testing.assert_allclose(acc[rest, 1:], 0.0, atol=1e-6)
+    # during the ramp the hanger swings back: the lateral body force is far below the trolley's 0.4 m/s^2
+    ramp = (acc[:, 0] > 0.6) & (acc[:, 0] < 1.4)
+    assert np.max(np.abs(rot[ramp, 1])) > 0.01 and np.max(np.abs(acc[ramp, 1])) < 0.4

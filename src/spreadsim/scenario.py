@@ -164,8 +164,9 @@ class Concrete(_Section):
 class Slosh(_Section):
     """Free-surface CFD of the concrete in the hopper (OpenFOAM interFoam, 2D XZ section)."""
 
-    loading: Literal["initial_velocity", "acceleration"] = Field(
-        "initial_velocity", description="paper's relative method, or a prescribed hopper acceleration"
+    loading: Literal["initial_velocity", "acceleration", "simulation"] = Field(
+        "initial_velocity",
+        description="paper's relative method, a prescribed hopper acceleration, or the swaying hopper of a rigid5 simulation",
     )
     initial_velocity: float = Field(-0.4, description="concrete velocity in X at t = 0 in the hopper frame [m/s] [paper]")
     acceleration_table: list[list[float]] = Field(
@@ -185,6 +186,10 @@ class Slosh(_Section):
     air_density: float = Field(1.2, gt=0.0, description="air density [kg/m^3]")
     air_viscosity: float = Field(1.5e-5, gt=0.0, description="air kinematic viscosity [m^2/s]")
     surface_tension: float = Field(0.0, ge=0.0, description="concrete-air surface tension [N/m]")
+    rom_modes: int = Field(3, ge=1, le=50, description="slosh modes per horizontal axis of the equivalent spring-mass model [-]")
+    rom_damping_ratio: float = Field(
+        0.056, ge=0.0, lt=1.0, description="damping ratio of the equivalent model's modes, fitted to the paper-case CFD [-]"
+    )
 
 
 # --------------------------------------------------------------------------- job

@@ -18,6 +18,7 @@ __all__ = [
     "DampedSine",
     "fit_damped_sine",
     "viscous_wave_root",
+    "creep_relaxation_rate",
 ]
 
 
@@ -167,3 +168,30 @@ def viscous_wave_root(width: float, depth: float, kinematic_viscosity: float, gr
 
     re, im = fsolve(resid, [-2 * nu * k * k, math.sqrt(w02)], xtol=1e-12)
     return float(-re), float(abs(im) / (2 * math.pi))
+
+
+def creep_relaxation_rate(width: float, depth: float, kinematic_viscosity: float, gravity: float = 9.80665,
+                          mode: int = 1, bottom: str = "slip") -> float:
+    """Decay rate [1/s] of a mode-``n`` surface tilt of a creeping (Stokes-flow) layer.
+
+    Inertia-free linear solution for a liquid layer of depth ``h`` and viscosity ``nu``
+    with free-slip side walls (the cosine modes fit them exactly), a stress-free surface
+    and a free-slip (``"slip"``) or no-slip bottom, ``k = n pi / W``:
+
+        slip:     sigma = g / (2 nu k) * (cosh 2kh - 1) / (sinh 2kh + 2kh)
+        no_slip:  sigma = g / (2 nu k) * (sinh 2kh - 2kh) / (cosh 2kh + 2 (kh)^2 + 1)
+
+    Both tend to ``g / (2 nu k)`` for deep layers; the no-slip one to the lubrication
+    result ``g k^2 h^3 / (3 nu)`` for shallow ones. It is the creep of "unyielded"
+    Bingham concrete in the regularized model, whose viscosity there is the cap ``nu0``.
+    Valid when ``nu k^2`` far exceeds the inviscid frequency (overdamped).
+    """
+    k = mode * math.pi / width
+    x = 2.0 * k * depth
+    if bottom == "slip":
+        shape = (math.cosh(x) - 1.0) / (math.sinh(x) + x)
+    elif bottom == "no_slip":
+        shape = (math.sinh(x) - x) / (math.cosh(x) + 0.5 * x * x + 1.0)
+    else:
+        raise ValueError("bottom must be 'slip' or 'no_slip'")
+    return gravity / (2.0 * kinematic_viscosity * k) * shape

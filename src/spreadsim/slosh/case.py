@@ -23,7 +23,15 @@ import numpy as np
 from .mesh import ColumnMesh, HopperSection
 from .rheology import Rheology, rheology_from_concrete, viscosity_model_dict
 
-__all__ = ["SloshCase", "case_from_scenario", "write_case", "trapezoid_acceleration", "PHASE"]
+__all__ = [
+    "SloshCase",
+    "case_from_scenario",
+    "write_case",
+    "trapezoid_acceleration",
+    "swaying_hopper_frame",
+    "acceleration_from_simulation",
+    "PHASE",
+]
 
 #: Name of the concrete phase (field ``alpha.concrete``).
 PHASE = "concrete"
@@ -48,7 +56,12 @@ class SloshCase:
         Uniform concrete velocity in x at t = 0 [m/s] (the paper's relative method).
     acceleration
         Hopper acceleration table, rows ``(t, a_x, a_z)`` [s, m/s^2]; empty: none.
-        Applied as the body force ``-a`` in the hopper frame.
+        Applied as the body force ``-a`` in the hopper frame (interFoam's gravity becomes
+        ``g - a``), linear between rows.
+    rotation
+        Rotation of the hopper frame about +Y on the same rows, ``(t, omega_y, domega_y)``
+        [s, rad/s, rad/s^2] (Coriolis, centrifugal and Euler terms about the mesh origin,
+        the floor corner at the left wall); empty: no rotation.
     t_end, write_interval, sample_interval
         End time, field-snapshot interval, probe interval [s].
     max_courant
@@ -81,6 +94,7 @@ class SloshCase:
     gravity: float = 9.80665
     initial_velocity: float = 0.0
     acceleration: tuple[tuple[float, float, float], ...] = ()
+    rotation: tuple[tuple[float, float, float], ...] = ()
     t_end: float = 4.0
     write_interval: float = 0.05
     sample_interval: float = 0.005
@@ -177,6 +191,77 @@ def trapezoid_acceleration(distance: float, v_max: float, a_max: float, start_ti
     return np.array(out)
 
 
+def swaying_hopper_frame(t: np.ndarray, a_x: np.ndarray, a_z: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray,
+                         theta_ddot: np.ndarray, width: float, centroid_height: float,
+                         gravity: float = 9.80665) -> tuple[np.ndarray, np.ndarray]:
+    """interFoam acceleration and rotation tables of a hopper swaying on its hanger.
+
+    The hopper is the mass point ``P`` of a pendulum at sway angle ``theta`` (paper
+    models: ``hopper = trolley + l (sin theta, -cos theta)`` in XZ), rigidly fixed to its
+    hanger, so its frame turns by ``phi = -theta`` about +Y. ``P`` sits at
+    ``(width / 2, centroid_height)`` in the section (the concrete's centroid); the mesh
+    origin ``O`` (left floor corner) accelerates at
+    ``a_O = a_P + phi'' (r_z, -r_x) - phi'^2 r`` with ``r = R (O - P)``. interFoam applies
+    ``g - acc`` without rotating g, so the table holds ``acc = g0 - R^T (g0 - a_O)``:
+    the effective gravity in hopper axes, tilt included. A pendulum swinging
+    quasi-statically at ``tan theta = a / g`` then gives a purely axial effective gravity.
+
+    Parameters
+    ----------
+    t
+        Times [s].
+    a_x, a_z
+        Ground-frame acceleration of ``P`` [m/s^2].
+    theta, theta_dot, theta_ddot
+        Sway angle and its rates [rad, rad/s, rad/s^2].
+    width, centroid_height
+        Section width and the height of ``P`` above the floor [m].
+    gravity
+        g [m/s^2].
+
+    Returns
+    -------
+    acceleration, rotation
+        Rows ``(t, acc_x, acc_z)`` and ``(t, omega_y, domega_y)`` for :class:`SloshCase`.
+    """
+    g = gravity
+    phi, w, dw = -np.asarray(theta), -np.asarray(theta_dot), -np.asarray(theta_ddot)
+    c, s = np.cos(phi), np.sin(phi)
+    # R maps hopper axes to ground axes: x' = x c + z s, z' = -x s + z c
+    bx, bz = -0.5 * width, -centroid_height
+    rx, rz = bx * c + bz * s, -bx * s + bz * c
+    aox = np.asarray(a_x) + dw * rz - w**2 * rx
+    aoz = np.asarray(a_z) - dw * rx - w**2 * rz
+    ex, ez = -aox, -g - aoz  # g0 - a_O, ground axes
+    bxh, bzh = ex * c - ez * s, ex * s + ez * c  # R^T (g0 - a_O)
+    acc = np.column_stack([t, -bxh, -g - bzh])
+    rot = np.column_stack([t, w, dw])
+    return acc, rot
+
+
+def acceleration_from_simulation(scenario: Any, t_end: float, centroid_height: float, width: float,
+                                 model: str = "rigid5") -> tuple[np.ndarray, np.ndarray]:
+    """Tables of :func:`swaying_hopper_frame` from a spreadsim simulation of the scenario's move.
+
+    Runs the analytic ``model`` (servo drive, hanger sway) and takes its hopper
+    acceleration, sway angle and rates up to ``t_end``: the CFD then sees the trolley's
+    real start and stop instead of the ideal trapezoid.
+    """
+    from ..simulate import simulate
+
+    ds = simulate(model, scenario).dataset
+    t = ds["t"].values
+    sel = t <= t_end + 1e-9
+    if not sel.any() or t[sel][-1] < t_end - 1e-6:
+        from ..scenario import ScenarioError
+
+        raise ScenarioError("simulation.t_end", f"must be >= slosh.t_end = {t_end:g} s for slosh.loading = 'simulation'")
+    th, thd = ds["theta_x"].values, ds["theta_x_dot"].values
+    thdd = np.gradient(thd, t)
+    return swaying_hopper_frame(t[sel], ds["hopper_ax"].values[sel], ds["hopper_az"].values[sel], th[sel], thd[sel],
+                                thdd[sel], width, centroid_height, scenario.environment.gravity)
+
+
 def case_from_scenario(scenario: Any, fast: bool = False, allow_funnel: bool = False) -> SloshCase:
     """Build the :class:`SloshCase` of a scenario (``fast``: a third of the cells each way, 1 s).
 
@@ -202,9 +287,15 @@ def case_from_scenario(scenario: Any, fast: bool = False, allow_funnel: bool = F
         nx, nz, t_end = max(8, nx // 3), max(6, nz // 3), min(t_end, 1.0)
     mesh = ColumnMesh(section, nx, nz)
     accel: tuple[tuple[float, float, float], ...] = ()
+    rotation: tuple[tuple[float, float, float], ...] = ()
     u0 = 0.0
     if sl.loading == "initial_velocity":
         u0 = sl.initial_velocity
+    elif sl.loading == "simulation":
+        acc_rows, rot_rows = acceleration_from_simulation(scenario, t_end, centroid_height=0.5 * geo.fill_height,
+                                                          width=geo.width)
+        accel = tuple(tuple(float(v) for v in r) for r in acc_rows)  # type: ignore[misc]
+        rotation = tuple(tuple(float(v) for v in r) for r in rot_rows)  # type: ignore[misc]
     else:
         if sl.acceleration_table:
             table = np.array(sl.acceleration_table, dtype=float)
@@ -215,7 +306,7 @@ def case_from_scenario(scenario: Any, fast: bool = False, allow_funnel: bool = F
     n_procs = sl.n_procs or auto_procs(mesh.n_cells)
     return SloshCase(
         mesh=mesh, rheology=rheology_from_concrete(scenario.concrete), gravity=scenario.environment.gravity,
-        initial_velocity=u0, acceleration=accel, t_end=t_end, write_interval=min(sl.write_interval, t_end),
+        initial_velocity=u0, acceleration=accel, rotation=rotation, t_end=t_end, write_interval=min(sl.write_interval, t_end),
         sample_interval=sl.sample_interval, max_courant=sl.max_courant, max_time_step=sl.max_time_step, wall=sl.wall,
         observation_offset=sl.observation_offset, air_density=sl.air_density, air_viscosity=sl.air_viscosity,
         surface_tension=sl.surface_tension, n_procs=n_procs,
@@ -407,8 +498,12 @@ def write_case(case: SloshCase, directory: str | Path) -> Path:
         "air": {"transportModel": "Newtonian", "nu": case.air_viscosity, "rho": case.air_density},
         "sigma": case.surface_tension,
     })
+    if case.rotation and len(case.rotation) != len(case.acceleration):
+        raise ValueError("rotation needs one row per acceleration row")
     if case.acceleration:
-        rows = "\n".join(f"({t:.9g} (({ax:.9g} 0 {az:.9g}) (0 0 0) (0 0 0)))" for t, ax, az in case.acceleration)
+        rot = case.rotation or tuple((r[0], 0.0, 0.0) for r in case.acceleration)
+        rows = "\n".join(f"({t:.9g} (({ax:.9g} 0 {az:.9g}) (0 {w:.9g} 0) (0 {dw:.9g} 0)))"
+                         for (t, ax, az), (_, w, dw) in zip(case.acceleration, rot))
         (constant / "acceleration.dat").write_text(f"(\n{rows}\n)\n")
         _write(constant / "fvOptions", {"hopperAcceleration": {
             "type": "tabulatedAccelerationSource", "active": "yes",

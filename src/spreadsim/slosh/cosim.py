@@ -1,16 +1,48 @@
 """The slosh CFD as a co-simulation subsystem: ``init / step / outputs`` in macro-steps.
 
-A co-simulation master owns the loop: it calls :meth:`SloshSubsystem.init`, then
-repeatedly :meth:`SloshSubsystem.step` with the hopper acceleration it computed for the
-next macro-step, and reads :meth:`SloshSubsystem.outputs` (the loads of the concrete on
-the hopper) to feed its multibody model -- two-way coupling, where the paper's chain is
-one-way. Each step restarts interFoam from its last written time with the acceleration
-table extended (held constant over the macro-step); the time step carries over, so a
+Interface (shared with :class:`~spreadsim.slosh.equivalent.EquivalentSloshModel`, the
+cheap spring-mass model for the same slot)::
+
+    sub.init(t0, acceleration, macro_step)   # t0 [s], acceleration (a_x, a_y, a_z) [m/s^2]
+    sub.step(t_next, acceleration)           # advance to t_next with the acceleration held
+    out = sub.outputs()                      # loads over the step just taken
+    sub.rollback()                           # undo the last step (iterating masters)
+
+``acceleration`` is the hopper's acceleration relative to the ground (gravity not
+included), in hopper axes: X the trolley travel (across the 2D CFD section), Y the cart
+travel (along the hopper depth), Z up. ``outputs()`` returns a dict:
+
+``t``
+    time of the outputs [s];
+``force``, ``moment``
+    load of the concrete ON the hopper at ``t``, numpy arrays ``(X, Y, Z)`` [N] and
+    ``(M_x, M_y, M_z)`` [N m] about the moment reference point (default the floor
+    centre), whole hopper, the weight included;
+``force_mean``, ``moment_mean``
+    the averages over the macro-step (impulse / step): what an explicit master should
+    apply over the next step, because they conserve momentum where the end values of a
+    sloshing load do not;
+``force_static``, ``moment_static``
+    the loads of the concrete at rest (subtract them when the hopper mass in the
+    multibody model already holds the concrete);
+``eta_left_wall``, ``eta_right_wall``
+    surface elevation above the rest level at the X walls [m].
+
+A master owns the loop: ``init``, then per macro-step the hopper acceleration it
+computed goes in through ``step`` and ``outputs()["force_mean"]``, ``["moment_mean"]``
+come back -- two-way coupling, where the paper's chain is one-way.
+
+The CFD is a 2D XZ section: ``a_x`` and ``a_z`` drive interFoam (tabulated body force
+``-a`` in the hopper frame); the section cannot slosh along Y, so ``F_y`` and ``M_x``
+come from the Y modes of the equivalent mechanical model (potential theory, the
+scenario's fitted damping). ``M_z = 0``. Each step restarts interFoam from its last
+written time with the acceleration table extended; the time step carries over, so a
 restart costs about the solver start-up (~0.3 s).
 """
 
 from __future__ import annotations
 
+import shutil
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -18,8 +50,9 @@ from typing import Any
 import numpy as np
 
 from .case import SloshCase, write_case
+from .equivalent import EquivalentSloshModel
 from .read import field_times, read_forces, read_table
-from .run import run_solver, run_utility
+from .run import check_openfoam, run_solver, run_utility
 
 __all__ = ["SloshSubsystem"]
 
@@ -27,55 +60,99 @@ _EPS = 1e-6
 
 
 class SloshSubsystem:
-    """interFoam run advanced by a master in macro-steps.
+    """interFoam run advanced by a master in macro-steps (see the module docstring).
 
     Parameters
     ----------
     case
-        The case; its loading is replaced by the accelerations given to :meth:`step`
-        (``initial_velocity`` is kept, so the paper's start can be combined with it).
+        The case; its acceleration table is replaced by the accelerations given to
+        :meth:`step` (``initial_velocity`` is kept, so the paper's start can be combined
+        with it). Run serially (``n_procs`` is ignored: restarts dominate).
     workdir
         New or empty directory for the OpenFOAM case.
     depth
         Hopper depth along Y [m]; outputs are for the whole hopper.
+    y_model
+        Model of the sloshing along Y; ``None``: the Y modes of an
+        :class:`~spreadsim.slosh.equivalent.EquivalentSloshModel` of the case's
+        rectangular section (3 modes, ``y_damping_ratio``).
+    y_damping_ratio
+        Damping ratio of the default Y model [-].
     """
 
-    def __init__(self, case: SloshCase, workdir: str | Path, depth: float = 1.0) -> None:
+    def __init__(self, case: SloshCase, workdir: str | Path, depth: float = 1.0,
+                 y_model: EquivalentSloshModel | None = None, y_damping_ratio: float = 0.05) -> None:
         self.case = case
         self.root = Path(workdir)
-        self.depth = depth
+        self.depth = float(depth)
+        sec = case.section
+        xr, zr = case.reference_point
+        self.reference_point = (xr, 0.5 * self.depth, zr)
+        if y_model is None:
+            h = sec.area_below(sec.fill_height) / sec.width
+            y_model = EquivalentSloshModel(sec.width, self.depth, h, case.rheology.density, case.gravity, n_modes=3,
+                                           damping_ratio=y_damping_ratio, reference_point=self.reference_point,
+                                           axes="y")
+        self.y_model = y_model
         self.t = 0.0
-        self._table: list[tuple[float, float, float]] = []
+        self._segments: list[tuple[float, float, float, float]] = []  # (t0, t1, a_x, a_z)
         self._last: dict[str, Any] = {}
+        self._saved: tuple[float, list[tuple[float, float, float, float]], dict[str, Any]] | None = None
+        self._static: tuple[np.ndarray, np.ndarray] | None = None
+
+    @classmethod
+    def from_scenario(cls, scenario: Any, workdir: str | Path, fast: bool = False) -> SloshSubsystem:
+        """The subsystem of a scenario's hopper, concrete and mesh, starting at rest."""
+        from .case import case_from_scenario
+
+        case = case_from_scenario(scenario, fast=fast).with_(acceleration=(), initial_velocity=0.0, n_procs=1)
+        y = EquivalentSloshModel.from_scenario(scenario, axes="y")
+        xr, zr = case.reference_point
+        y.reference_point = (xr, 0.5 * scenario.machine.hopper.geometry.depth, zr)
+        return cls(case, workdir, depth=scenario.machine.hopper.geometry.depth, y_model=y)
 
     # ------------------------------------------------------------------ protocol
-    def init(self, t0: float = 0.0, acceleration: tuple[float, float] = (0.0, 0.0), macro_step: float = 0.05) -> None:
-        """Write and initialize the case at time ``t0`` [s] with hopper acceleration ``(a_x, a_z)``."""
+    def init(self, t0: float = 0.0, acceleration: Any = (0.0, 0.0, 0.0), macro_step: float = 0.05) -> None:
+        """Write, mesh and initialize the case at ``t0 = 0`` with the hopper acceleration at t0.
+
+        ``macro_step`` [s] sets the probe interval (at most the case's).
+        """
         if t0 != 0.0:
             raise ValueError("the CFD subsystem starts at t0 = 0")
-        ax, az = acceleration
-        self._table = [(0.0, ax, az), (1e9, ax, az)]
-        case = replace(self.case, acceleration=tuple(self._table), t_end=macro_step,
-                       write_interval=macro_step, sample_interval=min(self.case.sample_interval, macro_step))
+        acc = _vector(acceleration)
+        check_openfoam()
+        self._segments = []
+        case = replace(self.case, acceleration=((0.0, acc[0], acc[2]), (1e9, acc[0], acc[2])), t_end=macro_step,
+                       write_interval=macro_step, sample_interval=min(self.case.sample_interval, macro_step), n_procs=1)
         write_case(case, self.root)
         run_utility(self.root, "blockMesh")
         if case.uses_set_fields:
             run_utility(self.root, "setFields")
         self.t = 0.0
-        self._macro = macro_step
+        self.y_model.init(0.0, acc)
+        sec = self.case.section
+        weight = -self.case.rheology.density * self.case.gravity * sec.area_below(sec.fill_height) * self.depth
+        f_static = np.array([0.0, 0.0, weight])
+        r = np.array([0.5 * sec.width, 0.5 * self.depth, 0.0]) - np.array(self.reference_point)
+        self._static = (f_static, np.cross(r, f_static))
+        self._last = {"t": 0.0, "force": f_static.copy(), "moment": self._static[1].copy(),
+                      "force_mean": f_static.copy(), "moment_mean": self._static[1].copy(),
+                      "force_static": f_static.copy(), "moment_static": self._static[1].copy(),
+                      "eta_left_wall": 0.0, "eta_right_wall": 0.0}
+        self._saved = None
 
-    def step(self, t_next: float, acceleration: tuple[float, float]) -> None:
-        """Advance to ``t_next`` [s] with the hopper acceleration ``(a_x, a_z)`` [m/s^2] held constant."""
+    def step(self, t_next: float, acceleration: Any) -> None:
+        """Advance to ``t_next`` [s] with the hopper acceleration ``(a_x, a_y, a_z)`` [m/s^2] held."""
         from foamlib import FoamFile
 
+        if not self._last:
+            raise RuntimeError("call init() first")
         if t_next <= self.t + _EPS:
             raise ValueError(f"t_next = {t_next:g} must exceed the current time {self.t:g}")
-        ax, az = acceleration
-        table = [row for row in self._table if row[0] <= self.t + _EPS / 2]
-        table += [(self.t + _EPS, ax, az), (t_next + 1e9, ax, az)]
-        self._table = table
-        rows = "\n".join(f"({t:.12g} (({a:.9g} 0 {b:.9g}) (0 0 0) (0 0 0)))" for t, a, b in table)
-        (self.root / "constant" / "acceleration.dat").write_text(f"(\n{rows}\n)\n")
+        acc = _vector(acceleration)
+        self._saved = (self.t, list(self._segments), dict(self._last))
+        self._segments.append((self.t, float(t_next), float(acc[0]), float(acc[2])))
+        self._write_table()
         control = FoamFile(self.root / "system" / "controlDict")
         control["endTime"] = float(t_next)
         control["writeInterval"] = float(t_next - self.t)
@@ -85,41 +162,89 @@ class SloshSubsystem:
             if uniform.is_file():
                 control["deltaT"] = float(FoamFile(uniform)["deltaT"])  # carry the time step over
         run_solver(self.root, "interFoam", n_procs=1, t_end=t_next)
-        t_prev, self.t = self.t, t_next
-        self._last = self._loads(t_prev, t_next)
+        t_prev, self.t = self.t, float(t_next)
+        self.y_model.step(t_next, acc)
+        self._last = self._loads(t_prev, self.t)
 
-    def outputs(self) -> dict[str, float]:
-        """Loads of the concrete on the hopper over the last macro-step (whole hopper).
+    def rollback(self) -> None:
+        """Undo the last :meth:`step`: delete its time folders and function-object output."""
+        if self._saved is None:
+            raise RuntimeError("nothing to roll back: no step since init or the last rollback")
+        t_prev = self._saved[0]
+        for name in field_times(self.root):
+            if float(name) > t_prev + _EPS / 2:
+                shutil.rmtree(self.root / name)
+        post = self.root / "postProcessing"
+        for fo in post.iterdir() if post.is_dir() else ():
+            for d in fo.iterdir():
+                try:
+                    start = float(d.name)
+                except ValueError:
+                    continue
+                if start >= t_prev - _EPS / 2:
+                    shutil.rmtree(d)
+        self.t, self._segments, self._last = self._saved
+        self._write_table()
+        self.y_model.rollback()
+        self._saved = None
 
-        ``F_x, F_z, M_y`` at the end of the step and their means over the step
-        (``*_mean``: the impulse divided by the step, what a master should apply to
-        conserve momentum) [N, N m]; surface elevations at both walls [m].
-        """
-        return dict(self._last)
+    def outputs(self) -> dict[str, Any]:
+        """Loads of the concrete on the hopper over the last macro-step (keys: module docstring)."""
+        return {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self._last.items()}
 
     # ------------------------------------------------------------------ helpers
-    def _loads(self, t0: float, t1: float) -> dict[str, float]:
+    def _write_table(self) -> None:
+        rows = [(0.0, *self._segments[0][2:])] if self._segments else [(0.0, 0.0, 0.0)]
+        for t0, t1, ax, az in self._segments:
+            rows += [(t0 + _EPS if t0 > 0 else 0.0, ax, az), (t1, ax, az)]
+        last = rows[-1]
+        rows.append((last[0] + 1e9, last[1], last[2]))
+        clean = [rows[0]]
+        for r in rows[1:]:
+            if r[0] > clean[-1][0]:
+                clean.append(r)
+        text = "\n".join(f"({t:.12g} (({a:.9g} 0 {b:.9g}) (0 0 0) (0 0 0)))" for t, a, b in clean)
+        (self.root / "constant" / "acceleration.dat").write_text(f"(\n{text}\n)\n")
+
+    def _loads(self, t0: float, t1: float) -> dict[str, Any]:
         thick = self.case.mesh.thickness
         f = read_forces(self.root, "forces")
         t = f["t"]
         sel = (t > t0) & (t <= t1 + 1e-12)
+        if not sel.any():
+            raise RuntimeError(f"interFoam wrote no forces between {t0:g} and {t1:g} s")
         scale = self.depth / thick
         fx, fz, my = f["force"][:, 0] * scale, f["force"][:, 2] * scale, f["moment"][:, 1] * scale
-        out: dict[str, float] = {"t": t1}
+        # the CFD moment is about (x_r, z_r) of the section; the Y reference is mid-depth
+        yo = self.y_model.outputs()
+        end = {}
+        mean = {}
         for name, v in (("F_x", fx), ("F_z", fz), ("M_y", my)):
-            out[name] = float(v[sel][-1]) if sel.any() else float("nan")
-            if sel.sum() > 1:
-                tt = np.concatenate([[t0], t[sel]])
-                vv = np.concatenate([[v[sel][0]], v[sel]])
-                out[f"{name}_mean"] = float(np.trapezoid(vv, tt) / (t1 - t0))
-            else:
-                out[f"{name}_mean"] = out[name]
+            end[name] = float(v[sel][-1])
+            tt = np.concatenate([[t0], t[sel]])
+            vv = np.concatenate([[v[sel][0]], v[sel]])  # held back to the step start
+            mean[name] = float(np.trapezoid(vv, tt) / (t1 - t0))
+        out: dict[str, Any] = {
+            "t": t1,
+            "force": np.array([end["F_x"], yo["force"][1], end["F_z"]]),
+            "moment": np.array([yo["moment"][0], end["M_y"], 0.0]),
+            "force_mean": np.array([mean["F_x"], yo["force_mean"][1], mean["F_z"]]),
+            "moment_mean": np.array([yo["moment_mean"][0], mean["M_y"], 0.0]),
+            "force_static": self._static[0].copy() if self._static else np.zeros(3),
+            "moment_static": self._static[1].copy() if self._static else np.zeros(3),
+        }
         probes = read_table(self.root, "surfaceProbes", "alpha.concrete")
         m = self.case.mesh
         nz = m.cells_z
         last = probes[-1, 1:]
-        cols = list(self.case.sample_columns())
-        for j, name in enumerate(cols):
+        for j, name in enumerate(self.case.sample_columns()):
             if name in ("left_wall", "right_wall"):
                 out[f"eta_{name}"] = float(last[j * nz:(j + 1) * nz] @ m.dz - self.case.section.fill_height)
         return out
+
+
+def _vector(acceleration: Any) -> np.ndarray:
+    a = np.asarray(acceleration, dtype=float).reshape(-1)
+    if a.size != 3 or not np.all(np.isfinite(a)):
+        raise ValueError("acceleration must be 3 finite components (a_x, a_y, a_z) [m/s^2]")
+    return a

@@ -1,0 +1,308 @@
+"""Equivalent mechanical slosh model: one spring-mass oscillator per slosh mode.
+
+The cheap stand-in for the CFD in the co-simulation slot (same ``init / step /
+outputs`` as :class:`~spreadsim.slosh.cosim.SloshSubsystem`). It is linear potential
+theory of a rectangular tank (width ``W`` along X, depth ``D`` along Y, fill ``h``)
+written as oscillators (Graham & Rodriguez 1952; Dodge 2000, *The new "Dynamic
+Behavior of Liquids in Moving Containers"*, §3): for the antisymmetric modes
+``n = 1, 3, 5, ...`` along a tank length ``L`` (``L = W`` for X, ``L = D`` for Y)
+
+    k_n = n pi / L,   omega_n^2 = g_eff k_n tanh(k_n h),
+    m_n = 8 rho B tanh(k_n h) / (L k_n^3)          (B: the tank's other dimension),
+
+and the relative displacement ``x_n`` of mass ``m_n`` obeys
+
+    x_n'' + 2 zeta_n omega_n x_n' + omega_n^2 x_n = -a,
+
+with ``a`` the hopper acceleration along ``L`` and ``g_eff = g + a_z``. The loads of the
+concrete on the hopper follow from its momentum and the linear wall and floor
+pressures (derivation in ``docs/slosh.md``), about the floor centre:
+
+    F_x = -(m a_x + sum m_n x_n''),          F_z = -m (g + a_z),
+    M_y = -m a_x (h/2 + W^2 / (12 h)) - sum m_n x_n'' H_n,
+    H_n = h - (1 - 2 sech(k_n h)) / (k_n tanh(k_n h)),
+
+(``M_x`` likewise from the Y modes with the opposite sign, as ``M_x = y F_z - z F_y``),
+which includes the floor pressure (Dodge's "IBP" moment arm). The wall elevation is
+``eta(x = W) = sum 4 tanh(k_n h) / (k_n W) x_n``; a steady ``a_x`` tilts the surface by
+exactly ``-a_x / g``. The damping ratio is not from potential theory: fit it to a CFD run
+with :func:`damping_from_cfd` (the paper case gives the default
+``slosh.rom_damping_ratio``).
+
+Within a macro-step the acceleration is held constant and the oscillators are advanced
+exactly (matrix exponential of the 2x2 system), so the result does not depend on the
+macro-step; the ``*_mean`` outputs are exact step averages (impulse / step).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+__all__ = ["SloshMode", "EquivalentSloshModel", "slosh_modes", "damping_from_cfd"]
+
+
+@dataclass(frozen=True)
+class SloshMode:
+    """One antisymmetric slosh mode of a rectangular tank along ``axis``."""
+
+    axis: str  #: "x" or "y"
+    order: int  #: n = 1, 3, 5, ... (half-wavelengths across the tank)
+    length: float  #: tank length along the axis L [m]
+    wavenumber: float  #: k_n = n pi / L [1/m]
+    mass: float  #: m_n [kg]
+    arm: float  #: H_n: moment arm of m_n x_n'' above the floor, floor pressure included [m]
+    wall_gain: float  #: eta at the far wall per unit x_n [-]
+    damping_ratio: float  #: zeta_n [-]
+
+    def omega(self, gravity: float, fill_height: float) -> float:
+        """Natural circular frequency with the effective gravity [rad/s]."""
+        k = self.wavenumber
+        return math.sqrt(max(gravity, 0.0) * k * math.tanh(k * fill_height))
+
+
+def slosh_modes(length: float, breadth: float, fill_height: float, density: float, n_modes: int = 3,
+                damping_ratio: float | Sequence[float] = 0.05, axis: str = "x") -> list[SloshMode]:
+    """The first ``n_modes`` antisymmetric modes (orders 1, 3, 5, ...) along one axis.
+
+    Parameters
+    ----------
+    length
+        Tank length along the axis L [m].
+    breadth
+        Tank length across (the other horizontal dimension) B [m].
+    fill_height
+        Liquid depth h [m].
+    density
+        [kg/m^3].
+    n_modes
+        Number of modes.
+    damping_ratio
+        One zeta for all modes, or one per mode [-].
+    axis
+        "x" or "y" (label only).
+    """
+    if n_modes < 1:
+        raise ValueError("n_modes must be >= 1")
+    if min(length, breadth, fill_height, density) <= 0:
+        raise ValueError("length, breadth, fill_height and density must be > 0")
+    zetas = [float(damping_ratio)] * n_modes if np.isscalar(damping_ratio) else [float(z) for z in damping_ratio]  # type: ignore[arg-type]
+    if len(zetas) != n_modes or any(z < 0 for z in zetas):
+        raise ValueError("damping_ratio: one value >= 0, or one per mode")
+    h = fill_height
+    out = []
+    for j in range(n_modes):
+        n = 2 * j + 1
+        k = n * math.pi / length
+        th = math.tanh(k * h)
+        out.append(SloshMode(
+            axis=axis, order=n, length=length, wavenumber=k,
+            mass=8.0 * density * breadth * th / (length * k**3),
+            arm=h - (1.0 - 2.0 * _sech(k * h)) / (k * th),
+            wall_gain=4.0 * th / (k * length), damping_ratio=zetas[j],
+        ))
+    return out
+
+
+def _sech(x: float) -> float:
+    e = math.exp(-abs(x))
+    return 2.0 * e / (1.0 + e * e)
+
+
+def damping_from_cfd(result: Any) -> float:
+    """Damping ratio of the first mode measured in a CFD run (:class:`SloshResult`).
+
+    The antisymmetric surface elevation of the run is fitted by a damped sine
+    (:meth:`SloshResult.first_mode`); its ``decay / omega`` is the ratio.
+
+    Raises
+    ------
+    ValueError
+        When the run's signal cannot be fitted.
+    """
+    fit = result.first_mode()
+    if fit is None or not math.isfinite(fit.damping_ratio):
+        raise ValueError("the CFD run has no fittable first-mode oscillation")
+    return float(max(fit.damping_ratio, 0.0))
+
+
+def _advance(x: float, v: float, omega: float, zeta: float, a: float, dt: float) -> tuple[float, float]:
+    """Exact step of x'' + 2 zeta omega x' + omega^2 x = -a with constant a."""
+    from scipy.linalg import expm
+
+    if omega <= 0.0:  # no restoring force (free fall): x'' = -a
+        return x + v * dt - 0.5 * a * dt * dt, v - a * dt
+    xp = -a / omega**2
+    A = np.array([[0.0, 1.0], [-omega**2, -2.0 * zeta * omega]])
+    s = expm(A * dt) @ np.array([x - xp, v])
+    return float(s[0] + xp), float(s[1])
+
+
+class EquivalentSloshModel:
+    """Spring-mass slosh model of the hopper concrete, advanced by a master in macro-steps.
+
+    Parameters
+    ----------
+    width, depth
+        Inner hopper size along X and Y [m].
+    fill_height
+        Concrete depth at rest [m].
+    density
+        Concrete density [kg/m^3].
+    gravity
+        [m/s^2].
+    n_modes
+        Modes per horizontal axis.
+    damping_ratio
+        zeta of every mode, or one per mode (see :func:`damping_from_cfd`).
+    reference_point
+        Moment reference ``(x, y, z)`` in the hopper frame (origin: floor corner at the
+        left wall X = 0, front wall Y = 0) [m]; ``None``: the floor centre.
+    axes
+        Horizontal axes that slosh: ``"xy"`` (default), ``"x"`` (the concrete moves with
+        the hopper along Y) or ``"y"`` (the Y modes only, which the 2D CFD section lacks).
+
+    Notes
+    -----
+    Linear theory: valid while the wall elevation stays well below the fill height and
+    the freeboard; the nonlinear (wave steepening, run-up) and yield-stress effects that
+    the CFD shows are not represented. A funnel hopper is approximated by a rectangle of
+    the same width and volume.
+    """
+
+    def __init__(self, width: float, depth: float, fill_height: float, density: float,
+                 gravity: float = 9.80665, n_modes: int = 3, damping_ratio: float | Sequence[float] = 0.05,
+                 reference_point: tuple[float, float, float] | None = None, axes: str = "xy") -> None:
+        if axes not in ("x", "y", "xy"):
+            raise ValueError("axes must be 'x', 'y' or 'xy'")
+        self.width, self.depth, self.fill_height = float(width), float(depth), float(fill_height)
+        self.density, self.gravity = float(density), float(gravity)
+        self.mass = density * width * depth * fill_height
+        self.reference_point = reference_point if reference_point is not None else (0.5 * width, 0.5 * depth, 0.0)
+        self.axes = axes
+        self.modes = []
+        if "x" in axes:
+            self.modes += slosh_modes(width, depth, fill_height, density, n_modes, damping_ratio, "x")
+        if "y" in axes:
+            self.modes += slosh_modes(depth, width, fill_height, density, n_modes, damping_ratio, "y")
+        self.t = 0.0
+        self._x = np.zeros(len(self.modes))
+        self._v = np.zeros(len(self.modes))
+        self._acc = np.zeros(3)
+        self._saved: tuple[float, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]] | None = None
+        self._last: dict[str, Any] = {}
+
+    @classmethod
+    def from_scenario(cls, scenario: Any, damping_ratio: float | Sequence[float] | None = None,
+                      n_modes: int | None = None, axes: str = "xy") -> EquivalentSloshModel:
+        """Build the model of a scenario's hopper (``slosh.rom_*`` keys unless given)."""
+        geo = scenario.machine.hopper.geometry
+        sl = scenario.slosh
+        from .mesh import HopperSection
+
+        sec = HopperSection(width=geo.width, height=geo.height, fill_height=geo.fill_height, shape=geo.shape,
+                            outlet_width=geo.outlet_width if geo.shape == "funnel" else 0.0,
+                            funnel_height=geo.funnel_height if geo.shape == "funnel" else 0.0)
+        h = sec.area_below(sec.fill_height) / sec.width  # same volume
+        return cls(geo.width, geo.depth, h, scenario.concrete.density, scenario.environment.gravity,
+                   n_modes=n_modes if n_modes is not None else sl.rom_modes,
+                   damping_ratio=damping_ratio if damping_ratio is not None else sl.rom_damping_ratio, axes=axes)
+
+    # ------------------------------------------------------------------ protocol
+    def init(self, t0: float = 0.0, acceleration: Sequence[float] = (0.0, 0.0, 0.0), macro_step: float = 0.05,
+             initial_velocity: Sequence[float] = (0.0, 0.0)) -> None:
+        """Start at rest relative to the hopper at time ``t0`` [s].
+
+        ``acceleration`` is the hopper acceleration ``(a_x, a_y, a_z)`` [m/s^2] at ``t0``
+        (sets the initial outputs); ``initial_velocity`` a uniform concrete velocity
+        ``(u_x, u_y)`` relative to the hopper at ``t0`` (the paper's relative method: each
+        slosh mass starts with it). ``macro_step`` is accepted for the protocol (the
+        oscillators are advanced exactly for any step).
+        """
+        self.t = float(t0)
+        self._acc = self._vector(acceleration)
+        self._x[:] = 0.0
+        for j, m in enumerate(self.modes):
+            self._v[j] = float(initial_velocity[0] if m.axis == "x" else initial_velocity[1])
+        self._saved = None
+        self._last = self._loads(self._acc, np.zeros(len(self.modes)), np.zeros(len(self.modes)))
+        self._last.update(self._mean_keys(self._last))
+
+    def step(self, t_next: float, acceleration: Sequence[float]) -> None:
+        """Advance to ``t_next`` [s] with the hopper acceleration ``(a_x, a_y, a_z)`` [m/s^2] held."""
+        dt = float(t_next) - self.t
+        if dt <= 0.0:
+            raise ValueError(f"t_next = {t_next:g} must exceed the current time {self.t:g}")
+        acc = self._vector(acceleration)
+        self._saved = (self.t, self._x.copy(), self._v.copy(), self._acc.copy(), dict(self._last))
+        g_eff = self.gravity + acc[2]
+        v0 = self._v.copy()
+        for j, m in enumerate(self.modes):
+            a = acc[0] if m.axis == "x" else acc[1]
+            self._x[j], self._v[j] = _advance(self._x[j], self._v[j], m.omega(g_eff, self.fill_height),
+                                              m.damping_ratio, a, dt)
+        om = np.array([m.omega(g_eff, self.fill_height) for m in self.modes])
+        zeta = np.array([m.damping_ratio for m in self.modes])
+        a_axis = np.array([acc[0] if m.axis == "x" else acc[1] for m in self.modes])
+        xdd = -a_axis - om**2 * self._x - 2.0 * zeta * om * self._v
+        xdd_mean = (self._v - v0) / dt
+        self.t = float(t_next)
+        self._acc = acc
+        out = self._loads(acc, xdd, self._x)
+        mean = self._loads(acc, xdd_mean, self._x)
+        out["force_mean"], out["moment_mean"] = mean["force"], mean["moment"]
+        self._last = out
+
+    def rollback(self) -> None:
+        """Undo the last :meth:`step` (for a master that iterates a macro-step)."""
+        if self._saved is None:
+            raise RuntimeError("nothing to roll back: no step since init or the last rollback")
+        self.t, self._x, self._v, self._acc, self._last = self._saved
+        self._saved = None
+
+    def outputs(self) -> dict[str, Any]:
+        """Loads of the concrete on the hopper (whole hopper, hopper frame X, Y, Z).
+
+        Keys: ``t`` [s]; ``force``, ``force_mean`` (step average) [N] and ``moment``,
+        ``moment_mean`` [N m] about :attr:`reference_point`, arrays of 3, weight included;
+        ``force_static``, ``moment_static`` (at rest); ``eta_left_wall``,
+        ``eta_right_wall`` (X walls) [m].
+        """
+        return {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self._last.items()}
+
+    # ------------------------------------------------------------------ helpers
+    @staticmethod
+    def _vector(acceleration: Sequence[float]) -> np.ndarray:
+        a = np.asarray(acceleration, dtype=float).reshape(-1)
+        if a.size != 3 or not np.all(np.isfinite(a)):
+            raise ValueError("acceleration must be 3 finite components (a_x, a_y, a_z) [m/s^2]")
+        return a
+
+    @staticmethod
+    def _mean_keys(out: dict[str, Any]) -> dict[str, Any]:
+        return {"force_mean": out["force"].copy(), "moment_mean": out["moment"].copy()}
+
+    def _loads(self, acc: np.ndarray, xdd: np.ndarray, x: np.ndarray) -> dict[str, Any]:
+        m, h, w, d = self.mass, self.fill_height, self.width, self.depth
+        is_x = np.array([md.axis == "x" for md in self.modes])
+        mass_n = np.array([md.mass for md in self.modes])
+        arm_n = np.array([md.arm for md in self.modes])
+        fx = -(m * acc[0] + float(np.sum((mass_n * xdd)[is_x])))
+        fy = -(m * acc[1] + float(np.sum((mass_n * xdd)[~is_x])))
+        fz = -m * (self.gravity + acc[2])
+        # about the floor centre O
+        my = -m * acc[0] * (h / 2 + w * w / (12 * h)) - float(np.sum((mass_n * xdd * arm_n)[is_x]))
+        mx = m * acc[1] * (h / 2 + d * d / (12 * h)) + float(np.sum((mass_n * xdd * arm_n)[~is_x]))
+        force = np.array([fx, fy, fz])
+        moment = np.array([mx, my, 0.0])
+        r = np.array(self.reference_point) - np.array([0.5 * w, 0.5 * d, 0.0])
+        moment = moment - np.cross(r, force)  # M_ref = M_O - r_ref x F
+        static_f = np.array([0.0, 0.0, -m * self.gravity])
+        gain = np.array([md.wall_gain for md in self.modes])
+        eta_r = float(np.sum((gain * x)[is_x]))
+        return {"t": self.t, "force": force, "moment": moment, "force_static": static_f,
+                "moment_static": -np.cross(r, static_f), "eta_left_wall": -eta_r, "eta_right_wall": eta_r}
