@@ -540,7 +540,7 @@ def run_chain(
                         rec.wall_time_s = meta.get("wall_time_s")
                         rec.log = meta.get("log")
                         display.message(f"[cached] {stage.name}: result reused ({out / stage.name}, computed in {_fmt_s(rec.wall_time_s)})")
-                    elif action == "skipped":
+                    elif action == "skipped" and why != "not in --only":
                         display.message(f"[skipped] {stage.name}: {why}")
                     continue
                 k_run += 1
@@ -619,10 +619,14 @@ def _run_one(stage: Stage, scenario: Scenario, out: Path, fast: bool, keys: Mapp
         rec.message = f"bad input: {failure}"
         display.end_stage(f"{label}: FAILED after {_fmt_s(rec.wall_time_s)}: {rec.message}")
         raise ScenarioError(failure.key, f"{failure.message} (stage {stage.name})") from failure
-    reason = str(failure) if isinstance(failure, SpreadsimError) else f"{type(failure).__name__}: {failure}"
+    if isinstance(failure, StageError):  # raised by the stage itself, with its solver's log tail
+        reason, tail = failure.reason, failure.log_tail or log_tail(log_path)
+    else:
+        reason = str(failure) if isinstance(failure, SpreadsimError) else f"{type(failure).__name__}: {failure}"
+        tail = log_tail(log_path)
     rec.message = reason.splitlines()[0] if reason else type(failure).__name__
     display.end_stage(f"{label}: FAILED after {_fmt_s(rec.wall_time_s)} (log: {log_path})")
-    raise StageError(stage.name, rec.message, log_tail(log_path)) from failure
+    raise StageError(stage.name, rec.message, tail) from failure
 
 
 def _write_chain_summary(out: Path, scenario: Scenario, chain: Sequence[Stage], keys: Mapping[str, str],

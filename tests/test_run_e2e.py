@@ -1,0 +1,94 @@
+"""End to end: ``spreadsim run paper --fast`` through every real stage, the cache, a
+partial re-run after a drive change, a real stage failure, and the report in Chromium."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from spreadsim.orchestrate import order_stages, stage_keys
+from spreadsim.results import is_complete
+from spreadsim.scenario import load_scenario
+from spreadsim.stages import STAGES
+
+from .test_report_browser import assert_page_ok, check_in_browser
+
+CMD = [sys.executable, "-m", "spreadsim"]
+
+
+def _run(out: Path, *extra: str, env: dict | None = None) -> tuple[subprocess.CompletedProcess, float]:
+    t0 = time.perf_counter()
+    proc = subprocess.run([*CMD, "run", "paper", "-o", str(out), "--fast", *extra], capture_output=True, text=True,
+                          timeout=900, env=env)
+    return proc, time.perf_counter() - t0
+
+
+def _statuses(out: Path) -> dict[str, str]:
+    return {r["name"]: r["status"] for r in json.loads((out / "summary.json").read_text())["run"]}
+
+
+@pytest.mark.slow
+def test_fast_paper_chain_caches_reruns_dependents_and_reports(tmp_path):
+    out = tmp_path / "out"
+    names = [s.name for s in order_stages(STAGES)]
+
+    first, t_first = _run(out)
+    assert first.returncode == 0, first.stderr[-3000:]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "complete"
+    assert set(summary["stages"]) == set(names)  # every stage's summary, merged
+    for name in names:
+        assert is_complete(out / name) and (out / name / "summary.json").is_file()
+        assert (out / "logs" / f"{name}.log").is_file()
+    assert set(_statuses(out).values()) == {"ran"}
+    assert "ETA" in first.stderr and "report:" in first.stdout
+
+    second, t_second = _run(out)
+    assert second.returncode == 0, second.stderr[-3000:]
+    assert set(_statuses(out).values()) == {"cached"}
+    assert t_second < 0.5 * t_first, (t_first, t_second)
+
+    # one drive parameter: only the stages that read it (directly or through upstream) re-run
+    base = stage_keys(order_stages(STAGES), load_scenario(None), fast=True)
+    new = stage_keys(order_stages(STAGES), load_scenario(None, ["drive.x.v_max=0.5"]), fast=True)
+    dependents = {n for n in names if base[n] != new[n]}
+    assert {"simulate_rigid5", "simulate_flex7"} <= dependents
+    assert not {"equations", "slosh", "beam"} & dependents
+    third, t_third = _run(out, "--set", "drive.x.v_max=0.5")
+    assert third.returncode == 0, third.stderr[-3000:]
+    statuses = _statuses(out)
+    assert {n for n, s in statuses.items() if s == "ran"} == dependents
+    assert {n for n, s in statuses.items() if s == "cached"} == set(names) - dependents
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["stages"]["simulate_rigid5"]["peak_f_x_N"] is not None
+
+    # a real stage failure: the CFD cannot start (OpenFOAM not on PATH) after a slosh change
+    env = dict(os.environ, PATH=str(Path(sys.executable).parent))
+    failed, _ = _run(out, "--set", "drive.x.v_max=0.5", "--set", "slosh.t_end=0.8", env=env)
+    assert failed.returncode == 1
+    assert "stage 'slosh' failed" in failed.stderr and "not found" in failed.stderr
+    statuses = _statuses(out)
+    assert statuses["slosh"] == "failed"
+    assert statuses["equations"] == "cached" and statuses["simulate_rigid5"] == "cached"
+    assert all(statuses[n] in ("kept", "not run") for n in names[names.index("slosh") + 1:])
+    assert is_complete(out / "slosh")  # the earlier slosh result (t_end 4 s) is untouched ...
+    assert json.loads((out / "slosh" / "summary.json").read_text())["t_end_s"] == pytest.approx(1.0)
+
+    # the report of the complete run, in a real browser
+    final, _ = _run(out, "--set", "drive.x.v_max=0.5")
+    assert final.returncode == 0 and set(_statuses(out).values()) == {"cached"}
+    page = out / "report.html"
+    text = page.read_text()
+    for caption in ("Fig. 7 analogue", "Fig. 8 analogue", "Fig. 10 analogue", "time of the highest concrete surface"):
+        assert caption in text
+    n_equations = len(json.loads((out / "equations" / "equations.json").read_text())["equations"])
+    info = check_in_browser(page, out / "report_screenshot.png", tmp_path / "chromium-profile")
+    n_png = sum(len(list((out / n).glob("*.png"))) for n in names if n != "equations")
+    assert_page_ok(info, min_images=n_png + n_equations, min_equations=n_equations)
+    print(f"fast chain: first {t_first:.1f} s, cached {t_second:.1f} s, drive change {t_third:.1f} s")
