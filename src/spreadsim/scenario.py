@@ -232,12 +232,63 @@ class Drives(_Section):
     y: Drive = Drive(mode="free", distance=0.0)
 
 
+class Multibody(_Section):
+    """Flexible multibody model (exudyn, paper §8): contacts, drive lines and solver."""
+
+    beams: Literal["flexible", "rigid"] = Field("flexible", description="cart beams from the modal file (FFRF) or one rigid cart body")
+    hanger: Literal["spring", "rigid"] = Field("spring", description="hopper hanger: axial spring-damper or distance constraint")
+    modal_file: str = Field("", description="modal file of one cart beam; empty: run the beam FE stage")
+    wheelbase: float = Field(1.2, gt=0.0, description="trolley wheel spacing along X [m]")
+    contact_stiffness: float = Field(2.0e9, gt=0.0, description="wheel-rail normal contact stiffness per wheel [N/m]")
+    contact_damping: float = Field(2.0e5, ge=0.0, description="wheel-rail normal contact damping per wheel [N s/m]")
+    lateral_stiffness: float = Field(2.0e8, gt=0.0, description="wheel flange lateral guidance stiffness per wheel [N/m]")
+    lateral_damping: float = Field(2.0e4, ge=0.0, description="wheel flange lateral guidance damping per wheel [N s/m]")
+    motor_inertia: float = Field(0.01, gt=0.0, description="servo motor rotor inertia [kg m^2]")
+    gear_ratio: float = Field(10.0, gt=0.0, description="gearbox ratio motor speed / pinion speed [-]")
+    pinion_radius: float = Field(0.08, gt=0.0, description="pitch radius of the pinion on the rack [m]")
+    pinion_inertia: float = Field(0.05, ge=0.0, description="inertia of gear shaft and pinion [kg m^2]")
+    mesh_stiffness: float = Field(5.0e8, gt=0.0, description="gear-rack mesh stiffness along the rack [N/m]")
+    mesh_damping: float = Field(2.0e4, ge=0.0, description="gear-rack mesh damping along the rack [N s/m]")
+    backlash: float = Field(0.0, ge=0.0, description="gear-rack backlash on the pitch line (total play) [m]")
+    time_step: float = Field(0.002, gt=0.0, le=0.05, description="fixed step of the generalized-alpha integrator [s]")
+    spectral_radius: float = Field(0.8, ge=0.0, le=1.0, description="generalized-alpha spectral radius at infinity [-]")
+    coupling_dt: float = Field(0.01, gt=0.0, description="macro step of the two-way co-simulation [s]")
+    coupling_tolerance: float = Field(1e-3, gt=0.0, description="relative coupling error above which a macro step is iterated [-]")
+    coupling_max_iterations: int = Field(5, ge=1, le=100, description="Gauss-Seidel iterations per macro step at most [-]")
+
+
 class Excitation(_Section):
     """External loads on the analytic models (e.g. concrete slosh forces, test signals)."""
 
     hopper_force_table: list[list[float]] = Field(
         default_factory=list,
         description="[[t, F_x, F_y, F_z], ...] force on the hopper centroid, linear interpolation, zero outside [s, N]",
+    )
+
+
+class Vibration(_Section):
+    """Linear vibration analysis about a parked operating point (Adams/Vibration stage)."""
+
+    trolley_position: float | None = Field(None, description="trolley position x of the operating point; None = mid-span [m]")
+    drive_condition: Literal["scenario", "servo", "free", "locked"] = Field(
+        "scenario",
+        description="drives in the linearization: servo (position loop as spring-damper), free (no force), locked (axis removed); scenario = servo for velocity drives, free otherwise",
+    )
+    f_min: float = Field(0.05, gt=0.0, description="lowest frequency of the FRF grid [Hz]")
+    f_max: float = Field(30.0, gt=0.0, description="highest frequency of the FRF grid [Hz]")
+    n_frequencies: int = Field(600, ge=10, le=100_000, description="log-spaced FRF points before refinement near resonances [-]")
+    frf_input: str = Field("F_hz", description="input of the headline FRF (Fig. 13) and PSD (Fig. 14)")
+    frf_output: str = Field("hopper_z", description="output of the headline FRF (Fig. 13)")
+    psd_output: str = Field("hopper_az", description="output of the PSD (Fig. 14)")
+    input_psd: float = Field(1.0e4, gt=0.0, description="one-sided PSD of the white input (before hold filtering) [input unit^2/Hz]")
+    random_dt: float = Field(0.005, gt=0.0, description="sample interval of the random input history of the time-domain check [s]")
+    random_duration: float = Field(300.0, ge=0.0, description="length of the time-domain random-response check, 0 = skip [s]")
+    welch_segment: float = Field(20.0, gt=0.0, description="Welch segment length [s]")
+    random_seed: int = Field(1, ge=0, description="seed of the random input history [-]")
+    campbell_positions: int = Field(21, ge=0, le=1000, description="trolley positions of the frequency-vs-position map, 0 = skip [-]")
+    fill_levels: list[float] = Field(
+        default_factory=lambda: [0.0, 0.25, 0.5, 0.75, 1.0],
+        description="fractions of the scenario's concrete fill for the frequency-vs-fill map [-]",
     )
 
 
@@ -263,9 +314,11 @@ class Scenario(_Section):
     environment: Environment = Environment()
     initial: Initial = Initial()
     drive: Drives = Drives()
+    multibody: Multibody = Multibody()
     excitation: Excitation = Excitation()
     simulation: Simulation = Simulation()
     slosh: Slosh = Slosh()
+    vibration: Vibration = Vibration()
 
     # ------------------------------------------------------------------ derived
     @property
@@ -387,6 +440,13 @@ def _check_consistency(s: Scenario) -> None:
             raise ScenarioError("excitation.hopper_force_table", "rows must be finite [t, F_x, F_y, F_z]")
         if any(b[0] <= a[0] for a, b in zip(loads, loads[1:])):
             raise ScenarioError("excitation.hopper_force_table", "times must increase strictly")
+    vib = s.vibration
+    if vib.f_max <= vib.f_min:
+        raise ScenarioError("vibration.f_max", f"must be > f_min = {vib.f_min:g} Hz")
+    if any(not 0.0 <= f <= 1.0 for f in vib.fill_levels):
+        raise ScenarioError("vibration.fill_levels", "fractions of the fill must be in [0, 1]")
+    if vib.trolley_position is not None and not x_min <= vib.trolley_position <= x_max:
+        raise ScenarioError("vibration.trolley_position", f"must be in the travel range [{x_min:g}, {x_max:g}] m, got {vib.trolley_position:g}")
     geo = s.machine.hopper.geometry
     if geo.fill_height >= geo.height:
         raise ScenarioError("machine.hopper.geometry.fill_height", f"must be < wall height {geo.height:g} m")

@@ -129,6 +129,8 @@ def _slosh_reads(scenario: Scenario) -> tuple[str, ...]:
     keys = ("machine.hopper.geometry", "slosh", "concrete", "environment.gravity")
     if scenario.slosh.loading == "acceleration" and not scenario.slosh.acceleration_table:
         keys += ("drive.x",)  # the hopper follows the trapezoidal move of drive.x
+    elif scenario.slosh.loading == "simulation":
+        keys += _SIMULATE_READS  # the swaying hopper of a rigid5 simulation
     return keys
 
 
@@ -143,6 +145,11 @@ STAGES: tuple[Stage, ...] = (
           reads=_slosh_reads, code=("spreadsim.plot.slosh",), estimate_s=(15, 300)),
     Stage("beam", "beam FE chain: hex mesh, modes, Craig-Bampton, open modal file (paper §8)", "spreadsim.fem.stage:run_stage",
           reads=("machine.beams",), code=("spreadsim.section", "spreadsim.plot.beam"), estimate_s=(60, 240)),
+    Stage("vibration", "natural frequencies, FRF, PSD, modal participation and energy of each model (paper Figs. 12-15)",
+          "spreadsim.vibration.stage:run_stage",
+          reads=("machine", "environment", "drive", "initial.y", "concrete.density", "vibration"),
+          code=("spreadsim.vibration", "spreadsim.symbolic", "spreadsim.codegen", "spreadsim.simulate", "spreadsim.hopper", "spreadsim.plot.vibration"),
+          estimate_s=(15, 40)),
 )
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -47,10 +48,13 @@ class SecondOrderSystem:
     units : mapping
         Unit of each coordinate, input and output name.
     operating_point : mapping
-        Scalar description of where the model was linearized (positions [m], fill [-]).
+        Description of where the model was linearized (model, positions [m], ...).
     mass_parts, damping_parts, stiffness_parts : mapping of str to (n, n) arrays
         Contribution of each part (trolley, hopper, beams, suspension, ...) to
         ``M``, ``C`` and ``K``; each family sums to its matrix. Empty if unknown.
+    rigid_directions : mapping of str to (n,) arrays
+        Influence vector of a unit rigid translation of the machine along ``"X"``,
+        ``"Y"``, ``"Z"`` in the coordinates, for modal effective masses.
     """
 
     M: np.ndarray
@@ -64,10 +68,11 @@ class SecondOrderSystem:
     Cv: np.ndarray
     Ca: np.ndarray
     units: Mapping[str, str] = field(default_factory=dict)
-    operating_point: Mapping[str, float] = field(default_factory=dict)
+    operating_point: Mapping[str, Any] = field(default_factory=dict)
     mass_parts: Mapping[str, np.ndarray] = field(default_factory=dict)
     damping_parts: Mapping[str, np.ndarray] = field(default_factory=dict)
     stiffness_parts: Mapping[str, np.ndarray] = field(default_factory=dict)
+    rigid_directions: Mapping[str, np.ndarray] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         n = len(self.coordinates)
@@ -84,7 +89,7 @@ class SecondOrderSystem:
         for name in ("Cd", "Cv", "Ca"):
             a = _frozen(np.reshape(getattr(self, name), (n_y, n)) if n_y else np.zeros((0, n)))
             object.__setattr__(self, name, a)
-        for family in ("mass_parts", "damping_parts", "stiffness_parts"):
+        for family in ("mass_parts", "damping_parts", "stiffness_parts", "rigid_directions"):
             parts = {k: _frozen(v) for k, v in getattr(self, family).items()}
             object.__setattr__(self, family, parts)
         if not np.all(np.isfinite(self.M)) or not np.all(np.isfinite(self.K)) or not np.all(np.isfinite(self.C)):

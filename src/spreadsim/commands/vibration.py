@@ -1,0 +1,39 @@
+"""``spreadsim vibration SCENARIO --model rigid5|flex7|multibody -o OUT``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..cli import add_scenario_arguments, scenario_from_args
+from ..results import atomic_output_dir
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    from ..vibration.stage import VIBRATION_MODELS
+
+    p = sub.add_parser("vibration", help="linear vibration analysis: modes, FRF, PSD, participation, energy, state space")
+    add_scenario_arguments(p)
+    p.add_argument("--model", choices=VIBRATION_MODELS, default="flex7", help="model to linearize (default flex7)")
+    p.add_argument("-o", "--output", required=True, metavar="OUT", help="output folder (replaced atomically)")
+    p.add_argument("--fast", action="store_true", help="shorter random-response check and coarser maps")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from ..vibration.stage import vibration_results, write_vibration
+
+    scenario = scenario_from_args(args)
+
+    def progress(message: str) -> None:
+        print(f"  {message} ...", file=sys.stderr, flush=True)
+
+    results = vibration_results(args.model, scenario, fast=args.fast, progress=progress)
+    with atomic_output_dir(args.output) as folder:
+        summary = write_vibration(results, folder, scenario)
+    modes = ", ".join(f"{lab} {f:.3g} Hz" for lab, f in zip(summary["mode_labels"], summary["frequencies_hz"]))
+    print(
+        f"{args.model}: {modes}; FRF {summary['frf_output']}/{summary['frf_input']} peak "
+        f"{summary['frf_peak_magnitude']:.3g} {summary['frf_peak_unit']} at {summary['frf_peak_frequency_hz']:.3g} Hz -> {args.output}"
+    )
+    return 0

@@ -1,0 +1,317 @@
+"""The whole vibration analysis of one linearized system, as a dataset and a summary.
+
+``analyse`` is model-agnostic: it reads a :class:`SecondOrderSystem` and the
+scenario's ``[vibration]`` settings, computes modes, effective masses, FRFs, modal
+contributions, the output PSD, energy tables and (when given a way to simulate the
+nonlinear model under a random input) the Welch check of the PSD.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from ..scenario import ScenarioError, Vibration
+from .energy import modal_energy
+from .frf import frequency_grid, frequency_response, modal_contributions, peak
+from .modes import DampedModes, NormalModes, damped_modes, normal_modes
+from .psd import WelchEstimate, confidence_factors, interpolated_white_psd, random_force_table, response_psd, welch_psd
+from .statespace import StateSpaceModel, state_space, write_state_space
+from .system import SecondOrderSystem
+
+__all__ = ["VibrationResults", "analyse", "RandomResponse", "RANDOM_INPUTS"]
+
+#: inputs a random force table can drive: table column of each hopper force component
+RANDOM_INPUTS = {"F_hx": 0, "F_hy": 1, "F_hz": 2}
+
+#: smallest PSD, relative to its peak, at which Welch and linear PSD are compared
+WELCH_DYNAMIC_RANGE = 1e-5
+
+#: ``simulate(table) -> (fs [Hz], samples of psd_output)``: the nonlinear model's response
+RandomResponse = Callable[[np.ndarray], tuple[float, np.ndarray]]
+
+
+@dataclass
+class VibrationResults:
+    """Everything the vibration stage writes.
+
+    Attributes
+    ----------
+    system : SecondOrderSystem
+    damped, normal : the complex and the undamped modes
+    dataset : xarray.Dataset with FRF, PSD, modes, tables (units in attributes)
+    summary : dict of key scalars for ``summary.json``
+    state_space : StateSpaceModel
+    welch : WelchEstimate or None
+    maps : frequency maps (``position``, ``fill``) when computed
+    """
+
+    system: SecondOrderSystem
+    damped: DampedModes
+    normal: NormalModes
+    dataset: xr.Dataset
+    summary: dict[str, Any]
+    state_space: StateSpaceModel
+    welch: WelchEstimate | None = None
+    maps: dict[str, xr.Dataset] = field(default_factory=dict)
+
+    def write(self, folder: str | Path) -> None:
+        """Write ``vibration.nc``, CSV tables, the state-space files into ``folder``."""
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        ds = self.dataset
+        for name, m in self.maps.items():
+            ds = ds.merge(m.rename({"natural_frequency": f"{name}_map_frequency", "mode_label": f"{name}_map_label", "normal_mode": "map_mode"}))
+        ds.to_netcdf(folder / "vibration.nc", engine="h5netcdf")
+        self.modes_table().to_csv(folder / "modes.csv", index=False)
+        self.effective_mass_table().to_csv(folder / "effective_mass.csv", index=False)
+        self.energy_table().to_csv(folder / "modal_energy.csv", index=False)
+        write_state_space(self.state_space, folder)
+
+    def modes_table(self) -> Any:
+        """Damped modes: frequency, damping, label (pandas DataFrame)."""
+        import pandas as pd
+
+        d = self.damped
+        return pd.DataFrame(
+            {
+                "mode": np.arange(1, len(d.kinds) + 1),
+                "label": d.labels,
+                "kind": d.kinds,
+                "natural_frequency_Hz": d.frequencies_hz,
+                "damped_frequency_Hz": d.damped_frequencies_hz,
+                "damping_ratio": d.damping_ratios,
+                "eigenvalue_real_1/s": d.eigenvalues.real,
+                "eigenvalue_imag_1/s": d.eigenvalues.imag,
+            }
+        )
+
+    def effective_mass_table(self) -> Any:
+        """Normal modes with effective mass [kg] per direction and its cumulative share."""
+        import pandas as pd
+
+        n = self.normal
+        data: dict[str, Any] = {"mode": np.arange(1, len(n.labels) + 1), "label": n.labels, "natural_frequency_Hz": n.frequencies_hz}
+        for d, m in n.effective_mass.items():
+            total = m.sum()
+            data[f"effective_mass_{d}_kg"] = m
+            data[f"cumulative_{d}_percent"] = 100.0 * np.cumsum(m) / total if total > 0 else np.zeros_like(m)
+        for j, u in enumerate(self.system.inputs):
+            data[f"participation_{u}"] = n.participation[:, j]
+        return pd.DataFrame(data)
+
+    def energy_table(self) -> Any:
+        """Long table: mode, family, part, energy [J or J/cycle], share [%]."""
+        import pandas as pd
+
+        rows = []
+        for family, (parts, table) in modal_energy(self.system, self.damped).items():
+            totals = table.sum(axis=1)
+            for k in range(table.shape[0]):
+                for j, part in enumerate(parts):
+                    share = 100.0 * table[k, j] / totals[k] if totals[k] > 0 else 0.0
+                    rows.append({"mode": k + 1, "label": self.damped.labels[k], "family": family, "part": part, "energy_J": table[k, j], "share_percent": share})
+        return pd.DataFrame(rows)
+
+
+def _input_output(system: SecondOrderSystem, settings: Vibration) -> tuple[int, int, int]:
+    try:
+        i = system.input_index(settings.frf_input)
+    except KeyError as exc:
+        raise ScenarioError("vibration.frf_input", str(exc.args[0])) from None
+    try:
+        o = system.output_index(settings.frf_output)
+    except KeyError as exc:
+        raise ScenarioError("vibration.frf_output", str(exc.args[0])) from None
+    try:
+        op = system.output_index(settings.psd_output)
+    except KeyError as exc:
+        raise ScenarioError("vibration.psd_output", str(exc.args[0])) from None
+    return i, o, op
+
+
+def _variance_shares(contrib: np.ndarray, direct: complex, total: np.ndarray, s_u: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """Share of each mode in the output variance: ``Re∫H_k H̄ S_u df / ∫|H|² S_u df``.
+
+    The shares of all modes and of the direct term sum to 1 exactly, because
+    ``Σ_k H_k + D = H``; a mode may have a small negative share (it cancels part
+    of another mode's response).
+    """
+    weights = np.conj(total) * s_u
+    variance = float(np.trapezoid(np.abs(total) ** 2 * s_u, f))
+    shares = np.array([float(np.trapezoid(np.real(c * weights), f)) for c in contrib]) / variance
+    direct_share = float(np.trapezoid(np.real(direct * weights), f)) / variance
+    return shares, direct_share, variance
+
+
+def analyse(system: SecondOrderSystem, settings: Vibration, *, random_response: RandomResponse | None = None, progress: Callable[[str], None] | None = None) -> VibrationResults:
+    """Vibration analysis of ``system`` with the scenario's ``[vibration]`` settings.
+
+    Parameters
+    ----------
+    system
+        Linearized model.
+    settings
+        ``scenario.vibration``.
+    random_response
+        Simulates the (nonlinear) model under a hopper-force table and returns the
+        sampled ``psd_output``; enables the Welch check of the PSD. ``None`` skips it.
+    progress
+        Called with a short message before each step.
+    """
+    say = progress or (lambda _msg: None)
+    t0 = time.perf_counter()
+    i_in, i_out, i_psd = _input_output(system, settings)
+    say("modes")
+    damped = damped_modes(system)
+    normal = normal_modes(system)
+    say("frequency response")
+    f = frequency_grid(settings.f_min, settings.f_max, settings.n_frequencies, damped)
+    H = frequency_response(system, f)
+    contrib, direct = modal_contributions(system, damped, f)
+    units = system.units
+    in_name, out_name, psd_name = system.inputs[i_in], system.outputs[i_out], system.outputs[i_psd]
+    f_peak, h_peak = peak(f, np.abs(H[:, i_out, i_in]))
+
+    say("power spectral density")
+    s_u = interpolated_white_psd(f, settings.input_psd, settings.random_dt)
+    h_psd = H[:, i_psd, i_in]
+    s_y = response_psd(h_psd, s_u)
+    # the variance needs the whole band of the interpolated input, far past f_max
+    f_wide = np.unique(np.concatenate([f, np.geomspace(settings.f_min, 4.0 / settings.random_dt, 4000)]))
+    H_wide = frequency_response(system, f_wide)[:, i_psd, i_in]
+    s_u_wide = interpolated_white_psd(f_wide, settings.input_psd, settings.random_dt)
+    c_wide, d_wide = modal_contributions(system, damped, f_wide)
+    shares, direct_share, variance_linear = _variance_shares(c_wide[:, :, i_psd, i_in], complex(d_wide[i_psd, i_in]), H_wide, s_u_wide, f_wide)
+    variance_linear_band = float(np.trapezoid(s_y, f))
+
+    welch = None
+    check: dict[str, Any] = {"performed": False}
+    if random_response is not None and settings.random_duration > 0:
+        if in_name not in RANDOM_INPUTS:
+            check["reason"] = f"input {in_name} cannot be given as a hopper force table"
+        else:
+            say(f"random response ({settings.random_duration:g} s simulated)")
+            table = random_force_table(settings.random_duration, settings.random_dt, settings.input_psd, settings.random_seed, RANDOM_INPUTS[in_name])
+            fs, signal = random_response(table)
+            # drop the start-up transient: one Welch segment
+            signal = signal[int(settings.welch_segment * fs) :]
+            welch = welch_psd(signal, fs, settings.welch_segment)
+            lo_f = max(settings.f_min, 2.0 / settings.welch_segment)
+            hi_f = min(settings.f_max, 0.25 / settings.random_dt)
+            band = (welch.frequencies_hz >= lo_f) & (welch.frequencies_hz <= hi_f)
+            fw = welch.frequencies_hz[band]
+            predicted = response_psd(frequency_response(system, fw)[:, i_psd, i_in], interpolated_white_psd(fw, settings.input_psd, settings.random_dt))
+            # Hann-window leakage of a Welch estimate floors it ~5 decades below the
+            # spectrum's peak: compare only where the prediction is above that floor.
+            significant = predicted >= WELCH_DYNAMIC_RANGE * predicted.max()
+            fw, predicted = fw[significant], predicted[significant]
+            band[band] = significant
+            lo, hi = confidence_factors(welch.dof, 0.99)
+            ratio = welch.psd[band] / predicted
+            outside = float(np.mean((predicted < welch.psd[band] * lo) | (predicted > welch.psd[band] * hi)))
+            variance_signal = float(np.var(signal))
+            variance_welch = float(np.trapezoid(welch.psd, welch.frequencies_hz))
+            check = {
+                "performed": True,
+                "bins_compared": int(band.sum()),
+                "duration_s": settings.random_duration,
+                "segments": welch.segments,
+                "dof": welch.dof,
+                "band_hz": [lo_f, hi_f],
+                "fraction_outside_99pct_band": outside,
+                "mean_log_ratio": float(np.mean(np.log(ratio))),
+                "variance_signal": variance_signal,
+                "variance_welch_integral": variance_welch,
+                "parseval_error": abs(variance_welch - variance_signal) / variance_signal,
+                "variance_linear_model": variance_linear,
+                "variance_ratio_linear_to_signal": variance_linear / variance_signal,
+            }
+
+    say("tables")
+    energy = modal_energy(system, damped)
+    ss = state_space(system)
+    n_modes = len(damped.kinds)
+    ds = xr.Dataset(
+        {
+            "natural_frequency": ("mode", damped.frequencies_hz, {"units": "Hz", "long_name": "undamped natural frequency |λ|/2π of the complex mode"}),
+            "damped_frequency": ("mode", damped.damped_frequencies_hz, {"units": "Hz"}),
+            "damping_ratio": ("mode", damped.damping_ratios, {"units": "1"}),
+            "mode_label": ("mode", np.array(damped.labels, dtype=str)),
+            "mode_kind": ("mode", np.array(damped.kinds, dtype=str)),
+            "shape_real": (("coordinate", "mode"), damped.shapes.real),
+            "shape_imag": (("coordinate", "mode"), damped.shapes.imag),
+            "frf_real": (("frequency", "output", "input"), H.real),
+            "frf_imag": (("frequency", "output", "input"), H.imag),
+            "frf_magnitude": (("frequency", "output", "input"), np.abs(H)),
+            "frf_phase": (("frequency", "output", "input"), np.degrees(np.angle(H)), {"units": "deg"}),
+            "modal_frf_magnitude": (("mode", "frequency"), np.abs(contrib[:, :, i_out, i_in]), {"units": f"{units.get(out_name, '')}/{units.get(in_name, '')}", "long_name": f"|contribution of each mode to H({out_name}/{in_name})|"}),
+            "input_psd": ("frequency", s_u, {"units": f"{units.get(in_name, '')}^2/Hz"}),
+            "output_psd": ("frequency", s_y, {"units": f"{units.get(psd_name, '')}^2/Hz", "long_name": f"PSD of {psd_name} from the linear model"}),
+            "variance_share": ("mode", shares, {"units": "1", "long_name": f"share of each mode in the variance of {psd_name}"}),
+            "normal_frequency": ("normal_mode", normal.frequencies_hz, {"units": "Hz"}),
+            "normal_label": ("normal_mode", np.array(normal.labels, dtype=str)),
+            "participation_factor": (("normal_mode", "input"), normal.participation),
+        },
+        coords={
+            "mode": np.arange(1, n_modes + 1),
+            "normal_mode": np.arange(1, system.n + 1),
+            "coordinate": list(system.coordinates),
+            "output": list(system.outputs),
+            "input": list(system.inputs),
+            "frequency": ("frequency", f, {"units": "Hz"}),
+        },
+    )
+    for d, m in normal.effective_mass.items():
+        ds[f"effective_mass_{d}"] = ("normal_mode", m, {"units": "kg"})
+    for family, (parts, table) in energy.items():
+        totals = table.sum(axis=1, keepdims=True)
+        share = np.divide(100.0 * table, totals, out=np.zeros_like(table), where=totals > 0)
+        ds[f"energy_share_{family}"] = (("mode", f"part_{family}"), share, {"units": "%"})
+        ds = ds.assign_coords({f"part_{family}": list(parts)})
+    if welch is not None:
+        ds["welch_psd"] = ("welch_frequency", welch.psd, {"units": f"{units.get(psd_name, '')}^2/Hz", "long_name": f"Welch PSD of simulated {psd_name}"})
+        fw = welch.frequencies_hz
+        fw_safe = np.where(fw > 0, fw, fw[1] if len(fw) > 1 else 1.0)
+        ds["welch_linear_psd"] = ("welch_frequency", response_psd(frequency_response(system, fw_safe)[:, i_psd, i_in], interpolated_white_psd(fw_safe, settings.input_psd, settings.random_dt)), {"units": f"{units.get(psd_name, '')}^2/Hz"})
+        ds = ds.assign_coords(welch_frequency=("welch_frequency", fw, {"units": "Hz"}))
+        lo, hi = confidence_factors(welch.dof, 0.99)
+        ds.attrs.update(welch_confidence_lo=lo, welch_confidence_hi=hi, welch_dof=welch.dof)
+    ds.attrs.update({f"unit_{k}": v for k, v in units.items()})
+    ds.attrs["frf_units"] = "H[output, input] in (unit of output)/(unit of input)"
+
+    osc = damped.oscillatory
+    summary: dict[str, Any] = {
+        "operating_point": dict(system.operating_point),
+        "frequencies_hz": [float(v) for v in damped.frequencies_hz[osc]],
+        "damping_ratios": [float(v) for v in damped.damping_ratios[osc]],
+        "mode_labels": [damped.labels[i] for i in osc],
+        "non_oscillatory_modes": [
+            {"label": damped.labels[i], "eigenvalue_1/s": float(damped.eigenvalues[i].real)} for i in range(n_modes) if damped.kinds[i] != "oscillatory"
+        ],
+        "normal_frequencies_hz": [float(v) for v in normal.frequencies_hz],
+        "normal_mode_labels": list(normal.labels),
+        "effective_mass_total_kg": {d: float(m.sum()) for d, m in normal.effective_mass.items()},
+        "frf_input": in_name,
+        "frf_output": out_name,
+        "frf_peak_frequency_hz": f_peak,
+        "frf_peak_magnitude": h_peak,
+        "frf_peak_unit": f"{units.get(out_name, '')}/{units.get(in_name, '')}",
+        "psd_output": psd_name,
+        "psd_output_rms": float(np.sqrt(variance_linear)),
+        "psd_output_rms_in_frf_band": float(np.sqrt(variance_linear_band)),
+        "psd_output_unit": units.get(psd_name, ""),
+        "variance_share_by_mode": [{"mode": k + 1, "label": damped.labels[k], "share": float(shares[k])} for k in range(n_modes)],
+        "variance_share_direct": direct_share,
+        "modal_condition_number": damped.condition,
+        "random_response_check": check,
+        "n_frequencies": int(len(f)),
+        "analysis_wall_time_s": time.perf_counter() - t0,
+    }
+    return VibrationResults(system=system, damped=damped, normal=normal, dataset=ds, summary=summary, state_space=ss, welch=welch)

@@ -1,0 +1,97 @@
+"""Frequency response functions and their decomposition into mode contributions.
+
+``H(iω) = (Cd + iω Cv − ω² Ca)(K + iω C − ω² M)⁻¹ B`` is evaluated directly (one
+batched complex solve per frequency). The modal form
+
+    H(s) = Σ_k (C_s v_k)(w_k B_s) / (s − λ_k) + D
+
+from the state matrix's eigenvectors ``V`` (``w_k`` rows of ``V⁻¹``) splits the same
+response into one term per mode plus the direct feed-through ``D`` of acceleration
+outputs; the terms sum to the direct FRF to round-off.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .modes import DampedModes
+from .system import SecondOrderSystem
+
+__all__ = ["frequency_grid", "frequency_response", "output_state_matrices", "modal_contributions", "peak"]
+
+
+def frequency_grid(f_min: float, f_max: float, n: int, modes: DampedModes | None = None, points_per_peak: int = 41) -> np.ndarray:
+    """Log-spaced frequencies [Hz] in ``[f_min, f_max]``, refined around resonances.
+
+    Around each oscillatory mode ``points_per_peak`` extra points span ±5 half-power
+    bandwidths (``2ζf``; at least ±0.5 % of ``f``), so the peak of an FRF is resolved
+    whatever the grid density.
+    """
+    if not 0.0 < f_min < f_max:
+        raise ValueError(f"frequency_grid: need 0 < f_min < f_max, got {f_min:g}, {f_max:g}")
+    grid = [np.geomspace(f_min, f_max, n)]
+    if modes is not None:
+        for i in modes.oscillatory:
+            f, zeta = modes.frequencies_hz[i], modes.damping_ratios[i]
+            f_peak = f * np.sqrt(max(1.0 - 2.0 * zeta**2, 0.0)) if zeta < 0.7 else f
+            half = max(5.0 * zeta * f, 0.005 * f)
+            pts = f_peak + np.linspace(-half, half, points_per_peak)
+            grid.append(pts[(pts >= f_min) & (pts <= f_max)])
+    return np.unique(np.concatenate(grid))
+
+
+def frequency_response(system: SecondOrderSystem, frequencies_hz: np.ndarray) -> np.ndarray:
+    """FRF ``H[f, output, input]`` (complex, output unit per input unit)."""
+    w = 2 * np.pi * np.asarray(frequencies_hz, dtype=float)
+    s = 1j * w[:, None, None]
+    Z = system.K[None] + s * system.C[None] + s**2 * system.M[None]
+    X = np.linalg.solve(Z, np.broadcast_to(system.B.astype(complex), (len(w),) + system.B.shape))
+    out = system.Cd[None] + s * system.Cv[None] + s**2 * system.Ca[None]
+    return out @ X
+
+
+def output_state_matrices(system: SecondOrderSystem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """First-order ``(B_s, C_s, D)`` with ``ṡ = A s + B_s u``, ``y = C_s s + D u``."""
+    n = system.n
+    minv_k = np.linalg.solve(system.M, system.K)
+    minv_c = np.linalg.solve(system.M, system.C)
+    minv_b = np.linalg.solve(system.M, system.B)
+    Bs = np.vstack([np.zeros((n, len(system.inputs))), minv_b])
+    Cs = np.hstack([system.Cd - system.Ca @ minv_k, system.Cv - system.Ca @ minv_c])
+    D = system.Ca @ minv_b
+    return Bs, Cs, D
+
+
+def modal_contributions(system: SecondOrderSystem, modes: DampedModes, frequencies_hz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Contribution of each listed mode to the FRF, and the direct term.
+
+    Returns
+    -------
+    contributions : (n_modes, n_f, n_y, n_u) complex
+        Term of mode k (both members of a conjugate pair) in ``H``.
+    direct : (n_y, n_u) complex
+        Frequency-independent feed-through ``D``.
+    """
+    Bs, Cs, D = output_state_matrices(system)
+    s = 2j * np.pi * np.asarray(frequencies_hz, dtype=float)
+    V, W, lam = modes.state_vectors, modes.state_inverse, modes.state_eigenvalues
+    left = Cs @ V  # (n_y, 2n)
+    right = W @ Bs  # (2n, n_u)
+    out = np.zeros((len(modes.members), len(s), Cs.shape[0], Bs.shape[1]), dtype=complex)
+    for k, cols in enumerate(modes.members):
+        for c in cols:
+            residue = np.outer(left[:, c], right[c])
+            out[k] += residue[None] / (s[:, None, None] - lam[c])
+    return out, D.astype(complex)
+
+
+def peak(frequencies_hz: np.ndarray, magnitude: np.ndarray) -> tuple[float, float]:
+    """Highest interior local maximum ``(f [Hz], |H|)``; the global maximum if none.
+
+    Interior maxima exclude the ``1/ω²`` growth of displacement FRFs towards 0 Hz on
+    rigid-body modes, which is not a resonance.
+    """
+    m = np.asarray(magnitude)
+    inner = np.nonzero((m[1:-1] > m[:-2]) & (m[1:-1] >= m[2:]))[0] + 1
+    k = int(inner[np.argmax(m[inner])]) if len(inner) else int(np.argmax(m))
+    return float(frequencies_hz[k]), float(m[k])

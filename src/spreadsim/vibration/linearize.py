@@ -1,0 +1,303 @@
+"""Exact linearization of the analytic Lagrange models about a parked equilibrium.
+
+For Lagrange's equations ``d/dt(∂T/∂q̇) − ∂T/∂q + ∂V/∂q + ∂D/∂q̇ = Q`` with
+``T = ½ q̇ᵀ M(q) q̇`` and ``D = ½ q̇ᵀ C(q) q̇``, the first-order expansion about a state
+at rest (``q̇ = 0``) is
+
+    M(q₀) δq̈ + C(q₀) δq̇ + [∇²V(q₀) − ∂Q/∂q] δq = ∂Q/∂u δu,
+
+because every velocity-product term (Coriolis, centrifugal, ∂M/∂q) is second order.
+The matrices are the Hessians of the model's energies, so the same symbolic parts that
+define the model (``energy_parts``) give the per-part matrices of the energy tables
+directly. ``Q = J_hᵀ F_h + (f_x, f_y, 0, …)`` has no ``q`` dependence at zero hopper
+force, so ``∂Q/∂q = 0`` at the equilibrium.
+
+The parked trolley is not an equilibrium of the free system on flexible beams (the
+beam energy ½ k(x) w² pushes it towards mid-span): the drives hold it with a constant
+force, reported as ``holding_force_x``/``holding_force_y``; in ``servo`` condition they
+add their position-loop stiffness and speed-loop damping.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import sympy as sp
+
+from ..scenario import Scenario, ScenarioError
+from ..symbolic.models import MODELS, build_model, parameter_values
+from .system import SecondOrderSystem
+
+__all__ = ["linearize", "DriveCondition", "equilibrium"]
+
+DriveCondition = Literal["scenario", "servo", "free", "locked"]
+
+_DRIVE_COORDINATES = ("x", "y")
+_UNITS = {
+    "x": "m", "y": "m", "l": "m", "z": "m", "theta_x": "rad", "theta_y": "rad", "theta_M": "rad",
+    "f_x": "N", "f_y": "N", "F_hx": "N", "F_hy": "N", "F_hz": "N",
+}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class _Compiled:
+    """Numeric functions of (q, p) of one model's linearization ingredients."""
+
+    coordinates: tuple[str, ...]
+    inputs: tuple[str, ...]
+    parameters: tuple[str, ...]
+    position_outputs: tuple[str, ...]
+    grad_v: Callable[..., np.ndarray]
+    hess_v: Callable[..., np.ndarray]
+    mass: Callable[..., np.ndarray]
+    damping: Callable[..., np.ndarray]
+    input_matrix: Callable[..., np.ndarray]
+    output_jacobian: Callable[..., np.ndarray]
+    parts: dict[str, dict[str, Callable[..., np.ndarray]]]
+
+
+def _matrix_function(args: list[sp.Symbol], matrix: sp.Matrix) -> Callable[..., np.ndarray]:
+    f = sp.lambdify(args, matrix, modules="numpy", cse=True)
+    shape = matrix.shape
+
+    def evaluate(*values: float) -> np.ndarray:
+        return np.array(f(*values), dtype=float).reshape(shape)
+
+    return evaluate
+
+
+@functools.lru_cache(maxsize=None)
+def _compiled(model_name: str) -> _Compiled:
+    model = build_model(model_name)
+    q, u = model.coordinates, model.speeds
+    qv, uv = sp.Matrix(q), sp.Matrix(u)
+    args = list(q) + list(model.parameters)
+    outputs = tuple(k for k in model.extra_outputs if k.startswith("hopper_") or k.startswith("deflection_"))
+    positions = sp.Matrix([model.extra_outputs[k] for k in outputs])
+    q_force = sp.Matrix(model.Q)
+    parts: dict[str, dict[str, Callable[..., np.ndarray]]] = {}
+    families = {"kinetic": ("mass", uv), "potential": ("stiffness", qv), "dissipation": ("damping", uv)}
+    for family, exprs in model.energy_parts.items():
+        matrix_name, variables = families[family]
+        parts[matrix_name] = {name: _matrix_function(args, sp.hessian(e, variables)) for name, e in exprs.items()}
+    return _Compiled(
+        coordinates=tuple(s.name for s in q),
+        inputs=tuple(s.name for s in model.inputs),
+        parameters=tuple(s.name for s in model.parameters),
+        position_outputs=outputs,
+        grad_v=_matrix_function(args, sp.Matrix([model.V]).jacobian(qv).T),
+        hess_v=_matrix_function(args, sp.hessian(model.V, qv)),
+        mass=_matrix_function(args, sp.hessian(model.T, uv)),
+        damping=_matrix_function(args, sp.hessian(model.D, uv)),
+        input_matrix=_matrix_function(args, q_force.jacobian(sp.Matrix(model.inputs))),
+        output_jacobian=_matrix_function(args, positions.jacobian(qv)),
+        parts=parts,
+    )
+
+
+def _initial_guess(model: str, scenario: Scenario, values: Mapping[str, float], x0: float, y0: float) -> np.ndarray:
+    guess = {"x": x0, "y": y0, "l": values["l_0"] + values["m"] * values["g"] / values["k_s"], "theta_x": 0.0, "theta_y": 0.0, "theta_M": 0.0, "z": 0.0}
+    if model == "flex7":
+        k = 3.0 * values["EI"] * values["r"] / (x0**2 * (values["r"] - x0) ** 2)
+        guess["z"] = -(values["M"] + values["m"]) * values["g"] / (2.0 * k)
+    return np.array([guess[c] for c in _compiled(model).coordinates])
+
+
+def equilibrium(model: str, scenario: Scenario, x0: float, y0: float, values: Mapping[str, float]) -> np.ndarray:
+    """Static equilibrium ``q₀`` with the drive coordinates held at ``(x0, y0)``.
+
+    Newton's method on ``∂V/∂q = 0`` over the non-drive coordinates, from the
+    small-deflection estimate; converges in a few iterations because V is nearly
+    quadratic about the hanging, deflected state.
+    """
+    c = _compiled(model)
+    p = [values[name] for name in c.parameters]
+    q = _initial_guess(model, scenario, values, x0, y0)
+    free = [i for i, name in enumerate(c.coordinates) if name not in _DRIVE_COORDINATES]
+    scale = np.ones(len(free))
+    for _ in range(50):
+        g = c.grad_v(*q, *p)[free, 0]
+        h = c.hess_v(*q, *p)[np.ix_(free, free)]
+        step = np.linalg.solve(h, g)
+        q[free] -= step
+        scale = np.maximum(np.abs(q[free]), 1e-3)
+        if np.all(np.abs(step) <= 1e-13 * scale):
+            return q
+    raise RuntimeError(f"{model}: static equilibrium not found at x = {x0:g} m (Newton did not converge)")
+
+
+def _drive_gains(model: str, scenario: Scenario) -> dict[str, tuple[float, float]]:
+    from ..simulate import numeric_inputs
+
+    drive = numeric_inputs(model, scenario).drive
+    return {axis: (float(drive[i, 10]), float(drive[i, 11])) for i, axis in enumerate(_DRIVE_COORDINATES)}
+
+
+def linearize(
+    model: str,
+    scenario: Scenario,
+    *,
+    trolley_position: float | None = None,
+    drive_condition: DriveCondition | None = None,
+    parameters: Mapping[str, float] | None = None,
+) -> SecondOrderSystem:
+    """Linearize analytic model ``model`` about the parked, static equilibrium.
+
+    Parameters
+    ----------
+    model
+        ``"rigid5"`` or ``"flex7"``.
+    scenario
+        Validated scenario; the cart is parked at ``initial.y``.
+    trolley_position
+        Trolley position x [m]; default ``vibration.trolley_position`` or mid-span.
+    drive_condition
+        ``servo`` (drive position loop acts as spring kₚ and damper k_v on x and y),
+        ``free`` (no drive force), ``locked`` (x and y removed), or ``scenario`` (servo
+        for velocity-mode drives, free otherwise). Default ``vibration.drive_condition``.
+    parameters
+        Model parameter values replacing the scenario's (e.g. ``{"m": 3000.0}``).
+
+    Returns
+    -------
+    SecondOrderSystem
+        With inputs ``f_x, f_y, F_hx, F_hy, F_hz`` [N], outputs hopper centroid
+        position/velocity/acceleration (``hopper_x``, ``hopper_vx``, ``hopper_ax``, …),
+        the sway angles and, for flex7, the beam deflections under the wheels.
+    """
+    if model not in MODELS:
+        raise ValueError(f"unknown model {model!r}; accepted: {', '.join(MODELS)}")
+    vib = scenario.vibration
+    x_min, x_max = scenario.travel_range
+    x0 = trolley_position if trolley_position is not None else vib.trolley_position
+    if x0 is None:
+        x0 = 0.5 * scenario.machine.beams.span
+    if not x_min <= x0 <= x_max:
+        raise ScenarioError("vibration.trolley_position", f"must be in the travel range [{x_min:g}, {x_max:g}] m, got {x0:g}")
+    y0 = scenario.initial.y
+    condition = drive_condition or vib.drive_condition
+    values = dict(parameter_values(model, scenario))
+    for name, value in (parameters or {}).items():
+        if name not in values:
+            raise KeyError(f"unknown parameter {name!r} of {model}; choose from {', '.join(values)}")
+        values[name] = float(value)
+
+    c = _compiled(model)
+    p = [values[name] for name in c.parameters]
+    q0 = equilibrium(model, scenario, x0, y0, values)
+    M = c.mass(*q0, *p)
+    C = c.damping(*q0, *p)
+    K = c.hess_v(*q0, *p)
+    B = c.input_matrix(*q0, *p)
+    holding = c.grad_v(*q0, *p)[:, 0]
+    mass_parts = {k: f(*q0, *p) for k, f in c.parts.get("mass", {}).items()}
+    stiffness_parts = {k: f(*q0, *p) for k, f in c.parts.get("stiffness", {}).items()}
+    damping_parts = {k: f(*q0, *p) for k, f in c.parts.get("damping", {}).items()}
+
+    gains = _drive_gains(model, scenario)
+    modes = {"x": scenario.drive.x.mode, "y": scenario.drive.y.mode}
+    locked: list[int] = []
+    for axis in _DRIVE_COORDINATES:
+        i = c.coordinates.index(axis)
+        axis_condition = condition
+        if condition == "scenario":
+            axis_condition = "servo" if modes[axis] == "velocity" else "free"
+        if axis_condition == "servo":
+            kp, kv = gains[axis]
+            servo_k = np.zeros_like(K)
+            servo_c = np.zeros_like(C)
+            servo_k[i, i], servo_c[i, i] = kp, kv
+            K = K + servo_k
+            C = C + servo_c
+            stiffness_parts[f"drive {axis} (servo)"] = servo_k
+            damping_parts[f"drive {axis} (servo)"] = servo_c
+        elif axis_condition == "locked":
+            locked.append(i)
+    keep = [i for i in range(len(c.coordinates)) if i not in locked]
+    sub = np.ix_(keep, keep)
+
+    J = c.output_jacobian(*q0, *p)[:, keep]
+    n = len(keep)
+    out_names: list[str] = []
+    rows_d, rows_v, rows_a = [], [], []
+    zero = np.zeros(n)
+    for k, name in enumerate(c.position_outputs):
+        axis = name.split("_", 1)[1]
+        if name.startswith("hopper_"):
+            for prefix, kind in (("hopper_", "d"), ("hopper_v", "v"), ("hopper_a", "a")):
+                out_names.append(f"{prefix}{axis}")
+                rows_d.append(J[k] if kind == "d" else zero)
+                rows_v.append(J[k] if kind == "v" else zero)
+                rows_a.append(J[k] if kind == "a" else zero)
+        else:
+            out_names.append(name)
+            rows_d.append(J[k])
+            rows_v.append(zero)
+            rows_a.append(zero)
+    coords = tuple(c.coordinates[i] for i in keep)
+    for angle in ("theta_x", "theta_y"):
+        if angle in coords:
+            row = np.zeros(n)
+            row[coords.index(angle)] = 1.0
+            out_names.append(angle)
+            rows_d.append(row)
+            rows_v.append(zero)
+            rows_a.append(zero)
+    if "deflection_left" in out_names and "deflection_right" in out_names:
+        left, right = out_names.index("deflection_left"), out_names.index("deflection_right")
+        out_names.append("deflection_at_trolley")
+        rows_d.append(0.5 * (rows_d[left] + rows_d[right]))
+        rows_v.append(zero)
+        rows_a.append(zero)
+
+    units = dict(_UNITS)
+    for name in out_names:
+        if name.startswith("hopper_v"):
+            units[name] = "m/s"
+        elif name.startswith("hopper_a"):
+            units[name] = "m/s^2"
+        elif name.startswith("theta"):
+            units[name] = "rad"
+        else:
+            units[name] = "m"
+    directions = {"X": {"x": 1.0}, "Y": {"y": 1.0}, "Z": {"z": 1.0} if "z" in c.coordinates else {"l": -1.0}}
+    rigid = {}
+    for d, entries in directions.items():
+        vec = np.zeros(n)
+        for name, value in entries.items():
+            if name in coords:
+                vec[coords.index(name)] = value
+        if np.any(vec):
+            rigid[d] = vec
+    operating = {
+        "model": model,
+        "trolley_position_m": float(x0),
+        "cart_position_m": float(y0),
+        "drive_condition": condition,
+        "hopper_mass_kg": values["m"],
+        "holding_force_x_N": float(holding[c.coordinates.index("x")]),
+        "holding_force_y_N": float(holding[c.coordinates.index("y")]),
+        **{f"{name}_eq": float(q0[i]) for i, name in enumerate(c.coordinates)},
+    }
+    return SecondOrderSystem(
+        M=M[sub],
+        C=C[sub],
+        K=K[sub],
+        B=B[keep],
+        coordinates=coords,
+        inputs=c.inputs,
+        outputs=tuple(out_names),
+        Cd=np.array(rows_d),
+        Cv=np.array(rows_v),
+        Ca=np.array(rows_a),
+        units=units,
+        operating_point=operating,
+        mass_parts={k: v[sub] for k, v in mass_parts.items()},
+        damping_parts={k: v[sub] for k, v in damping_parts.items()},
+        stiffness_parts={k: v[sub] for k, v in stiffness_parts.items()},
+        rigid_directions=rigid,
+    )

@@ -1,0 +1,154 @@
+"""Vibration stage: linearize a model of the scenario, analyse it, write results.
+
+Used by ``spreadsim vibration`` (one model) and by ``spreadsim run`` (the analytic
+models, plus the multibody model when its package is installed).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..hopper import hopper_mass_at_fill
+from ..results import provenance, write_summary
+from ..scenario import Scenario, ScenarioError, parse_scenario
+from ..symbolic.models import MODELS
+from .analysis import RandomResponse, VibrationResults, analyse
+from .campbell import frequency_map
+from .linearize import linearize
+from .system import SecondOrderSystem
+
+__all__ = ["VIBRATION_MODELS", "vibration_results", "write_vibration", "run_stage", "random_response_scenario"]
+
+VIBRATION_MODELS = (*MODELS, "multibody")
+
+
+def _multibody_available() -> bool:
+    return importlib.util.find_spec("spreadsim.multibody.linearize") is not None
+
+
+def random_response_scenario(scenario: Scenario, table: np.ndarray, trolley_position: float, condition: str) -> Scenario:
+    """The scenario of the time-domain random-response check.
+
+    The machine is parked at the operating point, starts at rest in static
+    equilibrium, and the drives act as in the linearization (a velocity drive with a
+    zero-length move holds its position through the same servo loop).
+    """
+    data = scenario.to_dict()
+    vib = scenario.vibration
+    data["initial"].update(x=trolley_position, theta_x=0.0, theta_y=0.0, x_dot=0.0, y_dot=0.0, theta_x_dot=0.0, theta_y_dot=0.0, l_offset=0.0, settle=True)
+    for axis in ("x", "y"):
+        drive = data["drive"][axis]
+        mode = drive["mode"]
+        if condition == "servo" or (condition == "scenario" and mode == "velocity"):
+            drive.update(mode="velocity", distance=0.0)
+        else:
+            drive.update(mode="free", force_table=[])
+    data["excitation"]["hopper_force_table"] = table.tolist()
+    # Samples at a fixed phase of the table's interpolation intervals would see a
+    # biased variance (σ² at the knots, σ²/2 half-way); an output interval of dt/π
+    # spreads the sampling phases uniformly.
+    data["simulation"].update(t_end=float(table[-1, 0]), output_dt=vib.random_dt / math.pi, rtol=1e-7, atol=1e-10)
+    return parse_scenario(data)
+
+
+def _analytic_random_response(model: str, scenario: Scenario, trolley_position: float, output: str) -> RandomResponse:
+    from ..simulate import simulate
+
+    def respond(table: np.ndarray) -> tuple[float, np.ndarray]:
+        sc = random_response_scenario(scenario, table, trolley_position, scenario.vibration.drive_condition)
+        if sc.vibration.drive_condition == "locked":
+            raise ScenarioError("vibration.drive_condition", "the random-response check cannot simulate locked drives; set vibration.random_duration = 0")
+        result = simulate(model, sc)
+        return 1.0 / sc.simulation.output_dt, result.dataset[output].values
+
+    return respond
+
+
+def _linearizer(model: str, scenario: Scenario) -> Callable[..., SecondOrderSystem]:
+    if model in MODELS:
+        return lambda **kw: linearize(model, scenario, **kw)
+    if model == "multibody":
+        if not _multibody_available():
+            raise ScenarioError("--model", "the multibody model is not available in this installation (spreadsim.multibody missing)")
+        from ..multibody.linearize import linearized_system
+
+        return lambda trolley_position=None, parameters=None: linearized_system(scenario, x=trolley_position)
+    raise ScenarioError("--model", f"unknown model {model!r}; accepted: {', '.join(VIBRATION_MODELS)}")
+
+
+def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, progress: Callable[[str], None] | None = None) -> VibrationResults:
+    """Linearize ``model`` of ``scenario`` and run the whole vibration analysis.
+
+    ``fast`` shortens the random-response check to a fifth and coarsens the maps.
+    """
+    say = progress or (lambda _msg: None)
+    vib = scenario.vibration
+    if fast:
+        updates = {"random_duration": min(vib.random_duration, 60.0), "campbell_positions": min(vib.campbell_positions, 7), "n_frequencies": min(vib.n_frequencies, 300)}
+        vib = vib.model_copy(update=updates)
+        scenario = scenario.model_copy(update={"vibration": vib})
+    lin = _linearizer(model, scenario)
+    say(f"{model}: linearize")
+    system = lin()
+    x0 = float(system.operating_point.get("trolley_position_m", 0.5 * scenario.machine.beams.span))
+    respond = None
+    if model in MODELS and vib.drive_condition != "locked":
+        if vib.psd_output in ("hopper_x", "hopper_y", "hopper_z", "hopper_ax", "hopper_ay", "hopper_az", "theta_x", "theta_y"):
+            respond = _analytic_random_response(model, scenario, x0, vib.psd_output)
+    results = analyse(system, vib, random_response=respond, progress=lambda m: say(f"{model}: {m}"))
+    if vib.campbell_positions > 0:
+        say(f"{model}: frequencies vs trolley position")
+        x_min, x_max = scenario.travel_range
+        positions = np.linspace(x_min, x_max, vib.campbell_positions)
+        results.maps["position"] = frequency_map(lambda x: lin(trolley_position=x), positions, "position", "m")
+    if vib.fill_levels and model in MODELS:
+        say(f"{model}: frequencies vs fill level")
+        fills = sorted(vib.fill_levels)
+        masses = {f: hopper_mass_at_fill(scenario, f) for f in fills}
+        results.maps["fill"] = frequency_map(lambda f: lin(trolley_position=x0, parameters={"m": masses[f]}), fills, "fill", "1")
+    for name, m in results.maps.items():
+        f = m["natural_frequency"].values
+        results.summary[f"{name}_map_range_hz"] = {
+            str(label): [float(f[:, j].min()), float(f[:, j].max())] for j, label in enumerate(m["mode_label"].values[0])
+        }
+    results.summary["model"] = model
+    return results
+
+
+def write_vibration(results: VibrationResults, folder: Path, scenario: Scenario) -> dict[str, Any]:
+    """Write data, figures and ``summary.json`` of one model's analysis into ``folder``."""
+    from ..plot.vibration import plot_vibration
+
+    results.write(folder)
+    figures = plot_vibration(results, folder)
+    summary = dict(results.summary)
+    summary["figures"] = [p.name for p in figures]
+    summary["provenance"] = provenance(scenario, stage="vibration", model=summary.get("model"))
+    write_summary(folder, summary)
+    return summary
+
+
+def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
+    """``spreadsim run`` stage: vibration analysis of rigid5, flex7 (and multibody if installed).
+
+    Each model writes into ``folder/<model>/``; the stage summary holds each model's
+    summary and repeats flex7's headline keys at the top level.
+    """
+    models = list(MODELS) + (["multibody"] if _multibody_available() else [])
+    summary: dict[str, Any] = {"models": {}}
+    for model in models:
+        sub = folder / model
+        sub.mkdir(parents=True, exist_ok=True)
+        progress = print if getattr(options, "progress", False) else None
+        res = vibration_results(model, scenario, fast=getattr(options, "fast", False), progress=progress)
+        summary["models"][model] = write_vibration(res, sub, scenario)
+    head = summary["models"]["flex7"]
+    for key in ("frequencies_hz", "damping_ratios", "mode_labels", "frf_peak_frequency_hz", "frf_peak_magnitude", "frf_peak_unit"):
+        summary[key] = head[key]
+    return summary

@@ -1,0 +1,149 @@
+"""Modes, FRF, modal decomposition, state space and PSD on systems with closed forms."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from spreadsim.scenario import Vibration
+from spreadsim.vibration.analysis import analyse
+from spreadsim.vibration.frf import frequency_grid, frequency_response, modal_contributions, peak
+from spreadsim.vibration.modes import damped_modes, normal_modes
+from spreadsim.vibration.psd import interpolated_white_psd, random_force_table, welch_psd
+from spreadsim.vibration.statespace import read_state_space, state_space, write_state_space
+from spreadsim.vibration.system import SecondOrderSystem
+
+M1, M2, K1, K2, C1, C2 = 3.0, 1.5, 2.0e4, 8.0e3, 15.0, 6.0
+
+
+def two_dof() -> SecondOrderSystem:
+    """Ground -k1,c1- m1 -k2,c2- m2, force u on m2; outputs x1, x2 and a2."""
+    M = np.diag([M1, M2])
+    K = np.array([[K1 + K2, -K2], [-K2, K2]])
+    C = np.array([[C1 + C2, -C2], [-C2, C2]])
+    return SecondOrderSystem(
+        M=M, C=C, K=K, B=np.array([[0.0], [1.0]]), coordinates=("x1", "x2"), inputs=("u",), outputs=("x1", "x2", "a2"),
+        Cd=np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]), Cv=np.zeros((3, 2)), Ca=np.array([[0.0, 0.0], [0.0, 0.0], [0.0, 1.0]]),
+        units={"x1": "m", "x2": "m", "a2": "m/s^2", "u": "N"}, rigid_directions={"X": np.array([1.0, 1.0])},
+        mass_parts={"m1": np.diag([M1, 0.0]), "m2": np.diag([0.0, M2])},
+        stiffness_parts={"k1": np.diag([K1, 0.0]), "k2": np.array([[K2, -K2], [-K2, K2]])},
+        damping_parts={"c1": np.diag([C1, 0.0]), "c2": np.array([[C2, -C2], [-C2, C2]])},
+    )  # fmt: skip
+
+
+def closed_form(f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    s = 2j * np.pi * f
+    z11 = M1 * s**2 + (C1 + C2) * s + K1 + K2
+    z22 = M2 * s**2 + C2 * s + K2
+    z12 = -(C2 * s + K2)
+    det = z11 * z22 - z12**2
+    return -z12 / det, z11 / det  # x1/u, x2/u (Cramer's rule, force on m2)
+
+
+def test_frf_equals_closed_form():
+    f = np.geomspace(0.5, 200.0, 500)
+    H = frequency_response(two_dof(), f)
+    h1, h2 = closed_form(f)
+    np.testing.assert_allclose(H[:, 0, 0], h1, rtol=1e-10)
+    np.testing.assert_allclose(H[:, 1, 0], h2, rtol=1e-10)
+    np.testing.assert_allclose(H[:, 2, 0], (2j * np.pi * f) ** 2 * h2, rtol=1e-10)
+
+
+def test_modal_contributions_sum_to_full_response():
+    system = two_dof()
+    modes = damped_modes(system)
+    f = frequency_grid(0.5, 200.0, 300, modes)
+    contrib, direct = modal_contributions(system, modes, f)
+    H = frequency_response(system, f)
+    np.testing.assert_allclose(contrib.sum(axis=0) + direct[None], H, rtol=1e-9, atol=1e-12 * np.abs(H).max())
+    assert np.abs(direct[2, 0]) == pytest.approx(1.0 / M2)  # acceleration feed-through 1/m2
+    assert np.all(np.abs(direct[:2]) == 0.0)
+
+
+def test_undamped_frequencies_and_effective_mass():
+    system = two_dof()
+    # det(K - w^2 M) = 0: M1 M2 w^4 - (M1 K2 + M2 (K1 + K2)) w^2 + K1 K2 = 0
+    a, b, c = M1 * M2, -(M1 * K2 + M2 * (K1 + K2)), K1 * K2
+    w2 = np.sort(np.roots([a, b, c]).real)
+    modes = normal_modes(system)
+    np.testing.assert_allclose(modes.frequencies_hz, np.sqrt(w2) / (2 * np.pi), rtol=1e-12)
+    assert modes.effective_mass["X"].sum() == pytest.approx(M1 + M2, rel=1e-12)
+
+
+def test_proportional_damping_ratios():
+    alpha, beta = 0.8, 2.0e-4
+    base = two_dof()
+    system = SecondOrderSystem(M=base.M, C=alpha * base.M + beta * base.K, K=base.K, B=base.B, coordinates=base.coordinates,
+                               inputs=base.inputs, outputs=base.outputs, Cd=base.Cd, Cv=base.Cv, Ca=base.Ca)  # fmt: skip
+    modes = damped_modes(system)
+    w = 2 * np.pi * normal_modes(system).frequencies_hz
+    np.testing.assert_allclose(modes.frequencies_hz, w / (2 * np.pi), rtol=1e-10)
+    np.testing.assert_allclose(modes.damping_ratios, alpha / (2 * w) + beta * w / 2, rtol=1e-10)
+
+
+def test_single_dof_peak_closed_form():
+    m, k, zeta = 2.0, 5.0e3, 0.03
+    c = 2 * zeta * math.sqrt(k * m)
+    system = SecondOrderSystem(M=[[m]], C=[[c]], K=[[k]], B=[[1.0]], coordinates=("x",), inputs=("u",), outputs=("x",),
+                               Cd=[[1.0]], Cv=[[0.0]], Ca=[[0.0]])  # fmt: skip
+    modes = damped_modes(system)
+    f = frequency_grid(0.1, 100.0, 50, modes)  # coarse base grid: the refinement must find the peak
+    f_peak, h_peak = peak(f, np.abs(frequency_response(system, f)[:, 0, 0]))
+    fn = math.sqrt(k / m) / (2 * math.pi)
+    assert f_peak == pytest.approx(fn * math.sqrt(1 - 2 * zeta**2), rel=2e-3)
+    assert h_peak == pytest.approx(1 / (2 * zeta * math.sqrt(1 - zeta**2) * k), rel=1e-4)
+
+
+def test_state_space_matches_frf_and_round_trips(tmp_path):
+    import control
+
+    system = two_dof()
+    ss = state_space(system)
+    f = np.geomspace(1.0, 100.0, 40)
+    resp = ss.to_control().frequency_response(2 * np.pi * f)
+    H = frequency_response(system, f)
+    np.testing.assert_allclose(resp.complex[:, 0, :].T, H[:, :, 0], rtol=1e-9)
+    write_state_space(ss, tmp_path)
+    back = read_state_space(tmp_path)
+    for name in "ABCD":
+        np.testing.assert_array_equal(getattr(back, name), getattr(ss, name))
+    assert back.states == ("x1", "x2", "x1_dot", "x2_dot") and back.outputs == system.outputs
+    assert isinstance(back.to_control(), control.StateSpace)
+
+
+def test_interpolated_white_input_psd_and_variance():
+    """Linear interpolation of white samples: PSD S0 sinc^4(f dt), variance S0/(3 dt)."""
+    dt, level = 0.01, 4.0
+    f = np.linspace(0.0, 2000.0, 400001)
+    assert np.trapezoid(interpolated_white_psd(f, level, dt), f) == pytest.approx(level / (3 * dt), rel=1e-3)
+    table = random_force_table(2000.0, dt, level, seed=3, component=2)
+    t = np.sort(np.random.default_rng(4).uniform(0.0, 2000.0, 400_000))
+    samples = np.interp(t, table[:, 0], table[:, 3])
+    assert np.var(samples) == pytest.approx(level / (3 * dt), rel=0.02)
+    assert np.all(table[:, 1:3] == 0.0)
+    np.testing.assert_array_equal(random_force_table(10.0, dt, level, seed=3, component=2), table[:1001])
+
+
+def test_welch_parseval_on_a_random_response():
+    """The integral of the one-sided Welch PSD is the signal's variance (Parseval)."""
+    rng = np.random.default_rng(7)
+    fs = 200.0
+    from scipy.signal import lfilter
+
+    x = lfilter([1.0], [1.0, -1.6, 0.9], rng.standard_normal(200_000))
+    w = welch_psd(x, fs, 20.0)
+    assert np.trapezoid(w.psd, w.frequencies_hz) == pytest.approx(np.var(x), rel=0.01)
+
+
+def test_analysis_variance_shares_sum_to_one():
+    system = two_dof()
+    settings = Vibration(f_min=0.5, f_max=200.0, frf_input="u", frf_output="x2", psd_output="a2", random_duration=0.0)
+    res = analyse(system, settings)
+    total = sum(res.summary["variance_share_by_mode"][k]["share"] for k in range(len(res.damped.kinds))) + res.summary["variance_share_direct"]
+    assert total == pytest.approx(1.0, rel=1e-9)
+    assert len(res.summary["frequencies_hz"]) == 2
+    table = res.energy_table()
+    shares = table.groupby(["mode", "family"])["share_percent"].sum()
+    np.testing.assert_allclose(shares.values, 100.0, rtol=1e-9)

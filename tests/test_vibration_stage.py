@@ -1,0 +1,83 @@
+"""The vibration stage end to end: random-response PSD check, maps, CLI outputs."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+
+import numpy as np
+import pandas as pd
+import pytest
+import xarray as xr
+
+from spreadsim.hopper import hopper_mass_at_fill
+from spreadsim.vibration.stage import vibration_results
+
+from .conftest import scenario_with
+
+
+def test_linear_psd_agrees_with_welch_of_the_simulated_response():
+    """rigid5 under a white vertical hopper force: the simulated hopper acceleration's
+    Welch PSD lies in its 99 % confidence band around |H|² S_u in ~99 % of bins, its
+    integral is the signal variance (Parseval), and the linear variance matches."""
+    sc = scenario_with("vibration.random_duration=200.0", "vibration.campbell_positions=0", "vibration.fill_levels=[]")
+    check = vibration_results("rigid5", sc).summary["random_response_check"]
+    assert check["performed"] and check["bins_compared"] > 300
+    assert check["fraction_outside_99pct_band"] < 0.05
+    assert check["parseval_error"] < 0.01
+    assert check["variance_ratio_linear_to_signal"] == pytest.approx(1.0, abs=0.08)
+
+
+def test_frequency_maps_follow_beam_stiffness_and_fill():
+    sc = scenario_with("vibration.random_duration=0.0", "vibration.campbell_positions=9", "vibration.fill_levels=[0.0, 0.5, 1.0]")
+    res = vibration_results("flex7", sc)
+    pos = res.maps["position"]
+    labels = list(pos["mode_label"].values[0])
+    bounce = pos["natural_frequency"].values[:, labels.index("beam bounce")]
+    # k(x) = 3 EI r / (x² (r - x)²) is symmetric about mid-span and softest there
+    np.testing.assert_allclose(bounce, bounce[::-1], rtol=1e-8)
+    assert np.argmin(bounce) == len(bounce) // 2
+    rigid = vibration_results("rigid5", sc).maps
+    fill = rigid["fill"]
+    labels = list(fill["mode_label"].values[0])
+    hop = fill["natural_frequency"].values[:, labels.index("hopper bounce")]
+    masses = np.array([hopper_mass_at_fill(sc, f) for f in (0.0, 0.5, 1.0)])
+    np.testing.assert_allclose(hop, np.sqrt(sc.machine.hopper.suspension_stiffness / masses) / (2 * math.pi), rtol=2e-3)
+    held = rigid["position"]["natural_frequency"].values
+    np.testing.assert_allclose(held, held[:1].repeat(len(held), axis=0), rtol=1e-9)  # rigid beams: no x dependence
+
+
+def test_cli_writes_summary_tables_figures(tmp_path, spreadsim_cmd):
+    out = tmp_path / "vib"
+    cmd = spreadsim_cmd + ["vibration", "paper", "--model", "flex7", "-o", str(out), "--fast", "--set", "vibration.random_duration=40.0"]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("frequencies_hz", "damping_ratios", "mode_labels", "frf_peak_frequency_hz", "frf_peak_magnitude"):
+        assert key in summary
+    assert summary["mode_labels"][:2] == ["sway X", "sway Y"]
+    assert "beam bounce" in summary["mode_labels"]
+    assert len(summary["frequencies_hz"]) == len(summary["damping_ratios"]) == len(summary["mode_labels"])
+    for name in ("fig12_modes.png", "fig13_frf.png", "fig14_psd.png", "fig15_participation.png", "modal_energy.png", "frequency_maps.png"):
+        assert (out / name).stat().st_size > 10_000, name
+    modes = pd.read_csv(out / "modes.csv")
+    assert {"natural_frequency_Hz", "damping_ratio", "label"} <= set(modes.columns)
+    mass = pd.read_csv(out / "effective_mass.csv")
+    assert mass["effective_mass_Z_kg"].sum() == pytest.approx(9000.0, rel=1e-9)
+    with xr.open_dataset(out / "vibration.nc", engine="h5netcdf") as ds:
+        assert ds["frf_magnitude"].dims == ("frequency", "output", "input")
+        assert ds["natural_frequency"].attrs["units"] == "Hz"
+    meta = json.loads((out / "statespace.json").read_text())
+    with np.load(out / "statespace.npz") as arrays:
+        assert arrays["A"].shape == (len(meta["states"]),) * 2
+        assert arrays["B"].shape[1] == len(meta["inputs"])
+
+
+def test_cli_rejects_unknown_output_with_exit_2(tmp_path, spreadsim_cmd):
+    cmd = spreadsim_cmd + ["vibration", "paper", "--model", "rigid5", "-o", str(tmp_path / "v"), "--set", "vibration.frf_output='nope'"]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2
+    assert "vibration.frf_output" in done.stderr and "hopper_z" in done.stderr
+    assert "Traceback" not in done.stderr
+    assert not (tmp_path / "v").exists()
