@@ -106,7 +106,7 @@ def test_report_is_self_contained_and_shows_results_scenario_and_checks(built):
     assert "machine.beams.material.E" in text
     # equations: one image per row of the align blocks, with labels
     assert html.count('class="eqimg"') == 4 + 1
-    assert "equation of motion of \\theta_x" in text
+    assert "equation of motion of θ_x" in text
     # figures with captions, the stage's own caption first
     assert "Fig. 7 analogue" in text and "Fig. 8 analogue" in text
     assert "A curve the stage captioned itself." in text

@@ -149,7 +149,7 @@ def comparison_rows(out: Path, stages: dict[str, Any], scenario: dict[str, Any],
                           _num(sl.get("first_mode_potential_theory_hz")), "f = sqrt(g k tanh(k h))/(2π), k = π/W", "Hz", None, False,
                           f"viscous concrete (damping ratio {_num(sl.get('first_mode_damping_ratio')) or float('nan'):.2f}) lowers and damps the mode"))
         rows.append(Check("conservation", "concrete volume change over the run", _num(sl.get("volume_change_max_rel")), 0.0,
-                          "exact: 0", "–", 1e-3, True))
+                          "exact: 0", "", 1e-3, True))
     bm = stages.get("beam")
     if bm:
         first = bm.get("first_frequency_by_class_hz") or {}
@@ -163,9 +163,9 @@ def comparison_rows(out: Path, stages: dict[str, Any], scenario: dict[str, Any],
                                   "simply supported beam formula", "Hz", 0.03))
         cb = bm.get("craig_bampton") or {}
         rows.append(Check("reduction", "Craig-Bampton vs full FE, first 10 modes (max error)", _num(cb.get("max_relative_error_first_10")), 0.0,
-                          "full model", "–", 0.01, True))
+                          "full model", "", 0.01, True))
         rows.append(Check("mesh", "beam mesh volume vs section area × span", _num(bm.get("mesh_volume_relative_error")), 0.0,
-                          "exact geometry", "–", 1e-6, True))
+                          "exact geometry", "", 1e-6, True))
     g = _num((scenario.get("environment") or {}).get("gravity")) or 9.80665
     length = _num(((scenario.get("machine") or {}).get("hopper") or {}).get("length"))
     for name in ("simulate_rigid5", "simulate_flex7"):
@@ -211,17 +211,47 @@ def _img(path: Path, alt: str, cls: str = "fig") -> str:
     return f'<img class="{cls}" src="{_data_uri(path)}" alt="{_e(alt)}">'
 
 
-def _caption(stage: str, name: str, own: dict[str, str]) -> str:
-    return own.get(name) or FIGURE_CAPTIONS.get(f"{stage}/{name}") or FIGURE_CAPTIONS.get(f"*/{name}") or f"{name} written by the {stage} stage."
+#: Captions by a word in the file name, for stages that write figures under their own names.
+KEYWORD_CAPTIONS: tuple[tuple[str, str], ...] = (
+    ("frf", "Fig. 13 analogue: frequency response of the hopper centroid."),
+    ("psd", "Fig. 14 analogue: power spectral density of the vertical acceleration of the hopper centroid."),
+    ("participation", "Fig. 15 analogue: modal participation factors."),
+    ("modal_energy", "Modal energy: share of each part in the kinetic and potential energy of every mode."),
+    ("frequency_maps", "Natural frequencies against the trolley position and the concrete fill level."),
+    ("modes", "Fig. 12 analogue: modal distribution (natural frequencies and mode shapes)."),
+    ("stress", "Beam stress."),
+    ("deflection", "Beam deflection."),
+)
+
+
+def _caption(stage: str, rel: str, own: dict[str, str]) -> str:
+    name = rel.rsplit("/", 1)[-1]
+    sub = rel.rsplit("/", 1)[0] + ": " if "/" in rel else ""
+    text = own.get(rel) or own.get(name) or FIGURE_CAPTIONS.get(f"{stage}/{rel}") or FIGURE_CAPTIONS.get(f"*/{name}")
+    if text is None:
+        text = next((c for word, c in KEYWORD_CAPTIONS if word in name.lower()), f"{name} written by the {stage} stage.")
+    return sub + text
+
+
+def _figure_files(folder: Path) -> list[Path]:
+    """Images in ``folder`` and its direct subfolders (per-model results)."""
+    found = [p for p in folder.iterdir() if p.is_file()]
+    for sub in sorted(p for p in folder.iterdir() if p.is_dir()):
+        found += [p for p in sub.iterdir() if p.is_file()]
+    return [p for p in found if p.suffix.lower() in (".png", ".gif", ".svg")]
 
 
 def _figures(out: Path, stage: str, summary: dict[str, Any], extra: Iterable[tuple[Path, str]] = (), counter: list[int] | None = None) -> str:
     folder = out / stage
     own = summary.get("figures") if isinstance(summary.get("figures"), dict) else {}
     known = [k.split("/", 1)[1] for k in FIGURE_CAPTIONS if k.startswith(f"{stage}/")]
-    files = sorted((p for p in folder.iterdir() if p.suffix.lower() in (".png", ".gif", ".svg") and p.is_file()),
-                   key=lambda p: (known.index(p.name) if p.name in known else len(known), p.name))
-    items = [(p, _caption(stage, p.name, own)) for p in files] + list(extra)
+
+    def order(p: Path) -> tuple:
+        rel = p.relative_to(folder).as_posix()
+        return (rel.count("/"), p.parent.name, known.index(rel) if rel in known else len(known), rel)
+
+    files = sorted(_figure_files(folder), key=order)
+    items = [(p, _caption(stage, p.relative_to(folder).as_posix(), own)) for p in files] + list(extra)
     parts = []
     for path, caption in items:
         if counter is not None:
@@ -309,7 +339,8 @@ def _equations_section(out: Path, present: bool) -> str:
         if eq["model"] != model:
             model = eq["model"]
             parts.append(f"<h3>{_e(model)}</h3><p class='file'>LaTeX source: equations/{_e(model)}.tex</p>")
-        what = f"energy {eq['label']}" if eq["kind"] == "energy" else f"equation of motion of {eq['label']}"
+        label = eq["label"].replace("\\theta", "θ")
+        what = f"energy {label}" if eq["kind"] == "energy" else f"equation of motion of {label}"
         parts.append(f"<div class='eqlabel'>{_e(what)}</div>")
         image = eq.get("image")
         if image and (folder / image).is_file():
@@ -411,7 +442,10 @@ def build_report(out: str | Path, html_path: str | Path | None = None) -> Path:
 
                 files = out / "report_files"
                 files.mkdir(exist_ok=True)
-                extra.append((beam_mesh_figure(out / "beam" / "beam_modal.npz", files / "beam_mesh.png"), FIGURE_CAPTIONS["beam/mesh.png"]))
+                mesh_png = files / "beam_mesh.png"
+                if not mesh_png.is_file() or mesh_png.stat().st_mtime < (out / "beam" / "beam_modal.npz").stat().st_mtime:
+                    beam_mesh_figure(out / "beam" / "beam_modal.npz", mesh_png)
+                extra.append((mesh_png, FIGURE_CAPTIONS["beam/mesh.png"]))
             body = f"<p>{_e(paper)}. Results in <code>{_e(n)}/</code>.</p>" + _figures(out, n, stages[n], extra, counter) + _scalars(stages[n])
         sections.append(_section(f"stage-{n}", title, body, toc))
     # ---- versions and timings
