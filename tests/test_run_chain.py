@@ -271,6 +271,10 @@ def test_killed_run_leaves_no_result_a_later_run_takes_as_complete(tmp_path):
     assert done.returncode == 0, done.stderr
     assert sorted((tmp_path / "calls.txt").read_text().split()) == ["beam", "join", "whole"]
     assert not list(out.glob(".beam.*"))  # the killed run's temporary folder was cleaned up
+    # the progress line goes to the terminal's stderr, the stage output to the stage log only
+    assert "ETA" in done.stderr and "beam: done in" in done.stderr and "beam: python stderr line" not in done.stderr
+    log = (out / "logs" / "beam.log").read_text()
+    assert "beam: python stderr line" in log and "ETA" not in log
 
 
 # --------------------------------------------------------------------------- logs, progress, lock

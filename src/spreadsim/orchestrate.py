@@ -142,13 +142,17 @@ def _module_files(module: str) -> list[Path]:
 
 
 def code_fingerprint(stage: Stage) -> str:
-    """Hash of the stage's source: the target's package (for a module directly in
-    ``spreadsim``: the module), plus ``stage.code``."""
+    """Hash of the stage's source: the target module and ``stage.code``, or without
+    ``stage.code`` the target's whole package (for a module directly in ``spreadsim``:
+    the module)."""
     module = stage.target.split(":")[0]
     parts = module.split(".")
-    own = ".".join(parts[:2]) if parts[0] == "spreadsim" and len(parts) > 2 else module
+    if stage.code:
+        modules: tuple[str, ...] = (module, *stage.code)
+    else:
+        modules = (".".join(parts[:2]) if parts[0] == "spreadsim" and len(parts) > 2 else module,)
     files: set[Path] = set()
-    for m in (own, *stage.code):
+    for m in modules:
         files.update(_module_files(m))
     h = hashlib.sha256()
     for f in sorted(files):
@@ -485,8 +489,12 @@ def run_chain(
     out = Path(out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     (out / "logs").mkdir(exist_ok=True)
-    if stream is None:
-        stream = sys.stderr
+    own_stream = None
+    if stream is None:  # a duplicate of the terminal's stderr: fd 2 itself goes to the stage logs
+        try:
+            own_stream = stream = open(os.dup(sys.stderr.fileno()), "w", buffering=1, encoding="utf-8", errors="replace")
+        except (AttributeError, OSError, ValueError):  # no real file descriptor (e.g. captured)
+            stream = sys.stderr
     t_chain = time.perf_counter()
     started = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
     with _lock(out):
@@ -570,6 +578,8 @@ def run_chain(
             report_path = None
             if report and status != "interrupted":
                 report_path = _build_report_safely(out, stream)
+            if own_stream is not None:
+                own_stream.close()
         result = ChainResult(out, status, records, wall, summary_path, report_path, error)
         if error is not None:
             raise error

@@ -95,8 +95,9 @@ class Stage:
     after
         Names of the stages whose results this stage reads (they run first).
     code
-        Extra modules or packages whose source, besides the target's own package, keys
-        the cache (e.g. ``("spreadsim.symbolic",)``).
+        Modules or packages whose source keys the cache, besides the target module
+        itself (e.g. ``("spreadsim.fem", "spreadsim.plot.beam")``); empty (default): the
+        target's whole package.
     estimate_s
         Typical wall time ``(fast, full)`` [s] on a 2-core machine, for the first ETA.
     """
@@ -142,9 +143,9 @@ STAGES: tuple[Stage, ...] = (
     Stage("simulate_flex7", "7-DOF rigid-flexible Lagrange model (paper §5)", "spreadsim.simulate:stage_flex7",
           reads=_SIMULATE_READS, code=("spreadsim.symbolic", "spreadsim.codegen", "spreadsim.plot.timeseries"), estimate_s=(5, 5)),
     Stage("slosh", "free-surface CFD of the concrete in the hopper (OpenFOAM interFoam, paper §7)", "spreadsim.slosh.stage:run_stage",
-          reads=_slosh_reads, code=("spreadsim.plot.slosh",), estimate_s=(15, 300)),
+          reads=_slosh_reads, code=("spreadsim.slosh", "spreadsim.plot.slosh"), estimate_s=(15, 300)),
     Stage("beam", "beam FE chain: hex mesh, modes, Craig-Bampton, open modal file (paper §8)", "spreadsim.fem.stage:run_stage",
-          reads=("machine.beams",), code=("spreadsim.section", "spreadsim.plot.beam"), estimate_s=(60, 240)),
+          reads=("machine.beams",), code=("spreadsim.fem", "spreadsim.section", "spreadsim.plot.beam"), estimate_s=(60, 240)),
     Stage("vibration", "natural frequencies, FRF, PSD, modal participation and energy of each model (paper Figs. 12-15)",
           "spreadsim.vibration.stage:run_stage",
           reads=("machine", "environment", "drive", "initial.y", "concrete.density", "vibration"),
