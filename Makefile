@@ -1,6 +1,8 @@
 # Two commands (see README): `make run` runs the paper's spreader scenario, `make test` the tests.
 VENV ?= .venv
 OUT ?= out
+# `make run` is the fast first look (~2.5 min); `make run RUN_ARGS=` the full-resolution chain (~1 h, mostly the CFD)
+RUN_ARGS ?= --fast
 PYTEST_ARGS ?=
 
 .PHONY: setup run test bench clean
@@ -9,7 +11,7 @@ setup:
 	bash scripts/setup.sh
 
 run: setup
-	$(VENV)/bin/spreadsim run paper -o $(OUT)
+	$(VENV)/bin/spreadsim run paper -o $(OUT) $(RUN_ARGS)
 
 test: setup
 	$(VENV)/bin/python -m pytest -n 2 --durations=15 $(PYTEST_ARGS)
