@@ -64,3 +64,16 @@ def test_study_beam_section_example(tmp_path):
     assert z[0] > z[1] > z[2] > 0.0  # deeper beam, stiffer, less deflection
     for figure in ("scatter_matrix.png", "pareto.png", "sensitivity.png"):
         assert (tmp_path / figure).is_file()
+
+
+def test_sway_vs_servo_bandwidth_example():
+    """The parked sway tends to the free-trolley frequency for a soft drive loop and to
+    the held pendulum for a stiff one; the damping peaks in between."""
+    out = _run("sway_vs_servo_bandwidth.py")
+    free, held = (float(v) for v in re.search(r"free trolley ([0-9.]+) Hz, held trolley ([0-9.]+) Hz", out).groups())
+    rows = [tuple(float(v) for v in r) for r in re.findall(r"^\s+([0-9.]+)\s+([0-9.]+)\s+([0-9.]+)", out, re.M)]
+    assert len(rows) == 9
+    assert rows[0][1] == pytest.approx(free, rel=1e-3)
+    assert rows[-1][1] == pytest.approx(held, rel=1e-3)
+    damping = [r[2] for r in rows]
+    assert max(damping) > 10 * max(damping[0], damping[-1])
