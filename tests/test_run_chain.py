@@ -316,3 +316,18 @@ def test_a_second_concurrent_run_on_the_same_folder_is_refused(fakes, tmp_path):
         with pytest.raises(SpreadsimError, match="another spreadsim run is writing"):
             _chain(out)
     assert fakes() == []
+
+
+def test_progress_redraws_one_line_on_a_terminal():
+    stream = io.StringIO()
+    display = ProgressDisplay(stream, {"slosh": 10.0}, tty=True)
+    display.start_stage("slosh", "[1/1] slosh")
+    display.update(1.0, 4.0, "s simulated")
+    time.sleep(1.2)  # the redraw thread ticks twice a second
+    display.end_stage("[1/1] slosh: done in 1 s")
+    display.close()
+    text = stream.getvalue()
+    assert text.count("\r\x1b[2K") >= 3  # start, at least one redraw, end
+    assert "1/4 s simulated (25 %)" in text
+    assert text.endswith("[1/1] slosh: done in 1 s\n")
+    assert display._thread is None

@@ -88,7 +88,7 @@ def test_macro_step_size_does_not_change_the_result_and_step_means_give_the_impu
     mdl.init(0.0, (0.0, 0.0, 0.0))
     for k in range(1, 81):
         mdl.step(k * 0.05, (accel((k - 1) * 0.05), 0.0, 0.0))
-    rel_momentum = sum(m.mass * v for m, v in zip(mdl.modes, mdl._v) if m.axis == "x")
+    rel_momentum = sum(m.mass * v for m, v in zip(mdl.modes, mdl.state[1]) if m.axis == "x")
     assert i2[0] == pytest.approx(-rel_momentum, abs=1e-6 * RHO * W * D * H)
 
 
@@ -105,8 +105,9 @@ def test_rollback_repeats_a_macro_step_exactly_and_inputs_are_checked() -> None:
     mdl.rollback()
     mdl.step(0.6, (0.2, 0.5, 0.0))
     np.testing.assert_array_equal(mdl.outputs()["force"], again["force"])
-    with pytest.raises(RuntimeError):
-        mdl.rollback(); mdl.rollback()  # noqa: E702
+    mdl.rollback()
+    with pytest.raises(RuntimeError):  # only the last step can be undone
+        mdl.rollback()
     with pytest.raises(ValueError):
         mdl.step(0.1, (0.0, 0.0, 0.0))
     with pytest.raises(ValueError):

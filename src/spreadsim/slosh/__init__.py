@@ -5,12 +5,16 @@ The nouns: :class:`~spreadsim.slosh.case.SloshCase` (what to compute),
 :class:`~spreadsim.slosh.result.SloshResult` (time series, profiles, loads, summary).
 :func:`~spreadsim.slosh.case.case_from_scenario` builds the case of a scenario;
 :class:`~spreadsim.slosh.cosim.SloshSubsystem` advances the CFD in macro-steps for a
-co-simulation master. OpenFOAM is only needed when a case is solved.
+co-simulation master, and :class:`~spreadsim.slosh.equivalent.EquivalentSloshModel` is the
+cheap spring-mass model with the same ``init / step / outputs`` (docs/slosh.md).
+OpenFOAM is only needed when a case is solved.
 """
 
 from __future__ import annotations
 
 from .case import SloshCase, case_from_scenario, write_case
+from .cosim import SloshSubsystem
+from .equivalent import EquivalentSloshModel
 from .mesh import ColumnMesh, HopperSection
 from .result import SloshResult
 from .rheology import Rheology, yield_stress_from_slump_flow
@@ -26,4 +30,6 @@ __all__ = [
     "Rheology",
     "yield_stress_from_slump_flow",
     "solve",
+    "SloshSubsystem",
+    "EquivalentSloshModel",
 ]

@@ -132,11 +132,19 @@ def damping_from_cfd(result: Any) -> float:
 
 def _advance(x: float, v: float, omega: float, zeta: float, a: float, dt: float) -> tuple[float, float]:
     """Exact step of x'' + 2 zeta omega x' + omega^2 x = -a with constant a."""
-    from scipy.linalg import expm
-
     if omega <= 0.0:  # no restoring force (free fall): x'' = -a
         return x + v * dt - 0.5 * a * dt * dt, v - a * dt
     xp = -a / omega**2
+    if zeta < 1.0:  # underdamped: closed form
+        lam = zeta * omega
+        wd = omega * math.sqrt(1.0 - zeta * zeta)
+        y0 = x - xp
+        e, c, s = math.exp(-lam * dt), math.cos(wd * dt), math.sin(wd * dt)
+        y = e * (y0 * c + (v + lam * y0) / wd * s)
+        vel = e * (v * c - (lam * v + omega * omega * y0) / wd * s)
+        return y + xp, vel
+    from scipy.linalg import expm
+
     A = np.array([[0.0, 1.0], [-omega**2, -2.0 * zeta * omega]])
     s = expm(A * dt) @ np.array([x - xp, v])
     return float(s[0] + xp), float(s[1])
@@ -184,7 +192,7 @@ class EquivalentSloshModel:
         self.mass = density * width * depth * fill_height
         self.reference_point = reference_point if reference_point is not None else (0.5 * width, 0.5 * depth, 0.0)
         self.axes = axes
-        self.modes = []
+        self.modes: list[SloshMode] = []
         if "x" in axes:
             self.modes += slosh_modes(width, depth, fill_height, density, n_modes, damping_ratio, "x")
         if "y" in axes:
@@ -211,6 +219,11 @@ class EquivalentSloshModel:
         return cls(geo.width, geo.depth, h, scenario.concrete.density, scenario.environment.gravity,
                    n_modes=n_modes if n_modes is not None else sl.rom_modes,
                    damping_ratio=damping_ratio if damping_ratio is not None else sl.rom_damping_ratio, axes=axes)
+
+    @property
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Relative displacements ``x_n`` [m] and velocities ``x_n'`` [m/s] of the slosh masses (copies)."""
+        return self._x.copy(), self._v.copy()
 
     # ------------------------------------------------------------------ protocol
     def init(self, t0: float = 0.0, acceleration: Sequence[float] = (0.0, 0.0, 0.0), macro_step: float = 0.05,

@@ -87,6 +87,14 @@ class SloshResult:
         wall_h, wall_t = analysis.peak(self.t, self.eta[wall_name])
         prof_peak = float(np.max(self.eta_profile)) if self.eta_profile.size else float("nan")
         fit = self.first_mode()
+        # settled: |eta| below 5 % of the peak from then on, for at least half a period before the end
+        settle = analysis.settle_time(self.t, obs, 0.05)
+        if fit is not None and math.isfinite(settle) and self.t[-1] - settle < 0.5 / fit.frequency:
+            settle = float("nan")
+        # the same from the fitted exponential envelope (extrapolates past t_end)
+        settle_fit = float("nan")
+        if fit is not None and fit.decay > 0 and peak_h > 0:
+            settle_fit = max(0.0, math.log(abs(fit.amplitude) / (0.05 * peak_h)) / fit.decay)
         late = self.t_forces >= IMPULSE_WINDOW
         fx = self.force[:, 0]
         fx_late = fx[late] if late.any() else fx
@@ -106,7 +114,8 @@ class SloshResult:
             "wall_peak_height_m": wall_h,
             "wall_peak_time_s": wall_t,
             "profile_peak_height_m": prof_peak,
-            "settle_time_s": analysis.settle_time(self.t, obs, 0.05),
+            "settle_time_s": settle,
+            "settle_time_fit_s": settle_fit,
             "first_mode_hz": fit.frequency if fit else float("nan"),
             "first_mode_decay_per_s": fit.decay if fit else float("nan"),
             "first_mode_damping_ratio": fit.damping_ratio if fit else float("nan"),

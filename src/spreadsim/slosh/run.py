@@ -89,6 +89,7 @@ def openfoam_environment(n_procs: int = 1) -> dict[str, str]:
     env.setdefault("OMPI_ALLOW_RUN_AS_ROOT", "1")
     env.setdefault("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
     env.setdefault("OMPI_MCA_rmaps_base_oversubscribe", "1")
+    env.setdefault("OMPI_MCA_mpi_yield_when_idle", "1")  # do not spin when cores are shared
     env.setdefault("OMP_NUM_THREADS", "1")
     return env
 
