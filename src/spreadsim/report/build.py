@@ -167,14 +167,41 @@ def comparison_rows(out: Path, stages: dict[str, Any], scenario: dict[str, Any],
         rows.append(Check("mesh", "beam mesh volume vs section area × span", _num(bm.get("mesh_volume_relative_error")), 0.0,
                           "exact geometry", "", 1e-6, True))
     g = _num((scenario.get("environment") or {}).get("gravity")) or 9.80665
-    length = _num(((scenario.get("machine") or {}).get("hopper") or {}).get("length"))
+    machine = scenario.get("machine") or {}
+    length = _num((machine.get("hopper") or {}).get("length"))
+    f_pendulum = math.sqrt(g / length) / (2 * math.pi) if length else None
+    f_time: dict[str, float | None] = {}
     for name in ("simulate_rigid5", "simulate_flex7"):
         sm = stages.get(name)
         if not sm or not length:
             continue
-        f_sway = _sway_frequency(out / name, (_num(sm.get("move_end_s")) or 0.0) + 1.0)
-        rows.append(Check("analytic", f"{name.split('_')[1]}: residual sway frequency vs pendulum sqrt(g/l)/2π", f_sway,
-                          math.sqrt(g / length) / (2 * math.pi), "pendulum on a held trolley", "Hz", 0.03))
+        model = name.split("_")[1]
+        f_time[model] = _sway_frequency(out / name, (_num(sm.get("move_end_s")) or 0.0) + 1.0)
+        rows.append(Check("analytic", f"{model}: residual sway frequency vs pendulum sqrt(g/l)/2π", f_time[model],
+                          f_pendulum, "pendulum on a held trolley", "Hz", 0.03, False, "the servo-held trolley is not rigidly fixed: slightly lower"))
+    vib = stages.get("vibration") or {}
+    total_mass = (_num((machine.get("trolley") or {}).get("mass")) or 0.0) + (_num((machine.get("hopper") or {}).get("mass")) or 0.0)
+    for model, info in sorted((vib.get("models") or {}).items()):
+        if not isinstance(info, dict):
+            continue
+        labels, freqs = info.get("mode_labels") or [], info.get("frequencies_hz") or []
+        sway = next((_num(f) for f, lab in zip(freqs, labels) if lab == "sway X"), None)
+        if sway is not None:
+            rows.append(Check("analytic", f"vibration {model}: sway X mode vs pendulum sqrt(g/l)/2π", sway, f_pendulum,
+                              "pendulum on a held trolley", "Hz", 0.03, False, "the servo-held trolley is not rigidly fixed: slightly lower"))
+            if f_time.get(model) is not None:
+                rows.append(Check("cross-check", f"vibration {model}: sway X mode vs the time-domain simulation", sway, f_time[model],
+                                  f"simulate_{model}: residual sway after the move", "Hz", 0.03))
+        eff = _num((info.get("effective_mass_total_kg") or {}).get("X"))
+        if eff is not None and total_mass > 0:
+            rows.append(Check("conservation", f"vibration {model}: total effective mass in X vs M + m", eff, total_mass,
+                              "trolley + hopper mass", "kg", 1e-6))
+    for name, summary in stages.items():  # checks a stage reports itself
+        for c in summary.get("checks") or [] if isinstance(summary, dict) else []:
+            if isinstance(c, dict) and "quantity" in c:
+                rows.append(Check(str(c.get("group", name)), str(c["quantity"]), _num(c.get("ours")), _num(c.get("reference")),
+                                  str(c.get("reference_source", "")), str(c.get("unit", "")), _num(c.get("tolerance")),
+                                  bool(c.get("absolute", False)), str(c.get("note", ""))))
     return rows
 
 
