@@ -59,8 +59,13 @@ def test_rigid_motions_are_stress_free_and_mass_is_total(small):
     # K phi = w^2 M phi has exactly six zero eigenvalues (no spurious zero-energy modes)
     import scipy.linalg as sla
 
-    w = sla.eigh(fe.K.toarray(), fe.M.toarray(), eigvals_only=True)
-    assert np.sum(np.abs(w) < 1e-10 * w.max()) == 6 and w.min() > -1e-10 * w.max()
+    from spreadsim.fem.modal import single_threaded_blas
+
+    # the largest eigenvalue lies within a small factor of max(K_ii / M_ii) (Gershgorin-like)
+    scale = float((fe.K.diagonal() / fe.M.diagonal()).max())
+    with single_threaded_blas():
+        w = sla.eigh(fe.K.toarray(), fe.M.toarray(), eigvals_only=True, subset_by_index=[0, 7])
+    assert np.all(np.abs(w[:6]) < 1e-10 * scale)
     assert w[6] > (2 * np.pi * 10.0) ** 2
 
 

@@ -136,6 +136,21 @@ def test_modal_file_reduced_model_is_consistent(out):
     f = np.sqrt(np.abs(w2[:10])) / (2 * np.pi)
     assert np.allclose(f, d["frequencies_hz"][:10], rtol=0.005)
     assert d["modal_stress"].shape == (d["elements"].shape[0], 6, len(d["frequencies_hz"]))
+    # stress recovery from the file: 10 kN on the mid-span rail station, bending stress of
+    # the bottom flange next to mid-span = M (z_c - z) / I (beam theory, 3 %)
+    k = labels.index("rail09.uz")
+    assert abs(d["interface_coords"][list(d["interface_names"]).index("rail09"), 0] - 4.0) < 1e-9
+    q = np.zeros(d["reduced_stiffness"].shape[0])
+    f = np.zeros_like(q)
+    f[k] = -1.0e4
+    q[keep] = np.linalg.solve(d["reduced_stiffness"][np.ix_(keep, keep)], f[keep])
+    sxx = d["cb_modal_stress"][:, 0, :] @ q
+    centre = d["nodes"][d["elements"]].mean(axis=1)
+    flange = np.flatnonzero((d["element_part"] == list(d["part_names"]).index("bottom_flange")) & (np.abs(centre[:, 0] - 4.0) < 0.5))
+    bp = timoshenko.beam_properties(Section(), Material())
+    moment = 1.0e4 * np.minimum(centre[flange, 0], 8.0 - centre[flange, 0]) / 2
+    expected = moment * (bp.props.centroid_z - centre[flange, 2]) / bp.I_yy
+    assert np.mean(sxx[flange]) == pytest.approx(np.mean(expected), rel=0.03)
 
 
 @pytest.mark.parametrize(

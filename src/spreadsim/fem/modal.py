@@ -9,6 +9,7 @@ shift-invert mode around ``sigma``; the factorization of ``K - sigma M`` is done
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,9 +18,24 @@ import scipy.sparse.linalg as spla
 
 from ..errors import SpreadsimError
 
-__all__ = ["ShiftInvert", "ModalResult", "solve_modes", "classify_modes", "effective_mass", "MODE_CLASSES"]
+__all__ = ["single_threaded_blas", "ShiftInvert", "ModalResult", "solve_modes", "classify_modes", "effective_mass", "MODE_CLASSES"]
 
 MODE_CLASSES = ("rigid", "vertical_bending", "lateral_bending", "torsion", "axial", "local_web")
+
+
+def single_threaded_blas() -> contextlib.AbstractContextManager:
+    """Limit BLAS to one thread (threadpoolctl, when installed).
+
+    ARPACK's Lanczos steps and the triangular solves are level-2 BLAS on thin blocks;
+    multithreaded OpenBLAS spends its time synchronizing there. Measured at 28k DOFs on
+    the shared 2-core machine: ``dsaupd`` 6.2 s -> 0.3 s, the 53 SuperLU solves 7.8 s ->
+    4.6 s, the whole 20-mode ``eigsh`` 15.7 s -> 6.0 s.
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # optional: without it the eigensolver is only slower
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 class ShiftInvert:
@@ -94,7 +110,8 @@ def solve_modes(
     if factor is None:
         factor = ShiftInvert(K, M, -((2 * np.pi * 0.5) ** 2) if sigma is None else sigma)
     ncv = min(n, max(2 * n_modes + 1, n_modes + 20))
-    vals, vecs = spla.eigsh(K, k=n_modes, M=M, sigma=factor.sigma, which="LM", OPinv=factor.operator(), tol=tol, ncv=ncv)
+    with single_threaded_blas():
+        vals, vecs = spla.eigsh(K, k=n_modes, M=M, sigma=factor.sigma, which="LM", OPinv=factor.operator(), tol=tol, ncv=ncv)
     order = np.argsort(vals)
     vals, vecs = vals[order], vecs[:, order]
     if not np.all(np.isfinite(vals)):

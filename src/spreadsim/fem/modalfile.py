@@ -42,6 +42,7 @@ REQUIRED: dict[str, tuple[str, int]] = {
     "mode_classes": ("U", 1),
     "effective_mass": ("f", 2),
     "modal_stress": ("f", 3),
+    "cb_modal_stress": ("f", 3),
     "rail_line_x": ("f", 1),
     "rail_line_shapes": ("f", 3),
     "material": ("json", 0),
@@ -75,6 +76,8 @@ def _check(data: dict[str, Any]) -> None:
         (len(data["boundary_labels"]) <= n_red, "boundary_labels length"),
         (np.asarray(data["mode_shapes"]).shape[:2] == (n_nodes, 3), "mode_shapes shape"),
         (np.asarray(data["modal_stress"]).shape[:2] == (n_el, 6), "modal_stress shape"),
+        (np.asarray(data["cb_modal_stress"]).shape == (n_el, 6, n_red), "cb_modal_stress shape"),
+        (np.asarray(data["modal_stress"]).shape[2:] == np.asarray(data["frequencies_hz"]).shape, "modal_stress mode count"),
         (np.asarray(data["elements"]).max(initial=-1) < n_nodes, "elements refer to nodes"),
     ]
     for ok, what in checks:

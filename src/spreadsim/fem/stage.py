@@ -270,6 +270,8 @@ def write_beam_outputs(result: BeamAnalysis, folder: Path, plots: bool = True) -
         "mode_classes": np.array(result.classes),
         "effective_mass": result.effective_mass,
         "modal_stress": result.modal_stress,
+        # stress recovery in the multibody run: sigma(t) = cb_modal_stress @ q_reduced(t)
+        "cb_modal_stress": assembly.element_stress(fe, ext[:n]),
         "rail_line_x": fe.nodes[line, 0],
         "rail_line_shapes": disp[line],
         "material": b.material.model_dump(),

@@ -145,7 +145,10 @@ class Timoshenko1D:
 
     def modes(self, n_modes: int) -> tuple[np.ndarray, np.ndarray]:
         """Frequencies [Hz] and full-length (7 per node) mass-normalized shapes."""
-        w2, vec = sla.eigh(self.K, self.M, subset_by_index=[0, n_modes - 1])
+        from .modal import single_threaded_blas
+
+        with single_threaded_blas():  # a 1.4k-DOF dense problem: threads only add synchronization
+            w2, vec = sla.eigh(self.K, self.M, subset_by_index=[0, n_modes - 1])
         full = np.zeros((7 * self.n_nodes, n_modes))
         full[self.free] = vec
         return np.sqrt(np.clip(w2, 0, None)) / (2 * np.pi), full
