@@ -62,7 +62,9 @@ def fake_slosh(scenario, folder: Path, options) -> dict:
     _png(folder / "peak_map.png", "peak")
     return {"peak_time_s": 0.45, "settle_time_s": None, "t_end_s": 1.0, "peak_height_m": 0.11,
             "first_mode_hz": 0.6, "first_mode_potential_theory_hz": 0.635, "first_mode_damping_ratio": 0.1,
-            "volume_change_max_rel": 1e-6}
+            "volume_change_max_rel": 1e-6,
+            "checks": [{"quantity": "wall pressure vs hydrostatic", "ours": 14.2, "reference": 14.1, "unit": "kPa",
+                        "tolerance": 0.001, "reference_source": "rho g h"}]}
 
 
 def fake_rigid5(scenario, folder: Path, options) -> dict:
@@ -116,6 +118,7 @@ def test_report_is_self_contained_and_shows_results_scenario_and_checks(built):
     assert "time of the highest concrete surface" in text and "paper: t = 0.5 s" in text
     assert "not reached: this run simulated 1 s" in text
     assert re.search(r"residual sway frequency vs pendulum.*?agrees", text)
+    assert re.search(r"wall pressure vs hydrostatic 14.2 kPa 14.1 kPa rho g h \+0.71 % differs", text)  # a stage's own check
     # versions and timings
     assert "numpy" in text and "Versions and timings" in text
 
