@@ -17,7 +17,7 @@ from spreadsim.orchestrate import run_chain
 from spreadsim.scenario import load_scenario
 from spreadsim.stages import Stage
 
-from .test_report_build import FAKE_STAGES, fake_equations  # noqa: F401  (targets of FAKE_STAGES)
+from .test_report_build import FAKE_STAGES
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMEDRIVER = shutil.which("chromedriver") or "/usr/bin/chromedriver"

@@ -183,7 +183,6 @@ def run_stage(scenario: Any, folder: Path, options: Any) -> dict[str, Any]:
         (folder / f"{model}.tex").write_text(texts[model] + "\n", encoding="utf-8")
     t_derive = time.perf_counter() - t0
     equations = [eq for model in MODELS for eq in parse_latex(model, texts[model])]
-    report = options.progress_callback(len(equations) + 1, "equations") if hasattr(options, "progress_callback") else None
     render_latex_lines([HEADLINE], folder / "headline.png", fontsize=15)
     failed = 0
     for k, eq in enumerate(equations, 1):
@@ -195,8 +194,6 @@ def run_stage(scenario: Any, folder: Path, options: Any) -> dict[str, Any]:
             image, failed = None, failed + 1
             print(f"equations: mathtext cannot typeset {eq.model} ({eq.label}): {exc}")
         records.append({"model": eq.model, "label": eq.label, "kind": eq.kind, "latex": eq.latex, "lines": lines, "image": image})
-        if report is not None:
-            report(k)
     (folder / "equations.json").write_text(json.dumps({"headline": {"latex": HEADLINE, "image": "headline.png"}, "equations": records}, indent=1), encoding="utf-8")
     return {
         "models": list(MODELS),
