@@ -18,8 +18,10 @@ run
 
 Prints variants/s of each, the speed-up over the loop, the 1 -> 2 worker scaling, the
 largest relative difference between the loop's and the study's responses, and the
-10,000-variant time against the 60 s goal. The machine's load average is printed too:
-other processes on the cores slow every figure down.
+10,000-variant time against the 60 s goal. The machine's load average and the CPU time
+per variant are printed too: on a machine whose cores other processes use, wall times
+and scaling measure the share of the cores obtained, the CPU time per variant does not;
+"on N idle cores" is worker CPU time / N + cluster start-up.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+import psutil
 
 from spreadsim.simulate import simulate
 from spreadsim.study import StudySpec, open_client, parse_study, run_study
@@ -67,24 +70,32 @@ def loop(spec: StudySpec, points: list[tuple[Any, ...]]) -> tuple[float, np.ndar
     base = spec.base_scenario_dict()
     simulate("flex7", point_scenario(base, spec.names, points[0]))  # load the compiled kernel
     values = np.empty((len(points), len(RESPONSES)))
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     for i, p in enumerate(points):
         scenario = point_scenario(base, spec.names, p)
         summary = {**scenario_responses(scenario), **simulate("flex7", scenario).summary}
         values[i] = [summary[r] for r in RESPONSES]
-    return time.perf_counter() - start, values
+    return time.perf_counter() - start, time.process_time() - cpu, values
 
 
-def study(spec: StudySpec, workers: int | None, scheduler: str | None) -> tuple[float, float, dict[str, Any], pd.DataFrame]:
-    """(wall from cluster start, wall of run_study, summary, frame)."""
+def _cpu_seconds() -> float:
+    times = psutil.Process().cpu_times()
+    return times.user + times.system
+
+
+def study(spec: StudySpec, workers: int | None, scheduler: str | None) -> tuple[float, float, float, dict[str, Any], pd.DataFrame]:
+    """(wall from cluster start, wall of run_study, CPU seconds of the workers during
+    run_study, summary, frame)."""
     start = time.perf_counter()
     with open_client(scheduler, workers) as client:
         client.wait_for_workers(workers or 1)
+        cpu0 = sum(client.run(_cpu_seconds).values())
         ready = time.perf_counter()
         with tempfile.TemporaryDirectory(prefix="bench-study-") as out:
             result = run_study(spec, Path(out), client, progress=False)
         done = time.perf_counter()
-    return done - start, done - ready, result.summary, result.frame
+        cpu = sum(client.run(_cpu_seconds).values()) - cpu0
+    return done - start, done - ready, cpu, result.summary, result.frame
 
 
 def main() -> None:
@@ -101,14 +112,14 @@ def main() -> None:
     print(f"{args.variants} flex7 variants, 20 s each (paper move, rtol 1e-8); load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
 
     n_loop = min(args.loop_variants or len(points), len(points))
-    t_loop, loop_values = loop(spec, points[:n_loop])
+    t_loop, cpu_loop, loop_values = loop(spec, points[:n_loop])
     rate_loop = n_loop / t_loop
-    print(f"single-process loop (simulate per variant): {n_loop} variants in {t_loop:.1f} s = {rate_loop:.1f} variants/s")
+    print(f"single-process loop (simulate per variant): {n_loop} variants in {t_loop:.1f} s = {rate_loop:.1f} variants/s; {1e3 * cpu_loop / n_loop:.2f} ms CPU per variant")
 
     runs = [(None, args.scheduler)] if args.scheduler else [(int(w), None) for w in args.workers.split(",")]
     rates: dict[int | None, float] = {}
     for workers, scheduler in runs:
-        total, compute, summary, frame = study(spec, workers, scheduler)
+        total, compute, cpu, summary, frame = study(spec, workers, scheduler)
         assert summary["n_ok"] == args.variants, summary["failures"][:3]
         rates[workers] = args.variants / compute
         study_values = frame.set_index("key").loc[[point_key(p) for p in points[:n_loop]], RESPONSES].to_numpy(dtype=float)
@@ -117,8 +128,14 @@ def main() -> None:
         print(
             f"study, {label}: {args.variants} variants in {compute:.1f} s = {rates[workers]:.1f} variants/s "
             f"({rates[workers] / rate_loop:.2f}x the loop); {total:.1f} s with cluster start-up; "
-            f"10,000 variants: {10_000 / args.variants * total:.0f} s (goal 60 s); largest rel. difference to the loop {diff:.1e}"
+            f"10,000 variants: {total - compute + 10_000 / args.variants * compute:.0f} s (goal 60 s); largest rel. difference to the loop {diff:.1e}"
         )
+        if workers:
+            idle = cpu / workers + (total - compute)
+            print(
+                f"    worker CPU {1e3 * cpu / args.variants:.2f} ms per variant ({cpu / compute:.2f} of {workers} cores busy on average); "
+                f"on {workers} otherwise idle core(s) these {args.variants} variants would take ~{idle:.0f} s with start-up"
+            )
     if 1 in rates and 2 in rates:
         print(f"scaling 1 -> 2 workers: {rates[2] / rates[1]:.2f}x")
     print(f"load average at the end {os.getloadavg()[0]:.2f}")

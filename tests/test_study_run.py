@@ -33,18 +33,18 @@ def test_ishigami_sobol_indices_and_optimum(client, tmp_path):
     spec = _spec(
         seed=3,
         objectives=[{"response": "f", "sense": "min"}],
-        sensitivity={"method": "sobol", "samples": 2048},
+        sensitivity={"method": "sobol", "samples": 1024},
         optimize={"method": "differential_evolution", "population": 30, "max_iterations": 100},
     )
     result = run_study(spec, tmp_path, client, progress=False)
     sobol = result.sensitivity["responses"]["f"]
     exact = ishigami_exact()
-    assert result.sensitivity["n_points"] == 2048 * (3 + 2)
+    assert result.sensitivity["n_points"] == 1024 * (3 + 2)
     for index in ("S1", "ST"):
         err = np.abs(np.array(sobol[index]) - np.array(exact[index]))
-        assert err.max() < 0.04, (index, sobol[index], exact[index])
+        assert err.max() < 0.02, (index, sobol[index], exact[index])  # estimator error ~0.01 at N = 1024
     # ordering the analytic indices imply: x2 dominates S1, x3 acts only through x1
-    assert np.argmax(sobol["S1"]) == 1 and abs(sobol["S1"][2]) < 0.04 and sobol["ST"][2] > 0.2
+    assert np.argmax(sobol["S1"]) == 1 and abs(sobol["S1"][2]) < 0.02 and sobol["ST"][2] > 0.2
     opt = result.optimization
     assert opt["success"] and opt["objective"]["f"] == pytest.approx(-1.0 - ISHIGAMI_B * PI**4, abs=1e-3)
     assert opt["best"]["x1"] == pytest.approx(-PI / 2, abs=0.02)

@@ -86,7 +86,7 @@ class Variable(_Section):
         return self.range is not None
 
     def bounds(self) -> tuple[float, float]:
-        """Range of a ranged variable (``normal`` without range: mean +- 3 std)."""
+        """``(low, high)`` of a ranged variable."""
         if self.range is not None:
             return self.range
         raise ValueError(f"variable {self.key!r} has levels, not a range")
