@@ -121,7 +121,7 @@ def test_rbe2_end_face_suppresses_warping():
     bp = timoshenko.beam_properties(b.section, b.material, include_bars=False)
     ft = timoshenko.torsion_ss_frequency(1, b.span, bp.G, bp.E, bp.rho, bp.J_t, bp.I_w, bp.I_p)
     assert t3 == pytest.approx(ft, rel=0.06)
-    assert t2 > 1.4 * t3
+    assert t2 > 1.6 * t3  # 21.5 vs 12.4 Hz on this mesh
     # bending is hardly affected by the tie type
     assert first(r2.frequencies_hz, c2, "vertical_bending") == pytest.approx(first(r3.frequencies_hz, c3, "vertical_bending"), rel=0.02)
 
