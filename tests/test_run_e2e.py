@@ -68,6 +68,16 @@ def test_fast_paper_chain_caches_reruns_dependents_and_reports(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["stages"]["simulate_rigid5"]["peak_f_x_N"] is not None
 
+    # the report of the complete run, in a real browser
+    page = out / "report.html"
+    text = page.read_text()
+    for caption in ("Fig. 7 analogue", "Fig. 8 analogue", "Fig. 10 analogue", "time of the highest concrete surface"):
+        assert caption in text
+    n_equations = len(json.loads((out / "equations" / "equations.json").read_text())["equations"])
+    info = check_in_browser(page, out / "report_screenshot.png", tmp_path / "chromium-profile")
+    n_png = sum(len(list((out / n).glob("*.png"))) for n in names if n != "equations")
+    assert_page_ok(info, min_images=n_png + n_equations, min_equations=n_equations)
+
     # a real stage failure: the CFD cannot start (OpenFOAM not on PATH) after a slosh change
     env = dict(os.environ, PATH=str(Path(sys.executable).parent))
     failed, _ = _run(out, "--set", "drive.x.v_max=0.5", "--set", "slosh.t_end=0.8", env=env)
@@ -77,18 +87,9 @@ def test_fast_paper_chain_caches_reruns_dependents_and_reports(tmp_path):
     assert statuses["slosh"] == "failed"
     assert statuses["equations"] == "cached" and statuses["simulate_rigid5"] == "cached"
     assert all(statuses[n] in ("kept", "not run") for n in names[names.index("slosh") + 1:])
-    assert is_complete(out / "slosh")  # the earlier slosh result (t_end 4 s) is untouched ...
+    assert is_complete(out / "slosh")  # the earlier slosh result (fast: 1 s simulated) is untouched ...
     assert json.loads((out / "slosh" / "summary.json").read_text())["t_end_s"] == pytest.approx(1.0)
+    again, _ = _run(out, "--set", "drive.x.v_max=0.5")  # ... and every earlier result is reused
+    assert again.returncode == 0 and set(_statuses(out).values()) == {"cached"}, again.stderr[-3000:]
 
-    # the report of the complete run, in a real browser
-    final, _ = _run(out, "--set", "drive.x.v_max=0.5")
-    assert final.returncode == 0 and set(_statuses(out).values()) == {"cached"}
-    page = out / "report.html"
-    text = page.read_text()
-    for caption in ("Fig. 7 analogue", "Fig. 8 analogue", "Fig. 10 analogue", "time of the highest concrete surface"):
-        assert caption in text
-    n_equations = len(json.loads((out / "equations" / "equations.json").read_text())["equations"])
-    info = check_in_browser(page, out / "report_screenshot.png", tmp_path / "chromium-profile")
-    n_png = sum(len(list((out / n).glob("*.png"))) for n in names if n != "equations")
-    assert_page_ok(info, min_images=n_png + n_equations, min_equations=n_equations)
     print(f"fast chain: first {t_first:.1f} s, cached {t_second:.1f} s, drive change {t_third:.1f} s")
