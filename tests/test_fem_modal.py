@@ -162,3 +162,34 @@ def test_interface_point_mass_lowers_frequency_as_expected():
     q = spla.lsqr(cm.T, R[:, 2], atol=1e-14, btol=1e-14)[0]
     assert np.abs(cm.T @ q - R[:, 2]).max() < 1e-8
     assert np.abs(cm.K @ q).max() < 1e-6 * abs(cm.K).max()
+
+
+def _web_classes(b, L, mesh, n_modes):
+    sec = b.section
+    fe, c = build(b, mesh, rects=i_section(b), span=L)
+    cm = bc.constrain(fe, bc.end_ties(fe, "rbe3", c), SS)
+    r = modal.solve_modes(cm.K, cm.M, n_modes, sigma=0.0)
+    n = fe.nodes
+    web = (np.abs(n[:, 1]) < sec.web_thickness / 2 * (1 + 1e-9)) & (n[:, 2] > sec.flange_thickness * (1 + 1e-9)) & (n[:, 2] < (sec.height - sec.flange_thickness) * (1 - 1e-9))
+    u = cm.node_displacements(r.shapes)
+    return r, u, web, modal.classify_modes(u, n, c, r.omega2, web)
+
+
+def test_local_web_modes_of_a_slender_web():
+    """A 0.9 m deep, 4 mm web (h/t = 215) on a 2 m span: web-plate modes appear among the
+    first modes and are named ``local_web``; their motion is out-of-plane web bending, and
+    they lie above the lowest simply supported plate mode of the web panel."""
+    b = beams("machine.beams.section.height=0.9", "machine.beams.section.web_thickness=0.004")
+    sec, L = b.section, 2.0
+    r, u, web, cls = _web_classes(b, L, BeamMesh(elements_along=16, flange_elements_width=4, web_elements_height=10), 8)
+    local = [k for k, name in enumerate(cls) if name == "local_web"]
+    assert len(local) >= 3
+    hw, t = sec.height - 2 * sec.flange_thickness, sec.web_thickness
+    D = b.material.E * t**3 / (12 * (1 - b.material.nu**2))
+    f_plate = np.pi / 2 * ((1 / L) ** 2 + (1 / hw) ** 2) * np.sqrt(D / (b.material.rho * t))
+    for k in local:
+        assert r.frequencies_hz[k] > f_plate
+        assert np.abs(u[web, 1, k]).max() > 2 * np.abs(u[web, 2, k]).max()
+    # the paper's beam (h/t = 46, 8 m span): its first modes are beam modes
+    _, _, _, cls0 = _web_classes(beams(), 8.0, BeamMesh(elements_along=16, flange_elements_width=4, web_elements_height=10), 8)
+    assert "local_web" not in cls0 and {"vertical_bending", "lateral_bending", "torsion"} <= set(cls0)
