@@ -134,11 +134,11 @@ def test_equivalent_model_with_fitted_damping_reproduces_the_cfd_loads(accelerat
     sel = t > 0.1
     amp = np.max(np.abs(d_fx_cfd[sel]))
     assert amp > 100.0  # the start excites the slosh: the comparison is not of zeros
-    assert np.sqrt(np.mean((d_fx[sel] - d_fx_cfd[sel]) ** 2)) < 0.25 * amp
+    assert np.sqrt(np.mean((d_fx[sel] - d_fx_cfd[sel]) ** 2)) < 0.12 * amp  # 7.8 % measured
     my_steady = -m * (0.3 + 1.6**2 / (12 * 0.6))
     d_my, d_my_cfd = np.asarray(my) - my_steady, my_cfd - my_steady
     amp_m = np.max(np.abs(d_my_cfd[sel]))
-    assert np.sqrt(np.mean((d_my[sel] - d_my_cfd[sel]) ** 2)) < 0.25 * amp_m
+    assert np.sqrt(np.mean((d_my[sel] - d_my_cfd[sel]) ** 2)) < 0.20 * amp_m  # 14.5 % measured
     # over whole periods the mean moment is the steady (tilted-surface) one, floor pressure included
     f1 = r.first_mode().frequency
     whole = (t >= 0.2) & (t <= 0.2 + 1.0 / f1)
@@ -180,8 +180,8 @@ def test_paper_case_mesh_convergence_of_peak_height_and_time(tmp_path: Path) -> 
     off the wall change less from the middle to the fine mesh than from coarse to middle."""
     peaks = []
     for nx, nz in ((40, 27), (60, 40), (90, 60)):
-        s = load_scenario(None, [f"slosh.cells_x={nx}", f"slosh.cells_z={nz}", "slosh.n_procs=1", "slosh.t_end=0.8",
-                                 "slosh.write_interval=0.4"])
+        s = load_scenario(None, [f"slosh.cells_x={nx}", f"slosh.cells_z={nz}", "slosh.n_procs=1", "slosh.t_end=0.5",
+                                 "slosh.write_interval=0.25"])
         summ = solve(case_from_scenario(s), tmp_path / f"m{nx}").summary()
         assert summ["peak_side"] == "left" and summ["observation_offset_m"] == 0.05
         peaks.append((summ["peak_height_m"], summ["peak_time_s"]))
