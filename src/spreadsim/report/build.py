@@ -279,6 +279,10 @@ def _figures(out: Path, stage: str, summary: dict[str, Any], extra: Iterable[tup
 
     files = sorted(_figure_files(folder), key=order)
     items = [(p, _caption(stage, p.relative_to(folder).as_posix(), own)) for p in files] + list(extra)
+    t_end = _num(summary.get("t_end_s"))
+    if stage == "slosh" and t_end is not None and t_end < 4.0:
+        note = f" This run simulated {t_end:g} s: only the times within it are shown."
+        items = [(p, c + note if p.name == "snapshots.png" else c) for p, c in items]
     parts = []
     for path, caption in items:
         if counter is not None:
