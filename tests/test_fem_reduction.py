@@ -87,4 +87,4 @@ def test_static_load_at_rail_station_is_exact(reduced):
     uq[idx] = modal.ShiftInvert(Kq[idx][:, idx], None, 0.0).solve(fq[idx])
     assert x[k] == pytest.approx(uq[free.interface_q[t, 2]], rel=1e-8)
     assert x[k] < 0
-    del n
+
