@@ -147,3 +147,29 @@ def test_analysis_variance_shares_sum_to_one():
     table = res.energy_table()
     shares = table.groupby(["mode", "family"])["share_percent"].sum()
     np.testing.assert_allclose(shares.values, 100.0, rtol=1e-9)
+
+
+def test_modal_decomposition_with_a_free_undamped_axis_and_repeated_modes():
+    """A free, undamped trolley and cart (double zero eigenvalues, Jordan blocks) and
+    equal X / Y sway frequencies (a repeated, semisimple pair): the per-cluster dual
+    vectors keep every other mode's term exact, the rigid-body block takes the rest."""
+    from spreadsim.vibration.linearize import linearize
+
+    from .conftest import CONSERVATIVE, scenario_with
+
+    system = linearize("rigid5", scenario_with(*CONSERVATIVE), drive_condition="free")
+    modes = damped_modes(system)
+    assert modes.condition > 1e12 and len(modes.defective) >= 1
+    sway = [k for k, lab in enumerate(modes.labels) if lab.startswith("sway")]
+    assert len(sway) == 2 and modes.frequencies_hz[sway[0]] == pytest.approx(modes.frequencies_hz[sway[1]], rel=1e-12)
+    f = np.geomspace(0.1, 20.0, 200)
+    contrib, direct = modal_contributions(system, modes, f)
+    H = frequency_response(system, f)
+    np.testing.assert_allclose(contrib.sum(axis=0) + direct[None], H, rtol=1e-9, atol=1e-12 * np.abs(H).max())
+    # the sway term of theta_x under F_hx is the free-trolley pendulum's: its residue
+    # pole sits at the sway eigenvalue, so |H_sway| peaks at the sway frequency
+    o, i = system.output_index("theta_x"), system.input_index("F_hx")
+    term = sum(np.abs(contrib[k][:, o, i]) for k in sway)
+    assert f[np.argmax(term)] == pytest.approx(modes.frequencies_hz[sway[0]], rel=0.03)
+    rigid = modes.defective[0]
+    assert np.all(np.isfinite(contrib[rigid]))

@@ -68,7 +68,9 @@ def modal_contributions(system: SecondOrderSystem, modes: DampedModes, frequenci
     Returns
     -------
     contributions : (n_modes, n_f, n_y, n_u) complex
-        Term of mode k (both members of a conjugate pair) in ``H``.
+        Term of mode k (both members of a conjugate pair) in ``H``. The modes of a
+        defective cluster (``modes.defective``) share one term, given to the first
+        of them: the rest of the direct FRF.
     direct : (n_y, n_u) complex
         Frequency-independent feed-through ``D``.
     """
@@ -79,9 +81,14 @@ def modal_contributions(system: SecondOrderSystem, modes: DampedModes, frequenci
     right = W @ Bs  # (2n, n_u)
     out = np.zeros((len(modes.members), len(s), Cs.shape[0], Bs.shape[1]), dtype=complex)
     for k, cols in enumerate(modes.members):
+        if k in modes.defective:
+            continue
         for c in cols:
             residue = np.outer(left[:, c], right[c])
             out[k] += residue[None] / (s[:, None, None] - lam[c])
+    if modes.defective:
+        # A Jordan block has no per-mode split: its modes together carry the rest of H.
+        out[modes.defective[0]] = frequency_response(system, frequencies_hz) - D[None] - out.sum(axis=0)
     return out, D.astype(complex)
 
 

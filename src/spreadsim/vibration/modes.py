@@ -86,13 +86,18 @@ class DampedModes:
     shapes : (n, n_m) complex
         Displacement part of each eigenvector, largest entry scaled to 1.
     state_vectors, state_inverse : (2n, 2n) complex
-        All right eigenvectors ``V`` of ``A`` and ``V⁻¹``, for modal decompositions.
+        All right eigenvectors ``V`` of ``A`` and their duals ``U`` (``U V = I``, i.e.
+        ``V⁻¹``, on every non-defective eigenvalue cluster), for modal decompositions.
     state_eigenvalues : (2n,) complex
         All eigenvalues of ``A`` in the order of ``V``'s columns.
     members : tuple of tuple of int
         Columns of ``V`` that make up each listed mode (a conjugate pair, or one).
     condition : float
         Condition number of ``V``; large values mean (nearly) defective modes.
+    defective : tuple of int
+        Listed modes in a defective eigenvalue cluster (a Jordan block, e.g. the double
+        zero eigenvalue of a free axis without damping); they have no modal
+        decomposition of their own.
     """
 
     eigenvalues: np.ndarray
@@ -107,6 +112,7 @@ class DampedModes:
     state_eigenvalues: np.ndarray
     members: tuple[tuple[int, ...], ...]
     condition: float
+    defective: tuple[int, ...] = ()
 
     @property
     def oscillatory(self) -> np.ndarray:
@@ -114,11 +120,40 @@ class DampedModes:
         return np.array([i for i, k in enumerate(self.kinds) if k == "oscillatory"], dtype=int)
 
 
+def _dual_vectors(lam: np.ndarray, V: np.ndarray, W: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Rows ``U`` with ``U V = I`` on every non-defective eigenvalue cluster.
+
+    For a cluster of equal eigenvalues ``c`` (a repeated, semisimple eigenvalue such
+    as two sway modes of one frequency, or a simple one) ``U_c = (W_cᴴ V_c)⁻¹ W_cᴴ``
+    from the left eigenvectors ``W`` — equal to the rows of ``V⁻¹`` but computed per
+    cluster, so that one defective cluster does not spoil the others. A defective
+    cluster (a Jordan block: the double zero eigenvalue of a free, undamped axis) has
+    a singular ``W_cᴴ V_c``; its columns are flagged in the returned mask and get
+    zero rows.
+    """
+    m = len(lam)
+    U = np.zeros((m, m), dtype=complex)
+    defective = np.zeros(m, dtype=bool)
+    done = np.zeros(m, dtype=bool)
+    for i in range(m):
+        if done[i]:
+            continue
+        cluster = np.nonzero(~done & (np.abs(lam - lam[i]) <= tol))[0]
+        done[cluster] = True
+        G = W[:, cluster].conj().T @ V[:, cluster]
+        # unit-norm eigenvectors: a well-posed cluster has W_cᴴ V_c of order one
+        if np.linalg.svd(G, compute_uv=False).min() < 1e-8:
+            defective[cluster] = True
+            continue
+        U[cluster] = np.linalg.solve(G, W[:, cluster].conj().T)
+    return U, defective
+
+
 def damped_modes(system: SecondOrderSystem) -> DampedModes:
     """Complex modes of ``system`` (eigen-decomposition of the state matrix)."""
     n = system.n
     A = state_matrix(system)
-    lam, V = scipy.linalg.eig(A)
+    lam, W, V = scipy.linalg.eig(A, left=True, right=True)
     scale = max(float(np.max(np.abs(lam))), 1e-300)
     lam = np.where(np.abs(lam) < RIGID_TOLERANCE * scale, 0.0, lam)
     imag_tol = 1e-9 * scale
@@ -159,6 +194,8 @@ def damped_modes(system: SecondOrderSystem) -> DampedModes:
         shapes.append(shape)
         members.append(cols)
     condition = float(np.linalg.cond(V))
+    dual, defective_columns = _dual_vectors(lam, V, W, 1e-7 * scale)
+    defective = tuple(k for k, cols in enumerate(members) if defective_columns[list(cols)].any())
     return DampedModes(
         eigenvalues=np.array(eigen),
         frequencies_hz=np.array(freq),
@@ -168,10 +205,11 @@ def damped_modes(system: SecondOrderSystem) -> DampedModes:
         labels=tuple(labels),
         shapes=np.array(shapes).T,
         state_vectors=V,
-        state_inverse=np.linalg.inv(V),
+        state_inverse=dual,
         state_eigenvalues=lam,
         members=tuple(members),
         condition=condition,
+        defective=defective,
     )
 
 
