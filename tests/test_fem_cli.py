@@ -25,6 +25,14 @@ def run(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
     return subprocess.run(CMD + list(args), capture_output=True, text=True, timeout=timeout)
 
 
+def run_in_process(capsys, *args: str) -> tuple[int, str]:
+    """The same command line through ``spreadsim.cli.main`` (no interpreter start-up)."""
+    from spreadsim.cli import main
+
+    code = main(["beam", "paper", *args])
+    return code, capsys.readouterr().err
+
+
 @pytest.fixture(scope="module")
 def out(tmp_path_factory) -> Path:
     folder = tmp_path_factory.mktemp("beam") / "out"
@@ -163,24 +171,24 @@ def test_modal_file_reduced_model_is_consistent(out):
         (["machine.beams.mesh.elements_along=0"], "elements_along"),
     ],
 )
-def test_impossible_sections_refused(tmp_path, sets, key):
+def test_impossible_sections_refused(tmp_path, capsys, sets, key):
     args = [a for s in sets for a in ("--set", s)]
-    res = run("-o", str(tmp_path / "o"), *args, timeout=60)
-    assert res.returncode == 2 and key in res.stderr
+    code, err = run_in_process(capsys, "-o", str(tmp_path / "o"), *args)
+    assert code == 2 and key in err and err.count("\n") == 1
     assert not (tmp_path / "o").exists()
 
 
-def test_mesh_too_large_refused_with_estimate(tmp_path):
-    res = run(
+def test_mesh_too_large_refused_with_estimate(tmp_path, capsys):
+    code, err = run_in_process(
+        capsys,
         "-o", str(tmp_path / "o"),
         "--set", "machine.beams.mesh.elements_along=4000",
         "--set", "machine.beams.mesh.flange_elements_width=100",
         "--set", "machine.beams.mesh.web_elements_height=100",
         "--set", "machine.beams.mesh.thickness_elements=4",
-        timeout=60,
     )
-    assert res.returncode == 2, res.stderr
-    assert "machine.beams.mesh" in res.stderr and "DOFs" in res.stderr and "GiB" in res.stderr
+    assert code == 2, err
+    assert "machine.beams.mesh" in err and "DOFs" in err and "GiB" in err
     assert not (tmp_path / "o").exists()
 
 
@@ -192,7 +200,7 @@ def test_mesh_too_large_refused_with_estimate(tmp_path):
         (["--set", "machine.beams.interface_stations=500", "--set", "machine.beams.mesh.elements_along=40"], "interface_stations"),
     ],
 )
-def test_bad_beam_options_refused(tmp_path, args, key):
-    res = run("--fast", "-o", str(tmp_path / "o"), *args, timeout=120)
-    assert res.returncode == 2 and key in res.stderr, res.stderr
+def test_bad_beam_options_refused(tmp_path, capsys, args, key):
+    code, err = run_in_process(capsys, "--fast", "-o", str(tmp_path / "o"), *args)
+    assert code == 2 and key in err, err
     assert not (tmp_path / "o").exists()

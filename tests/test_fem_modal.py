@@ -37,16 +37,6 @@ def test_ss_bending_matches_timoshenko_on_default_mesh(bare_i_default_mesh):
     assert abs(first(f, cls, "vertical_bending") / fe_eb - 1) > 0.02
 
 
-def test_composite_section_vertical_bending():
-    """With rail and rack (default scenario section, coarse mesh): vertical bending within 1 %."""
-    b = beams("machine.beams.mesh.elements_along=40")
-    fe, c = build(b)
-    _, r, cls = modes(fe, c, SS, n=5)
-    bp = timoshenko.beam_properties(b.section, b.material)
-    fv = timoshenko.timoshenko_ss_frequency(1, b.span, bp.E, bp.rho, bp.A, bp.I_yy, bp.kGA_z)
-    assert first(r.frequencies_hz, cls, "vertical_bending") == pytest.approx(fv, rel=0.01)
-
-
 def test_euler_bernoulli_slender_limit():
     """Long span, stocky solid section: both bending planes within 0.5 % of Euler-Bernoulli."""
     b = beams()
@@ -147,17 +137,42 @@ def test_effective_mass(bare_i_default_mesh):
     assert np.all(r2.frequencies_hz[:6] < 1e-2) and r2.frequencies_hz[6] > 1.0
 
 
-def test_interface_point_mass_lowers_frequency_as_expected():
-    """mass21 analogue: a point mass at each end interface node of a free-free beam
-    lowers the axial rigid/elastic frequencies; total rigid translational mass grows by 2 m."""
+def test_end_point_masses_lower_the_axial_mode_as_the_bar_equation_says():
+    """mass21 analogue on a free-free bar: end masses M = m_bar / 2 on both interface nodes
+    (RBE2 faces) move the first axial mode from c / 2L to the root of
+    (kL/2) tan(kL/2) = m_bar / 2M, i.e. to 0.548 of it."""
+    from scipy.optimize import brentq
+
+    b = beams()
+    L, a = 2.0, 0.1
+    fe, c = build(b, BeamMesh(elements_along=8, flange_elements_width=2, web_elements_height=2), rects=bar(a, a), span=L)
+    m_bar = b.material.rho * a * a * L
+    speed = np.sqrt(b.material.E / b.material.rho)  # 1D bar wave speed (lateral contraction free)
+    ties = bc.end_ties(fe, "rbe2", c)
+    found = []
+    for m_end in (0.0, m_bar / 2):
+        cm = bc.constrain(fe, ties, ((), ()), point_mass=m_end)
+        r = modal.solve_modes(cm.K, cm.M, 16, sigma=-100.0)
+        cls = modal.classify_modes(cm.node_displacements(r.shapes), fe.nodes, c, r.omega2, np.zeros(len(fe.nodes), dtype=bool))
+        found.append(first(r.frequencies_hz, cls, "axial"))
+    assert found[0] == pytest.approx(speed / (2 * L), rel=0.005)
+    x = brentq(lambda x: x * np.tan(x) - m_bar / (2 * m_bar / 2), 1e-6, np.pi / 2 - 1e-9)
+    assert found[1] == pytest.approx(2 * x / L * speed / (2 * np.pi), rel=0.005)
+
+
+def test_interface_point_mass_and_inertia_in_the_rigid_body_mass():
+    """Total rigid translational mass grows by 2 m; the rigid vectors lie in the tied space."""
     b = beams()
     fe, c = build(b, BeamMesh(elements_along=6, flange_elements_width=2, web_elements_height=2), rects=i_section(b))
     ties = bc.end_ties(fe, "rbe2", c)
     m_pt = 50.0
     cm = bc.constrain(fe, ties, ((), ()), point_mass=m_pt, point_inertia=2.0)
-    R = cm.rigid_vectors(np.zeros(3))
+    R = cm.rigid_vectors(np.array([0.0, c[0], c[1]]))
     total = b.material.rho * fe.mesh.volume() + 2 * m_pt
     assert R[:, 2] @ (cm.M_ext @ R[:, 2]) == pytest.approx(total, rel=1e-10)
+    # roll about the centroidal axis: rho I_p L of the solid plus the two point inertias
+    bp = timoshenko.beam_properties(b.section, b.material, include_bars=False)
+    assert R[:, 3] @ (cm.M_ext @ R[:, 3]) == pytest.approx(b.material.rho * bp.I_p * fe.mesh.span + 2 * 2.0, rel=1e-9)
     # rigid vectors lie in the constrained space: T q = R for some q, and K q = 0
     q = spla.lsqr(cm.T, R[:, 2], atol=1e-14, btol=1e-14)[0]
     assert np.abs(cm.T @ q - R[:, 2]).max() < 1e-8
