@@ -227,3 +227,14 @@ def test_simulation_loading_takes_the_rigid5_sway_of_the_scenario_move() -> None
     # during the ramp the hanger swings back: the lateral body force is far below the trolley's 0.4 m/s^2
     ramp = (acc[:, 0] > 0.6) & (acc[:, 0] < 1.4)
     assert np.max(np.abs(rot[ramp, 1])) > 0.01 and np.max(np.abs(acc[ramp, 1])) < 0.4
+
+
+def test_automatic_ranks_use_two_cores_only_when_they_are_free(monkeypatch: pytest.MonkeyPatch) -> None:
+    from spreadsim.slosh import case as case_mod
+
+    monkeypatch.setattr(os, "getloadavg", lambda: (0.0, 0.0, 0.0))
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)
+    assert case_mod.auto_procs(9600) == 2
+    assert case_mod.auto_procs(2400) == 1  # small mesh: decomposition does not pay
+    monkeypatch.setattr(os, "getloadavg", lambda: (7.0, 7.0, 7.0))
+    assert case_mod.auto_procs(9600) == 1  # cores busy: two ranks would only compete

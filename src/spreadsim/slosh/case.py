@@ -314,11 +314,20 @@ def case_from_scenario(scenario: Any, fast: bool = False, allow_funnel: bool = F
 
 
 def auto_procs(n_cells: int) -> int:
-    """1 rank for small meshes, 2 when the mesh is large enough to gain and 2 cores exist."""
+    """1 rank for small meshes, 2 when the mesh is large enough to gain and 2 cores are free.
+
+    "Free": the 1-minute load average leaves at least 1.5 cores idle. On a machine whose
+    cores are already busy, two MPI ranks cost more CPU than they save (measured: the
+    paper case took longer on 2 oversubscribed ranks than on 1).
+    """
     import os
 
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    return 2 if cores >= 2 and n_cells >= 6000 else 1
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        load = 0.0
+    return 2 if cores >= 2 and n_cells >= 6000 and cores - load >= 1.5 else 1
 
 
 # --------------------------------------------------------------------------- writer

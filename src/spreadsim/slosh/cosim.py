@@ -10,7 +10,9 @@ cheap spring-mass model for the same slot)::
 
 ``acceleration`` is the hopper's acceleration relative to the ground (gravity not
 included), in hopper axes: X the trolley travel (across the 2D CFD section), Y the cart
-travel (along the hopper depth), Z up. ``outputs()`` returns a dict:
+travel (along the hopper depth), Z up. For a tilted hopper frame pass
+``g0 - R^T (g0 - a)`` (gravity's tilt included, g0 = (0, 0, -g); see
+:func:`~spreadsim.slosh.case.swaying_hopper_frame`); rotation-rate terms are not passed. ``outputs()`` returns a dict:
 
 ``t``
     time of the outputs [s];
@@ -105,7 +107,7 @@ class SloshSubsystem:
         """The subsystem of a scenario's hopper, concrete and mesh, starting at rest."""
         from .case import case_from_scenario
 
-        case = case_from_scenario(scenario, fast=fast).with_(acceleration=(), initial_velocity=0.0, n_procs=1)
+        case = case_from_scenario(scenario, fast=fast).with_(acceleration=(), rotation=(), initial_velocity=0.0, n_procs=1)
         y = EquivalentSloshModel.from_scenario(scenario, axes="y")
         xr, zr = case.reference_point
         y.reference_point = (xr, 0.5 * scenario.machine.hopper.geometry.depth, zr)
@@ -122,7 +124,7 @@ class SloshSubsystem:
         acc = _vector(acceleration)
         check_openfoam()
         self._segments = []
-        case = replace(self.case, acceleration=((0.0, acc[0], acc[2]), (1e9, acc[0], acc[2])), t_end=macro_step,
+        case = replace(self.case, acceleration=((0.0, acc[0], acc[2]), (1e9, acc[0], acc[2])), rotation=(), t_end=macro_step,
                        write_interval=macro_step, sample_interval=min(self.case.sample_interval, macro_step), n_procs=1)
         write_case(case, self.root)
         run_utility(self.root, "blockMesh")
