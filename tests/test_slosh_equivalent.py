@@ -128,3 +128,23 @@ def test_from_scenario_uses_the_hopper_and_the_fitted_damping() -> None:
         mdl2.step(0.5, (1.0, -0.5, 0.0))
     f = base.outputs()["force"]
     np.testing.assert_allclose(ref.outputs()["moment"], base.outputs()["moment"] - np.cross([0, 0, 1.5], f))
+
+
+def test_example_equivalent_model_of_the_paper_move() -> None:
+    """examples/slosh_equivalent_model.py: the peak wall elevation of the ideal move against the
+    single-mode estimate of a 1 s acceleration ramp, (a/w1^2) 2 sin(w1 T/2) times the wall gain."""
+    import re
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "examples" / "slosh_equivalent_model.py"
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    ideal = float(re.search(r"ideal trapezoid: peak wall elevation ([0-9.]+) mm", out.stdout).group(1))
+    servo = float(re.search(r"rigid5 run: peak wall elevation ([0-9.]+) mm", out.stdout).group(1))
+    m1 = slosh_modes(W, D, H, RHO, 1)[0]
+    w1 = m1.omega(G, H)
+    estimate = 1000 * m1.wall_gain * 0.4 / w1**2 * 2 * abs(math.sin(w1 * 1.0 / 2))
+    assert 0.95 * estimate < ideal < 1.2 * estimate
+    assert servo == pytest.approx(ideal, rel=0.2)
