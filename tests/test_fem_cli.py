@@ -12,7 +12,7 @@ import pytest
 
 from spreadsim.errors import SpreadsimError
 from spreadsim.fem import timoshenko
-from spreadsim.fem.modalfile import REQUIRED, read_modal_file, write_modal_file
+from spreadsim.fem.modalfile import OPTIONAL, REQUIRED, read_modal_file, write_modal_file
 from spreadsim.fem.moving_load import fryba_daf
 from spreadsim.results import is_complete
 from spreadsim.scenario import Material, Section
@@ -110,7 +110,7 @@ def test_moving_load_csv_and_daf(out):
 
 def test_modal_file_round_trip(out, tmp_path):
     data = read_modal_file(out / "beam_modal.npz")
-    assert set(REQUIRED) <= set(data)
+    assert set(REQUIRED) | set(OPTIONAL) <= set(data)
     again = read_modal_file(write_modal_file(tmp_path / "copy.npz", data))
     assert set(again) == set(data)
     for key, value in data.items():
@@ -129,6 +129,12 @@ def test_modal_file_round_trip(out, tmp_path):
     bad = dict(data, cb_shapes=data["cb_shapes"][:, :, :-1])
     with pytest.raises(SpreadsimError, match="cb_shapes"):
         write_modal_file(tmp_path / "bad.npz", bad)
+    bad = dict(data, cb_modal_stress=data["cb_modal_stress"][:-1])
+    with pytest.raises(SpreadsimError, match="cb_modal_stress"):
+        write_modal_file(tmp_path / "bad.npz", bad)
+    # an optional entry may be absent
+    lean = {k: v for k, v in data.items() if k != "cb_modal_stress"}
+    assert "cb_modal_stress" not in read_modal_file(write_modal_file(tmp_path / "lean.npz", lean))
 
 
 def test_modal_file_reduced_model_is_consistent(out):

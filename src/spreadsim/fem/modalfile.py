@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import SpreadsimError
 
-__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "REQUIRED", "write_modal_file", "read_modal_file"]
+__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "REQUIRED", "OPTIONAL", "write_modal_file", "read_modal_file"]
 
 FORMAT_NAME = "spreadsim-modal"
 FORMAT_VERSION = 1
@@ -42,7 +42,6 @@ REQUIRED: dict[str, tuple[str, int]] = {
     "mode_classes": ("U", 1),
     "effective_mass": ("f", 2),
     "modal_stress": ("f", 3),
-    "cb_modal_stress": ("f", 3),
     "rail_line_x": ("f", 1),
     "rail_line_shapes": ("f", 3),
     "material": ("json", 0),
@@ -51,6 +50,9 @@ REQUIRED: dict[str, tuple[str, int]] = {
     "model": ("json", 0),
 }
 
+#: entries checked when present (added within format version 1; the stage always writes them)
+OPTIONAL: dict[str, tuple[str, int]] = {"cb_modal_stress": ("f", 3)}
+
 UNITS = {"length": "m", "mass": "kg", "time": "s", "force": "N", "stress": "Pa", "angle": "rad", "frequency": "Hz"}
 
 
@@ -58,7 +60,7 @@ def _check(data: dict[str, Any]) -> None:
     missing = sorted(set(REQUIRED) - set(data))
     if missing:
         raise SpreadsimError(f"modal file: missing entries {missing}")
-    for key, (kind, ndim) in REQUIRED.items():
+    for key, (kind, ndim) in {**REQUIRED, **{k: v for k, v in OPTIONAL.items() if k in data}}.items():
         if kind == "json":
             if not isinstance(data[key], dict):
                 raise SpreadsimError(f"modal file: {key} must be a dict")
@@ -76,7 +78,7 @@ def _check(data: dict[str, Any]) -> None:
         (len(data["boundary_labels"]) <= n_red, "boundary_labels length"),
         (np.asarray(data["mode_shapes"]).shape[:2] == (n_nodes, 3), "mode_shapes shape"),
         (np.asarray(data["modal_stress"]).shape[:2] == (n_el, 6), "modal_stress shape"),
-        (np.asarray(data["cb_modal_stress"]).shape == (n_el, 6, n_red), "cb_modal_stress shape"),
+        ("cb_modal_stress" not in data or np.asarray(data["cb_modal_stress"]).shape == (n_el, 6, n_red), "cb_modal_stress shape"),
         (np.asarray(data["modal_stress"]).shape[2:] == np.asarray(data["frequencies_hz"]).shape, "modal_stress mode count"),
         (np.asarray(data["elements"]).max(initial=-1) < n_nodes, "elements refer to nodes"),
     ]
