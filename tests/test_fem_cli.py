@@ -108,6 +108,20 @@ def test_moving_load_csv_and_daf(out):
     assert s["moving_load_daf"] > 1.03
 
 
+def test_rail_line_shapes_match_the_1d_beam(out):
+    """The 3D model's first vertical mode on the rail line (file entry rail_line_shapes,
+    mass-normalized) against the 1D Timoshenko beam's, point by point (2 % of the peak)."""
+    from spreadsim.scenario import load_scenario
+
+    d = read_modal_file(out / "beam_modal.npz")
+    k = list(d["mode_classes"]).index("vertical_bending")
+    x1, _, u1, cls1 = timoshenko.rail_line_modes(load_scenario(None).machine.beams, 6)
+    w1 = u1[:, 2, cls1.index("vertical_bending")]
+    w3 = d["rail_line_shapes"][:, 2, k]
+    w1 = np.interp(d["rail_line_x"], x1, w1) * np.sign(w3 @ np.interp(d["rail_line_x"], x1, w1))
+    assert np.abs(w3 - w1).max() < 0.02 * np.abs(w1).max()
+
+
 def test_modal_file_round_trip(out, tmp_path):
     data = read_modal_file(out / "beam_modal.npz")
     assert set(REQUIRED) | set(OPTIONAL) <= set(data)

@@ -88,3 +88,16 @@ def test_rail_line_shapes(paper):
     # the first vertical mode is a half sine along the span
     wv = s[:, 2, kv] / s[m.n_nodes // 2, 2, kv]
     assert np.allclose(wv, np.sin(np.pi * m.x / b.span), atol=1e-3)
+
+
+def test_rail_line_modes_are_mass_normalized_half_sines():
+    """First vertical mode on the rail line: sqrt(2 / m_beam) sin(pi x / L) (rotary inertia
+    and shear shift it by < 1 %)."""
+    b = beams()
+    x, f, u, cls = tm.rail_line_modes(b, 6)
+    k = cls.index("vertical_bending")
+    bp = tm.beam_properties(b.section, b.material)
+    amp = np.sqrt(2 / (bp.rho * bp.A * b.span))
+    assert np.abs(u[:, 2, k]).max() == pytest.approx(amp, rel=0.01)
+    assert np.allclose(np.abs(u[:, 2, k]), amp * np.sin(np.pi * x / b.span), atol=0.01 * amp)
+    assert f[k] == pytest.approx(tm.timoshenko_ss_frequency(1, b.span, bp.E, bp.rho, bp.A, bp.I_yy, bp.kGA_z), rel=5e-4)

@@ -22,7 +22,7 @@ from typing import Literal
 import numpy as np
 import scipy.linalg as sla
 
-from ..scenario import Material, Section
+from ..scenario import Beams, Material, Section
 from ..section import Rectangle, SectionProperties, section_properties, section_rectangles
 
 __all__ = [
@@ -36,6 +36,7 @@ __all__ = [
     "ss_midspan_deflection",
     "Timoshenko1D",
     "timoshenko_1d",
+    "rail_line_modes",
 ]
 
 
@@ -254,3 +255,34 @@ def timoshenko_1d(
         raise ValueError(f"unknown support {support!r}")
     free = np.setdiff1d(np.arange(N), fixed)
     return Timoshenko1D(x, K[np.ix_(free, free)], M[np.ix_(free, free)], free, nn)
+
+
+def rail_line_modes(beams: Beams, n_modes: int, n_elements: int = 200) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
+    """Modes of the 1D beam on the scenario's support, seen on the rail top centre line.
+
+    The shapes the analytic models take for the wheel contact, without the 3D model.
+
+    Parameters
+    ----------
+    beams
+        ``scenario.machine.beams`` (section, material, span, support).
+    n_modes
+        Number of modes (rigid modes included for ``free_free``).
+    n_elements
+        1D elements along the span.
+
+    Returns
+    -------
+    x : (n_nodes,) node positions along the span [m]
+    frequencies_hz : (n_modes,)
+    shapes : (n_nodes, 3, n_modes) rail-line displacements ``u_x, u_y, u_z`` of the
+        mass-normalized modes [m per sqrt(kg)]
+    classes : list of str
+    """
+    bp = beam_properties(beams.section, beams.material)
+    model = timoshenko_1d(bp, beams.span, n_elements, beams.support)
+    f, shapes = model.modes(n_modes)
+    sec = beams.section
+    y = sec.rail_offset - bp.props.centroid_y
+    z = sec.height + sec.rail_height - bp.props.centroid_z
+    return model.x, f, model.point_displacements(shapes, y, z), model.classify(shapes)
