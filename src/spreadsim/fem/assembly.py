@@ -18,12 +18,16 @@ result equals the stock ``asm(linear_elasticity(...), basis)`` to round-off (tes
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
 
 from ..scenario import Material
 from .mesh import BeamMeshData
+
+if TYPE_CHECKING:  # scikit-fem is imported lazily: importing spreadsim.fem stays cheap
+    from skfem import CellBasis, MeshHex
 
 __all__ = ["FEModel", "build_fe_model", "element_stress", "lame", "assemble_stiffness", "assemble_mass", "assemble_stock", "skfem_mesh"]
 
@@ -37,7 +41,7 @@ def lame(material: Material) -> tuple[float, float]:
     return E * nu / ((1 + nu) * (1 - 2 * nu)), E / (2 * (1 + nu))
 
 
-def skfem_mesh(mesh: BeamMeshData):
+def skfem_mesh(mesh: BeamMeshData) -> MeshHex:
     """The scikit-fem ``MeshHex`` of a :class:`BeamMeshData` (vertex order converted by meshio)."""
     import meshio
     from skfem.io.meshio import from_meshio
@@ -45,7 +49,7 @@ def skfem_mesh(mesh: BeamMeshData):
     return from_meshio(meshio.Mesh(mesh.points, [("hexahedron", mesh.hexes)]))
 
 
-def vector_basis(mesh, intorder: int = INTORDER):
+def vector_basis(mesh: MeshHex, intorder: int = INTORDER) -> CellBasis:
     """``Basis(mesh, ElementVector(ElementHexS2()))`` with the quadrature used here."""
     from skfem import Basis, ElementHexS2, ElementVector
 
@@ -82,7 +86,7 @@ def _chunks(n: int, size: int):
         yield slice(start, min(n, start + size))
 
 
-def assemble_stiffness(vbasis, lam: float | np.ndarray, mu: float | np.ndarray, chunk: int = 4000) -> sp.csr_matrix:
+def assemble_stiffness(vbasis: CellBasis, lam: float | np.ndarray, mu: float | np.ndarray, chunk: int = 4000) -> sp.csr_matrix:
     """Linear-elastic stiffness matrix, batched over elements (see module docstring).
 
     Parameters
@@ -122,7 +126,7 @@ def assemble_stiffness(vbasis, lam: float | np.ndarray, mu: float | np.ndarray, 
     return K
 
 
-def assemble_mass(vbasis, rho: float | np.ndarray, chunk: int = 4000) -> sp.csr_matrix:
+def assemble_mass(vbasis: CellBasis, rho: float | np.ndarray, chunk: int = 4000) -> sp.csr_matrix:
     """Consistent mass matrix ``int rho u.v``, batched over elements."""
     n_el = vbasis.mesh.t.shape[1]
     rho_e = np.broadcast_to(np.asarray(rho, dtype=float), (n_el,))
@@ -139,7 +143,7 @@ def assemble_mass(vbasis, rho: float | np.ndarray, chunk: int = 4000) -> sp.csr_
     return M
 
 
-def assemble_stock(vbasis, lam: float, mu: float, rho: float) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+def assemble_stock(vbasis: CellBasis, lam: float, mu: float, rho: float) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     """The same matrices with scikit-fem's generic form assembly (the baseline)."""
     from skfem import BilinearForm, asm
     from skfem.helpers import dot
@@ -161,7 +165,7 @@ class FEModel:
     """
 
     mesh: BeamMeshData
-    basis: object
+    basis: CellBasis
     K: sp.csr_matrix
     M: sp.csr_matrix
     nodes: np.ndarray
