@@ -17,7 +17,7 @@ import pytest
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh import analysis
 from spreadsim.slosh.case import SloshCase, case_from_scenario
-from spreadsim.slosh.dambreak import MARTIN_MOYCE_T, MARTIN_MOYCE_Z, run_dambreak
+from spreadsim.slosh.dambreak import MARTIN_MOYCE_T, MARTIN_MOYCE_Z
 from spreadsim.slosh.equivalent import EquivalentSloshModel, damping_from_cfd
 from spreadsim.slosh.loads import read_loads
 from spreadsim.slosh.mesh import ColumnMesh, HopperSection
@@ -194,8 +194,13 @@ def test_paper_case_mesh_convergence_of_peak_height_and_time(tmp_path: Path) -> 
 
 
 def test_dambreak_front_follows_martin_and_moyce(tmp_path: Path) -> None:
-    summary = run_dambreak(tmp_path, progress=False, fast=True)
-    front = np.loadtxt(tmp_path / "front.csv", delimiter=",", skiprows=1)
+    out = tmp_path / "db"
+    proc = subprocess.run([sys.executable, "-m", "spreadsim", "slosh", "--case", "dambreak", "--fast", "--quiet",
+                           "-o", str(out)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert (out / "front.csv").read_text().splitlines()[0] == "t_s,x_front_m,T,Z"
+    front = np.loadtxt(out / "front.csv", delimiter=",", skiprows=1)
     T, Z = front[:, 2], front[:, 3]
     assert np.all(np.diff(Z) >= -0.05)  # the front advances
     Zi = np.interp(MARTIN_MOYCE_T, T, Z)
