@@ -65,7 +65,10 @@ class ShiftInvert:
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         """``(K - sigma M)^-1 b`` for a vector or a block of columns."""
-        return self._lu.solve(np.asarray(b, dtype=float))
+        # single-threaded BLAS: a 30-column block solve at 50k DOFs took 5.6 s with
+        # OpenBLAS threads on the shared machine and 1.2 s without
+        with single_threaded_blas():
+            return self._lu.solve(np.asarray(b, dtype=float))
 
     def operator(self) -> spla.LinearOperator:
         return spla.LinearOperator((self.n, self.n), matvec=self.solve, dtype=float)
