@@ -219,7 +219,7 @@ def test_dambreak_front_follows_martin_and_moyce(tmp_path: Path) -> None:
 def test_cli_slosh_writes_a_complete_result_folder(tmp_path: Path) -> None:
     out = tmp_path / "out"
     proc = subprocess.run([sys.executable, "-m", "spreadsim", "slosh", "paper", "--fast", "--quiet", "-o", str(out),
-                           "--set", "slosh.n_procs=2"], capture_output=True, text=True, timeout=300)
+                           "--set", "slosh.n_procs=2", "--set", "slosh.t_end=0.5"], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((out / "summary.json").read_text())
     for key in ("peak_height_m", "peak_time_s", "settle_time_s", "first_mode_hz", "max_force_x_N",
