@@ -39,7 +39,7 @@ The CFD is a 2D XZ section: ``a_x`` and ``a_z`` drive interFoam (tabulated body 
 come from the Y modes of the equivalent mechanical model (potential theory, the
 scenario's fitted damping). ``M_z = 0``. Each step restarts interFoam from its last
 written time with the acceleration table extended; the time step carries over, so a
-restart costs about the solver start-up (~0.3 s).
+restart costs about the solver start-up.
 """
 
 from __future__ import annotations
