@@ -58,6 +58,9 @@ def fake_equations(scenario, folder: Path, options) -> dict:
 
 
 def fake_slosh(scenario, folder: Path, options) -> dict:
+    t = np.arange(0.0, 3.0, 0.005)
+    eta = 0.1 * np.exp(-t) * np.cos(2 * np.pi * t)
+    np.savetxt(folder / "surface.csv", np.column_stack([t, eta, -eta]), delimiter=",", header="t_s,eta_left_obs_m,eta_right_obs_m", comments="")
     _png(folder / "snapshots.png", "snapshots")
     _png(folder / "peak_map.png", "peak")
     return {"peak_time_s": 0.45, "settle_time_s": None, "t_end_s": 1.0, "peak_height_m": 0.11,
@@ -117,6 +120,8 @@ def test_report_is_self_contained_and_shows_results_scenario_and_checks(built):
     # comparison: the paper's 0.5 s peak, the settle time not reached in a 1 s run, the pendulum check
     assert "time of the highest concrete surface" in text and "paper: t = 0.5 s" in text
     assert "not reached: this run simulated 1 s" in text
+    ratio = re.search(r"largest surface elevation after 2.5 s / its peak ([0-9.]+)", text)
+    assert float(ratio.group(1)) == pytest.approx(math.exp(-2.5), rel=0.02)
     assert re.search(r"residual sway frequency vs pendulum.*?agrees", text)
     assert re.search(r"wall pressure vs hydrostatic 14.2 kPa 14.1 kPa rho g h \+0.71 % differs", text)  # a stage's own check
     # versions and timings

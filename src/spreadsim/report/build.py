@@ -130,6 +130,26 @@ def _sway_frequency(folder: Path, after: float) -> float | None:
     return float((idx.size - 1) / (tc[-1] - tc[0]))
 
 
+def _surface_ratio_after(folder: Path, side: str, t_after: float) -> float | None:
+    """Largest ``|eta|`` at the observation section after ``t_after`` relative to its overall peak."""
+    import numpy as np
+
+    path = folder / "surface.csv"
+    if not path.is_file():
+        return None
+    with path.open(encoding="utf-8") as fh:
+        header = fh.readline().strip().split(",")
+    column = f"eta_{side}_obs_m"
+    if "t_s" not in header or column not in header:
+        return None
+    data = np.loadtxt(path, delimiter=",", skiprows=1, usecols=(header.index("t_s"), header.index(column)), ndmin=2)
+    t, eta = data[:, 0], np.abs(data[:, 1])
+    late = t >= t_after
+    if not late.any() or eta.max() <= 0:
+        return None
+    return float(eta[late].max() / eta.max())
+
+
 def comparison_rows(out: Path, stages: dict[str, Any], scenario: dict[str, Any], fast: bool) -> list[Check]:
     """The paper's numbers and the analytic checks, against the results in ``out``."""
     rows: list[Check] = []
@@ -142,7 +162,14 @@ def comparison_rows(out: Path, stages: dict[str, Any], scenario: dict[str, Any],
         note = "time after which the surface stays within 5 % of its peak"
         if settle is None and t_end is not None and t_end < 2.5:
             note = f"not reached: this run simulated {t_end:g} s (--fast); the full run simulates 4 s"
+        elif settle is None and t_end is not None:
+            note = f"not settled: the surface still exceeds 5 % of its peak at the end of the {t_end:g} s simulated"
         rows.append(Check("paper §7 (Fig. 7)", "surface flat (settled)", settle, 2.5, "paper: by t = 2.5 s", "s", None, True, note))
+        ratio = _surface_ratio_after(out / "slosh", str(sl.get("peak_side", "left")), 2.5)
+        if ratio is not None:
+            rows.append(Check("paper §7 (Fig. 7)", "largest surface elevation after 2.5 s / its peak", ratio, None,
+                              "paper: 'tends to flatten obviously' by 2.5 s", "", None, False,
+                              "same observation section; a flat surface gives a small ratio"))
         rows.append(Check("paper §7 (Fig. 8)", "peak height above the rest level", _num(sl.get("peak_height_m")), None,
                           "paper: shown, not given", "m"))
         rows.append(Check("analytic", "first slosh mode vs inviscid potential theory", _num(sl.get("first_mode_hz")),
