@@ -1,7 +1,7 @@
 """Benchmark: a design study of flex7 variants on dask.distributed vs a single-process loop.
 
     python benchmarks/bench_study.py [--variants 10000] [--loop-variants N] [--workers 1,2]
-                                     [--scheduler ADDR]
+                                     [--rtol 1e-8] [--scheduler ADDR]
 
 The study: ``stage = "simulate_flex7"`` on the paper scenario (20 s, the paper's move,
 rtol 1e-8), a Latin hypercube over beam height, flange thickness, trolley acceleration
@@ -45,11 +45,12 @@ from spreadsim.study.evaluate import point_scenario, scenario_responses
 RESPONSES = ["peak_z_m", "residual_sway_amplitude_rad", "peak_theta_x_rad", "beam_steel_mass_kg"]
 
 
-def study_table(n: int, batch_size: int) -> dict[str, Any]:
+def study_table(n: int, batch_size: int, rtol: float | None = None) -> dict[str, Any]:
     return {
         "name": "bench_flex7",
         "stage": "simulate_flex7",
         "seed": 1,
+        "base": {"set": [f"simulation.rtol={rtol!r}"] if rtol else []},
         "variables": {
             "machine.beams.section.height": {"range": [0.40, 0.60]},
             "machine.beams.section.flange_thickness": {"range": [0.015, 0.025]},
@@ -105,11 +106,13 @@ def main() -> None:
     parser.add_argument("--workers", default="1,2", help="LocalCluster sizes to run, comma separated")
     parser.add_argument("--batch-size", type=int, default=0, help="variants per task (0: the study's choice)")
     parser.add_argument("--scheduler", default=None, help="run once on an existing dask scheduler instead")
+    parser.add_argument("--rtol", type=float, default=None, help="simulation.rtol of every variant (default: the paper scenario's 1e-8)")
     args = parser.parse_args()
 
-    spec = parse_study(study_table(args.variants, args.batch_size))
+    spec = parse_study(study_table(args.variants, args.batch_size, args.rtol))
     points = build_design(spec.variables, spec.design, spec.seed).points
-    print(f"{args.variants} flex7 variants, 20 s each (paper move, rtol 1e-8); load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    rtol = args.rtol or 1e-8
+    print(f"{args.variants} flex7 variants, 20 s each (paper move, rtol {rtol:g}); load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
 
     n_loop = min(args.loop_variants or len(points), len(points))
     t_loop, cpu_loop, loop_values = loop(spec, points[:n_loop])
