@@ -42,6 +42,12 @@ def test_steady_acceleration_gives_rigid_inertia_and_the_tilted_surface() -> Non
     # z_c = h/2, x_c = -(a/g) W^2/(12 h), force (-m a, -m g)  =>  M_y = z_c F_x - x_c F_z
     x_c = -(a / G) * W**2 / (12 * H)
     assert out["moment"][1] == pytest.approx(H / 2 * (-m * a) - x_c * (-m * G), rel=1e-6)
+    # overdamped modes (the matrix-exponential branch) reach the same steady state
+    od = EquivalentSloshModel(W, D, H, RHO, G, n_modes=2, damping_ratio=1.5, axes="x")
+    od.init(0.0, (0.0, 0.0, 0.0))
+    od.step(200.0, (a, 0.0, 0.0))
+    assert od.outputs()["force"][0] == pytest.approx(-m * a, rel=1e-9)
+    assert od.outputs()["moment"][1] == pytest.approx(out["moment"][1], rel=1e-9)
     # a vertical acceleration only changes the weight
     mdl.step(61.0, (0.0, 0.0, 2.0))
     assert mdl.outputs()["force"][2] == pytest.approx(-m * (G + 2.0), rel=1e-12)

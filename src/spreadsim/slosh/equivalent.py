@@ -197,6 +197,13 @@ class EquivalentSloshModel:
             self.modes += slosh_modes(width, depth, fill_height, density, n_modes, damping_ratio, "x")
         if "y" in axes:
             self.modes += slosh_modes(depth, width, fill_height, density, n_modes, damping_ratio, "y")
+        # per-mode constants as arrays (the step is vectorized over the modes)
+        self._is_x = np.array([md.axis == "x" for md in self.modes], dtype=bool)
+        self._mass_n = np.array([md.mass for md in self.modes])
+        self._arm_n = np.array([md.arm for md in self.modes])
+        self._gain_n = np.array([md.wall_gain for md in self.modes])
+        self._zeta_n = np.array([md.damping_ratio for md in self.modes])
+        self._ktanh_n = np.array([md.wavenumber * math.tanh(md.wavenumber * self.fill_height) for md in self.modes])
         self.t = 0.0
         self._x = np.zeros(len(self.modes))
         self._v = np.zeros(len(self.modes))
@@ -254,13 +261,21 @@ class EquivalentSloshModel:
         self._saved = (self.t, self._x.copy(), self._v.copy(), self._acc.copy(), dict(self._last))
         g_eff = self.gravity + acc[2]
         v0 = self._v.copy()
-        for j, m in enumerate(self.modes):
-            a = acc[0] if m.axis == "x" else acc[1]
-            self._x[j], self._v[j] = _advance(self._x[j], self._v[j], m.omega(g_eff, self.fill_height),
-                                              m.damping_ratio, a, dt)
-        om = np.array([m.omega(g_eff, self.fill_height) for m in self.modes])
-        zeta = np.array([m.damping_ratio for m in self.modes])
-        a_axis = np.array([acc[0] if m.axis == "x" else acc[1] for m in self.modes])
+        om = np.sqrt(max(g_eff, 0.0) * self._ktanh_n)
+        zeta = self._zeta_n
+        a_axis = np.where(self._is_x, acc[0], acc[1])
+        if np.all(zeta < 1.0) and np.all(om > 0.0):  # underdamped: closed form, all modes at once
+            xp = -a_axis / om**2
+            lam = zeta * om
+            wd = om * np.sqrt(1.0 - zeta * zeta)
+            y0 = self._x - xp
+            e, c, sn = np.exp(-lam * dt), np.cos(wd * dt), np.sin(wd * dt)
+            self._x = e * (y0 * c + (v0 + lam * y0) / wd * sn) + xp
+            self._v = e * (v0 * c - (lam * v0 + om * om * y0) / wd * sn)
+        else:
+            for j in range(len(self.modes)):
+                self._x[j], self._v[j] = _advance(float(self._x[j]), float(self._v[j]), float(om[j]), float(zeta[j]),
+                                                  float(a_axis[j]), dt)
         xdd = -a_axis - om**2 * self._x - 2.0 * zeta * om * self._v
         xdd_mean = (self._v - v0) / dt
         self.t = float(t_next)
@@ -301,21 +316,20 @@ class EquivalentSloshModel:
 
     def _loads(self, acc: np.ndarray, xdd: np.ndarray, x: np.ndarray) -> dict[str, Any]:
         m, h, w, d = self.mass, self.fill_height, self.width, self.depth
-        is_x = np.array([md.axis == "x" for md in self.modes])
-        mass_n = np.array([md.mass for md in self.modes])
-        arm_n = np.array([md.arm for md in self.modes])
-        fx = -(m * acc[0] + float(np.sum((mass_n * xdd)[is_x])))
-        fy = -(m * acc[1] + float(np.sum((mass_n * xdd)[~is_x])))
+        is_x = self._is_x
+        mx_n = self._mass_n * xdd
+        fx = -(m * acc[0] + float(mx_n[is_x].sum()))
+        fy = -(m * acc[1] + float(mx_n[~is_x].sum()))
         fz = -m * (self.gravity + acc[2])
         # about the floor centre O
-        my = -m * acc[0] * (h / 2 + w * w / (12 * h)) - float(np.sum((mass_n * xdd * arm_n)[is_x]))
-        mx = m * acc[1] * (h / 2 + d * d / (12 * h)) + float(np.sum((mass_n * xdd * arm_n)[~is_x]))
+        my = -m * acc[0] * (h / 2 + w * w / (12 * h)) - float((mx_n * self._arm_n)[is_x].sum())
+        mx = m * acc[1] * (h / 2 + d * d / (12 * h)) + float((mx_n * self._arm_n)[~is_x].sum())
+        rx, ry, rz = (self.reference_point[0] - 0.5 * w, self.reference_point[1] - 0.5 * d, self.reference_point[2])
+        # M_ref = M_O - r_ref x F
+        moment = np.array([mx - (ry * fz - rz * fy), my - (rz * fx - rx * fz), -(rx * fy - ry * fx)])
         force = np.array([fx, fy, fz])
-        moment = np.array([mx, my, 0.0])
-        r = np.array(self.reference_point) - np.array([0.5 * w, 0.5 * d, 0.0])
-        moment = moment - np.cross(r, force)  # M_ref = M_O - r_ref x F
         static_f = np.array([0.0, 0.0, -m * self.gravity])
-        gain = np.array([md.wall_gain for md in self.modes])
-        eta_r = float(np.sum((gain * x)[is_x]))
+        eta_r = float((self._gain_n * x)[is_x].sum())
         return {"t": self.t, "force": force, "moment": moment, "force_static": static_f,
-                "moment_static": -np.cross(r, static_f), "eta_left_wall": -eta_r, "eta_right_wall": eta_r}
+                "moment_static": np.array([ry * m * self.gravity, -rx * m * self.gravity, 0.0]),
+                "eta_left_wall": -eta_r, "eta_right_wall": eta_r}
