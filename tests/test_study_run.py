@@ -223,6 +223,9 @@ def test_single_objective_optimizers_and_constraint_penalty(client, tmp_path, me
     assert opt["feasible"]
     assert opt["n_evaluations"] >= result.summary["n_points"]  # repeated points come from the store
     assert result.summary["best_designs"][0]["x"] == pytest.approx(x_opt, abs=2e-3)
+    # resumed, the optimizer replays its iterations from the store: nothing computed, same optimum
+    again = run_study(spec, tmp_path, client, resume=True, progress=False)
+    assert again.summary["n_computed_this_run"] == 0 and again.optimization["best"] == opt["best"]
 
 
 def test_point_that_kills_its_worker_is_recorded_as_failed(tmp_path):
