@@ -31,6 +31,13 @@ def _run(args: argparse.Namespace) -> int:
             result = run_study(spec, args.output, client, resume=args.resume, progress=not args.no_progress)
     except OSError as exc:  # cannot reach the scheduler, cannot start workers
         raise SpreadsimError(f"dask cluster: {exc}") from exc
+    except KeyboardInterrupt:
+        import sys
+        from pathlib import Path
+
+        n = sum(1 for _ in (Path(args.output) / "points").glob("*.parquet"))
+        print(f"spreadsim: interrupted; {n} finished batches are stored in {args.output}, continue with --resume", file=sys.stderr)
+        return 130
     write_outputs(result, args.output)
     if not args.no_plots:
         from ..plot.study import plot_study
