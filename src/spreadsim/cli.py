@@ -19,7 +19,7 @@ from .scenario import Scenario, ScenarioError, load_scenario
 __all__ = ["main", "add_scenario_arguments", "scenario_from_args"]
 
 #: Subcommand modules in ``spreadsim.commands``, in the order ``--help`` lists them.
-COMMANDS: tuple[str, ...] = ("init", "equations", "simulate", "beam", "run", "report", "slosh", "rheology", "study", "vibration")
+COMMANDS: tuple[str, ...] = ("init", "equations", "simulate", "beam", "run", "report", "slosh", "rheology", "study", "vibration", "multibody")
 
 PAPER_SCENARIO = "paper"
 

@@ -1,0 +1,248 @@
+"""A flexible cart beam for the multibody model, read from the open modal file.
+
+The modal file (:mod:`spreadsim.fem.modalfile`) holds the Craig-Bampton (CB) reduction of
+the *free* beam: boundary DOFs (six per end interface node, three per rail station) and
+fixed-interface modes, with the basis shapes at the mesh vertices. The supports are
+applied here exactly as the FE stage does for its supported frequencies: the support
+DOFs are deleted from the reduced model. What remains has no rigid-body motion, so it is
+a valid deformation basis of a floating frame of reference (FFRF) body whose frame is
+the beam's support frame.
+
+The FFRF inertia invariants (total mass, centre of mass, rigid inertia and the
+rigid-flexible coupling integrals) are computed with the vertex masses lumped from the
+hexahedra (``rho * volume / 8`` per vertex); the flexible block uses the consistent
+reduced mass and stiffness of the modal file.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import SpreadsimError
+from ..fem.modalfile import read_modal_file
+
+__all__ = ["FlexibleBeam", "load_flexible_beam", "SUPPORT_DOFS", "von_mises"]
+
+#: boundary DOFs deleted by each support (same convention as the FE stage)
+SUPPORT_DOFS: dict[str, tuple[str, ...]] = {
+    "simply_supported": ("left.ux", "left.uy", "left.uz", "left.rx", "right.uy", "right.uz", "right.rx"),
+    "clamped": tuple(f"{e}.{d}" for e in ("left", "right") for d in ("ux", "uy", "uz", "rx", "ry", "rz")),
+}
+
+
+def von_mises(s: np.ndarray) -> np.ndarray:
+    """Von Mises stress of Voigt stresses ``s[..., 6]`` (xx yy zz yz xz xy) [Pa]."""
+    return np.sqrt(
+        0.5 * ((s[..., 0] - s[..., 1]) ** 2 + (s[..., 1] - s[..., 2]) ** 2 + (s[..., 2] - s[..., 0]) ** 2)
+        + 3.0 * (s[..., 3] ** 2 + s[..., 4] ** 2 + s[..., 5] ** 2)
+    )
+
+
+@dataclass(frozen=True)
+class FlexibleBeam:
+    """One supported cart beam, ready for an exudyn ``ObjectFFRFreducedOrder``.
+
+    Attributes
+    ----------
+    nodes : (n, 3)
+        Vertex positions in the beam frame (x along the span from the left support,
+        y lateral from the web plane, z up from the bottom flange) [m]; ``elements``
+        (n_e, 8) the hexahedra's vertices.
+    mode_basis : (3 n, n_q)
+        Displacements of the vertices per reduced coordinate (node-major x, y, z).
+    K, M : (n_q, n_q)
+        Reduced stiffness [N/m, ...] and consistent mass of the supported beam.
+    labels : tuple of str
+        Name of each reduced coordinate (boundary label or ``mode01`` ...).
+    node_mass : (n,)
+        Lumped vertex masses [kg].
+    rail_nodes : (n_r, n_s)
+        Vertices on the rail top centre line (``n_s = 1``) or on the two vertex lines
+        symmetric about it (``n_s = 2``, averaged), per station sorted by x; ``rail_x``
+        the station positions [m].
+    span, rail_y, rail_z : float
+        Span and rail line position in the beam frame [m].
+    frequencies_hz : (n_f,)
+        Supported normal-mode frequencies of the FE stage; ``mode_classes`` their kind
+        (``vertical_bending``, ``lateral_bending``, ``torsion``, ...).
+    mode_shapes : (n, 3, n_f)
+        Supported normal modes at the vertices. ``cb_stress`` (n_e, 6, n_q): element-centroid
+        stresses of each reduced coordinate (stress recovery); ``element_centroids`` (n_e, 3).
+    yield_strength : float
+        Material yield strength [Pa].
+    path : str
+        Modal file the beam was read from.
+    """
+
+    nodes: np.ndarray
+    elements: np.ndarray
+    mode_basis: np.ndarray
+    K: np.ndarray
+    M: np.ndarray
+    labels: tuple[str, ...]
+    node_mass: np.ndarray
+    rail_nodes: np.ndarray
+    rail_x: np.ndarray
+    span: float
+    rail_y: float
+    rail_z: float
+    frequencies_hz: np.ndarray
+    mode_classes: tuple[str, ...]
+    mode_shapes: np.ndarray
+    cb_stress: np.ndarray
+    element_centroids: np.ndarray
+    yield_strength: float
+    path: str
+
+    @property
+    def n_q(self) -> int:
+        """Number of reduced (flexible) coordinates."""
+        return int(self.K.shape[0])
+
+    def damping_beta(self, zeta: float) -> float:
+        """Stiffness-proportional damping factor [s] giving ratio ``zeta`` in the first
+        vertical bending mode (higher modes are damped more)."""
+        f1 = next((f for f, c in zip(self.frequencies_hz, self.mode_classes) if c == "vertical_bending"), self.frequencies_hz[0])
+        return 2.0 * zeta / (2.0 * math.pi * float(f1))
+
+    @property
+    def mass(self) -> float:
+        """Total beam mass [kg]."""
+        return float(self.node_mass.sum())
+
+    def rail_weights(self, x: float) -> tuple[np.ndarray, np.ndarray]:
+        """Rail-line vertices of the two stations around ``x`` and their weights
+        (linear interpolation along x, summing to one)."""
+        xs = self.rail_x
+        k = int(np.clip(np.searchsorted(xs, x) - 1, 0, len(xs) - 2))
+        w = float(np.clip((x - xs[k]) / (xs[k + 1] - xs[k]), 0.0, 1.0))
+        n_s = self.rail_nodes.shape[1]
+        nodes = self.rail_nodes[k : k + 2].reshape(-1)
+        weights = np.repeat([1.0 - w, w], n_s) / n_s
+        return nodes, weights
+
+    def rail_uz(self, q: np.ndarray) -> np.ndarray:
+        """Vertical displacement [m] of the rail line at each station, ``(..., n_stations)``."""
+        uz = self.mode_basis[3 * self.rail_nodes + 2].mean(axis=1)  # (n_st, n_q)
+        return np.asarray(q) @ uz.T
+
+    def rail_deflection(self, q: np.ndarray, x: float) -> np.ndarray:
+        """Vertical rail deflection [m] at position ``x`` for reduced coordinates ``q`` (..., n_q)."""
+        nodes, w = self.rail_weights(x)
+        return np.asarray(q) @ (w @ self.mode_basis[3 * nodes + 2])
+
+    def stress_recovery_matrix(self) -> np.ndarray:
+        """Matrix ``S`` (n_e * 6, n_q) mapping reduced coordinates to element-centroid
+        stresses (Voigt xx yy zz yz xz xy) [Pa], from the modal file's CB modal stresses."""
+        return self.cb_stress.reshape(-1, self.cb_stress.shape[2])
+
+    # ------------------------------------------------------------------ FFRF invariants
+    def ffrf_invariants(self) -> dict[str, np.ndarray | float]:
+        """Inertia terms of exudyn's ``ObjectFFRFreducedOrder`` (lumped vertex masses)."""
+        from exudyn.FEM import ComputeSkewMatrix
+
+        n = self.nodes.shape[0]
+        m3 = np.repeat(self.node_mass, 3)
+        psi = self.mode_basis
+        x_ref = self.nodes.reshape(-1)
+        x_tilde = ComputeSkewMatrix(x_ref)  # (3n, 3)
+        psi_tilde = ComputeSkewMatrix(psi)  # (3n, 3 n_q)
+        phit = np.kron(np.ones(n), np.eye(3)).T  # (3n, 3)
+        mass = float(self.node_mass.sum())
+        mpsi = m3[:, None] * psi
+        mpsit = m3[:, None] * psi_tilde
+        return {
+            "mass": mass,
+            "inertia": x_tilde.T @ (m3[:, None] * x_tilde),
+            "centerOfMass": (phit.T @ (m3 * x_ref)) / mass,
+            "mPsiTildePsi": psi_tilde.T @ mpsi,
+            "mPsiTildePsiTilde": psi_tilde.T @ mpsit,
+            "mPhitTPsi": phit.T @ mpsi,
+            "mPhitTPsiTilde": phit.T @ mpsit,
+            "mXRefTildePsi": x_tilde.T @ mpsi,
+            "mXRefTildePsiTilde": x_tilde.T @ mpsit,
+        }
+
+
+def _element_volumes(nodes: np.ndarray, elements: np.ndarray) -> np.ndarray:
+    """Volumes of 8-node hexahedra (vertex order of gmsh/VTK) by 5-tetrahedra splitting."""
+    p = nodes[elements]  # (n_e, 8, 3)
+    tets = ((0, 1, 3, 4), (1, 2, 3, 6), (1, 4, 5, 6), (3, 4, 6, 7), (1, 3, 4, 6))
+    vol = np.zeros(len(elements))
+    for a, b, c, d in tets:
+        vol += np.abs(np.einsum("ij,ij->i", p[:, b] - p[:, a], np.cross(p[:, c] - p[:, a], p[:, d] - p[:, a]))) / 6.0
+    return vol
+
+
+def load_flexible_beam(path: str | Path, support: str = "simply_supported") -> FlexibleBeam:
+    """Read a modal file and apply the beam supports to its Craig-Bampton model.
+
+    Parameters
+    ----------
+    path
+        Modal file written by the FE stage (``beam_modal.npz``).
+    support
+        ``"simply_supported"`` or ``"clamped"`` (a free-free beam needs a support in
+        the multibody model; the cart frame is its support).
+    """
+    if support not in SUPPORT_DOFS:
+        raise SpreadsimError(f"multibody: beam support {support!r} not supported here; use one of {', '.join(SUPPORT_DOFS)}")
+    d = read_modal_file(path)
+    labels = [str(s) for s in d["boundary_labels"]]
+    n_red = d["reduced_stiffness"].shape[0]
+    all_labels = labels + [f"mode{k + 1:02d}" for k in range(n_red - len(labels))]
+    drop = set(SUPPORT_DOFS[support])
+    missing = drop - set(labels)
+    if missing:
+        raise SpreadsimError(f"modal file {path}: boundary DOFs {sorted(missing)} missing; cannot apply the {support} support")
+    keep = np.array([k for k, name in enumerate(all_labels) if name not in drop])
+    nodes = np.asarray(d["nodes"], dtype=float)
+    elements = np.asarray(d["elements"], dtype=np.int64)
+    rho = float(d["material"]["rho"])
+    vol = _element_volumes(nodes, elements)
+    node_mass = np.zeros(len(nodes))
+    np.add.at(node_mass, elements.reshape(-1), np.repeat(rho * vol / 8.0, 8))
+    shapes = np.asarray(d["cb_shapes"], dtype=float)[:, :, keep]
+    basis = shapes.reshape(-1, len(keep))
+    model = d["model"]
+    rail_y = float(model["rail_line"]["y_m"])
+    rail_z = float(model["rail_line"]["z_m"])
+    scale = max(1.0, float(np.ptp(nodes[:, 0])))
+    tol = 1e-7 * scale
+    top = np.flatnonzero(np.abs(nodes[:, 2] - rail_z) < tol)
+    dy = np.abs(nodes[top, 1] - rail_y)
+    rail = top[dy < dy.min() + tol]  # the rail top centre line, or the two vertex lines beside it
+    xs = np.unique(np.round(nodes[rail, 0] / tol) * tol)
+    if len(xs) < 2:
+        raise SpreadsimError(f"modal file {path}: fewer than two stations on the rail line")
+    per_station = len(rail) // len(xs)
+    if per_station * len(xs) != len(rail):
+        raise SpreadsimError(f"modal file {path}: irregular vertex lines along the rail")
+    rail = rail[np.lexsort((nodes[rail, 1], nodes[rail, 0]))].reshape(len(xs), per_station)
+    K = np.asarray(d["reduced_stiffness"], dtype=float)[np.ix_(keep, keep)]
+    M = np.asarray(d["reduced_mass"], dtype=float)[np.ix_(keep, keep)]
+    return FlexibleBeam(
+        nodes=nodes,
+        elements=elements,
+        mode_basis=basis,
+        K=0.5 * (K + K.T),
+        M=0.5 * (M + M.T),
+        labels=tuple(all_labels[k] for k in keep),
+        node_mass=node_mass,
+        rail_nodes=rail,
+        rail_x=nodes[rail[:, 0], 0],
+        span=float(model["span_m"]),
+        rail_y=rail_y,
+        rail_z=rail_z,
+        frequencies_hz=np.asarray(d["frequencies_hz"], dtype=float),
+        mode_classes=tuple(str(c) for c in d["mode_classes"]),
+        mode_shapes=np.asarray(d["mode_shapes"], dtype=float),
+        cb_stress=np.asarray(d["cb_modal_stress"], dtype=float)[:, :, keep],
+        element_centroids=nodes[elements].mean(axis=1),
+        yield_strength=float(d["material"]["yield_strength"]),
+        path=str(path),
+    )

@@ -1,0 +1,421 @@
+"""Builder of the spreader's flexible multibody model in exudyn (the paper's Adams model, §8).
+
+World frame: X along the cart beams from their left support, Y along the frame rails,
+Z up; the undeformed rail tops are at Z = 0, the left and right beams' rail lines at
+``Y = y_cart -/+ gauge/2``.
+
+Parts (paper numbering) and how each is represented:
+
+* 1 dispersing device: a particle of the loaded mass at its centroid (the paper's §2
+  assumption, as in rigid5/flex7), hung from the trolley's suspension point by the
+  hanger: an axial spring-damper (``machine.hopper.suspension_stiffness``,
+  ``machine.damping.l``) or, with ``multibody.hanger = "rigid"``, a distance constraint.
+* 2 trolley frame: rigid body (mass M, inertia diag(J, J, J) about its centroid).
+* 3-6 trolley wheels: four contact points of the trolley at ``(±wheelbase/2, ±gauge/2)``
+  (their mass is in M); each is a moving wheel-rail contact: a spring-damper, normal
+  (Z) and lateral (Y, flange guidance), between the wheel point and the rail line of
+  the beam under it. On a flexible beam the rail point is a
+  ``MarkerSuperElementPosition`` on the rail-line vertices of the two stations around
+  the wheel, whose weights are rewritten before every step.
+* 7, 8 flexible cart beams: exudyn ``ObjectFFRFreducedOrder`` from the FE stage's modal
+  file (Craig-Bampton, supports applied); with ``multibody.beams = "rigid"`` one rigid
+  cart body instead.
+* 9 supporting steel beams: rigid links that hold the two beams' frames together (a
+  fixed joint); their mass is ``machine.cart.mass`` (0 as the paper assumes).
+* 10-13 cart wheels: an ideal prismatic guide of the cart along Y on the frame rails.
+* 15-17 servo motors with 18-20 gear shafts: one coordinate per drive line (the
+  pinion's travel on the rack, ``pinion_radius`` times its angle), inertia
+  ``motor_inertia * gear_ratio² + pinion_inertia`` about the pinion, a gear-rack mesh
+  (coordinate spring-damper; with backlash a ``CoordinateSpringDamperExt`` whose limit
+  stops are the tooth flanks) to the trolley X (one motor) or cart Y (two motors, one per frame rail); the
+  speed controller is the analytic models' law (feedforward + PD on the trapezoidal
+  profile, bandwidth ``drive.*.bandwidth``) on the motor encoder, with the torque limit
+  ``drive.*.force_limit * pinion_radius / gear_ratio`` per motor. Axes in ``free`` mode
+  have no motor (disengaged).
+* 21 frame: ground.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import SpreadsimError
+from ..scenario import Drive, Scenario
+from .flexbody import FlexibleBeam
+
+__all__ = ["SpreaderModel", "build_model", "trapezoid", "hopper_box_inertia"]
+
+
+def trapezoid(t: float, distance: float, v_max: float, a_max: float) -> tuple[float, float, float]:
+    """Position, speed and acceleration of the trapezoidal move at time ``t`` after its start."""
+    if t <= 0.0 or distance == 0.0:
+        return 0.0, 0.0, 0.0
+    sgn = 1.0 if distance > 0 else -1.0
+    dist = abs(distance)
+    if v_max * v_max / a_max > dist:
+        t_a, t_c, v_pk = math.sqrt(dist / a_max), 0.0, math.sqrt(dist * a_max)
+    else:
+        t_a, t_c, v_pk = v_max / a_max, (dist - v_max * v_max / a_max) / v_max, v_max
+    if t < t_a:
+        return sgn * 0.5 * a_max * t * t, sgn * a_max * t, sgn * a_max
+    s_a = 0.5 * a_max * t_a * t_a
+    if t < t_a + t_c:
+        return sgn * (s_a + v_pk * (t - t_a)), sgn * v_pk, 0.0
+    t3 = t - t_a - t_c
+    if t3 < t_a:
+        return sgn * (s_a + v_pk * t_c + v_pk * t3 - 0.5 * a_max * t3 * t3), sgn * (v_pk - a_max * t3), -sgn * a_max
+    return distance, 0.0, 0.0
+
+
+def hopper_box_inertia(scenario: Scenario) -> np.ndarray:
+    """Principal inertia [kg m²] of the loaded hopper as a solid box of its inner geometry."""
+    g = scenario.machine.hopper.geometry
+    m = scenario.machine.hopper.mass
+    w, d, h = g.width, g.depth, g.height
+    return m / 12.0 * np.array([d * d + h * h, w * w + h * h, w * w + d * d])
+
+
+@dataclass
+class Motor:
+    """One servo drive line (motor + gear shaft + pinion on a rack)."""
+
+    name: str
+    axis: str  # "x" (trolley) or "y" (cart)
+    node: int
+    load: int
+    mesh: int
+    pd: int
+    inertia: float  # about the pinion [kg m^2]
+    share: float  # fraction of the axis command carried by this motor
+    start: float  # axis position at t = 0 [m]
+    torque: float = 0.0  # last motor torque (for output) [N m]
+
+
+@dataclass
+class SpreaderModel:
+    """An assembled exudyn model of the spreader with the indices of its parts.
+
+    ``mbs``/``SC`` are the exudyn system; the other fields name nodes, objects,
+    markers and sensors for the simulation, the outputs and the linearization.
+    """
+
+    scenario: Scenario
+    SC: Any
+    mbs: Any
+    beams: str
+    hanger: str
+    flex: list[FlexibleBeam]
+    beam_objects: list[int]
+    beam_modal_nodes: list[int]
+    beam_ref_nodes: list[int]
+    cart_node: int
+    trolley_node: int
+    hopper_node: int
+    wheel_local: np.ndarray  # (4, 3) wheel points in the trolley frame
+    wheel_beam: list[int]  # beam index under each wheel
+    rail_markers: list[int]
+    rail_rigid_markers: list[int]
+    contacts: list[int]
+    hanger_object: int
+    motors: list[Motor] = field(default_factory=list)
+    hopper_load: int = -1
+    hopper_force: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    sensors: dict[str, int] = field(default_factory=dict)
+    x_hold: int = -1
+    static_holds: list[int] = field(default_factory=list)
+
+    @property
+    def gauge(self) -> float:
+        return self.scenario.machine.beams.gauge
+
+    def wheel_x(self) -> np.ndarray:
+        """Current X of the four wheels [m] (trolley X plus the wheel offsets)."""
+        import exudyn as exu
+
+        pos = self.mbs.GetNodeOutput(self.trolley_node, exu.OutputVariableType.Position)
+        return pos[0] + self.wheel_local[:, 0]
+
+    def update_contacts(self) -> None:
+        """Move each wheel's rail point under the wheel (called before every step)."""
+        xs = self.wheel_x()
+        if self.beams == "flexible":
+            for k, marker in enumerate(self.rail_markers):
+                fb = self.flex[self.wheel_beam[k]]
+                nodes, w = fb.rail_weights(float(xs[k]))
+                self.mbs.SetMarkerParameter(marker, "meshNodeNumbers", [int(n) for n in nodes])
+                self.mbs.SetMarkerParameter(marker, "weightingFactors", w.tolist())
+        else:
+            for k, marker in enumerate(self.rail_rigid_markers):
+                y = (-0.5 if self.wheel_beam[k] == 0 else 0.5) * self.gauge
+                x_local = float(xs[k]) - 0.5 * self.scenario.machine.beams.span  # cart body origin at mid-span
+                self.mbs.SetMarkerParameter(marker, "localPosition", [x_local, y, 0.0])
+
+
+def _drive_motor_count(d: Drive, axis: str) -> int:
+    if d.mode == "free":
+        return 0
+    return 1 if axis == "x" else 2
+
+
+def build_model(
+    scenario: Scenario,
+    flex: list[FlexibleBeam] | None = None,
+    *,
+    beams: str | None = None,
+    hanger: str | None = None,
+    beam_gravity: bool = True,
+    hold_trolley: bool = False,
+) -> SpreaderModel:
+    """Assemble the exudyn model of ``scenario`` at its initial trolley and cart position.
+
+    Parameters
+    ----------
+    scenario
+        Validated scenario (``machine``, ``multibody``, ``drive``, ``initial``).
+    flex
+        The two flexible beams (left, right) from :func:`~spreadsim.multibody.flexbody.load_flexible_beam`;
+        required when the beams are flexible.
+    beams, hanger
+        Override ``multibody.beams`` (``"flexible"``/``"rigid"``) and ``multibody.hanger``
+        (``"spring"``/``"rigid"``).
+    beam_gravity
+        Apply gravity to the beams' own mass (off: deflection from the trolley load only).
+    hold_trolley
+        Fix the trolley's X by a constraint instead of its drive (linearization, "held").
+    """
+    import exudyn as exu
+    from exudyn import itemInterface as ii
+
+    mb = scenario.multibody
+    beams = beams or mb.beams
+    hanger = hanger or mb.hanger
+    if beams not in ("flexible", "rigid") or hanger not in ("spring", "rigid"):
+        raise ValueError(f"beams must be flexible|rigid and hanger spring|rigid (got {beams!r}, {hanger!r})")
+    if beams == "flexible" and (flex is None or len(flex) != 2):
+        raise SpreadsimError("multibody: flexible beams need the two beams from the modal file")
+    mach = scenario.machine
+    g = scenario.environment.gravity
+    gvec = [0.0, 0.0, -g]
+    b = mach.beams.gauge
+    x0, y0 = scenario.initial.x, scenario.initial.y
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    ground = mbs.AddObject(ii.ObjectGround())
+
+    def rigid_node(pos: list[float]) -> int:
+        return mbs.AddNode(ii.NodeRigidBodyRxyz(referenceCoordinates=list(pos) + [0.0, 0.0, 0.0], initialVelocities=[0.0] * 6))
+
+    # ---------------------------------------------------------------- cart and beams
+    beam_objects: list[int] = []
+    beam_modal: list[int] = []
+    beam_ref: list[int] = []
+    rail_markers: list[int] = []
+    rail_rigid: list[int] = []
+    if beams == "flexible":
+        assert flex is not None
+        for k, fb in enumerate(flex):
+            y_rail = y0 + (-0.5 if k == 0 else 0.5) * b
+            n_ref = rigid_node([0.0, y_rail - fb.rail_y, -fb.rail_z])
+            n_mod = mbs.AddNode(ii.NodeGenericODE2(numberOfODE2Coordinates=fb.n_q, referenceCoordinates=[0.0] * fb.n_q, initialCoordinates=[0.0] * fb.n_q, initialCoordinates_t=[0.0] * fb.n_q))
+            K = exu.MatrixContainer()
+            K.SetWithDenseMatrix(fb.K, useDenseMatrix=False)
+            Mm = exu.MatrixContainer()
+            Mm.SetWithDenseMatrix(fb.M, useDenseMatrix=False)
+            D = exu.MatrixContainer()
+            D.SetWithDenseMatrix(fb.damping_beta(mach.beams.damping_ratio) * fb.K, useDenseMatrix=False)
+            obj = mbs.AddObject(
+                ii.ObjectFFRFreducedOrder(
+                    nodeNumbers=[n_ref, n_mod], stiffnessMatrixReduced=K, massMatrixReduced=Mm, dampingMatrixReduced=D,
+                    modeBasis=fb.mode_basis, referencePositions=fb.nodes.reshape(-1), computeFFRFterms=True,
+                    **fb.ffrf_invariants(), visualization=ii.VObjectFFRFreducedOrder(show=False),
+                )
+            )  # fmt: skip
+            if beam_gravity:
+                mbs.AddLoad(ii.LoadMassProportional(markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=obj)), loadVector=gvec))
+            beam_objects.append(obj)
+            beam_modal.append(n_mod)
+            beam_ref.append(n_ref)
+        # both beam frames slide in Y on the frame rails (cart wheels) and move together
+        # (supporting beams): prismatic guides plus an equal-Y coordinate constraint
+        for n_ref in beam_ref:
+            m_g = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=ground, localPosition=mbs.GetNodeParameter(n_ref, "referenceCoordinates")[:3]))
+            mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m_g, mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=n_ref))], constrainedAxes=[1, 0, 1, 1, 1, 1]))
+        mbs.AddObject(
+            ii.CoordinateConstraint(
+                markerNumbers=[mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=n, coordinate=1)) for n in beam_ref]
+            )
+        )
+        cart_node = beam_ref[0]
+        cart_body = beam_objects[0]
+    else:
+        from ..section import section_properties
+
+        m_beam = mach.beams.material.rho * section_properties(mach.beams.section).area * mach.beams.span
+        mass = 2.0 * m_beam + mach.cart.mass
+        r = mach.beams.span
+        inertia = mass * np.array([b * b / 4.0, r * r / 12.0, r * r / 12.0 + b * b / 4.0])
+        cart_node = rigid_node([r / 2.0, y0, 0.0])
+        cart_body = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=cart_node, physicsMass=mass, physicsInertia=list(inertia) + [0.0, 0.0, 0.0]))
+        m_c = mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=cart_node))
+        m_gc = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=ground, localPosition=[r / 2.0, y0, 0.0]))
+        mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m_gc, m_c], constrainedAxes=[1, 0, 1, 1, 1, 1]))
+    if beams == "flexible" and mach.cart.mass > 0:
+        # supporting beams + cart wheels as a rigid body moving with the cart
+        n_c = rigid_node([mach.beams.span / 2.0, y0, 0.0])
+        c_obj = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=n_c, physicsMass=mach.cart.mass, physicsInertia=[mach.cart.mass * b * b / 4.0] * 3 + [0.0] * 3))
+        m_gc = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=ground, localPosition=[mach.beams.span / 2.0, y0, 0.0]))
+        mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m_gc, mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=n_c))], constrainedAxes=[1, 0, 1, 1, 1, 1]))
+        mbs.AddObject(
+            ii.CoordinateConstraint(
+                markerNumbers=[mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=n, coordinate=1)) for n in (beam_ref[0], n_c)]
+            )
+        )
+        mbs.AddLoad(ii.LoadMassProportional(markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=c_obj)), loadVector=gvec))
+    if mach.damping.y > 0:
+        m_cy = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=cart_node, coordinate=1))
+        node_g = mbs.AddNode(ii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
+        m_gy = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node_g, coordinate=1))
+        mbs.AddObject(ii.ObjectConnectorCoordinateSpringDamper(markerNumbers=[m_gy, m_cy], stiffness=0.0, damping=mach.damping.y))
+
+    # ---------------------------------------------------------------- trolley
+    M = mach.trolley.mass
+    J = mach.trolley.roll_inertia
+    trolley_node = rigid_node([x0, y0, 0.0])
+    trolley = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=trolley_node, physicsMass=M, physicsInertia=[J, J, J, 0.0, 0.0, 0.0]))
+    mbs.AddLoad(ii.LoadMassProportional(markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=trolley)), loadVector=gvec))
+    a = mb.wheelbase
+    wheel_local = np.array([[-a / 2, -b / 2, 0.0], [a / 2, -b / 2, 0.0], [-a / 2, b / 2, 0.0], [a / 2, b / 2, 0.0]])
+    wheel_beam = [0, 0, 1, 1]
+    contacts: list[int] = []
+    for k in range(4):
+        m_w = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=trolley, localPosition=wheel_local[k].tolist()))
+        xw = x0 + wheel_local[k, 0]
+        if beams == "flexible":
+            assert flex is not None
+            nodes, w = flex[wheel_beam[k]].rail_weights(xw)
+            m_r = mbs.AddMarker(ii.MarkerSuperElementPosition(bodyNumber=beam_objects[wheel_beam[k]], meshNodeNumbers=[int(n) for n in nodes], weightingFactors=w.tolist(), visualization=ii.VMarkerSuperElementPosition(show=False)))
+            rail_markers.append(m_r)
+        else:
+            r = mach.beams.span
+            m_r = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=cart_body, localPosition=[xw - r / 2.0, wheel_local[k, 1], 0.0]))
+            rail_rigid.append(m_r)
+        contacts.append(
+            mbs.AddObject(
+                ii.ObjectConnectorCartesianSpringDamper(
+                    markerNumbers=[m_r, m_w],
+                    stiffness=[0.0, mb.lateral_stiffness, mb.contact_stiffness],
+                    damping=[mach.damping.x / 4.0, mb.lateral_damping, mb.contact_damping],
+                    visualization=ii.VObjectConnectorCartesianSpringDamper(show=False),
+                )
+            )
+        )
+
+    # ---------------------------------------------------------------- hopper
+    m = mach.hopper.mass
+    h = mach.trolley.suspension_offset
+    l_static = mach.hopper.length
+    k_s = mach.hopper.suspension_stiffness
+    l0 = l_static - m * g / k_s if hanger == "spring" else l_static
+    hopper_node = mbs.AddNode(ii.NodePoint(referenceCoordinates=[x0, y0, -h - l_static]))
+    hopper = mbs.AddObject(ii.ObjectMassPoint(nodeNumber=hopper_node, physicsMass=m))
+    m_h = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=hopper, localPosition=[0.0, 0.0, 0.0]))
+    mbs.AddLoad(ii.LoadMassProportional(markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=hopper)), loadVector=gvec))
+    m_s = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=trolley, localPosition=[0.0, 0.0, -h]))
+    if hanger == "spring":
+        hanger_obj = mbs.AddObject(ii.ObjectConnectorSpringDamper(markerNumbers=[m_s, m_h], referenceLength=l0, stiffness=k_s, damping=mach.damping.l, visualization=ii.VObjectConnectorSpringDamper(show=False)))
+    else:
+        hanger_obj = mbs.AddObject(ii.ObjectConnectorDistance(markerNumbers=[m_s, m_h], distance=l_static, visualization=ii.VObjectConnectorDistance(show=False)))
+    hopper_load = mbs.AddLoad(ii.LoadForceVector(markerNumber=m_h, loadVector=[0.0, 0.0, 0.0]))
+
+    model = SpreaderModel(
+        scenario=scenario, SC=SC, mbs=mbs, beams=beams, hanger=hanger, flex=list(flex or []),
+        beam_objects=beam_objects, beam_modal_nodes=beam_modal, beam_ref_nodes=beam_ref, cart_node=cart_node,
+        trolley_node=trolley_node, hopper_node=hopper_node, wheel_local=wheel_local, wheel_beam=wheel_beam,
+        rail_markers=rail_markers, rail_rigid_markers=rail_rigid, contacts=contacts, hanger_object=hanger_obj,
+        hopper_load=hopper_load,
+    )  # fmt: skip
+
+    # ---------------------------------------------------------------- drives
+    if hold_trolley:
+        m_tx = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=trolley_node, coordinate=0))
+        node_g = mbs.AddNode(ii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
+        m_g0 = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node_g, coordinate=0))
+        model.x_hold = mbs.AddObject(ii.CoordinateConstraint(markerNumbers=[m_g0, m_tx]))
+    # temporary springs that hold trolley X and cart Y during the static solution only
+    node_h = mbs.AddNode(ii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
+    for node, coord in ((trolley_node, 0), (cart_node, 1)):
+        m_a = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node, coordinate=coord))
+        m_b = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node_h, coordinate=coord))
+        model.static_holds.append(mbs.AddObject(ii.ObjectConnectorCoordinateSpringDamper(markerNumbers=[m_b, m_a], stiffness=1e7, damping=0.0, activeConnector=False)))
+    for axis, d, node in (("x", scenario.drive.x, trolley_node), ("y", scenario.drive.y, cart_node)):
+        if axis == "x" and hold_trolley:
+            continue
+        n_mot = _drive_motor_count(d, axis)
+        if n_mot == 0:
+            continue
+        m_axis = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node, coordinate=0 if axis == "x" else 1))
+        start = x0 if axis == "x" else y0
+        for i in range(n_mot):
+            model.motors.append(_add_motor(model, axis, i, n_mot, m_axis, start))
+    return model
+
+
+def _add_motor(model: SpreaderModel, axis: str, i: int, n_mot: int, m_axis: int, start: float) -> Motor:
+    """One drive line; its coordinate is the pinion's travel along the rack ``s = r_p * angle`` [m]."""
+    import exudyn as exu
+    from exudyn import itemInterface as ii
+
+    mbs = model.mbs
+    mb = model.scenario.multibody
+    inertia = mb.motor_inertia * mb.gear_ratio**2 + mb.pinion_inertia
+    node = mbs.AddNode(ii.NodeGenericODE2(numberOfODE2Coordinates=1, referenceCoordinates=[0.0], initialCoordinates=[0.0], initialCoordinates_t=[0.0]))
+    Mm = exu.MatrixContainer()
+    Mm.SetWithDenseMatrix(np.array([[inertia / mb.pinion_radius**2]]), useDenseMatrix=True)
+    mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=[node], massMatrix=Mm))
+    m_s = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node, coordinate=0))
+    half = 0.5 * mb.backlash
+    if half > 0.0:
+        data = mbs.AddNode(ii.NodeGenericData(initialCoordinates=[0.0, 0.0, 0.0], numberOfDataCoordinates=3))
+        mesh = mbs.AddObject(
+            ii.ObjectConnectorCoordinateSpringDamperExt(
+                markerNumbers=[m_axis, m_s], nodeNumber=data, stiffness=0.0, damping=0.0,
+                useLimitStops=True, limitStopsUpper=half, limitStopsLower=-half,
+                limitStopsStiffness=mb.mesh_stiffness, limitStopsDamping=mb.mesh_damping,
+                visualization=ii.VObjectConnectorCoordinateSpringDamperExt(show=False),
+            )
+        )  # fmt: skip
+    else:
+        mesh = mbs.AddObject(
+            ii.ObjectConnectorCoordinateSpringDamper(
+                markerNumbers=[m_axis, m_s], stiffness=mb.mesh_stiffness, damping=mb.mesh_damping,
+                visualization=ii.VObjectConnectorCoordinateSpringDamper(show=False),
+            )
+        )
+    load = mbs.AddLoad(ii.LoadCoordinate(markerNumber=m_s, load=0.0))
+    # position/speed loop of the servo as a spring-damper to the moving set point (offset),
+    # so that it enters the integrator's Jacobian; the set-point speed term is feedforward
+    node_g = mbs.AddNode(ii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
+    m_g = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node_g, coordinate=0))
+    pd = mbs.AddObject(ii.ObjectConnectorCoordinateSpringDamper(markerNumbers=[m_g, m_s], stiffness=0.0, damping=0.0, visualization=ii.VObjectConnectorCoordinateSpringDamper(show=False)))
+    name = {"x": "trolley", "y": "cart_left" if i == 0 else "cart_right"}[axis]
+    return Motor(name=name, axis=axis, node=node, load=load, mesh=mesh, pd=pd, inertia=inertia, share=1.0 / n_mot, start=start)
+
+
+def modal_file_for(scenario: Scenario, folder: Path, fast: bool) -> Path:
+    """The modal file of the scenario's beams: ``multibody.modal_file`` if set, else run the FE stage into ``folder``."""
+    if scenario.multibody.modal_file:
+        path = Path(scenario.multibody.modal_file)
+        if not path.is_file():
+            raise SpreadsimError(f"multibody.modal_file {path} does not exist")
+        return path
+    from ..fem.stage import analyse_beam, write_beam_outputs
+
+    folder.mkdir(parents=True, exist_ok=True)
+    result = analyse_beam(scenario, fast=fast)
+    write_beam_outputs(result, folder, plots=False)
+    return folder / "beam_modal.npz"

@@ -1,0 +1,554 @@
+"""Time integration of the multibody model: ``simulate_multibody(scenario) -> MultibodyResults``.
+
+:class:`MultibodySubsystem` owns one exudyn model and offers ``init / step / outputs``
+so that a co-simulation master (:mod:`spreadsim.cosim`) can own the loop; one call of
+:func:`simulate_multibody` runs it alone (``coupling="none"``) or with the concrete loads
+of ``excitation.hopper_force_table`` (``coupling="oneway"``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from ..errors import SimulationError
+from ..results import provenance, write_summary
+from ..scenario import Drive, Scenario
+from .flexbody import FlexibleBeam, von_mises
+from .model import SpreaderModel, build_model, trapezoid
+
+__all__ = ["MultibodySubsystem", "MultibodyResults", "simulate_multibody", "drive_command", "feed_mass"]
+
+
+def feed_mass(model: SpreaderModel, axis: str) -> float:
+    """Mass the speed controller of ``axis`` feeds forward [kg] (moving parts + reflected motor inertia)."""
+    mach = model.scenario.machine
+    mass = mach.trolley.mass + mach.hopper.mass
+    if axis == "y":
+        mass += mach.cart.mass + sum(fb.mass for fb in model.flex)
+        if model.beams == "rigid":
+            from ..section import section_properties
+
+            mass += 2.0 * mach.beams.material.rho * section_properties(mach.beams.section).area * mach.beams.span
+    r_p = model.scenario.multibody.pinion_radius
+    mass += sum(m.inertia / r_p**2 for m in model.motors if m.axis == axis)
+    return mass
+
+
+def drive_command(t: float, pos: float, vel: float, d: Drive, start: float, mass: float, resistance: float) -> float:
+    """Axis force [N] of the drive law shared with the analytic models.
+
+    ``velocity`` mode: ``m a_ref + B v_ref + m w² (s_ref - s) + 2 m w (v_ref - v)`` with
+    ``w = 2 pi bandwidth``, saturated at ``force_limit``; ``force`` mode: the force
+    level or table; ``free``: 0.
+    """
+    if d.mode == "free":
+        return 0.0
+    if d.mode == "force":
+        if d.force_table:
+            tab = np.asarray(d.force_table)
+            return float(np.interp(t, tab[:, 0], tab[:, 1]))
+        return d.force if d.force_start <= t < d.force_end else 0.0
+    s_ref, v_ref, a_ref = trapezoid(t - d.start_time, d.distance, d.v_max, d.a_max)
+    w = 2.0 * math.pi * d.bandwidth
+    f = mass * a_ref + resistance * v_ref + mass * w * w * (start + s_ref - pos) + 2.0 * mass * w * (v_ref - vel)
+    return float(np.clip(f, -d.force_limit, d.force_limit))
+
+
+@dataclass
+class MultibodyResults:
+    """Time series and key scalars of one multibody run (``dataset``, ``summary``)."""
+
+    dataset: xr.Dataset
+    summary: dict[str, Any] = field(default_factory=dict)
+
+    def to_xarray(self) -> xr.Dataset:
+        return self.dataset
+
+    def write(self, folder: Any) -> None:
+        """Write ``timeseries.nc`` and ``summary.json`` into ``folder``."""
+        from pathlib import Path
+
+        folder = Path(folder)
+        self.dataset.to_netcdf(folder / "timeseries.nc", engine="h5netcdf")
+        write_summary(folder, self.summary)
+
+
+class MultibodySubsystem:
+    """The spreader's multibody model as a co-simulation subsystem.
+
+    Parameters
+    ----------
+    scenario
+        Validated scenario.
+    flex
+        The two flexible beams (needed when ``multibody.beams = "flexible"``).
+    hopper_force
+        Optional ``f(t) -> (F_x, F_y, F_z)`` [N] on the hopper centroid, evaluated before
+        each step (one-way loads); :meth:`set_input` overrides it during co-simulation.
+    build
+        Extra keyword arguments of :func:`~spreadsim.multibody.model.build_model`.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        flex: list[FlexibleBeam] | None = None,
+        hopper_force: Callable[[float], np.ndarray] | None = None,
+        **build: Any,
+    ) -> None:
+        self.scenario = scenario
+        self.model = build_model(scenario, flex, **build)
+        self.hopper_force = hopper_force
+        self._input = np.zeros(3)
+        self._use_input = False
+        self._settings: Any = None
+        self.t = 0.0
+        self.wall_time = 0.0
+        self.n_steps = 0
+        self._feed = {axis: feed_mass(self.model, axis) for axis in ("x", "y")}
+
+    # ------------------------------------------------------------------ controllers
+    def motor_torque(self, motor_index: int, t: float, s: float, s_t: float) -> float:
+        """Motor-shaft torque [N m] of one motor's controller at pinion travel ``s``, speed ``s_t``."""
+        mot = self.model.motors[motor_index]
+        mb = self.scenario.multibody
+        d = self.scenario.drive.x if mot.axis == "x" else self.scenario.drive.y
+        resistance = self.scenario.machine.damping.x if mot.axis == "x" else self.scenario.machine.damping.y
+        f = drive_command(t, mot.start + s, s_t, d, mot.start, self._feed[mot.axis], resistance)
+        return mot.share * f * mb.pinion_radius / mb.gear_ratio
+
+    def _install_controllers(self) -> None:
+        """Set the gains of the servo loops (spring-damper to the set point)."""
+        mbs = self.model.mbs
+        for mot in self.model.motors:
+            d = self.scenario.drive.x if mot.axis == "x" else self.scenario.drive.y
+            if d.mode != "velocity":
+                continue
+            w = 2.0 * math.pi * d.bandwidth
+            mass = self._feed[mot.axis]
+            mbs.SetObjectParameter(mot.pd, "stiffness", mot.share * mass * w * w)
+            mbs.SetObjectParameter(mot.pd, "damping", mot.share * 2.0 * mass * w)
+
+    def _update_drives(self, t: float) -> None:
+        """Set points and feedforward of every servo for the step starting at ``t``.
+
+        In ``velocity`` mode the loop (stiffness m w², damping 2 m w to the profile) is
+        an element of the model; the feedforward ``m a_ref + B v_ref + 2 m w v_ref`` is
+        held over the step. When the controller force would exceed ``force_limit``, the
+        loop is opened and the limit force applied instead (torque saturation).
+        """
+        import exudyn as exu
+
+        mbs = self.model.mbs
+        for mot in self.model.motors:
+            d = self.scenario.drive.x if mot.axis == "x" else self.scenario.drive.y
+            if d.mode != "velocity":
+                mbs.SetLoadParameter(mot.load, "load", mot.share * drive_command(t, 0.0, 0.0, d, 0.0, 0.0, 0.0))
+                continue
+            s_ref, v_ref, a_ref = trapezoid(t - d.start_time, d.distance, d.v_max, d.a_max)
+            resistance = self.scenario.machine.damping.x if mot.axis == "x" else self.scenario.machine.damping.y
+            mass = self._feed[mot.axis]
+            ff = mass * a_ref + resistance * v_ref + 2.0 * mass * 2.0 * math.pi * d.bandwidth * v_ref
+            s_now = float(np.ravel(mbs.GetNodeOutput(mot.node, exu.OutputVariableType.Coordinates))[0])
+            v_now = float(np.ravel(mbs.GetNodeOutput(mot.node, exu.OutputVariableType.Coordinates_t))[0])
+            total = drive_command(t, mot.start + s_now, v_now, d, mot.start, mass, resistance)
+            unsaturated = abs(total) < d.force_limit
+            mbs.SetObjectParameter(mot.pd, "activeConnector", unsaturated)
+            mbs.SetObjectParameter(mot.pd, "offset", s_ref)
+            mbs.SetLoadParameter(mot.load, "load", mot.share * (ff if unsaturated else total))
+
+    def _pre_step(self, mbs: Any, t: float) -> bool:
+        self.model.update_contacts()
+        self._update_drives(t)
+        if self._use_input:
+            force = self._input
+        elif self.hopper_force is not None:
+            force = np.asarray(self.hopper_force(t), dtype=float)
+        else:
+            return True
+        mbs.SetLoadParameter(self.model.hopper_load, "loadVector", [float(v) for v in force])
+        return True
+
+    # ------------------------------------------------------------------ sensors
+    def _add_sensors(self) -> None:
+        import exudyn as exu
+        from exudyn import itemInterface as ii
+
+        mbs = self.model.mbs
+        ov = exu.OutputVariableType
+
+        def node(n: int, var: Any) -> int:
+            return mbs.AddSensor(ii.SensorNode(nodeNumber=n, outputVariableType=var, storeInternal=True, writeToFile=False))
+
+        def obj(o: int, var: Any) -> int:
+            return mbs.AddSensor(ii.SensorObject(objectNumber=o, outputVariableType=var, storeInternal=True, writeToFile=False))
+
+        m = self.model
+        s = m.sensors
+        for name, var in (("pos", ov.Position), ("vel", ov.Velocity), ("acc", ov.Acceleration)):
+            s[f"trolley_{name}"] = node(m.trolley_node, var)
+            s[f"hopper_{name}"] = node(m.hopper_node, var)
+        s["trolley_rot"] = node(m.trolley_node, ov.Rotation)
+        s["cart_pos"] = node(m.cart_node, ov.Position)
+        s["cart_vel"] = node(m.cart_node, ov.Velocity)
+        for k, n_mod in enumerate(m.beam_modal_nodes):
+            s[f"beam{k}_q"] = node(n_mod, ov.Coordinates)
+        for k, c in enumerate(m.contacts):
+            s[f"contact{k}"] = obj(c, ov.Force)
+        s["hanger"] = obj(m.hanger_object, ov.Force)
+        for k, mot in enumerate(m.motors):
+            s[f"motor{k}_s"] = node(mot.node, ov.Coordinates)
+            s[f"motor{k}_s_t"] = node(mot.node, ov.Coordinates_t)
+            s[f"motor{k}_mesh"] = obj(mot.mesh, ov.Force)
+
+    # ------------------------------------------------------------------ init / step / outputs
+    def settings(self, t_end: float) -> Any:
+        """exudyn simulation settings for a run to ``t_end`` with the scenario's step."""
+        import exudyn as exu
+
+        mb = self.scenario.multibody
+        ss = exu.SimulationSettings()
+        ss.solutionSettings.writeSolutionToFile = False
+        ss.solutionSettings.sensorsWritePeriod = self.scenario.simulation.output_dt
+        ss.timeIntegration.verboseMode = 0
+        ss.timeIntegration.generalizedAlpha.spectralRadius = mb.spectral_radius
+        ss.timeIntegration.generalizedAlpha.computeInitialAccelerations = True
+        ss.timeIntegration.newton.useModifiedNewton = True
+        ss.timeIntegration.newton.relativeTolerance = 1e-8
+        ss.timeIntegration.newton.absoluteTolerance = 1e-4
+        ss.timeIntegration.endTime = t_end
+        ss.timeIntegration.numberOfSteps = max(1, int(round(t_end / mb.time_step)))
+        ss.displayComputationTime = False
+        ss.displayStatistics = False
+        ss.linearSolverType = exu.LinearSolverType.EigenSparse
+        return ss
+
+    def static_equilibrium(self) -> None:
+        """Settle beams, contacts and hanger under gravity at the initial position."""
+        import exudyn as exu
+
+        mbs = self.model.mbs
+        ss = exu.SimulationSettings()
+        ss.solutionSettings.writeSolutionToFile = False
+        ss.staticSolver.verboseMode = 0
+        ss.staticSolver.numberOfLoadSteps = 1
+        ss.staticSolver.newton.relativeTolerance = 1e-9
+        ss.staticSolver.newton.absoluteTolerance = 1e-3
+        ss.staticSolver.newton.maxIterations = 50
+        ss.linearSolverType = exu.LinearSolverType.EigenSparse
+        for o in self.model.static_holds:
+            mbs.SetObjectParameter(o, "activeConnector", True)
+        try:
+            ok = mbs.SolveStatic(ss, updateInitialValues=True, showHints=True)
+        except RuntimeError:
+            ok = False
+        for o in self.model.static_holds:
+            mbs.SetObjectParameter(o, "activeConnector", False)
+        if not ok:
+            raise SimulationError("multibody: static equilibrium not found (check contact and hanger stiffness)", 0.0, "static solver failed")
+
+    def init(self, settle: bool | None = None) -> None:
+        """Assemble, find the static equilibrium (``initial.settle``), set initial speeds."""
+        mbs = self.model.mbs
+        self._add_sensors()
+        mbs.Assemble()
+        settle = self.scenario.initial.settle if settle is None else settle
+        self._install_controllers()
+        if settle:
+            self.static_equilibrium()
+        mbs.SetPreStepUserFunction(self._pre_step)
+        ini = self.scenario.initial
+        if any(v != 0.0 for v in (ini.theta_x, ini.theta_y, ini.x_dot, ini.theta_x_dot, ini.theta_y_dot, ini.l_offset)):
+            self._apply_initial_motion()
+        self._settings = self.settings(self.scenario.simulation.t_end)
+        self.t = 0.0
+
+    def _apply_initial_motion(self) -> None:
+        import exudyn as exu
+
+        mbs = self.model.mbs
+        ini = self.scenario.initial
+        cfg = exu.ConfigurationType.Initial
+        q = np.array(mbs.systemData.GetODE2Coordinates(configuration=cfg))
+        v = np.array(mbs.systemData.GetODE2Coordinates_t(configuration=cfg))
+        t_idx = np.array(mbs.systemData.GetNodeLTGODE2(self.model.trolley_node))
+        h_idx = np.array(mbs.systemData.GetNodeLTGODE2(self.model.hopper_node))
+        h = self.scenario.machine.trolley.suspension_offset
+        l = self.scenario.machine.hopper.length + ini.l_offset
+        tx, ty = ini.theta_x, ini.theta_y
+        ref_t = np.array(mbs.GetNodeParameter(self.model.trolley_node, "referenceCoordinates"))[:3]
+        ref_h = np.array(mbs.GetNodeParameter(self.model.hopper_node, "referenceCoordinates"))
+        susp = ref_t + q[t_idx[:3]] + np.array([0.0, 0.0, -h])
+        direction = np.array([math.sin(tx) * math.cos(ty), math.sin(ty), -math.cos(tx) * math.cos(ty)])
+        q[h_idx] = susp + l * direction - ref_h
+        v[t_idx[0]] = ini.x_dot
+        d_tx = np.array([math.cos(tx) * math.cos(ty), 0.0, math.sin(tx) * math.cos(ty)])
+        d_ty = np.array([-math.sin(tx) * math.sin(ty), math.cos(ty), math.cos(tx) * math.sin(ty)])
+        v[h_idx] = np.array([ini.x_dot, 0.0, 0.0]) + l * (d_tx * ini.theta_x_dot + d_ty * ini.theta_y_dot)
+        mbs.systemData.SetODE2Coordinates(q.tolist(), configuration=cfg)
+        mbs.systemData.SetODE2Coordinates_t(v.tolist(), configuration=cfg)
+
+    def set_input(self, force: np.ndarray) -> None:
+        """Hopper force [N] (F_x, F_y, F_z) held over the next macro step (co-simulation)."""
+        self._input = np.asarray(force, dtype=float).copy()
+        self._use_input = True
+
+    def checkpoint(self) -> tuple[float, Any]:
+        """State at the current time, for :meth:`restore` (iterated macro steps)."""
+        import exudyn as exu
+
+        return self.t, self.model.mbs.systemData.GetSystemState(configuration=exu.ConfigurationType.Initial)
+
+    def restore(self, saved: tuple[float, Any]) -> None:
+        """Go back to a state saved by :meth:`checkpoint`."""
+        import exudyn as exu
+
+        self.t = saved[0]
+        self.model.mbs.systemData.SetSystemState(saved[1], configuration=exu.ConfigurationType.Initial)
+
+    def step(self, dt: float) -> None:
+        """Advance by ``dt`` (rounded to whole ``multibody.time_step`` steps) with generalized-alpha.
+
+        Raises
+        ------
+        SimulationError
+            If Newton's method does not converge.
+        """
+        import exudyn as exu
+
+        mbs = self.model.mbs
+        h = self.scenario.multibody.time_step
+        n = max(1, int(round(dt / h)))
+        ss = self._settings
+        ss.timeIntegration.startTime = self.t
+        ss.timeIntegration.endTime = self.t + n * h
+        ss.timeIntegration.numberOfSteps = n
+        start = time.perf_counter()
+        try:
+            ok = mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+        except RuntimeError as exc:  # exudyn raises on Newton failure with its own message
+            ok = False
+            reason = str(exc).splitlines()[0] if str(exc) else "solver error"
+        else:
+            reason = "Newton iteration did not converge"
+        self.wall_time += time.perf_counter() - start
+        if not ok:
+            raise SimulationError(f"multibody: integration failed between t = {self.t:.6g} s and {self.t + n * h:.6g} s: {reason}", self.t, "failed")
+        state = mbs.systemData.GetSystemState(configuration=exu.ConfigurationType.Current)
+        mbs.systemData.SetSystemState(state, configuration=exu.ConfigurationType.Initial)
+        self.t += n * h
+        self.n_steps += n
+
+    def outputs(self) -> dict[str, np.ndarray]:
+        """Hopper position, velocity, acceleration [m, m/s, m/s²] now."""
+        import exudyn as exu
+
+        mbs = self.model.mbs
+        ov = exu.OutputVariableType
+        n = self.model.hopper_node
+        return {
+            "hopper_position": np.array(mbs.GetNodeOutput(n, ov.Position)),
+            "hopper_velocity": np.array(mbs.GetNodeOutput(n, ov.Velocity)),
+            "hopper_acceleration": np.array(mbs.GetNodeOutput(n, ov.Acceleration)),
+        }
+
+    # ------------------------------------------------------------------ results
+    def collect(self) -> xr.Dataset:
+        """Time series of the last :meth:`step` call from the sensors (sampled at ``simulation.output_dt``)."""
+        mbs = self.model.mbs
+        m = self.model
+        s = m.sensors
+        mb = self.scenario.multibody
+
+        def get(name: str) -> np.ndarray:
+            return np.asarray(mbs.GetSensorStoredData(s[name]))
+
+        base = get("trolley_pos")
+        t = base[:, 0]
+        data: dict[str, tuple[Any, np.ndarray, str]] = {}
+        for part in ("trolley", "hopper"):
+            for kind, unit in (("pos", "m"), ("vel", "m/s"), ("acc", "m/s^2")):
+                arr = get(f"{part}_{kind}")[:, 1:4]
+                label = {"pos": "", "vel": "_dot", "acc": "_ddot"}[kind]
+                for i, c in enumerate("xyz"):
+                    data[f"{part}_{c}{label}"] = (("t",), arr[:, i], unit)
+        rot = get("trolley_rot")[:, 1:4]
+        for i, c in enumerate(("roll", "pitch", "yaw")):
+            data[f"trolley_{c}"] = (("t",), rot[:, i], "rad")
+        cart = get("cart_pos")[:, 1:4]
+        data["cart_y"] = (("t",), cart[:, 1], "m")
+        data["cart_y_dot"] = (("t",), get("cart_vel")[:, 2], "m/s")
+        h = self.scenario.machine.trolley.suspension_offset
+        # suspension point: trolley centroid + R(angles) (0, 0, -h), small-angle rotation is exact enough here
+        sx = data["trolley_x"][1] - h * np.sin(rot[:, 1])
+        sy = data["trolley_y"][1] + h * np.sin(rot[:, 0])
+        sz = data["trolley_z"][1] - h * np.cos(rot[:, 0]) * np.cos(rot[:, 1])
+        dx, dy, dz = data["hopper_x"][1] - sx, data["hopper_y"][1] - sy, data["hopper_z"][1] - sz
+        length = np.sqrt(dx * dx + dy * dy + dz * dz)
+        data["hanger_length"] = (("t",), length, "m")
+        data["theta_x"] = (("t",), np.arctan2(dx, -dz), "rad")
+        data["theta_y"] = (("t",), np.arcsin(np.clip(dy / length, -1, 1)), "rad")
+        data["sway_x"] = (("t",), dx, "m")
+        data["sway_y"] = (("t",), dy, "m")
+        wheel = np.stack([get(f"contact{k}")[:, 1:4] for k in range(4)], axis=1)  # (n_t, 4, 3)
+        data["wheel_force_z"] = (("t", "wheel"), -wheel[:, :, 2], "N")
+        data["wheel_force_y"] = (("t", "wheel"), -wheel[:, :, 1], "N")
+        data["hanger_force"] = (("t",), get("hanger")[:, 1], "N")
+        coords: dict[str, Any] = {"t": t, "wheel": ["left_rear", "left_front", "right_rear", "right_front"]}
+        if m.motors:
+            names = [mot.name for mot in m.motors]
+            phi = np.stack([get(f"motor{k}_s")[:, 1] for k in range(len(m.motors))], axis=1)
+            phi_t = np.stack([get(f"motor{k}_s_t")[:, 1] for k in range(len(m.motors))], axis=1)
+            mesh = np.stack([get(f"motor{k}_mesh")[:, 1] for k in range(len(m.motors))], axis=1)
+            torque = np.array([[self.motor_torque(k, float(tt), phi[i, k], phi_t[i, k]) for k in range(len(m.motors))] for i, tt in enumerate(t)])
+            coords["motor"] = names
+            data["motor_speed"] = (("t", "motor"), phi_t / mb.pinion_radius * mb.gear_ratio, "rad/s")
+            data["motor_torque"] = (("t", "motor"), torque, "N m")
+            data["rack_force"] = (("t", "motor"), mesh, "N")
+            data["motor_axis_position"] = (("t", "motor"), np.array([mot.start for mot in m.motors]) + phi, "m")
+        if m.beams == "flexible":
+            fb0 = m.flex[0]
+            coords["station_x"] = fb0.rail_x
+            coords["beam"] = ["left", "right"]
+            q = [get(f"beam{k}_q")[:, 1:] for k in range(2)]
+            uz = np.stack([m.flex[k].rail_uz(q[k]) for k in range(2)], axis=1)  # (n_t, 2, n_st)
+            data["rail_deflection"] = (("t", "beam", "station_x"), uz, "m")
+            for k in range(2):
+                coords[f"q{k}"] = list(m.flex[k].labels)
+                data[f"beam{k}_q"] = (("t", f"q{k}"), q[k], "")
+        ds = xr.Dataset({k: xr.Variable(dims, v, attrs={"units": u}) for k, (dims, v, u) in data.items()}, coords=coords)
+        ds["t"].attrs.update(units="s", long_name="time")
+        return ds
+
+
+def beam_stress(model: SpreaderModel, ds: xr.Dataset) -> dict[str, Any]:
+    """Max von Mises stress [Pa] on the flexible beams over the run, with where and when."""
+    best = {"max_von_mises_Pa": 0.0}
+    for k, fb in enumerate(model.flex):
+        S = fb.stress_recovery_matrix()  # (n_e*6, n_q)
+        q = ds[f"beam{k}_q"].values
+        sig = (q @ S.T).reshape(q.shape[0], -1, 6)
+        vm = von_mises(sig)
+        i, e = np.unravel_index(int(np.argmax(vm)), vm.shape)
+        if vm[i, e] > best["max_von_mises_Pa"]:
+            best = {
+                "max_von_mises_Pa": float(vm[i, e]),
+                "beam": ["left", "right"][k],
+                "element": int(e),
+                "location_m": [float(v) for v in fb.element_centroids[e]],
+                "time_s": float(ds["t"].values[i]),
+                "yield_strength_Pa": fb.yield_strength,
+                "utilization": float(vm[i, e] / fb.yield_strength),
+                "method": "element-centroid stresses of the Craig-Bampton basis (modal file cb_modal_stress)",
+            }
+    return best
+
+
+def summarize(sub: MultibodySubsystem, ds: xr.Dataset, coupling: str) -> dict[str, Any]:
+    """Key scalars of a run for ``summary.json``."""
+    m = sub.model
+    t = ds["t"].values
+    t_end = float(t[-1]) if len(t) else 0.0
+    out: dict[str, Any] = {
+        "model": "multibody (exudyn)",
+        "exudyn_version": _exudyn_version(),
+        "beams": m.beams,
+        "hanger": m.hanger,
+        "coupling": coupling,
+        "t_end_s": t_end,
+        "time_step_s": sub.scenario.multibody.time_step,
+        "n_steps": sub.n_steps,
+        "wall_time_s": sub.wall_time,
+        "real_time_factor": t_end / sub.wall_time if sub.wall_time > 0 else None,
+        "real_time_factor_note": "simulated time / wall time of the integration (>1: faster than real time)",
+        "n_ode2": int(m.mbs.systemData.ODE2Size()),
+        "peak_theta_x_rad": float(np.abs(ds["theta_x"].values).max()),
+        "peak_theta_y_rad": float(np.abs(ds["theta_y"].values).max()),
+        "peak_hopper_sway_m": float(np.hypot(ds["sway_x"].values, ds["sway_y"].values).max()),
+        "final_trolley_x_m": float(ds["trolley_x"].values[-1]),
+        "min_wheel_force_N": float(ds["wheel_force_z"].values.min()),
+        "wheel_lift_off": bool(ds["wheel_force_z"].values.min() < 0.0),
+        "wheel_lift_off_note": "contacts are bilateral springs; a negative normal force marks lift-off",
+    }
+    if "motor_torque" in ds:
+        out["max_motor_torque_Nm"] = {str(n): float(np.abs(ds["motor_torque"].sel(motor=n).values).max()) for n in ds["motor"].values}
+        out["max_rack_force_N"] = {str(n): float(np.abs(ds["rack_force"].sel(motor=n).values).max()) for n in ds["motor"].values}
+    else:
+        out["max_motor_torque_Nm"] = {}
+    if "rail_deflection" in ds:
+        uz = ds["rail_deflection"].values
+        i, b, s = np.unravel_index(int(np.argmin(uz)), uz.shape)
+        out["max_beam_deflection_m"] = float(-uz[i, b, s])
+        out["max_beam_deflection_position_m"] = float(ds["station_x"].values[s])
+        out["max_beam_deflection_beam"] = ["left", "right"][b]
+        out["max_beam_deflection_time_s"] = float(t[i])
+        out["stress"] = beam_stress(m, ds)
+        out["max_stress_Pa"] = out["stress"]["max_von_mises_Pa"]
+    else:
+        out["max_beam_deflection_m"] = 0.0
+        out["max_beam_deflection_position_m"] = None
+        out["max_stress_Pa"] = None
+    out["provenance"] = provenance(sub.scenario, model="multibody", exudyn=_exudyn_version())
+    return out
+
+
+def _exudyn_version() -> str:
+    import exudyn
+
+    return str(exudyn.__version__)
+
+
+def table_force(table: list[list[float]]) -> Callable[[float], np.ndarray]:
+    """``f(t) -> (F_x, F_y, F_z)`` interpolating ``[[t, F_x, F_y, F_z], ...]`` (zero outside)."""
+    arr = np.asarray(table, dtype=float).reshape(-1, 4)
+
+    def force(t: float) -> np.ndarray:
+        if len(arr) == 0 or t < arr[0, 0] or t > arr[-1, 0]:
+            return np.zeros(3)
+        return np.array([np.interp(t, arr[:, 0], arr[:, k]) for k in (1, 2, 3)])
+
+    return force
+
+
+def simulate_multibody(
+    scenario: Scenario,
+    flex: list[FlexibleBeam] | None = None,
+    *,
+    coupling: str = "none",
+    hopper_force: Callable[[float], np.ndarray] | None = None,
+    **build: Any,
+) -> MultibodyResults:
+    """Simulate the multibody model over ``simulation.t_end``.
+
+    Parameters
+    ----------
+    scenario
+        Validated scenario.
+    flex
+        The two flexible beams (``multibody.beams = "flexible"``).
+    coupling
+        ``"none"`` (no concrete loads) or ``"oneway"`` (``hopper_force``, by default the
+        table ``excitation.hopper_force_table``). Two-way coupling runs through
+        :func:`spreadsim.cosim.master.cosimulate`.
+    hopper_force
+        ``f(t) -> (F_x, F_y, F_z)`` for one-way coupling.
+    build
+        Keyword arguments of :func:`~spreadsim.multibody.model.build_model`.
+    """
+    if coupling not in ("none", "oneway"):
+        raise ValueError(f"coupling must be 'none' or 'oneway' here (got {coupling!r}); two-way runs through spreadsim.cosim")
+    if coupling == "oneway" and hopper_force is None:
+        hopper_force = table_force(scenario.excitation.hopper_force_table)
+    sub = MultibodySubsystem(scenario, flex, hopper_force if coupling == "oneway" else None, **build)
+    sub.init()
+    sub.step(scenario.simulation.t_end)
+    ds = sub.collect()
+    ds.attrs.update(model="multibody", scenario_name=scenario.name, coupling=coupling, title="spreadsim multibody simulation")
+    return MultibodyResults(ds, summarize(sub, ds, coupling))

@@ -1,0 +1,76 @@
+"""The multibody stage: modal file -> exudyn model -> run (none / one-way / two-way) -> files.
+
+``run_stage`` is the ``spreadsim run`` entry; ``run_multibody`` is what ``spreadsim
+multibody`` calls with an explicit coupling.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from ..errors import SpreadsimError
+from ..scenario import Scenario
+from .flexbody import FlexibleBeam, load_flexible_beam
+from .model import modal_file_for
+
+__all__ = ["run_stage", "run_multibody", "beams_for", "COUPLINGS"]
+
+COUPLINGS = ("none", "oneway", "twoway")
+
+
+def beams_for(scenario: Scenario, folder: Path, fast: bool = False) -> list[FlexibleBeam] | None:
+    """The two flexible cart beams of the scenario (``None`` for rigid beams).
+
+    The modal file is ``multibody.modal_file`` or, if empty, made by the beam FE stage in
+    ``folder/beam``. Both beams share it (the cart's beams are identical).
+    """
+    if scenario.multibody.beams == "rigid":
+        return None
+    path = modal_file_for(scenario, folder / "beam", fast)
+    support = scenario.machine.beams.support
+    if support == "free_free":
+        raise SpreadsimError("multibody: machine.beams.support = free_free has no supports; use simply_supported or clamped")
+    fb = load_flexible_beam(path, support)
+    return [fb, fb]
+
+
+def run_multibody(scenario: Scenario, folder: Path, coupling: str = "none", fast: bool = False, plots: bool = True) -> dict[str, Any]:
+    """Run the multibody model with ``coupling`` and write results, figures and VTU files."""
+    if coupling not in COUPLINGS:
+        raise ValueError(f"coupling must be one of {', '.join(COUPLINGS)} (got {coupling!r})")
+    folder = Path(folder)
+    if fast:
+        sim = scenario.simulation
+        scenario = scenario.model_copy(update={"simulation": sim.model_copy(update={"t_end": min(sim.t_end, 5.0), "output_dt": max(sim.output_dt, 0.02)})})
+    flex = beams_for(scenario, folder, fast)
+    if coupling == "twoway":
+        from ..cosim.master import cosimulate_paper
+
+        results = cosimulate_paper(scenario, flex)
+    else:
+        from .simulate import simulate_multibody
+
+        results = simulate_multibody(scenario, flex, coupling=coupling)
+    results.write(folder)
+    if plots:
+        from .figures import plot_multibody, write_vtu_series
+
+        plot_multibody(results.dataset, folder)
+        if flex is not None:
+            write_vtu_series(results.dataset, flex, folder / "vtu", scenario.machine.beams.gauge)
+    return results.summary
+
+
+def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
+    """Stage entry point for ``spreadsim run``: one-way loads if a force table is given.
+
+    The beam stage's modal file (``options.inputs["beam"]``) is used when
+    ``multibody.modal_file`` is empty.
+    """
+    coupling = "oneway" if scenario.excitation.hopper_force_table else "none"
+    beam_folder = dict(getattr(options, "inputs", {}) or {}).get("beam")
+    if not scenario.multibody.modal_file and beam_folder is not None and (Path(beam_folder) / "beam_modal.npz").is_file():
+        mb = scenario.multibody.model_copy(update={"modal_file": str(Path(beam_folder) / "beam_modal.npz")})
+        scenario = scenario.model_copy(update={"multibody": mb})
+    return run_multibody(scenario, Path(folder), coupling, fast=bool(getattr(options, "fast", False)))
