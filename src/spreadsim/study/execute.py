@@ -66,12 +66,10 @@ def open_client(scheduler: str | None = None, n_workers: int | None = None, proc
         cluster.close()
 
 
-def _worker_threads(client: Any) -> tuple[int, int]:
-    """(number of workers, smallest thread count of a worker)."""
+def _task_slots(client: Any) -> int:
+    """Tasks the cluster runs at once: the dask threads of all its workers (at least 1)."""
     workers = client.scheduler_info(n_workers=-1).get("workers", {}) if _accepts_n_workers(client) else client.scheduler_info().get("workers", {})
-    if not workers:
-        return 1, 1
-    return len(workers), max(1, min(w.get("nthreads", 1) for w in workers.values()))
+    return max(1, sum(int(w.get("nthreads", 1)) for w in workers.values()))
 
 
 def _accepts_n_workers(client: Any) -> bool:
@@ -101,19 +99,20 @@ class Executor:
         self.client = client
         self.progress = progress
         self.base = spec.base_scenario_dict()
-        self.n_workers, self.threads = _worker_threads(client)
+        self.slots = _task_slots(client)
         self.lost: dict[str, str] = {}
         self.computed = 0
 
     def batch_size(self, n_points: int) -> int:
         """Points per task: the study's ``execution.batch_size``, else about four tasks per
-        worker, at most 256 for the analytic models, 1 for other stages."""
+        worker thread, at most 256 for the analytic models (2000 for Python functions), 1
+        for other stages."""
         if self.spec.execution.batch_size:
             return self.spec.execution.batch_size
         if not (self.spec.is_python or self.spec.stage in SIMULATE_STAGES):
             return 1
         cap = 2000 if self.spec.is_python else 256
-        return max(1, min(cap, math.ceil(n_points / (4 * self.n_workers))))
+        return max(1, min(cap, math.ceil(n_points / (4 * self.slots))))
 
     def evaluate(self, points: Sequence[tuple[Any, ...]], phase: str) -> pd.DataFrame:
         """Rows (store columns) of ``points`` in their order, computing the missing ones.
@@ -146,7 +145,7 @@ class Executor:
             keys=tuple(keys),
             points=tuple(by_key[k] for k in keys),
             fast=self.spec.execution.fast,
-            numba_threads=self.threads,
+            numba_threads=1,  # dask fills every worker thread with a task: one numba thread each
         )
 
     def _run(self, todo: list[str], by_key: dict[str, tuple[Any, ...]], phase: str) -> None:
