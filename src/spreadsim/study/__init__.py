@@ -5,7 +5,7 @@ Typical use::
 
     from spreadsim.study import load_study, open_client, run_study, write_outputs
 
-    spec = load_study("examples/study_beam.toml")
+    spec = load_study("examples/study_beam_section.toml")
     with open_client() as client:
         result = run_study(spec, "out/study", client)
     write_outputs(result, "out/study")
