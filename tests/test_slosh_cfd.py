@@ -242,3 +242,23 @@ def test_cli_slosh_reports_bad_input_in_one_line(tmp_path: Path) -> None:
     assert proc.returncode == 2
     assert "slosh.cells_x" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "o").exists()
+
+
+def test_swaying_hopper_from_a_rigid5_run_sloshes_far_less_than_a_rigid_one(tmp_path: Path) -> None:
+    """slosh.loading = 'simulation': the body force and rotation of the hopper swinging on its hanger
+    (tilt, Euler and centrifugal terms). Before the move the concrete stays at rest; over the start
+    of the move it sloshes far less than in a hopper fixed to the trolley on the same profile,
+    because a hung point mass feels an axial effective gravity."""
+    peaks = {}
+    for loading in ("simulation", "acceleration"):
+        s = load_scenario(None, ["slosh.cells_x=24", "slosh.cells_z=16", "slosh.n_procs=1", "slosh.t_end=2.5",
+                                 "slosh.write_interval=0.5", f"slosh.loading='{loading}'"])
+        case = case_from_scenario(s)
+        assert bool(case.rotation) == (loading == "simulation")
+        r = solve(case, tmp_path / loading)
+        rest = r.t < 0.45  # drive.x.start_time = 0.5 s
+        assert np.max(np.abs(r.eta["left_obs"][rest])) < 1e-3
+        assert abs(r.summary()["volume_change_max_rel"]) < 0.005
+        peaks[loading] = float(np.max(np.abs(r.eta["left_obs"])))
+    assert peaks["acceleration"] > 0.03
+    assert peaks["simulation"] < 0.6 * peaks["acceleration"]

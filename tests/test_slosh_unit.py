@@ -238,3 +238,22 @@ def test_automatic_ranks_use_two_cores_only_when_they_are_free(monkeypatch: pyte
     assert case_mod.auto_procs(2400) == 1  # small mesh: decomposition does not pay
     monkeypatch.setattr(os, "getloadavg", lambda: (7.0, 7.0, 7.0))
     assert case_mod.auto_procs(9600) == 1  # cores busy: two ranks would only compete
+
+
+def test_acceleration_table_is_resampled_uniformly_for_the_openfoam_spline(tmp_path: Path) -> None:
+    """interFoam splines the table by row index; on a uniform grid straight pieces stay straight."""
+    import re
+
+    from spreadsim.slosh.case import write_acceleration_table
+
+    tab = trapezoid_acceleration(4.0, 0.4, 0.4, 0.5, 3.0)
+    path = write_acceleration_table(tmp_path / "acceleration.dat", tab, (), t_end=3.0)
+    rows = [[float(v) for v in re.findall(r"[-+0-9.eE]+", line)] for line in path.read_text().splitlines()[1:-1]]
+    data = np.array(rows)
+    t = data[:, 0]
+    np.testing.assert_allclose(np.diff(t), 1e-3, rtol=1e-6)
+    assert t[0] == 0.0 and t[-1] >= 3.0
+    np.testing.assert_allclose(data[:, 1], np.interp(t, tab[:, 0], tab[:, 1]), atol=1e-9)  # a_x
+    assert np.all(data[t < 0.5, 1] == 0.0) and np.all(data[(t > 0.502) & (t < 1.499), 1] == pytest.approx(0.4))
+    # columns: t, (a_x, 0, a_z), (0, omega_y, 0), (0, domega_y, 0)
+    assert data.shape[1] == 10 and np.all(data[:, [2, 3, 4, 6, 7, 9]] == 0.0)

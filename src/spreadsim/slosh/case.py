@@ -510,10 +510,7 @@ def write_case(case: SloshCase, directory: str | Path) -> Path:
     if case.rotation and len(case.rotation) != len(case.acceleration):
         raise ValueError("rotation needs one row per acceleration row")
     if case.acceleration:
-        rot = case.rotation or tuple((r[0], 0.0, 0.0) for r in case.acceleration)
-        rows = "\n".join(f"({t:.9g} (({ax:.9g} 0 {az:.9g}) (0 {w:.9g} 0) (0 {dw:.9g} 0)))"
-                         for (t, ax, az), (_, w, dw) in zip(case.acceleration, rot))
-        (constant / "acceleration.dat").write_text(f"(\n{rows}\n)\n")
+        write_acceleration_table(constant / "acceleration.dat", case.acceleration, case.rotation, case.t_end)
         _write(constant / "fvOptions", {"hopperAcceleration": {
             "type": "tabulatedAccelerationSource", "active": "yes",
             "tabulatedAccelerationSourceCoeffs": {"timeDataFileName": '"<constant>/acceleration.dat"'}}})
@@ -534,6 +531,37 @@ def write_case(case: SloshCase, directory: str | Path) -> Path:
         _write_nonuniform(zero / ALPHA, alpha)
     (root / "case.foam").write_text("")
     return root
+
+
+#: Spacing of the acceleration table handed to interFoam [s].
+TABLE_SPACING = 1.0e-3
+
+
+def write_acceleration_table(path: Path, acceleration: Any, rotation: Any = (), t_end: float = 0.0,
+                             spacing: float = TABLE_SPACING) -> Path:
+    """Write the ``tabulatedAccelerationSource`` table, resampled uniformly.
+
+    OpenFOAM's ``tabulated6DoFAcceleration`` interpolates its table with a cubic spline
+    (``interpolateSplineXY``, parametrized by the row index), not linearly: a table with
+    sharp steps (the trapezoidal move, macro-step inputs) then overshoots across whole
+    segments -- measured: a 0.4 m/s^2 step at 0.5 s moved the surface 1.6 mm before the
+    step. On a uniform grid the spline reproduces straight segments exactly and rounds a
+    corner only over one ``spacing``, so the rows ``(t, a_x, a_z)`` (and
+    ``(t, omega_y, domega_y)``) are interpolated linearly onto it from 0 to ``t_end``
+    (the last row's time if ``t_end`` is 0) plus two spacings, values held past the ends.
+    """
+    acc = np.asarray(acceleration, dtype=float).reshape(-1, 3)
+    rot = np.asarray(rotation, dtype=float).reshape(-1, 3) if len(rotation) else np.column_stack(
+        [acc[:, 0], np.zeros(len(acc)), np.zeros(len(acc))])
+    t_last = float(t_end) if t_end > 0 else float(acc[-1, 0])  # the solver never passes t_end
+    n = int(math.ceil(t_last / spacing)) + 3
+    tt = np.arange(n) * spacing
+    cols = [np.interp(tt, acc[:, 0], acc[:, j]) for j in (1, 2)] + [np.interp(tt, rot[:, 0], rot[:, j]) for j in (1, 2)]
+    rows = "\n".join(f"({t:.9g} (({ax:.9g} 0 {az:.9g}) (0 {w:.9g} 0) (0 {dw:.9g} 0)))"
+                     for t, ax, az, w, dw in zip(tt, *cols))
+    path = Path(path)
+    path.write_text(f"(\n{rows}\n)\n")
+    return path
 
 
 def _write_nonuniform(path: Path, values: np.ndarray) -> None:

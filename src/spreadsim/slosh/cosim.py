@@ -51,7 +51,7 @@ from typing import Any
 
 import numpy as np
 
-from .case import SloshCase, write_case
+from .case import TABLE_SPACING, SloshCase, write_acceleration_table, write_case
 from .equivalent import EquivalentSloshModel
 from .read import field_times, read_forces, read_table
 from .run import check_openfoam, run_solver, run_utility
@@ -198,15 +198,14 @@ class SloshSubsystem:
     def _write_table(self) -> None:
         rows = [(0.0, *self._segments[0][2:])] if self._segments else [(0.0, 0.0, 0.0)]
         for t0, t1, ax, az in self._segments:
-            rows += [(t0 + _EPS if t0 > 0 else 0.0, ax, az), (t1, ax, az)]
-        last = rows[-1]
-        rows.append((last[0] + 1e9, last[1], last[2]))
+            # the input changes over one table spacing at the step start (interFoam splines the table)
+            rows += [(t0 + TABLE_SPACING if t0 > 0 else 0.0, ax, az), (t1, ax, az)]
         clean = [rows[0]]
         for r in rows[1:]:
             if r[0] > clean[-1][0]:
                 clean.append(r)
-        text = "\n".join(f"({t:.12g} (({a:.9g} 0 {b:.9g}) (0 0 0) (0 0 0)))" for t, a, b in clean)
-        (self.root / "constant" / "acceleration.dat").write_text(f"(\n{text}\n)\n")
+        t_end = self._segments[-1][1] if self._segments else 0.0
+        write_acceleration_table(self.root / "constant" / "acceleration.dat", clean, (), t_end + 10 * TABLE_SPACING)
 
     def _loads(self, t0: float, t1: float) -> dict[str, Any]:
         thick = self.case.mesh.thickness
