@@ -260,14 +260,14 @@ def build_model(
         r = mach.beams.span
         inertia = mass * np.array([b * b / 4.0, r * r / 12.0, r * r / 12.0 + b * b / 4.0])
         cart_node = rigid_node([r / 2.0, y0, 0.0])
-        cart_body = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=cart_node, physicsMass=mass, physicsInertia=list(inertia) + [0.0, 0.0, 0.0]))
+        cart_body = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=cart_node, mass=mass, inertia=list(inertia) + [0.0, 0.0, 0.0]))
         m_c = mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=cart_node))
         m_gc = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=ground, localPosition=[r / 2.0, y0, 0.0]))
         mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m_gc, m_c], constrainedAxes=[1, 0, 1, 1, 1, 1]))
     if beams == "flexible" and mach.cart.mass > 0:
         # supporting beams + cart wheels as a rigid body moving with the cart
         n_c = rigid_node([mach.beams.span / 2.0, y0, 0.0])
-        c_obj = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=n_c, physicsMass=mach.cart.mass, physicsInertia=[mach.cart.mass * b * b / 4.0] * 3 + [0.0] * 3))
+        c_obj = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=n_c, mass=mach.cart.mass, inertia=[mach.cart.mass * b * b / 4.0] * 3 + [0.0] * 3))
         m_gc = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=ground, localPosition=[mach.beams.span / 2.0, y0, 0.0]))
         mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m_gc, mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=n_c))], constrainedAxes=[1, 0, 1, 1, 1, 1]))
         mbs.AddObject(
@@ -286,7 +286,7 @@ def build_model(
     M = mach.trolley.mass
     J = mach.trolley.roll_inertia
     trolley_node = rigid_node([x0, y0, 0.0])
-    trolley = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=trolley_node, physicsMass=M, physicsInertia=[J, J, J, 0.0, 0.0, 0.0]))
+    trolley = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=trolley_node, mass=M, inertia=[J, J, J, 0.0, 0.0, 0.0]))
     mbs.AddLoad(ii.LoadMassProportional(markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=trolley)), loadVector=gvec))
     a = mb.wheelbase
     wheel_local = np.array([[-a / 2, -b / 2, 0.0], [a / 2, -b / 2, 0.0], [-a / 2, b / 2, 0.0], [a / 2, b / 2, 0.0]])
@@ -322,7 +322,7 @@ def build_model(
     k_s = mach.hopper.suspension_stiffness
     l0 = l_static - m * g / k_s if hanger == "spring" else l_static
     hopper_node = mbs.AddNode(ii.NodePoint(referenceCoordinates=[x0, y0, -h - l_static]))
-    hopper = mbs.AddObject(ii.ObjectMassPoint(nodeNumber=hopper_node, physicsMass=m))
+    hopper = mbs.AddObject(ii.ObjectMassPoint(nodeNumber=hopper_node, mass=m))
     m_h = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=hopper, localPosition=[0.0, 0.0, 0.0]))
     mbs.AddLoad(ii.LoadMassProportional(markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=hopper)), loadVector=gvec))
     m_s = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=trolley, localPosition=[0.0, 0.0, -h]))

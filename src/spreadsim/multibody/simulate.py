@@ -215,8 +215,8 @@ class MultibodySubsystem:
 
         mb = self.scenario.multibody
         ss = exu.SimulationSettings()
-        ss.solutionSettings.writeSolutionToFile = False
-        ss.solutionSettings.sensorsWritePeriod = self.scenario.simulation.output_dt
+        ss.solution.file.write = False
+        ss.solution.sensors.writePeriod = self.scenario.simulation.output_dt
         ss.timeIntegration.verboseMode = 0
         ss.timeIntegration.generalizedAlpha.spectralRadius = mb.spectral_radius
         ss.timeIntegration.generalizedAlpha.computeInitialAccelerations = True
@@ -225,9 +225,9 @@ class MultibodySubsystem:
         ss.timeIntegration.newton.absoluteTolerance = 1e-4
         ss.timeIntegration.endTime = t_end
         ss.timeIntegration.numberOfSteps = max(1, int(round(t_end / mb.time_step)))
-        ss.displayComputationTime = False
-        ss.displayStatistics = False
-        ss.linearSolverType = exu.LinearSolverType.EigenSparse
+        ss.show.computationTime = False
+        ss.show.statistics = False
+        ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
         return ss
 
     def static_equilibrium(self) -> None:
@@ -236,13 +236,13 @@ class MultibodySubsystem:
 
         mbs = self.model.mbs
         ss = exu.SimulationSettings()
-        ss.solutionSettings.writeSolutionToFile = False
+        ss.solution.file.write = False
         ss.staticSolver.verboseMode = 0
         ss.staticSolver.numberOfLoadSteps = 1
         ss.staticSolver.newton.relativeTolerance = 1e-9
         ss.staticSolver.newton.absoluteTolerance = 1e-3
         ss.staticSolver.newton.maxIterations = 50
-        ss.linearSolverType = exu.LinearSolverType.EigenSparse
+        ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
         for o in self.model.static_holds:
             mbs.SetObjectParameter(o, "activeConnector", True)
         try:

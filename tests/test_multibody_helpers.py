@@ -1,0 +1,69 @@
+"""Shared builders of the multibody tests (a small modal file made once per session), and
+checks of the flexible-beam data the multibody model reads from it."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spreadsim.scenario import BeamMesh, Scenario, load_scenario
+from spreadsim.section import section_properties
+
+#: overrides of the small beam used by the multibody tests: 16 elements of 0.5 m and a rail
+#: station at every element boundary, 8 fixed-interface modes
+SMALL_BEAM = ["machine.beams.cb_modes=8", "machine.beams.interface_stations=15"]
+SMALL_MESH = BeamMesh(elements_along=16, flange_elements_width=2, web_elements_height=2, thickness_elements=1)
+
+
+_CACHE: dict[str, tuple[Path, object]] = {}
+
+
+def small_modal_file(base: Path) -> tuple[Path, object]:
+    """Modal file of the small paper beam in ``base`` and its FE analysis (made once per process)."""
+    from spreadsim.fem.stage import analyse_beam, write_beam_outputs
+
+    if "small" not in _CACHE:
+        folder = base / "mb_beam"
+        folder.mkdir(parents=True, exist_ok=True)
+        result = analyse_beam(load_scenario(None, SMALL_BEAM), mesh_request=SMALL_MESH)
+        write_beam_outputs(result, folder, plots=False)
+        _CACHE["small"] = (folder / "beam_modal.npz", result)
+    return _CACHE["small"]
+
+
+def scenario(*overrides: str) -> Scenario:
+    return load_scenario(None, SMALL_BEAM + list(overrides))
+
+
+@pytest.fixture(scope="module")
+def modal(tmp_path_factory):
+    path, _ = small_modal_file(tmp_path_factory.getbasetemp())
+    return path
+
+
+def test_beam_mass_and_centroid_from_the_lumped_vertices(modal):
+    """Vertex masses lumped from the hexahedra sum to rho A L; the centre of mass is the
+    section centroid at mid-span."""
+    from spreadsim.multibody.flexbody import load_flexible_beam
+
+    s = scenario()
+    fb = load_flexible_beam(modal)
+    props = section_properties(s.machine.beams.section)
+    assert fb.mass == pytest.approx(s.machine.beams.material.rho * props.area * s.machine.beams.span, rel=1e-9)
+    inv = fb.ffrf_invariants()
+    assert np.asarray(inv["centerOfMass"]) == pytest.approx([s.machine.beams.span / 2, props.centroid_y, props.centroid_z], abs=1e-9)
+    # supports applied: no rigid-body motion left in the reduced stiffness
+    w = np.linalg.eigvalsh(fb.K)
+    assert w.min() > 1e-6 * w.max()
+
+
+def test_rail_weights_interpolate_linearly(modal):
+    from spreadsim.multibody.flexbody import load_flexible_beam
+
+    fb = load_flexible_beam(modal)
+    nodes, w = fb.rail_weights(1.2)
+    assert w.sum() == pytest.approx(1.0)
+    assert float(w @ fb.nodes[nodes, 0]) == pytest.approx(1.2)
+    assert np.allclose(fb.nodes[nodes, 2], fb.rail_z)

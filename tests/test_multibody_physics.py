@@ -1,0 +1,131 @@
+"""Cross-validation of the multibody model (issue 5): statics vs the FE stage and beam
+theory, sway vs the analytic rigid5 model, drive force balance."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from spreadsim.multibody.flexbody import load_flexible_beam
+from spreadsim.multibody.simulate import MultibodySubsystem, simulate_multibody
+from spreadsim.simulate import simulate
+
+from .test_multibody_helpers import scenario, small_modal_file
+
+
+@pytest.fixture(scope="module")
+def fe(tmp_path_factory):
+    return small_modal_file(tmp_path_factory.getbasetemp())
+
+
+def _parked(fb, *overrides: str) -> MultibodySubsystem:
+    s = scenario('drive.x.mode="free"', *overrides)
+    sub = MultibodySubsystem(s, [fb, fb], beam_gravity=False)
+    sub.init()
+    return sub
+
+
+def test_static_deflection_equals_fe_static_solution(fe):
+    """Parked trolley (wheels on rail stations 3.5 and 4.5 m): the rail deflection under the
+    wheels equals the full FE model's static solution for the same wheel loads."""
+    import exudyn as exu
+
+    from spreadsim.fem import modal
+
+    path, analysis = fe
+    fb = load_flexible_beam(path)
+    sub = _parked(fb, "initial.x=4.0", "multibody.wheelbase=1.0")
+    mbs = sub.model.mbs
+    q = np.asarray(mbs.GetNodeOutput(sub.model.beam_modal_nodes[0], exu.OutputVariableType.Coordinates))
+    xs = 4.0 + sub.model.wheel_local[:2, 0]
+    mb = np.array([fb.rail_deflection(q, x) for x in xs])
+    loads = [float(mbs.GetObjectOutput(c, exu.OutputVariableType.Force)[2]) for c in sub.model.contacts[:2]]
+    # the two wheels carry a quarter of the trolley and hopper weight each
+    weight = (sub.scenario.machine.trolley.mass + sub.scenario.machine.hopper.mass) * sub.scenario.environment.gravity
+    assert -np.array(loads) == pytest.approx([weight / 4] * 2, rel=1e-3)
+    cm, fem = analysis.supported, analysis.fe
+    f = np.zeros(cm.T.shape[0])
+    for x, load in zip(xs, loads):
+        nodes, w = fb.rail_weights(x)
+        f[fem.node_dofs[nodes, 2]] += load * w
+    u = cm.node_displacements(modal.ShiftInvert(cm.K, None, 0.0).solve(cm.T.T @ f))
+    fe_defl = np.array([fb.rail_weights(x)[1] @ u[fb.rail_weights(x)[0], 2] for x in xs])
+    assert mb == pytest.approx(fe_defl, rel=1e-3)
+    assert mb.max() < -1e-3
+
+
+def test_midspan_deflection_vs_analytic_k_of_x(fe):
+    """Trolley at mid-span, both wheels of a beam at one point: deflection = weight / k(x) of
+    the rigid-flexible model (paper eq. 16, Euler-Bernoulli) plus the shear compliance
+    x (r - x) / (r kGA) of a Timoshenko beam, which the FE beam has (about 9 % of the total
+    for the paper's 8 m I-beam), within 2 %; the FE beam is softer than Euler-Bernoulli."""
+    import exudyn as exu
+
+    from spreadsim.fem import timoshenko
+    from spreadsim.symbolic.models import parameter_values
+
+    path, _ = fe
+    fb = load_flexible_beam(path)
+    sub = _parked(fb, "initial.x=4.0", "multibody.wheelbase=0.001")
+    s = sub.scenario
+    q = np.asarray(sub.model.mbs.GetNodeOutput(sub.model.beam_modal_nodes[0], exu.OutputVariableType.Coordinates))
+    mb = -fb.rail_deflection(q, 4.0)
+    p = parameter_values("flex7", s)
+    x, r = 4.0, p["r"]
+    k = 3 * p["EI"] * r / (x**2 * (r - x) ** 2)
+    per_beam = (p["M"] + p["m"]) * p["g"] / 2
+    euler = per_beam / k
+    bp = timoshenko.beam_properties(s.machine.beams.section, s.machine.beams.material)
+    timo = euler + per_beam * x * (r - x) / (r * bp.kGA_z)
+    assert mb == pytest.approx(timo, rel=0.02)
+    assert 1.02 < mb / euler < 1.15
+
+
+def _crossings(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    i = np.flatnonzero(np.sign(y[:-1]) != np.sign(y[1:]))
+    return t[i] - y[i] * (t[i + 1] - t[i]) / (y[i + 1] - y[i])
+
+
+def test_rigid_beams_sway_matches_rigid5():
+    """Rigid beams, no slosh, the paper's 4 m move: sway frequency and residual amplitude
+    equal rigid5's within 1 %."""
+    s = scenario("simulation.t_end=17.0", "simulation.output_dt=0.005", "machine.trolley.suspension_offset=0.0", 'multibody.beams="rigid"', "multibody.time_step=0.001")
+    ds = simulate_multibody(s).dataset
+    ref = simulate("rigid5", s).dataset
+    t = ds["t"].values
+    after = t > 11.5  # the move ends at 11.5 s
+    results = []
+    for theta in (ds["theta_x"].values, np.interp(t, ref["t"].values, ref["theta_x"].values)):
+        z = _crossings(t[after], theta[after])
+        results.append((2 * np.mean(np.diff(z)), np.abs(theta[after]).max()))
+    (period_mb, amp_mb), (period_r5, amp_r5) = results
+    assert period_mb == pytest.approx(period_r5, rel=0.01)
+    assert amp_mb == pytest.approx(amp_r5, rel=0.01)
+    assert amp_r5 > 0.01  # the move leaves a clear sway
+    g, l = s.environment.gravity, s.machine.hopper.length
+    assert period_mb == pytest.approx(2 * np.pi * np.sqrt(l / g), rel=0.02)
+
+
+def test_drive_follows_profile_and_rack_force_balances_momentum():
+    """Motor speed follows the trapezoidal profile (within the sway disturbance the 2 Hz loop
+    leaves, the same as rigid5's drive within 2 % of v_max); the rack force equals the rate of
+    change of the trolley's and hopper's momentum plus the travel resistance within 1 %."""
+    from spreadsim.multibody.model import trapezoid
+
+    s = scenario("simulation.t_end=6.0", "simulation.output_dt=0.005", 'multibody.beams="rigid"', "multibody.time_step=0.001")
+    ds = simulate_multibody(s).dataset
+    t = ds["t"].values
+    d = s.drive.x
+    v_ref = np.array([trapezoid(tt - d.start_time, d.distance, d.v_max, d.a_max)[1] for tt in t])
+    v_motor = ds["motor_speed"].sel(motor="trolley").values * s.multibody.pinion_radius / s.multibody.gear_ratio
+    assert np.abs(v_motor - v_ref).max() < 0.05 * d.v_max
+    ref = simulate("rigid5", s).dataset
+    assert np.abs(v_motor - np.interp(t, ref["t"].values, ref["x_dot"].values)).max() < 0.02 * d.v_max
+    M, m = s.machine.trolley.mass, s.machine.hopper.mass
+    momentum_rate = M * ds["trolley_x_ddot"].values + m * ds["hopper_x_ddot"].values
+    resistance = s.machine.damping.x * ds["trolley_x_dot"].values
+    rack = ds["rack_force"].sel(motor="trolley").values
+    window = (t > 0.6) & (t < 5.9)
+    scale = np.abs(rack[window]).max()
+    assert scale > 0.5 * (M + m) * d.a_max
+    assert np.abs(rack - momentum_rate - resistance)[window].max() < 0.01 * scale
