@@ -152,8 +152,10 @@ class Executor:
         """Submit ``todo`` in batches and store each batch as it finishes.
 
         A batch whose workers kept dying (``KilledWorker``: dask already retried it
-        ``distributed.scheduler.allowed-failures`` times) is split into one task per point;
-        a single point that still kills its worker is stored as ``failed`` (a crash in
+        ``distributed.scheduler.allowed-failures`` times) is split into one task per point.
+        A single point that gets ``KilledWorker`` too may only have shared a dying worker
+        with the culprit, so such points are run once more one at a time, alone on the
+        cluster; a point that kills its worker then is stored as ``failed`` (a crash in
         native code or running out of memory is a property of the point). Other task
         failures (scheduler lost, cancelled) leave the points unstored for ``--resume``.
         """
@@ -167,32 +169,50 @@ class Executor:
             futures[self.client.submit(evaluate_batch, self._job(chunk, by_key), pure=False)] = chunk
         bar = tqdm(total=len(todo), desc=f"{self.spec.name} {phase}", unit="pt", disable=not self.progress, leave=False)
         pending = as_completed(list(futures))
+        suspects: list[str] = []
         try:
             for future in pending:
                 chunk = futures.pop(future)
                 try:
                     results: list[PointResult] = future.result()
-                except KilledWorker as exc:
+                except KilledWorker:
                     if len(chunk) > 1:  # find the point(s) that kill their worker
                         log.warning("batch of %d points killed its workers; retrying them one by one", len(chunk))
                         for k in chunk:
                             single = self.client.submit(evaluate_batch, self._job([k], by_key), pure=False)
                             futures[single] = [k]
                             pending.add(single)
-                        continue
-                    error = f"KilledWorker: every worker that ran this point died ({exc}); a crash in native code or out of memory?"
-                    results = [PointResult(chunk[0], STATUS_FAILED, error=error)]
+                    else:
+                        suspects.extend(chunk)
+                    continue
                 except Exception as exc:  # the task itself failed (scheduler lost, ...): retry on resume
-                    for k in chunk:
-                        self.lost[k] = f"{type(exc).__name__}: {exc}"
-                    log.warning("batch of %d points lost: %s", len(chunk), exc)
+                    self._lose(chunk, exc)
                     bar.update(len(chunk))
                     continue
                 finally:
                     future.release()
                 self.computed += self.store.append(results, by_key, phase)
                 bar.update(len(chunk))
+            for k in suspects:  # alone on the cluster: a KilledWorker now is this point's own
+                future = self.client.submit(evaluate_batch, self._job([k], by_key), pure=False)
+                try:
+                    results = future.result()
+                except KilledWorker as exc:
+                    error = f"KilledWorker: every worker that ran this point died ({exc}); a crash in native code or out of memory?"
+                    results = [PointResult(k, STATUS_FAILED, error=error)]
+                except Exception as exc:
+                    self._lose([k], exc)
+                    results = []
+                finally:
+                    future.release()
+                self.computed += self.store.append(results, by_key, phase)
+                bar.update(1)
         finally:
             bar.close()
             for future in futures:
                 future.release()
+
+    def _lose(self, keys: Sequence[str], exc: BaseException) -> None:
+        for k in keys:
+            self.lost[k] = f"{type(exc).__name__}: {exc}"
+        log.warning("%d points lost: %s", len(keys), exc)
