@@ -128,3 +128,17 @@ def test_constraint_bounds_may_be_other_responses():
     spec = _spec(responses=["f", "limit"], constraints=[{"response": "f", "max": "limit", "min": -1.0}])
     frame = pd.DataFrame({"f": [0.5, 2.0, -3.0, 1.0, np.nan], "limit": [1.0, 1.5, 1.0, np.nan, 1.0]})
     np.testing.assert_array_equal(constraint_matrix(spec, frame)[:, 0], [0.0, 0.5, 2.0, np.inf, np.inf])
+
+
+def test_a_variable_that_is_not_a_scenario_key_is_refused_before_running():
+    from spreadsim.study.spec import check_variable_keys
+
+    data = {"stage": "simulate_flex7", "variables": {"machine.hoper.mass": {"range": [500.0, 900.0]}}, "responses": ["peak_z_m"], "design": {"samples": 4}}
+    with pytest.raises(ScenarioError) as err:
+        check_variable_keys(parse_study(data))
+    assert str(err.value).startswith("study variables.'machine.hoper.mass': 'hoper' is not a key of machine; accepted: ") and "hopper" in str(err.value)
+    data["variables"] = {"machine.hopper": {"range": [0.0, 1.0]}}
+    with pytest.raises(ScenarioError, match="names a table"):
+        check_variable_keys(parse_study(data))
+    data["variables"] = {"vibration.trolley_position": {"range": [1.0, 7.0]}, "machine.hopper.mass": {"levels": [800.0]}}
+    check_variable_keys(parse_study(data))  # a key whose default is None is a key

@@ -23,7 +23,7 @@ from .designs import build_design, oat_design, saltelli_design
 from .execute import Executor
 from .optimize import constraint_matrix, objective_matrix, optimize_pareto, optimize_single
 from .sensitivity import oat_effects, sobol_indices
-from .spec import StudySpec, study_hash
+from .spec import StudySpec, check_variable_keys, study_hash
 from .store import PointStore
 
 __all__ = ["StudyResult", "run_study", "write_outputs", "study_dataset"]
@@ -59,6 +59,7 @@ def run_study(spec: StudySpec, out: str | Path, client: Any, resume: bool = Fals
         When ``out`` already holds a study and ``resume`` is false, or holds another study.
     """
     start = time.perf_counter()
+    check_variable_keys(spec)
     store = PointStore(out, spec.names, spec.responses, study_hash(spec), resume=resume)
     n_before = len(store.done)
     executor = Executor(spec, store, client, progress=progress)

@@ -31,6 +31,7 @@ __all__ = [
     "StudySpec",
     "load_study",
     "parse_study",
+    "check_variable_keys",
     "study_hash",
     "PYTHON_STAGE_PREFIX",
     "SIMULATE_STAGES",
@@ -368,8 +369,35 @@ def load_study(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) ->
     if overrides:
         data = apply_overrides(data, list(overrides))
     spec = parse_study(data, p.resolve().parent)
-    spec.base_scenario_dict()  # fail early on a bad base scenario
+    check_variable_keys(spec)  # also fails early on a bad base scenario
     return spec
+
+
+_MISSING = object()
+
+
+def check_variable_keys(spec: StudySpec) -> None:
+    """Every design variable of a scenario stage must name a value of the base scenario
+    (a typo would make every design point invalid).
+
+    Raises
+    ------
+    ScenarioError
+        Naming the variable and the keys accepted at the level where it goes wrong.
+    """
+    if spec.is_python:
+        return
+    base = spec.base_scenario_dict()
+    for key in spec.names:
+        node: Any = base
+        for depth, part in enumerate(key.split(".")):
+            if not isinstance(node, dict) or node.get(part, _MISSING) is _MISSING:
+                where = ".".join(key.split(".")[:depth]) or "the scenario"
+                accepted = ", ".join(sorted(node)) if isinstance(node, dict) else "none (a value, not a table)"
+                raise ScenarioError(f"study variables.{key!r}", f"{part!r} is not a key of {where}; accepted: {accepted}")
+            node = node[part]
+        if isinstance(node, dict):
+            raise ScenarioError(f"study variables.{key!r}", "names a table, not a value")
 
 
 def study_hash(spec: StudySpec) -> str:
