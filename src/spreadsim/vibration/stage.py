@@ -29,7 +29,10 @@ VIBRATION_MODELS = (*MODELS, "multibody")
 
 
 def _multibody_available() -> bool:
-    return importlib.util.find_spec("spreadsim.multibody.linearize") is not None
+    try:
+        return importlib.util.find_spec("spreadsim.multibody.linearize") is not None
+    except ModuleNotFoundError:  # no spreadsim.multibody package at all
+        return False
 
 
 def random_response_scenario(scenario: Scenario, table: np.ndarray, trolley_position: float, condition: str) -> Scenario:
