@@ -76,6 +76,9 @@ def test_paper_case_conserves_volume_and_sloshes_toward_the_initial_velocity(tmp
     assert summ["peak_side"] == "left"
     f1 = analysis.potential_frequency(1.6, 0.6)
     assert 0.15 / f1 < summ["peak_time_s"] < 0.4 / f1
+    # the first step stops the non-sloshing part of the concrete: potential-theory impulse
+    # (first-order in the cell size: -8.7 % here, -4.3 % on 120 x 80)
+    assert summ["start_impulse_x_Ns_per_m"] == pytest.approx(summ["start_impulse_potential_theory_x_Ns_per_m"], rel=0.12)
     # linear impulse estimate: the surge is of order |u0| / omega * k h-scale; 5-20 cm here
     assert 0.05 < summ["peak_height_m"] < 0.2
     # first mode measured from the signal: below the inviscid value (viscous boundary layers) but close

@@ -37,8 +37,11 @@ def test_macro_steps_match_a_continuous_run_and_respond_to_new_inputs(tmp_path: 
     assert last["moment"][1] == pytest.approx(ref.moment[-1, 1] * depth, rel=0.05, abs=50.0)
     # the step means integrate to the impulse of the continuous run
     imp = sum(o["force_mean"][0] * 0.2 for o in outs)
-    sel = ref.t_forces <= 0.8
-    assert imp == pytest.approx(depth * np.trapezoid(ref.force[sel, 0], ref.t_forces[sel]), rel=0.02)
+    sel = ref.t_forces <= 0.8 + 1e-9
+    dt = np.diff(np.concatenate([[0.0], ref.t_forces[sel]]))
+    assert imp == pytest.approx(depth * np.sum(ref.force[sel, 0] * dt), rel=0.02)
+    # ... and to -rho A a t (the hopper accelerates the concrete; the slosh part nearly cancels)
+    assert imp == pytest.approx(-2400 * 1.6 * 0.6 * depth * 1.0 * 0.8, rel=0.25)
     # no a_y: no Y load; the weight is carried by the floor
     assert abs(last["force"][1]) < 1e-9 and last["force"][2] == pytest.approx(weight, rel=0.05)
     # two-way: reversing the acceleration in the next macro-step reverses the load's trend;

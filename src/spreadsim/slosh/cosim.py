@@ -220,11 +220,11 @@ class SloshSubsystem:
         yo = self.y_model.outputs()
         end = {}
         mean = {}
+        # implicit Euler: the force written at t_k acts over (t_{k-1}, t_k] (exact discrete impulse)
+        dt = np.diff(np.concatenate([[t0], t[sel]]))
         for name, v in (("F_x", fx), ("F_z", fz), ("M_y", my)):
             end[name] = float(v[sel][-1])
-            tt = np.concatenate([[t0], t[sel]])
-            vv = np.concatenate([[v[sel][0]], v[sel]])  # held back to the step start
-            mean[name] = float(np.trapezoid(vv, tt) / (t1 - t0))
+            mean[name] = float(np.sum(v[sel] * dt) / (t1 - t0))
         out: dict[str, Any] = {
             "t": t1,
             "force": np.array([end["F_x"], yo["force"][1], end["F_z"]]),

@@ -100,7 +100,17 @@ class SloshResult:
         fx_late = fx[late] if late.any() else fx
         j = int(np.argmax(np.abs(fx_late)))
         early = ~late
-        impulse = float(np.trapezoid(fx[early], self.t_forces[early])) if early.sum() > 1 else 0.0
+        # implicit Euler's momentum balance: the force written at t_k acts over (t_{k-1}, t_k];
+        # the first step carries the projection of the initial velocity
+        impulse = float(fx[0] * self.t_forces[0]) if fx.size else float("nan")
+        impulse_window = float(np.sum(fx[early] * np.diff(np.concatenate([[0.0], self.t_forces]))[early]))
+        impulse_theory = float("nan")
+        if not sec.is_funnel and c.initial_velocity != 0.0:
+            from .equivalent import slosh_modes
+
+            rho = c.rheology.density
+            sloshing = sum(md.mass for md in slosh_modes(sec.width, 1.0, sec.fill_height, rho, n_modes=400))
+            impulse_theory = (rho * sec.width * sec.fill_height - sloshing) * c.initial_velocity
         v0 = float(self.volume[0]) if self.volume.size else float("nan")
         vol_rel = (self.volume - v0) / v0 if self.volume.size else np.array([np.nan])
         mean_depth = sec.area_below(sec.fill_height) / sec.width
@@ -125,6 +135,8 @@ class SloshResult:
             "max_force_x_N": float(fx_late[j]) * depth,
             "max_abs_moment_y_Nm_per_m": float(np.max(np.abs(self.moment[late, 1]))) if late.any() else float("nan"),
             "start_impulse_x_Ns_per_m": impulse,
+            "start_impulse_potential_theory_x_Ns_per_m": impulse_theory,
+            "start_window_impulse_x_Ns_per_m": impulse_window,
             "volume_change_rel": float(vol_rel[-1]),
             "volume_change_max_rel": float(np.max(np.abs(vol_rel))),
             "area_m2": v0,
