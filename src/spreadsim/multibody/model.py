@@ -127,6 +127,7 @@ class SpreaderModel:
     hopper_force: np.ndarray = field(default_factory=lambda: np.zeros(3))
     sensors: dict[str, int] = field(default_factory=dict)
     x_hold: int = -1
+    suspension_marker: int = -1
     static_holds: list[int] = field(default_factory=list)
 
     @property
@@ -337,7 +338,7 @@ def build_model(
         beam_objects=beam_objects, beam_modal_nodes=beam_modal, beam_ref_nodes=beam_ref, cart_node=cart_node,
         trolley_node=trolley_node, hopper_node=hopper_node, wheel_local=wheel_local, wheel_beam=wheel_beam,
         rail_markers=rail_markers, rail_rigid_markers=rail_rigid, contacts=contacts, hanger_object=hanger_obj,
-        hopper_load=hopper_load,
+        hopper_load=hopper_load, suspension_marker=m_s,
     )  # fmt: skip
 
     # ---------------------------------------------------------------- drives
@@ -346,9 +347,10 @@ def build_model(
         node_g = mbs.AddNode(ii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
         m_g0 = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node_g, coordinate=0))
         model.x_hold = mbs.AddObject(ii.CoordinateConstraint(markerNumbers=[m_g0, m_tx]))
-    # temporary springs that hold trolley X and cart Y during the static solution only
+    # temporary springs that hold trolley X, cart Y and the hopper straight below its
+    # suspension during the static solution only (zero force at the equilibrium)
     node_h = mbs.AddNode(ii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
-    for node, coord in ((trolley_node, 0), (cart_node, 1)):
+    for node, coord in ((trolley_node, 0), (cart_node, 1), (hopper_node, 0), (hopper_node, 1)):
         m_a = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node, coordinate=coord))
         m_b = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node_h, coordinate=coord))
         model.static_holds.append(mbs.AddObject(ii.ObjectConnectorCoordinateSpringDamper(markerNumbers=[m_b, m_a], stiffness=1e7, damping=0.0, activeConnector=False)))

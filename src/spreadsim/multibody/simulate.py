@@ -245,10 +245,22 @@ class MultibodySubsystem:
         ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
         for o in self.model.static_holds:
             mbs.SetObjectParameter(o, "activeConnector", True)
-        try:
-            ok = mbs.SolveStatic(ss, updateInitialValues=True, showHints=True)
-        except RuntimeError:
-            ok = False
+        ref = np.array(mbs.GetNodeParameter(self.model.hopper_node, "referenceCoordinates"))
+        ok = True
+        for _ in range(8):  # re-aim the hopper holds at the (deflected) suspension point until they carry no force
+            try:
+                ok = mbs.SolveStatic(ss, updateInitialValues=True)
+            except RuntimeError:
+                ok = False
+            if not ok:
+                break
+            target = np.array(mbs.GetMarkerOutput(self.model.suspension_marker, exu.OutputVariableType.Position))[:2] - ref[:2]
+            moved = 0.0
+            for o, value in zip(self.model.static_holds[2:4], target):
+                moved = max(moved, abs(value - mbs.GetObjectParameter(o, "offset")))
+                mbs.SetObjectParameter(o, "offset", float(value))
+            if moved < 1e-12:
+                break
         for o in self.model.static_holds:
             mbs.SetObjectParameter(o, "activeConnector", False)
         if not ok:
