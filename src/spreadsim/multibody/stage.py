@@ -53,7 +53,7 @@ def run_multibody(scenario: Scenario, folder: Path, coupling: str = "none", fast
 
         results = simulate_multibody(scenario, flex, coupling=coupling)
     results.write(folder)
-    if plots:
+    if plots and coupling != "twoway":  # the co-simulation record is per macro-step, without the sensor series
         from .figures import plot_multibody, write_vtu_series
 
         plot_multibody(results.dataset, folder)

@@ -1,0 +1,221 @@
+"""Co-simulation master: the multibody model and a slosh model in Gauss-Seidel macro-steps.
+
+Per macro-step ``[t_n, t_n + H]``:
+
+1. the slosh subsystem steps with the hopper acceleration predicted for the step (the
+   mean acceleration of the previous step; hopper axes, the hopper's tilt on the hanger
+   included as ``g0 - R^T (g0 - a)``);
+2. its step-mean concrete load, minus the load of the concrete moving rigidly with the
+   hopper (already the hopper particle's inertia and weight in the multibody model),
+   is rotated to world axes and held on the hopper centroid while the multibody model
+   steps;
+3. the coupling error is the change of the exchanged acceleration,
+   ``|a_new - a_used| / max(|a_new|, a_scale)``; explicit Gauss-Seidel accepts the step
+   as it is; when the error exceeds ``multibody.coupling_tolerance`` both subsystems are
+   rolled back and the step is repeated with ``a_new`` (at most
+   ``multibody.coupling_max_iterations`` passes).
+
+Any slosh object with ``init / step / outputs / rollback`` fits the slot: the
+equivalent mechanical model :class:`~spreadsim.slosh.equivalent.EquivalentSloshModel`
+or the CFD :class:`~spreadsim.slosh.cosim.SloshSubsystem`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+import xarray as xr
+
+from ..scenario import Scenario
+
+__all__ = ["SloshSlot", "CouplingLog", "cosimulate", "cosimulate_paper", "hopper_frame"]
+
+
+class SloshSlot(Protocol):
+    """What the master needs of a slosh subsystem."""
+
+    def init(self, t0: float = 0.0, acceleration: Any = (0.0, 0.0, 0.0), macro_step: float = 0.05) -> None: ...
+    def step(self, t_next: float, acceleration: Any) -> None: ...
+    def outputs(self) -> dict[str, Any]: ...
+    def rollback(self) -> None: ...
+
+
+@dataclass
+class CouplingLog:
+    """Per macro-step record of the co-simulation."""
+
+    t: list[float] = field(default_factory=list)
+    error: list[float] = field(default_factory=list)
+    iterations: list[int] = field(default_factory=list)
+    force: list[np.ndarray] = field(default_factory=list)
+    acceleration: list[np.ndarray] = field(default_factory=list)
+    hopper_position: list[np.ndarray] = field(default_factory=list)
+    hopper_velocity: list[np.ndarray] = field(default_factory=list)
+    sway: list[np.ndarray] = field(default_factory=list)
+    wall_slosh: float = 0.0
+    wall_multibody: float = 0.0
+
+    def to_xarray(self) -> xr.Dataset:
+        t = np.asarray(self.t)
+        ds = xr.Dataset(
+            {
+                "coupling_error": (("t",), np.asarray(self.error), {"units": "-"}),
+                "coupling_iterations": (("t",), np.asarray(self.iterations), {"units": "-"}),
+                "slosh_force": (("t", "axis"), np.asarray(self.force), {"units": "N"}),
+                "hopper_acceleration_mean": (("t", "axis"), np.asarray(self.acceleration), {"units": "m/s^2"}),
+                "hopper_position": (("t", "axis"), np.asarray(self.hopper_position), {"units": "m"}),
+                "hopper_velocity": (("t", "axis"), np.asarray(self.hopper_velocity), {"units": "m/s"}),
+                "sway_angle": (("t", "angle"), np.asarray(self.sway).reshape(-1, 2), {"units": "rad"}),
+            },
+            coords={"t": t, "axis": ["x", "y", "z"], "angle": ["theta_x", "theta_y"]},
+        )
+        ds["t"].attrs.update(units="s", long_name="end of macro-step")
+        return ds
+
+
+def hopper_frame(theta_x: float, theta_y: float) -> np.ndarray:
+    """Rotation hopper axes -> world of a hopper hanging at sway angles ``theta_x`` (about Y)
+    and ``theta_y`` (about -X) [rad]."""
+    cx, sx = math.cos(theta_x), math.sin(theta_x)
+    cy, sy = math.cos(theta_y), math.sin(theta_y)
+    ry = np.array([[cx, 0.0, sx], [0.0, 1.0, 0.0], [-sx, 0.0, cx]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cy, -sy], [0.0, sy, cy]])
+    return ry @ rx.T
+
+
+def _sway(sub: Any) -> tuple[float, float]:
+    import exudyn as exu
+
+    mbs = sub.model.mbs
+    s = np.array(mbs.GetMarkerOutput(sub.model.suspension_marker, exu.OutputVariableType.Position))
+    p = np.array(mbs.GetNodeOutput(sub.model.hopper_node, exu.OutputVariableType.Position))
+    d = p - s
+    return math.atan2(d[0], -d[2]), math.asin(max(-1.0, min(1.0, d[1] / max(np.linalg.norm(d), 1e-12))))
+
+
+def cosimulate(
+    multibody: Any,
+    slosh: SloshSlot,
+    t_end: float,
+    *,
+    macro_step: float,
+    tolerance: float,
+    max_iterations: int,
+    concrete_mass: float,
+    gravity: float,
+    iterate: bool = True,
+    acceleration_scale: float = 0.1,
+    tilt: bool = False,
+) -> CouplingLog:
+    """Run two-way co-simulation of an initialized multibody subsystem and a slosh subsystem.
+
+    Parameters
+    ----------
+    multibody
+        :class:`~spreadsim.multibody.simulate.MultibodySubsystem` after ``init()``.
+    slosh
+        Slosh subsystem (not yet initialized).
+    t_end, macro_step
+        End time and macro step [s].
+    tolerance, max_iterations
+        Coupling-error tolerance and Gauss-Seidel passes per step at most.
+    concrete_mass
+        Concrete mass already in the hopper particle [kg] (its rigid-body load is removed
+        from the slosh load).
+    gravity
+        [m/s²].
+    iterate
+        False: explicit Gauss-Seidel only (one pass, the error is reported).
+    acceleration_scale
+        Floor of the error's denominator [m/s²].
+    tilt
+        The hopper tilts with its hanger (one pivot); False (default): it stays level
+        (parallel hangers), so its axes are the world axes.
+    """
+    g0 = np.array([0.0, 0.0, -gravity])
+    log = CouplingLog()
+    a_used = np.array(multibody.outputs()["hopper_acceleration"], dtype=float)
+    slosh.init(multibody.t, a_used, macro_step)
+    n_steps = int(math.ceil((t_end - multibody.t) / macro_step - 1e-9))
+    for _ in range(n_steps):
+        t0 = multibody.t
+        h = min(macro_step, t_end - t0)
+        saved = multibody.checkpoint()
+        v0 = np.array(multibody.outputs()["hopper_velocity"], dtype=float)
+        R = hopper_frame(*_sway(multibody)) if tilt else np.eye(3)
+        iterations = 0
+        while True:
+            iterations += 1
+            a_frame = g0 - R.T @ (g0 - a_used)
+            start = time.perf_counter()
+            slosh.step(t0 + h, a_frame)
+            out = slosh.outputs()
+            log.wall_slosh += time.perf_counter() - start
+            extra = np.asarray(out["force_mean"], dtype=float) + concrete_mass * (a_frame - g0)
+            force = R @ extra
+            multibody.set_input(force)
+            multibody.step(h)
+            o = multibody.outputs()
+            a_new = (np.array(o["hopper_velocity"]) - v0) / h
+            error = float(np.linalg.norm(a_new - a_used) / max(np.linalg.norm(a_new), acceleration_scale))
+            if not iterate or error <= tolerance or iterations >= max_iterations:
+                break
+            slosh.rollback()
+            multibody.restore(saved)
+            a_used = a_new
+        log.t.append(multibody.t)
+        log.error.append(error)
+        log.iterations.append(iterations)
+        log.force.append(force)
+        log.acceleration.append(a_new)
+        log.hopper_position.append(np.array(o["hopper_position"]))
+        log.hopper_velocity.append(np.array(o["hopper_velocity"]))
+        log.sway.append(np.array(_sway(multibody)))
+        a_used = a_new
+    log.wall_multibody = multibody.wall_time
+    return log
+
+
+def cosimulate_paper(scenario: Scenario, flex: Any) -> Any:
+    """Two-way coupling of the scenario's multibody model with the equivalent mechanical slosh
+    model (``slosh.rom_*``); returns :class:`~spreadsim.multibody.simulate.MultibodyResults`
+    whose dataset holds the co-simulation record and whose summary the coupling error."""
+    from ..multibody.simulate import MultibodyResults, MultibodySubsystem
+    from ..results import provenance
+    from ..slosh.equivalent import EquivalentSloshModel
+
+    mb = scenario.multibody
+    sub = MultibodySubsystem(scenario, flex)
+    sub.init()
+    slosh = EquivalentSloshModel.from_scenario(scenario)
+    log = cosimulate(
+        sub, slosh, scenario.simulation.t_end, macro_step=mb.coupling_dt, tolerance=mb.coupling_tolerance,
+        max_iterations=mb.coupling_max_iterations, concrete_mass=slosh.mass, gravity=scenario.environment.gravity,
+    )  # fmt: skip
+    ds = log.to_xarray()
+    theta = np.abs(ds["sway_angle"].values).max() if ds.sizes["t"] else 0.0
+    summary = {
+        "model": "multibody (exudyn) + equivalent slosh model, two-way Gauss-Seidel",
+        "coupling": "twoway",
+        "t_end_s": float(ds["t"].values[-1]),
+        "macro_step_s": mb.coupling_dt,
+        "coupling_tolerance": mb.coupling_tolerance,
+        "max_coupling_error": float(ds["coupling_error"].max()),
+        "mean_iterations": float(ds["coupling_iterations"].mean()),
+        "peak_slosh_force_x_N": float(np.abs(ds["slosh_force"].sel(axis="x")).max()),
+        "wall_time_s": log.wall_multibody + log.wall_slosh,
+        "real_time_factor": float(ds["t"].values[-1]) / max(log.wall_multibody + log.wall_slosh, 1e-12),
+        "peak_hopper_sway_m": float(scenario.machine.hopper.length * math.sin(theta)),
+        "peak_theta_rad": float(theta),
+        "max_beam_deflection_m": None,
+        "max_beam_deflection_position_m": None,
+        "max_stress_Pa": None,
+        "max_motor_torque_Nm": {},
+        "beams": sub.model.beams,
+        "provenance": provenance(scenario, model="multibody-cosim"),
+    }
+    return MultibodyResults(ds, summary)

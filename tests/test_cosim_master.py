@@ -1,0 +1,67 @@
+"""Two-way co-simulation master (issue 5) against the exact coupled answer: a held-trolley
+hopper pendulum carrying the equivalent spring-mass slosh model (linear theory)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+from spreadsim.cosim.master import cosimulate
+from spreadsim.multibody.simulate import MultibodySubsystem
+from spreadsim.slosh.equivalent import EquivalentSloshModel
+
+from .test_multibody_helpers import scenario
+
+THETA0 = 0.01
+
+
+def _setup(*extra: str):
+    s = scenario('multibody.beams="rigid"', 'drive.x.mode="free"', "machine.trolley.suspension_offset=0.0", f"initial.theta_x={THETA0}", *extra)
+    mb = MultibodySubsystem(s, None, hold_trolley=True)
+    mb.init()
+    geo = s.machine.hopper.geometry
+    slosh = EquivalentSloshModel(geo.width, geo.depth, geo.fill_height, s.concrete.density, s.environment.gravity, n_modes=2, damping_ratio=0.0, axes="x")
+    return s, mb, slosh
+
+
+def _exact(s, slosh, t: np.ndarray) -> np.ndarray:
+    """Hopper X relative to the suspension: m X'' + m g/l X = -sum m_n x_n'', x_n'' + w_n^2 x_n = -X''."""
+    m, g, l = s.machine.hopper.mass, s.environment.gravity, s.machine.hopper.length
+    mn = np.array([md.mass for md in slosh.modes])
+    wn = np.array([md.omega(g, slosh.fill_height) for md in slosh.modes])
+    n = len(mn)
+    M = np.zeros((n + 1, n + 1))
+    M[0, 0] = m
+    M[0, 1:] = M[1:, 0] = mn
+    M[1:, 1:] = np.diag(mn)
+    K = np.diag(np.r_[m * g / l, mn * wn**2])
+    w2, V = sla.eigh(K, M)
+    q0 = np.r_[l * np.sin(THETA0), np.zeros(n)]
+    c = V.T @ M @ q0
+    return (V[0] * c) @ np.cos(np.outer(np.sqrt(w2), t))
+
+
+def test_two_way_coupling_matches_the_coupled_linear_solution():
+    s, mb, slosh = _setup()
+    log = cosimulate(mb, slosh, 4.0, macro_step=0.01, tolerance=1e-3, max_iterations=15, concrete_mass=slosh.mass, gravity=s.environment.gravity)
+    ds = log.to_xarray()
+    t = ds["t"].values
+    x = ds["hopper_position"].sel(axis="x").values - s.initial.x
+    exact = _exact(s, slosh, t)
+    amplitude = s.machine.hopper.length * THETA0
+    assert np.abs(x - exact).max() < 0.03 * amplitude
+    assert ds["coupling_error"].max() <= 1e-3 + 1e-12
+    # without the slosh load the pendulum would run at sqrt(g/l): the coupling matters here
+    rigid = amplitude * np.cos(np.sqrt(s.environment.gravity / s.machine.hopper.length) * t)
+    assert np.abs(rigid - exact).max() > 0.2 * amplitude
+
+
+def test_explicit_gauss_seidel_reports_a_larger_coupling_error():
+    s, mb, slosh = _setup()
+    explicit = cosimulate(mb, slosh, 1.0, macro_step=0.01, tolerance=1e-3, max_iterations=6, concrete_mass=slosh.mass, gravity=s.environment.gravity, iterate=False)
+    s2, mb2, slosh2 = _setup()
+    iterated = cosimulate(mb2, slosh2, 1.0, macro_step=0.01, tolerance=1e-3, max_iterations=6, concrete_mass=slosh2.mass, gravity=s2.environment.gravity)
+    assert max(explicit.iterations) == 1
+    assert max(iterated.iterations) > 1
+    assert max(explicit.error) > max(iterated.error)
