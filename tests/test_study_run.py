@@ -185,19 +185,24 @@ def test_output_folder_holding_a_study_needs_resume(client, tmp_path):
 
 
 def test_a_stage_added_to_the_registry_is_studied_without_changes(monkeypatch):
-    """Any stage of spreadsim.stages.STAGES runs per point, its nested summary keys joined by dots."""
+    """Any stage of spreadsim.stages.STAGES runs per point, in a child process (its own
+    main thread; a crash fails that point only), nested summary keys joined by dots."""
+    import os
+
     from spreadsim import stages
     from spreadsim.study.evaluate import BatchJob, evaluate_batch
     from spreadsim.study.spec import parse_study as parse
 
     monkeypatch.setattr(stages, "STAGES", (*stages.STAGES, stages.Stage("weight", "test stage", "spreadsim.study.testfunctions:weight_stage")))
-    spec = parse({"stage": "weight", "variables": {"machine.hopper.mass": {"levels": [100.0, 200.0, -1.0]}}, "responses": ["weight.hopper_N", "beam_steel_mass_kg"], "design": {"method": "full_factorial"}})
-    job = BatchJob(spec.stage, tuple(spec.names), tuple(spec.responses), spec.base_scenario_dict(), ("a", "b", "c"), ((100.0,), (200.0,), (-1.0,)))
+    spec = parse({"stage": "weight", "variables": {"machine.hopper.mass": {"levels": [100.0]}}, "responses": ["weight.hopper_N", "main_thread", "pid", "beam_steel_mass_kg"], "design": {"method": "full_factorial"}})
+    job = BatchJob(spec.stage, tuple(spec.names), tuple(spec.responses), spec.base_scenario_dict(), ("a", "b", "c", "d"), ((100.0,), (200.0,), (-1.0,), (6000.0,)))
     out = {r.key: r for r in evaluate_batch(job)}
     g = 9.81
     assert out["a"].status == "ok" and out["a"].responses["weight.hopper_N"] == pytest.approx(100.0 * g, rel=1e-3)
     assert out["b"].responses["weight.hopper_N"] == pytest.approx(2.0 * out["a"].responses["weight.hopper_N"], rel=1e-12)
+    assert out["a"].responses["main_thread"] == 1.0 and out["a"].responses["pid"] not in (os.getpid(), out["b"].responses["pid"])
     assert out["c"].status == "invalid" and "machine.hopper.mass" in out["c"].error
+    assert out["d"].status == "failed" and out["d"].error.startswith("stage 'weight' process died (exit code 7)")
     bad = BatchJob(spec.stage, tuple(spec.names), ("weight.nope",), spec.base_scenario_dict(), ("a",), ((100.0,),))
     (res,) = evaluate_batch(bad)
     assert res.status == "failed" and "weight.nope" in res.error and "weight.hopper_N" in res.error

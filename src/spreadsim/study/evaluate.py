@@ -8,7 +8,9 @@ Three kinds of stage:
   :func:`spreadsim.simulate.simulate` per point; the responses carry the names of
   ``simulate``'s ``summary.json`` either way.
 * any other stage of :data:`spreadsim.stages.STAGES`: its function runs per point in a
-  temporary folder and its summary (nested keys joined by dots) is read.
+  child process (:mod:`spreadsim.study.child`; its own main thread, which gmsh needs,
+  and a crash there fails only that point) in a temporary folder, and its summary
+  (nested keys joined by dots) is read.
 * ``python:module:function``: ``function(values) -> dict`` with the values keyed by
   variable name; for testing the machinery on analytic functions.
 
@@ -31,7 +33,7 @@ from ..errors import SpreadsimError
 from ..scenario import Scenario, ScenarioError, parse_scenario
 from .spec import PYTHON_STAGE_PREFIX, SIMULATE_STAGES
 
-__all__ = ["PointResult", "BatchJob", "evaluate_batch", "scenario_responses", "BATCH_RESPONSES", "flatten"]
+__all__ = ["PointResult", "BatchJob", "StageFailure", "evaluate_batch", "scenario_responses", "BATCH_RESPONSES", "flatten"]
 
 STATUS_OK = "ok"
 STATUS_INVALID = "invalid"
@@ -54,6 +56,10 @@ BATCH_RESPONSES: tuple[str, ...] = (
 
 #: responses computed from the scenario alone, added to every scenario stage's summary
 SCENARIO_RESPONSES: tuple[str, ...] = ("beam_steel_mass_kg", "beam_static_deflection_m", "span_over_750_m", "move_end_s")
+
+
+class StageFailure(SpreadsimError):
+    """A stage raised, or its process died, for one design point (message as stored)."""
 
 
 @dataclass(frozen=True)
@@ -156,6 +162,8 @@ def _pick(summary: dict[str, Any], responses: Sequence[str]) -> dict[str, float]
 def _error_text(exc: BaseException) -> str:
     if isinstance(exc, ScenarioError):
         return f"invalid scenario: {exc}"
+    if isinstance(exc, StageFailure):
+        return str(exc)
     return f"{type(exc).__name__}: {exc}"
 
 
@@ -252,14 +260,32 @@ def _run_per_point(job: BatchJob, valid: list[tuple[str, Scenario]], run: Callab
 
 
 def _stage_runner(job: BatchJob) -> Callable[[Scenario], dict[str, Any]]:
-    from ..stages import StageOptions, stage_by_name
+    """Run the registry stage ``job.stage`` per scenario in a child process
+    (:mod:`spreadsim.study.child`): its own main thread, and a crash there fails only
+    that point."""
+    import pickle
+    import subprocess
+    import sys
 
-    function = stage_by_name(job.stage).load()
-    options = StageOptions(fast=job.fast, progress=False)
+    from ..stages import stage_by_name
+
+    target = stage_by_name(job.stage).target
 
     def run(scenario: Scenario) -> dict[str, Any]:
-        with tempfile.TemporaryDirectory(prefix="spreadsim-study-") as folder:
-            return function(scenario, Path(folder), options)
+        with tempfile.TemporaryDirectory(prefix="spreadsim-point-") as tmp:
+            job_path, result_path = Path(tmp) / "job.pkl", Path(tmp) / "result.pkl"
+            job_path.write_bytes(pickle.dumps((target, scenario.to_dict(), job.fast)))
+            proc = subprocess.run([sys.executable, "-m", "spreadsim.study.child", str(job_path), str(result_path)], capture_output=True, text=True)
+            if proc.returncode != 0 or not result_path.is_file():
+                how = f"signal {-proc.returncode}" if proc.returncode < 0 else f"exit code {proc.returncode}"
+                tail = " | ".join(proc.stderr.strip().splitlines()[-3:])
+                raise StageFailure(f"stage {job.stage!r} process died ({how}){': ' + tail if tail else ''}")
+            status, value = pickle.loads(result_path.read_bytes())
+        if status == "invalid":
+            raise ScenarioError("", value)
+        if status == "error":
+            raise StageFailure(value)
+        return value
 
     return run
 

@@ -69,9 +69,20 @@ def crashing_top(values: dict[str, Any]) -> dict[str, float]:
 
 def weight_stage(scenario: Any, folder: Path, options: Any) -> dict[str, Any]:
     """A stage in the form of :data:`spreadsim.stages.STAGES` (``run(scenario, folder,
-    options) -> summary``) with a nested summary: the weight of trolley and hopper [N].
-    Lets tests add a stage to the registry and study it like any other."""
+    options) -> summary``) with a nested summary: the weight of trolley and hopper [N],
+    whether it ran in a main thread, its process id. A hopper mass of 5000 kg or more
+    kills the process (a crashing native solver). Lets tests add a stage to the registry
+    and study it like any other."""
+    import threading
+
     mach = scenario.machine
+    if mach.hopper.mass >= 5000.0:
+        os._exit(7)
     g = scenario.environment.gravity
     (Path(folder) / "weight.txt").write_text(f"{(mach.trolley.mass + mach.hopper.mass) * g}\n", encoding="utf-8")
-    return {"weight": {"trolley_N": mach.trolley.mass * g, "hopper_N": mach.hopper.mass * g}, "label": scenario.name}
+    return {
+        "weight": {"trolley_N": mach.trolley.mass * g, "hopper_N": mach.hopper.mass * g},
+        "label": scenario.name,
+        "main_thread": threading.current_thread() is threading.main_thread(),
+        "pid": os.getpid(),
+    }
