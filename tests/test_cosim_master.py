@@ -44,7 +44,7 @@ def _exact(s, slosh, t: np.ndarray) -> np.ndarray:
 
 def test_two_way_coupling_matches_the_coupled_linear_solution():
     s, mb, slosh = _setup()
-    log = cosimulate(mb, slosh, 4.0, macro_step=0.01, tolerance=1e-3, max_iterations=15, concrete_mass=slosh.mass, gravity=s.environment.gravity)
+    log = cosimulate(mb, slosh, 4.0, macro_step=0.01, tolerance=1e-3, max_iterations=10, concrete_mass=slosh.mass, gravity=s.environment.gravity)
     ds = log.to_xarray()
     t = ds["t"].values
     x = ds["hopper_position"].sel(axis="x").values - s.initial.x

@@ -254,7 +254,7 @@ class Multibody(_Section):
     spectral_radius: float = Field(0.8, ge=0.0, le=1.0, description="generalized-alpha spectral radius at infinity [-]")
     coupling_dt: float = Field(0.01, gt=0.0, description="macro step of the two-way co-simulation [s]")
     coupling_tolerance: float = Field(1e-3, gt=0.0, description="relative coupling error above which a macro step is iterated [-]")
-    coupling_max_iterations: int = Field(5, ge=1, le=100, description="Gauss-Seidel iterations per macro step at most [-]")
+    coupling_max_iterations: int = Field(10, ge=1, le=100, description="Gauss-Seidel iterations per macro step at most [-]")
 
 
 class Excitation(_Section):

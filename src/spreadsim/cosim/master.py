@@ -12,8 +12,9 @@ Per macro-step ``[t_n, t_n + H]``:
 3. the coupling error is the change of the exchanged acceleration,
    ``|a_new - a_used| / max(|a_new|, a_scale)``; explicit Gauss-Seidel accepts the step
    as it is; when the error exceeds ``multibody.coupling_tolerance`` both subsystems are
-   rolled back and the step is repeated with ``a_new`` (at most
-   ``multibody.coupling_max_iterations`` passes).
+   rolled back and the step is repeated with the acceleration relaxed towards ``a_new``
+   (Aitken's dynamic relaxation, first factor 0.5: the concrete's added mass makes plain
+   Gauss-Seidel converge slowly), at most ``multibody.coupling_max_iterations`` passes.
 
 Any slosh object with ``init / step / outputs / rollback`` fits the slot: the
 equivalent mechanical model :class:`~spreadsim.slosh.equivalent.EquivalentSloshModel`
@@ -148,6 +149,7 @@ def cosimulate(
         v0 = np.array(multibody.outputs()["hopper_velocity"], dtype=float)
         R = hopper_frame(*_sway(multibody)) if tilt else np.eye(3)
         iterations = 0
+        omega, r_prev = 0.5, None
         while True:
             iterations += 1
             a_frame = g0 - R.T @ (g0 - a_used)
@@ -166,7 +168,13 @@ def cosimulate(
                 break
             slosh.rollback()
             multibody.restore(saved)
-            a_used = a_new
+            r = a_new - a_used
+            if r_prev is not None:  # Aitken's dynamic relaxation of the exchanged acceleration
+                dr = r - r_prev
+                if dr @ dr > 0.0:
+                    omega = float(np.clip(-omega * (r_prev @ dr) / (dr @ dr), 0.05, 1.5))
+            r_prev = r
+            a_used = a_used + omega * r
         log.t.append(multibody.t)
         log.error.append(error)
         log.iterations.append(iterations)
