@@ -65,3 +65,19 @@ def test_explicit_gauss_seidel_reports_a_larger_coupling_error():
     assert max(explicit.iterations) == 1
     assert max(iterated.iterations) > 1
     assert max(explicit.error) > max(iterated.error)
+
+
+def test_oneway_converges_to_twoway_as_the_concrete_gets_light():
+    """The paper's one-way route (slosh loads from the uncoupled run's acceleration) agrees
+    with two-way coupling when the concrete is light (weak feedback), and departs from it
+    at the paper's density, where the concrete is most of the hopper mass; the two-way
+    coupling error stays below its tolerance."""
+    from spreadsim.cosim.master import oneway_vs_twoway
+
+    base = ('multibody.beams="rigid"', "simulation.t_end=8.0", "simulation.output_dt=0.01")
+    light = oneway_vs_twoway(scenario(*base, "concrete.density=240.0"))
+    paper = oneway_vs_twoway(scenario(*base))
+    for r in (light, paper):
+        assert r["max_coupling_error"] <= 1e-3 + 1e-12
+    assert light["max_difference_oneway_twoway_rel"] < 0.1
+    assert paper["max_difference_oneway_twoway_rel"] > 3 * light["max_difference_oneway_twoway_rel"]

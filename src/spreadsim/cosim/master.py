@@ -33,7 +33,7 @@ import xarray as xr
 
 from ..scenario import Scenario
 
-__all__ = ["SloshSlot", "CouplingLog", "cosimulate", "cosimulate_paper", "hopper_frame"]
+__all__ = ["SloshSlot", "CouplingLog", "cosimulate", "cosimulate_paper", "hopper_frame", "rom_force_table", "oneway_vs_twoway"]
 
 
 class SloshSlot(Protocol):
@@ -227,3 +227,63 @@ def cosimulate_paper(scenario: Scenario, flex: Any) -> Any:
         "provenance": provenance(scenario, model="multibody-cosim"),
     }
     return MultibodyResults(ds, summary)
+
+
+def rom_force_table(scenario: Scenario, dataset: xr.Dataset) -> list[list[float]]:
+    """One-way loads: the equivalent slosh model driven by a run's hopper acceleration.
+
+    Returns ``[[t, F_x, F_y, F_z], ...]`` of the concrete's load beyond its rigid motion with
+    the (level) hopper, the format of ``excitation.hopper_force_table``.
+    """
+    from ..slosh.equivalent import EquivalentSloshModel
+
+    slosh = EquivalentSloshModel.from_scenario(scenario)
+    g0 = np.array([0.0, 0.0, -scenario.environment.gravity])
+    t = dataset["t"].values
+    acc = np.stack([dataset[f"hopper_{c}_ddot"].values for c in "xyz"], axis=1)
+    slosh.init(float(t[0]), acc[0], float(t[1] - t[0]))
+    rows = [[float(t[0]), 0.0, 0.0, 0.0]]
+    for k in range(1, len(t)):
+        a_mid = 0.5 * (acc[k - 1] + acc[k])
+        slosh.step(float(t[k]), a_mid)
+        extra = np.asarray(slosh.outputs()["force_mean"]) + slosh.mass * (a_mid - g0)
+        rows.append([float(0.5 * (t[k - 1] + t[k]))] + [float(v) for v in extra])
+    return rows
+
+
+def oneway_vs_twoway(scenario: Scenario, flex: Any = None) -> dict[str, float]:
+    """Sway of the paper's route (one-way: slosh loads from the uncoupled run's acceleration)
+    against two-way co-simulation with the same equivalent slosh model.
+
+    Returns peak sway angles [rad], the largest sway difference [rad] relative to the
+    two-way peak, and the two-way run's largest coupling error.
+    """
+    from ..multibody.simulate import MultibodySubsystem, simulate_multibody, table_force
+    from ..slosh.equivalent import EquivalentSloshModel
+
+    free = simulate_multibody(scenario, flex)
+    table = rom_force_table(scenario, free.dataset)
+    one = simulate_multibody(scenario, flex, coupling="oneway", hopper_force=table_force(table)).dataset
+    mb = scenario.multibody
+    sub = MultibodySubsystem(scenario, flex)
+    sub.init()
+    slosh = EquivalentSloshModel.from_scenario(scenario)
+    log = cosimulate(
+        sub, slosh, scenario.simulation.t_end, macro_step=mb.coupling_dt, tolerance=mb.coupling_tolerance,
+        max_iterations=mb.coupling_max_iterations, concrete_mass=slosh.mass, gravity=scenario.environment.gravity,
+    )  # fmt: skip
+    two = log.to_xarray()
+    t2 = two["t"].values
+    th1 = np.interp(t2, one["t"].values, one["theta_x"].values)
+    th2 = two["sway_angle"].sel(angle="theta_x").values
+    th0 = np.interp(t2, free.dataset["t"].values, free.dataset["theta_x"].values)
+    peak2 = float(np.abs(th2).max())
+    return {
+        "peak_theta_uncoupled_rad": float(np.abs(th0).max()),
+        "peak_theta_oneway_rad": float(np.abs(th1).max()),
+        "peak_theta_twoway_rad": peak2,
+        "max_difference_oneway_twoway_rel": float(np.abs(th1 - th2).max() / peak2),
+        "max_difference_uncoupled_twoway_rel": float(np.abs(th0 - th2).max() / peak2),
+        "max_coupling_error": float(two["coupling_error"].max()),
+        "mean_iterations": float(two["coupling_iterations"].mean()),
+    }
