@@ -125,6 +125,26 @@ class FlexibleBeam:
         weights = np.repeat([1.0 - w, w], n_s) / n_s
         return nodes, weights
 
+    @property
+    def marker_nodes(self) -> np.ndarray:
+        """Vertices handed to exudyn as the FFRF body's mesh nodes: the rail-line vertices.
+
+        The inertia invariants are computed here from the whole mesh and passed
+        explicitly, so exudyn needs the mode basis only where markers sit; keeping the
+        rest of the mesh out of the body makes each evaluation cheaper.
+        """
+        return np.unique(self.rail_nodes.reshape(-1))
+
+    def marker_basis(self) -> tuple[np.ndarray, np.ndarray]:
+        """Mode basis rows (3 per node) and reference positions of :attr:`marker_nodes`."""
+        idx = self.marker_nodes
+        rows = (3 * idx[:, None] + np.arange(3)).reshape(-1)
+        return self.mode_basis[rows], self.nodes[idx]
+
+    def marker_index(self, nodes: np.ndarray) -> np.ndarray:
+        """Positions of mesh vertices ``nodes`` among :attr:`marker_nodes`."""
+        return np.searchsorted(self.marker_nodes, nodes)
+
     def rail_uz(self, q: np.ndarray) -> np.ndarray:
         """Vertical displacement [m] of the rail line at each station, ``(..., n_stations)``."""
         uz = self.mode_basis[3 * self.rail_nodes + 2].mean(axis=1)  # (n_st, n_q)

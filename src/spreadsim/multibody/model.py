@@ -148,7 +148,7 @@ class SpreaderModel:
             for k, marker in enumerate(self.rail_markers):
                 fb = self.flex[self.wheel_beam[k]]
                 nodes, w = fb.rail_weights(float(xs[k]))
-                self.mbs.SetMarkerParameter(marker, "meshNodeNumbers", [int(n) for n in nodes])
+                self.mbs.SetMarkerParameter(marker, "meshNodeNumbers", [int(n) for n in fb.marker_index(nodes)])
                 self.mbs.SetMarkerParameter(marker, "weightingFactors", w.tolist())
         else:
             for k, marker in enumerate(self.rail_rigid_markers):
@@ -222,6 +222,7 @@ def build_model(
         for k, fb in enumerate(flex):
             y_rail = y0 + (-0.5 if k == 0 else 0.5) * b
             n_ref = rigid_node([0.0, y_rail - fb.rail_y, -fb.rail_z])
+            basis, ref_nodes = fb.marker_basis()
             n_mod = mbs.AddNode(ii.NodeGenericODE2(numberOfODE2Coordinates=fb.n_q, referenceCoordinates=[0.0] * fb.n_q, initialCoordinates=[0.0] * fb.n_q, initialCoordinates_t=[0.0] * fb.n_q))
             K = exu.MatrixContainer()
             K.SetWithDenseMatrix(fb.K, useDenseMatrix=False)
@@ -232,7 +233,7 @@ def build_model(
             obj = mbs.AddObject(
                 ii.ObjectFFRFreducedOrder(
                     nodeNumbers=[n_ref, n_mod], stiffnessMatrixReduced=K, massMatrixReduced=Mm, dampingMatrixReduced=D,
-                    modeBasis=fb.mode_basis, referencePositions=fb.nodes.reshape(-1), computeFFRFterms=True,
+                    modeBasis=basis, referencePositions=ref_nodes.reshape(-1), computeFFRFterms=True,
                     **fb.ffrf_invariants(), visualization=ii.VObjectFFRFreducedOrder(show=False),
                 )
             )  # fmt: skip
@@ -298,8 +299,9 @@ def build_model(
         xw = x0 + wheel_local[k, 0]
         if beams == "flexible":
             assert flex is not None
-            nodes, w = flex[wheel_beam[k]].rail_weights(xw)
-            m_r = mbs.AddMarker(ii.MarkerSuperElementPosition(bodyNumber=beam_objects[wheel_beam[k]], meshNodeNumbers=[int(n) for n in nodes], weightingFactors=w.tolist(), visualization=ii.VMarkerSuperElementPosition(show=False)))
+            fb = flex[wheel_beam[k]]
+            nodes, w = fb.rail_weights(xw)
+            m_r = mbs.AddMarker(ii.MarkerSuperElementPosition(bodyNumber=beam_objects[wheel_beam[k]], meshNodeNumbers=[int(n) for n in fb.marker_index(nodes)], weightingFactors=w.tolist(), visualization=ii.VMarkerSuperElementPosition(show=False)))
             rail_markers.append(m_r)
         else:
             r = mach.beams.span
