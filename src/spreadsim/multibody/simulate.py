@@ -221,7 +221,7 @@ class MultibodySubsystem:
         ss.timeIntegration.generalizedAlpha.spectralRadius = mb.spectral_radius
         ss.timeIntegration.generalizedAlpha.computeInitialAccelerations = True
         ss.timeIntegration.newton.useModifiedNewton = True
-        ss.timeIntegration.newton.relativeTolerance = 1e-8
+        ss.timeIntegration.newton.relativeTolerance = 1e-6
         ss.timeIntegration.newton.absoluteTolerance = 1e-4
         ss.timeIntegration.endTime = t_end
         ss.timeIntegration.numberOfSteps = max(1, int(round(t_end / mb.time_step)))
