@@ -129,3 +129,20 @@ def test_drive_follows_profile_and_rack_force_balances_momentum():
     scale = np.abs(rack[window]).max()
     assert scale > 0.5 * (M + m) * d.a_max
     assert np.abs(rack - momentum_rate - resistance)[window].max() < 0.01 * scale
+
+
+def test_oneway_force_table_offsets_the_pendulum():
+    """One-way loads from ``excitation.hopper_force_table``: a constant horizontal force F on
+    the hopper of the parked machine makes the undamped pendulum swing about tan θ = F / (m g)."""
+    F = 2000.0
+    s = scenario("simulation.t_end=5.5", "simulation.output_dt=0.005", 'multibody.beams="rigid"', "machine.trolley.suspension_offset=0.0",
+                 "drive.x.distance=0.0", f"excitation.hopper_force_table=[[0.0, {F}, 0.0, 0.0], [100.0, {F}, 0.0, 0.0]]")
+    ds = simulate_multibody(s, coupling="oneway").dataset
+    none = simulate_multibody(s, coupling="none").dataset
+    assert np.abs(none["theta_x"].values).max() < 1e-6
+    t, th = ds["t"].values, ds["theta_x"].values
+    g, l, m = s.environment.gravity, s.machine.hopper.length, s.machine.hopper.mass
+    period = 2 * np.pi * np.sqrt(l / g)
+    window = t >= t[-1] - 2 * period
+    assert th[window].mean() == pytest.approx(np.arctan(F / (m * g)), rel=0.03)
+    assert th.max() == pytest.approx(2 * np.arctan(F / (m * g)), rel=0.03)

@@ -106,6 +106,26 @@ def geometric_stiffness(mbs: Any, settings: Any, lam: np.ndarray, eps: float = 1
     return -sign * Kg
 
 
+_BEAMS: dict[str, list[FlexibleBeam]] = {}
+
+
+def _cached_beams(scenario: Scenario) -> list[FlexibleBeam]:
+    """The flexible beams of a scenario, made once per process and beam definition (a
+    frequency map calls :func:`linearized_system` at many trolley positions)."""
+    import json
+    import tempfile
+
+    from .stage import beams_for
+
+    key = json.dumps([scenario.machine.beams.model_dump(mode="json"), scenario.multibody.modal_file], sort_keys=True)
+    if key not in _BEAMS:
+        with tempfile.TemporaryDirectory(prefix="spreadsim-linearize-") as tmp:
+            beams = beams_for(scenario, Path(tmp))
+        assert beams is not None
+        _BEAMS[key] = beams
+    return _BEAMS[key]
+
+
 def _independent_basis(C: np.ndarray, n: int, tol: float = 1e-10) -> tuple[np.ndarray, np.ndarray]:
     """``T`` (n x n_i) with ``C_q T = 0`` and the kept (independent) coordinate indices."""
     Cq = C.T  # (n_AE, n)
@@ -188,12 +208,7 @@ def linearized_system(
     mb = scenario.multibody.model_copy(update={k: v for k, v in (("hanger", hanger), ("beams", beams)) if v is not None})
     s = scenario.model_copy(update={"drive": drive, "initial": initial, "multibody": mb})
     if mb.beams == "flexible" and flex is None:
-        import tempfile
-
-        from .stage import beams_for
-
-        with tempfile.TemporaryDirectory(prefix="spreadsim-linearize-") as tmp:
-            flex = beams_for(s, Path(tmp))
+        flex = _cached_beams(s)
     sub = MultibodySubsystem(s, flex, hold_trolley=(cond == "locked"))
     sub.init()
     mbs = sub.model.mbs
