@@ -4,7 +4,6 @@ hopper pendulum carrying the equivalent spring-mass slosh model (linear theory).
 from __future__ import annotations
 
 import numpy as np
-import pytest
 import scipy.linalg as sla
 
 from spreadsim.cosim.master import cosimulate

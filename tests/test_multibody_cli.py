@@ -41,3 +41,9 @@ def test_short_run_writes_summary_and_timeseries(tmp_path, tmp_path_factory):
     ds = xr.open_dataset(out / "timeseries.nc", engine="h5netcdf")
     assert ds["rail_deflection"].dims == ("t", "beam", "station_x")
     assert float(ds["t"][-1]) == 1.0
+
+
+def test_oneway_without_a_force_table_exits_2(tmp_path, capsys):
+    assert main(["multibody", "paper", "-o", str(tmp_path / "c"), "--coupling", "oneway"]) == 2
+    assert "excitation.hopper_force_table" in capsys.readouterr().err
+    assert not (tmp_path / "c").exists()

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import SpreadsimError
-from ..scenario import Scenario
+from ..scenario import Scenario, ScenarioError
 from .flexbody import FlexibleBeam, load_flexible_beam
 from .model import modal_file_for
 
@@ -39,6 +39,8 @@ def run_multibody(scenario: Scenario, folder: Path, coupling: str = "none", fast
     """Run the multibody model with ``coupling`` and write results, figures and VTU files."""
     if coupling not in COUPLINGS:
         raise ValueError(f"coupling must be one of {', '.join(COUPLINGS)} (got {coupling!r})")
+    if coupling == "oneway" and not scenario.excitation.hopper_force_table:
+        raise ScenarioError("excitation.hopper_force_table", "empty: --coupling oneway applies this table of concrete loads [[t, F_x, F_y, F_z], ...] (e.g. the slosh stage's loads)")
     folder = Path(folder)
     if fast:
         sim = scenario.simulation
