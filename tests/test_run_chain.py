@@ -331,3 +331,34 @@ def test_progress_redraws_one_line_on_a_terminal():
     assert "1/4 s simulated (25 %)" in text
     assert text.endswith("[1/1] slosh: done in 1 s\n")
     assert display._thread is None
+
+
+def test_terminated_run_cleans_up_the_running_stage(tmp_path):
+    out = tmp_path / "out"
+    script = tmp_path / "chain.py"
+    script.write_text(textwrap.dedent(f"""
+        import sys
+        sys.path.insert(0, {str(REPO)!r})
+        from spreadsim import stages
+        import tests.test_run_chain as fakes
+        stages.STAGES = fakes.FAKES
+        from spreadsim.cli import main
+        sys.exit(main(["run", "paper", "-o", {str(out)!r}, "--no-report"]))
+    """))
+    env = dict(os.environ, FAKE_SLEEP="beam", FAKE_CALLS=str(tmp_path / "calls.txt"))
+    proc = subprocess.Popen([sys.executable, str(script)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and not list(out.glob(".beam.partial-*/partial.txt")):
+            time.sleep(0.05)
+        assert list(out.glob(".beam.partial-*/partial.txt")), "the fake beam stage never started"
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130
+    assert "interrupted" in err
+    assert not (out / "beam").exists() and not list(out.glob(".beam.*"))  # cleaned up at once
+    assert is_complete(out / "drive")
+    assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"

@@ -26,6 +26,7 @@ import io
 import json
 import os
 import shutil
+import signal
 import sys
 import threading
 import time
@@ -402,6 +403,23 @@ def log_tail(path: Path, lines: int = LOG_TAIL_LINES) -> str:
     return "\n".join(rows[-lines:])
 
 
+def _terminated(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """Treat SIGTERM like Ctrl-C while the chain runs, so the running stage cleans up."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 @contextlib.contextmanager
 def _lock(out: Path) -> Iterator[None]:
     handle = open(out / ".lock", "w")
@@ -497,7 +515,7 @@ def run_chain(
             stream = sys.stderr
     t_chain = time.perf_counter()
     started = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
-    with _lock(out):
+    with _lock(out), _sigterm_as_interrupt():
         _clean_partials(out, names)
         keys = stage_keys(chain, scenario, fast)
         (out / "scenario.json").write_text(json.dumps(scenario.to_dict(), indent=1, sort_keys=True) + "\n", encoding="utf-8")
