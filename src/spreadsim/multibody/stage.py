@@ -18,6 +18,15 @@ __all__ = ["run_stage", "run_multibody", "beams_for", "COUPLINGS"]
 
 COUPLINGS = ("none", "oneway", "twoway")
 
+#: captions of the stage's figures for the report
+FIGURE_CAPTIONS = {
+    "motion.png": "Multibody model: trolley and cart position and speed, hopper acceleration (paper §8 motion curves).",
+    "sway.png": "Multibody model: hopper sway angles.",
+    "drives.png": "Multibody model: motor torques and rack forces of the servo drive lines (paper §8 motor driving forces).",
+    "contacts.png": "Multibody model: normal forces of the four trolley wheels on the flexible beams' rails.",
+    "deflection.png": "Multibody model: rail deflection along the span at the worst instant, and the largest deflection over time (paper §8 deformation of the flexible beams).",
+}
+
 
 def beams_for(scenario: Scenario, folder: Path, fast: bool = False) -> list[FlexibleBeam] | None:
     """The two flexible cart beams of the scenario (``None`` for rigid beams).
@@ -58,9 +67,11 @@ def run_multibody(scenario: Scenario, folder: Path, coupling: str = "none", fast
     if plots and coupling != "twoway":  # the co-simulation record is per macro-step, without the sensor series
         from .figures import plot_multibody, write_vtu_series
 
-        plot_multibody(results.dataset, folder)
+        paths = plot_multibody(results.dataset, folder)
         if flex is not None:
             write_vtu_series(results.dataset, flex, folder / "vtu", scenario.machine.beams.gauge)
+        results.summary["figures"] = {p.name: FIGURE_CAPTIONS[p.name] for p in paths if p.name in FIGURE_CAPTIONS}
+        results.write(folder)
     return results.summary
 
 
