@@ -29,10 +29,11 @@ def _run(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     with atomic_output_dir(args.output) as folder:
         summary = run_multibody(scenario, folder, args.coupling, fast=args.fast, plots=not args.no_plots)
-    deflection = summary.get("max_beam_deflection_m") or 0.0
+    deflection = summary.get("max_beam_deflection_m")
     rtf = summary.get("real_time_factor")
     print(
-        f"multibody ({summary['beams']} beams, coupling {args.coupling}): max deflection {deflection * 1e3:.3g} mm, "
+        f"multibody ({summary['beams']} beams, coupling {args.coupling}): max deflection "
+        f"{'n/a' if deflection is None else f'{deflection * 1e3:.3g} mm'}, "
         f"peak sway {summary['peak_hopper_sway_m']:.3g} m, real-time factor {rtf if rtf is None else f'{rtf:.3g}'} -> {args.output}"
     )
     return 0

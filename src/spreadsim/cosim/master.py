@@ -57,6 +57,7 @@ class CouplingLog:
     hopper_position: list[np.ndarray] = field(default_factory=list)
     hopper_velocity: list[np.ndarray] = field(default_factory=list)
     sway: list[np.ndarray] = field(default_factory=list)
+    beam_q: list[list[np.ndarray]] = field(default_factory=list)
     wall_slosh: float = 0.0
     wall_multibody: float = 0.0
 
@@ -183,6 +184,8 @@ def cosimulate(
         log.hopper_position.append(np.array(o["hopper_position"]))
         log.hopper_velocity.append(np.array(o["hopper_velocity"]))
         log.sway.append(np.array(_sway(multibody)))
+        if "beam_q" in o:
+            log.beam_q.append(o["beam_q"])
         a_used = a_new
     log.wall_multibody = multibody.wall_time
     return log
@@ -219,14 +222,30 @@ def cosimulate_paper(scenario: Scenario, flex: Any) -> Any:
         "real_time_factor": float(ds["t"].values[-1]) / max(log.wall_multibody + log.wall_slosh, 1e-12),
         "peak_hopper_sway_m": float(scenario.machine.hopper.length * math.sin(theta)),
         "peak_theta_rad": float(theta),
-        "max_beam_deflection_m": None,
-        "max_beam_deflection_position_m": None,
-        "max_stress_Pa": None,
+        **_beam_extremes(flex, log),
         "max_motor_torque_Nm": {},
         "beams": sub.model.beams,
         "provenance": provenance(scenario, model="multibody-cosim"),
     }
     return MultibodyResults(ds, summary)
+
+
+def _beam_extremes(flex: Any, log: CouplingLog) -> dict[str, Any]:
+    """Largest rail deflection (with position) and von Mises stress over the macro-step ends."""
+    from ..multibody.flexbody import von_mises
+
+    if not flex or not log.beam_q:
+        return {"max_beam_deflection_m": None, "max_beam_deflection_position_m": None, "max_stress_Pa": None}
+    best_w, best_x, best_s = 0.0, None, 0.0
+    for k, fb in enumerate(flex):
+        q = np.array([row[k] for row in log.beam_q])
+        uz = fb.rail_uz(q)
+        i, j = np.unravel_index(int(np.argmin(uz)), uz.shape)
+        if -uz[i, j] > best_w:
+            best_w, best_x = float(-uz[i, j]), float(fb.rail_x[j])
+        best_s = max(best_s, float(von_mises((q @ fb.stress_recovery_matrix().T).reshape(len(q), -1, 6)).max()))
+    return {"max_beam_deflection_m": best_w, "max_beam_deflection_position_m": best_x, "max_stress_Pa": best_s,
+            "beam_extremes_note": "sampled at the macro-step ends"}
 
 
 def rom_force_table(scenario: Scenario, dataset: xr.Dataset) -> list[list[float]]:

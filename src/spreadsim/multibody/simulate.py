@@ -359,17 +359,21 @@ class MultibodySubsystem:
         self.n_steps += n
 
     def outputs(self) -> dict[str, np.ndarray]:
-        """Hopper position, velocity, acceleration [m, m/s, m/s²] now."""
+        """Hopper position, velocity, acceleration [m, m/s, m/s²] now; ``beam_q``: the
+        flexible beams' reduced coordinates."""
         import exudyn as exu
 
         mbs = self.model.mbs
         ov = exu.OutputVariableType
         n = self.model.hopper_node
-        return {
+        out = {
             "hopper_position": np.array(mbs.GetNodeOutput(n, ov.Position)),
             "hopper_velocity": np.array(mbs.GetNodeOutput(n, ov.Velocity)),
             "hopper_acceleration": np.array(mbs.GetNodeOutput(n, ov.Acceleration)),
         }
+        if self.model.beam_modal_nodes:
+            out["beam_q"] = [np.array(mbs.GetNodeOutput(k, ov.Coordinates)) for k in self.model.beam_modal_nodes]
+        return out
 
     # ------------------------------------------------------------------ results
     def collect(self) -> xr.Dataset:
