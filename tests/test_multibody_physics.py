@@ -146,3 +146,24 @@ def test_oneway_force_table_offsets_the_pendulum():
     window = t >= t[-1] - 2 * period
     assert th[window].mean() == pytest.approx(np.arctan(F / (m * g)), rel=0.03)
     assert th.max() == pytest.approx(2 * np.arctan(F / (m * g)), rel=0.03)
+
+
+@pytest.mark.parametrize("unilateral", [True, False])
+def test_wheel_lift_off_under_an_upward_hopper_load(unilateral):
+    """An upward pull on the hopper of 1.5x the weight on the wheels for 0.1 s: with the
+    unilateral contact the wheels lift (normal force exactly 0, trolley rises, reported);
+    the bilateral spring instead goes into tension and holds the trolley down."""
+    W = (2000.0 + 7000.0) * 9.80665
+    table = f"[[0.2, 0.0, 0.0, 0.0], [0.21, 0.0, 0.0, {1.5 * W}], [0.3, 0.0, 0.0, {1.5 * W}], [0.31, 0.0, 0.0, 0.0]]"
+    s = scenario("simulation.t_end=0.6", "simulation.output_dt=0.005", 'multibody.beams="rigid"', 'drive.x.mode="free"',
+                 f"multibody.unilateral_contact={'true' if unilateral else 'false'}", f"excitation.hopper_force_table={table}")
+    r = simulate_multibody(s, coupling="oneway")
+    f = r.dataset["wheel_force_z"].values
+    assert r.summary["wheel_lift_off"]
+    if unilateral:
+        assert f.min() >= 0.0
+        assert r.summary["wheel_lift_off_time_s"] >= 0.1
+        assert r.dataset["trolley_z"].values.max() > 0.01  # thrown up by the hanger
+    else:
+        assert f.min() < -0.2 * W / 4
+        assert r.dataset["trolley_z"].values.max() < 1e-3

@@ -243,6 +243,7 @@ class Multibody(_Section):
     contact_damping: float = Field(2.0e5, ge=0.0, description="wheel-rail normal contact damping per wheel [N s/m]")
     lateral_stiffness: float = Field(2.0e8, gt=0.0, description="wheel flange lateral guidance stiffness per wheel [N/m]")
     lateral_damping: float = Field(2.0e4, ge=0.0, description="wheel flange lateral guidance damping per wheel [N s/m]")
+    unilateral_contact: bool = Field(True, description="wheel-rail normal contact acts in compression only (lift-off simulated); false: a bilateral spring")
     motor_inertia: float = Field(0.01, gt=0.0, description="servo motor rotor inertia [kg m^2]")
     gear_ratio: float = Field(10.0, gt=0.0, description="gearbox ratio motor speed / pinion speed [-]")
     pinion_radius: float = Field(0.08, gt=0.0, description="pitch radius of the pinion on the rack [m]")

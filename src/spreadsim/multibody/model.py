@@ -13,8 +13,8 @@ Parts (paper numbering) and how each is represented:
 * 2 trolley frame: rigid body (mass M, inertia diag(J, J, J) about its centroid).
 * 3-6 trolley wheels: four contact points of the trolley at ``(±wheelbase/2, ±gauge/2)``
   (their mass is in M); each is a moving wheel-rail contact: a spring-damper, normal
-  (Z) and lateral (Y, flange guidance), between the wheel point and the rail line of
-  the beam under it. On a flexible beam the rail point is a
+  (Z, compression only unless ``multibody.unilateral_contact = false``) and lateral (Y,
+  flange guidance), between the wheel point and the rail line of the beam under it. On a flexible beam the rail point is a
   ``MarkerSuperElementPosition`` on the rail-line vertices of the two stations around
   the wheel, whose weights are rewritten before every step.
 * 7, 8 flexible cart beams: exudyn ``ObjectFFRFreducedOrder`` from the FE stage's modal
@@ -48,7 +48,7 @@ from ..errors import SpreadsimError
 from ..scenario import Drive, Scenario
 from .flexbody import FlexibleBeam
 
-__all__ = ["SpreaderModel", "build_model", "trapezoid", "hopper_box_inertia"]
+__all__ = ["SpreaderModel", "build_model", "trapezoid", "hopper_box_inertia", "unilateral_contact"]
 
 
 def trapezoid(t: float, distance: float, v_max: float, a_max: float) -> tuple[float, float, float]:
@@ -141,6 +141,12 @@ class SpreaderModel:
         pos = self.mbs.GetNodeOutput(self.trolley_node, exu.OutputVariableType.Position)
         return pos[0] + self.wheel_local[:, 0]
 
+    def make_contacts_unilateral(self) -> None:
+        """Switch the wheels' normal law to compression-only (after the static solution, which
+        starts from touching wheels where a one-sided law has no stiffness)."""
+        for c in self.contacts:
+            self.mbs.SetObjectParameter(c, "springForceUserFunction", unilateral_contact)
+
     def update_contacts(self) -> None:
         """Move each wheel's rail point under the wheel (called before every step)."""
         xs = self.wheel_x()
@@ -155,6 +161,16 @@ class SpreaderModel:
                 y = (-0.5 if self.wheel_beam[k] == 0 else 0.5) * self.gauge
                 x_local = float(xs[k]) - 0.5 * self.scenario.machine.beams.span  # cart body origin at mid-span
                 self.mbs.SetMarkerParameter(marker, "localPosition", [x_local, y, 0.0])
+
+
+def unilateral_contact(mbs: Any, t: float, item: int, displacement: Any, velocity: Any, stiffness: Any, damping: Any, offset: Any) -> list[float]:
+    """Wheel-rail force law of a ``CartesianSpringDamper``: linear in X and Y, and in Z
+    (normal) acting only in compression: zero once the wheel point is above the rail
+    point (lift-off) or when the damper would pull."""
+    f = [stiffness[i] * (displacement[i] - offset[i]) + damping[i] * velocity[i] for i in range(3)]
+    if displacement[2] - offset[2] >= 0.0 or f[2] > 0.0:
+        f[2] = 0.0
+    return f
 
 
 def _drive_motor_count(d: Drive, axis: str) -> int:

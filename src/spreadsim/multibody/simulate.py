@@ -275,6 +275,8 @@ class MultibodySubsystem:
         self._install_controllers()
         if settle:
             self.static_equilibrium()
+        if self.scenario.multibody.unilateral_contact:
+            self.model.make_contacts_unilateral()
         mbs.SetPreStepUserFunction(self._pre_step)
         ini = self.scenario.initial
         if any(v != 0.0 for v in (ini.theta_x, ini.theta_y, ini.x_dot, ini.theta_x_dot, ini.theta_y_dot, ini.l_offset)):
@@ -490,8 +492,9 @@ def summarize(sub: MultibodySubsystem, ds: xr.Dataset, coupling: str) -> dict[st
         "peak_hopper_sway_m": float(np.hypot(ds["sway_x"].values, ds["sway_y"].values).max()),
         "final_trolley_x_m": float(ds["trolley_x"].values[-1]),
         "min_wheel_force_N": float(ds["wheel_force_z"].values.min()),
-        "wheel_lift_off": bool(ds["wheel_force_z"].values.min() < 0.0),
-        "wheel_lift_off_note": "contacts are bilateral springs; a negative normal force marks lift-off",
+        "wheel_lift_off": bool(ds["wheel_force_z"].values.min() <= 0.0),
+        "wheel_lift_off_time_s": float((ds["wheel_force_z"].values <= 0.0).any(axis=1).sum() * sub.scenario.simulation.output_dt),
+        "wheel_lift_off_note": "samples with a wheel's normal force <= 0 (unilateral contact: 0 = lifted; bilateral: < 0 would be tension)",
     }
     if "motor_torque" in ds:
         out["max_motor_torque_Nm"] = {str(n): float(np.abs(ds["motor_torque"].sel(motor=n).values).max()) for n in ds["motor"].values}
