@@ -48,7 +48,7 @@ from ..errors import SpreadsimError
 from ..scenario import Drive, Scenario
 from .flexbody import FlexibleBeam
 
-__all__ = ["SpreaderModel", "build_model", "trapezoid", "hopper_box_inertia", "unilateral_contact"]
+__all__ = ["SpreaderModel", "build_model", "trapezoid", "unilateral_contact", "modal_file_for"]
 
 
 def trapezoid(t: float, distance: float, v_max: float, a_max: float) -> tuple[float, float, float]:
@@ -70,14 +70,6 @@ def trapezoid(t: float, distance: float, v_max: float, a_max: float) -> tuple[fl
     if t3 < t_a:
         return sgn * (s_a + v_pk * t_c + v_pk * t3 - 0.5 * a_max * t3 * t3), sgn * (v_pk - a_max * t3), -sgn * a_max
     return distance, 0.0, 0.0
-
-
-def hopper_box_inertia(scenario: Scenario) -> np.ndarray:
-    """Principal inertia [kg m²] of the loaded hopper as a solid box of its inner geometry."""
-    g = scenario.machine.hopper.geometry
-    m = scenario.machine.hopper.mass
-    w, d, h = g.width, g.depth, g.height
-    return m / 12.0 * np.array([d * d + h * h, w * w + h * h, w * w + d * d])
 
 
 @dataclass
@@ -282,6 +274,7 @@ def build_model(
         m_c = mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=cart_node))
         m_gc = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=ground, localPosition=[r / 2.0, y0, 0.0]))
         mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m_gc, m_c], constrainedAxes=[1, 0, 1, 1, 1, 1]))
+        mbs.AddLoad(ii.LoadMassProportional(markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=cart_body)), loadVector=gvec))
     if beams == "flexible" and mach.cart.mass > 0:
         # supporting beams + cart wheels as a rigid body moving with the cart
         n_c = rigid_node([mach.beams.span / 2.0, y0, 0.0])
