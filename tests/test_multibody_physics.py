@@ -167,3 +167,15 @@ def test_wheel_lift_off_under_an_upward_hopper_load(unilateral):
     else:
         assert f.min() < -0.2 * W / 4
         assert r.dataset["trolley_z"].values.max() < 1e-3
+
+
+def test_cart_drive_two_motors_share_the_move():
+    """The cart's two servo motors (one per frame rail) move it by drive.y.distance and
+    share the torque equally."""
+    s = scenario("simulation.t_end=4.0", "simulation.output_dt=0.005", 'multibody.beams="rigid"', 'drive.x.mode="free"',
+                 'drive.y.mode="velocity"', "drive.y.distance=0.5", "drive.y.start_time=0.2")
+    ds = simulate_multibody(s).dataset
+    assert float(ds["cart_y"].values[-1]) == pytest.approx(s.initial.y + 0.5, abs=5e-3)
+    left, right = (ds["motor_torque"].sel(motor=n).values for n in ("cart_left", "cart_right"))
+    assert np.abs(left - right).max() < 1e-9 + 1e-6 * np.abs(left).max()
+    assert np.abs(left).max() > 1.0

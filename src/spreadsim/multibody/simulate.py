@@ -401,7 +401,8 @@ class MultibodySubsystem:
         for i, c in enumerate(("roll", "pitch", "yaw")):
             data[f"trolley_{c}"] = (("t",), rot[:, i], "rad")
         cart = get("cart_pos")[:, 1:4]
-        data["cart_y"] = (("t",), cart[:, 1], "m")
+        ref_y = float(mbs.GetNodeParameter(m.cart_node, "referenceCoordinates")[1])
+        data["cart_y"] = (("t",), self.scenario.initial.y + cart[:, 1] - ref_y, "m")  # cart position on the frame rails
         data["cart_y_dot"] = (("t",), get("cart_vel")[:, 2], "m/s")
         h = self.scenario.machine.trolley.suspension_offset
         # suspension point: trolley centroid + R(angles) (0, 0, -h), small-angle rotation is exact enough here
