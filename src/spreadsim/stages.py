@@ -152,9 +152,10 @@ STAGES: tuple[Stage, ...] = (
           after=("beam",), code=("spreadsim.multibody", "spreadsim.cosim"), estimate_s=(60, 600)),
     Stage("vibration", "natural frequencies, FRF, PSD, modal participation and energy of each model (paper Figs. 12-15)",
           "spreadsim.vibration.stage:run_stage",
-          reads=("machine", "environment", "drive", "initial.y", "concrete.density", "vibration"),
-          code=("spreadsim.vibration", "spreadsim.symbolic", "spreadsim.codegen", "spreadsim.simulate", "spreadsim.hopper", "spreadsim.plot.vibration"),
-          estimate_s=(15, 40)),
+          reads=("machine", "environment", "drive", "initial.y", "concrete.density", "vibration", "multibody"), after=("beam",),
+          code=("spreadsim.vibration", "spreadsim.symbolic", "spreadsim.codegen", "spreadsim.simulate", "spreadsim.hopper",
+                "spreadsim.plot.vibration", "spreadsim.multibody"),
+          estimate_s=(60, 300)),
 )
 
 

@@ -31,7 +31,8 @@ def _run(args: argparse.Namespace) -> int:
     results = vibration_results(args.model, scenario, fast=args.fast, progress=progress)
     with atomic_output_dir(args.output) as folder:
         summary = write_vibration(results, folder, scenario)
-    modes = ", ".join(f"{lab} {f:.3g} Hz" for lab, f in zip(summary["mode_labels"], summary["frequencies_hz"]))
+    f_max = summary["frequency_range_hz"][1]
+    modes = ", ".join(f"{lab} {f:.3g} Hz" for lab, f in zip(summary["mode_labels"], summary["frequencies_hz"]) if f <= f_max)
     print(
         f"{args.model}: {modes}; FRF {summary['frf_output']}/{summary['frf_input']} peak "
         f"{summary['frf_peak_magnitude']:.3g} {summary['frf_peak_unit']} at {summary['frf_peak_frequency_hz']:.3g} Hz -> {args.output}"

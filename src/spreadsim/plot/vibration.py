@@ -15,30 +15,46 @@ if TYPE_CHECKING:
 __all__ = ["plot_vibration"]
 
 
+#: most mode shapes drawn in Fig. 12 (a flexible multibody model has hundreds)
+MAX_SHAPES = 12
+#: most coordinates drawn per mode shape (those that move most)
+MAX_COORDINATES = 10
+
+
 def _unit(results: VibrationResults, name: str) -> str:
     return results.system.units.get(name, "")
 
 
+def _in_band(results: VibrationResults) -> list[int]:
+    """Oscillatory modes inside the analysed frequency band."""
+    f_max = results.summary["frequency_range_hz"][1]
+    d = results.damped
+    return [int(k) for k in d.oscillatory if d.frequencies_hz[k] <= f_max]
+
+
 def _modes_figure(results: VibrationResults, path: Path, plt) -> Path:
     d = results.damped
-    osc = list(d.oscillatory)
+    osc = _in_band(results)[:MAX_SHAPES]
     n = max(len(osc), 1)
     cols = min(n, 3)
     rows = int(np.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 2.9 * rows), squeeze=False)
-    coords = results.system.coordinates
+    fig, axes = plt.subplots(rows, cols, figsize=(4.4 * cols, 3.4 * rows), squeeze=False)
+    # large models: the coordinates that move most in the shown modes
+    weight = np.max(np.abs(d.shapes[:, osc]), axis=1) if osc else np.ones(len(results.system.coordinates))
+    keep = np.sort(np.argsort(-weight)[:MAX_COORDINATES])
+    coords = [results.system.coordinates[i] for i in keep]
     units = [_unit(results, c) for c in coords]
     for ax, k in zip(axes.flat, osc):
-        shape = d.shapes[:, k]
+        shape = d.shapes[keep, k]
         ax.bar(range(len(coords)), shape.real, color=["C3" if v < 0 else "C0" for v in shape.real])
-        ax.set_xticks(range(len(coords)), [f"{c}\n[{u}]" for c, u in zip(coords, units)], fontsize=7)
+        ax.set_xticks(range(len(coords)), [f"{c} [{u}]" if u else c for c, u in zip(coords, units)], fontsize=6, rotation=60, ha="right")
         ax.set_ylim(-1.1, 1.1)
         ax.axhline(0, color="k", lw=0.5)
         ax.set_title(f"{d.labels[k]}: {d.frequencies_hz[k]:.3g} Hz, ζ = {d.damping_ratios[k]:.3g}", fontsize=9)
         ax.set_ylabel("shape (max = 1) [-]", fontsize=8)
     for ax in list(axes.flat)[len(osc) :]:
         ax.axis("off")
-    fig.suptitle(f"{results.summary.get('model', '')}: mode shapes (cf. paper Fig. 12)")
+    fig.suptitle(f"{results.summary.get('model', '')}: mode shapes up to {results.summary['frequency_range_hz'][1]:g} Hz (cf. paper Fig. 12)")
     return _save(fig, path, plt)
 
 
@@ -88,16 +104,19 @@ def _participation_figure(results: VibrationResults, path: Path, plt) -> Path:
     s = results.summary
     d = results.damped
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.5))
-    shares = list(100 * ds["variance_share"].values) + [100 * s["variance_share_direct"]]
-    names = [f"{k + 1}: {lab}" for k, lab in enumerate(d.labels)] + ["direct (feed-through)"]
-    ax1.bar(range(len(shares)), shares, color=["C2"] * (len(shares) - 1) + ["0.5"])
+    all_shares = ds["variance_share"].values
+    shown = [k for k in range(len(d.labels)) if d.kinds[k] != "oscillatory" or k in _in_band(results)]
+    rest = float(sum(all_shares[k] for k in range(len(d.labels)) if k not in shown))
+    shares = [100 * all_shares[k] for k in shown] + [100 * rest, 100 * s["variance_share_direct"]]
+    names = [f"{k + 1}: {d.labels[k]}" for k in shown] + ["modes above the band", "direct (feed-through)"]
+    ax1.bar(range(len(shares)), shares, color=["C2"] * (len(shares) - 2) + ["0.7", "0.5"])
     ax1.set_xticks(range(len(shares)), names, rotation=60, ha="right", fontsize=7)
     ax1.set_ylabel(f"share of variance of {s['psd_output']} [%]")
     ax1.set_title(f"under white {s['frf_input']}; shares sum to 100 %", fontsize=9)
     f = ds["frequency"].values
     total = ds["frf_magnitude"].sel(output=s["frf_output"], input=s["frf_input"]).values
     floor = 1e-6 * float(total.max())
-    for k in d.oscillatory:
+    for k in _in_band(results)[:MAX_SHAPES]:
         curve = ds["modal_frf_magnitude"].values[k]
         if curve.max() > floor:
             ax2.loglog(f, curve, lw=0.9, label=f"{k + 1}: {d.labels[k]}")
@@ -119,8 +138,9 @@ def _maps_figure(results: VibrationResults, path: Path, plt) -> Path:
         v = m[name].values
         f = m["natural_frequency"].values
         labels = m["mode_label"].values
+        f_max = results.summary["frequency_range_hz"][1]
         for j in range(f.shape[1]):
-            if np.all(f[:, j] == 0):
+            if np.all(f[:, j] == 0) or np.min(f[:, j]) > f_max:
                 continue
             ax.plot(v, f[:, j], "o-", ms=3, label=str(labels[0, j]))
         ax.set_yscale("log")
@@ -134,7 +154,7 @@ def _maps_figure(results: VibrationResults, path: Path, plt) -> Path:
 def _energy_figure(results: VibrationResults, path: Path, plt) -> Path:
     ds = results.dataset
     families = [f for f in ("kinetic", "potential", "dissipation") if f"energy_share_{f}" in ds]
-    osc = list(results.damped.oscillatory)
+    osc = _in_band(results)
     fig, axes = plt.subplots(1, len(families), figsize=(5 * len(families), 4.2), squeeze=False)
     for ax, fam in zip(axes.flat, families):
         share = ds[f"energy_share_{fam}"].values[osc]
@@ -155,8 +175,8 @@ def plot_vibration(results: VibrationResults, folder: str | Path) -> list[Path]:
     """Write the vibration figures into ``folder``; returns their paths.
 
     ``fig12_modes.png``, ``fig13_frf.png``, ``fig14_psd.png``,
-    ``fig15_participation.png``, ``modal_energy.png`` and, when computed,
-    ``frequency_maps.png``.
+    ``fig15_participation.png``, and when available ``modal_energy.png`` (models
+    that give per-part matrices) and ``frequency_maps.png``.
     """
     plt = _pyplot()
     folder = Path(folder)
@@ -165,8 +185,9 @@ def plot_vibration(results: VibrationResults, folder: str | Path) -> list[Path]:
         _frf_figure(results, folder / "fig13_frf.png", plt),
         _psd_figure(results, folder / "fig14_psd.png", plt),
         _participation_figure(results, folder / "fig15_participation.png", plt),
-        _energy_figure(results, folder / "modal_energy.png", plt),
     ]
+    if any(f"energy_share_{f}" in results.dataset for f in ("kinetic", "potential", "dissipation")):
+        paths.append(_energy_figure(results, folder / "modal_energy.png", plt))
     if results.maps:
         paths.append(_maps_figure(results, folder / "frequency_maps.png", plt))
     return paths

@@ -174,7 +174,7 @@ def analyse(system: SecondOrderSystem, settings: Vibration, *, random_response: 
     say("frequency response")
     f = frequency_grid(settings.f_min, settings.f_max, settings.n_frequencies, damped)
     H = frequency_response(system, f)
-    contrib, direct = modal_contributions(system, damped, f)
+    contrib, _ = modal_contributions(system, damped, f, i_out, i_in)
     units = system.units
     in_name, out_name, psd_name = system.inputs[i_in], system.outputs[i_out], system.outputs[i_psd]
     f_peak, h_peak = peak(f, np.abs(H[:, i_out, i_in]))
@@ -185,10 +185,11 @@ def analyse(system: SecondOrderSystem, settings: Vibration, *, random_response: 
     s_y = response_psd(h_psd, s_u)
     # the variance needs the whole band of the interpolated input, far past f_max
     f_wide = np.unique(np.concatenate([f, np.geomspace(settings.f_min, 4.0 / settings.random_dt, 4000)]))
-    H_wide = frequency_response(system, f_wide)[:, i_psd, i_in]
     s_u_wide = interpolated_white_psd(f_wide, settings.input_psd, settings.random_dt)
-    c_wide, d_wide = modal_contributions(system, damped, f_wide)
-    shares, direct_share, variance_linear = _variance_shares(c_wide[:, :, i_psd, i_in], complex(d_wide[i_psd, i_in]), H_wide, s_u_wide, f_wide)
+    c_wide, d_wide = modal_contributions(system, damped, f_wide, i_psd, i_in)
+    # the modal sum is the FRF (to round-off) and far cheaper than solving at each frequency
+    H_wide = c_wide.sum(axis=0) + d_wide
+    shares, direct_share, variance_linear = _variance_shares(c_wide, d_wide, H_wide, s_u_wide, f_wide)
     variance_linear_band = float(np.trapezoid(s_y, f))
 
     welch = None
@@ -251,7 +252,7 @@ def analyse(system: SecondOrderSystem, settings: Vibration, *, random_response: 
             "frf_imag": (("frequency", "output", "input"), H.imag),
             "frf_magnitude": (("frequency", "output", "input"), np.abs(H)),
             "frf_phase": (("frequency", "output", "input"), np.degrees(np.angle(H)), {"units": "deg"}),
-            "modal_frf_magnitude": (("mode", "frequency"), np.abs(contrib[:, :, i_out, i_in]), {"units": f"{units.get(out_name, '')}/{units.get(in_name, '')}", "long_name": f"|contribution of each mode to H({out_name}/{in_name})|"}),
+            "modal_frf_magnitude": (("mode", "frequency"), np.abs(contrib), {"units": f"{units.get(out_name, '')}/{units.get(in_name, '')}", "long_name": f"|contribution of each mode to H({out_name}/{in_name})|"}),
             "input_psd": ("frequency", s_u, {"units": f"{units.get(in_name, '')}^2/Hz"}),
             "output_psd": ("frequency", s_y, {"units": f"{units.get(psd_name, '')}^2/Hz", "long_name": f"PSD of {psd_name} from the linear model"}),
             "variance_share": ("mode", shares, {"units": "1", "long_name": f"share of each mode in the variance of {psd_name}"}),
@@ -311,6 +312,7 @@ def analyse(system: SecondOrderSystem, settings: Vibration, *, random_response: 
         "variance_share_direct": direct_share,
         "modal_condition_number": damped.condition,
         "random_response_check": check,
+        "frequency_range_hz": [settings.f_min, settings.f_max],
         "n_frequencies": int(len(f)),
         "analysis_wall_time_s": time.perf_counter() - t0,
     }

@@ -40,14 +40,20 @@ def frequency_grid(f_min: float, f_max: float, n: int, modes: DampedModes | None
     return np.unique(np.concatenate(grid))
 
 
-def frequency_response(system: SecondOrderSystem, frequencies_hz: np.ndarray) -> np.ndarray:
-    """FRF ``H[f, output, input]`` (complex, output unit per input unit)."""
-    w = 2 * np.pi * np.asarray(frequencies_hz, dtype=float)
-    s = 1j * w[:, None, None]
-    Z = system.K[None] + s * system.C[None] + s**2 * system.M[None]
-    X = np.linalg.solve(Z, np.broadcast_to(system.B.astype(complex), (len(w),) + system.B.shape))
-    out = system.Cd[None] + s * system.Cv[None] + s**2 * system.Ca[None]
-    return out @ X
+def frequency_response(system: SecondOrderSystem, frequencies_hz: np.ndarray, chunk: int = 64) -> np.ndarray:
+    """FRF ``H[f, output, input]`` (complex, output unit per input unit).
+
+    Solved ``chunk`` frequencies at a time, so memory stays ∝ chunk·n² for large models.
+    """
+    f_all = np.asarray(frequencies_hz, dtype=float)
+    H = np.empty((len(f_all), len(system.outputs), len(system.inputs)), dtype=complex)
+    B = system.B.astype(complex)
+    for start in range(0, len(f_all), chunk):
+        s = 2j * np.pi * f_all[start : start + chunk, None, None]
+        Z = system.K[None] + s * system.C[None] + s**2 * system.M[None]
+        X = np.linalg.solve(Z, np.broadcast_to(B, (len(s),) + B.shape))
+        H[start : start + chunk] = (system.Cd[None] + s * system.Cv[None] + s**2 * system.Ca[None]) @ X
+    return H
 
 
 def output_state_matrices(system: SecondOrderSystem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -62,34 +68,49 @@ def output_state_matrices(system: SecondOrderSystem) -> tuple[np.ndarray, np.nda
     return Bs, Cs, D
 
 
-def modal_contributions(system: SecondOrderSystem, modes: DampedModes, frequencies_hz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def modal_contributions(
+    system: SecondOrderSystem, modes: DampedModes, frequencies_hz: np.ndarray, output: int | None = None, input: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Contribution of each listed mode to the FRF, and the direct term.
+
+    Parameters
+    ----------
+    output, input
+        Indices of one output/input pair; both ``None`` decomposes every pair
+        (memory ∝ modes × frequencies × outputs × inputs: for small systems).
 
     Returns
     -------
-    contributions : (n_modes, n_f, n_y, n_u) complex
+    contributions : (n_modes, n_f, n_y, n_u) complex, or (n_modes, n_f) for one pair
         Term of mode k (both members of a conjugate pair) in ``H``. The modes of a
         defective cluster (``modes.defective``) share one term, given to the first
         of them: the rest of the direct FRF.
-    direct : (n_y, n_u) complex
+    direct : (n_y, n_u) complex, or a complex scalar for one pair
         Frequency-independent feed-through ``D``.
     """
     Bs, Cs, D = output_state_matrices(system)
     s = 2j * np.pi * np.asarray(frequencies_hz, dtype=float)
     V, W, lam = modes.state_vectors, modes.state_inverse, modes.state_eigenvalues
-    left = Cs @ V  # (n_y, 2n)
-    right = W @ Bs  # (2n, n_u)
-    out = np.zeros((len(modes.members), len(s), Cs.shape[0], Bs.shape[1]), dtype=complex)
+    one = output is not None and input is not None
+    left = (Cs[[output]] if one else Cs) @ V  # (n_y, 2n)
+    right = W @ (Bs[:, [input]] if one else Bs)  # (2n, n_u)
+    poles = 1.0 / (s[None, :] - lam[:, None])  # (2n, n_f)
+    owner = np.full(len(lam), -1)
     for k, cols in enumerate(modes.members):
-        if k in modes.defective:
-            continue
-        for c in cols:
-            residue = np.outer(left[:, c], right[c])
-            out[k] += residue[None] / (s[:, None, None] - lam[c])
+        if k not in modes.defective:
+            owner[list(cols)] = k
+    out = np.zeros((len(modes.members), len(s), left.shape[0], right.shape[1]), dtype=complex)
+    for c in np.nonzero(owner >= 0)[0]:
+        out[owner[c]] += poles[c][:, None, None] * np.outer(left[:, c], right[c])[None]
+    direct = D[[output]][:, [input]] if one else D
     if modes.defective:
         # A Jordan block has no per-mode split: its modes together carry the rest of H.
-        out[modes.defective[0]] = frequency_response(system, frequencies_hz) - D[None] - out.sum(axis=0)
-    return out, D.astype(complex)
+        H = frequency_response(system, frequencies_hz)
+        H = H[:, [output]][:, :, [input]] if one else H
+        out[modes.defective[0]] = H - direct[None] - out.sum(axis=0)
+    if one:
+        return out[:, :, 0, 0], complex(direct[0, 0])
+    return out, direct.astype(complex)
 
 
 def peak(frequencies_hz: np.ndarray, magnitude: np.ndarray) -> tuple[float, float]:

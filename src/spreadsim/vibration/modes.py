@@ -30,7 +30,21 @@ COORDINATE_LABELS = {
     "l": "hopper bounce",
     "z": "beam bounce",
     "theta_M": "trolley roll",
+    # multibody model (Cartesian point-mass hopper, 6-DOF trolley)
+    "hopper.x": "sway X",
+    "hopper.y": "sway Y",
+    "hopper.z": "hopper bounce",
+    "trolley.x": "trolley travel X",
+    "trolley.y": "trolley lateral",
+    "trolley.z": "trolley bounce",
+    "trolley.rx": "trolley roll",
+    "trolley.ry": "trolley pitch",
+    "trolley.rz": "trolley yaw",
+    "cart.y": "cart travel Y",
 }
+
+#: label of a mode whose dominant coordinate name starts with this prefix
+PREFIX_LABELS = {"motor": "drive line", "beam": "beam mode", "slosh": "slosh"}
 
 #: eigenvalues below this fraction of the largest |λ| count as rigid-body (zero) modes
 RIGID_TOLERANCE = 1e-9
@@ -54,9 +68,9 @@ def classify(system: SecondOrderSystem, shape: np.ndarray, kind: str) -> str:
     """Label of a mode from its dominant coordinate (by kinetic-energy weight)."""
     weights = _energy_weights(system, shape)
     name = system.coordinates[int(np.argmax(weights))]
-    if "slosh" in name:
-        return "slosh"
-    label = COORDINATE_LABELS.get(name, f"{name} dominant")
+    label = COORDINATE_LABELS.get(name)
+    if label is None:
+        label = next((v for k, v in PREFIX_LABELS.items() if name.startswith(k)), f"{name} dominant")
     if kind == "rigid body":
         return f"rigid body ({label})"
     if kind == "overdamped":

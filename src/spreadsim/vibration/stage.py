@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import importlib.util
 import math
-from collections.abc import Callable
+import tempfile
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -73,15 +74,25 @@ def _analytic_random_response(model: str, scenario: Scenario, trolley_position: 
     return respond
 
 
-def _linearizer(model: str, scenario: Scenario) -> Callable[..., SecondOrderSystem]:
+def _linearizer(model: str, scenario: Scenario, fast: bool = False) -> Callable[..., SecondOrderSystem]:
     if model in MODELS:
         return lambda **kw: linearize(model, scenario, **kw)
     if model == "multibody":
         if not _multibody_available():
             raise ScenarioError("--model", "the multibody model is not available in this installation (spreadsim.multibody missing)")
         from ..multibody.linearize import linearized_system
+        from ..multibody.stage import beams_for
 
-        return lambda trolley_position=None, parameters=None: linearized_system(scenario, x=trolley_position)
+        # the flexible beams (modal file, made by the FE stage if needed) serve every point
+        with tempfile.TemporaryDirectory(prefix="spreadsim-vibration-") as tmp:
+            flex = beams_for(scenario, Path(tmp), fast)
+
+        def at(trolley_position: float | None = None, parameters: Mapping[str, float] | None = None) -> SecondOrderSystem:
+            if parameters:
+                raise ScenarioError("vibration.fill_levels", "the multibody linearization takes no parameter changes")
+            return linearized_system(scenario, x=trolley_position, flex=flex)
+
+        return at
     raise ScenarioError("--model", f"unknown model {model!r}; accepted: {', '.join(VIBRATION_MODELS)}")
 
 
@@ -96,7 +107,7 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
         updates = {"random_duration": min(vib.random_duration, 60.0), "campbell_positions": min(vib.campbell_positions, 7), "n_frequencies": min(vib.n_frequencies, 300)}
         vib = vib.model_copy(update=updates)
         scenario = scenario.model_copy(update={"vibration": vib})
-    lin = _linearizer(model, scenario)
+    lin = _linearizer(model, scenario, fast)
     say(f"{model}: linearize")
     system = lin()
     x0 = float(system.operating_point.get("trolley_position_m", 0.5 * scenario.machine.beams.span))
@@ -144,6 +155,11 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
     summary and repeats flex7's headline keys at the top level.
     """
     models = list(MODELS) + (["multibody"] if _multibody_available() else [])
+    beam_folder = dict(getattr(options, "inputs", {}) or {}).get("beam")
+    if "multibody" in models and not scenario.multibody.modal_file and beam_folder is not None:
+        modal = Path(beam_folder) / "beam_modal.npz"
+        if modal.is_file():  # reuse the beam stage's modal file instead of re-running the FE chain
+            scenario = scenario.model_copy(update={"multibody": scenario.multibody.model_copy(update={"modal_file": str(modal)})})
     summary: dict[str, Any] = {"models": {}}
     for model in models:
         sub = folder / model
