@@ -99,12 +99,18 @@ def _linearizer(model: str, scenario: Scenario, fast: bool = False) -> Callable[
 def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, progress: Callable[[str], None] | None = None) -> VibrationResults:
     """Linearize ``model`` of ``scenario`` and run the whole vibration analysis.
 
-    ``fast`` shortens the random-response check to a fifth and coarsens the maps.
+    ``fast`` shortens the random-response check (40 s, 5 s Welch segments), uses 5
+    map positions and 300 base frequencies.
     """
     say = progress or (lambda _msg: None)
     vib = scenario.vibration
     if fast:
-        updates = {"random_duration": min(vib.random_duration, 60.0), "campbell_positions": min(vib.campbell_positions, 7), "n_frequencies": min(vib.n_frequencies, 300)}
+        updates = {
+            "random_duration": min(vib.random_duration, 40.0),
+            "welch_segment": min(vib.welch_segment, 5.0),
+            "campbell_positions": min(vib.campbell_positions, 5),
+            "n_frequencies": min(vib.n_frequencies, 300),
+        }
         vib = vib.model_copy(update=updates)
         scenario = scenario.model_copy(update={"vibration": vib})
     lin = _linearizer(model, scenario, fast)
