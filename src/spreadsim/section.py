@@ -14,7 +14,7 @@ import numpy as np
 
 from .scenario import Section
 
-__all__ = ["Rectangle", "SectionProperties", "section_rectangles", "section_properties"]
+__all__ = ["Rectangle", "SectionProperties", "section_rectangles", "section_properties", "rectangle_sums"]
 
 
 @dataclass(frozen=True)
@@ -83,9 +83,12 @@ def section_rectangles(section: Section) -> list[Rectangle]:
     return rects
 
 
-def section_properties(section: Section) -> SectionProperties:
-    """Section properties of the composite cart-beam section (rail and rack fully bonded)."""
-    rects = section_rectangles(section)
+def rectangle_sums(rects: list[Rectangle]) -> tuple[float, float, float, float, float, float]:
+    """``(A, y_c, z_c, I_yy, I_zz, J_t)`` of a fully bonded union of rectangles.
+
+    Second moments about the centroid; the torsion constant sums thin/thick
+    rectangles with the Roark correction ``(1 − 0.63 t/b)``.
+    """
     areas = np.array([r.area for r in rects])
     cy = np.array([(r.y0 + r.y1) / 2 for r in rects])
     cz = np.array([(r.z0 + r.z1) / 2 for r in rects])
@@ -98,8 +101,13 @@ def section_properties(section: Section) -> SectionProperties:
     I_zz = float((heights * widths**3 / 12 + areas * (cy - yc) ** 2).sum())
     long_side = np.maximum(widths, heights)
     short_side = np.minimum(widths, heights)
-    # Thin/thick rectangle torsion constant with the Roark correction (1 - 0.63 t/b).
     J_t = float((long_side * short_side**3 / 3 * (1 - 0.63 * short_side / long_side)).sum())
+    return area, yc, zc, I_yy, I_zz, J_t
+
+
+def section_properties(section: Section) -> SectionProperties:
+    """Section properties of the composite cart-beam section (rail and rack fully bonded)."""
+    area, yc, zc, I_yy, I_zz, J_t = rectangle_sums(section_rectangles(section))
     h0 = section.height - section.flange_thickness
     I_f = section.flange_thickness * section.flange_width**3 / 12
     I_w = float(I_f * h0**2 / 2)

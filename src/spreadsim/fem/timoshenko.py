@@ -23,7 +23,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..scenario import Beams, Material, Section
-from ..section import Rectangle, SectionProperties, section_properties, section_rectangles
+from ..section import Rectangle, SectionProperties, rectangle_sums, section_properties, section_rectangles
 
 __all__ = [
     "BeamProperties",
@@ -86,19 +86,9 @@ def beam_properties(section: Section, material: Material, include_bars: bool = T
 
 
 def rectangles_properties(rects: list[Rectangle], section: Section) -> SectionProperties:
-    """Section properties of a union of rectangles (same formulas as :mod:`spreadsim.section`)."""
-    areas = np.array([r.area for r in rects])
-    cy = np.array([(r.y0 + r.y1) / 2 for r in rects])
-    cz = np.array([(r.z0 + r.z1) / 2 for r in rects])
-    w = np.array([r.y1 - r.y0 for r in rects])
-    t = np.array([r.z1 - r.z0 for r in rects])
-    A = float(areas.sum())
-    yc = float((areas * cy).sum() / A)
-    zc = float((areas * cz).sum() / A)
-    I_yy = float((w * t**3 / 12 + areas * (cz - zc) ** 2).sum())
-    I_zz = float((t * w**3 / 12 + areas * (cy - yc) ** 2).sum())
-    lo, sh = np.maximum(w, t), np.minimum(w, t)
-    J_t = float((lo * sh**3 / 3 * (1 - 0.63 * sh / lo)).sum())
+    """Section properties of a union of rectangles (:func:`spreadsim.section.rectangle_sums`);
+    warping constant and shear areas of the full composite ``section``."""
+    A, yc, zc, I_yy, I_zz, J_t = rectangle_sums(rects)
     full = section_properties(section)
     return SectionProperties(A, yc, zc, I_yy, I_zz, J_t, full.I_w, full.shear_area_z, full.shear_area_y)
 
