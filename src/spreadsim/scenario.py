@@ -29,6 +29,7 @@ __all__ = [
     "default_scenario_text",
     "apply_overrides",
     "scenario_hash",
+    "dotted_value",
 ]
 
 
@@ -521,6 +522,15 @@ def load_scenario(path: str | Path | None = None, overrides: list[str] | tuple[s
         raise ScenarioError("", f"TOML syntax error in {origin}: {exc}") from None
     return parse_scenario(apply_overrides(data, list(overrides)))
 
+
+def dotted_value(data: dict[str, Any], key: str) -> Any:
+    """``data[a][b]...`` of a nested dict for ``key = "a.b..."``; ``None`` when absent."""
+    node: Any = data
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return None
+        node = node[part]
+    return node
 
 def scenario_hash(scenario: Scenario, keys: tuple[str, ...] | None = None) -> str:
     """SHA-256 (hex, 16 chars) of the scenario's canonical JSON, optionally of a subset of

@@ -191,12 +191,11 @@ def cosimulate(
     return log
 
 
-def cosimulate_paper(scenario: Scenario, flex: Any) -> Any:
-    """Two-way coupling of the scenario's multibody model with the equivalent mechanical slosh
-    model (``slosh.rom_*``); returns :class:`~spreadsim.multibody.simulate.MultibodyResults`
-    whose dataset holds the co-simulation record and whose summary the coupling error."""
-    from ..multibody.simulate import MultibodyResults, MultibodySubsystem
-    from ..results import provenance
+def _twoway_with_equivalent_slosh(scenario: Scenario, flex: Any) -> tuple[Any, CouplingLog]:
+    """Two-way co-simulation of the multibody model with the equivalent slosh model,
+    with the scenario's ``multibody.coupling_*`` settings; returns the multibody
+    subsystem (its final state) and the coupling log."""
+    from ..multibody.simulate import MultibodySubsystem
     from ..slosh.equivalent import EquivalentSloshModel
 
     mb = scenario.multibody
@@ -207,6 +206,18 @@ def cosimulate_paper(scenario: Scenario, flex: Any) -> Any:
         sub, slosh, scenario.simulation.t_end, macro_step=mb.coupling_dt, tolerance=mb.coupling_tolerance,
         max_iterations=mb.coupling_max_iterations, concrete_mass=slosh.mass, gravity=scenario.environment.gravity,
     )  # fmt: skip
+    return sub, log
+
+
+def cosimulate_paper(scenario: Scenario, flex: Any) -> Any:
+    """Two-way coupling of the scenario's multibody model with the equivalent mechanical slosh
+    model (``slosh.rom_*``); returns :class:`~spreadsim.multibody.simulate.MultibodyResults`
+    whose dataset holds the co-simulation record and whose summary the coupling error."""
+    from ..multibody.simulate import MultibodyResults
+    from ..results import provenance
+
+    mb = scenario.multibody
+    sub, log = _twoway_with_equivalent_slosh(scenario, flex)
     ds = log.to_xarray()
     theta = np.abs(ds["sway_angle"].values).max() if ds.sizes["t"] else 0.0
     summary = {
@@ -277,20 +288,12 @@ def oneway_vs_twoway(scenario: Scenario, flex: Any = None) -> dict[str, float]:
     Returns peak sway angles [rad], the largest sway difference [rad] relative to the
     two-way peak, and the two-way run's largest coupling error.
     """
-    from ..multibody.simulate import MultibodySubsystem, simulate_multibody, table_force
-    from ..slosh.equivalent import EquivalentSloshModel
+    from ..multibody.simulate import simulate_multibody, table_force
 
     free = simulate_multibody(scenario, flex)
     table = rom_force_table(scenario, free.dataset)
     one = simulate_multibody(scenario, flex, coupling="oneway", hopper_force=table_force(table)).dataset
-    mb = scenario.multibody
-    sub = MultibodySubsystem(scenario, flex)
-    sub.init()
-    slosh = EquivalentSloshModel.from_scenario(scenario)
-    log = cosimulate(
-        sub, slosh, scenario.simulation.t_end, macro_step=mb.coupling_dt, tolerance=mb.coupling_tolerance,
-        max_iterations=mb.coupling_max_iterations, concrete_mass=slosh.mass, gravity=scenario.environment.gravity,
-    )  # fmt: skip
+    sub, log = _twoway_with_equivalent_slosh(scenario, flex)
     two = log.to_xarray()
     t2 = two["t"].values
     th1 = np.interp(t2, one["t"].values, one["theta_x"].values)

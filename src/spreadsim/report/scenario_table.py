@@ -14,7 +14,7 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from ..scenario import Scenario
+from ..scenario import Scenario, dotted_value
 
 __all__ = ["ScenarioRow", "scenario_rows", "doc_sources", "DOCS_SCENARIO"]
 
@@ -91,14 +91,6 @@ def _leaves(model: type[BaseModel], prefix: str = "") -> list[tuple[str, str]]:
     return rows
 
 
-def _get(data: dict[str, Any], key: str) -> Any:
-    node: Any = data
-    for part in key.split("."):
-        if not isinstance(node, dict) or part not in node:
-            return None
-        node = node[part]
-    return node
-
 
 def scenario_rows(values: dict[str, Any], defaults: dict[str, Any] | None = None,
                   sources: dict[str, tuple[str, str]] | None = None) -> list[ScenarioRow]:
@@ -129,5 +121,5 @@ def scenario_rows(values: dict[str, Any], defaults: dict[str, Any] | None = None
                 unit, text = inner, desc[: m.start()].rstrip()
         found = _lookup(key, sources)
         source, reason = found if found is not None else (tag, "")
-        rows.append(ScenarioRow(key, _get(values, key), _get(defaults, key), unit, text, source, reason))
+        rows.append(ScenarioRow(key, dotted_value(values, key), dotted_value(defaults, key), unit, text, source, reason))
     return rows

@@ -18,7 +18,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from ..scenario import ScenarioError, apply_overrides, load_scenario
+from ..scenario import ScenarioError, apply_overrides, dotted_value, load_scenario
 
 __all__ = [
     "Variable",
@@ -287,7 +287,7 @@ class StudySpec(_Section):
         scenario's value at its key): the fixed point of one-at-a-time sweeps and the
         start of the local optimizers."""
         base = self.base_scenario_dict()
-        return [var.nominal_value(_dotted(base, var.key)) for var in self.variables]
+        return [var.nominal_value(dotted_value(base, var.key)) for var in self.variables]
 
     def base_scenario_dict(self) -> dict[str, Any]:
         """The validated base scenario as a nested dict (``{}`` for a Python stage)."""
@@ -296,15 +296,6 @@ class StudySpec(_Section):
         path = None if self.base.scenario == "paper" else Path(self.folder) / self.base.scenario
         return load_scenario(path, list(self.base.set)).to_dict()
 
-
-def _dotted(data: dict[str, Any], key: str) -> Any:
-    """``data[a][b]...`` for ``key = "a.b..."``; ``None`` when absent."""
-    node: Any = data
-    for part in key.split("."):
-        if not isinstance(node, dict) or part not in node:
-            return None
-        node = node[part]
-    return node
 
 
 def _stage_names() -> list[str]:
