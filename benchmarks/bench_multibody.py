@@ -5,8 +5,9 @@
 Runs the paper scenario's 4 m move (``--t-end`` simulated seconds) with
 
 * rigid beams, no slosh (the rigid5-equivalent model),
-* two flexible FFRF beams from the modal file (wheels on the moving rail markers, servo
-  drive lines),
+* two flexible FFRF beams on the modal file's whole Craig-Bampton basis, and on the
+  scenario's kept basis (``multibody.beam_modes`` modes + static correction; the model the
+  CLI runs) — wheels on the moving rail markers, servo drive lines,
 * the same with one-way equivalent-slosh loads (the full model of the issue),
 * two-way co-simulation with the equivalent slosh model (``--twoway-t`` seconds),
 
@@ -25,7 +26,7 @@ from pathlib import Path
 
 from spreadsim.cosim.master import cosimulate, rom_force_table
 from spreadsim.fem.stage import analyse_beam, write_beam_outputs
-from spreadsim.multibody.flexbody import load_flexible_beam
+from spreadsim.multibody.flexbody import load_flexible_beam, truncate_beam
 from spreadsim.multibody.simulate import MultibodySubsystem, table_force
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh.equivalent import EquivalentSloshModel
@@ -63,16 +64,24 @@ def main() -> None:
             write_beam_outputs(result, Path(tmp), plots=False)
             path = Path(tmp) / "beam_modal.npz"
             print(f"modal file (FE stage, --fast mesh): {time.perf_counter() - start:.1f} s")
-        fb = load_flexible_beam(path)
+        full_beam = load_flexible_beam(path)
+        mb = base.multibody
+        fb = truncate_beam(full_beam, mb.beam_modes, mb.beam_static_correction)
         flex = [fb, fb]
-        print(f"flexible beam: {fb.nodes.shape[0]} vertices, {fb.n_q} reduced coordinates")
+        print(f"flexible beam: {fb.nodes.shape[0]} vertices, {full_beam.n_q} Craig-Bampton coordinates, "
+              f"{fb.n_q} kept ({mb.beam_modes} modes + static correction '{mb.beam_static_correction}')")
 
         rigid = base.model_copy(update={"multibody": base.multibody.model_copy(update={"beams": "rigid"})})
         wall, pre, sub = _timed_run(rigid, None)
         print(f"rigid beams, no slosh:        RTF {args.t_end / wall:7.2f}  ({sub.model.mbs.systemData.ODE2Size()} ODE2 coordinates, {wall:.2f} s)")
         wall_r = wall
 
+        wall, pre, sub = _timed_run(base, [full_beam, full_beam])
+        print(f"flexible beams, full basis:   RTF {args.t_end / wall:7.2f}  ({sub.model.mbs.systemData.ODE2Size()} ODE2 coordinates, {wall:.2f} s)")
+        wall_full = wall
+
         wall, pre, sub = _timed_run(base, flex)
+        print(f"  kept basis vs full basis:   {wall_full / wall:.2f}x faster")
         n_flex = sub.model.mbs.systemData.ODE2Size()
         print(f"flexible beams, no slosh:     RTF {args.t_end / wall:7.2f}  ({n_flex} ODE2 coordinates, {wall:.2f} s; Python pre-step {100 * pre / wall:.1f} %)")
         print(f"  cost per flexible beam:     {(wall - wall_r) / 2 / args.t_end:.3f} s per simulated s")

@@ -67,3 +67,40 @@ def test_rail_weights_interpolate_linearly(modal):
     assert w.sum() == pytest.approx(1.0)
     assert float(w @ fb.nodes[nodes, 0]) == pytest.approx(1.2)
     assert np.allclose(fb.nodes[nodes, 2], fb.rail_z)
+
+
+def test_truncated_beam_keeps_the_static_rail_deflection_and_the_low_modes(modal):
+    """Modal truncation augmented with the rail stations' residual static shapes: the static
+    deflection under a wheel load anywhere on the rail and the kept modes' frequencies equal
+    those of the full Craig-Bampton basis; plain truncation misses the local rail compliance."""
+    import scipy.linalg as sla
+
+    from spreadsim.multibody.flexbody import load_flexible_beam, truncate_beam
+
+    full = load_flexible_beam(modal)
+    n_modes = 4
+
+    def compliance(fb, x, component):
+        nodes, w = fb.rail_weights(x)
+        shape = w @ fb.mode_basis[3 * nodes + component]
+        return float(shape @ np.linalg.solve(fb.K, shape))
+
+    xs = np.linspace(0.1, full.span - 0.1, 37)
+    corrected = truncate_beam(full, n_modes, "yz")
+    plain = truncate_beam(full, n_modes, "")
+    assert corrected.n_q < full.n_q and plain.n_q == n_modes
+    for comp in (1, 2):
+        exact = np.array([compliance(full, x, comp) for x in xs])
+        assert np.array([compliance(corrected, x, comp) for x in xs]) == pytest.approx(exact, rel=1e-8)
+        plain_error = np.max(np.abs(np.array([compliance(plain, x, comp) for x in xs]) / exact - 1.0))
+        assert plain_error > 0.01
+    f_full = np.sqrt(sla.eigh(full.K, full.M, eigvals_only=True)[:n_modes])
+    f_red = np.sqrt(np.diag(corrected.K)[:n_modes] / np.diag(corrected.M)[:n_modes])
+    assert f_red == pytest.approx(f_full, rel=1e-8)
+    assert corrected.M == pytest.approx(np.eye(corrected.n_q), abs=1e-9)
+    # stress recovery follows the basis: the same physical deflection gives the same stress
+    q_full = np.linalg.solve(full.K, full.mode_basis[3 * full.rail_nodes[5] + 2].mean(axis=0))
+    q_red = np.linalg.solve(corrected.K, corrected.mode_basis[3 * corrected.rail_nodes[5] + 2].mean(axis=0))
+    assert corrected.cb_stress @ q_red == pytest.approx(full.cb_stress @ q_full, rel=1e-6, abs=1e-3 * np.abs(full.cb_stress @ q_full).max())
+    with pytest.raises(Exception, match="beam_modes"):
+        truncate_beam(full, full.n_q + 1)

@@ -239,6 +239,10 @@ class Multibody(_Section):
     beams: Literal["flexible", "rigid"] = Field("flexible", description="cart beams from the modal file (FFRF) or one rigid cart body")
     hanger: Literal["spring", "rigid"] = Field("spring", description="hopper hanger: axial spring-damper or distance constraint")
     modal_file: str = Field("", description="modal file of one cart beam; empty: run the beam FE stage")
+    beam_modes: int = Field(10, ge=0, le=1000, description="normal modes of each supported beam kept in the multibody model, 0 = the modal file's whole Craig-Bampton basis [-]")
+    beam_static_correction: Literal["", "z", "yz", "xyz"] = Field(
+        "yz", description="rail-station load directions whose residual static deflections augment the kept beam modes ('' = plain modal truncation)"
+    )
     wheelbase: float = Field(1.2, gt=0.0, description="trolley wheel spacing along X [m]")
     contact_stiffness: float = Field(2.0e9, gt=0.0, description="wheel-rail normal contact stiffness per wheel [N/m]")
     contact_damping: float = Field(2.0e5, ge=0.0, description="wheel-rail normal contact damping per wheel [N s/m]")
@@ -282,7 +286,10 @@ class Vibration(_Section):
     frf_input: str = Field("F_hz", description="input of the headline FRF (Fig. 13) and PSD (Fig. 14)")
     frf_output: str = Field("hopper_z", description="output of the headline FRF (Fig. 13)")
     psd_output: str = Field("hopper_az", description="output of the PSD (Fig. 14)")
-    input_psd: float = Field(1.0e4, gt=0.0, description="one-sided PSD of the white input (before hold filtering) [input unit^2/Hz]")
+    input_psd: float = Field(1.0e4, gt=0.0, description="one-sided PSD of the white force input (before hold filtering) [N^2/Hz]")
+    rail_psd: float = Field(
+        1.0e-10, gt=0.0, description="one-sided PSD of the white rail/ground displacement input r_left or r_right (before hold filtering) [m^2/Hz]"
+    )
     random_dt: float = Field(0.005, gt=0.0, description="sample interval of the random input history of the time-domain check [s]")
     random_duration: float = Field(300.0, ge=0.0, description="length of the time-domain random-response check, 0 = skip [s]")
     welch_segment: float = Field(20.0, gt=0.0, description="Welch segment length [s]")

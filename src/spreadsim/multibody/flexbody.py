@@ -16,6 +16,7 @@ reduced mass and stiffness of the modal file.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,7 +26,7 @@ import numpy as np
 from ..errors import SpreadsimError
 from ..fem.modalfile import read_modal_file
 
-__all__ = ["FlexibleBeam", "load_flexible_beam", "SUPPORT_DOFS", "von_mises"]
+__all__ = ["FlexibleBeam", "load_flexible_beam", "truncate_beam", "SUPPORT_DOFS", "von_mises"]
 
 #: boundary DOFs deleted by each support (same convention as the FE stage)
 SUPPORT_DOFS: dict[str, tuple[str, ...]] = {
@@ -249,8 +250,8 @@ def load_flexible_beam(path: str | Path, support: str = "simply_supported") -> F
         nodes=nodes,
         elements=elements,
         mode_basis=basis,
-        K=0.5 * (K + K.T),
-        M=0.5 * (M + M.T),
+        K=_symmetric(K),
+        M=_symmetric(M),
         labels=tuple(all_labels[k] for k in keep),
         node_mass=node_mass,
         rail_nodes=rail,
@@ -266,3 +267,62 @@ def load_flexible_beam(path: str | Path, support: str = "simply_supported") -> F
         yield_strength=float(d["material"]["yield_strength"]),
         path=str(path),
     )
+
+
+def truncate_beam(beam: FlexibleBeam, n_modes: int, static_directions: str = "yz") -> FlexibleBeam:
+    """The beam on a smaller basis: its lowest normal modes plus the rail stations' static
+    correction (modal truncation augmentation).
+
+    The kept basis spans the ``n_modes`` lowest normal modes of the supported beam and the
+    residual static deflections ``K⁻¹f − Σ φᵢφᵢᵀf/ωᵢ²`` of unit loads at every rail
+    station in each of ``static_directions`` (the loads the wheels put on the rail). The
+    static deflection under any such load is therefore that of the full basis to
+    round-off (the wheels' interpolation between stations is linear in those loads), and
+    the kept modes' frequencies are unchanged; what is lost is the dynamics of the
+    dropped modes above the kept ones. The basis is returned mass-orthonormal with a
+    diagonal stiffness, coordinates named ``mode01 ...`` in order of frequency.
+
+    Parameters
+    ----------
+    beam
+        Beam on the modal file's full (Craig-Bampton) basis.
+    n_modes
+        Normal modes kept, ``1 <= n_modes``; 0 returns ``beam`` unchanged.
+    static_directions
+        Any of ``"x"``, ``"y"``, ``"z"`` (rail-station load directions of the static
+        correction); ``""`` for pure modal truncation.
+    """
+    import scipy.linalg as sla
+
+    if n_modes == 0:
+        return beam
+    if n_modes < 0 or n_modes > beam.n_q:
+        raise SpreadsimError(f"multibody.beam_modes must be 0 (full basis) or 1..{beam.n_q}, got {n_modes}")
+    bad = set(static_directions) - set("xyz")
+    if bad:
+        raise SpreadsimError(f"multibody.beam_static_correction: directions must be from 'xyz', got {static_directions!r}")
+    K, M = beam.K, beam.M
+    omega2, phi = sla.eigh(K, M)
+    kept = phi[:, :n_modes]
+    columns = [kept]
+    if static_directions:
+        loads = np.hstack([beam.mode_basis[3 * beam.rail_nodes + "xyz".index(d)].mean(axis=1).T for d in sorted(set(static_directions))])
+        residual = np.linalg.solve(K, loads) - kept @ ((kept.T @ loads) / omega2[:n_modes, None])
+        u, sv, _ = np.linalg.svd(residual, full_matrices=False)
+        columns.append(u[:, sv > 1e-9 * sv[0]])
+    basis = np.hstack(columns)
+    # diagonalize within the kept space, so that coordinates are modes of the reduced beam
+    _, q = sla.eigh(basis.T @ K @ basis, basis.T @ M @ basis)
+    t = basis @ q
+    return dataclasses.replace(
+        beam,
+        mode_basis=beam.mode_basis @ t,
+        K=_symmetric(t.T @ K @ t),
+        M=_symmetric(t.T @ M @ t),
+        labels=tuple(f"mode{k + 1:02d}" for k in range(t.shape[1])),
+        cb_stress=beam.cb_stress @ t,
+    )
+
+
+def _symmetric(a: np.ndarray) -> np.ndarray:
+    return 0.5 * (a + a.T)

@@ -11,7 +11,7 @@ from typing import Any
 
 from ..errors import SpreadsimError
 from ..scenario import Scenario, ScenarioError
-from .flexbody import FlexibleBeam, load_flexible_beam
+from .flexbody import FlexibleBeam, load_flexible_beam, truncate_beam
 from .model import modal_file_for
 
 __all__ = ["run_stage", "run_multibody", "beams_for", "COUPLINGS"]
@@ -32,7 +32,9 @@ def beams_for(scenario: Scenario, folder: Path, fast: bool = False) -> list[Flex
     """The two flexible cart beams of the scenario (``None`` for rigid beams).
 
     The modal file is ``multibody.modal_file`` or, if empty, made by the beam FE stage in
-    ``folder/beam``. Both beams share it (the cart's beams are identical).
+    ``folder/beam``. Both beams share it (the cart's beams are identical). Each beam keeps
+    ``multibody.beam_modes`` normal modes plus the static correction of
+    ``multibody.beam_static_correction`` (:func:`~spreadsim.multibody.flexbody.truncate_beam`).
     """
     if scenario.multibody.beams == "rigid":
         return None
@@ -40,7 +42,8 @@ def beams_for(scenario: Scenario, folder: Path, fast: bool = False) -> list[Flex
     support = scenario.machine.beams.support
     if support == "free_free":
         raise SpreadsimError("multibody: machine.beams.support = free_free has no supports; use simply_supported or clamped")
-    fb = load_flexible_beam(path, support)
+    mb = scenario.multibody
+    fb = truncate_beam(load_flexible_beam(path, support), mb.beam_modes, mb.beam_static_correction)
     return [fb, fb]
 
 
