@@ -9,7 +9,7 @@ import pytest
 
 from spreadsim.scenario import Vibration
 from spreadsim.vibration.analysis import analyse
-from spreadsim.vibration.frf import frequency_grid, frequency_response, modal_contributions, peak
+from spreadsim.vibration.frf import frequency_grid, frequency_response, modal_contributions, output_state_matrices, peak
 from spreadsim.vibration.modes import damped_modes, normal_modes
 from spreadsim.vibration.psd import interpolated_white_psd, random_force_table, welch_psd
 from spreadsim.vibration.statespace import read_state_space, state_space, write_state_space
@@ -57,9 +57,9 @@ def test_modal_contributions_sum_to_full_response():
     f = frequency_grid(0.5, 200.0, 300, modes)
     contrib, direct = modal_contributions(system, modes, f)
     H = frequency_response(system, f)
-    np.testing.assert_allclose(contrib.sum(axis=0) + direct[None], H, rtol=1e-9, atol=1e-12 * np.abs(H).max())
-    assert np.abs(direct[2, 0]) == pytest.approx(1.0 / M2)  # acceleration feed-through 1/m2
-    assert np.all(np.abs(direct[:2]) == 0.0)
+    np.testing.assert_allclose(contrib.sum(axis=0) + direct, H, rtol=1e-9, atol=1e-12 * np.abs(H).max())
+    np.testing.assert_allclose(np.abs(direct[:, 2, 0]), 1.0 / M2, rtol=1e-12)  # acceleration feed-through 1/m2
+    assert np.all(np.abs(direct[:, :2]) == 0.0)
 
 
 def test_undamped_frequencies_and_effective_mass():
@@ -165,7 +165,7 @@ def test_modal_decomposition_with_a_free_undamped_axis_and_repeated_modes():
     f = np.geomspace(0.1, 20.0, 200)
     contrib, direct = modal_contributions(system, modes, f)
     H = frequency_response(system, f)
-    np.testing.assert_allclose(contrib.sum(axis=0) + direct[None], H, rtol=1e-9, atol=1e-12 * np.abs(H).max())
+    np.testing.assert_allclose(contrib.sum(axis=0) + direct, H, rtol=1e-9, atol=1e-12 * np.abs(H).max())
     # the sway term of theta_x under F_hx is the free-trolley pendulum's: its residue
     # pole sits at the sway eigenvalue, so |H_sway| peaks at the sway frequency
     o, i = system.output_index("theta_x"), system.input_index("F_hx")
@@ -173,3 +173,125 @@ def test_modal_decomposition_with_a_free_undamped_axis_and_repeated_modes():
     assert f[np.argmax(term)] == pytest.approx(modes.frequencies_hz[sway[0]], rel=0.03)
     rigid = modes.defective[0]
     assert np.all(np.isfinite(contrib[rigid]))
+
+
+# --------------------------------------------------------------------------- base (support) excitation
+SDOF_M, SDOF_K, SDOF_ZETA = 40.0, 1.6e5, 0.07
+
+
+def base_excited_sdof() -> SecondOrderSystem:
+    """Mass m on a spring k and damper c to a support moved by r: m ẍ + c ẋ + k x = k r + c ṙ.
+
+    Outputs: absolute displacement x, absolute acceleration ẍ (improper in r: c ṙ/m
+    at once) and the spring's stretch x − r (a direct term −1).
+    """
+    c = 2.0 * SDOF_ZETA * math.sqrt(SDOF_K * SDOF_M)
+    return SecondOrderSystem(
+        M=[[SDOF_M]], C=[[c]], K=[[SDOF_K]], B=[[SDOF_K]], Bv=[[c]], coordinates=("x",), inputs=("r",), outputs=("x", "a", "stretch"),
+        Cd=[[1.0], [0.0], [1.0]], Cv=[[0.0], [0.0], [0.0]], Ca=[[0.0], [1.0], [0.0]], Du=[[0.0], [0.0], [-1.0]],
+        units={"x": "m", "r": "m", "a": "m/s^2", "stretch": "m"},
+    )  # fmt: skip
+
+
+def two_dof_base() -> SecondOrderSystem:
+    """two_dof() with its ground moved by r (through k1 and c1) besides the force u on m2."""
+    base = two_dof()
+    return SecondOrderSystem(
+        M=base.M, C=base.C, K=base.K, B=np.array([[0.0, K1], [1.0, 0.0]]), Bv=np.array([[0.0, C1], [0.0, 0.0]]),
+        coordinates=base.coordinates, inputs=("u", "r"), outputs=("x1", "x2", "a1", "a2", "v1"),
+        Cd=np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]), Cv=np.array([[0.0, 0.0]] * 4 + [[1.0, 0.0]]),
+        Ca=np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]), units={"u": "N", "r": "m"},
+    )  # fmt: skip
+
+
+def test_base_excitation_transmissibility_closed_form():
+    """Textbook base excitation (e.g. Rao, Mechanical Vibrations §3.6): with r = ω/ω_n,
+    |X/R| = sqrt((1 + (2ζr)²) / ((1 − r²)² + (2ζr)²)), phase −atan(2ζr³ / (1 − r² + (2ζr)²)),
+    absolute acceleration −ω² X/R, relative motion (X − R)/R = r² / (1 − r² + 2iζr)."""
+    system = base_excited_sdof()
+    f = np.geomspace(0.05, 500.0, 400)
+    w = 2 * np.pi * f
+    ratio = w / math.sqrt(SDOF_K / SDOF_M)
+    H = frequency_response(system, f)
+    two_zr = 2 * SDOF_ZETA * ratio
+    magnitude = np.sqrt((1 + two_zr**2) / ((1 - ratio**2) ** 2 + two_zr**2))
+    phase = -np.arctan2(2 * SDOF_ZETA * ratio**3, 1 - ratio**2 + two_zr**2)
+    np.testing.assert_allclose(np.abs(H[:, 0, 0]), magnitude, rtol=1e-12)
+    np.testing.assert_allclose(np.angle(H[:, 0, 0]), phase, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(H[:, 1, 0], -(w**2) * magnitude * np.exp(1j * phase), rtol=1e-10)
+    np.testing.assert_allclose(H[:, 2, 0], ratio**2 / (1 - ratio**2 + 1j * two_zr), rtol=1e-10)
+    # the improper part: ẍ → (c/m) ṙ at high frequency, so |H_a| / ω → c / m
+    _, _, _, E = output_state_matrices(system)
+    assert E[1, 0] == pytest.approx(2 * SDOF_ZETA * math.sqrt(SDOF_K / SDOF_M), rel=1e-12)
+    assert E[0, 0] == 0.0 and E[2, 0] == 0.0
+
+
+@pytest.mark.parametrize("make", [base_excited_sdof, two_dof_base])
+def test_modal_contributions_sum_to_full_response_with_input_rate(make):
+    """Σ_k H_k + D + iωE = H when the input enters through a damper (Bv ≠ 0)."""
+    system = make()
+    modes = damped_modes(system)
+    f = frequency_grid(0.05, 500.0, 300, modes)
+    contrib, direct = modal_contributions(system, modes, f)
+    H = frequency_response(system, f)
+    scale = np.abs(H).max(axis=0, keepdims=True)
+    np.testing.assert_allclose((contrib.sum(axis=0) + direct) / scale, H / scale, rtol=0, atol=1e-10)
+    o, i = system.output_index("a1" if "a1" in system.outputs else "a"), system.input_index("r")
+    one, direct_one = modal_contributions(system, modes, f, o, i)
+    np.testing.assert_allclose(one.sum(axis=0) + direct_one, H[:, o, i], rtol=1e-9)
+    assert np.abs(direct_one[-1]) > 0.5 * np.abs(H[-1, o, i])  # the iωE term carries the high-frequency response
+
+
+@pytest.mark.parametrize("make", [base_excited_sdof, two_dof_base])
+def test_state_space_rate_convention_reproduces_frf(make, tmp_path):
+    """Inputs with Bv ≠ 0 are exported by their rate ṙ with r as an integrator state:
+    the exported transfer function times s is the second-order H from r; forces are
+    unchanged. Proper (finite D), round trip through the files, python-control agrees."""
+    system = make()
+    ss = state_space(system)
+    assert ss.rate_inputs == {"r_dot": "r"} and ss.states[-1] == "r" and ss.inputs[-1] == "r_dot"
+    assert ss.A.shape == (2 * system.n + 1, 2 * system.n + 1)
+    assert ss.units["r_dot"] == "m/s"
+    f = np.geomspace(0.05, 500.0, 200)
+    s = 2j * np.pi * f
+    H = frequency_response(system, f)
+    A, B, C, D = ss.A, ss.B, ss.C, ss.D
+    eye = np.eye(A.shape[0])
+    H_ss = np.array([C @ np.linalg.solve(sk * eye - A, B) + D for sk in s])
+    r_ss, r_sys = ss.inputs.index("r_dot"), system.input_index("r")
+    rel = np.abs(H_ss[:, :, r_ss] * s[:, None] - H[:, :, r_sys]) / np.abs(H[:, :, r_sys]).max(axis=0)
+    assert rel.max() < 1e-9
+    for j, name in enumerate(ss.inputs):
+        if name in system.inputs:
+            k = system.input_index(name)
+            np.testing.assert_allclose(H_ss[:, :, j], H[:, :, k], rtol=1e-9, atol=1e-12 * np.abs(H[:, :, k]).max())
+    write_state_space(ss, tmp_path)
+    back = read_state_space(tmp_path)
+    assert back.rate_inputs == ss.rate_inputs and back.states == ss.states
+    resp = back.to_control().frequency_response(2 * np.pi * f).complex  # (n_y, n_u, n_f)
+    np.testing.assert_allclose(resp[:, r_ss, :].T * s[:, None], H[:, :, r_sys], rtol=1e-8, atol=1e-12 * np.abs(H[:, :, r_sys]).max())
+
+
+def test_input_rate_and_direct_matrices_default_to_zero_and_are_checked():
+    system = two_dof()
+    assert system.Bv.shape == (2, 1) and not system.Bv.any() and system.rate_inputs == ()
+    assert system.Du.shape == (3, 1) and not system.Du.any()
+    with pytest.raises(ValueError, match="Bv"):
+        SecondOrderSystem(M=[[1.0]], C=[[0.0]], K=[[1.0]], B=[[1.0]], Bv=[[1.0, 0.0]], coordinates=("x",), inputs=("u",),
+                          outputs=("x",), Cd=[[1.0]], Cv=[[0.0]], Ca=[[0.0]])  # fmt: skip
+    with pytest.raises(ValueError, match="Du"):
+        SecondOrderSystem(M=[[1.0]], C=[[0.0]], K=[[1.0]], B=[[1.0]], Du=[[1.0], [0.0]], coordinates=("x",), inputs=("u",),
+                          outputs=("x",), Cd=[[1.0]], Cv=[[0.0]], Ca=[[0.0]])  # fmt: skip
+
+
+def test_rail_input_psd_uses_the_displacement_level():
+    """A displacement input takes vibration.rail_psd [m²/Hz]; the variance shares still sum to 1
+    with the frequency-dependent direct term of an improper acceleration output."""
+    system = base_excited_sdof()
+    settings = Vibration(f_min=0.5, f_max=200.0, frf_input="r", frf_output="x", psd_output="a", random_duration=0.0, rail_psd=2.0e-9)
+    res = analyse(system, settings)
+    assert res.summary["input_psd_level"] == 2.0e-9 and res.summary["input_psd_unit"] == "m^2/Hz"
+    np.testing.assert_allclose(res.dataset["input_psd"].values, interpolated_white_psd(res.dataset["frequency"].values, 2.0e-9, settings.random_dt))
+    total = sum(m["share"] for m in res.summary["variance_share_by_mode"]) + res.summary["variance_share_direct"]
+    assert total == pytest.approx(1.0, rel=1e-9)
+    assert res.summary["frf_peak_frequency_hz"] == pytest.approx(math.sqrt(SDOF_K / SDOF_M) / (2 * math.pi), rel=0.02)

@@ -13,6 +13,7 @@ from spreadsim.section import section_properties
 from spreadsim.simulate import simulate
 from spreadsim.symbolic.models import equations, parameter_values
 from spreadsim.vibration.energy import modal_energy
+from spreadsim.vibration.frf import frequency_response
 from spreadsim.vibration.linearize import linearize
 from spreadsim.vibration.modes import damped_modes, normal_modes
 
@@ -144,3 +145,97 @@ def test_free_decay_matches_linearized_frequency_and_damping():
     assert fit[1] == pytest.approx(-lam.real, rel=1e-2)
     assert np.max(np.abs(response(t, *fit) - theta)) < 0.01 * 0.005
     assert modes.damping_ratios[k] > 0.05  # the check has a damping to measure
+
+
+# --------------------------------------------------------------------------- rail / ground excitation (flex7)
+def _beam(sc, x):
+    """k(x) = 3EIr/(x²(r−x)²), its derivative k·(2/(r−x) − 2/x) and c(x) = 2ζ sqrt(k(M+m)/2), by hand."""
+    ei = sc.machine.beams.material.E * section_properties(sc.machine.beams.section).I_yy
+    r = sc.machine.beams.span
+    k = 3 * ei * r / (x**2 * (r - x) ** 2)
+    dk = k * (2 / (r - x) - 2 / x)
+    c = 2 * sc.machine.beams.damping_ratio * math.sqrt(k * (M_T + M_H) / 2)
+    return k, dk, c
+
+
+def test_flex7_rail_input_matrices_by_hand():
+    """B_r = k ∂w/∂q + k′(x) w₀ e_x, Bv_r = c ∂w/∂q with w = z ∓ (b/2) sin θM, away from
+    mid-span (where k′ ≠ 0); the deflection outputs are w − r; rigid5 has no rail inputs."""
+    sc = scenario_with()
+    x = 2.5
+    system = linearize("flex7", sc, drive_condition="servo", trolley_position=x)
+    k, dk, c = _beam(sc, x)
+    half = sc.machine.beams.gauge / 2
+    w0 = system.operating_point["z_eq"]
+    assert system.operating_point["theta_M_eq"] == pytest.approx(0.0, abs=1e-12)
+    iz, it, ix = (system.coordinates.index(n) for n in ("z", "theta_M", "x"))
+    for name, sign in (("r_left", -1.0), ("r_right", 1.0)):
+        j = system.input_index(name)
+        expected_b = np.zeros(system.n)
+        expected_b[[iz, it, ix]] = k, sign * k * half, dk * w0
+        expected_bv = np.zeros(system.n)
+        expected_bv[[iz, it]] = c, sign * c * half
+        np.testing.assert_allclose(system.B[:, j], expected_b, rtol=1e-9, atol=1e-9 * k)
+        np.testing.assert_allclose(system.Bv[:, j], expected_bv, rtol=1e-9, atol=1e-9 * c)
+        assert system.units[name] == "m"
+        d = system.output_index(f"deflection_{name[2:]}")
+        assert system.Du[d, j] == -1.0 and system.Du[system.output_index("deflection_at_trolley"), j] == -0.5
+    assert abs(dk * w0) > 1e3  # the k′ w₀ term matters here
+    forces = [system.input_index(n) for n in ("f_x", "f_y", "F_hx", "F_hy", "F_hz")]
+    assert not system.Bv[:, forces].any() and not system.Du[:, forces].any()
+    assert system.rate_inputs == (system.input_index("r_left"), system.input_index("r_right"))
+    rigid = linearize("rigid5", sc, drive_condition="servo")
+    assert "r_left" not in rigid.inputs and not rigid.Bv.any()
+
+
+def test_flex7_excitation_energies_reduce_to_the_model_at_zero_rail():
+    from spreadsim.symbolic.models import build_model
+
+    model = build_model("flex7")
+    ex = model.excitation
+    zero = {s: 0 for s in (*ex.inputs, *ex.rates)}
+    assert sp.simplify(ex.V.subs(zero) - model.V) == 0
+    assert sp.simplify(ex.D.subs(zero) - model.D) == 0
+    for name, expr in ex.outputs.items():
+        assert sp.simplify(expr.subs(zero) - model.extra_outputs[name]) == 0
+    assert build_model("rigid5").excitation is None
+
+
+@pytest.mark.parametrize("x", [2.5, 4.0])
+def test_flex7_constant_rail_displacement_lifts_the_machine(x):
+    """r_left = r_right = δ, static: the whole machine rises by δ (trolley_z, hopper_z → 1),
+    the beams do not deflect more (w − r → 0) and nothing moves sideways — which needs the
+    k′(x) w₀ term of B in the x row off mid-span."""
+    system = linearize("flex7", scenario_with(), drive_condition="servo", trolley_position=x)
+    H0 = frequency_response(system, np.array([1e-6]))[0]
+    both = H0[:, system.input_index("r_left")] + H0[:, system.input_index("r_right")]
+    for name, value in (("trolley_z", 1.0), ("hopper_z", 1.0), ("deflection_left", 0.0), ("deflection_right", 0.0),
+                        ("deflection_at_trolley", 0.0), ("hopper_x", 0.0), ("theta_x", 0.0)):  # fmt: skip
+        assert both[system.output_index(name)] == pytest.approx(value, abs=1e-9), name
+    # one rail alone lifts the trolley by δ/2 and rolls it by δ/b
+    left = H0[:, system.input_index("r_left")]
+    assert left[system.output_index("trolley_z")] == pytest.approx(0.5, abs=1e-9)
+
+
+def test_flex7_beam_bounce_transmissibility_limit():
+    """Stiff suspension, no roll arm, drives locked: M + m on the two beams' springs 2k and
+    dampers 2c driven by a common rail/ground motion r is the base-excited oscillator with
+    ω_n = sqrt(2k/(M+m)) and ζ = ζ_b: |Z/R| = sqrt((1 + (2ζρ)²) / ((1 − ρ²)² + (2ζρ)²))."""
+    x = 3.0
+    # k_s = 1e16 N/m: the hanger's own mode (190 kHz) changes H by (f / 190 kHz)² < 1e-6 up to 200 Hz
+    sc = scenario_with("machine.hopper.suspension_stiffness=1e16", "machine.trolley.suspension_offset=0.0", "machine.beams.damping_ratio=0.05")
+    system = linearize("flex7", sc, drive_condition="locked", trolley_position=x)
+    k, _, _ = _beam(sc, x)
+    wn = math.sqrt(2 * k / (M_T + M_H))
+    zeta = sc.machine.beams.damping_ratio
+    assert zeta == 0.05
+    f = np.geomspace(0.5, 200.0, 120)
+    rho = 2 * np.pi * f / wn
+    H = frequency_response(system, f)
+    common = H[:, :, system.input_index("r_left")] + H[:, :, system.input_index("r_right")]
+    expected = (1 + 2j * zeta * rho) / (1 - rho**2 + 2j * zeta * rho)
+    np.testing.assert_allclose(np.abs(common[:, system.output_index("trolley_z")]),
+                               np.sqrt((1 + (2 * zeta * rho) ** 2) / ((1 - rho**2) ** 2 + (2 * zeta * rho) ** 2)), rtol=1e-5)  # fmt: skip
+    np.testing.assert_allclose(common[:, system.output_index("trolley_z")], expected, rtol=1e-5)
+    np.testing.assert_allclose(common[:, system.output_index("trolley_az")], -((2 * np.pi * f) ** 2) * expected, rtol=1e-5)
+    np.testing.assert_allclose(common[:, system.output_index("deflection_at_trolley")], expected - 1.0, rtol=1e-5, atol=1e-9)

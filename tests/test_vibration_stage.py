@@ -81,3 +81,30 @@ def test_cli_rejects_unknown_output_with_exit_2(tmp_path, spreadsim_cmd):
     assert "vibration.frf_output" in done.stderr and "hopper_z" in done.stderr
     assert "Traceback" not in done.stderr
     assert not (tmp_path / "v").exists()
+
+
+def test_rail_input_end_to_end_flex7_and_skipped_for_rigid5(tmp_path, monkeypatch):
+    """frf_input = r_left: flex7 analyses it (hopper bounce peak ≈ 1/(2ζ) of the half lift,
+    the Welch check declined with a reason, the export in the rate convention); rigid5
+    has no rail input: a clear error alone, a skipped entry in the run stage."""
+    from types import SimpleNamespace
+
+    from spreadsim.scenario import ScenarioError
+    from spreadsim.vibration import stage
+
+    monkeypatch.setattr(stage, "_multibody_available", lambda: False)  # the analytic models only
+
+    sc = scenario_with("vibration.frf_input='r_left'", "vibration.campbell_positions=0", "vibration.fill_levels=[]", "vibration.random_duration=40.0")
+    res = vibration_results("flex7", sc)
+    s = res.summary
+    assert s["frf_peak_unit"] == "m/m" and s["input_psd_level"] == sc.vibration.rail_psd
+    hop = [k for k, lab in enumerate(res.damped.labels) if lab == "hopper bounce"][0]
+    assert s["frf_peak_frequency_hz"] == pytest.approx(res.damped.frequencies_hz[hop], rel=0.01)
+    assert s["frf_peak_magnitude"] == pytest.approx(0.5 / (2 * res.damped.damping_ratios[hop]), rel=0.15)
+    assert not s["random_response_check"]["performed"] and "rail" in s["random_response_check"]["reason"]
+    assert res.state_space.rate_inputs == {"r_left_dot": "r_left", "r_right_dot": "r_right"}
+    with pytest.raises(ScenarioError, match="flex7"):
+        vibration_results("rigid5", sc)
+    summary = stage.run_stage(sc, tmp_path, SimpleNamespace(fast=True, inputs={}))
+    assert "skipped" in summary["models"]["rigid5"] and summary["frf_peak_unit"] == "m/m"
+    assert (tmp_path / "flex7" / "summary.json").is_file() and not (tmp_path / "rigid5").exists()

@@ -17,7 +17,35 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-__all__ = ["LagrangeModel", "EquationsOfMotion", "derive"]
+__all__ = ["LagrangeModel", "Excitation", "EquationsOfMotion", "derive"]
+
+
+@dataclass(frozen=True)
+class Excitation:
+    """Prescribed displacements that enter a model's energies rather than its forces.
+
+    A rail-profile (or support) displacement ``r`` under a spring-damper changes the
+    spring's stretch from ``w`` to ``w − r``: ``V`` and ``D`` become functions of
+    ``r`` and ``ṙ``. :func:`derive` does not use this (the simulation has no such
+    inputs); the vibration linearization differentiates it.
+
+    Attributes
+    ----------
+    inputs : the displacement symbols r [m]
+    rates : their time derivatives ṙ (symbols named ``<r>_dot``) [m/s]
+    V, D : potential energy and dissipation with the inputs; equal to the model's
+        ``V`` and ``D`` at ``r = ṙ = 0``
+    outputs : the model's ``extra_outputs`` whose value depends on the inputs,
+        written with them (e.g. the beam deflection ``w − r``)
+    descriptions : meaning + unit of every input symbol name
+    """
+
+    inputs: tuple[sp.Symbol, ...]
+    rates: tuple[sp.Symbol, ...]
+    V: sp.Expr
+    D: sp.Expr
+    outputs: dict[str, sp.Expr] = field(default_factory=dict)
+    descriptions: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -37,6 +65,7 @@ class LagrangeModel:
     extra_outputs : named expressions of (q, q̇, p) to output (hopper position, ...)
     energy_parts : ``{"kinetic"|"potential"|"dissipation": {part: expr}}`` whose sums
         are T, V, D; used for the modal energy tables of the vibration analysis
+    excitation : prescribed displacement inputs in V and D (rail profile), or None
     """
 
     name: str
@@ -51,6 +80,7 @@ class LagrangeModel:
     descriptions: dict[str, str] = field(default_factory=dict)
     extra_outputs: dict[str, sp.Expr] = field(default_factory=dict)
     energy_parts: dict[str, dict[str, sp.Expr]] = field(default_factory=dict)
+    excitation: Excitation | None = None
 
 
 @dataclass(frozen=True)

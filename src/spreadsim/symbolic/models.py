@@ -16,6 +16,11 @@ Conventions (see ``docs/equations.md`` for the derivation and the paper's typos)
   without E and I turning into Euler's number and the imaginary unit) and a damper
   c(x) = 2ζ sqrt(k(x)(M+m)/2). The suspension point hangs h below the trolley centroid,
   so it moves sideways when the trolley rolls: this is the θM–load coupling.
+* ``flex7`` also carries an :class:`~spreadsim.symbolic.lagrange.Excitation`: vertical
+  rail-profile (or beam-support) displacements ``r_left``, ``r_right`` under the two
+  wheel lines, which replace the wheel-line deflection w by ``w − r`` in the beam
+  spring and damper energies. The simulation does not use them; the vibration
+  linearization does (rail or ground excitation inputs).
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ import functools
 import sympy as sp
 
 from ..scenario import Scenario
-from .lagrange import EquationsOfMotion, LagrangeModel, derive
+from .lagrange import EquationsOfMotion, Excitation, LagrangeModel, derive
 
 __all__ = ["MODELS", "build_model", "equations", "parameter_values", "stiffness_k"]
 
@@ -69,6 +74,13 @@ _DESCRIPTIONS = {
     "F_hx": "external force on the hopper centroid along X, e.g. concrete slosh load [N]",
     "F_hy": "external force on the hopper centroid along Y [N]",
     "F_hz": "external force on the hopper centroid along Z (up) [N]",
+}
+
+#: rail-profile / support displacements under the two wheel lines of flex7
+r_left, r_right = _S("r_left"), _S("r_right")
+_RAIL_DESCRIPTIONS = {
+    "r_left": "vertical rail-profile (or beam-support) displacement under the left wheel line at -b/2, up + [m]",
+    "r_right": "vertical rail-profile (or beam-support) displacement under the right wheel line at +b/2, up + [m]",
 }
 
 INPUTS = (f_x, f_y, F_hx, F_hy, F_hz)
@@ -156,11 +168,28 @@ def _flex7() -> LagrangeModel:
     k = stiffness_k(x)
     w_left = z - b / 2 * sp.sin(tM)  # beam deflection under the wheels at -b/2 and +b/2
     w_right = z + b / 2 * sp.sin(tM)
-    V = M * g * z + m * g * hopper[2] + sp.Rational(1, 2) * k * (w_left**2 + w_right**2) + sp.Rational(1, 2) * k_s * (l - l_0) ** 2
     c = 2 * zeta_b * sp.sqrt(k * (M + m) / 2)
     wd_left = _velocity(sp.Matrix([w_left]), q, u)[0]
     wd_right = _velocity(sp.Matrix([w_right]), q, u)[0]
-    D = sp.Rational(1, 2) * (B_x * xd**2 + B_y * yd**2 + B_l * ld**2) + sp.Rational(1, 2) * c * (wd_left**2 + wd_right**2)
+
+    def energies(r_l: sp.Expr, r_r: sp.Expr, rd_l: sp.Expr, rd_r: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+        # a rail profile r under a wheel line: the beam spring and damper see w - r
+        beams = sp.Rational(1, 2) * k * ((w_left - r_l) ** 2 + (w_right - r_r) ** 2)
+        pot = M * g * z + m * g * hopper[2] + beams + sp.Rational(1, 2) * k_s * (l - l_0) ** 2
+        beam_damping = sp.Rational(1, 2) * c * ((wd_left - rd_l) ** 2 + (wd_right - rd_r) ** 2)
+        return pot, sp.Rational(1, 2) * (B_x * xd**2 + B_y * yd**2 + B_l * ld**2) + beam_damping
+
+    V, D = energies(0, 0, 0, 0)
+    rd_left, rd_right = _S("r_left_dot"), _S("r_right_dot")
+    V_r, D_r = energies(r_left, r_right, rd_left, rd_right)
+    excitation = Excitation(
+        inputs=(r_left, r_right),
+        rates=(rd_left, rd_right),
+        V=V_r,
+        D=D_r,
+        outputs={"deflection_left": w_left - r_left, "deflection_right": w_right - r_right},
+        descriptions=_RAIL_DESCRIPTIONS,
+    )
     drive = [f_x, f_y, 0, 0, 0, 0, 0]
     Q = tuple(sp.sympify(a) + b for a, b in zip(drive, _hopper_load(hopper, q)))
     return LagrangeModel(
@@ -200,6 +229,7 @@ def _flex7() -> LagrangeModel:
                 "beams": sp.Rational(1, 2) * c * (wd_left**2 + wd_right**2),
             },
         },
+        excitation=excitation,
     )
 
 

@@ -25,10 +25,14 @@ from .psd import WelchEstimate, confidence_factors, interpolated_white_psd, rand
 from .statespace import StateSpaceModel, state_space, write_state_space
 from .system import SecondOrderSystem
 
-__all__ = ["VibrationResults", "analyse", "RandomResponse", "RANDOM_INPUTS"]
+__all__ = ["VibrationResults", "analyse", "input_psd_level", "RandomResponse", "RANDOM_INPUTS"]
 
 #: inputs a random force table can drive: table column of each hopper force component
 RANDOM_INPUTS = {"F_hx": 0, "F_hy": 1, "F_hz": 2}
+
+#: unit of the inputs whose white PSD is ``vibration.rail_psd`` (displacements: rail
+#: profile, ground motion); every other input takes ``vibration.input_psd``
+DISPLACEMENT_UNIT = "m"
 
 #: smallest PSD, relative to its peak, at which Welch and linear PSD are compared
 WELCH_DYNAMIC_RANGE = 1e-5
@@ -136,12 +140,21 @@ def _input_output(system: SecondOrderSystem, settings: Vibration) -> tuple[int, 
     return i, o, op
 
 
-def _variance_shares(contrib: np.ndarray, direct: complex, total: np.ndarray, s_u: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, float, float]:
+def input_psd_level(system: SecondOrderSystem, settings: Vibration, input_name: str) -> float:
+    """White input PSD level ``S₀`` of input ``input_name`` [input unit²/Hz].
+
+    ``settings.rail_psd`` [m²/Hz] for displacement inputs (unit m: rail profile,
+    ground motion), ``settings.input_psd`` [N²/Hz] for the others.
+    """
+    return settings.rail_psd if system.units.get(input_name) == DISPLACEMENT_UNIT else settings.input_psd
+
+
+def _variance_shares(contrib: np.ndarray, direct: np.ndarray, total: np.ndarray, s_u: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, float, float]:
     """Share of each mode in the output variance: ``Re∫H_k H̄ S_u df / ∫|H|² S_u df``.
 
-    The shares of all modes and of the direct term sum to 1 exactly, because
-    ``Σ_k H_k + D = H``; a mode may have a small negative share (it cancels part
-    of another mode's response).
+    The shares of all modes and of the direct term (``D + iωE`` over frequency) sum
+    to 1 exactly, because ``Σ_k H_k + D + iωE = H``; a mode may have a small
+    negative share (it cancels part of another mode's response).
     """
     weights = np.conj(total) * s_u
     variance = float(np.trapezoid(np.abs(total) ** 2 * s_u, f))
@@ -161,7 +174,8 @@ def analyse(system: SecondOrderSystem, settings: Vibration, *, random_response: 
         ``scenario.vibration``.
     random_response
         Simulates the (nonlinear) model under a hopper-force table and returns the
-        sampled ``psd_output``; enables the Welch check of the PSD. ``None`` skips it.
+        sampled ``psd_output``; enables the Welch check of the PSD for hopper-force
+        inputs (:data:`RANDOM_INPUTS`). ``None`` skips it.
     progress
         Called with a short message before each step.
     """
@@ -180,12 +194,13 @@ def analyse(system: SecondOrderSystem, settings: Vibration, *, random_response: 
     f_peak, h_peak = peak(f, np.abs(H[:, i_out, i_in]))
 
     say("power spectral density")
-    s_u = interpolated_white_psd(f, settings.input_psd, settings.random_dt)
+    level = input_psd_level(system, settings, in_name)
+    s_u = interpolated_white_psd(f, level, settings.random_dt)
     h_psd = H[:, i_psd, i_in]
     s_y = response_psd(h_psd, s_u)
     # the variance needs the whole band of the interpolated input, far past f_max
     f_wide = np.unique(np.concatenate([f, np.geomspace(settings.f_min, 4.0 / settings.random_dt, 4000)]))
-    s_u_wide = interpolated_white_psd(f_wide, settings.input_psd, settings.random_dt)
+    s_u_wide = interpolated_white_psd(f_wide, level, settings.random_dt)
     c_wide, d_wide = modal_contributions(system, damped, f_wide, i_psd, i_in)
     # the modal sum is the FRF (to round-off) and far cheaper than solving at each frequency
     H_wide = c_wide.sum(axis=0) + d_wide
@@ -196,10 +211,16 @@ def analyse(system: SecondOrderSystem, settings: Vibration, *, random_response: 
     check: dict[str, Any] = {"performed": False}
     if random_response is not None and settings.random_duration > 0:
         if in_name not in RANDOM_INPUTS:
-            check["reason"] = f"input {in_name} cannot be given as a hopper force table"
+            if system.units.get(in_name) == DISPLACEMENT_UNIT:
+                check["reason"] = (
+                    f"input {in_name} is a rail/ground displacement: the nonlinear models take no rail-profile history, "
+                    "so the time-domain Welch check runs only for hopper-force inputs (F_hx, F_hy, F_hz)"
+                )
+            else:
+                check["reason"] = f"input {in_name} cannot be given as a hopper force table"
         else:
             say(f"random response ({settings.random_duration:g} s simulated)")
-            table = random_force_table(settings.random_duration, settings.random_dt, settings.input_psd, settings.random_seed, RANDOM_INPUTS[in_name])
+            table = random_force_table(settings.random_duration, settings.random_dt, level, settings.random_seed, RANDOM_INPUTS[in_name])
             fs, signal = random_response(table)
             # drop the start-up transient: one Welch segment
             signal = signal[int(settings.welch_segment * fs) :]
@@ -208,7 +229,7 @@ def analyse(system: SecondOrderSystem, settings: Vibration, *, random_response: 
             hi_f = min(settings.f_max, 0.25 / settings.random_dt)
             band = (welch.frequencies_hz >= lo_f) & (welch.frequencies_hz <= hi_f)
             fw = welch.frequencies_hz[band]
-            predicted = response_psd(frequency_response(system, fw)[:, i_psd, i_in], interpolated_white_psd(fw, settings.input_psd, settings.random_dt))
+            predicted = response_psd(frequency_response(system, fw)[:, i_psd, i_in], interpolated_white_psd(fw, level, settings.random_dt))
             # Hann-window leakage of a Welch estimate floors it ~5 decades below the
             # spectrum's peak: compare only where the prediction is above that floor.
             significant = predicted >= WELCH_DYNAMIC_RANGE * predicted.max()
@@ -280,7 +301,7 @@ def analyse(system: SecondOrderSystem, settings: Vibration, *, random_response: 
         ds["welch_psd"] = ("welch_frequency", welch.psd, {"units": f"{units.get(psd_name, '')}^2/Hz", "long_name": f"Welch PSD of simulated {psd_name}"})
         fw = welch.frequencies_hz
         fw_safe = np.where(fw > 0, fw, fw[1] if len(fw) > 1 else 1.0)
-        ds["welch_linear_psd"] = ("welch_frequency", response_psd(frequency_response(system, fw_safe)[:, i_psd, i_in], interpolated_white_psd(fw_safe, settings.input_psd, settings.random_dt)), {"units": f"{units.get(psd_name, '')}^2/Hz"})
+        ds["welch_linear_psd"] = ("welch_frequency", response_psd(frequency_response(system, fw_safe)[:, i_psd, i_in], interpolated_white_psd(fw_safe, level, settings.random_dt)), {"units": f"{units.get(psd_name, '')}^2/Hz"})
         ds = ds.assign_coords(welch_frequency=("welch_frequency", fw, {"units": "Hz"}))
         lo, hi = confidence_factors(welch.dof, 0.99)
         ds.attrs.update(welch_confidence_lo=lo, welch_confidence_hi=hi, welch_dof=welch.dof)
@@ -305,6 +326,8 @@ def analyse(system: SecondOrderSystem, settings: Vibration, *, random_response: 
         "frf_peak_magnitude": h_peak,
         "frf_peak_unit": f"{units.get(out_name, '')}/{units.get(in_name, '')}",
         "psd_output": psd_name,
+        "input_psd_level": level,
+        "input_psd_unit": f"{units.get(in_name, '')}^2/Hz",
         "psd_output_rms": float(np.sqrt(variance_linear)),
         "psd_output_rms_in_frf_band": float(np.sqrt(variance_linear_band)),
         "psd_output_unit": units.get(psd_name, ""),

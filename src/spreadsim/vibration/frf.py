@@ -1,13 +1,15 @@
 """Frequency response functions and their decomposition into mode contributions.
 
-``H(iω) = (Cd + iω Cv − ω² Ca)(K + iω C − ω² M)⁻¹ B`` is evaluated directly (one
-batched complex solve per frequency). The modal form
+``H(s) = (Cd + s Cv + s² Ca)(K + s C + s² M)⁻¹ (B + s Bv) + Du`` at ``s = iω`` is
+evaluated directly (one batched complex solve per frequency). The modal form
 
-    H(s) = Σ_k (C_s v_k)(w_k B_s) / (s − λ_k) + D
+    H(s) = Σ_k (C_s v_k)(w_k B_s) / (s − λ_k) + D + s E
 
 from the state matrix's eigenvectors ``V`` (``w_k`` rows of ``V⁻¹``) splits the same
-response into one term per mode plus the direct feed-through ``D`` of acceleration
-outputs; the terms sum to the direct FRF to round-off.
+response into one term per mode plus the direct term ``D + sE``; the terms sum to the
+direct FRF to round-off. ``E = Ca M⁻¹ Bv`` is the improper part: the acceleration
+of a mass driven through a damper by a prescribed displacement follows the
+displacement's rate instantly (see :func:`output_state_matrices`).
 """
 
 from __future__ import annotations
@@ -48,24 +50,41 @@ def frequency_response(system: SecondOrderSystem, frequencies_hz: np.ndarray, ch
     f_all = np.asarray(frequencies_hz, dtype=float)
     H = np.empty((len(f_all), len(system.outputs), len(system.inputs)), dtype=complex)
     B = system.B.astype(complex)
+    Bv = system.Bv.astype(complex)
     for start in range(0, len(f_all), chunk):
         s = 2j * np.pi * f_all[start : start + chunk, None, None]
         Z = system.K[None] + s * system.C[None] + s**2 * system.M[None]
-        X = np.linalg.solve(Z, np.broadcast_to(B, (len(s),) + B.shape))
-        H[start : start + chunk] = (system.Cd[None] + s * system.Cv[None] + s**2 * system.Ca[None]) @ X
+        X = np.linalg.solve(Z, B[None] + s * Bv[None])
+        H[start : start + chunk] = (system.Cd[None] + s * system.Cv[None] + s**2 * system.Ca[None]) @ X + system.Du[None]
     return H
 
 
-def output_state_matrices(system: SecondOrderSystem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """First-order ``(B_s, C_s, D)`` with ``ṡ = A s + B_s u``, ``y = C_s s + D u``."""
+def output_state_matrices(system: SecondOrderSystem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """First-order ``(B_s, C_s, D, E)``: ``ẋ = A x + B_s u``, ``y = C_s x + D u + E u̇``.
+
+    The state is ``x = (q, q̇ − M⁻¹Bv u)``, which removes ``u̇`` from the state
+    equation (``A`` is :func:`~spreadsim.vibration.modes.state_matrix`):
+
+        B_s = [M⁻¹Bv; M⁻¹(B − C M⁻¹Bv)],    C_s = [Cd − Ca M⁻¹K, Cv − Ca M⁻¹C],
+        D = Du + Cv M⁻¹Bv + Ca M⁻¹(B − C M⁻¹Bv),    E = Ca M⁻¹Bv.
+
+    ``E`` is zero unless an acceleration output sees an input-rate force at once (a
+    mass pushed through a damper by a prescribed displacement); then ``H`` grows as
+    ``s E`` and is improper in ``u`` (see :mod:`~spreadsim.vibration.statespace` for
+    the proper realization with the input's rate). Without ``Bv`` the state is
+    ``(q, q̇)`` and ``E = 0``.
+    """
     n = system.n
     minv_k = np.linalg.solve(system.M, system.K)
     minv_c = np.linalg.solve(system.M, system.C)
     minv_b = np.linalg.solve(system.M, system.B)
-    Bs = np.vstack([np.zeros((n, len(system.inputs))), minv_b])
+    minv_bv = np.linalg.solve(system.M, system.Bv)
+    lower = minv_b - minv_c @ minv_bv
+    Bs = np.vstack([minv_bv, lower])
     Cs = np.hstack([system.Cd - system.Ca @ minv_k, system.Cv - system.Ca @ minv_c])
-    D = system.Ca @ minv_b
-    return Bs, Cs, D
+    D = system.Du + system.Cv @ minv_bv + system.Ca @ lower
+    E = system.Ca @ minv_bv
+    return Bs, Cs, D, E
 
 
 def modal_contributions(
@@ -85,10 +104,12 @@ def modal_contributions(
         Term of mode k (both members of a conjugate pair) in ``H``. The modes of a
         defective cluster (``modes.defective``) share one term, given to the first
         of them: the rest of the direct FRF.
-    direct : (n_y, n_u) complex, or a complex scalar for one pair
-        Frequency-independent feed-through ``D``.
+    direct : (n_f, n_y, n_u) complex, or (n_f,) for one pair
+        Direct term ``D + iωE`` (:func:`output_state_matrices`): the feed-through
+        ``D`` of acceleration outputs and inputs' direct terms, plus ``iωE`` of
+        acceleration outputs driven by an input's rate.
     """
-    Bs, Cs, D = output_state_matrices(system)
+    Bs, Cs, D, E = output_state_matrices(system)
     s = 2j * np.pi * np.asarray(frequencies_hz, dtype=float)
     V, W, lam = modes.state_vectors, modes.state_inverse, modes.state_eigenvalues
     one = output is not None and input is not None
@@ -102,15 +123,16 @@ def modal_contributions(
     out = np.zeros((len(modes.members), len(s), left.shape[0], right.shape[1]), dtype=complex)
     for c in np.nonzero(owner >= 0)[0]:
         out[owner[c]] += poles[c][:, None, None] * np.outer(left[:, c], right[c])[None]
-    direct = D[[output]][:, [input]] if one else D
+    D_pair, E_pair = (D[[output]][:, [input]], E[[output]][:, [input]]) if one else (D, E)
+    direct = D_pair[None].astype(complex) + s[:, None, None] * E_pair[None]
     if modes.defective:
         # A Jordan block has no per-mode split: its modes together carry the rest of H.
         H = frequency_response(system, frequencies_hz)
         H = H[:, [output]][:, :, [input]] if one else H
-        out[modes.defective[0]] = H - direct[None] - out.sum(axis=0)
+        out[modes.defective[0]] = H - direct - out.sum(axis=0)
     if one:
-        return out[:, :, 0, 0], complex(direct[0, 0])
-    return out, direct.astype(complex)
+        return out[:, :, 0, 0], direct[:, 0, 0]
+    return out, direct
 
 
 def peak(frequencies_hz: np.ndarray, magnitude: np.ndarray) -> tuple[float, float]:

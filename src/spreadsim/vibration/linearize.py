@@ -12,6 +12,16 @@ define the model (``energy_parts``) give the per-part matrices of the energy tab
 directly. ``Q = J_hᵀ F_h + (f_x, f_y, 0, …)`` has no ``q`` dependence at zero hopper
 force, so ``∂Q/∂q = 0`` at the equilibrium.
 
+Rail or ground excitation (flex7): a vertical rail-profile displacement ``r`` under a
+wheel line (or a motion of the beam supports) turns the beam spring and damper's
+stretch ``w`` into ``w − r``. With ``V(q, r)`` and ``D(q, q̇, ṙ)`` the expansion about
+``r = ṙ = 0`` adds ``B_r δr + Bv_r δṙ`` to the right-hand side, with
+
+    B_r = −∂²V/∂q∂r = k(x) ∂w/∂q + k′(x) w₀ e_x,      Bv_r = −∂²D/∂q̇∂ṙ = c(x) ∂w/∂q,
+
+both computed symbolically from the model's :class:`~spreadsim.symbolic.lagrange.Excitation`;
+the beam deflection outputs become ``w − r`` (a direct term ``Du``).
+
 The parked trolley is not an equilibrium of the free system on flexible beams (the
 beam energy ½ k(x) w² pushes it towards mid-span): the drives hold it with a constant
 force, reported as ``holding_force_x``/``holding_force_y``; in ``servo`` condition they
@@ -32,15 +42,19 @@ from ..scenario import Scenario, ScenarioError
 from ..symbolic.models import MODELS, build_model, parameter_values
 from .system import SecondOrderSystem
 
-__all__ = ["linearize", "DriveCondition", "equilibrium"]
+__all__ = ["linearize", "DriveCondition", "equilibrium", "RAIL_INPUTS"]
 
 DriveCondition = Literal["scenario", "servo", "free", "locked"]
 
 _DRIVE_COORDINATES = ("x", "y")
 _UNITS = {
     "x": "m", "y": "m", "l": "m", "z": "m", "theta_x": "rad", "theta_y": "rad", "theta_M": "rad",
-    "f_x": "N", "f_y": "N", "F_hx": "N", "F_hy": "N", "F_hz": "N",
+    "f_x": "N", "f_y": "N", "F_hx": "N", "F_hy": "N", "F_hz": "N", "r_left": "m", "r_right": "m",
 }  # fmt: skip
+
+#: rail-profile / support displacement inputs [m] (flex7 only: rigid5 has rigid rails
+#: and no vertical trolley coordinate, so it has no such inputs)
+RAIL_INPUTS = ("r_left", "r_right")
 
 
 @dataclass(frozen=True)
@@ -58,6 +72,10 @@ class _Compiled:
     input_matrix: Callable[..., np.ndarray]
     output_jacobian: Callable[..., np.ndarray]
     parts: dict[str, dict[str, Callable[..., np.ndarray]]]
+    excitation_inputs: tuple[str, ...] = ()
+    excitation_stiffness: Callable[..., np.ndarray] | None = None
+    excitation_damping: Callable[..., np.ndarray] | None = None
+    excitation_outputs: Callable[..., np.ndarray] | None = None
 
 
 def _matrix_function(args: list[sp.Symbol], matrix: sp.Matrix) -> Callable[..., np.ndarray]:
@@ -84,6 +102,24 @@ def _compiled(model_name: str) -> _Compiled:
     for family, exprs in model.energy_parts.items():
         matrix_name, variables = families[family]
         parts[matrix_name] = {name: _matrix_function(args, sp.hessian(e, variables)) for name, e in exprs.items()}
+    excitation: dict[str, object] = {}
+    ex = model.excitation
+    if ex is not None:
+        rv, rdv = sp.Matrix(ex.inputs), sp.Matrix(ex.rates)
+        at_rest = {s: 0 for s in (*ex.inputs, *ex.rates, *u)}
+        # −∂²V/∂q∂r and −∂²D/∂q̇∂ṙ at r = ṙ = q̇ = 0: the input and input-rate matrices
+        stiffness = -sp.Matrix([ex.V]).jacobian(qv).T.jacobian(rv).subs(at_rest)
+        damping = -sp.Matrix([ex.D]).jacobian(uv).T.jacobian(rdv).subs(at_rest)
+        # outputs written with r (the beam deflection w − r): their direct term ∂y/∂r
+        direct = sp.Matrix([ex.outputs.get(k, sp.Integer(0)) for k in outputs]).jacobian(rv).subs(at_rest)
+        if any(direct[i, j] != 0 for i, k in enumerate(outputs) if k.startswith("hopper_") for j in range(len(ex.inputs))):
+            raise ValueError(f"{model_name}: a hopper output depends on an excitation input directly, which the velocity/acceleration rows cannot carry")
+        excitation = {
+            "excitation_inputs": tuple(s.name for s in ex.inputs),
+            "excitation_stiffness": _matrix_function(args, stiffness),
+            "excitation_damping": _matrix_function(args, damping),
+            "excitation_outputs": _matrix_function(args, direct),
+        }
     return _Compiled(
         coordinates=tuple(s.name for s in q),
         inputs=tuple(s.name for s in model.inputs),
@@ -96,6 +132,7 @@ def _compiled(model_name: str) -> _Compiled:
         input_matrix=_matrix_function(args, q_force.jacobian(sp.Matrix(model.inputs))),
         output_jacobian=_matrix_function(args, positions.jacobian(qv)),
         parts=parts,
+        **excitation,  # type: ignore[arg-type]
     )
 
 
@@ -165,9 +202,12 @@ def linearize(
     Returns
     -------
     SecondOrderSystem
-        With inputs ``f_x, f_y, F_hx, F_hy, F_hz`` [N], outputs hopper centroid
-        position/velocity/acceleration (``hopper_x``, ``hopper_vx``, ``hopper_ax``, …),
-        the sway angles and, for flex7, the beam deflections under the wheels.
+        With inputs ``f_x, f_y, F_hx, F_hy, F_hz`` [N] and, for flex7, the rail-profile
+        displacements ``r_left, r_right`` [m] (with their input-rate matrix ``Bv``);
+        outputs hopper centroid position/velocity/acceleration (``hopper_x``,
+        ``hopper_vx``, ``hopper_ax``, …), the sway angles and, for flex7, the beam
+        deflections under the wheels (``w − r``) and the trolley's vertical motion
+        (``trolley_z``, ``trolley_vz``, ``trolley_az``).
     """
     if model not in MODELS:
         raise ValueError(f"unknown model {model!r}; accepted: {', '.join(MODELS)}")
@@ -193,6 +233,13 @@ def linearize(
     C = c.damping(*q0, *p)
     K = c.hess_v(*q0, *p)
     B = c.input_matrix(*q0, *p)
+    Bv = np.zeros_like(B)
+    inputs = c.inputs
+    if c.excitation_stiffness is not None and c.excitation_damping is not None:
+        B_r = c.excitation_stiffness(*q0, *p)
+        B = np.hstack([B, B_r])
+        Bv = np.hstack([Bv, c.excitation_damping(*q0, *p)])
+        inputs = c.inputs + c.excitation_inputs
     holding = c.grad_v(*q0, *p)[:, 0]
     mass_parts = {k: f(*q0, *p) for k, f in c.parts.get("mass", {}).items()}
     stiffness_parts = {k: f(*q0, *p) for k, f in c.parts.get("stiffness", {}).items()}
@@ -221,10 +268,14 @@ def linearize(
     sub = np.ix_(keep, keep)
 
     J = c.output_jacobian(*q0, *p)[:, keep]
+    n_u = len(inputs)
+    direct = np.zeros((len(c.position_outputs), n_u))
+    if c.excitation_outputs is not None:
+        direct[:, len(c.inputs) :] = c.excitation_outputs(*q0, *p)
     n = len(keep)
     out_names: list[str] = []
-    rows_d, rows_v, rows_a = [], [], []
-    zero = np.zeros(n)
+    rows_d, rows_v, rows_a, rows_u = [], [], [], []
+    zero, no_input = np.zeros(n), np.zeros(n_u)
     for k, name in enumerate(c.position_outputs):
         axis = name.split("_", 1)[1]
         if name.startswith("hopper_"):
@@ -233,11 +284,13 @@ def linearize(
                 rows_d.append(J[k] if kind == "d" else zero)
                 rows_v.append(J[k] if kind == "v" else zero)
                 rows_a.append(J[k] if kind == "a" else zero)
+                rows_u.append(no_input)  # hopper outputs do not depend on r (checked in _compiled)
         else:
             out_names.append(name)
             rows_d.append(J[k])
             rows_v.append(zero)
             rows_a.append(zero)
+            rows_u.append(direct[k])
     coords = tuple(c.coordinates[i] for i in keep)
     for angle in ("theta_x", "theta_y"):
         if angle in coords:
@@ -247,18 +300,29 @@ def linearize(
             rows_d.append(row)
             rows_v.append(zero)
             rows_a.append(zero)
+            rows_u.append(no_input)
     if "deflection_left" in out_names and "deflection_right" in out_names:
         left, right = out_names.index("deflection_left"), out_names.index("deflection_right")
         out_names.append("deflection_at_trolley")
         rows_d.append(0.5 * (rows_d[left] + rows_d[right]))
         rows_v.append(zero)
         rows_a.append(zero)
+        rows_u.append(0.5 * (rows_u[left] + rows_u[right]))
+    if "z" in coords:  # the trolley's vertical motion: what a rail or ground input drives first
+        row = np.zeros(n)
+        row[coords.index("z")] = 1.0
+        for name, kind in (("trolley_z", "d"), ("trolley_vz", "v"), ("trolley_az", "a")):
+            out_names.append(name)
+            rows_d.append(row if kind == "d" else zero)
+            rows_v.append(row if kind == "v" else zero)
+            rows_a.append(row if kind == "a" else zero)
+            rows_u.append(no_input)
 
     units = dict(_UNITS)
     for name in out_names:
-        if name.startswith("hopper_v"):
+        if name.startswith(("hopper_v", "trolley_v")):
             units[name] = "m/s"
-        elif name.startswith("hopper_a"):
+        elif name.startswith(("hopper_a", "trolley_a")):
             units[name] = "m/s^2"
         elif name.startswith("theta"):
             units[name] = "rad"
@@ -289,7 +353,7 @@ def linearize(
         K=K[sub],
         B=B[keep],
         coordinates=coords,
-        inputs=c.inputs,
+        inputs=inputs,
         outputs=tuple(out_names),
         Cd=np.array(rows_d),
         Cv=np.array(rows_v),
@@ -300,4 +364,6 @@ def linearize(
         damping_parts={k: v[sub] for k, v in damping_parts.items()},
         stiffness_parts={k: v[sub] for k, v in stiffness_parts.items()},
         rigid_directions=rigid,
+        Bv=Bv[keep],
+        Du=np.array(rows_u),
     )

@@ -21,7 +21,7 @@ from ..scenario import Scenario, ScenarioError, parse_scenario
 from ..symbolic.models import MODELS
 from .analysis import RandomResponse, VibrationResults, analyse
 from .campbell import frequency_map
-from .linearize import linearize
+from .linearize import RAIL_INPUTS, linearize
 from .system import SecondOrderSystem
 
 __all__ = ["VIBRATION_MODELS", "vibration_results", "write_vibration", "run_stage", "random_response_scenario"]
@@ -116,6 +116,13 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
     lin = _linearizer(model, scenario, fast)
     say(f"{model}: linearize")
     system = lin()
+    if vib.frf_input in RAIL_INPUTS and vib.frf_input not in system.inputs:
+        raise ScenarioError(
+            "vibration.frf_input",
+            f"{vib.frf_input} is a rail/ground displacement input of flex7 (the beams' springs and dampers under the wheels); "
+            f"{model} has no such input (rigid5 has rigid rails and no vertical trolley coordinate): use --model flex7, "
+            f"or one of {', '.join(system.inputs)}",
+        )
     x0 = float(system.operating_point.get("trolley_position_m", 0.5 * scenario.machine.beams.span))
     respond = None
     if model in MODELS and vib.drive_condition != "locked":
@@ -158,7 +165,9 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
     """``spreadsim run`` stage: vibration analysis of rigid5, flex7 (and multibody if installed).
 
     Each model writes into ``folder/<model>/``; the stage summary holds each model's
-    summary and repeats flex7's headline keys at the top level.
+    summary and repeats flex7's headline keys at the top level. With a rail input
+    (``vibration.frf_input`` in :data:`~spreadsim.vibration.linearize.RAIL_INPUTS`)
+    the models without it are skipped, their entry giving the reason.
     """
     models = list(MODELS) + (["multibody"] if _multibody_available() else [])
     beam_folder = dict(getattr(options, "inputs", {}) or {}).get("beam")
@@ -169,9 +178,15 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
     summary: dict[str, Any] = {"models": {}}
     for model in models:
         sub = folder / model
-        sub.mkdir(parents=True, exist_ok=True)
         progress = print if getattr(options, "progress", False) else None
-        res = vibration_results(model, scenario, fast=getattr(options, "fast", False), progress=progress)
+        try:
+            res = vibration_results(model, scenario, fast=getattr(options, "fast", False), progress=progress)
+        except ScenarioError as exc:
+            if exc.key == "vibration.frf_input" and scenario.vibration.frf_input in RAIL_INPUTS and model != "flex7":
+                summary["models"][model] = {"skipped": exc.message}
+                continue
+            raise
+        sub.mkdir(parents=True, exist_ok=True)
         summary["models"][model] = write_vibration(res, sub, scenario)
     head = summary["models"]["flex7"]
     for key in ("frequencies_hz", "damping_ratios", "mode_labels", "frf_peak_frequency_hz", "frf_peak_magnitude", "frf_peak_unit"):

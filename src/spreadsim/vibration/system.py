@@ -3,10 +3,13 @@
 Every model (the analytic rigid5 / flex7, the multibody model, a hand-built test
 system) is linearized into a :class:`SecondOrderSystem`
 
-    M q̈ + C q̇ + K q = B u,        y = Cd q + Cv q̇ + Ca q̈,
+    M q̈ + C q̇ + K q = B u + Bv u̇,        y = Cd q + Cv q̇ + Ca q̈ + Du u,
 
 so that modes, frequency responses, spectra and energy tables are computed by one
-piece of code, whatever the model.
+piece of code, whatever the model. ``Bv`` and ``Du`` are zero for force inputs; a
+prescribed displacement through a damper (a rail profile under the beam's damper)
+has an input-rate term ``Bv u̇``, and an output measured relative to it (the beam
+deflection ``w − r``) a direct term ``Du u``.
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ def _frozen(a: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class SecondOrderSystem:
-    """``M q̈ + C q̇ + K q = B u`` with outputs ``y = Cd q + Cv q̇ + Ca q̈``.
+    """``M q̈ + C q̇ + K q = B u + Bv u̇`` with outputs ``y = Cd q + Cv q̇ + Ca q̈ + Du u``.
 
     Parameters
     ----------
@@ -55,6 +58,13 @@ class SecondOrderSystem:
     rigid_directions : mapping of str to (n,) arrays
         Influence vector of a unit rigid translation of the machine along ``"X"``,
         ``"Y"``, ``"Z"`` in the coordinates, for modal effective masses.
+    Bv : (n, n_u) array, optional
+        Input-rate matrix: generalized force of a unit rate of each input (a damper
+        ``c`` between the structure and a prescribed displacement gives ``c ∂w/∂q``).
+        Default zeros.
+    Du : (n_y, n_u) array, optional
+        Direct feed-through of the inputs into the outputs (an output measured
+        relative to a prescribed displacement). Default zeros.
     """
 
     M: np.ndarray
@@ -73,6 +83,8 @@ class SecondOrderSystem:
     damping_parts: Mapping[str, np.ndarray] = field(default_factory=dict)
     stiffness_parts: Mapping[str, np.ndarray] = field(default_factory=dict)
     rigid_directions: Mapping[str, np.ndarray] = field(default_factory=dict)
+    Bv: np.ndarray | None = None
+    Du: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(self.coordinates)
@@ -85,15 +97,31 @@ class SecondOrderSystem:
         if b.shape[1] != len(self.inputs):
             raise ValueError(f"SecondOrderSystem.B: {b.shape[1]} columns for {len(self.inputs)} inputs")
         object.__setattr__(self, "B", b)
+        n_u = len(self.inputs)
+        bv = np.zeros((n, n_u)) if self.Bv is None else np.asarray(self.Bv, dtype=float)
+        if bv.shape != (n, n_u):
+            raise ValueError(f"SecondOrderSystem.Bv: shape {bv.shape}, expected ({n}, {n_u})")
+        object.__setattr__(self, "Bv", _frozen(bv))
         n_y = len(self.outputs)
         for name in ("Cd", "Cv", "Ca"):
             a = _frozen(np.reshape(getattr(self, name), (n_y, n)) if n_y else np.zeros((0, n)))
             object.__setattr__(self, name, a)
+        du = np.zeros((n_y, n_u)) if self.Du is None else np.asarray(self.Du, dtype=float)
+        if du.shape != (n_y, n_u):
+            raise ValueError(f"SecondOrderSystem.Du: shape {du.shape}, expected ({n_y}, {n_u})")
+        object.__setattr__(self, "Du", _frozen(du))
         for family in ("mass_parts", "damping_parts", "stiffness_parts", "rigid_directions"):
             parts = {k: _frozen(v) for k, v in getattr(self, family).items()}
             object.__setattr__(self, family, parts)
         if not np.all(np.isfinite(self.M)) or not np.all(np.isfinite(self.K)) or not np.all(np.isfinite(self.C)):
             raise ValueError("SecondOrderSystem: non-finite entries in M, C or K")
+        if not np.all(np.isfinite(self.B)) or not np.all(np.isfinite(self.Bv)) or not np.all(np.isfinite(self.Du)):
+            raise ValueError("SecondOrderSystem: non-finite entries in B, Bv or Du")
+
+    @property
+    def rate_inputs(self) -> tuple[int, ...]:
+        """Indices of the inputs with a nonzero input-rate column in ``Bv``."""
+        return tuple(int(j) for j in np.nonzero(np.any(self.Bv != 0.0, axis=0))[0])
 
     @property
     def n(self) -> int:
