@@ -9,6 +9,7 @@ import scipy.linalg as sla
 
 from spreadsim.multibody.flexbody import load_flexible_beam
 from spreadsim.multibody.linearize import linearized_system
+from spreadsim.multibody.model import trolley_wheel_mass
 from spreadsim.section import section_properties
 
 from .test_multibody_helpers import scenario, small_modal_file
@@ -30,10 +31,11 @@ def _analytic(s) -> dict[str, float]:
     M, m = s.machine.trolley.mass, s.machine.hopper.mass
     b = s.machine.beams
     M_cart = M + 2 * b.material.rho * section_properties(b.section).area * b.span + s.machine.cart.mass  # moves in Y
+    M_x = M + 2 * trolley_wheel_mass(s)  # the four wheels' spin inertia (rolling) adds to X
     w = np.sqrt(g / l)
     return {
         "held": w / (2 * np.pi),
-        "free_x": w * np.sqrt((M + m) / M) / (2 * np.pi),
+        "free_x": w * np.sqrt((M_x + m) / M_x) / (2 * np.pi),
         "free_y": w * np.sqrt((M_cart + m) / M_cart) / (2 * np.pi),
     }
 

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from spreadsim.multibody.flexbody import load_flexible_beam
+from spreadsim.multibody.model import trolley_wheel_mass
 from spreadsim.multibody.simulate import MultibodySubsystem, simulate_multibody
 from spreadsim.simulate import simulate
 
@@ -109,7 +110,8 @@ def test_rigid_beams_sway_matches_rigid5():
 def test_drive_follows_profile_and_rack_force_balances_momentum():
     """Motor speed follows the trapezoidal profile (within the sway disturbance the 2 Hz loop
     leaves, the same as rigid5's drive within 2 % of v_max); the rack force equals the rate of
-    change of the trolley's and hopper's momentum plus the travel resistance within 1 %."""
+    change of the trolley's and hopper's momentum (with the wheels' spin) plus the travel
+    resistance within 1 %."""
     from spreadsim.multibody.model import trapezoid
 
     s = scenario("simulation.t_end=6.0", "simulation.output_dt=0.005", 'multibody.beams="rigid"', "multibody.time_step=0.001")
@@ -122,13 +124,17 @@ def test_drive_follows_profile_and_rack_force_balances_momentum():
     ref = simulate("rigid5", s).dataset
     assert np.abs(v_motor - np.interp(t, ref["t"].values, ref["x_dot"].values)).max() < 0.02 * d.v_max
     M, m = s.machine.trolley.mass, s.machine.hopper.mass
-    momentum_rate = M * ds["trolley_x_ddot"].values + m * ds["hopper_x_ddot"].values
+    spin = 2 * trolley_wheel_mass(s)  # the rolling wheels' inertia, 4 x (m r^2 / 2) / r^2
+    momentum_rate = (M + spin) * ds["trolley_x_ddot"].values + m * ds["hopper_x_ddot"].values
     resistance = s.machine.damping.x * ds["trolley_x_dot"].values
     rack = ds["rack_force"].sel(motor="trolley").values
     window = (t > 0.6) & (t < 5.9)
     scale = np.abs(rack[window]).max()
     assert scale > 0.5 * (M + m) * d.a_max
     assert np.abs(rack - momentum_rate - resistance)[window].max() < 0.01 * scale
+    # the wheels roll without slip: each turned by the travel over its radius
+    travel = ds["trolley_x"].values[-1] - ds["trolley_x"].values[0]
+    assert ds["wheel_angle"].values[-1] == pytest.approx([travel / s.multibody.trolley_wheel_radius] * 4, rel=1e-6)
 
 
 def test_oneway_force_table_offsets_the_pendulum():
@@ -179,3 +185,29 @@ def test_cart_drive_two_motors_share_the_move():
     left, right = (ds["motor_torque"].sel(motor=n).values for n in ("cart_left", "cart_right"))
     assert np.abs(left - right).max() < 1e-9 + 1e-6 * np.abs(left).max()
     assert np.abs(left).max() > 1.0
+
+
+def test_cart_wheel_loads_follow_the_lever_rule(fe):
+    """Parked trolley at x = 2 m of the 8 m span, beams with their own weight: the four cart
+    wheels on the frame rails carry the whole weight, split between the beam ends by the
+    lever rule (statics of the cart on two wheel lines), and nearly equally left/right (the
+    two beams are the same, not mirrored, section: its centroid off the rail line shifts the
+    weight slightly)."""
+    import exudyn as exu
+
+    path, _ = fe
+    fb = load_flexible_beam(path)
+    s = scenario('drive.x.mode="free"', "initial.x=2.0")
+    sub = MultibodySubsystem(s, [fb, fb])
+    sub.init()
+    mbs = sub.model.mbs
+    f = np.array([-mbs.GetObjectOutput(c, exu.OutputVariableType.Force)[2] for c in sub.model.cart_contacts])
+    g = s.environment.gravity
+    payload = (s.machine.trolley.mass + s.machine.hopper.mass) * g
+    beams = 2.0 * fb.mass * g
+    x, r = 2.0, s.machine.beams.span
+    assert f.sum() == pytest.approx(payload + beams, rel=1e-6)
+    start, end = f[0] + f[1], f[2] + f[3]
+    assert start == pytest.approx(beams / 2 + payload * (1 - x / r), rel=1e-3)
+    assert end == pytest.approx(beams / 2 + payload * x / r, rel=1e-3)
+    assert f[0] == pytest.approx(f[1], rel=1e-2) and f[2] == pytest.approx(f[3], rel=1e-2)

@@ -244,6 +244,8 @@ class Multibody(_Section):
         "yz", description="rail-station load directions whose residual static deflections augment the kept beam modes ('' = plain modal truncation)"
     )
     wheelbase: float = Field(1.2, gt=0.0, description="trolley wheel spacing along X [m]")
+    trolley_wheel_radius: float = Field(0.2, gt=0.0, description="trolley wheel radius (solid steel disc) [m]")
+    trolley_wheel_width: float = Field(0.06, ge=0.0, description="trolley wheel width; 0 = massless wheels without spin inertia [m]")
     contact_stiffness: float = Field(2.0e9, gt=0.0, description="wheel-rail normal contact stiffness per wheel [N/m]")
     contact_damping: float = Field(2.0e5, ge=0.0, description="wheel-rail normal contact damping per wheel [N s/m]")
     lateral_stiffness: float = Field(2.0e8, gt=0.0, description="wheel flange lateral guidance stiffness per wheel [N/m]")

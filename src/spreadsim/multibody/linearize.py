@@ -43,8 +43,9 @@ def coordinate_names(model: Any) -> tuple[list[str], list[str]]:
     rigid = (["x", "y", "z", "rx", "ry", "rz"], ["m", "m", "m", "rad", "rad", "rad"])
     label(model.trolley_node, *rigid, "trolley")
     label(model.hopper_node, ["x", "y", "z"], ["m", "m", "m"], "hopper")
-    if model.beams == "rigid":
-        label(model.cart_node, *rigid, "cart")
+    label(model.cart_node, *rigid, "cart")
+    for k, n_s in enumerate(model.wheel_spin_nodes):
+        label(n_s, ["s"], ["m"], f"wheel_{k}")
     for k, (n_ref, n_mod) in enumerate(zip(model.beam_ref_nodes, model.beam_modal_nodes)):
         side = ["left", "right"][k]
         label(n_ref, *rigid, f"beam_{side}.frame")
@@ -63,6 +64,10 @@ def _constraint_matrix(mbs: Any, solver: Any, n2: int, n1: int) -> np.ndarray:
     solver.SetSystemJacobian(np.zeros((n, n)))
     solver.ComputeJacobianAE(mbs, scalarFactor_ODE2=1.0, scalarFactor_ODE2_t=0.0, scalarFactor_ODE1=0.0, velocityLevel=False)
     return np.array(solver.GetSystemJacobian())[:n2, n2 + n1 :]
+
+
+#: constraint reactions below this [N, N m] count as none (their stiffness is negligible)
+NEGLIGIBLE_REACTION = 1e-6
 
 
 def geometric_stiffness(mbs: Any, settings: Any, lam: np.ndarray, eps: float = 1e-7) -> np.ndarray:
@@ -87,7 +92,12 @@ def geometric_stiffness(mbs: Any, settings: Any, lam: np.ndarray, eps: float = 1
     solver.ComputeODE2RHS(mbs)
     f = np.array(solver.GetSystemResidual())[:n2]
     g0 = _constraint_matrix(mbs, solver, n2, n1) @ lam
-    sign = -float(f @ g0) / float(g0 @ g0) if g0 @ g0 > 0 else 1.0
+    if np.abs(g0).max(initial=0.0) < NEGLIGIBLE_REACTION:
+        # no constraint carries load (e.g. a hopper on its spring, wheels rolling): the
+        # reactions' stiffness, proportional to them, vanishes
+        solver.FinalizeSolver(mbs, settings)
+        return np.zeros((n2, n2))
+    sign = -float(f @ g0) / float(g0 @ g0)
     if abs(abs(sign) - 1.0) > 1e-3 or np.abs(f + sign * g0).max() > 1e-6 * max(1.0, np.abs(f).max()):
         raise SpreadsimError(f"linearization: the state is not a static equilibrium (reaction sign {sign:.4g}, residual {np.abs(f + sign * g0).max():.3g} N)")
     sign = float(np.sign(sign))

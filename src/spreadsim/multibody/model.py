@@ -11,8 +11,11 @@ Parts (paper numbering) and how each is represented:
   hanger: an axial spring-damper (``machine.hopper.suspension_stiffness``,
   ``machine.damping.l``) or, with ``multibody.hanger = "rigid"``, a distance constraint.
 * 2 trolley frame: rigid body (mass M, inertia diag(J, J, J) about its centroid).
-* 3-6 trolley wheels: four contact points of the trolley at ``(±wheelbase/2, ±gauge/2)``
-  (their mass is in M); each is a moving wheel-rail contact: a spring-damper, normal
+* 3-6 trolley wheels: solid steel discs (``multibody.trolley_wheel_radius``/``_width``)
+  on axles fixed in the trolley at ``(±wheelbase/2, ±gauge/2)``: their mass is part of
+  M, their spin a coordinate each (``s = radius * angle``, inertia ``½ m r² / r²``) tied to
+  the trolley's travel by rolling without slip, so the X drive accelerates
+  ``M + 2 m_wheel`` in effect. Each wheel's contact is a moving wheel-rail contact: a spring-damper, normal
   (Z, compression only unless ``multibody.unilateral_contact = false``) and lateral (Y,
   flange guidance), between the wheel point and the rail line of the beam under it. On a flexible beam the rail point is a
   ``MarkerSuperElementPosition`` on the rail-line vertices of the two stations around
@@ -20,9 +23,14 @@ Parts (paper numbering) and how each is represented:
 * 7, 8 flexible cart beams: exudyn ``ObjectFFRFreducedOrder`` from the FE stage's modal
   file (Craig-Bampton, supports applied); with ``multibody.beams = "rigid"`` one rigid
   cart body instead.
-* 9 supporting steel beams: rigid links that hold the two beams' frames together (a
-  fixed joint); their mass is ``machine.cart.mass`` (0 as the paper assumes).
-* 10-13 cart wheels: an ideal prismatic guide of the cart along Y on the frame rails.
+* 9 supporting steel beams: one rigid cart body at mid-span to which both beams' frames
+  are fixed (fixed joints); its mass is ``machine.cart.mass`` (0 as the paper assumes:
+  the beams carry it).
+* 10-13 cart wheels: one under each beam end (``(0 | span, ±gauge/2)``, bottom flange
+  level), each a contact of the cart body on its frame rail: normal spring-damper (Z,
+  compression only like the trolley wheels) and flange guidance (X), free rolling along Y
+  (the travel resistance is ``machine.damping.y`` on the cart coordinate). The cart body
+  thus bounces, pitches and rolls on its wheels and its wheel loads follow the trolley.
 * 15-17 servo motors with 18-20 gear shafts: one coordinate per drive line (the
   pinion's travel on the rack, ``pinion_radius`` times its angle), inertia
   ``motor_inertia * gear_ratio² + pinion_inertia`` about the pinion, a gear-rack mesh
@@ -48,7 +56,7 @@ from ..errors import SpreadsimError
 from ..scenario import Drive, Scenario
 from .flexbody import FlexibleBeam
 
-__all__ = ["SpreaderModel", "build_model", "trapezoid", "unilateral_contact", "modal_file_for"]
+__all__ = ["SpreaderModel", "build_model", "trapezoid", "unilateral_contact", "modal_file_for", "trolley_wheel_mass"]
 
 
 def trapezoid(t: float, distance: float, v_max: float, a_max: float) -> tuple[float, float, float]:
@@ -114,6 +122,9 @@ class SpreaderModel:
     rail_rigid_markers: list[int]
     contacts: list[int]
     hanger_object: int
+    cart_contacts: list[int] = field(default_factory=list)
+    wheel_spin_nodes: list[int] = field(default_factory=list)
+    wheel_mass: float = 0.0
     motors: list[Motor] = field(default_factory=list)
     hopper_load: int = -1
     hopper_force: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -136,7 +147,7 @@ class SpreaderModel:
     def make_contacts_unilateral(self) -> None:
         """Switch the wheels' normal law to compression-only (after the static solution, which
         starts from touching wheels where a one-sided law has no stiffness)."""
-        for c in self.contacts:
+        for c in self.contacts + self.cart_contacts:
             self.mbs.SetObjectParameter(c, "springForceUserFunction", unilateral_contact)
 
     def update_contacts(self) -> None:
@@ -163,6 +174,14 @@ def unilateral_contact(mbs: Any, t: float, item: int, displacement: Any, velocit
     if displacement[2] - offset[2] >= 0.0 or f[2] > 0.0:
         f[2] = 0.0
     return f
+
+
+def trolley_wheel_mass(scenario: Scenario) -> float:
+    """Mass of one trolley wheel [kg]: a solid disc of the beams' steel,
+    ``rho * pi * radius² * width``. Its spin adds ``2 * mass`` (four wheels, ``½ m r²/r²``
+    each) to the inertia the X drive accelerates."""
+    mb = scenario.multibody
+    return scenario.machine.beams.material.rho * math.pi * mb.trolley_wheel_radius**2 * mb.trolley_wheel_width
 
 
 def _drive_motor_count(d: Drive, axis: str) -> int:
@@ -250,18 +269,18 @@ def build_model(
             beam_objects.append(obj)
             beam_modal.append(n_mod)
             beam_ref.append(n_ref)
-        # both beam frames slide in Y on the frame rails (cart wheels) and move together
-        # (supporting beams): prismatic guides plus an equal-Y coordinate constraint
+        # 9 supporting beams: one rigid cart body (mass machine.cart.mass, 0 by default: the
+        # beams' own mass carries it) to which both beam frames are fixed
+        span = mach.beams.span
+        cart_node = rigid_node([span / 2.0, y0, 0.0])
+        cart_body = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=cart_node, mass=mach.cart.mass, inertia=[mach.cart.mass * b * b / 4.0] * 3 + [0.0] * 3))
         for n_ref in beam_ref:
-            m_g = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=ground, localPosition=mbs.GetNodeParameter(n_ref, "referenceCoordinates")[:3]))
-            mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m_g, mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=n_ref))], constrainedAxes=[1, 0, 1, 1, 1, 1]))
-        mbs.AddObject(
-            ii.CoordinateConstraint(
-                markerNumbers=[mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=n, coordinate=1)) for n in beam_ref]
-            )
-        )
-        cart_node = beam_ref[0]
-        cart_body = beam_objects[0]
+            ref = np.array(mbs.GetNodeParameter(n_ref, "referenceCoordinates")[:3]) - [span / 2.0, y0, 0.0]
+            m_cb = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=cart_body, localPosition=ref.tolist()))
+            mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m_cb, mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=n_ref))], constrainedAxes=[1] * 6))
+        if mach.cart.mass > 0:
+            mbs.AddLoad(ii.LoadMassProportional(markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=cart_body)), loadVector=gvec))
+        wheel_height = -min(fb.rail_z for fb in flex)  # the beams' bottom flange, on the frame rails
     else:
         from ..section import section_properties
 
@@ -271,22 +290,25 @@ def build_model(
         inertia = mass * np.array([b * b / 4.0, r * r / 12.0, r * r / 12.0 + b * b / 4.0])
         cart_node = rigid_node([r / 2.0, y0, 0.0])
         cart_body = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=cart_node, mass=mass, inertia=list(inertia) + [0.0, 0.0, 0.0]))
-        m_c = mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=cart_node))
-        m_gc = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=ground, localPosition=[r / 2.0, y0, 0.0]))
-        mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m_gc, m_c], constrainedAxes=[1, 0, 1, 1, 1, 1]))
         mbs.AddLoad(ii.LoadMassProportional(markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=cart_body)), loadVector=gvec))
-    if beams == "flexible" and mach.cart.mass > 0:
-        # supporting beams + cart wheels as a rigid body moving with the cart
-        n_c = rigid_node([mach.beams.span / 2.0, y0, 0.0])
-        c_obj = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=n_c, mass=mach.cart.mass, inertia=[mach.cart.mass * b * b / 4.0] * 3 + [0.0] * 3))
-        m_gc = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=ground, localPosition=[mach.beams.span / 2.0, y0, 0.0]))
-        mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m_gc, mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=n_c))], constrainedAxes=[1, 0, 1, 1, 1, 1]))
-        mbs.AddObject(
-            ii.CoordinateConstraint(
-                markerNumbers=[mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=n, coordinate=1)) for n in (beam_ref[0], n_c)]
+        wheel_height = 0.0
+    # 10-13 cart wheels: one under each beam end, on the frame rails along Y; normal (Z)
+    # contact and flange guidance (X) like the trolley wheels, free rolling in Y
+    cart_wheel_local = np.array([[sx * mach.beams.span / 2.0, sy * b / 2.0, wheel_height] for sx in (-1.0, 1.0) for sy in (-1.0, 1.0)])
+    cart_contacts: list[int] = []
+    for local in cart_wheel_local:
+        m_w = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=cart_body, localPosition=local.tolist()))
+        m_f = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=ground, localPosition=(local + [mach.beams.span / 2.0, y0, 0.0]).tolist()))
+        cart_contacts.append(
+            mbs.AddObject(
+                ii.ObjectConnectorCartesianSpringDamper(
+                    markerNumbers=[m_f, m_w],
+                    stiffness=[mb.lateral_stiffness, 0.0, mb.contact_stiffness],
+                    damping=[mb.lateral_damping, 0.0, mb.contact_damping],
+                    visualization=ii.VObjectConnectorCartesianSpringDamper(show=False),
+                )
             )
         )
-        mbs.AddLoad(ii.LoadMassProportional(markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=c_obj)), loadVector=gvec))
     if mach.damping.y > 0:
         m_cy = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=cart_node, coordinate=1))
         node_g = mbs.AddNode(ii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
@@ -327,6 +349,22 @@ def build_model(
             )
         )
 
+    # 3-6 trolley wheels: solid steel discs on axles fixed in the trolley (their mass is part
+    # of the trolley's M); each spin is a coordinate s = r * angle tied to the trolley's
+    # travel by rolling without slip, so the drive also accelerates the wheels' inertia
+    wheel_spin: list[int] = []
+    wheel_mass = trolley_wheel_mass(scenario)
+    if wheel_mass > 0.0:
+        spin_inertia = 0.5 * wheel_mass * mb.trolley_wheel_radius**2
+        m_tx = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=trolley_node, coordinate=0))
+        for _ in range(4):
+            n_s = mbs.AddNode(ii.NodeGenericODE2(numberOfODE2Coordinates=1, referenceCoordinates=[0.0], initialCoordinates=[0.0], initialCoordinates_t=[0.0]))
+            Ms = exu.MatrixContainer()
+            Ms.SetWithDenseMatrix(np.array([[spin_inertia / mb.trolley_wheel_radius**2]]), useDenseMatrix=True)
+            mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=[n_s], massMatrix=Ms))
+            mbs.AddObject(ii.ObjectConnectorCoordinate(markerNumbers=[m_tx, mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=n_s, coordinate=0))], visualization=ii.VObjectConnectorCoordinate(show=False)))
+            wheel_spin.append(n_s)
+
     # ---------------------------------------------------------------- hopper
     m = mach.hopper.mass
     h = mach.trolley.suspension_offset
@@ -348,7 +386,7 @@ def build_model(
         scenario=scenario, SC=SC, mbs=mbs, beams=beams, hanger=hanger, flex=list(flex or []),
         beam_objects=beam_objects, beam_modal_nodes=beam_modal, beam_ref_nodes=beam_ref, cart_node=cart_node,
         trolley_node=trolley_node, hopper_node=hopper_node, wheel_local=wheel_local, wheel_beam=wheel_beam,
-        rail_markers=rail_markers, rail_rigid_markers=rail_rigid, contacts=contacts, hanger_object=hanger_obj,
+        rail_markers=rail_markers, rail_rigid_markers=rail_rigid, contacts=contacts, hanger_object=hanger_obj, cart_contacts=cart_contacts, wheel_spin_nodes=wheel_spin, wheel_mass=wheel_mass,
         hopper_load=hopper_load, suspension_marker=m_s,
     )  # fmt: skip
 

@@ -202,6 +202,11 @@ class MultibodySubsystem:
             s[f"beam{k}_q"] = node(n_mod, ov.Coordinates)
         for k, c in enumerate(m.contacts):
             s[f"contact{k}"] = obj(c, ov.Force)
+        for k, c in enumerate(m.cart_contacts):
+            s[f"cart_contact{k}"] = obj(c, ov.Force)
+        for k, n_s in enumerate(m.wheel_spin_nodes):
+            s[f"wheel_spin{k}"] = node(n_s, ov.Coordinates)
+            s[f"wheel_spin{k}_t"] = node(n_s, ov.Coordinates_t)
         s["hanger"] = obj(m.hanger_object, ov.Force)
         for k, mot in enumerate(m.motors):
             s[f"motor{k}_s"] = node(mot.node, ov.Coordinates)
@@ -419,8 +424,16 @@ class MultibodySubsystem:
         wheel = np.stack([get(f"contact{k}")[:, 1:4] for k in range(4)], axis=1)  # (n_t, 4, 3)
         data["wheel_force_z"] = (("t", "wheel"), -wheel[:, :, 2], "N")
         data["wheel_force_y"] = (("t", "wheel"), -wheel[:, :, 1], "N")
+        cart_wheel = np.stack([get(f"cart_contact{k}")[:, 1:4] for k in range(len(m.cart_contacts))], axis=1)
+        data["cart_wheel_force_z"] = (("t", "cart_wheel"), -cart_wheel[:, :, 2], "N")
+        data["cart_wheel_force_x"] = (("t", "cart_wheel"), -cart_wheel[:, :, 0], "N")
         data["hanger_force"] = (("t",), get("hanger")[:, 1], "N")
-        coords: dict[str, Any] = {"t": t, "wheel": ["left_rear", "left_front", "right_rear", "right_front"]}
+        if m.wheel_spin_nodes:
+            r_w = mb.trolley_wheel_radius
+            data["wheel_angle"] = (("t", "wheel"), np.stack([get(f"wheel_spin{k}")[:, 1] for k in range(4)], axis=1) / r_w, "rad")
+            data["wheel_speed"] = (("t", "wheel"), np.stack([get(f"wheel_spin{k}_t")[:, 1] for k in range(4)], axis=1) / r_w, "rad/s")
+        coords: dict[str, Any] = {"t": t, "wheel": ["left_rear", "left_front", "right_rear", "right_front"],
+                                  "cart_wheel": ["left_beam_start", "right_beam_start", "left_beam_end", "right_beam_end"]}
         if m.motors:
             names = [mot.name for mot in m.motors]
             phi = np.stack([get(f"motor{k}_s")[:, 1] for k in range(len(m.motors))], axis=1)
@@ -496,6 +509,9 @@ def summarize(sub: MultibodySubsystem, ds: xr.Dataset, coupling: str) -> dict[st
         "wheel_lift_off": bool(ds["wheel_force_z"].values.min() <= 0.0),
         "wheel_lift_off_time_s": float((ds["wheel_force_z"].values <= 0.0).any(axis=1).sum() * sub.scenario.simulation.output_dt),
         "wheel_lift_off_note": "samples with a wheel's normal force <= 0 (unilateral contact: 0 = lifted; bilateral: < 0 would be tension)",
+        "min_cart_wheel_force_N": float(ds["cart_wheel_force_z"].values.min()),
+        "max_cart_wheel_force_N": float(ds["cart_wheel_force_z"].values.max()),
+        "cart_wheel_lift_off": bool(ds["cart_wheel_force_z"].values.min() <= 0.0),
     }
     if "motor_torque" in ds:
         out["max_motor_torque_Nm"] = {str(n): float(np.abs(ds["motor_torque"].sel(motor=n).values).max()) for n in ds["motor"].values}

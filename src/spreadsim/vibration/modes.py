@@ -40,11 +40,16 @@ COORDINATE_LABELS = {
     "trolley.rx": "trolley roll",
     "trolley.ry": "trolley pitch",
     "trolley.rz": "trolley yaw",
+    "cart.x": "cart lateral X",
     "cart.y": "cart travel Y",
+    "cart.z": "cart bounce",
+    "cart.rx": "cart roll",
+    "cart.ry": "cart pitch",
+    "cart.rz": "cart yaw",
 }
 
 #: label of a mode whose dominant coordinate name starts with this prefix
-PREFIX_LABELS = {"motor": "drive line", "beam": "beam mode", "slosh": "slosh"}
+PREFIX_LABELS = {"motor": "drive line", "beam": "beam mode", "slosh": "slosh", "wheel": "trolley wheel spin"}
 
 #: eigenvalues below this fraction of the largest |λ| count as rigid-body (zero) modes
 RIGID_TOLERANCE = 1e-9
