@@ -43,3 +43,98 @@ def test_cli_multibody_model(tmp_path, spreadsim_cmd):
     assert {"sway X", "sway Y", "hopper bounce"} <= set(summary["mode_labels"])
     for name in ("fig12_modes.png", "fig13_frf.png", "fig14_psd.png", "fig15_participation.png", "frequency_maps.png"):
         assert (out / name).stat().st_size > 10_000, name
+    # mode shapes for ParaView: the X sway moves the hopper most, along X
+    import meshio
+    import numpy as np
+
+    pvd = out / summary["mode_shape_files"]
+    files = sorted(pvd.parent.glob("mode_*.vtu"))
+    assert files and pvd.read_text().count("<DataSet") == len(files)
+    mesh = meshio.read(files[0])  # the lowest mode above 0 Hz: the X sway
+    u = mesh.point_data["displacement"]
+    assert np.argmax(np.linalg.norm(u, axis=1)) == len(u) - 2  # points: ..., trolley, hopper, cart
+    assert abs(u[-2, 0]) == pytest.approx(1.0)
+
+
+def test_multibody_energy_parts_and_effective_masses():
+    """Rigid beams, servo-held trolley: the per-part matrices sum to M, K, C; the effective
+    masses of all modes sum to the mass that moves in each direction (cart, beams, trolley
+    and hopper; in X also the trolley wheels' spin and the trolley drive line reflected to
+    the rack, which turn with the travel); the sway X mode's kinetic energy is in the
+    hopper and its potential energy in the hanger (the tension of the hanger is the
+    restoring stiffness of a pendulum on a spring)."""
+    import numpy as np
+
+    from spreadsim.multibody.linearize import linearize_multibody
+    from spreadsim.section import section_properties
+    from spreadsim.vibration.energy import modal_energy
+    from spreadsim.vibration.modes import normal_modes
+
+    sc = scenario_with(*RIGID, "drive.y.mode='free'")
+    system = linearize_multibody(sc, drive_condition="servo").system
+    for parts, whole in ((system.mass_parts, system.M), (system.stiffness_parts, system.K), (system.damping_parts, system.C)):
+        assert np.abs(sum(parts.values()) - whole).max() <= 1e-10 * np.abs(whole).max()
+    mach, mb = sc.machine, sc.multibody
+    beams = 2 * mach.beams.material.rho * section_properties(mach.beams.section).area * mach.beams.span
+    moving = mach.trolley.mass + mach.hopper.mass + beams + mach.cart.mass
+    from spreadsim.multibody.model import trolley_wheel_mass
+
+    pinion = (mb.motor_inertia * mb.gear_ratio**2 + mb.pinion_inertia) / mb.pinion_radius**2
+    expected = {"X": moving + 2 * trolley_wheel_mass(sc) + pinion, "Y": moving, "Z": moving}
+    normal = normal_modes(system)
+    assert set(normal.effective_mass) == {"X", "Y", "Z"}
+    for d, m in normal.effective_mass.items():
+        assert m.sum() == pytest.approx(expected[d], rel=1e-9), d
+    from spreadsim.vibration.modes import damped_modes
+
+    modes = damped_modes(system)
+    energy = modal_energy(system, modes)
+    k = next(i for i in modes.oscillatory if modes.labels[i] == "sway X")
+    kin_names, kin = energy["kinetic"]
+    pot_names, pot = energy["potential"]
+    assert kin[k, kin_names.index("hopper")] / kin[k].sum() > 0.99
+    assert pot[k, pot_names.index("hanger")] / pot[k].sum() > 0.95
+    b = next(i for i in modes.oscillatory if modes.labels[i] == "hopper bounce")
+    assert pot[b, pot_names.index("hanger")] / pot[b].sum() > 0.99
+
+
+def test_flexible_mode_shapes_deform_the_beams(tmp_path_factory, tmp_path):
+    """Flexible beams: the mode files carry both beam meshes; the first beam-bending mode
+    has its largest displacement on a beam vertex near mid-span, and the displacement of
+    the beam's rail line equals the beam's own modal deflection of that mode."""
+    import meshio
+    import numpy as np
+
+    from spreadsim.multibody.figures import write_mode_shapes
+    from spreadsim.multibody.flexbody import load_flexible_beam
+    from spreadsim.multibody.linearize import linearize_multibody
+    from spreadsim.vibration.modes import normal_modes
+
+    from .test_multibody_helpers import scenario as small_scenario
+    from .test_multibody_helpers import small_modal_file
+
+    path, _ = small_modal_file(tmp_path_factory.getbasetemp())
+    fb = load_flexible_beam(path)
+    sc = small_scenario()
+    lin = linearize_multibody(sc, flex=[fb, fb], drive_condition="locked")
+    normal = normal_modes(lin.system)
+    pvd = write_mode_shapes(lin, normal.shapes, normal.frequencies_hz, normal.labels, tmp_path, max_modes=40)
+    files = sorted(pvd.parent.glob("mode_*.vtu"))
+    picked = [i for i in range(len(normal.labels)) if normal.frequencies_hz[i] > 0][: len(files)]
+    j = next(j for j, i in enumerate(picked) if normal.labels[i] == "beam mode")
+    mesh = meshio.read(files[j])
+    u = mesh.point_data["displacement"]
+    n_mesh = 2 * len(fb.nodes)
+    top = int(np.argmax(np.linalg.norm(u, axis=1)))
+    assert top < n_mesh
+    assert 0.2 * fb.span < mesh.points[top, 0] < 0.8 * fb.span
+    q = lin.T @ normal.shapes[:, picked[j]]
+    for k in range(2):
+        modal = (fb.mode_basis @ q[lin.beam_modal_index[k]]).reshape(-1, 3)
+        frame = q[lin.beam_frame_index[k]][:3]
+        rail = fb.rail_nodes[:, 0]
+        written = u[k * len(fb.nodes) + rail]
+        expected = modal[rail] + frame + np.cross(q[lin.beam_frame_index[k]][3:6], fb.nodes[rail])
+        # the file is scaled to 1 m at the largest point; the shape is the beam's own
+        ratio = np.abs(expected).max() / max(np.abs(written).max(), 1e-30)
+        assert written * ratio == pytest.approx(expected, abs=1e-9 * np.abs(expected).max() + 1e-15)

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import xarray as xr
 
 from .flexbody import FlexibleBeam, von_mises
 
-__all__ = ["plot_multibody", "write_vtu_series"]
+__all__ = ["plot_multibody", "write_vtu_series", "write_mode_shapes"]
 
 
 def plot_multibody(ds: xr.Dataset, folder: Path) -> list[Path]:
@@ -117,6 +118,73 @@ def write_vtu_series(ds: xr.Dataset, flex: list[FlexibleBeam], folder: Path, gau
                 meshio.Mesh(fb.nodes + offset, [("hexahedron", fb.elements)], point_data={"displacement": u}, cell_data={"von_mises": [von_mises(stress)]}),
             )
             entries.append(f'    <DataSet timestep="{t[i]:.6g}" part="{k}" file="{name}"/>')
-    pvd = folder / "beams.pvd"
-    pvd.write_text('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n' + "\n".join(entries) + "\n  </Collection>\n</VTKFile>\n", encoding="utf-8")
-    return pvd
+    return _write_pvd(folder / "beams.pvd", entries)
+
+
+def _rotated_offset(angles: np.ndarray, offset: np.ndarray) -> np.ndarray:
+    """Displacement ``θ × r`` of points at ``offset`` (n, 3) from a small frame rotation ``θ``."""
+    return np.cross(np.asarray(angles, dtype=float)[None, :], offset)
+
+
+def write_mode_shapes(linearization: Any, shapes: np.ndarray, frequencies_hz: np.ndarray, labels: tuple[str, ...], folder: Path, max_modes: int = 20) -> Path:
+    """Mode shapes of the linearized multibody model as ``.vtu`` files and a ``modes.pvd``
+    collection (ParaView: *Warp By Vector* on ``displacement``; the collection's time is
+    the mode number).
+
+    Each file holds the two beams' meshes (deformed by their frame's motion and modal
+    coordinates), the trolley, hopper and cart as points and the hanger as a line; the
+    displacement is scaled to 1 m at the largest point of the mode.
+
+    Parameters
+    ----------
+    linearization
+        :class:`~spreadsim.multibody.linearize.MultibodyLinearization`.
+    shapes : (n_i, n_modes)
+        Real mode shapes in the independent coordinates (e.g. ``NormalModes.shapes``).
+    frequencies_hz, labels
+        Frequency and label of each mode (the file names carry both).
+    max_modes
+        Write the first ``max_modes`` modes above 0 Hz.
+    """
+    import meshio
+
+    lin = linearization
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    beams = lin.beams or []
+    offsets, points = [], []
+    for k, fb in enumerate(beams):
+        offsets.append(sum(len(b.nodes) for b in beams[:k]))
+        points.append(fb.nodes + lin.beam_offset[k])
+    n_mesh = sum(len(b.nodes) for b in beams)
+    names = list(lin.points)
+    ref = np.vstack(points + [np.array([lin.points[nm][0] for nm in names])]) if points else np.array([lin.points[nm][0] for nm in names])
+    cells: list[tuple[str, np.ndarray]] = []
+    if beams:
+        cells.append(("hexahedron", np.vstack([fb.elements + off for fb, off in zip(beams, offsets)])))
+    cells.append(("vertex", (n_mesh + np.arange(len(names)))[:, None]))
+    cells.append(("line", np.array([[n_mesh + names.index("trolley"), n_mesh + names.index("hopper")]])))
+    entries = []
+    picked = [i for i in range(shapes.shape[1]) if frequencies_hz[i] > 0.0][:max_modes]
+    for j, i in enumerate(picked):
+        q = lin.T @ shapes[:, i]
+        u = np.zeros_like(ref)
+        for k, fb in enumerate(beams):
+            frame = q[lin.beam_frame_index[k]]
+            local = (fb.mode_basis @ q[lin.beam_modal_index[k]]).reshape(-1, 3)
+            sl = slice(offsets[k], offsets[k] + len(fb.nodes))
+            u[sl] = frame[:3] + _rotated_offset(frame[3:6], fb.nodes) + local
+        for m, nm in enumerate(names):
+            u[n_mesh + m] = q[lin.points[nm][1]]
+        scale = np.abs(u).max()
+        u = u / scale if scale > 0 else u
+        name = f"mode_{j + 1:02d}_{frequencies_hz[i]:.3g}Hz.vtu"
+        meshio.write(folder / name, meshio.Mesh(ref, cells, point_data={"displacement": u}, field_data={"frequency_Hz": np.array([frequencies_hz[i]])}))
+        entries.append(f'    <DataSet timestep="{j + 1}" part="0" file="{name}" name="{labels[i]}"/>')
+    return _write_pvd(folder / "modes.pvd", entries)
+
+
+def _write_pvd(path: Path, entries: list[str]) -> Path:
+    """A ParaView collection file listing ``entries`` (``<DataSet .../>`` lines)."""
+    path.write_text('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n' + "\n".join(entries) + "\n  </Collection>\n</VTKFile>\n", encoding="utf-8")
+    return path

@@ -15,6 +15,8 @@ of ``C_q`` (so that the kept coordinates keep their physical names).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +27,7 @@ from ..scenario import Scenario
 from ..vibration.system import SecondOrderSystem
 from .flexbody import FlexibleBeam
 
-__all__ = ["linearized_system", "coordinate_names", "geometric_stiffness"]
+__all__ = ["linearized_system", "linearize_multibody", "MultibodyLinearization", "coordinate_names", "geometric_stiffness", "part_of"]
 
 
 def coordinate_names(model: Any) -> tuple[list[str], list[str]]:
@@ -136,12 +138,16 @@ def _cached_beams(scenario: Scenario) -> list[FlexibleBeam]:
     return _BEAMS[key]
 
 
-def _independent_basis(C: np.ndarray, n: int, tol: float = 1e-10) -> tuple[np.ndarray, np.ndarray]:
-    """``T`` (n x n_i) with ``C_q T = 0`` and the kept (independent) coordinate indices."""
+def _independent_basis(C: np.ndarray, n: int, tol: float = 1e-10, preference: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``T`` (n x n_i) with ``C_q T = 0`` and the kept (independent) coordinate indices.
+
+    ``preference`` (n,) weights the columns of ``C_q`` in the pivoting: a coordinate with a
+    larger weight is eliminated first (e.g. a wheel's spin before the trolley's travel)."""
     Cq = C.T  # (n_AE, n)
     if Cq.size == 0:
         return np.eye(n), np.arange(n)
-    _, R, piv = sla.qr(Cq, pivoting=True, mode="economic")
+    weights = np.ones(n) if preference is None else np.asarray(preference, dtype=float)
+    _, R, piv = sla.qr(Cq * weights[None, :], pivoting=True, mode="economic")
     diag = np.abs(np.diag(R))
     rank = int((diag > tol * max(diag.max(), 1.0)).sum())
     dep = np.sort(piv[:rank])
@@ -154,7 +160,87 @@ def _independent_basis(C: np.ndarray, n: int, tol: float = 1e-10) -> tuple[np.nd
     return T, ind
 
 
-def linearized_system(
+@dataclass(frozen=True)
+class MultibodyLinearization:
+    """A linearized multibody model and the map back to its full coordinates.
+
+    Attributes
+    ----------
+    system
+        The linear model in independent coordinates ``q_i``.
+    T : (n, n_i)
+        Full ODE2 coordinates per independent coordinate, ``q = T q_i``.
+    names : tuple of str
+        Name of each full coordinate (``trolley.x``, ``beam_left.mode03``, ...).
+    beams
+        The flexible beams (None for rigid beams); ``beam_modal_index[k]`` the full
+        indices of beam k's modal coordinates, ``beam_frame_index[k]`` of its frame node's
+        six coordinates, ``beam_offset[k]`` the world position of its mesh origin.
+    points : dict
+        ``name -> (reference position (3,), full indices of its x, y, z)`` of the
+        trolley, the hopper and the cart body.
+    """
+
+    system: SecondOrderSystem
+    T: np.ndarray
+    names: tuple[str, ...]
+    beams: list[FlexibleBeam] | None
+    beam_modal_index: list[np.ndarray]
+    beam_frame_index: list[np.ndarray]
+    beam_offset: list[np.ndarray]
+    points: dict[str, tuple[np.ndarray, np.ndarray]]
+
+
+#: part of a coordinate by the first component of its name
+_PART_NAMES = {"trolley": "trolley", "hopper": "hopper", "cart": "cart (supporting beams)", "beam_left": "beam left", "beam_right": "beam right"}
+
+
+def part_of(name: str) -> str:
+    """Part (energy-table row) a full multibody coordinate belongs to."""
+    head = name.split(".", 1)[0]
+    if head.startswith("wheel_"):
+        return "trolley wheels (spin)"
+    if head.startswith("motor_"):
+        return "drive lines"
+    return _PART_NAMES.get(head, head)
+
+
+def _connector_groups(model: Any) -> dict[str, list[int]]:
+    """Connector objects whose stiffness and damping form one row of the energy tables."""
+    groups = {
+        "trolley wheels on rails": list(model.contacts),
+        "cart wheels on frame rails": list(model.cart_contacts),
+        "gear-rack meshes": [mot.mesh for mot in model.motors],
+        "servo loops": [mot.pd for mot in model.motors],
+        "cart travel resistance": list(model.travel_dampers),
+    }
+    if model.hanger == "spring":
+        groups["hanger"] = [model.hanger_object]
+    return {k: v for k, v in groups.items() if v}
+
+
+def _rigid_translation(names: tuple[str, ...], model: Any, axis: int) -> np.ndarray:
+    """Full-coordinate vector of a unit translation of the whole machine along ``axis``."""
+    comp = "xyz"[axis]
+    r = np.zeros(len(names))
+    for i, name in enumerate(names):
+        head, _, tail = name.partition(".")
+        if tail in (comp, f"frame.{comp}") and head in ("trolley", "hopper", "cart", "beam_left", "beam_right"):
+            r[i] = 1.0
+        elif axis == 0 and (head.startswith("wheel_") or head == "motor_trolley"):
+            r[i] = 1.0  # rolling wheels and the trolley pinion travel with the trolley
+        elif axis == 1 and head.startswith("motor_cart"):
+            r[i] = 1.0
+    return r
+
+
+def linearized_system(scenario: Scenario, **options: Any) -> SecondOrderSystem:
+    """The multibody model linearized about its static equilibrium (see :func:`linearize_multibody`,
+    whose keyword options this takes); only the linear model."""
+    return linearize_multibody(scenario, **options).system
+
+
+def linearize_multibody(
     scenario: Scenario,
     *,
     x: float | None = None,
@@ -164,7 +250,8 @@ def linearized_system(
     hanger: str | None = None,
     beams: str | None = None,
     correct_constraints: bool = True,
-) -> SecondOrderSystem:
+    parts: bool = True,
+) -> MultibodyLinearization:
     """The multibody model linearized about its static equilibrium with the trolley at ``x``.
 
     Parameters
@@ -186,13 +273,18 @@ def linearized_system(
     correct_constraints
         Add the constraint-reaction stiffness ``d(C_q^T λ)/dq`` (off: exudyn's plain
         linearization, for comparison).
+    parts
+        Also split M, K, C by part (bodies; connector groups, found by switching each
+        group off and linearizing again) and give the rigid translation vectors, for
+        the energy and effective-mass tables (off: faster, for frequency maps).
 
     Returns
     -------
-    SecondOrderSystem
-        In independent physical coordinates; inputs ``F_hx, F_hy, F_hz`` (force on the
-        hopper centroid [N]) and ``f_x`` (force on the trolley along X [N]); outputs
-        ``hopper_x/y/z`` [m], ``hopper_ax/ay/az`` [m/s²], ``trolley_x`` [m].
+    MultibodyLinearization
+        ``system`` in independent physical coordinates; inputs ``F_hx, F_hy, F_hz``
+        (force on the hopper centroid [N]) and ``f_x`` (force on the trolley along X
+        [N]); outputs ``hopper_x/y/z`` [m], ``hopper_ax/ay/az`` [m/s²], ``trolley_x``
+        [m]; and the map ``T`` back to the full coordinates for mode-shape files.
     """
     import exudyn as exu
 
@@ -225,18 +317,34 @@ def linearized_system(
     settings = exu.SimulationSettings()
     settings.solution.file.write = False
     settings.linearSolver.solverType = exu.LinearSolverType.EigenDense
+    settings.staticSolver.verboseMode = 0
     cfg = exu.ConfigurationType.Current
     lam = np.array(mbs.systemData.GetAECoordinates(configuration=cfg))
     M, K, D, C, _ = mbs.ComputeLinearizedSystem(settings, projectIntoConstraintNullspace=False, returnConstraintJacobian=True, returnConstraintNullspace=True)
     M, K, D = (np.asarray(a, dtype=float) for a in (M, K, D))
     n = M.shape[0]
     C = np.asarray(C, dtype=float).reshape(n, -1) if np.size(C) else np.zeros((n, 0))
-    if correct_constraints and C.shape[1]:
-        K = K + geometric_stiffness(mbs, settings, lam)
+    K_geo = geometric_stiffness(mbs, settings, lam) if correct_constraints and C.shape[1] else np.zeros_like(K)
+    K_plain, K = K, K + K_geo
     names, units = coordinate_names(sub.model)
-    T, ind = _independent_basis(C, n)
-    Mr, Kr, Dr = T.T @ M @ T, T.T @ K @ T, T.T @ D @ T
-    Mr, Kr, Dr = (0.5 * (a + a.T) for a in (Mr, Kr, Dr))
+    # eliminate the wheels' spins rather than the trolley travel they are tied to
+    T, ind = _independent_basis(C, n, preference=np.array([100.0 if nm.startswith("wheel_") else 1.0 for nm in names]))
+
+    def reduce(a: np.ndarray) -> np.ndarray:
+        r = T.T @ a @ T
+        return 0.5 * (r + r.T)
+
+    Mr, Kr, Dr = reduce(M), reduce(K), reduce(D)
+    mass_parts: dict[str, np.ndarray] = {}
+    stiffness_parts: dict[str, np.ndarray] = {}
+    damping_parts: dict[str, np.ndarray] = {}
+    rigid: dict[str, np.ndarray] = {}
+    if parts:
+        mass_parts, stiffness_parts, damping_parts = _part_matrices(sub.model, settings, names, M, K_plain, K_geo, D, reduce)
+        for axis, label in enumerate("XYZ"):
+            r = _rigid_translation(tuple(names), sub.model, axis)
+            if np.abs(T @ r[ind] - r).max() < 1e-8:  # a translation the constraints allow
+                rigid[label] = r[ind]
     hop = np.array(mbs.systemData.GetNodeLTGODE2(sub.model.hopper_node))
     tro = np.array(mbs.systemData.GetNodeLTGODE2(sub.model.trolley_node))
     B = np.zeros((n, 4))
@@ -253,7 +361,7 @@ def linearized_system(
     unit_map.update({f"hopper_{c}": "m" for c in "xyz"})
     unit_map.update({f"hopper_a{c}": "m/s^2" for c in "xyz"})
     unit_map["trolley_x"] = "m"
-    return SecondOrderSystem(
+    system = SecondOrderSystem(
         M=Mr,
         C=Dr,
         K=Kr,
@@ -266,4 +374,68 @@ def linearized_system(
         Ca=Ca,
         units=unit_map,
         operating_point={"x": float(x), "y": float(y), "hopper_mass": s.machine.hopper.mass, "constraint_correction": float(correct_constraints), "n_constraints": float(C.shape[1]), "hanger_rigid": float(mb.hanger == "rigid"), "beams_flexible": float(mb.beams == "flexible"), "drive_locked": float(cond == "locked"), "g": s.environment.gravity},
+        mass_parts=mass_parts,
+        damping_parts=damping_parts,
+        stiffness_parts=stiffness_parts,
+        rigid_directions=rigid,
     )
+    model = sub.model
+
+    def ltg(node: int) -> np.ndarray:
+        return np.array(mbs.systemData.GetNodeLTGODE2(node), dtype=int)
+
+    def reference(node: int) -> np.ndarray:
+        return np.array(mbs.GetNodeParameter(node, "referenceCoordinates")[:3], dtype=float)
+
+    frames = [ltg(nr) for nr in model.beam_ref_nodes]
+    return MultibodyLinearization(
+        system=system,
+        T=T,
+        names=tuple(names),
+        beams=list(model.flex) if model.beams == "flexible" else None,
+        beam_modal_index=[ltg(nm) for nm in model.beam_modal_nodes],
+        beam_frame_index=frames,
+        beam_offset=[reference(nr) for nr in model.beam_ref_nodes],
+        points={name: (reference(node), ltg(node)[:3]) for name, node in (("trolley", model.trolley_node), ("hopper", model.hopper_node), ("cart", model.cart_node))},
+    )
+
+
+def _part_matrices(
+    model: Any, settings: Any, names: list[str], M: np.ndarray, K_plain: np.ndarray, K_geo: np.ndarray, D: np.ndarray,
+    reduce: Callable[[np.ndarray], np.ndarray],
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Mass by body (coordinate blocks); stiffness and damping by connector group (the
+    change of exudyn's ``K``, ``D`` when the group is switched off), the rest (the beams'
+    own elasticity and damping) and the constraint reactions' stiffness ``K_geo``."""
+    mbs = model.mbs
+    owner = np.array([part_of(nm) for nm in names])
+    mass_parts = {}
+    for part in dict.fromkeys(owner):
+        sel = owner == part
+        block = np.zeros_like(M)
+        block[np.ix_(sel, sel)] = M[np.ix_(sel, sel)]
+        if np.any(block):
+            mass_parts[part] = reduce(block)
+    stiffness_parts, damping_parts = {}, {}
+    rest_k, rest_d = K_plain.copy(), D.copy()
+    for group, objects in _connector_groups(model).items():
+        for o in objects:
+            mbs.SetObjectParameter(o, "activeConnector", False)
+        _, K_off, D_off = mbs.ComputeLinearizedSystem(settings, projectIntoConstraintNullspace=False)[:3]
+        for o in objects:
+            mbs.SetObjectParameter(o, "activeConnector", True)
+        dk, dd = K_plain - np.asarray(K_off), D - np.asarray(D_off)
+        rest_k, rest_d = rest_k - dk, rest_d - dd
+        if np.any(dk):
+            stiffness_parts[group] = reduce(dk)
+        if np.any(dd):
+            damping_parts[group] = reduce(dd)
+    noise_k = 1e-9 * max(np.abs(K_plain).max(), 1.0)
+    noise_d = 1e-9 * max(np.abs(D).max(), 1.0)
+    if np.abs(rest_k).max() > noise_k:
+        stiffness_parts["beams (elastic)" if model.beams == "flexible" else "other"] = reduce(rest_k)
+    if np.abs(rest_d).max() > noise_d:
+        damping_parts["beams (material damping)" if model.beams == "flexible" else "other"] = reduce(rest_d)
+    if np.abs(K_geo).max() > noise_k:
+        stiffness_parts["constraint reactions (hanging load)"] = reduce(K_geo)
+    return mass_parts, stiffness_parts, damping_parts

@@ -125,6 +125,7 @@ class SpreaderModel:
     cart_contacts: list[int] = field(default_factory=list)
     wheel_spin_nodes: list[int] = field(default_factory=list)
     wheel_mass: float = 0.0
+    travel_dampers: list[int] = field(default_factory=list)
     motors: list[Motor] = field(default_factory=list)
     hopper_load: int = -1
     hopper_force: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -309,11 +310,12 @@ def build_model(
                 )
             )
         )
+    travel_dampers: list[int] = []
     if mach.damping.y > 0:
         m_cy = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=cart_node, coordinate=1))
         node_g = mbs.AddNode(ii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
         m_gy = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node_g, coordinate=1))
-        mbs.AddObject(ii.ObjectConnectorCoordinateSpringDamper(markerNumbers=[m_gy, m_cy], stiffness=0.0, damping=mach.damping.y))
+        travel_dampers.append(mbs.AddObject(ii.ObjectConnectorCoordinateSpringDamper(markerNumbers=[m_gy, m_cy], stiffness=0.0, damping=mach.damping.y)))
 
     # ---------------------------------------------------------------- trolley
     M = mach.trolley.mass
@@ -386,7 +388,7 @@ def build_model(
         scenario=scenario, SC=SC, mbs=mbs, beams=beams, hanger=hanger, flex=list(flex or []),
         beam_objects=beam_objects, beam_modal_nodes=beam_modal, beam_ref_nodes=beam_ref, cart_node=cart_node,
         trolley_node=trolley_node, hopper_node=hopper_node, wheel_local=wheel_local, wheel_beam=wheel_beam,
-        rail_markers=rail_markers, rail_rigid_markers=rail_rigid, contacts=contacts, hanger_object=hanger_obj, cart_contacts=cart_contacts, wheel_spin_nodes=wheel_spin, wheel_mass=wheel_mass,
+        rail_markers=rail_markers, rail_rigid_markers=rail_rigid, contacts=contacts, hanger_object=hanger_obj, cart_contacts=cart_contacts, wheel_spin_nodes=wheel_spin, wheel_mass=wheel_mass, travel_dampers=travel_dampers,
         hopper_load=hopper_load, suspension_marker=m_s,
     )  # fmt: skip
 

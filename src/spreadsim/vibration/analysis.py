@@ -54,6 +54,8 @@ class VibrationResults:
     state_space : StateSpaceModel
     welch : WelchEstimate or None
     maps : frequency maps (``position``, ``fill``) when computed
+    mode_files : writer of mode-shape files (ParaView) into a folder, returning the
+        collection file; None when the model has no geometry (the analytic models)
     """
 
     system: SecondOrderSystem
@@ -64,6 +66,7 @@ class VibrationResults:
     state_space: StateSpaceModel
     welch: WelchEstimate | None = None
     maps: dict[str, xr.Dataset] = field(default_factory=dict)
+    mode_files: Callable[[Path], Path] | None = None
 
     def write(self, folder: str | Path) -> None:
         """Write ``vibration.nc``, CSV tables, the state-space files into ``folder``."""

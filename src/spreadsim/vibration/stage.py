@@ -6,6 +6,7 @@ models, plus the multibody model when its package is installed).
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import math
 import tempfile
@@ -74,13 +75,15 @@ def _analytic_random_response(model: str, scenario: Scenario, trolley_position: 
     return respond
 
 
-def _linearizer(model: str, scenario: Scenario, fast: bool = False) -> Callable[..., SecondOrderSystem]:
+def _linearizer(model: str, scenario: Scenario, record: dict[str, Any], fast: bool = False) -> Callable[..., SecondOrderSystem]:
+    """Linear model of ``model`` at a trolley position (default: the operating point);
+    the multibody model also leaves its full linearization in ``record``."""
     if model in MODELS:
         return lambda **kw: linearize(model, scenario, **kw)
     if model == "multibody":
         if not _multibody_available():
             raise ScenarioError("--model", "the multibody model is not available in this installation (spreadsim.multibody missing)")
-        from ..multibody.linearize import linearized_system
+        from ..multibody.linearize import linearize_multibody
         from ..multibody.stage import beams_for
 
         # the flexible beams (modal file, made by the FE stage if needed) serve every point
@@ -90,7 +93,11 @@ def _linearizer(model: str, scenario: Scenario, fast: bool = False) -> Callable[
         def at(trolley_position: float | None = None, parameters: Mapping[str, float] | None = None) -> SecondOrderSystem:
             if parameters:
                 raise ScenarioError("vibration.fill_levels", "the multibody linearization takes no parameter changes")
-            return linearized_system(scenario, x=trolley_position, flex=flex)
+            main = trolley_position is None  # the operating point itself: with the per-part split and mode-shape map
+            lin = linearize_multibody(scenario, x=trolley_position, flex=flex, parts=main)
+            if main:
+                record["operating_point"] = lin
+            return lin.system
 
         return at
     raise ScenarioError("--model", f"unknown model {model!r}; accepted: {', '.join(VIBRATION_MODELS)}")
@@ -113,7 +120,8 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
         }
         vib = vib.model_copy(update=updates)
         scenario = scenario.model_copy(update={"vibration": vib})
-    lin = _linearizer(model, scenario, fast)
+    record: dict[str, Any] = {}
+    lin = _linearizer(model, scenario, record, fast)
     say(f"{model}: linearize")
     system = lin()
     if vib.frf_input in RAIL_INPUTS and vib.frf_input not in system.inputs:
@@ -129,6 +137,11 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
         if vib.psd_output in ("hopper_x", "hopper_y", "hopper_z", "hopper_ax", "hopper_ay", "hopper_az", "theta_x", "theta_y"):
             respond = _analytic_random_response(model, scenario, x0, vib.psd_output)
     results = analyse(system, vib, random_response=respond, progress=lambda m: say(f"{model}: {m}"))
+    if "operating_point" in record:
+        from ..multibody.figures import write_mode_shapes
+
+        normal = results.normal
+        results.mode_files = functools.partial(write_mode_shapes, record["operating_point"], normal.shapes, normal.frequencies_hz, normal.labels)
     if vib.campbell_positions > 0:
         say(f"{model}: frequencies vs trolley position")
         x_min, x_max = scenario.travel_range
@@ -156,6 +169,9 @@ def write_vibration(results: VibrationResults, folder: Path, scenario: Scenario)
     figures = plot_vibration(results, folder)
     summary = dict(results.summary)
     summary["figures"] = [p.name for p in figures]
+    if results.mode_files is not None:
+        pvd = results.mode_files(Path(folder) / "mode_shapes")
+        summary["mode_shape_files"] = str(pvd.relative_to(folder))
     summary["provenance"] = provenance(scenario, stage="vibration", model=summary.get("model"))
     write_summary(folder, summary)
     return summary
