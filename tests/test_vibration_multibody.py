@@ -138,3 +138,36 @@ def test_flexible_mode_shapes_deform_the_beams(tmp_path_factory, tmp_path):
         # the file is scaled to 1 m at the largest point; the shape is the beam's own
         ratio = np.abs(expected).max() / max(np.abs(written).max(), 1e-30)
         assert written * ratio == pytest.approx(expected, abs=1e-9 * np.abs(expected).max() + 1e-15)
+
+
+def test_multibody_rail_and_ground_inputs_static_limits_and_state_space():
+    """Displacement inputs of the multibody model (rigid beams): at 0 Hz a rail raised
+    under one wheel line lifts the hopper by half of it, under both by all of it, and the
+    frame rails (ground) raised under the cart wheels lift the whole machine; the rate
+    terms (contact damping) make the response at 20 Hz differ from the spring-only one;
+    the state-space export with rate inputs reproduces the second-order FRF."""
+    import dataclasses
+
+    import numpy as np
+
+    from spreadsim.multibody.linearize import linearize_multibody
+    from spreadsim.vibration.frf import frequency_response
+    from spreadsim.vibration.statespace import state_space
+
+    sc = scenario_with(*RIGID)
+    system = linearize_multibody(sc, parts=False).system
+    f = np.array([1e-5, 2.0, 20.0])
+    H = frequency_response(system, f)
+    o = system.outputs.index("hopper_z")
+    left, right, ground = (system.inputs.index(u) for u in ("r_left", "r_right", "ground_z"))
+    assert H[0, o, left].real == pytest.approx(0.5, abs=1e-6)
+    assert H[0, o, right].real == pytest.approx(0.5, abs=1e-6)
+    assert H[0, o, ground].real == pytest.approx(1.0, abs=1e-6)
+    assert abs(H[0, system.outputs.index("hopper_x"), ground]) < 1e-6
+    springs_only = frequency_response(dataclasses.replace(system, Bv=np.zeros_like(system.Bv)), f)
+    assert abs(H[2, o, ground] - springs_only[2, o, ground]) > 1e-3 * abs(H[2, o, ground])
+    ss = state_space(system)
+    s = 2j * np.pi * f
+    H_ss = np.array([ss.C @ np.linalg.solve(si * np.eye(ss.A.shape[0]) - ss.A, ss.B) + ss.D for si in s])
+    k = list(ss.inputs).index("ground_z_dot")
+    assert H_ss[:, o, k] * s == pytest.approx(H[:, o, ground], rel=1e-7)

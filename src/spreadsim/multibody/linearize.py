@@ -68,6 +68,38 @@ def _constraint_matrix(mbs: Any, solver: Any, n2: int, n1: int) -> np.ndarray:
     return np.array(solver.GetSystemJacobian())[:n2, n2 + n1 :]
 
 
+#: force inputs of the linear multibody model: on the hopper centroid and on the trolley along X [N]
+FORCE_INPUTS = ("F_hx", "F_hy", "F_hz", "f_x")
+#: displacement inputs [m]: rail-top profile under the trolley's left / right wheel line
+#: (as flex7's), and vertical motion of the frame rails (ground) under the four cart wheels
+DISPLACEMENT_INPUTS = ("r_left", "r_right", "ground_z")
+
+
+def _displacement_input_columns(mbs: Any, settings: Any, groups: list[list[int]], delta: float = 1e-6) -> np.ndarray:
+    """Generalized force per metre of raising the rail point of each group of wheel
+    contacts (central differences of the ODE2 forces in the contacts' normal offset)."""
+    import exudyn as exu
+
+    solver = exu.MainSolverStatic()
+    solver.InitializeSolver(mbs, settings)
+    n2 = solver.GetODE2size()
+    columns = []
+    for objects in groups:
+        base = {o: np.array(mbs.GetObjectParameter(o, "offset"), dtype=float) for o in objects}
+        forces = []
+        for step in (1.0, -1.0):
+            for o in objects:
+                # a rail raised by r shortens d (wheel minus rail point) to d - r: the law sees d - offset
+                mbs.SetObjectParameter(o, "offset", (base[o] + [0.0, 0.0, step * delta]).tolist())
+            solver.ComputeODE2RHS(mbs)
+            forces.append(np.array(solver.GetSystemResidual())[:n2])
+        for o in objects:
+            mbs.SetObjectParameter(o, "offset", base[o].tolist())
+        columns.append((forces[0] - forces[1]) / (2.0 * delta))
+    solver.FinalizeSolver(mbs, settings)
+    return np.column_stack(columns) if columns else np.zeros((n2, 0))
+
+
 #: constraint reactions below this [N, N m] count as none (their stiffness is negligible)
 NEGLIGIBLE_REACTION = 1e-6
 
@@ -282,8 +314,10 @@ def linearize_multibody(
     -------
     MultibodyLinearization
         ``system`` in independent physical coordinates; inputs ``F_hx, F_hy, F_hz``
-        (force on the hopper centroid [N]) and ``f_x`` (force on the trolley along X
-        [N]); outputs ``hopper_x/y/z`` [m], ``hopper_ax/ay/az`` [m/s²], ``trolley_x``
+        (force on the hopper centroid [N]), ``f_x`` (force on the trolley along X [N]),
+        ``r_left``, ``r_right`` (rail-top profile under the trolley's wheel lines [m]) and
+        ``ground_z`` (vertical motion of the frame rails under the cart wheels [m]), the
+        last three with their rate terms ``Bv``; outputs ``hopper_x/y/z`` [m], ``hopper_ax/ay/az`` [m/s²], ``trolley_x``
         [m]; and the map ``T`` back to the full coordinates for mode-shape files.
     """
     import exudyn as exu
@@ -347,9 +381,15 @@ def linearize_multibody(
                 rigid[label] = r[ind]
     hop = np.array(mbs.systemData.GetNodeLTGODE2(sub.model.hopper_node))
     tro = np.array(mbs.systemData.GetNodeLTGODE2(sub.model.trolley_node))
-    B = np.zeros((n, 4))
+    B = np.zeros((n, len(FORCE_INPUTS) + len(DISPLACEMENT_INPUTS)))
     B[hop, np.arange(3)] = 1.0
     B[tro[0], 3] = 1.0
+    m = sub.model
+    contact_groups = [m.contacts[:2], m.contacts[2:], m.cart_contacts]
+    B[:, len(FORCE_INPUTS) :] = _displacement_input_columns(mbs, settings, contact_groups)
+    # the contacts' law acts on (d - r) and its rate alike: the rate term is c/k times the spring term
+    Bv = np.zeros_like(B)
+    Bv[:, len(FORCE_INPUTS) :] = (s.multibody.contact_damping / s.multibody.contact_stiffness) * B[:, len(FORCE_INPUTS) :]
     Y = np.zeros((4, n))
     Y[np.arange(3), hop] = 1.0
     Y[3, tro[0]] = 1.0
@@ -357,7 +397,7 @@ def linearize_multibody(
     Ca = np.vstack([np.zeros((3, n)), Y[:3], np.zeros((1, n))]) @ T
     coord_names = tuple(names[i] for i in ind)
     unit_map = {names[i]: units[i] for i in ind}
-    unit_map.update({"F_hx": "N", "F_hy": "N", "F_hz": "N", "f_x": "N"})
+    unit_map.update({"F_hx": "N", "F_hy": "N", "F_hz": "N", "f_x": "N", "r_left": "m", "r_right": "m", "ground_z": "m"})
     unit_map.update({f"hopper_{c}": "m" for c in "xyz"})
     unit_map.update({f"hopper_a{c}": "m/s^2" for c in "xyz"})
     unit_map["trolley_x"] = "m"
@@ -366,8 +406,9 @@ def linearize_multibody(
         C=Dr,
         K=Kr,
         B=T.T @ B,
+        Bv=T.T @ Bv,
         coordinates=coord_names,
-        inputs=("F_hx", "F_hy", "F_hz", "f_x"),
+        inputs=FORCE_INPUTS + DISPLACEMENT_INPUTS,
         outputs=("hopper_x", "hopper_y", "hopper_z", "hopper_ax", "hopper_ay", "hopper_az", "trolley_x"),
         Cd=Cd,
         Cv=np.zeros_like(Cd),

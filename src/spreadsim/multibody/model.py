@@ -170,9 +170,10 @@ class SpreaderModel:
 def unilateral_contact(mbs: Any, t: float, item: int, displacement: Any, velocity: Any, stiffness: Any, damping: Any, offset: Any) -> list[float]:
     """Wheel-rail force law of a ``CartesianSpringDamper``: linear in X and Y, and in Z
     (normal) acting only in compression: zero once the wheel point is above the rail
-    point (lift-off) or when the damper would pull."""
-    f = [stiffness[i] * (displacement[i] - offset[i]) + damping[i] * velocity[i] for i in range(3)]
-    if displacement[2] - offset[2] >= 0.0 or f[2] > 0.0:
+    point (lift-off) or when the damper would pull. exudyn hands the displacement with the
+    connector's ``offset`` already subtracted."""
+    f = [stiffness[i] * displacement[i] + damping[i] * velocity[i] for i in range(3)]
+    if displacement[2] >= 0.0 or f[2] > 0.0:
         f[2] = 0.0
     return f
 

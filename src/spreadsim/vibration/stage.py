@@ -25,6 +25,9 @@ from .campbell import frequency_map
 from .linearize import RAIL_INPUTS, linearize
 from .system import SecondOrderSystem
 
+#: displacement inputs of any model: flex7's rail profiles, and the multibody model's ground motion too
+DISPLACEMENT_INPUTS = (*RAIL_INPUTS, "ground_z")
+
 __all__ = ["VIBRATION_MODELS", "vibration_results", "write_vibration", "run_stage", "random_response_scenario"]
 
 VIBRATION_MODELS = (*MODELS, "multibody")
@@ -124,12 +127,12 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
     lin = _linearizer(model, scenario, record, fast)
     say(f"{model}: linearize")
     system = lin()
-    if vib.frf_input in RAIL_INPUTS and vib.frf_input not in system.inputs:
+    if vib.frf_input in DISPLACEMENT_INPUTS and vib.frf_input not in system.inputs:
         raise ScenarioError(
             "vibration.frf_input",
-            f"{vib.frf_input} is a rail/ground displacement input of flex7 (the beams' springs and dampers under the wheels); "
-            f"{model} has no such input (rigid5 has rigid rails and no vertical trolley coordinate): use --model flex7, "
-            f"or one of {', '.join(system.inputs)}",
+            f"{vib.frf_input} is a rail/ground displacement input that {model} does not have (rigid5 has rigid rails and no "
+            f"vertical trolley coordinate; flex7 has r_left, r_right; the multibody model r_left, r_right, ground_z): "
+            f"use another --model, or one of {', '.join(system.inputs)}",
         )
     x0 = float(system.operating_point.get("trolley_position_m", 0.5 * scenario.machine.beams.span))
     respond = None
@@ -182,8 +185,9 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
 
     Each model writes into ``folder/<model>/``; the stage summary holds each model's
     summary and repeats flex7's headline keys at the top level. With a rail input
-    (``vibration.frf_input`` in :data:`~spreadsim.vibration.linearize.RAIL_INPUTS`)
-    the models without it are skipped, their entry giving the reason.
+    (``vibration.frf_input`` in :data:`DISPLACEMENT_INPUTS`) the models without it are
+    skipped, their entry giving the reason; the headline keys then come from the first
+    model that has it (``headline_model``).
     """
     models = list(MODELS) + (["multibody"] if _multibody_available() else [])
     beam_folder = dict(getattr(options, "inputs", {}) or {}).get("beam")
@@ -198,13 +202,15 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
         try:
             res = vibration_results(model, scenario, fast=getattr(options, "fast", False), progress=progress)
         except ScenarioError as exc:
-            if exc.key == "vibration.frf_input" and scenario.vibration.frf_input in RAIL_INPUTS and model != "flex7":
+            if exc.key == "vibration.frf_input" and scenario.vibration.frf_input in DISPLACEMENT_INPUTS:
                 summary["models"][model] = {"skipped": exc.message}
                 continue
             raise
         sub.mkdir(parents=True, exist_ok=True)
         summary["models"][model] = write_vibration(res, sub, scenario)
-    head = summary["models"]["flex7"]
+    done = [m for m in ("flex7", *models) if "skipped" not in summary["models"][m]]
+    head = summary["models"][done[0]]
+    summary["headline_model"] = done[0]
     for key in ("frequencies_hz", "damping_ratios", "mode_labels", "frf_peak_frequency_hz", "frf_peak_magnitude", "frf_peak_unit"):
         summary[key] = head[key]
     return summary
