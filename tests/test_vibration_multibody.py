@@ -43,6 +43,9 @@ def test_cli_multibody_model(tmp_path, spreadsim_cmd):
     assert {"sway X", "sway Y", "hopper bounce"} <= set(summary["mode_labels"])
     for name in ("fig12_modes.png", "fig13_frf.png", "fig14_psd.png", "fig15_participation.png", "frequency_maps.png"):
         assert (out / name).stat().st_size > 10_000, name
+    # an emptier hopper bounces faster on its hanger (sqrt(k_s / m) grows as m falls)
+    low, high = summary["fill_map_range_hz"]["hopper bounce"]
+    assert high > 1.5 * low
     # mode shapes for ParaView: the X sway moves the hopper most, along X
     import meshio
     import numpy as np

@@ -94,10 +94,15 @@ def _linearizer(model: str, scenario: Scenario, record: dict[str, Any], fast: bo
             flex = beams_for(scenario, Path(tmp), fast)
 
         def at(trolley_position: float | None = None, parameters: Mapping[str, float] | None = None) -> SecondOrderSystem:
+            unknown = set(parameters or {}) - {"m"}
+            if unknown:
+                raise ScenarioError("vibration.fill_levels", f"the multibody linearization takes the hopper mass m only, not {', '.join(sorted(unknown))}")
+            sc = scenario
             if parameters:
-                raise ScenarioError("vibration.fill_levels", "the multibody linearization takes no parameter changes")
-            main = trolley_position is None  # the operating point itself: with the per-part split and mode-shape map
-            lin = linearize_multibody(scenario, x=trolley_position, flex=flex, parts=main)
+                machine = scenario.machine
+                sc = scenario.model_copy(update={"machine": machine.model_copy(update={"hopper": machine.hopper.model_copy(update={"mass": float(parameters["m"])})})})
+            main = trolley_position is None and not parameters  # the operating point itself: with the per-part split and mode-shape map
+            lin = linearize_multibody(sc, x=trolley_position, flex=flex, parts=main)
             if main:
                 record["operating_point"] = lin
             return lin.system
@@ -150,7 +155,7 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
         x_min, x_max = scenario.travel_range
         positions = np.linspace(x_min, x_max, vib.campbell_positions)
         results.maps["position"] = frequency_map(lambda x: lin(trolley_position=x), positions, "position", "m")
-    if vib.fill_levels and model in MODELS:
+    if vib.fill_levels:
         say(f"{model}: frequencies vs fill level")
         fills = sorted(vib.fill_levels)
         masses = {f: hopper_mass_at_fill(scenario, f) for f in fills}
