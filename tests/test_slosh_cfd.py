@@ -265,3 +265,82 @@ def test_swaying_hopper_from_a_rigid5_run_sloshes_far_less_than_a_rigid_one(tmp_
         peaks[loading] = float(np.max(np.abs(r.eta["left_obs"])))
     assert peaks["acceleration"] > 0.03
     assert peaks["simulation"] < 0.6 * peaks["acceleration"]
+
+
+# --------------------------------------------------------------------------- funnel section
+FUNNEL = ["machine.hopper.geometry.shape='funnel'", "slosh.n_procs=1"]  # outlet 0.4 m, sloped walls 0.4 m high
+
+
+def _last_field(case_dir: Path, name: str) -> np.ndarray:
+    from foamlib import FoamFieldFile
+
+    last = max((p for p in case_dir.iterdir() if p.is_dir() and p.name.replace(".", "", 1).isdigit() and p.name != "0"),
+               key=lambda p: float(p.name))
+    return np.asarray(FoamFieldFile(last / name).internal_field, dtype=float)
+
+
+def test_funnel_reconstruct_gives_a_mirror_symmetric_potential_flow(tmp_path: Path) -> None:
+    """Root cause of the funnel divergence: the v1912 package's fvc::reconstruct is wrong in skewed cells
+    at odd cell indices. potentialFoam (U = reconstruct(phi)) through the symmetric funnel, inflow at the
+    outlet gates, outflow at the top: on the renumbered mesh the velocity is mirror-symmetric to round-off
+    (in blockMesh order it was not: 12.9 against 0.54 m/s in mirrored cells of the bottom row)."""
+    from spreadsim.slosh.case import write_case
+    from spreadsim.slosh.run import run_utility
+    from spreadsim.slosh.solve import make_mesh
+
+    s = load_scenario(None, [*FUNNEL, "slosh.cells_x=12", "slosh.cells_z=9"])
+    case = case_from_scenario(s).with_(surface_amplitude=0.0)
+    root = tmp_path / "pot"
+    write_case(case, root)
+    make_mesh(case, root)
+    walls = "|".join(p for p in case.mesh.wall_patches if p != "bottom")
+    head = "FoamFile { version 2.0; format ascii; class %s; object %s; }\n"
+    (root / "0" / "U").write_text(head % ("volVectorField", "U") + "dimensions [0 1 -1 0 0 0 0]; internalField uniform (0 0 0);\n"
+                                  f'boundaryField {{ "({walls})" {{ type slip; }} bottom {{ type fixedValue; value uniform (0 0 1); }} '
+                                  "atmosphere { type zeroGradient; } frontAndBack { type empty; } }\n")
+    (root / "0" / "p").write_text(head % ("volScalarField", "p") + "dimensions [0 2 -2 0 0 0 0]; internalField uniform 0;\n"
+                                  f'boundaryField {{ "({walls}|bottom)" {{ type zeroGradient; }} '
+                                  "atmosphere { type fixedValue; value uniform 0; } frontAndBack { type empty; } }\n")
+    (root / "system" / "fvSolution").write_text(
+        head % ("dictionary", "fvSolution") + "solvers { Phi { solver PCG; preconditioner DIC; tolerance 1e-12; relTol 0; } }\n"
+        "potentialFlow { nNonOrthogonalCorrectors 3; }\n")
+    run_utility(root, "potentialFoam")
+    m = case.mesh
+    from foamlib import FoamFieldFile
+
+    u_foam = np.asarray(FoamFieldFile(root / "0" / "U").internal_field, dtype=float)
+    u = m.to_structured(u_foam.T).T.reshape(m.cells_z, m.cells_x, 3)
+    assert np.max(np.abs(u)) < 10.0
+    np.testing.assert_allclose(u[:, :, 2], u[:, ::-1, 2], atol=1e-6)  # Uz symmetric
+    np.testing.assert_allclose(u[:, :, 0], -u[:, ::-1, 0], atol=1e-6)  # Ux antisymmetric
+    # continuity: the outlet inflow (0.4 m wide at 1 m/s) leaves through the top, ~0.25 m/s over 1.6 m
+    assert np.mean(u[-1, :, 2]) == pytest.approx(0.25, rel=0.05)
+
+
+def test_funnel_concrete_at_rest_stays_at_rest(tmp_path: Path) -> None:
+    s = load_scenario(None, [*FUNNEL, "slosh.cells_x=32", "slosh.cells_z=24", "slosh.initial_velocity=0.0",
+                             "slosh.t_end=0.5", "slosh.write_interval=0.5"])
+    case = case_from_scenario(s)
+    r = solve(case, tmp_path / "case")
+    u = _last_field(tmp_path / "case", "U")
+    assert np.max(np.abs(u)) < 2e-3  # measured 1.5e-4 m/s (air above the surface); it diverged before the fix
+    summ = r.summary()
+    assert abs(summ["volume_change_max_rel"]) < 1e-6
+    assert np.max(np.abs(r.eta["left_obs"])) < 1e-3 and np.max(np.abs(r.eta["centre"])) < 1e-3
+
+
+def test_funnel_paper_case_sloshes_between_the_frequencies_of_the_bounding_rectangles(tmp_path: Path) -> None:
+    """The paper's -0.4 m/s start in the funnel section runs to the end. Its first mode must lie between the
+    potential-theory frequencies of the rectangular tanks of the same free-surface width that the funnel
+    contains (depth fill - funnel height) and that contain it (depth = fill): the sloshing eigenvalue
+    decreases when the liquid domain shrinks under a fixed free surface (domain monotonicity of the
+    Rayleigh quotient, Troesch 1965; Kuttler & Sigillito 1984)."""
+    s = load_scenario(None, [*FUNNEL, "slosh.cells_x=40", "slosh.cells_z=27", "slosh.t_end=4.0", "slosh.write_interval=1.0"])
+    geo = s.machine.hopper.geometry
+    r = solve(case_from_scenario(s), tmp_path / "case", depth=geo.depth)
+    summ = r.summary()
+    f_low = analysis.potential_frequency(geo.width, geo.fill_height - geo.funnel_height)
+    f_high = analysis.potential_frequency(geo.width, geo.fill_height)
+    assert f_low < summ["first_mode_hz"] < f_high  # measured 0.581 Hz in (0.427, 0.635) on 60 x 40
+    assert abs(summ["volume_change_rel"]) < 0.005
+    assert summ["peak_side"] == "left" and 0.05 < summ["peak_height_m"] < 0.15

@@ -49,6 +49,32 @@ def test_block_mesh_patches_of_funnel() -> None:
     assert sum(m.layer_cells) == 12
 
 
+def test_funnel_cell_order_puts_every_skewed_cell_at_an_even_index() -> None:
+    """The v1912 package's fvc::reconstruct is wrong in skewed cells at odd cell indices
+    (docs/slosh.md): the funnel is renumbered so that those sit at even indices only."""
+    m = ColumnMesh(HopperSection(1.6, 1.2, 0.6, "funnel", 0.4, 0.4), 12, 9)
+    order = m.cell_order
+    assert order is not None and sorted(order) == list(range(m.n_cells))
+    sloped = order < m.n_sloped_cells  # structured order: the trapezoid rows come first
+    assert m.n_sloped_cells == 12 * m.layer_cells[0] > 0
+    assert np.all(np.nonzero(sloped)[0] % 2 == 0)
+    assert np.all(m.cell_centres[order[1::2], 2] > 0.4)  # odd indices: rectangular rows only
+    values = np.arange(m.n_cells, dtype=float)
+    foam = values[order]  # a structured field written in OpenFOAM order
+    np.testing.assert_array_equal(m.to_structured(foam), values)
+    assert ColumnMesh(HopperSection(1.6, 1.2, 0.6), 12, 9).cell_order is None
+
+
+def test_funnel_too_tall_for_the_interleaved_cell_order_is_a_scenario_error() -> None:
+    with pytest.raises(ValueError, match="at most half"):
+        ColumnMesh(HopperSection(1.6, 1.2, 1.0, "funnel", 0.4, 0.8), 12, 12)
+    s = load_scenario(None, ["machine.hopper.geometry.shape='funnel'", "machine.hopper.geometry.funnel_height=0.8",
+                             "machine.hopper.geometry.fill_height=1.0"])
+    with pytest.raises(ScenarioError) as info:
+        case_from_scenario(s)
+    assert info.value.key == "machine.hopper.geometry.funnel_height"
+
+
 # --------------------------------------------------------------------------- rheology
 def test_bingham_maps_to_herschel_bulkley_kinematic_parameters() -> None:
     rh = Rheology("bingham", 2400.0, 20.0, yield_stress=48.0, viscosity_cap=0.05)

@@ -262,21 +262,10 @@ def acceleration_from_simulation(scenario: Any, t_end: float, centroid_height: f
                                 thdd[sel], width, centroid_height, scenario.environment.gravity)
 
 
-def case_from_scenario(scenario: Any, fast: bool = False, allow_funnel: bool = False) -> SloshCase:
-    """Build the :class:`SloshCase` of a scenario (``fast``: a third of the cells each way, 1 s).
-
-    ``allow_funnel`` lets the (experimental, currently diverging) funnel section through.
-    """
+def case_from_scenario(scenario: Any, fast: bool = False) -> SloshCase:
+    """Build the :class:`SloshCase` of a scenario (``fast``: a third of the cells each way, 1 s)."""
     geo = scenario.machine.hopper.geometry
     sl = scenario.slosh
-    if geo.shape == "funnel" and not allow_funnel:
-        from ..scenario import ScenarioError
-
-        raise ScenarioError(
-            "machine.hopper.geometry.shape",
-            "the slosh CFD supports the rectangular section only for now: the funnel mesh is written, but "
-            "interFoam v1912 diverges on its sloped layer (see docs/slosh.md)",
-        )
     section = HopperSection(
         width=geo.width, height=geo.height, fill_height=geo.fill_height, shape=geo.shape,
         outlet_width=geo.outlet_width if geo.shape == "funnel" else 0.0,
@@ -285,7 +274,14 @@ def case_from_scenario(scenario: Any, fast: bool = False, allow_funnel: bool = F
     nx, nz, t_end = sl.cells_x, sl.cells_z, sl.t_end
     if fast:
         nx, nz, t_end = max(8, nx // 3), max(6, nz // 3), min(t_end, 1.0)
-    mesh = ColumnMesh(section, nx, nz)
+    try:
+        mesh = ColumnMesh(section, nx, nz)
+    except ValueError as exc:
+        if "funnel" not in str(exc):
+            raise
+        from ..scenario import ScenarioError
+
+        raise ScenarioError("machine.hopper.geometry.funnel_height", str(exc)) from exc
     accel: tuple[tuple[float, float, float], ...] = ()
     rotation: tuple[tuple[float, float, float], ...] = ()
     u0 = 0.0
@@ -454,6 +450,13 @@ def write_case(case: SloshCase, directory: str | Path) -> Path:
     system, constant, zero = root / "system", root / "constant", root / "0"
     m = case.mesh
     _write(system / "blockMeshDict", m.block_mesh_dict())
+    if m.cell_order is not None:  # funnel: skewed cells at even indices (see mesh.py)
+        _write(system / "renumberMeshDict", {"sortCoupledFaceCells": False, "writeMaps": False, "method": "manual",
+                                             "manualCoeffs": {"dataFile": '"cellMap"'}})
+        (constant / "cellMap").parent.mkdir(parents=True, exist_ok=True)
+        (constant / "cellMap").write_text(
+            "FoamFile { version 2.0; format ascii; class labelList; location \"constant\"; object cellMap; }\n"
+            f"{m.n_cells}\n(\n" + "\n".join(str(int(v)) for v in m.cell_order) + "\n)\n")
     control = {
         "application": "interFoam", "startFrom": "latestTime", "startTime": 0, "stopAt": "endTime",
         "endTime": case.t_end, "deltaT": 1e-4, "writeControl": "adjustableRunTime",

@@ -54,7 +54,8 @@ import numpy as np
 from .case import TABLE_SPACING, SloshCase, write_acceleration_table, write_case
 from .equivalent import EquivalentSloshModel
 from .read import field_times, read_forces, read_table
-from .run import check_openfoam, run_solver, run_utility
+from .run import check_openfoam, run_solver
+from .solve import make_mesh
 
 __all__ = ["SloshSubsystem"]
 
@@ -127,9 +128,7 @@ class SloshSubsystem:
         case = replace(self.case, acceleration=((0.0, acc[0], acc[2]), (1e9, acc[0], acc[2])), rotation=(), t_end=macro_step,
                        write_interval=macro_step, sample_interval=min(self.case.sample_interval, macro_step), n_procs=1)
         write_case(case, self.root)
-        run_utility(self.root, "blockMesh")
-        if case.uses_set_fields:
-            run_utility(self.root, "setFields")
+        make_mesh(case, self.root)
         self.t = 0.0
         self.y_model.init(0.0, acc)
         sec = self.case.section

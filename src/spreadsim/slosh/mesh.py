@@ -9,6 +9,19 @@ from the outlet gates to the vertical walls; its columns are skewed strips with
 horizontal top and bottom faces, so a column sum of the phase fraction times the
 layer thickness is still the height of the concrete in that strip.
 
+**Cell order of the funnel mesh.** The fvc::reconstruct of the Debian OpenFOAM v1912
+package (``U = HbyA + rAU reconstruct(...)`` in interFoam, ``U = reconstruct(phi)`` in
+potentialFoam) returns wrong cell vectors in every cell with an *odd* cell index whose
+reconstruction tensor ``sum(n Sf)`` has an off-diagonal (x, z) part, i.e. in every
+skewed cell at an odd index; cells at even indices and axis-aligned cells are exact
+(measured on a plain parallelogram block: the odd cells wrong by up to 7.5x the velocity,
+the even ones to 1e-15; see docs/slosh.md). In the funnel that made the sloped layer
+unstable from rest. :attr:`ColumnMesh.cell_order` therefore renumbers the funnel mesh
+(``renumberMesh``, method ``manual``) so that every skewed cell of the trapezoid layer
+sits at an even index, interleaved with the axis-aligned cells of the rectangular
+layers at the odd ones; fields read back are mapped to the structured (blockMesh)
+order with :meth:`ColumnMesh.to_structured`.
+
 OpenFOAM coordinates are the hopper frame: x across the width (travel direction X),
 z up, y the one-cell thickness direction (``empty`` patches, 2D).
 """
@@ -100,6 +113,46 @@ class ColumnMesh:
     def __post_init__(self) -> None:
         if self.cells_x < 2 or self.cells_z < len(self.section.levels) - 1:
             raise ValueError("too few cells for the section")
+        if self.section.is_funnel and 2 * self.n_sloped_cells > self.n_cells:
+            raise ValueError(
+                f"the funnel layer holds {self.n_sloped_cells} of {self.n_cells} cells: at most half of the cells can be "
+                "skewed (the funnel mesh interleaves them with axis-aligned cells, see docs/slosh.md); "
+                "lower the funnel height relative to the wall height")
+
+    @property
+    def n_sloped_cells(self) -> int:
+        """Cells of the sloped (trapezoid) layer: the lowest rows of a funnel, 0 otherwise."""
+        if not self.section.is_funnel:
+            return 0
+        upper = self.section.levels[1:]
+        rows = sum(n for n, z in zip(self.layer_cells, upper) if z <= self.section.funnel_height + 1e-12)
+        return self.cells_x * rows
+
+    @cached_property
+    def cell_order(self) -> np.ndarray | None:
+        """OpenFOAM cell order as structured indices (``renumberMesh`` manual map), ``None``: blockMesh order.
+
+        Entry ``n`` is the structured (blockMesh) index of OpenFOAM cell ``n``: the skewed
+        cells of the funnel layer at the even indices 0, 2, 4, ..., each followed by an
+        axis-aligned cell of the rectangular layers, the remaining axis-aligned cells after.
+        """
+        n_s = self.n_sloped_cells
+        if n_s == 0:
+            return None
+        order = np.empty(self.n_cells, dtype=int)
+        order[0:2 * n_s:2] = np.arange(n_s)
+        order[1:2 * n_s:2] = np.arange(n_s, 2 * n_s)
+        order[2 * n_s:] = np.arange(2 * n_s, self.n_cells)
+        return order
+
+    def to_structured(self, values: np.ndarray) -> np.ndarray:
+        """Cell values (last axis) from OpenFOAM order to the structured order (row by row)."""
+        v = np.asarray(values)
+        if self.cell_order is None:
+            return v
+        out = np.empty_like(v)
+        out[..., self.cell_order] = v
+        return out
 
     @property
     def thickness(self) -> float:
@@ -142,7 +195,7 @@ class ColumnMesh:
         return self.cells_x * self.cells_z
 
     def cell_index(self, i: int | np.ndarray, k: int | np.ndarray) -> np.ndarray:
-        """Global OpenFOAM cell index of column ``i``, row ``k`` (blockMesh order)."""
+        """Structured (blockMesh-order) cell index of column ``i``, row ``k``."""
         return np.asarray(i) + self.cells_x * np.asarray(k)
 
     def column_x(self, z: float | np.ndarray) -> np.ndarray:
@@ -153,7 +206,7 @@ class ColumnMesh:
 
     @cached_property
     def cell_centres(self) -> np.ndarray:
-        """Approximate cell centres (n_cells, 3) in OpenFOAM order (x, y, z)."""
+        """Approximate cell centres (n_cells, 3) in structured order (x, y, z)."""
         zc = self.z_centres
         xc = self.column_x(zc)  # (nz, nx)
         out = np.empty((self.n_cells, 3))
@@ -168,7 +221,7 @@ class ColumnMesh:
         Parameters
         ----------
         alpha
-            Phase fraction, shape ``(..., n_cells)`` in OpenFOAM cell order.
+            Phase fraction, shape ``(..., n_cells)`` in structured order (:meth:`to_structured`).
 
         Returns
         -------

@@ -210,6 +210,7 @@ def read_result(case_dir: Path, case: SloshCase, run: RunInfo | None = None, dep
         eta[name] = block @ m.dz - zf
         columns[name] = float(m.column_x(zf)[i])
     t_fields, alpha = read_field_series(case_dir, ALPHA)
+    alpha = m.to_structured(alpha) if alpha.size else alpha  # OpenFOAM (renumbered) -> row-by-row order
     eta_profile = m.column_heights(alpha) - zf if alpha.size else np.empty((0, m.cells_x))
     fo = read_forces(case_dir, "forces")
     fl = read_forces(case_dir, "forcesLeft")

@@ -11,7 +11,7 @@ from .case import SloshCase, write_case
 from .result import SloshResult, read_result
 from .run import STAGE, check_openfoam, log_tail, run_solver, run_utility
 
-__all__ = ["solve"]
+__all__ = ["solve", "make_mesh"]
 
 
 def solve(
@@ -46,9 +46,7 @@ def solve(
     t0 = time.perf_counter()
     write_case(case, root)
     py_time = time.perf_counter() - t0
-    run_utility(root, "blockMesh")
-    if case.uses_set_fields:
-        run_utility(root, "setFields")
+    make_mesh(case, root)
     info = run_solver(root, "interFoam", n_procs=case.n_procs, t_end=case.t_end, progress=progress, timeout=timeout)
     t1 = time.perf_counter()
     try:
@@ -57,3 +55,16 @@ def solve(
         raise StageError(STAGE, f"cannot read the solver output: {exc}", log_tail(info.log)) from exc
     result.python_time = py_time + time.perf_counter() - t1
     return result
+
+
+def make_mesh(case: SloshCase, root: Path) -> None:
+    """Mesh a written case and set its initial fields: blockMesh, renumberMesh (funnel), setFields.
+
+    The funnel mesh is renumbered so that its skewed cells sit at even cell indices, where
+    the v1912 package's ``fvc::reconstruct`` is exact (see :mod:`spreadsim.slosh.mesh`).
+    """
+    run_utility(root, "blockMesh")
+    if case.mesh.cell_order is not None:
+        run_utility(root, "renumberMesh", ["-overwrite", "-dict", "system/renumberMeshDict"])
+    if case.uses_set_fields:
+        run_utility(root, "setFields")
