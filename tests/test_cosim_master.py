@@ -80,3 +80,25 @@ def test_oneway_converges_to_twoway_as_the_concrete_gets_light():
         assert r["max_coupling_error"] <= 1e-3 + 1e-12
     assert light["max_difference_oneway_twoway_rel"] < 0.1
     assert paper["max_difference_oneway_twoway_rel"] > 3 * light["max_difference_oneway_twoway_rel"]
+
+
+def test_two_way_run_keeps_the_whole_sensor_series():
+    """The two-way co-simulation's result holds the multibody sensor series over all
+    macro-steps (repeated steps dropped), sampled like a monolithic run: with the slosh
+    coupling switched off (iterations accepted, the slosh model's mass made negligible)
+    it equals the monolithic run of the same move (within 1 % of the swing: each macro-step
+    restarts the generalized-alpha integrator, measured 0.26 %)."""
+    from spreadsim.cosim.master import cosimulate_paper
+    from spreadsim.multibody.simulate import simulate_multibody
+
+    s = scenario('multibody.beams="rigid"', "simulation.t_end=2.0", "simulation.output_dt=0.01", "concrete.density=1e-3")
+    two = cosimulate_paper(s, None)
+    one = simulate_multibody(s)
+    t2, t1 = two.dataset["t"].values, one.dataset["t"].values
+    assert len(t2) == len(t1) and np.all(np.diff(t2) > 0)
+    assert np.abs(t2 - t1).max() < 1e-9
+    for name in ("trolley_x", "theta_x", "hopper_z"):
+        a, b = two.dataset[name].values, one.dataset[name].values
+        assert np.abs(a - b).max() <= 1e-2 * max(np.abs(b - b[0]).max(), 1e-6), name
+    assert two.summary["max_coupling_error"] <= s.multibody.coupling_tolerance
+    assert "coupling_error" in two.dataset and two.dataset.sizes["t_macro"] == round(2.0 / s.multibody.coupling_dt)

@@ -201,6 +201,7 @@ def _twoway_with_equivalent_slosh(scenario: Scenario, flex: Any) -> tuple[Any, C
     mb = scenario.multibody
     sub = MultibodySubsystem(scenario, flex)
     sub.init()
+    sub.accumulate = True
     slosh = EquivalentSloshModel.from_scenario(scenario)
     log = cosimulate(
         sub, slosh, scenario.simulation.t_end, macro_step=mb.coupling_dt, tolerance=mb.coupling_tolerance,
@@ -212,51 +213,34 @@ def _twoway_with_equivalent_slosh(scenario: Scenario, flex: Any) -> tuple[Any, C
 def cosimulate_paper(scenario: Scenario, flex: Any) -> Any:
     """Two-way coupling of the scenario's multibody model with the equivalent mechanical slosh
     model (``slosh.rom_*``); returns :class:`~spreadsim.multibody.simulate.MultibodyResults`
-    whose dataset holds the co-simulation record and whose summary the coupling error."""
-    from ..multibody.simulate import MultibodyResults
+    with the multibody model's full sensor series (as a monolithic run) plus the
+    co-simulation record per macro-step (dimension ``t_macro``), and a summary with the
+    coupling error."""
+    from ..multibody.simulate import MultibodyResults, summarize
     from ..results import provenance
 
     mb = scenario.multibody
     sub, log = _twoway_with_equivalent_slosh(scenario, flex)
-    ds = log.to_xarray()
-    theta = np.abs(ds["sway_angle"].values).max() if ds.sizes["t"] else 0.0
-    summary = {
+    series = sub.collect()
+    record = log.to_xarray().rename({"t": "t_macro"})
+    ds = xr.merge([series, record], combine_attrs="override")
+    theta = np.abs(record["sway_angle"].values).max() if record.sizes["t_macro"] else 0.0
+    wall = log.wall_multibody + log.wall_slosh
+    summary = summarize(sub, series, "twoway")
+    summary.update({
         "model": "multibody (exudyn) + equivalent slosh model, two-way Gauss-Seidel",
-        "coupling": "twoway",
-        "t_end_s": float(ds["t"].values[-1]),
         "macro_step_s": mb.coupling_dt,
         "coupling_tolerance": mb.coupling_tolerance,
-        "max_coupling_error": float(ds["coupling_error"].max()),
-        "mean_iterations": float(ds["coupling_iterations"].mean()),
-        "peak_slosh_force_x_N": float(np.abs(ds["slosh_force"].sel(axis="x")).max()),
-        "wall_time_s": log.wall_multibody + log.wall_slosh,
-        "real_time_factor": float(ds["t"].values[-1]) / max(log.wall_multibody + log.wall_slosh, 1e-12),
-        "peak_hopper_sway_m": float(scenario.machine.hopper.length * math.sin(theta)),
+        "max_coupling_error": float(record["coupling_error"].max()),
+        "mean_iterations": float(record["coupling_iterations"].mean()),
+        "peak_slosh_force_x_N": float(np.abs(record["slosh_force"].sel(axis="x")).max()),
+        "wall_time_s": wall,
+        "real_time_factor": float(record["t_macro"].values[-1]) / max(wall, 1e-12),
+        "real_time_factor_note": "simulated time / wall time of both subsystems, repeated macro-steps included",
         "peak_theta_rad": float(theta),
-        **_beam_extremes(flex, log),
-        "max_motor_torque_Nm": {},
-        "beams": sub.model.beams,
         "provenance": provenance(scenario, model="multibody-cosim"),
-    }
+    })  # fmt: skip
     return MultibodyResults(ds, summary)
-
-
-def _beam_extremes(flex: Any, log: CouplingLog) -> dict[str, Any]:
-    """Largest rail deflection (with position) and von Mises stress over the macro-step ends."""
-    from ..multibody.flexbody import von_mises
-
-    if not flex or not log.beam_q:
-        return {"max_beam_deflection_m": None, "max_beam_deflection_position_m": None, "max_stress_Pa": None}
-    best_w, best_x, best_s = 0.0, None, 0.0
-    for k, fb in enumerate(flex):
-        q = np.array([row[k] for row in log.beam_q])
-        uz = fb.rail_uz(q)
-        i, j = np.unravel_index(int(np.argmin(uz)), uz.shape)
-        if -uz[i, j] > best_w:
-            best_w, best_x = float(-uz[i, j]), float(fb.rail_x[j])
-        best_s = max(best_s, float(von_mises((q @ fb.stress_recovery_matrix().T).reshape(len(q), -1, 6)).max()))
-    return {"max_beam_deflection_m": best_w, "max_beam_deflection_position_m": best_x, "max_stress_Pa": best_s,
-            "beam_extremes_note": "sampled at the macro-step ends"}
 
 
 def rom_force_table(scenario: Scenario, dataset: xr.Dataset) -> list[list[float]]:

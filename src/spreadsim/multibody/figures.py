@@ -70,13 +70,15 @@ def plot_multibody(ds: xr.Dataset, folder: Path) -> list[Path]:
             a.grid(alpha=0.3)
         save(fig, "drives.png")
 
-    fig, ax = plt.subplots(figsize=(7, 3.5))
-    for w in ds["wheel"].values:
-        ax.plot(t, ds["wheel_force_z"].sel(wheel=w) / 1e3, label=str(w))
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("wheel normal force [kN]")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
+    fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    for variable, dim, a, title in (("wheel_force_z", "wheel", ax[0], "trolley wheels on the beams' rails"), ("cart_wheel_force_z", "cart_wheel", ax[1], "cart wheels on the frame rails")):
+        for w in ds[dim].values:
+            a.plot(t, ds[variable].sel({dim: w}) / 1e3, label=str(w))
+        a.set_ylabel("normal force [kN]")
+        a.set_title(title, fontsize=9)
+        a.legend(fontsize=8)
+        a.grid(alpha=0.3)
+    ax[1].set_xlabel("t [s]")
     save(fig, "contacts.png")
 
     if "rail_deflection" in ds:

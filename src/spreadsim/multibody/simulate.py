@@ -113,6 +113,10 @@ class MultibodySubsystem:
         self.wall_time = 0.0
         self.n_steps = 0
         self._feed = {axis: feed_mass(self.model, axis) for axis in ("x", "y")}
+        #: keep the sensor series of every :meth:`step` (macro-steps of a co-simulation),
+        #: not only of the last; a :meth:`restore` drops those after the restored time
+        self.accumulate = False
+        self._series: list[dict[str, np.ndarray]] = []
 
     # ------------------------------------------------------------------ controllers
     def motor_torque(self, motor_index: int, t: float, s: float, s_t: float) -> float:
@@ -331,6 +335,12 @@ class MultibodySubsystem:
 
         self.t = saved[0]
         self.model.mbs.systemData.SetSystemState(saved[1], configuration=exu.ConfigurationType.Initial)
+        while self._series and self._series[-1]["trolley_pos"][-1, 0] > self.t + 1e-12:  # only the newest chunks can lie ahead
+            chunk = self._series.pop()
+            rows = chunk["trolley_pos"][:, 0] <= self.t + 1e-12
+            if np.any(rows):
+                self._series.append({name: a[rows] for name, a in chunk.items()})
+                break
 
     def step(self, dt: float) -> None:
         """Advance by ``dt`` (rounded to whole ``multibody.time_step`` steps) with generalized-alpha.
@@ -362,8 +372,19 @@ class MultibodySubsystem:
             raise SimulationError(f"multibody: integration failed between t = {self.t:.6g} s and {self.t + n * h:.6g} s: {reason}", self.t, "failed")
         state = mbs.systemData.GetSystemState(configuration=exu.ConfigurationType.Current)
         mbs.systemData.SetSystemState(state, configuration=exu.ConfigurationType.Initial)
+        if self.accumulate:
+            self._keep_series()
         self.t += n * h
         self.n_steps += n
+
+    def _keep_series(self) -> None:
+        """Append this step's sensor rows (after the last kept time) to the series."""
+        mbs = self.model.mbs
+        chunk = {name: np.asarray(mbs.GetSensorStoredData(i)) for name, i in self.model.sensors.items()}
+        last = self._series[-1]["trolley_pos"][-1, 0] if self._series else -np.inf
+        keep = chunk["trolley_pos"][:, 0] > last + 1e-12
+        if np.any(keep):
+            self._series.append({name: a[keep] for name, a in chunk.items()})
 
     def outputs(self) -> dict[str, np.ndarray]:
         """Hopper position, velocity, acceleration [m, m/s, m/s²] now; ``beam_q``: the
@@ -384,13 +405,16 @@ class MultibodySubsystem:
 
     # ------------------------------------------------------------------ results
     def collect(self) -> xr.Dataset:
-        """Time series of the last :meth:`step` call from the sensors (sampled at ``simulation.output_dt``)."""
+        """Time series from the sensors (sampled at ``simulation.output_dt``): of the last
+        :meth:`step` call, or of all of them with :attr:`accumulate`."""
         mbs = self.model.mbs
         m = self.model
         s = m.sensors
         mb = self.scenario.multibody
 
         def get(name: str) -> np.ndarray:
+            if self._series:
+                return np.concatenate([chunk[name] for chunk in self._series])
             return np.asarray(mbs.GetSensorStoredData(s[name]))
 
         base = get("trolley_pos")

@@ -23,7 +23,7 @@ FIGURE_CAPTIONS = {
     "motion.png": "Multibody model: trolley and cart position and speed, hopper acceleration (paper §8 motion curves).",
     "sway.png": "Multibody model: hopper sway angles.",
     "drives.png": "Multibody model: motor torques and rack forces of the servo drive lines (paper §8 motor driving forces).",
-    "contacts.png": "Multibody model: normal forces of the four trolley wheels on the flexible beams' rails.",
+    "contacts.png": "Multibody model: normal forces of the four trolley wheels on the beams' rails and of the four cart wheels on the frame rails.",
     "deflection.png": "Multibody model: rail deflection along the span at the worst instant, and the largest deflection over time (paper §8 deformation of the flexible beams).",
 }
 
@@ -67,7 +67,7 @@ def run_multibody(scenario: Scenario, folder: Path, coupling: str = "none", fast
 
         results = simulate_multibody(scenario, flex, coupling=coupling)
     results.write(folder)
-    if plots and coupling != "twoway":  # the co-simulation record is per macro-step, without the sensor series
+    if plots:
         from .figures import plot_multibody, write_vtu_series
 
         paths = plot_multibody(results.dataset, folder)
