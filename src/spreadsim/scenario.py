@@ -163,8 +163,11 @@ class Concrete(_Section):
 
 # --------------------------------------------------------------------------- slosh CFD
 class Slosh(_Section):
-    """Free-surface CFD of the concrete in the hopper (OpenFOAM interFoam, 2D XZ section)."""
+    """Free-surface CFD of the concrete in the hopper (OpenFOAM interFoam, 2D XZ section or 3D box)."""
 
+    dimension: Literal["2d", "3d"] = Field(
+        "2d", description="2D XZ cross-section (one cell thick) or the 3D box of the rectangular hopper (slow)"
+    )
     loading: Literal["initial_velocity", "acceleration", "simulation"] = Field(
         "initial_velocity",
         description="paper's relative method, a prescribed hopper acceleration, or the swaying hopper of a rigid5 simulation",
@@ -174,8 +177,13 @@ class Slosh(_Section):
         default_factory=list,
         description="[[t, a_x, a_z], ...] hopper acceleration; empty: the trapezoidal move of drive.x [s, m/s^2]",
     )
+    acceleration_table_y: list[list[float]] = Field(
+        default_factory=list,
+        description="[[t, a_y], ...] hopper acceleration along Y (3D box only); empty: the move of drive.y in velocity mode, else none [s, m/s^2]",
+    )
     cells_x: int = Field(120, ge=4, le=2000, description="cells across the width [-]")
     cells_z: int = Field(80, ge=4, le=2000, description="cells over the wall height [-]")
+    cells_y: int = Field(0, ge=0, le=2000, description="cells over the hopper depth (3D box); 0: the X cell size [-]")
     t_end: float = Field(4.0, gt=0.0, le=1e4, description="simulated time [s] [paper: 4 s]")
     write_interval: float = Field(0.05, gt=0.0, description="interval of field snapshots [s]")
     sample_interval: float = Field(0.005, gt=0.0, description="interval of surface and wall-pressure samples [s]")
@@ -296,6 +304,10 @@ class Vibration(_Section):
     random_duration: float = Field(300.0, ge=0.0, description="length of the time-domain random-response check, 0 = skip [s]")
     welch_segment: float = Field(20.0, gt=0.0, description="Welch segment length [s]")
     random_seed: int = Field(1, ge=0, description="seed of the random input history [-]")
+    slosh_modes: int = Field(
+        0, ge=0, le=10,
+        description="equivalent slosh modes per horizontal axis coupled to the hopper in the linear models; 0 = the concrete moves rigidly with the hopper (paper) [-]",
+    )
     campbell_positions: int = Field(21, ge=0, le=1000, description="trolley positions of the frequency-vs-position map, 0 = skip [-]")
     fill_levels: list[float] = Field(
         default_factory=lambda: [0.0, 0.25, 0.5, 0.75, 1.0],

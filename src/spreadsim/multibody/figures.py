@@ -169,7 +169,7 @@ def write_mode_shapes(linearization: Any, shapes: np.ndarray, frequencies_hz: np
     entries = []
     picked = [i for i in range(shapes.shape[1]) if frequencies_hz[i] > 0.0][:max_modes]
     for j, i in enumerate(picked):
-        q = lin.T @ shapes[:, i]
+        q = lin.T @ shapes[: lin.T.shape[1], i]  # coordinates beyond the model's (slosh) are not drawn
         u = np.zeros_like(ref)
         for k, fb in enumerate(beams):
             frame = q[lin.beam_frame_index[k]]

@@ -23,6 +23,7 @@ from ..symbolic.models import MODELS
 from .analysis import RandomResponse, VibrationResults, analyse
 from .campbell import frequency_map
 from .linearize import RAIL_INPUTS, linearize
+from .slosh import with_slosh
 from .system import SecondOrderSystem
 
 #: displacement inputs of any model: flex7's rail profiles, and the multibody model's ground motion too
@@ -111,6 +112,16 @@ def _linearizer(model: str, scenario: Scenario, record: dict[str, Any], fast: bo
     raise ScenarioError("--model", f"unknown model {model!r}; accepted: {', '.join(VIBRATION_MODELS)}")
 
 
+def _with_fill(scenario: Scenario, fraction: float) -> Scenario:
+    """The scenario with its hopper filled to ``fraction`` of the fill height (the slosh
+    modes' depth; the volume fraction for the rectangular hopper)."""
+    if fraction == 1.0:
+        return scenario
+    hopper = scenario.machine.hopper
+    geometry = hopper.geometry.model_copy(update={"fill_height": fraction * hopper.geometry.fill_height})
+    return scenario.model_copy(update={"machine": scenario.machine.model_copy(update={"hopper": hopper.model_copy(update={"geometry": geometry})})})
+
+
 def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, progress: Callable[[str], None] | None = None) -> VibrationResults:
     """Linearize ``model`` of ``scenario`` and run the whole vibration analysis.
 
@@ -129,7 +140,15 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
         vib = vib.model_copy(update=updates)
         scenario = scenario.model_copy(update={"vibration": vib})
     record: dict[str, Any] = {}
-    lin = _linearizer(model, scenario, record, fast)
+    rigid_concrete = _linearizer(model, scenario, record, fast)
+
+    def lin(trolley_position: float | None = None, parameters: Mapping[str, float] | None = None, fill: float = 1.0) -> SecondOrderSystem:
+        system = rigid_concrete(trolley_position=trolley_position, parameters=parameters)
+        if vib.slosh_modes == 0:
+            return system
+        # an empty hopper keeps a film (1 % of the fill): the map's modes stay the same set
+        return with_slosh(system, _with_fill(scenario, max(fill, 0.01)), vib.slosh_modes)
+
     say(f"{model}: linearize")
     system = lin()
     if vib.frf_input in DISPLACEMENT_INPUTS and vib.frf_input not in system.inputs:
@@ -141,10 +160,15 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
         )
     x0 = float(system.operating_point.get("trolley_position_m", 0.5 * scenario.machine.beams.span))
     respond = None
-    if model in MODELS and vib.drive_condition != "locked":
+    if model in MODELS and vib.drive_condition != "locked" and vib.slosh_modes == 0:
         if vib.psd_output in ("hopper_x", "hopper_y", "hopper_z", "hopper_ax", "hopper_ay", "hopper_az", "theta_x", "theta_y"):
             respond = _analytic_random_response(model, scenario, x0, vib.psd_output)
     results = analyse(system, vib, random_response=respond, progress=lambda m: say(f"{model}: {m}"))
+    if vib.slosh_modes:
+        results.summary["random_response_check"]["reason"] = (
+            "vibration.slosh_modes > 0: the nonlinear models carry the concrete rigidly, so a simulated random "
+            "response cannot check the slosh-coupled linear model"
+        )
     if "operating_point" in record:
         from ..multibody.figures import write_mode_shapes
 
@@ -159,7 +183,7 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
         say(f"{model}: frequencies vs fill level")
         fills = sorted(vib.fill_levels)
         masses = {f: hopper_mass_at_fill(scenario, f) for f in fills}
-        results.maps["fill"] = frequency_map(lambda f: lin(trolley_position=x0, parameters={"m": masses[f]}), fills, "fill", "1")
+        results.maps["fill"] = frequency_map(lambda f: lin(trolley_position=x0, parameters={"m": masses[f]}, fill=f), fills, "fill", "1")
     for name, m in results.maps.items():
         f = m["natural_frequency"].values
         results.summary[f"{name}_map_range_hz"] = {

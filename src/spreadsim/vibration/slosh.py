@@ -1,0 +1,165 @@
+"""Sloshing concrete in the linear models: the equivalent spring-mass slosh modes
+coupled to the hopper.
+
+Every model of the spreader carries the concrete as part of the hopper's rigid mass
+``m`` (the paper's particle). The equivalent mechanical model of a rectangular tank
+(linear potential theory, :mod:`spreadsim.slosh.equivalent`) splits the liquid into a
+rigid part and one oscillator per slosh mode: mass ``m_n``, frequency
+``ω_n² = g k_n tanh(k_n h)``, damping ``ζ_n``. With ``η_n`` the displacement of
+oscillator n relative to the hopper along its axis and ``J`` the row of the hopper's
+position along that axis (``hopper_x = J q``), the kinetic energy of the concrete is
+
+    ½ (m − Σ m_n) |J q̇|² + Σ ½ m_n (J q̇ + η̇_n)²,
+
+so the augmented mass matrix is ``[[M, m_n Jᵀ], [m_n J, m_n]]``, the oscillators add
+``k_n = m_n ω_n²`` and ``c_n = 2 ζ_n m_n ω_n`` on their own coordinates, and gravity
+acts on the whole mass as before (the oscillators move horizontally with the hopper,
+so the pendulum's gravity stiffness is that of the total mass). The same augmentation
+serves every model whose outputs include the hopper's ``hopper_x`` / ``hopper_y``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from ..scenario import Scenario
+from .system import SecondOrderSystem
+
+__all__ = ["with_slosh", "SLOSH_PART"]
+
+#: part name of the oscillating concrete in the energy tables
+SLOSH_PART = "sloshing concrete"
+
+
+def _pad(a: np.ndarray, n_new: int) -> np.ndarray:
+    out = np.zeros((a.shape[0] + n_new, a.shape[1] + n_new))
+    out[: a.shape[0], : a.shape[1]] = a
+    return out
+
+
+def with_slosh(system: SecondOrderSystem, scenario: Scenario, n_modes: int) -> SecondOrderSystem:
+    """``system`` with ``n_modes`` slosh modes per horizontal axis coupled to its hopper.
+
+    Parameters
+    ----------
+    system
+        A linear model with hopper position outputs ``hopper_x`` (and ``hopper_y``).
+    scenario
+        Hopper geometry, fill, concrete density, gravity and ``slosh.rom_damping_ratio``.
+    n_modes
+        Slosh modes per axis (the antisymmetric modes 1, 3, 5, ...); 0 returns ``system``.
+
+    Returns
+    -------
+    SecondOrderSystem
+        With coordinates ``slosh_x1``, ``slosh_x3``, ... [m] (relative to the hopper) and
+        outputs ``slosh_force_x`` / ``slosh_force_y`` [N] (the oscillators' force on the
+        hopper).
+
+    Raises
+    ------
+    ValueError
+        If the system has no hopper position output or the sloshing mass exceeds the
+        hopper mass.
+    """
+    from ..slosh.equivalent import EquivalentSloshModel
+
+    if n_modes == 0:
+        return system
+    axes = "".join(a for a in "xy" if f"hopper_{a}" in system.outputs)
+    if not axes:
+        raise ValueError("with_slosh: the system has no hopper_x / hopper_y output to couple the slosh modes to")
+    rows = {a: system.outputs.index(f"hopper_{a}") for a in axes}
+    for a, r in rows.items():
+        if np.any(system.Cv[r]) or np.any(system.Ca[r]):
+            raise ValueError(f"with_slosh: output hopper_{a} is not a position (it has velocity or acceleration terms)")
+    eq = EquivalentSloshModel.from_scenario(scenario, n_modes=n_modes, axes=axes)
+    g = scenario.environment.gravity
+    modes = eq.modes
+    n, k_new = system.n, len(modes)
+    per_axis = {a: float(sum(md.mass for md in modes if md.axis == a)) for a in axes}
+    sloshing = max(per_axis.values())
+    hopper_mass = float(system.operating_point.get("hopper_mass_kg", system.operating_point.get("hopper_mass", scenario.machine.hopper.mass)))
+    if sloshing > hopper_mass:
+        raise ValueError(f"with_slosh: the sloshing concrete ({sloshing:.0f} kg along one axis) exceeds the hopper mass ({hopper_mass:.0f} kg)")
+
+    M, K, C = _pad(system.M, k_new), _pad(system.K, k_new), _pad(system.C, k_new)
+    rigid_share = np.zeros_like(M)  # the oscillators' mass taken out of the hopper's rigid motion
+    slosh_mass = np.zeros_like(M)
+    slosh_k = np.zeros_like(M)
+    slosh_c = np.zeros_like(M)
+    names, units = list(system.coordinates), dict(system.units)
+    force_rows: dict[str, tuple[np.ndarray, np.ndarray]] = {a: (np.zeros(n + k_new), np.zeros(n + k_new)) for a in axes}
+    for j, md in enumerate(modes):
+        i = n + j
+        J = np.zeros(n + k_new)
+        J[:n] = system.Cd[rows[md.axis]]
+        v = J.copy()
+        v[i] = 1.0
+        omega = md.omega(g, eq.fill_height)
+        rigid_share += md.mass * np.outer(J, J)
+        slosh_mass += md.mass * np.outer(v, v)
+        slosh_k[i, i] = md.mass * omega**2
+        slosh_c[i, i] = 2.0 * md.damping_ratio * md.mass * omega
+        name = f"slosh_{md.axis}{md.order}"
+        names.append(name)
+        units[name] = "m"
+        force_rows[md.axis][0][i] = slosh_k[i, i]
+        force_rows[md.axis][1][i] = slosh_c[i, i]
+    M = M - rigid_share + slosh_mass
+    K, C = K + slosh_k, C + slosh_c
+
+    def pad_rows(a: np.ndarray) -> np.ndarray:
+        return np.hstack([a, np.zeros((a.shape[0], k_new))])
+
+    out_names = list(system.outputs) + [f"slosh_force_{a}" for a in axes]
+    Cd = np.vstack([pad_rows(system.Cd)] + [force_rows[a][0] for a in axes])
+    Cv = np.vstack([pad_rows(system.Cv)] + [force_rows[a][1] for a in axes])
+    Ca = np.vstack([pad_rows(system.Ca)] + [np.zeros(n + k_new) for _ in axes])
+    Du = None if system.Du is None else np.vstack([system.Du, np.zeros((len(axes), len(system.inputs)))])
+    for a in axes:
+        units[f"slosh_force_{a}"] = "N"
+
+    def padded(parts: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        return {name: _pad(p, k_new) for name, p in parts.items()}
+
+    mass_parts = padded(system.mass_parts)
+    if "hopper" in mass_parts:
+        mass_parts["hopper"] = mass_parts["hopper"] - rigid_share
+        mass_parts[SLOSH_PART] = slosh_mass
+    else:
+        mass_parts = {}
+    stiffness_parts = padded(system.stiffness_parts)
+    damping_parts = padded(system.damping_parts)
+    if stiffness_parts:
+        stiffness_parts[SLOSH_PART] = slosh_k
+    if damping_parts:
+        damping_parts[SLOSH_PART] = slosh_c
+    pad_vector = np.zeros(k_new)  # a rigid translation leaves the concrete at rest relative to the hopper
+    rigid = {d: np.concatenate([r, pad_vector]) for d, r in system.rigid_directions.items()}
+    operating = dict(system.operating_point)
+    operating.update({"slosh_modes_per_axis": n_modes, **{f"sloshing_mass_{a}_kg": m for a, m in per_axis.items()},
+                      **{f"slosh_{md.axis}{md.order}_hz": md.omega(g, eq.fill_height) / (2.0 * math.pi) for md in modes}})  # fmt: skip
+    return SecondOrderSystem(
+        M=M,
+        C=C,
+        K=K,
+        B=np.vstack([system.B, np.zeros((k_new, len(system.inputs)))]),
+        Bv=None if system.Bv is None else np.vstack([system.Bv, np.zeros((k_new, len(system.inputs)))]),
+        Du=Du,
+        coordinates=tuple(names),
+        inputs=system.inputs,
+        outputs=tuple(out_names),
+        Cd=Cd,
+        Cv=Cv,
+        Ca=Ca,
+        units=units,
+        operating_point=operating,
+        mass_parts=mass_parts,
+        damping_parts=damping_parts,
+        stiffness_parts=stiffness_parts,
+        rigid_directions=rigid,
+    )
