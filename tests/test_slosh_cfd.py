@@ -344,3 +344,106 @@ def test_funnel_paper_case_sloshes_between_the_frequencies_of_the_bounding_recta
     assert f_low < summ["first_mode_hz"] < f_high  # measured 0.581 Hz in (0.427, 0.635) on 60 x 40
     assert abs(summ["volume_change_rel"]) < 0.005
     assert summ["peak_side"] == "left" and 0.05 < summ["peak_height_m"] < 0.15
+
+
+# --------------------------------------------------------------------------- 3D box
+BOX_W, BOX_D = 0.5, 0.3  # 3D test box: width (X) and depth (Y) [m]; height H, fill DEPTH as above
+
+
+def box_case(cells: tuple[int, int, int] = (20, 12, 16), t_end: float = 2.1, initial_velocity: float = 0.0,
+             acceleration_y: tuple[tuple[float, float], ...] = (), observation_offset: float = BOX_W / 6) -> SloshCase:
+    """Low-viscosity water-like liquid in the 3D box, free-slip walls, coarse (25 mm) cells."""
+    nx, ny, nz = cells
+    return SloshCase(mesh=ColumnMesh(HopperSection(BOX_W, H, DEPTH), nx, nz, depth=BOX_D, cells_y=ny),
+                     rheology=Rheology("newtonian", 1000.0, 1.0e-3), t_end=t_end, write_interval=0.5,
+                     sample_interval=0.005, wall="slip", initial_velocity=initial_velocity,
+                     acceleration_y=acceleration_y, observation_offset=observation_offset)
+
+
+@pytest.fixture(scope="module")
+def box_x(tmp_path_factory: pytest.TempPathFactory):
+    """3D box released with a uniform X velocity of 0.05 m/s, 2.5 periods of mode (1, 0)."""
+    return solve(box_case(initial_velocity=0.05), tmp_path_factory.mktemp("box_x") / "case")
+
+
+def test_3d_box_first_x_mode_matches_potential_theory_and_y_loads_vanish(box_x) -> None:
+    """Mode (1, 0) of the rectangular tank: omega^2 = g k tanh(k h), k = pi / W. The
+    observation sections sit W/6 off the walls, on the nodes of mode 3."""
+    s = box_x.summary()
+    f10 = analysis.potential_frequency(BOX_W, DEPTH)
+    assert s["dimension"] == "3d" and s["mesh_cells"] == 20 * 12 * 16
+    assert s["first_mode_potential_theory_hz"] == pytest.approx(f10)
+    assert s["first_mode_hz"] == pytest.approx(f10, rel=0.02)  # measured +0.5 % on 20 x 12 x 16
+    # the liquid moving in +X piles up at the right wall first
+    assert s["peak_side"] == "right" and s["peak_height_m"] > 0.003
+    # symmetric in Y: no Y force, no roll or yaw moment (against a 3D X force of the same run)
+    fx = np.max(np.abs(box_x.force[box_x.t_forces > 0.01, 0]))
+    assert s["max_abs_force_y_N"] < 1e-3 * fx
+    assert s["max_abs_moment_x_Nm"] < 1e-3 * fx * BOX_D and s["max_abs_moment_z_Nm"] < 1e-3 * fx * BOX_D
+    # and no sloshing along Y
+    assert np.max(np.abs(box_x.antisymmetric_y)) < 0.02 * s["peak_height_m"]
+
+
+def test_3d_box_conserves_volume_and_reports_totals(box_x) -> None:
+    s = box_x.summary()
+    assert abs(s["volume_change_max_rel"]) < 1e-3
+    assert s["volume_m3"] == pytest.approx(BOX_W * BOX_D * DEPTH, rel=1e-6)
+    assert s["area_m2"] == pytest.approx(BOX_W * DEPTH, rel=1e-6)
+    ds = box_x.to_xarray()
+    assert ds["force_x"].attrs["units"] == "N" and ds["volume"].attrs["units"] == "m^3"
+    assert s["loads_are"] == "totals of the 3D box"
+
+
+def test_3d_box_total_force_is_the_2d_force_per_metre_times_the_depth(tmp_path: Path) -> None:
+    """The paper hopper (viscous concrete, no-slip walls on all sides) as a 3D box and as a
+    2D section on the same 0.1 m cells: the box's total X force against the section's
+    force per metre times the depth, at the peak and in the start impulse. The front and
+    back walls' boundary layers (about 5 cm in 2.4 m) make the box a little weaker
+    (measured: peak force -1.4 %, start impulse and peak height equal to 1e-4)."""
+    sets = ["slosh.cells_x=16", "slosh.cells_z=12", "slosh.n_procs=1", "slosh.t_end=0.6"]
+    s3 = load_scenario(None, [*sets, "slosh.dimension='3d'"])
+    s2 = load_scenario(None, sets)
+    depth = s2.machine.hopper.geometry.depth
+    r3 = solve(case_from_scenario(s3), tmp_path / "c3")
+    r2 = solve(case_from_scenario(s2), tmp_path / "c2", depth=depth)
+    a, b = r3.summary(), r2.summary()
+    assert a["mesh_cells_y"] == 24 and a["cell_size_m"][2] == pytest.approx(0.1)
+    assert a["max_force_x_N"] == pytest.approx(b["max_force_x_N"], rel=0.05)
+    assert abs(a["max_force_x_N"]) <= abs(b["max_force_x_N"])  # the extra walls only drag
+    assert a["start_impulse_x_Ns"] == pytest.approx(b["start_impulse_x_Ns"], rel=0.02)
+    assert a["peak_height_m"] == pytest.approx(b["peak_height_m"], rel=0.03)
+    # the load table of the box holds its totals; its weight is the box's concrete
+    from spreadsim.slosh.outputs import load_table
+
+    tab = load_table(r3)
+    assert tab.model == "3d" and tab.depth == pytest.approx(depth)
+    np.testing.assert_allclose(tab.force[:, 0], r3.force[:, 0])
+    rho, g = s3.concrete.density, s3.environment.gravity
+    assert tab.static[1] == pytest.approx(-rho * g * 1.6 * depth * 0.6, rel=1e-6)
+    assert load_table(r2).static[1] == pytest.approx(tab.static[1], rel=1e-6)
+
+
+def test_3d_box_y_acceleration_drives_the_y_mode(tmp_path: Path) -> None:
+    """A 50 ms pulse of a_y = 2 m/s^2 (cart travel) acts as a body force: mode (0, 1), k = pi / D,
+    rings at the front and back observation sections (D/6 off the walls); X stays quiet."""
+    r = solve(box_case(t_end=1.6, acceleration_y=((0.0, 2.0), (0.05, 2.0), (0.051, 0.0), (10.0, 0.0)),
+                       observation_offset=BOX_D / 6), tmp_path / "case")
+    s = r.summary()
+    f01 = analysis.potential_frequency(BOX_D, DEPTH)
+    assert s["first_mode_y_potential_theory_hz"] == pytest.approx(f01)
+    fit = analysis.fit_damped_sine(r.t, r.antisymmetric_y, t_min=0.1)
+    assert fit.frequency == pytest.approx(f01, rel=0.02)  # measured -0.3 %
+    assert s["first_mode_y_hz"] == pytest.approx(f01, rel=0.02)
+    assert abs(s["volume_change_max_rel"]) < 1e-3
+    # the body force -a_y pushes the liquid to -Y first: the front (y = 0) rises
+    assert r.eta["front_obs"][np.argmax(np.abs(r.antisymmetric_y))] > 0
+    # during the pulse the walls carry -a_y times the non-sloshing mass (potential theory:
+    # the sloshing masses m_n of the Y modes respond over a quarter period); X loads vanish
+    from spreadsim.slosh.equivalent import slosh_modes
+
+    mass = 1000.0 * BOX_W * BOX_D * DEPTH
+    sloshing = sum(md.mass for md in slosh_modes(BOX_D, BOX_W, DEPTH, 1000.0, n_modes=400))
+    early = (r.t_forces > 0.005) & (r.t_forces < 0.045)
+    assert np.mean(r.force_y[early]) == pytest.approx(-(mass - sloshing) * 2.0, rel=0.05)
+    assert np.max(np.abs(r.force[r.t_forces > 0.01, 0])) < 1e-3 * np.max(np.abs(r.force_y))
+    assert np.max(np.abs(r.antisymmetric)) < 0.02 * s["peak_height_y_m"]

@@ -283,3 +283,89 @@ def test_acceleration_table_is_resampled_uniformly_for_the_openfoam_spline(tmp_p
     assert np.all(data[t < 0.5, 1] == 0.0) and np.all(data[(t > 0.502) & (t < 1.499), 1] == pytest.approx(0.4))
     # columns: t, (a_x, 0, a_z), (0, omega_y, 0), (0, domega_y, 0)
     assert data.shape[1] == 10 and np.all(data[:, [2, 3, 4, 6, 7, 9]] == 0.0)
+
+
+# --------------------------------------------------------------------------- 3D box
+def test_3d_box_mesh_extrudes_the_section_over_the_depth_with_walls_front_and_back() -> None:
+    sec = HopperSection(1.6, 1.2, 0.6)
+    m = ColumnMesh(sec, 8, 6, depth=2.4, cells_y=5)
+    assert m.is_3d and m.n_cells == 8 * 5 * 6 and m.thickness == pytest.approx(2.4)
+    d = m.block_mesh_dict()
+    names = d["boundary"][0::2]
+    assert "frontAndBack" not in names and {"frontWall", "backWall"} <= set(names)
+    assert all(p["type"] == "wall" for n, p in zip(names, d["boundary"][1::2]) if n != "atmosphere")
+    assert set(m.wall_patches) == {"leftWall", "rightWall", "bottom", "frontWall", "backWall"}
+    assert all(b == [8, 5, n] for b, n in zip(d["blocks"][2::5], m.layer_cells))
+    # blockMesh order: x fastest, then y, then z; mid_depth cuts the middle y row out
+    c = m.cell_centres
+    assert np.allclose(c[m.cell_index(3, 2, 4)], [3.5 * 0.2, 4.5 * 2.4 / 5, m.z_centres[2]])
+    row = m.mid_depth(c[:, 1])
+    assert row.shape == (8 * 6,) and np.allclose(row, m.y_centres[m.mid_row])
+    np.testing.assert_allclose(m.column_heights(m.mid_depth((c[:, 2] < 0.6).astype(float))), 0.6, rtol=1e-12)
+    # the 2D section is unchanged: one cell thick, empty front and back
+    m2 = ColumnMesh(sec, 8, 6)
+    assert not m2.is_3d and m2.n_cells == 48 and "frontAndBack" in m2.block_mesh_dict()["boundary"]
+    assert m2.mid_depth(np.arange(48.0)).shape == (48,)
+
+
+def test_3d_box_refuses_the_funnel_and_y_loads_in_2d() -> None:
+    with pytest.raises(ValueError, match="rectangular only"):
+        ColumnMesh(HopperSection(1.6, 1.2, 0.6, "funnel", 0.4, 0.4), 8, 6, depth=2.4, cells_y=4)
+    with pytest.raises(ScenarioError, match="slosh.dimension"):
+        case_from_scenario(load_scenario(None, ["slosh.dimension='3d'", "machine.hopper.geometry.shape='funnel'"]))
+    from spreadsim.slosh.case import SloshCase
+
+    with pytest.raises(ValueError, match="3D box"):
+        SloshCase(mesh=ColumnMesh(HopperSection(1.6, 1.2, 0.6), 8, 6), rheology=Rheology("newtonian", 2400.0, 20.0),
+                  acceleration_y=((0.0, 1.0), (1.0, 1.0)))
+
+
+def test_3d_scenario_mesh_table_y_and_slow_warning() -> None:
+    from spreadsim.slosh.case import three_d_warning
+
+    s = load_scenario(None, ["slosh.dimension='3d'", "slosh.cells_x=16", "slosh.cells_z=12", "slosh.n_procs=1",
+                             "slosh.loading='acceleration'", "slosh.acceleration_table_y=[[0.0, 0.5], [9.0, 0.5]]"])
+    c = case_from_scenario(s)
+    assert (c.mesh.cells_x, c.mesh.cells_y, c.mesh.cells_z) == (16, 24, 12)  # cells_y = 0: the X cell size
+    assert c.acceleration_y == ((0.0, 0.5), (9.0, 0.5)) and c.acceleration  # drive.x trapezoid in X
+    w = three_d_warning(c)
+    assert "4608 cells" in w and "slow" in w and "\n" not in w
+    # no Y table: the drive.y move in velocity mode; the 2D section never takes Y
+    s = load_scenario(None, ["slosh.dimension='3d'", "slosh.cells_x=16", "slosh.cells_z=12",
+                             "slosh.loading='acceleration'", "drive.y.mode='velocity'", "drive.y.distance=2.0",
+                             "drive.y.a_max=0.3"])
+    ay = np.array(case_from_scenario(s).acceleration_y)
+    assert ay[:, 1].max() == pytest.approx(0.3) and ay[:, 1].min() == pytest.approx(-0.3)
+    s2 = load_scenario(None, ["slosh.loading='acceleration'", "slosh.acceleration_table_y=[[0.0, 0.5], [9.0, 0.5]]"])
+    assert case_from_scenario(s2).acceleration_y == ()
+
+
+def test_acceleration_table_carries_a_y_in_3d_and_zero_in_2d(tmp_path: Path) -> None:
+    from spreadsim.slosh.case import SloshCase, write_case
+
+    rh = Rheology("newtonian", 2400.0, 20.0)
+    sec = HopperSection(1.6, 1.2, 0.6)
+    c3 = SloshCase(mesh=ColumnMesh(sec, 8, 6, depth=2.4, cells_y=4), rheology=rh, t_end=0.01,
+                   acceleration_y=((0.0, 0.7), (1.0, 0.7)))
+    write_case(c3, tmp_path / "c3")
+    rows = (tmp_path / "c3" / "constant" / "acceleration.dat").read_text().splitlines()
+    assert rows[1] == "(0 ((0 0.7 0) (0 0 0) (0 0 0)))"
+    fo = (tmp_path / "c3" / "system" / "functions").read_text()
+    assert "CofR (0.8 1.2 0.0)" in fo  # moments about the floor centre of the box
+    u = (tmp_path / "c3" / "0" / "U").read_text()
+    assert "frontWall" in u and "empty" not in u
+    c2 = SloshCase(mesh=ColumnMesh(sec, 8, 6), rheology=rh, t_end=0.01, acceleration=((0.0, 1.0, 0.0), (1.0, 1.0, 0.0)))
+    write_case(c2, tmp_path / "c2")
+    rows = (tmp_path / "c2" / "constant" / "acceleration.dat").read_text().splitlines()
+    assert rows[1] == "(0 ((1 0 0) (0 0 0) (0 0 0)))"
+    assert "empty" in (tmp_path / "c2" / "0" / "U").read_text()
+
+
+def test_load_table_file_says_whether_it_is_a_2d_or_3d_total(tmp_path: Path) -> None:
+    t = np.array([0.1, 0.2])
+    for model in ("2d", "3d"):
+        tab = LoadTable(t=t, force=np.array([[1.0, -5.0], [2.0, -6.0]]), moment=np.array([0.5, 0.1]),
+                        static=(0.0, -5.0, 0.0), reference_point=(0.8, 0.0), depth=2.4, model=model)
+        path = write_loads(tmp_path / f"{model}.csv", tab)
+        assert read_loads(path).model == model
+        assert ("totals of the box" in path.read_text()) == (model == "3d")

@@ -132,6 +132,9 @@ def _slosh_reads(scenario: Scenario) -> tuple[str, ...]:
         keys += ("drive.x",)  # the hopper follows the trapezoidal move of drive.x
     elif scenario.slosh.loading == "simulation":
         keys += _SIMULATE_READS  # the swaying hopper of a rigid5 simulation
+    if (scenario.slosh.loading == "acceleration" and scenario.slosh.dimension == "3d"
+            and not scenario.slosh.acceleration_table_y):
+        keys += ("drive.y",)  # the 3D box follows the move of drive.y too
     return keys
 
 

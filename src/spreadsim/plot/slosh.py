@@ -46,7 +46,8 @@ def _draw(ax: Any, result: Any, j: int) -> Any:
     ax.plot(result.x_profile, result.eta_profile[j] + zf, color="k", lw=1.2)
     ax.axhline(zf, color="0.4", lw=0.6, ls="--")
     ax.set_aspect("equal")
-    ax.set_title(f"t = {result.t_fields[j]:.2f} s", fontsize=9)
+    where = f", mid-depth y = {result.column_y['centre']:.3f} m" if result.column_y else ""
+    ax.set_title(f"t = {result.t_fields[j]:.2f} s{where}", fontsize=9)
     return pc
 
 
@@ -112,13 +113,20 @@ def series_figure(result: Any, path: str | Path) -> Path:
     plt = _plt()
     fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
     for name, eta in result.eta.items():
-        axes[0].plot(result.t, 1000 * eta, lw=0.9, label=f"{name} (x = {result.columns[name]:.3f} m)")
+        where = f"x = {result.columns[name]:.3f} m"
+        if result.column_y:  # 3D box: the y of the sampled row too
+            where += f", y = {result.column_y[name]:.3f} m"
+        axes[0].plot(result.t, 1000 * eta, lw=0.9, label=f"{name} ({where})")
     axes[0].set_ylabel("elevation [mm]")
     axes[0].legend(fontsize=7, ncol=2)
     late = result.t_forces >= 0.01
     axes[1].plot(result.t_forces[late], result.force[late, 0] / 1000, label="F_x")
     axes[1].plot(result.t_forces[late], result.moment[late, 1] / 1000, label="M_y about ref.")
-    axes[1].set_ylabel("per unit depth [kN/m, kN m/m]")
+    if result.per_unit_depth:
+        axes[1].set_ylabel("per unit depth [kN/m, kN m/m]")
+    else:
+        axes[1].plot(result.t_forces[late], result.force_y[late] / 1000, label="F_y")
+        axes[1].set_ylabel("3D box totals [kN, kN m]")
     axes[1].legend(fontsize=7)
     v0 = result.volume[0]
     axes[2].plot(result.t_volume, 100 * (result.volume - v0) / v0)

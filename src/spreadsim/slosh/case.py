@@ -12,6 +12,7 @@ with foamlib.
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -30,14 +31,21 @@ __all__ = [
     "trapezoid_acceleration",
     "swaying_hopper_frame",
     "acceleration_from_simulation",
+    "three_d_warning",
     "PHASE",
 ]
+
+log = logging.getLogger(__name__)
 
 #: Name of the concrete phase (field ``alpha.concrete``).
 PHASE = "concrete"
 ALPHA = f"alpha.{PHASE}"
 #: Wall-pressure sample points per vertical wall.
 WALL_PRESSURE_POINTS = 24
+#: Extra sampled columns of the 3D box (centre column, along Y).
+Y_COLUMNS = ("front_wall", "front_obs", "back_obs", "back_wall")
+#: Measured interFoam cost of the 3D box [s per cell and time step] (serial, loaded 2-core machine; docs/slosh.md).
+COST_3D_PER_CELL_STEP = 4.0e-6
 
 
 @dataclass(frozen=True)
@@ -58,6 +66,9 @@ class SloshCase:
         Hopper acceleration table, rows ``(t, a_x, a_z)`` [s, m/s^2]; empty: none.
         Applied as the body force ``-a`` in the hopper frame (interFoam's gravity becomes
         ``g - a``), linear between rows.
+    acceleration_y
+        Hopper acceleration along Y (cart travel), rows ``(t, a_y)`` [s, m/s^2], applied
+        like ``acceleration``; 3D box only (the 2D section cannot slosh along Y).
     rotation
         Rotation of the hopper frame about +Y on the same rows, ``(t, omega_y, domega_y)``
         [s, rad/s, rad/s^2] (Coriolis, centrifugal and Euler terms about the mesh origin,
@@ -94,6 +105,7 @@ class SloshCase:
     gravity: float = 9.80665
     initial_velocity: float = 0.0
     acceleration: tuple[tuple[float, float, float], ...] = ()
+    acceleration_y: tuple[tuple[float, float], ...] = ()
     rotation: tuple[tuple[float, float, float], ...] = ()
     t_end: float = 4.0
     write_interval: float = 0.05
@@ -113,9 +125,18 @@ class SloshCase:
     moment_reference: tuple[float, float] | None = None
     extra: Mapping[str, Any] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        if self.acceleration_y and not self.mesh.is_3d:
+            raise ValueError("acceleration_y needs the 3D box: the 2D section cannot slosh along Y")
+
     @property
     def section(self) -> HopperSection:
         return self.mesh.section
+
+    @property
+    def has_acceleration(self) -> bool:
+        """True when a body force (X/Z or Y table) is applied."""
+        return bool(self.acceleration or self.acceleration_y)
 
     @property
     def reference_point(self) -> tuple[float, float]:
@@ -130,17 +151,36 @@ class SloshCase:
         return (self.observation_offset, self.section.width - self.observation_offset)
 
     def sample_columns(self) -> dict[str, int]:
-        """Columns sampled at every ``sample_interval``: walls, observation sections, centre."""
+        """Columns sampled at every ``sample_interval``: walls, observation sections, centre.
+
+        Values are x column indices. In the 3D box the X columns lie at mid-depth
+        (:attr:`ColumnMesh.mid_row`) and the Y columns ``front_wall``, ``front_obs``,
+        ``back_obs``, ``back_wall`` (walls at y = 0 and y = depth, observation sections
+        ``observation_offset`` off them) in the centre column; :meth:`sample_rows`
+        gives their y rows.
+        """
         m = self.mesh
         zf = self.section.fill_height
         xl, xr = (float(v) for v in self.section.x_bounds(zf))
-        return {
+        cols = {
             "left_wall": 0,
             "left_obs": m.column_of(xl + self.observation_offset, zf),
             "centre": m.cells_x // 2,
             "right_obs": m.column_of(xr - self.observation_offset, zf),
             "right_wall": m.cells_x - 1,
         }
+        if m.is_3d:
+            cols.update({name: m.cells_x // 2 for name in Y_COLUMNS})
+        return cols
+
+    def sample_rows(self) -> dict[str, int]:
+        """y row index of every column of :meth:`sample_columns` (0 in the 2D section)."""
+        m = self.mesh
+        rows = {name: m.mid_row for name in self.sample_columns()}
+        if m.is_3d:
+            rows.update({"front_wall": 0, "front_obs": m.row_of(self.observation_offset),
+                         "back_obs": m.row_of(m.thickness - self.observation_offset), "back_wall": m.cells_y - 1})
+        return rows
 
     @property
     def uses_set_fields(self) -> bool:
@@ -263,26 +303,41 @@ def acceleration_from_simulation(scenario: Any, t_end: float, centroid_height: f
 
 
 def case_from_scenario(scenario: Any, fast: bool = False) -> SloshCase:
-    """Build the :class:`SloshCase` of a scenario (``fast``: a third of the cells each way, 1 s)."""
+    """Build the :class:`SloshCase` of a scenario (``fast``: a third of the cells each way, 1 s).
+
+    ``slosh.dimension = "3d"`` makes the 3D box of the rectangular hopper (``cells_y``
+    cells over ``machine.hopper.geometry.depth``; 0: the X cell size) and lets a Y
+    acceleration (``slosh.acceleration_table_y`` or the ``drive.y`` trapezoid) act as a
+    body force; in 2D the Y direction is not part of the CFD.
+    """
+    from ..scenario import ScenarioError
+
     geo = scenario.machine.hopper.geometry
     sl = scenario.slosh
+    three_d = getattr(sl, "dimension", "2d") == "3d"
+    if three_d and geo.shape != "rectangular":
+        raise ScenarioError("slosh.dimension", "the 3D box is rectangular only; run the funnel as a 2D section "
+                            "(slosh.dimension = '2d')")
     section = HopperSection(
         width=geo.width, height=geo.height, fill_height=geo.fill_height, shape=geo.shape,
         outlet_width=geo.outlet_width if geo.shape == "funnel" else 0.0,
         funnel_height=geo.funnel_height if geo.shape == "funnel" else 0.0,
     )
     nx, nz, t_end = sl.cells_x, sl.cells_z, sl.t_end
+    ny = getattr(sl, "cells_y", 0)
     if fast:
         nx, nz, t_end = max(8, nx // 3), max(6, nz // 3), min(t_end, 1.0)
+        ny = max(4, ny // 3) if ny else 0
+    if three_d and not ny:
+        ny = max(2, round(geo.depth / (geo.width / nx)))
     try:
-        mesh = ColumnMesh(section, nx, nz)
+        mesh = ColumnMesh(section, nx, nz, depth=geo.depth, cells_y=ny) if three_d else ColumnMesh(section, nx, nz)
     except ValueError as exc:
         if "funnel" not in str(exc):
             raise
-        from ..scenario import ScenarioError
-
         raise ScenarioError("machine.hopper.geometry.funnel_height", str(exc)) from exc
     accel: tuple[tuple[float, float, float], ...] = ()
+    accel_y: tuple[tuple[float, float], ...] = ()
     rotation: tuple[tuple[float, float, float], ...] = ()
     u0 = 0.0
     if sl.loading == "initial_velocity":
@@ -292,6 +347,9 @@ def case_from_scenario(scenario: Any, fast: bool = False) -> SloshCase:
                                                           width=geo.width)
         accel = tuple(tuple(float(v) for v in r) for r in acc_rows)  # type: ignore[misc]
         rotation = tuple(tuple(float(v) for v in r) for r in rot_rows)  # type: ignore[misc]
+        if three_d:
+            log.warning("slosh: 3D box with loading = 'simulation': the swaying-hopper frame is planar (XZ); "
+                        "no Y body force is applied")
     else:
         if sl.acceleration_table:
             table = np.array(sl.acceleration_table, dtype=float)
@@ -299,14 +357,47 @@ def case_from_scenario(scenario: Any, fast: bool = False) -> SloshCase:
             d = scenario.drive.x
             table = trapezoid_acceleration(d.distance, d.v_max, d.a_max, d.start_time, t_end)
         accel = tuple((float(r[0]), float(r[1]), float(r[2])) for r in table)
+        if three_d:
+            table_y = getattr(sl, "acceleration_table_y", [])
+            dy = scenario.drive.y
+            if table_y:
+                accel_y = tuple((float(r[0]), float(r[1])) for r in table_y)
+            elif dy.mode == "velocity" and dy.distance != 0.0:
+                ty = trapezoid_acceleration(dy.distance, dy.v_max, dy.a_max, dy.start_time, t_end)
+                accel_y = tuple((float(r[0]), float(r[1])) for r in ty)
     n_procs = sl.n_procs or auto_procs(mesh.n_cells)
-    return SloshCase(
+    case = SloshCase(
         mesh=mesh, rheology=rheology_from_concrete(scenario.concrete), gravity=scenario.environment.gravity,
-        initial_velocity=u0, acceleration=accel, rotation=rotation, t_end=t_end, write_interval=min(sl.write_interval, t_end),
+        initial_velocity=u0, acceleration=accel, acceleration_y=accel_y, rotation=rotation, t_end=t_end,
+        write_interval=min(sl.write_interval, t_end),
         sample_interval=sl.sample_interval, max_courant=sl.max_courant, max_time_step=sl.max_time_step, wall=sl.wall,
         observation_offset=sl.observation_offset, air_density=sl.air_density, air_viscosity=sl.air_viscosity,
         surface_tension=sl.surface_tension, n_procs=n_procs,
     )
+    return case
+
+
+def three_d_warning(case: SloshCase) -> str:
+    """One-line warning for a 3D box: cell count and a rough wall-time estimate.
+
+    The estimate is ``cells * steps * COST_3D_PER_CELL_STEP / ranks`` with the time step at
+    ``max_time_step`` (the Courant limit rarely binds on these meshes).
+    """
+    m = case.mesh
+    steps = case.t_end / min(case.max_time_step, case.sample_interval)
+    est = m.n_cells * steps * COST_3D_PER_CELL_STEP / max(1, case.n_procs)
+    ref_2d = m.cells_x * m.cells_z
+    return (f"slosh: 3D box {m.cells_x} x {m.cells_y} x {m.cells_z} = {m.n_cells} cells ({m.cells_y} times the "
+            f"{ref_2d}-cell 2D section), {case.t_end:g} s simulated: this is slow, roughly {_duration(est)} wall on "
+            f"{max(1, case.n_procs)} rank(s); lower slosh.cells_x / cells_y / cells_z or t_end for a quicker look")
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
 
 
 def auto_procs(n_cells: int) -> int:
@@ -383,7 +474,8 @@ def _boundary(case: SloshCase, kinds: Mapping[str, Mapping[str, Any]]) -> dict[s
     for patch in case.mesh.wall_patches:
         out[patch] = dict(kinds["wall"])
     out["atmosphere"] = dict(kinds["atmosphere"])
-    out["frontAndBack"] = {"type": "empty"}
+    if not case.mesh.is_3d:
+        out["frontAndBack"] = {"type": "empty"}
     return out
 
 
@@ -408,17 +500,22 @@ def function_objects(case: SloshCase) -> dict[str, Any]:
     """Function objects of the run (written to ``system/functions``)."""
     m = case.mesh
     cols = case.sample_columns()
+    rows = case.sample_rows()
+    yc = m.y_centres
     zc = m.z_centres
     points = []
-    for i in cols.values():
+    for name, i in cols.items():
         xc = m.column_x(zc)[:, i]
-        points += [[float(x), 0.5 * m.thickness, float(z)] for x, z in zip(xc, zc)]
+        y = float(yc[rows[name]])
+        points += [[float(x), y, float(z)] for x, z in zip(xc, zc)]
     sample = {"writeControl": "adjustableRunTime", "writeInterval": case.sample_interval}
     H = case.section.height
     zs = (np.arange(WALL_PRESSURE_POINTS) + 0.5) / WALL_PRESSURE_POINTS * H
-    w_left = [[float(case.section.x_bounds(z)[0]), 0.5 * m.thickness, float(z)] for z in zs]
-    w_right = [[float(case.section.x_bounds(z)[1]), 0.5 * m.thickness, float(z)] for z in zs]
+    y_mid = float(yc[m.mid_row])
+    w_left = [[float(case.section.x_bounds(z)[0]), y_mid, float(z)] for z in zs]
+    w_right = [[float(case.section.x_bounds(z)[1]), y_mid, float(z)] for z in zs]
     xr, zr = case.reference_point
+    y_ref = 0.5 * m.thickness if m.is_3d else 0.0  # 3D: moments about the floor centre (x_r, D/2, z_r)
     fo: dict[str, Any] = {
         "surfaceProbes": {"type": "probes", "libs": ['"libsampling.so"'], "fields": [ALPHA],
                           "probeLocations": points, **sample},
@@ -431,7 +528,7 @@ def function_objects(case: SloshCase) -> dict[str, Any]:
     groups = {"forces": list(m.wall_patches), "forcesLeft": ["leftWall"], "forcesRight": ["rightWall"]}
     for name, patches in groups.items():
         fo[name] = {"type": "forces", "libs": ['"libforces.so"'], "patches": patches, "rho": "rho",
-                    "CofR": [xr, 0.0, zr], "writeControl": "timeStep", "writeInterval": 1, "log": False}
+                    "CofR": [xr, y_ref, zr], "writeControl": "timeStep", "writeInterval": 1, "log": False}
     return fo
 
 
@@ -512,8 +609,10 @@ def write_case(case: SloshCase, directory: str | Path) -> Path:
     })
     if case.rotation and len(case.rotation) != len(case.acceleration):
         raise ValueError("rotation needs one row per acceleration row")
-    if case.acceleration:
-        write_acceleration_table(constant / "acceleration.dat", case.acceleration, case.rotation, case.t_end)
+    if case.has_acceleration:
+        acc = case.acceleration or ((0.0, 0.0, 0.0), (max(case.t_end, 1e-6), 0.0, 0.0))
+        write_acceleration_table(constant / "acceleration.dat", acc, case.rotation, case.t_end,
+                                 acceleration_y=case.acceleration_y)
         _write(constant / "fvOptions", {"hopperAcceleration": {
             "type": "tabulatedAccelerationSource", "active": "yes",
             "tabulatedAccelerationSourceCoeffs": {"timeDataFileName": '"<constant>/acceleration.dat"'}}})
@@ -541,7 +640,7 @@ TABLE_SPACING = 1.0e-3
 
 
 def write_acceleration_table(path: Path, acceleration: Any, rotation: Any = (), t_end: float = 0.0,
-                             spacing: float = TABLE_SPACING) -> Path:
+                             spacing: float = TABLE_SPACING, acceleration_y: Any = ()) -> Path:
     """Write the ``tabulatedAccelerationSource`` table, resampled uniformly.
 
     OpenFOAM's ``tabulated6DoFAcceleration`` interpolates its table with a cubic spline
@@ -552,16 +651,21 @@ def write_acceleration_table(path: Path, acceleration: Any, rotation: Any = (), 
     corner only over one ``spacing``, so the rows ``(t, a_x, a_z)`` (and
     ``(t, omega_y, domega_y)``) are interpolated linearly onto it from 0 to ``t_end``
     (the last row's time if ``t_end`` is 0) plus two spacings, values held past the ends.
+    ``acceleration_y`` rows ``(t, a_y)`` fill the Y component (3D box); empty: a_y = 0,
+    which is what the 2D section always gets.
     """
     acc = np.asarray(acceleration, dtype=float).reshape(-1, 3)
     rot = np.asarray(rotation, dtype=float).reshape(-1, 3) if len(rotation) else np.column_stack(
         [acc[:, 0], np.zeros(len(acc)), np.zeros(len(acc))])
+    acc_y = np.asarray(acceleration_y, dtype=float).reshape(-1, 2) if len(acceleration_y) else np.zeros((1, 2))
     t_last = float(t_end) if t_end > 0 else float(acc[-1, 0])  # the solver never passes t_end
     n = int(math.ceil(t_last / spacing)) + 3
     tt = np.arange(n) * spacing
-    cols = [np.interp(tt, acc[:, 0], acc[:, j]) for j in (1, 2)] + [np.interp(tt, rot[:, 0], rot[:, j]) for j in (1, 2)]
-    rows = "\n".join(f"({t:.9g} (({ax:.9g} 0 {az:.9g}) (0 {w:.9g} 0) (0 {dw:.9g} 0)))"
-                     for t, ax, az, w, dw in zip(tt, *cols))
+    cols = [np.interp(tt, acc[:, 0], acc[:, 1]), np.interp(tt, acc_y[:, 0], acc_y[:, 1]),
+            np.interp(tt, acc[:, 0], acc[:, 2])]
+    cols += [np.interp(tt, rot[:, 0], rot[:, j]) for j in (1, 2)]
+    rows = "\n".join(f"({t:.9g} (({ax:.9g} {ay:.9g} {az:.9g}) (0 {w:.9g} 0) (0 {dw:.9g} 0)))"
+                     for t, ax, ay, az, w, dw in zip(tt, *cols))
     path = Path(path)
     path.write_text(f"(\n{rows}\n)\n")
     return path

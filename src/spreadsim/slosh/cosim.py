@@ -85,6 +85,9 @@ class SloshSubsystem:
 
     def __init__(self, case: SloshCase, workdir: str | Path, depth: float = 1.0,
                  y_model: EquivalentSloshModel | None = None, y_damping_ratio: float = 0.05) -> None:
+        if case.mesh.is_3d:
+            raise ValueError("the co-simulation subsystem runs the 2D section (Y from the equivalent model), "
+                             "not the 3D box")
         self.case = case
         self.root = Path(workdir)
         self.depth = float(depth)
@@ -108,6 +111,10 @@ class SloshSubsystem:
         """The subsystem of a scenario's hopper, concrete and mesh, starting at rest."""
         from .case import case_from_scenario
 
+        if scenario.slosh.dimension == "3d":
+            from ..scenario import ScenarioError
+
+            raise ScenarioError("slosh.dimension", "the co-simulation subsystem runs the 2D section; set it to '2d'")
         case = case_from_scenario(scenario, fast=fast).with_(acceleration=(), rotation=(), initial_velocity=0.0, n_procs=1)
         y = EquivalentSloshModel.from_scenario(scenario, axes="y")
         xr, zr = case.reference_point

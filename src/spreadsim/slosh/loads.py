@@ -7,8 +7,14 @@ File format (``loads.csv``, version 1) -- text, comma-separated, ``#`` header li
     # reference_point_m: <x> <z>      (moments about this point of the hopper section)
     # depth_m: <D>                     (total = per unit depth * D)
     # static_N: <Fx> <Fz> <My>         (loads of the concrete at rest, included in the totals)
+    # model: 2d section, totals = per unit depth * depth_m   |   3d box, totals of the box
     t_s,Fx_N,Fz_N,My_Nm,Fx_dyn_N,Fz_dyn_N,My_dyn_Nm
     0.000119,...
+
+Every column is a whole-hopper total [N, N m]; the ``model`` line says how it was made
+(a 2D section's per-metre loads times the depth, or the 3D box's own totals). Files
+without it (written before the 3D box) are 2D. The 3D box's F_y, M_x, M_z are not in
+this file (the multibody model takes X/Z loads): they are in ``slosh.nc``.
 
 Times increase strictly (solver time steps, not uniform). ``*_dyn`` columns are the
 totals minus the loads at rest; a multibody model whose hopper mass already contains
@@ -38,6 +44,7 @@ class LoadTable:
     static: tuple[float, float, float]  #: F_x, F_z, M_y at rest
     reference_point: tuple[float, float]
     depth: float
+    model: str = "2d"  #: "2d" (section loads times the depth) or "3d" (totals of the box)
 
     def dynamic(self) -> tuple[np.ndarray, np.ndarray]:
         """Force (n, 2) and moment (n,) minus the loads at rest."""
@@ -61,6 +68,8 @@ def write_loads(path: str | Path, table: LoadTable) -> Path:
         f"reference_point_m: {table.reference_point[0]:.9g} {table.reference_point[1]:.9g}",
         f"depth_m: {table.depth:.9g}",
         "static_N: " + " ".join(f"{v:.9g}" for v in table.static),
+        "model: " + ("3d box, totals of the box" if table.model == "3d"
+                     else "2d section, totals = per unit depth * depth_m"),
     ])
     with open(p, "w") as fh:
         fh.write("".join(f"# {line}\n" for line in header.splitlines()))
@@ -88,7 +97,8 @@ def read_loads(path: str | Path) -> LoadTable:
     ref = tuple(float(v) for v in meta["reference_point_m"].split())
     static = tuple(float(v) for v in meta["static_N"].split())
     return LoadTable(t=data[:, 0], force=data[:, 1:3], moment=data[:, 3], static=static,  # type: ignore[arg-type]
-                     reference_point=ref, depth=float(meta["depth_m"]))  # type: ignore[arg-type]
+                     reference_point=ref, depth=float(meta["depth_m"]),  # type: ignore[arg-type]
+                     model=meta.get("model", "2d").split()[0])
 
 
 def _load(p: Path) -> np.ndarray:

@@ -24,6 +24,12 @@ order with :meth:`ColumnMesh.to_structured`.
 
 OpenFOAM coordinates are the hopper frame: x across the width (travel direction X),
 z up, y the one-cell thickness direction (``empty`` patches, 2D).
+
+**3D box.** With ``depth`` set, the same layers are extruded over the hopper depth in
+``cells_y`` cells (walls ``frontWall`` at y = 0 and ``backWall`` at y = depth instead of
+the ``empty`` patches); rectangular section only. Structured cells then run x fastest,
+then y, then z (blockMesh order); :meth:`ColumnMesh.mid_depth` cuts the y row at mid-depth
+out of a field, which is a 2D section field for everything written for the 2D mesh.
 """
 
 from __future__ import annotations
@@ -104,15 +110,37 @@ class HopperSection:
 
 @dataclass(frozen=True)
 class ColumnMesh:
-    """Structured column mesh of a :class:`HopperSection` (``cells_x`` × ``cells_z``)."""
+    """Structured column mesh of a :class:`HopperSection` (``cells_x`` × ``cells_z``).
+
+    Parameters
+    ----------
+    section
+        The cross-section.
+    cells_x, cells_z
+        Cells across the width and over the wall height.
+    depth
+        ``None``: 2D section (one cell thick, ``empty`` front and back). A length [m]:
+        3D box of this depth along Y with ``cells_y`` cells and walls front and back.
+    cells_y
+        Cells over the depth (3D only).
+    """
 
     section: HopperSection
     cells_x: int
     cells_z: int
+    depth: float | None = None
+    cells_y: int = 1
 
     def __post_init__(self) -> None:
         if self.cells_x < 2 or self.cells_z < len(self.section.levels) - 1:
             raise ValueError("too few cells for the section")
+        if self.depth is not None:
+            if self.section.is_funnel:
+                raise ValueError("the 3D box is rectangular only: the funnel runs as a 2D section")
+            if not self.depth > 0.0 or self.cells_y < 2:
+                raise ValueError("a 3D box needs depth > 0 and at least 2 cells over the depth")
+        elif self.cells_y != 1:
+            raise ValueError("cells_y > 1 needs a depth (3D box)")
         if self.section.is_funnel and 2 * self.n_sloped_cells > self.n_cells:
             raise ValueError(
                 f"the funnel layer holds {self.n_sloped_cells} of {self.n_cells} cells: at most half of the cells can be "
@@ -155,9 +183,46 @@ class ColumnMesh:
         return out
 
     @property
+    def is_3d(self) -> bool:
+        """True for the 3D box (walls front and back), False for the one-cell 2D section."""
+        return self.depth is not None
+
+    @property
     def thickness(self) -> float:
-        """Thickness of the one-cell y direction [m] (one cell width)."""
-        return self.section.width / self.cells_x
+        """Extent of the mesh along y [m]: one cell width (2D) or the depth (3D box)."""
+        return self.depth if self.depth is not None else self.section.width / self.cells_x
+
+    @property
+    def y_faces(self) -> np.ndarray:
+        """y of the cell faces normal to y (``cells_y + 1``) [m]."""
+        return np.linspace(0.0, self.thickness, self.cells_y + 1)
+
+    @property
+    def y_centres(self) -> np.ndarray:
+        """y of the cell-centre rows (``cells_y``) [m]."""
+        yf = self.y_faces
+        return 0.5 * (yf[1:] + yf[:-1])
+
+    @property
+    def mid_row(self) -> int:
+        """Index of the y row at mid-depth (the lower of the two middle rows for even ``cells_y``)."""
+        return (self.cells_y - 1) // 2
+
+    def row_of(self, y: float) -> int:
+        """Index of the y row whose centre is nearest to ``y``."""
+        return int(np.argmin(np.abs(self.y_centres - y)))
+
+    def mid_depth(self, values: np.ndarray) -> np.ndarray:
+        """The mid-depth y row of cell values (last axis, structured order) as a 2D-section field.
+
+        The 2D mesh is returned as it is; for the 3D box the result has ``cells_x * cells_z``
+        entries on the last axis, row by row like a 2D section.
+        """
+        v = np.asarray(values)
+        if not self.is_3d:
+            return v
+        v = v.reshape(*v.shape[:-1], self.cells_z, self.cells_y, self.cells_x)[..., self.mid_row, :]
+        return v.reshape(*v.shape[:-2], self.cells_z * self.cells_x)
 
     @cached_property
     def layer_cells(self) -> tuple[int, ...]:
@@ -192,11 +257,11 @@ class ColumnMesh:
 
     @property
     def n_cells(self) -> int:
-        return self.cells_x * self.cells_z
+        return self.cells_x * self.cells_y * self.cells_z
 
-    def cell_index(self, i: int | np.ndarray, k: int | np.ndarray) -> np.ndarray:
-        """Structured (blockMesh-order) cell index of column ``i``, row ``k``."""
-        return np.asarray(i) + self.cells_x * np.asarray(k)
+    def cell_index(self, i: int | np.ndarray, k: int | np.ndarray, j: int | np.ndarray = 0) -> np.ndarray:
+        """Structured (blockMesh-order) cell index of column ``i``, row ``k`` (height), y row ``j``."""
+        return np.asarray(i) + self.cells_x * (np.asarray(j) + self.cells_y * np.asarray(k))
 
     def column_x(self, z: float | np.ndarray) -> np.ndarray:
         """x of the column centre lines at height(s) ``z``: shape ``(..., cells_x)``."""
@@ -208,12 +273,13 @@ class ColumnMesh:
     def cell_centres(self) -> np.ndarray:
         """Approximate cell centres (n_cells, 3) in structured order (x, y, z)."""
         zc = self.z_centres
+        nx, ny, nz = self.cells_x, self.cells_y, self.cells_z
         xc = self.column_x(zc)  # (nz, nx)
-        out = np.empty((self.n_cells, 3))
-        out[:, 0] = xc.ravel()
-        out[:, 1] = 0.5 * self.thickness
-        out[:, 2] = np.repeat(zc, self.cells_x)
-        return out
+        out = np.empty((nz, ny, nx, 3))
+        out[..., 0] = xc[:, None, :]
+        out[..., 1] = self.y_centres[None, :, None]
+        out[..., 2] = zc[:, None, None]
+        return out.reshape(self.n_cells, 3)
 
     def column_heights(self, alpha: np.ndarray) -> np.ndarray:
         """Concrete height in every column from cell phase fractions.
@@ -221,7 +287,8 @@ class ColumnMesh:
         Parameters
         ----------
         alpha
-            Phase fraction, shape ``(..., n_cells)`` in structured order (:meth:`to_structured`).
+            Phase fraction, shape ``(..., cells_x * cells_z)`` of a 2D section in structured
+            order (:meth:`to_structured`; for the 3D box a y row, e.g. :meth:`mid_depth`).
 
         Returns
         -------
@@ -249,16 +316,20 @@ class ColumnMesh:
         blocks: list = []
         faces: dict[str, list[list[int]]] = {
             "leftWall": [], "rightWall": [], "leftSlope": [], "rightSlope": [],
-            "bottom": [], "atmosphere": [], "frontAndBack": [],
+            "bottom": [], "frontWall": [], "backWall": [], "atmosphere": [], "frontAndBack": [],
         }
         for j, nz in enumerate(self.layer_cells):
             a, b, c, d = (4 * j + m for m in range(4))
             A, B, C, D = (4 * (j + 1) + m for m in range(4))
-            blocks += ["hex", [a, b, c, d, A, B, C, D], [self.cells_x, 1, nz], "simpleGrading", [1, 1, 1]]
+            blocks += ["hex", [a, b, c, d, A, B, C, D], [self.cells_x, self.cells_y, nz], "simpleGrading", [1, 1, 1]]
             sloped = sec.is_funnel and lv[j + 1] <= sec.funnel_height + 1e-12
             faces["leftSlope" if sloped else "leftWall"].append([a, A, D, d])
             faces["rightSlope" if sloped else "rightWall"].append([b, c, C, B])
-            faces["frontAndBack"] += [[a, b, B, A], [d, D, C, c]]
+            if self.is_3d:
+                faces["frontWall"].append([a, b, B, A])
+                faces["backWall"].append([d, D, C, c])
+            else:
+                faces["frontAndBack"] += [[a, b, B, A], [d, D, C, c]]
             if j == 0:
                 faces["bottom"].append([a, d, c, b])
             if j == len(self.layer_cells) - 1:
@@ -277,4 +348,6 @@ class ColumnMesh:
         names = ["leftWall", "rightWall", "bottom"]
         if self.section.is_funnel:
             names[2:2] = ["leftSlope", "rightSlope"]
+        if self.is_3d:
+            names += ["frontWall", "backWall"]
         return tuple(names)

@@ -5,7 +5,7 @@ Layout written by :func:`write_outputs` (all SI units)::
     surface.csv        t_s + elevation above the rest level at the sampled columns [m]
     loads.csv          hopper loads for the multibody model (format: spreadsim.slosh.loads)
     wall_pressure.csv  t_s + p at the left / right wall sample heights [Pa]
-    volume.csv         t_s, area_m2 (concrete volume per unit depth), change_rel
+    volume.csv         t_s, area_m2 (concrete volume per unit depth; 3D box: volume_m3), change_rel
     slosh.nc           everything above plus the surface profile eta(t, x)
     snapshots.png      Fig. 7-like phase fraction at 0, 0.5, 1.5, 2.5, 3.5, 4 s
     peak_map.png       Fig. 8-like surface at the peak with the observation section
@@ -30,19 +30,23 @@ __all__ = ["write_outputs", "load_table"]
 
 
 def load_table(result: SloshResult) -> LoadTable:
-    """Whole-hopper load table of a result (per-metre loads times the hopper depth)."""
-    depth = float(result.extra.get("depth", 1.0))
+    """Whole-hopper load table of a result.
+
+    2D section: the per-metre loads times the hopper depth; 3D box: the box's totals.
+    """
+    tot = result.total_factor
     c = result.case
     rho, g = c.rheology.density, c.gravity
-    area0 = float(result.volume[0])
+    volume0 = float(result.volume[0]) * tot
     xr, zr = c.reference_point
     # concrete at rest: its weight on the walls (the lateral pressures cancel); the
     # section is symmetric about x = W/2, so the weight's moment is (x_c - x_ref) * F_z
     x_c = 0.5 * c.section.width
-    weight = -rho * g * area0 * depth
+    weight = -rho * g * volume0
     static = (0.0, weight, -(x_c - xr) * weight)
-    return LoadTable(t=result.t_forces, force=result.force * depth, moment=result.moment[:, 1] * depth,
-                     static=static, reference_point=(xr, zr), depth=depth)
+    return LoadTable(t=result.t_forces, force=result.force * tot, moment=result.moment[:, 1] * tot,
+                     static=static, reference_point=(xr, zr), depth=result.depth,
+                     model="2d" if result.per_unit_depth else "3d")
 
 
 def write_outputs(result: SloshResult, folder: str | Path, case_dir: Path | None = None,
@@ -62,8 +66,9 @@ def write_outputs(result: SloshResult, folder: str | Path, case_dir: Path | None
                delimiter=",", fmt="%.7g", header=hdr, comments="")
     files["wall_pressure"] = "wall_pressure.csv"
     v0 = result.volume[0]
+    vol_col = "area_m2" if result.per_unit_depth else "volume_m3"
     np.savetxt(out / "volume.csv", np.column_stack([result.t_volume, result.volume, (result.volume - v0) / v0]),
-               delimiter=",", fmt="%.10g", header="t_s,area_m2,change_rel", comments="")
+               delimiter=",", fmt="%.10g", header=f"t_s,{vol_col},change_rel", comments="")
     files["volume"] = "volume.csv"
     result.to_xarray().to_netcdf(out / "slosh.nc", engine="h5netcdf")
     files["netcdf"] = "slosh.nc"

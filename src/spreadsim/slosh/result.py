@@ -22,12 +22,16 @@ IMPULSE_WINDOW = 0.01
 
 @dataclass
 class SloshResult:
-    """Everything measured in one run, per unit hopper depth unless noted (SI units).
+    """Everything measured in one run (SI units).
 
     Elevations ``eta`` are heights above the rest level at the sampled columns
-    (``columns``: name -> x at the rest level). Forces are the net fluid force on all
-    hopper walls ``(F_x, F_z)`` [N/m] and the moment about the reference point
-    ``M_y`` [N m / m] (OpenFOAM sign: ``M = r x F``).
+    (``columns``: name -> x at the rest level; ``column_y``: name -> y of the 3D box's
+    sampled row). Forces are the net fluid force on all hopper walls ``(F_x, F_z)`` and
+    ``F_y`` (``force_y``), moments ``(M_x, M_y, M_z)`` about the reference point
+    (OpenFOAM sign: ``M = r x F``), and ``volume`` the concrete volume: **per unit depth**
+    for the 2D section [N/m, N m/m, m^2], **totals of the box** for the 3D box [N, N m, m^3]
+    (:attr:`per_unit_depth`, :attr:`total_factor`). ``alpha_fields`` and the profile
+    ``eta_profile`` are the section (2D) or the mid-depth y row of the box (3D).
     """
 
     case: SloshCase
@@ -52,6 +56,25 @@ class SloshResult:
     run: RunInfo | None = None
     python_time: float = 0.0
     extra: dict[str, Any] = field(default_factory=dict)
+    force_y: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    column_y: dict[str, float] = field(default_factory=dict)
+
+    # ------------------------------------------------------------------ units
+    @property
+    def per_unit_depth(self) -> bool:
+        """True when loads and volume are per metre of depth (2D section), False: totals (3D box)."""
+        return not self.case.mesh.is_3d
+
+    @property
+    def depth(self) -> float:
+        """Hopper depth along Y [m]: the box depth (3D) or the ``depth`` given to :func:`read_result` (2D)."""
+        m = self.case.mesh
+        return float(m.depth) if m.depth is not None else float(self.extra.get("depth", 1.0))
+
+    @property
+    def total_factor(self) -> float:
+        """Factor from the stored loads and volume to whole-hopper totals: the depth (2D) or 1 (3D)."""
+        return self.depth if self.per_unit_depth else 1.0
 
     # ------------------------------------------------------------------ metrics
     @property
@@ -69,10 +92,23 @@ class SloshResult:
         """``(eta_left_obs - eta_right_obs) / 2``: the odd (first-mode) part."""
         return 0.5 * (self.eta["left_obs"] - self.eta["right_obs"])
 
-    def first_mode(self) -> analysis.DampedSine | None:
-        """Damped-sine fit of the antisymmetric elevation (None if it cannot be fitted)."""
+    @property
+    def antisymmetric_y(self) -> np.ndarray | None:
+        """``(eta_front_obs - eta_back_obs) / 2`` of the 3D box (the (0, 1) mode part); None in 2D."""
+        if "front_obs" not in self.eta:
+            return None
+        return 0.5 * (self.eta["front_obs"] - self.eta["back_obs"])
+
+    def first_mode(self, axis: str = "x") -> analysis.DampedSine | None:
+        """Damped-sine fit of the antisymmetric elevation along ``axis`` (``"x"``, or ``"y"`` in 3D).
+
+        Returns None if it cannot be fitted (or there is no such signal).
+        """
+        signal = self.antisymmetric if axis == "x" else self.antisymmetric_y
+        if signal is None:
+            return None
         try:
-            return analysis.fit_damped_sine(self.t, self.antisymmetric, t_min=min(0.05, self.t[-1] / 4))
+            return analysis.fit_damped_sine(self.t, signal, t_min=min(0.05, self.t[-1] / 4))
         except (ValueError, RuntimeError):
             return None
 
@@ -80,7 +116,8 @@ class SloshResult:
         """Scalar results for ``summary.json``."""
         c = self.case
         sec = c.section
-        depth = float(self.extra.get("depth", 1.0))
+        depth = self.depth
+        tot = self.total_factor
         obs = self.observation
         peak_h, peak_t = analysis.peak(self.t, obs)
         wall_name = "left_wall" if self.observation_side == "left" else "right_wall"
@@ -104,6 +141,7 @@ class SloshResult:
         # the first step carries the projection of the initial velocity
         impulse = float(fx[0] * self.t_forces[0]) if fx.size else float("nan")
         impulse_window = float(np.sum(fx[early] * np.diff(np.concatenate([[0.0], self.t_forces]))[early]))
+        my_max = float(np.max(np.abs(self.moment[late, 1]))) if late.any() else float("nan")
         impulse_theory = float("nan")
         if not sec.is_funnel and c.initial_velocity != 0.0:
             from .equivalent import slosh_modes
@@ -111,8 +149,8 @@ class SloshResult:
             rho = c.rheology.density
             sloshing = sum(md.mass for md in slosh_modes(sec.width, 1.0, sec.fill_height, rho, n_modes=400))
             impulse_theory = (rho * sec.width * sec.fill_height - sloshing) * c.initial_velocity
-        v0 = float(self.volume[0]) if self.volume.size else float("nan")
-        vol_rel = (self.volume - v0) / v0 if self.volume.size else np.array([np.nan])
+        v0 = float(self.volume[0]) * tot / depth if self.volume.size else float("nan")  # area [m^2]
+        vol_rel = self.volume / self.volume[0] - 1.0 if self.volume.size else np.array([np.nan])
         mean_depth = sec.area_below(sec.fill_height) / sec.width
         f_theory = analysis.potential_frequency(sec.width, mean_depth, c.gravity)
         out: dict[str, Any] = {
@@ -130,28 +168,48 @@ class SloshResult:
             "first_mode_decay_per_s": fit.decay if fit else float("nan"),
             "first_mode_damping_ratio": fit.damping_ratio if fit else float("nan"),
             "first_mode_potential_theory_hz": f_theory,
-            "max_force_x_N_per_m": float(fx_late[j]),
+            "max_force_x_N_per_m": float(fx_late[j]) * tot / depth,
             "max_force_x_time_s": float(self.t_forces[late][j]) if late.any() else float(self.t_forces[j]),
-            "max_force_x_N": float(fx_late[j]) * depth,
-            "max_abs_moment_y_Nm_per_m": float(np.max(np.abs(self.moment[late, 1]))) if late.any() else float("nan"),
-            "start_impulse_x_Ns_per_m": impulse,
+            "max_force_x_N": float(fx_late[j]) * tot,
+            "max_abs_moment_y_Nm_per_m": my_max * tot / depth,
+            "max_abs_moment_y_Nm": my_max * tot,
+            "start_impulse_x_Ns_per_m": impulse * tot / depth,
+            "start_impulse_x_Ns": impulse * tot,
             "start_impulse_potential_theory_x_Ns_per_m": impulse_theory,
-            "start_window_impulse_x_Ns_per_m": impulse_window,
+            "start_window_impulse_x_Ns_per_m": impulse_window * tot / depth,
             "volume_change_rel": float(vol_rel[-1]),
             "volume_change_max_rel": float(np.max(np.abs(vol_rel))),
             "area_m2": v0,
+            "volume_m3": v0 * depth,
+            "dimension": "3d" if c.mesh.is_3d else "2d",
+            "loads_are": "per unit depth x depth_m (2D section)" if self.per_unit_depth else "totals of the 3D box",
             "mesh_cells": c.mesh.n_cells,
             "mesh_cells_x": c.mesh.cells_x,
+            "mesh_cells_y": c.mesh.cells_y,
             "mesh_cells_z": c.mesh.cells_z,
-            "cell_size_m": [sec.width / c.mesh.cells_x, float(np.mean(c.mesh.dz))],
+            "cell_size_m": [sec.width / c.mesh.cells_x, float(np.mean(c.mesh.dz))] + (
+                [c.mesh.thickness / c.mesh.cells_y] if c.mesh.is_3d else []),
             "t_end_s": c.t_end,
             "shape": sec.shape,
             "rheology": c.rheology.model,
-            "loading": "acceleration" if c.acceleration else "initial_velocity",
+            "loading": "acceleration" if c.has_acceleration else "initial_velocity",
             "initial_velocity_m_s": c.initial_velocity,
             "moment_reference_xz_m": list(c.reference_point),
             "depth_m": depth,
         }
+        if c.mesh.is_3d:
+            fit_y = self.first_mode("y")
+            fy = self.force_y[late] if late.any() else self.force_y
+            out.update({
+                "observation_y_m": self.column_y.get("left_obs", float("nan")),
+                "max_abs_force_y_N": float(np.max(np.abs(fy))) if fy.size else float("nan"),
+                "max_abs_moment_x_Nm": float(np.max(np.abs(self.moment[late, 0]))) if late.any() else float("nan"),
+                "max_abs_moment_z_Nm": float(np.max(np.abs(self.moment[late, 2]))) if late.any() else float("nan"),
+                "peak_height_y_m": float(max(np.max(self.eta["front_obs"]), np.max(self.eta["back_obs"]))),
+                "first_mode_y_hz": fit_y.frequency if fit_y else float("nan"),
+                "first_mode_y_damping_ratio": fit_y.damping_ratio if fit_y else float("nan"),
+                "first_mode_y_potential_theory_hz": analysis.potential_frequency(depth, mean_depth, c.gravity),
+            })
         if self.run is not None:
             out.update({
                 "wall_time_s": self.run.wall_time + self.python_time,
@@ -185,19 +243,31 @@ class SloshResult:
                     "t_field": self.t_fields, "x": self.x_profile, "t_force": self.t_forces,
                     "t_volume": self.t_volume, "t_pressure": self.t_pressure, "z_wall": self.z_pressure},
         )
-        units = {"eta": "m", "eta_profile": "m", "force_x": "N/m", "force_z": "N/m", "moment_y": "N m/m",
-                 "force_x_left_wall": "N/m", "force_x_right_wall": "N/m", "area": "m^2",
+        per = "/m" if self.per_unit_depth else ""
+        units = {"eta": "m", "eta_profile": "m", "force_x": f"N{per}", "force_z": f"N{per}", "moment_y": f"N m{per}",
+                 "force_x_left_wall": f"N{per}", "force_x_right_wall": f"N{per}", "area": "m^2",
                  "p_left_wall": "Pa", "p_right_wall": "Pa", "t": "s", "t_field": "s", "x": "m"}
+        if not self.per_unit_depth:
+            ds = ds.rename({"area": "volume"})
+            ds["force_y"] = (("t_force",), self.force_y)
+            ds["moment_x"] = (("t_force",), self.moment[:, 0])
+            ds["moment_z"] = (("t_force",), self.moment[:, 2])
+            ds = ds.assign_coords(y_column=("column", [self.column_y[n] for n in names]))
+            del units["area"]
+            units.update(volume="m^3", force_y="N", moment_x="N m", moment_z="N m", y_column="m")
         for k, u in units.items():
             ds[k].attrs["units"] = u
+        ds.attrs["loads"] = ("per unit depth of the 2D section" if self.per_unit_depth else
+                             f"totals of the 3D box (depth {self.depth:g} m); profiles at mid-depth")
         return ds
 
 
 def read_result(case_dir: Path, case: SloshCase, run: RunInfo | None = None, depth: float = 1.0) -> SloshResult:
     """Read the outputs of a finished run of ``case`` in ``case_dir``."""
     m = case.mesh
-    thick = m.thickness
+    thick = 1.0 if m.is_3d else m.thickness  # 2D: per unit depth; 3D: totals of the box
     cols = case.sample_columns()
+    rows = case.sample_rows()
     probes = read_table(case_dir, "surfaceProbes", ALPHA)
     t = probes[:, 0]
     data = probes[:, 1:]
@@ -209,8 +279,10 @@ def read_result(case_dir: Path, case: SloshCase, run: RunInfo | None = None, dep
         block = data[:, j * nz:(j + 1) * nz]
         eta[name] = block @ m.dz - zf
         columns[name] = float(m.column_x(zf)[i])
+    column_y = {name: float(m.y_centres[j]) for name, j in rows.items()} if m.is_3d else {}
     t_fields, alpha = read_field_series(case_dir, ALPHA)
     alpha = m.to_structured(alpha) if alpha.size else alpha  # OpenFOAM (renumbered) -> row-by-row order
+    alpha = m.mid_depth(alpha) if alpha.size else alpha  # 3D: the mid-depth y row as a section
     eta_profile = m.column_heights(alpha) - zf if alpha.size else np.empty((0, m.cells_x))
     fo = read_forces(case_dir, "forces")
     fl = read_forces(case_dir, "forcesLeft")
@@ -228,6 +300,7 @@ def read_result(case_dir: Path, case: SloshCase, run: RunInfo | None = None, dep
         force_left=fl["force"][:n][:, sel] / thick, force_right=fr["force"][:n][:, sel] / thick,
         t_volume=vol[:, 0], volume=vol[:, 1] / thick, t_pressure=wp[:, 0], z_pressure=zs,
         p_left=wp[:, 1:1 + npw], p_right=wp[:, 1 + npw:1 + 2 * npw], run=run,
+        force_y=fo["force"][:n][:, 1] / thick, column_y=column_y,
     )
     res.extra["depth"] = depth
     if not all(np.all(np.isfinite(v)) for v in (res.force, res.volume, t)):

@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+import logging
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 from ..errors import StageError
-from .case import SloshCase, write_case
+from .case import SloshCase, three_d_warning, write_case
 from .result import SloshResult, read_result
 from .run import STAGE, check_openfoam, log_tail, run_solver, run_utility
 
 __all__ = ["solve", "make_mesh"]
+
+log = logging.getLogger(__name__)
 
 
 def solve(
@@ -34,7 +37,8 @@ def solve(
     timeout
         Wall-time limit of the solver [s].
     depth
-        Hopper depth along Y [m], to scale per-metre loads to the whole hopper.
+        Hopper depth along Y [m], to scale per-metre loads of the 2D section to the whole
+        hopper (the 3D box has its own depth and gives totals).
 
     Raises
     ------
@@ -42,6 +46,8 @@ def solve(
         OpenFOAM missing, a failed utility, a diverged or killed solver (with the log tail).
     """
     check_openfoam(parallel=case.n_procs > 1)
+    if case.mesh.is_3d:
+        log.warning(three_d_warning(case))  # printed on stderr when logging is not configured (the CLI)
     root = Path(workdir)
     t0 = time.perf_counter()
     write_case(case, root)
