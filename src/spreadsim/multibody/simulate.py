@@ -202,6 +202,7 @@ class MultibodySubsystem:
         s["trolley_rot"] = node(m.trolley_node, ov.Rotation)
         s["cart_pos"] = node(m.cart_node, ov.Position)
         s["cart_vel"] = node(m.cart_node, ov.Velocity)
+        s["cart_acc"] = node(m.cart_node, ov.Acceleration)
         for k, n_mod in enumerate(m.beam_modal_nodes):
             s[f"beam{k}_q"] = node(n_mod, ov.Coordinates)
         for k, c in enumerate(m.contacts):
@@ -433,6 +434,9 @@ class MultibodySubsystem:
         ref_y = float(mbs.GetNodeParameter(m.cart_node, "referenceCoordinates")[1])
         data["cart_y"] = (("t",), self.scenario.initial.y + cart[:, 1] - ref_y, "m")  # cart position on the frame rails
         data["cart_y_dot"] = (("t",), get("cart_vel")[:, 2], "m/s")
+        data["cart_y_ddot"] = (("t",), get("cart_acc")[:, 2], "m/s^2")
+        ref_z = float(mbs.GetNodeParameter(m.cart_node, "referenceCoordinates")[2])
+        data["cart_z"] = (("t",), cart[:, 2] - ref_z, "m")  # bounce of the cart on its wheels
         h = self.scenario.machine.trolley.suspension_offset
         # suspension point: trolley centroid + R(angles) (0, 0, -h), small-angle rotation is exact enough here
         sx = data["trolley_x"][1] - h * np.sin(rot[:, 1])
