@@ -16,7 +16,9 @@ reduced mass and stiffness of the modal file.
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -118,15 +120,20 @@ class FlexibleBeam:
     def rail_weights(self, x: float) -> tuple[np.ndarray, np.ndarray]:
         """Rail-line vertices of the two stations around ``x`` and their weights
         (linear interpolation along x, summing to one)."""
-        xs = self.rail_x
-        k = int(np.clip(np.searchsorted(xs, x) - 1, 0, len(xs) - 2))
-        w = float(np.clip((x - xs[k]) / (xs[k + 1] - xs[k]), 0.0, 1.0))
+        xs = self._rail_x_list
+        # scalar bisection: called for every wheel before every step
+        k = min(max(bisect.bisect_left(xs, x) - 1, 0), len(xs) - 2)
+        w = min(max((x - xs[k]) / (xs[k + 1] - xs[k]), 0.0), 1.0)
         n_s = self.rail_nodes.shape[1]
         nodes = self.rail_nodes[k : k + 2].reshape(-1)
         weights = np.repeat([1.0 - w, w], n_s) / n_s
         return nodes, weights
 
-    @property
+    @functools.cached_property
+    def _rail_x_list(self) -> list[float]:
+        return [float(v) for v in self.rail_x]
+
+    @functools.cached_property
     def marker_nodes(self) -> np.ndarray:
         """Vertices handed to exudyn as the FFRF body's mesh nodes: the rail-line vertices.
 
