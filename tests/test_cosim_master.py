@@ -102,3 +102,16 @@ def test_two_way_run_keeps_the_whole_sensor_series():
         assert np.abs(a - b).max() <= 1e-2 * max(np.abs(b - b[0]).max(), 1e-6), name
     assert two.summary["max_coupling_error"] <= s.multibody.coupling_tolerance
     assert "coupling_error" in two.dataset and two.dataset.sizes["t_macro"] == round(2.0 / s.multibody.coupling_dt)
+
+
+def test_extrapolated_first_guess_needs_fewer_passes():
+    """Starting each macro-step from the linear extrapolation of the last two steps' mean
+    hopper acceleration (a second-order predictor) meets the same tolerance in fewer
+    Gauss-Seidel passes than the zero-order guess (the last step's mean)."""
+    runs = {}
+    for predict in (False, True):
+        s, mb, slosh = _setup()
+        runs[predict] = cosimulate(mb, slosh, 2.0, macro_step=0.01, tolerance=1e-3, max_iterations=10, concrete_mass=slosh.mass, gravity=s.environment.gravity, predict=predict)
+    for log in runs.values():
+        assert max(log.error) <= 1e-3 + 1e-12
+    assert np.mean(runs[True].iterations) < 0.8 * np.mean(runs[False].iterations)

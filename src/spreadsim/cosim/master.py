@@ -112,6 +112,7 @@ def cosimulate(
     iterate: bool = True,
     acceleration_scale: float = 0.1,
     tilt: bool = False,
+    predict: bool = True,
 ) -> CouplingLog:
     """Run two-way co-simulation of an initialized multibody subsystem and a slosh subsystem.
 
@@ -137,12 +138,16 @@ def cosimulate(
     tilt
         The hopper tilts with its hanger (one pivot); False (default): it stays level
         (parallel hangers), so its axes are the world axes.
+    predict
+        Start each macro-step from the linear extrapolation of the last two steps' mean
+        hopper acceleration (fewer passes); False: from the last step's.
     """
     g0 = np.array([0.0, 0.0, -gravity])
     log = CouplingLog()
     a_used = np.array(multibody.outputs()["hopper_acceleration"], dtype=float)
     slosh.init(multibody.t, a_used, macro_step)
     n_steps = int(math.ceil((t_end - multibody.t) / macro_step - 1e-9))
+    a_last: np.ndarray | None = None
     for _ in range(n_steps):
         t0 = multibody.t
         h = min(macro_step, t_end - t0)
@@ -186,7 +191,10 @@ def cosimulate(
         log.sway.append(np.array(_sway(multibody)))
         if "beam_q" in o:
             log.beam_q.append(o["beam_q"])
-        a_used = a_new
+        # first guess of the next step's mean acceleration: linear extrapolation of the
+        # last two step means (second order), or the last one
+        a_used = 2.0 * a_new - a_last if predict and a_last is not None else a_new
+        a_last = a_new
     log.wall_multibody = multibody.wall_time
     return log
 
