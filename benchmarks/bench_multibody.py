@@ -66,10 +66,10 @@ def main() -> None:
             print(f"modal file (FE stage, --fast mesh): {time.perf_counter() - start:.1f} s")
         full_beam = load_flexible_beam(path)
         mb = base.multibody
-        fb = truncate_beam(full_beam, mb.beam_modes, mb.beam_static_correction)
+        fb = truncate_beam(full_beam, mb.beam_modes, mb.beam_static_correction, mb.beam_static_tolerance)
         flex = [fb, fb]
         print(f"flexible beam: {fb.nodes.shape[0]} vertices, {full_beam.n_q} Craig-Bampton coordinates, "
-              f"{fb.n_q} kept ({mb.beam_modes} modes + static correction '{mb.beam_static_correction}')")
+              f"{fb.n_q} kept ({mb.beam_modes} modes + static correction '{mb.beam_static_correction}' to {mb.beam_static_tolerance:g})")
 
         rigid = base.model_copy(update={"multibody": base.multibody.model_copy(update={"beams": "rigid"})})
         wall, pre, sub = _timed_run(rigid, None)

@@ -104,3 +104,29 @@ def test_truncated_beam_keeps_the_static_rail_deflection_and_the_low_modes(modal
     assert corrected.cb_stress @ q_red == pytest.approx(full.cb_stress @ q_full, rel=1e-6, abs=1e-3 * np.abs(full.cb_stress @ q_full).max())
     with pytest.raises(Exception, match="beam_modes"):
         truncate_beam(full, full.n_q + 1)
+
+
+def test_truncated_beam_to_a_static_tolerance_keeps_fewer_shapes_within_it(modal):
+    """With a compliance tolerance the residual shapes are kept by strain energy until every
+    rail station's static compliance is within the tolerance of the full basis: fewer
+    coordinates than the exact correction (and no more for a looser tolerance), the
+    shortfall at most the tolerance."""
+    from spreadsim.multibody.flexbody import load_flexible_beam, truncate_beam
+
+    full = load_flexible_beam(modal)
+    exact = truncate_beam(full, 4, "yz", 0.0)
+    tol = 0.02
+    loose = truncate_beam(full, 4, "yz", tol)
+    assert loose.n_q < exact.n_q
+    worst = 0.0
+    for comp in (1, 2):
+        for st in range(full.rail_nodes.shape[0]):
+            rows = 3 * full.rail_nodes[st] + comp
+            f_full, f_red = full.mode_basis[rows].mean(axis=0), loose.mode_basis[rows].mean(axis=0)
+            c_full = f_full @ np.linalg.solve(full.K, f_full)
+            if c_full > 0:
+                worst = max(worst, 1.0 - (f_red @ np.linalg.solve(loose.K, f_red)) / c_full)
+    assert worst <= tol + 1e-12
+    assert truncate_beam(full, 4, "yz", 0.3).n_q <= loose.n_q <= truncate_beam(full, 4, "yz", tol / 10).n_q <= exact.n_q
+    with pytest.raises(Exception, match="beam_static_tolerance"):
+        truncate_beam(full, 4, "yz", 1.5)

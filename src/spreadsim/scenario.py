@@ -251,6 +251,9 @@ class Multibody(_Section):
     beam_static_correction: Literal["", "z", "yz", "xyz"] = Field(
         "yz", description="rail-station load directions whose residual static deflections augment the kept beam modes ('' = plain modal truncation)"
     )
+    beam_static_tolerance: float = Field(
+        0.01, ge=0.0, lt=1.0, description="static compliance at every rail station within this fraction of the full basis; 0 = all residual shapes (exact) [-]"
+    )
     wheelbase: float = Field(1.2, gt=0.0, description="trolley wheel spacing along X [m]")
     trolley_wheel_radius: float = Field(0.2, gt=0.0, description="trolley wheel radius (solid steel disc) [m]")
     trolley_wheel_width: float = Field(0.06, ge=0.0, description="trolley wheel width; 0 = massless wheels without spin inertia [m]")

@@ -276,18 +276,20 @@ def load_flexible_beam(path: str | Path, support: str = "simply_supported") -> F
     )
 
 
-def truncate_beam(beam: FlexibleBeam, n_modes: int, static_directions: str = "yz") -> FlexibleBeam:
+def truncate_beam(beam: FlexibleBeam, n_modes: int, static_directions: str = "yz", static_tolerance: float = 0.0) -> FlexibleBeam:
     """The beam on a smaller basis: its lowest normal modes plus the rail stations' static
     correction (modal truncation augmentation).
 
-    The kept basis spans the ``n_modes`` lowest normal modes of the supported beam and the
-    residual static deflections ``K⁻¹f − Σ φᵢφᵢᵀf/ωᵢ²`` of unit loads at every rail
-    station in each of ``static_directions`` (the loads the wheels put on the rail). The
-    static deflection under any such load is therefore that of the full basis to
-    round-off (the wheels' interpolation between stations is linear in those loads), and
-    the kept modes' frequencies are unchanged; what is lost is the dynamics of the
-    dropped modes above the kept ones. The basis is returned mass-orthonormal with a
-    diagonal stiffness, coordinates named ``mode01 ...`` in order of frequency.
+    The kept basis spans the ``n_modes`` lowest normal modes of the supported beam and
+    residual static deflections ``K⁻¹f − Σ φᵢφᵢᵀf/ωᵢ²`` of unit loads ``f`` at the rail
+    stations in each of ``static_directions`` (the loads the wheels put on the rail). The
+    residuals are ordered by their strain energy (an SVD in the stiffness metric) and as
+    many are kept as it takes for the static compliance ``fᵀK⁻¹f`` at every station and
+    direction to be within ``static_tolerance`` of the full basis (0: all of them, exact to
+    round-off; the wheels' interpolation between stations is linear in those loads). The
+    kept modes' frequencies are unchanged; what is lost is the dynamics of the dropped
+    modes above the kept ones. The basis is returned mass-orthonormal with a diagonal
+    stiffness, coordinates named ``mode01 ...`` in order of frequency.
 
     Parameters
     ----------
@@ -298,6 +300,9 @@ def truncate_beam(beam: FlexibleBeam, n_modes: int, static_directions: str = "yz
     static_directions
         Any of ``"x"``, ``"y"``, ``"z"`` (rail-station load directions of the static
         correction); ``""`` for pure modal truncation.
+    static_tolerance
+        Largest relative shortfall of the static compliance at a rail station allowed,
+        ``0 <= static_tolerance < 1``.
     """
     import scipy.linalg as sla
 
@@ -308,16 +313,37 @@ def truncate_beam(beam: FlexibleBeam, n_modes: int, static_directions: str = "yz
     bad = set(static_directions) - set("xyz")
     if bad:
         raise SpreadsimError(f"multibody.beam_static_correction: directions must be from 'xyz', got {static_directions!r}")
+    if not 0.0 <= static_tolerance < 1.0:
+        raise SpreadsimError(f"multibody.beam_static_tolerance must be in [0, 1), got {static_tolerance:g}")
     K, M = beam.K, beam.M
     omega2, phi = sla.eigh(K, M)
     kept = phi[:, :n_modes]
-    columns = [kept]
+    basis = kept
     if static_directions:
         loads = np.hstack([beam.mode_basis[3 * beam.rail_nodes + "xyz".index(d)].mean(axis=1).T for d in sorted(set(static_directions))])
         residual = np.linalg.solve(K, loads) - kept @ ((kept.T @ loads) / omega2[:n_modes, None])
-        u, sv, _ = np.linalg.svd(residual, full_matrices=False)
-        columns.append(u[:, sv > 1e-9 * sv[0]])
-    basis = np.hstack(columns)
+        # in the stiffness metric the residuals are orthogonal to the kept modes; their
+        # SVD there orders them by strain energy and gives independent directions
+        chol = np.linalg.cholesky(K)
+        u, sv, _ = np.linalg.svd(chol.T @ residual, full_matrices=False)
+        rank = int(np.sum(sv > 1e-9 * sv[0])) if len(sv) and sv[0] > 0 else 0
+        directions = np.linalg.solve(chol.T, u[:, :rank])  # K-orthonormal residual shapes
+        exact = np.einsum("ij,ij->j", loads, np.linalg.solve(K, loads))
+
+        def shortfall(r: int) -> float:
+            t = np.hstack([kept, directions[:, :r]])
+            g = t.T @ loads
+            reduced = np.einsum("ij,ij->j", g, np.linalg.solve(t.T @ K @ t, g))
+            return float(np.max(1.0 - reduced / exact))
+
+        lo, hi = 0, rank  # the compliance grows with every added shape: bisect the count
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if shortfall(mid) <= static_tolerance:
+                hi = mid
+            else:
+                lo = mid + 1
+        basis = np.hstack([kept, directions[:, :lo]])
     # diagonalize within the kept space, so that coordinates are modes of the reduced beam
     _, q = sla.eigh(basis.T @ K @ basis, basis.T @ M @ basis)
     t = basis @ q

@@ -34,7 +34,8 @@ def beams_for(scenario: Scenario, folder: Path, fast: bool = False) -> list[Flex
     The modal file is ``multibody.modal_file`` or, if empty, made by the beam FE stage in
     ``folder/beam``. Both beams share it (the cart's beams are identical). Each beam keeps
     ``multibody.beam_modes`` normal modes plus the static correction of
-    ``multibody.beam_static_correction`` (:func:`~spreadsim.multibody.flexbody.truncate_beam`).
+    ``multibody.beam_static_correction`` to ``multibody.beam_static_tolerance``
+    (:func:`~spreadsim.multibody.flexbody.truncate_beam`).
     """
     if scenario.multibody.beams == "rigid":
         return None
@@ -43,7 +44,7 @@ def beams_for(scenario: Scenario, folder: Path, fast: bool = False) -> list[Flex
     if support == "free_free":
         raise SpreadsimError("multibody: machine.beams.support = free_free has no supports; use simply_supported or clamped")
     mb = scenario.multibody
-    fb = truncate_beam(load_flexible_beam(path, support), mb.beam_modes, mb.beam_static_correction)
+    fb = truncate_beam(load_flexible_beam(path, support), mb.beam_modes, mb.beam_static_correction, mb.beam_static_tolerance)
     return [fb, fb]
 
 
