@@ -30,6 +30,8 @@ __all__ = [
     "apply_overrides",
     "scenario_hash",
     "dotted_value",
+    "set_dotted",
+    "with_values",
 ]
 
 
@@ -555,6 +557,29 @@ def dotted_value(data: dict[str, Any], key: str) -> Any:
             return None
         node = node[part]
     return node
+
+def set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
+    """Set ``data[a][b]... = value`` for ``key = "a.b..."``, copying (not modifying) the
+    tables on the way, so ``data`` may share every other table with a base scenario."""
+    node = data
+    parts = key.split(".")
+    for part in parts[:-1]:
+        child = node.get(part, {})
+        if not isinstance(child, dict):
+            raise ScenarioError(key, f"{part!r} is a value, not a table")
+        child = dict(child)
+        node[part] = child
+        node = child
+    node[parts[-1]] = value
+
+
+def with_values(scenario: Scenario, values: dict[str, Any]) -> Scenario:
+    """``scenario`` with the dotted keys of ``values`` set, validated again."""
+    data = scenario.to_dict()
+    for key, value in values.items():
+        set_dotted(data, key, value)
+    return parse_scenario(data)
+
 
 def scenario_hash(scenario: Scenario, keys: tuple[str, ...] | None = None) -> str:
     """SHA-256 (hex, 16 chars) of the scenario's canonical JSON, optionally of a subset of

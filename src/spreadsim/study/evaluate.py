@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import SpreadsimError
-from ..scenario import Scenario, ScenarioError, parse_scenario
+from ..scenario import Scenario, ScenarioError, parse_scenario, set_dotted
 from .spec import PYTHON_STAGE_PREFIX, SIMULATE_STAGES
 
 __all__ = ["PointResult", "BatchJob", "StageFailure", "evaluate_batch", "scenario_responses", "BATCH_RESPONSES", "flatten"]
@@ -107,27 +107,12 @@ def _number(value: Any) -> float:
     return float(value)
 
 
-def _set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
-    """Set ``data[a][b]... = value`` for ``key = "a.b..."``, copying (not modifying) the
-    tables on the way, so ``data`` may share every other table with the base scenario."""
-    node = data
-    parts = key.split(".")
-    for part in parts[:-1]:
-        child = node.get(part, {})
-        if not isinstance(child, dict):
-            raise ScenarioError(key, f"{part!r} is a value, not a table")
-        child = dict(child)
-        node[part] = child
-        node = child
-    node[parts[-1]] = value
-
-
 def point_scenario(base: dict[str, Any], names: Sequence[str], point: Sequence[Any]) -> Scenario:
     """The base scenario with the design variables set to ``point``, validated
     (``base`` is not modified)."""
     data = dict(base)
     for key, value in zip(names, point):
-        _set_dotted(data, key, value)
+        set_dotted(data, key, value)
     return parse_scenario(data)
 
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..hopper import hopper_mass_at_fill
 from ..results import provenance, write_summary
-from ..scenario import Scenario, ScenarioError, parse_scenario
+from ..scenario import Scenario, ScenarioError, parse_scenario, with_values
 from ..symbolic.models import MODELS
 from .analysis import RandomResponse, VibrationResults, analyse
 from .campbell import frequency_map
@@ -98,10 +98,7 @@ def _linearizer(model: str, scenario: Scenario, record: dict[str, Any], fast: bo
             unknown = set(parameters or {}) - {"m"}
             if unknown:
                 raise ScenarioError("vibration.fill_levels", f"the multibody linearization takes the hopper mass m only, not {', '.join(sorted(unknown))}")
-            sc = scenario
-            if parameters:
-                machine = scenario.machine
-                sc = scenario.model_copy(update={"machine": machine.model_copy(update={"hopper": machine.hopper.model_copy(update={"mass": float(parameters["m"])})})})
+            sc = with_values(scenario, {"machine.hopper.mass": float(parameters["m"])}) if parameters else scenario
             main = trolley_position is None and not parameters  # the operating point itself: with the per-part split and mode-shape map
             lin = linearize_multibody(sc, x=trolley_position, flex=flex, parts=main)
             if main:
@@ -117,9 +114,7 @@ def _with_fill(scenario: Scenario, fraction: float) -> Scenario:
     modes' depth; the volume fraction for the rectangular hopper)."""
     if fraction == 1.0:
         return scenario
-    hopper = scenario.machine.hopper
-    geometry = hopper.geometry.model_copy(update={"fill_height": fraction * hopper.geometry.fill_height})
-    return scenario.model_copy(update={"machine": scenario.machine.model_copy(update={"hopper": hopper.model_copy(update={"geometry": geometry})})})
+    return with_values(scenario, {"machine.hopper.geometry.fill_height": fraction * scenario.machine.hopper.geometry.fill_height})
 
 
 def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, progress: Callable[[str], None] | None = None) -> VibrationResults:
