@@ -24,6 +24,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..scenario import Scenario
+from ..vibration.linearize import DISPLACEMENT_INPUTS  # rail profile under the left / right wheel line, ground under the cart wheels
 from ..vibration.system import SecondOrderSystem
 from .flexbody import FlexibleBeam
 
@@ -70,9 +71,6 @@ def _constraint_matrix(mbs: Any, solver: Any, n2: int, n1: int) -> np.ndarray:
 
 #: force inputs of the linear multibody model: on the hopper centroid and on the trolley along X [N]
 FORCE_INPUTS = ("F_hx", "F_hy", "F_hz", "f_x")
-#: displacement inputs [m]: rail-top profile under the trolley's left / right wheel line
-#: (as flex7's), and vertical motion of the frame rails (ground) under the four cart wheels
-DISPLACEMENT_INPUTS = ("r_left", "r_right", "ground_z")
 
 
 def _displacement_input_columns(mbs: Any, settings: Any, groups: list[list[int]], delta: float = 1e-6) -> np.ndarray:
@@ -251,7 +249,7 @@ def _connector_groups(model: Any) -> dict[str, list[int]]:
     return {k: v for k, v in groups.items() if v}
 
 
-def _rigid_translation(names: tuple[str, ...], model: Any, axis: int) -> np.ndarray:
+def _rigid_translation(names: tuple[str, ...], axis: int) -> np.ndarray:
     """Full-coordinate vector of a unit translation of the whole machine along ``axis``."""
     comp = "xyz"[axis]
     r = np.zeros(len(names))
@@ -347,7 +345,8 @@ def linearize_multibody(
         flex = _cached_beams(s)
     sub = MultibodySubsystem(s, flex, hold_trolley=(cond == "locked"))
     sub.init()
-    mbs = sub.model.mbs
+    model = sub.model
+    mbs = model.mbs
     settings = exu.SimulationSettings()
     settings.solution.file.write = False
     settings.linearSolver.solverType = exu.LinearSolverType.EigenDense
@@ -360,7 +359,7 @@ def linearize_multibody(
     C = np.asarray(C, dtype=float).reshape(n, -1) if np.size(C) else np.zeros((n, 0))
     K_geo = geometric_stiffness(mbs, settings, lam) if correct_constraints and C.shape[1] else np.zeros_like(K)
     K_plain, K = K, K + K_geo
-    names, units = coordinate_names(sub.model)
+    names, units = coordinate_names(model)
     # eliminate the wheels' spins rather than the trolley travel they are tied to
     T, ind = _independent_basis(C, n, preference=np.array([100.0 if nm.startswith("wheel_") else 1.0 for nm in names]))
 
@@ -374,18 +373,17 @@ def linearize_multibody(
     damping_parts: dict[str, np.ndarray] = {}
     rigid: dict[str, np.ndarray] = {}
     if parts:
-        mass_parts, stiffness_parts, damping_parts = _part_matrices(sub.model, settings, names, M, K_plain, K_geo, D, reduce)
+        mass_parts, stiffness_parts, damping_parts = _part_matrices(model, settings, names, M, K_plain, K_geo, D, reduce)
         for axis, label in enumerate("XYZ"):
-            r = _rigid_translation(tuple(names), sub.model, axis)
+            r = _rigid_translation(tuple(names), axis)
             if np.abs(T @ r[ind] - r).max() < 1e-8:  # a translation the constraints allow
                 rigid[label] = r[ind]
-    hop = np.array(mbs.systemData.GetNodeLTGODE2(sub.model.hopper_node))
-    tro = np.array(mbs.systemData.GetNodeLTGODE2(sub.model.trolley_node))
+    hop = np.array(mbs.systemData.GetNodeLTGODE2(model.hopper_node))
+    tro = np.array(mbs.systemData.GetNodeLTGODE2(model.trolley_node))
     B = np.zeros((n, len(FORCE_INPUTS) + len(DISPLACEMENT_INPUTS)))
     B[hop, np.arange(3)] = 1.0
     B[tro[0], 3] = 1.0
-    m = sub.model
-    contact_groups = [m.contacts[:2], m.contacts[2:], m.cart_contacts]
+    contact_groups = [model.contacts[:2], model.contacts[2:], model.cart_contacts]  # r_left, r_right, ground_z
     B[:, len(FORCE_INPUTS) :] = _displacement_input_columns(mbs, settings, contact_groups)
     # the contacts' law acts on (d - r) and its rate alike: the rate term is c/k times the spring term
     Bv = np.zeros_like(B)
@@ -420,7 +418,6 @@ def linearize_multibody(
         stiffness_parts=stiffness_parts,
         rigid_directions=rigid,
     )
-    model = sub.model
 
     def ltg(node: int) -> np.ndarray:
         return np.array(mbs.systemData.GetNodeLTGODE2(node), dtype=int)
@@ -428,14 +425,13 @@ def linearize_multibody(
     def reference(node: int) -> np.ndarray:
         return np.array(mbs.GetNodeParameter(node, "referenceCoordinates")[:3], dtype=float)
 
-    frames = [ltg(nr) for nr in model.beam_ref_nodes]
     return MultibodyLinearization(
         system=system,
         T=T,
         names=tuple(names),
         beams=list(model.flex) if model.beams == "flexible" else None,
         beam_modal_index=[ltg(nm) for nm in model.beam_modal_nodes],
-        beam_frame_index=frames,
+        beam_frame_index=[ltg(nr) for nr in model.beam_ref_nodes],
         beam_offset=[reference(nr) for nr in model.beam_ref_nodes],
         points={name: (reference(node), ltg(node)[:3]) for name, node in (("trolley", model.trolley_node), ("hopper", model.hopper_node), ("cart", model.cart_node))},
     )

@@ -42,7 +42,7 @@ from ..scenario import Scenario, ScenarioError
 from ..symbolic.models import MODELS, build_model, parameter_values
 from .system import SecondOrderSystem
 
-__all__ = ["linearize", "DriveCondition", "equilibrium", "RAIL_INPUTS"]
+__all__ = ["linearize", "DriveCondition", "equilibrium", "RAIL_INPUTS", "DISPLACEMENT_INPUTS"]
 
 DriveCondition = Literal["scenario", "servo", "free", "locked"]
 
@@ -55,6 +55,9 @@ _UNITS = {
 #: rail-profile / support displacement inputs [m] (flex7 only: rigid5 has rigid rails
 #: and no vertical trolley coordinate, so it has no such inputs)
 RAIL_INPUTS = ("r_left", "r_right")
+#: displacement inputs of any linear model: the rail profiles, and the ground motion under
+#: the cart wheels (the multibody model only)
+DISPLACEMENT_INPUTS = (*RAIL_INPUTS, "ground_z")
 
 
 @dataclass(frozen=True)

@@ -22,12 +22,9 @@ from ..scenario import Scenario, ScenarioError, parse_scenario, with_values
 from ..symbolic.models import MODELS
 from .analysis import RandomResponse, VibrationResults, analyse
 from .campbell import frequency_map
-from .linearize import RAIL_INPUTS, linearize
+from .linearize import DISPLACEMENT_INPUTS, linearize
 from .slosh import with_slosh
 from .system import SecondOrderSystem
-
-#: displacement inputs of any model: flex7's rail profiles, and the multibody model's ground motion too
-DISPLACEMENT_INPUTS = (*RAIL_INPUTS, "ground_z")
 
 __all__ = ["VIBRATION_MODELS", "vibration_results", "write_vibration", "run_stage", "random_response_scenario"]
 
@@ -209,7 +206,7 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
 
     Each model writes into ``folder/<model>/``; the stage summary holds each model's
     summary and repeats flex7's headline keys at the top level. With a rail input
-    (``vibration.frf_input`` in :data:`DISPLACEMENT_INPUTS`) the models without it are
+    (``vibration.frf_input`` in :data:`~spreadsim.vibration.linearize.DISPLACEMENT_INPUTS`) the models without it are
     skipped, their entry giving the reason; the headline keys then come from the first
     model that has it (``headline_model``).
     """
