@@ -412,7 +412,7 @@ def linearize_multibody(
         Cv=np.zeros_like(Cd),
         Ca=Ca,
         units=unit_map,
-        operating_point={"x": float(x), "y": float(y), "hopper_mass": s.machine.hopper.mass, "constraint_correction": float(correct_constraints), "n_constraints": float(C.shape[1]), "hanger_rigid": float(mb.hanger == "rigid"), "beams_flexible": float(mb.beams == "flexible"), "drive_locked": float(cond == "locked"), "g": s.environment.gravity},
+        operating_point={"x": float(x), "y": float(y), "hopper_mass_kg": s.machine.hopper.mass, "constraint_correction": float(correct_constraints), "n_constraints": float(C.shape[1]), "hanger_rigid": float(mb.hanger == "rigid"), "beams_flexible": float(mb.beams == "flexible"), "drive_locked": float(cond == "locked"), "g": s.environment.gravity},
         mass_parts=mass_parts,
         damping_parts=damping_parts,
         stiffness_parts=stiffness_parts,

@@ -82,7 +82,7 @@ def with_slosh(system: SecondOrderSystem, scenario: Scenario, n_modes: int) -> S
     n, k_new = system.n, len(modes)
     per_axis = {a: float(sum(md.mass for md in modes if md.axis == a)) for a in axes}
     sloshing = max(per_axis.values())
-    hopper_mass = float(system.operating_point.get("hopper_mass_kg", system.operating_point.get("hopper_mass", scenario.machine.hopper.mass)))
+    hopper_mass = float(system.operating_point.get("hopper_mass_kg", scenario.machine.hopper.mass))
     if sloshing > hopper_mass:
         raise ValueError(f"with_slosh: the sloshing concrete ({sloshing:.0f} kg along one axis) exceeds the hopper mass ({hopper_mass:.0f} kg)")
 
