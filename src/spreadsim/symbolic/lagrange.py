@@ -9,10 +9,14 @@ Rayleigh dissipation ``D`` and generalized input forces ``Q`` in plain sympy sym
 and splits it into the mass matrix ``M = ∂²T/∂q̇∂q̇`` and the forcing ``f`` (everything
 that does not multiply ``q̈``, moved to the right-hand side). The time derivative is
 taken by the chain rule over (q, q̇), so no ``Function`` objects leak into the result.
+The rows are kept as expanded polynomials in sin/cos of the angles; sin² + cos² pairs
+are collapsed by polynomial reduction, not by ``trigsimp`` (rigid5 and flex7 derive in
+well under a second; ``benchmarks/bench_equations.py`` compares with the old path).
 """
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import sympy as sp
@@ -105,9 +109,93 @@ def _time_derivative(expr: sp.Expr, q: tuple[sp.Symbol, ...], u: tuple[sp.Symbol
     return sum((sp.diff(expr, qi) * ui + sp.diff(expr, ui) * udi for qi, ui, udi in zip(q, u, udot)), sp.Integer(0))
 
 
+#: A term of an expanded sum: (exponents of sin(a_0), cos(a_0), sin(a_1), ...; the rest).
+_Key = tuple[tuple[int, ...], sp.Expr]
+
+
+def _trig_terms(expr: sp.Expr, angles: tuple[sp.Expr, ...]) -> dict[_Key, sp.Expr]:
+    """Split an expanded sum into ``{(trig exponents, rest): rational coefficient}``.
+
+    The rest is the product of every other factor (parameters, speeds, rational
+    functions of x, square roots); its canonical sympy form makes equal rests equal keys.
+    """
+    slot = {}
+    for k, a in enumerate(angles):
+        slot[sp.sin(a)], slot[sp.cos(a)] = 2 * k, 2 * k + 1
+    poly: dict[_Key, sp.Expr] = {}
+    for term in sp.Add.make_args(expr):
+        coeff, factors = term.as_coeff_mul()
+        exps = [0] * (2 * len(angles))
+        rest = []
+        for factor in factors:
+            base, exp = factor.as_base_exp()
+            if base in slot and exp.is_Integer and exp > 0:
+                exps[slot[base]] += int(exp)
+            else:
+                rest.append(factor)
+        key = (tuple(exps), sp.Mul(*rest))
+        poly[key] = poly.get(key, sp.Integer(0)) + coeff
+    return {key: c for key, c in poly.items() if c != 0}
+
+
+def _reduce_square(poly: dict[_Key, sp.Expr], drop: int, keep: int) -> dict[_Key, sp.Expr]:
+    """Rewrite every ``t_drop²`` as ``1 − t_keep²`` (t = sin or cos of one angle).
+
+    Exact: it is the reduction modulo sin² + cos² − 1, highest powers first so that a
+    term is never revisited; terms that cancel disappear.
+    """
+    poly = dict(poly)
+    top = max((exps[drop] for exps, _ in poly), default=0)
+    for level in range(top, 1, -1):
+        for key in [key for key in poly if key[0][drop] == level]:
+            coeff = poly.pop(key)
+            exps, rest = key
+            lower = list(exps)
+            lower[drop] -= 2
+            swapped = list(lower)
+            swapped[keep] += 2
+            for target, sign in ((tuple(lower), 1), (tuple(swapped), -1)):
+                value = poly.get((target, rest), sp.Integer(0)) + sign * coeff
+                if value == 0:
+                    poly.pop((target, rest), None)
+                else:
+                    poly[(target, rest)] = value
+    return poly
+
+
+def _reduce_trig(expr: sp.Expr) -> sp.Expr:
+    """Collapse sin²+cos² pairs of an expanded sum: the shortest exact form.
+
+    Per angle a the sum is left as is, or every sin²a is replaced by 1 − cos²a, or every
+    cos²a by 1 − sin²a; the combination with the fewest terms (then lowest trig degree)
+    wins. This is what ``trigsimp`` achieved on these energies' derivatives, at
+    polynomial-arithmetic cost instead of its search over trig identities
+    (seconds per entry on flex7's beam terms).
+    """
+    angles = tuple(sorted({f.args[0] for f in expr.atoms(sp.sin, sp.cos)}, key=sp.default_sort_key))
+    if not angles:
+        return expr
+    best = poly = _trig_terms(expr, angles)
+
+    def cost(p: dict[_Key, sp.Expr]) -> tuple[int, int]:
+        return len(p), sum(sum(exps) for exps, _ in p)
+
+    for modes in itertools.product((None, 0, 1), repeat=len(angles)):
+        if all(mode is None for mode in modes):
+            continue
+        reduced = poly
+        for k, mode in enumerate(modes):
+            if mode is not None:
+                reduced = _reduce_square(reduced, 2 * k + mode, 2 * k + 1 - mode)
+        if cost(reduced) < cost(best):
+            best = reduced
+    trig = [f(a) for a in angles for f in (sp.sin, sp.cos)]
+    return sp.Add(*(coeff * rest * sp.Mul(*(t**e for t, e in zip(trig, exps))) for (exps, rest), coeff in best.items()))
+
+
 def _tidy(expr: sp.Expr) -> sp.Expr:
-    """Collapse sin²+cos² pairs (``trigsimp``) and pull out common factors."""
-    return sp.factor_terms(sp.expand(sp.trigsimp(sp.expand(expr))))
+    """Collapse sin²+cos² pairs (:func:`_reduce_trig`) and pull out common factors."""
+    return sp.factor_terms(sp.expand(_reduce_trig(sp.expand(expr))))
 
 
 def derive(model: LagrangeModel, simplify: bool = True) -> EquationsOfMotion:
@@ -118,8 +206,9 @@ def derive(model: LagrangeModel, simplify: bool = True) -> EquationsOfMotion:
     model
         Energies and generalized forces.
     simplify
-        Collapse sin²+cos² pairs and factor common terms; this changes no value
-        and keeps the generated code short.
+        Collapse sin²+cos² pairs (:func:`_reduce_trig`, an exact polynomial reduction:
+        no ``trigsimp`` or global ``simplify``, which cost seconds per entry) and
+        factor common terms; this changes no value and keeps the generated code short.
     """
     q, u = model.coordinates, model.speeds
     qdd = tuple(sp.Symbol(f"{qi.name}_ddot") for qi in q)
