@@ -148,6 +148,10 @@ def geometric_stiffness(mbs: Any, settings: Any, lam: np.ndarray, eps: float = 1
     return -sign * Kg
 
 
+#: relative weight step by coordinate index that breaks ties of the QR pivoting
+TIE_BREAK = 1e-6
+
+
 def _independent_basis(C: np.ndarray, n: int, tol: float = 1e-10, preference: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """``T`` (n x n_i) with ``C_q T = 0`` and the kept (independent) coordinate indices.
 
@@ -157,6 +161,11 @@ def _independent_basis(C: np.ndarray, n: int, tol: float = 1e-10, preference: np
     if Cq.size == 0:
         return np.eye(n), np.arange(n)
     weights = np.ones(n) if preference is None else np.asarray(preference, dtype=float)
+    # Equal columns (the x of the two beam frames, both fixed to the cart) would be told
+    # apart by round-off, so the kept set could change from one operating point to the
+    # next and the modes of a frequency map could not be compared: a tie goes to the
+    # later coordinate (eliminated first).
+    weights = weights * (1.0 + TIE_BREAK * np.arange(n) / max(n, 1))
     _, R, piv = sla.qr(Cq * weights[None, :], pivoting=True, mode="economic")
     diag = np.abs(np.diag(R))
     rank = int((diag > tol * max(diag.max(), 1.0)).sum())

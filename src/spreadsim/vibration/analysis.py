@@ -56,6 +56,11 @@ class VibrationResults:
     maps : frequency maps (``position``, ``fill``) when computed
     mode_files : writer of mode-shape files (ParaView) into a folder, returning the
         collection file; None when the model has no geometry (the analytic models)
+    names, normal_names, mode_rows : names of the damped modes
+        (:class:`~spreadsim.vibration.naming.ModeNames`), of the normal modes, and the
+        table of modes, set by :func:`~spreadsim.vibration.naming.name_results`
+    sketch : the machine drawing whose displacement shows a mode
+        (:class:`~spreadsim.vibration.sketch.MachineSketch`), None if not made
     """
 
     system: SecondOrderSystem
@@ -67,6 +72,10 @@ class VibrationResults:
     welch: WelchEstimate | None = None
     maps: dict[str, xr.Dataset] = field(default_factory=dict)
     mode_files: Callable[[Path], Path] | None = None
+    names: Any = None
+    normal_names: tuple[str, ...] = ()
+    mode_rows: list[dict[str, Any]] = field(default_factory=list)
+    sketch: Any = None
 
     def write(self, folder: str | Path) -> None:
         """Write ``vibration.nc``, CSV tables, the state-space files into ``folder``."""

@@ -2,11 +2,13 @@
 
 The trolley crosses the span (the beam stiffness k(x) under it changes) and the
 hopper empties while it spreads (its mass falls); each map re-linearizes the model at
-every point and records the undamped natural frequencies with their labels.
+every point and records the undamped natural frequencies with their labels, each mode
+followed from point to point by its shape (MAC), so that a line of the map is one mode.
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -15,28 +17,39 @@ import xarray as xr
 
 from .modes import normal_modes
 from .system import SecondOrderSystem
+from .tracking import mac_matrix, track_modes
 
 __all__ = ["frequency_map"]
 
 
-def frequency_map(linearize_at: Callable[[float], SecondOrderSystem], values: Sequence[float], name: str, units: str) -> xr.Dataset:
+def frequency_map(linearize_at: Callable[[float], SecondOrderSystem], values: Sequence[float], name: str, units: str,
+                  reference: tuple[np.ndarray, np.ndarray, Sequence[str]] | None = None, reference_at: float | None = None) -> xr.Dataset:
     """Undamped frequencies of ``linearize_at(v)`` for every ``v`` in ``values``.
 
     Returns a dataset with ``natural_frequency(name, normal_mode)`` [Hz] and
     ``mode_label(name, normal_mode)``; column j follows one mode from point to point
-    (sorted by frequency at the first point, then tracked by shape).
+    (sorted by frequency at the first point, then tracked by the MAC between neighbouring
+    points, :func:`~spreadsim.vibration.tracking.track_modes`).
+
+    Also ``{name}_tracking_mac(name, normal_mode)``, the MAC of each track between a
+    point and the one before (1 at the first); the attribute ``events`` (JSON) lists the
+    crossings and veerings (``kind``, ``point`` index, the two tracks, 1-based). With
+    ``reference = (shapes, M, names)`` (the operating point's normal modes, their mass
+    matrix and names) each track is named ``{name}_track_name(normal_mode)`` after the
+    reference mode it matches (MAC, optimal assignment) at the point nearest to
+    ``reference_at``, with that MAC in ``{name}_track_name_mac``.
     """
-    freqs, labels = [], []
-    previous: tuple[np.ndarray, np.ndarray] | None = None
+    systems, points = [], []
     for v in values:
         system = linearize_at(float(v))
-        modes = normal_modes(system)
-        order = np.arange(len(modes.labels))
-        if previous is not None:
-            order = _track(previous, modes.shapes, system.M)
-        freqs.append(modes.frequencies_hz[order])
-        labels.append([modes.labels[i] for i in order])
-        previous = (modes.shapes[:, order], system.M)
+        if systems and system.coordinates != systems[0].coordinates:
+            raise ValueError(f"frequency_map: the linear model at {name} = {v:g} has other coordinates than at {values[0]:g}; "
+                             "modes in different coordinates cannot be tracked")
+        systems.append(system)
+        points.append(normal_modes(system))
+    tracks = track_modes([m.shapes for m in points], [s.M for s in systems], [m.frequencies_hz for m in points])
+    freqs = tracks.frequencies
+    labels = [[m.labels[i] for i in tracks.order[p]] for p, m in enumerate(points)]
     ds = xr.Dataset(
         {
             "natural_frequency": ((name, "normal_mode"), np.array(freqs), {"units": "Hz"}),
@@ -44,20 +57,19 @@ def frequency_map(linearize_at: Callable[[float], SecondOrderSystem], values: Se
         },
         coords={name: (name, np.asarray(values, dtype=float), {"units": units}), "normal_mode": np.arange(len(freqs[0]))},
     )
+    ds[f"{name}_tracking_mac"] = ((name, "normal_mode"), tracks.mac, {"units": "1", "long_name": f"MAC of each tracked mode with the previous {name}"})
+    ds.attrs["events"] = json.dumps([{"kind": e.kind, "point": e.point, "tracks": [e.tracks[0] + 1, e.tracks[1] + 1]} for e in tracks.events])
+    if reference is not None:
+        shapes, mass, ref_names = reference
+        p = int(np.argmin(np.abs(np.asarray(values, dtype=float) - (values[0] if reference_at is None else reference_at))))
+        if shapes.shape[0] == systems[p].n:
+            mac = mac_matrix(points[p].shapes[:, tracks.order[p]], shapes, 0.5 * (systems[p].M + mass))
+            rows, cols = scipy.optimize.linear_sum_assignment(-mac)
+            track_names = [str(labels[p][j]) for j in range(len(labels[p]))]
+            quality = np.zeros(len(track_names))
+            for j, i in zip(rows, cols):
+                track_names[j], quality[j] = str(ref_names[i]), mac[j, i]
+            ds[f"{name}_track_name"] = ("normal_mode", np.array(track_names, dtype=str), {"units": "1", "long_name": "name of each tracked mode (at the operating point)"})
+            ds[f"{name}_track_name_mac"] = ("normal_mode", quality, {"units": "1", "long_name": "MAC of the tracked mode with the named operating-point mode"})
     return ds
 
-
-def _track(previous: tuple[np.ndarray, np.ndarray], shapes: np.ndarray, mass: np.ndarray) -> np.ndarray:
-    """Column order of ``shapes`` that best continues the previous point's modes.
-
-    Modes are matched by the mass-weighted modal assurance criterion
-    ``MAC = (φ_aᵀ M φ_b)² / ((φ_aᵀ M φ_a)(φ_bᵀ M φ_b))`` with an optimal assignment,
-    so a line of the map follows one physical mode through frequency crossings.
-    """
-    old, old_mass = previous
-    weight = 0.5 * (old_mass + mass)
-    cross = old.T @ weight @ shapes
-    norm = np.outer(np.einsum("ij,jk,ki->i", old.T, weight, old), np.einsum("ij,jk,ki->i", shapes.T, weight, shapes))
-    mac = cross**2 / np.where(norm > 0, norm, 1.0)
-    _, columns = scipy.optimize.linear_sum_assignment(-mac)
-    return columns

@@ -26,6 +26,8 @@ from .campbell import frequency_map
 from .linearize import DISPLACEMENT_INPUTS, linearize
 from .slosh import slosh_model_source, with_slosh
 from .modes import UnstableOperatingPoint
+from .naming import map_tracks, name_results, write_mode_table
+from .sketch import analytic_sketch
 from .system import SecondOrderSystem
 
 __all__ = ["VIBRATION_MODELS", "vibration_results", "write_vibration", "run_stage", "random_response_scenario"]
@@ -181,17 +183,27 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
             "vibration.slosh_modes > 0: the nonlinear models carry the concrete rigidly, so a simulated random "
             "response cannot check the slosh-coupled linear model"
         )
+    describe = None
+    if "operating_point" in record:
+        from ..multibody.shapes import MultibodyShapes
+
+        on_machine = MultibodyShapes(record["operating_point"], scenario)
+        describe, results.sketch = on_machine.describe, on_machine.sketch
+    elif model in MODELS:
+        results.sketch = analytic_sketch(system, scenario)
+    name_results(results, describe)
+    reference = (results.normal.shapes, system.M, results.normal_names)
     if "operating_point" in record:
         from ..multibody.figures import write_mode_shapes
 
         normal = results.normal
-        results.mode_files = functools.partial(write_mode_shapes, record["operating_point"], normal.shapes, normal.frequencies_hz, normal.labels)
+        results.mode_files = functools.partial(write_mode_shapes, record["operating_point"], normal.shapes, normal.frequencies_hz, results.normal_names)
     if vib.campbell_positions > 0:
         say(f"{model}: frequencies vs trolley position")
         x_min, x_max = scenario.travel_range
         positions = np.linspace(x_min, x_max, vib.campbell_positions)
         try:
-            results.maps["position"] = frequency_map(lambda x: lin(trolley_position=x), positions, "position", "m")
+            results.maps["position"] = frequency_map(lambda x: lin(trolley_position=x), positions, "position", "m", reference, x0)
         except UnstableOperatingPoint as exc:
             raise ScenarioError("vibration.campbell_positions", f"{model}: the frequency map over trolley positions meets an unstable "
                                 f"point ({exc}); a trolley without a holding drive rests on the sagging beams only at mid-span: "
@@ -200,12 +212,13 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
         say(f"{model}: frequencies vs fill level")
         fills = sorted(vib.fill_levels)
         masses = {f: hopper_mass_at_fill(scenario, f) for f in fills}
-        results.maps["fill"] = frequency_map(lambda f: lin(trolley_position=x0, parameters={"m": masses[f]}, fill=f), fills, "fill", "1")
+        results.maps["fill"] = frequency_map(lambda f: lin(trolley_position=x0, parameters={"m": masses[f]}, fill=f), fills, "fill", "1", reference, 1.0)
     for name, m in results.maps.items():
         f = m["natural_frequency"].values
         results.summary[f"{name}_map_range_hz"] = {
             str(label): [float(f[:, j].min()), float(f[:, j].max())] for j, label in enumerate(m["mode_label"].values[0])
         }
+        results.summary.update(map_tracks(m, name, results.summary["analysis_band_hz"]))
     results.summary["model"] = model
     results.summary["slosh_model"] = slosh_source
     return results
@@ -226,6 +239,8 @@ def write_vibration(results: VibrationResults, folder: Path, scenario: Scenario)
     from ..plot.vibration import plot_vibration
 
     results.write(folder)
+    if results.mode_rows:
+        write_mode_table(results.mode_rows, Path(folder) / "mode_table.csv")
     figures = plot_vibration(results, folder)
     summary = dict(results.summary)
     summary["figures"] = [p.name for p in figures]
