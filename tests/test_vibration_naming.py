@@ -1,0 +1,156 @@
+"""Modes named from where their energy is, the table of modes, tracked frequency maps of
+the multibody model, and the mode shapes drawn on the machine (Figs. 9, 11, 12)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from spreadsim.multibody.flexbody import load_flexible_beam
+from spreadsim.multibody.linearize import linearize_multibody
+from spreadsim.multibody.shapes import MultibodyShapes
+from spreadsim.vibration.campbell import frequency_map
+from spreadsim.vibration.linearize import linearize
+from spreadsim.vibration.modes import damped_modes, normal_modes
+from spreadsim.vibration.naming import match_normal_modes, mode_table, name_modes, unique_names
+from spreadsim.vibration.sketch import analytic_sketch
+
+from .conftest import scenario_with
+from .test_multibody_helpers import scenario as small_scenario
+from .test_multibody_helpers import small_modal_file
+
+
+@pytest.fixture(scope="module")
+def flexible(tmp_path_factory):
+    """The small flexible-beam multibody model, servo-held, with its per-part matrices."""
+    path, _ = small_modal_file(tmp_path_factory.getbasetemp())
+    fb = load_flexible_beam(path)
+    sc = small_scenario()
+    lin = linearize_multibody(sc, flex=[fb, fb], drive_condition="servo")
+    return sc, [fb, fb], lin
+
+
+def _named(modes, names, label):
+    found = [names.names[i] for i in modes.oscillatory if modes.labels[i] == label]
+    assert len(found) == 1, (label, modes.labels)
+    return found[0]
+
+
+def test_unique_names_number_the_repeats_only():
+    assert unique_names(["a", "b", "a", "a"]) == ("a", "b", "a (2)", "a (3)")
+
+
+def test_paper_multibody_model_names_its_modes_by_their_energy():
+    """Rigid beams, spring hanger: the pendulum modes are the hopper's sway, the hanger
+    mode its bounce; every name is unique; the kinetic energy of the sway X is in the
+    hopper and its potential energy in the hanger."""
+    sc = scenario_with("multibody.beams='rigid'")
+    system = linearize_multibody(sc, drive_condition="servo").system
+    modes = damped_modes(system)
+    names = name_modes(system, modes.shapes, modes.kinds)
+    assert _named(modes, names, "sway X") == "hopper sway X"
+    assert _named(modes, names, "hopper bounce") == "hopper bounce Z"
+    assert len(set(names.names)) == len(names.names)
+    k = next(i for i in modes.oscillatory if modes.labels[i] == "sway X")
+    assert names.kinetic_part[k] == "hopper" and names.potential_part[k] == "hanger"
+
+
+def test_analytic_models_name_the_same_modes_alike():
+    for model in ("rigid5", "flex7"):
+        system = linearize(model, scenario_with())
+        modes = damped_modes(system)
+        names = name_modes(system, modes.shapes, modes.kinds)
+        assert _named(modes, names, "sway X") == "hopper sway X", model
+        assert _named(modes, names, "sway Y") == "hopper sway Y", model  # the pendulum, though the trolley moves most
+        assert _named(modes, names, "hopper bounce") == "hopper bounce Z", model
+    assert "trolley roll" in name_modes(system, modes.shapes, modes.kinds).names  # flex7
+
+
+def test_flexible_beam_modes_are_named_by_their_fe_class(flexible):
+    """The beams' deformation projected on the FE modes names them: a mode whose energy is
+    in the beams is 'beams <class> <order>, in phase|anti-phase' or one beam's; the
+    table of modes gives each damped mode its undamped twin's effective masses."""
+    sc, _, lin = flexible
+    shapes = MultibodyShapes(lin, sc)
+    modes = damped_modes(lin.system)
+    names = name_modes(lin.system, modes.shapes, modes.kinds, shapes.describe)
+    beam = [names.names[i] for i in modes.oscillatory if modes.labels[i] == "beam mode"]
+    assert beam and all(n.startswith(("beams ", "beam left ", "beam right ", "cart ")) for n in beam), beam
+    assert any(("bending Z" in n or "bending Y" in n or "torsion" in n) for n in beam)
+    assert _named(modes, names, "sway X") == "hopper sway X"
+    normal = normal_modes(lin.system)
+    rows = mode_table(lin.system, modes, normal, names, band_hz=30.0)
+    assert [r["mode"] for r in rows] == list(range(1, len(rows) + 1))
+    index, mac = match_normal_modes(lin.system, modes, normal)
+    low = [i for i in modes.oscillatory if modes.frequencies_hz[i] <= 30.0]
+    assert np.all(mac[low] > 0.9)  # light damping in the band: each mode has its undamped twin
+    total_x = sum(r["effective_mass_X_kg"] or 0.0 for r in rows)
+    assert total_x == pytest.approx(float(normal.effective_mass["X"][np.unique(index[index >= 0])].sum()))
+
+
+def test_multibody_maps_keep_their_coordinates_and_follow_the_modes(flexible):
+    """The kept independent coordinates are the same at every trolley position (tie-break
+    of the constraint elimination), so the map's tracks are one mode each: the sway X
+    stays the sway X everywhere, named after the operating point."""
+    sc, flex, lin = flexible
+    ref_modes = normal_modes(lin.system)
+    ref_names = name_modes(lin.system, ref_modes.shapes, describe=MultibodyShapes(lin, sc).describe).names
+    x0 = lin.system.operating_point["x"]
+    positions = np.linspace(*sc.travel_range, 4)
+    systems = {}
+
+    def at(x):
+        systems[x] = linearize_multibody(sc, x=x, flex=flex, drive_condition="servo", parts=False).system
+        return systems[x]
+
+    m = frequency_map(at, positions, "position", "m", (ref_modes.shapes, lin.system.M, ref_names), x0)
+    assert len({s.coordinates for s in systems.values()}) == 1
+    names = list(m["position_track_name"].values)
+    assert len(set(names)) == len(names)
+    j = names.index("hopper sway X")
+    f = m["natural_frequency"].values[:, j]
+    assert np.ptp(f) < 0.02 * f.mean()  # the held pendulum does not care where the trolley is
+    assert m["position_tracking_mac"].values[1:, j].min() > 0.95
+
+
+def test_mode_shapes_on_the_machine(flexible, tmp_path):
+    """The sway X moves the hopper along X more than anything else moves; the machine
+    picture and a mode figure are drawn (not empty)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from spreadsim.plot.machine import draw_machine, machine_figure
+
+    sc, _, lin = flexible
+    shapes = MultibodyShapes(lin, sc)
+    modes = damped_modes(lin.system)
+    k = next(i for i in modes.oscillatory if modes.labels[i] == "sway X")
+    disp = shapes.displacement(modes.shapes[:, k])
+    hopper = disp["hopper"][0]
+    largest = max(float(np.abs(d).max()) for polys in disp.values() for d in polys)
+    assert abs(hopper[0, 0]) == pytest.approx(largest)
+    assert np.abs(hopper[:, 1:]).max() < 0.05 * largest
+    assert set(shapes.sketch.lines) >= {"beam left", "beam right", "trolley", "hanger", "hopper", "cart (supporting beams)"}
+    png = machine_figure(shapes.sketch, tmp_path / "machine.png", plt)
+    assert png.stat().st_size > 20_000
+    fig = plt.figure()
+    ax = fig.add_subplot(projection="3d")
+    scale = draw_machine(ax, shapes.sketch, modes.shapes[:, k])
+    assert scale > 0
+    fig.savefig(tmp_path / "mode.png")
+    plt.close(fig)
+    assert (tmp_path / "mode.png").stat().st_size > 10_000
+
+
+def test_analytic_sketch_moves_the_hopper_with_the_outputs():
+    system = linearize("flex7", scenario_with())
+    modes = damped_modes(system)
+    sketch = analytic_sketch(system, scenario_with())
+    k = next(i for i in modes.oscillatory if modes.labels[i] == "beam bounce")
+    disp = sketch.displacement(modes.shapes[:, k])
+    # the trolley bounces on the beams: the beams' rail line deflects most under it
+    top = disp["beam left"][0][:, 2]
+    assert abs(top).argmax() == pytest.approx(len(top) // 2, abs=1)
+    assert np.all(np.abs(disp["frame rails"][0]) == 0)
