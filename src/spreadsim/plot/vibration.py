@@ -161,7 +161,7 @@ def _participation_figure(results: VibrationResults, path: Path, plt) -> Path:
     ax1.set_yticks(y, names, fontsize=8)
     ax1.axvline(0, color="k", lw=0.5)
     for yi, v in zip(y, values):
-        ax1.text(v, yi, f" {v:.3g} %", va="center", ha="left" if v >= 0 else "right", fontsize=7)
+        ax1.text(max(v, 0.0), yi, f" {v:.3g} %", va="center", ha="left", fontsize=7)
     ax1.set_xlabel(f"share of the variance of {s['psd_output']} [%]")
     ax1.set_xlim(min(0.0, min(values)) * 1.25 - 1, max(values) * 1.25 + 1)
     ax1.set_title(f"under white {s['frf_input']}: modes with a share ≥ {MIN_SHARE_PERCENT:g} % (at most {TOP_CONTRIBUTIONS}); all sum to 100 %", fontsize=9)

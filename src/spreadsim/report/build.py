@@ -473,6 +473,52 @@ def _coupling_comparison(summary: dict[str, Any]) -> str:
               "detunes the pendulum (docs/multibody.md).</p>" + "".join(rows))
 
 
+def _mass(value: Any) -> str:
+    """An effective mass [kg] for the table: round-off below 1 g shown as 0."""
+    v = _num(value)
+    return "–" if v is None else ("0" if abs(v) < 1e-3 else f"{v:.4g}")
+
+
+def _mode_tables(summary: dict[str, Any]) -> str:
+    """Table of modes of each vibration model (``mode_table`` of its summary): number,
+    name, frequency, damping ratio, kind, effective masses, where the potential energy is;
+    the modes above the analysis band listed apart, and the crossings and veerings of the
+    frequency maps."""
+    parts = []
+    for model, info in (summary.get("models") or {}).items():
+        if not isinstance(info, dict) or not info.get("mode_table"):
+            continue
+        band = _num(info.get("analysis_band_hz"))
+        rows = ["<table><tr><th>mode</th><th>name</th><th>frequency [Hz]</th><th>damping ratio [-]</th><th>kind</th>"
+                "<th>effective mass X [kg]</th><th>Y [kg]</th><th>Z [kg]</th><th>potential energy mostly in</th></tr>"]
+        for r in info["mode_table"]:
+            rows.append(f"<tr><td class='num'>{_e(r['mode'])}</td><td>{_e(r['name'])}</td><td class='num'>{_e(_fmt(_num(r['frequency_hz'])))}</td>"
+                        f"<td class='num'>{_e(_fmt(_num(r['damping_ratio'])))}</td><td>{_e(r['kind'])}</td>"
+                        + "".join(f"<td class='num'>{_e(_mass(r.get(f'effective_mass_{d}_kg')))}</td>" for d in "XYZ")
+                        + f"<td>{_e(r.get('potential_energy_in', '') if r['kind'] == 'oscillatory' else '–')}</td></tr>")
+        rows.append("</table>")
+        above = info.get("modes_above_band") or {}
+        extra = ""
+        if above.get("count"):
+            lo, hi = (above.get("frequency_range_hz") or [None, None])[:2]
+            items = "".join(f"<li>{_e(m['mode'])}: {_e(m['name'])}, {_e(_fmt(_num(m['frequency_hz'])))} Hz"
+                            f"{' (' + _e(m['potential_energy_in']) + ')' if m.get('potential_energy_in') else ''}</li>" for m in above.get("modes", []))
+            extra = (f"<details><summary>{_e(above['count'])} modes above the band, {_e(_fmt(_num(lo)))}–{_e(_fmt(_num(hi)))} Hz "
+                     f"(stiff contact and constraint modes, higher beam modes): not drawn in the figures</summary><ul>{items}</ul></details>")
+        events = []
+        for name in ("position", "fill"):
+            for ev in info.get(f"{name}_map_events") or []:
+                where = ev.get(name)
+                at = f"{_fmt(where[0])}–{_fmt(where[1])}" if isinstance(where, list) else _fmt(where)
+                events.append(f"{ev['kind']} of {ev['modes'][0]} and {ev['modes'][1]} at {name} {at}")
+        ev_text = (f"<p>Frequency maps (modes followed by MAC): {_e('; '.join(events))}.</p>" if events else "")
+        parts.append(f"<h3>Modes of {_e(model)} up to {_e(_fmt(band))} Hz</h3>"
+                     "<p>Damped modes in the analysis band (<code>vibration.f_max</code>), named from where their kinetic "
+                     "energy is; effective masses of the undamped mode of the same shape; all modes in "
+                     f"<code>vibration/{_e(model)}/mode_table.csv</code>.</p>" + "".join(rows) + extra + ev_text)
+    return "".join(parts)
+
+
 def _data_flow(stages: dict[str, Any]) -> str:
     """What each stage took from the others, and which concrete loads and slosh model the
     multibody and vibration stages used (the summaries' ``inputs``, ``concrete_loads`` and
@@ -577,7 +623,7 @@ def build_report(out: str | Path, html_path: str | Path | None = None) -> Path:
                     beam_mesh_figure(out / "beam" / "beam_modal.npz", mesh_png)
                 extra.append((mesh_png, FIGURE_CAPTIONS["beam/mesh.png"]))
             body = (f"<p>{_e(paper)}. Results in <code>{_e(n)}/</code>.</p>" + _figures(out, n, stages[n], extra, counter)
-                    + _coupling_comparison(stages[n]) + _scalars(stages[n]))
+                    + _coupling_comparison(stages[n]) + (_mode_tables(stages[n]) if n == "vibration" else "") + _scalars(stages[n]))
         sections.append(_section(f"stage-{n}", title, body, toc))
     # ---- versions and timings
     vers = doc.get("versions", {})

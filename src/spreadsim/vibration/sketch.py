@@ -136,12 +136,12 @@ def machine_lines(scenario: Scenario, x_trolley: float, y_cart: float, beam_dept
     lines["frame rails"] = tuple(np.array([[x, y_cart - rails, -depth - 0.2], [x, y_cart + rails, -depth - 0.2]]) for x in (0.0, span))
     anchors = {
         "hopper": hopper_c - [0.0, 0.0, 0.5 * geo.height + 0.1],
-        "trolley": c + [0.0, 0.0, t_height + 0.1],
+        "trolley": c + [-0.5 * a, -0.5 * gauge, t_height + 0.1],
         "trolley wheels": c + [a / 2, gauge / 2, 0.0],
         "hanger": c - [0.0, 0.0, h + 0.5 * (l - 0.5 * geo.height)],
         "beam left": np.array([0.9 * span, y_cart - 0.5 * gauge, 0.05]),
         "beam right": np.array([0.9 * span, y_cart + 0.5 * gauge, 0.05]),
-        "cart (supporting beams)": np.array([span, y_cart - reach, -depth]),
+        "cart (supporting beams)": np.array([span, y_cart, -depth]),
         "cart wheels": np.array([0.0, y_cart + 0.5 * gauge, -depth - 0.1]),
         "frame rails": np.array([0.0, y_cart - rails, -depth - 0.2]),
     }
