@@ -5,9 +5,10 @@
 Runs the paper scenario's 4 m move (``--t-end`` simulated seconds) with
 
 * rigid beams, no slosh (the rigid5-equivalent model),
-* two flexible FFRF beams on the modal file's whole Craig-Bampton basis, and on the
+* two flexible beams on the modal file's whole Craig-Bampton basis, and on the
   scenario's kept basis (``multibody.beam_modes`` modes + static correction; the model the
-  CLI runs) — wheels on the moving rail markers, servo drive lines,
+  CLI runs) — wheels on the moving rail markers, servo drive lines — as modal superelements
+  (the default) and as FFRF bodies (``multibody.beam_formulation = "ffrf"``, the reference),
 * the same with one-way equivalent-slosh loads (the full model of the issue),
 * two-way co-simulation with the equivalent slosh model (``--twoway-t`` seconds),
 * two-way with the slosh model's modes as bodies in the model (``--t-end`` seconds),
@@ -55,6 +56,7 @@ def main() -> None:
     ap.add_argument("--t-end", type=float, default=10.0)
     ap.add_argument("--modal-file", default="")
     ap.add_argument("--twoway-t", type=float, default=2.0)
+    ap.add_argument("--ffrf-step", type=float, default=0.002, help="time step of the FFRF reference run [s] (the default before the superelement)")
     args = ap.parse_args()
     base = load_scenario(None, [f"simulation.t_end={args.t_end}", "simulation.output_dt=0.01"])
     with tempfile.TemporaryDirectory() as tmp:
@@ -81,10 +83,14 @@ def main() -> None:
         print(f"flexible beams, full basis:   RTF {args.t_end / wall:7.2f}  ({sub.model.mbs.systemData.ODE2Size()} ODE2 coordinates, {wall:.2f} s)")
         wall_full = wall
 
+        ffrf = base.model_copy(update={"multibody": base.multibody.model_copy(update={"beam_formulation": "ffrf", "time_step": args.ffrf_step})})
+        wall_ffrf, pre, sub = _timed_run(ffrf, flex)
+        print(f"flexible FFRF beams (reference, {1e3 * args.ffrf_step:g} ms steps), kept basis: RTF {args.t_end / wall_ffrf:7.2f}  ({wall_ffrf:.2f} s)")
         wall, pre, sub = _timed_run(base, flex)
         print(f"  kept basis vs full basis:   {wall_full / wall:.2f}x faster")
         n_flex = sub.model.mbs.systemData.ODE2Size()
-        print(f"flexible beams, no slosh:     RTF {args.t_end / wall:7.2f}  ({n_flex} ODE2 coordinates, {wall:.2f} s; Python pre-step {100 * pre / wall:.1f} %)")
+        print(f"flexible beams, no slosh:     RTF {args.t_end / wall:7.2f}  ({n_flex} ODE2 coordinates, {wall:.2f} s; Python pre-step {100 * pre / wall:.1f} %; "
+              f"{wall_ffrf / wall:.1f}x the FFRF beams)")
         print(f"  cost per flexible beam:     {(wall - wall_r) / 2 / args.t_end:.3f} s per simulated s")
         free = sub.collect()
         table = rom_force_table(base, free)
@@ -108,7 +114,7 @@ def main() -> None:
         bodies.init()
         bodies.step(args.t_end)
         rtf = args.t_end / bodies.wall_time
-        print(f"flexible + two-way slosh modes as bodies in the model: RTF {rtf:7.3f}  ({bodies.wall_time:.2f} s for {args.t_end:g} s; "
+        print(f"flexible + two-way slosh modes as bodies in the model (the full model): RTF {rtf:7.3f}  ({bodies.wall_time:.2f} s for {args.t_end:g} s; "
               f"{rtf / cosim_rtf:.1f}x the co-simulation above)")
         print(f"yardstick: spreadsim.simulate('rigid5') of the paper scenario, 20 s simulated: {_rigid5_ms():.2f} ms "
               "(the compiled kernel alone: benchmarks/bench_models.py)")

@@ -16,7 +16,9 @@ THETA0 = 0.01
 
 
 def _setup(*extra: str):
-    s = scenario('multibody.beams="rigid"', 'drive.x.mode="free"', "machine.trolley.suspension_offset=0.0", f"initial.theta_x={THETA0}", *extra)
+    # five multibody steps per 0.01 s macro-step, as the co-simulation of a scenario takes them
+    s = scenario('multibody.beams="rigid"', 'drive.x.mode="free"', "machine.trolley.suspension_offset=0.0", f"initial.theta_x={THETA0}",
+                 "multibody.time_step=0.002", *extra)
     mb = MultibodySubsystem(s, None, hold_trolley=True)
     mb.init()
     geo = s.machine.hopper.geometry

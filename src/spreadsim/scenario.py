@@ -315,7 +315,10 @@ class Drives(_Section):
 class Multibody(_Section):
     """Flexible multibody model (exudyn, paper §8): contacts, drive lines and solver."""
 
-    beams: Literal["flexible", "rigid"] = Field("flexible", description="cart beams from the modal file (FFRF) or one rigid cart body")
+    beams: Literal["flexible", "rigid"] = Field("flexible", description="cart beams from the modal file or one rigid cart body")
+    beam_formulation: Literal["modal", "ffrf"] = Field(
+        "modal", description="flexible beams as linear modal superelements in the cart frame (constant inertia) or as floating-frame (FFRF) bodies, the reference"
+    )
     hanger: Literal["spring", "rigid"] = Field("spring", description="hopper hanger: axial spring-damper or distance constraint")
     modal_file: str = Field("", description="modal file of one cart beam; empty: run the beam FE stage")
     beam_modes: int = Field(10, ge=0, le=1000, description="normal modes of each supported beam kept in the multibody model, 0 = the modal file's whole Craig-Bampton basis [-]")
@@ -340,7 +343,7 @@ class Multibody(_Section):
     mesh_stiffness: float = Field(5.0e8, gt=0.0, description="gear-rack mesh stiffness along the rack [N/m]")
     mesh_damping: float = Field(2.0e4, ge=0.0, description="gear-rack mesh damping along the rack [N s/m]")
     backlash: float = Field(0.0, ge=0.0, description="gear-rack backlash on the pitch line (total play) [m]")
-    time_step: float = Field(0.002, gt=0.0, le=0.05, description="fixed step of the generalized-alpha integrator [s]")
+    time_step: float = Field(0.01, gt=0.0, le=0.05, description="fixed step of the generalized-alpha integrator [s]")
     spectral_radius: float = Field(0.8, ge=0.0, le=1.0, description="generalized-alpha spectral radius at infinity [-]")
     coupling_dt: float = Field(0.01, gt=0.0, description="macro step of the two-way co-simulation [s]")
     coupling_tolerance: float = Field(1e-3, gt=0.0, description="relative coupling error above which a macro step is iterated [-]")

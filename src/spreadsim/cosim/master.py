@@ -65,17 +65,20 @@ class CouplingLog:
         t = np.asarray(self.t)
         ds = xr.Dataset(
             {
-                "coupling_error": (("t",), np.asarray(self.error), {"units": "-"}),
-                "coupling_iterations": (("t",), np.asarray(self.iterations), {"units": "-"}),
-                "slosh_force": (("t", "axis"), np.asarray(self.force), {"units": "N"}),
-                "hopper_acceleration_mean": (("t", "axis"), np.asarray(self.acceleration), {"units": "m/s^2"}),
-                "hopper_position": (("t", "axis"), np.asarray(self.hopper_position), {"units": "m"}),
-                "hopper_velocity": (("t", "axis"), np.asarray(self.hopper_velocity), {"units": "m/s"}),
-                "sway_angle": (("t", "angle"), np.asarray(self.sway).reshape(-1, 2), {"units": "rad"}),
+                "coupling_error": (("t",), np.asarray(self.error), {"units": "1", "long_name": "relative coupling error of the macro-step"}),
+                "coupling_iterations": (("t",), np.asarray(self.iterations), {"units": "1", "long_name": "coupling iterations of the macro-step"}),
+                "slosh_force": (("t", "axis"), np.asarray(self.force), {"units": "N", "long_name": "concrete load on the hopper"}),
+                "hopper_acceleration_mean": (("t", "axis"), np.asarray(self.acceleration),
+                                             {"units": "m/s^2", "long_name": "mean hopper acceleration over the macro-step"}),
+                "hopper_position": (("t", "axis"), np.asarray(self.hopper_position), {"units": "m", "long_name": "hopper centroid position"}),
+                "hopper_velocity": (("t", "axis"), np.asarray(self.hopper_velocity), {"units": "m/s", "long_name": "hopper centroid velocity"}),
+                "sway_angle": (("t", "angle"), np.asarray(self.sway).reshape(-1, 2), {"units": "rad", "long_name": "hopper sway angle"}),
             },
             coords={"t": t, "axis": ["x", "y", "z"], "angle": ["theta_x", "theta_y"]},
         )
         ds["t"].attrs.update(units="s", long_name="end of macro-step")
+        ds["axis"].attrs.update(units="1", long_name="direction")
+        ds["angle"].attrs.update(units="1", long_name="sway angle component")
         return ds
 
 
@@ -199,13 +202,25 @@ def cosimulate(
     return log
 
 
+#: generalized-alpha restarts at every macro-step (exudyn 1.13.6 does not expose its
+#: start-of-step acceleration state), which costs accuracy when a macro-step is one step:
+#: the multibody model takes at least this many steps per macro-step (restart error 0.3 %
+#: of the swing, tests/test_cosim_master.py)
+MULTIBODY_STEPS_PER_MACRO_STEP = 5
+
+
 def _twoway(scenario: Scenario, flex: Any, slosh: SloshSlot, macro_step: float | None = None) -> tuple[Any, CouplingLog]:
     """Two-way co-simulation of the multibody model with ``slosh`` (the equivalent model
     or the CFD subsystem), with the scenario's ``multibody.coupling_*`` settings; returns
     the multibody subsystem (its final state) and the coupling log."""
     from ..multibody.simulate import MultibodySubsystem
+    from ..scenario import with_values
 
     mb = scenario.multibody
+    macro_step = macro_step or mb.coupling_dt
+    step = min(mb.time_step, macro_step / MULTIBODY_STEPS_PER_MACRO_STEP)
+    if step < mb.time_step:
+        scenario = with_values(scenario, {"multibody.time_step": step})
     sub = MultibodySubsystem(scenario, flex)
     sub.init()
     sub.accumulate = True
@@ -215,7 +230,7 @@ def _twoway(scenario: Scenario, flex: Any, slosh: SloshSlot, macro_step: float |
 
         concrete_mass = hopper_concrete_mass(scenario)
     log = cosimulate(
-        sub, slosh, scenario.simulation.t_end, macro_step=macro_step or mb.coupling_dt, tolerance=mb.coupling_tolerance,
+        sub, slosh, scenario.simulation.t_end, macro_step=macro_step, tolerance=mb.coupling_tolerance,
         max_iterations=mb.coupling_max_iterations, concrete_mass=float(concrete_mass), gravity=scenario.environment.gravity,
     )  # fmt: skip
     return sub, log
@@ -239,7 +254,7 @@ def _twoway_results(scenario: Scenario, sub: Any, log: CouplingLog, model: str, 
         "max_coupling_error": float(record["coupling_error"].max()),
         "mean_iterations": float(record["coupling_iterations"].mean()),
         "peak_slosh_force_x_N": float(np.abs(record["slosh_force"].sel(axis="x")).max()),
-        "wall_time_s": wall,
+        "timing_s": {"multibody": log.wall_multibody, "slosh": log.wall_slosh},
         "real_time_factor": float(record["t_macro"].values[-1]) / max(wall, 1e-12),
         "real_time_factor_note": "simulated time / wall time of both subsystems, repeated macro-steps included",
         "peak_theta_rad": float(theta),

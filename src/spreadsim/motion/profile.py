@@ -109,6 +109,22 @@ def shaped_move(tau, distance, v_max, a_max, times, amplitudes, t_jerk=0.0):
     return s, v, a
 
 
+@njit(cache=True)
+def servo_force(target, v_ref, a_ref, pos, vel, mass, resistance, stiffness, damping, limit):
+    """Axis force [N] of the speed controller that follows a move: feedforward of the
+    reference acceleration and travel resistance, ``mass * a_ref + resistance * v_ref``, plus
+    a PD loop on the reference, ``stiffness * (target - pos) + damping * (v_ref - vel)``,
+    saturated at ``±limit``. ``target`` is the reference position, ``v_ref``/``a_ref`` its
+    rates; the analytic models use ``stiffness = mass w²``, ``damping = 2 mass w`` with
+    ``w = 2 pi bandwidth``."""
+    f = mass * a_ref + resistance * v_ref + stiffness * (target - pos) + damping * (v_ref - vel)
+    if f > limit:
+        return limit
+    if f < -limit:
+        return -limit
+    return f
+
+
 def jerk_time(a_max: float, j_max: float) -> float:
     """Length of the acceleration ramps [s] for a jerk limit ``j_max`` (0: none)."""
     return a_max / j_max if j_max > 0.0 else 0.0

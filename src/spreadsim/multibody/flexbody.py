@@ -133,6 +133,21 @@ class FlexibleBeam:
     def _rail_x_list(self) -> list[float]:
         return [float(v) for v in self.rail_x]
 
+    def rail_marker(self, x: float) -> tuple[int, list[int], list[float]]:
+        """What the wheel's rail marker needs at ``x``: the station interval ``k``, the
+        :attr:`marker_nodes` indices of its rail-line vertices and their weights (as
+        :meth:`rail_weights`, in plain Python numbers: this runs for every wheel before
+        every step)."""
+        xs = self._rail_x_list
+        k = min(max(bisect.bisect_left(xs, x) - 1, 0), len(xs) - 2)
+        w = min(max((x - xs[k]) / (xs[k + 1] - xs[k]), 0.0), 1.0)
+        n_s = self.rail_nodes.shape[1]
+        return k, self._station_marker_indices[k], [(1.0 - w) / n_s] * n_s + [w / n_s] * n_s
+
+    @functools.cached_property
+    def _station_marker_indices(self) -> list[list[int]]:
+        return [[int(i) for i in self.marker_index(self.rail_nodes[k : k + 2].reshape(-1))] for k in range(len(self.rail_x) - 1)]
+
     @functools.cached_property
     def marker_nodes(self) -> np.ndarray:
         """Vertices handed to exudyn as the FFRF body's mesh nodes: the rail-line vertices.
@@ -194,6 +209,48 @@ class FlexibleBeam:
             "mXRefTildePsi": x_tilde.T @ mpsi,
             "mXRefTildePsiTilde": x_tilde.T @ mpsit,
         }
+
+    def reference_inertia(self) -> np.ndarray:
+        """Constant mass matrix of the beam over (frame translation, frame rotation, modal
+        coordinates), ``(6 + n_q, 6 + n_q)``: the FFRF mass matrix at the undeformed,
+        unrotated reference configuration.
+
+        With frame velocity ``v``, angular velocity ``w`` and vertex ``i`` at ``x_i + Psi_i q``,
+        the vertex velocity is ``v - x~_i w + Psi_i q'`` at ``q = 0``, so the blocks are
+        ``m I``, ``-m c~`` (translation-rotation), ``sum m_i Psi_i`` (translation-modal),
+        ``sum m_i x~_i^T x~_i`` (rotation), ``sum m_i x~_i Psi_i`` (rotation-modal) with the
+        lumped vertex masses of :meth:`ffrf_invariants`, and the modal file's consistent
+        reduced mass for the modal block. What the constant matrix leaves out is the
+        dependence of the inertia on the deflection and the frame rotation and the quadratic
+        velocity terms: products of small quantities for a beam riding on a cart that only
+        bounces and pitches (docs/multibody.md, "Beam formulations").
+        """
+        inv = self.ffrf_invariants()
+        mass = float(inv["mass"])
+        com = np.asarray(inv["centerOfMass"], dtype=float)
+        com_tilde = np.array([[0.0, -com[2], com[1]], [com[2], 0.0, -com[0]], [-com[1], com[0], 0.0]])
+        n = 6 + self.n_q
+        out = np.zeros((n, n))
+        out[:3, :3] = mass * np.eye(3)
+        out[:3, 3:6] = -mass * com_tilde
+        out[3:6, :3] = out[:3, 3:6].T
+        out[3:6, 3:6] = inv["inertia"]
+        out[:3, 6:] = inv["mPhitTPsi"]
+        out[3:6, 6:] = -np.asarray(inv["mXRefTildePsi"])
+        out[6:, :6] = out[:6, 6:].T
+        out[6:, 6:] = self.M
+        return _symmetric(out)
+
+    def reference_gravity(self, gravity: np.ndarray) -> np.ndarray:
+        """Generalized weight over (frame translation, frame rotation about the frame origin,
+        modal coordinates) for the acceleration of gravity ``gravity`` (3,) [m/s²], in the
+        unrotated frame: ``(m g, m c x g, sum_i Psi_i^T m_i g)`` [N, N m, N]."""
+        g = np.asarray(gravity, dtype=float)
+        inv = self.ffrf_invariants()
+        mass = float(inv["mass"])
+        com = np.asarray(inv["centerOfMass"], dtype=float)
+        modal = np.asarray(inv["mPhitTPsi"]).T @ g
+        return np.concatenate([mass * g, mass * np.cross(com, g), modal])
 
 
 def _element_volumes(nodes: np.ndarray, elements: np.ndarray) -> np.ndarray:

@@ -113,49 +113,77 @@ class SpreaderModel:
     suspension_marker: int = -1
     static_holds: list[int] = field(default_factory=list)
     slosh_nodes: list[int] = field(default_factory=list)  #: one 1-coordinate node per slosh mode (its relative displacement)
+    _symbolic_laws: list[Any] = field(default_factory=list, repr=False)
 
     @property
     def gauge(self) -> float:
         return self.scenario.machine.beams.gauge
 
-    def wheel_x(self) -> np.ndarray:
+    def __post_init__(self) -> None:
+        # read once: the pre-step runs every time step and scenario reads are recorded
+        self._gauge = self.scenario.machine.beams.gauge
+        self._span = self.scenario.machine.beams.span
+        self._wheel_offsets = [float(v) for v in self.wheel_local[:, 0]]
+        self._rail_intervals = [-1] * len(self.wheel_local)
+
+    def wheel_x(self) -> list[float]:
         """Current X of the four wheels [m] (trolley X plus the wheel offsets)."""
         import exudyn as exu
 
-        pos = self.mbs.GetNodeOutput(self.trolley_node, exu.OutputVariableType.Position)
-        return pos[0] + self.wheel_local[:, 0]
+        x = float(self.mbs.GetNodeOutput(self.trolley_node, exu.OutputVariableType.Position)[0])
+        return [x + dx for dx in self._wheel_offsets]
 
     def make_contacts_unilateral(self) -> None:
         """Switch the wheels' normal law to compression-only (after the static solution, which
-        starts from touching wheels where a one-sided law has no stiffness)."""
+        starts from touching wheels where a one-sided law has no stiffness).
+
+        The law (:func:`unilateral_contact`) is recorded as an exudyn symbolic user function,
+        evaluated in C++ without calls back into Python (the Python function cost about
+        40 % of a rigid-beam run, identical results)."""
+        from exudyn.advancedUtilities import CreateSymbolicUserFunction
+
         for c in self.contacts + self.cart_contacts:
-            self.mbs.SetObjectParameter(c, "springForceUserFunction", unilateral_contact)
+            law = CreateSymbolicUserFunction(self.mbs, unilateral_contact, "springForceUserFunction", c)
+            self._symbolic_laws.append(law)  # exudyn keeps a reference to the expression tree only
+            self.mbs.SetObjectParameter(c, "springForceUserFunction", law)
 
     def update_contacts(self) -> None:
         """Move each wheel's rail point under the wheel (called before every step)."""
         xs = self.wheel_x()
         if self.beams == "flexible":
             for k, marker in enumerate(self.rail_markers):
-                fb = self.flex[self.wheel_beam[k]]
-                nodes, w = fb.rail_weights(float(xs[k]))
-                self.mbs.SetMarkerParameter(marker, "meshNodeNumbers", [int(n) for n in fb.marker_index(nodes)])
-                self.mbs.SetMarkerParameter(marker, "weightingFactors", w.tolist())
+                interval, nodes, weights = self.flex[self.wheel_beam[k]].rail_marker(float(xs[k]))
+                if interval != self._rail_intervals[k]:  # the wheel crossed a station
+                    self.mbs.SetMarkerParameter(marker, "meshNodeNumbers", nodes)
+                    self._rail_intervals[k] = interval
+                self.mbs.SetMarkerParameter(marker, "weightingFactors", weights)
         else:
+            span = self._span
             for k, marker in enumerate(self.rail_rigid_markers):
-                y = (-0.5 if self.wheel_beam[k] == 0 else 0.5) * self.gauge
-                x_local = float(xs[k]) - 0.5 * self.scenario.machine.beams.span  # cart body origin at mid-span
-                self.mbs.SetMarkerParameter(marker, "localPosition", [x_local, y, 0.0])
+                y = (-0.5 if self.wheel_beam[k] == 0 else 0.5) * self._gauge
+                self.mbs.SetMarkerParameter(marker, "localPosition", [float(xs[k]) - 0.5 * span, y, 0.0])  # cart body origin at mid-span
 
 
-def unilateral_contact(mbs: Any, t: float, item: int, displacement: Any, velocity: Any, stiffness: Any, damping: Any, offset: Any) -> list[float]:
+def unilateral_contact(mbs: Any, t: Any, itemNumber: Any, displacement: Any, velocity: Any, stiffness: Any, damping: Any, offset: Any) -> list[Any]:
     """Wheel-rail force law of a ``CartesianSpringDamper``: linear in X and Y, and in Z
     (normal) acting only in compression: zero once the wheel point is above the rail
     point (lift-off) or when the damper would pull. exudyn hands the displacement with the
-    connector's ``offset`` already subtracted."""
-    f = [stiffness[i] * displacement[i] + damping[i] * velocity[i] for i in range(3)]
-    if displacement[2] >= 0.0 or f[2] > 0.0:
-        f[2] = 0.0
-    return f
+    connector's ``offset`` already subtracted.
+
+    Written with :mod:`exudyn.symbolic` operations, so that exudyn can record it as a
+    symbolic user function (arguments of type ``exudyn.symbolic.Real``/``Vector``); called
+    with numbers it returns ``exudyn.symbolic.Real`` values (``float()`` of each).
+    """
+    import exudyn as exu
+
+    esym = exu.symbolic
+    zero = esym.Real(0.0)
+    normal = stiffness[2] * displacement[2] + damping[2] * velocity[2]
+    return [
+        stiffness[0] * displacement[0] + damping[0] * velocity[0],
+        stiffness[1] * displacement[1] + damping[1] * velocity[1],
+        esym.IfThenElse(displacement[2] >= zero, zero, esym.min(normal, zero)),
+    ]
 
 
 def trolley_wheel_mass(scenario: Scenario) -> float:
@@ -244,14 +272,19 @@ def build_model(
             Mm.SetWithDenseMatrix(fb.M, useDenseMatrix=False)
             D = exu.MatrixContainer()
             D.SetWithDenseMatrix(fb.damping_beta(mach.beams.damping_ratio) * fb.K, useDenseMatrix=False)
+            # the FFRF body gives the rail markers their kinematics in both formulations; as a
+            # modal superelement its own terms are off and a constant-matrix object carries them
+            ffrf = mb.beam_formulation == "ffrf"
             obj = mbs.AddObject(
                 ii.ObjectFFRFreducedOrder(
                     nodeNumbers=[n_ref, n_mod], stiffnessMatrixReduced=K, massMatrixReduced=Mm, dampingMatrixReduced=D,
-                    modeBasis=basis, referencePositions=ref_nodes.reshape(-1), computeFFRFterms=True,
+                    modeBasis=basis, referencePositions=ref_nodes.reshape(-1), computeFFRFterms=ffrf,
                     **fb.ffrf_invariants(), visualization=ii.VObjectFFRFreducedOrder(show=False),
                 )
             )  # fmt: skip
-            if beam_gravity:
+            if not ffrf:
+                _add_modal_superelement(mbs, n_ref, n_mod, fb, fb.damping_beta(mach.beams.damping_ratio), gvec if beam_gravity else None)
+            elif beam_gravity:
                 mbs.AddLoad(ii.LoadMassProportional(markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=obj)), loadVector=gvec))
             beam_objects.append(obj)
             beam_modal.append(n_mod)
@@ -408,6 +441,33 @@ def build_model(
         for i in range(n_mot):
             model.motors.append(_add_motor(model, axis, i, n_mot, m_axis, start))
     return model
+
+
+def _add_modal_superelement(mbs: Any, frame_node: int, modal_node: int, beam: FlexibleBeam, beta: float, gravity: list[float] | None) -> int:
+    """One cart beam as a linear modal superelement in its support frame.
+
+    A generic ODE2 object over the frame node's six coordinates and the beam's modal
+    coordinates with constant matrices: the reference-configuration inertia
+    (:meth:`~spreadsim.multibody.flexbody.FlexibleBeam.reference_inertia`), the reduced
+    stiffness ``K`` and damping ``beta K`` on the modal block, and the beam's weight as a
+    constant generalized force (``gravity`` None: none). Returns the object.
+    """
+    import exudyn as exu
+    from exudyn import itemInterface as ii
+
+    n = 6 + beam.n_q
+    stiffness = np.zeros((n, n))
+    stiffness[6:, 6:] = beam.K
+    containers = []
+    for matrix in (beam.reference_inertia(), stiffness, beta * stiffness):
+        mc = exu.MatrixContainer()
+        mc.SetWithDenseMatrix(matrix, useDenseMatrix=True)
+        containers.append(mc)
+    force = beam.reference_gravity(np.asarray(gravity)) if gravity is not None else np.zeros(n)
+    return mbs.AddObject(
+        ii.ObjectGenericODE2(nodeNumbers=[frame_node, modal_node], massMatrix=containers[0], stiffnessMatrix=containers[1],
+                             dampingMatrix=containers[2], forceVector=force.tolist(), visualization=ii.VObjectGenericODE2(show=False))
+    )
 
 
 def _add_motor(model: SpreaderModel, axis: str, i: int, n_mot: int, m_axis: int, start: float) -> Motor:
