@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -47,3 +48,39 @@ def assert_same_expression(a, b, trials: int = 4, seed: int = 1) -> None:
         value = complex(diff.evalf(subs=point))
         scale = max(1.0, abs(complex(sp.sympify(a).evalf(subs=point))))
         assert abs(value) <= 1e-10 * scale, f"expressions differ: {sp.sstr(diff)[:300]}"
+
+
+@dataclass(frozen=True)
+class ChainRun:
+    """One ``spreadsim run paper --fast`` of the test session: its output folder (read
+    only: copy it before changing anything), exit code, output and wall time [s]."""
+
+    out: Path
+    returncode: int
+    stdout: str
+    stderr: str
+    wall_time_s: float
+
+
+@pytest.fixture(scope="session")
+def fast_chain(tmp_path_factory: pytest.TempPathFactory) -> ChainRun:
+    """The fast chain on the paper scenario, run once per test session (shared by the
+    xdist workers through a lock file in their common temporary folder)."""
+    import fcntl
+    import json
+    import os
+    import subprocess
+    import time
+
+    base = tmp_path_factory.getbasetemp()
+    root = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+    out, record = root / "fast_chain", root / "fast_chain.json"
+    with open(root / "fast_chain.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not record.is_file():
+            t0 = time.perf_counter()
+            proc = subprocess.run([sys.executable, "-m", "spreadsim", "run", "paper", "-o", str(out), "--fast"],
+                                  capture_output=True, text=True, timeout=900)
+            record.write_text(json.dumps({"returncode": proc.returncode, "stdout": proc.stdout, "stderr": proc.stderr,
+                                          "wall_time_s": time.perf_counter() - t0}))
+    return ChainRun(out=out, **json.loads(record.read_text()))

@@ -38,19 +38,23 @@ def test_simulate_writes_timeseries_summary_and_figures(tmp_path, model):
     res = run("simulate", "paper", "--model", model, "-o", str(out), "--set", "simulation.t_end=6.0")
     assert res.returncode == 0, res.stderr
     header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
-    base = ["t", "x", "y", "l", "theta_x", "theta_y"]
+    base = ["t_s", "x_m", "y_m", "l_m", "theta_x_rad", "theta_y_rad"]  # every column name ends in its unit
     assert header[: len(base)] == base
-    expected = set(base) | {f"{c}_dot" for c in base[1:]} | {"f_x", "f_y", "kinetic_energy", "potential_energy"}
+    expected = set(base) | {"x_dot_m/s", "y_dot_m/s", "l_dot_m/s", "theta_x_dot_rad/s", "theta_y_dot_rad/s", "f_x_N", "f_y_N",
+                            "kinetic_energy_J", "potential_energy_J", "hopper_ax_m/s2"}
     if model == "flex7":
-        expected |= {"z", "theta_M", "z_dot", "theta_M_dot"}
+        expected |= {"z_m", "theta_M_rad", "z_dot_m/s", "theta_M_dot_rad/s", "beam_stiffness_N/m"}
     assert expected <= set(header)
     ds = xr.open_dataset(out / "timeseries.nc", engine="h5netcdf")
     assert ds["theta_x"].attrs["units"] == "rad" and ds["t"].attrs["units"] == "s"
+    assert ds["theta_x"].attrs["long_name"] == "sway angle in the XZ plane" and ds.attrs["Conventions"] == "CF-1.10"
+    assert f"simulate paper --model {model}" in ds.attrs["history"]
     csv = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
-    assert np.allclose(csv[:, header.index("theta_x")], ds["theta_x"].values, rtol=1e-9, atol=1e-12)
+    assert np.allclose(csv[:, header.index("theta_x_rad")], ds["theta_x"].values, rtol=1e-9, atol=1e-12)
     summary = json.loads((out / "summary.json").read_text())
     for key in ("peak_theta_x_rad", "peak_theta_y_rad", "residual_sway_amplitude_rad", "energy_drift_rel", "solver", "provenance"):
         assert key in summary
+    assert summary["wall_time_s"] > summary["timing_s"]["integration"] > 0
     assert summary["provenance"]["scenario_hash"] and summary["provenance"]["spreadsim_version"]
     assert summary["solver"]["n_accepted"] > 10
     if model == "flex7":

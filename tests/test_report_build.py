@@ -74,7 +74,7 @@ def fake_rigid5(scenario, folder: Path, options) -> dict:
     t = np.arange(0.0, 30.0, 0.01)
     f = math.sqrt(scenario.environment.gravity / scenario.machine.hopper.length) / (2 * math.pi)
     theta = np.where(t > 5.0, 0.05 * np.sin(2 * math.pi * f * (t - 5.0)), 0.0)
-    np.savetxt(folder / "timeseries.csv", np.column_stack([t, theta]), delimiter=",", header="t,theta_x", comments="")
+    np.savetxt(folder / "timeseries.csv", np.column_stack([t, theta]), delimiter=",", header="t_s,theta_x_rad", comments="")
     _png(folder / "sway.png", "sway")
     _png(folder / "extra_curve.png", "extra")
     return {"move_end_s": 5.0, "peak_sway_x_m": 0.06, "figures": {"extra_curve.png": "A curve the stage captioned itself."}}
@@ -180,5 +180,6 @@ def test_check_verdicts_and_sway_frequency_from_a_time_series(tmp_path):
     assert Check("g", "q", 0.3, 0.5, "ref", "s", None, True).deviation == pytest.approx(-0.2)
     assert Check("g", "q", None, 0.5, "ref", "s", 0.1, True).verdict == "n/a"
     t = np.arange(0.0, 40.0, 0.01)
-    np.savetxt(tmp_path / "timeseries.csv", np.column_stack([t, 0.1 * np.cos(2 * np.pi * 0.4547 * t)]), delimiter=",", header="t,theta_x", comments="")
-    assert _sway_frequency(tmp_path, 5.0) == pytest.approx(0.4547, rel=2e-3)
+    for header in ("t_s,theta_x_rad", "t,theta_x"):  # the columns with their units, and those of results written before
+        np.savetxt(tmp_path / "timeseries.csv", np.column_stack([t, 0.1 * np.cos(2 * np.pi * 0.4547 * t)]), delimiter=",", header=header, comments="")
+        assert _sway_frequency(tmp_path, 5.0) == pytest.approx(0.4547, rel=2e-3)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -40,12 +41,14 @@ def _statuses(out: Path) -> dict[str, str]:
 
 
 @pytest.mark.slow
-def test_fast_paper_chain_caches_reruns_dependents_and_reports(tmp_path):
+def test_fast_paper_chain_caches_reruns_dependents_and_reports(tmp_path, fast_chain):
     out = tmp_path / "out"
     names = [s.name for s in order_stages(STAGES)]
 
-    first, t_first = _run(out)
+    # the first run is the session's fast chain (shared with the file-convention tests), copied to be changed here
+    first, t_first = fast_chain, fast_chain.wall_time_s
     assert first.returncode == 0, first.stderr[-3000:]
+    shutil.copytree(fast_chain.out, out, symlinks=True)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "complete"
     assert set(summary["stages"]) == set(names)  # every stage's summary, merged

@@ -63,7 +63,7 @@ def test_cli_writes_summary_tables_figures(tmp_path, spreadsim_cmd):
     for name in ("fig12_modes.png", "fig13_frf.png", "fig14_psd.png", "fig15_participation.png", "modal_energy.png", "frequency_maps.png"):
         assert (out / name).stat().st_size > 10_000, name
     modes = pd.read_csv(out / "modes.csv")
-    assert {"natural_frequency_Hz", "damping_ratio", "label"} <= set(modes.columns)
+    assert {"mode", "natural_frequency_Hz", "damping_ratio_1", "label"} <= set(modes.columns)
     mass = pd.read_csv(out / "effective_mass.csv")
     assert mass["effective_mass_Z_kg"].sum() == pytest.approx(9000.0, rel=1e-9)
     with xr.open_dataset(out / "vibration.nc", engine="h5netcdf") as ds:

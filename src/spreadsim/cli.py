@@ -124,6 +124,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             try:
                 parser = build_parser()
                 args = parser.parse_args(argv)
+                from .results import set_command_line
+
+                set_command_line(sys.argv[1:] if argv is None else argv)
                 code = int(args.func(args) or 0)
                 interrupted_check()
                 return code

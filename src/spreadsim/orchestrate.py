@@ -530,7 +530,7 @@ def _run_one(stage: Stage, scenario: Scenario, out: Path, fast: bool, inputs: St
                         raise SpreadsimError(f"stage function returned {type(summary).__name__}, not a summary dict")
                     summary = dict(summary)
                     summary.setdefault("provenance", provenance(scenario, stage=stage.name))
-                    summary["stage_wall_time_s"] = time.perf_counter() - t0
+                    summary["wall_time_s"] = time.perf_counter() - t0  # the whole stage: the one wall time of its summary
                     summary["inputs"] = {name: {"from": inputs.origin(name), "sha256": digest} for name, digest in sorted(inputs.used.items())}
                     write_summary(folder, summary)
                     reads, files, consumed = used.minimal_keys(), sorted(used.files), sorted(inputs.used)

@@ -22,11 +22,11 @@ from .errors import SimulationError
 from .motion.profile import MAX_IMPULSES, jerk_time, move_corners, move_phases
 from .motion.design import drive_shapers
 from .motion.shapers import UNSHAPED, Shaper
-from .results import provenance, write_summary
+from .results import csv_column, provenance, write_csv, write_netcdf, write_summary
 from .scenario import Drive, Scenario
 from .symbolic.models import MODELS, build_model, parameter_values
 
-__all__ = ["SimulationResults", "NumericInputs", "numeric_inputs", "simulate", "simulate_batch", "move_end_time"]
+__all__ = ["SimulationResults", "NumericInputs", "numeric_inputs", "simulate", "simulate_batch", "move_end_time", "run_simulation"]
 
 _STATUS_TEXT = {
     0: "success",
@@ -44,6 +44,29 @@ _UNITS = {
     "kinetic_energy": "J", "potential_energy": "J", "hopper_x": "m", "hopper_y": "m", "hopper_z": "m",
     "beam_stiffness": "N/m", "deflection_left": "m", "deflection_right": "m",
 }  # fmt: skip
+
+#: CF long names of the time series (``timeseries.nc``)
+_LONG_NAMES = {
+    "x": "trolley position along the beams from the left support", "y": "cart position along the frame rails",
+    "l": "suspension point to hopper centroid distance", "theta_x": "sway angle in the XZ plane",
+    "theta_y": "sway angle out of the XZ plane", "z": "vertical displacement of the trolley centroid (beam deflection, up +)",
+    "theta_M": "roll of the trolley about X",
+    "f_x": "drive force on the trolley along X", "f_y": "drive force on the cart along Y",
+    "F_hx": "concrete load on the hopper along X", "F_hy": "concrete load on the hopper along Y",
+    "F_hz": "concrete load on the hopper along Z", "kinetic_energy": "kinetic energy", "potential_energy": "potential energy",
+    "hopper_x": "hopper centroid position X", "hopper_y": "hopper centroid position Y", "hopper_z": "hopper centroid position Z",
+    "hopper_ax": "hopper centroid acceleration X", "hopper_ay": "hopper centroid acceleration Y", "hopper_az": "hopper centroid acceleration Z",
+    "beam_stiffness": "contact stiffness of the beams under the trolley", "deflection_left": "beam deflection under the left wheel line",
+    "deflection_right": "beam deflection under the right wheel line",
+}  # fmt: skip
+
+
+def _long_name(name: str) -> str:
+    """Long name of a series (a rate ``<q>_dot`` is named after its coordinate; "" if unknown)."""
+    if name.endswith("_dot") and name[:-4] in _LONG_NAMES:
+        return f"rate of {_LONG_NAMES[name[:-4]]}"
+    return _LONG_NAMES.get(name, "")
+
 
 _N_DRIVE = 16 + 2 * MAX_IMPULSES  # see the kernel's drive rows
 
@@ -197,12 +220,12 @@ class SimulationResults:
         return self.dataset
 
     def write(self, folder: str | Path) -> None:
-        """Write ``timeseries.nc``, ``timeseries.csv`` and ``summary.json`` into ``folder``."""
+        """Write ``timeseries.nc``, ``timeseries.csv`` (columns ``name_unit``) and ``summary.json`` into ``folder``."""
         folder = Path(folder)
-        self.dataset.to_netcdf(folder / "timeseries.nc", engine="h5netcdf")
-        columns = ["t"] + [v for v in self.dataset.data_vars]
-        table = np.column_stack([self.dataset["t"].values] + [self.dataset[v].values for v in self.dataset.data_vars])
-        np.savetxt(folder / "timeseries.csv", table, delimiter=",", header=",".join(columns), comments="", fmt="%.10g")
+        ds = self.dataset
+        write_netcdf(ds, folder / "timeseries.nc", command=f"simulate {self.model}")
+        names = ["t", *ds.data_vars]
+        write_csv(folder / "timeseries.csv", {csv_column(str(n), ds[n].attrs["units"]): ds[n].values for n in names})
         write_summary(folder, self.summary)
 
 
@@ -244,8 +267,8 @@ def _summary(model: str, scenario: Scenario, inputs: NumericInputs, ds: xr.Datas
             "n_accepted": int(stats[2]),
             "n_rejected": int(stats[3]),
             "n_rhs": int(stats[4]),
-            "wall_time_s": wall,
         },
+        "timing_s": {"integration": wall},
         "provenance": provenance(scenario, model=model),
     }
     if summary["residual_theta_x_rad"] is not None:
@@ -310,7 +333,7 @@ def simulate(model: str, scenario: Scenario) -> SimulationResults:
     ds = xr.Dataset(data, coords={"t": inputs.t_out})
     ds["t"].attrs.update(units="s", long_name="time")
     for n in ds.data_vars:
-        ds[n].attrs["units"] = _UNITS.get(n, "")
+        ds[n].attrs.update(units=_UNITS.get(str(n), ""), long_name=_long_name(str(n)))  # a new series without them: write_netcdf refuses it
     ds.attrs.update(model=model, scenario_name=scenario.name, title=f"spreadsim {model} simulation")
     summary = _summary(model, scenario, inputs, ds, stats, wall)
     ds.attrs["scenario_hash"] = summary["provenance"]["scenario_hash"]
@@ -361,14 +384,19 @@ def simulate_batch(model: str, scenarios: list[Scenario]) -> xr.Dataset:
 
 
 # --------------------------------------------------------------------------- stages
-def _stage(model: str, scenario: Scenario, folder: Path, fast: bool) -> dict[str, Any]:
+def run_simulation(model: str, scenario: Scenario, folder: Path, fast: bool = False, plots: bool = True) -> dict[str, Any]:
+    """Simulate ``model`` and write its results (and, with ``plots``, its figures) into
+    ``folder``; returns the summary (``fast``: a looser tolerance, rtol >= 1e-6)."""
     from .plot.timeseries import plot_simulation
 
+    t0 = time.perf_counter()
     if fast:
         scenario = scenario.model_copy(update={"simulation": scenario.simulation.model_copy(update={"rtol": max(scenario.simulation.rtol, 1e-6)})})
     results = simulate(model, scenario)
+    if plots:
+        plot_simulation(results.dataset, folder)
+    results.summary["wall_time_s"] = time.perf_counter() - t0
     results.write(folder)
-    plot_simulation(results.dataset, folder)
     return results.summary
 
 
@@ -388,9 +416,9 @@ def _energy_drift(energy: np.ndarray, kinetic_scale: float) -> float:
 
 def stage_rigid5(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
     """``spreadsim run`` stage: simulate rigid5 and write its results and figures."""
-    return _stage("rigid5", scenario, folder, options.fast)
+    return run_simulation("rigid5", scenario, folder, options.fast)
 
 
 def stage_flex7(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
     """``spreadsim run`` stage: simulate flex7 and write its results and figures."""
-    return _stage("flex7", scenario, folder, options.fast)
+    return run_simulation("flex7", scenario, folder, options.fast)

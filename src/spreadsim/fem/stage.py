@@ -229,7 +229,7 @@ def moving_load_on(result: BeamAnalysis, factor: modal.ShiftInvert, speed: float
 
 def write_beam_outputs(result: BeamAnalysis, folder: Path, plots: bool = True) -> dict[str, Any]:
     """Write modal file, VTU files, figures (and ``moving_load.csv``); return the summary."""
-    from ..results import provenance
+    from ..results import provenance, write_csv
     from .modalfile import UNITS, write_modal_file
 
     t0 = time.perf_counter()
@@ -297,19 +297,14 @@ def write_beam_outputs(result: BeamAnalysis, folder: Path, plots: bool = True) -
     summary = beam_summary(result)
     if result.moving_load is not None:
         ml = result.moving_load
-        np.savetxt(
-            folder / "moving_load.csv",
-            np.column_stack([ml.t, ml.w_mid, ml.w_static_mid]),
-            delimiter=",",
-            header="t_s,w_mid_m,w_static_mid_m",
-            comments="",
-        )
+        write_csv(folder / "moving_load.csv", {"t_s": ml.t, "w_mid_m": ml.w_mid, "w_static_mid_m": ml.w_static_mid}, fmt="%.18e")
         if plots:
             from ..plot.beam import plot_moving_load
 
             plot_moving_load(folder / "moving_load.png", ml.t, ml.w_mid, ml.w_static_mid)
     result.timing["write"] = time.perf_counter() - t0
     summary["timing_s"] = dict(result.timing)
+    summary["wall_time_s"] = sum(result.timing.values())  # the phases of timing_s, one after the other
     summary["provenance"] = provenance(s)
     return summary
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-__all__ = ["run_stage", "write_plan", "FIGURE_CAPTIONS"]
+__all__ = ["run_stage", "write_plan", "profile_column", "FIGURE_CAPTIONS"]
 
 FIGURE_CAPTIONS = {
     "moves.png": "Move profiles of the shaped axis on the flex7 model: command speed and hopper sway of the plain trapezoid and each input shaper.",
@@ -15,30 +15,43 @@ FIGURE_CAPTIONS = {
 }
 
 
-def write_plan(scenario: Any, axis: str, profiles: list[str], checks: list[str], folder: Path, say: Any = None) -> dict[str, Any]:
-    """Run :func:`~spreadsim.motion.plan.plan_moves` and write ``profiles.csv`` and the
-    figures into ``folder``; returns the summary (``profiles`` rows, ``figures``)."""
-    import csv
-
+def write_plan(scenario: Any, axis: str, profiles: list[str], checks: list[str], folder: Path, say: Any = None,
+               plots: bool = True) -> dict[str, Any]:
+    """Run :func:`~spreadsim.motion.plan.plan_moves` and write ``profiles.csv`` (the rows'
+    keys with their unit: :func:`profile_column`) and (``plots``) the figures into ``folder``; returns
+    the summary (``profiles`` rows, ``figures``)."""
     import numpy as np
 
     from ..plot.plan import plot_plan
+    from ..results import write_csv
     from .plan import fill_sensitivity, plan_moves, sensitivity
 
     results = plan_moves(scenario, axis, profiles, checks, folder, say=say or (lambda _m: None))
     rows = [r.row for r in results]
     columns = list(dict.fromkeys(k for row in rows for k in row))
-    with open(folder / "profiles.csv", "w", newline="", encoding="utf-8") as fh:
-        writer = csv.DictWriter(fh, fieldnames=columns)
-        writer.writeheader()
-        writer.writerows(rows)
-    ratios = np.linspace(0.5, 1.5, 201)
-    sens = sensitivity(scenario, axis, profiles, ratios)
-    fills = scenario.vibration.fill_levels
-    fill = fill_sensitivity(scenario, axis, [p for p in profiles if p != "trapezoid"], fills) if fills else None
-    figures = plot_plan(results, sens, ratios, fill, fills, axis, folder)
+    write_csv(folder / "profiles.csv", {profile_column(k): np.array([row.get(k) for row in rows], dtype=object) for k in columns})
+    figures = []
+    if plots:
+        ratios = np.linspace(0.5, 1.5, 201)
+        sens = sensitivity(scenario, axis, profiles, ratios)
+        fills = scenario.vibration.fill_levels
+        fill = fill_sensitivity(scenario, axis, [p for p in profiles if p != "trapezoid"], fills) if fills else None
+        figures = plot_plan(results, sens, ratios, fill, fills, axis, folder)
     return {"axis": axis, "profiles": rows, "checks": checks,
             "figures": {p.name: FIGURE_CAPTIONS[p.name] for p in figures if p.name in FIGURE_CAPTIONS}}
+
+
+def profile_column(key: str) -> str:
+    """The ``profiles.csv`` column of a plan row's key: the key where it ends in its unit,
+    else the key with its unit (``peak_jerk_m_s3`` -> ``peak_jerk_m/s3``, counts and
+    ratios ``_1``)."""
+    from ..results import csv_column_unit
+
+    if key == "peak_jerk_m_s3":
+        return "peak_jerk_m/s3"
+    if key in ("profile", "name") or csv_column_unit(key) is not None:
+        return key
+    return f"{key}_1"  # shaper_impulses, *_vs_trapezoid: dimensionless
 
 
 def run_stage(scenario: Any, folder: Path, options: Any) -> dict[str, Any]:

@@ -18,8 +18,8 @@ import numpy as np
 import xarray as xr
 
 from ..errors import SimulationError
-from ..results import provenance, write_summary
-from ..scenario import Drive, Scenario
+from ..results import provenance, write_netcdf, write_summary
+from ..scenario import Drive, Scenario, scenario_hash
 from .flexbody import FlexibleBeam, von_mises
 from ..motion.profile import jerk_time, shaped_move
 from ..motion.shapers import UNSHAPED, Shaper
@@ -80,7 +80,7 @@ class MultibodyResults:
         from pathlib import Path
 
         folder = Path(folder)
-        self.dataset.to_netcdf(folder / "timeseries.nc", engine="h5netcdf")
+        write_netcdf(self.dataset, folder / "timeseries.nc", command=f"multibody ({self.summary.get('coupling', 'none')} coupling)")
         write_summary(folder, self.summary)
 
 
@@ -492,9 +492,52 @@ class MultibodySubsystem:
             for k in range(2):
                 coords[f"q{k}"] = list(m.flex[k].labels)
                 data[f"beam{k}_q"] = (("t", f"q{k}"), q[k], "")
-        ds = xr.Dataset({k: xr.Variable(dims, v, attrs={"units": u}) for k, (dims, v, u) in data.items()}, coords=coords)
-        ds["t"].attrs.update(units="s", long_name="time")
+        ds = xr.Dataset({k: xr.Variable(dims, v, attrs={"units": u or "1", "long_name": series_long_name(k)}) for k, (dims, v, u) in data.items()},
+                        coords=coords)
+        for name, (long_name, units) in COORDINATE_INFO.items():
+            if name in ds.coords:
+                ds[name].attrs.update(long_name=long_name, units=units)
+        for k in range(len(m.flex) if m.beams == "flexible" else 0):
+            ds[f"q{k}"].attrs.update(long_name=f"basis vector of the {('left', 'right')[k]} beam's reduced coordinates", units="1")
+            ds[f"beam{k}_q"].attrs["comment"] = "amplitudes of the basis vectors of the modal file (cb_shapes in m): dimensionless"
+        ds.attrs.update(scenario_name=self.scenario.name, scenario_hash=scenario_hash(self.scenario))
         return ds
+
+
+#: long names of the sensor series of :meth:`MultibodySubsystem.collect` (``<part>_<c>[_dot|_ddot]`` are composed)
+SERIES_LONG_NAMES = {
+    "trolley_roll": "trolley roll angle (about X)", "trolley_pitch": "trolley pitch angle (about Y)",
+    "trolley_yaw": "trolley yaw angle (about Z)", "cart_y": "cart position on the frame rails",
+    "cart_y_dot": "cart velocity along Y", "cart_y_ddot": "cart acceleration along Y", "cart_z": "bounce of the cart on its wheels",
+    "hanger_length": "suspension point to hopper centroid distance", "theta_x": "sway angle in the XZ plane",
+    "theta_y": "sway angle out of the XZ plane", "sway_x": "hopper centroid offset from the suspension point along X",
+    "sway_y": "hopper centroid offset from the suspension point along Y",
+    "wheel_force_z": "normal force of each trolley wheel on its rail", "wheel_force_y": "lateral force of each trolley wheel on its rail",
+    "cart_wheel_force_z": "normal force of each cart wheel on its rail", "cart_wheel_force_x": "lateral force of each cart wheel on its rail",
+    "hanger_force": "force in the hanger", "wheel_angle": "rotation angle of each trolley wheel",
+    "wheel_speed": "angular speed of each trolley wheel", "motor_speed": "motor shaft speed", "motor_torque": "motor torque",
+    "rack_force": "rack and pinion mesh force", "motor_axis_position": "position of each motor's pinion along its axis",
+    "rail_deflection": "vertical deflection of the rail line", "beam0_q": "reduced coordinates of the left beam",
+    "beam1_q": "reduced coordinates of the right beam",
+}  # fmt: skip
+
+#: long name and unit of the coordinates of :meth:`MultibodySubsystem.collect`
+COORDINATE_INFO = {
+    "t": ("time", "s"), "wheel": ("trolley wheel", "1"), "cart_wheel": ("cart wheel", "1"), "motor": ("drive motor", "1"),
+    "station_x": ("station along the beam from its start", "m"), "beam": ("cart beam", "1"),
+}
+
+
+def series_long_name(name: str) -> str:
+    """Long name of a multibody sensor series ("" for an unknown one)."""
+    if name in SERIES_LONG_NAMES:
+        return SERIES_LONG_NAMES[name]
+    part, _, rest = name.partition("_")
+    axis, _, deriv = rest.partition("_")
+    if part in ("trolley", "hopper") and axis in ("x", "y", "z") and deriv in ("", "dot", "ddot"):
+        kind = {"": "position", "dot": "velocity", "ddot": "acceleration"}[deriv]
+        return f"{part} centroid {kind} {axis.upper()}"
+    return ""
 
 
 def beam_stress(model: SpreaderModel, ds: xr.Dataset) -> dict[str, Any]:
@@ -534,7 +577,7 @@ def summarize(sub: MultibodySubsystem, ds: xr.Dataset, coupling: str) -> dict[st
         "t_end_s": t_end,
         "time_step_s": sub.scenario.multibody.time_step,
         "n_steps": sub.n_steps,
-        "wall_time_s": sub.wall_time,
+        "timing_s": {"integration": sub.wall_time},
         "real_time_factor": t_end / sub.wall_time if sub.wall_time > 0 else None,
         "real_time_factor_note": "simulated time / wall time of the integration (>1: faster than real time)",
         "n_ode2": int(m.mbs.systemData.ODE2Size()),

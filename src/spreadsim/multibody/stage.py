@@ -23,6 +23,7 @@ Concrete loads (``coupling``):
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -212,7 +213,9 @@ def run_multibody(scenario: Scenario, folder: Path, coupling: str = "none", fast
                   inputs: StageInputs | None = None, say: Callable[[str], None] = print) -> dict[str, Any]:
     """Run the multibody model with ``coupling`` and write results, figures and VTU files
     into ``folder`` (:func:`multibody_results`, then :func:`write_multibody`)."""
+    t0 = time.perf_counter()
     results, flex = multibody_results(scenario, Path(folder), coupling, fast, inputs, say)
+    results.summary["wall_time_s"] = time.perf_counter() - t0
     return write_multibody(results, flex, Path(folder), scenario, plots)
 
 
@@ -274,8 +277,9 @@ def multibody_results(scenario: Scenario, folder: Path, coupling: str = "none", 
 
 def write_multibody(results: Any, flex: list[FlexibleBeam] | None, folder: Path, scenario: Scenario, plots: bool = True) -> dict[str, Any]:
     """Write a multibody run's ``timeseries.nc``, ``summary.json`` and (``plots``) its
-    figures and VTU files into ``folder``; returns the summary."""
-    results.write(folder)
+    figures and VTU files into ``folder``; returns the summary (a ``wall_time_s`` of the
+    run gets the time of the figures added)."""
+    t0 = time.perf_counter()
     if plots:
         from .figures import plot_multibody, write_vtu_series
 
@@ -283,7 +287,9 @@ def write_multibody(results: Any, flex: list[FlexibleBeam] | None, folder: Path,
         if flex is not None:
             write_vtu_series(results.dataset, flex, folder / "vtu", scenario.machine.beams.gauge)
         results.summary["figures"] = {p.name: FIGURE_CAPTIONS[p.name] for p in paths if p.name in FIGURE_CAPTIONS}
-        results.write(folder)
+    if "wall_time_s" in results.summary:
+        results.summary["wall_time_s"] += time.perf_counter() - t0
+    results.write(folder)
     return results.summary
 
 
@@ -295,6 +301,7 @@ def _twoway_in_model(scenario: Scenario, flex: list[FlexibleBeam] | None, inputs
     model, source = equivalent_slosh(scenario, inputs)
     results = simulate_multibody(scenario, flex, slosh=model)
     results.summary["coupling"] = "twoway"
+    results.dataset.attrs["coupling"] = "twoway"
     info = {"concrete_loads_source": "equivalent", "slosh_model": source,
             "concrete_loads": f"the equivalent slosh model's {len(model.modes)} modes as bodies on the hopper, coupled exactly; "
                               f"slosh model: {_source_text(source)}"}
@@ -346,7 +353,9 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
     (``oneway_vs_twoway``)."""
     folder = Path(folder)
     one, flex = multibody_results(scenario, folder, "oneway", bool(options.fast), options.inputs)
+    t0 = time.perf_counter()
     two, _ = multibody_results(scenario, folder, "twoway", bool(options.fast), options.inputs, flex=flex)
+    two.summary["wall_time_s"] = time.perf_counter() - t0
     (folder / "twoway").mkdir()
     write_multibody(two, flex, folder / "twoway", scenario, plots=False)
     one.summary["oneway_vs_twoway"] = compare_couplings(one, two)

@@ -115,9 +115,10 @@ def _sway_frequency(folder: Path, after: float) -> float | None:
         return None
     with path.open(encoding="utf-8") as fh:
         header = fh.readline().strip().split(",")
-    if "t" not in header or "theta_x" not in header:
+    names = next((n for n in (("t_s", "theta_x_rad"), ("t", "theta_x")) if set(n) <= set(header)), None)  # (t, theta_x): before units
+    if names is None:
         return None
-    data = np.loadtxt(path, delimiter=",", skiprows=1, usecols=(header.index("t"), header.index("theta_x")))
+    data = np.loadtxt(path, delimiter=",", skiprows=1, usecols=(header.index(names[0]), header.index(names[1])))
     t, th = data[:, 0], data[:, 1]
     keep = t > after
     t, th = t[keep], th[keep] - np.mean(th[keep]) if keep.any() else th[keep]

@@ -201,6 +201,6 @@ def run_stage(scenario: Any, folder: Path, options: Any) -> dict[str, Any]:
         "n_equations_of_motion": sum(r["kind"] == "motion" for r in records),
         "n_render_failures": failed,
         "renderer": "matplotlib mathtext (PNG)",
-        "derive_time_s": t_derive,
-        "render_time_s": time.perf_counter() - t0 - t_derive,
+        "timing_s": {"derive": t_derive, "render": time.perf_counter() - t0 - t_derive},
+        "wall_time_s": time.perf_counter() - t0,
     }

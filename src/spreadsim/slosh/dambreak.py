@@ -58,12 +58,16 @@ def front_positions(case: SloshCase, times: np.ndarray, alpha: np.ndarray) -> np
     return out
 
 
-def run_dambreak(folder: Path, progress: bool = True, fast: bool = False) -> dict[str, Any]:
-    """Run the dam break in ``folder/case``, write ``front.csv`` and a figure; return the summary."""
+def run_dambreak(folder: Path, progress: bool = True, fast: bool = False, figures: bool = True) -> dict[str, Any]:
+    """Run the dam break in ``folder/case``, write ``front.csv`` and (``figures``) a figure; return the summary."""
+    import time
+
+    from ..results import write_csv
     from .read import read_field_series
     from .solve import solve
     from .stage import progress_printer
 
+    t0 = time.perf_counter()
     a = COLUMN_WIDTH
     case = dambreak_case(a=a, cells_per_a=10 if fast else 16)
     cb = progress_printer(case.t_end, "dam break") if progress else None
@@ -73,8 +77,7 @@ def run_dambreak(folder: Path, progress: bool = True, fast: bool = False) -> dic
     g = case.gravity
     T = t * math.sqrt(2 * g / a)
     Z = x / a
-    np.savetxt(Path(folder) / "front.csv", np.column_stack([t, x, T, Z]), delimiter=",", fmt="%.8g",
-               header="t_s,x_front_m,T,Z", comments="")
+    write_csv(Path(folder) / "front.csv", {"t_s": t, "x_front_m": x, "T_1": T, "Z_1": Z}, fmt="%.8g")  # T, Z: Martin & Moyce's scaled time and front
     sel = (MARTIN_MOYCE_T >= T[0]) & (MARTIN_MOYCE_T <= T[-1])
     Zi = np.interp(MARTIN_MOYCE_T[sel], T, Z)
     dZ = Zi - MARTIN_MOYCE_Z[sel]
@@ -82,13 +85,15 @@ def run_dambreak(folder: Path, progress: bool = True, fast: bool = False) -> dic
         "case": "dambreak", "column_width_m": a, "column_height_m": 2 * a, "cells_per_a": case.mesh.cells_x / 5.0,
         "mesh_cells": case.mesh.n_cells, "T_end": float(T[-1]), "Z_end": float(Z[-1]),
         "rms_dZ_vs_martin_moyce": float(np.sqrt(np.mean(dZ**2))), "max_abs_dZ_vs_martin_moyce": float(np.max(np.abs(dZ))),
-        "mean_dZ_vs_martin_moyce": float(np.mean(dZ)), "wall_time_s": result.run.wall_time if result.run else None,
+        "mean_dZ_vs_martin_moyce": float(np.mean(dZ)), "timing_s": {"solver": result.run.wall_time if result.run else None},
         "volume_change_rel": result.summary()["volume_change_rel"],
     }
-    try:
-        _figure(Path(folder) / "front.png", T, Z)
-    except ImportError:
-        pass
+    if figures:
+        try:
+            _figure(Path(folder) / "front.png", T, Z)
+        except ImportError:
+            pass
+    summary["wall_time_s"] = time.perf_counter() - t0
     return summary
 
 

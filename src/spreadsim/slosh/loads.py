@@ -59,7 +59,8 @@ class LoadTable:
 
 def write_loads(path: str | Path, table: LoadTable) -> Path:
     """Write ``table`` in the documented ``loads.csv`` format."""
-    p = Path(path)
+    from ..results import write_csv
+
     fd, md = table.dynamic()
     data = np.column_stack([table.t, table.force, table.moment, fd, md])
     header = "\n".join([
@@ -71,11 +72,7 @@ def write_loads(path: str | Path, table: LoadTable) -> Path:
         "model: " + ("3d box, totals of the box" if table.model == "3d"
                      else "2d section, totals = per unit depth * depth_m"),
     ])
-    with open(p, "w") as fh:
-        fh.write("".join(f"# {line}\n" for line in header.splitlines()))
-        fh.write(",".join(COLUMNS) + "\n")
-        np.savetxt(fh, data, delimiter=",", fmt="%.9g")
-    return p
+    return write_csv(path, {name: data[:, j] for j, name in enumerate(COLUMNS)}, comments=header.splitlines(), fmt="%.9g")
 
 
 def read_loads(path: str | Path) -> LoadTable:

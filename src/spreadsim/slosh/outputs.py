@@ -5,8 +5,8 @@ Layout written by :func:`write_outputs` (all SI units)::
     surface.csv        t_s + elevation above the rest level at the sampled columns [m]
     loads.csv          hopper loads for the multibody model (format: spreadsim.slosh.loads)
     wall_pressure.csv  t_s + p at the left / right wall sample heights [Pa]
-    volume.csv         t_s, area_m2 (concrete volume per unit depth; 3D box: volume_m3), change_rel
-    slosh.nc           everything above plus the surface profile eta(t, x)
+    volume.csv         t_s, area_m2 (concrete volume per unit depth; 3D box: volume_m3), change_1 (relative)
+    slosh.nc           everything above plus the surface profile eta(t, x) (CF-1.10)
     slosh_model.json   equivalent slosh model calibrated on this run (spreadsim.slosh.calibrate)
     snapshots.png      Fig. 7-like phase fraction at 0, 0.5, 1.5, 2.5, 3.5, 4 s
     peak_map.png       Fig. 8-like surface at the peak with the observation section
@@ -20,12 +20,17 @@ from __future__ import annotations
 
 import shutil
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..results import write_csv, write_netcdf
 from .loads import LoadTable, write_loads
 from .result import SloshResult
 from .run import run_utility
+
+if TYPE_CHECKING:
+    from ..scenario import Scenario
 
 __all__ = ["write_outputs", "load_table"]
 
@@ -51,27 +56,28 @@ def load_table(result: SloshResult) -> LoadTable:
 
 
 def write_outputs(result: SloshResult, folder: str | Path, case_dir: Path | None = None,
-                  figures: bool = True, vtk: bool = True) -> dict[str, str]:
-    """Write the result files into ``folder``; returns name -> relative path."""
+                  figures: bool = True, vtk: bool = True, scenario: Scenario | None = None) -> dict[str, str]:
+    """Write the result files into ``folder``; returns name -> relative path.
+
+    ``scenario``: the scenario of the run (its hash and name go into ``slosh.nc``).
+    """
     out = Path(folder)
     files: dict[str, str] = {}
     names = list(result.eta)
-    np.savetxt(out / "surface.csv", np.column_stack([result.t] + [result.eta[n] for n in names]), delimiter=",",
-               fmt="%.9g", header="t_s," + ",".join(f"eta_{n}_m" for n in names), comments="")
+    write_csv(out / "surface.csv", {"t_s": result.t, **{f"eta_{n}_m": result.eta[n] for n in names}}, fmt="%.9g")
     files["surface"] = "surface.csv"
     write_loads(out / "loads.csv", load_table(result))
     files["loads"] = "loads.csv"
     zs = result.z_pressure
-    hdr = "t_s," + ",".join(f"p_left_z{z:.3f}_Pa" for z in zs) + "," + ",".join(f"p_right_z{z:.3f}_Pa" for z in zs)
-    np.savetxt(out / "wall_pressure.csv", np.column_stack([result.t_pressure, result.p_left, result.p_right]),
-               delimiter=",", fmt="%.7g", header=hdr, comments="")
+    write_csv(out / "wall_pressure.csv", {"t_s": result.t_pressure, **{f"p_left_z{z:.3f}_Pa": result.p_left[:, j] for j, z in enumerate(zs)},
+                                          **{f"p_right_z{z:.3f}_Pa": result.p_right[:, j] for j, z in enumerate(zs)}}, fmt="%.7g")
     files["wall_pressure"] = "wall_pressure.csv"
     v0 = result.volume[0]
     vol_col = "area_m2" if result.per_unit_depth else "volume_m3"
-    np.savetxt(out / "volume.csv", np.column_stack([result.t_volume, result.volume, (result.volume - v0) / v0]),
-               delimiter=",", fmt="%.10g", header=f"t_s,{vol_col},change_rel", comments="")
+    write_csv(out / "volume.csv", {"t_s": result.t_volume, vol_col: result.volume, "change_1": (result.volume - v0) / v0})
     files["volume"] = "volume.csv"
-    result.to_xarray().to_netcdf(out / "slosh.nc", engine="h5netcdf")
+    write_netcdf(result.to_xarray(), out / "slosh.nc", command="slosh", scenario=scenario,
+                 title="spreadsim slosh CFD (OpenFOAM interFoam)")
     files["netcdf"] = "slosh.nc"
     result.calibration().to_json(out / "slosh_model.json")
     files["slosh_model"] = "slosh_model.json"

@@ -245,8 +245,7 @@ class SloshResult:
         if self.run is not None:
             out.update({
                 "wall_time_s": self.run.wall_time + self.python_time,
-                "solver_wall_time_s": self.run.wall_time,
-                "python_time_s": self.python_time,
+                "timing_s": {"solver": self.run.wall_time, "python": self.python_time},
                 "n_procs": self.run.n_procs,
                 "time_steps": self.run.n_steps,
                 "max_courant": self.run.max_courant,
@@ -289,6 +288,27 @@ class SloshResult:
             units.update(volume="m^3", force_y="N", moment_x="N m", moment_z="N m", y_column="m")
         for k, u in units.items():
             ds[k].attrs["units"] = u
+        per_text = " per unit depth" if self.per_unit_depth else ""
+        names = {
+            "eta": "surface elevation above the rest level at the sample columns",
+            "eta_profile": "surface elevation above the rest level across the hopper", "force_x": f"concrete load on the hopper along X{per_text}",
+            "force_z": f"concrete load on the hopper along Z{per_text}", "moment_y": f"concrete moment on the hopper about Y{per_text}",
+            "force_x_left_wall": f"concrete load on the left wall along X{per_text}",
+            "force_x_right_wall": f"concrete load on the right wall along X{per_text}",
+            "area": "concrete area of the section (volume per unit depth)", "volume": "concrete volume in the box",
+            "p_left_wall": "pressure on the left wall", "p_right_wall": "pressure on the right wall",
+            "force_y": "concrete load on the hopper along Y", "moment_x": "concrete moment on the hopper about X",
+            "moment_z": "concrete moment on the hopper about Z",
+            "t": ("time of the surface samples", "s"), "column": ("surface sample column", "1"), "x_column": ("x of the sample column", "m"),
+            "y_column": ("y of the sample column", "m"), "t_field": ("time of the field snapshots", "s"),
+            "x": ("position across the hopper", "m"), "t_force": ("time of the wall loads", "s"),
+            "t_volume": ("time of the volume samples", "s"), "t_pressure": ("time of the wall pressure samples", "s"),
+            "z_wall": ("height of the wall pressure probe", "m"),
+        }  # fmt: skip
+        for k, info in names.items():
+            if k in ds.variables:
+                long_name, unit = info if isinstance(info, tuple) else (info, ds[k].attrs["units"])
+                ds[k].attrs.update(long_name=long_name, units=unit)
         ds.attrs["loads"] = ("per unit depth of the 2D section" if self.per_unit_depth else
                              f"totals of the 3D box (depth {self.depth:g} m); profiles at mid-depth")
         return ds

@@ -72,12 +72,13 @@ def check_cfd_result(summary: dict[str, Any], max_courant: float, max_volume_cha
 
 
 def run_case(case: SloshCase, folder: Path, progress: bool | Callable[[float], None] = True, depth: float = 1.0,
-             figures: bool = True, vtk: bool = True, max_volume_change: float = 0.01) -> dict[str, Any]:
+             figures: bool = True, vtk: bool = True, max_volume_change: float = 0.01, scenario: Scenario | None = None) -> dict[str, Any]:
     """Solve ``case`` with its OpenFOAM case in ``folder/case`` and write the result files.
 
     ``progress``: print the simulated time (True), a ``callback(t)`` instead, or nothing.
-    The run must pass :func:`check_cfd_result`. Returns the summary dict (without
-    provenance).
+    The run must pass :func:`check_cfd_result`. ``scenario``: the scenario of ``case``
+    (named in ``slosh.nc``). Returns the summary dict (without provenance): ``wall_time_s``
+    the whole, ``timing_s`` its parts (``solver``, ``python``: reading the results, ``output``: writing the files).
     """
     cb = progress if callable(progress) else (progress_printer(case.t_end) if progress else None)
     t0 = time.perf_counter()
@@ -85,9 +86,9 @@ def run_case(case: SloshCase, folder: Path, progress: bool | Callable[[float], N
     summary = result.summary()
     check_cfd_result(summary, case.max_courant, max_volume_change)
     t1 = time.perf_counter()
-    files = write_outputs(result, folder, case_dir=folder / "case", figures=figures, vtk=vtk)
-    summary["output_time_s"] = time.perf_counter() - t1
-    summary["total_wall_time_s"] = time.perf_counter() - t0
+    files = write_outputs(result, folder, case_dir=folder / "case", figures=figures, vtk=vtk, scenario=scenario)
+    summary.setdefault("timing_s", {})["output"] = time.perf_counter() - t1
+    summary["wall_time_s"] = time.perf_counter() - t0
     summary["files"] = files
     return summary
 
@@ -97,4 +98,4 @@ def run_stage(scenario: Scenario, folder: Path, options: StageOptions) -> dict[s
     case = case_from_scenario(scenario, fast=options.fast)
     progress = options.progress_callback(case.t_end, "s simulated") or options.progress
     return run_case(case, Path(folder), progress=progress, depth=scenario.machine.hopper.geometry.depth,
-                    max_volume_change=scenario.slosh.max_volume_change)
+                    max_volume_change=scenario.slosh.max_volume_change, scenario=scenario)

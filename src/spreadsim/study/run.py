@@ -1,8 +1,8 @@
 """A whole study: design, sensitivity and optimization phases over one point store,
 then the study dataset, the best designs and the constraint status.
 
-``run_study`` computes; ``write_outputs`` writes ``results.parquet``, ``study.nc`` and
-``summary.json``; figures are drawn by :mod:`spreadsim.plot.study` from the result.
+``run_study`` computes; ``write_outputs`` writes ``results.parquet``, ``results.csv``,
+``study.nc`` (CF-1.10: long names and units of variables and responses) and ``summary.json``; figures are drawn by :mod:`spreadsim.plot.study` from the result.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from ..results import provenance, to_jsonable
+from ..results import provenance, to_jsonable, write_netcdf
 from .designs import build_design, oat_design, saltelli_design
 from .execute import Executor
 from .optimize import constraint_matrix, objective_matrix, optimize_pareto, optimize_single
@@ -182,7 +182,67 @@ def study_dataset(result: StudyResult) -> xr.Dataset:
     for name in result.spec.responses:
         ds[name.replace(":", "_")].attrs["role"] = "response"
     ds.attrs.update(study=result.spec.name, stage=result.spec.stage, study_hash=study_hash(result.spec))
+    for name, (long_name, units) in _cf_table(result.spec, frame).items():
+        if name in ds.variables:
+            ds[name].attrs.update(long_name=long_name, units=units)
     return ds
+
+
+#: CF units of the summary-key suffixes of the stages' responses (``peak_z_m`` -> m)
+RESPONSE_UNITS = {"m": "m", "s": "s", "rad": "rad", "kg": "kg", "hz": "Hz", "Hz": "Hz", "N": "N", "Nm": "N m", "Pa": "Pa",
+                  "J": "J", "rel": "1", "ratio": "1", "percent": "%", "m2": "m^2", "m3": "m^3"}
+
+
+def variable_unit(key: str) -> str | None:
+    """CF unit of the scenario value at dotted ``key`` (from its description's ``[unit]``;
+    ``-`` is ``1``), or None when the scenario does not say."""
+    import typing
+
+    from pydantic import BaseModel
+
+    from ..scenario import Scenario
+
+    model: Any = Scenario
+    field_info = None
+    for part in key.split("."):
+        fields = getattr(model, "model_fields", {})
+        if part not in fields:
+            return None
+        field_info = fields[part]
+        model = next((a for a in (field_info.annotation, *typing.get_args(field_info.annotation))
+                      if isinstance(a, type) and issubclass(a, BaseModel)), None)
+    text = (field_info.description or "") if field_info is not None else ""
+    if model is not None or not text.endswith("]"):
+        return None
+    unit = text.rsplit("[", 1)[1].rstrip("]").split(":")[0].strip()
+    return "1" if unit in ("-", "") else unit
+
+
+def response_unit(name: str) -> str | None:
+    """CF unit of a response named ``..._<unit>`` (:data:`RESPONSE_UNITS`), or None."""
+    suffix = name.rsplit("_", 1)[-1]
+    return RESPONSE_UNITS.get(suffix) if "_" in name else None
+
+
+def _cf_table(spec: StudySpec, frame: pd.DataFrame) -> dict[str, tuple[str, str]]:
+    """Long names and units of the variables of ``study.nc`` (an undeclared unit: ``1``, said in the long name)."""
+
+    def unit_or_note(unit: str | None, long_name: str) -> tuple[str, str]:
+        return (long_name, unit) if unit else (f"{long_name} (unit not declared)", "1")
+
+    table = {"point": ("design point", "1"), "key": ("design point key (hash of its variables)", "1"),
+             "status": ("evaluation status (ok, invalid, failed, lost)", "1"), "error": ("error message of the point", "1"),
+             "phase": ("study phase that asked for the point", "1"), "wall_s": ("wall time of the point's evaluation", "s"),
+             "feasible": ("all constraints met", "1")}
+    for name in spec.names:
+        table[name.replace(":", "_")] = unit_or_note(None if spec.is_python else variable_unit(name), f"design variable {name}")
+    for name in spec.responses:
+        table[name.replace(":", "_")] = unit_or_note(response_unit(name), f"response {name}")
+    for col in frame.columns:
+        if str(col).startswith("violation:"):
+            response = str(col).split(":", 1)[1]
+            table[str(col).replace(":", "_")] = unit_or_note(response_unit(response), f"constraint violation of {response} (> 0: violated)")
+    return table
 
 
 def _atomic_write(path: Path, write: Any) -> None:
@@ -191,13 +251,21 @@ def _atomic_write(path: Path, write: Any) -> None:
     os.replace(tmp, path)
 
 
+def _base_scenario(spec: StudySpec) -> Any:
+    from ..scenario import load_scenario
+
+    return load_scenario(None if spec.base.scenario == "paper" else Path(spec.folder) / spec.base.scenario, list(spec.base.set))
+
+
 def write_outputs(result: StudyResult, out: str | Path) -> list[Path]:
     """Write ``results.parquet``, ``results.csv``, ``study.nc`` and ``summary.json``."""
     out = Path(out)
     paths = [out / "results.parquet", out / "results.csv", out / "study.nc", out / "summary.json"]
     _atomic_write(paths[0], lambda p: result.frame.to_parquet(p, index=False))
     _atomic_write(paths[1], lambda p: result.frame.to_csv(p, index=False))
-    _atomic_write(paths[2], lambda p: study_dataset(result).to_netcdf(p, engine="h5netcdf"))
+    base = None if result.spec.is_python else _base_scenario(result.spec)
+    write_netcdf(study_dataset(result), paths[2], command=f"study {result.spec.name}", scenario=base,
+                 title=f"spreadsim design study {result.spec.name}")
     text = json.dumps(to_jsonable(result.summary), indent=2, sort_keys=True) + "\n"
     _atomic_write(paths[3], lambda p: p.write_text(text, encoding="utf-8"))
     return paths

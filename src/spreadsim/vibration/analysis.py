@@ -22,6 +22,7 @@ from .energy import modal_energy
 from .frf import frequency_grid, frequency_response, modal_contributions, peak
 from .modes import DampedModes, NormalModes, damped_modes, normal_modes
 from .psd import WelchEstimate, confidence_factors, interpolated_white_psd, random_force_table, response_psd, welch_psd
+from ..results import csv_column, write_csv
 from .statespace import StateSpaceModel, state_space, write_state_space
 from .system import SecondOrderSystem
 
@@ -77,21 +78,30 @@ class VibrationResults:
     mode_rows: list[dict[str, Any]] = field(default_factory=list)
     sketch: Any = None
 
-    def write(self, folder: str | Path) -> None:
-        """Write ``vibration.nc``, CSV tables, the state-space files into ``folder``."""
+    def write(self, folder: str | Path, scenario: Any = None) -> None:
+        """Write ``vibration.nc`` (CF-1.10), CSV tables, the state-space files into ``folder``.
+
+        Mode numbers are 1-based everywhere: ``mode`` counts the complex (damped) modes
+        of ``modes.csv`` and ``modal_energy.csv``, ``normal_mode`` the undamped normal modes
+        of ``effective_mass.csv``, ``map_mode`` the normal modes of the frequency maps.
+        ``scenario``: the analysed scenario (named in ``vibration.nc``).
+        """
+        from ..results import write_netcdf
+
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
         ds = self.dataset
         for name, m in self.maps.items():
             ds = ds.merge(m.rename({"natural_frequency": f"{name}_map_frequency", "mode_label": f"{name}_map_label", "normal_mode": "map_mode"}))
-        ds.to_netcdf(folder / "vibration.nc", engine="h5netcdf")
-        self.modes_table().to_csv(folder / "modes.csv", index=False)
-        self.effective_mass_table().to_csv(folder / "effective_mass.csv", index=False)
-        self.energy_table().to_csv(folder / "modal_energy.csv", index=False)
+        write_netcdf(ds, folder / "vibration.nc", command=f"vibration {self.summary.get('model', '')}".strip(), scenario=scenario,
+                     variables=_cf_table(ds, self.maps), title="spreadsim vibration analysis")
+        for name, table in (("modes.csv", self.modes_table()), ("effective_mass.csv", self.effective_mass_table()),
+                            ("modal_energy.csv", self.energy_table())):
+            write_csv(folder / name, {c: table[c].to_numpy() for c in table.columns}, fmt="%.15g")
         write_state_space(self.state_space, folder)
 
     def modes_table(self) -> Any:
-        """Damped modes: frequency, damping, label (pandas DataFrame)."""
+        """Damped modes: 1-based number ``mode``, frequency, damping, label (pandas DataFrame)."""
         import pandas as pd
 
         d = self.damped
@@ -102,24 +112,25 @@ class VibrationResults:
                 "kind": d.kinds,
                 "natural_frequency_Hz": d.frequencies_hz,
                 "damped_frequency_Hz": d.damped_frequencies_hz,
-                "damping_ratio": d.damping_ratios,
+                "damping_ratio_1": d.damping_ratios,
                 "eigenvalue_real_1/s": d.eigenvalues.real,
                 "eigenvalue_imag_1/s": d.eigenvalues.imag,
             }
         )
 
     def effective_mass_table(self) -> Any:
-        """Normal modes with effective mass [kg] per direction and its cumulative share."""
+        """Normal modes (1-based ``normal_mode``) with effective mass [kg] per direction, its
+        cumulative share and the participation factor of each input."""
         import pandas as pd
 
         n = self.normal
-        data: dict[str, Any] = {"mode": np.arange(1, len(n.labels) + 1), "label": n.labels, "natural_frequency_Hz": n.frequencies_hz}
+        data: dict[str, Any] = {"normal_mode": np.arange(1, len(n.labels) + 1), "label": n.labels, "natural_frequency_Hz": n.frequencies_hz}
         for d, m in n.effective_mass.items():
             total = m.sum()
             data[f"effective_mass_{d}_kg"] = m
             data[f"cumulative_{d}_percent"] = 100.0 * np.cumsum(m) / total if total > 0 else np.zeros_like(m)
         for j, u in enumerate(self.system.inputs):
-            data[f"participation_{u}"] = n.participation[:, j]
+            data[csv_column(f"participation_{u}", participation_unit(self.system.units.get(u, "")))] = n.participation[:, j]
         return pd.DataFrame(data)
 
     def energy_table(self) -> Any:
@@ -134,6 +145,59 @@ class VibrationResults:
                     share = 100.0 * table[k, j] / totals[k] if totals[k] > 0 else 0.0
                     rows.append({"mode": k + 1, "label": self.damped.labels[k], "family": family, "part": part, "energy_J": table[k, j], "share_percent": share})
         return pd.DataFrame(rows)
+
+
+def psd_unit(unit: str) -> str:
+    """Unit of the power spectral density of a quantity in ``unit``: ``unit^2/Hz`` (a
+    compound unit in parentheses)."""
+    if not unit or unit == "1":
+        return "1/Hz"
+    return f"({unit})^2/Hz" if any(c in unit for c in " /^") else f"{unit}^2/Hz"
+
+
+def participation_unit(input_unit: str) -> str:
+    """Unit of the participation factor ``φᵀb`` of an input in ``input_unit``: the modal
+    force ``φᵀb u`` is in N kg^-0.5 for mass-normalized shapes (any coordinates)."""
+    return {"N": "kg^-0.5", "m": "kg^0.5/s^2"}.get(input_unit, f"N kg^-0.5/({input_unit})")
+
+
+def _cf_table(ds: xr.Dataset, maps: dict[str, xr.Dataset]) -> dict[str, tuple[str, str]]:
+    """Long names and units of the variables of ``vibration.nc`` that do not carry them."""
+    table = {
+        "mode": ("complex (damped) mode number, 1-based", "1"), "normal_mode": ("undamped normal mode number, 1-based", "1"),
+        "map_mode": ("normal mode number of the frequency maps, 1-based", "1"),
+        "coordinate": ("generalized coordinate", "1"), "output": ("output of the linear model", "1"),
+        "input": ("input of the linear model", "1"), "output_units": ("unit of the output", "1"),
+        "input_units": ("unit of the input", "1"), "frequency": ("frequency", "Hz"),
+        "welch_frequency": ("frequency of the Welch estimate", "Hz"),
+        "position": ("trolley position along the beams", "m"), "fill": ("hopper fill level (1: full)", "1"),
+        "damped_frequency": ("damped natural frequency Im(λ)/2π of the complex mode", "Hz"),
+        "damping_ratio": ("damping ratio -Re(λ)/|λ| of the complex mode", "1"),
+        "mode_label": ("label of the complex mode", "1"), "mode_kind": ("kind of the complex mode (oscillatory, overdamped, rigid body)", "1"),
+        "shape_real": ("real part of the complex mode shape (largest entry 1)", "1"),
+        "shape_imag": ("imaginary part of the complex mode shape (largest entry 1)", "1"),
+        "frf_real": ("real part of the frequency response H(output, input)", "(output unit)/(input unit)"),
+        "frf_imag": ("imaginary part of the frequency response H(output, input)", "(output unit)/(input unit)"),
+        "frf_magnitude": ("magnitude of the frequency response H(output, input)", "(output unit)/(input unit)"),
+        "frf_phase": ("phase of the frequency response H(output, input)", "deg"),
+        "normal_frequency": ("natural frequency of the undamped normal mode", "Hz"),
+        "normal_label": ("label of the undamped normal mode", "1"),
+        "participation_factor": ("participation factor φᵀb of each input in the normal mode (mass-normalized shapes)",
+                                 "N kg^-0.5/(input unit)"),
+    }  # fmt: skip
+    for name in ds.data_vars:
+        if str(name).startswith("effective_mass_"):
+            table[str(name)] = (f"effective mass of the normal mode along {str(name)[len('effective_mass_'):]}", "kg")
+        elif str(name).startswith("energy_share_"):
+            family = str(name)[len("energy_share_"):]
+            table[str(name)] = (f"share of each part in the {family} energy of the mode", "%")
+    for name in ds.coords:
+        if str(name).startswith("part_"):
+            table[str(name)] = (f"part of the model in the {str(name)[len('part_'):]} energy", "1")
+    for name in maps:
+        table[f"{name}_map_frequency"] = (f"natural frequency of each normal mode vs {name}", "Hz")
+        table[f"{name}_map_label"] = (f"label of each normal mode vs {name}", "1")
+    return {k: v for k, v in table.items() if k in ds.variables}
 
 
 def _input_output(system: SecondOrderSystem, settings: Vibration) -> tuple[int, int, int]:
@@ -299,8 +363,8 @@ def analyse(system: SecondOrderSystem, settings: Vibration, *, random_response: 
             "frf_magnitude": (("frequency", "output", "input"), np.abs(H)),
             "frf_phase": (("frequency", "output", "input"), np.degrees(np.angle(H)), {"units": "deg"}),
             "modal_frf_magnitude": (("mode", "frequency"), np.abs(contrib), {"units": f"{units.get(out_name, '')}/{units.get(in_name, '')}", "long_name": f"|contribution of each mode to H({out_name}/{in_name})|"}),
-            "input_psd": ("frequency", s_u, {"units": f"{units.get(in_name, '')}^2/Hz"}),
-            "output_psd": ("frequency", s_y, {"units": f"{units.get(psd_name, '')}^2/Hz", "long_name": f"PSD of {psd_name} from the linear model"}),
+            "input_psd": ("frequency", s_u, {"units": psd_unit(units.get(in_name, "")), "long_name": f"power spectral density of {in_name}"}),
+            "output_psd": ("frequency", s_y, {"units": psd_unit(units.get(psd_name, "")), "long_name": f"PSD of {psd_name} from the linear model"}),
             "variance_share": ("mode", shares, {"units": "1", "long_name": f"share of each mode in the variance of {psd_name}"}),
             "normal_frequency": ("normal_mode", normal.frequencies_hz, {"units": "Hz"}),
             "normal_label": ("normal_mode", np.array(normal.labels, dtype=str)),
@@ -312,6 +376,8 @@ def analyse(system: SecondOrderSystem, settings: Vibration, *, random_response: 
             "coordinate": list(system.coordinates),
             "output": list(system.outputs),
             "input": list(system.inputs),
+            "output_units": ("output", [units.get(o, "") or "1" for o in system.outputs]),
+            "input_units": ("input", [units.get(i, "") or "1" for i in system.inputs]),
             "frequency": ("frequency", f, {"units": "Hz"}),
         },
     )
@@ -323,10 +389,10 @@ def analyse(system: SecondOrderSystem, settings: Vibration, *, random_response: 
         ds[f"energy_share_{family}"] = (("mode", f"part_{family}"), share, {"units": "%"})
         ds = ds.assign_coords({f"part_{family}": list(parts)})
     if welch is not None:
-        ds["welch_psd"] = ("welch_frequency", welch.psd, {"units": f"{units.get(psd_name, '')}^2/Hz", "long_name": f"Welch PSD of simulated {psd_name}"})
+        ds["welch_psd"] = ("welch_frequency", welch.psd, {"units": psd_unit(units.get(psd_name, "")), "long_name": f"Welch PSD of simulated {psd_name}"})
         fw = welch.frequencies_hz
         fw_safe = np.where(fw > 0, fw, fw[1] if len(fw) > 1 else 1.0)
-        ds["welch_linear_psd"] = ("welch_frequency", response_psd(frequency_response(system, fw_safe)[:, i_psd, i_in], interpolated_white_psd(fw_safe, level, settings.random_dt)), {"units": f"{units.get(psd_name, '')}^2/Hz"})
+        ds["welch_linear_psd"] = ("welch_frequency", response_psd(frequency_response(system, fw_safe)[:, i_psd, i_in], interpolated_white_psd(fw_safe, level, settings.random_dt)), {"units": psd_unit(units.get(psd_name, "")), "long_name": f"PSD of {psd_name} from the linear model at the Welch frequencies"})
         ds = ds.assign_coords(welch_frequency=("welch_frequency", fw, {"units": "Hz"}))
         lo, hi = confidence_factors(welch.dof, 0.99)
         ds.attrs.update(welch_confidence_lo=lo, welch_confidence_hi=hi, welch_dof=welch.dof)
@@ -352,7 +418,7 @@ def analyse(system: SecondOrderSystem, settings: Vibration, *, random_response: 
         "frf_peak_unit": f"{units.get(out_name, '')}/{units.get(in_name, '')}",
         "psd_output": psd_name,
         "input_psd_level": level,
-        "input_psd_unit": f"{units.get(in_name, '')}^2/Hz",
+        "input_psd_unit": psd_unit(units.get(in_name, "")),
         "psd_output_rms": float(np.sqrt(variance_linear)),
         "psd_output_rms_in_frf_band": float(np.sqrt(variance_linear_band)),
         "psd_output_unit": units.get(psd_name, ""),
@@ -362,7 +428,7 @@ def analyse(system: SecondOrderSystem, settings: Vibration, *, random_response: 
         "random_response_check": check,
         "frequency_range_hz": [settings.f_min, settings.f_max],
         "n_frequencies": int(len(f)),
-        "analysis_wall_time_s": time.perf_counter() - t0,
+        "timing_s": {"analysis": time.perf_counter() - t0},
     }
     if undamped:
         summary["undamped_modes"] = [{"label": damped.labels[i], "frequency_hz": float(damped.frequencies_hz[i])} for i in undamped]

@@ -27,7 +27,7 @@ def frequency_map(linearize_at: Callable[[float], SecondOrderSystem], values: Se
     """Undamped frequencies of ``linearize_at(v)`` for every ``v`` in ``values``.
 
     Returns a dataset with ``natural_frequency(name, normal_mode)`` [Hz] and
-    ``mode_label(name, normal_mode)``; column j follows one mode from point to point
+    ``mode_label(name, normal_mode)`` (``normal_mode`` 1-based); column j follows one mode from point to point
     (sorted by frequency at the first point, then tracked by the MAC between neighbouring
     points, :func:`~spreadsim.vibration.tracking.track_modes`).
 
@@ -55,7 +55,7 @@ def frequency_map(linearize_at: Callable[[float], SecondOrderSystem], values: Se
             "natural_frequency": ((name, "normal_mode"), np.array(freqs), {"units": "Hz"}),
             "mode_label": ((name, "normal_mode"), np.array(labels, dtype=str)),
         },
-        coords={name: (name, np.asarray(values, dtype=float), {"units": units}), "normal_mode": np.arange(len(freqs[0]))},
+        coords={name: (name, np.asarray(values, dtype=float), {"units": units}), "normal_mode": np.arange(1, len(freqs[0]) + 1)},
     )
     ds[f"{name}_tracking_mac"] = ((name, "normal_mode"), tracks.mac, {"units": "1", "long_name": f"MAC of each tracked mode with the previous {name}"})
     ds.attrs["events"] = json.dumps([{"kind": e.kind, "point": e.point, "tracks": [e.tracks[0] + 1, e.tracks[1] + 1]} for e in tracks.events])

@@ -9,6 +9,7 @@ from __future__ import annotations
 import functools
 import importlib.util
 import math
+import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -138,6 +139,7 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
     file is computed (``folder/beam``).
     """
     say = progress or (lambda _msg: None)
+    t0 = time.perf_counter()
     vib = scenario.vibration
     if fast:
         updates = {
@@ -221,6 +223,7 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
         results.summary.update(map_tracks(m, name, results.summary["analysis_band_hz"]))
     results.summary["model"] = model
     results.summary["slosh_model"] = slosh_source
+    results.summary["wall_time_s"] = time.perf_counter() - t0  # with the writing added by write_vibration
     return results
 
 
@@ -235,10 +238,12 @@ def _calibration(inputs: StageInputs | None) -> Any:
 
 
 def write_vibration(results: VibrationResults, folder: Path, scenario: Scenario) -> dict[str, Any]:
-    """Write data, figures and ``summary.json`` of one model's analysis into ``folder``."""
+    """Write data, figures and ``summary.json`` of one model's analysis into ``folder``
+    (``wall_time_s``: the analysis and the writing)."""
     from ..plot.vibration import plot_vibration
 
-    results.write(folder)
+    t0 = time.perf_counter()
+    results.write(folder, scenario=scenario)
     if results.mode_rows:
         write_mode_table(results.mode_rows, Path(folder) / "mode_table.csv")
     figures = plot_vibration(results, folder)
@@ -248,6 +253,7 @@ def write_vibration(results: VibrationResults, folder: Path, scenario: Scenario)
         pvd = results.mode_files(Path(folder) / "mode_shapes")
         summary["mode_shape_files"] = str(pvd.relative_to(folder))
     summary["provenance"] = provenance(scenario, stage="vibration", model=summary.get("model"))
+    summary["wall_time_s"] = float(summary.get("wall_time_s") or 0.0) + time.perf_counter() - t0
     write_summary(folder, summary)
     return summary
 
