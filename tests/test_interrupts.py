@@ -21,7 +21,7 @@ COMMANDS = {
     "multibody": ["multibody", "paper", "--fast", "--set", 'multibody.beams="rigid"'],
     "vibration": ["vibration", "paper", "--model", "flex7"],
     "run": ["run", "paper", "--fast", "--only", "equations"],
-    "study": ["study", str(ROOT / "examples" / "study_beam_section.toml"), "--no-progress", "--workers", "1"],
+    "study": ["study", str(ROOT / "examples" / "study_beam_section.toml"), "--quiet", "--workers", "1"],
 }
 
 

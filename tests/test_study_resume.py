@@ -43,7 +43,7 @@ batch_size = 8
 
 
 def _cli(*args: str, **kwargs):
-    cmd = [sys.executable, "-m", "spreadsim", "study", *args, "--no-progress", "--no-plots"]
+    cmd = [sys.executable, "-m", "spreadsim", "study", *args, "--quiet", "--no-plots"]
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
 
 
@@ -101,7 +101,7 @@ def test_killed_worker_is_replaced_and_resume_recomputes_nothing(study_file, tmp
         assert n_at_kill < N_POINTS, "the study had finished before the worker was killed"
         assert victim not in client.run(os.getpid).values()
         first = _check_complete(study_file, out)
-        resumed = subprocess.run([sys.executable, "-m", "spreadsim", "study", str(study_file), "-o", str(out), "--resume", "--no-plots", "--no-progress", "--scheduler", client.scheduler.address], capture_output=True, text=True, timeout=180)
+        resumed = subprocess.run([sys.executable, "-m", "spreadsim", "study", str(study_file), "-o", str(out), "--resume", "--no-plots", "--quiet", "--scheduler", client.scheduler.address], capture_output=True, text=True, timeout=180)
     assert resumed.returncode == 0, resumed.stderr
     assert f"computed 0, reused {N_POINTS}" in resumed.stdout
     second = _check_complete(study_file, out)
@@ -127,7 +127,7 @@ def test_killed_command_resumes_computing_only_the_missing_points(study_file, tm
     n_done = len(_stored_keys(out))
     assert 0 < n_done < N_POINTS, "the kill did not interrupt the study"
     assert not (out / "results.parquet").exists()
-    resumed = subprocess.run([sys.executable, "-m", "spreadsim", "study", str(study_file), "-o", str(out), "--resume", "--workers", "2", "--no-plots", "--no-progress"], capture_output=True, text=True, timeout=180)
+    resumed = subprocess.run([sys.executable, "-m", "spreadsim", "study", str(study_file), "-o", str(out), "--resume", "--workers", "2", "--no-plots", "--quiet"], capture_output=True, text=True, timeout=180)
     assert resumed.returncode == 0, resumed.stderr
     assert f"computed {N_POINTS - n_done}, reused {n_done}" in resumed.stdout
     _check_complete(study_file, out)

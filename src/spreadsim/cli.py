@@ -19,7 +19,8 @@ from . import __version__
 if TYPE_CHECKING:
     from .scenario import Scenario
 
-__all__ = ["main", "console", "add_scenario_arguments", "scenario_from_args", "add_output_arguments", "output_folder", "inputs_from_args"]
+__all__ = ["main", "console", "add_command", "add_scenario_arguments", "scenario_from_args", "add_output_arguments", "output_folder",
+           "inputs_from_args", "add_plots_argument", "add_verbosity_arguments", "add_deprecated_flag", "progress_printer"]
 
 #: Subcommand modules in ``spreadsim.commands``, in the order ``--help`` lists them.
 COMMANDS: tuple[str, ...] = ("init", "equations", "simulate", "beam", "run", "report", "slosh", "rheology", "study", "vibration", "multibody", "plan")
@@ -27,9 +28,126 @@ COMMANDS: tuple[str, ...] = ("init", "equations", "simulate", "beam", "run", "re
 PAPER_SCENARIO = "paper"
 
 
+#: What ``spreadsim --help`` says about the program (plain text, like every help text).
+DESCRIPTION = ("Dynamics of heavy-duty concrete spreaders: Lagrange models, beam FE, slosh CFD (OpenFOAM), "
+               "flexible multibody (exudyn), vibration analysis and motion planning. One subcommand per stage; "
+               "'spreadsim run' runs the whole chain with caching and writes an HTML report.")
+
+#: Examples of ``spreadsim --help``.
+EXAMPLES = (
+    ("spreadsim init my_project", "write the paper's spreader scenario as my_project/scenario.toml"),
+    ("spreadsim run paper -o out --fast", "the whole chain on the built-in paper scenario, coarse (about 2 min)"),
+    ("spreadsim simulate my_project/scenario.toml -o sim --set drive.x.v_max=0.5", "one model, one changed value"),
+    ("spreadsim COMMAND --help", "the options of one command"),
+)
+
+#: Width of the help text (argparse's own default: the terminal's width).
+_WIDTH = 88
+
+
+class _Formatter(argparse.RawDescriptionHelpFormatter):
+    """Descriptions and examples as written (already wrapped), options in a wide column."""
+
+    def __init__(self, prog: str) -> None:
+        super().__init__(prog, max_help_position=32, width=min(_WIDTH + 12, max(60, _terminal_width())))
+
+
+def _terminal_width() -> int:
+    import shutil
+
+    return shutil.get_terminal_size().columns
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # argparse's own usage errors: exit 2, one line
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _examples(examples: Sequence[tuple[str, str]]) -> str:
+    """The ``Examples:`` section of a help text: each command line, its purpose below it."""
+    import textwrap
+
+    lines = ["Examples:"]
+    for command, purpose in examples:
+        lines.append(f"  {command}")
+        lines.extend(textwrap.wrap(purpose, _WIDTH, initial_indent="      ", subsequent_indent="      "))
+    return "\n".join(lines)
+
+
+def _paragraphs(text: str) -> str:
+    """Plain text wrapped to the help width (paragraphs separated by a blank line)."""
+    import textwrap
+
+    return "\n\n".join(textwrap.fill(" ".join(par.split()), _WIDTH) for par in text.split("\n\n"))
+
+
+def add_command(sub: argparse._SubParsersAction, name: str, *, help: str, description: str,
+                examples: Sequence[tuple[str, str]]) -> argparse.ArgumentParser:
+    """Add subcommand ``name``: a one-line ``help`` (for ``spreadsim --help``), a
+    ``description`` (plain text, paragraphs separated by a blank line) and ``examples``
+    (``(command line, what it does)``) shown at the end of ``spreadsim NAME --help``."""
+    return sub.add_parser(name, help=help, description=_paragraphs(description), epilog=_examples(examples),
+                          formatter_class=_Formatter)
+
+
+class _Deprecated(argparse.Action):
+    """A hidden old flag name: does what it did, after a one-line note naming the new flag."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str, replacement: str = "", const: Any = True, **kwargs: Any) -> None:
+        kwargs.pop("help", None)
+        super().__init__(option_strings, dest, nargs=0, const=const, help=argparse.SUPPRESS, **kwargs)
+        self.replacement = replacement
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any, option_string: str | None = None) -> None:
+        print(f"spreadsim: {option_string} is deprecated; use {self.replacement}", file=sys.stderr)
+        setattr(namespace, self.dest, self.const)
+
+
+def add_deprecated_flag(parser: argparse.ArgumentParser, flag: str, replacement: str, dest: str) -> None:
+    """Keep an old flag name working (hidden from the help): it sets ``dest`` to True and
+    prints that ``replacement`` is the flag to use."""
+    parser.add_argument(flag, dest=dest, action=_Deprecated, replacement=replacement, default=False)
+
+
+def add_plots_argument(parser: argparse.ArgumentParser, what: str = "figures") -> None:
+    """Add ``--no-plots`` (the one name, in every command, for skipping figures, animations
+    and ParaView files); ``what`` says what the command then leaves out."""
+    parser.add_argument("--no-plots", action="store_true", help=f"skip the {what} (faster; the data files are written)")
+
+
+def add_verbosity_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``-q/--quiet`` and ``-v/--verbose`` (exclusive), the same in every command that computes."""
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("-q", "--quiet", action="store_true",
+                       help="no progress messages (the result line and errors are still printed)")
+    group.add_argument("-v", "--verbose", action="store_true",
+                       help="also print spreadsim's debug log messages (solver and cluster details) to standard error")
+
+
+def progress_printer(args: argparse.Namespace) -> Any:
+    """``say(message)`` printing a progress message to standard error, or nothing with ``--quiet``."""
+    if getattr(args, "quiet", False):
+        return lambda _message: None
+
+    def say(message: str) -> None:
+        print(f"  {message} ...", file=sys.stderr, flush=True)
+
+    return say
+
+
+def _configure_logging(args: argparse.Namespace) -> None:
+    """Log messages of spreadsim's modules on standard error: debug with ``--verbose``,
+    errors only with ``--quiet``, else warnings."""
+    import logging
+
+    level = logging.DEBUG if getattr(args, "verbose", False) else logging.ERROR if getattr(args, "quiet", False) else logging.WARNING
+    log = logging.getLogger("spreadsim")
+    log.setLevel(level)
+    if not any(getattr(h, "_spreadsim", False) for h in log.handlers):
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("spreadsim: %(name)s: %(message)s"))
+        handler._spreadsim = True  # type: ignore[attr-defined]
+        log.addHandler(handler)
 
 
 def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
@@ -99,9 +217,11 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="spreadsim", description=__doc__.splitlines()[0])
-    parser.add_argument("--version", action="version", version=f"spreadsim {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    """The ``spreadsim`` parser with every subcommand (their modules import nothing heavy)."""
+    parser = _Parser(prog="spreadsim", description=_paragraphs(DESCRIPTION), epilog=_examples(EXAMPLES),
+                     formatter_class=_Formatter)
+    parser.add_argument("--version", action="version", version=f"spreadsim {__version__}", help="print the version and exit")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, title="commands", metavar="COMMAND")
     for name in COMMANDS:
         importlib.import_module(f"spreadsim.commands.{name}").register(sub)
     return parser
@@ -127,6 +247,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 from .results import set_command_line
 
                 set_command_line(sys.argv[1:] if argv is None else argv)
+                _configure_logging(args)
                 code = int(args.func(args) or 0)
                 interrupted_check()
                 return code

@@ -329,6 +329,7 @@ def run_chain(
     stream: TextIO | None = None,
     tty: bool | None = None,
     report: bool = True,
+    quiet: bool = False,
 ) -> ChainResult:
     """Run the chain on ``scenario`` into ``out``, reusing current results.
 
@@ -354,6 +355,8 @@ def run_chain(
         Progress output; default standard error.
     report
         Write ``out/report.html`` at the end (also after a failure).
+    quiet
+        No progress display (a report that cannot be written is still said on ``stream``).
 
     Returns
     -------
@@ -392,14 +395,14 @@ def run_chain(
             except (AttributeError, OSError, ValueError):  # no real file descriptor (e.g. captured)
                 stream = sys.stderr
         try:
-            return _run_locked(chain, scenario, out, fast, only, skip, selected, force, stream, tty, report)
+            return _run_locked(chain, scenario, out, fast, only, skip, selected, force, stream, tty, report, quiet)
         finally:
             if own_stream is not None:
                 own_stream.close()
 
 
 def _run_locked(chain: Sequence[Stage], scenario: Scenario, out: Path, fast: bool, only: Sequence[str], skip: Sequence[str],
-                selected: set[str], force: bool, stream: TextIO, tty: bool | None, report: bool) -> ChainResult:
+                selected: set[str], force: bool, stream: TextIO, tty: bool | None, report: bool, quiet: bool = False) -> ChainResult:
     t_chain = time.perf_counter()
     started = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
     _clean_partials(out, [s.name for s in chain])
@@ -427,7 +430,7 @@ def _run_locked(chain: Sequence[Stage], scenario: Scenario, out: Path, fast: boo
             if est is None and stage.estimate_s is not None:
                 est = stage.estimate_s[0 if fast else 1]
             estimates[stage.name] = est if est is not None else 30.0
-    display = ProgressDisplay(stream, estimates, tty=tty)
+    display = ProgressDisplay(io.StringIO() if quiet else stream, estimates, tty=False if quiet else tty)  # quiet: no progress lines
     records: list[StageRecord] = []
     error: StageError | None = None
     status = "complete"

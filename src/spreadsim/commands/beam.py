@@ -6,17 +6,21 @@ import argparse
 import math
 from pathlib import Path
 
-from ..cli import add_output_arguments, add_scenario_arguments, output_folder, scenario_from_args
+from ..cli import (add_command, add_output_arguments, add_plots_argument, add_scenario_arguments, add_verbosity_arguments, output_folder,
+                   scenario_from_args)
 from ..results import write_summary
 from ..scenario import ScenarioError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "beam",
-        help="hex mesh, modes, Craig-Bampton reduction and open modal file of a cart beam",
+    p = add_command(
+        sub, "beam", help="hex mesh, modes, Craig-Bampton reduction and open modal file of a cart beam",
         description="Mesh the cart beam (I-beam + guide rail + rack) with HexS2 solids, compute its modes, "
-        "reduce it (Craig-Bampton) and write OUT/beam_modal.npz, VTU files, figures and OUT/summary.json.",
+                    "reduce it (Craig-Bampton) and write OUT/beam_modal.npz (the modal file of the multibody model, "
+                    "docs/modal-file.md), VTU files for ParaView, figures and OUT/summary.json.",
+        examples=[("spreadsim beam paper -o beam --fast", "coarse mesh, a first look (seconds)"),
+                  ("spreadsim beam paper -o beam --moving-load 0.5", "also the trolley crossing at 0.5 m/s (dynamic amplification)"),
+                  ("spreadsim beam paper -o beam --set machine.beams.section.height=0.6 --no-plots", "a deeper section, data files only")],
     )
     add_scenario_arguments(p)
     add_output_arguments(p)
@@ -28,7 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="also run the trolley weight across the simply supported beam at SPEED [m/s] (OUT/moving_load.csv)",
     )
     p.add_argument("--fast", action="store_true", help="coarse mesh for a quick look")
-    p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    add_plots_argument(p, "PNG figures")
+    add_verbosity_arguments(p)
     p.set_defaults(func=_run)
 
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from ..cli import add_output_arguments, add_scenario_arguments, output_folder, scenario_from_args
+from ..cli import (add_command, add_output_arguments, add_plots_argument, add_scenario_arguments, add_verbosity_arguments, output_folder,
+                   progress_printer, scenario_from_args)
 
 
 #: the default of --profiles (kept here so that --help imports no model)
@@ -12,11 +13,14 @@ DEFAULT_PROFILES = ("trapezoid", "zv", "zvd", "ei", "optimal")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "plan", help="compare move profiles (trapezoid, ZV, ZVD, EI and optimal input shapers) for residual sway on the models",
+    p = add_command(
+        sub, "plan", help="compare move profiles (trapezoid, ZV, ZVD, EI and optimal input shapers) for residual sway on the models",
         description="Shape the scenario's move with input shapers designed on the hopper's sway mode and compare move time "
-                    "and residual sway (and slosh) on flex7 and, with --check, the multibody model and the CFD. "
-                    "Example: spreadsim plan paper -o plan --check flex7,multibody",
+                    "and residual sway (and slosh) on flex7 and, with --check, the multibody model and the CFD. Writes "
+                    "OUT/profiles.csv, figures and OUT/summary.json (docs/motion.md).",
+        examples=[("spreadsim plan paper -o plan", "every profile on flex7"),
+                  ("spreadsim plan paper -o plan --profiles trapezoid,zv --check flex7,multibody", "two profiles, also on the multibody model"),
+                  ("spreadsim plan paper -o plan_y --axis y", "the cart's move instead of the trolley's")],
     )
     add_scenario_arguments(p)
     add_output_arguments(p)
@@ -25,24 +29,27 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="comma-separated profiles among trapezoid, zv, zvd, ei, optimal (default all)")
     p.add_argument("--check", default="flex7", metavar="LIST",
                    help="comma-separated models among flex7, multibody, slosh (default flex7; the CFD takes minutes per profile)")
+    add_plots_argument(p, "PNG figures")
+    add_verbosity_arguments(p)
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
-    import sys
+    import time
 
     import numpy as np
 
     from ..motion.stage import write_plan
     from ..results import provenance, write_summary
 
+    t0 = time.perf_counter()
     scenario = scenario_from_args(args)
     profiles = [p.strip() for p in args.profiles.split(",") if p.strip()]
     checks = [c.strip() for c in args.check.split(",") if c.strip()]
     with output_folder(args, "plan") as folder:
-        summary = write_plan(scenario, args.axis, profiles, checks, folder,
-                             say=lambda m: print(f"  {m} ...", file=sys.stderr, flush=True))
+        summary = write_plan(scenario, args.axis, profiles, checks, folder, say=progress_printer(args), plots=not args.no_plots)
         summary["provenance"] = provenance(scenario, command="plan")
+        summary["wall_time_s"] = time.perf_counter() - t0
         write_summary(folder, summary)
     for row in summary["profiles"]:
         residual = row.get("flex7_residual_sway_rad")

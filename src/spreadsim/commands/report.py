@@ -9,7 +9,16 @@ from ..errors import UsageError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("report", help="rebuild OUT/report.html from the results of 'spreadsim run'")
+    from ..cli import add_command
+
+    p = add_command(
+        sub, "report", help="rebuild OUT/report.html from the results of 'spreadsim run'",
+        description="Rebuild the HTML report of a chain run from the files in its output folder (summaries, figures, "
+                    "equations), without running any stage. 'spreadsim run' writes it anyway; this is for a page "
+                    "elsewhere or after a run with --no-report.",
+        examples=[("spreadsim report out", "rewrite out/report.html"),
+                  ("spreadsim report out --html /tmp/spreader.html", "the page somewhere else")],
+    )
     p.add_argument("output", metavar="OUT", help="output folder of 'spreadsim run'")
     p.add_argument("--html", metavar="FILE", help="write the page here instead of OUT/report.html")
     p.set_defaults(func=_run)

@@ -8,13 +8,24 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..cli import add_allow_large, add_output_arguments, output_folder
+from ..cli import add_allow_large, add_command, add_deprecated_flag, add_output_arguments, add_plots_argument, add_verbosity_arguments, output_folder
 from ..results import provenance, write_summary
 from ..scenario import ScenarioError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("slosh", help="free-surface CFD of the concrete in the hopper (interFoam); or --case dambreak")
+    p = add_command(
+        sub, "slosh", help="free-surface CFD of the concrete in the hopper (interFoam); or --case dambreak",
+        description="Simulate the sloshing of the concrete in the hopper during the scenario's move with OpenFOAM's "
+                    "interFoam (2D section or 3D box, Newtonian or Bingham/Herschel-Bulkley concrete) and write the "
+                    "surface elevations, wall loads (loads.csv for the multibody model), wall pressures, volume, "
+                    "OUT/slosh.nc, the equivalent slosh model calibrated on the run (slosh_model.json), figures, VTK "
+                    "files and OUT/summary.json. Needs OpenFOAM on PATH.\n\n"
+                    "With --case dambreak it runs the Martin & Moyce (1952) dam-break validation instead (no SCENARIO).",
+        examples=[("spreadsim slosh paper -o slosh --fast", "coarse mesh and a short run (under a minute)"),
+                  ("spreadsim slosh paper -o slosh --set concrete.viscosity=60", "a stiffer concrete, full resolution"),
+                  ("spreadsim slosh --case dambreak -o dambreak --fast", "the dam-break validation")],
+    )
     p.add_argument("scenario", metavar="SCENARIO", nargs="?", default=None,
                    help="scenario TOML file, or 'paper' for the built-in paper spreader")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
@@ -23,10 +34,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="'dambreak': the Martin & Moyce (1952) validation instead of the scenario")
     add_output_arguments(p)
     add_allow_large(p)
-    p.add_argument("--fast", action="store_true", help="coarse mesh and 1 s (smoke run)")
-    p.add_argument("--no-figures", action="store_true", help="skip PNG/GIF figures")
-    p.add_argument("--no-vtk", action="store_true", help="skip the VTK export")
-    p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.add_argument("--fast", action="store_true", help="coarse mesh and a short run (smoke run)")
+    add_plots_argument(p, "PNG/GIF figures and the VTK export")
+    add_deprecated_flag(p, "--no-figures", "--no-plots (it also skips the VTK export)", dest="no_figures")
+    add_deprecated_flag(p, "--no-vtk", "--no-plots (it also skips the figures)", dest="no_vtk")
+    add_verbosity_arguments(p)
     p.set_defaults(func=_run)
 
 
@@ -37,7 +49,7 @@ def _run(args: argparse.Namespace) -> int:
         from ..slosh.dambreak import run_dambreak
 
         with output_folder(args, "slosh-dambreak") as folder:
-            summary = run_dambreak(folder, progress=not args.quiet, fast=args.fast)
+            summary = run_dambreak(folder, progress=not args.quiet, fast=args.fast, figures=not (args.no_plots or args.no_figures))
             summary["provenance"] = provenance(None, stage="slosh-dambreak")
             write_summary(folder, summary)
         print(f"dam break: front at T = {summary['T_end']:.2f}: Z = {summary['Z_end']:.2f}; "
@@ -53,7 +65,9 @@ def _run(args: argparse.Namespace) -> int:
     case = case_from_scenario(scenario, fast=args.fast)
     with output_folder(args, "slosh") as folder:
         summary = run_case(case, folder, progress=not args.quiet, depth=scenario.machine.hopper.geometry.depth,
-                           figures=not args.no_figures, vtk=not args.no_vtk, max_volume_change=scenario.slosh.max_volume_change)
+                           figures=not (args.no_plots or args.no_figures), vtk=not (args.no_plots or args.no_vtk),
+                           max_volume_change=scenario.slosh.max_volume_change,
+                           scenario=scenario)
         summary["provenance"] = provenance(scenario, stage="slosh")
         write_summary(folder, summary)
     print(
