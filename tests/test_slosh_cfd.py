@@ -202,7 +202,7 @@ def test_dambreak_front_follows_martin_and_moyce(tmp_path: Path) -> None:
                            "-o", str(out)], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((out / "summary.json").read_text())
-    assert (out / "front.csv").read_text().splitlines()[0] == "t_s,x_front_m,T,Z"
+    assert (out / "front.csv").read_text().splitlines()[0] == "t_s,x_front_m,T_1,Z_1"  # T, Z dimensionless
     front = np.loadtxt(out / "front.csv", delimiter=",", skiprows=1)
     T, Z = front[:, 2], front[:, 3]
     assert np.all(np.diff(Z) >= -0.05)  # the front advances

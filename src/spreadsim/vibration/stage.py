@@ -237,19 +237,19 @@ def _calibration(inputs: StageInputs | None) -> Any:
     return CalibratedSloshModel.from_json(path)
 
 
-def write_vibration(results: VibrationResults, folder: Path, scenario: Scenario) -> dict[str, Any]:
-    """Write data, figures and ``summary.json`` of one model's analysis into ``folder``
-    (``wall_time_s``: the analysis and the writing)."""
+def write_vibration(results: VibrationResults, folder: Path, scenario: Scenario, plots: bool = True) -> dict[str, Any]:
+    """Write data, (``plots``) figures and mode-shape files, and ``summary.json`` of one
+    model's analysis into ``folder`` (``wall_time_s``: the analysis and the writing)."""
     from ..plot.vibration import plot_vibration
 
     t0 = time.perf_counter()
     results.write(folder, scenario=scenario)
     if results.mode_rows:
         write_mode_table(results.mode_rows, Path(folder) / "mode_table.csv")
-    figures = plot_vibration(results, folder)
+    figures = plot_vibration(results, folder) if plots else []
     summary = dict(results.summary)
     summary["figures"] = [p.name for p in figures]
-    if results.mode_files is not None:
+    if results.mode_files is not None and plots:
         pvd = results.mode_files(Path(folder) / "mode_shapes")
         summary["mode_shape_files"] = str(pvd.relative_to(folder))
     summary["provenance"] = provenance(scenario, stage="vibration", model=summary.get("model"))
