@@ -75,6 +75,9 @@ def main() -> None:
               f"{fb.n_q} kept ({mb.beam_modes} modes + static correction '{mb.beam_static_correction}' to {mb.beam_static_tolerance:g})")
 
         rigid = base.model_copy(update={"multibody": base.multibody.model_copy(update={"beams": "rigid"})})
+        warm = MultibodySubsystem(rigid, None)  # loads the compiled move profile and servo law once, outside the timings
+        warm.init()
+        warm.step(0.1)
         wall, pre, sub = _timed_run(rigid, None)
         print(f"rigid beams, no slosh:        RTF {args.t_end / wall:7.2f}  ({sub.model.mbs.systemData.ODE2Size()} ODE2 coordinates, {wall:.2f} s)")
         wall_r = wall

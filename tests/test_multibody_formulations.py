@@ -86,3 +86,18 @@ def test_unilateral_law_pushes_only(gap, speed, normal):
     damper would pull it down; lateral and X parts are linear springs-dampers."""
     f = unilateral_contact(None, 0.0, 0, [0.1, 0.2, gap], [0.5, -0.5, speed], [1.0, 2.0, 1e9], [3.0, 4.0, 1e5], [0.0, 0.0, 0.0])
     assert [float(v) for v in f] == pytest.approx([0.1 + 1.5, 0.4 - 2.0, normal])
+
+
+def test_skew_rows_equals_exudyn_skew_matrices():
+    """The vectorized skew matrices equal exudyn's ComputeSkewMatrix (vector and matrix
+    forms) and give the cross product node by node."""
+    from exudyn.rigidBodyUtilities import ComputeSkewMatrix
+
+    from spreadsim.multibody.flexbody import skew_rows
+
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=(12, 5))
+    assert np.array_equal(skew_rows(a), ComputeSkewMatrix(a))
+    assert np.array_equal(skew_rows(a[:, :1]), ComputeSkewMatrix(a[:, 0]))
+    w = rng.normal(size=3)
+    assert skew_rows(a[:3, :1]) @ w == pytest.approx(np.cross(a[:3, 0], w))

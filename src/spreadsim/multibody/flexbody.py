@@ -28,7 +28,7 @@ import numpy as np
 from ..errors import SpreadsimError
 from ..fem.modalfile import read_modal_file
 
-__all__ = ["FlexibleBeam", "load_flexible_beam", "truncate_beam", "SUPPORT_DOFS", "von_mises"]
+__all__ = ["FlexibleBeam", "load_flexible_beam", "truncate_beam", "SUPPORT_DOFS", "von_mises", "skew_rows"]
 
 #: boundary DOFs deleted by each support (same convention as the FE stage)
 SUPPORT_DOFS: dict[str, tuple[str, ...]] = {
@@ -186,14 +186,17 @@ class FlexibleBeam:
     # ------------------------------------------------------------------ FFRF invariants
     def ffrf_invariants(self) -> dict[str, np.ndarray | float]:
         """Inertia terms of exudyn's ``ObjectFFRFreducedOrder`` (lumped vertex masses)."""
-        from exudyn.FEM import ComputeSkewMatrix
+        return self._invariants
 
+    @functools.cached_property
+    def _invariants(self) -> dict[str, np.ndarray | float]:
+        # computed once per beam: every model build (each point of a frequency map) needs them
         n = self.nodes.shape[0]
         m3 = np.repeat(self.node_mass, 3)
         psi = self.mode_basis
         x_ref = self.nodes.reshape(-1)
-        x_tilde = ComputeSkewMatrix(x_ref)  # (3n, 3)
-        psi_tilde = ComputeSkewMatrix(psi)  # (3n, 3 n_q)
+        x_tilde = skew_rows(x_ref[:, None])  # (3n, 3)
+        psi_tilde = skew_rows(psi)  # (3n, 3 n_q)
         phit = np.kron(np.ones(n), np.eye(3)).T  # (3n, 3)
         mass = float(self.node_mass.sum())
         mpsi = m3[:, None] * psi
@@ -251,6 +254,19 @@ class FlexibleBeam:
         com = np.asarray(inv["centerOfMass"], dtype=float)
         modal = np.asarray(inv["mPhitTPsi"]).T @ g
         return np.concatenate([mass * g, mass * np.cross(com, g), modal])
+
+
+def skew_rows(a: np.ndarray) -> np.ndarray:
+    """Skew (cross-product) matrices of node vectors: ``a`` (3 n, m) holds m columns of n
+    stacked 3-vectors; returns (3 n, 3 m) whose block (i, j) is ``v~`` of node i's vector
+    in column j (``v~ w = v x w``), the layout of exudyn's ``ComputeSkewMatrix``."""
+    n, m = a.shape[0] // 3, a.shape[1]
+    v = a.reshape(n, 3, m)
+    out = np.zeros((n, 3, m, 3))
+    out[:, 0, :, 1], out[:, 0, :, 2] = -v[:, 2], v[:, 1]
+    out[:, 1, :, 0], out[:, 1, :, 2] = v[:, 2], -v[:, 0]
+    out[:, 2, :, 0], out[:, 2, :, 1] = -v[:, 1], v[:, 0]
+    return out.reshape(3 * n, 3 * m)
 
 
 def _element_volumes(nodes: np.ndarray, elements: np.ndarray) -> np.ndarray:

@@ -266,15 +266,17 @@ def build_model(
             n_ref = rigid_node([0.0, y_rail - fb.rail_y, -fb.rail_z])
             basis, ref_nodes = fb.marker_basis()
             n_mod = mbs.AddNode(ii.NodeGenericODE2(numberOfODE2Coordinates=fb.n_q, referenceCoordinates=[0.0] * fb.n_q, initialCoordinates=[0.0] * fb.n_q, initialCoordinates_t=[0.0] * fb.n_q))
-            K = exu.MatrixContainer()
-            K.SetWithDenseMatrix(fb.K, useDenseMatrix=False)
-            Mm = exu.MatrixContainer()
-            Mm.SetWithDenseMatrix(fb.M, useDenseMatrix=False)
-            D = exu.MatrixContainer()
-            D.SetWithDenseMatrix(fb.damping_beta(mach.beams.damping_ratio) * fb.K, useDenseMatrix=False)
             # the FFRF body gives the rail markers their kinematics in both formulations; as a
-            # modal superelement its own terms are off and a constant-matrix object carries them
+            # modal superelement its own terms are off (and its matrices empty) and a
+            # constant-matrix object carries them
             ffrf = mb.beam_formulation == "ffrf"
+            own = 1.0 if ffrf else 0.0
+            K = exu.MatrixContainer()
+            K.SetWithDenseMatrix(own * fb.K, useDenseMatrix=False)
+            Mm = exu.MatrixContainer()
+            Mm.SetWithDenseMatrix(own * fb.M, useDenseMatrix=False)
+            D = exu.MatrixContainer()
+            D.SetWithDenseMatrix(own * fb.damping_beta(mach.beams.damping_ratio) * fb.K, useDenseMatrix=False)
             obj = mbs.AddObject(
                 ii.ObjectFFRFreducedOrder(
                     nodeNumbers=[n_ref, n_mod], stiffnessMatrixReduced=K, massMatrixReduced=Mm, dampingMatrixReduced=D,
