@@ -21,9 +21,9 @@ from ..errors import SimulationError
 from ..results import provenance, write_netcdf, write_summary
 from ..scenario import Drive, Scenario, scenario_hash
 from .flexbody import FlexibleBeam, von_mises
-from ..motion.profile import jerk_time, shaped_move
+from ..motion.profile import jerk_time, servo_force, shaped_move
 from ..motion.shapers import UNSHAPED, Shaper
-from .model import SpreaderModel, build_model
+from .model import Motor, SpreaderModel, build_model
 
 __all__ = ["MultibodySubsystem", "MultibodyResults", "simulate_multibody", "drive_command", "feed_mass"]
 
@@ -61,8 +61,21 @@ def drive_command(t: float, pos: float, vel: float, d: Drive, start: float, mass
         return d.force if d.force_start <= t < d.force_end else 0.0
     s_ref, v_ref, a_ref = shaped_move(t - d.start_time, d.distance, d.v_max, d.a_max, *shaper.arrays(), jerk_time(d.a_max, d.j_max))
     w = 2.0 * math.pi * d.bandwidth
-    f = mass * a_ref + resistance * v_ref + mass * w * w * (start + s_ref - pos) + 2.0 * mass * w * (v_ref - vel)
-    return float(np.clip(f, -d.force_limit, d.force_limit))
+    return float(servo_force(start + s_ref, v_ref, a_ref, pos, vel, mass, resistance, mass * w * w, 2.0 * mass * w, d.force_limit))
+
+
+@dataclass(frozen=True)
+class _DriveLine:
+    """What one motor's servo needs every step, read from the scenario once."""
+
+    motor: Motor
+    drive: Drive
+    mass: float  # fed-forward mass of the axis [kg]
+    resistance: float  # travel resistance [N s/m]
+    omega: float  # loop bandwidth [rad/s]
+    times: np.ndarray  # shaper impulse times [s]
+    amplitudes: np.ndarray
+    t_jerk: float
 
 
 @dataclass
@@ -120,7 +133,7 @@ class MultibodySubsystem:
         from ..motion.design import drive_shapers
 
         self._shapers = drive_shapers(scenario)
-        self._shaper_arrays = {axis: shp.arrays() for axis, shp in self._shapers.items()}
+        self._drive_lines = [self._drive_line(mot) for mot in self.model.motors]
         #: keep the sensor series of every :meth:`step` (macro-steps of a co-simulation),
         #: not only of the last; a :meth:`restore` drops those after the restored time
         self.accumulate = False
@@ -135,6 +148,12 @@ class MultibodySubsystem:
         resistance = self.scenario.machine.damping.x if mot.axis == "x" else self.scenario.machine.damping.y
         f = drive_command(t, mot.start + s, s_t, d, mot.start, self._feed[mot.axis], resistance)
         return mot.share * f * mb.pinion_radius / mb.gear_ratio
+
+    def _drive_line(self, mot: Motor) -> _DriveLine:
+        d = self.scenario.drive.x if mot.axis == "x" else self.scenario.drive.y
+        resistance = self.scenario.machine.damping.x if mot.axis == "x" else self.scenario.machine.damping.y
+        times, amplitudes = self._shapers[mot.axis].arrays()
+        return _DriveLine(mot, d, self._feed[mot.axis], resistance, 2.0 * math.pi * d.bandwidth, times, amplitudes, jerk_time(d.a_max, d.j_max))
 
     def _install_controllers(self) -> None:
         """Set the gains of the servo loops (spring-damper to the set point)."""
@@ -159,23 +178,23 @@ class MultibodySubsystem:
         import exudyn as exu
 
         mbs = self.model.mbs
-        for mot in self.model.motors:
-            d = self.scenario.drive.x if mot.axis == "x" else self.scenario.drive.y
+        ov = exu.OutputVariableType
+        for line in self._drive_lines:
+            mot, d = line.motor, line.drive
             if d.mode != "velocity":
                 mbs.SetLoadParameter(mot.load, "load", mot.share * drive_command(t, 0.0, 0.0, d, 0.0, 0.0, 0.0))
                 continue
-            times, amps = self._shaper_arrays[mot.axis]
-            s_ref, v_ref, a_ref = shaped_move(t - d.start_time, d.distance, d.v_max, d.a_max, times, amps, jerk_time(d.a_max, d.j_max))
-            resistance = self.scenario.machine.damping.x if mot.axis == "x" else self.scenario.machine.damping.y
-            mass = self._feed[mot.axis]
-            ff = mass * a_ref + resistance * v_ref + 2.0 * mass * 2.0 * math.pi * d.bandwidth * v_ref
-            s_now = float(np.ravel(mbs.GetNodeOutput(mot.node, exu.OutputVariableType.Coordinates))[0])
-            v_now = float(np.ravel(mbs.GetNodeOutput(mot.node, exu.OutputVariableType.Coordinates_t))[0])
-            total = drive_command(t, mot.start + s_now, v_now, d, mot.start, mass, resistance, self._shapers[mot.axis])
+            s_ref, v_ref, a_ref = shaped_move(t - d.start_time, d.distance, d.v_max, d.a_max, line.times, line.amplitudes, line.t_jerk)
+            mass, w = line.mass, line.omega
+            s_now = float(np.ravel(mbs.GetNodeOutput(mot.node, ov.Coordinates))[0])
+            v_now = float(np.ravel(mbs.GetNodeOutput(mot.node, ov.Coordinates_t))[0])
+            total = servo_force(s_ref, v_ref, a_ref, s_now, v_now, mass, line.resistance, mass * w * w, 2.0 * mass * w, math.inf)
             unsaturated = abs(total) < d.force_limit
             mbs.SetObjectParameter(mot.pd, "activeConnector", unsaturated)
             mbs.SetObjectParameter(mot.pd, "offset", s_ref)
-            mbs.SetLoadParameter(mot.load, "load", mot.share * (ff if unsaturated else total))
+            # the loop's spring-damper is in the model; the load is the rest of the law: feedforward
+            feedforward = mass * a_ref + line.resistance * v_ref + 2.0 * mass * w * v_ref
+            mbs.SetLoadParameter(mot.load, "load", mot.share * (feedforward if unsaturated else min(max(total, -d.force_limit), d.force_limit)))
 
     def _pre_step(self, mbs: Any, t: float) -> bool:
         self.model.update_contacts()
