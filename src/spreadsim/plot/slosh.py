@@ -12,10 +12,12 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["snapshot_figure", "peak_map_figure", "series_figure", "animation_gif", "PAPER_TIMES"]
+from ..slosh.fields import PAPER_FIG7_TIMES
+
+__all__ = ["snapshot_figure", "peak_map_figure", "series_figure", "animation_gif", "fields_figure", "PAPER_TIMES"]
 
 #: Times of the paper's Fig. 7 [s].
-PAPER_TIMES = (0.0, 0.5, 1.5, 2.5, 3.5, 4.0)
+PAPER_TIMES = PAPER_FIG7_TIMES
 
 
 def _plt() -> Any:
@@ -61,12 +63,15 @@ def snapshot_figure(result: Any, path: str | Path, times: Sequence[float] = PAPE
     idx = _nearest(result.t_fields, times) or [0]
     ncol = 3
     nrow = int(np.ceil(len(idx) / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(10, 3.0 * nrow), squeeze=False)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(10, 3.0 * nrow), squeeze=False, sharex=True, sharey=True)
     pc = None
-    for ax, j in zip(axes.flat, idx):
+    for k, (ax, j) in enumerate(zip(axes.flat, idx)):
         pc = _draw(ax, result, j)
-        ax.set_xlabel("x [m]", fontsize=8)
-        ax.set_ylabel("z [m]", fontsize=8)
+        if k + ncol >= len(idx):  # no panel below
+            ax.set_xlabel("x [m]", fontsize=8)
+            ax.xaxis.set_tick_params(labelbottom=True)
+        if k % ncol == 0:  # the others' labels ran into the neighbour's tick labels
+            ax.set_ylabel("z [m]", fontsize=8)
     for ax in list(axes.flat)[len(idx):]:
         ax.axis("off")
     if pc is not None:
@@ -158,5 +163,95 @@ def animation_gif(result: Any, path: str | Path, max_frames: int = 41, fps: int 
     anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
     out = Path(path)
     anim.save(out, writer=animation.PillowWriter(fps=fps))
+    plt.close(fig)
+    return out
+
+
+#: what :func:`fields_figure` draws per quantity: title, colour bar label, colour map
+FIELD_QUANTITIES = {
+    "velocity": ("Concrete velocity", "velocity magnitude |u| [m/s]", "viridis"),
+    "pressure": ("Concrete pressure", "pressure p [kPa]", "cividis"),
+}
+
+
+def fields_figure(fields: Any, path: str | Path, quantity: str = "velocity", ncol: int = 3) -> Path:
+    """Velocity or pressure of the concrete in the hopper section at the instants of
+    ``fields`` (:class:`~spreadsim.slosh.fields.SectionFields`, the paper's Fig. 7 instants),
+    one panel each with the free surface.
+
+    ``quantity = "velocity"``: the magnitude in colour and the vectors as arrows;
+    ``"pressure"``: the pressure in colour with isobars every 1 kPa. Both are drawn in
+    the concrete only (phase fraction >= 0.5; the air, grey, carries spurious currents
+    and about 0 Pa). One colour scale for all panels. The instants asked for that lie
+    after the end of the run are named in the figure.
+    """
+    if quantity not in FIELD_QUANTITIES:
+        raise ValueError(f"quantity must be one of {', '.join(FIELD_QUANTITIES)} (got {quantity!r})")
+    plt = _plt()
+    title, label, cmap = FIELD_QUANTITIES[quantity]
+    n = len(fields.times)
+    nrow = max(1, int(np.ceil(n / ncol)))
+    width = float(np.ptp(fields.x_vertices))
+    height = float(np.ptp(fields.z_vertices))
+    panel = 3.4
+    fig, axes = plt.subplots(nrow, ncol, figsize=(ncol * panel + 1.2, nrow * panel * height / width + 1.3), squeeze=False,
+                             sharex=True, sharey=True, layout="constrained")
+    fig.get_layout_engine().set(wspace=0.04)
+    concrete = fields.alpha >= 0.5
+    if quantity == "velocity":
+        values = np.ma.masked_where(~concrete, fields.speed)
+        vmin, vmax = 0.0, float(values.max()) if values.count() else 1.0
+    else:
+        values = np.ma.masked_where(~concrete, fields.p / 1e3)
+        vmin, vmax = (float(values.min()), float(values.max())) if values.count() else (0.0, 1.0)
+    nx = fields.x_centres.shape[1]
+    step = max(1, nx // 14)
+    pc = None
+    for j in range(n):
+        ax = axes.flat[j]
+        ax.set_facecolor("0.9")
+        pc = ax.pcolormesh(fields.x_vertices, fields.z_vertices, values[j], cmap=cmap, vmin=vmin, vmax=vmax, shading="flat")
+        if quantity == "velocity":
+            sel = (slice(None, None, step), slice(None, None, step))
+            keep = concrete[j][sel]
+            ax.quiver(fields.x_centres[sel][keep], fields.z_centres[sel][keep], fields.u[j][..., 0][sel][keep],
+                      fields.u[j][..., 1][sel][keep], color="w", scale=10.0 * max(vmax, 1e-9), width=0.006, headwidth=3.5)
+        elif values[j].count() and vmax - vmin > 1.0:
+            levels = np.arange(np.ceil(vmin), np.floor(vmax) + 1.0, 1.0)
+            ax.contour(fields.x_centres, fields.z_centres, np.ma.filled(values[j], np.nan), levels=levels, colors="k",
+                       linewidths=0.4, alpha=0.6)
+        ax.plot(fields.surface_x, fields.surface_z[j], color="k", lw=1.3)
+        ax.axhline(fields.fill_height, color="0.3", lw=0.6, ls="--")
+        ax.set_aspect("equal")
+        text = f"t = {fields.times[j]:.2f} s"
+        if abs(fields.times[j] - fields.wanted[j]) > 1e-6:
+            text += f" (nearest write to {fields.wanted[j]:g} s)"
+        if quantity == "pressure" and fields.hydrostatic_start and j == 0 and fields.times[j] == 0.0:
+            text += ": hydrostatic, initial fill"
+        ax.set_title(text, fontsize=9)
+    from matplotlib.ticker import MaxNLocator
+
+    for j in range(n):
+        ax = axes.flat[j]
+        ax.xaxis.set_major_locator(MaxNLocator(4))
+        if j + ncol >= n:  # no panel below
+            ax.set_xlabel("x [m]", fontsize=8)
+            ax.xaxis.set_tick_params(labelbottom=True)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("z [m]", fontsize=8)
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    if pc is not None:
+        fig.colorbar(pc, ax=axes, shrink=0.85, label=label)
+    what = "arrows: velocity vectors" if quantity == "velocity" else "thin lines: isobars every 1 kPa"
+    where = f", {fields.section_note}" if fields.section_note else ""
+    beyond = ""
+    if fields.beyond:
+        beyond = (f"\npaper Fig. 7 instants after the end of this run (t_end = {fields.t_end:g} s), not shown: "
+                  + ", ".join(f"{t:g} s" for t in fields.beyond))
+    fig.suptitle(f"{title} in the hopper (interFoam, paper Fig. 7 instants{where}); {what};\n"
+                 f"black line: free surface, dashed: rest level, grey: air{beyond}", fontsize=10)
+    out = Path(path)
+    fig.savefig(out, dpi=110)
     plt.close(fig)
     return out

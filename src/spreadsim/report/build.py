@@ -26,6 +26,8 @@ __all__ = ["build_report", "Check", "comparison_rows", "FIGURE_CAPTIONS"]
 #: own with ``summary["figures"] = {"file.png": "caption"}``.
 FIGURE_CAPTIONS: dict[str, str] = {
     "slosh/snapshots.png": "Fig. 7 analogue: concrete (phase fraction) in the hopper section at t = 0, 0.5, 1.5, 2.5, 3.5 and 4 s.",
+    "slosh/velocity.png": "Fig. 7 instants: the concrete's velocity in the hopper section (magnitude and vectors) with the free surface.",
+    "slosh/pressure.png": "Fig. 7 instants: the concrete's pressure in the hopper section (isobars every 1 kPa) with the free surface.",
     "slosh/peak_map.png": "Fig. 8 analogue: free surface at its highest with the observation section and the peak height above the rest level.",
     "slosh/series.png": "Surface elevation at the walls and observation sections, wall loads and concrete volume over time.",
     "slosh/slosh.gif": "Animation of the concrete surface.",

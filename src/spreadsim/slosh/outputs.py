@@ -8,7 +8,11 @@ Layout written by :func:`write_outputs` (all SI units)::
     volume.csv         t_s, area_m2 (concrete volume per unit depth; 3D box: volume_m3), change_1 (relative)
     slosh.nc           everything above plus the surface profile eta(t, x) (CF-1.10)
     slosh_model.json   equivalent slosh model calibrated on this run (spreadsim.slosh.calibrate)
+    fields.nc          velocity (u_x, u_z), pressure p, phase fraction and free surface of the
+                       section at the paper's Fig. 7 instants (spreadsim.slosh.fields)
     snapshots.png      Fig. 7-like phase fraction at 0, 0.5, 1.5, 2.5, 3.5, 4 s
+    velocity.png       Fig. 7 instants: the concrete's velocity (magnitude, vectors), free surface
+    pressure.png       Fig. 7 instants: the concrete's pressure (isobars), free surface
     peak_map.png       Fig. 8-like surface at the peak with the observation section
     series.png         elevations, loads and volume vs time
     slosh.gif          animation of the phase fraction
@@ -90,6 +94,19 @@ def write_outputs(result: SloshResult, folder: str | Path, case_dir: Path | None
         files.update(snapshots="snapshots.png", peak_map="peak_map.png", series="series.png")
         if plot.animation_gif(result, out / "slosh.gif") is not None:
             files["animation"] = "slosh.gif"
+    if case_dir is not None:
+        from .fields import fields_dataset, read_section_fields
+
+        fields = read_section_fields(case_dir, result.case)
+        write_netcdf(fields_dataset(fields), out / "fields.nc", command="slosh", scenario=scenario,
+                     title="spreadsim slosh CFD: velocity, pressure and phase fraction at the paper's Fig. 7 instants")
+        files["fields"] = "fields.nc"
+        if figures:
+            from ..plot import slosh as plot
+
+            plot.fields_figure(fields, out / "velocity.png", "velocity")
+            plot.fields_figure(fields, out / "pressure.png", "pressure")
+            files.update(velocity="velocity.png", pressure="pressure.png")
     if vtk and case_dir is not None and shutil.which("foamToVTK"):
         times = ",".join(f"{result.t_fields[j]:g}" for j in sorted({int(np.argmin(np.abs(result.t_fields - t)))
                                                                      for t in (0, 0.5, 1.5, 2.5, 3.5, 4.0)}))
