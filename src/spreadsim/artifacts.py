@@ -25,6 +25,7 @@ ARTIFACT_DESCRIPTIONS: dict[str, str] = {
     "slosh.slosh_model": "equivalent spring-mass slosh model calibrated from the CFD run (slosh_model.json)",
     "slosh.loads": "wall loads of the concrete on the hopper from the CFD run (loads.csv)",
     "slosh.summary": "the CFD run's summary (its loading, mesh and fitted modes)",
+    "slosh.netcdf": "the CFD run's series and free-surface profile eta(t, x) (slosh.nc), drawn in the hopper of the multibody animation",
 }
 
 

@@ -132,7 +132,7 @@ STAGES: tuple[Stage, ...] = (
     Stage("simulate_flex7", "7-DOF rigid-flexible Lagrange model (paper §5)", "spreadsim.simulate:stage_flex7",
           estimate_s=(5, 5)),
     Stage("slosh", "free-surface CFD of the concrete in the hopper (OpenFOAM interFoam, paper §7)", "spreadsim.slosh.stage:run_stage",
-          produces={"slosh_model": "slosh_model.json", "loads": "loads.csv", "summary": "summary.json"}, estimate_s=(15, 300)),
+          produces={"slosh_model": "slosh_model.json", "loads": "loads.csv", "summary": "summary.json", "netcdf": "slosh.nc"}, estimate_s=(15, 300)),
     Stage("beam", "beam FE chain: hex mesh, modes, Craig-Bampton, open modal file (paper §8)", "spreadsim.fem.stage:run_stage",
           produces={"modal_file": "beam_modal.npz"}, estimate_s=(60, 240)),
     Stage("multibody", "flexible multibody model (exudyn): flexible beams, wheel-rail contacts, servo drives, concrete loads from the CFD (paper §8)",

@@ -8,9 +8,9 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from .flexbody import FlexibleBeam, von_mises
+from .flexbody import FlexibleBeam
 
-__all__ = ["plot_multibody", "write_vtu_series", "write_mode_shapes"]
+__all__ = ["plot_multibody", "write_vtu_series", "write_machine_outputs", "write_mode_shapes"]
 
 
 def plot_multibody(ds: xr.Dataset, folder: Path) -> list[Path]:
@@ -99,28 +99,83 @@ def plot_multibody(ds: xr.Dataset, folder: Path) -> list[Path]:
     return paths
 
 
-def write_vtu_series(ds: xr.Dataset, flex: list[FlexibleBeam], folder: Path, gauge: float, frames: int = 40) -> Path:
-    """Deformed beams as ``.vtu`` files (``frames`` instants) and a ``beams.pvd`` collection for ParaView."""
+def write_vtu_series(motion: Any, folder: Path) -> Path:
+    """The whole machine at the samples ``motion.frames`` as one ``.vtu`` file each
+    (``machine_NNNN.vtu``: beams, trolley, wheels, hanger, hopper, concrete, cart,
+    frame rails; :meth:`~spreadsim.multibody.scene.MachineMotion.mesh`) and a
+    ``machine.pvd`` collection of them for ParaView (its time: the sample's).
+
+    Parameters
+    ----------
+    motion
+        :class:`~spreadsim.multibody.scene.MachineMotion` of the run.
+    folder
+        Where the files go (made if missing).
+    """
     import meshio
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    t = ds["t"].values
-    idx = np.unique(np.linspace(0, len(t) - 1, min(frames, len(t))).astype(int))
     entries = []
-    for k, fb in enumerate(flex):
-        q = ds[f"beam{k}_q"].values
-        offset = np.array([0.0, (-0.5 if k == 0 else 0.5) * gauge - fb.rail_y, -fb.rail_z])
-        for j, i in enumerate(idx):
-            u = (fb.mode_basis @ q[i]).reshape(-1, 3)
-            stress = fb.cb_stress @ q[i]  # (n_e, 6)
-            name = f"beam{k}_{j:04d}.vtu"
-            meshio.write(
-                folder / name,
-                meshio.Mesh(fb.nodes + offset, [("hexahedron", fb.elements)], point_data={"displacement": u}, cell_data={"von_mises": [von_mises(stress)]}),
-            )
-            entries.append(f'    <DataSet timestep="{t[i]:.6g}" part="{k}" file="{name}"/>')
-    return _write_pvd(folder / "beams.pvd", entries)
+    for j, i in enumerate(motion.frames):
+        points, cells, cell_data, point_data = motion.mesh(int(i))
+        name = f"machine_{j:04d}.vtu"
+        meshio.write(folder / name, meshio.Mesh(points, cells, point_data=point_data, cell_data=cell_data,
+                                                field_data={"time_s": np.array([motion.t[i]])}))
+        entries.append(f'    <DataSet timestep="{motion.t[i]:.6g}" part="0" file="{name}"/>')
+    return _write_pvd(folder / "machine.pvd", entries)
+
+
+def write_machine_outputs(scenario: Any, ds: xr.Dataset, flex: list[FlexibleBeam] | None, folder: Path,
+                          surface: Any = None) -> dict[str, Any]:
+    """The machine in motion and the beam stress of a run, into ``folder``.
+
+    Writes ``machine.gif`` (:func:`spreadsim.plot.machine_motion.machine_animation`),
+    ``vtu/machine_NNNN.vtu`` + ``vtu/machine.pvd`` (every part, :func:`write_vtu_series`)
+    and, for flexible beams, ``stress.png`` (:func:`spreadsim.plot.stress.stress_figure`)
+    and ``vtu/stress_worst.vtu`` (both beams at the worst instant,
+    :func:`~spreadsim.multibody.stress.write_stress_vtu`).
+
+    Parameters
+    ----------
+    surface
+        :class:`~spreadsim.multibody.scene.ConcreteSurface` from the slosh stage, or None.
+
+    Returns
+    -------
+    dict
+        For the summary: ``files`` written (relative to ``folder``), the animation's
+        ``frames``, ``frame_times_s`` (first, last), ``deflection_scale`` and what its
+        ``concrete`` shows; ``stress_max_Pa`` of the field.
+    """
+    from ..plot.machine_motion import machine_animation
+    from .scene import MachineMotion
+
+    folder = Path(folder)
+    motion = MachineMotion(scenario, ds, flex, surface)
+    files = []
+    if machine_animation(motion, folder / "machine.gif") is not None:
+        files.append("machine.gif")
+    write_vtu_series(motion, folder / "vtu")
+    files.append("vtu/machine.pvd")
+    info: dict[str, Any] = {
+        "frames": int(len(motion.frames)), "frame_times_s": [float(motion.t[motion.frames[0]]), float(motion.t[motion.frames[-1]])],
+        "deflection_scale": motion.scale,
+        "deflection_scale_note": "beam deformation and the trolley's and cart's bounce and tilt drawn this many times; travel and sway true to scale",
+        "concrete": surface.describe() if surface is not None else "not drawn: no free surface from the slosh stage",
+    }
+    if flex:
+        from ..plot.stress import stress_figure
+        from .stress import stress_at_worst_instant, write_stress_vtu
+
+        stress = stress_at_worst_instant(flex, ds)
+        stress_figure(stress, flex, folder / "stress.png")
+        write_stress_vtu(stress, flex, motion.beam_offset, folder / "vtu" / "stress_worst.vtu")
+        files += ["stress.png", "vtu/stress_worst.vtu"]
+        info["stress_max_Pa"] = stress.max_von_mises
+        info["stress_time_s"] = stress.time
+    info["files"] = files
+    return info
 
 
 def _rotated_offset(angles: np.ndarray, offset: np.ndarray) -> np.ndarray:

@@ -21,7 +21,7 @@ from ..scenario import Scenario
 from ..vibration.naming import part_motion_name
 from ..vibration.sketch import Lines, MachineSketch, machine_lines, real_shape, rigid_displacement
 
-__all__ = ["MultibodyShapes", "BEAM_CLASS_WORDS", "LOCAL_SHARE", "FLANGE_BAND"]
+__all__ = ["MultibodyShapes", "flange_weights", "BEAM_CLASS_WORDS", "LOCAL_SHARE", "FLANGE_BAND"]
 
 #: name of a beam deformation by the FE stage's mode class
 BEAM_CLASS_WORDS = {"vertical_bending": "bending Z", "lateral_bending": "bending Y", "torsion": "torsion", "axial": "axial X"}
@@ -37,6 +37,38 @@ _DIRECTIONS = ("X", "Y", "Z", "rot X", "rot Y", "rot Z")
 
 #: height band [m] about a drawing vertex whose mesh vertices it averages (a flange)
 FLANGE_BAND = 0.1
+
+
+def flange_weights(world: np.ndarray, mass: np.ndarray, vertices: np.ndarray, band: float = FLANGE_BAND) -> np.ndarray:
+    """Weights (n_v, n) averaging a beam mesh's vertices near each drawing vertex.
+
+    A drawing vertex takes the mesh vertices of the same cross-section slice along X
+    within ``band`` of its height (the top or the bottom flange), mass-weighted (the
+    nearest vertex if none): the drawing shows the section's motion, not the local
+    deformation at a rail-station node.
+
+    Parameters
+    ----------
+    world : (n, 3)
+        Mesh vertices in the frame of ``vertices`` [m].
+    mass : (n,)
+        Their lumped masses [kg].
+    vertices : (n_v, 3)
+        Drawing vertices [m].
+    band
+        Height band [m].
+    """
+    xs = np.unique(np.round(world[:, 0], 9))
+    dx = float(np.min(np.diff(xs))) if len(xs) > 1 else 1.0
+    w = np.zeros((len(vertices), len(world)))
+    for i, v in enumerate(vertices):
+        x_near = xs[np.argmin(np.abs(xs - v[0]))]
+        sel = (np.abs(world[:, 0] - x_near) <= 0.5 * dx) & (np.abs(world[:, 2] - v[2]) <= band)
+        if not sel.any():
+            sel = np.zeros(len(world), dtype=bool)
+            sel[np.argmin(np.linalg.norm(world - v, axis=1))] = True
+        w[i, sel] = mass[sel] / mass[sel].sum()
+    return w
 
 
 class MultibodyShapes:
@@ -74,22 +106,8 @@ class MultibodyShapes:
 
     # ------------------------------------------------------------------ geometry
     def _slice_weights(self, vertices: np.ndarray, k: int) -> np.ndarray:
-        """Weights (n_v, n) averaging beam ``k``'s vertices near each drawing vertex: same
-        cross-section slice along X, within :data:`FLANGE_BAND` of its height (the top or
-        the bottom flange), mass-weighted; the drawing shows the section's motion, not
-        the local deformation at a rail-station node."""
-        world, mass = self._world[k], self.beams[k].node_mass
-        xs = np.unique(np.round(world[:, 0], 9))
-        dx = float(np.min(np.diff(xs))) if len(xs) > 1 else 1.0
-        w = np.zeros((len(vertices), len(world)))
-        for i, v in enumerate(vertices):
-            x_near = xs[np.argmin(np.abs(xs - v[0]))]
-            sel = (np.abs(world[:, 0] - x_near) <= 0.5 * dx) & (np.abs(world[:, 2] - v[2]) <= FLANGE_BAND)
-            if not sel.any():
-                sel = np.zeros(len(world), dtype=bool)
-                sel[np.argmin(np.linalg.norm(world - v, axis=1))] = True
-            w[i, sel] = mass[sel] / mass[sel].sum()
-        return w
+        """:func:`flange_weights` of beam ``k`` for the drawing vertices ``vertices``."""
+        return flange_weights(self._world[k], self.beams[k].node_mass, vertices)
 
     def full(self, shape: np.ndarray) -> np.ndarray:
         """Full ODE2 coordinates ``T φ`` of a mode shape (coordinates beyond the

@@ -37,7 +37,7 @@ from ..errors import SpreadsimError
 from ..scenario import Scenario, ScenarioError
 from .flexbody import FlexibleBeam, load_flexible_beam, truncate_beam
 
-__all__ = ["run_stage", "run_multibody", "multibody_results", "write_multibody", "compare_couplings", "beams_for", "modal_file_path", "beams_from_fe", "ConcreteLoads",
+__all__ = ["run_stage", "run_multibody", "multibody_results", "write_multibody", "compare_couplings", "concrete_surface_of", "beams_for", "modal_file_path", "beams_from_fe", "ConcreteLoads",
            "concrete_loads", "COUPLINGS"]
 
 COUPLINGS = ("none", "oneway", "twoway", "twoway-cfd")
@@ -49,6 +49,10 @@ FIGURE_CAPTIONS = {
     "drives.png": "Multibody model: motor torques and rack forces of the servo drive lines (paper §8 motor driving forces).",
     "contacts.png": "Multibody model: normal forces of the four trolley wheels on the beams' rails and of the four cart wheels on the frame rails.",
     "deflection.png": "Multibody model: rail deflection along the span at the worst instant, and the largest deflection over time (paper §8 deformation of the flexible beams).",
+    "machine.gif": "Multibody model: the machine in motion -- cart and beams, trolley, hopper swaying on its hanger, the concrete's CFD free surface; "
+                   "the small displacements (beam deflection, trolley and cart bounce) multiplied by the factor printed on the frames, travel and sway true to scale.",
+    "stress.png": "Multibody model: von Mises stress of the most stressed beam at the worst instant (element centroids of the Craig-Bampton stress recovery), "
+                  "side view and the section at the largest stress, with the yield strength.",
 }
 
 
@@ -275,22 +279,39 @@ def multibody_results(scenario: Scenario, folder: Path, coupling: str = "none", 
     return results, flex
 
 
-def write_multibody(results: Any, flex: list[FlexibleBeam] | None, folder: Path, scenario: Scenario, plots: bool = True) -> dict[str, Any]:
+def write_multibody(results: Any, flex: list[FlexibleBeam] | None, folder: Path, scenario: Scenario, plots: bool = True,
+                    surface: Any = None) -> dict[str, Any]:
     """Write a multibody run's ``timeseries.nc``, ``summary.json`` and (``plots``) its
-    figures and VTU files into ``folder``; returns the summary (a ``wall_time_s`` of the
-    run gets the time of the figures added)."""
+    figures, the animation of the machine and the VTU files into ``folder``; returns the
+    summary (a ``wall_time_s`` of the run gets the time of the figures added).
+    ``surface``: the concrete's free surface drawn in the hopper
+    (:func:`concrete_surface_of`), or None."""
     t0 = time.perf_counter()
     if plots:
-        from .figures import plot_multibody, write_vtu_series
+        from .figures import plot_multibody, write_machine_outputs
 
         paths = plot_multibody(results.dataset, folder)
-        if flex is not None:
-            write_vtu_series(results.dataset, flex, folder / "vtu", scenario.machine.beams.gauge)
+        machine = write_machine_outputs(scenario, results.dataset, flex, folder, surface)
+        paths += [folder / f for f in machine["files"]]
+        results.summary["machine_animation"] = machine
         results.summary["figures"] = {p.name: FIGURE_CAPTIONS[p.name] for p in paths if p.name in FIGURE_CAPTIONS}
     if "wall_time_s" in results.summary:
         results.summary["wall_time_s"] += time.perf_counter() - t0
     results.write(folder)
     return results.summary
+
+
+def concrete_surface_of(scenario: Scenario, inputs: StageInputs | None) -> Any:
+    """The concrete's free surface from the slosh stage's ``slosh.nc`` (artifact
+    ``slosh.netcdf``; its loading from ``slosh.summary``) for the animation, or None when
+    the slosh stage did not run."""
+    path = inputs.get("slosh.netcdf") if inputs is not None else None
+    if path is None:
+        return None
+    from .scene import concrete_surface
+
+    summary = inputs.get("slosh.summary")  # type: ignore[union-attr]
+    return concrete_surface(path, scenario.machine.hopper.geometry.fill_height, summary)
 
 
 def _twoway_in_model(scenario: Scenario, flex: list[FlexibleBeam] | None, inputs: StageInputs | None) -> tuple[Any, dict[str, Any]]:
@@ -360,4 +381,4 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
     write_multibody(two, flex, folder / "twoway", scenario, plots=False)
     one.summary["oneway_vs_twoway"] = compare_couplings(one, two)
     one.summary["twoway"] = {k: two.summary[k] for k in ("concrete_loads", "slosh_model", "real_time_factor") if k in two.summary}
-    return write_multibody(one, flex, folder, scenario)
+    return write_multibody(one, flex, folder, scenario, surface=concrete_surface_of(scenario, options.inputs))

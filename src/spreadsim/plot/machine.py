@@ -32,16 +32,16 @@ def _extent(sketch: MachineSketch) -> tuple[np.ndarray, np.ndarray]:
     return pts.min(axis=0), pts.max(axis=0)
 
 
-def _polyline(ax: Any, p: np.ndarray, s: float = 14, **kw: Any) -> None:
-    """A polyline, or a dot of size ``s`` [pt²] for a single vertex (a wheel)."""
+def _polyline(ax: Any, p: np.ndarray, s: float = 14, **kw: Any) -> Any:
+    """A polyline, or a dot of size ``s`` [pt²] for a single vertex (a wheel); returns its artist."""
     if len(p) == 1:
-        ax.scatter(p[:, 0], p[:, 1], p[:, 2], s=s, color=kw.get("color"), depthshade=False)
-    else:
-        ax.plot(p[:, 0], p[:, 1], p[:, 2], **kw)
+        return ax.scatter(p[:, 0], p[:, 1], p[:, 2], s=s, color=kw.get("color"), depthshade=False)
+    return ax.plot(p[:, 0], p[:, 1], p[:, 2], **kw)[0]
 
 
 def draw_machine(ax: Any, sketch: MachineSketch, shape: np.ndarray | None = None, labels: bool = False,
-                 fraction: float = DRAWN_FRACTION, fontsize: float = 7, zoom: float = 1.25) -> float:
+                 fraction: float = DRAWN_FRACTION, fontsize: float = 7, zoom: float = 1.25,
+                 artists: dict[tuple[str, int], Any] | None = None) -> float:
     """Draw ``sketch`` on the 3D axis ``ax``; returns the displacement scale factor (0 if none).
 
     Parameters
@@ -60,7 +60,12 @@ def draw_machine(ax: Any, sketch: MachineSketch, shape: np.ndarray | None = None
         Size of labels and axis text [pt].
     zoom
         Size of the drawing in its axis (matplotlib's box zoom).
+    artists
+        If given, filled with the artist of each drawn polyline by ``(part, index)``
+        (the displaced one of a mode shape): a line (``Line3D``) or, for a single vertex,
+        a ``Path3DCollection``, so that an animation can move them.
     """
+    artists = {} if artists is None else artists
     lo, hi = _extent(sketch)
     scale = 0.0
     if shape is not None:
@@ -70,14 +75,14 @@ def draw_machine(ax: Any, sketch: MachineSketch, shape: np.ndarray | None = None
             for p in polys:
                 _polyline(ax, p, color="0.55", lw=0.6, s=5, alpha=0.6)
         for part, polys in sketch.lines.items():
-            for p, d in zip(polys, disp[part]):
-                _polyline(ax, p + scale * d, color=PART_COLOURS.get(part, "k"), lw=1.3 if part != "frame rails" else 0.6)
+            for j, (p, d) in enumerate(zip(polys, disp[part])):
+                artists[(part, j)] = _polyline(ax, p + scale * d, color=PART_COLOURS.get(part, "k"), lw=1.3 if part != "frame rails" else 0.6)
         ax.text2D(0.02, 0.02, f"displacement × {scale:.3g} (largest drawn {fraction * (hi - lo).max():.2g} m)",
                   transform=ax.transAxes, fontsize=fontsize)
     else:
         for part, polys in sketch.lines.items():
-            for p in polys:
-                _polyline(ax, p, color=PART_COLOURS.get(part, "k"), lw=1.4 if part != "frame rails" else 0.9, s=22)
+            for j, p in enumerate(polys):
+                artists[(part, j)] = _polyline(ax, p, color=PART_COLOURS.get(part, "k"), lw=1.4 if part != "frame rails" else 0.9, s=22)
     if labels:
         for part, where in sketch.anchors.items():
             text = PART_NUMBERS.get(part, part).split(" ", 1)[0]
