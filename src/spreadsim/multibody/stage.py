@@ -236,8 +236,11 @@ def multibody_results(scenario: Scenario, folder: Path, coupling: str = "none", 
     if coupling not in COUPLINGS:
         raise ScenarioError("--coupling", f"must be one of {', '.join(COUPLINGS)} (got {coupling!r})")
     if fast:
+        # the whole move still runs (the model is several times faster than real time);
+        # only the CFD co-simulation, which restarts interFoam every macro-step, is cut short
         sim = scenario.simulation
-        scenario = scenario.model_copy(update={"simulation": sim.model_copy(update={"t_end": min(sim.t_end, 5.0), "output_dt": max(sim.output_dt, 0.02)})})
+        t_end = min(sim.t_end, 5.0) if coupling == "twoway-cfd" else sim.t_end
+        scenario = scenario.model_copy(update={"simulation": sim.model_copy(update={"t_end": t_end, "output_dt": max(sim.output_dt, 0.02)})})
     modal = modal_file_path(scenario, inputs)
     if flex is None:
         if modal is None and scenario.multibody.beams == "flexible":
