@@ -241,130 +241,220 @@ def build_model(
         raise ValueError(f"beams must be flexible|rigid and hanger spring|rigid (got {beams!r}, {hanger!r})")
     if beams == "flexible" and (flex is None or len(flex) != 2):
         raise SpreadsimError("multibody: flexible beams need the two beams from the modal file")
-    mach = scenario.machine
-    g = scenario.environment.gravity
-    gvec = [0.0, 0.0, -g]
-    b = mach.beams.gauge
-    x0, y0 = scenario.initial.x, scenario.initial.y
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
-    ground = mbs.AddObject(ii.ObjectGround())
-
-    def rigid_node(pos: list[float]) -> int:
-        return mbs.AddNode(ii.NodeRigidBodyRxyz(referenceCoordinates=list(pos) + [0.0, 0.0, 0.0], initialVelocities=[0.0] * 6))
-
-    # ---------------------------------------------------------------- cart and beams
-    beam_objects: list[int] = []
-    beam_modal: list[int] = []
-    beam_ref: list[int] = []
-    rail_markers: list[int] = []
-    rail_rigid: list[int] = []
+    parts = _Assembly(scenario=scenario, mbs=mbs, ground=mbs.AddObject(ii.ObjectGround()), gravity=[0.0, 0.0, -scenario.environment.gravity])
+    # the order of the parts fixes the order of the coordinates: keep it
     if beams == "flexible":
         assert flex is not None
-        for k, fb in enumerate(flex):
-            y_rail = y0 + (-0.5 if k == 0 else 0.5) * b
-            n_ref = rigid_node([0.0, y_rail - fb.rail_y, -fb.rail_z])
-            basis, ref_nodes = fb.marker_basis()
-            n_mod = mbs.AddNode(ii.NodeGenericODE2(numberOfODE2Coordinates=fb.n_q, referenceCoordinates=[0.0] * fb.n_q, initialCoordinates=[0.0] * fb.n_q, initialCoordinates_t=[0.0] * fb.n_q))
-            # the FFRF body gives the rail markers their kinematics in both formulations; as a
-            # modal superelement its own terms are off (and its matrices empty) and a
-            # constant-matrix object carries them
-            ffrf = mb.beam_formulation == "ffrf"
-            own = 1.0 if ffrf else 0.0
-            K = exu.MatrixContainer()
-            K.SetWithDenseMatrix(own * fb.K, useDenseMatrix=False)
-            Mm = exu.MatrixContainer()
-            Mm.SetWithDenseMatrix(own * fb.M, useDenseMatrix=False)
-            D = exu.MatrixContainer()
-            D.SetWithDenseMatrix(own * fb.damping_beta(mach.beams.damping_ratio) * fb.K, useDenseMatrix=False)
-            obj = mbs.AddObject(
-                ii.ObjectFFRFreducedOrder(
-                    nodeNumbers=[n_ref, n_mod], stiffnessMatrixReduced=K, massMatrixReduced=Mm, dampingMatrixReduced=D,
-                    modeBasis=basis, referencePositions=ref_nodes.reshape(-1), computeFFRFterms=ffrf,
-                    **fb.ffrf_invariants(), visualization=ii.VObjectFFRFreducedOrder(show=False),
-                )
-            )  # fmt: skip
-            if not ffrf:
-                _add_modal_superelement(mbs, n_ref, n_mod, fb, fb.damping_beta(mach.beams.damping_ratio), gvec if beam_gravity else None)
-            elif beam_gravity:
-                mbs.AddLoad(ii.LoadMassProportional(markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=obj)), loadVector=gvec))
-            beam_objects.append(obj)
-            beam_modal.append(n_mod)
-            beam_ref.append(n_ref)
-        # 9 supporting beams: one rigid cart body (mass machine.cart.mass, 0 by default: the
-        # beams' own mass carries it) to which both beam frames are fixed
-        span = mach.beams.span
-        cart_node = rigid_node([span / 2.0, y0, 0.0])
-        cart_body = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=cart_node, mass=mach.cart.mass, inertia=[mach.cart.mass * b * b / 4.0] * 3 + [0.0] * 3))
-        for n_ref in beam_ref:
-            ref = np.array(mbs.GetNodeParameter(n_ref, "referenceCoordinates")[:3]) - [span / 2.0, y0, 0.0]
-            m_cb = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=cart_body, localPosition=ref.tolist()))
-            mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m_cb, mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=n_ref))], constrainedAxes=[1] * 6))
-        if mach.cart.mass > 0:
-            mbs.AddLoad(ii.LoadMassProportional(markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=cart_body)), loadVector=gvec))
-        wheel_height = -min(fb.rail_z for fb in flex)  # the beams' bottom flange, on the frame rails
+        _add_flexible_beams(parts, flex, beam_gravity)
     else:
-        from ..section import section_properties
+        _add_rigid_cart(parts)
+    _add_cart_wheels(parts)
+    _add_travel_resistance(parts)
+    _add_trolley(parts, flex if beams == "flexible" else None)
+    _add_trolley_wheel_spin(parts)
+    _add_hopper(parts, hanger, slosh)
+    model = SpreaderModel(
+        scenario=scenario, SC=SC, mbs=mbs, beams=beams, hanger=hanger, flex=list(flex or []),
+        beam_objects=parts.beam_objects, beam_modal_nodes=parts.beam_modal_nodes, beam_ref_nodes=parts.beam_frame_nodes,
+        cart_node=parts.cart_node, trolley_node=parts.trolley_node, hopper_node=parts.hopper_node, wheel_local=parts.wheel_local,
+        wheel_beam=list(WHEEL_BEAM), rail_markers=parts.rail_markers, rail_rigid_markers=parts.rail_rigid_markers,
+        contacts=parts.contacts, hanger_object=parts.hanger_object, cart_contacts=parts.cart_contacts,
+        wheel_spin_nodes=parts.wheel_spin_nodes, wheel_mass=parts.wheel_mass, travel_dampers=parts.travel_dampers,
+        hopper_load=parts.hopper_load, suspension_marker=parts.marker_suspension, slosh_nodes=parts.slosh_nodes,
+    )  # fmt: skip
+    _add_drives(model, hold_trolley)
+    return model
 
-        m_beam = mach.beams.material.rho * section_properties(mach.beams.section).area * mach.beams.span
-        mass = 2.0 * m_beam + mach.cart.mass
-        r = mach.beams.span
-        inertia = mass * np.array([b * b / 4.0, r * r / 12.0, r * r / 12.0 + b * b / 4.0])
-        cart_node = rigid_node([r / 2.0, y0, 0.0])
-        cart_body = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=cart_node, mass=mass, inertia=list(inertia) + [0.0, 0.0, 0.0]))
-        mbs.AddLoad(ii.LoadMassProportional(markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=cart_body)), loadVector=gvec))
-        wheel_height = 0.0
-    # 10-13 cart wheels: one under each beam end, on the frame rails along Y; normal (Z)
-    # contact and flange guidance (X) like the trolley wheels, free rolling in Y
-    cart_wheel_local = np.array([[sx * mach.beams.span / 2.0, sy * b / 2.0, wheel_height] for sx in (-1.0, 1.0) for sy in (-1.0, 1.0)])
-    cart_contacts: list[int] = []
-    for local in cart_wheel_local:
-        m_w = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=cart_body, localPosition=local.tolist()))
-        m_f = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=ground, localPosition=(local + [mach.beams.span / 2.0, y0, 0.0]).tolist()))
-        cart_contacts.append(
+
+#: beam (0 left, 1 right) under each of the four trolley wheels
+WHEEL_BEAM = (0, 0, 1, 1)
+
+
+@dataclass
+class _Assembly:
+    """What the part builders of :func:`build_model` have added so far (item numbers)."""
+
+    scenario: Scenario
+    mbs: Any
+    ground: int
+    gravity: list[float]
+    beam_objects: list[int] = field(default_factory=list)
+    beam_modal_nodes: list[int] = field(default_factory=list)
+    beam_frame_nodes: list[int] = field(default_factory=list)
+    cart_node: int = -1
+    cart_body: int = -1
+    cart_wheel_height: float = 0.0  # Z of the cart wheels in the cart body's frame [m]
+    cart_contacts: list[int] = field(default_factory=list)
+    travel_dampers: list[int] = field(default_factory=list)
+    trolley_node: int = -1
+    trolley_body: int = -1
+    wheel_local: np.ndarray = field(default_factory=lambda: np.zeros((4, 3)))
+    rail_markers: list[int] = field(default_factory=list)
+    rail_rigid_markers: list[int] = field(default_factory=list)
+    contacts: list[int] = field(default_factory=list)
+    wheel_spin_nodes: list[int] = field(default_factory=list)
+    wheel_mass: float = 0.0
+    hopper_node: int = -1
+    hanger_object: int = -1
+    hopper_load: int = -1
+    marker_suspension: int = -1
+    slosh_nodes: list[int] = field(default_factory=list)
+
+    def rigid_node(self, position: list[float]) -> int:
+        """A rigid-body node (position and small Tait-Bryan angles) at rest at ``position``."""
+        from exudyn import itemInterface as ii
+
+        return self.mbs.AddNode(ii.NodeRigidBodyRxyz(referenceCoordinates=list(position) + [0.0, 0.0, 0.0], initialVelocities=[0.0] * 6))
+
+    def add_weight(self, body: int) -> None:
+        """Gravity on ``body``'s mass."""
+        from exudyn import itemInterface as ii
+
+        self.mbs.AddLoad(ii.LoadMassProportional(markerNumber=self.mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=body)), loadVector=self.gravity))
+
+
+def _add_flexible_beams(parts: _Assembly, flex: list[FlexibleBeam], beam_gravity: bool) -> None:
+    """Parts 7, 8 (the cart beams, left and right) and 9 (the supporting beams: one rigid
+    cart body at mid-span to which both beams' frames are fixed; its mass is
+    ``machine.cart.mass``, 0 by default: the beams' own mass carries it)."""
+    import exudyn as exu
+    from exudyn import itemInterface as ii
+
+    scenario, mbs = parts.scenario, parts.mbs
+    mach = scenario.machine
+    gauge, span = mach.beams.gauge, mach.beams.span
+    y0 = scenario.initial.y
+    ffrf = scenario.multibody.beam_formulation == "ffrf"
+    for k, fb in enumerate(flex):
+        y_rail = y0 + (-0.5 if k == 0 else 0.5) * gauge
+        frame = parts.rigid_node([0.0, y_rail - fb.rail_y, -fb.rail_z])
+        basis, ref_nodes = fb.marker_basis()
+        modal = mbs.AddNode(ii.NodeGenericODE2(numberOfODE2Coordinates=fb.n_q, referenceCoordinates=[0.0] * fb.n_q, initialCoordinates=[0.0] * fb.n_q, initialCoordinates_t=[0.0] * fb.n_q))
+        # the FFRF body gives the rail markers their kinematics in both formulations; as a
+        # modal superelement its own terms are off (and its matrices empty) and a
+        # constant-matrix object carries them
+        own = 1.0 if ffrf else 0.0
+        K = exu.MatrixContainer()
+        K.SetWithDenseMatrix(own * fb.K, useDenseMatrix=False)
+        Mm = exu.MatrixContainer()
+        Mm.SetWithDenseMatrix(own * fb.M, useDenseMatrix=False)
+        D = exu.MatrixContainer()
+        D.SetWithDenseMatrix(own * fb.damping_beta(mach.beams.damping_ratio) * fb.K, useDenseMatrix=False)
+        obj = mbs.AddObject(
+            ii.ObjectFFRFreducedOrder(
+                nodeNumbers=[frame, modal], stiffnessMatrixReduced=K, massMatrixReduced=Mm, dampingMatrixReduced=D,
+                modeBasis=basis, referencePositions=ref_nodes.reshape(-1), computeFFRFterms=ffrf,
+                **fb.ffrf_invariants(), visualization=ii.VObjectFFRFreducedOrder(show=False),
+            )
+        )  # fmt: skip
+        if not ffrf:
+            _add_modal_superelement(mbs, frame, modal, fb, fb.damping_beta(mach.beams.damping_ratio), parts.gravity if beam_gravity else None)
+        elif beam_gravity:
+            parts.add_weight(obj)
+        parts.beam_objects.append(obj)
+        parts.beam_modal_nodes.append(modal)
+        parts.beam_frame_nodes.append(frame)
+    parts.cart_node = parts.rigid_node([span / 2.0, y0, 0.0])
+    cart_mass = mach.cart.mass
+    parts.cart_body = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=parts.cart_node, mass=cart_mass, inertia=[cart_mass * gauge * gauge / 4.0] * 3 + [0.0] * 3))
+    for frame in parts.beam_frame_nodes:
+        offset = np.array(mbs.GetNodeParameter(frame, "referenceCoordinates")[:3]) - [span / 2.0, y0, 0.0]
+        marker_cart = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=parts.cart_body, localPosition=offset.tolist()))
+        mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[marker_cart, mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=frame))], constrainedAxes=[1] * 6))
+    if cart_mass > 0:
+        parts.add_weight(parts.cart_body)
+    parts.cart_wheel_height = -min(fb.rail_z for fb in flex)  # the beams' bottom flange, on the frame rails
+
+
+def _add_rigid_cart(parts: _Assembly) -> None:
+    """Parts 7-9 as one rigid cart body: both beams' steel plus ``machine.cart.mass``, the
+    inertia of two slender beams ``gauge`` apart."""
+    from exudyn import itemInterface as ii
+
+    from ..section import section_properties
+
+    mach = parts.scenario.machine
+    gauge, span = mach.beams.gauge, mach.beams.span
+    beam_mass = mach.beams.material.rho * section_properties(mach.beams.section).area * span
+    mass = 2.0 * beam_mass + mach.cart.mass
+    inertia = mass * np.array([gauge * gauge / 4.0, span * span / 12.0, span * span / 12.0 + gauge * gauge / 4.0])
+    parts.cart_node = parts.rigid_node([span / 2.0, parts.scenario.initial.y, 0.0])
+    parts.cart_body = parts.mbs.AddObject(ii.ObjectRigidBody(nodeNumber=parts.cart_node, mass=mass, inertia=list(inertia) + [0.0, 0.0, 0.0]))
+    parts.add_weight(parts.cart_body)
+    parts.cart_wheel_height = 0.0
+
+
+def _add_cart_wheels(parts: _Assembly) -> None:
+    """Parts 10-13: one cart wheel under each beam end on the frame rails along Y; normal
+    (Z) contact and flange guidance (X) like the trolley wheels, free rolling in Y."""
+    from exudyn import itemInterface as ii
+
+    scenario, mbs = parts.scenario, parts.mbs
+    mb = scenario.multibody
+    gauge, span = scenario.machine.beams.gauge, scenario.machine.beams.span
+    corners = [[sx * span / 2.0, sy * gauge / 2.0, parts.cart_wheel_height] for sx in (-1.0, 1.0) for sy in (-1.0, 1.0)]
+    for local in np.array(corners):
+        marker_wheel = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=parts.cart_body, localPosition=local.tolist()))
+        marker_rail = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=parts.ground, localPosition=(local + [span / 2.0, scenario.initial.y, 0.0]).tolist()))
+        parts.cart_contacts.append(
             mbs.AddObject(
                 ii.ObjectConnectorCartesianSpringDamper(
-                    markerNumbers=[m_f, m_w],
+                    markerNumbers=[marker_rail, marker_wheel],
                     stiffness=[mb.lateral_stiffness, 0.0, mb.contact_stiffness],
                     damping=[mb.lateral_damping, 0.0, mb.contact_damping],
                     visualization=ii.VObjectConnectorCartesianSpringDamper(show=False),
                 )
             )
         )
-    travel_dampers: list[int] = []
-    if mach.damping.y > 0:
-        m_cy = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=cart_node, coordinate=1))
-        node_g = mbs.AddNode(ii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
-        m_gy = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node_g, coordinate=1))
-        travel_dampers.append(mbs.AddObject(ii.ObjectConnectorCoordinateSpringDamper(markerNumbers=[m_gy, m_cy], stiffness=0.0, damping=mach.damping.y)))
 
-    # ---------------------------------------------------------------- trolley
-    M = mach.trolley.mass
-    J = mach.trolley.roll_inertia
-    trolley_node = rigid_node([x0, y0, 0.0])
-    trolley = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=trolley_node, mass=M, inertia=[J, J, J, 0.0, 0.0, 0.0]))
-    mbs.AddLoad(ii.LoadMassProportional(markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=trolley)), loadVector=gvec))
-    a = mb.wheelbase
-    wheel_local = np.array([[-a / 2, -b / 2, 0.0], [a / 2, -b / 2, 0.0], [-a / 2, b / 2, 0.0], [a / 2, b / 2, 0.0]])
-    wheel_beam = [0, 0, 1, 1]
-    contacts: list[int] = []
-    for k in range(4):
-        m_w = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=trolley, localPosition=wheel_local[k].tolist()))
-        xw = x0 + wheel_local[k, 0]
-        if beams == "flexible":
-            assert flex is not None
-            fb = flex[wheel_beam[k]]
-            nodes, w = fb.rail_weights(xw)
-            m_r = mbs.AddMarker(ii.MarkerSuperElementPosition(bodyNumber=beam_objects[wheel_beam[k]], meshNodeNumbers=[int(n) for n in fb.marker_index(nodes)], weightingFactors=w.tolist(), visualization=ii.VMarkerSuperElementPosition(show=False)))
-            rail_markers.append(m_r)
+
+def _add_travel_resistance(parts: _Assembly) -> None:
+    """The cart's travel resistance ``machine.damping.y`` as a damper on its Y coordinate."""
+    from exudyn import itemInterface as ii
+
+    resistance = parts.scenario.machine.damping.y
+    if resistance <= 0:
+        return
+    mbs = parts.mbs
+    marker_cart_y = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=parts.cart_node, coordinate=1))
+    fixed = mbs.AddNode(ii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
+    marker_ground_y = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=fixed, coordinate=1))
+    parts.travel_dampers.append(mbs.AddObject(ii.ObjectConnectorCoordinateSpringDamper(markerNumbers=[marker_ground_y, marker_cart_y], stiffness=0.0, damping=resistance)))
+
+
+def _add_trolley(parts: _Assembly, flex: list[FlexibleBeam] | None) -> None:
+    """Part 2 (the trolley frame, rigid) and the contacts of its four wheels on the rail
+    lines of the beams under them (flexible beams: moving ``MarkerSuperElementPosition``
+    rail points; rigid beams: moving points of the cart body)."""
+    from exudyn import itemInterface as ii
+
+    scenario, mbs = parts.scenario, parts.mbs
+    mach, mb = scenario.machine, scenario.multibody
+    x0, y0 = scenario.initial.x, scenario.initial.y
+    inertia = mach.trolley.roll_inertia
+    parts.trolley_node = parts.rigid_node([x0, y0, 0.0])
+    parts.trolley_body = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=parts.trolley_node, mass=mach.trolley.mass, inertia=[inertia] * 3 + [0.0] * 3))
+    parts.add_weight(parts.trolley_body)
+    half_base, half_gauge = mb.wheelbase / 2.0, mach.beams.gauge / 2.0
+    parts.wheel_local = np.array([[-half_base, -half_gauge, 0.0], [half_base, -half_gauge, 0.0], [-half_base, half_gauge, 0.0], [half_base, half_gauge, 0.0]])
+    for k, beam in enumerate(WHEEL_BEAM):
+        marker_wheel = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=parts.trolley_body, localPosition=parts.wheel_local[k].tolist()))
+        x_wheel = x0 + parts.wheel_local[k, 0]
+        if flex is not None:
+            fb = flex[beam]
+            nodes, weights = fb.rail_weights(x_wheel)
+            marker_rail = mbs.AddMarker(ii.MarkerSuperElementPosition(bodyNumber=parts.beam_objects[beam], meshNodeNumbers=[int(n) for n in fb.marker_index(nodes)],
+                                                                      weightingFactors=weights.tolist(), visualization=ii.VMarkerSuperElementPosition(show=False)))
+            parts.rail_markers.append(marker_rail)
         else:
-            r = mach.beams.span
-            m_r = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=cart_body, localPosition=[xw - r / 2.0, wheel_local[k, 1], 0.0]))
-            rail_rigid.append(m_r)
-        contacts.append(
+            marker_rail = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=parts.cart_body, localPosition=[x_wheel - mach.beams.span / 2.0, parts.wheel_local[k, 1], 0.0]))
+            parts.rail_rigid_markers.append(marker_rail)
+        parts.contacts.append(
             mbs.AddObject(
                 ii.ObjectConnectorCartesianSpringDamper(
-                    markerNumbers=[m_r, m_w],
+                    markerNumbers=[marker_rail, marker_wheel],
                     stiffness=[0.0, mb.lateral_stiffness, mb.contact_stiffness],
                     damping=[mach.damping.x / 4.0, mb.lateral_damping, mb.contact_damping],
                     visualization=ii.VObjectConnectorCartesianSpringDamper(show=False),
@@ -372,77 +462,94 @@ def build_model(
             )
         )
 
-    # 3-6 trolley wheels: solid steel discs on axles fixed in the trolley (their mass is part
-    # of the trolley's M); each spin is a coordinate s = r * angle tied to the trolley's
-    # travel by rolling without slip, so the drive also accelerates the wheels' inertia
-    wheel_spin: list[int] = []
-    wheel_mass = trolley_wheel_mass(scenario)
-    if wheel_mass > 0.0:
-        spin_inertia = 0.5 * wheel_mass * mb.trolley_wheel_radius**2
-        m_tx = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=trolley_node, coordinate=0))
-        for _ in range(4):
-            n_s = mbs.AddNode(ii.NodeGenericODE2(numberOfODE2Coordinates=1, referenceCoordinates=[0.0], initialCoordinates=[0.0], initialCoordinates_t=[0.0]))
-            Ms = exu.MatrixContainer()
-            Ms.SetWithDenseMatrix(np.array([[spin_inertia / mb.trolley_wheel_radius**2]]), useDenseMatrix=True)
-            mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=[n_s], massMatrix=Ms))
-            mbs.AddObject(ii.ObjectConnectorCoordinate(markerNumbers=[m_tx, mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=n_s, coordinate=0))], visualization=ii.VObjectConnectorCoordinate(show=False)))
-            wheel_spin.append(n_s)
 
-    # ---------------------------------------------------------------- hopper
-    m = mach.hopper.mass
-    h = mach.trolley.suspension_offset
-    l_static = mach.hopper.length
-    k_s = mach.hopper.suspension_stiffness
-    l0 = l_static - m * g / k_s if hanger == "spring" else l_static
-    hopper_node = mbs.AddNode(ii.NodePoint(referenceCoordinates=[x0, y0, -h - l_static]))
+def _add_trolley_wheel_spin(parts: _Assembly) -> None:
+    """Parts 3-6: the trolley wheels' spin. Solid steel discs on axles fixed in the trolley
+    (their mass is part of the trolley's); each spin is a coordinate ``s = r * angle`` tied
+    to the trolley's travel by rolling without slip, so the drive also accelerates the
+    wheels' inertia."""
+    import exudyn as exu
+    from exudyn import itemInterface as ii
+
+    mbs, mb = parts.mbs, parts.scenario.multibody
+    parts.wheel_mass = trolley_wheel_mass(parts.scenario)
+    if parts.wheel_mass <= 0.0:
+        return
+    spin_inertia = 0.5 * parts.wheel_mass * mb.trolley_wheel_radius**2
+    marker_travel = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=parts.trolley_node, coordinate=0))
+    for _ in range(4):
+        spin = mbs.AddNode(ii.NodeGenericODE2(numberOfODE2Coordinates=1, referenceCoordinates=[0.0], initialCoordinates=[0.0], initialCoordinates_t=[0.0]))
+        mass = exu.MatrixContainer()
+        mass.SetWithDenseMatrix(np.array([[spin_inertia / mb.trolley_wheel_radius**2]]), useDenseMatrix=True)
+        mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=[spin], massMatrix=mass))
+        mbs.AddObject(ii.ObjectConnectorCoordinate(markerNumbers=[marker_travel, mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=spin, coordinate=0))],
+                                                   visualization=ii.VObjectConnectorCoordinate(show=False)))
+        parts.wheel_spin_nodes.append(spin)
+
+
+def _add_hopper(parts: _Assembly, hanger: str, slosh: Any) -> None:
+    """Part 1: the dispersing device, a particle of the loaded mass at its centroid, hung
+    from the trolley's suspension point by the hanger (spring-damper or distance
+    constraint), with the load input of the concrete and, with ``slosh``, the slosh modes
+    as bodies on it."""
+    from exudyn import itemInterface as ii
+
+    scenario, mbs = parts.scenario, parts.mbs
+    mach = scenario.machine
+    mass = mach.hopper.mass
+    offset = mach.trolley.suspension_offset
+    length = mach.hopper.length
+    stiffness = mach.hopper.suspension_stiffness
+    gravity = scenario.environment.gravity
+    free_length = length - mass * gravity / stiffness if hanger == "spring" else length
+    parts.hopper_node = mbs.AddNode(ii.NodePoint(referenceCoordinates=[scenario.initial.x, scenario.initial.y, -offset - length]))
     for axis in "xy":
         sloshing = sum(md.mass for md in slosh.modes if md.axis == axis) if slosh is not None else 0.0
-        if sloshing >= m:
+        if sloshing >= mass:
             raise ScenarioError("machine.hopper.mass", f"the {axis.upper()} sloshing masses of the concrete ({sloshing:.0f} kg) "
-                                f"exceed the loaded hopper mass {m:g} kg; raise it or lower the fill")
-    hopper = mbs.AddObject(ii.ObjectMassPoint(nodeNumber=hopper_node, mass=m))
-    m_h = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=hopper, localPosition=[0.0, 0.0, 0.0]))
-    mbs.AddLoad(ii.LoadMassProportional(markerNumber=mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=hopper)), loadVector=gvec))
-    m_s = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=trolley, localPosition=[0.0, 0.0, -h]))
+                                f"exceed the loaded hopper mass {mass:g} kg; raise it or lower the fill")
+    hopper = mbs.AddObject(ii.ObjectMassPoint(nodeNumber=parts.hopper_node, mass=mass))
+    marker_hopper = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=hopper, localPosition=[0.0, 0.0, 0.0]))
+    parts.add_weight(hopper)
+    parts.marker_suspension = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=parts.trolley_body, localPosition=[0.0, 0.0, -offset]))
+    ends = [parts.marker_suspension, marker_hopper]
     if hanger == "spring":
-        hanger_obj = mbs.AddObject(ii.ObjectConnectorSpringDamper(markerNumbers=[m_s, m_h], referenceLength=l0, stiffness=k_s, damping=mach.damping.l, visualization=ii.VObjectConnectorSpringDamper(show=False)))
+        parts.hanger_object = mbs.AddObject(ii.ObjectConnectorSpringDamper(markerNumbers=ends, referenceLength=free_length, stiffness=stiffness, damping=mach.damping.l,
+                                                                           visualization=ii.VObjectConnectorSpringDamper(show=False)))
     else:
-        hanger_obj = mbs.AddObject(ii.ObjectConnectorDistance(markerNumbers=[m_s, m_h], distance=l_static, visualization=ii.VObjectConnectorDistance(show=False)))
-    hopper_load = mbs.AddLoad(ii.LoadForceVector(markerNumber=m_h, loadVector=[0.0, 0.0, 0.0]))
-    slosh_nodes = add_slosh_bodies(mbs, hopper_node, slosh, g) if slosh is not None else []
+        parts.hanger_object = mbs.AddObject(ii.ObjectConnectorDistance(markerNumbers=ends, distance=length, visualization=ii.VObjectConnectorDistance(show=False)))
+    parts.hopper_load = mbs.AddLoad(ii.LoadForceVector(markerNumber=marker_hopper, loadVector=[0.0, 0.0, 0.0]))
+    parts.slosh_nodes = add_slosh_bodies(mbs, parts.hopper_node, slosh, gravity) if slosh is not None else []
 
-    model = SpreaderModel(
-        scenario=scenario, SC=SC, mbs=mbs, beams=beams, hanger=hanger, flex=list(flex or []),
-        beam_objects=beam_objects, beam_modal_nodes=beam_modal, beam_ref_nodes=beam_ref, cart_node=cart_node,
-        trolley_node=trolley_node, hopper_node=hopper_node, wheel_local=wheel_local, wheel_beam=wheel_beam,
-        rail_markers=rail_markers, rail_rigid_markers=rail_rigid, contacts=contacts, hanger_object=hanger_obj, cart_contacts=cart_contacts, wheel_spin_nodes=wheel_spin, wheel_mass=wheel_mass, travel_dampers=travel_dampers,
-        hopper_load=hopper_load, suspension_marker=m_s, slosh_nodes=slosh_nodes,
-    )  # fmt: skip
 
-    # ---------------------------------------------------------------- drives
+def _add_drives(model: SpreaderModel, hold_trolley: bool) -> None:
+    """Parts 15-20 (servo motors and gear shafts on the racks), the trolley hold of a
+    "held" linearization, and the temporary springs that hold trolley X, cart Y and the
+    hopper straight below its suspension during the static solution only (zero force at
+    the equilibrium)."""
+    from exudyn import itemInterface as ii
+
+    mbs, scenario = model.mbs, model.scenario
     if hold_trolley:
-        m_tx = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=trolley_node, coordinate=0))
-        node_g = mbs.AddNode(ii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
-        m_g0 = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node_g, coordinate=0))
-        model.x_hold = mbs.AddObject(ii.CoordinateConstraint(markerNumbers=[m_g0, m_tx]))
-    # temporary springs that hold trolley X, cart Y and the hopper straight below its
-    # suspension during the static solution only (zero force at the equilibrium)
-    node_h = mbs.AddNode(ii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
-    for node, coord in ((trolley_node, 0), (cart_node, 1), (hopper_node, 0), (hopper_node, 1)):
-        m_a = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node, coordinate=coord))
-        m_b = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node_h, coordinate=coord))
-        model.static_holds.append(mbs.AddObject(ii.ObjectConnectorCoordinateSpringDamper(markerNumbers=[m_b, m_a], stiffness=1e7, damping=0.0, activeConnector=False)))
-    for axis, d, node in (("x", scenario.drive.x, trolley_node), ("y", scenario.drive.y, cart_node)):
+        marker_travel = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=model.trolley_node, coordinate=0))
+        fixed = mbs.AddNode(ii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
+        marker_fixed = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=fixed, coordinate=0))
+        model.x_hold = mbs.AddObject(ii.CoordinateConstraint(markerNumbers=[marker_fixed, marker_travel]))
+    anchor = mbs.AddNode(ii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
+    for node, coord in ((model.trolley_node, 0), (model.cart_node, 1), (model.hopper_node, 0), (model.hopper_node, 1)):
+        marker_held = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node, coordinate=coord))
+        marker_anchor = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=anchor, coordinate=coord))
+        model.static_holds.append(mbs.AddObject(ii.ObjectConnectorCoordinateSpringDamper(markerNumbers=[marker_anchor, marker_held], stiffness=1e7, damping=0.0, activeConnector=False)))
+    for axis, d, node in (("x", scenario.drive.x, model.trolley_node), ("y", scenario.drive.y, model.cart_node)):
         if axis == "x" and hold_trolley:
             continue
         n_mot = _drive_motor_count(d, axis)
         if n_mot == 0:
             continue
-        m_axis = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node, coordinate=0 if axis == "x" else 1))
-        start = x0 if axis == "x" else y0
+        marker_axis = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node, coordinate=0 if axis == "x" else 1))
+        start = scenario.initial.x if axis == "x" else scenario.initial.y
         for i in range(n_mot):
-            model.motors.append(_add_motor(model, axis, i, n_mot, m_axis, start))
-    return model
+            model.motors.append(_add_motor(model, axis, i, n_mot, marker_axis, start))
 
 
 def _add_modal_superelement(mbs: Any, frame_node: int, modal_node: int, beam: FlexibleBeam, beta: float, gravity: list[float] | None) -> int:
