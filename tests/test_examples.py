@@ -90,7 +90,7 @@ def test_study_cycle_time_example(tmp_path):
     cmd = [sys.executable, "-m", "spreadsim", "study", str(EXAMPLES / "study_cycle_time.toml"), "-o", str(tmp_path), "--workers", "2", "--quiet"]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr
-    frame = pd.read_csv(tmp_path / "results.csv")
+    frame = pd.read_csv(tmp_path / "results.csv").rename(columns={"drive.x.a_max_m/s2": "drive.x.a_max"})
     assert (frame["status"] == "ok").all() and len(frame) == 16
     sway = frame.set_index(["drive.x.shaper", "drive.x.a_max"])["residual_sway_amplitude_rad"]
     assert (sway.loc["none"] > 0.01).all()

@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from ..results import provenance, to_jsonable, write_netcdf
+from ..results import csv_column, csv_column_unit, provenance, to_jsonable, write_netcdf
 from .designs import build_design, oat_design, saltelli_design
 from .execute import Executor
 from .optimize import constraint_matrix, objective_matrix, optimize_pareto, optimize_single
@@ -245,6 +245,25 @@ def _cf_table(spec: StudySpec, frame: pd.DataFrame) -> dict[str, tuple[str, str]
     return table
 
 
+def csv_header(spec: StudySpec, frame: pd.DataFrame) -> dict[str, str]:
+    """Column names of ``results.csv``: ``name_unit`` for every number (the units of
+    ``study.nc``; ``_1`` when dimensionless or undeclared), unchanged for text and flags
+    and for names that already end in their unit (``peak_z_m``). ``results.parquet``
+    keeps the plain names."""
+    table = _cf_table(spec, frame)
+    header = {}
+    for col in frame.columns:
+        name = str(col)
+        if not pd.api.types.is_numeric_dtype(frame[col]) or pd.api.types.is_bool_dtype(frame[col]) or csv_column_unit(name) is not None:
+            continue
+        unit = table.get(name.replace(":", "_"), ("", "1"))[1]
+        try:
+            header[name] = csv_column(name, unit)
+        except ValueError:  # a unit outside the project's CSV spellings: written as it is
+            header[name] = f"{name}_{unit.replace(' ', '')}"
+    return header
+
+
 def _atomic_write(path: Path, write: Any) -> None:
     tmp = path.with_name(f".{path.name}.tmp")
     write(tmp)
@@ -262,7 +281,7 @@ def write_outputs(result: StudyResult, out: str | Path) -> list[Path]:
     out = Path(out)
     paths = [out / "results.parquet", out / "results.csv", out / "study.nc", out / "summary.json"]
     _atomic_write(paths[0], lambda p: result.frame.to_parquet(p, index=False))
-    _atomic_write(paths[1], lambda p: result.frame.to_csv(p, index=False))
+    _atomic_write(paths[1], lambda p: result.frame.rename(columns=csv_header(result.spec, result.frame)).to_csv(p, index=False))
     base = None if result.spec.is_python else _base_scenario(result.spec)
     write_netcdf(study_dataset(result), paths[2], command=f"study {result.spec.name}", scenario=base,
                  title=f"spreadsim design study {result.spec.name}")
