@@ -28,7 +28,7 @@ interpolation, zero outside its time range; zero rows: no load). Inputs
 Status codes: 0 ok, 2 left the travel range, 3 non-finite state, 4 step limit,
 5 step size underflow.
 """
-# ruff: noqa: F821  (N_Q, N_INPUTS, mass_forcing, *_INDEX, shaped_move, MAX_IMPULSES come from the generated header)
+# ruff: noqa: F821  (N_Q, N_INPUTS, mass_forcing, *_INDEX come from the generated header; shaped_move, servo_force, MAX_IMPULSES from motion/profile.py before this text)
 
 import math
 
@@ -76,13 +76,7 @@ def axis_force(t, pos, vel, dp, tables, axis):
         return 0.0
     s_ref, v_ref, a_ref = shaped_move(t - dp[axis, 9], dp[axis, 6], dp[axis, 7], dp[axis, 8],
                                       dp[axis, 16 : 16 + MAX_IMPULSES], dp[axis, 16 + MAX_IMPULSES : 16 + 2 * MAX_IMPULSES], dp[axis, 15])
-    f = dp[axis, 12] * a_ref + dp[axis, 14] * v_ref + dp[axis, 10] * (dp[axis, 5] + s_ref - pos) + dp[axis, 11] * (v_ref - vel)
-    lim = dp[axis, 13]
-    if f > lim:
-        return lim
-    if f < -lim:
-        return -lim
-    return f
+    return servo_force(dp[axis, 5] + s_ref, v_ref, a_ref, pos, vel, dp[axis, 12], dp[axis, 14], dp[axis, 10], dp[axis, 11], dp[axis, 13])
 
 
 @njit(cache=True, inline="always")
