@@ -26,9 +26,11 @@ from .results import csv_column, provenance, write_csv, write_netcdf, write_summ
 from .scenario import Drive, Scenario
 from .symbolic.models import MODELS, build_model, parameter_values
 
-__all__ = ["SimulationResults", "NumericInputs", "numeric_inputs", "simulate", "simulate_batch", "move_end_time", "run_simulation"]
+__all__ = ["SimulationResults", "NumericInputs", "numeric_inputs", "simulate", "simulate_batch", "move_end_time", "run_simulation",
+           "simulation_metrics", "STATUS_TEXT"]
 
-_STATUS_TEXT = {
+#: what each status code of the compiled kernel (:mod:`spreadsim.codegen.kernel_template`) means
+STATUS_TEXT = {
     0: "success",
     2: "left the allowed travel range (wheels too close to a beam support or cart off its rails)",
     3: "state became non-finite",
@@ -229,6 +231,61 @@ class SimulationResults:
         write_summary(folder, self.summary)
 
 
+def simulation_metrics(
+    hopper_length: float,
+    t_end: float,
+    move_end: float,
+    peak_theta_x: float,
+    peak_theta_y: float,
+    residual_theta_x: float,
+    residual_theta_y: float,
+    peak_z: float | None = None,
+) -> dict[str, float | None]:
+    """The sway metrics of a run's summary, from the extremes of its time series.
+
+    The one definition behind :func:`simulate`'s ``summary.json`` and the study's
+    vectorized batches (:func:`simulate_batch`, whose kernel finds the extremes).
+
+    Parameters
+    ----------
+    hopper_length
+        Static hanger length ``l`` [m]: sways in metres are ``l sin(theta)``.
+    t_end, move_end
+        Last time of the run and end of the last move [s]; the residual sway exists only
+        when the run goes on after the move (``move_end < t_end``).
+    peak_theta_x, peak_theta_y
+        Largest ``|theta_x|``, ``|theta_y|`` of the run [rad].
+    residual_theta_x, residual_theta_y
+        Largest ``|theta_x|``, ``|theta_y|`` from ``move_end`` on [rad]; not read without
+        a residual phase.
+    peak_z
+        Largest ``|z|`` (beam deflection, flex7) [m]; None: the model has none.
+
+    Returns
+    -------
+    dict
+        ``peak_theta_x_rad``, ``peak_theta_y_rad``, ``peak_sway_x_m``,
+        ``residual_theta_x_rad``, ``residual_theta_y_rad``,
+        ``residual_sway_amplitude_rad`` (the larger residual), ``residual_sway_amplitude_m``
+        (the residual ones None without a residual phase) and, with ``peak_z``, ``peak_z_m``.
+    """
+    metrics: dict[str, float | None] = {
+        "peak_theta_x_rad": float(peak_theta_x),
+        "peak_theta_y_rad": float(peak_theta_y),
+        "peak_sway_x_m": hopper_length * math.sin(peak_theta_x),
+    }
+    residual_keys = ("residual_theta_x_rad", "residual_theta_y_rad", "residual_sway_amplitude_rad", "residual_sway_amplitude_m")
+    if move_end < t_end:
+        amplitude = max(float(residual_theta_x), float(residual_theta_y))
+        residual = (float(residual_theta_x), float(residual_theta_y), amplitude, hopper_length * math.sin(amplitude))
+        metrics.update(zip(residual_keys, residual))
+    else:
+        metrics.update(dict.fromkeys(residual_keys))
+    if peak_z is not None:
+        metrics["peak_z_m"] = float(peak_z)
+    return metrics
+
+
 def _summary(model: str, scenario: Scenario, inputs: NumericInputs, ds: xr.Dataset, stats: np.ndarray, wall: float) -> dict[str, Any]:
     t = ds["t"].values
     after = t >= inputs.move_end
@@ -245,12 +302,12 @@ def _summary(model: str, scenario: Scenario, inputs: NumericInputs, ds: xr.Datas
     summary: dict[str, Any] = {
         "model": model,
         "t_end_s": float(t[-1]),
-        "peak_theta_x_rad": float(tx.max()),
-        "peak_theta_y_rad": float(ty.max()),
-        "peak_sway_x_m": float(l_static * np.sin(tx.max())),
         "move_end_s": inputs.move_end,
-        "residual_theta_x_rad": float(tx[after].max()) if after.any() and inputs.move_end < t[-1] else None,
-        "residual_theta_y_rad": float(ty[after].max()) if after.any() and inputs.move_end < t[-1] else None,
+        **simulation_metrics(
+            l_static, float(t[-1]), inputs.move_end, float(tx.max()), float(ty.max()),
+            float(tx[after].max()) if after.any() else 0.0, float(ty[after].max()) if after.any() else 0.0,
+            float(np.abs(ds["z"].values).max()) if "z" in ds else None,
+        ),
         "peak_f_x_N": float(np.abs(ds["f_x"].values).max()),
         "peak_f_y_N": float(np.abs(ds["f_y"].values).max()),
         "final_x_m": float(ds["x"].values[-1]),
@@ -261,7 +318,7 @@ def _summary(model: str, scenario: Scenario, inputs: NumericInputs, ds: xr.Datas
         "solver": {
             "method": "Dormand-Prince 5(4), PI step control, dense output (numba)",
             "status": "success",
-            "message": _STATUS_TEXT[0],
+            "message": STATUS_TEXT[0],
             "rtol": inputs.rtol,
             "atol": inputs.atol,
             "n_accepted": int(stats[2]),
@@ -271,15 +328,8 @@ def _summary(model: str, scenario: Scenario, inputs: NumericInputs, ds: xr.Datas
         "timing_s": {"integration": wall},
         "provenance": provenance(scenario, model=model),
     }
-    if summary["residual_theta_x_rad"] is not None:
-        summary["residual_sway_amplitude_rad"] = max(summary["residual_theta_x_rad"], summary["residual_theta_y_rad"])
-        summary["residual_sway_amplitude_m"] = l_static * math.sin(summary["residual_sway_amplitude_rad"])
-    else:
-        summary["residual_sway_amplitude_rad"] = None
-        summary["residual_sway_amplitude_m"] = None
     if "z" in ds:
         z = ds["z"].values
-        summary["peak_z_m"] = float(np.abs(z).max())
         summary["min_z_m"] = float(z.min())
         summary["peak_theta_M_rad"] = float(np.abs(ds["theta_M"].values).max())
     return summary
@@ -311,9 +361,9 @@ def simulate(model: str, scenario: Scenario) -> SimulationResults:
             x_min, x_max = scenario.travel_range
             where = f"; allowed x in [{x_min:g}, {x_max:g}] m, y in [0, {scenario.machine.frame.rail_length:g}] m"
         raise SimulationError(
-            f"{model} integration stopped at t = {stats[1]:.6g} s of {inputs.t_out[-1]:g} s: {_STATUS_TEXT.get(int(status), 'unknown failure')}{where}",
+            f"{model} integration stopped at t = {stats[1]:.6g} s of {inputs.t_out[-1]:g} s: {STATUS_TEXT.get(int(status), 'unknown failure')}{where}",
             t_reached=float(stats[1]),
-            status=_STATUS_TEXT.get(int(status), "failed"),
+            status=STATUS_TEXT.get(int(status), "failed"),
         )
     names = list(kernel.STATE_NAMES)
     forces = kernel.input_series(inputs.t_out, s_out, inputs.drive, inputs.tables, inputs.loads)

@@ -189,9 +189,7 @@ def _batch_group(scenario: Scenario) -> tuple[Any, ...]:
 
 
 def _simulate_batched(model: str, job: BatchJob, valid: list[tuple[str, Scenario]]) -> list[PointResult]:
-    import numpy as np
-
-    from ..simulate import _STATUS_TEXT, simulate_batch
+    from ..simulate import STATUS_TEXT, simulate_batch, simulation_metrics
 
     groups: dict[tuple[Any, ...], list[tuple[str, Scenario]]] = {}
     for key, scenario in valid:
@@ -205,28 +203,19 @@ def _simulate_batched(model: str, job: BatchJob, valid: list[tuple[str, Scenario
         for b, (key, scenario) in enumerate(members):
             m = {name: float(values[b]) for name, values in metrics.items()}
             if m["status"] != 0:
-                text = _STATUS_TEXT.get(int(m["status"]), "unknown failure")
+                text = STATUS_TEXT.get(int(m["status"]), "unknown failure")
                 out.append(PointResult(key, STATUS_FAILED, error=f"SimulationError: {model} integration stopped at t = {m['t_reached']:.6g} s: {text}", wall_s=wall))
                 continue
             derived = scenario_responses(scenario)
-            l_static = scenario.machine.hopper.length
-            has_residual = derived["move_end_s"] < m["t_reached"]
-            res_x = m["residual_theta_x"] if has_residual else math.nan
-            res_y = m["residual_theta_y"] if has_residual else math.nan
             values = {
-                "peak_theta_x_rad": m["peak_theta_x"],
-                "peak_theta_y_rad": m["peak_theta_y"],
-                "peak_sway_x_m": l_static * math.sin(m["peak_theta_x"]),
-                "residual_theta_x_rad": res_x,
-                "residual_theta_y_rad": res_y,
-                "residual_sway_amplitude_rad": max(res_x, res_y),
-                "residual_sway_amplitude_m": l_static * math.sin(max(res_x, res_y)),
-                "peak_z_m": m["peak_abs_z"] if model == "flex7" else math.nan,
+                **simulation_metrics(scenario.machine.hopper.length, m["t_reached"], derived["move_end_s"], m["peak_theta_x"], m["peak_theta_y"],
+                                     m["residual_theta_x"], m["residual_theta_y"], m["peak_abs_z"] if model == "flex7" else None),
                 "t_end_s": m["t_reached"],
                 "solver.n_accepted": m["n_accepted"],
                 **derived,
             }
-            out.append(PointResult(key, STATUS_OK, {r: float(np.float64(values[r])) for r in job.responses}, wall_s=wall))
+            # a metric the model lacks (rigid5: peak_z_m) or a run without a residual phase: NaN
+            out.append(PointResult(key, STATUS_OK, {r: _number(values.get(r)) for r in job.responses}, wall_s=wall))
     return out
 
 
