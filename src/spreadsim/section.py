@@ -12,9 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .scenario import Section
+from .scenario import Beams, Section
 
-__all__ = ["Rectangle", "SectionProperties", "section_rectangles", "section_properties", "rectangle_sums"]
+__all__ = ["Rectangle", "SectionProperties", "section_rectangles", "section_properties", "rectangle_sums", "beam_steel_mass"]
 
 
 @dataclass(frozen=True)
@@ -114,3 +114,9 @@ def section_properties(section: Section) -> SectionProperties:
     shear_area_z = float(section.web_thickness * section.height)
     shear_area_y = float(2 * section.flange_width * section.flange_thickness * 5 / 6)
     return SectionProperties(area, yc, zc, I_yy, I_zz, J_t, I_w, shear_area_z, shear_area_y)
+
+
+def beam_steel_mass(beams: Beams) -> float:
+    """Steel mass of one cart beam [kg]: density x section area x span, ``rho A r``
+    (the rail and rack bars included, as in the section)."""
+    return float(beams.material.rho * section_properties(beams.section).area * beams.span)

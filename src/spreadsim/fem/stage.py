@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import SpreadsimError
 from ..scenario import BeamMesh, Scenario, ScenarioError
-from ..section import section_properties, section_rectangles
+from ..section import beam_steel_mass, section_properties, section_rectangles
 from . import assembly, bc, modal, reduction, timoshenko
 from .mesh import BeamMeshData, estimate_dofs, mesh_beam
 from .moving_load import MovingLoadResult, fe_moving_load, fryba_daf
@@ -367,7 +367,7 @@ def beam_summary(result: BeamAnalysis) -> dict[str, Any]:
         "timoshenko_1d_hz": [float(x) for x in result.beam1d_hz],
         "timoshenko_1d_classes": list(result.extra.get("timoshenko_1d_classes", [])),
         "effective_mass_kg": {d: [float(v) for v in result.effective_mass[:, k]] for k, d in enumerate(("x", "y", "z"))},
-        "beam_mass_kg": float(b.material.rho * section_properties(b.section).area * b.span),
+        "beam_mass_kg": beam_steel_mass(b),
         "craig_bampton": {
             "n_boundary_dofs": result.cb.n_boundary,
             "n_fixed_interface_modes": int(len(result.cb.fixed_interface_hz)),

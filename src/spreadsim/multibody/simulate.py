@@ -35,9 +35,9 @@ def feed_mass(model: SpreaderModel, axis: str) -> float:
     if axis == "y":
         mass += mach.cart.mass + sum(fb.mass for fb in model.flex)
         if model.beams == "rigid":
-            from ..section import section_properties
+            from ..section import beam_steel_mass
 
-            mass += 2.0 * mach.beams.material.rho * section_properties(mach.beams.section).area * mach.beams.span
+            mass += 2.0 * beam_steel_mass(mach.beams)
     r_p = model.scenario.multibody.pinion_radius
     mass += sum(m.inertia / r_p**2 for m in model.motors if m.axis == axis)
     return mass

@@ -120,7 +120,7 @@ def scenario_responses(scenario: Scenario) -> dict[str, float]:
     """Responses that follow from the scenario alone: steel mass of the two cart beams
     [kg], static midspan deflection under trolley + hopper weight split on the two beams
     (simply supported, 48 EI) [m], the deflection limit span/750 [m] and the move end [s]."""
-    from ..section import section_properties
+    from ..section import beam_steel_mass, section_properties
     from ..simulate import move_end_time
 
     beams = scenario.machine.beams
@@ -128,7 +128,7 @@ def scenario_responses(scenario: Scenario) -> dict[str, float]:
     weight = (scenario.machine.trolley.mass + scenario.machine.hopper.mass) * scenario.environment.gravity
     EI = beams.material.E * props.I_yy
     return {
-        "beam_steel_mass_kg": 2.0 * props.area * beams.span * beams.material.rho,
+        "beam_steel_mass_kg": 2.0 * beam_steel_mass(beams),
         "beam_static_deflection_m": 0.5 * weight * beams.span**3 / (48.0 * EI),
         "span_over_750_m": beams.span / 750.0,
         "move_end_s": move_end_time(scenario),
