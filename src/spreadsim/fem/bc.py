@@ -36,9 +36,11 @@ import scipy.sparse as sp
 
 from .assembly import FEModel
 
-__all__ = ["Tie", "ConstrainedModel", "end_ties", "constrain", "face_weights", "SUPPORT_FIXED", "DOF_NAMES"]
+__all__ = ["Tie", "ConstrainedModel", "end_ties", "constrain", "face_weights", "SUPPORT_FIXED", "SUPPORT_LABELS", "DOF_NAMES", "END_NAMES"]
 
 DOF_NAMES = ("ux", "uy", "uz", "rx", "ry", "rz")
+#: the two end-interface nodes (ties of :func:`end_ties`), in the order of :data:`SUPPORT_FIXED`'s pairs
+END_NAMES = ("left", "right")
 Support = Literal["simply_supported", "clamped", "free_free"]
 TieKind = Literal["rbe2", "rbe3"]
 
@@ -47,6 +49,12 @@ SUPPORT_FIXED: dict[str, tuple[tuple[int, ...], tuple[int, ...]]] = {
     "simply_supported": ((0, 1, 2, 3), (1, 2, 3)),
     "clamped": ((0, 1, 2, 3, 4, 5), (0, 1, 2, 3, 4, 5)),
     "free_free": ((), ()),
+}
+
+#: the same fixed DOFs by label, ``end.dof`` (``left.ux``, ...): the boundary-DOF names of the
+#: Craig-Bampton model and of the modal file, which the reduced models drop for a support
+SUPPORT_LABELS: dict[str, tuple[str, ...]] = {
+    support: tuple(f"{end}.{DOF_NAMES[k]}" for end, fixed in zip(END_NAMES, ends) for k in fixed) for support, ends in SUPPORT_FIXED.items()
 }
 
 
@@ -153,7 +161,7 @@ def end_ties(fe: FEModel, kind: TieKind, centroid_yz: tuple[float, float]) -> tu
     x = fe.nodes[:, 0]
     tol = 1e-9 * max(1.0, fe.mesh.span)
     ties = []
-    for name, xf in (("left", 0.0), ("right", fe.mesh.span)):
+    for name, xf in zip(END_NAMES, (0.0, fe.mesh.span)):
         slaves = np.flatnonzero(np.abs(x - xf) < tol)
         w = face_weights(fe, slaves, xf)
         if not np.isclose(w.sum(), fe.mesh.volume() / fe.mesh.span, rtol=1e-6):

@@ -114,12 +114,12 @@ def craig_bampton(cm: ConstrainedModel, n_modes: int) -> CraigBampton:
     n_modes
         Number of fixed-interface modes.
     """
-    from .bc import DOF_NAMES
+    from .bc import DOF_NAMES, END_NAMES
 
     labels = []
     bq = []
     for t, tie in enumerate(cm.ties):
-        dofs = range(6) if tie.name in ("left", "right") else range(3)
+        dofs = range(6) if tie.name in END_NAMES else range(3)
         for k in dofs:
             if cm.interface_q[t, k] >= 0:
                 bq.append(int(cm.interface_q[t, k]))

@@ -24,11 +24,9 @@ from .moving_load import MovingLoadResult, fe_moving_load, fryba_daf
 
 __all__ = ["BeamAnalysis", "analyse_beam", "write_beam_outputs", "run_stage", "estimate_memory", "stage_mesh"]
 
-SS_DROP = {
-    "simply_supported": ["left.ux", "left.uy", "left.uz", "left.rx", "right.uy", "right.uz", "right.rx"],
-    "clamped": [f"{e}.{d}" for e in ("left", "right") for d in bc.DOF_NAMES],
-    "free_free": [],
-}
+#: boundary-DOF labels each support fixes: the one table, :data:`spreadsim.fem.bc.SUPPORT_LABELS`
+#: (this name is what tests/test_fem_reduction.py imports)
+SS_DROP = bc.SUPPORT_LABELS
 
 
 def stage_mesh(scenario: Scenario, fast: bool) -> BeamMesh:
@@ -190,7 +188,7 @@ def analyse_beam(
     st_ties = reduction.station_ties(fe, sec, stations)
     free = bc.constrain(fe, (*ties, *st_ties), ((),) * (2 + len(st_ties)), b.interface_mass, b.interface_inertia)
     cb = reduction.craig_bampton(free, min(b.cb_modes, 20) if fast else b.cb_modes)
-    cb_hz = cb.frequencies_hz(SS_DROP[b.support])
+    cb_hz = cb.frequencies_hz(bc.SUPPORT_LABELS[b.support])
     timing["reduction"] = time.perf_counter() - t0
     # 1D Timoshenko cross-check and analytic values
     bp = timoshenko.beam_properties(sec, b.material)

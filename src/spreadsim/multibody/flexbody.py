@@ -26,15 +26,14 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SpreadsimError
+from ..fem.bc import SUPPORT_LABELS
 from ..fem.modalfile import read_modal_file
 
-__all__ = ["FlexibleBeam", "load_flexible_beam", "truncate_beam", "SUPPORT_DOFS", "von_mises", "skew_rows"]
+__all__ = ["FlexibleBeam", "load_flexible_beam", "truncate_beam", "BEAM_SUPPORTS", "von_mises", "skew_rows"]
 
-#: boundary DOFs deleted by each support (same convention as the FE stage)
-SUPPORT_DOFS: dict[str, tuple[str, ...]] = {
-    "simply_supported": ("left.ux", "left.uy", "left.uz", "left.rx", "right.uy", "right.uz", "right.rx"),
-    "clamped": tuple(f"{e}.{d}" for e in ("left", "right") for d in ("ux", "uy", "uz", "rx", "ry", "rz")),
-}
+#: supports a beam of the multibody model can have (a free-free beam needs one: the cart
+#: frame is its support); the boundary DOFs each deletes are :data:`spreadsim.fem.bc.SUPPORT_LABELS`
+BEAM_SUPPORTS = ("simply_supported", "clamped")
 
 
 def von_mises(s: np.ndarray) -> np.ndarray:
@@ -290,13 +289,13 @@ def load_flexible_beam(path: str | Path, support: str = "simply_supported") -> F
         ``"simply_supported"`` or ``"clamped"`` (a free-free beam needs a support in
         the multibody model; the cart frame is its support).
     """
-    if support not in SUPPORT_DOFS:
-        raise SpreadsimError(f"multibody: beam support {support!r} not supported here; use one of {', '.join(SUPPORT_DOFS)}")
+    if support not in BEAM_SUPPORTS:
+        raise SpreadsimError(f"multibody: beam support {support!r} not supported here; use one of {', '.join(BEAM_SUPPORTS)}")
     d = read_modal_file(path)
     labels = [str(s) for s in d["boundary_labels"]]
     n_red = d["reduced_stiffness"].shape[0]
     all_labels = labels + [f"mode{k + 1:02d}" for k in range(n_red - len(labels))]
-    drop = set(SUPPORT_DOFS[support])
+    drop = set(SUPPORT_LABELS[support])
     missing = drop - set(labels)
     if missing:
         raise SpreadsimError(f"modal file {path}: boundary DOFs {sorted(missing)} missing; cannot apply the {support} support")
