@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
@@ -177,6 +177,177 @@ def _drive_gains(model: str, scenario: Scenario) -> dict[str, tuple[float, float
     return {axis: (float(drive[i, 10]), float(drive[i, 11])) for i, axis in enumerate(_DRIVE_COORDINATES)}
 
 
+def _operating_point(
+    model: str, scenario: Scenario, trolley_position: float | None, parameters: Mapping[str, float] | None
+) -> tuple[float, float, dict[str, float]]:
+    """Trolley and cart position ``(x0, y0)`` [m] of the linearization and the model's parameter values."""
+    vib = scenario.vibration
+    x_min, x_max = scenario.travel_range
+    x0 = trolley_position if trolley_position is not None else vib.trolley_position
+    if x0 is None:
+        x0 = 0.5 * scenario.machine.beams.span
+    if not x_min <= x0 <= x_max:
+        raise ScenarioError("vibration.trolley_position", f"must be in the travel range [{x_min:g}, {x_max:g}] m, got {x0:g}")
+    values = dict(parameter_values(model, scenario))
+    for name, value in (parameters or {}).items():
+        if name not in values:
+            raise KeyError(f"unknown parameter {name!r} of {model}; choose from {', '.join(values)}")
+        values[name] = float(value)
+    return x0, scenario.initial.y, values
+
+
+@dataclass
+class _Matrices:
+    """The linearization's matrices in all coordinates, with their parts by energy term."""
+
+    M: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    B: np.ndarray
+    Bv: np.ndarray
+    inputs: tuple[str, ...]
+    mass_parts: dict[str, np.ndarray]
+    stiffness_parts: dict[str, np.ndarray]
+    damping_parts: dict[str, np.ndarray]
+
+
+def _matrices(c: _Compiled, q0: np.ndarray, p: list[float]) -> _Matrices:
+    """Hessians of T, D, V and the input matrices at ``q0``; the rail inputs appended where the model has them."""
+    B = c.input_matrix(*q0, *p)
+    Bv = np.zeros_like(B)
+    inputs = c.inputs
+    if c.excitation_stiffness is not None and c.excitation_damping is not None:
+        B_r = c.excitation_stiffness(*q0, *p)
+        B = np.hstack([B, B_r])
+        Bv = np.hstack([Bv, c.excitation_damping(*q0, *p)])
+        inputs = c.inputs + c.excitation_inputs
+    return _Matrices(
+        M=c.mass(*q0, *p),
+        C=c.damping(*q0, *p),
+        K=c.hess_v(*q0, *p),
+        B=B,
+        Bv=Bv,
+        inputs=inputs,
+        mass_parts={k: f(*q0, *p) for k, f in c.parts.get("mass", {}).items()},
+        stiffness_parts={k: f(*q0, *p) for k, f in c.parts.get("stiffness", {}).items()},
+        damping_parts={k: f(*q0, *p) for k, f in c.parts.get("damping", {}).items()},
+    )
+
+
+def _apply_drives(model: str, scenario: Scenario, c: _Compiled, mats: _Matrices, condition: DriveCondition) -> list[int]:
+    """Add each servo-held drive's position-loop spring and speed-loop damper to ``mats``
+    (as parts ``drive x (servo)``, …); returns the indices of the locked drive coordinates."""
+    gains = _drive_gains(model, scenario)
+    modes = {"x": scenario.drive.x.mode, "y": scenario.drive.y.mode}
+    locked: list[int] = []
+    for axis in _DRIVE_COORDINATES:
+        i = c.coordinates.index(axis)
+        axis_condition = condition
+        if condition == "scenario":
+            axis_condition = "servo" if modes[axis] == "velocity" else "free"
+        if axis_condition == "servo":
+            kp, kv = gains[axis]
+            servo_k = np.zeros_like(mats.K)
+            servo_c = np.zeros_like(mats.C)
+            servo_k[i, i], servo_c[i, i] = kp, kv
+            mats.K = mats.K + servo_k
+            mats.C = mats.C + servo_c
+            mats.stiffness_parts[f"drive {axis} (servo)"] = servo_k
+            mats.damping_parts[f"drive {axis} (servo)"] = servo_c
+        elif axis_condition == "locked":
+            locked.append(i)
+    return locked
+
+
+@dataclass
+class _OutputRows:
+    """Output rows under construction: ``y = Cd q + Cv q̇ + Ca q̈ + Du u``."""
+
+    n: int
+    n_u: int
+    names: list[str] = field(default_factory=list)
+    d: list[np.ndarray] = field(default_factory=list)
+    v: list[np.ndarray] = field(default_factory=list)
+    a: list[np.ndarray] = field(default_factory=list)
+    u: list[np.ndarray] = field(default_factory=list)
+
+    def add(self, name: str, d: np.ndarray | None = None, v: np.ndarray | None = None, a: np.ndarray | None = None, u: np.ndarray | None = None) -> None:
+        """One output; the rows not given are zero."""
+        zero = np.zeros(self.n)
+        self.names.append(name)
+        self.d.append(zero if d is None else d)
+        self.v.append(zero if v is None else v)
+        self.a.append(zero if a is None else a)
+        self.u.append(np.zeros(self.n_u) if u is None else u)
+
+
+def _output_rows(c: _Compiled, q0: np.ndarray, p: list[float], keep: list[int], n_u: int) -> _OutputRows:
+    """The outputs over the kept coordinates: hopper position, velocity and acceleration, beam
+    deflections (``w − r``, with their direct rail term), the sway angles, the deflection at the
+    trolley and the trolley's vertical motion."""
+    J = c.output_jacobian(*q0, *p)[:, keep]
+    direct = np.zeros((len(c.position_outputs), n_u))
+    if c.excitation_outputs is not None:
+        direct[:, len(c.inputs) :] = c.excitation_outputs(*q0, *p)
+    rows = _OutputRows(len(keep), n_u)
+    for k, name in enumerate(c.position_outputs):
+        axis = name.split("_", 1)[1]
+        if name.startswith("hopper_"):  # hopper outputs do not depend on r (checked in _compiled)
+            rows.add(f"hopper_{axis}", d=J[k])
+            rows.add(f"hopper_v{axis}", v=J[k])
+            rows.add(f"hopper_a{axis}", a=J[k])
+        else:
+            rows.add(name, d=J[k], u=direct[k])
+    coords = [c.coordinates[i] for i in keep]
+
+    def unit_row(coordinate: str) -> np.ndarray:
+        row = np.zeros(len(keep))
+        row[coords.index(coordinate)] = 1.0
+        return row
+
+    for angle in ("theta_x", "theta_y"):
+        if angle in coords:
+            rows.add(angle, d=unit_row(angle))
+    if "deflection_left" in rows.names and "deflection_right" in rows.names:
+        left, right = rows.names.index("deflection_left"), rows.names.index("deflection_right")
+        rows.add("deflection_at_trolley", d=0.5 * (rows.d[left] + rows.d[right]), u=0.5 * (rows.u[left] + rows.u[right]))
+    if "z" in coords:  # the trolley's vertical motion: what a rail or ground input drives first
+        row = unit_row("z")
+        rows.add("trolley_z", d=row)
+        rows.add("trolley_vz", v=row)
+        rows.add("trolley_az", a=row)
+    return rows
+
+
+def _output_units(out_names: list[str]) -> dict[str, str]:
+    """Units of the coordinates, inputs and outputs."""
+    units = dict(_UNITS)
+    for name in out_names:
+        if name.startswith(("hopper_v", "trolley_v")):
+            units[name] = "m/s"
+        elif name.startswith(("hopper_a", "trolley_a")):
+            units[name] = "m/s^2"
+        elif name.startswith("theta"):
+            units[name] = "rad"
+        else:
+            units[name] = "m"
+    return units
+
+
+def _rigid_directions(c: _Compiled, coords: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """Rigid translations X, Y, Z of the machine in the kept coordinates (for effective masses)."""
+    directions = {"X": {"x": 1.0}, "Y": {"y": 1.0}, "Z": {"z": 1.0} if "z" in c.coordinates else {"l": -1.0}}
+    rigid = {}
+    for d, entries in directions.items():
+        vec = np.zeros(len(coords))
+        for name, value in entries.items():
+            if name in coords:
+                vec[coords.index(name)] = value
+        if np.any(vec):
+            rigid[d] = vec
+    return rigid
+
+
 def linearize(
     model: str,
     scenario: Scenario,
@@ -214,132 +385,18 @@ def linearize(
     """
     if model not in MODELS:
         raise ValueError(f"unknown model {model!r}; accepted: {', '.join(MODELS)}")
-    vib = scenario.vibration
-    x_min, x_max = scenario.travel_range
-    x0 = trolley_position if trolley_position is not None else vib.trolley_position
-    if x0 is None:
-        x0 = 0.5 * scenario.machine.beams.span
-    if not x_min <= x0 <= x_max:
-        raise ScenarioError("vibration.trolley_position", f"must be in the travel range [{x_min:g}, {x_max:g}] m, got {x0:g}")
-    y0 = scenario.initial.y
-    condition = drive_condition or vib.drive_condition
-    values = dict(parameter_values(model, scenario))
-    for name, value in (parameters or {}).items():
-        if name not in values:
-            raise KeyError(f"unknown parameter {name!r} of {model}; choose from {', '.join(values)}")
-        values[name] = float(value)
-
+    x0, y0, values = _operating_point(model, scenario, trolley_position, parameters)
+    condition = drive_condition or scenario.vibration.drive_condition
     c = _compiled(model)
     p = [values[name] for name in c.parameters]
     q0 = equilibrium(model, scenario, x0, y0, values)
-    M = c.mass(*q0, *p)
-    C = c.damping(*q0, *p)
-    K = c.hess_v(*q0, *p)
-    B = c.input_matrix(*q0, *p)
-    Bv = np.zeros_like(B)
-    inputs = c.inputs
-    if c.excitation_stiffness is not None and c.excitation_damping is not None:
-        B_r = c.excitation_stiffness(*q0, *p)
-        B = np.hstack([B, B_r])
-        Bv = np.hstack([Bv, c.excitation_damping(*q0, *p)])
-        inputs = c.inputs + c.excitation_inputs
-    holding = c.grad_v(*q0, *p)[:, 0]
-    mass_parts = {k: f(*q0, *p) for k, f in c.parts.get("mass", {}).items()}
-    stiffness_parts = {k: f(*q0, *p) for k, f in c.parts.get("stiffness", {}).items()}
-    damping_parts = {k: f(*q0, *p) for k, f in c.parts.get("damping", {}).items()}
-
-    gains = _drive_gains(model, scenario)
-    modes = {"x": scenario.drive.x.mode, "y": scenario.drive.y.mode}
-    locked: list[int] = []
-    for axis in _DRIVE_COORDINATES:
-        i = c.coordinates.index(axis)
-        axis_condition = condition
-        if condition == "scenario":
-            axis_condition = "servo" if modes[axis] == "velocity" else "free"
-        if axis_condition == "servo":
-            kp, kv = gains[axis]
-            servo_k = np.zeros_like(K)
-            servo_c = np.zeros_like(C)
-            servo_k[i, i], servo_c[i, i] = kp, kv
-            K = K + servo_k
-            C = C + servo_c
-            stiffness_parts[f"drive {axis} (servo)"] = servo_k
-            damping_parts[f"drive {axis} (servo)"] = servo_c
-        elif axis_condition == "locked":
-            locked.append(i)
+    mats = _matrices(c, q0, p)
+    locked = _apply_drives(model, scenario, c, mats, condition)
     keep = [i for i in range(len(c.coordinates)) if i not in locked]
     sub = np.ix_(keep, keep)
-
-    J = c.output_jacobian(*q0, *p)[:, keep]
-    n_u = len(inputs)
-    direct = np.zeros((len(c.position_outputs), n_u))
-    if c.excitation_outputs is not None:
-        direct[:, len(c.inputs) :] = c.excitation_outputs(*q0, *p)
-    n = len(keep)
-    out_names: list[str] = []
-    rows_d, rows_v, rows_a, rows_u = [], [], [], []
-    zero, no_input = np.zeros(n), np.zeros(n_u)
-    for k, name in enumerate(c.position_outputs):
-        axis = name.split("_", 1)[1]
-        if name.startswith("hopper_"):
-            for prefix, kind in (("hopper_", "d"), ("hopper_v", "v"), ("hopper_a", "a")):
-                out_names.append(f"{prefix}{axis}")
-                rows_d.append(J[k] if kind == "d" else zero)
-                rows_v.append(J[k] if kind == "v" else zero)
-                rows_a.append(J[k] if kind == "a" else zero)
-                rows_u.append(no_input)  # hopper outputs do not depend on r (checked in _compiled)
-        else:
-            out_names.append(name)
-            rows_d.append(J[k])
-            rows_v.append(zero)
-            rows_a.append(zero)
-            rows_u.append(direct[k])
     coords = tuple(c.coordinates[i] for i in keep)
-    for angle in ("theta_x", "theta_y"):
-        if angle in coords:
-            row = np.zeros(n)
-            row[coords.index(angle)] = 1.0
-            out_names.append(angle)
-            rows_d.append(row)
-            rows_v.append(zero)
-            rows_a.append(zero)
-            rows_u.append(no_input)
-    if "deflection_left" in out_names and "deflection_right" in out_names:
-        left, right = out_names.index("deflection_left"), out_names.index("deflection_right")
-        out_names.append("deflection_at_trolley")
-        rows_d.append(0.5 * (rows_d[left] + rows_d[right]))
-        rows_v.append(zero)
-        rows_a.append(zero)
-        rows_u.append(0.5 * (rows_u[left] + rows_u[right]))
-    if "z" in coords:  # the trolley's vertical motion: what a rail or ground input drives first
-        row = np.zeros(n)
-        row[coords.index("z")] = 1.0
-        for name, kind in (("trolley_z", "d"), ("trolley_vz", "v"), ("trolley_az", "a")):
-            out_names.append(name)
-            rows_d.append(row if kind == "d" else zero)
-            rows_v.append(row if kind == "v" else zero)
-            rows_a.append(row if kind == "a" else zero)
-            rows_u.append(no_input)
-
-    units = dict(_UNITS)
-    for name in out_names:
-        if name.startswith(("hopper_v", "trolley_v")):
-            units[name] = "m/s"
-        elif name.startswith(("hopper_a", "trolley_a")):
-            units[name] = "m/s^2"
-        elif name.startswith("theta"):
-            units[name] = "rad"
-        else:
-            units[name] = "m"
-    directions = {"X": {"x": 1.0}, "Y": {"y": 1.0}, "Z": {"z": 1.0} if "z" in c.coordinates else {"l": -1.0}}
-    rigid = {}
-    for d, entries in directions.items():
-        vec = np.zeros(n)
-        for name, value in entries.items():
-            if name in coords:
-                vec[coords.index(name)] = value
-        if np.any(vec):
-            rigid[d] = vec
+    rows = _output_rows(c, q0, p, keep, len(mats.inputs))
+    holding = c.grad_v(*q0, *p)[:, 0]
     operating = {
         "model": model,
         "trolley_position_m": float(x0),
@@ -351,22 +408,22 @@ def linearize(
         **{f"{name}_eq": float(q0[i]) for i, name in enumerate(c.coordinates)},
     }
     return SecondOrderSystem(
-        M=M[sub],
-        C=C[sub],
-        K=K[sub],
-        B=B[keep],
+        M=mats.M[sub],
+        C=mats.C[sub],
+        K=mats.K[sub],
+        B=mats.B[keep],
         coordinates=coords,
-        inputs=inputs,
-        outputs=tuple(out_names),
-        Cd=np.array(rows_d),
-        Cv=np.array(rows_v),
-        Ca=np.array(rows_a),
-        units=units,
+        inputs=mats.inputs,
+        outputs=tuple(rows.names),
+        Cd=np.array(rows.d),
+        Cv=np.array(rows.v),
+        Ca=np.array(rows.a),
+        units=_output_units(rows.names),
         operating_point=operating,
-        mass_parts={k: v[sub] for k, v in mass_parts.items()},
-        damping_parts={k: v[sub] for k, v in damping_parts.items()},
-        stiffness_parts={k: v[sub] for k, v in stiffness_parts.items()},
-        rigid_directions=rigid,
-        Bv=Bv[keep],
-        Du=np.array(rows_u),
+        mass_parts={k: v[sub] for k, v in mats.mass_parts.items()},
+        damping_parts={k: v[sub] for k, v in mats.damping_parts.items()},
+        stiffness_parts={k: v[sub] for k, v in mats.stiffness_parts.items()},
+        rigid_directions=_rigid_directions(c, coords),
+        Bv=mats.Bv[keep],
+        Du=np.array(rows.u),
     )
