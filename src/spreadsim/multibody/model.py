@@ -373,12 +373,11 @@ def _add_rigid_cart(parts: _Assembly) -> None:
     inertia of two slender beams ``gauge`` apart."""
     from exudyn import itemInterface as ii
 
-    from ..section import section_properties
+    from ..section import beam_steel_mass
 
     mach = parts.scenario.machine
     gauge, span = mach.beams.gauge, mach.beams.span
-    beam_mass = mach.beams.material.rho * section_properties(mach.beams.section).area * span
-    mass = 2.0 * beam_mass + mach.cart.mass
+    mass = 2.0 * beam_steel_mass(mach.beams) + mach.cart.mass
     inertia = mass * np.array([gauge * gauge / 4.0, span * span / 12.0, span * span / 12.0 + gauge * gauge / 4.0])
     parts.cart_node = parts.rigid_node([span / 2.0, parts.scenario.initial.y, 0.0])
     parts.cart_body = parts.mbs.AddObject(ii.ObjectRigidBody(nodeNumber=parts.cart_node, mass=mass, inertia=list(inertia) + [0.0, 0.0, 0.0]))
