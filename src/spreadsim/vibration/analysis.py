@@ -243,6 +243,201 @@ def _variance_shares(contrib: np.ndarray, direct: np.ndarray, total: np.ndarray,
 UNDAMPED_RATIO = 1e-6
 
 
+def _frf_peak(damped: DampedModes, f: np.ndarray, magnitude: np.ndarray) -> tuple[float, float, list[int], str | None]:
+    """Peak ``(frequency, |H|)`` of the FRF on the grid, the undamped oscillatory modes, and a
+    note when the peak is one of them (its magnitude is then NaN: unbounded at resonance)."""
+    f_peak, h_peak = peak(f, magnitude)
+    undamped = [i for i in damped.oscillatory if damped.damping_ratios[i] <= UNDAMPED_RATIO]
+    note = None
+    if undamped:
+        near = min(undamped, key=lambda i: abs(damped.frequencies_hz[i] - f_peak))
+        if abs(damped.frequencies_hz[near] - f_peak) <= 0.01 * damped.frequencies_hz[near]:
+            note = (f"the largest response is at the undamped mode {damped.labels[near]!r} "
+                    f"({damped.frequencies_hz[near]:.4g} Hz): unbounded at resonance without damping "
+                    f"(|H| {h_peak:.3g} on the grid only measures its distance from the pole)")
+            h_peak = float("nan")
+    return f_peak, h_peak, undamped, note
+
+
+@dataclass(frozen=True)
+class _OutputPsd:
+    """The PSD of the PSD output under the white input, and its variance by mode."""
+
+    level: float  # white input PSD level S₀
+    s_u: np.ndarray  # input PSD on the frequency grid
+    s_y: np.ndarray  # output PSD on the frequency grid
+    shares: np.ndarray  # share of each mode in the variance
+    direct_share: float
+    variance: float  # over the whole band of the interpolated input
+    variance_band: float  # over the frequency grid only
+
+
+def _output_psd(system: SecondOrderSystem, settings: Vibration, damped: DampedModes, f: np.ndarray, H: np.ndarray, i_in: int, i_psd: int) -> _OutputPsd:
+    """Output PSD on the grid ``f`` and the output variance with its modal shares."""
+    level = input_psd_level(system, settings, system.inputs[i_in])
+    s_u = interpolated_white_psd(f, level, settings.random_dt)
+    s_y = response_psd(H[:, i_psd, i_in], s_u)
+    # the variance needs the whole band of the interpolated input, far past f_max
+    f_wide = np.unique(np.concatenate([f, np.geomspace(settings.f_min, 4.0 / settings.random_dt, 4000)]))
+    s_u_wide = interpolated_white_psd(f_wide, level, settings.random_dt)
+    c_wide, d_wide = modal_contributions(system, damped, f_wide, i_psd, i_in)
+    # the modal sum is the FRF (to round-off) and far cheaper than solving at each frequency
+    H_wide = c_wide.sum(axis=0) + d_wide
+    shares, direct_share, variance = _variance_shares(c_wide, d_wide, H_wide, s_u_wide, f_wide)
+    return _OutputPsd(level, s_u, s_y, shares, direct_share, variance, float(np.trapezoid(s_y, f)))
+
+
+def _random_check_skipped(system: SecondOrderSystem, in_name: str) -> str | None:
+    """Why the time-domain check cannot run for input ``in_name`` (None: it can)."""
+    if in_name in RANDOM_INPUTS:
+        return None
+    if system.units.get(in_name) == DISPLACEMENT_UNIT:
+        return (f"input {in_name} is a rail/ground displacement: the nonlinear models take no rail-profile history, "
+                "so the time-domain Welch check runs only for hopper-force inputs (F_hx, F_hy, F_hz)")
+    return f"input {in_name} cannot be given as a hopper force table"
+
+
+def _welch_check(system: SecondOrderSystem, settings: Vibration, random_response: RandomResponse, i_in: int, i_psd: int, psd: _OutputPsd) -> tuple[WelchEstimate, dict[str, Any]]:
+    """Simulate the nonlinear model under a random hopper-force history and compare the Welch
+    PSD of its output with the linear model's PSD (99 % confidence band, variances)."""
+    table = random_force_table(settings.random_duration, settings.random_dt, psd.level, settings.random_seed, RANDOM_INPUTS[system.inputs[i_in]])
+    fs, signal = random_response(table)
+    # drop the start-up transient: one Welch segment
+    signal = signal[int(settings.welch_segment * fs) :]
+    welch = welch_psd(signal, fs, settings.welch_segment)
+    lo_f = max(settings.f_min, 2.0 / settings.welch_segment)
+    hi_f = min(settings.f_max, 0.25 / settings.random_dt)
+    band = (welch.frequencies_hz >= lo_f) & (welch.frequencies_hz <= hi_f)
+    fw = welch.frequencies_hz[band]
+    predicted = response_psd(frequency_response(system, fw)[:, i_psd, i_in], interpolated_white_psd(fw, psd.level, settings.random_dt))
+    # Hann-window leakage of a Welch estimate floors it ~5 decades below the
+    # spectrum's peak: compare only where the prediction is above that floor.
+    significant = predicted >= WELCH_DYNAMIC_RANGE * predicted.max()
+    fw, predicted = fw[significant], predicted[significant]
+    band[band] = significant
+    lo, hi = confidence_factors(welch.dof, 0.99)
+    ratio = welch.psd[band] / predicted
+    outside = float(np.mean((predicted < welch.psd[band] * lo) | (predicted > welch.psd[band] * hi)))
+    variance_signal = float(np.var(signal))
+    variance_welch = float(np.trapezoid(welch.psd, welch.frequencies_hz))
+    return welch, {
+        "performed": True,
+        "bins_compared": int(band.sum()),
+        "duration_s": settings.random_duration,
+        "segments": welch.segments,
+        "dof": welch.dof,
+        "band_hz": [lo_f, hi_f],
+        "fraction_outside_99pct_band": outside,
+        "mean_log_ratio": float(np.mean(np.log(ratio))),
+        "variance_signal": variance_signal,
+        "variance_welch_integral": variance_welch,
+        "parseval_error": abs(variance_welch - variance_signal) / variance_signal,
+        "variance_linear_model": psd.variance,
+        "variance_ratio_linear_to_signal": psd.variance / variance_signal,
+    }
+
+
+def _dataset(system: SecondOrderSystem, damped: DampedModes, normal: NormalModes, energy: dict[str, Any], f: np.ndarray, H: np.ndarray,
+             contrib: np.ndarray, psd: _OutputPsd, i_in: int, i_out: int, i_psd: int) -> xr.Dataset:
+    """Modes, FRF, modal FRF contributions, PSDs, participation, effective masses and energy shares."""
+    units = system.units
+    in_name, out_name, psd_name = system.inputs[i_in], system.outputs[i_out], system.outputs[i_psd]
+    n_modes = len(damped.kinds)
+    ds = xr.Dataset(
+        {
+            "natural_frequency": ("mode", damped.frequencies_hz, {"units": "Hz", "long_name": "undamped natural frequency |λ|/2π of the complex mode"}),
+            "damped_frequency": ("mode", damped.damped_frequencies_hz, {"units": "Hz"}),
+            "damping_ratio": ("mode", damped.damping_ratios, {"units": "1"}),
+            "mode_label": ("mode", np.array(damped.labels, dtype=str)),
+            "mode_kind": ("mode", np.array(damped.kinds, dtype=str)),
+            "shape_real": (("coordinate", "mode"), damped.shapes.real),
+            "shape_imag": (("coordinate", "mode"), damped.shapes.imag),
+            "frf_real": (("frequency", "output", "input"), H.real),
+            "frf_imag": (("frequency", "output", "input"), H.imag),
+            "frf_magnitude": (("frequency", "output", "input"), np.abs(H)),
+            "frf_phase": (("frequency", "output", "input"), np.degrees(np.angle(H)), {"units": "deg"}),
+            "modal_frf_magnitude": (("mode", "frequency"), np.abs(contrib), {"units": f"{units.get(out_name, '')}/{units.get(in_name, '')}", "long_name": f"|contribution of each mode to H({out_name}/{in_name})|"}),
+            "input_psd": ("frequency", psd.s_u, {"units": psd_unit(units.get(in_name, "")), "long_name": f"power spectral density of {in_name}"}),
+            "output_psd": ("frequency", psd.s_y, {"units": psd_unit(units.get(psd_name, "")), "long_name": f"PSD of {psd_name} from the linear model"}),
+            "variance_share": ("mode", psd.shares, {"units": "1", "long_name": f"share of each mode in the variance of {psd_name}"}),
+            "normal_frequency": ("normal_mode", normal.frequencies_hz, {"units": "Hz"}),
+            "normal_label": ("normal_mode", np.array(normal.labels, dtype=str)),
+            "participation_factor": (("normal_mode", "input"), normal.participation),
+        },
+        coords={
+            "mode": np.arange(1, n_modes + 1),
+            "normal_mode": np.arange(1, system.n + 1),
+            "coordinate": list(system.coordinates),
+            "output": list(system.outputs),
+            "input": list(system.inputs),
+            "output_units": ("output", [units.get(o, "") or "1" for o in system.outputs]),
+            "input_units": ("input", [units.get(i, "") or "1" for i in system.inputs]),
+            "frequency": ("frequency", f, {"units": "Hz"}),
+        },
+    )
+    for d, m in normal.effective_mass.items():
+        ds[f"effective_mass_{d}"] = ("normal_mode", m, {"units": "kg"})
+    for family, (parts, table) in energy.items():
+        totals = table.sum(axis=1, keepdims=True)
+        share = np.divide(100.0 * table, totals, out=np.zeros_like(table), where=totals > 0)
+        ds[f"energy_share_{family}"] = (("mode", f"part_{family}"), share, {"units": "%"})
+        ds = ds.assign_coords({f"part_{family}": list(parts)})
+    return ds
+
+
+def _with_welch(ds: xr.Dataset, system: SecondOrderSystem, settings: Vibration, welch: WelchEstimate, psd: _OutputPsd, i_in: int, i_psd: int) -> xr.Dataset:
+    """``ds`` with the Welch PSD of the simulated output and the linear PSD at its frequencies."""
+    psd_name = system.outputs[i_psd]
+    unit = psd_unit(system.units.get(psd_name, ""))
+    ds["welch_psd"] = ("welch_frequency", welch.psd, {"units": unit, "long_name": f"Welch PSD of simulated {psd_name}"})
+    fw = welch.frequencies_hz
+    fw_safe = np.where(fw > 0, fw, fw[1] if len(fw) > 1 else 1.0)
+    linear = response_psd(frequency_response(system, fw_safe)[:, i_psd, i_in], interpolated_white_psd(fw_safe, psd.level, settings.random_dt))
+    ds["welch_linear_psd"] = ("welch_frequency", linear, {"units": unit, "long_name": f"PSD of {psd_name} from the linear model at the Welch frequencies"})
+    ds = ds.assign_coords(welch_frequency=("welch_frequency", fw, {"units": "Hz"}))
+    lo, hi = confidence_factors(welch.dof, 0.99)
+    ds.attrs.update(welch_confidence_lo=lo, welch_confidence_hi=hi, welch_dof=welch.dof)
+    return ds
+
+
+def _summary(system: SecondOrderSystem, settings: Vibration, damped: DampedModes, normal: NormalModes, f: np.ndarray, peak_at: tuple[float, float],
+             psd: _OutputPsd, check: dict[str, Any], i_in: int, i_out: int, i_psd: int) -> dict[str, Any]:
+    """Key scalars for ``summary.json`` (without timing, undamped-mode notes)."""
+    units = system.units
+    in_name, out_name, psd_name = system.inputs[i_in], system.outputs[i_out], system.outputs[i_psd]
+    osc = damped.oscillatory
+    n_modes = len(damped.kinds)
+    return {
+        "operating_point": dict(system.operating_point),
+        "frequencies_hz": [float(v) for v in damped.frequencies_hz[osc]],
+        "damping_ratios": [float(v) for v in damped.damping_ratios[osc]],
+        "mode_labels": [damped.labels[i] for i in osc],
+        "non_oscillatory_modes": [
+            {"label": damped.labels[i], "eigenvalue_1/s": float(damped.eigenvalues[i].real)} for i in range(n_modes) if damped.kinds[i] != "oscillatory"
+        ],
+        "normal_frequencies_hz": [float(v) for v in normal.frequencies_hz],
+        "normal_mode_labels": list(normal.labels),
+        "effective_mass_total_kg": {d: float(m.sum()) for d, m in normal.effective_mass.items()},
+        "frf_input": in_name,
+        "frf_output": out_name,
+        "frf_peak_frequency_hz": peak_at[0],
+        "frf_peak_magnitude": peak_at[1],
+        "frf_peak_unit": f"{units.get(out_name, '')}/{units.get(in_name, '')}",
+        "psd_output": psd_name,
+        "input_psd_level": psd.level,
+        "input_psd_unit": psd_unit(units.get(in_name, "")),
+        "psd_output_rms": float(np.sqrt(psd.variance)),
+        "psd_output_rms_in_frf_band": float(np.sqrt(psd.variance_band)),
+        "psd_output_unit": units.get(psd_name, ""),
+        "variance_share_by_mode": [{"mode": k + 1, "label": damped.labels[k], "share": float(psd.shares[k])} for k in range(n_modes)],
+        "variance_share_direct": psd.direct_share,
+        "modal_condition_number": damped.condition,
+        "random_response_check": check,
+        "frequency_range_hz": [settings.f_min, settings.f_max],
+        "n_frequencies": int(len(f)),
+    }
+
+
 def analyse(system: SecondOrderSystem, settings: Vibration, *, random_response: RandomResponse | None = None, progress: Callable[[str], None] | None = None) -> VibrationResults:
     """Vibration analysis of ``system`` with the scenario's ``[vibration]`` settings.
 
@@ -269,167 +464,32 @@ def analyse(system: SecondOrderSystem, settings: Vibration, *, random_response: 
     f = frequency_grid(settings.f_min, settings.f_max, settings.n_frequencies, damped)
     H = frequency_response(system, f)
     contrib, _ = modal_contributions(system, damped, f, i_out, i_in)
-    units = system.units
-    in_name, out_name, psd_name = system.inputs[i_in], system.outputs[i_out], system.outputs[i_psd]
-    f_peak, h_peak = peak(f, np.abs(H[:, i_out, i_in]))
-    notes: dict[str, str] = {}
-    undamped = [i for i in damped.oscillatory if damped.damping_ratios[i] <= UNDAMPED_RATIO]
-    if undamped:
-        near = min(undamped, key=lambda i: abs(damped.frequencies_hz[i] - f_peak))
-        if abs(damped.frequencies_hz[near] - f_peak) <= 0.01 * damped.frequencies_hz[near]:
-            notes["frf_peak_magnitude"] = (f"the largest response is at the undamped mode {damped.labels[near]!r} "
-                                           f"({damped.frequencies_hz[near]:.4g} Hz): unbounded at resonance without damping "
-                                           f"(|H| {h_peak:.3g} on the grid only measures its distance from the pole)")
-            h_peak = float("nan")
+    f_peak, h_peak, undamped, peak_note = _frf_peak(damped, f, np.abs(H[:, i_out, i_in]))
+    notes: dict[str, str] = {} if peak_note is None else {"frf_peak_magnitude": peak_note}
 
     say("power spectral density")
-    level = input_psd_level(system, settings, in_name)
-    s_u = interpolated_white_psd(f, level, settings.random_dt)
-    h_psd = H[:, i_psd, i_in]
-    s_y = response_psd(h_psd, s_u)
-    # the variance needs the whole band of the interpolated input, far past f_max
-    f_wide = np.unique(np.concatenate([f, np.geomspace(settings.f_min, 4.0 / settings.random_dt, 4000)]))
-    s_u_wide = interpolated_white_psd(f_wide, level, settings.random_dt)
-    c_wide, d_wide = modal_contributions(system, damped, f_wide, i_psd, i_in)
-    # the modal sum is the FRF (to round-off) and far cheaper than solving at each frequency
-    H_wide = c_wide.sum(axis=0) + d_wide
-    shares, direct_share, variance_linear = _variance_shares(c_wide, d_wide, H_wide, s_u_wide, f_wide)
-    variance_linear_band = float(np.trapezoid(s_y, f))
-
+    psd = _output_psd(system, settings, damped, f, H, i_in, i_psd)
     welch = None
     check: dict[str, Any] = {"performed": False}
     if random_response is not None and settings.random_duration > 0:
-        if in_name not in RANDOM_INPUTS:
-            if system.units.get(in_name) == DISPLACEMENT_UNIT:
-                check["reason"] = (
-                    f"input {in_name} is a rail/ground displacement: the nonlinear models take no rail-profile history, "
-                    "so the time-domain Welch check runs only for hopper-force inputs (F_hx, F_hy, F_hz)"
-                )
-            else:
-                check["reason"] = f"input {in_name} cannot be given as a hopper force table"
+        reason = _random_check_skipped(system, system.inputs[i_in])
+        if reason is not None:
+            check["reason"] = reason
         else:
             say(f"random response ({settings.random_duration:g} s simulated)")
-            table = random_force_table(settings.random_duration, settings.random_dt, level, settings.random_seed, RANDOM_INPUTS[in_name])
-            fs, signal = random_response(table)
-            # drop the start-up transient: one Welch segment
-            signal = signal[int(settings.welch_segment * fs) :]
-            welch = welch_psd(signal, fs, settings.welch_segment)
-            lo_f = max(settings.f_min, 2.0 / settings.welch_segment)
-            hi_f = min(settings.f_max, 0.25 / settings.random_dt)
-            band = (welch.frequencies_hz >= lo_f) & (welch.frequencies_hz <= hi_f)
-            fw = welch.frequencies_hz[band]
-            predicted = response_psd(frequency_response(system, fw)[:, i_psd, i_in], interpolated_white_psd(fw, level, settings.random_dt))
-            # Hann-window leakage of a Welch estimate floors it ~5 decades below the
-            # spectrum's peak: compare only where the prediction is above that floor.
-            significant = predicted >= WELCH_DYNAMIC_RANGE * predicted.max()
-            fw, predicted = fw[significant], predicted[significant]
-            band[band] = significant
-            lo, hi = confidence_factors(welch.dof, 0.99)
-            ratio = welch.psd[band] / predicted
-            outside = float(np.mean((predicted < welch.psd[band] * lo) | (predicted > welch.psd[band] * hi)))
-            variance_signal = float(np.var(signal))
-            variance_welch = float(np.trapezoid(welch.psd, welch.frequencies_hz))
-            check = {
-                "performed": True,
-                "bins_compared": int(band.sum()),
-                "duration_s": settings.random_duration,
-                "segments": welch.segments,
-                "dof": welch.dof,
-                "band_hz": [lo_f, hi_f],
-                "fraction_outside_99pct_band": outside,
-                "mean_log_ratio": float(np.mean(np.log(ratio))),
-                "variance_signal": variance_signal,
-                "variance_welch_integral": variance_welch,
-                "parseval_error": abs(variance_welch - variance_signal) / variance_signal,
-                "variance_linear_model": variance_linear,
-                "variance_ratio_linear_to_signal": variance_linear / variance_signal,
-            }
+            welch, check = _welch_check(system, settings, random_response, i_in, i_psd, psd)
 
     say("tables")
     energy = modal_energy(system, damped)
     ss = state_space(system)
-    n_modes = len(damped.kinds)
-    ds = xr.Dataset(
-        {
-            "natural_frequency": ("mode", damped.frequencies_hz, {"units": "Hz", "long_name": "undamped natural frequency |λ|/2π of the complex mode"}),
-            "damped_frequency": ("mode", damped.damped_frequencies_hz, {"units": "Hz"}),
-            "damping_ratio": ("mode", damped.damping_ratios, {"units": "1"}),
-            "mode_label": ("mode", np.array(damped.labels, dtype=str)),
-            "mode_kind": ("mode", np.array(damped.kinds, dtype=str)),
-            "shape_real": (("coordinate", "mode"), damped.shapes.real),
-            "shape_imag": (("coordinate", "mode"), damped.shapes.imag),
-            "frf_real": (("frequency", "output", "input"), H.real),
-            "frf_imag": (("frequency", "output", "input"), H.imag),
-            "frf_magnitude": (("frequency", "output", "input"), np.abs(H)),
-            "frf_phase": (("frequency", "output", "input"), np.degrees(np.angle(H)), {"units": "deg"}),
-            "modal_frf_magnitude": (("mode", "frequency"), np.abs(contrib), {"units": f"{units.get(out_name, '')}/{units.get(in_name, '')}", "long_name": f"|contribution of each mode to H({out_name}/{in_name})|"}),
-            "input_psd": ("frequency", s_u, {"units": psd_unit(units.get(in_name, "")), "long_name": f"power spectral density of {in_name}"}),
-            "output_psd": ("frequency", s_y, {"units": psd_unit(units.get(psd_name, "")), "long_name": f"PSD of {psd_name} from the linear model"}),
-            "variance_share": ("mode", shares, {"units": "1", "long_name": f"share of each mode in the variance of {psd_name}"}),
-            "normal_frequency": ("normal_mode", normal.frequencies_hz, {"units": "Hz"}),
-            "normal_label": ("normal_mode", np.array(normal.labels, dtype=str)),
-            "participation_factor": (("normal_mode", "input"), normal.participation),
-        },
-        coords={
-            "mode": np.arange(1, n_modes + 1),
-            "normal_mode": np.arange(1, system.n + 1),
-            "coordinate": list(system.coordinates),
-            "output": list(system.outputs),
-            "input": list(system.inputs),
-            "output_units": ("output", [units.get(o, "") or "1" for o in system.outputs]),
-            "input_units": ("input", [units.get(i, "") or "1" for i in system.inputs]),
-            "frequency": ("frequency", f, {"units": "Hz"}),
-        },
-    )
-    for d, m in normal.effective_mass.items():
-        ds[f"effective_mass_{d}"] = ("normal_mode", m, {"units": "kg"})
-    for family, (parts, table) in energy.items():
-        totals = table.sum(axis=1, keepdims=True)
-        share = np.divide(100.0 * table, totals, out=np.zeros_like(table), where=totals > 0)
-        ds[f"energy_share_{family}"] = (("mode", f"part_{family}"), share, {"units": "%"})
-        ds = ds.assign_coords({f"part_{family}": list(parts)})
+    ds = _dataset(system, damped, normal, energy, f, H, contrib, psd, i_in, i_out, i_psd)
     if welch is not None:
-        ds["welch_psd"] = ("welch_frequency", welch.psd, {"units": psd_unit(units.get(psd_name, "")), "long_name": f"Welch PSD of simulated {psd_name}"})
-        fw = welch.frequencies_hz
-        fw_safe = np.where(fw > 0, fw, fw[1] if len(fw) > 1 else 1.0)
-        ds["welch_linear_psd"] = ("welch_frequency", response_psd(frequency_response(system, fw_safe)[:, i_psd, i_in], interpolated_white_psd(fw_safe, level, settings.random_dt)), {"units": psd_unit(units.get(psd_name, "")), "long_name": f"PSD of {psd_name} from the linear model at the Welch frequencies"})
-        ds = ds.assign_coords(welch_frequency=("welch_frequency", fw, {"units": "Hz"}))
-        lo, hi = confidence_factors(welch.dof, 0.99)
-        ds.attrs.update(welch_confidence_lo=lo, welch_confidence_hi=hi, welch_dof=welch.dof)
-    ds.attrs.update({f"unit_{k}": v for k, v in units.items()})
+        ds = _with_welch(ds, system, settings, welch, psd, i_in, i_psd)
+    ds.attrs.update({f"unit_{k}": v for k, v in system.units.items()})
     ds.attrs["frf_units"] = "H[output, input] in (unit of output)/(unit of input)"
 
-    osc = damped.oscillatory
-    summary: dict[str, Any] = {
-        "operating_point": dict(system.operating_point),
-        "frequencies_hz": [float(v) for v in damped.frequencies_hz[osc]],
-        "damping_ratios": [float(v) for v in damped.damping_ratios[osc]],
-        "mode_labels": [damped.labels[i] for i in osc],
-        "non_oscillatory_modes": [
-            {"label": damped.labels[i], "eigenvalue_1/s": float(damped.eigenvalues[i].real)} for i in range(n_modes) if damped.kinds[i] != "oscillatory"
-        ],
-        "normal_frequencies_hz": [float(v) for v in normal.frequencies_hz],
-        "normal_mode_labels": list(normal.labels),
-        "effective_mass_total_kg": {d: float(m.sum()) for d, m in normal.effective_mass.items()},
-        "frf_input": in_name,
-        "frf_output": out_name,
-        "frf_peak_frequency_hz": f_peak,
-        "frf_peak_magnitude": h_peak,
-        "frf_peak_unit": f"{units.get(out_name, '')}/{units.get(in_name, '')}",
-        "psd_output": psd_name,
-        "input_psd_level": level,
-        "input_psd_unit": psd_unit(units.get(in_name, "")),
-        "psd_output_rms": float(np.sqrt(variance_linear)),
-        "psd_output_rms_in_frf_band": float(np.sqrt(variance_linear_band)),
-        "psd_output_unit": units.get(psd_name, ""),
-        "variance_share_by_mode": [{"mode": k + 1, "label": damped.labels[k], "share": float(shares[k])} for k in range(n_modes)],
-        "variance_share_direct": direct_share,
-        "modal_condition_number": damped.condition,
-        "random_response_check": check,
-        "frequency_range_hz": [settings.f_min, settings.f_max],
-        "n_frequencies": int(len(f)),
-        "timing_s": {"analysis": time.perf_counter() - t0},
-    }
+    summary = _summary(system, settings, damped, normal, f, (f_peak, h_peak), psd, check, i_in, i_out, i_psd)
+    summary["timing_s"] = {"analysis": time.perf_counter() - t0}
     if undamped:
         summary["undamped_modes"] = [{"label": damped.labels[i], "frequency_hz": float(damped.frequencies_hz[i])} for i in undamped]
         notes["psd_output_rms"] = notes["psd_output_rms_in_frf_band"] = (
