@@ -15,6 +15,7 @@ of ``C_q`` (so that the kept coordinates keep their physical names).
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -259,6 +260,143 @@ def linearized_system(scenario: Scenario, **options: Any) -> SecondOrderSystem:
     return linearize_multibody(scenario, **options).system
 
 
+def _parked_scenario(
+    scenario: Scenario, x: float | None, y: float | None, drive_condition: str | None, hanger: str | None, beams: str | None
+) -> tuple[Scenario, str, float, float]:
+    """The scenario parked at rest at ``(x, y)`` with the drives held as ``drive_condition``
+    says, and ``(scenario, condition, x, y)`` with the defaults filled in."""
+    span = scenario.machine.beams.span
+    x = x if x is not None else (scenario.vibration.trolley_position if scenario.vibration.trolley_position is not None else span / 2)
+    y = y if y is not None else scenario.initial.y
+    cond = drive_condition or scenario.vibration.drive_condition
+    if cond == "scenario":
+        cond = "servo" if scenario.drive.x.mode == "velocity" else "free"
+    if cond not in ("servo", "free", "locked"):
+        raise ValueError(f"drive_condition must be servo, free or locked (got {cond!r})")
+    x_mode = "velocity" if cond == "servo" else "free"
+    y_mode = "velocity" if scenario.drive.y.mode == "velocity" else "free"
+    drive = scenario.drive.model_copy(
+        update={
+            "x": scenario.drive.x.model_copy(update={"mode": x_mode, "distance": 0.0}),
+            "y": scenario.drive.y.model_copy(update={"mode": y_mode, "distance": 0.0}),
+        }
+    )
+    initial = scenario.initial.model_copy(update={"x": float(x), "y": float(y), "x_dot": 0.0, "y_dot": 0.0, "theta_x": 0.0, "theta_y": 0.0, "theta_x_dot": 0.0, "theta_y_dot": 0.0, "l_offset": 0.0, "settle": True})
+    mb = scenario.multibody.model_copy(update={k: v for k, v in (("hanger", hanger), ("beams", beams)) if v is not None})
+    return scenario.model_copy(update={"drive": drive, "initial": initial, "multibody": mb}), cond, x, y
+
+
+def _linear_settings() -> Any:
+    """exudyn settings of the static solve and the linearization (dense, silent, no files)."""
+    import exudyn as exu
+
+    settings = exu.SimulationSettings()
+    settings.solution.file.write = False
+    settings.linearSolver.solverType = exu.LinearSolverType.EigenDense
+    settings.staticSolver.verboseMode = 0
+    return settings
+
+
+def _full_matrices(mbs: Any, settings: Any, correct_constraints: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``M``, exudyn's ``K``, ``D``, the constraint Jacobian ``C_q^T`` (n x n_c) and the constraint
+    reactions' stiffness ``K_geo`` (zero when not corrected) in the full ODE2 coordinates."""
+    import exudyn as exu
+
+    lam = np.array(mbs.systemData.GetAECoordinates(configuration=exu.ConfigurationType.Current))
+    M, K, D, C, _ = mbs.ComputeLinearizedSystem(settings, projectIntoConstraintNullspace=False, returnConstraintJacobian=True, returnConstraintNullspace=True)
+    M, K, D = (np.asarray(a, dtype=float) for a in (M, K, D))
+    n = M.shape[0]
+    C = np.asarray(C, dtype=float).reshape(n, -1) if np.size(C) else np.zeros((n, 0))
+    K_geo = geometric_stiffness(mbs, settings, lam) if correct_constraints and C.shape[1] else np.zeros_like(K)
+    return M, K, D, C, K_geo
+
+
+def _reduced(T: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """``T^T a T``, symmetrized: a full-coordinate matrix in the independent coordinates."""
+    r = T.T @ a @ T
+    return 0.5 * (r + r.T)
+
+
+def _energy_parts(
+    model: Any, settings: Any, names: list[str], M: np.ndarray, K_plain: np.ndarray, K_geo: np.ndarray, D: np.ndarray, T: np.ndarray, ind: np.ndarray
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """``M``, ``K``, ``C`` by part (:func:`_part_matrices`) and the rigid translations X, Y, Z
+    that the constraints allow, all in the independent coordinates ``q = T q_i``."""
+    mass_parts, stiffness_parts, damping_parts = _part_matrices(model, settings, names, M, K_plain, K_geo, D, functools.partial(_reduced, T))
+    rigid: dict[str, np.ndarray] = {}
+    for axis, label in enumerate("XYZ"):
+        r = _rigid_translation(tuple(names), axis)
+        if np.abs(T @ r[ind] - r).max() < 1e-8:  # a translation the constraints allow
+            rigid[label] = r[ind]
+    return mass_parts, stiffness_parts, damping_parts, rigid
+
+
+def _input_matrices(model: Any, settings: Any, s: Scenario, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``B``, ``Bv`` (full coordinates) of the inputs :data:`FORCE_INPUTS` + ``DISPLACEMENT_INPUTS``."""
+    mbs = model.mbs
+    hop = np.array(mbs.systemData.GetNodeLTGODE2(model.hopper_node))
+    tro = np.array(mbs.systemData.GetNodeLTGODE2(model.trolley_node))
+    B = np.zeros((n, len(FORCE_INPUTS) + len(DISPLACEMENT_INPUTS)))
+    B[hop, np.arange(3)] = 1.0
+    B[tro[0], 3] = 1.0
+    contact_groups = [model.contacts[:2], model.contacts[2:], model.cart_contacts]  # r_left, r_right, ground_z
+    B[:, len(FORCE_INPUTS) :] = _displacement_input_columns(mbs, settings, contact_groups)
+    # the contacts' law acts on (d - r) and its rate alike: the rate term is c/k times the spring term
+    Bv = np.zeros_like(B)
+    Bv[:, len(FORCE_INPUTS) :] = (s.multibody.contact_damping / s.multibody.contact_stiffness) * B[:, len(FORCE_INPUTS) :]
+    return B, Bv
+
+
+#: outputs of the linear multibody model
+OUTPUTS = ("hopper_x", "hopper_y", "hopper_z", "hopper_ax", "hopper_ay", "hopper_az", "trolley_x")
+
+
+def _output_matrices(model: Any, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``Cd``, ``Ca`` of :data:`OUTPUTS` in the independent coordinates."""
+    mbs = model.mbs
+    n = T.shape[0]
+    hop = np.array(mbs.systemData.GetNodeLTGODE2(model.hopper_node))
+    tro = np.array(mbs.systemData.GetNodeLTGODE2(model.trolley_node))
+    Y = np.zeros((4, n))
+    Y[np.arange(3), hop] = 1.0
+    Y[3, tro[0]] = 1.0
+    Cd = np.vstack([Y[:3], np.zeros((3, n)), Y[3:]]) @ T
+    Ca = np.vstack([np.zeros((3, n)), Y[:3], np.zeros((1, n))]) @ T
+    return Cd, Ca
+
+
+def _linear_units(names: list[str], units: list[str], ind: np.ndarray) -> dict[str, str]:
+    """Units of the independent coordinates, the inputs and the outputs."""
+    unit_map = {names[i]: units[i] for i in ind}
+    unit_map.update({"F_hx": "N", "F_hy": "N", "F_hz": "N", "f_x": "N", "r_left": "m", "r_right": "m", "ground_z": "m"})
+    unit_map.update({f"hopper_{c}": "m" for c in "xyz"})
+    unit_map.update({f"hopper_a{c}": "m/s^2" for c in "xyz"})
+    unit_map["trolley_x"] = "m"
+    return unit_map
+
+
+def _linearization_map(model: Any, system: SecondOrderSystem, T: np.ndarray, names: list[str]) -> MultibodyLinearization:
+    """``system`` with the map back to the full coordinates: beams, their indices and the points' positions."""
+    mbs = model.mbs
+
+    def ltg(node: int) -> np.ndarray:
+        return np.array(mbs.systemData.GetNodeLTGODE2(node), dtype=int)
+
+    def reference(node: int) -> np.ndarray:
+        return np.array(mbs.GetNodeParameter(node, "referenceCoordinates")[:3], dtype=float)
+
+    return MultibodyLinearization(
+        system=system,
+        T=T,
+        names=tuple(names),
+        beams=list(model.flex) if model.beams == "flexible" else None,
+        beam_modal_index=[ltg(nm) for nm in model.beam_modal_nodes],
+        beam_frame_index=[ltg(nr) for nr in model.beam_ref_nodes],
+        beam_offset=[reference(nr) for nr in model.beam_ref_nodes],
+        points={name: (reference(node), ltg(node)[:3]) for name, node in (("trolley", model.trolley_node), ("hopper", model.hopper_node), ("cart", model.cart_node))},
+    )
+
+
 def linearize_multibody(
     scenario: Scenario,
     *,
@@ -307,29 +445,10 @@ def linearize_multibody(
         last three with their rate terms ``Bv``; outputs ``hopper_x/y/z`` [m], ``hopper_ax/ay/az`` [m/s²], ``trolley_x``
         [m]; and the map ``T`` back to the full coordinates for mode-shape files.
     """
-    import exudyn as exu
-
     from .simulate import MultibodySubsystem
 
-    span = scenario.machine.beams.span
-    x = x if x is not None else (scenario.vibration.trolley_position if scenario.vibration.trolley_position is not None else span / 2)
-    y = y if y is not None else scenario.initial.y
-    cond = drive_condition or scenario.vibration.drive_condition
-    if cond == "scenario":
-        cond = "servo" if scenario.drive.x.mode == "velocity" else "free"
-    if cond not in ("servo", "free", "locked"):
-        raise ValueError(f"drive_condition must be servo, free or locked (got {cond!r})")
-    x_mode = "velocity" if cond == "servo" else "free"
-    y_mode = "velocity" if scenario.drive.y.mode == "velocity" else "free"
-    drive = scenario.drive.model_copy(
-        update={
-            "x": scenario.drive.x.model_copy(update={"mode": x_mode, "distance": 0.0}),
-            "y": scenario.drive.y.model_copy(update={"mode": y_mode, "distance": 0.0}),
-        }
-    )
-    initial = scenario.initial.model_copy(update={"x": float(x), "y": float(y), "x_dot": 0.0, "y_dot": 0.0, "theta_x": 0.0, "theta_y": 0.0, "theta_x_dot": 0.0, "theta_y_dot": 0.0, "l_offset": 0.0, "settle": True})
-    mb = scenario.multibody.model_copy(update={k: v for k, v in (("hanger", hanger), ("beams", beams)) if v is not None})
-    s = scenario.model_copy(update={"drive": drive, "initial": initial, "multibody": mb})
+    s, cond, x, y = _parked_scenario(scenario, x, y, drive_condition, hanger, beams)
+    mb = s.multibody
     if mb.beams == "flexible" and flex is None:
         from ..errors import SpreadsimError
 
@@ -338,95 +457,37 @@ def linearize_multibody(
     sub = MultibodySubsystem(s, flex, hold_trolley=(cond == "locked"))
     sub.init()
     model = sub.model
-    mbs = model.mbs
-    settings = exu.SimulationSettings()
-    settings.solution.file.write = False
-    settings.linearSolver.solverType = exu.LinearSolverType.EigenDense
-    settings.staticSolver.verboseMode = 0
-    cfg = exu.ConfigurationType.Current
-    lam = np.array(mbs.systemData.GetAECoordinates(configuration=cfg))
-    M, K, D, C, _ = mbs.ComputeLinearizedSystem(settings, projectIntoConstraintNullspace=False, returnConstraintJacobian=True, returnConstraintNullspace=True)
-    M, K, D = (np.asarray(a, dtype=float) for a in (M, K, D))
+    settings = _linear_settings()
+    M, K_plain, D, C, K_geo = _full_matrices(model.mbs, settings, correct_constraints)
+    K = K_plain + K_geo
     n = M.shape[0]
-    C = np.asarray(C, dtype=float).reshape(n, -1) if np.size(C) else np.zeros((n, 0))
-    K_geo = geometric_stiffness(mbs, settings, lam) if correct_constraints and C.shape[1] else np.zeros_like(K)
-    K_plain, K = K, K + K_geo
     names, units = coordinate_names(model)
     # eliminate the wheels' spins rather than the trolley travel they are tied to
     T, ind = _independent_basis(C, n, preference=np.array([100.0 if nm.startswith("wheel_") else 1.0 for nm in names]))
-
-    def reduce(a: np.ndarray) -> np.ndarray:
-        r = T.T @ a @ T
-        return 0.5 * (r + r.T)
-
-    Mr, Kr, Dr = reduce(M), reduce(K), reduce(D)
-    mass_parts: dict[str, np.ndarray] = {}
-    stiffness_parts: dict[str, np.ndarray] = {}
-    damping_parts: dict[str, np.ndarray] = {}
-    rigid: dict[str, np.ndarray] = {}
-    if parts:
-        mass_parts, stiffness_parts, damping_parts = _part_matrices(model, settings, names, M, K_plain, K_geo, D, reduce)
-        for axis, label in enumerate("XYZ"):
-            r = _rigid_translation(tuple(names), axis)
-            if np.abs(T @ r[ind] - r).max() < 1e-8:  # a translation the constraints allow
-                rigid[label] = r[ind]
-    hop = np.array(mbs.systemData.GetNodeLTGODE2(model.hopper_node))
-    tro = np.array(mbs.systemData.GetNodeLTGODE2(model.trolley_node))
-    B = np.zeros((n, len(FORCE_INPUTS) + len(DISPLACEMENT_INPUTS)))
-    B[hop, np.arange(3)] = 1.0
-    B[tro[0], 3] = 1.0
-    contact_groups = [model.contacts[:2], model.contacts[2:], model.cart_contacts]  # r_left, r_right, ground_z
-    B[:, len(FORCE_INPUTS) :] = _displacement_input_columns(mbs, settings, contact_groups)
-    # the contacts' law acts on (d - r) and its rate alike: the rate term is c/k times the spring term
-    Bv = np.zeros_like(B)
-    Bv[:, len(FORCE_INPUTS) :] = (s.multibody.contact_damping / s.multibody.contact_stiffness) * B[:, len(FORCE_INPUTS) :]
-    Y = np.zeros((4, n))
-    Y[np.arange(3), hop] = 1.0
-    Y[3, tro[0]] = 1.0
-    Cd = np.vstack([Y[:3], np.zeros((3, n)), Y[3:]]) @ T
-    Ca = np.vstack([np.zeros((3, n)), Y[:3], np.zeros((1, n))]) @ T
-    coord_names = tuple(names[i] for i in ind)
-    unit_map = {names[i]: units[i] for i in ind}
-    unit_map.update({"F_hx": "N", "F_hy": "N", "F_hz": "N", "f_x": "N", "r_left": "m", "r_right": "m", "ground_z": "m"})
-    unit_map.update({f"hopper_{c}": "m" for c in "xyz"})
-    unit_map.update({f"hopper_a{c}": "m/s^2" for c in "xyz"})
-    unit_map["trolley_x"] = "m"
+    reduce = functools.partial(_reduced, T)
+    mass_parts, stiffness_parts, damping_parts, rigid = _energy_parts(model, settings, names, M, K_plain, K_geo, D, T, ind) if parts else ({}, {}, {}, {})
+    B, Bv = _input_matrices(model, settings, s, n)
+    Cd, Ca = _output_matrices(model, T)
     system = SecondOrderSystem(
-        M=Mr,
-        C=Dr,
-        K=Kr,
+        M=reduce(M),
+        C=reduce(D),
+        K=reduce(K),
         B=T.T @ B,
         Bv=T.T @ Bv,
-        coordinates=coord_names,
+        coordinates=tuple(names[i] for i in ind),
         inputs=FORCE_INPUTS + DISPLACEMENT_INPUTS,
-        outputs=("hopper_x", "hopper_y", "hopper_z", "hopper_ax", "hopper_ay", "hopper_az", "trolley_x"),
+        outputs=OUTPUTS,
         Cd=Cd,
         Cv=np.zeros_like(Cd),
         Ca=Ca,
-        units=unit_map,
+        units=_linear_units(names, units, ind),
         operating_point={"x": float(x), "y": float(y), "hopper_mass_kg": s.machine.hopper.mass, "constraint_correction": float(correct_constraints), "n_constraints": float(C.shape[1]), "hanger_rigid": float(mb.hanger == "rigid"), "beams_flexible": float(mb.beams == "flexible"), "drive_locked": float(cond == "locked"), "g": s.environment.gravity},
         mass_parts=mass_parts,
         damping_parts=damping_parts,
         stiffness_parts=stiffness_parts,
         rigid_directions=rigid,
     )
-
-    def ltg(node: int) -> np.ndarray:
-        return np.array(mbs.systemData.GetNodeLTGODE2(node), dtype=int)
-
-    def reference(node: int) -> np.ndarray:
-        return np.array(mbs.GetNodeParameter(node, "referenceCoordinates")[:3], dtype=float)
-
-    return MultibodyLinearization(
-        system=system,
-        T=T,
-        names=tuple(names),
-        beams=list(model.flex) if model.beams == "flexible" else None,
-        beam_modal_index=[ltg(nm) for nm in model.beam_modal_nodes],
-        beam_frame_index=[ltg(nr) for nr in model.beam_ref_nodes],
-        beam_offset=[reference(nr) for nr in model.beam_ref_nodes],
-        points={name: (reference(node), ltg(node)[:3]) for name, node in (("trolley", model.trolley_node), ("hopper", model.hopper_node), ("cart", model.cart_node))},
-    )
+    return _linearization_map(model, system, T, names)
 
 
 def _part_matrices(
