@@ -13,9 +13,11 @@ the bottom of the lower flange on the web plane (the convention of :mod:`spreads
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -150,6 +152,90 @@ def estimate_dofs(rectangles: Sequence[Rectangle], mesh: BeamMesh, quadratic: bo
     return 3 * nodes
 
 
+@contextlib.contextmanager
+def _gmsh_model(name: str) -> Iterator[Any]:
+    """gmsh with an empty model ``name``; initialized here if needed (keeping the caller's
+    signal handlers), the model removed and gmsh finalized again on the way out."""
+    import gmsh
+
+    initialized_here = not gmsh.isInitialized()
+    if initialized_here:
+        import signal
+
+        # gmsh resets Ctrl-C (and its library SIGTERM) to "kill the process"; keep the
+        # caller's handlers so an interrupt cleans up like anywhere else
+        handlers = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+        gmsh.initialize(["-noenv"], readConfigFiles=False, interruptible=False)
+        for sig, handler in handlers.items():
+            if handler is not None:
+                signal.signal(sig, handler)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.option.setNumber("General.Verbosity", 0)
+        gmsh.model.add(name)
+        yield gmsh
+    finally:
+        gmsh.model.remove() if gmsh.isInitialized() and gmsh.model.list() else None
+        if initialized_here:
+            gmsh.finalize()
+
+
+def _section_surfaces(geo: Any, ys: np.ndarray, zs: np.ndarray, ny: list[int], nz: list[int], cells: dict[tuple[int, int], int]) -> list[tuple[int, int]]:
+    """Transfinite, recombined plane surfaces of the occupied grid cells at x = 0, sharing
+    their points and lines; ``(surface tag, rectangle index)`` per cell."""
+    point: dict[tuple[int, int], int] = {}
+    line: dict[tuple[tuple[int, int], tuple[int, int]], int] = {}
+
+    def pt(i: int, j: int) -> int:
+        if (i, j) not in point:
+            point[(i, j)] = geo.addPoint(0.0, float(ys[i]), float(zs[j]))
+        return point[(i, j)]
+
+    def ln(a: tuple[int, int], b: tuple[int, int], n: int) -> int:
+        key = (a, b) if a < b else (b, a)
+        if key not in line:
+            tag = geo.addLine(pt(*key[0]), pt(*key[1]))
+            line[key] = tag
+            geo.mesh.setTransfiniteCurve(tag, n + 1)
+        tag = line[key]
+        return tag if key == (a, b) else -tag
+
+    surfaces = []
+    for (i, j), k in sorted(cells.items()):
+        c = [
+            ln((i, j), (i + 1, j), ny[i]),
+            ln((i + 1, j), (i + 1, j + 1), nz[j]),
+            ln((i + 1, j + 1), (i, j + 1), ny[i]),
+            ln((i, j + 1), (i, j), nz[j]),
+        ]
+        loop = geo.addCurveLoop(c)
+        s = geo.addPlaneSurface([loop])
+        geo.mesh.setTransfiniteSurface(s)
+        geo.mesh.setRecombine(2, s)
+        surfaces.append((s, k))
+    return surfaces
+
+
+def _hexahedra(gmsh: Any, volumes: list[int], surfaces: list[tuple[int, int]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Node coordinates, hexahedra (0-based node indices) and the rectangle index of each
+    hexahedron of the meshed ``volumes`` (one per section surface)."""
+    node_tags, coords, _ = gmsh.model.mesh.getNodes()
+    coords = coords.reshape(-1, 3)
+    index = np.full(int(node_tags.max()) + 1, -1, dtype=np.int64)
+    index[node_tags.astype(np.int64)] = np.arange(len(node_tags))
+    hex_list = []
+    part_list = []
+    for vol, (_, k) in zip(volumes, surfaces):
+        types, _, enodes = gmsh.model.mesh.getElements(3, vol)
+        for etype, en in zip(types, enodes):
+            if etype != 5:
+                raise RuntimeError(f"gmsh produced non-hexahedral elements (type {etype})")
+            conn = index[en.astype(np.int64)].reshape(-1, 8)
+            hex_list.append(conn)
+            part_list.append(np.full(len(conn), k, dtype=np.int32))
+    return coords, np.concatenate(hex_list), np.concatenate(part_list)
+
+
 def mesh_beam(
     section: Section,
     span: float,
@@ -173,56 +259,11 @@ def mesh_beam(
     -------
     BeamMeshData
     """
-    import gmsh
-
     rects = list(rectangles) if rectangles is not None else section_rectangles(section)
     ys, zs, ny, nz, cells = section_grid(rects, mesh)
-    initialized_here = not gmsh.isInitialized()
-    if initialized_here:
-        import signal
-
-        # gmsh resets Ctrl-C (and its library SIGTERM) to "kill the process"; keep the
-        # caller's handlers so an interrupt cleans up like anywhere else
-        handlers = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
-        gmsh.initialize(["-noenv"], readConfigFiles=False, interruptible=False)
-        for sig, handler in handlers.items():
-            if handler is not None:
-                signal.signal(sig, handler)
-    try:
-        gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.option.setNumber("General.Verbosity", 0)
-        gmsh.model.add("spreadsim_beam")
+    with _gmsh_model("spreadsim_beam") as gmsh:
         geo = gmsh.model.geo
-        point: dict[tuple[int, int], int] = {}
-        line: dict[tuple[tuple[int, int], tuple[int, int]], int] = {}
-
-        def pt(i: int, j: int) -> int:
-            if (i, j) not in point:
-                point[(i, j)] = geo.addPoint(0.0, float(ys[i]), float(zs[j]))
-            return point[(i, j)]
-
-        def ln(a: tuple[int, int], b: tuple[int, int], n: int) -> int:
-            key = (a, b) if a < b else (b, a)
-            if key not in line:
-                tag = geo.addLine(pt(*key[0]), pt(*key[1]))
-                line[key] = tag
-                geo.mesh.setTransfiniteCurve(tag, n + 1)
-            tag = line[key]
-            return tag if key == (a, b) else -tag
-
-        surfaces = []
-        for (i, j), k in sorted(cells.items()):
-            c = [
-                ln((i, j), (i + 1, j), ny[i]),
-                ln((i + 1, j), (i + 1, j + 1), nz[j]),
-                ln((i + 1, j + 1), (i, j + 1), ny[i]),
-                ln((i, j + 1), (i, j), nz[j]),
-            ]
-            loop = geo.addCurveLoop(c)
-            s = geo.addPlaneSurface([loop])
-            geo.mesh.setTransfiniteSurface(s)
-            geo.mesh.setRecombine(2, s)
-            surfaces.append((s, k))
+        surfaces = _section_surfaces(geo, ys, zs, ny, nz, cells)
         out = geo.extrude([(2, s) for s, _ in surfaces], span, 0.0, 0.0, numElements=[mesh.elements_along], recombine=True)
         geo.synchronize()
         volumes = [tag for dim, tag in out if dim == 3]
@@ -230,26 +271,8 @@ def mesh_beam(
             raise RuntimeError("gmsh extrusion returned an unexpected number of volumes")
         gmsh.model.mesh.generate(3)
         gmsh.model.mesh.removeDuplicateNodes()
-        node_tags, coords, _ = gmsh.model.mesh.getNodes()
-        coords = coords.reshape(-1, 3)
-        index = np.full(int(node_tags.max()) + 1, -1, dtype=np.int64)
-        index[node_tags.astype(np.int64)] = np.arange(len(node_tags))
-        hex_list = []
-        part_list = []
-        for vol, (_, k) in zip(volumes, surfaces):
-            types, _, enodes = gmsh.model.mesh.getElements(3, vol)
-            for etype, en in zip(types, enodes):
-                if etype != 5:
-                    raise RuntimeError(f"gmsh produced non-hexahedral elements (type {etype})")
-                conn = index[en.astype(np.int64)].reshape(-1, 8)
-                hex_list.append(conn)
-                part_list.append(np.full(len(conn), k, dtype=np.int32))
-    finally:
-        gmsh.model.remove() if gmsh.isInitialized() and gmsh.model.list() else None
-        if initialized_here:
-            gmsh.finalize()
-    hexes = np.concatenate(hex_list)
-    part = np.concatenate(part_list)
+        coords, hexes, part = _hexahedra(gmsh, volumes, surfaces)
+    # keep only the nodes the hexahedra use, renumbered in their order
     used = np.unique(hexes)
     remap = np.full(len(coords), -1, dtype=np.int64)
     remap[used] = np.arange(len(used))
