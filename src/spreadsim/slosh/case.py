@@ -555,20 +555,8 @@ def function_objects(case: SloshCase) -> dict[str, Any]:
     return fo
 
 
-def write_case(case: SloshCase, directory: str | Path) -> Path:
-    """Write the OpenFOAM case of ``case`` into ``directory`` (created; must be empty).
-
-    Returns
-    -------
-    pathlib.Path
-        The case directory.
-    """
-    root = Path(directory)
-    root.mkdir(parents=True, exist_ok=True)
-    if any(root.iterdir()):
-        raise FileExistsError(f"case directory {root} is not empty")
-    system, constant, zero = root / "system", root / "constant", root / "0"
-    m = case.mesh
+def _write_mesh_dicts(system: Path, constant: Path, m: Any) -> None:
+    """``blockMeshDict`` and, for a funnel, the cell order ``renumberMesh`` applies."""
     _write(system / "blockMeshDict", m.block_mesh_dict())
     if m.cell_order is not None:  # funnel: skewed cells at even indices (see mesh.py)
         _write(system / "renumberMeshDict", {"sortCoupledFaceCells": False, "writeMaps": False, "method": "manual",
@@ -577,7 +565,11 @@ def write_case(case: SloshCase, directory: str | Path) -> Path:
         (constant / "cellMap").write_text(
             "FoamFile { version 2.0; format ascii; class labelList; location \"constant\"; object cellMap; }\n"
             f"{m.n_cells}\n(\n" + "\n".join(str(int(v)) for v in m.cell_order) + "\n)\n")
-    control = {
+
+
+def _control_dict(case: SloshCase) -> dict[str, Any]:
+    """``controlDict``: interFoam to ``t_end`` with an adaptive step, ascii snapshots, the function objects."""
+    return {
         "application": "interFoam", "startFrom": "latestTime", "startTime": 0, "stopAt": "endTime",
         "endTime": case.t_end, "deltaT": 1e-4, "writeControl": "adjustableRunTime",
         "writeInterval": case.write_interval, "purgeWrite": 0, "writeFormat": "ascii", "writePrecision": 8,
@@ -586,8 +578,10 @@ def write_case(case: SloshCase, directory: str | Path) -> Path:
         "maxDeltaT": min(case.sample_interval, case.max_time_step),
         "functions": {"#include": '"functions"'},
     }
-    _write(system / "controlDict", control)
-    _write(system / "functions", function_objects(case))
+
+
+def _write_numerics(system: Path, case: SloshCase) -> None:
+    """``fvSchemes``, ``fvSolution`` and ``decomposeParDict``."""
     # the funnel's trapezoid layer has skewed, non-orthogonal cells: limit the correction
     sn_grad = "limited corrected 0.5" if case.section.is_funnel else "corrected"
     n_non_orth = 1 if case.section.is_funnel else 0
@@ -614,13 +608,21 @@ def write_case(case: SloshCase, directory: str | Path) -> Path:
     _write(system / "decomposeParDict", {"numberOfSubdomains": max(1, case.n_procs), "method": "simple",
                                          "coeffs": {"n": [max(1, case.n_procs), 1, 1]},
                                          "simpleCoeffs": {"n": [max(1, case.n_procs), 1, 1], "delta": 0.001}})
+
+
+def _set_fields_dict(case: SloshCase) -> dict[str, Any]:
+    """``setFieldsDict``: concrete (moving at ``initial_velocity``) below the fill height, up to ``fill_width``."""
     fill_x = case.fill_width if case.fill_width is not None else case.section.width + 1.0
-    _write(system / "setFieldsDict", {
+    return {
         "defaultFieldValues": ["volScalarFieldValue", ALPHA, 0, "volVectorFieldValue", "U", [0, 0, 0]],
         "regions": ["boxToCell", {"box": ([-1.0, -1.0, -1.0], [fill_x, 1.0e3, case.section.fill_height]),
                                   "fieldValues": ["volScalarFieldValue", ALPHA, 1,
                                                   "volVectorFieldValue", "U", [case.initial_velocity, 0, 0]]}],
-    })
+    }
+
+
+def _write_constant(constant: Path, case: SloshCase) -> None:
+    """Gravity, the laminar two-phase transport properties and the hopper's acceleration source."""
     _write(constant / "g", {"dimensions": "[0 1 -2 0 0 0 0]", "value": [0.0, 0.0, -case.gravity]},
            cls="uniformDimensionedVectorField")
     _write(constant / "turbulenceProperties", {"simulationType": "laminar"})
@@ -639,6 +641,10 @@ def write_case(case: SloshCase, directory: str | Path) -> Path:
         _write(constant / "fvOptions", {"hopperAcceleration": {
             "type": "tabulatedAccelerationSource", "active": "yes",
             "tabulatedAccelerationSourceCoeffs": {"timeDataFileName": '"<constant>/acceleration.dat"'}}})
+
+
+def _write_initial_fields(zero: Path, case: SloshCase) -> None:
+    """``0/U``, ``0/p_rgh`` and the phase fraction (non-uniform where the section needs it)."""
     wall_u = {"type": "noSlip"} if case.wall == "no_slip" else {"type": "slip"}
     _write(zero / "U", {"dimensions": "[0 1 -1 0 0 0 0]", "internalField": "uniform (0 0 0)",
                         "boundaryField": _boundary(case, {"wall": wall_u, "atmosphere": {
@@ -654,6 +660,28 @@ def write_case(case: SloshCase, directory: str | Path) -> Path:
            cls="volScalarField")
     if alpha is not None:
         _write_nonuniform(zero / ALPHA, alpha)
+
+
+def write_case(case: SloshCase, directory: str | Path) -> Path:
+    """Write the OpenFOAM case of ``case`` into ``directory`` (created; must be empty).
+
+    Returns
+    -------
+    pathlib.Path
+        The case directory.
+    """
+    root = Path(directory)
+    root.mkdir(parents=True, exist_ok=True)
+    if any(root.iterdir()):
+        raise FileExistsError(f"case directory {root} is not empty")
+    system, constant, zero = root / "system", root / "constant", root / "0"
+    _write_mesh_dicts(system, constant, case.mesh)
+    _write(system / "controlDict", _control_dict(case))
+    _write(system / "functions", function_objects(case))
+    _write_numerics(system, case)
+    _write(system / "setFieldsDict", _set_fields_dict(case))
+    _write_constant(constant, case)
+    _write_initial_fields(zero, case)
     (root / "case.foam").write_text("")
     return root
 
