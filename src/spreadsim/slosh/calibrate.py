@@ -133,6 +133,107 @@ def _autocorrelation_time(r: np.ndarray) -> float:
     return float(tau)
 
 
+@dataclass(frozen=True)
+class _DampedCosines:
+    """The least-squares problem of :func:`fit_damped_modes`: signals ``yy`` sampled at
+    ``tau`` (window start at 0), each an offset plus damped cosines of ``nm`` shared modes.
+
+    The parameter vector is ``[f (nm), z (nm), amplitudes of signal 0 (1 + 2 nm), …]``.
+    """
+
+    tau: np.ndarray
+    yy: list[np.ndarray]
+    nm: int
+
+    @property
+    def ns(self) -> int:
+        """Number of signals."""
+        return len(self.yy)
+
+    @property
+    def la(self) -> int:
+        """Linear parameters (offset, cosine and sine amplitudes) per signal."""
+        return 1 + 2 * self.nm
+
+    def linear(self, f: np.ndarray, z: np.ndarray) -> list[np.ndarray]:
+        """Best amplitudes of every signal for the modes ``f``, ``z`` (linear least squares)."""
+        a = _basis(self.tau, f, z)
+        return [np.linalg.lstsq(a, y, rcond=None)[0] for y in self.yy]
+
+    def pack(self, f: np.ndarray, z: np.ndarray, amps: list[np.ndarray]) -> np.ndarray:
+        return np.concatenate([f, z] + amps)
+
+    def unpack(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+        nm, la = self.nm, self.la
+        return p[:nm], p[nm:2 * nm], [p[2 * nm + i * la: 2 * nm + (i + 1) * la] for i in range(self.ns)]
+
+    def resid(self, p: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """Residuals of all signals, each divided by its weight ``w[i]``."""
+        f, z, amps = self.unpack(p)
+        a = _basis(self.tau, f, z)
+        return np.concatenate([(a @ amps[i] - self.yy[i]) / w[i] for i in range(self.ns)])
+
+    def linear_cost(self, f: np.ndarray, z: np.ndarray, scale: np.ndarray) -> float:
+        """Sum of the scaled squared residuals with the best amplitudes for ``f``, ``z``."""
+        a = _basis(self.tau, f, z)
+        return sum(float(np.sum((a @ np.linalg.lstsq(a, y, rcond=None)[0] - y) ** 2)) / sc**2
+                   for y, sc in zip(self.yy, scale))
+
+
+def _start_point(problem: _DampedCosines, f0: np.ndarray, damping_ratio: float, scale: np.ndarray) -> np.ndarray:
+    """Start parameters: the theory frequencies, the lowest one scanned by linear least
+    squares (the CFD modes sit a few % below potential theory), and their best amplitudes."""
+    nm = problem.nm
+    z_start = np.full(nm, damping_ratio)
+    scan = np.arange(0.80, 1.101, 0.01)
+    costs = [problem.linear_cost(f0 * np.where(np.arange(nm) == 0, s, 1.0), z_start, scale) for s in scan]
+    f_start = f0 * np.where(np.arange(nm) == 0, scan[int(np.argmin(costs))], 1.0)
+    return problem.pack(f_start, z_start, problem.linear(f_start, z_start))
+
+
+def _two_pass_fit(problem: _DampedCosines, p0: np.ndarray, lo: np.ndarray, hi: np.ndarray, scale: np.ndarray) -> tuple[Any, np.ndarray]:
+    """Nonlinear least squares weighted by the signals' spread, then again weighted by each
+    signal's residual RMS; the second solution and its weights."""
+    from scipy.optimize import least_squares
+
+    best = least_squares(problem.resid, p0, bounds=(lo, hi), args=(scale,), x_scale="jac", method="trf")
+    r0 = problem.resid(best.x, np.ones(problem.ns)).reshape(problem.ns, -1)
+    w = np.array([max(float(np.sqrt(np.mean(r * r))), 1e-300) for r in r0])
+    return least_squares(problem.resid, best.x, bounds=(lo, hi), args=(w,), x_scale="jac", method="trf"), w
+
+
+def _bound_reached(x: np.ndarray, lo: np.ndarray, hi: np.ndarray, orders: tuple[int, ...]) -> str | None:
+    """Which frequency or damping ratio of ``x`` (``nm`` each, first) sits at its bound (None: none)."""
+    nm = len(orders)
+    at_bound = np.isclose(x[:2 * nm], lo[:2 * nm], rtol=1e-6, atol=1e-9) | np.isclose(x[:2 * nm], hi[:2 * nm], rtol=1e-6, atol=1e-9)
+    if not np.any(at_bound):
+        return None
+    k = int(np.nonzero(at_bound)[0][0])
+    what = "frequency" if k < nm else "damping ratio"
+    return f"the {what} of mode {orders[k % nm]} is at its bound"
+
+
+def _sigmas(problem: _DampedCosines, sol: Any, w: np.ndarray) -> tuple[np.ndarray, float, np.ndarray] | str:
+    """1-sigma of the frequencies and damping ratios (``cov = s² (JᵀJ)⁻¹`` times the
+    residuals' autocorrelation time), that time, and the unweighted residuals per signal;
+    or why there are none."""
+    r = sol.fun
+    n, p = r.size, sol.x.size
+    s2 = float(r @ r) / max(n - p, 1)
+    jac = sol.jac
+    try:
+        cov = s2 * np.linalg.inv(jac.T @ jac)
+    except np.linalg.LinAlgError:
+        return "singular Jacobian"
+    rr = (r.reshape(problem.ns, -1) * w[:, None])
+    corr = max(_autocorrelation_time(ri) for ri in rr)
+    cov = cov * max(corr, 1.0)
+    sig = np.sqrt(np.clip(np.diag(cov)[:2 * problem.nm], 0.0, None))
+    if not np.all(np.isfinite(sig)):
+        return "non-finite covariance"
+    return sig, corr, rr
+
+
 def fit_damped_modes(t: np.ndarray, signals: Sequence[np.ndarray], frequencies_hz: Sequence[float],
                      orders: Sequence[int] | None = None, damping_ratio: float = 0.05, t_min: float = 0.0,
                      t_max: float | None = None, min_periods: float = MIN_PERIODS) -> MultiModeFit:
@@ -164,8 +265,6 @@ def fit_damped_modes(t: np.ndarray, signals: Sequence[np.ndarray], frequencies_h
         integrated autocorrelation time), or no modes and a ``reason`` (record too
         short, no convergence, a parameter at its bound, singular Jacobian).
     """
-    from scipy.optimize import least_squares
-
     t = np.asarray(t, dtype=float)
     ys = [np.asarray(y, dtype=float) for y in signals]
     f0 = np.asarray(frequencies_hz, dtype=float)
@@ -190,71 +289,21 @@ def fit_damped_modes(t: np.ndarray, signals: Sequence[np.ndarray], frequencies_h
         return refuse(f"too few samples ({tt.size}) for {nm} modes")
     if not all(np.all(np.isfinite(y)) for y in yy):
         return refuse("non-finite samples in the window")
-    tau = tt - tt[0]
-    ns, la = len(yy), 1 + 2 * nm
-
-    def linear(f: np.ndarray, z: np.ndarray) -> list[np.ndarray]:
-        a = _basis(tau, f, z)
-        return [np.linalg.lstsq(a, y, rcond=None)[0] for y in yy]
-
-    def pack(f: np.ndarray, z: np.ndarray, amps: list[np.ndarray]) -> np.ndarray:
-        return np.concatenate([f, z] + amps)
-
-    def unpack(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
-        return p[:nm], p[nm:2 * nm], [p[2 * nm + i * la: 2 * nm + (i + 1) * la] for i in range(ns)]
-
+    problem = _DampedCosines(tt - tt[0], yy, nm)
     scale = np.array([max(float(np.std(y)), 1e-300) for y in yy])
-
-    def resid(p: np.ndarray, w: np.ndarray) -> np.ndarray:
-        f, z, amps = unpack(p)
-        a = _basis(tau, f, z)
-        return np.concatenate([(a @ amps[i] - yy[i]) / w[i] for i in range(ns)])
-
-    lo = np.concatenate([0.6 * f0, np.full(nm, -0.2), np.full(ns * la, -np.inf)])
-    hi = np.concatenate([1.4 * f0, np.full(nm, 0.9), np.full(ns * la, np.inf)])
-    # start: the theory frequencies, the lowest one scanned by linear least squares (the
-    # CFD modes sit a few % below potential theory)
-    z_start = np.full(nm, damping_ratio)
-
-    def linear_cost(f: np.ndarray) -> float:
-        a = _basis(tau, f, z_start)
-        return sum(float(np.sum((a @ np.linalg.lstsq(a, y, rcond=None)[0] - y) ** 2)) / sc**2
-                   for y, sc in zip(yy, scale))
-
-    scan = np.arange(0.80, 1.101, 0.01)
-    costs = [linear_cost(f0 * np.where(np.arange(nm) == 0, s, 1.0)) for s in scan]
-    f_start = f0 * np.where(np.arange(nm) == 0, scan[int(np.argmin(costs))], 1.0)
-    p0 = pack(f_start, z_start, linear(f_start, z_start))
-    best = least_squares(resid, p0, bounds=(lo, hi), args=(scale,), x_scale="jac", method="trf")
-    # second pass: weights = residual RMS of each signal
-    f, z, amps = unpack(best.x)
-    r0 = resid(best.x, np.ones(ns)).reshape(ns, -1)
-    w = np.array([max(float(np.sqrt(np.mean(r * r))), 1e-300) for r in r0])
-    sol = least_squares(resid, best.x, bounds=(lo, hi), args=(w,), x_scale="jac", method="trf")
+    lo = np.concatenate([0.6 * f0, np.full(nm, -0.2), np.full(problem.ns * problem.la, -np.inf)])
+    hi = np.concatenate([1.4 * f0, np.full(nm, 0.9), np.full(problem.ns * problem.la, np.inf)])
+    sol, w = _two_pass_fit(problem, _start_point(problem, f0, damping_ratio, scale), lo, hi, scale)
     if not sol.success:
         return refuse(f"fit did not converge: {sol.message}")
-    f, z, amps = unpack(sol.x)
-    nl_lo, nl_hi = lo[:2 * nm], hi[:2 * nm]
-    at_bound = np.isclose(sol.x[:2 * nm], nl_lo, rtol=1e-6, atol=1e-9) | np.isclose(sol.x[:2 * nm], nl_hi, rtol=1e-6,
-                                                                                     atol=1e-9)
-    if np.any(at_bound):
-        k = int(np.nonzero(at_bound)[0][0])
-        what = "frequency" if k < nm else "damping ratio"
-        return refuse(f"fit did not converge: the {what} of mode {orders[k % nm]} is at its bound")
-    r = sol.fun
-    n, p = r.size, sol.x.size
-    s2 = float(r @ r) / max(n - p, 1)
-    jac = sol.jac
-    try:
-        cov = s2 * np.linalg.inv(jac.T @ jac)
-    except np.linalg.LinAlgError:
-        return refuse("fit did not converge: singular Jacobian")
-    rr = (r.reshape(ns, -1) * w[:, None])
-    corr = max(_autocorrelation_time(ri) for ri in rr)
-    cov = cov * max(corr, 1.0)
-    sig = np.sqrt(np.clip(np.diag(cov)[:2 * nm], 0.0, None))
-    if not np.all(np.isfinite(sig)):
-        return refuse("fit did not converge: non-finite covariance")
+    bound = _bound_reached(sol.x, lo, hi, orders)
+    if bound is not None:
+        return refuse(f"fit did not converge: {bound}")
+    sigmas = _sigmas(problem, sol, w)
+    if isinstance(sigmas, str):
+        return refuse(f"fit did not converge: {sigmas}")
+    sig, corr, rr = sigmas
+    f, z, amps = problem.unpack(sol.x)
     modes = tuple(ModeEstimate(orders[j], float(f[j]), float(sig[j]), float(z[j]), float(sig[nm + j]))
                   for j in range(nm))
     rms_rel = tuple(float(np.sqrt(np.mean(ri * ri)) / max(float(np.std(yi)), 1e-300)) for ri, yi in zip(rr, yy))
