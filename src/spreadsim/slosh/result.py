@@ -138,15 +138,31 @@ class SloshResult:
         ``settle_time_fit_s`` is the envelope of the single damped-sine fit
         (:meth:`first_mode`).
         """
+        cal = self.calibration()
+        out: dict[str, Any] = {**self._surface_summary(), **self._first_mode_summary(cal), **self._load_summary(),
+                               **self._volume_summary(), **self._case_summary(), "calibration": cal.summary()}
+        if not math.isfinite(out["settle_time_s"]):
+            out.setdefault("notes", {})["settle_time_s"] = (f"the surface did not stay below 5 % of its peak within the "
+                                                            f"{self.case.t_end:g} s run (settle_time_fit_s extrapolates the fitted decay)")
+        if self.case.mesh.is_3d:
+            out.update(self._box_summary())
+        if self.run is not None:
+            out.update({
+                "wall_time_s": self.run.wall_time + self.python_time,
+                "timing_s": {"solver": self.run.wall_time, "python": self.python_time},
+                "n_procs": self.run.n_procs,
+                "time_steps": self.run.n_steps,
+                "max_courant": self.run.max_courant,
+            })
+        return out
+
+    def _surface_summary(self) -> dict[str, Any]:
+        """Peak surface heights at the observation section, the wall and over the profile, and the settling times."""
         c = self.case
-        sec = c.section
-        depth = self.depth
-        tot = self.total_factor
         obs = self.observation
         peak_h, peak_t = analysis.peak(self.t, obs)
         wall_name = "left_wall" if self.observation_side == "left" else "right_wall"
         wall_h, wall_t = analysis.peak(self.t, self.eta[wall_name])
-        prof_peak = float(np.max(self.eta_profile)) if self.eta_profile.size else float("nan")
         fit = self.first_mode()
         # settled: |eta| below 5 % of the peak from then on, for at least half a period before the end
         settle = analysis.settle_time(self.t, obs, 0.05)
@@ -156,6 +172,48 @@ class SloshResult:
         settle_fit = float("nan")
         if fit is not None and fit.decay > 0 and peak_h > 0:
             settle_fit = max(0.0, math.log(abs(fit.amplitude) / (0.05 * peak_h)) / fit.decay)
+        return {
+            "peak_height_m": peak_h,
+            "peak_time_s": peak_t,
+            "peak_side": self.observation_side,
+            "observation_offset_m": c.observation_offset,
+            "observation_x_m": self.columns["left_obs" if self.observation_side == "left" else "right_obs"],
+            "wall_peak_height_m": wall_h,
+            "wall_peak_time_s": wall_t,
+            "profile_peak_height_m": float(np.max(self.eta_profile)) if self.eta_profile.size else float("nan"),
+            "settle_time_s": settle,
+            "settle_time_fit_s": settle_fit,
+        }
+
+    def _first_mode_summary(self, cal: Any) -> dict[str, float]:
+        """Mode 1 of the calibration (NaN without one) and potential theory's frequency."""
+        sec, c = self.case.section, self.case
+        m1 = cal.first_mode
+        mean_depth = sec.area_below(sec.fill_height) / sec.width
+        return {
+            "first_mode_hz": m1.frequency_hz if m1 else float("nan"),
+            "first_mode_sigma_hz": m1.frequency_sigma_hz if m1 else float("nan"),
+            "first_mode_decay_per_s": 2 * math.pi * m1.frequency_hz * m1.damping_ratio if m1 else float("nan"),
+            "first_mode_damping_ratio": m1.damping_ratio if m1 else float("nan"),
+            "first_mode_damping_ratio_sigma": m1.damping_ratio_sigma if m1 else float("nan"),
+            "first_mode_potential_theory_hz": analysis.potential_frequency(sec.width, mean_depth, c.gravity),
+        }
+
+    def _start_impulse_theory(self) -> float:
+        """Impulse of the concrete's non-sloshing mass started at ``initial_velocity`` [N s/m]
+        (potential theory, rectangular section; NaN otherwise)."""
+        c, sec = self.case, self.case.section
+        if sec.is_funnel or c.initial_velocity == 0.0:
+            return float("nan")
+        from .equivalent import slosh_modes
+
+        rho = c.rheology.density
+        sloshing = sum(md.mass for md in slosh_modes(sec.width, 1.0, sec.fill_height, rho, n_modes=400))
+        return (rho * sec.width * sec.fill_height - sloshing) * c.initial_velocity
+
+    def _load_summary(self) -> dict[str, float]:
+        """Largest wall force along X and moment about Y after the start window, and the start impulse."""
+        tot, depth = self.total_factor, self.depth
         late = self.t_forces >= IMPULSE_WINDOW
         fx = self.force[:, 0]
         fx_late = fx[late] if late.any() else fx
@@ -166,36 +224,7 @@ class SloshResult:
         impulse = float(fx[0] * self.t_forces[0]) if fx.size else float("nan")
         impulse_window = float(np.sum(fx[early] * np.diff(np.concatenate([[0.0], self.t_forces]))[early]))
         my_max = float(np.max(np.abs(self.moment[late, 1]))) if late.any() else float("nan")
-        impulse_theory = float("nan")
-        if not sec.is_funnel and c.initial_velocity != 0.0:
-            from .equivalent import slosh_modes
-
-            rho = c.rheology.density
-            sloshing = sum(md.mass for md in slosh_modes(sec.width, 1.0, sec.fill_height, rho, n_modes=400))
-            impulse_theory = (rho * sec.width * sec.fill_height - sloshing) * c.initial_velocity
-        v0 = float(self.volume[0]) * tot / depth if self.volume.size else float("nan")  # area [m^2]
-        vol_rel = self.volume / self.volume[0] - 1.0 if self.volume.size else np.array([np.nan])
-        mean_depth = sec.area_below(sec.fill_height) / sec.width
-        cal = self.calibration()
-        m1 = cal.first_mode
-        f_theory = analysis.potential_frequency(sec.width, mean_depth, c.gravity)
-        out: dict[str, Any] = {
-            "peak_height_m": peak_h,
-            "peak_time_s": peak_t,
-            "peak_side": self.observation_side,
-            "observation_offset_m": c.observation_offset,
-            "observation_x_m": self.columns["left_obs" if self.observation_side == "left" else "right_obs"],
-            "wall_peak_height_m": wall_h,
-            "wall_peak_time_s": wall_t,
-            "profile_peak_height_m": prof_peak,
-            "settle_time_s": settle,
-            "settle_time_fit_s": settle_fit,
-            "first_mode_hz": m1.frequency_hz if m1 else float("nan"),
-            "first_mode_sigma_hz": m1.frequency_sigma_hz if m1 else float("nan"),
-            "first_mode_decay_per_s": 2 * math.pi * m1.frequency_hz * m1.damping_ratio if m1 else float("nan"),
-            "first_mode_damping_ratio": m1.damping_ratio if m1 else float("nan"),
-            "first_mode_damping_ratio_sigma": m1.damping_ratio_sigma if m1 else float("nan"),
-            "first_mode_potential_theory_hz": f_theory,
+        return {
             "max_force_x_N_per_m": float(fx_late[j]) * tot / depth,
             "max_force_x_time_s": float(self.t_forces[late][j]) if late.any() else float(self.t_forces[j]),
             "max_force_x_N": float(fx_late[j]) * tot,
@@ -203,12 +232,25 @@ class SloshResult:
             "max_abs_moment_y_Nm": my_max * tot,
             "start_impulse_x_Ns_per_m": impulse * tot / depth,
             "start_impulse_x_Ns": impulse * tot,
-            "start_impulse_potential_theory_x_Ns_per_m": impulse_theory,
+            "start_impulse_potential_theory_x_Ns_per_m": self._start_impulse_theory(),
             "start_window_impulse_x_Ns_per_m": impulse_window * tot / depth,
+        }
+
+    def _volume_summary(self) -> dict[str, float]:
+        """Concrete volume change of the run and its area / volume at the start."""
+        v0 = float(self.volume[0]) * self.total_factor / self.depth if self.volume.size else float("nan")  # area [m^2]
+        vol_rel = self.volume / self.volume[0] - 1.0 if self.volume.size else np.array([np.nan])
+        return {
             "volume_change_rel": float(vol_rel[-1]),
             "volume_change_max_rel": float(np.max(np.abs(vol_rel))),
             "area_m2": v0,
-            "volume_m3": v0 * depth,
+            "volume_m3": v0 * self.depth,
+        }
+
+    def _case_summary(self) -> dict[str, Any]:
+        """What was run: dimension, mesh, duration, shape, rheology, loading, reference point, depth."""
+        c, sec = self.case, self.case.section
+        return {
             "dimension": "3d" if c.mesh.is_3d else "2d",
             "loads_are": "per unit depth x depth_m (2D section)" if self.per_unit_depth else "totals of the 3D box",
             "mesh_cells": c.mesh.n_cells,
@@ -223,34 +265,26 @@ class SloshResult:
             "loading": "acceleration" if c.has_acceleration else "initial_velocity",
             "initial_velocity_m_s": c.initial_velocity,
             "moment_reference_xz_m": list(c.reference_point),
-            "depth_m": depth,
-            "calibration": cal.summary(),
+            "depth_m": self.depth,
         }
-        if not math.isfinite(settle):
-            out.setdefault("notes", {})["settle_time_s"] = (f"the surface did not stay below 5 % of its peak within the "
-                                                            f"{c.t_end:g} s run (settle_time_fit_s extrapolates the fitted decay)")
-        if c.mesh.is_3d:
-            fit_y = self.first_mode("y")
-            fy = self.force_y[late] if late.any() else self.force_y
-            out.update({
-                "observation_y_m": self.column_y.get("left_obs", float("nan")),
-                "max_abs_force_y_N": float(np.max(np.abs(fy))) if fy.size else float("nan"),
-                "max_abs_moment_x_Nm": float(np.max(np.abs(self.moment[late, 0]))) if late.any() else float("nan"),
-                "max_abs_moment_z_Nm": float(np.max(np.abs(self.moment[late, 2]))) if late.any() else float("nan"),
-                "peak_height_y_m": float(max(np.max(self.eta["front_obs"]), np.max(self.eta["back_obs"]))),
-                "first_mode_y_hz": fit_y.frequency if fit_y else float("nan"),
-                "first_mode_y_damping_ratio": fit_y.damping_ratio if fit_y else float("nan"),
-                "first_mode_y_potential_theory_hz": analysis.potential_frequency(depth, mean_depth, c.gravity),
-            })
-        if self.run is not None:
-            out.update({
-                "wall_time_s": self.run.wall_time + self.python_time,
-                "timing_s": {"solver": self.run.wall_time, "python": self.python_time},
-                "n_procs": self.run.n_procs,
-                "time_steps": self.run.n_steps,
-                "max_courant": self.run.max_courant,
-            })
-        return out
+
+    def _box_summary(self) -> dict[str, float]:
+        """The Y direction of the 3D box: loads, surface peak and first mode."""
+        sec, c = self.case.section, self.case
+        late = self.t_forces >= IMPULSE_WINDOW
+        fit_y = self.first_mode("y")
+        fy = self.force_y[late] if late.any() else self.force_y
+        mean_depth = sec.area_below(sec.fill_height) / sec.width
+        return {
+            "observation_y_m": self.column_y.get("left_obs", float("nan")),
+            "max_abs_force_y_N": float(np.max(np.abs(fy))) if fy.size else float("nan"),
+            "max_abs_moment_x_Nm": float(np.max(np.abs(self.moment[late, 0]))) if late.any() else float("nan"),
+            "max_abs_moment_z_Nm": float(np.max(np.abs(self.moment[late, 2]))) if late.any() else float("nan"),
+            "peak_height_y_m": float(max(np.max(self.eta["front_obs"]), np.max(self.eta["back_obs"]))),
+            "first_mode_y_hz": fit_y.frequency if fit_y else float("nan"),
+            "first_mode_y_damping_ratio": fit_y.damping_ratio if fit_y else float("nan"),
+            "first_mode_y_potential_theory_hz": analysis.potential_frequency(self.depth, mean_depth, c.gravity),
+        }
 
     def to_xarray(self) -> Any:
         """All series as an :class:`xarray.Dataset` (one time coordinate per sampling)."""
