@@ -597,6 +597,41 @@ def load_errors(result: Any, frequencies_hz: Sequence[float | None] | None, damp
     return LoadErrors(out[0], out[1], out[2], out[3], win)
 
 
+def _run_description(c: Any) -> dict[str, Any]:
+    """The CFD run a calibration comes from (the ``source`` of the model)."""
+    return {"t_end_s": float(c.t_end), "mesh_cells": int(c.mesh.n_cells), "cells_x": int(c.mesh.cells_x),
+            "cells_z": int(c.mesh.cells_z), "wall": c.wall, "dimension": "3d" if c.mesh.is_3d else "2d",
+            "shape": c.section.shape, "rheology": c.rheology.model,
+            "kinematic_viscosity_m2_s": float(c.rheology.viscosity / c.rheology.density),
+            "initial_velocity_m_s": float(c.initial_velocity)}
+
+
+def _fit_records(result: Any, t: np.ndarray, signals: Sequence[str]) -> list[np.ndarray]:
+    """The records ``signals`` of the run on its surface sample times ``t``."""
+    recs = []
+    for s in signals:
+        if s == "elevation":
+            recs.append(result.antisymmetric)
+        elif s == "force_x":
+            recs.append(np.interp(t, result.t_forces, result.force[:, 0]))
+        else:
+            raise ValueError(f"unknown signal {s!r}: 'elevation' or 'force_x'")
+    return recs
+
+
+def _fit_dropping_modes(t: np.ndarray, recs: list[np.ndarray], f_theory: list[float], orders: list[int], t_min: float,
+                        t_max: float | None, min_periods: float) -> tuple[MultiModeFit, int]:
+    """:func:`fit_damped_modes` with all modes, then, while it does not converge, without the
+    highest one (not resolved in the record); the fit and its number of modes."""
+    n_fit = len(f_theory)
+    fit = fit_damped_modes(t, recs, f_theory, orders=orders, t_min=t_min, t_max=t_max, min_periods=min_periods)
+    while not fit.ok and fit.reason is not None and fit.reason.startswith("fit did not converge") and n_fit > 1:
+        n_fit -= 1  # the highest mode could not be resolved: drop it (the source records it)
+        fit = fit_damped_modes(t, recs, f_theory[:n_fit], orders=orders[:n_fit], t_min=t_min, t_max=t_max,
+                               min_periods=min_periods)
+    return fit, n_fit
+
+
 def calibrate(result: Any, n_modes: int = 3, t_min: float | None = None, t_max: float | None = None,
               min_periods: float = MIN_PERIODS, signals: Sequence[str] = ("elevation", "force_x")) -> CalibratedSloshModel:
     """Calibrate the equivalent slosh model on a CFD run.
@@ -641,11 +676,7 @@ def calibrate(result: Any, n_modes: int = 3, t_min: float | None = None, t_max: 
     theory = slosh_modes(w, result.depth, h, rho, n_modes=n_modes)
     f_theory = [md.omega(g, h) / (2.0 * math.pi) for md in theory]
     loading = "acceleration" if c.has_acceleration else "initial_velocity"
-    source = {"t_end_s": float(c.t_end), "mesh_cells": int(c.mesh.n_cells), "cells_x": int(c.mesh.cells_x),
-              "cells_z": int(c.mesh.cells_z), "wall": c.wall, "dimension": "3d" if c.mesh.is_3d else "2d",
-              "shape": c.section.shape, "rheology": c.rheology.model,
-              "kinematic_viscosity_m2_s": float(c.rheology.viscosity / c.rheology.density),
-              "initial_velocity_m_s": float(c.initial_velocity)}
+    source = _run_description(c)
     base = {"width_m": w, "depth_m": float(result.depth), "fill_height_m": h, "density_kg_m3": rho,
             "gravity_m_s2": g, "loading": loading, "signals": tuple(signals), "source": source}
     if c.rotation:
@@ -657,21 +688,7 @@ def calibrate(result: Any, n_modes: int = 3, t_min: float | None = None, t_max: 
     if not math.isfinite(t_min):
         return CalibratedSloshModel(modes=(), reason="the loading changes up to the end of the record", **base)
     t = np.asarray(result.t, dtype=float)
-    recs = []
-    for s in signals:
-        if s == "elevation":
-            recs.append(result.antisymmetric)
-        elif s == "force_x":
-            recs.append(np.interp(t, result.t_forces, result.force[:, 0]))
-        else:
-            raise ValueError(f"unknown signal {s!r}: 'elevation' or 'force_x'")
-    fit = fit_damped_modes(t, recs, f_theory, orders=[md.order for md in theory], t_min=t_min, t_max=t_max,
-                           min_periods=min_periods)
-    n_fit = n_modes
-    while not fit.ok and fit.reason is not None and fit.reason.startswith("fit did not converge") and n_fit > 1:
-        n_fit -= 1  # the highest mode could not be resolved: drop it (the source records it)
-        fit = fit_damped_modes(t, recs, f_theory[:n_fit], orders=[md.order for md in theory[:n_fit]], t_min=t_min,
-                               t_max=t_max, min_periods=min_periods)
+    fit, n_fit = _fit_dropping_modes(t, _fit_records(result, t, signals), f_theory, [md.order for md in theory], t_min, t_max, min_periods)
     source["modes_requested"] = n_modes
     theory = theory[:n_fit]
     base.update(window_s=fit.window_s, residual_rms_rel=fit.residual_rms_rel, correlation_factor=fit.correlation_factor)
