@@ -130,6 +130,101 @@ def run_utility(case: Path, program: str, args: Sequence[str] = (), log_name: st
     return log
 
 
+def _solver_command(case: Path, application: str, n_procs: int) -> list[str]:
+    """The solver's command line; a parallel run's case is decomposed here first."""
+    if n_procs > 1:
+        run_utility(case, "decomposePar", ["-force"])
+        return ["mpirun", "-np", str(n_procs), application, "-case", str(case), "-parallel"]
+    return [application, "-case", str(case)]
+
+
+def _read_log_line(line: str, info: RunInfo, progress: Callable[[float], None] | None) -> str:
+    """Take time, step and Courant number from one line of the solver's output into ``info``;
+    returns why the run diverged ("" while it has not)."""
+    m = _TIME_RE.match(line)
+    if m:
+        info.t_reached = float(m.group(1))
+        info.n_steps += 1
+        if progress is not None:
+            progress(info.t_reached)
+        return ""
+    m = _DT_RE.match(line)
+    if m:
+        info.last_dt = float(m.group(1))
+        return ""
+    m = _CO_RE.match(line)
+    if m:
+        try:
+            co = float(m.group(2))
+        except ValueError:
+            co = float("inf")
+        info.max_courant = max(info.max_courant, co)
+        if not co < COURANT_LIMIT:
+            return f"Courant number blew up ({m.group(2)} > {COURANT_LIMIT:g}) at t = {info.t_reached:g} s"
+    elif line.startswith(("Phase-1 volume fraction", "DICPCG", "smoothSolver")) and _NAN_RE.search(line):
+        return f"NaN in the solution at t = {info.t_reached:g} s"
+    return ""
+
+
+def _watch_solver(cmd: list[str], env: dict[str, str], log: Path, info: RunInfo, progress: Callable[[float], None] | None,
+                  timeout: float | None) -> tuple[int, str]:
+    """Run ``cmd``, writing its output to ``log`` and reading it as it comes; end it when it
+    diverges or outlives ``timeout``. Returns the exit code and why it diverged ("timeout"
+    past the limit, "" if it did not)."""
+    diverged = ""
+    with open(log, "w") as fh:
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env, text=True,
+                                errors="replace", start_new_session=True)
+        assert proc.stdout is not None
+        timed_out = threading.Event()
+        watchdog = None
+        if timeout is not None:
+            def _expire() -> None:
+                timed_out.set()
+                _terminate(proc)
+
+            watchdog = threading.Timer(timeout, _expire)
+            watchdog.daemon = True
+            watchdog.start()
+        try:
+            for line in proc.stdout:
+                fh.write(line)
+                diverged = _read_log_line(line, info, progress)
+                if diverged:
+                    break
+        except BaseException:
+            _terminate(proc)
+            raise
+        finally:
+            if watchdog is not None:
+                watchdog.cancel()
+        if diverged:
+            _terminate(proc)
+        rc = proc.wait()
+        if timed_out.is_set():
+            diverged = "timeout"
+    return rc, diverged
+
+
+def _check_run(application: str, info: RunInfo, rc: int, diverged: str, timeout: float | None, t_end: float | None) -> None:
+    """Raise the stage error that fits a run that timed out, diverged, was killed, failed or stopped early."""
+    text_tail = log_tail(info.log)
+    if diverged == "timeout":
+        raise SolverKilled(STAGE, f"{application} ended after the {timeout:g} s wall-time limit at t = {info.t_reached:g} s", text_tail)
+    if diverged:
+        raise SolverDiverged(STAGE, f"{application} diverged: {diverged}; reduce slosh.max_courant or refine the mesh", text_tail)
+    if "sigFpe" in text_tail or "Floating point exception" in text_tail:
+        raise SolverDiverged(STAGE, f"{application} diverged: floating-point exception at t = {info.t_reached:g} s", text_tail)
+    if rc < 0 or rc in (128 + signal.SIGKILL, 128 + signal.SIGTERM, 128 + signal.SIGINT):
+        sig = -rc if rc < 0 else rc - 128
+        raise SolverKilled(STAGE, f"{application} was killed (signal {sig}) at t = {info.t_reached:g} s", text_tail)
+    if rc != 0 or "FOAM FATAL" in text_tail:
+        raise StageError(STAGE, f"{application} failed (exit code {rc}) at t = {info.t_reached:g} s", text_tail)
+    # OpenFOAM stops once t >= endTime - deltaT / 2
+    if t_end is not None and info.t_reached < t_end * (1 - 1e-6) - 0.51 * info.last_dt - 1e-9:
+        raise StageError(STAGE, f"{application} stopped at t = {info.t_reached:g} s before t_end = {t_end:g} s", text_tail)
+
+
 def run_solver(
     case: Path,
     application: str = "interFoam",
@@ -161,83 +256,12 @@ def run_solver(
     """
     check_openfoam((application,), parallel=n_procs > 1)
     env = openfoam_environment(n_procs)
-    if n_procs > 1:
-        run_utility(case, "decomposePar", ["-force"])
-        cmd = ["mpirun", "-np", str(n_procs), application, "-case", str(case), "-parallel"]
-    else:
-        cmd = [application, "-case", str(case)]
-    log = case / f"log.{application}"
-    info = RunInfo(application=application, n_procs=n_procs, log=log)
+    cmd = _solver_command(case, application, n_procs)
+    info = RunInfo(application=application, n_procs=n_procs, log=case / f"log.{application}")
     start = time.perf_counter()
-    diverged = ""
-    with open(log, "w") as fh:
-        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env, text=True,
-                                errors="replace", start_new_session=True)
-        assert proc.stdout is not None
-        timed_out = threading.Event()
-        watchdog = None
-        if timeout is not None:
-            def _expire() -> None:
-                timed_out.set()
-                _terminate(proc)
-
-            watchdog = threading.Timer(timeout, _expire)
-            watchdog.daemon = True
-            watchdog.start()
-        try:
-            for line in proc.stdout:
-                fh.write(line)
-                m = _TIME_RE.match(line)
-                if m:
-                    info.t_reached = float(m.group(1))
-                    info.n_steps += 1
-                    if progress is not None:
-                        progress(info.t_reached)
-                    continue
-                m = _DT_RE.match(line)
-                if m:
-                    info.last_dt = float(m.group(1))
-                    continue
-                m = _CO_RE.match(line)
-                if m:
-                    try:
-                        co = float(m.group(2))
-                    except ValueError:
-                        co = float("inf")
-                    info.max_courant = max(info.max_courant, co)
-                    if not co < COURANT_LIMIT:
-                        diverged = f"Courant number blew up ({m.group(2)} > {COURANT_LIMIT:g}) at t = {info.t_reached:g} s"
-                elif line.startswith(("Phase-1 volume fraction", "DICPCG", "smoothSolver")) and _NAN_RE.search(line):
-                    diverged = f"NaN in the solution at t = {info.t_reached:g} s"
-                if diverged:
-                    break
-        except BaseException:
-            _terminate(proc)
-            raise
-        finally:
-            if watchdog is not None:
-                watchdog.cancel()
-        if diverged:
-            _terminate(proc)
-        rc = proc.wait()
-        if timed_out.is_set():
-            diverged = "timeout"
+    rc, diverged = _watch_solver(cmd, env, info.log, info, progress, timeout)
     info.wall_time = time.perf_counter() - start
-    text_tail = log_tail(log)
-    if diverged == "timeout":
-        raise SolverKilled(STAGE, f"{application} ended after the {timeout:g} s wall-time limit at t = {info.t_reached:g} s", text_tail)
-    if diverged:
-        raise SolverDiverged(STAGE, f"{application} diverged: {diverged}; reduce slosh.max_courant or refine the mesh", text_tail)
-    if "sigFpe" in text_tail or "Floating point exception" in text_tail:
-        raise SolverDiverged(STAGE, f"{application} diverged: floating-point exception at t = {info.t_reached:g} s", text_tail)
-    if rc < 0 or rc in (128 + signal.SIGKILL, 128 + signal.SIGTERM, 128 + signal.SIGINT):
-        sig = -rc if rc < 0 else rc - 128
-        raise SolverKilled(STAGE, f"{application} was killed (signal {sig}) at t = {info.t_reached:g} s", text_tail)
-    if rc != 0 or "FOAM FATAL" in text_tail:
-        raise StageError(STAGE, f"{application} failed (exit code {rc}) at t = {info.t_reached:g} s", text_tail)
-    # OpenFOAM stops once t >= endTime - deltaT / 2
-    if t_end is not None and info.t_reached < t_end * (1 - 1e-6) - 0.51 * info.last_dt - 1e-9:
-        raise StageError(STAGE, f"{application} stopped at t = {info.t_reached:g} s before t_end = {t_end:g} s", text_tail)
+    _check_run(application, info, rc, diverged, timeout, t_end)
     if n_procs > 1:
         run_utility(case, "reconstructPar", ["-newTimes"])
         for proc_dir in case.glob("processor*"):
