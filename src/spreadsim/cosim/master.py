@@ -102,6 +102,84 @@ def _sway(sub: Any) -> tuple[float, float]:
     return math.atan2(d[0], -d[2]), math.asin(max(-1.0, min(1.0, d[1] / max(np.linalg.norm(d), 1e-12))))
 
 
+@dataclass(frozen=True)
+class _CouplingSettings:
+    """How :func:`cosimulate` couples the two subsystems (its keyword arguments)."""
+
+    tolerance: float
+    max_iterations: int
+    concrete_mass: float  # [kg], already in the hopper particle
+    g0: np.ndarray  # gravity vector [m/s²]
+    iterate: bool
+    acceleration_scale: float  # floor of the error's denominator [m/s²]
+    tilt: bool
+
+
+def _coupled_pass(multibody: Any, slosh: SloshSlot, t_next: float, h: float, a_used: np.ndarray, R: np.ndarray, v0: np.ndarray,
+                  cfg: _CouplingSettings, log: CouplingLog) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
+    """One Gauss-Seidel pass of a macro-step: the slosh model under the mean hopper
+    acceleration ``a_used`` (in the hopper frame ``R``), its load (less the concrete's
+    rigid-body load) on the multibody model, the multibody step. Returns the load, the mean
+    hopper acceleration of the step and the multibody outputs."""
+    a_frame = cfg.g0 - R.T @ (cfg.g0 - a_used)
+    start = time.perf_counter()
+    slosh.step(t_next, a_frame)
+    out = slosh.outputs()
+    log.wall_slosh += time.perf_counter() - start
+    extra = np.asarray(out["force_mean"], dtype=float) + cfg.concrete_mass * (a_frame - cfg.g0)
+    force = R @ extra
+    multibody.set_input(force)
+    multibody.step(h)
+    o = multibody.outputs()
+    return force, (np.array(o["hopper_velocity"]) - v0) / h, o
+
+
+def _aitken_factor(omega: float, r: np.ndarray, r_prev: np.ndarray | None) -> float:
+    """Aitken's dynamic relaxation factor of the exchanged acceleration from the last two
+    residuals ``r``, ``r_prev`` (``omega`` kept when there is no previous residual)."""
+    if r_prev is None:
+        return omega
+    dr = r - r_prev
+    if dr @ dr > 0.0:
+        return float(np.clip(-omega * (r_prev @ dr) / (dr @ dr), 0.05, 1.5))
+    return omega
+
+
+def _macro_step(multibody: Any, slosh: SloshSlot, h: float, a_used: np.ndarray, cfg: _CouplingSettings, log: CouplingLog) -> np.ndarray:
+    """One macro-step of length ``h`` from the first guess ``a_used``, repeated (both
+    subsystems rolled back, Aitken-relaxed) until the coupling error is within tolerance;
+    recorded in ``log``. Returns the step's mean hopper acceleration."""
+    t0 = multibody.t
+    saved = multibody.checkpoint()
+    v0 = np.array(multibody.outputs()["hopper_velocity"], dtype=float)
+    R = hopper_frame(*_sway(multibody)) if cfg.tilt else np.eye(3)
+    iterations = 0
+    omega, r_prev = 0.5, None
+    while True:
+        iterations += 1
+        force, a_new, o = _coupled_pass(multibody, slosh, t0 + h, h, a_used, R, v0, cfg, log)
+        error = float(np.linalg.norm(a_new - a_used) / max(np.linalg.norm(a_new), cfg.acceleration_scale))
+        if not cfg.iterate or error <= cfg.tolerance or iterations >= cfg.max_iterations:
+            break
+        slosh.rollback()
+        multibody.restore(saved)
+        r = a_new - a_used
+        omega = _aitken_factor(omega, r, r_prev)
+        r_prev = r
+        a_used = a_used + omega * r
+    log.t.append(multibody.t)
+    log.error.append(error)
+    log.iterations.append(iterations)
+    log.force.append(force)
+    log.acceleration.append(a_new)
+    log.hopper_position.append(np.array(o["hopper_position"]))
+    log.hopper_velocity.append(np.array(o["hopper_velocity"]))
+    log.sway.append(np.array(_sway(multibody)))
+    if "beam_q" in o:
+        log.beam_q.append(o["beam_q"])
+    return a_new
+
+
 def cosimulate(
     multibody: Any,
     slosh: SloshSlot,
@@ -145,55 +223,14 @@ def cosimulate(
         Start each macro-step from the linear extrapolation of the last two steps' mean
         hopper acceleration (fewer passes); False: from the last step's.
     """
-    g0 = np.array([0.0, 0.0, -gravity])
+    cfg = _CouplingSettings(tolerance, max_iterations, concrete_mass, np.array([0.0, 0.0, -gravity]), iterate, acceleration_scale, tilt)
     log = CouplingLog()
     a_used = np.array(multibody.outputs()["hopper_acceleration"], dtype=float)
     slosh.init(multibody.t, a_used, macro_step)
     n_steps = int(math.ceil((t_end - multibody.t) / macro_step - 1e-9))
     a_last: np.ndarray | None = None
     for _ in range(n_steps):
-        t0 = multibody.t
-        h = min(macro_step, t_end - t0)
-        saved = multibody.checkpoint()
-        v0 = np.array(multibody.outputs()["hopper_velocity"], dtype=float)
-        R = hopper_frame(*_sway(multibody)) if tilt else np.eye(3)
-        iterations = 0
-        omega, r_prev = 0.5, None
-        while True:
-            iterations += 1
-            a_frame = g0 - R.T @ (g0 - a_used)
-            start = time.perf_counter()
-            slosh.step(t0 + h, a_frame)
-            out = slosh.outputs()
-            log.wall_slosh += time.perf_counter() - start
-            extra = np.asarray(out["force_mean"], dtype=float) + concrete_mass * (a_frame - g0)
-            force = R @ extra
-            multibody.set_input(force)
-            multibody.step(h)
-            o = multibody.outputs()
-            a_new = (np.array(o["hopper_velocity"]) - v0) / h
-            error = float(np.linalg.norm(a_new - a_used) / max(np.linalg.norm(a_new), acceleration_scale))
-            if not iterate or error <= tolerance or iterations >= max_iterations:
-                break
-            slosh.rollback()
-            multibody.restore(saved)
-            r = a_new - a_used
-            if r_prev is not None:  # Aitken's dynamic relaxation of the exchanged acceleration
-                dr = r - r_prev
-                if dr @ dr > 0.0:
-                    omega = float(np.clip(-omega * (r_prev @ dr) / (dr @ dr), 0.05, 1.5))
-            r_prev = r
-            a_used = a_used + omega * r
-        log.t.append(multibody.t)
-        log.error.append(error)
-        log.iterations.append(iterations)
-        log.force.append(force)
-        log.acceleration.append(a_new)
-        log.hopper_position.append(np.array(o["hopper_position"]))
-        log.hopper_velocity.append(np.array(o["hopper_velocity"]))
-        log.sway.append(np.array(_sway(multibody)))
-        if "beam_q" in o:
-            log.beam_q.append(o["beam_q"])
+        a_new = _macro_step(multibody, slosh, min(macro_step, t_end - multibody.t), a_used, cfg, log)
         # first guess of the next step's mean acceleration: linear extrapolation of the
         # last two step means (second order), or the last one
         a_used = 2.0 * a_new - a_last if predict and a_last is not None else a_new
