@@ -433,21 +433,15 @@ class MultibodySubsystem:
         return out
 
     # ------------------------------------------------------------------ results
-    def collect(self) -> xr.Dataset:
-        """Time series from the sensors (sampled at ``simulation.output_dt``): of the last
-        :meth:`step` call, or of all of them with :attr:`accumulate`."""
-        mbs = self.model.mbs
-        m = self.model
-        s = m.sensors
-        mb = self.scenario.multibody
+    def _sensor(self, name: str) -> np.ndarray:
+        """Stored data ``[t, values…]`` of sensor ``name``: of the last :meth:`step`, or of all with :attr:`accumulate`."""
+        if self._series:
+            return np.concatenate([chunk[name] for chunk in self._series])
+        return np.asarray(self.model.mbs.GetSensorStoredData(self.model.sensors[name]))
 
-        def get(name: str) -> np.ndarray:
-            if self._series:
-                return np.concatenate([chunk[name] for chunk in self._series])
-            return np.asarray(mbs.GetSensorStoredData(s[name]))
-
-        base = get("trolley_pos")
-        t = base[:, 0]
+    def _body_series(self) -> dict[str, tuple[Any, np.ndarray, str]]:
+        """Trolley and hopper centroid motion, trolley angles, cart position and bounce."""
+        m, get = self.model, self._sensor
         data: dict[str, tuple[Any, np.ndarray, str]] = {}
         for part in ("trolley", "hopper"):
             for kind, unit in (("pos", "m"), ("vel", "m/s"), ("acc", "m/s^2")):
@@ -459,58 +453,93 @@ class MultibodySubsystem:
         for i, c in enumerate(("roll", "pitch", "yaw")):
             data[f"trolley_{c}"] = (("t",), rot[:, i], "rad")
         cart = get("cart_pos")[:, 1:4]
-        ref_y = float(mbs.GetNodeParameter(m.cart_node, "referenceCoordinates")[1])
+        ref_y = float(m.mbs.GetNodeParameter(m.cart_node, "referenceCoordinates")[1])
         data["cart_y"] = (("t",), self.scenario.initial.y + cart[:, 1] - ref_y, "m")  # cart position on the frame rails
         data["cart_y_dot"] = (("t",), get("cart_vel")[:, 2], "m/s")
         data["cart_y_ddot"] = (("t",), get("cart_acc")[:, 2], "m/s^2")
-        ref_z = float(mbs.GetNodeParameter(m.cart_node, "referenceCoordinates")[2])
+        ref_z = float(m.mbs.GetNodeParameter(m.cart_node, "referenceCoordinates")[2])
         data["cart_z"] = (("t",), cart[:, 2] - ref_z, "m")  # bounce of the cart on its wheels
+        return data
+
+    def _sway_series(self, body: dict[str, tuple[Any, np.ndarray, str]]) -> dict[str, tuple[Any, np.ndarray, str]]:
+        """Hanger length and the hopper's sway from the suspension point (angles and offsets)."""
         h = self.scenario.machine.trolley.suspension_offset
+        roll, pitch = body["trolley_roll"][1], body["trolley_pitch"][1]
         # suspension point: trolley centroid + R(angles) (0, 0, -h), small-angle rotation is exact enough here
-        sx = data["trolley_x"][1] - h * np.sin(rot[:, 1])
-        sy = data["trolley_y"][1] + h * np.sin(rot[:, 0])
-        sz = data["trolley_z"][1] - h * np.cos(rot[:, 0]) * np.cos(rot[:, 1])
-        dx, dy, dz = data["hopper_x"][1] - sx, data["hopper_y"][1] - sy, data["hopper_z"][1] - sz
+        sx = body["trolley_x"][1] - h * np.sin(pitch)
+        sy = body["trolley_y"][1] + h * np.sin(roll)
+        sz = body["trolley_z"][1] - h * np.cos(roll) * np.cos(pitch)
+        dx, dy, dz = body["hopper_x"][1] - sx, body["hopper_y"][1] - sy, body["hopper_z"][1] - sz
         length = np.sqrt(dx * dx + dy * dy + dz * dz)
-        data["hanger_length"] = (("t",), length, "m")
-        data["theta_x"] = (("t",), np.arctan2(dx, -dz), "rad")
-        data["theta_y"] = (("t",), np.arcsin(np.clip(dy / length, -1, 1)), "rad")
-        data["sway_x"] = (("t",), dx, "m")
-        data["sway_y"] = (("t",), dy, "m")
+        return {
+            "hanger_length": (("t",), length, "m"),
+            "theta_x": (("t",), np.arctan2(dx, -dz), "rad"),
+            "theta_y": (("t",), np.arcsin(np.clip(dy / length, -1, 1)), "rad"),
+            "sway_x": (("t",), dx, "m"),
+            "sway_y": (("t",), dy, "m"),
+        }
+
+    def _contact_series(self) -> dict[str, tuple[Any, np.ndarray, str]]:
+        """Wheel forces of the trolley and the cart, hanger force, trolley wheel spin."""
+        m, get = self.model, self._sensor
         wheel = np.stack([get(f"contact{k}")[:, 1:4] for k in range(4)], axis=1)  # (n_t, 4, 3)
-        data["wheel_force_z"] = (("t", "wheel"), -wheel[:, :, 2], "N")
-        data["wheel_force_y"] = (("t", "wheel"), -wheel[:, :, 1], "N")
         cart_wheel = np.stack([get(f"cart_contact{k}")[:, 1:4] for k in range(len(m.cart_contacts))], axis=1)
-        data["cart_wheel_force_z"] = (("t", "cart_wheel"), -cart_wheel[:, :, 2], "N")
-        data["cart_wheel_force_x"] = (("t", "cart_wheel"), -cart_wheel[:, :, 0], "N")
-        data["hanger_force"] = (("t",), get("hanger")[:, 1], "N")
+        data: dict[str, tuple[Any, np.ndarray, str]] = {
+            "wheel_force_z": (("t", "wheel"), -wheel[:, :, 2], "N"),
+            "wheel_force_y": (("t", "wheel"), -wheel[:, :, 1], "N"),
+            "cart_wheel_force_z": (("t", "cart_wheel"), -cart_wheel[:, :, 2], "N"),
+            "cart_wheel_force_x": (("t", "cart_wheel"), -cart_wheel[:, :, 0], "N"),
+            "hanger_force": (("t",), get("hanger")[:, 1], "N"),
+        }
         if m.wheel_spin_nodes:
-            r_w = mb.trolley_wheel_radius
+            r_w = self.scenario.multibody.trolley_wheel_radius
             data["wheel_angle"] = (("t", "wheel"), np.stack([get(f"wheel_spin{k}")[:, 1] for k in range(4)], axis=1) / r_w, "rad")
             data["wheel_speed"] = (("t", "wheel"), np.stack([get(f"wheel_spin{k}_t")[:, 1] for k in range(4)], axis=1) / r_w, "rad/s")
+        return data
+
+    def _motor_series(self, t: np.ndarray) -> dict[str, tuple[Any, np.ndarray, str]]:
+        """Speed, torque, rack force and pinion position of every drive motor."""
+        m, mb, get = self.model, self.scenario.multibody, self._sensor
+        phi = np.stack([get(f"motor{k}_s")[:, 1] for k in range(len(m.motors))], axis=1)
+        phi_t = np.stack([get(f"motor{k}_s_t")[:, 1] for k in range(len(m.motors))], axis=1)
+        mesh = np.stack([get(f"motor{k}_mesh")[:, 1] for k in range(len(m.motors))], axis=1)
+        torque = np.array([[self.motor_torque(k, float(tt), phi[i, k], phi_t[i, k]) for k in range(len(m.motors))] for i, tt in enumerate(t)])
+        return {
+            "motor_speed": (("t", "motor"), phi_t / mb.pinion_radius * mb.gear_ratio, "rad/s"),
+            "motor_torque": (("t", "motor"), torque, "N m"),
+            "rack_force": (("t", "motor"), mesh, "N"),
+            "motor_axis_position": (("t", "motor"), np.array([mot.start for mot in m.motors]) + phi, "m"),
+        }
+
+    def _beam_series(self) -> tuple[dict[str, tuple[Any, np.ndarray, str]], dict[str, Any]]:
+        """Rail deflection at the stations and the reduced coordinates of both flexible beams, with their coordinates."""
+        m = self.model
+        q = [self._sensor(f"beam{k}_q")[:, 1:] for k in range(2)]
+        uz = np.stack([m.flex[k].rail_uz(q[k]) for k in range(2)], axis=1)  # (n_t, 2, n_st)
+        data: dict[str, tuple[Any, np.ndarray, str]] = {"rail_deflection": (("t", "beam", "station_x"), uz, "m")}
+        coords: dict[str, Any] = {"station_x": m.flex[0].rail_x, "beam": ["left", "right"]}
+        for k in range(2):
+            coords[f"q{k}"] = list(m.flex[k].labels)
+            data[f"beam{k}_q"] = (("t", f"q{k}"), q[k], "")
+        return data, coords
+
+    def collect(self) -> xr.Dataset:
+        """Time series from the sensors (sampled at ``simulation.output_dt``): of the last
+        :meth:`step` call, or of all of them with :attr:`accumulate`."""
+        m = self.model
+        t = self._sensor("trolley_pos")[:, 0]
+        data = self._body_series()
+        data.update(self._sway_series(data))
+        data.update(self._contact_series())
         coords: dict[str, Any] = {"t": t, "wheel": ["left_rear", "left_front", "right_rear", "right_front"],
                                   "cart_wheel": ["left_beam_start", "right_beam_start", "left_beam_end", "right_beam_end"]}
         if m.motors:
-            names = [mot.name for mot in m.motors]
-            phi = np.stack([get(f"motor{k}_s")[:, 1] for k in range(len(m.motors))], axis=1)
-            phi_t = np.stack([get(f"motor{k}_s_t")[:, 1] for k in range(len(m.motors))], axis=1)
-            mesh = np.stack([get(f"motor{k}_mesh")[:, 1] for k in range(len(m.motors))], axis=1)
-            torque = np.array([[self.motor_torque(k, float(tt), phi[i, k], phi_t[i, k]) for k in range(len(m.motors))] for i, tt in enumerate(t)])
-            coords["motor"] = names
-            data["motor_speed"] = (("t", "motor"), phi_t / mb.pinion_radius * mb.gear_ratio, "rad/s")
-            data["motor_torque"] = (("t", "motor"), torque, "N m")
-            data["rack_force"] = (("t", "motor"), mesh, "N")
-            data["motor_axis_position"] = (("t", "motor"), np.array([mot.start for mot in m.motors]) + phi, "m")
+            coords["motor"] = [mot.name for mot in m.motors]
+            data.update(self._motor_series(t))
         if m.beams == "flexible":
-            fb0 = m.flex[0]
-            coords["station_x"] = fb0.rail_x
-            coords["beam"] = ["left", "right"]
-            q = [get(f"beam{k}_q")[:, 1:] for k in range(2)]
-            uz = np.stack([m.flex[k].rail_uz(q[k]) for k in range(2)], axis=1)  # (n_t, 2, n_st)
-            data["rail_deflection"] = (("t", "beam", "station_x"), uz, "m")
-            for k in range(2):
-                coords[f"q{k}"] = list(m.flex[k].labels)
-                data[f"beam{k}_q"] = (("t", f"q{k}"), q[k], "")
+            beam_data, beam_coords = self._beam_series()
+            data.update(beam_data)
+            coords.update(beam_coords)
         ds = xr.Dataset({k: xr.Variable(dims, v, attrs={"units": u or "1", "long_name": series_long_name(k)}) for k, (dims, v, u) in data.items()},
                         coords=coords)
         for name, (long_name, units) in COORDINATE_INFO.items():
