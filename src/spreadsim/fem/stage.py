@@ -7,14 +7,17 @@ beam`` entry point.
 
 from __future__ import annotations
 
+import logging
 import os
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ..checks import check, fast_changes
 from ..errors import SpreadsimError
 from ..scenario import BeamMesh, Scenario, ScenarioError
 from ..section import beam_steel_mass, section_properties, section_rectangles
@@ -22,11 +25,18 @@ from . import assembly, bc, modal, reduction, timoshenko
 from .mesh import BeamMeshData, estimate_dofs, mesh_beam
 from .moving_load import MovingLoadResult, fe_moving_load, fryba_daf
 
-__all__ = ["BeamAnalysis", "analyse_beam", "write_beam_outputs", "run_stage", "estimate_memory", "stage_mesh"]
+__all__ = ["BeamAnalysis", "analyse_beam", "write_beam_outputs", "run_stage", "estimate_memory", "stage_mesh", "beam_checks",
+           "fast_beam_changes", "FAST_N_MODES", "FAST_CB_MODES"]
+
+log = logging.getLogger(__name__)
 
 #: boundary-DOF labels each support fixes: the one table, :data:`spreadsim.fem.bc.SUPPORT_LABELS`
 #: (this name is what tests/test_fem_reduction.py imports)
 SS_DROP = bc.SUPPORT_LABELS
+
+
+#: modes computed and fixed-interface modes kept in a fast run (at most)
+FAST_N_MODES, FAST_CB_MODES = 10, 20
 
 
 def stage_mesh(scenario: Scenario, fast: bool) -> BeamMesh:
@@ -160,7 +170,7 @@ def analyse_beam(
     timing["constraints"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     sigma = 0.0 if b.support != "free_free" else -((2 * np.pi * 0.5) ** 2)
-    n_modes = min(b.n_modes, 10) if fast else b.n_modes
+    n_modes = min(b.n_modes, FAST_N_MODES) if fast else b.n_modes
     if b.support == "free_free":
         n_modes += 6
     factor = modal.ShiftInvert(supported.K, supported.M, sigma)
@@ -187,7 +197,7 @@ def analyse_beam(
         )
     st_ties = reduction.station_ties(fe, sec, stations)
     free = bc.constrain(fe, (*ties, *st_ties), ((),) * (2 + len(st_ties)), b.interface_mass, b.interface_inertia)
-    cb = reduction.craig_bampton(free, min(b.cb_modes, 20) if fast else b.cb_modes)
+    cb = reduction.craig_bampton(free, min(b.cb_modes, FAST_CB_MODES) if fast else b.cb_modes)
     cb_hz = cb.frequencies_hz(bc.SUPPORT_LABELS[b.support])
     timing["reduction"] = time.perf_counter() - t0
     # 1D Timoshenko cross-check and analytic values
@@ -376,6 +386,7 @@ def beam_summary(result: BeamAnalysis) -> dict[str, Any]:
         "modal_file": "beam_modal.npz",
         "timing_s": dict(result.timing),
     }
+    out["checks"] = beam_checks(out)
     if result.moving_load is not None:
         out["moving_load_daf"] = result.moving_load.daf
         out["moving_load_speed_m_s"] = result.moving_load.speed
@@ -385,7 +396,57 @@ def beam_summary(result: BeamAnalysis) -> dict[str, Any]:
     return out
 
 
+def fast_beam_changes(scenario: Scenario) -> dict[str, list[Any]]:
+    """The scenario values a fast run of the beam FE replaces (``{key: [scenario, used]}``)."""
+    b = scenario.machine.beams
+    coarse = stage_mesh(scenario, True)
+    pairs = {f"machine.beams.mesh.{k}": (getattr(b.mesh, k), getattr(coarse, k))
+             for k in ("elements_along", "flange_elements_width", "web_elements_height", "thickness_elements")}
+    pairs["machine.beams.n_modes"] = (b.n_modes, min(b.n_modes, FAST_N_MODES))
+    pairs["machine.beams.cb_modes"] = (b.cb_modes, min(b.cb_modes, FAST_CB_MODES))
+    return fast_changes(pairs)
+
+
+def beam_checks(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """The beam stage's checks: first frequencies of the 3D FE against the simply supported
+    beam formulas, the Craig-Bampton reduction against the full model, the mesh volume."""
+    rows = []
+    first = summary.get("first_frequency_by_class_hz") or {}
+    analytic = summary.get("analytic_ss_hz") or {}
+    if summary.get("support") == "simply_supported":
+        bending = ("3 %: the rail and rack beside the web couple bending and torsion, which the uncoupled formula leaves out "
+                   "(3D against 1D on this section: lateral -1.3 %, docs/validation.md)")
+        for cls, key, label, tol, note in (
+            ("vertical_bending", "vertical_bending_1_hz", "first vertical bending", 0.03, bending),
+            ("lateral_bending", "lateral_bending_1_hz", "first lateral bending", 0.03, bending),
+            ("torsion", "torsion_1_hz", "first torsion", 0.05,
+             "5 %: the RBE3 end ties restrain the flanges' warping partly, which Vlasov's free-warping formula does not "
+             "(bare I-beam: -4 %, docs/validation.md)"),
+        ):
+            rows.append(check("analytic", f"beam {label}: 3D FE against the formula", first.get(cls), analytic.get(key),
+                              "simply supported Timoshenko beam / Vlasov torsion (docs/fem.md)", "Hz", tol, note=note))
+    cb = summary.get("craig_bampton") or {}
+    rows.append(check("reduction", "Craig-Bampton against the full FE model, first 10 frequencies (largest relative error)",
+                      cb.get("max_relative_error_first_10"), 0.0, "the full FE model", "", 0.01, absolute=True,
+                      note="1 %: the reduced model stands for the beam in the multibody model; the scenario's "
+                           "machine.beams.cb_modes aims at 0.5 % (docs/scenario.md)"))
+    rows.append(check("mesh", "beam mesh volume against section area × span (relative error)", summary.get("mesh_volume_relative_error"),
+                      0.0, "the exact prismatic geometry", "", 1e-6, absolute=True,
+                      note="hexahedra fill a prismatic section exactly: round-off only"))
+    return rows
+
+
 def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
-    """Stage entry point for ``spreadsim run`` (``options.fast``: coarse mesh)."""
-    result = analyse_beam(scenario, fast=bool(getattr(options, "fast", False)))
-    return write_beam_outputs(result, Path(folder))
+    """Stage entry point for ``spreadsim run`` (``options.fast``: coarse mesh, fewer modes,
+    the values changed in ``fast_changes``)."""
+    fast = bool(getattr(options, "fast", False))
+    result = analyse_beam(scenario, fast=fast)
+    summary = write_beam_outputs(result, Path(folder))
+    if fast:
+        summary["fast_changes"] = fast_beam_changes(scenario)
+    log.info("beam: %d HexS2 elements, %d DOFs; %d modes %.4g-%.4g Hz; Craig-Bampton %s DOFs, first-10 error %.3g; timing %s",
+             summary["n_elements"], summary["n_dofs"], len(summary["frequencies_hz"]), min(summary["frequencies_hz"]),
+             max(summary["frequencies_hz"]), summary["craig_bampton"]["reduced_size"],
+             float(summary["craig_bampton"]["max_relative_error_first_10"] or float("nan")),
+             ", ".join(f"{k} {v:.2f} s" for k, v in summary["timing_s"].items()))
+    return summary

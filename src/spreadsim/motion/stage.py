@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +20,7 @@ def write_plan(scenario: Any, axis: str, profiles: list[str], checks: list[str],
                plots: bool = True) -> dict[str, Any]:
     """Run :func:`~spreadsim.motion.plan.plan_moves` and write ``profiles.csv`` (the rows'
     keys with their unit: :func:`profile_column`) and (``plots``) the figures into ``folder``; returns
-    the summary (``profiles`` rows, ``figures``)."""
+    the summary (``profiles`` rows, ``checked_on``: the models ``checks`` the moves ran on, ``figures``)."""
     import numpy as np
 
     from ..plot.plan import plot_plan
@@ -37,7 +38,7 @@ def write_plan(scenario: Any, axis: str, profiles: list[str], checks: list[str],
         fills = scenario.vibration.fill_levels
         fill = fill_sensitivity(scenario, axis, [p for p in profiles if p != "trapezoid"], fills) if fills else None
         figures = plot_plan(results, sens, ratios, fill, fills, axis, folder)
-    return {"axis": axis, "profiles": rows, "checks": checks,
+    return {"axis": axis, "profiles": rows, "checked_on": checks,
             "figures": {p.name: FIGURE_CAPTIONS[p.name] for p in figures if p.name in FIGURE_CAPTIONS}}
 
 
@@ -59,11 +60,13 @@ def run_stage(scenario: Any, folder: Path, options: Any) -> dict[str, Any]:
     that axis's scenario shaper against the trapezoid and the other shapers on flex7."""
     shaped = [axis for axis in ("x", "y") if getattr(scenario.drive, axis).shaper != "none"]
     if not shaped:
-        return {"shaped_axes": [], "note": "no drive names an input shaper (drive.x.shaper, drive.y.shaper): the moves are the plain trapezoid"}
+        note = "no drive names an input shaper (drive.x.shaper, drive.y.shaper): the moves are the plain trapezoid"
+        logging.getLogger(__name__).info("plan: %s; nothing to compare", note)
+        return {"shaped_axes": [], "note": note}
     axis = shaped[0]
     chosen = getattr(scenario.drive, axis).shaper
     profiles = list(dict.fromkeys(["trapezoid", chosen, "zv", "zvd", "ei"]))
-    summary = write_plan(scenario, axis, profiles, ["flex7"], Path(folder))
+    summary = write_plan(scenario, axis, profiles, ["flex7"], Path(folder), say=logging.getLogger(__name__).info)
     summary["shaped_axes"] = shaped
     summary["scenario_shaper"] = chosen
     return summary

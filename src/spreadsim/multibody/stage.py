@@ -23,6 +23,7 @@ Concrete loads (``coupling``):
 from __future__ import annotations
 
 import json
+import logging
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -32,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from ..artifacts import StageInputs
+from ..checks import fast_changes
 from ..dependencies import record_file
 from ..errors import SpreadsimError
 from ..scenario import Scenario, ScenarioError
@@ -223,6 +225,10 @@ def run_multibody(scenario: Scenario, folder: Path, coupling: str = "none", fast
     return write_multibody(results, flex, Path(folder), scenario, plots)
 
 
+#: Coarsest output interval of a fast run (``--fast``) [s].
+FAST_OUTPUT_DT = 0.02
+
+
 def multibody_results(scenario: Scenario, folder: Path, coupling: str = "none", fast: bool = False,
                       inputs: StageInputs | None = None, say: Callable[[str], None] = print,
                       flex: list[FlexibleBeam] | None = None) -> tuple[Any, list[FlexibleBeam] | None]:
@@ -240,7 +246,7 @@ def multibody_results(scenario: Scenario, folder: Path, coupling: str = "none", 
         # only the CFD co-simulation, which restarts interFoam every macro-step, is cut short
         sim = scenario.simulation
         t_end = min(sim.t_end, 5.0) if coupling == "twoway-cfd" else sim.t_end
-        scenario = scenario.model_copy(update={"simulation": sim.model_copy(update={"t_end": t_end, "output_dt": max(sim.output_dt, 0.02)})})
+        scenario = scenario.model_copy(update={"simulation": sim.model_copy(update={"t_end": t_end, "output_dt": max(sim.output_dt, FAST_OUTPUT_DT)})})
     modal = modal_file_path(scenario, inputs)
     if flex is None:
         if modal is None and scenario.multibody.beams == "flexible":
@@ -384,4 +390,12 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
     write_multibody(two, flex, folder / "twoway", scenario, plots=False)
     one.summary["oneway_vs_twoway"] = compare_couplings(one, two)
     one.summary["twoway"] = {k: two.summary[k] for k in ("concrete_loads", "slosh_model", "real_time_factor") if k in two.summary}
+    if options.fast:
+        sim = scenario.simulation
+        one.summary["fast_changes"] = fast_changes({"simulation.output_dt": (sim.output_dt, max(sim.output_dt, FAST_OUTPUT_DT))})
+    for name, run in (("one-way", one), ("two-way", two)):
+        logging.getLogger(__name__).info(
+            "multibody %s: %s steps of %g s to t = %g s, %s ODE2 coordinates, %.3g × real time; concrete loads: %s", name,
+            run.summary.get("n_steps"), run.summary.get("time_step_s"), run.summary.get("t_end_s"), run.summary.get("n_ode2"),
+            run.summary.get("real_time_factor") or float("nan"), run.summary.get("concrete_loads"))
     return write_multibody(one, flex, folder, scenario, surface=concrete_surface_of(scenario, options.inputs))

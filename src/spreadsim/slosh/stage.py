@@ -2,19 +2,24 @@
 
 from __future__ import annotations
 
+import logging
 import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from ..checks import fast_changes
 from ..scenario import Scenario
 from ..stages import StageOptions
 from .case import SloshCase, case_from_scenario
+from .checks import slosh_checks
 from .outputs import write_outputs
 from .solve import solve
 
-__all__ = ["run_stage", "run_case", "progress_printer"]
+__all__ = ["run_stage", "run_case", "progress_printer", "log_solver_summary"]
+
+log = logging.getLogger(__name__)
 
 
 def progress_printer(t_end: float, label: str = "slosh", stream: Any = None) -> Callable[[float], None]:
@@ -71,6 +76,23 @@ def check_cfd_result(summary: dict[str, Any], max_courant: float, max_volume_cha
             raise SpreadsimError(f"slosh: {key} of the CFD run is not finite: the run diverged")
 
 
+def log_solver_summary(result: Any, summary: dict[str, Any]) -> None:
+    """Log (INFO, into the stage log of ``spreadsim run``) what the solver did: time
+    steps, Courant number, volume, wall time, and the solver log's last time step."""
+    run = getattr(result, "run", None)
+    log.info("slosh: interFoam reached t = %.4g s in %s time steps on %s cells (%s rank(s)); largest Courant number %.3g, "
+             "largest volume change %.3g (relative); solver %.1f s wall",
+             float(result.t[-1]) if len(result.t) else float("nan"), summary.get("time_steps"), summary.get("mesh_cells"),
+             summary.get("n_procs"), float(summary.get("max_courant") or float("nan")),
+             float(summary.get("volume_change_max_rel") or float("nan")), float((summary.get("timing_s") or {}).get("solver", float("nan"))))
+    if run is not None and run.log and Path(run.log).is_file():
+        from .run import log_tail
+
+        tail = log_tail(Path(run.log), 40).splitlines()
+        start = max((i for i, line in enumerate(tail) if line.startswith("Time =")), default=0)
+        log.info("slosh: last time step of the solver log %s:\n%s", Path(*Path(run.log).parts[-2:]), "\n".join("    " + line for line in tail[start:]))
+
+
 def run_case(case: SloshCase, folder: Path, progress: bool | Callable[[float], None] = True, depth: float = 1.0,
              figures: bool = True, vtk: bool = True, max_volume_change: float = 0.01, scenario: Scenario | None = None) -> dict[str, Any]:
     """Solve ``case`` with its OpenFOAM case in ``folder/case`` and write the result files.
@@ -78,13 +100,16 @@ def run_case(case: SloshCase, folder: Path, progress: bool | Callable[[float], N
     ``progress``: print the simulated time (True), a ``callback(t)`` instead, or nothing.
     The run must pass :func:`check_cfd_result`. ``scenario``: the scenario of ``case``
     (named in ``slosh.nc``). Returns the summary dict (without provenance): ``wall_time_s``
-    the whole, ``timing_s`` its parts (``solver``, ``python``: reading the results, ``output``: writing the files).
+    the whole, ``timing_s`` its parts (``solver``, ``python``: reading the results, ``output``: writing the files),
+    ``checks`` (:func:`~spreadsim.slosh.checks.slosh_checks`).
     """
     cb = progress if callable(progress) else (progress_printer(case.t_end) if progress else None)
     t0 = time.perf_counter()
     result = solve(case, folder / "case", progress=cb, depth=depth)
     summary = result.summary()
     check_cfd_result(summary, case.max_courant, max_volume_change)
+    summary["checks"] = slosh_checks(summary, result.t, result.observation)
+    log_solver_summary(result, summary)
     t1 = time.perf_counter()
     files = write_outputs(result, folder, case_dir=folder / "case", figures=figures, vtk=vtk, scenario=scenario)
     summary.setdefault("timing_s", {})["output"] = time.perf_counter() - t1
@@ -94,8 +119,17 @@ def run_case(case: SloshCase, folder: Path, progress: bool | Callable[[float], N
 
 
 def run_stage(scenario: Scenario, folder: Path, options: StageOptions) -> dict[str, Any]:
-    """Stage entry point for ``spreadsim run`` (``options.fast``: coarse mesh, 1 s)."""
+    """Stage entry point for ``spreadsim run`` (``options.fast``: a third of the cells each way,
+    at most :data:`~spreadsim.slosh.case.FAST_T_END`, the values changed in ``fast_changes``)."""
     case = case_from_scenario(scenario, fast=options.fast)
     progress = options.progress_callback(case.t_end, "s simulated") or options.progress
-    return run_case(case, Path(folder), progress=progress, depth=scenario.machine.hopper.geometry.depth,
-                    max_volume_change=scenario.slosh.max_volume_change, scenario=scenario)
+    summary = run_case(case, Path(folder), progress=progress, depth=scenario.machine.hopper.geometry.depth,
+                       max_volume_change=scenario.slosh.max_volume_change, scenario=scenario)
+    if options.fast:
+        sl = scenario.slosh
+        pairs: dict[str, tuple[Any, Any]] = {"slosh.cells_x": (sl.cells_x, case.mesh.cells_x), "slosh.cells_z": (sl.cells_z, case.mesh.cells_z),
+                                             "slosh.t_end": (sl.t_end, case.t_end)}
+        if case.mesh.depth is not None and sl.cells_y:
+            pairs["slosh.cells_y"] = (sl.cells_y, case.mesh.cells_y)
+        summary["fast_changes"] = fast_changes(pairs)
+    return summary

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import importlib.util
+import logging
 import math
 import time
 from collections.abc import Callable, Mapping
@@ -17,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..artifacts import StageInputs
+from ..checks import fast_changes
 from ..hopper import hopper_mass_at_fill
 from ..model_names import VIBRATION_MODELS
 from ..results import provenance, write_summary
@@ -24,6 +26,7 @@ from ..scenario import Scenario, ScenarioError, parse_scenario, with_values
 from ..symbolic.models import MODELS
 from .analysis import RandomResponse, VibrationResults, analyse
 from .campbell import frequency_map
+from .checks import vibration_checks
 from .linearize import DISPLACEMENT_INPUTS, linearize
 from .slosh import slosh_model_source, with_slosh
 from .modes import UnstableOperatingPoint
@@ -31,7 +34,9 @@ from .naming import map_tracks, name_results, write_mode_table
 from .sketch import analytic_sketch
 from .system import SecondOrderSystem
 
-__all__ = ["VIBRATION_MODELS", "vibration_results", "write_vibration", "run_stage", "random_response_scenario"]
+__all__ = ["VIBRATION_MODELS", "vibration_results", "write_vibration", "run_stage", "random_response_scenario", "FAST_LIMITS"]
+
+_log = logging.getLogger(__name__)
 
 
 
@@ -129,6 +134,15 @@ def _with_fill(scenario: Scenario, fraction: float) -> Scenario:
     return with_values(scenario, {"machine.hopper.geometry.fill_height": fraction * scenario.machine.hopper.geometry.fill_height})
 
 
+#: The most a fast run (``--fast``) uses of each ``vibration`` setting.
+FAST_LIMITS: dict[str, float] = {"random_duration": 40.0, "welch_segment": 5.0, "campbell_positions": 5, "n_frequencies": 300}
+
+
+def _fast_settings(vib: Any) -> dict[str, Any]:
+    """The ``vibration`` settings of a fast run (each at most :data:`FAST_LIMITS`)."""
+    return {k: min(getattr(vib, k), type(getattr(vib, k))(limit)) for k, limit in FAST_LIMITS.items()}
+
+
 def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, progress: Callable[[str], None] | None = None,
                       inputs: StageInputs | None = None, folder: Path | None = None) -> VibrationResults:
     """Linearize ``model`` of ``scenario`` and run the whole vibration analysis.
@@ -142,13 +156,7 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
     t0 = time.perf_counter()
     vib = scenario.vibration
     if fast:
-        updates = {
-            "random_duration": min(vib.random_duration, 40.0),
-            "welch_segment": min(vib.welch_segment, 5.0),
-            "campbell_positions": min(vib.campbell_positions, 5),
-            "n_frequencies": min(vib.n_frequencies, 300),
-        }
-        vib = vib.model_copy(update=updates)
+        vib = vib.model_copy(update=_fast_settings(vib))
         scenario = scenario.model_copy(update={"vibration": vib})
     record: dict[str, Any] = {}
     rigid_concrete = _linearizer(model, scenario, record, fast, inputs, folder)
@@ -268,10 +276,11 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
     model that has it (``headline_model``).
     """
     models = list(MODELS) + (["multibody"] if _multibody_available() else [])
-    summary: dict[str, Any] = {"models": {}}
+    summary: dict[str, Any] = {"models": {}, "checks": []}
+    # the chain's stage log (or, standalone, the terminal) gets the progress messages
+    progress = print if getattr(options, "progress", False) else _log.info
     for model in models:
         sub = folder / model
-        progress = print if getattr(options, "progress", False) else None
         try:
             res = vibration_results(model, scenario, fast=options.fast, progress=progress, inputs=options.inputs)
         except ScenarioError as exc:
@@ -281,6 +290,14 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
             raise
         sub.mkdir(parents=True, exist_ok=True)
         summary["models"][model] = write_vibration(res, sub, scenario)
+        summary["checks"] += vibration_checks(model, scenario, summary["models"][model])
+        m = summary["models"][model]
+        _log.info("vibration %s: %d coordinates, %d oscillatory modes in the band (%s), %.1f s", model, len(m.get("normal_frequencies_hz") or []),
+                  len(m.get("frequencies_hz") or []), ", ".join(f"{lab} {f:.3g} Hz" for lab, f in list(zip(m.get("mode_labels") or [], m.get("frequencies_hz") or []))[:4]),
+                  float(m.get("wall_time_s") or 0.0))
+    if options.fast:
+        vib = scenario.vibration
+        summary["fast_changes"] = fast_changes({f"vibration.{k}": (getattr(vib, k), v) for k, v in _fast_settings(vib).items()})
     done = [m for m in ("flex7", *models) if "skipped" not in summary["models"][m]]
     head = summary["models"][done[0]]
     summary["headline_model"] = done[0]
