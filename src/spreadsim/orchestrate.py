@@ -17,8 +17,10 @@ key of a stage is made from what the stage *used* when it ran, recorded while it
 
 A stage whose folder holds a result whose recorded reads still have the recorded
 values is reused; ``force`` re-runs it. Each stage's output (Python and subprocess,
-stdout and stderr) goes to ``OUT/logs/<stage>.log``; the terminal shows one progress
-line for the whole chain.
+stdout and stderr, the ``spreadsim`` log records from INFO up: solver summaries,
+warnings) goes to ``OUT/logs/<stage>.log``, with a progress line every 10 % and, at the
+end, the stage's checks and the values its fast mode changed; the terminal shows one
+progress line for the whole chain.
 """
 
 from __future__ import annotations
@@ -264,9 +266,39 @@ class ProgressDisplay:
 
 
 # --------------------------------------------------------------------------- logs
+#: Format of the ``spreadsim`` log records in a stage log.
+LOG_FORMAT = "%(asctime)s %(levelname)s %(name)s: %(message)s"
+
+
+@contextlib.contextmanager
+def _stage_logging(log: TextIO) -> Iterator[None]:
+    """Route the ``spreadsim`` loggers' records from INFO up into the stage log ``log``
+    (the stages' solver summaries and progress messages; warnings and errors), in place
+    of the handlers configured for the terminal, which would print the WARNINGs only."""
+    import logging
+
+    logger = logging.getLogger("spreadsim")
+    handler = logging.StreamHandler(log)
+    handler.setFormatter(logging.Formatter(LOG_FORMAT, datefmt="%H:%M:%S"))
+    saved, level = list(logger.handlers), logger.level
+    for h in saved:
+        logger.removeHandler(h)
+    logger.addHandler(handler)
+    if logger.getEffectiveLevel() > logging.INFO:
+        logger.setLevel(logging.INFO)
+    try:
+        yield
+    finally:
+        logger.removeHandler(handler)
+        for h in saved:
+            logger.addHandler(h)
+        logger.setLevel(level)
+
+
 @contextlib.contextmanager
 def _capture_output(log_path: Path) -> Iterator[TextIO]:
-    """Send stdout and stderr, Python's and the file descriptors', to ``log_path``."""
+    """Send stdout and stderr, Python's and the file descriptors', and spreadsim's log
+    records (INFO and up) to ``log_path``."""
     sys.stdout.flush()
     sys.stderr.flush()
     fd = os.open(log_path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
@@ -275,7 +307,7 @@ def _capture_output(log_path: Path) -> Iterator[TextIO]:
     try:
         os.dup2(fd, 1)
         os.dup2(fd, 2)
-        with contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+        with contextlib.redirect_stdout(log), contextlib.redirect_stderr(log), _stage_logging(log):
             yield log
     finally:
         with contextlib.suppress(OSError, ValueError):
@@ -285,6 +317,49 @@ def _capture_output(log_path: Path) -> Iterator[TextIO]:
         for f in (*saved, fd):
             os.close(f)
         log.close()
+
+
+class _LoggedProgress:
+    """The progress sink of a running stage: the chain's progress display, and a line in
+    the stage log at the start, every ``step`` of the total (10 %) or ``interval`` seconds, and at the end."""
+
+    def __init__(self, display: ProgressDisplay, log: TextIO | None = None, step: float = 0.1, interval: float = 30.0) -> None:
+        self.display, self.log, self.step, self.interval = display, log, step, interval
+        self._lock = threading.Lock()
+        self._t0 = time.perf_counter()
+        self._last_frac = -1.0
+        self._last_t = -float("inf")
+
+    def __call__(self, done: float, total: float, unit: str) -> None:
+        self.display.update(done, total, unit)
+        if self.log is None:
+            return
+        frac = done / total if total > 0 else 0.0
+        now = time.perf_counter()
+        with self._lock:
+            if not (frac >= 1.0 > self._last_frac or frac - self._last_frac >= self.step or now - self._last_t >= self.interval):
+                return
+            self._last_frac, self._last_t = frac, now
+            with contextlib.suppress(OSError, ValueError):
+                self.log.write(f"progress: {done:.4g} / {total:.4g} {unit} ({100 * frac:.0f} %), {_fmt_s(now - self._t0)} elapsed\n")
+
+
+def _log_outcome(log: TextIO, summary: Mapping[str, Any]) -> None:
+    """The stage's checks and the values its fast mode changed, at the end of its log."""
+    from .checks import verdict_counts
+
+    checks = [c for c in summary.get("checks") or [] if isinstance(c, dict)]
+    if checks:
+        n = verdict_counts(checks)
+        log.write(f"checks: {n['pass']} pass, {n['fail']} fail, {n['info']} for information\n")
+        for c in checks:
+            ref = "" if c.get("reference") is None else f" against {c['reference']:.6g}"
+            value = "–" if c.get("value") is None else f"{c['value']:.6g}"
+            log.write(f"  {c.get('verdict', 'info'):4s}  {c.get('quantity')}: {value}{ref} {c.get('unit', '')}".rstrip() + "\n")
+    changes = summary.get("fast_changes") or {}
+    if changes:
+        log.write("fast mode (--fast) used instead of the scenario's values: "
+                  + "; ".join(f"{k} {v[0]} -> {v[1]}" for k, v in changes.items()) + "\n")
 
 
 def log_tail(path: Path, lines: int = LOG_TAIL_LINES) -> str:
@@ -520,10 +595,10 @@ def _run_one(stage: Stage, scenario: Scenario, out: Path, fast: bool, inputs: St
     )
     display.start_stage(stage.name, label)
     t0 = time.perf_counter()
-    options = StageOptions(fast=fast, progress=False, inputs=inputs, on_progress=display.update)
     failure: BaseException | None = None
     try:
-        with _capture_output(log_path):
+        with _capture_output(log_path) as log:
+            options = StageOptions(fast=fast, progress=False, inputs=inputs, on_progress=_LoggedProgress(display, log))
             try:
                 function = stage.load()
                 with atomic_output_dir(out / stage.name, command=stage.name, lock=False) as folder:
@@ -536,6 +611,8 @@ def _run_one(stage: Stage, scenario: Scenario, out: Path, fast: bool, inputs: St
                     summary["wall_time_s"] = time.perf_counter() - t0  # the whole stage: the one wall time of its summary
                     summary["inputs"] = {name: {"from": inputs.origin(name), "sha256": digest} for name, digest in sorted(inputs.used.items())}
                     write_summary(folder, summary)
+                    _log_outcome(log, summary)
+                    log.write(f"finished in {summary['wall_time_s']:.2f} s\n")
                     reads, files, consumed = used.minimal_keys(), sorted(used.files), sorted(inputs.used)
                     rec.key = stage_key(stage, scenario, fast, reads, files, consumed, inputs, code)
                     meta = {"stage": stage.name, "key": rec.key, "fast": fast, "wall_time_s": time.perf_counter() - t0,
