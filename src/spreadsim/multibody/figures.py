@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from ..plot.save import save_figure
 from .flexbody import FlexibleBeam
 
 __all__ = ["plot_multibody", "write_vtu_series", "write_machine_outputs", "write_mode_shapes"]
@@ -28,7 +29,7 @@ def plot_multibody(ds: xr.Dataset, folder: Path) -> list[Path]:
     def save(fig: object, name: str) -> None:
         p = folder / name
         fig.tight_layout()  # type: ignore[attr-defined]
-        fig.savefig(p, dpi=110)  # type: ignore[attr-defined]
+        save_figure(fig, p)
         plt.close(fig)  # type: ignore[arg-type]
         paths.append(p)
 

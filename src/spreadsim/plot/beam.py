@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .save import save_figure
+
 __all__ = ["plot_modes", "plot_moving_load"]
 
 
@@ -68,7 +70,7 @@ def plot_modes(
     fig.suptitle("Cart beam: first modes, displacement of the rail top centre line")
     fig.tight_layout()
     path = Path(path)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return path
 
@@ -86,6 +88,6 @@ def plot_moving_load(path: str | Path, t: np.ndarray, w_mid: np.ndarray, w_stati
     ax.legend()
     fig.tight_layout()
     path = Path(path)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return path

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..vibration.sketch import PART_NUMBERS, MachineSketch, scale_for
+from .save import save_figure
 
 __all__ = ["draw_machine", "machine_figure", "PART_COLOURS"]
 
@@ -111,6 +112,6 @@ def machine_figure(sketch: MachineSketch, path: Path, plt: Any, title: str = "")
     for i, (part, text) in enumerate(zip(sketch.anchors, legend)):
         fig.text(0.74, 0.81 - 0.05 * i, text, fontsize=9, color=PART_COLOURS.get(part, "k"))
     fig.suptitle(title or f"{sketch.title}: the machine model (cf. paper Figs. 9, 11)", fontsize=11)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return path

@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from .save import save_figure
+
 __all__ = ["plot_plan"]
 
 _COLORS = {"trapezoid": "0.35", "zv": "tab:blue", "zvd": "tab:green", "ei": "tab:orange"}
@@ -39,7 +41,7 @@ def plot_plan(results: list[Any], sensitivity: dict[str, np.ndarray], ratios: np
         for ax in (ax1, ax2):
             ax.grid(alpha=0.3)
         paths.append(folder / "moves.png")
-        fig.savefig(paths[-1], dpi=120)
+        save_figure(fig, paths[-1])
         plt.close(fig)
     fig, ax = plt.subplots(figsize=(7, 4.2), constrained_layout=True)
     for name, v in sensitivity.items():
@@ -53,7 +55,7 @@ def plot_plan(results: list[Any], sensitivity: dict[str, np.ndarray], ratios: np
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     paths.append(folder / "sensitivity.png")
-    fig.savefig(paths[-1], dpi=120)
+    save_figure(fig, paths[-1])
     plt.close(fig)
     if fills:
         fig, ax = plt.subplots(figsize=(7, 4.2), constrained_layout=True)
@@ -66,6 +68,6 @@ def plot_plan(results: list[Any], sensitivity: dict[str, np.ndarray], ratios: np
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
         paths.append(folder / "fill.png")
-        fig.savefig(paths[-1], dpi=120)
+        save_figure(fig, paths[-1])
         plt.close(fig)
     return paths

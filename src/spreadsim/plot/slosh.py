@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from ..slosh.fields import PAPER_FIG7_TIMES
+from .save import save_figure
 
 __all__ = ["snapshot_figure", "peak_map_figure", "series_figure", "animation_gif", "fields_figure", "PAPER_TIMES"]
 
@@ -43,7 +44,7 @@ def _draw(ax: Any, result: Any, j: int) -> Any:
     m = result.case.mesh
     X, Z = _vertex_grid(result)
     a = result.alpha_fields[j].reshape(m.cells_z, m.cells_x)
-    pc = ax.pcolormesh(X, Z, a, cmap="RdBu_r", vmin=0.0, vmax=1.0, shading="flat")
+    pc = ax.pcolormesh(X, Z, a, cmap="RdBu_r", vmin=0.0, vmax=1.0, shading="flat", rasterized=True)  # cells as pixels in the SVG
     zf = result.case.section.fill_height
     ax.plot(result.x_profile, result.eta_profile[j] + zf, color="k", lw=1.2)
     ax.axhline(zf, color="0.4", lw=0.6, ls="--")
@@ -78,7 +79,7 @@ def snapshot_figure(result: Any, path: str | Path, times: Sequence[float] = PAPE
         fig.colorbar(pc, ax=axes, shrink=0.8, label="concrete phase fraction")
     fig.suptitle("Concrete in the hopper (interFoam), surface line = column sums of the phase fraction", fontsize=10)
     out = Path(path)
-    fig.savefig(out, dpi=120)
+    save_figure(fig, out)
     plt.close(fig)
     return out
 
@@ -108,7 +109,7 @@ def peak_map_figure(result: Any, path: str | Path) -> Path:
     ax2.set_title(f"peak {1000 * s['peak_height_m']:.1f} mm at t = {s['peak_time_s']:.2f} s", fontsize=9)
     fig.tight_layout()
     out = Path(path)
-    fig.savefig(out, dpi=120)
+    save_figure(fig, out)
     plt.close(fig)
     return out
 
@@ -139,7 +140,7 @@ def series_figure(result: Any, path: str | Path) -> Path:
     axes[2].set_xlabel("t [s]")
     fig.tight_layout()
     out = Path(path)
-    fig.savefig(out, dpi=110)
+    save_figure(fig, out)
     plt.close(fig)
     return out
 
@@ -210,7 +211,8 @@ def fields_figure(fields: Any, path: str | Path, quantity: str = "velocity", nco
     for j in range(n):
         ax = axes.flat[j]
         ax.set_facecolor("0.9")
-        pc = ax.pcolormesh(fields.x_vertices, fields.z_vertices, values[j], cmap=cmap, vmin=vmin, vmax=vmax, shading="flat")
+        pc = ax.pcolormesh(fields.x_vertices, fields.z_vertices, values[j], cmap=cmap, vmin=vmin, vmax=vmax, shading="flat",
+                           rasterized=True)  # cells as pixels in the SVG, axes and text as vectors
         if quantity == "velocity":
             sel = (slice(None, None, step), slice(None, None, step))
             keep = concrete[j][sel]
@@ -252,6 +254,6 @@ def fields_figure(fields: Any, path: str | Path, quantity: str = "velocity", nco
     fig.suptitle(f"{title} in the hopper (interFoam, paper Fig. 7 instants{where}); {what};\n"
                  f"black line: free surface, dashed: rest level, grey: air{beyond}", fontsize=10)
     out = Path(path)
-    fig.savefig(out, dpi=110)
+    save_figure(fig, out)
     plt.close(fig)
     return out

@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from .save import save_figure
+
 __all__ = ["stress_figure"]
 
 
@@ -102,6 +104,6 @@ def stress_figure(stress: Any, flex: list[Any], path: str | Path, names: tuple[s
     fig.suptitle(f"Beam stress at the worst instant t = {stress.time:.2f} s: max {vm[e]:.1f} MPa in the {names[k]} beam; "
                  f"yield strength {fy:.0f} MPa, utilization {100 * stress.utilization:.1f} %", fontsize=10)
     out = Path(path)
-    fig.savefig(out, dpi=110)
+    save_figure(fig, out)
     plt.close(fig)
     return out

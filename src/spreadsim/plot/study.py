@@ -9,6 +9,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from .save import save_figure
+
 __all__ = ["plot_study", "plot_scatter_matrix", "plot_response_surface", "plot_pareto", "plot_sensitivity"]
 
 
@@ -23,7 +25,7 @@ def _pyplot() -> Any:
 
 def _save(fig: Any, path: Path, plt: Any) -> Path:
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return path
 

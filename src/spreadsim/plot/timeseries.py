@@ -7,6 +7,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from .save import save_figure
+
 __all__ = ["plot_simulation"]
 
 
@@ -78,6 +80,6 @@ def plot_simulation(ds: xr.Dataset, folder: str | Path) -> list[Path]:
 
 def _save(fig, path: Path, plt) -> Path:
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return path

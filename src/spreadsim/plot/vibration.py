@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .save import save_figure
 from .timeseries import _pyplot, _save
 
 if TYPE_CHECKING:
@@ -62,7 +63,7 @@ def _modes_on_machine(results: VibrationResults, path: Path, plt) -> Path:
     fig.suptitle(f"{results.summary.get('model', '')}: mode shapes up to {results.summary['frequency_range_hz'][1]:g} Hz on the machine "
                  f"(cf. paper Fig. 12); {above} mode(s) above the band not drawn", fontsize=11)
     fig.subplots_adjust(left=0.01, right=0.97, bottom=0.02, top=1 - 0.9 / (4.0 * rows + 0.8), wspace=0.08, hspace=0.18)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return path
 
@@ -250,7 +251,7 @@ def _maps_figure(results: VibrationResults, path: Path, plt) -> Path:
 
 def _save_keep(fig, path: Path, plt) -> Path:
     """Save without a new tight layout (the figure's own margins)."""
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
     return path
 

@@ -141,8 +141,9 @@ def mathtext_compatible(expr: str) -> str:
     return _ACCENT_ON_SUBSCRIPT.sub(r"\\\1{\\\2}_\3", expr)
 
 
-def render_latex_lines(lines: list[str], path: str | Path, fontsize: float = 13.0, dpi: int = 100) -> Path:
-    """Typeset math ``lines`` (one expression each) with matplotlib mathtext into a PNG.
+def render_latex_lines(lines: list[str], path: str | Path, fontsize: float = 13.0, dpi: int = 150) -> Path:
+    """Typeset math ``lines`` (one expression each) with matplotlib mathtext into a PNG
+    and an SVG of the same name (:func:`~spreadsim.plot.save.save_figure`; the report shows the SVG).
 
     Raises
     ------
@@ -161,13 +162,13 @@ def render_latex_lines(lines: list[str], path: str | Path, fontsize: float = 13.
     for k, line in enumerate(lines):
         indent = 0.0 if k == 0 else 0.04
         fig.text(indent, 1.0 - (k + 0.5) / len(lines), f"${line}$", fontsize=fontsize, va="center", ha="left")
-    path = Path(path)
-    fig.savefig(path, dpi=dpi, bbox_inches="tight", pad_inches=0.06, facecolor="white")
-    return path
+    from ..plot.save import save_figure
+
+    return save_figure(fig, Path(path), dpi=dpi, bbox_inches="tight", pad_inches=0.06, facecolor="white")
 
 
 def run_stage(scenario: Any, folder: Path, options: Any) -> dict[str, Any]:
-    """Stage entry point: write ``<model>.tex``, one PNG per equation and ``equations.json``.
+    """Stage entry point: write ``<model>.tex``, one PNG and SVG per equation and ``equations.json``.
 
     The equations do not depend on scenario values (they are symbolic in the parameters).
     """
@@ -195,12 +196,16 @@ def run_stage(scenario: Any, folder: Path, options: Any) -> dict[str, Any]:
             print(f"equations: mathtext cannot typeset {eq.model} ({eq.label}): {exc}")
         records.append({"model": eq.model, "label": eq.label, "kind": eq.kind, "latex": eq.latex, "lines": lines, "image": image})
     (folder / "equations.json").write_text(json.dumps({"headline": {"latex": HEADLINE, "image": "headline.png"}, "equations": records}, indent=1), encoding="utf-8")
+    import logging
+
+    logging.getLogger(__name__).info("equations: %d equations of %s derived in %.2f s and typeset in %.2f s (%d shown as LaTeX source)",
+                                     len(records), ", ".join(MODELS), t_derive, time.perf_counter() - t0 - t_derive, failed)
     return {
         "models": list(MODELS),
         "n_equations": len(records),
         "n_equations_of_motion": sum(r["kind"] == "motion" for r in records),
         "n_render_failures": failed,
-        "renderer": "matplotlib mathtext (PNG)",
+        "renderer": "matplotlib mathtext (PNG and SVG)",
         "timing_s": {"derive": t_derive, "render": time.perf_counter() - t0 - t_derive},
         "wall_time_s": time.perf_counter() - t0,
     }

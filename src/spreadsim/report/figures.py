@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..plot.save import save_figure
+
 __all__ = ["beam_mesh_figure", "boundary_faces"]
 
 #: Local vertex numbers of the six faces of a VTK/gmsh-ordered hexahedron.
@@ -98,6 +100,6 @@ def beam_mesh_figure(modal_file: str | Path, path: str | Path, length_shown: flo
     ax3.set_title(f"{len(elements)} hexahedra, {len(nodes)} vertices (first {length_shown:g} m)")
     fig.tight_layout()
     path = Path(path)
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path)
     plt.close(fig)
     return path

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from ..plot.save import save_figure
 from .case import SloshCase
 from .mesh import ColumnMesh, HopperSection
 from .rheology import Rheology
@@ -110,5 +111,5 @@ def _figure(path: Path, T: np.ndarray, Z: np.ndarray) -> None:
     ax.set_ylabel("Z = x_front / a")
     ax.legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)
