@@ -1,5 +1,6 @@
-"""The HTML report: built from results only, scenario sources, equations, figures,
-comparison with the paper and analytic checks, ``spreadsim report`` rebuild."""
+"""The HTML report: built from results only, the verdict table of the stages' own
+checks, the fast-mode banner, scenario sources, equations, figures (SVG beside PNG),
+``spreadsim report`` rebuild, and the summary keys the report reads."""
 
 from __future__ import annotations
 
@@ -15,10 +16,13 @@ import pytest
 from spreadsim import stages as stages_module
 from spreadsim.cli import main
 from spreadsim.orchestrate import run_chain
-from spreadsim.report.build import Check, _sway_frequency
+from spreadsim.checks import check, fast_changes, verdict_counts
+from spreadsim.report.build import SUMMARY_KEYS, model_value, overall_verdict, summary_value
 from spreadsim.report.equations import break_latex, mathtext_compatible, parse_latex, render_latex_lines
 from spreadsim.report.scenario_table import doc_sources, scenario_rows
 from spreadsim.scenario import load_scenario
+from spreadsim.simulate import residual_sway_frequency
+from spreadsim.slosh.checks import slosh_checks
 from spreadsim.stages import Stage
 
 SAMPLE_LATEX = r"""% spreadsim model toy: M(q) \ddot q = f(q, \dot q, t, u)
@@ -38,10 +42,12 @@ def _png(path: Path, title: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from spreadsim.plot.save import save_figure
+
     fig, ax = plt.subplots(figsize=(4, 2.5))
     ax.plot([0, 1, 2], [0, 1, 0])
     ax.set_title(title)
-    fig.savefig(path, dpi=60)
+    save_figure(fig, path)  # PNG at 150 dpi and its SVG
     plt.close(fig)
 
 
@@ -60,14 +66,16 @@ def fake_equations(scenario, folder: Path, options) -> dict:
 def fake_slosh(scenario, folder: Path, options) -> dict:
     t = np.arange(0.0, 3.0, 0.005)
     eta = 0.1 * np.exp(-t) * np.cos(2 * np.pi * t)
-    np.savetxt(folder / "surface.csv", np.column_stack([t, eta, -eta]), delimiter=",", header="t_s,eta_left_obs_m,eta_right_obs_m", comments="")
     _png(folder / "snapshots.png", "snapshots")
     _png(folder / "peak_map.png", "peak")
-    return {"peak_time_s": 0.45, "settle_time_s": None, "t_end_s": 1.0, "peak_height_m": 0.11,
-            "first_mode_hz": 0.6, "first_mode_potential_theory_hz": 0.635, "first_mode_damping_ratio": 0.1,
-            "volume_change_max_rel": 1e-6,
-            "checks": [{"quantity": "wall pressure vs hydrostatic", "ours": 14.2, "reference": 14.1, "unit": "kPa",
-                        "tolerance": 0.001, "reference_source": "rho g h"}]}
+    summary = {"peak_time_s": 0.45, "settle_time_s": None, "settle_time_fit_s": 7.2, "t_end_s": 1.0, "peak_height_m": 0.11,
+               "first_mode_hz": 0.6, "first_mode_potential_theory_hz": 0.635, "first_mode_damping_ratio": 0.1,
+               "volume_change_max_rel": 1e-6}
+    summary["checks"] = [*slosh_checks(summary, t, eta),
+                         check("analytic", "wall pressure vs hydrostatic", 14.2, 14.1, "rho g h", "kPa", 0.001)]
+    if options.fast:
+        summary["fast_changes"] = fast_changes({"slosh.cells_x": (scenario.slosh.cells_x, 40), "slosh.t_end": (scenario.slosh.t_end, scenario.slosh.t_end)})
+    return summary
 
 
 def fake_rigid5(scenario, folder: Path, options) -> dict:
@@ -77,7 +85,10 @@ def fake_rigid5(scenario, folder: Path, options) -> dict:
     np.savetxt(folder / "timeseries.csv", np.column_stack([t, theta]), delimiter=",", header="t_s,theta_x_rad", comments="")
     _png(folder / "sway.png", "sway")
     _png(folder / "extra_curve.png", "extra")
-    return {"move_end_s": 5.0, "peak_sway_x_m": 0.06, "figures": {"extra_curve.png": "A curve the stage captioned itself."}}
+    f_pendulum = math.sqrt(scenario.environment.gravity / scenario.machine.hopper.length) / (2 * math.pi)
+    return {"move_end_s": 5.0, "peak_sway_x_m": 0.06, "figures": {"extra_curve.png": "A curve the stage captioned itself."},
+            "checks": [check("analytic", "rigid5: residual sway frequency after the move against the pendulum",
+                             residual_sway_frequency(t, theta, 6.0), f_pendulum, "pendulum", "Hz", 0.03)]}
 
 
 FAKE_STAGES = (
@@ -99,12 +110,25 @@ def _text(html: str) -> str:
     return re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", html))
 
 
+def _section_order(html: str) -> list[str]:
+    return re.findall(r'<section id="([^"]+)">', html)
+
+
 def test_report_is_self_contained_and_shows_results_scenario_and_checks(built):
     html = (built / "report.html").read_text()
     text = _text(html)
     assert "http://" not in html and "https://" not in html
     images = re.findall(r'<img [^>]*src="([^"]+)"', html)
     assert images and all(src.startswith("data:image/") for src in images)
+    # figures saved as PNG (150 dpi) + SVG are shown once, as SVG; the PNG stays the file named in the caption
+    assert (built / "slosh" / "snapshots.svg").is_file() and (built / "slosh" / "snapshots.png").is_file()
+    assert sum(src.startswith("data:image/svg+xml") for src in images) >= 4
+    assert text.count("(slosh/snapshots.png)") == 1 and "snapshots.svg" not in text
+    # the order: overview, verdicts, equations, the stages' results, the scenario (folded), versions
+    order = _section_order(html)
+    assert order[:3] == ["run", "verdicts", "equations"] and order[-2:] == ["scenario", "versions"]
+    assert all(order.index(s) < order.index("scenario") for s in order if s.startswith("stage-"))
+    assert re.search(r"<section id=\"scenario\">.*?<details id='scenario-table'><summary>", html, re.S)
     # scenario table: sources marked, a changed value highlighted with the paper scenario's value
     assert "badge assumed" in html and "badge paper" in html
     assert re.search(r"<tr class='changed'><td><code>machine.hopper.mass</code></td><td class='num'>7500 .*?paper scenario: 7000", html)
@@ -117,13 +141,19 @@ def test_report_is_self_contained_and_shows_results_scenario_and_checks(built):
     assert "A curve the stage captioned itself." in text
     # a stage that did not run says so
     assert re.search(r"Stage beam did not run in this output folder \(skipped", text)
-    # comparison: the paper's 0.5 s peak, the settle time not reached in a 1 s run, the pendulum check
-    assert "time of the highest concrete surface" in text and "paper: t = 0.5 s" in text
-    assert "not reached: this run simulated 1 s" in text
-    ratio = re.search(r"largest surface elevation after 2.5 s / its peak ([0-9.]+)", text)
+    # verdicts, from the stages' own checks: the paper's 0.5 s peak (±0.25 s), the flat surface (information), the pendulum
+    assert re.search(r"time of the highest concrete surface \(observation section\) \(slosh\).*?0.45 s 0.5 s paper §7, Fig. 7.*?-0.05 s ±0.25 s pass", text)
+    ratio = re.search(r"largest surface elevation after 2.5 s relative to its peak \(slosh\).*? ([0-9.]+) – paper", text)
     assert float(ratio.group(1)) == pytest.approx(math.exp(-2.5), rel=0.02)
-    assert re.search(r"residual sway frequency vs pendulum.*?agrees", text)
-    assert re.search(r"wall pressure vs hydrostatic 14.2 kPa 14.1 kPa rho g h \+0.71 % differs", text)  # a stage's own check
+    assert "the fitted decay reaches 5 % at t ≈ 7.2 s" in text
+    assert re.search(r"residual sway frequency after the move against the pendulum \(simulate_rigid5\).*?±3 % pass", text)
+    assert re.search(r"wall pressure vs hydrostatic \(slosh\) 14.2 kPa 14.1 kPa rho g h \+0.71 % ±0.1 % fail", text)
+    assert "Overall: 1 of 5 checks FAIL: wall pressure vs hydrostatic (slosh); 4 pass; 2 shown for information" in text
+    assert html.index("id='overall-verdict'") < html.index('<section id="stage-simulate_rigid5">')
+    # the paper differences are explained, linked from their rows
+    link = re.search(r"<a href='#(why-\d+)'>why it differs from the paper</a>", html)
+    assert link and f"<li id='{link.group(1)}'><b>time of the highest concrete surface" in html
+    assert "class='fast-banner'" not in html  # a full run has no fast-mode banner
     # versions and timings
     assert "numpy" in text and "Versions and timings" in text
 
@@ -174,12 +204,78 @@ def test_scenario_sources_come_from_the_docs_tables():
     assert rows["machine.trolley.mass"].unit == "kg"
 
 
-def test_check_verdicts_and_sway_frequency_from_a_time_series(tmp_path):
-    assert Check("g", "q", 1.02, 1.0, "ref", "Hz", 0.03).verdict == "agrees"
-    assert Check("g", "q", 1.05, 1.0, "ref", "Hz", 0.03).verdict == "differs"
-    assert Check("g", "q", 0.3, 0.5, "ref", "s", None, True).deviation == pytest.approx(-0.2)
-    assert Check("g", "q", None, 0.5, "ref", "s", 0.1, True).verdict == "n/a"
+def test_check_verdicts_overall_line_and_sway_frequency_from_a_time_series():
+    assert check("analytic", "q", 1.02, 1.0, "ref", "Hz", 0.03)["verdict"] == "pass"
+    assert check("analytic", "q", 1.05, 1.0, "ref", "Hz", 0.03)["verdict"] == "fail"
+    assert check("paper", "q", 0.3, 0.5, "ref", "s", None, absolute=True)["deviation"] == pytest.approx(-0.2)
+    assert check("paper", "q", 0.3, 0.5, "ref", "s", None, absolute=True)["verdict"] == "info"  # no tolerance
+    assert check("paper", "q", None, 0.5, "ref", "s", 0.1, absolute=True)["verdict"] == "info"  # no number
+    assert check("paper", "q", float("nan"), 0.5, "ref", "s", 0.1)["value"] is None
+    rows = [{**check("analytic", f"q{k}", 1.0 + 0.02 * k, 1.0, "ref", "", 0.03), "stage": "s"} for k in range(3)]
+    assert verdict_counts(rows) == {"pass": 2, "fail": 1, "info": 0}
+    assert overall_verdict(rows) == ("Overall: 1 of 3 checks FAIL: q2 (s); 2 pass.", "bad")
+    assert overall_verdict(rows[:2])[1] == "ok"
     t = np.arange(0.0, 40.0, 0.01)
-    for header in ("t_s,theta_x_rad", "t,theta_x"):  # the columns with their units, and those of results written before
-        np.savetxt(tmp_path / "timeseries.csv", np.column_stack([t, 0.1 * np.cos(2 * np.pi * 0.4547 * t)]), delimiter=",", header=header, comments="")
-        assert _sway_frequency(tmp_path, 5.0) == pytest.approx(0.4547, rel=2e-3)
+    assert residual_sway_frequency(t, 0.1 * np.cos(2 * np.pi * 0.4547 * t), 5.0) == pytest.approx(0.4547, rel=2e-3)
+    assert residual_sway_frequency(t, np.zeros_like(t), 5.0) is None
+    assert fast_changes({"a.b": (120, 40), "a.c": (4.0, 4.0)}) == {"a.b": [120, 40]}
+
+
+def test_fast_report_lists_every_value_the_fast_mode_changed(tmp_path, monkeypatch):
+    monkeypatch.setattr(stages_module, "STAGES", FAKE_STAGES)
+    out = tmp_path / "out"
+    run_chain(load_scenario(None), out, fast=True, stream=io.StringIO())
+    html = (out / "report.html").read_text()
+    text = _text(html)
+    full = load_scenario(None).slosh.cells_x
+    assert re.search(rf"Fast mode.*?1 value\(s\) differ from the scenario table.*?slosh slosh.cells_x {full} 40", text)
+    assert "Stages that ran with the scenario's values: equations, simulate_rigid5." in text
+    # the scenario table shows the value used beside the scenario's and counts it
+    assert re.search(rf"<tr class='fast'><td><code>slosh.cells_x</code></td><td class='num'>{full}<br><span class='badge fast'>fast</span> <b>40</b>", html)
+    assert "1 value(s) were replaced by the fast mode in this run" in text
+    # the stage log holds the stage's checks and fast changes (its own output), not only its header
+    log = (out / "logs" / "slosh.log").read_text()
+    assert "checks: 3 pass, 1 fail, 2 for information" in log and "fail  wall pressure vs hydrostatic" in log
+    assert "fast mode (--fast) used instead of the scenario's values: slosh.cells_x" in log and "finished in" in log
+
+
+def test_summary_keys_are_read_through_the_declared_list():
+    assert summary_value({"t_end_s": 4.0}, "slosh", "t_end_s") == 4.0
+    assert summary_value({"checks": []}, "beam", "checks") == []  # a key of every stage
+    with pytest.raises(KeyError, match="does not declare"):
+        summary_value({"peak_time_s": 0.3}, "slosh", "peak_time_s")
+    assert model_value({"mode_table": [1]}, "vibration", "mode_table") == [1]
+    with pytest.raises(KeyError, match="does not declare"):
+        model_value({"x": 1}, "vibration", "x")
+
+
+@pytest.mark.slow
+def test_the_keys_the_report_reads_exist_in_a_fresh_run(fast_chain):
+    """Every summary key of SUMMARY_KEYS is in the fast chain's summaries, so a key renamed
+    in a stage fails here instead of silently emptying a row of the report."""
+    assert fast_chain.returncode == 0, fast_chain.stderr[-3000:]
+    stages = json.loads((fast_chain.out / "summary.json").read_text())["stages"]
+    missing = []
+    for stage, keys in SUMMARY_KEYS.items():
+        if stage == "*":
+            continue
+        for key in keys:
+            if key.startswith("models.*."):
+                missing += [f"{stage}.models.{m}.{key[9:]}" for m, info in stages[stage]["models"].items()
+                            if "skipped" not in info and key[9:] not in info]
+            elif key not in stages[stage]:
+                missing.append(f"{stage}.{key}")
+    expected = {"checks": ("simulate_rigid5", "simulate_flex7", "slosh", "beam", "vibration"),
+                "fast_changes": ("simulate_rigid5", "simulate_flex7", "slosh", "beam", "multibody", "vibration"),
+                "inputs": tuple(stages)}
+    missing += [f"{stage}.{key}" for key, names in expected.items() for stage in names if key not in stages[stage]]
+    assert not missing, f"summary keys the report reads are missing: {missing}"
+    assert set(expected) | {"figures"} == set(SUMMARY_KEYS["*"])
+    # the stages' checks are complete records, and the fast run's slosh values are the ones listed
+    from spreadsim.checks import CHECK_KEYS
+
+    for stage in expected["checks"]:
+        for c in stages[stage]["checks"]:
+            assert set(CHECK_KEYS) <= set(c) and c["verdict"] in ("pass", "fail", "info"), (stage, c)
+    sl = stages["slosh"]
+    assert sl["fast_changes"]["slosh.cells_x"] == [load_scenario(None).slosh.cells_x, sl["mesh_cells_x"]]

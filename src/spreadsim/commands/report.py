@@ -17,10 +17,14 @@ def register(sub: argparse._SubParsersAction) -> None:
                     "equations), without running any stage. 'spreadsim run' writes it anyway; this is for a page "
                     "elsewhere or after a run with --no-report.",
         examples=[("spreadsim report out", "rewrite out/report.html"),
-                  ("spreadsim report out --html /tmp/spreader.html", "the page somewhere else")],
+                  ("spreadsim report out --html /tmp/spreader.html", "the page somewhere else"),
+                  ("spreadsim report out --pdf", "also print it to out/report.pdf (headless Chromium)")],
     )
     p.add_argument("output", metavar="OUT", help="output folder of 'spreadsim run'")
     p.add_argument("--html", metavar="FILE", help="write the page here instead of OUT/report.html")
+    p.add_argument("--pdf", action="store_true",
+                   help="also print the page to OUT/report.pdf (beside --html FILE: FILE with .pdf) with headless Chromium, "
+                        "folded parts open")
     p.set_defaults(func=_run)
 
 
@@ -43,4 +47,8 @@ def _run(args: argparse.Namespace) -> int:
         raise UsageError(f"--html {html}: is a folder")
     path = build_report(out, html)
     print(f"report: {path}")
+    if args.pdf:
+        from ..report.pdf import write_pdf
+
+        print(f"report: {write_pdf(path, path.with_suffix('.pdf'))}")
     return 0

@@ -14,13 +14,13 @@ import html
 import json
 import math
 from collections.abc import Iterable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .scenario_table import scenario_rows
+from .scenario_table import DOCS_SCENARIO, scenario_rows
 
-__all__ = ["build_report", "Check", "comparison_rows", "FIGURE_CAPTIONS"]
+__all__ = ["build_report", "verdict_rows", "overall_verdict", "fast_mode_changes", "summary_value", "model_value", "SUMMARY_KEYS",
+           "FIGURE_CAPTIONS"]
 
 #: Caption of figures by ``stage/file`` (``*/file`` for any stage); a stage can add its
 #: own with ``summary["figures"] = {"file.png": "caption"}``.
@@ -64,40 +64,50 @@ STATUS_TEXT = {
 MAX_EMBED_BYTES = 8 * 2**20
 
 
-@dataclass(frozen=True)
-class Check:
-    """One row of the comparison table.
+#: Every key of a stage summary the report reads, by stage; ``"*"``: the keys any stage
+#: may write (the stage protocol, docs/run.md), ``models.*.key``: a key of each model's
+#: summary in ``models``. The report reads them through :func:`summary_value` and
+#: :func:`model_value` only, so a key renamed in a stage fails
+#: tests/test_report_build.py instead of silently emptying a row.
+SUMMARY_KEYS: dict[str, tuple[str, ...]] = {
+    "*": ("checks", "fast_changes", "figures", "inputs"),
+    "slosh": ("t_end_s",),
+    "multibody": ("oneway_vs_twoway", "twoway", "concrete_loads", "slosh_model"),
+    "vibration": ("models", "models.*.mode_table", "models.*.analysis_band_hz", "models.*.modes_above_band",
+                  "models.*.position_map_events", "models.*.fill_map_events", "models.*.slosh_model"),
+}
 
-    ``reference`` is the paper's value or the analytic value; ``tolerance`` the relative
-    (or, with ``absolute``, the absolute) deviation counted as agreement (None: shown only).
+#: Order of the groups of checks in the verdict table, and their meaning.
+CHECK_GROUPS: dict[str, str] = {
+    "paper": "the paper's statements (Zhang et al. 2021)",
+    "analytic": "closed-form solutions",
+    "conservation": "conservation laws",
+    "reduction": "model reduction against the full model",
+    "mesh": "mesh geometry",
+    "cross-check": "two computations of the same quantity",
+}
+
+
+def summary_value(summary: dict[str, Any] | None, stage: str, key: str, default: Any = None) -> Any:
+    """``summary[key]`` of ``stage``'s summary (``default`` if absent).
+
+    Raises
+    ------
+    KeyError
+        If ``key`` is not declared for ``stage`` (or for every stage, ``"*"``) in :data:`SUMMARY_KEYS`.
     """
+    if key not in SUMMARY_KEYS.get(stage, ()) and key not in SUMMARY_KEYS["*"]:
+        raise KeyError(f"the report reads {stage}'s summary key {key!r}, which SUMMARY_KEYS does not declare")
+    if not isinstance(summary, dict):
+        return default
+    return summary.get(key, default)
 
-    group: str
-    quantity: str
-    ours: float | None
-    reference: float | None
-    reference_source: str
-    unit: str
-    tolerance: float | None = None
-    absolute: bool = False
-    note: str = ""
 
-    @property
-    def deviation(self) -> float | None:
-        if self.ours is None or self.reference is None:
-            return None
-        if self.absolute:
-            return self.ours - self.reference
-        return self.ours / self.reference - 1.0 if self.reference != 0 else None
-
-    @property
-    def verdict(self) -> str:
-        d = self.deviation
-        if self.tolerance is None:
-            return "–" if d is not None else "n/a"
-        if d is None:
-            return "n/a"
-        return "agrees" if abs(d) <= self.tolerance else "differs"
+def model_value(info: dict[str, Any] | None, stage: str, key: str, default: Any = None) -> Any:
+    """``info[key]`` of one model's summary in ``stage``'s ``models`` (declared as ``models.*.key``)."""
+    if f"models.*.{key}" not in SUMMARY_KEYS.get(stage, ()):
+        raise KeyError(f"the report reads {stage}'s model summary key {key!r}, which SUMMARY_KEYS does not declare")
+    return info.get(key, default) if isinstance(info, dict) else default
 
 
 def _num(value: Any) -> float | None:
@@ -108,131 +118,46 @@ def _num(value: Any) -> float | None:
     return v if math.isfinite(v) else None
 
 
-def _sway_frequency(folder: Path, after: float) -> float | None:
-    """Sway frequency [Hz] of ``theta_x`` after ``after`` s, from zero crossings of the time series."""
-    import numpy as np
-
-    path = folder / "timeseries.csv"
-    if not path.is_file():
-        return None
-    with path.open(encoding="utf-8") as fh:
-        header = fh.readline().strip().split(",")
-    names = next((n for n in (("t_s", "theta_x_rad"), ("t", "theta_x")) if set(n) <= set(header)), None)  # (t, theta_x): before units
-    if names is None:
-        return None
-    data = np.loadtxt(path, delimiter=",", skiprows=1, usecols=(header.index(names[0]), header.index(names[1])))
-    t, th = data[:, 0], data[:, 1]
-    keep = t > after
-    t, th = t[keep], th[keep] - np.mean(th[keep]) if keep.any() else th[keep]
-    if t.size < 10:
-        return None
-    s = np.sign(th)
-    idx = np.nonzero((s[:-1] < 0) & (s[1:] >= 0))[0]
-    if idx.size < 3:
-        return None
-    tc = t[idx] - th[idx] * (t[idx + 1] - t[idx]) / (th[idx + 1] - th[idx])
-    return float((idx.size - 1) / (tc[-1] - tc[0]))
+def verdict_rows(stages: dict[str, Any], order: Iterable[str] = ()) -> list[dict[str, Any]]:
+    """The check records of every stage's summary (``checks``), each with its ``stage``,
+    sorted by group (:data:`CHECK_GROUPS`) and then stage order (``order``)."""
+    names = list(order) + [n for n in stages if n not in order]
+    rows = []
+    for name in names:
+        for c in summary_value(stages.get(name), name, "checks") or []:
+            if isinstance(c, dict) and "quantity" in c and "verdict" in c:
+                rows.append({**c, "stage": name})
+    groups = list(CHECK_GROUPS)
+    return sorted(rows, key=lambda c: (groups.index(c.get("group")) if c.get("group") in groups else len(groups), names.index(c["stage"])))
 
 
-def _surface_ratio_after(folder: Path, side: str, t_after: float) -> float | None:
-    """Largest ``|eta|`` at the observation section after ``t_after`` relative to its overall peak."""
-    import numpy as np
+def overall_verdict(rows: list[dict[str, Any]]) -> tuple[str, str]:
+    """The overall line of the verdict table and its CSS class (``ok``, ``bad``, ``note``)."""
+    from ..checks import verdict_counts
 
-    path = folder / "surface.csv"
-    if not path.is_file():
-        return None
-    with path.open(encoding="utf-8") as fh:
-        header = fh.readline().strip().split(",")
-    column = f"eta_{side}_obs_m"
-    if "t_s" not in header or column not in header:
-        return None
-    data = np.loadtxt(path, delimiter=",", skiprows=1, usecols=(header.index("t_s"), header.index(column)), ndmin=2)
-    t, eta = data[:, 0], np.abs(data[:, 1])
-    late = t >= t_after
-    if not late.any() or eta.max() <= 0:
-        return None
-    return float(eta[late].max() / eta.max())
+    n = verdict_counts(rows)
+    judged = n["pass"] + n["fail"]
+    info = f"; {n['info']} shown for information (no tolerance: the reference gives no number, or a number is missing)" if n["info"] else ""
+    if not rows:
+        return "No stage with a check ran in this output folder.", "note"
+    if n["fail"]:
+        failed = ", ".join(f"{c['quantity']} ({c['stage']})" for c in rows if c["verdict"] == "fail")
+        return f"Overall: {n['fail']} of {judged} checks FAIL: {failed}; {n['pass']} pass{info}.", "bad"
+    if not judged:
+        return f"Overall: no check with a tolerance{info}.", "note"
+    return f"Overall: all {judged} checks with a tolerance pass{info}.", "ok"
 
 
-def comparison_rows(out: Path, stages: dict[str, Any], scenario: dict[str, Any], fast: bool) -> list[Check]:
-    """The paper's numbers and the analytic checks, against the results in ``out``."""
-    rows: list[Check] = []
-    sl = stages.get("slosh")
-    if sl:
-        t_end = _num(sl.get("t_end_s"))
-        rows.append(Check("paper §7 (Fig. 7)", "time of the highest concrete surface", _num(sl.get("peak_time_s")), 0.5,
-                          "paper: t = 0.5 s", "s", None, True, "observation section; paper's COMSOL run, viscosity 20 Pa s"))
-        settle = _num(sl.get("settle_time_s"))
-        note = "time after which the surface stays within 5 % of its peak"
-        if settle is None and t_end is not None and t_end < 2.5:
-            note = f"not reached: this run simulated {t_end:g} s (--fast); the full run simulates 4 s"
-        elif settle is None and t_end is not None:
-            note = f"not settled: the surface still exceeds 5 % of its peak at the end of the {t_end:g} s simulated"
-        rows.append(Check("paper §7 (Fig. 7)", "surface flat (settled)", settle, 2.5, "paper: by t = 2.5 s", "s", None, True, note))
-        ratio = _surface_ratio_after(out / "slosh", str(sl.get("peak_side", "left")), 2.5)
-        if ratio is not None:
-            rows.append(Check("paper §7 (Fig. 7)", "largest surface elevation after 2.5 s / its peak", ratio, None,
-                              "paper: 'tends to flatten obviously' by 2.5 s", "", None, False,
-                              "same observation section; a flat surface gives a small ratio"))
-        rows.append(Check("paper §7 (Fig. 8)", "peak height above the rest level", _num(sl.get("peak_height_m")), None,
-                          "paper: shown, not given", "m"))
-        rows.append(Check("analytic", "first slosh mode vs inviscid potential theory", _num(sl.get("first_mode_hz")),
-                          _num(sl.get("first_mode_potential_theory_hz")), "f = sqrt(g k tanh(k h))/(2π), k = π/W", "Hz", None, False,
-                          f"viscous concrete (damping ratio {_num(sl.get('first_mode_damping_ratio')) or float('nan'):.2f}) lowers and damps the mode"))
-        rows.append(Check("conservation", "concrete volume change over the run", _num(sl.get("volume_change_max_rel")), 0.0,
-                          "exact: 0", "", 1e-3, True))
-    bm = stages.get("beam")
-    if bm:
-        first = bm.get("first_frequency_by_class_hz") or {}
-        an = bm.get("analytic_ss_hz") or {}
-        support = bm.get("support", "simply_supported")
-        if support == "simply_supported":
-            for cls, key, label in (("vertical_bending", "vertical_bending_1_hz", "1st vertical bending"),
-                                    ("lateral_bending", "lateral_bending_1_hz", "1st lateral bending"),
-                                    ("torsion", "torsion_1_hz", "1st torsion")):
-                rows.append(Check("analytic", f"beam {label}, 3D FE vs Timoshenko/Vlasov formula", _num(first.get(cls)), _num(an.get(key)),
-                                  "simply supported beam formula", "Hz", 0.03))
-        cb = bm.get("craig_bampton") or {}
-        rows.append(Check("reduction", "Craig-Bampton vs full FE, first 10 modes (max error)", _num(cb.get("max_relative_error_first_10")), 0.0,
-                          "full model", "", 0.01, True))
-        rows.append(Check("mesh", "beam mesh volume vs section area × span", _num(bm.get("mesh_volume_relative_error")), 0.0,
-                          "exact geometry", "", 1e-6, True))
-    g = _num((scenario.get("environment") or {}).get("gravity")) or 9.80665
-    machine = scenario.get("machine") or {}
-    length = _num((machine.get("hopper") or {}).get("length"))
-    f_pendulum = math.sqrt(g / length) / (2 * math.pi) if length else None
-    f_time: dict[str, float | None] = {}
-    for name in ("simulate_rigid5", "simulate_flex7"):
-        sm = stages.get(name)
-        if not sm or not length:
-            continue
-        model = name.split("_")[1]
-        f_time[model] = _sway_frequency(out / name, (_num(sm.get("move_end_s")) or 0.0) + 1.0)
-        rows.append(Check("analytic", f"{model}: residual sway frequency vs pendulum sqrt(g/l)/2π", f_time[model],
-                          f_pendulum, "pendulum on a held trolley", "Hz", 0.03, False, "the servo-held trolley is not rigidly fixed: slightly lower"))
-    vib = stages.get("vibration") or {}
-    total_mass = (_num((machine.get("trolley") or {}).get("mass")) or 0.0) + (_num((machine.get("hopper") or {}).get("mass")) or 0.0)
-    for model, info in sorted((vib.get("models") or {}).items()):
-        if not isinstance(info, dict):
-            continue
-        labels, freqs = info.get("mode_labels") or [], info.get("frequencies_hz") or []
-        sway = next((_num(f) for f, lab in zip(freqs, labels) if lab == "sway X"), None)
-        if sway is not None:
-            rows.append(Check("analytic", f"vibration {model}: sway X mode vs pendulum sqrt(g/l)/2π", sway, f_pendulum,
-                              "pendulum on a held trolley", "Hz", 0.03, False, "the servo-held trolley is not rigidly fixed: slightly lower"))
-            if f_time.get(model) is not None:
-                rows.append(Check("cross-check", f"vibration {model}: sway X mode vs the time-domain simulation", sway, f_time[model],
-                                  f"simulate_{model}: residual sway after the move", "Hz", 0.03))
-        eff = _num((info.get("effective_mass_total_kg") or {}).get("X"))
-        if eff is not None and total_mass > 0:
-            rows.append(Check("conservation", f"vibration {model}: total effective mass in X vs M + m", eff, total_mass,
-                              "trolley + hopper mass", "kg", 1e-6))
-    for name, summary in stages.items():  # checks a stage reports itself
-        for c in summary.get("checks") or [] if isinstance(summary, dict) else []:
-            if isinstance(c, dict) and "quantity" in c:
-                rows.append(Check(str(c.get("group", name)), str(c["quantity"]), _num(c.get("ours")), _num(c.get("reference")),
-                                  str(c.get("reference_source", "")), str(c.get("unit", "")), _num(c.get("tolerance")),
-                                  bool(c.get("absolute", False)), str(c.get("note", ""))))
+def fast_mode_changes(stages: dict[str, Any], order: Iterable[str] = ()) -> list[tuple[str, str, Any, Any]]:
+    """``(stage, scenario key, scenario value, value used)`` of every value a stage's fast
+    mode changed (its summary's ``fast_changes``)."""
+    names = list(order) + [n for n in stages if n not in order]
+    rows = []
+    for name in names:
+        changes = summary_value(stages.get(name), name, "fast_changes") or {}
+        for key, pair in changes.items() if isinstance(changes, dict) else []:
+            if isinstance(pair, (list, tuple)) and len(pair) == 2:
+                rows.append((name, str(key), pair[0], pair[1]))
     return rows
 
 
@@ -264,6 +189,11 @@ def _data_uri(path: Path) -> str:
 
 
 def _img(path: Path, alt: str, cls: str = "fig") -> str:
+    """An embedded image: the SVG beside a PNG of the same name when there is one
+    (sharp at any zoom, :func:`spreadsim.plot.save.save_figure`), else the file itself."""
+    vector = path.with_suffix(".svg")
+    if path.suffix.lower() == ".png" and vector.is_file():
+        path = vector
     if path.stat().st_size > MAX_EMBED_BYTES:
         return f'<p class="note">{_e(path.name)} is too large to embed ({path.stat().st_size / 2**20:.1f} MiB): see <code>{_e(path)}</code>.</p>'
     return f'<img class="{cls}" src="{_data_uri(path)}" alt="{_e(alt)}">'
@@ -296,12 +226,15 @@ def _figure_files(folder: Path) -> list[Path]:
     found = [p for p in folder.iterdir() if p.is_file()]
     for sub in sorted(p for p in folder.iterdir() if p.is_dir()):
         found += [p for p in sub.iterdir() if p.is_file()]
-    return [p for p in found if p.suffix.lower() in (".png", ".gif", ".svg")]
+    images = [p for p in found if p.suffix.lower() in (".png", ".gif", ".svg")]
+    # a figure saved as PNG and SVG is one figure: listed by its PNG, shown as its SVG (_img)
+    return [p for p in images if not (p.suffix.lower() == ".svg" and p.with_suffix(".png").is_file())]
 
 
 def _figures(out: Path, stage: str, summary: dict[str, Any], extra: Iterable[tuple[Path, str]] = (), counter: list[int] | None = None) -> str:
     folder = out / stage
-    own = summary.get("figures") if isinstance(summary.get("figures"), dict) else {}
+    own = summary_value(summary, stage, "figures")
+    own = own if isinstance(own, dict) else {}
     known = [k.split("/", 1)[1] for k in FIGURE_CAPTIONS if k.startswith(f"{stage}/")]
 
     def order(p: Path) -> tuple:
@@ -310,8 +243,8 @@ def _figures(out: Path, stage: str, summary: dict[str, Any], extra: Iterable[tup
 
     files = sorted(_figure_files(folder), key=order)
     items = [(p, _caption(stage, p.relative_to(folder).as_posix(), own)) for p in files] + list(extra)
-    t_end = _num(summary.get("t_end_s"))
-    if stage == "slosh" and t_end is not None and t_end < 4.0:
+    t_end = _num(summary_value(summary, "slosh", "t_end_s")) if stage == "slosh" else None
+    if t_end is not None and t_end < 4.0:
         note = f" This run simulated {t_end:g} s: only the times within it are shown."
         items = [(p, c + note if p.name == "snapshots.png" else c) for p, c in items]
     parts = []
@@ -351,8 +284,17 @@ th{background:#eef1f6}td.num{text-align:right;font-variant-numeric:tabular-nums}
 .paper{background:#dcefdc;color:#145214}.assumed{background:#fde9c8;color:#7a4a00}.standard{background:#dde7f7;color:#123a75}.setting{background:#eceff3;color:#555}
 tr.changed td{background:#fff7d6}.ok{color:#145214;font-weight:600}.bad{color:#9b1c1c;font-weight:600}
 .status-failed{color:#9b1c1c;font-weight:700}.status-ran{color:#145214}.status-cached{color:#123a75}
-figure{margin:18px 0}img.fig{max-width:100%;border:1px solid #e3e6ec}figcaption{font-size:14px;color:#333}
-.file{color:#777;font-size:12px}.eq{overflow-x:auto;margin:6px 0 14px}.eq img{display:block}
+figure{margin:18px 0}img.fig{max-width:100%;height:auto;border:1px solid #e3e6ec}figcaption{font-size:14px;color:#333}
+.file{color:#777;font-size:12px}.eq{overflow-x:auto;margin:6px 0 14px}.eq img{display:block;max-width:100%;height:auto}
+.wide{overflow-x:auto;max-width:100%}.overall{font-size:17px;font-weight:700;padding:6px 10px;border-left:5px solid #999;background:#f6f7f9}
+.overall.ok{border-color:#2e7d32}.overall.bad{border-color:#9b1c1c;color:#9b1c1c}.overall a{color:inherit}
+.fast-banner{border:2px solid #b26a00;background:#fff4e0;padding:10px 14px;margin:12px 0}.badge.fast{background:#b26a00;color:#fff}
+tr.fast td{background:#fff4e0}tr.group th{background:#dfe4ec}td.v-pass{color:#145214;font-weight:700}td.v-fail{color:#9b1c1c;font-weight:700}
+td.v-info{color:#555}tr.verdict-fail td{background:#fdecec}ul.why li{margin-bottom:6px}
+details>summary{cursor:pointer;font-weight:600;margin:8px 0}
+@page{size:A4 landscape;margin:10mm}
+@media print{nav{display:none}html{zoom:0.88}body{max-width:none;padding:0}figure,tr,.eq{break-inside:avoid}h2,h3{break-after:avoid}
+.wide{overflow:visible}details>summary{list-style:none}}
 .eqlabel{font-size:13px;color:#555;margin-top:10px}.note{color:#555;font-style:italic}
 .error{border:2px solid #9b1c1c;background:#fdecec;padding:10px 14px}pre{white-space:pre-wrap;font-size:12px;background:#f6f7f9;padding:8px}
 nav ol{columns:2;font-size:14px}table.kv td:first-child{white-space:nowrap}
@@ -364,24 +306,36 @@ def _section(anchor: str, title: str, body: str, toc: list[tuple[str, str]]) -> 
     return f'<section id="{anchor}"><h2>{_e(title)}</h2>\n{body}\n</section>'
 
 
-def _scenario_section(values: dict[str, Any]) -> str:
+def _scenario_section(values: dict[str, Any], fast_used: dict[str, tuple[Any, str]] | None = None) -> str:
+    """The scenario table, folded: every value with unit, source and reason; the values
+    changed from the paper scenario highlighted, and those the fast mode replaced shown
+    with the value used (``fast_used``: key -> (value used, stage))."""
     rows = scenario_rows(values)
+    fast_used = fast_used or {}
     n_assumed = sum(r.source == "assumed" for r in rows)
     n_paper = sum(r.source == "paper" for r in rows)
     n_changed = sum(r.changed for r in rows)
+    n_fast = sum(r.key in fast_used for r in rows)
+    fast_text = (f" {n_fast} value(s) were replaced by the fast mode in this run (marked <b>fast</b>, the value used beside it; "
+                 "<a href='#fast-mode'>list</a>).") if n_fast else ""
     body = [f"<p>{len(rows)} values in SI units: <span class='badge paper'>paper</span> {n_paper} printed in Zhang et al. (2021), "
             f"<span class='badge assumed'>assumed</span> {n_assumed} our assumption for a typical heavy-duty spreader (reason given), "
-            f"<span class='badge setting'>setting</span> numerical and model settings. "
-            f"{n_changed} value(s) differ from the built-in paper scenario (highlighted).</p>",
-            "<table><tr><th>key</th><th>value</th><th>unit</th><th>source</th><th>meaning / reason</th></tr>"]
+            f"<span class='badge standard'>standard</span> from a standard, <span class='badge setting'>setting</span> numerical and model settings. "
+            f"{n_changed} value(s) differ from the built-in paper scenario (highlighted).{fast_text}</p>",
+            f"<details id='scenario-table'><summary>The scenario table: {len(rows)} values with unit, source and reason</summary>",
+            "<div class='wide'><table><tr><th>key</th><th>value</th><th>unit</th><th>source</th><th>meaning / reason</th></tr>"]
     for r in rows:
         source = r.source or "setting"
         cls = source if source in ("paper", "assumed", "standard") else "setting"
         value = _fmt(r.value) + (f" <span class='note'>(paper scenario: {_e(_fmt(r.default))})</span>" if r.changed else "")
+        if r.key in fast_used:
+            used, stage = fast_used[r.key]
+            value += f"<br><span class='badge fast'>fast</span> <b>{_e(_fmt(used))}</b> <span class='note'>used by {_e(stage)}</span>"
         meaning = _e(r.description) + (f"<br><span class='note'>{_e(r.reason)}</span>" if r.reason else "")
-        body.append(f"<tr class='{'changed' if r.changed else ''}'><td><code>{_e(r.key)}</code></td><td class='num'>{value}</td>"
+        row_cls = " ".join(c for c, on in (("changed", r.changed), ("fast", r.key in fast_used)) if on)
+        body.append(f"<tr class='{row_cls}'><td><code>{_e(r.key)}</code></td><td class='num'>{value}</td>"
                     f"<td>{_e(r.unit)}</td><td><span class='badge {cls}'>{_e(source)}</span></td><td>{meaning}</td></tr>")
-    body.append("</table>")
+    body.append("</table></div></details>")
     return "\n".join(body)
 
 
@@ -412,22 +366,78 @@ def _equations_section(out: Path, present: bool) -> str:
     return "\n".join(parts)
 
 
-def _comparison_section(checks: list[Check]) -> str:
-    if not checks:
-        return '<p class="note">No stage with a number to compare ran in this output folder.</p>'
-    rows = ["<table><tr><th>group</th><th>quantity</th><th>ours</th><th>reference</th><th>source of the reference</th>"
-            "<th>deviation</th><th>verdict</th><th>note</th></tr>"]
-    for c in checks:
-        d = c.deviation
-        dev = "–" if d is None else (f"{d:+.3g} {c.unit}" if c.absolute else f"{100 * d:+.2f} %")
-        verdict = c.verdict
-        cls = "ok" if verdict == "agrees" else ("bad" if verdict == "differs" else "")
-        tol = "" if c.tolerance is None else (f" (±{c.tolerance:g} {c.unit})" if c.absolute else f" (±{100 * c.tolerance:g} %)")
-        rows.append(f"<tr><td>{_e(c.group)}</td><td>{_e(c.quantity)}</td><td class='num'>{_e(_fmt(c.ours))} {_e(c.unit)}</td>"
-                    f"<td class='num'>{_e(_fmt(c.reference))} {_e(c.unit) if c.reference is not None else ''}</td><td>{_e(c.reference_source)}</td>"
-                    f"<td class='num'>{_e(dev)}</td><td class='{cls}'>{_e(verdict)}{_e(tol)}</td><td>{_e(c.note)}</td></tr>")
-    rows.append("</table>")
-    return "\n".join(rows)
+def _deviation_text(c: dict[str, Any]) -> str:
+    d = _num(c.get("deviation"))
+    if d is None:
+        return "–"
+    return f"{d:+.3g} {c.get('unit', '')}".rstrip() if c.get("absolute") else f"{100 * d:+.2f} %"
+
+
+def _check_number(value: Any) -> str:
+    """A number of the verdict table: four significant digits, whole kilograms and the like in full."""
+    v = _num(value)
+    return f"{v:.6g}" if v is not None and 1e4 <= abs(v) < 1e7 else _fmt(v)
+
+
+def _tolerance_text(c: dict[str, Any]) -> str:
+    tol = _num(c.get("tolerance"))
+    if tol is None:
+        return "–"
+    return f"±{tol:g} {c.get('unit', '')}".rstrip() if c.get("absolute") else f"±{100 * tol:.3g} %"
+
+
+def _verdict_section(rows: list[dict[str, Any]], docs: Path | None = None) -> str:
+    """The verdict table: each stage's checks with reference, tolerance and verdict, an
+    overall line first, and the reasons why our numbers differ from the paper's."""
+    line, cls = overall_verdict(rows)
+    parts = [f"<p class='overall {cls}' id='overall-verdict'>{_e(line)}</p>"]
+    if not rows:
+        return "".join(parts)
+    parts.append("<p>Each stage checks its own results (the <code>checks</code> of its <code>summary.json</code>): "
+                 "<b>pass</b> / <b>fail</b> against the tolerance given with the reason for it, <b>info</b> where the "
+                 "reference gives no number. Deviations are relative unless a unit is shown.</p>")
+    table = ["<div class='wide'><table class='verdicts'><tr><th>check (stage)</th><th>ours</th><th>reference</th><th>source of the reference</th>"
+             "<th>deviation</th><th>tolerance</th><th>verdict</th></tr>"]
+    why: list[str] = []
+    group = None
+    for c in rows:
+        if c.get("group") != group:
+            group = c.get("group")
+            table.append(f"<tr class='group'><th colspan='7'>{_e(group)}: {_e(CHECK_GROUPS.get(str(group), ''))}</th></tr>")
+        verdict = str(c.get("verdict", "info"))
+        unit = _e(c.get("unit", ""))
+        link = ""
+        if c.get("explanation"):
+            anchor = f"why-{len(why) + 1}"
+            why.append(f"<li id='{anchor}'><b>{_e(c['quantity'])}</b> ({_e(c['stage'])}): {_e(c['explanation'])}</li>")
+            link = f" <a href='#{anchor}'>why it differs from the paper</a>"
+        note = f"<br><span class='note'>{_e(c.get('note', ''))}</span>" if c.get("note") else ""
+        ref = "–" if c.get("reference") is None else f"{_e(_check_number(c['reference']))} {unit}"
+        table.append(f"<tr class='verdict-{_e(verdict)}'><td>{_e(c['quantity'])} <span class='file'>({_e(c['stage'])})</span>{note}{link}</td>"
+                     f"<td class='num'>{_e(_check_number(c.get('value')))} {unit if c.get('value') is not None else ''}</td><td class='num'>{ref}</td>"
+                     f"<td>{_e(c.get('reference_source', ''))}</td><td class='num'>{_e(_deviation_text(c))}</td>"
+                     f"<td class='num'>{_e(_tolerance_text(c))}</td><td class='v-{_e(verdict)}'>{_e(verdict)}</td></tr>")
+    table.append("</table></div>")
+    parts.extend(table)
+    if why:
+        where = (f" The measurements behind them: <a href='{_e(docs.as_uri())}'>docs/validation.md</a>, 'Our numbers against the paper's'."
+                 if docs is not None and docs.is_file() else " The measurements behind them: docs/validation.md of the spreadsim sources.")
+        parts.append("<h3 id='paper-differences'>Why our numbers differ from the paper's</h3><p>The paper (Zhang et al. 2021) gives few "
+                     f"numbers and not all of the machine's dimensions, which the scenario assumes (docs/scenario.md).{where}</p>"
+                     f"<ul class='why'>{''.join(why)}</ul>")
+    return "\n".join(parts)
+
+
+def _fast_banner(changes: list[tuple[str, str, Any, Any]], stages: dict[str, Any], order: Iterable[str]) -> str:
+    """The fast-mode banner: every value the stages' fast mode used instead of the scenario's."""
+    quiet = [n for n in order if n in stages and not summary_value(stages[n], n, "fast_changes")]
+    rows = "".join(f"<tr><td>{_e(stage)}</td><td><code>{_e(key)}</code></td><td class='num'>{_e(_fmt(full))}</td>"
+                   f"<td class='num'><b>{_e(_fmt(used))}</b></td></tr>" for stage, key, full, used in changes)
+    table = ("<table><tr><th>stage</th><th>scenario key</th><th>scenario value</th><th>used in this run</th></tr>" + rows + "</table>") if rows else ""
+    rest = f" Stages that ran with the scenario's values: {', '.join(quiet)}." if quiet else ""
+    return ("<div class='fast-banner' id='fast-mode'><b>Fast mode (<code>spreadsim run --fast</code>): coarse meshes and short runs "
+            f"for a first look.</b> {len(changes)} value(s) differ from the scenario table: the stages ran with these instead.{rest} "
+            "Run without <code>--fast</code> for the results at the scenario's resolution." + table + "</div>")
 
 
 def _chain_status(doc: dict[str, Any]) -> str:
@@ -456,7 +466,7 @@ def _chain_status(doc: dict[str, Any]) -> str:
 
 def _coupling_comparison(summary: dict[str, Any]) -> str:
     """The multibody stage's one-way (paper route) against two-way run, side by side."""
-    cmp = summary.get("oneway_vs_twoway")
+    cmp = summary_value(summary, "multibody", "oneway_vs_twoway")
     if not isinstance(cmp, dict) or not cmp.get("quantities"):
         return ""
     labels = {"peak_theta_x_rad": "peak sway angle θ_x", "peak_hopper_sway_m": "peak hopper sway", "max_beam_deflection_m": "largest rail deflection",
@@ -467,10 +477,10 @@ def _coupling_comparison(summary: dict[str, Any]) -> str:
         rows.append(f"<tr><td>{_e(labels.get(key, key))} [{_e(q['unit'])}]</td><td class='num'>{_e(_fmt(q['oneway']))}</td>"
                     f"<td class='num'>{_e(_fmt(q['twoway']))}</td><td class='num'>{'–' if diff is None else _e(f'{100 * diff:+.1f} %')}</td></tr>")
     rows.append("</table>")
-    two = summary.get("twoway") or {}
+    two = summary_value(summary, "multibody", "twoway") or {}
     worst = cmp.get("max_sway_difference_rel")
     return ("<h3>The paper's one-way assumption: one-way against two-way coupling</h3>"
-            f"<p>One-way: {_e(summary.get('concrete_loads', ''))}. Two-way: {_e(two.get('concrete_loads', ''))}. "
+            f"<p>One-way: {_e(summary_value(summary, 'multibody', 'concrete_loads', ''))}. Two-way: {_e(two.get('concrete_loads', ''))}. "
             + (f"Largest sway-angle difference over the run: {100 * worst:.0f} % of the two-way peak. " if worst is not None else "")
             + "The one-way loads cannot feel the hopper's sway; where the concrete is a large part of the hopper mass its reaction "
               "detunes the pendulum (docs/multibody.md).</p>" + "".join(rows))
@@ -488,10 +498,10 @@ def _mode_tables(summary: dict[str, Any]) -> str:
     the modes above the analysis band listed apart, and the crossings and veerings of the
     frequency maps."""
     parts = []
-    for model, info in (summary.get("models") or {}).items():
-        if not isinstance(info, dict) or not info.get("mode_table"):
+    for model, info in (summary_value(summary, "vibration", "models") or {}).items():
+        if not isinstance(info, dict) or not model_value(info, "vibration", "mode_table"):
             continue
-        band = _num(info.get("analysis_band_hz"))
+        band = _num(model_value(info, "vibration", "analysis_band_hz"))
         rows = ["<table><tr><th>mode</th><th>name</th><th>frequency [Hz]</th><th>damping ratio [-]</th><th>kind</th>"
                 "<th>effective mass X [kg]</th><th>Y [kg]</th><th>Z [kg]</th><th>potential energy mostly in</th></tr>"]
         for r in info["mode_table"]:
@@ -500,7 +510,7 @@ def _mode_tables(summary: dict[str, Any]) -> str:
                         + "".join(f"<td class='num'>{_e(_mass(r.get(f'effective_mass_{d}_kg')))}</td>" for d in "XYZ")
                         + f"<td>{_e(r.get('potential_energy_in', '') if r['kind'] == 'oscillatory' else '–')}</td></tr>")
         rows.append("</table>")
-        above = info.get("modes_above_band") or {}
+        above = model_value(info, "vibration", "modes_above_band") or {}
         extra = ""
         if above.get("count"):
             lo, hi = (above.get("frequency_range_hz") or [None, None])[:2]
@@ -510,7 +520,7 @@ def _mode_tables(summary: dict[str, Any]) -> str:
                      f"(stiff contact and constraint modes, higher beam modes): not drawn in the figures</summary><ul>{items}</ul></details>")
         events = []
         for name in ("position", "fill"):
-            for ev in info.get(f"{name}_map_events") or []:
+            for ev in model_value(info, "vibration", f"{name}_map_events") or []:
                 where = ev.get(name)
                 at = f"{_fmt(where[0])}–{_fmt(where[1])}" if isinstance(where, list) else _fmt(where)
                 events.append(f"{ev['kind']} of {ev['modes'][0]} and {ev['modes'][1]} at {name} {at}")
@@ -528,15 +538,16 @@ def _data_flow(stages: dict[str, Any]) -> str:
     ``slosh_model``)."""
     rows = []
     for name, summary in stages.items():
-        for artifact, info in (summary.get("inputs") or {}).items():
+        for artifact, info in (summary_value(summary, name, "inputs") or {}).items():
             rows.append(f"<tr><td>{_e(name)}</td><td><code>{_e(artifact)}</code></td><td>{_e(info.get('from', ''))}</td>"
                         f"<td><code>{_e(str(info.get('sha256', ''))[:12])}</code></td></tr>")
     notes = []
     mb = stages.get("multibody") or {}
-    if mb.get("concrete_loads"):
-        notes.append(f"<li>Multibody concrete loads: {_e(mb['concrete_loads'])}.</li>")
-    for name, summary in (("multibody", mb), *((f"vibration ({m})", s) for m, s in ((stages.get("vibration") or {}).get("models") or {}).items())):
-        src = summary.get("slosh_model") if isinstance(summary, dict) else None
+    if summary_value(mb, "multibody", "concrete_loads"):
+        notes.append(f"<li>Multibody concrete loads: {_e(summary_value(mb, 'multibody', 'concrete_loads'))}.</li>")
+    models = summary_value(stages.get("vibration"), "vibration", "models") or {}
+    for name, src in (("multibody", summary_value(mb, "multibody", "slosh_model")),
+                      *((f"vibration ({m})", model_value(info, "vibration", "slosh_model")) for m, info in models.items())):
         if isinstance(src, dict) and src.get("source") not in (None, "none"):
             why = f" — {src['reason']}" if src.get("reason") else ""
             notes.append(f"<li>{_e(name)} slosh model: {_e(src['source'])}{_e(why)}.</li>")
@@ -595,17 +606,25 @@ def build_report(out: str | Path, html_path: str | Path | None = None) -> Path:
                     f"<td class='num'>{_e(_fmt(wall)) + ' s' if wall is not None else '–'}</td><td><code>{_e(r.get('key', ''))}</code></td><td>{log_cell}</td></tr>")
     rows.append("</table>")
     status = _chain_status(doc)
+    verdicts = verdict_rows(stages, names)
+    line, cls = overall_verdict(verdicts)
+    changes = fast_mode_changes(stages, names)
     overview = [f"<p>Chain status: <b>{_e(status)}</b>{' — fast mode (coarse meshes, short times)' if fast else ''}; "
-                f"wall time of this run {_e(_fmt(doc.get('wall_time_s')))} s. Cached stages show the wall time of the run that computed them.</p>"]
+                f"wall time of this run {_e(_fmt(doc.get('wall_time_s')))} s. Cached stages show the wall time of the run that computed them.</p>",
+                f"<p class='overall {cls}'><a href='#verdicts'>{_e(line)}</a></p>"]
+    if fast:
+        overview.append(_fast_banner(changes, stages, names))
     err = doc.get("error")
     if err:
         overview.append(f"<div class='error'><b>Stage {_e(err.get('stage'))} failed:</b> {_e(err.get('reason'))}"
                         f"<pre>{_e(err.get('log_tail', ''))}</pre>Earlier stages' results are complete and are reused by the next run.</div>")
-    sections.append(_section("run", "Run overview", "\n".join(overview + rows) + _data_flow(stages), toc))
-    sections.append(_section("scenario", "Scenario", _scenario_section(scenario) if scenario else "<p class='note'>scenario.json missing.</p>", toc))
+    flow = _data_flow(stages)
+    sections.append(_section("run", "Overview", "\n".join(overview + rows)
+                             + (f"<details><summary>Results handed between stages</summary>{flow}</details>" if flow else ""), toc))
+    docs = DOCS_SCENARIO.parent / "validation.md"
+    sections.append(_section("verdicts", "Verdict: checks against the paper and analytic references",
+                             _verdict_section(verdicts, docs if docs.is_file() else None), toc))
     sections.append(_section("equations", "Equations of motion", _equations_section(out, "equations" in stages), toc))
-    checks = comparison_rows(out, stages, scenario, fast)
-    sections.append(_section("comparison", "Comparison with the paper and analytic checks", _comparison_section(checks), toc))
     for n in names:
         if n == "equations":
             continue
@@ -628,6 +647,8 @@ def build_report(out: str | Path, html_path: str | Path | None = None) -> Path:
             body = (f"<p>{_e(paper)}. Results in <code>{_e(n)}/</code>.</p>" + _figures(out, n, stages[n], extra, counter)
                     + _coupling_comparison(stages[n]) + (_mode_tables(stages[n]) if n == "vibration" else "") + _scalars(stages[n]))
         sections.append(_section(f"stage-{n}", title, body, toc))
+    used = {key: (value, stage) for stage, key, _, value in changes}
+    sections.append(_section("scenario", "Scenario", _scenario_section(scenario, used) if scenario else "<p class='note'>scenario.json missing.</p>", toc))
     # ---- versions and timings
     vers = doc.get("versions", {})
     vt = "<table><tr><th>component</th><th>version</th></tr>" + "".join(f"<tr><td>{_e(k)}</td><td>{_e(v)}</td></tr>" for k, v in vers.items()) + "</table>"
