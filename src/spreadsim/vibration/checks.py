@@ -9,7 +9,7 @@ from typing import Any
 
 from ..checks import check
 from ..scenario import Scenario
-from ..section import section_properties
+from ..section import beam_steel_mass
 
 __all__ = ["vibration_checks", "moving_mass_x", "PSD_OUTSIDE_LIMIT"]
 
@@ -35,7 +35,7 @@ def moving_mass_x(model: str, scenario: Scenario) -> tuple[float, str]:
     from ..multibody.model import trolley_wheel_mass
 
     mb, vib = scenario.multibody, scenario.vibration
-    beams = 2.0 * mach.beams.material.rho * section_properties(mach.beams.section).area * mach.beams.span
+    beams = 2.0 * beam_steel_mass(mach.beams)
     spin = 2.0 * trolley_wheel_mass(scenario)
     condition = vib.drive_condition
     if condition == "scenario":
