@@ -1,7 +1,7 @@
 # Two commands (see README): `make run` runs the paper's spreader scenario, `make test` the tests.
 VENV ?= .venv
 OUT ?= out
-# `make run` is the fast first look (~3 min); `make run RUN_ARGS=` the full-resolution chain (~8 min, mostly CFD and multibody)
+# `make run` is the fast first look (~2 min); `make run RUN_ARGS=` the full-resolution chain (~3.5 min, half of it the CFD)
 RUN_ARGS ?= --fast
 PYTEST_ARGS ?=
 
