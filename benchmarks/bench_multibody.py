@@ -124,7 +124,7 @@ def main() -> None:
 
 
 def _rigid5_ms() -> float:
-    from spreadsim.simulate import simulate
+    from spreadsim.analytic import simulate
 
     scenario = load_scenario(None)
     simulate("rigid5", scenario)  # compile / load the kernel

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from spreadsim.scenario import load_scenario
-from spreadsim.simulate import simulate
+from spreadsim.analytic import simulate
 from spreadsim.slosh.case import trapezoid_acceleration
 from spreadsim.slosh.equivalent import EquivalentSloshModel
 

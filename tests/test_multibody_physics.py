@@ -9,7 +9,7 @@ import pytest
 from spreadsim.multibody.flexbody import load_flexible_beam
 from spreadsim.multibody.model import trolley_wheel_mass
 from spreadsim.multibody.simulate import MultibodySubsystem, simulate_multibody
-from spreadsim.simulate import simulate
+from spreadsim.analytic import simulate
 
 from .test_multibody_helpers import scenario, small_modal_file
 

@@ -21,7 +21,7 @@ from spreadsim.report.build import SUMMARY_KEYS, model_value, overall_verdict, s
 from spreadsim.report.equations import break_latex, mathtext_compatible, parse_latex, render_latex_lines
 from spreadsim.report.scenario_table import doc_sources, scenario_rows
 from spreadsim.scenario import load_scenario
-from spreadsim.simulate import residual_sway_frequency
+from spreadsim.analytic import residual_sway_frequency
 from spreadsim.slosh.checks import slosh_checks
 from spreadsim.stages import Stage
 

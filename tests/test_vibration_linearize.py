@@ -10,7 +10,7 @@ import scipy.optimize
 import sympy as sp
 
 from spreadsim.section import section_properties
-from spreadsim.simulate import simulate
+from spreadsim.analytic import simulate
 from spreadsim.symbolic.models import equations, parameter_values
 from spreadsim.vibration.energy import modal_energy
 from spreadsim.vibration.frf import frequency_response

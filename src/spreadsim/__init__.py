@@ -1,22 +1,86 @@
-"""spreadsim: dynamics of heavy-duty concrete spreaders and gantry machines."""
+"""spreadsim: dynamics of heavy-duty concrete spreaders and gantry machines.
+
+The public API in one import (``docs/api.md``)::
+
+    import spreadsim
+
+    scenario = spreadsim.load_scenario(None)              # the paper's spreader
+    run = spreadsim.simulate("rigid5", scenario)          # Lagrange model, compiled
+    system = spreadsim.linearize("flex7", scenario)       # linear model at rest
+    modes = spreadsim.beam_modes(scenario, fast=True)     # beam FE chain
+
+Every name is imported on first use, so that ``import spreadsim`` (and the command
+line's ``--help``) starts without numpy, sympy, numba or exudyn.
+"""
+
+from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 try:
     __version__ = version("spreadsim")
 except PackageNotFoundError:  # running from a source tree without installation
     __version__ = "0.0.0+unknown"
 
-__all__ = ["__version__", "Scenario", "ScenarioError", "load_scenario", "parse_scenario", "scenario_hash"]
+if TYPE_CHECKING:  # the same names, for type checkers and editors
+    from .analytic import SimulationResults as SimulationResults
+    from .analytic import simulate as simulate
+    from .analytic import simulate_batch as simulate_batch
+    from .fem.stage import analyse_beam as beam_modes
+    from .multibody.linearize import linearize_multibody as linearize_multibody
+    from .multibody.simulate import simulate_multibody as simulate_multibody
+    from .orchestrate import run_chain as run_chain
+    from .scenario import Scenario as Scenario
+    from .scenario import ScenarioError as ScenarioError
+    from .scenario import load_scenario as load_scenario
+    from .scenario import parse_scenario as parse_scenario
+    from .scenario import scenario_hash as scenario_hash
+    from .scenario import with_values as with_values
+    from .slosh.case import case_from_scenario as slosh_case
+    from .slosh.solve import solve as solve_slosh
+    from .symbolic.models import equations as equations
+    from .vibration.analysis import analyse as vibration_analysis
+    from .vibration.linearize import linearize as linearize
+    from .vibration.system import SecondOrderSystem as SecondOrderSystem
 
-_LAZY = {name: "scenario" for name in ("Scenario", "ScenarioError", "load_scenario", "parse_scenario", "scenario_hash")}
+#: public name -> (module, name in it)
+_PUBLIC: dict[str, tuple[str, str]] = {
+    "Scenario": ("scenario", "Scenario"),
+    "ScenarioError": ("scenario", "ScenarioError"),
+    "load_scenario": ("scenario", "load_scenario"),
+    "parse_scenario": ("scenario", "parse_scenario"),
+    "scenario_hash": ("scenario", "scenario_hash"),
+    "with_values": ("scenario", "with_values"),
+    "equations": ("symbolic.models", "equations"),
+    "simulate": ("analytic", "simulate"),
+    "simulate_batch": ("analytic", "simulate_batch"),
+    "SimulationResults": ("analytic", "SimulationResults"),
+    "beam_modes": ("fem.stage", "analyse_beam"),
+    "slosh_case": ("slosh.case", "case_from_scenario"),
+    "solve_slosh": ("slosh.solve", "solve"),
+    "simulate_multibody": ("multibody.simulate", "simulate_multibody"),
+    "linearize_multibody": ("multibody.linearize", "linearize_multibody"),
+    "linearize": ("vibration.linearize", "linearize"),
+    "vibration_analysis": ("vibration.analysis", "analyse"),
+    "SecondOrderSystem": ("vibration.system", "SecondOrderSystem"),
+    "run_chain": ("orchestrate", "run_chain"),
+}
+
+__all__ = ["__version__", *_PUBLIC]
 
 
 def __getattr__(name: str) -> Any:
-    """Import the public names on first use (the command line starts without pydantic)."""
-    if name in _LAZY:
+    """Import a public name on first use."""
+    if name in _PUBLIC:
         import importlib
 
-        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        module, attribute = _PUBLIC[name]
+        value = getattr(importlib.import_module(f".{module}", __name__), attribute)
+        globals()[name] = value  # a submodule imported later does not shadow it
+        return value
     raise AttributeError(f"module 'spreadsim' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

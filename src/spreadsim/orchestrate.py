@@ -447,6 +447,14 @@ def run_chain(
         When a stage rejects the scenario (bad input, exit code 2 on the command line).
     UsageError
         When ``out`` cannot be written or another run holds it.
+
+    Examples
+    --------
+    >>> import tempfile, spreadsim
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     chain = spreadsim.run_chain(spreadsim.load_scenario(None), out, only=["simulate_rigid5"], report=False, quiet=True)
+    >>> [r.name for r in chain.records if r.status == "ran"]
+    ['simulate_rigid5']
     """
     from . import stages as stages_module
 

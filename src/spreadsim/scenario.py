@@ -747,6 +747,12 @@ def parse_scenario(data: dict[str, Any]) -> Scenario:
     ------
     ScenarioError
         Naming the first offending dotted key and what it accepts.
+
+    Examples
+    --------
+    >>> import spreadsim
+    >>> spreadsim.parse_scenario({"machine": {"hopper": {"mass": 6000}}}).machine.hopper.mass
+    6000.0
     """
     if not isinstance(data, dict):
         raise ScenarioError("", "scenario must be a table of keys")
@@ -771,6 +777,13 @@ def load_scenario(path: str | Path | None = None, overrides: list[str] | tuple[s
         ``key=value`` strings (TOML value syntax) applied after loading.
     allow_large
         Skip :func:`check_resources` (the command line checks unless ``--allow-large``).
+
+    Examples
+    --------
+    >>> import spreadsim
+    >>> scenario = spreadsim.load_scenario(None, ["machine.hopper.mass=6000"])  # the paper's spreader
+    >>> scenario.machine.hopper.mass, scenario.drive.x.distance
+    (6000.0, 4.0)
     """
     if path is None:
         text, origin = default_scenario_text(), "<paper scenario>"
@@ -821,7 +834,15 @@ def set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
 
 def with_values(scenario: Scenario, values: dict[str, Any]) -> Scenario:
     """``scenario`` with the dotted keys of ``values`` set, validated again (reading the
-    copy records its reads; making it reads nothing)."""
+    copy records its reads; making it reads nothing).
+
+    Examples
+    --------
+    >>> import spreadsim
+    >>> lighter = spreadsim.with_values(spreadsim.load_scenario(None), {"machine.hopper.mass": 6000.0})
+    >>> lighter.machine.hopper.mass
+    6000.0
+    """
     data = scenario.to_dict(record=False)
     for key, value in values.items():
         set_dotted(data, key, value)
@@ -831,7 +852,15 @@ def with_values(scenario: Scenario, values: dict[str, Any]) -> Scenario:
 def scenario_hash(scenario: Scenario, keys: tuple[str, ...] | None = None) -> str:
     """SHA-256 (hex, 16 chars) of the scenario's canonical JSON, optionally of a subset of
     top-level dotted sub-trees ``keys`` (e.g. ``("machine.beams",)``). Provenance, not a
-    read of the values."""
+    read of the values.
+
+    Examples
+    --------
+    >>> import spreadsim
+    >>> scenario = spreadsim.load_scenario(None)
+    >>> len(spreadsim.scenario_hash(scenario)), spreadsim.scenario_hash(scenario) == spreadsim.scenario_hash(spreadsim.load_scenario(None))
+    (16, True)
+    """
     data = scenario.to_dict(record=False)
     if keys is not None:
         picked = {}

@@ -127,9 +127,9 @@ class Stage:
 STAGES: tuple[Stage, ...] = (
     Stage("equations", "Euler-Lagrange equations of rigid5 and flex7, LaTeX and rendered (paper eqs. 9-18)",
           "spreadsim.report.equations:run_stage", estimate_s=(8, 8)),
-    Stage("simulate_rigid5", "5-DOF liquid-solid Lagrange model (paper eq. 9)", "spreadsim.simulate:stage_rigid5",
+    Stage("simulate_rigid5", "5-DOF liquid-solid Lagrange model (paper eq. 9)", "spreadsim.analytic:stage_rigid5",
           estimate_s=(10, 10)),
-    Stage("simulate_flex7", "7-DOF rigid-flexible Lagrange model (paper §5)", "spreadsim.simulate:stage_flex7",
+    Stage("simulate_flex7", "7-DOF rigid-flexible Lagrange model (paper §5)", "spreadsim.analytic:stage_flex7",
           estimate_s=(5, 5)),
     Stage("slosh", "free-surface CFD of the concrete in the hopper (OpenFOAM interFoam, paper §7)", "spreadsim.slosh.stage:run_stage",
           produces={"slosh_model": "slosh_model.json", "loads": "loads.csv", "summary": "summary.json", "netcdf": "slosh.nc"}, estimate_s=(20, 90)),

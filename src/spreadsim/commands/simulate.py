@@ -30,7 +30,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .. import simulate as sim
+    from .. import analytic as sim
 
     scenario = scenario_from_args(args)
     with output_folder(args, "simulate") as folder:

@@ -132,6 +132,13 @@ def analyse_beam(
     ------
     ScenarioError
         When the estimated memory exceeds what the machine has free.
+
+    Examples
+    --------
+    >>> import spreadsim
+    >>> beam = spreadsim.beam_modes(spreadsim.load_scenario(None), fast=True)  # spreadsim.beam_modes is this function
+    >>> [round(float(f), 1) for f in beam.frequencies_hz[:3]]  # supported beam [Hz]
+    [7.5, 12.5, 26.9]
     """
     b = scenario.machine.beams
     sec = b.section

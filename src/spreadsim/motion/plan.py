@@ -53,7 +53,7 @@ def plan_moves(scenario: Scenario, axis: str = "x", profiles: Sequence[str] = PR
     surface elevation at the walls after the move). ``folder`` holds the runs that need
     files (a beam FE for flexible multibody beams, the CFD cases).
     """
-    from ..simulate import move_end_time, simulate
+    from ..analytic import move_end_time, simulate
     from .design import drive_shapers
 
     d = getattr(scenario.drive, axis)

@@ -444,6 +444,13 @@ def linearize_multibody(
         ``ground_z`` (vertical motion of the frame rails under the cart wheels [m]), the
         last three with their rate terms ``Bv``; outputs ``hopper_x/y/z`` [m], ``hopper_ax/ay/az`` [m/s²], ``trolley_x``
         [m]; and the map ``T`` back to the full coordinates for mode-shape files.
+
+    Examples
+    --------
+    >>> import spreadsim
+    >>> scenario = spreadsim.with_values(spreadsim.load_scenario(None), {"multibody.beams": "rigid"})
+    >>> spreadsim.linearize_multibody(scenario).system.M.shape
+    (16, 16)
     """
     from .simulate import MultibodySubsystem
 

@@ -705,6 +705,14 @@ def simulate_multibody(
         ``f(t) -> (F_x, F_y, F_z)`` for one-way coupling.
     build
         Keyword arguments of :func:`~spreadsim.multibody.model.build_model`.
+
+    Examples
+    --------
+    >>> import spreadsim
+    >>> scenario = spreadsim.with_values(spreadsim.load_scenario(None), {"multibody.beams": "rigid", "simulation.t_end": 2.0})
+    >>> run = spreadsim.simulate_multibody(scenario)
+    >>> round(run.summary["peak_theta_x_rad"], 3), run.summary["n_ode2"]
+    (0.078, 20)
     """
     if coupling not in ("none", "oneway"):
         raise ValueError(f"coupling must be 'none' or 'oneway' here (got {coupling!r}); two-way runs through spreadsim.cosim")

@@ -297,7 +297,7 @@ def acceleration_from_simulation(scenario: Any, t_end: float, centroid_height: f
     acceleration, sway angle and rates up to ``t_end``: the CFD then sees the trolley's
     real start and stop instead of the ideal trapezoid.
     """
-    from ..simulate import simulate
+    from ..analytic import simulate
 
     ds = simulate(model, scenario).dataset
     t = ds["t"].values
@@ -326,6 +326,13 @@ def case_from_scenario(scenario: Any, fast: bool = False) -> SloshCase:
     cells over ``machine.hopper.geometry.depth``; 0: the X cell size) and lets a Y
     acceleration (``slosh.acceleration_table_y`` or the ``drive.y`` trapezoid) act as a
     body force; in 2D the Y direction is not part of the CFD.
+
+    Examples
+    --------
+    >>> import spreadsim
+    >>> case = spreadsim.slosh_case(spreadsim.load_scenario(None))  # spreadsim.slosh_case is this function
+    >>> case.t_end, type(case).__name__
+    (4.0, 'SloshCase')
     """
     from ..scenario import ScenarioError
 

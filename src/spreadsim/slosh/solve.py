@@ -44,6 +44,15 @@ def solve(
     ------
     spreadsim.errors.StageError
         OpenFOAM missing, a failed utility, a diverged or killed solver (with the log tail).
+
+    Examples
+    --------
+    >>> import tempfile, spreadsim
+    >>> small = spreadsim.with_values(spreadsim.load_scenario(None), {"slosh.cells_x": 16, "slosh.cells_z": 12, "slosh.t_end": 0.2})
+    >>> with tempfile.TemporaryDirectory() as folder:  # spreadsim.solve_slosh is this function
+    ...     result = spreadsim.solve_slosh(spreadsim.slosh_case(small), folder)
+    >>> round(float(result.t[-1]), 2)
+    0.2
     """
     check_openfoam(parallel=case.n_procs > 1)
     if case.mesh.is_3d:

@@ -249,7 +249,15 @@ def build_model(name: str) -> LagrangeModel:
 
 @functools.lru_cache(maxsize=None)
 def equations(name: str) -> EquationsOfMotion:
-    """Derived ``M q̈ = f`` of model ``name`` (cached per process)."""
+    """Derived ``M q̈ = f`` of model ``name`` (cached per process).
+
+    Examples
+    --------
+    >>> import spreadsim
+    >>> eom = spreadsim.equations("rigid5")
+    >>> eom.mass_matrix.shape, [str(q) for q in eom.model.coordinates]
+    ((5, 5), ['x', 'y', 'l', 'theta_x', 'theta_y'])
+    """
     return derive(build_model(name))
 
 

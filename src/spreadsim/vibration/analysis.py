@@ -438,22 +438,33 @@ def _summary(system: SecondOrderSystem, settings: Vibration, damped: DampedModes
     }
 
 
-def analyse(system: SecondOrderSystem, settings: Vibration, *, random_response: RandomResponse | None = None, progress: Callable[[str], None] | None = None) -> VibrationResults:
+def analyse(system: SecondOrderSystem, settings: Vibration | None = None, *, random_response: RandomResponse | None = None,
+            progress: Callable[[str], None] | None = None) -> VibrationResults:
     """Vibration analysis of ``system`` with the scenario's ``[vibration]`` settings.
 
     Parameters
     ----------
     system
-        Linearized model.
+        Linearized model: from :func:`~spreadsim.vibration.linearize.linearize`, or built
+        from plain matrices (:class:`~spreadsim.vibration.system.SecondOrderSystem`).
     settings
-        ``scenario.vibration``.
+        ``scenario.vibration``; None: the defaults of the ``[vibration]`` section.
     random_response
         Simulates the (nonlinear) model under a hopper-force table and returns the
         sampled ``psd_output``; enables the Welch check of the PSD for hopper-force
         inputs (:data:`RANDOM_INPUTS`). ``None`` skips it.
     progress
         Called with a short message before each step.
+
+    Examples
+    --------
+    >>> import spreadsim
+    >>> scenario = spreadsim.load_scenario(None)
+    >>> result = spreadsim.vibration_analysis(spreadsim.linearize("rigid5", scenario))
+    >>> [round(float(f), 3) for f in result.normal.frequencies_hz[1:3]]  # sway X, sway Y [Hz]
+    [0.446, 0.965]
     """
+    settings = settings if settings is not None else Vibration()
     say = progress or (lambda _msg: None)
     t0 = time.perf_counter()
     i_in, i_out, i_psd = _input_output(system, settings)

@@ -171,7 +171,7 @@ def equilibrium(model: str, scenario: Scenario, x0: float, y0: float, values: Ma
 
 
 def _drive_gains(model: str, scenario: Scenario) -> dict[str, tuple[float, float]]:
-    from ..simulate import numeric_inputs
+    from ..analytic import numeric_inputs
 
     drive = numeric_inputs(model, scenario).drive
     return {axis: (float(drive[i, 10]), float(drive[i, 11])) for i, axis in enumerate(_DRIVE_COORDINATES)}
@@ -382,6 +382,13 @@ def linearize(
         ``hopper_vx``, ``hopper_ax``, …), the sway angles and, for flex7, the beam
         deflections under the wheels (``w − r``) and the trolley's vertical motion
         (``trolley_z``, ``trolley_vz``, ``trolley_az``).
+
+    Examples
+    --------
+    >>> import spreadsim
+    >>> system = spreadsim.linearize("rigid5", spreadsim.load_scenario(None))
+    >>> system.M.shape, system.coordinates
+    ((5, 5), ('x', 'y', 'l', 'theta_x', 'theta_y'))
     """
     if model not in MODELS:
         raise ValueError(f"unknown model {model!r}; accepted: {', '.join(MODELS)}")

@@ -73,7 +73,7 @@ def random_response_scenario(scenario: Scenario, table: np.ndarray, trolley_posi
 
 
 def _analytic_random_response(model: str, scenario: Scenario, trolley_position: float, output: str) -> RandomResponse:
-    from ..simulate import simulate
+    from ..analytic import simulate
 
     def respond(table: np.ndarray) -> tuple[float, np.ndarray]:
         sc = random_response_scenario(scenario, table, trolley_position, scenario.vibration.drive_condition)

@@ -343,6 +343,13 @@ def simulate(model: str, scenario: Scenario) -> SimulationResults:
     SimulationError
         With the time reached and the reason, when the integration fails (travel range
         left, non-finite state, step limit, step underflow). No partial result is returned.
+
+    Examples
+    --------
+    >>> import spreadsim
+    >>> run = spreadsim.simulate("rigid5", spreadsim.load_scenario(None))
+    >>> round(run.summary["peak_theta_x_rad"], 3), run.dataset["theta_x"].shape
+    (0.14, (2001,))
     """
     inputs = numeric_inputs(model, scenario)
     kernel = compiled_model(model)
@@ -397,6 +404,14 @@ def simulate_batch(model: str, scenarios: list[Scenario]) -> xr.Dataset:
     All variants must share the output grid, tolerances and force tables; they may
     differ in every machine parameter, initial condition and move. Returns a Dataset
     over ``variant`` with the status and the sway/deflection metrics of each variant.
+
+    Examples
+    --------
+    >>> import spreadsim
+    >>> paper = spreadsim.load_scenario(None)
+    >>> batch = spreadsim.simulate_batch("rigid5", [paper, spreadsim.with_values(paper, {"machine.hopper.mass": 6000.0})])
+    >>> batch.sizes["variant"], [int(v) for v in batch["status"].values]  # 0: ok (STATUS_TEXT)
+    (2, [0, 0])
     """
     if not scenarios:
         raise ValueError("simulate_batch needs at least one scenario")
