@@ -37,7 +37,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from functools import reduce
 from typing import Any
 
-__all__ = ["VERDICTS", "CHECK_KEYS", "check", "verdict_counts", "fast_changes", "scenario_value"]
+__all__ = ["VERDICTS", "CHECK_KEYS", "check", "verdict_counts", "fast_changes", "scenario_value", "finite_number"]
 
 #: The verdicts a check can have.
 VERDICTS: tuple[str, ...] = ("pass", "fail", "info")
@@ -47,7 +47,8 @@ CHECK_KEYS: tuple[str, ...] = ("group", "quantity", "value", "reference", "unit"
                                "deviation", "verdict", "note", "explanation")
 
 
-def _finite(value: Any) -> float | None:
+def finite_number(value: Any) -> float | None:
+    """``value`` as a float, or None when it is not a finite number (missing, text, NaN)."""
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -83,7 +84,7 @@ def check(group: str, quantity: str, value: Any, reference: Any, reference_sourc
     dict
         The record, with ``deviation`` and ``verdict`` computed.
     """
-    v, r = _finite(value), _finite(reference)
+    v, r = finite_number(value), finite_number(reference)
     deviation: float | None = None
     if v is not None and r is not None:
         if absolute:

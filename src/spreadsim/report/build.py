@@ -12,11 +12,11 @@ import base64
 import datetime as _dt
 import html
 import json
-import math
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
+from ..checks import finite_number
 from .scenario_table import DOCS_SCENARIO, scenario_rows
 
 __all__ = ["build_report", "verdict_rows", "overall_verdict", "fast_mode_changes", "summary_value", "model_value", "SUMMARY_KEYS",
@@ -108,14 +108,6 @@ def model_value(info: dict[str, Any] | None, stage: str, key: str, default: Any 
     if f"models.*.{key}" not in SUMMARY_KEYS.get(stage, ()):
         raise KeyError(f"the report reads {stage}'s model summary key {key!r}, which SUMMARY_KEYS does not declare")
     return info.get(key, default) if isinstance(info, dict) else default
-
-
-def _num(value: Any) -> float | None:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        return None
-    return v if math.isfinite(v) else None
 
 
 def verdict_rows(stages: dict[str, Any], order: Iterable[str] = ()) -> list[dict[str, Any]]:
@@ -243,7 +235,7 @@ def _figures(out: Path, stage: str, summary: dict[str, Any], extra: Iterable[tup
 
     files = sorted(_figure_files(folder), key=order)
     items = [(p, _caption(stage, p.relative_to(folder).as_posix(), own)) for p in files] + list(extra)
-    t_end = _num(summary_value(summary, "slosh", "t_end_s")) if stage == "slosh" else None
+    t_end = finite_number(summary_value(summary, "slosh", "t_end_s")) if stage == "slosh" else None
     if t_end is not None and t_end < 4.0:
         note = f" This run simulated {t_end:g} s: only the times within it are shown."
         items = [(p, c + note if p.name == "snapshots.png" else c) for p, c in items]
@@ -367,7 +359,7 @@ def _equations_section(out: Path, present: bool) -> str:
 
 
 def _deviation_text(c: dict[str, Any]) -> str:
-    d = _num(c.get("deviation"))
+    d = finite_number(c.get("deviation"))
     if d is None:
         return "–"
     return f"{d:+.3g} {c.get('unit', '')}".rstrip() if c.get("absolute") else f"{100 * d:+.2f} %"
@@ -375,12 +367,12 @@ def _deviation_text(c: dict[str, Any]) -> str:
 
 def _check_number(value: Any) -> str:
     """A number of the verdict table: four significant digits, whole kilograms and the like in full."""
-    v = _num(value)
+    v = finite_number(value)
     return f"{v:.6g}" if v is not None and 1e4 <= abs(v) < 1e7 else _fmt(v)
 
 
 def _tolerance_text(c: dict[str, Any]) -> str:
-    tol = _num(c.get("tolerance"))
+    tol = finite_number(c.get("tolerance"))
     if tol is None:
         return "–"
     return f"±{tol:g} {c.get('unit', '')}".rstrip() if c.get("absolute") else f"±{100 * tol:.3g} %"
@@ -488,7 +480,7 @@ def _coupling_comparison(summary: dict[str, Any]) -> str:
 
 def _mass(value: Any) -> str:
     """An effective mass [kg] for the table: round-off below 1 g shown as 0."""
-    v = _num(value)
+    v = finite_number(value)
     return "–" if v is None else ("0" if abs(v) < 1e-3 else f"{v:.4g}")
 
 
@@ -501,12 +493,12 @@ def _mode_tables(summary: dict[str, Any]) -> str:
     for model, info in (summary_value(summary, "vibration", "models") or {}).items():
         if not isinstance(info, dict) or not model_value(info, "vibration", "mode_table"):
             continue
-        band = _num(model_value(info, "vibration", "analysis_band_hz"))
+        band = finite_number(model_value(info, "vibration", "analysis_band_hz"))
         rows = ["<table><tr><th>mode</th><th>name</th><th>frequency [Hz]</th><th>damping ratio [-]</th><th>kind</th>"
                 "<th>effective mass X [kg]</th><th>Y [kg]</th><th>Z [kg]</th><th>potential energy mostly in</th></tr>"]
         for r in info["mode_table"]:
-            rows.append(f"<tr><td class='num'>{_e(r['mode'])}</td><td>{_e(r['name'])}</td><td class='num'>{_e(_fmt(_num(r['frequency_hz'])))}</td>"
-                        f"<td class='num'>{_e(_fmt(_num(r['damping_ratio'])))}</td><td>{_e(r['kind'])}</td>"
+            rows.append(f"<tr><td class='num'>{_e(r['mode'])}</td><td>{_e(r['name'])}</td><td class='num'>{_e(_fmt(finite_number(r['frequency_hz'])))}</td>"
+                        f"<td class='num'>{_e(_fmt(finite_number(r['damping_ratio'])))}</td><td>{_e(r['kind'])}</td>"
                         + "".join(f"<td class='num'>{_e(_mass(r.get(f'effective_mass_{d}_kg')))}</td>" for d in "XYZ")
                         + f"<td>{_e(r.get('potential_energy_in', '') if r['kind'] == 'oscillatory' else '–')}</td></tr>")
         rows.append("</table>")
@@ -514,9 +506,9 @@ def _mode_tables(summary: dict[str, Any]) -> str:
         extra = ""
         if above.get("count"):
             lo, hi = (above.get("frequency_range_hz") or [None, None])[:2]
-            items = "".join(f"<li>{_e(m['mode'])}: {_e(m['name'])}, {_e(_fmt(_num(m['frequency_hz'])))} Hz"
+            items = "".join(f"<li>{_e(m['mode'])}: {_e(m['name'])}, {_e(_fmt(finite_number(m['frequency_hz'])))} Hz"
                             f"{' (' + _e(m['potential_energy_in']) + ')' if m.get('potential_energy_in') else ''}</li>" for m in above.get("modes", []))
-            extra = (f"<details><summary>{_e(above['count'])} modes above the band, {_e(_fmt(_num(lo)))}–{_e(_fmt(_num(hi)))} Hz "
+            extra = (f"<details><summary>{_e(above['count'])} modes above the band, {_e(_fmt(finite_number(lo)))}–{_e(_fmt(finite_number(hi)))} Hz "
                      f"(stiff contact and constraint modes, higher beam modes): not drawn in the figures</summary><ul>{items}</ul></details>")
         events = []
         for name in ("position", "fill"):

@@ -3,12 +3,11 @@ theory, volume conservation (records of :func:`spreadsim.checks.check`)."""
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
-from ..checks import check
+from ..checks import check, finite_number
 
 __all__ = ["slosh_checks", "PAPER_PEAK_TIME_S", "PAPER_FLAT_TIME_S", "PEAK_TIME_TOLERANCE_S", "CFD_FREQUENCY_TOLERANCE",
            "VOLUME_TOLERANCE"]
@@ -45,14 +44,6 @@ _WHY_FLAT = (
 )
 
 
-def _num(value: Any) -> float | None:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        return None
-    return v if math.isfinite(v) else None
-
-
 def slosh_checks(summary: dict[str, Any], t: np.ndarray, eta_observation: np.ndarray) -> list[dict[str, Any]]:
     """The checks of one CFD run.
 
@@ -84,7 +75,7 @@ def slosh_checks(summary: dict[str, Any], t: np.ndarray, eta_observation: np.nda
     ratio = None
     if t.size and t_end >= PAPER_FLAT_TIME_S and a.max() > 0:
         ratio = float(a[t >= PAPER_FLAT_TIME_S].max() / a.max())
-    settle, settle_fit = _num(summary.get("settle_time_s")), _num(summary.get("settle_time_fit_s"))
+    settle, settle_fit = finite_number(summary.get("settle_time_s")), finite_number(summary.get("settle_time_fit_s"))
     if ratio is None:
         note = f"not reached: the run simulated {t_end:g} s"
     elif settle is not None:
@@ -97,7 +88,7 @@ def slosh_checks(summary: dict[str, Any], t: np.ndarray, eta_observation: np.nda
                       explanation=_WHY_FLAT))
     rows.append(check("paper", "peak height of the surface above the rest level", summary.get("peak_height_m"), None,
                       "paper §7, Fig. 8: drawn, no number given", "m"))
-    zeta = _num(summary.get("first_mode_damping_ratio"))
+    zeta = finite_number(summary.get("first_mode_damping_ratio"))
     tol = CFD_FREQUENCY_TOLERANCE + (zeta or 0.0)
     rows.append(check("analytic", "first sloshing frequency against inviscid potential theory", summary.get("first_mode_hz"),
                       summary.get("first_mode_potential_theory_hz"), "f = √(g k tanh(k h))/(2π), k = π/W (linear potential theory)",

@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from ..checks import check
+from ..checks import check, finite_number
 from ..scenario import Scenario
 from ..section import beam_steel_mass
 
@@ -46,14 +46,6 @@ def moving_mass_x(model: str, scenario: Scenario) -> tuple[float, str]:
                    f"{spin:.4g} + trolley drive line {drive:.4g} kg")
 
 
-def _num(value: Any) -> float | None:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        return None
-    return v if math.isfinite(v) else None
-
-
 def vibration_checks(model: str, scenario: Scenario, summary: dict[str, Any]) -> list[dict[str, Any]]:
     """The checks of one model's vibration analysis.
 
@@ -74,13 +66,13 @@ def vibration_checks(model: str, scenario: Scenario, summary: dict[str, Any]) ->
     """
     g, length = scenario.environment.gravity, scenario.machine.hopper.length
     rows = []
-    sway = next((_num(f) for f, lab in zip(summary.get("frequencies_hz") or [], summary.get("mode_labels") or []) if lab == "sway X"), None)
+    sway = next((finite_number(f) for f, lab in zip(summary.get("frequencies_hz") or [], summary.get("mode_labels") or []) if lab == "sway X"), None)
     if sway is not None:
         rows.append(check("analytic", f"vibration {model}: sway X mode against the pendulum", sway, math.sqrt(g / length) / (2 * math.pi),
                           "pendulum on a held trolley, f = √(g/l)/(2π)", "Hz", 0.03,
                           note="3 %: the servo-held trolley gives a little, so the mode is slightly slower than a pendulum on a "
                                "fixed point"))
-    total = _num((summary.get("effective_mass_total_kg") or {}).get("X"))
+    total = finite_number((summary.get("effective_mass_total_kg") or {}).get("X"))
     if total is not None:
         mass, parts = moving_mass_x(model, scenario)
         rows.append(check("conservation", f"vibration {model}: effective masses in X summed over all modes", total, mass,
@@ -90,8 +82,8 @@ def vibration_checks(model: str, scenario: Scenario, summary: dict[str, Any]) ->
     if rr.get("performed"):
         rows.append(check("cross-check", f"vibration {model}: simulated random response against the linear PSD (share of Welch bins outside "
                           "the 99 % band)", rr.get("fraction_outside_99pct_band"), 0.01,
-                          f"|H|² S_u of the linear model; {rr.get('bins_compared')} bins, {_num(rr.get('dof')) or 0:.0f} degrees of freedom "
+                          f"|H|² S_u of the linear model; {rr.get('bins_compared')} bins, {finite_number(rr.get('dof')) or 0:.0f} degrees of freedom "
                           "each (χ² band): 1 % expected outside", "", PSD_OUTSIDE_LIMIT - 0.01, absolute=True,
                           note=f"up to {100 * PSD_OUTSIDE_LIMIT:g} % outside passes (tests/test_vibration_frf.py); the nonlinear model "
-                               f"simulated for {_num(rr.get('duration_s')) or 0:g} s"))
+                               f"simulated for {finite_number(rr.get('duration_s')) or 0:g} s"))
     return rows
