@@ -119,14 +119,19 @@ class FlexibleBeam:
     def rail_weights(self, x: float) -> tuple[np.ndarray, np.ndarray]:
         """Rail-line vertices of the two stations around ``x`` and their weights
         (linear interpolation along x, summing to one)."""
-        xs = self._rail_x_list
-        # scalar bisection: called for every wheel before every step
-        k = min(max(bisect.bisect_left(xs, x) - 1, 0), len(xs) - 2)
-        w = min(max((x - xs[k]) / (xs[k + 1] - xs[k]), 0.0), 1.0)
+        k, w = self._station_interval(x)
         n_s = self.rail_nodes.shape[1]
         nodes = self.rail_nodes[k : k + 2].reshape(-1)
         weights = np.repeat([1.0 - w, w], n_s) / n_s
         return nodes, weights
+
+    def _station_interval(self, x: float) -> tuple[int, float]:
+        """Index ``k`` of the rail stations ``k, k + 1`` around ``x`` and the weight of
+        station ``k + 1`` (clipped to the rail's ends)."""
+        xs = self._rail_x_list
+        # scalar bisection: called for every wheel before every step
+        k = min(max(bisect.bisect_left(xs, x) - 1, 0), len(xs) - 2)
+        return k, min(max((x - xs[k]) / (xs[k + 1] - xs[k]), 0.0), 1.0)
 
     @functools.cached_property
     def _rail_x_list(self) -> list[float]:
@@ -137,9 +142,7 @@ class FlexibleBeam:
         :attr:`marker_nodes` indices of its rail-line vertices and their weights (as
         :meth:`rail_weights`, in plain Python numbers: this runs for every wheel before
         every step)."""
-        xs = self._rail_x_list
-        k = min(max(bisect.bisect_left(xs, x) - 1, 0), len(xs) - 2)
-        w = min(max((x - xs[k]) / (xs[k + 1] - xs[k]), 0.0), 1.0)
+        k, w = self._station_interval(x)
         n_s = self.rail_nodes.shape[1]
         return k, self._station_marker_indices[k], [(1.0 - w) / n_s] * n_s + [w / n_s] * n_s
 

@@ -115,10 +115,6 @@ class SpreaderModel:
     slosh_nodes: list[int] = field(default_factory=list)  #: one 1-coordinate node per slosh mode (its relative displacement)
     _symbolic_laws: list[Any] = field(default_factory=list, repr=False)
 
-    @property
-    def gauge(self) -> float:
-        return self.scenario.machine.beams.gauge
-
     def __post_init__(self) -> None:
         # read once: the pre-step runs every time step and scenario reads are recorded
         self._gauge = self.scenario.machine.beams.gauge

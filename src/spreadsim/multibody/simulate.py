@@ -188,13 +188,13 @@ class MultibodySubsystem:
             mass, w = line.mass, line.omega
             s_now = float(np.ravel(mbs.GetNodeOutput(mot.node, ov.Coordinates))[0])
             v_now = float(np.ravel(mbs.GetNodeOutput(mot.node, ov.Coordinates_t))[0])
-            total = servo_force(s_ref, v_ref, a_ref, s_now, v_now, mass, line.resistance, mass * w * w, 2.0 * mass * w, math.inf)
-            unsaturated = abs(total) < d.force_limit
+            total = servo_force(s_ref, v_ref, a_ref, s_now, v_now, mass, line.resistance, mass * w * w, 2.0 * mass * w, d.force_limit)
+            unsaturated = abs(total) < d.force_limit  # saturated: exactly at the limit
             mbs.SetObjectParameter(mot.pd, "activeConnector", unsaturated)
             mbs.SetObjectParameter(mot.pd, "offset", s_ref)
             # the loop's spring-damper is in the model; the load is the rest of the law: feedforward
             feedforward = mass * a_ref + line.resistance * v_ref + 2.0 * mass * w * v_ref
-            mbs.SetLoadParameter(mot.load, "load", mot.share * (feedforward if unsaturated else min(max(total, -d.force_limit), d.force_limit)))
+            mbs.SetLoadParameter(mot.load, "load", mot.share * (feedforward if unsaturated else total))
 
     def _pre_step(self, mbs: Any, t: float) -> bool:
         self.model.update_contacts()
