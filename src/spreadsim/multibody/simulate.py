@@ -146,7 +146,7 @@ class MultibodySubsystem:
         mb = self.scenario.multibody
         d = self.scenario.drive.x if mot.axis == "x" else self.scenario.drive.y
         resistance = self.scenario.machine.damping.x if mot.axis == "x" else self.scenario.machine.damping.y
-        f = drive_command(t, mot.start + s, s_t, d, mot.start, self._feed[mot.axis], resistance)
+        f = drive_command(t, mot.start + s, s_t, d, mot.start, self._feed[mot.axis], resistance, self._shapers[mot.axis])
         return mot.share * f * mb.pinion_radius / mb.gear_ratio
 
     def _drive_line(self, mot: Motor) -> _DriveLine:
@@ -158,12 +158,10 @@ class MultibodySubsystem:
     def _install_controllers(self) -> None:
         """Set the gains of the servo loops (spring-damper to the set point)."""
         mbs = self.model.mbs
-        for mot in self.model.motors:
-            d = self.scenario.drive.x if mot.axis == "x" else self.scenario.drive.y
-            if d.mode != "velocity":
+        for line in self._drive_lines:
+            if line.drive.mode != "velocity":
                 continue
-            w = 2.0 * math.pi * d.bandwidth
-            mass = self._feed[mot.axis]
+            mot, mass, w = line.motor, line.mass, line.omega
             mbs.SetObjectParameter(mot.pd, "stiffness", mot.share * mass * w * w)
             mbs.SetObjectParameter(mot.pd, "damping", mot.share * 2.0 * mass * w)
 
