@@ -15,7 +15,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from spreadsim import orchestrate, results  # noqa: E402
+from spreadsim import results
+from spreadsim.chain import run as orchestrate  # noqa: E402
 from spreadsim.cli import main  # noqa: E402
 from tests.test_bad_inputs import CASES, COMMANDS  # noqa: E402
 

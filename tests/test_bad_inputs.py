@@ -123,7 +123,7 @@ def guarded(monkeypatch):
         raise Reached("the command started its work with a bad value")
 
     monkeypatch.setattr(results, "atomic_output_dir", refuse)
-    import spreadsim.orchestrate as orchestrate
+    import spreadsim.chain.run as orchestrate
 
     monkeypatch.setattr(orchestrate, "run_chain", refuse)
 

@@ -13,11 +13,12 @@ from pathlib import Path
 import pytest
 from pydantic import BaseModel
 
-from spreadsim import stages as stages_module
-from spreadsim.cache import code_fingerprint, import_closure
-from spreadsim.orchestrate import run_chain
+from spreadsim.chain import registry as stages_module
+from spreadsim.chain.cache import code_fingerprint, import_closure
+from spreadsim.chain.run import run_chain
 from spreadsim.scenario import Scenario, ScenarioError, dotted_value, load_scenario, with_values
-from spreadsim.stages import STAGES, Stage, StageOptions, stage_by_name
+from spreadsim.artifacts import StageOptions
+from spreadsim.chain.registry import STAGES, Stage, stage_by_name
 
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "spreadsim"
 

@@ -179,7 +179,7 @@ def test_the_multibody_stage_takes_the_slosh_surface_as_an_artifact(run, tmp_pat
 
     from spreadsim.artifacts import ARTIFACT_DESCRIPTIONS, StageInputs
     from spreadsim.multibody.stage import concrete_surface_of
-    from spreadsim.stages import stage_by_name
+    from spreadsim.chain.registry import stage_by_name
 
     s, _, _, surface = run
     assert stage_by_name("slosh").produces["netcdf"] == "slosh.nc" and "slosh.netcdf" in ARTIFACT_DESCRIPTIONS

@@ -10,10 +10,10 @@ from pathlib import Path
 
 import pytest
 
-from spreadsim import stages as stages_module
+from spreadsim.chain import registry as stages_module
 from spreadsim.cli import main
 from spreadsim.errors import UsageError
-from spreadsim.orchestrate import run_chain
+from spreadsim.chain.run import run_chain
 from spreadsim.results import atomic_output_dir
 from spreadsim.scenario import load_scenario
 

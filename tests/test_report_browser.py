@@ -16,10 +16,10 @@ from pathlib import Path
 
 import pytest
 
-from spreadsim import stages as stages_module
-from spreadsim.orchestrate import run_chain
+from spreadsim.chain import registry as stages_module
+from spreadsim.chain.run import run_chain
 from spreadsim.scenario import load_scenario
-from spreadsim.stages import Stage
+from spreadsim.chain.registry import Stage
 
 from .test_report_build import FAKE_STAGES
 

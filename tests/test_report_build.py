@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from spreadsim import stages as stages_module
+from spreadsim.chain import registry as stages_module
 from spreadsim.cli import main
-from spreadsim.orchestrate import run_chain
+from spreadsim.chain.run import run_chain
 from spreadsim.checks import check, fast_changes, verdict_counts
 from spreadsim.report.build import SUMMARY_KEYS, model_value, overall_verdict, summary_value
 from spreadsim.report.equations import break_latex, mathtext_compatible, parse_latex, render_latex_lines
@@ -23,7 +23,7 @@ from spreadsim.report.scenario_table import doc_sources, scenario_rows
 from spreadsim.scenario import load_scenario
 from spreadsim.analytic import residual_sway_frequency
 from spreadsim.slosh.checks import slosh_checks
-from spreadsim.stages import Stage
+from spreadsim.chain.registry import Stage
 
 SAMPLE_LATEX = r"""% spreadsim model toy: M(q) \ddot q = f(q, \dot q, t, u)
 \begin{align}

@@ -16,14 +16,15 @@ from pathlib import Path
 
 import pytest
 
-from spreadsim import stages as stages_module
+from spreadsim.chain import registry as stages_module
 from spreadsim.cli import main
 from spreadsim.errors import SpreadsimError, StageError, UsageError
-from spreadsim.cache import stored_meta
-from spreadsim.orchestrate import ProgressDisplay, order_stages, run_chain
+from spreadsim.chain.cache import stored_meta
+from spreadsim.chain.run import ProgressDisplay, order_stages, run_chain
 from spreadsim.results import is_complete, read_summary
 from spreadsim.scenario import load_scenario
-from spreadsim.stages import Stage, StageOptions
+from spreadsim.artifacts import StageOptions
+from spreadsim.chain.registry import Stage
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -258,7 +259,7 @@ def test_killed_run_leaves_no_result_a_later_run_takes_as_complete(tmp_path):
     script.write_text(textwrap.dedent(f"""
         import sys
         sys.path.insert(0, {str(REPO)!r})
-        from spreadsim import stages
+        from spreadsim.chain import registry as stages
         import tests.test_run_chain as fakes
         stages.STAGES = fakes.FAKES
         from spreadsim.cli import main
@@ -355,7 +356,7 @@ def test_terminated_run_cleans_up_the_running_stage(tmp_path):
     script.write_text(textwrap.dedent(f"""
         import sys
         sys.path.insert(0, {str(REPO)!r})
-        from spreadsim import stages
+        from spreadsim.chain import registry as stages
         import tests.test_run_chain as fakes
         stages.STAGES = fakes.FAKES
         from spreadsim.cli import main

@@ -13,12 +13,12 @@ from pathlib import Path
 
 import pytest
 
-from spreadsim.cache import STAGE_META
-from spreadsim.orchestrate import order_stages
+from spreadsim.chain.cache import STAGE_META
+from spreadsim.chain.run import order_stages
 from spreadsim.results import is_complete
 from spreadsim.slosh.case import FAST_T_END
 from spreadsim.scenario import load_scenario
-from spreadsim.stages import STAGES
+from spreadsim.chain.registry import STAGES
 
 from .test_report_browser import assert_page_ok, check_in_browser
 

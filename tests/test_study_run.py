@@ -185,11 +185,11 @@ def test_output_folder_holding_a_study_needs_resume(client, tmp_path):
 
 
 def test_a_stage_added_to_the_registry_is_studied_without_changes(monkeypatch):
-    """Any stage of spreadsim.stages.STAGES runs per point, in a child process (its own
+    """Any stage of spreadsim.chain.registry.STAGES runs per point, in a child process (its own
     main thread; a crash fails that point only), nested summary keys joined by dots."""
     import os
 
-    from spreadsim import stages
+    from spreadsim.chain import registry as stages
     from spreadsim.study.evaluate import BatchJob, evaluate_batch
     from spreadsim.study.spec import parse_study as parse
 

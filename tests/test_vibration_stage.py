@@ -12,7 +12,7 @@ import pytest
 import xarray as xr
 
 from spreadsim.hopper import hopper_mass_at_fill
-from spreadsim.stages import StageOptions
+from spreadsim.artifacts import StageOptions
 from spreadsim.vibration.stage import vibration_results
 
 from .conftest import scenario_with

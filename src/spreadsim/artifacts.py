@@ -11,13 +11,13 @@ the stage's cache on the hashes of exactly those artifacts.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from .dependencies import file_digest
 
-__all__ = ["Artifact", "StageInputs", "ARTIFACT_DESCRIPTIONS"]
+__all__ = ["Artifact", "StageInputs", "StageOptions", "ProgressCallback", "ARTIFACT_DESCRIPTIONS"]
 
 #: What each artifact of the chain is (``stage.name`` -> text for the report and errors).
 ARTIFACT_DESCRIPTIONS: dict[str, str] = {
@@ -91,3 +91,43 @@ class StageInputs:
 
     def __contains__(self, name: object) -> bool:
         return name in self.available
+
+
+#: ``callback(done, total, unit)``: a stage reports that ``done`` of ``total`` (in ``unit``,
+#: e.g. ``"s simulated"`` or ``"iterations"``) is finished.
+ProgressCallback = Callable[[float, float, str], None]
+
+
+@dataclass(frozen=True)
+class StageOptions:
+    """Options every stage understands.
+
+    Attributes
+    ----------
+    fast
+        Coarse meshes and short times, for a first look.
+    progress
+        The stage may print its own progress (standalone commands); ``spreadsim run``
+        sets it False and passes ``on_progress`` instead.
+    inputs
+        The artifacts the stage may consume (of its finished upstream stages, or given on
+        the command line); the stage asks for each by name.
+    on_progress
+        Progress sink of the chain's single progress display, or None.
+    """
+
+    fast: bool = False
+    progress: bool = True
+    inputs: StageInputs = field(default_factory=StageInputs)
+    on_progress: ProgressCallback | None = None
+
+    def progress_callback(self, total: float, unit: str = "s simulated") -> Callable[[float], None] | None:
+        """A ``callback(done)`` reporting ``done`` of ``total`` to :attr:`on_progress` (None if unset)."""
+        sink = self.on_progress
+        if sink is None:
+            return None
+
+        def report(done: float) -> None:
+            sink(float(done), float(total), unit)
+
+        return report

@@ -1,6 +1,6 @@
 """``spreadsim run SCENARIO -o OUT``: every stage of the chain in dependency order.
 
-Results are cached per stage (see :mod:`spreadsim.orchestrate`); ``OUT/summary.json``
+Results are cached per stage (see :mod:`spreadsim.chain.run`); ``OUT/summary.json``
 merges the stages' summaries and ``OUT/report.html`` shows them.
 """
 
@@ -10,7 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .. import stages as stages_module
+from ..chain import registry as stages_module
 from ..cli import add_command, add_scenario_arguments, add_verbosity_arguments, scenario_from_args
 from ..errors import StageError
 
@@ -44,7 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..orchestrate import run_chain
+    from ..chain.run import run_chain
 
     scenario = scenario_from_args(args)
     out = Path(args.output)

@@ -564,7 +564,7 @@ def build_report(out: str | Path, html_path: str | Path | None = None) -> Path:
     Path
         The written HTML file.
     """
-    from .. import stages as stages_module
+    from ..chain import registry as stages_module
     from ..scenario import ScenarioError, parse_scenario
 
     out = Path(out).resolve()

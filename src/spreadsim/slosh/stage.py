@@ -11,7 +11,7 @@ from typing import Any
 
 from ..checks import fast_changes
 from ..scenario import Scenario
-from ..stages import StageOptions
+from ..artifacts import StageOptions
 from .case import SloshCase, case_from_scenario
 from .checks import slosh_checks
 from .outputs import write_outputs

@@ -27,7 +27,7 @@ def run_stage(target: str, scenario_data: dict[str, Any], fast: bool) -> tuple[s
     """Validate the scenario and run the stage ``target`` on it in a temporary folder;
     never raises for the stage's own errors."""
     from ..scenario import ScenarioError, parse_scenario
-    from ..stages import StageOptions
+    from ..artifacts import StageOptions
 
     try:
         scenario = parse_scenario(scenario_data)

@@ -7,7 +7,7 @@ Three kinds of stage:
   response is one of its metrics (:data:`BATCH_RESPONSES`), else one
   :func:`spreadsim.analytic.simulate` per point; the responses carry the names of
   ``simulate``'s ``summary.json`` either way.
-* any other stage of :data:`spreadsim.stages.STAGES`: its function runs per point in a
+* any other stage of :data:`spreadsim.chain.registry.STAGES`: its function runs per point in a
   child process (:mod:`spreadsim.study.child`; its own main thread, which gmsh needs,
   and a crash there fails only that point) in a temporary folder, and its summary
   (nested keys joined by dots) is read.
@@ -241,7 +241,7 @@ def _stage_runner(job: BatchJob) -> Callable[[Scenario], dict[str, Any]]:
     import subprocess
     import sys
 
-    from ..stages import stage_by_name
+    from ..chain.registry import stage_by_name
 
     target = stage_by_name(job.stage).target
 

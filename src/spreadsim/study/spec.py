@@ -299,7 +299,7 @@ class StudySpec(_Section):
 
 
 def _stage_names() -> list[str]:
-    from ..stages import STAGES
+    from ..chain.registry import STAGES
 
     return [s.name for s in STAGES]
 

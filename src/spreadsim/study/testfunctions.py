@@ -68,7 +68,7 @@ def crashing_top(values: dict[str, Any]) -> dict[str, float]:
 
 
 def weight_stage(scenario: Any, folder: Path, options: Any) -> dict[str, Any]:
-    """A stage in the form of :data:`spreadsim.stages.STAGES` (``run(scenario, folder,
+    """A stage in the form of :data:`spreadsim.chain.registry.STAGES` (``run(scenario, folder,
     options) -> summary``) with a nested summary: the weight of trolley and hopper [N],
     whether it ran in a main thread, its process id. A hopper mass of 5000 kg or more
     kills the process (a crashing native solver). Lets tests add a stage to the registry

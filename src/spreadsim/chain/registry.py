@@ -20,7 +20,7 @@ a file another stage declared in ``produces``, handed over in ``options.inputs``
 
 The cache of ``spreadsim run`` needs no declaration: it records which scenario values
 and artifacts the stage read while it ran, and the import closure of its module is its
-code (:mod:`spreadsim.orchestrate`).
+code (:mod:`spreadsim.chain.cache`).
 """
 
 from __future__ import annotations
@@ -31,50 +31,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .artifacts import StageInputs
-from .scenario import Scenario
+from ..artifacts import StageOptions
+from ..scenario import Scenario
 
-__all__ = ["Stage", "StageOptions", "StageInputs", "STAGES", "stage_by_name", "ProgressCallback"]
-
-#: ``callback(done, total, unit)``: a stage reports that ``done`` of ``total`` (in ``unit``,
-#: e.g. ``"s simulated"`` or ``"iterations"``) is finished.
-ProgressCallback = Callable[[float, float, str], None]
-
-
-@dataclass(frozen=True)
-class StageOptions:
-    """Options every stage understands.
-
-    Attributes
-    ----------
-    fast
-        Coarse meshes and short times, for a first look.
-    progress
-        The stage may print its own progress (standalone commands); ``spreadsim run``
-        sets it False and passes ``on_progress`` instead.
-    inputs
-        The artifacts the stage may consume (of its finished upstream stages, or given on
-        the command line); the stage asks for each by name.
-    on_progress
-        Progress sink of the chain's single progress display, or None.
-    """
-
-    fast: bool = False
-    progress: bool = True
-    inputs: StageInputs = field(default_factory=StageInputs)
-    on_progress: ProgressCallback | None = None
-
-    def progress_callback(self, total: float, unit: str = "s simulated") -> Callable[[float], None] | None:
-        """A ``callback(done)`` reporting ``done`` of ``total`` to :attr:`on_progress` (None if unset)."""
-        sink = self.on_progress
-        if sink is None:
-            return None
-
-        def report(done: float) -> None:
-            sink(float(done), float(total), unit)
-
-        return report
-
+__all__ = ["Stage", "STAGES", "stage_by_name"]
 
 @dataclass(frozen=True)
 class Stage:

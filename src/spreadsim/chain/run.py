@@ -1,6 +1,6 @@
 """The chain master of ``spreadsim run``: stage order, result cache, logs, progress.
 
-Every stage of :data:`spreadsim.stages.STAGES` writes ``OUT/<stage>/`` through
+Every stage of :data:`spreadsim.chain.registry.STAGES` writes ``OUT/<stage>/`` through
 :func:`spreadsim.results.atomic_output_dir`, so a folder either is a complete result
 (``.complete`` marker, ``.stage.json`` with its cache key) or does not exist. The cache
 key of a stage is made from what the stage *used* when it ran, recorded while it ran
@@ -40,14 +40,15 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
-from . import __version__, dependencies
-from .artifacts import Artifact, StageInputs
+from .. import __version__, dependencies
+from ..artifacts import Artifact, StageInputs
 from .cache import STAGE_META, code_fingerprint, import_closure, is_current, stage_key, stored_meta, versions
-from .errors import SpreadsimError, StageError, UsageError
-from .interrupts import handling_interrupts, interrupted
-from .results import atomic_output_dir, check_output_folder, clean_stale_partials, folder_lock, provenance, read_summary, to_jsonable, write_summary
-from .scenario import Scenario, ScenarioError
-from .stages import Stage, StageOptions
+from ..errors import SpreadsimError, StageError, UsageError
+from ..interrupts import handling_interrupts, interrupted
+from ..results import atomic_output_dir, check_output_folder, clean_stale_partials, folder_lock, provenance, read_summary, to_jsonable, write_summary
+from ..scenario import Scenario, ScenarioError
+from ..artifacts import StageOptions
+from .registry import Stage
 
 __all__ = [
     "StageRecord",
@@ -346,7 +347,7 @@ class _LoggedProgress:
 
 def _log_outcome(log: TextIO, summary: Mapping[str, Any]) -> None:
     """The stage's checks and the values its fast mode changed, at the end of its log."""
-    from .checks import verdict_counts
+    from ..checks import verdict_counts
 
     checks = [c for c in summary.get("checks") or [] if isinstance(c, dict)]
     if checks:
@@ -425,7 +426,7 @@ def run_chain(
     force
         Re-run the selected stages even if a current result exists.
     stages
-        The chain; default :data:`spreadsim.stages.STAGES`.
+        The chain; default :data:`spreadsim.chain.registry.STAGES`.
     stream
         Progress output; default standard error.
     report
@@ -456,7 +457,7 @@ def run_chain(
     >>> [r.name for r in chain.records if r.status == "ran"]
     ['simulate_rigid5']
     """
-    from . import stages as stages_module
+    from . import registry as stages_module
 
     chain = order_stages(stages_module.STAGES if stages is None else stages)
     names = [s.name for s in chain]
@@ -681,7 +682,7 @@ def _write_chain_summary(out: Path, scenario: Scenario, chain: Sequence[Stage], 
 
 
 def _build_report_safely(out: Path, stream: TextIO) -> Path | None:
-    from .report import build_report
+    from ..report import build_report
 
     try:
         return build_report(out)

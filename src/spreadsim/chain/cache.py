@@ -25,17 +25,17 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from . import __version__, dependencies
-from .artifacts import StageInputs
-from .results import is_complete
-from .scenario import Scenario, dotted_value
-from .stages import Stage
+from .. import __version__, dependencies
+from ..artifacts import StageInputs
+from ..results import is_complete
+from ..scenario import Scenario, dotted_value
+from .registry import Stage
 
 __all__ = ["STAGE_META", "import_closure", "code_fingerprint", "stage_key", "stored_meta", "is_current", "versions"]
 
 #: Per-stage metadata file inside a completed stage folder (cache key, reads, timing).
 STAGE_META = ".stage.json"
-_PACKAGE_DIR = Path(__file__).resolve().parent
+_PACKAGE_DIR = Path(__file__).resolve().parents[1]  # src/spreadsim
 
 
 def _module_file(module: str, root: Path) -> Path | None:
