@@ -16,7 +16,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from spreadsim import results
-from spreadsim.chain import run as orchestrate  # noqa: E402
+from spreadsim.report import run as run_with_report  # noqa: E402
 from spreadsim.cli import main  # noqa: E402
 from tests.test_bad_inputs import CASES, COMMANDS  # noqa: E402
 
@@ -31,7 +31,7 @@ def _refuse(*args, **kwargs):
 
 def probe() -> None:
     results.atomic_output_dir = _refuse
-    orchestrate.run_chain = _refuse
+    run_with_report.run_chain = _refuse
     print("| command | bad inputs tried | clean errors | tracebacks | silent (work started) |")
     print("|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:

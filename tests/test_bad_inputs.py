@@ -123,9 +123,9 @@ def guarded(monkeypatch):
         raise Reached("the command started its work with a bad value")
 
     monkeypatch.setattr(results, "atomic_output_dir", refuse)
-    import spreadsim.chain.run as orchestrate
+    import spreadsim.report.run as run_with_report
 
-    monkeypatch.setattr(orchestrate, "run_chain", refuse)
+    monkeypatch.setattr(run_with_report, "run_chain", refuse)
 
 
 @pytest.mark.parametrize("command", list(COMMANDS))

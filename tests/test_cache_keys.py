@@ -105,7 +105,7 @@ def test_changing_any_scenario_leaf_reruns_exactly_the_stages_that_read_it(monke
     monkeypatch.setattr(stages_module, "STAGES", WALK)
     base = load_scenario(None)
     out = tmp_path / "out"
-    run_chain(base, out, stream=io.StringIO(), report=False)
+    run_chain(base, out, stream=io.StringIO())
     a_reads = ("drive.x.v_max", "machine.beams.")
     leaves = _leaves(Scenario)
     assert len(leaves) > 150
@@ -117,7 +117,7 @@ def test_changing_any_scenario_leaf_reruns_exactly_the_stages_that_read_it(monke
         tried += 1
         shutil.copytree(out, tmp_path / "walk", dirs_exist_ok=False)
         try:
-            res = run_chain(changed, tmp_path / "walk", stream=io.StringIO(), report=False)
+            res = run_chain(changed, tmp_path / "walk", stream=io.StringIO())
             ran = {r.name for r in res.records if r.status == "ran"}
         finally:
             shutil.rmtree(tmp_path / "walk")

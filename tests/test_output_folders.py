@@ -70,16 +70,16 @@ def test_run_refuses_a_stage_folder_of_user_files_and_keeps_other_files(monkeypa
     monkeypatch.setattr(stages_module, "STAGES", FAKES)
     out = tmp_path / "out"
     kept = _user_files(out)
-    run_chain(load_scenario(None), out, stream=io.StringIO(), report=False)
+    run_chain(load_scenario(None), out, stream=io.StringIO())
     assert {name: (out / name).read_text() for name in kept} == kept
     (out / "beam" / "my_sketch.txt").write_text("beside a result: kept\n")
-    run_chain(load_scenario(None, ["machine.beams.span=9.0"]), out, stream=io.StringIO(), report=False)
+    run_chain(load_scenario(None, ["machine.beams.span=9.0"]), out, stream=io.StringIO())
     assert (out / "beam" / "my_sketch.txt").read_text() == "beside a result: kept\n"
     other = tmp_path / "other"
     (other / "drive").mkdir(parents=True)
     (other / "drive" / "thesis.tex").write_text("x")
     with pytest.raises(UsageError, match="drive holds files and is no spreadsim result"):
-        run_chain(load_scenario(None), other, stream=io.StringIO(), report=False)
+        run_chain(load_scenario(None), other, stream=io.StringIO())
     assert sorted(p.name for p in other.rglob("*")) == ["drive", "thesis.tex"]
 
 

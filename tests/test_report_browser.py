@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from spreadsim.chain import registry as stages_module
-from spreadsim.chain.run import run_chain
+from spreadsim.report.run import run_chain
 from spreadsim.scenario import load_scenario
 from spreadsim.chain.registry import Stage
 

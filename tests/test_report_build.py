@@ -15,7 +15,7 @@ import pytest
 
 from spreadsim.chain import registry as stages_module
 from spreadsim.cli import main
-from spreadsim.chain.run import run_chain
+from spreadsim.report.run import run_chain
 from spreadsim.checks import check, fast_changes, verdict_counts
 from spreadsim.report.build import SUMMARY_KEYS, model_value, overall_verdict, summary_value
 from spreadsim.report.equations import break_latex, mathtext_compatible, parse_latex, render_latex_lines

@@ -20,7 +20,9 @@ from spreadsim.chain import registry as stages_module
 from spreadsim.cli import main
 from spreadsim.errors import SpreadsimError, StageError, UsageError
 from spreadsim.chain.cache import stored_meta
-from spreadsim.chain.run import ProgressDisplay, order_stages, run_chain
+from spreadsim.chain.plan import order_stages
+from spreadsim.chain.progress import ProgressDisplay
+from spreadsim.chain.run import run_chain
 from spreadsim.results import is_complete, read_summary
 from spreadsim.scenario import load_scenario
 from spreadsim.artifacts import StageOptions
@@ -112,7 +114,7 @@ def fakes(monkeypatch, tmp_path):
 
 
 def _chain(out: Path, overrides: tuple[str, ...] = (), **kw):
-    return run_chain(load_scenario(None, list(overrides)), out, stream=io.StringIO(), report=False, **kw)
+    return run_chain(load_scenario(None, list(overrides)), out, stream=io.StringIO(), **kw)
 
 
 def _key(out: Path, name: str) -> str | None:
@@ -298,7 +300,7 @@ def test_killed_run_leaves_no_result_a_later_run_takes_as_complete(tmp_path):
 def test_each_stage_logs_its_python_fd_and_subprocess_output(fakes, tmp_path):
     out = tmp_path / "out"
     stream = io.StringIO()
-    run_chain(load_scenario(None), out, stream=stream, report=False)
+    run_chain(load_scenario(None), out, stream=stream)
     log = (out / "logs" / "drive.log").read_text()
     for line in ("python stdout line", "python stderr line", "fd-1 line", "subprocess line"):
         assert f"drive: {line}" in log

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from spreadsim.chain.cache import STAGE_META
-from spreadsim.chain.run import order_stages
+from spreadsim.chain.plan import order_stages
 from spreadsim.results import is_complete
 from spreadsim.slosh.case import FAST_T_END
 from spreadsim.scenario import load_scenario

@@ -30,7 +30,7 @@ if TYPE_CHECKING:  # the same names, for type checkers and editors
     from .fem.stage import analyse_beam as beam_modes
     from .multibody.linearize import linearize_multibody as linearize_multibody
     from .multibody.simulate import simulate_multibody as simulate_multibody
-    from .chain.run import run_chain as run_chain
+    from .report.run import run_chain as run_chain
     from .scenario import Scenario as Scenario
     from .scenario import ScenarioError as ScenarioError
     from .scenario import load_scenario as load_scenario
@@ -64,7 +64,7 @@ _PUBLIC: dict[str, tuple[str, str]] = {
     "linearize": ("vibration.linearize", "linearize"),
     "vibration_analysis": ("vibration.analysis", "analyse"),
     "SecondOrderSystem": ("vibration.system", "SecondOrderSystem"),
-    "run_chain": ("chain.run", "run_chain"),
+    "run_chain": ("report.run", "run_chain"),
 }
 
 __all__ = ["__version__", *_PUBLIC]

@@ -44,7 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..chain.run import run_chain
+    from ..report.run import run_chain
 
     scenario = scenario_from_args(args)
     out = Path(args.output)
