@@ -21,7 +21,7 @@ from scipy.integrate import solve_ivp
 
 from spreadsim.codegen.numba_backend import compiled_model
 from spreadsim.scenario import load_scenario
-from spreadsim.analytic import numeric_inputs, simulate_batch
+from spreadsim.analytic.simulation import numeric_inputs, simulate_batch
 from spreadsim.symbolic.models import equations
 
 

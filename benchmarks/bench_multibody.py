@@ -26,8 +26,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from spreadsim.cosim.master import cosimulate, rom_force_table
-from spreadsim.fem.stage import analyse_beam, write_beam_outputs
+from spreadsim.cosim.master import cosimulate
+from spreadsim.stages.cosim import rom_force_table
+from spreadsim.stages.fem import analyse_beam, write_beam_outputs
 from spreadsim.multibody.flexbody import load_flexible_beam, truncate_beam
 from spreadsim.multibody.simulate import MultibodySubsystem, table_force
 from spreadsim.scenario import load_scenario
@@ -124,7 +125,7 @@ def main() -> None:
 
 
 def _rigid5_ms() -> float:
-    from spreadsim.analytic import simulate
+    from spreadsim.analytic.simulation import simulate
 
     scenario = load_scenario(None)
     simulate("rigid5", scenario)  # compile / load the kernel

@@ -19,8 +19,9 @@ import time
 from pathlib import Path
 
 from spreadsim.scenario import load_scenario
-from spreadsim.slosh.case import case_from_scenario, write_case
-from spreadsim.slosh.outputs import write_outputs
+from spreadsim.slosh.foam import write_case
+from spreadsim.stages.slosh_case import case_from_scenario
+from spreadsim.stages.slosh_outputs import write_outputs
 from spreadsim.slosh.result import read_result
 from spreadsim.slosh.run import run_solver, run_utility
 

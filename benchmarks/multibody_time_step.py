@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from spreadsim.fem.stage import analyse_beam, write_beam_outputs
+from spreadsim.stages.fem import analyse_beam, write_beam_outputs
 from spreadsim.multibody.flexbody import load_flexible_beam, truncate_beam
 from spreadsim.multibody.simulate import simulate_multibody
 from spreadsim.scenario import load_scenario

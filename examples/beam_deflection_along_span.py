@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from spreadsim import load_scenario
 from spreadsim.section import section_properties
-from spreadsim.analytic import simulate
+from spreadsim.analytic.simulation import simulate
 
 
 def main() -> None:

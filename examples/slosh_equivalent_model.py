@@ -19,8 +19,8 @@ from __future__ import annotations
 import numpy as np
 
 from spreadsim.scenario import load_scenario
-from spreadsim.analytic import simulate
-from spreadsim.slosh.case import trapezoid_acceleration
+from spreadsim.analytic.simulation import simulate
+from spreadsim.slosh.loading import trapezoid_acceleration
 from spreadsim.slosh.equivalent import EquivalentSloshModel
 
 

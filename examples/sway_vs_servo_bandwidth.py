@@ -14,8 +14,8 @@ from __future__ import annotations
 import math
 
 from spreadsim import load_scenario
-from spreadsim.vibration.linearize import linearize
-from spreadsim.vibration.modes import damped_modes
+from spreadsim.analytic.linearize import linearize
+from spreadsim.linear.modes import damped_modes
 
 
 def main() -> None:

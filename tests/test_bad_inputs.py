@@ -105,7 +105,7 @@ def test_the_cases_cover_the_scenario():
 def test_the_names_the_schema_accepts_are_the_models_names():
     from spreadsim.multibody.linearize import FORCE_INPUTS
     from spreadsim.scenario import load_scenario
-    from spreadsim.vibration.linearize import DISPLACEMENT_INPUTS, linearize
+    from spreadsim.analytic.linearize import DISPLACEMENT_INPUTS, linearize
 
     s = load_scenario(None)
     systems = [linearize(m, s) for m in ("rigid5", "flex7")]

@@ -73,7 +73,7 @@ def test_oneway_converges_to_twoway_as_the_concrete_gets_light():
     with two-way coupling when the concrete is light (weak feedback), and departs from it
     at the paper's density, where the concrete is most of the hopper mass; the two-way
     coupling error stays below its tolerance."""
-    from spreadsim.cosim.master import oneway_vs_twoway
+    from spreadsim.stages.cosim import oneway_vs_twoway
 
     base = ('multibody.beams="rigid"', "simulation.t_end=8.0", "simulation.output_dt=0.01")
     light = oneway_vs_twoway(scenario(*base, "concrete.density=240.0"))
@@ -90,7 +90,7 @@ def test_two_way_run_keeps_the_whole_sensor_series():
     coupling switched off (iterations accepted, the slosh model's mass made negligible)
     it equals the monolithic run of the same move (within 1 % of the swing: each macro-step
     restarts the generalized-alpha integrator, measured 0.26 %)."""
-    from spreadsim.cosim.master import cosimulate_paper
+    from spreadsim.stages.cosim import cosimulate_paper
     from spreadsim.multibody.simulate import simulate_multibody
 
     s = scenario('multibody.beams="rigid"', "simulation.t_end=2.0", "simulation.output_dt=0.01", "concrete.density=1e-3")

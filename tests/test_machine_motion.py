@@ -38,7 +38,7 @@ def test_frames_and_scale_factors() -> None:
 def run(tmp_path_factory):
     """A 1.6 s multibody run of the small beam (the trolley starts its move at 0.5 s) and a
     synthetic tilted concrete surface."""
-    from spreadsim.multibody.stage import multibody_results
+    from spreadsim.stages.multibody import multibody_results
 
     path, _ = small_modal_file(tmp_path_factory.getbasetemp())
     s = scenario(f'multibody.modal_file="{path}"', "simulation.t_end=1.6", "simulation.output_dt=0.02")
@@ -81,7 +81,7 @@ def test_stress_field_at_the_worst_instant_has_the_summary_maximum(run, tmp_path
 def test_vtu_series_holds_every_part(run, tmp_path) -> None:
     import meshio
 
-    from spreadsim.multibody.figures import write_vtu_series
+    from spreadsim.plot.multibody import write_vtu_series
 
     s, results, flex, surface = run
     motion = MachineMotion(s, results.dataset, flex, surface, max_frames=12)
@@ -150,7 +150,7 @@ def test_drawing_scales_the_small_displacements_only(run) -> None:
 def test_animation_frames_show_the_machine_and_print_the_scale(run, tmp_path) -> None:
     from PIL import Image
 
-    from spreadsim.multibody.figures import write_machine_outputs
+    from spreadsim.plot.multibody import write_machine_outputs
     from spreadsim.plot.machine_motion import _concrete_text, _Frames, _plt
 
     s, results, flex, surface = run
@@ -178,7 +178,7 @@ def test_the_multibody_stage_takes_the_slosh_surface_as_an_artifact(run, tmp_pat
     import xarray as xr
 
     from spreadsim.artifacts import ARTIFACT_DESCRIPTIONS, StageInputs
-    from spreadsim.multibody.stage import concrete_surface_of
+    from spreadsim.stages.multibody import concrete_surface_of
     from spreadsim.chain.registry import stage_by_name
 
     s, _, _, surface = run
@@ -197,7 +197,7 @@ def test_the_multibody_stage_takes_the_slosh_surface_as_an_artifact(run, tmp_pat
 
 
 def test_rigid_beams_still_make_an_animation_and_parts(tmp_path) -> None:
-    from spreadsim.multibody.stage import multibody_results
+    from spreadsim.stages.multibody import multibody_results
 
     s = scenario("multibody.beams='rigid'", "simulation.t_end=0.4", "simulation.output_dt=0.02")
     results, flex = multibody_results(s, tmp_path, coupling="none")
@@ -206,7 +206,7 @@ def test_rigid_beams_still_make_an_animation_and_parts(tmp_path) -> None:
     points, cells, cell_data, _ = motion.mesh(int(motion.frames[-1]))
     assert {c for c, _ in cells} == {"hexahedron", "line", "vertex"}
     assert PART_IDS["beam left"] not in np.concatenate(cell_data["part"])
-    from spreadsim.multibody.figures import write_machine_outputs
+    from spreadsim.plot.multibody import write_machine_outputs
 
     info = write_machine_outputs(s, results.dataset, None, tmp_path)
     assert info["files"] == ["machine.gif", "vtu/machine.pvd"] and "stress_max_Pa" not in info

@@ -87,7 +87,7 @@ def test_shaped_moves_leave_the_paper_hopper_still_on_flex7_and_the_multibody_mo
     a ZV shaper designed on the linear model's sway mode cuts the residual below 5 % at
     1.1 times the move time (flex7) and below 10 % on the multibody model; ZVD, also
     insensitive to the frequency's error, below 1 %."""
-    from spreadsim.motion.plan import plan_moves
+    from spreadsim.stages.move_plan import plan_moves
     from spreadsim.scenario import load_scenario
 
     rows = {r.name: r.row for r in plan_moves(load_scenario(None, ['multibody.beams="rigid"']), "x", checks=("flex7", "multibody"),
@@ -101,7 +101,7 @@ def test_shaped_moves_leave_the_paper_hopper_still_on_flex7_and_the_multibody_mo
 
 
 def test_the_slosh_stage_follows_the_shaped_move():
-    from spreadsim.slosh.case import trapezoid_acceleration
+    from spreadsim.slosh.loading import trapezoid_acceleration
 
     table = trapezoid_acceleration(*MOVE, 0.5, 20.0, zvd(0.45))
     t, a = table[:, 0], table[:, 1]
@@ -158,13 +158,13 @@ def test_the_optimal_shaper_is_the_shortest_that_keeps_its_band():
 
 
 def test_plan_rows_name_the_profile_and_its_peak_jerk():
-    from spreadsim.motion.plan import plan_moves
+    from spreadsim.stages.move_plan import plan_moves
     from spreadsim.scenario import load_scenario
 
     rows = [r.row for r in plan_moves(load_scenario(None, ["drive.x.j_max=0.8"]), "x", ("trapezoid", "zv"), ("flex7",))]
     assert [r["name"] for r in rows] == ["trapezoid", "zv"]
     assert rows[0]["peak_jerk_m_s3"] == pytest.approx(0.8, rel=1e-6)  # the S-curve's ramps
-    from spreadsim.analytic import drive_shapers
+    from spreadsim.analytic.simulation import drive_shapers
 
     first = max(drive_shapers(load_scenario(None, ["drive.x.j_max=0.8", "drive.x.shaper='zv'"]))["x"].amplitudes)
     assert rows[1]["peak_jerk_m_s3"] == pytest.approx(first * 0.8, rel=1e-3)  # the two impulses' ramps do not overlap

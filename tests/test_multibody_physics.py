@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from spreadsim.multibody.flexbody import load_flexible_beam
-from spreadsim.multibody.model import trolley_wheel_mass
+from spreadsim.section import trolley_wheel_mass
 from spreadsim.multibody.simulate import MultibodySubsystem, simulate_multibody
-from spreadsim.analytic import simulate
+from spreadsim.analytic.simulation import simulate
 
 from .test_multibody_helpers import scenario, small_modal_file
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from spreadsim.artifacts import StageInputs
-from spreadsim.cosim.master import cosimulate_paper
+from spreadsim.stages.cosim import cosimulate_paper
 from spreadsim.multibody.simulate import simulate_multibody
-from spreadsim.multibody.stage import compare_couplings, multibody_results
+from spreadsim.stages.multibody import compare_couplings, multibody_results
 from spreadsim.slosh.equivalent import EquivalentSloshModel
 
 from .conftest import scenario_with
@@ -45,8 +45,8 @@ def test_twoway_with_the_cfd_agrees_with_twoway_with_the_model_calibrated_on_it(
     with interFoam itself (restarted every 0.04 s) and with the equivalent model calibrated
     on a free-decay CFD run of the same mesh give sway histories within 3 % of the peak of
     each other, where the concrete's sloshing changes the sway by more than 30 % of it."""
-    from spreadsim.slosh.case import case_from_scenario
-    from spreadsim.slosh.stage import run_case
+    from spreadsim.stages.slosh_case import case_from_scenario
+    from spreadsim.stages.slosh import run_case
 
     sets = (*RIGID, "simulation.t_end=2.0", "slosh.cells_x=16", "slosh.cells_z=12", "drive.x.start_time=0.1",
             "drive.x.a_max=1.0", "multibody.coupling_dt=0.04")

@@ -18,10 +18,10 @@ from spreadsim.cli import main
 from spreadsim.report.run import run_chain
 from spreadsim.checks import check, fast_changes, verdict_counts
 from spreadsim.report.build import SUMMARY_KEYS, model_value, overall_verdict, summary_value
-from spreadsim.report.equations import break_latex, mathtext_compatible, parse_latex, render_latex_lines
+from spreadsim.plot.equations import break_latex, mathtext_compatible, parse_latex, render_latex_lines
 from spreadsim.report.scenario_table import doc_sources, scenario_rows
 from spreadsim.scenario import load_scenario
-from spreadsim.analytic import residual_sway_frequency
+from spreadsim.stages.analytic import residual_sway_frequency
 from spreadsim.slosh.checks import slosh_checks
 from spreadsim.chain.registry import Stage
 

@@ -16,7 +16,7 @@ import pytest
 from spreadsim.chain.cache import STAGE_META
 from spreadsim.chain.plan import order_stages
 from spreadsim.results import is_complete
-from spreadsim.slosh.case import FAST_T_END
+from spreadsim.stages.slosh_case import FAST_T_END
 from spreadsim.scenario import load_scenario
 from spreadsim.chain.registry import STAGES
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from spreadsim.section import section_properties
-from spreadsim.analytic import simulate, simulate_batch
+from spreadsim.analytic.simulation import simulate, simulate_batch
 
 from .conftest import CONSERVATIVE, scenario_with
 

@@ -18,7 +18,7 @@ import pytest
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh import analysis
 from spreadsim.slosh.calibrate import CalibratedSloshModel, calibrate, fit_damped_modes, load_errors
-from spreadsim.slosh.case import case_from_scenario
+from spreadsim.stages.slosh_case import case_from_scenario
 from spreadsim.slosh.equivalent import EquivalentSloshModel
 from spreadsim.slosh.solve import solve
 
@@ -116,7 +116,7 @@ def test_from_calibration_uses_the_fitted_modes_and_potential_theory_across(tmp_
 
 
 def test_with_slosh_records_which_slosh_model_it_used() -> None:
-    from spreadsim.vibration.linearize import linearize
+    from spreadsim.analytic.linearize import linearize
     from spreadsim.vibration.slosh import SOURCE_CALIBRATION, SOURCE_THEORY, slosh_model_source, with_slosh
 
     sc = load_scenario(None)

@@ -16,8 +16,9 @@ import pytest
 
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh import analysis
-from spreadsim.slosh.case import SloshCase, case_from_scenario
-from spreadsim.slosh.dambreak import MARTIN_MOYCE_T, MARTIN_MOYCE_Z
+from spreadsim.slosh.case import SloshCase
+from spreadsim.stages.slosh_case import case_from_scenario
+from spreadsim.stages.dambreak import MARTIN_MOYCE_T, MARTIN_MOYCE_Z
 from spreadsim.slosh.equivalent import EquivalentSloshModel, damping_from_cfd
 from spreadsim.slosh.loads import read_loads
 from spreadsim.slosh.mesh import ColumnMesh, HopperSection
@@ -284,7 +285,7 @@ def test_funnel_reconstruct_gives_a_mirror_symmetric_potential_flow(tmp_path: Pa
     at odd cell indices. potentialFoam (U = reconstruct(phi)) through the symmetric funnel, inflow at the
     outlet gates, outflow at the top: on the renumbered mesh the velocity is mirror-symmetric to round-off
     (in blockMesh order it was not: 12.9 against 0.54 m/s in mirrored cells of the bottom row)."""
-    from spreadsim.slosh.case import write_case
+    from spreadsim.slosh.foam import write_case
     from spreadsim.slosh.run import run_utility
     from spreadsim.slosh.solve import make_mesh
 
@@ -413,7 +414,7 @@ def test_3d_box_total_force_is_the_2d_force_per_metre_times_the_depth(tmp_path: 
     assert a["start_impulse_x_Ns"] == pytest.approx(b["start_impulse_x_Ns"], rel=0.02)
     assert a["peak_height_m"] == pytest.approx(b["peak_height_m"], rel=0.03)
     # the load table of the box holds its totals; its weight is the box's concrete
-    from spreadsim.slosh.outputs import load_table
+    from spreadsim.stages.slosh_outputs import load_table
 
     tab = load_table(r3)
     assert tab.model == "3d" and tab.depth == pytest.approx(depth)

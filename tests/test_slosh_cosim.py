@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from spreadsim.scenario import load_scenario
-from spreadsim.slosh.case import case_from_scenario
+from spreadsim.stages.slosh_case import case_from_scenario
 from spreadsim.slosh.cosim import SloshSubsystem
 from spreadsim.slosh.equivalent import EquivalentSloshModel
 from spreadsim.slosh.solve import solve

@@ -13,7 +13,8 @@ import pytest
 from spreadsim.errors import StageError
 from spreadsim.scenario import ScenarioError, load_scenario
 from spreadsim.slosh import analysis
-from spreadsim.slosh.case import case_from_scenario, trapezoid_acceleration
+from spreadsim.slosh.loading import trapezoid_acceleration
+from spreadsim.stages.slosh_case import case_from_scenario
 from spreadsim.slosh.loads import LoadTable, read_loads, write_loads
 from spreadsim.slosh.mesh import ColumnMesh, HopperSection
 from spreadsim.slosh.rheology import Rheology, viscosity_model_dict, yield_stress_from_slump_flow
@@ -222,7 +223,7 @@ def test_swaying_hopper_frame_cancels_the_lateral_gravity_of_a_quasi_static_pend
     """A hanger at the steady angle tan(theta) = -a/g of a trolley accelerating at a: the effective
     gravity in the hopper frame is axial (no lateral body force, |g_eff| = sqrt(g^2 + a^2));
     without sway the table is the plain acceleration; a turning frame moves the origin's acceleration."""
-    from spreadsim.slosh.case import swaying_hopper_frame
+    from spreadsim.slosh.loading import swaying_hopper_frame
 
     g, a = 9.80665, 1.2
     t = np.array([0.0, 1.0])
@@ -270,7 +271,7 @@ def test_acceleration_table_is_resampled_uniformly_for_the_openfoam_spline(tmp_p
     """interFoam splines the table by row index; on a uniform grid straight pieces stay straight."""
     import re
 
-    from spreadsim.slosh.case import write_acceleration_table
+    from spreadsim.slosh.loading import write_acceleration_table
 
     tab = trapezoid_acceleration(4.0, 0.4, 0.4, 0.5, 3.0)
     path = write_acceleration_table(tmp_path / "acceleration.dat", tab, (), t_end=3.0)
@@ -341,7 +342,8 @@ def test_3d_scenario_mesh_table_y_and_slow_warning() -> None:
 
 
 def test_acceleration_table_carries_a_y_in_3d_and_zero_in_2d(tmp_path: Path) -> None:
-    from spreadsim.slosh.case import SloshCase, write_case
+    from spreadsim.slosh.case import SloshCase
+    from spreadsim.slosh.foam import write_case
 
     rh = Rheology("newtonian", 2400.0, 20.0)
     sec = HopperSection(1.6, 1.2, 0.6)

@@ -10,10 +10,10 @@ import pytest
 from spreadsim.scenario import Vibration
 from spreadsim.vibration.analysis import analyse
 from spreadsim.vibration.frf import frequency_grid, frequency_response, modal_contributions, output_state_matrices, peak
-from spreadsim.vibration.modes import damped_modes, normal_modes
+from spreadsim.linear.modes import damped_modes, normal_modes
 from spreadsim.vibration.psd import interpolated_white_psd, random_force_table, welch_psd
-from spreadsim.vibration.statespace import read_state_space, state_space, write_state_space
-from spreadsim.vibration.system import SecondOrderSystem
+from spreadsim.linear.statespace import read_state_space, state_space, write_state_space
+from spreadsim.linear.system import SecondOrderSystem
 
 M1, M2, K1, K2, C1, C2 = 3.0, 1.5, 2.0e4, 8.0e3, 15.0, 6.0
 
@@ -153,7 +153,7 @@ def test_modal_decomposition_with_a_free_undamped_axis_and_repeated_modes():
     """A free, undamped trolley and cart (double zero eigenvalues, Jordan blocks) and
     equal X / Y sway frequencies (a repeated, semisimple pair): the per-cluster dual
     vectors keep every other mode's term exact, the rigid-body block takes the rest."""
-    from spreadsim.vibration.linearize import linearize
+    from spreadsim.analytic.linearize import linearize
 
     from .conftest import CONSERVATIVE, scenario_with
 

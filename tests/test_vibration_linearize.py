@@ -10,12 +10,12 @@ import scipy.optimize
 import sympy as sp
 
 from spreadsim.section import section_properties
-from spreadsim.analytic import simulate
+from spreadsim.analytic.simulation import simulate
 from spreadsim.symbolic.models import equations, parameter_values
 from spreadsim.vibration.energy import modal_energy
 from spreadsim.vibration.frf import frequency_response
-from spreadsim.vibration.linearize import linearize
-from spreadsim.vibration.modes import damped_modes, normal_modes
+from spreadsim.analytic.linearize import linearize
+from spreadsim.linear.modes import damped_modes, normal_modes
 
 from .conftest import CONSERVATIVE, scenario_with
 

@@ -8,8 +8,8 @@ import subprocess
 import pytest
 
 from spreadsim.multibody.linearize import linearized_system
-from spreadsim.vibration.linearize import linearize
-from spreadsim.vibration.modes import damped_modes
+from spreadsim.analytic.linearize import linearize
+from spreadsim.linear.modes import damped_modes
 
 from .conftest import scenario_with
 
@@ -71,7 +71,7 @@ def test_multibody_energy_parts_and_effective_masses():
     from spreadsim.multibody.linearize import linearize_multibody
     from spreadsim.section import section_properties
     from spreadsim.vibration.energy import modal_energy
-    from spreadsim.vibration.modes import normal_modes
+    from spreadsim.linear.modes import normal_modes
 
     sc = scenario_with(*RIGID, "drive.y.mode='free'")
     system = linearize_multibody(sc, drive_condition="servo").system
@@ -80,7 +80,7 @@ def test_multibody_energy_parts_and_effective_masses():
     mach, mb = sc.machine, sc.multibody
     beams = 2 * mach.beams.material.rho * section_properties(mach.beams.section).area * mach.beams.span
     moving = mach.trolley.mass + mach.hopper.mass + beams + mach.cart.mass
-    from spreadsim.multibody.model import trolley_wheel_mass
+    from spreadsim.section import trolley_wheel_mass
 
     pinion = (mb.motor_inertia * mb.gear_ratio**2 + mb.pinion_inertia) / mb.pinion_radius**2
     expected = {"X": moving + 2 * trolley_wheel_mass(sc) + pinion, "Y": moving, "Z": moving}
@@ -88,7 +88,7 @@ def test_multibody_energy_parts_and_effective_masses():
     assert set(normal.effective_mass) == {"X", "Y", "Z"}
     for d, m in normal.effective_mass.items():
         assert m.sum() == pytest.approx(expected[d], rel=1e-9), d
-    from spreadsim.vibration.modes import damped_modes
+    from spreadsim.linear.modes import damped_modes
 
     modes = damped_modes(system)
     energy = modal_energy(system, modes)
@@ -108,10 +108,10 @@ def test_flexible_mode_shapes_deform_the_beams(tmp_path_factory, tmp_path):
     import meshio
     import numpy as np
 
-    from spreadsim.multibody.figures import write_mode_shapes
+    from spreadsim.plot.multibody import write_mode_shapes
     from spreadsim.multibody.flexbody import load_flexible_beam
     from spreadsim.multibody.linearize import linearize_multibody
-    from spreadsim.vibration.modes import normal_modes
+    from spreadsim.linear.modes import normal_modes
 
     from .test_multibody_helpers import scenario as small_scenario
     from .test_multibody_helpers import small_modal_file
@@ -155,7 +155,7 @@ def test_multibody_rail_and_ground_inputs_static_limits_and_state_space():
 
     from spreadsim.multibody.linearize import linearize_multibody
     from spreadsim.vibration.frf import frequency_response
-    from spreadsim.vibration.statespace import state_space
+    from spreadsim.linear.statespace import state_space
 
     sc = scenario_with(*RIGID)
     system = linearize_multibody(sc, parts=False).system

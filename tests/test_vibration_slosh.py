@@ -8,8 +8,8 @@ import pytest
 import scipy.linalg as sla
 
 from spreadsim.slosh.equivalent import slosh_modes
-from spreadsim.vibration.linearize import linearize
-from spreadsim.vibration.modes import damped_modes, normal_modes
+from spreadsim.analytic.linearize import linearize
+from spreadsim.linear.modes import damped_modes, normal_modes
 from spreadsim.vibration.slosh import SLOSH_PART, with_slosh
 
 from .conftest import CONSERVATIVE, scenario_with

@@ -13,7 +13,7 @@ import xarray as xr
 
 from spreadsim.hopper import hopper_mass_at_fill
 from spreadsim.artifacts import StageOptions
-from spreadsim.vibration.stage import vibration_results
+from spreadsim.stages.vibration import vibration_results
 
 from .conftest import scenario_with
 
@@ -89,7 +89,7 @@ def test_rail_input_end_to_end_flex7_and_skipped_for_rigid5(tmp_path, monkeypatc
     the Welch check declined with a reason, the export in the rate convention); rigid5
     has no rail input: a clear error alone, a skipped entry in the run stage."""
     from spreadsim.scenario import ScenarioError
-    from spreadsim.vibration import stage
+    from spreadsim.stages import vibration as stage
 
     monkeypatch.setattr(stage, "_multibody_available", lambda: False)  # the analytic models only
 

@@ -24,10 +24,10 @@ except PackageNotFoundError:  # running from a source tree without installation
     __version__ = "0.0.0+unknown"
 
 if TYPE_CHECKING:  # the same names, for type checkers and editors
-    from .analytic import SimulationResults as SimulationResults
-    from .analytic import simulate as simulate
-    from .analytic import simulate_batch as simulate_batch
-    from .fem.stage import analyse_beam as beam_modes
+    from .analytic.simulation import SimulationResults as SimulationResults
+    from .analytic.simulation import simulate as simulate
+    from .analytic.simulation import simulate_batch as simulate_batch
+    from .stages.fem import analyse_beam as beam_modes
     from .multibody.linearize import linearize_multibody as linearize_multibody
     from .multibody.simulate import simulate_multibody as simulate_multibody
     from .report.run import run_chain as run_chain
@@ -37,12 +37,12 @@ if TYPE_CHECKING:  # the same names, for type checkers and editors
     from .scenario import parse_scenario as parse_scenario
     from .scenario import scenario_hash as scenario_hash
     from .scenario import with_values as with_values
-    from .slosh.case import case_from_scenario as slosh_case
+    from .stages.slosh_case import case_from_scenario as slosh_case
     from .slosh.solve import solve as solve_slosh
     from .symbolic.models import equations as equations
     from .vibration.analysis import analyse as vibration_analysis
-    from .vibration.linearize import linearize as linearize
-    from .vibration.system import SecondOrderSystem as SecondOrderSystem
+    from .analytic.linearize import linearize as linearize
+    from .linear.system import SecondOrderSystem as SecondOrderSystem
 
 #: public name -> (module, name in it)
 _PUBLIC: dict[str, tuple[str, str]] = {
@@ -53,17 +53,17 @@ _PUBLIC: dict[str, tuple[str, str]] = {
     "scenario_hash": ("scenario", "scenario_hash"),
     "with_values": ("scenario", "with_values"),
     "equations": ("symbolic.models", "equations"),
-    "simulate": ("analytic", "simulate"),
-    "simulate_batch": ("analytic", "simulate_batch"),
-    "SimulationResults": ("analytic", "SimulationResults"),
-    "beam_modes": ("fem.stage", "analyse_beam"),
-    "slosh_case": ("slosh.case", "case_from_scenario"),
+    "simulate": ("analytic.simulation", "simulate"),
+    "simulate_batch": ("analytic.simulation", "simulate_batch"),
+    "SimulationResults": ("analytic.simulation", "SimulationResults"),
+    "beam_modes": ("stages.fem", "analyse_beam"),
+    "slosh_case": ("stages.slosh_case", "case_from_scenario"),
     "solve_slosh": ("slosh.solve", "solve"),
     "simulate_multibody": ("multibody.simulate", "simulate_multibody"),
     "linearize_multibody": ("multibody.linearize", "linearize_multibody"),
-    "linearize": ("vibration.linearize", "linearize"),
+    "linearize": ("analytic.linearize", "linearize"),
     "vibration_analysis": ("vibration.analysis", "analyse"),
-    "SecondOrderSystem": ("vibration.system", "SecondOrderSystem"),
+    "SecondOrderSystem": ("linear.system", "SecondOrderSystem"),
     "run_chain": ("report.run", "run_chain"),
 }
 

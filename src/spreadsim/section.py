@@ -1,4 +1,5 @@
-"""Cross-section properties of the cart beam (I-beam + guide-rail bar + rack bar).
+"""Cross-section properties of the cart beam (I-beam + guide-rail bar + rack bar), and the
+steel masses of the parts made of it (beams, trolley wheels).
 
 The section is a union of axis-aligned rectangles in the (y, z) plane of the beam:
 y lateral (positive towards the rack side), z vertical (up), origin at the bottom
@@ -8,13 +9,14 @@ use the same rectangles, so they describe one and the same cross-section.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from .scenario import Beams, Section
+from .scenario import Beams, Scenario, Section
 
-__all__ = ["Rectangle", "SectionProperties", "section_rectangles", "section_properties", "rectangle_sums", "beam_steel_mass"]
+__all__ = ["Rectangle", "SectionProperties", "section_rectangles", "section_properties", "rectangle_sums", "beam_steel_mass", "trolley_wheel_mass"]
 
 
 @dataclass(frozen=True)
@@ -120,3 +122,11 @@ def beam_steel_mass(beams: Beams) -> float:
     """Steel mass of one cart beam [kg]: density x section area x span, ``rho A r``
     (the rail and rack bars included, as in the section)."""
     return float(beams.material.rho * section_properties(beams.section).area * beams.span)
+
+
+def trolley_wheel_mass(scenario: Scenario) -> float:
+    """Mass of one trolley wheel [kg]: a solid disc of the beams' steel,
+    ``rho * pi * radius² * width``. Its spin adds ``2 * mass`` (four wheels, ``½ m r²/r²``
+    each) to the inertia the X drive accelerates."""
+    mb = scenario.multibody
+    return scenario.machine.beams.material.rho * math.pi * mb.trolley_wheel_radius**2 * mb.trolley_wheel_width

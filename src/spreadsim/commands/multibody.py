@@ -45,7 +45,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..multibody.stage import run_multibody
+    from ..stages.multibody import run_multibody
 
     scenario = scenario_from_args(args)
     inputs = inputs_from_args({"beam.modal_file": ("--modal-file", args.modal_file), "slosh.loads": ("--loads", args.loads),

@@ -39,7 +39,7 @@ def _run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from ..motion.stage import write_plan
+    from ..stages.plan import write_plan
     from ..results import provenance, write_summary
 
     t0 = time.perf_counter()

@@ -30,7 +30,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .. import analytic as sim
+    from ..stages import analytic as sim
 
     scenario = scenario_from_args(args)
     with output_folder(args, "simulate") as folder:

@@ -46,7 +46,7 @@ def _run(args: argparse.Namespace) -> int:
     from ..cli import scenario_from_args
 
     if args.case == "dambreak":
-        from ..slosh.dambreak import run_dambreak
+        from ..stages.dambreak import run_dambreak
 
         with output_folder(args, "slosh-dambreak") as folder:
             summary = run_dambreak(folder, progress=not args.quiet, fast=args.fast, figures=not (args.no_plots or args.no_figures))
@@ -59,8 +59,8 @@ def _run(args: argparse.Namespace) -> int:
     if args.scenario is None:
         raise ScenarioError("", "spreadsim slosh needs SCENARIO (a TOML file or 'paper') unless --case dambreak")
     scenario = scenario_from_args(args)
-    from ..slosh.case import case_from_scenario
-    from ..slosh.stage import run_case
+    from ..stages.slosh_case import case_from_scenario
+    from ..stages.slosh import run_case
 
     case = case_from_scenario(scenario, fast=args.fast)
     with output_folder(args, "slosh") as folder:

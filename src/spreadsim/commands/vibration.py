@@ -39,7 +39,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..vibration.stage import vibration_results, write_vibration
+    from ..stages.vibration import vibration_results, write_vibration
 
     scenario = scenario_from_args(args)
     inputs = inputs_from_args({"beam.modal_file": ("--modal-file", args.modal_file), "slosh.slosh_model": ("--slosh-model", args.slosh_model)})

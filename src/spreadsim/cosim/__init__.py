@@ -1,8 +1,10 @@
-"""Co-simulation master (macro-steps, data exchange, coupling error) for the multibody model
-and a slosh subsystem: :func:`~spreadsim.cosim.master.cosimulate`."""
+"""Co-simulation master (macro-steps, data exchange, coupling error) for a multibody
+subsystem and a slosh subsystem: :func:`~spreadsim.cosim.master.cosimulate`. It knows the
+subsystems only by their ``init / step / outputs / rollback`` slots; the co-simulations of a
+scenario are in :mod:`spreadsim.stages.cosim`."""
 
 from __future__ import annotations
 
-from .master import CouplingLog, cosimulate, cosimulate_paper, hopper_frame
+from .master import CouplingLog, MultibodySlot, SloshSlot, cosimulate, hopper_frame
 
-__all__ = ["CouplingLog", "cosimulate", "cosimulate_paper", "hopper_frame"]
+__all__ = ["CouplingLog", "MultibodySlot", "SloshSlot", "cosimulate", "hopper_frame"]

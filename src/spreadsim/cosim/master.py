@@ -31,9 +31,23 @@ from typing import Any, Protocol
 import numpy as np
 import xarray as xr
 
-from ..scenario import Scenario
 
-__all__ = ["SloshSlot", "CouplingLog", "cosimulate", "cosimulate_paper", "cosimulate_cfd", "hopper_frame", "rom_force_table", "oneway_vs_twoway"]
+__all__ = ["SloshSlot", "MultibodySlot", "CouplingLog", "cosimulate", "hopper_frame", "MULTIBODY_STEPS_PER_MACRO_STEP"]
+
+
+class MultibodySlot(Protocol):
+    """What the master needs of the multibody subsystem
+    (:class:`~spreadsim.multibody.simulate.MultibodySubsystem`)."""
+
+    t: float
+    wall_time: float
+
+    def set_input(self, force: Any) -> None: ...
+    def step(self, h: float) -> None: ...
+    def outputs(self) -> dict[str, Any]: ...
+    def sway_angles(self) -> tuple[float, float]: ...
+    def checkpoint(self) -> Any: ...
+    def restore(self, saved: Any) -> None: ...
 
 
 class SloshSlot(Protocol):
@@ -92,16 +106,6 @@ def hopper_frame(theta_x: float, theta_y: float) -> np.ndarray:
     return ry @ rx.T
 
 
-def _sway(sub: Any) -> tuple[float, float]:
-    import exudyn as exu
-
-    mbs = sub.model.mbs
-    s = np.array(mbs.GetMarkerOutput(sub.model.suspension_marker, exu.OutputVariableType.Position))
-    p = np.array(mbs.GetNodeOutput(sub.model.hopper_node, exu.OutputVariableType.Position))
-    d = p - s
-    return math.atan2(d[0], -d[2]), math.asin(max(-1.0, min(1.0, d[1] / max(np.linalg.norm(d), 1e-12))))
-
-
 @dataclass(frozen=True)
 class _CouplingSettings:
     """How :func:`cosimulate` couples the two subsystems (its keyword arguments)."""
@@ -115,7 +119,7 @@ class _CouplingSettings:
     tilt: bool
 
 
-def _coupled_pass(multibody: Any, slosh: SloshSlot, t_next: float, h: float, a_used: np.ndarray, R: np.ndarray, v0: np.ndarray,
+def _coupled_pass(multibody: MultibodySlot, slosh: SloshSlot, t_next: float, h: float, a_used: np.ndarray, R: np.ndarray, v0: np.ndarray,
                   cfg: _CouplingSettings, log: CouplingLog) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """One Gauss-Seidel pass of a macro-step: the slosh model under the mean hopper
     acceleration ``a_used`` (in the hopper frame ``R``), its load (less the concrete's
@@ -145,14 +149,14 @@ def _aitken_factor(omega: float, r: np.ndarray, r_prev: np.ndarray | None) -> fl
     return omega
 
 
-def _macro_step(multibody: Any, slosh: SloshSlot, h: float, a_used: np.ndarray, cfg: _CouplingSettings, log: CouplingLog) -> np.ndarray:
+def _macro_step(multibody: MultibodySlot, slosh: SloshSlot, h: float, a_used: np.ndarray, cfg: _CouplingSettings, log: CouplingLog) -> np.ndarray:
     """One macro-step of length ``h`` from the first guess ``a_used``, repeated (both
     subsystems rolled back, Aitken-relaxed) until the coupling error is within tolerance;
     recorded in ``log``. Returns the step's mean hopper acceleration."""
     t0 = multibody.t
     saved = multibody.checkpoint()
     v0 = np.array(multibody.outputs()["hopper_velocity"], dtype=float)
-    R = hopper_frame(*_sway(multibody)) if cfg.tilt else np.eye(3)
+    R = hopper_frame(*multibody.sway_angles()) if cfg.tilt else np.eye(3)
     iterations = 0
     omega, r_prev = 0.5, None
     while True:
@@ -174,14 +178,14 @@ def _macro_step(multibody: Any, slosh: SloshSlot, h: float, a_used: np.ndarray, 
     log.acceleration.append(a_new)
     log.hopper_position.append(np.array(o["hopper_position"]))
     log.hopper_velocity.append(np.array(o["hopper_velocity"]))
-    log.sway.append(np.array(_sway(multibody)))
+    log.sway.append(np.array(multibody.sway_angles()))
     if "beam_q" in o:
         log.beam_q.append(o["beam_q"])
     return a_new
 
 
 def cosimulate(
-    multibody: Any,
+    multibody: MultibodySlot,
     slosh: SloshSlot,
     t_end: float,
     *,
@@ -244,144 +248,3 @@ def cosimulate(
 #: the multibody model takes at least this many steps per macro-step (restart error 0.3 %
 #: of the swing, tests/test_cosim_master.py)
 MULTIBODY_STEPS_PER_MACRO_STEP = 5
-
-
-def _twoway(scenario: Scenario, flex: Any, slosh: SloshSlot, macro_step: float | None = None) -> tuple[Any, CouplingLog]:
-    """Two-way co-simulation of the multibody model with ``slosh`` (the equivalent model
-    or the CFD subsystem), with the scenario's ``multibody.coupling_*`` settings; returns
-    the multibody subsystem (its final state) and the coupling log."""
-    from ..multibody.simulate import MultibodySubsystem
-    from ..scenario import with_values
-
-    mb = scenario.multibody
-    macro_step = macro_step or mb.coupling_dt
-    step = min(mb.time_step, macro_step / MULTIBODY_STEPS_PER_MACRO_STEP)
-    if step < mb.time_step:
-        scenario = with_values(scenario, {"multibody.time_step": step})
-    sub = MultibodySubsystem(scenario, flex)
-    sub.init()
-    sub.accumulate = True
-    concrete_mass = getattr(slosh, "mass", None)
-    if concrete_mass is None:
-        from ..hopper import concrete_mass as hopper_concrete_mass
-
-        concrete_mass = hopper_concrete_mass(scenario)
-    log = cosimulate(
-        sub, slosh, scenario.simulation.t_end, macro_step=macro_step, tolerance=mb.coupling_tolerance,
-        max_iterations=mb.coupling_max_iterations, concrete_mass=float(concrete_mass), gravity=scenario.environment.gravity,
-    )  # fmt: skip
-    return sub, log
-
-
-def _twoway_results(scenario: Scenario, sub: Any, log: CouplingLog, model: str, macro_step: float) -> Any:
-    from ..multibody.simulate import MultibodyResults, summarize
-    from ..results import provenance
-
-    mb = scenario.multibody
-    series = sub.collect()
-    record = log.to_xarray().rename({"t": "t_macro"})
-    ds = xr.merge([series, record], combine_attrs="override")
-    theta = np.abs(record["sway_angle"].values).max() if record.sizes["t_macro"] else 0.0
-    wall = log.wall_multibody + log.wall_slosh
-    summary = summarize(sub, series, "twoway")
-    summary.update({
-        "model": model,
-        "macro_step_s": macro_step,
-        "coupling_tolerance": mb.coupling_tolerance,
-        "max_coupling_error": float(record["coupling_error"].max()),
-        "mean_iterations": float(record["coupling_iterations"].mean()),
-        "peak_slosh_force_x_N": float(np.abs(record["slosh_force"].sel(axis="x")).max()),
-        "timing_s": {"multibody": log.wall_multibody, "slosh": log.wall_slosh},
-        "real_time_factor": float(record["t_macro"].values[-1]) / max(wall, 1e-12),
-        "real_time_factor_note": "simulated time / wall time of both subsystems, repeated macro-steps included",
-        "peak_theta_rad": float(theta),
-        "provenance": provenance(scenario, model="multibody-cosim"),
-    })  # fmt: skip
-    return MultibodyResults(ds, summary)
-
-
-def cosimulate_paper(scenario: Scenario, flex: Any, slosh: Any = None) -> Any:
-    """Two-way coupling of the scenario's multibody model with the equivalent mechanical
-    slosh model ``slosh`` (default: from ``slosh.rom_*``); returns
-    :class:`~spreadsim.multibody.simulate.MultibodyResults` with the multibody model's
-    full sensor series (as a monolithic run) plus the co-simulation record per
-    macro-step (dimension ``t_macro``), and a summary with the coupling error."""
-    from ..slosh.equivalent import EquivalentSloshModel
-
-    slosh = slosh if slosh is not None else EquivalentSloshModel.from_scenario(scenario)
-    sub, log = _twoway(scenario, flex, slosh)
-    return _twoway_results(scenario, sub, log, "multibody (exudyn) + equivalent slosh model, two-way Gauss-Seidel",
-                           scenario.multibody.coupling_dt)
-
-
-def cosimulate_cfd(scenario: Scenario, flex: Any, workdir: Any = None, fast: bool = False) -> Any:
-    """Two-way coupling of the multibody model with the CFD itself
-    (:class:`~spreadsim.slosh.cosim.SloshSubsystem`, interFoam restarted every
-    macro-step; for short runs). The macro-step is ``multibody.coupling_dt`` but at
-    least 0.02 s (each restart costs about the solver's start-up)."""
-    import contextlib
-    import tempfile
-    from pathlib import Path
-
-    from ..slosh.cosim import SloshSubsystem
-
-    dt = max(scenario.multibody.coupling_dt, 0.02)
-    with tempfile.TemporaryDirectory(prefix="spreadsim-cosim-cfd-") if workdir is None else contextlib.nullcontext(workdir) as root:
-        slosh = SloshSubsystem.from_scenario(scenario, Path(root) / "case", fast=fast)
-        sub, log = _twoway(scenario, flex, slosh, macro_step=dt)
-    return _twoway_results(scenario, sub, log, "multibody (exudyn) + interFoam CFD, two-way Gauss-Seidel", dt)
-
-
-def rom_force_table(scenario: Scenario, dataset: xr.Dataset, slosh: Any = None) -> list[list[float]]:
-    """One-way loads: the equivalent slosh model driven by a run's hopper acceleration.
-
-    ``slosh``: the model (default from ``slosh.rom_*``). Returns ``[[t, F_x, F_y, F_z],
-    ...]`` of the concrete's load beyond its rigid motion with the (level) hopper, the
-    format of ``excitation.hopper_force_table``.
-    """
-    from ..slosh.equivalent import EquivalentSloshModel
-
-    slosh = slosh if slosh is not None else EquivalentSloshModel.from_scenario(scenario)
-    g0 = np.array([0.0, 0.0, -scenario.environment.gravity])
-    t = dataset["t"].values
-    acc = np.stack([dataset[f"hopper_{c}_ddot"].values for c in "xyz"], axis=1)
-    slosh.init(float(t[0]), acc[0], float(t[1] - t[0]))
-    rows = [[float(t[0]), 0.0, 0.0, 0.0]]
-    for k in range(1, len(t)):
-        a_mid = 0.5 * (acc[k - 1] + acc[k])
-        slosh.step(float(t[k]), a_mid)
-        extra = np.asarray(slosh.outputs()["force_mean"]) + slosh.mass * (a_mid - g0)
-        rows.append([float(0.5 * (t[k - 1] + t[k]))] + [float(v) for v in extra])
-    return rows
-
-
-def oneway_vs_twoway(scenario: Scenario, flex: Any = None) -> dict[str, float]:
-    """Sway of the paper's route (one-way: slosh loads from the uncoupled run's acceleration)
-    against two-way co-simulation with the same equivalent slosh model.
-
-    Returns peak sway angles [rad], the largest sway difference [rad] relative to the
-    two-way peak, and the two-way run's largest coupling error.
-    """
-    from ..multibody.simulate import simulate_multibody, table_force
-
-    free = simulate_multibody(scenario, flex)
-    table = rom_force_table(scenario, free.dataset)
-    one = simulate_multibody(scenario, flex, coupling="oneway", hopper_force=table_force(table)).dataset
-    from ..slosh.equivalent import EquivalentSloshModel
-
-    sub, log = _twoway(scenario, flex, EquivalentSloshModel.from_scenario(scenario))
-    two = log.to_xarray()
-    t2 = two["t"].values
-    th1 = np.interp(t2, one["t"].values, one["theta_x"].values)
-    th2 = two["sway_angle"].sel(angle="theta_x").values
-    th0 = np.interp(t2, free.dataset["t"].values, free.dataset["theta_x"].values)
-    peak2 = float(np.abs(th2).max())
-    return {
-        "peak_theta_uncoupled_rad": float(np.abs(th0).max()),
-        "peak_theta_oneway_rad": float(np.abs(th1).max()),
-        "peak_theta_twoway_rad": peak2,
-        "max_difference_oneway_twoway_rel": float(np.abs(th1 - th2).max() / peak2),
-        "max_difference_uncoupled_twoway_rel": float(np.abs(th0 - th2).max() / peak2),
-        "max_coupling_error": float(two["coupling_error"].max()),
-        "mean_iterations": float(two["coupling_iterations"].mean()),
-    }

@@ -25,8 +25,8 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..scenario import Scenario
-from ..vibration.linearize import DISPLACEMENT_INPUTS  # rail profile under the left / right wheel line, ground under the cart wheels
-from ..vibration.system import SecondOrderSystem
+from ..analytic.linearize import DISPLACEMENT_INPUTS  # rail profile under the left / right wheel line, ground under the cart wheels
+from ..linear.system import SecondOrderSystem
 from .flexbody import FlexibleBeam
 
 __all__ = ["linearized_system", "linearize_multibody", "MultibodyLinearization", "coordinate_names", "geometric_stiffness", "part_of"]
@@ -419,7 +419,7 @@ def linearize_multibody(
         Trolley and cart position [m]; default ``vibration.trolley_position`` (else mid-span)
         and ``initial.y``.
     flex
-        The two flexible beams (:func:`~spreadsim.multibody.stage.beams_for`); needed
+        The two flexible beams (:func:`~spreadsim.stages.multibody.beams_for`); needed
         when the beams are flexible.
     drive_condition
         ``servo`` (the speed loop as spring-damper), ``free`` (no motor) or ``locked``
@@ -459,7 +459,7 @@ def linearize_multibody(
     if mb.beams == "flexible" and flex is None:
         from ..errors import SpreadsimError
 
-        raise SpreadsimError("linearize_multibody: flexible beams need flex= (spreadsim.multibody.stage.beams_for with the "
+        raise SpreadsimError("linearize_multibody: flexible beams need flex= (spreadsim.stages.multibody.beams_for with the "
                              "beam modal file), or beams='rigid'")
     sub = MultibodySubsystem(s, flex, hold_trolley=(cond == "locked"))
     sub.init()

@@ -54,9 +54,10 @@ import numpy as np
 
 from ..errors import SpreadsimError
 from ..scenario import Drive, Scenario, ScenarioError
+from ..section import trolley_wheel_mass
 from .flexbody import FlexibleBeam
 
-__all__ = ["SpreaderModel", "build_model", "unilateral_contact", "trolley_wheel_mass"]
+__all__ = ["SpreaderModel", "build_model", "unilateral_contact"]
 
 
 @dataclass
@@ -180,14 +181,6 @@ def unilateral_contact(mbs: Any, t: Any, itemNumber: Any, displacement: Any, vel
         stiffness[1] * displacement[1] + damping[1] * velocity[1],
         esym.IfThenElse(displacement[2] >= zero, zero, esym.min(normal, zero)),
     ]
-
-
-def trolley_wheel_mass(scenario: Scenario) -> float:
-    """Mass of one trolley wheel [kg]: a solid disc of the beams' steel,
-    ``rho * pi * radius² * width``. Its spin adds ``2 * mass`` (four wheels, ``½ m r²/r²``
-    each) to the inertia the X drive accelerates."""
-    mb = scenario.multibody
-    return scenario.machine.beams.material.rho * math.pi * mb.trolley_wheel_radius**2 * mb.trolley_wheel_width
 
 
 def _drive_motor_count(d: Drive, axis: str) -> int:

@@ -130,7 +130,7 @@ class MultibodySubsystem:
         self.wall_time = 0.0
         self.n_steps = 0
         self._feed = {axis: feed_mass(self.model, axis) for axis in ("x", "y")}
-        from ..motion.design import drive_shapers
+        from ..analytic.shaping import drive_shapers
 
         self._shapers = drive_shapers(scenario)
         self._drive_lines = [self._drive_line(mot) for mot in self.model.motors]
@@ -412,6 +412,17 @@ class MultibodySubsystem:
         keep = chunk["trolley_pos"][:, 0] > last + 1e-12
         if np.any(keep):
             self._series.append({name: a[keep] for name, a in chunk.items()})
+
+    def sway_angles(self) -> tuple[float, float]:
+        """Sway of the hopper on its hanger now: ``(theta_x, theta_y)`` [rad], from the
+        suspension point to the hopper centroid (theta_x about Y, theta_y about -X)."""
+        import exudyn as exu
+
+        mbs = self.model.mbs
+        s = np.array(mbs.GetMarkerOutput(self.model.suspension_marker, exu.OutputVariableType.Position))
+        p = np.array(mbs.GetNodeOutput(self.model.hopper_node, exu.OutputVariableType.Position))
+        d = p - s
+        return math.atan2(d[0], -d[2]), math.asin(max(-1.0, min(1.0, d[1] / max(np.linalg.norm(d), 1e-12))))
 
     def outputs(self) -> dict[str, np.ndarray]:
         """Hopper position, velocity, acceleration [m, m/s, m/s²] now; ``beam_q``: the

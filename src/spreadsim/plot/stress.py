@@ -31,7 +31,7 @@ def _plt() -> Any:
 def _faces_facing(nodes: np.ndarray, elements: np.ndarray, axis: int, nearest_last: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Boundary faces of constant coordinate ``axis`` and their elements, ordered so that
     those at the smallest coordinate (nearest a viewer on the negative side) come last."""
-    from ..report.figures import boundary_faces
+    from .mesh import boundary_faces
 
     faces, owner = boundary_faces(elements)
     coord = nodes[faces, axis]

@@ -628,7 +628,7 @@ def build_report(out: str | Path, html_path: str | Path | None = None) -> Path:
         else:
             extra: list[tuple[Path, str]] = []
             if n == "beam" and (out / "beam" / "beam_modal.npz").is_file() and not (out / "beam" / "mesh.png").is_file():
-                from .figures import beam_mesh_figure
+                from ..plot.mesh import beam_mesh_figure
 
                 files = out / "report_files"
                 files.mkdir(exist_ok=True)

@@ -3,7 +3,7 @@
 The nouns: :class:`~spreadsim.slosh.case.SloshCase` (what to compute),
 :func:`~spreadsim.slosh.solve.solve` (the verb: write, mesh, run, read) and
 :class:`~spreadsim.slosh.result.SloshResult` (time series, profiles, loads, summary).
-:func:`~spreadsim.slosh.case.case_from_scenario` builds the case of a scenario;
+:func:`spreadsim.slosh_case` (a stage adapter above this package) builds the case of a scenario;
 :class:`~spreadsim.slosh.cosim.SloshSubsystem` advances the CFD in macro-steps for a
 co-simulation master, and :class:`~spreadsim.slosh.equivalent.EquivalentSloshModel` is the
 cheap spring-mass model with the same ``init / step / outputs`` (docs/slosh.md).
@@ -12,7 +12,8 @@ OpenFOAM is only needed when a case is solved.
 
 from __future__ import annotations
 
-from .case import SloshCase, case_from_scenario, write_case
+from .case import SloshCase
+from .foam import write_case
 from .cosim import SloshSubsystem
 from .equivalent import EquivalentSloshModel
 from .mesh import ColumnMesh, HopperSection
@@ -22,7 +23,6 @@ from .solve import solve
 
 __all__ = [
     "SloshCase",
-    "case_from_scenario",
     "write_case",
     "ColumnMesh",
     "HopperSection",

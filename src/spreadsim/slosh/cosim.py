@@ -12,7 +12,7 @@ cheap spring-mass model for the same slot)::
 included), in hopper axes: X the trolley travel (across the 2D CFD section), Y the cart
 travel (along the hopper depth), Z up. For a tilted hopper frame pass
 ``g0 - R^T (g0 - a)`` (gravity's tilt included, g0 = (0, 0, -g); see
-:func:`~spreadsim.slosh.case.swaying_hopper_frame`); rotation-rate terms are not passed. ``outputs()`` returns a dict:
+:func:`~spreadsim.slosh.loading.swaying_hopper_frame`); rotation-rate terms are not passed. ``outputs()`` returns a dict:
 
 ``t``
     time of the outputs [s];
@@ -51,7 +51,9 @@ from typing import Any
 
 import numpy as np
 
-from .case import TABLE_SPACING, SloshCase, write_acceleration_table, write_case
+from .case import SloshCase
+from .foam import write_case
+from .loading import TABLE_SPACING, write_acceleration_table
 from .equivalent import EquivalentSloshModel
 from .read import field_times, read_forces, read_table
 from .run import check_openfoam, run_solver
@@ -105,21 +107,6 @@ class SloshSubsystem:
         self._last: dict[str, Any] = {}
         self._saved: tuple[float, list[tuple[float, float, float, float]], dict[str, Any]] | None = None
         self._static: tuple[np.ndarray, np.ndarray] | None = None
-
-    @classmethod
-    def from_scenario(cls, scenario: Any, workdir: str | Path, fast: bool = False) -> SloshSubsystem:
-        """The subsystem of a scenario's hopper, concrete and mesh, starting at rest."""
-        from .case import case_from_scenario
-
-        if scenario.slosh.dimension == "3d":
-            from ..scenario import ScenarioError
-
-            raise ScenarioError("slosh.dimension", "the co-simulation subsystem runs the 2D section; set it to '2d'")
-        case = case_from_scenario(scenario, fast=fast).with_(acceleration=(), rotation=(), initial_velocity=0.0, n_procs=1)
-        y = EquivalentSloshModel.from_scenario(scenario, axes="y")
-        xr, zr = case.reference_point
-        y.reference_point = (xr, 0.5 * scenario.machine.hopper.geometry.depth, zr)
-        return cls(case, workdir, depth=scenario.machine.hopper.geometry.depth, y_model=y)
 
     # ------------------------------------------------------------------ protocol
     def init(self, t0: float = 0.0, acceleration: Any = (0.0, 0.0, 0.0), macro_step: float = 0.05) -> None:

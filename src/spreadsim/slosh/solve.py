@@ -8,7 +8,8 @@ from collections.abc import Callable
 from pathlib import Path
 
 from ..errors import StageError
-from .case import SloshCase, three_d_warning, write_case
+from .case import SloshCase, three_d_warning
+from .foam import write_case
 from .result import SloshResult, read_result
 from .run import STAGE, check_openfoam, log_tail, run_solver, run_utility
 

@@ -3,9 +3,9 @@
 Three kinds of stage:
 
 * ``simulate_rigid5`` / ``simulate_flex7``: the variants of a batch are integrated
-  together by :func:`spreadsim.analytic.simulate_batch` (numba ``prange``) when every
+  together by :func:`spreadsim.analytic.simulation.simulate_batch` (numba ``prange``) when every
   response is one of its metrics (:data:`BATCH_RESPONSES`), else one
-  :func:`spreadsim.analytic.simulate` per point; the responses carry the names of
+  :func:`spreadsim.analytic.simulation.simulate` per point; the responses carry the names of
   ``simulate``'s ``summary.json`` either way.
 * any other stage of :data:`spreadsim.chain.registry.STAGES`: its function runs per point in a
   child process (:mod:`spreadsim.study.child`; its own main thread, which gmsh needs,
@@ -121,7 +121,7 @@ def scenario_responses(scenario: Scenario) -> dict[str, float]:
     [kg], static midspan deflection under trolley + hopper weight split on the two beams
     (simply supported, 48 EI) [m], the deflection limit span/750 [m] and the move end [s]."""
     from ..section import beam_steel_mass, section_properties
-    from ..analytic import move_end_time
+    from ..analytic.simulation import move_end_time
 
     beams = scenario.machine.beams
     props = section_properties(beams.section)
@@ -189,7 +189,7 @@ def _batch_group(scenario: Scenario) -> tuple[Any, ...]:
 
 
 def _simulate_batched(model: str, job: BatchJob, valid: list[tuple[str, Scenario]]) -> list[PointResult]:
-    from ..analytic import STATUS_TEXT, simulate_batch, simulation_metrics
+    from ..analytic.simulation import STATUS_TEXT, simulate_batch, simulation_metrics
 
     groups: dict[tuple[Any, ...], list[tuple[str, Scenario]]] = {}
     for key, scenario in valid:
@@ -279,7 +279,7 @@ def evaluate_batch(job: BatchJob) -> list[PointResult]:
     if model is not None:
         if set(job.responses) <= set(BATCH_RESPONSES) | set(SCENARIO_RESPONSES):
             return invalid + _simulate_batched(model, job, valid)
-        from ..analytic import simulate
+        from ..analytic.simulation import simulate
 
         return invalid + _run_per_point(job, valid, lambda s: simulate(model, s).summary)
     return invalid + _run_per_point(job, valid, _stage_runner(job))

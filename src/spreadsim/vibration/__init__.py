@@ -1,5 +1,5 @@
 """Vibration analysis (the Adams/Vibration stage): linearization, modes, FRF, PSD, energy."""
 
-from .system import SecondOrderSystem
+from ..linear.system import SecondOrderSystem
 
 __all__ = ["SecondOrderSystem"]

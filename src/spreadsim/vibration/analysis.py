@@ -20,11 +20,11 @@ import xarray as xr
 from ..scenario import ScenarioError, Vibration
 from .energy import modal_energy
 from .frf import frequency_grid, frequency_response, modal_contributions, peak
-from .modes import DampedModes, NormalModes, damped_modes, normal_modes
+from ..linear.modes import DampedModes, NormalModes, damped_modes, normal_modes
 from .psd import WelchEstimate, confidence_factors, interpolated_white_psd, random_force_table, response_psd, welch_psd
 from ..results import csv_column, write_csv
-from .statespace import StateSpaceModel, state_space, write_state_space
-from .system import SecondOrderSystem
+from ..linear.statespace import StateSpaceModel, state_space, write_state_space
+from ..linear.system import SecondOrderSystem
 
 __all__ = ["VibrationResults", "analyse", "input_psd_level", "RandomResponse", "RANDOM_INPUTS"]
 
@@ -445,8 +445,8 @@ def analyse(system: SecondOrderSystem, settings: Vibration | None = None, *, ran
     Parameters
     ----------
     system
-        Linearized model: from :func:`~spreadsim.vibration.linearize.linearize`, or built
-        from plain matrices (:class:`~spreadsim.vibration.system.SecondOrderSystem`).
+        Linearized model: from :func:`~spreadsim.analytic.linearize.linearize`, or built
+        from plain matrices (:class:`~spreadsim.linear.system.SecondOrderSystem`).
     settings
         ``scenario.vibration``; None: the defaults of the ``[vibration]`` section.
     random_response

@@ -15,8 +15,8 @@ import numpy as np
 import scipy.optimize
 import xarray as xr
 
-from .modes import normal_modes
-from .system import SecondOrderSystem
+from ..linear.modes import normal_modes
+from ..linear.system import SecondOrderSystem
 from .tracking import mac_matrix, track_modes
 
 __all__ = ["frequency_map"]

@@ -24,7 +24,7 @@ def moving_mass_x(model: str, scenario: Scenario) -> tuple[float, str]:
 
     rigid5 and flex7: trolley and hopper (``M + m``). The multibody model also carries the
     two cart beams (steel, section area × span), the cart body, the trolley wheels' spin
-    (``½ m_w r² / r²`` each of four, :func:`~spreadsim.multibody.model.trolley_wheel_mass`)
+    (``½ m_w r² / r²`` each of four, :func:`~spreadsim.section.trolley_wheel_mass`)
     and, with a servo-held trolley, its drive line reflected to the rack
     (``(J_motor i² + J_pinion) / r_p²``), which turn with the travel.
     """
@@ -32,7 +32,7 @@ def moving_mass_x(model: str, scenario: Scenario) -> tuple[float, str]:
     M, m = mach.trolley.mass, mach.hopper.mass
     if model != "multibody":
         return M + m, f"trolley M {M:g} + hopper m {m:g} kg"
-    from ..multibody.model import trolley_wheel_mass
+    from ..section import trolley_wheel_mass
 
     mb, vib = scenario.multibody, scenario.vibration
     beams = 2.0 * beam_steel_mass(mach.beams)

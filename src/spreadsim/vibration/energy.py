@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .modes import DampedModes
-from .system import SecondOrderSystem
+from ..linear.modes import DampedModes
+from ..linear.system import SecondOrderSystem
 
 __all__ = ["modal_energy", "ENERGY_FAMILIES"]
 

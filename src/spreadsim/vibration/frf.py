@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .modes import DampedModes
-from .system import SecondOrderSystem
+from ..linear.modes import DampedModes
+from ..linear.system import SecondOrderSystem
 
 __all__ = ["frequency_grid", "frequency_response", "output_state_matrices", "modal_contributions", "peak"]
 
@@ -89,14 +89,14 @@ def output_state_matrices(system: SecondOrderSystem) -> tuple[np.ndarray, np.nda
     """First-order ``(B_s, C_s, D, E)``: ``ẋ = A x + B_s u``, ``y = C_s x + D u + E u̇``.
 
     The state is ``x = (q, q̇ − M⁻¹Bv u)``, which removes ``u̇`` from the state
-    equation (``A`` is :func:`~spreadsim.vibration.modes.state_matrix`):
+    equation (``A`` is :func:`~spreadsim.linear.modes.state_matrix`):
 
         B_s = [M⁻¹Bv; M⁻¹(B − C M⁻¹Bv)],    C_s = [Cd − Ca M⁻¹K, Cv − Ca M⁻¹C],
         D = Du + Cv M⁻¹Bv + Ca M⁻¹(B − C M⁻¹Bv),    E = Ca M⁻¹Bv.
 
     ``E`` is zero unless an acceleration output sees an input-rate force at once (a
     mass pushed through a damper by a prescribed displacement); then ``H`` grows as
-    ``s E`` and is improper in ``u`` (see :mod:`~spreadsim.vibration.statespace` for
+    ``s E`` and is improper in ``u`` (see :mod:`~spreadsim.linear.statespace` for
     the proper realization with the input's rate). Without ``Bv`` the state is
     ``(q, q̇)`` and ``E = 0``.
     """

@@ -18,7 +18,7 @@ moving most besides the named one, "... [with trolley]", and what still repeats 
 " (2)", " (3)", ... in frequency order. That part is reported beside every mode: it
 tells a stiff contact mode ("trolley wheels on rails") from a working mode.
 
-Without per-part matrices the coordinate label of :func:`~spreadsim.vibration.modes.classify`
+Without per-part matrices the coordinate label of :func:`~spreadsim.linear.modes.classify`
 is used.
 """
 
@@ -31,8 +31,8 @@ from typing import Any
 import numpy as np
 import scipy.optimize
 
-from .modes import DampedModes, NormalModes, classify
-from .system import SecondOrderSystem
+from ..linear.modes import DampedModes, NormalModes, classify
+from ..linear.system import SecondOrderSystem
 from .tracking import mac_matrix
 
 __all__ = [

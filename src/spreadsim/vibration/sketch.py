@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..scenario import Scenario
-from .system import SecondOrderSystem
+from ..linear.system import SecondOrderSystem
 
 __all__ = ["MachineSketch", "machine_lines", "rigid_displacement", "analytic_sketch", "PART_NUMBERS", "real_shape", "scale_for"]
 

@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..scenario import Scenario, ScenarioError
-from .system import SecondOrderSystem
+from ..linear.system import SecondOrderSystem
 
 if TYPE_CHECKING:
     from ..slosh.calibrate import CalibratedSloshModel

@@ -18,14 +18,14 @@ FIGURE_CAPTIONS = {
 
 def write_plan(scenario: Any, axis: str, profiles: list[str], checks: list[str], folder: Path, say: Any = None,
                plots: bool = True) -> dict[str, Any]:
-    """Run :func:`~spreadsim.motion.plan.plan_moves` and write ``profiles.csv`` (the rows'
+    """Run :func:`~spreadsim.stages.move_plan.plan_moves` and write ``profiles.csv`` (the rows'
     keys with their unit: :func:`profile_column`) and (``plots``) the figures into ``folder``; returns
     the summary (``profiles`` rows, ``checked_on``: the models ``checks`` the moves ran on, ``figures``)."""
     import numpy as np
 
     from ..plot.plan import plot_plan
     from ..results import write_csv
-    from .plan import fill_sensitivity, plan_moves, sensitivity
+    from .move_plan import fill_sensitivity, plan_moves, sensitivity
 
     results = plan_moves(scenario, axis, profiles, checks, folder, say=say or (lambda _m: None))
     rows = [r.row for r in results]

@@ -17,17 +17,17 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from .codegen.numba_backend import compiled_model
-from .errors import SimulationError
-from .motion.profile import MAX_IMPULSES, jerk_time, move_corners, move_phases
-from .motion.design import drive_shapers
-from .motion.shapers import UNSHAPED, Shaper
-from .results import csv_column, provenance, write_csv, write_netcdf, write_summary
-from .scenario import Drive, Scenario
-from .symbolic.models import MODELS, build_model, parameter_values
+from ..codegen.numba_backend import compiled_model
+from ..errors import SimulationError
+from ..motion.profile import MAX_IMPULSES, jerk_time, move_corners, move_phases
+from .shaping import drive_shapers
+from ..motion.shapers import UNSHAPED, Shaper
+from ..results import csv_column, provenance, write_csv, write_netcdf, write_summary
+from ..scenario import Drive, Scenario
+from ..symbolic.models import MODELS, build_model, parameter_values
 
-__all__ = ["SimulationResults", "NumericInputs", "numeric_inputs", "simulate", "simulate_batch", "move_end_time", "run_simulation",
-           "simulation_metrics", "STATUS_TEXT", "simulation_checks", "residual_sway_frequency", "FAST_RTOL"]
+__all__ = ["SimulationResults", "NumericInputs", "numeric_inputs", "simulate", "simulate_batch", "move_end_time",
+           "simulation_metrics", "STATUS_TEXT", "ENERGY_DRIFT_LIMIT"]
 
 #: what each status code of the compiled kernel (:mod:`spreadsim.codegen.kernel_template`) means
 STATUS_TEXT = {
@@ -448,74 +448,6 @@ def simulate_batch(model: str, scenarios: list[Scenario]) -> xr.Dataset:
     return ds
 
 
-# --------------------------------------------------------------------------- stages
-#: Loosest relative tolerance of a fast run (``--fast``) [-].
-FAST_RTOL = 1e-6
-
-
-def residual_sway_frequency(t: np.ndarray, theta: np.ndarray, after: float) -> float | None:
-    """Frequency [Hz] of the sway angle ``theta`` after time ``after`` [s], from its upward
-    zero crossings about the mean (None: fewer than three crossings)."""
-    t, theta = np.asarray(t, dtype=float), np.asarray(theta, dtype=float)
-    keep = t > after
-    if keep.sum() < 10:
-        return None
-    t, th = t[keep], theta[keep] - np.mean(theta[keep])
-    s = np.sign(th)
-    idx = np.nonzero((s[:-1] < 0) & (s[1:] >= 0))[0]
-    if idx.size < 3:
-        return None
-    tc = t[idx] - th[idx] * (t[idx + 1] - t[idx]) / (th[idx + 1] - th[idx])
-    return float((idx.size - 1) / (tc[-1] - tc[0]))
-
-
-def simulation_checks(model: str, scenario: Scenario, results: SimulationResults) -> list[dict[str, Any]]:
-    """The simulate stage's check: the residual sway after the move against the pendulum
-    on a held trolley, ``sqrt(g/l)/(2 pi)``."""
-    from .checks import check
-
-    ds = results.dataset
-    after = float(results.summary.get("move_end_s") or 0.0) + 1.0
-    f = residual_sway_frequency(ds["t"].values, ds["theta_x"].values, after)
-    length, g = scenario.machine.hopper.length, scenario.environment.gravity
-    return [check("analytic", f"{model}: residual sway frequency after the move against the pendulum", f,
-                  math.sqrt(g / length) / (2 * math.pi), "pendulum on a held trolley, f = √(g/l)/(2π)", "Hz", 0.03,
-                  note="3 %: the servo holds the trolley through a finite bandwidth, so the trolley gives a little and the "
-                       "sway is slightly slower than on a fixed point (the free trolley would be √((M+m)/M) faster)"
-                  + ("" if f is not None else f"; fewer than three sway periods after t = {after:g} s"))]
-
-
-def run_simulation(model: str, scenario: Scenario, folder: Path, fast: bool = False, plots: bool = True) -> dict[str, Any]:
-    """Simulate ``model`` and write its results (and, with ``plots``, its figures) into
-    ``folder``; returns the summary (``fast``: a looser tolerance, rtol >= :data:`FAST_RTOL`,
-    recorded in ``fast_changes``) with its ``checks`` (:func:`simulation_checks`)."""
-    import logging
-
-    from .checks import fast_changes
-    from .plot.timeseries import plot_simulation
-
-    t0 = time.perf_counter()
-    changes: dict[str, list[Any]] = {}
-    if fast:
-        rtol = scenario.simulation.rtol
-        changes = fast_changes({"simulation.rtol": (rtol, max(rtol, FAST_RTOL))})
-        scenario = scenario.model_copy(update={"simulation": scenario.simulation.model_copy(update={"rtol": max(rtol, FAST_RTOL)})})
-    results = simulate(model, scenario)
-    results.summary["checks"] = simulation_checks(model, scenario, results)
-    if fast:
-        results.summary["fast_changes"] = changes
-    solver = results.summary.get("solver") or {}
-    logging.getLogger(__name__).info(
-        "%s: %s; %s, %s accepted / %s rejected steps, %s right-hand sides, rtol %g, atol %g; simulated %g s",
-        model, solver.get("method"), solver.get("message"), solver.get("n_accepted"), solver.get("n_rejected"), solver.get("n_rhs"),
-        solver.get("rtol", float("nan")), solver.get("atol", float("nan")), results.summary.get("t_end_s", float("nan")))
-    if plots:
-        plot_simulation(results.dataset, folder)
-    results.summary["wall_time_s"] = time.perf_counter() - t0
-    results.write(folder)
-    return results.summary
-
-
 #: Largest energy drift max|E(t) - E(0)| / max T(t) of a conservative run that counts as a result.
 ENERGY_DRIFT_LIMIT = 1e-3
 
@@ -528,13 +460,3 @@ def _energy_drift(energy: np.ndarray, kinetic_scale: float) -> float:
         raise SimulationError(f"energy balance: an undamped, undriven run drifted by {drift:.3g} of its kinetic energy "
                               f"(limit {ENERGY_DRIFT_LIMIT:g}); tighten simulation.rtol / simulation.atol", float("nan"), "energy drift")
     return drift
-
-
-def stage_rigid5(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
-    """``spreadsim run`` stage: simulate rigid5 and write its results and figures."""
-    return run_simulation("rigid5", scenario, folder, options.fast)
-
-
-def stage_flex7(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
-    """``spreadsim run`` stage: simulate flex7 and write its results and figures."""
-    return run_simulation("flex7", scenario, folder, options.fast)

@@ -24,15 +24,15 @@ from ..model_names import VIBRATION_MODELS
 from ..results import provenance, write_summary
 from ..scenario import Scenario, ScenarioError, parse_scenario, with_values
 from ..symbolic.models import MODELS
-from .analysis import RandomResponse, VibrationResults, analyse
-from .campbell import frequency_map
-from .checks import vibration_checks
-from .linearize import DISPLACEMENT_INPUTS, linearize
-from .slosh import slosh_model_source, with_slosh
-from .modes import UnstableOperatingPoint
-from .naming import map_tracks, name_results, write_mode_table
-from .sketch import analytic_sketch
-from .system import SecondOrderSystem
+from ..vibration.analysis import RandomResponse, VibrationResults, analyse
+from ..vibration.campbell import frequency_map
+from ..vibration.checks import vibration_checks
+from ..analytic.linearize import DISPLACEMENT_INPUTS, linearize
+from ..vibration.slosh import slosh_model_source, with_slosh
+from ..linear.modes import UnstableOperatingPoint
+from ..vibration.naming import map_tracks, name_results, write_mode_table
+from ..vibration.sketch import analytic_sketch
+from ..linear.system import SecondOrderSystem
 
 __all__ = ["VIBRATION_MODELS", "vibration_results", "write_vibration", "run_stage", "random_response_scenario", "FAST_LIMITS"]
 
@@ -73,7 +73,7 @@ def random_response_scenario(scenario: Scenario, table: np.ndarray, trolley_posi
 
 
 def _analytic_random_response(model: str, scenario: Scenario, trolley_position: float, output: str) -> RandomResponse:
-    from ..analytic import simulate
+    from ..analytic.simulation import simulate
 
     def respond(table: np.ndarray) -> tuple[float, np.ndarray]:
         sc = random_response_scenario(scenario, table, trolley_position, scenario.vibration.drive_condition)
@@ -97,7 +97,7 @@ def _linearizer(model: str, scenario: Scenario, record: dict[str, Any], fast: bo
         if not _multibody_available():
             raise ScenarioError("--model", "the multibody model is not available in this installation (spreadsim.multibody missing)")
         from ..multibody.linearize import linearize_multibody
-        from ..multibody.stage import beams_for, beams_from_fe, modal_file_path
+        from .multibody import beams_for, beams_from_fe, modal_file_path
 
         modal = modal_file_path(scenario, inputs)
         if modal is None and scenario.multibody.beams == "flexible":
@@ -204,7 +204,7 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
     name_results(results, describe)
     reference = (results.normal.shapes, system.M, results.normal_names)
     if "operating_point" in record:
-        from ..multibody.figures import write_mode_shapes
+        from ..plot.multibody import write_mode_shapes
 
         normal = results.normal
         results.mode_files = functools.partial(write_mode_shapes, record["operating_point"], normal.shapes, normal.frequencies_hz, results.normal_names)
@@ -271,7 +271,7 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
 
     Each model writes into ``folder/<model>/``; the stage summary holds each model's
     summary and repeats flex7's headline keys at the top level. With a rail input
-    (``vibration.frf_input`` in :data:`~spreadsim.vibration.linearize.DISPLACEMENT_INPUTS`) the models without it are
+    (``vibration.frf_input`` in :data:`~spreadsim.analytic.linearize.DISPLACEMENT_INPUTS`) the models without it are
     skipped, their entry giving the reason; the headline keys then come from the first
     model that has it (``headline_model``).
     """

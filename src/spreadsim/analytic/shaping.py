@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from .shapers import UNSHAPED, Shaper, convolve, ei, optimal, shaper
+from ..motion.shapers import UNSHAPED, Shaper, convolve, ei, optimal, shaper
 
 __all__ = ["drive_shaper", "drive_shapers", "design_modes", "fill_bands"]
 
@@ -27,8 +27,8 @@ def design_modes(scenario: Any, axis: str) -> list[tuple[str, float, float]]:
     out: list[tuple[str, float, float]] = []
     for k, mode in enumerate(d.shaper_modes):
         if mode == "sway":
-            from ..vibration.linearize import linearize
-            from ..vibration.modes import damped_modes
+            from .linearize import linearize
+            from ..linear.modes import damped_modes
 
             from ..scenario import with_values
 

@@ -21,9 +21,9 @@ from ..checks import check, fast_changes
 from ..errors import SpreadsimError
 from ..scenario import BeamMesh, Scenario, ScenarioError
 from ..section import beam_steel_mass, section_properties, section_rectangles
-from . import assembly, bc, modal, reduction, timoshenko
-from .mesh import BeamMeshData, estimate_dofs, mesh_beam
-from .moving_load import MovingLoadResult, fe_moving_load, fryba_daf
+from ..fem import assembly, bc, modal, reduction, timoshenko
+from ..fem.mesh import BeamMeshData, estimate_dofs, mesh_beam
+from ..fem.moving_load import MovingLoadResult, fe_moving_load, fryba_daf
 
 __all__ = ["BeamAnalysis", "analyse_beam", "write_beam_outputs", "run_stage", "estimate_memory", "stage_mesh", "beam_checks",
            "fast_beam_changes", "FAST_N_MODES", "FAST_CB_MODES"]
@@ -245,7 +245,7 @@ def moving_load_on(result: BeamAnalysis, factor: modal.ShiftInvert, speed: float
 def write_beam_outputs(result: BeamAnalysis, folder: Path, plots: bool = True) -> dict[str, Any]:
     """Write modal file, VTU files, figures (and ``moving_load.csv``); return the summary."""
     from ..results import provenance, write_csv
-    from .modalfile import UNITS, write_modal_file
+    from ..fem.modalfile import UNITS, write_modal_file
 
     t0 = time.perf_counter()
     s = result.scenario

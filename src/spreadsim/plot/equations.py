@@ -1,4 +1,5 @@
-"""The ``equations`` stage: the derived equations of motion as LaTeX and as rendered images.
+"""Typeset equations of motion: LaTeX ``align`` rows split into equations and broken into lines
+that matplotlib's mathtext renders as images (for the ``equations`` stage and the report).
 
 The LaTeX is :func:`spreadsim.symbolic.export.to_latex` (what ``spreadsim equations
 --format latex`` prints). Each ``align`` row becomes one equation; long rows are broken
@@ -8,14 +9,11 @@ the report shows typeset math without a TeX installation or a JavaScript CDN.
 
 from __future__ import annotations
 
-import json
 import re
-import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
-__all__ = ["Equation", "parse_latex", "break_latex", "mathtext_compatible", "render_latex_lines", "run_stage", "HEADLINE"]
+__all__ = ["Equation", "parse_latex", "break_latex", "mathtext_compatible", "render_latex_lines", "HEADLINE"]
 
 #: The common form of both models, shown above their equations.
 HEADLINE = r"M(q)\,\ddot{q} = f(q, \dot{q}, t, u)"
@@ -162,50 +160,6 @@ def render_latex_lines(lines: list[str], path: str | Path, fontsize: float = 13.
     for k, line in enumerate(lines):
         indent = 0.0 if k == 0 else 0.04
         fig.text(indent, 1.0 - (k + 0.5) / len(lines), f"${line}$", fontsize=fontsize, va="center", ha="left")
-    from ..plot.save import save_figure
+    from .save import save_figure
 
     return save_figure(fig, Path(path), dpi=dpi, bbox_inches="tight", pad_inches=0.06, facecolor="white")
-
-
-def run_stage(scenario: Any, folder: Path, options: Any) -> dict[str, Any]:
-    """Stage entry point: write ``<model>.tex``, one PNG and SVG per equation and ``equations.json``.
-
-    The equations do not depend on scenario values (they are symbolic in the parameters).
-    """
-    from ..symbolic.export import to_latex
-    from ..symbolic.models import MODELS
-
-    folder = Path(folder)
-    t0 = time.perf_counter()
-    records: list[dict[str, Any]] = []
-    texts = {}
-    for model in MODELS:
-        texts[model] = to_latex(model)
-        (folder / f"{model}.tex").write_text(texts[model] + "\n", encoding="utf-8")
-    t_derive = time.perf_counter() - t0
-    equations = [eq for model in MODELS for eq in parse_latex(model, texts[model])]
-    render_latex_lines([HEADLINE], folder / "headline.png", fontsize=15)
-    failed = 0
-    for k, eq in enumerate(equations, 1):
-        lines = break_latex(eq.latex)
-        image = f"{eq.model}_{k:02d}.png"
-        try:
-            render_latex_lines(lines, folder / image)
-        except ValueError as exc:  # unsupported construct: the report shows the LaTeX source instead
-            image, failed = None, failed + 1
-            print(f"equations: mathtext cannot typeset {eq.model} ({eq.label}): {exc}")
-        records.append({"model": eq.model, "label": eq.label, "kind": eq.kind, "latex": eq.latex, "lines": lines, "image": image})
-    (folder / "equations.json").write_text(json.dumps({"headline": {"latex": HEADLINE, "image": "headline.png"}, "equations": records}, indent=1), encoding="utf-8")
-    import logging
-
-    logging.getLogger(__name__).info("equations: %d equations of %s derived in %.2f s and typeset in %.2f s (%d shown as LaTeX source)",
-                                     len(records), ", ".join(MODELS), t_derive, time.perf_counter() - t0 - t_derive, failed)
-    return {
-        "models": list(MODELS),
-        "n_equations": len(records),
-        "n_equations_of_motion": sum(r["kind"] == "motion" for r in records),
-        "n_render_failures": failed,
-        "renderer": "matplotlib mathtext (PNG and SVG)",
-        "timing_s": {"derive": t_derive, "render": time.perf_counter() - t0 - t_derive},
-        "wall_time_s": time.perf_counter() - t0,
-    }

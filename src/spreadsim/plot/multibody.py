@@ -8,8 +8,8 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from ..plot.save import save_figure
-from .flexbody import FlexibleBeam
+from .save import save_figure
+from ..multibody.flexbody import FlexibleBeam
 
 __all__ = ["plot_multibody", "write_vtu_series", "write_machine_outputs", "write_mode_shapes"]
 
@@ -149,8 +149,8 @@ def write_machine_outputs(scenario: Any, ds: xr.Dataset, flex: list[FlexibleBeam
         ``frames``, ``frame_times_s`` (first, last), ``deflection_scale`` and what its
         ``concrete`` shows; ``stress_max_Pa`` of the field.
     """
-    from ..plot.machine_motion import machine_animation
-    from .scene import MachineMotion
+    from .machine_motion import machine_animation
+    from ..multibody.scene import MachineMotion
 
     folder = Path(folder)
     motion = MachineMotion(scenario, ds, flex, surface)
@@ -166,8 +166,8 @@ def write_machine_outputs(scenario: Any, ds: xr.Dataset, flex: list[FlexibleBeam
         "concrete": surface.describe() if surface is not None else "not drawn: no free surface from the slosh stage",
     }
     if flex:
-        from ..plot.stress import stress_figure
-        from .stress import stress_at_worst_instant, write_stress_vtu
+        from .stress import stress_figure
+        from ..multibody.stress import stress_at_worst_instant, write_stress_vtu
 
         stress = stress_at_worst_instant(flex, ds)
         stress_figure(stress, flex, folder / "stress.png")

@@ -40,7 +40,7 @@ import sympy as sp
 
 from ..scenario import Scenario, ScenarioError
 from ..symbolic.models import MODELS, build_model, parameter_values
-from .system import SecondOrderSystem
+from ..linear.system import SecondOrderSystem
 
 __all__ = ["linearize", "DriveCondition", "equilibrium", "RAIL_INPUTS", "DISPLACEMENT_INPUTS"]
 
@@ -171,7 +171,7 @@ def equilibrium(model: str, scenario: Scenario, x0: float, y0: float, values: Ma
 
 
 def _drive_gains(model: str, scenario: Scenario) -> dict[str, tuple[float, float]]:
-    from ..analytic import numeric_inputs
+    from .simulation import numeric_inputs
 
     drive = numeric_inputs(model, scenario).drive
     return {axis: (float(drive[i, 10]), float(drive[i, 11])) for i, axis in enumerate(_DRIVE_COORDINATES)}

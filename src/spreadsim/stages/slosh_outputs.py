@@ -29,9 +29,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..results import write_csv, write_netcdf
-from .loads import LoadTable, write_loads
-from .result import SloshResult
-from .run import run_utility
+from ..slosh.loads import LoadTable, write_loads
+from ..slosh.result import SloshResult
+from ..slosh.run import run_utility
 
 if TYPE_CHECKING:
     from ..scenario import Scenario
@@ -95,7 +95,7 @@ def write_outputs(result: SloshResult, folder: str | Path, case_dir: Path | None
         if plot.animation_gif(result, out / "slosh.gif") is not None:
             files["animation"] = "slosh.gif"
     if case_dir is not None:
-        from .fields import fields_dataset, read_section_fields
+        from ..slosh.fields import fields_dataset, read_section_fields
 
         fields = read_section_fields(case_dir, result.case)
         write_netcdf(fields_dataset(fields), out / "fields.nc", command="slosh", scenario=scenario,

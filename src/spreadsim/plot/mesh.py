@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..plot.save import save_figure
+from .save import save_figure
 
 __all__ = ["beam_mesh_figure", "boundary_faces"]
 

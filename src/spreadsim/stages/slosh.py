@@ -12,10 +12,11 @@ from typing import Any
 from ..checks import fast_changes
 from ..scenario import Scenario
 from ..artifacts import StageOptions
-from .case import SloshCase, case_from_scenario
-from .checks import slosh_checks
-from .outputs import write_outputs
-from .solve import solve
+from ..slosh.case import SloshCase
+from .slosh_case import case_from_scenario
+from ..slosh.checks import slosh_checks
+from .slosh_outputs import write_outputs
+from ..slosh.solve import solve
 
 __all__ = ["run_stage", "run_case", "progress_printer", "log_solver_summary"]
 
@@ -86,7 +87,7 @@ def log_solver_summary(result: Any, summary: dict[str, Any]) -> None:
              summary.get("n_procs"), float(summary.get("max_courant") or float("nan")),
              float(summary.get("volume_change_max_rel") or float("nan")), float((summary.get("timing_s") or {}).get("solver", float("nan"))))
     if run is not None and run.log and Path(run.log).is_file():
-        from .run import log_tail
+        from ..slosh.run import log_tail
 
         tail = log_tail(Path(run.log), 40).splitlines()
         start = max((i for i, line in enumerate(tail) if line.startswith("Time =")), default=0)
@@ -120,7 +121,7 @@ def run_case(case: SloshCase, folder: Path, progress: bool | Callable[[float], N
 
 def run_stage(scenario: Scenario, folder: Path, options: StageOptions) -> dict[str, Any]:
     """Stage entry point for ``spreadsim run`` (``options.fast``: a third of the cells each way,
-    at most :data:`~spreadsim.slosh.case.FAST_T_END`, the values changed in ``fast_changes``)."""
+    at most :data:`~spreadsim.stages.slosh_case.FAST_T_END`, the values changed in ``fast_changes``)."""
     case = case_from_scenario(scenario, fast=options.fast)
     progress = options.progress_callback(case.t_end, "s simulated") or options.progress
     summary = run_case(case, Path(folder), progress=progress, depth=scenario.machine.hopper.geometry.depth,

@@ -16,9 +16,9 @@ from typing import Any
 import numpy as np
 
 from ..plot.save import save_figure
-from .case import SloshCase
-from .mesh import ColumnMesh, HopperSection
-from .rheology import Rheology
+from ..slosh.case import SloshCase
+from ..slosh.mesh import ColumnMesh, HopperSection
+from ..slosh.rheology import Rheology
 
 __all__ = ["MARTIN_MOYCE_T", "MARTIN_MOYCE_Z", "dambreak_case", "front_positions", "run_dambreak"]
 
@@ -64,9 +64,9 @@ def run_dambreak(folder: Path, progress: bool = True, fast: bool = False, figure
     import time
 
     from ..results import write_csv
-    from .read import read_field_series
-    from .solve import solve
-    from .stage import progress_printer
+    from ..slosh.read import read_field_series
+    from ..slosh.solve import solve
+    from .slosh import progress_printer
 
     t0 = time.perf_counter()
     a = COLUMN_WIDTH

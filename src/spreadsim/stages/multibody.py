@@ -37,7 +37,7 @@ from ..checks import fast_changes
 from ..dependencies import record_file
 from ..errors import SpreadsimError
 from ..scenario import Scenario, ScenarioError
-from .flexbody import FlexibleBeam, load_flexible_beam, truncate_beam
+from ..multibody.flexbody import FlexibleBeam, load_flexible_beam, truncate_beam
 
 __all__ = ["run_stage", "run_multibody", "multibody_results", "write_multibody", "compare_couplings", "concrete_surface_of", "beams_for", "modal_file_path", "beams_from_fe", "ConcreteLoads",
            "concrete_loads", "COUPLINGS"]
@@ -71,7 +71,7 @@ def modal_file_path(scenario: Scenario, inputs: StageInputs | None) -> Path | No
 
 def beams_from_fe(scenario: Scenario, folder: Path, fast: bool = False, say: Callable[[str], None] = print) -> Path:
     """Run the beam FE stage into ``folder`` (saying so) and return its modal file."""
-    from ..fem.stage import analyse_beam, write_beam_outputs
+    from .fem import analyse_beam, write_beam_outputs
 
     say(f"no modal file given (--modal-file or multibody.modal_file): computing the beam FE chain into {folder}")
     folder.mkdir(parents=True, exist_ok=True)
@@ -144,7 +144,7 @@ def cfd_load_table(scenario: Scenario, loads_csv: Path) -> list[list[float]]:
     """The CFD wall loads as a one-way table: ``loads.csv`` minus the loads of the
     concrete moving rigidly with the hopper (weight and ``-m a`` of the applied hopper
     acceleration), which the multibody hopper mass already carries."""
-    from ..slosh.case import trapezoid_acceleration
+    from ..slosh.loading import trapezoid_acceleration
     from ..slosh.loads import read_loads
 
     table = read_loads(loads_csv)
@@ -152,7 +152,7 @@ def cfd_load_table(scenario: Scenario, loads_csv: Path) -> list[list[float]]:
     if scenario.slosh.acceleration_table:
         acc = np.asarray(scenario.slosh.acceleration_table, dtype=float)
     else:
-        from ..motion.design import drive_shapers
+        from ..analytic.shaping import drive_shapers
 
         d = scenario.drive.x
         acc = trapezoid_acceleration(d.distance, d.v_max, d.a_max, d.start_time, float(table.t[-1]), drive_shapers(scenario)["x"], d.j_max)
@@ -256,19 +256,19 @@ def multibody_results(scenario: Scenario, folder: Path, coupling: str = "none", 
     if coupling == "twoway":
         results, loads_info = _twoway_in_model(scenario, flex, inputs)
     elif coupling == "twoway-cfd":
-        from ..cosim.master import cosimulate_cfd
+        from .cosim import cosimulate_cfd
 
         results = cosimulate_cfd(scenario, flex, workdir=folder / "cosim_cfd", fast=fast)
         loads_info = {"concrete_loads_source": "cfd", "concrete_loads": "two-way co-simulation with the CFD (interFoam restarted per macro-step)"}
     else:
-        from .simulate import simulate_multibody, table_force
+        from ..multibody.simulate import simulate_multibody, table_force
 
         if coupling == "oneway":
             loads = concrete_loads(scenario, inputs)
             table = loads.table
             loads_info = {"concrete_loads_source": loads.source, "concrete_loads": loads.description}
             if table is None:
-                from ..cosim.master import rom_force_table
+                from .cosim import rom_force_table
 
                 model, source = equivalent_slosh(scenario, inputs)
                 say(f"multibody: uncoupled run for the hopper acceleration that drives the equivalent slosh model ({source['source']})")
@@ -297,7 +297,7 @@ def write_multibody(results: Any, flex: list[FlexibleBeam] | None, folder: Path,
     (:func:`concrete_surface_of`), or None."""
     t0 = time.perf_counter()
     if plots:
-        from .figures import plot_multibody, write_machine_outputs
+        from ..plot.multibody import plot_multibody, write_machine_outputs
 
         paths = plot_multibody(results.dataset, folder)
         machine = write_machine_outputs(scenario, results.dataset, flex, folder, surface)
@@ -317,7 +317,7 @@ def concrete_surface_of(scenario: Scenario, inputs: StageInputs | None) -> Any:
     path = inputs.get("slosh.netcdf") if inputs is not None else None
     if path is None:
         return None
-    from .scene import concrete_surface
+    from ..multibody.scene import concrete_surface
 
     summary = inputs.get("slosh.summary")  # type: ignore[union-attr]
     return concrete_surface(path, scenario.machine.hopper.geometry.fill_height, summary)
@@ -326,7 +326,7 @@ def concrete_surface_of(scenario: Scenario, inputs: StageInputs | None) -> Any:
 def _twoway_in_model(scenario: Scenario, flex: list[FlexibleBeam] | None, inputs: StageInputs | None) -> tuple[Any, dict[str, Any]]:
     """The multibody model with the equivalent slosh model's modes as bodies on the hopper
     (exact two-way coupling, no co-simulation)."""
-    from .simulate import simulate_multibody
+    from ..multibody.simulate import simulate_multibody
 
     model, source = equivalent_slosh(scenario, inputs)
     results = simulate_multibody(scenario, flex, slosh=model)

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from ..scenario import Scenario, ScenarioError, with_values
-from .shapers import SHAPERS, residual_ratio
+from ..motion.shapers import SHAPERS, residual_ratio
 
 __all__ = ["PROFILES", "CHECKS", "ProfileResult", "plan_moves", "sensitivity", "fill_sensitivity"]
 
@@ -53,8 +53,8 @@ def plan_moves(scenario: Scenario, axis: str = "x", profiles: Sequence[str] = PR
     surface elevation at the walls after the move). ``folder`` holds the runs that need
     files (a beam FE for flexible multibody beams, the CFD cases).
     """
-    from ..analytic import move_end_time, simulate
-    from .design import drive_shapers
+    from ..analytic.simulation import move_end_time, simulate
+    from ..analytic.shaping import drive_shapers
 
     d = getattr(scenario.drive, axis)
     if d.mode != "velocity" or d.distance == 0.0:
@@ -89,7 +89,7 @@ def plan_moves(scenario: Scenario, axis: str = "x", profiles: Sequence[str] = PR
         if "multibody" in checks:
             say(f"{p}: multibody")
             from ..multibody.simulate import simulate_multibody
-            from ..multibody.stage import beams_for, beams_from_fe, modal_file_path
+            from .multibody import beams_for, beams_from_fe, modal_file_path
 
             if flex is None and sc.multibody.beams == "flexible":
                 modal = modal_file_path(sc, None) or beams_from_fe(sc, Path(folder or ".") / "beam", say=say)
@@ -100,8 +100,8 @@ def plan_moves(scenario: Scenario, axis: str = "x", profiles: Sequence[str] = PR
             row.update({"multibody_residual_sway_rad": th, "multibody_residual_sway_m": length * math.sin(th)})
         if "slosh" in checks:
             say(f"{p}: slosh CFD")
-            from ..slosh.case import case_from_scenario
-            from ..slosh.stage import run_case
+            from .slosh_case import case_from_scenario
+            from .slosh import run_case
 
             cfd = with_values(sc, {"slosh.loading": "acceleration", "slosh.acceleration_table": [], "slosh.t_end": end + 4.0})
             case_dir = Path(folder or ".") / f"slosh_{p}"
@@ -127,7 +127,7 @@ def plan_moves(scenario: Scenario, axis: str = "x", profiles: Sequence[str] = PR
 def _peak_jerk(d: Any, shaper: Any) -> float | None:
     """Largest jerk of the shaped command [m/s^3]; None for acceleration steps (``j_max`` 0:
     the jerk is unbounded)."""
-    from .profile import jerk_time, shaped_move
+    from ..motion.profile import jerk_time, shaped_move
 
     t_jerk = jerk_time(d.a_max, d.j_max)
     if t_jerk <= 0.0:
@@ -141,8 +141,8 @@ def _peak_jerk(d: Any, shaper: Any) -> float | None:
 def sensitivity(scenario: Scenario, axis: str, profiles: Sequence[str], ratios: np.ndarray) -> dict[str, np.ndarray]:
     """Residual vibration of each profile's shaper against ``f / f_design`` (the classic
     sensitivity curve, Singer & Seering 1990), at the design mode's damping."""
-    from .design import drive_shapers
-    from .design import design_modes
+    from ..analytic.shaping import drive_shapers
+    from ..analytic.shaping import design_modes
 
     out = {}
     for p in profiles:
@@ -156,8 +156,8 @@ def fill_sensitivity(scenario: Scenario, axis: str, profiles: Sequence[str], fil
     """Residual of each profile (designed at the scenario's fill) on the sway mode at other
     fill levels (the hopper mass of each fill; the linear rigid5 model)."""
     from ..hopper import hopper_mass_at_fill
-    from .design import drive_shapers
-    from .design import design_modes
+    from ..analytic.shaping import drive_shapers
+    from ..analytic.shaping import design_modes
 
     out = {}
     for p in profiles:

@@ -1,0 +1,172 @@
+"""Co-simulations of a scenario: the multibody model coupled two-way with the equivalent
+slosh model (:func:`cosimulate_paper`) or with the CFD itself (:func:`cosimulate_cfd`)
+through the master of :mod:`spreadsim.cosim.master`, the one-way loads of the
+equivalent model (:func:`rom_force_table`), and the comparison of the two routes
+(:func:`oneway_vs_twoway`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from ..cosim.master import MULTIBODY_STEPS_PER_MACRO_STEP, CouplingLog, SloshSlot, cosimulate
+from ..scenario import Scenario, ScenarioError
+from ..slosh.cosim import SloshSubsystem
+from ..slosh.equivalent import EquivalentSloshModel
+from .slosh_case import case_from_scenario
+
+__all__ = ["cosimulate_paper", "cosimulate_cfd", "cfd_subsystem", "rom_force_table", "oneway_vs_twoway"]
+
+
+def cfd_subsystem(scenario: Scenario, workdir: str | Path, fast: bool = False) -> SloshSubsystem:
+    """The CFD subsystem of a scenario's hopper, concrete and mesh, starting at rest
+    (2D section; the Y direction is the equivalent model's)."""
+    if scenario.slosh.dimension == "3d":
+        raise ScenarioError("slosh.dimension", "the co-simulation subsystem runs the 2D section; set it to '2d'")
+    case = case_from_scenario(scenario, fast=fast).with_(acceleration=(), rotation=(), initial_velocity=0.0, n_procs=1)
+    y = EquivalentSloshModel.from_scenario(scenario, axes="y")
+    xr_, zr = case.reference_point
+    y.reference_point = (xr_, 0.5 * scenario.machine.hopper.geometry.depth, zr)
+    return SloshSubsystem(case, workdir, depth=scenario.machine.hopper.geometry.depth, y_model=y)
+
+
+def _twoway(scenario: Scenario, flex: Any, slosh: SloshSlot, macro_step: float | None = None) -> tuple[Any, CouplingLog]:
+    """Two-way co-simulation of the multibody model with ``slosh`` (the equivalent model
+    or the CFD subsystem), with the scenario's ``multibody.coupling_*`` settings; returns
+    the multibody subsystem (its final state) and the coupling log."""
+    from ..multibody.simulate import MultibodySubsystem
+    from ..scenario import with_values
+
+    mb = scenario.multibody
+    macro_step = macro_step or mb.coupling_dt
+    step = min(mb.time_step, macro_step / MULTIBODY_STEPS_PER_MACRO_STEP)
+    if step < mb.time_step:
+        scenario = with_values(scenario, {"multibody.time_step": step})
+    sub = MultibodySubsystem(scenario, flex)
+    sub.init()
+    sub.accumulate = True
+    concrete_mass = getattr(slosh, "mass", None)
+    if concrete_mass is None:
+        from ..hopper import concrete_mass as hopper_concrete_mass
+
+        concrete_mass = hopper_concrete_mass(scenario)
+    log = cosimulate(
+        sub, slosh, scenario.simulation.t_end, macro_step=macro_step, tolerance=mb.coupling_tolerance,
+        max_iterations=mb.coupling_max_iterations, concrete_mass=float(concrete_mass), gravity=scenario.environment.gravity,
+    )  # fmt: skip
+    return sub, log
+
+
+def _twoway_results(scenario: Scenario, sub: Any, log: CouplingLog, model: str, macro_step: float) -> Any:
+    from ..multibody.simulate import MultibodyResults, summarize
+    from ..results import provenance
+
+    mb = scenario.multibody
+    series = sub.collect()
+    record = log.to_xarray().rename({"t": "t_macro"})
+    ds = xr.merge([series, record], combine_attrs="override")
+    theta = np.abs(record["sway_angle"].values).max() if record.sizes["t_macro"] else 0.0
+    wall = log.wall_multibody + log.wall_slosh
+    summary = summarize(sub, series, "twoway")
+    summary.update({
+        "model": model,
+        "macro_step_s": macro_step,
+        "coupling_tolerance": mb.coupling_tolerance,
+        "max_coupling_error": float(record["coupling_error"].max()),
+        "mean_iterations": float(record["coupling_iterations"].mean()),
+        "peak_slosh_force_x_N": float(np.abs(record["slosh_force"].sel(axis="x")).max()),
+        "timing_s": {"multibody": log.wall_multibody, "slosh": log.wall_slosh},
+        "real_time_factor": float(record["t_macro"].values[-1]) / max(wall, 1e-12),
+        "real_time_factor_note": "simulated time / wall time of both subsystems, repeated macro-steps included",
+        "peak_theta_rad": float(theta),
+        "provenance": provenance(scenario, model="multibody-cosim"),
+    })  # fmt: skip
+    return MultibodyResults(ds, summary)
+
+
+def cosimulate_paper(scenario: Scenario, flex: Any, slosh: Any = None) -> Any:
+    """Two-way coupling of the scenario's multibody model with the equivalent mechanical
+    slosh model ``slosh`` (default: from ``slosh.rom_*``); returns
+    :class:`~spreadsim.multibody.simulate.MultibodyResults` with the multibody model's
+    full sensor series (as a monolithic run) plus the co-simulation record per
+    macro-step (dimension ``t_macro``), and a summary with the coupling error."""
+    from ..slosh.equivalent import EquivalentSloshModel
+
+    slosh = slosh if slosh is not None else EquivalentSloshModel.from_scenario(scenario)
+    sub, log = _twoway(scenario, flex, slosh)
+    return _twoway_results(scenario, sub, log, "multibody (exudyn) + equivalent slosh model, two-way Gauss-Seidel",
+                           scenario.multibody.coupling_dt)
+
+
+def cosimulate_cfd(scenario: Scenario, flex: Any, workdir: Any = None, fast: bool = False) -> Any:
+    """Two-way coupling of the multibody model with the CFD itself
+    (:class:`~spreadsim.slosh.cosim.SloshSubsystem`, interFoam restarted every
+    macro-step; for short runs). The macro-step is ``multibody.coupling_dt`` but at
+    least 0.02 s (each restart costs about the solver's start-up)."""
+    import contextlib
+    import tempfile
+    from pathlib import Path
+
+    dt = max(scenario.multibody.coupling_dt, 0.02)
+    with tempfile.TemporaryDirectory(prefix="spreadsim-cosim-cfd-") if workdir is None else contextlib.nullcontext(workdir) as root:
+        slosh = cfd_subsystem(scenario, Path(root) / "case", fast=fast)
+        sub, log = _twoway(scenario, flex, slosh, macro_step=dt)
+    return _twoway_results(scenario, sub, log, "multibody (exudyn) + interFoam CFD, two-way Gauss-Seidel", dt)
+
+
+def rom_force_table(scenario: Scenario, dataset: xr.Dataset, slosh: Any = None) -> list[list[float]]:
+    """One-way loads: the equivalent slosh model driven by a run's hopper acceleration.
+
+    ``slosh``: the model (default from ``slosh.rom_*``). Returns ``[[t, F_x, F_y, F_z],
+    ...]`` of the concrete's load beyond its rigid motion with the (level) hopper, the
+    format of ``excitation.hopper_force_table``.
+    """
+    from ..slosh.equivalent import EquivalentSloshModel
+
+    slosh = slosh if slosh is not None else EquivalentSloshModel.from_scenario(scenario)
+    g0 = np.array([0.0, 0.0, -scenario.environment.gravity])
+    t = dataset["t"].values
+    acc = np.stack([dataset[f"hopper_{c}_ddot"].values for c in "xyz"], axis=1)
+    slosh.init(float(t[0]), acc[0], float(t[1] - t[0]))
+    rows = [[float(t[0]), 0.0, 0.0, 0.0]]
+    for k in range(1, len(t)):
+        a_mid = 0.5 * (acc[k - 1] + acc[k])
+        slosh.step(float(t[k]), a_mid)
+        extra = np.asarray(slosh.outputs()["force_mean"]) + slosh.mass * (a_mid - g0)
+        rows.append([float(0.5 * (t[k - 1] + t[k]))] + [float(v) for v in extra])
+    return rows
+
+
+def oneway_vs_twoway(scenario: Scenario, flex: Any = None) -> dict[str, float]:
+    """Sway of the paper's route (one-way: slosh loads from the uncoupled run's acceleration)
+    against two-way co-simulation with the same equivalent slosh model.
+
+    Returns peak sway angles [rad], the largest sway difference [rad] relative to the
+    two-way peak, and the two-way run's largest coupling error.
+    """
+    from ..multibody.simulate import simulate_multibody, table_force
+
+    free = simulate_multibody(scenario, flex)
+    table = rom_force_table(scenario, free.dataset)
+    one = simulate_multibody(scenario, flex, coupling="oneway", hopper_force=table_force(table)).dataset
+    from ..slosh.equivalent import EquivalentSloshModel
+
+    sub, log = _twoway(scenario, flex, EquivalentSloshModel.from_scenario(scenario))
+    two = log.to_xarray()
+    t2 = two["t"].values
+    th1 = np.interp(t2, one["t"].values, one["theta_x"].values)
+    th2 = two["sway_angle"].sel(angle="theta_x").values
+    th0 = np.interp(t2, free.dataset["t"].values, free.dataset["theta_x"].values)
+    peak2 = float(np.abs(th2).max())
+    return {
+        "peak_theta_uncoupled_rad": float(np.abs(th0).max()),
+        "peak_theta_oneway_rad": float(np.abs(th1).max()),
+        "peak_theta_twoway_rad": peak2,
+        "max_difference_oneway_twoway_rel": float(np.abs(th1 - th2).max() / peak2),
+        "max_difference_uncoupled_twoway_rel": float(np.abs(th0 - th2).max() / peak2),
+        "max_coupling_error": float(two["coupling_error"].max()),
+        "mean_iterations": float(two["coupling_iterations"].mean()),
+    }
