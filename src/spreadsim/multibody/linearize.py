@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
-from ..scenario import Scenario
+from ..scenario import Scenario, with_values
 from ..analytic.linearize import DISPLACEMENT_INPUTS  # rail profile under the left / right wheel line, ground under the cart wheels
 from ..linear.system import SecondOrderSystem
 from .flexbody import FlexibleBeam
@@ -275,15 +275,13 @@ def _parked_scenario(
         raise ValueError(f"drive_condition must be servo, free or locked (got {cond!r})")
     x_mode = "velocity" if cond == "servo" else "free"
     y_mode = "velocity" if scenario.drive.y.mode == "velocity" else "free"
-    drive = scenario.drive.model_copy(
-        update={
-            "x": scenario.drive.x.model_copy(update={"mode": x_mode, "distance": 0.0}),
-            "y": scenario.drive.y.model_copy(update={"mode": y_mode, "distance": 0.0}),
-        }
-    )
-    initial = scenario.initial.model_copy(update={"x": float(x), "y": float(y), "x_dot": 0.0, "y_dot": 0.0, "theta_x": 0.0, "theta_y": 0.0, "theta_x_dot": 0.0, "theta_y_dot": 0.0, "l_offset": 0.0, "settle": True})
-    mb = scenario.multibody.model_copy(update={k: v for k, v in (("hanger", hanger), ("beams", beams)) if v is not None})
-    return scenario.model_copy(update={"drive": drive, "initial": initial, "multibody": mb}), cond, x, y
+    values: dict[str, Any] = {
+        "drive.x.mode": x_mode, "drive.x.distance": 0.0, "drive.y.mode": y_mode, "drive.y.distance": 0.0,
+        "initial.x": float(x), "initial.y": float(y), "initial.l_offset": 0.0, "initial.settle": True,
+        **{f"initial.{rate}": 0.0 for rate in ("x_dot", "y_dot", "theta_x", "theta_y", "theta_x_dot", "theta_y_dot")},
+        **{f"multibody.{key}": value for key, value in (("hanger", hanger), ("beams", beams)) if value is not None},
+    }
+    return with_values(scenario, values), cond, x, y
 
 
 def _linear_settings() -> Any:

@@ -36,7 +36,7 @@ from ..artifacts import StageInputs
 from ..checks import fast_changes
 from ..dependencies import record_file
 from ..errors import SpreadsimError
-from ..scenario import Scenario, ScenarioError
+from ..scenario import Scenario, ScenarioError, with_values
 from ..multibody.flexbody import FlexibleBeam, load_flexible_beam, truncate_beam
 
 __all__ = ["run_stage", "run_multibody", "multibody_results", "write_multibody", "compare_couplings", "concrete_surface_of", "beams_for", "modal_file_path", "beams_from_fe", "ConcreteLoads",
@@ -246,7 +246,7 @@ def multibody_results(scenario: Scenario, folder: Path, coupling: str = "none", 
         # only the CFD co-simulation, which restarts interFoam every macro-step, is cut short
         sim = scenario.simulation
         t_end = min(sim.t_end, 5.0) if coupling == "twoway-cfd" else sim.t_end
-        scenario = scenario.model_copy(update={"simulation": sim.model_copy(update={"t_end": t_end, "output_dt": max(sim.output_dt, FAST_OUTPUT_DT)})})
+        scenario = with_values(scenario, {"simulation.t_end": t_end, "simulation.output_dt": max(sim.output_dt, FAST_OUTPUT_DT)})
     modal = modal_file_path(scenario, inputs)
     if flex is None:
         if modal is None and scenario.multibody.beams == "flexible":
