@@ -41,6 +41,7 @@ import sympy as sp
 from ..scenario import Scenario, ScenarioError
 from ..symbolic.models import MODELS, build_model, parameter_values
 from ..linear.system import SecondOrderSystem
+from .drive import feed_masses, loop_gains
 
 __all__ = ["linearize", "DriveCondition", "equilibrium", "RAIL_INPUTS", "DISPLACEMENT_INPUTS"]
 
@@ -170,11 +171,9 @@ def equilibrium(model: str, scenario: Scenario, x0: float, y0: float, values: Ma
     raise RuntimeError(f"{model}: static equilibrium not found at x = {x0:g} m (Newton did not converge)")
 
 
-def _drive_gains(model: str, scenario: Scenario) -> dict[str, tuple[float, float]]:
-    from .simulation import numeric_inputs
-
-    drive = numeric_inputs(model, scenario).drive
-    return {axis: (float(drive[i, 10]), float(drive[i, 11])) for i, axis in enumerate(_DRIVE_COORDINATES)}
+def _drive_gains(scenario: Scenario) -> dict[str, tuple[float, float]]:
+    feed = feed_masses(scenario)
+    return {axis: loop_gains(feed[axis], getattr(scenario.drive, axis).bandwidth) for axis in _DRIVE_COORDINATES}
 
 
 def _operating_point(
@@ -237,7 +236,7 @@ def _matrices(c: _Compiled, q0: np.ndarray, p: list[float]) -> _Matrices:
 def _apply_drives(model: str, scenario: Scenario, c: _Compiled, mats: _Matrices, condition: DriveCondition) -> list[int]:
     """Add each servo-held drive's position-loop spring and speed-loop damper to ``mats``
     (as parts ``drive x (servo)``, …); returns the indices of the locked drive coordinates."""
-    gains = _drive_gains(model, scenario)
+    gains = _drive_gains(scenario)
     modes = {"x": scenario.drive.x.mode, "y": scenario.drive.y.mode}
     locked: list[int] = []
     for axis in _DRIVE_COORDINATES:

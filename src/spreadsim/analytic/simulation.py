@@ -20,6 +20,7 @@ import xarray as xr
 from ..codegen.numba_backend import compiled_model
 from ..errors import SimulationError
 from ..motion.profile import MAX_IMPULSES, jerk_time, move_corners, move_phases
+from .drive import feed_masses, loop_gains
 from .shaping import drive_shapers
 from ..motion.shapers import UNSHAPED, Shaper
 from ..results import csv_column, provenance, write_csv, write_netcdf, write_summary
@@ -126,10 +127,8 @@ def _drive_row(d: Drive, start: float, feed_mass: float, resistance: float, shap
     row[0] = {"free": 0.0, "force": 1.0, "velocity": 2.0}[d.mode]
     row[1], row[2], row[3] = d.force, d.force_start, d.force_end
     row[4] = len(d.force_table)
-    omega = 2.0 * math.pi * d.bandwidth
     row[5], row[6], row[7], row[8], row[9] = start, d.distance, d.v_max, d.a_max, d.start_time
-    row[10] = feed_mass * omega**2
-    row[11] = 2.0 * feed_mass * omega
+    row[10], row[11] = loop_gains(feed_mass, d.bandwidth)
     row[12] = feed_mass
     row[13] = d.force_limit
     row[14] = resistance
@@ -157,12 +156,12 @@ def numeric_inputs(model: str, scenario: Scenario) -> NumericInputs:
     values = parameter_values(model, scenario)  # also validates the model name
     params = np.array(list(values.values()), dtype=float)
     mach = scenario.machine
-    moving = mach.trolley.mass + mach.hopper.mass
+    feed = feed_masses(scenario)
     shapers = drive_shapers(scenario)
     drive = np.stack(
         [
-            _drive_row(scenario.drive.x, scenario.initial.x, moving, mach.damping.x, shapers["x"]),
-            _drive_row(scenario.drive.y, scenario.initial.y, moving + mach.cart.mass, mach.damping.y, shapers["y"]),
+            _drive_row(scenario.drive.x, scenario.initial.x, feed["x"], mach.damping.x, shapers["x"]),
+            _drive_row(scenario.drive.y, scenario.initial.y, feed["y"], mach.damping.y, shapers["y"]),
         ]
     )
     n_tab = max(1, len(scenario.drive.x.force_table), len(scenario.drive.y.force_table))
