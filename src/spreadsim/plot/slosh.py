@@ -257,3 +257,20 @@ def fields_figure(fields: Any, path: str | Path, quantity: str = "velocity", nco
     save_figure(fig, out)
     plt.close(fig)
     return out
+
+
+def dambreak_figure(path: str | Path, T: np.ndarray, Z: np.ndarray, reference_T: Sequence[float],
+                    reference_Z: Sequence[float]) -> Path:
+    """The dam-break front against a measurement, in the dimensionless variables of
+    Martin & Moyce (1952): ``T = t sqrt(2g/a)``, ``Z = x_front / a`` (``a``: the column's width)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5, 4))
+    ax.plot(T, Z, "-", label="spreadsim / interFoam")
+    ax.plot(reference_T, reference_Z, "ko", label="Martin & Moyce (1952)")
+    ax.set_xlabel("T = t √(2g/a) [-]")
+    ax.set_ylabel("Z = x_front / a [-]")
+    ax.legend()
+    fig.tight_layout()
+    out = save_figure(fig, Path(path))
+    plt.close(fig)
+    return out

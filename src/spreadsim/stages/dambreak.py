@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..plot.save import save_figure
+from ..plot.slosh import dambreak_figure
 from ..slosh.case import SloshCase
 from ..slosh.mesh import ColumnMesh, HopperSection
 from ..slosh.rheology import Rheology
@@ -91,25 +91,8 @@ def run_dambreak(folder: Path, progress: bool = True, fast: bool = False, figure
     }
     if figures:
         try:
-            _figure(Path(folder) / "front.png", T, Z)
+            dambreak_figure(Path(folder) / "front.png", T, Z, MARTIN_MOYCE_T, MARTIN_MOYCE_Z)
         except ImportError:
             pass
     summary["wall_time_s"] = time.perf_counter() - t0
     return summary
-
-
-def _figure(path: Path, T: np.ndarray, Z: np.ndarray) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(5, 4))
-    ax.plot(T, Z, "-", label="spreadsim / interFoam")
-    ax.plot(MARTIN_MOYCE_T, MARTIN_MOYCE_Z, "ko", label="Martin & Moyce (1952)")
-    ax.set_xlabel("T = t sqrt(2g/a)")
-    ax.set_ylabel("Z = x_front / a")
-    ax.legend()
-    fig.tight_layout()
-    save_figure(fig, path)
-    plt.close(fig)
