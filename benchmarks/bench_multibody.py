@@ -30,7 +30,8 @@ from spreadsim.cosim.master import cosimulate
 from spreadsim.stages.cosim import rom_force_table
 from spreadsim.stages.fem import analyse_beam, write_beam_outputs
 from spreadsim.multibody.flexbody import load_flexible_beam, truncate_beam
-from spreadsim.multibody.simulate import MultibodySubsystem, table_force
+from spreadsim.multibody.simulate import table_force
+from spreadsim.multibody.subsystem import MultibodySubsystem
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh.equivalent import EquivalentSloshModel
 

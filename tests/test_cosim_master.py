@@ -7,7 +7,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from spreadsim.cosim.master import cosimulate
-from spreadsim.multibody.simulate import MultibodySubsystem
+from spreadsim.multibody.subsystem import MultibodySubsystem
 from spreadsim.slosh.equivalent import EquivalentSloshModel
 
 from .test_multibody_helpers import scenario

@@ -8,7 +8,8 @@ import pytest
 
 from spreadsim.multibody.flexbody import load_flexible_beam
 from spreadsim.section import trolley_wheel_mass
-from spreadsim.multibody.simulate import MultibodySubsystem, simulate_multibody
+from spreadsim.multibody.simulate import simulate_multibody
+from spreadsim.multibody.subsystem import MultibodySubsystem
 from spreadsim.analytic.simulation import simulate
 
 from .test_multibody_helpers import scenario, small_modal_file

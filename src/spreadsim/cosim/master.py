@@ -37,7 +37,7 @@ __all__ = ["SloshSlot", "MultibodySlot", "CouplingLog", "cosimulate", "hopper_fr
 
 class MultibodySlot(Protocol):
     """What the master needs of the multibody subsystem
-    (:class:`~spreadsim.multibody.simulate.MultibodySubsystem`)."""
+    (:class:`~spreadsim.multibody.subsystem.MultibodySubsystem`)."""
 
     t: float
     wall_time: float
@@ -204,7 +204,7 @@ def cosimulate(
     Parameters
     ----------
     multibody
-        :class:`~spreadsim.multibody.simulate.MultibodySubsystem` after ``init()``.
+        :class:`~spreadsim.multibody.subsystem.MultibodySubsystem` after ``init()``.
     slosh
         Slosh subsystem (not yet initialized).
     t_end, macro_step

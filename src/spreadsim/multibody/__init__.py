@@ -10,7 +10,9 @@ from __future__ import annotations
 
 from .flexbody import FlexibleBeam, load_flexible_beam
 from .model import SpreaderModel, build_model
-from .simulate import MultibodyResults, MultibodySubsystem, simulate_multibody
+from .results import MultibodyResults
+from .simulate import simulate_multibody
+from .subsystem import MultibodySubsystem
 
 __all__ = [
     "FlexibleBeam",

@@ -450,7 +450,7 @@ def linearize_multibody(
     >>> spreadsim.linearize_multibody(scenario).system.M.shape
     (16, 16)
     """
-    from .simulate import MultibodySubsystem
+    from .subsystem import MultibodySubsystem
 
     s, cond, x, y = _parked_scenario(scenario, x, y, drive_condition, hanger, beams)
     mb = s.multibody

@@ -5,7 +5,7 @@ The element-centroid stresses of a flexible beam are linear in its reduced coord
 Craig-Bampton modal stresses); their von Mises stress is
 :func:`~spreadsim.multibody.flexbody.von_mises`. :func:`stress_at_worst_instant` gives
 both beams' fields at the sample where the largest von Mises stress of the run occurs
-(the instant of ``summary["stress"]``, :func:`spreadsim.multibody.simulate.beam_stress`).
+(the instant of ``summary["stress"]``, :func:`spreadsim.multibody.results.beam_stress`).
 No plotting here (:func:`spreadsim.plot.stress.stress_figure`).
 """
 

@@ -16,7 +16,20 @@ __all__ = ["plot_multibody", "write_vtu_series", "write_machine_outputs", "write
 
 def plot_multibody(ds: xr.Dataset, folder: Path) -> list[Path]:
     """Write ``motion.png``, ``sway.png``, ``drives.png``, ``contacts.png`` and, for flexible
-    beams, ``deflection.png`` into ``folder``; returns the paths."""
+    beams, ``deflection.png`` into ``folder``; returns the paths.
+
+    Parameters
+    ----------
+    ds
+        The run's series (:meth:`~spreadsim.multibody.subsystem.MultibodySubsystem.collect`).
+    folder
+        Where the figures go (PNG, and SVG beside them).
+
+    Returns
+    -------
+    list of Path
+        The PNG files written, in the order above.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -24,15 +37,25 @@ def plot_multibody(ds: xr.Dataset, folder: Path) -> list[Path]:
 
     folder = Path(folder)
     t = ds["t"].values
+    figures = [("motion.png", _motion_figure), ("sway.png", _sway_figure)]
+    if "motor_torque" in ds:  # rigid-drive runs have no motors
+        figures.append(("drives.png", _drives_figure))
+    figures.append(("contacts.png", _contacts_figure))
+    if "rail_deflection" in ds:  # flexible beams only
+        figures.append(("deflection.png", _deflection_figure))
     paths = []
-
-    def save(fig: object, name: str) -> None:
+    for name, draw in figures:
+        fig = draw(plt, ds, t)
         p = folder / name
-        fig.tight_layout()  # type: ignore[attr-defined]
+        fig.tight_layout()
         save_figure(fig, p)
-        plt.close(fig)  # type: ignore[arg-type]
+        plt.close(fig)
         paths.append(p)
+    return paths
 
+
+def _motion_figure(plt: Any, ds: xr.Dataset, t: np.ndarray) -> Any:
+    """Trolley and cart position and speed, hopper acceleration over time."""
     fig, ax = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
     ax[0].plot(t, ds["trolley_x"], label="trolley x")
     ax[0].plot(t, ds["cart_y"], label="cart y")
@@ -47,8 +70,11 @@ def plot_multibody(ds: xr.Dataset, folder: Path) -> list[Path]:
     for a in ax:
         a.legend(loc="best", fontsize=8)
         a.grid(alpha=0.3)
-    save(fig, "motion.png")
+    return fig
 
+
+def _sway_figure(plt: Any, ds: xr.Dataset, t: np.ndarray) -> Any:
+    """The hopper's two sway angles over time."""
     fig, ax = plt.subplots(figsize=(7, 3.5))
     ax.plot(t, np.degrees(ds["theta_x"]), label="θx")
     ax.plot(t, np.degrees(ds["theta_y"]), label="θy")
@@ -56,21 +82,26 @@ def plot_multibody(ds: xr.Dataset, folder: Path) -> list[Path]:
     ax.set_ylabel("sway [deg]")
     ax.legend()
     ax.grid(alpha=0.3)
-    save(fig, "sway.png")
+    return fig
 
-    if "motor_torque" in ds:
-        fig, ax = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-        for name in ds["motor"].values:
-            ax[0].plot(t, ds["motor_torque"].sel(motor=name), label=str(name))
-            ax[1].plot(t, ds["rack_force"].sel(motor=name) / 1e3, label=str(name))
-        ax[0].set_ylabel("motor torque [N m]")
-        ax[1].set_ylabel("rack force [kN]")
-        ax[1].set_xlabel("t [s]")
-        for a in ax:
-            a.legend(fontsize=8)
-            a.grid(alpha=0.3)
-        save(fig, "drives.png")
 
+def _drives_figure(plt: Any, ds: xr.Dataset, t: np.ndarray) -> Any:
+    """Torque and rack force of every drive motor over time."""
+    fig, ax = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    for name in ds["motor"].values:
+        ax[0].plot(t, ds["motor_torque"].sel(motor=name), label=str(name))
+        ax[1].plot(t, ds["rack_force"].sel(motor=name) / 1e3, label=str(name))
+    ax[0].set_ylabel("motor torque [N m]")
+    ax[1].set_ylabel("rack force [kN]")
+    ax[1].set_xlabel("t [s]")
+    for a in ax:
+        a.legend(fontsize=8)
+        a.grid(alpha=0.3)
+    return fig
+
+
+def _contacts_figure(plt: Any, ds: xr.Dataset, t: np.ndarray) -> Any:
+    """Normal forces of the trolley wheels and of the cart wheels over time."""
     fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
     for variable, dim, a, title in (("wheel_force_z", "wheel", ax[0], "trolley wheels on the beams' rails"), ("cart_wheel_force_z", "cart_wheel", ax[1], "cart wheels on the frame rails")):
         for w in ds[dim].values:
@@ -80,24 +111,26 @@ def plot_multibody(ds: xr.Dataset, folder: Path) -> list[Path]:
         a.legend(fontsize=8)
         a.grid(alpha=0.3)
     ax[1].set_xlabel("t [s]")
-    save(fig, "contacts.png")
+    return fig
 
-    if "rail_deflection" in ds:
-        uz = ds["rail_deflection"].values
-        fig, ax = plt.subplots(2, 1, figsize=(7, 6))
-        i = int(np.argmin(uz.min(axis=(1, 2))))
-        for b, name in enumerate(ds["beam"].values):
-            ax[0].plot(ds["station_x"], uz[i, b] * 1e3, label=f"{name} beam, t = {t[i]:.2f} s")
-            ax[1].plot(t, uz[:, b].min(axis=1) * 1e3, label=f"{name} beam, min over span")
-        ax[0].set_xlabel("x along the beam [m]")
-        ax[0].set_ylabel("rail deflection [mm]")
-        ax[1].set_xlabel("t [s]")
-        ax[1].set_ylabel("max deflection [mm]")
-        for a in ax:
-            a.legend(fontsize=8)
-            a.grid(alpha=0.3)
-        save(fig, "deflection.png")
-    return paths
+
+def _deflection_figure(plt: Any, ds: xr.Dataset, t: np.ndarray) -> Any:
+    """Rail deflection along both beams at the instant of the largest one, and each beam's
+    largest deflection over time."""
+    uz = ds["rail_deflection"].values
+    fig, ax = plt.subplots(2, 1, figsize=(7, 6))
+    i = int(np.argmin(uz.min(axis=(1, 2))))
+    for b, name in enumerate(ds["beam"].values):
+        ax[0].plot(ds["station_x"], uz[i, b] * 1e3, label=f"{name} beam, t = {t[i]:.2f} s")
+        ax[1].plot(t, uz[:, b].min(axis=1) * 1e3, label=f"{name} beam, min over span")
+    ax[0].set_xlabel("x along the beam [m]")
+    ax[0].set_ylabel("rail deflection [mm]")
+    ax[1].set_xlabel("t [s]")
+    ax[1].set_ylabel("max deflection [mm]")
+    for a in ax:
+        a.legend(fontsize=8)
+        a.grid(alpha=0.3)
+    return fig
 
 
 def write_vtu_series(motion: Any, folder: Path) -> Path:

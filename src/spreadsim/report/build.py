@@ -564,27 +564,59 @@ def build_report(out: str | Path, html_path: str | Path | None = None) -> Path:
     Path
         The written HTML file.
     """
-    from ..chain import registry as stages_module
+    out = Path(out).resolve()
+    doc, scenario = _read_results(out)
+    stages: dict[str, Any] = doc.get("stages", {})
+    run = {r["name"]: r for r in doc.get("run", [])}
+    names, descriptions = _stage_order(run)
+    verdicts = verdict_rows(stages, names)
+    changes = fast_mode_changes(stages, names)
+    toc: list[tuple[str, str]] = []
+    counter = [0]  # figure numbers, on across the stage sections
+    sections = [_section("run", "Overview", _overview(out, doc, stages, run, names, descriptions, verdicts, changes), toc)]
+    docs = DOCS_SCENARIO.parent / "validation.md"
+    sections.append(_section("verdicts", "Verdict: checks against the paper and analytic references",
+                             _verdict_section(verdicts, docs if docs.is_file() else None), toc))
+    sections.append(_section("equations", "Equations of motion", _equations_section(out, "equations" in stages), toc))
+    for n in names:
+        if n == "equations":  # its own section above
+            continue
+        title, paper = SECTION_TITLES.get(n, (n, descriptions.get(n, "")))
+        sections.append(_section(f"stage-{n}", title, _stage_body(out, n, paper, stages, run, counter), toc))
+    used = {key: (value, stage) for stage, key, _, value in changes}
+    sections.append(_section("scenario", "Scenario", _scenario_section(scenario, used) if scenario else "<p class='note'>scenario.json missing.</p>", toc))
+    sections.append(_section("versions", "Versions and timings", _versions_and_timings(doc, run, names), toc))
+    target = Path(html_path) if html_path is not None else out / "report.html"
+    target.write_text(_page(out, doc, scenario, toc, sections), encoding="utf-8")
+    return target
+
+
+def _read_results(out: Path) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The run record ``out/summary.json`` and the scenario of ``out/scenario.json`` with
+    its defaults filled in (as written when it no longer parses; empty when missing)."""
     from ..scenario import ScenarioError, parse_scenario
 
-    out = Path(out).resolve()
     doc = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     raw = json.loads((out / "scenario.json").read_text(encoding="utf-8")) if (out / "scenario.json").is_file() else {}
     try:
         scenario = parse_scenario(raw).to_dict()
-    except ScenarioError:
+    except ScenarioError:  # a scenario of an older spreadsim: show it as it was written
         scenario = raw
-    stages: dict[str, Any] = doc.get("stages", {})
-    run = {r["name"]: r for r in doc.get("run", [])}
-    fast = bool(doc.get("fast"))
+    return doc, scenario
+
+
+def _stage_order(run: dict[str, Any]) -> tuple[list[str], dict[str, str]]:
+    """The stages in the chain's order, then any others of the run record, and what each does."""
+    from ..chain import registry as stages_module
+
     names = [s.name for s in stages_module.STAGES]
     names += [n for n in run if n not in names]
     descriptions = {s.name: s.description for s in stages_module.STAGES}
-    toc: list[tuple[str, str]] = []
-    sections: list[str] = []
-    counter = [0]
+    return names, descriptions
 
-    # ---- run overview
+
+def _run_table(out: Path, run: dict[str, Any], names: list[str], descriptions: dict[str, str]) -> list[str]:
+    """Rows of the overview's table: each stage's status, wall time, cache key and log."""
     rows = ["<table><tr><th>stage</th><th>what</th><th>status</th><th>wall time</th><th>cache key</th><th>log</th></tr>"]
     for n in names:
         r = run.get(n, {"status": "not run", "key": "", "message": ""})
@@ -597,11 +629,17 @@ def build_report(out: str | Path, html_path: str | Path | None = None) -> Path:
                     f"<td class='status-{_e(status.split()[0])}'>{_e(STATUS_TEXT.get(status, status))}{note}</td>"
                     f"<td class='num'>{_e(_fmt(wall)) + ' s' if wall is not None else '–'}</td><td><code>{_e(r.get('key', ''))}</code></td><td>{log_cell}</td></tr>")
     rows.append("</table>")
-    status = _chain_status(doc)
-    verdicts = verdict_rows(stages, names)
+    return rows
+
+
+def _overview(out: Path, doc: dict[str, Any], stages: dict[str, Any], run: dict[str, Any], names: list[str],
+              descriptions: dict[str, str], verdicts: list[dict[str, Any]], changes: list[tuple[str, str, Any, Any]]) -> str:
+    """Body of the overview: chain status, overall verdict, fast-mode banner, the failed
+    stage's error, the stage table and the results handed between stages."""
+    fast = bool(doc.get("fast"))
+    rows = _run_table(out, run, names, descriptions)
     line, cls = overall_verdict(verdicts)
-    changes = fast_mode_changes(stages, names)
-    overview = [f"<p>Chain status: <b>{_e(status)}</b>{' — fast mode (coarse meshes, short times)' if fast else ''}; "
+    overview = [f"<p>Chain status: <b>{_e(_chain_status(doc))}</b>{' — fast mode (coarse meshes, short times)' if fast else ''}; "
                 f"wall time of this run {_e(_fmt(doc.get('wall_time_s')))} s. Cached stages show the wall time of the run that computed them.</p>",
                 f"<p class='overall {cls}'><a href='#verdicts'>{_e(line)}</a></p>"]
     if fast:
@@ -611,37 +649,38 @@ def build_report(out: str | Path, html_path: str | Path | None = None) -> Path:
         overview.append(f"<div class='error'><b>Stage {_e(err.get('stage'))} failed:</b> {_e(err.get('reason'))}"
                         f"<pre>{_e(err.get('log_tail', ''))}</pre>Earlier stages' results are complete and are reused by the next run.</div>")
     flow = _data_flow(stages)
-    sections.append(_section("run", "Overview", "\n".join(overview + rows)
-                             + (f"<details><summary>Results handed between stages</summary>{flow}</details>" if flow else ""), toc))
-    docs = DOCS_SCENARIO.parent / "validation.md"
-    sections.append(_section("verdicts", "Verdict: checks against the paper and analytic references",
-                             _verdict_section(verdicts, docs if docs.is_file() else None), toc))
-    sections.append(_section("equations", "Equations of motion", _equations_section(out, "equations" in stages), toc))
-    for n in names:
-        if n == "equations":
-            continue
-        title, paper = SECTION_TITLES.get(n, (n, descriptions.get(n, "")))
-        if n not in stages:
-            r = run.get(n, {})
-            why = r.get("message") or "not selected"
-            body = f"<p class='note'>Stage <code>{_e(n)}</code> did not run in this output folder ({_e(STATUS_TEXT.get(r.get('status', 'not run'), 'not run'))}: {_e(why)}); this section is empty.</p>"
-        else:
-            extra: list[tuple[Path, str]] = []
-            if n == "beam" and (out / "beam" / "beam_modal.npz").is_file() and not (out / "beam" / "mesh.png").is_file():
-                from ..plot.mesh import beam_mesh_figure
+    return "\n".join(overview + rows) + (f"<details><summary>Results handed between stages</summary>{flow}</details>" if flow else "")
 
-                files = out / "report_files"
-                files.mkdir(exist_ok=True)
-                mesh_png = files / "beam_mesh.png"
-                if not mesh_png.is_file() or mesh_png.stat().st_mtime < (out / "beam" / "beam_modal.npz").stat().st_mtime:
-                    beam_mesh_figure(out / "beam" / "beam_modal.npz", mesh_png)
-                extra.append((mesh_png, FIGURE_CAPTIONS["beam/mesh.png"]))
-            body = (f"<p>{_e(paper)}. Results in <code>{_e(n)}/</code>.</p>" + _figures(out, n, stages[n], extra, counter)
-                    + _coupling_comparison(stages[n]) + (_mode_tables(stages[n]) if n == "vibration" else "") + _scalars(stages[n]))
-        sections.append(_section(f"stage-{n}", title, body, toc))
-    used = {key: (value, stage) for stage, key, _, value in changes}
-    sections.append(_section("scenario", "Scenario", _scenario_section(scenario, used) if scenario else "<p class='note'>scenario.json missing.</p>", toc))
-    # ---- versions and timings
+
+def _stage_body(out: Path, n: str, paper: str, stages: dict[str, Any], run: dict[str, Any], counter: list[int]) -> str:
+    """Section body of stage ``n``: its figures, coupling comparison, mode tables and
+    scalars, or why it is empty when the stage did not run in ``out``."""
+    if n not in stages:
+        r = run.get(n, {})
+        why = r.get("message") or "not selected"
+        return f"<p class='note'>Stage <code>{_e(n)}</code> did not run in this output folder ({_e(STATUS_TEXT.get(r.get('status', 'not run'), 'not run'))}: {_e(why)}); this section is empty.</p>"
+    extra = _beam_mesh_figure(out) if n == "beam" else []
+    return (f"<p>{_e(paper)}. Results in <code>{_e(n)}/</code>.</p>" + _figures(out, n, stages[n], extra, counter)
+            + _coupling_comparison(stages[n]) + (_mode_tables(stages[n]) if n == "vibration" else "") + _scalars(stages[n]))
+
+
+def _beam_mesh_figure(out: Path) -> list[tuple[Path, str]]:
+    """The beam mesh figure drawn from the modal file into ``out/report_files`` when the
+    beam stage wrote none (redrawn only when the modal file is newer), with its caption."""
+    if not (out / "beam" / "beam_modal.npz").is_file() or (out / "beam" / "mesh.png").is_file():
+        return []
+    from ..plot.mesh import beam_mesh_figure
+
+    files = out / "report_files"
+    files.mkdir(exist_ok=True)
+    mesh_png = files / "beam_mesh.png"
+    if not mesh_png.is_file() or mesh_png.stat().st_mtime < (out / "beam" / "beam_modal.npz").stat().st_mtime:
+        beam_mesh_figure(out / "beam" / "beam_modal.npz", mesh_png)
+    return [(mesh_png, FIGURE_CAPTIONS["beam/mesh.png"])]
+
+
+def _versions_and_timings(doc: dict[str, Any], run: dict[str, Any], names: list[str]) -> str:
+    """Body of the last section: component versions, each stage's wall time, scenario hash and host."""
     vers = doc.get("versions", {})
     vt = "<table><tr><th>component</th><th>version</th></tr>" + "".join(f"<tr><td>{_e(k)}</td><td>{_e(v)}</td></tr>" for k, v in vers.items()) + "</table>"
     tt = ["<table><tr><th>stage</th><th>wall time [s]</th><th>computed in this run</th></tr>"]
@@ -651,12 +690,17 @@ def build_report(out: str | Path, html_path: str | Path | None = None) -> Path:
             tt.append(f"<tr><td>{_e(n)}</td><td class='num'>{_fmt(r['wall_time_s'])}</td><td>{'yes' if r.get('status') == 'ran' else 'no (' + _e(r.get('status')) + ')'}</td></tr>")
     tt.append(f"<tr><th>this run</th><th class='num'>{_e(_fmt(doc.get('wall_time_s')))}</th><th></th></tr></table>")
     prov = doc.get("provenance", {})
-    sections.append(_section("versions", "Versions and timings", vt + "\n".join(tt) +
-                             f"<p class='file'>scenario hash {_e(prov.get('scenario_hash', ''))}, host {_e(prov.get('host', ''))}, "
-                             f"run started {_e(doc.get('started_utc', ''))}.</p>", toc))
+    return (vt + "\n".join(tt) + f"<p class='file'>scenario hash {_e(prov.get('scenario_hash', ''))}, host {_e(prov.get('host', ''))}, "
+            f"run started {_e(doc.get('started_utc', ''))}.</p>")
+
+
+def _page(out: Path, doc: dict[str, Any], scenario: dict[str, Any], toc: list[tuple[str, str]], sections: list[str]) -> str:
+    """The whole HTML page: head with the style sheet, title, the table of contents and the sections."""
+    vers = doc.get("versions", {})
+    prov = doc.get("provenance", {})
     nav = "<nav><ol>" + "".join(f"<li><a href='#{a}'>{_e(t)}</a></li>" for a, t in toc) + "</ol></nav>"
     now = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
-    page = (
+    return (
         "<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
         "<meta name='viewport' content='width=device-width, initial-scale=1'>"
         f"<title>spreadsim report — {_e(prov.get('scenario_name', scenario.get('name', '')))}</title><style>{CSS}</style></head><body>"
@@ -665,6 +709,3 @@ def build_report(out: str | Path, html_path: str | Path | None = None) -> Path:
         f"computed by spreadsim {_e(vers.get('spreadsim', ''))}; page built {now} from the results in <code>{_e(out)}</code>.</p>"
         f"{nav}{''.join(sections)}</body></html>\n"
     )
-    target = Path(html_path) if html_path is not None else out / "report.html"
-    target.write_text(page, encoding="utf-8")
-    return target

@@ -37,7 +37,7 @@ def _twoway(scenario: Scenario, flex: Any, slosh: SloshSlot, macro_step: float |
     """Two-way co-simulation of the multibody model with ``slosh`` (the equivalent model
     or the CFD subsystem), with the scenario's ``multibody.coupling_*`` settings; returns
     the multibody subsystem (its final state) and the coupling log."""
-    from ..multibody.simulate import MultibodySubsystem
+    from ..multibody.subsystem import MultibodySubsystem
     from ..scenario import with_values
 
     mb = scenario.multibody
@@ -61,7 +61,7 @@ def _twoway(scenario: Scenario, flex: Any, slosh: SloshSlot, macro_step: float |
 
 
 def _twoway_results(scenario: Scenario, sub: Any, log: CouplingLog, model: str, macro_step: float) -> Any:
-    from ..multibody.simulate import MultibodyResults, summarize
+    from ..multibody.results import MultibodyResults, summarize
     from ..results import provenance
 
     mb = scenario.multibody
@@ -90,7 +90,7 @@ def _twoway_results(scenario: Scenario, sub: Any, log: CouplingLog, model: str, 
 def cosimulate_paper(scenario: Scenario, flex: Any, slosh: Any = None) -> Any:
     """Two-way coupling of the scenario's multibody model with the equivalent mechanical
     slosh model ``slosh`` (default: from ``slosh.rom_*``); returns
-    :class:`~spreadsim.multibody.simulate.MultibodyResults` with the multibody model's
+    :class:`~spreadsim.multibody.results.MultibodyResults` with the multibody model's
     full sensor series (as a monolithic run) plus the co-simulation record per
     macro-step (dimension ``t_macro``), and a summary with the coupling error."""
     from ..slosh.equivalent import EquivalentSloshModel

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..checks import check, fast_changes
 from ..errors import SpreadsimError
-from ..scenario import BeamMesh, Scenario, ScenarioError
+from ..scenario import BeamMesh, Beams, Scenario, ScenarioError
 from ..section import beam_steel_mass, section_properties, section_rectangles
 from ..fem import assembly, bc, modal, reduction, timoshenko
 from ..fem.mesh import BeamMeshData, estimate_dofs, mesh_beam
@@ -141,9 +141,31 @@ def analyse_beam(
     [7.5, 12.5, 26.9]
     """
     b = scenario.machine.beams
-    sec = b.section
     req = mesh_request or stage_mesh(scenario, fast)
-    # refuse what cannot work before any meshing
+    _refuse_before_meshing(b, req, moving_load_speed)
+    timing: dict[str, float] = {}
+    mesh, fe = _mesh_and_assemble(b, req, timing)
+    props = section_properties(b.section)
+    centroid = (props.centroid_y, props.centroid_z)
+    ties, supported = _supported_model(fe, b, centroid, timing)
+    factor, modes = _supported_modes(supported, b, fast, timing)
+    classes, eff, stress = _mode_properties(fe, supported, modes, b, centroid)
+    rail_line, stations, free, cb, cb_hz = _craig_bampton_of_free_beam(fe, supported, ties, b, fast, timing)
+    beam1d_hz, beam1d_classes, analytic = _beam_theory_cross_check(b, len(modes.omega2))
+    result = BeamAnalysis(
+        scenario, mesh, fe, supported, modes, classes, eff, stress, cb, free, rail_line, stations,
+        beam1d_hz, analytic, cb_hz, timing,
+    )
+    result.extra["timoshenko_1d_classes"] = beam1d_classes
+    if moving_load_speed is not None:
+        _run_moving_load(result, factor, moving_load_speed)
+    return result
+
+
+def _refuse_before_meshing(b: Beams, req: BeamMesh, moving_load_speed: float | None) -> None:
+    """Refuse a request that cannot work (moving load on other supports, more rail-line
+    stations than the mesh has nodes, a mesh too large for the free memory) before any
+    meshing, so that the error comes in a second rather than after the assembly."""
     if moving_load_speed is not None and b.support != "simply_supported":
         raise ScenarioError("machine.beams.support", "the moving-load run needs a simply supported beam")
     if b.interface_stations > 2 * req.elements_along - 1:  # interior rail-line nodes of a HexS2 mesh
@@ -152,7 +174,7 @@ def analyse_beam(
             f"{b.interface_stations} rail-line stations exceed the {2 * req.elements_along - 1} rail-line nodes between "
             "the supports: raise machine.beams.mesh.elements_along or lower the count",
         )
-    rects = section_rectangles(sec)
+    rects = section_rectangles(b.section)
     n_est = estimate_dofs(rects, req)
     need = estimate_memory(n_est, req.elements_along, 6 * 2 + 3 * b.interface_stations + b.cb_modes + b.n_modes)
     avail = _available_memory()
@@ -162,19 +184,36 @@ def analyse_beam(
             f"mesh too large: about {n_est} DOFs need an estimated {need / 2**30:.1f} GiB, "
             f"more than the {0.8 * avail / 2**30:.1f} GiB usable here; reduce the element counts",
         )
-    timing: dict[str, float] = {}
+
+
+def _mesh_and_assemble(b: Beams, req: BeamMesh, timing: dict[str, float]) -> tuple[BeamMeshData, assembly.FEModel]:
+    """HexS2 mesh of the beam's section over its span and the assembled FE model (``timing``: ``mesh``, ``assembly``)."""
     t0 = time.perf_counter()
-    mesh = mesh_beam(sec, b.span, req)
+    mesh = mesh_beam(b.section, b.span, req)
     timing["mesh"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     fe = assembly.build_fe_model(mesh, b.material)
     timing["assembly"] = time.perf_counter() - t0
-    props = section_properties(sec)
-    centroid = (props.centroid_y, props.centroid_z)
+    return mesh, fe
+
+
+def _supported_model(fe: assembly.FEModel, b: Beams, centroid: tuple[float, float],
+                     timing: dict[str, float]) -> tuple[tuple[bc.Tie, bc.Tie], bc.ConstrainedModel]:
+    """The end ties and the beam on its supports (``machine.beams.support``; ``timing``: ``constraints``)."""
     t0 = time.perf_counter()
     ties = bc.end_ties(fe, b.tie, centroid)
     supported = bc.constrain(fe, ties, bc.SUPPORT_FIXED[b.support], b.interface_mass, b.interface_inertia)
     timing["constraints"] = time.perf_counter() - t0
+    return ties, supported
+
+
+def _supported_modes(supported: bc.ConstrainedModel, b: Beams, fast: bool,
+                     timing: dict[str, float]) -> tuple[modal.ShiftInvert, modal.ModalResult]:
+    """Modes of the supported beam and the factor they came from (kept for the moving load; ``timing``: ``modal``).
+
+    A free-free beam shifts below zero (its six rigid-body modes would make the shift
+    singular) and gets six modes more, so that it has as many elastic ones.
+    """
     t0 = time.perf_counter()
     sigma = 0.0 if b.support != "free_free" else -((2 * np.pi * 0.5) ** 2)
     n_modes = min(b.n_modes, FAST_N_MODES) if fast else b.n_modes
@@ -183,6 +222,14 @@ def analyse_beam(
     factor = modal.ShiftInvert(supported.K, supported.M, sigma)
     modes = modal.solve_modes(supported.K, supported.M, n_modes, factor=factor)
     timing["modal"] = time.perf_counter() - t0
+    return factor, modes
+
+
+def _mode_properties(fe: assembly.FEModel, supported: bc.ConstrainedModel, modes: modal.ModalResult, b: Beams,
+                     centroid: tuple[float, float]) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """Class (vertical/lateral bending, torsion, ...), effective mass about the span's
+    middle and element stress of every mode of the supported beam."""
+    sec = b.section
     disp = supported.node_displacements(modes.shapes)
     nodes = fe.nodes
     web = (np.abs(nodes[:, 1]) < sec.web_thickness / 2 * (1 + 1e-9)) & (nodes[:, 2] > sec.flange_thickness * (1 + 1e-9)) & (nodes[:, 2] < (sec.height - sec.flange_thickness) * (1 - 1e-9))
@@ -192,7 +239,19 @@ def analyse_beam(
     L = u_ext.T @ (supported.M_ext @ supported.rigid_vectors(origin))
     eff = L**2
     stress = assembly.element_stress(fe, u_ext[: fe.n_dofs])
-    # Craig-Bampton of the free beam, supports applied to the reduced model
+    return classes, eff, stress
+
+
+def _craig_bampton_of_free_beam(
+    fe: assembly.FEModel, supported: bc.ConstrainedModel, ties: tuple[bc.Tie, bc.Tie], b: Beams, fast: bool, timing: dict[str, float],
+) -> tuple[np.ndarray, np.ndarray, bc.ConstrainedModel, reduction.CraigBampton, np.ndarray]:
+    """Craig-Bampton reduction of the free beam with the rail-line stations as interfaces,
+    and its frequencies with the supports applied to the reduced model (``timing``: ``reduction``).
+
+    Returns the rail-line nodes, the station nodes, the free constrained model, the
+    reduction and the reduced model's supported frequencies [Hz].
+    """
+    sec = b.section
     t0 = time.perf_counter()
     rail_line = reduction.rail_line_nodes(supported, sec.rail_offset, sec.height + sec.rail_height)
     stations = reduction.rail_stations(supported, rail_line, b.interface_stations)
@@ -207,10 +266,15 @@ def analyse_beam(
     cb = reduction.craig_bampton(free, min(b.cb_modes, FAST_CB_MODES) if fast else b.cb_modes)
     cb_hz = cb.frequencies_hz(bc.SUPPORT_LABELS[b.support])
     timing["reduction"] = time.perf_counter() - t0
-    # 1D Timoshenko cross-check and analytic values
-    bp = timoshenko.beam_properties(sec, b.material)
+    return rail_line, stations, free, cb, cb_hz
+
+
+def _beam_theory_cross_check(b: Beams, n_modes: int) -> tuple[np.ndarray, list[str], dict[str, float]]:
+    """1D Timoshenko beam's frequencies [Hz] (at most 20 of ``n_modes``) and classes, and
+    the first simply supported frequencies of the beam formulas, to check the 3D model against."""
+    bp = timoshenko.beam_properties(b.section, b.material)
     beam1d = timoshenko.timoshenko_1d(bp, b.span, 200, b.support)
-    beam1d_hz, beam1d_shapes = beam1d.modes(min(len(modes.omega2), 20))
+    beam1d_hz, beam1d_shapes = beam1d.modes(min(n_modes, 20))
     beam1d_classes = beam1d.classify(beam1d_shapes)
     analytic = {
         "vertical_bending_1_hz": timoshenko.timoshenko_ss_frequency(1, b.span, bp.E, bp.rho, bp.A, bp.I_yy, bp.kGA_z),
@@ -218,20 +282,19 @@ def analyse_beam(
         "torsion_1_hz": timoshenko.torsion_ss_frequency(1, b.span, bp.G, bp.E, bp.rho, bp.J_t, bp.I_w, bp.I_p),
         "vertical_bending_1_euler_hz": timoshenko.euler_ss_frequency(1, b.span, bp.E, bp.rho, bp.A, bp.I_yy),
     }
-    result = BeamAnalysis(
-        scenario, mesh, fe, supported, modes, classes, eff, stress, cb, free, rail_line, stations,
-        beam1d_hz, analytic, cb_hz, timing,
-    )
-    result.extra["timoshenko_1d_classes"] = beam1d_classes
-    if moving_load_speed is not None:
-        t0 = time.perf_counter()
-        ml = moving_load_on(result, factor, moving_load_speed)
-        result.moving_load = ml
-        first_vertical = next((f for f, c in zip(modes.frequencies_hz, classes) if c == "vertical_bending"), None)
-        if first_vertical is not None:
-            result.moving_load_fryba_daf = fryba_daf(moving_load_speed, b.span, 2 * np.pi * first_vertical)
-        timing["moving_load"] = time.perf_counter() - t0
-    return result
+    return beam1d_hz, beam1d_classes, analytic
+
+
+def _run_moving_load(result: BeamAnalysis, factor: modal.ShiftInvert, speed: float) -> None:
+    """The trolley weight across the supported beam at ``speed`` [m/s] into ``result``, with
+    Fryba's undamped amplification for the first vertical bending mode (``timing``: ``moving_load``)."""
+    t0 = time.perf_counter()
+    result.moving_load = moving_load_on(result, factor, speed)
+    first_vertical = next((f for f, c in zip(result.modes.frequencies_hz, result.classes) if c == "vertical_bending"), None)
+    if first_vertical is not None:
+        b = result.scenario.machine.beams
+        result.moving_load_fryba_daf = fryba_daf(speed, b.span, 2 * np.pi * first_vertical)
+    result.timing["moving_load"] = time.perf_counter() - t0
 
 
 def moving_load_on(result: BeamAnalysis, factor: modal.ShiftInvert, speed: float, zeta: float | None = None) -> MovingLoadResult:
