@@ -51,7 +51,7 @@ def test_twoway_with_the_cfd_agrees_with_twoway_with_the_model_calibrated_on_it(
     sets = (*RIGID, "simulation.t_end=2.0", "slosh.cells_x=16", "slosh.cells_z=12", "drive.x.start_time=0.1",
             "drive.x.a_max=1.0", "multibody.coupling_dt=0.04")
     s = scenario_with(*sets, "slosh.t_end=8.0")
-    summary = run_case(case_from_scenario(s), tmp_path / "calibration", progress=False,
+    summary = run_case(case_from_scenario(s), tmp_path / "calibration", progress=None,
                        depth=s.machine.hopper.geometry.depth, figures=False, vtk=False)
     assert summary["calibration"]["calibrated"], summary["calibration"]["reason"]
     inputs = StageInputs.from_paths({"slosh.slosh_model": tmp_path / "calibration" / "slosh_model.json"})

@@ -61,10 +61,9 @@ def _write_result(folder: Path, name: str, value) -> None:
 def fake_drive(scenario, folder: Path, options: StageOptions) -> dict:
     """Reads drive.x.v_max only; produces drive.result."""
     _behave("drive", folder)
-    cb = options.progress_callback(2.0, "s simulated")
     for t in (0.5, 1.0, 2.0):
-        if cb is not None:
-            cb(t)
+        if options.on_progress is not None:
+            options.on_progress(t, 2.0, "s simulated")
     _write_result(folder, "drive", scenario.drive.x.v_max)
     return {"v_max": scenario.drive.x.v_max}
 

@@ -94,7 +94,9 @@ class StageInputs:
 
 
 #: ``callback(done, total, unit)``: a stage reports that ``done`` of ``total`` (in ``unit``,
-#: e.g. ``"s simulated"`` or ``"iterations"``) is finished.
+#: e.g. ``"s simulated"`` or ``"iterations"``) is finished. The one progress signature of
+#: spreadsim: the chain's progress display takes it (``StageOptions.on_progress``), and so
+#: does every function that reports progress (``progress=``), down to the CFD solver's run.
 ProgressCallback = Callable[[float, float, str], None]
 
 
@@ -107,27 +109,19 @@ class StageOptions:
     fast
         Coarse meshes and short times, for a first look.
     progress
-        The stage may print its own progress (standalone commands); ``spreadsim run``
-        sets it False and passes ``on_progress`` instead.
+        The stage may print its own progress (standalone use); ``spreadsim run`` sets it
+        False and passes ``on_progress`` instead. No stage of spreadsim reads it any
+        more: the slosh stage hands ``on_progress`` on, the vibration stage logs its
+        steps (INFO records, which the chain writes into the stage log).
     inputs
         The artifacts the stage may consume (of its finished upstream stages, or given on
         the command line); the stage asks for each by name.
     on_progress
-        Progress sink of the chain's single progress display, or None.
+        Progress sink of the chain's single progress display, or None; a stage hands it
+        on as the ``progress=`` of what it calls (the same :data:`ProgressCallback`).
     """
 
     fast: bool = False
     progress: bool = True
     inputs: StageInputs = field(default_factory=StageInputs)
     on_progress: ProgressCallback | None = None
-
-    def progress_callback(self, total: float, unit: str = "s simulated") -> Callable[[float], None] | None:
-        """A ``callback(done)`` reporting ``done`` of ``total`` to :attr:`on_progress` (None if unset)."""
-        sink = self.on_progress
-        if sink is None:
-            return None
-
-        def report(done: float) -> None:
-            sink(float(done), float(total), unit)
-
-        return report

@@ -60,11 +60,11 @@ def _run(args: argparse.Namespace) -> int:
         raise ScenarioError("", "spreadsim slosh needs SCENARIO (a TOML file or 'paper') unless --case dambreak")
     scenario = scenario_from_args(args)
     from ..stages.slosh_case import case_from_scenario
-    from ..stages.slosh import run_case
+    from ..stages.slosh import progress_printer, run_case
 
     case = case_from_scenario(scenario, fast=args.fast)
     with output_folder(args, "slosh") as folder:
-        summary = run_case(case, folder, progress=not args.quiet, depth=scenario.machine.hopper.geometry.depth,
+        summary = run_case(case, folder, progress=None if args.quiet else progress_printer(), depth=scenario.machine.hopper.geometry.depth,
                            figures=not (args.no_plots or args.no_figures), vtk=not (args.no_plots or args.no_vtk),
                            max_volume_change=scenario.slosh.max_volume_change,
                            scenario=scenario)

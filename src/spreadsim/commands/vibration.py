@@ -1,11 +1,81 @@
-"""``spreadsim vibration SCENARIO --model rigid5|flex7|multibody -o OUT``."""
+"""``spreadsim vibration SCENARIO --model rigid5|flex7|multibody -o OUT``.
+
+The analysis logs each step as it starts (INFO records of :data:`STEP_LOGGERS`:
+``rigid5: modes``); the command prints them on standard error as ``  rigid5: modes ...``
+unless ``--quiet``, as ``spreadsim run`` writes them into ``OUT/logs/vibration.log``.
+"""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import logging
+from collections.abc import Callable, Iterator
 
 from ..cli import (add_command, add_output_arguments, add_plots_argument, add_scenario_arguments, add_verbosity_arguments, inputs_from_args,
                    output_folder, progress_printer, scenario_from_args)
+
+#: The loggers whose INFO records are the steps of the vibration analysis (the stage's and
+#: the analysis'); other modules' INFO records (the beam FE of the multibody model, the
+#: ODE solver) are not steps and stay off the terminal, as the CLI's logging keeps them.
+STEP_LOGGERS = ("spreadsim.stages.vibration", "spreadsim.vibration")
+
+
+def _is_step(record: logging.LogRecord) -> bool:
+    """Whether ``record`` is a step message of the analysis (INFO of :data:`STEP_LOGGERS`)."""
+    return record.levelno == logging.INFO and any(record.name == name or record.name.startswith(name + ".") for name in STEP_LOGGERS)
+
+
+class _StepPrinter(logging.Handler):
+    """Says each step message with ``say`` (the commands' progress messages: ``  step ...``)."""
+
+    def __init__(self, say: Callable[[str], None]) -> None:
+        super().__init__(logging.INFO)
+        self.say = say
+        self.addFilter(_is_step)
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            self.say(record.getMessage())
+        except Exception:  # a failed print must not end the analysis (logging's own rule)
+            self.handleError(record)
+
+
+@contextlib.contextmanager
+def _steps_on_terminal(args: argparse.Namespace) -> Iterator[None]:
+    """Print the analysis' step messages on standard error while the command runs (none
+    with ``--quiet``).
+
+    The step loggers are opened to INFO for the time of the command, and the handlers
+    the CLI put on the ``spreadsim`` logger leave the steps out: with ``--verbose`` they
+    would print each step a second time, in the log format.
+    """
+    if getattr(args, "quiet", False):
+        yield
+        return
+    top = logging.getLogger("spreadsim")
+    printer = _StepPrinter(progress_printer(args))
+    others = list(top.handlers)
+    loggers = [logging.getLogger(name) for name in STEP_LOGGERS]
+    levels = [lg.level for lg in loggers]
+
+    def not_step(record: logging.LogRecord) -> bool:
+        return not _is_step(record)
+
+    for handler in others:
+        handler.addFilter(not_step)
+    for lg in loggers:
+        if lg.getEffectiveLevel() > logging.INFO:
+            lg.setLevel(logging.INFO)
+    top.addHandler(printer)
+    try:
+        yield
+    finally:
+        top.removeHandler(printer)
+        for lg, level in zip(loggers, levels):
+            lg.setLevel(level)
+        for handler in others:
+            handler.removeFilter(not_step)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -43,8 +113,8 @@ def _run(args: argparse.Namespace) -> int:
 
     scenario = scenario_from_args(args)
     inputs = inputs_from_args({"beam.modal_file": ("--modal-file", args.modal_file), "slosh.slosh_model": ("--slosh-model", args.slosh_model)})
-    with output_folder(args, "vibration") as folder:
-        results = vibration_results(args.model, scenario, fast=args.fast, progress=progress_printer(args), inputs=inputs, folder=folder)
+    with output_folder(args, "vibration") as folder, _steps_on_terminal(args):
+        results = vibration_results(args.model, scenario, fast=args.fast, inputs=inputs, folder=folder)
         summary = write_vibration(results, folder, scenario, plots=not args.no_plots)
     f_max = summary["frequency_range_hz"][1]
     modes = ", ".join(f"{lab} {f:.3g} Hz" for lab, f in zip(summary["mode_labels"], summary["frequencies_hz"]) if f <= f_max)

@@ -1,7 +1,8 @@
 """Run an OpenFOAM case: find the installation, run utilities and the solver.
 
 The solver runs as a child process whose log is streamed into ``log.<application>``
-and parsed line by line for the simulated time (progress) and the Courant number
+and parsed line by line for the simulated time (progress: ``progress(t, t_end, "s
+simulated")``, a :data:`~spreadsim.artifacts.ProgressCallback`) and the Courant number
 (divergence). Failures raise :class:`spreadsim.errors.StageError` with the tail of
 the log: OpenFOAM missing (:class:`OpenFOAMNotFound`), a diverging run
 (:class:`SolverDiverged`: Courant blow-up, NaN, floating-point trap), a killed run
@@ -21,10 +22,11 @@ import subprocess
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..artifacts import ProgressCallback
 from ..errors import StageError
 
 __all__ = [
@@ -40,6 +42,8 @@ __all__ = [
 ]
 
 STAGE = "slosh"
+#: The unit of the solver's progress: simulated time.
+PROGRESS_UNIT = "s simulated"
 #: Courant number above which a run counts as diverged.
 COURANT_LIMIT = 50.0
 _TIME_RE = re.compile(r"^Time = ([-+0-9.eE]+)\s*$")
@@ -138,15 +142,16 @@ def _solver_command(case: Path, application: str, n_procs: int) -> list[str]:
     return [application, "-case", str(case)]
 
 
-def _read_log_line(line: str, info: RunInfo, progress: Callable[[float], None] | None) -> str:
-    """Take time, step and Courant number from one line of the solver's output into ``info``;
-    returns why the run diverged ("" while it has not)."""
+def _read_log_line(line: str, info: RunInfo, progress: ProgressCallback | None, t_end: float | None) -> str:
+    """Take time, step and Courant number from one line of the solver's output into ``info``
+    (a new time step is reported as ``progress(t, t_end, "s simulated")``); returns why the
+    run diverged ("" while it has not)."""
     m = _TIME_RE.match(line)
     if m:
         info.t_reached = float(m.group(1))
         info.n_steps += 1
-        if progress is not None:
-            progress(info.t_reached)
+        if progress is not None and t_end is not None:
+            progress(info.t_reached, t_end, PROGRESS_UNIT)
         return ""
     m = _DT_RE.match(line)
     if m:
@@ -166,11 +171,12 @@ def _read_log_line(line: str, info: RunInfo, progress: Callable[[float], None] |
     return ""
 
 
-def _watch_solver(cmd: list[str], env: dict[str, str], log: Path, info: RunInfo, progress: Callable[[float], None] | None,
-                  timeout: float | None) -> tuple[int, str]:
-    """Run ``cmd``, writing its output to ``log`` and reading it as it comes; end it when it
-    diverges or outlives ``timeout``. Returns the exit code and why it diverged ("timeout"
-    past the limit, "" if it did not)."""
+def _watch_solver(cmd: list[str], env: dict[str, str], log: Path, info: RunInfo, progress: ProgressCallback | None,
+                  t_end: float | None, timeout: float | None) -> tuple[int, str]:
+    """Run ``cmd``, writing its output to ``log`` and reading it as it comes (each time step
+    reported to ``progress`` against ``t_end``); end it when it diverges or outlives
+    ``timeout``. Returns the exit code and why it diverged ("timeout" past the limit, ""
+    if it did not)."""
     diverged = ""
     with open(log, "w") as fh:
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env, text=True,
@@ -189,7 +195,7 @@ def _watch_solver(cmd: list[str], env: dict[str, str], log: Path, info: RunInfo,
         try:
             for line in proc.stdout:
                 fh.write(line)
-                diverged = _read_log_line(line, info, progress)
+                diverged = _read_log_line(line, info, progress, t_end)
                 if diverged:
                     break
         except BaseException:
@@ -230,7 +236,7 @@ def run_solver(
     application: str = "interFoam",
     n_procs: int = 1,
     t_end: float | None = None,
-    progress: Callable[[float], None] | None = None,
+    progress: ProgressCallback | None = None,
     timeout: float | None = None,
 ) -> RunInfo:
     """Run the solver of ``case`` (in parallel with MPI when ``n_procs > 1``).
@@ -245,21 +251,29 @@ def run_solver(
         MPI ranks.
     t_end
         Expected end time [s]; a run that stops earlier without an error is a failure.
+        Needed with ``progress`` (the total it reports against).
     progress
-        Called with the simulated time after each time step.
+        Called as ``progress(t, t_end, "s simulated")`` after each time step.
     timeout
         Wall-time limit [s]; the run is ended and reported as killed past it.
 
     Returns
     -------
     RunInfo
+
+    Raises
+    ------
+    ValueError
+        When ``progress`` is given without ``t_end``.
     """
+    if progress is not None and t_end is None:
+        raise ValueError("run_solver: progress needs t_end, the total it reports the simulated time against")
     check_openfoam((application,), parallel=n_procs > 1)
     env = openfoam_environment(n_procs)
     cmd = _solver_command(case, application, n_procs)
     info = RunInfo(application=application, n_procs=n_procs, log=case / f"log.{application}")
     start = time.perf_counter()
-    rc, diverged = _watch_solver(cmd, env, info.log, info, progress, timeout)
+    rc, diverged = _watch_solver(cmd, env, info.log, info, progress, t_end, timeout)
     info.wall_time = time.perf_counter() - start
     _check_run(application, info, rc, diverged, timeout, t_end)
     if n_procs > 1:

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Callable
 from pathlib import Path
 
+from ..artifacts import ProgressCallback
 from ..errors import StageError
 from .case import SloshCase, three_d_warning
 from .foam import write_case
@@ -21,7 +21,7 @@ log = logging.getLogger(__name__)
 def solve(
     case: SloshCase,
     workdir: str | Path,
-    progress: Callable[[float], None] | None = None,
+    progress: ProgressCallback | None = None,
     timeout: float | None = None,
     depth: float = 1.0,
 ) -> SloshResult:
@@ -34,7 +34,8 @@ def solve(
     workdir
         Empty (or new) directory that becomes the OpenFOAM case.
     progress
-        Called with the simulated time [s] after each solver step.
+        Called as ``progress(t, case.t_end, "s simulated")`` after each solver step
+        (``t``: the simulated time [s]).
     timeout
         Wall-time limit of the solver [s].
     depth

@@ -5,13 +5,12 @@ from __future__ import annotations
 import logging
 import sys
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from ..checks import fast_changes
 from ..scenario import Scenario
-from ..artifacts import StageOptions
+from ..artifacts import ProgressCallback, StageOptions
 from ..slosh.case import SloshCase
 from .slosh_case import case_from_scenario
 from ..slosh.checks import slosh_checks
@@ -23,20 +22,39 @@ __all__ = ["run_stage", "run_case", "progress_printer", "log_solver_summary"]
 log = logging.getLogger(__name__)
 
 
-def progress_printer(t_end: float, label: str = "slosh", stream: Any = None) -> Callable[[float], None]:
-    """A progress callback that prints the simulated time at most 4 times a second."""
+def progress_printer(t_end: float | None = None, label: str = "slosh", stream: Any = None) -> ProgressCallback:
+    """A progress callback for a CFD run that prints the simulated time, redrawn in place
+    at most 4 times a second (and at the end).
+
+    Parameters
+    ----------
+    t_end
+        Not needed: each report brings its total (``progress(t, t_end, "s simulated")``);
+        accepted so that callers passing it first, ``progress_printer(case.t_end, label)``,
+        keep working.
+    label
+        What the line calls the run (``"slosh"``, ``"dam break"``).
+    stream
+        Where the line goes; None: standard error.
+
+    Returns
+    -------
+    ProgressCallback
+        ``show(t, t_end, unit)`` printing ``label: t = t / t_end s (%), wall time``.
+    """
+    del t_end  # the total comes with each report
     out = stream if stream is not None else sys.stderr
     state = {"last": 0.0}
     start = time.perf_counter()
 
-    def show(t: float) -> None:
+    def show(t: float, total: float, unit: str) -> None:  # unit: "s simulated", shown as the "s" of t
         now = time.perf_counter()
-        if now - state["last"] < 0.25 and t < t_end:
+        if now - state["last"] < 0.25 and t < total:
             return
         state["last"] = now
-        pct = 100.0 * min(1.0, t / t_end) if t_end > 0 else 100.0
-        out.write(f"\r{label}: t = {t:7.3f} / {t_end:g} s ({pct:5.1f} %), {now - start:6.1f} s wall")
-        if t >= t_end * (1 - 1e-9):
+        pct = 100.0 * min(1.0, t / total) if total > 0 else 100.0
+        out.write(f"\r{label}: t = {t:7.3f} / {total:g} s ({pct:5.1f} %), {now - start:6.1f} s wall")
+        if t >= total * (1 - 1e-9):
             out.write("\n")
         out.flush()
 
@@ -94,19 +112,21 @@ def log_solver_summary(result: Any, summary: dict[str, Any]) -> None:
         log.info("slosh: last time step of the solver log %s:\n%s", Path(*Path(run.log).parts[-2:]), "\n".join("    " + line for line in tail[start:]))
 
 
-def run_case(case: SloshCase, folder: Path, progress: bool | Callable[[float], None] = True, depth: float = 1.0,
+def run_case(case: SloshCase, folder: Path, progress: ProgressCallback | None = None, depth: float = 1.0,
              figures: bool = True, vtk: bool = True, max_volume_change: float = 0.01, scenario: Scenario | None = None) -> dict[str, Any]:
     """Solve ``case`` with its OpenFOAM case in ``folder/case`` and write the result files.
 
-    ``progress``: print the simulated time (True), a ``callback(t)`` instead, or nothing.
-    The run must pass :func:`check_cfd_result`. ``scenario``: the scenario of ``case``
-    (named in ``slosh.nc``). Returns the summary dict (without provenance): ``wall_time_s``
-    the whole, ``timing_s`` its parts (``solver``, ``python``: reading the results, ``output``: writing the files),
+    ``progress``: called as ``progress(t, case.t_end, "s simulated")`` after each solver
+    step (:func:`progress_printer` prints it), or None. The run must pass
+    :func:`check_cfd_result`. ``scenario``: the scenario of ``case`` (named in ``slosh.nc``).
+    Returns the summary dict (without provenance): ``wall_time_s`` the whole, ``timing_s``
+    its parts (``solver``, ``python``: reading the results, ``output``: writing the files),
     ``checks`` (:func:`~spreadsim.slosh.checks.slosh_checks`).
     """
-    cb = progress if callable(progress) else (progress_printer(case.t_end) if progress else None)
+    if isinstance(progress, bool):  # the former flag (True: print, False: nothing), still passed by stages/move_plan.py
+        progress = progress_printer() if progress else None
     t0 = time.perf_counter()
-    result = solve(case, folder / "case", progress=cb, depth=depth)
+    result = solve(case, folder / "case", progress=progress, depth=depth)
     summary = result.summary()
     check_cfd_result(summary, case.max_courant, max_volume_change)
     summary["checks"] = slosh_checks(summary, result.t, result.observation)
@@ -123,8 +143,7 @@ def run_stage(scenario: Scenario, folder: Path, options: StageOptions) -> dict[s
     """Stage entry point for ``spreadsim run`` (``options.fast``: a third of the cells each way,
     at most :data:`~spreadsim.stages.slosh_case.FAST_T_END`, the values changed in ``fast_changes``)."""
     case = case_from_scenario(scenario, fast=options.fast)
-    progress = options.progress_callback(case.t_end, "s simulated") or options.progress
-    summary = run_case(case, Path(folder), progress=progress, depth=scenario.machine.hopper.geometry.depth,
+    summary = run_case(case, Path(folder), progress=options.on_progress, depth=scenario.machine.hopper.geometry.depth,
                        max_volume_change=scenario.slosh.max_volume_change, scenario=scenario)
     if options.fast:
         sl = scenario.slosh

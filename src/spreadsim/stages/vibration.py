@@ -143,22 +143,18 @@ def _fast_settings(vib: Any) -> dict[str, Any]:
     return {k: min(getattr(vib, k), type(getattr(vib, k))(limit)) for k, limit in FAST_LIMITS.items()}
 
 
-def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, progress: Callable[[str], None] | None = None,
-                      inputs: StageInputs | None = None, folder: Path | None = None) -> VibrationResults:
-    """Linearize ``model`` of ``scenario`` and run the whole vibration analysis.
+def _fast_scenario(scenario: Scenario) -> Scenario:
+    """``scenario`` with the ``vibration`` settings of a fast run (:func:`_fast_settings`),
+    validated like a scenario file's."""
+    return with_values(scenario, {f"vibration.{k}": v for k, v in _fast_settings(scenario.vibration).items()})
 
-    ``fast`` shortens the random-response check (40 s, 5 s Welch segments), uses 5
-    map positions and 300 base frequencies. ``inputs``: artifacts of other stages
-    (``beam.modal_file`` for the multibody model); ``folder``: where a missing modal
-    file is computed (``folder/beam``).
-    """
-    say = progress or (lambda _msg: None)
-    t0 = time.perf_counter()
+
+def _linear_models(model: str, scenario: Scenario, record: dict[str, Any], fast: bool, inputs: StageInputs | None,
+                   folder: Path | None) -> Callable[..., SecondOrderSystem]:
+    """``lin(trolley_position=None, parameters=None, fill=1.0)``: the linear model of ``model``
+    (:func:`_linearizer`) with the ``vibration.slosh_modes`` slosh modes of the hopper
+    filled to ``fill`` (calibrated on the slosh stage's run when ``inputs`` has it)."""
     vib = scenario.vibration
-    if fast:
-        vib = vib.model_copy(update=_fast_settings(vib))
-        scenario = scenario.model_copy(update={"vibration": vib})
-    record: dict[str, Any] = {}
     rigid_concrete = _linearizer(model, scenario, record, fast, inputs, folder)
     calibration = _calibration(inputs) if vib.slosh_modes else None
 
@@ -169,9 +165,17 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
         # an empty hopper keeps a film (1 % of the fill): the map's modes stay the same set
         return with_slosh(system, _with_fill(scenario, max(fill, 0.01)), vib.slosh_modes, calibration=calibration)
 
-    say(f"{model}: linearize")
-    system = lin()
-    slosh_source = slosh_model_source(system)
+    return lin
+
+
+def _check_frf_input(model: str, vib: Any, system: SecondOrderSystem) -> None:
+    """Refuse a rail/ground displacement FRF input the model does not have.
+
+    Raises
+    ------
+    ScenarioError
+        On ``vibration.frf_input``, naming the inputs the model has.
+    """
     if vib.frf_input in DISPLACEMENT_INPUTS and vib.frf_input not in system.inputs:
         raise ScenarioError(
             "vibration.frf_input",
@@ -179,13 +183,29 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
             f"vertical trolley coordinate; flex7 has r_left, r_right; the multibody model r_left, r_right, ground_z): "
             f"use another --model, or one of {', '.join(system.inputs)}",
         )
-    x0 = float(system.operating_point.get("trolley_position_m", 0.5 * scenario.machine.beams.span))
-    respond = None
+
+
+def _random_response(model: str, scenario: Scenario, x0: float) -> RandomResponse | None:
+    """The simulated response of the PSD's Welch check at trolley position ``x0``: only the
+    analytic models simulate it (drives not locked, concrete rigid, an output they have)."""
+    vib = scenario.vibration
     if model in MODELS and vib.drive_condition != "locked" and vib.slosh_modes == 0:
         if vib.psd_output in ("hopper_x", "hopper_y", "hopper_z", "hopper_ax", "hopper_ay", "hopper_az", "theta_x", "theta_y"):
-            respond = _analytic_random_response(model, scenario, x0, vib.psd_output)
+            return _analytic_random_response(model, scenario, x0, vib.psd_output)
+    return None
+
+
+def _analysed(model: str, system: SecondOrderSystem, vib: Any, respond: RandomResponse | None, x0: float) -> VibrationResults:
+    """:func:`~spreadsim.vibration.analysis.analyse` of ``system`` (its steps logged under
+    the model's name), an unstable operating point said as a bad input.
+
+    Raises
+    ------
+    ScenarioError
+        On ``vibration.drive_condition`` when the operating point is unstable.
+    """
     try:
-        results = analyse(system, vib, random_response=respond, progress=lambda m: say(f"{model}: {m}"))
+        results = analyse(system, vib, random_response=respond, label=model)
     except UnstableOperatingPoint as exc:
         raise ScenarioError("vibration.drive_condition", f"{model} at x = {x0:g} m: {exc}; {_UNSTABLE_HINT}") from None
     if vib.slosh_modes:
@@ -193,6 +213,14 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
             "vibration.slosh_modes > 0: the nonlinear models carry the concrete rigidly, so a simulated random "
             "response cannot check the slosh-coupled linear model"
         )
+    return results
+
+
+def _name_modes(results: VibrationResults, model: str, system: SecondOrderSystem, scenario: Scenario,
+                record: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
+    """Name the modes of ``results`` and give them a sketch (the multibody model: on the
+    machine's parts, with its mode-shape files); returns the reference the frequency maps
+    follow the modes from: ``(normal mode shapes, M, their names)``."""
     describe = None
     if "operating_point" in record:
         from ..multibody.shapes import MultibodyShapes
@@ -208,8 +236,23 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
 
         normal = results.normal
         results.mode_files = functools.partial(write_mode_shapes, record["operating_point"], normal.shapes, normal.frequencies_hz, results.normal_names)
+    return reference
+
+
+def _frequency_maps(results: VibrationResults, model: str, scenario: Scenario, lin: Callable[..., SecondOrderSystem],
+                    reference: tuple[np.ndarray, np.ndarray, tuple[str, ...]], x0: float) -> None:
+    """The maps of the natural frequencies over trolley position and fill level into
+    ``results.maps`` (those ``vibration.campbell_positions`` and ``vibration.fill_levels``
+    ask for), with their ranges and tracks in its summary.
+
+    Raises
+    ------
+    ScenarioError
+        On ``vibration.campbell_positions`` when a position of the map is unstable.
+    """
+    vib = scenario.vibration
     if vib.campbell_positions > 0:
-        say(f"{model}: frequencies vs trolley position")
+        _log.info("%s: frequencies vs trolley position", model)
         x_min, x_max = scenario.travel_range
         positions = np.linspace(x_min, x_max, vib.campbell_positions)
         try:
@@ -219,7 +262,7 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
                                 f"point ({exc}); a trolley without a holding drive rests on the sagging beams only at mid-span: "
                                 f"{_UNSTABLE_HINT}, or set vibration.campbell_positions = 0") from None
     if vib.fill_levels:
-        say(f"{model}: frequencies vs fill level")
+        _log.info("%s: frequencies vs fill level", model)
         fills = sorted(vib.fill_levels)
         masses = {f: hopper_mass_at_fill(scenario, f) for f in fills}
         results.maps["fill"] = frequency_map(lambda f: lin(trolley_position=x0, parameters={"m": masses[f]}, fill=f), fills, "fill", "1", reference, 1.0)
@@ -229,6 +272,32 @@ def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, pro
             str(label): [float(f[:, j].min()), float(f[:, j].max())] for j, label in enumerate(m["mode_label"].values[0])
         }
         results.summary.update(map_tracks(m, name, results.summary["analysis_band_hz"]))
+
+
+def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, inputs: StageInputs | None = None,
+                      folder: Path | None = None) -> VibrationResults:
+    """Linearize ``model`` of ``scenario`` and run the whole vibration analysis.
+
+    ``fast`` shortens the random-response check (40 s, 5 s Welch segments), uses 5
+    map positions and 300 base frequencies. ``inputs``: artifacts of other stages
+    (``beam.modal_file`` for the multibody model); ``folder``: where a missing modal
+    file is computed (``folder/beam``). Each step is logged (INFO) as it starts
+    (``rigid5: linearize``, ``rigid5: modes``, ...).
+    """
+    t0 = time.perf_counter()
+    if fast:
+        scenario = _fast_scenario(scenario)
+    vib = scenario.vibration
+    record: dict[str, Any] = {}  # the multibody model's linearization at the operating point
+    lin = _linear_models(model, scenario, record, fast, inputs, folder)
+    _log.info("%s: linearize", model)
+    system = lin()
+    slosh_source = slosh_model_source(system)
+    _check_frf_input(model, vib, system)
+    x0 = float(system.operating_point.get("trolley_position_m", 0.5 * scenario.machine.beams.span))
+    results = _analysed(model, system, vib, _random_response(model, scenario, x0), x0)
+    reference = _name_modes(results, model, system, scenario, record)
+    _frequency_maps(results, model, scenario, lin, reference, x0)
     results.summary["model"] = model
     results.summary["slosh_model"] = slosh_source
     results.summary["wall_time_s"] = time.perf_counter() - t0  # with the writing added by write_vibration
@@ -277,12 +346,10 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
     """
     models = list(MODELS) + (["multibody"] if _multibody_available() else [])
     summary: dict[str, Any] = {"models": {}, "checks": []}
-    # the chain's stage log (or, standalone, the terminal) gets the progress messages
-    progress = print if getattr(options, "progress", False) else _log.info
-    for model in models:
+    for model in models:  # each step is logged (INFO), into the chain's stage log
         sub = folder / model
         try:
-            res = vibration_results(model, scenario, fast=options.fast, progress=progress, inputs=options.inputs)
+            res = vibration_results(model, scenario, fast=options.fast, inputs=options.inputs)
         except ScenarioError as exc:
             if exc.key == "vibration.frf_input" and scenario.vibration.frf_input in DISPLACEMENT_INPUTS:
                 summary["models"][model] = {"skipped": exc.message}

@@ -3,11 +3,14 @@
 ``analyse`` is model-agnostic: it reads a :class:`SecondOrderSystem` and the
 scenario's ``[vibration]`` settings, computes modes, effective masses, FRFs, modal
 contributions, the output PSD, energy tables and (when given a way to simulate the
-nonlinear model under a random input) the Welch check of the PSD.
+nonlinear model under a random input) the Welch check of the PSD. It logs (INFO) each
+step as it starts (``rigid5: modes``): ``spreadsim run`` writes these into the stage
+log, ``spreadsim vibration`` prints them.
 """
 
 from __future__ import annotations
 
+import logging
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -40,6 +43,8 @@ WELCH_DYNAMIC_RANGE = 1e-5
 
 #: ``simulate(table) -> (fs [Hz], samples of psd_output)``: the nonlinear model's response
 RandomResponse = Callable[[np.ndarray], tuple[float, np.ndarray]]
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -438,8 +443,16 @@ def _summary(system: SecondOrderSystem, settings: Vibration, damped: DampedModes
     }
 
 
+def _log_step(label: str, step: str) -> None:
+    """Log (INFO) that the analysis of ``label`` starts ``step``: ``"rigid5: modes"``."""
+    if label:
+        log.info("%s: %s", label, step)
+    else:
+        log.info("%s", step)
+
+
 def analyse(system: SecondOrderSystem, settings: Vibration | None = None, *, random_response: RandomResponse | None = None,
-            progress: Callable[[str], None] | None = None) -> VibrationResults:
+            label: str = "") -> VibrationResults:
     """Vibration analysis of ``system`` with the scenario's ``[vibration]`` settings.
 
     Parameters
@@ -453,8 +466,9 @@ def analyse(system: SecondOrderSystem, settings: Vibration | None = None, *, ran
         Simulates the (nonlinear) model under a hopper-force table and returns the
         sampled ``psd_output``; enables the Welch check of the PSD for hopper-force
         inputs (:data:`RANDOM_INPUTS`). ``None`` skips it.
-    progress
-        Called with a short message before each step.
+    label
+        What the INFO log message of each step calls the system (the model's name:
+        ``"rigid5: modes"``); empty: the step alone.
 
     Examples
     --------
@@ -465,20 +479,19 @@ def analyse(system: SecondOrderSystem, settings: Vibration | None = None, *, ran
     [0.446, 0.965]
     """
     settings = settings if settings is not None else Vibration()
-    say = progress or (lambda _msg: None)
     t0 = time.perf_counter()
     i_in, i_out, i_psd = _input_output(system, settings)
-    say("modes")
+    _log_step(label, "modes")
     damped = damped_modes(system)
     normal = normal_modes(system)
-    say("frequency response")
+    _log_step(label, "frequency response")
     f = frequency_grid(settings.f_min, settings.f_max, settings.n_frequencies, damped)
     H = frequency_response(system, f)
     contrib, _ = modal_contributions(system, damped, f, i_out, i_in)
     f_peak, h_peak, undamped, peak_note = _frf_peak(damped, f, np.abs(H[:, i_out, i_in]))
     notes: dict[str, str] = {} if peak_note is None else {"frf_peak_magnitude": peak_note}
 
-    say("power spectral density")
+    _log_step(label, "power spectral density")
     psd = _output_psd(system, settings, damped, f, H, i_in, i_psd)
     welch = None
     check: dict[str, Any] = {"performed": False}
@@ -487,10 +500,10 @@ def analyse(system: SecondOrderSystem, settings: Vibration | None = None, *, ran
         if reason is not None:
             check["reason"] = reason
         else:
-            say(f"random response ({settings.random_duration:g} s simulated)")
+            _log_step(label, f"random response ({settings.random_duration:g} s simulated)")
             welch, check = _welch_check(system, settings, random_response, i_in, i_psd, psd)
 
-    say("tables")
+    _log_step(label, "tables")
     energy = modal_energy(system, damped)
     ss = state_space(system)
     ds = _dataset(system, damped, normal, energy, f, H, contrib, psd, i_in, i_out, i_psd)
