@@ -108,11 +108,6 @@ class StageOptions:
     ----------
     fast
         Coarse meshes and short times, for a first look.
-    progress
-        The stage may print its own progress (standalone use); ``spreadsim run`` sets it
-        False and passes ``on_progress`` instead. No stage of spreadsim reads it any
-        more: the slosh stage hands ``on_progress`` on, the vibration stage logs its
-        steps (INFO records, which the chain writes into the stage log).
     inputs
         The artifacts the stage may consume (of its finished upstream stages, or given on
         the command line); the stage asks for each by name.
@@ -122,6 +117,5 @@ class StageOptions:
     """
 
     fast: bool = False
-    progress: bool = True
     inputs: StageInputs = field(default_factory=StageInputs)
     on_progress: ProgressCallback | None = None

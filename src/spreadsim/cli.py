@@ -20,7 +20,7 @@ if TYPE_CHECKING:
     from .scenario import Scenario
 
 __all__ = ["main", "console", "add_command", "add_scenario_arguments", "scenario_from_args", "add_output_arguments", "output_folder",
-           "inputs_from_args", "add_plots_argument", "add_verbosity_arguments", "add_deprecated_flag", "progress_printer"]
+           "inputs_from_args", "add_plots_argument", "add_verbosity_arguments", "add_deprecated_flag", "message_printer"]
 
 #: Subcommand modules in ``spreadsim.commands``, in the order ``--help`` lists them.
 COMMANDS: tuple[str, ...] = ("init", "equations", "simulate", "beam", "run", "report", "slosh", "rheology", "study", "vibration", "multibody", "plan")
@@ -124,7 +124,7 @@ def add_verbosity_arguments(parser: argparse.ArgumentParser) -> None:
                        help="also print spreadsim's debug log messages (solver and cluster details) to standard error")
 
 
-def progress_printer(args: argparse.Namespace) -> Any:
+def message_printer(args: argparse.Namespace) -> Any:
     """``say(message)`` printing a progress message to standard error, or nothing with ``--quiet``."""
     if getattr(args, "quiet", False):
         return lambda _message: None

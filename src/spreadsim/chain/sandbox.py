@@ -272,7 +272,7 @@ def _run_captured(stage: Stage, scenario: Scenario, out: Path, fast: bool, input
     """Run the stage with its output in its log; the error it failed with, if any (its
     traceback goes to the log, where the tail shown on the terminal comes from)."""
     with _capture_output(log_path) as log:
-        options = StageOptions(fast=fast, progress=False, inputs=inputs, on_progress=_LoggedProgress(display, log))
+        options = StageOptions(fast=fast, inputs=inputs, on_progress=_LoggedProgress(display, log))
         try:
             _write_result(stage, scenario, out, fast, inputs, options, rec, code, log, t0)
         except Exception as exc:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..cli import (add_command, add_output_arguments, add_plots_argument, add_scenario_arguments, add_verbosity_arguments, inputs_from_args,
-                   output_folder, progress_printer, scenario_from_args)
+                   output_folder, message_printer, scenario_from_args)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -52,7 +52,7 @@ def _run(args: argparse.Namespace) -> int:
                                "slosh.slosh_model": ("--slosh-model", args.slosh_model)})
     with output_folder(args, "multibody") as folder:
         summary = run_multibody(scenario, folder, args.coupling, fast=args.fast, plots=not args.no_plots, inputs=inputs,
-                                say=progress_printer(args))
+                                say=message_printer(args))
     deflection = summary.get("max_beam_deflection_m")
     rtf = summary.get("real_time_factor")
     print(

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..cli import (add_command, add_output_arguments, add_plots_argument, add_scenario_arguments, add_verbosity_arguments, output_folder,
-                   progress_printer, scenario_from_args)
+                   message_printer, scenario_from_args)
 
 
 #: the default of --profiles (kept here so that --help imports no model)
@@ -47,7 +47,7 @@ def _run(args: argparse.Namespace) -> int:
     profiles = [p.strip() for p in args.profiles.split(",") if p.strip()]
     checks = [c.strip() for c in args.check.split(",") if c.strip()]
     with output_folder(args, "plan") as folder:
-        summary = write_plan(scenario, args.axis, profiles, checks, folder, say=progress_printer(args), plots=not args.no_plots)
+        summary = write_plan(scenario, args.axis, profiles, checks, folder, say=message_printer(args), plots=not args.no_plots)
         summary["provenance"] = provenance(scenario, command="plan")
         summary["wall_time_s"] = time.perf_counter() - t0
         write_summary(folder, summary)

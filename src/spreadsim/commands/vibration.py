@@ -13,7 +13,7 @@ import logging
 from collections.abc import Callable, Iterator
 
 from ..cli import (add_command, add_output_arguments, add_plots_argument, add_scenario_arguments, add_verbosity_arguments, inputs_from_args,
-                   output_folder, progress_printer, scenario_from_args)
+                   output_folder, message_printer, scenario_from_args)
 
 #: The loggers whose INFO records are the steps of the vibration analysis (the stage's and
 #: the analysis'); other modules' INFO records (the beam FE of the multibody model, the
@@ -54,7 +54,7 @@ def _steps_on_terminal(args: argparse.Namespace) -> Iterator[None]:
         yield
         return
     top = logging.getLogger("spreadsim")
-    printer = _StepPrinter(progress_printer(args))
+    printer = _StepPrinter(message_printer(args))
     others = list(top.handlers)
     loggers = [logging.getLogger(name) for name in STEP_LOGGERS]
     levels = [lg.level for lg in loggers]

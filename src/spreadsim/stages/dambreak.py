@@ -71,7 +71,7 @@ def run_dambreak(folder: Path, progress: bool = True, fast: bool = False, figure
     t0 = time.perf_counter()
     a = COLUMN_WIDTH
     case = dambreak_case(a=a, cells_per_a=10 if fast else 16)
-    cb = progress_printer(case.t_end, "dam break") if progress else None
+    cb = progress_printer("dam break") if progress else None
     result = solve(case, Path(folder) / "case", progress=cb)
     t, alpha = read_field_series(Path(folder) / "case", "alpha.concrete")
     x = front_positions(case, t, alpha)

@@ -105,7 +105,7 @@ def plan_moves(scenario: Scenario, axis: str = "x", profiles: Sequence[str] = PR
 
             cfd = with_values(sc, {"slosh.loading": "acceleration", "slosh.acceleration_table": [], "slosh.t_end": end + 4.0})
             case_dir = Path(folder or ".") / f"slosh_{p}"
-            summary = run_case(case_from_scenario(cfd, fast=False), case_dir, progress=False,
+            summary = run_case(case_from_scenario(cfd, fast=False), case_dir,
                                depth=cfd.machine.hopper.geometry.depth, figures=False, vtk=False,
                                max_volume_change=cfd.slosh.max_volume_change)
             import xarray as xr

@@ -22,16 +22,12 @@ __all__ = ["run_stage", "run_case", "progress_printer", "log_solver_summary"]
 log = logging.getLogger(__name__)
 
 
-def progress_printer(t_end: float | None = None, label: str = "slosh", stream: Any = None) -> ProgressCallback:
+def progress_printer(label: str = "slosh", stream: Any = None) -> ProgressCallback:
     """A progress callback for a CFD run that prints the simulated time, redrawn in place
     at most 4 times a second (and at the end).
 
     Parameters
     ----------
-    t_end
-        Not needed: each report brings its total (``progress(t, t_end, "s simulated")``);
-        accepted so that callers passing it first, ``progress_printer(case.t_end, label)``,
-        keep working.
     label
         What the line calls the run (``"slosh"``, ``"dam break"``).
     stream
@@ -42,7 +38,6 @@ def progress_printer(t_end: float | None = None, label: str = "slosh", stream: A
     ProgressCallback
         ``show(t, t_end, unit)`` printing ``label: t = t / t_end s (%), wall time``.
     """
-    del t_end  # the total comes with each report
     out = stream if stream is not None else sys.stderr
     state = {"last": 0.0}
     start = time.perf_counter()
@@ -123,8 +118,6 @@ def run_case(case: SloshCase, folder: Path, progress: ProgressCallback | None = 
     its parts (``solver``, ``python``: reading the results, ``output``: writing the files),
     ``checks`` (:func:`~spreadsim.slosh.checks.slosh_checks`).
     """
-    if isinstance(progress, bool):  # the former flag (True: print, False: nothing), still passed by stages/move_plan.py
-        progress = progress_printer() if progress else None
     t0 = time.perf_counter()
     result = solve(case, folder / "case", progress=progress, depth=depth)
     summary = result.summary()

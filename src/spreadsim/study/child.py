@@ -37,7 +37,7 @@ def run_stage(target: str, scenario_data: dict[str, Any], fast: bool) -> tuple[s
     func = getattr(importlib.import_module(module), function)
     with tempfile.TemporaryDirectory(prefix="spreadsim-study-") as folder:
         try:
-            return "ok", func(scenario, Path(folder), StageOptions(fast=fast, progress=False))
+            return "ok", func(scenario, Path(folder), StageOptions(fast=fast))
         except ScenarioError as exc:
             return "invalid", str(exc)
         except Exception as exc:  # reported to the study as this point's error
