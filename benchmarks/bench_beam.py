@@ -43,7 +43,9 @@ def run_case(elements_along: int, stock_max_dofs: int, n_modes: int) -> dict:
         t = time.perf_counter()
         K0, M0 = assembly.assemble_stock(fe.basis, lam, mu, b.material.rho)
         out["stock_assembly_s"] = time.perf_counter() - t
-        out["stock_max_rel_diff"] = float(max(abs(fe.K - K0).max() / abs(K0).max(), abs(fe.M - M0).max() / abs(M0).max()))
+        out["stock_max_rel_diff"] = float(
+            max(abs(fe.K - K0).max() / abs(K0).max(), abs(fe.M - M0).max() / abs(M0).max())
+        )
         del K0, M0
     p = section_properties(b.section)
     t = time.perf_counter()
@@ -63,19 +65,36 @@ def run_case(elements_along: int, stock_max_dofs: int, n_modes: int) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sizes", type=int, nargs="+", default=[15, 72, 160], help="elements along the span (about 690 DOFs each)")
-    ap.add_argument("--stock-max-dofs", type=int, default=60000, help="run the stock scikit-fem assembly up to this size")
+    ap.add_argument(
+        "--sizes", type=int, nargs="+", default=[15, 72, 160], help="elements along the span (about 690 DOFs each)"
+    )
+    ap.add_argument(
+        "--stock-max-dofs", type=int, default=60000, help="run the stock scikit-fem assembly up to this size"
+    )
     ap.add_argument("--modes", type=int, default=20)
     ap.add_argument("--case", type=int, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.case is not None:
         print(json.dumps(run_case(args.case, args.stock_max_dofs, args.modes)))
         return
-    print(f"{'DOFs':>8} {'mesh':>6} {'asm':>7} {'stock':>7} {'x':>5} {'supp':>6} {'factor':>7} {'eigsh':>7} {'total':>7} {'RSS MiB':>8}  first modes [Hz]")
+    print(
+        f"{'DOFs':>8} {'mesh':>6} {'asm':>7} {'stock':>7} {'x':>5} {'supp':>6} {'factor':>7} {'eigsh':>7} {'total':>7} {'RSS MiB':>8}  first modes [Hz]"
+    )
     for n in args.sizes:
         proc = subprocess.run(
-            [sys.executable, __file__, "--case", str(n), "--stock-max-dofs", str(args.stock_max_dofs), "--modes", str(args.modes)],
-            capture_output=True, text=True, check=False,
+            [
+                sys.executable,
+                __file__,
+                "--case",
+                str(n),
+                "--stock-max-dofs",
+                str(args.stock_max_dofs),
+                "--modes",
+                str(args.modes),
+            ],
+            capture_output=True,
+            text=True,
+            check=False,
         )
         if proc.returncode != 0:
             print(f"elements_along={n}: failed\n{proc.stderr}", file=sys.stderr)

@@ -34,7 +34,9 @@ def _old_tidy(expr: sp.Expr) -> sp.Expr:
 def derive_old(name: str) -> EquationsOfMotion:
     """``derive`` as it was: unsimplified M and f, then ``trigsimp`` per entry."""
     raw = derive(build_model.__wrapped__(name), simplify=False)
-    return EquationsOfMotion(model=raw.model, mass_matrix=raw.mass_matrix.applyfunc(_old_tidy), forcing=raw.forcing.applyfunc(_old_tidy))
+    return EquationsOfMotion(
+        model=raw.model, mass_matrix=raw.mass_matrix.applyfunc(_old_tidy), forcing=raw.forcing.applyfunc(_old_tidy)
+    )
 
 
 def derive_new(name: str) -> EquationsOfMotion:
@@ -62,7 +64,9 @@ def fresh(name: str, path: str, repeats: int) -> dict[str, float | bool]:
     """Best of ``repeats`` runs of :func:`run_once`, each in a new interpreter."""
     runs = []
     for _ in range(repeats):
-        done = subprocess.run([sys.executable, __file__, "--single", name, path], capture_output=True, text=True, check=True)
+        done = subprocess.run(
+            [sys.executable, __file__, "--single", name, path], capture_output=True, text=True, check=True
+        )
         runs.append(json.loads(done.stdout.splitlines()[-1]))
     best = min(runs, key=lambda r: r["cpu"])
     return {**best, "wall": min(r["wall"] for r in runs)}
@@ -70,8 +74,12 @@ def fresh(name: str, path: str, repeats: int) -> dict[str, float | bool]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--no-old", action="store_true", help="time only today's path (the old one takes ~15 s CPU for flex7)")
-    parser.add_argument("--repeats", type=int, default=3, help="fresh-interpreter runs of today's path (the old path runs once)")
+    parser.add_argument(
+        "--no-old", action="store_true", help="time only today's path (the old one takes ~15 s CPU for flex7)"
+    )
+    parser.add_argument(
+        "--repeats", type=int, default=3, help="fresh-interpreter runs of today's path (the old path runs once)"
+    )
     parser.add_argument("--single", nargs=2, metavar=("MODEL", "PATH"), help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.single:
@@ -82,8 +90,10 @@ def main() -> None:
         line = f"{name}: new {new['wall']:.2f} s wall, {new['cpu']:.2f} s CPU"
         if not args.no_old:
             old = fresh(name, "old", 1)
-            line += (f"; old {old['wall']:.2f} s wall, {old['cpu']:.2f} s CPU; ratio {old['cpu'] / new['cpu']:.0f}x (CPU); "
-                     f"results {'exactly equal' if old['equal'] else 'DIFFER'}")
+            line += (
+                f"; old {old['wall']:.2f} s wall, {old['cpu']:.2f} s CPU; ratio {old['cpu'] / new['cpu']:.0f}x (CPU); "
+                f"results {'exactly equal' if old['equal'] else 'DIFFER'}"
+            )
         print(line, flush=True)
 
 

@@ -19,9 +19,9 @@ import numpy as np
 import sympy as sp
 from scipy.integrate import solve_ivp
 
+from spreadsim.analytic.simulation import numeric_inputs, simulate_batch
 from spreadsim.codegen.numba_backend import compiled_model
 from spreadsim.scenario import load_scenario
-from spreadsim.analytic.simulation import numeric_inputs, simulate_batch
 from spreadsim.symbolic.models import equations
 
 
@@ -66,11 +66,21 @@ def lambdify_baseline(model: str, inputs) -> tuple[float, np.ndarray, int]:
     def rhs(t, y):
         u = [drive(t, y[0], y[n], dp[0]), drive(t, y[1], y[n + 1], dp[1]), 0.0, 0.0, 0.0]
         vals = list(y) + p + u
-        qdd = np.linalg.solve(np.asarray(mass_fn(*vals), dtype=float), np.asarray(forcing_fn(*vals), dtype=float).ravel())
+        qdd = np.linalg.solve(
+            np.asarray(mass_fn(*vals), dtype=float), np.asarray(forcing_fn(*vals), dtype=float).ravel()
+        )
         return np.concatenate([y[n:], qdd])
 
     start = time.perf_counter()
-    sol = solve_ivp(rhs, (0.0, inputs.t_out[-1]), inputs.state0, method="RK45", rtol=inputs.rtol, atol=inputs.atol, t_eval=inputs.t_out)
+    sol = solve_ivp(
+        rhs,
+        (0.0, inputs.t_out[-1]),
+        inputs.state0,
+        method="RK45",
+        rtol=inputs.rtol,
+        atol=inputs.atol,
+        t_eval=inputs.t_out,
+    )
     wall = time.perf_counter() - start
     if not sol.success:
         raise RuntimeError(sol.message)
@@ -83,7 +93,22 @@ def compiled_run(model: str, inputs, repeats: int = 20) -> tuple[float, np.ndarr
     stats = np.zeros(5)
 
     def once():
-        kernel.integrate(inputs.state0, 0.0, inputs.t_out, inputs.params, inputs.drive, inputs.tables, inputs.loads, inputs.limits, inputs.breaks, inputs.rtol, inputs.atol, inputs.max_steps, s_out, stats)
+        kernel.integrate(
+            inputs.state0,
+            0.0,
+            inputs.t_out,
+            inputs.params,
+            inputs.drive,
+            inputs.tables,
+            inputs.loads,
+            inputs.limits,
+            inputs.breaks,
+            inputs.rtol,
+            inputs.atol,
+            inputs.max_steps,
+            s_out,
+            stats,
+        )
 
     once()  # JIT / cache load
     best = math.inf
@@ -98,15 +123,25 @@ def compiled_run(model: str, inputs, repeats: int = 20) -> tuple[float, np.ndarr
 
 def batch_variants(n_variants: int, rtol: float) -> None:
     rng = np.random.default_rng(7)
-    base = load_scenario(None, ["simulation.t_end=20.0", f"simulation.rtol={rtol}", "simulation.atol=1e-9", "simulation.output_dt=0.01"])
+    base = load_scenario(
+        None, ["simulation.t_end=20.0", f"simulation.rtol={rtol}", "simulation.atol=1e-9", "simulation.output_dt=0.01"]
+    )
     t0 = time.perf_counter()
     variants = []
     for _ in range(n_variants):
         mach = base.machine
         hopper = mach.hopper.model_copy(update={"mass": float(rng.uniform(5000, 8000))})
-        beams = mach.beams.model_copy(update={"material": mach.beams.material.model_copy(update={"E": float(rng.uniform(150e9, 250e9))})})
+        beams = mach.beams.model_copy(
+            update={"material": mach.beams.material.model_copy(update={"E": float(rng.uniform(150e9, 250e9))})}
+        )
         machine = mach.model_copy(update={"hopper": hopper, "beams": beams})
-        drive = base.drive.model_copy(update={"x": base.drive.x.model_copy(update={"a_max": float(rng.uniform(0.2, 0.8)), "v_max": float(rng.uniform(0.3, 0.6))})})
+        drive = base.drive.model_copy(
+            update={
+                "x": base.drive.x.model_copy(
+                    update={"a_max": float(rng.uniform(0.2, 0.8)), "v_max": float(rng.uniform(0.3, 0.6))}
+                )
+            }
+        )
         variants.append(base.model_copy(update={"machine": machine, "drive": drive}))
     build = time.perf_counter() - t0
     simulate_batch("flex7", variants[:4])  # JIT / cache load of the parallel kernel
@@ -114,8 +149,10 @@ def batch_variants(n_variants: int, rtol: float) -> None:
     ds = simulate_batch("flex7", variants)
     wall = time.perf_counter() - t0
     ok = int((ds["status"].values == 0).sum())
-    print(f"flex7 batch: {n_variants} variants x 20 s at rtol {rtol:g}: {wall:.1f} s on {os.cpu_count()} cores "
-          f"({n_variants / wall:.0f} variants/s, {ok} succeeded; building the variants took {build:.1f} s)")
+    print(
+        f"flex7 batch: {n_variants} variants x 20 s at rtol {rtol:g}: {wall:.1f} s on {os.cpu_count()} cores "
+        f"({n_variants / wall:.0f} variants/s, {ok} succeeded; building the variants took {build:.1f} s)"
+    )
 
 
 def main() -> None:
@@ -130,8 +167,10 @@ def main() -> None:
         base, final_base, nfev_base = lambdify_baseline(model, inputs)
         scale = np.maximum(np.abs(final_base), 1e-3)
         diff = float(np.max(np.abs(final_ours - final_base) / scale))
-        print(f"{model}: {base / ours:.1f}x  (compiled {ours * 1e3:.2f} ms, {nfev_ours} rhs; lambdify+solve_ivp {base:.2f} s, {nfev_base} rhs; "
-              f"real-time factor {20.0 / ours:.0f}x; max relative final-state difference {diff:.1e})")
+        print(
+            f"{model}: {base / ours:.1f}x  (compiled {ours * 1e3:.2f} ms, {nfev_ours} rhs; lambdify+solve_ivp {base:.2f} s, {nfev_base} rhs; "
+            f"real-time factor {20.0 / ours:.0f}x; max relative final-state difference {diff:.1e})"
+        )
     if args.variants:
         batch_variants(args.variants, args.batch_rtol)
 

@@ -20,15 +20,17 @@ from pathlib import Path
 
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh.foam import write_case
-from spreadsim.stages.slosh_case import case_from_scenario
-from spreadsim.stages.slosh_outputs import write_outputs
 from spreadsim.slosh.result import read_result
 from spreadsim.slosh.run import run_solver, run_utility
+from spreadsim.stages.slosh_case import case_from_scenario
+from spreadsim.stages.slosh_outputs import write_outputs
 
 
 def bench(n_procs: int, cells: tuple[int, int], t_end: float, workdir: Path) -> dict[str, float]:
-    s = load_scenario(None, [f"slosh.cells_x={cells[0]}", f"slosh.cells_z={cells[1]}", f"slosh.n_procs={n_procs}",
-                             f"slosh.t_end={t_end}"])
+    s = load_scenario(
+        None,
+        [f"slosh.cells_x={cells[0]}", f"slosh.cells_z={cells[1]}", f"slosh.n_procs={n_procs}", f"slosh.t_end={t_end}"],
+    )
     case = case_from_scenario(s)
     root = workdir / f"case_{n_procs}"
     t = {}
@@ -87,8 +89,10 @@ def main() -> None:
             print(f"\n{n} core(s):")
             for k, v in r.items():
                 print(f"  {k:22s} {v:10.4g}")
-            print(f"  paper case <= 60 s wall: {'yes' if r['run_wall_s'] <= 60 else 'NO'}"
-                  f"; Python overhead <= 5 %: {'yes' if r['python_share_of_run'] <= 0.05 else 'NO'}")
+            print(
+                f"  paper case <= 60 s wall: {'yes' if r['run_wall_s'] <= 60 else 'NO'}"
+                f"; Python overhead <= 5 %: {'yes' if r['python_share_of_run'] <= 0.05 else 'NO'}"
+            )
     print("\n" + json.dumps({str(k): v for k, v in results.items()}, indent=1))
 
 

@@ -84,7 +84,9 @@ def _cpu_seconds() -> float:
     return times.user + times.system
 
 
-def study(spec: StudySpec, workers: int | None, scheduler: str | None) -> tuple[float, float, float, dict[str, Any], pd.DataFrame]:
+def study(
+    spec: StudySpec, workers: int | None, scheduler: str | None
+) -> tuple[float, float, float, dict[str, Any], pd.DataFrame]:
     """(wall from cluster start, wall of run_study, CPU seconds of the workers during
     run_study, summary, frame)."""
     start = time.perf_counter()
@@ -102,22 +104,30 @@ def study(spec: StudySpec, workers: int | None, scheduler: str | None) -> tuple[
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--variants", type=int, default=10_000)
-    parser.add_argument("--loop-variants", type=int, default=None, help="points of the single-process loop (default: all)")
+    parser.add_argument(
+        "--loop-variants", type=int, default=None, help="points of the single-process loop (default: all)"
+    )
     parser.add_argument("--workers", default="1,2", help="LocalCluster sizes to run, comma separated")
     parser.add_argument("--batch-size", type=int, default=0, help="variants per task (0: the study's choice)")
     parser.add_argument("--scheduler", default=None, help="run once on an existing dask scheduler instead")
-    parser.add_argument("--rtol", type=float, default=None, help="simulation.rtol of every variant (default: the paper scenario's 1e-8)")
+    parser.add_argument(
+        "--rtol", type=float, default=None, help="simulation.rtol of every variant (default: the paper scenario's 1e-8)"
+    )
     args = parser.parse_args()
 
     spec = parse_study(study_table(args.variants, args.batch_size, args.rtol))
     points = build_design(spec.variables, spec.design, spec.seed).points
     rtol = args.rtol or 1e-8
-    print(f"{args.variants} flex7 variants, 20 s each (paper move, rtol {rtol:g}); load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    print(
+        f"{args.variants} flex7 variants, 20 s each (paper move, rtol {rtol:g}); load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores"
+    )
 
     n_loop = min(args.loop_variants or len(points), len(points))
     t_loop, cpu_loop, loop_values = loop(spec, points[:n_loop])
     rate_loop = n_loop / t_loop
-    print(f"single-process loop (simulate per variant): {n_loop} variants in {t_loop:.1f} s = {rate_loop:.1f} variants/s; {1e3 * cpu_loop / n_loop:.2f} ms CPU per variant")
+    print(
+        f"single-process loop (simulate per variant): {n_loop} variants in {t_loop:.1f} s = {rate_loop:.1f} variants/s; {1e3 * cpu_loop / n_loop:.2f} ms CPU per variant"
+    )
 
     runs = [(None, args.scheduler)] if args.scheduler else [(int(w), None) for w in args.workers.split(",")]
     rates: dict[int | None, float] = {}
@@ -125,7 +135,9 @@ def main() -> None:
         total, compute, cpu, summary, frame = study(spec, workers, scheduler)
         assert summary["n_ok"] == args.variants, summary["failures"][:3]
         rates[workers] = args.variants / compute
-        study_values = frame.set_index("key").loc[[point_key(p) for p in points[:n_loop]], RESPONSES].to_numpy(dtype=float)
+        study_values = (
+            frame.set_index("key").loc[[point_key(p) for p in points[:n_loop]], RESPONSES].to_numpy(dtype=float)
+        )
         diff = np.nanmax(np.abs(study_values - loop_values) / np.maximum(np.abs(loop_values), 1e-300))
         label = f"{workers} worker{'s' if workers != 1 else ''}" if workers else f"scheduler {scheduler}"
         print(

@@ -21,10 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
-from spreadsim.stages.fem import analyse_beam, write_beam_outputs
 from spreadsim.multibody.flexbody import load_flexible_beam, truncate_beam
 from spreadsim.multibody.simulate import simulate_multibody
 from spreadsim.scenario import load_scenario
+from spreadsim.stages.fem import analyse_beam, write_beam_outputs
 
 
 def sway_period(t: np.ndarray, theta: np.ndarray, after: float) -> float:
@@ -58,7 +58,12 @@ def main() -> None:
     ap.add_argument("--modal-file", default="")
     ap.add_argument("--steps", type=float, nargs="+", default=[0.5, 1.0, 2.0, 5.0, 10.0, 20.0], help="time steps [ms]")
     ap.add_argument("--t-end", type=float, default=20.0, help="simulated time [s]")
-    ap.add_argument("--output-dt", type=float, default=0.001, help="sampling of the results [s]: fine enough for the peaks of the rack force's mesh oscillation")
+    ap.add_argument(
+        "--output-dt",
+        type=float,
+        default=0.001,
+        help="sampling of the results [s]: fine enough for the peaks of the rack force's mesh oscillation",
+    )
     args = ap.parse_args()
     base = [f"simulation.t_end={args.t_end}", f"simulation.output_dt={args.output_dt}"]
     with tempfile.TemporaryDirectory() as tmp:
@@ -75,26 +80,44 @@ def main() -> None:
         rows = {}
         for step in sorted(args.steps):
             start = time.perf_counter()
-            rows[step] = metrics(base + [f"multibody.time_step={step / 1e3}", "multibody.beam_formulation=modal"], [fb, fb], move_end)
+            rows[step] = metrics(
+                base + [f"multibody.time_step={step / 1e3}", "multibody.beam_formulation=modal"], [fb, fb], move_end
+            )
             print(f"  {step:g} ms done in {time.perf_counter() - start:.1f} s", flush=True)
         ref_step = min(rows)
         ref = rows[ref_step]
-        keys = tuple(k for k in ("deflection_mm", "sway_mrad", "period_s", "rack_trolley_N", "rack_cart_N") if np.isfinite(ref[k]))
-        print(f"\nmodal superelement beams, {fb.n_q} coordinates per beam, {args.t_end:g} s of the paper move; "
-              f"differences against {ref_step:g} ms in %\n")
-        heads = {"deflection_mm": "rail deflection [mm]", "sway_mrad": "peak sway [mrad]", "period_s": "sway period [s]",
-                 "rack_trolley_N": "trolley rack force [N]", "rack_cart_N": "cart rack force [N]"}
+        keys = tuple(
+            k
+            for k in ("deflection_mm", "sway_mrad", "period_s", "rack_trolley_N", "rack_cart_N")
+            if np.isfinite(ref[k])
+        )
+        print(
+            f"\nmodal superelement beams, {fb.n_q} coordinates per beam, {args.t_end:g} s of the paper move; "
+            f"differences against {ref_step:g} ms in %\n"
+        )
+        heads = {
+            "deflection_mm": "rail deflection [mm]",
+            "sway_mrad": "peak sway [mrad]",
+            "period_s": "sway period [s]",
+            "rack_trolley_N": "trolley rack force [N]",
+            "rack_cart_N": "cart rack force [N]",
+        }
         print("| step [ms] | " + " | ".join(heads[k] for k in keys) + " | real-time factor |")
         print("|---" * (len(keys) + 2) + "|")
         for step, row in rows.items():
-            cells = [f"{row[k]:.5g} ({100 * (row[k] - ref[k]) / ref[k]:+.3f} %)" if step != ref_step else f"{row[k]:.5g}" for k in keys]
+            cells = [
+                f"{row[k]:.5g} ({100 * (row[k] - ref[k]) / ref[k]:+.3f} %)" if step != ref_step else f"{row[k]:.5g}"
+                for k in keys
+            ]
             print(f"| {step:g} | " + " | ".join(cells) + f" | {row['rtf']:.2f} |")
         default = mb.time_step
         ffrf = metrics(base + [f"multibody.time_step={default}", "multibody.beam_formulation=ffrf"], [fb, fb], move_end)
         modal = rows.get(1e3 * default) or metrics(base + [f"multibody.time_step={default}"], [fb, fb], move_end)
-        print(f"\nFFRF beams at the default step {1e3 * default:g} ms: "
-              + ", ".join(f"{k} {ffrf[k]:.6g} (modal {100 * (modal[k] - ffrf[k]) / ffrf[k]:+.2e} %)" for k in keys)
-              + f"; real-time factor {ffrf['rtf']:.2f} against {modal['rtf']:.2f} ({modal['rtf'] / ffrf['rtf']:.1f}x)")
+        print(
+            f"\nFFRF beams at the default step {1e3 * default:g} ms: "
+            + ", ".join(f"{k} {ffrf[k]:.6g} (modal {100 * (modal[k] - ffrf[k]) / ffrf[k]:+.2e} %)" for k in keys)
+            + f"; real-time factor {ffrf['rtf']:.2f} against {modal['rtf']:.2f} ({modal['rtf'] / ffrf['rtf']:.1f}x)"
+        )
 
 
 if __name__ == "__main__":

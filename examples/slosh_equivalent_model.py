@@ -18,10 +18,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from spreadsim.scenario import load_scenario
 from spreadsim.analytic.simulation import simulate
-from spreadsim.slosh.loading import trapezoid_acceleration
+from spreadsim.scenario import load_scenario
 from spreadsim.slosh.equivalent import EquivalentSloshModel
+from spreadsim.slosh.loading import trapezoid_acceleration
 
 
 def drive(model: EquivalentSloshModel, t: np.ndarray, ax: np.ndarray, az: np.ndarray) -> dict[str, float]:
@@ -50,12 +50,18 @@ def main() -> None:
     servo = drive(EquivalentSloshModel.from_scenario(s, axes="x"), t, np.interp(t, ts, a_trolley), 0 * t)
 
     m = EquivalentSloshModel.from_scenario(s, axes="x")
-    print(f"equivalent model: {len(m.modes)} X modes, f1 = {m.modes[0].omega(s.environment.gravity, m.fill_height) / (2 * np.pi):.3f} Hz, "
-          f"m1 = {m.modes[0].mass:.0f} kg of {m.mass:.0f} kg, zeta = {m.modes[0].damping_ratio:.3f}")
-    print(f"rigid hopper on the ideal trapezoid: peak wall elevation {1000 * rigid['eta']:.1f} mm, "
-          f"peak slosh force {rigid['force'] / 1000:.2f} kN")
-    print(f"trolley acceleration of the rigid5 run: peak wall elevation {1000 * servo['eta']:.1f} mm, "
-          f"peak slosh force {servo['force'] / 1000:.2f} kN")
+    print(
+        f"equivalent model: {len(m.modes)} X modes, f1 = {m.modes[0].omega(s.environment.gravity, m.fill_height) / (2 * np.pi):.3f} Hz, "
+        f"m1 = {m.modes[0].mass:.0f} kg of {m.mass:.0f} kg, zeta = {m.modes[0].damping_ratio:.3f}"
+    )
+    print(
+        f"rigid hopper on the ideal trapezoid: peak wall elevation {1000 * rigid['eta']:.1f} mm, "
+        f"peak slosh force {rigid['force'] / 1000:.2f} kN"
+    )
+    print(
+        f"trolley acceleration of the rigid5 run: peak wall elevation {1000 * servo['eta']:.1f} mm, "
+        f"peak slosh force {servo['force'] / 1000:.2f} kN"
+    )
     print(f"servo/ideal elevation ratio: {servo['eta'] / rigid['eta']:.2f}")
 
 

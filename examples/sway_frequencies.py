@@ -27,8 +27,28 @@ def zero_crossing_frequency(t: np.ndarray, signal: np.ndarray) -> float:
 
 def main() -> None:
     g, M, m, l = 9.80665, 2000.0, 7000.0, 1.2
-    free = load_scenario(None, ["drive.x.mode=free", "machine.damping.x=0.0", "initial.theta_x=0.01", "initial.x=4.0", "simulation.t_end=30.0", "simulation.output_dt=0.002"])
-    held = load_scenario(None, ["machine.trolley.mass=1e9", "drive.x.mode=free", "initial.theta_x=0.01", "initial.x=4.0", "simulation.t_end=30.0", "simulation.output_dt=0.002"])
+    free = load_scenario(
+        None,
+        [
+            "drive.x.mode=free",
+            "machine.damping.x=0.0",
+            "initial.theta_x=0.01",
+            "initial.x=4.0",
+            "simulation.t_end=30.0",
+            "simulation.output_dt=0.002",
+        ],
+    )
+    held = load_scenario(
+        None,
+        [
+            "machine.trolley.mass=1e9",
+            "drive.x.mode=free",
+            "initial.theta_x=0.01",
+            "initial.x=4.0",
+            "simulation.t_end=30.0",
+            "simulation.output_dt=0.002",
+        ],
+    )
     for label, scenario, expected in (
         ("free trolley", free, math.sqrt(g * (M + m) / (M * l)) / (2 * math.pi)),
         ("held trolley", held, math.sqrt(g / l) / (2 * math.pi)),

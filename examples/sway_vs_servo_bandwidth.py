@@ -20,7 +20,9 @@ from spreadsim.linear.modes import damped_modes
 
 def main() -> None:
     g, M, m, l = 9.80665, 2000.0, 7000.0, 1.2
-    print(f"free trolley {math.sqrt(g * (M + m) / (M * l)) / (2 * math.pi):.4f} Hz, held trolley {math.sqrt(g / l) / (2 * math.pi):.4f} Hz")
+    print(
+        f"free trolley {math.sqrt(g * (M + m) / (M * l)) / (2 * math.pi):.4f} Hz, held trolley {math.sqrt(g / l) / (2 * math.pi):.4f} Hz"
+    )
     print("bandwidth [Hz]  sway X [Hz]  damping ratio [-]  (mode label)")
     for bandwidth in (0.01, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 20.0):
         sc = load_scenario(None, [f"drive.x.bandwidth={bandwidth}", "machine.damping.x=0.0"])
@@ -28,9 +30,16 @@ def main() -> None:
         modes = damped_modes(system)
         # the oscillatory mode in which the X sway angle holds the largest energy share
         i = system.coordinates.index("theta_x")
-        weight = abs(modes.shapes[i]) ** 2 * system.M[i, i] / (abs(modes.shapes) ** 2 * system.M.diagonal()[:, None]).sum(axis=0)
+        weight = (
+            abs(modes.shapes[i]) ** 2
+            * system.M[i, i]
+            / (abs(modes.shapes) ** 2 * system.M.diagonal()[:, None]).sum(axis=0)
+        )
         k = max(modes.oscillatory, key=lambda j: weight[j])
-        print(f"{bandwidth:14.2f}  {modes.frequencies_hz[k]:11.4f}  {modes.damping_ratios[k]:17.4f}  ({modes.labels[k]})")
+        print(
+            f"{bandwidth:14.2f}  {modes.frequencies_hz[k]:11.4f}  {modes.damping_ratios[k]:17.4f}  ({modes.labels[k]})"
+        )
+
 
 if __name__ == "__main__":
     main()

@@ -16,8 +16,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from spreadsim import results
-from spreadsim.report import run as run_with_report  # noqa: E402
 from spreadsim.cli import main  # noqa: E402
+from spreadsim.report import run as run_with_report  # noqa: E402
 from tests.test_bad_inputs import CASES, COMMANDS  # noqa: E402
 
 

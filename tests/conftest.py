@@ -79,8 +79,20 @@ def fast_chain(tmp_path_factory: pytest.TempPathFactory) -> ChainRun:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if not record.is_file():
             t0 = time.perf_counter()
-            proc = subprocess.run([sys.executable, "-m", "spreadsim", "run", "paper", "-o", str(out), "--fast"],
-                                  capture_output=True, text=True, timeout=900)
-            record.write_text(json.dumps({"returncode": proc.returncode, "stdout": proc.stdout, "stderr": proc.stderr,
-                                          "wall_time_s": time.perf_counter() - t0}))
+            proc = subprocess.run(
+                [sys.executable, "-m", "spreadsim", "run", "paper", "-o", str(out), "--fast"],
+                capture_output=True,
+                text=True,
+                timeout=900,
+            )
+            record.write_text(
+                json.dumps(
+                    {
+                        "returncode": proc.returncode,
+                        "stdout": proc.stdout,
+                        "stderr": proc.stderr,
+                        "wall_time_s": time.perf_counter() - t0,
+                    }
+                )
+            )
     return ChainRun(out=out, **json.loads(record.read_text()))

@@ -10,7 +10,9 @@ import pytest
 
 import spreadsim
 
-FUNCTIONS = [name for name in spreadsim.__all__ if name != "__version__" and inspect.isfunction(getattr(spreadsim, name))]
+FUNCTIONS = [
+    name for name in spreadsim.__all__ if name != "__version__" and inspect.isfunction(getattr(spreadsim, name))
+]
 
 
 def test_public_names_are_the_objects_not_modules():
@@ -24,7 +26,15 @@ def test_public_names_are_the_objects_not_modules():
     assert inspect.isfunction(run_chain)
     for name in spreadsim.__all__[1:]:
         assert not inspect.ismodule(getattr(spreadsim, name)), name
-    assert set(FUNCTIONS) >= {"simulate", "linearize", "beam_modes", "solve_slosh", "vibration_analysis", "run_chain", "load_scenario"}
+    assert set(FUNCTIONS) >= {
+        "simulate",
+        "linearize",
+        "beam_modes",
+        "solve_slosh",
+        "vibration_analysis",
+        "run_chain",
+        "load_scenario",
+    }
 
 
 @pytest.mark.parametrize("name", FUNCTIONS)

@@ -5,9 +5,7 @@ unit limits and table shape."""
 
 from __future__ import annotations
 
-import math
 import typing
-from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -16,7 +14,7 @@ from pydantic import BaseModel
 
 from spreadsim import results
 from spreadsim.cli import main
-from spreadsim.scenario import RANGES, TIME_TABLES, UNIT_LIMITS, LINEAR_INPUTS, LINEAR_OUTPUTS, Scenario, _unit
+from spreadsim.scenario import LINEAR_INPUTS, LINEAR_OUTPUTS, RANGES, TIME_TABLES, UNIT_LIMITS, Scenario, _unit
 
 #: every command that reads a scenario, with the arguments of a real run
 COMMANDS = {
@@ -50,8 +48,15 @@ def _bad_values(key: str, field: typing.Any) -> list[str]:
     if key in TIME_TABLES:
         width = len(TIME_TABLES[key].columns)
         row = ", ".join(["1.0"] * width)
-        return ["[[0]]", f"[[{row}], [0.5{', 1.0' * (width - 1)}]]", f"[[{row}, 2.0]]", f"[[-1.0{', 0.0' * (width - 1)}]]",
-                f"[[0.0{', 1e300' * (width - 1)}]]", "[['a']]", "5"]
+        return [
+            "[[0]]",
+            f"[[{row}], [0.5{', 1.0' * (width - 1)}]]",
+            f"[[{row}, 2.0]]",
+            f"[[-1.0{', 0.0' * (width - 1)}]]",
+            f"[[0.0{', 1e300' * (width - 1)}]]",
+            "[['a']]",
+            "5",
+        ]
     if key.endswith(".shaper_modes"):
         return ["['wobble']", "'sway'", "[1]"]
     if key == "vibration.fill_levels":
@@ -103,9 +108,9 @@ def test_the_cases_cover_the_scenario():
 
 
 def test_the_names_the_schema_accepts_are_the_models_names():
+    from spreadsim.analytic.linearize import DISPLACEMENT_INPUTS, linearize
     from spreadsim.multibody.linearize import FORCE_INPUTS
     from spreadsim.scenario import load_scenario
-    from spreadsim.analytic.linearize import DISPLACEMENT_INPUTS, linearize
 
     s = load_scenario(None)
     systems = [linearize(m, s) for m in ("rigid5", "flex7")]

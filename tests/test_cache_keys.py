@@ -10,15 +10,14 @@ import shutil
 import typing
 from pathlib import Path
 
-import pytest
 from pydantic import BaseModel
 
+from spreadsim.artifacts import StageOptions
 from spreadsim.chain import registry as stages_module
 from spreadsim.chain.cache import code_fingerprint, import_closure
+from spreadsim.chain.registry import STAGES, Stage, stage_by_name
 from spreadsim.chain.run import run_chain
 from spreadsim.scenario import Scenario, ScenarioError, dotted_value, load_scenario, with_values
-from spreadsim.artifacts import StageOptions
-from spreadsim.chain.registry import STAGES, Stage, stage_by_name
 
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "spreadsim"
 
@@ -88,7 +87,11 @@ def _changed(scenario: Scenario, key: str, annotation: typing.Any) -> Scenario |
     elif isinstance(value, str):
         candidates = [value + "x"]
     elif isinstance(value, list):
-        candidates = [value[:-1]] if value else [[0.25], [[0.0, 1.0, 0.0, 0.0], [1.0, 1.0, 0.0, 0.0]], [[0.0, 0.0, 0.0], [1.0, 0.1, 0.0]]]
+        candidates = (
+            [value[:-1]]
+            if value
+            else [[0.25], [[0.0, 1.0, 0.0, 0.0], [1.0, 1.0, 0.0, 0.0]], [[0.0, 0.0, 0.0], [1.0, 0.1, 0.0]]]
+        )
     elif value is None:
         candidates = [0.5, 1.0, 3.0, "x"]
     for candidate in candidates:

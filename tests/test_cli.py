@@ -40,8 +40,18 @@ def test_simulate_writes_timeseries_summary_and_figures(tmp_path, model):
     header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
     base = ["t_s", "x_m", "y_m", "l_m", "theta_x_rad", "theta_y_rad"]  # every column name ends in its unit
     assert header[: len(base)] == base
-    expected = set(base) | {"x_dot_m/s", "y_dot_m/s", "l_dot_m/s", "theta_x_dot_rad/s", "theta_y_dot_rad/s", "f_x_N", "f_y_N",
-                            "kinetic_energy_J", "potential_energy_J", "hopper_ax_m/s2"}
+    expected = set(base) | {
+        "x_dot_m/s",
+        "y_dot_m/s",
+        "l_dot_m/s",
+        "theta_x_dot_rad/s",
+        "theta_y_dot_rad/s",
+        "f_x_N",
+        "f_y_N",
+        "kinetic_energy_J",
+        "potential_energy_J",
+        "hopper_ax_m/s2",
+    }
     if model == "flex7":
         expected |= {"z_m", "theta_M_rad", "z_dot_m/s", "theta_M_dot_rad/s", "beam_stiffness_N/m"}
     assert expected <= set(header)
@@ -52,7 +62,14 @@ def test_simulate_writes_timeseries_summary_and_figures(tmp_path, model):
     csv = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
     assert np.allclose(csv[:, header.index("theta_x_rad")], ds["theta_x"].values, rtol=1e-9, atol=1e-12)
     summary = json.loads((out / "summary.json").read_text())
-    for key in ("peak_theta_x_rad", "peak_theta_y_rad", "residual_sway_amplitude_rad", "energy_drift_rel", "solver", "provenance"):
+    for key in (
+        "peak_theta_x_rad",
+        "peak_theta_y_rad",
+        "residual_sway_amplitude_rad",
+        "energy_drift_rel",
+        "solver",
+        "provenance",
+    ):
         assert key in summary
     assert summary["wall_time_s"] > summary["timing_s"]["integration"] > 0
     assert summary["provenance"]["scenario_hash"] and summary["provenance"]["spreadsim_version"]
@@ -98,7 +115,20 @@ def test_missing_file_and_toml_syntax_error_exit_2(tmp_path):
 
 def test_integrator_failure_exits_1_with_time_and_writes_nothing(tmp_path):
     out = tmp_path / "out"
-    res = run("simulate", "paper", "--model", "flex7", "-o", str(out), "--set", "drive.x.mode=free", "--set", "initial.x_dot=2.0", "--set", "initial.x=7.0")
+    res = run(
+        "simulate",
+        "paper",
+        "--model",
+        "flex7",
+        "-o",
+        str(out),
+        "--set",
+        "drive.x.mode=free",
+        "--set",
+        "initial.x_dot=2.0",
+        "--set",
+        "initial.x=7.0",
+    )
     assert res.returncode == 1
     assert "stopped at t = " in res.stderr and "travel range" in res.stderr and "Traceback" not in res.stderr
     assert not out.exists()
@@ -147,7 +177,18 @@ def test_killed_run_leaves_no_folder_that_looks_finished(tmp_path):
 
 def test_run_executes_every_registered_analytic_stage(tmp_path):
     out = tmp_path / "chain"
-    res = run("run", "paper", "-o", str(out), "--only", "simulate_rigid5", "--only", "simulate_flex7", "--set", "simulation.t_end=5.0")
+    res = run(
+        "run",
+        "paper",
+        "-o",
+        str(out),
+        "--only",
+        "simulate_rigid5",
+        "--only",
+        "simulate_flex7",
+        "--set",
+        "simulation.t_end=5.0",
+    )
     assert res.returncode == 0, res.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert set(summary["stages"]) == {"simulate_rigid5", "simulate_flex7"}

@@ -115,9 +115,24 @@ def test_the_new_flags_reach_the_commands(parser):
 
 
 def test_building_the_parser_imports_no_heavy_module():
-    heavy = ("xarray", "matplotlib", "exudyn", "numba", "sympy", "scipy", "pandas", "dask", "gmsh", "skfem", "foamlib", "h5netcdf")
-    code = ("import sys; from spreadsim.cli import build_parser; build_parser(); "
-            f"print(sorted({{m.split('.')[0] for m in sys.modules}} & set({heavy!r})))")
+    heavy = (
+        "xarray",
+        "matplotlib",
+        "exudyn",
+        "numba",
+        "sympy",
+        "scipy",
+        "pandas",
+        "dask",
+        "gmsh",
+        "skfem",
+        "foamlib",
+        "h5netcdf",
+    )
+    code = (
+        "import sys; from spreadsim.cli import build_parser; build_parser(); "
+        f"print(sorted({{m.split('.')[0] for m in sys.modules}} & set({heavy!r})))"
+    )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "[]", done.stdout

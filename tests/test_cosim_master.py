@@ -17,12 +17,27 @@ THETA0 = 0.01
 
 def _setup(*extra: str):
     # five multibody steps per 0.01 s macro-step, as the co-simulation of a scenario takes them
-    s = scenario('multibody.beams="rigid"', 'drive.x.mode="free"', "machine.trolley.suspension_offset=0.0", f"initial.theta_x={THETA0}",
-                 "multibody.time_step=0.002", *extra)
+    s = scenario(
+        'multibody.beams="rigid"',
+        'drive.x.mode="free"',
+        "machine.trolley.suspension_offset=0.0",
+        f"initial.theta_x={THETA0}",
+        "multibody.time_step=0.002",
+        *extra,
+    )
     mb = MultibodySubsystem(s, None, hold_trolley=True)
     mb.init()
     geo = s.machine.hopper.geometry
-    slosh = EquivalentSloshModel(geo.width, geo.depth, geo.fill_height, s.concrete.density, s.environment.gravity, n_modes=2, damping_ratio=0.0, axes="x")
+    slosh = EquivalentSloshModel(
+        geo.width,
+        geo.depth,
+        geo.fill_height,
+        s.concrete.density,
+        s.environment.gravity,
+        n_modes=2,
+        damping_ratio=0.0,
+        axes="x",
+    )
     return s, mb, slosh
 
 
@@ -45,7 +60,16 @@ def _exact(s, slosh, t: np.ndarray) -> np.ndarray:
 
 def test_two_way_coupling_matches_the_coupled_linear_solution():
     s, mb, slosh = _setup()
-    log = cosimulate(mb, slosh, 4.0, macro_step=0.01, tolerance=1e-3, max_iterations=10, concrete_mass=slosh.mass, gravity=s.environment.gravity)
+    log = cosimulate(
+        mb,
+        slosh,
+        4.0,
+        macro_step=0.01,
+        tolerance=1e-3,
+        max_iterations=10,
+        concrete_mass=slosh.mass,
+        gravity=s.environment.gravity,
+    )
     ds = log.to_xarray()
     t = ds["t"].values
     x = ds["hopper_position"].sel(axis="x").values - s.initial.x
@@ -60,9 +84,28 @@ def test_two_way_coupling_matches_the_coupled_linear_solution():
 
 def test_explicit_gauss_seidel_reports_a_larger_coupling_error():
     s, mb, slosh = _setup()
-    explicit = cosimulate(mb, slosh, 1.0, macro_step=0.01, tolerance=1e-3, max_iterations=6, concrete_mass=slosh.mass, gravity=s.environment.gravity, iterate=False)
+    explicit = cosimulate(
+        mb,
+        slosh,
+        1.0,
+        macro_step=0.01,
+        tolerance=1e-3,
+        max_iterations=6,
+        concrete_mass=slosh.mass,
+        gravity=s.environment.gravity,
+        iterate=False,
+    )
     s2, mb2, slosh2 = _setup()
-    iterated = cosimulate(mb2, slosh2, 1.0, macro_step=0.01, tolerance=1e-3, max_iterations=6, concrete_mass=slosh2.mass, gravity=s2.environment.gravity)
+    iterated = cosimulate(
+        mb2,
+        slosh2,
+        1.0,
+        macro_step=0.01,
+        tolerance=1e-3,
+        max_iterations=6,
+        concrete_mass=slosh2.mass,
+        gravity=s2.environment.gravity,
+    )
     assert max(explicit.iterations) == 1
     assert max(iterated.iterations) > 1
     assert max(explicit.error) > max(iterated.error)
@@ -90,10 +133,12 @@ def test_two_way_run_keeps_the_whole_sensor_series():
     coupling switched off (iterations accepted, the slosh model's mass made negligible)
     it equals the monolithic run of the same move (within 1 % of the swing: each macro-step
     restarts the generalized-alpha integrator, measured 0.26 %)."""
-    from spreadsim.stages.cosim import cosimulate_paper
     from spreadsim.multibody.simulate import simulate_multibody
+    from spreadsim.stages.cosim import cosimulate_paper
 
-    s = scenario('multibody.beams="rigid"', "simulation.t_end=2.0", "simulation.output_dt=0.01", "concrete.density=1e-3")
+    s = scenario(
+        'multibody.beams="rigid"', "simulation.t_end=2.0", "simulation.output_dt=0.01", "concrete.density=1e-3"
+    )
     two = cosimulate_paper(s, None)
     one = simulate_multibody(s)
     t2, t1 = two.dataset["t"].values, one.dataset["t"].values
@@ -113,7 +158,17 @@ def test_extrapolated_first_guess_needs_fewer_passes():
     runs = {}
     for predict in (False, True):
         s, mb, slosh = _setup()
-        runs[predict] = cosimulate(mb, slosh, 2.0, macro_step=0.01, tolerance=1e-3, max_iterations=10, concrete_mass=slosh.mass, gravity=s.environment.gravity, predict=predict)
+        runs[predict] = cosimulate(
+            mb,
+            slosh,
+            2.0,
+            macro_step=0.01,
+            tolerance=1e-3,
+            max_iterations=10,
+            concrete_mass=slosh.mass,
+            gravity=s.environment.gravity,
+            predict=predict,
+        )
     for log in runs.values():
         assert max(log.error) <= 1e-3 + 1e-12
     assert np.mean(runs[True].iterations) < 0.8 * np.mean(runs[False].iterations)

@@ -40,7 +40,9 @@ def _paper_eq9() -> list[sp.Expr]:
 
 def test_rigid5_equals_paper_eq9_term_by_term():
     residual = equations("rigid5").residual()
-    paper_case = {sp.Symbol(n): 0 for n in ("k_s", "M_c", "F_hx", "F_hy", "F_hz")}  # the paper's Q_l = 0, massless cart, no hopper load
+    paper_case = {
+        sp.Symbol(n): 0 for n in ("k_s", "M_c", "F_hx", "F_hy", "F_hz")
+    }  # the paper's Q_l = 0, massless cart, no hopper load
     for ours, paper in zip(residual, _paper_eq9()):
         assert sp.trigsimp(sp.expand(ours.subs(paper_case) - paper)) == 0
 
@@ -74,7 +76,26 @@ def test_flex7_static_equations_give_weight_share_over_k():
     """At rest, the z equation balances (M + m) g against two beams of stiffness k(x)."""
     eom = equations("flex7")
     S = sp.Symbol
-    rest = {S(n): 0 for n in ("x_dot", "y_dot", "l_dot", "theta_x_dot", "theta_y_dot", "z_dot", "theta_M_dot", "theta_x", "theta_y", "theta_M", "f_x", "f_y", "F_hx", "F_hy", "F_hz")}
+    rest = {
+        S(n): 0
+        for n in (
+            "x_dot",
+            "y_dot",
+            "l_dot",
+            "theta_x_dot",
+            "theta_y_dot",
+            "z_dot",
+            "theta_M_dot",
+            "theta_x",
+            "theta_y",
+            "theta_M",
+            "f_x",
+            "f_y",
+            "F_hx",
+            "F_hy",
+            "F_hz",
+        )
+    }
     f_z = eom.forcing[5].subs(rest)
     z, x, EI, r, M, m, g = sp.symbols("z x EI r M m g")
     z_static = sp.solve(sp.Eq(f_z, 0), z)[0]

@@ -46,7 +46,18 @@ def test_study_beam_section_example(tmp_path):
     from spreadsim.scenario import load_scenario
 
     cut = ["design.samples=4", "sensitivity.steps=3", "optimize.population=4", "optimize.max_iterations=2"]
-    cmd = [sys.executable, "-m", "spreadsim", "study", str(EXAMPLES / "study_beam_section.toml"), "-o", str(tmp_path), "--workers", "2", "--quiet"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "spreadsim",
+        "study",
+        str(EXAMPLES / "study_beam_section.toml"),
+        "-o",
+        str(tmp_path),
+        "--workers",
+        "2",
+        "--quiet",
+    ]
     res = subprocess.run(cmd + [a for s in cut for a in ("--set", s)], capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr
     summary = json.loads((tmp_path / "summary.json").read_text())
@@ -87,7 +98,18 @@ def test_study_cycle_time_example(tmp_path):
     mode, left only with what the nonlinear model adds)."""
     import pandas as pd
 
-    cmd = [sys.executable, "-m", "spreadsim", "study", str(EXAMPLES / "study_cycle_time.toml"), "-o", str(tmp_path), "--workers", "2", "--quiet"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "spreadsim",
+        "study",
+        str(EXAMPLES / "study_cycle_time.toml"),
+        "-o",
+        str(tmp_path),
+        "--workers",
+        "2",
+        "--quiet",
+    ]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr
     frame = pd.read_csv(tmp_path / "results.csv").rename(columns={"drive.x.a_max_m/s2": "drive.x.a_max"})

@@ -77,7 +77,9 @@ def test_vtu_files_hold_the_mode_shapes(out):
 
     data = read_modal_file(out / "beam_modal.npz")
     mesh = meshio.read(out / "mesh.vtu")
-    assert np.array_equal(mesh.points, data["nodes"]) and np.array_equal(mesh.cells_dict["hexahedron"], data["elements"])
+    assert np.array_equal(mesh.points, data["nodes"]) and np.array_equal(
+        mesh.cells_dict["hexahedron"], data["elements"]
+    )
     m3 = meshio.read(out / "modes" / "mode_03.vtu")
     assert np.allclose(m3.point_data["displacement"], data["mode_shapes"][:, :, 2])
     import xml.etree.ElementTree as ET
@@ -174,7 +176,9 @@ def test_modal_file_reduced_model_is_consistent(out):
     q[keep] = np.linalg.solve(d["reduced_stiffness"][np.ix_(keep, keep)], f[keep])
     sxx = d["cb_modal_stress"][:, 0, :] @ q
     centre = d["nodes"][d["elements"]].mean(axis=1)
-    flange = np.flatnonzero((d["element_part"] == list(d["part_names"]).index("bottom_flange")) & (np.abs(centre[:, 0] - 4.0) < 0.5))
+    flange = np.flatnonzero(
+        (d["element_part"] == list(d["part_names"]).index("bottom_flange")) & (np.abs(centre[:, 0] - 4.0) < 0.5)
+    )
     bp = timoshenko.beam_properties(Section(), Material())
     moment = 1.0e4 * np.minimum(centre[flange, 0], 8.0 - centre[flange, 0]) / 2
     expected = moment * (bp.props.centroid_z - centre[flange, 2]) / bp.I_yy
@@ -201,11 +205,16 @@ def test_impossible_sections_refused(tmp_path, capsys, sets, key):
 def test_mesh_too_large_refused_with_estimate(tmp_path, capsys):
     code, err = run_in_process(
         capsys,
-        "-o", str(tmp_path / "o"),
-        "--set", "machine.beams.mesh.elements_along=4000",
-        "--set", "machine.beams.mesh.flange_elements_width=100",
-        "--set", "machine.beams.mesh.web_elements_height=100",
-        "--set", "machine.beams.mesh.thickness_elements=4",
+        "-o",
+        str(tmp_path / "o"),
+        "--set",
+        "machine.beams.mesh.elements_along=4000",
+        "--set",
+        "machine.beams.mesh.flange_elements_width=100",
+        "--set",
+        "machine.beams.mesh.web_elements_height=100",
+        "--set",
+        "machine.beams.mesh.thickness_elements=4",
     )
     assert code == 2, err
     assert "machine.beams.mesh" in err and "DOFs" in err and "GiB" in err
@@ -217,7 +226,10 @@ def test_mesh_too_large_refused_with_estimate(tmp_path, capsys):
     [
         (["--moving-load", "-3"], "--moving-load"),
         (["--moving-load", "5", "--set", "machine.beams.support=free_free"], "support"),
-        (["--set", "machine.beams.interface_stations=500", "--set", "machine.beams.mesh.elements_along=40"], "interface_stations"),
+        (
+            ["--set", "machine.beams.interface_stations=500", "--set", "machine.beams.mesh.elements_along=40"],
+            "interface_stations",
+        ),
     ],
 )
 def test_bad_beam_options_refused(tmp_path, capsys, args, key):

@@ -12,7 +12,11 @@ from spreadsim.section import section_properties, section_rectangles
 SECTIONS = [
     (),
     ("machine.beams.section.rail_offset=-0.05", "machine.beams.section.rack_offset=0.07"),
-    ("machine.beams.section.flange_width=0.3", "machine.beams.section.web_thickness=0.014", "machine.beams.section.height=0.62"),
+    (
+        "machine.beams.section.flange_width=0.3",
+        "machine.beams.section.web_thickness=0.014",
+        "machine.beams.section.height=0.62",
+    ),
 ]
 
 
@@ -28,7 +32,9 @@ def test_volume_equals_area_times_length(overrides):
 
 
 def _faces(hexes):
-    faces = np.concatenate([hexes[:, f] for f in ((0, 1, 2, 3), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7))])
+    faces = np.concatenate(
+        [hexes[:, f] for f in ((0, 1, 2, 3), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6), (3, 0, 4, 7))]
+    )
     return np.sort(faces, axis=1)
 
 
@@ -48,10 +54,20 @@ def test_mesh_is_conformal():
     A = section_properties(b.section).area
     ys = sorted({v for r in rects for v in (r.y0, r.y1)})
     zs = sorted({v for r in rects for v in (r.z0, r.z1)})
-    inside = np.array([[any(r.y0 < (ys[i] + ys[i + 1]) / 2 < r.y1 and r.z0 < (zs[j] + zs[j + 1]) / 2 < r.z1 for r in rects) for j in range(len(zs) - 1)] for i in range(len(ys) - 1)])
+    inside = np.array(
+        [
+            [
+                any(r.y0 < (ys[i] + ys[i + 1]) / 2 < r.y1 and r.z0 < (zs[j] + zs[j + 1]) / 2 < r.z1 for r in rects)
+                for j in range(len(zs) - 1)
+            ]
+            for i in range(len(ys) - 1)
+        ]
+    )
     pad = np.pad(inside, 1)
     dy, dz = np.diff(ys), np.diff(zs)
-    perim = (np.abs(np.diff(pad, axis=0))[:, 1:-1] * dz[None, :]).sum() + (np.abs(np.diff(pad, axis=1))[1:-1, :] * dy[:, None]).sum()
+    perim = (np.abs(np.diff(pad, axis=0))[:, 1:-1] * dz[None, :]).sum() + (
+        np.abs(np.diff(pad, axis=1))[1:-1, :] * dy[:, None]
+    ).sum()
     assert area == pytest.approx(perim * b.span + 2 * A, rel=1e-9)
 
 
@@ -59,7 +75,10 @@ def test_mesh_density_follows_request_and_estimate():
     s = load_scenario(None)
     b = s.machine.beams
     rects = section_rectangles(b.section)
-    for req in (BeamMesh(elements_along=10), BeamMesh(elements_along=7, flange_elements_width=10, web_elements_height=12, thickness_elements=2)):
+    for req in (
+        BeamMesh(elements_along=10),
+        BeamMesh(elements_along=7, flange_elements_width=10, web_elements_height=12, thickness_elements=2),
+    ):
         m = mesh_beam(b.section, b.span, req)
         xs = np.unique(np.round(m.points[:, 0], 9))
         assert len(xs) == req.elements_along + 1

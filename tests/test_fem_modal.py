@@ -41,7 +41,9 @@ def test_euler_bernoulli_slender_limit():
     """Long span, stocky solid section: both bending planes within 0.5 % of Euler-Bernoulli."""
     b = beams()
     w, h, L = 0.12, 0.10, 6.0
-    fe, c = build(b, BeamMesh(elements_along=30, flange_elements_width=2, web_elements_height=2), rects=bar(w, h), span=L)
+    fe, c = build(
+        b, BeamMesh(elements_along=30, flange_elements_width=2, web_elements_height=2), rects=bar(w, h), span=L
+    )
     _, r, cls = modes(fe, c, SS, n=4)
     A, Iv, Il = w * h, w * h**3 / 12, h * w**3 / 12
     fv = timoshenko.euler_ss_frequency(1, L, b.material.E, b.material.rho, A, Iv)
@@ -55,7 +57,9 @@ def test_clamped_slender_bar_matches_euler_bernoulli():
     at (4.730 / L)^2 sqrt(EI / rho A) within 0.5 % (L/h = 60, shear negligible)."""
     b = beams()
     w, h, L = 0.12, 0.10, 6.0
-    fe, c = build(b, BeamMesh(elements_along=30, flange_elements_width=2, web_elements_height=2), rects=bar(w, h), span=L)
+    fe, c = build(
+        b, BeamMesh(elements_along=30, flange_elements_width=2, web_elements_height=2), rects=bar(w, h), span=L
+    )
     _, r, cls = modes(fe, c, bc.SUPPORT_FIXED["clamped"], "rbe2", n=4)
     beta = 4.730040745
     for name, I in (("vertical_bending", w * h**3 / 12), ("lateral_bending", h * w**3 / 12)):
@@ -84,7 +88,9 @@ def test_static_midspan_deflection_bending_plus_shear(bare_i_default_mesh):
 
 def _free_bending(n: int) -> float:
     b = beams()
-    fe, c = build(b, BeamMesh(elements_along=2 * n, flange_elements_width=n, web_elements_height=n), rects=bar(0.2, 0.2), span=2.0)
+    fe, c = build(
+        b, BeamMesh(elements_along=2 * n, flange_elements_width=n, web_elements_height=n), rects=bar(0.2, 0.2), span=2.0
+    )
     ties = bc.end_ties(fe, "rbe3", c)
     cm = bc.constrain(fe, ties, ((), ()))
     r = modal.solve_modes(cm.K, cm.M, 7)
@@ -113,7 +119,9 @@ def test_rbe2_end_face_suppresses_warping():
     assert t3 == pytest.approx(ft, rel=0.06)
     assert t2 > 1.6 * t3  # 21.5 vs 12.4 Hz on this mesh
     # bending is hardly affected by the tie type
-    assert first(r2.frequencies_hz, c2, "vertical_bending") == pytest.approx(first(r3.frequencies_hz, c3, "vertical_bending"), rel=0.02)
+    assert first(r2.frequencies_hz, c2, "vertical_bending") == pytest.approx(
+        first(r3.frequencies_hz, c3, "vertical_bending"), rel=0.02
+    )
 
 
 def test_effective_mass(bare_i_default_mesh):
@@ -145,7 +153,9 @@ def test_end_point_masses_lower_the_axial_mode_as_the_bar_equation_says():
 
     b = beams()
     L, a = 2.0, 0.1
-    fe, c = build(b, BeamMesh(elements_along=8, flange_elements_width=2, web_elements_height=2), rects=bar(a, a), span=L)
+    fe, c = build(
+        b, BeamMesh(elements_along=8, flange_elements_width=2, web_elements_height=2), rects=bar(a, a), span=L
+    )
     m_bar = b.material.rho * a * a * L
     speed = np.sqrt(b.material.E / b.material.rho)  # 1D bar wave speed (lateral contraction free)
     ties = bc.end_ties(fe, "rbe2", c)
@@ -153,7 +163,9 @@ def test_end_point_masses_lower_the_axial_mode_as_the_bar_equation_says():
     for m_end in (0.0, m_bar / 2):
         cm = bc.constrain(fe, ties, ((), ()), point_mass=m_end)
         r = modal.solve_modes(cm.K, cm.M, 16, sigma=-100.0)
-        cls = modal.classify_modes(cm.node_displacements(r.shapes), fe.nodes, c, r.omega2, np.zeros(len(fe.nodes), dtype=bool))
+        cls = modal.classify_modes(
+            cm.node_displacements(r.shapes), fe.nodes, c, r.omega2, np.zeros(len(fe.nodes), dtype=bool)
+        )
         found.append(first(r.frequencies_hz, cls, "axial"))
     assert found[0] == pytest.approx(speed / (2 * L), rel=0.005)
     x = brentq(lambda x: x * np.tan(x) - m_bar / (2 * m_bar / 2), 1e-6, np.pi / 2 - 1e-9)
@@ -185,7 +197,11 @@ def _web_classes(b, L, mesh, n_modes):
     cm = bc.constrain(fe, bc.end_ties(fe, "rbe3", c), SS)
     r = modal.solve_modes(cm.K, cm.M, n_modes, sigma=0.0)
     n = fe.nodes
-    web = (np.abs(n[:, 1]) < sec.web_thickness / 2 * (1 + 1e-9)) & (n[:, 2] > sec.flange_thickness * (1 + 1e-9)) & (n[:, 2] < (sec.height - sec.flange_thickness) * (1 - 1e-9))
+    web = (
+        (np.abs(n[:, 1]) < sec.web_thickness / 2 * (1 + 1e-9))
+        & (n[:, 2] > sec.flange_thickness * (1 + 1e-9))
+        & (n[:, 2] < (sec.height - sec.flange_thickness) * (1 - 1e-9))
+    )
     u = cm.node_displacements(r.shapes)
     return r, u, web, modal.classify_modes(u, n, c, r.omega2, web)
 
@@ -206,5 +222,7 @@ def test_local_web_modes_of_a_slender_web():
         assert r.frequencies_hz[k] > f_plate
         assert np.abs(u[web, 1, k]).max() > 2 * np.abs(u[web, 2, k]).max()
     # the paper's beam (h/t = 46, 8 m span): its first modes are beam modes
-    _, _, _, cls0 = _web_classes(beams(), 8.0, BeamMesh(elements_along=16, flange_elements_width=4, web_elements_height=10), 8)
+    _, _, _, cls0 = _web_classes(
+        beams(), 8.0, BeamMesh(elements_along=16, flange_elements_width=4, web_elements_height=10), 8
+    )
     assert "local_web" not in cls0 and {"vertical_bending", "lateral_bending", "torsion"} <= set(cls0)

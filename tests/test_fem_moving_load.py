@@ -57,12 +57,16 @@ def slender_bar():
     """Simply supported solid bar, L/h = 60: the Euler-Bernoulli limit of the 3D model."""
     b = beams()
     w, h, L = 0.12, 0.10, 6.0
-    fe, c = build(b, BeamMesh(elements_along=30, flange_elements_width=2, web_elements_height=2), rects=bar(w, h), span=L)
+    fe, c = build(
+        b, BeamMesh(elements_along=30, flange_elements_width=2, web_elements_height=2), rects=bar(w, h), span=L
+    )
     ties = bc.end_ties(fe, "rbe3", c)
     cm = bc.constrain(fe, ties, SS)
     factor = modal.ShiftInvert(cm.K, cm.M, 0.0)
     r = modal.solve_modes(cm.K, cm.M, 8, factor=factor)
-    cls = modal.classify_modes(cm.node_displacements(r.shapes), fe.nodes, c, r.omega2, np.zeros(len(fe.nodes), dtype=bool))
+    cls = modal.classify_modes(
+        cm.node_displacements(r.shapes), fe.nodes, c, r.omega2, np.zeros(len(fe.nodes), dtype=bool)
+    )
     line = reduction.rail_line_nodes(cm, 0.0, h)
     return fe, cm, r, cls, line, factor, L
 

@@ -68,13 +68,18 @@ def test_static_load_at_rail_station_is_exact(reduced):
     """Constraint modes make the reduced model exact for static loads at interface DOFs."""
     b, fe, supported, free, cb, stations = reduced
     k = cb.boundary_labels.index("rail09.uz")
-    keep = np.array([i for i in range(cb.K.shape[0]) if i >= cb.n_boundary or cb.boundary_labels[i] not in SS_DROP["simply_supported"]])
+    keep = np.array(
+        [
+            i
+            for i in range(cb.K.shape[0])
+            if i >= cb.n_boundary or cb.boundary_labels[i] not in SS_DROP["simply_supported"]
+        ]
+    )
     f = np.zeros(cb.K.shape[0])
     f[k] = -1.0e4
     x = np.zeros(cb.K.shape[0])
     x[keep] = np.linalg.solve(cb.K[np.ix_(keep, keep)], f[keep])
     # full model with the same supports and the same (spider) load
-    n = fe.n_dofs
     t = 2 + 8  # tie index of rail09
     Kq = free.K.tocsr()
     fixed_q = [int(free.interface_q[i, d]) for i, dofs in enumerate(SS) for d in dofs]
@@ -87,4 +92,3 @@ def test_static_load_at_rail_station_is_exact(reduced):
     uq[idx] = modal.ShiftInvert(Kq[idx][:, idx], None, 0.0).solve(fq[idx])
     assert x[k] == pytest.approx(uq[free.interface_q[t, 2]], rel=1e-8)
     assert x[k] < 0
-

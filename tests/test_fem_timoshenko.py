@@ -30,10 +30,16 @@ def test_simply_supported_frequencies_match_closed_forms(paper):
     b, bp, m, f, shapes, cls = paper
     L = b.span
     for n in (1, 2):
-        assert _nth(f, cls, "vertical_bending", n) == pytest.approx(tm.timoshenko_ss_frequency(n, L, bp.E, bp.rho, bp.A, bp.I_yy, bp.kGA_z), rel=5e-4)
+        assert _nth(f, cls, "vertical_bending", n) == pytest.approx(
+            tm.timoshenko_ss_frequency(n, L, bp.E, bp.rho, bp.A, bp.I_yy, bp.kGA_z), rel=5e-4
+        )
     for n in (1, 2, 3):
-        assert _nth(f, cls, "lateral_bending", n) == pytest.approx(tm.timoshenko_ss_frequency(n, L, bp.E, bp.rho, bp.A, bp.I_zz, bp.kGA_y), rel=5e-4)
-        assert _nth(f, cls, "torsion", n) == pytest.approx(tm.torsion_ss_frequency(n, L, bp.G, bp.E, bp.rho, bp.J_t, bp.I_w, bp.I_p), rel=5e-4)
+        assert _nth(f, cls, "lateral_bending", n) == pytest.approx(
+            tm.timoshenko_ss_frequency(n, L, bp.E, bp.rho, bp.A, bp.I_zz, bp.kGA_y), rel=5e-4
+        )
+        assert _nth(f, cls, "torsion", n) == pytest.approx(
+            tm.torsion_ss_frequency(n, L, bp.G, bp.E, bp.rho, bp.J_t, bp.I_w, bp.I_p), rel=5e-4
+        )
     # warping matters for this open section: Saint-Venant torsion alone is far lower
     f_sv = np.pi / L * np.sqrt(bp.G * bp.J_t / (bp.rho * bp.I_p)) / (2 * np.pi)
     assert _nth(f, cls, "torsion", 1) > 1.2 * f_sv  # +24 % here
@@ -61,7 +67,20 @@ def test_clamped_and_free_free_slender_limit():
     A, I = w * h, w * h**3 / 12
     G = b.material.E / (2 * (1 + b.material.nu))
     J = w * h**3 / 3 * (1 - 0.63 * h / w)
-    bp = tm.BeamProperties(b.material.E, G, b.material.rho, A, I, h * w**3 / 12, J, 1e-12, I + h * w**3 / 12, 5 / 6 * A * G, 5 / 6 * A * G, section_properties(b.section))
+    bp = tm.BeamProperties(
+        b.material.E,
+        G,
+        b.material.rho,
+        A,
+        I,
+        h * w**3 / 12,
+        J,
+        1e-12,
+        I + h * w**3 / 12,
+        5 / 6 * A * G,
+        5 / 6 * A * G,
+        section_properties(b.section),
+    )
     beta = 4.730040745
     f_ref = beta**2 / L**2 * np.sqrt(b.material.E * I / (b.material.rho * A)) / (2 * np.pi)
     mc = tm.timoshenko_1d(bp, L, 200, "clamped")

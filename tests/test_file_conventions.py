@@ -22,8 +22,16 @@ from spreadsim.results import CSV_INDEX_COLUMNS, CSV_UNITS, csv_column, write_cs
 UNIT_SUFFIX = re.compile(r"^.+_(" + "|".join(re.escape(u) for u in sorted(CSV_UNITS, key=len, reverse=True)) + r")$")
 
 #: wall-time keys that the one ``wall_time_s`` (and its parts in ``timing_s``) replaced
-OLD_WALL_KEYS = {"stage_wall_time_s", "solver_wall_time_s", "total_wall_time_s", "analysis_wall_time_s", "derive_time_s",
-                 "render_time_s", "output_time_s", "python_time_s"}
+OLD_WALL_KEYS = {
+    "stage_wall_time_s",
+    "solver_wall_time_s",
+    "total_wall_time_s",
+    "analysis_wall_time_s",
+    "derive_time_s",
+    "render_time_s",
+    "output_time_s",
+    "python_time_s",
+}
 
 #: keys of a summary that hold other summaries (each checked in its own file) or run records
 EMBEDDED = {"stages", "run", "models"}
@@ -36,13 +44,21 @@ def out(fast_chain) -> Path:
 
 
 def _files(out: Path, pattern: str) -> list[Path]:
-    return sorted(p for p in out.rglob(pattern) if "/case/" not in str(p) and not any(part.startswith(".") for part in p.parts))
+    return sorted(
+        p for p in out.rglob(pattern) if "/case/" not in str(p) and not any(part.startswith(".") for part in p.parts)
+    )
 
 
 def test_every_netcdf_file_follows_cf_1_10(out):
     files = _files(out, "*.nc")
-    assert {"simulate_rigid5/timeseries.nc", "simulate_flex7/timeseries.nc", "slosh/slosh.nc", "multibody/timeseries.nc",
-            "multibody/twoway/timeseries.nc", "vibration/flex7/vibration.nc"} <= {str(p.relative_to(out)) for p in files}
+    assert {
+        "simulate_rigid5/timeseries.nc",
+        "simulate_flex7/timeseries.nc",
+        "slosh/slosh.nc",
+        "multibody/timeseries.nc",
+        "multibody/twoway/timeseries.nc",
+        "vibration/flex7/vibration.nc",
+    } <= {str(p.relative_to(out)) for p in files}
     for path in files:
         name = path.relative_to(out)
         with xr.open_dataset(path, engine="h5netcdf") as ds:
@@ -75,8 +91,13 @@ def _is_number(text: str) -> bool:
 
 def test_every_csv_column_name_carries_its_unit(out):
     files = _files(out, "*.csv")
-    assert {"simulate_rigid5/timeseries.csv", "slosh/loads.csv", "slosh/surface.csv", "vibration/flex7/modes.csv",
-            "vibration/flex7/effective_mass.csv"} <= {str(p.relative_to(out)) for p in files}
+    assert {
+        "simulate_rigid5/timeseries.csv",
+        "slosh/loads.csv",
+        "slosh/surface.csv",
+        "vibration/flex7/modes.csv",
+        "vibration/flex7/effective_mass.csv",
+    } <= {str(p.relative_to(out)) for p in files}
     for path in files:
         header, rows = _csv_header_and_rows(path)
         assert rows, path
@@ -84,7 +105,9 @@ def test_every_csv_column_name_carries_its_unit(out):
             if UNIT_SUFFIX.match(column) or column in CSV_INDEX_COLUMNS:
                 continue
             values = [row[j] for row in rows if row[j]]
-            assert values and not any(_is_number(v) for v in values), f"{path.relative_to(out)}: column {column!r} carries no unit"
+            assert values and not any(_is_number(v) for v in values), (
+                f"{path.relative_to(out)}: column {column!r} carries no unit"
+            )
 
 
 def test_mode_numbers_are_one_based_and_named_for_what_they_count(out):
@@ -123,22 +146,33 @@ def test_every_summary_has_one_wall_time(out):
     for path in summaries:
         doc = json.loads(path.read_text())
         assert isinstance(doc.get("wall_time_s"), float) and doc["wall_time_s"] > 0, path.relative_to(out)
-        others = [k for k in _keys(doc) if k != "wall_time_s" and ("wall_time" in k.rsplit(".", 1)[-1] or k.rsplit(".", 1)[-1] in OLD_WALL_KEYS)]
+        others = [
+            k
+            for k in _keys(doc)
+            if k != "wall_time_s" and ("wall_time" in k.rsplit(".", 1)[-1] or k.rsplit(".", 1)[-1] in OLD_WALL_KEYS)
+        ]
         assert not others, f"{path.relative_to(out)}: more wall-time keys {others}"
         timing = doc.get("timing_s", {})
         assert isinstance(timing, dict) and all(v is None or isinstance(v, float) for v in timing.values()), path
 
 
 def test_the_writers_refuse_what_does_not_describe_itself(tmp_path):
-    ds = xr.Dataset({"sway": ("t", np.zeros(3), {"units": "rad"})}, coords={"t": ("t", np.arange(3.0), {"units": "s", "long_name": "time"})})
+    ds = xr.Dataset(
+        {"sway": ("t", np.zeros(3), {"units": "rad"})},
+        coords={"t": ("t", np.arange(3.0), {"units": "s", "long_name": "time"})},
+    )
     with pytest.raises(ValueError, match="sway"):
         write_netcdf(ds, tmp_path / "a.nc", command="test")
     assert not list(tmp_path.iterdir())  # nothing half-written
     path = write_netcdf(ds, tmp_path / "a.nc", command="test", variables={"sway": ("sway angle", "rad")})
     with xr.open_dataset(path, engine="h5netcdf") as back:
-        assert back["sway"].attrs == {"units": "rad", "long_name": "sway angle"} and back.attrs["Conventions"] == "CF-1.10"
+        assert (
+            back["sway"].attrs == {"units": "rad", "long_name": "sway angle"} and back.attrs["Conventions"] == "CF-1.10"
+        )
     assert "long_name" not in ds["sway"].attrs  # the caller's dataset is unchanged
     with pytest.raises(ValueError, match=r"column\(s\) t carry no unit"):
         write_csv(tmp_path / "a.csv", {"t": [0.0, 1.0]})
-    write_csv(tmp_path / "a.csv", {csv_column("t", "s"): [0.0, 1.0], csv_column("a", "m/s^2"): [1, 2], "label": ["x", "y"]})
+    write_csv(
+        tmp_path / "a.csv", {csv_column("t", "s"): [0.0, 1.0], csv_column("a", "m/s^2"): [1, 2], "label": ["x", "y"]}
+    )
     assert (tmp_path / "a.csv").read_text().splitlines()[0] == "t_s,a_m/s2,label"

@@ -15,7 +15,16 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: every command that writes results, with arguments that keep it busy for a while
 COMMANDS = {
-    "simulate": ["simulate", "paper", "--model", "flex7", "--set", "simulation.t_end=3000.0", "--set", "simulation.rtol=1e-12"],
+    "simulate": [
+        "simulate",
+        "paper",
+        "--model",
+        "flex7",
+        "--set",
+        "simulation.t_end=3000.0",
+        "--set",
+        "simulation.rtol=1e-12",
+    ],
     "beam": ["beam", "paper"],
     "slosh": ["slosh", "paper", "--quiet"],
     "multibody": ["multibody", "paper", "--fast", "--set", 'multibody.beams="rigid"'],
@@ -28,8 +37,11 @@ COMMANDS = {
 def _busy(out: Path) -> bool:
     """The command has started writing (a partial result folder or a store exists)."""
     parent = out.parent
-    return any(".partial-" in p.name for p in parent.iterdir()) or any(
-        ".partial-" in p.name for p in out.glob(".*")) or (out / "points").is_dir()
+    return (
+        any(".partial-" in p.name for p in parent.iterdir())
+        or any(".partial-" in p.name for p in out.glob(".*"))
+        or (out / "points").is_dir()
+    )
 
 
 @pytest.mark.slow
@@ -37,8 +49,12 @@ def _busy(out: Path) -> bool:
 @pytest.mark.parametrize("command", list(COMMANDS))
 def test_an_interrupted_command_exits_130_and_leaves_nothing_half_written(command, sig, tmp_path):
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "spreadsim", *COMMANDS[command], "-o", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "spreadsim", *COMMANDS[command], "-o", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         deadline = time.time() + 120
         while time.time() < deadline and proc.poll() is None and not _busy(out):

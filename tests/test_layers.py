@@ -18,8 +18,14 @@ LINT_IMPORTS = Path(sys.executable).parent / "lint-imports"
 
 def _lint(package_parent: Path) -> subprocess.CompletedProcess[str]:
     env = {**os.environ, "PYTHONPATH": str(package_parent)}
-    return subprocess.run([str(LINT_IMPORTS), "--config", str(ROOT / "pyproject.toml"), "--no-cache"],
-                          capture_output=True, text=True, env=env, cwd=package_parent, timeout=120)
+    return subprocess.run(
+        [str(LINT_IMPORTS), "--config", str(ROOT / "pyproject.toml"), "--no-cache"],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=package_parent,
+        timeout=120,
+    )
 
 
 def _copy_with(tmp_path: Path, module: str, added: str) -> Path:
@@ -41,14 +47,23 @@ def test_the_package_keeps_both_contracts():
     ("module", "added", "expected"),
     [
         # a domain package reaching up into the report, lazily inside a function
-        ("slosh/case.py", "def _peek():\n    from spreadsim.report import build\n\n    return build",
-         "spreadsim.slosh is not allowed to import spreadsim.report"),
+        (
+            "slosh/case.py",
+            "def _peek():\n    from spreadsim.report import build\n\n    return build",
+            "spreadsim.slosh is not allowed to import spreadsim.report",
+        ),
         # the bottom layer importing a domain
-        ("linear/system.py", "def _peek():\n    from spreadsim.vibration import analysis\n\n    return analysis",
-         "spreadsim.linear is not allowed to import spreadsim.vibration"),
+        (
+            "linear/system.py",
+            "def _peek():\n    from spreadsim.vibration import analysis\n\n    return analysis",
+            "spreadsim.linear is not allowed to import spreadsim.vibration",
+        ),
         # two modules of one package importing each other
-        ("linear/system.py", "def _peek():\n    from spreadsim.linear import modes\n\n    return modes",
-         "No cycles are allowed in spreadsim.linear"),
+        (
+            "linear/system.py",
+            "def _peek():\n    from spreadsim.linear import modes\n\n    return modes",
+            "No cycles are allowed in spreadsim.linear",
+        ),
     ],
 )
 def test_one_wrong_import_breaks_the_check(tmp_path, module, added, expected):

@@ -17,13 +17,15 @@ from .test_slosh_fields import nonwhite_share
 
 def test_von_mises_of_known_stress_states() -> None:
     s = 123.0e6
-    voigt = np.array([
-        [s, 0, 0, 0, 0, 0],  # uniaxial: sigma
-        [0, 0, -s, 0, 0, 0],  # uniaxial compression along z: |sigma|
-        [0, 0, 0, 0, 0, s],  # pure shear tau_xy: sqrt(3) tau
-        [s, s, s, 0, 0, 0],  # hydrostatic: 0
-        [s, -s, 0, 0, 0, 0],  # biaxial opposite (= shear s rotated 45 deg): sqrt(3) s
-    ])
+    voigt = np.array(
+        [
+            [s, 0, 0, 0, 0, 0],  # uniaxial: sigma
+            [0, 0, -s, 0, 0, 0],  # uniaxial compression along z: |sigma|
+            [0, 0, 0, 0, 0, s],  # pure shear tau_xy: sqrt(3) tau
+            [s, s, s, 0, 0, 0],  # hydrostatic: 0
+            [s, -s, 0, 0, 0, 0],  # biaxial opposite (= shear s rotated 45 deg): sqrt(3) s
+        ]
+    )
     assert von_mises(voigt) == pytest.approx([s, s, np.sqrt(3) * s, 0.0, np.sqrt(3) * s], rel=1e-12, abs=1e-3)
 
 
@@ -102,7 +104,9 @@ def test_vtu_series_holds_every_part(run, tmp_path) -> None:
     # the beams true to scale: mesh + frame offset + the cart's and their own displacement
     u = motion.elastic(0, i)
     cart = np.array([0.0, results.dataset["cart_y"].values[i] - s.initial.y, results.dataset["cart_z"].values[i]])
-    assert mesh.points[: len(flex[0].nodes)] == pytest.approx(flex[0].nodes + motion.beam_offset[0] + cart + u, abs=1e-9)
+    assert mesh.points[: len(flex[0].nodes)] == pytest.approx(
+        flex[0].nodes + motion.beam_offset[0] + cart + u, abs=1e-9
+    )
     assert mesh.point_data["elastic_displacement"][: len(u)] == pytest.approx(u)
     vm = np.concatenate(mesh.cell_data["von_mises"])
     beam = np.isin(parts, [PART_IDS["beam left"], PART_IDS["beam right"]])
@@ -112,7 +116,9 @@ def test_vtu_series_holds_every_part(run, tmp_path) -> None:
     ds = results.dataset
     pitch = ds["trolley_pitch"].values[i]  # the box centre is 0.15 m above the trolley's reference point
     assert mesh.points[trolley].mean(axis=0) == pytest.approx(
-        [ds["trolley_x"].values[i] + 0.15 * pitch, ds["trolley_y"].values[i], ds["trolley_z"].values[i] + 0.15], abs=1e-5)
+        [ds["trolley_x"].values[i] + 0.15 * pitch, ds["trolley_y"].values[i], ds["trolley_z"].values[i] + 0.15],
+        abs=1e-5,
+    )
 
 
 def test_drawing_scales_the_small_displacements_only(run) -> None:
@@ -124,11 +130,15 @@ def test_drawing_scales_the_small_displacements_only(run) -> None:
     rest = motion.sketch(i, scale=0.0)
     # beam deformation x 50; travel of the trolley and the hopper's sway unchanged
     top = (true.lines["beam left"][0] - rest.lines["beam left"][0])[:, 2]
-    assert (big.lines["beam left"][0] - rest.lines["beam left"][0])[:, 2] == pytest.approx(50.0 * top, rel=1e-9, abs=1e-12)
+    assert (big.lines["beam left"][0] - rest.lines["beam left"][0])[:, 2] == pytest.approx(
+        50.0 * top, rel=1e-9, abs=1e-12
+    )
     assert np.abs(top).max() > 1e-5
     centre = [np.mean(sk.lines["hopper"][0][[0, 1, 2, 3, 5, 6, 7, 8]], axis=0) for sk in (true, big)]  # box corners
     x_hopper = results.dataset["hopper_x"].values[i]
-    assert centre[0] == pytest.approx(np.array([x_hopper, results.dataset["hopper_y"].values[i], results.dataset["hopper_z"].values[i]]), abs=1e-9)
+    assert centre[0] == pytest.approx(
+        np.array([x_hopper, results.dataset["hopper_y"].values[i], results.dataset["hopper_z"].values[i]]), abs=1e-9
+    )
     # drawn 50 times tilted, the trolley carries the suspension point (h below it) along by h (50 - 1) pitch
     pitch = results.dataset["trolley_pitch"].values[i]
     assert abs(pitch) > 1e-5
@@ -144,14 +154,15 @@ def test_drawing_scales_the_small_displacements_only(run) -> None:
     # in the drawing: the same outline, turned with the hanger (a rigid motion keeps the distances)
     outline = true.lines["concrete"][0]
     assert np.linalg.norm(outline[:, None] - outline[None], axis=2) == pytest.approx(
-        np.linalg.norm(upright[:, None] - upright[None], axis=2), abs=1e-9)
+        np.linalg.norm(upright[:, None] - upright[None], axis=2), abs=1e-9
+    )
 
 
 def test_animation_frames_show_the_machine_and_print_the_scale(run, tmp_path) -> None:
     from PIL import Image
 
-    from spreadsim.plot.multibody import write_machine_outputs
     from spreadsim.plot.machine_motion import _concrete_text, _Frames, _plt
+    from spreadsim.plot.multibody import write_machine_outputs
 
     s, results, flex, surface = run
     info = write_machine_outputs(s, results.dataset, flex, tmp_path, surface)
@@ -178,8 +189,8 @@ def test_the_multibody_stage_takes_the_slosh_surface_as_an_artifact(run, tmp_pat
     import xarray as xr
 
     from spreadsim.artifacts import ARTIFACT_DESCRIPTIONS, StageInputs
-    from spreadsim.stages.multibody import concrete_surface_of
     from spreadsim.chain.registry import stage_by_name
+    from spreadsim.stages.multibody import concrete_surface_of
 
     s, _, _, surface = run
     assert stage_by_name("slosh").produces["netcdf"] == "slosh.nc" and "slosh.netcdf" in ARTIFACT_DESCRIPTIONS
@@ -187,7 +198,9 @@ def test_the_multibody_stage_takes_the_slosh_surface_as_an_artifact(run, tmp_pat
     assert concrete_surface_of(s, StageInputs()) is None
     fill = s.machine.hopper.geometry.fill_height
     nc = tmp_path / "slosh.nc"
-    xr.Dataset({"eta_profile": (("t_field", "x"), surface.height - fill)}, coords={"t_field": surface.t, "x": surface.x}).to_netcdf(nc, engine="h5netcdf")
+    xr.Dataset(
+        {"eta_profile": (("t_field", "x"), surface.height - fill)}, coords={"t_field": surface.t, "x": surface.x}
+    ).to_netcdf(nc, engine="h5netcdf")
     (tmp_path / "summary.json").write_text(json.dumps({"loading": "acceleration"}))
     inputs = StageInputs.from_paths({"slosh.netcdf": nc, "slosh.summary": tmp_path / "summary.json"})
     got = concrete_surface_of(s, inputs)

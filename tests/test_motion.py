@@ -30,7 +30,10 @@ def _residual(shaper, f: float, zeta: float = 0.0) -> float:
 
     t_a = MOVE[1] / MOVE[2]
     end = 2 * t_a + (MOVE[0] - MOVE[1] ** 2 / MOVE[2]) / MOVE[1] + shaper.duration
-    breaks = sorted({0.0, end} | {t + c for t in shaper.times for c in (0.0, t_a, end - shaper.duration - t_a, end - shaper.duration)})
+    breaks = sorted(
+        {0.0, end}
+        | {t + c for t in shaper.times for c in (0.0, t_a, end - shaper.duration - t_a, end - shaper.duration)}
+    )
     y = np.zeros(2)
     for lo, hi in zip(breaks, breaks[1:]):
         if hi > lo:
@@ -87,11 +90,15 @@ def test_shaped_moves_leave_the_paper_hopper_still_on_flex7_and_the_multibody_mo
     a ZV shaper designed on the linear model's sway mode cuts the residual below 5 % at
     1.1 times the move time (flex7) and below 10 % on the multibody model; ZVD, also
     insensitive to the frequency's error, below 1 %."""
-    from spreadsim.stages.move_plan import plan_moves
     from spreadsim.scenario import load_scenario
+    from spreadsim.stages.move_plan import plan_moves
 
-    rows = {r.name: r.row for r in plan_moves(load_scenario(None, ['multibody.beams="rigid"']), "x", checks=("flex7", "multibody"),
-                                              folder=tmp_path)}
+    rows = {
+        r.name: r.row
+        for r in plan_moves(
+            load_scenario(None, ['multibody.beams="rigid"']), "x", checks=("flex7", "multibody"), folder=tmp_path
+        )
+    }
     assert rows["trapezoid"]["flex7_residual_sway_rad"] == pytest.approx(0.14, abs=0.01)
     zv_row, zvd_row, ei_row = rows["zv"], rows["zvd"], rows["ei"]
     assert zv_row["move_time_vs_trapezoid"] <= 1.25 and zv_row["flex7_residual_sway_vs_trapezoid"] < 0.05
@@ -158,8 +165,8 @@ def test_the_optimal_shaper_is_the_shortest_that_keeps_its_band():
 
 
 def test_plan_rows_name_the_profile_and_its_peak_jerk():
-    from spreadsim.stages.move_plan import plan_moves
     from spreadsim.scenario import load_scenario
+    from spreadsim.stages.move_plan import plan_moves
 
     rows = [r.row for r in plan_moves(load_scenario(None, ["drive.x.j_max=0.8"]), "x", ("trapezoid", "zv"), ("flex7",))]
     assert [r["name"] for r in rows] == ["trapezoid", "zv"]
@@ -169,6 +176,8 @@ def test_plan_rows_name_the_profile_and_its_peak_jerk():
     first = max(drive_shapers(load_scenario(None, ["drive.x.j_max=0.8", "drive.x.shaper='zv'"]))["x"].amplitudes)
     assert rows[1]["peak_jerk_m_s3"] == pytest.approx(first * 0.8, rel=1e-3)  # the two impulses' ramps do not overlap
     assert rows[1]["residual_sway_rad"] < 0.05 * rows[0]["residual_sway_rad"]
-    assert rows[1]["move_time_s"] == pytest.approx(rows[0]["move_time_s"] + 0.5 / 0.4474, rel=1e-2)  # + half a sway period
+    assert rows[1]["move_time_s"] == pytest.approx(
+        rows[0]["move_time_s"] + 0.5 / 0.4474, rel=1e-2
+    )  # + half a sway period
     plain = plan_moves(load_scenario(None), "x", ("trapezoid",), ("flex7",))[0].row
     assert plain["peak_jerk_m_s3"] is None

@@ -31,7 +31,14 @@ def test_short_run_writes_summary_and_timeseries(tmp_path, tmp_path_factory):
         args += ["--set", item]
     assert main(args) == 0
     summary = json.loads((out / "summary.json").read_text())
-    for key in ("max_beam_deflection_m", "max_beam_deflection_position_m", "max_stress_Pa", "max_motor_torque_Nm", "peak_hopper_sway_m", "real_time_factor"):
+    for key in (
+        "max_beam_deflection_m",
+        "max_beam_deflection_position_m",
+        "max_stress_Pa",
+        "max_motor_torque_Nm",
+        "peak_hopper_sway_m",
+        "real_time_factor",
+    ):
         assert key in summary, key
     # trolley near the left support (x = 1 m) plus self-weight: the largest deflection is left of mid-span
     assert 0.0 < summary["max_beam_deflection_position_m"] < 4.0
@@ -45,7 +52,21 @@ def test_short_run_writes_summary_and_timeseries(tmp_path, tmp_path_factory):
 
 def test_a_missing_artifact_file_exits_2_before_any_work(tmp_path, capsys):
     for option in ("--loads", "--modal-file", "--slosh-model"):
-        assert main(["multibody", "paper", "-o", str(tmp_path / "c"), "--coupling", "oneway", option, str(tmp_path / "nope.csv")]) == 2
+        assert (
+            main(
+                [
+                    "multibody",
+                    "paper",
+                    "-o",
+                    str(tmp_path / "c"),
+                    "--coupling",
+                    "oneway",
+                    option,
+                    str(tmp_path / "nope.csv"),
+                ]
+            )
+            == 2
+        )
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and option in err[0] and "no such file" in err[0]
         assert not (tmp_path / "c").exists()

@@ -51,7 +51,12 @@ def test_reference_weight_is_the_lumped_weight(beam):
 
 
 def _paper_move(beam, formulation: str, step: float) -> dict[str, float]:
-    s = scenario("simulation.t_end=20", "simulation.output_dt=0.01", f"multibody.beam_formulation={formulation}", f"multibody.time_step={step}")
+    s = scenario(
+        "simulation.t_end=20",
+        "simulation.output_dt=0.01",
+        f"multibody.beam_formulation={formulation}",
+        f"multibody.time_step={step}",
+    )
     result = simulate_multibody(s, [beam, beam])
     t, theta = result.dataset["t"].values, result.dataset["theta_x"].values
     after = t > 12.5  # the move (0.5 s start, 11 s long) is over
@@ -84,7 +89,9 @@ def test_modal_superelement_within_one_percent_of_ffrf_on_the_paper_move(beam):
 def test_unilateral_law_pushes_only(gap, speed, normal):
     """Normal force in compression only: zero when the wheel is above the rail or when the
     damper would pull it down; lateral and X parts are linear springs-dampers."""
-    f = unilateral_contact(None, 0.0, 0, [0.1, 0.2, gap], [0.5, -0.5, speed], [1.0, 2.0, 1e9], [3.0, 4.0, 1e5], [0.0, 0.0, 0.0])
+    f = unilateral_contact(
+        None, 0.0, 0, [0.1, 0.2, gap], [0.5, -0.5, speed], [1.0, 2.0, 1e9], [3.0, 4.0, 1e5], [0.0, 0.0, 0.0]
+    )
     assert [float(v) for v in f] == pytest.approx([0.1 + 1.5, 0.4 - 2.0, normal])
 
 

@@ -53,7 +53,9 @@ def test_beam_mass_and_centroid_from_the_lumped_vertices(modal):
     props = section_properties(s.machine.beams.section)
     assert fb.mass == pytest.approx(s.machine.beams.material.rho * props.area * s.machine.beams.span, rel=1e-9)
     inv = fb.ffrf_invariants()
-    assert np.asarray(inv["centerOfMass"]) == pytest.approx([s.machine.beams.span / 2, props.centroid_y, props.centroid_z], abs=1e-9)
+    assert np.asarray(inv["centerOfMass"]) == pytest.approx(
+        [s.machine.beams.span / 2, props.centroid_y, props.centroid_z], abs=1e-9
+    )
     # supports applied: no rigid-body motion left in the reduced stiffness
     w = np.linalg.eigvalsh(fb.K)
     assert w.min() > 1e-6 * w.max()
@@ -101,7 +103,9 @@ def test_truncated_beam_keeps_the_static_rail_deflection_and_the_low_modes(modal
     # stress recovery follows the basis: the same physical deflection gives the same stress
     q_full = np.linalg.solve(full.K, full.mode_basis[3 * full.rail_nodes[5] + 2].mean(axis=0))
     q_red = np.linalg.solve(corrected.K, corrected.mode_basis[3 * corrected.rail_nodes[5] + 2].mean(axis=0))
-    assert corrected.cb_stress @ q_red == pytest.approx(full.cb_stress @ q_full, rel=1e-6, abs=1e-3 * np.abs(full.cb_stress @ q_full).max())
+    assert corrected.cb_stress @ q_red == pytest.approx(
+        full.cb_stress @ q_full, rel=1e-6, abs=1e-3 * np.abs(full.cb_stress @ q_full).max()
+    )
     with pytest.raises(Exception, match="beam_modes"):
         truncate_beam(full, full.n_q + 1)
 

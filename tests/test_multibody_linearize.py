@@ -9,8 +9,7 @@ import scipy.linalg as sla
 
 from spreadsim.multibody.flexbody import load_flexible_beam
 from spreadsim.multibody.linearize import linearized_system
-from spreadsim.section import trolley_wheel_mass
-from spreadsim.section import section_properties
+from spreadsim.section import section_properties, trolley_wheel_mass
 
 from .test_multibody_helpers import scenario, small_modal_file
 

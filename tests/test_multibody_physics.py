@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from spreadsim.analytic.simulation import simulate
 from spreadsim.multibody.flexbody import load_flexible_beam
-from spreadsim.section import trolley_wheel_mass
 from spreadsim.multibody.simulate import simulate_multibody
 from spreadsim.multibody.subsystem import MultibodySubsystem
-from spreadsim.analytic.simulation import simulate
+from spreadsim.section import trolley_wheel_mass
 
 from .test_multibody_helpers import scenario, small_modal_file
 
@@ -91,7 +91,13 @@ def _crossings(t: np.ndarray, y: np.ndarray) -> np.ndarray:
 def test_rigid_beams_sway_matches_rigid5():
     """Rigid beams, no slosh, the paper's 4 m move: sway frequency and residual amplitude
     equal rigid5's within 1 %."""
-    s = scenario("simulation.t_end=17.0", "simulation.output_dt=0.005", "machine.trolley.suspension_offset=0.0", 'multibody.beams="rigid"', "multibody.time_step=0.001")
+    s = scenario(
+        "simulation.t_end=17.0",
+        "simulation.output_dt=0.005",
+        "machine.trolley.suspension_offset=0.0",
+        'multibody.beams="rigid"',
+        "multibody.time_step=0.001",
+    )
     ds = simulate_multibody(s).dataset
     ref = simulate("rigid5", s).dataset
     t = ds["t"].values
@@ -115,7 +121,9 @@ def test_drive_follows_profile_and_rack_force_balances_momentum():
     resistance within 1 %."""
     from spreadsim.motion.profile import trapezoid
 
-    s = scenario("simulation.t_end=6.0", "simulation.output_dt=0.005", 'multibody.beams="rigid"', "multibody.time_step=0.001")
+    s = scenario(
+        "simulation.t_end=6.0", "simulation.output_dt=0.005", 'multibody.beams="rigid"', "multibody.time_step=0.001"
+    )
     ds = simulate_multibody(s).dataset
     t = ds["t"].values
     d = s.drive.x
@@ -142,8 +150,14 @@ def test_oneway_force_table_offsets_the_pendulum():
     """One-way loads from ``excitation.hopper_force_table``: a constant horizontal force F on
     the hopper of the parked machine makes the undamped pendulum swing about tan θ = F / (m g)."""
     F = 2000.0
-    s = scenario("simulation.t_end=5.5", "simulation.output_dt=0.005", 'multibody.beams="rigid"', "machine.trolley.suspension_offset=0.0",
-                 "drive.x.distance=0.0", f"excitation.hopper_force_table=[[0.0, {F}, 0.0, 0.0], [100.0, {F}, 0.0, 0.0]]")
+    s = scenario(
+        "simulation.t_end=5.5",
+        "simulation.output_dt=0.005",
+        'multibody.beams="rigid"',
+        "machine.trolley.suspension_offset=0.0",
+        "drive.x.distance=0.0",
+        f"excitation.hopper_force_table=[[0.0, {F}, 0.0, 0.0], [100.0, {F}, 0.0, 0.0]]",
+    )
     ds = simulate_multibody(s, coupling="oneway").dataset
     none = simulate_multibody(s, coupling="none").dataset
     assert np.abs(none["theta_x"].values).max() < 1e-6
@@ -162,8 +176,14 @@ def test_wheel_lift_off_under_an_upward_hopper_load(unilateral):
     the bilateral spring instead goes into tension and holds the trolley down."""
     W = (2000.0 + 7000.0) * 9.80665
     table = f"[[0.2, 0.0, 0.0, 0.0], [0.21, 0.0, 0.0, {1.5 * W}], [0.3, 0.0, 0.0, {1.5 * W}], [0.31, 0.0, 0.0, 0.0]]"
-    s = scenario("simulation.t_end=0.6", "simulation.output_dt=0.005", 'multibody.beams="rigid"', 'drive.x.mode="free"',
-                 f"multibody.unilateral_contact={'true' if unilateral else 'false'}", f"excitation.hopper_force_table={table}")
+    s = scenario(
+        "simulation.t_end=0.6",
+        "simulation.output_dt=0.005",
+        'multibody.beams="rigid"',
+        'drive.x.mode="free"',
+        f"multibody.unilateral_contact={'true' if unilateral else 'false'}",
+        f"excitation.hopper_force_table={table}",
+    )
     r = simulate_multibody(s, coupling="oneway")
     f = r.dataset["wheel_force_z"].values
     assert r.summary["wheel_lift_off"]
@@ -179,8 +199,15 @@ def test_wheel_lift_off_under_an_upward_hopper_load(unilateral):
 def test_cart_drive_two_motors_share_the_move():
     """The cart's two servo motors (one per frame rail) move it by drive.y.distance and
     share the torque equally."""
-    s = scenario("simulation.t_end=4.0", "simulation.output_dt=0.005", 'multibody.beams="rigid"', 'drive.x.mode="free"',
-                 'drive.y.mode="velocity"', "drive.y.distance=0.5", "drive.y.start_time=0.2")
+    s = scenario(
+        "simulation.t_end=4.0",
+        "simulation.output_dt=0.005",
+        'multibody.beams="rigid"',
+        'drive.x.mode="free"',
+        'drive.y.mode="velocity"',
+        "drive.y.distance=0.5",
+        "drive.y.start_time=0.2",
+    )
     ds = simulate_multibody(s).dataset
     assert float(ds["cart_y"].values[-1]) == pytest.approx(s.initial.y + 0.5, abs=5e-3)
     left, right = (ds["motor_torque"].sel(motor=n).values for n in ("cart_left", "cart_right"))

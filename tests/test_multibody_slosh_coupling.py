@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from spreadsim.artifacts import StageInputs
-from spreadsim.stages.cosim import cosimulate_paper
 from spreadsim.multibody.simulate import simulate_multibody
-from spreadsim.stages.multibody import compare_couplings, multibody_results
 from spreadsim.slosh.equivalent import EquivalentSloshModel
+from spreadsim.stages.cosim import cosimulate_paper
+from spreadsim.stages.multibody import compare_couplings, multibody_results
 
 from .conftest import scenario_with
 
@@ -45,14 +45,27 @@ def test_twoway_with_the_cfd_agrees_with_twoway_with_the_model_calibrated_on_it(
     with interFoam itself (restarted every 0.04 s) and with the equivalent model calibrated
     on a free-decay CFD run of the same mesh give sway histories within 3 % of the peak of
     each other, where the concrete's sloshing changes the sway by more than 30 % of it."""
-    from spreadsim.stages.slosh_case import case_from_scenario
     from spreadsim.stages.slosh import run_case
+    from spreadsim.stages.slosh_case import case_from_scenario
 
-    sets = (*RIGID, "simulation.t_end=2.0", "slosh.cells_x=16", "slosh.cells_z=12", "drive.x.start_time=0.1",
-            "drive.x.a_max=1.0", "multibody.coupling_dt=0.04")
+    sets = (
+        *RIGID,
+        "simulation.t_end=2.0",
+        "slosh.cells_x=16",
+        "slosh.cells_z=12",
+        "drive.x.start_time=0.1",
+        "drive.x.a_max=1.0",
+        "multibody.coupling_dt=0.04",
+    )
     s = scenario_with(*sets, "slosh.t_end=8.0")
-    summary = run_case(case_from_scenario(s), tmp_path / "calibration", progress=None,
-                       depth=s.machine.hopper.geometry.depth, figures=False, vtk=False)
+    summary = run_case(
+        case_from_scenario(s),
+        tmp_path / "calibration",
+        progress=None,
+        depth=s.machine.hopper.geometry.depth,
+        figures=False,
+        vtk=False,
+    )
     assert summary["calibration"]["calibrated"], summary["calibration"]["reason"]
     inputs = StageInputs.from_paths({"slosh.slosh_model": tmp_path / "calibration" / "slosh_model.json"})
     model, _ = multibody_results(s, tmp_path / "model", "twoway", inputs=inputs)

@@ -11,9 +11,9 @@ from pathlib import Path
 import pytest
 
 from spreadsim.chain import registry as stages_module
+from spreadsim.chain.run import run_chain
 from spreadsim.cli import main
 from spreadsim.errors import UsageError
-from spreadsim.chain.run import run_chain
 from spreadsim.results import atomic_output_dir
 from spreadsim.scenario import load_scenario
 
@@ -122,10 +122,19 @@ def test_a_second_writer_of_the_same_folder_is_refused_and_a_killed_ones_lock_is
     import sys
 
     out = tmp_path / "o"
-    holder = subprocess.Popen([sys.executable, "-c", (
-        "import fcntl, sys, time\n"
-        f"h = open({str(tmp_path / '.o.lock')!r}, 'a+'); fcntl.flock(h, fcntl.LOCK_EX); h.write('spreadsim pid 1 since now'); h.flush()\n"
-        "print('locked', flush=True); time.sleep(60)\n")], stdout=subprocess.PIPE, text=True)
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            (
+                "import fcntl, sys, time\n"
+                f"h = open({str(tmp_path / '.o.lock')!r}, 'a+'); fcntl.flock(h, fcntl.LOCK_EX); h.write('spreadsim pid 1 since now'); h.flush()\n"
+                "print('locked', flush=True); time.sleep(60)\n"
+            ),
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     try:
         assert holder.stdout.readline().strip() == "locked"
         with pytest.raises(UsageError, match="is being written by spreadsim pid 1"):

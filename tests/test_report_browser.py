@@ -17,9 +17,9 @@ from pathlib import Path
 import pytest
 
 from spreadsim.chain import registry as stages_module
+from spreadsim.chain.registry import Stage
 from spreadsim.report.run import run_chain
 from spreadsim.scenario import load_scenario
-from spreadsim.chain.registry import Stage
 
 from .test_report_build import FAKE_STAGES
 
@@ -146,7 +146,9 @@ def test_report_renders_in_headless_chromium(tmp_path, monkeypatch):
     assert_page_ok(info, min_images=4, min_equations=3)
     assert_report_layout(info)
     assert "not_run" in " ".join(info["sections"])
-    assert any(src.startswith("data:image/svg+xml") for src in re.findall(r'<img [^>]*src="([^"]+)"', text))  # figures as SVG
+    assert any(
+        src.startswith("data:image/svg+xml") for src in re.findall(r'<img [^>]*src="([^"]+)"', text)
+    )  # figures as SVG
     assert (tmp_path / "report.png").stat().st_size > 10_000
     # a broken image is detected (the check can fail)
     first = re.search(r'src="data:image/[a-z+]+;base64,', text).group(0)
@@ -185,7 +187,9 @@ def test_report_pdf_through_headless_chromium(tmp_path, monkeypatch, capsys):
     assert main(["report", str(out), "--pdf"]) == 0
     pdf = (out / "report.pdf").read_bytes()
     assert pdf.startswith(b"%PDF") and len(pdf) > 20_000
-    assert pdf.count(b"/Type /Page") - pdf.count(b"/Type /Pages") >= 2  # more than one page: the whole report, details open
+    assert (
+        pdf.count(b"/Type /Page") - pdf.count(b"/Type /Pages") >= 2
+    )  # more than one page: the whole report, details open
     assert f"report: {out / 'report.pdf'}" in capsys.readouterr().out
     # without a browser: one line saying what to install, exit code 2
     monkeypatch.setattr(pdf_module, "find_browser", lambda: None)

@@ -14,16 +14,16 @@ import numpy as np
 import pytest
 
 from spreadsim.chain import registry as stages_module
-from spreadsim.cli import main
-from spreadsim.report.run import run_chain
+from spreadsim.chain.registry import Stage
 from spreadsim.checks import check, fast_changes, verdict_counts
-from spreadsim.report.build import SUMMARY_KEYS, model_value, overall_verdict, summary_value
+from spreadsim.cli import main
 from spreadsim.plot.equations import break_latex, mathtext_compatible, parse_latex, render_latex_lines
+from spreadsim.report.build import SUMMARY_KEYS, model_value, overall_verdict, summary_value
+from spreadsim.report.run import run_chain
 from spreadsim.report.scenario_table import doc_sources, scenario_rows
 from spreadsim.scenario import load_scenario
-from spreadsim.stages.analytic import residual_sway_frequency
 from spreadsim.slosh.checks import slosh_checks
-from spreadsim.chain.registry import Stage
+from spreadsim.stages.analytic import residual_sway_frequency
 
 SAMPLE_LATEX = r"""% spreadsim model toy: M(q) \ddot q = f(q, \dot q, t, u)
 \begin{align}
@@ -57,9 +57,20 @@ def fake_equations(scenario, folder: Path, options) -> dict:
     for k, eq in enumerate(eqs):
         lines = break_latex(eq.latex, width=60)
         render_latex_lines(lines, folder / f"toy_{k}.png")
-        records.append({"model": "toy", "label": eq.label, "kind": eq.kind, "latex": eq.latex, "lines": lines, "image": f"toy_{k}.png"})
+        records.append(
+            {
+                "model": "toy",
+                "label": eq.label,
+                "kind": eq.kind,
+                "latex": eq.latex,
+                "lines": lines,
+                "image": f"toy_{k}.png",
+            }
+        )
     render_latex_lines([r"M(q)\,\ddot{q} = f"], folder / "headline.png")
-    (folder / "equations.json").write_text(json.dumps({"headline": {"latex": "M", "image": "headline.png"}, "equations": records}))
+    (folder / "equations.json").write_text(
+        json.dumps({"headline": {"latex": "M", "image": "headline.png"}, "equations": records})
+    )
     return {"n_equations": len(records)}
 
 
@@ -68,13 +79,25 @@ def fake_slosh(scenario, folder: Path, options) -> dict:
     eta = 0.1 * np.exp(-t) * np.cos(2 * np.pi * t)
     _png(folder / "snapshots.png", "snapshots")
     _png(folder / "peak_map.png", "peak")
-    summary = {"peak_time_s": 0.45, "settle_time_s": None, "settle_time_fit_s": 7.2, "t_end_s": 1.0, "peak_height_m": 0.11,
-               "first_mode_hz": 0.6, "first_mode_potential_theory_hz": 0.635, "first_mode_damping_ratio": 0.1,
-               "volume_change_max_rel": 1e-6}
-    summary["checks"] = [*slosh_checks(summary, t, eta),
-                         check("analytic", "wall pressure vs hydrostatic", 14.2, 14.1, "rho g h", "kPa", 0.001)]
+    summary = {
+        "peak_time_s": 0.45,
+        "settle_time_s": None,
+        "settle_time_fit_s": 7.2,
+        "t_end_s": 1.0,
+        "peak_height_m": 0.11,
+        "first_mode_hz": 0.6,
+        "first_mode_potential_theory_hz": 0.635,
+        "first_mode_damping_ratio": 0.1,
+        "volume_change_max_rel": 1e-6,
+    }
+    summary["checks"] = [
+        *slosh_checks(summary, t, eta),
+        check("analytic", "wall pressure vs hydrostatic", 14.2, 14.1, "rho g h", "kPa", 0.001),
+    ]
     if options.fast:
-        summary["fast_changes"] = fast_changes({"slosh.cells_x": (scenario.slosh.cells_x, 40), "slosh.t_end": (scenario.slosh.t_end, scenario.slosh.t_end)})
+        summary["fast_changes"] = fast_changes(
+            {"slosh.cells_x": (scenario.slosh.cells_x, 40), "slosh.t_end": (scenario.slosh.t_end, scenario.slosh.t_end)}
+        )
     return summary
 
 
@@ -82,13 +105,28 @@ def fake_rigid5(scenario, folder: Path, options) -> dict:
     t = np.arange(0.0, 30.0, 0.01)
     f = math.sqrt(scenario.environment.gravity / scenario.machine.hopper.length) / (2 * math.pi)
     theta = np.where(t > 5.0, 0.05 * np.sin(2 * math.pi * f * (t - 5.0)), 0.0)
-    np.savetxt(folder / "timeseries.csv", np.column_stack([t, theta]), delimiter=",", header="t_s,theta_x_rad", comments="")
+    np.savetxt(
+        folder / "timeseries.csv", np.column_stack([t, theta]), delimiter=",", header="t_s,theta_x_rad", comments=""
+    )
     _png(folder / "sway.png", "sway")
     _png(folder / "extra_curve.png", "extra")
     f_pendulum = math.sqrt(scenario.environment.gravity / scenario.machine.hopper.length) / (2 * math.pi)
-    return {"move_end_s": 5.0, "peak_sway_x_m": 0.06, "figures": {"extra_curve.png": "A curve the stage captioned itself."},
-            "checks": [check("analytic", "rigid5: residual sway frequency after the move against the pendulum",
-                             residual_sway_frequency(t, theta, 6.0), f_pendulum, "pendulum", "Hz", 0.03)]}
+    return {
+        "move_end_s": 5.0,
+        "peak_sway_x_m": 0.06,
+        "figures": {"extra_curve.png": "A curve the stage captioned itself."},
+        "checks": [
+            check(
+                "analytic",
+                "rigid5: residual sway frequency after the move against the pendulum",
+                residual_sway_frequency(t, theta, 6.0),
+                f_pendulum,
+                "pendulum",
+                "Hz",
+                0.03,
+            )
+        ],
+    }
 
 
 FAKE_STAGES = (
@@ -131,7 +169,10 @@ def test_report_is_self_contained_and_shows_results_scenario_and_checks(built):
     assert re.search(r"<section id=\"scenario\">.*?<details id='scenario-table'><summary>", html, re.S)
     # scenario table: sources marked, a changed value highlighted with the paper scenario's value
     assert "badge assumed" in html and "badge paper" in html
-    assert re.search(r"<tr class='changed'><td><code>machine.hopper.mass</code></td><td class='num'>7500 .*?paper scenario: 7000", html)
+    assert re.search(
+        r"<tr class='changed'><td><code>machine.hopper.mass</code></td><td class='num'>7500 .*?paper scenario: 7000",
+        html,
+    )
     assert "machine.beams.material.E" in text
     # equations: one image per row of the align blocks, with labels
     assert html.count('class="eqimg"') == 4 + 1
@@ -142,11 +183,18 @@ def test_report_is_self_contained_and_shows_results_scenario_and_checks(built):
     # a stage that did not run says so
     assert re.search(r"Stage beam did not run in this output folder \(skipped", text)
     # verdicts, from the stages' own checks: the paper's 0.5 s peak (±0.25 s), the flat surface (information), the pendulum
-    assert re.search(r"time of the highest concrete surface \(observation section\) \(slosh\).*?0.45 s 0.5 s paper §7, Fig. 7.*?-0.05 s ±0.25 s pass", text)
-    ratio = re.search(r"largest surface elevation after 2.5 s relative to its peak \(slosh\).*? ([0-9.]+) – paper", text)
+    assert re.search(
+        r"time of the highest concrete surface \(observation section\) \(slosh\).*?0.45 s 0.5 s paper §7, Fig. 7.*?-0.05 s ±0.25 s pass",
+        text,
+    )
+    ratio = re.search(
+        r"largest surface elevation after 2.5 s relative to its peak \(slosh\).*? ([0-9.]+) – paper", text
+    )
     assert float(ratio.group(1)) == pytest.approx(math.exp(-2.5), rel=0.02)
     assert "the fitted decay reaches 5 % at t ≈ 7.2 s" in text
-    assert re.search(r"residual sway frequency after the move against the pendulum \(simulate_rigid5\).*?±3 % pass", text)
+    assert re.search(
+        r"residual sway frequency after the move against the pendulum \(simulate_rigid5\).*?±3 % pass", text
+    )
     assert re.search(r"wall pressure vs hydrostatic \(slosh\) 14.2 kPa 14.1 kPa rho g h \+0.71 % ±0.1 % fail", text)
     assert "Overall: 1 of 5 checks FAIL: wall pressure vs hydrostatic (slosh); 4 pass; 2 shown for information" in text
     assert html.index("id='overall-verdict'") < html.index('<section id="stage-simulate_rigid5">')
@@ -172,7 +220,12 @@ def test_spreadsim_report_rebuilds_the_page_from_results(built, tmp_path, capsys
 
 def test_latex_rows_parse_break_and_typeset(tmp_path):
     eqs = parse_latex("toy", SAMPLE_LATEX)
-    assert [(e.label, e.kind) for e in eqs] == [("T", "energy"), ("V", "energy"), ("x", "motion"), ("\\theta_x", "motion")]
+    assert [(e.label, e.kind) for e in eqs] == [
+        ("T", "energy"),
+        ("V", "energy"),
+        ("x", "motion"),
+        ("\\theta_x", "motion"),
+    ]
     assert eqs[2].latex.endswith("= 0") and "&" not in eqs[2].latex
     for eq in eqs:
         lines = break_latex(eq.latex, width=50)
@@ -231,7 +284,10 @@ def test_fast_report_lists_every_value_the_fast_mode_changed(tmp_path, monkeypat
     assert re.search(rf"Fast mode.*?1 value\(s\) differ from the scenario table.*?slosh slosh.cells_x {full} 40", text)
     assert "Stages that ran with the scenario's values: equations, simulate_rigid5." in text
     # the scenario table shows the value used beside the scenario's and counts it
-    assert re.search(rf"<tr class='fast'><td><code>slosh.cells_x</code></td><td class='num'>{full}<br><span class='badge fast'>fast</span> <b>40</b>", html)
+    assert re.search(
+        rf"<tr class='fast'><td><code>slosh.cells_x</code></td><td class='num'>{full}<br><span class='badge fast'>fast</span> <b>40</b>",
+        html,
+    )
     assert "1 value(s) were replaced by the fast mode in this run" in text
     # the stage log holds the stage's checks and fast changes (its own output), not only its header
     log = (out / "logs" / "slosh.log").read_text()
@@ -261,13 +317,18 @@ def test_the_keys_the_report_reads_exist_in_a_fresh_run(fast_chain):
             continue
         for key in keys:
             if key.startswith("models.*."):
-                missing += [f"{stage}.models.{m}.{key[9:]}" for m, info in stages[stage]["models"].items()
-                            if "skipped" not in info and key[9:] not in info]
+                missing += [
+                    f"{stage}.models.{m}.{key[9:]}"
+                    for m, info in stages[stage]["models"].items()
+                    if "skipped" not in info and key[9:] not in info
+                ]
             elif key not in stages[stage]:
                 missing.append(f"{stage}.{key}")
-    expected = {"checks": ("simulate_rigid5", "simulate_flex7", "slosh", "beam", "vibration"),
-                "fast_changes": ("simulate_rigid5", "simulate_flex7", "slosh", "beam", "multibody", "vibration"),
-                "inputs": tuple(stages)}
+    expected = {
+        "checks": ("simulate_rigid5", "simulate_flex7", "slosh", "beam", "vibration"),
+        "fast_changes": ("simulate_rigid5", "simulate_flex7", "slosh", "beam", "multibody", "vibration"),
+        "inputs": tuple(stages),
+    }
     missing += [f"{stage}.{key}" for key, names in expected.items() for stage in names if key not in stages[stage]]
     assert not missing, f"summary keys the report reads are missing: {missing}"
     assert set(expected) | {"figures"} == set(SUMMARY_KEYS["*"])

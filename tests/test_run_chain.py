@@ -16,17 +16,17 @@ from pathlib import Path
 
 import pytest
 
+from spreadsim.artifacts import StageOptions
 from spreadsim.chain import registry as stages_module
-from spreadsim.cli import main
-from spreadsim.errors import SpreadsimError, StageError, UsageError
 from spreadsim.chain.cache import stored_meta
 from spreadsim.chain.plan import order_stages
 from spreadsim.chain.progress import ProgressDisplay
-from spreadsim.chain.run import run_chain
-from spreadsim.results import is_complete, read_summary
-from spreadsim.scenario import load_scenario
-from spreadsim.artifacts import StageOptions
 from spreadsim.chain.registry import Stage
+from spreadsim.chain.run import run_chain
+from spreadsim.cli import main
+from spreadsim.errors import SpreadsimError, StageError, UsageError
+from spreadsim.results import is_complete
+from spreadsim.scenario import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -90,7 +90,13 @@ def fake_everything(scenario, folder: Path, options: StageOptions) -> dict:
 
 FAKES = (
     Stage("join", "needs drive and beam", f"{__name__}:fake_join", after=("drive", "beam")),
-    Stage("drive", "reads drive.x.v_max", f"{__name__}:fake_drive", produces={"result": "drive.json"}, estimate_s=(1.0, 1.0)),
+    Stage(
+        "drive",
+        "reads drive.x.v_max",
+        f"{__name__}:fake_drive",
+        produces={"result": "drive.json"},
+        estimate_s=(1.0, 1.0),
+    ),
     Stage("beam", "reads machine.beams.span", f"{__name__}:fake_beam", produces={"result": "beam.json"}),
     Stage("whole", "reads everything", f"{__name__}:fake_everything"),
 )
@@ -137,8 +143,14 @@ def test_the_recorded_reads_are_what_the_stage_read(fakes, tmp_path):
     _chain(out)
     assert stored_meta(out / "drive")["reads"] == ["drive.x.v_max"]
     assert stored_meta(out / "beam")["reads"] == ["machine.beams.span"]
-    assert stored_meta(out / "join")["reads"] == [] and sorted(stored_meta(out / "join")["consumed"]) == ["beam.result", "drive.result"]
-    assert set(stored_meta(out / "whole")["reads"]) == set(load_scenario(None).to_dict(record=False)) - {"name", "description"}
+    assert stored_meta(out / "join")["reads"] == [] and sorted(stored_meta(out / "join")["consumed"]) == [
+        "beam.result",
+        "drive.result",
+    ]
+    assert set(stored_meta(out / "whole")["reads"]) == set(load_scenario(None).to_dict(record=False)) - {
+        "name",
+        "description",
+    }
 
 
 def test_real_stages_declare_existing_upstreams_and_artifacts():
@@ -204,13 +216,17 @@ def test_only_and_skip(fakes, tmp_path):
     assert res.record("beam").status == "kept"
     res = _chain(out, only=["join"])  # upstream results now present and current
     assert fakes() == ["join"]
-    with pytest.raises(SpreadsimError, match=r"needs the results of drive \(skipped\)"):  # ... but not for another speed
+    with pytest.raises(
+        SpreadsimError, match=r"needs the results of drive \(skipped\)"
+    ):  # ... but not for another speed
         _chain(out, ("drive.x.v_max=0.5",), only=["join"])
     assert fakes() == []
 
 
 # --------------------------------------------------------------------------- failures
-def test_failure_stops_the_chain_with_reason_and_log_tail_and_keeps_earlier_results(fakes, tmp_path, monkeypatch, capsys):
+def test_failure_stops_the_chain_with_reason_and_log_tail_and_keeps_earlier_results(
+    fakes, tmp_path, monkeypatch, capsys
+):
     out = tmp_path / "out"
     monkeypatch.setenv("FAKE_FAIL", "join")
     with pytest.raises(StageError) as info:
@@ -257,7 +273,8 @@ def test_interrupted_stage_leaves_nothing_complete(fakes, tmp_path, monkeypatch)
 def test_killed_run_leaves_no_result_a_later_run_takes_as_complete(tmp_path):
     out = tmp_path / "out"
     script = tmp_path / "chain.py"
-    script.write_text(textwrap.dedent(f"""
+    script.write_text(
+        textwrap.dedent(f"""
         import sys
         sys.path.insert(0, {str(REPO)!r})
         from spreadsim.chain import registry as stages
@@ -265,9 +282,12 @@ def test_killed_run_leaves_no_result_a_later_run_takes_as_complete(tmp_path):
         stages.STAGES = fakes.FAKES
         from spreadsim.cli import main
         sys.exit(main(["run", "paper", "-o", {str(out)!r}, "--no-report"]))
-    """))
+    """)
+    )
     env = dict(os.environ, FAKE_SLEEP="beam", FAKE_CALLS=str(tmp_path / "calls.txt"))
-    proc = subprocess.Popen([sys.executable, str(script)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [sys.executable, str(script)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
     try:
         deadline = time.time() + 120
         while time.time() < deadline and not list(out.glob(".beam.partial-*/partial.txt")):
@@ -354,7 +374,8 @@ def test_progress_redraws_one_line_on_a_terminal():
 def test_terminated_run_cleans_up_the_running_stage(tmp_path):
     out = tmp_path / "out"
     script = tmp_path / "chain.py"
-    script.write_text(textwrap.dedent(f"""
+    script.write_text(
+        textwrap.dedent(f"""
         import sys
         sys.path.insert(0, {str(REPO)!r})
         from spreadsim.chain import registry as stages
@@ -362,9 +383,12 @@ def test_terminated_run_cleans_up_the_running_stage(tmp_path):
         stages.STAGES = fakes.FAKES
         from spreadsim.cli import main
         sys.exit(main(["run", "paper", "-o", {str(out)!r}, "--no-report"]))
-    """))
+    """)
+    )
     env = dict(os.environ, FAKE_SLEEP="beam", FAKE_CALLS=str(tmp_path / "calls.txt"))
-    proc = subprocess.Popen([sys.executable, str(script)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, str(script)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
+    )
     try:
         deadline = time.time() + 120
         while time.time() < deadline and not list(out.glob(".beam.partial-*/partial.txt")):

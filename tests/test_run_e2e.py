@@ -15,10 +15,10 @@ import pytest
 
 from spreadsim.chain.cache import STAGE_META
 from spreadsim.chain.plan import order_stages
-from spreadsim.results import is_complete
-from spreadsim.stages.slosh_case import FAST_T_END
-from spreadsim.scenario import load_scenario
 from spreadsim.chain.registry import STAGES
+from spreadsim.results import is_complete
+from spreadsim.scenario import load_scenario
+from spreadsim.stages.slosh_case import FAST_T_END
 
 from .test_report_browser import assert_page_ok, check_in_browser
 
@@ -27,8 +27,9 @@ CMD = [sys.executable, "-m", "spreadsim"]
 
 def _run(out: Path, *extra: str, env: dict | None = None) -> tuple[subprocess.CompletedProcess, float]:
     t0 = time.perf_counter()
-    proc = subprocess.run([*CMD, "run", "paper", "-o", str(out), "--fast", *extra], capture_output=True, text=True,
-                          timeout=900, env=env)
+    proc = subprocess.run(
+        [*CMD, "run", "paper", "-o", str(out), "--fast", *extra], capture_output=True, text=True, timeout=900, env=env
+    )
     return proc, time.perf_counter() - t0
 
 
@@ -65,7 +66,9 @@ def test_fast_paper_chain_caches_reruns_dependents_and_reports(tmp_path, fast_ch
 
     # one drive parameter: exactly the stages that read it when they ran, and those that
     # consume a changed result of theirs, re-run
-    readers = {n for n in names if any("drive.x.v_max" == k or "drive.x.v_max".startswith(k + ".") for k in _reads(out, n))}
+    readers = {
+        n for n in names if any("drive.x.v_max" == k or "drive.x.v_max".startswith(k + ".") for k in _reads(out, n))
+    }
     assert {"simulate_rigid5", "simulate_flex7", "multibody"} <= readers
     assert not {"equations", "slosh", "beam"} & readers
     third, t_third = _run(out, "--set", "drive.x.v_max=0.5")
@@ -84,13 +87,17 @@ def test_fast_paper_chain_caches_reruns_dependents_and_reports(tmp_path, fast_ch
     statuses = _statuses(out)
     ran = {n for n, s in statuses.items() if s == "ran"}
     assert {"slosh", "multibody"} <= ran and not {"beam", "equations", "simulate_rigid5", "simulate_flex7"} & ran
-    assert ("vibration" in ran) == bool(load_scenario(None).vibration.slosh_modes)  # it reads the slosh model only with slosh modes
+    assert ("vibration" in ran) == bool(
+        load_scenario(None).vibration.slosh_modes
+    )  # it reads the slosh model only with slosh modes
     summary = json.loads((out / "summary.json").read_text())
     mb = summary["stages"]["multibody"]
     assert mb["slosh_model"]["source"] == "CFD calibration", mb["slosh_model"]
     assert mb["peak_hopper_sway_m"] != pytest.approx(sway, rel=1e-6)
     # a deeper beam section: the beam FE and everything fed by the modal file or the section
-    deep, _ = _run(out, "--set", "drive.x.v_max=0.5", "--set", "concrete.viscosity=60", "--set", "machine.beams.section.height=0.6")
+    deep, _ = _run(
+        out, "--set", "drive.x.v_max=0.5", "--set", "concrete.viscosity=60", "--set", "machine.beams.section.height=0.6"
+    )
     assert deep.returncode == 0, deep.stderr[-3000:]
     statuses = _statuses(out)
     assert {n for n, s in statuses.items() if s == "ran"} == {"beam", "simulate_flex7", "multibody", "vibration"}
@@ -115,9 +122,11 @@ def test_fast_paper_chain_caches_reruns_dependents_and_reports(tmp_path, fast_ch
     statuses = _statuses(out)
     assert statuses["slosh"] == "failed"
     assert statuses["equations"] == "cached" and statuses["simulate_rigid5"] == "cached"
-    assert all(statuses[n] in ("kept", "not run") for n in names[names.index("slosh") + 1:])
+    assert all(statuses[n] in ("kept", "not run") for n in names[names.index("slosh") + 1 :])
     assert is_complete(out / "slosh")  # the earlier slosh result (fast: the paper's 4 s, at most 6 s) is untouched ...
-    assert json.loads((out / "slosh" / "summary.json").read_text())["t_end_s"] == pytest.approx(min(load_scenario(None).slosh.t_end, FAST_T_END))
+    assert json.loads((out / "slosh" / "summary.json").read_text())["t_end_s"] == pytest.approx(
+        min(load_scenario(None).slosh.t_end, FAST_T_END)
+    )
     again, _ = _run(out, *base)  # ... and every earlier result is reused
     assert again.returncode == 0 and set(_statuses(out).values()) == {"cached"}, again.stderr[-3000:]
 

@@ -6,11 +6,20 @@ import copy
 import math
 import tomllib
 
+import pydantic
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from spreadsim.scenario import Scenario, ScenarioError, apply_overrides, default_scenario_text, load_scenario, parse_scenario, scenario_hash
+from spreadsim.scenario import (
+    Scenario,
+    ScenarioError,
+    apply_overrides,
+    default_scenario_text,
+    load_scenario,
+    parse_scenario,
+    scenario_hash,
+)
 
 REQUIRED_KEYS = [
     "machine.trolley.mass", "machine.hopper.mass", "machine.hopper.length", "machine.hopper.suspension_stiffness",
@@ -43,7 +52,7 @@ def test_commented_template_equals_schema_defaults():
 
 def test_scenario_is_frozen():
     sc = load_scenario()
-    with pytest.raises(Exception):
+    with pytest.raises(pydantic.ValidationError, match="frozen"):
         sc.machine.trolley.mass = 1.0  # type: ignore[misc]
 
 
@@ -115,7 +124,7 @@ TABLES = sorted({p[:-1] for p in LEAVES if len(p) > 1})
 junk_values = st.one_of(
     st.none().map(lambda _: "__delete__"),
     st.booleans(),
-    st.integers(min_value=-10**12, max_value=10**12),
+    st.integers(min_value=-(10**12), max_value=10**12),
     st.floats(allow_nan=True, allow_infinity=True),
     st.text(max_size=12),
     st.lists(st.floats(allow_nan=True), max_size=3),
@@ -209,4 +218,7 @@ def test_a_yield_stress_the_viscosity_cap_cannot_hold_is_refused():
     with pytest.raises(ScenarioError, match="beyond the reach of the viscosity cap") as info:
         load_scenario(None, ["concrete.rheology='bingham'", "concrete.yield_stress=1e9"])
     assert info.value.key == "concrete.yield_stress"
-    assert load_scenario(None, ["concrete.rheology='bingham'", "concrete.yield_stress=200.0"]).concrete.yield_stress == 200.0
+    assert (
+        load_scenario(None, ["concrete.rheology='bingham'", "concrete.yield_stress=200.0"]).concrete.yield_stress
+        == 200.0
+    )

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from spreadsim.section import section_properties
 from spreadsim.analytic.simulation import simulate, simulate_batch
+from spreadsim.section import section_properties
 
 from .conftest import CONSERVATIVE, scenario_with
 
@@ -33,7 +33,15 @@ def test_energy_conserved_without_damping_and_drive(model):
 
 @pytest.mark.parametrize("model", ["rigid5", "flex7"])
 def test_sway_frequency_free_trolley(model):
-    sc = scenario_with(*CONSERVATIVE, "initial.theta_x=0.002", "initial.x=4.0", "simulation.t_end=30.0", "simulation.rtol=1e-10", "simulation.atol=1e-12", "simulation.output_dt=0.002")
+    sc = scenario_with(
+        *CONSERVATIVE,
+        "initial.theta_x=0.002",
+        "initial.x=4.0",
+        "simulation.t_end=30.0",
+        "simulation.rtol=1e-10",
+        "simulation.atol=1e-12",
+        "simulation.output_dt=0.002",
+    )
     res = simulate(model, sc)
     M, m, l, g = 2000.0, 7000.0, 1.2, 9.80665
     expected = math.sqrt(g * (M + m) / (M * l)) / (2 * math.pi)
@@ -43,7 +51,15 @@ def test_sway_frequency_free_trolley(model):
 
 def test_sway_frequency_held_trolley():
     """A trolley far heavier than the load is 'held': omega^2 = g / l."""
-    sc = scenario_with(*CONSERVATIVE, "machine.trolley.mass=1e9", "initial.theta_y=0.002", "simulation.t_end=30.0", "simulation.rtol=1e-10", "simulation.atol=1e-12", "simulation.output_dt=0.002")
+    sc = scenario_with(
+        *CONSERVATIVE,
+        "machine.trolley.mass=1e9",
+        "initial.theta_y=0.002",
+        "simulation.t_end=30.0",
+        "simulation.rtol=1e-10",
+        "simulation.atol=1e-12",
+        "simulation.output_dt=0.002",
+    )
     res = simulate("rigid5", sc)
     expected = math.sqrt(9.80665 / 1.2) / (2 * math.pi)
     for angle in ("theta_y",):
@@ -53,7 +69,15 @@ def test_sway_frequency_held_trolley():
 
 def test_sway_frequency_cart_direction_with_held_cart_mass():
     """In Y the cart mass adds to the trolley: omega^2 = g (M + M_c + m) / ((M + M_c) l)."""
-    sc = scenario_with(*CONSERVATIVE, "machine.cart.mass=3000.0", "initial.theta_y=0.002", "simulation.t_end=30.0", "simulation.rtol=1e-10", "simulation.atol=1e-12", "simulation.output_dt=0.002")
+    sc = scenario_with(
+        *CONSERVATIVE,
+        "machine.cart.mass=3000.0",
+        "initial.theta_y=0.002",
+        "simulation.t_end=30.0",
+        "simulation.rtol=1e-10",
+        "simulation.atol=1e-12",
+        "simulation.output_dt=0.002",
+    )
     res = simulate("rigid5", sc)
     expected = math.sqrt(9.80665 * (5000.0 + 7000.0) / (5000.0 * 1.2)) / (2 * math.pi)
     f = _frequency_from_zero_crossings(res.dataset["t"].values, res.dataset["theta_y"].values)
@@ -79,7 +103,16 @@ def test_flex7_static_deflection_equals_weight_share_over_k(x):
 def test_flex7_bounce_frequency():
     """Small vertical oscillation at sqrt(2 k (x) / (M + m)) with the load rigidly following
     (stiff suspension) -- the beam-bounce limit."""
-    sc = scenario_with(*CONSERVATIVE, "machine.hopper.suspension_stiffness=1e12", "initial.x=4.0", "initial.settle=false", "simulation.t_end=3.0", "simulation.rtol=1e-10", "simulation.atol=1e-13", "simulation.output_dt=0.0005")
+    sc = scenario_with(
+        *CONSERVATIVE,
+        "machine.hopper.suspension_stiffness=1e12",
+        "initial.x=4.0",
+        "initial.settle=false",
+        "simulation.t_end=3.0",
+        "simulation.rtol=1e-10",
+        "simulation.atol=1e-13",
+        "simulation.output_dt=0.0005",
+    )
     res = simulate("flex7", sc)
     props = section_properties(sc.machine.beams.section)
     k = 3 * 212e9 * props.I_yy * 8.0 / (4.0**2 * 4.0**2)
@@ -100,7 +133,10 @@ def test_flex7_approaches_rigid5_for_stiff_beams():
 
 
 def test_velocity_drive_follows_trapezoid_and_force_balance():
-    light = simulate("rigid5", scenario_with("simulation.t_end=15.0", "machine.hopper.mass=1.0", "machine.hopper.suspension_stiffness=1e4")).dataset
+    light = simulate(
+        "rigid5",
+        scenario_with("simulation.t_end=15.0", "machine.hopper.mass=1.0", "machine.hopper.suspension_stiffness=1e4"),
+    ).dataset
     # with a negligible load the servo tracks the trapezoid: 4 m at 0.4 m/s, 0.4 m/s^2
     assert float(light["x"].values[-1]) == pytest.approx(5.0, abs=1e-4)
     assert float(light["x_dot"].max()) == pytest.approx(0.4, rel=1e-3)

@@ -18,9 +18,9 @@ import pytest
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh import analysis
 from spreadsim.slosh.calibrate import CalibratedSloshModel, calibrate, fit_damped_modes, load_errors
-from spreadsim.stages.slosh_case import case_from_scenario
 from spreadsim.slosh.equivalent import EquivalentSloshModel
 from spreadsim.slosh.solve import solve
+from spreadsim.stages.slosh_case import case_from_scenario
 
 NU = 20.0 / 2400.0  # paper concrete, kinematic viscosity [m^2/s]
 
@@ -73,10 +73,13 @@ def test_multi_mode_fit_refuses_a_record_shorter_than_two_periods() -> None:
 
 def test_equivalent_model_takes_per_mode_frequencies_and_keeps_the_gravity_scaling() -> None:
     f_set = 0.60  # potential theory 0.635 Hz for the paper hopper
-    mdl = EquivalentSloshModel(1.6, 1.0, 0.6, 2400.0, n_modes=2, damping_ratio=[0.0, 0.0], axes="x",
-                               frequencies_hz=[f_set, None])
+    mdl = EquivalentSloshModel(
+        1.6, 1.0, 0.6, 2400.0, n_modes=2, damping_ratio=[0.0, 0.0], axes="x", frequencies_hz=[f_set, None]
+    )
     assert mdl.modes[0].omega(9.80665, 0.6) / (2 * math.pi) == pytest.approx(f_set)
-    assert mdl.modes[1].omega(9.80665, 0.6) / (2 * math.pi) == pytest.approx(analysis.potential_frequency(1.6, 0.6, mode=3))
+    assert mdl.modes[1].omega(9.80665, 0.6) / (2 * math.pi) == pytest.approx(
+        analysis.potential_frequency(1.6, 0.6, mode=3)
+    )
     for a_z, f_expected in ((0.0, f_set), (3.0, f_set * math.sqrt((9.80665 + 3.0) / 9.80665))):
         mdl.init(0.0, (0.0, 0.0, a_z), initial_velocity=(0.1, 0.0))
         t = np.arange(0.01, 6.0, 0.01)
@@ -92,9 +95,15 @@ def test_from_calibration_uses_the_fitted_modes_and_potential_theory_across(tmp_
     sc = load_scenario(None, ["slosh.rom_modes=3"])
     geo = sc.machine.hopper.geometry
     cal = CalibratedSloshModel(
-        modes=tuple(dataclasses.replace(m) for m in _fake_modes()), width_m=geo.width, depth_m=geo.depth,
-        fill_height_m=geo.fill_height, density_kg_m3=sc.concrete.density, gravity_m_s2=sc.environment.gravity,
-        loading="initial_velocity", acceptable=True)
+        modes=tuple(dataclasses.replace(m) for m in _fake_modes()),
+        width_m=geo.width,
+        depth_m=geo.depth,
+        fill_height_m=geo.fill_height,
+        density_kg_m3=sc.concrete.density,
+        gravity_m_s2=sc.environment.gravity,
+        loading="initial_velocity",
+        acceptable=True,
+    )
     cal.to_json(tmp_path / "slosh_model.json")
     again = CalibratedSloshModel.from_json(tmp_path / "slosh_model.json")
     assert again.to_dict() == cal.to_dict() and again.modes == cal.modes
@@ -124,21 +133,37 @@ def test_with_slosh_records_which_slosh_model_it_used() -> None:
     base = linearize("rigid5", sc)
     plain = with_slosh(base, sc, 2)
     assert slosh_model_source(plain)["source"] == SOURCE_THEORY
-    cal = CalibratedSloshModel(modes=_fake_modes(), width_m=geo.width, depth_m=geo.depth,
-                               fill_height_m=geo.fill_height, density_kg_m3=sc.concrete.density,
-                               gravity_m_s2=sc.environment.gravity, loading="initial_velocity", acceptable=True)
+    cal = CalibratedSloshModel(
+        modes=_fake_modes(),
+        width_m=geo.width,
+        depth_m=geo.depth,
+        fill_height_m=geo.fill_height,
+        density_kg_m3=sc.concrete.density,
+        gravity_m_s2=sc.environment.gravity,
+        loading="initial_velocity",
+        acceptable=True,
+    )
     calibrated = with_slosh(base, sc, 2, calibration=cal)
     assert slosh_model_source(calibrated) == {"source": SOURCE_CALIBRATION, "reason": None}
     assert calibrated.operating_point["slosh_x1_hz"] == pytest.approx(0.62)
     i = calibrated.coordinates.index("slosh_x1")
     w1 = 2 * math.pi * 0.62
-    assert calibrated.K[i, i] / w1**2 == pytest.approx(plain.K[i, i] / (2 * math.pi * plain.operating_point["slosh_x1_hz"]) ** 2)
+    assert calibrated.K[i, i] / w1**2 == pytest.approx(
+        plain.K[i, i] / (2 * math.pi * plain.operating_point["slosh_x1_hz"]) ** 2
+    )
     assert calibrated.C[i, i] == pytest.approx(2 * 0.05 * calibrated.K[i, i] / w1)
     w_plain = 2 * math.pi * plain.operating_point["slosh_x1_hz"]
     assert plain.C[i, i] == pytest.approx(2 * sc.slosh.rom_damping_ratio * plain.K[i, i] / w_plain)
-    not_calibrated = CalibratedSloshModel(modes=(), width_m=geo.width, depth_m=geo.depth, fill_height_m=geo.fill_height,
-                                          density_kg_m3=sc.concrete.density, gravity_m_s2=sc.environment.gravity,
-                                          loading="initial_velocity", reason="record too short")
+    not_calibrated = CalibratedSloshModel(
+        modes=(),
+        width_m=geo.width,
+        depth_m=geo.depth,
+        fill_height_m=geo.fill_height,
+        density_kg_m3=sc.concrete.density,
+        gravity_m_s2=sc.environment.gravity,
+        loading="initial_velocity",
+        reason="record too short",
+    )
     fallback = with_slosh(base, sc, 2, calibration=not_calibrated)
     src = slosh_model_source(fallback)
     assert src["source"] == SOURCE_THEORY and "record too short" in src["reason"]
@@ -147,16 +172,26 @@ def test_with_slosh_records_which_slosh_model_it_used() -> None:
 def _fake_modes():
     from spreadsim.slosh.calibrate import CalibratedMode
 
-    return (CalibratedMode(1, 0.62, 0.001, 0.05, 0.002, 3146.0, 0.677, 0.635),
-            CalibratedMode(3, 1.19, 0.01, 0.11, 0.01, 141.0, 0.45, 1.209))
+    return (
+        CalibratedMode(1, 0.62, 0.001, 0.05, 0.002, 3146.0, 0.677, 0.635),
+        CalibratedMode(3, 1.19, 0.01, 0.11, 0.01, 141.0, 0.45, 1.209),
+    )
 
 
 # --------------------------------------------------------------------------- CFD
 def truncated(r, t_end: float):
     """The record of ``r`` up to ``t_end`` (the run is causal: the same as a run stopped there)."""
     s, sf = r.t <= t_end + 1e-9, r.t_forces <= t_end + 1e-9
-    return dataclasses.replace(r, t=r.t[s], eta={k: v[s] for k, v in r.eta.items()}, t_forces=r.t_forces[sf],
-                               force=r.force[sf], moment=r.moment[sf], case=r.case.with_(t_end=t_end), extra={"depth": r.depth})
+    return dataclasses.replace(
+        r,
+        t=r.t[s],
+        eta={k: v[s] for k, v in r.eta.items()},
+        t_forces=r.t_forces[sf],
+        force=r.force[sf],
+        moment=r.moment[sf],
+        case=r.case.with_(t_end=t_end),
+        extra={"depth": r.depth},
+    )
 
 
 def paper_run(tmp_path_factory: pytest.TempPathFactory, name: str, *overrides: str):
@@ -213,8 +248,10 @@ def test_short_and_long_records_give_the_same_first_mode_within_their_uncertaint
         assert abs(a.damping_ratio - b.damping_ratio) < 3 * math.hypot(a.damping_ratio_sigma, b.damping_ratio_sigma)
         assert a.frequency_sigma_hz < 0.003 * a.frequency_hz
     # the single damped sine of the same records disagrees by far more (0.464 vs 0.482 Hz)
-    single = [analysis.fit_damped_sine(x.t, x.antisymmetric, t_min=0.05).frequency
-              for x in (truncated(fill03_8s, 3.0), fill03_8s)]
+    single = [
+        analysis.fit_damped_sine(x.t, x.antisymmetric, t_min=0.05).frequency
+        for x in (truncated(fill03_8s, 3.0), fill03_8s)
+    ]
     assert single[1] - single[0] > 0.01
     # and 3 s (1.5 periods of the 0.3 m fill) is refused, not fitted
     too_short = calibrate(truncated(fill03_8s, 3.0))
@@ -224,8 +261,16 @@ def test_short_and_long_records_give_the_same_first_mode_within_their_uncertaint
 
 def standing_wave_run(tmp_path_factory: pytest.TempPathFactory, wall: str, viscosity: float):
     """Small (1 cm) mode-1 standing wave in the paper hopper, released from rest: linear."""
-    s = load_scenario(None, ["slosh.cells_x=32", "slosh.cells_z=24", "slosh.n_procs=1", f"slosh.wall='{wall}'",
-                             f"concrete.viscosity={viscosity}"])
+    s = load_scenario(
+        None,
+        [
+            "slosh.cells_x=32",
+            "slosh.cells_z=24",
+            "slosh.n_procs=1",
+            f"slosh.wall='{wall}'",
+            f"concrete.viscosity={viscosity}",
+        ],
+    )
     case = case_from_scenario(s).with_(initial_velocity=0.0, surface_amplitude=0.01, t_end=5.0)
     return solve(case, tmp_path_factory.mktemp(f"sw_{wall}_{viscosity:g}") / "case")
 

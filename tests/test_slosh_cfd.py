@@ -17,13 +17,13 @@ import pytest
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh import analysis
 from spreadsim.slosh.case import SloshCase
-from spreadsim.stages.slosh_case import case_from_scenario
-from spreadsim.stages.dambreak import MARTIN_MOYCE_T, MARTIN_MOYCE_Z
 from spreadsim.slosh.equivalent import EquivalentSloshModel, damping_from_cfd
 from spreadsim.slosh.loads import read_loads
 from spreadsim.slosh.mesh import ColumnMesh, HopperSection
 from spreadsim.slosh.rheology import Rheology
 from spreadsim.slosh.solve import solve
+from spreadsim.stages.dambreak import MARTIN_MOYCE_T, MARTIN_MOYCE_Z
+from spreadsim.stages.slosh_case import case_from_scenario
 
 W, H, DEPTH, A0 = 0.5, 0.4, 0.25, 0.005  # small tank for the standing-wave tests [m]
 
@@ -31,10 +31,16 @@ W, H, DEPTH, A0 = 0.5, 0.4, 0.25, 0.005  # small tank for the standing-wave test
 def standing_wave(nu: float, periods: float = 2.2, cells: tuple[int, int] = (50, 40)) -> SloshCase:
     """Mode-1 standing wave of amplitude A0 released from rest, free-slip walls."""
     f1 = analysis.potential_frequency(W, DEPTH)
-    return SloshCase(mesh=ColumnMesh(HopperSection(W, H, DEPTH), *cells),
-                     rheology=Rheology("newtonian", 1000.0, 1000.0 * nu), t_end=periods / f1,
-                     write_interval=0.1, sample_interval=0.005, wall="slip", surface_amplitude=A0,
-                     observation_offset=0.01)
+    return SloshCase(
+        mesh=ColumnMesh(HopperSection(W, H, DEPTH), *cells),
+        rheology=Rheology("newtonian", 1000.0, 1000.0 * nu),
+        t_end=periods / f1,
+        write_interval=0.1,
+        sample_interval=0.005,
+        wall="slip",
+        surface_amplitude=A0,
+        observation_offset=0.01,
+    )
 
 
 def wall_signal(result) -> np.ndarray:
@@ -79,7 +85,9 @@ def test_paper_case_conserves_volume_and_sloshes_toward_the_initial_velocity(tmp
     assert 0.15 / f1 < summ["peak_time_s"] < 0.4 / f1
     # the first step stops the non-sloshing part of the concrete: potential-theory impulse
     # (first-order in the cell size: -8.7 % here, -4.3 % on 120 x 80)
-    assert summ["start_impulse_x_Ns_per_m"] == pytest.approx(summ["start_impulse_potential_theory_x_Ns_per_m"], rel=0.12)
+    assert summ["start_impulse_x_Ns_per_m"] == pytest.approx(
+        summ["start_impulse_potential_theory_x_Ns_per_m"], rel=0.12
+    )
     # linear impulse estimate: the surge is of order |u0| / omega * k h-scale; 5-20 cm here
     assert 0.05 < summ["peak_height_m"] < 0.2
     # first mode measured from the signal: below the inviscid value (viscous boundary layers) but close
@@ -91,8 +99,17 @@ def test_paper_case_conserves_volume_and_sloshes_toward_the_initial_velocity(tmp
 @pytest.fixture(scope="module")
 def accelerated(tmp_path_factory: pytest.TempPathFactory):
     """Paper hopper (coarse) accelerating at a constant a_x = 1 m/s^2 from rest, 3 s."""
-    s = load_scenario(None, ["slosh.cells_x=32", "slosh.cells_z=24", "slosh.n_procs=1", "slosh.t_end=3.0",
-                             "slosh.loading='acceleration'", "slosh.acceleration_table=[[0.0, 1.0, 0.0], [10.0, 1.0, 0.0]]"])
+    s = load_scenario(
+        None,
+        [
+            "slosh.cells_x=32",
+            "slosh.cells_z=24",
+            "slosh.n_procs=1",
+            "slosh.t_end=3.0",
+            "slosh.loading='acceleration'",
+            "slosh.acceleration_table=[[0.0, 1.0, 0.0], [10.0, 1.0, 0.0]]",
+        ],
+    )
     return solve(case_from_scenario(s), tmp_path_factory.mktemp("accel") / "case")
 
 
@@ -158,8 +175,15 @@ def test_bingham_plug_barely_moves_and_creeps_as_stokes_flow_at_the_viscosity_ca
     assert 2000.0 > 2 * 2400 * 9.80665 * h * k * a0  # yield stress well above the driving stress
 
     def run(rheology: Rheology, name: str, t_end: float = 0.6) -> tuple[np.ndarray, np.ndarray]:
-        case = SloshCase(mesh=ColumnMesh(HopperSection(w, 0.4, h), 25, 20), rheology=rheology, t_end=t_end,
-                         write_interval=t_end, sample_interval=0.01, surface_amplitude=a0, wall="slip")
+        case = SloshCase(
+            mesh=ColumnMesh(HopperSection(w, 0.4, h), 25, 20),
+            rheology=rheology,
+            t_end=t_end,
+            write_interval=t_end,
+            sample_interval=0.01,
+            surface_amplitude=a0,
+            wall="slip",
+        )
         res = solve(case, tmp_path / name)
         return res.t, 0.5 * (res.eta["left_wall"] - res.eta["right_wall"])
 
@@ -184,8 +208,16 @@ def test_paper_case_mesh_convergence_of_peak_height_and_time(tmp_path: Path) -> 
     off the wall change less from the middle to the fine mesh than from coarse to middle."""
     peaks = []
     for nx, nz in ((40, 27), (60, 40), (90, 60)):
-        s = load_scenario(None, [f"slosh.cells_x={nx}", f"slosh.cells_z={nz}", "slosh.n_procs=1", "slosh.t_end=0.5",
-                                 "slosh.write_interval=0.25"])
+        s = load_scenario(
+            None,
+            [
+                f"slosh.cells_x={nx}",
+                f"slosh.cells_z={nz}",
+                "slosh.n_procs=1",
+                "slosh.t_end=0.5",
+                "slosh.write_interval=0.25",
+            ],
+        )
         summ = solve(case_from_scenario(s), tmp_path / f"m{nx}").summary()
         assert summ["peak_side"] == "left" and summ["observation_offset_m"] == 0.05
         peaks.append((summ["peak_height_m"], summ["peak_time_s"]))
@@ -199,8 +231,12 @@ def test_paper_case_mesh_convergence_of_peak_height_and_time(tmp_path: Path) -> 
 
 def test_dambreak_front_follows_martin_and_moyce(tmp_path: Path) -> None:
     out = tmp_path / "db"
-    proc = subprocess.run([sys.executable, "-m", "spreadsim", "slosh", "--case", "dambreak", "--fast", "--quiet",
-                           "-o", str(out)], capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-m", "spreadsim", "slosh", "--case", "dambreak", "--fast", "--quiet", "-o", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert (out / "front.csv").read_text().splitlines()[0] == "t_s,x_front_m,T_1,Z_1"  # T, Z dimensionless
@@ -222,16 +258,51 @@ def test_dambreak_front_follows_martin_and_moyce(tmp_path: Path) -> None:
 
 def test_cli_slosh_writes_a_complete_result_folder(tmp_path: Path) -> None:
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "spreadsim", "slosh", "paper", "--fast", "--quiet", "-o", str(out),
-                           "--set", "slosh.n_procs=2", "--set", "slosh.t_end=0.5"], capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "spreadsim",
+            "slosh",
+            "paper",
+            "--fast",
+            "--quiet",
+            "-o",
+            str(out),
+            "--set",
+            "slosh.n_procs=2",
+            "--set",
+            "slosh.t_end=0.5",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((out / "summary.json").read_text())
-    for key in ("peak_height_m", "peak_time_s", "settle_time_s", "first_mode_hz", "max_force_x_N",
-                "volume_change_rel", "mesh_cells", "wall_time_s", "provenance"):
+    for key in (
+        "peak_height_m",
+        "peak_time_s",
+        "settle_time_s",
+        "first_mode_hz",
+        "max_force_x_N",
+        "volume_change_rel",
+        "mesh_cells",
+        "wall_time_s",
+        "provenance",
+    ):
         assert key in summary
     assert summary["n_procs"] == 2
-    for name in ("surface.csv", "loads.csv", "wall_pressure.csv", "volume.csv", "slosh.nc", "snapshots.png",
-                 "peak_map.png", ".complete"):
+    for name in (
+        "surface.csv",
+        "loads.csv",
+        "wall_pressure.csv",
+        "volume.csv",
+        "slosh.nc",
+        "snapshots.png",
+        "peak_map.png",
+        ".complete",
+    ):
         assert (out / name).is_file(), name
     loads = read_loads(out / "loads.csv")
     assert loads.depth == 2.4
@@ -241,8 +312,11 @@ def test_cli_slosh_writes_a_complete_result_folder(tmp_path: Path) -> None:
 
 
 def test_cli_slosh_reports_bad_input_in_one_line(tmp_path: Path) -> None:
-    proc = subprocess.run([sys.executable, "-m", "spreadsim", "slosh", "paper", "-o", str(tmp_path / "o"),
-                           "--set", "slosh.cells_x=1"], capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "spreadsim", "slosh", "paper", "-o", str(tmp_path / "o"), "--set", "slosh.cells_x=1"],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 2
     assert "slosh.cells_x" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "o").exists()
@@ -255,8 +329,17 @@ def test_swaying_hopper_from_a_rigid5_run_sloshes_far_less_than_a_rigid_one(tmp_
     because a hung point mass feels an axial effective gravity."""
     peaks = {}
     for loading in ("simulation", "acceleration"):
-        s = load_scenario(None, ["slosh.cells_x=24", "slosh.cells_z=16", "slosh.n_procs=1", "slosh.t_end=2.5",
-                                 "slosh.write_interval=0.5", f"slosh.loading='{loading}'"])
+        s = load_scenario(
+            None,
+            [
+                "slosh.cells_x=24",
+                "slosh.cells_z=16",
+                "slosh.n_procs=1",
+                "slosh.t_end=2.5",
+                "slosh.write_interval=0.5",
+                f"slosh.loading='{loading}'",
+            ],
+        )
         case = case_from_scenario(s)
         assert bool(case.rotation) == (loading == "simulation")
         r = solve(case, tmp_path / loading)
@@ -275,8 +358,10 @@ FUNNEL = ["machine.hopper.geometry.shape='funnel'", "slosh.n_procs=1"]  # outlet
 def _last_field(case_dir: Path, name: str) -> np.ndarray:
     from foamlib import FoamFieldFile
 
-    last = max((p for p in case_dir.iterdir() if p.is_dir() and p.name.replace(".", "", 1).isdigit() and p.name != "0"),
-               key=lambda p: float(p.name))
+    last = max(
+        (p for p in case_dir.iterdir() if p.is_dir() and p.name.replace(".", "", 1).isdigit() and p.name != "0"),
+        key=lambda p: float(p.name),
+    )
     return np.asarray(FoamFieldFile(last / name).internal_field, dtype=float)
 
 
@@ -296,15 +381,22 @@ def test_funnel_reconstruct_gives_a_mirror_symmetric_potential_flow(tmp_path: Pa
     make_mesh(case, root)
     walls = "|".join(p for p in case.mesh.wall_patches if p != "bottom")
     head = "FoamFile { version 2.0; format ascii; class %s; object %s; }\n"
-    (root / "0" / "U").write_text(head % ("volVectorField", "U") + "dimensions [0 1 -1 0 0 0 0]; internalField uniform (0 0 0);\n"
-                                  f'boundaryField {{ "({walls})" {{ type slip; }} bottom {{ type fixedValue; value uniform (0 0 1); }} '
-                                  "atmosphere { type zeroGradient; } frontAndBack { type empty; } }\n")
-    (root / "0" / "p").write_text(head % ("volScalarField", "p") + "dimensions [0 2 -2 0 0 0 0]; internalField uniform 0;\n"
-                                  f'boundaryField {{ "({walls}|bottom)" {{ type zeroGradient; }} '
-                                  "atmosphere { type fixedValue; value uniform 0; } frontAndBack { type empty; } }\n")
+    (root / "0" / "U").write_text(
+        head % ("volVectorField", "U") + "dimensions [0 1 -1 0 0 0 0]; internalField uniform (0 0 0);\n"
+        f'boundaryField {{ "({walls})" {{ type slip; }} bottom {{ type fixedValue; value uniform (0 0 1); }} '
+        "atmosphere { type zeroGradient; } frontAndBack { type empty; } }\n"
+    )
+    (root / "0" / "p").write_text(
+        head % ("volScalarField", "p") + "dimensions [0 2 -2 0 0 0 0]; internalField uniform 0;\n"
+        f'boundaryField {{ "({walls}|bottom)" {{ type zeroGradient; }} '
+        "atmosphere { type fixedValue; value uniform 0; } frontAndBack { type empty; } }\n"
+    )
     (root / "system" / "fvSolution").write_text(
-        head % ("dictionary", "fvSolution") + "solvers { Phi { solver PCG; preconditioner DIC; tolerance 1e-12; relTol 0; } }\n"
-        "potentialFlow { nNonOrthogonalCorrectors 3; }\n")
+        head
+        % ("dictionary", "fvSolution")
+        + "solvers { Phi { solver PCG; preconditioner DIC; tolerance 1e-12; relTol 0; } }\n"
+        "potentialFlow { nNonOrthogonalCorrectors 3; }\n"
+    )
     run_utility(root, "potentialFoam")
     m = case.mesh
     from foamlib import FoamFieldFile
@@ -319,8 +411,17 @@ def test_funnel_reconstruct_gives_a_mirror_symmetric_potential_flow(tmp_path: Pa
 
 
 def test_funnel_concrete_at_rest_stays_at_rest(tmp_path: Path) -> None:
-    s = load_scenario(None, [*FUNNEL, "slosh.cells_x=32", "slosh.cells_z=24", "slosh.initial_velocity=0.0",
-                             "slosh.t_end=0.5", "slosh.write_interval=0.5"])
+    s = load_scenario(
+        None,
+        [
+            *FUNNEL,
+            "slosh.cells_x=32",
+            "slosh.cells_z=24",
+            "slosh.initial_velocity=0.0",
+            "slosh.t_end=0.5",
+            "slosh.write_interval=0.5",
+        ],
+    )
     case = case_from_scenario(s)
     r = solve(case, tmp_path / "case")
     u = _last_field(tmp_path / "case", "U")
@@ -336,7 +437,9 @@ def test_funnel_paper_case_sloshes_between_the_frequencies_of_the_bounding_recta
     contains (depth fill - funnel height) and that contain it (depth = fill): the sloshing eigenvalue
     decreases when the liquid domain shrinks under a fixed free surface (domain monotonicity of the
     Rayleigh quotient, Troesch 1965; Kuttler & Sigillito 1984)."""
-    s = load_scenario(None, [*FUNNEL, "slosh.cells_x=40", "slosh.cells_z=27", "slosh.t_end=4.0", "slosh.write_interval=1.0"])
+    s = load_scenario(
+        None, [*FUNNEL, "slosh.cells_x=40", "slosh.cells_z=27", "slosh.t_end=4.0", "slosh.write_interval=1.0"]
+    )
     geo = s.machine.hopper.geometry
     r = solve(case_from_scenario(s), tmp_path / "case", depth=geo.depth)
     summ = r.summary()
@@ -351,14 +454,26 @@ def test_funnel_paper_case_sloshes_between_the_frequencies_of_the_bounding_recta
 BOX_W, BOX_D = 0.5, 0.3  # 3D test box: width (X) and depth (Y) [m]; height H, fill DEPTH as above
 
 
-def box_case(cells: tuple[int, int, int] = (20, 12, 16), t_end: float = 2.1, initial_velocity: float = 0.0,
-             acceleration_y: tuple[tuple[float, float], ...] = (), observation_offset: float = BOX_W / 6) -> SloshCase:
+def box_case(
+    cells: tuple[int, int, int] = (20, 12, 16),
+    t_end: float = 2.1,
+    initial_velocity: float = 0.0,
+    acceleration_y: tuple[tuple[float, float], ...] = (),
+    observation_offset: float = BOX_W / 6,
+) -> SloshCase:
     """Low-viscosity water-like liquid in the 3D box, free-slip walls, coarse (25 mm) cells."""
     nx, ny, nz = cells
-    return SloshCase(mesh=ColumnMesh(HopperSection(BOX_W, H, DEPTH), nx, nz, depth=BOX_D, cells_y=ny),
-                     rheology=Rheology("newtonian", 1000.0, 1.0e-3), t_end=t_end, write_interval=0.5,
-                     sample_interval=0.005, wall="slip", initial_velocity=initial_velocity,
-                     acceleration_y=acceleration_y, observation_offset=observation_offset)
+    return SloshCase(
+        mesh=ColumnMesh(HopperSection(BOX_W, H, DEPTH), nx, nz, depth=BOX_D, cells_y=ny),
+        rheology=Rheology("newtonian", 1000.0, 1.0e-3),
+        t_end=t_end,
+        write_interval=0.5,
+        sample_interval=0.005,
+        wall="slip",
+        initial_velocity=initial_velocity,
+        acceleration_y=acceleration_y,
+        observation_offset=observation_offset,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -427,8 +542,12 @@ def test_3d_box_total_force_is_the_2d_force_per_metre_times_the_depth(tmp_path: 
 def test_3d_box_y_acceleration_drives_the_y_mode(tmp_path: Path) -> None:
     """A 50 ms pulse of a_y = 2 m/s^2 (cart travel) acts as a body force: mode (0, 1), k = pi / D,
     rings at the front and back observation sections (D/6 off the walls); X stays quiet."""
-    r = solve(box_case(t_end=1.6, acceleration_y=((0.0, 2.0), (0.05, 2.0), (0.051, 0.0), (10.0, 0.0)),
-                       observation_offset=BOX_D / 6), tmp_path / "case")
+    r = solve(
+        box_case(
+            t_end=1.6, acceleration_y=((0.0, 2.0), (0.05, 2.0), (0.051, 0.0), (10.0, 0.0)), observation_offset=BOX_D / 6
+        ),
+        tmp_path / "case",
+    )
     s = r.summary()
     f01 = analysis.potential_frequency(BOX_D, DEPTH)
     assert s["first_mode_y_potential_theory_hz"] == pytest.approx(f01)

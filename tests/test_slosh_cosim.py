@@ -8,15 +8,24 @@ import numpy as np
 import pytest
 
 from spreadsim.scenario import load_scenario
-from spreadsim.stages.slosh_case import case_from_scenario
 from spreadsim.slosh.cosim import SloshSubsystem
 from spreadsim.slosh.equivalent import EquivalentSloshModel
 from spreadsim.slosh.solve import solve
+from spreadsim.stages.slosh_case import case_from_scenario
 
 
 def test_macro_steps_match_a_continuous_run_and_respond_to_new_inputs(tmp_path: Path) -> None:
-    s = load_scenario(None, ["slosh.cells_x=32", "slosh.cells_z=24", "slosh.n_procs=1", "slosh.t_end=0.8",
-                             "slosh.loading='acceleration'", "slosh.acceleration_table=[[0.0, 1.0, 0.0], [10.0, 1.0, 0.0]]"])
+    s = load_scenario(
+        None,
+        [
+            "slosh.cells_x=32",
+            "slosh.cells_z=24",
+            "slosh.n_procs=1",
+            "slosh.t_end=0.8",
+            "slosh.loading='acceleration'",
+            "slosh.acceleration_table=[[0.0, 1.0, 0.0], [10.0, 1.0, 0.0]]",
+        ],
+    )
     case = case_from_scenario(s)
     ref = solve(case, tmp_path / "ref")
     depth = 2.0

@@ -14,11 +14,11 @@ from spreadsim.errors import StageError
 from spreadsim.scenario import ScenarioError, load_scenario
 from spreadsim.slosh import analysis
 from spreadsim.slosh.loading import trapezoid_acceleration
-from spreadsim.stages.slosh_case import case_from_scenario
 from spreadsim.slosh.loads import LoadTable, read_loads, write_loads
 from spreadsim.slosh.mesh import ColumnMesh, HopperSection
 from spreadsim.slosh.rheology import Rheology, viscosity_model_dict, yield_stress_from_slump_flow
 from spreadsim.slosh.run import OpenFOAMNotFound, SolverDiverged, SolverKilled, run_solver
+from spreadsim.stages.slosh_case import case_from_scenario
 
 
 # --------------------------------------------------------------------------- mesh
@@ -69,8 +69,14 @@ def test_funnel_cell_order_puts_every_skewed_cell_at_an_even_index() -> None:
 def test_funnel_too_tall_for_the_interleaved_cell_order_is_a_scenario_error() -> None:
     with pytest.raises(ValueError, match="at most half"):
         ColumnMesh(HopperSection(1.6, 1.2, 1.0, "funnel", 0.4, 0.8), 12, 12)
-    s = load_scenario(None, ["machine.hopper.geometry.shape='funnel'", "machine.hopper.geometry.funnel_height=0.8",
-                             "machine.hopper.geometry.fill_height=1.0"])
+    s = load_scenario(
+        None,
+        [
+            "machine.hopper.geometry.shape='funnel'",
+            "machine.hopper.geometry.funnel_height=0.8",
+            "machine.hopper.geometry.fill_height=1.0",
+        ],
+    )
     with pytest.raises(ScenarioError) as info:
         case_from_scenario(s)
     assert info.value.key == "machine.hopper.geometry.funnel_height"
@@ -139,8 +145,14 @@ def test_trapezoid_acceleration_integrates_to_the_move() -> None:
 # --------------------------------------------------------------------------- loads file
 def test_load_table_round_trip(tmp_path: Path) -> None:
     t = np.array([0.0, 0.1, 0.25])
-    tab = LoadTable(t=t, force=np.array([[1.0, -5.0], [2.0, -6.0], [0.0, -5.5]]), moment=np.array([0.5, 0.1, -0.2]),
-                    static=(0.0, -5.0, 0.0), reference_point=(0.8, 0.0), depth=2.4)
+    tab = LoadTable(
+        t=t,
+        force=np.array([[1.0, -5.0], [2.0, -6.0], [0.0, -5.5]]),
+        moment=np.array([0.5, 0.1, -0.2]),
+        static=(0.0, -5.0, 0.0),
+        reference_point=(0.8, 0.0),
+        depth=2.4,
+    )
     back = read_loads(write_loads(tmp_path / "loads.csv", tab))
     np.testing.assert_allclose(back.force, tab.force)
     assert back.reference_point == (0.8, 0.0) and back.depth == 2.4
@@ -212,11 +224,17 @@ def test_creep_relaxation_rate_limits() -> None:
     nu, w = 2.0, 0.5
     k = math.pi / w
     for bottom in ("slip", "no_slip"):
-        assert analysis.creep_relaxation_rate(w, 20.0, nu, bottom=bottom) == pytest.approx(9.80665 / (2 * nu * k), rel=1e-9)
+        assert analysis.creep_relaxation_rate(w, 20.0, nu, bottom=bottom) == pytest.approx(
+            9.80665 / (2 * nu * k), rel=1e-9
+        )
     h = 1e-3
-    assert analysis.creep_relaxation_rate(w, h, nu, bottom="no_slip") == pytest.approx(9.80665 * k**2 * h**3 / (3 * nu), rel=1e-3)
+    assert analysis.creep_relaxation_rate(w, h, nu, bottom="no_slip") == pytest.approx(
+        9.80665 * k**2 * h**3 / (3 * nu), rel=1e-3
+    )
     # a free-slip bottom lets a shallow layer stretch instead of shear: much faster creep
-    assert analysis.creep_relaxation_rate(w, 0.05, nu) > 5 * analysis.creep_relaxation_rate(w, 0.05, nu, bottom="no_slip")
+    assert analysis.creep_relaxation_rate(w, 0.05, nu) > 5 * analysis.creep_relaxation_rate(
+        w, 0.05, nu, bottom="no_slip"
+    )
 
 
 def test_swaying_hopper_frame_cancels_the_lateral_gravity_of_a_quasi_static_pendulum() -> None:
@@ -317,24 +335,45 @@ def test_3d_box_refuses_the_funnel_and_y_loads_in_2d() -> None:
     from spreadsim.slosh.case import SloshCase
 
     with pytest.raises(ValueError, match="3D box"):
-        SloshCase(mesh=ColumnMesh(HopperSection(1.6, 1.2, 0.6), 8, 6), rheology=Rheology("newtonian", 2400.0, 20.0),
-                  acceleration_y=((0.0, 1.0), (1.0, 1.0)))
+        SloshCase(
+            mesh=ColumnMesh(HopperSection(1.6, 1.2, 0.6), 8, 6),
+            rheology=Rheology("newtonian", 2400.0, 20.0),
+            acceleration_y=((0.0, 1.0), (1.0, 1.0)),
+        )
 
 
 def test_3d_scenario_mesh_table_y_and_slow_warning() -> None:
     from spreadsim.slosh.case import three_d_warning
 
-    s = load_scenario(None, ["slosh.dimension='3d'", "slosh.cells_x=16", "slosh.cells_z=12", "slosh.n_procs=1",
-                             "slosh.loading='acceleration'", "slosh.acceleration_table_y=[[0.0, 0.5], [9.0, 0.5]]"])
+    s = load_scenario(
+        None,
+        [
+            "slosh.dimension='3d'",
+            "slosh.cells_x=16",
+            "slosh.cells_z=12",
+            "slosh.n_procs=1",
+            "slosh.loading='acceleration'",
+            "slosh.acceleration_table_y=[[0.0, 0.5], [9.0, 0.5]]",
+        ],
+    )
     c = case_from_scenario(s)
     assert (c.mesh.cells_x, c.mesh.cells_y, c.mesh.cells_z) == (16, 24, 12)  # cells_y = 0: the X cell size
     assert c.acceleration_y == ((0.0, 0.5), (9.0, 0.5)) and c.acceleration  # drive.x trapezoid in X
     w = three_d_warning(c)
     assert "4608 cells" in w and "slow" in w and "\n" not in w
     # no Y table: the drive.y move in velocity mode; the 2D section never takes Y
-    s = load_scenario(None, ["slosh.dimension='3d'", "slosh.cells_x=16", "slosh.cells_z=12",
-                             "slosh.loading='acceleration'", "drive.y.mode='velocity'", "drive.y.distance=2.0",
-                             "drive.y.a_max=0.3"])
+    s = load_scenario(
+        None,
+        [
+            "slosh.dimension='3d'",
+            "slosh.cells_x=16",
+            "slosh.cells_z=12",
+            "slosh.loading='acceleration'",
+            "drive.y.mode='velocity'",
+            "drive.y.distance=2.0",
+            "drive.y.a_max=0.3",
+        ],
+    )
     ay = np.array(case_from_scenario(s).acceleration_y)
     assert ay[:, 1].max() == pytest.approx(0.3) and ay[:, 1].min() == pytest.approx(-0.3)
     s2 = load_scenario(None, ["slosh.loading='acceleration'", "slosh.acceleration_table_y=[[0.0, 0.5], [9.0, 0.5]]"])
@@ -347,8 +386,12 @@ def test_acceleration_table_carries_a_y_in_3d_and_zero_in_2d(tmp_path: Path) -> 
 
     rh = Rheology("newtonian", 2400.0, 20.0)
     sec = HopperSection(1.6, 1.2, 0.6)
-    c3 = SloshCase(mesh=ColumnMesh(sec, 8, 6, depth=2.4, cells_y=4), rheology=rh, t_end=0.01,
-                   acceleration_y=((0.0, 0.7), (1.0, 0.7)))
+    c3 = SloshCase(
+        mesh=ColumnMesh(sec, 8, 6, depth=2.4, cells_y=4),
+        rheology=rh,
+        t_end=0.01,
+        acceleration_y=((0.0, 0.7), (1.0, 0.7)),
+    )
     write_case(c3, tmp_path / "c3")
     rows = (tmp_path / "c3" / "constant" / "acceleration.dat").read_text().splitlines()
     assert rows[1] == "(0 ((0 0.7 0) (0 0 0) (0 0 0)))"
@@ -366,8 +409,15 @@ def test_acceleration_table_carries_a_y_in_3d_and_zero_in_2d(tmp_path: Path) -> 
 def test_load_table_file_says_whether_it_is_a_2d_or_3d_total(tmp_path: Path) -> None:
     t = np.array([0.1, 0.2])
     for model in ("2d", "3d"):
-        tab = LoadTable(t=t, force=np.array([[1.0, -5.0], [2.0, -6.0]]), moment=np.array([0.5, 0.1]),
-                        static=(0.0, -5.0, 0.0), reference_point=(0.8, 0.0), depth=2.4, model=model)
+        tab = LoadTable(
+            t=t,
+            force=np.array([[1.0, -5.0], [2.0, -6.0]]),
+            moment=np.array([0.5, 0.1]),
+            static=(0.0, -5.0, 0.0),
+            reference_point=(0.8, 0.0),
+            depth=2.4,
+            model=model,
+        )
         path = write_loads(tmp_path / f"{model}.csv", tab)
         assert read_loads(path).model == model
         assert ("totals of the box" in path.read_text()) == (model == "3d")

@@ -8,7 +8,15 @@ import numpy as np
 import pytest
 
 from spreadsim.scenario import ScenarioError
-from spreadsim.study.designs import build_design, from_unit, full_factorial, oat_design, point_key, saltelli_design, sample_design
+from spreadsim.study.designs import (
+    build_design,
+    from_unit,
+    full_factorial,
+    oat_design,
+    point_key,
+    saltelli_design,
+    sample_design,
+)
 from spreadsim.study.spec import parse_study
 
 PI = math.pi
@@ -26,7 +34,13 @@ def _spec(**extra):
 
 
 def test_full_factorial_is_every_combination_last_fastest():
-    spec = _spec(variables={"a": {"range": [0.0, 1.0]}, "b": {"levels": ["x", "y"]}, "c": {"range": [1.0, 100.0], "distribution": "loguniform"}})
+    spec = _spec(
+        variables={
+            "a": {"range": [0.0, 1.0]},
+            "b": {"levels": ["x", "y"]},
+            "c": {"range": [1.0, 100.0], "distribution": "loguniform"},
+        }
+    )
     d = full_factorial(spec.variables, 3)
     assert len(d.points) == 3 * 2 * 3
     assert d.points[0] == (0.0, "x", 1.0) and d.points[1] == (0.0, "x", 10.0) and d.points[2] == (0.0, "x", 100.0)
@@ -111,7 +125,11 @@ def test_same_seed_same_design():
         ({"sensitivity": {"samples": 100}}, "study sensitivity", "power of 2"),
         ({"optimize": {}}, "study", "objectives"),
         ({"constraints": [{"response": "f", "max": "g"}]}, "study", "bound 'g' is not among responses"),
-        ({"constraints": [{"response": "f", "max": 1.0}, {"response": "f", "min": 0.0}]}, "study", "one constraint per response"),
+        (
+            {"constraints": [{"response": "f", "max": 1.0}, {"response": "f", "min": 0.0}]},
+            "study",
+            "one constraint per response",
+        ),
     ],
 )
 def test_bad_study_names_the_key(change, key, text):
@@ -133,12 +151,22 @@ def test_constraint_bounds_may_be_other_responses():
 def test_a_variable_that_is_not_a_scenario_key_is_refused_before_running():
     from spreadsim.study.spec import check_variable_keys
 
-    data = {"stage": "simulate_flex7", "variables": {"machine.hoper.mass": {"range": [500.0, 900.0]}}, "responses": ["peak_z_m"], "design": {"samples": 4}}
+    data = {
+        "stage": "simulate_flex7",
+        "variables": {"machine.hoper.mass": {"range": [500.0, 900.0]}},
+        "responses": ["peak_z_m"],
+        "design": {"samples": 4},
+    }
     with pytest.raises(ScenarioError) as err:
         check_variable_keys(parse_study(data))
-    assert str(err.value).startswith("study variables.'machine.hoper.mass': 'hoper' is not a key of machine; accepted: ") and "hopper" in str(err.value)
+    assert str(err.value).startswith(
+        "study variables.'machine.hoper.mass': 'hoper' is not a key of machine; accepted: "
+    ) and "hopper" in str(err.value)
     data["variables"] = {"machine.hopper": {"range": [0.0, 1.0]}}
     with pytest.raises(ScenarioError, match="names a table"):
         check_variable_keys(parse_study(data))
-    data["variables"] = {"vibration.trolley_position": {"range": [1.0, 7.0]}, "machine.hopper.mass": {"levels": [800.0]}}
+    data["variables"] = {
+        "vibration.trolley_position": {"range": [1.0, 7.0]},
+        "machine.hopper.mass": {"levels": [800.0]},
+    }
     check_variable_keys(parse_study(data))  # a key whose default is None is a key

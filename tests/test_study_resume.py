@@ -101,11 +101,31 @@ def test_killed_worker_is_replaced_and_resume_recomputes_nothing(study_file, tmp
         assert n_at_kill < N_POINTS, "the study had finished before the worker was killed"
         assert victim not in client.run(os.getpid).values()
         first = _check_complete(study_file, out)
-        resumed = subprocess.run([sys.executable, "-m", "spreadsim", "study", str(study_file), "-o", str(out), "--resume", "--no-plots", "--quiet", "--scheduler", client.scheduler.address], capture_output=True, text=True, timeout=180)
+        resumed = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "spreadsim",
+                "study",
+                str(study_file),
+                "-o",
+                str(out),
+                "--resume",
+                "--no-plots",
+                "--quiet",
+                "--scheduler",
+                client.scheduler.address,
+            ],
+            capture_output=True,
+            text=True,
+            timeout=180,
+        )
     assert resumed.returncode == 0, resumed.stderr
     assert f"computed 0, reused {N_POINTS}" in resumed.stdout
     second = _check_complete(study_file, out)
-    pd.testing.assert_frame_equal(first.sort_values("key").reset_index(drop=True), second.sort_values("key").reset_index(drop=True))
+    pd.testing.assert_frame_equal(
+        first.sort_values("key").reset_index(drop=True), second.sort_values("key").reset_index(drop=True)
+    )
 
 
 def test_killed_command_resumes_computing_only_the_missing_points(study_file, tmp_path):
@@ -127,7 +147,25 @@ def test_killed_command_resumes_computing_only_the_missing_points(study_file, tm
     n_done = len(_stored_keys(out))
     assert 0 < n_done < N_POINTS, "the kill did not interrupt the study"
     assert not (out / "results.parquet").exists()
-    resumed = subprocess.run([sys.executable, "-m", "spreadsim", "study", str(study_file), "-o", str(out), "--resume", "--workers", "2", "--no-plots", "--quiet"], capture_output=True, text=True, timeout=180)
+    resumed = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "spreadsim",
+            "study",
+            str(study_file),
+            "-o",
+            str(out),
+            "--resume",
+            "--workers",
+            "2",
+            "--no-plots",
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
     assert resumed.returncode == 0, resumed.stderr
     assert f"computed {N_POINTS - n_done}, reused {n_done}" in resumed.stdout
     _check_complete(study_file, out)

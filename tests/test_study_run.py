@@ -53,7 +53,9 @@ def test_ishigami_sobol_indices_and_optimum(client, tmp_path):
     # every stored value is the function's own value at its point
     frame = result.frame
     assert len(frame) == frame["key"].nunique() == result.summary["n_points"]
-    direct = [ishigami({"x1": a, "x2": b, "x3": c})["f"] for a, b, c in frame[["x1", "x2", "x3"]].itertuples(index=False)]
+    direct = [
+        ishigami({"x1": a, "x2": b, "x3": c})["f"] for a, b, c in frame[["x1", "x2", "x3"]].itertuples(index=False)
+    ]
     np.testing.assert_array_equal(frame["f"].to_numpy(), direct)
     paths = write_outputs(result, tmp_path)
     assert pd.read_parquet(paths[0])["key"].nunique() == len(frame)
@@ -88,7 +90,9 @@ def test_nsga2_finds_the_schaffer_pareto_front(client, tmp_path):
     assert xs.min() >= -1e-3 and xs.max() <= 2.0 + 1e-3  # the Pareto set is 0 <= x <= 2
     assert np.ptp(xs) > 1.5  # spread along the front
     f1, f2 = np.array([p["f1"] for p in pareto]), np.array([p["f2"] for p in pareto])
-    np.testing.assert_allclose(f2, (np.sqrt(f1) - 2.0) ** 2, atol=0.02)  # on the analytic front (x slightly < 0 allowed)
+    np.testing.assert_allclose(
+        f2, (np.sqrt(f1) - 2.0) ** 2, atol=0.02
+    )  # on the analytic front (x slightly < 0 allowed)
     # the summary's best designs are the non-dominated feasible stored points
     best = result.summary["best_designs"]
     assert best and all(-1e-3 <= b["x"] <= 2.0 + 1e-3 for b in best)
@@ -109,7 +113,9 @@ def test_failing_points_are_recorded_and_do_not_stop_the_study(client, tmp_path)
     assert list(frame["status"]) == ["ok"] * 5 + ["failed"] * 6
     np.testing.assert_array_equal(frame["f"].to_numpy()[:5], frame["x"].to_numpy()[:5])
     assert frame["f"].isna().to_numpy()[5:].all()
-    assert all(e.startswith("ValueError: x = ") and "out of this function's domain" in e for e in frame["error"].to_numpy()[5:])
+    assert all(
+        e.startswith("ValueError: x = ") and "out of this function's domain" in e for e in frame["error"].to_numpy()[5:]
+    )
     assert result.summary["n_failed"] == 6 and len(result.summary["failures"]) == 6
 
 
@@ -138,17 +144,21 @@ def test_same_seed_gives_identical_designs_and_results(client, tmp_path):
     spec = _spec(seed=11, design={"method": "sobol", "samples": 64})
     a = run_study(spec, tmp_path / "a", client, progress=False).frame
     b = run_study(spec, tmp_path / "b", client, progress=False).frame
-    c = run_study(_spec(seed=12, design={"method": "sobol", "samples": 64}), tmp_path / "c", client, progress=False).frame
+    c = run_study(
+        _spec(seed=12, design={"method": "sobol", "samples": 64}), tmp_path / "c", client, progress=False
+    ).frame
     cols = ["key", "x1", "x2", "x3", "f", "status"]
-    pd.testing.assert_frame_equal(a.sort_values("key")[cols].reset_index(drop=True), b.sort_values("key")[cols].reset_index(drop=True))
+    pd.testing.assert_frame_equal(
+        a.sort_values("key")[cols].reset_index(drop=True), b.sort_values("key")[cols].reset_index(drop=True)
+    )
     assert set(a["key"]).isdisjoint(c["key"])
 
 
 def test_flex7_batches_equal_the_per_point_simulation(client, tmp_path):
     """The vectorized batch (simulate_batch) and the per-point simulate() give the same
     responses, whatever the batch size and the worker a point lands on."""
-    from spreadsim.scenario import load_scenario
     from spreadsim.analytic.simulation import simulate
+    from spreadsim.scenario import load_scenario
 
     base_set = ["simulation.t_end=16.0", "simulation.rtol=1e-7"]
     data = {
@@ -159,14 +169,25 @@ def test_flex7_batches_equal_the_per_point_simulation(client, tmp_path):
         "responses": ["peak_theta_x_rad", "peak_z_m", "residual_sway_amplitude_rad", "beam_steel_mass_kg"],
         "design": {"method": "lhs", "samples": 6},
     }
-    one = run_study(parse_study({**data, "execution": {"batch_size": 1}}), tmp_path / "one", client, progress=False).frame
-    six = run_study(parse_study({**data, "execution": {"batch_size": 6}}), tmp_path / "six", client, progress=False).frame
+    one = run_study(
+        parse_study({**data, "execution": {"batch_size": 1}}), tmp_path / "one", client, progress=False
+    ).frame
+    six = run_study(
+        parse_study({**data, "execution": {"batch_size": 6}}), tmp_path / "six", client, progress=False
+    ).frame
     one, six = one.set_index("key").sort_index(), six.set_index("key").sort_index()
     assert (one["status"] == "ok").all()
     responses = data["responses"]
     pd.testing.assert_frame_equal(one[responses], six[responses])
     for key, row in one.iterrows():
-        s = load_scenario(None, [*base_set, f"drive.x.a_max={row['drive.x.a_max']!r}", f"machine.beams.section.height={row['machine.beams.section.height']!r}"])
+        s = load_scenario(
+            None,
+            [
+                *base_set,
+                f"drive.x.a_max={row['drive.x.a_max']!r}",
+                f"machine.beams.section.height={row['machine.beams.section.height']!r}",
+            ],
+        )
         summary = simulate("flex7", s).summary
         for r in ("peak_theta_x_rad", "peak_z_m", "residual_sway_amplitude_rad"):
             assert row[r] == pytest.approx(summary[r], rel=1e-12), (key, r)
@@ -179,7 +200,9 @@ def test_output_folder_holding_a_study_needs_resume(client, tmp_path):
         run_study(spec, tmp_path, client, progress=False)
     again = run_study(spec, tmp_path, client, resume=True, progress=False)
     assert again.summary["n_computed_this_run"] == 0 and again.summary["n_reused_from_store"] == 8
-    other = parse_study({"stage": ISHIGAMI, "variables": CUBE, "responses": ["f", "x1_sq"], "design": {"method": "lhs", "samples": 8}})
+    other = parse_study(
+        {"stage": ISHIGAMI, "variables": CUBE, "responses": ["f", "x1_sq"], "design": {"method": "lhs", "samples": 8}}
+    )
     with pytest.raises(ScenarioError, match="different study"):
         run_study(other, tmp_path, client, resume=True, progress=False)
 
@@ -193,14 +216,37 @@ def test_a_stage_added_to_the_registry_is_studied_without_changes(monkeypatch):
     from spreadsim.study.evaluate import BatchJob, evaluate_batch
     from spreadsim.study.spec import parse_study as parse
 
-    monkeypatch.setattr(stages, "STAGES", (*stages.STAGES, stages.Stage("weight", "test stage", "spreadsim.study.testfunctions:weight_stage")))
-    spec = parse({"stage": "weight", "variables": {"machine.hopper.mass": {"levels": [100.0]}}, "responses": ["weight.hopper_N", "main_thread", "pid", "beam_steel_mass_kg"], "design": {"method": "full_factorial"}})
-    job = BatchJob(spec.stage, tuple(spec.names), tuple(spec.responses), spec.base_scenario_dict(), ("a", "b", "c", "d"), ((100.0,), (200.0,), (-1.0,), (6000.0,)))
+    monkeypatch.setattr(
+        stages,
+        "STAGES",
+        (*stages.STAGES, stages.Stage("weight", "test stage", "spreadsim.study.testfunctions:weight_stage")),
+    )
+    spec = parse(
+        {
+            "stage": "weight",
+            "variables": {"machine.hopper.mass": {"levels": [100.0]}},
+            "responses": ["weight.hopper_N", "main_thread", "pid", "beam_steel_mass_kg"],
+            "design": {"method": "full_factorial"},
+        }
+    )
+    job = BatchJob(
+        spec.stage,
+        tuple(spec.names),
+        tuple(spec.responses),
+        spec.base_scenario_dict(),
+        ("a", "b", "c", "d"),
+        ((100.0,), (200.0,), (-1.0,), (6000.0,)),
+    )
     out = {r.key: r for r in evaluate_batch(job)}
     g = 9.81
     assert out["a"].status == "ok" and out["a"].responses["weight.hopper_N"] == pytest.approx(100.0 * g, rel=1e-3)
-    assert out["b"].responses["weight.hopper_N"] == pytest.approx(2.0 * out["a"].responses["weight.hopper_N"], rel=1e-12)
-    assert out["a"].responses["main_thread"] == 1.0 and out["a"].responses["pid"] not in (os.getpid(), out["b"].responses["pid"])
+    assert out["b"].responses["weight.hopper_N"] == pytest.approx(
+        2.0 * out["a"].responses["weight.hopper_N"], rel=1e-12
+    )
+    assert out["a"].responses["main_thread"] == 1.0 and out["a"].responses["pid"] not in (
+        os.getpid(),
+        out["b"].responses["pid"],
+    )
     assert out["c"].status == "invalid" and "machine.hopper.mass" in out["c"].error
     assert out["d"].status == "failed" and out["d"].error.startswith("stage 'weight' process died (exit code 7)")
     bad = BatchJob(spec.stage, tuple(spec.names), ("weight.nope",), spec.base_scenario_dict(), ("a",), ((100.0,),))
@@ -208,7 +254,10 @@ def test_a_stage_added_to_the_registry_is_studied_without_changes(monkeypatch):
     assert res.status == "failed" and "weight.nope" in res.error and "weight.hopper_N" in res.error
 
 
-@pytest.mark.parametrize(("method", "constraints", "x_opt"), [("nelder-mead", [], 0.0), ("powell", [], 0.0), ("differential_evolution", [{"response": "f2", "max": 1.0}], 1.0)])
+@pytest.mark.parametrize(
+    ("method", "constraints", "x_opt"),
+    [("nelder-mead", [], 0.0), ("powell", [], 0.0), ("differential_evolution", [{"response": "f2", "max": 1.0}], 1.0)],
+)
 def test_single_objective_optimizers_and_constraint_penalty(client, tmp_path, method, constraints, x_opt):
     # min x^2 over [-4, 6]: x = 0; with (x - 2)^2 <= 1 (x in [1, 3]): x = 1 on the constraint
     spec = parse_study(
@@ -219,7 +268,13 @@ def test_single_objective_optimizers_and_constraint_penalty(client, tmp_path, me
             "responses": ["f1", "f2"],
             "objectives": [{"response": "f1"}],
             "constraints": constraints,
-            "optimize": {"method": method, "max_iterations": 200, "population": 20, "tolerance": 1e-8, "penalty": 100.0},
+            "optimize": {
+                "method": method,
+                "max_iterations": 200,
+                "population": 20,
+                "tolerance": 1e-8,
+                "penalty": 100.0,
+            },
         }
     )
     result = run_study(spec, tmp_path, client, progress=False)

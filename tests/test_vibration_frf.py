@@ -7,13 +7,13 @@ import math
 import numpy as np
 import pytest
 
+from spreadsim.linear.modes import damped_modes, normal_modes
+from spreadsim.linear.statespace import read_state_space, state_space, write_state_space
+from spreadsim.linear.system import SecondOrderSystem
 from spreadsim.scenario import Vibration
 from spreadsim.vibration.analysis import analyse
 from spreadsim.vibration.frf import frequency_grid, frequency_response, modal_contributions, output_state_matrices, peak
-from spreadsim.linear.modes import damped_modes, normal_modes
 from spreadsim.vibration.psd import interpolated_white_psd, random_force_table, welch_psd
-from spreadsim.linear.statespace import read_state_space, state_space, write_state_space
-from spreadsim.linear.system import SecondOrderSystem
 
 M1, M2, K1, K2, C1, C2 = 3.0, 1.5, 2.0e4, 8.0e3, 15.0, 6.0
 
@@ -141,7 +141,10 @@ def test_analysis_variance_shares_sum_to_one():
     system = two_dof()
     settings = Vibration(f_min=0.5, f_max=200.0, frf_input="u", frf_output="x2", psd_output="a2", random_duration=0.0)
     res = analyse(system, settings)
-    total = sum(res.summary["variance_share_by_mode"][k]["share"] for k in range(len(res.damped.kinds))) + res.summary["variance_share_direct"]
+    total = (
+        sum(res.summary["variance_share_by_mode"][k]["share"] for k in range(len(res.damped.kinds)))
+        + res.summary["variance_share_direct"]
+    )
     assert total == pytest.approx(1.0, rel=1e-9)
     assert len(res.summary["frequencies_hz"]) == 2
     table = res.energy_table()
@@ -269,7 +272,9 @@ def test_state_space_rate_convention_reproduces_frf(make, tmp_path):
     back = read_state_space(tmp_path)
     assert back.rate_inputs == ss.rate_inputs and back.states == ss.states
     resp = back.to_control().frequency_response(2 * np.pi * f).complex  # (n_y, n_u, n_f)
-    np.testing.assert_allclose(resp[:, r_ss, :].T * s[:, None], H[:, :, r_sys], rtol=1e-8, atol=1e-12 * np.abs(H[:, :, r_sys]).max())
+    np.testing.assert_allclose(
+        resp[:, r_ss, :].T * s[:, None], H[:, :, r_sys], rtol=1e-8, atol=1e-12 * np.abs(H[:, :, r_sys]).max()
+    )
 
 
 def test_input_rate_and_direct_matrices_default_to_zero_and_are_checked():
@@ -288,10 +293,15 @@ def test_rail_input_psd_uses_the_displacement_level():
     """A displacement input takes vibration.rail_psd [m²/Hz]; the variance shares still sum to 1
     with the frequency-dependent direct term of an improper acceleration output."""
     system = base_excited_sdof()
-    settings = Vibration(f_min=0.5, f_max=200.0, frf_input="r", frf_output="x", psd_output="a", random_duration=0.0, rail_psd=2.0e-9)
+    settings = Vibration(
+        f_min=0.5, f_max=200.0, frf_input="r", frf_output="x", psd_output="a", random_duration=0.0, rail_psd=2.0e-9
+    )
     res = analyse(system, settings)
     assert res.summary["input_psd_level"] == 2.0e-9 and res.summary["input_psd_unit"] == "m^2/Hz"
-    np.testing.assert_allclose(res.dataset["input_psd"].values, interpolated_white_psd(res.dataset["frequency"].values, 2.0e-9, settings.random_dt))
+    np.testing.assert_allclose(
+        res.dataset["input_psd"].values,
+        interpolated_white_psd(res.dataset["frequency"].values, 2.0e-9, settings.random_dt),
+    )
     total = sum(m["share"] for m in res.summary["variance_share_by_mode"]) + res.summary["variance_share_direct"]
     assert total == pytest.approx(1.0, rel=1e-9)
     assert res.summary["frf_peak_frequency_hz"] == pytest.approx(math.sqrt(SDOF_K / SDOF_M) / (2 * math.pi), rel=0.02)

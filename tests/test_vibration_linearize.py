@@ -9,13 +9,13 @@ import pytest
 import scipy.optimize
 import sympy as sp
 
-from spreadsim.section import section_properties
+from spreadsim.analytic.linearize import linearize
 from spreadsim.analytic.simulation import simulate
+from spreadsim.linear.modes import damped_modes, normal_modes
+from spreadsim.section import section_properties
 from spreadsim.symbolic.models import equations, parameter_values
 from spreadsim.vibration.energy import modal_energy
 from spreadsim.vibration.frf import frequency_response
-from spreadsim.analytic.linearize import linearize
-from spreadsim.linear.modes import damped_modes, normal_modes
 
 from .conftest import CONSERVATIVE, scenario_with
 
@@ -56,7 +56,9 @@ def test_cart_direction_pendulum_with_cart_mass():
 @pytest.mark.parametrize("x", [2.0, 4.0, 5.5])
 def test_flex7_beam_bounce_limit(x):
     """A stiff suspension and a tiny roll arm: M + m bounce on the two beams, sqrt(2k(x)/(M+m))."""
-    sc = scenario_with(*CONSERVATIVE, "machine.hopper.suspension_stiffness=1e13", "machine.trolley.suspension_offset=0.0")
+    sc = scenario_with(
+        *CONSERVATIVE, "machine.hopper.suspension_stiffness=1e13", "machine.trolley.suspension_offset=0.0"
+    )
     modes = damped_modes(linearize("flex7", sc, drive_condition="locked", trolley_position=x))
     ei = sc.machine.beams.material.E * section_properties(sc.machine.beams.section).I_yy
     r = sc.machine.beams.span
@@ -68,7 +70,9 @@ def test_flex7_beam_bounce_limit(x):
 def test_hopper_bounce_on_suspension():
     sc = scenario_with(*CONSERVATIVE)
     modes = damped_modes(linearize("rigid5", sc, drive_condition="locked"))
-    assert modes.frequencies_hz[_mode(modes, "hopper bounce")] == pytest.approx(math.sqrt(5.0e6 / M_H) / (2 * math.pi), rel=1e-9)
+    assert modes.frequencies_hz[_mode(modes, "hopper bounce")] == pytest.approx(
+        math.sqrt(5.0e6 / M_H) / (2 * math.pi), rel=1e-9
+    )
 
 
 def test_energy_hessians_equal_jacobians_of_the_derived_equations():
@@ -104,7 +108,11 @@ def test_effective_masses_sum_to_moving_mass(model):
 @pytest.mark.parametrize("model", ["rigid5", "flex7"])
 def test_energy_parts_sum_to_matrices(model):
     system = linearize(model, scenario_with(), drive_condition="servo")
-    for parts, whole in ((system.mass_parts, system.M), (system.stiffness_parts, system.K), (system.damping_parts, system.C)):
+    for parts, whole in (
+        (system.mass_parts, system.M),
+        (system.stiffness_parts, system.K),
+        (system.damping_parts, system.C),
+    ):
         np.testing.assert_allclose(sum(parts.values()), whole, rtol=1e-12, atol=1e-9 * np.abs(whole).max())
 
 
@@ -223,7 +231,11 @@ def test_flex7_beam_bounce_transmissibility_limit():
     ω_n = sqrt(2k/(M+m)) and ζ = ζ_b: |Z/R| = sqrt((1 + (2ζρ)²) / ((1 − ρ²)² + (2ζρ)²))."""
     x = 3.0
     # k_s = 1e16 N/m: the hanger's own mode (190 kHz) changes H by (f / 190 kHz)² < 1e-6 up to 200 Hz
-    sc = scenario_with("machine.hopper.suspension_stiffness=1e16", "machine.trolley.suspension_offset=0.0", "machine.beams.damping_ratio=0.05")
+    sc = scenario_with(
+        "machine.hopper.suspension_stiffness=1e16",
+        "machine.trolley.suspension_offset=0.0",
+        "machine.beams.damping_ratio=0.05",
+    )
     system = linearize("flex7", sc, drive_condition="locked", trolley_position=x)
     k, _, _ = _beam(sc, x)
     wn = math.sqrt(2 * k / (M_T + M_H))
@@ -237,5 +249,9 @@ def test_flex7_beam_bounce_transmissibility_limit():
     np.testing.assert_allclose(np.abs(common[:, system.output_index("trolley_z")]),
                                np.sqrt((1 + (2 * zeta * rho) ** 2) / ((1 - rho**2) ** 2 + (2 * zeta * rho) ** 2)), rtol=1e-5)  # fmt: skip
     np.testing.assert_allclose(common[:, system.output_index("trolley_z")], expected, rtol=1e-5)
-    np.testing.assert_allclose(common[:, system.output_index("trolley_az")], -((2 * np.pi * f) ** 2) * expected, rtol=1e-5)
-    np.testing.assert_allclose(common[:, system.output_index("deflection_at_trolley")], expected - 1.0, rtol=1e-5, atol=1e-9)
+    np.testing.assert_allclose(
+        common[:, system.output_index("trolley_az")], -((2 * np.pi * f) ** 2) * expected, rtol=1e-5
+    )
+    np.testing.assert_allclose(
+        common[:, system.output_index("deflection_at_trolley")], expected - 1.0, rtol=1e-5, atol=1e-9
+    )

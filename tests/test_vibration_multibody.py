@@ -7,9 +7,9 @@ import subprocess
 
 import pytest
 
-from spreadsim.multibody.linearize import linearized_system
 from spreadsim.analytic.linearize import linearize
 from spreadsim.linear.modes import damped_modes
+from spreadsim.multibody.linearize import linearized_system
 
 from .conftest import scenario_with
 
@@ -68,14 +68,18 @@ def test_multibody_energy_parts_and_effective_masses():
     restoring stiffness of a pendulum on a spring)."""
     import numpy as np
 
+    from spreadsim.linear.modes import normal_modes
     from spreadsim.multibody.linearize import linearize_multibody
     from spreadsim.section import section_properties
     from spreadsim.vibration.energy import modal_energy
-    from spreadsim.linear.modes import normal_modes
 
     sc = scenario_with(*RIGID, "drive.y.mode='free'")
     system = linearize_multibody(sc, drive_condition="servo").system
-    for parts, whole in ((system.mass_parts, system.M), (system.stiffness_parts, system.K), (system.damping_parts, system.C)):
+    for parts, whole in (
+        (system.mass_parts, system.M),
+        (system.stiffness_parts, system.K),
+        (system.damping_parts, system.C),
+    ):
         assert np.abs(sum(parts.values()) - whole).max() <= 1e-10 * np.abs(whole).max()
     mach, mb = sc.machine, sc.multibody
     beams = 2 * mach.beams.material.rho * section_properties(mach.beams.section).area * mach.beams.span
@@ -108,10 +112,10 @@ def test_flexible_mode_shapes_deform_the_beams(tmp_path_factory, tmp_path):
     import meshio
     import numpy as np
 
-    from spreadsim.plot.multibody import write_mode_shapes
+    from spreadsim.linear.modes import normal_modes
     from spreadsim.multibody.flexbody import load_flexible_beam
     from spreadsim.multibody.linearize import linearize_multibody
-    from spreadsim.linear.modes import normal_modes
+    from spreadsim.plot.multibody import write_mode_shapes
 
     from .test_multibody_helpers import scenario as small_scenario
     from .test_multibody_helpers import small_modal_file
@@ -153,9 +157,9 @@ def test_multibody_rail_and_ground_inputs_static_limits_and_state_space():
 
     import numpy as np
 
+    from spreadsim.linear.statespace import state_space
     from spreadsim.multibody.linearize import linearize_multibody
     from spreadsim.vibration.frf import frequency_response
-    from spreadsim.linear.statespace import state_space
 
     sc = scenario_with(*RIGID)
     system = linearize_multibody(sc, parts=False).system

@@ -6,12 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from spreadsim.analytic.linearize import linearize
+from spreadsim.linear.modes import damped_modes, normal_modes
 from spreadsim.multibody.flexbody import load_flexible_beam
 from spreadsim.multibody.linearize import linearize_multibody
 from spreadsim.multibody.shapes import MultibodyShapes
 from spreadsim.vibration.campbell import frequency_map
-from spreadsim.analytic.linearize import linearize
-from spreadsim.linear.modes import damped_modes, normal_modes
 from spreadsim.vibration.naming import match_normal_modes, mode_table, name_modes, unique_names
 from spreadsim.vibration.sketch import analytic_sketch
 
@@ -132,7 +132,14 @@ def test_mode_shapes_on_the_machine(flexible, tmp_path):
     largest = max(float(np.abs(d).max()) for polys in disp.values() for d in polys)
     assert abs(hopper[0, 0]) == pytest.approx(largest)
     assert np.abs(hopper[:, 1:]).max() < 0.05 * largest
-    assert set(shapes.sketch.lines) >= {"beam left", "beam right", "trolley", "hanger", "hopper", "cart (supporting beams)"}
+    assert set(shapes.sketch.lines) >= {
+        "beam left",
+        "beam right",
+        "trolley",
+        "hanger",
+        "hopper",
+        "cart (supporting beams)",
+    }
     png = machine_figure(shapes.sketch, tmp_path / "machine.png", plt)
     assert png.stat().st_size > 20_000
     fig = plt.figure()

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from spreadsim.slosh.equivalent import slosh_modes
 from spreadsim.analytic.linearize import linearize
 from spreadsim.linear.modes import damped_modes, normal_modes
+from spreadsim.slosh.equivalent import slosh_modes
 from spreadsim.vibration.slosh import SLOSH_PART, with_slosh
 
 from .conftest import CONSERVATIVE, scenario_with
@@ -49,7 +49,11 @@ def test_slosh_parts_and_effective_masses():
     sc = scenario_with("vibration.slosh_modes=1")
     base = linearize("flex7", sc)
     system = with_slosh(base, sc, 1)
-    for parts, whole in ((system.mass_parts, system.M), (system.stiffness_parts, system.K), (system.damping_parts, system.C)):
+    for parts, whole in (
+        (system.mass_parts, system.M),
+        (system.stiffness_parts, system.K),
+        (system.damping_parts, system.C),
+    ):
         assert np.abs(sum(parts.values()) - whole).max() <= 1e-10 * np.abs(whole).max()
     before = normal_modes(base).effective_mass
     after = normal_modes(system).effective_mass

@@ -11,8 +11,8 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-from spreadsim.hopper import hopper_mass_at_fill
 from spreadsim.artifacts import StageOptions
+from spreadsim.hopper import hopper_mass_at_fill
 from spreadsim.stages.vibration import vibration_results
 
 from .conftest import scenario_with
@@ -31,7 +31,9 @@ def test_linear_psd_agrees_with_welch_of_the_simulated_response():
 
 
 def test_frequency_maps_follow_beam_stiffness_and_fill():
-    sc = scenario_with("vibration.random_duration=0.0", "vibration.campbell_positions=9", "vibration.fill_levels=[0.0, 0.5, 1.0]")
+    sc = scenario_with(
+        "vibration.random_duration=0.0", "vibration.campbell_positions=9", "vibration.fill_levels=[0.0, 0.5, 1.0]"
+    )
     res = vibration_results("flex7", sc)
     pos = res.maps["position"]
     labels = list(pos["mode_label"].values[0])
@@ -51,7 +53,17 @@ def test_frequency_maps_follow_beam_stiffness_and_fill():
 
 def test_cli_writes_summary_tables_figures(tmp_path, spreadsim_cmd):
     out = tmp_path / "vib"
-    cmd = spreadsim_cmd + ["vibration", "paper", "--model", "flex7", "-o", str(out), "--fast", "--set", "vibration.random_duration=40.0"]
+    cmd = spreadsim_cmd + [
+        "vibration",
+        "paper",
+        "--model",
+        "flex7",
+        "-o",
+        str(out),
+        "--fast",
+        "--set",
+        "vibration.random_duration=40.0",
+    ]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     summary = json.loads((out / "summary.json").read_text())
@@ -60,7 +72,14 @@ def test_cli_writes_summary_tables_figures(tmp_path, spreadsim_cmd):
     assert summary["mode_labels"][:2] == ["sway X", "sway Y"]
     assert "beam bounce" in summary["mode_labels"]
     assert len(summary["frequencies_hz"]) == len(summary["damping_ratios"]) == len(summary["mode_labels"])
-    for name in ("fig12_modes.png", "fig13_frf.png", "fig14_psd.png", "fig15_participation.png", "modal_energy.png", "frequency_maps.png"):
+    for name in (
+        "fig12_modes.png",
+        "fig13_frf.png",
+        "fig14_psd.png",
+        "fig15_participation.png",
+        "modal_energy.png",
+        "frequency_maps.png",
+    ):
         assert (out / name).stat().st_size > 10_000, name
     modes = pd.read_csv(out / "modes.csv")
     assert {"mode", "natural_frequency_Hz", "damping_ratio_1", "label"} <= set(modes.columns)
@@ -76,7 +95,16 @@ def test_cli_writes_summary_tables_figures(tmp_path, spreadsim_cmd):
 
 
 def test_cli_rejects_unknown_output_with_exit_2(tmp_path, spreadsim_cmd):
-    cmd = spreadsim_cmd + ["vibration", "paper", "--model", "rigid5", "-o", str(tmp_path / "v"), "--set", "vibration.frf_output='nope'"]
+    cmd = spreadsim_cmd + [
+        "vibration",
+        "paper",
+        "--model",
+        "rigid5",
+        "-o",
+        str(tmp_path / "v"),
+        "--set",
+        "vibration.frf_output='nope'",
+    ]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert done.returncode == 2
     assert "vibration.frf_output" in done.stderr and "hopper_z" in done.stderr
@@ -93,7 +121,12 @@ def test_rail_input_end_to_end_flex7_and_skipped_for_rigid5(tmp_path, monkeypatc
 
     monkeypatch.setattr(stage, "_multibody_available", lambda: False)  # the analytic models only
 
-    sc = scenario_with("vibration.frf_input='r_left'", "vibration.campbell_positions=0", "vibration.fill_levels=[]", "vibration.random_duration=40.0")
+    sc = scenario_with(
+        "vibration.frf_input='r_left'",
+        "vibration.campbell_positions=0",
+        "vibration.fill_levels=[]",
+        "vibration.random_duration=40.0",
+    )
     res = vibration_results("flex7", sc)
     s = res.summary
     assert s["frf_peak_unit"] == "m/m" and s["input_psd_level"] == sc.vibration.rail_psd
@@ -109,8 +142,16 @@ def test_rail_input_end_to_end_flex7_and_skipped_for_rigid5(tmp_path, monkeypatc
     assert (tmp_path / "flex7" / "summary.json").is_file() and not (tmp_path / "rigid5").exists()
 
 
-UNDAMPED_FREE = ("machine.damping.x=0.0", "machine.damping.y=0.0", "machine.damping.l=0.0", "drive.x.mode='free'", "drive.y.mode='free'",
-                 "vibration.campbell_positions=0", "vibration.fill_levels=[]", "vibration.random_duration=0.0")
+UNDAMPED_FREE = (
+    "machine.damping.x=0.0",
+    "machine.damping.y=0.0",
+    "machine.damping.l=0.0",
+    "drive.x.mode='free'",
+    "drive.y.mode='free'",
+    "vibration.campbell_positions=0",
+    "vibration.fill_levels=[]",
+    "vibration.random_duration=0.0",
+)
 
 
 def test_an_undamped_model_gives_a_finite_frf_and_says_its_peak_is_unbounded():
@@ -123,14 +164,23 @@ def test_an_undamped_model_gives_a_finite_frf_and_says_its_peak_is_unbounded():
     assert math.isnan(s["frf_peak_magnitude"]) and "undamped" in s["notes"]["frf_peak_magnitude"]
     assert math.isnan(s["psd_output_rms"]) and "unbounded" in s["notes"]["psd_output_rms"]
     assert {m["label"] for m in s["undamped_modes"]} >= {"hopper bounce"}
-    locked = vibration_results("rigid5", scenario_with("vibration.drive_condition='locked'", *UNDAMPED_FREE[5:]), fast=True)
-    assert math.isfinite(locked.summary["frf_peak_magnitude"])  # the held trolley (a grid point on a pole used to be singular)
+    locked = vibration_results(
+        "rigid5", scenario_with("vibration.drive_condition='locked'", *UNDAMPED_FREE[5:]), fast=True
+    )
+    assert math.isfinite(
+        locked.summary["frf_peak_magnitude"]
+    )  # the held trolley (a grid point on a pole used to be singular)
 
 
 def test_an_unstable_operating_point_is_one_error_naming_what_to_change():
     from spreadsim.scenario import ScenarioError
 
-    sc = scenario_with(*UNDAMPED_FREE[:5], "vibration.campbell_positions=5", "vibration.fill_levels=[]", "vibration.random_duration=0.0")
+    sc = scenario_with(
+        *UNDAMPED_FREE[:5],
+        "vibration.campbell_positions=5",
+        "vibration.fill_levels=[]",
+        "vibration.random_duration=0.0",
+    )
     with pytest.raises(ScenarioError, match="unstable") as info:
         vibration_results("flex7", sc, fast=True)
     assert info.value.key == "vibration.campbell_positions" and "drive_condition" in info.value.message

@@ -24,10 +24,11 @@ except PackageNotFoundError:  # running from a source tree without installation
     __version__ = "0.0.0+unknown"
 
 if TYPE_CHECKING:  # the same names, for type checkers and editors
+    from .analytic.linearize import linearize as linearize
     from .analytic.simulation import SimulationResults as SimulationResults
     from .analytic.simulation import simulate as simulate
     from .analytic.simulation import simulate_batch as simulate_batch
-    from .stages.fem import analyse_beam as beam_modes
+    from .linear.system import SecondOrderSystem as SecondOrderSystem
     from .multibody.linearize import linearize_multibody as linearize_multibody
     from .multibody.simulate import simulate_multibody as simulate_multibody
     from .report.run import run_chain as run_chain
@@ -37,12 +38,11 @@ if TYPE_CHECKING:  # the same names, for type checkers and editors
     from .scenario import parse_scenario as parse_scenario
     from .scenario import scenario_hash as scenario_hash
     from .scenario import with_values as with_values
-    from .stages.slosh_case import case_from_scenario as slosh_case
     from .slosh.solve import solve as solve_slosh
+    from .stages.fem import analyse_beam as beam_modes
+    from .stages.slosh_case import case_from_scenario as slosh_case
     from .symbolic.models import equations as equations
     from .vibration.analysis import analyse as vibration_analysis
-    from .analytic.linearize import linearize as linearize
-    from .linear.system import SecondOrderSystem as SecondOrderSystem
 
 #: public name -> (module, name in it)
 _PUBLIC: dict[str, tuple[str, str]] = {

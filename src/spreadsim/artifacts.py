@@ -68,7 +68,9 @@ class StageInputs:
     @classmethod
     def from_paths(cls, paths: Mapping[str, str | Path | None], origin: str = "") -> StageInputs:
         """Inputs from ``name -> path`` (``None`` entries left out)."""
-        return cls({name: Artifact(name, Path(p).resolve(), origin or name) for name, p in paths.items() if p is not None})
+        return cls(
+            {name: Artifact(name, Path(p).resolve(), origin or name) for name, p in paths.items() if p is not None}
+        )
 
     def get(self, name: str) -> Path | None:
         """The file of artifact ``name`` (recorded as used), or None when not available."""

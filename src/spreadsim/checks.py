@@ -43,8 +43,20 @@ __all__ = ["VERDICTS", "CHECK_KEYS", "check", "verdict_counts", "fast_changes", 
 VERDICTS: tuple[str, ...] = ("pass", "fail", "info")
 
 #: The keys of every check record (``explanation`` may be empty).
-CHECK_KEYS: tuple[str, ...] = ("group", "quantity", "value", "reference", "unit", "reference_source", "tolerance", "absolute",
-                               "deviation", "verdict", "note", "explanation")
+CHECK_KEYS: tuple[str, ...] = (
+    "group",
+    "quantity",
+    "value",
+    "reference",
+    "unit",
+    "reference_source",
+    "tolerance",
+    "absolute",
+    "deviation",
+    "verdict",
+    "note",
+    "explanation",
+)
 
 
 def finite_number(value: Any) -> float | None:
@@ -56,8 +68,19 @@ def finite_number(value: Any) -> float | None:
     return v if math.isfinite(v) else None
 
 
-def check(group: str, quantity: str, value: Any, reference: Any, reference_source: str, unit: str = "",
-          tolerance: float | None = None, *, absolute: bool = False, note: str = "", explanation: str = "") -> dict[str, Any]:
+def check(
+    group: str,
+    quantity: str,
+    value: Any,
+    reference: Any,
+    reference_source: str,
+    unit: str = "",
+    tolerance: float | None = None,
+    *,
+    absolute: bool = False,
+    note: str = "",
+    explanation: str = "",
+) -> dict[str, Any]:
     """One check record (see the module docstring for its keys).
 
     Parameters
@@ -95,9 +118,20 @@ def check(group: str, quantity: str, value: Any, reference: Any, reference_sourc
         verdict = "info"
     else:
         verdict = "pass" if abs(deviation) <= tolerance else "fail"
-    return {"group": group, "quantity": quantity, "value": v, "reference": r, "unit": unit, "reference_source": reference_source,
-            "tolerance": tolerance, "absolute": bool(absolute), "deviation": deviation, "verdict": verdict, "note": note,
-            "explanation": explanation}
+    return {
+        "group": group,
+        "quantity": quantity,
+        "value": v,
+        "reference": r,
+        "unit": unit,
+        "reference_source": reference_source,
+        "tolerance": tolerance,
+        "absolute": bool(absolute),
+        "deviation": deviation,
+        "verdict": verdict,
+        "note": note,
+        "explanation": explanation,
+    }
 
 
 def verdict_counts(checks: Iterable[Mapping[str, Any]]) -> dict[str, int]:

@@ -19,19 +19,46 @@ from . import __version__
 if TYPE_CHECKING:
     from .scenario import Scenario
 
-__all__ = ["main", "console", "add_command", "add_scenario_arguments", "scenario_from_args", "add_output_arguments", "output_folder",
-           "inputs_from_args", "add_plots_argument", "add_verbosity_arguments", "add_deprecated_flag", "message_printer"]
+__all__ = [
+    "main",
+    "console",
+    "add_command",
+    "add_scenario_arguments",
+    "scenario_from_args",
+    "add_output_arguments",
+    "output_folder",
+    "inputs_from_args",
+    "add_plots_argument",
+    "add_verbosity_arguments",
+    "add_deprecated_flag",
+    "message_printer",
+]
 
 #: Subcommand modules in ``spreadsim.commands``, in the order ``--help`` lists them.
-COMMANDS: tuple[str, ...] = ("init", "equations", "simulate", "beam", "run", "report", "slosh", "rheology", "study", "vibration", "multibody", "plan")
+COMMANDS: tuple[str, ...] = (
+    "init",
+    "equations",
+    "simulate",
+    "beam",
+    "run",
+    "report",
+    "slosh",
+    "rheology",
+    "study",
+    "vibration",
+    "multibody",
+    "plan",
+)
 
 PAPER_SCENARIO = "paper"
 
 
 #: What ``spreadsim --help`` says about the program (plain text, like every help text).
-DESCRIPTION = ("Dynamics of heavy-duty concrete spreaders: Lagrange models, beam FE, slosh CFD (OpenFOAM), "
-               "flexible multibody (exudyn), vibration analysis and motion planning. One subcommand per stage; "
-               "'spreadsim run' runs the whole chain with caching and writes an HTML report.")
+DESCRIPTION = (
+    "Dynamics of heavy-duty concrete spreaders: Lagrange models, beam FE, slosh CFD (OpenFOAM), "
+    "flexible multibody (exudyn), vibration analysis and motion planning. One subcommand per stage; "
+    "'spreadsim run' runs the whole chain with caching and writes an HTML report."
+)
 
 #: Examples of ``spreadsim --help``.
 EXAMPLES = (
@@ -81,24 +108,34 @@ def _paragraphs(text: str) -> str:
     return "\n\n".join(textwrap.fill(" ".join(par.split()), _WIDTH) for par in text.split("\n\n"))
 
 
-def add_command(sub: argparse._SubParsersAction, name: str, *, help: str, description: str,
-                examples: Sequence[tuple[str, str]]) -> argparse.ArgumentParser:
+def add_command(
+    sub: argparse._SubParsersAction, name: str, *, help: str, description: str, examples: Sequence[tuple[str, str]]
+) -> argparse.ArgumentParser:
     """Add subcommand ``name``: a one-line ``help`` (for ``spreadsim --help``), a
     ``description`` (plain text, paragraphs separated by a blank line) and ``examples``
     (``(command line, what it does)``) shown at the end of ``spreadsim NAME --help``."""
-    return sub.add_parser(name, help=help, description=_paragraphs(description), epilog=_examples(examples),
-                          formatter_class=_Formatter)
+    return sub.add_parser(
+        name, help=help, description=_paragraphs(description), epilog=_examples(examples), formatter_class=_Formatter
+    )
 
 
 class _Deprecated(argparse.Action):
     """A hidden old flag name: does what it did, after a one-line note naming the new flag."""
 
-    def __init__(self, option_strings: Sequence[str], dest: str, replacement: str = "", const: Any = True, **kwargs: Any) -> None:
+    def __init__(
+        self, option_strings: Sequence[str], dest: str, replacement: str = "", const: Any = True, **kwargs: Any
+    ) -> None:
         kwargs.pop("help", None)
         super().__init__(option_strings, dest, nargs=0, const=const, help=argparse.SUPPRESS, **kwargs)
         self.replacement = replacement
 
-    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any, option_string: str | None = None) -> None:
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Any,
+        option_string: str | None = None,
+    ) -> None:
         print(f"spreadsim: {option_string} is deprecated; use {self.replacement}", file=sys.stderr)
         setattr(namespace, self.dest, self.const)
 
@@ -118,10 +155,15 @@ def add_plots_argument(parser: argparse.ArgumentParser, what: str = "figures") -
 def add_verbosity_arguments(parser: argparse.ArgumentParser) -> None:
     """Add ``-q/--quiet`` and ``-v/--verbose`` (exclusive), the same in every command that computes."""
     group = parser.add_mutually_exclusive_group()
-    group.add_argument("-q", "--quiet", action="store_true",
-                       help="no progress messages (the result line and errors are still printed)")
-    group.add_argument("-v", "--verbose", action="store_true",
-                       help="also print spreadsim's debug log messages (solver and cluster details) to standard error")
+    group.add_argument(
+        "-q", "--quiet", action="store_true", help="no progress messages (the result line and errors are still printed)"
+    )
+    group.add_argument(
+        "-v",
+        "--verbose",
+        action="store_true",
+        help="also print spreadsim's debug log messages (solver and cluster details) to standard error",
+    )
 
 
 def message_printer(args: argparse.Namespace) -> Any:
@@ -140,7 +182,13 @@ def _configure_logging(args: argparse.Namespace) -> None:
     errors only with ``--quiet``, else warnings."""
     import logging
 
-    level = logging.DEBUG if getattr(args, "verbose", False) else logging.ERROR if getattr(args, "quiet", False) else logging.WARNING
+    level = (
+        logging.DEBUG
+        if getattr(args, "verbose", False)
+        else logging.ERROR
+        if getattr(args, "quiet", False)
+        else logging.WARNING
+    )
     log = logging.getLogger("spreadsim")
     log.setLevel(level)
     if not any(getattr(h, "_spreadsim", False) for h in log.handlers):
@@ -170,16 +218,27 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
 
 def add_allow_large(parser: argparse.ArgumentParser) -> None:
     """Add ``--allow-large``: accept work beyond the size estimate of a first look."""
-    parser.add_argument("--allow-large", action="store_true",
-                        help="accept a CFD or random-response run estimated at hours (refused by default)")
+    parser.add_argument(
+        "--allow-large",
+        action="store_true",
+        help="accept a CFD or random-response run estimated at hours (refused by default)",
+    )
 
 
 def add_output_arguments(parser: argparse.ArgumentParser) -> None:
     """Add ``-o/--output OUT`` and ``--force`` to a subcommand that writes one result folder."""
-    parser.add_argument("-o", "--output", required=True, metavar="OUT",
-                        help="output folder: new, empty, or an earlier result of this command (replaced when done)")
-    parser.add_argument("--force", action="store_true",
-                        help="write into OUT even if it holds other files (they are kept; same-named ones are replaced)")
+    parser.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        metavar="OUT",
+        help="output folder: new, empty, or an earlier result of this command (replaced when done)",
+    )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="write into OUT even if it holds other files (they are kept; same-named ones are replaced)",
+    )
 
 
 def output_folder(args: argparse.Namespace, command: str) -> Any:
@@ -218,10 +277,15 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``spreadsim`` parser with every subcommand (their modules import nothing heavy)."""
-    parser = _Parser(prog="spreadsim", description=_paragraphs(DESCRIPTION), epilog=_examples(EXAMPLES),
-                     formatter_class=_Formatter)
-    parser.add_argument("--version", action="version", version=f"spreadsim {__version__}", help="print the version and exit")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, title="commands", metavar="COMMAND")
+    parser = _Parser(
+        prog="spreadsim", description=_paragraphs(DESCRIPTION), epilog=_examples(EXAMPLES), formatter_class=_Formatter
+    )
+    parser.add_argument(
+        "--version", action="version", version=f"spreadsim {__version__}", help="print the version and exit"
+    )
+    sub = parser.add_subparsers(
+        dest="command", required=True, parser_class=_Parser, title="commands", metavar="COMMAND"
+    )
     for name in COMMANDS:
         importlib.import_module(f"spreadsim.commands.{name}").register(sub)
     return parser

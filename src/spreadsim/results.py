@@ -17,9 +17,9 @@ import json
 import math
 import os
 import platform
+import shlex
 import shutil
 import tempfile
-import shlex
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -30,9 +30,26 @@ from . import __version__, interrupts
 from .errors import SpreadsimError, UsageError
 from .scenario import Scenario, scenario_hash
 
-__all__ = ["atomic_output_dir", "check_output_folder", "folder_lock", "marker_command", "is_complete", "provenance", "write_summary", "read_summary",
-           "to_jsonable", "CF_CONVENTIONS", "CSV_UNITS", "CSV_INDEX_COLUMNS", "set_command_line", "command_line", "write_netcdf",
-           "csv_column", "csv_column_unit", "write_csv"]
+__all__ = [
+    "atomic_output_dir",
+    "check_output_folder",
+    "folder_lock",
+    "marker_command",
+    "is_complete",
+    "provenance",
+    "write_summary",
+    "read_summary",
+    "to_jsonable",
+    "CF_CONVENTIONS",
+    "CSV_UNITS",
+    "CSV_INDEX_COLUMNS",
+    "set_command_line",
+    "command_line",
+    "write_netcdf",
+    "csv_column",
+    "csv_column_unit",
+    "write_csv",
+]
 
 COMPLETE_MARKER = ".complete"
 
@@ -63,7 +80,9 @@ def folder_lock(target: str | Path, wait: bool = False) -> Iterator[Path]:
             handle.seek(0)
             holder = handle.read().strip() or "another spreadsim process"
             handle.close()
-            raise UsageError(f"{target} is being written by {holder}; wait for it to finish or choose another -o folder") from None
+            raise UsageError(
+                f"{target} is being written by {holder}; wait for it to finish or choose another -o folder"
+            ) from None
         try:  # the holder before us may have removed the file after we opened it: lock the file that is there
             if os.stat(lock_path).st_ino == os.fstat(handle.fileno()).st_ino:
                 break
@@ -73,7 +92,7 @@ def folder_lock(target: str | Path, wait: bool = False) -> Iterator[Path]:
     try:
         handle.seek(0)
         handle.truncate()
-        handle.write(f"spreadsim pid {os.getpid()} since {_dt.datetime.now(_dt.timezone.utc).isoformat(timespec='seconds')}\n")
+        handle.write(f"spreadsim pid {os.getpid()} since {_dt.datetime.now(_dt.UTC).isoformat(timespec='seconds')}\n")
         handle.flush()
         yield target
     finally:
@@ -153,9 +172,12 @@ def atomic_output_dir(path: str | Path, command: str = "", force: bool = False, 
             yield tmp
             interrupts.check()  # an interrupt swallowed on the way keeps the result from being made final
             check_results_finite(tmp)
-            marker = {"command": command, "spreadsim": __version__,
-                      "finished_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-                      "entries": sorted(p.name for p in tmp.iterdir())}
+            marker = {
+                "command": command,
+                "spreadsim": __version__,
+                "finished_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+                "entries": sorted(p.name for p in tmp.iterdir()),
+            }
             (tmp / COMPLETE_MARKER).write_text(json.dumps(marker) + "\n", encoding="utf-8")
             _install(tmp, target)
         except BaseException:
@@ -220,8 +242,10 @@ def check_results_finite(folder: str | Path) -> None:
                 values = np.asarray(var.values)
                 bad = int(values.size - np.isfinite(values).sum())
                 if bad:
-                    raise SpreadsimError(f"result check: {path.relative_to(folder)} variable {name!r} holds {bad} NaN/infinite "
-                                         f"value(s) of {values.size}; the computation diverged or met a singular model")
+                    raise SpreadsimError(
+                        f"result check: {path.relative_to(folder)} variable {name!r} holds {bad} NaN/infinite "
+                        f"value(s) of {values.size}; the computation diverged or met a singular model"
+                    )
 
 
 def is_complete(path: str | Path) -> bool:
@@ -235,7 +259,7 @@ def provenance(scenario: Scenario | None = None, **extra: Any) -> dict[str, Any]
         "spreadsim_version": __version__,
         "python": platform.python_version(),
         "numpy": np.__version__,
-        "created_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "created_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "host": platform.node(),
     }
     if scenario is not None:
@@ -281,11 +305,41 @@ CF_CONVENTIONS = "CF-1.10"
 #: Units a CSV column name may end with (``name_unit``, e.g. ``t_s``, ``natural_frequency_Hz``,
 #: ``damping_ratio_1``): the CF unit without spaces and ``^`` (:func:`csv_column`); ``1`` is a
 #: dimensionless quantity, as in CF.
-CSV_UNITS = frozenset({
-    "1", "percent", "deg", "rad", "rad/s", "rad/s2", "s", "1/s", "Hz", "m", "m2", "m3", "m/s", "m/s2", "m/s3",
-    "kg", "N", "N/m", "Nm", "Nm/m", "Ns", "Ns/m", "J", "W", "Pa", "Pas", "kg/m3", "m2/Hz", "N2/Hz",
-    "kg-0.5", "kg0.5/s2",
-})
+CSV_UNITS = frozenset(
+    {
+        "1",
+        "percent",
+        "deg",
+        "rad",
+        "rad/s",
+        "rad/s2",
+        "s",
+        "1/s",
+        "Hz",
+        "m",
+        "m2",
+        "m3",
+        "m/s",
+        "m/s2",
+        "m/s3",
+        "kg",
+        "N",
+        "N/m",
+        "Nm",
+        "Nm/m",
+        "Ns",
+        "Ns/m",
+        "J",
+        "W",
+        "Pa",
+        "Pas",
+        "kg/m3",
+        "m2/Hz",
+        "N2/Hz",
+        "kg-0.5",
+        "kg0.5/s2",
+    }
+)
 
 #: Columns named by what they count rather than by a quantity with a unit: the 1-based
 #: mode numbers (``mode``: a complex mode of ``modes.csv``, ``normal_mode``: an undamped
@@ -321,9 +375,16 @@ def _atomic_file(path: Path, write: Any) -> Path:
     return path
 
 
-def write_netcdf(ds: Any, path: str | Path, *, command: str, scenario: Scenario | None = None,
-                 variables: Mapping[str, tuple[str, str]] | None = None, title: str | None = None,
-                 attrs: Mapping[str, Any] | None = None) -> Path:
+def write_netcdf(
+    ds: Any,
+    path: str | Path,
+    *,
+    command: str,
+    scenario: Scenario | None = None,
+    variables: Mapping[str, tuple[str, str]] | None = None,
+    title: str | None = None,
+    attrs: Mapping[str, Any] | None = None,
+) -> Path:
     """Write ``ds`` as a self-describing NetCDF file (CF-1.10), atomically.
 
     Every data variable and coordinate gets ``long_name`` and ``units`` from
@@ -368,16 +429,25 @@ def write_netcdf(ds: Any, path: str | Path, *, command: str, scenario: Scenario 
         if not str(var.attrs.get("long_name", "")).strip() or not str(var.attrs.get("units", "")).strip():
             missing.append(str(name))
     if missing or unknown:
-        raise ValueError(f"{path.name}: " + "; ".join(
-            ([f"no long_name/units for {', '.join(missing)}"] if missing else [])
-            + ([f"long names given for variables it does not hold: {', '.join(unknown)}"] if unknown else [])))
-    created = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+        raise ValueError(
+            f"{path.name}: "
+            + "; ".join(
+                ([f"no long_name/units for {', '.join(missing)}"] if missing else [])
+                + ([f"long names given for variables it does not hold: {', '.join(unknown)}"] if unknown else [])
+            )
+        )
+    created = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
     history = f"{created} spreadsim {__version__}: {command_line()} ({command})"
     if out.attrs.get("history"):
         history = f"{out.attrs['history']}\n{history}"
     out.attrs.update(dict(attrs or {}))
-    out.attrs.update(Conventions=CF_CONVENTIONS, title=title or str(out.attrs.get("title") or f"spreadsim {command}"),
-                     history=history, source=f"spreadsim {__version__}", spreadsim_version=__version__)
+    out.attrs.update(
+        Conventions=CF_CONVENTIONS,
+        title=title or str(out.attrs.get("title") or f"spreadsim {command}"),
+        history=history,
+        source=f"spreadsim {__version__}",
+        spreadsim_version=__version__,
+    )
     if scenario is not None:
         out.attrs.update(scenario_name=scenario.name, scenario_hash=scenario_hash(scenario))
     return _atomic_file(path, lambda tmp: out.to_netcdf(tmp, engine="h5netcdf"))
@@ -394,7 +464,9 @@ def csv_column(name: str, units: str) -> str:
     """
     unit = "percent" if units == "%" else units.replace(" ", "").replace("^", "")
     if unit not in CSV_UNITS:
-        raise ValueError(f"column {name!r}: unit {units!r} is not one of the CSV units ({', '.join(sorted(CSV_UNITS))})")
+        raise ValueError(
+            f"column {name!r}: unit {units!r} is not one of the CSV units ({', '.join(sorted(CSV_UNITS))})"
+        )
     return f"{name}_{unit}"
 
 
@@ -413,7 +485,9 @@ def _is_text(values: np.ndarray) -> bool:
     return values.dtype.kind == "O" and all(v is None or isinstance(v, str) for v in values.ravel().tolist())
 
 
-def write_csv(path: str | Path, columns: Mapping[str, Any], *, comments: Sequence[str] = (), fmt: str = "%.10g") -> Path:
+def write_csv(
+    path: str | Path, columns: Mapping[str, Any], *, comments: Sequence[str] = (), fmt: str = "%.10g"
+) -> Path:
     """Write a table as CSV, atomically: a header line of column names, then one line per row.
 
     Every column name carries its unit (``name_unit``, :func:`csv_column`), except the
@@ -439,10 +513,14 @@ def write_csv(path: str | Path, columns: Mapping[str, Any], *, comments: Sequenc
 
     names = list(columns)
     data = [np.asarray(columns[n]) for n in names]
-    bad = [n for n, v in zip(names, data) if csv_column_unit(n) is None and n not in CSV_INDEX_COLUMNS and not _is_text(v)]
+    bad = [
+        n for n, v in zip(names, data) if csv_column_unit(n) is None and n not in CSV_INDEX_COLUMNS and not _is_text(v)
+    ]
     if bad:
-        raise ValueError(f"{Path(path).name}: column(s) {', '.join(bad)} carry no unit; name them <quantity>_<unit> "
-                         f"with a unit of {', '.join(sorted(CSV_UNITS))} (1: dimensionless)")
+        raise ValueError(
+            f"{Path(path).name}: column(s) {', '.join(bad)} carry no unit; name them <quantity>_<unit> "
+            f"with a unit of {', '.join(sorted(CSV_UNITS))} (1: dimensionless)"
+        )
     lengths = {len(v) for v in data}
     if len(lengths) > 1:
         raise ValueError(f"{Path(path).name}: columns of different lengths {sorted(lengths)}")

@@ -15,8 +15,8 @@ import hashlib
 import json
 import math
 import tomllib
-from importlib import resources
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
 
@@ -150,13 +150,24 @@ class Beams(_Section):
     gauge: float = Field(2.0, gt=0.0, description="distance between the two beams' rail lines [m]")
     end_clearance: float = Field(0.5, gt=0.0, description="closest allowed wheel distance to a support [m]")
     damping_ratio: float = Field(0.02, ge=0.0, lt=1.0, description="damping ratio of the beam-bounce contact [-]")
-    support: Literal["simply_supported", "clamped", "free_free"] = Field("simply_supported", description="beam-end support of the FE modal analysis")
-    tie: Literal["rbe3", "rbe2"] = Field("rbe3", description="end-face tie of the interface nodes: rbe3 distributing (warping free) or rbe2 rigid")
+    support: Literal["simply_supported", "clamped", "free_free"] = Field(
+        "simply_supported", description="beam-end support of the FE modal analysis"
+    )
+    tie: Literal["rbe3", "rbe2"] = Field(
+        "rbe3", description="end-face tie of the interface nodes: rbe3 distributing (warping free) or rbe2 rigid"
+    )
     n_modes: int = Field(20, ge=1, le=200, description="modes computed by the FE stage [-]")
     cb_modes: int = Field(30, ge=0, le=500, description="fixed-interface modes kept by the Craig-Bampton reduction [-]")
-    interface_stations: int = Field(17, ge=2, le=1000, description="rail-line interface nodes of the reduction (equally spaced between the supports, ends excluded) [-]")
+    interface_stations: int = Field(
+        17,
+        ge=2,
+        le=1000,
+        description="rail-line interface nodes of the reduction (equally spaced between the supports, ends excluded) [-]",
+    )
     interface_mass: float = Field(0.0, ge=0.0, description="point mass on each end interface node (mass21) [kg]")
-    interface_inertia: float = Field(0.0, ge=0.0, description="rotary inertia about each axis on each end interface node [kg m^2]")
+    interface_inertia: float = Field(
+        0.0, ge=0.0, description="rotary inertia about each axis on each end interface node [kg m^2]"
+    )
     material: Material = Material()
     section: Section = Section()
     mesh: BeamMesh = BeamMesh()
@@ -164,8 +175,12 @@ class Beams(_Section):
 
 class Trolley(_Section):
     mass: float = Field(2000.0, gt=0.0, description="trolley mass M [kg]")
-    roll_inertia: float = Field(800.0, gt=0.0, description="trolley roll inertia J about X through its centroid [kg m^2]")
-    suspension_offset: float = Field(0.4, ge=0.0, description="depth h of the hopper suspension point below the trolley centroid [m]")
+    roll_inertia: float = Field(
+        800.0, gt=0.0, description="trolley roll inertia J about X through its centroid [kg m^2]"
+    )
+    suspension_offset: float = Field(
+        0.4, ge=0.0, description="depth h of the hopper suspension point below the trolley centroid [m]"
+    )
 
 
 class HopperGeometry(_Section):
@@ -198,7 +213,9 @@ class Cart(_Section):
 
 
 class Frame(_Section):
-    rail_length: float = Field(30.0, gt=0.0, description="length of the frame rails along Y (cart travel 0..rail_length) [m]")
+    rail_length: float = Field(
+        30.0, gt=0.0, description="length of the frame rails along Y (cart travel 0..rail_length) [m]"
+    )
 
 
 class Machine(_Section):
@@ -231,7 +248,9 @@ class Slosh(_Section):
         "initial_velocity",
         description="paper's relative method, a prescribed hopper acceleration, or the swaying hopper of a rigid5 simulation",
     )
-    initial_velocity: float = Field(-0.4, description="concrete velocity in X at t = 0 in the hopper frame [m/s] [paper]")
+    initial_velocity: float = Field(
+        -0.4, description="concrete velocity in X at t = 0 in the hopper frame [m/s] [paper]"
+    )
     acceleration_table: list[list[float]] = Field(
         default_factory=list,
         description="[[t, a_x, a_z], ...] hopper acceleration; empty: the trapezoidal move of drive.x [s, m/s^2]",
@@ -248,18 +267,28 @@ class Slosh(_Section):
     sample_interval: float = Field(0.005, gt=0.0, description="interval of surface and wall-pressure samples [s]")
     max_courant: float = Field(0.5, gt=0.0, le=5.0, description="maximum Courant number of the adaptive time step [-]")
     max_time_step: float = Field(0.002, gt=0.0, le=0.05, description="upper limit of the adaptive time step [s]")
-    observation_offset: float = Field(0.05, gt=0.0, description="distance of the observation sections from the walls [m]")
+    observation_offset: float = Field(
+        0.05, gt=0.0, description="distance of the observation sections from the walls [m]"
+    )
     wall: Literal["no_slip", "slip"] = Field("no_slip", description="velocity condition on the hopper walls")
     n_procs: int = Field(0, ge=0, le=64, description="MPI ranks; 0 chooses 1 or 2 from the mesh size and cores [-]")
     air_density: float = Field(1.2, gt=0.0, description="air density [kg/m^3]")
     air_viscosity: float = Field(1.5e-5, gt=0.0, description="air kinematic viscosity [m^2/s]")
     surface_tension: float = Field(0.0, ge=0.0, description="concrete-air surface tension [N/m]")
     max_volume_change: float = Field(
-        0.01, gt=0.0, le=1.0, description="largest relative change of the concrete volume a CFD run may show and count as a result [-]"
+        0.01,
+        gt=0.0,
+        le=1.0,
+        description="largest relative change of the concrete volume a CFD run may show and count as a result [-]",
     )
-    rom_modes: int = Field(3, ge=1, le=50, description="slosh modes per horizontal axis of the equivalent spring-mass model [-]")
+    rom_modes: int = Field(
+        3, ge=1, le=50, description="slosh modes per horizontal axis of the equivalent spring-mass model [-]"
+    )
     rom_damping_ratio: float = Field(
-        0.056, ge=0.0, lt=1.0, description="damping ratio of the equivalent model's modes, fitted to the paper-case CFD [-]"
+        0.056,
+        ge=0.0,
+        lt=1.0,
+        description="damping ratio of the equivalent model's modes, fitted to the paper-case CFD [-]",
     )
 
 
@@ -296,15 +325,34 @@ class Drive(_Section):
     start_time: float = Field(0.5, ge=0.0, description="move starts at [s]")
     bandwidth: float = Field(2.0, gt=0.0, description="closed-loop bandwidth of the speed/position controller [Hz]")
     force_limit: float = Field(5.0e4, gt=0.0, description="drive force saturation [N]")
-    j_max: float = Field(0.0, ge=0.0, description="jerk limit of the move (an S-curve: acceleration ramps of a_max / j_max); 0 = none [m/s^3]")
+    j_max: float = Field(
+        0.0,
+        ge=0.0,
+        description="jerk limit of the move (an S-curve: acceleration ramps of a_max / j_max); 0 = none [m/s^3]",
+    )
     # input shaping of the move (spreadsim.motion)
     shaper: Literal["none", "zv", "zvd", "ei", "optimal"] = Field(
-        "none", description="input shaper convolved with the move: zv / zvd (Singer & Seering 1990), ei (Singhose et al. 1994), optimal (the shortest shaper within shaper_tolerance over the band of the vibration.fill_levels); none = the plain trapezoid")
-    shaper_tolerance: float = Field(0.05, gt=0.0, lt=1.0, description="residual vibration allowed by the ei and optimal shapers, a fraction of the unshaped move's [-]")
-    shaper_frequency: float = Field(0.0, ge=0.0, description="design frequency of the shaper's first mode; 0 = from the linear model (the hopper's sway, the first slosh mode) [Hz]")
-    shaper_damping: float | None = Field(None, ge=0.0, lt=1.0, description="design damping ratio of the first mode; unset = from the same model [-]")
+        "none",
+        description="input shaper convolved with the move: zv / zvd (Singer & Seering 1990), ei (Singhose et al. 1994), optimal (the shortest shaper within shaper_tolerance over the band of the vibration.fill_levels); none = the plain trapezoid",
+    )
+    shaper_tolerance: float = Field(
+        0.05,
+        gt=0.0,
+        lt=1.0,
+        description="residual vibration allowed by the ei and optimal shapers, a fraction of the unshaped move's [-]",
+    )
+    shaper_frequency: float = Field(
+        0.0,
+        ge=0.0,
+        description="design frequency of the shaper's first mode; 0 = from the linear model (the hopper's sway, the first slosh mode) [Hz]",
+    )
+    shaper_damping: float | None = Field(
+        None, ge=0.0, lt=1.0, description="design damping ratio of the first mode; unset = from the same model [-]"
+    )
     shaper_modes: list[Literal["sway", "slosh"]] = Field(
-        default_factory=lambda: ["sway"], description="modes the shaper cancels (shapers convolved): the hopper's sway along this axis and/or the concrete's first slosh mode")
+        default_factory=lambda: ["sway"],
+        description="modes the shaper cancels (shapers convolved): the hopper's sway along this axis and/or the concrete's first slosh mode",
+    )
 
 
 class Drives(_Section):
@@ -315,27 +363,48 @@ class Drives(_Section):
 class Multibody(_Section):
     """Flexible multibody model (exudyn, paper §8): contacts, drive lines and solver."""
 
-    beams: Literal["flexible", "rigid"] = Field("flexible", description="cart beams from the modal file or one rigid cart body")
-    beam_formulation: Literal["modal", "ffrf"] = Field(
-        "modal", description="flexible beams as linear modal superelements in the cart frame (constant inertia) or as floating-frame (FFRF) bodies, the reference"
+    beams: Literal["flexible", "rigid"] = Field(
+        "flexible", description="cart beams from the modal file or one rigid cart body"
     )
-    hanger: Literal["spring", "rigid"] = Field("spring", description="hopper hanger: axial spring-damper or distance constraint")
+    beam_formulation: Literal["modal", "ffrf"] = Field(
+        "modal",
+        description="flexible beams as linear modal superelements in the cart frame (constant inertia) or as floating-frame (FFRF) bodies, the reference",
+    )
+    hanger: Literal["spring", "rigid"] = Field(
+        "spring", description="hopper hanger: axial spring-damper or distance constraint"
+    )
     modal_file: str = Field("", description="modal file of one cart beam; empty: run the beam FE stage")
-    beam_modes: int = Field(10, ge=0, le=1000, description="normal modes of each supported beam kept in the multibody model, 0 = the modal file's whole Craig-Bampton basis [-]")
+    beam_modes: int = Field(
+        10,
+        ge=0,
+        le=1000,
+        description="normal modes of each supported beam kept in the multibody model, 0 = the modal file's whole Craig-Bampton basis [-]",
+    )
     beam_static_correction: Literal["", "z", "yz", "xyz"] = Field(
-        "yz", description="rail-station load directions whose residual static deflections augment the kept beam modes ('' = plain modal truncation)"
+        "yz",
+        description="rail-station load directions whose residual static deflections augment the kept beam modes ('' = plain modal truncation)",
     )
     beam_static_tolerance: float = Field(
-        0.01, ge=0.0, lt=1.0, description="static compliance at every rail station within this fraction of the full basis; 0 = all residual shapes (exact) [-]"
+        0.01,
+        ge=0.0,
+        lt=1.0,
+        description="static compliance at every rail station within this fraction of the full basis; 0 = all residual shapes (exact) [-]",
     )
     wheelbase: float = Field(1.2, gt=0.0, description="trolley wheel spacing along X [m]")
     trolley_wheel_radius: float = Field(0.2, gt=0.0, description="trolley wheel radius (solid steel disc) [m]")
-    trolley_wheel_width: float = Field(0.06, ge=0.0, description="trolley wheel width; 0 = massless wheels without spin inertia [m]")
+    trolley_wheel_width: float = Field(
+        0.06, ge=0.0, description="trolley wheel width; 0 = massless wheels without spin inertia [m]"
+    )
     contact_stiffness: float = Field(2.0e9, gt=0.0, description="wheel-rail normal contact stiffness per wheel [N/m]")
     contact_damping: float = Field(2.0e5, ge=0.0, description="wheel-rail normal contact damping per wheel [N s/m]")
-    lateral_stiffness: float = Field(2.0e8, gt=0.0, description="wheel flange lateral guidance stiffness per wheel [N/m]")
+    lateral_stiffness: float = Field(
+        2.0e8, gt=0.0, description="wheel flange lateral guidance stiffness per wheel [N/m]"
+    )
     lateral_damping: float = Field(2.0e4, ge=0.0, description="wheel flange lateral guidance damping per wheel [N s/m]")
-    unilateral_contact: bool = Field(True, description="wheel-rail normal contact acts in compression only (lift-off simulated); false: a bilateral spring")
+    unilateral_contact: bool = Field(
+        True,
+        description="wheel-rail normal contact acts in compression only (lift-off simulated); false: a bilateral spring",
+    )
     motor_inertia: float = Field(0.01, gt=0.0, description="servo motor rotor inertia [kg m^2]")
     gear_ratio: float = Field(10.0, gt=0.0, description="gearbox ratio motor speed / pinion speed [-]")
     pinion_radius: float = Field(0.08, gt=0.0, description="pitch radius of the pinion on the rack [m]")
@@ -346,8 +415,12 @@ class Multibody(_Section):
     time_step: float = Field(0.01, gt=0.0, le=0.05, description="fixed step of the generalized-alpha integrator [s]")
     spectral_radius: float = Field(0.8, ge=0.0, le=1.0, description="generalized-alpha spectral radius at infinity [-]")
     coupling_dt: float = Field(0.01, gt=0.0, description="macro step of the two-way co-simulation [s]")
-    coupling_tolerance: float = Field(1e-3, gt=0.0, description="relative coupling error above which a macro step is iterated [-]")
-    coupling_max_iterations: int = Field(10, ge=1, le=100, description="Gauss-Seidel iterations per macro step at most [-]")
+    coupling_tolerance: float = Field(
+        1e-3, gt=0.0, description="relative coupling error above which a macro step is iterated [-]"
+    )
+    coupling_max_iterations: int = Field(
+        10, ge=1, le=100, description="Gauss-Seidel iterations per macro step at most [-]"
+    )
 
 
 class Excitation(_Section):
@@ -362,30 +435,46 @@ class Excitation(_Section):
 class Vibration(_Section):
     """Linear vibration analysis about a parked operating point (Adams/Vibration stage)."""
 
-    trolley_position: float | None = Field(None, description="trolley position x of the operating point; None = mid-span [m]")
+    trolley_position: float | None = Field(
+        None, description="trolley position x of the operating point; None = mid-span [m]"
+    )
     drive_condition: Literal["scenario", "servo", "free", "locked"] = Field(
         "scenario",
         description="drives in the linearization: servo (position loop as spring-damper), free (no force), locked (axis removed); scenario = servo for velocity drives, free otherwise",
     )
     f_min: float = Field(0.05, gt=0.0, description="lowest frequency of the FRF grid [Hz]")
     f_max: float = Field(30.0, gt=0.0, description="highest frequency of the FRF grid [Hz]")
-    n_frequencies: int = Field(600, ge=10, le=100_000, description="log-spaced FRF points before refinement near resonances [-]")
+    n_frequencies: int = Field(
+        600, ge=10, le=100_000, description="log-spaced FRF points before refinement near resonances [-]"
+    )
     frf_input: str = Field("F_hz", description="input of the headline FRF (Fig. 13) and PSD (Fig. 14)")
     frf_output: str = Field("hopper_z", description="output of the headline FRF (Fig. 13)")
     psd_output: str = Field("hopper_az", description="output of the PSD (Fig. 14)")
-    input_psd: float = Field(1.0e4, gt=0.0, description="one-sided PSD of the white force input (before hold filtering) [N^2/Hz]")
-    rail_psd: float = Field(
-        1.0e-10, gt=0.0, description="one-sided PSD of the white rail/ground displacement input r_left or r_right (before hold filtering) [m^2/Hz]"
+    input_psd: float = Field(
+        1.0e4, gt=0.0, description="one-sided PSD of the white force input (before hold filtering) [N^2/Hz]"
     )
-    random_dt: float = Field(0.005, gt=0.0, description="sample interval of the random input history of the time-domain check [s]")
-    random_duration: float = Field(300.0, ge=0.0, description="length of the time-domain random-response check, 0 = skip [s]")
+    rail_psd: float = Field(
+        1.0e-10,
+        gt=0.0,
+        description="one-sided PSD of the white rail/ground displacement input r_left or r_right (before hold filtering) [m^2/Hz]",
+    )
+    random_dt: float = Field(
+        0.005, gt=0.0, description="sample interval of the random input history of the time-domain check [s]"
+    )
+    random_duration: float = Field(
+        300.0, ge=0.0, description="length of the time-domain random-response check, 0 = skip [s]"
+    )
     welch_segment: float = Field(20.0, gt=0.0, description="Welch segment length [s]")
     random_seed: int = Field(1, ge=0, description="seed of the random input history [-]")
     slosh_modes: int = Field(
-        0, ge=0, le=10,
+        0,
+        ge=0,
+        le=10,
         description="equivalent slosh modes per horizontal axis coupled to the hopper in the linear models; 0 = the concrete moves rigidly with the hopper (paper) [-]",
     )
-    campbell_positions: int = Field(21, ge=0, le=1000, description="trolley positions of the frequency-vs-position map, 0 = skip [-]")
+    campbell_positions: int = Field(
+        21, ge=0, le=1000, description="trolley positions of the frequency-vs-position map, 0 = skip [-]"
+    )
     fill_levels: list[float] = Field(
         default_factory=lambda: [0.0, 0.25, 0.5, 0.75, 1.0],
         description="fractions of the scenario's concrete fill for the frequency-vs-fill map [-]",
@@ -509,31 +598,57 @@ def _check_consistency(s: Scenario) -> None:
     sec = b.section
     x_min, x_max = s.travel_range
     if 2.0 * b.end_clearance >= b.span:
-        raise ScenarioError("machine.beams.end_clearance", f"must be < span/2 = {b.span / 2:g} m (got {b.end_clearance:g})")
+        raise ScenarioError(
+            "machine.beams.end_clearance", f"must be < span/2 = {b.span / 2:g} m (got {b.end_clearance:g})"
+        )
     if sec.web_thickness >= sec.flange_width:
-        raise ScenarioError("machine.beams.section.web_thickness", f"must be < flange_width = {sec.flange_width:g} m (got {sec.web_thickness:g})")
+        raise ScenarioError(
+            "machine.beams.section.web_thickness",
+            f"must be < flange_width = {sec.flange_width:g} m (got {sec.web_thickness:g})",
+        )
     if 2.0 * sec.flange_thickness >= sec.height:
-        raise ScenarioError("machine.beams.section.flange_thickness", f"must be < height/2 = {sec.height / 2:g} m (got {sec.flange_thickness:g})")
+        raise ScenarioError(
+            "machine.beams.section.flange_thickness",
+            f"must be < height/2 = {sec.height / 2:g} m (got {sec.flange_thickness:g})",
+        )
     if abs(sec.rail_offset - sec.rack_offset) < (sec.rail_width + sec.rack_width) / 2:
-        raise ScenarioError("machine.beams.section.rack_offset", f"rack bar overlaps the rail bar: |rack_offset - rail_offset| must be >= (rail_width + rack_width)/2 = {(sec.rail_width + sec.rack_width) / 2:g} m")
+        raise ScenarioError(
+            "machine.beams.section.rack_offset",
+            f"rack bar overlaps the rail bar: |rack_offset - rail_offset| must be >= (rail_width + rack_width)/2 = {(sec.rail_width + sec.rack_width) / 2:g} m",
+        )
     for bar in ("rail", "rack"):
         offset = getattr(sec, f"{bar}_offset")
         width = getattr(sec, f"{bar}_width")
         if abs(offset) + width / 2 > sec.flange_width / 2 + 1e-12:
-            raise ScenarioError(f"machine.beams.section.{bar}_offset", f"{bar} bar must sit on the top flange: |offset| + width/2 <= flange_width/2 = {sec.flange_width / 2:g} m")
+            raise ScenarioError(
+                f"machine.beams.section.{bar}_offset",
+                f"{bar} bar must sit on the top flange: |offset| + width/2 <= flange_width/2 = {sec.flange_width / 2:g} m",
+            )
     if not x_min <= s.initial.x <= x_max:
-        raise ScenarioError("initial.x", f"trolley outside its travel range: must be in [{x_min:g}, {x_max:g}] m (span minus end clearance), got {s.initial.x:g}")
+        raise ScenarioError(
+            "initial.x",
+            f"trolley outside its travel range: must be in [{x_min:g}, {x_max:g}] m (span minus end clearance), got {s.initial.x:g}",
+        )
     if not 0.0 <= s.initial.y <= s.machine.frame.rail_length:
-        raise ScenarioError("initial.y", f"cart outside the frame rails: must be in [0, {s.machine.frame.rail_length:g}] m, got {s.initial.y:g}")
+        raise ScenarioError(
+            "initial.y",
+            f"cart outside the frame rails: must be in [0, {s.machine.frame.rail_length:g}] m, got {s.initial.y:g}",
+        )
     if s.machine.hopper.length + s.initial.l_offset <= 0.0:
         raise ScenarioError("initial.l_offset", "initial length l must stay > 0")
     g = s.environment.gravity
     if s.machine.hopper.mass * g / s.machine.hopper.suspension_stiffness >= s.machine.hopper.length:
-        raise ScenarioError("machine.hopper.suspension_stiffness", f"too soft: static stretch m g / k must be < length (needs > {s.machine.hopper.mass * g / s.machine.hopper.length:.4g} N/m)")
+        raise ScenarioError(
+            "machine.hopper.suspension_stiffness",
+            f"too soft: static stretch m g / k must be < length (needs > {s.machine.hopper.mass * g / s.machine.hopper.length:.4g} N/m)",
+        )
     for axis, start, lo, hi in (("x", s.initial.x, x_min, x_max), ("y", s.initial.y, 0.0, s.machine.frame.rail_length)):
         d = getattr(s.drive, axis)
         if d.mode == "velocity" and not lo <= start + d.distance <= hi:
-            raise ScenarioError(f"drive.{axis}.distance", f"move ends outside the travel range [{lo:g}, {hi:g}] m: start {start:g} + distance {d.distance:g}")
+            raise ScenarioError(
+                f"drive.{axis}.distance",
+                f"move ends outside the travel range [{lo:g}, {hi:g}] m: start {start:g} + distance {d.distance:g}",
+            )
         if d.mode == "force" and d.force_end <= d.force_start:
             raise ScenarioError(f"drive.{axis}.force_end", f"must be > force_start = {d.force_start:g} s")
     for key, spec in TIME_TABLES.items():
@@ -544,7 +659,10 @@ def _check_consistency(s: Scenario) -> None:
     if any(not 0.0 <= f <= 1.0 for f in vib.fill_levels):
         raise ScenarioError("vibration.fill_levels", "fractions of the fill must be in [0, 1]")
     if vib.trolley_position is not None and not x_min <= vib.trolley_position <= x_max:
-        raise ScenarioError("vibration.trolley_position", f"must be in the travel range [{x_min:g}, {x_max:g}] m, got {vib.trolley_position:g}")
+        raise ScenarioError(
+            "vibration.trolley_position",
+            f"must be in the travel range [{x_min:g}, {x_max:g}] m, got {vib.trolley_position:g}",
+        )
     geo = s.machine.hopper.geometry
     if geo.fill_height >= geo.height:
         raise ScenarioError("machine.hopper.geometry.fill_height", f"must be < wall height {geo.height:g} m")
@@ -592,18 +710,47 @@ TIME_TABLES: dict[str, TimeTable] = {
 #: a typo or an overflow probe, and would overflow or stall a solver); checked for every
 #: number of the scenario whose description names the unit.
 UNIT_LIMITS: dict[str, float] = {
-    "m": 1e4, "s": 1e10, "kg": 1e10, "kg m^2": 1e8, "N": 1e9, "N s/m": 1e12, "N/m": 1e18, "Pa": 1e15,
-    "Pa s": 1e7, "kg/m^3": 3e4, "m/s": 1e3, "m/s^2": 1e3, "m/s^3": 1e4, "rad/s": 1e3, "m^2/s": 1e3, "Hz": 1e6,
-    "N^2/Hz": 1e20, "m^2/Hz": 1.0, "-": 1e9, "state units": 1e3,
+    "m": 1e4,
+    "s": 1e10,
+    "kg": 1e10,
+    "kg m^2": 1e8,
+    "N": 1e9,
+    "N s/m": 1e12,
+    "N/m": 1e18,
+    "Pa": 1e15,
+    "Pa s": 1e7,
+    "kg/m^3": 3e4,
+    "m/s": 1e3,
+    "m/s^2": 1e3,
+    "m/s^3": 1e4,
+    "rad/s": 1e3,
+    "m^2/s": 1e3,
+    "Hz": 1e6,
+    "N^2/Hz": 1e20,
+    "m^2/Hz": 1.0,
+    "-": 1e9,
+    "state units": 1e3,
 }
 
 #: Smallest positive value that makes sense, by unit, for quantities that must be > 0
 #: (1e-300 kg of trolley or m/s^2 of gravity is no machine).
-UNIT_FLOORS: dict[str, float] = {"kg": 1e-3, "kg m^2": 1e-6, "kg/m^3": 1e-6, "Pa": 1.0, "N/m": 1e-3, "m": 1e-6, "Pa s": 1e-6, "m^2/s": 1e-12}
+UNIT_FLOORS: dict[str, float] = {
+    "kg": 1e-3,
+    "kg m^2": 1e-6,
+    "kg/m^3": 1e-6,
+    "Pa": 1.0,
+    "N/m": 1e-3,
+    "m": 1e-6,
+    "Pa s": 1e-6,
+    "m^2/s": 1e-12,
+}
 
 #: Ranges of single quantities where the unit alone says too little [min, max].
 RANGES: dict[str, tuple[float, float]] = {
-    "environment.gravity": (0.5, 30.0),  # from the Moon (1.6) to well beyond Jupiter's 24.8; a spreader is on Earth (9.81)
+    "environment.gravity": (
+        0.5,
+        30.0,
+    ),  # from the Moon (1.6) to well beyond Jupiter's 24.8; a spreader is on Earth (9.81)
 }
 
 
@@ -655,12 +802,17 @@ def check_time_table(key: str, rows: Any, spec: TimeTable) -> None:
     shape = "[" + ", ".join(spec.columns) + "]"
     for i, row in enumerate(rows):
         if not isinstance(row, (list, tuple)) or len(row) != width:
-            raise ScenarioError(key, f"row {i} has {len(row) if isinstance(row, (list, tuple)) else 1} values; each row must be {shape}")
+            raise ScenarioError(
+                key, f"row {i} has {len(row) if isinstance(row, (list, tuple)) else 1} values; each row must be {shape}"
+            )
         for value, unit, column in zip(row, spec.units, spec.columns):
             if not math.isfinite(value):
                 raise ScenarioError(key, f"row {i}: {column} is not finite")
             if abs(value) > UNIT_LIMITS.get(unit, 1e12):
-                raise ScenarioError(key, f"row {i}: {column} = {value:g} is beyond any machine of this kind (<= {UNIT_LIMITS.get(unit, 1e12):g})")
+                raise ScenarioError(
+                    key,
+                    f"row {i}: {column} = {value:g} is beyond any machine of this kind (<= {UNIT_LIMITS.get(unit, 1e12):g})",
+                )
     times = [row[0] for row in rows]
     if times[0] < 0.0:
         raise ScenarioError(key, "times must be >= 0 s")
@@ -672,9 +824,26 @@ def check_time_table(key: str, rows: Any, spec: TimeTable) -> None:
 #: Every input and output name a linear model of spreadsim offers (rigid5, flex7 and the
 #: multibody model each offer a subset; the analysis says which one lacks a name).
 LINEAR_INPUTS = ("f_x", "f_y", "F_hx", "F_hy", "F_hz", "r_left", "r_right", "ground_z")
-LINEAR_OUTPUTS = ("hopper_x", "hopper_vx", "hopper_ax", "hopper_y", "hopper_vy", "hopper_ay", "hopper_z", "hopper_vz", "hopper_az",
-                  "theta_x", "theta_y", "deflection_left", "deflection_right", "deflection_at_trolley", "trolley_x", "trolley_z",
-                  "trolley_vz", "trolley_az")
+LINEAR_OUTPUTS = (
+    "hopper_x",
+    "hopper_vx",
+    "hopper_ax",
+    "hopper_y",
+    "hopper_vy",
+    "hopper_ay",
+    "hopper_z",
+    "hopper_vz",
+    "hopper_az",
+    "theta_x",
+    "theta_y",
+    "deflection_left",
+    "deflection_right",
+    "deflection_at_trolley",
+    "trolley_x",
+    "trolley_z",
+    "trolley_vz",
+    "trolley_az",
+)
 
 
 def _check_physics(s: Scenario) -> None:
@@ -683,8 +852,11 @@ def _check_physics(s: Scenario) -> None:
     the analytic models take any hopper mass.)"""
 
     vib = s.vibration
-    for key, value, names in (("vibration.frf_input", vib.frf_input, LINEAR_INPUTS), ("vibration.frf_output", vib.frf_output, LINEAR_OUTPUTS),
-                              ("vibration.psd_output", vib.psd_output, LINEAR_OUTPUTS)):
+    for key, value, names in (
+        ("vibration.frf_input", vib.frf_input, LINEAR_INPUTS),
+        ("vibration.frf_output", vib.frf_output, LINEAR_OUTPUTS),
+        ("vibration.psd_output", vib.psd_output, LINEAR_OUTPUTS),
+    ):
         if value not in names:
             raise ScenarioError(key, f"{value!r} is no input/output of the linear models; accepted: {', '.join(names)}")
     if s.multibody.modal_file and not Path(s.multibody.modal_file).expanduser().is_file():
@@ -694,15 +866,21 @@ def _check_physics(s: Scenario) -> None:
     if c.rheology != "newtonian":
         cap = c.density * c.viscosity_cap  # the regularization's largest dynamic viscosity [Pa s]
         if cap <= c.viscosity:
-            raise ScenarioError("concrete.viscosity_cap", f"the cap rho nu0 = {cap:g} Pa s must exceed the plastic viscosity {c.viscosity:g} Pa s")
+            raise ScenarioError(
+                "concrete.viscosity_cap",
+                f"the cap rho nu0 = {cap:g} Pa s must exceed the plastic viscosity {c.viscosity:g} Pa s",
+            )
         # below the shear rate tau0 / (rho nu0 - mu) the regularized concrete creeps as a fluid of the cap's
         # viscosity instead of standing: it must be far below the rates of sloshing (~1/s)
         critical = c.yield_stress / (cap - c.viscosity)
         if critical > YIELD_RATE_LIMIT:
-            raise ScenarioError("concrete.yield_stress", f"{c.yield_stress:g} Pa is beyond the reach of the viscosity cap: concrete "
-                                f"sheared slower than {critical:.3g} 1/s would flow as a {cap:g} Pa s fluid; raise "
-                                f"concrete.viscosity_cap above {c.yield_stress / YIELD_RATE_LIMIT / c.density + c.viscosity / c.density:.3g} m^2/s "
-                                "or lower the yield stress")
+            raise ScenarioError(
+                "concrete.yield_stress",
+                f"{c.yield_stress:g} Pa is beyond the reach of the viscosity cap: concrete "
+                f"sheared slower than {critical:.3g} 1/s would flow as a {cap:g} Pa s fluid; raise "
+                f"concrete.viscosity_cap above {c.yield_stress / YIELD_RATE_LIMIT / c.density + c.viscosity / c.density:.3g} m^2/s "
+                "or lower the yield stress",
+            )
 
 
 #: Largest shear rate [1/s] below which the regularized Bingham concrete may creep
@@ -730,14 +908,20 @@ def check_resources(s: Scenario) -> None:
     cells = sl.cells_x * sl.cells_z * (max(sl.cells_y, 1) if sl.dimension == "3d" else 1)
     steps = sl.t_end / sl.max_time_step
     if cells * steps > MAX_CFD_CELL_STEPS:
-        raise ScenarioError("slosh.cells_x", f"{cells:.3g} cells x at least {steps:.3g} time steps = {cells * steps:.2g} cell-steps, "
-                            f"about {cells * steps * 3e-6 / 3600:.1f} h on one core; use fewer cells or a shorter slosh.t_end, "
-                            "or add --allow-large")
+        raise ScenarioError(
+            "slosh.cells_x",
+            f"{cells:.3g} cells x at least {steps:.3g} time steps = {cells * steps:.2g} cell-steps, "
+            f"about {cells * steps * 3e-6 / 3600:.1f} h on one core; use fewer cells or a shorter slosh.t_end, "
+            "or add --allow-large",
+        )
     vib = s.vibration
     samples = vib.random_duration / vib.random_dt
     if samples > MAX_RANDOM_SAMPLES:
-        raise ScenarioError("vibration.random_dt", f"{samples:.3g} samples of random input ({vib.random_duration:g} s at "
-                            f"{vib.random_dt:g} s); raise vibration.random_dt or shorten vibration.random_duration, or add --allow-large")
+        raise ScenarioError(
+            "vibration.random_dt",
+            f"{samples:.3g} samples of random input ({vib.random_duration:g} s at "
+            f"{vib.random_dt:g} s); raise vibration.random_dt or shorten vibration.random_duration, or add --allow-large",
+        )
 
 
 def parse_scenario(data: dict[str, Any]) -> Scenario:
@@ -766,7 +950,9 @@ def parse_scenario(data: dict[str, Any]) -> Scenario:
     return scenario
 
 
-def load_scenario(path: str | Path | None = None, overrides: list[str] | tuple[str, ...] = (), allow_large: bool = True) -> Scenario:
+def load_scenario(
+    path: str | Path | None = None, overrides: list[str] | tuple[str, ...] = (), allow_large: bool = True
+) -> Scenario:
     """Load and validate a scenario TOML file (``None``: the paper's spreader).
 
     Parameters
@@ -801,7 +987,9 @@ def load_scenario(path: str | Path | None = None, overrides: list[str] | tuple[s
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError("", f"TOML syntax error in {origin}: {exc}") from None
     if not data:
-        raise ScenarioError("", f"{origin} holds no scenario values; start from 'spreadsim init DIR' (the paper's spreader)")
+        raise ScenarioError(
+            "", f"{origin} holds no scenario values; start from 'spreadsim init DIR' (the paper's spreader)"
+        )
     scenario = parse_scenario(apply_overrides(data, list(overrides)))
     if not allow_large:
         check_resources(scenario)
@@ -816,6 +1004,7 @@ def dotted_value(data: dict[str, Any], key: str) -> Any:
             return None
         node = node[part]
     return node
+
 
 def set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
     """Set ``data[a][b]... = value`` for ``key = "a.b..."``, copying (not modifying) the

@@ -16,7 +16,15 @@ import numpy as np
 
 from .scenario import Beams, Scenario, Section
 
-__all__ = ["Rectangle", "SectionProperties", "section_rectangles", "section_properties", "rectangle_sums", "beam_steel_mass", "trolley_wheel_mass"]
+__all__ = [
+    "Rectangle",
+    "SectionProperties",
+    "section_rectangles",
+    "section_properties",
+    "rectangle_sums",
+    "beam_steel_mass",
+    "trolley_wheel_mass",
+]
 
 
 @dataclass(frozen=True)

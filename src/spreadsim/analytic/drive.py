@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from ..scenario import Scenario
+from spreadsim.scenario import Scenario
 
 __all__ = ["feed_masses", "loop_gains"]
 

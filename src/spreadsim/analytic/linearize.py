@@ -38,9 +38,10 @@ from typing import Literal
 import numpy as np
 import sympy as sp
 
-from ..scenario import Scenario, ScenarioError
-from ..symbolic.models import MODELS, build_model, parameter_values
-from ..linear.system import SecondOrderSystem
+from spreadsim.linear.system import SecondOrderSystem
+from spreadsim.scenario import Scenario, ScenarioError
+from spreadsim.symbolic.models import MODELS, build_model, parameter_values
+
 from .drive import feed_masses, loop_gains
 
 __all__ = ["linearize", "DriveCondition", "equilibrium", "RAIL_INPUTS", "DISPLACEMENT_INPUTS"]
@@ -92,7 +93,7 @@ def _matrix_function(args: list[sp.Symbol], matrix: sp.Matrix) -> Callable[..., 
     return evaluate
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _compiled(model_name: str) -> _Compiled:
     model = build_model(model_name)
     q, u = model.coordinates, model.speeds
@@ -116,8 +117,12 @@ def _compiled(model_name: str) -> _Compiled:
         damping = -sp.Matrix([ex.D]).jacobian(uv).T.jacobian(rdv).subs(at_rest)
         # outputs written with r (the beam deflection w − r): their direct term ∂y/∂r
         direct = sp.Matrix([ex.outputs.get(k, sp.Integer(0)) for k in outputs]).jacobian(rv).subs(at_rest)
-        if any(direct[i, j] != 0 for i, k in enumerate(outputs) if k.startswith("hopper_") for j in range(len(ex.inputs))):
-            raise ValueError(f"{model_name}: a hopper output depends on an excitation input directly, which the velocity/acceleration rows cannot carry")
+        if any(
+            direct[i, j] != 0 for i, k in enumerate(outputs) if k.startswith("hopper_") for j in range(len(ex.inputs))
+        ):
+            raise ValueError(
+                f"{model_name}: a hopper output depends on an excitation input directly, which the velocity/acceleration rows cannot carry"
+            )
         excitation = {
             "excitation_inputs": tuple(s.name for s in ex.inputs),
             "excitation_stiffness": _matrix_function(args, stiffness),
@@ -141,7 +146,15 @@ def _compiled(model_name: str) -> _Compiled:
 
 
 def _initial_guess(model: str, scenario: Scenario, values: Mapping[str, float], x0: float, y0: float) -> np.ndarray:
-    guess = {"x": x0, "y": y0, "l": values["l_0"] + values["m"] * values["g"] / values["k_s"], "theta_x": 0.0, "theta_y": 0.0, "theta_M": 0.0, "z": 0.0}
+    guess = {
+        "x": x0,
+        "y": y0,
+        "l": values["l_0"] + values["m"] * values["g"] / values["k_s"],
+        "theta_x": 0.0,
+        "theta_y": 0.0,
+        "theta_M": 0.0,
+        "z": 0.0,
+    }
     if model == "flex7":
         k = 3.0 * values["EI"] * values["r"] / (x0**2 * (values["r"] - x0) ** 2)
         guess["z"] = -(values["M"] + values["m"]) * values["g"] / (2.0 * k)
@@ -186,7 +199,9 @@ def _operating_point(
     if x0 is None:
         x0 = 0.5 * scenario.machine.beams.span
     if not x_min <= x0 <= x_max:
-        raise ScenarioError("vibration.trolley_position", f"must be in the travel range [{x_min:g}, {x_max:g}] m, got {x0:g}")
+        raise ScenarioError(
+            "vibration.trolley_position", f"must be in the travel range [{x_min:g}, {x_max:g}] m, got {x0:g}"
+        )
     values = dict(parameter_values(model, scenario))
     for name, value in (parameters or {}).items():
         if name not in values:
@@ -233,7 +248,9 @@ def _matrices(c: _Compiled, q0: np.ndarray, p: list[float]) -> _Matrices:
     )
 
 
-def _apply_drives(model: str, scenario: Scenario, c: _Compiled, mats: _Matrices, condition: DriveCondition) -> list[int]:
+def _apply_drives(
+    model: str, scenario: Scenario, c: _Compiled, mats: _Matrices, condition: DriveCondition
+) -> list[int]:
     """Add each servo-held drive's position-loop spring and speed-loop damper to ``mats``
     (as parts ``drive x (servo)``, …); returns the indices of the locked drive coordinates."""
     gains = _drive_gains(scenario)
@@ -270,7 +287,14 @@ class _OutputRows:
     a: list[np.ndarray] = field(default_factory=list)
     u: list[np.ndarray] = field(default_factory=list)
 
-    def add(self, name: str, d: np.ndarray | None = None, v: np.ndarray | None = None, a: np.ndarray | None = None, u: np.ndarray | None = None) -> None:
+    def add(
+        self,
+        name: str,
+        d: np.ndarray | None = None,
+        v: np.ndarray | None = None,
+        a: np.ndarray | None = None,
+        u: np.ndarray | None = None,
+    ) -> None:
         """One output; the rows not given are zero."""
         zero = np.zeros(self.n)
         self.names.append(name)
@@ -309,7 +333,9 @@ def _output_rows(c: _Compiled, q0: np.ndarray, p: list[float], keep: list[int], 
             rows.add(angle, d=unit_row(angle))
     if "deflection_left" in rows.names and "deflection_right" in rows.names:
         left, right = rows.names.index("deflection_left"), rows.names.index("deflection_right")
-        rows.add("deflection_at_trolley", d=0.5 * (rows.d[left] + rows.d[right]), u=0.5 * (rows.u[left] + rows.u[right]))
+        rows.add(
+            "deflection_at_trolley", d=0.5 * (rows.d[left] + rows.d[right]), u=0.5 * (rows.u[left] + rows.u[right])
+        )
     if "z" in coords:  # the trolley's vertical motion: what a rail or ground input drives first
         row = unit_row("z")
         rows.add("trolley_z", d=row)

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from ..motion.shapers import UNSHAPED, Shaper, convolve, ei, optimal, shaper
+from spreadsim.motion.shapers import UNSHAPED, Shaper, convolve, ei, optimal, shaper
 
 __all__ = ["drive_shaper", "drive_shapers", "design_modes", "fill_bands"]
 
@@ -27,13 +27,15 @@ def design_modes(scenario: Any, axis: str) -> list[tuple[str, float, float]]:
     out: list[tuple[str, float, float]] = []
     for k, mode in enumerate(d.shaper_modes):
         if mode == "sway":
-            from .linearize import linearize
-            from ..linear.modes import damped_modes
+            from spreadsim.linear.modes import damped_modes
+            from spreadsim.scenario import with_values
 
-            from ..scenario import with_values
+            from .linearize import linearize
 
             x = scenario.initial.x if axis == "x" else None
-            plain = with_values(scenario, {"drive.x.shaper": "none", "drive.y.shaper": "none"})  # the linear model needs no move
+            plain = with_values(
+                scenario, {"drive.x.shaper": "none", "drive.y.shaper": "none"}
+            )  # the linear model needs no move
             modes = damped_modes(linearize("rigid5", plain, trolley_position=x, drive_condition="servo"))
             label = f"sway {axis.upper()}"
             found = [i for i in modes.oscillatory if modes.labels[i] == label]
@@ -41,7 +43,7 @@ def design_modes(scenario: Any, axis: str) -> list[tuple[str, float, float]]:
                 raise ValueError(f"no {label!r} mode in the linear model to design the shaper on")
             f, zeta = float(modes.frequencies_hz[found[0]]), float(modes.damping_ratios[found[0]])
         else:
-            from ..slosh.equivalent import EquivalentSloshModel
+            from spreadsim.slosh.equivalent import EquivalentSloshModel
 
             model = EquivalentSloshModel.from_scenario(scenario, n_modes=1, axes=axis)
             f = model.modes[0].omega(scenario.environment.gravity, model.fill_height) / (2.0 * math.pi)
@@ -57,16 +59,21 @@ def fill_bands(scenario: Any, axis: str) -> list[tuple[float, float]]:
     """Per mode of ``shaper_modes``, the range of its frequency [Hz] over the fills of
     ``vibration.fill_levels`` (the hopper mass of each fill for the sway, the concrete
     depth for the slosh mode; an empty hopper is taken as 5 % of the fill)."""
-    from ..hopper import hopper_mass_at_fill
-    from ..scenario import with_values
+    from spreadsim.hopper import hopper_mass_at_fill
+    from spreadsim.scenario import with_values
 
     geo = scenario.machine.hopper.geometry
     fills = scenario.vibration.fill_levels or [1.0]
     per_fill = []
     for fill in fills:
-        other = with_values(scenario, {"machine.hopper.mass": hopper_mass_at_fill(scenario, fill),
-                                       "machine.hopper.geometry.fill_height": max(fill, 0.05) * geo.fill_height,
-                                       f"drive.{axis}.shaper_frequency": 0.0})
+        other = with_values(
+            scenario,
+            {
+                "machine.hopper.mass": hopper_mass_at_fill(scenario, fill),
+                "machine.hopper.geometry.fill_height": max(fill, 0.05) * geo.fill_height,
+                f"drive.{axis}.shaper_frequency": 0.0,
+            },
+        )
         per_fill.append([f for _m, f, _z in design_modes(other, axis)])
     freqs = np.array(per_fill)
     return [(float(freqs[:, k].min()), float(freqs[:, k].max())) for k in range(freqs.shape[1])]
@@ -92,7 +99,11 @@ def drive_shaper(scenario: Any, axis: str) -> Shaper:
             s = shaper(d.shaper, f, zeta)
         result = s if result is None else convolve(result, s)
     assert result is not None
-    return Shaper(d.shaper if len(d.shaper_modes) == 1 else f"{d.shaper} ({'+'.join(d.shaper_modes)})", result.times, result.amplitudes)
+    return Shaper(
+        d.shaper if len(d.shaper_modes) == 1 else f"{d.shaper} ({'+'.join(d.shaper_modes)})",
+        result.times,
+        result.amplitudes,
+    )
 
 
 def drive_shapers(scenario: Any) -> dict[str, Shaper]:

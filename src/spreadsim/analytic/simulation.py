@@ -17,18 +17,28 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from ..codegen.numba_backend import compiled_model
-from ..errors import SimulationError
-from ..motion.profile import MAX_IMPULSES, jerk_time, move_corners, move_phases
+from spreadsim.codegen.numba_backend import compiled_model
+from spreadsim.errors import SimulationError
+from spreadsim.motion.profile import MAX_IMPULSES, jerk_time, move_corners, move_phases
+from spreadsim.motion.shapers import UNSHAPED, Shaper
+from spreadsim.results import csv_column, provenance, write_csv, write_netcdf, write_summary
+from spreadsim.scenario import Drive, Scenario
+from spreadsim.symbolic.models import MODELS, build_model, parameter_values
+
 from .drive import feed_masses, loop_gains
 from .shaping import drive_shapers
-from ..motion.shapers import UNSHAPED, Shaper
-from ..results import csv_column, provenance, write_csv, write_netcdf, write_summary
-from ..scenario import Drive, Scenario
-from ..symbolic.models import MODELS, build_model, parameter_values
 
-__all__ = ["SimulationResults", "NumericInputs", "numeric_inputs", "simulate", "simulate_batch", "move_end_time",
-           "simulation_metrics", "STATUS_TEXT", "ENERGY_DRIFT_LIMIT"]
+__all__ = [
+    "SimulationResults",
+    "NumericInputs",
+    "numeric_inputs",
+    "simulate",
+    "simulate_batch",
+    "move_end_time",
+    "simulation_metrics",
+    "STATUS_TEXT",
+    "ENERGY_DRIFT_LIMIT",
+]
 
 #: what each status code of the compiled kernel (:mod:`spreadsim.codegen.kernel_template`) means
 STATUS_TEXT = {
@@ -101,7 +111,10 @@ def _move_duration(d: Drive, shaper: Shaper = UNSHAPED) -> float:
 def _drive_breaks(d: Drive, shaper: Shaper = UNSHAPED) -> list[float]:
     """Times where the drive's command changes slope (the step size is clamped there)."""
     if d.mode == "velocity" and d.distance != 0.0:
-        return [d.start_time + c for c in move_corners(d.distance, d.v_max, d.a_max, shaper.times, jerk_time(d.a_max, d.j_max))]
+        return [
+            d.start_time + c
+            for c in move_corners(d.distance, d.v_max, d.a_max, shaper.times, jerk_time(d.a_max, d.j_max))
+        ]
     if d.mode == "force":
         if d.force_table:
             return [row[0] for row in d.force_table]
@@ -140,7 +153,15 @@ def _drive_row(d: Drive, start: float, feed_mass: float, resistance: float, shap
 def _initial_state(model: str, scenario: Scenario, values: dict[str, float]) -> np.ndarray:
     ini = scenario.initial
     l_static = scenario.machine.hopper.length
-    q = {"x": ini.x, "y": ini.y, "l": l_static + ini.l_offset, "theta_x": ini.theta_x, "theta_y": ini.theta_y, "z": 0.0, "theta_M": 0.0}
+    q = {
+        "x": ini.x,
+        "y": ini.y,
+        "l": l_static + ini.l_offset,
+        "theta_x": ini.theta_x,
+        "theta_y": ini.theta_y,
+        "z": 0.0,
+        "theta_M": 0.0,
+    }
     if model == "flex7" and ini.settle:
         k = 3.0 * values["EI"] * values["r"] / (ini.x**2 * (values["r"] - ini.x) ** 2)
         q["z"] = -(values["M"] + values["m"]) * values["g"] / (2.0 * k)
@@ -175,7 +196,14 @@ def numeric_inputs(model: str, scenario: Scenario) -> NumericInputs:
     x_min, x_max = scenario.travel_range
     limits = np.array([x_min, x_max, 0.0, mach.frame.rail_length])
     sim = scenario.simulation
-    breaks = sorted({t for axis in ("x", "y") for t in _drive_breaks(getattr(scenario.drive, axis), shapers[axis]) if 0.0 < t < sim.t_end})
+    breaks = sorted(
+        {
+            t
+            for axis in ("x", "y")
+            for t in _drive_breaks(getattr(scenario.drive, axis), shapers[axis])
+            if 0.0 < t < sim.t_end
+        }
+    )
     n_out = int(math.floor(sim.t_end / sim.output_dt + 1e-9)) + 1
     t_out = np.arange(n_out) * sim.output_dt
     if t_out[-1] < sim.t_end - 1e-12:
@@ -273,7 +301,12 @@ def simulation_metrics(
         "peak_theta_y_rad": float(peak_theta_y),
         "peak_sway_x_m": hopper_length * math.sin(peak_theta_x),
     }
-    residual_keys = ("residual_theta_x_rad", "residual_theta_y_rad", "residual_sway_amplitude_rad", "residual_sway_amplitude_m")
+    residual_keys = (
+        "residual_theta_x_rad",
+        "residual_theta_y_rad",
+        "residual_sway_amplitude_rad",
+        "residual_sway_amplitude_m",
+    )
     if move_end < t_end:
         amplitude = max(float(residual_theta_x), float(residual_theta_y))
         residual = (float(residual_theta_x), float(residual_theta_y), amplitude, hopper_length * math.sin(amplitude))
@@ -285,7 +318,9 @@ def simulation_metrics(
     return metrics
 
 
-def _summary(model: str, scenario: Scenario, inputs: NumericInputs, ds: xr.Dataset, stats: np.ndarray, wall: float) -> dict[str, Any]:
+def _summary(
+    model: str, scenario: Scenario, inputs: NumericInputs, ds: xr.Dataset, stats: np.ndarray, wall: float
+) -> dict[str, Any]:
     t = ds["t"].values
     after = t >= inputs.move_end
     tx, ty = np.abs(ds["theta_x"].values), np.abs(ds["theta_y"].values)
@@ -303,8 +338,13 @@ def _summary(model: str, scenario: Scenario, inputs: NumericInputs, ds: xr.Datas
         "t_end_s": float(t[-1]),
         "move_end_s": inputs.move_end,
         **simulation_metrics(
-            l_static, float(t[-1]), inputs.move_end, float(tx.max()), float(ty.max()),
-            float(tx[after].max()) if after.any() else 0.0, float(ty[after].max()) if after.any() else 0.0,
+            l_static,
+            float(t[-1]),
+            inputs.move_end,
+            float(tx.max()),
+            float(ty.max()),
+            float(tx[after].max()) if after.any() else 0.0,
+            float(ty[after].max()) if after.any() else 0.0,
             float(np.abs(ds["z"].values).max()) if "z" in ds else None,
         ),
         "peak_f_x_N": float(np.abs(ds["f_x"].values).max()),
@@ -389,7 +429,9 @@ def simulate(model: str, scenario: Scenario) -> SimulationResults:
     ds = xr.Dataset(data, coords={"t": inputs.t_out})
     ds["t"].attrs.update(units="s", long_name="time")
     for n in ds.data_vars:
-        ds[n].attrs.update(units=_UNITS.get(str(n), ""), long_name=_long_name(str(n)))  # a new series without them: write_netcdf refuses it
+        ds[n].attrs.update(
+            units=_UNITS.get(str(n), ""), long_name=_long_name(str(n))
+        )  # a new series without them: write_netcdf refuses it
     ds.attrs.update(model=model, scenario_name=scenario.name, title=f"spreadsim {model} simulation")
     summary = _summary(model, scenario, inputs, ds, stats, wall)
     ds.attrs["scenario_hash"] = summary["provenance"]["scenario_hash"]
@@ -456,6 +498,10 @@ def _energy_drift(energy: np.ndarray, kinetic_scale: float) -> float:
     :data:`ENERGY_DRIFT_LIMIT` fails the run (the integration is wrong, not the physics)."""
     drift = float(np.abs(energy - energy[0]).max() / kinetic_scale)
     if not np.isfinite(drift) or drift > ENERGY_DRIFT_LIMIT:
-        raise SimulationError(f"energy balance: an undamped, undriven run drifted by {drift:.3g} of its kinetic energy "
-                              f"(limit {ENERGY_DRIFT_LIMIT:g}); tighten simulation.rtol / simulation.atol", float("nan"), "energy drift")
+        raise SimulationError(
+            f"energy balance: an undamped, undriven run drifted by {drift:.3g} of its kinetic energy "
+            f"(limit {ENERGY_DRIFT_LIMIT:g}); tighten simulation.rtol / simulation.atol",
+            float("nan"),
+            "energy drift",
+        )
     return drift

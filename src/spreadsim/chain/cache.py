@@ -25,10 +25,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from .. import __version__, dependencies
-from ..artifacts import StageInputs
-from ..results import is_complete
-from ..scenario import Scenario, dotted_value
+from spreadsim import __version__, dependencies
+from spreadsim.artifacts import StageInputs
+from spreadsim.results import is_complete
+from spreadsim.scenario import Scenario, dotted_value
+
 from .registry import Stage
 
 __all__ = ["STAGE_META", "import_closure", "code_fingerprint", "stage_key", "stored_meta", "is_current", "versions"]
@@ -112,8 +113,16 @@ def _digest_or_none(path: str | Path) -> str | None:
         return None
 
 
-def stage_key(stage: Stage, scenario: Scenario, fast: bool, reads: Sequence[str], files: Sequence[str],
-              consumed: Sequence[str], inputs: StageInputs, code: str | None = None) -> str:
+def stage_key(
+    stage: Stage,
+    scenario: Scenario,
+    fast: bool,
+    reads: Sequence[str],
+    files: Sequence[str],
+    consumed: Sequence[str],
+    inputs: StageInputs,
+    code: str | None = None,
+) -> str:
     """Cache key of ``stage`` from what it used: the current values of the scenario keys
     ``reads``, the current content of ``files`` and of the artifacts ``consumed`` (from
     ``inputs``), ``fast``, the versions and the code fingerprint."""
@@ -122,8 +131,14 @@ def stage_key(stage: Stage, scenario: Scenario, fast: bool, reads: Sequence[str]
     for key in reads:
         value = dotted_value(data, key)
         values[key] = _ABSENT if value is None else value
-    artifacts = {name: (inputs.available[name].digest() if name in inputs.available and inputs.available[name].path.is_file() else None)
-                 for name in consumed}
+    artifacts = {
+        name: (
+            inputs.available[name].digest()
+            if name in inputs.available and inputs.available[name].path.is_file()
+            else None
+        )
+        for name in consumed
+    }
     payload = {
         "stage": stage.name,
         "target": stage.target,
@@ -150,7 +165,9 @@ def stored_meta(folder: Path) -> dict[str, Any] | None:
     return data if isinstance(data, dict) and {"key", "reads", "files", "consumed"} <= set(data) else None
 
 
-def is_current(stage: Stage, folder: Path, scenario: Scenario, fast: bool, inputs: StageInputs, code: str | None = None) -> bool:
+def is_current(
+    stage: Stage, folder: Path, scenario: Scenario, fast: bool, inputs: StageInputs, code: str | None = None
+) -> bool:
     """Whether ``folder`` holds a result of ``stage`` whose recorded inputs are unchanged
     (``code``: the stage's :func:`code_fingerprint`, if already known)."""
     meta = stored_meta(folder)
@@ -169,11 +186,25 @@ def _library_versions() -> tuple[tuple[str, str], ...]:
 
 def versions() -> dict[str, str]:
     """Versions of Python, spreadsim, the libraries of the chain and OpenFOAM."""
-    from importlib import metadata
     import platform
+    from importlib import metadata
 
     out = {"python": platform.python_version(), "spreadsim": __version__, "platform": platform.platform()}
-    for dist in ("numpy", "scipy", "sympy", "numba", "matplotlib", "xarray", "pydantic", "gmsh", "scikit-fem", "meshio", "foamlib", "exudyn", "control"):
+    for dist in (
+        "numpy",
+        "scipy",
+        "sympy",
+        "numba",
+        "matplotlib",
+        "xarray",
+        "pydantic",
+        "gmsh",
+        "scikit-fem",
+        "meshio",
+        "foamlib",
+        "exudyn",
+        "control",
+    ):
         try:
             out[dist] = metadata.version(dist)
         except metadata.PackageNotFoundError:

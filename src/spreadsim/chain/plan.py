@@ -13,11 +13,22 @@ from __future__ import annotations
 from collections.abc import Callable, Collection, Mapping, Sequence
 from dataclasses import dataclass
 
-from ..errors import SpreadsimError
+from spreadsim.errors import SpreadsimError
+
 from .registry import Stage
 
-__all__ = ["Selection", "Step", "order_stages", "select_stages", "stages_to_run", "next_step", "expected_times", "timing_key",
-           "DEFAULT_ESTIMATE_S", "USABLE"]
+__all__ = [
+    "Selection",
+    "Step",
+    "order_stages",
+    "select_stages",
+    "stages_to_run",
+    "next_step",
+    "expected_times",
+    "timing_key",
+    "DEFAULT_ESTIMATE_S",
+    "USABLE",
+]
 
 #: Expected wall time [s] of a stage that has neither a recorded time nor an estimate.
 DEFAULT_ESTIMATE_S = 30.0
@@ -200,7 +211,9 @@ def timing_key(name: str, fast: bool) -> str:
     return f"{name}:{'fast' if fast else 'full'}"
 
 
-def expected_times(chain: Sequence[Stage], will_run: Collection[str], timings: Mapping[str, float], fast: bool) -> dict[str, float]:
+def expected_times(
+    chain: Sequence[Stage], will_run: Collection[str], timings: Mapping[str, float], fast: bool
+) -> dict[str, float]:
     """Expected wall time [s] of each stage that will run, for the ETA.
 
     Parameters

@@ -57,7 +57,9 @@ class ProgressDisplay:
         Redraw in place; default: ``stream.isatty()``.
     """
 
-    def __init__(self, stream: TextIO, estimates: Mapping[str, float], tty: bool | None = None, interval: float = 15.0) -> None:
+    def __init__(
+        self, stream: TextIO, estimates: Mapping[str, float], tty: bool | None = None, interval: float = 15.0
+    ) -> None:
         self.stream = stream
         self.estimates = dict(estimates)
         self.tty = bool(stream.isatty()) if tty is None else tty

@@ -31,10 +31,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..artifacts import StageOptions
-from ..scenario import Scenario
+from spreadsim.artifacts import StageOptions
+from spreadsim.scenario import Scenario
 
 __all__ = ["Stage", "STAGES", "stage_by_name"]
+
 
 @dataclass(frozen=True)
 class Stage:
@@ -85,22 +86,65 @@ class Stage:
 
 
 STAGES: tuple[Stage, ...] = (
-    Stage("equations", "Euler-Lagrange equations of rigid5 and flex7, LaTeX and rendered (paper eqs. 9-18)",
-          "spreadsim.stages.equations:run_stage", estimate_s=(8, 8)),
-    Stage("simulate_rigid5", "5-DOF liquid-solid Lagrange model (paper eq. 9)", "spreadsim.stages.analytic:stage_rigid5",
-          estimate_s=(10, 10)),
-    Stage("simulate_flex7", "7-DOF rigid-flexible Lagrange model (paper §5)", "spreadsim.stages.analytic:stage_flex7",
-          estimate_s=(5, 5)),
-    Stage("slosh", "free-surface CFD of the concrete in the hopper (OpenFOAM interFoam, paper §7)", "spreadsim.stages.slosh:run_stage",
-          produces={"slosh_model": "slosh_model.json", "loads": "loads.csv", "summary": "summary.json", "netcdf": "slosh.nc"}, estimate_s=(20, 90)),
-    Stage("beam", "beam FE chain: hex mesh, modes, Craig-Bampton, open modal file (paper §8)", "spreadsim.stages.fem:run_stage",
-          produces={"modal_file": "beam_modal.npz"}, estimate_s=(10, 40)),
-    Stage("multibody", "flexible multibody model (exudyn): flexible beams, wheel-rail contacts, servo drives, concrete loads from the CFD (paper §8)",
-          "spreadsim.stages.multibody:run_stage", after=("beam",), uses=("slosh",), estimate_s=(15, 30)),
-    Stage("vibration", "natural frequencies, FRF, PSD, modal participation and energy of each model (paper Figs. 12-15)",
-          "spreadsim.stages.vibration:run_stage", after=("beam",), uses=("slosh",), estimate_s=(20, 30)),
-    Stage("plan", "input-shaped moves against the trapezoid on flex7, when the scenario names a shaper (docs/motion.md)",
-          "spreadsim.stages.plan:run_stage", estimate_s=(5, 5)),
+    Stage(
+        "equations",
+        "Euler-Lagrange equations of rigid5 and flex7, LaTeX and rendered (paper eqs. 9-18)",
+        "spreadsim.stages.equations:run_stage",
+        estimate_s=(8, 8),
+    ),
+    Stage(
+        "simulate_rigid5",
+        "5-DOF liquid-solid Lagrange model (paper eq. 9)",
+        "spreadsim.stages.analytic:stage_rigid5",
+        estimate_s=(10, 10),
+    ),
+    Stage(
+        "simulate_flex7",
+        "7-DOF rigid-flexible Lagrange model (paper §5)",
+        "spreadsim.stages.analytic:stage_flex7",
+        estimate_s=(5, 5),
+    ),
+    Stage(
+        "slosh",
+        "free-surface CFD of the concrete in the hopper (OpenFOAM interFoam, paper §7)",
+        "spreadsim.stages.slosh:run_stage",
+        produces={
+            "slosh_model": "slosh_model.json",
+            "loads": "loads.csv",
+            "summary": "summary.json",
+            "netcdf": "slosh.nc",
+        },
+        estimate_s=(20, 90),
+    ),
+    Stage(
+        "beam",
+        "beam FE chain: hex mesh, modes, Craig-Bampton, open modal file (paper §8)",
+        "spreadsim.stages.fem:run_stage",
+        produces={"modal_file": "beam_modal.npz"},
+        estimate_s=(10, 40),
+    ),
+    Stage(
+        "multibody",
+        "flexible multibody model (exudyn): flexible beams, wheel-rail contacts, servo drives, concrete loads from the CFD (paper §8)",
+        "spreadsim.stages.multibody:run_stage",
+        after=("beam",),
+        uses=("slosh",),
+        estimate_s=(15, 30),
+    ),
+    Stage(
+        "vibration",
+        "natural frequencies, FRF, PSD, modal participation and energy of each model (paper Figs. 12-15)",
+        "spreadsim.stages.vibration:run_stage",
+        after=("beam",),
+        uses=("slosh",),
+        estimate_s=(20, 30),
+    ),
+    Stage(
+        "plan",
+        "input-shaped moves against the trapezoid on flex7, when the scenario names a shaper (docs/motion.md)",
+        "spreadsim.stages.plan:run_stage",
+        estimate_s=(5, 5),
+    ),
 )
 
 

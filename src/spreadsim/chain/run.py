@@ -37,10 +37,18 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
-from ..artifacts import Artifact, StageInputs
-from ..errors import SpreadsimError, StageError
-from ..results import check_output_folder, clean_stale_partials, provenance, read_summary, to_jsonable, write_summary
-from ..scenario import Scenario, ScenarioError
+from spreadsim.artifacts import Artifact, StageInputs
+from spreadsim.errors import SpreadsimError, StageError
+from spreadsim.results import (
+    check_output_folder,
+    clean_stale_partials,
+    provenance,
+    read_summary,
+    to_jsonable,
+    write_summary,
+)
+from spreadsim.scenario import Scenario, ScenarioError
+
 from .cache import STAGE_META, code_fingerprint, import_closure, is_current, stage_key, stored_meta, versions
 from .plan import USABLE, Selection, expected_times, next_step, order_stages, select_stages, stages_to_run, timing_key
 from .progress import ProgressDisplay, format_seconds
@@ -179,8 +187,17 @@ def run_chain(
         return _run_locked(selection, scenario, out, fast, force, terminal, tty, write_report, quiet)
 
 
-def _run_locked(selection: Selection, scenario: Scenario, out: Path, fast: bool, force: bool, stream: TextIO,
-                tty: bool | None, write_report: ReportWriter | None, quiet: bool) -> ChainResult:
+def _run_locked(
+    selection: Selection,
+    scenario: Scenario,
+    out: Path,
+    fast: bool,
+    force: bool,
+    stream: TextIO,
+    tty: bool | None,
+    write_report: ReportWriter | None,
+    quiet: bool,
+) -> ChainResult:
     """The run, under the lock of ``out``: the stages, then the summary and the report,
     which are written however the stages ended."""
     t_chain = time.perf_counter()
@@ -188,8 +205,11 @@ def _run_locked(selection: Selection, scenario: Scenario, out: Path, fast: bool,
     codes = _prepare_folder(out, scenario, selection.chain, fast, started)
     will_run = stages_to_run(selection, force, _cache_probe(selection.chain, scenario, out, fast, codes))
     timings = _load_timings(out)
-    display = ProgressDisplay(io.StringIO() if quiet else stream, expected_times(selection.chain, will_run, timings, fast),
-                              tty=False if quiet else tty)  # quiet: no progress lines
+    display = ProgressDisplay(
+        io.StringIO() if quiet else stream,
+        expected_times(selection.chain, will_run, timings, fast),
+        tty=False if quiet else tty,
+    )  # quiet: no progress lines
     run = _ChainRun(selection, scenario, out, fast, force, codes, display, timings, len(will_run))
     error: StageError | None = None
     status = "complete"
@@ -208,7 +228,9 @@ def _run_locked(selection: Selection, scenario: Scenario, out: Path, fast: bool,
         display.close()
         run.record_not_run(status)
         wall = time.perf_counter() - t_chain
-        summary_path = _write_chain_summary(out, scenario, selection.chain, run.records, status, fast, started, wall, error)
+        summary_path = _write_chain_summary(
+            out, scenario, selection.chain, run.records, status, fast, started, wall, error
+        )
         report_path = _write_report_safely(write_report, out, stream) if write_report is not None else None
     result = ChainResult(out, status, run.records, wall, summary_path, report_path, error)
     if error is not None:
@@ -221,14 +243,17 @@ def _prepare_folder(out: Path, scenario: Scenario, chain: Sequence[Stage], fast:
     writing ``out``; the code fingerprint of each stage."""
     _clean_partials(out, [s.name for s in chain])
     codes = {stage.name: code_fingerprint(stage) for stage in chain}  # the source does not change during a run
-    (out / "scenario.json").write_text(json.dumps(scenario.to_dict(record=False), indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    (out / "scenario.json").write_text(
+        json.dumps(scenario.to_dict(record=False), indent=1, sort_keys=True) + "\n", encoding="utf-8"
+    )
     # until the chain ends, OUT says that a run is writing it (a killed run leaves this behind)
     _write_chain_summary(out, scenario, chain, [], "running", fast, started, 0.0, None)
     return codes
 
 
-def _cache_probe(chain: Sequence[Stage], scenario: Scenario, out: Path, fast: bool,
-                 codes: Mapping[str, str]) -> Callable[[Stage, frozenset[str]], bool]:
+def _cache_probe(
+    chain: Sequence[Stage], scenario: Scenario, out: Path, fast: bool, codes: Mapping[str, str]
+) -> Callable[[Stage, frozenset[str]], bool]:
     """The ``is_cached`` of :func:`~spreadsim.chain.plan.stages_to_run`: whether a stage's
     result is current with the artifacts now in the folders of the stages present."""
     offered: dict[str, dict[str, Artifact]] = {}
@@ -248,8 +273,18 @@ def _cache_probe(chain: Sequence[Stage], scenario: Scenario, out: Path, fast: bo
 class _ChainRun:
     """The stages of one run, one after the other, and what became of each."""
 
-    def __init__(self, selection: Selection, scenario: Scenario, out: Path, fast: bool, force: bool, codes: Mapping[str, str],
-                 display: ProgressDisplay, timings: dict[str, float], n_run: int) -> None:
+    def __init__(
+        self,
+        selection: Selection,
+        scenario: Scenario,
+        out: Path,
+        fast: bool,
+        force: bool,
+        codes: Mapping[str, str],
+        display: ProgressDisplay,
+        timings: dict[str, float],
+        n_run: int,
+    ) -> None:
         self.selection, self.scenario, self.out, self.fast, self.force = selection, scenario, out, fast, force
         self.codes, self.display, self.timings = codes, display, timings
         self.n_run, self.k_run = n_run, 0  # the first estimate of the stages to run, and how many did
@@ -292,7 +327,9 @@ class _ChainRun:
     def _reuse(self, stage: Stage, folder: Path, rec: StageRecord) -> None:
         meta = stored_meta(folder) or {}
         rec.key, rec.wall_time_s, rec.log = str(meta.get("key", "")), meta.get("wall_time_s"), meta.get("log")
-        self.display.message(f"[cached] {stage.name}: result reused ({folder}, computed in {format_seconds(rec.wall_time_s)})")
+        self.display.message(
+            f"[cached] {stage.name}: result reused ({folder}, computed in {format_seconds(rec.wall_time_s)})"
+        )
 
     def _run(self, stage: Stage, inputs: StageInputs, rec: StageRecord) -> None:
         self.k_run += 1
@@ -314,8 +351,15 @@ class _ChainRun:
         for stage in self.selection.chain:
             if stage.name not in {r.name for r in self.records}:
                 meta = stored_meta(self.out / stage.name)
-                self.records.append(StageRecord(stage.name, "not run", "", stage.description,
-                                                message=f"chain stopped ({status})" + ("; an earlier result is in its folder" if meta else "")))
+                self.records.append(
+                    StageRecord(
+                        stage.name,
+                        "not run",
+                        "",
+                        stage.description,
+                        message=f"chain stopped ({status})" + ("; an earlier result is in its folder" if meta else ""),
+                    )
+                )
 
 
 # --------------------------------------------------------------------------- the folder's files
@@ -327,8 +371,11 @@ def _inputs_for(stage: Stage, available: Mapping[str, Artifact]) -> StageInputs:
 
 def _artifacts_of(stage: Stage, folder: Path) -> dict[str, Artifact]:
     """The artifacts a finished ``stage`` result in ``folder`` offers (files that exist)."""
-    return {f"{stage.name}.{name}": Artifact(f"{stage.name}.{name}", folder / rel, f"stage {stage.name}")
-            for name, rel in stage.produces.items() if (folder / rel).is_file()}
+    return {
+        f"{stage.name}.{name}": Artifact(f"{stage.name}.{name}", folder / rel, f"stage {stage.name}")
+        for name, rel in stage.produces.items()
+        if (folder / rel).is_file()
+    }
 
 
 def _load_timings(out: Path) -> dict[str, float]:
@@ -344,8 +391,17 @@ def _clean_partials(out: Path, names: Sequence[str]) -> None:
         clean_stale_partials(out / name)
 
 
-def _write_chain_summary(out: Path, scenario: Scenario, chain: Sequence[Stage], records: Sequence[StageRecord],
-                         status: str, fast: bool, started: str, wall: float, error: StageError | None) -> Path:
+def _write_chain_summary(
+    out: Path,
+    scenario: Scenario,
+    chain: Sequence[Stage],
+    records: Sequence[StageRecord],
+    status: str,
+    fast: bool,
+    started: str,
+    wall: float,
+    error: StageError | None,
+) -> Path:
     merged: dict[str, Any] = {}
     current = {r.name for r in records if r.status in USABLE}
     for stage in chain:

@@ -25,12 +25,13 @@ from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn, TextIO
 
-from .. import __version__, dependencies
-from ..artifacts import StageInputs, StageOptions
-from ..errors import SpreadsimError, StageError
-from ..interrupts import handling_interrupts, interrupted
-from ..results import atomic_output_dir, folder_lock, provenance, write_summary
-from ..scenario import Scenario, ScenarioError
+from spreadsim import __version__, dependencies
+from spreadsim.artifacts import StageInputs, StageOptions
+from spreadsim.errors import SpreadsimError, StageError
+from spreadsim.interrupts import handling_interrupts, interrupted
+from spreadsim.results import atomic_output_dir, folder_lock, provenance, write_summary
+from spreadsim.scenario import Scenario, ScenarioError
+
 from .cache import STAGE_META, stage_key
 from .progress import ProgressDisplay, format_seconds
 from .registry import Stage
@@ -81,7 +82,9 @@ def locked_output(out: Path, stream: TextIO | None) -> Iterator[TextIO]:
         (out / "logs").mkdir(exist_ok=True)
         if stream is None:
             try:
-                own_stream = stream = open(os.dup(sys.stderr.fileno()), "w", buffering=1, encoding="utf-8", errors="replace")
+                own_stream = stream = open(
+                    os.dup(sys.stderr.fileno()), "w", buffering=1, encoding="utf-8", errors="replace"
+                )
             except (AttributeError, OSError, ValueError):  # no real file descriptor (e.g. captured)
                 stream = sys.stderr
         try:
@@ -143,7 +146,9 @@ class _LoggedProgress:
     """The progress sink of a running stage: the chain's progress display, and a line in
     the stage log at the start, every ``step`` of the total (10 %) or ``interval`` seconds, and at the end."""
 
-    def __init__(self, display: ProgressDisplay, log: TextIO | None = None, step: float = 0.1, interval: float = 30.0) -> None:
+    def __init__(
+        self, display: ProgressDisplay, log: TextIO | None = None, step: float = 0.1, interval: float = 30.0
+    ) -> None:
         self.display, self.log, self.step, self.interval = display, log, step, interval
         self._lock = threading.Lock()
         self._t0 = time.perf_counter()
@@ -157,16 +162,22 @@ class _LoggedProgress:
         frac = done / total if total > 0 else 0.0
         now = time.perf_counter()
         with self._lock:
-            if not (frac >= 1.0 > self._last_frac or frac - self._last_frac >= self.step or now - self._last_t >= self.interval):
+            if not (
+                frac >= 1.0 > self._last_frac
+                or frac - self._last_frac >= self.step
+                or now - self._last_t >= self.interval
+            ):
                 return
             self._last_frac, self._last_t = frac, now
             with contextlib.suppress(OSError, ValueError):
-                self.log.write(f"progress: {done:.4g} / {total:.4g} {unit} ({100 * frac:.0f} %), {format_seconds(now - self._t0)} elapsed\n")
+                self.log.write(
+                    f"progress: {done:.4g} / {total:.4g} {unit} ({100 * frac:.0f} %), {format_seconds(now - self._t0)} elapsed\n"
+                )
 
 
 def _log_outcome(log: TextIO, summary: Mapping[str, Any]) -> None:
     """The stage's checks and the values its fast mode changed, at the end of its log."""
-    from ..checks import verdict_counts
+    from spreadsim.checks import verdict_counts
 
     checks = [c for c in summary.get("checks") or [] if isinstance(c, dict)]
     if checks:
@@ -175,11 +186,17 @@ def _log_outcome(log: TextIO, summary: Mapping[str, Any]) -> None:
         for c in checks:
             ref = "" if c.get("reference") is None else f" against {c['reference']:.6g}"
             value = "–" if c.get("value") is None else f"{c['value']:.6g}"
-            log.write(f"  {c.get('verdict', 'info'):4s}  {c.get('quantity')}: {value}{ref} {c.get('unit', '')}".rstrip() + "\n")
+            log.write(
+                f"  {c.get('verdict', 'info'):4s}  {c.get('quantity')}: {value}{ref} {c.get('unit', '')}".rstrip()
+                + "\n"
+            )
     changes = summary.get("fast_changes") or {}
     if changes:
-        log.write("fast mode (--fast) used instead of the scenario's values: "
-                  + "; ".join(f"{k} {v[0]} -> {v[1]}" for k, v in changes.items()) + "\n")
+        log.write(
+            "fast mode (--fast) used instead of the scenario's values: "
+            + "; ".join(f"{k} {v[0]} -> {v[1]}" for k, v in changes.items())
+            + "\n"
+        )
 
 
 def log_tail(path: Path, lines: int = LOG_TAIL_LINES) -> str:
@@ -216,8 +233,17 @@ def _start_log(log_path: Path, stage: Stage, fast: bool, inputs: StageInputs) ->
 
 
 # --------------------------------------------------------------------------- one stage
-def run_stage(stage: Stage, scenario: Scenario, out: Path, fast: bool, inputs: StageInputs,
-              display: ProgressDisplay, label: str, rec: StageRecord, code: str) -> None:
+def run_stage(
+    stage: Stage,
+    scenario: Scenario,
+    out: Path,
+    fast: bool,
+    inputs: StageInputs,
+    display: ProgressDisplay,
+    label: str,
+    rec: StageRecord,
+    code: str,
+) -> None:
     """Run ``stage`` into ``out/<stage>/``, its output into ``out/logs/<stage>.log``.
 
     Parameters
@@ -267,8 +293,18 @@ def run_stage(stage: Stage, scenario: Scenario, out: Path, fast: bool, inputs: S
     _raise_failure(failure, stage, display, label, rec, log_path)
 
 
-def _run_captured(stage: Stage, scenario: Scenario, out: Path, fast: bool, inputs: StageInputs, display: ProgressDisplay,
-                  rec: StageRecord, code: str, log_path: Path, t0: float) -> Exception | None:
+def _run_captured(
+    stage: Stage,
+    scenario: Scenario,
+    out: Path,
+    fast: bool,
+    inputs: StageInputs,
+    display: ProgressDisplay,
+    rec: StageRecord,
+    code: str,
+    log_path: Path,
+    t0: float,
+) -> Exception | None:
     """Run the stage with its output in its log; the error it failed with, if any (its
     traceback goes to the log, where the tail shown on the terminal comes from)."""
     with _capture_output(log_path) as log:
@@ -283,8 +319,18 @@ def _run_captured(stage: Stage, scenario: Scenario, out: Path, fast: bool, input
     return None
 
 
-def _write_result(stage: Stage, scenario: Scenario, out: Path, fast: bool, inputs: StageInputs, options: StageOptions,
-                  rec: StageRecord, code: str, log: TextIO, t0: float) -> None:
+def _write_result(
+    stage: Stage,
+    scenario: Scenario,
+    out: Path,
+    fast: bool,
+    inputs: StageInputs,
+    options: StageOptions,
+    rec: StageRecord,
+    code: str,
+    log: TextIO,
+    t0: float,
+) -> None:
     """Call the stage function into a temporary folder that becomes ``out/<stage>/`` with
     its summary and cache record (:data:`~spreadsim.chain.cache.STAGE_META`) only if all
     of it was written."""
@@ -297,20 +343,32 @@ def _write_result(stage: Stage, scenario: Scenario, out: Path, fast: bool, input
         summary = dict(summary)
         summary.setdefault("provenance", provenance(scenario, stage=stage.name))
         summary["wall_time_s"] = time.perf_counter() - t0  # the whole stage: the one wall time of its summary
-        summary["inputs"] = {name: {"from": inputs.origin(name), "sha256": digest} for name, digest in sorted(inputs.used.items())}
+        summary["inputs"] = {
+            name: {"from": inputs.origin(name), "sha256": digest} for name, digest in sorted(inputs.used.items())
+        }
         write_summary(folder, summary)
         _log_outcome(log, summary)
         log.write(f"finished in {summary['wall_time_s']:.2f} s\n")
         reads, files, consumed = used.minimal_keys(), sorted(used.files), sorted(inputs.used)
         rec.key = stage_key(stage, scenario, fast, reads, files, consumed, inputs, code)
-        meta = {"stage": stage.name, "key": rec.key, "fast": fast, "wall_time_s": time.perf_counter() - t0,
-                "finished_utc": _utc_now(),
-                "log": f"logs/{stage.name}.log", "code": code, "reads": reads, "files": used.files,
-                "consumed": {n: inputs.used[n] for n in consumed}}
+        meta = {
+            "stage": stage.name,
+            "key": rec.key,
+            "fast": fast,
+            "wall_time_s": time.perf_counter() - t0,
+            "finished_utc": _utc_now(),
+            "log": f"logs/{stage.name}.log",
+            "code": code,
+            "reads": reads,
+            "files": used.files,
+            "consumed": {n: inputs.used[n] for n in consumed},
+        }
         (folder / STAGE_META).write_text(json.dumps(meta, indent=1, sort_keys=True) + "\n", encoding="utf-8")
 
 
-def _raise_failure(failure: Exception, stage: Stage, display: ProgressDisplay, label: str, rec: StageRecord, log_path: Path) -> NoReturn:
+def _raise_failure(
+    failure: Exception, stage: Stage, display: ProgressDisplay, label: str, rec: StageRecord, log_path: Path
+) -> NoReturn:
     """Record the failure, end the progress line with it and raise it as the chain's error:
     a bad input as the :class:`ScenarioError` it is (exit code 2), anything else as a
     :class:`StageError` with the tail of the stage log."""

@@ -24,8 +24,9 @@ import numba
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
 
-from ..symbolic import lagrange, models
-from ..motion import profile
+from spreadsim.motion import profile
+from spreadsim.symbolic import lagrange, models
+
 from . import kernel_template
 
 __all__ = ["cache_dir", "compiled_model", "generate_source"]
@@ -112,7 +113,11 @@ def _mass_forcing_body(eom: lagrange.EquationsOfMotion, printer: _Printer) -> li
     """Body of ``mass_forcing``: unpack ``s``, ``p``, ``u``; the upper triangle of ``M`` and ``f`` by CSE; ``M``'s lower triangle mirrored."""
     model = eom.model
     n = len(model.coordinates)
-    unpack = _assignments(list(model.coordinates) + list(model.speeds), "s") + _assignments(list(model.parameters), "p") + _assignments(list(model.inputs), "u")
+    unpack = (
+        _assignments(list(model.coordinates) + list(model.speeds), "s")
+        + _assignments(list(model.parameters), "p")
+        + _assignments(list(model.inputs), "u")
+    )
     targets = [f"Mo[{i}, {j}]" for i in range(n) for j in range(i, n)] + [f"fo[{i}]" for i in range(n)]
     exprs = [eom.mass_matrix[i, j] for i in range(n) for j in range(i, n)] + [eom.forcing[i] for i in range(n)]
     symmetric = [f"    Mo[{j}, {i}] = Mo[{i}, {j}]" for i in range(n) for j in range(i + 1, n)]
@@ -126,8 +131,14 @@ def _state_functions(model: lagrange.LagrangeModel, extra_names: list[str], prin
     lines = ["@njit(cache=True)", "def energies(s, p):", '    """Kinetic and potential energy (T, V) [J]."""']
     lines += unpack + _cse_lines(printer, [model.T, model.V], ["T", "V"])
     lines += ["    return T, V", "", ""]
-    lines += ["@njit(cache=True)", "def extra_outputs(s, p, out):", '    """Fill out with the EXTRA_OUTPUT_NAMES quantities."""']
-    lines += unpack + _cse_lines(printer, [model.extra_outputs[k] for k in extra_names], [f"out[{i}]" for i in range(len(extra_names))])
+    lines += [
+        "@njit(cache=True)",
+        "def extra_outputs(s, p, out):",
+        '    """Fill out with the EXTRA_OUTPUT_NAMES quantities."""',
+    ]
+    lines += unpack + _cse_lines(
+        printer, [model.extra_outputs[k] for k in extra_names], [f"out[{i}]" for i in range(len(extra_names))]
+    )
     lines += ["", ""]
     # hopper centroid acceleration a = J q_ddot + (d(J q_dot)/dq) q_dot
     hopper = sp.Matrix([model.extra_outputs[f"hopper_{c}"] for c in "xyz"])
@@ -135,7 +146,11 @@ def _state_functions(model: lagrange.LagrangeModel, extra_names: list[str], prin
     qdd = [sp.Symbol(f"{qi.name}_ddot") for qi in q]
     vel = jac * sp.Matrix(u)
     acc = jac * sp.Matrix(qdd) + vel.jacobian(sp.Matrix(q)) * sp.Matrix(u)
-    lines += ["@njit(cache=True)", "def hopper_acceleration(s, qdd, p, out):", '    """Acceleration of the hopper centroid [m/s^2] from the state and q_ddot."""']
+    lines += [
+        "@njit(cache=True)",
+        "def hopper_acceleration(s, qdd, p, out):",
+        '    """Acceleration of the hopper centroid [m/s^2] from the state and q_ddot."""',
+    ]
     lines += unpack + _assignments(qdd, "qdd") + _cse_lines(printer, list(acc), [f"out[{i}]" for i in range(3)])
     lines += ["", ""]
     return lines
@@ -143,7 +158,7 @@ def _state_functions(model: lagrange.LagrangeModel, extra_names: list[str], prin
 
 def _series_functions(n_extra: int) -> list[str]:
     """``hopper_acceleration_series``, ``energy_series`` and ``extra_series``: the state functions over an output grid."""
-    return f'''@njit(cache=True)
+    return f"""@njit(cache=True)
 def hopper_acceleration_series(s_out, rates, p):
     n_out = s_out.shape[0]
     a = np.empty((n_out, 3))
@@ -171,7 +186,7 @@ def extra_series(s_out, p):
         extra_outputs(s_out[j], p, e[j])
     return e
 
-'''.split("\n")
+""".split("\n")
 
 
 def generate_source(name: str) -> str:
@@ -183,8 +198,13 @@ def generate_source(name: str) -> str:
     extra_names = list(model.extra_outputs)
     lines = [_module_header(name, model, names, extra_names)] + _mass_forcing_body(eom, printer) + ["", ""]
     lines += _state_functions(model, extra_names, printer) + _series_functions(len(extra_names))
-    return ("\n".join(lines) + "\n# ---- move profile (spreadsim.motion.profile) ----\n" + inspect.getsource(profile)
-            + "\n# ---- integrator kernel (spreadsim.codegen.kernel_template) ----\n" + inspect.getsource(kernel_template))
+    return (
+        "\n".join(lines)
+        + "\n# ---- move profile (spreadsim.motion.profile) ----\n"
+        + inspect.getsource(profile)
+        + "\n# ---- integrator kernel (spreadsim.codegen.kernel_template) ----\n"
+        + inspect.getsource(kernel_template)
+    )
 
 
 _LOADED: dict[str, ModuleType] = {}

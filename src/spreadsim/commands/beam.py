@@ -6,21 +6,38 @@ import argparse
 import math
 from pathlib import Path
 
-from ..cli import (add_command, add_output_arguments, add_plots_argument, add_scenario_arguments, add_verbosity_arguments, output_folder,
-                   scenario_from_args)
-from ..results import write_summary
-from ..scenario import ScenarioError
+from spreadsim.cli import (
+    add_command,
+    add_output_arguments,
+    add_plots_argument,
+    add_scenario_arguments,
+    add_verbosity_arguments,
+    output_folder,
+    scenario_from_args,
+)
+from spreadsim.results import write_summary
+from spreadsim.scenario import ScenarioError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(
-        sub, "beam", help="hex mesh, modes, Craig-Bampton reduction and open modal file of a cart beam",
+        sub,
+        "beam",
+        help="hex mesh, modes, Craig-Bampton reduction and open modal file of a cart beam",
         description="Mesh the cart beam (I-beam + guide rail + rack) with HexS2 solids, compute its modes, "
-                    "reduce it (Craig-Bampton) and write OUT/beam_modal.npz (the modal file of the multibody model, "
-                    "docs/modal-file.md), VTU files for ParaView, figures and OUT/summary.json.",
-        examples=[("spreadsim beam paper -o beam --fast", "coarse mesh, a first look (seconds)"),
-                  ("spreadsim beam paper -o beam --moving-load 0.5", "also the trolley crossing at 0.5 m/s (dynamic amplification)"),
-                  ("spreadsim beam paper -o beam --set machine.beams.section.height=0.6 --no-plots", "a deeper section, data files only")],
+        "reduce it (Craig-Bampton) and write OUT/beam_modal.npz (the modal file of the multibody model, "
+        "docs/modal-file.md), VTU files for ParaView, figures and OUT/summary.json.",
+        examples=[
+            ("spreadsim beam paper -o beam --fast", "coarse mesh, a first look (seconds)"),
+            (
+                "spreadsim beam paper -o beam --moving-load 0.5",
+                "also the trolley crossing at 0.5 m/s (dynamic amplification)",
+            ),
+            (
+                "spreadsim beam paper -o beam --set machine.beams.section.height=0.6 --no-plots",
+                "a deeper section, data files only",
+            ),
+        ],
     )
     add_scenario_arguments(p)
     add_output_arguments(p)
@@ -42,7 +59,7 @@ def _run(args: argparse.Namespace) -> int:
     speed = args.moving_load
     if speed is not None and not (math.isfinite(speed) and speed > 0):
         raise ScenarioError("--moving-load", f"speed must be a finite number > 0 m/s (got {speed!r})")
-    from ..stages.fem import analyse_beam, write_beam_outputs
+    from spreadsim.stages.fem import analyse_beam, write_beam_outputs
 
     out = Path(args.output)
     with output_folder(args, "beam") as folder:

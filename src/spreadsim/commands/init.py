@@ -5,21 +5,25 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..errors import UsageError
-from ..scenario import default_scenario_text
+from spreadsim.errors import UsageError
+from spreadsim.scenario import default_scenario_text
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from ..cli import add_command
+    from spreadsim.cli import add_command
 
     p = add_command(
-        sub, "init", help="write the paper's spreader scenario (commented TOML) into DIR",
+        sub,
+        "init",
+        help="write the paper's spreader scenario (commented TOML) into DIR",
         description="Write the scenario of the paper's concrete spreader as a TOML file, every value with a comment "
-                    "giving its meaning and SI unit. Edit it and pass it as SCENARIO to the other commands "
-                    "(docs/scenario.md describes every key).",
-        examples=[("spreadsim init my_project", "write my_project/scenario.toml"),
-                  ("spreadsim init my_project --name long_beam.toml", "a second scenario beside it"),
-                  ("spreadsim run my_project/scenario.toml -o my_project/out --fast", "then run the chain on it")],
+        "giving its meaning and SI unit. Edit it and pass it as SCENARIO to the other commands "
+        "(docs/scenario.md describes every key).",
+        examples=[
+            ("spreadsim init my_project", "write my_project/scenario.toml"),
+            ("spreadsim init my_project --name long_beam.toml", "a second scenario beside it"),
+            ("spreadsim run my_project/scenario.toml -o my_project/out --fast", "then run the chain on it"),
+        ],
     )
     p.add_argument("directory", metavar="DIR", help="folder of the scenario file (made if it does not exist)")
     p.add_argument("--name", default="scenario.toml", help="file name inside DIR (default scenario.toml)")

@@ -6,8 +6,7 @@ import argparse
 import json
 import math
 
-from ..scenario import ScenarioError
-
+from spreadsim.scenario import ScenarioError
 
 #: Spread diameters [m] the slump-flow test measures: from the cone's own 200 mm base to
 #: beyond the widest self-compacting concrete (~850 mm, EN 206 class SF3).
@@ -15,18 +14,28 @@ SLUMP_FLOW_RANGE = (0.2, 1.5)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from ..cli import add_command
+    from spreadsim.cli import add_command
 
     p = add_command(
-        sub, "rheology", help="yield stress from the slump-flow diameter (Roussel & Coussot 2005)",
+        sub,
+        "rheology",
+        help="yield stress from the slump-flow diameter (Roussel & Coussot 2005)",
         description="Estimate the yield stress of fresh concrete from the final spread diameter of a slump-flow test "
-                    "(EN 12350-8) with Roussel & Coussot's thin-layer formula tau0 = 225 rho g V^2 / (128 pi^2 R^5), "
-                    "and print the --set options that give it to the CFD (Bingham concrete).",
-        examples=[("spreadsim rheology --slump-flow 650", "a 650 mm spread (values above 5 are millimetres)"),
-                  ("spreadsim rheology --slump-flow 0.7 --density 2300 --json", "as JSON, for a script")],
+        "(EN 12350-8) with Roussel & Coussot's thin-layer formula tau0 = 225 rho g V^2 / (128 pi^2 R^5), "
+        "and print the --set options that give it to the CFD (Bingham concrete).",
+        examples=[
+            ("spreadsim rheology --slump-flow 650", "a 650 mm spread (values above 5 are millimetres)"),
+            ("spreadsim rheology --slump-flow 0.7 --density 2300 --json", "as JSON, for a script"),
+        ],
     )
-    p.add_argument("--slump-flow", dest="slump_flow", type=float, required=True, metavar="D",
-                   help="final spread diameter [m] (values > 5 are read as mm)")
+    p.add_argument(
+        "--slump-flow",
+        dest="slump_flow",
+        type=float,
+        required=True,
+        metavar="D",
+        help="final spread diameter [m] (values > 5 are read as mm)",
+    )
     p.add_argument("--density", type=float, default=2400.0, help="concrete density [kg/m^3] (default 2400)")
     p.add_argument("--volume", type=float, default=None, help="sample volume [m^3] (default: Abrams cone, 5.5 L)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -34,7 +43,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..slosh.rheology import ABRAMS_CONE_VOLUME, yield_stress_from_slump_flow
+    from spreadsim.slosh.rheology import ABRAMS_CONE_VOLUME, yield_stress_from_slump_flow
 
     d = args.slump_flow
     if not math.isfinite(d) or d <= 0:
@@ -43,8 +52,11 @@ def _run(args: argparse.Namespace) -> int:
         d = d / 1000.0
     lo, hi = SLUMP_FLOW_RANGE
     if not lo <= d <= hi:
-        raise ScenarioError("--slump-flow", f"{1000 * d:.4g} mm is outside the slump-flow test's range {1000 * lo:g}-{1000 * hi:g} mm "
-                            "(EN 12350-8; the spread must be thin against its diameter for Roussel & Coussot's formula)")
+        raise ScenarioError(
+            "--slump-flow",
+            f"{1000 * d:.4g} mm is outside the slump-flow test's range {1000 * lo:g}-{1000 * hi:g} mm "
+            "(EN 12350-8; the spread must be thin against its diameter for Roussel & Coussot's formula)",
+        )
     if not math.isfinite(args.density) or not 500.0 <= args.density <= 5000.0:
         raise ScenarioError("--density", f"must be a concrete density in [500, 5000] kg/m^3 (got {args.density:g})")
     volume = ABRAMS_CONE_VOLUME if args.volume is None else args.volume
@@ -55,7 +67,9 @@ def _run(args: argparse.Namespace) -> int:
         print(json.dumps(cal.as_dict(), indent=2))
     else:
         print(f"slump flow D = {1000 * d:.0f} mm, rho = {args.density:g} kg/m^3, volume = {1000 * volume:.2f} L")
-        print(f"yield stress tau0 = {cal.yield_stress:.1f} Pa   (Roussel & Coussot 2005: tau0 = 225 rho g V^2 / (128 pi^2 R^5))")
+        print(
+            f"yield stress tau0 = {cal.yield_stress:.1f} Pa   (Roussel & Coussot 2005: tau0 = 225 rho g V^2 / (128 pi^2 R^5))"
+        )
         print(f"mean final thickness {1000 * cal.mean_thickness:.1f} mm, h/R = {cal.aspect_ratio:.3f}: {cal.note}")
-        print(f"use: --set concrete.rheology=\"bingham\" --set concrete.yield_stress={cal.yield_stress:.1f}")
+        print(f'use: --set concrete.rheology="bingham" --set concrete.yield_stress={cal.yield_stress:.1f}')
     return 0

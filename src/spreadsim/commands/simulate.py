@@ -4,21 +4,35 @@ from __future__ import annotations
 
 import argparse
 
-from ..cli import (add_command, add_output_arguments, add_plots_argument, add_scenario_arguments, add_verbosity_arguments, output_folder,
-                   scenario_from_args)
-from ..model_names import ANALYTIC_MODELS as MODELS
+from spreadsim.cli import (
+    add_command,
+    add_output_arguments,
+    add_plots_argument,
+    add_scenario_arguments,
+    add_verbosity_arguments,
+    output_folder,
+    scenario_from_args,
+)
+from spreadsim.model_names import ANALYTIC_MODELS as MODELS
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = add_command(
-        sub, "simulate", help="simulate an analytic Lagrange model (rigid5 or flex7)",
+        sub,
+        "simulate",
+        help="simulate an analytic Lagrange model (rigid5 or flex7)",
         description="Integrate the equations of motion of an analytic model over simulation.t_end (compiled "
-                    "Dormand-Prince 5(4)) and write OUT/timeseries.nc and OUT/timeseries.csv (every state, drive "
-                    "force, energy and hopper position, with units), OUT/summary.json (peak and residual sway, "
-                    "solver statistics) and figures.",
-        examples=[("spreadsim simulate paper -o sim", "the rigid5 model of the paper's spreader"),
-                  ("spreadsim simulate paper --model flex7 -o sim7 --set drive.x.v_max=0.5", "the flexible-beam model, slower trolley"),
-                  ("spreadsim simulate my_scenario.toml --model flex7 -o sim7 --no-plots", "data files only")],
+        "Dormand-Prince 5(4)) and write OUT/timeseries.nc and OUT/timeseries.csv (every state, drive "
+        "force, energy and hopper position, with units), OUT/summary.json (peak and residual sway, "
+        "solver statistics) and figures.",
+        examples=[
+            ("spreadsim simulate paper -o sim", "the rigid5 model of the paper's spreader"),
+            (
+                "spreadsim simulate paper --model flex7 -o sim7 --set drive.x.v_max=0.5",
+                "the flexible-beam model, slower trolley",
+            ),
+            ("spreadsim simulate my_scenario.toml --model flex7 -o sim7 --no-plots", "data files only"),
+        ],
     )
     add_scenario_arguments(p)
     p.add_argument("--model", choices=MODELS, default="rigid5", help="analytic model (default rigid5)")
@@ -30,7 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..stages import analytic as sim
+    from spreadsim.stages import analytic as sim
 
     scenario = scenario_from_args(args)
     with output_folder(args, "simulate") as folder:

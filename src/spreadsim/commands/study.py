@@ -6,41 +6,67 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from ..errors import UsageError
-from ..results import folder_lock
+from spreadsim.errors import UsageError
+from spreadsim.results import folder_lock
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from ..cli import add_command, add_deprecated_flag, add_plots_argument, add_verbosity_arguments
+    from spreadsim.cli import add_command, add_deprecated_flag, add_plots_argument, add_verbosity_arguments
 
     p = add_command(
-        sub, "study", help="design study: DOE, sensitivity and optimization over design variables (dask)",
+        sub,
+        "study",
+        help="design study: DOE, sensitivity and optimization over design variables (dask)",
         description="Evaluate a stage (simulate, beam, multibody, vibration, ...) at many points of a design space "
-                    "described by a study file: a design of experiments, a Sobol or Morris sensitivity analysis, or an "
-                    "optimization (pymoo), in parallel on a dask cluster. Every finished point is stored in OUT, so an "
-                    "interrupted study continues with --resume. Writes OUT/results.parquet, results.csv, study.nc, "
-                    "OUT/summary.json and figures (docs/study.md).",
-        examples=[("spreadsim study examples/study_beam_section.toml -o study", "the example study on one worker per core"),
-                  ("spreadsim study examples/study_beam_section.toml -o study --resume", "continue an interrupted study"),
-                  ("spreadsim study my_study.toml -o study --scheduler tcp://10.0.0.5:8786 --set design.samples=64",
-                   "on an existing dask cluster, more samples")],
+        "described by a study file: a design of experiments, a Sobol or Morris sensitivity analysis, or an "
+        "optimization (pymoo), in parallel on a dask cluster. Every finished point is stored in OUT, so an "
+        "interrupted study continues with --resume. Writes OUT/results.parquet, results.csv, study.nc, "
+        "OUT/summary.json and figures (docs/study.md).",
+        examples=[
+            ("spreadsim study examples/study_beam_section.toml -o study", "the example study on one worker per core"),
+            ("spreadsim study examples/study_beam_section.toml -o study --resume", "continue an interrupted study"),
+            (
+                "spreadsim study my_study.toml -o study --scheduler tcp://10.0.0.5:8786 --set design.samples=64",
+                "on an existing dask cluster, more samples",
+            ),
+        ],
     )
     p.add_argument("study", metavar="STUDY", help="study TOML file (see docs/study.md)")
-    p.add_argument("-o", "--output", required=True, metavar="OUT", help="output folder (holds the resumable point store)")
-    p.add_argument("--scheduler", metavar="ADDR", default=None, help="address of an existing dask scheduler (default: a LocalCluster, one worker per core)")
-    p.add_argument("--workers", type=int, default=None, metavar="N", help="workers of the LocalCluster (default: one per core)")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a study-file value (dotted key, TOML value), repeatable; e.g. design.samples=8")
-    p.add_argument("--resume", action="store_true", help="continue the study in OUT, computing only the points not stored yet")
+    p.add_argument(
+        "-o", "--output", required=True, metavar="OUT", help="output folder (holds the resumable point store)"
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDR",
+        default=None,
+        help="address of an existing dask scheduler (default: a LocalCluster, one worker per core)",
+    )
+    p.add_argument(
+        "--workers", type=int, default=None, metavar="N", help="workers of the LocalCluster (default: one per core)"
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a study-file value (dotted key, TOML value), repeatable; e.g. design.samples=8",
+    )
+    p.add_argument(
+        "--resume", action="store_true", help="continue the study in OUT, computing only the points not stored yet"
+    )
     add_plots_argument(p, "figures")
     add_verbosity_arguments(p)
     add_deprecated_flag(p, "--no-progress", "--quiet", dest="quiet")
-    p.add_argument("--force", action="store_true", help="write into OUT even if it holds files of no study (they are kept)")
+    p.add_argument(
+        "--force", action="store_true", help="write into OUT even if it holds files of no study (they are kept)"
+    )
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..scenario import ScenarioError
-    from ..study import load_study
+    from spreadsim.scenario import ScenarioError
+    from spreadsim.study import load_study
 
     spec = load_study(args.study, args.overrides)
     if args.workers is not None and args.workers < 1:
@@ -50,13 +76,15 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _run_locked(args: argparse.Namespace, spec: Any) -> int:
-    from ..errors import SpreadsimError
-    from ..study import open_client, run_study, write_outputs
+    from spreadsim.errors import SpreadsimError
+    from spreadsim.study import open_client, run_study, write_outputs
 
     out = Path(args.output)
     if out.is_dir() and any(out.iterdir()) and not (out / "meta.json").is_file() and not args.force:
-        raise UsageError(f"-o {out}: {out.resolve()} holds files and is no spreadsim study folder; choose a new or empty folder, "
-                         "or add --force to write the study into it (other files are kept)")
+        raise UsageError(
+            f"-o {out}: {out.resolve()} holds files and is no spreadsim study folder; choose a new or empty folder, "
+            "or add --force to write the study into it (other files are kept)"
+        )
     if out.exists() and not out.is_dir():
         raise UsageError(f"-o {out}: {out.resolve()} is a file, not a folder")
     try:
@@ -68,11 +96,14 @@ def _run_locked(args: argparse.Namespace, spec: Any) -> int:
         import sys
 
         n = sum(1 for _ in (Path(args.output) / "points").glob("*.parquet"))
-        print(f"spreadsim: interrupted; {n} finished batches are stored in {args.output}, continue with --resume", file=sys.stderr)
+        print(
+            f"spreadsim: interrupted; {n} finished batches are stored in {args.output}, continue with --resume",
+            file=sys.stderr,
+        )
         return 130
     write_outputs(result, args.output)
     if not args.no_plots:
-        from ..plot.study import plot_study
+        from spreadsim.plot.study import plot_study
 
         plot_study(result, args.output)
     s = result.summary

@@ -12,8 +12,17 @@ import contextlib
 import logging
 from collections.abc import Callable, Iterator
 
-from ..cli import (add_command, add_output_arguments, add_plots_argument, add_scenario_arguments, add_verbosity_arguments, inputs_from_args,
-                   output_folder, message_printer, scenario_from_args)
+from spreadsim.cli import (
+    add_command,
+    add_output_arguments,
+    add_plots_argument,
+    add_scenario_arguments,
+    add_verbosity_arguments,
+    inputs_from_args,
+    message_printer,
+    output_folder,
+    scenario_from_args,
+)
 
 #: The loggers whose INFO records are the steps of the vibration analysis (the stage's and
 #: the analysis'); other modules' INFO records (the beam FE of the multibody model, the
@@ -23,7 +32,9 @@ STEP_LOGGERS = ("spreadsim.stages.vibration", "spreadsim.vibration")
 
 def _is_step(record: logging.LogRecord) -> bool:
     """Whether ``record`` is a step message of the analysis (INFO of :data:`STEP_LOGGERS`)."""
-    return record.levelno == logging.INFO and any(record.name == name or record.name.startswith(name + ".") for name in STEP_LOGGERS)
+    return record.levelno == logging.INFO and any(
+        record.name == name or record.name.startswith(name + ".") for name in STEP_LOGGERS
+    )
 
 
 class _StepPrinter(logging.Handler):
@@ -79,29 +90,47 @@ def _steps_on_terminal(args: argparse.Namespace) -> Iterator[None]:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from ..model_names import VIBRATION_MODELS
+    from spreadsim.model_names import VIBRATION_MODELS
 
     p = add_command(
-        sub, "vibration", help="linear vibration analysis: modes, FRF, PSD, participation, energy, state space",
+        sub,
+        "vibration",
+        help="linear vibration analysis: modes, FRF, PSD, participation, energy, state space",
         description="Linearize a model about its operating point and analyse it: damped and undamped modes with "
-                    "labels, effective masses and participation factors, frequency responses, the output PSD under a "
-                    "white input (checked against a simulated random response), modal energies, frequency maps over "
-                    "trolley position and fill level, and the state-space model. Writes OUT/vibration.nc, modes.csv, "
-                    "effective_mass.csv, modal_energy.csv, statespace.npz/.json, figures and OUT/summary.json "
-                    "(docs/vibration.md). Mode numbers are 1-based.",
-        examples=[("spreadsim vibration paper -o vib --fast", "the flex7 model, shorter random-response check"),
-                  ("spreadsim vibration paper --model rigid5 -o vib5 --set vibration.frf_output='theta_x'", "another model and output"),
-                  ("spreadsim vibration paper --model multibody -o vibmb --modal-file beam/beam_modal.npz", "the multibody model on a given modal file")],
+        "labels, effective masses and participation factors, frequency responses, the output PSD under a "
+        "white input (checked against a simulated random response), modal energies, frequency maps over "
+        "trolley position and fill level, and the state-space model. Writes OUT/vibration.nc, modes.csv, "
+        "effective_mass.csv, modal_energy.csv, statespace.npz/.json, figures and OUT/summary.json "
+        "(docs/vibration.md). Mode numbers are 1-based.",
+        examples=[
+            ("spreadsim vibration paper -o vib --fast", "the flex7 model, shorter random-response check"),
+            (
+                "spreadsim vibration paper --model rigid5 -o vib5 --set vibration.frf_output='theta_x'",
+                "another model and output",
+            ),
+            (
+                "spreadsim vibration paper --model multibody -o vibmb --modal-file beam/beam_modal.npz",
+                "the multibody model on a given modal file",
+            ),
+        ],
     )
     add_scenario_arguments(p)
     p.add_argument("--model", choices=VIBRATION_MODELS, default="flex7", help="model to linearize (default flex7)")
     add_output_arguments(p)
-    p.add_argument("--modal-file", metavar="FILE", default=None,
-                   help="beam modal file (beam_modal.npz of 'spreadsim beam') for --model multibody; "
-                        "without it (and multibody.modal_file) the beam FE is computed into OUT/beam")
-    p.add_argument("--slosh-model", metavar="FILE", default=None,
-                   help="calibrated slosh model (slosh_model.json of 'spreadsim slosh') for vibration.slosh_modes; "
-                        "without it slosh.rom_damping_ratio is used")
+    p.add_argument(
+        "--modal-file",
+        metavar="FILE",
+        default=None,
+        help="beam modal file (beam_modal.npz of 'spreadsim beam') for --model multibody; "
+        "without it (and multibody.modal_file) the beam FE is computed into OUT/beam",
+    )
+    p.add_argument(
+        "--slosh-model",
+        metavar="FILE",
+        default=None,
+        help="calibrated slosh model (slosh_model.json of 'spreadsim slosh') for vibration.slosh_modes; "
+        "without it slosh.rom_damping_ratio is used",
+    )
     p.add_argument("--fast", action="store_true", help="shorter random-response check and coarser maps")
     add_plots_argument(p, "PNG figures and the mode-shape files")
     add_verbosity_arguments(p)
@@ -109,18 +138,27 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..stages.vibration import vibration_results, write_vibration
+    from spreadsim.stages.vibration import vibration_results, write_vibration
 
     scenario = scenario_from_args(args)
-    inputs = inputs_from_args({"beam.modal_file": ("--modal-file", args.modal_file), "slosh.slosh_model": ("--slosh-model", args.slosh_model)})
+    inputs = inputs_from_args(
+        {"beam.modal_file": ("--modal-file", args.modal_file), "slosh.slosh_model": ("--slosh-model", args.slosh_model)}
+    )
     with output_folder(args, "vibration") as folder, _steps_on_terminal(args):
         results = vibration_results(args.model, scenario, fast=args.fast, inputs=inputs, folder=folder)
         summary = write_vibration(results, folder, scenario, plots=not args.no_plots)
     f_max = summary["frequency_range_hz"][1]
-    modes = ", ".join(f"{lab} {f:.3g} Hz" for lab, f in zip(summary["mode_labels"], summary["frequencies_hz"]) if f <= f_max)
+    modes = ", ".join(
+        f"{lab} {f:.3g} Hz" for lab, f in zip(summary["mode_labels"], summary["frequencies_hz"]) if f <= f_max
+    )
     peak = summary["frf_peak_magnitude"]
-    peak_text = (f"{peak:.3g} {summary['frf_peak_unit']}" if peak is not None
-                 else "unbounded (undamped mode; see notes in summary.json)")
-    print(f"{args.model}: {modes}; FRF {summary['frf_output']}/{summary['frf_input']} peak {peak_text} "
-          f"at {summary['frf_peak_frequency_hz']:.3g} Hz -> {args.output}")
+    peak_text = (
+        f"{peak:.3g} {summary['frf_peak_unit']}"
+        if peak is not None
+        else "unbounded (undamped mode; see notes in summary.json)"
+    )
+    print(
+        f"{args.model}: {modes}; FRF {summary['frf_output']}/{summary['frf_input']} peak {peak_text} "
+        f"at {summary['frf_peak_frequency_hz']:.3g} Hz -> {args.output}"
+    )
     return 0

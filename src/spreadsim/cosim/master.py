@@ -31,7 +31,6 @@ from typing import Any, Protocol
 import numpy as np
 import xarray as xr
 
-
 __all__ = ["SloshSlot", "MultibodySlot", "CouplingLog", "cosimulate", "hopper_frame", "MULTIBODY_STEPS_PER_MACRO_STEP"]
 
 
@@ -79,14 +78,41 @@ class CouplingLog:
         t = np.asarray(self.t)
         ds = xr.Dataset(
             {
-                "coupling_error": (("t",), np.asarray(self.error), {"units": "1", "long_name": "relative coupling error of the macro-step"}),
-                "coupling_iterations": (("t",), np.asarray(self.iterations), {"units": "1", "long_name": "coupling iterations of the macro-step"}),
-                "slosh_force": (("t", "axis"), np.asarray(self.force), {"units": "N", "long_name": "concrete load on the hopper"}),
-                "hopper_acceleration_mean": (("t", "axis"), np.asarray(self.acceleration),
-                                             {"units": "m/s^2", "long_name": "mean hopper acceleration over the macro-step"}),
-                "hopper_position": (("t", "axis"), np.asarray(self.hopper_position), {"units": "m", "long_name": "hopper centroid position"}),
-                "hopper_velocity": (("t", "axis"), np.asarray(self.hopper_velocity), {"units": "m/s", "long_name": "hopper centroid velocity"}),
-                "sway_angle": (("t", "angle"), np.asarray(self.sway).reshape(-1, 2), {"units": "rad", "long_name": "hopper sway angle"}),
+                "coupling_error": (
+                    ("t",),
+                    np.asarray(self.error),
+                    {"units": "1", "long_name": "relative coupling error of the macro-step"},
+                ),
+                "coupling_iterations": (
+                    ("t",),
+                    np.asarray(self.iterations),
+                    {"units": "1", "long_name": "coupling iterations of the macro-step"},
+                ),
+                "slosh_force": (
+                    ("t", "axis"),
+                    np.asarray(self.force),
+                    {"units": "N", "long_name": "concrete load on the hopper"},
+                ),
+                "hopper_acceleration_mean": (
+                    ("t", "axis"),
+                    np.asarray(self.acceleration),
+                    {"units": "m/s^2", "long_name": "mean hopper acceleration over the macro-step"},
+                ),
+                "hopper_position": (
+                    ("t", "axis"),
+                    np.asarray(self.hopper_position),
+                    {"units": "m", "long_name": "hopper centroid position"},
+                ),
+                "hopper_velocity": (
+                    ("t", "axis"),
+                    np.asarray(self.hopper_velocity),
+                    {"units": "m/s", "long_name": "hopper centroid velocity"},
+                ),
+                "sway_angle": (
+                    ("t", "angle"),
+                    np.asarray(self.sway).reshape(-1, 2),
+                    {"units": "rad", "long_name": "hopper sway angle"},
+                ),
             },
             coords={"t": t, "axis": ["x", "y", "z"], "angle": ["theta_x", "theta_y"]},
         )
@@ -119,8 +145,17 @@ class _CouplingSettings:
     tilt: bool
 
 
-def _coupled_pass(multibody: MultibodySlot, slosh: SloshSlot, t_next: float, h: float, a_used: np.ndarray, R: np.ndarray, v0: np.ndarray,
-                  cfg: _CouplingSettings, log: CouplingLog) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
+def _coupled_pass(
+    multibody: MultibodySlot,
+    slosh: SloshSlot,
+    t_next: float,
+    h: float,
+    a_used: np.ndarray,
+    R: np.ndarray,
+    v0: np.ndarray,
+    cfg: _CouplingSettings,
+    log: CouplingLog,
+) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """One Gauss-Seidel pass of a macro-step: the slosh model under the mean hopper
     acceleration ``a_used`` (in the hopper frame ``R``), its load (less the concrete's
     rigid-body load) on the multibody model, the multibody step. Returns the load, the mean
@@ -149,7 +184,9 @@ def _aitken_factor(omega: float, r: np.ndarray, r_prev: np.ndarray | None) -> fl
     return omega
 
 
-def _macro_step(multibody: MultibodySlot, slosh: SloshSlot, h: float, a_used: np.ndarray, cfg: _CouplingSettings, log: CouplingLog) -> np.ndarray:
+def _macro_step(
+    multibody: MultibodySlot, slosh: SloshSlot, h: float, a_used: np.ndarray, cfg: _CouplingSettings, log: CouplingLog
+) -> np.ndarray:
     """One macro-step of length ``h`` from the first guess ``a_used``, repeated (both
     subsystems rolled back, Aitken-relaxed) until the coupling error is within tolerance;
     recorded in ``log``. Returns the step's mean hopper acceleration."""
@@ -227,7 +264,9 @@ def cosimulate(
         Start each macro-step from the linear extrapolation of the last two steps' mean
         hopper acceleration (fewer passes); False: from the last step's.
     """
-    cfg = _CouplingSettings(tolerance, max_iterations, concrete_mass, np.array([0.0, 0.0, -gravity]), iterate, acceleration_scale, tilt)
+    cfg = _CouplingSettings(
+        tolerance, max_iterations, concrete_mass, np.array([0.0, 0.0, -gravity]), iterate, acceleration_scale, tilt
+    )
     log = CouplingLog()
     a_used = np.array(multibody.outputs()["hopper_acceleration"], dtype=float)
     slosh.init(multibody.t, a_used, macro_step)

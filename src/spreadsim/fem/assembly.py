@@ -23,13 +23,23 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.sparse as sp
 
-from ..scenario import Material
+from spreadsim.scenario import Material
+
 from .mesh import BeamMeshData
 
 if TYPE_CHECKING:  # scikit-fem is imported lazily: importing spreadsim.fem stays cheap
     from skfem import CellBasis, MeshHex
 
-__all__ = ["FEModel", "build_fe_model", "element_stress", "lame", "assemble_stiffness", "assemble_mass", "assemble_stock", "skfem_mesh"]
+__all__ = [
+    "FEModel",
+    "build_fe_model",
+    "element_stress",
+    "lame",
+    "assemble_stiffness",
+    "assemble_mass",
+    "assemble_stock",
+    "skfem_mesh",
+]
 
 #: Quadrature order: exact for the mass and stiffness of affine (box-shaped) HexS2 elements.
 INTORDER = 4
@@ -60,7 +70,12 @@ def _scalar_gradients(vbasis, elements: slice) -> tuple[np.ndarray, np.ndarray]:
     """Scalar basis gradients ``(n_bfun, 3, n_el, n_qp)`` and weights ``(n_el, n_qp)``."""
     from skfem import Basis
 
-    sb = Basis(vbasis.mesh, vbasis.elem.elem, quadrature=vbasis.quadrature, elements=np.arange(vbasis.mesh.t.shape[1])[elements])
+    sb = Basis(
+        vbasis.mesh,
+        vbasis.elem.elem,
+        quadrature=vbasis.quadrature,
+        elements=np.arange(vbasis.mesh.t.shape[1])[elements],
+    )
     grads = np.stack([sb.basis[i][0].grad for i in range(sb.Nbfun)])
     return grads, sb.dx
 
@@ -68,7 +83,12 @@ def _scalar_gradients(vbasis, elements: slice) -> tuple[np.ndarray, np.ndarray]:
 def _scalar_values(vbasis, elements: slice) -> tuple[np.ndarray, np.ndarray]:
     from skfem import Basis
 
-    sb = Basis(vbasis.mesh, vbasis.elem.elem, quadrature=vbasis.quadrature, elements=np.arange(vbasis.mesh.t.shape[1])[elements])
+    sb = Basis(
+        vbasis.mesh,
+        vbasis.elem.elem,
+        quadrature=vbasis.quadrature,
+        elements=np.arange(vbasis.mesh.t.shape[1])[elements],
+    )
     vals = np.stack([np.array(sb.basis[i][0]) for i in range(sb.Nbfun)])
     return vals, sb.dx
 
@@ -86,7 +106,9 @@ def _chunks(n: int, size: int):
         yield slice(start, min(n, start + size))
 
 
-def assemble_stiffness(vbasis: CellBasis, lam: float | np.ndarray, mu: float | np.ndarray, chunk: int = 4000) -> sp.csr_matrix:
+def assemble_stiffness(
+    vbasis: CellBasis, lam: float | np.ndarray, mu: float | np.ndarray, chunk: int = 4000
+) -> sp.csr_matrix:
     """Linear-elastic stiffness matrix, batched over elements (see module docstring).
 
     Parameters
@@ -186,7 +208,9 @@ def build_fe_model(mesh: BeamMeshData, material: Material) -> FEModel:
     M = assemble_mass(vb, material.rho)
     nodes = vb.doflocs[:, ::3].T.copy()
     node_dofs = np.arange(vb.N).reshape(-1, 3)
-    if not np.allclose(vb.doflocs[:, node_dofs[:, 1]], nodes.T) or not np.allclose(vb.doflocs[:, node_dofs[:, 2]], nodes.T):
+    if not np.allclose(vb.doflocs[:, node_dofs[:, 1]], nodes.T) or not np.allclose(
+        vb.doflocs[:, node_dofs[:, 2]], nodes.T
+    ):
         raise RuntimeError("unexpected DOF numbering of the vector basis")
     return FEModel(mesh, vb, K, M, nodes, node_dofs, material)
 
@@ -220,6 +244,13 @@ def element_stress(fe: FEModel, u: np.ndarray) -> np.ndarray:
     eps = 0.5 * (grad + np.swapaxes(grad, 0, 1))
     lam, mu = lame(fe.material)
     tr = eps[0, 0] + eps[1, 1] + eps[2, 2]
-    sig = [lam * tr + 2 * mu * eps[0, 0], lam * tr + 2 * mu * eps[1, 1], lam * tr + 2 * mu * eps[2, 2], 2 * mu * eps[1, 2], 2 * mu * eps[0, 2], 2 * mu * eps[0, 1]]
+    sig = [
+        lam * tr + 2 * mu * eps[0, 0],
+        lam * tr + 2 * mu * eps[1, 1],
+        lam * tr + 2 * mu * eps[2, 2],
+        2 * mu * eps[1, 2],
+        2 * mu * eps[0, 2],
+        2 * mu * eps[0, 1],
+    ]
     out = np.stack(sig, axis=1)  # (e, 6, n_vec)
     return out[:, :, 0] if single else out

@@ -36,7 +36,17 @@ import scipy.sparse as sp
 
 from .assembly import FEModel
 
-__all__ = ["Tie", "ConstrainedModel", "end_ties", "constrain", "face_weights", "SUPPORT_FIXED", "SUPPORT_LABELS", "DOF_NAMES", "END_NAMES"]
+__all__ = [
+    "Tie",
+    "ConstrainedModel",
+    "end_ties",
+    "constrain",
+    "face_weights",
+    "SUPPORT_FIXED",
+    "SUPPORT_LABELS",
+    "DOF_NAMES",
+    "END_NAMES",
+]
 
 DOF_NAMES = ("ux", "uy", "uz", "rx", "ry", "rz")
 #: the two end-interface nodes (ties of :func:`end_ties`), in the order of :data:`SUPPORT_FIXED`'s pairs
@@ -54,7 +64,8 @@ SUPPORT_FIXED: dict[str, tuple[tuple[int, ...], tuple[int, ...]]] = {
 #: the same fixed DOFs by label, ``end.dof`` (``left.ux``, ...): the boundary-DOF names of the
 #: Craig-Bampton model and of the modal file, which the reduced models drop for a support
 SUPPORT_LABELS: dict[str, tuple[str, ...]] = {
-    support: tuple(f"{end}.{DOF_NAMES[k]}" for end, fixed in zip(END_NAMES, ends) for k in fixed) for support, ends in SUPPORT_FIXED.items()
+    support: tuple(f"{end}.{DOF_NAMES[k]}" for end, fixed in zip(END_NAMES, ends) for k in fixed)
+    for support, ends in SUPPORT_FIXED.items()
 }
 
 
@@ -235,7 +246,9 @@ def constrain(
             coef_m = Cd_inv
             coef_i = -Cd_inv @ C[:, i]
             dep_rows.append(flat[d])
-            dep_cols.append(np.concatenate([np.broadcast_to(mdofs, (6, 6)), np.broadcast_to(flat[i], (6, len(i)))], axis=1))
+            dep_cols.append(
+                np.concatenate([np.broadcast_to(mdofs, (6, 6)), np.broadcast_to(flat[i], (6, len(i)))], axis=1)
+            )
             dep_vals.append(np.concatenate([coef_m, coef_i], axis=1))
         else:
             raise ValueError(f"unknown tie kind {tie.kind!r}")
@@ -258,7 +271,9 @@ def constrain(
         rows.append(rr[keep])
         cols.append(cc[keep])
         vals.append(v[keep])
-    T = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n_ext, len(free))).tocsr()
+    T = sp.coo_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n_ext, len(free))
+    ).tocsr()
     pad = sp.csr_matrix((6 * len(ties), 6 * len(ties)))
     K_ext = sp.block_diag([fe.K, pad], format="csr")
     m_int = np.tile([point_mass] * 3 + [point_inertia] * 3, len(ties))

@@ -21,8 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from ..scenario import BeamMesh, Section
-from ..section import Rectangle, section_rectangles
+from spreadsim.scenario import BeamMesh, Section
+from spreadsim.section import Rectangle, section_rectangles
 
 __all__ = ["BeamMeshData", "section_grid", "mesh_beam", "estimate_dofs"]
 
@@ -128,7 +128,7 @@ def estimate_dofs(rectangles: Sequence[Rectangle], mesh: BeamMesh, quadratic: bo
     yb = np.concatenate([[0], np.cumsum(ny)])
     zb = np.concatenate([[0], np.cumsum(nz)])
     occupied = np.zeros((yb[-1], zb[-1]), dtype=bool)
-    for (i, j) in cells:
+    for i, j in cells:
         occupied[yb[i] : yb[i + 1], zb[j] : zb[j + 1]] = True
     n_quads = int(occupied.sum())
     verts = np.zeros((yb[-1] + 1, zb[-1] + 1), dtype=bool)
@@ -180,7 +180,9 @@ def _gmsh_model(name: str) -> Iterator[Any]:
             gmsh.finalize()
 
 
-def _section_surfaces(geo: Any, ys: np.ndarray, zs: np.ndarray, ny: list[int], nz: list[int], cells: dict[tuple[int, int], int]) -> list[tuple[int, int]]:
+def _section_surfaces(
+    geo: Any, ys: np.ndarray, zs: np.ndarray, ny: list[int], nz: list[int], cells: dict[tuple[int, int], int]
+) -> list[tuple[int, int]]:
     """Transfinite, recombined plane surfaces of the occupied grid cells at x = 0, sharing
     their points and lines; ``(surface tag, rectangle index)`` per cell."""
     point: dict[tuple[int, int], int] = {}
@@ -216,7 +218,9 @@ def _section_surfaces(geo: Any, ys: np.ndarray, zs: np.ndarray, ny: list[int], n
     return surfaces
 
 
-def _hexahedra(gmsh: Any, volumes: list[int], surfaces: list[tuple[int, int]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _hexahedra(
+    gmsh: Any, volumes: list[int], surfaces: list[tuple[int, int]]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Node coordinates, hexahedra (0-based node indices) and the rectangle index of each
     hexahedron of the meshed ``volumes`` (one per section surface)."""
     node_tags, coords, _ = gmsh.model.mesh.getNodes()
@@ -264,7 +268,9 @@ def mesh_beam(
     with _gmsh_model("spreadsim_beam") as gmsh:
         geo = gmsh.model.geo
         surfaces = _section_surfaces(geo, ys, zs, ny, nz, cells)
-        out = geo.extrude([(2, s) for s, _ in surfaces], span, 0.0, 0.0, numElements=[mesh.elements_along], recombine=True)
+        out = geo.extrude(
+            [(2, s) for s, _ in surfaces], span, 0.0, 0.0, numElements=[mesh.elements_along], recombine=True
+        )
         geo.synchronize()
         volumes = [tag for dim, tag in out if dim == 3]
         if len(volumes) != len(surfaces):

@@ -16,9 +16,17 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ..errors import SpreadsimError
+from spreadsim.errors import SpreadsimError
 
-__all__ = ["single_threaded_blas", "ShiftInvert", "ModalResult", "solve_modes", "classify_modes", "effective_mass", "MODE_CLASSES"]
+__all__ = [
+    "single_threaded_blas",
+    "ShiftInvert",
+    "ModalResult",
+    "solve_modes",
+    "classify_modes",
+    "effective_mass",
+    "MODE_CLASSES",
+]
 
 MODE_CLASSES = ("rigid", "vertical_bending", "lateral_bending", "torsion", "axial", "local_web")
 
@@ -61,7 +69,9 @@ class ShiftInvert:
                 options={"SymmetricMode": True},
             )
         except RuntimeError as exc:  # singular factor
-            raise SpreadsimError(f"factorization of K - sigma M failed ({exc}); is the structure under-constrained?") from None
+            raise SpreadsimError(
+                f"factorization of K - sigma M failed ({exc}); is the structure under-constrained?"
+            ) from None
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         """``(K - sigma M)^-1 b`` for a vector or a block of columns."""
@@ -114,7 +124,9 @@ def solve_modes(
         factor = ShiftInvert(K, M, -((2 * np.pi * 0.5) ** 2) if sigma is None else sigma)
     ncv = min(n, max(2 * n_modes + 1, n_modes + 20))
     with single_threaded_blas():
-        vals, vecs = spla.eigsh(K, k=n_modes, M=M, sigma=factor.sigma, which="LM", OPinv=factor.operator(), tol=tol, ncv=ncv)
+        vals, vecs = spla.eigsh(
+            K, k=n_modes, M=M, sigma=factor.sigma, which="LM", OPinv=factor.operator(), tol=tol, ncv=ncv
+        )
     order = np.argsort(vals)
     vals, vecs = vals[order], vecs[:, order]
     if not np.all(np.isfinite(vals)):

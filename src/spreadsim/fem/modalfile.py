@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import SpreadsimError
+from spreadsim.errors import SpreadsimError
 
 __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "REQUIRED", "OPTIONAL", "write_modal_file", "read_modal_file"]
 
@@ -67,7 +67,9 @@ def _check(data: dict[str, Any]) -> None:
             continue
         arr = np.asarray(data[key])
         if arr.ndim != ndim or (arr.size and arr.dtype.kind != kind and not (kind == "i" and arr.dtype.kind == "u")):
-            raise SpreadsimError(f"modal file: {key} must be a {ndim}-D array of kind {kind!r}, got {arr.dtype} shape {arr.shape}")
+            raise SpreadsimError(
+                f"modal file: {key} must be a {ndim}-D array of kind {kind!r}, got {arr.dtype} shape {arr.shape}"
+            )
     n_nodes = np.asarray(data["nodes"]).shape[0]
     n_red = np.asarray(data["reduced_stiffness"]).shape[0]
     n_el = np.asarray(data["elements"]).shape[0]
@@ -78,8 +80,14 @@ def _check(data: dict[str, Any]) -> None:
         (len(data["boundary_labels"]) <= n_red, "boundary_labels length"),
         (np.asarray(data["mode_shapes"]).shape[:2] == (n_nodes, 3), "mode_shapes shape"),
         (np.asarray(data["modal_stress"]).shape[:2] == (n_el, 6), "modal_stress shape"),
-        ("cb_modal_stress" not in data or np.asarray(data["cb_modal_stress"]).shape == (n_el, 6, n_red), "cb_modal_stress shape"),
-        (np.asarray(data["modal_stress"]).shape[2:] == np.asarray(data["frequencies_hz"]).shape, "modal_stress mode count"),
+        (
+            "cb_modal_stress" not in data or np.asarray(data["cb_modal_stress"]).shape == (n_el, 6, n_red),
+            "cb_modal_stress shape",
+        ),
+        (
+            np.asarray(data["modal_stress"]).shape[2:] == np.asarray(data["frequencies_hz"]).shape,
+            "modal_stress mode count",
+        ),
         (np.asarray(data["elements"]).max(initial=-1) < n_nodes, "elements refer to nodes"),
     ]
     for ok, what in checks:

@@ -103,7 +103,9 @@ def modal_moving_load(
     Dd = np.zeros(nm)
     for j, w in enumerate(omega):
         A = np.array([[0.0, 1.0], [-w * w, -2 * zeta * w]])
-        a_d, b_d, _, d_d, _ = cont2discrete((A, np.array([[0.0], [1.0]]), np.array([[1.0, 0.0]]), np.zeros((1, 1))), dt, method="foh")
+        a_d, b_d, _, d_d, _ = cont2discrete(
+            (A, np.array([[0.0], [1.0]]), np.array([[1.0, 0.0]]), np.zeros((1, 1))), dt, method="foh"
+        )
         Ad[j], Bd[j], Dd[j] = a_d, b_d[:, 0], d_d[0, 0]
     # first-order hold: y[k] = x~[k, 0] + Dd u[k], x~[k+1] = Ad x~[k] + Bd u[k] (scipy's state transform)
     q = np.zeros((len(t), nm))
@@ -174,7 +176,11 @@ def fryba_midspan(t: np.ndarray, speed: float, span: float, omega1: float, n_ter
     W = np.pi * speed / span
     a = W / omega1
     j = np.arange(1, n_terms + 1)[:, None]
-    terms = np.sin(j * np.pi / 2) / (j**2 * (j**2 - a**2)) * (np.sin(j * W * t[None, :]) - (a / j) * np.sin(j**2 * omega1 * t[None, :]))
+    terms = (
+        np.sin(j * np.pi / 2)
+        / (j**2 * (j**2 - a**2))
+        * (np.sin(j * W * t[None, :]) - (a / j) * np.sin(j**2 * omega1 * t[None, :]))
+    )
     return 96 / np.pi**4 * terms.sum(axis=0)
 
 

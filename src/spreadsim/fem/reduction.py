@@ -20,7 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from ..scenario import Section
+from spreadsim.scenario import Section
+
 from .assembly import FEModel
 from .bc import ConstrainedModel, Tie
 from .modal import ShiftInvert, single_threaded_blas, solve_modes
@@ -60,7 +61,9 @@ class CraigBampton:
 
     def frequencies_hz(self, drop: list[str] | tuple[str, ...] = ()) -> np.ndarray:
         """Frequencies of the reduced model with the boundary DOFs named in ``drop`` fixed."""
-        keep = np.array([k for k in range(self.K.shape[0]) if k >= self.n_boundary or self.boundary_labels[k] not in drop])
+        keep = np.array(
+            [k for k in range(self.K.shape[0]) if k >= self.n_boundary or self.boundary_labels[k] not in drop]
+        )
         with single_threaded_blas():
             w2 = sla.eigh(self.K[np.ix_(keep, keep)], self.M[np.ix_(keep, keep)], eigvals_only=True)
         return np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)

@@ -22,8 +22,8 @@ from typing import Literal
 import numpy as np
 import scipy.linalg as sla
 
-from ..scenario import Beams, Material, Section
-from ..section import Rectangle, SectionProperties, rectangle_sums, section_properties, section_rectangles
+from spreadsim.scenario import Beams, Material, Section
+from spreadsim.section import Rectangle, SectionProperties, rectangle_sums, section_properties, section_rectangles
 
 __all__ = [
     "BeamProperties",
@@ -48,7 +48,12 @@ def cowper_shear_coefficient(section: Section, nu: float) -> float:
     m = 2 * b * tf / (h * tw)
     n = b / h
     num = 10 * (1 + nu) * (1 + 3 * m) ** 2
-    den = (12 + 72 * m + 150 * m**2 + 90 * m**3) + nu * (11 + 66 * m + 135 * m**2 + 90 * m**3) + 30 * n**2 * (m + m**2) + 5 * nu * n**2 * (8 * m + 9 * m**2)
+    den = (
+        (12 + 72 * m + 150 * m**2 + 90 * m**3)
+        + nu * (11 + 66 * m + 135 * m**2 + 90 * m**3)
+        + 30 * n**2 * (m + m**2)
+        + 5 * nu * n**2 * (8 * m + 9 * m**2)
+    )
     return num / den
 
 
@@ -82,7 +87,9 @@ def beam_properties(section: Section, material: Material, include_bars: bool = T
     if not include_bars:
         rects = rects[:3]
     p = rectangles_properties(rects, section)
-    return BeamProperties(material.E, G, material.rho, p.area, p.I_yy, p.I_zz, p.J_t, p.I_w, p.I_yy + p.I_zz, kGA_z, kGA_y, p)
+    return BeamProperties(
+        material.E, G, material.rho, p.area, p.I_yy, p.I_zz, p.J_t, p.I_w, p.I_yy + p.I_zz, kGA_z, kGA_y, p
+    )
 
 
 def rectangles_properties(rects: list[Rectangle], section: Section) -> SectionProperties:
@@ -197,9 +204,42 @@ def _timo(EI: float, kGA: float, rhoA: float, rhoI: float, le: float) -> tuple[n
 def _vlasov(GJ: float, EIw: float, rhoIp: float, rhoIw: float, le: float) -> tuple[np.ndarray, np.ndarray]:
     """Hermite-cubic torsion element, DOFs (phi1, phi1', phi2, phi2')."""
     L = le
-    K2 = 1 / (30 * L) * np.array([[36, 3 * L, -36, 3 * L], [3 * L, 4 * L**2, -3 * L, -(L**2)], [-36, -3 * L, 36, -3 * L], [3 * L, -(L**2), -3 * L, 4 * L**2]])
-    K4 = 1 / L**3 * np.array([[12, 6 * L, -12, 6 * L], [6 * L, 4 * L**2, -6 * L, 2 * L**2], [-12, -6 * L, 12, -6 * L], [6 * L, 2 * L**2, -6 * L, 4 * L**2]])
-    M0 = L / 420 * np.array([[156, 22 * L, 54, -13 * L], [22 * L, 4 * L**2, 13 * L, -3 * L**2], [54, 13 * L, 156, -22 * L], [-13 * L, -3 * L**2, -22 * L, 4 * L**2]])
+    K2 = (
+        1
+        / (30 * L)
+        * np.array(
+            [
+                [36, 3 * L, -36, 3 * L],
+                [3 * L, 4 * L**2, -3 * L, -(L**2)],
+                [-36, -3 * L, 36, -3 * L],
+                [3 * L, -(L**2), -3 * L, 4 * L**2],
+            ]
+        )
+    )
+    K4 = (
+        1
+        / L**3
+        * np.array(
+            [
+                [12, 6 * L, -12, 6 * L],
+                [6 * L, 4 * L**2, -6 * L, 2 * L**2],
+                [-12, -6 * L, 12, -6 * L],
+                [6 * L, 2 * L**2, -6 * L, 4 * L**2],
+            ]
+        )
+    )
+    M0 = (
+        L
+        / 420
+        * np.array(
+            [
+                [156, 22 * L, 54, -13 * L],
+                [22 * L, 4 * L**2, 13 * L, -3 * L**2],
+                [54, 13 * L, 156, -22 * L],
+                [-13 * L, -3 * L**2, -22 * L, 4 * L**2],
+            ]
+        )
+    )
     return GJ * K2 + EIw * K4, rhoIp * M0 + rhoIw * K2
 
 
@@ -247,7 +287,9 @@ def timoshenko_1d(
     return Timoshenko1D(x, K[np.ix_(free, free)], M[np.ix_(free, free)], free, nn)
 
 
-def rail_line_modes(beams: Beams, n_modes: int, n_elements: int = 200) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
+def rail_line_modes(
+    beams: Beams, n_modes: int, n_elements: int = 200
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
     """Modes of the 1D beam on the scenario's support, seen on the rail top centre line.
 
     The shapes the analytic models take for the wheel contact, without the 3D model.

@@ -19,7 +19,15 @@ import scipy.linalg
 
 from .system import SecondOrderSystem
 
-__all__ = ["DampedModes", "NormalModes", "damped_modes", "normal_modes", "state_matrix", "classify", "COORDINATE_LABELS"]
+__all__ = [
+    "DampedModes",
+    "NormalModes",
+    "damped_modes",
+    "normal_modes",
+    "state_matrix",
+    "classify",
+    "COORDINATE_LABELS",
+]
 
 #: label of a mode by the coordinate that holds most of its kinetic energy
 COORDINATE_LABELS = {
@@ -187,7 +195,11 @@ def damped_modes(system: SecondOrderSystem) -> DampedModes:
             continue
         if li.imag < 0:
             continue
-        candidates = [j for j in range(2 * n) if j not in used and j != i and abs(lam[j] - np.conj(li)) <= 1e-6 * max(abs(li), 1.0)]
+        candidates = [
+            j
+            for j in range(2 * n)
+            if j not in used and j != i and abs(lam[j] - np.conj(li)) <= 1e-6 * max(abs(li), 1.0)
+        ]
         if not candidates:
             raise RuntimeError("damped_modes: a complex eigenvalue has no conjugate partner")
         j = min(candidates, key=lambda c: abs(lam[c] - np.conj(li)))
@@ -275,9 +287,13 @@ def normal_modes(system: SecondOrderSystem) -> NormalModes:
         k = int(np.argmin(w2))
         raise UnstableOperatingPoint(
             f"the stiffness matrix is not positive semi-definite (ω² = {w2[k]:.4g} 1/s², mode moving mostly "
-            f"{system.coordinates[int(np.argmax(np.abs(phi[:, k])))]}): the operating point is unstable", float(w2[k]))
+            f"{system.coordinates[int(np.argmax(np.abs(phi[:, k])))]}): the operating point is unstable",
+            float(w2[k]),
+        )
     freq = np.sqrt(w2) / (2 * np.pi)
-    labels = tuple(classify(system, phi[:, i], "rigid body" if w2[i] == 0.0 else "oscillatory") for i in range(system.n))
+    labels = tuple(
+        classify(system, phi[:, i], "rigid body" if w2[i] == 0.0 else "oscillatory") for i in range(system.n)
+    )
     effective = {d: (phi.T @ system.M @ iota) ** 2 for d, iota in system.rigid_directions.items()}
     return NormalModes(
         frequencies_hz=freq,

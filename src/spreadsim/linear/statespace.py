@@ -71,7 +71,15 @@ class StateSpaceModel:
         """The model as a ``control.StateSpace`` with signal names."""
         import control
 
-        return control.ss(self.A, self.B, self.C, self.D, states=list(self.states), inputs=list(self.inputs), outputs=list(self.outputs))
+        return control.ss(
+            self.A,
+            self.B,
+            self.C,
+            self.D,
+            states=list(self.states),
+            inputs=list(self.inputs),
+            outputs=list(self.outputs),
+        )
 
 
 def state_space(system: SecondOrderSystem) -> StateSpaceModel:

@@ -130,7 +130,9 @@ def jerk_time(a_max: float, j_max: float) -> float:
     return a_max / j_max if j_max > 0.0 else 0.0
 
 
-def move_corners(distance: float, v_max: float, a_max: float, times: "list[float] | tuple[float, ...]", t_jerk: float = 0.0) -> list[float]:
+def move_corners(
+    distance: float, v_max: float, a_max: float, times: "list[float] | tuple[float, ...]", t_jerk: float = 0.0
+) -> list[float]:
     """Times after the start [s] where the (shaped, jerk-limited) move's acceleration
     changes slope or steps: the integrator steps there, tables sample there."""
     t_a, t_c, _ = move_phases(distance, v_max, a_max)

@@ -108,8 +108,13 @@ def ei(frequency_hz: float, damping_ratio: float = 0.0, tolerance: float = 0.05)
     return _weighted("ei", ((1.0 + tolerance) / 4.0, (1.0 - tolerance) / 2.0, (1.0 + tolerance) / 4.0), period, decay)
 
 
-def optimal(frequency_hz: float, damping_ratio: float = 0.0, band: tuple[float, float] | None = None,
-            tolerance: float = 0.05, max_impulses: int = 5) -> Shaper:
+def optimal(
+    frequency_hz: float,
+    damping_ratio: float = 0.0,
+    band: tuple[float, float] | None = None,
+    tolerance: float = 0.05,
+    max_impulses: int = 5,
+) -> Shaper:
     """The shortest shaper with zero vibration at the design mode and at most
     ``tolerance`` over ``band`` [Hz] (a specified-insensitivity shaper, Singhose, Seering &
     Singer 1997), found by scipy's SLSQP over 2 to ``max_impulses`` positive impulses
@@ -129,15 +134,19 @@ def optimal(frequency_hz: float, damping_ratio: float = 0.0, band: tuple[float, 
         raise ValueError(f"band [{lo:g}, {hi:g}] Hz must contain the design frequency {frequency_hz:g} Hz")
     check = np.linspace(lo, hi, 41)
     best: Shaper | None = None
-    starts = [zv(frequency_hz, damping_ratio), zvd(frequency_hz, damping_ratio), ei(frequency_hz, damping_ratio, tolerance),
-              convolve(zv(frequency_hz, damping_ratio), ei(frequency_hz, damping_ratio, tolerance)),
-              convolve(zvd(frequency_hz, damping_ratio), zvd(frequency_hz, damping_ratio))]
+    starts = [
+        zv(frequency_hz, damping_ratio),
+        zvd(frequency_hz, damping_ratio),
+        ei(frequency_hz, damping_ratio, tolerance),
+        convolve(zv(frequency_hz, damping_ratio), ei(frequency_hz, damping_ratio, tolerance)),
+        convolve(zvd(frequency_hz, damping_ratio), zvd(frequency_hz, damping_ratio)),
+    ]
     for guess in (g for g in starts if len(g.times) <= max_impulses):
         n = len(guess.times)
         t0 = np.asarray(guess.times[1:])
         a0 = np.asarray(guess.amplitudes)
 
-        def unpack(x: np.ndarray) -> Shaper:
+        def unpack(x: np.ndarray, n: int = n) -> Shaper:
             times = np.concatenate([[0.0], np.cumsum(np.abs(x[: n - 1]))])
             amps = np.abs(x[n - 1 :])
             return Shaper("optimal", tuple(times), tuple(amps / amps.sum()))
@@ -146,20 +155,37 @@ def optimal(frequency_hz: float, damping_ratio: float = 0.0, band: tuple[float, 
             sh = unpack(x)
             w = 2 * math.pi * f
             t = np.asarray(sh.times)
-            return complex(np.sum(np.asarray(sh.amplitudes) * np.exp(damping_ratio * w * (t - t[-1])) * np.exp(1j * w * math.sqrt(1 - damping_ratio**2) * t)))
+            return complex(
+                np.sum(
+                    np.asarray(sh.amplitudes)
+                    * np.exp(damping_ratio * w * (t - t[-1]))
+                    * np.exp(1j * w * math.sqrt(1 - damping_ratio**2) * t)
+                )
+            )
 
         x0 = np.concatenate([np.diff(np.concatenate([[0.0], t0])), a0])
-        cons = [{"type": "eq", "fun": lambda x: [vec(x, frequency_hz).real, vec(x, frequency_hz).imag]},
-                {"type": "ineq", "fun": lambda x: tolerance - np.abs(residual_ratio(unpack(x), check, damping_ratio))}]
-        sol = minimize(lambda x: float(np.sum(np.abs(x[: n - 1]))), x0, constraints=cons, method="SLSQP",
-                       options={"maxiter": 500, "ftol": 1e-10})
+        cons = [
+            {"type": "eq", "fun": lambda x: [vec(x, frequency_hz).real, vec(x, frequency_hz).imag]},
+            {"type": "ineq", "fun": lambda x: tolerance - np.abs(residual_ratio(unpack(x), check, damping_ratio))},
+        ]
+        sol = minimize(
+            lambda x, n=n: float(np.sum(np.abs(x[: n - 1]))),
+            x0,
+            constraints=cons,
+            method="SLSQP",
+            options={"maxiter": 500, "ftol": 1e-10},
+        )
         cand = unpack(sol.x)
-        ok = abs(vec(sol.x, frequency_hz)) < 1e-6 and np.all(residual_ratio(cand, check, damping_ratio) <= tolerance + 1e-6)
+        ok = abs(vec(sol.x, frequency_hz)) < 1e-6 and np.all(
+            residual_ratio(cand, check, damping_ratio) <= tolerance + 1e-6
+        )
         if ok and (best is None or cand.duration < best.duration - 1e-9):
             best = cand
     if best is None:
-        raise ValueError(f"no shaper of up to {max_impulses} impulses keeps the vibration below {tolerance:g} over "
-                         f"[{lo:g}, {hi:g}] Hz; widen the tolerance or narrow the band")
+        raise ValueError(
+            f"no shaper of up to {max_impulses} impulses keeps the vibration below {tolerance:g} over "
+            f"[{lo:g}, {hi:g}] Hz; widen the tolerance or narrow the band"
+        )
     return best
 
 

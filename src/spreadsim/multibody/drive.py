@@ -18,12 +18,21 @@ from typing import Any
 
 import numpy as np
 
-from ..motion.profile import jerk_time, servo_force, shaped_move
-from ..motion.shapers import UNSHAPED, Shaper
-from ..scenario import Drive
+from spreadsim.motion.profile import jerk_time, servo_force, shaped_move
+from spreadsim.motion.shapers import UNSHAPED, Shaper
+from spreadsim.scenario import Drive
+
 from .model import Motor, SpreaderModel
 
-__all__ = ["feed_mass", "drive_command", "DriveLine", "drive_lines", "motor_torque", "install_loop_gains", "update_drives"]
+__all__ = [
+    "feed_mass",
+    "drive_command",
+    "DriveLine",
+    "drive_lines",
+    "motor_torque",
+    "install_loop_gains",
+    "update_drives",
+]
 
 
 def feed_mass(model: SpreaderModel, axis: str) -> float:
@@ -46,7 +55,7 @@ def feed_mass(model: SpreaderModel, axis: str) -> float:
     if axis == "y":
         mass += mach.cart.mass + sum(fb.mass for fb in model.flex)
         if model.beams == "rigid":
-            from ..section import beam_steel_mass
+            from spreadsim.section import beam_steel_mass
 
             mass += 2.0 * beam_steel_mass(mach.beams)
     r_p = model.scenario.multibody.pinion_radius
@@ -54,8 +63,9 @@ def feed_mass(model: SpreaderModel, axis: str) -> float:
     return mass
 
 
-def drive_command(t: float, pos: float, vel: float, d: Drive, start: float, mass: float, resistance: float,
-                  shaper: Shaper = UNSHAPED) -> float:
+def drive_command(
+    t: float, pos: float, vel: float, d: Drive, start: float, mass: float, resistance: float, shaper: Shaper = UNSHAPED
+) -> float:
     """Axis force [N] of the drive law shared with the analytic models.
 
     ``velocity`` mode: ``m a_ref + B v_ref + m w² (s_ref - s) + 2 m w (v_ref - v)`` with
@@ -92,9 +102,15 @@ def drive_command(t: float, pos: float, vel: float, d: Drive, start: float, mass
             tab = np.asarray(d.force_table)
             return float(np.interp(t, tab[:, 0], tab[:, 1]))
         return d.force if d.force_start <= t < d.force_end else 0.0
-    s_ref, v_ref, a_ref = shaped_move(t - d.start_time, d.distance, d.v_max, d.a_max, *shaper.arrays(), jerk_time(d.a_max, d.j_max))
+    s_ref, v_ref, a_ref = shaped_move(
+        t - d.start_time, d.distance, d.v_max, d.a_max, *shaper.arrays(), jerk_time(d.a_max, d.j_max)
+    )
     w = 2.0 * math.pi * d.bandwidth
-    return float(servo_force(start + s_ref, v_ref, a_ref, pos, vel, mass, resistance, mass * w * w, 2.0 * mass * w, d.force_limit))
+    return float(
+        servo_force(
+            start + s_ref, v_ref, a_ref, pos, vel, mass, resistance, mass * w * w, 2.0 * mass * w, d.force_limit
+        )
+    )
 
 
 @dataclass(frozen=True)
@@ -135,8 +151,19 @@ def drive_lines(model: SpreaderModel, shapers: Mapping[str, Shaper]) -> list[Dri
         d = scenario.drive.x if mot.axis == "x" else scenario.drive.y
         resistance = scenario.machine.damping.x if mot.axis == "x" else scenario.machine.damping.y
         times, amplitudes = shapers[mot.axis].arrays()
-        lines.append(DriveLine(mot, d, feed[mot.axis], resistance, 2.0 * math.pi * d.bandwidth, times, amplitudes,
-                               jerk_time(d.a_max, d.j_max), shapers[mot.axis]))
+        lines.append(
+            DriveLine(
+                mot,
+                d,
+                feed[mot.axis],
+                resistance,
+                2.0 * math.pi * d.bandwidth,
+                times,
+                amplitudes,
+                jerk_time(d.a_max, d.j_max),
+                shapers[mot.axis],
+            )
+        )
     return lines
 
 
@@ -200,11 +227,15 @@ def update_drives(mbs: Any, lines: list[DriveLine], t: float) -> None:
         if d.mode != "velocity":
             mbs.SetLoadParameter(mot.load, "load", mot.share * drive_command(t, 0.0, 0.0, d, 0.0, 0.0, 0.0))
             continue
-        s_ref, v_ref, a_ref = shaped_move(t - d.start_time, d.distance, d.v_max, d.a_max, line.times, line.amplitudes, line.t_jerk)
+        s_ref, v_ref, a_ref = shaped_move(
+            t - d.start_time, d.distance, d.v_max, d.a_max, line.times, line.amplitudes, line.t_jerk
+        )
         mass, w = line.mass, line.omega
         s_now = float(np.ravel(mbs.GetNodeOutput(mot.node, ov.Coordinates))[0])
         v_now = float(np.ravel(mbs.GetNodeOutput(mot.node, ov.Coordinates_t))[0])
-        total = servo_force(s_ref, v_ref, a_ref, s_now, v_now, mass, line.resistance, mass * w * w, 2.0 * mass * w, d.force_limit)
+        total = servo_force(
+            s_ref, v_ref, a_ref, s_now, v_now, mass, line.resistance, mass * w * w, 2.0 * mass * w, d.force_limit
+        )
         unsaturated = abs(total) < d.force_limit  # saturated: exactly at the limit
         mbs.SetObjectParameter(mot.pd, "activeConnector", unsaturated)
         mbs.SetObjectParameter(mot.pd, "offset", s_ref)

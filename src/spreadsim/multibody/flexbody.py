@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SpreadsimError
-from ..fem.bc import SUPPORT_LABELS
-from ..fem.modalfile import read_modal_file
+from spreadsim.errors import SpreadsimError
+from spreadsim.fem.bc import SUPPORT_LABELS
+from spreadsim.fem.modalfile import read_modal_file
 
 __all__ = ["FlexibleBeam", "load_flexible_beam", "truncate_beam", "BEAM_SUPPORTS", "von_mises", "skew_rows"]
 
@@ -108,7 +108,10 @@ class FlexibleBeam:
     def damping_beta(self, zeta: float) -> float:
         """Stiffness-proportional damping factor [s] giving ratio ``zeta`` in the first
         vertical bending mode (higher modes are damped more)."""
-        f1 = next((f for f, c in zip(self.frequencies_hz, self.mode_classes) if c == "vertical_bending"), self.frequencies_hz[0])
+        f1 = next(
+            (f for f, c in zip(self.frequencies_hz, self.mode_classes) if c == "vertical_bending"),
+            self.frequencies_hz[0],
+        )
         return 2.0 * zeta / (2.0 * math.pi * float(f1))
 
     @property
@@ -148,7 +151,10 @@ class FlexibleBeam:
 
     @functools.cached_property
     def _station_marker_indices(self) -> list[list[int]]:
-        return [[int(i) for i in self.marker_index(self.rail_nodes[k : k + 2].reshape(-1))] for k in range(len(self.rail_x) - 1)]
+        return [
+            [int(i) for i in self.marker_index(self.rail_nodes[k : k + 2].reshape(-1))]
+            for k in range(len(self.rail_x) - 1)
+        ]
 
     @functools.cached_property
     def marker_nodes(self) -> np.ndarray:
@@ -293,7 +299,9 @@ def load_flexible_beam(path: str | Path, support: str = "simply_supported") -> F
         the multibody model; the cart frame is its support).
     """
     if support not in BEAM_SUPPORTS:
-        raise SpreadsimError(f"multibody: beam support {support!r} not supported here; use one of {', '.join(BEAM_SUPPORTS)}")
+        raise SpreadsimError(
+            f"multibody: beam support {support!r} not supported here; use one of {', '.join(BEAM_SUPPORTS)}"
+        )
     d = read_modal_file(path)
     labels = [str(s) for s in d["boundary_labels"]]
     n_red = d["reduced_stiffness"].shape[0]
@@ -301,7 +309,9 @@ def load_flexible_beam(path: str | Path, support: str = "simply_supported") -> F
     drop = set(SUPPORT_LABELS[support])
     missing = drop - set(labels)
     if missing:
-        raise SpreadsimError(f"modal file {path}: boundary DOFs {sorted(missing)} missing; cannot apply the {support} support")
+        raise SpreadsimError(
+            f"modal file {path}: boundary DOFs {sorted(missing)} missing; cannot apply the {support} support"
+        )
     keep = np.array([k for k, name in enumerate(all_labels) if name not in drop])
     nodes = np.asarray(d["nodes"], dtype=float)
     elements = np.asarray(d["elements"], dtype=np.int64)
@@ -351,7 +361,9 @@ def load_flexible_beam(path: str | Path, support: str = "simply_supported") -> F
     )
 
 
-def truncate_beam(beam: FlexibleBeam, n_modes: int, static_directions: str = "yz", static_tolerance: float = 0.0) -> FlexibleBeam:
+def truncate_beam(
+    beam: FlexibleBeam, n_modes: int, static_directions: str = "yz", static_tolerance: float = 0.0
+) -> FlexibleBeam:
     """The beam on a smaller basis: its lowest normal modes plus the rail stations' static
     correction (modal truncation augmentation).
 
@@ -387,7 +399,9 @@ def truncate_beam(beam: FlexibleBeam, n_modes: int, static_directions: str = "yz
         raise SpreadsimError(f"multibody.beam_modes must be 0 (full basis) or 1..{beam.n_q}, got {n_modes}")
     bad = set(static_directions) - set("xyz")
     if bad:
-        raise SpreadsimError(f"multibody.beam_static_correction: directions must be from 'xyz', got {static_directions!r}")
+        raise SpreadsimError(
+            f"multibody.beam_static_correction: directions must be from 'xyz', got {static_directions!r}"
+        )
     if not 0.0 <= static_tolerance < 1.0:
         raise SpreadsimError(f"multibody.beam_static_tolerance must be in [0, 1), got {static_tolerance:g}")
     K, M = beam.K, beam.M
@@ -395,7 +409,12 @@ def truncate_beam(beam: FlexibleBeam, n_modes: int, static_directions: str = "yz
     kept = phi[:, :n_modes]
     basis = kept
     if static_directions:
-        loads = np.hstack([beam.mode_basis[3 * beam.rail_nodes + "xyz".index(d)].mean(axis=1).T for d in sorted(set(static_directions))])
+        loads = np.hstack(
+            [
+                beam.mode_basis[3 * beam.rail_nodes + "xyz".index(d)].mean(axis=1).T
+                for d in sorted(set(static_directions))
+            ]
+        )
         residual = np.linalg.solve(K, loads) - kept @ ((kept.T @ loads) / omega2[:n_modes, None])
         # in the stiffness metric the residuals are orthogonal to the kept modes; their
         # SVD there orders them by strain energy and gives independent directions

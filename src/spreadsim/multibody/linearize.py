@@ -18,18 +18,27 @@ from __future__ import annotations
 import functools
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
 
-from ..scenario import Scenario, with_values
-from ..analytic.linearize import DISPLACEMENT_INPUTS  # rail profile under the left / right wheel line, ground under the cart wheels
-from ..linear.system import SecondOrderSystem
+from spreadsim.analytic.linearize import (
+    DISPLACEMENT_INPUTS,  # rail profile under the left / right wheel line, ground under the cart wheels
+)
+from spreadsim.linear.system import SecondOrderSystem
+from spreadsim.scenario import Scenario, with_values
+
 from .flexbody import FlexibleBeam
 
-__all__ = ["linearized_system", "linearize_multibody", "MultibodyLinearization", "coordinate_names", "geometric_stiffness", "part_of"]
+__all__ = [
+    "linearized_system",
+    "linearize_multibody",
+    "MultibodyLinearization",
+    "coordinate_names",
+    "geometric_stiffness",
+    "part_of",
+]
 
 
 def coordinate_names(model: Any) -> tuple[list[str], list[str]]:
@@ -54,7 +63,10 @@ def coordinate_names(model: Any) -> tuple[list[str], list[str]]:
         side = ["left", "right"][k]
         label(n_ref, *rigid, f"beam_{side}.frame")
         fb = model.flex[k]
-        unit = ["rad" if lab.split(".")[-1].startswith("r") and "." in lab else ("m" if "." in lab else "m (modal)") for lab in fb.labels]
+        unit = [
+            "rad" if lab.split(".")[-1].startswith("r") and "." in lab else ("m" if "." in lab else "m (modal)")
+            for lab in fb.labels
+        ]
         label(n_mod, list(fb.labels), unit, f"beam_{side}")
     for mot in model.motors:
         label(mot.node, ["s"], ["m"], f"motor_{mot.name}")
@@ -66,7 +78,9 @@ def _constraint_matrix(mbs: Any, solver: Any, n2: int, n1: int) -> np.ndarray:
     ``ComputeJacobianAE`` only writes the entries of the constraints)."""
     n = n2 + n1 + mbs.systemData.AEsize()
     solver.SetSystemJacobian(np.zeros((n, n)))
-    solver.ComputeJacobianAE(mbs, scalarFactor_ODE2=1.0, scalarFactor_ODE2_t=0.0, scalarFactor_ODE1=0.0, velocityLevel=False)
+    solver.ComputeJacobianAE(
+        mbs, scalarFactor_ODE2=1.0, scalarFactor_ODE2_t=0.0, scalarFactor_ODE1=0.0, velocityLevel=False
+    )
     return np.array(solver.GetSystemJacobian())[:n2, n2 + n1 :]
 
 
@@ -114,7 +128,7 @@ def geometric_stiffness(mbs: Any, settings: Any, lam: np.ndarray, eps: float = 1
     """
     import exudyn as exu
 
-    from ..errors import SpreadsimError
+    from spreadsim.errors import SpreadsimError
 
     solver = exu.MainSolverStatic()
     solver.InitializeSolver(mbs, settings)
@@ -132,7 +146,9 @@ def geometric_stiffness(mbs: Any, settings: Any, lam: np.ndarray, eps: float = 1
         return np.zeros((n2, n2))
     sign = -float(f @ g0) / float(g0 @ g0)
     if abs(abs(sign) - 1.0) > 1e-3 or np.abs(f + sign * g0).max() > 1e-6 * max(1.0, np.abs(f).max()):
-        raise SpreadsimError(f"linearization: the state is not a static equilibrium (reaction sign {sign:.4g}, residual {np.abs(f + sign * g0).max():.3g} N)")
+        raise SpreadsimError(
+            f"linearization: the state is not a static equilibrium (reaction sign {sign:.4g}, residual {np.abs(f + sign * g0).max():.3g} N)"
+        )
     sign = float(np.sign(sign))
     Kg = np.zeros((n2, n2))
     for i in range(n2):
@@ -153,7 +169,9 @@ def geometric_stiffness(mbs: Any, settings: Any, lam: np.ndarray, eps: float = 1
 TIE_BREAK = 1e-6
 
 
-def _independent_basis(C: np.ndarray, n: int, tol: float = 1e-10, preference: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def _independent_basis(
+    C: np.ndarray, n: int, tol: float = 1e-10, preference: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """``T`` (n x n_i) with ``C_q T = 0`` and the kept (independent) coordinate indices.
 
     ``preference`` (n,) weights the columns of ``C_q`` in the pivoting: a coordinate with a
@@ -212,7 +230,13 @@ class MultibodyLinearization:
 
 
 #: part of a coordinate by the first component of its name
-_PART_NAMES = {"trolley": "trolley", "hopper": "hopper", "cart": "cart (supporting beams)", "beam_left": "beam left", "beam_right": "beam right"}
+_PART_NAMES = {
+    "trolley": "trolley",
+    "hopper": "hopper",
+    "cart": "cart (supporting beams)",
+    "beam_left": "beam left",
+    "beam_right": "beam right",
+}
 
 
 def part_of(name: str) -> str:
@@ -261,12 +285,21 @@ def linearized_system(scenario: Scenario, **options: Any) -> SecondOrderSystem:
 
 
 def _parked_scenario(
-    scenario: Scenario, x: float | None, y: float | None, drive_condition: str | None, hanger: str | None, beams: str | None
+    scenario: Scenario,
+    x: float | None,
+    y: float | None,
+    drive_condition: str | None,
+    hanger: str | None,
+    beams: str | None,
 ) -> tuple[Scenario, str, float, float]:
     """The scenario parked at rest at ``(x, y)`` with the drives held as ``drive_condition``
     says, and ``(scenario, condition, x, y)`` with the defaults filled in."""
     span = scenario.machine.beams.span
-    x = x if x is not None else (scenario.vibration.trolley_position if scenario.vibration.trolley_position is not None else span / 2)
+    x = (
+        x
+        if x is not None
+        else (scenario.vibration.trolley_position if scenario.vibration.trolley_position is not None else span / 2)
+    )
     y = y if y is not None else scenario.initial.y
     cond = drive_condition or scenario.vibration.drive_condition
     if cond == "scenario":
@@ -276,8 +309,14 @@ def _parked_scenario(
     x_mode = "velocity" if cond == "servo" else "free"
     y_mode = "velocity" if scenario.drive.y.mode == "velocity" else "free"
     values: dict[str, Any] = {
-        "drive.x.mode": x_mode, "drive.x.distance": 0.0, "drive.y.mode": y_mode, "drive.y.distance": 0.0,
-        "initial.x": float(x), "initial.y": float(y), "initial.l_offset": 0.0, "initial.settle": True,
+        "drive.x.mode": x_mode,
+        "drive.x.distance": 0.0,
+        "drive.y.mode": y_mode,
+        "drive.y.distance": 0.0,
+        "initial.x": float(x),
+        "initial.y": float(y),
+        "initial.l_offset": 0.0,
+        "initial.settle": True,
         **{f"initial.{rate}": 0.0 for rate in ("x_dot", "y_dot", "theta_x", "theta_y", "theta_x_dot", "theta_y_dot")},
         **{f"multibody.{key}": value for key, value in (("hanger", hanger), ("beams", beams)) if value is not None},
     }
@@ -295,13 +334,17 @@ def _linear_settings() -> Any:
     return settings
 
 
-def _full_matrices(mbs: Any, settings: Any, correct_constraints: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _full_matrices(
+    mbs: Any, settings: Any, correct_constraints: bool
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``M``, exudyn's ``K``, ``D``, the constraint Jacobian ``C_q^T`` (n x n_c) and the constraint
     reactions' stiffness ``K_geo`` (zero when not corrected) in the full ODE2 coordinates."""
     import exudyn as exu
 
     lam = np.array(mbs.systemData.GetAECoordinates(configuration=exu.ConfigurationType.Current))
-    M, K, D, C, _ = mbs.ComputeLinearizedSystem(settings, projectIntoConstraintNullspace=False, returnConstraintJacobian=True, returnConstraintNullspace=True)
+    M, K, D, C, _ = mbs.ComputeLinearizedSystem(
+        settings, projectIntoConstraintNullspace=False, returnConstraintJacobian=True, returnConstraintNullspace=True
+    )
     M, K, D = (np.asarray(a, dtype=float) for a in (M, K, D))
     n = M.shape[0]
     C = np.asarray(C, dtype=float).reshape(n, -1) if np.size(C) else np.zeros((n, 0))
@@ -316,11 +359,21 @@ def _reduced(T: np.ndarray, a: np.ndarray) -> np.ndarray:
 
 
 def _energy_parts(
-    model: Any, settings: Any, names: list[str], M: np.ndarray, K_plain: np.ndarray, K_geo: np.ndarray, D: np.ndarray, T: np.ndarray, ind: np.ndarray
+    model: Any,
+    settings: Any,
+    names: list[str],
+    M: np.ndarray,
+    K_plain: np.ndarray,
+    K_geo: np.ndarray,
+    D: np.ndarray,
+    T: np.ndarray,
+    ind: np.ndarray,
 ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray]]:
     """``M``, ``K``, ``C`` by part (:func:`_part_matrices`) and the rigid translations X, Y, Z
     that the constraints allow, all in the independent coordinates ``q = T q_i``."""
-    mass_parts, stiffness_parts, damping_parts = _part_matrices(model, settings, names, M, K_plain, K_geo, D, functools.partial(_reduced, T))
+    mass_parts, stiffness_parts, damping_parts = _part_matrices(
+        model, settings, names, M, K_plain, K_geo, D, functools.partial(_reduced, T)
+    )
     rigid: dict[str, np.ndarray] = {}
     for axis, label in enumerate("XYZ"):
         r = _rigid_translation(tuple(names), axis)
@@ -341,7 +394,9 @@ def _input_matrices(model: Any, settings: Any, s: Scenario, n: int) -> tuple[np.
     B[:, len(FORCE_INPUTS) :] = _displacement_input_columns(mbs, settings, contact_groups)
     # the contacts' law acts on (d - r) and its rate alike: the rate term is c/k times the spring term
     Bv = np.zeros_like(B)
-    Bv[:, len(FORCE_INPUTS) :] = (s.multibody.contact_damping / s.multibody.contact_stiffness) * B[:, len(FORCE_INPUTS) :]
+    Bv[:, len(FORCE_INPUTS) :] = (s.multibody.contact_damping / s.multibody.contact_stiffness) * B[
+        :, len(FORCE_INPUTS) :
+    ]
     return B, Bv
 
 
@@ -373,7 +428,9 @@ def _linear_units(names: list[str], units: list[str], ind: np.ndarray) -> dict[s
     return unit_map
 
 
-def _linearization_map(model: Any, system: SecondOrderSystem, T: np.ndarray, names: list[str]) -> MultibodyLinearization:
+def _linearization_map(
+    model: Any, system: SecondOrderSystem, T: np.ndarray, names: list[str]
+) -> MultibodyLinearization:
     """``system`` with the map back to the full coordinates: beams, their indices and the points' positions."""
     mbs = model.mbs
 
@@ -391,7 +448,14 @@ def _linearization_map(model: Any, system: SecondOrderSystem, T: np.ndarray, nam
         beam_modal_index=[ltg(nm) for nm in model.beam_modal_nodes],
         beam_frame_index=[ltg(nr) for nr in model.beam_ref_nodes],
         beam_offset=[reference(nr) for nr in model.beam_ref_nodes],
-        points={name: (reference(node), ltg(node)[:3]) for name, node in (("trolley", model.trolley_node), ("hopper", model.hopper_node), ("cart", model.cart_node))},
+        points={
+            name: (reference(node), ltg(node)[:3])
+            for name, node in (
+                ("trolley", model.trolley_node),
+                ("hopper", model.hopper_node),
+                ("cart", model.cart_node),
+            )
+        },
     )
 
 
@@ -455,10 +519,12 @@ def linearize_multibody(
     s, cond, x, y = _parked_scenario(scenario, x, y, drive_condition, hanger, beams)
     mb = s.multibody
     if mb.beams == "flexible" and flex is None:
-        from ..errors import SpreadsimError
+        from spreadsim.errors import SpreadsimError
 
-        raise SpreadsimError("linearize_multibody: flexible beams need flex= (spreadsim.stages.multibody.beams_for with the "
-                             "beam modal file), or beams='rigid'")
+        raise SpreadsimError(
+            "linearize_multibody: flexible beams need flex= (spreadsim.stages.multibody.beams_for with the "
+            "beam modal file), or beams='rigid'"
+        )
     sub = MultibodySubsystem(s, flex, hold_trolley=(cond == "locked"))
     sub.init()
     model = sub.model
@@ -470,7 +536,9 @@ def linearize_multibody(
     # eliminate the wheels' spins rather than the trolley travel they are tied to
     T, ind = _independent_basis(C, n, preference=np.array([100.0 if nm.startswith("wheel_") else 1.0 for nm in names]))
     reduce = functools.partial(_reduced, T)
-    mass_parts, stiffness_parts, damping_parts, rigid = _energy_parts(model, settings, names, M, K_plain, K_geo, D, T, ind) if parts else ({}, {}, {}, {})
+    mass_parts, stiffness_parts, damping_parts, rigid = (
+        _energy_parts(model, settings, names, M, K_plain, K_geo, D, T, ind) if parts else ({}, {}, {}, {})
+    )
     B, Bv = _input_matrices(model, settings, s, n)
     Cd, Ca = _output_matrices(model, T)
     system = SecondOrderSystem(
@@ -486,7 +554,17 @@ def linearize_multibody(
         Cv=np.zeros_like(Cd),
         Ca=Ca,
         units=_linear_units(names, units, ind),
-        operating_point={"x": float(x), "y": float(y), "hopper_mass_kg": s.machine.hopper.mass, "constraint_correction": float(correct_constraints), "n_constraints": float(C.shape[1]), "hanger_rigid": float(mb.hanger == "rigid"), "beams_flexible": float(mb.beams == "flexible"), "drive_locked": float(cond == "locked"), "g": s.environment.gravity},
+        operating_point={
+            "x": float(x),
+            "y": float(y),
+            "hopper_mass_kg": s.machine.hopper.mass,
+            "constraint_correction": float(correct_constraints),
+            "n_constraints": float(C.shape[1]),
+            "hanger_rigid": float(mb.hanger == "rigid"),
+            "beams_flexible": float(mb.beams == "flexible"),
+            "drive_locked": float(cond == "locked"),
+            "g": s.environment.gravity,
+        },
         mass_parts=mass_parts,
         damping_parts=damping_parts,
         stiffness_parts=stiffness_parts,
@@ -496,7 +574,13 @@ def linearize_multibody(
 
 
 def _part_matrices(
-    model: Any, settings: Any, names: list[str], M: np.ndarray, K_plain: np.ndarray, K_geo: np.ndarray, D: np.ndarray,
+    model: Any,
+    settings: Any,
+    names: list[str],
+    M: np.ndarray,
+    K_plain: np.ndarray,
+    K_geo: np.ndarray,
+    D: np.ndarray,
     reduce: Callable[[np.ndarray], np.ndarray],
 ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray]]:
     """Mass by body (coordinate blocks); stiffness and damping by connector group (the

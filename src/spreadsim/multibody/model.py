@@ -45,16 +45,15 @@ Parts (paper numbering) and how each is represented:
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..errors import SpreadsimError
-from ..scenario import Drive, Scenario, ScenarioError
-from ..section import trolley_wheel_mass
+from spreadsim.errors import SpreadsimError
+from spreadsim.scenario import Drive, Scenario, ScenarioError
+from spreadsim.section import trolley_wheel_mass
+
 from .flexbody import FlexibleBeam
 
 __all__ = ["SpreaderModel", "build_model", "unilateral_contact"]
@@ -113,7 +112,9 @@ class SpreaderModel:
     x_hold: int = -1
     suspension_marker: int = -1
     static_holds: list[int] = field(default_factory=list)
-    slosh_nodes: list[int] = field(default_factory=list)  #: one 1-coordinate node per slosh mode (its relative displacement)
+    slosh_nodes: list[int] = field(
+        default_factory=list
+    )  #: one 1-coordinate node per slosh mode (its relative displacement)
     _symbolic_laws: list[Any] = field(default_factory=list, repr=False)
 
     def __post_init__(self) -> None:
@@ -158,10 +159,14 @@ class SpreaderModel:
             span = self._span
             for k, marker in enumerate(self.rail_rigid_markers):
                 y = (-0.5 if self.wheel_beam[k] == 0 else 0.5) * self._gauge
-                self.mbs.SetMarkerParameter(marker, "localPosition", [float(xs[k]) - 0.5 * span, y, 0.0])  # cart body origin at mid-span
+                self.mbs.SetMarkerParameter(
+                    marker, "localPosition", [float(xs[k]) - 0.5 * span, y, 0.0]
+                )  # cart body origin at mid-span
 
 
-def unilateral_contact(mbs: Any, t: Any, itemNumber: Any, displacement: Any, velocity: Any, stiffness: Any, damping: Any, offset: Any) -> list[Any]:
+def unilateral_contact(
+    mbs: Any, t: Any, itemNumber: Any, displacement: Any, velocity: Any, stiffness: Any, damping: Any, offset: Any
+) -> list[Any]:
     """Wheel-rail force law of a ``CartesianSpringDamper``: linear in X and Y, and in Z
     (normal) acting only in compression: zero once the wheel point is above the rail
     point (lift-off) or when the damper would pull. exudyn hands the displacement with the
@@ -232,7 +237,12 @@ def build_model(
         raise SpreadsimError("multibody: flexible beams need the two beams from the modal file")
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
-    parts = _Assembly(scenario=scenario, mbs=mbs, ground=mbs.AddObject(ii.ObjectGround()), gravity=[0.0, 0.0, -scenario.environment.gravity])
+    parts = _Assembly(
+        scenario=scenario,
+        mbs=mbs,
+        ground=mbs.AddObject(ii.ObjectGround()),
+        gravity=[0.0, 0.0, -scenario.environment.gravity],
+    )
     # the order of the parts fixes the order of the coordinates: keep it
     if beams == "flexible":
         assert flex is not None
@@ -295,13 +305,19 @@ class _Assembly:
         """A rigid-body node (position and small Tait-Bryan angles) at rest at ``position``."""
         from exudyn import itemInterface as ii
 
-        return self.mbs.AddNode(ii.NodeRigidBodyRxyz(referenceCoordinates=list(position) + [0.0, 0.0, 0.0], initialVelocities=[0.0] * 6))
+        return self.mbs.AddNode(
+            ii.NodeRigidBodyRxyz(referenceCoordinates=list(position) + [0.0, 0.0, 0.0], initialVelocities=[0.0] * 6)
+        )
 
     def add_weight(self, body: int) -> None:
         """Gravity on ``body``'s mass."""
         from exudyn import itemInterface as ii
 
-        self.mbs.AddLoad(ii.LoadMassProportional(markerNumber=self.mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=body)), loadVector=self.gravity))
+        self.mbs.AddLoad(
+            ii.LoadMassProportional(
+                markerNumber=self.mbs.AddMarker(ii.MarkerBodyMass(bodyNumber=body)), loadVector=self.gravity
+            )
+        )
 
 
 def _add_flexible_beams(parts: _Assembly, flex: list[FlexibleBeam], beam_gravity: bool) -> None:
@@ -320,7 +336,14 @@ def _add_flexible_beams(parts: _Assembly, flex: list[FlexibleBeam], beam_gravity
         y_rail = y0 + (-0.5 if k == 0 else 0.5) * gauge
         frame = parts.rigid_node([0.0, y_rail - fb.rail_y, -fb.rail_z])
         basis, ref_nodes = fb.marker_basis()
-        modal = mbs.AddNode(ii.NodeGenericODE2(numberOfODE2Coordinates=fb.n_q, referenceCoordinates=[0.0] * fb.n_q, initialCoordinates=[0.0] * fb.n_q, initialCoordinates_t=[0.0] * fb.n_q))
+        modal = mbs.AddNode(
+            ii.NodeGenericODE2(
+                numberOfODE2Coordinates=fb.n_q,
+                referenceCoordinates=[0.0] * fb.n_q,
+                initialCoordinates=[0.0] * fb.n_q,
+                initialCoordinates_t=[0.0] * fb.n_q,
+            )
+        )
         # the FFRF body gives the rail markers their kinematics in both formulations; as a
         # modal superelement its own terms are off (and its matrices empty) and a
         # constant-matrix object carries them
@@ -339,7 +362,14 @@ def _add_flexible_beams(parts: _Assembly, flex: list[FlexibleBeam], beam_gravity
             )
         )  # fmt: skip
         if not ffrf:
-            _add_modal_superelement(mbs, frame, modal, fb, fb.damping_beta(mach.beams.damping_ratio), parts.gravity if beam_gravity else None)
+            _add_modal_superelement(
+                mbs,
+                frame,
+                modal,
+                fb,
+                fb.damping_beta(mach.beams.damping_ratio),
+                parts.gravity if beam_gravity else None,
+            )
         elif beam_gravity:
             parts.add_weight(obj)
         parts.beam_objects.append(obj)
@@ -347,11 +377,20 @@ def _add_flexible_beams(parts: _Assembly, flex: list[FlexibleBeam], beam_gravity
         parts.beam_frame_nodes.append(frame)
     parts.cart_node = parts.rigid_node([span / 2.0, y0, 0.0])
     cart_mass = mach.cart.mass
-    parts.cart_body = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=parts.cart_node, mass=cart_mass, inertia=[cart_mass * gauge * gauge / 4.0] * 3 + [0.0] * 3))
+    parts.cart_body = mbs.AddObject(
+        ii.ObjectRigidBody(
+            nodeNumber=parts.cart_node, mass=cart_mass, inertia=[cart_mass * gauge * gauge / 4.0] * 3 + [0.0] * 3
+        )
+    )
     for frame in parts.beam_frame_nodes:
         offset = np.array(mbs.GetNodeParameter(frame, "referenceCoordinates")[:3]) - [span / 2.0, y0, 0.0]
         marker_cart = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=parts.cart_body, localPosition=offset.tolist()))
-        mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[marker_cart, mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=frame))], constrainedAxes=[1] * 6))
+        mbs.AddObject(
+            ii.ObjectJointGeneric(
+                markerNumbers=[marker_cart, mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=frame))],
+                constrainedAxes=[1] * 6,
+            )
+        )
     if cart_mass > 0:
         parts.add_weight(parts.cart_body)
     parts.cart_wheel_height = -min(fb.rail_z for fb in flex)  # the beams' bottom flange, on the frame rails
@@ -362,14 +401,16 @@ def _add_rigid_cart(parts: _Assembly) -> None:
     inertia of two slender beams ``gauge`` apart."""
     from exudyn import itemInterface as ii
 
-    from ..section import beam_steel_mass
+    from spreadsim.section import beam_steel_mass
 
     mach = parts.scenario.machine
     gauge, span = mach.beams.gauge, mach.beams.span
     mass = 2.0 * beam_steel_mass(mach.beams) + mach.cart.mass
     inertia = mass * np.array([gauge * gauge / 4.0, span * span / 12.0, span * span / 12.0 + gauge * gauge / 4.0])
     parts.cart_node = parts.rigid_node([span / 2.0, parts.scenario.initial.y, 0.0])
-    parts.cart_body = parts.mbs.AddObject(ii.ObjectRigidBody(nodeNumber=parts.cart_node, mass=mass, inertia=list(inertia) + [0.0, 0.0, 0.0]))
+    parts.cart_body = parts.mbs.AddObject(
+        ii.ObjectRigidBody(nodeNumber=parts.cart_node, mass=mass, inertia=list(inertia) + [0.0, 0.0, 0.0])
+    )
     parts.add_weight(parts.cart_body)
     parts.cart_wheel_height = 0.0
 
@@ -385,7 +426,11 @@ def _add_cart_wheels(parts: _Assembly) -> None:
     corners = [[sx * span / 2.0, sy * gauge / 2.0, parts.cart_wheel_height] for sx in (-1.0, 1.0) for sy in (-1.0, 1.0)]
     for local in np.array(corners):
         marker_wheel = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=parts.cart_body, localPosition=local.tolist()))
-        marker_rail = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=parts.ground, localPosition=(local + [span / 2.0, scenario.initial.y, 0.0]).tolist()))
+        marker_rail = mbs.AddMarker(
+            ii.MarkerBodyPosition(
+                bodyNumber=parts.ground, localPosition=(local + [span / 2.0, scenario.initial.y, 0.0]).tolist()
+            )
+        )
         parts.cart_contacts.append(
             mbs.AddObject(
                 ii.ObjectConnectorCartesianSpringDamper(
@@ -409,7 +454,13 @@ def _add_travel_resistance(parts: _Assembly) -> None:
     marker_cart_y = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=parts.cart_node, coordinate=1))
     fixed = mbs.AddNode(ii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
     marker_ground_y = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=fixed, coordinate=1))
-    parts.travel_dampers.append(mbs.AddObject(ii.ObjectConnectorCoordinateSpringDamper(markerNumbers=[marker_ground_y, marker_cart_y], stiffness=0.0, damping=resistance)))
+    parts.travel_dampers.append(
+        mbs.AddObject(
+            ii.ObjectConnectorCoordinateSpringDamper(
+                markerNumbers=[marker_ground_y, marker_cart_y], stiffness=0.0, damping=resistance
+            )
+        )
+    )
 
 
 def _add_trolley(parts: _Assembly, flex: list[FlexibleBeam] | None) -> None:
@@ -423,21 +474,43 @@ def _add_trolley(parts: _Assembly, flex: list[FlexibleBeam] | None) -> None:
     x0, y0 = scenario.initial.x, scenario.initial.y
     inertia = mach.trolley.roll_inertia
     parts.trolley_node = parts.rigid_node([x0, y0, 0.0])
-    parts.trolley_body = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=parts.trolley_node, mass=mach.trolley.mass, inertia=[inertia] * 3 + [0.0] * 3))
+    parts.trolley_body = mbs.AddObject(
+        ii.ObjectRigidBody(nodeNumber=parts.trolley_node, mass=mach.trolley.mass, inertia=[inertia] * 3 + [0.0] * 3)
+    )
     parts.add_weight(parts.trolley_body)
     half_base, half_gauge = mb.wheelbase / 2.0, mach.beams.gauge / 2.0
-    parts.wheel_local = np.array([[-half_base, -half_gauge, 0.0], [half_base, -half_gauge, 0.0], [-half_base, half_gauge, 0.0], [half_base, half_gauge, 0.0]])
+    parts.wheel_local = np.array(
+        [
+            [-half_base, -half_gauge, 0.0],
+            [half_base, -half_gauge, 0.0],
+            [-half_base, half_gauge, 0.0],
+            [half_base, half_gauge, 0.0],
+        ]
+    )
     for k, beam in enumerate(WHEEL_BEAM):
-        marker_wheel = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=parts.trolley_body, localPosition=parts.wheel_local[k].tolist()))
+        marker_wheel = mbs.AddMarker(
+            ii.MarkerBodyPosition(bodyNumber=parts.trolley_body, localPosition=parts.wheel_local[k].tolist())
+        )
         x_wheel = x0 + parts.wheel_local[k, 0]
         if flex is not None:
             fb = flex[beam]
             nodes, weights = fb.rail_weights(x_wheel)
-            marker_rail = mbs.AddMarker(ii.MarkerSuperElementPosition(bodyNumber=parts.beam_objects[beam], meshNodeNumbers=[int(n) for n in fb.marker_index(nodes)],
-                                                                      weightingFactors=weights.tolist(), visualization=ii.VMarkerSuperElementPosition(show=False)))
+            marker_rail = mbs.AddMarker(
+                ii.MarkerSuperElementPosition(
+                    bodyNumber=parts.beam_objects[beam],
+                    meshNodeNumbers=[int(n) for n in fb.marker_index(nodes)],
+                    weightingFactors=weights.tolist(),
+                    visualization=ii.VMarkerSuperElementPosition(show=False),
+                )
+            )
             parts.rail_markers.append(marker_rail)
         else:
-            marker_rail = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=parts.cart_body, localPosition=[x_wheel - mach.beams.span / 2.0, parts.wheel_local[k, 1], 0.0]))
+            marker_rail = mbs.AddMarker(
+                ii.MarkerBodyPosition(
+                    bodyNumber=parts.cart_body,
+                    localPosition=[x_wheel - mach.beams.span / 2.0, parts.wheel_local[k, 1], 0.0],
+                )
+            )
             parts.rail_rigid_markers.append(marker_rail)
         parts.contacts.append(
             mbs.AddObject(
@@ -466,12 +539,23 @@ def _add_trolley_wheel_spin(parts: _Assembly) -> None:
     spin_inertia = 0.5 * parts.wheel_mass * mb.trolley_wheel_radius**2
     marker_travel = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=parts.trolley_node, coordinate=0))
     for _ in range(4):
-        spin = mbs.AddNode(ii.NodeGenericODE2(numberOfODE2Coordinates=1, referenceCoordinates=[0.0], initialCoordinates=[0.0], initialCoordinates_t=[0.0]))
+        spin = mbs.AddNode(
+            ii.NodeGenericODE2(
+                numberOfODE2Coordinates=1,
+                referenceCoordinates=[0.0],
+                initialCoordinates=[0.0],
+                initialCoordinates_t=[0.0],
+            )
+        )
         mass = exu.MatrixContainer()
         mass.SetWithDenseMatrix(np.array([[spin_inertia / mb.trolley_wheel_radius**2]]), useDenseMatrix=True)
         mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=[spin], massMatrix=mass))
-        mbs.AddObject(ii.ObjectConnectorCoordinate(markerNumbers=[marker_travel, mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=spin, coordinate=0))],
-                                                   visualization=ii.VObjectConnectorCoordinate(show=False)))
+        mbs.AddObject(
+            ii.ObjectConnectorCoordinate(
+                markerNumbers=[marker_travel, mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=spin, coordinate=0))],
+                visualization=ii.VObjectConnectorCoordinate(show=False),
+            )
+        )
         parts.wheel_spin_nodes.append(spin)
 
 
@@ -490,22 +574,40 @@ def _add_hopper(parts: _Assembly, hanger: str, slosh: Any) -> None:
     stiffness = mach.hopper.suspension_stiffness
     gravity = scenario.environment.gravity
     free_length = length - mass * gravity / stiffness if hanger == "spring" else length
-    parts.hopper_node = mbs.AddNode(ii.NodePoint(referenceCoordinates=[scenario.initial.x, scenario.initial.y, -offset - length]))
+    parts.hopper_node = mbs.AddNode(
+        ii.NodePoint(referenceCoordinates=[scenario.initial.x, scenario.initial.y, -offset - length])
+    )
     for axis in "xy":
         sloshing = sum(md.mass for md in slosh.modes if md.axis == axis) if slosh is not None else 0.0
         if sloshing >= mass:
-            raise ScenarioError("machine.hopper.mass", f"the {axis.upper()} sloshing masses of the concrete ({sloshing:.0f} kg) "
-                                f"exceed the loaded hopper mass {mass:g} kg; raise it or lower the fill")
+            raise ScenarioError(
+                "machine.hopper.mass",
+                f"the {axis.upper()} sloshing masses of the concrete ({sloshing:.0f} kg) "
+                f"exceed the loaded hopper mass {mass:g} kg; raise it or lower the fill",
+            )
     hopper = mbs.AddObject(ii.ObjectMassPoint(nodeNumber=parts.hopper_node, mass=mass))
     marker_hopper = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=hopper, localPosition=[0.0, 0.0, 0.0]))
     parts.add_weight(hopper)
-    parts.marker_suspension = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=parts.trolley_body, localPosition=[0.0, 0.0, -offset]))
+    parts.marker_suspension = mbs.AddMarker(
+        ii.MarkerBodyPosition(bodyNumber=parts.trolley_body, localPosition=[0.0, 0.0, -offset])
+    )
     ends = [parts.marker_suspension, marker_hopper]
     if hanger == "spring":
-        parts.hanger_object = mbs.AddObject(ii.ObjectConnectorSpringDamper(markerNumbers=ends, referenceLength=free_length, stiffness=stiffness, damping=mach.damping.l,
-                                                                           visualization=ii.VObjectConnectorSpringDamper(show=False)))
+        parts.hanger_object = mbs.AddObject(
+            ii.ObjectConnectorSpringDamper(
+                markerNumbers=ends,
+                referenceLength=free_length,
+                stiffness=stiffness,
+                damping=mach.damping.l,
+                visualization=ii.VObjectConnectorSpringDamper(show=False),
+            )
+        )
     else:
-        parts.hanger_object = mbs.AddObject(ii.ObjectConnectorDistance(markerNumbers=ends, distance=length, visualization=ii.VObjectConnectorDistance(show=False)))
+        parts.hanger_object = mbs.AddObject(
+            ii.ObjectConnectorDistance(
+                markerNumbers=ends, distance=length, visualization=ii.VObjectConnectorDistance(show=False)
+            )
+        )
     parts.hopper_load = mbs.AddLoad(ii.LoadForceVector(markerNumber=marker_hopper, loadVector=[0.0, 0.0, 0.0]))
     parts.slosh_nodes = add_slosh_bodies(mbs, parts.hopper_node, slosh, gravity) if slosh is not None else []
 
@@ -527,7 +629,13 @@ def _add_drives(model: SpreaderModel, hold_trolley: bool) -> None:
     for node, coord in ((model.trolley_node, 0), (model.cart_node, 1), (model.hopper_node, 0), (model.hopper_node, 1)):
         marker_held = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node, coordinate=coord))
         marker_anchor = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=anchor, coordinate=coord))
-        model.static_holds.append(mbs.AddObject(ii.ObjectConnectorCoordinateSpringDamper(markerNumbers=[marker_anchor, marker_held], stiffness=1e7, damping=0.0, activeConnector=False)))
+        model.static_holds.append(
+            mbs.AddObject(
+                ii.ObjectConnectorCoordinateSpringDamper(
+                    markerNumbers=[marker_anchor, marker_held], stiffness=1e7, damping=0.0, activeConnector=False
+                )
+            )
+        )
     for axis, d, node in (("x", scenario.drive.x, model.trolley_node), ("y", scenario.drive.y, model.cart_node)):
         if axis == "x" and hold_trolley:
             continue
@@ -540,7 +648,9 @@ def _add_drives(model: SpreaderModel, hold_trolley: bool) -> None:
             model.motors.append(_add_motor(model, axis, i, n_mot, marker_axis, start))
 
 
-def _add_modal_superelement(mbs: Any, frame_node: int, modal_node: int, beam: FlexibleBeam, beta: float, gravity: list[float] | None) -> int:
+def _add_modal_superelement(
+    mbs: Any, frame_node: int, modal_node: int, beam: FlexibleBeam, beta: float, gravity: list[float] | None
+) -> int:
     """One cart beam as a linear modal superelement in its support frame.
 
     A generic ODE2 object over the frame node's six coordinates and the beam's modal
@@ -562,8 +672,14 @@ def _add_modal_superelement(mbs: Any, frame_node: int, modal_node: int, beam: Fl
         containers.append(mc)
     force = beam.reference_gravity(np.asarray(gravity)) if gravity is not None else np.zeros(n)
     return mbs.AddObject(
-        ii.ObjectGenericODE2(nodeNumbers=[frame_node, modal_node], massMatrix=containers[0], stiffnessMatrix=containers[1],
-                             dampingMatrix=containers[2], forceVector=force.tolist(), visualization=ii.VObjectGenericODE2(show=False))
+        ii.ObjectGenericODE2(
+            nodeNumbers=[frame_node, modal_node],
+            massMatrix=containers[0],
+            stiffnessMatrix=containers[1],
+            dampingMatrix=containers[2],
+            forceVector=force.tolist(),
+            visualization=ii.VObjectGenericODE2(show=False),
+        )
     )
 
 
@@ -575,7 +691,11 @@ def _add_motor(model: SpreaderModel, axis: str, i: int, n_mot: int, m_axis: int,
     mbs = model.mbs
     mb = model.scenario.multibody
     inertia = mb.motor_inertia * mb.gear_ratio**2 + mb.pinion_inertia
-    node = mbs.AddNode(ii.NodeGenericODE2(numberOfODE2Coordinates=1, referenceCoordinates=[0.0], initialCoordinates=[0.0], initialCoordinates_t=[0.0]))
+    node = mbs.AddNode(
+        ii.NodeGenericODE2(
+            numberOfODE2Coordinates=1, referenceCoordinates=[0.0], initialCoordinates=[0.0], initialCoordinates_t=[0.0]
+        )
+    )
     Mm = exu.MatrixContainer()
     Mm.SetWithDenseMatrix(np.array([[inertia / mb.pinion_radius**2]]), useDenseMatrix=True)
     mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=[node], massMatrix=Mm))
@@ -594,7 +714,9 @@ def _add_motor(model: SpreaderModel, axis: str, i: int, n_mot: int, m_axis: int,
     else:
         mesh = mbs.AddObject(
             ii.ObjectConnectorCoordinateSpringDamper(
-                markerNumbers=[m_axis, m_s], stiffness=mb.mesh_stiffness, damping=mb.mesh_damping,
+                markerNumbers=[m_axis, m_s],
+                stiffness=mb.mesh_stiffness,
+                damping=mb.mesh_damping,
                 visualization=ii.VObjectConnectorCoordinateSpringDamper(show=False),
             )
         )
@@ -603,9 +725,18 @@ def _add_motor(model: SpreaderModel, axis: str, i: int, n_mot: int, m_axis: int,
     # so that it enters the integrator's Jacobian; the set-point speed term is feedforward
     node_g = mbs.AddNode(ii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
     m_g = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node_g, coordinate=0))
-    pd = mbs.AddObject(ii.ObjectConnectorCoordinateSpringDamper(markerNumbers=[m_g, m_s], stiffness=0.0, damping=0.0, visualization=ii.VObjectConnectorCoordinateSpringDamper(show=False)))
+    pd = mbs.AddObject(
+        ii.ObjectConnectorCoordinateSpringDamper(
+            markerNumbers=[m_g, m_s],
+            stiffness=0.0,
+            damping=0.0,
+            visualization=ii.VObjectConnectorCoordinateSpringDamper(show=False),
+        )
+    )
     name = {"x": "trolley", "y": "cart_left" if i == 0 else "cart_right"}[axis]
-    return Motor(name=name, axis=axis, node=node, load=load, mesh=mesh, pd=pd, inertia=inertia, share=1.0 / n_mot, start=start)
+    return Motor(
+        name=name, axis=axis, node=node, load=load, mesh=mesh, pd=pd, inertia=inertia, share=1.0 / n_mot, start=start
+    )
 
 
 def add_slosh_bodies(mbs: Any, hopper_node: int, slosh: Any, gravity: float) -> list[int]:
@@ -631,8 +762,14 @@ def add_slosh_bodies(mbs: Any, hopper_node: int, slosh: Any, gravity: float) -> 
     for md in slosh.modes:
         e = np.array([1.0, 0.0, 0.0]) if md.axis == "x" else np.array([0.0, 1.0, 0.0])
         omega = md.omega(gravity, slosh.fill_height)
-        node = mbs.AddNode(ii.NodeGenericODE2(referenceCoordinates=[0.0], initialCoordinates=[0.0],
-                                              initialCoordinates_t=[0.0], numberOfODE2Coordinates=1))
+        node = mbs.AddNode(
+            ii.NodeGenericODE2(
+                referenceCoordinates=[0.0],
+                initialCoordinates=[0.0],
+                initialCoordinates_t=[0.0],
+                numberOfODE2Coordinates=1,
+            )
+        )
         mass = np.zeros((4, 4))
         mass[:3, 3] = e
         mass[3, :3] = e
@@ -646,7 +783,13 @@ def add_slosh_bodies(mbs: Any, hopper_node: int, slosh: Any, gravity: float) -> 
             mc = exu.MatrixContainer()
             mc.SetWithDenseMatrix(md.mass * matrix, useDenseMatrix=True)
             containers.append(mc)
-        mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=[hopper_node, node], massMatrix=containers[0],
-                                           stiffnessMatrix=containers[1], dampingMatrix=containers[2]))
+        mbs.AddObject(
+            ii.ObjectGenericODE2(
+                nodeNumbers=[hopper_node, node],
+                massMatrix=containers[0],
+                stiffnessMatrix=containers[1],
+                dampingMatrix=containers[2],
+            )
+        )
         nodes.append(node)
     return nodes

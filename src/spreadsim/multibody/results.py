@@ -15,7 +15,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import xarray as xr
 
-from ..results import provenance, write_netcdf, write_summary
+from spreadsim.results import provenance, write_netcdf, write_summary
+
 from .flexbody import von_mises
 from .model import SpreaderModel
 
@@ -41,7 +42,11 @@ class MultibodyResults:
         from pathlib import Path
 
         folder = Path(folder)
-        write_netcdf(self.dataset, folder / "timeseries.nc", command=f"multibody ({self.summary.get('coupling', 'none')} coupling)")
+        write_netcdf(
+            self.dataset,
+            folder / "timeseries.nc",
+            command=f"multibody ({self.summary.get('coupling', 'none')} coupling)",
+        )
         write_summary(folder, self.summary)
 
 
@@ -122,15 +127,21 @@ def summarize(sub: MultibodySubsystem, ds: xr.Dataset, coupling: str) -> dict[st
         "final_trolley_x_m": float(ds["trolley_x"].values[-1]),
         "min_wheel_force_N": float(ds["wheel_force_z"].values.min()),
         "wheel_lift_off": bool(ds["wheel_force_z"].values.min() <= 0.0),
-        "wheel_lift_off_time_s": float((ds["wheel_force_z"].values <= 0.0).any(axis=1).sum() * sub.scenario.simulation.output_dt),
+        "wheel_lift_off_time_s": float(
+            (ds["wheel_force_z"].values <= 0.0).any(axis=1).sum() * sub.scenario.simulation.output_dt
+        ),
         "wheel_lift_off_note": "samples with a wheel's normal force <= 0 (unilateral contact: 0 = lifted; bilateral: < 0 would be tension)",
         "min_cart_wheel_force_N": float(ds["cart_wheel_force_z"].values.min()),
         "max_cart_wheel_force_N": float(ds["cart_wheel_force_z"].values.max()),
         "cart_wheel_lift_off": bool(ds["cart_wheel_force_z"].values.min() <= 0.0),
     }
     if "motor_torque" in ds:
-        out["max_motor_torque_Nm"] = {str(n): float(np.abs(ds["motor_torque"].sel(motor=n).values).max()) for n in ds["motor"].values}
-        out["max_rack_force_N"] = {str(n): float(np.abs(ds["rack_force"].sel(motor=n).values).max()) for n in ds["motor"].values}
+        out["max_motor_torque_Nm"] = {
+            str(n): float(np.abs(ds["motor_torque"].sel(motor=n).values).max()) for n in ds["motor"].values
+        }
+        out["max_rack_force_N"] = {
+            str(n): float(np.abs(ds["rack_force"].sel(motor=n).values).max()) for n in ds["motor"].values
+        }
     else:
         out["max_motor_torque_Nm"] = {}
     if "rail_deflection" in ds:

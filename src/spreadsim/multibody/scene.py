@@ -27,13 +27,13 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import xarray as xr
 
-from ..scenario import Scenario
-from ..vibration.sketch import Lines, MachineSketch, machine_lines, rigid_displacement
+from spreadsim.scenario import Scenario
+from spreadsim.vibration.sketch import Lines, MachineSketch, machine_lines, rigid_displacement
+
 from .flexbody import FlexibleBeam, von_mises
 from .shapes import flange_weights
 
@@ -41,8 +41,18 @@ __all__ = ["ConcreteSurface", "MachineMotion", "PART_IDS", "frame_indices", "nic
 
 #: Part number of each cell of :meth:`MachineMotion.mesh` (cell data ``part``; the paper's
 #: numbers where it has one, docs/multibody.md)
-PART_IDS = {"hopper": 1, "trolley": 2, "trolley wheels": 3, "beam left": 7, "beam right": 8, "cart (supporting beams)": 9,
-            "cart wheels": 10, "frame rails": 21, "hanger": 30, "concrete": 31}
+PART_IDS = {
+    "hopper": 1,
+    "trolley": 2,
+    "trolley wheels": 3,
+    "beam left": 7,
+    "beam right": 8,
+    "cart (supporting beams)": 9,
+    "cart wheels": 10,
+    "frame rails": 21,
+    "hanger": 30,
+    "concrete": 31,
+}
 
 #: Largest drawn small displacement as a fraction of the machine's size (cf. plot.machine.DRAWN_FRACTION)
 DRAWN_FRACTION = 0.06
@@ -149,7 +159,10 @@ def _small_rotation(angles: np.ndarray) -> np.ndarray:
 def _box_corners(centre: np.ndarray, size: tuple[float, float, float]) -> np.ndarray:
     """The 8 corners (VTK hexahedron order) of a box about ``centre``."""
     hx, hy, hz = (0.5 * s for s in size)
-    unit = np.array([[-1, -1, -1], [1, -1, -1], [1, 1, -1], [-1, 1, -1], [-1, -1, 1], [1, -1, 1], [1, 1, 1], [-1, 1, 1]], dtype=float)
+    unit = np.array(
+        [[-1, -1, -1], [1, -1, -1], [1, 1, -1], [-1, 1, -1], [-1, -1, 1], [1, -1, 1], [1, 1, 1], [-1, 1, 1]],
+        dtype=float,
+    )
     return np.asarray(centre, dtype=float) + unit * [hx, hy, hz]
 
 
@@ -170,8 +183,14 @@ class MachineMotion:
         Largest number of samples in :attr:`frames`.
     """
 
-    def __init__(self, scenario: Scenario, ds: xr.Dataset, flex: list[FlexibleBeam] | None = None,
-                 surface: ConcreteSurface | None = None, max_frames: int = 60) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        ds: xr.Dataset,
+        flex: list[FlexibleBeam] | None = None,
+        surface: ConcreteSurface | None = None,
+        max_frames: int = 60,
+    ) -> None:
         self.scenario = scenario
         self.ds = ds
         self.flex = list(flex or [])
@@ -187,14 +206,33 @@ class MachineMotion:
         self.fill_height = float(geo.fill_height)
         gauge = float(mach.beams.gauge)
         #: world position of each beam's mesh (the model's frame: rail top at Z = 0)
-        self.beam_offset = [np.array([0.0, self.y0 + (-0.5 if k == 0 else 0.5) * gauge - fb.rail_y, -fb.rail_z]) for k, fb in enumerate(self.flex)]
+        self.beam_offset = [
+            np.array([0.0, self.y0 + (-0.5 if k == 0 else 0.5) * gauge - fb.rail_y, -fb.rail_z])
+            for k, fb in enumerate(self.flex)
+        ]
         self.depth = max((fb.rail_z - float(fb.nodes[:, 2].min()) for fb in self.flex), default=None)
-        self._var = {name: np.asarray(ds[name].values, dtype=float) for name in (
-            "trolley_x", "trolley_y", "trolley_z", "trolley_roll", "trolley_pitch", "trolley_yaw", "cart_y", "cart_z",
-            "hopper_x", "hopper_y", "hopper_z") if name in ds}
+        self._var = {
+            name: np.asarray(ds[name].values, dtype=float)
+            for name in (
+                "trolley_x",
+                "trolley_y",
+                "trolley_z",
+                "trolley_roll",
+                "trolley_pitch",
+                "trolley_yaw",
+                "cart_y",
+                "cart_z",
+                "hopper_x",
+                "hopper_y",
+                "hopper_z",
+            )
+            if name in ds
+        }
         lines, _ = machine_lines(scenario, float(self._var["trolley_x"][0]), self.y0, self.depth)
-        self._weights = {side: [flange_weights(fb.nodes + off, fb.node_mass, p) for p in lines[side]]
-                         for side, fb, off in zip(("beam left", "beam right"), self.flex, self.beam_offset)}
+        self._weights = {
+            side: [flange_weights(fb.nodes + off, fb.node_mass, p) for p in lines[side]]
+            for side, fb, off in zip(("beam left", "beam right"), self.flex, self.beam_offset)
+        }
         self.scale = self._scale(lines)
 
     # ------------------------------------------------------------------ samples
@@ -286,12 +324,15 @@ class MachineMotion:
         concrete = self.concrete_outline(i, centre, rot_h)
         if concrete is not None:
             out["concrete"] = (concrete,)
+
         def still(shape: np.ndarray) -> Lines:  # the lines are already where they are at sample i
             return {part: tuple(np.zeros_like(p) for p in polys) for part, polys in out.items()}
 
         return MachineSketch(lines=out, anchors=anchors, displacement=still, title=f"t = {self.t[i]:.2f} s")
 
-    def _hopper_pose(self, i: int, trolley: np.ndarray, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _hopper_pose(
+        self, i: int, trolley: np.ndarray, angles: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Suspension point, hopper centroid and hopper rotation for a trolley (drawn) at
         ``trolley`` turned by ``angles``: the hanger vector of the run from there."""
         pos, rot = self.trolley(i)
@@ -299,7 +340,9 @@ class MachineMotion:
         suspension = trolley + _small_rotation(angles) @ [0.0, 0.0, -self.h]
         return suspension, suspension + hanger, _rotation_to(hanger)
 
-    def concrete_outline(self, i: int, centre: np.ndarray, rot: np.ndarray, y_local: float | None = None) -> np.ndarray | None:
+    def concrete_outline(
+        self, i: int, centre: np.ndarray, rot: np.ndarray, y_local: float | None = None
+    ) -> np.ndarray | None:
         """Closed outline (n, 3) of the concrete on the hopper face at ``y_local`` (default
         the front face, ``-depth/2``) for the hopper at ``centre`` turned by ``rot``: floor
         corners and the free surface of the CFD snapshot nearest to sample ``i``."""
@@ -311,12 +354,19 @@ class MachineMotion:
         y = -0.5 * d if y_local is None else y_local
         xs = np.concatenate([[0.0], self.surface.x, [w]]) - 0.5 * w  # type: ignore[union-attr]
         zs = np.concatenate([[heights[0]], heights, [heights[-1]]]) - 0.5 * hgt
-        local = np.vstack([[[-0.5 * w, y, -0.5 * hgt], [0.5 * w, y, -0.5 * hgt]], np.column_stack([xs, np.full_like(xs, y), zs])[::-1],
-                           [[-0.5 * w, y, -0.5 * hgt]]])
+        local = np.vstack(
+            [
+                [[-0.5 * w, y, -0.5 * hgt], [0.5 * w, y, -0.5 * hgt]],
+                np.column_stack([xs, np.full_like(xs, y), zs])[::-1],
+                [[-0.5 * w, y, -0.5 * hgt]],
+            ]
+        )
         return centre + local @ rot.T
 
     # ------------------------------------------------------------------ ParaView
-    def mesh(self, i: int) -> tuple[np.ndarray, list[tuple[str, np.ndarray]], dict[str, list[np.ndarray]], dict[str, np.ndarray]]:
+    def mesh(
+        self, i: int
+    ) -> tuple[np.ndarray, list[tuple[str, np.ndarray]], dict[str, list[np.ndarray]], dict[str, np.ndarray]]:
         """Every part at sample ``i`` as one unstructured mesh, true to scale.
 
         Returns
@@ -332,10 +382,21 @@ class MachineMotion:
         """
         points: list[np.ndarray] = []
         elastic: list[np.ndarray] = []
-        blocks: dict[str, list[tuple[np.ndarray, int, np.ndarray | None]]] = {"hexahedron": [], "line": [], "vertex": []}
+        blocks: dict[str, list[tuple[np.ndarray, int, np.ndarray | None]]] = {
+            "hexahedron": [],
+            "line": [],
+            "vertex": [],
+        }
         n_pts = 0
 
-        def add(pts: np.ndarray, kind: str, conn: np.ndarray, part: str, vm: np.ndarray | None = None, u: np.ndarray | None = None) -> None:
+        def add(
+            pts: np.ndarray,
+            kind: str,
+            conn: np.ndarray,
+            part: str,
+            vm: np.ndarray | None = None,
+            u: np.ndarray | None = None,
+        ) -> None:
             nonlocal n_pts
             points.append(np.asarray(pts, dtype=float))
             elastic.append(np.zeros_like(pts) if u is None else u)
@@ -346,8 +407,14 @@ class MachineMotion:
         for k, fb in enumerate(self.flex):
             u = self.elastic(k, i)
             q = np.asarray(self.ds[f"beam{k}_q"].values[i], dtype=float)
-            add(fb.nodes + self.beam_offset[k] + u_cart + u, "hexahedron", fb.elements, ("beam left", "beam right")[k],
-                von_mises(fb.cb_stress @ q), u)
+            add(
+                fb.nodes + self.beam_offset[k] + u_cart + u,
+                "hexahedron",
+                fb.elements,
+                ("beam left", "beam right")[k],
+                von_mises(fb.cb_stress @ q),
+                u,
+            )
         pos, rot = self.trolley(i)
         mach = self.scenario.machine
         a, gauge = self.scenario.multibody.wheelbase, mach.beams.gauge
@@ -380,7 +447,9 @@ class MachineMotion:
         yc = self.y0 + u_cart[1]
         cart = np.array([[x, yc + s * reach, -depth + u_cart[2]] for x in (0.0, span) for s in (-1, 1)])
         add(cart, "line", np.array([[0, 1], [2, 3]]), "cart (supporting beams)")
-        cart_wheels = np.array([[x, yc + s * 0.5 * gauge, -depth - 0.1 + u_cart[2]] for x in (0.0, span) for s in (-1, 1)])
+        cart_wheels = np.array(
+            [[x, yc + s * 0.5 * gauge, -depth - 0.1 + u_cart[2]] for x in (0.0, span) for s in (-1, 1)]
+        )
         add(cart_wheels, "vertex", np.arange(4)[:, None], "cart wheels")
         rails = 0.5 * gauge + 1.0
         frame = np.array([[x, self.y0 + s * rails, -depth - 0.2] for x in (0.0, span) for s in (-1, 1)])
@@ -391,5 +460,7 @@ class MachineMotion:
                 continue
             cells.append((kind, np.vstack([c for c, _, _ in items])))
             cell_data["part"].append(np.concatenate([np.full(len(c), pid, dtype=np.int32) for c, pid, _ in items]))
-            cell_data["von_mises"].append(np.concatenate([vm if vm is not None else np.full(len(c), np.nan) for c, _, vm in items]))
+            cell_data["von_mises"].append(
+                np.concatenate([vm if vm is not None else np.full(len(c), np.nan) for c, _, vm in items])
+            )
         return np.vstack(points), cells, cell_data, {"elastic_displacement": np.vstack(elastic)}

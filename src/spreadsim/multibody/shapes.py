@@ -17,14 +17,19 @@ from typing import Any
 
 import numpy as np
 
-from ..scenario import Scenario
-from ..vibration.naming import part_motion_name
-from ..vibration.sketch import Lines, MachineSketch, machine_lines, real_shape, rigid_displacement
+from spreadsim.scenario import Scenario
+from spreadsim.vibration.naming import part_motion_name
+from spreadsim.vibration.sketch import Lines, MachineSketch, machine_lines, real_shape, rigid_displacement
 
 __all__ = ["MultibodyShapes", "flange_weights", "BEAM_CLASS_WORDS", "LOCAL_SHARE", "FLANGE_BAND"]
 
 #: name of a beam deformation by the FE stage's mode class
-BEAM_CLASS_WORDS = {"vertical_bending": "bending Z", "lateral_bending": "bending Y", "torsion": "torsion", "axial": "axial X"}
+BEAM_CLASS_WORDS = {
+    "vertical_bending": "bending Z",
+    "lateral_bending": "bending Y",
+    "torsion": "torsion",
+    "axial": "axial X",
+}
 
 #: a beam deformation whose best FE mode holds less than this share of its energy is "local"
 LOCAL_SHARE = 0.3
@@ -210,5 +215,7 @@ class MultibodyShapes:
                 energy[_DIRECTIONS[a]] += float(m.sum() * abs(u_c[a]) ** 2)
                 axis = np.zeros(3)
                 axis[a] = 1.0
-                energy[_DIRECTIONS[3 + a]] += float(np.sum(m * np.linalg.norm(np.cross(axis * np.abs(th_c[a]), r), axis=1) ** 2))
+                energy[_DIRECTIONS[3 + a]] += float(
+                    np.sum(m * np.linalg.norm(np.cross(axis * np.abs(th_c[a]), r), axis=1) ** 2)
+                )
         return part_motion_name("cart", max(energy, key=energy.__getitem__))

@@ -15,7 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from ..scenario import Scenario
+from spreadsim.scenario import Scenario
+
 from .flexbody import FlexibleBeam
 from .results import MultibodyResults, summarize
 from .subsystem import MultibodySubsystem
@@ -80,12 +81,16 @@ def simulate_multibody(
     (0.078, 20)
     """
     if coupling not in ("none", "oneway"):
-        raise ValueError(f"coupling must be 'none' or 'oneway' here (got {coupling!r}); two-way runs through spreadsim.cosim")
+        raise ValueError(
+            f"coupling must be 'none' or 'oneway' here (got {coupling!r}); two-way runs through spreadsim.cosim"
+        )
     if coupling == "oneway" and hopper_force is None:
         hopper_force = table_force(scenario.excitation.hopper_force_table)
     sub = MultibodySubsystem(scenario, flex, hopper_force if coupling == "oneway" else None, **build)
     sub.init()
     sub.step(scenario.simulation.t_end)
     ds = sub.collect()
-    ds.attrs.update(model="multibody", scenario_name=scenario.name, coupling=coupling, title="spreadsim multibody simulation")
+    ds.attrs.update(
+        model="multibody", scenario_name=scenario.name, coupling=coupling, title="spreadsim multibody simulation"
+    )
     return MultibodyResults(ds, summarize(sub, ds, coupling))

@@ -91,16 +91,24 @@ def stress_at_worst_instant(flex: list[FlexibleBeam], ds: xr.Dataset, chunk: int
     for k, fb in enumerate(flex):
         q = np.asarray(ds[f"beam{k}_q"].values, dtype=float)
         for start in range(0, len(q), chunk):  # (samples, elements, 6) a chunk at a time
-            vm = von_mises(np.einsum("eiq,tq->tei", fb.cb_stress, q[start:start + chunk]))
+            vm = von_mises(np.einsum("eiq,tq->tei", fb.cb_stress, q[start : start + chunk]))
             i, e = np.unravel_index(int(np.argmax(vm)), vm.shape)
             if vm[i, e] > best[0]:
                 best = (float(vm[i, e]), start + int(i), k, int(e))
     _, i, k, e = best
     fields = [stress_field(fb, ds[f"beam{b}_q"].values[i]) for b, fb in enumerate(flex)]
     x = float(ds["trolley_x"].values[i]) if "trolley_x" in ds else float("nan")
-    return BeamStress(time=float(ds["t"].values[i]), index=i, beam=k, element=e, sigma=[f[0] for f in fields],
-                      von_mises=[f[1] for f in fields], q=[np.asarray(ds[f"beam{b}_q"].values[i], dtype=float) for b in range(len(flex))],
-                      yield_strength=flex[k].yield_strength, trolley_x=x)
+    return BeamStress(
+        time=float(ds["t"].values[i]),
+        index=i,
+        beam=k,
+        element=e,
+        sigma=[f[0] for f in fields],
+        von_mises=[f[1] for f in fields],
+        q=[np.asarray(ds[f"beam{b}_q"].values[i], dtype=float) for b in range(len(flex))],
+        yield_strength=flex[k].yield_strength,
+        trolley_x=x,
+    )
 
 
 def write_stress_vtu(stress: BeamStress, flex: list[FlexibleBeam], offsets: list[np.ndarray], path: str | Path) -> Path:
@@ -122,8 +130,20 @@ def write_stress_vtu(stress: BeamStress, flex: list[FlexibleBeam], offsets: list
         beam.append(np.full(len(fb.elements), k, dtype=np.int32))
         n += len(fb.nodes)
     s = np.vstack(sig)
-    cell_data = {"von_mises": [np.concatenate(vm)], "beam": [np.concatenate(beam)], **{f"sigma_{c}": [s[:, j]] for j, c in enumerate(VOIGT)}}
+    cell_data = {
+        "von_mises": [np.concatenate(vm)],
+        "beam": [np.concatenate(beam)],
+        **{f"sigma_{c}": [s[:, j]] for j, c in enumerate(VOIGT)},
+    }
     path = Path(path)
-    meshio.write(path, meshio.Mesh(np.vstack(points), [("hexahedron", np.vstack(cells))], point_data={"displacement": np.vstack(disp)},
-                                   cell_data=cell_data, field_data={"time_s": np.array([stress.time])}))
+    meshio.write(
+        path,
+        meshio.Mesh(
+            np.vstack(points),
+            [("hexahedron", np.vstack(cells))],
+            point_data={"displacement": np.vstack(disp)},
+            cell_data=cell_data,
+            field_data={"time_s": np.array([stress.time])},
+        ),
+    )
     return path

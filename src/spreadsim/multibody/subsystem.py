@@ -18,8 +18,9 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from ..errors import SimulationError
-from ..scenario import Scenario, scenario_hash
+from spreadsim.errors import SimulationError
+from spreadsim.scenario import Scenario, scenario_hash
+
 from .drive import drive_lines, install_loop_gains, motor_torque, update_drives
 from .flexbody import FlexibleBeam
 from .model import build_model
@@ -59,7 +60,7 @@ class MultibodySubsystem:
         self.t = 0.0
         self.wall_time = 0.0
         self.n_steps = 0
-        from ..analytic.shaping import drive_shapers
+        from spreadsim.analytic.shaping import drive_shapers
 
         self._drive_lines = drive_lines(self.model, drive_shapers(scenario))  # one per motor, as model.motors
         #: keep the sensor series of every :meth:`step` (macro-steps of a co-simulation),
@@ -96,10 +97,14 @@ class MultibodySubsystem:
         ov = exu.OutputVariableType
 
         def node(n: int, var: Any) -> int:
-            return mbs.AddSensor(ii.SensorNode(nodeNumber=n, outputVariableType=var, storeInternal=True, writeToFile=False))
+            return mbs.AddSensor(
+                ii.SensorNode(nodeNumber=n, outputVariableType=var, storeInternal=True, writeToFile=False)
+            )
 
         def obj(o: int, var: Any) -> int:
-            return mbs.AddSensor(ii.SensorObject(objectNumber=o, outputVariableType=var, storeInternal=True, writeToFile=False))
+            return mbs.AddSensor(
+                ii.SensorObject(objectNumber=o, outputVariableType=var, storeInternal=True, writeToFile=False)
+            )
 
         m = self.model
         s = m.sensors
@@ -171,7 +176,10 @@ class MultibodySubsystem:
                 ok = False
             if not ok:
                 break
-            target = np.array(mbs.GetMarkerOutput(self.model.suspension_marker, exu.OutputVariableType.Position))[:2] - ref[:2]
+            target = (
+                np.array(mbs.GetMarkerOutput(self.model.suspension_marker, exu.OutputVariableType.Position))[:2]
+                - ref[:2]
+            )
             moved = 0.0
             for o, value in zip(self.model.static_holds[2:4], target):
                 moved = max(moved, abs(value - mbs.GetObjectParameter(o, "offset")))
@@ -181,7 +189,11 @@ class MultibodySubsystem:
         for o in self.model.static_holds:
             mbs.SetObjectParameter(o, "activeConnector", False)
         if not ok:
-            raise SimulationError("multibody: static equilibrium not found (check contact and hanger stiffness)", 0.0, "static solver failed")
+            raise SimulationError(
+                "multibody: static equilibrium not found (check contact and hanger stiffness)",
+                0.0,
+                "static solver failed",
+            )
 
     def init(self, settle: bool | None = None) -> None:
         """Assemble, find the static equilibrium (``initial.settle``), set initial speeds."""
@@ -243,7 +255,9 @@ class MultibodySubsystem:
 
         self.t = saved[0]
         self.model.mbs.systemData.SetSystemState(saved[1], configuration=exu.ConfigurationType.Initial)
-        while self._series and self._series[-1]["trolley_pos"][-1, 0] > self.t + 1e-12:  # only the newest chunks can lie ahead
+        while (
+            self._series and self._series[-1]["trolley_pos"][-1, 0] > self.t + 1e-12
+        ):  # only the newest chunks can lie ahead
             chunk = self._series.pop()
             rows = chunk["trolley_pos"][:, 0] <= self.t + 1e-12
             if np.any(rows):
@@ -277,7 +291,11 @@ class MultibodySubsystem:
             reason = "Newton iteration did not converge"
         self.wall_time += time.perf_counter() - start
         if not ok:
-            raise SimulationError(f"multibody: integration failed between t = {self.t:.6g} s and {self.t + n * h:.6g} s: {reason}", self.t, "failed")
+            raise SimulationError(
+                f"multibody: integration failed between t = {self.t:.6g} s and {self.t + n * h:.6g} s: {reason}",
+                self.t,
+                "failed",
+            )
         state = mbs.systemData.GetSystemState(configuration=exu.ConfigurationType.Current)
         mbs.systemData.SetSystemState(state, configuration=exu.ConfigurationType.Initial)
         if self.accumulate:
@@ -383,8 +401,16 @@ class MultibodySubsystem:
         }
         if m.wheel_spin_nodes:
             r_w = self.scenario.multibody.trolley_wheel_radius
-            data["wheel_angle"] = (("t", "wheel"), np.stack([get(f"wheel_spin{k}")[:, 1] for k in range(4)], axis=1) / r_w, "rad")
-            data["wheel_speed"] = (("t", "wheel"), np.stack([get(f"wheel_spin{k}_t")[:, 1] for k in range(4)], axis=1) / r_w, "rad/s")
+            data["wheel_angle"] = (
+                ("t", "wheel"),
+                np.stack([get(f"wheel_spin{k}")[:, 1] for k in range(4)], axis=1) / r_w,
+                "rad",
+            )
+            data["wheel_speed"] = (
+                ("t", "wheel"),
+                np.stack([get(f"wheel_spin{k}_t")[:, 1] for k in range(4)], axis=1) / r_w,
+                "rad/s",
+            )
         return data
 
     def _motor_series(self, t: np.ndarray) -> dict[str, tuple[Any, np.ndarray, str]]:
@@ -393,7 +419,12 @@ class MultibodySubsystem:
         phi = np.stack([get(f"motor{k}_s")[:, 1] for k in range(len(m.motors))], axis=1)
         phi_t = np.stack([get(f"motor{k}_s_t")[:, 1] for k in range(len(m.motors))], axis=1)
         mesh = np.stack([get(f"motor{k}_mesh")[:, 1] for k in range(len(m.motors))], axis=1)
-        torque = np.array([[self.motor_torque(k, float(tt), phi[i, k], phi_t[i, k]) for k in range(len(m.motors))] for i, tt in enumerate(t)])
+        torque = np.array(
+            [
+                [self.motor_torque(k, float(tt), phi[i, k], phi_t[i, k]) for k in range(len(m.motors))]
+                for i, tt in enumerate(t)
+            ]
+        )
         return {
             "motor_speed": (("t", "motor"), phi_t / mb.pinion_radius * mb.gear_ratio, "rad/s"),
             "motor_torque": (("t", "motor"), torque, "N m"),
@@ -421,8 +452,11 @@ class MultibodySubsystem:
         data = self._body_series()
         data.update(self._sway_series(data))
         data.update(self._contact_series())
-        coords: dict[str, Any] = {"t": t, "wheel": ["left_rear", "left_front", "right_rear", "right_front"],
-                                  "cart_wheel": ["left_beam_start", "right_beam_start", "left_beam_end", "right_beam_end"]}
+        coords: dict[str, Any] = {
+            "t": t,
+            "wheel": ["left_rear", "left_front", "right_rear", "right_front"],
+            "cart_wheel": ["left_beam_start", "right_beam_start", "left_beam_end", "right_beam_end"],
+        }
         if m.motors:
             coords["motor"] = [mot.name for mot in m.motors]
             data.update(self._motor_series(t))
@@ -430,14 +464,23 @@ class MultibodySubsystem:
             beam_data, beam_coords = self._beam_series()
             data.update(beam_data)
             coords.update(beam_coords)
-        ds = xr.Dataset({k: xr.Variable(dims, v, attrs={"units": u or "1", "long_name": series_long_name(k)}) for k, (dims, v, u) in data.items()},
-                        coords=coords)
+        ds = xr.Dataset(
+            {
+                k: xr.Variable(dims, v, attrs={"units": u or "1", "long_name": series_long_name(k)})
+                for k, (dims, v, u) in data.items()
+            },
+            coords=coords,
+        )
         for name, (long_name, units) in COORDINATE_INFO.items():
             if name in ds.coords:
                 ds[name].attrs.update(long_name=long_name, units=units)
         for k in range(len(m.flex) if m.beams == "flexible" else 0):
-            ds[f"q{k}"].attrs.update(long_name=f"basis vector of the {('left', 'right')[k]} beam's reduced coordinates", units="1")
-            ds[f"beam{k}_q"].attrs["comment"] = "amplitudes of the basis vectors of the modal file (cb_shapes in m): dimensionless"
+            ds[f"q{k}"].attrs.update(
+                long_name=f"basis vector of the {('left', 'right')[k]} beam's reduced coordinates", units="1"
+            )
+            ds[f"beam{k}_q"].attrs["comment"] = (
+                "amplitudes of the basis vectors of the modal file (cb_shapes in m): dimensionless"
+            )
         ds.attrs.update(scenario_name=self.scenario.name, scenario_hash=scenario_hash(self.scenario))
         return ds
 
@@ -461,8 +504,12 @@ SERIES_LONG_NAMES = {
 
 #: long name and unit of the coordinates of :meth:`MultibodySubsystem.collect`
 COORDINATE_INFO = {
-    "t": ("time", "s"), "wheel": ("trolley wheel", "1"), "cart_wheel": ("cart wheel", "1"), "motor": ("drive motor", "1"),
-    "station_x": ("station along the beam from its start", "m"), "beam": ("cart beam", "1"),
+    "t": ("time", "s"),
+    "wheel": ("trolley wheel", "1"),
+    "cart_wheel": ("cart wheel", "1"),
+    "motor": ("drive motor", "1"),
+    "station_x": ("station along the beam from its start", "m"),
+    "beam": ("cart beam", "1"),
 }
 
 
@@ -476,4 +523,3 @@ def series_long_name(name: str) -> str:
         kind = {"": "position", "dot": "velocity", "ddot": "acceleration"}[deriv]
         return f"{part} centroid {kind} {axis.upper()}"
     return ""
-

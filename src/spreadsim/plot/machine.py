@@ -13,15 +13,23 @@ from typing import Any
 
 import numpy as np
 
-from ..vibration.sketch import PART_NUMBERS, MachineSketch, scale_for
+from spreadsim.vibration.sketch import PART_NUMBERS, MachineSketch, scale_for
+
 from .save import save_figure
 
 __all__ = ["draw_machine", "machine_figure", "PART_COLOURS"]
 
 #: colour of each part
 PART_COLOURS = {
-    "beam left": "C0", "beam right": "C9", "trolley": "C3", "trolley wheels": "k", "hanger": "0.35", "hopper": "C1",
-    "cart (supporting beams)": "C2", "cart wheels": "k", "frame rails": "0.6",
+    "beam left": "C0",
+    "beam right": "C9",
+    "trolley": "C3",
+    "trolley wheels": "k",
+    "hanger": "0.35",
+    "hopper": "C1",
+    "cart (supporting beams)": "C2",
+    "cart wheels": "k",
+    "frame rails": "0.6",
 }
 
 #: largest displacement drawn, as a fraction of the machine's largest dimension
@@ -40,9 +48,16 @@ def _polyline(ax: Any, p: np.ndarray, s: float = 14, **kw: Any) -> Any:
     return ax.plot(p[:, 0], p[:, 1], p[:, 2], **kw)[0]
 
 
-def draw_machine(ax: Any, sketch: MachineSketch, shape: np.ndarray | None = None, labels: bool = False,
-                 fraction: float = DRAWN_FRACTION, fontsize: float = 7, zoom: float = 1.25,
-                 artists: dict[tuple[str, int], Any] | None = None) -> float:
+def draw_machine(
+    ax: Any,
+    sketch: MachineSketch,
+    shape: np.ndarray | None = None,
+    labels: bool = False,
+    fraction: float = DRAWN_FRACTION,
+    fontsize: float = 7,
+    zoom: float = 1.25,
+    artists: dict[tuple[str, int], Any] | None = None,
+) -> float:
     """Draw ``sketch`` on the 3D axis ``ax``; returns the displacement scale factor (0 if none).
 
     Parameters
@@ -72,18 +87,27 @@ def draw_machine(ax: Any, sketch: MachineSketch, shape: np.ndarray | None = None
     if shape is not None:
         disp = sketch.displacement(shape)
         scale, largest = scale_for(sketch, disp, fraction)
-        for part, polys in sketch.lines.items():
+        for polys in sketch.lines.values():
             for p in polys:
                 _polyline(ax, p, color="0.55", lw=0.6, s=5, alpha=0.6)
         for part, polys in sketch.lines.items():
             for j, (p, d) in enumerate(zip(polys, disp[part])):
-                artists[(part, j)] = _polyline(ax, p + scale * d, color=PART_COLOURS.get(part, "k"), lw=1.3 if part != "frame rails" else 0.6)
-        ax.text2D(0.02, 0.02, f"displacement × {scale:.3g} (largest drawn {fraction * (hi - lo).max():.2g} m)",
-                  transform=ax.transAxes, fontsize=fontsize)
+                artists[(part, j)] = _polyline(
+                    ax, p + scale * d, color=PART_COLOURS.get(part, "k"), lw=1.3 if part != "frame rails" else 0.6
+                )
+        ax.text2D(
+            0.02,
+            0.02,
+            f"displacement × {scale:.3g} (largest drawn {fraction * (hi - lo).max():.2g} m)",
+            transform=ax.transAxes,
+            fontsize=fontsize,
+        )
     else:
         for part, polys in sketch.lines.items():
             for j, p in enumerate(polys):
-                artists[(part, j)] = _polyline(ax, p, color=PART_COLOURS.get(part, "k"), lw=1.4 if part != "frame rails" else 0.9, s=22)
+                artists[(part, j)] = _polyline(
+                    ax, p, color=PART_COLOURS.get(part, "k"), lw=1.4 if part != "frame rails" else 0.9, s=22
+                )
     if labels:
         for part, where in sketch.anchors.items():
             text = PART_NUMBERS.get(part, part).split(" ", 1)[0]
@@ -94,7 +118,7 @@ def draw_machine(ax: Any, sketch: MachineSketch, shape: np.ndarray | None = None
     ax.set_zlim(lo[2] - pad, hi[2] + pad)
     ax.set_box_aspect(tuple(hi - lo + 2 * pad), zoom=zoom)
     ax.view_init(elev=22, azim=-58)
-    for axis, name in ((ax.xaxis, "X"), (ax.yaxis, "Y"), (ax.zaxis, "Z")):
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
         axis.set_tick_params(labelsize=fontsize - 1, pad=0)
     ax.set_xlabel("X [m]", fontsize=fontsize, labelpad=-4)
     ax.set_ylabel("Y [m]", fontsize=fontsize, labelpad=-4)

@@ -81,7 +81,9 @@ class _Frames:
         ax.set_box_aspect(tuple(hi - lo + 2 * pad), zoom=1.3)
         self.concrete3 = None
         if "concrete" in first.lines:
-            self.concrete3 = Poly3DCollection([first.lines["concrete"][0]], facecolors=CONCRETE_COLOUR, edgecolors="none", alpha=0.85)
+            self.concrete3 = Poly3DCollection(
+                [first.lines["concrete"][0]], facecolors=CONCRETE_COLOUR, edgecolors="none", alpha=0.85
+            )
             ax.add_collection3d(self.concrete3)
         # side view of the hopper, X relative to the trolley's drawn position
         ax2 = self.ax2 = fig.add_axes((0.7, 0.2, 0.28, 0.66))
@@ -105,12 +107,23 @@ class _Frames:
         ax2.set_title("hopper, side view (moves with the trolley)", fontsize=9)
         self.sway = ax2.text(0.03, 0.96, "", transform=ax2.transAxes, fontsize=8, va="top")
         self.time = fig.text(0.02, 0.94, "", fontsize=12, fontweight="bold")
-        fig.text(0.02, 0.055, f"deflection scale × {m.scale:g}: beam deformation, trolley and cart bounce and tilt; "
-                              "trolley travel, cart travel and hopper sway true to scale", fontsize=8)
+        fig.text(
+            0.02,
+            0.055,
+            f"deflection scale × {m.scale:g}: beam deformation, trolley and cart bounce and tilt; "
+            "trolley travel, cart travel and hopper sway true to scale",
+            fontsize=8,
+        )
         self.concrete_note = fig.text(0.02, 0.02, "", fontsize=8)
         fixed = {("frame rails", j) for j in range(len(first.lines.get("frame rails", ())))}
-        self.moving3 = [a for key, a in self.lines3.items() if key not in fixed] + ([self.concrete3] if self.concrete3 is not None else [])
-        self.moving2 = [*self.lines2.values(), *(a for a in (self.concrete2, self.surface2) if a is not None), self.sway]
+        self.moving3 = [a for key, a in self.lines3.items() if key not in fixed] + (
+            [self.concrete3] if self.concrete3 is not None else []
+        )
+        self.moving2 = [
+            *self.lines2.values(),
+            *(a for a in (self.concrete2, self.surface2) if a is not None),
+            self.sway,
+        ]
         for a in (*self.moving3, *self.moving2, self.time, self.concrete_note):
             a.set_animated(True)
         fig.canvas.draw()
@@ -118,8 +131,12 @@ class _Frames:
 
     @staticmethod
     def _without_concrete(sketch: Any) -> Any:
-        return type(sketch)(lines={k: v for k, v in sketch.lines.items() if k != "concrete"}, anchors=sketch.anchors,
-                            displacement=sketch.displacement, title=sketch.title)
+        return type(sketch)(
+            lines={k: v for k, v in sketch.lines.items() if k != "concrete"},
+            anchors=sketch.anchors,
+            displacement=sketch.displacement,
+            title=sketch.title,
+        )
 
     def _update(self, i: int) -> None:
         m = self.motion
@@ -160,7 +177,9 @@ class _Frames:
             self.ax2.draw_artist(a)
         self.fig.draw_artist(self.time)
         self.fig.draw_artist(self.concrete_note)
-        return Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba(), "raw", "RGBA", 0, 1).convert("RGB")
+        return Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba(), "raw", "RGBA", 0, 1).convert(
+            "RGB"
+        )
 
     def close(self) -> None:
         self.plt.close(self.fig)

@@ -73,7 +73,9 @@ def beam_mesh_figure(modal_file: str | Path, path: str | Path, length_shown: flo
     tol = 1e-9 * max(1.0, float(np.ptp(nodes[:, 0])))
     on_end = np.all(np.abs(nodes[faces, 0] - x0) < tol, axis=1)
     polys = nodes[faces[on_end]][:, :, 1:]
-    ax.add_collection(PolyCollection(polys, facecolors=[cmap(part[e] % 10) for e in owner[on_end]], edgecolors="k", linewidths=0.4))
+    ax.add_collection(
+        PolyCollection(polys, facecolors=[cmap(part[e] % 10) for e in owner[on_end]], edgecolors="k", linewidths=0.4)
+    )
     ax.autoscale()
     ax.set_aspect("equal")
     ax.set_xlabel("y [m]")
@@ -85,8 +87,11 @@ def beam_mesh_figure(modal_file: str | Path, path: str | Path, length_shown: flo
     # (b) 3D view of the first metres
     ax3 = fig.add_subplot(1, 2, 2, projection="3d")
     near = np.all(nodes[faces, 0] <= x0 + length_shown + tol, axis=1)
-    ax3.add_collection3d(Poly3DCollection(nodes[faces[near]], facecolors=[cmap(part[e] % 10) for e in owner[near]],
-                                          edgecolors="k", linewidths=0.2))
+    ax3.add_collection3d(
+        Poly3DCollection(
+            nodes[faces[near]], facecolors=[cmap(part[e] % 10) for e in owner[near]], edgecolors="k", linewidths=0.2
+        )
+    )
     sel = nodes[np.unique(faces[near])]
     span = np.ptp(sel, axis=0)
     lo = sel.min(axis=0)

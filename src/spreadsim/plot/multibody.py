@@ -8,8 +8,9 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from spreadsim.multibody.flexbody import FlexibleBeam
+
 from .save import save_figure
-from ..multibody.flexbody import FlexibleBeam
 
 __all__ = ["plot_multibody", "write_vtu_series", "write_machine_outputs", "write_mode_shapes"]
 
@@ -103,7 +104,10 @@ def _drives_figure(plt: Any, ds: xr.Dataset, t: np.ndarray) -> Any:
 def _contacts_figure(plt: Any, ds: xr.Dataset, t: np.ndarray) -> Any:
     """Normal forces of the trolley wheels and of the cart wheels over time."""
     fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-    for variable, dim, a, title in (("wheel_force_z", "wheel", ax[0], "trolley wheels on the beams' rails"), ("cart_wheel_force_z", "cart_wheel", ax[1], "cart wheels on the frame rails")):
+    for variable, dim, a, title in (
+        ("wheel_force_z", "wheel", ax[0], "trolley wheels on the beams' rails"),
+        ("cart_wheel_force_z", "cart_wheel", ax[1], "cart wheels on the frame rails"),
+    ):
         for w in ds[dim].values:
             a.plot(t, ds[variable].sel({dim: w}) / 1e3, label=str(w))
         a.set_ylabel("normal force [kN]")
@@ -154,14 +158,23 @@ def write_vtu_series(motion: Any, folder: Path) -> Path:
     for j, i in enumerate(motion.frames):
         points, cells, cell_data, point_data = motion.mesh(int(i))
         name = f"machine_{j:04d}.vtu"
-        meshio.write(folder / name, meshio.Mesh(points, cells, point_data=point_data, cell_data=cell_data,
-                                                field_data={"time_s": np.array([motion.t[i]])}))
+        meshio.write(
+            folder / name,
+            meshio.Mesh(
+                points,
+                cells,
+                point_data=point_data,
+                cell_data=cell_data,
+                field_data={"time_s": np.array([motion.t[i]])},
+            ),
+        )
         entries.append(f'    <DataSet timestep="{motion.t[i]:.6g}" part="0" file="{name}"/>')
     return _write_pvd(folder / "machine.pvd", entries)
 
 
-def write_machine_outputs(scenario: Any, ds: xr.Dataset, flex: list[FlexibleBeam] | None, folder: Path,
-                          surface: Any = None) -> dict[str, Any]:
+def write_machine_outputs(
+    scenario: Any, ds: xr.Dataset, flex: list[FlexibleBeam] | None, folder: Path, surface: Any = None
+) -> dict[str, Any]:
     """The machine in motion and the beam stress of a run, into ``folder``.
 
     Writes ``machine.gif`` (:func:`spreadsim.plot.machine_motion.machine_animation`),
@@ -182,8 +195,9 @@ def write_machine_outputs(scenario: Any, ds: xr.Dataset, flex: list[FlexibleBeam
         ``frames``, ``frame_times_s`` (first, last), ``deflection_scale`` and what its
         ``concrete`` shows; ``stress_max_Pa`` of the field.
     """
+    from spreadsim.multibody.scene import MachineMotion
+
     from .machine_motion import machine_animation
-    from ..multibody.scene import MachineMotion
 
     folder = Path(folder)
     motion = MachineMotion(scenario, ds, flex, surface)
@@ -193,14 +207,16 @@ def write_machine_outputs(scenario: Any, ds: xr.Dataset, flex: list[FlexibleBeam
     write_vtu_series(motion, folder / "vtu")
     files.append("vtu/machine.pvd")
     info: dict[str, Any] = {
-        "frames": int(len(motion.frames)), "frame_times_s": [float(motion.t[motion.frames[0]]), float(motion.t[motion.frames[-1]])],
+        "frames": int(len(motion.frames)),
+        "frame_times_s": [float(motion.t[motion.frames[0]]), float(motion.t[motion.frames[-1]])],
         "deflection_scale": motion.scale,
         "deflection_scale_note": "beam deformation and the trolley's and cart's bounce and tilt drawn this many times; travel and sway true to scale",
         "concrete": surface.describe() if surface is not None else "not drawn: no free surface from the slosh stage",
     }
     if flex:
+        from spreadsim.multibody.stress import stress_at_worst_instant, write_stress_vtu
+
         from .stress import stress_figure
-        from ..multibody.stress import stress_at_worst_instant, write_stress_vtu
 
         stress = stress_at_worst_instant(flex, ds)
         stress_figure(stress, flex, folder / "stress.png")
@@ -217,7 +233,14 @@ def _rotated_offset(angles: np.ndarray, offset: np.ndarray) -> np.ndarray:
     return np.cross(np.asarray(angles, dtype=float)[None, :], offset)
 
 
-def write_mode_shapes(linearization: Any, shapes: np.ndarray, frequencies_hz: np.ndarray, labels: tuple[str, ...], folder: Path, max_modes: int = 20) -> Path:
+def write_mode_shapes(
+    linearization: Any,
+    shapes: np.ndarray,
+    frequencies_hz: np.ndarray,
+    labels: tuple[str, ...],
+    folder: Path,
+    max_modes: int = 20,
+) -> Path:
     """Mode shapes of the linearized multibody model as ``.vtu`` files and a ``modes.pvd``
     collection (ParaView: *Warp By Vector* on ``displacement``; the collection's time is
     the mode number).
@@ -249,7 +272,11 @@ def write_mode_shapes(linearization: Any, shapes: np.ndarray, frequencies_hz: np
         points.append(fb.nodes + lin.beam_offset[k])
     n_mesh = sum(len(b.nodes) for b in beams)
     names = list(lin.points)
-    ref = np.vstack(points + [np.array([lin.points[nm][0] for nm in names])]) if points else np.array([lin.points[nm][0] for nm in names])
+    ref = (
+        np.vstack(points + [np.array([lin.points[nm][0] for nm in names])])
+        if points
+        else np.array([lin.points[nm][0] for nm in names])
+    )
     cells: list[tuple[str, np.ndarray]] = []
     if beams:
         cells.append(("hexahedron", np.vstack([fb.elements + off for fb, off in zip(beams, offsets)])))
@@ -270,12 +297,22 @@ def write_mode_shapes(linearization: Any, shapes: np.ndarray, frequencies_hz: np
         scale = np.abs(u).max()
         u = u / scale if scale > 0 else u
         name = f"mode_{j + 1:02d}_{frequencies_hz[i]:.3g}Hz.vtu"
-        meshio.write(folder / name, meshio.Mesh(ref, cells, point_data={"displacement": u}, field_data={"frequency_Hz": np.array([frequencies_hz[i]])}))
+        meshio.write(
+            folder / name,
+            meshio.Mesh(
+                ref, cells, point_data={"displacement": u}, field_data={"frequency_Hz": np.array([frequencies_hz[i]])}
+            ),
+        )
         entries.append(f'    <DataSet timestep="{j + 1}" part="0" file="{name}" name="{labels[i]}"/>')
     return _write_pvd(folder / "modes.pvd", entries)
 
 
 def _write_pvd(path: Path, entries: list[str]) -> Path:
     """A ParaView collection file listing ``entries`` (``<DataSet .../>`` lines)."""
-    path.write_text('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n' + "\n".join(entries) + "\n  </Collection>\n</VTKFile>\n", encoding="utf-8")
+    path.write_text(
+        '<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
+        + "\n".join(entries)
+        + "\n  </Collection>\n</VTKFile>\n",
+        encoding="utf-8",
+    )
     return path

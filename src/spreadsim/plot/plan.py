@@ -15,8 +15,15 @@ __all__ = ["plot_plan"]
 _COLORS = {"trapezoid": "0.35", "zv": "tab:blue", "zvd": "tab:green", "ei": "tab:orange"}
 
 
-def plot_plan(results: list[Any], sensitivity: dict[str, np.ndarray], ratios: np.ndarray, fills: dict[str, np.ndarray] | None,
-              fill_levels: list[float], axis: str, folder: Path) -> list[Path]:
+def plot_plan(
+    results: list[Any],
+    sensitivity: dict[str, np.ndarray],
+    ratios: np.ndarray,
+    fills: dict[str, np.ndarray] | None,
+    fill_levels: list[float],
+    axis: str,
+    folder: Path,
+) -> list[Path]:
     """``moves.png`` (command speed and hopper sway of each profile on flex7),
     ``sensitivity.png`` (residual against frequency ratio) and ``fill.png`` (residual
     against fill level); returns the written files."""

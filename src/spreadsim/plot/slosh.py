@@ -12,7 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from ..slosh.fields import PAPER_FIG7_TIMES
+from spreadsim.slosh.fields import PAPER_FIG7_TIMES
+
 from .save import save_figure
 
 __all__ = ["snapshot_figure", "peak_map_figure", "series_figure", "animation_gif", "fields_figure", "PAPER_TIMES"]
@@ -44,7 +45,9 @@ def _draw(ax: Any, result: Any, j: int) -> Any:
     m = result.case.mesh
     X, Z = _vertex_grid(result)
     a = result.alpha_fields[j].reshape(m.cells_z, m.cells_x)
-    pc = ax.pcolormesh(X, Z, a, cmap="RdBu_r", vmin=0.0, vmax=1.0, shading="flat", rasterized=True)  # cells as pixels in the SVG
+    pc = ax.pcolormesh(
+        X, Z, a, cmap="RdBu_r", vmin=0.0, vmax=1.0, shading="flat", rasterized=True
+    )  # cells as pixels in the SVG
     zf = result.case.section.fill_height
     ax.plot(result.x_profile, result.eta_profile[j] + zf, color="k", lw=1.2)
     ax.axhline(zf, color="0.4", lw=0.6, ls="--")
@@ -73,7 +76,7 @@ def snapshot_figure(result: Any, path: str | Path, times: Sequence[float] = PAPE
             ax.xaxis.set_tick_params(labelbottom=True)
         if k % ncol == 0:  # the others' labels ran into the neighbour's tick labels
             ax.set_ylabel("z [m]", fontsize=8)
-    for ax in list(axes.flat)[len(idx):]:
+    for ax in list(axes.flat)[len(idx) :]:
         ax.axis("off")
     if pc is not None:
         fig.colorbar(pc, ax=axes, shrink=0.8, label="concrete phase fraction")
@@ -94,8 +97,7 @@ def peak_map_figure(result: Any, path: str | Path) -> Path:
     zf = result.case.section.fill_height
     xo = s["observation_x_m"]
     ax.axvline(xo, color="m", lw=1.0, label=f"observation section x = {xo:.3f} m")
-    ax.annotate("", xy=(xo, zf + s["peak_height_m"]), xytext=(xo, zf),
-                arrowprops={"arrowstyle": "<->", "color": "m"})
+    ax.annotate("", xy=(xo, zf + s["peak_height_m"]), xytext=(xo, zf), arrowprops={"arrowstyle": "<->", "color": "m"})
     ax.text(xo + 0.02, zf + 0.5 * s["peak_height_m"], f"{1000 * s['peak_height_m']:.0f} mm", color="m", fontsize=8)
     ax.legend(fontsize=7, loc="upper right")
     ax2.plot(result.t, 1000 * result.observation, label=f"observation section ({s['peak_side']})")
@@ -195,8 +197,15 @@ def fields_figure(fields: Any, path: str | Path, quantity: str = "velocity", nco
     width = float(np.ptp(fields.x_vertices))
     height = float(np.ptp(fields.z_vertices))
     panel = 3.4
-    fig, axes = plt.subplots(nrow, ncol, figsize=(ncol * panel + 1.2, nrow * panel * height / width + 1.3), squeeze=False,
-                             sharex=True, sharey=True, layout="constrained")
+    fig, axes = plt.subplots(
+        nrow,
+        ncol,
+        figsize=(ncol * panel + 1.2, nrow * panel * height / width + 1.3),
+        squeeze=False,
+        sharex=True,
+        sharey=True,
+        layout="constrained",
+    )
     fig.get_layout_engine().set(wspace=0.04)
     concrete = fields.alpha >= 0.5
     if quantity == "velocity":
@@ -211,17 +220,40 @@ def fields_figure(fields: Any, path: str | Path, quantity: str = "velocity", nco
     for j in range(n):
         ax = axes.flat[j]
         ax.set_facecolor("0.9")
-        pc = ax.pcolormesh(fields.x_vertices, fields.z_vertices, values[j], cmap=cmap, vmin=vmin, vmax=vmax, shading="flat",
-                           rasterized=True)  # cells as pixels in the SVG, axes and text as vectors
+        pc = ax.pcolormesh(
+            fields.x_vertices,
+            fields.z_vertices,
+            values[j],
+            cmap=cmap,
+            vmin=vmin,
+            vmax=vmax,
+            shading="flat",
+            rasterized=True,
+        )  # cells as pixels in the SVG, axes and text as vectors
         if quantity == "velocity":
             sel = (slice(None, None, step), slice(None, None, step))
             keep = concrete[j][sel]
-            ax.quiver(fields.x_centres[sel][keep], fields.z_centres[sel][keep], fields.u[j][..., 0][sel][keep],
-                      fields.u[j][..., 1][sel][keep], color="w", scale=10.0 * max(vmax, 1e-9), width=0.006, headwidth=3.5)
+            ax.quiver(
+                fields.x_centres[sel][keep],
+                fields.z_centres[sel][keep],
+                fields.u[j][..., 0][sel][keep],
+                fields.u[j][..., 1][sel][keep],
+                color="w",
+                scale=10.0 * max(vmax, 1e-9),
+                width=0.006,
+                headwidth=3.5,
+            )
         elif values[j].count() and vmax - vmin > 1.0:
             levels = np.arange(np.ceil(vmin), np.floor(vmax) + 1.0, 1.0)
-            ax.contour(fields.x_centres, fields.z_centres, np.ma.filled(values[j], np.nan), levels=levels, colors="k",
-                       linewidths=0.4, alpha=0.6)
+            ax.contour(
+                fields.x_centres,
+                fields.z_centres,
+                np.ma.filled(values[j], np.nan),
+                levels=levels,
+                colors="k",
+                linewidths=0.4,
+                alpha=0.6,
+            )
         ax.plot(fields.surface_x, fields.surface_z[j], color="k", lw=1.3)
         ax.axhline(fields.fill_height, color="0.3", lw=0.6, ls="--")
         ax.set_aspect("equal")
@@ -249,18 +281,24 @@ def fields_figure(fields: Any, path: str | Path, quantity: str = "velocity", nco
     where = f", {fields.section_note}" if fields.section_note else ""
     beyond = ""
     if fields.beyond:
-        beyond = (f"\npaper Fig. 7 instants after the end of this run (t_end = {fields.t_end:g} s), not shown: "
-                  + ", ".join(f"{t:g} s" for t in fields.beyond))
-    fig.suptitle(f"{title} in the hopper (interFoam, paper Fig. 7 instants{where}); {what};\n"
-                 f"black line: free surface, dashed: rest level, grey: air{beyond}", fontsize=10)
+        beyond = (
+            f"\npaper Fig. 7 instants after the end of this run (t_end = {fields.t_end:g} s), not shown: "
+            + ", ".join(f"{t:g} s" for t in fields.beyond)
+        )
+    fig.suptitle(
+        f"{title} in the hopper (interFoam, paper Fig. 7 instants{where}); {what};\n"
+        f"black line: free surface, dashed: rest level, grey: air{beyond}",
+        fontsize=10,
+    )
     out = Path(path)
     save_figure(fig, out)
     plt.close(fig)
     return out
 
 
-def dambreak_figure(path: str | Path, T: np.ndarray, Z: np.ndarray, reference_T: Sequence[float],
-                    reference_Z: Sequence[float]) -> Path:
+def dambreak_figure(
+    path: str | Path, T: np.ndarray, Z: np.ndarray, reference_T: Sequence[float], reference_Z: Sequence[float]
+) -> Path:
     """The dam-break front against a measurement, in the dimensionless variables of
     Martin & Moyce (1952): ``T = t sqrt(2g/a)``, ``Z = x_front / a`` (``a``: the column's width)."""
     plt = _plt()

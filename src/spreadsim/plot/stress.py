@@ -28,7 +28,9 @@ def _plt() -> Any:
     return plt
 
 
-def _faces_facing(nodes: np.ndarray, elements: np.ndarray, axis: int, nearest_last: bool = True) -> tuple[np.ndarray, np.ndarray]:
+def _faces_facing(
+    nodes: np.ndarray, elements: np.ndarray, axis: int, nearest_last: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
     """Boundary faces of constant coordinate ``axis`` and their elements, ordered so that
     those at the smallest coordinate (nearest a viewer on the negative side) come last."""
     from .mesh import boundary_faces
@@ -69,10 +71,19 @@ def stress_figure(stress: Any, flex: list[Any], path: str | Path, names: tuple[s
     grid = fig.add_gridspec(1, 2, width_ratios=(4.2, 1.0))
     ax = fig.add_subplot(grid[0, 0])
     faces, owner = _faces_facing(nodes, fb.elements, axis=1)
-    ax.add_collection(PolyCollection(nodes[faces][:, :, [0, 2]], facecolors=cmap(norm(vm[owner])), edgecolors="face", linewidths=0.2))
+    ax.add_collection(
+        PolyCollection(nodes[faces][:, :, [0, 2]], facecolors=cmap(norm(vm[owner])), edgecolors="face", linewidths=0.2)
+    )
     centroid = np.asarray(fb.element_centroids[e], dtype=float) - [0.0, 0.0, fb.rail_z]
-    ax.plot(centroid[0], centroid[2], marker="x", color="c", ms=11, mew=2.2,
-            label=f"largest: {vm[e]:.1f} MPa, element {e} at x, y, z = {centroid[0]:.2f}, {centroid[1]:.3f}, {centroid[2]:.3f} m")
+    ax.plot(
+        centroid[0],
+        centroid[2],
+        marker="x",
+        color="c",
+        ms=11,
+        mew=2.2,
+        label=f"largest: {vm[e]:.1f} MPa, element {e} at x, y, z = {centroid[0]:.2f}, {centroid[1]:.3f}, {centroid[2]:.3f} m",
+    )
     if np.isfinite(stress.trolley_x):
         ax.axvline(stress.trolley_x, color="c", lw=0.8, ls=":", label=f"trolley centre x = {stress.trolley_x:.2f} m")
     ax.autoscale()
@@ -89,8 +100,14 @@ def stress_figure(stress: Any, flex: list[Any], path: str | Path, names: tuple[s
     sec_faces, sec_owner = _faces_facing(nodes, fb.elements[idx], axis=0)
     x_min = nodes[fb.elements[idx]][..., 0].min()
     front = np.abs(nodes[sec_faces[:, 0], 0] - x_min) < 1e-9 * max(1.0, float(np.ptp(nodes[:, 0])))
-    ax2.add_collection(PolyCollection(nodes[sec_faces[front]][:, :, [1, 2]], facecolors=cmap(norm(vm[idx[sec_owner[front]]])),
-                                      edgecolors="0.3", linewidths=0.3))
+    ax2.add_collection(
+        PolyCollection(
+            nodes[sec_faces[front]][:, :, [1, 2]],
+            facecolors=cmap(norm(vm[idx[sec_owner[front]]])),
+            edgecolors="0.3",
+            linewidths=0.3,
+        )
+    )
     ax2.plot(centroid[1], centroid[2], marker="x", color="c", ms=10, mew=2.0)
     ax2.autoscale()
     ax2.set_aspect("equal")
@@ -101,8 +118,11 @@ def stress_figure(stress: Any, flex: list[Any], path: str | Path, names: tuple[s
     bar = fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=[ax, ax2], shrink=0.9)
     bar.set_label("von Mises stress [MPa]")
     fy = stress.yield_strength / 1e6
-    fig.suptitle(f"Beam stress at the worst instant t = {stress.time:.2f} s: max {vm[e]:.1f} MPa in the {names[k]} beam; "
-                 f"yield strength {fy:.0f} MPa, utilization {100 * stress.utilization:.1f} %", fontsize=10)
+    fig.suptitle(
+        f"Beam stress at the worst instant t = {stress.time:.2f} s: max {vm[e]:.1f} MPa in the {names[k]} beam; "
+        f"yield strength {fy:.0f} MPa, utilization {100 * stress.utilization:.1f} %",
+        fontsize=10,
+    )
     out = Path(path)
     save_figure(fig, out)
     plt.close(fig)

@@ -41,7 +41,9 @@ def plot_scatter_matrix(frame: pd.DataFrame, names: list[str], responses: list[s
     plt = _pyplot()
     ok = frame[frame["status"] == "ok"]
     bad = frame[frame["status"] != "ok"]
-    fig, axes = plt.subplots(len(responses), len(names), figsize=(2.6 * len(names) + 1, 2.2 * len(responses) + 0.8), squeeze=False)
+    fig, axes = plt.subplots(
+        len(responses), len(names), figsize=(2.6 * len(names) + 1, 2.2 * len(responses) + 0.8), squeeze=False
+    )
     feasible = ok["feasible"].to_numpy(dtype=bool)
     for i, resp in enumerate(responses):
         y = ok[resp].to_numpy(dtype=float)
@@ -67,7 +69,9 @@ def plot_scatter_matrix(frame: pd.DataFrame, names: list[str], responses: list[s
     return _save(fig, Path(path), plt)
 
 
-def plot_response_surface(frame: pd.DataFrame, x_name: str, y_name: str, response: str, path: str | Path) -> Path | None:
+def plot_response_surface(
+    frame: pd.DataFrame, x_name: str, y_name: str, response: str, path: str | Path
+) -> Path | None:
     """Filled contours of ``response`` over two variables (triangulated from the design
     points, other variables varying too); ``None`` when there are too few points."""
     ok = frame[frame["status"] == "ok"]
@@ -152,7 +156,9 @@ def plot_study(result: Any, folder: str | Path) -> list[Path]:
         ranged = [v.key for v in spec.variables if v.is_continuous]
         if len(ranged) >= 2:
             for resp in responses:
-                p = plot_response_surface(frame, ranged[0], ranged[1], resp, folder / f"response_surface_{resp.replace('.', '_')}.png")
+                p = plot_response_surface(
+                    frame, ranged[0], ranged[1], resp, folder / f"response_surface_{resp.replace('.', '_')}.png"
+                )
                 if p is not None:
                     paths.append(p)
     if len(spec.objectives) >= 2:

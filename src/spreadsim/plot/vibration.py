@@ -11,7 +11,7 @@ from .save import save_figure
 from .timeseries import _pyplot, _save
 
 if TYPE_CHECKING:
-    from ..vibration.analysis import VibrationResults
+    from spreadsim.vibration.analysis import VibrationResults
 
 __all__ = ["plot_vibration"]
 
@@ -58,10 +58,16 @@ def _modes_on_machine(results: VibrationResults, path: Path, plt) -> Path:
     for i, k in enumerate(osc):
         ax = fig.add_subplot(rows, cols, i + 1, projection="3d")
         draw_machine(ax, results.sketch, d.shapes[:, k], fontsize=7)
-        ax.set_title(f"mode {k + 1}: {_name(results, k)}\n{d.frequencies_hz[k]:.3g} Hz, ζ = {d.damping_ratios[k]:.3g}", fontsize=9)
+        ax.set_title(
+            f"mode {k + 1}: {_name(results, k)}\n{d.frequencies_hz[k]:.3g} Hz, ζ = {d.damping_ratios[k]:.3g}",
+            fontsize=9,
+        )
     above = len([k for k in d.oscillatory if d.frequencies_hz[k] > results.summary["frequency_range_hz"][1]])
-    fig.suptitle(f"{results.summary.get('model', '')}: mode shapes up to {results.summary['frequency_range_hz'][1]:g} Hz on the machine "
-                 f"(cf. paper Fig. 12); {above} mode(s) above the band not drawn", fontsize=11)
+    fig.suptitle(
+        f"{results.summary.get('model', '')}: mode shapes up to {results.summary['frequency_range_hz'][1]:g} Hz on the machine "
+        f"(cf. paper Fig. 12); {above} mode(s) above the band not drawn",
+        fontsize=11,
+    )
     fig.subplots_adjust(left=0.01, right=0.97, bottom=0.02, top=1 - 0.9 / (4.0 * rows + 0.8), wspace=0.08, hspace=0.18)
     save_figure(fig, path)
     plt.close(fig)
@@ -84,14 +90,25 @@ def _modes_bars(results: VibrationResults, path: Path, plt) -> Path:
     for ax, k in zip(axes.flat, osc):
         shape = d.shapes[keep, k]
         ax.bar(range(len(coords)), shape.real, color=["C3" if v < 0 else "C0" for v in shape.real])
-        ax.set_xticks(range(len(coords)), [f"{c} [{u}]" if u else c for c, u in zip(coords, units)], fontsize=6, rotation=60, ha="right")
+        ax.set_xticks(
+            range(len(coords)),
+            [f"{c} [{u}]" if u else c for c, u in zip(coords, units)],
+            fontsize=6,
+            rotation=60,
+            ha="right",
+        )
         ax.set_ylim(-1.1, 1.1)
         ax.axhline(0, color="k", lw=0.5)
-        ax.set_title(f"mode {k + 1}: {_name(results, k)}: {d.frequencies_hz[k]:.3g} Hz, ζ = {d.damping_ratios[k]:.3g}", fontsize=9)
+        ax.set_title(
+            f"mode {k + 1}: {_name(results, k)}: {d.frequencies_hz[k]:.3g} Hz, ζ = {d.damping_ratios[k]:.3g}",
+            fontsize=9,
+        )
         ax.set_ylabel("shape (max = 1) [-]", fontsize=8)
     for ax in list(axes.flat)[len(osc) :]:
         ax.axis("off")
-    fig.suptitle(f"{results.summary.get('model', '')}: mode shapes up to {results.summary['frequency_range_hz'][1]:g} Hz (cf. paper Fig. 12)")
+    fig.suptitle(
+        f"{results.summary.get('model', '')}: mode shapes up to {results.summary['frequency_range_hz'][1]:g} Hz (cf. paper Fig. 12)"
+    )
     return _save(fig, path, plt)
 
 
@@ -103,17 +120,31 @@ def _frf_figure(results: VibrationResults, path: Path, plt) -> Path:
     f = ds["frequency"].values
     fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
     ax1.loglog(f, h, color="C0")
-    ax1.plot([s["frf_peak_frequency_hz"]], [s["frf_peak_magnitude"]], "o", color="C3", label=f"peak {s['frf_peak_frequency_hz']:.3g} Hz")
+    ax1.plot(
+        [s["frf_peak_frequency_hz"]],
+        [s["frf_peak_magnitude"]],
+        "o",
+        color="C3",
+        label=f"peak {s['frf_peak_frequency_hz']:.3g} Hz",
+    )
     marked = [k for k in results.damped.oscillatory if f[0] <= results.damped.frequencies_hz[k] <= f[-1]]
     for i, k in enumerate(marked):
-        ax1.axvline(results.damped.frequencies_hz[k], color="0.7", lw=0.6, ls=":", label="natural frequencies" if i == 0 else None)
+        ax1.axvline(
+            results.damped.frequencies_hz[k],
+            color="0.7",
+            lw=0.6,
+            ls=":",
+            label="natural frequencies" if i == 0 else None,
+        )
     ax1.set_xlim(f[0], f[-1])
     ax1.set_ylabel(f"|H| [{s['frf_peak_unit']}]")
     ax1.legend(fontsize=8)
     ax2.semilogx(f, ph, color="C1")
     ax2.set_ylabel("phase [deg]")
     ax2.set_xlabel("frequency [Hz]")
-    fig.suptitle(f"{s.get('model', '')}: FRF {s['frf_output']} / {s['frf_input']} of the hopper centroid (cf. paper Fig. 13)")
+    fig.suptitle(
+        f"{s.get('model', '')}: FRF {s['frf_output']} / {s['frf_input']} of the hopper centroid (cf. paper Fig. 13)"
+    )
     return _save(fig, path, plt)
 
 
@@ -128,7 +159,13 @@ def _psd_figure(results: VibrationResults, path: Path, plt) -> Path:
         keep = fw > 0
         lo, hi = ds.attrs["welch_confidence_lo"], ds.attrs["welch_confidence_hi"]
         w = ds["welch_psd"].values[keep]
-        ax.loglog(fw[keep], w, color="C1", lw=0.8, label=f"Welch, simulated ({s['random_response_check']['segments']} segments)")
+        ax.loglog(
+            fw[keep],
+            w,
+            color="C1",
+            lw=0.8,
+            label=f"Welch, simulated ({s['random_response_check']['segments']} segments)",
+        )
         ax.fill_between(fw[keep], w * lo, w * hi, color="C1", alpha=0.2, label="99 % confidence band")
         ax.set_xlim(ds["frequency"].values[0], ds["frequency"].values[-1])
     ax.set_xlabel("frequency [Hz]")
@@ -148,7 +185,9 @@ def _participation_figure(results: VibrationResults, path: Path, plt) -> Path:
     ds = results.dataset
     s = results.summary
     all_shares = 100 * ds["variance_share"].values
-    top = [int(k) for k in np.argsort(-np.abs(all_shares))[:TOP_CONTRIBUTIONS] if abs(all_shares[k]) >= MIN_SHARE_PERCENT]
+    top = [
+        int(k) for k in np.argsort(-np.abs(all_shares))[:TOP_CONTRIBUTIONS] if abs(all_shares[k]) >= MIN_SHARE_PERCENT
+    ]
     top.sort(key=lambda k: -all_shares[k])
     rest = float(sum(all_shares[k] for k in range(len(all_shares)) if k not in top))
     direct = 100 * s["variance_share_direct"]
@@ -165,7 +204,10 @@ def _participation_figure(results: VibrationResults, path: Path, plt) -> Path:
         ax1.text(max(v, 0.0), yi, f" {v:.3g} %", va="center", ha="left", fontsize=7)
     ax1.set_xlabel(f"share of the variance of {s['psd_output']} [%]")
     ax1.set_xlim(min(0.0, min(values)) * 1.25 - 1, max(values) * 1.25 + 1)
-    ax1.set_title(f"under white {s['frf_input']}: modes with a share ≥ {MIN_SHARE_PERCENT:g} % (at most {TOP_CONTRIBUTIONS}); all sum to 100 %", fontsize=9)
+    ax1.set_title(
+        f"under white {s['frf_input']}: modes with a share ≥ {MIN_SHARE_PERCENT:g} % (at most {TOP_CONTRIBUTIONS}); all sum to 100 %",
+        fontsize=9,
+    )
     f = ds["frequency"].values
     total = ds["frf_magnitude"].sel(output=s["frf_output"], input=s["frf_input"]).values
     floor = 1e-4 * float(total.max())
@@ -191,7 +233,7 @@ def _maps_figure(results: VibrationResults, path: Path, plt) -> Path:
     modes above the analysis band are counted, not drawn."""
     import json
 
-    from ..vibration.naming import track_names
+    from spreadsim.vibration.naming import track_names
 
     maps = results.maps
     f_max = results.summary["frequency_range_hz"][1]
@@ -227,10 +269,14 @@ def _maps_figure(results: VibrationResults, path: Path, plt) -> Path:
                 y = np.sqrt(np.mean(f[p - 1 : p + 1, a]) * np.mean(f[p - 1 : p + 1, b]))
                 marks["crossing"] = ax.plot([x], [y], "x", color="k", ms=8, mew=1.5, ls="none")[0]
             else:
-                marks["veering"] = ax.plot([v[p]], [np.sqrt(f[p, a] * f[p, b])], "o", mfc="none", mec="k", ms=14, mew=1.2, ls="none")[0]
+                marks["veering"] = ax.plot(
+                    [v[p]], [np.sqrt(f[p, a] * f[p, b])], "o", mfc="none", mec="k", ms=14, mew=1.2, ls="none"
+                )[0]
         above = f.shape[1] - len(shown[name]) - int(np.sum(np.all(f == 0, axis=0)))
         ax.axhline(f_max, color="0.5", lw=0.8, ls=":")
-        ax.set_title(f"band up to {f_max:g} Hz (dotted); {above} stiffer modes above it not drawn (mode table)", fontsize=8)
+        ax.set_title(
+            f"band up to {f_max:g} Hz (dotted); {above} stiffer modes above it not drawn (mode table)", fontsize=8
+        )
         ax.set_yscale("log")
         drawn = f[:, shown[name]]
         if drawn.size:
@@ -244,7 +290,9 @@ def _maps_figure(results: VibrationResults, path: Path, plt) -> Path:
         handles.append(h)
         labels.append(kind)
     fig.legend(handles, labels, loc="center right", fontsize=7, frameon=False)
-    fig.suptitle(f"{results.summary.get('model', '')}: natural frequencies while the machine works (modes followed by MAC)")
+    fig.suptitle(
+        f"{results.summary.get('model', '')}: natural frequencies while the machine works (modes followed by MAC)"
+    )
     fig.tight_layout(rect=(0, 0, 1 - 3.2 / (5.6 * len(maps) + 3.2), 1))
     return _save_keep(fig, path, plt)
 
@@ -268,7 +316,9 @@ def _energy_figure(results: VibrationResults, path: Path, plt) -> Path:
         for j, part in enumerate(parts):
             ax.bar(range(len(osc)), share[:, j], bottom=bottom, label=str(part))
             bottom += share[:, j]
-        ax.set_xticks(range(len(osc)), [f"{results.damped.frequencies_hz[k]:.3g} Hz" for k in osc], rotation=45, fontsize=7)
+        ax.set_xticks(
+            range(len(osc)), [f"{results.damped.frequencies_hz[k]:.3g} Hz" for k in osc], rotation=45, fontsize=7
+        )
         ax.set_ylabel(f"{fam} energy share [%]")
         ax.legend(fontsize=7)
     fig.suptitle(f"{results.summary.get('model', '')}: modal energy distribution per part")

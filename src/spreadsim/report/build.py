@@ -16,11 +16,20 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from ..checks import finite_number
+from spreadsim.checks import finite_number
+
 from .scenario_table import DOCS_SCENARIO, scenario_rows
 
-__all__ = ["build_report", "verdict_rows", "overall_verdict", "fast_mode_changes", "summary_value", "model_value", "SUMMARY_KEYS",
-           "FIGURE_CAPTIONS"]
+__all__ = [
+    "build_report",
+    "verdict_rows",
+    "overall_verdict",
+    "fast_mode_changes",
+    "summary_value",
+    "model_value",
+    "SUMMARY_KEYS",
+    "FIGURE_CAPTIONS",
+]
 
 #: Caption of figures by ``stage/file`` (``*/file`` for any stage); a stage can add its
 #: own with ``summary["figures"] = {"file.png": "caption"}``.
@@ -47,18 +56,35 @@ FIGURE_CAPTIONS: dict[str, str] = {
 
 #: Report sections per stage: title and what it corresponds to in the paper.
 SECTION_TITLES: dict[str, tuple[str, str]] = {
-    "simulate_rigid5": ("Motion of the 5-DOF liquid-solid model", "paper §4, eq. 9: motion, sway and drive-force curves"),
-    "simulate_flex7": ("Motion of the rigid-flexible model", "paper §5: beam deflection, trolley roll, sway and drive forces"),
+    "simulate_rigid5": (
+        "Motion of the 5-DOF liquid-solid model",
+        "paper §4, eq. 9: motion, sway and drive-force curves",
+    ),
+    "simulate_flex7": (
+        "Motion of the rigid-flexible model",
+        "paper §5: beam deflection, trolley roll, sway and drive forces",
+    ),
     "slosh": ("Liquid-solid coupling: concrete free surface", "paper §7, Figs. 7 and 8"),
     "beam": ("Beam FE chain: mesh, modes, Craig-Bampton reduction", "paper §8, Fig. 10 and the modal neutral file"),
-    "multibody": ("Rigid-flexible multibody model", "paper §8, Figs. 9 and 11: motion, forces, beam stress and deformation"),
-    "plan": ("Motion planning: input-shaped moves", "beyond the paper: the shaped move against the trapezoid (Singer & Seering 1990; docs/motion.md)"),
+    "multibody": (
+        "Rigid-flexible multibody model",
+        "paper §8, Figs. 9 and 11: motion, forces, beam stress and deformation",
+    ),
+    "plan": (
+        "Motion planning: input-shaped moves",
+        "beyond the paper: the shaped move against the trapezoid (Singer & Seering 1990; docs/motion.md)",
+    ),
     "vibration": ("Vibration analysis", "paper §8, Figs. 12-15: modes, FRF, PSD, modal participation"),
 }
 
 STATUS_TEXT = {
-    "ran": "ran", "cached": "reused (cache)", "kept": "kept (not selected, current)", "skipped": "skipped",
-    "not run": "not run", "failed": "FAILED", "interrupted": "interrupted",
+    "ran": "ran",
+    "cached": "reused (cache)",
+    "kept": "kept (not selected, current)",
+    "skipped": "skipped",
+    "not run": "not run",
+    "failed": "FAILED",
+    "interrupted": "interrupted",
 }
 
 MAX_EMBED_BYTES = 8 * 2**20
@@ -73,8 +99,15 @@ SUMMARY_KEYS: dict[str, tuple[str, ...]] = {
     "*": ("checks", "fast_changes", "figures", "inputs"),
     "slosh": ("t_end_s",),
     "multibody": ("oneway_vs_twoway", "twoway", "concrete_loads", "slosh_model"),
-    "vibration": ("models", "models.*.mode_table", "models.*.analysis_band_hz", "models.*.modes_above_band",
-                  "models.*.position_map_events", "models.*.fill_map_events", "models.*.slosh_model"),
+    "vibration": (
+        "models",
+        "models.*.mode_table",
+        "models.*.analysis_band_hz",
+        "models.*.modes_above_band",
+        "models.*.position_map_events",
+        "models.*.fill_map_events",
+        "models.*.slosh_model",
+    ),
 }
 
 #: Order of the groups of checks in the verdict table, and their meaning.
@@ -120,16 +153,26 @@ def verdict_rows(stages: dict[str, Any], order: Iterable[str] = ()) -> list[dict
             if isinstance(c, dict) and "quantity" in c and "verdict" in c:
                 rows.append({**c, "stage": name})
     groups = list(CHECK_GROUPS)
-    return sorted(rows, key=lambda c: (groups.index(c.get("group")) if c.get("group") in groups else len(groups), names.index(c["stage"])))
+    return sorted(
+        rows,
+        key=lambda c: (
+            groups.index(c.get("group")) if c.get("group") in groups else len(groups),
+            names.index(c["stage"]),
+        ),
+    )
 
 
 def overall_verdict(rows: list[dict[str, Any]]) -> tuple[str, str]:
     """The overall line of the verdict table and its CSS class (``ok``, ``bad``, ``note``)."""
-    from ..checks import verdict_counts
+    from spreadsim.checks import verdict_counts
 
     n = verdict_counts(rows)
     judged = n["pass"] + n["fail"]
-    info = f"; {n['info']} shown for information (no tolerance: the reference gives no number, or a number is missing)" if n["info"] else ""
+    info = (
+        f"; {n['info']} shown for information (no tolerance: the reference gives no number, or a number is missing)"
+        if n["info"]
+        else ""
+    )
     if not rows:
         return "No stage with a check ran in this output folder.", "note"
     if n["fail"]:
@@ -176,7 +219,9 @@ def _fmt(value: Any) -> str:
 
 
 def _data_uri(path: Path) -> str:
-    kind = {"png": "image/png", "gif": "image/gif", "svg": "image/svg+xml", "jpg": "image/jpeg"}[path.suffix.lstrip(".").lower()]
+    kind = {"png": "image/png", "gif": "image/gif", "svg": "image/svg+xml", "jpg": "image/jpeg"}[
+        path.suffix.lstrip(".").lower()
+    ]
     return f"data:{kind};base64,{base64.b64encode(path.read_bytes()).decode('ascii')}"
 
 
@@ -209,7 +254,9 @@ def _caption(stage: str, rel: str, own: dict[str, str]) -> str:
     sub = rel.rsplit("/", 1)[0] + ": " if "/" in rel else ""
     text = own.get(rel) or own.get(name) or FIGURE_CAPTIONS.get(f"{stage}/{rel}") or FIGURE_CAPTIONS.get(f"*/{name}")
     if text is None:
-        text = next((c for word, c in KEYWORD_CAPTIONS if word in name.lower()), f"{name} written by the {stage} stage.")
+        text = next(
+            (c for word, c in KEYWORD_CAPTIONS if word in name.lower()), f"{name} written by the {stage} stage."
+        )
     return sub + text
 
 
@@ -223,7 +270,13 @@ def _figure_files(folder: Path) -> list[Path]:
     return [p for p in images if not (p.suffix.lower() == ".svg" and p.with_suffix(".png").is_file())]
 
 
-def _figures(out: Path, stage: str, summary: dict[str, Any], extra: Iterable[tuple[Path, str]] = (), counter: list[int] | None = None) -> str:
+def _figures(
+    out: Path,
+    stage: str,
+    summary: dict[str, Any],
+    extra: Iterable[tuple[Path, str]] = (),
+    counter: list[int] | None = None,
+) -> str:
     folder = out / stage
     own = summary_value(summary, stage, "figures")
     own = own if isinstance(own, dict) else {}
@@ -244,8 +297,10 @@ def _figures(out: Path, stage: str, summary: dict[str, Any], extra: Iterable[tup
         if counter is not None:
             counter[0] += 1
         num = f"Figure {counter[0]}. " if counter is not None else ""
-        parts.append(f'<figure>{_img(path, caption)}<figcaption>{_e(num)}{_e(caption)} '
-                     f'<span class="file">({_e(path.relative_to(out) if path.is_relative_to(out) else path.name)})</span></figcaption></figure>')
+        parts.append(
+            f"<figure>{_img(path, caption)}<figcaption>{_e(num)}{_e(caption)} "
+            f'<span class="file">({_e(path.relative_to(out) if path.is_relative_to(out) else path.name)})</span></figcaption></figure>'
+        )
     if not parts:
         return '<p class="note">This stage wrote no figures.</p>'
     return "\n".join(parts)
@@ -264,7 +319,11 @@ def _scalars(summary: dict[str, Any], limit: int = 40) -> str:
             break
     if not rows:
         return ""
-    return '<details><summary>Key numbers (summary.json)</summary><table class="kv">' + "".join(rows) + "</table></details>"
+    return (
+        '<details><summary>Key numbers (summary.json)</summary><table class="kv">'
+        + "".join(rows)
+        + "</table></details>"
+    )
 
 
 CSS = """
@@ -308,25 +367,37 @@ def _scenario_section(values: dict[str, Any], fast_used: dict[str, tuple[Any, st
     n_paper = sum(r.source == "paper" for r in rows)
     n_changed = sum(r.changed for r in rows)
     n_fast = sum(r.key in fast_used for r in rows)
-    fast_text = (f" {n_fast} value(s) were replaced by the fast mode in this run (marked <b>fast</b>, the value used beside it; "
-                 "<a href='#fast-mode'>list</a>).") if n_fast else ""
-    body = [f"<p>{len(rows)} values in SI units: <span class='badge paper'>paper</span> {n_paper} printed in Zhang et al. (2021), "
-            f"<span class='badge assumed'>assumed</span> {n_assumed} our assumption for a typical heavy-duty spreader (reason given), "
-            f"<span class='badge standard'>standard</span> from a standard, <span class='badge setting'>setting</span> numerical and model settings. "
-            f"{n_changed} value(s) differ from the built-in paper scenario (highlighted).{fast_text}</p>",
-            f"<details id='scenario-table'><summary>The scenario table: {len(rows)} values with unit, source and reason</summary>",
-            "<div class='wide'><table><tr><th>key</th><th>value</th><th>unit</th><th>source</th><th>meaning / reason</th></tr>"]
+    fast_text = (
+        (
+            f" {n_fast} value(s) were replaced by the fast mode in this run (marked <b>fast</b>, the value used beside it; "
+            "<a href='#fast-mode'>list</a>)."
+        )
+        if n_fast
+        else ""
+    )
+    body = [
+        f"<p>{len(rows)} values in SI units: <span class='badge paper'>paper</span> {n_paper} printed in Zhang et al. (2021), "
+        f"<span class='badge assumed'>assumed</span> {n_assumed} our assumption for a typical heavy-duty spreader (reason given), "
+        f"<span class='badge standard'>standard</span> from a standard, <span class='badge setting'>setting</span> numerical and model settings. "
+        f"{n_changed} value(s) differ from the built-in paper scenario (highlighted).{fast_text}</p>",
+        f"<details id='scenario-table'><summary>The scenario table: {len(rows)} values with unit, source and reason</summary>",
+        "<div class='wide'><table><tr><th>key</th><th>value</th><th>unit</th><th>source</th><th>meaning / reason</th></tr>",
+    ]
     for r in rows:
         source = r.source or "setting"
         cls = source if source in ("paper", "assumed", "standard") else "setting"
-        value = _fmt(r.value) + (f" <span class='note'>(paper scenario: {_e(_fmt(r.default))})</span>" if r.changed else "")
+        value = _fmt(r.value) + (
+            f" <span class='note'>(paper scenario: {_e(_fmt(r.default))})</span>" if r.changed else ""
+        )
         if r.key in fast_used:
             used, stage = fast_used[r.key]
             value += f"<br><span class='badge fast'>fast</span> <b>{_e(_fmt(used))}</b> <span class='note'>used by {_e(stage)}</span>"
         meaning = _e(r.description) + (f"<br><span class='note'>{_e(r.reason)}</span>" if r.reason else "")
         row_cls = " ".join(c for c, on in (("changed", r.changed), ("fast", r.key in fast_used)) if on)
-        body.append(f"<tr class='{row_cls}'><td><code>{_e(r.key)}</code></td><td class='num'>{value}</td>"
-                    f"<td>{_e(r.unit)}</td><td><span class='badge {cls}'>{_e(source)}</span></td><td>{meaning}</td></tr>")
+        body.append(
+            f"<tr class='{row_cls}'><td><code>{_e(r.key)}</code></td><td class='num'>{value}</td>"
+            f"<td>{_e(r.unit)}</td><td><span class='badge {cls}'>{_e(source)}</span></td><td>{meaning}</td></tr>"
+        )
     body.append("</table></div></details>")
     return "\n".join(body)
 
@@ -337,8 +408,10 @@ def _equations_section(out: Path, present: bool) -> str:
     if not present or not index.is_file():
         return '<p class="note">The equations stage did not run in this output folder; <code>spreadsim equations --format latex</code> prints them.</p>'
     doc = json.loads(index.read_text(encoding="utf-8"))
-    parts = ["<p>Euler–Lagrange equations derived with sympy (<code>spreadsim equations --format latex</code>), "
-             "typeset with matplotlib mathtext; each model is</p>"]
+    parts = [
+        "<p>Euler–Lagrange equations derived with sympy (<code>spreadsim equations --format latex</code>), "
+        "typeset with matplotlib mathtext; each model is</p>"
+    ]
     head = doc.get("headline") or {}
     if head.get("image") and (folder / head["image"]).is_file():
         parts.append(f'<div class="eq">{_img(folder / head["image"], head.get("latex", ""), "eqimg")}</div>')
@@ -385,17 +458,23 @@ def _verdict_section(rows: list[dict[str, Any]], docs: Path | None = None) -> st
     parts = [f"<p class='overall {cls}' id='overall-verdict'>{_e(line)}</p>"]
     if not rows:
         return "".join(parts)
-    parts.append("<p>Each stage checks its own results (the <code>checks</code> of its <code>summary.json</code>): "
-                 "<b>pass</b> / <b>fail</b> against the tolerance given with the reason for it, <b>info</b> where the "
-                 "reference gives no number. Deviations are relative unless a unit is shown.</p>")
-    table = ["<div class='wide'><table class='verdicts'><tr><th>check (stage)</th><th>ours</th><th>reference</th><th>source of the reference</th>"
-             "<th>deviation</th><th>tolerance</th><th>verdict</th></tr>"]
+    parts.append(
+        "<p>Each stage checks its own results (the <code>checks</code> of its <code>summary.json</code>): "
+        "<b>pass</b> / <b>fail</b> against the tolerance given with the reason for it, <b>info</b> where the "
+        "reference gives no number. Deviations are relative unless a unit is shown.</p>"
+    )
+    table = [
+        "<div class='wide'><table class='verdicts'><tr><th>check (stage)</th><th>ours</th><th>reference</th><th>source of the reference</th>"
+        "<th>deviation</th><th>tolerance</th><th>verdict</th></tr>"
+    ]
     why: list[str] = []
     group = None
     for c in rows:
         if c.get("group") != group:
             group = c.get("group")
-            table.append(f"<tr class='group'><th colspan='7'>{_e(group)}: {_e(CHECK_GROUPS.get(str(group), ''))}</th></tr>")
+            table.append(
+                f"<tr class='group'><th colspan='7'>{_e(group)}: {_e(CHECK_GROUPS.get(str(group), ''))}</th></tr>"
+            )
         verdict = str(c.get("verdict", "info"))
         unit = _e(c.get("unit", ""))
         link = ""
@@ -405,31 +484,51 @@ def _verdict_section(rows: list[dict[str, Any]], docs: Path | None = None) -> st
             link = f" <a href='#{anchor}'>why it differs from the paper</a>"
         note = f"<br><span class='note'>{_e(c.get('note', ''))}</span>" if c.get("note") else ""
         ref = "–" if c.get("reference") is None else f"{_e(_check_number(c['reference']))} {unit}"
-        table.append(f"<tr class='verdict-{_e(verdict)}'><td>{_e(c['quantity'])} <span class='file'>({_e(c['stage'])})</span>{note}{link}</td>"
-                     f"<td class='num'>{_e(_check_number(c.get('value')))} {unit if c.get('value') is not None else ''}</td><td class='num'>{ref}</td>"
-                     f"<td>{_e(c.get('reference_source', ''))}</td><td class='num'>{_e(_deviation_text(c))}</td>"
-                     f"<td class='num'>{_e(_tolerance_text(c))}</td><td class='v-{_e(verdict)}'>{_e(verdict)}</td></tr>")
+        table.append(
+            f"<tr class='verdict-{_e(verdict)}'><td>{_e(c['quantity'])} <span class='file'>({_e(c['stage'])})</span>{note}{link}</td>"
+            f"<td class='num'>{_e(_check_number(c.get('value')))} {unit if c.get('value') is not None else ''}</td><td class='num'>{ref}</td>"
+            f"<td>{_e(c.get('reference_source', ''))}</td><td class='num'>{_e(_deviation_text(c))}</td>"
+            f"<td class='num'>{_e(_tolerance_text(c))}</td><td class='v-{_e(verdict)}'>{_e(verdict)}</td></tr>"
+        )
     table.append("</table></div>")
     parts.extend(table)
     if why:
-        where = (f" The measurements behind them: <a href='{_e(docs.as_uri())}'>docs/validation.md</a>, 'Our numbers against the paper's'."
-                 if docs is not None and docs.is_file() else " The measurements behind them: docs/validation.md of the spreadsim sources.")
-        parts.append("<h3 id='paper-differences'>Why our numbers differ from the paper's</h3><p>The paper (Zhang et al. 2021) gives few "
-                     f"numbers and not all of the machine's dimensions, which the scenario assumes (docs/scenario.md).{where}</p>"
-                     f"<ul class='why'>{''.join(why)}</ul>")
+        where = (
+            f" The measurements behind them: <a href='{_e(docs.as_uri())}'>docs/validation.md</a>, 'Our numbers against the paper's'."
+            if docs is not None and docs.is_file()
+            else " The measurements behind them: docs/validation.md of the spreadsim sources."
+        )
+        parts.append(
+            "<h3 id='paper-differences'>Why our numbers differ from the paper's</h3><p>The paper (Zhang et al. 2021) gives few "
+            f"numbers and not all of the machine's dimensions, which the scenario assumes (docs/scenario.md).{where}</p>"
+            f"<ul class='why'>{''.join(why)}</ul>"
+        )
     return "\n".join(parts)
 
 
 def _fast_banner(changes: list[tuple[str, str, Any, Any]], stages: dict[str, Any], order: Iterable[str]) -> str:
     """The fast-mode banner: every value the stages' fast mode used instead of the scenario's."""
     quiet = [n for n in order if n in stages and not summary_value(stages[n], n, "fast_changes")]
-    rows = "".join(f"<tr><td>{_e(stage)}</td><td><code>{_e(key)}</code></td><td class='num'>{_e(_fmt(full))}</td>"
-                   f"<td class='num'><b>{_e(_fmt(used))}</b></td></tr>" for stage, key, full, used in changes)
-    table = ("<table><tr><th>stage</th><th>scenario key</th><th>scenario value</th><th>used in this run</th></tr>" + rows + "</table>") if rows else ""
+    rows = "".join(
+        f"<tr><td>{_e(stage)}</td><td><code>{_e(key)}</code></td><td class='num'>{_e(_fmt(full))}</td>"
+        f"<td class='num'><b>{_e(_fmt(used))}</b></td></tr>"
+        for stage, key, full, used in changes
+    )
+    table = (
+        (
+            "<table><tr><th>stage</th><th>scenario key</th><th>scenario value</th><th>used in this run</th></tr>"
+            + rows
+            + "</table>"
+        )
+        if rows
+        else ""
+    )
     rest = f" Stages that ran with the scenario's values: {', '.join(quiet)}." if quiet else ""
-    return ("<div class='fast-banner' id='fast-mode'><b>Fast mode (<code>spreadsim run --fast</code>): coarse meshes and short runs "
-            f"for a first look.</b> {len(changes)} value(s) differ from the scenario table: the stages ran with these instead.{rest} "
-            "Run without <code>--fast</code> for the results at the scenario's resolution." + table + "</div>")
+    return (
+        "<div class='fast-banner' id='fast-mode'><b>Fast mode (<code>spreadsim run --fast</code>): coarse meshes and short runs "
+        f"for a first look.</b> {len(changes)} value(s) differ from the scenario table: the stages ran with these instead.{rest} "
+        "Run without <code>--fast</code> for the results at the scenario's resolution." + table + "</div>"
+    )
 
 
 def _chain_status(doc: dict[str, Any]) -> str:
@@ -450,9 +549,12 @@ def _chain_status(doc: dict[str, Any]) -> str:
             except PermissionError:
                 alive = True
         started = doc.get("started_utc", "?")
-        return (f"running (the run started {started} is still writing this folder)" if alive else
-                f"incomplete: the run started {started} was stopped before it finished (killed); results below may mix "
-                "that run's scenario with earlier ones — run spreadsim run again")
+        return (
+            f"running (the run started {started} is still writing this folder)"
+            if alive
+            else f"incomplete: the run started {started} was stopped before it finished (killed); results below may mix "
+            "that run's scenario with earlier ones — run spreadsim run again"
+        )
     return status
 
 
@@ -461,21 +563,35 @@ def _coupling_comparison(summary: dict[str, Any]) -> str:
     cmp = summary_value(summary, "multibody", "oneway_vs_twoway")
     if not isinstance(cmp, dict) or not cmp.get("quantities"):
         return ""
-    labels = {"peak_theta_x_rad": "peak sway angle θ_x", "peak_hopper_sway_m": "peak hopper sway", "max_beam_deflection_m": "largest rail deflection",
-              "max_stress_Pa": "largest beam stress", "max_cart_wheel_force_N": "largest cart wheel force", "min_wheel_force_N": "smallest trolley wheel force"}
+    labels = {
+        "peak_theta_x_rad": "peak sway angle θ_x",
+        "peak_hopper_sway_m": "peak hopper sway",
+        "max_beam_deflection_m": "largest rail deflection",
+        "max_stress_Pa": "largest beam stress",
+        "max_cart_wheel_force_N": "largest cart wheel force",
+        "min_wheel_force_N": "smallest trolley wheel force",
+    }
     rows = ["<table><tr><th>quantity</th><th>one-way (paper route)</th><th>two-way</th><th>one-way − two-way</th></tr>"]
     for key, q in cmp["quantities"].items():
         diff = q.get("difference_rel")
-        rows.append(f"<tr><td>{_e(labels.get(key, key))} [{_e(q['unit'])}]</td><td class='num'>{_e(_fmt(q['oneway']))}</td>"
-                    f"<td class='num'>{_e(_fmt(q['twoway']))}</td><td class='num'>{'–' if diff is None else _e(f'{100 * diff:+.1f} %')}</td></tr>")
+        rows.append(
+            f"<tr><td>{_e(labels.get(key, key))} [{_e(q['unit'])}]</td><td class='num'>{_e(_fmt(q['oneway']))}</td>"
+            f"<td class='num'>{_e(_fmt(q['twoway']))}</td><td class='num'>{'–' if diff is None else _e(f'{100 * diff:+.1f} %')}</td></tr>"
+        )
     rows.append("</table>")
     two = summary_value(summary, "multibody", "twoway") or {}
     worst = cmp.get("max_sway_difference_rel")
-    return ("<h3>The paper's one-way assumption: one-way against two-way coupling</h3>"
-            f"<p>One-way: {_e(summary_value(summary, 'multibody', 'concrete_loads', ''))}. Two-way: {_e(two.get('concrete_loads', ''))}. "
-            + (f"Largest sway-angle difference over the run: {100 * worst:.0f} % of the two-way peak. " if worst is not None else "")
-            + "The one-way loads cannot feel the hopper's sway; where the concrete is a large part of the hopper mass its reaction "
-              "detunes the pendulum (docs/multibody.md).</p>" + "".join(rows))
+    return (
+        "<h3>The paper's one-way assumption: one-way against two-way coupling</h3>"
+        f"<p>One-way: {_e(summary_value(summary, 'multibody', 'concrete_loads', ''))}. Two-way: {_e(two.get('concrete_loads', ''))}. "
+        + (
+            f"Largest sway-angle difference over the run: {100 * worst:.0f} % of the two-way peak. "
+            if worst is not None
+            else ""
+        )
+        + "The one-way loads cannot feel the hopper's sway; where the concrete is a large part of the hopper mass its reaction "
+        "detunes the pendulum (docs/multibody.md).</p>" + "".join(rows)
+    )
 
 
 def _mass(value: Any) -> str:
@@ -494,33 +610,44 @@ def _mode_tables(summary: dict[str, Any]) -> str:
         if not isinstance(info, dict) or not model_value(info, "vibration", "mode_table"):
             continue
         band = finite_number(model_value(info, "vibration", "analysis_band_hz"))
-        rows = ["<table><tr><th>mode</th><th>name</th><th>frequency [Hz]</th><th>damping ratio [-]</th><th>kind</th>"
-                "<th>effective mass X [kg]</th><th>Y [kg]</th><th>Z [kg]</th><th>potential energy mostly in</th></tr>"]
+        rows = [
+            "<table><tr><th>mode</th><th>name</th><th>frequency [Hz]</th><th>damping ratio [-]</th><th>kind</th>"
+            "<th>effective mass X [kg]</th><th>Y [kg]</th><th>Z [kg]</th><th>potential energy mostly in</th></tr>"
+        ]
         for r in info["mode_table"]:
-            rows.append(f"<tr><td class='num'>{_e(r['mode'])}</td><td>{_e(r['name'])}</td><td class='num'>{_e(_fmt(finite_number(r['frequency_hz'])))}</td>"
-                        f"<td class='num'>{_e(_fmt(finite_number(r['damping_ratio'])))}</td><td>{_e(r['kind'])}</td>"
-                        + "".join(f"<td class='num'>{_e(_mass(r.get(f'effective_mass_{d}_kg')))}</td>" for d in "XYZ")
-                        + f"<td>{_e(r.get('potential_energy_in', '') if r['kind'] == 'oscillatory' else '–')}</td></tr>")
+            rows.append(
+                f"<tr><td class='num'>{_e(r['mode'])}</td><td>{_e(r['name'])}</td><td class='num'>{_e(_fmt(finite_number(r['frequency_hz'])))}</td>"
+                f"<td class='num'>{_e(_fmt(finite_number(r['damping_ratio'])))}</td><td>{_e(r['kind'])}</td>"
+                + "".join(f"<td class='num'>{_e(_mass(r.get(f'effective_mass_{d}_kg')))}</td>" for d in "XYZ")
+                + f"<td>{_e(r.get('potential_energy_in', '') if r['kind'] == 'oscillatory' else '–')}</td></tr>"
+            )
         rows.append("</table>")
         above = model_value(info, "vibration", "modes_above_band") or {}
         extra = ""
         if above.get("count"):
             lo, hi = (above.get("frequency_range_hz") or [None, None])[:2]
-            items = "".join(f"<li>{_e(m['mode'])}: {_e(m['name'])}, {_e(_fmt(finite_number(m['frequency_hz'])))} Hz"
-                            f"{' (' + _e(m['potential_energy_in']) + ')' if m.get('potential_energy_in') else ''}</li>" for m in above.get("modes", []))
-            extra = (f"<details><summary>{_e(above['count'])} modes above the band, {_e(_fmt(finite_number(lo)))}–{_e(_fmt(finite_number(hi)))} Hz "
-                     f"(stiff contact and constraint modes, higher beam modes): not drawn in the figures</summary><ul>{items}</ul></details>")
+            items = "".join(
+                f"<li>{_e(m['mode'])}: {_e(m['name'])}, {_e(_fmt(finite_number(m['frequency_hz'])))} Hz"
+                f"{' (' + _e(m['potential_energy_in']) + ')' if m.get('potential_energy_in') else ''}</li>"
+                for m in above.get("modes", [])
+            )
+            extra = (
+                f"<details><summary>{_e(above['count'])} modes above the band, {_e(_fmt(finite_number(lo)))}–{_e(_fmt(finite_number(hi)))} Hz "
+                f"(stiff contact and constraint modes, higher beam modes): not drawn in the figures</summary><ul>{items}</ul></details>"
+            )
         events = []
         for name in ("position", "fill"):
             for ev in model_value(info, "vibration", f"{name}_map_events") or []:
                 where = ev.get(name)
                 at = f"{_fmt(where[0])}–{_fmt(where[1])}" if isinstance(where, list) else _fmt(where)
                 events.append(f"{ev['kind']} of {ev['modes'][0]} and {ev['modes'][1]} at {name} {at}")
-        ev_text = (f"<p>Frequency maps (modes followed by MAC): {_e('; '.join(events))}.</p>" if events else "")
-        parts.append(f"<h3>Modes of {_e(model)} up to {_e(_fmt(band))} Hz</h3>"
-                     "<p>Damped modes in the analysis band (<code>vibration.f_max</code>), named from where their kinetic "
-                     "energy is; effective masses of the undamped mode of the same shape; all modes in "
-                     f"<code>vibration/{_e(model)}/mode_table.csv</code>.</p>" + "".join(rows) + extra + ev_text)
+        ev_text = f"<p>Frequency maps (modes followed by MAC): {_e('; '.join(events))}.</p>" if events else ""
+        parts.append(
+            f"<h3>Modes of {_e(model)} up to {_e(_fmt(band))} Hz</h3>"
+            "<p>Damped modes in the analysis band (<code>vibration.f_max</code>), named from where their kinetic "
+            "energy is; effective masses of the undamped mode of the same shape; all modes in "
+            f"<code>vibration/{_e(model)}/mode_table.csv</code>.</p>" + "".join(rows) + extra + ev_text
+        )
     return "".join(parts)
 
 
@@ -531,21 +658,29 @@ def _data_flow(stages: dict[str, Any]) -> str:
     rows = []
     for name, summary in stages.items():
         for artifact, info in (summary_value(summary, name, "inputs") or {}).items():
-            rows.append(f"<tr><td>{_e(name)}</td><td><code>{_e(artifact)}</code></td><td>{_e(info.get('from', ''))}</td>"
-                        f"<td><code>{_e(str(info.get('sha256', ''))[:12])}</code></td></tr>")
+            rows.append(
+                f"<tr><td>{_e(name)}</td><td><code>{_e(artifact)}</code></td><td>{_e(info.get('from', ''))}</td>"
+                f"<td><code>{_e(str(info.get('sha256', ''))[:12])}</code></td></tr>"
+            )
     notes = []
     mb = stages.get("multibody") or {}
     if summary_value(mb, "multibody", "concrete_loads"):
         notes.append(f"<li>Multibody concrete loads: {_e(summary_value(mb, 'multibody', 'concrete_loads'))}.</li>")
     models = summary_value(stages.get("vibration"), "vibration", "models") or {}
-    for name, src in (("multibody", summary_value(mb, "multibody", "slosh_model")),
-                      *((f"vibration ({m})", model_value(info, "vibration", "slosh_model")) for m, info in models.items())):
+    for name, src in (
+        ("multibody", summary_value(mb, "multibody", "slosh_model")),
+        *((f"vibration ({m})", model_value(info, "vibration", "slosh_model")) for m, info in models.items()),
+    ):
         if isinstance(src, dict) and src.get("source") not in (None, "none"):
             why = f" — {src['reason']}" if src.get("reason") else ""
             notes.append(f"<li>{_e(name)} slosh model: {_e(src['source'])}{_e(why)}.</li>")
     if not rows and not notes:
         return ""
-    table = ("<table><tr><th>stage</th><th>took</th><th>from</th><th>SHA-256</th></tr>" + "".join(rows) + "</table>") if rows else ""
+    table = (
+        ("<table><tr><th>stage</th><th>took</th><th>from</th><th>SHA-256</th></tr>" + "".join(rows) + "</table>")
+        if rows
+        else ""
+    )
     return "<h3>Results handed between stages</h3>" + table + (f"<ul>{''.join(notes)}</ul>" if notes else "")
 
 
@@ -573,10 +708,18 @@ def build_report(out: str | Path, html_path: str | Path | None = None) -> Path:
     changes = fast_mode_changes(stages, names)
     toc: list[tuple[str, str]] = []
     counter = [0]  # figure numbers, on across the stage sections
-    sections = [_section("run", "Overview", _overview(out, doc, stages, run, names, descriptions, verdicts, changes), toc)]
+    sections = [
+        _section("run", "Overview", _overview(out, doc, stages, run, names, descriptions, verdicts, changes), toc)
+    ]
     docs = DOCS_SCENARIO.parent / "validation.md"
-    sections.append(_section("verdicts", "Verdict: checks against the paper and analytic references",
-                             _verdict_section(verdicts, docs if docs.is_file() else None), toc))
+    sections.append(
+        _section(
+            "verdicts",
+            "Verdict: checks against the paper and analytic references",
+            _verdict_section(verdicts, docs if docs.is_file() else None),
+            toc,
+        )
+    )
     sections.append(_section("equations", "Equations of motion", _equations_section(out, "equations" in stages), toc))
     for n in names:
         if n == "equations":  # its own section above
@@ -584,7 +727,14 @@ def build_report(out: str | Path, html_path: str | Path | None = None) -> Path:
         title, paper = SECTION_TITLES.get(n, (n, descriptions.get(n, "")))
         sections.append(_section(f"stage-{n}", title, _stage_body(out, n, paper, stages, run, counter), toc))
     used = {key: (value, stage) for stage, key, _, value in changes}
-    sections.append(_section("scenario", "Scenario", _scenario_section(scenario, used) if scenario else "<p class='note'>scenario.json missing.</p>", toc))
+    sections.append(
+        _section(
+            "scenario",
+            "Scenario",
+            _scenario_section(scenario, used) if scenario else "<p class='note'>scenario.json missing.</p>",
+            toc,
+        )
+    )
     sections.append(_section("versions", "Versions and timings", _versions_and_timings(doc, run, names), toc))
     target = Path(html_path) if html_path is not None else out / "report.html"
     target.write_text(_page(out, doc, scenario, toc, sections), encoding="utf-8")
@@ -594,7 +744,7 @@ def build_report(out: str | Path, html_path: str | Path | None = None) -> Path:
 def _read_results(out: Path) -> tuple[dict[str, Any], dict[str, Any]]:
     """The run record ``out/summary.json`` and the scenario of ``out/scenario.json`` with
     its defaults filled in (as written when it no longer parses; empty when missing)."""
-    from ..scenario import ScenarioError, parse_scenario
+    from spreadsim.scenario import ScenarioError, parse_scenario
 
     doc = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     raw = json.loads((out / "scenario.json").read_text(encoding="utf-8")) if (out / "scenario.json").is_file() else {}
@@ -607,7 +757,7 @@ def _read_results(out: Path) -> tuple[dict[str, Any], dict[str, Any]]:
 
 def _stage_order(run: dict[str, Any]) -> tuple[list[str], dict[str, str]]:
     """The stages in the chain's order, then any others of the run record, and what each does."""
-    from ..chain import registry as stages_module
+    from spreadsim.chain import registry as stages_module
 
     names = [s.name for s in stages_module.STAGES]
     names += [n for n in run if n not in names]
@@ -617,7 +767,9 @@ def _stage_order(run: dict[str, Any]) -> tuple[list[str], dict[str, str]]:
 
 def _run_table(out: Path, run: dict[str, Any], names: list[str], descriptions: dict[str, str]) -> list[str]:
     """Rows of the overview's table: each stage's status, wall time, cache key and log."""
-    rows = ["<table><tr><th>stage</th><th>what</th><th>status</th><th>wall time</th><th>cache key</th><th>log</th></tr>"]
+    rows = [
+        "<table><tr><th>stage</th><th>what</th><th>status</th><th>wall time</th><th>cache key</th><th>log</th></tr>"
+    ]
     for n in names:
         r = run.get(n, {"status": "not run", "key": "", "message": ""})
         status = r.get("status", "not run")
@@ -625,31 +777,47 @@ def _run_table(out: Path, run: dict[str, Any], names: list[str], descriptions: d
         log = r.get("log")
         log_cell = f'<a href="{_e(log)}">{_e(log)}</a>' if log and (out / log).is_file() else "–"
         note = f"<br><span class='note'>{_e(r.get('message', ''))}</span>" if r.get("message") else ""
-        rows.append(f"<tr><td><a href='#stage-{_e(n)}'>{_e(n)}</a></td><td>{_e(descriptions.get(n, r.get('description', '')))}</td>"
-                    f"<td class='status-{_e(status.split()[0])}'>{_e(STATUS_TEXT.get(status, status))}{note}</td>"
-                    f"<td class='num'>{_e(_fmt(wall)) + ' s' if wall is not None else '–'}</td><td><code>{_e(r.get('key', ''))}</code></td><td>{log_cell}</td></tr>")
+        rows.append(
+            f"<tr><td><a href='#stage-{_e(n)}'>{_e(n)}</a></td><td>{_e(descriptions.get(n, r.get('description', '')))}</td>"
+            f"<td class='status-{_e(status.split()[0])}'>{_e(STATUS_TEXT.get(status, status))}{note}</td>"
+            f"<td class='num'>{_e(_fmt(wall)) + ' s' if wall is not None else '–'}</td><td><code>{_e(r.get('key', ''))}</code></td><td>{log_cell}</td></tr>"
+        )
     rows.append("</table>")
     return rows
 
 
-def _overview(out: Path, doc: dict[str, Any], stages: dict[str, Any], run: dict[str, Any], names: list[str],
-              descriptions: dict[str, str], verdicts: list[dict[str, Any]], changes: list[tuple[str, str, Any, Any]]) -> str:
+def _overview(
+    out: Path,
+    doc: dict[str, Any],
+    stages: dict[str, Any],
+    run: dict[str, Any],
+    names: list[str],
+    descriptions: dict[str, str],
+    verdicts: list[dict[str, Any]],
+    changes: list[tuple[str, str, Any, Any]],
+) -> str:
     """Body of the overview: chain status, overall verdict, fast-mode banner, the failed
     stage's error, the stage table and the results handed between stages."""
     fast = bool(doc.get("fast"))
     rows = _run_table(out, run, names, descriptions)
     line, cls = overall_verdict(verdicts)
-    overview = [f"<p>Chain status: <b>{_e(_chain_status(doc))}</b>{' — fast mode (coarse meshes, short times)' if fast else ''}; "
-                f"wall time of this run {_e(_fmt(doc.get('wall_time_s')))} s. Cached stages show the wall time of the run that computed them.</p>",
-                f"<p class='overall {cls}'><a href='#verdicts'>{_e(line)}</a></p>"]
+    overview = [
+        f"<p>Chain status: <b>{_e(_chain_status(doc))}</b>{' — fast mode (coarse meshes, short times)' if fast else ''}; "
+        f"wall time of this run {_e(_fmt(doc.get('wall_time_s')))} s. Cached stages show the wall time of the run that computed them.</p>",
+        f"<p class='overall {cls}'><a href='#verdicts'>{_e(line)}</a></p>",
+    ]
     if fast:
         overview.append(_fast_banner(changes, stages, names))
     err = doc.get("error")
     if err:
-        overview.append(f"<div class='error'><b>Stage {_e(err.get('stage'))} failed:</b> {_e(err.get('reason'))}"
-                        f"<pre>{_e(err.get('log_tail', ''))}</pre>Earlier stages' results are complete and are reused by the next run.</div>")
+        overview.append(
+            f"<div class='error'><b>Stage {_e(err.get('stage'))} failed:</b> {_e(err.get('reason'))}"
+            f"<pre>{_e(err.get('log_tail', ''))}</pre>Earlier stages' results are complete and are reused by the next run.</div>"
+        )
     flow = _data_flow(stages)
-    return "\n".join(overview + rows) + (f"<details><summary>Results handed between stages</summary>{flow}</details>" if flow else "")
+    return "\n".join(overview + rows) + (
+        f"<details><summary>Results handed between stages</summary>{flow}</details>" if flow else ""
+    )
 
 
 def _stage_body(out: Path, n: str, paper: str, stages: dict[str, Any], run: dict[str, Any], counter: list[int]) -> str:
@@ -660,8 +828,13 @@ def _stage_body(out: Path, n: str, paper: str, stages: dict[str, Any], run: dict
         why = r.get("message") or "not selected"
         return f"<p class='note'>Stage <code>{_e(n)}</code> did not run in this output folder ({_e(STATUS_TEXT.get(r.get('status', 'not run'), 'not run'))}: {_e(why)}); this section is empty.</p>"
     extra = _beam_mesh_figure(out) if n == "beam" else []
-    return (f"<p>{_e(paper)}. Results in <code>{_e(n)}/</code>.</p>" + _figures(out, n, stages[n], extra, counter)
-            + _coupling_comparison(stages[n]) + (_mode_tables(stages[n]) if n == "vibration" else "") + _scalars(stages[n]))
+    return (
+        f"<p>{_e(paper)}. Results in <code>{_e(n)}/</code>.</p>"
+        + _figures(out, n, stages[n], extra, counter)
+        + _coupling_comparison(stages[n])
+        + (_mode_tables(stages[n]) if n == "vibration" else "")
+        + _scalars(stages[n])
+    )
 
 
 def _beam_mesh_figure(out: Path) -> list[tuple[Path, str]]:
@@ -669,7 +842,7 @@ def _beam_mesh_figure(out: Path) -> list[tuple[Path, str]]:
     beam stage wrote none (redrawn only when the modal file is newer), with its caption."""
     if not (out / "beam" / "beam_modal.npz").is_file() or (out / "beam" / "mesh.png").is_file():
         return []
-    from ..plot.mesh import beam_mesh_figure
+    from spreadsim.plot.mesh import beam_mesh_figure
 
     files = out / "report_files"
     files.mkdir(exist_ok=True)
@@ -682,24 +855,36 @@ def _beam_mesh_figure(out: Path) -> list[tuple[Path, str]]:
 def _versions_and_timings(doc: dict[str, Any], run: dict[str, Any], names: list[str]) -> str:
     """Body of the last section: component versions, each stage's wall time, scenario hash and host."""
     vers = doc.get("versions", {})
-    vt = "<table><tr><th>component</th><th>version</th></tr>" + "".join(f"<tr><td>{_e(k)}</td><td>{_e(v)}</td></tr>" for k, v in vers.items()) + "</table>"
+    vt = (
+        "<table><tr><th>component</th><th>version</th></tr>"
+        + "".join(f"<tr><td>{_e(k)}</td><td>{_e(v)}</td></tr>" for k, v in vers.items())
+        + "</table>"
+    )
     tt = ["<table><tr><th>stage</th><th>wall time [s]</th><th>computed in this run</th></tr>"]
     for n in names:
         r = run.get(n, {})
         if r.get("wall_time_s") is not None:
-            tt.append(f"<tr><td>{_e(n)}</td><td class='num'>{_fmt(r['wall_time_s'])}</td><td>{'yes' if r.get('status') == 'ran' else 'no (' + _e(r.get('status')) + ')'}</td></tr>")
+            tt.append(
+                f"<tr><td>{_e(n)}</td><td class='num'>{_fmt(r['wall_time_s'])}</td><td>{'yes' if r.get('status') == 'ran' else 'no (' + _e(r.get('status')) + ')'}</td></tr>"
+            )
     tt.append(f"<tr><th>this run</th><th class='num'>{_e(_fmt(doc.get('wall_time_s')))}</th><th></th></tr></table>")
     prov = doc.get("provenance", {})
-    return (vt + "\n".join(tt) + f"<p class='file'>scenario hash {_e(prov.get('scenario_hash', ''))}, host {_e(prov.get('host', ''))}, "
-            f"run started {_e(doc.get('started_utc', ''))}.</p>")
+    return (
+        vt
+        + "\n".join(tt)
+        + f"<p class='file'>scenario hash {_e(prov.get('scenario_hash', ''))}, host {_e(prov.get('host', ''))}, "
+        f"run started {_e(doc.get('started_utc', ''))}.</p>"
+    )
 
 
-def _page(out: Path, doc: dict[str, Any], scenario: dict[str, Any], toc: list[tuple[str, str]], sections: list[str]) -> str:
+def _page(
+    out: Path, doc: dict[str, Any], scenario: dict[str, Any], toc: list[tuple[str, str]], sections: list[str]
+) -> str:
     """The whole HTML page: head with the style sheet, title, the table of contents and the sections."""
     vers = doc.get("versions", {})
     prov = doc.get("provenance", {})
     nav = "<nav><ol>" + "".join(f"<li><a href='#{a}'>{_e(t)}</a></li>" for a, t in toc) + "</ol></nav>"
-    now = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    now = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
     return (
         "<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
         "<meta name='viewport' content='width=device-width, initial-scale=1'>"

@@ -9,7 +9,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from ..errors import UsageError
+from spreadsim.errors import UsageError
 
 __all__ = ["write_pdf", "find_browser", "BROWSERS"]
 
@@ -55,15 +55,30 @@ def write_pdf(html: str | Path, pdf: str | Path, browser: str | None = None, tim
     """
     exe = browser or find_browser()
     if exe is None:
-        raise UsageError("--pdf needs headless Chromium, which is not installed (apt-get install chromium; scripts/setup.sh installs it)")
+        raise UsageError(
+            "--pdf needs headless Chromium, which is not installed (apt-get install chromium; scripts/setup.sh installs it)"
+        )
     html, pdf = Path(html).resolve(), Path(pdf).resolve()
     with tempfile.TemporaryDirectory(prefix="spreadsim-pdf-") as tmp:
         page = Path(tmp) / "report.html"
         page.write_text(html.read_text(encoding="utf-8").replace("<details", "<details open"), encoding="utf-8")
         target = Path(tmp) / "report.pdf"
-        cmd = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--no-first-run",
-               "--disable-background-networking", "--disable-component-update", "--disable-sync", f"--user-data-dir={Path(tmp) / 'profile'}",
-               "--no-pdf-header-footer", "--run-all-compositor-stages-before-draw", f"--print-to-pdf={target}", page.as_uri()]
+        cmd = [
+            exe,
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-dev-shm-usage",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            f"--user-data-dir={Path(tmp) / 'profile'}",
+            "--no-pdf-header-footer",
+            "--run-all-compositor-stages-before-draw",
+            f"--print-to-pdf={target}",
+            page.as_uri(),
+        ]
         try:
             proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=dict(os.environ, HOME=tmp))
         except (OSError, subprocess.TimeoutExpired) as exc:

@@ -12,10 +12,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TextIO
 
-from ..chain import run as chain_run
-from ..chain.registry import Stage
-from ..chain.run import ChainResult
-from ..scenario import Scenario
+from spreadsim.chain import run as chain_run
+from spreadsim.chain.registry import Stage
+from spreadsim.chain.run import ChainResult
+from spreadsim.scenario import Scenario
 
 __all__ = ["run_chain"]
 
@@ -85,8 +85,19 @@ def run_chain(
     ['simulate_rigid5']
     """
     # the chain module's attribute, looked up at call time, so that a stand-in put there reaches this function too
-    return chain_run.run_chain(scenario, out, fast=fast, only=only, skip=skip, force=force, stages=stages, stream=stream, tty=tty,
-                               write_report=_build_report_safely if report else None, quiet=quiet)
+    return chain_run.run_chain(
+        scenario,
+        out,
+        fast=fast,
+        only=only,
+        skip=skip,
+        force=force,
+        stages=stages,
+        stream=stream,
+        tty=tty,
+        write_report=_build_report_safely if report else None,
+        quiet=quiet,
+    )
 
 
 def _build_report_safely(out: Path, stream: TextIO) -> Path | None:

@@ -14,7 +14,7 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from ..scenario import Scenario, dotted_value
+from spreadsim.scenario import Scenario, dotted_value
 
 __all__ = ["ScenarioRow", "scenario_rows", "doc_sources", "DOCS_SCENARIO"]
 
@@ -91,11 +91,11 @@ def _leaves(model: type[BaseModel], prefix: str = "") -> list[tuple[str, str]]:
     return rows
 
 
-
-def scenario_rows(values: dict[str, Any], defaults: dict[str, Any] | None = None,
-                  sources: dict[str, tuple[str, str]] | None = None) -> list[ScenarioRow]:
+def scenario_rows(
+    values: dict[str, Any], defaults: dict[str, Any] | None = None, sources: dict[str, tuple[str, str]] | None = None
+) -> list[ScenarioRow]:
     """Rows for every leaf of the scenario ``values`` (a ``Scenario.to_dict()``)."""
-    from ..scenario import load_scenario
+    from spreadsim.scenario import load_scenario
 
     if defaults is None:
         defaults = load_scenario(None).to_dict()
@@ -121,5 +121,7 @@ def scenario_rows(values: dict[str, Any], defaults: dict[str, Any] | None = None
                 unit, text = inner, desc[: m.start()].rstrip()
         found = _lookup(key, sources)
         source, reason = found if found is not None else (tag, "")
-        rows.append(ScenarioRow(key, dotted_value(values, key), dotted_value(defaults, key), unit, text, source, reason))
+        rows.append(
+            ScenarioRow(key, dotted_value(values, key), dotted_value(defaults, key), unit, text, source, reason)
+        )
     return rows

@@ -13,9 +13,9 @@ OpenFOAM is only needed when a case is solved.
 from __future__ import annotations
 
 from .case import SloshCase
-from .foam import write_case
 from .cosim import SloshSubsystem
 from .equivalent import EquivalentSloshModel
+from .foam import write_case
 from .mesh import ColumnMesh, HopperSection
 from .result import SloshResult
 from .rheology import Rheology, yield_stress_from_slump_flow

@@ -90,7 +90,10 @@ class DampedSine:
         return self.decay / math.hypot(w, self.decay)
 
     def __call__(self, t: np.ndarray) -> np.ndarray:
-        return self.amplitude * np.exp(-self.decay * t) * np.cos(2 * math.pi * self.frequency * t + self.phase) + self.offset
+        return (
+            self.amplitude * np.exp(-self.decay * t) * np.cos(2 * math.pi * self.frequency * t + self.phase)
+            + self.offset
+        )
 
 
 def _crossing_frequency(t: np.ndarray, y: np.ndarray) -> float:
@@ -127,12 +130,16 @@ def fit_damped_sine(t: np.ndarray, y: np.ndarray, t_min: float = 0.0, t_max: flo
     amp0 = 0.5 * (y.max() - y.min())
     best = None
     for phase0 in np.linspace(0, 2 * math.pi, 8, endpoint=False):
+
         def resid(p: np.ndarray) -> np.ndarray:
             a, sig, f, ph, c = p
             return a * np.exp(-sig * tt) * np.cos(2 * math.pi * f * tt + ph) + c - y
 
-        sol = least_squares(resid, [amp0, 0.1, f0, phase0, float(np.mean(y))],
-                            bounds=([0, -5, 0.2 * f0, -10, -np.inf], [np.inf, 50, 5 * f0, 20, np.inf]))
+        sol = least_squares(
+            resid,
+            [amp0, 0.1, f0, phase0, float(np.mean(y))],
+            bounds=([0, -5, 0.2 * f0, -10, -np.inf], [np.inf, 50, 5 * f0, 20, np.inf]),
+        )
         if best is None or sol.cost < best.cost:
             best = sol
     a, sig, f, ph, c = best.x
@@ -143,8 +150,9 @@ def fit_damped_sine(t: np.ndarray, y: np.ndarray, t_min: float = 0.0, t_max: flo
     return DampedSine(float(f), float(sig), float(amp), float(phase), float(c), rms)
 
 
-def viscous_wave_root(width: float, depth: float, kinematic_viscosity: float, gravity: float = 9.80665,
-                      mode: int = 1) -> tuple[float, float]:
+def viscous_wave_root(
+    width: float, depth: float, kinematic_viscosity: float, gravity: float = 9.80665, mode: int = 1
+) -> tuple[float, float]:
     """Decay rate [1/s] and frequency [Hz] of a linear viscous standing wave, free-slip walls.
 
     Solves Lamb's (1932, §349) dispersion relation of the linearized Navier-Stokes
@@ -171,8 +179,14 @@ def viscous_wave_root(width: float, depth: float, kinematic_viscosity: float, gr
     return float(-re), float(abs(im) / (2 * math.pi))
 
 
-def creep_relaxation_rate(width: float, depth: float, kinematic_viscosity: float, gravity: float = 9.80665,
-                          mode: int = 1, bottom: str = "slip") -> float:
+def creep_relaxation_rate(
+    width: float,
+    depth: float,
+    kinematic_viscosity: float,
+    gravity: float = 9.80665,
+    mode: int = 1,
+    bottom: str = "slip",
+) -> float:
     """Decay rate [1/s] of a mode-``n`` surface tilt of a creeping (Stokes-flow) layer.
 
     Inertia-free linear solution for a liquid layer of depth ``h`` and viscosity ``nu``
@@ -198,8 +212,15 @@ def creep_relaxation_rate(width: float, depth: float, kinematic_viscosity: float
     return gravity / (2.0 * kinematic_viscosity * k) * shape
 
 
-def boundary_layer_damping(width: float, depth: float, kinematic_viscosity: float, gravity: float = 9.80665,
-                           mode: int = 1, breadth: float | None = None, interior: bool = True) -> float:
+def boundary_layer_damping(
+    width: float,
+    depth: float,
+    kinematic_viscosity: float,
+    gravity: float = 9.80665,
+    mode: int = 1,
+    breadth: float | None = None,
+    interior: bool = True,
+) -> float:
     """Damping ratio of a standing slosh mode from laminar wall boundary layers (no-slip walls).
 
     Energy method of Case & Parkinson (1957, *J. Fluid Mech.* 2, 172-184; circular

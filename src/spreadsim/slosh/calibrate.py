@@ -165,7 +165,7 @@ class _DampedCosines:
 
     def unpack(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
         nm, la = self.nm, self.la
-        return p[:nm], p[nm:2 * nm], [p[2 * nm + i * la: 2 * nm + (i + 1) * la] for i in range(self.ns)]
+        return p[:nm], p[nm : 2 * nm], [p[2 * nm + i * la : 2 * nm + (i + 1) * la] for i in range(self.ns)]
 
     def resid(self, p: np.ndarray, w: np.ndarray) -> np.ndarray:
         """Residuals of all signals, each divided by its weight ``w[i]``."""
@@ -176,8 +176,9 @@ class _DampedCosines:
     def linear_cost(self, f: np.ndarray, z: np.ndarray, scale: np.ndarray) -> float:
         """Sum of the scaled squared residuals with the best amplitudes for ``f``, ``z``."""
         a = _basis(self.tau, f, z)
-        return sum(float(np.sum((a @ np.linalg.lstsq(a, y, rcond=None)[0] - y) ** 2)) / sc**2
-                   for y, sc in zip(self.yy, scale))
+        return sum(
+            float(np.sum((a @ np.linalg.lstsq(a, y, rcond=None)[0] - y) ** 2)) / sc**2 for y, sc in zip(self.yy, scale)
+        )
 
 
 def _start_point(problem: _DampedCosines, f0: np.ndarray, damping_ratio: float, scale: np.ndarray) -> np.ndarray:
@@ -191,7 +192,9 @@ def _start_point(problem: _DampedCosines, f0: np.ndarray, damping_ratio: float, 
     return problem.pack(f_start, z_start, problem.linear(f_start, z_start))
 
 
-def _two_pass_fit(problem: _DampedCosines, p0: np.ndarray, lo: np.ndarray, hi: np.ndarray, scale: np.ndarray) -> tuple[Any, np.ndarray]:
+def _two_pass_fit(
+    problem: _DampedCosines, p0: np.ndarray, lo: np.ndarray, hi: np.ndarray, scale: np.ndarray
+) -> tuple[Any, np.ndarray]:
     """Nonlinear least squares weighted by the signals' spread, then again weighted by each
     signal's residual RMS; the second solution and its weights."""
     from scipy.optimize import least_squares
@@ -205,7 +208,9 @@ def _two_pass_fit(problem: _DampedCosines, p0: np.ndarray, lo: np.ndarray, hi: n
 def _bound_reached(x: np.ndarray, lo: np.ndarray, hi: np.ndarray, orders: tuple[int, ...]) -> str | None:
     """Which frequency or damping ratio of ``x`` (``nm`` each, first) sits at its bound (None: none)."""
     nm = len(orders)
-    at_bound = np.isclose(x[:2 * nm], lo[:2 * nm], rtol=1e-6, atol=1e-9) | np.isclose(x[:2 * nm], hi[:2 * nm], rtol=1e-6, atol=1e-9)
+    at_bound = np.isclose(x[: 2 * nm], lo[: 2 * nm], rtol=1e-6, atol=1e-9) | np.isclose(
+        x[: 2 * nm], hi[: 2 * nm], rtol=1e-6, atol=1e-9
+    )
     if not np.any(at_bound):
         return None
     k = int(np.nonzero(at_bound)[0][0])
@@ -225,18 +230,25 @@ def _sigmas(problem: _DampedCosines, sol: Any, w: np.ndarray) -> tuple[np.ndarra
         cov = s2 * np.linalg.inv(jac.T @ jac)
     except np.linalg.LinAlgError:
         return "singular Jacobian"
-    rr = (r.reshape(problem.ns, -1) * w[:, None])
+    rr = r.reshape(problem.ns, -1) * w[:, None]
     corr = max(_autocorrelation_time(ri) for ri in rr)
     cov = cov * max(corr, 1.0)
-    sig = np.sqrt(np.clip(np.diag(cov)[:2 * problem.nm], 0.0, None))
+    sig = np.sqrt(np.clip(np.diag(cov)[: 2 * problem.nm], 0.0, None))
     if not np.all(np.isfinite(sig)):
         return "non-finite covariance"
     return sig, corr, rr
 
 
-def fit_damped_modes(t: np.ndarray, signals: Sequence[np.ndarray], frequencies_hz: Sequence[float],
-                     orders: Sequence[int] | None = None, damping_ratio: float = 0.05, t_min: float = 0.0,
-                     t_max: float | None = None, min_periods: float = MIN_PERIODS) -> MultiModeFit:
+def fit_damped_modes(
+    t: np.ndarray,
+    signals: Sequence[np.ndarray],
+    frequencies_hz: Sequence[float],
+    orders: Sequence[int] | None = None,
+    damping_ratio: float = 0.05,
+    t_min: float = 0.0,
+    t_max: float | None = None,
+    min_periods: float = MIN_PERIODS,
+) -> MultiModeFit:
     """Fit sums of damped cosines with shared frequencies and damping ratios to signals.
 
     Parameters
@@ -282,8 +294,10 @@ def fit_damped_modes(t: np.ndarray, signals: Sequence[np.ndarray], frequencies_h
         return refuse("no valid start frequencies")
     periods = (window[1] - window[0]) * f0[0]
     if periods < min_periods:
-        return refuse(f"record too short: {periods:.2f} periods of mode {orders[0]} "
-                      f"({window[1] - window[0]:.2f} s from t = {window[0]:.2f} s) < {min_periods:g}")
+        return refuse(
+            f"record too short: {periods:.2f} periods of mode {orders[0]} "
+            f"({window[1] - window[0]:.2f} s from t = {window[0]:.2f} s) < {min_periods:g}"
+        )
     yy = [y[sel] for y in ys]
     if tt.size < 4 * (1 + 2 * nm) * len(yy):
         return refuse(f"too few samples ({tt.size}) for {nm} modes")
@@ -304,11 +318,13 @@ def fit_damped_modes(t: np.ndarray, signals: Sequence[np.ndarray], frequencies_h
         return refuse(f"fit did not converge: {sigmas}")
     sig, corr, rr = sigmas
     f, z, amps = problem.unpack(sol.x)
-    modes = tuple(ModeEstimate(orders[j], float(f[j]), float(sig[j]), float(z[j]), float(sig[nm + j]))
-                  for j in range(nm))
+    modes = tuple(
+        ModeEstimate(orders[j], float(f[j]), float(sig[j]), float(z[j]), float(sig[nm + j])) for j in range(nm)
+    )
     rms_rel = tuple(float(np.sqrt(np.mean(ri * ri)) / max(float(np.std(yi)), 1e-300)) for ri, yi in zip(rr, yy))
-    return MultiModeFit(modes, window, int(tt.size), rms_rel, float(corr), None,
-                        tuple(tuple(float(v) for v in a) for a in amps))
+    return MultiModeFit(
+        modes, window, int(tt.size), rms_rel, float(corr), None, tuple(tuple(float(v) for v in a) for a in amps)
+    )
 
 
 # --------------------------------------------------------------------------- model
@@ -409,22 +425,45 @@ class CalibratedSloshModel:
     def from_dict(cls, d: Mapping[str, Any]) -> CalibratedSloshModel:
         if d.get("format") != MODEL_FORMAT:
             raise ValueError(f"not a '{MODEL_FORMAT}' model (format {d.get('format')!r})")
-        modes = tuple(CalibratedMode(order=int(m["order"]), frequency_hz=_none_to_nan(m["frequency_hz"]),
-                                     frequency_sigma_hz=_none_to_nan(m["frequency_sigma_hz"]),
-                                     damping_ratio=_none_to_nan(m["damping_ratio"]),
-                                     damping_ratio_sigma=_none_to_nan(m["damping_ratio_sigma"]),
-                                     mass_kg=_none_to_nan(m["mass_kg"]), arm_m=_none_to_nan(m["arm_m"]),
-                                     potential_theory_hz=_none_to_nan(m["potential_theory_hz"]),
-                                     axis=m.get("axis", "x")) for m in d["modes"])
-        floats = ("width_m", "depth_m", "fill_height_m", "density_kg_m3", "gravity_m_s2", "correlation_factor",
-                  "fx_rms_rel", "fx_peak_rel", "my_rms_rel", "my_peak_rel")
+        modes = tuple(
+            CalibratedMode(
+                order=int(m["order"]),
+                frequency_hz=_none_to_nan(m["frequency_hz"]),
+                frequency_sigma_hz=_none_to_nan(m["frequency_sigma_hz"]),
+                damping_ratio=_none_to_nan(m["damping_ratio"]),
+                damping_ratio_sigma=_none_to_nan(m["damping_ratio_sigma"]),
+                mass_kg=_none_to_nan(m["mass_kg"]),
+                arm_m=_none_to_nan(m["arm_m"]),
+                potential_theory_hz=_none_to_nan(m["potential_theory_hz"]),
+                axis=m.get("axis", "x"),
+            )
+            for m in d["modes"]
+        )
+        floats = (
+            "width_m",
+            "depth_m",
+            "fill_height_m",
+            "density_kg_m3",
+            "gravity_m_s2",
+            "correlation_factor",
+            "fx_rms_rel",
+            "fx_peak_rel",
+            "my_rms_rel",
+            "my_peak_rel",
+        )
         kw: dict[str, Any] = {k: _none_to_nan(d.get(k)) for k in floats}
-        return cls(modes=modes, loading=str(d["loading"]), signals=tuple(d.get("signals", ())),
-                   window_s=tuple(_none_to_nan(v) for v in d.get("window_s", (None, None))),  # type: ignore[arg-type]
-                   residual_rms_rel=tuple(_none_to_nan(v) for v in d.get("residual_rms_rel", ())),
-                   compare_window_s=tuple(_none_to_nan(v) for v in d.get("compare_window_s", (None, None))),  # type: ignore[arg-type]
-                   acceptable=bool(d.get("acceptable", False)), reason=d.get("reason"),
-                   source=dict(d.get("source", {})), **kw)
+        return cls(
+            modes=modes,
+            loading=str(d["loading"]),
+            signals=tuple(d.get("signals", ())),
+            window_s=tuple(_none_to_nan(v) for v in d.get("window_s", (None, None))),  # type: ignore[arg-type]
+            residual_rms_rel=tuple(_none_to_nan(v) for v in d.get("residual_rms_rel", ())),
+            compare_window_s=tuple(_none_to_nan(v) for v in d.get("compare_window_s", (None, None))),  # type: ignore[arg-type]
+            acceptable=bool(d.get("acceptable", False)),
+            reason=d.get("reason"),
+            source=dict(d.get("source", {})),
+            **kw,
+        )
 
     @classmethod
     def from_json(cls, path: str | Path) -> CalibratedSloshModel:
@@ -437,10 +476,19 @@ class CalibratedSloshModel:
             "calibrated": self.calibrated,
             "acceptable": self.acceptable,
             "reason": self.reason,
-            "modes": [{"order": m.order, "frequency_hz": m.frequency_hz, "frequency_sigma_hz": m.frequency_sigma_hz,
-                       "damping_ratio": m.damping_ratio, "damping_ratio_sigma": m.damping_ratio_sigma,
-                       "mass_kg": m.mass_kg, "arm_m": m.arm_m, "potential_theory_hz": m.potential_theory_hz}
-                      for m in self.modes],
+            "modes": [
+                {
+                    "order": m.order,
+                    "frequency_hz": m.frequency_hz,
+                    "frequency_sigma_hz": m.frequency_sigma_hz,
+                    "damping_ratio": m.damping_ratio,
+                    "damping_ratio_sigma": m.damping_ratio_sigma,
+                    "mass_kg": m.mass_kg,
+                    "arm_m": m.arm_m,
+                    "potential_theory_hz": m.potential_theory_hz,
+                }
+                for m in self.modes
+            ],
             "fx_rms_rel": self.fx_rms_rel,
             "fx_peak_rel": self.fx_peak_rel,
             "my_rms_rel": self.my_rms_rel,
@@ -498,8 +546,13 @@ def _hopper_acceleration(case: Any, t: np.ndarray) -> np.ndarray:
     return out
 
 
-def simulate_loads(result: Any, frequencies_hz: Sequence[float | None] | None, damping_ratio: float | Sequence[float],
-                   n_modes: int, dt: float | None = None) -> dict[str, np.ndarray]:
+def simulate_loads(
+    result: Any,
+    frequencies_hz: Sequence[float | None] | None,
+    damping_ratio: float | Sequence[float],
+    n_modes: int,
+    dt: float | None = None,
+) -> dict[str, np.ndarray]:
     """Run the equivalent model under the CFD run's loading, in the result's load units.
 
     The model starts at rest relative to the hopper with the case's initial velocity
@@ -516,15 +569,26 @@ def simulate_loads(result: Any, frequencies_hz: Sequence[float | None] | None, d
     c = result.case
     w, h, rho, g, breadth = _section(result)
     xr, zr = c.reference_point
-    mdl = EquivalentSloshModel(w, breadth, h, rho, g, n_modes=n_modes, damping_ratio=damping_ratio,
-                               reference_point=(xr, 0.5 * breadth, zr), axes="x", frequencies_hz=frequencies_hz)
+    mdl = EquivalentSloshModel(
+        w,
+        breadth,
+        h,
+        rho,
+        g,
+        n_modes=n_modes,
+        damping_ratio=damping_ratio,
+        reference_point=(xr, 0.5 * breadth, zr),
+        axes="x",
+        frequencies_hz=frequencies_hz,
+    )
     step = float(dt if dt is not None else c.sample_interval)
     t_end = float(min(c.t_end, result.t_forces[-1]))
     tt = np.arange(1, int(math.floor(t_end / step + 1e-9)) + 1) * step
     acc_mid = _hopper_acceleration(c, tt - 0.5 * step)
     acc_end = _hopper_acceleration(c, tt)
-    mdl.init(0.0, tuple(_hopper_acceleration(c, np.zeros(1))[0]), macro_step=step,
-             initial_velocity=(c.initial_velocity, 0.0))
+    mdl.init(
+        0.0, tuple(_hopper_acceleration(c, np.zeros(1))[0]), macro_step=step, initial_velocity=(c.initial_velocity, 0.0)
+    )
     if c.surface_amplitude and c.surface_mode % 2 == 1 and c.fill_width is None:
         # initial surface fill + a cos(n pi x / W): mode n displaced, at rest
         for j, md in enumerate(mdl.modes):
@@ -557,8 +621,13 @@ def cfd_dynamic_loads(result: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return result.t_forces, result.force[:, 0], result.moment[:, 1] - my_static
 
 
-def load_errors(result: Any, frequencies_hz: Sequence[float | None] | None, damping_ratio: float | Sequence[float],
-                n_modes: int, t_min: float = START_WINDOW) -> LoadErrors:
+def load_errors(
+    result: Any,
+    frequencies_hz: Sequence[float | None] | None,
+    damping_ratio: float | Sequence[float],
+    n_modes: int,
+    t_min: float = START_WINDOW,
+) -> LoadErrors:
     """Equivalent model against the CFD wall loads of ``result`` under the same loading.
 
     Both sides are dynamic loads (totals minus the loads at rest, as in ``loads.csv``);
@@ -591,19 +660,28 @@ def load_errors(result: Any, frequencies_hz: Sequence[float | None] | None, damp
         ref = cfd - qs
         rms_ref = float(np.sqrt(np.mean(ref**2)))
         peak_ref = float(np.max(np.abs(ref)))
-        out += [float(np.sqrt(np.mean((mod - cfd) ** 2))) / rms_ref,
-                (float(np.max(np.abs(mod - qs))) - peak_ref) / peak_ref]
+        out += [
+            float(np.sqrt(np.mean((mod - cfd) ** 2))) / rms_ref,
+            (float(np.max(np.abs(mod - qs))) - peak_ref) / peak_ref,
+        ]
     win = (float(tt[sel][0]), float(tt[sel][-1])) if sel.any() else (float("nan"), float("nan"))
     return LoadErrors(out[0], out[1], out[2], out[3], win)
 
 
 def _run_description(c: Any) -> dict[str, Any]:
     """The CFD run a calibration comes from (the ``source`` of the model)."""
-    return {"t_end_s": float(c.t_end), "mesh_cells": int(c.mesh.n_cells), "cells_x": int(c.mesh.cells_x),
-            "cells_z": int(c.mesh.cells_z), "wall": c.wall, "dimension": "3d" if c.mesh.is_3d else "2d",
-            "shape": c.section.shape, "rheology": c.rheology.model,
-            "kinematic_viscosity_m2_s": float(c.rheology.viscosity / c.rheology.density),
-            "initial_velocity_m_s": float(c.initial_velocity)}
+    return {
+        "t_end_s": float(c.t_end),
+        "mesh_cells": int(c.mesh.n_cells),
+        "cells_x": int(c.mesh.cells_x),
+        "cells_z": int(c.mesh.cells_z),
+        "wall": c.wall,
+        "dimension": "3d" if c.mesh.is_3d else "2d",
+        "shape": c.section.shape,
+        "rheology": c.rheology.model,
+        "kinematic_viscosity_m2_s": float(c.rheology.viscosity / c.rheology.density),
+        "initial_velocity_m_s": float(c.initial_velocity),
+    }
 
 
 def _fit_records(result: Any, t: np.ndarray, signals: Sequence[str]) -> list[np.ndarray]:
@@ -619,21 +697,35 @@ def _fit_records(result: Any, t: np.ndarray, signals: Sequence[str]) -> list[np.
     return recs
 
 
-def _fit_dropping_modes(t: np.ndarray, recs: list[np.ndarray], f_theory: list[float], orders: list[int], t_min: float,
-                        t_max: float | None, min_periods: float) -> tuple[MultiModeFit, int]:
+def _fit_dropping_modes(
+    t: np.ndarray,
+    recs: list[np.ndarray],
+    f_theory: list[float],
+    orders: list[int],
+    t_min: float,
+    t_max: float | None,
+    min_periods: float,
+) -> tuple[MultiModeFit, int]:
     """:func:`fit_damped_modes` with all modes, then, while it does not converge, without the
     highest one (not resolved in the record); the fit and its number of modes."""
     n_fit = len(f_theory)
     fit = fit_damped_modes(t, recs, f_theory, orders=orders, t_min=t_min, t_max=t_max, min_periods=min_periods)
     while not fit.ok and fit.reason is not None and fit.reason.startswith("fit did not converge") and n_fit > 1:
         n_fit -= 1  # the highest mode could not be resolved: drop it (the source records it)
-        fit = fit_damped_modes(t, recs, f_theory[:n_fit], orders=orders[:n_fit], t_min=t_min, t_max=t_max,
-                               min_periods=min_periods)
+        fit = fit_damped_modes(
+            t, recs, f_theory[:n_fit], orders=orders[:n_fit], t_min=t_min, t_max=t_max, min_periods=min_periods
+        )
     return fit, n_fit
 
 
-def calibrate(result: Any, n_modes: int = 3, t_min: float | None = None, t_max: float | None = None,
-              min_periods: float = MIN_PERIODS, signals: Sequence[str] = ("elevation", "force_x")) -> CalibratedSloshModel:
+def calibrate(
+    result: Any,
+    n_modes: int = 3,
+    t_min: float | None = None,
+    t_max: float | None = None,
+    min_periods: float = MIN_PERIODS,
+    signals: Sequence[str] = ("elevation", "force_x"),
+) -> CalibratedSloshModel:
     """Calibrate the equivalent slosh model on a CFD run.
 
     Parameters
@@ -677,33 +769,67 @@ def calibrate(result: Any, n_modes: int = 3, t_min: float | None = None, t_max: 
     f_theory = [md.omega(g, h) / (2.0 * math.pi) for md in theory]
     loading = "acceleration" if c.has_acceleration else "initial_velocity"
     source = _run_description(c)
-    base = {"width_m": w, "depth_m": float(result.depth), "fill_height_m": h, "density_kg_m3": rho,
-            "gravity_m_s2": g, "loading": loading, "signals": tuple(signals), "source": source}
+    base = {
+        "width_m": w,
+        "depth_m": float(result.depth),
+        "fill_height_m": h,
+        "density_kg_m3": rho,
+        "gravity_m_s2": g,
+        "loading": loading,
+        "signals": tuple(signals),
+        "source": source,
+    }
     if c.rotation:
-        return CalibratedSloshModel(modes=(), reason="the hopper frame rotates (swaying hopper): no free decay to fit",
-                                    **base)
+        return CalibratedSloshModel(
+            modes=(), reason="the hopper frame rotates (swaying hopper): no free decay to fit", **base
+        )
     t_c = loading_change_time(c)
     if t_min is None:
         t_min = t_c + START_WINDOW
     if not math.isfinite(t_min):
         return CalibratedSloshModel(modes=(), reason="the loading changes up to the end of the record", **base)
     t = np.asarray(result.t, dtype=float)
-    fit, n_fit = _fit_dropping_modes(t, _fit_records(result, t, signals), f_theory, [md.order for md in theory], t_min, t_max, min_periods)
+    fit, n_fit = _fit_dropping_modes(
+        t, _fit_records(result, t, signals), f_theory, [md.order for md in theory], t_min, t_max, min_periods
+    )
     source["modes_requested"] = n_modes
     theory = theory[:n_fit]
     base.update(window_s=fit.window_s, residual_rms_rel=fit.residual_rms_rel, correlation_factor=fit.correlation_factor)
     if not fit.ok:
         return CalibratedSloshModel(modes=(), reason=fit.reason, **base)
-    modes = tuple(CalibratedMode(order=e.order, frequency_hz=e.frequency_hz, frequency_sigma_hz=e.frequency_sigma_hz,
-                                 damping_ratio=e.damping_ratio, damping_ratio_sigma=e.damping_ratio_sigma,
-                                 mass_kg=float(md.mass), arm_m=float(md.arm), potential_theory_hz=float(ft))
-                  for e, md, ft in zip(fit.modes, theory, f_theory))
-    err = load_errors(result, [m.frequency_hz for m in modes], [max(m.damping_ratio, 0.0) for m in modes],
-                      n_modes=len(modes))
+    modes = tuple(
+        CalibratedMode(
+            order=e.order,
+            frequency_hz=e.frequency_hz,
+            frequency_sigma_hz=e.frequency_sigma_hz,
+            damping_ratio=e.damping_ratio,
+            damping_ratio_sigma=e.damping_ratio_sigma,
+            mass_kg=float(md.mass),
+            arm_m=float(md.arm),
+            potential_theory_hz=float(ft),
+        )
+        for e, md, ft in zip(fit.modes, theory, f_theory)
+    )
+    err = load_errors(
+        result, [m.frequency_hz for m in modes], [max(m.damping_ratio, 0.0) for m in modes], n_modes=len(modes)
+    )
     acceptable = math.isfinite(err.fx_rms_rel) and err.fx_rms_rel <= MAX_FX_RMS_REL
-    reason = None if acceptable else (
-        f"the calibrated model misses the CFD F_x by {100 * err.fx_rms_rel:.1f} % RMS "
-        f"(> {100 * MAX_FX_RMS_REL:.0f} %)")
-    return CalibratedSloshModel(modes=modes, fx_rms_rel=err.fx_rms_rel, fx_peak_rel=err.fx_peak_rel,
-                                my_rms_rel=err.my_rms_rel, my_peak_rel=err.my_peak_rel,
-                                compare_window_s=err.window_s, acceptable=acceptable, reason=reason, **base)
+    reason = (
+        None
+        if acceptable
+        else (
+            f"the calibrated model misses the CFD F_x by {100 * err.fx_rms_rel:.1f} % RMS "
+            f"(> {100 * MAX_FX_RMS_REL:.0f} %)"
+        )
+    )
+    return CalibratedSloshModel(
+        modes=modes,
+        fx_rms_rel=err.fx_rms_rel,
+        fx_peak_rel=err.fx_peak_rel,
+        my_rms_rel=err.my_rms_rel,
+        my_peak_rel=err.my_peak_rel,
+        compare_window_s=err.window_s,
+        acceptable=acceptable,
+        reason=reason,
+        **base,
+    )

@@ -12,7 +12,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-
 from .mesh import ColumnMesh, HopperSection
 from .rheology import Rheology
 
@@ -159,8 +158,14 @@ class SloshCase:
         m = self.mesh
         rows = {name: m.mid_row for name in self.sample_columns()}
         if m.is_3d:
-            rows.update({"front_wall": 0, "front_obs": m.row_of(self.observation_offset),
-                         "back_obs": m.row_of(m.thickness - self.observation_offset), "back_wall": m.cells_y - 1})
+            rows.update(
+                {
+                    "front_wall": 0,
+                    "front_obs": m.row_of(self.observation_offset),
+                    "back_obs": m.row_of(m.thickness - self.observation_offset),
+                    "back_wall": m.cells_y - 1,
+                }
+            )
         return rows
 
     @property
@@ -183,9 +188,11 @@ def three_d_warning(case: SloshCase) -> str:
     steps = case.t_end / min(case.max_time_step, case.sample_interval)
     est = m.n_cells * steps * COST_3D_PER_CELL_STEP / max(1, case.n_procs)
     ref_2d = m.cells_x * m.cells_z
-    return (f"slosh: 3D box {m.cells_x} x {m.cells_y} x {m.cells_z} = {m.n_cells} cells ({m.cells_y} times the "
-            f"{ref_2d}-cell 2D section), {case.t_end:g} s simulated: this is slow, roughly {_duration(est)} wall on "
-            f"{max(1, case.n_procs)} rank(s); lower slosh.cells_x / cells_y / cells_z or t_end for a quicker look")
+    return (
+        f"slosh: 3D box {m.cells_x} x {m.cells_y} x {m.cells_z} = {m.n_cells} cells ({m.cells_y} times the "
+        f"{ref_2d}-cell 2D section), {case.t_end:g} s simulated: this is slow, roughly {_duration(est)} wall on "
+        f"{max(1, case.n_procs)} rank(s); lower slosh.cells_x / cells_y / cells_z or t_end for a quicker look"
+    )
 
 
 def _duration(seconds: float) -> str:

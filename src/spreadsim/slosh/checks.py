@@ -7,10 +7,16 @@ from typing import Any
 
 import numpy as np
 
-from ..checks import check, finite_number
+from spreadsim.checks import check, finite_number
 
-__all__ = ["slosh_checks", "PAPER_PEAK_TIME_S", "PAPER_FLAT_TIME_S", "PEAK_TIME_TOLERANCE_S", "CFD_FREQUENCY_TOLERANCE",
-           "VOLUME_TOLERANCE"]
+__all__ = [
+    "slosh_checks",
+    "PAPER_PEAK_TIME_S",
+    "PAPER_FLAT_TIME_S",
+    "PEAK_TIME_TOLERANCE_S",
+    "CFD_FREQUENCY_TOLERANCE",
+    "VOLUME_TOLERANCE",
+]
 
 #: Paper §7: "when t = 0.5 s, the fluctuation of liquid level reaches its maximum value" [s].
 PAPER_PEAK_TIME_S = 0.5
@@ -66,10 +72,18 @@ def slosh_checks(summary: dict[str, Any], t: np.ndarray, eta_observation: np.nda
     t = np.asarray(t, dtype=float)
     a = np.abs(np.asarray(eta_observation, dtype=float))
     rows = [
-        check("paper", "time of the highest concrete surface (observation section)", summary.get("peak_time_s"), PAPER_PEAK_TIME_S,
-              "paper §7, Fig. 7: the fluctuation is largest at t = 0.5 s", "s", PEAK_TIME_TOLERANCE_S, absolute=True,
-              note="±0.25 s: half the spacing of the paper's first two Fig. 7 snapshots (0 and 0.5 s), its time resolution",
-              explanation=_WHY_PEAK),
+        check(
+            "paper",
+            "time of the highest concrete surface (observation section)",
+            summary.get("peak_time_s"),
+            PAPER_PEAK_TIME_S,
+            "paper §7, Fig. 7: the fluctuation is largest at t = 0.5 s",
+            "s",
+            PEAK_TIME_TOLERANCE_S,
+            absolute=True,
+            note="±0.25 s: half the spacing of the paper's first two Fig. 7 snapshots (0 and 0.5 s), its time resolution",
+            explanation=_WHY_PEAK,
+        ),
     ]
     t_end = float(t[-1]) if t.size else float("nan")
     ratio = None
@@ -81,22 +95,62 @@ def slosh_checks(summary: dict[str, Any], t: np.ndarray, eta_observation: np.nda
     elif settle is not None:
         note = f"below 5 % of the peak from t = {settle:.3g} s on"
     else:
-        note = (f"still above 5 % of the peak at the end of the {t_end:g} s run"
-                + (f"; the fitted decay reaches 5 % at t ≈ {settle_fit:.3g} s" if settle_fit is not None else ""))
-    rows.append(check("paper", "largest surface elevation after 2.5 s relative to its peak", ratio, None,
-                      "paper §7, Fig. 7: 'tends to flatten obviously' by t = 2.5 s (no number)", "", None, note=note,
-                      explanation=_WHY_FLAT))
-    rows.append(check("paper", "peak height of the surface above the rest level", summary.get("peak_height_m"), None,
-                      "paper §7, Fig. 8: drawn, no number given", "m"))
+        note = f"still above 5 % of the peak at the end of the {t_end:g} s run" + (
+            f"; the fitted decay reaches 5 % at t ≈ {settle_fit:.3g} s" if settle_fit is not None else ""
+        )
+    rows.append(
+        check(
+            "paper",
+            "largest surface elevation after 2.5 s relative to its peak",
+            ratio,
+            None,
+            "paper §7, Fig. 7: 'tends to flatten obviously' by t = 2.5 s (no number)",
+            "",
+            None,
+            note=note,
+            explanation=_WHY_FLAT,
+        )
+    )
+    rows.append(
+        check(
+            "paper",
+            "peak height of the surface above the rest level",
+            summary.get("peak_height_m"),
+            None,
+            "paper §7, Fig. 8: drawn, no number given",
+            "m",
+        )
+    )
     zeta = finite_number(summary.get("first_mode_damping_ratio"))
     tol = CFD_FREQUENCY_TOLERANCE + (zeta or 0.0)
-    rows.append(check("analytic", "first sloshing frequency against inviscid potential theory", summary.get("first_mode_hz"),
-                      summary.get("first_mode_potential_theory_hz"), "f = √(g k tanh(k h))/(2π), k = π/W (linear potential theory)",
-                      "Hz", tol,
-                      note=(f"±{100 * tol:.1f} %: 2 % (the CFD at low viscosity, docs/validation.md) plus the damping ratio "
-                            f"{zeta:.3f} of the viscous concrete, which lowers the frequency by about as much" if zeta is not None
-                            else "the run holds too few periods to fit the first mode")))
-    rows.append(check("conservation", "concrete volume change over the run (largest, relative)", summary.get("volume_change_max_rel"),
-                      0.0, "incompressible phases: exactly 0", "", VOLUME_TOLERANCE, absolute=True,
-                      note="0.1 %: interFoam kept the volume to < 1e-6 on the paper case (docs/validation.md)"))
+    rows.append(
+        check(
+            "analytic",
+            "first sloshing frequency against inviscid potential theory",
+            summary.get("first_mode_hz"),
+            summary.get("first_mode_potential_theory_hz"),
+            "f = √(g k tanh(k h))/(2π), k = π/W (linear potential theory)",
+            "Hz",
+            tol,
+            note=(
+                f"±{100 * tol:.1f} %: 2 % (the CFD at low viscosity, docs/validation.md) plus the damping ratio "
+                f"{zeta:.3f} of the viscous concrete, which lowers the frequency by about as much"
+                if zeta is not None
+                else "the run holds too few periods to fit the first mode"
+            ),
+        )
+    )
+    rows.append(
+        check(
+            "conservation",
+            "concrete volume change over the run (largest, relative)",
+            summary.get("volume_change_max_rel"),
+            0.0,
+            "incompressible phases: exactly 0",
+            "",
+            VOLUME_TOLERANCE,
+            absolute=True,
+            note="0.1 %: interFoam kept the volume to < 1e-6 on the paper case (docs/validation.md)",
+        )
+    )
     return rows

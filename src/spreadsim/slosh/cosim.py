@@ -52,9 +52,9 @@ from typing import Any
 import numpy as np
 
 from .case import SloshCase
+from .equivalent import EquivalentSloshModel
 from .foam import write_case
 from .loading import TABLE_SPACING, write_acceleration_table
-from .equivalent import EquivalentSloshModel
 from .read import field_times, read_forces, read_table
 from .run import check_openfoam, run_solver
 from .solve import make_mesh
@@ -85,11 +85,18 @@ class SloshSubsystem:
         Damping ratio of the default Y model [-].
     """
 
-    def __init__(self, case: SloshCase, workdir: str | Path, depth: float = 1.0,
-                 y_model: EquivalentSloshModel | None = None, y_damping_ratio: float = 0.05) -> None:
+    def __init__(
+        self,
+        case: SloshCase,
+        workdir: str | Path,
+        depth: float = 1.0,
+        y_model: EquivalentSloshModel | None = None,
+        y_damping_ratio: float = 0.05,
+    ) -> None:
         if case.mesh.is_3d:
-            raise ValueError("the co-simulation subsystem runs the 2D section (Y from the equivalent model), "
-                             "not the 3D box")
+            raise ValueError(
+                "the co-simulation subsystem runs the 2D section (Y from the equivalent model), not the 3D box"
+            )
         self.case = case
         self.root = Path(workdir)
         self.depth = float(depth)
@@ -98,9 +105,17 @@ class SloshSubsystem:
         self.reference_point = (xr, 0.5 * self.depth, zr)
         if y_model is None:
             h = sec.area_below(sec.fill_height) / sec.width
-            y_model = EquivalentSloshModel(sec.width, self.depth, h, case.rheology.density, case.gravity, n_modes=3,
-                                           damping_ratio=y_damping_ratio, reference_point=self.reference_point,
-                                           axes="y")
+            y_model = EquivalentSloshModel(
+                sec.width,
+                self.depth,
+                h,
+                case.rheology.density,
+                case.gravity,
+                n_modes=3,
+                damping_ratio=y_damping_ratio,
+                reference_point=self.reference_point,
+                axes="y",
+            )
         self.y_model = y_model
         self.t = 0.0
         self._segments: list[tuple[float, float, float, float]] = []  # (t0, t1, a_x, a_z)
@@ -119,8 +134,15 @@ class SloshSubsystem:
         acc = _vector(acceleration)
         check_openfoam()
         self._segments = []
-        case = replace(self.case, acceleration=((0.0, acc[0], acc[2]), (1e9, acc[0], acc[2])), rotation=(), t_end=macro_step,
-                       write_interval=macro_step, sample_interval=min(self.case.sample_interval, macro_step), n_procs=1)
+        case = replace(
+            self.case,
+            acceleration=((0.0, acc[0], acc[2]), (1e9, acc[0], acc[2])),
+            rotation=(),
+            t_end=macro_step,
+            write_interval=macro_step,
+            sample_interval=min(self.case.sample_interval, macro_step),
+            n_procs=1,
+        )
         write_case(case, self.root)
         make_mesh(case, self.root)
         self.t = 0.0
@@ -130,10 +152,17 @@ class SloshSubsystem:
         f_static = np.array([0.0, 0.0, weight])
         r = np.array([0.5 * sec.width, 0.5 * self.depth, 0.0]) - np.array(self.reference_point)
         self._static = (f_static, np.cross(r, f_static))
-        self._last = {"t": 0.0, "force": f_static.copy(), "moment": self._static[1].copy(),
-                      "force_mean": f_static.copy(), "moment_mean": self._static[1].copy(),
-                      "force_static": f_static.copy(), "moment_static": self._static[1].copy(),
-                      "eta_left_wall": 0.0, "eta_right_wall": 0.0}
+        self._last = {
+            "t": 0.0,
+            "force": f_static.copy(),
+            "moment": self._static[1].copy(),
+            "force_mean": f_static.copy(),
+            "moment_mean": self._static[1].copy(),
+            "force_static": f_static.copy(),
+            "moment_static": self._static[1].copy(),
+            "eta_left_wall": 0.0,
+            "eta_right_wall": 0.0,
+        }
         self._saved = None
 
     def step(self, t_next: float, acceleration: Any) -> None:
@@ -233,7 +262,7 @@ class SloshSubsystem:
         last = probes[-1, 1:]
         for j, name in enumerate(self.case.sample_columns()):
             if name in ("left_wall", "right_wall"):
-                out[f"eta_{name}"] = float(last[j * nz:(j + 1) * nz] @ m.dz - self.case.section.fill_height)
+                out[f"eta_{name}"] = float(last[j * nz : (j + 1) * nz] @ m.dz - self.case.section.fill_height)
         return out
 
 

@@ -74,8 +74,15 @@ class SloshMode:
         return self.frequency_scale * math.sqrt(max(gravity, 0.0) * k * math.tanh(k * fill_height))
 
 
-def slosh_modes(length: float, breadth: float, fill_height: float, density: float, n_modes: int = 3,
-                damping_ratio: float | Sequence[float] = 0.05, axis: str = "x") -> list[SloshMode]:
+def slosh_modes(
+    length: float,
+    breadth: float,
+    fill_height: float,
+    density: float,
+    n_modes: int = 3,
+    damping_ratio: float | Sequence[float] = 0.05,
+    axis: str = "x",
+) -> list[SloshMode]:
     """The first ``n_modes`` antisymmetric modes (orders 1, 3, 5, ...) along one axis.
 
     Parameters
@@ -108,12 +115,18 @@ def slosh_modes(length: float, breadth: float, fill_height: float, density: floa
         n = 2 * j + 1
         k = n * math.pi / length
         th = math.tanh(k * h)
-        out.append(SloshMode(
-            axis=axis, order=n, length=length, wavenumber=k,
-            mass=8.0 * density * breadth * th / (length * k**3),
-            arm=h - (1.0 - 2.0 * _sech(k * h)) / (k * th),
-            wall_gain=4.0 * th / (k * length), damping_ratio=zetas[j],
-        ))
+        out.append(
+            SloshMode(
+                axis=axis,
+                order=n,
+                length=length,
+                wavenumber=k,
+                mass=8.0 * density * breadth * th / (length * k**3),
+                arm=h - (1.0 - 2.0 * _sech(k * h)) / (k * th),
+                wall_gain=4.0 * th / (k * length),
+                damping_ratio=zetas[j],
+            )
+        )
     return out
 
 
@@ -154,7 +167,7 @@ def _advance(x: float, v: float, omega: float, zeta: float, a: float, dt: float)
         return y + xp, vel
     from scipy.linalg import expm
 
-    A = np.array([[0.0, 1.0], [-omega**2, -2.0 * zeta * omega]])
+    A = np.array([[0.0, 1.0], [-(omega**2), -2.0 * zeta * omega]])
     s = expm(A * dt) @ np.array([x - xp, v])
     return float(s[0] + xp), float(s[1])
 
@@ -199,11 +212,20 @@ class EquivalentSloshModel:
     the same width and volume.
     """
 
-    def __init__(self, width: float, depth: float, fill_height: float, density: float,
-                 gravity: float = 9.80665, n_modes: int = 3, damping_ratio: float | Sequence[float] = 0.05,
-                 reference_point: tuple[float, float, float] | None = None, axes: str = "xy",
-                 frequencies_hz: Sequence[float | None] | None = None,
-                 damping_ratio_y: float | Sequence[float] | None = None) -> None:
+    def __init__(
+        self,
+        width: float,
+        depth: float,
+        fill_height: float,
+        density: float,
+        gravity: float = 9.80665,
+        n_modes: int = 3,
+        damping_ratio: float | Sequence[float] = 0.05,
+        reference_point: tuple[float, float, float] | None = None,
+        axes: str = "xy",
+        frequencies_hz: Sequence[float | None] | None = None,
+        damping_ratio_y: float | Sequence[float] | None = None,
+    ) -> None:
         if axes not in ("x", "y", "xy"):
             raise ValueError("axes must be 'x', 'y' or 'xy'")
         self.width, self.depth, self.fill_height = float(width), float(depth), float(fill_height)
@@ -236,8 +258,9 @@ class EquivalentSloshModel:
         self._arm_n = np.array([md.arm for md in self.modes])
         self._gain_n = np.array([md.wall_gain for md in self.modes])
         self._zeta_n = np.array([md.damping_ratio for md in self.modes])
-        self._ktanh_n = np.array([md.frequency_scale**2 * md.wavenumber * math.tanh(md.wavenumber * self.fill_height)
-                                  for md in self.modes])
+        self._ktanh_n = np.array(
+            [md.frequency_scale**2 * md.wavenumber * math.tanh(md.wavenumber * self.fill_height) for md in self.modes]
+        )
         self.t = 0.0
         self._x = np.zeros(len(self.modes))
         self._v = np.zeros(len(self.modes))
@@ -246,25 +269,47 @@ class EquivalentSloshModel:
         self._last: dict[str, Any] = {}
 
     @classmethod
-    def from_scenario(cls, scenario: Any, damping_ratio: float | Sequence[float] | None = None,
-                      n_modes: int | None = None, axes: str = "xy") -> EquivalentSloshModel:
+    def from_scenario(
+        cls,
+        scenario: Any,
+        damping_ratio: float | Sequence[float] | None = None,
+        n_modes: int | None = None,
+        axes: str = "xy",
+    ) -> EquivalentSloshModel:
         """Build the model of a scenario's hopper (``slosh.rom_*`` keys unless given)."""
         geo = scenario.machine.hopper.geometry
         sl = scenario.slosh
         from .mesh import HopperSection
 
-        sec = HopperSection(width=geo.width, height=geo.height, fill_height=geo.fill_height, shape=geo.shape,
-                            outlet_width=geo.outlet_width if geo.shape == "funnel" else 0.0,
-                            funnel_height=geo.funnel_height if geo.shape == "funnel" else 0.0)
+        sec = HopperSection(
+            width=geo.width,
+            height=geo.height,
+            fill_height=geo.fill_height,
+            shape=geo.shape,
+            outlet_width=geo.outlet_width if geo.shape == "funnel" else 0.0,
+            funnel_height=geo.funnel_height if geo.shape == "funnel" else 0.0,
+        )
         h = sec.area_below(sec.fill_height) / sec.width  # same volume
-        return cls(geo.width, geo.depth, h, scenario.concrete.density, scenario.environment.gravity,
-                   n_modes=n_modes if n_modes is not None else sl.rom_modes,
-                   damping_ratio=damping_ratio if damping_ratio is not None else sl.rom_damping_ratio, axes=axes)
+        return cls(
+            geo.width,
+            geo.depth,
+            h,
+            scenario.concrete.density,
+            scenario.environment.gravity,
+            n_modes=n_modes if n_modes is not None else sl.rom_modes,
+            damping_ratio=damping_ratio if damping_ratio is not None else sl.rom_damping_ratio,
+            axes=axes,
+        )
 
     @classmethod
-    def from_calibration(cls, model: CalibratedSloshModel, scenario: Any, axes: str = "xy",
-                         n_modes: int | None = None,
-                         reference_point: tuple[float, float, float] | None = None) -> EquivalentSloshModel:
+    def from_calibration(
+        cls,
+        model: CalibratedSloshModel,
+        scenario: Any,
+        axes: str = "xy",
+        n_modes: int | None = None,
+        reference_point: tuple[float, float, float] | None = None,
+    ) -> EquivalentSloshModel:
         """The scenario's hopper with the frequencies and damping ratios calibrated on a CFD run.
 
         Parameters
@@ -300,10 +345,18 @@ class EquivalentSloshModel:
             raise ValueError(f"the slosh calibration is not usable: {model.reason}")
         geo = scenario.machine.hopper.geometry
         base = cls.from_scenario(scenario, n_modes=n_modes, axes="x")
-        mine = {"width_m": base.width, "fill_height_m": base.fill_height, "density_kg_m3": base.density,
-                "gravity_m_s2": base.gravity}
-        theirs = {"width_m": model.width_m, "fill_height_m": model.fill_height_m,
-                  "density_kg_m3": model.density_kg_m3, "gravity_m_s2": model.gravity_m_s2}
+        mine = {
+            "width_m": base.width,
+            "fill_height_m": base.fill_height,
+            "density_kg_m3": base.density,
+            "gravity_m_s2": base.gravity,
+        }
+        theirs = {
+            "width_m": model.width_m,
+            "fill_height_m": model.fill_height_m,
+            "density_kg_m3": model.density_kg_m3,
+            "gravity_m_s2": model.gravity_m_s2,
+        }
         for key, v in mine.items():
             if abs(v - theirs[key]) > 1e-3 * abs(v):
                 raise ValueError(f"the slosh calibration is for {key} = {theirs[key]:g}, the scenario has {v:g}")
@@ -321,10 +374,19 @@ class EquivalentSloshModel:
             else:
                 freqs.append(None)
             zetas.append(max(float(last_zeta), 0.0))
-        return cls(geo.width, geo.depth, base.fill_height, base.density, base.gravity, n_modes=n,
-                   damping_ratio=zetas, reference_point=reference_point, axes=axes,
-                   frequencies_hz=freqs if "x" in axes else None,
-                   damping_ratio_y=max(float(model.modes[0].damping_ratio), 0.0))
+        return cls(
+            geo.width,
+            geo.depth,
+            base.fill_height,
+            base.density,
+            base.gravity,
+            n_modes=n,
+            damping_ratio=zetas,
+            reference_point=reference_point,
+            axes=axes,
+            frequencies_hz=freqs if "x" in axes else None,
+            damping_ratio_y=max(float(model.modes[0].damping_ratio), 0.0),
+        )
 
     @property
     def state(self) -> tuple[np.ndarray, np.ndarray]:
@@ -332,8 +394,13 @@ class EquivalentSloshModel:
         return self._x.copy(), self._v.copy()
 
     # ------------------------------------------------------------------ protocol
-    def init(self, t0: float = 0.0, acceleration: Sequence[float] = (0.0, 0.0, 0.0), macro_step: float = 0.05,
-             initial_velocity: Sequence[float] = (0.0, 0.0)) -> None:
+    def init(
+        self,
+        t0: float = 0.0,
+        acceleration: Sequence[float] = (0.0, 0.0, 0.0),
+        macro_step: float = 0.05,
+        initial_velocity: Sequence[float] = (0.0, 0.0),
+    ) -> None:
         """Start at rest relative to the hopper at time ``t0`` [s].
 
         ``acceleration`` is the hopper acceleration ``(a_x, a_y, a_z)`` [m/s^2] at ``t0``
@@ -373,8 +440,9 @@ class EquivalentSloshModel:
             self._v = e * (v0 * c - (lam * v0 + om * om * y0) / wd * sn)
         else:
             for j in range(len(self.modes)):
-                self._x[j], self._v[j] = _advance(float(self._x[j]), float(self._v[j]), float(om[j]), float(zeta[j]),
-                                                  float(a_axis[j]), dt)
+                self._x[j], self._v[j] = _advance(
+                    float(self._x[j]), float(self._v[j]), float(om[j]), float(zeta[j]), float(a_axis[j]), dt
+                )
         xdd = -a_axis - om**2 * self._x - 2.0 * zeta * om * self._v
         xdd_mean = (self._v - v0) / dt
         self.t = float(t_next)
@@ -429,6 +497,12 @@ class EquivalentSloshModel:
         force = np.array([fx, fy, fz])
         static_f = np.array([0.0, 0.0, -m * self.gravity])
         eta_r = float((self._gain_n * x)[is_x].sum())
-        return {"t": self.t, "force": force, "moment": moment, "force_static": static_f,
-                "moment_static": np.array([ry * m * self.gravity, -rx * m * self.gravity, 0.0]),
-                "eta_left_wall": -eta_r, "eta_right_wall": eta_r}
+        return {
+            "t": self.t,
+            "force": force,
+            "moment": moment,
+            "force_static": static_f,
+            "moment_static": np.array([ry * m * self.gravity, -rx * m * self.gravity, 0.0]),
+            "eta_left_wall": -eta_r,
+            "eta_right_wall": eta_r,
+        }

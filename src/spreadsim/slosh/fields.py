@@ -88,7 +88,9 @@ class SectionFields:
         return np.hypot(self.u[..., 0], self.u[..., 1])
 
 
-def hydrostatic_pressure(alpha: np.ndarray, dz: np.ndarray, rho_liquid: float, rho_air: float, g: float, p_top: float = 0.0) -> np.ndarray:
+def hydrostatic_pressure(
+    alpha: np.ndarray, dz: np.ndarray, rho_liquid: float, rho_air: float, g: float, p_top: float = 0.0
+) -> np.ndarray:
     """Hydrostatic pressure at the cell centres of columns of phase fraction ``alpha``.
 
     Parameters
@@ -121,7 +123,9 @@ def _read(path: Path) -> np.ndarray:
     return np.asarray(FoamFieldFile(path).internal_field, dtype=float)
 
 
-def read_section_fields(case_dir: str | Path, case: SloshCase, times: Sequence[float] = PAPER_FIG7_TIMES) -> SectionFields:
+def read_section_fields(
+    case_dir: str | Path, case: SloshCase, times: Sequence[float] = PAPER_FIG7_TIMES
+) -> SectionFields:
     """Velocity, pressure and phase fraction at the write times nearest to ``times``.
 
     Parameters
@@ -188,10 +192,22 @@ def read_section_fields(case_dir: str | Path, case: SloshCase, times: Sequence[f
     heights = m.column_heights(alpha_a.reshape(len(picked), nz * nx)) if picked else np.empty((0, nx))
     note = f"mid-depth y = {m.y_centres[m.mid_row]:.3f} m of the 3D box" if m.is_3d else ""
     return SectionFields(
-        times=np.array(picked), wanted=np.array(wanted), beyond=beyond, t_end=float(written[-1]), x_vertices=x_vert, z_vertices=z_vert,
-        x_centres=x_cent, z_centres=z_cent, alpha=alpha_a, p=np.array(p).reshape(len(picked), nz, nx),
-        u=np.array(u).reshape(len(picked), nz, nx, 2), surface_x=m.column_x(case.section.fill_height), surface_z=np.asarray(heights),
-        fill_height=case.section.fill_height, hydrostatic_start=hydro, section_note=note,
+        times=np.array(picked),
+        wanted=np.array(wanted),
+        beyond=beyond,
+        t_end=float(written[-1]),
+        x_vertices=x_vert,
+        z_vertices=z_vert,
+        x_centres=x_cent,
+        z_centres=z_cent,
+        alpha=alpha_a,
+        p=np.array(p).reshape(len(picked), nz, nx),
+        u=np.array(u).reshape(len(picked), nz, nx, 2),
+        surface_x=m.column_x(case.section.fill_height),
+        surface_z=np.asarray(heights),
+        fill_height=case.section.fill_height,
+        hydrostatic_start=hydro,
+        section_note=note,
     )
 
 
@@ -207,20 +223,46 @@ def fields_dataset(fields: SectionFields) -> Any:
             "u_x": (dims, fields.u[..., 0], {"long_name": "velocity along X", "units": "m s-1"}),
             "u_z": (dims, fields.u[..., 1], {"long_name": "velocity along Z", "units": "m s-1"}),
             "p": (dims, fields.p, {"long_name": "pressure", "units": "Pa"}),
-            "surface_height": (("t", "x_index"), fields.surface_z,
-                               {"long_name": "free surface height above the floor (column sum of the phase fraction)", "units": "m"}),
+            "surface_height": (
+                ("t", "x_index"),
+                fields.surface_z,
+                {"long_name": "free surface height above the floor (column sum of the phase fraction)", "units": "m"},
+            ),
         },
         coords={
             "t": ("t", fields.times, {"long_name": "time of the field snapshot", "units": "s"}),
-            "t_wanted": ("t", fields.wanted, {"long_name": "instant the snapshot stands for (paper Fig. 7)", "units": "s"}),
-            "z": ("z", fields.z_centres[:, 0], {"long_name": "height of the cell centres above the floor", "units": "m"}),
-            "x_index": ("x_index", np.arange(fields.x_centres.shape[1]), {"long_name": "column of the section", "units": "1"}),
-            "x": (("z", "x_index"), fields.x_centres, {"long_name": "x of the cell centres across the hopper", "units": "m"}),
-            "surface_x": ("x_index", fields.surface_x, {"long_name": "x of the column centres at the rest level", "units": "m"}),
+            "t_wanted": (
+                "t",
+                fields.wanted,
+                {"long_name": "instant the snapshot stands for (paper Fig. 7)", "units": "s"},
+            ),
+            "z": (
+                "z",
+                fields.z_centres[:, 0],
+                {"long_name": "height of the cell centres above the floor", "units": "m"},
+            ),
+            "x_index": (
+                "x_index",
+                np.arange(fields.x_centres.shape[1]),
+                {"long_name": "column of the section", "units": "1"},
+            ),
+            "x": (
+                ("z", "x_index"),
+                fields.x_centres,
+                {"long_name": "x of the cell centres across the hopper", "units": "m"},
+            ),
+            "surface_x": (
+                "x_index",
+                fields.surface_x,
+                {"long_name": "x of the column centres at the rest level", "units": "m"},
+            ),
         },
     )
-    ds.attrs["pressure_at_start"] = ("hydrostatic pressure of the initial fill (the solver writes no p at its start time)"
-                                     if fields.hydrostatic_start else "solver output")
+    ds.attrs["pressure_at_start"] = (
+        "hydrostatic pressure of the initial fill (the solver writes no p at its start time)"
+        if fields.hydrostatic_start
+        else "solver output"
+    )
     ds.attrs["instants_beyond_the_run_s"] = ", ".join(f"{t:g}" for t in fields.beyond) or "none"
     if fields.section_note:
         ds.attrs["section"] = fields.section_note

@@ -49,10 +49,11 @@ def _foam_value(value: Any) -> Any:
             return _SWITCHES[value]
         if value.startswith("[") and value.endswith("]"):
             m, kg_len, t, temp, mol, cur, lum = (float(v) for v in value[1:-1].split())
-            return DimensionSet(mass=m, length=kg_len, time=t, temperature=temp, moles=mol, current=cur,
-                                luminous_intensity=lum)
+            return DimensionSet(
+                mass=m, length=kg_len, time=t, temperature=temp, moles=mol, current=cur, luminous_intensity=lum
+            )
         if value.startswith("uniform "):
-            raw = value[len("uniform "):].strip()
+            raw = value[len("uniform ") :].strip()
             val: Any = [float(v) for v in raw.strip("()").split()] if raw.startswith("(") else float(raw)
             return np.array(val) if isinstance(val, list) else val  # foamlib writes "uniform" itself
         if " " in value:
@@ -96,7 +97,9 @@ def _initial_alpha(case: SloshCase) -> np.ndarray | None:
     # exact column average of fill + a cos(n pi x / W) over each column (analytic integral)
     xf = np.linspace(0.0, w, m.cells_x + 1)
     k = case.surface_mode * math.pi / w
-    eta = case.section.fill_height + case.surface_amplitude * (np.sin(k * xf[1:]) - np.sin(k * xf[:-1])) / (k * np.diff(xf))
+    eta = case.section.fill_height + case.surface_amplitude * (np.sin(k * xf[1:]) - np.sin(k * xf[:-1])) / (
+        k * np.diff(xf)
+    )
     lo, hi = m.z_faces[:-1], m.z_faces[1:]
     frac = np.clip((eta[None, :] - lo[:, None]) / (hi - lo)[:, None], 0.0, 1.0)
     return frac.ravel()
@@ -123,18 +126,45 @@ def function_objects(case: SloshCase) -> dict[str, Any]:
     xr, zr = case.reference_point
     y_ref = 0.5 * m.thickness if m.is_3d else 0.0  # 3D: moments about the floor centre (x_r, D/2, z_r)
     fo: dict[str, Any] = {
-        "surfaceProbes": {"type": "probes", "libs": ['"libsampling.so"'], "fields": [ALPHA],
-                          "probeLocations": points, **sample},
-        "wallPressure": {"type": "patchProbes", "libs": ['"libsampling.so"'], "patches": ["leftWall", "rightWall"],
-                         "fields": ["p"], "probeLocations": w_left + w_right, **sample},
-        "volume": {"type": "volFieldValue", "libs": ['"libfieldFunctionObjects.so"'], "fields": [ALPHA],
-                   "operation": "volIntegrate", "regionType": "all", "writeFields": False, "log": False,
-                   "writeControl": "timeStep", "writeInterval": 1},
+        "surfaceProbes": {
+            "type": "probes",
+            "libs": ['"libsampling.so"'],
+            "fields": [ALPHA],
+            "probeLocations": points,
+            **sample,
+        },
+        "wallPressure": {
+            "type": "patchProbes",
+            "libs": ['"libsampling.so"'],
+            "patches": ["leftWall", "rightWall"],
+            "fields": ["p"],
+            "probeLocations": w_left + w_right,
+            **sample,
+        },
+        "volume": {
+            "type": "volFieldValue",
+            "libs": ['"libfieldFunctionObjects.so"'],
+            "fields": [ALPHA],
+            "operation": "volIntegrate",
+            "regionType": "all",
+            "writeFields": False,
+            "log": False,
+            "writeControl": "timeStep",
+            "writeInterval": 1,
+        },
     }
     groups = {"forces": list(m.wall_patches), "forcesLeft": ["leftWall"], "forcesRight": ["rightWall"]}
     for name, patches in groups.items():
-        fo[name] = {"type": "forces", "libs": ['"libforces.so"'], "patches": patches, "rho": "rho",
-                    "CofR": [xr, y_ref, zr], "writeControl": "timeStep", "writeInterval": 1, "log": False}
+        fo[name] = {
+            "type": "forces",
+            "libs": ['"libforces.so"'],
+            "patches": patches,
+            "rho": "rho",
+            "CofR": [xr, y_ref, zr],
+            "writeControl": "timeStep",
+            "writeInterval": 1,
+            "log": False,
+        }
     return fo
 
 
@@ -142,22 +172,43 @@ def _write_mesh_dicts(system: Path, constant: Path, m: Any) -> None:
     """``blockMeshDict`` and, for a funnel, the cell order ``renumberMesh`` applies."""
     _write(system / "blockMeshDict", m.block_mesh_dict())
     if m.cell_order is not None:  # funnel: skewed cells at even indices (see mesh.py)
-        _write(system / "renumberMeshDict", {"sortCoupledFaceCells": False, "writeMaps": False, "method": "manual",
-                                             "manualCoeffs": {"dataFile": '"cellMap"'}})
+        _write(
+            system / "renumberMeshDict",
+            {
+                "sortCoupledFaceCells": False,
+                "writeMaps": False,
+                "method": "manual",
+                "manualCoeffs": {"dataFile": '"cellMap"'},
+            },
+        )
         (constant / "cellMap").parent.mkdir(parents=True, exist_ok=True)
         (constant / "cellMap").write_text(
-            "FoamFile { version 2.0; format ascii; class labelList; location \"constant\"; object cellMap; }\n"
-            f"{m.n_cells}\n(\n" + "\n".join(str(int(v)) for v in m.cell_order) + "\n)\n")
+            'FoamFile { version 2.0; format ascii; class labelList; location "constant"; object cellMap; }\n'
+            f"{m.n_cells}\n(\n" + "\n".join(str(int(v)) for v in m.cell_order) + "\n)\n"
+        )
 
 
 def _control_dict(case: SloshCase) -> dict[str, Any]:
     """``controlDict``: interFoam to ``t_end`` with an adaptive step, ascii snapshots, the function objects."""
     return {
-        "application": "interFoam", "startFrom": "latestTime", "startTime": 0, "stopAt": "endTime",
-        "endTime": case.t_end, "deltaT": 1e-4, "writeControl": "adjustableRunTime",
-        "writeInterval": case.write_interval, "purgeWrite": 0, "writeFormat": "ascii", "writePrecision": 8,
-        "writeCompression": "off", "timeFormat": "general", "timePrecision": 8, "runTimeModifiable": "no",
-        "adjustTimeStep": "yes", "maxCo": case.max_courant, "maxAlphaCo": case.max_courant,
+        "application": "interFoam",
+        "startFrom": "latestTime",
+        "startTime": 0,
+        "stopAt": "endTime",
+        "endTime": case.t_end,
+        "deltaT": 1e-4,
+        "writeControl": "adjustableRunTime",
+        "writeInterval": case.write_interval,
+        "purgeWrite": 0,
+        "writeFormat": "ascii",
+        "writePrecision": 8,
+        "writeCompression": "off",
+        "timeFormat": "general",
+        "timePrecision": 8,
+        "runTimeModifiable": "no",
+        "adjustTimeStep": "yes",
+        "maxCo": case.max_courant,
+        "maxAlphaCo": case.max_courant,
         "maxDeltaT": min(case.sample_interval, case.max_time_step),
         "functions": {"#include": '"functions"'},
     }
@@ -168,29 +219,60 @@ def _write_numerics(system: Path, case: SloshCase) -> None:
     # the funnel's trapezoid layer has skewed, non-orthogonal cells: limit the correction
     sn_grad = "limited corrected 0.5" if case.section.is_funnel else "corrected"
     n_non_orth = 1 if case.section.is_funnel else 0
-    _write(system / "fvSchemes", {
-        "ddtSchemes": {"default": "Euler" if case.time_scheme == "euler" else "CrankNicolson 0.9"}, "gradSchemes": {"default": "Gauss linear"},
-        "divSchemes": {"div(rhoPhi,U)": "Gauss linearUpwind grad(U)", "div(phi,alpha)": "Gauss vanLeer",
-                       "div(phirb,alpha)": "Gauss linear", "div(((rho*nuEff)*dev2(T(grad(U)))))": "Gauss linear"},
-        "laplacianSchemes": {"default": f"Gauss linear {sn_grad}"}, "interpolationSchemes": {"default": "linear"},
-        "snGradSchemes": {"default": sn_grad},
-    })
-    _write(system / "fvSolution", {
-        "solvers": {
-            '"alpha.concrete.*"': {"nAlphaCorr": 2, "nAlphaSubCycles": 1, "cAlpha": 1, "MULESCorr": "yes",
-                                   "nLimiterIter": 5, "solver": "smoothSolver", "smoother": "symGaussSeidel",
-                                   "tolerance": 1e-8, "relTol": 0},
-            '"pcorr.*"': {"solver": "PCG", "preconditioner": "DIC", "tolerance": 1e-5, "relTol": 0},
-            "p_rgh": {"solver": "PCG", "preconditioner": "DIC", "tolerance": 1e-7, "relTol": 0.05},
-            "p_rghFinal": {"solver": "PCG", "preconditioner": "DIC", "tolerance": 1e-7, "relTol": 0},
-            '"U.*"': {"solver": "smoothSolver", "smoother": "symGaussSeidel", "tolerance": 1e-7, "relTol": 0},
+    _write(
+        system / "fvSchemes",
+        {
+            "ddtSchemes": {"default": "Euler" if case.time_scheme == "euler" else "CrankNicolson 0.9"},
+            "gradSchemes": {"default": "Gauss linear"},
+            "divSchemes": {
+                "div(rhoPhi,U)": "Gauss linearUpwind grad(U)",
+                "div(phi,alpha)": "Gauss vanLeer",
+                "div(phirb,alpha)": "Gauss linear",
+                "div(((rho*nuEff)*dev2(T(grad(U)))))": "Gauss linear",
+            },
+            "laplacianSchemes": {"default": f"Gauss linear {sn_grad}"},
+            "interpolationSchemes": {"default": "linear"},
+            "snGradSchemes": {"default": sn_grad},
         },
-        "PIMPLE": {"momentumPredictor": "yes", "nOuterCorrectors": 1, "nCorrectors": 3, "nNonOrthogonalCorrectors": n_non_orth},
-        "relaxationFactors": {"equations": {'".*"': 1}},
-    })
-    _write(system / "decomposeParDict", {"numberOfSubdomains": max(1, case.n_procs), "method": "simple",
-                                         "coeffs": {"n": [max(1, case.n_procs), 1, 1]},
-                                         "simpleCoeffs": {"n": [max(1, case.n_procs), 1, 1], "delta": 0.001}})
+    )
+    _write(
+        system / "fvSolution",
+        {
+            "solvers": {
+                '"alpha.concrete.*"': {
+                    "nAlphaCorr": 2,
+                    "nAlphaSubCycles": 1,
+                    "cAlpha": 1,
+                    "MULESCorr": "yes",
+                    "nLimiterIter": 5,
+                    "solver": "smoothSolver",
+                    "smoother": "symGaussSeidel",
+                    "tolerance": 1e-8,
+                    "relTol": 0,
+                },
+                '"pcorr.*"': {"solver": "PCG", "preconditioner": "DIC", "tolerance": 1e-5, "relTol": 0},
+                "p_rgh": {"solver": "PCG", "preconditioner": "DIC", "tolerance": 1e-7, "relTol": 0.05},
+                "p_rghFinal": {"solver": "PCG", "preconditioner": "DIC", "tolerance": 1e-7, "relTol": 0},
+                '"U.*"': {"solver": "smoothSolver", "smoother": "symGaussSeidel", "tolerance": 1e-7, "relTol": 0},
+            },
+            "PIMPLE": {
+                "momentumPredictor": "yes",
+                "nOuterCorrectors": 1,
+                "nCorrectors": 3,
+                "nNonOrthogonalCorrectors": n_non_orth,
+            },
+            "relaxationFactors": {"equations": {'".*"': 1}},
+        },
+    )
+    _write(
+        system / "decomposeParDict",
+        {
+            "numberOfSubdomains": max(1, case.n_procs),
+            "method": "simple",
+            "coeffs": {"n": [max(1, case.n_procs), 1, 1]},
+            "simpleCoeffs": {"n": [max(1, case.n_procs), 1, 1], "delta": 0.001},
+        },
+    )
 
 
 def _set_fields_dict(case: SloshCase) -> dict[str, Any]:
@@ -198,49 +280,102 @@ def _set_fields_dict(case: SloshCase) -> dict[str, Any]:
     fill_x = case.fill_width if case.fill_width is not None else case.section.width + 1.0
     return {
         "defaultFieldValues": ["volScalarFieldValue", ALPHA, 0, "volVectorFieldValue", "U", [0, 0, 0]],
-        "regions": ["boxToCell", {"box": ([-1.0, -1.0, -1.0], [fill_x, 1.0e3, case.section.fill_height]),
-                                  "fieldValues": ["volScalarFieldValue", ALPHA, 1,
-                                                  "volVectorFieldValue", "U", [case.initial_velocity, 0, 0]]}],
+        "regions": [
+            "boxToCell",
+            {
+                "box": ([-1.0, -1.0, -1.0], [fill_x, 1.0e3, case.section.fill_height]),
+                "fieldValues": [
+                    "volScalarFieldValue",
+                    ALPHA,
+                    1,
+                    "volVectorFieldValue",
+                    "U",
+                    [case.initial_velocity, 0, 0],
+                ],
+            },
+        ],
     }
 
 
 def _write_constant(constant: Path, case: SloshCase) -> None:
     """Gravity, the laminar two-phase transport properties and the hopper's acceleration source."""
-    _write(constant / "g", {"dimensions": "[0 1 -2 0 0 0 0]", "value": [0.0, 0.0, -case.gravity]},
-           cls="uniformDimensionedVectorField")
+    _write(
+        constant / "g",
+        {"dimensions": "[0 1 -2 0 0 0 0]", "value": [0.0, 0.0, -case.gravity]},
+        cls="uniformDimensionedVectorField",
+    )
     _write(constant / "turbulenceProperties", {"simulationType": "laminar"})
-    _write(constant / "transportProperties", {
-        "phases": [PHASE, "air"],
-        PHASE: viscosity_model_dict(case.rheology),
-        "air": {"transportModel": "Newtonian", "nu": case.air_viscosity, "rho": case.air_density},
-        "sigma": case.surface_tension,
-    })
+    _write(
+        constant / "transportProperties",
+        {
+            "phases": [PHASE, "air"],
+            PHASE: viscosity_model_dict(case.rheology),
+            "air": {"transportModel": "Newtonian", "nu": case.air_viscosity, "rho": case.air_density},
+            "sigma": case.surface_tension,
+        },
+    )
     if case.rotation and len(case.rotation) != len(case.acceleration):
         raise ValueError("rotation needs one row per acceleration row")
     if case.has_acceleration:
         acc = case.acceleration or ((0.0, 0.0, 0.0), (max(case.t_end, 1e-6), 0.0, 0.0))
-        write_acceleration_table(constant / "acceleration.dat", acc, case.rotation, case.t_end,
-                                 acceleration_y=case.acceleration_y)
-        _write(constant / "fvOptions", {"hopperAcceleration": {
-            "type": "tabulatedAccelerationSource", "active": "yes",
-            "tabulatedAccelerationSourceCoeffs": {"timeDataFileName": '"<constant>/acceleration.dat"'}}})
+        write_acceleration_table(
+            constant / "acceleration.dat", acc, case.rotation, case.t_end, acceleration_y=case.acceleration_y
+        )
+        _write(
+            constant / "fvOptions",
+            {
+                "hopperAcceleration": {
+                    "type": "tabulatedAccelerationSource",
+                    "active": "yes",
+                    "tabulatedAccelerationSourceCoeffs": {"timeDataFileName": '"<constant>/acceleration.dat"'},
+                }
+            },
+        )
 
 
 def _write_initial_fields(zero: Path, case: SloshCase) -> None:
     """``0/U``, ``0/p_rgh`` and the phase fraction (non-uniform where the section needs it)."""
     wall_u = {"type": "noSlip"} if case.wall == "no_slip" else {"type": "slip"}
-    _write(zero / "U", {"dimensions": "[0 1 -1 0 0 0 0]", "internalField": "uniform (0 0 0)",
-                        "boundaryField": _boundary(case, {"wall": wall_u, "atmosphere": {
-                            "type": "pressureInletOutletVelocity", "value": "uniform (0 0 0)"}})}, cls="volVectorField")
-    _write(zero / "p_rgh", {"dimensions": "[1 -1 -2 0 0 0 0]", "internalField": "uniform 0",
-                            "boundaryField": _boundary(case, {"wall": {"type": "fixedFluxPressure", "value": "uniform 0"},
-                                                              "atmosphere": {"type": "totalPressure", "p0": ("uniform", 0.0)}})},
-           cls="volScalarField")
+    _write(
+        zero / "U",
+        {
+            "dimensions": "[0 1 -1 0 0 0 0]",
+            "internalField": "uniform (0 0 0)",
+            "boundaryField": _boundary(
+                case,
+                {"wall": wall_u, "atmosphere": {"type": "pressureInletOutletVelocity", "value": "uniform (0 0 0)"}},
+            ),
+        },
+        cls="volVectorField",
+    )
+    _write(
+        zero / "p_rgh",
+        {
+            "dimensions": "[1 -1 -2 0 0 0 0]",
+            "internalField": "uniform 0",
+            "boundaryField": _boundary(
+                case,
+                {
+                    "wall": {"type": "fixedFluxPressure", "value": "uniform 0"},
+                    "atmosphere": {"type": "totalPressure", "p0": ("uniform", 0.0)},
+                },
+            ),
+        },
+        cls="volScalarField",
+    )
     alpha = _initial_alpha(case)
-    alpha_bf = _boundary(case, {"wall": {"type": "zeroGradient"},
-                                "atmosphere": {"type": "inletOutlet", "inletValue": "uniform 0", "value": "uniform 0"}})
-    _write(zero / ALPHA, {"dimensions": "[0 0 0 0 0 0 0]", "internalField": "uniform 0", "boundaryField": alpha_bf},
-           cls="volScalarField")
+    alpha_bf = _boundary(
+        case,
+        {
+            "wall": {"type": "zeroGradient"},
+            "atmosphere": {"type": "inletOutlet", "inletValue": "uniform 0", "value": "uniform 0"},
+        },
+    )
+    _write(
+        zero / ALPHA,
+        {"dimensions": "[0 0 0 0 0 0 0]", "internalField": "uniform 0", "boundaryField": alpha_bf},
+        cls="volScalarField",
+    )
     if alpha is not None:
         _write_nonuniform(zero / ALPHA, alpha)
 

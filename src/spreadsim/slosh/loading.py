@@ -14,8 +14,9 @@ import numpy as np
 __all__ = ["trapezoid_acceleration", "swaying_hopper_frame", "write_acceleration_table", "TABLE_SPACING"]
 
 
-def trapezoid_acceleration(distance: float, v_max: float, a_max: float, start_time: float, t_end: float,
-                           shaper: Any = None, j_max: float = 0.0) -> np.ndarray:
+def trapezoid_acceleration(
+    distance: float, v_max: float, a_max: float, start_time: float, t_end: float, shaper: Any = None, j_max: float = 0.0
+) -> np.ndarray:
     """Acceleration table ``(t, a_x, a_z)`` of the drive's move: the trapezoidal (or
     triangular) speed profile, jerk-limited by ``j_max`` [m/s^3] (0: none) and convolved
     with ``shaper``'s impulses when given (:func:`spreadsim.motion.profile.shaped_move`,
@@ -36,8 +37,8 @@ def trapezoid_acceleration(distance: float, v_max: float, a_max: float, start_ti
     j_max
         Jerk limit [m/s^3]; 0: acceleration steps (the table ramps them over 0.1 ms).
     """
-    from ..motion.profile import jerk_time, move_corners, shaped_move
-    from ..motion.shapers import UNSHAPED
+    from spreadsim.motion.profile import jerk_time, move_corners, shaped_move
+    from spreadsim.motion.shapers import UNSHAPED
 
     shaper = UNSHAPED if shaper is None else shaper
     if distance == 0.0:
@@ -63,9 +64,17 @@ def trapezoid_acceleration(distance: float, v_max: float, a_max: float, start_ti
     return np.array(out)
 
 
-def swaying_hopper_frame(t: np.ndarray, a_x: np.ndarray, a_z: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray,
-                         theta_ddot: np.ndarray, width: float, centroid_height: float,
-                         gravity: float = 9.80665) -> tuple[np.ndarray, np.ndarray]:
+def swaying_hopper_frame(
+    t: np.ndarray,
+    a_x: np.ndarray,
+    a_z: np.ndarray,
+    theta: np.ndarray,
+    theta_dot: np.ndarray,
+    theta_ddot: np.ndarray,
+    width: float,
+    centroid_height: float,
+    gravity: float = 9.80665,
+) -> tuple[np.ndarray, np.ndarray]:
     """interFoam acceleration and rotation tables of a hopper swaying on its hanger.
 
     The hopper is the mass point ``P`` of a pendulum at sway angle ``theta`` (paper
@@ -115,8 +124,14 @@ def swaying_hopper_frame(t: np.ndarray, a_x: np.ndarray, a_z: np.ndarray, theta:
 TABLE_SPACING = 1.0e-3
 
 
-def write_acceleration_table(path: Path, acceleration: Any, rotation: Any = (), t_end: float = 0.0,
-                             spacing: float = TABLE_SPACING, acceleration_y: Any = ()) -> Path:
+def write_acceleration_table(
+    path: Path,
+    acceleration: Any,
+    rotation: Any = (),
+    t_end: float = 0.0,
+    spacing: float = TABLE_SPACING,
+    acceleration_y: Any = (),
+) -> Path:
     """Write the ``tabulatedAccelerationSource`` table, resampled uniformly.
 
     OpenFOAM's ``tabulated6DoFAcceleration`` interpolates its table with a cubic spline
@@ -131,17 +146,25 @@ def write_acceleration_table(path: Path, acceleration: Any, rotation: Any = (), 
     which is what the 2D section always gets.
     """
     acc = np.asarray(acceleration, dtype=float).reshape(-1, 3)
-    rot = np.asarray(rotation, dtype=float).reshape(-1, 3) if len(rotation) else np.column_stack(
-        [acc[:, 0], np.zeros(len(acc)), np.zeros(len(acc))])
+    rot = (
+        np.asarray(rotation, dtype=float).reshape(-1, 3)
+        if len(rotation)
+        else np.column_stack([acc[:, 0], np.zeros(len(acc)), np.zeros(len(acc))])
+    )
     acc_y = np.asarray(acceleration_y, dtype=float).reshape(-1, 2) if len(acceleration_y) else np.zeros((1, 2))
     t_last = float(t_end) if t_end > 0 else float(acc[-1, 0])  # the solver never passes t_end
     n = int(math.ceil(t_last / spacing)) + 3
     tt = np.arange(n) * spacing
-    cols = [np.interp(tt, acc[:, 0], acc[:, 1]), np.interp(tt, acc_y[:, 0], acc_y[:, 1]),
-            np.interp(tt, acc[:, 0], acc[:, 2])]
+    cols = [
+        np.interp(tt, acc[:, 0], acc[:, 1]),
+        np.interp(tt, acc_y[:, 0], acc_y[:, 1]),
+        np.interp(tt, acc[:, 0], acc[:, 2]),
+    ]
     cols += [np.interp(tt, rot[:, 0], rot[:, j]) for j in (1, 2)]
-    rows = "\n".join(f"({t:.9g} (({ax:.9g} {ay:.9g} {az:.9g}) (0 {w:.9g} 0) (0 {dw:.9g} 0)))"
-                     for t, ax, ay, az, w, dw in zip(tt, *cols))
+    rows = "\n".join(
+        f"({t:.9g} (({ax:.9g} {ay:.9g} {az:.9g}) (0 {w:.9g} 0) (0 {dw:.9g} 0)))"
+        for t, ax, ay, az, w, dw in zip(tt, *cols)
+    )
     path = Path(path)
     path.write_text(f"(\n{rows}\n)\n")
     return path

@@ -53,26 +53,33 @@ class LoadTable:
     def at(self, t: float, dynamic: bool = True) -> tuple[float, float, float]:
         """``(F_x, F_z, M_y)`` at time ``t`` (linear interpolation, held past the ends)."""
         f, m = self.dynamic() if dynamic else (self.force, self.moment)
-        return (float(np.interp(t, self.t, f[:, 0])), float(np.interp(t, self.t, f[:, 1])),
-                float(np.interp(t, self.t, m)))
+        return (
+            float(np.interp(t, self.t, f[:, 0])),
+            float(np.interp(t, self.t, f[:, 1])),
+            float(np.interp(t, self.t, m)),
+        )
 
 
 def write_loads(path: str | Path, table: LoadTable) -> Path:
     """Write ``table`` in the documented ``loads.csv`` format."""
-    from ..results import write_csv
+    from spreadsim.results import write_csv
 
     fd, md = table.dynamic()
     data = np.column_stack([table.t, table.force, table.moment, fd, md])
-    header = "\n".join([
-        LOADS_FORMAT,
-        "frame: hopper; x = travel direction X, z = up; loads of the concrete ON the hopper walls",
-        f"reference_point_m: {table.reference_point[0]:.9g} {table.reference_point[1]:.9g}",
-        f"depth_m: {table.depth:.9g}",
-        "static_N: " + " ".join(f"{v:.9g}" for v in table.static),
-        "model: " + ("3d box, totals of the box" if table.model == "3d"
-                     else "2d section, totals = per unit depth * depth_m"),
-    ])
-    return write_csv(path, {name: data[:, j] for j, name in enumerate(COLUMNS)}, comments=header.splitlines(), fmt="%.9g")
+    header = "\n".join(
+        [
+            LOADS_FORMAT,
+            "frame: hopper; x = travel direction X, z = up; loads of the concrete ON the hopper walls",
+            f"reference_point_m: {table.reference_point[0]:.9g} {table.reference_point[1]:.9g}",
+            f"depth_m: {table.depth:.9g}",
+            "static_N: " + " ".join(f"{v:.9g}" for v in table.static),
+            "model: "
+            + ("3d box, totals of the box" if table.model == "3d" else "2d section, totals = per unit depth * depth_m"),
+        ]
+    )
+    return write_csv(
+        path, {name: data[:, j] for j, name in enumerate(COLUMNS)}, comments=header.splitlines(), fmt="%.9g"
+    )
 
 
 def read_loads(path: str | Path) -> LoadTable:
@@ -93,9 +100,15 @@ def read_loads(path: str | Path) -> LoadTable:
     data = _load(p)
     ref = tuple(float(v) for v in meta["reference_point_m"].split())
     static = tuple(float(v) for v in meta["static_N"].split())
-    return LoadTable(t=data[:, 0], force=data[:, 1:3], moment=data[:, 3], static=static,  # type: ignore[arg-type]
-                     reference_point=ref, depth=float(meta["depth_m"]),  # type: ignore[arg-type]
-                     model=meta.get("model", "2d").split()[0])
+    return LoadTable(
+        t=data[:, 0],
+        force=data[:, 1:3],
+        moment=data[:, 3],
+        static=static,  # type: ignore[arg-type]
+        reference_point=ref,
+        depth=float(meta["depth_m"]),  # type: ignore[arg-type]
+        model=meta.get("model", "2d").split()[0],
+    )
 
 
 def _load(p: Path) -> np.ndarray:

@@ -145,7 +145,8 @@ class ColumnMesh:
             raise ValueError(
                 f"the funnel layer holds {self.n_sloped_cells} of {self.n_cells} cells: at most half of the cells can be "
                 "skewed (the funnel mesh interleaves them with axis-aligned cells, see docs/slosh.md); "
-                "lower the funnel height relative to the wall height")
+                "lower the funnel height relative to the wall height"
+            )
 
     @property
     def n_sloped_cells(self) -> int:
@@ -168,9 +169,9 @@ class ColumnMesh:
         if n_s == 0:
             return None
         order = np.empty(self.n_cells, dtype=int)
-        order[0:2 * n_s:2] = np.arange(n_s)
-        order[1:2 * n_s:2] = np.arange(n_s, 2 * n_s)
-        order[2 * n_s:] = np.arange(2 * n_s, self.n_cells)
+        order[0 : 2 * n_s : 2] = np.arange(n_s)
+        order[1 : 2 * n_s : 2] = np.arange(n_s, 2 * n_s)
+        order[2 * n_s :] = np.arange(2 * n_s, self.n_cells)
         return order
 
     def to_structured(self, values: np.ndarray) -> np.ndarray:
@@ -315,8 +316,15 @@ class ColumnMesh:
             vertices += [[xl, 0.0, z], [xr, 0.0, z], [xr, t, z], [xl, t, z]]
         blocks: list = []
         faces: dict[str, list[list[int]]] = {
-            "leftWall": [], "rightWall": [], "leftSlope": [], "rightSlope": [],
-            "bottom": [], "frontWall": [], "backWall": [], "atmosphere": [], "frontAndBack": [],
+            "leftWall": [],
+            "rightWall": [],
+            "leftSlope": [],
+            "rightSlope": [],
+            "bottom": [],
+            "frontWall": [],
+            "backWall": [],
+            "atmosphere": [],
+            "frontAndBack": [],
         }
         for j, nz in enumerate(self.layer_cells):
             a, b, c, d = (4 * j + m for m in range(4))
@@ -339,8 +347,14 @@ class ColumnMesh:
         for name, fl in faces.items():
             if fl:
                 boundary += [name, {"type": types.get(name, "wall"), "faces": fl}]
-        return {"convertToMeters": 1, "vertices": vertices, "blocks": blocks, "edges": [],
-                "boundary": boundary, "mergePatchPairs": []}
+        return {
+            "convertToMeters": 1,
+            "vertices": vertices,
+            "blocks": blocks,
+            "edges": [],
+            "boundary": boundary,
+            "mergePatchPairs": [],
+        }
 
     @property
     def wall_patches(self) -> tuple[str, ...]:

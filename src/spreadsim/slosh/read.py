@@ -73,8 +73,13 @@ def read_forces(case: Path, function: str = "forces") -> dict[str, np.ndarray]:
     f = read_table(case, function, "force.dat")
     m = read_table(case, function, "moment.dat")
     n = min(len(f), len(m))
-    return {"t": f[:n, 0], "force": f[:n, 1:4], "force_pressure": f[:n, 4:7], "force_viscous": f[:n, 7:10],
-            "moment": m[:n, 1:4]}
+    return {
+        "t": f[:n, 0],
+        "force": f[:n, 1:4],
+        "force_pressure": f[:n, 4:7],
+        "force_viscous": f[:n, 7:10],
+        "moment": m[:n, 1:4],
+    }
 
 
 def field_times(case: Path) -> list[str]:

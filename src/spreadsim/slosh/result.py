@@ -139,21 +139,31 @@ class SloshResult:
         (:meth:`first_mode`).
         """
         cal = self.calibration()
-        out: dict[str, Any] = {**self._surface_summary(), **self._first_mode_summary(cal), **self._load_summary(),
-                               **self._volume_summary(), **self._case_summary(), "calibration": cal.summary()}
+        out: dict[str, Any] = {
+            **self._surface_summary(),
+            **self._first_mode_summary(cal),
+            **self._load_summary(),
+            **self._volume_summary(),
+            **self._case_summary(),
+            "calibration": cal.summary(),
+        }
         if not math.isfinite(out["settle_time_s"]):
-            out.setdefault("notes", {})["settle_time_s"] = (f"the surface did not stay below 5 % of its peak within the "
-                                                            f"{self.case.t_end:g} s run (settle_time_fit_s extrapolates the fitted decay)")
+            out.setdefault("notes", {})["settle_time_s"] = (
+                f"the surface did not stay below 5 % of its peak within the "
+                f"{self.case.t_end:g} s run (settle_time_fit_s extrapolates the fitted decay)"
+            )
         if self.case.mesh.is_3d:
             out.update(self._box_summary())
         if self.run is not None:
-            out.update({
-                "wall_time_s": self.run.wall_time + self.python_time,
-                "timing_s": {"solver": self.run.wall_time, "python": self.python_time},
-                "n_procs": self.run.n_procs,
-                "time_steps": self.run.n_steps,
-                "max_courant": self.run.max_courant,
-            })
+            out.update(
+                {
+                    "wall_time_s": self.run.wall_time + self.python_time,
+                    "timing_s": {"solver": self.run.wall_time, "python": self.python_time},
+                    "n_procs": self.run.n_procs,
+                    "time_steps": self.run.n_steps,
+                    "max_courant": self.run.max_courant,
+                }
+            )
         return out
 
     def _surface_summary(self) -> dict[str, Any]:
@@ -257,8 +267,8 @@ class SloshResult:
             "mesh_cells_x": c.mesh.cells_x,
             "mesh_cells_y": c.mesh.cells_y,
             "mesh_cells_z": c.mesh.cells_z,
-            "cell_size_m": [sec.width / c.mesh.cells_x, float(np.mean(c.mesh.dz))] + (
-                [c.mesh.thickness / c.mesh.cells_y] if c.mesh.is_3d else []),
+            "cell_size_m": [sec.width / c.mesh.cells_x, float(np.mean(c.mesh.dz))]
+            + ([c.mesh.thickness / c.mesh.cells_y] if c.mesh.is_3d else []),
             "t_end_s": c.t_end,
             "shape": sec.shape,
             "rheology": c.rheology.model,
@@ -304,14 +314,34 @@ class SloshResult:
                 "p_left_wall": (("t_pressure", "z_wall"), self.p_left),
                 "p_right_wall": (("t_pressure", "z_wall"), self.p_right),
             },
-            coords={"t": self.t, "column": names, "x_column": ("column", [self.columns[n] for n in names]),
-                    "t_field": self.t_fields, "x": self.x_profile, "t_force": self.t_forces,
-                    "t_volume": self.t_volume, "t_pressure": self.t_pressure, "z_wall": self.z_pressure},
+            coords={
+                "t": self.t,
+                "column": names,
+                "x_column": ("column", [self.columns[n] for n in names]),
+                "t_field": self.t_fields,
+                "x": self.x_profile,
+                "t_force": self.t_forces,
+                "t_volume": self.t_volume,
+                "t_pressure": self.t_pressure,
+                "z_wall": self.z_pressure,
+            },
         )
         per = "/m" if self.per_unit_depth else ""
-        units = {"eta": "m", "eta_profile": "m", "force_x": f"N{per}", "force_z": f"N{per}", "moment_y": f"N m{per}",
-                 "force_x_left_wall": f"N{per}", "force_x_right_wall": f"N{per}", "area": "m^2",
-                 "p_left_wall": "Pa", "p_right_wall": "Pa", "t": "s", "t_field": "s", "x": "m"}
+        units = {
+            "eta": "m",
+            "eta_profile": "m",
+            "force_x": f"N{per}",
+            "force_z": f"N{per}",
+            "moment_y": f"N m{per}",
+            "force_x_left_wall": f"N{per}",
+            "force_x_right_wall": f"N{per}",
+            "area": "m^2",
+            "p_left_wall": "Pa",
+            "p_right_wall": "Pa",
+            "t": "s",
+            "t_field": "s",
+            "x": "m",
+        }
         if not self.per_unit_depth:
             ds = ds.rename({"area": "volume"})
             ds["force_y"] = (("t_force",), self.force_y)
@@ -343,8 +373,11 @@ class SloshResult:
             if k in ds.variables:
                 long_name, unit = info if isinstance(info, tuple) else (info, ds[k].attrs["units"])
                 ds[k].attrs.update(long_name=long_name, units=unit)
-        ds.attrs["loads"] = ("per unit depth of the 2D section" if self.per_unit_depth else
-                             f"totals of the 3D box (depth {self.depth:g} m); profiles at mid-depth")
+        ds.attrs["loads"] = (
+            "per unit depth of the 2D section"
+            if self.per_unit_depth
+            else f"totals of the 3D box (depth {self.depth:g} m); profiles at mid-depth"
+        )
         return ds
 
 
@@ -362,7 +395,7 @@ def read_result(case_dir: Path, case: SloshCase, run: RunInfo | None = None, dep
     columns: dict[str, float] = {}
     zf = case.section.fill_height
     for j, (name, i) in enumerate(cols.items()):
-        block = data[:, j * nz:(j + 1) * nz]
+        block = data[:, j * nz : (j + 1) * nz]
         eta[name] = block @ m.dz - zf
         columns[name] = float(m.column_x(zf)[i])
     column_y = {name: float(m.y_centres[j]) for name, j in rows.items()} if m.is_3d else {}
@@ -380,13 +413,28 @@ def read_result(case_dir: Path, case: SloshCase, run: RunInfo | None = None, dep
     zs = (np.arange(npw) + 0.5) / npw * case.section.height
     sel = [0, 2]
     res = SloshResult(
-        case=case, t=t, eta=eta, columns=columns, t_fields=t_fields, x_profile=m.column_x(zf),
-        eta_profile=eta_profile, alpha_fields=alpha, t_forces=fo["t"][:n],
-        force=fo["force"][:n][:, sel] / thick, moment=fo["moment"][:n] / thick,
-        force_left=fl["force"][:n][:, sel] / thick, force_right=fr["force"][:n][:, sel] / thick,
-        t_volume=vol[:, 0], volume=vol[:, 1] / thick, t_pressure=wp[:, 0], z_pressure=zs,
-        p_left=wp[:, 1:1 + npw], p_right=wp[:, 1 + npw:1 + 2 * npw], run=run,
-        force_y=fo["force"][:n][:, 1] / thick, column_y=column_y,
+        case=case,
+        t=t,
+        eta=eta,
+        columns=columns,
+        t_fields=t_fields,
+        x_profile=m.column_x(zf),
+        eta_profile=eta_profile,
+        alpha_fields=alpha,
+        t_forces=fo["t"][:n],
+        force=fo["force"][:n][:, sel] / thick,
+        moment=fo["moment"][:n] / thick,
+        force_left=fl["force"][:n][:, sel] / thick,
+        force_right=fr["force"][:n][:, sel] / thick,
+        t_volume=vol[:, 0],
+        volume=vol[:, 1] / thick,
+        t_pressure=wp[:, 0],
+        z_pressure=zs,
+        p_left=wp[:, 1 : 1 + npw],
+        p_right=wp[:, 1 + npw : 1 + 2 * npw],
+        run=run,
+        force_y=fo["force"][:n][:, 1] / thick,
+        column_y=column_y,
     )
     res.extra["depth"] = depth
     if not all(np.all(np.isfinite(v)) for v in (res.force, res.volume, t)):

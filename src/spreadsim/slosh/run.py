@@ -26,8 +26,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..artifacts import ProgressCallback
-from ..errors import StageError
+from spreadsim.artifacts import ProgressCallback
+from spreadsim.errors import StageError
 
 __all__ = [
     "OpenFOAMNotFound",
@@ -126,8 +126,13 @@ def run_utility(case: Path, program: str, args: Sequence[str] = (), log_name: st
     check_openfoam((program,))
     log = case / (log_name or f"log.{program}")
     with open(log, "w") as fh:
-        proc = subprocess.run([program, "-case", str(case), *args], stdout=fh, stderr=subprocess.STDOUT,
-                              env=openfoam_environment(), check=False)
+        proc = subprocess.run(
+            [program, "-case", str(case), *args],
+            stdout=fh,
+            stderr=subprocess.STDOUT,
+            env=openfoam_environment(),
+            check=False,
+        )
     text = log.read_text(errors="replace")
     if proc.returncode != 0 or "FOAM FATAL" in text:
         raise StageError(STAGE, f"{program} failed (exit code {proc.returncode}), log {log}", log_tail(log))
@@ -171,20 +176,35 @@ def _read_log_line(line: str, info: RunInfo, progress: ProgressCallback | None, 
     return ""
 
 
-def _watch_solver(cmd: list[str], env: dict[str, str], log: Path, info: RunInfo, progress: ProgressCallback | None,
-                  t_end: float | None, timeout: float | None) -> tuple[int, str]:
+def _watch_solver(
+    cmd: list[str],
+    env: dict[str, str],
+    log: Path,
+    info: RunInfo,
+    progress: ProgressCallback | None,
+    t_end: float | None,
+    timeout: float | None,
+) -> tuple[int, str]:
     """Run ``cmd``, writing its output to ``log`` and reading it as it comes (each time step
     reported to ``progress`` against ``t_end``); end it when it diverges or outlives
     ``timeout``. Returns the exit code and why it diverged ("timeout" past the limit, ""
     if it did not)."""
     diverged = ""
     with open(log, "w") as fh:
-        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env, text=True,
-                                errors="replace", start_new_session=True)
+        proc = subprocess.Popen(
+            cmd,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            env=env,
+            text=True,
+            errors="replace",
+            start_new_session=True,
+        )
         assert proc.stdout is not None
         timed_out = threading.Event()
         watchdog = None
         if timeout is not None:
+
             def _expire() -> None:
                 timed_out.set()
                 _terminate(proc)
@@ -212,15 +232,23 @@ def _watch_solver(cmd: list[str], env: dict[str, str], log: Path, info: RunInfo,
     return rc, diverged
 
 
-def _check_run(application: str, info: RunInfo, rc: int, diverged: str, timeout: float | None, t_end: float | None) -> None:
+def _check_run(
+    application: str, info: RunInfo, rc: int, diverged: str, timeout: float | None, t_end: float | None
+) -> None:
     """Raise the stage error that fits a run that timed out, diverged, was killed, failed or stopped early."""
     text_tail = log_tail(info.log)
     if diverged == "timeout":
-        raise SolverKilled(STAGE, f"{application} ended after the {timeout:g} s wall-time limit at t = {info.t_reached:g} s", text_tail)
+        raise SolverKilled(
+            STAGE, f"{application} ended after the {timeout:g} s wall-time limit at t = {info.t_reached:g} s", text_tail
+        )
     if diverged:
-        raise SolverDiverged(STAGE, f"{application} diverged: {diverged}; reduce slosh.max_courant or refine the mesh", text_tail)
+        raise SolverDiverged(
+            STAGE, f"{application} diverged: {diverged}; reduce slosh.max_courant or refine the mesh", text_tail
+        )
     if "sigFpe" in text_tail or "Floating point exception" in text_tail:
-        raise SolverDiverged(STAGE, f"{application} diverged: floating-point exception at t = {info.t_reached:g} s", text_tail)
+        raise SolverDiverged(
+            STAGE, f"{application} diverged: floating-point exception at t = {info.t_reached:g} s", text_tail
+        )
     if rc < 0 or rc in (128 + signal.SIGKILL, 128 + signal.SIGTERM, 128 + signal.SIGINT):
         sig = -rc if rc < 0 else rc - 128
         raise SolverKilled(STAGE, f"{application} was killed (signal {sig}) at t = {info.t_reached:g} s", text_tail)
@@ -228,7 +256,9 @@ def _check_run(application: str, info: RunInfo, rc: int, diverged: str, timeout:
         raise StageError(STAGE, f"{application} failed (exit code {rc}) at t = {info.t_reached:g} s", text_tail)
     # OpenFOAM stops once t >= endTime - deltaT / 2
     if t_end is not None and info.t_reached < t_end * (1 - 1e-6) - 0.51 * info.last_dt - 1e-9:
-        raise StageError(STAGE, f"{application} stopped at t = {info.t_reached:g} s before t_end = {t_end:g} s", text_tail)
+        raise StageError(
+            STAGE, f"{application} stopped at t = {info.t_reached:g} s before t_end = {t_end:g} s", text_tail
+        )
 
 
 def run_solver(

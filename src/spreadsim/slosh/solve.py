@@ -6,8 +6,9 @@ import logging
 import time
 from pathlib import Path
 
-from ..artifacts import ProgressCallback
-from ..errors import StageError
+from spreadsim.artifacts import ProgressCallback
+from spreadsim.errors import StageError
+
 from .case import SloshCase, three_d_warning
 from .foam import write_case
 from .result import SloshResult, read_result

@@ -12,10 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from ..analytic.simulation import SimulationResults, simulate
-from ..checks import check, fast_changes
-from ..plot.timeseries import plot_simulation
-from ..scenario import Scenario, with_values
+from spreadsim.analytic.simulation import SimulationResults, simulate
+from spreadsim.checks import check, fast_changes
+from spreadsim.plot.timeseries import plot_simulation
+from spreadsim.scenario import Scenario, with_values
 
 __all__ = ["FAST_RTOL", "residual_sway_frequency", "simulation_checks", "run_simulation", "stage_rigid5", "stage_flex7"]
 
@@ -42,19 +42,30 @@ def residual_sway_frequency(t: np.ndarray, theta: np.ndarray, after: float) -> f
 def simulation_checks(model: str, scenario: Scenario, results: SimulationResults) -> list[dict[str, Any]]:
     """The simulate stage's check: the residual sway after the move against the pendulum
     on a held trolley, ``sqrt(g/l)/(2 pi)``."""
-    
+
     ds = results.dataset
     after = float(results.summary.get("move_end_s") or 0.0) + 1.0
     f = residual_sway_frequency(ds["t"].values, ds["theta_x"].values, after)
     length, g = scenario.machine.hopper.length, scenario.environment.gravity
-    return [check("analytic", f"{model}: residual sway frequency after the move against the pendulum", f,
-                  math.sqrt(g / length) / (2 * math.pi), "pendulum on a held trolley, f = √(g/l)/(2π)", "Hz", 0.03,
-                  note="3 %: the servo holds the trolley through a finite bandwidth, so the trolley gives a little and the "
-                       "sway is slightly slower than on a fixed point (the free trolley would be √((M+m)/M) faster)"
-                  + ("" if f is not None else f"; fewer than three sway periods after t = {after:g} s"))]
+    return [
+        check(
+            "analytic",
+            f"{model}: residual sway frequency after the move against the pendulum",
+            f,
+            math.sqrt(g / length) / (2 * math.pi),
+            "pendulum on a held trolley, f = √(g/l)/(2π)",
+            "Hz",
+            0.03,
+            note="3 %: the servo holds the trolley through a finite bandwidth, so the trolley gives a little and the "
+            "sway is slightly slower than on a fixed point (the free trolley would be √((M+m)/M) faster)"
+            + ("" if f is not None else f"; fewer than three sway periods after t = {after:g} s"),
+        )
+    ]
 
 
-def run_simulation(model: str, scenario: Scenario, folder: Path, fast: bool = False, plots: bool = True) -> dict[str, Any]:
+def run_simulation(
+    model: str, scenario: Scenario, folder: Path, fast: bool = False, plots: bool = True
+) -> dict[str, Any]:
     """Simulate ``model`` and write its results (and, with ``plots``, its figures) into
     ``folder``; returns the summary (``fast``: a looser tolerance, rtol >= :data:`FAST_RTOL`,
     recorded in ``fast_changes``) with its ``checks`` (:func:`simulation_checks`)."""
@@ -71,8 +82,16 @@ def run_simulation(model: str, scenario: Scenario, folder: Path, fast: bool = Fa
     solver = results.summary.get("solver") or {}
     logging.getLogger(__name__).info(
         "%s: %s; %s, %s accepted / %s rejected steps, %s right-hand sides, rtol %g, atol %g; simulated %g s",
-        model, solver.get("method"), solver.get("message"), solver.get("n_accepted"), solver.get("n_rejected"), solver.get("n_rhs"),
-        solver.get("rtol", float("nan")), solver.get("atol", float("nan")), results.summary.get("t_end_s", float("nan")))
+        model,
+        solver.get("method"),
+        solver.get("message"),
+        solver.get("n_accepted"),
+        solver.get("n_rejected"),
+        solver.get("n_rhs"),
+        solver.get("rtol", float("nan")),
+        solver.get("atol", float("nan")),
+        results.summary.get("t_end_s", float("nan")),
+    )
     if plots:
         plot_simulation(results.dataset, folder)
     results.summary["wall_time_s"] = time.perf_counter() - t0

@@ -12,10 +12,11 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from ..cosim.master import MULTIBODY_STEPS_PER_MACRO_STEP, CouplingLog, SloshSlot, cosimulate
-from ..scenario import Scenario, ScenarioError
-from ..slosh.cosim import SloshSubsystem
-from ..slosh.equivalent import EquivalentSloshModel
+from spreadsim.cosim.master import MULTIBODY_STEPS_PER_MACRO_STEP, CouplingLog, SloshSlot, cosimulate
+from spreadsim.scenario import Scenario, ScenarioError
+from spreadsim.slosh.cosim import SloshSubsystem
+from spreadsim.slosh.equivalent import EquivalentSloshModel
+
 from .slosh_case import case_from_scenario
 
 __all__ = ["cosimulate_paper", "cosimulate_cfd", "cfd_subsystem", "rom_force_table", "oneway_vs_twoway"]
@@ -33,12 +34,14 @@ def cfd_subsystem(scenario: Scenario, workdir: str | Path, fast: bool = False) -
     return SloshSubsystem(case, workdir, depth=scenario.machine.hopper.geometry.depth, y_model=y)
 
 
-def _twoway(scenario: Scenario, flex: Any, slosh: SloshSlot, macro_step: float | None = None) -> tuple[Any, CouplingLog]:
+def _twoway(
+    scenario: Scenario, flex: Any, slosh: SloshSlot, macro_step: float | None = None
+) -> tuple[Any, CouplingLog]:
     """Two-way co-simulation of the multibody model with ``slosh`` (the equivalent model
     or the CFD subsystem), with the scenario's ``multibody.coupling_*`` settings; returns
     the multibody subsystem (its final state) and the coupling log."""
-    from ..multibody.subsystem import MultibodySubsystem
-    from ..scenario import with_values
+    from spreadsim.multibody.subsystem import MultibodySubsystem
+    from spreadsim.scenario import with_values
 
     mb = scenario.multibody
     macro_step = macro_step or mb.coupling_dt
@@ -50,7 +53,7 @@ def _twoway(scenario: Scenario, flex: Any, slosh: SloshSlot, macro_step: float |
     sub.accumulate = True
     concrete_mass = getattr(slosh, "mass", None)
     if concrete_mass is None:
-        from ..hopper import concrete_mass as hopper_concrete_mass
+        from spreadsim.hopper import concrete_mass as hopper_concrete_mass
 
         concrete_mass = hopper_concrete_mass(scenario)
     log = cosimulate(
@@ -61,8 +64,8 @@ def _twoway(scenario: Scenario, flex: Any, slosh: SloshSlot, macro_step: float |
 
 
 def _twoway_results(scenario: Scenario, sub: Any, log: CouplingLog, model: str, macro_step: float) -> Any:
-    from ..multibody.results import MultibodyResults, summarize
-    from ..results import provenance
+    from spreadsim.multibody.results import MultibodyResults, summarize
+    from spreadsim.results import provenance
 
     mb = scenario.multibody
     series = sub.collect()
@@ -93,12 +96,17 @@ def cosimulate_paper(scenario: Scenario, flex: Any, slosh: Any = None) -> Any:
     :class:`~spreadsim.multibody.results.MultibodyResults` with the multibody model's
     full sensor series (as a monolithic run) plus the co-simulation record per
     macro-step (dimension ``t_macro``), and a summary with the coupling error."""
-    from ..slosh.equivalent import EquivalentSloshModel
+    from spreadsim.slosh.equivalent import EquivalentSloshModel
 
     slosh = slosh if slosh is not None else EquivalentSloshModel.from_scenario(scenario)
     sub, log = _twoway(scenario, flex, slosh)
-    return _twoway_results(scenario, sub, log, "multibody (exudyn) + equivalent slosh model, two-way Gauss-Seidel",
-                           scenario.multibody.coupling_dt)
+    return _twoway_results(
+        scenario,
+        sub,
+        log,
+        "multibody (exudyn) + equivalent slosh model, two-way Gauss-Seidel",
+        scenario.multibody.coupling_dt,
+    )
 
 
 def cosimulate_cfd(scenario: Scenario, flex: Any, workdir: Any = None, fast: bool = False) -> Any:
@@ -111,7 +119,11 @@ def cosimulate_cfd(scenario: Scenario, flex: Any, workdir: Any = None, fast: boo
     from pathlib import Path
 
     dt = max(scenario.multibody.coupling_dt, 0.02)
-    with tempfile.TemporaryDirectory(prefix="spreadsim-cosim-cfd-") if workdir is None else contextlib.nullcontext(workdir) as root:
+    with (
+        tempfile.TemporaryDirectory(prefix="spreadsim-cosim-cfd-")
+        if workdir is None
+        else contextlib.nullcontext(workdir) as root
+    ):
         slosh = cfd_subsystem(scenario, Path(root) / "case", fast=fast)
         sub, log = _twoway(scenario, flex, slosh, macro_step=dt)
     return _twoway_results(scenario, sub, log, "multibody (exudyn) + interFoam CFD, two-way Gauss-Seidel", dt)
@@ -124,7 +136,7 @@ def rom_force_table(scenario: Scenario, dataset: xr.Dataset, slosh: Any = None) 
     ...]`` of the concrete's load beyond its rigid motion with the (level) hopper, the
     format of ``excitation.hopper_force_table``.
     """
-    from ..slosh.equivalent import EquivalentSloshModel
+    from spreadsim.slosh.equivalent import EquivalentSloshModel
 
     slosh = slosh if slosh is not None else EquivalentSloshModel.from_scenario(scenario)
     g0 = np.array([0.0, 0.0, -scenario.environment.gravity])
@@ -147,12 +159,12 @@ def oneway_vs_twoway(scenario: Scenario, flex: Any = None) -> dict[str, float]:
     Returns peak sway angles [rad], the largest sway difference [rad] relative to the
     two-way peak, and the two-way run's largest coupling error.
     """
-    from ..multibody.simulate import simulate_multibody, table_force
+    from spreadsim.multibody.simulate import simulate_multibody, table_force
 
     free = simulate_multibody(scenario, flex)
     table = rom_force_table(scenario, free.dataset)
     one = simulate_multibody(scenario, flex, coupling="oneway", hopper_force=table_force(table)).dataset
-    from ..slosh.equivalent import EquivalentSloshModel
+    from spreadsim.slosh.equivalent import EquivalentSloshModel
 
     sub, log = _twoway(scenario, flex, EquivalentSloshModel.from_scenario(scenario))
     two = log.to_xarray()

@@ -15,10 +15,10 @@ from typing import Any
 
 import numpy as np
 
-from ..plot.slosh import dambreak_figure
-from ..slosh.case import SloshCase
-from ..slosh.mesh import ColumnMesh, HopperSection
-from ..slosh.rheology import Rheology
+from spreadsim.plot.slosh import dambreak_figure
+from spreadsim.slosh.case import SloshCase
+from spreadsim.slosh.mesh import ColumnMesh, HopperSection
+from spreadsim.slosh.rheology import Rheology
 
 __all__ = ["MARTIN_MOYCE_T", "MARTIN_MOYCE_Z", "dambreak_case", "front_positions", "run_dambreak"]
 
@@ -30,18 +30,32 @@ MARTIN_MOYCE_Z = np.array([1.11, 1.22, 1.44, 1.67, 1.89, 2.11, 2.33, 2.56, 2.78,
 COLUMN_WIDTH = 0.05715
 
 
-def dambreak_case(a: float = COLUMN_WIDTH, cells_per_a: int = 16, tank_length: float = 5.0,
-                  T_end: float = 3.4, gravity: float = 9.80665) -> SloshCase:
+def dambreak_case(
+    a: float = COLUMN_WIDTH,
+    cells_per_a: int = 16,
+    tank_length: float = 5.0,
+    T_end: float = 3.4,
+    gravity: float = 9.80665,
+) -> SloshCase:
     """Water column ``a`` x ``2a`` in a tank ``tank_length * a`` long and ``2.5 a`` high."""
     nx = int(round(tank_length * cells_per_a))
     nz = int(round(2.5 * cells_per_a))
     section = HopperSection(width=tank_length * a, height=2.5 * a, fill_height=2.0 * a)
     t_end = T_end / math.sqrt(2.0 * gravity / a)
-    dt_out = (0.1 / math.sqrt(2.0 * gravity / a))
+    dt_out = 0.1 / math.sqrt(2.0 * gravity / a)
     return SloshCase(
-        mesh=ColumnMesh(section, nx, nz), rheology=Rheology("newtonian", 1000.0, 1.0e-3), gravity=gravity,
-        t_end=t_end, write_interval=dt_out, sample_interval=dt_out / 2, max_courant=0.5, wall="no_slip",
-        observation_offset=0.5 * a, fill_width=a, surface_tension=0.07, n_procs=1,
+        mesh=ColumnMesh(section, nx, nz),
+        rheology=Rheology("newtonian", 1000.0, 1.0e-3),
+        gravity=gravity,
+        t_end=t_end,
+        write_interval=dt_out,
+        sample_interval=dt_out / 2,
+        max_courant=0.5,
+        wall="no_slip",
+        observation_offset=0.5 * a,
+        fill_width=a,
+        surface_tension=0.07,
+        n_procs=1,
     )
 
 
@@ -63,9 +77,10 @@ def run_dambreak(folder: Path, progress: bool = True, fast: bool = False, figure
     """Run the dam break in ``folder/case``, write ``front.csv`` and (``figures``) a figure; return the summary."""
     import time
 
-    from ..results import write_csv
-    from ..slosh.read import read_field_series
-    from ..slosh.solve import solve
+    from spreadsim.results import write_csv
+    from spreadsim.slosh.read import read_field_series
+    from spreadsim.slosh.solve import solve
+
     from .slosh import progress_printer
 
     t0 = time.perf_counter()
@@ -78,15 +93,24 @@ def run_dambreak(folder: Path, progress: bool = True, fast: bool = False, figure
     g = case.gravity
     T = t * math.sqrt(2 * g / a)
     Z = x / a
-    write_csv(Path(folder) / "front.csv", {"t_s": t, "x_front_m": x, "T_1": T, "Z_1": Z}, fmt="%.8g")  # T, Z: Martin & Moyce's scaled time and front
+    write_csv(
+        Path(folder) / "front.csv", {"t_s": t, "x_front_m": x, "T_1": T, "Z_1": Z}, fmt="%.8g"
+    )  # T, Z: Martin & Moyce's scaled time and front
     sel = (MARTIN_MOYCE_T >= T[0]) & (MARTIN_MOYCE_T <= T[-1])
     Zi = np.interp(MARTIN_MOYCE_T[sel], T, Z)
     dZ = Zi - MARTIN_MOYCE_Z[sel]
     summary = {
-        "case": "dambreak", "column_width_m": a, "column_height_m": 2 * a, "cells_per_a": case.mesh.cells_x / 5.0,
-        "mesh_cells": case.mesh.n_cells, "T_end": float(T[-1]), "Z_end": float(Z[-1]),
-        "rms_dZ_vs_martin_moyce": float(np.sqrt(np.mean(dZ**2))), "max_abs_dZ_vs_martin_moyce": float(np.max(np.abs(dZ))),
-        "mean_dZ_vs_martin_moyce": float(np.mean(dZ)), "timing_s": {"solver": result.run.wall_time if result.run else None},
+        "case": "dambreak",
+        "column_width_m": a,
+        "column_height_m": 2 * a,
+        "cells_per_a": case.mesh.cells_x / 5.0,
+        "mesh_cells": case.mesh.n_cells,
+        "T_end": float(T[-1]),
+        "Z_end": float(Z[-1]),
+        "rms_dZ_vs_martin_moyce": float(np.sqrt(np.mean(dZ**2))),
+        "max_abs_dZ_vs_martin_moyce": float(np.max(np.abs(dZ))),
+        "mean_dZ_vs_martin_moyce": float(np.mean(dZ)),
+        "timing_s": {"solver": result.run.wall_time if result.run else None},
         "volume_change_rel": result.summary()["volume_change_rel"],
     }
     if figures:

@@ -11,9 +11,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from ..plot.equations import HEADLINE, break_latex, parse_latex, render_latex_lines
-from ..symbolic.export import to_latex
-from ..symbolic.models import MODELS
+from spreadsim.plot.equations import HEADLINE, break_latex, parse_latex, render_latex_lines
+from spreadsim.symbolic.export import to_latex
+from spreadsim.symbolic.models import MODELS
 
 __all__ = ["run_stage"]
 
@@ -42,10 +42,21 @@ def run_stage(scenario: Any, folder: Path, options: Any) -> dict[str, Any]:
         except ValueError as exc:  # unsupported construct: the report shows the LaTeX source instead
             image, failed = None, failed + 1
             print(f"equations: mathtext cannot typeset {eq.model} ({eq.label}): {exc}")
-        records.append({"model": eq.model, "label": eq.label, "kind": eq.kind, "latex": eq.latex, "lines": lines, "image": image})
-    (folder / "equations.json").write_text(json.dumps({"headline": {"latex": HEADLINE, "image": "headline.png"}, "equations": records}, indent=1), encoding="utf-8")
-    logging.getLogger(__name__).info("equations: %d equations of %s derived in %.2f s and typeset in %.2f s (%d shown as LaTeX source)",
-                                     len(records), ", ".join(MODELS), t_derive, time.perf_counter() - t0 - t_derive, failed)
+        records.append(
+            {"model": eq.model, "label": eq.label, "kind": eq.kind, "latex": eq.latex, "lines": lines, "image": image}
+        )
+    (folder / "equations.json").write_text(
+        json.dumps({"headline": {"latex": HEADLINE, "image": "headline.png"}, "equations": records}, indent=1),
+        encoding="utf-8",
+    )
+    logging.getLogger(__name__).info(
+        "equations: %d equations of %s derived in %.2f s and typeset in %.2f s (%d shown as LaTeX source)",
+        len(records),
+        ", ".join(MODELS),
+        t_derive,
+        time.perf_counter() - t0 - t_derive,
+        failed,
+    )
     return {
         "models": list(MODELS),
         "n_equations": len(records),

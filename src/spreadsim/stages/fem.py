@@ -17,16 +17,26 @@ from typing import Any
 
 import numpy as np
 
-from ..checks import check, fast_changes
-from ..errors import SpreadsimError
-from ..scenario import BeamMesh, Beams, Scenario, ScenarioError
-from ..section import beam_steel_mass, section_properties, section_rectangles
-from ..fem import assembly, bc, modal, reduction, timoshenko
-from ..fem.mesh import BeamMeshData, estimate_dofs, mesh_beam
-from ..fem.moving_load import MovingLoadResult, fe_moving_load, fryba_daf
+from spreadsim.checks import check, fast_changes
+from spreadsim.errors import SpreadsimError
+from spreadsim.fem import assembly, bc, modal, reduction, timoshenko
+from spreadsim.fem.mesh import BeamMeshData, estimate_dofs, mesh_beam
+from spreadsim.fem.moving_load import MovingLoadResult, fe_moving_load, fryba_daf
+from spreadsim.scenario import BeamMesh, Beams, Scenario, ScenarioError
+from spreadsim.section import beam_steel_mass, section_properties, section_rectangles
 
-__all__ = ["BeamAnalysis", "analyse_beam", "write_beam_outputs", "run_stage", "estimate_memory", "stage_mesh", "beam_checks",
-           "fast_beam_changes", "FAST_N_MODES", "FAST_CB_MODES"]
+__all__ = [
+    "BeamAnalysis",
+    "analyse_beam",
+    "write_beam_outputs",
+    "run_stage",
+    "estimate_memory",
+    "stage_mesh",
+    "beam_checks",
+    "fast_beam_changes",
+    "FAST_N_MODES",
+    "FAST_CB_MODES",
+]
 
 log = logging.getLogger(__name__)
 
@@ -153,8 +163,22 @@ def analyse_beam(
     rail_line, stations, free, cb, cb_hz = _craig_bampton_of_free_beam(fe, supported, ties, b, fast, timing)
     beam1d_hz, beam1d_classes, analytic = _beam_theory_cross_check(b, len(modes.omega2))
     result = BeamAnalysis(
-        scenario, mesh, fe, supported, modes, classes, eff, stress, cb, free, rail_line, stations,
-        beam1d_hz, analytic, cb_hz, timing,
+        scenario,
+        mesh,
+        fe,
+        supported,
+        modes,
+        classes,
+        eff,
+        stress,
+        cb,
+        free,
+        rail_line,
+        stations,
+        beam1d_hz,
+        analytic,
+        cb_hz,
+        timing,
     )
     result.extra["timoshenko_1d_classes"] = beam1d_classes
     if moving_load_speed is not None:
@@ -197,8 +221,9 @@ def _mesh_and_assemble(b: Beams, req: BeamMesh, timing: dict[str, float]) -> tup
     return mesh, fe
 
 
-def _supported_model(fe: assembly.FEModel, b: Beams, centroid: tuple[float, float],
-                     timing: dict[str, float]) -> tuple[tuple[bc.Tie, bc.Tie], bc.ConstrainedModel]:
+def _supported_model(
+    fe: assembly.FEModel, b: Beams, centroid: tuple[float, float], timing: dict[str, float]
+) -> tuple[tuple[bc.Tie, bc.Tie], bc.ConstrainedModel]:
     """The end ties and the beam on its supports (``machine.beams.support``; ``timing``: ``constraints``)."""
     t0 = time.perf_counter()
     ties = bc.end_ties(fe, b.tie, centroid)
@@ -207,8 +232,9 @@ def _supported_model(fe: assembly.FEModel, b: Beams, centroid: tuple[float, floa
     return ties, supported
 
 
-def _supported_modes(supported: bc.ConstrainedModel, b: Beams, fast: bool,
-                     timing: dict[str, float]) -> tuple[modal.ShiftInvert, modal.ModalResult]:
+def _supported_modes(
+    supported: bc.ConstrainedModel, b: Beams, fast: bool, timing: dict[str, float]
+) -> tuple[modal.ShiftInvert, modal.ModalResult]:
     """Modes of the supported beam and the factor they came from (kept for the moving load; ``timing``: ``modal``).
 
     A free-free beam shifts below zero (its six rigid-body modes would make the shift
@@ -225,14 +251,23 @@ def _supported_modes(supported: bc.ConstrainedModel, b: Beams, fast: bool,
     return factor, modes
 
 
-def _mode_properties(fe: assembly.FEModel, supported: bc.ConstrainedModel, modes: modal.ModalResult, b: Beams,
-                     centroid: tuple[float, float]) -> tuple[list[str], np.ndarray, np.ndarray]:
+def _mode_properties(
+    fe: assembly.FEModel,
+    supported: bc.ConstrainedModel,
+    modes: modal.ModalResult,
+    b: Beams,
+    centroid: tuple[float, float],
+) -> tuple[list[str], np.ndarray, np.ndarray]:
     """Class (vertical/lateral bending, torsion, ...), effective mass about the span's
     middle and element stress of every mode of the supported beam."""
     sec = b.section
     disp = supported.node_displacements(modes.shapes)
     nodes = fe.nodes
-    web = (np.abs(nodes[:, 1]) < sec.web_thickness / 2 * (1 + 1e-9)) & (nodes[:, 2] > sec.flange_thickness * (1 + 1e-9)) & (nodes[:, 2] < (sec.height - sec.flange_thickness) * (1 - 1e-9))
+    web = (
+        (np.abs(nodes[:, 1]) < sec.web_thickness / 2 * (1 + 1e-9))
+        & (nodes[:, 2] > sec.flange_thickness * (1 + 1e-9))
+        & (nodes[:, 2] < (sec.height - sec.flange_thickness) * (1 - 1e-9))
+    )
     classes = modal.classify_modes(disp, nodes, centroid, modes.omega2, web)
     origin = np.array([b.span / 2, centroid[0], centroid[1]])
     u_ext = supported.T @ modes.shapes
@@ -243,7 +278,12 @@ def _mode_properties(fe: assembly.FEModel, supported: bc.ConstrainedModel, modes
 
 
 def _craig_bampton_of_free_beam(
-    fe: assembly.FEModel, supported: bc.ConstrainedModel, ties: tuple[bc.Tie, bc.Tie], b: Beams, fast: bool, timing: dict[str, float],
+    fe: assembly.FEModel,
+    supported: bc.ConstrainedModel,
+    ties: tuple[bc.Tie, bc.Tie],
+    b: Beams,
+    fast: bool,
+    timing: dict[str, float],
 ) -> tuple[np.ndarray, np.ndarray, bc.ConstrainedModel, reduction.CraigBampton, np.ndarray]:
     """Craig-Bampton reduction of the free beam with the rail-line stations as interfaces,
     and its frequencies with the supports applied to the reduced model (``timing``: ``reduction``).
@@ -290,25 +330,31 @@ def _run_moving_load(result: BeamAnalysis, factor: modal.ShiftInvert, speed: flo
     Fryba's undamped amplification for the first vertical bending mode (``timing``: ``moving_load``)."""
     t0 = time.perf_counter()
     result.moving_load = moving_load_on(result, factor, speed)
-    first_vertical = next((f for f, c in zip(result.modes.frequencies_hz, result.classes) if c == "vertical_bending"), None)
+    first_vertical = next(
+        (f for f, c in zip(result.modes.frequencies_hz, result.classes) if c == "vertical_bending"), None
+    )
     if first_vertical is not None:
         b = result.scenario.machine.beams
         result.moving_load_fryba_daf = fryba_daf(speed, b.span, 2 * np.pi * first_vertical)
     result.timing["moving_load"] = time.perf_counter() - t0
 
 
-def moving_load_on(result: BeamAnalysis, factor: modal.ShiftInvert, speed: float, zeta: float | None = None) -> MovingLoadResult:
+def moving_load_on(
+    result: BeamAnalysis, factor: modal.ShiftInvert, speed: float, zeta: float | None = None
+) -> MovingLoadResult:
     """The trolley weight crossing the beam along the rail line on the supported modal model."""
     s = result.scenario
     b = s.machine.beams
     P = s.machine.trolley.mass * s.environment.gravity
-    return fe_moving_load(result.supported, result.modes, result.rail_line, factor, P, speed, b.damping_ratio if zeta is None else zeta)
+    return fe_moving_load(
+        result.supported, result.modes, result.rail_line, factor, P, speed, b.damping_ratio if zeta is None else zeta
+    )
 
 
 def write_beam_outputs(result: BeamAnalysis, folder: Path, plots: bool = True) -> dict[str, Any]:
     """Write modal file, VTU files, figures (and ``moving_load.csv``); return the summary."""
-    from ..results import provenance, write_csv
-    from ..fem.modalfile import UNITS, write_modal_file
+    from spreadsim.fem.modalfile import UNITS, write_modal_file
+    from spreadsim.results import provenance, write_csv
 
     t0 = time.perf_counter()
     s = result.scenario
@@ -369,15 +415,19 @@ def write_beam_outputs(result: BeamAnalysis, folder: Path, plots: bool = True) -
     write_modal_file(folder / "beam_modal.npz", data)
     _write_vtu(folder, result, disp[:nv])
     if plots:
-        from ..plot.beam import plot_modes
+        from spreadsim.plot.beam import plot_modes
 
         plot_modes(folder / "modes.png", fe.nodes[line, 0], disp[line], result.frequencies_hz, result.classes)
     summary = beam_summary(result)
     if result.moving_load is not None:
         ml = result.moving_load
-        write_csv(folder / "moving_load.csv", {"t_s": ml.t, "w_mid_m": ml.w_mid, "w_static_mid_m": ml.w_static_mid}, fmt="%.18e")
+        write_csv(
+            folder / "moving_load.csv",
+            {"t_s": ml.t, "w_mid_m": ml.w_mid, "w_static_mid_m": ml.w_static_mid},
+            fmt="%.18e",
+        )
         if plots:
-            from ..plot.beam import plot_moving_load
+            from spreadsim.plot.beam import plot_moving_load
 
             plot_moving_load(folder / "moving_load.png", ml.t, ml.w_mid, ml.w_static_mid)
     result.timing["write"] = time.perf_counter() - t0
@@ -398,7 +448,10 @@ def _write_vtu(folder: Path, result: BeamAnalysis, disp: np.ndarray) -> None:
     stress = result.modal_stress
     for k in range(disp.shape[2]):
         s = stress[:, :, k]
-        vm = np.sqrt(0.5 * ((s[:, 0] - s[:, 1]) ** 2 + (s[:, 1] - s[:, 2]) ** 2 + (s[:, 2] - s[:, 0]) ** 2) + 3 * (s[:, 3] ** 2 + s[:, 4] ** 2 + s[:, 5] ** 2))
+        vm = np.sqrt(
+            0.5 * ((s[:, 0] - s[:, 1]) ** 2 + (s[:, 1] - s[:, 2]) ** 2 + (s[:, 2] - s[:, 0]) ** 2)
+            + 3 * (s[:, 3] ** 2 + s[:, 4] ** 2 + s[:, 5] ** 2)
+        )
         meshio.write(
             vtu / f"mode_{k + 1:02d}.vtu",
             meshio.Mesh(
@@ -411,7 +464,8 @@ def _write_vtu(folder: Path, result: BeamAnalysis, disp: np.ndarray) -> None:
     # meshio's VTU writer drops field data: a ParaView collection carries the frequencies,
     # so the modes can be stepped through as "time" = frequency [Hz]
     entries = "\n".join(
-        f'    <DataSet timestep="{result.frequencies_hz[k]:.9g}" part="0" file="mode_{k + 1:02d}.vtu"/>' for k in range(disp.shape[2])
+        f'    <DataSet timestep="{result.frequencies_hz[k]:.9g}" part="0" file="mode_{k + 1:02d}.vtu"/>'
+        for k in range(disp.shape[2])
     )
     (vtu / "modes.pvd").write_text(
         f'<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n{entries}\n  </Collection>\n</VTKFile>\n',
@@ -444,7 +498,9 @@ def beam_summary(result: BeamAnalysis) -> dict[str, Any]:
         "analytic_ss_hz": result.analytic,
         "timoshenko_1d_hz": [float(x) for x in result.beam1d_hz],
         "timoshenko_1d_classes": list(result.extra.get("timoshenko_1d_classes", [])),
-        "effective_mass_kg": {d: [float(v) for v in result.effective_mass[:, k]] for k, d in enumerate(("x", "y", "z"))},
+        "effective_mass_kg": {
+            d: [float(v) for v in result.effective_mass[:, k]] for k, d in enumerate(("x", "y", "z"))
+        },
         "beam_mass_kg": beam_steel_mass(b),
         "craig_bampton": {
             "n_boundary_dofs": result.cb.n_boundary,
@@ -470,8 +526,10 @@ def fast_beam_changes(scenario: Scenario) -> dict[str, list[Any]]:
     """The scenario values a fast run of the beam FE replaces (``{key: [scenario, used]}``)."""
     b = scenario.machine.beams
     coarse = stage_mesh(scenario, True)
-    pairs = {f"machine.beams.mesh.{k}": (getattr(b.mesh, k), getattr(coarse, k))
-             for k in ("elements_along", "flange_elements_width", "web_elements_height", "thickness_elements")}
+    pairs = {
+        f"machine.beams.mesh.{k}": (getattr(b.mesh, k), getattr(coarse, k))
+        for k in ("elements_along", "flange_elements_width", "web_elements_height", "thickness_elements")
+    }
     pairs["machine.beams.n_modes"] = (b.n_modes, min(b.n_modes, FAST_N_MODES))
     pairs["machine.beams.cb_modes"] = (b.cb_modes, min(b.cb_modes, FAST_CB_MODES))
     return fast_changes(pairs)
@@ -484,25 +542,62 @@ def beam_checks(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
     first = summary.get("first_frequency_by_class_hz") or {}
     analytic = summary.get("analytic_ss_hz") or {}
     if summary.get("support") == "simply_supported":
-        bending = ("3 %: the rail and rack beside the web couple bending and torsion, which the uncoupled formula leaves out "
-                   "(3D against 1D on this section: lateral -1.3 %, docs/validation.md)")
+        bending = (
+            "3 %: the rail and rack beside the web couple bending and torsion, which the uncoupled formula leaves out "
+            "(3D against 1D on this section: lateral -1.3 %, docs/validation.md)"
+        )
         for cls, key, label, tol, note in (
             ("vertical_bending", "vertical_bending_1_hz", "first vertical bending", 0.03, bending),
             ("lateral_bending", "lateral_bending_1_hz", "first lateral bending", 0.03, bending),
-            ("torsion", "torsion_1_hz", "first torsion", 0.05,
-             "5 %: the RBE3 end ties restrain the flanges' warping partly, which Vlasov's free-warping formula does not "
-             "(bare I-beam: -4 %, docs/validation.md)"),
+            (
+                "torsion",
+                "torsion_1_hz",
+                "first torsion",
+                0.05,
+                "5 %: the RBE3 end ties restrain the flanges' warping partly, which Vlasov's free-warping formula does not "
+                "(bare I-beam: -4 %, docs/validation.md)",
+            ),
         ):
-            rows.append(check("analytic", f"beam {label}: 3D FE against the formula", first.get(cls), analytic.get(key),
-                              "simply supported Timoshenko beam / Vlasov torsion (docs/fem.md)", "Hz", tol, note=note))
+            rows.append(
+                check(
+                    "analytic",
+                    f"beam {label}: 3D FE against the formula",
+                    first.get(cls),
+                    analytic.get(key),
+                    "simply supported Timoshenko beam / Vlasov torsion (docs/fem.md)",
+                    "Hz",
+                    tol,
+                    note=note,
+                )
+            )
     cb = summary.get("craig_bampton") or {}
-    rows.append(check("reduction", "Craig-Bampton against the full FE model, first 10 frequencies (largest relative error)",
-                      cb.get("max_relative_error_first_10"), 0.0, "the full FE model", "", 0.01, absolute=True,
-                      note="1 %: the reduced model stands for the beam in the multibody model; the scenario's "
-                           "machine.beams.cb_modes aims at 0.5 % (docs/scenario.md)"))
-    rows.append(check("mesh", "beam mesh volume against section area × span (relative error)", summary.get("mesh_volume_relative_error"),
-                      0.0, "the exact prismatic geometry", "", 1e-6, absolute=True,
-                      note="hexahedra fill a prismatic section exactly: round-off only"))
+    rows.append(
+        check(
+            "reduction",
+            "Craig-Bampton against the full FE model, first 10 frequencies (largest relative error)",
+            cb.get("max_relative_error_first_10"),
+            0.0,
+            "the full FE model",
+            "",
+            0.01,
+            absolute=True,
+            note="1 %: the reduced model stands for the beam in the multibody model; the scenario's "
+            "machine.beams.cb_modes aims at 0.5 % (docs/scenario.md)",
+        )
+    )
+    rows.append(
+        check(
+            "mesh",
+            "beam mesh volume against section area × span (relative error)",
+            summary.get("mesh_volume_relative_error"),
+            0.0,
+            "the exact prismatic geometry",
+            "",
+            1e-6,
+            absolute=True,
+            note="hexahedra fill a prismatic section exactly: round-off only",
+        )
+    )
     return rows
 
 
@@ -514,9 +609,15 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
     summary = write_beam_outputs(result, Path(folder))
     if fast:
         summary["fast_changes"] = fast_beam_changes(scenario)
-    log.info("beam: %d HexS2 elements, %d DOFs; %d modes %.4g-%.4g Hz; Craig-Bampton %s DOFs, first-10 error %.3g; timing %s",
-             summary["n_elements"], summary["n_dofs"], len(summary["frequencies_hz"]), min(summary["frequencies_hz"]),
-             max(summary["frequencies_hz"]), summary["craig_bampton"]["reduced_size"],
-             float(summary["craig_bampton"]["max_relative_error_first_10"] or float("nan")),
-             ", ".join(f"{k} {v:.2f} s" for k, v in summary["timing_s"].items()))
+    log.info(
+        "beam: %d HexS2 elements, %d DOFs; %d modes %.4g-%.4g Hz; Craig-Bampton %s DOFs, first-10 error %.3g; timing %s",
+        summary["n_elements"],
+        summary["n_dofs"],
+        len(summary["frequencies_hz"]),
+        min(summary["frequencies_hz"]),
+        max(summary["frequencies_hz"]),
+        summary["craig_bampton"]["reduced_size"],
+        float(summary["craig_bampton"]["max_relative_error_first_10"] or float("nan")),
+        ", ".join(f"{k} {v:.2f} s" for k, v in summary["timing_s"].items()),
+    )
     return summary

@@ -11,8 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from ..scenario import Scenario, ScenarioError, with_values
-from ..motion.shapers import SHAPERS, residual_ratio
+from spreadsim.motion.shapers import SHAPERS, residual_ratio
+from spreadsim.scenario import Scenario, ScenarioError, with_values
 
 __all__ = ["PROFILES", "CHECKS", "ProfileResult", "plan_moves", "sensitivity", "fill_sensitivity"]
 
@@ -41,8 +41,14 @@ def _residual_after(t: np.ndarray, y: np.ndarray, t_end_move: float) -> float:
     return float(np.abs(y[after]).max()) if after.any() else float("nan")
 
 
-def plan_moves(scenario: Scenario, axis: str = "x", profiles: Sequence[str] = PROFILES, checks: Sequence[str] = ("flex7",),
-               folder: Path | None = None, say: Callable[[str], None] = lambda _m: None) -> list[ProfileResult]:
+def plan_moves(
+    scenario: Scenario,
+    axis: str = "x",
+    profiles: Sequence[str] = PROFILES,
+    checks: Sequence[str] = ("flex7",),
+    folder: Path | None = None,
+    say: Callable[[str], None] = lambda _m: None,
+) -> list[ProfileResult]:
     """Evaluate each profile of the scenario's move along ``axis`` on the ``checks`` models.
 
     Every row holds ``profile`` (= ``name``), ``shaper_impulses``, ``move_time_s`` (start to
@@ -53,12 +59,14 @@ def plan_moves(scenario: Scenario, axis: str = "x", profiles: Sequence[str] = PR
     surface elevation at the walls after the move). ``folder`` holds the runs that need
     files (a beam FE for flexible multibody beams, the CFD cases).
     """
-    from ..analytic.simulation import move_end_time, simulate
-    from ..analytic.shaping import drive_shapers
+    from spreadsim.analytic.shaping import drive_shapers
+    from spreadsim.analytic.simulation import move_end_time, simulate
 
     d = getattr(scenario.drive, axis)
     if d.mode != "velocity" or d.distance == 0.0:
-        raise ScenarioError(f"drive.{axis}.mode", "spreadsim plan shapes a move: the axis needs mode = 'velocity' and a distance")
+        raise ScenarioError(
+            f"drive.{axis}.mode", "spreadsim plan shapes a move: the axis needs mode = 'velocity' and a distance"
+        )
     for p in profiles:
         if p not in PROFILES:
             raise ScenarioError("--profiles", f"unknown profile {p!r}; accepted: {', '.join(PROFILES)}")
@@ -73,8 +81,13 @@ def plan_moves(scenario: Scenario, axis: str = "x", profiles: Sequence[str] = PR
         sc = _profile_scenario(scenario, axis, p)
         shaper = drive_shapers(sc)[axis]
         end = move_end_time(sc)
-        row: dict[str, Any] = {"profile": p, "name": p, "shaper_impulses": len(shaper.times), "move_time_s": end - d.start_time,
-                               "peak_jerk_m_s3": _peak_jerk(getattr(sc.drive, axis), shaper)}
+        row: dict[str, Any] = {
+            "profile": p,
+            "name": p,
+            "shaper_impulses": len(shaper.times),
+            "move_time_s": end - d.start_time,
+            "peak_jerk_m_s3": _peak_jerk(getattr(sc.drive, axis), shaper),
+        }
         res = ProfileResult(p, row)
         if "flex7" in checks:
             say(f"{p}: flex7")
@@ -82,13 +95,20 @@ def plan_moves(scenario: Scenario, axis: str = "x", profiles: Sequence[str] = PR
             ds = r.dataset
             t = ds["t"].values
             th = _residual_after(t, ds[sway].values, end)
-            row.update({"flex7_residual_sway_rad": th, "flex7_residual_sway_m": length * math.sin(th),
-                        "flex7_peak_drive_force_N": float(np.abs(ds[f"f_{axis}"].values).max()),
-                        "residual_sway_rad": th, "residual_sway_m": length * math.sin(th)})
+            row.update(
+                {
+                    "flex7_residual_sway_rad": th,
+                    "flex7_residual_sway_m": length * math.sin(th),
+                    "flex7_peak_drive_force_N": float(np.abs(ds[f"f_{axis}"].values).max()),
+                    "residual_sway_rad": th,
+                    "residual_sway_m": length * math.sin(th),
+                }
+            )
             res.series = {"t": t, "speed": ds[f"{axis}_dot"].values, "sway": ds[sway].values}
         if "multibody" in checks:
             say(f"{p}: multibody")
-            from ..multibody.simulate import simulate_multibody
+            from spreadsim.multibody.simulate import simulate_multibody
+
             from .multibody import beams_for, beams_from_fe, modal_file_path
 
             if flex is None and sc.multibody.beams == "flexible":
@@ -100,18 +120,27 @@ def plan_moves(scenario: Scenario, axis: str = "x", profiles: Sequence[str] = PR
             row.update({"multibody_residual_sway_rad": th, "multibody_residual_sway_m": length * math.sin(th)})
         if "slosh" in checks:
             say(f"{p}: slosh CFD")
-            from .slosh_case import case_from_scenario
             from .slosh import run_case
+            from .slosh_case import case_from_scenario
 
-            cfd = with_values(sc, {"slosh.loading": "acceleration", "slosh.acceleration_table": [], "slosh.t_end": end + 4.0})
+            cfd = with_values(
+                sc, {"slosh.loading": "acceleration", "slosh.acceleration_table": [], "slosh.t_end": end + 4.0}
+            )
             case_dir = Path(folder or ".") / f"slosh_{p}"
-            summary = run_case(case_from_scenario(cfd, fast=False), case_dir,
-                               depth=cfd.machine.hopper.geometry.depth, figures=False, vtk=False,
-                               max_volume_change=cfd.slosh.max_volume_change)
+            summary = run_case(
+                case_from_scenario(cfd, fast=False),
+                case_dir,
+                depth=cfd.machine.hopper.geometry.depth,
+                figures=False,
+                vtk=False,
+                max_volume_change=cfd.slosh.max_volume_change,
+            )
             import xarray as xr
 
             with xr.open_dataset(case_dir / "slosh.nc", engine="h5netcdf") as ds:
-                eta = ds["eta"].values  # (t, column): surface elevation above rest at the walls and observation sections
+                eta = ds[
+                    "eta"
+                ].values  # (t, column): surface elevation above rest at the walls and observation sections
                 row["slosh_residual_height_m"] = _residual_after(ds["t"].values, np.abs(eta).max(axis=1), end)
             row["slosh_peak_height_m"] = summary["peak_height_m"]
         out.append(res)
@@ -119,7 +148,9 @@ def plan_moves(scenario: Scenario, axis: str = "x", profiles: Sequence[str] = PR
     for res in out:
         if base is not None:
             for key in [k for k in res.row if k.endswith("residual_sway_rad") or k == "slosh_residual_height_m"]:
-                res.row[key.replace("_rad", "").replace("_m", "") + "_vs_trapezoid"] = res.row[key] / base[key] if base[key] else float("nan")
+                res.row[key.replace("_rad", "").replace("_m", "") + "_vs_trapezoid"] = (
+                    res.row[key] / base[key] if base[key] else float("nan")
+                )
             res.row["move_time_vs_trapezoid"] = res.row["move_time_s"] / base["move_time_s"]
     return out
 
@@ -127,7 +158,7 @@ def plan_moves(scenario: Scenario, axis: str = "x", profiles: Sequence[str] = PR
 def _peak_jerk(d: Any, shaper: Any) -> float | None:
     """Largest jerk of the shaped command [m/s^3]; None for acceleration steps (``j_max`` 0:
     the jerk is unbounded)."""
-    from ..motion.profile import jerk_time, shaped_move
+    from spreadsim.motion.profile import jerk_time, shaped_move
 
     t_jerk = jerk_time(d.a_max, d.j_max)
     if t_jerk <= 0.0:
@@ -141,8 +172,7 @@ def _peak_jerk(d: Any, shaper: Any) -> float | None:
 def sensitivity(scenario: Scenario, axis: str, profiles: Sequence[str], ratios: np.ndarray) -> dict[str, np.ndarray]:
     """Residual vibration of each profile's shaper against ``f / f_design`` (the classic
     sensitivity curve, Singer & Seering 1990), at the design mode's damping."""
-    from ..analytic.shaping import drive_shapers
-    from ..analytic.shaping import design_modes
+    from spreadsim.analytic.shaping import design_modes, drive_shapers
 
     out = {}
     for p in profiles:
@@ -152,12 +182,13 @@ def sensitivity(scenario: Scenario, axis: str, profiles: Sequence[str], ratios: 
     return out
 
 
-def fill_sensitivity(scenario: Scenario, axis: str, profiles: Sequence[str], fills: Sequence[float]) -> dict[str, np.ndarray]:
+def fill_sensitivity(
+    scenario: Scenario, axis: str, profiles: Sequence[str], fills: Sequence[float]
+) -> dict[str, np.ndarray]:
     """Residual of each profile (designed at the scenario's fill) on the sway mode at other
     fill levels (the hopper mass of each fill; the linear rigid5 model)."""
-    from ..hopper import hopper_mass_at_fill
-    from ..analytic.shaping import drive_shapers
-    from ..analytic.shaping import design_modes
+    from spreadsim.analytic.shaping import design_modes, drive_shapers
+    from spreadsim.hopper import hopper_mass_at_fill
 
     out = {}
     for p in profiles:
@@ -165,7 +196,9 @@ def fill_sensitivity(scenario: Scenario, axis: str, profiles: Sequence[str], fil
         shaper = drive_shapers(sc)[axis]
         values = []
         for fill in fills:
-            other = with_values(sc, {"machine.hopper.mass": hopper_mass_at_fill(sc, fill), f"drive.{axis}.shaper_frequency": 0.0})
+            other = with_values(
+                sc, {"machine.hopper.mass": hopper_mass_at_fill(sc, fill), f"drive.{axis}.shaper_frequency": 0.0}
+            )
             _mode, f, zeta = design_modes(other, axis)[0]
             values.append(float(residual_ratio(shaper, f, zeta)))
         out[p] = np.array(values)

@@ -32,15 +32,27 @@ from typing import Any
 
 import numpy as np
 
-from ..artifacts import StageInputs
-from ..checks import fast_changes
-from ..dependencies import record_file
-from ..errors import SpreadsimError
-from ..scenario import Scenario, ScenarioError, with_values
-from ..multibody.flexbody import FlexibleBeam, load_flexible_beam, truncate_beam
+from spreadsim.artifacts import StageInputs
+from spreadsim.checks import fast_changes
+from spreadsim.dependencies import record_file
+from spreadsim.errors import SpreadsimError
+from spreadsim.multibody.flexbody import FlexibleBeam, load_flexible_beam, truncate_beam
+from spreadsim.scenario import Scenario, ScenarioError, with_values
 
-__all__ = ["run_stage", "run_multibody", "multibody_results", "write_multibody", "compare_couplings", "concrete_surface_of", "beams_for", "modal_file_path", "beams_from_fe", "ConcreteLoads",
-           "concrete_loads", "COUPLINGS"]
+__all__ = [
+    "run_stage",
+    "run_multibody",
+    "multibody_results",
+    "write_multibody",
+    "compare_couplings",
+    "concrete_surface_of",
+    "beams_for",
+    "modal_file_path",
+    "beams_from_fe",
+    "ConcreteLoads",
+    "concrete_loads",
+    "COUPLINGS",
+]
 
 COUPLINGS = ("none", "oneway", "twoway", "twoway-cfd")
 
@@ -52,9 +64,9 @@ FIGURE_CAPTIONS = {
     "contacts.png": "Multibody model: normal forces of the four trolley wheels on the beams' rails and of the four cart wheels on the frame rails.",
     "deflection.png": "Multibody model: rail deflection along the span at the worst instant, and the largest deflection over time (paper §8 deformation of the flexible beams).",
     "machine.gif": "Multibody model: the machine in motion -- cart and beams, trolley, hopper swaying on its hanger, the concrete's CFD free surface; "
-                   "the small displacements (beam deflection, trolley and cart bounce) multiplied by the factor printed on the frames, travel and sway true to scale.",
+    "the small displacements (beam deflection, trolley and cart bounce) multiplied by the factor printed on the frames, travel and sway true to scale.",
     "stress.png": "Multibody model: von Mises stress of the most stressed beam at the worst instant (element centroids of the Craig-Bampton stress recovery), "
-                  "side view and the section at the largest stress, with the yield strength.",
+    "side view and the section at the largest stress, with the yield strength.",
 }
 
 
@@ -96,13 +108,19 @@ def beams_for(scenario: Scenario, modal_file: Path | None) -> list[FlexibleBeam]
     if scenario.multibody.beams == "rigid":
         return None
     if modal_file is None:
-        raise SpreadsimError("multibody: flexible beams need a modal file: run the beam stage (spreadsim run), "
-                             "or give --modal-file / multibody.modal_file, or set multibody.beams = 'rigid'")
+        raise SpreadsimError(
+            "multibody: flexible beams need a modal file: run the beam stage (spreadsim run), "
+            "or give --modal-file / multibody.modal_file, or set multibody.beams = 'rigid'"
+        )
     support = scenario.machine.beams.support
     if support == "free_free":
-        raise SpreadsimError("multibody: machine.beams.support = free_free has no supports; use simply_supported or clamped")
+        raise SpreadsimError(
+            "multibody: machine.beams.support = free_free has no supports; use simply_supported or clamped"
+        )
     mb = scenario.multibody
-    fb = truncate_beam(load_flexible_beam(modal_file, support), mb.beam_modes, mb.beam_static_correction, mb.beam_static_tolerance)
+    fb = truncate_beam(
+        load_flexible_beam(modal_file, support), mb.beam_modes, mb.beam_static_correction, mb.beam_static_tolerance
+    )
     return [fb, fb]
 
 
@@ -135,8 +153,10 @@ def _slosh_summary(inputs: StageInputs | None) -> dict[str, Any] | None:
 def _cfd_follows_move(scenario: Scenario, slosh: dict[str, Any]) -> str:
     """``""`` when the slosh run's hopper followed the machine's move, else why not."""
     if slosh.get("loading") != "acceleration":
-        return (f"the CFD run was loaded by {slosh.get('loading', 'an unknown loading')} (slosh.loading), "
-                "not by the machine's move")
+        return (
+            f"the CFD run was loaded by {slosh.get('loading', 'an unknown loading')} (slosh.loading), "
+            "not by the machine's move"
+        )
     return ""
 
 
@@ -144,18 +164,20 @@ def cfd_load_table(scenario: Scenario, loads_csv: Path) -> list[list[float]]:
     """The CFD wall loads as a one-way table: ``loads.csv`` minus the loads of the
     concrete moving rigidly with the hopper (weight and ``-m a`` of the applied hopper
     acceleration), which the multibody hopper mass already carries."""
-    from ..slosh.loading import trapezoid_acceleration
-    from ..slosh.loads import read_loads
+    from spreadsim.slosh.loading import trapezoid_acceleration
+    from spreadsim.slosh.loads import read_loads
 
     table = read_loads(loads_csv)
     fd, _ = table.dynamic()
     if scenario.slosh.acceleration_table:
         acc = np.asarray(scenario.slosh.acceleration_table, dtype=float)
     else:
-        from ..analytic.shaping import drive_shapers
+        from spreadsim.analytic.shaping import drive_shapers
 
         d = scenario.drive.x
-        acc = trapezoid_acceleration(d.distance, d.v_max, d.a_max, d.start_time, float(table.t[-1]), drive_shapers(scenario)["x"], d.j_max)
+        acc = trapezoid_acceleration(
+            d.distance, d.v_max, d.a_max, d.start_time, float(table.t[-1]), drive_shapers(scenario)["x"], d.j_max
+        )
     mass = -table.static[1] / scenario.environment.gravity  # F_z at rest = -m g
     ax = np.interp(table.t, acc[:, 0], acc[:, 1], left=0.0, right=0.0)
     az = np.interp(table.t, acc[:, 0], acc[:, 2], left=0.0, right=0.0)
@@ -176,19 +198,36 @@ def concrete_loads(scenario: Scenario, inputs: StageInputs | None) -> ConcreteLo
     """
     slosh = _slosh_summary(inputs)
     has_loads = inputs is not None and inputs.has("slosh.loads")
-    reason = "no CFD loads (the slosh stage did not run)" if not has_loads else ("" if slosh is None else _cfd_follows_move(scenario, slosh))
+    reason = (
+        "no CFD loads (the slosh stage did not run)"
+        if not has_loads
+        else ("" if slosh is None else _cfd_follows_move(scenario, slosh))
+    )
     if has_loads and not reason:
         loads = inputs.get("slosh.loads")  # type: ignore[union-attr]
         assert loads is not None
-        what = f"{slosh.get('mesh_cells', '?')} cells, {slosh.get('t_end_s', '?')} s" if slosh else inputs.origin("slosh.loads")  # type: ignore[union-attr]
-        return ConcreteLoads(cfd_load_table(scenario, loads), "cfd",
-                             f"CFD wall loads ({loads.name}, {what}), the concrete's rigid motion removed; zero after the CFD record")
+        what = (
+            f"{slosh.get('mesh_cells', '?')} cells, {slosh.get('t_end_s', '?')} s"
+            if slosh
+            else inputs.origin("slosh.loads")
+        )  # type: ignore[union-attr]
+        return ConcreteLoads(
+            cfd_load_table(scenario, loads),
+            "cfd",
+            f"CFD wall loads ({loads.name}, {what}), the concrete's rigid motion removed; zero after the CFD record",
+        )
     if scenario.excitation.hopper_force_table:
-        return ConcreteLoads([list(map(float, r)) for r in scenario.excitation.hopper_force_table], "table",
-                             "excitation.hopper_force_table")
-    return ConcreteLoads(None, "equivalent",
-                         "equivalent spring-mass slosh model driven by the hopper acceleration of an "
-                         f"uncoupled run (CFD loads not used: {reason})")
+        return ConcreteLoads(
+            [list(map(float, r)) for r in scenario.excitation.hopper_force_table],
+            "table",
+            "excitation.hopper_force_table",
+        )
+    return ConcreteLoads(
+        None,
+        "equivalent",
+        "equivalent spring-mass slosh model driven by the hopper acceleration of an "
+        f"uncoupled run (CFD loads not used: {reason})",
+    )
 
 
 def equivalent_slosh(scenario: Scenario, inputs: StageInputs | None) -> tuple[Any, dict[str, Any]]:
@@ -198,8 +237,8 @@ def equivalent_slosh(scenario: Scenario, inputs: StageInputs | None) -> tuple[An
     and usable for this hopper; else potential theory with ``slosh.rom_damping_ratio``,
     the reason given (``{"source": ..., "reason": ...}``).
     """
-    from ..slosh.calibrate import CalibratedSloshModel
-    from ..slosh.equivalent import EquivalentSloshModel
+    from spreadsim.slosh.calibrate import CalibratedSloshModel
+    from spreadsim.slosh.equivalent import EquivalentSloshModel
 
     path = inputs.get("slosh.slosh_model") if inputs is not None else None
     if path is None:
@@ -207,7 +246,11 @@ def equivalent_slosh(scenario: Scenario, inputs: StageInputs | None) -> tuple[An
     else:
         calibration = CalibratedSloshModel.from_json(path)
         try:
-            return EquivalentSloshModel.from_calibration(calibration, scenario), {"source": "CFD calibration", "file": str(path), "reason": None}
+            return EquivalentSloshModel.from_calibration(calibration, scenario), {
+                "source": "CFD calibration",
+                "file": str(path),
+                "reason": None,
+            }
         except ValueError as exc:
             reason = str(exc)
     fallback = f"potential theory, damping slosh.rom_damping_ratio = {scenario.slosh.rom_damping_ratio:g}"
@@ -215,8 +258,15 @@ def equivalent_slosh(scenario: Scenario, inputs: StageInputs | None) -> tuple[An
 
 
 # --------------------------------------------------------------------------- running
-def run_multibody(scenario: Scenario, folder: Path, coupling: str = "none", fast: bool = False, plots: bool = True,
-                  inputs: StageInputs | None = None, say: Callable[[str], None] = print) -> dict[str, Any]:
+def run_multibody(
+    scenario: Scenario,
+    folder: Path,
+    coupling: str = "none",
+    fast: bool = False,
+    plots: bool = True,
+    inputs: StageInputs | None = None,
+    say: Callable[[str], None] = print,
+) -> dict[str, Any]:
     """Run the multibody model with ``coupling`` and write results, figures and VTU files
     into ``folder`` (:func:`multibody_results`, then :func:`write_multibody`)."""
     t0 = time.perf_counter()
@@ -229,9 +279,15 @@ def run_multibody(scenario: Scenario, folder: Path, coupling: str = "none", fast
 FAST_OUTPUT_DT = 0.02
 
 
-def multibody_results(scenario: Scenario, folder: Path, coupling: str = "none", fast: bool = False,
-                      inputs: StageInputs | None = None, say: Callable[[str], None] = print,
-                      flex: list[FlexibleBeam] | None = None) -> tuple[Any, list[FlexibleBeam] | None]:
+def multibody_results(
+    scenario: Scenario,
+    folder: Path,
+    coupling: str = "none",
+    fast: bool = False,
+    inputs: StageInputs | None = None,
+    say: Callable[[str], None] = print,
+    flex: list[FlexibleBeam] | None = None,
+) -> tuple[Any, list[FlexibleBeam] | None]:
     """The multibody run with ``coupling`` and its flexible beams.
 
     ``inputs`` holds the artifacts it may use (``beam.modal_file``, ``slosh.loads``,
@@ -246,7 +302,9 @@ def multibody_results(scenario: Scenario, folder: Path, coupling: str = "none", 
         # only the CFD co-simulation, which restarts interFoam every macro-step, is cut short
         sim = scenario.simulation
         t_end = min(sim.t_end, 5.0) if coupling == "twoway-cfd" else sim.t_end
-        scenario = with_values(scenario, {"simulation.t_end": t_end, "simulation.output_dt": max(sim.output_dt, FAST_OUTPUT_DT)})
+        scenario = with_values(
+            scenario, {"simulation.t_end": t_end, "simulation.output_dt": max(sim.output_dt, FAST_OUTPUT_DT)}
+        )
     modal = modal_file_path(scenario, inputs)
     if flex is None:
         if modal is None and scenario.multibody.beams == "flexible":
@@ -259,9 +317,12 @@ def multibody_results(scenario: Scenario, folder: Path, coupling: str = "none", 
         from .cosim import cosimulate_cfd
 
         results = cosimulate_cfd(scenario, flex, workdir=folder / "cosim_cfd", fast=fast)
-        loads_info = {"concrete_loads_source": "cfd", "concrete_loads": "two-way co-simulation with the CFD (interFoam restarted per macro-step)"}
+        loads_info = {
+            "concrete_loads_source": "cfd",
+            "concrete_loads": "two-way co-simulation with the CFD (interFoam restarted per macro-step)",
+        }
     else:
-        from ..multibody.simulate import simulate_multibody, table_force
+        from spreadsim.multibody.simulate import simulate_multibody, table_force
 
         if coupling == "oneway":
             loads = concrete_loads(scenario, inputs)
@@ -271,7 +332,9 @@ def multibody_results(scenario: Scenario, folder: Path, coupling: str = "none", 
                 from .cosim import rom_force_table
 
                 model, source = equivalent_slosh(scenario, inputs)
-                say(f"multibody: uncoupled run for the hopper acceleration that drives the equivalent slosh model ({source['source']})")
+                say(
+                    f"multibody: uncoupled run for the hopper acceleration that drives the equivalent slosh model ({source['source']})"
+                )
                 free = simulate_multibody(scenario, flex)
                 table = rom_force_table(scenario, free.dataset, slosh=model)
                 loads_info["slosh_model"] = source
@@ -281,15 +344,24 @@ def multibody_results(scenario: Scenario, folder: Path, coupling: str = "none", 
             loads_info["peak_concrete_load_x_N"] = float(np.max(np.abs(np.asarray(table)[:, 1]))) if table else 0.0
         else:
             results = simulate_multibody(scenario, flex, coupling="none")
-            loads_info = {"concrete_loads_source": "none", "concrete_loads": "none: the concrete rides rigidly in the hopper mass"}
+            loads_info = {
+                "concrete_loads_source": "none",
+                "concrete_loads": "none: the concrete rides rigidly in the hopper mass",
+            }
     results.summary.update(loads_info)
     if modal is not None:
         results.summary["modal_file"] = str(modal)
     return results, flex
 
 
-def write_multibody(results: Any, flex: list[FlexibleBeam] | None, folder: Path, scenario: Scenario, plots: bool = True,
-                    surface: Any = None) -> dict[str, Any]:
+def write_multibody(
+    results: Any,
+    flex: list[FlexibleBeam] | None,
+    folder: Path,
+    scenario: Scenario,
+    plots: bool = True,
+    surface: Any = None,
+) -> dict[str, Any]:
     """Write a multibody run's ``timeseries.nc``, ``summary.json`` and (``plots``) its
     figures, the animation of the machine and the VTU files into ``folder``; returns the
     summary (a ``wall_time_s`` of the run gets the time of the figures added).
@@ -297,7 +369,7 @@ def write_multibody(results: Any, flex: list[FlexibleBeam] | None, folder: Path,
     (:func:`concrete_surface_of`), or None."""
     t0 = time.perf_counter()
     if plots:
-        from ..plot.multibody import plot_multibody, write_machine_outputs
+        from spreadsim.plot.multibody import plot_multibody, write_machine_outputs
 
         paths = plot_multibody(results.dataset, folder)
         machine = write_machine_outputs(scenario, results.dataset, flex, folder, surface)
@@ -317,24 +389,29 @@ def concrete_surface_of(scenario: Scenario, inputs: StageInputs | None) -> Any:
     path = inputs.get("slosh.netcdf") if inputs is not None else None
     if path is None:
         return None
-    from ..multibody.scene import concrete_surface
+    from spreadsim.multibody.scene import concrete_surface
 
     summary = inputs.get("slosh.summary")  # type: ignore[union-attr]
     return concrete_surface(path, scenario.machine.hopper.geometry.fill_height, summary)
 
 
-def _twoway_in_model(scenario: Scenario, flex: list[FlexibleBeam] | None, inputs: StageInputs | None) -> tuple[Any, dict[str, Any]]:
+def _twoway_in_model(
+    scenario: Scenario, flex: list[FlexibleBeam] | None, inputs: StageInputs | None
+) -> tuple[Any, dict[str, Any]]:
     """The multibody model with the equivalent slosh model's modes as bodies on the hopper
     (exact two-way coupling, no co-simulation)."""
-    from ..multibody.simulate import simulate_multibody
+    from spreadsim.multibody.simulate import simulate_multibody
 
     model, source = equivalent_slosh(scenario, inputs)
     results = simulate_multibody(scenario, flex, slosh=model)
     results.summary["coupling"] = "twoway"
     results.dataset.attrs["coupling"] = "twoway"
-    info = {"concrete_loads_source": "equivalent", "slosh_model": source,
-            "concrete_loads": f"the equivalent slosh model's {len(model.modes)} modes as bodies on the hopper, coupled exactly; "
-                              f"slosh model: {_source_text(source)}"}
+    info = {
+        "concrete_loads_source": "equivalent",
+        "slosh_model": source,
+        "concrete_loads": f"the equivalent slosh model's {len(model.modes)} modes as bodies on the hopper, coupled exactly; "
+        f"slosh model: {_source_text(source)}",
+    }
     return results, info
 
 
@@ -343,8 +420,14 @@ def _source_text(source: dict[str, Any]) -> str:
 
 
 #: summary keys compared between the one-way and the two-way run [unit]
-COMPARED = {"peak_theta_x_rad": "rad", "peak_hopper_sway_m": "m", "max_beam_deflection_m": "m", "max_stress_Pa": "Pa",
-            "max_cart_wheel_force_N": "N", "min_wheel_force_N": "N"}
+COMPARED = {
+    "peak_theta_x_rad": "rad",
+    "peak_hopper_sway_m": "m",
+    "max_beam_deflection_m": "m",
+    "max_stress_Pa": "Pa",
+    "max_cart_wheel_force_N": "N",
+    "min_wheel_force_N": "N",
+}
 
 
 def compare_couplings(oneway: Any, twoway: Any) -> dict[str, Any]:
@@ -356,15 +439,22 @@ def compare_couplings(oneway: Any, twoway: Any) -> dict[str, Any]:
         a, b = oneway.summary.get(key), twoway.summary.get(key)
         if a is None or b is None:
             continue
-        rows[key] = {"oneway": float(a), "twoway": float(b), "unit": unit,
-                     "difference_rel": float((a - b) / b) if b else None}
+        rows[key] = {
+            "oneway": float(a),
+            "twoway": float(b),
+            "unit": unit,
+            "difference_rel": float((a - b) / b) if b else None,
+        }
     t1, t2 = oneway.dataset["t"].values, twoway.dataset["t"].values
     th1 = np.interp(t2, t1, oneway.dataset["theta_x"].values)
     th2 = twoway.dataset["theta_x"].values
     peak = float(np.abs(th2).max())
-    return {"quantities": rows, "max_sway_difference_rel": float(np.abs(th1 - th2).max() / peak) if peak else None,
-            "note": "one-way: the concrete loads of the paper's route applied to the hopper, the hopper's response not fed "
-                    "back; two-way: the calibrated slosh model's modes as bodies on the hopper"}
+    return {
+        "quantities": rows,
+        "max_sway_difference_rel": float(np.abs(th1 - th2).max() / peak) if peak else None,
+        "note": "one-way: the concrete loads of the paper's route applied to the hopper, the hopper's response not fed "
+        "back; two-way: the calibrated slosh model's modes as bodies on the hopper",
+    }
 
 
 def _check_load_table(table: list[list[float]]) -> None:
@@ -389,13 +479,23 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
     (folder / "twoway").mkdir()
     write_multibody(two, flex, folder / "twoway", scenario, plots=False)
     one.summary["oneway_vs_twoway"] = compare_couplings(one, two)
-    one.summary["twoway"] = {k: two.summary[k] for k in ("concrete_loads", "slosh_model", "real_time_factor") if k in two.summary}
+    one.summary["twoway"] = {
+        k: two.summary[k] for k in ("concrete_loads", "slosh_model", "real_time_factor") if k in two.summary
+    }
     if options.fast:
         sim = scenario.simulation
-        one.summary["fast_changes"] = fast_changes({"simulation.output_dt": (sim.output_dt, max(sim.output_dt, FAST_OUTPUT_DT))})
+        one.summary["fast_changes"] = fast_changes(
+            {"simulation.output_dt": (sim.output_dt, max(sim.output_dt, FAST_OUTPUT_DT))}
+        )
     for name, run in (("one-way", one), ("two-way", two)):
         logging.getLogger(__name__).info(
-            "multibody %s: %s steps of %g s to t = %g s, %s ODE2 coordinates, %.3g × real time; concrete loads: %s", name,
-            run.summary.get("n_steps"), run.summary.get("time_step_s"), run.summary.get("t_end_s"), run.summary.get("n_ode2"),
-            run.summary.get("real_time_factor") or float("nan"), run.summary.get("concrete_loads"))
+            "multibody %s: %s steps of %g s to t = %g s, %s ODE2 coordinates, %.3g × real time; concrete loads: %s",
+            name,
+            run.summary.get("n_steps"),
+            run.summary.get("time_step_s"),
+            run.summary.get("t_end_s"),
+            run.summary.get("n_ode2"),
+            run.summary.get("real_time_factor") or float("nan"),
+            run.summary.get("concrete_loads"),
+        )
     return write_multibody(one, flex, folder, scenario, surface=concrete_surface_of(scenario, options.inputs))

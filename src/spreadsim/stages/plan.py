@@ -16,21 +16,26 @@ FIGURE_CAPTIONS = {
 }
 
 
-def write_plan(scenario: Any, axis: str, profiles: list[str], checks: list[str], folder: Path, say: Any = None,
-               plots: bool = True) -> dict[str, Any]:
+def write_plan(
+    scenario: Any, axis: str, profiles: list[str], checks: list[str], folder: Path, say: Any = None, plots: bool = True
+) -> dict[str, Any]:
     """Run :func:`~spreadsim.stages.move_plan.plan_moves` and write ``profiles.csv`` (the rows'
     keys with their unit: :func:`profile_column`) and (``plots``) the figures into ``folder``; returns
     the summary (``profiles`` rows, ``checked_on``: the models ``checks`` the moves ran on, ``figures``)."""
     import numpy as np
 
-    from ..plot.plan import plot_plan
-    from ..results import write_csv
+    from spreadsim.plot.plan import plot_plan
+    from spreadsim.results import write_csv
+
     from .move_plan import fill_sensitivity, plan_moves, sensitivity
 
     results = plan_moves(scenario, axis, profiles, checks, folder, say=say or (lambda _m: None))
     rows = [r.row for r in results]
     columns = list(dict.fromkeys(k for row in rows for k in row))
-    write_csv(folder / "profiles.csv", {profile_column(k): np.array([row.get(k) for row in rows], dtype=object) for k in columns})
+    write_csv(
+        folder / "profiles.csv",
+        {profile_column(k): np.array([row.get(k) for row in rows], dtype=object) for k in columns},
+    )
     figures = []
     if plots:
         ratios = np.linspace(0.5, 1.5, 201)
@@ -38,15 +43,19 @@ def write_plan(scenario: Any, axis: str, profiles: list[str], checks: list[str],
         fills = scenario.vibration.fill_levels
         fill = fill_sensitivity(scenario, axis, [p for p in profiles if p != "trapezoid"], fills) if fills else None
         figures = plot_plan(results, sens, ratios, fill, fills, axis, folder)
-    return {"axis": axis, "profiles": rows, "checked_on": checks,
-            "figures": {p.name: FIGURE_CAPTIONS[p.name] for p in figures if p.name in FIGURE_CAPTIONS}}
+    return {
+        "axis": axis,
+        "profiles": rows,
+        "checked_on": checks,
+        "figures": {p.name: FIGURE_CAPTIONS[p.name] for p in figures if p.name in FIGURE_CAPTIONS},
+    }
 
 
 def profile_column(key: str) -> str:
     """The ``profiles.csv`` column of a plan row's key: the key where it ends in its unit,
     else the key with its unit (``peak_jerk_m_s3`` -> ``peak_jerk_m/s3``, counts and
     ratios ``_1``)."""
-    from ..results import csv_column_unit
+    from spreadsim.results import csv_column_unit
 
     if key == "peak_jerk_m_s3":
         return "peak_jerk_m/s3"

@@ -8,14 +8,15 @@ import time
 from pathlib import Path
 from typing import Any
 
-from ..checks import fast_changes
-from ..scenario import Scenario
-from ..artifacts import ProgressCallback, StageOptions
-from ..slosh.case import SloshCase
+from spreadsim.artifacts import ProgressCallback, StageOptions
+from spreadsim.checks import fast_changes
+from spreadsim.scenario import Scenario
+from spreadsim.slosh.case import SloshCase
+from spreadsim.slosh.checks import slosh_checks
+from spreadsim.slosh.solve import solve
+
 from .slosh_case import case_from_scenario
-from ..slosh.checks import slosh_checks
 from .slosh_outputs import write_outputs
-from ..slosh.solve import solve
 
 __all__ = ["run_stage", "run_case", "progress_printer", "log_solver_summary"]
 
@@ -72,18 +73,22 @@ def check_cfd_result(summary: dict[str, Any], max_courant: float, max_volume_cha
     """
     import math
 
-    from ..errors import SpreadsimError
+    from spreadsim.errors import SpreadsimError
 
     change = summary.get("volume_change_max_rel")
     if change is None or not math.isfinite(change):
         raise SpreadsimError("slosh: the concrete volume of the CFD run is not finite: the run diverged")
     if change > max_volume_change:
-        raise SpreadsimError(f"slosh: the concrete volume changed by {100 * change:.3g} % (more than slosh.max_volume_change = "
-                             f"{100 * max_volume_change:g} %): not a result; lower slosh.max_courant or slosh.max_time_step")
+        raise SpreadsimError(
+            f"slosh: the concrete volume changed by {100 * change:.3g} % (more than slosh.max_volume_change = "
+            f"{100 * max_volume_change:g} %): not a result; lower slosh.max_courant or slosh.max_time_step"
+        )
     courant = summary.get("max_courant")
     if courant is not None and math.isfinite(courant) and courant > COURANT_BLOWUP * max_courant:
-        raise SpreadsimError(f"slosh: the Courant number reached {courant:.3g} (limit slosh.max_courant = {max_courant:g}): the "
-                             "time step could not follow the flow; lower slosh.max_time_step")
+        raise SpreadsimError(
+            f"slosh: the Courant number reached {courant:.3g} (limit slosh.max_courant = {max_courant:g}): the "
+            "time step could not follow the flow; lower slosh.max_time_step"
+        )
     for key in ("peak_height_m", "max_force_x_N"):
         value = summary.get(key)
         if value is None or not math.isfinite(value):
@@ -94,21 +99,39 @@ def log_solver_summary(result: Any, summary: dict[str, Any]) -> None:
     """Log (INFO, into the stage log of ``spreadsim run``) what the solver did: time
     steps, Courant number, volume, wall time, and the solver log's last time step."""
     run = getattr(result, "run", None)
-    log.info("slosh: interFoam reached t = %.4g s in %s time steps on %s cells (%s rank(s)); largest Courant number %.3g, "
-             "largest volume change %.3g (relative); solver %.1f s wall",
-             float(result.t[-1]) if len(result.t) else float("nan"), summary.get("time_steps"), summary.get("mesh_cells"),
-             summary.get("n_procs"), float(summary.get("max_courant") or float("nan")),
-             float(summary.get("volume_change_max_rel") or float("nan")), float((summary.get("timing_s") or {}).get("solver", float("nan"))))
+    log.info(
+        "slosh: interFoam reached t = %.4g s in %s time steps on %s cells (%s rank(s)); largest Courant number %.3g, "
+        "largest volume change %.3g (relative); solver %.1f s wall",
+        float(result.t[-1]) if len(result.t) else float("nan"),
+        summary.get("time_steps"),
+        summary.get("mesh_cells"),
+        summary.get("n_procs"),
+        float(summary.get("max_courant") or float("nan")),
+        float(summary.get("volume_change_max_rel") or float("nan")),
+        float((summary.get("timing_s") or {}).get("solver", float("nan"))),
+    )
     if run is not None and run.log and Path(run.log).is_file():
-        from ..slosh.run import log_tail
+        from spreadsim.slosh.run import log_tail
 
         tail = log_tail(Path(run.log), 40).splitlines()
         start = max((i for i, line in enumerate(tail) if line.startswith("Time =")), default=0)
-        log.info("slosh: last time step of the solver log %s:\n%s", Path(*Path(run.log).parts[-2:]), "\n".join("    " + line for line in tail[start:]))
+        log.info(
+            "slosh: last time step of the solver log %s:\n%s",
+            Path(*Path(run.log).parts[-2:]),
+            "\n".join("    " + line for line in tail[start:]),
+        )
 
 
-def run_case(case: SloshCase, folder: Path, progress: ProgressCallback | None = None, depth: float = 1.0,
-             figures: bool = True, vtk: bool = True, max_volume_change: float = 0.01, scenario: Scenario | None = None) -> dict[str, Any]:
+def run_case(
+    case: SloshCase,
+    folder: Path,
+    progress: ProgressCallback | None = None,
+    depth: float = 1.0,
+    figures: bool = True,
+    vtk: bool = True,
+    max_volume_change: float = 0.01,
+    scenario: Scenario | None = None,
+) -> dict[str, Any]:
     """Solve ``case`` with its OpenFOAM case in ``folder/case`` and write the result files.
 
     ``progress``: called as ``progress(t, case.t_end, "s simulated")`` after each solver
@@ -136,12 +159,21 @@ def run_stage(scenario: Scenario, folder: Path, options: StageOptions) -> dict[s
     """Stage entry point for ``spreadsim run`` (``options.fast``: a third of the cells each way,
     at most :data:`~spreadsim.stages.slosh_case.FAST_T_END`, the values changed in ``fast_changes``)."""
     case = case_from_scenario(scenario, fast=options.fast)
-    summary = run_case(case, Path(folder), progress=options.on_progress, depth=scenario.machine.hopper.geometry.depth,
-                       max_volume_change=scenario.slosh.max_volume_change, scenario=scenario)
+    summary = run_case(
+        case,
+        Path(folder),
+        progress=options.on_progress,
+        depth=scenario.machine.hopper.geometry.depth,
+        max_volume_change=scenario.slosh.max_volume_change,
+        scenario=scenario,
+    )
     if options.fast:
         sl = scenario.slosh
-        pairs: dict[str, tuple[Any, Any]] = {"slosh.cells_x": (sl.cells_x, case.mesh.cells_x), "slosh.cells_z": (sl.cells_z, case.mesh.cells_z),
-                                             "slosh.t_end": (sl.t_end, case.t_end)}
+        pairs: dict[str, tuple[Any, Any]] = {
+            "slosh.cells_x": (sl.cells_x, case.mesh.cells_x),
+            "slosh.cells_z": (sl.cells_z, case.mesh.cells_z),
+            "slosh.t_end": (sl.t_end, case.t_end),
+        }
         if case.mesh.depth is not None and sl.cells_y:
             pairs["slosh.cells_y"] = (sl.cells_y, case.mesh.cells_y)
         summary["fast_changes"] = fast_changes(pairs)

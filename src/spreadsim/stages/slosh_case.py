@@ -9,37 +9,49 @@ from typing import Any
 
 import numpy as np
 
-from ..analytic.shaping import drive_shapers
-from ..scenario import ScenarioError
-from ..slosh.case import SloshCase, auto_procs
-from ..slosh.loading import swaying_hopper_frame, trapezoid_acceleration
-from ..slosh.mesh import ColumnMesh, HopperSection
-from ..slosh.rheology import rheology_from_concrete
+from spreadsim.analytic.shaping import drive_shapers
+from spreadsim.scenario import ScenarioError
+from spreadsim.slosh.case import SloshCase, auto_procs
+from spreadsim.slosh.loading import swaying_hopper_frame, trapezoid_acceleration
+from spreadsim.slosh.mesh import ColumnMesh, HopperSection
+from spreadsim.slosh.rheology import rheology_from_concrete
 
 __all__ = ["case_from_scenario", "acceleration_from_simulation", "FAST_T_END"]
 
 log = logging.getLogger(__name__)
 
 
-def acceleration_from_simulation(scenario: Any, t_end: float, centroid_height: float, width: float,
-                                 model: str = "rigid5") -> tuple[np.ndarray, np.ndarray]:
+def acceleration_from_simulation(
+    scenario: Any, t_end: float, centroid_height: float, width: float, model: str = "rigid5"
+) -> tuple[np.ndarray, np.ndarray]:
     """Tables of :func:`swaying_hopper_frame` from a spreadsim simulation of the scenario's move.
 
     Runs the analytic ``model`` (servo drive, hanger sway) and takes its hopper
     acceleration, sway angle and rates up to ``t_end``: the CFD then sees the trolley's
     real start and stop instead of the ideal trapezoid.
     """
-    from ..analytic.simulation import simulate
+    from spreadsim.analytic.simulation import simulate
 
     ds = simulate(model, scenario).dataset
     t = ds["t"].values
     sel = t <= t_end + 1e-9
     if not sel.any() or t[sel][-1] < t_end - 1e-6:
-        raise ScenarioError("simulation.t_end", f"must be >= slosh.t_end = {t_end:g} s for slosh.loading = 'simulation'")
+        raise ScenarioError(
+            "simulation.t_end", f"must be >= slosh.t_end = {t_end:g} s for slosh.loading = 'simulation'"
+        )
     th, thd = ds["theta_x"].values, ds["theta_x_dot"].values
     thdd = np.gradient(thd, t)
-    return swaying_hopper_frame(t[sel], ds["hopper_ax"].values[sel], ds["hopper_az"].values[sel], th[sel], thd[sel],
-                                thdd[sel], width, centroid_height, scenario.environment.gravity)
+    return swaying_hopper_frame(
+        t[sel],
+        ds["hopper_ax"].values[sel],
+        ds["hopper_az"].values[sel],
+        th[sel],
+        thd[sel],
+        thdd[sel],
+        width,
+        centroid_height,
+        scenario.environment.gravity,
+    )
 
 
 #: simulated time of a ``--fast`` run [s]: long enough for the first slosh mode of the paper's
@@ -68,16 +80,23 @@ def case_from_scenario(scenario: Any, fast: bool = False) -> SloshCase:
     sl = scenario.slosh
     three_d = getattr(sl, "dimension", "2d") == "3d"
     if three_d and geo.shape != "rectangular":
-        raise ScenarioError("slosh.dimension", "the 3D box is rectangular only; run the funnel as a 2D section "
-                            "(slosh.dimension = '2d')")
+        raise ScenarioError(
+            "slosh.dimension", "the 3D box is rectangular only; run the funnel as a 2D section (slosh.dimension = '2d')"
+        )
     section = HopperSection(
-        width=geo.width, height=geo.height, fill_height=geo.fill_height, shape=geo.shape,
+        width=geo.width,
+        height=geo.height,
+        fill_height=geo.fill_height,
+        shape=geo.shape,
         outlet_width=geo.outlet_width if geo.shape == "funnel" else 0.0,
         funnel_height=geo.funnel_height if geo.shape == "funnel" else 0.0,
     )
     if scenario.concrete.density < 10.0 * sl.air_density:
-        raise ScenarioError("concrete.density", f"{scenario.concrete.density:g} kg/m^3 is not ten times the air's "
-                            f"{sl.air_density:g} kg/m^3 (slosh.air_density): the CFD needs a liquid that is heavier than its air")
+        raise ScenarioError(
+            "concrete.density",
+            f"{scenario.concrete.density:g} kg/m^3 is not ten times the air's "
+            f"{sl.air_density:g} kg/m^3 (slosh.air_density): the CFD needs a liquid that is heavier than its air",
+        )
     nx, nz, t_end = sl.cells_x, sl.cells_z, sl.t_end
     ny = getattr(sl, "cells_y", 0)
     if fast:
@@ -98,13 +117,16 @@ def case_from_scenario(scenario: Any, fast: bool = False) -> SloshCase:
     if sl.loading == "initial_velocity":
         u0 = sl.initial_velocity
     elif sl.loading == "simulation":
-        acc_rows, rot_rows = acceleration_from_simulation(scenario, t_end, centroid_height=0.5 * geo.fill_height,
-                                                          width=geo.width)
+        acc_rows, rot_rows = acceleration_from_simulation(
+            scenario, t_end, centroid_height=0.5 * geo.fill_height, width=geo.width
+        )
         accel = tuple(tuple(float(v) for v in r) for r in acc_rows)  # type: ignore[misc]
         rotation = tuple(tuple(float(v) for v in r) for r in rot_rows)  # type: ignore[misc]
         if three_d:
-            log.warning("slosh: 3D box with loading = 'simulation': the swaying-hopper frame is planar (XZ); "
-                        "no Y body force is applied")
+            log.warning(
+                "slosh: 3D box with loading = 'simulation': the swaying-hopper frame is planar (XZ); "
+                "no Y body force is applied"
+            )
     else:
         if sl.acceleration_table:
             table = np.array(sl.acceleration_table, dtype=float)
@@ -119,15 +141,29 @@ def case_from_scenario(scenario: Any, fast: bool = False) -> SloshCase:
             if table_y:
                 accel_y = tuple((float(r[0]), float(r[1])) for r in table_y)
             elif dy.mode == "velocity" and dy.distance != 0.0:
-                ty = trapezoid_acceleration(dy.distance, dy.v_max, dy.a_max, dy.start_time, t_end, shapers["y"], dy.j_max)
+                ty = trapezoid_acceleration(
+                    dy.distance, dy.v_max, dy.a_max, dy.start_time, t_end, shapers["y"], dy.j_max
+                )
                 accel_y = tuple((float(r[0]), float(r[1])) for r in ty)
     n_procs = sl.n_procs or auto_procs(mesh.n_cells)
     case = SloshCase(
-        mesh=mesh, rheology=rheology_from_concrete(scenario.concrete), gravity=scenario.environment.gravity,
-        initial_velocity=u0, acceleration=accel, acceleration_y=accel_y, rotation=rotation, t_end=t_end,
+        mesh=mesh,
+        rheology=rheology_from_concrete(scenario.concrete),
+        gravity=scenario.environment.gravity,
+        initial_velocity=u0,
+        acceleration=accel,
+        acceleration_y=accel_y,
+        rotation=rotation,
+        t_end=t_end,
         write_interval=min(sl.write_interval, t_end),
-        sample_interval=sl.sample_interval, max_courant=sl.max_courant, max_time_step=sl.max_time_step, wall=sl.wall,
-        observation_offset=sl.observation_offset, air_density=sl.air_density, air_viscosity=sl.air_viscosity,
-        surface_tension=sl.surface_tension, n_procs=n_procs,
+        sample_interval=sl.sample_interval,
+        max_courant=sl.max_courant,
+        max_time_step=sl.max_time_step,
+        wall=sl.wall,
+        observation_offset=sl.observation_offset,
+        air_density=sl.air_density,
+        air_viscosity=sl.air_viscosity,
+        surface_tension=sl.surface_tension,
+        n_procs=n_procs,
     )
     return case

@@ -28,13 +28,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..results import write_csv, write_netcdf
-from ..slosh.loads import LoadTable, write_loads
-from ..slosh.result import SloshResult
-from ..slosh.run import run_utility
+from spreadsim.results import write_csv, write_netcdf
+from spreadsim.slosh.loads import LoadTable, write_loads
+from spreadsim.slosh.result import SloshResult
+from spreadsim.slosh.run import run_utility
 
 if TYPE_CHECKING:
-    from ..scenario import Scenario
+    from spreadsim.scenario import Scenario
 
 __all__ = ["write_outputs", "load_table"]
 
@@ -54,13 +54,25 @@ def load_table(result: SloshResult) -> LoadTable:
     x_c = 0.5 * c.section.width
     weight = -rho * g * volume0
     static = (0.0, weight, -(x_c - xr) * weight)
-    return LoadTable(t=result.t_forces, force=result.force * tot, moment=result.moment[:, 1] * tot,
-                     static=static, reference_point=(xr, zr), depth=result.depth,
-                     model="2d" if result.per_unit_depth else "3d")
+    return LoadTable(
+        t=result.t_forces,
+        force=result.force * tot,
+        moment=result.moment[:, 1] * tot,
+        static=static,
+        reference_point=(xr, zr),
+        depth=result.depth,
+        model="2d" if result.per_unit_depth else "3d",
+    )
 
 
-def write_outputs(result: SloshResult, folder: str | Path, case_dir: Path | None = None,
-                  figures: bool = True, vtk: bool = True, scenario: Scenario | None = None) -> dict[str, str]:
+def write_outputs(
+    result: SloshResult,
+    folder: str | Path,
+    case_dir: Path | None = None,
+    figures: bool = True,
+    vtk: bool = True,
+    scenario: Scenario | None = None,
+) -> dict[str, str]:
     """Write the result files into ``folder``; returns name -> relative path.
 
     ``scenario``: the scenario of the run (its hash and name go into ``slosh.nc``).
@@ -73,20 +85,34 @@ def write_outputs(result: SloshResult, folder: str | Path, case_dir: Path | None
     write_loads(out / "loads.csv", load_table(result))
     files["loads"] = "loads.csv"
     zs = result.z_pressure
-    write_csv(out / "wall_pressure.csv", {"t_s": result.t_pressure, **{f"p_left_z{z:.3f}_Pa": result.p_left[:, j] for j, z in enumerate(zs)},
-                                          **{f"p_right_z{z:.3f}_Pa": result.p_right[:, j] for j, z in enumerate(zs)}}, fmt="%.7g")
+    write_csv(
+        out / "wall_pressure.csv",
+        {
+            "t_s": result.t_pressure,
+            **{f"p_left_z{z:.3f}_Pa": result.p_left[:, j] for j, z in enumerate(zs)},
+            **{f"p_right_z{z:.3f}_Pa": result.p_right[:, j] for j, z in enumerate(zs)},
+        },
+        fmt="%.7g",
+    )
     files["wall_pressure"] = "wall_pressure.csv"
     v0 = result.volume[0]
     vol_col = "area_m2" if result.per_unit_depth else "volume_m3"
-    write_csv(out / "volume.csv", {"t_s": result.t_volume, vol_col: result.volume, "change_1": (result.volume - v0) / v0})
+    write_csv(
+        out / "volume.csv", {"t_s": result.t_volume, vol_col: result.volume, "change_1": (result.volume - v0) / v0}
+    )
     files["volume"] = "volume.csv"
-    write_netcdf(result.to_xarray(), out / "slosh.nc", command="slosh", scenario=scenario,
-                 title="spreadsim slosh CFD (OpenFOAM interFoam)")
+    write_netcdf(
+        result.to_xarray(),
+        out / "slosh.nc",
+        command="slosh",
+        scenario=scenario,
+        title="spreadsim slosh CFD (OpenFOAM interFoam)",
+    )
     files["netcdf"] = "slosh.nc"
     result.calibration().to_json(out / "slosh_model.json")
     files["slosh_model"] = "slosh_model.json"
     if figures:
-        from ..plot import slosh as plot
+        from spreadsim.plot import slosh as plot
 
         plot.snapshot_figure(result, out / "snapshots.png")
         plot.peak_map_figure(result, out / "peak_map.png")
@@ -95,21 +121,28 @@ def write_outputs(result: SloshResult, folder: str | Path, case_dir: Path | None
         if plot.animation_gif(result, out / "slosh.gif") is not None:
             files["animation"] = "slosh.gif"
     if case_dir is not None:
-        from ..slosh.fields import fields_dataset, read_section_fields
+        from spreadsim.slosh.fields import fields_dataset, read_section_fields
 
         fields = read_section_fields(case_dir, result.case)
-        write_netcdf(fields_dataset(fields), out / "fields.nc", command="slosh", scenario=scenario,
-                     title="spreadsim slosh CFD: velocity, pressure and phase fraction at the paper's Fig. 7 instants")
+        write_netcdf(
+            fields_dataset(fields),
+            out / "fields.nc",
+            command="slosh",
+            scenario=scenario,
+            title="spreadsim slosh CFD: velocity, pressure and phase fraction at the paper's Fig. 7 instants",
+        )
         files["fields"] = "fields.nc"
         if figures:
-            from ..plot import slosh as plot
+            from spreadsim.plot import slosh as plot
 
             plot.fields_figure(fields, out / "velocity.png", "velocity")
             plot.fields_figure(fields, out / "pressure.png", "pressure")
             files.update(velocity="velocity.png", pressure="pressure.png")
     if vtk and case_dir is not None and shutil.which("foamToVTK"):
-        times = ",".join(f"{result.t_fields[j]:g}" for j in sorted({int(np.argmin(np.abs(result.t_fields - t)))
-                                                                     for t in (0, 0.5, 1.5, 2.5, 3.5, 4.0)}))
+        times = ",".join(
+            f"{result.t_fields[j]:g}"
+            for j in sorted({int(np.argmin(np.abs(result.t_fields - t))) for t in (0, 0.5, 1.5, 2.5, 3.5, 4.0)})
+        )
         run_utility(case_dir, "foamToVTK", ["-time", times, "-fields", "(alpha.concrete p U)"])
         if (case_dir / "VTK").is_dir():
             shutil.move(str(case_dir / "VTK"), str(out / "vtk"))

@@ -17,27 +17,33 @@ from typing import Any
 
 import numpy as np
 
-from ..artifacts import StageInputs
-from ..checks import fast_changes
-from ..hopper import hopper_mass_at_fill
-from ..model_names import VIBRATION_MODELS
-from ..results import provenance, write_summary
-from ..scenario import Scenario, ScenarioError, parse_scenario, with_values
-from ..symbolic.models import MODELS
-from ..vibration.analysis import RandomResponse, VibrationResults, analyse
-from ..vibration.campbell import frequency_map
-from ..vibration.checks import vibration_checks
-from ..analytic.linearize import DISPLACEMENT_INPUTS, linearize
-from ..vibration.slosh import slosh_model_source, with_slosh
-from ..linear.modes import UnstableOperatingPoint
-from ..vibration.naming import map_tracks, name_results, write_mode_table
-from ..vibration.sketch import analytic_sketch
-from ..linear.system import SecondOrderSystem
+from spreadsim.analytic.linearize import DISPLACEMENT_INPUTS, linearize
+from spreadsim.artifacts import StageInputs
+from spreadsim.checks import fast_changes
+from spreadsim.hopper import hopper_mass_at_fill
+from spreadsim.linear.modes import UnstableOperatingPoint
+from spreadsim.linear.system import SecondOrderSystem
+from spreadsim.model_names import VIBRATION_MODELS
+from spreadsim.results import provenance, write_summary
+from spreadsim.scenario import Scenario, ScenarioError, parse_scenario, with_values
+from spreadsim.symbolic.models import MODELS
+from spreadsim.vibration.analysis import RandomResponse, VibrationResults, analyse
+from spreadsim.vibration.campbell import frequency_map
+from spreadsim.vibration.checks import vibration_checks
+from spreadsim.vibration.naming import map_tracks, name_results, write_mode_table
+from spreadsim.vibration.sketch import analytic_sketch
+from spreadsim.vibration.slosh import slosh_model_source, with_slosh
 
-__all__ = ["VIBRATION_MODELS", "vibration_results", "write_vibration", "run_stage", "random_response_scenario", "FAST_LIMITS"]
+__all__ = [
+    "VIBRATION_MODELS",
+    "vibration_results",
+    "write_vibration",
+    "run_stage",
+    "random_response_scenario",
+    "FAST_LIMITS",
+]
 
 _log = logging.getLogger(__name__)
-
 
 
 def _multibody_available() -> bool:
@@ -47,7 +53,9 @@ def _multibody_available() -> bool:
         return False
 
 
-def random_response_scenario(scenario: Scenario, table: np.ndarray, trolley_position: float, condition: str) -> Scenario:
+def random_response_scenario(
+    scenario: Scenario, table: np.ndarray, trolley_position: float, condition: str
+) -> Scenario:
     """The scenario of the time-domain random-response check.
 
     The machine is parked at the operating point, starts at rest in static
@@ -56,7 +64,17 @@ def random_response_scenario(scenario: Scenario, table: np.ndarray, trolley_posi
     """
     data = scenario.to_dict(record=False)  # a derived scenario: its reads are recorded when made
     vib = scenario.vibration
-    data["initial"].update(x=trolley_position, theta_x=0.0, theta_y=0.0, x_dot=0.0, y_dot=0.0, theta_x_dot=0.0, theta_y_dot=0.0, l_offset=0.0, settle=True)
+    data["initial"].update(
+        x=trolley_position,
+        theta_x=0.0,
+        theta_y=0.0,
+        x_dot=0.0,
+        y_dot=0.0,
+        theta_x_dot=0.0,
+        theta_y_dot=0.0,
+        l_offset=0.0,
+        settle=True,
+    )
     for axis in ("x", "y"):
         drive = data["drive"][axis]
         mode = drive["mode"]
@@ -73,20 +91,29 @@ def random_response_scenario(scenario: Scenario, table: np.ndarray, trolley_posi
 
 
 def _analytic_random_response(model: str, scenario: Scenario, trolley_position: float, output: str) -> RandomResponse:
-    from ..analytic.simulation import simulate
+    from spreadsim.analytic.simulation import simulate
 
     def respond(table: np.ndarray) -> tuple[float, np.ndarray]:
         sc = random_response_scenario(scenario, table, trolley_position, scenario.vibration.drive_condition)
         if sc.vibration.drive_condition == "locked":
-            raise ScenarioError("vibration.drive_condition", "the random-response check cannot simulate locked drives; set vibration.random_duration = 0")
+            raise ScenarioError(
+                "vibration.drive_condition",
+                "the random-response check cannot simulate locked drives; set vibration.random_duration = 0",
+            )
         result = simulate(model, sc)
         return 1.0 / sc.simulation.output_dt, result.dataset[output].values
 
     return respond
 
 
-def _linearizer(model: str, scenario: Scenario, record: dict[str, Any], fast: bool = False,
-                inputs: StageInputs | None = None, folder: Path | None = None) -> Callable[..., SecondOrderSystem]:
+def _linearizer(
+    model: str,
+    scenario: Scenario,
+    record: dict[str, Any],
+    fast: bool = False,
+    inputs: StageInputs | None = None,
+    folder: Path | None = None,
+) -> Callable[..., SecondOrderSystem]:
     """Linear model of ``model`` at a trolley position (default: the operating point);
     the multibody model also leaves its full linearization in ``record``. Its flexible
     beams come from the modal file (``multibody.modal_file`` or the artifact
@@ -95,24 +122,37 @@ def _linearizer(model: str, scenario: Scenario, record: dict[str, Any], fast: bo
         return lambda **kw: linearize(model, scenario, **kw)
     if model == "multibody":
         if not _multibody_available():
-            raise ScenarioError("--model", "the multibody model is not available in this installation (spreadsim.multibody missing)")
-        from ..multibody.linearize import linearize_multibody
+            raise ScenarioError(
+                "--model", "the multibody model is not available in this installation (spreadsim.multibody missing)"
+            )
+        from spreadsim.multibody.linearize import linearize_multibody
+
         from .multibody import beams_for, beams_from_fe, modal_file_path
 
         modal = modal_file_path(scenario, inputs)
         if modal is None and scenario.multibody.beams == "flexible":
             if folder is None:
-                raise ScenarioError("multibody.modal_file", "the multibody model's flexible beams need a modal file "
-                                    "(multibody.modal_file, or the beam stage's result)")
+                raise ScenarioError(
+                    "multibody.modal_file",
+                    "the multibody model's flexible beams need a modal file "
+                    "(multibody.modal_file, or the beam stage's result)",
+                )
             modal = beams_from_fe(scenario, Path(folder) / "beam", fast)
         flex = beams_for(scenario, modal)  # the flexible beams serve every point
 
-        def at(trolley_position: float | None = None, parameters: Mapping[str, float] | None = None) -> SecondOrderSystem:
+        def at(
+            trolley_position: float | None = None, parameters: Mapping[str, float] | None = None
+        ) -> SecondOrderSystem:
             unknown = set(parameters or {}) - {"m"}
             if unknown:
-                raise ScenarioError("vibration.fill_levels", f"the multibody linearization takes the hopper mass m only, not {', '.join(sorted(unknown))}")
+                raise ScenarioError(
+                    "vibration.fill_levels",
+                    f"the multibody linearization takes the hopper mass m only, not {', '.join(sorted(unknown))}",
+                )
             sc = with_values(scenario, {"machine.hopper.mass": float(parameters["m"])}) if parameters else scenario
-            main = trolley_position is None and not parameters  # the operating point itself: with the per-part split and mode-shape map
+            main = (
+                trolley_position is None and not parameters
+            )  # the operating point itself: with the per-part split and mode-shape map
             lin = linearize_multibody(sc, x=trolley_position, flex=flex, parts=main)
             if main:
                 record["operating_point"] = lin
@@ -122,8 +162,10 @@ def _linearizer(model: str, scenario: Scenario, record: dict[str, Any], fast: bo
     raise ScenarioError("--model", f"unknown model {model!r}; accepted: {', '.join(VIBRATION_MODELS)}")
 
 
-_UNSTABLE_HINT = ("hold the trolley (vibration.drive_condition = 'servo' or 'locked', or drive.x.mode = 'velocity') or move the "
-                  "operating point (vibration.trolley_position)")
+_UNSTABLE_HINT = (
+    "hold the trolley (vibration.drive_condition = 'servo' or 'locked', or drive.x.mode = 'velocity') or move the "
+    "operating point (vibration.trolley_position)"
+)
 
 
 def _with_fill(scenario: Scenario, fraction: float) -> Scenario:
@@ -131,11 +173,18 @@ def _with_fill(scenario: Scenario, fraction: float) -> Scenario:
     modes' depth; the volume fraction for the rectangular hopper)."""
     if fraction == 1.0:
         return scenario
-    return with_values(scenario, {"machine.hopper.geometry.fill_height": fraction * scenario.machine.hopper.geometry.fill_height})
+    return with_values(
+        scenario, {"machine.hopper.geometry.fill_height": fraction * scenario.machine.hopper.geometry.fill_height}
+    )
 
 
 #: The most a fast run (``--fast``) uses of each ``vibration`` setting.
-FAST_LIMITS: dict[str, float] = {"random_duration": 40.0, "welch_segment": 5.0, "campbell_positions": 5, "n_frequencies": 300}
+FAST_LIMITS: dict[str, float] = {
+    "random_duration": 40.0,
+    "welch_segment": 5.0,
+    "campbell_positions": 5,
+    "n_frequencies": 300,
+}
 
 
 def _fast_settings(vib: Any) -> dict[str, Any]:
@@ -149,8 +198,9 @@ def _fast_scenario(scenario: Scenario) -> Scenario:
     return with_values(scenario, {f"vibration.{k}": v for k, v in _fast_settings(scenario.vibration).items()})
 
 
-def _linear_models(model: str, scenario: Scenario, record: dict[str, Any], fast: bool, inputs: StageInputs | None,
-                   folder: Path | None) -> Callable[..., SecondOrderSystem]:
+def _linear_models(
+    model: str, scenario: Scenario, record: dict[str, Any], fast: bool, inputs: StageInputs | None, folder: Path | None
+) -> Callable[..., SecondOrderSystem]:
     """``lin(trolley_position=None, parameters=None, fill=1.0)``: the linear model of ``model``
     (:func:`_linearizer`) with the ``vibration.slosh_modes`` slosh modes of the hopper
     filled to ``fill`` (calibrated on the slosh stage's run when ``inputs`` has it)."""
@@ -158,7 +208,9 @@ def _linear_models(model: str, scenario: Scenario, record: dict[str, Any], fast:
     rigid_concrete = _linearizer(model, scenario, record, fast, inputs, folder)
     calibration = _calibration(inputs) if vib.slosh_modes else None
 
-    def lin(trolley_position: float | None = None, parameters: Mapping[str, float] | None = None, fill: float = 1.0) -> SecondOrderSystem:
+    def lin(
+        trolley_position: float | None = None, parameters: Mapping[str, float] | None = None, fill: float = 1.0
+    ) -> SecondOrderSystem:
         system = rigid_concrete(trolley_position=trolley_position, parameters=parameters)
         if vib.slosh_modes == 0:
             return system
@@ -190,12 +242,23 @@ def _random_response(model: str, scenario: Scenario, x0: float) -> RandomRespons
     analytic models simulate it (drives not locked, concrete rigid, an output they have)."""
     vib = scenario.vibration
     if model in MODELS and vib.drive_condition != "locked" and vib.slosh_modes == 0:
-        if vib.psd_output in ("hopper_x", "hopper_y", "hopper_z", "hopper_ax", "hopper_ay", "hopper_az", "theta_x", "theta_y"):
+        if vib.psd_output in (
+            "hopper_x",
+            "hopper_y",
+            "hopper_z",
+            "hopper_ax",
+            "hopper_ay",
+            "hopper_az",
+            "theta_x",
+            "theta_y",
+        ):
             return _analytic_random_response(model, scenario, x0, vib.psd_output)
     return None
 
 
-def _analysed(model: str, system: SecondOrderSystem, vib: Any, respond: RandomResponse | None, x0: float) -> VibrationResults:
+def _analysed(
+    model: str, system: SecondOrderSystem, vib: Any, respond: RandomResponse | None, x0: float
+) -> VibrationResults:
     """:func:`~spreadsim.vibration.analysis.analyse` of ``system`` (its steps logged under
     the model's name), an unstable operating point said as a bad input.
 
@@ -216,14 +279,15 @@ def _analysed(model: str, system: SecondOrderSystem, vib: Any, respond: RandomRe
     return results
 
 
-def _name_modes(results: VibrationResults, model: str, system: SecondOrderSystem, scenario: Scenario,
-                record: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
+def _name_modes(
+    results: VibrationResults, model: str, system: SecondOrderSystem, scenario: Scenario, record: Mapping[str, Any]
+) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
     """Name the modes of ``results`` and give them a sketch (the multibody model: on the
     machine's parts, with its mode-shape files); returns the reference the frequency maps
     follow the modes from: ``(normal mode shapes, M, their names)``."""
     describe = None
     if "operating_point" in record:
-        from ..multibody.shapes import MultibodyShapes
+        from spreadsim.multibody.shapes import MultibodyShapes
 
         on_machine = MultibodyShapes(record["operating_point"], scenario)
         describe, results.sketch = on_machine.describe, on_machine.sketch
@@ -232,15 +296,23 @@ def _name_modes(results: VibrationResults, model: str, system: SecondOrderSystem
     name_results(results, describe)
     reference = (results.normal.shapes, system.M, results.normal_names)
     if "operating_point" in record:
-        from ..plot.multibody import write_mode_shapes
+        from spreadsim.plot.multibody import write_mode_shapes
 
         normal = results.normal
-        results.mode_files = functools.partial(write_mode_shapes, record["operating_point"], normal.shapes, normal.frequencies_hz, results.normal_names)
+        results.mode_files = functools.partial(
+            write_mode_shapes, record["operating_point"], normal.shapes, normal.frequencies_hz, results.normal_names
+        )
     return reference
 
 
-def _frequency_maps(results: VibrationResults, model: str, scenario: Scenario, lin: Callable[..., SecondOrderSystem],
-                    reference: tuple[np.ndarray, np.ndarray, tuple[str, ...]], x0: float) -> None:
+def _frequency_maps(
+    results: VibrationResults,
+    model: str,
+    scenario: Scenario,
+    lin: Callable[..., SecondOrderSystem],
+    reference: tuple[np.ndarray, np.ndarray, tuple[str, ...]],
+    x0: float,
+) -> None:
     """The maps of the natural frequencies over trolley position and fill level into
     ``results.maps`` (those ``vibration.campbell_positions`` and ``vibration.fill_levels``
     ask for), with their ranges and tracks in its summary.
@@ -256,26 +328,35 @@ def _frequency_maps(results: VibrationResults, model: str, scenario: Scenario, l
         x_min, x_max = scenario.travel_range
         positions = np.linspace(x_min, x_max, vib.campbell_positions)
         try:
-            results.maps["position"] = frequency_map(lambda x: lin(trolley_position=x), positions, "position", "m", reference, x0)
+            results.maps["position"] = frequency_map(
+                lambda x: lin(trolley_position=x), positions, "position", "m", reference, x0
+            )
         except UnstableOperatingPoint as exc:
-            raise ScenarioError("vibration.campbell_positions", f"{model}: the frequency map over trolley positions meets an unstable "
-                                f"point ({exc}); a trolley without a holding drive rests on the sagging beams only at mid-span: "
-                                f"{_UNSTABLE_HINT}, or set vibration.campbell_positions = 0") from None
+            raise ScenarioError(
+                "vibration.campbell_positions",
+                f"{model}: the frequency map over trolley positions meets an unstable "
+                f"point ({exc}); a trolley without a holding drive rests on the sagging beams only at mid-span: "
+                f"{_UNSTABLE_HINT}, or set vibration.campbell_positions = 0",
+            ) from None
     if vib.fill_levels:
         _log.info("%s: frequencies vs fill level", model)
         fills = sorted(vib.fill_levels)
         masses = {f: hopper_mass_at_fill(scenario, f) for f in fills}
-        results.maps["fill"] = frequency_map(lambda f: lin(trolley_position=x0, parameters={"m": masses[f]}, fill=f), fills, "fill", "1", reference, 1.0)
+        results.maps["fill"] = frequency_map(
+            lambda f: lin(trolley_position=x0, parameters={"m": masses[f]}, fill=f), fills, "fill", "1", reference, 1.0
+        )
     for name, m in results.maps.items():
         f = m["natural_frequency"].values
         results.summary[f"{name}_map_range_hz"] = {
-            str(label): [float(f[:, j].min()), float(f[:, j].max())] for j, label in enumerate(m["mode_label"].values[0])
+            str(label): [float(f[:, j].min()), float(f[:, j].max())]
+            for j, label in enumerate(m["mode_label"].values[0])
         }
         results.summary.update(map_tracks(m, name, results.summary["analysis_band_hz"]))
 
 
-def vibration_results(model: str, scenario: Scenario, *, fast: bool = False, inputs: StageInputs | None = None,
-                      folder: Path | None = None) -> VibrationResults:
+def vibration_results(
+    model: str, scenario: Scenario, *, fast: bool = False, inputs: StageInputs | None = None, folder: Path | None = None
+) -> VibrationResults:
     """Linearize ``model`` of ``scenario`` and run the whole vibration analysis.
 
     ``fast`` shortens the random-response check (40 s, 5 s Welch segments), uses 5
@@ -309,7 +390,7 @@ def _calibration(inputs: StageInputs | None) -> Any:
     path = inputs.get("slosh.slosh_model") if inputs is not None else None
     if path is None:
         return None
-    from ..slosh.calibrate import CalibratedSloshModel
+    from spreadsim.slosh.calibrate import CalibratedSloshModel
 
     return CalibratedSloshModel.from_json(path)
 
@@ -317,7 +398,7 @@ def _calibration(inputs: StageInputs | None) -> Any:
 def write_vibration(results: VibrationResults, folder: Path, scenario: Scenario, plots: bool = True) -> dict[str, Any]:
     """Write data, (``plots``) figures and mode-shape files, and ``summary.json`` of one
     model's analysis into ``folder`` (``wall_time_s``: the analysis and the writing)."""
-    from ..plot.vibration import plot_vibration
+    from spreadsim.plot.vibration import plot_vibration
 
     t0 = time.perf_counter()
     results.write(folder, scenario=scenario)
@@ -359,15 +440,32 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
         summary["models"][model] = write_vibration(res, sub, scenario)
         summary["checks"] += vibration_checks(model, scenario, summary["models"][model])
         m = summary["models"][model]
-        _log.info("vibration %s: %d coordinates, %d oscillatory modes in the band (%s), %.1f s", model, len(m.get("normal_frequencies_hz") or []),
-                  len(m.get("frequencies_hz") or []), ", ".join(f"{lab} {f:.3g} Hz" for lab, f in list(zip(m.get("mode_labels") or [], m.get("frequencies_hz") or []))[:4]),
-                  float(m.get("wall_time_s") or 0.0))
+        _log.info(
+            "vibration %s: %d coordinates, %d oscillatory modes in the band (%s), %.1f s",
+            model,
+            len(m.get("normal_frequencies_hz") or []),
+            len(m.get("frequencies_hz") or []),
+            ", ".join(
+                f"{lab} {f:.3g} Hz"
+                for lab, f in list(zip(m.get("mode_labels") or [], m.get("frequencies_hz") or []))[:4]
+            ),
+            float(m.get("wall_time_s") or 0.0),
+        )
     if options.fast:
         vib = scenario.vibration
-        summary["fast_changes"] = fast_changes({f"vibration.{k}": (getattr(vib, k), v) for k, v in _fast_settings(vib).items()})
+        summary["fast_changes"] = fast_changes(
+            {f"vibration.{k}": (getattr(vib, k), v) for k, v in _fast_settings(vib).items()}
+        )
     done = [m for m in ("flex7", *models) if "skipped" not in summary["models"][m]]
     head = summary["models"][done[0]]
     summary["headline_model"] = done[0]
-    for key in ("frequencies_hz", "damping_ratios", "mode_labels", "frf_peak_frequency_hz", "frf_peak_magnitude", "frf_peak_unit"):
+    for key in (
+        "frequencies_hz",
+        "damping_ratios",
+        "mode_labels",
+        "frf_peak_frequency_hz",
+        "frf_peak_magnitude",
+        "frf_peak_unit",
+    ):
         summary[key] = head[key]
     return summary

@@ -17,4 +17,13 @@ from .execute import open_client
 from .run import StudyResult, run_study, study_dataset, write_outputs
 from .spec import StudySpec, load_study, parse_study
 
-__all__ = ["StudySpec", "StudyResult", "load_study", "parse_study", "open_client", "run_study", "study_dataset", "write_outputs"]
+__all__ = [
+    "StudySpec",
+    "StudyResult",
+    "load_study",
+    "parse_study",
+    "open_client",
+    "run_study",
+    "study_dataset",
+    "write_outputs",
+]

@@ -26,8 +26,8 @@ __all__ = ["main", "run_stage"]
 def run_stage(target: str, scenario_data: dict[str, Any], fast: bool) -> tuple[str, Any]:
     """Validate the scenario and run the stage ``target`` on it in a temporary folder;
     never raises for the stage's own errors."""
-    from ..scenario import ScenarioError, parse_scenario
-    from ..artifacts import StageOptions
+    from spreadsim.artifacts import StageOptions
+    from spreadsim.scenario import ScenarioError, parse_scenario
 
     try:
         scenario = parse_scenario(scenario_data)

@@ -29,11 +29,20 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..errors import SpreadsimError
-from ..scenario import Scenario, ScenarioError, parse_scenario, set_dotted
+from spreadsim.errors import SpreadsimError
+from spreadsim.scenario import Scenario, ScenarioError, parse_scenario, set_dotted
+
 from .spec import PYTHON_STAGE_PREFIX, SIMULATE_STAGES
 
-__all__ = ["PointResult", "BatchJob", "StageFailure", "evaluate_batch", "scenario_responses", "BATCH_RESPONSES", "flatten"]
+__all__ = [
+    "PointResult",
+    "BatchJob",
+    "StageFailure",
+    "evaluate_batch",
+    "scenario_responses",
+    "BATCH_RESPONSES",
+    "flatten",
+]
 
 STATUS_OK = "ok"
 STATUS_INVALID = "invalid"
@@ -55,7 +64,12 @@ BATCH_RESPONSES: tuple[str, ...] = (
 )
 
 #: responses computed from the scenario alone, added to every scenario stage's summary
-SCENARIO_RESPONSES: tuple[str, ...] = ("beam_steel_mass_kg", "beam_static_deflection_m", "span_over_750_m", "move_end_s")
+SCENARIO_RESPONSES: tuple[str, ...] = (
+    "beam_steel_mass_kg",
+    "beam_static_deflection_m",
+    "span_over_750_m",
+    "move_end_s",
+)
 
 
 class StageFailure(SpreadsimError):
@@ -120,8 +134,8 @@ def scenario_responses(scenario: Scenario) -> dict[str, float]:
     """Responses that follow from the scenario alone: steel mass of the two cart beams
     [kg], static midspan deflection under trolley + hopper weight split on the two beams
     (simply supported, 48 EI) [m], the deflection limit span/750 [m] and the move end [s]."""
-    from ..section import beam_steel_mass, section_properties
-    from ..analytic.simulation import move_end_time
+    from spreadsim.analytic.simulation import move_end_time
+    from spreadsim.section import beam_steel_mass, section_properties
 
     beams = scenario.machine.beams
     props = section_properties(beams.section)
@@ -189,7 +203,7 @@ def _batch_group(scenario: Scenario) -> tuple[Any, ...]:
 
 
 def _simulate_batched(model: str, job: BatchJob, valid: list[tuple[str, Scenario]]) -> list[PointResult]:
-    from ..analytic.simulation import STATUS_TEXT, simulate_batch, simulation_metrics
+    from spreadsim.analytic.simulation import STATUS_TEXT, simulate_batch, simulation_metrics
 
     groups: dict[tuple[Any, ...], list[tuple[str, Scenario]]] = {}
     for key, scenario in valid:
@@ -199,17 +213,44 @@ def _simulate_batched(model: str, job: BatchJob, valid: list[tuple[str, Scenario
         start = time.perf_counter()
         ds = simulate_batch(model, [s for _, s in members])
         wall = (time.perf_counter() - start) / len(members)
-        metrics = {name: ds[name].values for name in ("status", "t_reached", "n_accepted", "peak_theta_x", "peak_theta_y", "residual_theta_x", "residual_theta_y", "peak_abs_z")}
+        metrics = {
+            name: ds[name].values
+            for name in (
+                "status",
+                "t_reached",
+                "n_accepted",
+                "peak_theta_x",
+                "peak_theta_y",
+                "residual_theta_x",
+                "residual_theta_y",
+                "peak_abs_z",
+            )
+        }
         for b, (key, scenario) in enumerate(members):
             m = {name: float(values[b]) for name, values in metrics.items()}
             if m["status"] != 0:
                 text = STATUS_TEXT.get(int(m["status"]), "unknown failure")
-                out.append(PointResult(key, STATUS_FAILED, error=f"SimulationError: {model} integration stopped at t = {m['t_reached']:.6g} s: {text}", wall_s=wall))
+                out.append(
+                    PointResult(
+                        key,
+                        STATUS_FAILED,
+                        error=f"SimulationError: {model} integration stopped at t = {m['t_reached']:.6g} s: {text}",
+                        wall_s=wall,
+                    )
+                )
                 continue
             derived = scenario_responses(scenario)
             values = {
-                **simulation_metrics(scenario.machine.hopper.length, m["t_reached"], derived["move_end_s"], m["peak_theta_x"], m["peak_theta_y"],
-                                     m["residual_theta_x"], m["residual_theta_y"], m["peak_abs_z"] if model == "flex7" else None),
+                **simulation_metrics(
+                    scenario.machine.hopper.length,
+                    m["t_reached"],
+                    derived["move_end_s"],
+                    m["peak_theta_x"],
+                    m["peak_theta_y"],
+                    m["residual_theta_x"],
+                    m["residual_theta_y"],
+                    m["peak_abs_z"] if model == "flex7" else None,
+                ),
                 "t_end_s": m["t_reached"],
                 "solver.n_accepted": m["n_accepted"],
                 **derived,
@@ -219,7 +260,9 @@ def _simulate_batched(model: str, job: BatchJob, valid: list[tuple[str, Scenario
     return out
 
 
-def _run_per_point(job: BatchJob, valid: list[tuple[str, Scenario]], run: Callable[[Scenario], dict[str, Any]]) -> list[PointResult]:
+def _run_per_point(
+    job: BatchJob, valid: list[tuple[str, Scenario]], run: Callable[[Scenario], dict[str, Any]]
+) -> list[PointResult]:
     out = []
     for key, scenario in valid:
         start = time.perf_counter()
@@ -241,7 +284,7 @@ def _stage_runner(job: BatchJob) -> Callable[[Scenario], dict[str, Any]]:
     import subprocess
     import sys
 
-    from ..chain.registry import stage_by_name
+    from spreadsim.chain.registry import stage_by_name
 
     target = stage_by_name(job.stage).target
 
@@ -249,7 +292,11 @@ def _stage_runner(job: BatchJob) -> Callable[[Scenario], dict[str, Any]]:
         with tempfile.TemporaryDirectory(prefix="spreadsim-point-") as tmp:
             job_path, result_path = Path(tmp) / "job.pkl", Path(tmp) / "result.pkl"
             job_path.write_bytes(pickle.dumps((target, scenario.to_dict(), job.fast)))
-            proc = subprocess.run([sys.executable, "-m", "spreadsim.study.child", str(job_path), str(result_path)], capture_output=True, text=True)
+            proc = subprocess.run(
+                [sys.executable, "-m", "spreadsim.study.child", str(job_path), str(result_path)],
+                capture_output=True,
+                text=True,
+            )
             if proc.returncode != 0 or not result_path.is_file():
                 how = f"signal {-proc.returncode}" if proc.returncode < 0 else f"exit code {proc.returncode}"
                 tail = " | ".join(proc.stderr.strip().splitlines()[-3:])
@@ -279,7 +326,7 @@ def evaluate_batch(job: BatchJob) -> list[PointResult]:
     if model is not None:
         if set(job.responses) <= set(BATCH_RESPONSES) | set(SCENARIO_RESPONSES):
             return invalid + _simulate_batched(model, job, valid)
-        from ..analytic.simulation import simulate
+        from spreadsim.analytic.simulation import simulate
 
         return invalid + _run_per_point(job, valid, lambda s: simulate(model, s).summary)
     return invalid + _run_per_point(job, valid, _stage_runner(job))

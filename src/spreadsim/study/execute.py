@@ -68,7 +68,11 @@ def open_client(scheduler: str | None = None, n_workers: int | None = None, proc
 
 def _task_slots(client: Any) -> int:
     """Tasks the cluster runs at once: the dask threads of all its workers (at least 1)."""
-    workers = client.scheduler_info(n_workers=-1).get("workers", {}) if _accepts_n_workers(client) else client.scheduler_info().get("workers", {})
+    workers = (
+        client.scheduler_info(n_workers=-1).get("workers", {})
+        if _accepts_n_workers(client)
+        else client.scheduler_info().get("workers", {})
+    )
     return max(1, sum(int(w.get("nthreads", 1)) for w in workers.values()))
 
 
@@ -131,7 +135,17 @@ class Executor:
         missing = [k for k in dict.fromkeys(keys) if k not in stored]
         if missing:
             lost = pd.DataFrame(
-                [{"key": k, "status": "lost", "error": self.lost.get(k, "not evaluated"), "phase": phase, "wall_s": 0.0, **dict(zip(self.spec.names, by_key[k]))} for k in missing]
+                [
+                    {
+                        "key": k,
+                        "status": "lost",
+                        "error": self.lost.get(k, "not evaluated"),
+                        "phase": phase,
+                        "wall_s": 0.0,
+                        **dict(zip(self.spec.names, by_key[k])),
+                    }
+                    for k in missing
+                ]
             )
             rows = pd.concat([rows, lost], ignore_index=True)
         return rows.set_index("key").loc[keys].reset_index()

@@ -99,7 +99,9 @@ def optimize_single(spec: StudySpec, evaluate: Evaluate) -> dict[str, Any]:
             x0,
             method="Nelder-Mead" if method == "nelder-mead" else "Powell",
             bounds=bounds,
-            options={"maxiter": opt.max_iterations, "xatol": opt.tolerance, "fatol": opt.tolerance} if method == "nelder-mead" else {"maxiter": opt.max_iterations, "xtol": opt.tolerance, "ftol": opt.tolerance},
+            options={"maxiter": opt.max_iterations, "xatol": opt.tolerance, "fatol": opt.tolerance}
+            if method == "nelder-mead"
+            else {"maxiter": opt.max_iterations, "xtol": opt.tolerance, "ftol": opt.tolerance},
         )
     best = _points(spec, res.x)[0]
     row = evaluate([best]).iloc[0]
@@ -131,7 +133,9 @@ def optimize_pareto(spec: StudySpec, evaluate: Evaluate) -> dict[str, Any]:
 
     class _StudyProblem(Problem):
         def __init__(self) -> None:
-            super().__init__(n_var=len(bounds), n_obj=len(spec.objectives), n_ieq_constr=n_con, xl=bounds[:, 0], xu=bounds[:, 1])
+            super().__init__(
+                n_var=len(bounds), n_obj=len(spec.objectives), n_ieq_constr=n_con, xl=bounds[:, 0], xu=bounds[:, 1]
+            )
 
         def _evaluate(self, x: np.ndarray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
             counter["n"] += len(x)
@@ -142,12 +146,22 @@ def optimize_pareto(spec: StudySpec, evaluate: Evaluate) -> dict[str, Any]:
                 g = constraint_matrix(spec, frame)
                 out["G"] = np.where(np.isfinite(g), g, 1e300)  # 0 when satisfied: feasible
 
-    res = minimize(_StudyProblem(), NSGA2(pop_size=opt.population), ("n_gen", opt.max_iterations), seed=spec.seed, verbose=False)
+    res = minimize(
+        _StudyProblem(), NSGA2(pop_size=opt.population), ("n_gen", opt.max_iterations), seed=spec.seed, verbose=False
+    )
     xs = [] if res.X is None else np.atleast_2d(res.X)
     points = _points(spec, np.asarray(xs)) if len(xs) else []
     frame = evaluate(points) if points else None
     pareto = []
     for i, p in enumerate(points):
         assert frame is not None
-        pareto.append({**dict(zip(spec.names, p)), **{o.response: float(frame[o.response].iloc[i]) for o in spec.objectives}})
-    return {"method": "nsga2", "n_evaluations": counter["n"], "generations": opt.max_iterations, "population": opt.population, "pareto": pareto}
+        pareto.append(
+            {**dict(zip(spec.names, p)), **{o.response: float(frame[o.response].iloc[i]) for o in spec.objectives}}
+        )
+    return {
+        "method": "nsga2",
+        "n_evaluations": counter["n"],
+        "generations": opt.max_iterations,
+        "population": opt.population,
+        "pareto": pareto,
+    }

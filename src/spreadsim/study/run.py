@@ -18,7 +18,8 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from ..results import csv_column, csv_column_unit, provenance, to_jsonable, write_netcdf
+from spreadsim.results import csv_column, csv_column_unit, provenance, to_jsonable, write_netcdf
+
 from .designs import build_design, oat_design, saltelli_design
 from .execute import Executor
 from .optimize import constraint_matrix, objective_matrix, optimize_pareto, optimize_single
@@ -50,7 +51,9 @@ class StudyResult:
     lost: dict[str, str] = field(default_factory=dict)
 
 
-def run_study(spec: StudySpec, out: str | Path, client: Any, resume: bool = False, progress: bool = True) -> StudyResult:
+def run_study(
+    spec: StudySpec, out: str | Path, client: Any, resume: bool = False, progress: bool = True
+) -> StudyResult:
     """Run every phase of ``spec`` on the dask ``client``, storing points in ``out``.
 
     Raises
@@ -73,17 +76,29 @@ def run_study(spec: StudySpec, out: str | Path, client: Any, resume: bool = Fals
         if sens.method == "sobol":
             design = saltelli_design(spec.variables, sens, spec.seed)
             rows = executor.evaluate(design.points, "sensitivity")
-            sensitivity = {"method": "sobol", "samples": sens.samples, "n_points": len(design.points), "responses": sobol_indices(spec.variables, rows, responses, sens.second_order, spec.seed)}
+            sensitivity = {
+                "method": "sobol",
+                "samples": sens.samples,
+                "n_points": len(design.points),
+                "responses": sobol_indices(spec.variables, rows, responses, sens.second_order, spec.seed),
+            }
         else:
             nominal = spec.nominal_point()
             design = oat_design(spec.variables, sens.steps, nominal)
             rows = executor.evaluate(design.points, "sensitivity")
-            sensitivity = {"method": "oat", "nominal": dict(zip(spec.names, nominal)), "responses": oat_effects(spec.variables, design, rows, responses)}
+            sensitivity = {
+                "method": "oat",
+                "nominal": dict(zip(spec.names, nominal)),
+                "responses": oat_effects(spec.variables, design, rows, responses),
+            }
     if spec.optimize is not None:
+
         def evaluate(points: Any) -> pd.DataFrame:
             return executor.evaluate(points, "optimize")
 
-        optimization = optimize_pareto(spec, evaluate) if spec.optimize_method == "nsga2" else optimize_single(spec, evaluate)
+        optimization = (
+            optimize_pareto(spec, evaluate) if spec.optimize_method == "nsga2" else optimize_single(spec, evaluate)
+        )
     frame = with_constraints(spec, store.frame())
     result = StudyResult(spec, frame, sensitivity, optimization, lost=dict(executor.lost))
     result.summary = _summary(result, computed=executor.computed, reused=n_before, wall=time.perf_counter() - start)
@@ -156,7 +171,10 @@ def _summary(result: StudyResult, computed: int, reused: int, wall: float) -> di
         "n_computed_this_run": int(computed),
         "n_reused_from_store": int(reused),
         "wall_time_s": wall,
-        "failures": [{"key": r.key, "status": r.status, "error": r.error} for r in failures[["key", "status", "error"]].head(50).itertuples(index=False)],
+        "failures": [
+            {"key": r.key, "status": r.status, "error": r.error}
+            for r in failures[["key", "status", "error"]].head(50).itertuples(index=False)
+        ],
         "constraints": _constraint_status(spec, frame),
         "best_designs": best_designs(spec, frame),
         "sensitivity": result.sensitivity,
@@ -189,8 +207,23 @@ def study_dataset(result: StudyResult) -> xr.Dataset:
 
 
 #: CF units of the summary-key suffixes of the stages' responses (``peak_z_m`` -> m)
-RESPONSE_UNITS = {"m": "m", "s": "s", "rad": "rad", "kg": "kg", "hz": "Hz", "Hz": "Hz", "N": "N", "Nm": "N m", "Pa": "Pa",
-                  "J": "J", "rel": "1", "ratio": "1", "percent": "%", "m2": "m^2", "m3": "m^3"}
+RESPONSE_UNITS = {
+    "m": "m",
+    "s": "s",
+    "rad": "rad",
+    "kg": "kg",
+    "hz": "Hz",
+    "Hz": "Hz",
+    "N": "N",
+    "Nm": "N m",
+    "Pa": "Pa",
+    "J": "J",
+    "rel": "1",
+    "ratio": "1",
+    "percent": "%",
+    "m2": "m^2",
+    "m3": "m^3",
+}
 
 
 def variable_unit(key: str) -> str | None:
@@ -200,7 +233,7 @@ def variable_unit(key: str) -> str | None:
 
     from pydantic import BaseModel
 
-    from ..scenario import Scenario
+    from spreadsim.scenario import Scenario
 
     model: Any = Scenario
     field_info = None
@@ -209,8 +242,14 @@ def variable_unit(key: str) -> str | None:
         if part not in fields:
             return None
         field_info = fields[part]
-        model = next((a for a in (field_info.annotation, *typing.get_args(field_info.annotation))
-                      if isinstance(a, type) and issubclass(a, BaseModel)), None)
+        model = next(
+            (
+                a
+                for a in (field_info.annotation, *typing.get_args(field_info.annotation))
+                if isinstance(a, type) and issubclass(a, BaseModel)
+            ),
+            None,
+        )
     text = (field_info.description or "") if field_info is not None else ""
     if model is not None or not text.endswith("]"):
         return None
@@ -230,18 +269,27 @@ def _cf_table(spec: StudySpec, frame: pd.DataFrame) -> dict[str, tuple[str, str]
     def unit_or_note(unit: str | None, long_name: str) -> tuple[str, str]:
         return (long_name, unit) if unit else (f"{long_name} (unit not declared)", "1")
 
-    table = {"point": ("design point", "1"), "key": ("design point key (hash of its variables)", "1"),
-             "status": ("evaluation status (ok, invalid, failed, lost)", "1"), "error": ("error message of the point", "1"),
-             "phase": ("study phase that asked for the point", "1"), "wall_s": ("wall time of the point's evaluation", "s"),
-             "feasible": ("all constraints met", "1")}
+    table = {
+        "point": ("design point", "1"),
+        "key": ("design point key (hash of its variables)", "1"),
+        "status": ("evaluation status (ok, invalid, failed, lost)", "1"),
+        "error": ("error message of the point", "1"),
+        "phase": ("study phase that asked for the point", "1"),
+        "wall_s": ("wall time of the point's evaluation", "s"),
+        "feasible": ("all constraints met", "1"),
+    }
     for name in spec.names:
-        table[name.replace(":", "_")] = unit_or_note(None if spec.is_python else variable_unit(name), f"design variable {name}")
+        table[name.replace(":", "_")] = unit_or_note(
+            None if spec.is_python else variable_unit(name), f"design variable {name}"
+        )
     for name in spec.responses:
         table[name.replace(":", "_")] = unit_or_note(response_unit(name), f"response {name}")
     for col in frame.columns:
         if str(col).startswith("violation:"):
             response = str(col).split(":", 1)[1]
-            table[str(col).replace(":", "_")] = unit_or_note(response_unit(response), f"constraint violation of {response} (> 0: violated)")
+            table[str(col).replace(":", "_")] = unit_or_note(
+                response_unit(response), f"constraint violation of {response} (> 0: violated)"
+            )
     return table
 
 
@@ -254,7 +302,11 @@ def csv_header(spec: StudySpec, frame: pd.DataFrame) -> dict[str, str]:
     header = {}
     for col in frame.columns:
         name = str(col)
-        if not pd.api.types.is_numeric_dtype(frame[col]) or pd.api.types.is_bool_dtype(frame[col]) or csv_column_unit(name) is not None:
+        if (
+            not pd.api.types.is_numeric_dtype(frame[col])
+            or pd.api.types.is_bool_dtype(frame[col])
+            or csv_column_unit(name) is not None
+        ):
             continue
         unit = table.get(name.replace(":", "_"), ("", "1"))[1]
         try:
@@ -271,9 +323,11 @@ def _atomic_write(path: Path, write: Any) -> None:
 
 
 def _base_scenario(spec: StudySpec) -> Any:
-    from ..scenario import load_scenario
+    from spreadsim.scenario import load_scenario
 
-    return load_scenario(None if spec.base.scenario == "paper" else Path(spec.folder) / spec.base.scenario, list(spec.base.set))
+    return load_scenario(
+        None if spec.base.scenario == "paper" else Path(spec.folder) / spec.base.scenario, list(spec.base.set)
+    )
 
 
 def write_outputs(result: StudyResult, out: str | Path) -> list[Path]:
@@ -281,10 +335,17 @@ def write_outputs(result: StudyResult, out: str | Path) -> list[Path]:
     out = Path(out)
     paths = [out / "results.parquet", out / "results.csv", out / "study.nc", out / "summary.json"]
     _atomic_write(paths[0], lambda p: result.frame.to_parquet(p, index=False))
-    _atomic_write(paths[1], lambda p: result.frame.rename(columns=csv_header(result.spec, result.frame)).to_csv(p, index=False))
+    _atomic_write(
+        paths[1], lambda p: result.frame.rename(columns=csv_header(result.spec, result.frame)).to_csv(p, index=False)
+    )
     base = None if result.spec.is_python else _base_scenario(result.spec)
-    write_netcdf(study_dataset(result), paths[2], command=f"study {result.spec.name}", scenario=base,
-                 title=f"spreadsim design study {result.spec.name}")
+    write_netcdf(
+        study_dataset(result),
+        paths[2],
+        command=f"study {result.spec.name}",
+        scenario=base,
+        title=f"spreadsim design study {result.spec.name}",
+    )
     text = json.dumps(to_jsonable(result.summary), indent=2, sort_keys=True) + "\n"
     _atomic_write(paths[3], lambda p: p.write_text(text, encoding="utf-8"))
     return paths

@@ -15,7 +15,9 @@ from .spec import Variable
 __all__ = ["sobol_indices", "oat_effects"]
 
 
-def sobol_indices(variables: Sequence[Variable], frame: pd.DataFrame, responses: Sequence[str], second_order: bool, seed: int) -> dict[str, dict[str, Any]]:
+def sobol_indices(
+    variables: Sequence[Variable], frame: pd.DataFrame, responses: Sequence[str], second_order: bool, seed: int
+) -> dict[str, dict[str, Any]]:
     """First-order (``S1``) and total (``ST``) Sobol indices with 95 % bootstrap
     confidence half-widths, per response, from the rows of a Saltelli design in design
     order (SALib ``analyze.sobol``). A response with any non-finite value (failed
@@ -29,7 +31,9 @@ def sobol_indices(variables: Sequence[Variable], frame: pd.DataFrame, responses:
         y = frame[response].to_numpy(dtype=float)
         bad = int((~np.isfinite(y)).sum())
         if bad:
-            out[response] = {"error": f"{bad} of {len(y)} points have no finite value (failed or invalid); Sobol indices need all"}
+            out[response] = {
+                "error": f"{bad} of {len(y)} points have no finite value (failed or invalid); Sobol indices need all"
+            }
             continue
         if float(np.var(y)) == 0.0:
             out[response] = {"error": "response is constant over the design"}
@@ -48,7 +52,9 @@ def sobol_indices(variables: Sequence[Variable], frame: pd.DataFrame, responses:
     return out
 
 
-def oat_effects(variables: Sequence[Variable], design: Design, frame: pd.DataFrame, responses: Sequence[str]) -> dict[str, dict[str, Any]]:
+def oat_effects(
+    variables: Sequence[Variable], design: Design, frame: pd.DataFrame, responses: Sequence[str]
+) -> dict[str, dict[str, Any]]:
     """One-at-a-time effects: for each response and variable, the response at the
     nominal point and its minimum, maximum and range (max - min) over the variable's
     sweep, plus the values along the sweep."""
@@ -58,7 +64,14 @@ def oat_effects(variables: Sequence[Variable], design: Design, frame: pd.DataFra
     out: dict[str, dict[str, Any]] = {}
     for response in responses:
         y = frame[response].to_numpy(dtype=float)
-        entry: dict[str, Any] = {"nominal": float(y[0]), "variables": [v.key for v in variables], "min": [], "max": [], "range": [], "sweeps": {}}
+        entry: dict[str, Any] = {
+            "nominal": float(y[0]),
+            "variables": [v.key for v in variables],
+            "min": [],
+            "max": [],
+            "range": [],
+            "sweeps": {},
+        }
         for i, var in enumerate(variables):
             rows = np.flatnonzero(labels == var.key)
             values = y[rows]

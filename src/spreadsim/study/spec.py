@@ -18,7 +18,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from ..scenario import ScenarioError, apply_overrides, dotted_value, load_scenario
+from spreadsim.scenario import ScenarioError, apply_overrides, dotted_value, load_scenario
 
 __all__ = [
     "Variable",
@@ -257,11 +257,15 @@ class StudySpec(_Section):
                 raise ValueError("optimization needs ranged variables (no levels)")
             method = self.optimize.method
             if len(self.objectives) > 1 and method not in (None, "nsga2"):
-                raise ValueError(f"method {method!r} is single-objective; use 'nsga2' for {len(self.objectives)} objectives")
+                raise ValueError(
+                    f"method {method!r} is single-objective; use 'nsga2' for {len(self.objectives)} objectives"
+                )
         if self.design is None and self.sensitivity is None and self.optimize is None:
             raise ValueError("nothing to do: give [design], [sensitivity] or [optimize]")
         if not (self.stage.startswith(PYTHON_STAGE_PREFIX) or self.stage in _stage_names()):
-            raise ValueError(f"unknown stage {self.stage!r}; accepted: {', '.join(_stage_names())} or python:module:function")
+            raise ValueError(
+                f"unknown stage {self.stage!r}; accepted: {', '.join(_stage_names())} or python:module:function"
+            )
         if self.stage.startswith(PYTHON_STAGE_PREFIX) and self.stage.count(":") != 2:
             raise ValueError("a Python stage is written 'python:module:function'")
         return self
@@ -297,9 +301,8 @@ class StudySpec(_Section):
         return load_scenario(path, list(self.base.set)).to_dict()
 
 
-
 def _stage_names() -> list[str]:
-    from ..chain.registry import STAGES
+    from spreadsim.chain.registry import STAGES
 
     return [s.name for s in STAGES]
 
@@ -309,7 +312,10 @@ def _normalize(data: dict[str, Any]) -> dict[str, Any]:
     data = dict(data)
     variables = data.get("variables")
     if isinstance(variables, dict):
-        data["variables"] = [{"key": key, **(value if isinstance(value, dict) else {"levels": value})} for key, value in variables.items()]
+        data["variables"] = [
+            {"key": key, **(value if isinstance(value, dict) else {"levels": value})}
+            for key, value in variables.items()
+        ]
     return data
 
 
@@ -329,7 +335,13 @@ def parse_study(data: dict[str, Any], folder: str | Path = ".") -> StudySpec:
         err = exc.errors()[0]
         loc = list(err["loc"])
         variables = _normalize(data).get("variables")
-        if len(loc) >= 2 and loc[0] == "variables" and isinstance(loc[1], int) and isinstance(variables, list) and loc[1] < len(variables):
+        if (
+            len(loc) >= 2
+            and loc[0] == "variables"
+            and isinstance(loc[1], int)
+            and isinstance(variables, list)
+            and loc[1] < len(variables)
+        ):
             loc[1] = repr(variables[loc[1]].get("key", loc[1])) if isinstance(variables[loc[1]], dict) else loc[1]
         key = ".".join(str(p) for p in loc)
         msg = err["msg"].removeprefix("Value error, ")
@@ -385,7 +397,9 @@ def check_variable_keys(spec: StudySpec) -> None:
             if not isinstance(node, dict) or node.get(part, _MISSING) is _MISSING:
                 where = ".".join(key.split(".")[:depth]) or "the scenario"
                 accepted = ", ".join(sorted(node)) if isinstance(node, dict) else "none (a value, not a table)"
-                raise ScenarioError(f"study variables.{key!r}", f"{part!r} is not a key of {where}; accepted: {accepted}")
+                raise ScenarioError(
+                    f"study variables.{key!r}", f"{part!r} is not a key of {where}; accepted: {accepted}"
+                )
             node = node[part]
         if isinstance(node, dict):
             raise ScenarioError(f"study variables.{key!r}", "names a table, not a value")

@@ -18,7 +18,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..scenario import ScenarioError
+from spreadsim.scenario import ScenarioError
+
 from .evaluate import PointResult
 
 __all__ = ["PointStore"]
@@ -43,7 +44,9 @@ class PointStore:
         it, a folder that already holds points is refused.
     """
 
-    def __init__(self, folder: str | Path, names: Sequence[str], responses: Sequence[str], study_hash: str, resume: bool = False) -> None:
+    def __init__(
+        self, folder: str | Path, names: Sequence[str], responses: Sequence[str], study_hash: str, resume: bool = False
+    ) -> None:
         self.folder = Path(folder)
         self.parts = self.folder / "points"
         self.names = list(names)
@@ -52,11 +55,20 @@ class PointStore:
         if meta_path.is_file():
             meta = json.loads(meta_path.read_text(encoding="utf-8"))
             if not resume:
-                raise ScenarioError("", f"{self.folder} already holds a study; pass --resume to continue it or choose another output folder")
+                raise ScenarioError(
+                    "",
+                    f"{self.folder} already holds a study; pass --resume to continue it or choose another output folder",
+                )
             if meta.get("study_hash") != study_hash:
-                raise ScenarioError("", f"{self.folder} holds points of a different study (stage, base scenario, variables or responses changed); choose another output folder")
+                raise ScenarioError(
+                    "",
+                    f"{self.folder} holds points of a different study (stage, base scenario, variables or responses changed); choose another output folder",
+                )
         self.parts.mkdir(parents=True, exist_ok=True)
-        meta_path.write_text(json.dumps({"study_hash": study_hash, "names": self.names, "responses": self.responses}, indent=2) + "\n", encoding="utf-8")
+        meta_path.write_text(
+            json.dumps({"study_hash": study_hash, "names": self.names, "responses": self.responses}, indent=2) + "\n",
+            encoding="utf-8",
+        )
         self._frames: list[pd.DataFrame] = [pd.read_parquet(p) for p in self._files()]
         self._done: set[str] = {k for f in self._frames for k in f["key"]}
         self._n_files = len(self._frames)
@@ -76,7 +88,13 @@ class PointStore:
         for r in results:
             if r.key in self._done:
                 continue
-            row: dict[str, Any] = {"key": r.key, "status": r.status, "error": r.error, "phase": phase, "wall_s": r.wall_s}
+            row: dict[str, Any] = {
+                "key": r.key,
+                "status": r.status,
+                "error": r.error,
+                "phase": phase,
+                "wall_s": r.wall_s,
+            }
             for name, value in zip(self.names, points[r.key]):
                 row[f"var:{name}"] = value
             for name in self.responses:
@@ -109,7 +127,11 @@ class PointStore:
             if self._frames:
                 frame = pd.concat(self._frames, ignore_index=True)
             else:
-                frame = pd.DataFrame(columns=list(META_COLUMNS) + [f"var:{n}" for n in self.names] + [f"resp:{n}" for n in self.responses])
+                frame = pd.DataFrame(
+                    columns=list(META_COLUMNS)
+                    + [f"var:{n}" for n in self.names]
+                    + [f"resp:{n}" for n in self.responses]
+                )
             frame = frame.rename(columns=lambda c: c.split(":", 1)[1] if c.startswith(("var:", "resp:")) else c)
             if frame["key"].duplicated().any():
                 raise RuntimeError("the point store holds a design point twice")

@@ -24,7 +24,11 @@ def as_dict(name: str) -> dict:
         "accelerations": [a.name for a in eom.accelerations],
         "parameters": [p.name for p in model.parameters],
         "inputs": [i.name for i in model.inputs],
-        "descriptions": {k: v for k, v in model.descriptions.items() if k in {s.name for s in model.coordinates + model.parameters + model.inputs}},
+        "descriptions": {
+            k: v
+            for k, v in model.descriptions.items()
+            if k in {s.name for s in model.coordinates + model.parameters + model.inputs}
+        },
         "mass_matrix": [[sp.sstr(eom.mass_matrix[i, j]) for j in range(n)] for i in range(n)],
         "forcing": [sp.sstr(f) for f in eom.forcing],
         "kinetic_energy": sp.sstr(model.T),

@@ -105,7 +105,9 @@ class EquationsOfMotion:
         return self.mass_matrix * qdd - self.forcing
 
 
-def _time_derivative(expr: sp.Expr, q: tuple[sp.Symbol, ...], u: tuple[sp.Symbol, ...], udot: tuple[sp.Symbol, ...]) -> sp.Expr:
+def _time_derivative(
+    expr: sp.Expr, q: tuple[sp.Symbol, ...], u: tuple[sp.Symbol, ...], udot: tuple[sp.Symbol, ...]
+) -> sp.Expr:
     return sum((sp.diff(expr, qi) * ui + sp.diff(expr, ui) * udi for qi, ui, udi in zip(q, u, udot)), sp.Integer(0))
 
 

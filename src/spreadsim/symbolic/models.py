@@ -25,13 +25,13 @@ Conventions (see ``docs/equations.md`` for the derivation and the paper's typos)
 
 from __future__ import annotations
 
-from ..model_names import ANALYTIC_MODELS
-
 import functools
 
 import sympy as sp
 
-from ..scenario import Scenario
+from spreadsim.model_names import ANALYTIC_MODELS
+from spreadsim.scenario import Scenario
+
 from .lagrange import EquationsOfMotion, Excitation, LagrangeModel, derive
 
 __all__ = ["MODELS", "build_model", "equations", "parameter_values", "stiffness_k"]
@@ -120,7 +120,11 @@ def _rigid5() -> LagrangeModel:
     trolley = sp.Matrix([x, y, 0])
     hopper = trolley + l * _hopper_direction(tx, ty)
     v_t, v_h = _velocity(trolley, q, u), _velocity(hopper, q, u)
-    T = sp.Rational(1, 2) * M * (v_t.T * v_t)[0] + sp.Rational(1, 2) * M_c * yd**2 + sp.Rational(1, 2) * m * (v_h.T * v_h)[0]
+    T = (
+        sp.Rational(1, 2) * M * (v_t.T * v_t)[0]
+        + sp.Rational(1, 2) * M_c * yd**2
+        + sp.Rational(1, 2) * m * (v_h.T * v_h)[0]
+    )
     V = m * g * hopper[2] + sp.Rational(1, 2) * k_s * (l - l_0) ** 2
     D = sp.Rational(1, 2) * (B_x * xd**2 + B_y * yd**2 + B_l * ld**2)
     drive = [f_x, f_y, 0, 0, 0]
@@ -143,7 +147,10 @@ def _rigid5() -> LagrangeModel:
                 "cart": sp.Rational(1, 2) * M_c * yd**2,
                 "hopper": sp.Rational(1, 2) * m * (v_h.T * v_h)[0],
             },
-            "potential": {"gravity (pendulum)": m * g * hopper[2], "suspension": sp.Rational(1, 2) * k_s * (l - l_0) ** 2},
+            "potential": {
+                "gravity (pendulum)": m * g * hopper[2],
+                "suspension": sp.Rational(1, 2) * k_s * (l - l_0) ** 2,
+            },
             "dissipation": {
                 "trolley travel": sp.Rational(1, 2) * B_x * xd**2,
                 "cart travel": sp.Rational(1, 2) * B_y * yd**2,
@@ -238,7 +245,7 @@ def _flex7() -> LagrangeModel:
 _BUILDERS = {"rigid5": _rigid5, "flex7": _flex7}
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def build_model(name: str) -> LagrangeModel:
     """The energies of model ``name`` (one of :data:`MODELS`); cached, the model is immutable."""
     try:
@@ -247,7 +254,7 @@ def build_model(name: str) -> LagrangeModel:
         raise ValueError(f"unknown model {name!r}; accepted: {', '.join(MODELS)}") from None
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def equations(name: str) -> EquationsOfMotion:
     """Derived ``M q̈ = f`` of model ``name`` (cached per process).
 
@@ -263,7 +270,7 @@ def equations(name: str) -> EquationsOfMotion:
 
 def parameter_values(name: str, scenario: Scenario) -> dict[str, float]:
     """Numeric values of model ``name``'s parameters from a scenario (SI units)."""
-    from ..section import section_properties
+    from spreadsim.section import section_properties
 
     mach = scenario.machine
     grav = scenario.environment.gravity

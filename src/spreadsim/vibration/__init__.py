@@ -1,5 +1,5 @@
 """Vibration analysis (the Adams/Vibration stage): linearization, modes, FRF, PSD, energy."""
 
-from ..linear.system import SecondOrderSystem
+from spreadsim.linear.system import SecondOrderSystem
 
 __all__ = ["SecondOrderSystem"]

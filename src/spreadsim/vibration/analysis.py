@@ -20,14 +20,15 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from ..scenario import ScenarioError, Vibration
+from spreadsim.linear.modes import DampedModes, NormalModes, damped_modes, normal_modes
+from spreadsim.linear.statespace import StateSpaceModel, state_space, write_state_space
+from spreadsim.linear.system import SecondOrderSystem
+from spreadsim.results import csv_column, write_csv
+from spreadsim.scenario import ScenarioError, Vibration
+
 from .energy import modal_energy
 from .frf import frequency_grid, frequency_response, modal_contributions, peak
-from ..linear.modes import DampedModes, NormalModes, damped_modes, normal_modes
 from .psd import WelchEstimate, confidence_factors, interpolated_white_psd, random_force_table, response_psd, welch_psd
-from ..results import csv_column, write_csv
-from ..linear.statespace import StateSpaceModel, state_space, write_state_space
-from ..linear.system import SecondOrderSystem
 
 __all__ = ["VibrationResults", "analyse", "input_psd_level", "RandomResponse", "RANDOM_INPUTS"]
 
@@ -91,17 +92,34 @@ class VibrationResults:
         of ``effective_mass.csv``, ``map_mode`` the normal modes of the frequency maps.
         ``scenario``: the analysed scenario (named in ``vibration.nc``).
         """
-        from ..results import write_netcdf
+        from spreadsim.results import write_netcdf
 
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
         ds = self.dataset
         for name, m in self.maps.items():
-            ds = ds.merge(m.rename({"natural_frequency": f"{name}_map_frequency", "mode_label": f"{name}_map_label", "normal_mode": "map_mode"}))
-        write_netcdf(ds, folder / "vibration.nc", command=f"vibration {self.summary.get('model', '')}".strip(), scenario=scenario,
-                     variables=_cf_table(ds, self.maps), title="spreadsim vibration analysis")
-        for name, table in (("modes.csv", self.modes_table()), ("effective_mass.csv", self.effective_mass_table()),
-                            ("modal_energy.csv", self.energy_table())):
+            ds = ds.merge(
+                m.rename(
+                    {
+                        "natural_frequency": f"{name}_map_frequency",
+                        "mode_label": f"{name}_map_label",
+                        "normal_mode": "map_mode",
+                    }
+                )
+            )
+        write_netcdf(
+            ds,
+            folder / "vibration.nc",
+            command=f"vibration {self.summary.get('model', '')}".strip(),
+            scenario=scenario,
+            variables=_cf_table(ds, self.maps),
+            title="spreadsim vibration analysis",
+        )
+        for name, table in (
+            ("modes.csv", self.modes_table()),
+            ("effective_mass.csv", self.effective_mass_table()),
+            ("modal_energy.csv", self.energy_table()),
+        ):
             write_csv(folder / name, {c: table[c].to_numpy() for c in table.columns}, fmt="%.15g")
         write_state_space(self.state_space, folder)
 
@@ -129,13 +147,19 @@ class VibrationResults:
         import pandas as pd
 
         n = self.normal
-        data: dict[str, Any] = {"normal_mode": np.arange(1, len(n.labels) + 1), "label": n.labels, "natural_frequency_Hz": n.frequencies_hz}
+        data: dict[str, Any] = {
+            "normal_mode": np.arange(1, len(n.labels) + 1),
+            "label": n.labels,
+            "natural_frequency_Hz": n.frequencies_hz,
+        }
         for d, m in n.effective_mass.items():
             total = m.sum()
             data[f"effective_mass_{d}_kg"] = m
             data[f"cumulative_{d}_percent"] = 100.0 * np.cumsum(m) / total if total > 0 else np.zeros_like(m)
         for j, u in enumerate(self.system.inputs):
-            data[csv_column(f"participation_{u}", participation_unit(self.system.units.get(u, "")))] = n.participation[:, j]
+            data[csv_column(f"participation_{u}", participation_unit(self.system.units.get(u, "")))] = n.participation[
+                :, j
+            ]
         return pd.DataFrame(data)
 
     def energy_table(self) -> Any:
@@ -148,7 +172,16 @@ class VibrationResults:
             for k in range(table.shape[0]):
                 for j, part in enumerate(parts):
                     share = 100.0 * table[k, j] / totals[k] if totals[k] > 0 else 0.0
-                    rows.append({"mode": k + 1, "label": self.damped.labels[k], "family": family, "part": part, "energy_J": table[k, j], "share_percent": share})
+                    rows.append(
+                        {
+                            "mode": k + 1,
+                            "label": self.damped.labels[k],
+                            "family": family,
+                            "part": part,
+                            "energy_J": table[k, j],
+                            "share_percent": share,
+                        }
+                    )
         return pd.DataFrame(rows)
 
 
@@ -192,13 +225,13 @@ def _cf_table(ds: xr.Dataset, maps: dict[str, xr.Dataset]) -> dict[str, tuple[st
     }  # fmt: skip
     for name in ds.data_vars:
         if str(name).startswith("effective_mass_"):
-            table[str(name)] = (f"effective mass of the normal mode along {str(name)[len('effective_mass_'):]}", "kg")
+            table[str(name)] = (f"effective mass of the normal mode along {str(name)[len('effective_mass_') :]}", "kg")
         elif str(name).startswith("energy_share_"):
-            family = str(name)[len("energy_share_"):]
+            family = str(name)[len("energy_share_") :]
             table[str(name)] = (f"share of each part in the {family} energy of the mode", "%")
     for name in ds.coords:
         if str(name).startswith("part_"):
-            table[str(name)] = (f"part of the model in the {str(name)[len('part_'):]} energy", "1")
+            table[str(name)] = (f"part of the model in the {str(name)[len('part_') :]} energy", "1")
     for name in maps:
         table[f"{name}_map_frequency"] = (f"natural frequency of each normal mode vs {name}", "Hz")
         table[f"{name}_map_label"] = (f"label of each normal mode vs {name}", "1")
@@ -230,7 +263,9 @@ def input_psd_level(system: SecondOrderSystem, settings: Vibration, input_name: 
     return settings.rail_psd if system.units.get(input_name) == DISPLACEMENT_UNIT else settings.input_psd
 
 
-def _variance_shares(contrib: np.ndarray, direct: np.ndarray, total: np.ndarray, s_u: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, float, float]:
+def _variance_shares(
+    contrib: np.ndarray, direct: np.ndarray, total: np.ndarray, s_u: np.ndarray, f: np.ndarray
+) -> tuple[np.ndarray, float, float]:
     """Share of each mode in the output variance: ``Re∫H_k H̄ S_u df / ∫|H|² S_u df``.
 
     The shares of all modes and of the direct term (``D + iωE`` over frequency) sum
@@ -257,9 +292,11 @@ def _frf_peak(damped: DampedModes, f: np.ndarray, magnitude: np.ndarray) -> tupl
     if undamped:
         near = min(undamped, key=lambda i: abs(damped.frequencies_hz[i] - f_peak))
         if abs(damped.frequencies_hz[near] - f_peak) <= 0.01 * damped.frequencies_hz[near]:
-            note = (f"the largest response is at the undamped mode {damped.labels[near]!r} "
-                    f"({damped.frequencies_hz[near]:.4g} Hz): unbounded at resonance without damping "
-                    f"(|H| {h_peak:.3g} on the grid only measures its distance from the pole)")
+            note = (
+                f"the largest response is at the undamped mode {damped.labels[near]!r} "
+                f"({damped.frequencies_hz[near]:.4g} Hz): unbounded at resonance without damping "
+                f"(|H| {h_peak:.3g} on the grid only measures its distance from the pole)"
+            )
             h_peak = float("nan")
     return f_peak, h_peak, undamped, note
 
@@ -277,7 +314,15 @@ class _OutputPsd:
     variance_band: float  # over the frequency grid only
 
 
-def _output_psd(system: SecondOrderSystem, settings: Vibration, damped: DampedModes, f: np.ndarray, H: np.ndarray, i_in: int, i_psd: int) -> _OutputPsd:
+def _output_psd(
+    system: SecondOrderSystem,
+    settings: Vibration,
+    damped: DampedModes,
+    f: np.ndarray,
+    H: np.ndarray,
+    i_in: int,
+    i_psd: int,
+) -> _OutputPsd:
     """Output PSD on the grid ``f`` and the output variance with its modal shares."""
     level = input_psd_level(system, settings, system.inputs[i_in])
     s_u = interpolated_white_psd(f, level, settings.random_dt)
@@ -297,15 +342,30 @@ def _random_check_skipped(system: SecondOrderSystem, in_name: str) -> str | None
     if in_name in RANDOM_INPUTS:
         return None
     if system.units.get(in_name) == DISPLACEMENT_UNIT:
-        return (f"input {in_name} is a rail/ground displacement: the nonlinear models take no rail-profile history, "
-                "so the time-domain Welch check runs only for hopper-force inputs (F_hx, F_hy, F_hz)")
+        return (
+            f"input {in_name} is a rail/ground displacement: the nonlinear models take no rail-profile history, "
+            "so the time-domain Welch check runs only for hopper-force inputs (F_hx, F_hy, F_hz)"
+        )
     return f"input {in_name} cannot be given as a hopper force table"
 
 
-def _welch_check(system: SecondOrderSystem, settings: Vibration, random_response: RandomResponse, i_in: int, i_psd: int, psd: _OutputPsd) -> tuple[WelchEstimate, dict[str, Any]]:
+def _welch_check(
+    system: SecondOrderSystem,
+    settings: Vibration,
+    random_response: RandomResponse,
+    i_in: int,
+    i_psd: int,
+    psd: _OutputPsd,
+) -> tuple[WelchEstimate, dict[str, Any]]:
     """Simulate the nonlinear model under a random hopper-force history and compare the Welch
     PSD of its output with the linear model's PSD (99 % confidence band, variances)."""
-    table = random_force_table(settings.random_duration, settings.random_dt, psd.level, settings.random_seed, RANDOM_INPUTS[system.inputs[i_in]])
+    table = random_force_table(
+        settings.random_duration,
+        settings.random_dt,
+        psd.level,
+        settings.random_seed,
+        RANDOM_INPUTS[system.inputs[i_in]],
+    )
     fs, signal = random_response(table)
     # drop the start-up transient: one Welch segment
     signal = signal[int(settings.welch_segment * fs) :]
@@ -314,7 +374,9 @@ def _welch_check(system: SecondOrderSystem, settings: Vibration, random_response
     hi_f = min(settings.f_max, 0.25 / settings.random_dt)
     band = (welch.frequencies_hz >= lo_f) & (welch.frequencies_hz <= hi_f)
     fw = welch.frequencies_hz[band]
-    predicted = response_psd(frequency_response(system, fw)[:, i_psd, i_in], interpolated_white_psd(fw, psd.level, settings.random_dt))
+    predicted = response_psd(
+        frequency_response(system, fw)[:, i_psd, i_in], interpolated_white_psd(fw, psd.level, settings.random_dt)
+    )
     # Hann-window leakage of a Welch estimate floors it ~5 decades below the
     # spectrum's peak: compare only where the prediction is above that floor.
     significant = predicted >= WELCH_DYNAMIC_RANGE * predicted.max()
@@ -342,15 +404,30 @@ def _welch_check(system: SecondOrderSystem, settings: Vibration, random_response
     }
 
 
-def _dataset(system: SecondOrderSystem, damped: DampedModes, normal: NormalModes, energy: dict[str, Any], f: np.ndarray, H: np.ndarray,
-             contrib: np.ndarray, psd: _OutputPsd, i_in: int, i_out: int, i_psd: int) -> xr.Dataset:
+def _dataset(
+    system: SecondOrderSystem,
+    damped: DampedModes,
+    normal: NormalModes,
+    energy: dict[str, Any],
+    f: np.ndarray,
+    H: np.ndarray,
+    contrib: np.ndarray,
+    psd: _OutputPsd,
+    i_in: int,
+    i_out: int,
+    i_psd: int,
+) -> xr.Dataset:
     """Modes, FRF, modal FRF contributions, PSDs, participation, effective masses and energy shares."""
     units = system.units
     in_name, out_name, psd_name = system.inputs[i_in], system.outputs[i_out], system.outputs[i_psd]
     n_modes = len(damped.kinds)
     ds = xr.Dataset(
         {
-            "natural_frequency": ("mode", damped.frequencies_hz, {"units": "Hz", "long_name": "undamped natural frequency |λ|/2π of the complex mode"}),
+            "natural_frequency": (
+                "mode",
+                damped.frequencies_hz,
+                {"units": "Hz", "long_name": "undamped natural frequency |λ|/2π of the complex mode"},
+            ),
             "damped_frequency": ("mode", damped.damped_frequencies_hz, {"units": "Hz"}),
             "damping_ratio": ("mode", damped.damping_ratios, {"units": "1"}),
             "mode_label": ("mode", np.array(damped.labels, dtype=str)),
@@ -361,10 +438,29 @@ def _dataset(system: SecondOrderSystem, damped: DampedModes, normal: NormalModes
             "frf_imag": (("frequency", "output", "input"), H.imag),
             "frf_magnitude": (("frequency", "output", "input"), np.abs(H)),
             "frf_phase": (("frequency", "output", "input"), np.degrees(np.angle(H)), {"units": "deg"}),
-            "modal_frf_magnitude": (("mode", "frequency"), np.abs(contrib), {"units": f"{units.get(out_name, '')}/{units.get(in_name, '')}", "long_name": f"|contribution of each mode to H({out_name}/{in_name})|"}),
-            "input_psd": ("frequency", psd.s_u, {"units": psd_unit(units.get(in_name, "")), "long_name": f"power spectral density of {in_name}"}),
-            "output_psd": ("frequency", psd.s_y, {"units": psd_unit(units.get(psd_name, "")), "long_name": f"PSD of {psd_name} from the linear model"}),
-            "variance_share": ("mode", psd.shares, {"units": "1", "long_name": f"share of each mode in the variance of {psd_name}"}),
+            "modal_frf_magnitude": (
+                ("mode", "frequency"),
+                np.abs(contrib),
+                {
+                    "units": f"{units.get(out_name, '')}/{units.get(in_name, '')}",
+                    "long_name": f"|contribution of each mode to H({out_name}/{in_name})|",
+                },
+            ),
+            "input_psd": (
+                "frequency",
+                psd.s_u,
+                {"units": psd_unit(units.get(in_name, "")), "long_name": f"power spectral density of {in_name}"},
+            ),
+            "output_psd": (
+                "frequency",
+                psd.s_y,
+                {"units": psd_unit(units.get(psd_name, "")), "long_name": f"PSD of {psd_name} from the linear model"},
+            ),
+            "variance_share": (
+                "mode",
+                psd.shares,
+                {"units": "1", "long_name": f"share of each mode in the variance of {psd_name}"},
+            ),
             "normal_frequency": ("normal_mode", normal.frequencies_hz, {"units": "Hz"}),
             "normal_label": ("normal_mode", np.array(normal.labels, dtype=str)),
             "participation_factor": (("normal_mode", "input"), normal.participation),
@@ -390,23 +486,49 @@ def _dataset(system: SecondOrderSystem, damped: DampedModes, normal: NormalModes
     return ds
 
 
-def _with_welch(ds: xr.Dataset, system: SecondOrderSystem, settings: Vibration, welch: WelchEstimate, psd: _OutputPsd, i_in: int, i_psd: int) -> xr.Dataset:
+def _with_welch(
+    ds: xr.Dataset,
+    system: SecondOrderSystem,
+    settings: Vibration,
+    welch: WelchEstimate,
+    psd: _OutputPsd,
+    i_in: int,
+    i_psd: int,
+) -> xr.Dataset:
     """``ds`` with the Welch PSD of the simulated output and the linear PSD at its frequencies."""
     psd_name = system.outputs[i_psd]
     unit = psd_unit(system.units.get(psd_name, ""))
     ds["welch_psd"] = ("welch_frequency", welch.psd, {"units": unit, "long_name": f"Welch PSD of simulated {psd_name}"})
     fw = welch.frequencies_hz
     fw_safe = np.where(fw > 0, fw, fw[1] if len(fw) > 1 else 1.0)
-    linear = response_psd(frequency_response(system, fw_safe)[:, i_psd, i_in], interpolated_white_psd(fw_safe, psd.level, settings.random_dt))
-    ds["welch_linear_psd"] = ("welch_frequency", linear, {"units": unit, "long_name": f"PSD of {psd_name} from the linear model at the Welch frequencies"})
+    linear = response_psd(
+        frequency_response(system, fw_safe)[:, i_psd, i_in],
+        interpolated_white_psd(fw_safe, psd.level, settings.random_dt),
+    )
+    ds["welch_linear_psd"] = (
+        "welch_frequency",
+        linear,
+        {"units": unit, "long_name": f"PSD of {psd_name} from the linear model at the Welch frequencies"},
+    )
     ds = ds.assign_coords(welch_frequency=("welch_frequency", fw, {"units": "Hz"}))
     lo, hi = confidence_factors(welch.dof, 0.99)
     ds.attrs.update(welch_confidence_lo=lo, welch_confidence_hi=hi, welch_dof=welch.dof)
     return ds
 
 
-def _summary(system: SecondOrderSystem, settings: Vibration, damped: DampedModes, normal: NormalModes, f: np.ndarray, peak_at: tuple[float, float],
-             psd: _OutputPsd, check: dict[str, Any], i_in: int, i_out: int, i_psd: int) -> dict[str, Any]:
+def _summary(
+    system: SecondOrderSystem,
+    settings: Vibration,
+    damped: DampedModes,
+    normal: NormalModes,
+    f: np.ndarray,
+    peak_at: tuple[float, float],
+    psd: _OutputPsd,
+    check: dict[str, Any],
+    i_in: int,
+    i_out: int,
+    i_psd: int,
+) -> dict[str, Any]:
     """Key scalars for ``summary.json`` (without timing, undamped-mode notes)."""
     units = system.units
     in_name, out_name, psd_name = system.inputs[i_in], system.outputs[i_out], system.outputs[i_psd]
@@ -418,7 +540,9 @@ def _summary(system: SecondOrderSystem, settings: Vibration, damped: DampedModes
         "damping_ratios": [float(v) for v in damped.damping_ratios[osc]],
         "mode_labels": [damped.labels[i] for i in osc],
         "non_oscillatory_modes": [
-            {"label": damped.labels[i], "eigenvalue_1/s": float(damped.eigenvalues[i].real)} for i in range(n_modes) if damped.kinds[i] != "oscillatory"
+            {"label": damped.labels[i], "eigenvalue_1/s": float(damped.eigenvalues[i].real)}
+            for i in range(n_modes)
+            if damped.kinds[i] != "oscillatory"
         ],
         "normal_frequencies_hz": [float(v) for v in normal.frequencies_hz],
         "normal_mode_labels": list(normal.labels),
@@ -434,7 +558,9 @@ def _summary(system: SecondOrderSystem, settings: Vibration, damped: DampedModes
         "psd_output_rms": float(np.sqrt(psd.variance)),
         "psd_output_rms_in_frf_band": float(np.sqrt(psd.variance_band)),
         "psd_output_unit": units.get(psd_name, ""),
-        "variance_share_by_mode": [{"mode": k + 1, "label": damped.labels[k], "share": float(psd.shares[k])} for k in range(n_modes)],
+        "variance_share_by_mode": [
+            {"mode": k + 1, "label": damped.labels[k], "share": float(psd.shares[k])} for k in range(n_modes)
+        ],
         "variance_share_direct": psd.direct_share,
         "modal_condition_number": damped.condition,
         "random_response_check": check,
@@ -451,8 +577,13 @@ def _log_step(label: str, step: str) -> None:
         log.info("%s", step)
 
 
-def analyse(system: SecondOrderSystem, settings: Vibration | None = None, *, random_response: RandomResponse | None = None,
-            label: str = "") -> VibrationResults:
+def analyse(
+    system: SecondOrderSystem,
+    settings: Vibration | None = None,
+    *,
+    random_response: RandomResponse | None = None,
+    label: str = "",
+) -> VibrationResults:
     """Vibration analysis of ``system`` with the scenario's ``[vibration]`` settings.
 
     Parameters
@@ -515,10 +646,17 @@ def analyse(system: SecondOrderSystem, settings: Vibration | None = None, *, ran
     summary = _summary(system, settings, damped, normal, f, (f_peak, h_peak), psd, check, i_in, i_out, i_psd)
     summary["timing_s"] = {"analysis": time.perf_counter() - t0}
     if undamped:
-        summary["undamped_modes"] = [{"label": damped.labels[i], "frequency_hz": float(damped.frequencies_hz[i])} for i in undamped]
+        summary["undamped_modes"] = [
+            {"label": damped.labels[i], "frequency_hz": float(damped.frequencies_hz[i])} for i in undamped
+        ]
         notes["psd_output_rms"] = notes["psd_output_rms_in_frf_band"] = (
-            "undamped modes (" + ", ".join(damped.labels[i] for i in undamped) + ") make the response variance to white noise unbounded")
+            "undamped modes ("
+            + ", ".join(damped.labels[i] for i in undamped)
+            + ") make the response variance to white noise unbounded"
+        )
         summary["psd_output_rms"] = summary["psd_output_rms_in_frf_band"] = float("nan")
     if notes:
         summary["notes"] = notes
-    return VibrationResults(system=system, damped=damped, normal=normal, dataset=ds, summary=summary, state_space=ss, welch=welch)
+    return VibrationResults(
+        system=system, damped=damped, normal=normal, dataset=ds, summary=summary, state_space=ss, welch=welch
+    )

@@ -15,15 +15,22 @@ import numpy as np
 import scipy.optimize
 import xarray as xr
 
-from ..linear.modes import normal_modes
-from ..linear.system import SecondOrderSystem
+from spreadsim.linear.modes import normal_modes
+from spreadsim.linear.system import SecondOrderSystem
+
 from .tracking import mac_matrix, track_modes
 
 __all__ = ["frequency_map"]
 
 
-def frequency_map(linearize_at: Callable[[float], SecondOrderSystem], values: Sequence[float], name: str, units: str,
-                  reference: tuple[np.ndarray, np.ndarray, Sequence[str]] | None = None, reference_at: float | None = None) -> xr.Dataset:
+def frequency_map(
+    linearize_at: Callable[[float], SecondOrderSystem],
+    values: Sequence[float],
+    name: str,
+    units: str,
+    reference: tuple[np.ndarray, np.ndarray, Sequence[str]] | None = None,
+    reference_at: float | None = None,
+) -> xr.Dataset:
     """Undamped frequencies of ``linearize_at(v)`` for every ``v`` in ``values``.
 
     Returns a dataset with ``natural_frequency(name, normal_mode)`` [Hz] and
@@ -43,8 +50,10 @@ def frequency_map(linearize_at: Callable[[float], SecondOrderSystem], values: Se
     for v in values:
         system = linearize_at(float(v))
         if systems and system.coordinates != systems[0].coordinates:
-            raise ValueError(f"frequency_map: the linear model at {name} = {v:g} has other coordinates than at {values[0]:g}; "
-                             "modes in different coordinates cannot be tracked")
+            raise ValueError(
+                f"frequency_map: the linear model at {name} = {v:g} has other coordinates than at {values[0]:g}; "
+                "modes in different coordinates cannot be tracked"
+            )
         systems.append(system)
         points.append(normal_modes(system))
     tracks = track_modes([m.shapes for m in points], [s.M for s in systems], [m.frequencies_hz for m in points])
@@ -55,13 +64,24 @@ def frequency_map(linearize_at: Callable[[float], SecondOrderSystem], values: Se
             "natural_frequency": ((name, "normal_mode"), np.array(freqs), {"units": "Hz"}),
             "mode_label": ((name, "normal_mode"), np.array(labels, dtype=str)),
         },
-        coords={name: (name, np.asarray(values, dtype=float), {"units": units}), "normal_mode": np.arange(1, len(freqs[0]) + 1)},
+        coords={
+            name: (name, np.asarray(values, dtype=float), {"units": units}),
+            "normal_mode": np.arange(1, len(freqs[0]) + 1),
+        },
     )
-    ds[f"{name}_tracking_mac"] = ((name, "normal_mode"), tracks.mac, {"units": "1", "long_name": f"MAC of each tracked mode with the previous {name}"})
-    ds.attrs["events"] = json.dumps([{"kind": e.kind, "point": e.point, "tracks": [e.tracks[0] + 1, e.tracks[1] + 1]} for e in tracks.events])
+    ds[f"{name}_tracking_mac"] = (
+        (name, "normal_mode"),
+        tracks.mac,
+        {"units": "1", "long_name": f"MAC of each tracked mode with the previous {name}"},
+    )
+    ds.attrs["events"] = json.dumps(
+        [{"kind": e.kind, "point": e.point, "tracks": [e.tracks[0] + 1, e.tracks[1] + 1]} for e in tracks.events]
+    )
     if reference is not None:
         shapes, mass, ref_names = reference
-        p = int(np.argmin(np.abs(np.asarray(values, dtype=float) - (values[0] if reference_at is None else reference_at))))
+        p = int(
+            np.argmin(np.abs(np.asarray(values, dtype=float) - (values[0] if reference_at is None else reference_at)))
+        )
         if shapes.shape[0] == systems[p].n:
             mac = mac_matrix(points[p].shapes[:, tracks.order[p]], shapes, 0.5 * (systems[p].M + mass))
             rows, cols = scipy.optimize.linear_sum_assignment(-mac)
@@ -69,7 +89,14 @@ def frequency_map(linearize_at: Callable[[float], SecondOrderSystem], values: Se
             quality = np.zeros(len(track_names))
             for j, i in zip(rows, cols):
                 track_names[j], quality[j] = str(ref_names[i]), mac[j, i]
-            ds[f"{name}_track_name"] = ("normal_mode", np.array(track_names, dtype=str), {"units": "1", "long_name": "name of each tracked mode (at the operating point)"})
-            ds[f"{name}_track_name_mac"] = ("normal_mode", quality, {"units": "1", "long_name": "MAC of the tracked mode with the named operating-point mode"})
+            ds[f"{name}_track_name"] = (
+                "normal_mode",
+                np.array(track_names, dtype=str),
+                {"units": "1", "long_name": "name of each tracked mode (at the operating point)"},
+            )
+            ds[f"{name}_track_name_mac"] = (
+                "normal_mode",
+                quality,
+                {"units": "1", "long_name": "MAC of the tracked mode with the named operating-point mode"},
+            )
     return ds
-

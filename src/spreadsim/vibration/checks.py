@@ -7,9 +7,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from ..checks import check, finite_number
-from ..scenario import Scenario
-from ..section import beam_steel_mass
+from spreadsim.checks import check, finite_number
+from spreadsim.scenario import Scenario
+from spreadsim.section import beam_steel_mass
 
 __all__ = ["vibration_checks", "moving_mass_x", "PSD_OUTSIDE_LIMIT"]
 
@@ -32,7 +32,7 @@ def moving_mass_x(model: str, scenario: Scenario) -> tuple[float, str]:
     M, m = mach.trolley.mass, mach.hopper.mass
     if model != "multibody":
         return M + m, f"trolley M {M:g} + hopper m {m:g} kg"
-    from ..section import trolley_wheel_mass
+    from spreadsim.section import trolley_wheel_mass
 
     mb, vib = scenario.multibody, scenario.vibration
     beams = 2.0 * beam_steel_mass(mach.beams)
@@ -40,10 +40,14 @@ def moving_mass_x(model: str, scenario: Scenario) -> tuple[float, str]:
     condition = vib.drive_condition
     if condition == "scenario":
         condition = "servo" if scenario.drive.x.mode == "velocity" else "free"
-    drive = (mb.motor_inertia * mb.gear_ratio**2 + mb.pinion_inertia) / mb.pinion_radius**2 if condition == "servo" else 0.0
+    drive = (
+        (mb.motor_inertia * mb.gear_ratio**2 + mb.pinion_inertia) / mb.pinion_radius**2 if condition == "servo" else 0.0
+    )
     total = M + m + beams + mach.cart.mass + spin + drive
-    return total, (f"trolley M {M:g} + hopper m {m:g} + two cart beams {beams:.6g} + cart {mach.cart.mass:g} + trolley wheel spin "
-                   f"{spin:.4g} + trolley drive line {drive:.4g} kg")
+    return total, (
+        f"trolley M {M:g} + hopper m {m:g} + two cart beams {beams:.6g} + cart {mach.cart.mass:g} + trolley wheel spin "
+        f"{spin:.4g} + trolley drive line {drive:.4g} kg"
+    )
 
 
 def vibration_checks(model: str, scenario: Scenario, summary: dict[str, Any]) -> list[dict[str, Any]]:
@@ -66,24 +70,59 @@ def vibration_checks(model: str, scenario: Scenario, summary: dict[str, Any]) ->
     """
     g, length = scenario.environment.gravity, scenario.machine.hopper.length
     rows = []
-    sway = next((finite_number(f) for f, lab in zip(summary.get("frequencies_hz") or [], summary.get("mode_labels") or []) if lab == "sway X"), None)
+    sway = next(
+        (
+            finite_number(f)
+            for f, lab in zip(summary.get("frequencies_hz") or [], summary.get("mode_labels") or [])
+            if lab == "sway X"
+        ),
+        None,
+    )
     if sway is not None:
-        rows.append(check("analytic", f"vibration {model}: sway X mode against the pendulum", sway, math.sqrt(g / length) / (2 * math.pi),
-                          "pendulum on a held trolley, f = √(g/l)/(2π)", "Hz", 0.03,
-                          note="3 %: the servo-held trolley gives a little, so the mode is slightly slower than a pendulum on a "
-                               "fixed point"))
+        rows.append(
+            check(
+                "analytic",
+                f"vibration {model}: sway X mode against the pendulum",
+                sway,
+                math.sqrt(g / length) / (2 * math.pi),
+                "pendulum on a held trolley, f = √(g/l)/(2π)",
+                "Hz",
+                0.03,
+                note="3 %: the servo-held trolley gives a little, so the mode is slightly slower than a pendulum on a "
+                "fixed point",
+            )
+        )
     total = finite_number((summary.get("effective_mass_total_kg") or {}).get("X"))
     if total is not None:
         mass, parts = moving_mass_x(model, scenario)
-        rows.append(check("conservation", f"vibration {model}: effective masses in X summed over all modes", total, mass,
-                          f"the mass a rigid X translation moves: {parts}", "kg", 1e-6,
-                          note="the effective masses of all modes sum to ιᵀMι, the mass that moves with a rigid translation: round-off only"))
+        rows.append(
+            check(
+                "conservation",
+                f"vibration {model}: effective masses in X summed over all modes",
+                total,
+                mass,
+                f"the mass a rigid X translation moves: {parts}",
+                "kg",
+                1e-6,
+                note="the effective masses of all modes sum to ιᵀMι, the mass that moves with a rigid translation: round-off only",
+            )
+        )
     rr = summary.get("random_response_check") or {}
     if rr.get("performed"):
-        rows.append(check("cross-check", f"vibration {model}: simulated random response against the linear PSD (share of Welch bins outside "
-                          "the 99 % band)", rr.get("fraction_outside_99pct_band"), 0.01,
-                          f"|H|² S_u of the linear model; {rr.get('bins_compared')} bins, {finite_number(rr.get('dof')) or 0:.0f} degrees of freedom "
-                          "each (χ² band): 1 % expected outside", "", PSD_OUTSIDE_LIMIT - 0.01, absolute=True,
-                          note=f"up to {100 * PSD_OUTSIDE_LIMIT:g} % outside passes (tests/test_vibration_frf.py); the nonlinear model "
-                               f"simulated for {finite_number(rr.get('duration_s')) or 0:g} s"))
+        rows.append(
+            check(
+                "cross-check",
+                f"vibration {model}: simulated random response against the linear PSD (share of Welch bins outside "
+                "the 99 % band)",
+                rr.get("fraction_outside_99pct_band"),
+                0.01,
+                f"|H|² S_u of the linear model; {rr.get('bins_compared')} bins, {finite_number(rr.get('dof')) or 0:.0f} degrees of freedom "
+                "each (χ² band): 1 % expected outside",
+                "",
+                PSD_OUTSIDE_LIMIT - 0.01,
+                absolute=True,
+                note=f"up to {100 * PSD_OUTSIDE_LIMIT:g} % outside passes (tests/test_vibration_frf.py); the nonlinear model "
+                f"simulated for {finite_number(rr.get('duration_s')) or 0:g} s",
+            )
+        )
     return rows

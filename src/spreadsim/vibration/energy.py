@@ -10,13 +10,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..linear.modes import DampedModes
-from ..linear.system import SecondOrderSystem
+from spreadsim.linear.modes import DampedModes
+from spreadsim.linear.system import SecondOrderSystem
 
 __all__ = ["modal_energy", "ENERGY_FAMILIES"]
 
 #: family name -> (system attribute of the part matrices, whole-matrix attribute)
-ENERGY_FAMILIES = {"kinetic": ("mass_parts", "M"), "potential": ("stiffness_parts", "K"), "dissipation": ("damping_parts", "C")}
+ENERGY_FAMILIES = {
+    "kinetic": ("mass_parts", "M"),
+    "potential": ("stiffness_parts", "K"),
+    "dissipation": ("damping_parts", "C"),
+}
 
 
 def modal_energy(system: SecondOrderSystem, modes: DampedModes) -> dict[str, tuple[tuple[str, ...], np.ndarray]]:

@@ -16,13 +16,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..linear.modes import DampedModes
-from ..linear.system import SecondOrderSystem
+from spreadsim.linear.modes import DampedModes
+from spreadsim.linear.system import SecondOrderSystem
 
 __all__ = ["frequency_grid", "frequency_response", "output_state_matrices", "modal_contributions", "peak"]
 
 
-def frequency_grid(f_min: float, f_max: float, n: int, modes: DampedModes | None = None, points_per_peak: int = 41) -> np.ndarray:
+def frequency_grid(
+    f_min: float, f_max: float, n: int, modes: DampedModes | None = None, points_per_peak: int = 41
+) -> np.ndarray:
     """Log-spaced frequencies [Hz] in ``[f_min, f_max]``, refined around resonances.
 
     Around each oscillatory mode ``points_per_peak`` extra points span ±5 half-power
@@ -100,7 +102,6 @@ def output_state_matrices(system: SecondOrderSystem) -> tuple[np.ndarray, np.nda
     the proper realization with the input's rate). Without ``Bv`` the state is
     ``(q, q̇)`` and ``E = 0``.
     """
-    n = system.n
     minv_k = np.linalg.solve(system.M, system.K)
     minv_c = np.linalg.solve(system.M, system.C)
     minv_b = np.linalg.solve(system.M, system.B)
@@ -114,7 +115,11 @@ def output_state_matrices(system: SecondOrderSystem) -> tuple[np.ndarray, np.nda
 
 
 def modal_contributions(
-    system: SecondOrderSystem, modes: DampedModes, frequencies_hz: np.ndarray, output: int | None = None, input: int | None = None
+    system: SecondOrderSystem,
+    modes: DampedModes,
+    frequencies_hz: np.ndarray,
+    output: int | None = None,
+    input: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Contribution of each listed mode to the FRF, and the direct term.
 

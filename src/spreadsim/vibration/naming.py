@@ -31,14 +31,25 @@ from typing import Any
 import numpy as np
 import scipy.optimize
 
-from ..linear.modes import DampedModes, NormalModes, classify
-from ..linear.system import SecondOrderSystem
+from spreadsim.linear.modes import DampedModes, NormalModes, classify
+from spreadsim.linear.system import SecondOrderSystem
+
 from .tracking import mac_matrix
 
 __all__ = [
-    "ModeNames", "name_modes", "unique_names", "coordinate_direction", "part_motion_name", "mode_table",
-    "match_normal_modes", "Describe", "name_results", "write_mode_table", "MODE_TABLE_COLUMNS",
-    "map_tracks", "track_names",
+    "ModeNames",
+    "name_modes",
+    "unique_names",
+    "coordinate_direction",
+    "part_motion_name",
+    "mode_table",
+    "match_normal_modes",
+    "Describe",
+    "name_results",
+    "write_mode_table",
+    "MODE_TABLE_COLUMNS",
+    "map_tracks",
+    "track_names",
 ]
 
 #: ``describe(shape, kinetic_shares, potential_shares) -> name or None``: a model's own
@@ -50,14 +61,45 @@ Describe = Callable[[np.ndarray, Mapping[str, float], Mapping[str, float]], "str
 _ANALYTIC_DIRECTIONS = {"x": "X", "y": "Y", "z": "Z", "l": "Z", "theta_x": "X", "theta_y": "Y", "theta_M": "rot X"}
 
 #: direction by the last component of a dotted coordinate name (multibody)
-_SUFFIX_DIRECTIONS = {"x": "X", "y": "Y", "z": "Z", "ux": "X", "uy": "Y", "uz": "Z", "rx": "rot X", "ry": "rot Y", "rz": "rot Z"}
+_SUFFIX_DIRECTIONS = {
+    "x": "X",
+    "y": "Y",
+    "z": "Z",
+    "ux": "X",
+    "uy": "Y",
+    "uz": "Z",
+    "rx": "rot X",
+    "ry": "rot Y",
+    "rz": "rot Z",
+}
 
 #: words of a part's motion in each direction
 _PART_WORDS: dict[str, dict[str, str]] = {
     "hopper": {"X": "hopper sway X", "Y": "hopper sway Y", "Z": "hopper bounce Z"},
-    "trolley": {"X": "trolley travel X", "Y": "trolley lateral Y", "Z": "trolley bounce Z", "rot X": "trolley roll", "rot Y": "trolley pitch", "rot Z": "trolley yaw"},
-    "cart": {"X": "cart lateral X", "Y": "cart travel Y", "Z": "cart bounce Z", "rot X": "cart roll", "rot Y": "cart pitch", "rot Z": "cart yaw"},
-    "beam": {"X": "axial X", "Y": "bending Y", "Z": "bending Z", "rot X": "torsion", "rot Y": "bending Z", "rot Z": "bending Y"},
+    "trolley": {
+        "X": "trolley travel X",
+        "Y": "trolley lateral Y",
+        "Z": "trolley bounce Z",
+        "rot X": "trolley roll",
+        "rot Y": "trolley pitch",
+        "rot Z": "trolley yaw",
+    },
+    "cart": {
+        "X": "cart lateral X",
+        "Y": "cart travel Y",
+        "Z": "cart bounce Z",
+        "rot X": "cart roll",
+        "rot Y": "cart pitch",
+        "rot Z": "cart yaw",
+    },
+    "beam": {
+        "X": "axial X",
+        "Y": "bending Y",
+        "Z": "bending Z",
+        "rot X": "torsion",
+        "rot Y": "bending Z",
+        "rot Z": "bending Y",
+    },
     "drive lines": {"X": "trolley drive line X", "Y": "cart drive line Y"},
     "trolley wheels (spin)": {"X": "trolley travel X"},
 }
@@ -191,7 +233,13 @@ def name_modes(
         elif kinds[k] == "overdamped":
             name = f"overdamped ({name})"
         raw.append(name)
-    return ModeNames(unique_names(_told_apart(raw, kinds, kinetics, potentials)), tuple(kin_part), kin_share, tuple(pot_part), pot_share)
+    return ModeNames(
+        unique_names(_told_apart(raw, kinds, kinetics, potentials)),
+        tuple(kin_part),
+        kin_share,
+        tuple(pot_part),
+        pot_share,
+    )
 
 
 #: a mode this close (MAC) to a rigid translation of the whole machine is that travel
@@ -208,15 +256,17 @@ _TRAVEL = {"X": "trolley travel X", "Y": "cart travel Y", "Z": "machine bounce Z
 
 
 def _rigid_translation_name(system: SecondOrderSystem, phi: np.ndarray) -> str | None:
-    """"cart travel Y" etc. for a mode that moves the whole machine as one."""
+    """ "cart travel Y" etc. for a mode that moves the whole machine as one."""
     for d, iota in system.rigid_directions.items():
         if mac_matrix(phi[:, None], np.asarray(iota, dtype=float)[:, None], system.M)[0, 0] >= RIGID_TRANSLATION_MAC:
             return _TRAVEL.get(d, f"travel {d}")
     return None
 
 
-def _pendulum_name(system: SecondOrderSystem, phi: np.ndarray, kinetic: Mapping[str, float], potential: Mapping[str, float]) -> str | None:
-    """"hopper sway Y" for a mode restored by the hanging load in which the hopper moves,
+def _pendulum_name(
+    system: SecondOrderSystem, phi: np.ndarray, kinetic: Mapping[str, float], potential: Mapping[str, float]
+) -> str | None:
+    """ "hopper sway Y" for a mode restored by the hanging load in which the hopper moves,
     even when the trolley or cart swinging against it holds more kinetic energy."""
     if not potential or "hopper" not in kinetic or kinetic["hopper"] < PENDULUM_HOPPER_SHARE:
         return None
@@ -232,7 +282,12 @@ def _second_part(name: str, kinetic: Mapping[str, float]) -> str:
     return max(rest, key=rest.__getitem__) if rest else ""
 
 
-def _told_apart(raw: list[str], kinds: Sequence[str], kinetics: Sequence[Mapping[str, float]], potentials: Sequence[Mapping[str, float]]) -> list[str]:
+def _told_apart(
+    raw: list[str],
+    kinds: Sequence[str],
+    kinetics: Sequence[Mapping[str, float]],
+    potentials: Sequence[Mapping[str, float]],
+) -> list[str]:
     """Repeated names of oscillatory modes with what tells them apart: the lowest mode keeps
     the name, the others get the part holding most of their potential energy, else the
     part moving most besides the named one (if either gives every repeat its own, other
@@ -246,8 +301,10 @@ def _told_apart(raw: list[str], kinds: Sequence[str], kinetics: Sequence[Mapping
         if len(members) < 2:
             continue
         first, rest = members[0], members[1:]
-        for tell, form in ((lambda k: max(potentials[k], key=potentials[k].__getitem__) if potentials[k] else "", "{n} [{w}]"),
-                           (lambda k: _second_part(n, kinetics[k]), "{n} [with {w}]")):
+        for tell, form in (
+            (lambda k: max(potentials[k], key=potentials[k].__getitem__) if potentials[k] else "", "{n} [{w}]"),
+            (lambda k, n=n: _second_part(n, kinetics[k]), "{n} [with {w}]"),
+        ):
             words = [tell(k) for k in rest]
             if all(words) and len(set(words)) == len(words) and tell(first) not in words:
                 for k, w in zip(rest, words):
@@ -256,7 +313,9 @@ def _told_apart(raw: list[str], kinds: Sequence[str], kinetics: Sequence[Mapping
     return out
 
 
-def match_normal_modes(system: SecondOrderSystem, damped: DampedModes, normal: NormalModes) -> tuple[np.ndarray, np.ndarray]:
+def match_normal_modes(
+    system: SecondOrderSystem, damped: DampedModes, normal: NormalModes
+) -> tuple[np.ndarray, np.ndarray]:
     """The undamped mode of the same shape as each damped mode (mass-weighted MAC, optimal
     one-to-one assignment): index per damped mode (−1 if none is left) and its MAC."""
     mac = mac_matrix(damped.shapes, normal.shapes, system.M)
@@ -316,7 +375,12 @@ def name_results(results: Any, describe: Describe | None = None) -> None:
     band = float(results.summary["frequency_range_hz"][1])
     names = name_modes(system, damped.shapes, damped.kinds, describe)
     index, _ = match_normal_modes(system, damped, normal)
-    own = name_modes(system, normal.shapes.astype(complex), ["rigid body" if f == 0 else "oscillatory" for f in normal.frequencies_hz], describe)
+    own = name_modes(
+        system,
+        normal.shapes.astype(complex),
+        ["rigid body" if f == 0 else "oscillatory" for f in normal.frequencies_hz],
+        describe,
+    )
     normal_names = list(own.names)
     for k, j in enumerate(index):
         if j >= 0 and damped.kinds[k] == "oscillatory":
@@ -325,8 +389,16 @@ def name_results(results: Any, describe: Describe | None = None) -> None:
     results.names = names
     results.normal_names = tuple(normal_names)
     ds = results.dataset
-    ds["mode_name"] = ("mode", np.array(names.names, dtype=str), {"long_name": "name of the complex mode from where its energy is", "units": "1"})
-    ds["normal_name"] = ("normal_mode", np.array(normal_names, dtype=str), {"long_name": "name of the undamped normal mode", "units": "1"})
+    ds["mode_name"] = (
+        "mode",
+        np.array(names.names, dtype=str),
+        {"long_name": "name of the complex mode from where its energy is", "units": "1"},
+    )
+    ds["normal_name"] = (
+        "normal_mode",
+        np.array(normal_names, dtype=str),
+        {"long_name": "name of the undamped normal mode", "units": "1"},
+    )
     rows = mode_table(system, damped, normal, names, band)
     results.mode_rows = rows
     s = results.summary
@@ -337,17 +409,36 @@ def name_results(results: Any, describe: Describe | None = None) -> None:
     s["modes_above_band"] = {
         "count": len(above),
         "frequency_range_hz": [above[0]["frequency_hz"], above[-1]["frequency_hz"]] if above else [],
-        "modes": [{"mode": r["mode"], "name": r["name"], "frequency_hz": r["frequency_hz"], "potential_energy_in": r["potential_energy_in"]} for r in above],
+        "modes": [
+            {
+                "mode": r["mode"],
+                "name": r["name"],
+                "frequency_hz": r["frequency_hz"],
+                "potential_energy_in": r["potential_energy_in"],
+            }
+            for r in above
+        ],
     }
 
 
 #: columns of ``mode_table.csv`` (unit in the name) and the row key of each
 MODE_TABLE_COLUMNS = (
-    ("mode", "mode"), ("name", "name"), ("label", "label"), ("kind", "kind"), ("frequency_Hz", "frequency_hz"),
-    ("damping_ratio_1", "damping_ratio"), ("in_band", "in_band"), ("effective_mass_X_kg", "effective_mass_X_kg"),
-    ("effective_mass_Y_kg", "effective_mass_Y_kg"), ("effective_mass_Z_kg", "effective_mass_Z_kg"),
-    ("kinetic_energy_in", "kinetic_energy_in"), ("kinetic_share_1", "kinetic_share"), ("potential_energy_in", "potential_energy_in"),
-    ("potential_share_1", "potential_share"), ("normal_mode", "normal_mode"), ("normal_mode_mac_1", "normal_mode_mac"),
+    ("mode", "mode"),
+    ("name", "name"),
+    ("label", "label"),
+    ("kind", "kind"),
+    ("frequency_Hz", "frequency_hz"),
+    ("damping_ratio_1", "damping_ratio"),
+    ("in_band", "in_band"),
+    ("effective_mass_X_kg", "effective_mass_X_kg"),
+    ("effective_mass_Y_kg", "effective_mass_Y_kg"),
+    ("effective_mass_Z_kg", "effective_mass_Z_kg"),
+    ("kinetic_energy_in", "kinetic_energy_in"),
+    ("kinetic_share_1", "kinetic_share"),
+    ("potential_energy_in", "potential_energy_in"),
+    ("potential_share_1", "potential_share"),
+    ("normal_mode", "normal_mode"),
+    ("normal_mode_mac_1", "normal_mode_mac"),
 )
 
 
@@ -362,7 +453,12 @@ def write_mode_table(rows: Sequence[Mapping[str, Any]], path: Any) -> Any:
         w = csv.writer(fh)
         w.writerow([c for c, _ in MODE_TABLE_COLUMNS])
         for r in rows:
-            w.writerow(["" if r.get(key) is None else (f"{r[key]:.10g}" if isinstance(r[key], float) else r[key]) for _, key in MODE_TABLE_COLUMNS])
+            w.writerow(
+                [
+                    "" if r.get(key) is None else (f"{r[key]:.10g}" if isinstance(r[key], float) else r[key])
+                    for _, key in MODE_TABLE_COLUMNS
+                ]
+            )
     return path
 
 
@@ -384,8 +480,15 @@ def map_tracks(m: Any, name: str, band_hz: float) -> dict[str, Any]:
     mac = m[f"{name}_tracking_mac"].values if f"{name}_tracking_mac" in m else np.ones_like(f)
     values = m[name].values
     shown = [j for j in range(f.shape[1]) if np.any(f[:, j] > 0) and np.min(f[:, j]) <= band_hz]
-    tracks = [{"track": j + 1, "name": names[j], "range_hz": [float(f[:, j].min()), float(f[:, j].max())],
-               "min_step_mac": float(mac[1:, j].min()) if f.shape[0] > 1 else 1.0} for j in shown]
+    tracks = [
+        {
+            "track": j + 1,
+            "name": names[j],
+            "range_hz": [float(f[:, j].min()), float(f[:, j].max())],
+            "min_step_mac": float(mac[1:, j].min()) if f.shape[0] > 1 else 1.0,
+        }
+        for j in shown
+    ]
     events = []
     for e in json.loads(m.attrs.get("events", "[]")):
         a, b = (t - 1 for t in e["tracks"])

@@ -75,7 +75,9 @@ def welch_psd(signal: np.ndarray, fs: float, segment_s: float) -> WelchEstimate:
     nperseg = int(round(segment_s * fs))
     if nperseg < 8 or nperseg > len(signal):
         raise ValueError(f"welch_psd: segment of {nperseg} samples does not fit a signal of {len(signal)}")
-    f, p = scipy.signal.welch(signal, fs=fs, window="hann", nperseg=nperseg, noverlap=nperseg // 2, detrend="constant", scaling="density")
+    f, p = scipy.signal.welch(
+        signal, fs=fs, window="hann", nperseg=nperseg, noverlap=nperseg // 2, detrend="constant", scaling="density"
+    )
     k = 1 + (len(signal) - nperseg) // (nperseg - nperseg // 2)
     dof = 2.0 * k / (1.0 + 2.0 * 0.167**2)
     return WelchEstimate(frequencies_hz=f, psd=p, dof=dof, segments=k)

@@ -19,10 +19,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..scenario import Scenario
-from ..linear.system import SecondOrderSystem
+from spreadsim.linear.system import SecondOrderSystem
+from spreadsim.scenario import Scenario
 
-__all__ = ["MachineSketch", "machine_lines", "rigid_displacement", "analytic_sketch", "PART_NUMBERS", "real_shape", "scale_for"]
+__all__ = [
+    "MachineSketch",
+    "machine_lines",
+    "rigid_displacement",
+    "analytic_sketch",
+    "PART_NUMBERS",
+    "real_shape",
+    "scale_for",
+]
 
 #: Labels of the parts as the paper numbers them (Fig. 9, 11)
 PART_NUMBERS: dict[str, str] = {
@@ -79,7 +87,9 @@ def real_shape(shape: np.ndarray) -> np.ndarray:
 def rigid_displacement(points: np.ndarray, u: np.ndarray, theta: np.ndarray, reference: np.ndarray) -> np.ndarray:
     """Displacement ``u + θ × (p − p_ref)`` of ``points`` (n, 3) of a body that translates
     by ``u`` and turns by the small angles ``θ`` about ``reference``."""
-    return np.asarray(u, dtype=float)[None, :] + np.cross(np.asarray(theta, dtype=float)[None, :], points - reference[None, :])
+    return np.asarray(u, dtype=float)[None, :] + np.cross(
+        np.asarray(theta, dtype=float)[None, :], points - reference[None, :]
+    )
 
 
 def _box(centre: np.ndarray, size: tuple[float, float, float]) -> tuple[np.ndarray, ...]:
@@ -92,8 +102,9 @@ def _box(centre: np.ndarray, size: tuple[float, float, float]) -> tuple[np.ndarr
     return (np.vstack([bottom, top]), *legs)
 
 
-def machine_lines(scenario: Scenario, x_trolley: float, y_cart: float, beam_depth: float | None = None,
-                  stations: int = 41) -> tuple[Lines, dict[str, np.ndarray]]:
+def machine_lines(
+    scenario: Scenario, x_trolley: float, y_cart: float, beam_depth: float | None = None, stations: int = 41
+) -> tuple[Lines, dict[str, np.ndarray]]:
     """Polylines and label anchors of the machine with the trolley at ``x_trolley`` and the
     cart at ``y_cart`` [m].
 
@@ -123,17 +134,24 @@ def machine_lines(scenario: Scenario, x_trolley: float, y_cart: float, beam_dept
     trolley = _box(c + [0.0, 0.0, 0.5 * t_height], (a, gauge, t_height))
     post = np.vstack([c, c - [0.0, 0.0, h]])
     lines["trolley"] = (*trolley, post)
-    lines["trolley wheels"] = tuple(np.array([c + [sx * a / 2, sy * gauge / 2, 0.0]]) for sx in (-1, 1) for sy in (-1, 1))
+    lines["trolley wheels"] = tuple(
+        np.array([c + [sx * a / 2, sy * gauge / 2, 0.0]]) for sx in (-1, 1) for sy in (-1, 1)
+    )
     hopper_c = c - [0.0, 0.0, h + l]
     hopper_top = hopper_c + [0.0, 0.0, 0.5 * geo.height]
     lines["hanger"] = (np.vstack([c - [0.0, 0.0, h], hopper_top]),)
     lines["hopper"] = _box(hopper_c, (geo.width, geo.depth, geo.height))
     reach = 0.5 * gauge + 0.4
     lines["cart (supporting beams)"] = tuple(
-        np.array([[x, y_cart - reach, -depth], [x, y_cart + reach, -depth]]) for x in (0.0, span))
-    lines["cart wheels"] = tuple(np.array([[x, y_cart + s * 0.5 * gauge, -depth - 0.1]]) for x in (0.0, span) for s in (-1, 1))
+        np.array([[x, y_cart - reach, -depth], [x, y_cart + reach, -depth]]) for x in (0.0, span)
+    )
+    lines["cart wheels"] = tuple(
+        np.array([[x, y_cart + s * 0.5 * gauge, -depth - 0.1]]) for x in (0.0, span) for s in (-1, 1)
+    )
     rails = 0.5 * gauge + 1.0
-    lines["frame rails"] = tuple(np.array([[x, y_cart - rails, -depth - 0.2], [x, y_cart + rails, -depth - 0.2]]) for x in (0.0, span))
+    lines["frame rails"] = tuple(
+        np.array([[x, y_cart - rails, -depth - 0.2], [x, y_cart + rails, -depth - 0.2]]) for x in (0.0, span)
+    )
     anchors = {
         "hopper": hopper_c - [0.0, 0.0, 0.5 * geo.height + 0.1],
         "trolley": c + [-0.5 * a, -0.5 * gauge, t_height + 0.1],
@@ -214,10 +232,15 @@ def analytic_sketch(system: SecondOrderSystem, scenario: Scenario) -> MachineSke
     return MachineSketch(lines=lines, anchors=anchors, displacement=displacement, title=str(op.get("model", "")))
 
 
-def scale_for(sketch: MachineSketch, displacement: Mapping[str, tuple[np.ndarray, ...]], fraction: float = 0.08) -> tuple[float, float]:
+def scale_for(
+    sketch: MachineSketch, displacement: Mapping[str, tuple[np.ndarray, ...]], fraction: float = 0.08
+) -> tuple[float, float]:
     """Scale factor that draws the largest vertex displacement as ``fraction`` of the
     machine's size, and that largest displacement (before scaling)."""
     pts = np.vstack([p for polys in sketch.lines.values() for p in polys])
     size = float(np.max(pts.max(axis=0) - pts.min(axis=0)))
-    largest = max((float(np.linalg.norm(d, axis=1).max()) for polys in displacement.values() for d in polys if d.size), default=0.0)
+    largest = max(
+        (float(np.linalg.norm(d, axis=1).max()) for polys in displacement.values() for d in polys if d.size),
+        default=0.0,
+    )
     return (fraction * size / largest if largest > 0 else 0.0), largest

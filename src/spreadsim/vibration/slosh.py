@@ -27,12 +27,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..scenario import Scenario, ScenarioError
-from ..linear.system import SecondOrderSystem
+from spreadsim.linear.system import SecondOrderSystem
+from spreadsim.scenario import Scenario, ScenarioError
 
 if TYPE_CHECKING:
-    from ..slosh.calibrate import CalibratedSloshModel
-    from ..slosh.equivalent import EquivalentSloshModel
+    from spreadsim.slosh.calibrate import CalibratedSloshModel
+    from spreadsim.slosh.equivalent import EquivalentSloshModel
 
 __all__ = ["with_slosh", "SLOSH_PART", "slosh_model_source", "SOURCE_THEORY", "SOURCE_CALIBRATION"]
 
@@ -75,28 +75,43 @@ def _hopper_rows(system: SecondOrderSystem) -> dict[str, int]:
     return rows
 
 
-def _equivalent_model(scenario: Scenario, axes: str, n_modes: int, calibration: CalibratedSloshModel | None) -> tuple[EquivalentSloshModel, str, str | None]:
+def _equivalent_model(
+    scenario: Scenario, axes: str, n_modes: int, calibration: CalibratedSloshModel | None
+) -> tuple[EquivalentSloshModel, str, str | None]:
     """The equivalent slosh model, its source (:data:`SOURCE_CALIBRATION` or :data:`SOURCE_THEORY`)
     and why a given calibration was not used or is doubtful (None: no remark)."""
-    from ..slosh.equivalent import EquivalentSloshModel
+    from spreadsim.slosh.equivalent import EquivalentSloshModel
 
     if calibration is not None:
         try:
             eq = EquivalentSloshModel.from_calibration(calibration, scenario, axes=axes, n_modes=n_modes)
-            return eq, SOURCE_CALIBRATION, None if calibration.acceptable else f"calibration used, but: {calibration.reason}"
+            return (
+                eq,
+                SOURCE_CALIBRATION,
+                None if calibration.acceptable else f"calibration used, but: {calibration.reason}",
+            )
         except ValueError as exc:
-            return EquivalentSloshModel.from_scenario(scenario, n_modes=n_modes, axes=axes), SOURCE_THEORY, f"calibration not used: {exc}"
+            return (
+                EquivalentSloshModel.from_scenario(scenario, n_modes=n_modes, axes=axes),
+                SOURCE_THEORY,
+                f"calibration not used: {exc}",
+            )
     return EquivalentSloshModel.from_scenario(scenario, n_modes=n_modes, axes=axes), SOURCE_THEORY, None
 
 
-def _sloshing_masses(system: SecondOrderSystem, scenario: Scenario, eq: EquivalentSloshModel, axes: str) -> dict[str, float]:
+def _sloshing_masses(
+    system: SecondOrderSystem, scenario: Scenario, eq: EquivalentSloshModel, axes: str
+) -> dict[str, float]:
     """Sloshing mass per axis [kg]; refused when it exceeds the hopper's mass."""
     per_axis = {a: float(sum(md.mass for md in eq.modes if md.axis == a)) for a in axes}
     sloshing = max(per_axis.values())
     hopper_mass = float(system.operating_point.get("hopper_mass_kg", scenario.machine.hopper.mass))
     if sloshing > hopper_mass:
-        raise ScenarioError("machine.hopper.mass", f"the sloshing concrete ({sloshing:.0f} kg along one axis) exceeds the hopper "
-                            f"mass ({hopper_mass:.0f} kg); raise it or lower the fill, or set vibration.slosh_modes = 0")
+        raise ScenarioError(
+            "machine.hopper.mass",
+            f"the sloshing concrete ({sloshing:.0f} kg along one axis) exceeds the hopper "
+            f"mass ({hopper_mass:.0f} kg); raise it or lower the fill, or set vibration.slosh_modes = 0",
+        )
     return per_axis
 
 
@@ -108,7 +123,9 @@ class _SloshTerms:
     slosh_mass: np.ndarray
     slosh_k: np.ndarray
     slosh_c: np.ndarray
-    force_rows: dict[str, tuple[np.ndarray, np.ndarray]]  # per axis: stiffness and damping rows of the force on the hopper
+    force_rows: dict[
+        str, tuple[np.ndarray, np.ndarray]
+    ]  # per axis: stiffness and damping rows of the force on the hopper
     names: list[str]  # of the new coordinates
 
 
@@ -117,8 +134,14 @@ def _slosh_terms(system: SecondOrderSystem, eq: EquivalentSloshModel, rows: dict
     ``m_n (J q̇ + η̇_n)²`` kinetic energy, ``k_n = m_n ω_n²``, ``c_n = 2 ζ_n m_n ω_n``."""
     n, k_new = system.n, len(eq.modes)
     size = n + k_new
-    terms = _SloshTerms(np.zeros((size, size)), np.zeros((size, size)), np.zeros((size, size)), np.zeros((size, size)),
-                        {a: (np.zeros(size), np.zeros(size)) for a in rows}, [])
+    terms = _SloshTerms(
+        np.zeros((size, size)),
+        np.zeros((size, size)),
+        np.zeros((size, size)),
+        np.zeros((size, size)),
+        {a: (np.zeros(size), np.zeros(size)) for a in rows},
+        [],
+    )
     for j, md in enumerate(eq.modes):
         i = n + j
         J = np.zeros(size)
@@ -136,7 +159,9 @@ def _slosh_terms(system: SecondOrderSystem, eq: EquivalentSloshModel, rows: dict
     return terms
 
 
-def _slosh_parts(system: SecondOrderSystem, terms: _SloshTerms, k_new: int) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray]]:
+def _slosh_parts(
+    system: SecondOrderSystem, terms: _SloshTerms, k_new: int
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray]]:
     """The system's energy parts padded, with the sloshing concrete as a part of its own
     (no mass parts when the system has no ``hopper`` part to take its mass from)."""
 
@@ -158,8 +183,9 @@ def _slosh_parts(system: SecondOrderSystem, terms: _SloshTerms, k_new: int) -> t
     return mass_parts, stiffness_parts, damping_parts
 
 
-def with_slosh(system: SecondOrderSystem, scenario: Scenario, n_modes: int,
-               calibration: CalibratedSloshModel | None = None) -> SecondOrderSystem:
+def with_slosh(
+    system: SecondOrderSystem, scenario: Scenario, n_modes: int, calibration: CalibratedSloshModel | None = None
+) -> SecondOrderSystem:
     """``system`` with ``n_modes`` slosh modes per horizontal axis coupled to its hopper.
 
     Parameters
