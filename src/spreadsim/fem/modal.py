@@ -123,16 +123,22 @@ def solve_modes(
     if factor is None:
         factor = ShiftInvert(K, M, -((2 * np.pi * 0.5) ** 2) if sigma is None else sigma)
     ncv = min(n, max(2 * n_modes + 1, n_modes + 20))
+    # ARPACK starts from a random vector of its own unless given one, so two runs of one
+    # model differed in the last digits (and in the signs of the shapes); a fixed, generic
+    # start makes a rerun identical to the bit
+    start = np.random.default_rng(0).uniform(-1.0, 1.0, n)
     with single_threaded_blas():
         vals, vecs = spla.eigsh(
-            K, k=n_modes, M=M, sigma=factor.sigma, which="LM", OPinv=factor.operator(), tol=tol, ncv=ncv
+            K, k=n_modes, M=M, sigma=factor.sigma, which="LM", OPinv=factor.operator(), tol=tol, ncv=ncv, v0=start
         )
     order = np.argsort(vals)
     vals, vecs = vals[order], vecs[:, order]
     if not np.all(np.isfinite(vals)):
         raise SpreadsimError("eigenvalue solver returned non-finite values")
     norms = np.sqrt(np.einsum("ij,ij->j", vecs, M @ vecs))
-    return ModalResult(vals, vecs / norms)
+    # the sign of a shape is the solver's choice: make its largest component positive
+    signs = np.sign(vecs[np.argmax(np.abs(vecs), axis=0), np.arange(vecs.shape[1])])
+    return ModalResult(vals, vecs * (signs / norms))
 
 
 def effective_mass(M: sp.spmatrix, shapes: np.ndarray, rigid: np.ndarray) -> np.ndarray:
