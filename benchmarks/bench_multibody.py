@@ -27,13 +27,14 @@ import time
 from pathlib import Path
 
 from spreadsim.cosim.master import cosimulate
+from spreadsim.fem.beam import analyse_beam
 from spreadsim.multibody.flexbody import load_flexible_beam, truncate_beam
 from spreadsim.multibody.simulate import table_force
 from spreadsim.multibody.subsystem import MultibodySubsystem
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh.equivalent import EquivalentSloshModel
 from spreadsim.stages.cosim import rom_force_table
-from spreadsim.stages.fem import analyse_beam, write_beam_outputs
+from spreadsim.stages.fem import write_beam_outputs
 
 
 def _timed_run(scenario, flex, hopper_force=None) -> tuple[float, float, MultibodySubsystem]:
@@ -91,13 +92,15 @@ def main() -> None:
         warm.step(0.1)
         wall, pre, sub = _timed_run(rigid, None)
         print(
-            f"rigid beams, no slosh:        RTF {args.t_end / wall:7.2f}  ({sub.model.mbs.systemData.ODE2Size()} ODE2 coordinates, {wall:.2f} s)"
+            f"rigid beams, no slosh:        RTF {args.t_end / wall:7.2f}  "
+            f"({sub.model.mbs.systemData.ODE2Size()} ODE2 coordinates, {wall:.2f} s)"
         )
         wall_r = wall
 
         wall, pre, sub = _timed_run(base, [full_beam, full_beam])
         print(
-            f"flexible beams, full basis:   RTF {args.t_end / wall:7.2f}  ({sub.model.mbs.systemData.ODE2Size()} ODE2 coordinates, {wall:.2f} s)"
+            f"flexible beams, full basis:   RTF {args.t_end / wall:7.2f}  "
+            f"({sub.model.mbs.systemData.ODE2Size()} ODE2 coordinates, {wall:.2f} s)"
         )
         wall_full = wall
 
@@ -108,13 +111,15 @@ def main() -> None:
         )
         wall_ffrf, pre, sub = _timed_run(ffrf, flex)
         print(
-            f"flexible FFRF beams (reference, {1e3 * args.ffrf_step:g} ms steps), kept basis: RTF {args.t_end / wall_ffrf:7.2f}  ({wall_ffrf:.2f} s)"
+            f"flexible FFRF beams (reference, {1e3 * args.ffrf_step:g} ms steps), kept basis: "
+            f"RTF {args.t_end / wall_ffrf:7.2f}  ({wall_ffrf:.2f} s)"
         )
         wall, pre, sub = _timed_run(base, flex)
         print(f"  kept basis vs full basis:   {wall_full / wall:.2f}x faster")
         n_flex = sub.model.mbs.systemData.ODE2Size()
         print(
-            f"flexible beams, no slosh:     RTF {args.t_end / wall:7.2f}  ({n_flex} ODE2 coordinates, {wall:.2f} s; Python pre-step {100 * pre / wall:.1f} %; "
+            f"flexible beams, no slosh:     RTF {args.t_end / wall:7.2f}  ({n_flex} ODE2 coordinates, {wall:.2f} s; "
+            f"Python pre-step {100 * pre / wall:.1f} %; "
             f"{wall_ffrf / wall:.1f}x the FFRF beams)"
         )
         print(f"  cost per flexible beam:     {(wall - wall_r) / 2 / args.t_end:.3f} s per simulated s")
@@ -144,7 +149,8 @@ def main() -> None:
         wall = time.perf_counter() - start
         its = sum(log.iterations) / len(log.iterations)
         print(
-            f"flexible + two-way slosh ROM: RTF {args.twoway_t / wall:7.3f}  ({wall:.1f} s for {args.twoway_t:g} s; {its:.2f} passes per {mb.coupling_dt:g} s macro-step, "
+            f"flexible + two-way slosh ROM: RTF {args.twoway_t / wall:7.3f}  ({wall:.1f} s for {args.twoway_t:g} s; "
+            f"{its:.2f} passes per {mb.coupling_dt:g} s macro-step, "
             f"max coupling error {max(log.error):.2e}; slosh model {100 * log.wall_slosh / wall:.2f} %)"
         )
         cosim_rtf = args.twoway_t / wall
@@ -153,7 +159,8 @@ def main() -> None:
         bodies.step(args.t_end)
         rtf = args.t_end / bodies.wall_time
         print(
-            f"flexible + two-way slosh modes as bodies in the model (the full model): RTF {rtf:7.3f}  ({bodies.wall_time:.2f} s for {args.t_end:g} s; "
+            f"flexible + two-way slosh modes as bodies in the model (the full model): RTF {rtf:7.3f}  "
+            f"({bodies.wall_time:.2f} s for {args.t_end:g} s; "
             f"{rtf / cosim_rtf:.1f}x the co-simulation above)"
         )
         print(

@@ -21,10 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
+from spreadsim.fem.beam import analyse_beam
 from spreadsim.multibody.flexbody import load_flexible_beam, truncate_beam
 from spreadsim.multibody.simulate import simulate_multibody
 from spreadsim.scenario import load_scenario
-from spreadsim.stages.fem import analyse_beam, write_beam_outputs
+from spreadsim.stages.fem import write_beam_outputs
 
 
 def sway_period(t: np.ndarray, theta: np.ndarray, after: float) -> float:

@@ -8,7 +8,7 @@ import pytest
 import scipy.linalg as sla
 
 from spreadsim.fem import bc, modal, reduction
-from spreadsim.stages.fem import SS_DROP
+from spreadsim.fem.bc import SUPPORT_LABELS as SS_DROP
 
 from .fem_helpers import SS, beams, build
 

@@ -22,7 +22,8 @@ _CACHE: dict[str, tuple[Path, object]] = {}
 
 def small_modal_file(base: Path) -> tuple[Path, object]:
     """Modal file of the small paper beam in ``base`` and its FE analysis (made once per process)."""
-    from spreadsim.stages.fem import analyse_beam, write_beam_outputs
+    from spreadsim.fem.beam import analyse_beam
+    from spreadsim.stages.fem import write_beam_outputs
 
     if "small" not in _CACHE:
         folder = base / "mb_beam"

@@ -28,6 +28,7 @@ if TYPE_CHECKING:  # the same names, for type checkers and editors
     from .analytic.simulation import SimulationResults as SimulationResults
     from .analytic.simulation import simulate as simulate
     from .analytic.simulation import simulate_batch as simulate_batch
+    from .fem.beam import analyse_beam as beam_modes
     from .linear.system import SecondOrderSystem as SecondOrderSystem
     from .multibody.linearize import linearize_multibody as linearize_multibody
     from .multibody.simulate import simulate_multibody as simulate_multibody
@@ -39,7 +40,6 @@ if TYPE_CHECKING:  # the same names, for type checkers and editors
     from .scenario import scenario_hash as scenario_hash
     from .scenario import with_values as with_values
     from .slosh.solve import solve as solve_slosh
-    from .stages.fem import analyse_beam as beam_modes
     from .stages.slosh_case import case_from_scenario as slosh_case
     from .symbolic.models import equations as equations
     from .vibration.analysis import analyse as vibration_analysis
@@ -56,7 +56,7 @@ _PUBLIC: dict[str, tuple[str, str]] = {
     "simulate": ("analytic.simulation", "simulate"),
     "simulate_batch": ("analytic.simulation", "simulate_batch"),
     "SimulationResults": ("analytic.simulation", "SimulationResults"),
-    "beam_modes": ("stages.fem", "analyse_beam"),
+    "beam_modes": ("fem.beam", "analyse_beam"),
     "slosh_case": ("stages.slosh_case", "case_from_scenario"),
     "solve_slosh": ("slosh.solve", "solve"),
     "simulate_multibody": ("multibody.simulate", "simulate_multibody"),

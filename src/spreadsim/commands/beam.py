@@ -59,7 +59,8 @@ def _run(args: argparse.Namespace) -> int:
     speed = args.moving_load
     if speed is not None and not (math.isfinite(speed) and speed > 0):
         raise ScenarioError("--moving-load", f"speed must be a finite number > 0 m/s (got {speed!r})")
-    from spreadsim.stages.fem import analyse_beam, write_beam_outputs
+    from spreadsim.fem.beam import analyse_beam
+    from spreadsim.stages.fem import write_beam_outputs
 
     out = Path(args.output)
     with output_folder(args, "beam") as folder:

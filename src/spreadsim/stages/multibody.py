@@ -61,12 +61,24 @@ FIGURE_CAPTIONS = {
     "motion.png": "Multibody model: trolley and cart position and speed, hopper acceleration (paper §8 motion curves).",
     "sway.png": "Multibody model: hopper sway angles.",
     "drives.png": "Multibody model: motor torques and rack forces of the servo drive lines (paper §8 motor driving forces).",
-    "contacts.png": "Multibody model: normal forces of the four trolley wheels on the beams' rails and of the four cart wheels on the frame rails.",
-    "deflection.png": "Multibody model: rail deflection along the span at the worst instant, and the largest deflection over time (paper §8 deformation of the flexible beams).",
-    "machine.gif": "Multibody model: the machine in motion -- cart and beams, trolley, hopper swaying on its hanger, the concrete's CFD free surface; "
-    "the small displacements (beam deflection, trolley and cart bounce) multiplied by the factor printed on the frames, travel and sway true to scale.",
-    "stress.png": "Multibody model: von Mises stress of the most stressed beam at the worst instant (element centroids of the Craig-Bampton stress recovery), "
-    "side view and the section at the largest stress, with the yield strength.",
+    "contacts.png": (
+        "Multibody model: normal forces of the four trolley wheels on the beams' rails "
+        "and of the four cart wheels on the frame rails."
+    ),
+    "deflection.png": (
+        "Multibody model: rail deflection along the span at the worst instant, and the largest deflection over time "
+        "(paper §8 deformation of the flexible beams)."
+    ),
+    "machine.gif": (
+        "Multibody model: the machine in motion -- cart and beams, trolley, hopper swaying on its hanger, "
+        "the concrete's CFD free surface; the small displacements (beam deflection, trolley and cart bounce) "
+        "multiplied by the factor printed on the frames, travel and sway true to scale."
+    ),
+    "stress.png": (
+        "Multibody model: von Mises stress of the most stressed beam at the worst instant "
+        "(element centroids of the Craig-Bampton stress recovery), "
+        "side view and the section at the largest stress, with the yield strength."
+    ),
 }
 
 
@@ -83,7 +95,8 @@ def modal_file_path(scenario: Scenario, inputs: StageInputs | None) -> Path | No
 
 def beams_from_fe(scenario: Scenario, folder: Path, fast: bool = False, say: Callable[[str], None] = print) -> Path:
     """Run the beam FE stage into ``folder`` (saying so) and return its modal file."""
-    from .fem import analyse_beam, write_beam_outputs
+    from spreadsim.fem.beam import analyse_beam
+    from spreadsim.stages.fem import write_beam_outputs
 
     say(f"no modal file given (--modal-file or multibody.modal_file): computing the beam FE chain into {folder}")
     folder.mkdir(parents=True, exist_ok=True)
