@@ -78,7 +78,8 @@ def main() -> None:
         print(json.dumps(run_case(args.case, args.stock_max_dofs, args.modes)))
         return
     print(
-        f"{'DOFs':>8} {'mesh':>6} {'asm':>7} {'stock':>7} {'x':>5} {'supp':>6} {'factor':>7} {'eigsh':>7} {'total':>7} {'RSS MiB':>8}  first modes [Hz]"
+        f"{'DOFs':>8} {'mesh':>6} {'asm':>7} {'stock':>7} {'x':>5} {'supp':>6} {'factor':>7} {'eigsh':>7} "
+        f"{'total':>7} {'RSS MiB':>8}  first modes [Hz]"
     )
     for n in args.sizes:
         proc = subprocess.run(

@@ -168,7 +168,8 @@ def main() -> None:
         scale = np.maximum(np.abs(final_base), 1e-3)
         diff = float(np.max(np.abs(final_ours - final_base) / scale))
         print(
-            f"{model}: {base / ours:.1f}x  (compiled {ours * 1e3:.2f} ms, {nfev_ours} rhs; lambdify+solve_ivp {base:.2f} s, {nfev_base} rhs; "
+            f"{model}: {base / ours:.1f}x  (compiled {ours * 1e3:.2f} ms, {nfev_ours} rhs; "
+            f"lambdify+solve_ivp {base:.2f} s, {nfev_base} rhs; "
             f"real-time factor {20.0 / ours:.0f}x; max relative final-state difference {diff:.1e})"
         )
     if args.variants:

@@ -119,14 +119,16 @@ def main() -> None:
     points = build_design(spec.variables, spec.design, spec.seed).points
     rtol = args.rtol or 1e-8
     print(
-        f"{args.variants} flex7 variants, 20 s each (paper move, rtol {rtol:g}); load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores"
+        f"{args.variants} flex7 variants, 20 s each (paper move, rtol {rtol:g}); "
+        f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores"
     )
 
     n_loop = min(args.loop_variants or len(points), len(points))
     t_loop, cpu_loop, loop_values = loop(spec, points[:n_loop])
     rate_loop = n_loop / t_loop
     print(
-        f"single-process loop (simulate per variant): {n_loop} variants in {t_loop:.1f} s = {rate_loop:.1f} variants/s; {1e3 * cpu_loop / n_loop:.2f} ms CPU per variant"
+        f"single-process loop (simulate per variant): {n_loop} variants in {t_loop:.1f} s = "
+        f"{rate_loop:.1f} variants/s; {1e3 * cpu_loop / n_loop:.2f} ms CPU per variant"
     )
 
     runs = [(None, args.scheduler)] if args.scheduler else [(int(w), None) for w in args.workers.split(",")]
@@ -143,7 +145,8 @@ def main() -> None:
         print(
             f"study, {label}: {args.variants} variants in {compute:.1f} s = {rates[workers]:.1f} variants/s "
             f"({rates[workers] / rate_loop:.2f}x the loop); {total:.1f} s with cluster start-up; "
-            f"10,000 variants: {total - compute + 10_000 / args.variants * compute:.0f} s (goal 60 s); largest rel. difference to the loop {diff:.1e}"
+            f"10,000 variants: {total - compute + 10_000 / args.variants * compute:.0f} s (goal 60 s); "
+            f"largest rel. difference to the loop {diff:.1e}"
         )
         if workers:
             idle = cpu / workers + (total - compute)

@@ -162,7 +162,8 @@ def test_killed_run_leaves_no_folder_that_looks_finished(tmp_path):
     out = tmp_path / "out"
     env = dict(os.environ)
     proc = subprocess.Popen(
-        CMD + ["simulate", "paper", "-o", str(out), "--set", "simulation.t_end=3000", "--set", "simulation.rtol=1e-12", "--set", "simulation.output_dt=0.001"],
+        CMD + ["simulate", "paper", "-o", str(out), "--set", "simulation.t_end=3000",
+               "--set", "simulation.rtol=1e-12", "--set", "simulation.output_dt=0.001"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
     )  # fmt: skip
     deadline = time.time() + 60

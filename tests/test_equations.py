@@ -30,7 +30,8 @@ def _paper_eq9() -> list[sp.Expr]:
         + B_x * xd + 2 * m * cos(tx) * cos(ty) * ld * txd - 2 * m * sin(tx) * sin(ty) * ld * tyd - m * l * sin(tx) * cos(ty) * txd**2
         - 2 * m * l * cos(tx) * sin(ty) * txd * tyd - m * l * sin(tx) * cos(ty) * tyd**2 - f_x,
         (M + m) * ydd + m * l * cos(ty) * tydd + m * sin(ty) * ldd + B_y * yd + 2 * m * cos(ty) * ld * tyd - m * l * sin(ty) * tyd**2 - f_y,
-        m * ldd + m * sin(tx) * cos(ty) * xdd + m * sin(ty) * ydd + B_l * ld - m * l * cos(ty) ** 2 * txd**2 - m * g * cos(tx) * cos(ty) - m * l * tyd**2,
+        m * ldd + m * sin(tx) * cos(ty) * xdd + m * sin(ty) * ydd + B_l * ld - m * l * cos(ty) ** 2 * txd**2
+        - m * g * cos(tx) * cos(ty) - m * l * tyd**2,
         m * l**2 * cos(ty) ** 2 * txdd + m * l * cos(tx) * cos(ty) * xdd - 2 * m * l**2 * sin(ty) * cos(ty) * txd * tyd
         + 2 * m * l * cos(ty) ** 2 * ld * txd + m * g * l * sin(tx) * cos(ty),
         m * l**2 * tydd + m * l * cos(ty) * ydd - m * l * sin(tx) * sin(ty) * xdd + m * l**2 * cos(ty) * sin(ty) * txd**2

@@ -128,7 +128,8 @@ def test_a_second_writer_of_the_same_folder_is_refused_and_a_killed_ones_lock_is
             "-c",
             (
                 "import fcntl, sys, time\n"
-                f"h = open({str(tmp_path / '.o.lock')!r}, 'a+'); fcntl.flock(h, fcntl.LOCK_EX); h.write('spreadsim pid 1 since now'); h.flush()\n"
+                f"h = open({str(tmp_path / '.o.lock')!r}, 'a+'); "
+                "fcntl.flock(h, fcntl.LOCK_EX); h.write('spreadsim pid 1 since now'); h.flush()\n"
                 "print('locked', flush=True); time.sleep(60)\n"
             ),
         ],

@@ -75,7 +75,8 @@ def check_in_browser(page: Path, screenshot: Path, profile: Path) -> dict:
             " scenario_folded: (() => { const d = document.getElementById('scenario-table');"
             "   return !!d && d.tagName === 'DETAILS' && !d.open && !!d.closest('#scenario'); })(),"
             " overflow_px: document.documentElement.scrollWidth - window.innerWidth,"
-            " external: performance.getEntriesByType('resource').map(e => e.name).filter(n => !n.startsWith('data:') && !n.startsWith('file:'))};"
+            " external: performance.getEntriesByType('resource').map(e => e.name)"
+            ".filter(n => !n.startsWith('data:') && !n.startsWith('file:'))};"
         )
         info["drawn"] = driver.execute_script(DRAWN_IMAGES)
         shot = driver.execute_cdp_cmd("Page.captureScreenshot", {"format": "png"})
@@ -100,7 +101,8 @@ return Array.from(document.images).map(i => {
       if (Math.abs(d[k] - d[0]) + Math.abs(d[k + 1] - d[1]) + Math.abs(d[k + 2] - d[2]) + Math.abs(d[k + 3] - d[3]) > 48) n++;
     filled = n / (w * h);
   } catch (e) { filled = -2; }
-  return [r.width, r.height, r.width > 0 && r.height > 0 && cs.visibility !== 'hidden' && cs.display !== 'none', filled, i.alt.slice(0, 60)];
+  return [r.width, r.height, r.width > 0 && r.height > 0 && cs.visibility !== 'hidden' && cs.display !== 'none', \
+filled, i.alt.slice(0, 60)];
 });
 """
 

@@ -25,15 +25,19 @@ from spreadsim.scenario import load_scenario
 from spreadsim.slosh.checks import slosh_checks
 from spreadsim.stages.analytic import residual_sway_frequency
 
-SAMPLE_LATEX = r"""% spreadsim model toy: M(q) \ddot q = f(q, \dot q, t, u)
+SAMPLE_LATEX = (
+    r"""% spreadsim model toy: M(q) \ddot q = f(q, \dot q, t, u)
 \begin{align}
-T &= \frac{M \dot{x}^{2}}{2} + \frac{m \left(l^{2} \dot{\theta_x}^{2} + 2 l \dot{\theta_x} \dot{x} \cos{\left(\theta_x \right)} + \dot{x}^{2}\right)}{2} \\
+T &= \frac{M \dot{x}^{2}}{2} + \frac{m \left(l^{2} \dot{\theta_x}^{2} + 2 l \dot{\theta_x} \dot{x}"""
+    r""" \cos{\left(\theta_x \right)} + \dot{x}^{2}\right)}{2} \\
 V &= - g l m \cos{\left(\theta_x \right)}
 \end{align}
 \begin{align}
-&B_x \dot{x} - f_x + l m \ddot{\theta_x} \cos{\left(\theta_x \right)} - l m \dot{\theta_x}^{2} \sin{\left(\theta_x \right)} + \ddot{x} \left(M + m\right) = 0 && (x) \\
+&B_x \dot{x} - f_x + l m \ddot{\theta_x} \cos{\left(\theta_x \right)} - l m \dot{\theta_x}^{2}"""
+    r""" \sin{\left(\theta_x \right)} + \ddot{x} \left(M + m\right) = 0 && (x) \\
 &g l m \sin{\left(\theta_x \right)} + l^{2} m \ddot{\theta_x} + l m \ddot{x} \cos{\left(\theta_x \right)} = 0 && (\theta_x)
 \end{align}"""
+)
 
 
 def _png(path: Path, title: str) -> None:

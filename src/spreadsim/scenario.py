@@ -257,7 +257,10 @@ class Slosh(_Section):
     )
     acceleration_table_y: list[list[float]] = Field(
         default_factory=list,
-        description="[[t, a_y], ...] hopper acceleration along Y (3D box only); empty: the move of drive.y in velocity mode, else none [s, m/s^2]",
+        description=(
+            "[[t, a_y], ...] hopper acceleration along Y (3D box only); "
+            "empty: the move of drive.y in velocity mode, else none [s, m/s^2]"
+        ),
     )
     cells_x: int = Field(120, ge=4, le=2000, description="cells across the width [-]")
     cells_z: int = Field(80, ge=4, le=2000, description="cells over the wall height [-]")
@@ -333,7 +336,11 @@ class Drive(_Section):
     # input shaping of the move (spreadsim.motion)
     shaper: Literal["none", "zv", "zvd", "ei", "optimal"] = Field(
         "none",
-        description="input shaper convolved with the move: zv / zvd (Singer & Seering 1990), ei (Singhose et al. 1994), optimal (the shortest shaper within shaper_tolerance over the band of the vibration.fill_levels); none = the plain trapezoid",
+        description=(
+            "input shaper convolved with the move: zv / zvd (Singer & Seering 1990), ei (Singhose et al. 1994), "
+            "optimal (the shortest shaper within shaper_tolerance over the band of the vibration.fill_levels); "
+            "none = the plain trapezoid"
+        ),
     )
     shaper_tolerance: float = Field(
         0.05,
@@ -351,7 +358,10 @@ class Drive(_Section):
     )
     shaper_modes: list[Literal["sway", "slosh"]] = Field(
         default_factory=lambda: ["sway"],
-        description="modes the shaper cancels (shapers convolved): the hopper's sway along this axis and/or the concrete's first slosh mode",
+        description=(
+            "modes the shaper cancels (shapers convolved): "
+            "the hopper's sway along this axis and/or the concrete's first slosh mode"
+        ),
     )
 
 
@@ -368,7 +378,10 @@ class Multibody(_Section):
     )
     beam_formulation: Literal["modal", "ffrf"] = Field(
         "modal",
-        description="flexible beams as linear modal superelements in the cart frame (constant inertia) or as floating-frame (FFRF) bodies, the reference",
+        description=(
+            "flexible beams as linear modal superelements in the cart frame (constant inertia) "
+            "or as floating-frame (FFRF) bodies, the reference"
+        ),
     )
     hanger: Literal["spring", "rigid"] = Field(
         "spring", description="hopper hanger: axial spring-damper or distance constraint"
@@ -382,7 +395,10 @@ class Multibody(_Section):
     )
     beam_static_correction: Literal["", "z", "yz", "xyz"] = Field(
         "yz",
-        description="rail-station load directions whose residual static deflections augment the kept beam modes ('' = plain modal truncation)",
+        description=(
+            "rail-station load directions whose residual static deflections augment the kept beam modes "
+            "('' = plain modal truncation)"
+        ),
     )
     beam_static_tolerance: float = Field(
         0.01,
@@ -440,7 +456,10 @@ class Vibration(_Section):
     )
     drive_condition: Literal["scenario", "servo", "free", "locked"] = Field(
         "scenario",
-        description="drives in the linearization: servo (position loop as spring-damper), free (no force), locked (axis removed); scenario = servo for velocity drives, free otherwise",
+        description=(
+            "drives in the linearization: servo (position loop as spring-damper), free (no force), "
+            "locked (axis removed); scenario = servo for velocity drives, free otherwise"
+        ),
     )
     f_min: float = Field(0.05, gt=0.0, description="lowest frequency of the FRF grid [Hz]")
     f_max: float = Field(30.0, gt=0.0, description="highest frequency of the FRF grid [Hz]")
@@ -470,7 +489,10 @@ class Vibration(_Section):
         0,
         ge=0,
         le=10,
-        description="equivalent slosh modes per horizontal axis coupled to the hopper in the linear models; 0 = the concrete moves rigidly with the hopper (paper) [-]",
+        description=(
+            "equivalent slosh modes per horizontal axis coupled to the hopper in the linear models; "
+            "0 = the concrete moves rigidly with the hopper (paper) [-]"
+        ),
     )
     campbell_positions: int = Field(
         21, ge=0, le=1000, description="trolley positions of the frequency-vs-position map, 0 = skip [-]"
@@ -614,7 +636,8 @@ def _check_consistency(s: Scenario) -> None:
     if abs(sec.rail_offset - sec.rack_offset) < (sec.rail_width + sec.rack_width) / 2:
         raise ScenarioError(
             "machine.beams.section.rack_offset",
-            f"rack bar overlaps the rail bar: |rack_offset - rail_offset| must be >= (rail_width + rack_width)/2 = {(sec.rail_width + sec.rack_width) / 2:g} m",
+            "rack bar overlaps the rail bar: |rack_offset - rail_offset| must be >= "
+            f"(rail_width + rack_width)/2 = {(sec.rail_width + sec.rack_width) / 2:g} m",
         )
     for bar in ("rail", "rack"):
         offset = getattr(sec, f"{bar}_offset")

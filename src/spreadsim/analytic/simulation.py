@@ -68,7 +68,8 @@ _LONG_NAMES = {
     "F_hx": "concrete load on the hopper along X", "F_hy": "concrete load on the hopper along Y",
     "F_hz": "concrete load on the hopper along Z", "kinetic_energy": "kinetic energy", "potential_energy": "potential energy",
     "hopper_x": "hopper centroid position X", "hopper_y": "hopper centroid position Y", "hopper_z": "hopper centroid position Z",
-    "hopper_ax": "hopper centroid acceleration X", "hopper_ay": "hopper centroid acceleration Y", "hopper_az": "hopper centroid acceleration Z",
+    "hopper_ax": "hopper centroid acceleration X", "hopper_ay": "hopper centroid acceleration Y",
+    "hopper_az": "hopper centroid acceleration Z",
     "beam_stiffness": "contact stiffness of the beams under the trolley", "deflection_left": "beam deflection under the left wheel line",
     "deflection_right": "beam deflection under the right wheel line",
 }  # fmt: skip
@@ -407,7 +408,8 @@ def simulate(model: str, scenario: Scenario) -> SimulationResults:
             x_min, x_max = scenario.travel_range
             where = f"; allowed x in [{x_min:g}, {x_max:g}] m, y in [0, {scenario.machine.frame.rail_length:g}] m"
         raise SimulationError(
-            f"{model} integration stopped at t = {stats[1]:.6g} s of {inputs.t_out[-1]:g} s: {STATUS_TEXT.get(int(status), 'unknown failure')}{where}",
+            f"{model} integration stopped at t = {stats[1]:.6g} s of {inputs.t_out[-1]:g} s: "
+            f"{STATUS_TEXT.get(int(status), 'unknown failure')}{where}",
             t_reached=float(stats[1]),
             status=STATUS_TEXT.get(int(status), "failed"),
         )

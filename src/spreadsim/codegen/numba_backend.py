@@ -110,7 +110,8 @@ def mass_forcing(t, s, p, u, Mo, fo):
 
 
 def _mass_forcing_body(eom: lagrange.EquationsOfMotion, printer: _Printer) -> list[str]:
-    """Body of ``mass_forcing``: unpack ``s``, ``p``, ``u``; the upper triangle of ``M`` and ``f`` by CSE; ``M``'s lower triangle mirrored."""
+    """Body of ``mass_forcing``: unpack ``s``, ``p``, ``u``; the upper triangle of ``M`` and ``f`` by CSE;
+    ``M``'s lower triangle mirrored."""
     model = eom.model
     n = len(model.coordinates)
     unpack = (

@@ -210,7 +210,10 @@ def write_machine_outputs(
         "frames": int(len(motion.frames)),
         "frame_times_s": [float(motion.t[motion.frames[0]]), float(motion.t[motion.frames[-1]])],
         "deflection_scale": motion.scale,
-        "deflection_scale_note": "beam deformation and the trolley's and cart's bounce and tilt drawn this many times; travel and sway true to scale",
+        "deflection_scale_note": (
+            "beam deformation and the trolley's and cart's bounce and tilt drawn this many times; "
+            "travel and sway true to scale"
+        ),
         "concrete": surface.describe() if surface is not None else "not drawn: no free surface from the slosh stage",
     }
     if flex:

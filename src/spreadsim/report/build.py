@@ -37,7 +37,10 @@ FIGURE_CAPTIONS: dict[str, str] = {
     "slosh/snapshots.png": "Fig. 7 analogue: concrete (phase fraction) in the hopper section at t = 0, 0.5, 1.5, 2.5, 3.5 and 4 s.",
     "slosh/velocity.png": "Fig. 7 instants: the concrete's velocity in the hopper section (magnitude and vectors) with the free surface.",
     "slosh/pressure.png": "Fig. 7 instants: the concrete's pressure in the hopper section (isobars every 1 kPa) with the free surface.",
-    "slosh/peak_map.png": "Fig. 8 analogue: free surface at its highest with the observation section and the peak height above the rest level.",
+    "slosh/peak_map.png": (
+        "Fig. 8 analogue: free surface at its highest with the observation section "
+        "and the peak height above the rest level."
+    ),
     "slosh/series.png": "Surface elevation at the walls and observation sections, wall loads and concrete volume over time.",
     "slosh/slosh.gif": "Animation of the concrete surface.",
     "beam/mesh.png": "Fig. 10 analogue: hexahedral mesh of the cart beam (I-beam + guide rail + rack).",
@@ -232,7 +235,10 @@ def _img(path: Path, alt: str, cls: str = "fig") -> str:
     if path.suffix.lower() == ".png" and vector.is_file():
         path = vector
     if path.stat().st_size > MAX_EMBED_BYTES:
-        return f'<p class="note">{_e(path.name)} is too large to embed ({path.stat().st_size / 2**20:.1f} MiB): see <code>{_e(path)}</code>.</p>'
+        return (
+            f'<p class="note">{_e(path.name)} is too large to embed ({path.stat().st_size / 2**20:.1f} MiB): '
+            f"see <code>{_e(path)}</code>.</p>"
+        )
     return f'<img class="{cls}" src="{_data_uri(path)}" alt="{_e(alt)}">'
 
 
@@ -327,27 +333,35 @@ def _scalars(summary: dict[str, Any], limit: int = 40) -> str:
 
 
 CSS = """
-body{font-family:system-ui,-apple-system,'Segoe UI',Roboto,sans-serif;margin:0 auto;max-width:1180px;padding:0 24px 60px;color:#1d2330;line-height:1.45}
+body{font-family:system-ui,-apple-system,'Segoe UI',Roboto,sans-serif;margin:0 auto;max-width:1180px;\
+padding:0 24px 60px;color:#1d2330;line-height:1.45}
 h1{margin-top:28px}h2{border-bottom:2px solid #d6dbe4;padding-bottom:4px;margin-top:38px}
-table{border-collapse:collapse;margin:10px 0;font-size:14px}th,td{border:1px solid #d6dbe4;padding:4px 8px;text-align:left;vertical-align:top}
+table{border-collapse:collapse;margin:10px 0;font-size:14px}\
+th,td{border:1px solid #d6dbe4;padding:4px 8px;text-align:left;vertical-align:top}
 th{background:#eef1f6}td.num{text-align:right;font-variant-numeric:tabular-nums}
 .badge{display:inline-block;border-radius:3px;padding:0 6px;font-size:12px;font-weight:600}
-.paper{background:#dcefdc;color:#145214}.assumed{background:#fde9c8;color:#7a4a00}.standard{background:#dde7f7;color:#123a75}.setting{background:#eceff3;color:#555}
+.paper{background:#dcefdc;color:#145214}.assumed{background:#fde9c8;color:#7a4a00}\
+.standard{background:#dde7f7;color:#123a75}.setting{background:#eceff3;color:#555}
 tr.changed td{background:#fff7d6}.ok{color:#145214;font-weight:600}.bad{color:#9b1c1c;font-weight:600}
 .status-failed{color:#9b1c1c;font-weight:700}.status-ran{color:#145214}.status-cached{color:#123a75}
 figure{margin:18px 0}img.fig{max-width:100%;height:auto;border:1px solid #e3e6ec}figcaption{font-size:14px;color:#333}
 .file{color:#777;font-size:12px}.eq{overflow-x:auto;margin:6px 0 14px}.eq img{display:block;max-width:100%;height:auto}
-.wide{overflow-x:auto;max-width:100%}.overall{font-size:17px;font-weight:700;padding:6px 10px;border-left:5px solid #999;background:#f6f7f9}
+.wide{overflow-x:auto;max-width:100%}\
+.overall{font-size:17px;font-weight:700;padding:6px 10px;border-left:5px solid #999;background:#f6f7f9}
 .overall.ok{border-color:#2e7d32}.overall.bad{border-color:#9b1c1c;color:#9b1c1c}.overall a{color:inherit}
-.fast-banner{border:2px solid #b26a00;background:#fff4e0;padding:10px 14px;margin:12px 0}.badge.fast{background:#b26a00;color:#fff}
-tr.fast td{background:#fff4e0}tr.group th{background:#dfe4ec}td.v-pass{color:#145214;font-weight:700}td.v-fail{color:#9b1c1c;font-weight:700}
+.fast-banner{border:2px solid #b26a00;background:#fff4e0;padding:10px 14px;margin:12px 0}\
+.badge.fast{background:#b26a00;color:#fff}
+tr.fast td{background:#fff4e0}tr.group th{background:#dfe4ec}\
+td.v-pass{color:#145214;font-weight:700}td.v-fail{color:#9b1c1c;font-weight:700}
 td.v-info{color:#555}tr.verdict-fail td{background:#fdecec}ul.why li{margin-bottom:6px}
 details>summary{cursor:pointer;font-weight:600;margin:8px 0}
 @page{size:A4 landscape;margin:10mm}
-@media print{nav{display:none}html{zoom:0.88}body{max-width:none;padding:0}figure,tr,.eq{break-inside:avoid}h2,h3{break-after:avoid}
+@media print{nav{display:none}html{zoom:0.88}body{max-width:none;padding:0}\
+figure,tr,.eq{break-inside:avoid}h2,h3{break-after:avoid}
 .wide{overflow:visible}details>summary{list-style:none}}
 .eqlabel{font-size:13px;color:#555;margin-top:10px}.note{color:#555;font-style:italic}
-.error{border:2px solid #9b1c1c;background:#fdecec;padding:10px 14px}pre{white-space:pre-wrap;font-size:12px;background:#f6f7f9;padding:8px}
+.error{border:2px solid #9b1c1c;background:#fdecec;padding:10px 14px}\
+pre{white-space:pre-wrap;font-size:12px;background:#f6f7f9;padding:8px}
 nav ol{columns:2;font-size:14px}table.kv td:first-child{white-space:nowrap}
 """
 
@@ -378,7 +392,8 @@ def _scenario_section(values: dict[str, Any], fast_used: dict[str, tuple[Any, st
     body = [
         f"<p>{len(rows)} values in SI units: <span class='badge paper'>paper</span> {n_paper} printed in Zhang et al. (2021), "
         f"<span class='badge assumed'>assumed</span> {n_assumed} our assumption for a typical heavy-duty spreader (reason given), "
-        f"<span class='badge standard'>standard</span> from a standard, <span class='badge setting'>setting</span> numerical and model settings. "
+        f"<span class='badge standard'>standard</span> from a standard, "
+        "<span class='badge setting'>setting</span> numerical and model settings. "
         f"{n_changed} value(s) differ from the built-in paper scenario (highlighted).{fast_text}</p>",
         f"<details id='scenario-table'><summary>The scenario table: {len(rows)} values with unit, source and reason</summary>",
         "<div class='wide'><table><tr><th>key</th><th>value</th><th>unit</th><th>source</th><th>meaning / reason</th></tr>",
@@ -406,7 +421,10 @@ def _equations_section(out: Path, present: bool) -> str:
     folder = out / "equations"
     index = folder / "equations.json"
     if not present or not index.is_file():
-        return '<p class="note">The equations stage did not run in this output folder; <code>spreadsim equations --format latex</code> prints them.</p>'
+        return (
+            '<p class="note">The equations stage did not run in this output folder; '
+            "<code>spreadsim equations --format latex</code> prints them.</p>"
+        )
     doc = json.loads(index.read_text(encoding="utf-8"))
     parts = [
         "<p>Euler–Lagrange equations derived with sympy (<code>spreadsim equations --format latex</code>), "
@@ -464,8 +482,8 @@ def _verdict_section(rows: list[dict[str, Any]], docs: Path | None = None) -> st
         "reference gives no number. Deviations are relative unless a unit is shown.</p>"
     )
     table = [
-        "<div class='wide'><table class='verdicts'><tr><th>check (stage)</th><th>ours</th><th>reference</th><th>source of the reference</th>"
-        "<th>deviation</th><th>tolerance</th><th>verdict</th></tr>"
+        "<div class='wide'><table class='verdicts'><tr><th>check (stage)</th><th>ours</th><th>reference</th>"
+        "<th>source of the reference</th><th>deviation</th><th>tolerance</th><th>verdict</th></tr>"
     ]
     why: list[str] = []
     group = None
@@ -485,8 +503,10 @@ def _verdict_section(rows: list[dict[str, Any]], docs: Path | None = None) -> st
         note = f"<br><span class='note'>{_e(c.get('note', ''))}</span>" if c.get("note") else ""
         ref = "–" if c.get("reference") is None else f"{_e(_check_number(c['reference']))} {unit}"
         table.append(
-            f"<tr class='verdict-{_e(verdict)}'><td>{_e(c['quantity'])} <span class='file'>({_e(c['stage'])})</span>{note}{link}</td>"
-            f"<td class='num'>{_e(_check_number(c.get('value')))} {unit if c.get('value') is not None else ''}</td><td class='num'>{ref}</td>"
+            f"<tr class='verdict-{_e(verdict)}'><td>{_e(c['quantity'])} "
+            f"<span class='file'>({_e(c['stage'])})</span>{note}{link}</td>"
+            f"<td class='num'>{_e(_check_number(c.get('value')))} {unit if c.get('value') is not None else ''}</td>"
+            f"<td class='num'>{ref}</td>"
             f"<td>{_e(c.get('reference_source', ''))}</td><td class='num'>{_e(_deviation_text(c))}</td>"
             f"<td class='num'>{_e(_tolerance_text(c))}</td><td class='v-{_e(verdict)}'>{_e(verdict)}</td></tr>"
         )
@@ -616,7 +636,8 @@ def _mode_tables(summary: dict[str, Any]) -> str:
         ]
         for r in info["mode_table"]:
             rows.append(
-                f"<tr><td class='num'>{_e(r['mode'])}</td><td>{_e(r['name'])}</td><td class='num'>{_e(_fmt(finite_number(r['frequency_hz'])))}</td>"
+                f"<tr><td class='num'>{_e(r['mode'])}</td><td>{_e(r['name'])}</td>"
+                f"<td class='num'>{_e(_fmt(finite_number(r['frequency_hz'])))}</td>"
                 f"<td class='num'>{_e(_fmt(finite_number(r['damping_ratio'])))}</td><td>{_e(r['kind'])}</td>"
                 + "".join(f"<td class='num'>{_e(_mass(r.get(f'effective_mass_{d}_kg')))}</td>" for d in "XYZ")
                 + f"<td>{_e(r.get('potential_energy_in', '') if r['kind'] == 'oscillatory' else '–')}</td></tr>"
@@ -632,8 +653,10 @@ def _mode_tables(summary: dict[str, Any]) -> str:
                 for m in above.get("modes", [])
             )
             extra = (
-                f"<details><summary>{_e(above['count'])} modes above the band, {_e(_fmt(finite_number(lo)))}–{_e(_fmt(finite_number(hi)))} Hz "
-                f"(stiff contact and constraint modes, higher beam modes): not drawn in the figures</summary><ul>{items}</ul></details>"
+                f"<details><summary>{_e(above['count'])} modes above the band, "
+                f"{_e(_fmt(finite_number(lo)))}–{_e(_fmt(finite_number(hi)))} Hz "
+                "(stiff contact and constraint modes, higher beam modes): not drawn in the figures</summary>"
+                f"<ul>{items}</ul></details>"
             )
         events = []
         for name in ("position", "fill"):
@@ -778,9 +801,11 @@ def _run_table(out: Path, run: dict[str, Any], names: list[str], descriptions: d
         log_cell = f'<a href="{_e(log)}">{_e(log)}</a>' if log and (out / log).is_file() else "–"
         note = f"<br><span class='note'>{_e(r.get('message', ''))}</span>" if r.get("message") else ""
         rows.append(
-            f"<tr><td><a href='#stage-{_e(n)}'>{_e(n)}</a></td><td>{_e(descriptions.get(n, r.get('description', '')))}</td>"
+            f"<tr><td><a href='#stage-{_e(n)}'>{_e(n)}</a></td>"
+            f"<td>{_e(descriptions.get(n, r.get('description', '')))}</td>"
             f"<td class='status-{_e(status.split()[0])}'>{_e(STATUS_TEXT.get(status, status))}{note}</td>"
-            f"<td class='num'>{_e(_fmt(wall)) + ' s' if wall is not None else '–'}</td><td><code>{_e(r.get('key', ''))}</code></td><td>{log_cell}</td></tr>"
+            f"<td class='num'>{_e(_fmt(wall)) + ' s' if wall is not None else '–'}</td>"
+            f"<td><code>{_e(r.get('key', ''))}</code></td><td>{log_cell}</td></tr>"
         )
     rows.append("</table>")
     return rows
@@ -826,7 +851,10 @@ def _stage_body(out: Path, n: str, paper: str, stages: dict[str, Any], run: dict
     if n not in stages:
         r = run.get(n, {})
         why = r.get("message") or "not selected"
-        return f"<p class='note'>Stage <code>{_e(n)}</code> did not run in this output folder ({_e(STATUS_TEXT.get(r.get('status', 'not run'), 'not run'))}: {_e(why)}); this section is empty.</p>"
+        return (
+            f"<p class='note'>Stage <code>{_e(n)}</code> did not run in this output folder "
+            f"({_e(STATUS_TEXT.get(r.get('status', 'not run'), 'not run'))}: {_e(why)}); this section is empty.</p>"
+        )
     extra = _beam_mesh_figure(out) if n == "beam" else []
     return (
         f"<p>{_e(paper)}. Results in <code>{_e(n)}/</code>.</p>"
@@ -865,7 +893,8 @@ def _versions_and_timings(doc: dict[str, Any], run: dict[str, Any], names: list[
         r = run.get(n, {})
         if r.get("wall_time_s") is not None:
             tt.append(
-                f"<tr><td>{_e(n)}</td><td class='num'>{_fmt(r['wall_time_s'])}</td><td>{'yes' if r.get('status') == 'ran' else 'no (' + _e(r.get('status')) + ')'}</td></tr>"
+                f"<tr><td>{_e(n)}</td><td class='num'>{_fmt(r['wall_time_s'])}</td>"
+                f"<td>{'yes' if r.get('status') == 'ran' else 'no (' + _e(r.get('status')) + ')'}</td></tr>"
             )
     tt.append(f"<tr><th>this run</th><th class='num'>{_e(_fmt(doc.get('wall_time_s')))}</th><th></th></tr></table>")
     prov = doc.get("provenance", {})

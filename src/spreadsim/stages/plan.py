@@ -10,8 +10,14 @@ from typing import Any
 __all__ = ["run_stage", "write_plan", "profile_column", "FIGURE_CAPTIONS"]
 
 FIGURE_CAPTIONS = {
-    "moves.png": "Move profiles of the shaped axis on the flex7 model: command speed and hopper sway of the plain trapezoid and each input shaper.",
-    "sensitivity.png": "Residual vibration of each shaper against the ratio of the mode's frequency to the design frequency (Singer & Seering 1990).",
+    "moves.png": (
+        "Move profiles of the shaped axis on the flex7 model: "
+        "command speed and hopper sway of the plain trapezoid and each input shaper."
+    ),
+    "sensitivity.png": (
+        "Residual vibration of each shaper against the ratio of the mode's frequency to the design frequency "
+        "(Singer & Seering 1990)."
+    ),
     "fill.png": "Residual sway of each shaper, designed at the scenario's fill, over the hopper's fill levels.",
 }
 

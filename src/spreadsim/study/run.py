@@ -2,7 +2,8 @@
 then the study dataset, the best designs and the constraint status.
 
 ``run_study`` computes; ``write_outputs`` writes ``results.parquet``, ``results.csv``,
-``study.nc`` (CF-1.10: long names and units of variables and responses) and ``summary.json``; figures are drawn by :mod:`spreadsim.plot.study` from the result.
+``study.nc`` (CF-1.10: long names and units of variables and responses) and ``summary.json``;
+figures are drawn by :mod:`spreadsim.plot.study` from the result.
 """
 
 from __future__ import annotations

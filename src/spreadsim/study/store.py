@@ -62,7 +62,8 @@ class PointStore:
             if meta.get("study_hash") != study_hash:
                 raise ScenarioError(
                     "",
-                    f"{self.folder} holds points of a different study (stage, base scenario, variables or responses changed); choose another output folder",
+                    f"{self.folder} holds points of a different study "
+                    "(stage, base scenario, variables or responses changed); choose another output folder",
                 )
         self.parts.mkdir(parents=True, exist_ok=True)
         meta_path.write_text(

@@ -240,8 +240,11 @@ def with_slosh(
     mass_parts, stiffness_parts, damping_parts = _slosh_parts(system, terms, k_new)
     pad_vector = np.zeros(k_new)  # a rigid translation leaves the concrete at rest relative to the hopper
     operating = dict(system.operating_point)
-    operating.update({"slosh_modes_per_axis": modes_per_axis, "slosh_model_source": source, "slosh_model_reason": reason, **{f"sloshing_mass_{a}_kg": m for a, m in per_axis.items()},
-                      **{f"slosh_{md.axis}{md.order}_hz": md.omega(g, eq.fill_height) / (2.0 * math.pi) for md in eq.modes}})  # fmt: skip
+    operating.update({
+        "slosh_modes_per_axis": modes_per_axis, "slosh_model_source": source, "slosh_model_reason": reason,
+        **{f"sloshing_mass_{a}_kg": m for a, m in per_axis.items()},
+        **{f"slosh_{md.axis}{md.order}_hz": md.omega(g, eq.fill_height) / (2.0 * math.pi) for md in eq.modes},
+    })  # fmt: skip
     return SecondOrderSystem(
         M=M,
         C=C,
