@@ -5,7 +5,9 @@ OUT ?= out
 RUN_ARGS ?= --fast
 PYTEST_ARGS ?=
 
-.PHONY: setup run test bench clean
+.PHONY: setup run lint test bench clean
+
+LINTED = src tests benchmarks scripts examples
 
 setup:
 	bash scripts/setup.sh
@@ -13,7 +15,13 @@ setup:
 run: setup
 	$(VENV)/bin/spreadsim run paper -o $(OUT) $(RUN_ARGS)
 
-test: setup
+# the layering contracts (docs/architecture.md), ruff's rules and its formatting
+lint: setup
+	$(VENV)/bin/lint-imports --no-cache
+	$(VENV)/bin/ruff check $(LINTED)
+	$(VENV)/bin/ruff format --check $(LINTED)
+
+test: setup lint
 	$(VENV)/bin/python -m pytest -n 2 --durations=15 $(PYTEST_ARGS)
 
 bench: setup
