@@ -207,6 +207,25 @@ def fields_figure(fields: Any, path: str | Path, quantity: str = "velocity", nco
         layout="constrained",
     )
     fig.get_layout_engine().set(wspace=0.04)
+    concrete, values, vmin, vmax = _concrete_values(fields, quantity)
+    nx = fields.x_centres.shape[1]
+    step = max(1, nx // 14)
+    pc = None
+    for j in range(n):
+        pc = _draw_field_panel(axes.flat[j], fields, j, quantity, concrete, values, (vmin, vmax), cmap, step)
+    _label_field_axes(axes, n, ncol)
+    if pc is not None:
+        fig.colorbar(pc, ax=axes, shrink=0.85, label=label)
+    fig.suptitle(_fields_title(fields, quantity, title), fontsize=10)
+    out = Path(path)
+    save_figure(fig, out)
+    plt.close(fig)
+    return out
+
+
+def _concrete_values(fields: Any, quantity: str) -> tuple[np.ndarray, Any, float, float]:
+    """Cells of concrete (phase fraction >= 0.5), the ``quantity`` masked outside them
+    (speed [m/s] or pressure [kPa]) and its colour range over all panels."""
     concrete = fields.alpha >= 0.5
     if quantity == "velocity":
         values = np.ma.masked_where(~concrete, fields.speed)
@@ -214,55 +233,74 @@ def fields_figure(fields: Any, path: str | Path, quantity: str = "velocity", nco
     else:
         values = np.ma.masked_where(~concrete, fields.p / 1e3)
         vmin, vmax = (float(values.min()), float(values.max())) if values.count() else (0.0, 1.0)
-    nx = fields.x_centres.shape[1]
-    step = max(1, nx // 14)
-    pc = None
-    for j in range(n):
-        ax = axes.flat[j]
-        ax.set_facecolor("0.9")
-        pc = ax.pcolormesh(
-            fields.x_vertices,
-            fields.z_vertices,
-            values[j],
-            cmap=cmap,
-            vmin=vmin,
-            vmax=vmax,
-            shading="flat",
-            rasterized=True,
-        )  # cells as pixels in the SVG, axes and text as vectors
-        if quantity == "velocity":
-            sel = (slice(None, None, step), slice(None, None, step))
-            keep = concrete[j][sel]
-            ax.quiver(
-                fields.x_centres[sel][keep],
-                fields.z_centres[sel][keep],
-                fields.u[j][..., 0][sel][keep],
-                fields.u[j][..., 1][sel][keep],
-                color="w",
-                scale=10.0 * max(vmax, 1e-9),
-                width=0.006,
-                headwidth=3.5,
-            )
-        elif values[j].count() and vmax - vmin > 1.0:
-            levels = np.arange(np.ceil(vmin), np.floor(vmax) + 1.0, 1.0)
-            ax.contour(
-                fields.x_centres,
-                fields.z_centres,
-                np.ma.filled(values[j], np.nan),
-                levels=levels,
-                colors="k",
-                linewidths=0.4,
-                alpha=0.6,
-            )
-        ax.plot(fields.surface_x, fields.surface_z[j], color="k", lw=1.3)
-        ax.axhline(fields.fill_height, color="0.3", lw=0.6, ls="--")
-        ax.set_aspect("equal")
-        text = f"t = {fields.times[j]:.2f} s"
-        if abs(fields.times[j] - fields.wanted[j]) > 1e-6:
-            text += f" (nearest write to {fields.wanted[j]:g} s)"
-        if quantity == "pressure" and fields.hydrostatic_start and j == 0 and fields.times[j] == 0.0:
-            text += ": hydrostatic, initial fill"
-        ax.set_title(text, fontsize=9)
+    return concrete, values, vmin, vmax
+
+
+def _draw_field_panel(
+    ax: Any,
+    fields: Any,
+    j: int,
+    quantity: str,
+    concrete: np.ndarray,
+    values: Any,
+    limits: tuple[float, float],
+    cmap: str,
+    step: int,
+) -> Any:
+    """Panel of instant ``j``: the ``values`` in colour over ``limits``, velocity arrows on
+    every ``step``-th cell of concrete or isobars, the free surface and the rest level;
+    returns the colour mesh (for the colour bar)."""
+    vmin, vmax = limits
+    ax.set_facecolor("0.9")
+    pc = ax.pcolormesh(
+        fields.x_vertices,
+        fields.z_vertices,
+        values[j],
+        cmap=cmap,
+        vmin=vmin,
+        vmax=vmax,
+        shading="flat",
+        rasterized=True,
+    )  # cells as pixels in the SVG, axes and text as vectors
+    if quantity == "velocity":
+        sel = (slice(None, None, step), slice(None, None, step))
+        keep = concrete[j][sel]
+        ax.quiver(
+            fields.x_centres[sel][keep],
+            fields.z_centres[sel][keep],
+            fields.u[j][..., 0][sel][keep],
+            fields.u[j][..., 1][sel][keep],
+            color="w",
+            scale=10.0 * max(vmax, 1e-9),
+            width=0.006,
+            headwidth=3.5,
+        )
+    elif values[j].count() and vmax - vmin > 1.0:
+        levels = np.arange(np.ceil(vmin), np.floor(vmax) + 1.0, 1.0)
+        ax.contour(
+            fields.x_centres,
+            fields.z_centres,
+            np.ma.filled(values[j], np.nan),
+            levels=levels,
+            colors="k",
+            linewidths=0.4,
+            alpha=0.6,
+        )
+    ax.plot(fields.surface_x, fields.surface_z[j], color="k", lw=1.3)
+    ax.axhline(fields.fill_height, color="0.3", lw=0.6, ls="--")
+    ax.set_aspect("equal")
+    text = f"t = {fields.times[j]:.2f} s"
+    if abs(fields.times[j] - fields.wanted[j]) > 1e-6:
+        text += f" (nearest write to {fields.wanted[j]:g} s)"
+    if quantity == "pressure" and fields.hydrostatic_start and j == 0 and fields.times[j] == 0.0:
+        text += ": hydrostatic, initial fill"
+    ax.set_title(text, fontsize=9)
+    return pc
+
+
+def _label_field_axes(axes: Any, n: int, ncol: int) -> None:
+    """Ticks and x labels on the lowest panel of each column, y labels on the first column;
+    the ``axes`` beyond the ``n`` panels hidden."""
     from matplotlib.ticker import MaxNLocator
 
     for j in range(n):
@@ -275,8 +313,10 @@ def fields_figure(fields: Any, path: str | Path, quantity: str = "velocity", nco
         ax.set_ylabel("z [m]", fontsize=8)
     for ax in list(axes.flat)[n:]:
         ax.axis("off")
-    if pc is not None:
-        fig.colorbar(pc, ax=axes, shrink=0.85, label=label)
+
+
+def _fields_title(fields: Any, quantity: str, title: str) -> str:
+    """The figure's title: what is drawn, the section and the Fig. 7 instants beyond the run."""
     what = "arrows: velocity vectors" if quantity == "velocity" else "thin lines: isobars every 1 kPa"
     where = f", {fields.section_note}" if fields.section_note else ""
     beyond = ""
@@ -285,15 +325,10 @@ def fields_figure(fields: Any, path: str | Path, quantity: str = "velocity", nco
             f"\npaper Fig. 7 instants after the end of this run (t_end = {fields.t_end:g} s), not shown: "
             + ", ".join(f"{t:g} s" for t in fields.beyond)
         )
-    fig.suptitle(
+    return (
         f"{title} in the hopper (interFoam, paper Fig. 7 instants{where}); {what};\n"
-        f"black line: free surface, dashed: rest level, grey: air{beyond}",
-        fontsize=10,
+        f"black line: free surface, dashed: rest level, grey: air{beyond}"
     )
-    out = Path(path)
-    save_figure(fig, out)
-    plt.close(fig)
-    return out
 
 
 def dambreak_figure(
