@@ -60,19 +60,10 @@ def plan_moves(
     files (a beam FE for flexible multibody beams, the CFD cases).
     """
     from spreadsim.analytic.shaping import drive_shapers
-    from spreadsim.analytic.simulation import move_end_time, simulate
+    from spreadsim.analytic.simulation import move_end_time
 
     d = getattr(scenario.drive, axis)
-    if d.mode != "velocity" or d.distance == 0.0:
-        raise ScenarioError(
-            f"drive.{axis}.mode", "spreadsim plan shapes a move: the axis needs mode = 'velocity' and a distance"
-        )
-    for p in profiles:
-        if p not in PROFILES:
-            raise ScenarioError("--profiles", f"unknown profile {p!r}; accepted: {', '.join(PROFILES)}")
-    for c in checks:
-        if c not in CHECKS:
-            raise ScenarioError("--check", f"unknown model {c!r}; accepted: {', '.join(CHECKS)}")
+    _check_plan_request(d, axis, profiles, checks)
     sway = "theta_x" if axis == "x" else "theta_y"
     length = scenario.machine.hopper.length
     flex = None
@@ -91,59 +82,114 @@ def plan_moves(
         res = ProfileResult(p, row)
         if "flex7" in checks:
             say(f"{p}: flex7")
-            r = simulate("flex7", with_values(sc, {"simulation.t_end": max(sc.simulation.t_end, end + 10.0)}))
-            ds = r.dataset
-            t = ds["t"].values
-            th = _residual_after(t, ds[sway].values, end)
-            row.update(
-                {
-                    "flex7_residual_sway_rad": th,
-                    "flex7_residual_sway_m": length * math.sin(th),
-                    "flex7_peak_drive_force_N": float(np.abs(ds[f"f_{axis}"].values).max()),
-                    "residual_sway_rad": th,
-                    "residual_sway_m": length * math.sin(th),
-                }
-            )
-            res.series = {"t": t, "speed": ds[f"{axis}_dot"].values, "sway": ds[sway].values}
+            res.series = _check_on_flex7(sc, axis, sway, length, end, row)
         if "multibody" in checks:
             say(f"{p}: multibody")
-            from spreadsim.multibody.simulate import simulate_multibody
-
-            from .multibody import beams_for, beams_from_fe, modal_file_path
-
-            if flex is None and sc.multibody.beams == "flexible":
-                modal = modal_file_path(sc, None) or beams_from_fe(sc, Path(folder or ".") / "beam", say=say)
-                flex = beams_for(sc, modal)
-            r = simulate_multibody(with_values(sc, {"simulation.t_end": max(sc.simulation.t_end, end + 10.0)}), flex)
-            ds = r.dataset
-            th = _residual_after(ds["t"].values, ds[sway].values, end)
-            row.update({"multibody_residual_sway_rad": th, "multibody_residual_sway_m": length * math.sin(th)})
+            flex = _check_on_multibody(sc, sway, length, end, row, flex, folder, say)
         if "slosh" in checks:
             say(f"{p}: slosh CFD")
-            from .slosh import run_case
-            from .slosh_case import case_from_scenario
-
-            cfd = with_values(
-                sc, {"slosh.loading": "acceleration", "slosh.acceleration_table": [], "slosh.t_end": end + 4.0}
-            )
-            case_dir = Path(folder or ".") / f"slosh_{p}"
-            summary = run_case(
-                case_from_scenario(cfd, fast=False),
-                case_dir,
-                depth=cfd.machine.hopper.geometry.depth,
-                figures=False,
-                vtk=False,
-                max_volume_change=cfd.slosh.max_volume_change,
-            )
-            import xarray as xr
-
-            with xr.open_dataset(case_dir / "slosh.nc", engine="h5netcdf") as ds:
-                eta = ds[
-                    "eta"
-                ].values  # (t, column): surface elevation above rest at the walls and observation sections
-                row["slosh_residual_height_m"] = _residual_after(ds["t"].values, np.abs(eta).max(axis=1), end)
-            row["slosh_peak_height_m"] = summary["peak_height_m"]
+            _check_on_slosh(sc, p, end, row, folder)
         out.append(res)
+    _compare_with_trapezoid(out)
+    return out
+
+
+def _check_plan_request(d: Any, axis: str, profiles: Sequence[str], checks: Sequence[str]) -> None:
+    """Refuse a plan of an axis without a move, and unknown profiles or models."""
+    if d.mode != "velocity" or d.distance == 0.0:
+        raise ScenarioError(
+            f"drive.{axis}.mode", "spreadsim plan shapes a move: the axis needs mode = 'velocity' and a distance"
+        )
+    for p in profiles:
+        if p not in PROFILES:
+            raise ScenarioError("--profiles", f"unknown profile {p!r}; accepted: {', '.join(PROFILES)}")
+    for c in checks:
+        if c not in CHECKS:
+            raise ScenarioError("--check", f"unknown model {c!r}; accepted: {', '.join(CHECKS)}")
+
+
+def _check_on_flex7(
+    sc: Scenario, axis: str, sway: str, length: float, end: float, row: dict[str, Any]
+) -> dict[str, np.ndarray]:
+    """Run the profile's scenario ``sc`` on flex7 until 10 s after the move's ``end``; add its
+    residual sway (angle ``sway``; hopper centroid at ``length``) and peak drive force to
+    ``row`` and return the series the figures draw."""
+    from spreadsim.analytic.simulation import simulate
+
+    r = simulate("flex7", with_values(sc, {"simulation.t_end": max(sc.simulation.t_end, end + 10.0)}))
+    ds = r.dataset
+    t = ds["t"].values
+    th = _residual_after(t, ds[sway].values, end)
+    row.update(
+        {
+            "flex7_residual_sway_rad": th,
+            "flex7_residual_sway_m": length * math.sin(th),
+            "flex7_peak_drive_force_N": float(np.abs(ds[f"f_{axis}"].values).max()),
+            "residual_sway_rad": th,
+            "residual_sway_m": length * math.sin(th),
+        }
+    )
+    return {"t": t, "speed": ds[f"{axis}_dot"].values, "sway": ds[sway].values}
+
+
+def _check_on_multibody(
+    sc: Scenario,
+    sway: str,
+    length: float,
+    end: float,
+    row: dict[str, Any],
+    flex: Any,
+    folder: Path | None,
+    say: Callable[[str], None],
+) -> Any:
+    """Run ``sc`` on the multibody model until 10 s after the move's ``end`` and add its
+    residual sway (angle ``sway``; hopper centroid at ``length``) to ``row``.
+
+    ``flex``: the flexible beams of an earlier profile, or None when not built yet (then
+    they are built once, from the modal file or a beam FE in ``folder``, for the profiles
+    that follow); returns them.
+    """
+    from spreadsim.multibody.simulate import simulate_multibody
+
+    from .multibody import beams_for, beams_from_fe, modal_file_path
+
+    if flex is None and sc.multibody.beams == "flexible":
+        modal = modal_file_path(sc, None) or beams_from_fe(sc, Path(folder or ".") / "beam", say=say)
+        flex = beams_for(sc, modal)
+    r = simulate_multibody(with_values(sc, {"simulation.t_end": max(sc.simulation.t_end, end + 10.0)}), flex)
+    ds = r.dataset
+    th = _residual_after(ds["t"].values, ds[sway].values, end)
+    row.update({"multibody_residual_sway_rad": th, "multibody_residual_sway_m": length * math.sin(th)})
+    return flex
+
+
+def _check_on_slosh(sc: Scenario, p: str, end: float, row: dict[str, Any], folder: Path | None) -> None:
+    """Run the CFD case of profile ``p`` (its acceleration until 4 s after the move's
+    ``end``) in ``folder``/slosh_<p> and add the residual and peak surface height to ``row``."""
+    import xarray as xr
+
+    from .slosh import run_case
+    from .slosh_case import case_from_scenario
+
+    cfd = with_values(sc, {"slosh.loading": "acceleration", "slosh.acceleration_table": [], "slosh.t_end": end + 4.0})
+    case_dir = Path(folder or ".") / f"slosh_{p}"
+    summary = run_case(
+        case_from_scenario(cfd, fast=False),
+        case_dir,
+        depth=cfd.machine.hopper.geometry.depth,
+        figures=False,
+        vtk=False,
+        max_volume_change=cfd.slosh.max_volume_change,
+    )
+    with xr.open_dataset(case_dir / "slosh.nc", engine="h5netcdf") as ds:
+        eta = ds["eta"].values  # (t, column): surface elevation above rest at the walls and observation sections
+        row["slosh_residual_height_m"] = _residual_after(ds["t"].values, np.abs(eta).max(axis=1), end)
+    row["slosh_peak_height_m"] = summary["peak_height_m"]
+
+
+def _compare_with_trapezoid(out: list[ProfileResult]) -> None:
+    """Add to every row its residuals and move time relative to the plain trapezoid's
+    (``<name>_vs_trapezoid``), when the trapezoid is the first profile."""
     base = out[0].row if out and out[0].name == "trapezoid" else None
     for res in out:
         if base is not None:
@@ -152,7 +198,6 @@ def plan_moves(
                     res.row[key] / base[key] if base[key] else float("nan")
                 )
             res.row["move_time_vs_trapezoid"] = res.row["move_time_s"] / base["move_time_s"]
-    return out
 
 
 def _peak_jerk(d: Any, shaper: Any) -> float | None:
