@@ -20,6 +20,9 @@ __all__ = ["case_from_scenario", "acceleration_from_simulation", "FAST_T_END"]
 
 log = logging.getLogger(__name__)
 
+_Table3 = tuple[tuple[float, float, float], ...]  # rows (t, a_x, a_z) or (t, omega_y, domega_y) of a SloshCase
+_Table2 = tuple[tuple[float, float], ...]  # rows (t, a_y)
+
 
 def acceleration_from_simulation(
     scenario: Any, t_end: float, centroid_height: float, width: float, model: str = "rigid5"
@@ -79,72 +82,15 @@ def case_from_scenario(scenario: Any, fast: bool = False) -> SloshCase:
     geo = scenario.machine.hopper.geometry
     sl = scenario.slosh
     three_d = getattr(sl, "dimension", "2d") == "3d"
-    if three_d and geo.shape != "rectangular":
-        raise ScenarioError(
-            "slosh.dimension", "the 3D box is rectangular only; run the funnel as a 2D section (slosh.dimension = '2d')"
-        )
-    section = HopperSection(
-        width=geo.width,
-        height=geo.height,
-        fill_height=geo.fill_height,
-        shape=geo.shape,
-        outlet_width=geo.outlet_width if geo.shape == "funnel" else 0.0,
-        funnel_height=geo.funnel_height if geo.shape == "funnel" else 0.0,
-    )
-    if scenario.concrete.density < 10.0 * sl.air_density:
-        raise ScenarioError(
-            "concrete.density",
-            f"{scenario.concrete.density:g} kg/m^3 is not ten times the air's "
-            f"{sl.air_density:g} kg/m^3 (slosh.air_density): the CFD needs a liquid that is heavier than its air",
-        )
-    nx, nz, t_end = sl.cells_x, sl.cells_z, sl.t_end
-    ny = getattr(sl, "cells_y", 0)
-    if fast:
-        nx, nz, t_end = max(8, nx // 3), max(6, nz // 3), min(t_end, FAST_T_END)
-        ny = max(4, ny // 3) if ny else 0
-    if three_d and not ny:
-        ny = max(2, round(geo.depth / (geo.width / nx)))
+    section = _checked_section(scenario, three_d)
+    nx, nz, ny, t_end = _cell_counts(sl, geo, fast, three_d)
     try:
         mesh = ColumnMesh(section, nx, nz, depth=geo.depth, cells_y=ny) if three_d else ColumnMesh(section, nx, nz)
     except ValueError as exc:
         if "funnel" not in str(exc):
             raise
         raise ScenarioError("machine.hopper.geometry.funnel_height", str(exc)) from exc
-    accel: tuple[tuple[float, float, float], ...] = ()
-    accel_y: tuple[tuple[float, float], ...] = ()
-    rotation: tuple[tuple[float, float, float], ...] = ()
-    u0 = 0.0
-    if sl.loading == "initial_velocity":
-        u0 = sl.initial_velocity
-    elif sl.loading == "simulation":
-        acc_rows, rot_rows = acceleration_from_simulation(
-            scenario, t_end, centroid_height=0.5 * geo.fill_height, width=geo.width
-        )
-        accel = tuple(tuple(float(v) for v in r) for r in acc_rows)  # type: ignore[misc]
-        rotation = tuple(tuple(float(v) for v in r) for r in rot_rows)  # type: ignore[misc]
-        if three_d:
-            log.warning(
-                "slosh: 3D box with loading = 'simulation': the swaying-hopper frame is planar (XZ); "
-                "no Y body force is applied"
-            )
-    else:
-        if sl.acceleration_table:
-            table = np.array(sl.acceleration_table, dtype=float)
-        else:
-            d = scenario.drive.x
-            shapers = drive_shapers(scenario)
-            table = trapezoid_acceleration(d.distance, d.v_max, d.a_max, d.start_time, t_end, shapers["x"], d.j_max)
-        accel = tuple((float(r[0]), float(r[1]), float(r[2])) for r in table)
-        if three_d:
-            table_y = getattr(sl, "acceleration_table_y", [])
-            dy = scenario.drive.y
-            if table_y:
-                accel_y = tuple((float(r[0]), float(r[1])) for r in table_y)
-            elif dy.mode == "velocity" and dy.distance != 0.0:
-                ty = trapezoid_acceleration(
-                    dy.distance, dy.v_max, dy.a_max, dy.start_time, t_end, shapers["y"], dy.j_max
-                )
-                accel_y = tuple((float(r[0]), float(r[1])) for r in ty)
+    u0, accel, accel_y, rotation = _loading(scenario, t_end, three_d)
     n_procs = sl.n_procs or auto_procs(mesh.n_cells)
     case = SloshCase(
         mesh=mesh,
@@ -167,3 +113,96 @@ def case_from_scenario(scenario: Any, fast: bool = False) -> SloshCase:
         n_procs=n_procs,
     )
     return case
+
+
+def _checked_section(scenario: Any, three_d: bool) -> HopperSection:
+    """The hopper's section, refused for a 3D funnel and for a concrete not ten times
+    heavier than the CFD's air."""
+    geo = scenario.machine.hopper.geometry
+    sl = scenario.slosh
+    if three_d and geo.shape != "rectangular":
+        raise ScenarioError(
+            "slosh.dimension", "the 3D box is rectangular only; run the funnel as a 2D section (slosh.dimension = '2d')"
+        )
+    section = HopperSection(
+        width=geo.width,
+        height=geo.height,
+        fill_height=geo.fill_height,
+        shape=geo.shape,
+        outlet_width=geo.outlet_width if geo.shape == "funnel" else 0.0,
+        funnel_height=geo.funnel_height if geo.shape == "funnel" else 0.0,
+    )
+    if scenario.concrete.density < 10.0 * sl.air_density:
+        raise ScenarioError(
+            "concrete.density",
+            f"{scenario.concrete.density:g} kg/m^3 is not ten times the air's "
+            f"{sl.air_density:g} kg/m^3 (slosh.air_density): the CFD needs a liquid that is heavier than its air",
+        )
+    return section
+
+
+def _cell_counts(sl: Any, geo: Any, fast: bool, three_d: bool) -> tuple[int, int, int, float]:
+    """Cells along X, Z and Y (0: no Y, the 2D section) and the simulated time: the
+    scenario's, or a third of the cells and at most :data:`FAST_T_END` when ``fast``; the
+    3D box without ``cells_y`` gets cells of about the X size over the depth."""
+    nx, nz, t_end = sl.cells_x, sl.cells_z, sl.t_end
+    ny = getattr(sl, "cells_y", 0)
+    if fast:
+        nx, nz, t_end = max(8, nx // 3), max(6, nz // 3), min(t_end, FAST_T_END)
+        ny = max(4, ny // 3) if ny else 0
+    if three_d and not ny:
+        ny = max(2, round(geo.depth / (geo.width / nx)))
+    return nx, nz, ny, t_end
+
+
+def _loading(scenario: Any, t_end: float, three_d: bool) -> tuple[float, _Table3, _Table2, _Table3]:
+    """The case's loading after ``slosh.loading``: initial velocity, acceleration table
+    ``(t, a_x, a_z)``, Y acceleration table ``(t, a_y)`` (3D box) and the swaying hopper's
+    rotation table (``"simulation"``); the unused ones 0 or empty."""
+    geo = scenario.machine.hopper.geometry
+    sl = scenario.slosh
+    accel: _Table3 = ()
+    accel_y: _Table2 = ()
+    rotation: _Table3 = ()
+    u0 = 0.0
+    if sl.loading == "initial_velocity":
+        u0 = sl.initial_velocity
+    elif sl.loading == "simulation":
+        acc_rows, rot_rows = acceleration_from_simulation(
+            scenario, t_end, centroid_height=0.5 * geo.fill_height, width=geo.width
+        )
+        accel = tuple(tuple(float(v) for v in r) for r in acc_rows)  # type: ignore[misc]
+        rotation = tuple(tuple(float(v) for v in r) for r in rot_rows)  # type: ignore[misc]
+        if three_d:
+            log.warning(
+                "slosh: 3D box with loading = 'simulation': the swaying-hopper frame is planar (XZ); "
+                "no Y body force is applied"
+            )
+    else:
+        accel, accel_y = _acceleration_tables(scenario, t_end, three_d)
+    return u0, accel, accel_y, rotation
+
+
+def _acceleration_tables(scenario: Any, t_end: float, three_d: bool) -> tuple[_Table3, _Table2]:
+    """``slosh.loading = "acceleration"``: the X table ``(t, a_x, a_z)`` from
+    ``slosh.acceleration_table`` or the ``drive.x`` trapezoid (with its shaper), and in the
+    3D box the Y table ``(t, a_y)`` from ``slosh.acceleration_table_y`` or the ``drive.y``
+    trapezoid of a velocity move (empty otherwise)."""
+    sl = scenario.slosh
+    accel_y: _Table2 = ()
+    if sl.acceleration_table:
+        table = np.array(sl.acceleration_table, dtype=float)
+    else:
+        d = scenario.drive.x
+        shapers = drive_shapers(scenario)
+        table = trapezoid_acceleration(d.distance, d.v_max, d.a_max, d.start_time, t_end, shapers["x"], d.j_max)
+    accel = tuple((float(r[0]), float(r[1]), float(r[2])) for r in table)
+    if three_d:
+        table_y = getattr(sl, "acceleration_table_y", [])
+        dy = scenario.drive.y
+        if table_y:
+            accel_y = tuple((float(r[0]), float(r[1])) for r in table_y)
+        elif dy.mode == "velocity" and dy.distance != 0.0:
+            ty = trapezoid_acceleration(dy.distance, dy.v_max, dy.a_max, dy.start_time, t_end, shapers["y"], dy.j_max)
+            accel_y = tuple((float(r[0]), float(r[1])) for r in ty)
+    return accel, accel_y
