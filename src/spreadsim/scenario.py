@@ -614,11 +614,28 @@ def _describe(error: dict[str, Any]) -> tuple[str, str]:
 
 def _check_consistency(s: Scenario) -> None:
     """Cross-field checks that a schema of independent fields cannot express (after the
-    limits of each value alone)."""
+    limits of each value alone), in a fixed order: the first rule broken is reported."""
     _check_magnitudes(s)
+    x_min, x_max = s.travel_range
+    _check_beam_section(s)
+    _check_start(s, x_min, x_max)
+    _check_drives(s, x_min, x_max)
+    for key, spec in TIME_TABLES.items():
+        check_time_table(key, dotted_value(s.to_dict(record=False), key), spec)
+    _check_vibration_settings(s, x_min, x_max)
+    _check_hopper_and_slosh(s)
+    _check_physics(s)
+    if s.simulation.output_dt > s.simulation.t_end:
+        raise ScenarioError("simulation.output_dt", f"must be <= t_end = {s.simulation.t_end:g} s")
+    if s.simulation.t_end / s.simulation.output_dt > 5_000_000:
+        raise ScenarioError("simulation.output_dt", "more than 5e6 output samples; increase output_dt")
+
+
+def _check_beam_section(s: Scenario) -> None:
+    """The end clearance within the span, and a cross-section that can be built: web
+    inside the flange, flanges inside the height, rail and rack bars apart and on the top flange."""
     b = s.machine.beams
     sec = b.section
-    x_min, x_max = s.travel_range
     if 2.0 * b.end_clearance >= b.span:
         raise ScenarioError(
             "machine.beams.end_clearance", f"must be < span/2 = {b.span / 2:g} m (got {b.end_clearance:g})"
@@ -647,6 +664,11 @@ def _check_consistency(s: Scenario) -> None:
                 f"machine.beams.section.{bar}_offset",
                 f"{bar} bar must sit on the top flange: |offset| + width/2 <= flange_width/2 = {sec.flange_width / 2:g} m",
             )
+
+
+def _check_start(s: Scenario, x_min: float, x_max: float) -> None:
+    """The initial state: trolley in its travel range ``[x_min, x_max]``, cart on the frame
+    rails, a positive hanger length, a suspension stiff enough to carry the hopper."""
     if not x_min <= s.initial.x <= x_max:
         raise ScenarioError(
             "initial.x",
@@ -665,6 +687,11 @@ def _check_consistency(s: Scenario) -> None:
             "machine.hopper.suspension_stiffness",
             f"too soft: static stretch m g / k must be < length (needs > {s.machine.hopper.mass * g / s.machine.hopper.length:.4g} N/m)",
         )
+
+
+def _check_drives(s: Scenario, x_min: float, x_max: float) -> None:
+    """Each drive's move ends in its travel range (the trolley's ``[x_min, x_max]``, the
+    cart's frame rails); a force pulse ends after it starts."""
     for axis, start, lo, hi in (("x", s.initial.x, x_min, x_max), ("y", s.initial.y, 0.0, s.machine.frame.rail_length)):
         d = getattr(s.drive, axis)
         if d.mode == "velocity" and not lo <= start + d.distance <= hi:
@@ -674,8 +701,11 @@ def _check_consistency(s: Scenario) -> None:
             )
         if d.mode == "force" and d.force_end <= d.force_start:
             raise ScenarioError(f"drive.{axis}.force_end", f"must be > force_start = {d.force_start:g} s")
-    for key, spec in TIME_TABLES.items():
-        check_time_table(key, dotted_value(s.to_dict(record=False), key), spec)
+
+
+def _check_vibration_settings(s: Scenario, x_min: float, x_max: float) -> None:
+    """The vibration analysis: an increasing frequency band, fill fractions, a trolley
+    position in the travel range ``[x_min, x_max]``."""
     vib = s.vibration
     if vib.f_max <= vib.f_min:
         raise ScenarioError("vibration.f_max", f"must be > f_min = {vib.f_min:g} Hz")
@@ -686,6 +716,11 @@ def _check_consistency(s: Scenario) -> None:
             "vibration.trolley_position",
             f"must be in the travel range [{x_min:g}, {x_max:g}] m, got {vib.trolley_position:g}",
         )
+
+
+def _check_hopper_and_slosh(s: Scenario) -> None:
+    """The hopper's geometry (fill below the walls, a funnel inside the hopper) and the
+    CFD's intervals and observation sections within it."""
     geo = s.machine.hopper.geometry
     if geo.fill_height >= geo.height:
         raise ScenarioError("machine.hopper.geometry.fill_height", f"must be < wall height {geo.height:g} m")
@@ -701,11 +736,6 @@ def _check_consistency(s: Scenario) -> None:
         raise ScenarioError("slosh.sample_interval", f"must be <= write_interval = {sl.write_interval:g} s")
     if 2.0 * sl.observation_offset >= geo.width:
         raise ScenarioError("slosh.observation_offset", f"must be < width/2 = {geo.width / 2:g} m")
-    _check_physics(s)
-    if s.simulation.output_dt > s.simulation.t_end:
-        raise ScenarioError("simulation.output_dt", f"must be <= t_end = {s.simulation.t_end:g} s")
-    if s.simulation.t_end / s.simulation.output_dt > 5_000_000:
-        raise ScenarioError("simulation.output_dt", "more than 5e6 output samples; increase output_dt")
 
 
 # --------------------------------------------------------------------------- tables and bounds
