@@ -166,6 +166,54 @@ def _box_corners(centre: np.ndarray, size: tuple[float, float, float]) -> np.nda
     return np.asarray(centre, dtype=float) + unit * [hx, hy, hz]
 
 
+class _MeshCells:
+    """Points and cell blocks of one unstructured mesh, gathered part by part
+    (:meth:`MachineMotion.mesh`): each part's point indices are offset past the points
+    added before it."""
+
+    def __init__(self) -> None:
+        self.points: list[np.ndarray] = []
+        self.elastic: list[np.ndarray] = []
+        self.blocks: dict[str, list[tuple[np.ndarray, int, np.ndarray | None]]] = {
+            "hexahedron": [],
+            "line": [],
+            "vertex": [],
+        }
+        self.n_pts = 0
+
+    def add(
+        self,
+        pts: np.ndarray,
+        kind: str,
+        conn: np.ndarray,
+        part: str,
+        vm: np.ndarray | None = None,
+        u: np.ndarray | None = None,
+    ) -> None:
+        """Cells of ``kind`` with connectivity ``conn`` (indices into ``pts``) on ``part``;
+        ``vm``: their von Mises stress [Pa] (None: NaN), ``u``: the points' elastic
+        displacement [m] (None: 0)."""
+        self.points.append(np.asarray(pts, dtype=float))
+        self.elastic.append(np.zeros_like(pts) if u is None else u)
+        self.blocks[kind].append((np.asarray(conn, dtype=np.int64) + self.n_pts, PART_IDS[part], vm))
+        self.n_pts += len(pts)
+
+    def arrays(
+        self,
+    ) -> tuple[np.ndarray, list[tuple[str, np.ndarray]], dict[str, list[np.ndarray]], dict[str, np.ndarray]]:
+        """Points, cell blocks (the kinds in use), cell data and point data for :class:`meshio.Mesh`."""
+        cells, cell_data = [], {"part": [], "von_mises": []}
+        for kind, items in self.blocks.items():
+            if not items:
+                continue
+            cells.append((kind, np.vstack([c for c, _, _ in items])))
+            cell_data["part"].append(np.concatenate([np.full(len(c), pid, dtype=np.int32) for c, pid, _ in items]))
+            cell_data["von_mises"].append(
+                np.concatenate([vm if vm is not None else np.full(len(c), np.nan) for c, _, vm in items])
+            )
+        return np.vstack(self.points), cells, cell_data, {"elastic_displacement": np.vstack(self.elastic)}
+
+
 class MachineMotion:
     """The machine's parts at the samples of a multibody run.
 
@@ -380,34 +428,22 @@ class MachineMotion:
             (the beams' deformation, 0 elsewhere: ParaView's *Warp By Vector* with a
             scale factor exaggerates it).
         """
-        points: list[np.ndarray] = []
-        elastic: list[np.ndarray] = []
-        blocks: dict[str, list[tuple[np.ndarray, int, np.ndarray | None]]] = {
-            "hexahedron": [],
-            "line": [],
-            "vertex": [],
-        }
-        n_pts = 0
-
-        def add(
-            pts: np.ndarray,
-            kind: str,
-            conn: np.ndarray,
-            part: str,
-            vm: np.ndarray | None = None,
-            u: np.ndarray | None = None,
-        ) -> None:
-            nonlocal n_pts
-            points.append(np.asarray(pts, dtype=float))
-            elastic.append(np.zeros_like(pts) if u is None else u)
-            blocks[kind].append((np.asarray(conn, dtype=np.int64) + n_pts, PART_IDS[part], vm))
-            n_pts += len(pts)
-
+        cells = _MeshCells()
         u_cart = np.array([0.0, self._get("cart_y", i) - self.y0, self._get("cart_z", i)])
+        self._mesh_beams(cells, i, u_cart)
+        pos, rot = self.trolley(i)
+        self._mesh_trolley(cells, pos, rot)
+        self._mesh_hopper(cells, i, pos, rot)
+        self._mesh_cart_and_frame(cells, u_cart)
+        return cells.arrays()
+
+    def _mesh_beams(self, cells: _MeshCells, i: int, u_cart: np.ndarray) -> None:
+        """The flexible beams' hexahedra at sample ``i``, carried by the cart's travel
+        ``u_cart``, deformed, with their element stress."""
         for k, fb in enumerate(self.flex):
             u = self.elastic(k, i)
             q = np.asarray(self.ds[f"beam{k}_q"].values[i], dtype=float)
-            add(
+            cells.add(
                 fb.nodes + self.beam_offset[k] + u_cart + u,
                 "hexahedron",
                 fb.elements,
@@ -415,18 +451,27 @@ class MachineMotion:
                 von_mises(fb.cb_stress @ q),
                 u,
             )
-        pos, rot = self.trolley(i)
+
+    def _mesh_trolley(self, cells: _MeshCells, pos: np.ndarray, rot: np.ndarray) -> None:
+        """The trolley's box and its four wheels at centroid ``pos`` turned by ``rot``."""
         mach = self.scenario.machine
         a, gauge = self.scenario.multibody.wheelbase, mach.beams.gauge
         r_t = _small_rotation(rot)
         box = _box_corners(np.zeros(3) + [0.0, 0.0, 0.5 * _TROLLEY_HEIGHT], (a, gauge, _TROLLEY_HEIGHT))
-        add(pos + box @ r_t.T, "hexahedron", np.arange(8)[None, :], "trolley")
+        cells.add(pos + box @ r_t.T, "hexahedron", np.arange(8)[None, :], "trolley")
         wheels = np.array([[sx * a / 2, sy * gauge / 2, 0.0] for sx in (-1, 1) for sy in (-1, 1)])
-        add(pos + wheels @ r_t.T, "vertex", np.arange(4)[:, None], "trolley wheels")
+        cells.add(pos + wheels @ r_t.T, "vertex", np.arange(4)[:, None], "trolley wheels")
+
+    def _mesh_hopper(self, cells: _MeshCells, i: int, pos: np.ndarray, rot: np.ndarray) -> None:
+        """The hopper's box and the hanger line under the trolley at ``pos`` turned by
+        ``rot``, and the concrete in the hopper at sample ``i`` (one hexahedron per column
+        of the CFD's surface, front face to back face)."""
         suspension, centre, r_h = self._hopper_pose(i, pos, rot)
         w, d, hgt = self.hopper_size
-        add(centre + _box_corners(np.zeros(3), (w, d, hgt)) @ r_h.T, "hexahedron", np.arange(8)[None, :], "hopper")
-        add(np.vstack([suspension, centre + r_h @ [0.0, 0.0, 0.5 * hgt]]), "line", np.array([[0, 1]]), "hanger")
+        cells.add(
+            centre + _box_corners(np.zeros(3), (w, d, hgt)) @ r_h.T, "hexahedron", np.arange(8)[None, :], "hopper"
+        )
+        cells.add(np.vstack([suspension, centre + r_h @ [0.0, 0.0, 0.5 * hgt]]), "line", np.array([[0, 1]]), "hanger")
         got = self.concrete_at(i)
         if got is not None:
             heights, _ = got
@@ -440,27 +485,23 @@ class MachineMotion:
             pts = np.vstack(local)  # bottom front, top front, bottom back, top back; n each
             j = np.arange(n - 1)
             conn = np.column_stack([j, j + 1, 2 * n + j + 1, 2 * n + j, n + j, n + j + 1, 3 * n + j + 1, 3 * n + j])
-            add(centre + pts @ r_h.T, "hexahedron", conn, "concrete")
+            cells.add(centre + pts @ r_h.T, "hexahedron", conn, "concrete")
+
+    def _mesh_cart_and_frame(self, cells: _MeshCells, u_cart: np.ndarray) -> None:
+        """The cart's supporting beams and wheels, moved by ``u_cart``, and the frame rails
+        below them (lines and vertices under the cart beams' ends)."""
+        mach = self.scenario.machine
+        gauge = mach.beams.gauge
         span = mach.beams.span
         depth = self.depth if self.depth is not None else mach.beams.section.height + mach.beams.section.rail_height
         reach = 0.5 * gauge + 0.4
         yc = self.y0 + u_cart[1]
         cart = np.array([[x, yc + s * reach, -depth + u_cart[2]] for x in (0.0, span) for s in (-1, 1)])
-        add(cart, "line", np.array([[0, 1], [2, 3]]), "cart (supporting beams)")
+        cells.add(cart, "line", np.array([[0, 1], [2, 3]]), "cart (supporting beams)")
         cart_wheels = np.array(
             [[x, yc + s * 0.5 * gauge, -depth - 0.1 + u_cart[2]] for x in (0.0, span) for s in (-1, 1)]
         )
-        add(cart_wheels, "vertex", np.arange(4)[:, None], "cart wheels")
+        cells.add(cart_wheels, "vertex", np.arange(4)[:, None], "cart wheels")
         rails = 0.5 * gauge + 1.0
         frame = np.array([[x, self.y0 + s * rails, -depth - 0.2] for x in (0.0, span) for s in (-1, 1)])
-        add(frame, "line", np.array([[0, 1], [2, 3]]), "frame rails")
-        cells, cell_data = [], {"part": [], "von_mises": []}
-        for kind, items in blocks.items():
-            if not items:
-                continue
-            cells.append((kind, np.vstack([c for c, _, _ in items])))
-            cell_data["part"].append(np.concatenate([np.full(len(c), pid, dtype=np.int32) for c, pid, _ in items]))
-            cell_data["von_mises"].append(
-                np.concatenate([vm if vm is not None else np.full(len(c), np.nan) for c, _, vm in items])
-            )
-        return np.vstack(points), cells, cell_data, {"elastic_displacement": np.vstack(elastic)}
+        cells.add(frame, "line", np.array([[0, 1], [2, 3]]), "frame rails")
