@@ -85,32 +85,7 @@ def slosh_checks(summary: dict[str, Any], t: np.ndarray, eta_observation: np.nda
             explanation=_WHY_PEAK,
         ),
     ]
-    t_end = float(t[-1]) if t.size else float("nan")
-    ratio = None
-    if t.size and t_end >= PAPER_FLAT_TIME_S and a.max() > 0:
-        ratio = float(a[t >= PAPER_FLAT_TIME_S].max() / a.max())
-    settle, settle_fit = finite_number(summary.get("settle_time_s")), finite_number(summary.get("settle_time_fit_s"))
-    if ratio is None:
-        note = f"not reached: the run simulated {t_end:g} s"
-    elif settle is not None:
-        note = f"below 5 % of the peak from t = {settle:.3g} s on"
-    else:
-        note = f"still above 5 % of the peak at the end of the {t_end:g} s run" + (
-            f"; the fitted decay reaches 5 % at t ≈ {settle_fit:.3g} s" if settle_fit is not None else ""
-        )
-    rows.append(
-        check(
-            "paper",
-            "largest surface elevation after 2.5 s relative to its peak",
-            ratio,
-            None,
-            "paper §7, Fig. 7: 'tends to flatten obviously' by t = 2.5 s (no number)",
-            "",
-            None,
-            note=note,
-            explanation=_WHY_FLAT,
-        )
-    )
+    rows.append(_flat_surface_check(summary, t, a))
     rows.append(
         check(
             "paper",
@@ -121,25 +96,7 @@ def slosh_checks(summary: dict[str, Any], t: np.ndarray, eta_observation: np.nda
             "m",
         )
     )
-    zeta = finite_number(summary.get("first_mode_damping_ratio"))
-    tol = CFD_FREQUENCY_TOLERANCE + (zeta or 0.0)
-    rows.append(
-        check(
-            "analytic",
-            "first sloshing frequency against inviscid potential theory",
-            summary.get("first_mode_hz"),
-            summary.get("first_mode_potential_theory_hz"),
-            "f = √(g k tanh(k h))/(2π), k = π/W (linear potential theory)",
-            "Hz",
-            tol,
-            note=(
-                f"±{100 * tol:.1f} %: 2 % (the CFD at low viscosity, docs/validation.md) plus the damping ratio "
-                f"{zeta:.3f} of the viscous concrete, which lowers the frequency by about as much"
-                if zeta is not None
-                else "the run holds too few periods to fit the first mode"
-            ),
-        )
-    )
+    rows.append(_first_mode_check(summary))
     rows.append(
         check(
             "conservation",
@@ -154,3 +111,55 @@ def slosh_checks(summary: dict[str, Any], t: np.ndarray, eta_observation: np.nda
         )
     )
     return rows
+
+
+def _flat_surface_check(summary: dict[str, Any], t: np.ndarray, a: np.ndarray) -> dict[str, Any]:
+    """The largest elevation ``a`` (absolute, at times ``t``) after the paper's 2.5 s
+    relative to its peak, with a note on when the surface settled (or not: the run ended
+    first)."""
+    t_end = float(t[-1]) if t.size else float("nan")
+    ratio = None
+    if t.size and t_end >= PAPER_FLAT_TIME_S and a.max() > 0:
+        ratio = float(a[t >= PAPER_FLAT_TIME_S].max() / a.max())
+    settle, settle_fit = finite_number(summary.get("settle_time_s")), finite_number(summary.get("settle_time_fit_s"))
+    if ratio is None:
+        note = f"not reached: the run simulated {t_end:g} s"
+    elif settle is not None:
+        note = f"below 5 % of the peak from t = {settle:.3g} s on"
+    else:
+        note = f"still above 5 % of the peak at the end of the {t_end:g} s run" + (
+            f"; the fitted decay reaches 5 % at t ≈ {settle_fit:.3g} s" if settle_fit is not None else ""
+        )
+    return check(
+        "paper",
+        "largest surface elevation after 2.5 s relative to its peak",
+        ratio,
+        None,
+        "paper §7, Fig. 7: 'tends to flatten obviously' by t = 2.5 s (no number)",
+        "",
+        None,
+        note=note,
+        explanation=_WHY_FLAT,
+    )
+
+
+def _first_mode_check(summary: dict[str, Any]) -> dict[str, Any]:
+    """The CFD's first sloshing frequency against potential theory, within 2 % plus the
+    run's damping ratio (a viscous liquid sloshes lower)."""
+    zeta = finite_number(summary.get("first_mode_damping_ratio"))
+    tol = CFD_FREQUENCY_TOLERANCE + (zeta or 0.0)
+    return check(
+        "analytic",
+        "first sloshing frequency against inviscid potential theory",
+        summary.get("first_mode_hz"),
+        summary.get("first_mode_potential_theory_hz"),
+        "f = √(g k tanh(k h))/(2π), k = π/W (linear potential theory)",
+        "Hz",
+        tol,
+        note=(
+            f"±{100 * tol:.1f} %: 2 % (the CFD at low viscosity, docs/validation.md) plus the damping ratio "
+            f"{zeta:.3f} of the viscous concrete, which lowers the frequency by about as much"
+            if zeta is not None
+            else "the run holds too few periods to fit the first mode"
+        ),
+    )
