@@ -298,34 +298,8 @@ class SloshResult:
 
     def to_xarray(self) -> Any:
         """All series as an :class:`xarray.Dataset` (one time coordinate per sampling)."""
-        import xarray as xr
-
         names = list(self.eta)
-        ds = xr.Dataset(
-            {
-                "eta": (("t", "column"), np.stack([self.eta[n] for n in names], axis=1)),
-                "eta_profile": (("t_field", "x"), self.eta_profile),
-                "force_x": (("t_force",), self.force[:, 0]),
-                "force_z": (("t_force",), self.force[:, 1]),
-                "moment_y": (("t_force",), self.moment[:, 1]),
-                "force_x_left_wall": (("t_force",), self.force_left[:, 0]),
-                "force_x_right_wall": (("t_force",), self.force_right[:, 0]),
-                "area": (("t_volume",), self.volume),
-                "p_left_wall": (("t_pressure", "z_wall"), self.p_left),
-                "p_right_wall": (("t_pressure", "z_wall"), self.p_right),
-            },
-            coords={
-                "t": self.t,
-                "column": names,
-                "x_column": ("column", [self.columns[n] for n in names]),
-                "t_field": self.t_fields,
-                "x": self.x_profile,
-                "t_force": self.t_forces,
-                "t_volume": self.t_volume,
-                "t_pressure": self.t_pressure,
-                "z_wall": self.z_pressure,
-            },
-        )
+        ds = self._series_dataset(names)
         per = "/m" if self.per_unit_depth else ""
         units = {
             "eta": "m",
@@ -352,6 +326,48 @@ class SloshResult:
             units.update(volume="m^3", force_y="N", moment_x="N m", moment_z="N m", y_column="m")
         for k, u in units.items():
             ds[k].attrs["units"] = u
+        self._describe_variables(ds)
+        ds.attrs["loads"] = (
+            "per unit depth of the 2D section"
+            if self.per_unit_depth
+            else f"totals of the 3D box (depth {self.depth:g} m); profiles at mid-depth"
+        )
+        return ds
+
+    def _series_dataset(self, names: list[str]) -> Any:
+        """The series that the 2D section and the 3D box share, each on its time coordinate;
+        ``names``: the sample columns in the order of ``eta``'s columns."""
+        import xarray as xr
+
+        return xr.Dataset(
+            {
+                "eta": (("t", "column"), np.stack([self.eta[n] for n in names], axis=1)),
+                "eta_profile": (("t_field", "x"), self.eta_profile),
+                "force_x": (("t_force",), self.force[:, 0]),
+                "force_z": (("t_force",), self.force[:, 1]),
+                "moment_y": (("t_force",), self.moment[:, 1]),
+                "force_x_left_wall": (("t_force",), self.force_left[:, 0]),
+                "force_x_right_wall": (("t_force",), self.force_right[:, 0]),
+                "area": (("t_volume",), self.volume),
+                "p_left_wall": (("t_pressure", "z_wall"), self.p_left),
+                "p_right_wall": (("t_pressure", "z_wall"), self.p_right),
+            },
+            coords={
+                "t": self.t,
+                "column": names,
+                "x_column": ("column", [self.columns[n] for n in names]),
+                "t_field": self.t_fields,
+                "x": self.x_profile,
+                "t_force": self.t_forces,
+                "t_volume": self.t_volume,
+                "t_pressure": self.t_pressure,
+                "z_wall": self.z_pressure,
+            },
+        )
+
+    def _describe_variables(self, ds: Any) -> None:
+        """Long names of the variables in ``ds``, and the units of its coordinates (the
+        variables' units are set already)."""
         per_text = " per unit depth" if self.per_unit_depth else ""
         names = {
             "eta": "surface elevation above the rest level at the sample columns",
@@ -376,12 +392,6 @@ class SloshResult:
             if k in ds.variables:
                 long_name, unit = info if isinstance(info, tuple) else (info, ds[k].attrs["units"])
                 ds[k].attrs.update(long_name=long_name, units=unit)
-        ds.attrs["loads"] = (
-            "per unit depth of the 2D section"
-            if self.per_unit_depth
-            else f"totals of the 3D box (depth {self.depth:g} m); profiles at mid-depth"
-        )
-        return ds
 
 
 def read_result(case_dir: Path, case: SloshCase, run: RunInfo | None = None, depth: float = 1.0) -> SloshResult:
