@@ -17,6 +17,7 @@ from spreadsim.checks import check, fast_changes
 from spreadsim.errors import SpreadsimError
 from spreadsim.fem import assembly
 from spreadsim.fem.beam import FAST_CB_MODES, FAST_N_MODES, BeamAnalysis, analyse_beam, stage_mesh
+from spreadsim.fem.moving_load import MovingLoadResult
 from spreadsim.scenario import Scenario
 from spreadsim.section import beam_steel_mass, section_properties
 
@@ -27,17 +28,44 @@ log = logging.getLogger(__name__)
 
 def write_beam_outputs(result: BeamAnalysis, folder: Path, plots: bool = True) -> dict[str, Any]:
     """Write modal file, VTU files, figures (and ``moving_load.csv``); return the summary."""
-    from spreadsim.fem.modalfile import UNITS, write_modal_file
-    from spreadsim.results import provenance, write_csv
+    from spreadsim.fem.modalfile import write_modal_file
+    from spreadsim.results import provenance
 
     t0 = time.perf_counter()
     s = result.scenario
-    b = s.machine.beams
     fe = result.fe
     nv = result.mesh.n_nodes
     if not np.allclose(fe.nodes[:nv], result.mesh.points):
         raise SpreadsimError("basis vertex nodes do not match the mesh points")
     disp = result.mode_node_displacements()
+    line = result.rail_line
+    write_modal_file(folder / "beam_modal.npz", _modal_file_data(result, disp))
+    _write_vtu(folder, result, disp[:nv])
+    if plots:
+        from spreadsim.plot.beam import plot_modes
+
+        plot_modes(folder / "modes.png", fe.nodes[line, 0], disp[line], result.frequencies_hz, result.classes)
+    summary = beam_summary(result)
+    if result.moving_load is not None:
+        _write_moving_load(folder, result.moving_load, plots)
+    result.timing["write"] = time.perf_counter() - t0
+    summary["timing_s"] = dict(result.timing)
+    summary["wall_time_s"] = sum(result.timing.values())  # the phases of timing_s, one after the other
+    summary["provenance"] = provenance(s)
+    return summary
+
+
+def _modal_file_data(result: BeamAnalysis, disp: np.ndarray) -> dict[str, Any]:
+    """The content of the modal file (:func:`~spreadsim.fem.modalfile.write_modal_file`):
+    mesh, interfaces and their shapes, the Craig-Bampton reduction, the modes
+    (``disp``: their node displacements) and their stress, the model's description."""
+    from spreadsim.fem.modalfile import UNITS
+    from spreadsim.results import provenance
+
+    s = result.scenario
+    b = s.machine.beams
+    fe = result.fe
+    nv = result.mesh.n_nodes
     cb_u = result.cb_model.node_displacements(result.cb.basis)
     ext = result.cb_model.T @ result.cb.basis
     n = fe.n_dofs
@@ -49,7 +77,7 @@ def write_beam_outputs(result: BeamAnalysis, folder: Path, plots: bool = True) -
         node_idx.append(station if 0 <= station < nv else -1)
         ishapes.append(ext[n + 6 * t : n + 6 * t + 6])
     line = result.rail_line
-    data = {
+    return {
         "nodes": result.mesh.points,
         "elements": result.mesh.hexes.astype(np.int64),
         "element_part": result.mesh.part.astype(np.int64),
@@ -86,29 +114,22 @@ def write_beam_outputs(result: BeamAnalysis, folder: Path, plots: bool = True) -
             "modal_stress_at": "element centroids, Voigt xx yy zz yz xz xy",
         },
     }
-    write_modal_file(folder / "beam_modal.npz", data)
-    _write_vtu(folder, result, disp[:nv])
+
+
+def _write_moving_load(folder: Path, ml: MovingLoadResult, plots: bool) -> None:
+    """``moving_load.csv`` (and its figure) of the trolley crossing the beam: the
+    mid-span deflection against the static one."""
+    from spreadsim.results import write_csv
+
+    write_csv(
+        folder / "moving_load.csv",
+        {"t_s": ml.t, "w_mid_m": ml.w_mid, "w_static_mid_m": ml.w_static_mid},
+        fmt="%.18e",
+    )
     if plots:
-        from spreadsim.plot.beam import plot_modes
+        from spreadsim.plot.beam import plot_moving_load
 
-        plot_modes(folder / "modes.png", fe.nodes[line, 0], disp[line], result.frequencies_hz, result.classes)
-    summary = beam_summary(result)
-    if result.moving_load is not None:
-        ml = result.moving_load
-        write_csv(
-            folder / "moving_load.csv",
-            {"t_s": ml.t, "w_mid_m": ml.w_mid, "w_static_mid_m": ml.w_static_mid},
-            fmt="%.18e",
-        )
-        if plots:
-            from spreadsim.plot.beam import plot_moving_load
-
-            plot_moving_load(folder / "moving_load.png", ml.t, ml.w_mid, ml.w_static_mid)
-    result.timing["write"] = time.perf_counter() - t0
-    summary["timing_s"] = dict(result.timing)
-    summary["wall_time_s"] = sum(result.timing.values())  # the phases of timing_s, one after the other
-    summary["provenance"] = provenance(s)
-    return summary
+        plot_moving_load(folder / "moving_load.png", ml.t, ml.w_mid, ml.w_static_mid)
 
 
 def _write_vtu(folder: Path, result: BeamAnalysis, disp: np.ndarray) -> None:
