@@ -810,6 +810,13 @@ def calibrate(
         )
         for e, md, ft in zip(fit.modes, theory, f_theory)
     )
+    return _judged_model(result, modes, base)
+
+
+def _judged_model(result: Any, modes: tuple[CalibratedMode, ...], base: dict[str, Any]) -> CalibratedSloshModel:
+    """The model of the fitted ``modes`` with its load errors against the CFD ``result``
+    (:func:`load_errors`, negative damping ratios as 0), acceptable when the F_x RMS error
+    is within :data:`MAX_FX_RMS_REL`; ``base``: the other fields of the model."""
     err = load_errors(
         result, [m.frequency_hz for m in modes], [max(m.damping_ratio, 0.0) for m in modes], n_modes=len(modes)
     )
