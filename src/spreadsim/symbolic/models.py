@@ -161,6 +161,14 @@ def _rigid5() -> LagrangeModel:
 
 
 def _flex7() -> LagrangeModel:
+    """The ``flex7`` model (paper §5): ``rigid5`` on a trolley that bounces (z) and rolls
+    (θM) on the two beams' point springs and dampers, with the rail-profile excitation.
+
+    It is long because it is one symbolic definition read top to bottom like the paper's
+    derivation (coordinates, positions, energies, excitation, then the model's record of
+    outputs and energy parts, which reuse those expressions); split, the expressions would
+    be passed between functions that each mean nothing alone.
+    """
     q, u = _coords(("x", "y", "l", "theta_x", "theta_y", "z", "theta_M"))
     x, y, l, tx, ty, z, tM = q
     xd, yd, ld, _, _, zd, tMd = u
