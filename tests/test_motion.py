@@ -181,3 +181,14 @@ def test_plan_rows_name_the_profile_and_its_peak_jerk():
     )  # + half a sway period
     plain = plan_moves(load_scenario(None), "x", ("trapezoid",), ("flex7",))[0].row
     assert plain["peak_jerk_m_s3"] is None
+
+
+def test_plan_of_one_axis_times_that_axis_move_while_the_other_moves():
+    """The cart's Y trapezoid (1 m at 0.5 m/s, 0.25 m/s²: d/v + v/a = 4 s) is timed on its
+    own, not by the end of the paper's longer X move (11 s)."""
+    from spreadsim.scenario import load_scenario
+    from spreadsim.stages.move_plan import plan_moves
+
+    values = ["drive.y.mode='velocity'", "drive.y.distance=1.0", "drive.y.v_max=0.5", "drive.y.a_max=0.25"]
+    row = plan_moves(load_scenario(None, values), "y", ("trapezoid",), ("flex7",))[0].row
+    assert row["move_time_s"] == pytest.approx(1.0 / 0.5 + 0.5 / 0.25, rel=1e-12)

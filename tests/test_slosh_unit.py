@@ -378,6 +378,23 @@ def test_3d_scenario_mesh_table_y_and_slow_warning() -> None:
     assert ay[:, 1].max() == pytest.approx(0.3) and ay[:, 1].min() == pytest.approx(-0.3)
     s2 = load_scenario(None, ["slosh.loading='acceleration'", "slosh.acceleration_table_y=[[0.0, 0.5], [9.0, 0.5]]"])
     assert case_from_scenario(s2).acceleration_y == ()
+    # a given X table and the drive.y move: the Y table is still the drive.y trapezoid
+    s3 = load_scenario(
+        None,
+        [
+            "slosh.dimension='3d'",
+            "slosh.cells_x=16",
+            "slosh.cells_z=12",
+            "slosh.loading='acceleration'",
+            "slosh.acceleration_table=[[0.0, 0.2, 0.0], [9.0, 0.2, 0.0]]",
+            "drive.y.mode='velocity'",
+            "drive.y.distance=2.0",
+            "drive.y.a_max=0.3",
+        ],
+    )
+    c3 = case_from_scenario(s3)
+    assert c3.acceleration == ((0.0, 0.2, 0.0), (9.0, 0.2, 0.0))
+    assert np.array_equal(np.array(c3.acceleration_y), ay)
 
 
 def test_acceleration_table_carries_a_y_in_3d_and_zero_in_2d(tmp_path: Path) -> None:

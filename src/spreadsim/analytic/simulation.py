@@ -35,6 +35,7 @@ __all__ = [
     "simulate",
     "simulate_batch",
     "move_end_time",
+    "move_duration",
     "simulation_metrics",
     "STATUS_TEXT",
     "ENERGY_DRIFT_LIMIT",
@@ -104,7 +105,8 @@ class NumericInputs:
     max_steps: int
 
 
-def _move_duration(d: Drive, shaper: Shaper = UNSHAPED) -> float:
+def move_duration(d: Drive, shaper: Shaper = UNSHAPED) -> float:
+    """Duration [s] of the drive's move from its start, with ``shaper``'s impulses and the jerk ramps (0: no move)."""
     t_a, t_c, _ = move_phases(d.distance, d.v_max, d.a_max)
     return 2.0 * t_a + t_c + shaper.duration + jerk_time(d.a_max, d.j_max) if d.distance != 0.0 else 0.0
 
@@ -130,7 +132,7 @@ def move_end_time(scenario: Scenario, shapers: dict[str, Shaper] | None = None) 
     for axis in ("x", "y"):
         d = getattr(scenario.drive, axis)
         if d.mode == "velocity":
-            ends.append(d.start_time + _move_duration(d, shapers[axis]))
+            ends.append(d.start_time + move_duration(d, shapers[axis]))
         elif d.mode == "force":
             ends.append(d.force_table[-1][0] if d.force_table else d.force_end)
     return max(ends)

@@ -60,7 +60,7 @@ def plan_moves(
     files (a beam FE for flexible multibody beams, the CFD cases).
     """
     from spreadsim.analytic.shaping import drive_shapers
-    from spreadsim.analytic.simulation import move_end_time
+    from spreadsim.analytic.simulation import move_duration
 
     d = getattr(scenario.drive, axis)
     _check_plan_request(d, axis, profiles, checks)
@@ -71,7 +71,7 @@ def plan_moves(
     for p in profiles:
         sc = _profile_scenario(scenario, axis, p)
         shaper = drive_shapers(sc)[axis]
-        end = move_end_time(sc)
+        end = d.start_time + move_duration(getattr(sc.drive, axis), shaper)  # this axis' move, not the other's
         row: dict[str, Any] = {
             "profile": p,
             "name": p,

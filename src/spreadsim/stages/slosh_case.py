@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from spreadsim.analytic.shaping import drive_shapers
+from spreadsim.analytic.shaping import drive_shaper, drive_shapers
 from spreadsim.scenario import ScenarioError
 from spreadsim.slosh.case import SloshCase, auto_procs
 from spreadsim.slosh.loading import swaying_hopper_frame, trapezoid_acceleration
@@ -203,6 +203,7 @@ def _acceleration_tables(scenario: Any, t_end: float, three_d: bool) -> tuple[_T
         if table_y:
             accel_y = tuple((float(r[0]), float(r[1])) for r in table_y)
         elif dy.mode == "velocity" and dy.distance != 0.0:
-            ty = trapezoid_acceleration(dy.distance, dy.v_max, dy.a_max, dy.start_time, t_end, shapers["y"], dy.j_max)
+            shaper_y = drive_shaper(scenario, "y")  # also when the X table was given (no shaper designed for X then)
+            ty = trapezoid_acceleration(dy.distance, dy.v_max, dy.a_max, dy.start_time, t_end, shaper_y, dy.j_max)
             accel_y = tuple((float(r[0]), float(r[1])) for r in ty)
     return accel, accel_y
