@@ -281,14 +281,7 @@ class EquivalentSloshModel:
         sl = scenario.slosh
         from .mesh import HopperSection
 
-        sec = HopperSection(
-            width=geo.width,
-            height=geo.height,
-            fill_height=geo.fill_height,
-            shape=geo.shape,
-            outlet_width=geo.outlet_width if geo.shape == "funnel" else 0.0,
-            funnel_height=geo.funnel_height if geo.shape == "funnel" else 0.0,
-        )
+        sec = HopperSection.from_geometry(geo)
         h = sec.area_below(sec.fill_height) / sec.width  # same volume
         return cls(
             geo.width,

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -66,6 +67,20 @@ class HopperSection:
     shape: str = "rectangular"
     outlet_width: float = 0.0
     funnel_height: float = 0.0
+
+    @classmethod
+    def from_geometry(cls, geo: Any) -> HopperSection:
+        """The section of a scenario's hopper (``machine.hopper.geometry``; the funnel's
+        outlet and funnel height only for a funnel)."""
+        funnel = geo.shape == "funnel"
+        return cls(
+            width=geo.width,
+            height=geo.height,
+            fill_height=geo.fill_height,
+            shape=geo.shape,
+            outlet_width=geo.outlet_width if funnel else 0.0,
+            funnel_height=geo.funnel_height if funnel else 0.0,
+        )
 
     def __post_init__(self) -> None:
         if self.shape not in ("rectangular", "funnel"):

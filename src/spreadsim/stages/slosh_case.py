@@ -124,14 +124,7 @@ def _checked_section(scenario: Any, three_d: bool) -> HopperSection:
         raise ScenarioError(
             "slosh.dimension", "the 3D box is rectangular only; run the funnel as a 2D section (slosh.dimension = '2d')"
         )
-    section = HopperSection(
-        width=geo.width,
-        height=geo.height,
-        fill_height=geo.fill_height,
-        shape=geo.shape,
-        outlet_width=geo.outlet_width if geo.shape == "funnel" else 0.0,
-        funnel_height=geo.funnel_height if geo.shape == "funnel" else 0.0,
-    )
+    section = HopperSection.from_geometry(geo)
     if scenario.concrete.density < 10.0 * sl.air_density:
         raise ScenarioError(
             "concrete.density",
