@@ -131,28 +131,12 @@ def run_chain(
 ) -> ChainResult:
     """Run the chain on ``scenario`` into ``out``, reusing current results.
 
+    The parameters other than ``write_report`` are those of the public
+    :func:`spreadsim.run_chain` (:func:`spreadsim.report.run.run_chain`, which calls this
+    with its report builder), documented there.
+
     Parameters
     ----------
-    scenario
-        Validated scenario.
-    out
-        Output folder; stage ``s`` writes ``out/s/``, its log ``out/logs/s.log``. Files
-        in ``out`` that the chain does not write are kept; a folder ``out/s`` that is no
-        result of stage ``s`` is refused before anything runs.
-    fast
-        Coarse meshes and short times (part of the cache key).
-    only, skip
-        Stage names to run exclusively / to leave out. A stage whose needed upstream
-        result (``Stage.after``) is neither produced in this run nor present and current
-        in ``out`` is skipped (or, if named in ``only``, an error).
-    force
-        Re-run the selected stages even if a current result exists.
-    stages
-        The chain; default :data:`spreadsim.chain.registry.STAGES`.
-    stream
-        Progress output; default standard error.
-    tty
-        Redraw the progress line in place; default: whether ``stream`` is a terminal.
     write_report
         Called as ``write_report(out, stream)`` at the end, while the run still holds
         ``out``, also after a failure or an interrupt; its path is the result's
