@@ -49,28 +49,13 @@ from spreadsim.results import (
 )
 from spreadsim.scenario import Scenario, ScenarioError
 
-from .cache import STAGE_META, code_fingerprint, import_closure, is_current, stage_key, stored_meta, versions
-from .plan import USABLE, Selection, expected_times, next_step, order_stages, select_stages, stages_to_run, timing_key
+from .cache import code_fingerprint, is_current, stored_meta, versions
+from .plan import USABLE, Selection, expected_times, next_step, select_stages, stages_to_run, timing_key
 from .progress import ProgressDisplay, format_seconds
 from .registry import Stage
 from .sandbox import locked_output, run_stage
 
-__all__ = [
-    "StageRecord",
-    "ChainResult",
-    "ReportWriter",
-    "run_chain",
-    # where they were importable from before the chain was split into its modules
-    "order_stages",
-    "code_fingerprint",
-    "import_closure",
-    "stage_key",
-    "stored_meta",
-    "is_current",
-    "ProgressDisplay",
-    "versions",
-    "STAGE_META",
-]
+__all__ = ["StageRecord", "ChainResult", "ReportWriter", "run_chain"]
 
 #: Writes the report of the run in the folder (first argument) at the end of a run, also
 #: after a failure; says on the stream (second argument) what went wrong, if anything;
