@@ -59,7 +59,7 @@ def plan_moves(
     surface elevation at the walls after the move). ``folder`` holds the runs that need
     files (a beam FE for flexible multibody beams, the CFD cases).
     """
-    from spreadsim.analytic.shaping import drive_shapers
+    from spreadsim.analytic.shaping import drive_shaper
     from spreadsim.analytic.simulation import move_duration
 
     d = getattr(scenario.drive, axis)
@@ -70,7 +70,7 @@ def plan_moves(
     out: list[ProfileResult] = []
     for p in profiles:
         sc = _profile_scenario(scenario, axis, p)
-        shaper = drive_shapers(sc)[axis]
+        shaper = drive_shaper(sc, axis)
         end = d.start_time + move_duration(getattr(sc.drive, axis), shaper)  # this axis' move, not the other's
         row: dict[str, Any] = {
             "profile": p,
@@ -217,13 +217,13 @@ def _peak_jerk(d: Any, shaper: Any) -> float | None:
 def sensitivity(scenario: Scenario, axis: str, profiles: Sequence[str], ratios: np.ndarray) -> dict[str, np.ndarray]:
     """Residual vibration of each profile's shaper against ``f / f_design`` (the classic
     sensitivity curve, Singer & Seering 1990), at the design mode's damping."""
-    from spreadsim.analytic.shaping import design_modes, drive_shapers
+    from spreadsim.analytic.shaping import design_modes, drive_shaper
 
     out = {}
     for p in profiles:
         sc = _profile_scenario(scenario, axis, p)
         _mode, f_d, zeta = design_modes(sc, axis)[0]
-        out[p] = residual_ratio(drive_shapers(sc)[axis], ratios * f_d, zeta)
+        out[p] = residual_ratio(drive_shaper(sc, axis), ratios * f_d, zeta)
     return out
 
 
@@ -232,13 +232,13 @@ def fill_sensitivity(
 ) -> dict[str, np.ndarray]:
     """Residual of each profile (designed at the scenario's fill) on the sway mode at other
     fill levels (the hopper mass of each fill; the linear rigid5 model)."""
-    from spreadsim.analytic.shaping import design_modes, drive_shapers
+    from spreadsim.analytic.shaping import design_modes, drive_shaper
     from spreadsim.hopper import hopper_mass_at_fill
 
     out = {}
     for p in profiles:
         sc = _profile_scenario(scenario, axis, p)
-        shaper = drive_shapers(sc)[axis]
+        shaper = drive_shaper(sc, axis)
         values = []
         for fill in fills:
             other = with_values(

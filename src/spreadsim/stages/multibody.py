@@ -185,11 +185,11 @@ def cfd_load_table(scenario: Scenario, loads_csv: Path) -> list[list[float]]:
     if scenario.slosh.acceleration_table:
         acc = np.asarray(scenario.slosh.acceleration_table, dtype=float)
     else:
-        from spreadsim.analytic.shaping import drive_shapers
+        from spreadsim.analytic.shaping import drive_shaper
 
         d = scenario.drive.x
         acc = trapezoid_acceleration(
-            d.distance, d.v_max, d.a_max, d.start_time, float(table.t[-1]), drive_shapers(scenario)["x"], d.j_max
+            d.distance, d.v_max, d.a_max, d.start_time, float(table.t[-1]), drive_shaper(scenario, "x"), d.j_max
         )
     mass = -table.static[1] / scenario.environment.gravity  # F_z at rest = -m g
     ax = np.interp(table.t, acc[:, 0], acc[:, 1], left=0.0, right=0.0)

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from spreadsim.analytic.shaping import drive_shaper, drive_shapers
+from spreadsim.analytic.shaping import drive_shaper
 from spreadsim.scenario import ScenarioError
 from spreadsim.slosh.case import SloshCase, auto_procs
 from spreadsim.slosh.loading import swaying_hopper_frame, trapezoid_acceleration
@@ -187,8 +187,9 @@ def _acceleration_tables(scenario: Any, t_end: float, three_d: bool) -> tuple[_T
         table = np.array(sl.acceleration_table, dtype=float)
     else:
         d = scenario.drive.x
-        shapers = drive_shapers(scenario)
-        table = trapezoid_acceleration(d.distance, d.v_max, d.a_max, d.start_time, t_end, shapers["x"], d.j_max)
+        table = trapezoid_acceleration(
+            d.distance, d.v_max, d.a_max, d.start_time, t_end, drive_shaper(scenario, "x"), d.j_max
+        )
     accel = tuple((float(r[0]), float(r[1]), float(r[2])) for r in table)
     if three_d:
         table_y = getattr(sl, "acceleration_table_y", [])
@@ -196,7 +197,7 @@ def _acceleration_tables(scenario: Any, t_end: float, three_d: bool) -> tuple[_T
         if table_y:
             accel_y = tuple((float(r[0]), float(r[1])) for r in table_y)
         elif dy.mode == "velocity" and dy.distance != 0.0:
-            shaper_y = drive_shaper(scenario, "y")  # also when the X table was given (no shaper designed for X then)
+            shaper_y = drive_shaper(scenario, "y")
             ty = trapezoid_acceleration(dy.distance, dy.v_max, dy.a_max, dy.start_time, t_end, shaper_y, dy.j_max)
             accel_y = tuple((float(r[0]), float(r[1])) for r in ty)
     return accel, accel_y
