@@ -13,7 +13,7 @@ import numpy as np
 import xarray as xr
 
 from spreadsim.cosim.master import MULTIBODY_STEPS_PER_MACRO_STEP, CouplingLog, SloshSlot, cosimulate
-from spreadsim.scenario import Scenario, ScenarioError
+from spreadsim.scenario import Scenario, ScenarioError, with_values
 from spreadsim.slosh.cosim import SloshSubsystem
 from spreadsim.slosh.equivalent import EquivalentSloshModel
 
@@ -41,7 +41,6 @@ def _twoway(
     or the CFD subsystem), with the scenario's ``multibody.coupling_*`` settings; returns
     the multibody subsystem (its final state) and the coupling log."""
     from spreadsim.multibody.subsystem import MultibodySubsystem
-    from spreadsim.scenario import with_values
 
     mb = scenario.multibody
     macro_step = macro_step or mb.coupling_dt
@@ -96,8 +95,6 @@ def cosimulate_paper(scenario: Scenario, flex: Any, slosh: Any = None) -> Any:
     :class:`~spreadsim.multibody.results.MultibodyResults` with the multibody model's
     full sensor series (as a monolithic run) plus the co-simulation record per
     macro-step (dimension ``t_macro``), and a summary with the coupling error."""
-    from spreadsim.slosh.equivalent import EquivalentSloshModel
-
     slosh = slosh if slosh is not None else EquivalentSloshModel.from_scenario(scenario)
     sub, log = _twoway(scenario, flex, slosh)
     return _twoway_results(
@@ -116,7 +113,6 @@ def cosimulate_cfd(scenario: Scenario, flex: Any, workdir: Any = None, fast: boo
     least 0.02 s (each restart costs about the solver's start-up)."""
     import contextlib
     import tempfile
-    from pathlib import Path
 
     dt = max(scenario.multibody.coupling_dt, 0.02)
     with (
@@ -136,8 +132,6 @@ def rom_force_table(scenario: Scenario, dataset: xr.Dataset, slosh: Any = None) 
     ...]`` of the concrete's load beyond its rigid motion with the (level) hopper, the
     format of ``excitation.hopper_force_table``.
     """
-    from spreadsim.slosh.equivalent import EquivalentSloshModel
-
     slosh = slosh if slosh is not None else EquivalentSloshModel.from_scenario(scenario)
     g0 = np.array([0.0, 0.0, -scenario.environment.gravity])
     t = dataset["t"].values
@@ -164,8 +158,6 @@ def oneway_vs_twoway(scenario: Scenario, flex: Any = None) -> dict[str, float]:
     free = simulate_multibody(scenario, flex)
     table = rom_force_table(scenario, free.dataset)
     one = simulate_multibody(scenario, flex, coupling="oneway", hopper_force=table_force(table)).dataset
-    from spreadsim.slosh.equivalent import EquivalentSloshModel
-
     sub, log = _twoway(scenario, flex, EquivalentSloshModel.from_scenario(scenario))
     two = log.to_xarray()
     t2 = two["t"].values
