@@ -1,5 +1,3 @@
-"""Vibration analysis (the Adams/Vibration stage): linearization, modes, FRF, PSD, energy."""
-
-from spreadsim.linear.system import SecondOrderSystem
-
-__all__ = ["SecondOrderSystem"]
+"""Vibration analysis (the Adams/Vibration stage) of a linear system
+(:class:`spreadsim.linear.system.SecondOrderSystem`): modes, FRF, PSD, random response,
+modal energy, mode naming and tracking."""
