@@ -123,13 +123,19 @@ class CouplingLog:
 
 
 def hopper_frame(theta_x: float, theta_y: float) -> np.ndarray:
-    """Rotation hopper axes -> world of a hopper hanging at sway angles ``theta_x`` (about Y)
-    and ``theta_y`` (about -X) [rad]."""
+    """Rotation hopper axes -> world of a hopper fixed to its hanger at sway angles
+    ``theta_x``, ``theta_y`` [rad].
+
+    The hanger points from the suspension point along ``(sin θx cos θy, sin θy,
+    −cos θx cos θy)`` (paper eq. 2, as rigid5 and the multibody model's sway angles), which
+    is ``R (0, 0, −1)`` for ``R = R_Y(−θx) R_X(θy)``: a hopper swung towards +X turns by
+    ``−θx`` about +Y, so its floor rises on the +X side.
+    """
     cx, sx = math.cos(theta_x), math.sin(theta_x)
     cy, sy = math.cos(theta_y), math.sin(theta_y)
-    ry = np.array([[cx, 0.0, sx], [0.0, 1.0, 0.0], [-sx, 0.0, cx]])
-    rx = np.array([[1.0, 0.0, 0.0], [0.0, cy, -sy], [0.0, sy, cy]])
-    return ry @ rx.T
+    ry = np.array([[cx, 0.0, -sx], [0.0, 1.0, 0.0], [sx, 0.0, cx]])  # R_Y(-theta_x)
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cy, -sy], [0.0, sy, cy]])  # R_X(theta_y)
+    return ry @ rx
 
 
 @dataclass(frozen=True)
@@ -193,15 +199,22 @@ def _macro_step(
     t0 = multibody.t
     saved = multibody.checkpoint()
     v0 = np.array(multibody.outputs()["hopper_velocity"], dtype=float)
-    R = hopper_frame(*multibody.sway_angles()) if cfg.tilt else np.eye(3)
+    # the hopper frame at mid-step: extrapolated from the last two step ends on the first
+    # pass, the mean of the step's start and end on the repeated ones (the effective
+    # gravity's lateral part g*theta nearly cancels the lateral acceleration of a swinging
+    # hopper, so a frame lagging by half a step would drive the slosh by that lag)
+    sway0 = np.array(multibody.sway_angles())
+    sway_mid = sway0 + 0.5 * (sway0 - log.sway[-2]) if len(log.sway) > 1 else sway0
     iterations = 0
     omega, r_prev = 0.5, None
     while True:
         iterations += 1
+        R = hopper_frame(*sway_mid) if cfg.tilt else np.eye(3)
         force, a_new, o = _coupled_pass(multibody, slosh, t0 + h, h, a_used, R, v0, cfg, log)
         error = float(np.linalg.norm(a_new - a_used) / max(np.linalg.norm(a_new), cfg.acceleration_scale))
         if not cfg.iterate or error <= cfg.tolerance or iterations >= cfg.max_iterations:
             break
+        sway_mid = 0.5 * (sway0 + np.array(multibody.sway_angles()))
         slosh.rollback()
         multibody.restore(saved)
         r = a_new - a_used
@@ -258,8 +271,9 @@ def cosimulate(
     acceleration_scale
         Floor of the error's denominator [m/s²].
     tilt
-        The hopper tilts with its hanger (one pivot); False (default): it stays level
-        (parallel hangers), so its axes are the world axes.
+        The hopper tilts with its hanger (one suspension point, paper Fig. 3: the slosh
+        subsystem then sees the effective gravity along the hanger); False (default): it
+        stays level (parallel hangers), so its axes are the world axes.
     predict
         Start each macro-step from the linear extrapolation of the last two steps' mean
         hopper acceleration (fewer passes); False: from the last step's.

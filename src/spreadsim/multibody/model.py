@@ -115,6 +115,7 @@ class SpreaderModel:
     slosh_nodes: list[int] = field(
         default_factory=list
     )  #: one 1-coordinate node per slosh mode (its relative displacement)
+    slosh_labels: list[str] = field(default_factory=list)  #: "x1", "x3", "y1", ...: axis and order of each mode
     _symbolic_laws: list[Any] = field(default_factory=list, repr=False)
 
     def __post_init__(self) -> None:
@@ -262,6 +263,7 @@ def build_model(
         contacts=parts.contacts, hanger_object=parts.hanger_object, cart_contacts=parts.cart_contacts,
         wheel_spin_nodes=parts.wheel_spin_nodes, wheel_mass=parts.wheel_mass, travel_dampers=parts.travel_dampers,
         hopper_load=parts.hopper_load, suspension_marker=parts.marker_suspension, slosh_nodes=parts.slosh_nodes,
+        slosh_labels=[f"{md.axis}{md.order}" for md in slosh.modes] if slosh is not None else [],
     )  # fmt: skip
     _add_drives(model, hold_trolley)
     return model
@@ -609,7 +611,11 @@ def _add_hopper(parts: _Assembly, hanger: str, slosh: Any) -> None:
             )
         )
     parts.hopper_load = mbs.AddLoad(ii.LoadForceVector(markerNumber=marker_hopper, loadVector=[0.0, 0.0, 0.0]))
-    parts.slosh_nodes = add_slosh_bodies(mbs, parts.hopper_node, slosh, gravity) if slosh is not None else []
+    parts.slosh_nodes = (
+        add_slosh_bodies(mbs, parts.marker_suspension, parts.hopper_node, slosh, gravity, length)
+        if slosh is not None
+        else []
+    )
 
 
 def _add_drives(model: SpreaderModel, hold_trolley: bool) -> None:
@@ -739,29 +745,69 @@ def _add_motor(model: SpreaderModel, axis: str, i: int, n_mot: int, m_axis: int,
     )
 
 
-def add_slosh_bodies(mbs: Any, hopper_node: int, slosh: Any, gravity: float) -> list[int]:
-    """Add the modes of an equivalent slosh model as bodies riding on the hopper node.
+def slosh_body_rows(axis: str, length: float, height_above_centroid: float) -> tuple[np.ndarray, np.ndarray]:
+    """Linear kinematics of one slosh mode's mass in the frame of the hopper on its hanger.
 
-    Mode ``n`` (mass ``m_n``, circular frequency ``w_n``, damping ratio ``z_n``, along the
-    hopper's X or Y, unit vector ``e``) is one coordinate ``x_n``: the displacement of its
-    mass relative to the hopper. The concrete's kinetic energy in linear potential theory
-    is ``m/2 |v_h|^2 + sum_n m_n (v_h . e x_n' + x_n'^2 / 2)`` with ``m`` the whole
-    concrete, which stays in the hopper's own mass; each mode adds a generic ODE2 object
-    over the hopper's three coordinates and ``x_n`` with the mass matrix
-    ``m_n [[0, e], [e^T, 1]]``, stiffness ``m_n w_n^2`` and damping ``2 z_n w_n m_n`` on
-    ``x_n``. Lagrange's equations are then the spring-mass model's
-    ``x_n'' + 2 z_n w_n x_n' + w_n^2 x_n = -a.e`` and the load on the hopper
-    ``-(m a + sum_n m_n x_n'' e)``, coupled both ways without co-simulation (positive
-    definite while the sloshing masses along each axis stay below the hopper's mass).
-    Returns the mode nodes.
+    Over the coordinates ``(suspension point x, y, z, hopper x, y, z)`` returns the rows of
+
+    * the hopper's tilt about the mode's axis, ``theta = (hopper_a - suspension_a) / L``;
+    * the velocity of the mode's mass point along the hopper's axis: the point sits
+      ``c = height_above_centroid`` above the centroid on the hanger line, so
+      ``v = (1 - c/L) hopper_a' + (c/L) suspension_a'``.
+    """
+    L, c = float(length), float(height_above_centroid)
+    k = 0 if axis == "x" else 1
+    tilt, point = np.zeros(6), np.zeros(6)
+    tilt[[k, 3 + k]] = [-1.0 / L, 1.0 / L]
+    point[[k, 3 + k]] = [c / L, 1.0 - c / L]
+    return tilt, point
+
+
+def add_slosh_bodies(
+    mbs: Any, suspension_marker: int, hopper_node: int, slosh: Any, gravity: float, length: float
+) -> list[int]:
+    """Add the modes of an equivalent slosh model as bodies in the frame of the hopper.
+
+    The hopper hangs from one suspension point and tilts with its hanger (paper Fig. 3),
+    so the concrete's modes live in the hopper's frame: mode ``n`` (mass ``m_n``,
+    circular frequency ``w_n``, damping ratio ``z_n``, along the hopper's X or Y) is one
+    coordinate ``x_n``, the displacement of its mass along the hopper's tilted floor; its
+    mass point sits ``c_n = H_n - h/2`` above the hopper centroid (``H_n`` the mode's arm
+    above the floor, :attr:`~spreadsim.slosh.equivalent.SloshMode.arm`; the centroid is
+    the concrete's). With the rows of :func:`slosh_body_rows` (tilt ``theta`` and the
+    point's velocity ``v``), the concrete adds
+
+    * kinetic energy ``m_n (v . q') x_n' + m_n x_n'^2 / 2`` (the whole concrete stays in
+      the hopper particle's mass),
+    * potential ``m_n g theta x_n + m_n w_n^2 x_n^2 / 2`` (the tilted floor: gravity pushes
+      the mass down-slope) and damping ``2 z_n w_n m_n`` on ``x_n``,
+
+    one generic ODE2 object per mode over the trolley node, the hopper node and ``x_n``
+    with constant matrices (linear in the sway: the sway enters through ``cos theta``
+    at second order, 1 % at 0.14 rad). Lagrange's equation of ``x_n`` is
+    ``x_n'' + 2 z_n w_n x_n' + w_n^2 x_n = -(v'' + g theta)``: the effective lateral
+    acceleration in the hopper frame, which vanishes at first order for a point pendulum's
+    own swing at ``c_n = 0``; the reactions act on the hopper and, through the hanger, on
+    the suspension point. Returns the mode nodes.
     """
     import exudyn as exu
     from exudyn import itemInterface as ii
 
+    # a massless point node held on the trolley's suspension point: the modes' objects
+    # couple to it and to the hopper node only (coupled to the trolley's rigid node directly,
+    # exudyn's Newton iteration of generalized-alpha stalls)
+    position = mbs.GetMarkerOutput(suspension_marker, exu.OutputVariableType.Position, exu.ConfigurationType.Reference)
+    suspension = mbs.AddNode(ii.NodePoint(referenceCoordinates=[float(v) for v in position]))
+    mbs.AddObject(
+        ii.ObjectJointSpherical(
+            markerNumbers=[suspension_marker, mbs.AddMarker(ii.MarkerNodePosition(nodeNumber=suspension))],
+            visualization=ii.VObjectJointSpherical(show=False),
+        )
+    )
     nodes = []
     for md in slosh.modes:
-        e = np.array([1.0, 0.0, 0.0]) if md.axis == "x" else np.array([0.0, 1.0, 0.0])
         omega = md.omega(gravity, slosh.fill_height)
+        tilt, point = slosh_body_rows(md.axis, length, 0.0)
         node = mbs.AddNode(
             ii.NodeGenericODE2(
                 referenceCoordinates=[0.0],
@@ -770,14 +816,14 @@ def add_slosh_bodies(mbs: Any, hopper_node: int, slosh: Any, gravity: float) -> 
                 numberOfODE2Coordinates=1,
             )
         )
-        mass = np.zeros((4, 4))
-        mass[:3, 3] = e
-        mass[3, :3] = e
-        mass[3, 3] = 1.0
-        stiffness = np.zeros((4, 4))
-        stiffness[3, 3] = omega**2
-        damping = np.zeros((4, 4))
-        damping[3, 3] = 2.0 * md.damping_ratio * omega
+        mass = np.zeros((7, 7))
+        mass[:6, 6] = mass[6, :6] = point
+        mass[6, 6] = 1.0
+        stiffness = np.zeros((7, 7))
+        stiffness[:6, 6] = stiffness[6, :6] = gravity * tilt
+        stiffness[6, 6] = omega**2
+        damping = np.zeros((7, 7))
+        damping[6, 6] = 2.0 * md.damping_ratio * omega
         containers = []
         for matrix in (mass, stiffness, damping):
             mc = exu.MatrixContainer()
@@ -785,10 +831,11 @@ def add_slosh_bodies(mbs: Any, hopper_node: int, slosh: Any, gravity: float) -> 
             containers.append(mc)
         mbs.AddObject(
             ii.ObjectGenericODE2(
-                nodeNumbers=[hopper_node, node],
+                nodeNumbers=[suspension, hopper_node, node],
                 massMatrix=containers[0],
                 stiffnessMatrix=containers[1],
                 dampingMatrix=containers[2],
+                visualization=ii.VObjectGenericODE2(show=False),
             )
         )
         nodes.append(node)

@@ -125,6 +125,8 @@ class MultibodySubsystem:
             s[f"wheel_spin{k}"] = node(n_s, ov.Coordinates)
             s[f"wheel_spin{k}_t"] = node(n_s, ov.Coordinates_t)
         s["hanger"] = obj(m.hanger_object, ov.Force)
+        for k, n_sl in enumerate(m.slosh_nodes):
+            s[f"slosh{k}"] = node(n_sl, ov.Coordinates)
         for k, mot in enumerate(m.motors):
             s[f"motor{k}_s"] = node(mot.node, ov.Coordinates)
             s[f"motor{k}_s_t"] = node(mot.node, ov.Coordinates_t)
@@ -460,6 +462,13 @@ class MultibodySubsystem:
         if m.motors:
             coords["motor"] = [mot.name for mot in m.motors]
             data.update(self._motor_series(t))
+        if m.slosh_nodes:
+            coords["slosh_mode"] = list(m.slosh_labels)
+            data["slosh_displacement"] = (
+                ("t", "slosh_mode"),
+                np.stack([self._sensor(f"slosh{k}")[:, 1] for k in range(len(m.slosh_nodes))], axis=1),
+                "m",
+            )
         if m.beams == "flexible":
             beam_data, beam_coords = self._beam_series()
             data.update(beam_data)
@@ -502,6 +511,7 @@ SERIES_LONG_NAMES = {
     "rack_force": "rack and pinion mesh force", "motor_axis_position": "position of each motor's pinion along its axis",
     "rail_deflection": "vertical deflection of the rail line", "beam0_q": "reduced coordinates of the left beam",
     "beam1_q": "reduced coordinates of the right beam",
+    "slosh_displacement": "displacement of each slosh mode's mass along the tilted hopper floor, relative to the hopper",
 }  # fmt: skip
 
 #: long name and unit of the coordinates of :meth:`MultibodySubsystem.collect`
@@ -512,6 +522,7 @@ COORDINATE_INFO = {
     "motor": ("drive motor", "1"),
     "station_x": ("station along the beam from its start", "m"),
     "beam": ("cart beam", "1"),
+    "slosh_mode": ("equivalent slosh mode (axis and order)", "1"),
 }
 
 

@@ -58,6 +58,7 @@ def _twoway(
     log = cosimulate(
         sub, slosh, scenario.simulation.t_end, macro_step=macro_step, tolerance=mb.coupling_tolerance,
         max_iterations=mb.coupling_max_iterations, concrete_mass=float(concrete_mass), gravity=scenario.environment.gravity,
+        tilt=True,
     )  # fmt: skip
     return sub, log
 
