@@ -1,4 +1,4 @@
-"""``spreadsim multibody SCENARIO -o OUT [--coupling none|oneway|twoway]``."""
+"""``spreadsim multibody SCENARIO -o OUT [--coupling twoway|none|oneway|twoway-cfd]``."""
 
 from __future__ import annotations
 
@@ -44,10 +44,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--coupling",
         choices=("none", "oneway", "twoway", "twoway-cfd"),
-        default="none",
-        help="concrete loads: none; oneway (--loads, else excitation.hopper_force_table, else the equivalent slosh model "
-        "driven by an uncoupled run); twoway (the equivalent slosh model's modes as bodies on the hopper, --slosh-model if given); "
-        "twoway-cfd (co-simulation with the CFD itself, slow: for short runs)",
+        default="twoway",
+        help="concrete loads: twoway (default: the equivalent slosh model's modes as bodies in the frame of the hopper "
+        "on its hanger, --slosh-model if given); none (rigid concrete); oneway (the paper's route: --loads, else "
+        "excitation.hopper_force_table, else the equivalent slosh model driven by the two-way run's hopper motion); "
+        "twoway-cfd (co-simulation with the CFD itself in the hopper frame, slow: for short runs)",
     )
     p.add_argument(
         "--modal-file",

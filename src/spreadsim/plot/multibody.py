@@ -12,7 +12,39 @@ from spreadsim.multibody.flexbody import FlexibleBeam
 
 from .save import save_figure
 
-__all__ = ["plot_multibody", "write_vtu_series", "write_machine_outputs", "write_mode_shapes"]
+__all__ = ["plot_routes", "plot_multibody", "write_vtu_series", "write_machine_outputs", "write_mode_shapes"]
+
+
+def plot_routes(runs: dict[str, xr.Dataset], folder: Path) -> Path:
+    """Write ``routes.png``: the hopper sway angle θ_x [°] over time of each coupling route
+    (``runs``: label -> the run's series) on one axis, and below it each route's difference
+    from the last one (the reference, the headline run) [°]."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9.0, 6.0), layout="constrained")
+    top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=[2, 1])
+    labels = list(runs)
+    ref = runs[labels[-1]]
+    t_ref = ref["t"].values
+    styles = ["-", "--", ":", "-."]
+    for k, (label, ds) in enumerate(runs.items()):
+        th = np.degrees(ds["theta_x"].values)
+        top.plot(ds["t"].values, th, styles[k % len(styles)], label=label, lw=1.6 if k == len(runs) - 1 else 1.2)
+        if label != labels[-1]:
+            diff = np.interp(t_ref, ds["t"].values, th) - np.degrees(ref["theta_x"].values)
+            bottom.plot(t_ref, diff, styles[k % len(styles)], label=f"{label} − {labels[-1]}")
+    top.set_ylabel("sway angle θ_x [°]")
+    top.grid(alpha=0.3)
+    fig.suptitle("Hopper sway of the coupling routes on the same move")
+    fig.legend(*top.get_legend_handles_labels(), loc="outside upper center", ncols=len(runs), fontsize=8)
+    bottom.set_ylabel("difference [°]")
+    bottom.set_xlabel("time t [s]")
+    bottom.legend(loc="upper left", fontsize=8, ncols=max(1, len(runs) - 1))
+    bottom.grid(alpha=0.3)
+    return save_figure(fig, Path(folder) / "routes.png")
 
 
 def plot_multibody(ds: xr.Dataset, folder: Path) -> list[Path]:

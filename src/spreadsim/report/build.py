@@ -101,7 +101,7 @@ MAX_EMBED_BYTES = 8 * 2**20
 SUMMARY_KEYS: dict[str, tuple[str, ...]] = {
     "*": ("checks", "fast_changes", "figures", "inputs"),
     "slosh": ("t_end_s",),
-    "multibody": ("oneway_vs_twoway", "twoway", "concrete_loads", "slosh_model"),
+    "multibody": ("routes", "concrete_loads", "slosh_model"),
     "vibration": (
         "models",
         "models.*.mode_table",
@@ -579,9 +579,10 @@ def _chain_status(doc: dict[str, Any]) -> str:
 
 
 def _coupling_comparison(summary: dict[str, Any]) -> str:
-    """The multibody stage's one-way (paper route) against two-way run, side by side."""
-    cmp = summary_value(summary, "multibody", "oneway_vs_twoway")
-    if not isinstance(cmp, dict) or not cmp.get("quantities"):
+    """The multibody stage's coupling routes on the same move, one table: rigid concrete,
+    the paper's one-way route and the headline two-way run."""
+    routes = summary_value(summary, "multibody", "routes")
+    if not isinstance(routes, dict) or not routes.get("rows"):
         return ""
     labels = {
         "peak_theta_x_rad": "peak sway angle θ_x",
@@ -591,26 +592,29 @@ def _coupling_comparison(summary: dict[str, Any]) -> str:
         "max_cart_wheel_force_N": "largest cart wheel force",
         "min_wheel_force_N": "smallest trolley wheel force",
     }
-    rows = ["<table><tr><th>quantity</th><th>one-way (paper route)</th><th>two-way</th><th>one-way − two-way</th></tr>"]
-    for key, q in cmp["quantities"].items():
-        diff = q.get("difference_rel")
-        rows.append(
-            f"<tr><td>{_e(labels.get(key, key))} [{_e(q['unit'])}]</td><td class='num'>{_e(_fmt(q['oneway']))}</td>"
-            f"<td class='num'>{_e(_fmt(q['twoway']))}</td><td class='num'>{'–' if diff is None else _e(f'{100 * diff:+.1f} %')}</td></tr>"
-        )
-    rows.append("</table>")
-    two = summary_value(summary, "multibody", "twoway") or {}
-    worst = cmp.get("max_sway_difference_rel")
+    rows_by_route = routes["rows"]
+    units = routes.get("units", {})
+    head = "".join(f"<th>{_e(r['label'])}</th>" for r in rows_by_route.values())
+    rows = [f"<table><tr><th>quantity</th>{head}</tr>"]
+    for key, label in labels.items():
+        if all(r.get(key) is None for r in rows_by_route.values()):
+            continue
+        cells = "".join(f"<td class='num'>{_e(_fmt(r.get(key)))}</td>" for r in rows_by_route.values())
+        rows.append(f"<tr><td>{_e(label)} [{_e(units.get(key, ''))}]</td>{cells}</tr>")
+    cells = "".join(
+        "<td class='num'>"
+        + ("–" if r.get("max_sway_difference_rel") is None else _e(f"{100 * r['max_sway_difference_rel']:.2f} %"))
+        + "</td>"
+        for r in rows_by_route.values()
+    )
+    rows.append(f"<tr><td>largest sway-angle difference from two-way / two-way peak</td>{cells}</tr></table>")
+    what = "".join(f"<li>{_e(r['label'])}: {_e(r.get('what', ''))}</li>" for r in rows_by_route.values())
     return (
-        "<h3>The paper's one-way assumption: one-way against two-way coupling</h3>"
-        f"<p>One-way: {_e(summary_value(summary, 'multibody', 'concrete_loads', ''))}. Two-way: {_e(two.get('concrete_loads', ''))}. "
-        + (
-            f"Largest sway-angle difference over the run: {100 * worst:.0f} % of the two-way peak. "
-            if worst is not None
-            else ""
-        )
-        + "The one-way loads cannot feel the hopper's sway; where the concrete is a large part of the hopper mass its reaction "
-        "detunes the pendulum (docs/multibody.md).</p>" + "".join(rows)
+        "<h3>Coupling routes: rigid concrete, the paper's one-way route, two-way</h3>"
+        f"<ul>{what}</ul>"
+        "<p>Every route puts the concrete in the frame of the hopper on its hanger: the hopper hangs from one "
+        "suspension point and tilts with it (paper Fig. 3), so the concrete feels gravity tilted with the hanger "
+        "and, for its own swing, hardly any lateral excitation (docs/multibody.md).</p>" + "".join(rows)
     )
 
 

@@ -1,8 +1,9 @@
 """Co-simulations of a scenario: the multibody model coupled two-way with the equivalent
 slosh model (:func:`cosimulate_paper`) or with the CFD itself (:func:`cosimulate_cfd`)
 through the master of :mod:`spreadsim.cosim.master`, the one-way loads of the
-equivalent model (:func:`rom_force_table`), and the comparison of the two routes
-(:func:`oneway_vs_twoway`)."""
+equivalent model on a known hopper motion (:func:`rom_force_table`,
+:func:`oneway_on_motion`), and the comparison of the routes (:func:`oneway_vs_twoway`).
+Every route puts the concrete in the frame of the hopper on its hanger."""
 
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ from spreadsim.slosh.equivalent import EquivalentSloshModel
 
 from .slosh_case import case_from_scenario
 
-__all__ = ["cosimulate_paper", "cosimulate_cfd", "cfd_subsystem", "rom_force_table", "oneway_vs_twoway"]
+__all__ = ["cosimulate_paper", "cosimulate_cfd", "cfd_subsystem", "rom_force_table", "oneway_on_motion", "oneway_vs_twoway"]
 
 
 def cfd_subsystem(scenario: Scenario, workdir: str | Path, fast: bool = False) -> SloshSubsystem:
@@ -127,51 +128,75 @@ def cosimulate_cfd(scenario: Scenario, flex: Any, workdir: Any = None, fast: boo
 
 
 def rom_force_table(scenario: Scenario, dataset: xr.Dataset, slosh: Any = None) -> list[list[float]]:
-    """One-way loads: the equivalent slosh model driven by a run's hopper acceleration.
+    """One-way loads: the equivalent slosh model driven by a run's hopper motion, in the
+    frame of the hopper on its hanger.
 
-    ``slosh``: the model (default from ``slosh.rom_*``). Returns ``[[t, F_x, F_y, F_z],
-    ...]`` of the concrete's load beyond its rigid motion with the (level) hopper, the
-    format of ``excitation.hopper_force_table``.
+    ``dataset`` is the run whose hopper motion the concrete follows (the two-way run's:
+    the actual motion); the model sees the effective gravity ``g0 - R^T (g0 - a)`` in the
+    hopper axes ``R`` of the run's sway angles (:func:`~spreadsim.cosim.master.hopper_frame`),
+    as in the two-way co-simulation. ``slosh``: the model (default from ``slosh.rom_*``).
+    Returns ``[[t, F_x, F_y, F_z], ...]`` (world axes) of the concrete's load beyond its
+    rigid motion with the hopper, the format of ``excitation.hopper_force_table``.
     """
+    from spreadsim.cosim.master import hopper_frame
+
     slosh = slosh if slosh is not None else EquivalentSloshModel.from_scenario(scenario)
     g0 = np.array([0.0, 0.0, -scenario.environment.gravity])
     t = dataset["t"].values
     acc = np.stack([dataset[f"hopper_{c}_ddot"].values for c in "xyz"], axis=1)
-    slosh.init(float(t[0]), acc[0], float(t[1] - t[0]))
+    sway = np.stack([dataset["theta_x"].values, dataset["theta_y"].values], axis=1)
+    frames = [hopper_frame(*angles) for angles in sway]
+
+    def in_frame(k: int, a: np.ndarray) -> np.ndarray:
+        return g0 - frames[k].T @ (g0 - a)
+
+    slosh.init(float(t[0]), in_frame(0, acc[0]), float(t[1] - t[0]))
     rows = [[float(t[0]), 0.0, 0.0, 0.0]]
     for k in range(1, len(t)):
         a_mid = 0.5 * (acc[k - 1] + acc[k])
-        slosh.step(float(t[k]), a_mid)
-        extra = np.asarray(slosh.outputs()["force_mean"]) + slosh.mass * (a_mid - g0)
+        R = hopper_frame(*(0.5 * (sway[k - 1] + sway[k])))
+        a_frame = g0 - R.T @ (g0 - a_mid)
+        slosh.step(float(t[k]), a_frame)
+        extra = R @ (np.asarray(slosh.outputs()["force_mean"]) + slosh.mass * (a_frame - g0))
         rows.append([float(0.5 * (t[k - 1] + t[k]))] + [float(v) for v in extra])
     return rows
 
 
-def oneway_vs_twoway(scenario: Scenario, flex: Any = None) -> dict[str, float]:
-    """Sway of the paper's route (one-way: slosh loads from the uncoupled run's acceleration)
-    against two-way co-simulation with the same equivalent slosh model.
-
-    Returns peak sway angles [rad], the largest sway difference [rad] relative to the
-    two-way peak, and the two-way run's largest coupling error.
-    """
+def oneway_on_motion(scenario: Scenario, flex: Any, motion: xr.Dataset, slosh: Any) -> tuple[Any, list[list[float]]]:
+    """The paper's one-way route on a known hopper motion: the load history of the
+    equivalent slosh model ``slosh`` driven by the hopper motion of ``motion`` (in the
+    hopper frame, :func:`rom_force_table`), applied to the multibody model with rigid
+    concrete, the hopper's response not fed back. With ``motion`` the two-way run, these
+    are the loads the concrete exerts while the hopper moves as it actually does; the
+    one-way run equals the two-way run where the concrete's feedback on the sway is
+    negligible. Returns the one-way run's results and the load table."""
     from spreadsim.multibody.simulate import simulate_multibody, table_force
 
-    free = simulate_multibody(scenario, flex)
-    table = rom_force_table(scenario, free.dataset)
-    one = simulate_multibody(scenario, flex, coupling="oneway", hopper_force=table_force(table)).dataset
-    sub, log = _twoway(scenario, flex, EquivalentSloshModel.from_scenario(scenario))
-    two = log.to_xarray()
-    t2 = two["t"].values
-    th1 = np.interp(t2, one["t"].values, one["theta_x"].values)
-    th2 = two["sway_angle"].sel(angle="theta_x").values
-    th0 = np.interp(t2, free.dataset["t"].values, free.dataset["theta_x"].values)
+    table = rom_force_table(scenario, motion, slosh=slosh)
+    return simulate_multibody(scenario, flex, coupling="oneway", hopper_force=table_force(table)), table
+
+
+def oneway_vs_twoway(scenario: Scenario, flex: Any = None) -> dict[str, float]:
+    """Sway of the paper's one-way route (slosh loads of the equivalent model on the
+    two-way run's hopper motion) against the two-way run with the same model's modes as
+    bodies in the hopper frame, and against rigid concrete.
+
+    Returns peak sway angles [rad] and the largest sway differences [rad] relative to the
+    two-way peak.
+    """
+    from spreadsim.multibody.simulate import simulate_multibody
+
+    two = simulate_multibody(scenario, flex, slosh=EquivalentSloshModel.from_scenario(scenario)).dataset
+    one, _ = oneway_on_motion(scenario, flex, two, EquivalentSloshModel.from_scenario(scenario))
+    rigid = simulate_multibody(scenario, flex).dataset
+    th2 = two["theta_x"].values
+    th1 = np.interp(two["t"].values, one.dataset["t"].values, one.dataset["theta_x"].values)
+    th0 = np.interp(two["t"].values, rigid["t"].values, rigid["theta_x"].values)
     peak2 = float(np.abs(th2).max())
     return {
-        "peak_theta_uncoupled_rad": float(np.abs(th0).max()),
+        "peak_theta_rigid_rad": float(np.abs(th0).max()),
         "peak_theta_oneway_rad": float(np.abs(th1).max()),
         "peak_theta_twoway_rad": peak2,
         "max_difference_oneway_twoway_rel": float(np.abs(th1 - th2).max() / peak2),
-        "max_difference_uncoupled_twoway_rel": float(np.abs(th0 - th2).max() / peak2),
-        "max_coupling_error": float(two["coupling_error"].max()),
-        "mean_iterations": float(two["coupling_iterations"].mean()),
+        "max_difference_rigid_twoway_rel": float(np.abs(th0 - th2).max() / peak2),
     }

@@ -74,6 +74,10 @@ FIGURE_CAPTIONS = {
         "the concrete's CFD free surface; the small displacements (beam deflection, trolley and cart bounce) "
         "multiplied by the factor printed on the frames, travel and sway true to scale."
     ),
+    "routes.png": (
+        "Multibody model: hopper sway angle of the coupling routes on the same move -- rigid concrete, the paper's "
+        "one-way route on the two-way run's motion, and the headline two-way run with the slosh modes in the hopper frame."
+    ),
     "stress.png": (
         "Multibody model: von Mises stress of the most stressed beam at the worst instant "
         "(element centroids of the Craig-Bampton stress recovery), "
@@ -170,7 +174,10 @@ def _cfd_follows_move(scenario: Scenario, slosh: dict[str, Any]) -> str:
             f"the CFD run was loaded by {slosh.get('loading', 'an unknown loading')} (slosh.loading), "
             "not by the machine's move"
         )
-    return ""
+    return (
+        "the CFD run followed the move in a level hopper (slosh.loading = 'acceleration'), but the hopper tilts with "
+        "its hanger: its loads belong to another frame"
+    )
 
 
 def cfd_load_table(scenario: Scenario, loads_csv: Path) -> list[list[float]]:
@@ -235,12 +242,14 @@ def concrete_loads(scenario: Scenario, inputs: StageInputs | None) -> ConcreteLo
             "table",
             "excitation.hopper_force_table",
         )
-    return ConcreteLoads(
-        None,
-        "equivalent",
-        "equivalent spring-mass slosh model driven by the hopper acceleration of an "
-        f"uncoupled run (CFD loads not used: {reason})",
-    )
+    return ConcreteLoads(None, "equivalent", f"{ONEWAY_ON_MOTION} (CFD loads not used: {reason})")
+
+
+#: what the one-way route's loads are when no CFD loads or table are given
+ONEWAY_ON_MOTION = (
+    "equivalent spring-mass slosh model driven by the hopper motion of the two-way run (the actual motion), "
+    "in the frame of the hopper on its hanger, its loads applied without feedback"
+)
 
 
 def equivalent_slosh(scenario: Scenario, inputs: StageInputs | None) -> tuple[Any, dict[str, Any]]:
@@ -342,18 +351,17 @@ def multibody_results(
             table = loads.table
             loads_info = {"concrete_loads_source": loads.source, "concrete_loads": loads.description}
             if table is None:
-                from .cosim import rom_force_table
+                from .cosim import oneway_on_motion
 
-                model, source = equivalent_slosh(scenario, inputs)
-                say(
-                    f"multibody: uncoupled run for the hopper acceleration that drives the equivalent slosh model ({source['source']})"
-                )
-                free = simulate_multibody(scenario, flex)
-                table = rom_force_table(scenario, free.dataset, slosh=model)
-                loads_info["slosh_model"] = source
-                loads_info["concrete_loads"] += f"; slosh model: {_source_text(source)}"
-            _check_load_table(table)
-            results = simulate_multibody(scenario, flex, coupling="oneway", hopper_force=table_force(table))
+                say("multibody: two-way run for the hopper motion that drives the equivalent slosh model (one-way route)")
+                two, loads_info = _twoway_in_model(scenario, flex, inputs)
+                loads_info["concrete_loads_source"] = "equivalent"
+                loads_info["concrete_loads"] = ONEWAY_ON_MOTION + f"; slosh model: {_source_text(loads_info['slosh_model'])}"
+                model, _ = equivalent_slosh(scenario, inputs)
+                results, table = oneway_on_motion(scenario, flex, two.dataset, model)
+            else:
+                _check_load_table(table)
+                results = simulate_multibody(scenario, flex, coupling="oneway", hopper_force=table_force(table))
             loads_info["peak_concrete_load_x_N"] = float(np.max(np.abs(np.asarray(table)[:, 1]))) if table else 0.0
         else:
             results = simulate_multibody(scenario, flex, coupling="none")
@@ -374,19 +382,21 @@ def write_multibody(
     scenario: Scenario,
     plots: bool = True,
     surface: Any = None,
+    extra_figures: list[Path] | None = None,
 ) -> dict[str, Any]:
     """Write a multibody run's ``timeseries.nc``, ``summary.json`` and (``plots``) its
     figures, the animation of the machine and the VTU files into ``folder``; returns the
     summary (a ``wall_time_s`` of the run gets the time of the figures added).
     ``surface``: the concrete's free surface drawn in the hopper
-    (:func:`concrete_surface_of`), or None."""
+    (:func:`concrete_surface_of`), or None; ``extra_figures``: figures already drawn into
+    ``folder`` to list in the summary."""
     t0 = time.perf_counter()
     if plots:
         from spreadsim.plot.multibody import plot_multibody, write_machine_outputs
 
         paths = plot_multibody(results.dataset, folder)
         machine = write_machine_outputs(scenario, results.dataset, flex, folder, surface)
-        paths += [folder / f for f in machine["files"]]
+        paths += [folder / f for f in machine["files"]] + list(extra_figures or [])
         results.summary["machine_animation"] = machine
         results.summary["figures"] = {p.name: FIGURE_CAPTIONS[p.name] for p in paths if p.name in FIGURE_CAPTIONS}
     if "wall_time_s" in results.summary:
@@ -422,7 +432,8 @@ def _twoway_in_model(
     info = {
         "concrete_loads_source": "equivalent",
         "slosh_model": source,
-        "concrete_loads": f"the equivalent slosh model's {len(model.modes)} modes as bodies on the hopper, coupled exactly; "
+        "concrete_loads": f"the equivalent slosh model's {len(model.modes)} modes as bodies in the frame of the hopper "
+        "on its hanger, coupled exactly; "
         f"slosh model: {_source_text(source)}",
     }
     return results, info
@@ -478,37 +489,123 @@ def _check_load_table(table: list[list[float]]) -> None:
         raise SpreadsimError("multibody: the concrete load table's times do not increase strictly")
 
 
+def coupling_routes(
+    scenario: Scenario, two: Any, flex: list[FlexibleBeam] | None, folder: Path, inputs: StageInputs | None
+) -> dict[str, Any]:
+    """The routes beside the headline two-way run ``two``: rigid concrete (``folder/rigid``)
+    and the paper's one-way route on the two-way run's hopper motion (``folder/oneway``),
+    each written without figures; returns the route table for the summary
+    (:func:`route_table`) with the runs' datasets under ``"_datasets"``."""
+    from spreadsim.multibody.simulate import simulate_multibody
+
+    from .cosim import oneway_on_motion
+
+    rigid = simulate_multibody(scenario, flex, coupling="none")
+    rigid.summary.update({"concrete_loads_source": "none", "concrete_loads": "none: rigid concrete"})
+    model, source = equivalent_slosh(scenario, inputs)
+    one, _ = oneway_on_motion(scenario, flex, two.dataset, model)
+    one.summary.update(
+        {"concrete_loads_source": "equivalent", "concrete_loads": ONEWAY_ON_MOTION, "slosh_model": source}
+    )
+    for name, run in (("rigid", rigid), ("oneway", one)):
+        (folder / name).mkdir()
+        write_multibody(run, flex, folder / name, scenario, plots=False)
+    routes = route_table({"none": rigid, "oneway": one, "twoway": two})
+    routes["_datasets"] = {"none": rigid.dataset, "oneway": one.dataset, "twoway": two.dataset}
+    return routes
+
+
+#: the coupling routes of :func:`route_table`: label and what each is
+ROUTES = {
+    "none": ("rigid concrete", "the concrete rides rigidly in the hopper mass"),
+    "oneway": ("one-way (the paper's route)", ONEWAY_ON_MOTION),
+    "twoway": ("two-way (headline)", "the equivalent slosh model's modes as bodies in the hopper frame, coupled exactly"),
+    "twoway-cfd": ("two-way with the CFD", "co-simulation with interFoam in the hopper frame"),
+}
+
+#: tolerance of the one-way route against two-way: the largest sway-angle difference over
+#: the run relative to the two-way peak below which the paper's one-way assumption holds
+ONEWAY_TOLERANCE = 0.05
+
+
+def route_table(runs: dict[str, Any]) -> dict[str, Any]:
+    """Each run's :data:`COMPARED` quantities and its largest sway-angle difference from
+    the two-way run (relative to its peak), one row per route of :data:`ROUTES`."""
+    two = runs["twoway"]
+    t2, th2 = two.dataset["t"].values, two.dataset["theta_x"].values
+    peak = float(np.abs(th2).max())
+    rows = {}
+    for key, run in runs.items():
+        th = np.interp(t2, run.dataset["t"].values, run.dataset["theta_x"].values)
+        rows[key] = {
+            "label": ROUTES[key][0],
+            "what": run.summary.get("concrete_loads", ROUTES[key][1]),
+            **{q: run.summary.get(q) for q in COMPARED},
+            "max_sway_difference_rel": float(np.abs(th - th2).max() / peak) if peak else None,
+        }
+    return {"rows": rows, "units": dict(COMPARED), "reference": "twoway"}
+
+
+def route_checks(routes: dict[str, Any]) -> list[dict[str, Any]]:
+    """Check records of the routes: the paper's one-way route against two-way (valid for
+    this machine when within :data:`ONEWAY_TOLERANCE`; shown as not valid otherwise)."""
+    from spreadsim.checks import check
+
+    one = routes["rows"].get("oneway")
+    if one is None or one["max_sway_difference_rel"] is None:
+        return []
+    diff = one["max_sway_difference_rel"]
+    valid = diff <= ONEWAY_TOLERANCE
+    record = check(
+        "cross-check",
+        "paper's one-way route vs two-way: largest sway-angle difference / two-way peak"
+        + ("" if valid else " -- one-way route not valid for this machine"),
+        diff,
+        0.0,
+        "two-way run with the slosh modes in the hopper frame (docs/multibody.md)",
+        "1",
+        ONEWAY_TOLERANCE,
+        absolute=True,
+        note="the one-way loads cannot feel the concrete's feedback on the sway; within 5 % of the sway peak the "
+        "paper's assumption holds",
+    )
+    if not valid:
+        record["verdict"] = "info"
+    return [record]
+
+
 def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
-    """Stage entry point for ``spreadsim run``: the multibody model with the one-way
-    concrete loads of the paper's route (:func:`concrete_loads`), from the artifacts of
-    the beam and slosh stages, and beside it (``twoway/``) the two-way run with the
-    (calibrated) slosh model's modes as bodies; the summary compares them
-    (``oneway_vs_twoway``)."""
+    """Stage entry point for ``spreadsim run``: the headline run couples the equivalent
+    slosh model (calibrated on the slosh stage's CFD when there) two-way, its modes as
+    bodies in the frame of the hopper on its hanger; beside it rigid concrete
+    (``rigid/``) and the paper's one-way route on the headline run's hopper motion
+    (``oneway/``), compared in the summary's ``routes`` and checked (``checks``)."""
+    from spreadsim.plot.multibody import plot_routes
+
     folder = Path(folder)
-    one, flex = multibody_results(scenario, folder, "oneway", bool(options.fast), options.inputs)
+    two, flex = multibody_results(scenario, folder, "twoway", bool(options.fast), options.inputs)
     t0 = time.perf_counter()
-    two, _ = multibody_results(scenario, folder, "twoway", bool(options.fast), options.inputs, flex=flex)
-    two.summary["wall_time_s"] = time.perf_counter() - t0
-    (folder / "twoway").mkdir()
-    write_multibody(two, flex, folder / "twoway", scenario, plots=False)
-    one.summary["oneway_vs_twoway"] = compare_couplings(one, two)
-    one.summary["twoway"] = {
-        k: two.summary[k] for k in ("concrete_loads", "slosh_model", "real_time_factor") if k in two.summary
-    }
+    routes = coupling_routes(scenario, two, flex, folder, options.inputs)
+    datasets = routes.pop("_datasets")
+    two.summary["routes"] = routes
+    two.summary["routes_wall_time_s"] = time.perf_counter() - t0
+    two.summary.setdefault("checks", []).extend(route_checks(routes))
     if options.fast:
         sim = scenario.simulation
-        one.summary["fast_changes"] = fast_changes(
+        two.summary["fast_changes"] = fast_changes(
             {"simulation.output_dt": (sim.output_dt, max(sim.output_dt, FAST_OUTPUT_DT))}
         )
-    for name, run in (("one-way", one), ("two-way", two)):
-        logging.getLogger(__name__).info(
-            "multibody %s: %s steps of %g s to t = %g s, %s ODE2 coordinates, %.3g × real time; concrete loads: %s",
-            name,
-            run.summary.get("n_steps"),
-            run.summary.get("time_step_s"),
-            run.summary.get("t_end_s"),
-            run.summary.get("n_ode2"),
-            run.summary.get("real_time_factor") or float("nan"),
-            run.summary.get("concrete_loads"),
-        )
-    return write_multibody(one, flex, folder, scenario, surface=concrete_surface_of(scenario, options.inputs))
+    logging.getLogger(__name__).info(
+        "multibody two-way: %s steps of %g s to t = %g s, %s ODE2 coordinates, %.3g × real time; concrete loads: %s",
+        two.summary.get("n_steps"),
+        two.summary.get("time_step_s"),
+        two.summary.get("t_end_s"),
+        two.summary.get("n_ode2"),
+        two.summary.get("real_time_factor") or float("nan"),
+        two.summary.get("concrete_loads"),
+    )
+    routes_figure = plot_routes({ROUTES[k][0]: ds for k, ds in datasets.items()}, folder)
+    summary = write_multibody(
+        two, flex, folder, scenario, surface=concrete_surface_of(scenario, options.inputs), extra_figures=[routes_figure]
+    )
+    return summary
