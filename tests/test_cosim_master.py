@@ -4,6 +4,7 @@ hopper pendulum carrying the equivalent spring-mass slosh model (linear theory).
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import scipy.linalg as sla
 
 from spreadsim.cosim.master import cosimulate
@@ -111,20 +112,32 @@ def test_explicit_gauss_seidel_reports_a_larger_coupling_error():
     assert max(explicit.error) > max(iterated.error)
 
 
-def test_oneway_converges_to_twoway_as_the_concrete_gets_light():
-    """The paper's one-way route (slosh loads from the uncoupled run's acceleration) agrees
-    with two-way coupling when the concrete is light (weak feedback), and departs from it
-    at the paper's density, where the concrete is most of the hopper mass; the two-way
-    coupling error stays below its tolerance."""
+def test_oneway_on_the_actual_motion_equals_twoway_for_a_hopper_in_its_own_frame():
+    """The paper's one-way route with its loads computed on the two-way run's hopper motion
+    (in the hopper frame) follows the two-way run within 1 % of the sway peak, for a light
+    and for the paper's concrete (79 % of the hopper mass): a hopper hung from one point
+    feels the effective gravity along its hanger, so the concrete is excited only by its
+    own reaction and its feedback on the sway is small. Both stay within 1 % of rigid
+    concrete."""
     from spreadsim.stages.cosim import oneway_vs_twoway
 
     base = ('multibody.beams="rigid"', "simulation.t_end=8.0", "simulation.output_dt=0.01")
-    light = oneway_vs_twoway(scenario(*base, "concrete.density=240.0"))
-    paper = oneway_vs_twoway(scenario(*base))
-    for r in (light, paper):
-        assert r["max_coupling_error"] <= 1e-3 + 1e-12
-    assert light["max_difference_oneway_twoway_rel"] < 0.1
-    assert paper["max_difference_oneway_twoway_rel"] > 3 * light["max_difference_oneway_twoway_rel"]
+    for r in (oneway_vs_twoway(scenario(*base, "concrete.density=240.0")), oneway_vs_twoway(scenario(*base))):
+        assert r["max_difference_oneway_twoway_rel"] < 0.01
+        assert r["max_difference_rigid_twoway_rel"] < 0.01
+
+
+def test_hopper_frame_turns_the_hanger_towards_the_hopper():
+    """The hopper frame of the co-simulation maps the hopper's down axis onto the hanger's
+    direction (sin θx cos θy, sin θy, -cos θx cos θy) of paper eq. 2, and is a rotation."""
+    from spreadsim.cosim.master import hopper_frame
+
+    for tx, ty in ((0.1, 0.0), (0.0, 0.1), (0.3, -0.2)):
+        R = hopper_frame(tx, ty)
+        down = R @ np.array([0.0, 0.0, -1.0])
+        assert down == pytest.approx([np.sin(tx) * np.cos(ty), np.sin(ty), -np.cos(tx) * np.cos(ty)], abs=1e-12)
+        assert R.T @ R == pytest.approx(np.eye(3), abs=1e-12)
+        assert np.linalg.det(R) == pytest.approx(1.0)
 
 
 def test_two_way_run_keeps_the_whole_sensor_series():

@@ -20,7 +20,14 @@ from spreadsim.slosh.equivalent import EquivalentSloshModel
 
 from .slosh_case import case_from_scenario
 
-__all__ = ["cosimulate_paper", "cosimulate_cfd", "cfd_subsystem", "rom_force_table", "oneway_on_motion", "oneway_vs_twoway"]
+__all__ = [
+    "cosimulate_paper",
+    "cosimulate_cfd",
+    "cfd_subsystem",
+    "rom_force_table",
+    "oneway_on_motion",
+    "oneway_vs_twoway",
+]
 
 
 def cfd_subsystem(scenario: Scenario, workdir: str | Path, fast: bool = False) -> SloshSubsystem:

@@ -353,10 +353,14 @@ def multibody_results(
             if table is None:
                 from .cosim import oneway_on_motion
 
-                say("multibody: two-way run for the hopper motion that drives the equivalent slosh model (one-way route)")
+                say(
+                    "multibody: two-way run for the hopper motion that drives the equivalent slosh model (one-way route)"
+                )
                 two, loads_info = _twoway_in_model(scenario, flex, inputs)
                 loads_info["concrete_loads_source"] = "equivalent"
-                loads_info["concrete_loads"] = ONEWAY_ON_MOTION + f"; slosh model: {_source_text(loads_info['slosh_model'])}"
+                loads_info["concrete_loads"] = (
+                    ONEWAY_ON_MOTION + f"; slosh model: {_source_text(loads_info['slosh_model'])}"
+                )
                 model, _ = equivalent_slosh(scenario, inputs)
                 results, table = oneway_on_motion(scenario, flex, two.dataset, model)
             else:
@@ -519,7 +523,10 @@ def coupling_routes(
 ROUTES = {
     "none": ("rigid concrete", "the concrete rides rigidly in the hopper mass"),
     "oneway": ("one-way (the paper's route)", ONEWAY_ON_MOTION),
-    "twoway": ("two-way (headline)", "the equivalent slosh model's modes as bodies in the hopper frame, coupled exactly"),
+    "twoway": (
+        "two-way (headline)",
+        "the equivalent slosh model's modes as bodies in the hopper frame, coupled exactly",
+    ),
     "twoway-cfd": ("two-way with the CFD", "co-simulation with interFoam in the hopper frame"),
 }
 
@@ -606,6 +613,11 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
     )
     routes_figure = plot_routes({ROUTES[k][0]: ds for k, ds in datasets.items()}, folder)
     summary = write_multibody(
-        two, flex, folder, scenario, surface=concrete_surface_of(scenario, options.inputs), extra_figures=[routes_figure]
+        two,
+        flex,
+        folder,
+        scenario,
+        surface=concrete_surface_of(scenario, options.inputs),
+        extra_figures=[routes_figure],
     )
     return summary
