@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-__all__ = ["SpreadsimError", "UsageError", "SimulationError", "StageError"]
+from pathlib import Path
+
+__all__ = ["SpreadsimError", "UsageError", "InputFileError", "SimulationError", "StageError"]
 
 
 class SpreadsimError(RuntimeError):
@@ -12,6 +14,26 @@ class SpreadsimError(RuntimeError):
 class UsageError(SpreadsimError):
     """A command-line request that cannot be carried out as given (e.g. an ``-o`` folder
     holding files that are no spreadsim result): one line, exit code 2."""
+
+
+class InputFileError(UsageError):
+    """A file read as input (modal file, CFD loads table, calibrated slosh model, study
+    file) that is not what its format says: one line naming the file and what is wrong,
+    exit code 2. The reader of each format raises it (never a ``ValueError``, so that no
+    caller mistakes a broken file for a model that merely does not apply).
+
+    Parameters
+    ----------
+    path
+        The file (or what it is, when the data did not come from a file).
+    reason
+        What is wrong, one line (line breaks are folded into spaces).
+    """
+
+    def __init__(self, path: str | Path, reason: str) -> None:
+        self.path = str(path)
+        self.reason = " ".join(str(reason).split())
+        super().__init__(f"{self.path}: {self.reason}")
 
 
 class SimulationError(SpreadsimError):

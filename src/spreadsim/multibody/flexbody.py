@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from spreadsim.errors import SpreadsimError
+from spreadsim.errors import InputFileError, SpreadsimError
 from spreadsim.fem.bc import SUPPORT_LABELS
 from spreadsim.fem.modalfile import read_modal_file
 
@@ -297,6 +297,14 @@ def load_flexible_beam(path: str | Path, support: str = "simply_supported") -> F
     support
         ``"simply_supported"`` or ``"clamped"`` (a free-free beam needs a support in
         the multibody model; the cart frame is its support).
+
+    Raises
+    ------
+    InputFileError
+        When the file is no valid modal file (:func:`~spreadsim.fem.modalfile.read_modal_file`),
+        or it lacks what this model takes from it: the support's boundary DOFs, the
+        Craig-Bampton modal stresses, a regular rail line of vertices, or a stiffness
+        without rigid-body motion once the support is applied.
     """
     if support not in BEAM_SUPPORTS:
         raise SpreadsimError(
@@ -309,9 +317,9 @@ def load_flexible_beam(path: str | Path, support: str = "simply_supported") -> F
     drop = set(SUPPORT_LABELS[support])
     missing = drop - set(labels)
     if missing:
-        raise SpreadsimError(
-            f"modal file {path}: boundary DOFs {sorted(missing)} missing; cannot apply the {support} support"
-        )
+        raise InputFileError(path, f"boundary DOFs {sorted(missing)} missing; cannot apply the {support} support")
+    if "cb_modal_stress" not in d:
+        raise InputFileError(path, "no cb_modal_stress entry: the multibody model recovers its stresses from it")
     keep = np.array([k for k, name in enumerate(all_labels) if name not in drop])
     nodes = np.asarray(d["nodes"], dtype=float)
     elements = np.asarray(d["elements"], dtype=np.int64)
@@ -327,17 +335,25 @@ def load_flexible_beam(path: str | Path, support: str = "simply_supported") -> F
     scale = max(1.0, float(np.ptp(nodes[:, 0])))
     tol = 1e-7 * scale
     top = np.flatnonzero(np.abs(nodes[:, 2] - rail_z) < tol)
+    if top.size == 0:
+        raise InputFileError(path, f"no mesh vertex on the rail line (model rail_line z_m = {rail_z:g} m)")
     dy = np.abs(nodes[top, 1] - rail_y)
     rail = top[dy < dy.min() + tol]  # the rail top centre line, or the two vertex lines beside it
     xs = np.unique(np.round(nodes[rail, 0] / tol) * tol)
     if len(xs) < 2:
-        raise SpreadsimError(f"modal file {path}: fewer than two stations on the rail line")
+        raise InputFileError(path, "fewer than two stations on the rail line")
     per_station = len(rail) // len(xs)
     if per_station * len(xs) != len(rail):
-        raise SpreadsimError(f"modal file {path}: irregular vertex lines along the rail")
+        raise InputFileError(path, "irregular vertex lines along the rail")
     rail = rail[np.lexsort((nodes[rail, 1], nodes[rail, 0]))].reshape(len(xs), per_station)
     K = np.asarray(d["reduced_stiffness"], dtype=float)[np.ix_(keep, keep)]
     M = np.asarray(d["reduced_mass"], dtype=float)[np.ix_(keep, keep)]
+    try:
+        np.linalg.cholesky(_symmetric(K))
+    except np.linalg.LinAlgError:
+        raise InputFileError(
+            path, f"reduced_stiffness with the {support} support applied still allows rigid-body motion"
+        ) from None
     return FlexibleBeam(
         nodes=nodes,
         elements=elements,
