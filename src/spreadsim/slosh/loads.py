@@ -19,14 +19,21 @@ this file (the multibody model takes X/Z loads): they are in ``slosh.nc``.
 Times increase strictly (solver time steps, not uniform). ``*_dyn`` columns are the
 totals minus the loads at rest; a multibody model whose hopper mass already contains
 the concrete applies the dynamic part only. Moments follow ``M = r x F`` (about +Y).
+
+:func:`read_loads` checks all of this and raises
+:class:`~spreadsim.errors.InputFileError` (one line: the file, the line and column at
+fault) on a file that breaks it.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from spreadsim.errors import InputFileError
 
 __all__ = ["LoadTable", "write_loads", "read_loads", "LOADS_FORMAT"]
 
@@ -83,34 +90,120 @@ def write_loads(path: str | Path, table: LoadTable) -> Path:
 
 
 def read_loads(path: str | Path) -> LoadTable:
-    """Read a ``loads.csv`` file (raises ``ValueError`` on another format)."""
+    """Read and check a ``loads.csv`` file.
+
+    The first line names the format, the ``#`` lines give ``reference_point_m`` (two
+    numbers), ``depth_m`` (one, > 0), ``static_N`` (three) and optionally ``model``
+    (``2d`` or ``3d``); the header holds exactly :data:`COLUMNS`; every row has seven
+    finite numbers; times are >= 0 and increase strictly; the ``*_dyn`` columns are the
+    totals minus ``static_N``.
+
+    Raises
+    ------
+    InputFileError
+        One line naming the file and what is wrong with it (the line and column of a bad cell).
+    """
     p = Path(path)
+    try:
+        lines = p.read_text(encoding="utf-8-sig").splitlines()
+    except UnicodeDecodeError:
+        raise InputFileError(p, f"not text (UTF-8), so not a '{LOADS_FORMAT}' table") from None
+    except OSError as exc:
+        raise InputFileError(p, f"cannot read the loads table: {exc.strerror or exc}") from None
+    if not lines or not lines[0].strip():
+        raise InputFileError(p, f"the file is empty, not a '{LOADS_FORMAT}' table")
+    if lines[0].strip("# \t") != LOADS_FORMAT:
+        raise InputFileError(
+            p, f"not a '{LOADS_FORMAT}' table (its first line is {lines[0][:60]!r}, not '# {LOADS_FORMAT}')"
+        )
     meta: dict[str, str] = {}
-    with open(p) as fh:
-        first = fh.readline()
-        if first.strip("# \n") != LOADS_FORMAT:
-            raise ValueError(f"{p}: not a '{LOADS_FORMAT}' file")
-        for line in fh:
-            if not line.startswith("#"):
-                if line.strip().split(",") != list(COLUMNS):
-                    raise ValueError(f"{p}: unexpected columns {line.strip()!r}")
-                break
-            key, _, value = line[1:].partition(":")
-            meta[key.strip()] = value.strip()
-    data = _load(p)
-    ref = tuple(float(v) for v in meta["reference_point_m"].split())
-    static = tuple(float(v) for v in meta["static_N"].split())
+    row = 1
+    while row < len(lines) and lines[row].startswith("#"):
+        key, _, value = lines[row][1:].partition(":")
+        meta[key.strip()] = value.strip()
+        row += 1
+    if row == len(lines):
+        raise InputFileError(p, f"no column header after the '#' lines (expected {','.join(COLUMNS)})")
+    header = [c.strip() for c in lines[row].split(",")]
+    if header != list(COLUMNS):
+        missing = [c for c in COLUMNS if c not in header]
+        what = f"missing column(s) {', '.join(missing)}" if missing else f"columns {','.join(header)!r}"
+        raise InputFileError(p, f"line {row + 1}: {what}; the header must be {','.join(COLUMNS)}")
+    data = _rows(p, lines, row + 1)
+    ref = _numbers(p, meta, "reference_point_m", 2)
+    static = _numbers(p, meta, "static_N", 3)
+    (depth,) = _numbers(p, meta, "depth_m", 1)
+    if not depth > 0.0:
+        raise InputFileError(p, f"depth_m = {depth:g}: the hopper depth must be positive")
+    words = meta.get("model", "").split()
+    model = words[0].rstrip(",") if words else "2d"  # files written before the 3D box have no model line
+    if model not in ("2d", "3d"):
+        raise InputFileError(p, f"model {meta['model']!r}: must start with '2d' or '3d'")
+    dyn = data[:, 1:4] - np.array(static)
+    scale = 1.0 + np.abs(data[:, 1:4]).max(axis=0) + np.abs(np.array(static))
+    off = np.abs(data[:, 4:7] - dyn) > 1e-6 * scale
+    if off.any():
+        k, j = np.argwhere(off)[0]
+        raise InputFileError(
+            p,
+            f"line {row + 2 + int(k)}: {COLUMNS[4 + j]} = {data[k, 4 + j]:g} is not {COLUMNS[1 + j]} minus "
+            f"static_N ({dyn[k, j]:g})",
+        )
     return LoadTable(
         t=data[:, 0],
         force=data[:, 1:3],
         moment=data[:, 3],
         static=static,  # type: ignore[arg-type]
-        reference_point=ref,
-        depth=float(meta["depth_m"]),  # type: ignore[arg-type]
-        model=meta.get("model", "2d").split()[0],
+        reference_point=ref,  # type: ignore[arg-type]
+        depth=depth,
+        model=model,
     )
 
 
-def _load(p: Path) -> np.ndarray:
-    rows = [line for line in p.read_text().splitlines() if line and not line.startswith("#")]
-    return np.array([[float(v) for v in r.split(",")] for r in rows[1:]], dtype=float).reshape(-1, len(COLUMNS))
+def _rows(p: Path, lines: list[str], first: int) -> np.ndarray:
+    """The data rows of a loads table from line index ``first`` on: seven finite numbers
+    each, times >= 0 and strictly increasing."""
+    rows: list[list[float]] = []
+    numbers: list[int] = []
+    for index in range(first, len(lines)):
+        line = lines[index]
+        if not line.strip() or line.startswith("#"):
+            continue
+        cells = line.split(",")
+        if len(cells) != len(COLUMNS):
+            raise InputFileError(
+                p, f"line {index + 1}: {len(cells)} cells, expected {len(COLUMNS)} ({','.join(COLUMNS)})"
+            )
+        values = []
+        for name, cell in zip(COLUMNS, cells):
+            try:
+                value = float(cell)
+            except ValueError:
+                raise InputFileError(p, f"line {index + 1}, column {name}: {cell.strip()!r} is not a number") from None
+            if not math.isfinite(value):
+                raise InputFileError(p, f"line {index + 1}, column {name}: {cell.strip()} is not a finite number")
+            values.append(value)
+        if values[0] < 0.0:
+            raise InputFileError(p, f"line {index + 1}: t_s = {values[0]:g} is negative")
+        if rows and not values[0] > rows[-1][0]:
+            raise InputFileError(
+                p, f"line {index + 1}: t_s = {values[0]:g} does not increase (line {numbers[-1] + 1}: {rows[-1][0]:g})"
+            )
+        rows.append(values)
+        numbers.append(index)
+    if not rows:
+        raise InputFileError(p, "no data rows after the column header")
+    return np.array(rows, dtype=float)
+
+
+def _numbers(p: Path, meta: dict[str, str], key: str, count: int) -> tuple[float, ...]:
+    """The ``count`` finite numbers of header line ``# key: ...``."""
+    if key not in meta:
+        raise InputFileError(p, f"no '# {key}:' header line")
+    try:
+        values = tuple(float(v) for v in meta[key].split())
+    except ValueError:
+        values = ()
+    if len(values) != count or not all(math.isfinite(v) for v in values):
+        raise InputFileError(p, f"# {key}: {meta[key]!r} must be {count} finite number(s)")
+    return values
