@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from spreadsim.errors import StageError
+from spreadsim.errors import InputFileError, StageError
 from spreadsim.scenario import ScenarioError, load_scenario
 from spreadsim.slosh import analysis
 from spreadsim.slosh.loading import trapezoid_acceleration
@@ -158,7 +158,7 @@ def test_load_table_round_trip(tmp_path: Path) -> None:
     assert back.reference_point == (0.8, 0.0) and back.depth == 2.4
     assert back.at(0.05) == pytest.approx((1.5, -0.5, 0.3))
     (tmp_path / "bad.csv").write_text("# something else\n")
-    with pytest.raises(ValueError):
+    with pytest.raises(InputFileError, match="bad.csv: not a 'spreadsim slosh loads v1' table"):
         read_loads(tmp_path / "bad.csv")
 
 

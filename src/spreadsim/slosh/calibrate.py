@@ -34,8 +34,11 @@ from typing import Any
 
 import numpy as np
 
+from spreadsim.errors import InputFileError
+
 __all__ = [
     "MODEL_FORMAT",
+    "FIT_DAMPING_RANGE",
     "ModeEstimate",
     "MultiModeFit",
     "fit_damped_modes",
@@ -55,6 +58,11 @@ START_WINDOW = 0.1
 MIN_PERIODS = 2.0
 #: Largest F_x relative RMS error of an acceptable calibrated model.
 MAX_FX_RMS_REL = 0.10
+#: Bounds of the fitted damping ratios [-]. A slightly negative ratio (the CFD record
+#: gaining energy within the fit's uncertainty) is kept in the model as fitted and applied
+#: as 0 (:func:`load_errors`, :meth:`EquivalentSloshModel.from_calibration`); a model file
+#: with a ratio outside these bounds is refused.
+FIT_DAMPING_RANGE = (-0.2, 0.9)
 
 
 # --------------------------------------------------------------------------- fit
@@ -305,8 +313,9 @@ def fit_damped_modes(
         return refuse("non-finite samples in the window")
     problem = _DampedCosines(tt - tt[0], yy, nm)
     scale = np.array([max(float(np.std(y)), 1e-300) for y in yy])
-    lo = np.concatenate([0.6 * f0, np.full(nm, -0.2), np.full(problem.ns * problem.la, -np.inf)])
-    hi = np.concatenate([1.4 * f0, np.full(nm, 0.9), np.full(problem.ns * problem.la, np.inf)])
+    z_lo, z_hi = FIT_DAMPING_RANGE
+    lo = np.concatenate([0.6 * f0, np.full(nm, z_lo), np.full(problem.ns * problem.la, -np.inf)])
+    hi = np.concatenate([1.4 * f0, np.full(nm, z_hi), np.full(problem.ns * problem.la, np.inf)])
     sol, w = _two_pass_fit(problem, _start_point(problem, f0, damping_ratio, scale), lo, hi, scale)
     if not sol.success:
         return refuse(f"fit did not converge: {sol.message}")
@@ -368,6 +377,127 @@ def _none_to_nan(v: Any) -> float:
     return float("nan") if v is None else float(v)
 
 
+class _BadModel(Exception):
+    """What is wrong with a slosh model's JSON (one line)."""
+
+
+#: Keys every ``slosh_model.json`` has; the other keys of :meth:`CalibratedSloshModel.to_dict` may be left out.
+_REQUIRED_KEYS = ("modes", "width_m", "depth_m", "fill_height_m", "density_kg_m3", "gravity_m_s2", "loading")
+#: Keys every mode object has (``axis`` may be left out: ``"x"``).
+_MODE_KEYS = (
+    "order",
+    "frequency_hz",
+    "frequency_sigma_hz",
+    "damping_ratio",
+    "damping_ratio_sigma",
+    "mass_kg",
+    "arm_m",
+    "potential_theory_hz",
+)
+
+
+def _json_kind(v: Any) -> str:
+    """The JSON name of the type of ``v``."""
+    if isinstance(v, bool):
+        return "boolean"
+    if isinstance(v, (int, float)):
+        return "number"
+    if isinstance(v, str):
+        return "string"
+    if isinstance(v, list):
+        return "list"
+    if v is None:
+        return "null"
+    return "object"
+
+
+def _value(
+    d: Mapping[str, Any],
+    key: str,
+    where: str,
+    *,
+    optional: bool = False,
+    positive: bool = False,
+    nonnegative: bool = False,
+    unit: str = "",
+) -> float:
+    """``d[key]`` as a float: a finite number (``null`` is NaN when ``optional``), > 0 when
+    ``positive``, >= 0 when ``nonnegative``."""
+    v = d.get(key)
+    name = f"{where}{key}"
+    if v is None and optional:
+        return float("nan")
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise _BadModel(f"{name} must be a number, got {json.dumps(v) if _json_kind(v) != 'object' else 'an object'}")
+    if not math.isfinite(v):
+        raise _BadModel(f"{name} = {v}: must be a finite number")
+    u = f" {unit}" if unit else ""
+    if positive and not v > 0.0:
+        raise _BadModel(f"{name} = {v:g}{u}: must be positive")
+    if nonnegative and v < 0.0:
+        raise _BadModel(f"{name} = {v:g}{u}: must not be negative")
+    return float(v)
+
+
+def _mode(m: Any, k: int) -> CalibratedMode:
+    """Mode ``k`` (0-based) of the ``modes`` list, checked."""
+    where = f"modes[{k}]."
+    if not isinstance(m, dict):
+        raise _BadModel(f"modes[{k}] must be an object, got a JSON {_json_kind(m)}")
+    for key in _MODE_KEYS:
+        if key not in m:
+            raise _BadModel(f"modes[{k}]: missing key {key!r}")
+    order = m["order"]
+    if isinstance(order, bool) or not isinstance(order, int) or order < 1:
+        raise _BadModel(f"{where}order = {order!r}: must be a positive integer (1, 3, 5, ...)")
+    damping = _value(m, "damping_ratio", where)
+    z_lo, z_hi = FIT_DAMPING_RANGE
+    if not z_lo <= damping <= z_hi:
+        raise _BadModel(
+            f"{where}damping_ratio = {damping:g}: outside [{z_lo:g}, {z_hi:g}], the damping ratios a calibration "
+            "gives (a negative one, a record gaining energy within the fit's uncertainty, is applied as 0)"
+        )
+    axis = m.get("axis", "x")
+    if axis not in ("x", "y"):
+        raise _BadModel(f"{where}axis {axis!r}: must be 'x' or 'y'")
+    return CalibratedMode(
+        order=order,
+        frequency_hz=_value(m, "frequency_hz", where, positive=True, unit="Hz"),
+        frequency_sigma_hz=_value(m, "frequency_sigma_hz", where, optional=True, nonnegative=True, unit="Hz"),
+        damping_ratio=damping,
+        damping_ratio_sigma=_value(m, "damping_ratio_sigma", where, optional=True, nonnegative=True),
+        mass_kg=_value(m, "mass_kg", where, nonnegative=True, unit="kg"),
+        arm_m=_value(m, "arm_m", where, unit="m"),
+        potential_theory_hz=_value(m, "potential_theory_hz", where, optional=True, positive=True, unit="Hz"),
+        axis=axis,
+    )
+
+
+def _list(d: Mapping[str, Any], key: str, kinds: Any) -> list[Any]:
+    """``d[key]`` (default empty): a list of items of ``kinds``."""
+    v = d.get(key, [])
+    if not isinstance(v, list) or not all(isinstance(x, kinds) and not isinstance(x, bool) for x in v):
+        raise _BadModel(f"{key!r} must be a list, got {json.dumps(v)[:60]}")
+    return v
+
+
+def _pair(d: Mapping[str, Any], key: str) -> tuple[float, float]:
+    """``d[key]`` (default ``[null, null]``): two numbers or nulls, as floats (NaN for null)."""
+    v = d.get(key, [None, None])
+    if not isinstance(v, list) or len(v) != 2:
+        raise _BadModel(f"{key!r} must be a list of two numbers, got {json.dumps(v)[:60]}")
+    pair = {f"[{k}]": x for k, x in enumerate(v)}
+    return (_value(pair, "[0]", key, optional=True), _value(pair, "[1]", key, optional=True))
+
+
+def _source(d: Mapping[str, Any]) -> dict[str, Any]:
+    """``d["source"]`` (default empty): an object."""
+    v = d.get("source", {})
+    if not isinstance(v, dict):
+        raise _BadModel(f"'source' must be an object, got a JSON {_json_kind(v)}")
+    return dict(v)
+
+
 @dataclass(frozen=True)
 class CalibratedSloshModel:
     """Equivalent slosh model of a hopper calibrated on one CFD run (SI units).
@@ -422,53 +552,107 @@ class CalibratedSloshModel:
         return p
 
     @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> CalibratedSloshModel:
+    def from_dict(cls, d: Any, source: str = "slosh model") -> CalibratedSloshModel:
+        """The model of a ``slosh_model.json`` layout (:meth:`to_dict`), checked.
+
+        Parameters
+        ----------
+        d
+            The parsed JSON.
+        source
+            What ``d`` was read from, for the message of a bad model (the file).
+
+        Raises
+        ------
+        InputFileError
+            Naming ``source`` and what is wrong: not an object, another format, a missing
+            key, a value that is not a finite number where one is needed, a non-positive
+            frequency, width, depth, fill, density or gravity, a damping ratio outside
+            :data:`FIT_DAMPING_RANGE`, a negative mass, repeated mode orders, or no modes without the
+            ``reason`` that a failed calibration records.
+        """
+        try:
+            return cls._from_checked_dict(d)
+        except _BadModel as exc:
+            raise InputFileError(source, str(exc)) from None
+
+    @classmethod
+    def _from_checked_dict(cls, d: Any) -> CalibratedSloshModel:
+        if not isinstance(d, dict):
+            raise _BadModel(f"holds a JSON {_json_kind(d)}, not an object; not a '{MODEL_FORMAT}' model")
         if d.get("format") != MODEL_FORMAT:
-            raise ValueError(f"not a '{MODEL_FORMAT}' model (format {d.get('format')!r})")
-        modes = tuple(
-            CalibratedMode(
-                order=int(m["order"]),
-                frequency_hz=_none_to_nan(m["frequency_hz"]),
-                frequency_sigma_hz=_none_to_nan(m["frequency_sigma_hz"]),
-                damping_ratio=_none_to_nan(m["damping_ratio"]),
-                damping_ratio_sigma=_none_to_nan(m["damping_ratio_sigma"]),
-                mass_kg=_none_to_nan(m["mass_kg"]),
-                arm_m=_none_to_nan(m["arm_m"]),
-                potential_theory_hz=_none_to_nan(m["potential_theory_hz"]),
-                axis=m.get("axis", "x"),
+            raise _BadModel(f"not a '{MODEL_FORMAT}' model (format {d.get('format')!r})")
+        for key in _REQUIRED_KEYS:
+            if key not in d:
+                raise _BadModel(f"missing key {key!r}")
+        if not isinstance(d["modes"], list):
+            raise _BadModel(f"'modes' must be a list of mode objects, got a JSON {_json_kind(d['modes'])}")
+        modes = tuple(_mode(m, k) for k, m in enumerate(d["modes"]))
+        orders = [m.order for m in modes]
+        if len(set(orders)) != len(orders):
+            raise _BadModel(f"modes repeat an order: {orders}")
+        if "calibrated" in d and d["calibrated"] is not bool(modes):
+            raise _BadModel(
+                f"'calibrated' is {json.dumps(d['calibrated'])} but the file holds {len(modes)} modes"
+                if isinstance(d["calibrated"], bool)
+                else f"'calibrated' must be true or false, got {d['calibrated']!r}"
             )
-            for m in d["modes"]
-        )
-        floats = (
-            "width_m",
-            "depth_m",
-            "fill_height_m",
-            "density_kg_m3",
-            "gravity_m_s2",
-            "correlation_factor",
-            "fx_rms_rel",
-            "fx_peak_rel",
-            "my_rms_rel",
-            "my_peak_rel",
-        )
-        kw: dict[str, Any] = {k: _none_to_nan(d.get(k)) for k in floats}
+        reason = d.get("reason")
+        if reason is not None and not isinstance(reason, str):
+            raise _BadModel(f"'reason' must be text or null, got {reason!r}")
+        if not modes and not reason:
+            raise _BadModel("no modes, and no reason why the calibration failed: a calibrated model needs its modes")
+        for key in ("width_m", "depth_m", "fill_height_m", "density_kg_m3", "gravity_m_s2"):
+            _value(d, key, "", positive=True)
+        if d["loading"] not in ("initial_velocity", "acceleration"):
+            raise _BadModel(f"loading {d['loading']!r}: must be 'initial_velocity' or 'acceleration'")
+        floats = ("correlation_factor", "fx_rms_rel", "fx_peak_rel", "my_rms_rel", "my_peak_rel")
+        kw: dict[str, Any] = {k: _value(d, k, "", optional=True, nonnegative=True) for k in floats}
+        for key in ("acceptable",):
+            if not isinstance(d.get(key, False), bool):
+                raise _BadModel(f"{key!r} must be true or false, got {d[key]!r}")
         return cls(
             modes=modes,
+            width_m=_value(d, "width_m", ""),
+            depth_m=_value(d, "depth_m", ""),
+            fill_height_m=_value(d, "fill_height_m", ""),
+            density_kg_m3=_value(d, "density_kg_m3", ""),
+            gravity_m_s2=_value(d, "gravity_m_s2", ""),
             loading=str(d["loading"]),
-            signals=tuple(d.get("signals", ())),
-            window_s=tuple(_none_to_nan(v) for v in d.get("window_s", (None, None))),  # type: ignore[arg-type]
-            residual_rms_rel=tuple(_none_to_nan(v) for v in d.get("residual_rms_rel", ())),
-            compare_window_s=tuple(_none_to_nan(v) for v in d.get("compare_window_s", (None, None))),  # type: ignore[arg-type]
+            signals=tuple(_list(d, "signals", str)),
+            window_s=_pair(d, "window_s"),
+            residual_rms_rel=tuple(_none_to_nan(v) for v in _list(d, "residual_rms_rel", (int, float, type(None)))),
+            compare_window_s=_pair(d, "compare_window_s"),
             acceptable=bool(d.get("acceptable", False)),
-            reason=d.get("reason"),
-            source=dict(d.get("source", {})),
+            reason=reason,
+            source=_source(d),
             **kw,
         )
 
     @classmethod
     def from_json(cls, path: str | Path) -> CalibratedSloshModel:
-        """Read a ``slosh_model.json`` written by :meth:`to_json`."""
-        return cls.from_dict(json.loads(Path(path).read_text()))
+        """Read and check a ``slosh_model.json`` written by :meth:`to_json` (:meth:`from_dict`).
+
+        Raises
+        ------
+        InputFileError
+            One line naming the file and what is wrong with it (unreadable, not JSON, or
+            a model :meth:`from_dict` refuses): never a silent fallback.
+        """
+        p = Path(path)
+        try:
+            text = p.read_text(encoding="utf-8-sig")
+        except UnicodeDecodeError:
+            raise InputFileError(p, f"not text (UTF-8), so not a '{MODEL_FORMAT}' model") from None
+        except OSError as exc:
+            raise InputFileError(p, f"cannot read the slosh model: {exc.strerror or exc}") from None
+        if not text.strip():
+            raise InputFileError(p, f"the file is empty, not a '{MODEL_FORMAT}' model")
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise InputFileError(p, f"not valid JSON: {exc}") from None
+        return cls.from_dict(data, source=str(p))
 
     def summary(self) -> dict[str, Any]:
         """The ``calibration`` block of the slosh summary."""
