@@ -28,6 +28,7 @@ __all__ = [
     "add_output_arguments",
     "output_folder",
     "inputs_from_args",
+    "check_input_file",
     "add_plots_argument",
     "add_verbosity_arguments",
     "add_deprecated_flag",
@@ -248,22 +249,57 @@ def output_folder(args: argparse.Namespace, command: str) -> Any:
     return atomic_output_dir(args.output, command=command, force=bool(getattr(args, "force", False)))
 
 
-def inputs_from_args(options: dict[str, tuple[str, str | None]]) -> Any:
-    """Artifacts given on the command line: ``{artifact: (option, path or None)}``.
+#: The reader of each artifact a command takes as a file (``module:function``, dotted
+#: attributes allowed): it checks the whole file, so a bad one is refused before any work.
+ARTIFACT_READERS: dict[str, str] = {
+    "beam.modal_file": "spreadsim.fem.modalfile:read_modal_file",
+    "slosh.loads": "spreadsim.slosh.loads:read_loads",
+    "slosh.slosh_model": "spreadsim.slosh.calibrate:CalibratedSloshModel.from_json",
+}
+
+
+def check_input_file(option: str, path: str | os.PathLike[str], artifact: str) -> None:
+    """Read ``path`` with the reader of ``artifact`` (:data:`ARTIFACT_READERS`), before any work.
 
     Raises
     ------
     UsageError
-        When a given file does not exist.
+        One line naming ``option`` and the file: not a file, or what its reader found wrong.
     """
     from pathlib import Path
 
-    from .artifacts import StageInputs
-    from .errors import UsageError
+    from .errors import InputFileError, UsageError
 
-    for option, path in options.values():
-        if path is not None and not Path(path).is_file():
-            raise UsageError(f"{option} {path}: no such file")
+    p = Path(path)
+    if p.is_dir():
+        raise UsageError(f"{option} {path}: is a folder, not a file")
+    if not p.is_file():
+        raise UsageError(f"{option} {path}: no such file")
+    module, _, attribute = ARTIFACT_READERS[artifact].partition(":")
+    reader: Any = importlib.import_module(module)
+    for part in attribute.split("."):
+        reader = getattr(reader, part)
+    try:
+        reader(p)
+    except InputFileError as exc:
+        raise UsageError(f"{option} {exc}") from None
+
+
+def inputs_from_args(options: dict[str, tuple[str, str | None]]) -> Any:
+    """Artifacts given on the command line: ``{artifact: (option, path or None)}``, each
+    file checked by its reader (:func:`check_input_file`).
+
+    Raises
+    ------
+    UsageError
+        When a given file does not exist or is not a valid file of its kind (one line
+        naming the option, the file and what is wrong).
+    """
+    from .artifacts import StageInputs
+
+    for artifact, (option, path) in options.items():
+        if path is not None:
+            check_input_file(option, path, artifact)
     return StageInputs.from_paths({name: path for name, (option, path) in options.items()}, origin="command line")
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from spreadsim.cli import (
     add_command,
@@ -10,6 +11,7 @@ from spreadsim.cli import (
     add_plots_argument,
     add_scenario_arguments,
     add_verbosity_arguments,
+    check_input_file,
     inputs_from_args,
     message_printer,
     output_folder,
@@ -78,6 +80,8 @@ def _run(args: argparse.Namespace) -> int:
     from spreadsim.stages.multibody import run_multibody
 
     scenario = scenario_from_args(args)
+    if scenario.multibody.modal_file:  # it takes the place of --modal-file: checked the same way
+        check_input_file("multibody.modal_file", Path(scenario.multibody.modal_file).expanduser(), "beam.modal_file")
     inputs = inputs_from_args(
         {
             "beam.modal_file": ("--modal-file", args.modal_file),

@@ -11,6 +11,7 @@ import argparse
 import contextlib
 import logging
 from collections.abc import Callable, Iterator
+from pathlib import Path
 
 from spreadsim.cli import (
     add_command,
@@ -18,6 +19,7 @@ from spreadsim.cli import (
     add_plots_argument,
     add_scenario_arguments,
     add_verbosity_arguments,
+    check_input_file,
     inputs_from_args,
     message_printer,
     output_folder,
@@ -141,6 +143,8 @@ def _run(args: argparse.Namespace) -> int:
     from spreadsim.stages.vibration import vibration_results, write_vibration
 
     scenario = scenario_from_args(args)
+    if args.model == "multibody" and scenario.multibody.modal_file:  # in the place of --modal-file
+        check_input_file("multibody.modal_file", Path(scenario.multibody.modal_file).expanduser(), "beam.modal_file")
     inputs = inputs_from_args(
         {"beam.modal_file": ("--modal-file", args.modal_file), "slosh.slosh_model": ("--slosh-model", args.slosh_model)}
     )
