@@ -11,6 +11,7 @@ values; ``docs/scenario.md`` lists every assumed value and the reason for it.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import json
 import math
@@ -564,9 +565,23 @@ def _parse_override_value(raw: str) -> Any:
 
 
 def apply_overrides(data: dict[str, Any], overrides: list[str] | tuple[str, ...]) -> dict[str, Any]:
-    """Return a copy of ``data`` with ``key=value`` overrides applied (values in TOML syntax)."""
-    result = json.loads(json.dumps(data))
+    """Return a copy of ``data`` with ``key=value`` overrides applied (values in TOML syntax).
+
+    Each override is one line: a line break in it (which TOML would read as a second
+    statement, silently dropped) is refused.
+
+    Raises
+    ------
+    ScenarioError
+        An override that is not ``key=value`` on one line, or whose key runs through a value.
+    """
+    result = copy.deepcopy(data)  # TOML dates and times are kept for the schema to refuse by name
     for item in overrides:
+        if "\n" in item or "\r" in item:
+            raise ScenarioError(
+                item.split("=", 1)[0].strip() if "=" in item.splitlines()[0] else "",
+                f"--set values are one line each; got a line break in {item!r} (give each key its own --set)",
+            )
         if "=" not in item:
             raise ScenarioError("", f"--set expects key=value, got {item!r}")
         key, raw = (s.strip() for s in item.split("=", 1))
@@ -632,10 +647,17 @@ def _check_consistency(s: Scenario) -> None:
 
 
 def _check_beam_section(s: Scenario) -> None:
-    """The end clearance within the span, and a cross-section that can be built: web
-    inside the flange, flanges inside the height, rail and rack bars apart and on the top flange."""
+    """Two beams side by side (their gauge wider than a flange), the end clearance within
+    the span, and a cross-section that can be built: web inside the flange, flanges inside
+    the height, rail and rack bars apart and on the top flange."""
     b = s.machine.beams
     sec = b.section
+    if b.gauge <= sec.flange_width:
+        raise ScenarioError(
+            "machine.beams.gauge",
+            f"{b.gauge:g} m would put the two cart beams into each other: the distance between their rail lines "
+            f"must exceed the flange width machine.beams.section.flange_width = {sec.flange_width:g} m",
+        )
     if 2.0 * b.end_clearance >= b.span:
         raise ScenarioError(
             "machine.beams.end_clearance", f"must be < span/2 = {b.span / 2:g} m (got {b.end_clearance:g})"
@@ -1028,10 +1050,13 @@ def load_scenario(
         text, origin = default_scenario_text(), "<paper scenario>"
     else:
         p = Path(path)
+        if p.is_dir():
+            hint = f"; did you mean {p / 'scenario.toml'}?" if (p / "scenario.toml").is_file() else ""
+            raise ScenarioError("", f"{p} is a folder, not a scenario file{hint}")
         if not p.is_file():
             raise ScenarioError("", f"scenario file not found: {p}")
         try:
-            text = p.read_text(encoding="utf-8")
+            text = p.read_text(encoding="utf-8-sig")  # a byte-order mark (some Windows editors) is skipped
         except (OSError, UnicodeDecodeError) as exc:
             raise ScenarioError("", f"cannot read scenario file {p}: {exc}") from None
         origin = str(p)

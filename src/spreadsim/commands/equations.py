@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from spreadsim.errors import UsageError
 from spreadsim.model_names import ANALYTIC_MODELS as MODELS
 
 
@@ -41,9 +42,30 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _run(args: argparse.Namespace) -> int:
     from spreadsim.symbolic.export import to_json, to_latex
 
+    if args.output:
+        _check_output_file(Path(args.output))
     text = to_json(args.model) if args.format == "json" else to_latex(args.model)
     if args.output:
-        Path(args.output).write_text(text, encoding="utf-8")
+        try:
+            Path(args.output).write_text(text, encoding="utf-8")
+        except OSError as exc:
+            raise UsageError(f"-o {args.output}: cannot write the file: {exc.strerror or exc}") from None
     else:
         print(text)
     return 0
+
+
+def _check_output_file(path: Path) -> None:
+    """``-o FILE`` names a file that can be written: not a folder, in a folder that exists.
+
+    Raises
+    ------
+    UsageError
+        One line naming ``-o`` and what is wrong.
+    """
+    if path.is_dir():
+        raise UsageError(
+            f"-o {path}: is a folder; -o of 'spreadsim equations' names a file, e.g. {path / 'equations.tex'}"
+        )
+    if not path.parent.is_dir():
+        raise UsageError(f"-o {path}: the folder {path.parent} does not exist")

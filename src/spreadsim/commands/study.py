@@ -68,6 +68,13 @@ def _run(args: argparse.Namespace) -> int:
     from spreadsim.scenario import ScenarioError
     from spreadsim.study import load_study
 
+    if args.scheduler is not None:
+        from spreadsim.study.execute import check_scheduler_address
+
+        try:
+            check_scheduler_address(args.scheduler)
+        except UsageError as exc:
+            raise UsageError(f"--scheduler {exc}") from None
     spec = load_study(args.study, args.overrides)
     if args.workers is not None and args.workers < 1:
         raise ScenarioError("--workers", "must be >= 1")

@@ -14,17 +14,20 @@ import contextlib
 import logging
 import math
 import os
+import re
 from collections.abc import Iterator, Sequence
 from typing import Any
 
 import pandas as pd
+
+from spreadsim.errors import UsageError
 
 from .designs import point_key
 from .evaluate import STATUS_FAILED, BatchJob, PointResult, evaluate_batch
 from .spec import SIMULATE_STAGES, StudySpec
 from .store import PointStore
 
-__all__ = ["open_client", "Executor", "machine_cores"]
+__all__ = ["open_client", "check_scheduler_address", "SCHEDULER_SCHEMES", "Executor", "machine_cores"]
 
 log = logging.getLogger(__name__)
 
@@ -37,15 +40,62 @@ def machine_cores() -> int:
         return os.cpu_count() or 1
 
 
+#: The address schemes of dask.distributed's communication layer (``distributed.comm``).
+SCHEDULER_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
+
+_HOST = re.compile(r"^(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9]([A-Za-z0-9.-]*[A-Za-z0-9])?)$")
+
+
+def check_scheduler_address(address: str) -> str:
+    """The dask scheduler address ``address``, checked: ``SCHEME://HOST:PORT`` with a
+    scheme of :data:`SCHEDULER_SCHEMES` (``tcp://`` when left out), a host name or IP
+    address and a port in 1-65535 (``inproc://`` addresses are taken as they are).
+
+    Raises
+    ------
+    UsageError
+        One line saying what is wrong (a web address, e.g. the dashboard's, is named as such).
+    """
+    text = address.strip()
+    scheme, sep, rest = text.partition("://")
+    if not sep:
+        scheme, rest = "tcp", text
+    if scheme in ("http", "https"):
+        raise UsageError(
+            f"{address!r} is a web address (the dashboard's?), not a dask scheduler's: "
+            "a scheduler listens on tcp://HOST:PORT, by default port 8786"
+        )
+    if scheme not in SCHEDULER_SCHEMES:
+        raise UsageError(
+            f"{address!r}: unknown address scheme {scheme!r}; a dask scheduler address is SCHEME://HOST:PORT "
+            f"with SCHEME one of {', '.join(SCHEDULER_SCHEMES)}, e.g. tcp://10.0.0.5:8786"
+        )
+    if scheme == "inproc":
+        if not rest:
+            raise UsageError(f"{address!r}: an inproc:// address names the scheduler after the scheme")
+        return text
+    host, colon, port = rest.rpartition(":")
+    if not colon or not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise UsageError(
+            f"{address!r} is no dask scheduler address: give HOST:PORT with a port number in 1-65535, "
+            "e.g. tcp://10.0.0.5:8786"
+        )
+    if not _HOST.match(host):
+        raise UsageError(
+            f"{address!r} is no dask scheduler address: {host!r} is no host name or IP address (e.g. tcp://10.0.0.5:8786)"
+        )
+    return text
+
+
 @contextlib.contextmanager
 def open_client(scheduler: str | None = None, n_workers: int | None = None, processes: bool = True) -> Iterator[Any]:
-    """A dask client: on ``scheduler`` (an address such as ``tcp://host:8786``) or else on
-    a fresh ``LocalCluster`` of ``n_workers`` (default: one per core) single-threaded
-    worker processes, closed on exit."""
+    """A dask client: on ``scheduler`` (an address such as ``tcp://host:8786``, checked by
+    :func:`check_scheduler_address`) or else on a fresh ``LocalCluster`` of ``n_workers``
+    (default: one per core) single-threaded worker processes, closed on exit."""
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
-        client = Client(scheduler)
+        client = Client(check_scheduler_address(scheduler))
         try:
             yield client
         finally:

@@ -18,6 +18,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from spreadsim.errors import InputFileError
 from spreadsim.scenario import ScenarioError, apply_overrides, dotted_value, load_scenario
 
 __all__ = [
@@ -354,6 +355,10 @@ def parse_study(data: dict[str, Any], folder: str | Path = ".") -> StudySpec:
 def load_study(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> StudySpec:
     """Read and validate a study TOML file; also validates its base scenario.
 
+    The file is UTF-8 text (a leading byte-order mark is accepted) in TOML; its tables are
+    checked by :func:`parse_study` and its variable keys against the base scenario
+    (:func:`check_variable_keys`).
+
     Parameters
     ----------
     path
@@ -361,18 +366,41 @@ def load_study(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) ->
     overrides
         ``key=value`` strings (dotted study keys, TOML values) applied after reading,
         e.g. ``design.samples=8`` to cut a study down.
+
+    Raises
+    ------
+    InputFileError
+        One line naming the study file and what is wrong with it (a folder, unreadable,
+        not TOML, or a study table that :func:`parse_study` or :func:`check_variable_keys` refuses).
+    ScenarioError
+        When the file does not exist, a ``--set`` override is malformed, or the base
+        scenario is invalid (naming the scenario key).
     """
     p = Path(path)
+    if p.is_dir():
+        raise InputFileError(p, "is a folder, not a study file (a TOML file, see docs/study.md)")
     if not p.is_file():
         raise ScenarioError("", f"study file not found: {p}")
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise ScenarioError("", f"cannot read study file {p}: {exc}") from None
+        data = tomllib.loads(p.read_text(encoding="utf-8-sig"))
+    except UnicodeDecodeError:
+        raise InputFileError(p, "not text (UTF-8), so not a study file") from None
+    except OSError as exc:
+        raise InputFileError(p, f"cannot read the study file: {exc.strerror or exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputFileError(p, f"TOML syntax error: {exc}") from None
     if overrides:
         data = apply_overrides(data, list(overrides))
-    spec = parse_study(data, p.resolve().parent)
-    check_variable_keys(spec)  # also fails early on a bad base scenario
+    try:
+        spec = parse_study(data, p.resolve().parent)
+    except ScenarioError as exc:
+        raise InputFileError(p, str(exc)) from None
+    try:
+        check_variable_keys(spec)  # also fails early on a bad base scenario
+    except ScenarioError as exc:
+        if not exc.key.startswith("study "):
+            raise  # the base scenario's own key
+        raise InputFileError(p, str(exc)) from None
     return spec
 
 
