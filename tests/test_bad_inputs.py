@@ -148,3 +148,97 @@ def test_a_bad_value_is_one_clean_line_naming_the_key(command, case, guarded, tm
     assert len(err) == 1 and "Traceback" not in err[0], (key, value, err)
     assert key in err[0], (key, value, err)
     assert not out.exists()
+
+
+# --------------------------------------------------------------------------- inputs beyond a scenario value
+def _one_clean_line(capsys, args: list[str], *fragments: str) -> str:
+    """``spreadsim ARGS`` exits 2 with one line on standard error holding every fragment."""
+    code = main(args)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2, err
+    assert len(err) == 1 and "Traceback" not in err[0], err
+    for fragment in fragments:
+        assert fragment in err[0], (fragment, err[0])
+    return err[0]
+
+
+@pytest.mark.parametrize("command", list(COMMANDS))
+def test_a_set_value_with_a_line_break_is_refused_by_every_command(command, guarded, tmp_path, capsys):
+    out = tmp_path / "out"
+    value = "machine.hopper.mass=1\nmachine.trolley.mass=2"
+    _one_clean_line(
+        capsys, [*COMMANDS[command], "-o", str(out), "--set", value], "machine.hopper.mass", "--set values are one line"
+    )
+    assert not out.exists()
+
+
+def test_a_folder_or_a_dated_file_as_the_scenario_is_one_clean_line(guarded, tmp_path, capsys):
+    from spreadsim.scenario import default_scenario_text
+
+    out = tmp_path / "out"
+    _one_clean_line(capsys, ["simulate", str(tmp_path), "-o", str(out)], f"{tmp_path} is a folder, not a scenario file")
+    dated = tmp_path / "dated.toml"
+    dated.write_text(default_scenario_text().replace("mass = 7000.0", "mass = 1979-05-27", 1))
+    _one_clean_line(
+        capsys,
+        ["simulate", str(dated), "-o", str(out), "--set", "drive.x.a_max=0.5"],
+        "machine.hopper.mass",
+        "valid number",
+    )
+    assert not out.exists()
+
+
+def test_a_gauge_of_a_micrometre_is_refused_by_its_value(guarded, tmp_path, capsys):
+    args = ["multibody", "paper", "-o", str(tmp_path / "out"), "--set", "machine.beams.gauge=1e-6"]
+    _one_clean_line(capsys, args, "machine.beams.gauge: 1e-06 m", "flange_width")
+
+
+STUDY = """stage = "python:spreadsim.study.testfunctions:ishigami"
+responses = ["f"]
+[variables.x1]
+range = [-3.14, 3.14]
+[variables.x2]
+range = [-3.14, 3.14]
+[variables.x3]
+range = [-3.14, 3.14]
+[design]
+samples = 4
+"""
+
+
+@pytest.mark.parametrize(
+    ("address", "fragment"),
+    [("not a url", "no dask scheduler address"), ("http://localhost:8787", "is a web address")],
+)
+def test_a_bad_scheduler_address_is_refused_before_any_work(address, fragment, tmp_path, capsys, monkeypatch):
+    import spreadsim.study as study
+
+    def refuse(*args, **kwargs):
+        raise Reached("the study connected with a bad scheduler address")
+
+    monkeypatch.setattr(study, "open_client", refuse)
+    (tmp_path / "s.toml").write_text(STUDY)
+    args = ["study", str(tmp_path / "s.toml"), "-o", str(tmp_path / "out"), "--scheduler", address]
+    _one_clean_line(capsys, args, f"--scheduler {address!r}", fragment)
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_bad_study_file_names_the_file(tmp_path, capsys):
+    dated = tmp_path / "dated.toml"
+    dated.write_text("description = 1979-05-27\n" + STUDY)
+    _one_clean_line(
+        capsys,
+        ["study", str(dated), "-o", str(tmp_path / "out"), "--set", "design.samples=2"],
+        f"{dated}: study description",
+    )
+    _one_clean_line(capsys, ["study", str(tmp_path), "-o", str(tmp_path / "out")], f"{tmp_path}: is a folder")
+    (tmp_path / "broken.toml").write_text("stage = \n")
+    _one_clean_line(
+        capsys, ["study", str(tmp_path / "broken.toml"), "-o", str(tmp_path / "out")], "broken.toml: TOML syntax error"
+    )
+    assert not (tmp_path / "out").exists()
+
+
+def test_equations_into_a_folder_is_refused(tmp_path, capsys):
+    _one_clean_line(capsys, ["equations", "-o", str(tmp_path)], f"-o {tmp_path}: is a folder")
+    assert list(tmp_path.iterdir()) == []

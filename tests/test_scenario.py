@@ -222,3 +222,44 @@ def test_a_yield_stress_the_viscosity_cap_cannot_hold_is_refused():
         load_scenario(None, ["concrete.rheology='bingham'", "concrete.yield_stress=200.0"]).concrete.yield_stress
         == 200.0
     )
+
+
+def test_a_set_value_with_a_line_break_is_refused():
+    """TOML would read the text after the break as a second statement and drop it: the
+    hopper would silently weigh 1 kg and the trolley keep its mass."""
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(None, ["machine.hopper.mass=1\nmachine.trolley.mass=2"])
+    assert info.value.key == "machine.hopper.mass"
+    assert "one line each" in info.value.message and "\n" not in str(info.value)
+
+
+def test_a_toml_date_where_a_number_belongs_is_named_with_or_without_overrides(tmp_path):
+    path = tmp_path / "dated.toml"
+    path.write_text(default_scenario_text().replace("mass = 7000.0", "mass = 1979-05-27", 1))
+    assert "1979-05-27" in path.read_text()
+    for overrides in ([], ["drive.x.a_max=0.5"]):
+        with pytest.raises(ScenarioError, match="valid number") as info:
+            load_scenario(path, overrides)
+        assert info.value.key == "machine.hopper.mass"
+
+
+def test_a_byte_order_mark_is_skipped(tmp_path):
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + default_scenario_text().encode("utf-8"))
+    assert scenario_hash(load_scenario(path)) == scenario_hash(load_scenario(None))
+
+
+def test_a_folder_given_as_the_scenario_is_named_a_folder(tmp_path):
+    with pytest.raises(ScenarioError, match="is a folder, not a scenario file$"):
+        load_scenario(tmp_path)
+    (tmp_path / "scenario.toml").write_text(default_scenario_text())
+    with pytest.raises(ScenarioError, match=r"did you mean .*scenario\.toml\?"):
+        load_scenario(tmp_path)
+
+
+def test_a_gauge_no_wider_than_a_flange_is_refused_by_its_value():
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(None, ["machine.beams.gauge=1e-6"])
+    assert info.value.key == "machine.beams.gauge"
+    assert "1e-06 m" in info.value.message and "flange_width = 0.25 m" in info.value.message
+    assert load_scenario(None, ["machine.beams.gauge=0.3"]).machine.beams.gauge == 0.3

@@ -124,6 +124,46 @@ def test_from_calibration_uses_the_fitted_modes_and_potential_theory_across(tmp_
         EquivalentSloshModel.from_calibration(cal, load_scenario(None, ["machine.hopper.geometry.fill_height=0.3"]))
 
 
+def test_a_broken_slosh_model_file_raises_an_input_file_error_not_a_value_error(tmp_path: Path) -> None:
+    """A stage that falls back to potential theory on a ``ValueError`` of an unusable
+    calibration must never mistake a broken file for one; a failed calibration's record
+    (no modes, its reason) is a valid file."""
+    import json
+
+    from spreadsim.errors import InputFileError
+
+    sc = load_scenario(None)
+    geo = sc.machine.hopper.geometry
+    base = dict(
+        width_m=geo.width,
+        depth_m=geo.depth,
+        fill_height_m=geo.fill_height,
+        density_kg_m3=sc.concrete.density,
+        gravity_m_s2=sc.environment.gravity,
+        loading="initial_velocity",
+    )
+    good = CalibratedSloshModel(modes=_fake_modes(), acceptable=True, **base).to_dict()
+    cases = {
+        "list": [good],
+        "no_density": {k: v for k, v in good.items() if k != "density_kg_m3"},
+        "zero_gravity": {**good, "gravity_m_s2": 0.0},
+        "text_frequency": {**good, "modes": [{**good["modes"][0], "frequency_hz": "0.62"}]},
+        "repeated_order": {**good, "modes": [good["modes"][0], good["modes"][0]]},
+    }
+    for name, data in cases.items():
+        path = tmp_path / f"{name}.json"
+        path.write_text(json.dumps(data))
+        with pytest.raises(InputFileError) as info:
+            CalibratedSloshModel.from_json(path)
+        assert not isinstance(info.value, ValueError)
+        assert str(info.value).startswith(f"{path}: ") and "\n" not in str(info.value), name
+    failed = CalibratedSloshModel(modes=(), reason="record too short", **base)
+    again = CalibratedSloshModel.from_json(failed.to_json(tmp_path / "failed.json"))
+    assert not again.calibrated and again.reason == "record too short"
+    with pytest.raises(ValueError, match="record too short"):  # the stages' documented fallback
+        EquivalentSloshModel.from_calibration(again, sc)
+
+
 def test_with_slosh_records_which_slosh_model_it_used() -> None:
     from spreadsim.analytic.linearize import linearize
     from spreadsim.vibration.slosh import SOURCE_CALIBRATION, SOURCE_THEORY, slosh_model_source, with_slosh
