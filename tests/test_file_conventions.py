@@ -56,7 +56,8 @@ def test_every_netcdf_file_follows_cf_1_10(out):
         "simulate_flex7/timeseries.nc",
         "slosh/slosh.nc",
         "multibody/timeseries.nc",
-        "multibody/twoway/timeseries.nc",
+        "multibody/oneway/timeseries.nc",
+        "multibody/rigid/timeseries.nc",
         "vibration/flex7/vibration.nc",
     } <= {str(p.relative_to(out)) for p in files}
     for path in files:
