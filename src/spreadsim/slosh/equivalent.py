@@ -33,9 +33,11 @@ CFD run with :func:`spreadsim.slosh.calibrate.calibrate` and build the model wit
 potential-theory ``omega_n`` at the gravity ``g``; under ``g_eff`` they scale as
 ``sqrt(g_eff / g)`` like the theory).
 
-Within a macro-step the acceleration is held constant and the oscillators are advanced
-exactly (matrix exponential of the 2x2 system), so the result does not depend on the
-macro-step; the ``*_mean`` outputs are exact step averages (impulse / step).
+Any ``zeta_n >= 0`` is allowed: underdamped, critically damped (``zeta_n = 1``) and
+overdamped (``zeta_n > 1``: very viscous concrete, whose surface creeps back without
+oscillating). Within a macro-step the acceleration is held constant and the oscillators
+are advanced exactly (the closed-form solution of each regime), so the result does not
+depend on the macro-step; the ``*_mean`` outputs are exact step averages (impulse / step).
 """
 
 from __future__ import annotations
@@ -152,24 +154,81 @@ def damping_from_cfd(result: Any) -> float:
     return float(max(fit.damping_ratio, 0.0))
 
 
-def _advance(x: float, v: float, omega: float, zeta: float, a: float, dt: float) -> tuple[float, float]:
-    """Exact step of x'' + 2 zeta omega x' + omega^2 x = -a with constant a."""
-    if omega <= 0.0:  # no restoring force (free fall): x'' = -a
-        return x + v * dt - 0.5 * a * dt * dt, v - a * dt
-    xp = -a / omega**2
-    if zeta < 1.0:  # underdamped: closed form
-        lam = zeta * omega
-        wd = omega * math.sqrt(1.0 - zeta * zeta)
-        y0 = x - xp
-        e, c, s = math.exp(-lam * dt), math.cos(wd * dt), math.sin(wd * dt)
-        y = e * (y0 * c + (v + lam * y0) / wd * s)
-        vel = e * (v * c - (lam * v + omega * omega * y0) / wd * s)
-        return y + xp, vel
-    from scipy.linalg import expm
+def _free_response(omega: np.ndarray, zeta: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Decay factors of y'' + 2 zeta omega y' + omega^2 y = 0 over ``dt``, for any zeta >= 0.
 
-    A = np.array([[0.0, 1.0], [-(omega**2), -2.0 * zeta * omega]])
-    s = expm(A * dt) @ np.array([x - xp, v])
-    return float(s[0] + xp), float(s[1])
+    Returns ``(C, S)`` with ``y(dt) = C y0 + S (v0 + zeta omega y0)`` and
+    ``v(dt) = C v0 - S (zeta omega v0 + omega^2 y0)``, i.e. ``C = e^(-zeta omega dt) cosh(mu dt)``
+    and ``S = e^(-zeta omega dt) sinh(mu dt) / mu`` with ``mu = omega sqrt(zeta^2 - 1)``:
+
+    * underdamped (zeta < 1): ``mu = i omega_d``, ``C = e cos(omega_d dt)``, ``S = e sin(omega_d dt) / omega_d``;
+    * critically damped (zeta = 1): ``C = e``, ``S = e dt``;
+    * overdamped (zeta > 1): the two real rates ``r1,2 = omega (zeta -+ sqrt(zeta^2 - 1))``,
+      ``C = (e^(-r1 dt) + e^(-r2 dt)) / 2``, ``S = e^(-r1 dt) (1 - e^(-2 mu dt)) / (2 mu)``, written
+      so that a large ``zeta omega dt`` neither overflows nor cancels (``r1 = omega / (zeta +
+      sqrt(zeta^2 - 1))`` without subtraction, ``expm1`` for ``1 - e^(-2 mu dt)``).
+    """
+    lam = zeta * omega
+    e = np.exp(-lam * dt)
+    c = np.empty_like(omega)
+    s = np.empty_like(omega)
+    under = zeta < 1.0
+    over = zeta > 1.0
+    crit = ~(under | over)
+    if np.any(under):
+        wd = omega[under] * np.sqrt((1.0 - zeta[under]) * (1.0 + zeta[under]))
+        c[under] = e[under] * np.cos(wd * dt)
+        s[under] = e[under] * np.sin(wd * dt) / wd
+    if np.any(crit):
+        c[crit] = e[crit]
+        s[crit] = e[crit] * dt
+    if np.any(over):
+        w, z = omega[over], zeta[over]
+        mu = w * np.sqrt((z - 1.0) * (z + 1.0))
+        r1 = w / (z + np.sqrt((z - 1.0) * (z + 1.0)))  # slow rate, = w (z - sqrt(z^2 - 1))
+        e1 = np.exp(-r1 * dt)
+        e2 = np.exp(-(lam[over] + mu) * dt)
+        c[over] = 0.5 * (e1 + e2)
+        s[over] = e1 * (-np.expm1(-2.0 * mu * dt)) / (2.0 * mu)
+    return c, s
+
+
+def _advance_modes(
+    x: np.ndarray, v: np.ndarray, omega: np.ndarray, zeta: np.ndarray, a: np.ndarray, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Exact step of x'' + 2 zeta omega x' + omega^2 x = -a (a held) for arrays of modes, any zeta >= 0.
+
+    ``omega = 0`` (no restoring force: free fall, ``x'' = -a``) is handled too.
+    """
+    x_new = np.empty_like(x)
+    v_new = np.empty_like(v)
+    free = omega <= 0.0
+    if np.any(free):
+        x_new[free] = x[free] + v[free] * dt - 0.5 * a[free] * dt * dt
+        v_new[free] = v[free] - a[free] * dt
+    osc = ~free
+    if np.any(osc):
+        w, z = omega[osc], zeta[osc]
+        xp = -a[osc] / w**2  # particular solution: the static deflection under the held a
+        y0, v0 = x[osc] - xp, v[osc]
+        c, s = _free_response(w, z, dt)
+        lam = z * w
+        x_new[osc] = c * y0 + s * (v0 + lam * y0) + xp
+        v_new[osc] = c * v0 - s * (lam * v0 + w * w * y0)
+    return x_new, v_new
+
+
+def _advance(x: float, v: float, omega: float, zeta: float, a: float, dt: float) -> tuple[float, float]:
+    """Exact step of x'' + 2 zeta omega x' + omega^2 x = -a with constant a (any zeta >= 0; one mode)."""
+    xn, vn = _advance_modes(
+        np.array([x], dtype=float),
+        np.array([v], dtype=float),
+        np.array([omega], dtype=float),
+        np.array([zeta], dtype=float),
+        np.array([a], dtype=float),
+        dt,
+    )
+    return float(xn[0]), float(vn[0])
 
 
 class EquivalentSloshModel:
@@ -188,7 +247,8 @@ class EquivalentSloshModel:
     n_modes
         Modes per horizontal axis.
     damping_ratio
-        zeta of every mode, or one per mode (see :func:`damping_from_cfd`).
+        zeta >= 0 of every mode, or one per mode (see :func:`damping_from_cfd`); values of 1
+        and above are critically damped and overdamped modes.
     reference_point
         Moment reference ``(x, y, z)`` in the hopper frame (origin: floor corner at the
         left wall X = 0, front wall Y = 0) [m]; ``None``: the floor centre.
@@ -423,19 +483,7 @@ class EquivalentSloshModel:
         om = np.sqrt(max(g_eff, 0.0) * self._ktanh_n)
         zeta = self._zeta_n
         a_axis = np.where(self._is_x, acc[0], acc[1])
-        if np.all(zeta < 1.0) and np.all(om > 0.0):  # underdamped: closed form, all modes at once
-            xp = -a_axis / om**2
-            lam = zeta * om
-            wd = om * np.sqrt(1.0 - zeta * zeta)
-            y0 = self._x - xp
-            e, c, sn = np.exp(-lam * dt), np.cos(wd * dt), np.sin(wd * dt)
-            self._x = e * (y0 * c + (v0 + lam * y0) / wd * sn) + xp
-            self._v = e * (v0 * c - (lam * v0 + om * om * y0) / wd * sn)
-        else:
-            for j in range(len(self.modes)):
-                self._x[j], self._v[j] = _advance(
-                    float(self._x[j]), float(self._v[j]), float(om[j]), float(zeta[j]), float(a_axis[j]), dt
-                )
+        self._x, self._v = _advance_modes(self._x, v0, om, zeta, a_axis, dt)
         xdd = -a_axis - om**2 * self._x - 2.0 * zeta * om * self._v
         xdd_mean = (self._v - v0) / dt
         self.t = float(t_next)
