@@ -21,6 +21,22 @@ too small).
 Masses and moment arms stay potential theory; the calibrated
 :class:`~spreadsim.slosh.equivalent.EquivalentSloshModel` is then run under the CFD's
 own loading and compared with the CFD's wall loads (:func:`load_errors`).
+
+Not every concrete sloshes. :func:`calibrate` sorts the run into one of three
+``regime``\ s, in this order:
+
+* ``"rigid"`` (the concrete moves with the hopper: no slosh modes) when its yield stress
+  holds it against the hydrostatic shear of the largest wave the loading could raise,
+  ``tau_0 >= rho g h k_1 A`` (:func:`spreadsim.slosh.damping.yield_check`; the CFD's
+  regularized plug would creep at the viscosity cap instead), or when the CFD's
+  antisymmetric elevation stays below :data:`RIGID_AMPLITUDE` of undamped potential
+  theory's under the same loading, or when a non-oscillating record relaxes by less than
+  :data:`RIGID_RELAXATION` over the fit window;
+* ``"overdamped"`` when the elevation does not cross its equilibrium level in the fit
+  window (:func:`zero_crossings`): one mode with the potential-theory frequency and a
+  damping ratio ``zeta >= 1`` fitted to the non-oscillating decay
+  (:func:`fit_overdamped_mode`);
+* ``"oscillating"``: the damped cosines above.
 """
 
 from __future__ import annotations
@@ -34,11 +50,16 @@ from typing import Any
 
 import numpy as np
 
+from .damping import mode1_response_amplitude, yield_check
+
 __all__ = [
     "MODEL_FORMAT",
     "ModeEstimate",
     "MultiModeFit",
     "fit_damped_modes",
+    "fit_overdamped_mode",
+    "zero_crossings",
+    "slow_decay_rate",
     "CalibratedMode",
     "LoadErrors",
     "CalibratedSloshModel",
@@ -55,6 +76,17 @@ START_WINDOW = 0.1
 MIN_PERIODS = 2.0
 #: Largest F_x relative RMS error of an acceptable calibrated model.
 MAX_FX_RMS_REL = 0.10
+#: Below this fraction of undamped potential theory's antisymmetric elevation the CFD's
+#: concrete counts as moving with the hopper [-].
+RIGID_AMPLITUDE = 0.02
+#: A non-oscillating record that relaxes by less than this fraction over the fit window
+#: (``1 - exp(-r_1 T)``, ``r_1`` the slow rate of the overdamped fit) moves with the hopper [-].
+RIGID_RELAXATION = 0.05
+#: Upper bound of the damping ratio of the overdamped fit [-].
+ZETA_MAX = 1.0e3
+#: Half width of the band about the equilibrium level a record must leave on both sides
+#: for a zero crossing, as a fraction of its largest excursion [-].
+CROSSING_BAND = 0.05
 
 
 # --------------------------------------------------------------------------- fit
@@ -86,18 +118,25 @@ class MultiModeFit:
     reason: str | None = None
     #: per signal: offset and (A_n, B_n) per mode, for evaluation (:meth:`evaluate`)
     amplitudes: tuple[tuple[float, ...], ...] = ()
+    #: "oscillating" (damped cosines, :func:`fit_damped_modes`) or "overdamped"
+    #: (two real exponentials per mode, :func:`fit_overdamped_mode`)
+    kind: str = "oscillating"
 
     @property
     def ok(self) -> bool:
         return self.reason is None and bool(self.modes)
 
     def evaluate(self, t: np.ndarray, signal: int = 0) -> np.ndarray:
-        """The fitted sum of damped cosines of ``signal`` at times ``t`` [s]."""
+        """The fitted sum of damped cosines (or decaying exponentials) of ``signal`` at times ``t`` [s]."""
         if not self.ok:
             raise ValueError(f"no fit: {self.reason}")
         f = np.array([m.frequency_hz for m in self.modes])
         z = np.array([m.damping_ratio for m in self.modes])
-        return _model(np.asarray(t, dtype=float) - self.window_s[0], f, z, np.asarray(self.amplitudes[signal]))
+        tau = np.asarray(t, dtype=float) - self.window_s[0]
+        amps = np.asarray(self.amplitudes[signal])
+        if self.kind == "overdamped":
+            return _decay_basis(tau, f, z) @ amps
+        return _model(tau, f, z, amps)
 
 
 def _basis(tau: np.ndarray, f: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -327,6 +366,165 @@ def fit_damped_modes(
     )
 
 
+def _decay_basis(tau: np.ndarray, f: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Columns 1, then per mode (z >= 1) ``exp(-r1 tau)`` and ``(exp(-r1 tau) - exp(-r2 tau)) / (r2 - r1)``,
+    ``r_1,2 = w (z -+ sqrt(z^2 - 1))``: the same span as the two exponentials, but well conditioned
+    at critical damping, where the second column becomes ``tau exp(-w tau)``."""
+    w = 2.0 * math.pi * f
+    mu = w * np.sqrt(np.clip((z - 1.0) * (z + 1.0), 0.0, None))
+    r1 = w * w / (z * w + mu)  # the slow rate w (z - sqrt(z^2 - 1)) without cancellation
+    cols = [np.ones_like(tau)]
+    for j in range(f.size):
+        e1 = np.exp(-r1[j] * tau)
+        second = e1 * tau if mu[j] == 0.0 else e1 * (-np.expm1(-2.0 * mu[j] * tau)) / (2.0 * mu[j])
+        cols += [e1, second]
+    return np.column_stack(cols)
+
+
+def slow_decay_rate(frequency_hz: float, damping_ratio: float) -> float:
+    """Slowest decay rate of a mode [1/s]: ``zeta w`` below critical damping, ``w (zeta - sqrt(zeta^2 - 1))`` above."""
+    w = 2.0 * math.pi * frequency_hz
+    if damping_ratio <= 1.0:
+        return damping_ratio * w
+    return w / (damping_ratio + math.sqrt((damping_ratio - 1.0) * (damping_ratio + 1.0)))
+
+
+def zero_crossings(y: np.ndarray, level: float = 0.0, band: float = CROSSING_BAND) -> int:
+    """How often ``y`` crosses ``level``, counted only when it leaves the band ``level +- band * max|y - level|``
+    on the other side (noise about the level does not count)."""
+    d = np.asarray(y, dtype=float) - level
+    if d.size == 0 or not np.any(d):
+        return 0
+    eps = band * float(np.max(np.abs(d)))
+    side = np.where(d > eps, 1, np.where(d < -eps, -1, 0))
+    s = side[side != 0]
+    return int(np.count_nonzero(s[1:] != s[:-1]))
+
+
+def fit_overdamped_mode(
+    t: np.ndarray,
+    signals: Sequence[np.ndarray],
+    frequency_hz: float,
+    equilibria: Sequence[float] | None = None,
+    order: int = 1,
+    t_min: float = 0.0,
+    t_max: float | None = None,
+    min_periods: float = MIN_PERIODS,
+    zeta_max: float = ZETA_MAX,
+) -> MultiModeFit:
+    """Fit one critically damped or overdamped mode (``zeta >= 1``) to non-oscillating records.
+
+    Each signal is its equilibrium value plus the free response of an oscillator of natural
+    frequency ``w = 2 pi frequency_hz`` (held: potential theory; an overdamped record does not
+    show its frequency) and damping ratio ``zeta``,
+
+        y_s(tau) = c_s + A_s exp(-r1 tau) + B_s (exp(-r1 tau) - exp(-r2 tau)) / (r2 - r1),
+        r_1,2 = w (zeta -+ sqrt(zeta^2 - 1)),
+
+    ``tau = t - t_min`` (the second term ``B_s tau exp(-w tau)`` at critical damping). ``zeta`` (bounds 1 and ``zeta_max``) and the amplitudes are fitted by
+    ``scipy.optimize.least_squares`` from the best ``zeta`` of a logarithmic scan, with each
+    signal weighted by its residual RMS of a first pass; ``c_s`` is fixed at ``equilibria``
+    (the end of a linear decay is the static equilibrium; free, a slow decay and the offset
+    cannot be told apart). The 1-sigma uncertainty of ``zeta`` is from the Jacobian times the
+    residuals' integrated autocorrelation time, as in :func:`fit_damped_modes`.
+
+    Parameters
+    ----------
+    t
+        Sample times [s].
+    signals
+        Records sampled at ``t``, sharing the mode.
+    frequency_hz
+        Natural frequency of the mode [Hz] (not fitted; its ``frequency_sigma_hz`` is NaN).
+    equilibria
+        Equilibrium value of each signal (default 0).
+    order
+        Mode order for the label.
+    t_min, t_max
+        Fit window [s].
+    min_periods
+        The window must hold this many periods of ``frequency_hz``.
+    zeta_max
+        Upper bound of the damping ratio: a fit at it means no relaxation to measure.
+
+    Returns
+    -------
+    MultiModeFit
+        ``kind = "overdamped"``, one mode, or no mode and a ``reason``.
+    """
+    from scipy.optimize import least_squares
+
+    t = np.asarray(t, dtype=float)
+    ys = [np.asarray(y, dtype=float) for y in signals]
+    eq = [0.0] * len(ys) if equilibria is None else [float(c) for c in equilibria]
+    if len(eq) != len(ys):
+        raise ValueError("equilibria: one value per signal")
+    t_hi = float(t[-1]) if t_max is None else float(min(t_max, t[-1]))
+    sel = (t >= t_min) & (t <= t_hi)
+    tt = t[sel]
+    window = (float(tt[0]) if tt.size else float(t_min), float(tt[-1]) if tt.size else float(t_min))
+
+    def refuse(reason: str) -> MultiModeFit:
+        return MultiModeFit((), window, int(sel.sum()), (), float("nan"), reason, kind="overdamped")
+
+    if not (math.isfinite(frequency_hz) and frequency_hz > 0.0):
+        return refuse("no valid frequency")
+    periods = (window[1] - window[0]) * frequency_hz
+    if periods < min_periods:
+        return refuse(
+            f"record too short: {periods:.2f} periods of mode {order} "
+            f"({window[1] - window[0]:.2f} s from t = {window[0]:.2f} s) < {min_periods:g}"
+        )
+    yy = [y[sel] - c for y, c in zip(ys, eq)]
+    if tt.size < 12 * len(yy):
+        return refuse(f"too few samples ({tt.size})")
+    if not all(np.all(np.isfinite(y)) for y in yy):
+        return refuse("non-finite samples in the window")
+    tau = tt - tt[0]
+    f = np.array([float(frequency_hz)])
+    ns = len(yy)
+
+    def amps_for(z: float) -> tuple[np.ndarray, list[np.ndarray]]:
+        a = _decay_basis(tau, f, np.array([z]))[:, 1:]
+        return a, [np.linalg.lstsq(a, y, rcond=None)[0] for y in yy]
+
+    def resid(p: np.ndarray, w: np.ndarray) -> np.ndarray:
+        a = _decay_basis(tau, f, p[:1])[:, 1:]
+        return np.concatenate([(a @ p[1 + 2 * i : 3 + 2 * i] - yy[i]) / w[i] for i in range(ns)])
+
+    scale = np.array([max(float(np.sqrt(np.mean(y * y))), 1e-300) for y in yy])
+    grid = np.exp(np.linspace(0.0, math.log(zeta_max), 121))
+    costs = []
+    for z in grid:
+        a, amps = amps_for(float(z))
+        costs.append(sum(float(np.sum((a @ c - y) ** 2)) / sc**2 for c, y, sc in zip(amps, yy, scale)))
+    z0 = float(grid[int(np.argmin(costs))])
+    p0 = np.concatenate([[z0], *amps_for(z0)[1]])
+    lo = np.concatenate([[1.0], np.full(2 * ns, -np.inf)])
+    hi = np.concatenate([[zeta_max], np.full(2 * ns, np.inf)])
+    p0[0] = min(max(p0[0], 1.0), zeta_max * (1.0 - 1e-9))
+    first = least_squares(resid, p0, bounds=(lo, hi), args=(scale,), x_scale="jac", method="trf")
+    r0 = resid(first.x, np.ones(ns)).reshape(ns, -1)
+    w = np.array([max(float(np.sqrt(np.mean(r * r))), 1e-300) for r in r0])
+    sol = least_squares(resid, first.x, bounds=(lo, hi), args=(w,), x_scale="jac", method="trf")
+    if not sol.success:
+        return refuse(f"fit did not converge: {sol.message}")
+    r = sol.fun
+    s2 = float(r @ r) / max(r.size - sol.x.size, 1)
+    try:
+        cov = s2 * np.linalg.inv(sol.jac.T @ sol.jac)
+    except np.linalg.LinAlgError:
+        cov = np.full((sol.x.size, sol.x.size), np.nan)
+    rr = r.reshape(ns, -1) * w[:, None]
+    corr = max(_autocorrelation_time(ri) for ri in rr)
+    sig_z = float(np.sqrt(max(float(cov[0, 0]), 0.0) * max(corr, 1.0))) if np.isfinite(cov[0, 0]) else float("nan")
+    z = float(sol.x[0])
+    mode = ModeEstimate(int(order), float(frequency_hz), float("nan"), z, sig_z)
+    rms_rel = tuple(float(np.sqrt(np.mean(ri * ri)) / max(float(np.std(yi)), 1e-300)) for ri, yi in zip(rr, yy))
+    amplitudes = tuple((c, float(sol.x[1 + 2 * i]), float(sol.x[2 + 2 * i])) for i, c in enumerate(eq))
+    return MultiModeFit((mode,), window, int(tt.size), rms_rel, float(corr), None, amplitudes, kind="overdamped")
+
+
 # --------------------------------------------------------------------------- model
 @dataclass(frozen=True)
 class CalibratedMode:
@@ -352,6 +550,8 @@ class LoadErrors:
     my_rms_rel: float
     my_peak_rel: float
     window_s: tuple[float, float]
+    #: RMS(model - CFD) of F_x in the result's units (N per metre in 2D, N in 3D)
+    fx_rms: float = float("nan")
 
 
 def _nan_to_none(v: Any) -> Any:
@@ -373,10 +573,12 @@ class CalibratedSloshModel:
     """Equivalent slosh model of a hopper calibrated on one CFD run (SI units).
 
     ``modes`` hold the X modes with CFD frequencies and damping ratios; empty when the
-    run could not be calibrated (``reason``). ``fx_*`` / ``my_*`` compare the calibrated
+    run could not be calibrated (``reason``) and when the concrete moves with the hopper
+    (``regime = "rigid"``). ``fx_*`` / ``my_*`` compare the calibrated
     :class:`~spreadsim.slosh.equivalent.EquivalentSloshModel` with the CFD wall loads
     under the CFD's loading (NaN when not calibrated); ``acceptable`` is False when the
-    F_x RMS error exceeds :data:`MAX_FX_RMS_REL` (``reason`` says so).
+    F_x RMS error exceeds :data:`MAX_FX_RMS_REL` (``reason`` says so). A ``"rigid"``
+    result is acceptable: the concrete rides with the hopper, ``regime_reason`` says why.
     """
 
     modes: tuple[CalibratedMode, ...]
@@ -398,11 +600,22 @@ class CalibratedSloshModel:
     acceptable: bool = False
     reason: str | None = None
     source: Mapping[str, Any] = field(default_factory=dict)  #: CFD run: t_end_s, mesh_cells, wall, ...
+    #: "oscillating" (damped modes), "overdamped" (one mode, zeta >= 1), "rigid" (the concrete
+    #: moves with the hopper: no slosh modes) or "" (not calibrated: ``reason``)
+    regime: str = ""
+    regime_reason: str | None = None  #: the criterion that chose the regime, with its numbers
+    #: numbers of the criteria: yield_stress_pa, wave_shear_pa, wave_amplitude_m, amplitude_ratio, zero_crossings, ...
+    criterion: Mapping[str, Any] = field(default_factory=dict)
 
     @property
     def calibrated(self) -> bool:
         """True when the modes carry fitted frequencies and damping ratios."""
         return bool(self.modes)
+
+    @property
+    def rides_rigidly(self) -> bool:
+        """True when the concrete moves with the hopper (no slosh modes, ``regime = "rigid"``)."""
+        return self.regime == "rigid"
 
     @property
     def first_mode(self) -> CalibratedMode | None:
@@ -413,6 +626,7 @@ class CalibratedSloshModel:
         d = asdict(self)
         d = {"format": MODEL_FORMAT, "calibrated": self.calibrated, **d}
         d["source"] = dict(self.source)
+        d["criterion"] = dict(self.criterion)
         return _nan_to_none(d)
 
     def to_json(self, path: str | Path) -> Path:
@@ -462,6 +676,9 @@ class CalibratedSloshModel:
             acceptable=bool(d.get("acceptable", False)),
             reason=d.get("reason"),
             source=dict(d.get("source", {})),
+            regime=str(d.get("regime", "oscillating" if modes else "")),
+            regime_reason=d.get("regime_reason"),
+            criterion=dict(d.get("criterion") or {}),
             **kw,
         )
 
@@ -476,6 +693,9 @@ class CalibratedSloshModel:
             "calibrated": self.calibrated,
             "acceptable": self.acceptable,
             "reason": self.reason,
+            "regime": self.regime,
+            "regime_reason": self.regime_reason,
+            "criterion": dict(self.criterion),
             "modes": [
                 {
                     "order": m.order,
@@ -665,7 +885,18 @@ def load_errors(
             (float(np.max(np.abs(mod - qs))) - peak_ref) / peak_ref,
         ]
     win = (float(tt[sel][0]), float(tt[sel][-1])) if sel.any() else (float("nan"), float("nan"))
-    return LoadErrors(out[0], out[1], out[2], out[3], win)
+    fx_rms = float(np.sqrt(np.mean((sim["fx"][sel] - fx_cfd) ** 2))) if sel.any() else float("nan")
+    return LoadErrors(out[0], out[1], out[2], out[3], win, fx_rms)
+
+
+def inviscid_sloshing_force_rms(result: Any, n_modes: int, t_min: float = START_WINDOW) -> float:
+    """RMS of the sloshing part of F_x (minus the quasi-static load) of undamped potential theory
+    under the CFD run's loading, on ``t >= t_min``, in the result's units: the slosh load at
+    stake, the scale :func:`calibrate` judges an overdamped model's F_x error by."""
+    sim = simulate_loads(result, None, 0.0, n_modes)
+    sel = sim["t"] >= t_min
+    d = sim["fx"][sel] - sim["fx_qs"][sel]
+    return float(np.sqrt(np.mean(d * d))) if d.size else float("nan")
 
 
 def _run_description(c: Any) -> dict[str, Any]:
@@ -680,6 +911,8 @@ def _run_description(c: Any) -> dict[str, Any]:
         "shape": c.section.shape,
         "rheology": c.rheology.model,
         "kinematic_viscosity_m2_s": float(c.rheology.viscosity / c.rheology.density),
+        "yield_stress_pa": float(c.rheology.yield_stress) if c.rheology.model != "newtonian" else 0.0,
+        "flow_index": float(c.rheology.flow_index) if c.rheology.model == "herschel_bulkley" else 1.0,
         "initial_velocity_m_s": float(c.initial_velocity),
     }
 
@@ -769,7 +1002,8 @@ def calibrate(
     f_theory = [md.omega(g, h) / (2.0 * math.pi) for md in theory]
     loading = "acceleration" if c.has_acceleration else "initial_velocity"
     source = _run_description(c)
-    base = {
+    source["modes_requested"] = n_modes
+    base: dict[str, Any] = {
         "width_m": w,
         "depth_m": float(result.depth),
         "fill_height_m": h,
@@ -783,16 +1017,39 @@ def calibrate(
         return CalibratedSloshModel(
             modes=(), reason="the hopper frame rotates (swaying hopper): no free decay to fit", **base
         )
+    criterion: dict[str, Any] = {}
+    base["criterion"] = criterion
+    amplitude, what = _theory_wave_amplitude(c, w, h, g)
+    if c.rheology.model != "newtonian" and c.rheology.yield_stress > 0.0 and amplitude > 0.0:
+        check = yield_check(c.rheology.yield_stress, rho, g, h, w, amplitude, what)
+        criterion.update(check.as_dict())
+        if check.holds:
+            return _rigid(base, f"moves with the hopper: {check.text()}; the CFD's regularized plug creeps instead")
+    t = np.asarray(result.t, dtype=float)
+    y = np.asarray(result.antisymmetric, dtype=float)
+    obs = amplitude * math.cos(math.pi / w * c.observation_offset)  # mode 1 at the observation sections
+    ratio = float(np.max(np.abs(y))) / obs if obs > 0.0 and y.size else float("nan")
+    criterion["amplitude_ratio"] = ratio
+    if ratio < RIGID_AMPLITUDE:
+        return _rigid(
+            base,
+            f"moves with the hopper: the CFD's antisymmetric elevation peaks at {1000 * float(np.max(np.abs(y))):.3g} mm, "
+            f"{100 * ratio:.2g} % of undamped potential theory's {1000 * obs:.3g} mm under {what} "
+            f"(< {100 * RIGID_AMPLITUDE:g} %)",
+        )
     t_c = loading_change_time(c)
     if t_min is None:
         t_min = t_c + START_WINDOW
     if not math.isfinite(t_min):
         return CalibratedSloshModel(modes=(), reason="the loading changes up to the end of the record", **base)
-    t = np.asarray(result.t, dtype=float)
-    fit, n_fit = _fit_dropping_modes(
-        t, _fit_records(result, t, signals), f_theory, [md.order for md in theory], t_min, t_max, min_periods
-    )
-    source["modes_requested"] = n_modes
+    recs = _fit_records(result, t, signals)
+    equilibria = _equilibria(result, signals)
+    win = (t >= t_min) & (t <= (t[-1] if t_max is None else t_max))
+    crossings = zero_crossings(y[win], equilibria[signals.index("elevation")] if "elevation" in signals else 0.0)
+    criterion["zero_crossings"] = crossings
+    if crossings == 0 and np.any(win):
+        return _overdamped(result, recs, equilibria, theory[0], f_theory[0], t, t_min, t_max, min_periods, base)
+    fit, n_fit = _fit_dropping_modes(t, recs, f_theory, [md.order for md in theory], t_min, t_max, min_periods)
     theory = theory[:n_fit]
     base.update(window_s=fit.window_s, residual_rms_rel=fit.residual_rms_rel, correlation_factor=fit.correlation_factor)
     if not fit.ok:
@@ -810,22 +1067,128 @@ def calibrate(
         )
         for e, md, ft in zip(fit.modes, theory, f_theory)
     )
+    base.update(
+        regime="oscillating",
+        regime_reason=f"the antisymmetric elevation crosses its equilibrium level {crossings} times in the fit window",
+    )
     return _judged_model(result, modes, base)
+
+
+def _rigid(base: dict[str, Any], why: str) -> CalibratedSloshModel:
+    """The result "moves with the hopper" (no slosh modes, acceptable) with the reason ``why``."""
+    return CalibratedSloshModel(modes=(), acceptable=True, regime="rigid", regime_reason=why, **base)
+
+
+def _theory_wave_amplitude(c: Any, width: float, fill_height: float, gravity: float) -> tuple[float, str]:
+    """Largest mode-1 wall elevation of undamped potential theory under the case's loading [m], and the loading in words."""
+    parts = []
+    if c.initial_velocity:
+        parts.append(f"the initial velocity {c.initial_velocity:g} m/s")
+    surface = c.surface_amplitude if c.surface_mode == 1 else 0.0
+    if surface:
+        parts.append(f"the initial mode-1 surface of {1000 * surface:g} mm")
+    table: list[tuple[float, float]] = []
+    if c.acceleration:
+        rows = np.asarray(c.acceleration, dtype=float).reshape(-1, 3)
+        table = [(float(r[0]), float(r[1])) for r in rows]
+        parts.append(f"the acceleration table (largest |a_x| {float(np.max(np.abs(rows[:, 1]))):.3g} m/s^2)")
+    amp = mode1_response_amplitude(
+        width, fill_height, gravity, initial_velocity=c.initial_velocity, surface_amplitude=surface, acceleration=table
+    )
+    return amp, " and ".join(parts) if parts else "no loading"
+
+
+def _equilibria(result: Any, signals: Sequence[str]) -> list[float]:
+    """The static equilibrium of each fitted record under the loading at the end of the run: the
+    tilted surface ``-a_x / g_eff`` at the observation sections, and ``F_x = -m a_x``."""
+    c = result.case
+    a = _hopper_acceleration(c, np.array([float(result.t[-1])]))[0]
+    g_eff = c.gravity + a[2]
+    half = 0.5 * c.section.width - c.observation_offset
+    out = []
+    for s in signals:
+        if s == "elevation":
+            out.append(float(a[0] / g_eff * half) if g_eff > 0 else 0.0)
+        else:
+            out.append(float(-c.rheology.density * float(result.volume[0]) * a[0]))
+    return out
+
+
+def _overdamped(
+    result: Any,
+    recs: list[np.ndarray],
+    equilibria: list[float],
+    mode: Any,
+    f_theory: float,
+    t: np.ndarray,
+    t_min: float,
+    t_max: float | None,
+    min_periods: float,
+    base: dict[str, Any],
+) -> CalibratedSloshModel:
+    """The calibration of a record without zero crossing: one mode with ``zeta >= 1``
+    (:func:`fit_overdamped_mode`), or "moves with the hopper" when it barely relaxes."""
+    fit = fit_overdamped_mode(
+        t, recs, f_theory, equilibria, order=mode.order, t_min=t_min, t_max=t_max, min_periods=min_periods
+    )
+    base.update(window_s=fit.window_s, residual_rms_rel=fit.residual_rms_rel, correlation_factor=fit.correlation_factor)
+    if not fit.ok:
+        return CalibratedSloshModel(modes=(), reason=f"no oscillation, and {fit.reason}", **base)
+    e = fit.modes[0]
+    span = fit.window_s[1] - fit.window_s[0]
+    relaxed = -math.expm1(-slow_decay_rate(f_theory, e.damping_ratio) * span)
+    base["criterion"]["relaxation"] = relaxed
+    no_cross = (
+        f"the antisymmetric elevation does not cross its equilibrium level in the fit window "
+        f"({fit.window_s[0]:.2f}-{fit.window_s[1]:.2f} s)"
+    )
+    if relaxed < RIGID_RELAXATION:
+        return _rigid(
+            base,
+            f"moves with the hopper: {no_cross} and relaxes by {100 * relaxed:.2g} % in it "
+            f"(< {100 * RIGID_RELAXATION:g} %; overdamped fit zeta = {e.damping_ratio:.4g})",
+        )
+    cal = CalibratedMode(
+        order=e.order,
+        frequency_hz=e.frequency_hz,
+        frequency_sigma_hz=e.frequency_sigma_hz,
+        damping_ratio=e.damping_ratio,
+        damping_ratio_sigma=e.damping_ratio_sigma,
+        mass_kg=float(mode.mass),
+        arm_m=float(mode.arm),
+        potential_theory_hz=float(f_theory),
+    )
+    base.update(
+        regime="overdamped",
+        regime_reason=(
+            f"{no_cross}: overdamped, zeta = {e.damping_ratio:.4g} +- {e.damping_ratio_sigma:.2g} fitted "
+            f"to the decay at the potential-theory frequency {f_theory:.4g} Hz"
+        ),
+    )
+    return _judged_model(result, (cal,), base)
 
 
 def _judged_model(result: Any, modes: tuple[CalibratedMode, ...], base: dict[str, Any]) -> CalibratedSloshModel:
     """The model of the fitted ``modes`` with its load errors against the CFD ``result``
     (:func:`load_errors`, negative damping ratios as 0), acceptable when the F_x RMS error
-    is within :data:`MAX_FX_RMS_REL`; ``base``: the other fields of the model."""
+    is within :data:`MAX_FX_RMS_REL` of the CFD's sloshing F_x -- or, for an overdamped
+    model, of the sloshing F_x of undamped potential theory under the same loading
+    (:func:`inviscid_sloshing_force_rms`: the CFD's own is then small, and relative to it a
+    small absolute error would count as large); ``base``: the other fields of the model."""
     err = load_errors(
         result, [m.frequency_hz for m in modes], [max(m.damping_ratio, 0.0) for m in modes], n_modes=len(modes)
     )
-    acceptable = math.isfinite(err.fx_rms_rel) and err.fx_rms_rel <= MAX_FX_RMS_REL
+    measure, what = err.fx_rms_rel, "RMS"
+    if base.get("regime") == "overdamped":
+        measure = err.fx_rms / inviscid_sloshing_force_rms(result, len(modes))
+        what = "RMS of the undamped sloshing force"
+        base["criterion"]["fx_rms_rel_undamped"] = measure
+    acceptable = math.isfinite(measure) and measure <= MAX_FX_RMS_REL
     reason = (
         None
         if acceptable
         else (
-            f"the calibrated model misses the CFD F_x by {100 * err.fx_rms_rel:.1f} % RMS "
+            f"the calibrated model misses the CFD F_x by {100 * measure:.1f} % {what} "
             f"(> {100 * MAX_FX_RMS_REL:.0f} %)"
         )
     )
