@@ -22,8 +22,8 @@ Masses and moment arms stay potential theory; the calibrated
 :class:`~spreadsim.slosh.equivalent.EquivalentSloshModel` is then run under the CFD's
 own loading and compared with the CFD's wall loads (:func:`load_errors`).
 
-Not every concrete sloshes. :func:`calibrate` sorts the run into one of three
-``regime``\ s, in this order:
+Not every concrete sloshes. :func:`calibrate` sorts the run into one of three regimes
+(``regime``), in this order:
 
 * ``"rigid"`` (the concrete moves with the hopper: no slosh modes) when its yield stress
   holds it against the hydrostatic shear of the largest wave the loading could raise,
@@ -421,7 +421,8 @@ def fit_overdamped_mode(
         y_s(tau) = c_s + A_s exp(-r1 tau) + B_s (exp(-r1 tau) - exp(-r2 tau)) / (r2 - r1),
         r_1,2 = w (zeta -+ sqrt(zeta^2 - 1)),
 
-    ``tau = t - t_min`` (the second term ``B_s tau exp(-w tau)`` at critical damping). ``zeta`` (bounds 1 and ``zeta_max``) and the amplitudes are fitted by
+    ``tau = t - t_min`` (the second term ``B_s tau exp(-w tau)`` at critical damping).
+    ``zeta`` (bounds 1 and ``zeta_max``) and the amplitudes are fitted by
     ``scipy.optimize.least_squares`` from the best ``zeta`` of a logarithmic scan, with each
     signal weighted by its residual RMS of a first pass; ``c_s`` is fixed at ``equilibria``
     (the end of a linear decay is the static equilibrium; free, a slow decay and the offset
@@ -1188,8 +1189,7 @@ def _judged_model(result: Any, modes: tuple[CalibratedMode, ...], base: dict[str
         None
         if acceptable
         else (
-            f"the calibrated model misses the CFD F_x by {100 * measure:.1f} % {what} "
-            f"(> {100 * MAX_FX_RMS_REL:.0f} %)"
+            f"the calibrated model misses the CFD F_x by {100 * measure:.1f} % {what} (> {100 * MAX_FX_RMS_REL:.0f} %)"
         )
     )
     return CalibratedSloshModel(

@@ -335,8 +335,15 @@ class EquivalentSloshModel:
         damping_ratio: float | Sequence[float] | None = None,
         n_modes: int | None = None,
         axes: str = "xy",
+        damping_ratio_y: float | Sequence[float] | None = None,
     ) -> EquivalentSloshModel:
-        """Build the model of a scenario's hopper (``slosh.rom_*`` keys unless given)."""
+        """Build the model of a scenario's hopper (``slosh.rom_*`` keys unless given).
+
+        ``damping_ratio`` (X modes, and the Y modes unless ``damping_ratio_y`` is given) is
+        ``slosh.rom_damping_ratio`` when None -- the value fitted to the paper concrete in
+        the paper hopper; :func:`spreadsim.slosh.selection.select_slosh_model` chooses the
+        damping for other concretes.
+        """
         geo = scenario.machine.hopper.geometry
         sl = scenario.slosh
         from .mesh import HopperSection
@@ -352,6 +359,7 @@ class EquivalentSloshModel:
             n_modes=n_modes if n_modes is not None else sl.rom_modes,
             damping_ratio=damping_ratio if damping_ratio is not None else sl.rom_damping_ratio,
             axes=axes,
+            damping_ratio_y=damping_ratio_y,
         )
 
     @classmethod
