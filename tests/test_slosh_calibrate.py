@@ -296,3 +296,144 @@ def test_damping_against_laminar_boundary_layer_theory(tmp_path_factory: pytest.
         print(f"mu = {mu:g} Pa s: wall part of zeta {walls[mu]:.4f}, boundary-layer theory {theory:.4f}")
         assert theory < walls[mu] < 1.6 * theory
     assert walls[20.0] / walls[5.0] == pytest.approx(2.0, rel=0.2)
+
+
+# --------------------------------------------------------------------------- regimes (synthetic records)
+def synthetic_run(zeta: float, *overrides: str, amplitude: float = 0.01, noise: float = 2e-5, t_end: float = 5.0):
+    """A SloshResult of the paper hopper's 2D section whose records are the equivalent model's
+    mode 1 (damping ratio ``zeta``) released from an initial mode-1 surface of ``amplitude``:
+    what a CFD of that concrete would show if the model held exactly, plus white noise."""
+    from spreadsim.slosh.result import SloshResult
+
+    s = load_scenario(None, ["slosh.cells_x=16", "slosh.cells_z=12", *overrides])
+    case = case_from_scenario(s).with_(initial_velocity=0.0, surface_amplitude=amplitude, t_end=t_end)
+    sec = case.section
+    xr, zr = case.reference_point
+    mdl = EquivalentSloshModel(
+        1.6, 1.0, 0.6, s.concrete.density, n_modes=1, damping_ratio=zeta, axes="x", reference_point=(xr, 0.5, zr)
+    )
+    mdl.init(0.0, (0.0, 0.0, 0.0))
+    md = mdl.modes[0]
+    mdl._x[0] = -amplitude / md.wall_gain  # surface a cos(pi x / W): the left wall high
+    dt = case.sample_interval
+    t = dt * np.arange(0, int(round(t_end / dt)) + 1)
+    x1, fx, my = [mdl.state[0][0]], [0.0], [mdl.outputs()["moment"][1]]
+    for tn in t[1:]:
+        mdl.step(float(tn), (0.0, 0.0, 0.0))
+        o = mdl.outputs()
+        x1.append(mdl.state[0][0])
+        fx.append(o["force"][0])
+        my.append(o["moment"][1])
+    rng = np.random.default_rng(7)
+    right = md.wall_gain * np.asarray(x1) * math.cos(math.pi / 1.6 * case.observation_offset)
+    right = right + noise * rng.standard_normal(t.size)
+    fx = np.asarray(fx) + 0.1 * rng.standard_normal(t.size)  # 0.1 N/m of pressure noise
+    m = s.concrete.density * sec.width * 0.6
+    zero = np.zeros(0)
+    return SloshResult(
+        case=case,
+        t=t,
+        eta={"left_obs": -right, "right_obs": right},
+        columns={},
+        t_fields=zero,
+        x_profile=zero,
+        eta_profile=np.zeros((0, 0)),
+        alpha_fields=np.zeros((0, 0, 0)),
+        t_forces=t,
+        force=np.column_stack([fx, np.full(t.size, -m * 9.80665)]),
+        moment=np.column_stack([np.zeros(t.size), np.asarray(my), np.zeros(t.size)]),
+        force_left=np.zeros((t.size, 2)),
+        force_right=np.zeros((t.size, 2)),
+        t_volume=t,
+        volume=np.full(t.size, sec.width * 0.6),
+        t_pressure=zero,
+        z_pressure=zero,
+        p_left=np.zeros((0, 0)),
+        p_right=np.zeros((0, 0)),
+        extra={"depth": 2.4},
+    )
+
+
+@pytest.mark.parametrize("zeta", [1.0, 3.0, 20.0])
+def test_a_record_without_zero_crossing_calibrates_as_an_overdamped_mode(zeta: float) -> None:
+    """Very viscous concrete: the surface creeps back without crossing its rest level. The
+    calibration fits zeta >= 1 to the decay (potential-theory frequency, which an overdamped
+    record does not show) instead of refusing, and the model reproduces the loads."""
+    cal = calibrate(synthetic_run(zeta))
+    assert cal.regime == "overdamped" and cal.acceptable, (cal.reason, cal.regime_reason)
+    assert cal.criterion["zero_crossings"] == 0
+    m1 = cal.modes[0]
+    assert m1.damping_ratio >= 1.0
+    assert m1.damping_ratio == pytest.approx(zeta, rel=0.02)
+    assert abs(m1.damping_ratio - zeta) < 4 * m1.damping_ratio_sigma + 1e-6 * zeta
+    assert m1.frequency_hz == pytest.approx(analysis.potential_frequency(1.6, 0.6))
+    # judged against the undamped sloshing force (the CFD's own is small: at zeta = 20 the
+    # 0.1 N/m noise is most of it)
+    assert cal.criterion["fx_rms_rel_undamped"] < 0.01
+    # the file keeps the regime; the equivalent model takes zeta >= 1 as it is
+    again = CalibratedSloshModel.from_dict(cal.to_dict())
+    assert again.regime == "overdamped" and again.criterion["zero_crossings"] == 0
+    mdl = EquivalentSloshModel.from_calibration(again, load_scenario(None), axes="x")
+    assert mdl.modes[0].damping_ratio == pytest.approx(m1.damping_ratio)
+
+
+def test_an_oscillating_record_stays_an_oscillating_calibration() -> None:
+    cal = calibrate(synthetic_run(0.05), n_modes=1)
+    assert cal.regime == "oscillating" and cal.acceptable, cal.reason
+    assert cal.criterion["zero_crossings"] >= 6  # 4.9 s of a 0.635 Hz mode: 6 crossings
+    assert cal.modes[0].damping_ratio == pytest.approx(0.05, rel=0.02)
+
+
+def test_concrete_that_does_not_relax_or_does_not_yield_moves_with_the_hopper() -> None:
+    # zeta = 5000: the surface relaxes by 0.5 % over the 4.9 s window -> rides with the hopper
+    cal = calibrate(synthetic_run(5000.0))
+    assert cal.rides_rigidly and cal.acceptable and not cal.calibrated
+    assert cal.criterion["relaxation"] < 0.05 and "relaxes by" in cal.regime_reason
+    # a Bingham concrete whose yield stress exceeds the hydrostatic shear of the wave,
+    # rho g h k1 A = 2400 * 9.81 * 0.6 * (pi / 1.6) * 0.01 m = 277 Pa: no flow, whatever the
+    # regularized CFD (its plug creeps at the viscosity cap) shows
+    shear = 2400 * 9.80665 * 0.6 * math.pi / 1.6 * 0.01
+    held = calibrate(
+        synthetic_run(0.05, "concrete.rheology='bingham'", "concrete.yield_stress=300", "concrete.viscosity_cap=0.5")
+    )
+    assert held.rides_rigidly and not held.modes, held.regime_reason
+    assert held.criterion["wave_shear_pa"] == pytest.approx(shear, rel=1e-3)
+    assert "does not yield" in held.regime_reason
+    flows = calibrate(
+        synthetic_run(0.05, "concrete.rheology='bingham'", "concrete.yield_stress=250", "concrete.viscosity_cap=0.5"),
+        n_modes=1,
+    )
+    assert flows.regime == "oscillating" and flows.criterion["yield_stress_holds"] is False
+    # a CFD concrete that barely moves (0.1 mm against potential theory's 10 mm): rides with the hopper
+    tiny = synthetic_run(0.05, amplitude=0.01)
+    tiny.eta["left_obs"] *= 0.01
+    tiny.eta["right_obs"] *= 0.01
+    cal = calibrate(tiny)
+    assert cal.rides_rigidly and cal.criterion["amplitude_ratio"] == pytest.approx(0.01, rel=0.05)
+    # the JSON file says so
+    back = CalibratedSloshModel.from_dict(cal.to_dict())
+    assert back.rides_rigidly and back.acceptable and back.regime_reason == cal.regime_reason
+    with pytest.raises(ValueError, match="not usable"):
+        EquivalentSloshModel.from_calibration(back, load_scenario(None))
+
+
+@pytest.mark.slow
+def test_very_viscous_concrete_calibrates_as_an_overdamped_mode(tmp_path_factory: pytest.TempPathFactory) -> None:
+    """1000 Pa s concrete (nu = 0.42 m^2/s), 1 cm mode-1 wave released in the paper hopper, no-slip
+    walls, 32 x 24: the surface creeps back without crossing the rest level (measured: zeta 1.76
+    +- 0.24, slow rate 1.2 1/s; the old calibration refused it, the damping ratio at its bound).
+    The creep is slower than that of the layer with free-slip end walls (Stokes flow, no-slip floor,
+    analysis.creep_relaxation_rate: 1.9 1/s): the no-slip end walls only add drag."""
+    from spreadsim.slosh.calibrate import slow_decay_rate
+
+    cal = calibrate(standing_wave_run(tmp_path_factory, "no_slip", 1000.0))
+    assert cal.regime == "overdamped" and cal.acceptable, (cal.reason, cal.regime_reason)
+    m1 = cal.modes[0]
+    assert m1.damping_ratio > 1.0
+    rate = slow_decay_rate(m1.frequency_hz, m1.damping_ratio)
+    creep = analysis.creep_relaxation_rate(1.6, 0.6, 1000.0 / 2400.0, bottom="no_slip")
+    print(
+        f"zeta {m1.damping_ratio:.3f} +- {m1.damping_ratio_sigma:.3f}, slow rate {rate:.3f} 1/s, creep {creep:.3f} 1/s"
+    )
+    assert 0.3 * creep < rate < creep
+    assert cal.criterion["fx_rms_rel_undamped"] < 0.10

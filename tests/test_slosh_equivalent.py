@@ -154,3 +154,59 @@ def test_example_equivalent_model_of_the_paper_move() -> None:
     estimate = 1000 * m1.wall_gain * 0.4 / w1**2 * 2 * abs(math.sin(w1 * 1.0 / 2))
     assert 0.95 * estimate < ideal < 1.2 * estimate
     assert servo == pytest.approx(ideal, rel=0.2)
+
+
+def _closed_form(t: np.ndarray, y0: float, v0: float, omega: float, zeta: float) -> tuple[np.ndarray, np.ndarray]:
+    """Free response of y'' + 2 zeta omega y' + omega^2 y = 0 at and above critical damping, textbook form:
+    critical y = (y0 + (v0 + omega y0) t) e^(-omega t); overdamped y = C1 e^(-r1 t) + C2 e^(-r2 t),
+    r_1,2 = omega (zeta -+ sqrt(zeta^2 - 1)), C1 + C2 = y0, -r1 C1 - r2 C2 = v0."""
+    if zeta == 1.0:
+        e = np.exp(-omega * t)
+        y = (y0 + (v0 + omega * y0) * t) * e
+        v = (v0 - omega * (v0 + omega * y0) * t) * e
+        return y, v
+    q = math.sqrt(zeta * zeta - 1.0)
+    r1, r2 = omega * (zeta - q), omega * (zeta + q)
+    c1, c2 = (v0 + r2 * y0) / (r2 - r1), -(v0 + r1 * y0) / (r2 - r1)
+    return c1 * np.exp(-r1 * t) + c2 * np.exp(-r2 * t), -r1 * c1 * np.exp(-r1 * t) - r2 * c2 * np.exp(-r2 * t)
+
+
+@pytest.mark.parametrize("zeta", [1.0, 1.0 + 1e-9, 1.5, 30.0])
+def test_critically_damped_and_overdamped_modes_follow_the_closed_form_response(zeta: float) -> None:
+    """Very viscous concrete: the slosh mass creeps back without oscillating. The exact step must
+    give the textbook response at zeta = 1 and above, for any macro-step, under a held
+    acceleration (about the static deflection -a / omega^2)."""
+    a, u0 = 0.6, -0.4
+    for dt in (0.01, 0.37):
+        mdl = EquivalentSloshModel(W, D, H, RHO, G, n_modes=1, damping_ratio=zeta, axes="x")
+        mdl.init(0.0, (a, 0.0, 0.0), initial_velocity=(u0, 0.0))
+        w = mdl.modes[0].omega(G, H)
+        t = dt * np.arange(1, int(6.0 / dt) + 1)
+        x, v = [], []
+        for tn in t:
+            mdl.step(float(tn), (a, 0.0, 0.0))
+            x.append(mdl.state[0][0])
+            v.append(mdl.state[1][0])
+        xp = -a / w**2
+        y_ref, v_ref = _closed_form(t, -xp, u0, w, zeta)
+        np.testing.assert_allclose(np.asarray(x) - xp, y_ref, rtol=1e-7, atol=1e-10)
+        np.testing.assert_allclose(v, v_ref, rtol=1e-7, atol=1e-10)
+        # at and above critical damping the mass never overshoots the static deflection
+        # once it moves towards it (one extremum at most: no oscillation)
+        d = np.asarray(x) - xp
+        assert np.count_nonzero(np.diff(np.sign(d[np.abs(d) > 1e-12]))) <= 1
+
+
+def test_a_strongly_overdamped_mode_neither_overflows_nor_loses_its_slow_creep() -> None:
+    """zeta = 1e4 over a 50 s step: e^(zeta omega dt) is far beyond floating point, the slow
+    rate r1 = omega / (zeta + sqrt(zeta^2 - 1)) ~ omega / (2 zeta) must survive."""
+    zeta = 1.0e4
+    mdl = EquivalentSloshModel(W, D, H, RHO, G, n_modes=1, damping_ratio=zeta, axes="x")
+    mdl.init(0.0, (0.0, 0.0, 0.0))
+    mdl._x[0] = 0.01  # a displaced slosh mass, released
+    mdl.step(50.0, (0.0, 0.0, 0.0))
+    w = mdl.modes[0].omega(G, H)
+    y_ref, _ = _closed_form(np.array([50.0]), 0.01, 0.0, w, zeta)
+    assert np.all(np.isfinite(mdl.state[0])) and np.all(np.isfinite(mdl.outputs()["force"]))
+    assert mdl.state[0][0] == pytest.approx(float(y_ref[0]), rel=1e-9)
+    assert mdl.state[0][0] == pytest.approx(0.01 * math.exp(-w / (2 * zeta) * 50.0), rel=1e-6)
