@@ -330,10 +330,14 @@ def _summary(
     l_static = scenario.machine.hopper.length
     energy = ds["kinetic_energy"].values + ds["potential_energy"].values
     mach = scenario.machine
+    # the energy is conserved only without dissipation and without work from outside: free
+    # drives and no hopper force history (a driven run, e.g. the random-response check of the
+    # vibration stage, gains or loses the work of its force)
     conservative = (
         mach.damping.x == 0 and mach.damping.y == 0 and mach.damping.l == 0
         and (model != "flex7" or mach.beams.damping_ratio == 0)
         and scenario.drive.x.mode == "free" and scenario.drive.y.mode == "free"
+        and not np.any(inputs.loads[:, 1:])
     )  # fmt: skip
     kinetic_scale = max(float(ds["kinetic_energy"].values.max()), 1e-300)
     summary: dict[str, Any] = {
@@ -356,7 +360,7 @@ def _summary(
         "final_y_m": float(ds["y"].values[-1]),
         "energy_change_J": float(energy[-1] - energy[0]),
         "energy_drift_rel": _energy_drift(energy, kinetic_scale) if conservative else None,
-        "energy_drift_note": "max|E(t)-E(0)| / max T(t); only for undamped, undriven runs",
+        "energy_drift_note": "max|E(t)-E(0)| / max T(t); only for undamped, undriven runs (free drives, no hopper force)",
         "solver": {
             "method": "Dormand-Prince 5(4), PI step control, dense output (numba)",
             "status": "success",

@@ -401,11 +401,40 @@ def _input_matrices(model: Any, settings: Any, s: Scenario, n: int) -> tuple[np.
 
 
 #: outputs of the linear multibody model
-OUTPUTS = ("hopper_x", "hopper_y", "hopper_z", "hopper_ax", "hopper_ay", "hopper_az", "trolley_x")
+OUTPUTS = ("hopper_x", "hopper_y", "hopper_z", "hopper_ax", "hopper_ay", "hopper_az", "trolley_x", "theta_x", "theta_y")
+
+
+def _suspension_point(model: Any, delta: float = 1e-7) -> tuple[np.ndarray, np.ndarray]:
+    """World position (3,) of the trolley's suspension point at the current (equilibrium)
+    state and its Jacobian (3 x n) in the full ODE2 coordinates: central differences of the
+    marker's position in the trolley node's coordinates, which alone carry it (its offset
+    below the trolley centroid turns with the trolley's roll and pitch)."""
+    import exudyn as exu
+
+    mbs = model.mbs
+    cfg = exu.ConfigurationType.Current
+    q0 = np.array(mbs.systemData.GetODE2Coordinates(configuration=cfg), dtype=float)
+
+    def position(q: np.ndarray) -> np.ndarray:
+        mbs.systemData.SetODE2Coordinates(q.tolist(), configuration=cfg)
+        return np.array(mbs.GetMarkerOutput(model.suspension_marker, exu.OutputVariableType.Position, cfg), dtype=float)
+
+    p0 = position(q0)
+    S = np.zeros((3, len(q0)))
+    for i in mbs.systemData.GetNodeLTGODE2(model.trolley_node):
+        step = np.zeros_like(q0)
+        step[i] = delta
+        S[:, i] = (position(q0 + step) - position(q0 - step)) / (2.0 * delta)
+    mbs.systemData.SetODE2Coordinates(q0.tolist(), configuration=cfg)
+    return p0, S
 
 
 def _output_matrices(model: Any, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``Cd``, ``Ca`` of :data:`OUTPUTS` in the independent coordinates."""
+    """``Cd``, ``Ca`` of :data:`OUTPUTS` in the independent coordinates; the sway angles are the
+    hanger's tilt ``(hopper − suspension point)/L`` along X and Y (L the hanger's length at the
+    equilibrium), as rigid5's and flex7's ``theta_x``, ``theta_y`` to first order."""
+    import exudyn as exu
+
     mbs = model.mbs
     n = T.shape[0]
     hop = np.array(mbs.systemData.GetNodeLTGODE2(model.hopper_node))
@@ -413,8 +442,11 @@ def _output_matrices(model: Any, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     Y = np.zeros((4, n))
     Y[np.arange(3), hop] = 1.0
     Y[3, tro[0]] = 1.0
-    Cd = np.vstack([Y[:3], np.zeros((3, n)), Y[3:]]) @ T
-    Ca = np.vstack([np.zeros((3, n)), Y[:3], np.zeros((1, n))]) @ T
+    p_s, S = _suspension_point(model)
+    p_h = np.array(mbs.GetNodeOutput(model.hopper_node, exu.OutputVariableType.Position), dtype=float)
+    tilt = (Y[:2] - S[:2]) / float(np.linalg.norm(p_h - p_s))
+    Cd = np.vstack([Y[:3], np.zeros((3, n)), Y[3:], tilt]) @ T
+    Ca = np.vstack([np.zeros((3, n)), Y[:3], np.zeros((3, n))]) @ T
     return Cd, Ca
 
 
@@ -425,6 +457,7 @@ def _linear_units(names: list[str], units: list[str], ind: np.ndarray) -> dict[s
     unit_map.update({f"hopper_{c}": "m" for c in "xyz"})
     unit_map.update({f"hopper_a{c}": "m/s^2" for c in "xyz"})
     unit_map["trolley_x"] = "m"
+    unit_map.update({"theta_x": "rad", "theta_y": "rad"})
     return unit_map
 
 
@@ -505,7 +538,9 @@ def linearize_multibody(
         ``r_left``, ``r_right`` (rail-top profile under the trolley's wheel lines [m]) and
         ``ground_z`` (vertical motion of the frame rails under the cart wheels [m]), the
         last three with their rate terms ``Bv``; outputs ``hopper_x/y/z`` [m], ``hopper_ax/ay/az`` [m/s²], ``trolley_x``
-        [m]; and the map ``T`` back to the full coordinates for mode-shape files.
+        [m] and the hanger's sway angles ``theta_x``, ``theta_y`` [rad] (the hopper's tilt, which couples the slosh
+        modes of :func:`~spreadsim.vibration.slosh.with_slosh`); and the map ``T`` back to the full coordinates for
+        mode-shape files.
 
     Examples
     --------

@@ -73,6 +73,21 @@ class SloshMode:
         k = self.wavenumber
         return self.frequency_scale * math.sqrt(max(gravity, 0.0) * k * math.tanh(k * fill_height))
 
+    def mass_height(self, fill_height: float) -> float:
+        """Height of ``m_n`` above the floor in a tilting tank [m]: ``h − (2/k_n) tanh(k_n h/2)``.
+
+        Equal to :attr:`arm` ``− g/ω_n²`` (potential theory): :attr:`arm` includes the floor
+        pressure and with it the hydrostatic moment ``m_n g x_n`` of the displaced surface,
+        which a model of the mass on the tilted floor carries as the potential
+        ``m_n g θ x_n``; with this height, the mass's moment on the tank under translation is
+        ``−m_n H_n x_n''`` as above (``Σ_n m_n g/ω_n² = m W²/(12 h)`` is the rigid arm's
+        ``W²/(12 h)``), and the linear potential flow of a pitching tank gives the same
+        coupling, ``x_n'' + ω_n² x_n = −(a_p + g θ)`` with ``a_p`` the acceleration of the
+        tank's point at this height.
+        """
+        k = self.wavenumber
+        return fill_height - 2.0 * math.tanh(0.5 * k * fill_height) / k
+
 
 def slosh_modes(
     length: float,
