@@ -31,6 +31,22 @@ def test_energy_conserved_without_damping_and_drive(model):
     assert float(np.ptp(res.dataset["kinetic_energy"].values)) > 1e3  # energy does slosh between T and V
 
 
+def test_a_run_driven_by_a_hopper_force_is_not_held_to_energy_conservation():
+    """Undamped, free drives, but a hopper force history: the force does work
+    (W = F_x x_h at the end of a constant push from rest), so E(t) changes by that work and
+    no energy balance of an undriven run is asked of it; without the force it is."""
+    base = (*CONSERVATIVE, "simulation.t_end=2.0", "simulation.rtol=1e-10", "simulation.atol=1e-12")
+    driven = simulate(
+        "rigid5", scenario_with(*base, "excitation.hopper_force_table=[[0.0, 500.0, 0.0, 0.0], [2.0, 500.0, 0.0, 0.0]]")
+    )
+    assert driven.summary["energy_drift_rel"] is None
+    ds = driven.dataset
+    energy = ds["kinetic_energy"].values + ds["potential_energy"].values
+    work = 500.0 * (ds["hopper_x"].values[-1] - ds["hopper_x"].values[0])
+    assert energy[-1] - energy[0] == pytest.approx(work, rel=1e-6)
+    assert simulate("rigid5", scenario_with(*base, "initial.theta_x=0.01")).summary["energy_drift_rel"] < 1e-6
+
+
 @pytest.mark.parametrize("model", ["rigid5", "flex7"])
 def test_sway_frequency_free_trolley(model):
     sc = scenario_with(

@@ -30,6 +30,23 @@ def test_linear_psd_agrees_with_welch_of_the_simulated_response():
     assert check["variance_ratio_linear_to_signal"] == pytest.approx(1.0, abs=0.08)
 
 
+def test_undamped_free_trolley_vibration_run_completes_at_the_pendulum_frequency():
+    """rigid5, no damping, drives free: the random-response check is driven by its hopper
+    force, so it is no undriven run whose energy must be conserved; it runs, and the X sway
+    of the point-mass hopper on the free trolley is sqrt(g (M + m) / (M l)) / 2 pi."""
+    sc = scenario_with(
+        "machine.damping.x=0.0", "machine.damping.y=0.0", "machine.damping.l=0.0",
+        "vibration.drive_condition='free'", "vibration.campbell_positions=0", "vibration.fill_levels=[]",
+    )  # fmt: skip
+    res = vibration_results("rigid5", sc, fast=True)
+    assert res.summary["random_response_check"]["performed"]
+    g, M, m, l = sc.environment.gravity, sc.machine.trolley.mass, sc.machine.hopper.mass, sc.machine.hopper.length
+    expected = math.sqrt(g * (M + m) / (M * l)) / (2 * math.pi)
+    normal = res.normal
+    (sway,) = [f for f, lab in zip(normal.frequencies_hz, normal.labels) if lab == "sway X"]
+    assert sway == pytest.approx(expected, rel=1e-6)
+
+
 def test_frequency_maps_follow_beam_stiffness_and_fill():
     sc = scenario_with(
         "vibration.random_duration=0.0", "vibration.campbell_positions=9", "vibration.fill_levels=[0.0, 0.5, 1.0]"

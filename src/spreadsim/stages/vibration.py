@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import importlib.util
+import json
 import logging
 import math
 import time
@@ -203,7 +204,7 @@ def _linear_models(
 ) -> Callable[..., SecondOrderSystem]:
     """``lin(trolley_position=None, parameters=None, fill=1.0)``: the linear model of ``model``
     (:func:`_linearizer`) with the ``vibration.slosh_modes`` slosh modes of the hopper
-    filled to ``fill`` (calibrated on the slosh stage's run when ``inputs`` has it)."""
+    filled to ``fill`` > 0 (calibrated on the slosh stage's run when ``inputs`` has it)."""
     vib = scenario.vibration
     rigid_concrete = _linearizer(model, scenario, record, fast, inputs, folder)
     calibration = _calibration(inputs) if vib.slosh_modes else None
@@ -214,8 +215,7 @@ def _linear_models(
         system = rigid_concrete(trolley_position=trolley_position, parameters=parameters)
         if vib.slosh_modes == 0:
             return system
-        # an empty hopper keeps a film (1 % of the fill): the map's modes stay the same set
-        return with_slosh(system, _with_fill(scenario, max(fill, 0.01)), vib.slosh_modes, calibration=calibration)
+        return with_slosh(system, _with_fill(scenario, fill), vib.slosh_modes, calibration=calibration)
 
     return lin
 
@@ -270,6 +270,8 @@ def _analysed(
     try:
         results = analyse(system, vib, random_response=respond, label=model)
     except UnstableOperatingPoint as exc:
+        if vib.slosh_modes and "slosh_" in str(exc):
+            raise ScenarioError("vibration.slosh_modes", f"{model}: {exc}; {FREE_SURFACE_REASON}") from None
         raise ScenarioError("vibration.drive_condition", f"{model} at x = {x0:g} m: {exc}; {_UNSTABLE_HINT}") from None
     if vib.slosh_modes:
         results.summary["random_response_check"]["reason"] = (
@@ -340,11 +342,7 @@ def _frequency_maps(
             ) from None
     if vib.fill_levels:
         _log.info("%s: frequencies vs fill level", model)
-        fills = sorted(vib.fill_levels)
-        masses = {f: hopper_mass_at_fill(scenario, f) for f in fills}
-        results.maps["fill"] = frequency_map(
-            lambda f: lin(trolley_position=x0, parameters={"m": masses[f]}, fill=f), fills, "fill", "1", reference, 1.0
-        )
+        _fill_map(results, scenario, lin, reference, x0)
     for name, m in results.maps.items():
         f = m["natural_frequency"].values
         results.summary[f"{name}_map_range_hz"] = {
@@ -352,6 +350,57 @@ def _frequency_maps(
             for j, label in enumerate(m["mode_label"].values[0])
         }
         results.summary.update(map_tracks(m, name, results.summary["analysis_band_hz"]))
+
+
+#: why the fill map with slosh modes leaves out the empty hopper
+EMPTY_HOPPER_REASON = (
+    "empty hopper: no concrete to slosh (the slosh coordinates would have no mass), so it is not on the map of "
+    "the model with vibration.slosh_modes > 0"
+)
+
+#: why it leaves out a fill at which the hanging hopper is unstable
+FREE_SURFACE_REASON = (
+    "the hanging hopper is statically unstable at this fill: the free surface's heeling moment (the slosh modes' "
+    "m_n g^2/omega_n^2, over all modes rho g B W^3/12, as in a ship's free-surface effect) exceeds the pendulum's "
+    "gravity stiffness m g L of the lighter hopper"
+)
+
+
+def _fill_map(
+    results: VibrationResults,
+    scenario: Scenario,
+    lin: Callable[..., SecondOrderSystem],
+    reference: tuple[np.ndarray, np.ndarray, tuple[str, ...]],
+    x0: float,
+) -> None:
+    """The map of the natural frequencies over ``vibration.fill_levels`` into ``results.maps["fill"]``.
+
+    With slosh modes, the fills at which the model has no slosh coordinates (the empty
+    hopper) or is statically unstable (:data:`FREE_SURFACE_REASON`) are left out, each
+    with its reason in the summary's ``fill_map_left_out``; every point of the map then
+    has the same coordinates, so its modes can be followed from fill to fill.
+    """
+    vib = scenario.vibration
+    fills = sorted(vib.fill_levels)
+    left_out: list[dict[str, Any]] = []
+    if vib.slosh_modes:
+        left_out = [{"fill": f, "reason": EMPTY_HOPPER_REASON} for f in fills if f <= 0.0]
+        fills = [f for f in fills if f > 0.0]
+    masses = {f: hopper_mass_at_fill(scenario, f) for f in fills}
+    try:
+        if fills:
+            results.maps["fill"] = frequency_map(
+                lambda f: lin(trolley_position=x0, parameters={"m": masses[f]}, fill=f),
+                fills, "fill", "1", reference, 1.0, skip_unstable=bool(vib.slosh_modes),
+            )  # fmt: skip
+            unstable = json.loads(results.maps["fill"].attrs["left_out"])
+            left_out += [{"fill": e["fill"], "reason": f"{FREE_SURFACE_REASON} ({e['reason']})"} for e in unstable]
+    except UnstableOperatingPoint as exc:  # at every fill (else frequency_map leaves the unstable ones out)
+        if not vib.slosh_modes:
+            raise
+        left_out += [{"fill": f, "reason": f"{FREE_SURFACE_REASON} ({exc})"} for f in fills]
+    if vib.slosh_modes:
+        results.summary["fill_map_left_out"] = sorted(left_out, key=lambda e: e["fill"])
 
 
 def vibration_results(

@@ -15,7 +15,7 @@ import numpy as np
 import scipy.optimize
 import xarray as xr
 
-from spreadsim.linear.modes import normal_modes
+from spreadsim.linear.modes import UnstableOperatingPoint, normal_modes
 from spreadsim.linear.system import SecondOrderSystem
 
 from .tracking import mac_matrix, track_modes
@@ -30,6 +30,7 @@ def frequency_map(
     units: str,
     reference: tuple[np.ndarray, np.ndarray, Sequence[str]] | None = None,
     reference_at: float | None = None,
+    skip_unstable: bool = False,
 ) -> xr.Dataset:
     """Undamped frequencies of ``linearize_at(v)`` for every ``v`` in ``values``.
 
@@ -45,17 +46,40 @@ def frequency_map(
     matrix and names) each track is named ``{name}_track_name(normal_mode)`` after the
     reference mode it matches (MAC, optimal assignment) at the point nearest to
     ``reference_at``, with that MAC in ``{name}_track_name_mac``.
+
+    ``skip_unstable``: a point whose linear model is unstable
+    (:class:`~spreadsim.linear.modes.UnstableOperatingPoint`) is left out of the map, and
+    listed with the reason in the attribute ``left_out`` (JSON: ``[{name: v, "reason": ...}]``);
+    otherwise the error propagates. Raises ``UnstableOperatingPoint`` when no point is left,
+    ``ValueError`` when two points have different coordinates.
     """
-    systems, points = [], []
+    systems, points, kept, left_out = [], [], [], []
+    last: UnstableOperatingPoint | None = None
     for v in values:
         system = linearize_at(float(v))
         if systems and system.coordinates != systems[0].coordinates:
+            differ = sorted(set(system.coordinates) ^ set(systems[0].coordinates))
             raise ValueError(
-                f"frequency_map: the linear model at {name} = {v:g} has other coordinates than at {values[0]:g}; "
+                f"frequency_map: the linear model at {name} = {v:g} has other coordinates than at {kept[0]:g} "
+                f"({', '.join(differ) or 'same names, another order'}); "
                 "modes in different coordinates cannot be tracked"
             )
+        try:
+            modes = normal_modes(system)
+        except UnstableOperatingPoint as exc:
+            if not skip_unstable:
+                raise
+            left_out.append({name: float(v), "reason": str(exc)})
+            last = exc
+            continue
         systems.append(system)
-        points.append(normal_modes(system))
+        points.append(modes)
+        kept.append(float(v))
+    if not kept:
+        if last is None:
+            raise ValueError(f"frequency_map: no {name} values")
+        raise UnstableOperatingPoint(f"unstable at every {name} of the map: {last}", last.omega_squared)
+    values = kept
     tracks = track_modes([m.shapes for m in points], [s.M for s in systems], [m.frequencies_hz for m in points])
     freqs = tracks.frequencies
     labels = [[m.labels[i] for i in tracks.order[p]] for p, m in enumerate(points)]
@@ -74,6 +98,7 @@ def frequency_map(
         tracks.mac,
         {"units": "1", "long_name": f"MAC of each tracked mode with the previous {name}"},
     )
+    ds.attrs["left_out"] = json.dumps(left_out)
     ds.attrs["events"] = json.dumps(
         [{"kind": e.kind, "point": e.point, "tracks": [e.tracks[0] + 1, e.tracks[1] + 1]} for e in tracks.events]
     )
