@@ -296,7 +296,8 @@ def with_slosh(
     ValueError
         If the system has no hopper position or sway-angle output.
     ScenarioError
-        If the sloshing mass exceeds the hopper mass (``machine.hopper.mass``).
+        If the sloshing mass exceeds the hopper mass, or the mass matrix with the
+        oscillators is not positive definite (``machine.hopper.mass``).
     """
     if n_modes == 0:
         return system
