@@ -27,17 +27,54 @@ A check record (a JSON object) has the keys
 ``explanation``
     Optional: why our number differs from the paper's (the report links it from the row).
 ``group``
-    What the reference is: ``paper``, ``analytic``, ``conservation``, ``reduction``, ``mesh``, ``cross-check``.
+    What the reference is: ``paper``, ``analytic``, ``conservation``, ``reduction``, ``mesh``, ``cross-check``,
+    ``sanity`` (a bound no valid result crosses: bounded response, drive limits, deflection).
+
+The generic parts of the checks every dynamic run passes are here too (the model-specific
+energy terms live with the models, :mod:`spreadsim.analytic.energy` and
+:mod:`spreadsim.multibody.energy`): :class:`EnergyBalance` (stored energies, work supplied,
+energy dissipated, each over time) and :func:`energy_balance_check`; :func:`cumulative_work`
+(trapezoid rule with one-sided values at jumps); the bounded-response checks
+:func:`bounded_response_checks` (built of :func:`envelope_amplitudes`, :func:`upper_bound_check`
+and :func:`saturation_share`).
+A bound check's value is a non-negative number (an angle, a share, a deflection, an
+envelope ratio) compared with 0 and an absolute tolerance equal to the bound, so that the
+symmetric verdict ``|value - 0| <= bound`` is the one-sided ``value <= bound``.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
 from functools import reduce
 from typing import Any
 
-__all__ = ["VERDICTS", "CHECK_KEYS", "check", "verdict_counts", "fast_changes", "scenario_value", "finite_number"]
+import numpy as np
+
+__all__ = [
+    "VERDICTS",
+    "CHECK_KEYS",
+    "check",
+    "verdict_counts",
+    "fast_changes",
+    "scenario_value",
+    "finite_number",
+    "cumulative_work",
+    "EnergyBalance",
+    "energy_balance_check",
+    "envelope_amplitudes",
+    "upper_bound_check",
+    "saturation_share",
+    "SWAY_LIMIT_RAD",
+    "GROWTH_RATIO_LIMIT",
+    "GROWTH_FLOOR_FRACTION",
+    "DEFLECTION_GROWTH_FLOOR_FRACTION",
+    "growth_floors",
+    "SATURATION_SHARE_LIMIT",
+    "DEFLECTION_SPAN_FRACTION",
+    "bounded_response_checks",
+]
 
 #: The verdicts a check can have.
 VERDICTS: tuple[str, ...] = ("pass", "fail", "info")
@@ -166,3 +203,368 @@ def fast_changes(pairs: Mapping[str, Sequence[Any]]) -> dict[str, list[Any]]:
         if full != used:
             out[key] = [full, used]
     return out
+
+
+# --------------------------------------------------------------------------- checks of a dynamic run
+
+
+def cumulative_work(t: np.ndarray, power: np.ndarray, power_before: np.ndarray | None = None) -> np.ndarray:
+    """Work [J] done from ``t[0]`` to every ``t[k]`` by a power history [W]: the trapezoid rule.
+
+    Parameters
+    ----------
+    t
+        Sample times [s], increasing.
+    power
+        Power at each sample [W]; at a jump of the power (a step of a drive's command),
+        its value just after ``t[k]``.
+    power_before
+        The power just before each sample (None: the power is continuous, ``power``).
+        Each interval ``[t[k], t[k+1]]`` is integrated from ``power[k]`` to
+        ``power_before[k+1]``, so a jump on a sample costs nothing.
+
+    Returns
+    -------
+    numpy.ndarray
+        The cumulative work, 0 at ``t[0]``.
+    """
+    t = np.asarray(t, dtype=float)
+    after = np.asarray(power, dtype=float)
+    before = after if power_before is None else np.asarray(power_before, dtype=float)
+    out = np.zeros_like(t)
+    if t.size > 1:
+        out[1:] = np.cumsum(0.5 * np.diff(t) * (after[:-1] + before[1:]))
+    return out
+
+
+@dataclass(frozen=True)
+class EnergyBalance:
+    """The energy account of one run over time: what is stored, supplied and dissipated.
+
+    ``change of stored energy = work supplied - energy dissipated`` at every time; the
+    :meth:`residual` is what is left of it.
+
+    Attributes
+    ----------
+    t : sample times [s]
+    stored : energy stored in the system at each time, by part [J] (kinetic, gravity, springs);
+        only changes count, so each may carry any constant
+    supplied : work done on the system since ``t[0]`` by each source [J] (drives, external loads)
+    dissipated : energy dissipated since ``t[0]`` by each damper [J] (positive for a passive damper)
+    floor : smallest scale [J] of the relative residual (a run in which nothing moves)
+    """
+
+    t: np.ndarray
+    stored: Mapping[str, np.ndarray]
+    supplied: Mapping[str, np.ndarray] = field(default_factory=dict)
+    dissipated: Mapping[str, np.ndarray] = field(default_factory=dict)
+    floor: float = 1e-12
+
+    def residual(self) -> np.ndarray:
+        """``sum(stored - stored[0]) - sum(supplied) + sum(dissipated)`` at each time [J]."""
+        r = np.zeros_like(np.asarray(self.t, dtype=float))
+        for e in self.stored.values():
+            r = r + (np.asarray(e) - e[0])
+        for w in self.supplied.values():
+            r = r - np.asarray(w)
+        for w in self.dissipated.values():
+            r = r + np.asarray(w)
+        return r
+
+    def scale(self) -> float:
+        """The largest term [J]: the largest change of any stored part, work or dissipation over the run."""
+        terms = [np.asarray(e) - e[0] for e in self.stored.values()]
+        terms += [np.asarray(w) for w in (*self.supplied.values(), *self.dissipated.values())]
+        peaks = [float(np.max(np.abs(a))) for a in terms if np.size(a)]
+        return max([self.floor, *peaks])
+
+    def relative_residual(self) -> float:
+        """Largest ``|residual|`` over the run divided by :meth:`scale` (NaN/inf if a term is not finite)."""
+        r = self.residual()
+        return float(np.max(np.abs(r)) / self.scale()) if r.size else 0.0
+
+    def summary(self) -> dict[str, Any]:
+        """The account for ``summary.json``: each term at the end of the run [J], the scale,
+        the largest residual and when it occurred."""
+        r = self.residual()
+        i = int(np.argmax(np.abs(r))) if r.size else 0
+        return {
+            "stored_change_J": {k: float(v[-1] - v[0]) for k, v in self.stored.items()},
+            "supplied_J": {k: float(v[-1]) for k, v in self.supplied.items()},
+            "dissipated_J": {k: float(v[-1]) for k, v in self.dissipated.items()},
+            "scale_J": self.scale(),
+            "max_residual_J": float(abs(r[i])) if r.size else 0.0,
+            "max_residual_time_s": float(self.t[i]) if r.size else 0.0,
+            "relative_residual": self.relative_residual(),
+            "samples": int(np.size(self.t)),
+        }
+
+
+def energy_balance_check(
+    label: str, balance: EnergyBalance, tolerance: float, reference_source: str, note: str
+) -> dict[str, Any]:
+    """The check record of an :class:`EnergyBalance`: its :meth:`~EnergyBalance.relative_residual`
+    against 0 within ``tolerance`` (group ``conservation``).
+
+    A run without supplied work or dissipation is checked as plain conservation of its
+    energy, any other as the balance ``change of energy = work - dissipation``.
+
+    Parameters
+    ----------
+    label
+        The run (e.g. the model name), first words of the quantity.
+    balance
+        The run's energy account.
+    tolerance
+        Largest relative residual that passes.
+    reference_source
+        The law compared with.
+    note
+        Why the tolerance (the residual of valid runs, what limits it).
+    """
+    conservative = not balance.supplied and not balance.dissipated
+    what = (
+        "energy conservation: largest |E(t) - E(0)| over the run relative to the largest change of an energy part"
+        if conservative
+        else "energy balance: largest |change of stored energy - work of drives and loads + dissipated energy| over "
+        "the run relative to the largest of these terms"
+    )
+    value = balance.relative_residual()
+    return _bound_record("conservation", f"{label}: {what}", value, tolerance, reference_source, "", note)
+
+
+def envelope_amplitudes(t: np.ndarray, y: np.ndarray, start: float, window: float) -> tuple[float, float] | None:
+    """Half the peak-to-peak of ``y`` in the first and the last ``window`` [s] from ``start`` on.
+
+    Returns
+    -------
+    tuple or None
+        ``(right after start, at the end)``, or None when the run ends less than two
+        windows after ``start`` (no two separate windows to compare).
+    """
+    t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    if t.size == 0 or t[-1] - start < 2.0 * window:
+        return None
+    first = (t >= start) & (t <= start + window)
+    last = t >= t[-1] - window
+    if first.sum() < 2 or last.sum() < 2:
+        return None
+    return 0.5 * float(np.ptp(y[first])), 0.5 * float(np.ptp(y[last]))
+
+
+def upper_bound_check(
+    quantity: str, value: Any, bound: float, reference_source: str, unit: str = "", note: str = ""
+) -> dict[str, Any]:
+    """A non-negative ``value`` that must not exceed ``bound`` (group ``sanity``).
+
+    Recorded as a check against 0 with the absolute tolerance ``bound``; a value that is
+    not a finite number (a run that diverged) fails; None (not available) is ``info``.
+    """
+    return _bound_record("sanity", quantity, value, bound, reference_source, unit, note)
+
+
+def _bound_record(
+    group: str, quantity: str, value: Any, bound: float, reference_source: str, unit: str, note: str
+) -> dict[str, Any]:
+    """:func:`check` of a non-negative ``value`` against 0 within ``bound``; a value given but
+    not finite (NaN, inf) fails with its value left out (JSON has no such numbers)."""
+    record = check(group, quantity, value, 0.0, reference_source, unit, bound, absolute=True, note=note)
+    if value is not None and finite_number(value) is None:
+        record["verdict"] = "fail"
+        record["note"] = (note + "; " if note else "") + f"the value is not a finite number ({value!r})"
+    return record
+
+
+def saturation_share(
+    t: np.ndarray, command: np.ndarray, limit: float, start: float, end: float, rel: float = 1e-9
+) -> float | None:
+    """Share of the samples in ``[start, end]`` at which ``|command|`` is at its ``limit``.
+
+    Parameters
+    ----------
+    t, command
+        Sample times [s] and the drive's force or torque.
+    limit
+        The saturation limit (same unit); a sample counts from ``(1 - rel) * limit`` on.
+    start, end
+        The move [s].
+
+    Returns
+    -------
+    float or None
+        The share in [0, 1]; None when no sample lies in the move.
+    """
+    t, command = np.asarray(t, dtype=float), np.asarray(command, dtype=float)
+    inside = (t >= start) & (t <= end)
+    if not inside.any():
+        return None
+    with np.errstate(invalid="ignore"):
+        at_limit = ~(np.abs(command[inside]) < (1.0 - rel) * limit)  # a non-finite command counts as saturated
+    return float(at_limit.mean())
+
+
+#: Largest angle of the hanger from the vertical [rad] of a result (45°).
+SWAY_LIMIT_RAD = math.pi / 4
+
+#: Largest ratio of an oscillation's envelope at the end of a run to right after the move [-].
+GROWTH_RATIO_LIMIT = 1.25
+
+#: A sway envelope below this share of the sway's whole swing never counts as growth [-].
+GROWTH_FLOOR_FRACTION = 0.05
+
+#: A deflection's oscillation below this share of its largest value never counts as growth [-]
+#: (the beams' bounce rides on the static deflection, and exchanges energy with the sway).
+DEFLECTION_GROWTH_FLOOR_FRACTION = 0.25
+
+#: Largest share of a move that a drive may spend at its force or torque limit [-].
+SATURATION_SHARE_LIMIT = 0.1
+
+#: Largest beam or trolley deflection as a fraction of the span [-].
+DEFLECTION_SPAN_FRACTION = 0.01
+
+
+def growth_floors(
+    sways: Mapping[str, np.ndarray], deflections: Mapping[str, np.ndarray] | None = None
+) -> dict[str, tuple[np.ndarray, float]]:
+    """The ``oscillations`` of :func:`bounded_response_checks` with their floors.
+
+    A sway's floor is :data:`GROWTH_FLOOR_FRACTION` of half its peak-to-peak over the run
+    (a sway that stays negligible after the move never counts); a deflection's is
+    :data:`DEFLECTION_GROWTH_FLOOR_FRACTION` of its largest magnitude (its bounce about the
+    static deflection grows only when it becomes a sizable part of it).
+    """
+    out: dict[str, tuple[np.ndarray, float]] = {}
+    with np.errstate(invalid="ignore"):
+        for name, y in sways.items():
+            y = np.asarray(y, dtype=float)
+            out[name] = (y, GROWTH_FLOOR_FRACTION * 0.5 * float(np.ptp(y)) if y.size else 0.0)
+        for name, y in (deflections or {}).items():
+            y = np.asarray(y, dtype=float)
+            out[name] = (y, DEFLECTION_GROWTH_FLOOR_FRACTION * float(np.max(np.abs(y))) if y.size else 0.0)
+    return out
+
+
+def bounded_response_checks(
+    label: str,
+    t: np.ndarray,
+    move_end: float,
+    window: float,
+    oscillations: Mapping[str, tuple[np.ndarray, float]],
+    hanger_angle: np.ndarray,
+    deflection: float | None,
+    span: float,
+    saturation: Mapping[str, float | None],
+) -> list[dict[str, Any]]:
+    """The bounded-response checks of one run of a gantry with a hanging load (group ``sanity``).
+
+    * the oscillations do not grow after the move: the largest ratio over ``oscillations``
+      of the envelope at the end to right after the move (:func:`envelope_amplitudes`),
+      the one right after at least the series' floor, within :data:`GROWTH_RATIO_LIMIT`;
+    * the hanger stays within :data:`SWAY_LIMIT_RAD` of the vertical;
+    * no drive spends more than :data:`SATURATION_SHARE_LIMIT` of its move at its limit;
+    * the largest deflection stays within :data:`DEFLECTION_SPAN_FRACTION` of the span.
+
+    Parameters
+    ----------
+    label
+        The run (model name), first words of every quantity.
+    t
+        Sample times [s].
+    move_end
+        End of the last move [s]: the envelopes are compared from here on.
+    window
+        Length of the two envelope windows [s] (a sway period: each holds a full swing).
+    oscillations
+        Name -> (series whose envelope must not grow, its floor: an envelope below it never
+        counts as growth), e.g. from :func:`growth_floors`.
+    hanger_angle
+        Angle of the hanger from the vertical at each sample [rad].
+    deflection
+        Largest beam or trolley deflection of the run [m]; None: the model has none.
+    span
+        Beam span [m].
+    saturation
+        Drive name -> share of its move at its limit (:func:`saturation_share`; None: no
+        sample in the move).
+    """
+    t = np.asarray(t, dtype=float)
+    ratios: list[tuple[float, str, tuple[float, float]]] = []
+    for name, (y, floor) in oscillations.items():
+        amps = envelope_amplitudes(t, y, move_end, window)
+        if amps is None:
+            continue
+        floor = floor if math.isfinite(floor) and floor > 0.0 else 1e-300
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ratios.append((amps[1] / max(amps[0], floor), name, amps))
+    growth_note = (
+        f"{GROWTH_RATIO_LIMIT:g}: after its move a machine without loads only loses energy (the drives hold their "
+        f"set points), so an envelope grows by no more than the energy its modes exchange allows; windows of one "
+        f"sway period ({window:.3g} s); an envelope below {GROWTH_FLOOR_FRACTION:.0%} of a sway's whole swing, or "
+        f"below {DEFLECTION_GROWTH_FLOOR_FRACTION:.0%} of a deflection's largest value, never counts"
+    )
+    quantity = f"{label}: envelope after the move, end of the run / right after the move ({', '.join(oscillations)})"
+    source = "passivity: no energy enters after the move"
+    if not ratios:
+        growth = check(
+            "sanity",
+            quantity,
+            None,
+            0.0,
+            source,
+            "",
+            GROWTH_RATIO_LIMIT,
+            absolute=True,
+            note=growth_note + f"; not evaluated: the run ends less than two windows of {window:.3g} s after the "
+            f"move (t = {move_end:.3g} s)",
+        )
+    else:
+        ratio, name, (a0, a1) = max(ratios, key=lambda r: r[0] if math.isfinite(r[0]) else math.inf)
+        growth = _bound_record(
+            "sanity",
+            quantity,
+            ratio,
+            GROWTH_RATIO_LIMIT,
+            source,
+            "",
+            growth_note + f"; largest: {name}, half peak-to-peak {a0:.3g} right after, {a1:.3g} at the end",
+        )
+    angle = np.asarray(hanger_angle, dtype=float)
+    records = [
+        growth,
+        upper_bound_check(
+            f"{label}: largest angle of the hanger from the vertical",
+            float(np.max(angle)) if angle.size and np.all(np.isfinite(angle)) else float("nan"),
+            SWAY_LIMIT_RAD,
+            "the hanger's working range",
+            "rad",
+            "45°: a hopper hung below its suspension point swings a few degrees in service; at 45° its upper edge "
+            "has risen to the suspension level for a hopper as wide as twice its depth below the suspension, "
+            "so the run no longer describes a swing but a collision with the trolley",
+        ),
+    ]
+    for name, share in saturation.items():
+        records.append(
+            upper_bound_check(
+                f"{label}: share of the {name} move at the drive's limit",
+                share,
+                SATURATION_SHARE_LIMIT,
+                "the drive's rated force or torque (drive.*.force_limit)",
+                "",
+                f"{SATURATION_SHARE_LIMIT:.0%}: a drive held at its limit does not follow the planned move, so the run "
+                "is not the move asked for; a short saturation at a corner of the profile is allowed",
+            )
+        )
+    if deflection is not None:
+        records.append(
+            upper_bound_check(
+                f"{label}: largest beam or trolley deflection",
+                deflection,
+                DEFLECTION_SPAN_FRACTION * span,
+                f"span / {1 / DEFLECTION_SPAN_FRACTION:.0f}",
+                "m",
+                f"span / {1 / DEFLECTION_SPAN_FRACTION:.0f} ({DEFLECTION_SPAN_FRACTION * span:.3g} m): six times the "
+                "serviceability limit span / 600 of EN 1993-6 for crane runway beams, far beyond any beam that "
+                "carries the machine; a larger deflection means a beam without stiffness, not a result",
+            )
+        )
+    return records

@@ -25,7 +25,9 @@ from spreadsim.results import csv_column, provenance, write_csv, write_netcdf, w
 from spreadsim.scenario import Drive, Scenario
 from spreadsim.symbolic.models import MODELS, build_model, parameter_values
 
+from .checks import run_checks
 from .drive import feed_masses, loop_gains
+from .energy import energy_grid, lagrange_energy_balance
 from .shaping import drive_shapers
 
 __all__ = [
@@ -237,7 +239,9 @@ class SimulationResults:
     dataset : xarray.Dataset over time ``t`` [s] with every state, rate, drive force,
         energy and hopper position, each with a ``units`` attribute.
     summary : key scalars (peak sway, residual sway, peak z, energy drift, solver
-        statistics, provenance); written as ``summary.json``.
+        statistics, provenance), the run's energy account (``energy_balance``) and its
+        checks (``checks``: energy balance and bounded response, :mod:`spreadsim.analytic.checks`);
+        written as ``summary.json``.
     """
 
     model: str
@@ -334,6 +338,7 @@ def _summary(
         mach.damping.x == 0 and mach.damping.y == 0 and mach.damping.l == 0
         and (model != "flex7" or mach.beams.damping_ratio == 0)
         and scenario.drive.x.mode == "free" and scenario.drive.y.mode == "free"
+        and inputs.loads.shape[0] == 0
     )  # fmt: skip
     kinetic_scale = max(float(ds["kinetic_energy"].values.max()), 1e-300)
     summary: dict[str, Any] = {
@@ -356,7 +361,7 @@ def _summary(
         "final_y_m": float(ds["y"].values[-1]),
         "energy_change_J": float(energy[-1] - energy[0]),
         "energy_drift_rel": _energy_drift(energy, kinetic_scale) if conservative else None,
-        "energy_drift_note": "max|E(t)-E(0)| / max T(t); only for undamped, undriven runs",
+        "energy_drift_note": "max|E(t)-E(0)| / max T(t); only for undamped, undriven runs without hopper loads",
         "solver": {
             "method": "Dormand-Prince 5(4), PI step control, dense output (numba)",
             "status": "success",
@@ -396,14 +401,17 @@ def simulate(model: str, scenario: Scenario) -> SimulationResults:
     inputs = numeric_inputs(model, scenario)
     kernel = compiled_model(model)
     n_state = inputs.state0.shape[0]
-    s_out = np.zeros((inputs.t_out.shape[0], n_state))
+    # the dense output on a finer grid for the energy balance; the output samples are the same
+    t_fine, output_index = energy_grid(inputs.t_out, np.concatenate([inputs.breaks, inputs.loads[:, 0]]))
+    s_fine = np.zeros((t_fine.shape[0], n_state))
     stats = np.zeros(5)
     start = time.perf_counter()
     status = kernel.integrate(
-        inputs.state0, 0.0, inputs.t_out, inputs.params, inputs.drive, inputs.tables, inputs.loads,
-        inputs.limits, inputs.breaks, inputs.rtol, inputs.atol, inputs.max_steps, s_out, stats,
+        inputs.state0, 0.0, t_fine, inputs.params, inputs.drive, inputs.tables, inputs.loads,
+        inputs.limits, inputs.breaks, inputs.rtol, inputs.atol, inputs.max_steps, s_fine, stats,
     )  # fmt: skip
     wall = time.perf_counter() - start
+    s_out = np.ascontiguousarray(s_fine[output_index])
     if status != 0:
         where = ""
         if status == 2:
@@ -438,6 +446,15 @@ def simulate(model: str, scenario: Scenario) -> SimulationResults:
         )  # a new series without them: write_netcdf refuses it
     ds.attrs.update(model=model, scenario_name=scenario.name, title=f"spreadsim {model} simulation")
     summary = _summary(model, scenario, inputs, ds, stats, wall)
+    balance = lagrange_energy_balance(model, scenario, inputs, t_fine, s_fine)
+    summary["energy_balance"] = balance.summary()
+    shapers = drive_shapers(scenario)
+    moves = {
+        axis: (d.start_time, d.start_time + move_duration(d, shapers[axis]))
+        for axis, d in (("x", scenario.drive.x), ("y", scenario.drive.y))
+        if d.mode == "velocity" and d.distance != 0.0
+    }
+    summary["checks"] = run_checks(model, scenario, ds, balance, inputs.move_end, moves)
     ds.attrs["scenario_hash"] = summary["provenance"]["scenario_hash"]
     ds.attrs["spreadsim_version"] = summary["provenance"]["spreadsim_version"]
     return SimulationResults(model=model, dataset=ds, summary=summary)

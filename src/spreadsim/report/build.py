@@ -121,6 +121,7 @@ CHECK_GROUPS: dict[str, str] = {
     "reduction": "model reduction against the full model",
     "mesh": "mesh geometry",
     "cross-check": "two computations of the same quantity",
+    "sanity": "bounds no valid result crosses (bounded response, drive limits, deflection)",
 }
 
 

@@ -68,7 +68,8 @@ def run_simulation(
 ) -> dict[str, Any]:
     """Simulate ``model`` and write its results (and, with ``plots``, its figures) into
     ``folder``; returns the summary (``fast``: a looser tolerance, rtol >= :data:`FAST_RTOL`,
-    recorded in ``fast_changes``) with its ``checks`` (:func:`simulation_checks`)."""
+    recorded in ``fast_changes``) with its ``checks``: the run's own (energy balance, bounded response) and
+    :func:`simulation_checks`."""
     t0 = time.perf_counter()
     changes: dict[str, list[Any]] = {}
     if fast:
@@ -76,7 +77,7 @@ def run_simulation(
         changes = fast_changes({"simulation.rtol": (rtol, max(rtol, FAST_RTOL))})
         scenario = with_values(scenario, {"simulation.rtol": max(rtol, FAST_RTOL)})
     results = simulate(model, scenario)
-    results.summary["checks"] = simulation_checks(model, scenario, results)
+    results.summary["checks"] = [*results.summary.get("checks", []), *simulation_checks(model, scenario, results)]
     if fast:
         results.summary["fast_changes"] = changes
     solver = results.summary.get("solver") or {}
