@@ -3,9 +3,14 @@ self-describing NetCDF (CF-1.10) and CSV files (a unit in every column name).
 
 A stage writes everything into a temporary sibling folder, which is renamed onto the
 requested output folder only when complete, so an interrupted run never leaves a folder
-that looks finished. An output folder is replaced only when it is a finished result of
-the same command; a folder holding anything else is refused (or, with ``force``, written
-into with its other files kept), so ``-o`` never deletes a user's files. ``summary.json`` always carries a ``provenance`` block.
+that looks finished. Its ``.complete`` marker names the command and records the SHA-256
+of every file of the result, so a later reader can tell whether a file was changed,
+truncated or removed since (:func:`result_changes`). An output folder is replaced only
+when it is a finished result of the same command, and then only the files that result
+wrote; a folder of other files is refused (or, with ``force``, written into beside its
+other files, never over one of them); another command's result is refused also with
+``force``. So ``-o`` never deletes or overwrites a file it did not write.
+``summary.json`` always carries a ``provenance`` block.
 """
 
 from __future__ import annotations
@@ -20,13 +25,14 @@ import platform
 import shlex
 import shutil
 import tempfile
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from . import __version__, interrupts
+from .dependencies import file_digest
 from .errors import SpreadsimError, UsageError
 from .scenario import Scenario, scenario_hash
 
@@ -35,7 +41,10 @@ __all__ = [
     "check_output_folder",
     "folder_lock",
     "marker_command",
+    "write_marker",
     "is_complete",
+    "recorded_files",
+    "result_changes",
     "provenance",
     "write_summary",
     "read_summary",
@@ -52,6 +61,10 @@ __all__ = [
 ]
 
 COMPLETE_MARKER = ".complete"
+
+#: The file every result folder holds: a result written with ``force`` into a folder of
+#: other files is refused before any work when one of them has this name.
+RESULT_SUMMARY = "summary.json"
 
 
 @contextlib.contextmanager
@@ -110,17 +123,135 @@ def marker_command(path: str | Path) -> str | None:
     return str(data.get("command", "")) if isinstance(data, dict) else ""
 
 
-def check_output_folder(path: str | Path, command: str, force: bool = False) -> Path:
-    """Refuse an output folder that a result of ``command`` may not replace.
+def write_marker(folder: str | Path, command: str, **extra: Any) -> Path:
+    """Write the ``.complete`` marker naming ``command`` into ``folder`` with ``extra``
+    entries (a folder that the command keeps writing into, like ``spreadsim run``'s, gets
+    one that records no files)."""
+    marker = {
+        "command": command,
+        "spreadsim": __version__,
+        "finished_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        **extra,
+    }
+    path = Path(folder) / COMPLETE_MARKER
+    path.write_text(json.dumps(marker) + "\n", encoding="utf-8")
+    return path
+
+
+def _result_files(folder: Path) -> list[str]:
+    """Every file under ``folder`` but its marker, as a POSIX path relative to it."""
+    return sorted(
+        rel for p in folder.rglob("*") if p.is_file() and (rel := p.relative_to(folder).as_posix()) != COMPLETE_MARKER
+    )
+
+
+def recorded_files(path: str | Path) -> dict[str, dict[str, Any]] | None:
+    """The files the finished result in ``path`` wrote, as its marker records them:
+    relative path -> ``{"sha256": hex digest, "size": bytes}``.
+
+    Returns
+    -------
+    dict or None
+        ``None`` when ``path`` holds no finished result or its marker records no files
+        (a result of an older spreadsim, or a folder marker like ``spreadsim run``'s).
+    """
+    data = _marker(Path(path)) if (Path(path) / COMPLETE_MARKER).is_file() else None
+    files = data.get("files") if isinstance(data, dict) else None
+    if not isinstance(files, dict):
+        return None
+    return {str(k): v for k, v in files.items() if isinstance(v, dict) and isinstance(v.get("sha256"), str)}
+
+
+def result_changes(path: str | Path, names: Iterable[str] | None = None) -> list[str] | None:
+    """What happened to the files of the finished result in ``path`` since it was written.
+
+    Every file its marker records (:func:`recorded_files`) is hashed again and compared.
+
+    Parameters
+    ----------
+    path
+        The result folder.
+    names
+        Check only these files (relative paths); default every recorded file.
+
+    Returns
+    -------
+    list of str or None
+        One line per file that is missing, unreadable or changed (e.g. ``"summary.json
+        changed since it was written (its SHA-256 differs)"``); empty: all as written.
+        ``None`` when the result records no file hashes.
+    """
+    folder = Path(path)
+    recorded = recorded_files(folder)
+    if recorded is None:
+        return None
+    wanted = None if names is None else set(names)
+    problems = []
+    for rel, record in sorted(recorded.items()):
+        if wanted is not None and rel not in wanted:
+            continue
+        file = folder / rel
+        try:
+            size = file.stat().st_size
+            digest = file_digest(file)
+        except FileNotFoundError:
+            problems.append(f"{rel} is missing")
+            continue
+        except IsADirectoryError:
+            problems.append(f"{rel} is a folder now")
+            continue
+        except OSError as exc:
+            problems.append(f"{rel} cannot be read ({exc.strerror or type(exc).__name__})")
+            continue
+        if digest == record["sha256"]:
+            continue
+        written = record.get("size")
+        if isinstance(written, int) and size != written:
+            problems.append(f"{rel} changed since it was written ({size} bytes, written with {written})")
+        else:
+            problems.append(f"{rel} changed since it was written (its SHA-256 differs)")
+    return problems
+
+
+def _file_list(names: Sequence[str], limit: int = 4) -> str:
+    """``a, b and c`` (at most ``limit`` names, then how many more)."""
+    shown = list(names[:limit]) + ([f"{len(names) - limit} more"] if len(names) > limit else [])
+    return shown[0] if len(shown) == 1 else f"{', '.join(shown[:-1])} and {shown[-1]}"
+
+
+def check_output_folder(
+    path: str | Path, command: str, force: bool = False, writes: Sequence[str] = (RESULT_SUMMARY,)
+) -> Path:
+    """Refuse an output folder that a result of ``command`` may not be written into.
 
     Accepted: a new folder, an empty one, or a finished spreadsim result of the same
-    command (its ``.complete`` marker says so). Anything else holds somebody's files:
-    refused unless ``force``, which writes the result files into it and keeps the rest.
+    command (its ``.complete`` marker says so), whose files the new result replaces.
+    A folder holding files of no spreadsim result is refused unless ``force``, which
+    writes the result beside them; even then it is refused when one of them has a name
+    in ``writes`` (a file every result of the command writes), because the result would
+    overwrite it. A folder holding another command's result is refused, ``force`` or not.
+
+    Parameters
+    ----------
+    path
+        The ``-o`` folder.
+    command
+        The command whose result goes into it (as its marker will name it).
+    force
+        Accept a folder of other files (``--force``).
+    writes
+        Files the result certainly writes, refused in a folder of other files.
+
+    Returns
+    -------
+    Path
+        The folder, resolved.
 
     Raises
     ------
     UsageError
-        A file, a folder of other files without ``force``, or an unwritable place.
+        A file, a folder holding files it may not take, or an unwritable place; one line
+        saying what is in the folder and what to do.
     """
     target = Path(path).expanduser().resolve()
     if target.exists() and not target.is_dir():
@@ -130,15 +261,29 @@ def check_output_folder(path: str | Path, command: str, force: bool = False) -> 
     while not probe.exists():
         probe = probe.parent
     if not os.access(probe, os.W_OK | os.X_OK):
-        raise UsageError(f"-o {path}: {probe} is not writable")
-    if target.is_dir() and any(target.iterdir()) and not force:
-        made_by = marker_command(target)
-        if made_by is None or made_by not in ("", command):
-            what = "no spreadsim result" if made_by is None else f"a spreadsim {made_by} result"
-            raise UsageError(
-                f"-o {path}: {target} holds files and is {what}; choose a new or empty folder, "
-                f"or add --force to write the {command} result into it (other files are kept)"
-            )
+        raise UsageError(f"-o {path}: {target} cannot be written: {probe} is not writable")
+    if not target.is_dir() or not any(target.iterdir()):
+        return target
+    made_by = marker_command(target)
+    what = "a run" if command == "run" else f"the {command} result"
+    if made_by not in (None, "", command):
+        raise UsageError(
+            f"-o {path}: {target} holds a spreadsim {made_by} result, which {what} would overwrite"
+            + ("" if command == "run" else " (refused also with --force)")
+            + f"; choose a new or empty folder, or delete that {made_by} result first"
+        )
+    if made_by is None and not force:
+        raise UsageError(
+            f"-o {path}: {target} holds files and is no spreadsim result; choose a new or empty folder, "
+            f"or add --force to write the {command} result into it (other files are kept)"
+        )
+    theirs = [name for name in writes if (target / name).exists()] if made_by is None else []
+    if theirs:
+        raise UsageError(
+            f"-o {path}: {target} holds {_file_list(theirs)}, which no spreadsim {command} result wrote and "
+            f"{what} would overwrite, --force or not; move {'it' if len(theirs) == 1 else 'them'} away "
+            "or choose a new or empty folder"
+        )
     return target
 
 
@@ -155,12 +300,16 @@ def atomic_output_dir(path: str | Path, command: str = "", force: bool = False, 
     """Yield a fresh temporary folder whose content becomes ``path`` once the block succeeds.
 
     ``path`` is checked first (:func:`check_output_folder`): a new or empty folder, or a
-    finished result of the same ``command``, whose files are replaced; with ``force`` any
-    folder. Files in ``path`` that no spreadsim result wrote are always kept. On an exception (or a kill) the temporary folder
-    is removed (a later writer removes one left by a kill) and ``path`` is untouched. A
-    ``.complete`` marker naming ``command`` is written last, so readers can tell a
-    finished result folder from anything else. ``lock``: hold :func:`folder_lock`
-    meanwhile (the chain holds its own lock instead).
+    finished result of the same ``command``, whose files are replaced; with ``force`` a
+    folder of other files too. No file in ``path`` that this command's results did not
+    write is deleted or overwritten: should the finished result have a file of the same
+    name as one of them, nothing in ``path`` changes, the result goes into a new sibling
+    folder and :class:`UsageError` says where. On an exception (or a kill) the temporary
+    folder is removed (a later writer removes one left by a kill) and ``path`` is
+    untouched. A ``.complete`` marker naming ``command`` and recording the SHA-256 and
+    size of every file is written last, so readers can tell a finished result folder
+    from anything else and a changed file from the one written (:func:`result_changes`).
+    ``lock``: hold :func:`folder_lock` meanwhile (the chain holds its own lock instead).
     """
     target = check_output_folder(path, command, force)
     with folder_lock(target) if lock else contextlib.nullcontext(target):
@@ -172,43 +321,127 @@ def atomic_output_dir(path: str | Path, command: str = "", force: bool = False, 
             yield tmp
             interrupts.check()  # an interrupt swallowed on the way keeps the result from being made final
             check_results_finite(tmp)
-            marker = {
-                "command": command,
-                "spreadsim": __version__,
-                "finished_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-                "entries": sorted(p.name for p in tmp.iterdir()),
+            files = {
+                rel: {"sha256": file_digest(tmp / rel), "size": (tmp / rel).stat().st_size}
+                for rel in _result_files(tmp)
             }
-            (tmp / COMPLETE_MARKER).write_text(json.dumps(marker) + "\n", encoding="utf-8")
-            _install(tmp, target)
+            entries = sorted(p.name for p in tmp.iterdir())
+            write_marker(tmp, command, entries=entries, files=files, dirs=_result_dirs(tmp))
+            _install(tmp, target, command)
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
             raise
 
 
-def _install(tmp: Path, target: Path) -> None:
+def _result_dirs(folder: Path) -> list[str]:
+    """Every folder under ``folder``, as a POSIX path relative to it."""
+    return sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_dir() and not p.is_symlink())
+
+
+def _owned(target: Path, command: str) -> tuple[set[str], set[str]]:
+    """The files and the folders in ``target`` that the result of ``command`` there before
+    wrote (none if another command's: :func:`check_output_folder` refuses those)."""
+    previous = _marker(target) if (target / COMPLETE_MARKER).is_file() else None
+    if not isinstance(previous, dict) or str(previous.get("command", "")) not in ("", command):
+        return set(), set()
+    files, dirs = previous.get("files"), previous.get("dirs")
+    if isinstance(files, dict):
+        return {str(rel) for rel in files}, {str(rel) for rel in dirs} if isinstance(dirs, list) else set()
+    owned: set[str] = set()  # an older spreadsim's marker lists only its top-level entries
+    folders: set[str] = set()
+    for name in previous.get("entries", []):
+        entry = target / str(name)
+        if entry.parent != target or not (entry.exists() or entry.is_symlink()):
+            continue
+        if entry.is_dir() and not entry.is_symlink():
+            folders.add(str(name))
+            for p in entry.rglob("*"):
+                rel = p.relative_to(target).as_posix()
+                (folders if p.is_dir() and not p.is_symlink() else owned).add(rel)
+        else:
+            owned.add(str(name))
+    return owned, folders
+
+
+def _blocked(target: Path, rel: str, owned: set[str]) -> bool:
+    """Whether installing file ``rel`` in ``target`` would overwrite or delete a file no
+    earlier result of the command wrote (one of ``owned``)."""
+    parts = rel.split("/")
+    for k in range(1, len(parts)):  # a file of the user where the result has a folder
+        above = target.joinpath(*parts[:k])
+        if (above.is_symlink() or above.is_file()) and "/".join(parts[:k]) not in owned:
+            return True
+        if not above.exists():
+            return False
+    dest = target / rel
+    if dest.is_dir() and not dest.is_symlink():  # a folder where the result has a file
+        return any(
+            p.relative_to(target).as_posix() not in owned for p in dest.rglob("*") if p.is_symlink() or not p.is_dir()
+        )
+    return (dest.exists() or dest.is_symlink()) and rel not in owned
+
+
+def _free_sibling(target: Path, command: str) -> Path:
+    """A sibling folder of ``target`` that does not exist yet, named after it and ``command``."""
+    base = f"{target.name}-{command or 'result'}"
+    candidate, n = target.parent / base, 1
+    while candidate.exists() or candidate.is_symlink():
+        n += 1
+        candidate = target.parent / f"{base}-{n}"
+    return candidate
+
+
+def _install(tmp: Path, target: Path, command: str) -> None:
     """Move the finished ``tmp`` onto ``target``.
 
-    A new target is the renamed ``tmp``. Into an existing folder the entries are moved
-    one by one, after removing those that the result there before had written (its
-    marker lists them), so files a user put beside a result stay; the marker goes last.
+    A new target is the renamed ``tmp``. Into an existing folder the files are moved one
+    by one, after removing those that the result of ``command`` there before had written
+    (its marker lists them) and the folders of it left empty, so files a user put beside
+    a result, or into its folders, stay; the marker goes last. Should the result have a
+    file or folder where ``target`` holds a file that no such result wrote, nothing in
+    ``target`` changes: the result becomes a new sibling folder and :class:`UsageError`
+    says so.
     """
     if not target.exists():
         os.replace(tmp, target)
         return
-    previous = _marker(target)
+    owned, folders = _owned(target, command)
+    new, new_dirs = _result_files(tmp), _result_dirs(tmp)
+    blocked = [rel for rel in new if _blocked(target, rel, owned)] + [
+        rel for rel in new_dirs if _blocked(target, rel, owned) and not (target / rel).is_dir()
+    ]
+    if blocked:
+        kept = _free_sibling(target, command)
+        os.rename(tmp, kept)
+        whose = f"spreadsim {command} result" if command else "spreadsim result"
+        raise UsageError(
+            f"-o {target}: {target} holds {_file_list(blocked)}, which no {whose} wrote and the result would "
+            f"overwrite; they are kept and the finished result is in {kept} instead; move them away or choose "
+            "a new or empty folder"
+        )
     (target / COMPLETE_MARKER).unlink(missing_ok=True)
-    for name in previous.get("entries", []) if isinstance(previous, dict) else []:
-        old = target / str(name)
-        if old.parent == target and old.exists():
-            shutil.rmtree(old) if old.is_dir() and not old.is_symlink() else old.unlink()
-    for entry in sorted(tmp.iterdir(), key=lambda p: p.name == COMPLETE_MARKER):
-        dest = target / entry.name
-        if dest.is_dir() and not dest.is_symlink():
-            if not entry.is_dir():
-                raise UsageError(f"{dest} is a folder; the result has a file of that name")
-            shutil.rmtree(dest)
-        os.replace(entry, dest)
-    tmp.rmdir()
+    for rel in sorted(owned):
+        old = target / rel
+        if old.is_symlink() or old.is_file():
+            old.unlink()
+    for rel in sorted(folders, key=lambda r: -r.count("/")):  # the old result's folders it left empty
+        old = target / rel
+        if old.is_dir() and not old.is_symlink() and not any(old.iterdir()):
+            old.rmdir()
+    for rel in new_dirs:  # folders of the result, empty ones too
+        dest = target / rel
+        if dest.is_symlink() or dest.is_file():  # a file of the old result
+            dest.unlink()
+        dest.mkdir(parents=True, exist_ok=True)
+    for rel in [*new, COMPLETE_MARKER]:
+        dest = target / rel
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        if dest.is_dir() and not dest.is_symlink():  # holds no file (checked above): empty folders only
+            for sub in sorted(dest.rglob("*"), key=lambda p: -len(p.parts)):
+                sub.rmdir()
+            dest.rmdir()
+        os.replace(tmp / rel, dest)
+    shutil.rmtree(tmp)
 
 
 def _marker(folder: Path) -> Any:

@@ -12,7 +12,11 @@ A stage's key hashes
 The reads are recorded during the stage's run and stored beside its result
 (``.stage.json``); a later run recomputes the key from the *current* values of those
 reads. Same values, same reads: a deterministic stage given the values it read does
-the same thing, so a result is reused exactly when it would be computed again.
+the same thing, so a result is reused exactly when it would be computed again, and
+when its files are still the ones it wrote: the ``.complete`` marker of the result
+records the SHA-256 of every file (:func:`spreadsim.results.result_changes`), and a
+file changed, truncated, removed or unreadable since makes the stage run again
+(:func:`cache_state` says which file).
 """
 
 from __future__ import annotations
@@ -21,18 +25,29 @@ import ast
 import functools
 import hashlib
 import json
-from collections.abc import Sequence
+from collections.abc import MutableMapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from spreadsim import __version__, dependencies
 from spreadsim.artifacts import StageInputs
-from spreadsim.results import is_complete
+from spreadsim.results import is_complete, result_changes
 from spreadsim.scenario import Scenario, dotted_value
 
 from .registry import Stage
 
-__all__ = ["STAGE_META", "import_closure", "code_fingerprint", "stage_key", "stored_meta", "is_current", "versions"]
+__all__ = [
+    "STAGE_META",
+    "CacheState",
+    "import_closure",
+    "code_fingerprint",
+    "stage_key",
+    "stored_meta",
+    "cache_state",
+    "is_current",
+    "versions",
+]
 
 #: Per-stage metadata file inside a completed stage folder (cache key, reads, timing).
 STAGE_META = ".stage.json"
@@ -165,18 +180,116 @@ def stored_meta(folder: Path) -> dict[str, Any] | None:
     return data if isinstance(data, dict) and {"key", "reads", "files", "consumed"} <= set(data) else None
 
 
+@dataclass(frozen=True)
+class CacheState:
+    """Whether the result in a stage's folder can be reused, and if not, why.
+
+    Attributes
+    ----------
+    current
+        The result is there, its recorded inputs are unchanged and its files are the
+        ones the stage wrote.
+    reason
+        Why it is not current (``""`` when it is), e.g. ``"its result summary.json
+        changed since it was written (its SHA-256 differs)"``.
+    damaged
+        A finished result is there, but a file of it was changed, removed or cannot
+        be read since the stage wrote it (or its cache record was).
+    """
+
+    current: bool
+    reason: str = ""
+    damaged: bool = False
+
+
+def _changes(folder: Path, verified: MutableMapping[Path, list[str] | None] | None) -> list[str] | None:
+    """:func:`~spreadsim.results.result_changes` of ``folder``, once per ``verified`` memo."""
+    if verified is not None and folder in verified:
+        return verified[folder]
+    changes = result_changes(folder)
+    if verified is not None:
+        verified[folder] = changes
+    return changes
+
+
+def _damage(changes: list[str]) -> CacheState:
+    listed = "; ".join(changes[:3]) + (f"; and {len(changes) - 3} more" if len(changes) > 3 else "")
+    return CacheState(False, f"its result {listed}", damaged=True)
+
+
+def cache_state(
+    stage: Stage,
+    folder: Path,
+    scenario: Scenario,
+    fast: bool,
+    inputs: StageInputs,
+    code: str | None = None,
+    verified: MutableMapping[Path, list[str] | None] | None = None,
+) -> CacheState:
+    """Whether ``folder`` holds a reusable result of ``stage``, and if not, why.
+
+    Reusable: a finished result whose recorded inputs have their recorded values (the
+    key of :func:`stage_key`) and whose files all have the SHA-256 recorded when the
+    stage finished.
+
+    Parameters
+    ----------
+    stage
+        The stage.
+    folder
+        Its result folder, ``OUT/<stage>``.
+    scenario
+        The scenario of this run.
+    fast
+        Whether this run is a ``--fast`` one.
+    inputs
+        The artifacts of its upstream stages there now.
+    code
+        The stage's :func:`code_fingerprint`, if already known.
+    verified
+        A memo of the file checks by folder, for a run that asks twice about one folder
+        (the files are hashed once).
+
+    Returns
+    -------
+    CacheState
+        Current, or the reason it is not.
+    """
+    if not folder.is_dir():
+        return CacheState(False, "no result yet")
+    if not is_complete(folder):
+        return CacheState(False, "its folder holds no finished result")
+    meta = stored_meta(folder)
+    if meta is None:  # a removed or edited cache record or summary is a changed file of the result
+        changes = _changes(folder, verified)
+        return _damage(changes) if changes else CacheState(False, f"its cache record {STAGE_META} cannot be read")
+    gone = [name for name in meta["consumed"] if name not in inputs.available]
+    if gone:
+        return CacheState(
+            False,
+            f"{'results' if len(gone) > 1 else 'a result'} it used {'are' if len(gone) > 1 else 'is'} not there: {', '.join(gone)}",
+        )
+    if code is None:
+        code = code_fingerprint(stage)
+    key = stage_key(stage, scenario, fast, meta["reads"], list(meta["files"]), list(meta["consumed"]), inputs, code)
+    if key != meta["key"]:
+        if meta.get("code") not in (None, code):
+            return CacheState(False, "its code changed")
+        if meta.get("fast") not in (None, bool(fast)):
+            return CacheState(False, "it ran " + ("without" if fast else "with") + " --fast before")
+        return CacheState(False, "inputs changed")
+    changes = _changes(folder, verified)
+    if changes is None:
+        return CacheState(False, "its result records no file hashes (written by an older spreadsim)")
+    return _damage(changes) if changes else CacheState(True)
+
+
 def is_current(
     stage: Stage, folder: Path, scenario: Scenario, fast: bool, inputs: StageInputs, code: str | None = None
 ) -> bool:
-    """Whether ``folder`` holds a result of ``stage`` whose recorded inputs are unchanged
-    (``code``: the stage's :func:`code_fingerprint`, if already known)."""
-    meta = stored_meta(folder)
-    if meta is None:
-        return False
-    if any(name not in inputs.available for name in meta["consumed"]):
-        return False
-    key = stage_key(stage, scenario, fast, meta["reads"], list(meta["files"]), list(meta["consumed"]), inputs, code)
-    return key == meta["key"]
+    """Whether ``folder`` holds a reusable result of ``stage`` (:func:`cache_state`;
+    ``code``: the stage's :func:`code_fingerprint`, if already known)."""
+    return cache_state(stage, folder, scenario, fast, inputs, code).current
 
 
 @functools.lru_cache(maxsize=1)

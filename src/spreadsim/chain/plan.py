@@ -168,7 +168,9 @@ class Step:
     shown: bool = False
 
 
-def next_step(stage: Stage, selection: Selection, force: bool, current: bool, done: Mapping[str, str]) -> Step:
+def next_step(
+    stage: Stage, selection: Selection, force: bool, current: bool, done: Mapping[str, str], reason: str = ""
+) -> Step:
     """What ``stage`` does, now that the stages before it are done.
 
     Parameters
@@ -183,6 +185,9 @@ def next_step(stage: Stage, selection: Selection, force: bool, current: bool, do
         Whether the stage's folder holds a result current with the artifacts there now.
     done
         Status of each stage before it in this run.
+    reason
+        Why the result in its folder is not current, when it is not (the message of a
+        stage that runs).
 
     Returns
     -------
@@ -202,7 +207,7 @@ def next_step(stage: Stage, selection: Selection, force: bool, current: bool, do
         return Step("skipped", f"needs {why}", missing, shown=True)
     if current and not force:
         return Step("cached", "inputs unchanged")
-    return Step("ran", "forced" if current else "inputs changed or no result")
+    return Step("ran", "forced" if current else reason or "inputs changed or no result")
 
 
 def timing_key(name: str, fast: bool) -> str:

@@ -16,7 +16,10 @@ key of a stage is made from what the stage *used* when it ran, recorded while it
   module (:func:`import_closure`).
 
 A stage whose folder holds a result whose recorded reads still have the recorded
-values is reused; ``force`` re-runs it. The order and selection of the stages and what
+values, and whose files still have the SHA-256 recorded when it finished, is reused;
+``force`` re-runs it. A result with a file changed, removed or unreadable since runs
+again, and the progress display and the stage log say which file
+(:func:`~spreadsim.chain.cache.cache_state`). The order and selection of the stages and what
 each does in a run are planned in :mod:`spreadsim.chain.plan`; each stage runs in the
 sandbox of :mod:`spreadsim.chain.sandbox` (its output, log records and progress into
 ``OUT/logs/<stage>.log``); the terminal shows one progress line for the whole chain
@@ -38,24 +41,38 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from spreadsim.artifacts import Artifact, StageInputs
-from spreadsim.errors import SpreadsimError, StageError
+from spreadsim.errors import SpreadsimError, StageError, UsageError
 from spreadsim.results import (
     check_output_folder,
     clean_stale_partials,
+    marker_command,
     provenance,
     read_summary,
     to_jsonable,
+    write_marker,
     write_summary,
 )
 from spreadsim.scenario import Scenario, ScenarioError
 
-from .cache import code_fingerprint, is_current, stored_meta, versions
+from .cache import CacheState, cache_state, code_fingerprint, stored_meta, versions
 from .plan import USABLE, Selection, expected_times, next_step, select_stages, stages_to_run, timing_key
 from .progress import ProgressDisplay, format_seconds
 from .registry import Stage
 from .sandbox import locked_output, run_stage
 
-__all__ = ["StageRecord", "ChainResult", "ReportWriter", "run_chain"]
+__all__ = ["StageRecord", "ChainResult", "ReportWriter", "RUN_FILES", "run_chain"]
+
+#: The files a run writes in its folder besides the stage folders and the stages' logs
+#: ``logs/<stage>.log``: a folder that no run wrote and that holds one of them is refused.
+RUN_FILES = (
+    "summary.json",
+    "scenario.json",
+    "report.html",
+    "report.pdf",
+    "report_files",
+    "logs/timings.json",
+    "logs/report.log",
+)
 
 #: Writes the report of the run in the folder (first argument) at the end of a run, also
 #: after a failure; says on the stream (second argument) what went wrong, if anything;
@@ -148,12 +165,46 @@ def run_chain(
     from . import registry as stages_module  # looked up at call time: tests swap the registry's STAGES
 
     selection = select_stages(stages_module.STAGES if stages is None else stages, only, skip)
-    out = check_output_folder(out, "run", force=True)  # run keeps the files it did not write
+    out = _check_run_folder(out, selection.chain)
     for stage in selection.chain:  # a stage folder that holds somebody's files stops the run before anything runs
         if stage.name in selection.selected:
             check_output_folder(out / stage.name, stage.name)
     with locked_output(out, stream) as terminal:
         return _run_locked(selection, scenario, out, fast, force, terminal, tty, write_report, quiet)
+
+
+def _check_run_folder(out: str | Path, chain: Sequence[Stage]) -> Path:
+    """Refuse a run folder that is another command's result, or a folder that no run
+    wrote holding a file the run would overwrite (:data:`RUN_FILES`, the stages' logs);
+    any other file in it the run keeps.
+
+    Raises
+    ------
+    UsageError
+        One line: what is in the folder and what to do.
+    """
+    target = check_output_folder(out, "run", force=True, writes=())  # run keeps the files it did not write
+    if marker_command(target) == "run" or _written_by_a_run(target):
+        return target
+    names = [*RUN_FILES, *(f"logs/{stage.name}.log" for stage in chain)]
+    theirs = [name for name in names if (target / name).exists() or (target / name).is_symlink()]
+    if theirs:
+        listed = ", ".join(theirs[:4]) + (f" and {len(theirs) - 4} more" if len(theirs) > 4 else "")
+        raise UsageError(
+            f"-o {out}: {target} holds {listed}, which no spreadsim run wrote and a run would overwrite; "
+            f"move {'it' if len(theirs) == 1 else 'them'} away or choose a new or empty folder"
+        )
+    return target
+
+
+def _written_by_a_run(folder: Path) -> bool:
+    """Whether ``folder`` is the folder of a run of an older spreadsim (no marker), known
+    by its ``summary.json``."""
+    try:
+        doc = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError):
+        return False
+    return isinstance(doc, dict) and {"status", "run", "stages"} <= set(doc)
 
 
 def _run_locked(
@@ -172,14 +223,15 @@ def _run_locked(
     t_chain = time.perf_counter()
     started = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
     codes = _prepare_folder(out, scenario, selection.chain, fast, started)
-    will_run = stages_to_run(selection, force, _cache_probe(selection.chain, scenario, out, fast, codes))
+    verified: dict[Path, list[str] | None] = {}  # each stage folder's files are hashed once a run
+    will_run = stages_to_run(selection, force, _cache_probe(selection.chain, scenario, out, fast, codes, verified))
     timings = _load_timings(out)
     display = ProgressDisplay(
         io.StringIO() if quiet else stream,
         expected_times(selection.chain, will_run, timings, fast),
         tty=False if quiet else tty,
     )  # quiet: no progress lines
-    run = _ChainRun(selection, scenario, out, fast, force, codes, display, timings, len(will_run))
+    run = _ChainRun(selection, scenario, out, fast, force, codes, display, timings, len(will_run), verified)
     error: StageError | None = None
     status = "complete"
     try:
@@ -211,6 +263,8 @@ def _prepare_folder(out: Path, scenario: Scenario, chain: Sequence[Stage], fast:
     """Clean up after killed runs, write ``scenario.json`` and a summary that says a run is
     writing ``out``; the code fingerprint of each stage."""
     _clean_partials(out, [s.name for s in chain])
+    if marker_command(out) != "run":  # the folder says from now on that a run writes it
+        write_marker(out, "run")
     codes = {stage.name: code_fingerprint(stage) for stage in chain}  # the source does not change during a run
     (out / "scenario.json").write_text(
         json.dumps(scenario.to_dict(record=False), indent=1, sort_keys=True) + "\n", encoding="utf-8"
@@ -221,7 +275,12 @@ def _prepare_folder(out: Path, scenario: Scenario, chain: Sequence[Stage], fast:
 
 
 def _cache_probe(
-    chain: Sequence[Stage], scenario: Scenario, out: Path, fast: bool, codes: Mapping[str, str]
+    chain: Sequence[Stage],
+    scenario: Scenario,
+    out: Path,
+    fast: bool,
+    codes: Mapping[str, str],
+    verified: dict[Path, list[str] | None],
 ) -> Callable[[Stage, frozenset[str]], bool]:
     """The ``is_cached`` of :func:`~spreadsim.chain.plan.stages_to_run`: whether a stage's
     result is current with the artifacts now in the folders of the stages present."""
@@ -234,7 +293,8 @@ def _cache_probe(
                 if s.name not in offered:
                     offered[s.name] = _artifacts_of(s, out / s.name)
                 available.update(offered[s.name])
-        return is_current(stage, out / stage.name, scenario, fast, _inputs_for(stage, available), codes[stage.name])
+        inputs = _inputs_for(stage, available)
+        return cache_state(stage, out / stage.name, scenario, fast, inputs, codes[stage.name], verified).current
 
     return is_cached
 
@@ -253,9 +313,11 @@ class _ChainRun:
         display: ProgressDisplay,
         timings: dict[str, float],
         n_run: int,
+        verified: dict[Path, list[str] | None],
     ) -> None:
         self.selection, self.scenario, self.out, self.fast, self.force = selection, scenario, out, fast, force
-        self.codes, self.display, self.timings = codes, display, timings
+        self.codes, self.display, self.timings, self.verified = codes, display, timings, verified
+        self.damage: dict[str, str] = {}  # stage -> what was wrong with the files of its earlier result
         self.n_run, self.k_run = n_run, 0  # the first estimate of the stages to run, and how many did
         self.records: list[StageRecord] = []
         self.available: dict[str, Artifact] = {}  # the artifacts of the stages done so far
@@ -271,18 +333,18 @@ class _ChainRun:
         folder = self.out / stage.name
         # current with the artifacts there now: a stage whose upstream ran again on the same
         # inputs found the same artifacts and is still reused
-        current = is_current(stage, folder, self.scenario, self.fast, inputs, self.codes[stage.name])
-        step = next_step(stage, self.selection, self.force, current, self.done)
+        state = cache_state(stage, folder, self.scenario, self.fast, inputs, self.codes[stage.name], self.verified)
+        step = next_step(stage, self.selection, self.force, state.current, self.done, state.reason)
         rec = StageRecord(stage.name, "", "", stage.description)
         self.records.append(rec)
         if step.status == "refused":
+            damaged = "".join(f"; {u}: {self.damage[u]}" for u in step.missing if u in self.damage)
             raise SpreadsimError(
-                f"stage {stage.name!r} needs the results of {step.message}, and {self.out} has none matching this scenario; "
-                f"add --only {' --only '.join(step.missing)}"
+                f"stage {stage.name!r} needs the results of {step.message}, and {self.out} has none matching this scenario"
+                f"{damaged}; add --only {' --only '.join(step.missing)}"
             )
         rec.status, rec.message = step.status, step.message
-        if step.shown:
-            self.display.message(f"[skipped] {stage.name}: {rec.message}")
+        self._say_damage(stage, state, rec, step.shown)
         if step.status == "cached":
             self._reuse(stage, folder, rec)
         elif step.status == "ran":
@@ -292,6 +354,20 @@ class _ChainRun:
                 rec.key = str((stored_meta(folder) or {}).get("key", ""))
             self.available.update(_artifacts_of(stage, folder))
         self.done[stage.name] = rec.status
+
+    def _say_damage(self, stage: Stage, state: CacheState, rec: StageRecord, shown: bool) -> None:
+        """Tell the terminal that a stage is skipped, and, when its earlier result had a
+        file changed since it was written, that it runs again (or is not kept) and why."""
+        if state.damaged:
+            self.damage[stage.name] = state.reason
+            if rec.status == "ran":
+                self.display.message(f"[rerun] {stage.name}: {state.reason}; it runs again")
+                return
+            if rec.status == "skipped":
+                rec.message = f"{rec.message}; its earlier result is not used: {state.reason}"
+                shown = True
+        if shown:
+            self.display.message(f"[skipped] {stage.name}: {rec.message}")
 
     def _reuse(self, stage: Stage, folder: Path, rec: StageRecord) -> None:
         meta = stored_meta(folder) or {}
@@ -375,9 +451,13 @@ def _write_chain_summary(
     current = {r.name for r in records if r.status in USABLE}
     for stage in chain:
         if stage.name in current:
-            summary = read_summary(out / stage.name)
-            summary.pop("provenance", None)
-            merged[stage.name] = summary
+            try:
+                summary = read_summary(out / stage.name)
+            except (OSError, ValueError):  # verified when reused; the report says which it cannot read
+                continue
+            if isinstance(summary, dict):
+                summary.pop("provenance", None)
+                merged[stage.name] = summary
     doc = {
         "status": status,
         "pid": os.getpid(),

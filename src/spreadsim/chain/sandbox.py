@@ -5,7 +5,7 @@ the whole run (:func:`locked_output`). Inside it, each stage (:func:`run_stage`)
 ``OUT/<stage>/`` through :func:`spreadsim.results.atomic_output_dir`, so that an
 interrupted or failed stage leaves no result; its output (Python and subprocess, stdout
 and stderr, the ``spreadsim`` log records from INFO up) goes to ``OUT/logs/<stage>.log``
-with a progress line every 10 % and, at the end, the stage's checks and the values its
+after a header saying why it runs, with a progress line every 10 % and, at the end, the stage's checks and the values its
 fast mode changed; the terminal keeps the chain's progress line only.
 """
 
@@ -222,12 +222,14 @@ def log_tail(path: Path, lines: int = LOG_TAIL_LINES) -> str:
     return "\n".join(rows[-lines:])
 
 
-def _start_log(log_path: Path, stage: Stage, fast: bool, inputs: StageInputs) -> None:
-    """A new stage log that says which run of which stage on which inputs it is from."""
+def _start_log(log_path: Path, stage: Stage, fast: bool, inputs: StageInputs, why: str = "") -> None:
+    """A new stage log that says which run of which stage on which inputs it is from, and
+    ``why`` it runs (e.g. which file of its earlier result changed)."""
     log_path.write_text(
         f"# spreadsim {__version__} stage {stage.name} ({stage.description})\n"
         f"# started {_utc_now()}, fast={fast}, "
-        f"inputs: {', '.join(f'{n} ({a.path})' for n, a in inputs.available.items()) or 'none'}\n",
+        f"inputs: {', '.join(f'{n} ({a.path})' for n, a in inputs.available.items()) or 'none'}\n"
+        + (f"# runs because: {why}\n" if why else ""),
         encoding="utf-8",
     )
 
@@ -263,8 +265,9 @@ def run_stage(
     label
         The stage on the progress line, e.g. ``"[3/6] slosh"``.
     rec
-        Its record, which gets the stage's cache key and wall time, and on a failure
-        its status ``"failed"`` and the reason.
+        Its record: its message says why it runs (written at the top of the log); it
+        gets the stage's cache key and wall time, and on a failure its status
+        ``"failed"`` and the reason.
     code
         The fingerprint of the stage's code (:func:`spreadsim.chain.cache.code_fingerprint`).
 
@@ -278,7 +281,7 @@ def run_stage(
         On Ctrl-C or SIGTERM, also one a solver turned into its own error.
     """
     log_path = out / "logs" / f"{stage.name}.log"
-    _start_log(log_path, stage, fast, inputs)
+    _start_log(log_path, stage, fast, inputs, rec.message)
     display.start_stage(stage.name, label)
     t0 = time.perf_counter()
     try:

@@ -39,8 +39,15 @@ def _run(args: argparse.Namespace) -> int:
     import json
 
     from spreadsim.report import build_report
+    from spreadsim.results import marker_command
 
     out = Path(args.output)
+    made_by = marker_command(out)
+    if made_by not in (None, "", "run"):
+        raise UsageError(
+            f"{out} holds a spreadsim {made_by} result, not the results of 'spreadsim run'; "
+            "give the folder of a 'spreadsim run' (its -o)"
+        )
     if not (out / "summary.json").is_file():
         raise UsageError(f"{out} holds no results of 'spreadsim run' (no summary.json)")
     try:

@@ -7,7 +7,23 @@ from pathlib import Path
 from typing import Any
 
 from spreadsim.errors import UsageError
-from spreadsim.results import folder_lock
+from spreadsim.results import folder_lock, marker_command
+
+#: The files a study writes in its folder (the point store, the tables, the summary and
+#: the figures of :func:`spreadsim.plot.study.plot_study`, each as PNG and SVG): a folder
+#: of other files holding one of them is refused, --force or not.
+STUDY_FILES = (
+    "meta.json",
+    "points",
+    "results.parquet",
+    "results.csv",
+    "study.nc",
+    "summary.json",
+    "scatter_matrix.*",
+    "response_surface_*",
+    "pareto.*",
+    "sensitivity.*",
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -80,13 +96,9 @@ def _run_locked(args: argparse.Namespace, spec: Any) -> int:
     from spreadsim.study import open_client, run_study, write_outputs
 
     out = Path(args.output)
-    if out.is_dir() and any(out.iterdir()) and not (out / "meta.json").is_file() and not args.force:
-        raise UsageError(
-            f"-o {out}: {out.resolve()} holds files and is no spreadsim study folder; choose a new or empty folder, "
-            "or add --force to write the study into it (other files are kept)"
-        )
     if out.exists() and not out.is_dir():
         raise UsageError(f"-o {out}: {out.resolve()} is a file, not a folder")
+    _check_study_folder(out, args.force)
     try:
         with open_client(args.scheduler, args.workers) as client:
             result = run_study(spec, args.output, client, resume=args.resume, progress=not args.quiet)
@@ -117,3 +129,35 @@ def _run_locked(args: argparse.Namespace, spec: Any) -> int:
         print(f"{len(result.lost)} points were lost to worker failures; run again with --resume to compute them")
         return 1
     return 0
+
+
+def _check_study_folder(out: Path, force: bool) -> None:
+    """Refuse a folder that holds another command's result, or files of no study unless
+    ``force``; even then a folder whose files have the names of the study's files.
+
+    Raises
+    ------
+    UsageError
+        One line: what is in the folder and what to do.
+    """
+    if not out.is_dir() or not any(out.iterdir()) or (out / "meta.json").is_file():
+        return
+    made_by = marker_command(out)
+    if made_by is not None:
+        what = f"a spreadsim {made_by} result" if made_by else "a spreadsim result"
+        raise UsageError(
+            f"-o {out}: {out.resolve()} holds {what}, which the study would "
+            "overwrite (refused also with --force); choose a new or empty folder, or delete that result first"
+        )
+    if not force:
+        raise UsageError(
+            f"-o {out}: {out.resolve()} holds files and is no spreadsim study folder; choose a new or empty folder, "
+            "or add --force to write the study into it (other files are kept)"
+        )
+    theirs = sorted({p.name for pattern in STUDY_FILES for p in out.glob(pattern)})
+    if theirs:
+        listed = ", ".join(theirs[:4]) + (f" and {len(theirs) - 4} more" if len(theirs) > 4 else "")
+        raise UsageError(
+            f"-o {out}: {out.resolve()} holds {listed}, which no spreadsim study wrote and the study would "
+            f"overwrite, --force or not; move {'it' if len(theirs) == 1 else 'them'} away or choose a new or empty folder"
+        )

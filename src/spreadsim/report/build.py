@@ -1,8 +1,11 @@
 """``OUT/report.html``: one self-contained page built from the results of ``spreadsim run``.
 
-Everything comes from files in ``OUT``: ``summary.json`` (run record, versions, merged
-stage summaries), ``scenario.json``, each stage folder's ``summary.json`` and figures,
-and the ``equations`` stage's rendered equations. Images are embedded as data URIs, so
+Everything comes from files in ``OUT``: ``summary.json`` (run record, versions),
+``scenario.json``, the ``summary.json`` and figures of each stage folder whose result
+the run kept, and the ``equations`` stage's rendered equations. A file it cannot read
+(missing, not JSON) or a stage summary changed since its stage wrote it (its SHA-256,
+recorded in the stage folder's ``.complete`` marker, differs) is said in one line each
+and on the page; the rest of the page is built. Images are embedded as data URIs, so
 the page can be mailed on its own; it loads nothing from the network.
 """
 
@@ -12,16 +15,19 @@ import base64
 import datetime as _dt
 import html
 import json
+import sys
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 from spreadsim.checks import finite_number
+from spreadsim.results import result_changes
 
 from .scenario_table import DOCS_SCENARIO, scenario_rows
 
 __all__ = [
     "build_report",
+    "stage_summaries",
     "verdict_rows",
     "overall_verdict",
     "fast_mode_changes",
@@ -91,6 +97,10 @@ STATUS_TEXT = {
 }
 
 MAX_EMBED_BYTES = 8 * 2**20
+
+#: The statuses of a stage whose result is in its folder after the run (``ran``,
+#: ``cached``, ``kept``: :data:`spreadsim.chain.plan.USABLE`).
+PRESENT_STATUSES = ("ran", "cached", "kept")
 
 
 #: Every key of a stage summary the report reads, by stage; ``"*"``: the keys any stage
@@ -425,7 +435,12 @@ def _equations_section(out: Path, present: bool) -> str:
             '<p class="note">The equations stage did not run in this output folder; '
             "<code>spreadsim equations --format latex</code> prints them.</p>"
         )
-    doc = json.loads(index.read_text(encoding="utf-8"))
+    try:
+        doc = json.loads(index.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        return f'<p class="note">equations/equations.json cannot be read ({_e(type(exc).__name__)}: {_e(exc)}).</p>'
+    if not isinstance(doc, dict):
+        return '<p class="note">equations/equations.json holds no JSON object.</p>'
     parts = [
         "<p>Euler–Lagrange equations derived with sympy (<code>spreadsim equations --format latex</code>), "
         "typeset with matplotlib mathtext; each model is</p>"
@@ -707,7 +722,7 @@ def _data_flow(stages: dict[str, Any]) -> str:
     return "<h3>Results handed between stages</h3>" + table + (f"<ul>{''.join(notes)}</ul>" if notes else "")
 
 
-def build_report(out: str | Path, html_path: str | Path | None = None) -> Path:
+def build_report(out: str | Path, html_path: str | Path | None = None, stream: TextIO | None = None) -> Path:
     """Write the report of the results in ``out`` (default ``out/report.html``).
 
     Parameters
@@ -716,6 +731,10 @@ def build_report(out: str | Path, html_path: str | Path | None = None) -> Path:
         Output folder of ``spreadsim run`` (with ``summary.json`` and ``scenario.json``).
     html_path
         Where to write the page.
+    stream
+        Where the lines about files it cannot read go, one per file (a stage summary
+        that is missing or no JSON, or changed since its stage wrote it; an unreadable
+        ``scenario.json``); default standard error.
 
     Returns
     -------
@@ -723,17 +742,26 @@ def build_report(out: str | Path, html_path: str | Path | None = None) -> Path:
         The written HTML file.
     """
     out = Path(out).resolve()
-    doc, scenario = _read_results(out)
-    stages: dict[str, Any] = doc.get("stages", {})
-    run = {r["name"]: r for r in doc.get("run", [])}
+    doc, scenario, problems = _read_results(out)
+    run = {r["name"]: r for r in doc.get("run", []) if isinstance(r, dict) and "name" in r}
+    stages, unreadable, changed = stage_summaries(out, doc)
+    problems += [*unreadable.values(), *changed.values()]
+    for line in problems:
+        (sys.stderr if stream is None else stream).write(f"report: {line}\n")
     names, descriptions = _stage_order(run)
     verdicts = verdict_rows(stages, names)
     changes = fast_mode_changes(stages, names)
     toc: list[tuple[str, str]] = []
     counter = [0]  # figure numbers, on across the stage sections
-    sections = [
-        _section("run", "Overview", _overview(out, doc, stages, run, names, descriptions, verdicts, changes), toc)
-    ]
+    overview = _overview(out, doc, stages, run, names, descriptions, verdicts, changes)
+    if problems:
+        overview = (
+            "<div class='error'><b>Files of this folder the report could not use as written:</b><ul>"
+            + "".join(f"<li>{_e(line)}</li>" for line in problems)
+            + "</ul></div>"
+            + overview
+        )
+    sections = [_section("run", "Overview", overview, toc)]
     docs = DOCS_SCENARIO.parent / "validation.md"
     sections.append(
         _section(
@@ -748,7 +776,8 @@ def build_report(out: str | Path, html_path: str | Path | None = None) -> Path:
         if n == "equations":  # its own section above
             continue
         title, paper = SECTION_TITLES.get(n, (n, descriptions.get(n, "")))
-        sections.append(_section(f"stage-{n}", title, _stage_body(out, n, paper, stages, run, counter), toc))
+        body = _stage_body(out, n, paper, stages, run, counter, unreadable.get(n, ""))
+        sections.append(_section(f"stage-{n}", title, body, toc))
     used = {key: (value, stage) for stage, key, _, value in changes}
     sections.append(
         _section(
@@ -764,18 +793,85 @@ def build_report(out: str | Path, html_path: str | Path | None = None) -> Path:
     return target
 
 
-def _read_results(out: Path) -> tuple[dict[str, Any], dict[str, Any]]:
-    """The run record ``out/summary.json`` and the scenario of ``out/scenario.json`` with
-    its defaults filled in (as written when it no longer parses; empty when missing)."""
+def _read_results(out: Path) -> tuple[dict[str, Any], dict[str, Any], list[str]]:
+    """The run record ``out/summary.json``, the scenario of ``out/scenario.json`` with
+    its defaults filled in (as written when it no longer parses; empty when missing or
+    unreadable) and a line for a ``scenario.json`` it cannot read."""
     from spreadsim.scenario import ScenarioError, parse_scenario
 
     doc = json.loads((out / "summary.json").read_text(encoding="utf-8"))
-    raw = json.loads((out / "scenario.json").read_text(encoding="utf-8")) if (out / "scenario.json").is_file() else {}
+    raw: Any = {}
+    problems = []
+    if (out / "scenario.json").is_file():
+        try:
+            raw = json.loads((out / "scenario.json").read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            problems.append(f"scenario.json cannot be read ({type(exc).__name__}: {exc}); the scenario is not shown")
+    if not isinstance(raw, dict):
+        problems.append("scenario.json holds no JSON object; the scenario is not shown")
+        raw = {}
     try:
         scenario = parse_scenario(raw).to_dict()
     except ScenarioError:  # a scenario of an older spreadsim: show it as it was written
         scenario = raw
-    return doc, scenario
+    return doc, scenario, problems
+
+
+def stage_summaries(out: str | Path, doc: dict[str, Any]) -> tuple[dict[str, Any], dict[str, str], dict[str, str]]:
+    """The summary of each stage whose result the last run left in ``out``, read from
+    its folder, and what is wrong with the others.
+
+    Parameters
+    ----------
+    out
+        Output folder of ``spreadsim run``.
+    doc
+        Its ``summary.json`` (the run record ``run`` says which stages' results are
+        there; a record without one: the stages of its ``stages``).
+
+    Returns
+    -------
+    stages
+        Stage name -> its summary (without ``provenance``).
+    unreadable
+        Stage name -> a line saying why its ``summary.json`` cannot be used (missing,
+        not JSON, no JSON object) and that its section stays empty.
+    changed
+        Stage name -> a line saying that its ``summary.json``, shown as it is, changed
+        since the stage wrote it.
+    """
+    out = Path(out)
+    records = [r for r in doc.get("run", []) if isinstance(r, dict) and "name" in r]
+    if records:
+        names = [str(r["name"]) for r in records if r.get("status") in PRESENT_STATUSES]
+    else:
+        names = [str(n) for n in doc.get("stages", {}) or {}]
+    again = f"the next spreadsim run on {out} runs the stage again"
+    stages: dict[str, Any] = {}
+    unreadable: dict[str, str] = {}
+    changed: dict[str, str] = {}
+    for n in names:
+        path = out / n / "summary.json"
+        try:
+            summary = json.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            unreadable[n] = f"{n}/summary.json is missing; the {n} section is left empty; {again}"
+            continue
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            unreadable[n] = (
+                f"{n}/summary.json cannot be read ({type(exc).__name__}: {exc}); the {n} section is left empty; {again}"
+            )
+            continue
+        if not isinstance(summary, dict):
+            unreadable[n] = f"{n}/summary.json holds no JSON object; the {n} section is left empty; {again}"
+            continue
+        summary.pop("provenance", None)
+        stages[n] = summary
+        if result_changes(out / n, ["summary.json"]):
+            changed[n] = (
+                f"{n}/summary.json changed since the stage wrote it (its SHA-256 differs); shown as it is; {again}"
+            )
+    return stages, unreadable, changed
 
 
 def _stage_order(run: dict[str, Any]) -> tuple[list[str], dict[str, str]]:
@@ -845,9 +941,20 @@ def _overview(
     )
 
 
-def _stage_body(out: Path, n: str, paper: str, stages: dict[str, Any], run: dict[str, Any], counter: list[int]) -> str:
+def _stage_body(
+    out: Path,
+    n: str,
+    paper: str,
+    stages: dict[str, Any],
+    run: dict[str, Any],
+    counter: list[int],
+    unreadable: str = "",
+) -> str:
     """Section body of stage ``n``: its figures, coupling comparison, mode tables and
-    scalars, or why it is empty when the stage did not run in ``out``."""
+    scalars, or why it is empty when the stage did not run in ``out`` or its summary
+    cannot be read (``unreadable``: why)."""
+    if unreadable:
+        return f"<p class='note'>This stage's result cannot be shown: {_e(unreadable)}.</p>"
     if n not in stages:
         r = run.get(n, {})
         why = r.get("message") or "not selected"

@@ -102,11 +102,12 @@ def run_chain(
 
 def _build_report_safely(out: Path, stream: TextIO) -> Path | None:
     """``out/report.html``, or ``None`` with the reason on ``stream`` and the traceback in
-    ``out/logs/report.log``: the report must not hide the chain's own outcome."""
+    ``out/logs/report.log``: the report must not hide the chain's own outcome. The files
+    the report cannot read are said on ``stream``, one line each."""
     from . import build_report
 
     try:
-        return build_report(out)
+        return build_report(out, stream=stream)
     except Exception as exc:  # noqa: BLE001 - the report must not hide the chain's own outcome
         stream.write(f"report: could not write {out / 'report.html'}: {type(exc).__name__}: {exc}\n")
         (out / "logs" / "report.log").write_text(traceback.format_exc(), encoding="utf-8")
