@@ -1,6 +1,8 @@
-"""No command deletes a file it did not write: ``-o`` folders holding somebody's files
-are refused (exit 2, one line naming the folder and --force) before any work, results
-replace only their own files, and ``spreadsim run`` keeps what it did not write."""
+"""No command deletes or overwrites a file it did not write: ``-o`` folders holding
+somebody's files are refused (exit 2, one line naming the folder and --force) before any
+work, results replace only their own files, ``--force`` writes beside the user's files and
+never over one, another command's result is refused also with ``--force``, and
+``spreadsim run`` keeps what it did not write."""
 
 from __future__ import annotations
 
@@ -14,7 +16,7 @@ from spreadsim.chain import registry as stages_module
 from spreadsim.chain.run import run_chain
 from spreadsim.cli import main
 from spreadsim.errors import UsageError
-from spreadsim.results import atomic_output_dir
+from spreadsim.results import atomic_output_dir, marker_command, result_changes
 from spreadsim.scenario import load_scenario
 
 from .test_run_chain import FAKES
@@ -83,27 +85,168 @@ def test_run_refuses_a_stage_folder_of_user_files_and_keeps_other_files(monkeypa
     assert sorted(p.name for p in other.rglob("*")) == ["drive", "thesis.tex"]
 
 
-def test_results_replace_only_their_own_files_and_force_keeps_the_rest(tmp_path):
+def _snapshot(folder: Path) -> dict[str, bytes]:
+    """Every file under ``folder`` (hidden ones too) and its bytes."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def _fake_result(folder: Path, command: str) -> dict[str, bytes]:
+    """A finished result of ``command`` in ``folder`` (the marker is what matters), as a snapshot."""
+    with atomic_output_dir(folder, command) as tmp:
+        (tmp / "summary.json").write_text('{"wall_time_s": 1.0}\n')
+        (tmp / "timeseries.csv").write_text("t_s,x_m\n0,0\n")
+        (tmp / "figures").mkdir()
+        (tmp / "figures" / "sway.png").write_bytes(b"\x89PNG\r\n\x1a\n")
+    return _snapshot(folder)
+
+
+def test_results_replace_only_their_own_files(tmp_path):
     out = tmp_path / "r"
     with atomic_output_dir(out, "beam") as folder:
         (folder / "a.txt").write_text("1")
-        (folder / "vtu").mkdir()
+        (folder / "vtu").mkdir()  # an empty folder of the result
+        (folder / "modes").mkdir()
+        (folder / "modes" / "mode_01.vtu").write_text("m1")
     (out / "mine.txt").write_text("user")
-    with atomic_output_dir(out, "beam") as folder:  # a rerun: its old files go, the user's stays
+    (out / "modes" / "my_view.pvsm").write_text("a ParaView state of mine")  # into a folder of the result
+    with atomic_output_dir(out, "beam") as folder:  # a rerun: its old files and folders go, the user's stay
         (folder / "b.txt").write_text("2")
-    assert sorted(p.name for p in out.iterdir()) == [".complete", "b.txt", "mine.txt"]
-    with pytest.raises(UsageError, match="a spreadsim beam result"):  # another command's result
-        with atomic_output_dir(out, "slosh"):
-            pass
-    with atomic_output_dir(out, "slosh", force=True) as folder:  # the beam result's files give way, the user's stays
-        (folder / "c.txt").write_text("3")
-    assert sorted(p.name for p in out.iterdir()) == [".complete", "c.txt", "mine.txt"]
+        (folder / "modes").mkdir()
+        (folder / "modes" / "mode_02.vtu").write_text("m2")
+    assert sorted(_snapshot(out)) == [".complete", "b.txt", "mine.txt", "modes/mode_02.vtu", "modes/my_view.pvsm"]
+    assert (out / "modes" / "my_view.pvsm").read_text() == "a ParaView state of mine" and not (out / "vtu").exists()
+    assert result_changes(out) == []  # the marker records the new result's files as written
+    before = _snapshot(out)
     with pytest.raises(RuntimeError):  # a failure leaves the folder as it was
-        with atomic_output_dir(out, "slosh") as folder:
+        with atomic_output_dir(out, "beam") as folder:
             (folder / "d.txt").write_text("4")
             raise RuntimeError("diverged")
-    assert sorted(p.name for p in out.iterdir()) == [".complete", "c.txt", "mine.txt"]
+    assert _snapshot(out) == before
     assert not [p for p in tmp_path.iterdir() if ".partial-" in p.name]
+
+
+def test_another_commands_result_is_refused_also_with_force(tmp_path):
+    out = tmp_path / "r"
+    with atomic_output_dir(out, "beam") as folder:
+        (folder / "beam_modal.npz").write_text("modes")
+    before = _snapshot(out)
+    for force in (False, True):
+        with pytest.raises(UsageError, match=r"holds a spreadsim beam result, which the slosh result would overwrite"):
+            with atomic_output_dir(out, "slosh", force=force):
+                pytest.fail("the block runs only in an accepted folder")
+    assert _snapshot(out) == before
+
+
+@pytest.mark.parametrize("command", list(COMMANDS))
+def test_every_command_refuses_another_commands_result_with_exit_2(command, tmp_path, capsys):
+    """``beam -o DIR --force`` on a simulate result used to delete its timeseries; ``run
+    --only equations -o DIR`` replaced its summary.json."""
+    out = tmp_path / "result"
+    other = "beam" if command == "simulate" else "simulate"
+    before = _fake_result(out, other)
+    args = ["run", "paper", "--only", "equations"] if command == "run" else COMMANDS[command]
+    code = main([*args, "-o", str(out), "--force"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert len(err) == 1 and f"{out} holds a spreadsim {other} result" in err[0], err
+    assert "choose a new or empty folder" in err[0] and "Traceback" not in err[0]
+    assert _snapshot(out) == before  # byte-identical, marker included
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["result"]  # no lock, partial or sibling left
+
+
+@pytest.mark.parametrize("command", [c for c in COMMANDS if c != "run"])
+def test_force_refuses_a_users_summary_before_any_work(command, tmp_path, capsys):
+    """``simulate ... -o DIR --force`` used to overwrite the user's DIR/summary.json and
+    DIR/timeseries.csv."""
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "summary.json").write_text('{"my": "own summary"}\n')
+    (out / "timeseries.csv").write_text("t,a\n0,1\n")
+    before = _snapshot(out)
+    code = main([*COMMANDS[command], "-o", str(out), "--force"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    assert f"{out} holds summary.json, which no spreadsim" in err[0] and "--force or not" in err[0]
+    assert _snapshot(out) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine"]
+
+
+def test_force_writes_beside_the_users_files_and_never_over_one(tmp_path, capsys):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "timeseries.csv").write_text("t,a\n0,1\n")  # a name the result has: found only when it is done
+    (out / "notes.txt").write_text("keep me\n")
+    before = _snapshot(out)
+    code = main(
+        ["simulate", "paper", "-o", str(out), "--force", "--fast", "--no-plots", "-q", "--set", "simulation.t_end=2.0"]
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    kept = tmp_path / "mine-simulate"
+    assert code == 2 and len(err) == 1, err
+    assert f"{out} holds timeseries.csv, which no spreadsim simulate result wrote" in err[0]
+    assert f"the finished result is in {kept} instead" in err[0]
+    assert _snapshot(out) == before  # nothing in the user's folder changed
+    assert marker_command(kept) == "simulate" and result_changes(kept) == []  # the work is not lost
+    assert {"summary.json", "timeseries.csv", "timeseries.nc"} <= set(_snapshot(kept))
+    # beside files of other names the result goes in, and a rerun replaces only its own files
+    (out / "timeseries.csv").unlink()
+    for _ in range(2):
+        assert main(["simulate", "paper", "-o", str(out), "--force", "--fast", "--no-plots", "-q", "--set",
+                     "simulation.t_end=2.0"]) == 0  # fmt: skip
+        assert (out / "notes.txt").read_text() == "keep me\n" and marker_command(out) == "simulate"
+    assert sorted(_snapshot(out)) == [".complete", "notes.txt", "summary.json", "timeseries.csv", "timeseries.nc"]
+
+
+def test_run_refuses_a_folder_whose_files_it_would_overwrite(monkeypatch, tmp_path, capsys):
+    monkeypatch.setattr(stages_module, "STAGES", FAKES)
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "summary.json").write_text('{"my": "own summary"}\n')
+    (out / "logs").mkdir()
+    (out / "logs" / "drive.log").write_text("my log\n")
+    before = _snapshot(out)
+    assert main(["run", "paper", "-o", str(out), "--no-report"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"{out} holds summary.json and logs/drive.log, which no spreadsim run wrote" in err[0]
+    assert _snapshot(out) == before
+    # a run's folder says so: no other command writes into it, --force or not
+    run_dir = tmp_path / "run"
+    run_chain(load_scenario(None), run_dir, stream=io.StringIO())
+    assert marker_command(run_dir) == "run"
+    before = _snapshot(run_dir)
+    assert main(["simulate", "paper", "-o", str(run_dir), "--force"]) == 2
+    assert f"{run_dir} holds a spreadsim run result" in capsys.readouterr().err
+    assert _snapshot(run_dir) == before
+    run_chain(load_scenario(None), run_dir, stream=io.StringIO())  # and the next run takes it
+
+
+def test_run_takes_the_folder_of_an_older_run_without_a_marker(monkeypatch, tmp_path):
+    monkeypatch.setattr(stages_module, "STAGES", FAKES)
+    out = tmp_path / "out"
+    run_chain(load_scenario(None), out, stream=io.StringIO())
+    (out / ".complete").unlink()  # as an older spreadsim left it: known by its summary
+    res = run_chain(load_scenario(None), out, stream=io.StringIO())
+    assert {r.status for r in res.records} == {"cached"} and marker_command(out) == "run"
+
+
+def test_study_force_refuses_a_users_file_of_a_study_name(tmp_path, capsys):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "results.csv").write_text("my table\n")
+    (out / "notes.txt").write_text("n\n")
+    before = _snapshot(out)
+    assert main([*COMMANDS["study"], "-o", str(out), "--force"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"{out} holds results.csv, which no spreadsim study wrote" in err[0]
+    assert _snapshot(out) == before
+
+
+def test_report_refuses_another_commands_result(tmp_path, capsys):
+    out = tmp_path / "sim"
+    before = _fake_result(out, "simulate")
+    assert main(["report", str(out)]) == 2
+    assert f"{out} holds a spreadsim simulate result, not the results of 'spreadsim run'" in capsys.readouterr().err
+    assert _snapshot(out) == before
 
 
 def test_output_into_the_current_folder_keeps_it(tmp_path, monkeypatch):

@@ -193,13 +193,113 @@ def test_second_run_reuses_every_stage_and_a_change_reruns_only_dependents(fakes
     assert sorted(fakes()) == ["beam", "drive", "join", "whole"]
 
 
-def test_an_edited_upstream_artifact_reruns_its_consumer(fakes, tmp_path):
+def _tamper_run(out: Path, **kw):
+    stream = io.StringIO()
+    res = run_chain(load_scenario(None), out, stream=stream, **kw)
+    return res, stream.getvalue()
+
+
+@pytest.mark.parametrize(
+    ("stage", "tamper", "why"),
+    [
+        (
+            "beam",
+            lambda f: (f / "beam.json").write_text("9.0"),  # a hand-edited artifact
+            "its result beam.json changed since it was written (its SHA-256 differs)",
+        ),
+        (
+            "drive",
+            lambda f: (f / "summary.json").write_text((f / "summary.json").read_text().replace("0.4", "0.7")),
+            "its result summary.json changed since it was written (its SHA-256 differs)",  # an edited value
+        ),
+        (
+            "drive",
+            lambda f: (f / "drive.json").write_bytes((f / "drive.json").read_bytes()[:1]),  # truncated
+            "its result drive.json is shorter than when it was written (1 of 3 bytes: truncated or edited)",
+        ),
+        ("beam", lambda f: (f / "beam.json").unlink(), "its result beam.json is missing"),
+        (
+            "beam",
+            lambda f: ((f / "partial.txt").unlink(), (f / "partial.txt").mkdir()),  # no longer readable as a file
+            "its result partial.txt is a folder now",
+        ),
+        (
+            "whole",
+            lambda f: (f / ".stage.json").write_text("{"),  # the cache record itself
+            "its result .stage.json is shorter than when it was written",
+        ),
+    ],
+)
+def test_a_result_file_changed_since_it_was_written_reruns_its_stage_and_says_why(fakes, tmp_path, stage, tamper, why):
     out = tmp_path / "out"
     _chain(out)
     fakes()
-    (out / "beam" / "beam.json").write_text("9.0")  # a hand-edited (or corrupted) result
-    res = _chain(out)
-    assert fakes() == ["join"] and res.record("beam").status == "cached"
+    tamper(out / stage)
+    res, shown = _tamper_run(out)
+    assert fakes() == [stage]  # only the stage whose file changed; its consumers find the same artifacts again
+    assert res.record(stage).status == "ran" and res.record(stage).message.startswith(why)
+    assert f"[rerun] {stage}: {why}" in shown and "it runs again" in shown
+    assert f"# runs because: {why}" in (out / "logs" / f"{stage}.log").read_text()
+    assert all(r.status == "cached" for r in res.records if r.name != stage)
+    again = _chain(out)  # the rerun's files are recorded again: reused from now on
+    assert fakes() == [] and {r.status for r in again.records} == {"cached"}
+
+
+def test_a_corrupted_stage_summary_reruns_the_stage_instead_of_breaking_the_run(fakes, tmp_path):
+    out = tmp_path / "out"
+    _chain(out)
+    fakes()
+    (out / "beam" / "summary.json").write_text('{"span": 8.0,')  # not JSON any more
+    res, shown = _tamper_run(out)
+    assert fakes() == ["beam"] and res.status == "complete"
+    assert "[rerun] beam: its result summary.json is shorter than when it was written" in shown
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["stages"]["beam"]["span"] == 8.0 and summary["status"] == "complete"
+
+
+def test_restoring_the_written_content_makes_a_result_current_again(fakes, tmp_path):
+    out = tmp_path / "out"
+    _chain(out)
+    fakes()
+    original = (out / "drive" / "drive.json").read_bytes()
+    (out / "drive" / "drive.json").write_bytes(b"0.5")
+    (out / "drive" / "drive.json").write_bytes(original)  # new mtime, same content
+    res, shown = _tamper_run(out)
+    assert fakes() == [] and "[rerun]" not in shown and res.record("drive").status == "cached"
+
+
+def test_a_changed_result_that_is_not_selected_is_not_kept_and_only_says_why(fakes, tmp_path):
+    out = tmp_path / "out"
+    _chain(out)
+    fakes()
+    (out / "drive" / "drive.json").write_text("0.9")
+    with pytest.raises(
+        SpreadsimError,
+        match=r"needs the results of drive \(skipped\).*; drive: its result drive.json changed since it was written"
+        r".*add --only drive",
+    ):
+        _chain(out, only=["join"])
+    assert fakes() == []
+    res, shown = _tamper_run(out, only=["beam"])
+    assert fakes() == []  # beam is current
+    assert res.record("drive").status == "skipped"
+    assert "its earlier result is not used: its result drive.json changed" in res.record("drive").message
+    assert "[skipped] drive: not in --only; its earlier result is not used: its result drive.json changed" in shown
+
+
+def test_a_result_without_file_hashes_runs_again(fakes, tmp_path):
+    """A result of an older spreadsim records no hashes of its files: it cannot be verified."""
+    out = tmp_path / "out"
+    _chain(out)
+    fakes()
+    marker = json.loads((out / "beam" / ".complete").read_text())
+    assert set(marker["files"]) == {".stage.json", "beam.json", "partial.txt", "summary.json"}
+    assert all(len(v["sha256"]) == 64 and v["size"] > 0 for v in marker["files"].values())
+    del marker["files"], marker["dirs"]
+    (out / "beam" / ".complete").write_text(json.dumps(marker))
+    res, _ = _tamper_run(out)
+    assert fakes() == ["beam"]
+    assert res.record("beam").message == "its result records no file hashes (written by an older spreadsim)"
 
 
 def test_only_and_skip(fakes, tmp_path):

@@ -43,6 +43,7 @@ __all__ = [
     "marker_command",
     "write_marker",
     "is_complete",
+    "name_list",
     "recorded_files",
     "result_changes",
     "provenance",
@@ -206,15 +207,20 @@ def result_changes(path: str | Path, names: Iterable[str] | None = None) -> list
         if digest == record["sha256"]:
             continue
         written = record.get("size")
-        if isinstance(written, int) and size != written:
-            problems.append(f"{rel} changed since it was written ({size} bytes, written with {written})")
+        if isinstance(written, int) and size < written:
+            problems.append(
+                f"{rel} is shorter than when it was written ({size} of {written} bytes: truncated or edited)"
+            )
+        elif isinstance(written, int) and size > written:
+            problems.append(f"{rel} changed since it was written ({size} bytes, {written} when written)")
         else:
             problems.append(f"{rel} changed since it was written (its SHA-256 differs)")
     return problems
 
 
-def _file_list(names: Sequence[str], limit: int = 4) -> str:
-    """``a, b and c`` (at most ``limit`` names, then how many more)."""
+def name_list(names: Sequence[str], limit: int = 4) -> str:
+    """Names for a message: ``"a"``, ``"a and b"``, ``"a, b and c"``; after ``limit``
+    names, how many more."""
     shown = list(names[:limit]) + ([f"{len(names) - limit} more"] if len(names) > limit else [])
     return shown[0] if len(shown) == 1 else f"{', '.join(shown[:-1])} and {shown[-1]}"
 
@@ -280,7 +286,7 @@ def check_output_folder(
     theirs = [name for name in writes if (target / name).exists()] if made_by is None else []
     if theirs:
         raise UsageError(
-            f"-o {path}: {target} holds {_file_list(theirs)}, which no spreadsim {command} result wrote and "
+            f"-o {path}: {target} holds {name_list(theirs)}, which no spreadsim {command} result wrote and "
             f"{what} would overwrite, --force or not; move {'it' if len(theirs) == 1 else 'them'} away "
             "or choose a new or empty folder"
         )
@@ -414,10 +420,11 @@ def _install(tmp: Path, target: Path, command: str) -> None:
         kept = _free_sibling(target, command)
         os.rename(tmp, kept)
         whose = f"spreadsim {command} result" if command else "spreadsim result"
+        one = len(blocked) == 1
         raise UsageError(
-            f"-o {target}: {target} holds {_file_list(blocked)}, which no {whose} wrote and the result would "
-            f"overwrite; they are kept and the finished result is in {kept} instead; move them away or choose "
-            "a new or empty folder"
+            f"{target} holds {name_list(blocked)}, which no {whose} wrote and the result would overwrite; "
+            f"{'it is' if one else 'they are'} kept, and the finished result is in {kept} instead; "
+            f"move {'it' if one else 'them'} away or choose a new or empty folder next time"
         )
     (target / COMPLETE_MARKER).unlink(missing_ok=True)
     for rel in sorted(owned):

@@ -46,6 +46,7 @@ from spreadsim.results import (
     check_output_folder,
     clean_stale_partials,
     marker_command,
+    name_list,
     provenance,
     read_summary,
     to_jsonable,
@@ -189,9 +190,8 @@ def _check_run_folder(out: str | Path, chain: Sequence[Stage]) -> Path:
     names = [*RUN_FILES, *(f"logs/{stage.name}.log" for stage in chain)]
     theirs = [name for name in names if (target / name).exists() or (target / name).is_symlink()]
     if theirs:
-        listed = ", ".join(theirs[:4]) + (f" and {len(theirs) - 4} more" if len(theirs) > 4 else "")
         raise UsageError(
-            f"-o {out}: {target} holds {listed}, which no spreadsim run wrote and a run would overwrite; "
+            f"-o {out}: {target} holds {name_list(theirs)}, which no spreadsim run wrote and a run would overwrite; "
             f"move {'it' if len(theirs) == 1 else 'them'} away or choose a new or empty folder"
         )
     return target

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from spreadsim.errors import UsageError
-from spreadsim.results import folder_lock, marker_command
+from spreadsim.results import folder_lock, marker_command, name_list
 
 #: The files a study writes in its folder (the point store, the tables, the summary and
 #: the figures of :func:`spreadsim.plot.study.plot_study`, each as PNG and SVG): a folder
@@ -156,8 +156,7 @@ def _check_study_folder(out: Path, force: bool) -> None:
         )
     theirs = sorted({p.name for pattern in STUDY_FILES for p in out.glob(pattern)})
     if theirs:
-        listed = ", ".join(theirs[:4]) + (f" and {len(theirs) - 4} more" if len(theirs) > 4 else "")
         raise UsageError(
-            f"-o {out}: {out.resolve()} holds {listed}, which no spreadsim study wrote and the study would "
+            f"-o {out}: {out.resolve()} holds {name_list(theirs)}, which no spreadsim study wrote and the study would "
             f"overwrite, --force or not; move {'it' if len(theirs) == 1 else 'them'} away or choose a new or empty folder"
         )
