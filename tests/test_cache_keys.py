@@ -10,11 +10,13 @@ import shutil
 import typing
 from pathlib import Path
 
+import pytest
 from pydantic import BaseModel
 
-from spreadsim.artifacts import StageOptions
+from spreadsim.artifacts import StageInputs, StageOptions
+from spreadsim.chain import cache as cache_module
 from spreadsim.chain import registry as stages_module
-from spreadsim.chain.cache import code_fingerprint, import_closure
+from spreadsim.chain.cache import cache_state, code_fingerprint, import_closure
 from spreadsim.chain.registry import STAGES, Stage, stage_by_name
 from spreadsim.chain.run import run_chain
 from spreadsim.scenario import Scenario, ScenarioError, dotted_value, load_scenario, with_values
@@ -166,3 +168,35 @@ def test_editing_any_module_of_a_closure_changes_the_fingerprint_and_no_other(tm
     assert outside not in closure
     outside.write_bytes(outside.read_bytes() + b"\n# edited\n")
     assert code_fingerprint(beam, root) == before
+
+
+def test_a_result_is_current_only_while_its_files_are_the_ones_written(monkeypatch, tmp_path):
+    """The key says the inputs are the same; the files' SHA-256 say the result is the one
+    computed from them. The state names what differs, and a run hashes a folder once."""
+    monkeypatch.setattr(stages_module, "STAGES", WALK)
+    base = load_scenario(None)
+    out = tmp_path / "out"
+    run_chain(base, out, stream=io.StringIO())
+    a, folder, none = WALK[0], out / "a", StageInputs()
+    assert cache_state(a, folder, base, False, none).current
+    assert cache_state(a, folder, base, True, none).reason == "it ran without --fast before"
+    assert cache_state(a, folder, base, False, none, code="0" * 16).reason == "its code changed"
+    faster = with_values(base, {"drive.x.v_max": 0.5})
+    assert cache_state(a, folder, faster, False, none) == cache_module.CacheState(False, "inputs changed")
+    assert cache_state(a, tmp_path / "nowhere", base, False, none).reason == "no result yet"
+
+    written = (folder / "a.json").read_bytes()
+    (folder / "a.json").write_bytes(written.replace(b"0.4", b"0.5"))  # same size, other content
+    verified: dict = {}
+    state = cache_state(a, folder, base, False, none, verified=verified)
+    assert not state.current and state.damaged
+    assert state.reason == "its result a.json changed since it was written (its SHA-256 differs)"
+
+    def no_second_hashing(*args, **kwargs):
+        pytest.fail("the folder was hashed twice in one run")
+
+    with monkeypatch.context() as m:
+        m.setattr(cache_module, "result_changes", no_second_hashing)
+        assert cache_state(a, folder, base, False, none, verified=verified) == state
+    (folder / "a.json").write_bytes(written)
+    assert cache_state(a, folder, base, False, none).current  # the content counts, not the file's time

@@ -504,3 +504,32 @@ def test_terminated_run_cleans_up_the_running_stage(tmp_path):
     assert not (out / "beam").exists() and not list(out.glob(".beam.*"))  # cleaned up at once
     assert is_complete(out / "drive")
     assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
+
+
+# --------------------------------------------------------------------------- the report of a touched folder
+def test_report_says_which_stage_summaries_it_cannot_read(fakes, tmp_path, capsys):
+    from spreadsim.report.run import run_chain as run_with_report
+
+    out = tmp_path / "out"
+    run_with_report(load_scenario(None), out, stream=io.StringIO())
+    fakes()
+    (out / "beam" / "summary.json").write_text('{"span": 8.0,')  # corrupted after the run
+    (out / "drive" / "summary.json").unlink()
+    (out / "join" / "summary.json").write_text('{"product": 99.0}')  # edited: still readable
+    assert main(["report", str(out)]) == 0
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(err) == 3, err  # one line each, the unreadable ones in the chain's order, then the changed one
+    assert err[0].startswith("report: drive/summary.json is missing; the drive section is left empty")
+    assert err[1].startswith("report: beam/summary.json cannot be read (JSONDecodeError: ")
+    assert err[1].endswith(f"the beam section is left empty; the next spreadsim run on {out} runs the stage again")
+    assert err[2].startswith("report: join/summary.json changed since the stage wrote it (its SHA-256 differs)")
+    html = (out / "report.html").read_text()
+    assert "Files of this folder the report could not use as written" in html
+    assert "This stage's result cannot be shown: beam/summary.json cannot be read" in html
+    assert "99" in html  # the edited summary is shown as it is
+    # the next run reruns exactly the touched stages and the report reads them all again
+    stream = io.StringIO()
+    res = run_with_report(load_scenario(None), out, stream=stream)
+    assert sorted(fakes()) == ["beam", "drive", "join"] and res.record("whole").status == "cached"
+    assert "report:" not in stream.getvalue()
+    assert "could not use as written" not in (out / "report.html").read_text()
