@@ -398,10 +398,15 @@ class EquivalentSloshModel:
         Raises
         ------
         ValueError
-            If the calibration is not usable (``model.calibrated`` is False) or was made on
+            If the calibration is not usable (``model.calibrated`` is False; the concrete
+            moving with the hopper, ``model.rides_rigidly``, has no modes either) or was made on
             another hopper section (width, mean fill depth, density or gravity differ by
             more than 0.1 %).
         """
+        if model.rides_rigidly:
+            raise ValueError(
+                f"the slosh calibration is not usable: the concrete moves with the hopper ({model.regime_reason})"
+            )
         if not model.calibrated:
             raise ValueError(f"the slosh calibration is not usable: {model.reason}")
         geo = scenario.machine.hopper.geometry

@@ -196,14 +196,17 @@ class SloshResult:
         }
 
     def _first_mode_summary(self, cal: Any) -> dict[str, float]:
-        """Mode 1 of the calibration (NaN without one) and potential theory's frequency."""
+        """Mode 1 of the calibration (NaN without one) and potential theory's frequency; the decay
+        rate is the slowest one (``zeta w``, or ``w (zeta - sqrt(zeta^2 - 1))`` when overdamped)."""
+        from .calibrate import slow_decay_rate
+
         sec, c = self.case.section, self.case
         m1 = cal.first_mode
         mean_depth = sec.area_below(sec.fill_height) / sec.width
         return {
             "first_mode_hz": m1.frequency_hz if m1 else float("nan"),
             "first_mode_sigma_hz": m1.frequency_sigma_hz if m1 else float("nan"),
-            "first_mode_decay_per_s": 2 * math.pi * m1.frequency_hz * m1.damping_ratio if m1 else float("nan"),
+            "first_mode_decay_per_s": slow_decay_rate(m1.frequency_hz, m1.damping_ratio) if m1 else float("nan"),
             "first_mode_damping_ratio": m1.damping_ratio if m1 else float("nan"),
             "first_mode_damping_ratio_sigma": m1.damping_ratio_sigma if m1 else float("nan"),
             "first_mode_potential_theory_hz": analysis.potential_frequency(sec.width, mean_depth, c.gravity),
