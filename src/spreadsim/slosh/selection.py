@@ -163,6 +163,15 @@ def select_slosh_model(
         one too viscous for the boundary-layer estimate) without a usable calibration.
     ValueError
         ``axes`` or ``n_modes`` out of range.
+
+    Examples
+    --------
+    >>> from spreadsim.scenario import load_scenario
+    >>> model, source = select_slosh_model(load_scenario(None, ["concrete.viscosity=200"]))
+    >>> source["source"], round(model.modes[0].damping_ratio, 3)
+    ('potential theory, laminar boundary-layer damping', 0.277)
+    >>> select_slosh_model(load_scenario(None))[1]["source"]
+    'potential theory, damping slosh.rom_damping_ratio'
     """
     if axes not in ("x", "y", "xy"):
         raise ValueError("axes must be 'x', 'y' or 'xy'")
