@@ -243,3 +243,16 @@ def test_laminar_damping_estimate_against_the_cfd_of_a_concrete_ten_times_as_vis
     theory_2d = analysis.boundary_layer_damping(1.6, 0.6, 200.0 / 2400.0)
     print(f"200 Pa s: CFD zeta {z_cfd:.4f} +- {cal.modes[0].damping_ratio_sigma:.4f}, 2D theory {theory_2d:.4f}")
     assert theory_2d < z_cfd < 1.35 * theory_2d
+
+
+def test_a_replaced_chain_calibration_with_no_valid_fallback_names_both(tmp_path: Path) -> None:
+    """The vibration stage's fill variation of a 500 Pa s concrete: the nominal calibration is
+    for 0.6 m, the 0.3 m fill has no damping estimate either -- one error saying both."""
+    nominal = load_scenario(None, ["concrete.viscosity=500"])
+    path = write(tmp_path, calibration(nominal))
+    low = load_scenario(None, ["concrete.viscosity=500", "machine.hopper.geometry.fill_height=0.3"])
+    with pytest.raises(
+        SloshModelError, match=r"calibration .*slosh_model.json is not used .*mean fill depth.*Stokes layer"
+    ):
+        select_slosh_model(low, path)
+    assert select_slosh_model(nominal, path)[1]["source"] == SOURCE_CALIBRATION

@@ -986,12 +986,16 @@ def calibrate(
     Returns
     -------
     CalibratedSloshModel
-        Per mode CFD frequency and damping ratio with 1-sigma uncertainties,
+        ``regime`` (module docstring) with its criterion in ``regime_reason`` and
+        ``criterion``. ``"oscillating"``: per mode CFD frequency and damping ratio with
+        1-sigma uncertainties; ``"overdamped"``: mode 1 at the potential-theory frequency
+        with a fitted ``zeta >= 1`` (:func:`fit_overdamped_mode`); both with the
         potential-theory mass (whole hopper) and arm, and the load errors of the
-        calibrated model under the run's loading (:func:`load_errors`). When the record
-        cannot be fitted the model has no modes and says why in ``reason``; when the F_x
-        RMS error exceeds :data:`MAX_FX_RMS_REL` it is ``acceptable = False`` with the
-        reason.
+        calibrated model under the run's loading (:func:`load_errors`).
+        ``"rigid"``: no modes, acceptable -- the concrete moves with the hopper. When the
+        record cannot be fitted the model has no modes and says why in ``reason``; when
+        the F_x RMS error exceeds :data:`MAX_FX_RMS_REL` (an overdamped model: of the
+        undamped sloshing force) it is ``acceptable = False`` with the reason.
     """
     from .equivalent import slosh_modes
 

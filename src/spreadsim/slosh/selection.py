@@ -191,7 +191,10 @@ def select_slosh_model(
         return model, {"source": SOURCE_CALIBRATION, "reason": reason, "file": str(path)}
     if explicit:
         raise SloshModelError(f"slosh model {path}: {problem}")
-    model, info = _for_this_concrete(scenario, axes, n)
+    try:
+        model, info = _for_this_concrete(scenario, axes, n)
+    except SloshModelError as exc:
+        raise SloshModelError(f"the slosh stage's calibration {path} is not used ({problem}), and {exc}") from None
     info["reason"] = f"the slosh stage's calibration {path} is not used ({problem}); {info['reason']}"
     return model, info
 
