@@ -816,14 +816,17 @@ class CalibratedSloshModel:
         reason = d.get("reason")
         if reason is not None and not isinstance(reason, str):
             raise _BadModel(f"'reason' must be text or null, got {reason!r}")
-        if not modes and not reason:
+        if not modes and not reason and d.get("regime") != "rigid":
             raise _BadModel("no modes, and no reason why the calibration failed: a calibrated model needs its modes")
         for key in ("width_m", "depth_m", "fill_height_m", "density_kg_m3", "gravity_m_s2"):
             _value(d, key, "", positive=True)
         if d["loading"] not in ("initial_velocity", "acceleration"):
             raise _BadModel(f"loading {d['loading']!r}: must be 'initial_velocity' or 'acceleration'")
+        # the peak errors are signed (model peak above or below the CFD's); the others are not
         floats = ("correlation_factor", "fx_rms_rel", "fx_peak_rel", "my_rms_rel", "my_peak_rel")
-        kw: dict[str, Any] = {k: _value(d, k, "", optional=True, nonnegative=True) for k in floats}
+        kw: dict[str, Any] = {
+            k: _value(d, k, "", optional=True, nonnegative=not k.endswith("peak_rel")) for k in floats
+        }
         for key in ("acceptable",):
             if not isinstance(d.get(key, False), bool):
                 raise _BadModel(f"{key!r} must be true or false, got {d[key]!r}")
@@ -1171,12 +1174,16 @@ def calibrate(
     Returns
     -------
     CalibratedSloshModel
-        Per mode CFD frequency and damping ratio with 1-sigma uncertainties,
+        ``regime`` (module docstring) with its criterion in ``regime_reason`` and
+        ``criterion``. ``"oscillating"``: per mode CFD frequency and damping ratio with
+        1-sigma uncertainties; ``"overdamped"``: mode 1 at the potential-theory frequency
+        with a fitted ``zeta >= 1`` (:func:`fit_overdamped_mode`); both with the
         potential-theory mass (whole hopper) and arm, and the load errors of the
-        calibrated model under the run's loading (:func:`load_errors`). When the record
-        cannot be fitted the model has no modes and says why in ``reason``; when the F_x
-        RMS error exceeds :data:`MAX_FX_RMS_REL` it is ``acceptable = False`` with the
-        reason.
+        calibrated model under the run's loading (:func:`load_errors`).
+        ``"rigid"``: no modes, acceptable -- the concrete moves with the hopper. When the
+        record cannot be fitted the model has no modes and says why in ``reason``; when
+        the F_x RMS error exceeds :data:`MAX_FX_RMS_REL` (an overdamped model: of the
+        undamped sloshing force) it is ``acceptable = False`` with the reason.
     """
     from .equivalent import slosh_modes
 

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from spreadsim.errors import SpreadsimError
+from spreadsim.errors import InputFileError, SpreadsimError
 from spreadsim.scenario import Scenario, Slosh
 
 from .calibrate import CalibratedSloshModel
@@ -163,6 +163,15 @@ def select_slosh_model(
         one too viscous for the boundary-layer estimate) without a usable calibration.
     ValueError
         ``axes`` or ``n_modes`` out of range.
+
+    Examples
+    --------
+    >>> from spreadsim.scenario import load_scenario
+    >>> model, source = select_slosh_model(load_scenario(None, ["concrete.viscosity=200"]))
+    >>> source["source"], round(model.modes[0].damping_ratio, 3)
+    ('potential theory, laminar boundary-layer damping', 0.277)
+    >>> select_slosh_model(load_scenario(None))[1]["source"]
+    'potential theory, damping slosh.rom_damping_ratio'
     """
     if axes not in ("x", "y", "xy"):
         raise ValueError("axes must be 'x', 'y' or 'xy'")
@@ -182,7 +191,10 @@ def select_slosh_model(
         return model, {"source": SOURCE_CALIBRATION, "reason": reason, "file": str(path)}
     if explicit:
         raise SloshModelError(f"slosh model {path}: {problem}")
-    model, info = _for_this_concrete(scenario, axes, n)
+    try:
+        model, info = _for_this_concrete(scenario, axes, n)
+    except SloshModelError as exc:
+        raise SloshModelError(f"the slosh stage's calibration {path} is not used ({problem}), and {exc}") from None
     info["reason"] = f"the slosh stage's calibration {path} is not used ({problem}); {info['reason']}"
     return model, info
 
@@ -192,6 +204,8 @@ def _read(path: Path) -> CalibratedSloshModel:
     """The calibration in ``path``; any failure to read it is a :class:`SloshModelError`."""
     try:
         return CalibratedSloshModel.from_json(path)
+    except InputFileError as exc:
+        raise SloshModelError(str(exc)) from None
     except FileNotFoundError:
         raise SloshModelError(f"slosh model {path}: no such file") from None
     except (OSError, UnicodeDecodeError) as exc:
