@@ -7,6 +7,7 @@ never over one, another command's result is refused also with ``--force``, and
 from __future__ import annotations
 
 import io
+import json
 import os
 from pathlib import Path
 
@@ -247,6 +248,53 @@ def test_report_refuses_another_commands_result(tmp_path, capsys):
     assert main(["report", str(out)]) == 2
     assert f"{out} holds a spreadsim simulate result, not the results of 'spreadsim run'" in capsys.readouterr().err
     assert _snapshot(out) == before
+
+
+def test_a_result_beside_files_of_its_names_goes_into_a_new_folder(tmp_path):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "modes").write_text("a file of mine where the result has a folder")
+    before = _snapshot(out)
+    with pytest.raises(
+        UsageError,
+        match=r"mine holds modes, which no spreadsim beam result wrote and the result would overwrite; it is kept",
+    ):
+        with atomic_output_dir(out, "beam", force=True) as folder:
+            (folder / "summary.json").write_text("{}")
+            (folder / "modes").mkdir()
+            (folder / "modes" / "mode_01.vtu").write_text("m1")
+    assert _snapshot(out) == before
+    assert sorted(_snapshot(tmp_path / "mine-beam")) == [".complete", "modes/mode_01.vtu", "summary.json"]
+
+
+def test_result_changes_names_each_file_and_what_happened(tmp_path, monkeypatch):
+    from spreadsim import results
+
+    out = tmp_path / "r"
+    with atomic_output_dir(out, "beam") as folder:
+        for name in ("a.txt", "b.txt", "c.txt", "d.txt"):
+            (folder / name).write_text("0123456789")
+    assert result_changes(out) == []
+    (out / "a.txt").write_text("9876543210")
+    (out / "b.txt").write_text("01234")
+    (out / "c.txt").unlink()
+    real = results.file_digest
+
+    def unreadable(path):
+        if Path(path).name == "d.txt":
+            raise PermissionError(13, "Permission denied")
+        return real(path)
+
+    monkeypatch.setattr(results, "file_digest", unreadable)  # root reads any file: a refused read, made up
+    assert result_changes(out) == [
+        "a.txt changed since it was written (its SHA-256 differs)",
+        "b.txt is shorter than when it was written (5 of 10 bytes: truncated or edited)",
+        "c.txt is missing",
+        "d.txt cannot be read (Permission denied)",
+    ]
+    assert result_changes(out, ["c.txt"]) == ["c.txt is missing"]
+    (out / ".complete").write_text(json.dumps({"command": "beam", "entries": ["a.txt"]}))  # an older marker
+    assert result_changes(out) is None
 
 
 def test_output_into_the_current_folder_keeps_it(tmp_path, monkeypatch):

@@ -369,22 +369,34 @@ def _owned(target: Path, command: str) -> tuple[set[str], set[str]]:
     return owned, folders
 
 
-def _blocked(target: Path, rel: str, owned: set[str]) -> bool:
-    """Whether installing file ``rel`` in ``target`` would overwrite or delete a file no
-    earlier result of the command wrote (one of ``owned``)."""
+def _blocker(target: Path, rel: str, owned: set[str]) -> str | None:
+    """The file in ``target`` (a relative path) that no earlier result of the command
+    wrote (none of ``owned``) and that installing the result's file or folder ``rel``
+    would overwrite or delete; ``None`` if there is none."""
     parts = rel.split("/")
-    for k in range(1, len(parts)):  # a file of the user where the result has a folder
-        above = target.joinpath(*parts[:k])
-        if (above.is_symlink() or above.is_file()) and "/".join(parts[:k]) not in owned:
-            return True
-        if not above.exists():
-            return False
+    for k in range(1, len(parts) + 1):
+        here = "/".join(parts[:k])
+        path = target / here
+        if path.is_symlink() or path.is_file():  # a file where the result has a folder, or its file
+            return None if here in owned else here
+        if not path.exists():
+            return None
+    return None  # folders all the way: files of somebody's in a folder where the result has a file are _blocking_in's
+
+
+def _blocking_in(target: Path, rel: str, owned: set[str]) -> str | None:
+    """For the result's file ``rel``: a file of somebody else's under a folder at that place."""
     dest = target / rel
-    if dest.is_dir() and not dest.is_symlink():  # a folder where the result has a file
-        return any(
-            p.relative_to(target).as_posix() not in owned for p in dest.rglob("*") if p.is_symlink() or not p.is_dir()
-        )
-    return (dest.exists() or dest.is_symlink()) and rel not in owned
+    if not dest.is_dir() or dest.is_symlink():
+        return None
+    return next(
+        (
+            q
+            for p in sorted(dest.rglob("*"))
+            if (p.is_symlink() or not p.is_dir()) and (q := p.relative_to(target).as_posix()) not in owned
+        ),
+        None,
+    )
 
 
 def _free_sibling(target: Path, command: str) -> Path:
@@ -413,9 +425,9 @@ def _install(tmp: Path, target: Path, command: str) -> None:
         return
     owned, folders = _owned(target, command)
     new, new_dirs = _result_files(tmp), _result_dirs(tmp)
-    blocked = [rel for rel in new if _blocked(target, rel, owned)] + [
-        rel for rel in new_dirs if _blocked(target, rel, owned) and not (target / rel).is_dir()
-    ]
+    found = [_blocker(target, rel, owned) for rel in [*new_dirs, *new]]
+    found += [_blocking_in(target, rel, owned) for rel in new]
+    blocked = sorted({rel for rel in found if rel is not None})
     if blocked:
         kept = _free_sibling(target, command)
         os.rename(tmp, kept)
