@@ -265,10 +265,8 @@ def cache_state(
         return _damage(changes) if changes else CacheState(False, f"its cache record {STAGE_META} cannot be read")
     gone = [name for name in meta["consumed"] if name not in inputs.available]
     if gone:
-        return CacheState(
-            False,
-            f"{'results' if len(gone) > 1 else 'a result'} it used {'are' if len(gone) > 1 else 'is'} not there: {', '.join(gone)}",
-        )
+        what = "results it used are" if len(gone) > 1 else "a result it used is"
+        return CacheState(False, f"{what} not there: {', '.join(gone)}")
     if code is None:
         code = code_fingerprint(stage)
     key = stage_key(stage, scenario, fast, meta["reads"], list(meta["files"]), list(meta["consumed"]), inputs, code)

@@ -340,8 +340,8 @@ class _ChainRun:
         if step.status == "refused":
             damaged = "".join(f"; {u}: {self.damage[u]}" for u in step.missing if u in self.damage)
             raise SpreadsimError(
-                f"stage {stage.name!r} needs the results of {step.message}, and {self.out} has none matching this scenario"
-                f"{damaged}; add --only {' --only '.join(step.missing)}"
+                f"stage {stage.name!r} needs the results of {step.message}, and {self.out} has none matching "
+                f"this scenario{damaged}; add --only {' --only '.join(step.missing)}"
             )
         rec.status, rec.message = step.status, step.message
         self._say_damage(stage, state, rec, step.shown)

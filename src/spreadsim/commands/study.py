@@ -158,5 +158,6 @@ def _check_study_folder(out: Path, force: bool) -> None:
     if theirs:
         raise UsageError(
             f"-o {out}: {out.resolve()} holds {name_list(theirs)}, which no spreadsim study wrote and the study would "
-            f"overwrite, --force or not; move {'it' if len(theirs) == 1 else 'them'} away or choose a new or empty folder"
+            f"overwrite, --force or not; move {'it' if len(theirs) == 1 else 'them'} away "
+            "or choose a new or empty folder"
         )
