@@ -111,7 +111,7 @@ def test_an_explicit_file_that_is_not_usable_is_an_error_naming_it(tmp_path: Pat
     for path, why in (
         (garbage, "JSON"),
         (other, "spreadsim slosh model"),
-        (tmp_path / "nope.json", "no such"),
+        (tmp_path / "nope.json", "(?i)no such"),
     ):
         for explicit in (True, False):
             with pytest.raises(SloshModelError, match=why):
