@@ -57,34 +57,33 @@ def _zero_crossing_period(t, y):
     return float(np.diff(crossings).mean())
 
 
-def test_a_swinging_hopper_does_not_slosh_its_concrete():
-    """Hand model of the hopper in its own frame (held suspension point, one slosh mode of
-    mass m_n and frequency w_n at the hopper centroid, pendulum of mass m and length L):
-    T = m L² θ'²/2 + m_n L θ' η' + m_n η'²/2, V = m g L θ²/2 + m_n g θ η + m_n w_n² η²/2.
-    Its η equation, η'' + w_n² η = -(L θ'' + g θ), is not driven by the pendulum's own
-    swing θ'' = -g θ / L: the pendulum mode keeps η = 0 and the period 2π sqrt(L/g)
-    exactly. The multibody model, started swinging, keeps the concrete still to 1e-3 of
-    the hopper's swing L θ and the period to 0.1 % -- where a level hopper (the concrete
-    driven by the hopper's acceleration alone) sloshes by more than its swing."""
-    s = scenario_with(*FREE_SWING, "simulation.t_end=12.0", "initial.theta_x_dot=0.1")
-    ds = simulate_multibody(s, slosh=_one_mode(s)).dataset
-    theta, eta, t = ds["theta_x"].values, ds["slosh_displacement"].values[:, 0], ds["t"].values
-    length, g = s.machine.hopper.length, s.environment.gravity
-    assert np.abs(eta).max() < 1e-3 * length * np.abs(theta).max()
-    assert _zero_crossing_period(t, theta) == pytest.approx(2 * np.pi * np.sqrt(length / g), rel=1e-3)
-    # the level hopper's oscillator under the same swing: eta'' + w^2 eta = -L theta''
-    w = _one_mode(s).modes[0].omega(g, _one_mode(s).fill_height)
-    wp = np.sqrt(g / length)
-    level_amplitude = length * wp**2 * np.abs(theta).max() / abs(w**2 - wp**2)
-    assert level_amplitude > length * np.abs(theta).max()
+def _hand_model(m, length, g, mode_mass, omega, c):
+    """Hand model of the hopper in its own frame: held suspension point, pendulum of mass m
+    and length L, one slosh mode of mass m_n and frequency w_n whose mass point sits c
+    above the hopper centroid (r = L - c from the suspension point), coordinate eta along
+    the tilted floor:
+
+        T = m L² θ'²/2 + m_n r θ' η' + m_n η'²/2,   V = m g L θ²/2 + m_n g θ η + m_n w_n² η²/2,
+
+    det(K - λ M) = 0 is a λ² + b λ + c0 = 0 with a = m L² - m_n r², b = 2 m_n g r - m L² w_n²
+    - m g L, c0 = m g L w_n² - m_n g²; the mode shape is eta/θ = (λ r - g)/(w_n² - λ).
+    Returns the two frequencies [Hz] and eta/θ of each mode."""
+    r = length - c
+    a = m * length**2 - mode_mass * r**2
+    b = 2 * mode_mass * g * r - m * length**2 * omega**2 - m * g * length
+    c0 = m * g * length * omega**2 - mode_mass * g**2
+    lam = np.sort(np.roots([a, b, c0]).real)
+    return np.sqrt(lam) / (2 * np.pi), (lam * r - g) / (omega**2 - lam)
 
 
-def test_coupled_frequencies_of_pendulum_and_slosh_mode_equal_the_hand_model():
-    """The hand model above has det(K - λ M) = m_n (g - λ L) [m L (w_n² - λ) - m_n (g - λ L)]:
-    λ1 = g / L (the pendulum, unchanged) and λ2 = (m L w_n² - m_n g) / (L (m - m_n)) (the
-    slosh mode with the hopper following it). Started with the concrete displaced, the
-    multibody model swings in both; a least-squares fit of two sinusoids to its sway finds
-    them within 0.2 %."""
+def test_coupled_frequencies_and_shapes_of_pendulum_and_slosh_mode_equal_the_hand_model():
+    """The multibody model (rigid beams and hanger, a 1e4 t trolley held by its servo, one
+    undamped X mode at its mass height above the floor, ``SloshMode.mass_height``), started
+    with the concrete displaced, swings in the two modes of the hand model: a least-squares
+    fit of two sinusoids to its sway finds both frequencies within 0.2 %, and the slosh
+    displacement's share of each, eta/θ, within 3 %. Paper hopper: 0.4515 Hz and 0.9438 Hz
+    (rigid concrete: 0.4550 Hz), eta/θ = 0.225 m in the pendulum mode -- where the level
+    hopper, the concrete driven by the hopper's acceleration alone, would give -0.78 m."""
     import exudyn as exu
     from scipy.optimize import curve_fit
 
@@ -102,12 +101,13 @@ def test_coupled_frequencies_of_pendulum_and_slosh_mode_equal_the_hand_model():
     ds = sub.collect()
     m, length, g = s.machine.hopper.mass, s.machine.hopper.length, s.environment.gravity
     mode = model.modes[0]
-    w2 = mode.omega(g, model.fill_height) ** 2
-    f1 = np.sqrt(g / length) / (2 * np.pi)
-    f2 = np.sqrt((m * length * w2 - mode.mass * g) / (length * (m - mode.mass))) / (2 * np.pi)
+    h = model.fill_height
+    omega = mode.omega(g, h)
+    freqs, shapes = _hand_model(m, length, g, mode.mass, omega, mode.mass_height(h) - h / 2)
     t = ds["t"].values
     after = t > 0.5
     y = ds["theta_x"].values[after]
+    eta = ds["slosh_displacement"].values[after, 0]
 
     def two_tones(tt, a1, p1, fa, a2, p2, fb):
         return a1 * np.sin(2 * np.pi * fa * tt + p1) + a2 * np.sin(2 * np.pi * fb * tt + p2)
@@ -117,16 +117,23 @@ def test_coupled_frequencies_of_pendulum_and_slosh_mode_equal_the_hand_model():
     for p1 in (0.0, 2.0, 4.0):
         for p2 in (0.0, 2.0, 4.0):
             try:
-                popt, _ = curve_fit(two_tones, t[after], y, p0=[amp, p1, f1 * 1.01, amp / 10, p2, f2 * 0.99])
+                popt, _ = curve_fit(two_tones, t[after], y, p0=[amp, p1, freqs[0] * 1.01, amp, p2, freqs[1] * 0.99])
             except RuntimeError:
                 continue
             res = np.sum((two_tones(t[after], *popt) - y) ** 2)
             if best is None or res < best[0]:
                 best = (res, popt)
     assert best is not None
-    fitted = sorted([abs(best[1][2]), abs(best[1][5])])
-    assert fitted[0] == pytest.approx(f1, rel=2e-3)
-    assert fitted[1] == pytest.approx(f2, rel=2e-3)
+    fitted = np.array(sorted([abs(best[1][2]), abs(best[1][5])]))
+    assert fitted == pytest.approx(freqs, rel=2e-3)
+    # eta and theta projected on each fitted tone: their ratio is the mode shape
+    basis = np.column_stack([f(2 * np.pi * fk * t[after]) for fk in fitted for f in (np.sin, np.cos)])
+    cy = np.linalg.lstsq(basis, y, rcond=None)[0].reshape(2, 2)
+    ce = np.linalg.lstsq(basis, eta, rcond=None)[0].reshape(2, 2)
+    ratios = [float(ce[k] @ cy[k] / (cy[k] @ cy[k])) for k in range(2)]
+    assert ratios == pytest.approx(list(shapes), rel=0.03)
+    level = -length * (2 * np.pi * freqs[0]) ** 2 / (omega**2 - (2 * np.pi * freqs[0]) ** 2)
+    assert abs(level) > 3 * abs(shapes[0])
 
 
 def test_sloshing_masses_heavier_than_the_hopper_are_refused():

@@ -41,10 +41,11 @@ class MultibodySlot(Protocol):
     t: float
     wall_time: float
 
-    def set_input(self, force: Any) -> None: ...
+    def set_input(self, force: Any, suspension_force: Any = None) -> None: ...
     def step(self, h: float) -> None: ...
     def outputs(self) -> dict[str, Any]: ...
     def sway_angles(self) -> tuple[float, float]: ...
+    def sway_rates(self) -> tuple[float, float]: ...
     def checkpoint(self) -> Any: ...
     def restore(self, saved: Any) -> None: ...
 
@@ -53,7 +54,7 @@ class SloshSlot(Protocol):
     """What the master needs of a slosh subsystem."""
 
     def init(self, t0: float = 0.0, acceleration: Any = (0.0, 0.0, 0.0), macro_step: float = 0.05) -> None: ...
-    def step(self, t_next: float, acceleration: Any) -> None: ...
+    def step(self, t_next: float, acceleration: Any, angular_acceleration: Any = None) -> None: ...
     def outputs(self) -> dict[str, Any]: ...
     def rollback(self) -> None: ...
 
@@ -70,6 +71,7 @@ class CouplingLog:
     hopper_position: list[np.ndarray] = field(default_factory=list)
     hopper_velocity: list[np.ndarray] = field(default_factory=list)
     sway: list[np.ndarray] = field(default_factory=list)
+    sway_acceleration: list[np.ndarray] = field(default_factory=list)
     beam_q: list[list[np.ndarray]] = field(default_factory=list)
     wall_slosh: float = 0.0
     wall_multibody: float = 0.0
@@ -149,6 +151,7 @@ class _CouplingSettings:
     iterate: bool
     acceleration_scale: float  # floor of the error's denominator [m/s²]
     tilt: bool
+    hanger_length: float  # [m], the arm of the couple of a moment about the centroid
 
 
 def _coupled_pass(
@@ -157,23 +160,37 @@ def _coupled_pass(
     t_next: float,
     h: float,
     a_used: np.ndarray,
-    R: np.ndarray,
+    frame: tuple[np.ndarray, np.ndarray],
     v0: np.ndarray,
     cfg: _CouplingSettings,
     log: CouplingLog,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """One Gauss-Seidel pass of a macro-step: the slosh model under the mean hopper
-    acceleration ``a_used`` (in the hopper frame ``R``), its load (less the concrete's
-    rigid-body load) on the multibody model, the multibody step. Returns the load, the mean
-    hopper acceleration of the step and the multibody outputs."""
+    acceleration ``a_used`` in the hopper frame ``frame = (R, alpha)`` (rotation hopper ->
+    world and the hopper's angular acceleration in its own axes), its load (less the
+    concrete's rigid-body load) on the multibody model -- a force on the hopper centroid
+    and, when the slosh model gives the sloshing masses' moment about the centroid, that
+    moment as a couple through the hanger --, the multibody step. Returns the load, the
+    mean hopper acceleration of the step and the multibody outputs."""
+    R, alpha = frame
     a_frame = cfg.g0 - R.T @ (cfg.g0 - a_used)
     start = time.perf_counter()
-    slosh.step(t_next, a_frame)
+    if cfg.tilt:
+        slosh.step(t_next, a_frame, alpha)
+    else:
+        slosh.step(t_next, a_frame)
     out = slosh.outputs()
     log.wall_slosh += time.perf_counter() - start
     extra = np.asarray(out["force_mean"], dtype=float) + cfg.concrete_mass * (a_frame - cfg.g0)
     force = R @ extra
-    multibody.set_input(force)
+    at_suspension = None
+    if cfg.tilt and "sloshing_moment_mean" in out:
+        # a moment M about the centroid, carried by the hanger of length L along u (suspension
+        # -> hopper): F on the suspension point, -F on the hopper, (-L u) x F = M
+        u = R @ np.array([0.0, 0.0, -1.0])
+        at_suspension = np.cross(u, R @ np.asarray(out["sloshing_moment_mean"], dtype=float)) / cfg.hanger_length
+        force = force - at_suspension
+    multibody.set_input(force, at_suspension)
     multibody.step(h)
     o = multibody.outputs()
     return force, (np.array(o["hopper_velocity"]) - v0) / h, o
@@ -202,19 +219,25 @@ def _macro_step(
     # the hopper frame at mid-step: extrapolated from the last two step ends on the first
     # pass, the mean of the step's start and end on the repeated ones (the effective
     # gravity's lateral part g*theta nearly cancels the lateral acceleration of a swinging
-    # hopper, so a frame lagging by half a step would drive the slosh by that lag)
+    # hopper, so a frame lagging by half a step would drive the slosh by that lag); the
+    # angular acceleration: the last step's mean, then the pass's own
     sway0 = np.array(multibody.sway_angles())
+    rates0 = np.array(multibody.sway_rates()) if cfg.tilt else np.zeros(2)
     sway_mid = sway0 + 0.5 * (sway0 - log.sway[-2]) if len(log.sway) > 1 else sway0
+    sway_acc = log.sway_acceleration[-1] if log.sway_acceleration else np.zeros(2)
     iterations = 0
     omega, r_prev = 0.5, None
     while True:
         iterations += 1
         R = hopper_frame(*sway_mid) if cfg.tilt else np.eye(3)
-        force, a_new, o = _coupled_pass(multibody, slosh, t0 + h, h, a_used, R, v0, cfg, log)
+        alpha = np.array([sway_acc[1], -sway_acc[0], 0.0])  # hopper axes: turned by -theta_x about Y, theta_y about X
+        force, a_new, o = _coupled_pass(multibody, slosh, t0 + h, h, a_used, (R, alpha), v0, cfg, log)
+        sway_acc_new = (np.array(multibody.sway_rates()) - rates0) / h if cfg.tilt else np.zeros(2)
         error = float(np.linalg.norm(a_new - a_used) / max(np.linalg.norm(a_new), cfg.acceleration_scale))
         if not cfg.iterate or error <= cfg.tolerance or iterations >= cfg.max_iterations:
             break
         sway_mid = 0.5 * (sway0 + np.array(multibody.sway_angles()))
+        sway_acc = sway_acc_new
         slosh.rollback()
         multibody.restore(saved)
         r = a_new - a_used
@@ -229,6 +252,7 @@ def _macro_step(
     log.hopper_position.append(np.array(o["hopper_position"]))
     log.hopper_velocity.append(np.array(o["hopper_velocity"]))
     log.sway.append(np.array(multibody.sway_angles()))
+    log.sway_acceleration.append(sway_acc_new)
     if "beam_q" in o:
         log.beam_q.append(o["beam_q"])
     return a_new
@@ -248,6 +272,7 @@ def cosimulate(
     acceleration_scale: float = 0.1,
     tilt: bool = False,
     predict: bool = True,
+    hanger_length: float = 1.0,
 ) -> CouplingLog:
     """Run two-way co-simulation of an initialized multibody subsystem and a slosh subsystem.
 
@@ -274,12 +299,22 @@ def cosimulate(
         The hopper tilts with its hanger (one suspension point, paper Fig. 3: the slosh
         subsystem then sees the effective gravity along the hanger); False (default): it
         stays level (parallel hangers), so its axes are the world axes.
+    hanger_length
+        Suspension point to hopper centroid [m]: the arm of the couple that carries the
+        sloshing masses' moment about the centroid (``tilt`` only).
     predict
         Start each macro-step from the linear extrapolation of the last two steps' mean
         hopper acceleration (fewer passes); False: from the last step's.
     """
     cfg = _CouplingSettings(
-        tolerance, max_iterations, concrete_mass, np.array([0.0, 0.0, -gravity]), iterate, acceleration_scale, tilt
+        tolerance,
+        max_iterations,
+        concrete_mass,
+        np.array([0.0, 0.0, -gravity]),
+        iterate,
+        acceleration_scale,
+        tilt,
+        hanger_length,
     )
     log = CouplingLog()
     a_used = np.array(multibody.outputs()["hopper_acceleration"], dtype=float)

@@ -107,6 +107,7 @@ class SpreaderModel:
     travel_dampers: list[int] = field(default_factory=list)
     motors: list[Motor] = field(default_factory=list)
     hopper_load: int = -1
+    suspension_load: int = -1  #: force on the trolley's suspension point (the hanger's end of a load couple)
     hopper_force: np.ndarray = field(default_factory=lambda: np.zeros(3))
     sensors: dict[str, int] = field(default_factory=dict)
     x_hold: int = -1
@@ -262,7 +263,8 @@ def build_model(
         wheel_beam=list(WHEEL_BEAM), rail_markers=parts.rail_markers, rail_rigid_markers=parts.rail_rigid_markers,
         contacts=parts.contacts, hanger_object=parts.hanger_object, cart_contacts=parts.cart_contacts,
         wheel_spin_nodes=parts.wheel_spin_nodes, wheel_mass=parts.wheel_mass, travel_dampers=parts.travel_dampers,
-        hopper_load=parts.hopper_load, suspension_marker=parts.marker_suspension, slosh_nodes=parts.slosh_nodes,
+        hopper_load=parts.hopper_load, suspension_load=parts.suspension_load, suspension_marker=parts.marker_suspension,
+        slosh_nodes=parts.slosh_nodes,
         slosh_labels=[f"{md.axis}{md.order}" for md in slosh.modes] if slosh is not None else [],
     )  # fmt: skip
     _add_drives(model, hold_trolley)
@@ -300,6 +302,7 @@ class _Assembly:
     hopper_node: int = -1
     hanger_object: int = -1
     hopper_load: int = -1
+    suspension_load: int = -1
     marker_suspension: int = -1
     slosh_nodes: list[int] = field(default_factory=list)
 
@@ -611,6 +614,9 @@ def _add_hopper(parts: _Assembly, hanger: str, slosh: Any) -> None:
             )
         )
     parts.hopper_load = mbs.AddLoad(ii.LoadForceVector(markerNumber=marker_hopper, loadVector=[0.0, 0.0, 0.0]))
+    parts.suspension_load = mbs.AddLoad(
+        ii.LoadForceVector(markerNumber=parts.marker_suspension, loadVector=[0.0, 0.0, 0.0])
+    )
     parts.slosh_nodes = (
         add_slosh_bodies(mbs, parts.marker_suspension, parts.hopper_node, slosh, gravity, length)
         if slosh is not None
@@ -807,7 +813,7 @@ def add_slosh_bodies(
     nodes = []
     for md in slosh.modes:
         omega = md.omega(gravity, slosh.fill_height)
-        tilt, point = slosh_body_rows(md.axis, length, 0.0)
+        tilt, point = slosh_body_rows(md.axis, length, md.mass_height(slosh.fill_height) - 0.5 * slosh.fill_height)
         node = mbs.AddNode(
             ii.NodeGenericODE2(
                 referenceCoordinates=[0.0],

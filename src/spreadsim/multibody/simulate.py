@@ -53,6 +53,7 @@ def simulate_multibody(
     *,
     coupling: str = "none",
     hopper_force: Callable[[float], np.ndarray] | None = None,
+    suspension_force: Callable[[float], np.ndarray] | None = None,
     **build: Any,
 ) -> MultibodyResults:
     """Simulate the multibody model over ``simulation.t_end``.
@@ -69,6 +70,9 @@ def simulate_multibody(
         :func:`spreadsim.cosim.master.cosimulate`.
     hopper_force
         ``f(t) -> (F_x, F_y, F_z)`` for one-way coupling.
+    suspension_force
+        With ``"oneway"``: a force [N] on the trolley's suspension point at ``t`` (the hanger's
+        end of a load couple on the hopper, :func:`spreadsim.stages.cosim.rom_force_table`), or None.
     build
         Keyword arguments of :func:`~spreadsim.multibody.model.build_model`.
 
@@ -86,7 +90,13 @@ def simulate_multibody(
         )
     if coupling == "oneway" and hopper_force is None:
         hopper_force = table_force(scenario.excitation.hopper_force_table)
-    sub = MultibodySubsystem(scenario, flex, hopper_force if coupling == "oneway" else None, **build)
+    sub = MultibodySubsystem(
+        scenario,
+        flex,
+        hopper_force if coupling == "oneway" else None,
+        suspension_force if coupling == "oneway" else None,
+        **build,
+    )
     sub.init()
     sub.step(scenario.simulation.t_end)
     ds = sub.collect()

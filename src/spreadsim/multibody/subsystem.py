@@ -49,12 +49,15 @@ class MultibodySubsystem:
         scenario: Scenario,
         flex: list[FlexibleBeam] | None = None,
         hopper_force: Callable[[float], np.ndarray] | None = None,
+        suspension_force: Callable[[float], np.ndarray] | None = None,
         **build: Any,
     ) -> None:
         self.scenario = scenario
         self.model = build_model(scenario, flex, **build)
         self.hopper_force = hopper_force
+        self.suspension_force = suspension_force
         self._input = np.zeros(3)
+        self._input_suspension = np.zeros(3)
         self._use_input = False
         self._settings: Any = None
         self.t = 0.0
@@ -80,12 +83,17 @@ class MultibodySubsystem:
         self.model.update_contacts()
         update_drives(self.model.mbs, self._drive_lines, t)
         if self._use_input:
-            force = self._input
+            force, at_suspension = self._input, self._input_suspension
         elif self.hopper_force is not None:
             force = np.asarray(self.hopper_force(t), dtype=float)
+            at_suspension = (
+                np.asarray(self.suspension_force(t), dtype=float) if self.suspension_force is not None else None
+            )
         else:
             return True
         mbs.SetLoadParameter(self.model.hopper_load, "loadVector", [float(v) for v in force])
+        if at_suspension is not None:
+            mbs.SetLoadParameter(self.model.suspension_load, "loadVector", [float(v) for v in at_suspension])
         return True
 
     # ------------------------------------------------------------------ sensors
@@ -240,9 +248,12 @@ class MultibodySubsystem:
         mbs.systemData.SetODE2Coordinates(q.tolist(), configuration=cfg)
         mbs.systemData.SetODE2Coordinates_t(v.tolist(), configuration=cfg)
 
-    def set_input(self, force: np.ndarray) -> None:
-        """Hopper force [N] (F_x, F_y, F_z) held over the next macro step (co-simulation)."""
+    def set_input(self, force: np.ndarray, suspension_force: np.ndarray | None = None) -> None:
+        """Hopper force [N] (F_x, F_y, F_z) held over the next macro step (co-simulation),
+        and ``suspension_force`` on the trolley's suspension point (the other end of a couple
+        through the hanger; None: none)."""
         self._input = np.asarray(force, dtype=float).copy()
+        self._input_suspension = np.zeros(3) if suspension_force is None else np.asarray(suspension_force, float).copy()
         self._use_input = True
 
     def checkpoint(self) -> tuple[float, Any]:
@@ -324,6 +335,25 @@ class MultibodySubsystem:
         p = np.array(mbs.GetNodeOutput(self.model.hopper_node, exu.OutputVariableType.Position))
         d = p - s
         return math.atan2(d[0], -d[2]), math.asin(max(-1.0, min(1.0, d[1] / max(np.linalg.norm(d), 1e-12))))
+
+    def sway_rates(self) -> tuple[float, float]:
+        """Rates of :meth:`sway_angles` now [rad/s], from the velocities of the hopper centroid
+        and the suspension point (small-angle: the lateral relative velocity over the hanger's length)."""
+        import exudyn as exu
+
+        mbs = self.model.mbs
+        ov = exu.OutputVariableType
+        d = np.array(mbs.GetNodeOutput(self.model.hopper_node, ov.Position)) - np.array(
+            mbs.GetMarkerOutput(self.model.suspension_marker, ov.Position)
+        )
+        dv = np.array(mbs.GetNodeOutput(self.model.hopper_node, ov.Velocity)) - np.array(
+            mbs.GetMarkerOutput(self.model.suspension_marker, ov.Velocity)
+        )
+        # theta_x = atan2(dx, -dz), theta_y = asin(dy / |d|)
+        rate_x = (dv[0] * -d[2] - d[0] * -dv[2]) / (d[0] ** 2 + d[2] ** 2)
+        n = float(np.linalg.norm(d))
+        rate_y = (dv[1] / n - d[1] * float(d @ dv) / n**3) / max(math.sqrt(max(1.0 - (d[1] / n) ** 2, 0.0)), 1e-12)
+        return float(rate_x), float(rate_y)
 
     def outputs(self) -> dict[str, np.ndarray]:
         """Hopper position, velocity, acceleration [m, m/s, m/s²] now; ``beam_q``: the

@@ -4,7 +4,7 @@ Interface (shared with :class:`~spreadsim.slosh.equivalent.EquivalentSloshModel`
 cheap spring-mass model for the same slot)::
 
     sub.init(t0, acceleration, macro_step)   # t0 [s], acceleration (a_x, a_y, a_z) [m/s^2]
-    sub.step(t_next, acceleration)           # advance to t_next with the acceleration held
+    sub.step(t_next, acceleration, angular_acceleration=None)   # advance to t_next, inputs held
     out = sub.outputs()                      # loads over the step just taken
     sub.rollback()                           # undo the last step (iterating masters)
 
@@ -12,7 +12,11 @@ cheap spring-mass model for the same slot)::
 included), in hopper axes: X the trolley travel (across the 2D CFD section), Y the cart
 travel (along the hopper depth), Z up. For a tilted hopper frame pass
 ``g0 - R^T (g0 - a)`` (gravity's tilt included, g0 = (0, 0, -g); see
-:func:`~spreadsim.slosh.loading.swaying_hopper_frame`); rotation-rate terms are not passed. ``outputs()`` returns a dict:
+:func:`~spreadsim.slosh.loading.swaying_hopper_frame`), the acceleration at the concrete's
+centroid. ``angular_acceleration`` is the hopper's ``(alpha_x, alpha_y, alpha_z)`` [rad/s^2]
+in its own axes (a hopper tilting on its hanger); the CFD integrates its rate about Y and
+takes the rotation (Euler, centrifugal and Coriolis terms) in interFoam's rotating frame,
+the acceleration moved from the centroid to the mesh origin. ``outputs()`` returns a dict:
 
 ``t``
     time of the outputs [s];
@@ -27,6 +31,10 @@ travel (along the hopper depth), Z up. For a tilted hopper frame pass
 ``force_static``, ``moment_static``
     the loads of the concrete at rest (subtract them when the hopper mass in the
     multibody model already holds the concrete);
+``sloshing_moment_mean``
+    the step average of the concrete's moment about its centroid beyond its rest value
+    (hopper axes) [N m]: M_y from the CFD, M_x from the Y modes -- what a master carries
+    through the hanger as a couple;
 ``eta_left_wall``, ``eta_right_wall``
     surface elevation above the rest level at the X walls [m].
 
@@ -103,6 +111,11 @@ class SloshSubsystem:
         sec = case.section
         xr, zr = case.reference_point
         self.reference_point = (xr, 0.5 * self.depth, zr)
+        zz = np.linspace(0.0, sec.fill_height, 2001)
+        xl, xrr = sec.x_bounds(zz)
+        width = xrr - xl
+        #: height of the concrete's centroid above the floor [m] (the point whose acceleration is given)
+        self._centroid_height = float(np.trapezoid(width * zz, zz) / np.trapezoid(width, zz))
         if y_model is None:
             h = sec.area_below(sec.fill_height) / sec.width
             y_model = EquivalentSloshModel(
@@ -118,9 +131,10 @@ class SloshSubsystem:
             )
         self.y_model = y_model
         self.t = 0.0
-        self._segments: list[tuple[float, float, float, float]] = []  # (t0, t1, a_x, a_z)
+        self._segments: list[tuple[float, ...]] = []  # (t0, t1, a_x, a_z at the mesh origin, omega_y at t0, alpha_y)
+        self._omega_y = 0.0  # rate of the hopper frame about its Y axis [rad/s]
         self._last: dict[str, Any] = {}
-        self._saved: tuple[float, list[tuple[float, float, float, float]], dict[str, Any]] | None = None
+        self._saved: tuple[float, list[tuple[float, ...]], dict[str, Any], float] | None = None
         self._static: tuple[np.ndarray, np.ndarray] | None = None
 
     # ------------------------------------------------------------------ protocol
@@ -134,6 +148,7 @@ class SloshSubsystem:
         acc = _vector(acceleration)
         check_openfoam()
         self._segments = []
+        self._omega_y = 0.0
         case = replace(
             self.case,
             acceleration=((0.0, acc[0], acc[2]), (1e9, acc[0], acc[2])),
@@ -160,13 +175,16 @@ class SloshSubsystem:
             "moment_mean": self._static[1].copy(),
             "force_static": f_static.copy(),
             "moment_static": self._static[1].copy(),
+            "sloshing_moment_mean": np.zeros(3),
             "eta_left_wall": 0.0,
             "eta_right_wall": 0.0,
         }
         self._saved = None
 
-    def step(self, t_next: float, acceleration: Any) -> None:
-        """Advance to ``t_next`` [s] with the hopper acceleration ``(a_x, a_y, a_z)`` [m/s^2] held."""
+    def step(self, t_next: float, acceleration: Any, angular_acceleration: Any = None) -> None:
+        """Advance to ``t_next`` [s] with the hopper acceleration ``(a_x, a_y, a_z)`` [m/s^2]
+        at the concrete's centroid and its angular acceleration (hopper axes, [rad/s^2];
+        None: none) held."""
         from foamlib import FoamFile
 
         if not self._last:
@@ -174,8 +192,15 @@ class SloshSubsystem:
         if t_next <= self.t + _EPS:
             raise ValueError(f"t_next = {t_next:g} must exceed the current time {self.t:g}")
         acc = _vector(acceleration)
-        self._saved = (self.t, list(self._segments), dict(self._last))
-        self._segments.append((self.t, float(t_next), float(acc[0]), float(acc[2])))
+        alpha = np.zeros(3) if angular_acceleration is None else _vector(angular_acceleration)
+        self._saved = (self.t, list(self._segments), dict(self._last), self._omega_y)
+        h = float(t_next) - self.t
+        w_mid = self._omega_y + 0.5 * alpha[1] * h
+        # the mesh origin O (left floor corner) from the centroid P: a_O = a_P + alpha x r - w^2 r, r = O - P
+        rx, rz = -0.5 * self.case.section.width, -self._centroid_height
+        a_ox = acc[0] + alpha[1] * rz - w_mid**2 * rx
+        a_oz = acc[2] - alpha[1] * rx - w_mid**2 * rz
+        self._segments.append((self.t, float(t_next), float(a_ox), float(a_oz), self._omega_y, float(alpha[1])))
         self._write_table()
         control = FoamFile(self.root / "system" / "controlDict")
         control["endTime"] = float(t_next)
@@ -187,7 +212,8 @@ class SloshSubsystem:
                 control["deltaT"] = float(FoamFile(uniform)["deltaT"])  # carry the time step over
         run_solver(self.root, "interFoam", n_procs=1, t_end=t_next)
         t_prev, self.t = self.t, float(t_next)
-        self.y_model.step(t_next, acc)
+        self._omega_y += float(alpha[1]) * h
+        self.y_model.step(t_next, acc, alpha)
         self._last = self._loads(t_prev, self.t)
 
     def rollback(self) -> None:
@@ -207,7 +233,7 @@ class SloshSubsystem:
                     continue
                 if start >= t_prev - _EPS / 2:
                     shutil.rmtree(d)
-        self.t, self._segments, self._last = self._saved
+        self.t, self._segments, self._last, self._omega_y = self._saved
         self._write_table()
         self.y_model.rollback()
         self._saved = None
@@ -218,16 +244,23 @@ class SloshSubsystem:
 
     # ------------------------------------------------------------------ helpers
     def _write_table(self) -> None:
-        rows = [(0.0, *self._segments[0][2:])] if self._segments else [(0.0, 0.0, 0.0)]
-        for t0, t1, ax, az in self._segments:
+        first = self._segments[0] if self._segments else (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        rows = [(0.0, first[2], first[3])]
+        rot = [(0.0, first[4], first[5])]
+        for t0, t1, ax, az, w0, dw in self._segments:
             # the input changes over one table spacing at the step start (interFoam splines the table)
-            rows += [(t0 + TABLE_SPACING if t0 > 0 else 0.0, ax, az), (t1, ax, az)]
-        clean = [rows[0]]
-        for r in rows[1:]:
+            start = t0 + TABLE_SPACING if t0 > 0 else 0.0
+            rows += [(start, ax, az), (t1, ax, az)]
+            rot += [(start, w0 + dw * (start - t0), dw), (t1, w0 + dw * (t1 - t0), dw)]
+        clean, clean_rot = [rows[0]], [rot[0]]
+        for r, q in zip(rows[1:], rot[1:]):
             if r[0] > clean[-1][0]:
                 clean.append(r)
+                clean_rot.append(q)
         t_end = self._segments[-1][1] if self._segments else 0.0
-        write_acceleration_table(self.root / "constant" / "acceleration.dat", clean, (), t_end + 10 * TABLE_SPACING)
+        write_acceleration_table(
+            self.root / "constant" / "acceleration.dat", clean, clean_rot, t_end + 10 * TABLE_SPACING
+        )
 
     def _loads(self, t0: float, t1: float) -> dict[str, Any]:
         thick = self.case.mesh.thickness
@@ -247,8 +280,14 @@ class SloshSubsystem:
         for name, v in (("F_x", fx), ("F_z", fz), ("M_y", my)):
             end[name] = float(v[sel][-1])
             mean[name] = float(np.sum(v[sel] * dt) / (t1 - t0))
+        # M_y about the centroid P: M_P = M_ref + (ref - P) x F, (ref - P) = (dx, dz) in the section
+        dx = self.reference_point[0] - 0.5 * self.case.section.width
+        dz = self.reference_point[2] - self._centroid_height
+        m_p = mean["M_y"] + dz * mean["F_x"] - dx * mean["F_z"]
+        static_p = self._static[1][1] + dz * self._static[0][0] - dx * self._static[0][2] if self._static else 0.0
         out: dict[str, Any] = {
             "t": t1,
+            "sloshing_moment_mean": np.array([yo["sloshing_moment_mean"][0], m_p - static_p, 0.0]),
             "force": np.array([end["F_x"], yo["force"][1], end["F_z"]]),
             "moment": np.array([yo["moment"][0], end["M_y"], 0.0]),
             "force_mean": np.array([mean["F_x"], yo["force_mean"][1], mean["F_z"]]),

@@ -331,6 +331,8 @@ class EquivalentSloshModel:
         self._is_x = np.array([md.axis == "x" for md in self.modes], dtype=bool)
         self._mass_n = np.array([md.mass for md in self.modes])
         self._arm_n = np.array([md.arm for md in self.modes])
+        #: height of each mode's mass point above the concrete's centroid in a tilting tank [m]
+        self._height_n = np.array([md.mass_height(self.fill_height) - 0.5 * self.fill_height for md in self.modes])
         self._gain_n = np.array([md.wall_gain for md in self.modes])
         self._zeta_n = np.array([md.damping_ratio for md in self.modes])
         self._ktanh_n = np.array(
@@ -498,19 +500,29 @@ class EquivalentSloshModel:
         self._saved = None
         self._last = self._loads(self._acc, np.zeros(len(self.modes)), np.zeros(len(self.modes)))
         self._last.update(self._mean_keys(self._last))
+        self._last["sloshing_moment_mean"] = np.zeros(3)
 
-    def step(self, t_next: float, acceleration: Sequence[float]) -> None:
-        """Advance to ``t_next`` [s] with the hopper acceleration ``(a_x, a_y, a_z)`` [m/s^2] held."""
+    def step(
+        self, t_next: float, acceleration: Sequence[float], angular_acceleration: Sequence[float] | None = None
+    ) -> None:
+        """Advance to ``t_next`` [s] with the hopper acceleration ``(a_x, a_y, a_z)`` [m/s^2] held.
+
+        ``angular_acceleration``: the hopper's ``(alpha_x, alpha_y, alpha_z)`` [rad/s^2] in its
+        own axes, held too (a hopper tilting on its hanger); each mode's mass point, at its
+        height ``c_n`` above the centroid (:meth:`SloshMode.mass_height`), then accelerates
+        by ``a + alpha x (0, 0, c_n)``. None: the tank does not turn.
+        """
         dt = float(t_next) - self.t
         if dt <= 0.0:
             raise ValueError(f"t_next = {t_next:g} must exceed the current time {self.t:g}")
         acc = self._vector(acceleration)
+        alpha = np.zeros(3) if angular_acceleration is None else self._vector(angular_acceleration)
         self._saved = (self.t, self._x.copy(), self._v.copy(), self._acc.copy(), dict(self._last))
         g_eff = self.gravity + acc[2]
-        v0 = self._v.copy()
+        x0, v0 = self._x.copy(), self._v.copy()
         om = np.sqrt(max(g_eff, 0.0) * self._ktanh_n)
         zeta = self._zeta_n
-        a_axis = np.where(self._is_x, acc[0], acc[1])
+        a_axis = np.where(self._is_x, acc[0] + self._height_n * alpha[1], acc[1] - self._height_n * alpha[0])
         self._x, self._v = _advance_modes(self._x, v0, om, zeta, a_axis, dt)
         xdd = -a_axis - om**2 * self._x - 2.0 * zeta * om * self._v
         xdd_mean = (self._v - v0) / dt
@@ -519,7 +531,19 @@ class EquivalentSloshModel:
         out = self._loads(acc, xdd, self._x)
         mean = self._loads(acc, xdd_mean, self._x)
         out["force_mean"], out["moment_mean"] = mean["force"], mean["moment"]
+        out["sloshing_moment_mean"] = self._sloshing_moment(xdd_mean, 0.5 * (x0 + self._x), g_eff)
         self._last = out
+
+    def _sloshing_moment(self, xdd: np.ndarray, x: np.ndarray, g_eff: float) -> np.ndarray:
+        """Moment [N m] about the centroid, hopper axes, of the sloshing masses beyond the
+        concrete's rigid motion: the inertia force ``-m_n x_n''`` at the mode's mass point
+        ``c_n`` above the centroid and the weight ``m_n g`` displaced by ``x_n`` along the
+        floor (the load the hopper particle, which carries the whole concrete at its
+        centroid, does not get from its force)."""
+        m_n, c_n, is_x = self._mass_n, self._height_n, self._is_x
+        my = float((-m_n * c_n * xdd + m_n * g_eff * x)[is_x].sum())
+        mx = float((m_n * c_n * xdd - m_n * g_eff * x)[~is_x].sum())
+        return np.array([mx, my, 0.0])
 
     def rollback(self) -> None:
         """Undo the last :meth:`step` (for a master that iterates a macro-step)."""
@@ -533,8 +557,9 @@ class EquivalentSloshModel:
 
         Keys: ``t`` [s]; ``force``, ``force_mean`` (step average) [N] and ``moment``,
         ``moment_mean`` [N m] about :attr:`reference_point`, arrays of 3, weight included;
-        ``force_static``, ``moment_static`` (at rest); ``eta_left_wall``,
-        ``eta_right_wall`` (X walls) [m].
+        ``force_static``, ``moment_static`` (at rest); ``sloshing_moment_mean``: the step
+        average of the sloshing masses' moment about the centroid beyond the rigid concrete
+        (:meth:`_sloshing_moment`) [N m]; ``eta_left_wall``, ``eta_right_wall`` (X walls) [m].
         """
         return {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self._last.items()}
 

@@ -7,6 +7,7 @@ Every route puts the concrete in the frame of the hopper on its hanger."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -66,7 +67,7 @@ def _twoway(
     log = cosimulate(
         sub, slosh, scenario.simulation.t_end, macro_step=macro_step, tolerance=mb.coupling_tolerance,
         max_iterations=mb.coupling_max_iterations, concrete_mass=float(concrete_mass), gravity=scenario.environment.gravity,
-        tilt=True,
+        tilt=True, hanger_length=scenario.machine.hopper.length,
     )  # fmt: skip
     return sub, log
 
@@ -134,39 +135,52 @@ def cosimulate_cfd(scenario: Scenario, flex: Any, workdir: Any = None, fast: boo
     return _twoway_results(scenario, sub, log, "multibody (exudyn) + interFoam CFD, two-way Gauss-Seidel", dt)
 
 
-def rom_force_table(scenario: Scenario, dataset: xr.Dataset, slosh: Any = None) -> list[list[float]]:
+def rom_force_table(
+    scenario: Scenario, dataset: xr.Dataset, slosh: Any = None
+) -> tuple[list[list[float]], list[list[float]]]:
     """One-way loads: the equivalent slosh model driven by a run's hopper motion, in the
     frame of the hopper on its hanger.
 
     ``dataset`` is the run whose hopper motion the concrete follows (the two-way run's:
     the actual motion); the model sees the effective gravity ``g0 - R^T (g0 - a)`` in the
-    hopper axes ``R`` of the run's sway angles (:func:`~spreadsim.cosim.master.hopper_frame`),
-    as in the two-way co-simulation. ``slosh``: the model (default from ``slosh.rom_*``).
-    Returns ``[[t, F_x, F_y, F_z], ...]`` (world axes) of the concrete's load beyond its
-    rigid motion with the hopper, the format of ``excitation.hopper_force_table``.
+    hopper axes ``R`` of the run's sway angles (:func:`~spreadsim.cosim.master.hopper_frame`)
+    and the hopper's angular acceleration (the sway angles' second derivative), as in the
+    two-way co-simulation. ``slosh``: the model (default from ``slosh.rom_*``).
+
+    Returns
+    -------
+    hopper, suspension
+        Rows ``[[t, F_x, F_y, F_z], ...]`` [s, N] (world axes): the concrete's load beyond its
+        rigid motion with the hopper on the hopper centroid (the format of
+        ``excitation.hopper_force_table``), and on the suspension point the other end of
+        the couple that carries the sloshing masses' moment about the centroid through the
+        hanger.
     """
     from spreadsim.cosim.master import hopper_frame
 
     slosh = slosh if slosh is not None else EquivalentSloshModel.from_scenario(scenario)
     g0 = np.array([0.0, 0.0, -scenario.environment.gravity])
+    length = scenario.machine.hopper.length
     t = dataset["t"].values
     acc = np.stack([dataset[f"hopper_{c}_ddot"].values for c in "xyz"], axis=1)
     sway = np.stack([dataset["theta_x"].values, dataset["theta_y"].values], axis=1)
-    frames = [hopper_frame(*angles) for angles in sway]
-
-    def in_frame(k: int, a: np.ndarray) -> np.ndarray:
-        return g0 - frames[k].T @ (g0 - a)
-
-    slosh.init(float(t[0]), in_frame(0, acc[0]), float(t[1] - t[0]))
-    rows = [[float(t[0]), 0.0, 0.0, 0.0]]
+    sway_acc = np.gradient(np.gradient(sway, t, axis=0), t, axis=0)
+    slosh.init(float(t[0]), g0 - hopper_frame(*sway[0]).T @ (g0 - acc[0]), float(t[1] - t[0]))
+    rows, rows_s = [[float(t[0]), 0.0, 0.0, 0.0]], [[float(t[0]), 0.0, 0.0, 0.0]]
     for k in range(1, len(t)):
         a_mid = 0.5 * (acc[k - 1] + acc[k])
         R = hopper_frame(*(0.5 * (sway[k - 1] + sway[k])))
+        aa = 0.5 * (sway_acc[k - 1] + sway_acc[k])
         a_frame = g0 - R.T @ (g0 - a_mid)
-        slosh.step(float(t[k]), a_frame)
-        extra = R @ (np.asarray(slosh.outputs()["force_mean"]) + slosh.mass * (a_frame - g0))
-        rows.append([float(0.5 * (t[k - 1] + t[k]))] + [float(v) for v in extra])
-    return rows
+        slosh.step(float(t[k]), a_frame, np.array([aa[1], -aa[0], 0.0]))
+        out = slosh.outputs()
+        extra = R @ (np.asarray(out["force_mean"]) + slosh.mass * (a_frame - g0))
+        u = R @ np.array([0.0, 0.0, -1.0])
+        at_suspension = np.cross(u, R @ np.asarray(out["sloshing_moment_mean"])) / length
+        t_mid = float(0.5 * (t[k - 1] + t[k]))
+        rows.append([t_mid] + [float(v) for v in extra - at_suspension])
+        rows_s.append([t_mid] + [float(v) for v in at_suspension])
+    return rows, rows_s
 
 
 def oneway_on_motion(scenario: Scenario, flex: Any, motion: xr.Dataset, slosh: Any) -> tuple[Any, list[list[float]]]:
@@ -179,14 +193,71 @@ def oneway_on_motion(scenario: Scenario, flex: Any, motion: xr.Dataset, slosh: A
     negligible. Returns the one-way run's results and the load table."""
     from spreadsim.multibody.simulate import simulate_multibody, table_force
 
-    table = rom_force_table(scenario, motion, slosh=slosh)
-    return simulate_multibody(scenario, flex, coupling="oneway", hopper_force=table_force(table)), table
+    table, at_suspension = rom_force_table(scenario, motion, slosh=slosh)
+    run = simulate_multibody(
+        scenario, flex, coupling="oneway", hopper_force=table_force(table), suspension_force=table_force(at_suspension)
+    )
+    return run, table
+
+
+def oneway_validity(scenario: Scenario, slosh: Any, duration: float, tolerance: float) -> dict[str, Any]:
+    """Whether the paper's one-way assumption (the hopper moves as with rigid concrete) holds
+    for this machine, from the hand model of the hopper in its own frame.
+
+    Held suspension point, pendulum of mass ``m`` and length ``L``, the X slosh modes
+    (masses ``m_n``, frequencies ``w_n``, mass points ``c_n`` above the centroid) along
+    the tilted floor: ``M = [[m L², m_n (L - c_n)], [m_n (L - c_n), m_n]]``,
+    ``K = [[m g L, m_n g], [m_n g, m_n w_n²]]`` (docs/multibody.md). The concrete's
+    feedback moves the pendulum's frequency from ``f_p = sqrt(g/L)/2π`` to the coupled
+    ``f_c``; a one-way run keeps ``f_p``, so over ``duration`` its sway drifts in phase by
+    ``δφ = 2π |f_c - f_p| duration`` and differs from the coupled sway by up to
+    ``2 sin(δφ/2)`` of its amplitude. To first order in the mass ratio ``μ_n = m_n/m``,
+    ``(f_c - f_p)/f_p ≈ -(μ_n/2) (c_n/L)² w_p²/(w_n² - w_p²)``: a heavy concrete (large
+    ``μ_n``), modes close to the sway (small ``w_n² - w_p²``) and mass points far from the
+    centroid (large ``c_n/L``) break the assumption. Valid when ``2 sin(δφ/2) <= tolerance``.
+    """
+    import scipy.linalg as sla
+
+    g = scenario.environment.gravity
+    m, length = scenario.machine.hopper.mass, scenario.machine.hopper.length
+    modes = [md for md in slosh.modes if md.axis == "x"]
+    n = 1 + len(modes)
+    M, K = np.zeros((n, n)), np.zeros((n, n))
+    M[0, 0], K[0, 0] = m * length**2, m * g * length
+    first_order = 0.0
+    wp2 = g / length
+    for j, md in enumerate(modes, start=1):
+        c = md.mass_height(slosh.fill_height) - 0.5 * slosh.fill_height
+        w2 = md.omega(g, slosh.fill_height) ** 2
+        M[0, j] = M[j, 0] = md.mass * (length - c)
+        M[j, j] = md.mass
+        K[0, j] = K[j, 0] = md.mass * g
+        K[j, j] = md.mass * w2
+        first_order += -0.5 * (md.mass / m) * (c / length) ** 2 * wp2 / (w2 - wp2)
+    f_p = math.sqrt(wp2) / (2 * math.pi)
+    f_all = np.sqrt(np.abs(sla.eigh(K, M, eigvals_only=True))) / (2 * math.pi)
+    f_c = float(f_all[np.argmin(np.abs(f_all - f_p))])
+    drift = 2 * math.pi * abs(f_c - f_p) * duration
+    difference = 2 * abs(math.sin(0.5 * min(drift, math.pi)))
+    return {
+        "pendulum_frequency_rigid_Hz": f_p,
+        "pendulum_frequency_coupled_Hz": f_c,
+        "frequency_shift_rel": (f_c - f_p) / f_p,
+        "frequency_shift_first_order_rel": first_order,
+        "phase_drift_rad": drift,
+        "predicted_sway_difference_rel": difference,
+        "duration_s": duration,
+        "tolerance": tolerance,
+        "valid": difference <= tolerance,
+    }
 
 
 def oneway_vs_twoway(scenario: Scenario, flex: Any = None) -> dict[str, float]:
-    """Sway of the paper's one-way route (slosh loads of the equivalent model on the
-    two-way run's hopper motion) against the two-way run with the same model's modes as
-    bodies in the hopper frame, and against rigid concrete.
+    """Sway of the paper's one-way route (slosh loads of the equivalent model on the hopper
+    motion of the run with rigid concrete) against the two-way run with the same model's
+    modes as bodies in the hopper frame, against rigid concrete, and the one-way loads
+    replayed on the two-way run's own motion (which must give the two-way sway back: a
+    check of the load transfer, the couple through the hanger included).
 
     Returns peak sway angles [rad] and the largest sway differences [rad] relative to the
     two-way peak.
@@ -194,11 +265,15 @@ def oneway_vs_twoway(scenario: Scenario, flex: Any = None) -> dict[str, float]:
     from spreadsim.multibody.simulate import simulate_multibody
 
     two = simulate_multibody(scenario, flex, slosh=EquivalentSloshModel.from_scenario(scenario)).dataset
-    one, _ = oneway_on_motion(scenario, flex, two, EquivalentSloshModel.from_scenario(scenario))
     rigid = simulate_multibody(scenario, flex).dataset
+    one, _ = oneway_on_motion(scenario, flex, rigid, EquivalentSloshModel.from_scenario(scenario))
+    replay, _ = oneway_on_motion(scenario, flex, two, EquivalentSloshModel.from_scenario(scenario))
     th2 = two["theta_x"].values
-    th1 = np.interp(two["t"].values, one.dataset["t"].values, one.dataset["theta_x"].values)
-    th0 = np.interp(two["t"].values, rigid["t"].values, rigid["theta_x"].values)
+
+    def on_two(ds: xr.Dataset) -> np.ndarray:
+        return np.interp(two["t"].values, ds["t"].values, ds["theta_x"].values)
+
+    th1, th0, th_r = on_two(one.dataset), on_two(rigid), on_two(replay.dataset)
     peak2 = float(np.abs(th2).max())
     return {
         "peak_theta_rigid_rad": float(np.abs(th0).max()),
@@ -206,4 +281,5 @@ def oneway_vs_twoway(scenario: Scenario, flex: Any = None) -> dict[str, float]:
         "peak_theta_twoway_rad": peak2,
         "max_difference_oneway_twoway_rel": float(np.abs(th1 - th2).max() / peak2),
         "max_difference_rigid_twoway_rel": float(np.abs(th0 - th2).max() / peak2),
+        "max_difference_replay_twoway_rel": float(np.abs(th_r - th2).max() / peak2),
     }

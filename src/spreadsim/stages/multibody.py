@@ -242,13 +242,19 @@ def concrete_loads(scenario: Scenario, inputs: StageInputs | None) -> ConcreteLo
             "table",
             "excitation.hopper_force_table",
         )
-    return ConcreteLoads(None, "equivalent", f"{ONEWAY_ON_MOTION} (CFD loads not used: {reason})")
+    return ConcreteLoads(None, "equivalent", f"{ONEWAY_PAPER} (CFD loads not used: {reason})")
 
 
 #: what the one-way route's loads are when no CFD loads or table are given
-ONEWAY_ON_MOTION = (
-    "equivalent spring-mass slosh model driven by the hopper motion of the two-way run (the actual motion), "
-    "in the frame of the hopper on its hanger, its loads applied without feedback"
+ONEWAY_PAPER = (
+    "equivalent spring-mass slosh model driven by the hopper motion of the run with rigid concrete (the paper's "
+    "assumption: the concrete does not change the hopper's motion), in the frame of the hopper on its hanger, "
+    "its loads applied without feedback"
+)
+#: ... and replayed on the two-way run's own motion (a check of the load transfer)
+ONEWAY_REPLAY = (
+    "the same slosh model's loads computed on the two-way run's own hopper motion and applied without feedback: "
+    "must give the two-way sway back"
 )
 
 
@@ -353,16 +359,12 @@ def multibody_results(
             if table is None:
                 from .cosim import oneway_on_motion
 
-                say(
-                    "multibody: two-way run for the hopper motion that drives the equivalent slosh model (one-way route)"
-                )
-                two, loads_info = _twoway_in_model(scenario, flex, inputs)
-                loads_info["concrete_loads_source"] = "equivalent"
-                loads_info["concrete_loads"] = (
-                    ONEWAY_ON_MOTION + f"; slosh model: {_source_text(loads_info['slosh_model'])}"
-                )
-                model, _ = equivalent_slosh(scenario, inputs)
-                results, table = oneway_on_motion(scenario, flex, two.dataset, model)
+                say("multibody: run with rigid concrete for the hopper motion that drives the slosh model (one-way)")
+                model, source = equivalent_slosh(scenario, inputs)
+                rigid = simulate_multibody(scenario, flex, coupling="none")
+                results, table = oneway_on_motion(scenario, flex, rigid.dataset, model)
+                loads_info["slosh_model"] = source
+                loads_info["concrete_loads"] = ONEWAY_PAPER + f"; slosh model: {_source_text(source)}"
             else:
                 _check_load_table(table)
                 results = simulate_multibody(scenario, flex, coupling="oneway", hopper_force=table_force(table))
@@ -496,25 +498,31 @@ def _check_load_table(table: list[list[float]]) -> None:
 def coupling_routes(
     scenario: Scenario, two: Any, flex: list[FlexibleBeam] | None, folder: Path, inputs: StageInputs | None
 ) -> dict[str, Any]:
-    """The routes beside the headline two-way run ``two``: rigid concrete (``folder/rigid``)
-    and the paper's one-way route on the two-way run's hopper motion (``folder/oneway``),
-    each written without figures; returns the route table for the summary
-    (:func:`route_table`) with the runs' datasets under ``"_datasets"``."""
+    """The routes beside the headline two-way run ``two``, each written without figures:
+    rigid concrete (``folder/rigid``), the paper's one-way route -- the slosh model's loads
+    on the rigid run's hopper motion (``folder/oneway``) -- and those loads replayed on the
+    two-way run's own motion (``folder/oneway_replay``, which must give the two-way sway
+    back). Returns the route table for the summary (:func:`route_table`) with the
+    validity criterion of the one-way assumption
+    (:func:`~spreadsim.stages.cosim.oneway_validity`) and the runs' datasets under
+    ``"_datasets"``."""
     from spreadsim.multibody.simulate import simulate_multibody
 
-    from .cosim import oneway_on_motion
+    from .cosim import oneway_on_motion, oneway_validity
 
     rigid = simulate_multibody(scenario, flex, coupling="none")
     rigid.summary.update({"concrete_loads_source": "none", "concrete_loads": "none: rigid concrete"})
     model, source = equivalent_slosh(scenario, inputs)
-    one, _ = oneway_on_motion(scenario, flex, two.dataset, model)
-    one.summary.update(
-        {"concrete_loads_source": "equivalent", "concrete_loads": ONEWAY_ON_MOTION, "slosh_model": source}
-    )
-    for name, run in (("rigid", rigid), ("oneway", one)):
+    one, _ = oneway_on_motion(scenario, flex, rigid.dataset, model)
+    model, _ = equivalent_slosh(scenario, inputs)
+    replay, _ = oneway_on_motion(scenario, flex, two.dataset, model)
+    for run, what in ((one, ONEWAY_PAPER), (replay, ONEWAY_REPLAY)):
+        run.summary.update({"concrete_loads_source": "equivalent", "concrete_loads": what, "slosh_model": source})
+    for name, run in (("rigid", rigid), ("oneway", one), ("oneway_replay", replay)):
         (folder / name).mkdir()
         write_multibody(run, flex, folder / name, scenario, plots=False)
-    routes = route_table({"none": rigid, "oneway": one, "twoway": two})
+    routes = route_table({"none": rigid, "oneway": one, "replay": replay, "twoway": two})
+    routes["oneway_validity"] = oneway_validity(scenario, model, float(two.dataset["t"].values[-1]), ONEWAY_TOLERANCE)
     routes["_datasets"] = {"none": rigid.dataset, "oneway": one.dataset, "twoway": two.dataset}
     return routes
 
@@ -522,7 +530,8 @@ def coupling_routes(
 #: the coupling routes of :func:`route_table`: label and what each is
 ROUTES = {
     "none": ("rigid concrete", "the concrete rides rigidly in the hopper mass"),
-    "oneway": ("one-way (the paper's route)", ONEWAY_ON_MOTION),
+    "oneway": ("one-way (the paper's route)", ONEWAY_PAPER),
+    "replay": ("one-way loads on the two-way motion", ONEWAY_REPLAY),
     "twoway": (
         "two-way (headline)",
         "the equivalent slosh model's modes as bodies in the hopper frame, coupled exactly",
@@ -533,6 +542,9 @@ ROUTES = {
 #: tolerance of the one-way route against two-way: the largest sway-angle difference over
 #: the run relative to the two-way peak below which the paper's one-way assumption holds
 ONEWAY_TOLERANCE = 0.05
+#: tolerance of the replayed one-way loads against two-way (the load transfer's check): the
+#: co-simulation of the same model in the same frame agrees to 1 % (docs/multibody.md)
+REPLAY_TOLERANCE = 0.02
 
 
 def route_table(runs: dict[str, Any]) -> dict[str, Any]:
@@ -554,15 +566,37 @@ def route_table(runs: dict[str, Any]) -> dict[str, Any]:
 
 
 def route_checks(routes: dict[str, Any]) -> list[dict[str, Any]]:
-    """Check records of the routes: the paper's one-way route against two-way (valid for
-    this machine when within :data:`ONEWAY_TOLERANCE`; shown as not valid otherwise)."""
+    """Check records of the routes: the replayed one-way loads give the two-way sway back
+    (within :data:`REPLAY_TOLERANCE`: the load transfer, a check that fails on a broken
+    coupling); the paper's one-way route against two-way (valid for this machine within
+    :data:`ONEWAY_TOLERANCE`, shown as not valid otherwise, with the hand model's criterion
+    in the note)."""
     from spreadsim.checks import check
 
-    one = routes["rows"].get("oneway")
+    rows = routes["rows"]
+    records = []
+    replay = rows.get("replay")
+    if replay is not None and replay["max_sway_difference_rel"] is not None:
+        records.append(
+            check(
+                "cross-check",
+                "one-way loads replayed on the two-way motion vs two-way: largest sway-angle difference / two-way peak",
+                replay["max_sway_difference_rel"],
+                0.0,
+                "the two-way run: the slosh model driven by the hopper's own motion exerts the two-way loads",
+                "1",
+                REPLAY_TOLERANCE,
+                absolute=True,
+                note="the same linear slosh model on the same motion must give the same loads; what is left is the "
+                "load table's sampling and the frame taken at mid-sample",
+            )
+        )
+    one = rows.get("oneway")
     if one is None or one["max_sway_difference_rel"] is None:
-        return []
+        return records
     diff = one["max_sway_difference_rel"]
     valid = diff <= ONEWAY_TOLERANCE
+    crit = routes.get("oneway_validity", {})
     record = check(
         "cross-check",
         "paper's one-way route vs two-way: largest sway-angle difference / two-way peak"
@@ -574,11 +608,19 @@ def route_checks(routes: dict[str, Any]) -> list[dict[str, Any]]:
         ONEWAY_TOLERANCE,
         absolute=True,
         note="the one-way loads cannot feel the concrete's feedback on the sway; within 5 % of the sway peak the "
-        "paper's assumption holds",
+        "paper's assumption holds"
+        + (
+            f"; hand model: the concrete shifts the pendulum by {100 * crit['frequency_shift_rel']:+.2f} % "
+            f"({crit['pendulum_frequency_rigid_Hz']:.4f} -> {crit['pendulum_frequency_coupled_Hz']:.4f} Hz), "
+            f"a phase drift of {crit['phase_drift_rad']:.2f} rad over {crit['duration_s']:.0f} s"
+            if crit
+            else ""
+        ),
     )
     if not valid:
         record["verdict"] = "info"
-    return [record]
+    records.append(record)
+    return records
 
 
 def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
