@@ -112,19 +112,31 @@ def test_explicit_gauss_seidel_reports_a_larger_coupling_error():
     assert max(explicit.error) > max(iterated.error)
 
 
-def test_oneway_on_the_actual_motion_equals_twoway_for_a_hopper_in_its_own_frame():
-    """The paper's one-way route with its loads computed on the two-way run's hopper motion
-    (in the hopper frame) follows the two-way run within 1 % of the sway peak, for a light
-    and for the paper's concrete (79 % of the hopper mass): a hopper hung from one point
-    feels the effective gravity along its hanger, so the concrete is excited only by its
-    own reaction and its feedback on the sway is small. Both stay within 1 % of rigid
-    concrete."""
-    from spreadsim.stages.cosim import oneway_vs_twoway
+def test_oneway_holds_for_a_light_concrete_and_fails_for_the_papers():
+    """The paper's one-way route (the slosh model's loads on the hopper motion of the run
+    with rigid concrete, in the hopper frame) follows the two-way run within 1 % of the
+    sway peak for a light concrete (240 kg/m³) and departs from it by more than 5 % for the
+    paper's (79 % of the hopper mass), as the hand model's criterion says: the concrete
+    shifts the pendulum by -0.09 % and -0.77 % (its first-order form: -0.094 %, -0.94 %). The same loads replayed on the two-way run's
+    own motion give the two-way sway back within 1 % for both (the load transfer, the
+    couple through the hanger included)."""
+    from spreadsim.slosh.equivalent import EquivalentSloshModel
+    from spreadsim.stages.cosim import oneway_validity, oneway_vs_twoway
 
-    base = ('multibody.beams="rigid"', "simulation.t_end=8.0", "simulation.output_dt=0.01")
-    for r in (oneway_vs_twoway(scenario(*base, "concrete.density=240.0")), oneway_vs_twoway(scenario(*base))):
-        assert r["max_difference_oneway_twoway_rel"] < 0.01
-        assert r["max_difference_rigid_twoway_rel"] < 0.01
+    base = ('multibody.beams="rigid"', "simulation.t_end=20.0", "simulation.output_dt=0.01")
+    light_s, paper_s = scenario(*base, "concrete.density=240.0"), scenario(*base)
+    light, paper = oneway_vs_twoway(light_s), oneway_vs_twoway(paper_s)
+    assert light["max_difference_oneway_twoway_rel"] < 0.01
+    assert paper["max_difference_oneway_twoway_rel"] > 0.05
+    for r in (light, paper):
+        assert r["max_difference_replay_twoway_rel"] < 0.01
+    # the hand model's exact shift against its first-order form -(mu/2) (c/L)^2 w_p^2 / (w_n^2 - w_p^2),
+    # closer the lighter the concrete; the criterion calls the light concrete's route valid
+    v_light = oneway_validity(light_s, EquivalentSloshModel.from_scenario(light_s), 20.0, 0.05)
+    v_paper = oneway_validity(paper_s, EquivalentSloshModel.from_scenario(paper_s), 20.0, 0.05)
+    assert v_light["frequency_shift_rel"] == pytest.approx(v_light["frequency_shift_first_order_rel"], rel=0.05)
+    assert v_paper["frequency_shift_rel"] == pytest.approx(v_paper["frequency_shift_first_order_rel"], rel=0.25)
+    assert v_paper["frequency_shift_rel"] < v_light["frequency_shift_rel"] < 0.0
 
 
 def test_hopper_frame_turns_the_hanger_towards_the_hopper():
