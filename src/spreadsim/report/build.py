@@ -630,7 +630,23 @@ def _coupling_comparison(summary: dict[str, Any]) -> str:
         f"<ul>{what}</ul>"
         "<p>Every route puts the concrete in the frame of the hopper on its hanger: the hopper hangs from one "
         "suspension point and tilts with it (paper Fig. 3), so the concrete feels gravity tilted with the hanger "
-        "and, for its own swing, hardly any lateral excitation (docs/multibody.md).</p>" + "".join(rows)
+        "and the hopper's angular acceleration at the height of each slosh mode's mass (docs/multibody.md). "
+        "The paper's one-way route takes its loads from the motion with rigid concrete; replayed on the two-way "
+        "run's own motion the same loads must give the two-way sway back.</p>"
+        + _validity_text(routes.get("oneway_validity"))
+        + "".join(rows)
+    )
+
+
+def _validity_text(crit: Any) -> str:
+    """One paragraph: the hand model's criterion of the one-way assumption."""
+    if not isinstance(crit, dict) or finite_number(crit.get("frequency_shift_rel")) is None:
+        return ""
+    return (
+        "<p>Hand model of the one-way assumption (held suspension point, the X slosh modes in the hopper frame): "
+        f"the concrete moves the pendulum from {crit['pendulum_frequency_rigid_Hz']:.4f} Hz to "
+        f"{crit['pendulum_frequency_coupled_Hz']:.4f} Hz ({100 * crit['frequency_shift_rel']:+.2f} %), a phase drift of "
+        f"{crit['phase_drift_rad']:.2f} rad over {crit['duration_s']:.0f} s that a one-way run cannot follow.</p>"
     )
 
 
