@@ -170,6 +170,15 @@ def test_with_slosh_records_which_slosh_model_it_used() -> None:
 
     sc = load_scenario(None)
     geo = sc.machine.hopper.geometry
+    c = sc.concrete
+    # what the slosh stage records of the CFD run's concrete and walls (the selection compares it)
+    concrete = {
+        "rheology": c.rheology,
+        "kinematic_viscosity_m2_s": c.viscosity / c.density,
+        "yield_stress_pa": 0.0,
+        "flow_index": 1.0,
+        "wall": sc.slosh.wall,
+    }
     base = linearize("rigid5", sc)
     plain = with_slosh(base, sc, 2)
     assert slosh_model_source(plain)["source"] == SOURCE_THEORY
@@ -182,6 +191,7 @@ def test_with_slosh_records_which_slosh_model_it_used() -> None:
         gravity_m_s2=sc.environment.gravity,
         loading="initial_velocity",
         acceptable=True,
+        source=concrete,
     )
     calibrated = with_slosh(base, sc, 2, calibration=cal)
     assert slosh_model_source(calibrated) == {"source": SOURCE_CALIBRATION, "reason": None}
@@ -203,6 +213,7 @@ def test_with_slosh_records_which_slosh_model_it_used() -> None:
         gravity_m_s2=sc.environment.gravity,
         loading="initial_velocity",
         reason="record too short",
+        source=concrete,
     )
     fallback = with_slosh(base, sc, 2, calibration=not_calibrated)
     src = slosh_model_source(fallback)

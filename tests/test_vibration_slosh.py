@@ -238,8 +238,21 @@ def _calibration_with_three_orders(sc, path):
         )
         for md in modes
     )  # fmt: skip
+    c = sc.concrete
+    concrete = {  # what the slosh stage records of its CFD run's concrete and walls
+        "rheology": c.rheology, "kinematic_viscosity_m2_s": c.viscosity / c.density, "yield_stress_pa": 0.0,
+        "flow_index": 1.0, "wall": sc.slosh.wall,
+    }  # fmt: skip
     CalibratedSloshModel(
-        fitted, geo.width, geo.depth, geo.fill_height, sc.concrete.density, g, "initial_velocity", acceptable=True
+        fitted,
+        geo.width,
+        geo.depth,
+        geo.fill_height,
+        sc.concrete.density,
+        g,
+        "initial_velocity",
+        acceptable=True,
+        source=concrete,
     ).to_json(path)
     return path
 
@@ -284,6 +297,7 @@ def test_fill_map_with_two_slosh_modes_runs_and_leaves_out_the_empty_and_the_uns
     left_out = summary["fill_map_left_out"]
     assert [e["fill"] for e in left_out] == expected_out
     assert "empty hopper" in left_out[0]["reason"]
-    assert all("free surface" in e["reason"] for e in left_out[1:])
+    # an unstable fill may already be left out for want of a slosh damping valid at its depth
+    assert all("free surface" in e["reason"] or "no slosh model for this fill" in e["reason"] for e in left_out[1:])
     assert 0.0 < len(expected_out) < len(fills)
     assert "sway X" in summary["fill_map_range_hz"]

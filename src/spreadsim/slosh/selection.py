@@ -116,7 +116,7 @@ PAPER_FIT = PaperFit()
 
 def select_slosh_model(
     scenario: Scenario,
-    calibration_path: str | Path | None = None,
+    calibration_path: str | Path | CalibratedSloshModel | None = None,
     *,
     explicit: bool = False,
     axes: str = "x",
@@ -131,7 +131,8 @@ def select_slosh_model(
         ``slosh.rom_damping_ratio``, ``slosh.wall`` and the drives (their move is the
         loading of the yield criterion).
     calibration_path
-        A ``slosh_model.json`` (format ``spreadsim slosh model v1``) or None.
+        A ``slosh_model.json`` (format ``spreadsim slosh model v1``), a calibration already
+        read from one, or None.
     explicit
         True when the user named the file (``--slosh-model``): then an unusable file is an
         error. False for the artifact of the chain's slosh stage: an unusable one is replaced
@@ -180,8 +181,11 @@ def select_slosh_model(
         raise ValueError("n_modes must be >= 1")
     if calibration_path is None:
         return _for_this_concrete(scenario, axes, n)
-    path = Path(calibration_path)
-    cal = _read(path)
+    if isinstance(calibration_path, CalibratedSloshModel):
+        cal, path = calibration_path, Path("(the given calibration)")
+    else:
+        path = Path(calibration_path)
+        cal = _read(path)
     problem = _unusable(cal, scenario)
     if problem is None:
         if cal.rides_rigidly:

@@ -190,10 +190,15 @@ def oneway_on_motion(scenario: Scenario, flex: Any, motion: xr.Dataset, slosh: A
     concrete, the hopper's response not fed back. With ``motion`` the two-way run, these
     are the loads the concrete exerts while the hopper moves as it actually does; the
     one-way run equals the two-way run where the concrete's feedback on the sway is
-    negligible. Returns the one-way run's results and the load table."""
+    negligible. ``slosh`` None (the concrete moves with the hopper): no loads. Returns the
+    one-way run's results and the load table."""
     from spreadsim.multibody.simulate import simulate_multibody, table_force
 
-    table, at_suspension = rom_force_table(scenario, motion, slosh=slosh)
+    if slosh is None:  # the concrete moves with the hopper: no loads beyond its rigid motion
+        t = [float(motion["t"].values[0]), float(motion["t"].values[-1])]
+        table = at_suspension = [[tt, 0.0, 0.0, 0.0] for tt in t]
+    else:
+        table, at_suspension = rom_force_table(scenario, motion, slosh=slosh)
     run = simulate_multibody(
         scenario, flex, coupling="oneway", hopper_force=table_force(table), suspension_force=table_force(at_suspension)
     )

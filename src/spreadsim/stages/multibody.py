@@ -259,30 +259,21 @@ ONEWAY_REPLAY = (
 
 
 def equivalent_slosh(scenario: Scenario, inputs: StageInputs | None) -> tuple[Any, dict[str, Any]]:
-    """The equivalent slosh model and where it came from.
-
-    Calibrated from the CFD when the slosh stage's model (``slosh.slosh_model``) is there
-    and usable for this hopper; else potential theory with ``slosh.rom_damping_ratio``,
-    the reason given (``{"source": ..., "reason": ...}``).
-    """
-    from spreadsim.slosh.calibrate import CalibratedSloshModel
-    from spreadsim.slosh.equivalent import EquivalentSloshModel
+    """The equivalent slosh model (None: the concrete moves with the hopper) and where it
+    came from, by the one rule of :func:`spreadsim.slosh.selection.select_slosh_model`:
+    the slosh stage's calibration (``slosh.slosh_model``) when it is of this hopper and
+    concrete, else potential theory with a damping valid for this concrete; a file given
+    on the command line (``--slosh-model``) that does not fit is an error."""
+    from spreadsim.slosh.selection import select_slosh_model
 
     path = inputs.get("slosh.slosh_model") if inputs is not None else None
+    explicit = bool(inputs is not None and inputs.origin("slosh.slosh_model") == "command line")
+    model, info = select_slosh_model(scenario, path, explicit=explicit, axes="xy")
     if path is None:
-        reason = "no calibrated slosh model (the slosh stage did not run)"
-    else:
-        calibration = CalibratedSloshModel.from_json(path)
-        try:
-            return EquivalentSloshModel.from_calibration(calibration, scenario), {
-                "source": "CFD calibration",
-                "file": str(path),
-                "reason": None,
-            }
-        except ValueError as exc:
-            reason = str(exc)
-    fallback = f"potential theory, damping slosh.rom_damping_ratio = {scenario.slosh.rom_damping_ratio:g}"
-    return EquivalentSloshModel.from_scenario(scenario), {"source": fallback, "reason": reason}
+        info["reason"] = "no calibrated slosh model (the slosh stage did not run)" + (
+            f"; {info['reason']}" if info.get("reason") else ""
+        )
+    return model, info
 
 
 # --------------------------------------------------------------------------- running
@@ -435,12 +426,16 @@ def _twoway_in_model(
     results = simulate_multibody(scenario, flex, slosh=model)
     results.summary["coupling"] = "twoway"
     results.dataset.attrs["coupling"] = "twoway"
+    what = (
+        f"the equivalent slosh model's {len(model.modes)} modes as bodies in the frame of the hopper on its hanger, "
+        "coupled exactly"
+        if model is not None
+        else "no slosh modes: the concrete moves with the hopper"
+    )
     info = {
         "concrete_loads_source": "equivalent",
         "slosh_model": source,
-        "concrete_loads": f"the equivalent slosh model's {len(model.modes)} modes as bodies in the frame of the hopper "
-        "on its hanger, coupled exactly; "
-        f"slosh model: {_source_text(source)}",
+        "concrete_loads": f"{what}; slosh model: {_source_text(source)}",
     }
     return results, info
 
@@ -522,7 +517,10 @@ def coupling_routes(
         (folder / name).mkdir()
         write_multibody(run, flex, folder / name, scenario, plots=False)
     routes = route_table({"none": rigid, "oneway": one, "replay": replay, "twoway": two})
-    routes["oneway_validity"] = oneway_validity(scenario, model, float(two.dataset["t"].values[-1]), ONEWAY_TOLERANCE)
+    if model is not None:
+        routes["oneway_validity"] = oneway_validity(
+            scenario, model, float(two.dataset["t"].values[-1]), ONEWAY_TOLERANCE
+        )
     routes["_datasets"] = {"none": rigid.dataset, "oneway": one.dataset, "twoway": two.dataset}
     return routes
 

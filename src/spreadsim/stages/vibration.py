@@ -208,6 +208,8 @@ def _linear_models(
     vib = scenario.vibration
     rigid_concrete = _linearizer(model, scenario, record, fast, inputs, folder)
     calibration = _calibration(inputs) if vib.slosh_modes else None
+    # the user's file is refused, not replaced, when it does not fit the scenario's own fill
+    explicit = bool(inputs is not None and inputs.origin("slosh.slosh_model") == "command line")
 
     def lin(
         trolley_position: float | None = None, parameters: Mapping[str, float] | None = None, fill: float = 1.0
@@ -215,7 +217,13 @@ def _linear_models(
         system = rigid_concrete(trolley_position=trolley_position, parameters=parameters)
         if vib.slosh_modes == 0:
             return system
-        return with_slosh(system, _with_fill(scenario, fill), vib.slosh_modes, calibration=calibration)
+        return with_slosh(
+            system,
+            _with_fill(scenario, fill),
+            vib.slosh_modes,
+            calibration=calibration,
+            explicit=explicit and fill == 1.0,
+        )
 
     return lin
 
@@ -314,6 +322,7 @@ def _frequency_maps(
     lin: Callable[..., SecondOrderSystem],
     reference: tuple[np.ndarray, np.ndarray, tuple[str, ...]],
     x0: float,
+    inputs: StageInputs | None = None,
 ) -> None:
     """The maps of the natural frequencies over trolley position and fill level into
     ``results.maps`` (those ``vibration.campbell_positions`` and ``vibration.fill_levels``
@@ -342,7 +351,7 @@ def _frequency_maps(
             ) from None
     if vib.fill_levels:
         _log.info("%s: frequencies vs fill level", model)
-        _fill_map(results, scenario, lin, reference, x0)
+        _fill_map(results, scenario, lin, reference, x0, inputs)
     for name, m in results.maps.items():
         f = m["natural_frequency"].values
         results.summary[f"{name}_map_range_hz"] = {
@@ -366,12 +375,26 @@ FREE_SURFACE_REASON = (
 )
 
 
+def _no_slosh_model(scenario: Scenario, fill: float, inputs: StageInputs | None) -> str | None:
+    """Why no slosh model can be made for the hopper filled to ``fill`` (None: one can):
+    :func:`spreadsim.slosh.selection.select_slosh_model`'s refusal, e.g. a shallow fill whose
+    Stokes layer is too thick for the laminar damping estimate without a calibration."""
+    from spreadsim.slosh.selection import SloshModelError, select_slosh_model
+
+    try:
+        select_slosh_model(_with_fill(scenario, fill), _calibration(inputs), axes="xy")
+    except SloshModelError as exc:
+        return f"no slosh model for this fill: {exc}"
+    return None
+
+
 def _fill_map(
     results: VibrationResults,
     scenario: Scenario,
     lin: Callable[..., SecondOrderSystem],
     reference: tuple[np.ndarray, np.ndarray, tuple[str, ...]],
     x0: float,
+    inputs: StageInputs | None = None,
 ) -> None:
     """The map of the natural frequencies over ``vibration.fill_levels`` into ``results.maps["fill"]``.
 
@@ -386,6 +409,9 @@ def _fill_map(
     if vib.slosh_modes:
         left_out = [{"fill": f, "reason": EMPTY_HOPPER_REASON} for f in fills if f <= 0.0]
         fills = [f for f in fills if f > 0.0]
+        no_model = {f: why for f in fills if (why := _no_slosh_model(scenario, f, inputs)) is not None}
+        left_out += [{"fill": f, "reason": why} for f, why in no_model.items()]
+        fills = [f for f in fills if f not in no_model]
     masses = {f: hopper_mass_at_fill(scenario, f) for f in fills}
     try:
         if fills:
@@ -427,21 +453,16 @@ def vibration_results(
     x0 = float(system.operating_point.get("trolley_position_m", 0.5 * scenario.machine.beams.span))
     results = _analysed(model, system, vib, _random_response(model, scenario, x0), x0)
     reference = _name_modes(results, model, system, scenario, record)
-    _frequency_maps(results, model, scenario, lin, reference, x0)
+    _frequency_maps(results, model, scenario, lin, reference, x0, inputs)
     results.summary["model"] = model
     results.summary["slosh_model"] = slosh_source
     results.summary["wall_time_s"] = time.perf_counter() - t0  # with the writing added by write_vibration
     return results
 
 
-def _calibration(inputs: StageInputs | None) -> Any:
-    """The slosh stage's calibrated equivalent model (artifact ``slosh.slosh_model``), or None."""
-    path = inputs.get("slosh.slosh_model") if inputs is not None else None
-    if path is None:
-        return None
-    from spreadsim.slosh.calibrate import CalibratedSloshModel
-
-    return CalibratedSloshModel.from_json(path)
+def _calibration(inputs: StageInputs | None) -> Path | None:
+    """The slosh stage's calibrated equivalent model (artifact ``slosh.slosh_model``, its file), or None."""
+    return inputs.get("slosh.slosh_model") if inputs is not None else None
 
 
 def write_vibration(results: VibrationResults, folder: Path, scenario: Scenario, plots: bool = True) -> dict[str, Any]:

@@ -50,15 +50,19 @@ The same augmentation serves every model whose outputs include the hopper's
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from spreadsim.linear.system import SecondOrderSystem
 from spreadsim.scenario import Scenario, ScenarioError
+from spreadsim.slosh.selection import SOURCE_CALIBRATION as SELECTED_CALIBRATION
+from spreadsim.slosh.selection import SOURCE_FITTED
 
 if TYPE_CHECKING:
     from spreadsim.slosh.calibrate import CalibratedSloshModel
@@ -67,9 +71,9 @@ if TYPE_CHECKING:
 __all__ = ["with_slosh", "SLOSH_PART", "slosh_model_source", "SOURCE_THEORY", "SOURCE_CALIBRATION"]
 
 #: ``slosh_model_source`` of a system whose slosh modes are potential theory with ``slosh.rom_damping_ratio``
-SOURCE_THEORY = "potential theory, damping slosh.rom_damping_ratio"
+SOURCE_THEORY = SOURCE_FITTED
 #: ... and of one calibrated on a CFD run (frequencies and damping ratios from the fit)
-SOURCE_CALIBRATION = "CFD calibration"
+SOURCE_CALIBRATION = SELECTED_CALIBRATION
 
 #: part name of the oscillating concrete in the energy tables
 SLOSH_PART = "sloshing concrete"
@@ -118,27 +122,14 @@ def _hopper_rows(system: SecondOrderSystem) -> dict[str, tuple[np.ndarray, np.nd
 
 
 def _equivalent_model(
-    scenario: Scenario, axes: str, n_modes: int, calibration: CalibratedSloshModel | None
-) -> tuple[EquivalentSloshModel, str, str | None]:
-    """The equivalent slosh model, its source (:data:`SOURCE_CALIBRATION` or :data:`SOURCE_THEORY`)
-    and why a given calibration was not used or is doubtful (None: no remark)."""
-    from spreadsim.slosh.equivalent import EquivalentSloshModel
+    scenario: Scenario, axes: str, n_modes: int, calibration: CalibratedSloshModel | str | Path | None, explicit: bool
+) -> tuple[EquivalentSloshModel | None, str, str | None]:
+    """The equivalent slosh model (None: the concrete moves with the hopper), its source and
+    why (:func:`spreadsim.slosh.selection.select_slosh_model`, the one rule of every stage)."""
+    from spreadsim.slosh.selection import select_slosh_model
 
-    if calibration is not None:
-        try:
-            eq = EquivalentSloshModel.from_calibration(calibration, scenario, axes=axes, n_modes=n_modes)
-            return (
-                eq,
-                SOURCE_CALIBRATION,
-                None if calibration.acceptable else f"calibration used, but: {calibration.reason}",
-            )
-        except ValueError as exc:
-            return (
-                EquivalentSloshModel.from_scenario(scenario, n_modes=n_modes, axes=axes),
-                SOURCE_THEORY,
-                f"calibration not used: {exc}",
-            )
-    return EquivalentSloshModel.from_scenario(scenario, n_modes=n_modes, axes=axes), SOURCE_THEORY, None
+    eq, info = select_slosh_model(scenario, calibration, explicit=explicit, axes=axes, n_modes=n_modes)
+    return eq, info["source"], info["reason"]
 
 
 def _first_modes(eq: EquivalentSloshModel, axes: str, n_modes: int) -> list[SloshMode]:
@@ -258,7 +249,12 @@ def _positive_definite(M: np.ndarray) -> None:
 
 
 def with_slosh(
-    system: SecondOrderSystem, scenario: Scenario, n_modes: int, calibration: CalibratedSloshModel | None = None
+    system: SecondOrderSystem,
+    scenario: Scenario,
+    n_modes: int,
+    calibration: CalibratedSloshModel | str | Path | None = None,
+    *,
+    explicit: bool = False,
 ) -> SecondOrderSystem:
     """``system`` with ``n_modes`` slosh modes per horizontal axis coupled to its hopper,
     in the frame of the tilting hopper (module docstring).
@@ -274,15 +270,16 @@ def with_slosh(
         Slosh modes per axis (the antisymmetric modes 1, 3, 5, ...); 0 returns ``system``.
     calibration
         Equivalent model calibrated on a CFD run of this hopper
-        (:func:`spreadsim.slosh.calibrate.calibrate`, ``slosh_model.json``): its X-mode
-        frequencies and damping ratios replace potential theory and
-        ``slosh.rom_damping_ratio`` (Y modes: potential theory with the mode-1 damping, see
-        :meth:`~spreadsim.slosh.equivalent.EquivalentSloshModel.from_calibration`).
-        ``None``, a run that could not be calibrated, or a calibration of another hopper
-        geometry or fill (e.g. the fill variations of the vibration stage): potential
-        theory with ``slosh.rom_damping_ratio``, as without it. Which was used is in the
-        operating point (:func:`slosh_model_source`). Only its first ``n_modes`` modes
-        per axis are coupled.
+        (:func:`spreadsim.slosh.calibrate.calibrate`), or its ``slosh_model.json``, or None. Which
+        slosh model is coupled follows the one rule of
+        :func:`spreadsim.slosh.selection.select_slosh_model` (the calibration when it is of
+        this hopper and concrete, else potential theory with a damping valid for this
+        concrete, or no modes when the concrete moves with the hopper); which was used and
+        why is in the operating point (:func:`slosh_model_source`). Only its first
+        ``n_modes`` modes per axis are coupled.
+    explicit
+        The calibration is the user's file (``--slosh-model``): one not usable for this
+        hopper and concrete is an error, never replaced.
 
     Returns
     -------
@@ -303,7 +300,11 @@ def with_slosh(
         return system
     rows = _hopper_rows(system)
     axes = "".join(rows)
-    eq, source, reason = _equivalent_model(scenario, axes, n_modes, calibration)
+    eq, source, reason = _equivalent_model(scenario, axes, n_modes, calibration, explicit)
+    if eq is None:  # the concrete moves with the hopper: no slosh modes, and the reason recorded
+        operating = dict(system.operating_point)
+        operating.update({"slosh_modes_per_axis": 0, "slosh_model_source": source, "slosh_model_reason": reason})
+        return dataclasses.replace(system, operating_point=operating)
     modes = _first_modes(eq, axes, n_modes)
     g = scenario.environment.gravity
     n, k_new = system.n, len(modes)
