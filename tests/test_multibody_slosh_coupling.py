@@ -57,20 +57,23 @@ def _zero_crossing_period(t, y):
     return float(np.diff(crossings).mean())
 
 
-def _hand_model(m, length, g, mode_mass, omega, c):
+def _hand_model(m, length, g, mode_mass, omega, c, inertia):
     """Hand model of the hopper in its own frame: held suspension point, pendulum of mass m
     and length L, one slosh mode of mass m_n and frequency w_n whose mass point sits c
     above the hopper centroid (r = L - c from the suspension point), coordinate eta along
     the tilted floor:
 
-        T = m L² θ'²/2 + m_n r θ' η' + m_n η'²/2,   V = m g L θ²/2 + m_n g θ η + m_n w_n² η²/2,
+        T = (m L² + I) θ'²/2 + m_n r θ' η' + m_n η'²/2,   V = m g L θ²/2 + m_n g θ η + m_n w_n² η²/2
 
-    det(K - λ M) = 0 is a λ² + b λ + c0 = 0 with a = m L² - m_n r², b = 2 m_n g r - m L² w_n²
-    - m g L, c0 = m g L w_n² - m_n g²; the mode shape is eta/θ = (λ r - g)/(w_n² - λ).
+    (I the concrete's own rotational inertia, which turns with the hanger),
+    det(K - λ M) = 0 is a λ² + b λ + c0 = 0 with a = m L² + I - m_n r², b = 2 m_n g r
+    - (m L² + I) w_n² - m g L, c0 = m g L w_n² - m_n g²; the mode shape is
+    eta/θ = (λ r - g)/(w_n² - λ).
     Returns the two frequencies [Hz] and eta/θ of each mode."""
     r = length - c
-    a = m * length**2 - mode_mass * r**2
-    b = 2 * mode_mass * g * r - m * length**2 * omega**2 - m * g * length
+    j = m * length**2 + inertia
+    a = j - mode_mass * r**2
+    b = 2 * mode_mass * g * r - j * omega**2 - m * g * length
     c0 = m * g * length * omega**2 - mode_mass * g**2
     lam = np.sort(np.roots([a, b, c0]).real)
     return np.sqrt(lam) / (2 * np.pi), (lam * r - g) / (omega**2 - lam)
@@ -103,7 +106,7 @@ def test_coupled_frequencies_and_shapes_of_pendulum_and_slosh_mode_equal_the_han
     mode = model.modes[0]
     h = model.fill_height
     omega = mode.omega(g, h)
-    freqs, shapes = _hand_model(m, length, g, mode.mass, omega, mode.mass_height(h) - h / 2)
+    freqs, shapes = _hand_model(m, length, g, mode.mass, omega, mode.mass_height(h) - h / 2, model.pitch_inertia()[1])
     t = ds["t"].values
     after = t > 0.5
     y = ds["theta_x"].values[after]

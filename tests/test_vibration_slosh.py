@@ -7,10 +7,12 @@ density rho): k = pi/W, m_n = 8 rho B tanh(kh)/(W k^3), w_n^2 = g k tanh(kh) (Gr
 Rodriguez), the mass at H = h - (2/k) tanh(kh/2) above the floor, c = H - h/2 above the
 concrete's centroid. Coordinates (theta, eta) of the held pendulum (length L, mass m):
 
-    T = 1/2 m L^2 theta'^2 + m_n (L - c) theta' eta' + 1/2 m_n eta'^2,
+    T = 1/2 (m L^2 + I) theta'^2 + m_n (L - c) theta' eta' + 1/2 m_n eta'^2,
     V = 1/2 m g L theta^2 + m_n g theta eta + 1/2 m_n w_n^2 eta^2,
 
-so M = [[m L^2, m_n (L - c)], [m_n (L - c), m_n]], K = [[m g L, m_n g], [m_n g, m_n w_n^2]]
+with I the concrete's own rotational inertia in potential flow, rho B (I_p - J_t) of the
+W x h section (polar moment less the torsion constant; Lamb, Hydrodynamics §72), so
+M = [[m L^2 + I, m_n (L - c)], [m_n (L - c), m_n]], K = [[m g L, m_n g], [m_n g, m_n w_n^2]]
 and det(K - w^2 M) = 0 is a quadratic in w^2. A free trolley (mass M_t along the axis)
 adds the coordinate x with momentum balance (M_t + m) x'' + m L theta'' + m_n eta'' = 0,
 which removes x and leaves the same quadratic with M reduced by b b^T/(M_t + m),
@@ -45,6 +47,34 @@ def _hand_mode(length: float, breadth: float, h: float, rho: float, g: float) ->
     return m_n, w2, c
 
 
+def _lid_inertia(length: float, breadth: float, h: float, rho: float) -> float:
+    """rho B (I_p - J_t) of the length x h section: the rotational inertia of the liquid
+    in a turning closed box (Lamb §72), J_t the rectangle's torsion constant (Timoshenko &
+    Goodier, Theory of Elasticity, §109)."""
+    a, b = max(length, h), min(length, h)
+    series = sum(math.tanh(n * math.pi * a / (2 * b)) / n**5 for n in (1, 3, 5, 7, 9, 11))
+    torsion = a * b**3 / 3 * (1 - 192 / math.pi**5 * (b / a) * series)
+    return rho * breadth * (a * b * (a * a + b * b) / 12 - torsion)
+
+
+def test_the_liquids_rotational_inertia_in_a_square_box_is_lambs():
+    """Lamb (Hydrodynamics §72): the liquid filling a turning square box has 0.1565 of the
+    frozen liquid's rotational inertia; a flat box much more (its liquid must turn with it),
+    a very flat one all of it."""
+    from spreadsim.slosh.equivalent import EquivalentSloshModel
+
+    square = EquivalentSloshModel(1.0, 1.0, 1.0, 1000.0)
+    assert square.pitch_inertia()[1] == pytest.approx(0.1565 * 1000.0 / 6.0, rel=2e-3)
+    flat = EquivalentSloshModel(50.0, 1.0, 1.0, 1000.0)
+    frozen = 1000.0 * 50.0 * (50.0**2 + 1.0) / 12.0
+    assert flat.pitch_inertia()[1] == pytest.approx(frozen, rel=0.02)
+    sc = scenario_with()
+    geo = sc.machine.hopper.geometry
+    paper = EquivalentSloshModel.from_scenario(sc).pitch_inertia()
+    assert paper[1] == pytest.approx(_lid_inertia(geo.width, geo.depth, geo.fill_height, sc.concrete.density), rel=1e-5)
+    assert paper[0] == pytest.approx(_lid_inertia(geo.depth, geo.width, geo.fill_height, sc.concrete.density), rel=1e-5)
+
+
 def _quadratic_frequencies(M: np.ndarray, K: np.ndarray) -> list[float]:
     """The two roots of det(K - w^2 M) = 0 for 2x2 M, K, as frequencies [Hz]:
     a w^4 + b w^2 + c = 0 with a = det M, b = -(K11 M22 + K22 M11 - 2 K12 M12), c = det K."""
@@ -62,7 +92,8 @@ def _hand_frequencies(sc, axis: str, trolley_mass: float | None) -> list[float]:
     g, L, m = sc.environment.gravity, sc.machine.hopper.length, sc.machine.hopper.mass
     length, breadth = (geo.width, geo.depth) if axis == "x" else (geo.depth, geo.width)
     m_n, w2, c = _hand_mode(length, breadth, geo.fill_height, sc.concrete.density, g)
-    M = np.array([[m * L**2, m_n * (L - c)], [m_n * (L - c), m_n]])
+    inertia = _lid_inertia(length, breadth, geo.fill_height, sc.concrete.density)
+    M = np.array([[m * L**2 + inertia, m_n * (L - c)], [m_n * (L - c), m_n]])
     K = np.array([[m * g * L, m_n * g], [m_n * g, m_n * w2]])
     if trolley_mass is not None:
         b = np.array([m * L, m_n])

@@ -784,7 +784,9 @@ def add_slosh_bodies(
     point's velocity ``v``), the concrete adds
 
     * kinetic energy ``m_n (v . q') x_n' + m_n x_n'^2 / 2`` (the whole concrete stays in
-      the hopper particle's mass),
+      the hopper particle's mass), and once for the concrete its own rotational inertia
+      ``I theta'^2 / 2`` (:meth:`~spreadsim.slosh.equivalent.EquivalentSloshModel.pitch_inertia`:
+      in potential flow the liquid does not turn with the tank),
     * potential ``m_n g theta x_n + m_n w_n^2 x_n^2 / 2`` (the tilted floor: gravity pushes
       the mass down-slope) and damping ``2 z_n w_n m_n`` on ``x_n``,
 
@@ -810,6 +812,22 @@ def add_slosh_bodies(
             visualization=ii.VObjectJointSpherical(show=False),
         )
     )
+    # the concrete's own rotational inertia (potential flow: it does not turn with the tank,
+    # EquivalentSloshModel.pitch_inertia), turning with the hanger: I theta'^2 / 2 with
+    # theta = (hopper - suspension) / L along each axis that sloshes
+    inertia_x, inertia_y = slosh.pitch_inertia()
+    rotation = np.zeros((6, 6))
+    for k, inertia in ((0, inertia_y if any(md.axis == "x" for md in slosh.modes) else 0.0),
+                       (1, inertia_x if any(md.axis == "y" for md in slosh.modes) else 0.0)):  # fmt: skip
+        rotation[np.ix_([k, 3 + k], [k, 3 + k])] += inertia / length**2 * np.array([[1.0, -1.0], [-1.0, 1.0]])
+    if np.any(rotation):
+        mc = exu.MatrixContainer()
+        mc.SetWithDenseMatrix(rotation, useDenseMatrix=True)
+        mbs.AddObject(
+            ii.ObjectGenericODE2(
+                nodeNumbers=[suspension, hopper_node], massMatrix=mc, visualization=ii.VObjectGenericODE2(show=False)
+            )
+        )
     nodes = []
     for md in slosh.modes:
         omega = md.omega(gravity, slosh.fill_height)

@@ -333,6 +333,8 @@ class EquivalentSloshModel:
         self._arm_n = np.array([md.arm for md in self.modes])
         #: height of each mode's mass point above the concrete's centroid in a tilting tank [m]
         self._height_n = np.array([md.mass_height(self.fill_height) - 0.5 * self.fill_height for md in self.modes])
+        self._pitch_inertia = self.pitch_inertia()
+        self._alpha = np.zeros(3)
         self._gain_n = np.array([md.wall_gain for md in self.modes])
         self._zeta_n = np.array([md.damping_ratio for md in self.modes])
         self._ktanh_n = np.array(
@@ -471,6 +473,31 @@ class EquivalentSloshModel:
             damping_ratio_y=max(float(model.modes[0].damping_ratio), 0.0),
         )
 
+    def pitch_inertia(self) -> tuple[float, float]:
+        """The concrete's own rotational inertia in a turning tank [kg m^2], about the hopper's
+        X and Y axes through the concrete's centroid: ``(I_x, I_y)``.
+
+        In potential flow the liquid of a turning closed rectangle of sides ``a``, ``b`` does
+        not turn with it; its kinetic energy is that of a body of rotational inertia
+        ``rho (I_p - J_t)`` per unit length (Lamb 1932, *Hydrodynamics*, §72: 0.1565 of the
+        frozen liquid's for a square), ``I_p = a b (a^2 + b^2) / 12`` the polar moment and
+        ``J_t = (a b^3 / 3) [1 - (192 / pi^5) (b / a) sum_{n odd} tanh(n pi a / (2 b)) / n^5]``
+        (``a >= b``) the torsion constant of the section -- the relative motion's stream
+        function solves the same Poisson problem as Prandtl's torsion function. With the
+        free surface the slosh modes, their masses at :meth:`SloshMode.mass_height`, add
+        the rest of the open tank's inertia. Y modes turn about X (section depth × fill),
+        X modes about Y (section width × fill).
+        """
+        rho, h = self.density, self.fill_height
+
+        def per_length(a: float, b: float) -> float:
+            a, b = max(a, b), min(a, b)
+            series = sum(math.tanh(n * math.pi * a / (2.0 * b)) / n**5 for n in range(1, 40, 2))
+            torsion = a * b**3 / 3.0 * (1.0 - 192.0 / math.pi**5 * (b / a) * series)
+            return a * b * (a * a + b * b) / 12.0 - torsion
+
+        return rho * self.width * per_length(self.depth, h), rho * self.depth * per_length(self.width, h)
+
     @property
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         """Relative displacements ``x_n`` [m] and velocities ``x_n'`` [m/s] of the slosh masses (copies)."""
@@ -517,6 +544,7 @@ class EquivalentSloshModel:
             raise ValueError(f"t_next = {t_next:g} must exceed the current time {self.t:g}")
         acc = self._vector(acceleration)
         alpha = np.zeros(3) if angular_acceleration is None else self._vector(angular_acceleration)
+        self._alpha = alpha
         self._saved = (self.t, self._x.copy(), self._v.copy(), self._acc.copy(), dict(self._last))
         g_eff = self.gravity + acc[2]
         x0, v0 = self._x.copy(), self._v.copy()
@@ -535,14 +563,16 @@ class EquivalentSloshModel:
         self._last = out
 
     def _sloshing_moment(self, xdd: np.ndarray, x: np.ndarray, g_eff: float) -> np.ndarray:
-        """Moment [N m] about the centroid, hopper axes, of the sloshing masses beyond the
-        concrete's rigid motion: the inertia force ``-m_n x_n''`` at the mode's mass point
-        ``c_n`` above the centroid and the weight ``m_n g`` displaced by ``x_n`` along the
-        floor (the load the hopper particle, which carries the whole concrete at its
-        centroid, does not get from its force)."""
+        """Moment [N m] about the centroid, hopper axes, of the concrete beyond a particle at
+        its centroid: the inertia force ``-m_n x_n''`` at each mode's mass point ``c_n``
+        above the centroid, the weight ``m_n g`` displaced by ``x_n`` along the floor, and
+        the concrete's own rotational inertia (:meth:`pitch_inertia`) against the hopper's
+        angular acceleration of the step (the loads the hopper particle, which carries the
+        whole concrete at its centroid, does not get from its force)."""
         m_n, c_n, is_x = self._mass_n, self._height_n, self._is_x
-        my = float((-m_n * c_n * xdd + m_n * g_eff * x)[is_x].sum())
-        mx = float((m_n * c_n * xdd - m_n * g_eff * x)[~is_x].sum())
+        inertia_x, inertia_y = self._pitch_inertia
+        my = float((-m_n * c_n * xdd + m_n * g_eff * x)[is_x].sum()) - inertia_y * self._alpha[1]
+        mx = float((m_n * c_n * xdd - m_n * g_eff * x)[~is_x].sum()) - inertia_x * self._alpha[0]
         return np.array([mx, my, 0.0])
 
     def rollback(self) -> None:

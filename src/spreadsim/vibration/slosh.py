@@ -175,13 +175,16 @@ def _slosh_terms(
     fill_height: float,
     rows: dict[str, tuple[np.ndarray, np.ndarray]],
     g: float,
+    pitch_inertia: tuple[float, float] = (0.0, 0.0),
 ) -> _SloshTerms:
     """Mass, stiffness and damping of every slosh oscillator in the hopper's frame:
     velocity row ``v_n = J_a − c_n Θ_a`` (``J_a`` the hopper centroid's position row,
     ``Θ_a`` its tilt, ``c_n`` the height of the mass
     (:meth:`~spreadsim.slosh.equivalent.SloshMode.mass_height`) above the concrete's
     centroid ``h/2``), spring ``m_n ω_n²``, the tilted floor's ``m_n g θ_a η_n``, damper
-    ``2 ζ_n m_n ω_n``."""
+    ``2 ζ_n m_n ω_n``; and the concrete's own rotational inertia ``I Θ_a'²/2`` about each
+    axis that sloshes (``pitch_inertia`` = (I_x, I_y) of
+    :meth:`~spreadsim.slosh.equivalent.EquivalentSloshModel.pitch_inertia`; X modes turn about Y)."""
     n = system.n
     size = n + len(modes)
     zeros = [np.zeros((size, size)) for _ in range(5)]
@@ -205,6 +208,11 @@ def _slosh_terms(
         terms.arms[name] = arm
         terms.force_rows[md.axis][0][i] = k
         terms.force_rows[md.axis][1][i] = c
+    for axis in {md.axis for md in modes}:
+        tilt = np.concatenate([rows[axis][1], np.zeros(len(modes))])
+        inertia = pitch_inertia[1] if axis == "x" else pitch_inertia[0]
+        terms.mass += inertia * np.outer(tilt, tilt)
+        terms.slosh_mass += inertia * np.outer(tilt, tilt)
     return terms
 
 
@@ -309,7 +317,7 @@ def with_slosh(
     g = scenario.environment.gravity
     n, k_new = system.n, len(modes)
     per_axis = _sloshing_masses(system, scenario, modes, axes)
-    terms = _slosh_terms(system, modes, eq.fill_height, rows, g)
+    terms = _slosh_terms(system, modes, eq.fill_height, rows, g, eq.pitch_inertia())
     M = _pad(system.M, k_new) + terms.mass
     _positive_definite(M)
     K, C = _pad(system.K, k_new) + terms.stiffness, _pad(system.C, k_new) + terms.damping
