@@ -209,17 +209,18 @@ def oneway_validity(scenario: Scenario, slosh: Any, duration: float, tolerance: 
     """Whether the paper's one-way assumption (the hopper moves as with rigid concrete) holds
     for this machine, from the hand model of the hopper in its own frame.
 
-    Held suspension point, pendulum of mass ``m`` and length ``L``, the X slosh modes
-    (masses ``m_n``, frequencies ``w_n``, mass points ``c_n`` above the centroid) along
-    the tilted floor: ``M = [[m L², m_n (L - c_n)], [m_n (L - c_n), m_n]]``,
+    Held suspension point, pendulum of mass ``m`` and length ``L``, the concrete's own
+    rotational inertia ``I`` (:meth:`~spreadsim.slosh.equivalent.EquivalentSloshModel.pitch_inertia`),
+    the X slosh modes (masses ``m_n``, frequencies ``w_n``, mass points ``c_n`` above the
+    centroid) along the tilted floor: ``M = [[m L² + I, m_n (L - c_n)], [m_n (L - c_n), m_n]]``,
     ``K = [[m g L, m_n g], [m_n g, m_n w_n²]]`` (docs/multibody.md). The concrete's
     feedback moves the pendulum's frequency from ``f_p = sqrt(g/L)/2π`` to the coupled
     ``f_c``; a one-way run keeps ``f_p``, so over ``duration`` its sway drifts in phase by
     ``δφ = 2π |f_c - f_p| duration`` and differs from the coupled sway by up to
     ``2 sin(δφ/2)`` of its amplitude. To first order in the mass ratio ``μ_n = m_n/m``,
-    ``(f_c - f_p)/f_p ≈ -(μ_n/2) (c_n/L)² w_p²/(w_n² - w_p²)``: a heavy concrete (large
-    ``μ_n``), modes close to the sway (small ``w_n² - w_p²``) and mass points far from the
-    centroid (large ``c_n/L``) break the assumption. Valid when ``2 sin(δφ/2) <= tolerance``.
+    ``(f_c - f_p)/f_p ≈ -I/(2 m L²) - Σ_n (μ_n/2) (c_n/L)² w_p²/(w_n² - w_p²)``: a heavy
+    concrete (large ``μ_n``, ``I``), modes close to the sway (small ``w_n² - w_p²``) and
+    mass points far from the centroid (large ``c_n/L``) break the assumption. Valid when ``2 sin(δφ/2) <= tolerance``.
     """
     import scipy.linalg as sla
 
@@ -228,8 +229,9 @@ def oneway_validity(scenario: Scenario, slosh: Any, duration: float, tolerance: 
     modes = [md for md in slosh.modes if md.axis == "x"]
     n = 1 + len(modes)
     M, K = np.zeros((n, n)), np.zeros((n, n))
-    M[0, 0], K[0, 0] = m * length**2, m * g * length
-    first_order = 0.0
+    inertia = slosh.pitch_inertia()[1]  # the concrete's own, about Y
+    M[0, 0], K[0, 0] = m * length**2 + inertia, m * g * length
+    first_order = -0.5 * inertia / (m * length**2)
     wp2 = g / length
     for j, md in enumerate(modes, start=1):
         c = md.mass_height(slosh.fill_height) - 0.5 * slosh.fill_height
