@@ -45,7 +45,7 @@ symmetric verdict ``|value - 0| <= bound`` is the one-sided ``value <= bound``.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import reduce
 from typing import Any
@@ -409,10 +409,10 @@ SWAY_LIMIT_RAD = math.pi / 4
 #: Largest ratio of an oscillation's envelope at the end of a run to right after the move [-].
 GROWTH_RATIO_LIMIT = 1.25
 
-#: A sway envelope below this share of the sway's whole swing never counts as growth [-].
+#: A sway envelope below this share of the largest sway's half peak-to-peak never counts as growth [-].
 GROWTH_FLOOR_FRACTION = 0.05
 
-#: A deflection's oscillation below this share of its largest value never counts as growth [-]
+#: A deflection's oscillation below this share of the largest deflection never counts as growth [-]
 #: (the beams' bounce rides on the static deflection, and exchanges energy with the sway).
 DEFLECTION_GROWTH_FLOOR_FRACTION = 0.25
 
@@ -428,19 +428,23 @@ def growth_floors(
 ) -> dict[str, tuple[np.ndarray, float]]:
     """The ``oscillations`` of :func:`bounded_response_checks` with their floors.
 
-    A sway's floor is :data:`GROWTH_FLOOR_FRACTION` of half its peak-to-peak over the run
-    (a sway that stays negligible after the move never counts); a deflection's is
-    :data:`DEFLECTION_GROWTH_FLOOR_FRACTION` of its largest magnitude (its bounce about the
-    static deflection grows only when it becomes a sizable part of it).
+    The sways' floor is :data:`GROWTH_FLOOR_FRACTION` of the largest half peak-to-peak of
+    any of them over the run (a sway that stays negligible next to the largest never
+    counts: the out-of-plane sway of an in-plane move); the deflections' is
+    :data:`DEFLECTION_GROWTH_FLOOR_FRACTION` of the largest magnitude of any of them (a
+    bounce about the static deflection counts once it is a sizable part of it).
     """
-    out: dict[str, tuple[np.ndarray, float]] = {}
-    with np.errstate(invalid="ignore"):
-        for name, y in sways.items():
-            y = np.asarray(y, dtype=float)
-            out[name] = (y, GROWTH_FLOOR_FRACTION * 0.5 * float(np.ptp(y)) if y.size else 0.0)
-        for name, y in (deflections or {}).items():
-            y = np.asarray(y, dtype=float)
-            out[name] = (y, DEFLECTION_GROWTH_FLOOR_FRACTION * float(np.max(np.abs(y))) if y.size else 0.0)
+
+    def floor(series: Mapping[str, np.ndarray], size: Callable[[np.ndarray], float], fraction: float) -> float:
+        with np.errstate(invalid="ignore"):
+            sizes = [size(np.asarray(y, dtype=float)) for y in series.values() if np.size(y)]
+        return fraction * max(sizes, default=0.0)
+
+    sway_floor = floor(sways, lambda y: 0.5 * float(np.ptp(y)), GROWTH_FLOOR_FRACTION)
+    out = {name: (np.asarray(y, dtype=float), sway_floor) for name, y in sways.items()}
+    deflections = deflections or {}
+    deflection_floor = floor(deflections, lambda y: float(np.max(np.abs(y))), DEFLECTION_GROWTH_FLOOR_FRACTION)
+    out.update({name: (np.asarray(y, dtype=float), deflection_floor) for name, y in deflections.items()})
     return out
 
 
@@ -499,8 +503,8 @@ def bounded_response_checks(
     growth_note = (
         f"{GROWTH_RATIO_LIMIT:g}: after its move a machine without loads only loses energy (the drives hold their "
         f"set points), so an envelope grows by no more than the energy its modes exchange allows; windows of one "
-        f"sway period ({window:.3g} s); an envelope below {GROWTH_FLOOR_FRACTION:.0%} of a sway's whole swing, or "
-        f"below {DEFLECTION_GROWTH_FLOOR_FRACTION:.0%} of a deflection's largest value, never counts"
+        f"sway period ({window:.3g} s); an envelope below {GROWTH_FLOOR_FRACTION:.0%} of the largest sway's swing, or "
+        f"below {DEFLECTION_GROWTH_FLOOR_FRACTION:.0%} of the largest deflection, never counts"
     )
     quantity = f"{label}: envelope after the move, end of the run / right after the move ({', '.join(oscillations)})"
     source = "passivity: no energy enters after the move"

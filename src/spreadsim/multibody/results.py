@@ -2,9 +2,9 @@
 
 :class:`MultibodyResults` holds the ``dataset`` of
 :meth:`~spreadsim.multibody.subsystem.MultibodySubsystem.collect` and the ``summary``
-of :func:`summarize` (peak sway, wheel forces, motor torques, beam deflection and
-:func:`beam_stress`); :meth:`MultibodyResults.write` writes ``timeseries.nc`` and
-``summary.json``.
+of :func:`summarize` (peak sway, wheel forces, motor torques, beam deflection,
+:func:`beam_stress`, the energy account and the run's checks); :meth:`MultibodyResults.write`
+writes ``timeseries.nc`` and ``summary.json``.
 """
 
 from __future__ import annotations
@@ -15,8 +15,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import xarray as xr
 
+from spreadsim.checks import EnergyBalance
 from spreadsim.results import provenance, write_netcdf, write_summary
 
+from .checks import run_checks
+from .energy import multibody_energy_balance
 from .flexbody import von_mises
 from .model import SpreaderModel
 
@@ -103,7 +106,8 @@ def summarize(sub: MultibodySubsystem, ds: xr.Dataset, coupling: str) -> dict[st
     -------
     dict
         Peak sway, wheel and cart-wheel forces, motor torques, beam deflection and stress,
-        timings and provenance.
+        timings, the run's energy account (``energy_balance``), its checks (``checks``:
+        energy balance and bounded response, :mod:`spreadsim.multibody.checks`) and provenance.
     """
     m = sub.model
     t = ds["t"].values
@@ -157,6 +161,9 @@ def summarize(sub: MultibodySubsystem, ds: xr.Dataset, coupling: str) -> dict[st
         out["max_beam_deflection_m"] = 0.0
         out["max_beam_deflection_position_m"] = None
         out["max_stress_Pa"] = None
+    balance = multibody_energy_balance(sub, sub.energy_sensors)
+    out["energy_balance"] = balance.summary() if isinstance(balance, EnergyBalance) else {"not_evaluated": balance}
+    out["checks"] = run_checks(sub, ds, balance)
     out["provenance"] = provenance(sub.scenario, model="multibody", exudyn=_exudyn_version())
     return out
 

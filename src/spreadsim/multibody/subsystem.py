@@ -22,6 +22,7 @@ from spreadsim.errors import SimulationError
 from spreadsim.scenario import Scenario, scenario_hash
 
 from .drive import drive_lines, install_loop_gains, motor_torque, update_drives
+from .energy import EnergySensors, add_energy_sensors
 from .flexbody import FlexibleBeam
 from .model import build_model
 
@@ -67,6 +68,8 @@ class MultibodySubsystem:
         #: not only of the last; a :meth:`restore` drops those after the restored time
         self.accumulate = False
         self._series: list[dict[str, np.ndarray]] = []
+        #: the sensors of the run's energy account (:mod:`spreadsim.multibody.energy`), added by :meth:`init`
+        self.energy_sensors = EnergySensors()
 
     # ------------------------------------------------------------------ drives and loads (before each step)
     def motor_torque(self, motor_index: int, t: float, s: float, s_t: float) -> float:
@@ -129,6 +132,7 @@ class MultibodySubsystem:
             s[f"motor{k}_s"] = node(mot.node, ov.Coordinates)
             s[f"motor{k}_s_t"] = node(mot.node, ov.Coordinates_t)
             s[f"motor{k}_mesh"] = obj(mot.mesh, ov.Force)
+        self.energy_sensors = add_energy_sensors(m)  # the energy account of the run (summary checks)
 
     # ------------------------------------------------------------------ init / step / outputs
     def settings(self, t_end: float) -> Any:
