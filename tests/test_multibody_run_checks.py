@@ -131,3 +131,34 @@ def test_resonant_hopper_load_fails_the_growth_check():
 def test_broken_inputs_fail_their_bound(overrides, words):
     run = simulate_multibody(scenario_with(RIGID, *overrides))
     assert _check(run.summary, words)["verdict"] == "fail"
+
+
+def test_a_repeated_macro_step_is_the_same_step():
+    """A co-simulation repeats a macro step from its checkpoint: the set points and loads
+    of the checkpoint come back with the state, so the repeated step is the straight one
+    (without them the integrator restarted from the later pass's set points, which the
+    energy balance showed as a residual of 15 to 23 % of the run's energy)."""
+    sc = scenario_with(RIGID, "simulation.t_end=1.0", "multibody.time_step=0.002")
+    series = []
+    for repeat in (False, True):
+        sub = MultibodySubsystem(sc)
+        sub.init()
+        sub.accumulate = True
+        while sub.t < 1.0 - 1e-9:
+            if repeat:
+                saved = sub.checkpoint()
+                sub.step(0.01)
+                sub.restore(saved)
+            sub.step(0.01)
+        series.append({name: np.asarray(sub._sensor(name)) for name in sub.model.sensors})
+    for name, straight in series[0].items():
+        assert np.array_equal(straight, series[1][name]), name
+
+
+def test_cosimulated_slosh_model_passes_the_energy_balance():
+    from spreadsim.stages.cosim import cosimulate_paper
+
+    run = cosimulate_paper(scenario_with(RIGID, "simulation.t_end=4.0"), None)
+    energy = _check(run.summary, "energy balance")
+    assert energy["verdict"] == "pass" and energy["value"] < 5e-3, energy
+    assert run.summary["energy_balance"]["supplied_J"]["hopper loads"] < 0.0  # the sloshing concrete takes energy

@@ -216,6 +216,7 @@ def add_energy_sensors(model: SpreaderModel) -> EnergySensors:
             out.loads[ld] = name
             if kind == "ForceVector":
                 marker(mk, "Velocity")
+                marker(mk, "Position")
             else:
                 m_item = mbs.GetMarker(mk)
                 node(int(m_item["nodeNumber"]), "Coordinates_t")
@@ -414,6 +415,13 @@ def multibody_energy_balance(sub: MultibodySubsystem, sensors: EnergySensors) ->
         item = mbs.GetLoad(ld)
         value = series.load(ld)
         mk = int(item["markerNumber"])
+        if item["loadType"] == "ForceVector" and ld == int(model.hopper_load) and sub.input_held:
+            # one force held over each macro step of a co-simulation, from which the integrator restarts:
+            # its work over each output interval is the force times the displacement (sampled at the step ends)
+            position = series.marker(mk, "Position")
+            steps = np.einsum("ki,ki->k", value[1:], np.diff(position, axis=0))
+            add(supplied, "hopper loads", np.concatenate([[0.0], np.cumsum(steps)]))
+            continue
         if item["loadType"] == "ForceVector":
             power = np.einsum("ki,ki->k", value, series.marker(mk, "Velocity"))
             name = "hopper loads" if ld == int(model.hopper_load) else f"load {ld}"

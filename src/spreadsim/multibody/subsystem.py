@@ -10,6 +10,7 @@ sensor series as an :class:`xarray.Dataset`). The servo law applied before each 
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from collections.abc import Callable
@@ -242,23 +243,52 @@ class MultibodySubsystem:
         mbs.systemData.SetODE2Coordinates(q.tolist(), configuration=cfg)
         mbs.systemData.SetODE2Coordinates_t(v.tolist(), configuration=cfg)
 
+    @property
+    def input_held(self) -> bool:
+        """Whether the hopper force is one value held over each :meth:`step` call (:meth:`set_input`,
+        co-simulation) rather than the ``hopper_force`` function evaluated at every time step."""
+        return self._use_input
+
     def set_input(self, force: np.ndarray) -> None:
         """Hopper force [N] (F_x, F_y, F_z) held over the next macro step (co-simulation)."""
         self._input = np.asarray(force, dtype=float).copy()
         self._use_input = True
 
-    def checkpoint(self) -> tuple[float, Any]:
-        """State at the current time, for :meth:`restore` (iterated macro steps)."""
+    def _step_parameters(self) -> list[tuple[str, Any, str, Any]]:
+        """The values the pre-step sets (servo set points, drive and hopper loads, rail points)
+        as they are now: ``(kind, item, parameter, value)``."""
+        mbs, m = self.model.mbs, self.model
+        items = [("object", mot.pd, name) for mot in m.motors for name in ("activeConnector", "offset")]
+        items += [("load", mot.load, "load") for mot in m.motors] + [("load", m.hopper_load, "loadVector")]
+        items += [("marker", mk, name) for mk in m.rail_markers for name in ("meshNodeNumbers", "weightingFactors")]
+        items += [("marker", mk, "localPosition") for mk in m.rail_rigid_markers]
+        get = {"object": mbs.GetObjectParameter, "load": mbs.GetLoadParameter, "marker": mbs.GetMarkerParameter}
+        return [(kind, item, name, copy.deepcopy(get[kind](item, name))) for kind, item, name in items]
+
+    def checkpoint(self) -> tuple[float, Any, list[tuple[str, Any, str, Any]]]:
+        """State at the current time, for :meth:`restore` (iterated macro steps): the system
+        state and what the last pre-step set, with which the integrator restarts."""
         import exudyn as exu
 
-        return self.t, self.model.mbs.systemData.GetSystemState(configuration=exu.ConfigurationType.Initial)
+        state = self.model.mbs.systemData.GetSystemState(configuration=exu.ConfigurationType.Initial)
+        return self.t, state, self._step_parameters()
 
-    def restore(self, saved: tuple[float, Any]) -> None:
-        """Go back to a state saved by :meth:`checkpoint`."""
+    def restore(self, saved: tuple[float, Any, list[tuple[str, Any, str, Any]]]) -> None:
+        """Go back to a state saved by :meth:`checkpoint`.
+
+        The set points and loads of the checkpoint come back too: the integrator's restart
+        computes its initial accelerations with them before the next pre-step, and a macro
+        step repeated from the later pass's set points would not be the same step."""
         import exudyn as exu
 
+        mbs = self.model.mbs
         self.t = saved[0]
-        self.model.mbs.systemData.SetSystemState(saved[1], configuration=exu.ConfigurationType.Initial)
+        mbs.systemData.SetSystemState(saved[1], configuration=exu.ConfigurationType.Initial)
+        put = {"object": mbs.SetObjectParameter, "load": mbs.SetLoadParameter, "marker": mbs.SetMarkerParameter}
+        for kind, item, name, value in saved[2]:
+            put[kind](item, name, value)
+        if hasattr(self.model, "_rail_intervals"):  # the rail markers' station cache: rewritten at the next pre-step
+            self.model._rail_intervals = [-1] * len(self.model._rail_intervals)
         while (
             self._series and self._series[-1]["trolley_pos"][-1, 0] > self.t + 1e-12
         ):  # only the newest chunks can lie ahead
