@@ -29,9 +29,9 @@ from .energy import ENERGY_BALANCE_TOLERANCE, ENERGY_MAX_DT
 __all__ = ["run_checks", "energy_note"]
 
 
-def energy_note(balance: EnergyBalance) -> str:
-    """Why the energy balance's tolerance (:data:`~spreadsim.analytic.energy.ENERGY_BALANCE_TOLERANCE`)."""
-    dt = float(np.max(np.diff(balance.t))) if balance.t.size > 1 else 0.0
+def energy_note(dt: float) -> str:
+    """Why the energy balance's tolerance (:data:`~spreadsim.analytic.energy.ENERGY_BALANCE_TOLERANCE`),
+    for works integrated every ``dt`` [s]."""
     return (
         f"{ENERGY_BALANCE_TOLERANCE:g}: valid runs leave at most 1.6e-5 (paper move, 12 m span, 10 t funnel "
         f"hopper, 6 m move, shaped move) and 9e-5 with a 20 Hz drive bandwidth; the residual is the trapezoid "
@@ -49,6 +49,7 @@ def run_checks(
     balance: EnergyBalance,
     move_end: float,
     moves: dict[str, tuple[float, float]],
+    work_dt: float,
 ) -> list[dict[str, Any]]:
     """The energy balance and bounded-response checks of one run.
 
@@ -67,6 +68,8 @@ def run_checks(
         End of the last move [s].
     moves
         Start and end [s] of the move of each axis (``"x"``, ``"y"``) in ``velocity`` mode.
+    work_dt
+        Largest interval [s] of the grid on which the works were integrated.
 
     Returns
     -------
@@ -79,7 +82,7 @@ def run_checks(
             balance,
             ENERGY_BALANCE_TOLERANCE,
             "Lagrange's equations: d(T + V)/dt = Q·q̇ - 2D (docs/equations.md)",
-            energy_note(balance),
+            energy_note(work_dt),
         )
     ]
     t = ds["t"].values

@@ -129,19 +129,23 @@ def _evaluate(f: Callable[..., Any], q: list[np.ndarray], u: list[np.ndarray], p
 def _kinetic_energy(kernel: Any, t: np.ndarray, s: np.ndarray, p: np.ndarray) -> np.ndarray:
     """``½ q̇ᵀ M(q) q̇`` at every sample, with the compiled model's mass matrix."""
     n_q = s.shape[1] // 2
-    mass, forcing, inputs = np.empty((n_q, n_q)), np.empty(n_q), np.zeros(kernel.N_INPUTS)
-    out = np.empty(s.shape[0])
+    mass = np.empty((s.shape[0], n_q, n_q))
+    forcing, inputs = np.empty(n_q), np.zeros(kernel.N_INPUTS)
     for k in range(s.shape[0]):
-        kernel.mass_forcing(float(t[k]), s[k], p, inputs, mass, forcing)
-        v = s[k, n_q:]
-        out[k] = 0.5 * v @ mass @ v
-    return out
+        kernel.mass_forcing(float(t[k]), s[k], p, inputs, mass[k], forcing)
+    v = s[:, n_q:]
+    return 0.5 * np.einsum("ki,kij,kj->k", v, mass, v)
 
 
 def lagrange_energy_balance(
-    model: str, scenario: Scenario, inputs: NumericInputs, t: np.ndarray, s: np.ndarray
+    model: str,
+    scenario: Scenario,
+    inputs: NumericInputs,
+    t: np.ndarray,
+    s: np.ndarray,
+    at: np.ndarray | None = None,
 ) -> EnergyBalance:
-    """The energy account of a run of ``model`` at the states ``s`` [q, q̇] at times ``t``.
+    """The energy account of a run of ``model`` from the states ``s`` [q, q̇] at times ``t``.
 
     Parameters
     ----------
@@ -152,7 +156,11 @@ def lagrange_energy_balance(
     inputs
         The run's kernel inputs (drive rows, force and load tables).
     t, s
-        Times [s] and states (rows), e.g. on :func:`energy_grid` of the run.
+        Times [s] and states (rows) on which the works are integrated, e.g. on
+        :func:`energy_grid` of the run.
+    at
+        Indices of the samples at which the account is kept (e.g. the output samples);
+        None: all.
 
     Returns
     -------
@@ -166,11 +174,13 @@ def lagrange_energy_balance(
     p_list = list(parameter_values(model, scenario).values())
     p = np.asarray(p_list, dtype=float)
     t, s = np.asarray(t, dtype=float), np.ascontiguousarray(s, dtype=float)
+    at = np.arange(t.size) if at is None else np.asarray(at)
     n, n_q = s.shape[0], s.shape[1] // 2
     q, u = list(s[:, :n_q].T), list(s[:, n_q:].T)
-    stored = {"kinetic": _kinetic_energy(kernel, t, s, p)}
+    kept = np.ascontiguousarray(s[at])
+    stored = {"kinetic": _kinetic_energy(kernel, t[at], kept, p)}
     for name, f in funcs["potential"].items():
-        stored[f"potential: {name}"] = _evaluate(f, q, u, p_list, n)
+        stored[f"potential: {name}"] = _evaluate(f, list(kept[:, :n_q].T), list(kept[:, n_q:].T), p_list, at.size)
     delta = 1e-9 * np.maximum(1.0, np.abs(t))
     after = kernel.input_series(t + delta, s, inputs.drive, inputs.tables, inputs.loads)
     before = kernel.input_series(t - delta, s, inputs.drive, inputs.tables, inputs.loads)
@@ -194,4 +204,6 @@ def lagrange_energy_balance(
             dissipated[name] = cumulative_work(t, power)
     values = dict(zip((sym.name for sym in build_model(model).parameters), p_list))
     floor = 1e-9 * (values["M"] + values["m"]) * values["g"] * scenario.machine.hopper.length
-    return EnergyBalance(t=t, stored=stored, supplied=supplied, dissipated=dissipated, floor=floor)
+    supplied = {k: w[at] for k, w in supplied.items()}
+    dissipated = {k: w[at] for k, w in dissipated.items()}
+    return EnergyBalance(t=t[at], stored=stored, supplied=supplied, dissipated=dissipated, floor=floor)

@@ -446,7 +446,7 @@ def simulate(model: str, scenario: Scenario) -> SimulationResults:
         )  # a new series without them: write_netcdf refuses it
     ds.attrs.update(model=model, scenario_name=scenario.name, title=f"spreadsim {model} simulation")
     summary = _summary(model, scenario, inputs, ds, stats, wall)
-    balance = lagrange_energy_balance(model, scenario, inputs, t_fine, s_fine)
+    balance = lagrange_energy_balance(model, scenario, inputs, t_fine, s_fine, output_index)
     summary["energy_balance"] = balance.summary()
     shapers = drive_shapers(scenario)
     moves = {
@@ -454,7 +454,9 @@ def simulate(model: str, scenario: Scenario) -> SimulationResults:
         for axis, d in (("x", scenario.drive.x), ("y", scenario.drive.y))
         if d.mode == "velocity" and d.distance != 0.0
     }
-    summary["checks"] = run_checks(model, scenario, ds, balance, inputs.move_end, moves)
+    work_dt = float(np.max(np.diff(t_fine))) if t_fine.size > 1 else 0.0
+    summary["energy_balance"]["work_grid_interval_s"] = work_dt
+    summary["checks"] = run_checks(model, scenario, ds, balance, inputs.move_end, moves, work_dt)
     ds.attrs["scenario_hash"] = summary["provenance"]["scenario_hash"]
     ds.attrs["spreadsim_version"] = summary["provenance"]["spreadsim_version"]
     return SimulationResults(model=model, dataset=ds, summary=summary)

@@ -51,14 +51,14 @@ def _energy_record(balance: EnergyBalance | list[str], output_dt: float, time_st
             note="not evaluated: the account has no energy terms for " + ", ".join(balance),
         )
     note = (
-        f"{ENERGY_BALANCE_TOLERANCE:g}: valid runs leave at most 6.3e-4 when the series are sampled every time step "
+        f"{ENERGY_BALANCE_TOLERANCE:g}: valid runs leave at most 6.5e-4 when the series are sampled every time step "
         "(paper move, 10 t funnel hopper, 12 m span, 8 m move, slosh modes as bodies, one-way slosh loads; rigid "
-        "and flexible beams) and 2.2e-3 when they are sampled every second step (--fast: 20 ms): the works are "
-        "integrated by the trapezoid rule on the output samples, whose error grows with the interval over the "
-        "drive loop's settling time (about 9 ms) at the corners of the move; generalized-alpha's own dissipation "
-        f"is smaller. Here: output every {output_dt:g} s, time step {time_step:g} s. A damper that feeds energy "
-        "in, an element applying another force than it declares or a force left out of the account leaves a "
-        "residual of the order of its work"
+        "and flexible beams) and 2.2e-3 when they are sampled every second step or more (--fast: 20 ms; the "
+        "co-simulation's 2 ms steps): the works are integrated by the trapezoid rule on the output samples, whose "
+        "error grows with the interval over the drive loop's settling time (about 9 ms) at the corners of the "
+        f"move; generalized-alpha's own dissipation is smaller. Here: output every {output_dt:g} s, time step "
+        f"{time_step:g} s. A damper that feeds energy in, an element applying another force than it declares or "
+        "a force left out of the account leaves a residual of the order of its work"
     )
     return energy_balance_check("multibody", balance, ENERGY_BALANCE_TOLERANCE, _SOURCE, note)
 
