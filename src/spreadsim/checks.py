@@ -123,7 +123,8 @@ def check(
     Parameters
     ----------
     group
-        Kind of reference: ``paper``, ``analytic``, ``conservation``, ``reduction``, ``mesh``, ``cross-check``.
+        Kind of reference: ``paper``, ``analytic``, ``conservation``, ``reduction``, ``mesh``, ``cross-check``,
+        ``sanity``.
     quantity
         What is compared.
     value, reference

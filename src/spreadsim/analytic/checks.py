@@ -35,9 +35,10 @@ def energy_note(dt: float) -> str:
     return (
         f"{ENERGY_BALANCE_TOLERANCE:g}: valid runs leave at most 1.6e-5 (paper move, 12 m span, 10 t funnel "
         f"hopper, 6 m move, shaped move) and 9e-5 with a 20 Hz drive bandwidth; the residual is the trapezoid "
-        f"rule's error on the works, integrated on the run's dense output every {dt:.3g} s (at most "
-        f"{ENERGY_MAX_DT:g} s, with both sides of every jump of a drive command), which falls as the square of "
-        "that interval over the drive loops' settling time; the integration error (rtol) is below it. A damper "
+        f"rule's error on the works, integrated on the run's dense output every {dt:.3g} s (the output interval "
+        f"divided down to at most {ENERGY_MAX_DT:g} s, with both sides of every jump of a drive command), which "
+        "falls as the square of that interval over the drive loops' settling time; the integration error (rtol) "
+        "is below it. A damper "
         "of the wrong sign or a force left out of the energies leaves a residual of the order of its work"
     )
 
