@@ -1,8 +1,9 @@
-"""``spreadsim multibody SCENARIO -o OUT [--coupling none|oneway|twoway]``."""
+"""``spreadsim multibody SCENARIO -o OUT [--coupling twoway|none|oneway|twoway-cfd]``."""
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from spreadsim.cli import (
     add_command,
@@ -10,6 +11,7 @@ from spreadsim.cli import (
     add_plots_argument,
     add_scenario_arguments,
     add_verbosity_arguments,
+    check_input_file,
     inputs_from_args,
     message_printer,
     output_folder,
@@ -44,10 +46,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--coupling",
         choices=("none", "oneway", "twoway", "twoway-cfd"),
-        default="none",
-        help="concrete loads: none; oneway (--loads, else excitation.hopper_force_table, else the equivalent slosh model "
-        "driven by an uncoupled run); twoway (the equivalent slosh model's modes as bodies on the hopper, --slosh-model if given); "
-        "twoway-cfd (co-simulation with the CFD itself, slow: for short runs)",
+        default="twoway",
+        help="concrete loads: twoway (default: the equivalent slosh model's modes as bodies in the frame of the hopper "
+        "on its hanger, --slosh-model if given); none (rigid concrete); oneway (the paper's route: --loads, else "
+        "excitation.hopper_force_table, else the equivalent slosh model driven by the two-way run's hopper motion); "
+        "twoway-cfd (co-simulation with the CFD itself in the hopper frame, slow: for short runs)",
     )
     p.add_argument(
         "--modal-file",
@@ -78,6 +81,8 @@ def _run(args: argparse.Namespace) -> int:
     from spreadsim.stages.multibody import run_multibody
 
     scenario = scenario_from_args(args)
+    if scenario.multibody.modal_file:  # it takes the place of --modal-file: checked the same way
+        check_input_file("multibody.modal_file", Path(scenario.multibody.modal_file).expanduser(), "beam.modal_file")
     inputs = inputs_from_args(
         {
             "beam.modal_file": ("--modal-file", args.modal_file),
