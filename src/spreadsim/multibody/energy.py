@@ -33,8 +33,8 @@ spring force. On a deflected beam it is the weight's component along the slope, 
 the model leaves out (a trolley rolling into the sag gains ``½ P δ``); it is accounted
 for as supplied work, so that the balance closes.
 
-Ideal constraints (rolling without slip, the beams' joints to the cart, a rigid hanger)
-do no work. Items of a type not listed here (an FFRF body, a user-function load, the
+Ideal constraints (rolling without slip, the beams' joints to the cart, a rigid hanger,
+the slosh modes' joint to the suspension point) do no work. Items of a type not listed here (an FFRF body, a user-function load, the
 backlash connector) make the account incomplete: :func:`multibody_energy_balance` then
 names them instead of a balance.
 """
@@ -54,11 +54,11 @@ if TYPE_CHECKING:  # only for the annotation: the subsystem imports this module
 
 __all__ = ["EnergySensors", "add_energy_sensors", "multibody_energy_balance", "IDEAL_CONSTRAINTS"]
 
-#: exudyn object types that do no work (ideal scleronomic constraints) or hold nothing
+#: exudyn object types that do no work (ideal scleronomic constraints) or hold nothing; every
+#: ``Joint*`` type (generic, spherical, revolute, ...) too
 IDEAL_CONSTRAINTS = (
     "Ground",
     "ConnectorCoordinate",
-    "JointGeneric",
     "ConnectorDistance",
     "CoordinateConstraint",
 )
@@ -192,7 +192,7 @@ def add_energy_sensors(model: SpreaderModel) -> EnergySensors:
                 out.unsupported.append(f"object {o} ({kind} with a constant force or a user function)")
             for var in ("Distance", "Displacement", "Velocity"):
                 obj(o, var)
-        elif kind not in IDEAL_CONSTRAINTS:
+        elif kind not in IDEAL_CONSTRAINTS and not kind.startswith("Joint"):
             out.unsupported.append(f"object {o} ({kind})")
     rigid_body_node(model.trolley_node)  # the moving rail points: the trolley's travel speed and the rails' slope
     rigid_body_node(model.cart_node)
