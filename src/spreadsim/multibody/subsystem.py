@@ -273,7 +273,7 @@ class MultibodySubsystem:
         mbs, m = self.model.mbs, self.model
         items = [("object", mot.pd, name) for mot in m.motors for name in ("activeConnector", "offset")]
         items += [("load", mot.load, "load") for mot in m.motors] + [("load", m.hopper_load, "loadVector")]
-        items += [("load", m.suspension_load, "loadVector")] if m.suspension_load >= 0 else []
+        items += [("load", m.suspension_load, "loadVector")] if int(m.suspension_load) >= 0 else []
         items += [("marker", mk, name) for mk in m.rail_markers for name in ("meshNodeNumbers", "weightingFactors")]
         items += [("marker", mk, "localPosition") for mk in m.rail_rigid_markers]
         get = {"object": mbs.GetObjectParameter, "load": mbs.GetLoadParameter, "marker": mbs.GetMarkerParameter}
