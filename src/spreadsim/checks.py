@@ -28,6 +28,12 @@ A check record (a JSON object) has the keys
     Optional: why our number differs from the paper's (the report links it from the row).
 ``group``
     What the reference is: ``paper``, ``analytic``, ``conservation``, ``reduction``, ``mesh``, ``cross-check``.
+
+A result with a check whose verdict is ``fail`` is a failed result: :func:`mark_summary`
+marks its summary (``status = "failed"``, ``failed_checks``: each failed check in words),
+and :func:`judge_failed` makes the command that wrote it fail (exit code 1, one line naming
+the checks) unless the user accepts it (``--keep-failed``). The result stays in its folder
+either way, to be inspected.
 """
 
 from __future__ import annotations
@@ -37,7 +43,21 @@ from collections.abc import Iterable, Mapping, Sequence
 from functools import reduce
 from typing import Any
 
-__all__ = ["VERDICTS", "CHECK_KEYS", "check", "verdict_counts", "fast_changes", "scenario_value", "finite_number"]
+from .errors import ChecksFailed
+
+__all__ = [
+    "VERDICTS",
+    "CHECK_KEYS",
+    "check",
+    "verdict_counts",
+    "fast_changes",
+    "scenario_value",
+    "finite_number",
+    "failed_checks",
+    "describe_check",
+    "mark_summary",
+    "judge_failed",
+]
 
 #: The verdicts a check can have.
 VERDICTS: tuple[str, ...] = ("pass", "fail", "info")
@@ -166,3 +186,95 @@ def fast_changes(pairs: Mapping[str, Sequence[Any]]) -> dict[str, list[Any]]:
         if full != used:
             out[key] = [full, used]
     return out
+
+
+def failed_checks(checks: Iterable[Any] | None) -> list[dict[str, Any]]:
+    """The check records among ``checks`` whose verdict is ``fail`` (other entries ignored)."""
+    return [dict(c) for c in checks or () if isinstance(c, Mapping) and c.get("verdict") == "fail"]
+
+
+def _number_text(value: Any, unit: str) -> str:
+    v = finite_number(value)
+    if v is None:
+        return "none"
+    return f"{v:.4g} {unit}".rstrip() if unit else f"{v:.4g}"
+
+
+def describe_check(c: Mapping[str, Any]) -> str:
+    """One check in words, on one line: quantity, value, reference (with its source),
+    deviation and tolerance, e.g. ``beam first torsion: 3D FE against the formula = 12.47 Hz,
+    reference 12.28 Hz (Vlasov torsion), deviation +1.5 % (tolerance 5 %)``."""
+    unit = str(c.get("unit") or "")
+    absolute = bool(c.get("absolute"))
+    deviation, tolerance = finite_number(c.get("deviation")), finite_number(c.get("tolerance"))
+    source = " ".join(str(c.get("reference_source") or "").split())
+    text = (
+        f"{' '.join(str(c.get('quantity') or 'check').split())} = {_number_text(c.get('value'), unit)}, "
+        f"reference {_number_text(c.get('reference'), unit)}" + (f" ({source})" if source else "")
+    )
+    if deviation is not None:
+        text += f", deviation {_number_text(deviation, unit)}" if absolute else f", deviation {100 * deviation:+.3g} %"
+    if tolerance is not None:
+        text += f" (tolerance {_number_text(tolerance, unit)})" if absolute else f" (tolerance {100 * tolerance:.3g} %)"
+    return text
+
+
+def mark_summary(summary: dict[str, Any], where: str = "") -> list[dict[str, Any]]:
+    """Mark a result's summary by its checks, in place: ``status`` ``"failed"`` with
+    ``failed_checks`` (each failed check in words, :func:`describe_check`) when a check of
+    ``summary["checks"]`` failed, else ``"complete"``.
+
+    Parameters
+    ----------
+    summary
+        The summary of one result (a stage's or a command's).
+    where
+        Prefixed to each failed check's words (e.g. the stage name); empty: nothing.
+
+    Returns
+    -------
+    list of dict
+        The failed check records (empty: the result passed its checks).
+    """
+    failed = failed_checks(summary.get("checks"))
+    if failed:
+        summary["status"] = "failed"
+        summary["failed_checks"] = [(f"{where}: " if where else "") + describe_check(c) for c in failed]
+    else:
+        summary["status"] = "complete"
+        summary.pop("failed_checks", None)
+    return failed
+
+
+def judge_failed(reasons: Sequence[str], *, keep_failed: bool, where: str) -> str | None:
+    """What a command does with a result that failed its own checks.
+
+    Parameters
+    ----------
+    reasons
+        Each failed check in words (``summary["failed_checks"]``); empty: nothing failed.
+    keep_failed
+        The user accepts a failed result (``--keep-failed``).
+    where
+        The folder holding the result.
+
+    Returns
+    -------
+    str or None
+        None when nothing failed; with ``keep_failed`` the warning line to show.
+
+    Raises
+    ------
+    ChecksFailed
+        When a check failed and ``keep_failed`` is not given: one line naming the checks.
+    """
+    if not reasons:
+        return None
+    n = len(reasons)
+    what = f"{n} check{'s' if n > 1 else ''} failed: " + "; ".join(reasons)
+    if keep_failed:
+        return f"{what} (accepted with --keep-failed; the result in {where} is marked failed)"
+    raise ChecksFailed(
+        f"{what}. The result is kept in {where}, marked failed, for inspection; --keep-failed accepts it",
+        list(reasons),
+    )

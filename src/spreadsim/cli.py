@@ -8,16 +8,19 @@ exit codes: 2 for bad input (one line, no traceback), 1 for a run-time failure.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from . import __version__
 
 if TYPE_CHECKING:
     from .scenario import Scenario
+    from .stages.workload import Estimate
 
 __all__ = [
     "main",
@@ -26,7 +29,11 @@ __all__ = [
     "add_scenario_arguments",
     "scenario_from_args",
     "add_output_arguments",
+    "add_keep_failed",
+    "add_allow_large",
     "output_folder",
+    "enforce_checks",
+    "check_work",
     "inputs_from_args",
     "add_plots_argument",
     "add_verbosity_arguments",
@@ -217,11 +224,24 @@ def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def add_allow_large(parser: argparse.ArgumentParser) -> None:
-    """Add ``--allow-large``: accept work beyond the size estimate of a first look."""
+    """Add ``--allow-large`` (the one name, in every long-running command): accept work
+    estimated beyond the limits of :mod:`spreadsim.stages.workload` (refused by default)."""
     parser.add_argument(
         "--allow-large",
         action="store_true",
-        help="accept a CFD or random-response run estimated at hours (refused by default)",
+        help="accept work estimated beyond the limits of a 2-core machine (time steps, output samples, "
+        "CFD cells x steps, snapshot volume; refused by default, docs/run.md)",
+    )
+
+
+def add_keep_failed(parser: argparse.ArgumentParser) -> None:
+    """Add ``--keep-failed`` (the one name, in every command that writes checked results):
+    accept a result that fails one of its own checks (exit 0 with a warning line instead of 1)."""
+    parser.add_argument(
+        "--keep-failed",
+        action="store_true",
+        help="accept a result that fails one of its own checks: exit code 0 with a warning line instead of 1 "
+        "(the result is kept and marked failed either way)",
     )
 
 
@@ -239,13 +259,73 @@ def add_output_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="write into OUT even if it holds other files (they are kept; same-named ones are replaced)",
     )
+    add_keep_failed(parser)
 
 
-def output_folder(args: argparse.Namespace, command: str) -> Any:
-    """The atomic output folder of ``-o`` for ``command`` (checked and locked before any work)."""
-    from .results import atomic_output_dir
+@contextlib.contextmanager
+def output_folder(args: argparse.Namespace, command: str) -> Iterator[Path]:
+    """The atomic output folder of ``-o`` for ``command`` (checked and locked before any work).
 
-    return atomic_output_dir(args.output, command=command, force=bool(getattr(args, "force", False)))
+    When the command's block is done, its ``summary.json`` is marked by its checks
+    (``status``, ``failed_checks``: :func:`spreadsim.results.mark_result`) and the
+    folder is made final; then a failed check fails the command (:func:`enforce_checks`).
+    """
+    from .results import atomic_output_dir, mark_result
+
+    failed: list[str] = []
+    with atomic_output_dir(args.output, command=command, force=bool(getattr(args, "force", False))) as folder:
+        yield folder
+        failed = mark_result(folder)
+    enforce_checks(failed, args, args.output)
+
+
+def enforce_checks(failed: Sequence[str], args: argparse.Namespace, where: str | Path) -> None:
+    """The one rule of every command for a result that fails its own checks: exit code 1
+    with one line naming the checks (:class:`~spreadsim.errors.ChecksFailed`), or with
+    ``--keep-failed`` a warning line and on.
+
+    Parameters
+    ----------
+    failed
+        Each failed check in words (empty: nothing to do).
+    args
+        The command line (``keep_failed``).
+    where
+        The folder that holds the result, marked failed.
+
+    Raises
+    ------
+    ChecksFailed
+        When a check failed and ``--keep-failed`` was not given.
+    """
+    from .checks import judge_failed
+
+    warning = judge_failed(list(failed), keep_failed=bool(getattr(args, "keep_failed", False)), where=str(where))
+    if warning is not None:
+        print(f"spreadsim: warning: {warning}", file=sys.stderr)
+
+
+def check_work(works: Estimate, args: argparse.Namespace) -> None:
+    """The one rule of every long-running command for its estimated work: refuse work beyond
+    its limit before it starts (exit code 2, one line with the estimate and the limit)
+    unless ``--allow-large``; say each warning of the estimate once.
+
+    Parameters
+    ----------
+    works
+        The estimates (:mod:`spreadsim.stages.workload`).
+    args
+        The command line (``allow_large``, ``quiet``).
+
+    Raises
+    ------
+    WorkTooLarge
+        The first estimate beyond its limit, without ``--allow-large``.
+    """
+    from .stages.workload import refuse_large
+
+    for warning in refuse_large(works, allow_large=bool(getattr(args, "allow_large", False))):
+        print(f"spreadsim: warning: {warning}", file=sys.stderr)
 
 
 def inputs_from_args(options: dict[str, tuple[str, str | None]]) -> Any:
@@ -272,7 +352,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
     from .scenario import load_scenario
 
     path = None if args.scenario == PAPER_SCENARIO else args.scenario
-    return load_scenario(path, args.overrides, allow_large=bool(getattr(args, "allow_large", False)))
+    return load_scenario(path, args.overrides)
 
 
 def build_parser() -> argparse.ArgumentParser:

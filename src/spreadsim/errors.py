@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["SpreadsimError", "UsageError", "SimulationError", "StageError"]
+__all__ = ["SpreadsimError", "UsageError", "SimulationError", "StageError", "ChecksFailed"]
 
 
 class SpreadsimError(RuntimeError):
@@ -34,3 +34,12 @@ class StageError(SpreadsimError):
         if log_tail:
             text += "\n--- log tail ---\n" + log_tail
         super().__init__(text)
+
+
+class ChecksFailed(SpreadsimError):
+    """A result failed one of its own checks (exit code 1, one line); the result is kept,
+    marked failed, and ``failed`` lists the checks in words."""
+
+    def __init__(self, message: str, failed: list[str] | None = None) -> None:
+        self.failed = list(failed or [])
+        super().__init__(message)

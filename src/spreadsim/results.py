@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from . import __version__, interrupts
+from .checks import mark_summary
 from .errors import SpreadsimError, UsageError
 from .scenario import Scenario, scenario_hash
 
@@ -39,6 +40,8 @@ __all__ = [
     "provenance",
     "write_summary",
     "read_summary",
+    "mark_result",
+    "remove_tree",
     "to_jsonable",
     "CF_CONVENTIONS",
     "CSV_UNITS",
@@ -144,10 +147,47 @@ def check_output_folder(path: str | Path, command: str, force: bool = False) -> 
 
 def clean_stale_partials(target: Path) -> None:
     """Remove the hidden temporary folders of earlier writers of ``target`` that died
-    (call while holding :func:`folder_lock`, so none of them is still writing)."""
-    for pattern in (f".{target.name}.partial-*", f".{target.name}.old-*"):
+    (call while holding :func:`folder_lock`, so none of them is still writing), and those
+    an interrupted writer left to be removed in the background (:func:`remove_tree`)."""
+    for pattern in (f".{target.name}.partial-*", f".{target.name}.old-*", f".{target.name}.removing-*"):
         for tmp in target.parent.glob(pattern):
             shutil.rmtree(tmp, ignore_errors=True)
+
+
+def remove_tree(folder: Path, background: bool = False) -> None:
+    """Remove ``folder``; ``background``: at once out of sight, the deleting left to a process
+    of its own.
+
+    An interrupted run must end within a moment, and deleting a partial result can take
+    far longer (a CFD case of thousands of time folders: tens of seconds). In the
+    background the folder is first renamed to a hidden ``.<name>.removing-<pid>-...``
+    sibling (one system call), so that nothing half-written is left under a name any
+    reader takes for a result, then ``rm -rf`` deletes it in a session of its own, which
+    outlives this process; a name left by a killed ``rm`` is removed by the next writer of
+    the folder (:func:`clean_stale_partials`).
+    """
+    if not background:
+        shutil.rmtree(folder, ignore_errors=True)
+        return
+    name = folder.name.split(".partial-", 1)[0] if ".partial-" in folder.name else f".{folder.name}"
+    trash = folder.with_name(f"{name}.removing-{os.getpid()}-{_dt.datetime.now().strftime('%H%M%S%f')}")
+    try:
+        os.replace(folder, trash)
+    except OSError:
+        shutil.rmtree(folder, ignore_errors=True)
+        return
+    import subprocess
+
+    try:
+        subprocess.Popen(
+            ["rm", "-rf", "--", str(trash)],
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,  # a second Ctrl-C on the terminal does not stop it
+        )
+    except OSError:
+        shutil.rmtree(trash, ignore_errors=True)
 
 
 @contextlib.contextmanager
@@ -180,8 +220,9 @@ def atomic_output_dir(path: str | Path, command: str = "", force: bool = False, 
             }
             (tmp / COMPLETE_MARKER).write_text(json.dumps(marker) + "\n", encoding="utf-8")
             _install(tmp, target)
-        except BaseException:
-            shutil.rmtree(tmp, ignore_errors=True)
+        except BaseException as exc:
+            # after an interrupt the command must end at once: the deleting goes on in the background
+            remove_tree(tmp, background=isinstance(exc, KeyboardInterrupt) or interrupts.interrupted())
             raise
 
 
@@ -296,6 +337,37 @@ def write_summary(folder: str | Path, summary: dict[str, Any]) -> Path:
 def read_summary(folder: str | Path) -> dict[str, Any]:
     """Read a folder's ``summary.json``."""
     return json.loads((Path(folder) / "summary.json").read_text(encoding="utf-8"))
+
+
+def mark_result(folder: str | Path, where: str = "") -> list[str]:
+    """Mark the ``summary.json`` in ``folder`` by its checks
+    (:func:`spreadsim.checks.mark_summary`: ``status``, ``failed_checks``) and write it back.
+
+    Parameters
+    ----------
+    folder
+        A result folder (a command's, before it is made final); one without a
+        ``summary.json`` (a result without checks) is left as it is.
+    where
+        Prefixed to each failed check's words (e.g. the stage name).
+
+    Returns
+    -------
+    list of str
+        Each failed check in words (empty: none failed).
+    """
+    path = Path(folder) / "summary.json"
+    if not path.is_file():
+        return []
+    try:
+        summary = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return []
+    if not isinstance(summary, dict):
+        return []
+    mark_summary(summary, where)
+    write_summary(folder, summary)
+    return list(summary.get("failed_checks") or [])
 
 
 # --------------------------------------------------------------------------- data files

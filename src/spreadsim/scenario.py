@@ -38,7 +38,6 @@ __all__ = [
     "TimeTable",
     "TIME_TABLES",
     "check_time_table",
-    "check_resources",
 ]
 
 
@@ -940,42 +939,6 @@ def _check_physics(s: Scenario) -> None:
 #: instead of standing (the sloshing's own rates are of order 1/s).
 YIELD_RATE_LIMIT = 10.0
 
-#: Largest estimated CFD work without ``--allow-large``: cells x time steps.
-MAX_CFD_CELL_STEPS = 2.0e9
-#: Largest random-response history without ``--allow-large`` [samples].
-MAX_RANDOM_SAMPLES = 2.0e6
-
-
-def check_resources(s: Scenario) -> None:
-    """Refuse work whose size is far beyond a first look on a 2-core machine (the
-    command-line option ``--allow-large`` skips this): the CFD's cells x time steps
-    (about 3 microseconds each on one core, so 2e9 is about 2 hours) and the samples
-    of the random-response history of the vibration stage.
-
-    Raises
-    ------
-    ScenarioError
-        With the estimate and the key to change.
-    """
-    sl = s.slosh
-    cells = sl.cells_x * sl.cells_z * (max(sl.cells_y, 1) if sl.dimension == "3d" else 1)
-    steps = sl.t_end / sl.max_time_step
-    if cells * steps > MAX_CFD_CELL_STEPS:
-        raise ScenarioError(
-            "slosh.cells_x",
-            f"{cells:.3g} cells x at least {steps:.3g} time steps = {cells * steps:.2g} cell-steps, "
-            f"about {cells * steps * 3e-6 / 3600:.1f} h on one core; use fewer cells or a shorter slosh.t_end, "
-            "or add --allow-large",
-        )
-    vib = s.vibration
-    samples = vib.random_duration / vib.random_dt
-    if samples > MAX_RANDOM_SAMPLES:
-        raise ScenarioError(
-            "vibration.random_dt",
-            f"{samples:.3g} samples of random input ({vib.random_duration:g} s at "
-            f"{vib.random_dt:g} s); raise vibration.random_dt or shorten vibration.random_duration, or add --allow-large",
-        )
-
 
 def parse_scenario(data: dict[str, Any]) -> Scenario:
     """Validate a nested dict into a :class:`Scenario`.
@@ -1003,9 +966,7 @@ def parse_scenario(data: dict[str, Any]) -> Scenario:
     return scenario
 
 
-def load_scenario(
-    path: str | Path | None = None, overrides: list[str] | tuple[str, ...] = (), allow_large: bool = True
-) -> Scenario:
+def load_scenario(path: str | Path | None = None, overrides: list[str] | tuple[str, ...] = ()) -> Scenario:
     """Load and validate a scenario TOML file (``None``: the paper's spreader).
 
     Parameters
@@ -1014,8 +975,9 @@ def load_scenario(
         TOML file, or ``None`` for the built-in paper scenario.
     overrides
         ``key=value`` strings (TOML value syntax) applied after loading.
-    allow_large
-        Skip :func:`check_resources` (the command line checks unless ``--allow-large``).
+
+    The size of the work a scenario asks for is not checked here but by the command that
+    does it, before it starts (:mod:`spreadsim.stages.workload`).
 
     Examples
     --------
@@ -1043,10 +1005,7 @@ def load_scenario(
         raise ScenarioError(
             "", f"{origin} holds no scenario values; start from 'spreadsim init DIR' (the paper's spreader)"
         )
-    scenario = parse_scenario(apply_overrides(data, list(overrides)))
-    if not allow_large:
-        check_resources(scenario)
-    return scenario
+    return parse_scenario(apply_overrides(data, list(overrides)))
 
 
 def dotted_value(data: dict[str, Any], key: str) -> Any:

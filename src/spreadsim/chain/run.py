@@ -16,7 +16,13 @@ key of a stage is made from what the stage *used* when it ran, recorded while it
   module (:func:`import_closure`).
 
 A stage whose folder holds a result whose recorded reads still have the recorded
-values is reused; ``force`` re-runs it. The order and selection of the stages and what
+values is reused; ``force`` re-runs it. A result that fails one of its own checks
+(:mod:`spreadsim.checks`) stays in its folder, its summary marked ``status = "failed"``
+with the failed checks, and stops the run (:class:`~spreadsim.errors.ChecksFailed`)
+unless ``keep_failed``; reused from the cache it stops the run again, so a failed result
+is never taken for a good one. Before any stage runs, the work of each stage that will
+run is estimated (:mod:`spreadsim.stages.workload`) and refused beyond its limit unless
+``allow_large``. The order and selection of the stages and what
 each does in a run are planned in :mod:`spreadsim.chain.plan`; each stage runs in the
 sandbox of :mod:`spreadsim.chain.sandbox` (its output, log records and progress into
 ``OUT/logs/<stage>.log``); the terminal shows one progress line for the whole chain
@@ -38,7 +44,8 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from spreadsim.artifacts import Artifact, StageInputs
-from spreadsim.errors import SpreadsimError, StageError
+from spreadsim.checks import judge_failed, mark_summary
+from spreadsim.errors import ChecksFailed, SpreadsimError, StageError
 from spreadsim.results import (
     check_output_folder,
     clean_stale_partials,
@@ -69,7 +76,9 @@ class StageRecord:
     """What happened to one stage in one ``spreadsim run``.
 
     ``status`` is ``"ran"``, ``"cached"`` (reused), ``"kept"`` (not selected, a current
-    earlier result exists), ``"skipped"``, ``"not run"``, ``"failed"`` or ``"interrupted"``.
+    earlier result exists), ``"skipped"``, ``"not run"``, ``"failed"``, ``"failed checks"``
+    (its result, kept in its folder, fails one of its own checks: ``failed_checks``) or
+    ``"interrupted"``.
     """
 
     name: str
@@ -79,11 +88,13 @@ class StageRecord:
     wall_time_s: float | None = None
     message: str = ""
     log: str | None = None
+    failed_checks: list[str] = field(default_factory=list)
 
 
 @dataclass
 class ChainResult:
-    """Outcome of :func:`run_chain`."""
+    """Outcome of :func:`run_chain` (``failed_checks``: the checks that failed in results
+    accepted with ``keep_failed``, each in words)."""
 
     out: Path
     status: str
@@ -93,6 +104,7 @@ class ChainResult:
     report_path: Path | None = None
     error: StageError | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    failed_checks: list[str] = field(default_factory=list)
 
     def record(self, name: str) -> StageRecord:
         """The record of stage ``name``."""
@@ -113,6 +125,8 @@ def run_chain(
     tty: bool | None = None,
     write_report: ReportWriter | None = None,
     quiet: bool = False,
+    keep_failed: bool = False,
+    allow_large: bool = False,
 ) -> ChainResult:
     """Run the chain on ``scenario`` into ``out``, reusing current results.
 
@@ -153,7 +167,9 @@ def run_chain(
         if stage.name in selection.selected:
             check_output_folder(out / stage.name, stage.name)
     with locked_output(out, stream) as terminal:
-        return _run_locked(selection, scenario, out, fast, force, terminal, tty, write_report, quiet)
+        return _run_locked(
+            selection, scenario, out, fast, force, terminal, tty, write_report, quiet, keep_failed, allow_large
+        )
 
 
 def _run_locked(
@@ -166,26 +182,38 @@ def _run_locked(
     tty: bool | None,
     write_report: ReportWriter | None,
     quiet: bool,
+    keep_failed: bool,
+    allow_large: bool,
 ) -> ChainResult:
-    """The run, under the lock of ``out``: the stages, then the summary and the report,
-    which are written however the stages ended."""
+    """The run, under the lock of ``out``: the work estimate of the stages to run, the
+    stages, then the summary and the report, which are written however the stages ended."""
     t_chain = time.perf_counter()
     started = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
-    codes = _prepare_folder(out, scenario, selection.chain, fast, started)
+    _clean_partials(out, [s.name for s in selection.chain])
+    codes = {
+        stage.name: code_fingerprint(stage) for stage in selection.chain
+    }  # the source does not change during a run
     will_run = stages_to_run(selection, force, _cache_probe(selection.chain, scenario, out, fast, codes))
+    _check_work(will_run, scenario, fast, allow_large, stream)  # before anything is written
+    _prepare_folder(out, scenario, selection.chain, fast, started)
     timings = _load_timings(out)
     display = ProgressDisplay(
         io.StringIO() if quiet else stream,
         expected_times(selection.chain, will_run, timings, fast),
         tty=False if quiet else tty,
     )  # quiet: no progress lines
-    run = _ChainRun(selection, scenario, out, fast, force, codes, display, timings, len(will_run))
+    run = _ChainRun(selection, scenario, out, fast, force, codes, display, timings, len(will_run), keep_failed)
     error: StageError | None = None
     status = "complete"
     try:
         run.run_stages()
     except StageError as exc:
         error, status = exc, "failed"
+    except ChecksFailed as exc:
+        status = "failed"
+        failed = run.records[-1]
+        error = StageError(failed.name, str(exc))  # for the summary; the run ends with the ChecksFailed
+        raise
     except ScenarioError:
         status = "failed"
         raise
@@ -202,22 +230,35 @@ def _run_locked(
         )
         report_path = _write_report_safely(write_report, out, stream) if write_report is not None else None
     result = ChainResult(out, status, run.records, wall, summary_path, report_path, error)
+    result.failed_checks = list(run.failed_checks)
     if error is not None:
         raise error
     return result
 
 
-def _prepare_folder(out: Path, scenario: Scenario, chain: Sequence[Stage], fast: bool, started: str) -> dict[str, str]:
-    """Clean up after killed runs, write ``scenario.json`` and a summary that says a run is
-    writing ``out``; the code fingerprint of each stage."""
-    _clean_partials(out, [s.name for s in chain])
-    codes = {stage.name: code_fingerprint(stage) for stage in chain}  # the source does not change during a run
+def _check_work(will_run: Sequence[str], scenario: Scenario, fast: bool, allow_large: bool, stream: TextIO) -> None:
+    """Refuse the run before it starts when a stage that will run is estimated beyond a
+    limit of :mod:`spreadsim.stages.workload` (unless ``allow_large``); say the estimates'
+    warnings on ``stream``, each once."""
+    from spreadsim.stages.workload import Estimate, refuse_large, stage_work
+
+    estimate = Estimate()
+    for name in will_run:
+        try:
+            estimate = estimate + stage_work(name, scenario, fast)
+        except ScenarioError as exc:  # an estimate that meets a bad input names it
+            raise ScenarioError(exc.key, f"{exc.message} (stage {name})") from None
+    for warning in refuse_large(estimate, allow_large):
+        stream.write(f"spreadsim: warning: {warning}\n")
+
+
+def _prepare_folder(out: Path, scenario: Scenario, chain: Sequence[Stage], fast: bool, started: str) -> None:
+    """Write ``scenario.json`` and a summary that says a run is writing ``out``."""
     (out / "scenario.json").write_text(
         json.dumps(scenario.to_dict(record=False), indent=1, sort_keys=True) + "\n", encoding="utf-8"
     )
     # until the chain ends, OUT says that a run is writing it (a killed run leaves this behind)
     _write_chain_summary(out, scenario, chain, [], "running", fast, started, 0.0, None)
-    return codes
 
 
 def _cache_probe(
@@ -253,8 +294,11 @@ class _ChainRun:
         display: ProgressDisplay,
         timings: dict[str, float],
         n_run: int,
+        keep_failed: bool = False,
     ) -> None:
         self.selection, self.scenario, self.out, self.fast, self.force = selection, scenario, out, fast, force
+        self.keep_failed = keep_failed
+        self.failed_checks: list[str] = []  # the failed checks of results accepted with keep_failed
         self.codes, self.display, self.timings = codes, display, timings
         self.n_run, self.k_run = n_run, 0  # the first estimate of the stages to run, and how many did
         self.records: list[StageRecord] = []
@@ -287,11 +331,29 @@ class _ChainRun:
             self._reuse(stage, folder, rec)
         elif step.status == "ran":
             self._run(stage, inputs, rec)
+        if step.status in ("cached", "ran"):
+            self._judge(stage, folder, rec)
         if rec.status in USABLE:
             if not rec.key:
                 rec.key = str((stored_meta(folder) or {}).get("key", ""))
             self.available.update(_artifacts_of(stage, folder))
         self.done[stage.name] = rec.status
+
+    def _judge(self, stage: Stage, folder: Path, rec: StageRecord) -> None:
+        """A result that fails one of its own checks stops the run (it stays in its folder,
+        marked failed), also when it is reused: unless ``keep_failed``, which accepts it."""
+        rec.failed_checks = _failed_checks(stage, folder)
+        if not rec.failed_checks:
+            return
+        if self.keep_failed:
+            self.failed_checks.extend(rec.failed_checks)
+            rec.message = f"{len(rec.failed_checks)} check(s) failed; accepted with --keep-failed"
+            self.display.message(f"[failed checks] {stage.name}: {rec.message}")
+            return
+        rec.status = "failed checks"
+        rec.message = "; ".join(rec.failed_checks)
+        self.display.message(f"[failed checks] {stage.name}: {len(rec.failed_checks)} check(s) failed")
+        judge_failed(rec.failed_checks, keep_failed=False, where=str(folder))  # raises ChecksFailed
 
     def _reuse(self, stage: Stage, folder: Path, rec: StageRecord) -> None:
         meta = stored_meta(folder) or {}
@@ -347,6 +409,19 @@ def _artifacts_of(stage: Stage, folder: Path) -> dict[str, Artifact]:
     }
 
 
+def _failed_checks(stage: Stage, folder: Path) -> list[str]:
+    """The failed checks, in words, of the result of ``stage`` in ``folder`` (also of a
+    result written before summaries were marked)."""
+    try:
+        summary = read_summary(folder)
+    except (OSError, ValueError):
+        return []
+    if not isinstance(summary, dict):
+        return []
+    mark_summary(summary, where=stage.name)
+    return list(summary.get("failed_checks") or [])
+
+
 def _load_timings(out: Path) -> dict[str, float]:
     try:
         return {k: float(v) for k, v in json.loads((out / "logs" / "timings.json").read_text()).items()}
@@ -372,7 +447,7 @@ def _write_chain_summary(
     error: StageError | None,
 ) -> Path:
     merged: dict[str, Any] = {}
-    current = {r.name for r in records if r.status in USABLE}
+    current = {r.name for r in records if r.status in (*USABLE, "failed checks")}
     for stage in chain:
         if stage.name in current:
             summary = read_summary(out / stage.name)

@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any, NoReturn, TextIO
 
 from spreadsim import __version__, dependencies
 from spreadsim.artifacts import StageInputs, StageOptions
+from spreadsim.checks import mark_summary
 from spreadsim.errors import SpreadsimError, StageError
 from spreadsim.interrupts import handling_interrupts, interrupted
 from spreadsim.results import atomic_output_dir, folder_lock, provenance, write_summary
@@ -346,6 +347,7 @@ def _write_result(
         summary["inputs"] = {
             name: {"from": inputs.origin(name), "sha256": digest} for name, digest in sorted(inputs.used.items())
         }
+        mark_summary(summary, where=stage.name)  # status, failed_checks: the chain judges them
         write_summary(folder, summary)
         _log_outcome(log, summary)
         log.write(f"finished in {summary['wall_time_s']:.2f} s\n")

@@ -12,6 +12,7 @@ from spreadsim.cli import (
     add_plots_argument,
     add_scenario_arguments,
     add_verbosity_arguments,
+    check_work,
     output_folder,
     scenario_from_args,
 )
@@ -61,6 +62,9 @@ def _run(args: argparse.Namespace) -> int:
         raise ScenarioError("--moving-load", f"speed must be a finite number > 0 m/s (got {speed!r})")
     from spreadsim.fem.beam import analyse_beam
     from spreadsim.stages.fem import write_beam_outputs
+    from spreadsim.stages.workload import beam_work
+
+    check_work(beam_work(scenario, args.fast), args)
 
     out = Path(args.output)
     with output_folder(args, "beam") as folder:

@@ -10,6 +10,7 @@ from spreadsim.cli import (
     add_plots_argument,
     add_scenario_arguments,
     add_verbosity_arguments,
+    check_work,
     inputs_from_args,
     message_printer,
     output_folder,
@@ -75,9 +76,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from spreadsim.stages.multibody import run_multibody
+    from spreadsim.stages.workload import multibody_work
 
     scenario = scenario_from_args(args)
+    check_work(multibody_work(scenario, args.fast, args.coupling, modal_file=args.modal_file is not None), args)
+    from spreadsim.stages.multibody import run_multibody
+
     inputs = inputs_from_args(
         {
             "beam.modal_file": ("--modal-file", args.modal_file),

@@ -10,10 +10,12 @@ from spreadsim.cli import (
     add_plots_argument,
     add_scenario_arguments,
     add_verbosity_arguments,
+    check_work,
     message_printer,
     output_folder,
     scenario_from_args,
 )
+from spreadsim.scenario import ScenarioError
 
 #: the default of --profiles (kept here so that --help imports no model)
 DEFAULT_PROFILES = ("trapezoid", "zv", "zvd", "ei", "optimal")
@@ -65,11 +67,19 @@ def _run(args: argparse.Namespace) -> int:
 
     from spreadsim.results import provenance, write_summary
     from spreadsim.stages.plan import write_plan
+    from spreadsim.stages.workload import plan_work
 
     t0 = time.perf_counter()
     scenario = scenario_from_args(args)
     profiles = [p.strip() for p in args.profiles.split(",") if p.strip()]
     checks = [c.strip() for c in args.check.split(",") if c.strip()]
+    if not profiles:
+        raise ScenarioError(
+            "--profiles", f"names no profile (got {args.profiles!r}); give some of {', '.join(DEFAULT_PROFILES)}"
+        )
+    if not checks:
+        raise ScenarioError("--check", f"names no model (got {args.check!r}); give some of flex7, multibody, slosh")
+    check_work(plan_work(scenario, args.axis, profiles, checks), args)
     with output_folder(args, "plan") as folder:
         summary = write_plan(
             scenario, args.axis, profiles, checks, folder, say=message_printer(args), plots=not args.no_plots

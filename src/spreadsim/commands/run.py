@@ -11,7 +11,14 @@ import sys
 from pathlib import Path
 
 from spreadsim.chain import registry as stages_module
-from spreadsim.cli import add_command, add_scenario_arguments, add_verbosity_arguments, scenario_from_args
+from spreadsim.cli import (
+    add_command,
+    add_keep_failed,
+    add_scenario_arguments,
+    add_verbosity_arguments,
+    enforce_checks,
+    scenario_from_args,
+)
 from spreadsim.errors import StageError
 
 #: The help text's description (plain text).
@@ -65,6 +72,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--force", action="store_true", help="re-run the selected stages even if their cached results are current"
     )
     p.add_argument("--no-report", dest="report", action="store_false", help="do not write OUT/report.html")
+    add_keep_failed(p)
     add_verbosity_arguments(p)
     p.set_defaults(func=_run)
 
@@ -84,6 +92,8 @@ def _run(args: argparse.Namespace) -> int:
             force=args.force,
             report=args.report,
             quiet=args.quiet,
+            keep_failed=args.keep_failed,
+            allow_large=args.allow_large,
         )
     except StageError as exc:
         print(
@@ -99,6 +109,7 @@ def _run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 130
+    enforce_checks(result.failed_checks, args, out)
     ran = sum(r.status == "ran" for r in result.records)
     cached = sum(r.status == "cached" for r in result.records)
     print(

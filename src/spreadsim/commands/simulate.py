@@ -10,6 +10,7 @@ from spreadsim.cli import (
     add_plots_argument,
     add_scenario_arguments,
     add_verbosity_arguments,
+    check_work,
     output_folder,
     scenario_from_args,
 )
@@ -45,8 +46,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     from spreadsim.stages import analytic as sim
+    from spreadsim.stages.workload import simulation_work
 
     scenario = scenario_from_args(args)
+    check_work(simulation_work(scenario, args.model, args.fast), args)
     with output_folder(args, "simulate") as folder:
         summary = sim.run_simulation(args.model, scenario, folder, fast=args.fast, plots=not args.no_plots)
     res = summary.get("residual_sway_amplitude_rad")

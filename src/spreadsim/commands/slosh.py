@@ -15,6 +15,7 @@ from spreadsim.cli import (
     add_output_arguments,
     add_plots_argument,
     add_verbosity_arguments,
+    check_work,
     output_folder,
 )
 from spreadsim.results import provenance, write_summary
@@ -92,6 +93,9 @@ def _run(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     from spreadsim.stages.slosh import progress_printer, run_case
     from spreadsim.stages.slosh_case import case_from_scenario
+    from spreadsim.stages.workload import slosh_work
+
+    check_work(slosh_work(scenario, args.fast), args)
 
     case = case_from_scenario(scenario, fast=args.fast)
     with output_folder(args, "slosh") as folder:

@@ -18,6 +18,7 @@ from spreadsim.cli import (
     add_plots_argument,
     add_scenario_arguments,
     add_verbosity_arguments,
+    check_work,
     inputs_from_args,
     message_printer,
     output_folder,
@@ -139,8 +140,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     from spreadsim.stages.vibration import vibration_results, write_vibration
+    from spreadsim.stages.workload import vibration_work
 
     scenario = scenario_from_args(args)
+    check_work(vibration_work(scenario, args.model, args.fast, modal_file=args.modal_file is not None), args)
     inputs = inputs_from_args(
         {"beam.modal_file": ("--modal-file", args.modal_file), "slosh.slosh_model": ("--slosh-model", args.slosh_model)}
     )

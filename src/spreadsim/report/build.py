@@ -87,6 +87,7 @@ STATUS_TEXT = {
     "skipped": "skipped",
     "not run": "not run",
     "failed": "FAILED",
+    "failed checks": "FAILED its checks (result kept)",
     "interrupted": "interrupted",
 }
 

@@ -33,6 +33,8 @@ def run_chain(
     tty: bool | None = None,
     report: bool = True,
     quiet: bool = False,
+    keep_failed: bool = False,
+    allow_large: bool = False,
 ) -> ChainResult:
     """Run the chain on ``scenario`` into ``out``, reusing current results.
 
@@ -60,6 +62,13 @@ def run_chain(
         Write ``out/report.html`` at the end (also after a failure).
     quiet
         No progress display (a report that cannot be written is still said on ``stream``).
+    keep_failed
+        Accept a result that fails one of its own checks (its summary is marked failed
+        either way); its failed checks are in the result's ``failed_checks``. Without it
+        such a result stops the run.
+    allow_large
+        Accept stages whose work is estimated beyond the limits of
+        :mod:`spreadsim.stages.workload`; without it the run is refused before any stage runs.
 
     Returns
     -------
@@ -75,6 +84,11 @@ def run_chain(
         When a stage rejects the scenario (bad input, exit code 2 on the command line).
     UsageError
         When ``out`` cannot be written or another run holds it.
+    ChecksFailed
+        When a result fails one of its own checks (without ``keep_failed``): the checks
+        in words; the result stays in its folder, marked failed.
+    WorkTooLarge
+        When a stage to run is estimated beyond a limit (without ``allow_large``), before any stage runs.
 
     Examples
     --------
@@ -97,6 +111,8 @@ def run_chain(
         tty=tty,
         write_report=_build_report_safely if report else None,
         quiet=quiet,
+        keep_failed=keep_failed,
+        allow_large=allow_large,
     )
 
 

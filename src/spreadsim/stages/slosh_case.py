@@ -16,7 +16,7 @@ from spreadsim.slosh.loading import swaying_hopper_frame, trapezoid_acceleration
 from spreadsim.slosh.mesh import ColumnMesh, HopperSection
 from spreadsim.slosh.rheology import rheology_from_concrete
 
-__all__ = ["case_from_scenario", "acceleration_from_simulation", "FAST_T_END"]
+__all__ = ["case_from_scenario", "acceleration_from_simulation", "cell_counts", "FAST_T_END"]
 
 log = logging.getLogger(__name__)
 
@@ -83,7 +83,7 @@ def case_from_scenario(scenario: Any, fast: bool = False) -> SloshCase:
     sl = scenario.slosh
     three_d = getattr(sl, "dimension", "2d") == "3d"
     section = _checked_section(scenario, three_d)
-    nx, nz, ny, t_end = _cell_counts(sl, geo, fast, three_d)
+    nx, nz, ny, t_end = cell_counts(sl, geo, fast, three_d)
     try:
         mesh = ColumnMesh(section, nx, nz, depth=geo.depth, cells_y=ny) if three_d else ColumnMesh(section, nx, nz)
     except ValueError as exc:
@@ -134,7 +134,7 @@ def _checked_section(scenario: Any, three_d: bool) -> HopperSection:
     return section
 
 
-def _cell_counts(sl: Any, geo: Any, fast: bool, three_d: bool) -> tuple[int, int, int, float]:
+def cell_counts(sl: Any, geo: Any, fast: bool, three_d: bool) -> tuple[int, int, int, float]:
     """Cells along X, Z and Y (0: no Y, the 2D section) and the simulated time: the
     scenario's, or a third of the cells and at most :data:`FAST_T_END` when ``fast``; the
     3D box without ``cells_y`` gets cells of about the X size over the depth."""
