@@ -498,7 +498,10 @@ class Vibration(_Section):
     )
     fill_levels: list[float] = Field(
         default_factory=lambda: [0.0, 0.25, 0.5, 0.75, 1.0],
-        description="fractions of the scenario's concrete fill for the frequency-vs-fill map [-]",
+        description=(
+            "fractions of the scenario's concrete fill for the frequency-vs-fill map; [] = no fill map "
+            "(and the optimal shaper's band is the scenario's fill alone) [-]"
+        ),
     )
 
 

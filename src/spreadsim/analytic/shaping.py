@@ -2,14 +2,23 @@
 
 from __future__ import annotations
 
+import logging
 import math
 from typing import Any
 
 import numpy as np
 
-from spreadsim.motion.shapers import UNSHAPED, Shaper, convolve, ei, optimal, shaper
+from spreadsim.motion.shapers import UNSHAPED, Shaper, convolve, ei, optimal, residual_ratio, shaper
 
-__all__ = ["drive_shaper", "drive_shapers", "design_modes", "fill_bands"]
+__all__ = ["drive_shaper", "drive_shapers", "design_modes", "fill_bands", "NO_SHAPING_RESIDUAL", "no_shaping_reason"]
+
+_log = logging.getLogger(__name__)
+
+#: A shaper that leaves this share of the unshaped move's residual vibration of the mode
+#: it should cancel does no shaping: the move is the plain trapezoid in effect.
+NO_SHAPING_RESIDUAL = 0.9
+
+_WARNED: set[tuple[str, float]] = set()  # (axis, shaper_frequency) already warned of in this process
 
 
 def design_modes(scenario: Any, axis: str) -> list[tuple[str, float, float]]:
@@ -99,10 +108,37 @@ def drive_shaper(scenario: Any, axis: str) -> Shaper:
             s = shaper(d.shaper, f, zeta)
         result = s if result is None else convolve(result, s)
     assert result is not None
-    return Shaper(
+    out = Shaper(
         d.shaper if len(d.shaper_modes) == 1 else f"{d.shaper} ({'+'.join(d.shaper_modes)})",
         result.times,
         result.amplitudes,
+    )
+    if d.shaper_frequency and (axis, d.shaper_frequency) not in _WARNED:
+        reason = no_shaping_reason(scenario, axis, out)
+        if reason:
+            _WARNED.add((axis, d.shaper_frequency))
+            _log.warning(reason)
+    return out
+
+
+def no_shaping_reason(scenario: Any, axis: str, shaped: Shaper) -> str:
+    """Why the shaper ``shaped`` of ``drive.<axis>``, designed at its ``shaper_frequency``,
+    does no shaping ("" when it does): it leaves at least :data:`NO_SHAPING_RESIDUAL` of
+    the unshaped move's residual vibration of the mode it should cancel, the first of
+    ``shaper_modes`` at the frequency the linear model gives it (a 1 MHz shaper lasts half
+    a microsecond and leaves all of the 0.45 Hz sway: every shaper is then the trapezoid)."""
+    from spreadsim.scenario import with_values
+
+    d = getattr(scenario.drive, axis)
+    mode, f, zeta = design_modes(with_values(scenario, {f"drive.{axis}.shaper_frequency": 0.0}), axis)[0]
+    left = float(residual_ratio(shaped, f, zeta))
+    if left < NO_SHAPING_RESIDUAL:
+        return ""
+    return (
+        f"drive.{axis}.shaper_frequency = {d.shaper_frequency:g} Hz does no shaping: the {mode} mode the "
+        f"{d.shaper} shaper should cancel is at {f:.3g} Hz, where a shaper designed at {d.shaper_frequency:g} Hz "
+        f"(lasting {shaped.duration:.3g} s) leaves {100 * left:.0f} % of the unshaped move's residual vibration, "
+        f"so the move is the plain trapezoid in effect; drive.{axis}.shaper_frequency = 0 designs it on the model"
     )
 
 

@@ -22,7 +22,7 @@ from spreadsim.errors import SimulationError
 from spreadsim.motion.profile import MAX_IMPULSES, jerk_time, move_corners, move_phases
 from spreadsim.motion.shapers import UNSHAPED, Shaper
 from spreadsim.results import csv_column, provenance, write_csv, write_netcdf, write_summary
-from spreadsim.scenario import Drive, Scenario
+from spreadsim.scenario import Drive, Scenario, ScenarioError
 from spreadsim.symbolic.models import MODELS, build_model, parameter_values
 
 from .drive import feed_masses, loop_gains
@@ -36,6 +36,7 @@ __all__ = [
     "simulate_batch",
     "move_end_time",
     "move_duration",
+    "check_move_ends",
     "simulation_metrics",
     "STATUS_TEXT",
     "ENERGY_DRIFT_LIMIT",
@@ -109,6 +110,77 @@ def move_duration(d: Drive, shaper: Shaper = UNSHAPED) -> float:
     """Duration [s] of the drive's move from its start, with ``shaper``'s impulses and the jerk ramps (0: no move)."""
     t_a, t_c, _ = move_phases(d.distance, d.v_max, d.a_max)
     return 2.0 * t_a + t_c + shaper.duration + jerk_time(d.a_max, d.j_max) if d.distance != 0.0 else 0.0
+
+
+def check_move_ends(
+    scenario: Scenario, shapers: dict[str, Shaper] | None = None, axes: tuple[str, ...] = ("x", "y")
+) -> None:
+    """Refuse a velocity move of a drive of ``axes`` that does not end before
+    ``simulation.t_end``: a run that stops during the move (or before it starts) has no
+    residual sway to report and its numbers describe a move that never happened.
+
+    The refusal names what makes the move end late, the largest part of its end time: the
+    start (``drive.<axis>.start_time``), the jerk limit's acceleration ramps ``a_max /
+    j_max`` (``drive.<axis>.j_max``), the shaper's impulses (``drive.<axis>.shaper``) or
+    the plain move itself (``simulation.t_end``).
+
+    Parameters
+    ----------
+    scenario
+        The scenario.
+    shapers
+        The shaper of each axis (default: the scenario's, :func:`drive_shapers`).
+    axes
+        The drives to check.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the key at fault, the move's end and ``simulation.t_end``.
+    """
+    t_end = scenario.simulation.t_end
+    for axis in axes:
+        d = getattr(scenario.drive, axis)
+        if d.mode != "velocity" or d.distance == 0.0:
+            continue
+        shaper = (drive_shapers(scenario) if shapers is None else shapers)[axis]
+        t_a, t_c, _ = move_phases(d.distance, d.v_max, d.a_max)
+        ramps = jerk_time(d.a_max, d.j_max)
+        end = d.start_time + move_duration(d, shaper)
+        if end < t_end:
+            continue
+        key = f"drive.{axis}"
+        late = f"the drive.{axis} move ends at {end:.6g} s, after simulation.t_end = {t_end:g} s"
+        if d.start_time >= t_end:
+            raise ScenarioError(
+                f"{key}.start_time",
+                f"the drive.{axis} move starts at {d.start_time:g} s, when the simulation (simulation.t_end = "
+                f"{t_end:g} s) is over: nothing moves; start it earlier or lengthen simulation.t_end",
+            )
+        parts = {"start_time": d.start_time, "j_max": ramps, "shaper": shaper.duration, "move": 2.0 * t_a + t_c}
+        culprit = max(parts, key=lambda k: parts[k])
+        if culprit == "j_max":
+            raise ScenarioError(
+                f"{key}.j_max",
+                f"the jerk limit {d.j_max:g} m/s^3 makes the acceleration ramps a_max / j_max = {ramps:.6g} s long: "
+                f"{late}; raise drive.{axis}.j_max (0: no limit) or lengthen simulation.t_end",
+            )
+        if culprit == "start_time":
+            raise ScenarioError(
+                f"{key}.start_time",
+                f"the move starts at {d.start_time:g} s: {late}; start it earlier or lengthen simulation.t_end",
+            )
+        if culprit == "shaper":
+            raise ScenarioError(
+                f"{key}.shaper",
+                f"the {shaper.name} shaper lengthens the move by {shaper.duration:.6g} s: {late}; "
+                "lengthen simulation.t_end",
+            )
+        raise ScenarioError(
+            "simulation.t_end",
+            f"{late} ({abs(d.distance):g} m at up to {d.v_max:g} m/s from t = {d.start_time:g} s): the run would stop "
+            f"during the move; lengthen simulation.t_end beyond {end:.6g} s or shorten the move",
+        )
 
 
 def _drive_breaks(d: Drive, shaper: Shaper = UNSHAPED) -> list[float]:

@@ -79,6 +79,10 @@ def _run(args: argparse.Namespace) -> int:
         )
     if not checks:
         raise ScenarioError("--check", f"names no model (got {args.check!r}); give some of flex7, multibody, slosh")
+    from spreadsim.analytic.simulation import check_move_ends
+    from spreadsim.motion.shapers import UNSHAPED
+
+    check_move_ends(scenario, {"x": UNSHAPED, "y": UNSHAPED}, axes=(args.axis,))  # the plain move, before its estimate
     check_work(plan_work(scenario, args.axis, profiles, checks), args)
     with output_folder(args, "plan") as folder:
         summary = write_plan(

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from spreadsim.analytic.simulation import SimulationResults, simulate
+from spreadsim.analytic.simulation import SimulationResults, check_move_ends, simulate
 from spreadsim.checks import check, fast_changes
 from spreadsim.plot.timeseries import plot_simulation
 from spreadsim.scenario import Scenario, with_values
@@ -68,13 +68,15 @@ def run_simulation(
 ) -> dict[str, Any]:
     """Simulate ``model`` and write its results (and, with ``plots``, its figures) into
     ``folder``; returns the summary (``fast``: a looser tolerance, rtol >= :data:`FAST_RTOL`,
-    recorded in ``fast_changes``) with its ``checks`` (:func:`simulation_checks`)."""
+    recorded in ``fast_changes``) with its ``checks`` (:func:`simulation_checks`). A move
+    that does not end before ``simulation.t_end`` is refused (:func:`~spreadsim.analytic.simulation.check_move_ends`)."""
     t0 = time.perf_counter()
     changes: dict[str, list[Any]] = {}
     if fast:
         rtol = scenario.simulation.rtol
         changes = fast_changes({"simulation.rtol": (rtol, max(rtol, FAST_RTOL))})
         scenario = with_values(scenario, {"simulation.rtol": max(rtol, FAST_RTOL)})
+    check_move_ends(scenario)
     results = simulate(model, scenario)
     results.summary["checks"] = simulation_checks(model, scenario, results)
     if fast:

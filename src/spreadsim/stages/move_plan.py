@@ -60,10 +60,12 @@ def plan_moves(
     files (a beam FE for flexible multibody beams, the CFD cases).
     """
     from spreadsim.analytic.shaping import drive_shaper
-    from spreadsim.analytic.simulation import move_duration
+    from spreadsim.analytic.simulation import check_move_ends, move_duration
+    from spreadsim.motion.shapers import UNSHAPED
 
     d = getattr(scenario.drive, axis)
     _check_plan_request(d, axis, profiles, checks)
+    check_move_ends(scenario, {"x": UNSHAPED, "y": UNSHAPED}, axes=(axis,))  # the plain move; shapers lengthen it
     sway = "theta_x" if axis == "x" else "theta_y"
     length = scenario.machine.hopper.length
     flex = None

@@ -338,7 +338,10 @@ def _frequency_maps(
                 f"point ({exc}); a trolley without a holding drive rests on the sagging beams only at mid-span: "
                 f"{_UNSTABLE_HINT}, or set vibration.campbell_positions = 0",
             ) from None
-    if vib.fill_levels:
+    if not vib.fill_levels:
+        _log.info("%s: no frequencies vs fill level (vibration.fill_levels = [])", model)
+        results.summary["fill_map"] = "none: vibration.fill_levels is empty"
+    else:
         _log.info("%s: frequencies vs fill level", model)
         fills = sorted(vib.fill_levels)
         masses = {f: hopper_mass_at_fill(scenario, f) for f in fills}
@@ -397,7 +400,8 @@ def _calibration(inputs: StageInputs | None) -> Any:
 
 def write_vibration(results: VibrationResults, folder: Path, scenario: Scenario, plots: bool = True) -> dict[str, Any]:
     """Write data, (``plots``) figures and mode-shape files, and ``summary.json`` of one
-    model's analysis into ``folder`` (``wall_time_s``: the analysis and the writing)."""
+    model's analysis into ``folder`` (``wall_time_s``: the analysis and the writing), with
+    the analysis' ``checks`` (:func:`~spreadsim.vibration.checks.vibration_checks`)."""
     from spreadsim.plot.vibration import plot_vibration
 
     t0 = time.perf_counter()
@@ -410,6 +414,7 @@ def write_vibration(results: VibrationResults, folder: Path, scenario: Scenario,
     if results.mode_files is not None and plots:
         pvd = results.mode_files(Path(folder) / "mode_shapes")
         summary["mode_shape_files"] = str(pvd.relative_to(folder))
+    summary["checks"] = vibration_checks(str(summary.get("model")), scenario, summary)
     summary["provenance"] = provenance(scenario, stage="vibration", model=summary.get("model"))
     summary["wall_time_s"] = float(summary.get("wall_time_s") or 0.0) + time.perf_counter() - t0
     write_summary(folder, summary)
@@ -438,7 +443,7 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
             raise
         sub.mkdir(parents=True, exist_ok=True)
         summary["models"][model] = write_vibration(res, sub, scenario)
-        summary["checks"] += vibration_checks(model, scenario, summary["models"][model])
+        summary["checks"] += summary["models"][model]["checks"]
         m = summary["models"][model]
         _log.info(
             "vibration %s: %d coordinates, %d oscillatory modes in the band (%s), %.1f s",
