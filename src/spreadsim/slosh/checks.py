@@ -71,20 +71,7 @@ def slosh_checks(summary: dict[str, Any], t: np.ndarray, eta_observation: np.nda
     """
     t = np.asarray(t, dtype=float)
     a = np.abs(np.asarray(eta_observation, dtype=float))
-    rows = [
-        check(
-            "paper",
-            "time of the highest concrete surface (observation section)",
-            summary.get("peak_time_s"),
-            PAPER_PEAK_TIME_S,
-            "paper §7, Fig. 7: the fluctuation is largest at t = 0.5 s",
-            "s",
-            PEAK_TIME_TOLERANCE_S,
-            absolute=True,
-            note="±0.25 s: half the spacing of the paper's first two Fig. 7 snapshots (0 and 0.5 s), its time resolution",
-            explanation=_WHY_PEAK,
-        ),
-    ]
+    rows = [_peak_time_check(summary, t)]
     rows.append(_flat_surface_check(summary, t, a))
     rows.append(
         check(
@@ -111,6 +98,41 @@ def slosh_checks(summary: dict[str, Any], t: np.ndarray, eta_observation: np.nda
         )
     )
     return rows
+
+
+def _peak_time_check(summary: dict[str, Any], t: np.ndarray) -> dict[str, Any]:
+    """The time of the highest surface against the paper's 0.5 s, within half the spacing
+    of its snapshots; for information only where the paper's statement does not apply: a
+    run loaded otherwise than by the paper's initial velocity (its peak follows the move),
+    or one that ends before the paper's window of the peak (0.5 + 0.25 s) does."""
+    t_end = float(t[-1]) if t.size else float("nan")
+    loading = summary.get("loading", "initial_velocity")
+    tolerance: float | None = PEAK_TIME_TOLERANCE_S
+    note = "±0.25 s: half the spacing of the paper's first two Fig. 7 snapshots (0 and 0.5 s), its time resolution"
+    if loading != "initial_velocity":
+        tolerance = None
+        note = (
+            f"not compared: the paper's peak follows its initial velocity (the relative method, paper §7); this run is "
+            f"loaded by slosh.loading = {loading!r}, whose peak follows the move"
+        )
+    elif not t_end >= PAPER_PEAK_TIME_S + PEAK_TIME_TOLERANCE_S:
+        tolerance = None
+        note = (
+            f"not compared: the run simulated {t_end:g} s, less than the paper's window of the peak "
+            f"(up to {PAPER_PEAK_TIME_S + PEAK_TIME_TOLERANCE_S:g} s)"
+        )
+    return check(
+        "paper",
+        "time of the highest concrete surface (observation section)",
+        summary.get("peak_time_s"),
+        PAPER_PEAK_TIME_S,
+        "paper §7, Fig. 7: the fluctuation is largest at t = 0.5 s",
+        "s",
+        tolerance,
+        absolute=True,
+        note=note,
+        explanation=_WHY_PEAK,
+    )
 
 
 def _flat_surface_check(summary: dict[str, Any], t: np.ndarray, a: np.ndarray) -> dict[str, Any]:

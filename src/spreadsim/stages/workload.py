@@ -321,7 +321,15 @@ def slosh_work(scenario: Scenario, fast: bool = False, t_end: float | None = Non
                 "cfd",
                 cells * steps,
                 f"{shape} x at least {steps:.3g} time steps of at most {dt:g} s over {t_end:g} s",
-                "slosh.max_time_step" if dt == sl.max_time_step else "slosh.sample_interval",
+                next(
+                    k
+                    for k, v in (
+                        ("slosh.write_interval", write),
+                        ("slosh.sample_interval", sl.sample_interval),
+                        ("slosh.max_time_step", sl.max_time_step),
+                    )
+                    if v == dt
+                ),
                 "use fewer cells (slosh.cells_x, slosh.cells_z), a shorter slosh.t_end or longer "
                 "slosh.write_interval and slosh.sample_interval",
             ),
