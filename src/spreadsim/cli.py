@@ -393,7 +393,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 set_command_line(sys.argv[1:] if argv is None else argv)
                 _configure_logging(args)
                 code = int(args.func(args) or 0)
-                interrupted_check()
+                if code != 130:  # a command that said it was interrupted has said so
+                    interrupted_check()
                 return code
             except (ScenarioError, UsageError) as exc:
                 if interrupted():

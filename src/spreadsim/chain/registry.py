@@ -59,6 +59,10 @@ class Stage:
         (as ``"<stage>.<artifact>"``).
     estimate_s
         Typical wall time ``(fast, full)`` [s] on a 2-core machine, for the first ETA (measured: docs/benchmarks.md).
+    summary_keys
+        The top-level keys of the summary the stage function returns, whatever the scenario:
+        the responses a study of the stage may name (checked before the study starts);
+        empty: not declared, a study's responses are then checked on its first points.
     """
 
     name: str
@@ -68,6 +72,7 @@ class Stage:
     uses: tuple[str, ...] = ()
     produces: Mapping[str, str] = field(default_factory=dict)
     estimate_s: tuple[float, float] | None = None
+    summary_keys: tuple[str, ...] = ()
 
     @property
     def module(self) -> str:
@@ -85,6 +90,32 @@ class Stage:
         return getattr(importlib.import_module(module), function)
 
 
+#: Summary keys of both analytic simulations; flex7 adds its beam's.
+_SIMULATE_KEYS = (
+    "checks",
+    "energy_change_J",
+    "energy_drift_note",
+    "energy_drift_rel",
+    "fast_changes",
+    "final_x_m",
+    "final_y_m",
+    "model",
+    "move_end_s",
+    "peak_f_x_N",
+    "peak_f_y_N",
+    "peak_sway_x_m",
+    "peak_theta_x_rad",
+    "peak_theta_y_rad",
+    "residual_sway_amplitude_m",
+    "residual_sway_amplitude_rad",
+    "residual_theta_x_rad",
+    "residual_theta_y_rad",
+    "solver",
+    "t_end_s",
+    "timing_s",
+    "wall_time_s",
+)
+
 STAGES: tuple[Stage, ...] = (
     Stage(
         "equations",
@@ -97,12 +128,14 @@ STAGES: tuple[Stage, ...] = (
         "5-DOF liquid-solid Lagrange model (paper eq. 9)",
         "spreadsim.stages.analytic:stage_rigid5",
         estimate_s=(10, 10),
+        summary_keys=_SIMULATE_KEYS,
     ),
     Stage(
         "simulate_flex7",
         "7-DOF rigid-flexible Lagrange model (paper §5)",
         "spreadsim.stages.analytic:stage_flex7",
         estimate_s=(5, 5),
+        summary_keys=(*_SIMULATE_KEYS, "min_z_m", "peak_theta_M_rad", "peak_z_m"),
     ),
     Stage(
         "slosh",
@@ -122,6 +155,29 @@ STAGES: tuple[Stage, ...] = (
         "spreadsim.stages.fem:run_stage",
         produces={"modal_file": "beam_modal.npz"},
         estimate_s=(10, 40),
+        summary_keys=(
+            "analytic_ss_hz",
+            "beam_mass_kg",
+            "checks",
+            "craig_bampton",
+            "effective_mass_kg",
+            "element",
+            "fast_changes",
+            "first_frequency_by_class_hz",
+            "frequencies_hz",
+            "mesh_volume_relative_error",
+            "modal_file",
+            "mode_classes",
+            "n_dofs",
+            "n_elements",
+            "n_nodes",
+            "support",
+            "tie",
+            "timing_s",
+            "timoshenko_1d_classes",
+            "timoshenko_1d_hz",
+            "wall_time_s",
+        ),
     ),
     Stage(
         "multibody",

@@ -11,7 +11,14 @@ from spreadsim.results import folder_lock
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from spreadsim.cli import add_command, add_deprecated_flag, add_plots_argument, add_verbosity_arguments
+    from spreadsim.cli import (
+        add_allow_large,
+        add_command,
+        add_deprecated_flag,
+        add_keep_failed,
+        add_plots_argument,
+        add_verbosity_arguments,
+    )
 
     p = add_command(
         sub,
@@ -61,16 +68,23 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--force", action="store_true", help="write into OUT even if it holds files of no study (they are kept)"
     )
+    add_allow_large(p)
+    add_keep_failed(p)
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
+    from spreadsim.cli import check_work
     from spreadsim.scenario import ScenarioError
     from spreadsim.study import load_study
+    from spreadsim.study.estimate import check_responses, check_stage, study_work
 
     spec = load_study(args.study, args.overrides)
     if args.workers is not None and args.workers < 1:
         raise ScenarioError("--workers", "must be >= 1")
+    check_stage(spec)  # before any work: a stage that cannot run, a response it does not give
+    check_responses(spec)
+    check_work(study_work(spec), args)
     with folder_lock(args.output):  # one study at a time writes a point store
         return _run_locked(args, spec)
 
@@ -89,7 +103,9 @@ def _run_locked(args: argparse.Namespace, spec: Any) -> int:
         raise UsageError(f"-o {out}: {out.resolve()} is a file, not a folder")
     try:
         with open_client(args.scheduler, args.workers) as client:
-            result = run_study(spec, args.output, client, resume=args.resume, progress=not args.quiet)
+            result = run_study(
+                spec, args.output, client, resume=args.resume, progress=not args.quiet, keep_failed=args.keep_failed
+            )
     except OSError as exc:  # cannot reach the scheduler, cannot start workers
         raise SpreadsimError(f"dask cluster: {exc}") from exc
     except KeyboardInterrupt:

@@ -45,7 +45,11 @@ def run_stage(target: str, scenario_data: dict[str, Any], fast: bool) -> tuple[s
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point: read the job pickle, run it, write the result pickle."""
+    """Entry point: read the job pickle, run it, write the result pickle. Ctrl-C ends it
+    (its worker, which started it, ignores Ctrl-C: :func:`spreadsim.study.execute.open_client`)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     job_path, result_path = argv if argv is not None else sys.argv[1:]
     with open(job_path, "rb") as f:
         target, scenario_data, fast = pickle.load(f)

@@ -15,7 +15,9 @@ Three kinds of stage:
   variable name; for testing the machinery on analytic functions.
 
 A point whose scenario does not validate is ``invalid`` with the validation error; a
-point whose run raises is ``failed`` with the error; neither stops the batch.
+point whose run raises is ``failed`` with the error, and so is one whose result fails one
+of its own checks (:mod:`spreadsim.checks`) unless the study keeps failed results
+(``--keep-failed``); none of them stops the batch.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from spreadsim.checks import describe_check, failed_checks
 from spreadsim.errors import SpreadsimError
 from spreadsim.scenario import Scenario, ScenarioError, parse_scenario, set_dotted
 
@@ -42,11 +45,15 @@ __all__ = [
     "scenario_responses",
     "BATCH_RESPONSES",
     "flatten",
+    "UNKNOWN_RESPONSE",
 ]
 
 STATUS_OK = "ok"
 STATUS_INVALID = "invalid"
 STATUS_FAILED = "failed"
+
+#: How the error of a point whose stage summary lacks a response begins.
+UNKNOWN_RESPONSE = "unknown response"
 
 #: responses available from a vectorized batch (summary key of ``simulate`` -> how)
 BATCH_RESPONSES: tuple[str, ...] = (
@@ -99,6 +106,7 @@ class BatchJob:
     points: tuple[tuple[Any, ...], ...]
     fast: bool = False
     numba_threads: int = 0
+    keep_failed: bool = False
 
 
 def flatten(summary: dict[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -154,14 +162,16 @@ def _pick(summary: dict[str, Any], responses: Sequence[str]) -> dict[str, float]
     missing = [r for r in responses if r not in flat]
     if missing:
         available = ", ".join(sorted(k for k, v in flat.items() if isinstance(v, (int, float)) or v is None))
-        raise SpreadsimError(f"response(s) {', '.join(missing)} not in the stage summary; available: {available}")
+        raise SpreadsimError(
+            f"{UNKNOWN_RESPONSE} {', '.join(missing)}: not in the stage summary; available: {available}"
+        )
     return {r: _number(flat[r]) for r in responses}
 
 
 def _error_text(exc: BaseException) -> str:
     if isinstance(exc, ScenarioError):
         return f"invalid scenario: {exc}"
-    if isinstance(exc, StageFailure):
+    if isinstance(exc, StageFailure) or str(exc).startswith(UNKNOWN_RESPONSE):
         return str(exc)
     return f"{type(exc).__name__}: {exc}"
 
@@ -268,6 +278,11 @@ def _run_per_point(
         start = time.perf_counter()
         try:
             summary = {**scenario_responses(scenario), **run(scenario)}
+            failed = failed_checks(summary.get("checks"))
+            if failed and not job.keep_failed:
+                error = "checks failed: " + "; ".join(describe_check(c) for c in failed)
+                out.append(PointResult(key, STATUS_FAILED, error=error, wall_s=time.perf_counter() - start))
+                continue
             out.append(PointResult(key, STATUS_OK, _pick(summary, job.responses), wall_s=time.perf_counter() - start))
         except ScenarioError as exc:
             out.append(PointResult(key, STATUS_INVALID, error=_error_text(exc)))

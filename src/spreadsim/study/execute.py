@@ -14,13 +14,17 @@ import contextlib
 import logging
 import math
 import os
+import signal
+import threading
 from collections.abc import Iterator, Sequence
 from typing import Any
 
 import pandas as pd
 
+from spreadsim.scenario import ScenarioError
+
 from .designs import point_key
-from .evaluate import STATUS_FAILED, BatchJob, PointResult, evaluate_batch
+from .evaluate import STATUS_FAILED, UNKNOWN_RESPONSE, BatchJob, PointResult, evaluate_batch
 from .spec import SIMULATE_STAGES, StudySpec
 from .store import PointStore
 
@@ -38,10 +42,42 @@ def machine_cores() -> int:
 
 
 @contextlib.contextmanager
+def _ctrl_c_ignored() -> Iterator[None]:
+    """Ignore SIGINT while worker processes are started, so that they inherit it ignored.
+
+    Ctrl-C on a terminal signals every process of its foreground group: the dask workers
+    would each die printing a traceback of their event loop (30 lines) before the study
+    could say it was interrupted. With SIGINT ignored in them only the study's own process
+    takes it, stops the workers (:func:`_stop_workers`) and says so in one line. (A
+    process started with SIGINT ignored keeps it ignored, and neither Python nor asyncio
+    installs a handler over it.) Elsewhere than in the main thread: nothing to do.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _stop_workers(cluster: Any) -> None:
+    """End the worker processes of a local ``cluster`` at once (after an interrupt: a
+    running task cannot be stopped, and waiting for it would keep the user waiting)."""
+    for nanny in list(getattr(cluster, "workers", {}).values()):
+        pid = getattr(nanny, "pid", None)
+        if isinstance(pid, int) and pid > 0:
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
+
+
+@contextlib.contextmanager
 def open_client(scheduler: str | None = None, n_workers: int | None = None, processes: bool = True) -> Iterator[Any]:
     """A dask client: on ``scheduler`` (an address such as ``tcp://host:8786``) or else on
     a fresh ``LocalCluster`` of ``n_workers`` (default: one per core) single-threaded
-    worker processes, closed on exit."""
+    worker processes, closed on exit. The local workers ignore Ctrl-C
+    (:func:`_ctrl_c_ignored`); an interrupt of the study ends them at once."""
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
@@ -51,19 +87,24 @@ def open_client(scheduler: str | None = None, n_workers: int | None = None, proc
         finally:
             client.close()
         return
-    cluster = LocalCluster(
-        n_workers=n_workers or machine_cores(),
-        threads_per_worker=1,
-        processes=processes,
-        dashboard_address=None,
-        worker_dashboard_address=None,
-        silence_logs=logging.CRITICAL,  # a failed point is recorded in the store; worker chatter at shutdown (Ctrl-C) is noise
-    )
+    with _ctrl_c_ignored():
+        cluster = LocalCluster(
+            n_workers=n_workers or machine_cores(),
+            threads_per_worker=1,
+            processes=processes,
+            dashboard_address=None,
+            worker_dashboard_address=None,
+            silence_logs=logging.CRITICAL,  # a failed point is recorded in the store; worker chatter at shutdown is noise
+        )
     try:
         with Client(cluster) as client:
             yield client
+    except KeyboardInterrupt:
+        _stop_workers(cluster)
+        raise
     finally:
-        cluster.close()
+        with contextlib.suppress(Exception):  # after an interrupt the workers are gone already
+            cluster.close(timeout=5)
 
 
 def _task_slots(client: Any) -> int:
@@ -95,13 +136,20 @@ class Executor:
         A ``dask.distributed.Client``.
     progress
         Show a progress bar (tqdm, on stderr).
+    keep_failed
+        Keep the responses of points whose result fails one of its own checks (else such
+        a point is ``failed``).
     """
 
-    def __init__(self, spec: StudySpec, store: PointStore, client: Any, progress: bool = True) -> None:
+    def __init__(
+        self, spec: StudySpec, store: PointStore, client: Any, progress: bool = True, keep_failed: bool = False
+    ) -> None:
         self.spec = spec
         self.store = store
         self.client = client
         self.progress = progress
+        self.keep_failed = keep_failed
+        self._responses_seen = False  # a batch of points gave the responses (or failed otherwise)
         self.base = spec.base_scenario_dict()
         self.slots = _task_slots(client)
         self.lost: dict[str, str] = {}
@@ -160,7 +208,25 @@ class Executor:
             points=tuple(by_key[k] for k in keys),
             fast=self.spec.execution.fast,
             numba_threads=1,  # dask fills every worker thread with a task: one numba thread each
+            keep_failed=self.keep_failed,
         )
+
+    def _check_responses(self, results: Sequence[PointResult]) -> None:
+        """The first batch whose points all lack a response ends the study as a bad input:
+        the response is no key of the stage's summary (a study whose stage declares its
+        keys is checked before it starts: :func:`spreadsim.study.estimate.check_responses`).
+
+        Raises
+        ------
+        ScenarioError
+            On ``study responses``, with the error of the first point.
+        """
+        if self._responses_seen or not results:
+            return
+        if all(r.status == STATUS_FAILED and r.error.startswith(UNKNOWN_RESPONSE) for r in results):
+            raise ScenarioError("study responses", results[0].error)
+        if any(r.status != "invalid" for r in results):
+            self._responses_seen = True
 
     def _run(self, todo: list[str], by_key: dict[str, tuple[Any, ...]], phase: str) -> None:
         """Submit ``todo`` in batches and store each batch as it finishes.
@@ -205,6 +271,7 @@ class Executor:
                     continue
                 finally:
                     future.release()
+                self._check_responses(results)
                 self.computed += self.store.append(results, by_key, phase)
                 bar.update(len(chunk))
             for k in suspects:  # alone on the cluster: a KilledWorker now is this point's own
@@ -224,6 +291,7 @@ class Executor:
         finally:
             bar.close()
             for future in futures:
+                future.cancel()
                 future.release()
 
     def _lose(self, keys: Sequence[str], exc: BaseException) -> None:

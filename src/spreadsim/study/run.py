@@ -22,6 +22,7 @@ import xarray as xr
 from spreadsim.results import csv_column, csv_column_unit, provenance, to_jsonable, write_netcdf
 
 from .designs import build_design, oat_design, saltelli_design
+from .estimate import check_responses, check_stage
 from .execute import Executor
 from .optimize import constraint_matrix, objective_matrix, optimize_pareto, optimize_single
 from .sensitivity import oat_effects, sobol_indices
@@ -53,20 +54,32 @@ class StudyResult:
 
 
 def run_study(
-    spec: StudySpec, out: str | Path, client: Any, resume: bool = False, progress: bool = True
+    spec: StudySpec,
+    out: str | Path,
+    client: Any,
+    resume: bool = False,
+    progress: bool = True,
+    keep_failed: bool = False,
 ) -> StudyResult:
     """Run every phase of ``spec`` on the dask ``client``, storing points in ``out``.
+
+    ``keep_failed``: keep the responses of points whose result fails one of its own checks
+    (else such a point is ``failed``, its failed checks as its error).
 
     Raises
     ------
     ScenarioError
-        When ``out`` already holds a study and ``resume`` is false, or holds another study.
+        When ``out`` already holds a study and ``resume`` is false, or holds another study;
+        when the stage cannot be imported or a response is none of the stage's (before any
+        point, or on the first batch of points where the stage does not declare its keys).
     """
     start = time.perf_counter()
     check_variable_keys(spec)
+    check_stage(spec)
+    check_responses(spec)
     store = PointStore(out, spec.names, spec.responses, study_hash(spec), resume=resume)
     n_before = len(store.done)
-    executor = Executor(spec, store, client, progress=progress)
+    executor = Executor(spec, store, client, progress=progress, keep_failed=keep_failed)
     sensitivity: dict[str, Any] = {}
     optimization: dict[str, Any] = {}
     if spec.design is not None:
