@@ -35,7 +35,8 @@ def test_init_writes_commented_paper_scenario(tmp_path):
 @pytest.mark.parametrize("model", ["rigid5", "flex7"])
 def test_simulate_writes_timeseries_summary_and_figures(tmp_path, model):
     out = tmp_path / "out"
-    res = run("simulate", "paper", "--model", model, "-o", str(out), "--set", "simulation.t_end=6.0")
+    short = ("--set", "simulation.t_end=6.0", "--set", "drive.x.distance=1.0")  # the 1 m move ends at 4 s
+    res = run("simulate", "paper", "--model", model, "-o", str(out), *short)
     assert res.returncode == 0, res.stderr
     header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
     base = ["t_s", "x_m", "y_m", "l_m", "theta_x_rad", "theta_y_rad"]  # every column name ends in its unit
@@ -163,7 +164,7 @@ def test_killed_run_leaves_no_folder_that_looks_finished(tmp_path):
     env = dict(os.environ)
     proc = subprocess.Popen(
         CMD + ["simulate", "paper", "-o", str(out), "--set", "simulation.t_end=3000",
-               "--set", "simulation.rtol=1e-12", "--set", "simulation.output_dt=0.001"],
+               "--set", "simulation.rtol=1e-12", "--set", "simulation.output_dt=0.001", "--allow-large"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
     )  # fmt: skip
     deadline = time.time() + 60
@@ -189,6 +190,8 @@ def test_run_executes_every_registered_analytic_stage(tmp_path):
         "simulate_flex7",
         "--set",
         "simulation.t_end=5.0",
+        "--set",
+        "drive.x.distance=1.0",  # a move that ends before t_end (at 4 s)
     )
     assert res.returncode == 0, res.stderr
     summary = json.loads((out / "summary.json").read_text())

@@ -198,14 +198,15 @@ def test_override_syntax_errors():
 
 def test_resource_estimates_refuse_hours_of_work_unless_allowed(tmp_path):
     from spreadsim.scenario import ScenarioError, load_scenario
+    from spreadsim.stages.workload import refuse_large, slosh_work, vibration_work
 
-    big = ["slosh.cells_x=2000", "slosh.cells_z=2000"]
+    big = load_scenario(None, ["slosh.cells_x=2000", "slosh.cells_z=2000"])  # loading is no work
     with pytest.raises(ScenarioError, match="allow-large") as info:
-        load_scenario(None, big, allow_large=False)
-    assert info.value.key == "slosh.cells_x" and " h on one core" in info.value.message
-    assert load_scenario(None, big).slosh.cells_x == 2000  # allowed (the library default; the CLI asks)
-    with pytest.raises(ScenarioError, match="samples of random input"):
-        load_scenario(None, ["vibration.random_dt=1e-6"], allow_large=False)
+        refuse_large(slosh_work(big))
+    assert info.value.key == "slosh.max_time_step" and "about 2 hours on one core" in info.value.message
+    assert refuse_large(slosh_work(big), allow_large=True) == []
+    with pytest.raises(ScenarioError, match="random-response check estimated at 6e\\+07 samples"):
+        refuse_large(vibration_work(load_scenario(None, ["vibration.random_dt=5e-6"]), "flex7"))
     empty = tmp_path / "empty.toml"
     empty.write_text("# nothing here\n")
     with pytest.raises(ScenarioError, match="holds no scenario values"):
