@@ -68,8 +68,9 @@ def run_simulation(
 ) -> dict[str, Any]:
     """Simulate ``model`` and write its results (and, with ``plots``, its figures) into
     ``folder``; returns the summary (``fast``: a looser tolerance, rtol >= :data:`FAST_RTOL`,
-    recorded in ``fast_changes``) with its ``checks`` (:func:`simulation_checks`). A move
-    that does not end before ``simulation.t_end`` is refused (:func:`~spreadsim.analytic.simulation.check_move_ends`)."""
+    recorded in ``fast_changes``) with its ``checks``: the run's own (energy balance, bounded response) and
+    :func:`simulation_checks`. A move that does not end before ``simulation.t_end`` is refused
+    (:func:`~spreadsim.analytic.simulation.check_move_ends`)."""
     t0 = time.perf_counter()
     changes: dict[str, list[Any]] = {}
     if fast:
@@ -78,7 +79,7 @@ def run_simulation(
         scenario = with_values(scenario, {"simulation.rtol": max(rtol, FAST_RTOL)})
     check_move_ends(scenario)
     results = simulate(model, scenario)
-    results.summary["checks"] = simulation_checks(model, scenario, results)
+    results.summary["checks"] = [*results.summary.get("checks", []), *simulation_checks(model, scenario, results)]
     if fast:
         results.summary["fast_changes"] = changes
     solver = results.summary.get("solver") or {}
