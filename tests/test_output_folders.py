@@ -172,15 +172,17 @@ def test_force_refuses_a_users_summary_before_any_work(command, tmp_path, capsys
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mine"]
 
 
+#: 2 s of simulated time, with a move that ends before them (a 0.1 m move ends at 1.5 s)
+SHORT = ("--set", "simulation.t_end=2.0", "--set", "drive.x.distance=0.1")
+
+
 def test_force_writes_beside_the_users_files_and_never_over_one(tmp_path, capsys):
     out = tmp_path / "mine"
     out.mkdir()
     (out / "timeseries.csv").write_text("t,a\n0,1\n")  # a name the result has: found only when it is done
     (out / "notes.txt").write_text("keep me\n")
     before = _snapshot(out)
-    code = main(
-        ["simulate", "paper", "-o", str(out), "--force", "--fast", "--no-plots", "-q", "--set", "simulation.t_end=2.0"]
-    )
+    code = main(["simulate", "paper", "-o", str(out), "--force", "--fast", "--no-plots", "-q", *SHORT])
     err = capsys.readouterr().err.strip().splitlines()
     kept = tmp_path / "mine-simulate"
     assert code == 2 and len(err) == 1, err
@@ -192,8 +194,7 @@ def test_force_writes_beside_the_users_files_and_never_over_one(tmp_path, capsys
     # beside files of other names the result goes in, and a rerun replaces only its own files
     (out / "timeseries.csv").unlink()
     for _ in range(2):
-        assert main(["simulate", "paper", "-o", str(out), "--force", "--fast", "--no-plots", "-q", "--set",
-                     "simulation.t_end=2.0"]) == 0  # fmt: skip
+        assert main(["simulate", "paper", "-o", str(out), "--force", "--fast", "--no-plots", "-q", *SHORT]) == 0
         assert (out / "notes.txt").read_text() == "keep me\n" and marker_command(out) == "simulate"
     assert sorted(_snapshot(out)) == [".complete", "notes.txt", "summary.json", "timeseries.csv", "timeseries.nc"]
 
