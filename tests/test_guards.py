@@ -96,7 +96,9 @@ def test_a_result_that_fails_its_checks_fails_the_command_and_stays_marked_faile
 def test_the_chain_stops_at_a_failed_result_also_when_it_is_reused(tmp_path, capsys):
     out = tmp_path / "chain"
     args = ["run", "paper", "--fast", "--only", "beam", "--no-report", "--set", LOCKING, "-o", str(out)]
-    assert main(args) == 1
+    assert main([a for a in args if a != "--no-report"]) == 1
+    html = (out / "report.html").read_text()
+    assert "checks FAIL" in html and "beam first torsion" in html  # the report shows the failed result
     err = capsys.readouterr().err
     line = next(x for x in err.splitlines() if x.startswith("spreadsim: error:"))
     assert "2 checks failed" in line and "beam: beam first torsion" in line and "Traceback" not in err

@@ -100,8 +100,9 @@ STATUS_TEXT = {
 MAX_EMBED_BYTES = 8 * 2**20
 
 #: The statuses of a stage whose result is in its folder after the run (``ran``,
-#: ``cached``, ``kept``: :data:`spreadsim.chain.plan.USABLE`).
-PRESENT_STATUSES = ("ran", "cached", "kept")
+#: ``cached``, ``kept``: :data:`spreadsim.chain.plan.USABLE`; ``failed checks``: kept,
+#: marked failed, its failed checks shown in the verdict table).
+PRESENT_STATUSES = ("ran", "cached", "kept", "failed checks")
 
 
 #: Every key of a stage summary the report reads, by stage; ``"*"``: the keys any stage

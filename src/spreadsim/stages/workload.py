@@ -367,7 +367,7 @@ def beam_work(scenario: Scenario, fast: bool = False) -> Estimate:
                 "beam FE",
                 "fe",
                 float(dofs),
-                f"{req.elements_along} elements along, {req.flange_elements_width} across the flange, "
+                f"{dofs} DOFs of {req.elements_along} elements along, {req.flange_elements_width} across the flange, "
                 f"{req.web_elements_height} over the web, {req.thickness_elements} through the plates",
                 "machine.beams.mesh.elements_along",
                 "use fewer elements (machine.beams.mesh.*)",
