@@ -215,6 +215,7 @@ def test_mesh_too_large_refused_with_estimate(tmp_path, capsys):
         "machine.beams.mesh.web_elements_height=100",
         "--set",
         "machine.beams.mesh.thickness_elements=4",
+        "--allow-large",  # past the work limit, the memory of the machine still refuses it
     )
     assert code == 2, err
     assert "machine.beams.mesh" in err and "DOFs" in err and "GiB" in err

@@ -140,7 +140,7 @@ def assert_report_layout(info: dict) -> None:
 def test_report_renders_in_headless_chromium(tmp_path, monkeypatch):
     monkeypatch.setattr(stages_module, "STAGES", (*FAKE_STAGES, Stage("not_run", "a stage skipped here", "x:y")))
     out = tmp_path / "out"
-    run_chain(load_scenario(None), out, skip=["not_run"], stream=open(os.devnull, "w"))
+    run_chain(load_scenario(None), out, skip=["not_run"], stream=open(os.devnull, "w"), keep_failed=True)
     page = out / "report.html"
     text = page.read_text()
     assert "http://" not in text and "https://" not in text
@@ -185,7 +185,7 @@ def test_report_pdf_through_headless_chromium(tmp_path, monkeypatch, capsys):
 
     monkeypatch.setattr(stages_module, "STAGES", FAKE_STAGES)
     out = tmp_path / "out"
-    run_chain(load_scenario(None), out, stream=open(os.devnull, "w"))
+    run_chain(load_scenario(None), out, stream=open(os.devnull, "w"), keep_failed=True)  # the fake slosh fails a check
     assert main(["report", str(out), "--pdf"]) == 0
     pdf = (out / "report.pdf").read_bytes()
     assert pdf.startswith(b"%PDF") and len(pdf) > 20_000

@@ -144,7 +144,10 @@ FAKE_STAGES = (
 def built(tmp_path, monkeypatch):
     monkeypatch.setattr(stages_module, "STAGES", (*FAKE_STAGES, Stage("beam", "beam (not run here)", "x:y")))
     out = tmp_path / "out"
-    run_chain(load_scenario(None, ["machine.hopper.mass=7500"]), out, skip=["beam"], stream=io.StringIO())
+    # the fake slosh stage fails a check, which the report shows: accepted, as with --keep-failed
+    run_chain(
+        load_scenario(None, ["machine.hopper.mass=7500"]), out, skip=["beam"], stream=io.StringIO(), keep_failed=True
+    )
     return out
 
 
@@ -281,7 +284,9 @@ def test_check_verdicts_overall_line_and_sway_frequency_from_a_time_series():
 def test_fast_report_lists_every_value_the_fast_mode_changed(tmp_path, monkeypatch):
     monkeypatch.setattr(stages_module, "STAGES", FAKE_STAGES)
     out = tmp_path / "out"
-    run_chain(load_scenario(None), out, fast=True, stream=io.StringIO())
+    run_chain(
+        load_scenario(None), out, fast=True, stream=io.StringIO(), keep_failed=True
+    )  # the fake slosh fails a check
     html = (out / "report.html").read_text()
     text = _text(html)
     full = load_scenario(None).slosh.cells_x
