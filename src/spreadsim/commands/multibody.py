@@ -12,6 +12,7 @@ from spreadsim.cli import (
     add_scenario_arguments,
     add_verbosity_arguments,
     check_input_file,
+    check_work,
     inputs_from_args,
     message_printer,
     output_folder,
@@ -78,11 +79,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from spreadsim.stages.multibody import run_multibody
+    from spreadsim.stages.workload import multibody_work
 
     scenario = scenario_from_args(args)
     if scenario.multibody.modal_file:  # it takes the place of --modal-file: checked the same way
         check_input_file("multibody.modal_file", Path(scenario.multibody.modal_file).expanduser(), "beam.modal_file")
+    check_work(multibody_work(scenario, args.fast, args.coupling, modal_file=args.modal_file is not None), args)
+    from spreadsim.stages.multibody import run_multibody
+
     inputs = inputs_from_args(
         {
             "beam.modal_file": ("--modal-file", args.modal_file),
