@@ -505,12 +505,18 @@ def coupling_routes(
 
     from .cosim import oneway_on_motion, oneway_validity
 
+    t0 = time.perf_counter()
     rigid = simulate_multibody(scenario, flex, coupling="none")
     rigid.summary.update({"concrete_loads_source": "none", "concrete_loads": "none: rigid concrete"})
+    rigid.summary["wall_time_s"] = time.perf_counter() - t0
     model, source = equivalent_slosh(scenario, inputs)
+    t0 = time.perf_counter()
     one, _ = oneway_on_motion(scenario, flex, rigid.dataset, model)
+    one.summary["wall_time_s"] = time.perf_counter() - t0
     model, _ = equivalent_slosh(scenario, inputs)
+    t0 = time.perf_counter()
     replay, _ = oneway_on_motion(scenario, flex, two.dataset, model)
+    replay.summary["wall_time_s"] = time.perf_counter() - t0
     for run, what in ((one, ONEWAY_PAPER), (replay, ONEWAY_REPLAY)):
         run.summary.update({"concrete_loads_source": "equivalent", "concrete_loads": what, "slosh_model": source})
     for name, run in (("rigid", rigid), ("oneway", one), ("oneway_replay", replay)):
