@@ -183,7 +183,7 @@ def test_a_result_is_current_only_while_its_files_are_the_ones_written(monkeypat
     assert cache_state(a, folder, base, False, none, code="0" * 16).reason == "its code changed"
     faster = with_values(base, {"drive.x.v_max": 0.5})
     assert cache_state(a, folder, faster, False, none) == cache_module.CacheState(False, "inputs changed")
-    assert cache_state(a, tmp_path / "nowhere", base, False, none).reason == "no result yet"
+    assert cache_state(a, tmp_path / "nowhere", base, False, none).reason == "no earlier result in its folder"
 
     written = (folder / "a.json").read_bytes()
     (folder / "a.json").write_bytes(written.replace(b"0.4", b"0.5"))  # same size, other content

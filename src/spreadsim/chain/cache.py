@@ -256,7 +256,7 @@ def cache_state(
         Current, or the reason it is not.
     """
     if not folder.is_dir():
-        return CacheState(False, "no result yet")
+        return CacheState(False, "no earlier result in its folder")
     if not is_complete(folder):
         return CacheState(False, "its folder holds no finished result")
     meta = stored_meta(folder)

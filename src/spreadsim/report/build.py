@@ -918,7 +918,8 @@ def _run_table(out: Path, run: dict[str, Any], names: list[str], descriptions: d
         wall = r.get("wall_time_s")
         log = r.get("log")
         log_cell = f'<a href="{_e(log)}">{_e(log)}</a>' if log and (out / log).is_file() else "–"
-        note = f"<br><span class='note'>{_e(r.get('message', ''))}</span>" if r.get("message") else ""
+        why = "why it ran: " if status == "ran" else ""
+        note = f"<br><span class='note'>{why}{_e(r.get('message', ''))}</span>" if r.get("message") else ""
         rows.append(
             f"<tr><td><a href='#stage-{_e(n)}'>{_e(n)}</a></td>"
             f"<td>{_e(descriptions.get(n, r.get('description', '')))}</td>"
