@@ -507,7 +507,7 @@ def coupling_routes(
 
     t0 = time.perf_counter()
     rigid = simulate_multibody(scenario, flex, coupling="none")
-    rigid.summary.update({"concrete_loads_source": "none", "concrete_loads": "none: rigid concrete"})
+    rigid.summary.update({"concrete_loads_source": "none", "concrete_loads": ROUTES["none"][1]})
     rigid.summary["wall_time_s"] = time.perf_counter() - t0
     model, source = equivalent_slosh(scenario, inputs)
     t0 = time.perf_counter()
@@ -533,7 +533,7 @@ def coupling_routes(
 
 #: the coupling routes of :func:`route_table`: label and what each is
 ROUTES = {
-    "none": ("rigid concrete", "the concrete rides rigidly in the hopper mass"),
+    "none": ("rigid concrete", "the concrete rides rigidly in the hopper particle (the paper's §2 assumption)"),
     "oneway": ("one-way (the paper's route)", ONEWAY_PAPER),
     "replay": ("one-way loads on the two-way motion", ONEWAY_REPLAY),
     "twoway": (
