@@ -84,9 +84,10 @@ def test_coupled_frequencies_and_shapes_of_pendulum_and_slosh_mode_equal_the_han
     undamped X mode at its mass height above the floor, ``SloshMode.mass_height``), started
     with the concrete displaced, swings in the two modes of the hand model: a least-squares
     fit of two sinusoids to its sway finds both frequencies within 0.2 %, and the slosh
-    displacement's share of each, eta/θ, within 3 %. Paper hopper: 0.4515 Hz and 0.9438 Hz
-    (rigid concrete: 0.4550 Hz), eta/θ = 0.225 m in the pendulum mode -- where the level
-    hopper, the concrete driven by the hopper's acceleration alone, would give -0.78 m."""
+    displacement's share of each, eta/θ, within 3 %. Paper hopper: 0.4362 Hz and 0.8790 Hz
+    (rigid concrete: 0.4550 Hz), eta/θ = 0.119 m in the pendulum mode -- where the level
+    hopper, the concrete driven by the hopper's acceleration alone, would give more than
+    three times as much."""
     import exudyn as exu
     from scipy.optimize import curve_fit
 

@@ -109,8 +109,7 @@ def _assert_has(frequencies: np.ndarray, expected: list[float], rel: float) -> N
 @pytest.mark.parametrize("model", ["rigid5", "flex7"])
 def test_held_pendulum_with_a_slosh_mode_matches_the_hand_derived_tilting_hopper(model):
     """Trolley and cart locked: each axis is the 2x2 tilting-hopper system of the module
-    docstring. The level-hopper model (M12 = m_n L, K12 = 0) would give 0.400 / 0.974 Hz
-    along X instead of 0.4515 / 0.9438 Hz."""
+    docstring: 0.4362 / 0.8790 Hz along X on the paper's machine."""
     sc = scenario_with()
     system = with_slosh(linearize(model, sc, drive_condition="locked"), sc, 1)
     f = normal_modes(system).frequencies_hz
