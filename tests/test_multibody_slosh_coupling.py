@@ -186,3 +186,46 @@ def test_twoway_with_the_cfd_agrees_with_twoway_with_the_model_calibrated_on_it(
     assert np.abs(th_cfd - th_model).max() < 0.03 * peak
     report = compare_couplings(cfd, model)
     assert abs(report["quantities"]["peak_theta_x_rad"]["difference_rel"]) < 0.03
+
+
+@pytest.mark.slow
+def test_a_freely_swinging_hopper_sloshes_in_the_cfd_as_the_hopper_frame_model_says(tmp_path, monkeypatch):
+    """No drive, the hopper started swinging (0.1 rad/s), rigid beams, coarse 16 x 12 section
+    for 3 s: the two-way co-simulation with interFoam in the swaying frame (rotation terms
+    included) follows the two-way model of the slosh modes in the hopper frame within 3 % of
+    the sway peak, and not the level-hopper model (the concrete driven by the hopper's
+    acceleration alone: a tuned-mass damper on the pendulum), which departs from it by more
+    than 10 %."""
+    import spreadsim.multibody.model as mm
+
+    sets = (
+        *RIGID,
+        'multibody.hanger="rigid"',
+        "simulation.t_end=3.0",
+        "slosh.cells_x=16",
+        "slosh.cells_z=12",
+        "drive.x.distance=0.0",
+        "initial.theta_x_dot=0.1",
+        "multibody.coupling_dt=0.04",
+    )
+    s = scenario_with(*sets)
+    (tmp_path / "cfd").mkdir()
+    cfd, _ = multibody_results(s, tmp_path / "cfd", "twoway-cfd")
+    frame = simulate_multibody(s, slosh=EquivalentSloshModel.from_scenario(s)).dataset
+
+    # the level hopper: each mode moved by the hopper centroid's acceleration only, no tilt, no rotation
+    def level_rows(axis, length, c):
+        tilt, point = np.zeros(6), np.zeros(6)
+        point[3 if axis == "x" else 4] = 1.0
+        return tilt, point
+
+    monkeypatch.setattr(mm, "slosh_body_rows", level_rows)
+    flat = EquivalentSloshModel.from_scenario(s)
+    monkeypatch.setattr(flat, "pitch_inertia", lambda: (0.0, 0.0))
+    level = simulate_multibody(s, slosh=flat).dataset
+    t = frame["t"].values
+    th = frame["theta_x"].values
+    th_cfd = np.interp(t, cfd.dataset["t"].values, cfd.dataset["theta_x"].values)
+    peak = np.abs(th).max()
+    assert np.abs(th_cfd - th).max() < 0.03 * peak
+    assert np.abs(level["theta_x"].values - th).max() > 0.10 * peak

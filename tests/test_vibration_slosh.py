@@ -331,3 +331,21 @@ def test_fill_map_with_two_slosh_modes_runs_and_leaves_out_the_empty_and_the_uns
     assert all("free surface" in e["reason"] or "no slosh model for this fill" in e["reason"] for e in left_out[1:])
     assert 0.0 < len(expected_out) < len(fills)
     assert "sway X" in summary["fill_map_range_hz"]
+
+
+@pytest.mark.slow
+def test_the_chain_runs_the_vibration_stage_with_two_slosh_modes(tmp_path, spreadsim_cmd):
+    """``spreadsim run paper --fast --only beam,vibration --set vibration.slosh_modes=2``:
+    the chain's vibration stage (every model, the fill map of every fill) completes with
+    two slosh modes per axis, its fills without slosh modes left out with their reasons."""
+    out = tmp_path / "run"
+    cmd = spreadsim_cmd + [
+        "run", "paper", "-o", str(out), "--fast", "--only", "beam,vibration", "-q",
+        "--set", "vibration.slosh_modes=2",
+    ]  # fmt: skip
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr[-2000:]
+    summary = json.loads((out / "vibration" / "summary.json").read_text())
+    for info in summary["models"].values():
+        assert info["operating_point"]["slosh_modes_per_axis"] == 2
+        assert any(e["fill"] == 0.0 for e in info["fill_map_left_out"])

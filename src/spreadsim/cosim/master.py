@@ -53,7 +53,13 @@ class MultibodySlot(Protocol):
 class SloshSlot(Protocol):
     """What the master needs of a slosh subsystem."""
 
-    def init(self, t0: float = 0.0, acceleration: Any = (0.0, 0.0, 0.0), macro_step: float = 0.05) -> None: ...
+    def init(
+        self,
+        t0: float = 0.0,
+        acceleration: Any = (0.0, 0.0, 0.0),
+        macro_step: float = 0.05,
+        angular_velocity: Any = (0.0, 0.0, 0.0),
+    ) -> None: ...
     def step(self, t_next: float, acceleration: Any, angular_acceleration: Any = None) -> None: ...
     def outputs(self) -> dict[str, Any]: ...
     def rollback(self) -> None: ...
@@ -234,10 +240,13 @@ def _macro_step(
         force, a_new, o = _coupled_pass(multibody, slosh, t0 + h, h, a_used, (R, alpha), v0, cfg, log)
         sway_acc_new = (np.array(multibody.sway_rates()) - rates0) / h if cfg.tilt else np.zeros(2)
         error = float(np.linalg.norm(a_new - a_used) / max(np.linalg.norm(a_new), cfg.acceleration_scale))
+        if cfg.tilt:  # the angular acceleration is exchanged too (the concrete's rotational inertia, its couple)
+            scale = max(float(np.linalg.norm(sway_acc_new)), cfg.acceleration_scale / cfg.hanger_length)
+            error = max(error, float(np.linalg.norm(sway_acc_new - sway_acc)) / scale)
         if not cfg.iterate or error <= cfg.tolerance or iterations >= cfg.max_iterations:
             break
         sway_mid = 0.5 * (sway0 + np.array(multibody.sway_angles()))
-        sway_acc = sway_acc_new
+        sway_acc = sway_acc + omega * (sway_acc_new - sway_acc) if r_prev is not None else sway_acc_new
         slosh.rollback()
         multibody.restore(saved)
         r = a_new - a_used
@@ -318,7 +327,12 @@ def cosimulate(
     )
     log = CouplingLog()
     a_used = np.array(multibody.outputs()["hopper_acceleration"], dtype=float)
-    slosh.init(multibody.t, a_used, macro_step)
+    if tilt and hasattr(multibody, "sway_rates"):
+        # the concrete starts at rest in a hopper that may already swing: the frame turns with it
+        rates = multibody.sway_rates()
+        slosh.init(multibody.t, a_used, macro_step, angular_velocity=(rates[1], -rates[0], 0.0))
+    else:
+        slosh.init(multibody.t, a_used, macro_step)
     n_steps = int(math.ceil((t_end - multibody.t) / macro_step - 1e-9))
     a_last: np.ndarray | None = None
     for _ in range(n_steps):

@@ -138,17 +138,24 @@ class SloshSubsystem:
         self._static: tuple[np.ndarray, np.ndarray] | None = None
 
     # ------------------------------------------------------------------ protocol
-    def init(self, t0: float = 0.0, acceleration: Any = (0.0, 0.0, 0.0), macro_step: float = 0.05) -> None:
+    def init(
+        self,
+        t0: float = 0.0,
+        acceleration: Any = (0.0, 0.0, 0.0),
+        macro_step: float = 0.05,
+        angular_velocity: Any = (0.0, 0.0, 0.0),
+    ) -> None:
         """Write, mesh and initialize the case at ``t0 = 0`` with the hopper acceleration at t0.
 
-        ``macro_step`` [s] sets the probe interval (at most the case's).
+        ``macro_step`` [s] sets the probe interval (at most the case's); ``angular_velocity``
+        the hopper frame's rate at t0 (hopper axes [rad/s]; the concrete starts at rest in it).
         """
         if t0 != 0.0:
             raise ValueError("the CFD subsystem starts at t0 = 0")
         acc = _vector(acceleration)
         check_openfoam()
         self._segments = []
-        self._omega_y = 0.0
+        self._omega_y = float(_vector(angular_velocity)[1])
         case = replace(
             self.case,
             acceleration=((0.0, acc[0], acc[2]), (1e9, acc[0], acc[2])),

@@ -510,14 +510,16 @@ class EquivalentSloshModel:
         acceleration: Sequence[float] = (0.0, 0.0, 0.0),
         macro_step: float = 0.05,
         initial_velocity: Sequence[float] = (0.0, 0.0),
+        angular_velocity: Sequence[float] = (0.0, 0.0, 0.0),
     ) -> None:
         """Start at rest relative to the hopper at time ``t0`` [s].
 
         ``acceleration`` is the hopper acceleration ``(a_x, a_y, a_z)`` [m/s^2] at ``t0``
         (sets the initial outputs); ``initial_velocity`` a uniform concrete velocity
         ``(u_x, u_y)`` relative to the hopper at ``t0`` (the paper's relative method: each
-        slosh mass starts with it). ``macro_step`` is accepted for the protocol (the
-        oscillators are advanced exactly for any step).
+        slosh mass starts with it). ``macro_step`` and the hopper frame's
+        ``angular_velocity`` are accepted for the protocol (the oscillators are advanced
+        exactly for any step; linear, they do not feel the frame's rate).
         """
         self.t = float(t0)
         self._acc = self._vector(acceleration)
