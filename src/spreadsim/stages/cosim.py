@@ -207,7 +207,8 @@ def oneway_on_motion(scenario: Scenario, flex: Any, motion: xr.Dataset, slosh: A
 
 def oneway_validity(scenario: Scenario, slosh: Any, duration: float, tolerance: float) -> dict[str, Any]:
     """Whether the paper's one-way assumption (the hopper moves as with rigid concrete) holds
-    for this machine, from the hand model of the hopper in its own frame.
+    for this machine, from the hand model of the hopper in its own frame
+    (:func:`spreadsim.slosh.pendulum.hopper_pendulum`).
 
     Held suspension point, pendulum of mass ``m`` and length ``L``, the concrete's own
     rotational inertia ``I`` (:meth:`~spreadsim.slosh.equivalent.EquivalentSloshModel.pitch_inertia`),
@@ -222,28 +223,12 @@ def oneway_validity(scenario: Scenario, slosh: Any, duration: float, tolerance: 
     concrete (large ``μ_n``, ``I``), modes close to the sway (small ``w_n² - w_p²``) and
     mass points far from the centroid (large ``c_n/L``) break the assumption. Valid when ``2 sin(δφ/2) <= tolerance``.
     """
-    import scipy.linalg as sla
+    from spreadsim.slosh.pendulum import hopper_pendulum
 
-    g = scenario.environment.gravity
-    m, length = scenario.machine.hopper.mass, scenario.machine.hopper.length
-    modes = [md for md in slosh.modes if md.axis == "x"]
-    n = 1 + len(modes)
-    M, K = np.zeros((n, n)), np.zeros((n, n))
-    inertia = slosh.pitch_inertia()[1]  # the concrete's own, about Y
-    M[0, 0], K[0, 0] = m * length**2 + inertia, m * g * length
-    first_order = -0.5 * inertia / (m * length**2)
-    wp2 = g / length
-    for j, md in enumerate(modes, start=1):
-        c = md.mass_height(slosh.fill_height) - 0.5 * slosh.fill_height
-        w2 = md.omega(g, slosh.fill_height) ** 2
-        M[0, j] = M[j, 0] = md.mass * (length - c)
-        M[j, j] = md.mass
-        K[0, j] = K[j, 0] = md.mass * g
-        K[j, j] = md.mass * w2
-        first_order += -0.5 * (md.mass / m) * (c / length) ** 2 * wp2 / (w2 - wp2)
-    f_p = math.sqrt(wp2) / (2 * math.pi)
-    f_all = np.sqrt(np.abs(sla.eigh(K, M, eigvals_only=True))) / (2 * math.pi)
-    f_c = float(f_all[np.argmin(np.abs(f_all - f_p))])
+    hand = hopper_pendulum(
+        scenario.machine.hopper.mass, scenario.machine.hopper.length, scenario.environment.gravity, slosh, "x"
+    )
+    f_p, f_c, first_order = hand.rigid_hz, hand.coupled_hz, hand.first_order_shift_rel
     drift = 2 * math.pi * abs(f_c - f_p) * duration
     difference = 2 * abs(math.sin(0.5 * min(drift, math.pi)))
     return {

@@ -50,6 +50,31 @@ def moving_mass_x(model: str, scenario: Scenario) -> tuple[float, str]:
     )
 
 
+def _sway_reference(scenario: Scenario, operating_point: dict[str, Any]) -> tuple[float, str]:
+    """The held pendulum's frequency [Hz] and its source: sqrt(g/l)/2π with rigid concrete,
+    with slosh modes the hand model of the hopper in its own frame
+    (:func:`spreadsim.slosh.pendulum.hopper_pendulum`) with the X modes the analysis coupled
+    (their frequencies as the operating point records them)."""
+    from spreadsim.slosh.equivalent import EquivalentSloshModel
+    from spreadsim.slosh.pendulum import hopper_pendulum
+
+    g, length = scenario.environment.gravity, scenario.machine.hopper.length
+    n = int(operating_point.get("slosh_modes_per_axis") or 0)
+    if n == 0:
+        return math.sqrt(g / length) / (2 * math.pi), "pendulum on a held trolley, f = √(g/l)/(2π)"
+    recorded = [operating_point.get(f"slosh_x{2 * j + 1}_hz") for j in range(n)]
+    eq = EquivalentSloshModel.from_scenario(scenario, n_modes=n, axes="x")
+    eq = EquivalentSloshModel(
+        eq.width, eq.depth, eq.fill_height, eq.density, eq.gravity, n_modes=n, axes="x",
+        frequencies_hz=[finite_number(f) for f in recorded],
+    )  # fmt: skip
+    hand = hopper_pendulum(scenario.machine.hopper.mass, length, g, eq, "x")
+    return hand.coupled_hz, (
+        f"pendulum on a held trolley with the concrete's {n} X slosh mode(s) and its own rotational inertia in the "
+        "hopper frame (hand model, docs/multibody.md)"
+    )
+
+
 def vibration_checks(model: str, scenario: Scenario, summary: dict[str, Any]) -> list[dict[str, Any]]:
     """The checks of one model's vibration analysis.
 
@@ -68,7 +93,6 @@ def vibration_checks(model: str, scenario: Scenario, summary: dict[str, Any]) ->
     list of dict
         Check records.
     """
-    g, length = scenario.environment.gravity, scenario.machine.hopper.length
     rows = []
     sway = next(
         (
@@ -79,13 +103,14 @@ def vibration_checks(model: str, scenario: Scenario, summary: dict[str, Any]) ->
         None,
     )
     if sway is not None:
+        reference, source = _sway_reference(scenario, summary.get("operating_point") or {})
         rows.append(
             check(
                 "analytic",
                 f"vibration {model}: sway X mode against the pendulum",
                 sway,
-                math.sqrt(g / length) / (2 * math.pi),
-                "pendulum on a held trolley, f = √(g/l)/(2π)",
+                reference,
+                source,
                 "Hz",
                 0.03,
                 note="3 %: the servo-held trolley gives a little, so the mode is slightly slower than a pendulum on a "
