@@ -53,7 +53,7 @@ def test_cli_multibody_model(tmp_path, spreadsim_cmd):
     pvd = out / summary["mode_shape_files"]
     files = sorted(pvd.parent.glob("mode_*.vtu"))
     assert files and pvd.read_text().count("<DataSet") == len(files)
-    mesh = meshio.read(files[0])  # the lowest mode above 0 Hz: the X sway
+    mesh = meshio.read(files[0])  # the lowest oscillatory mode: the X sway
     u = mesh.point_data["displacement"]
     assert np.argmax(np.linalg.norm(u, axis=1)) == len(u) - 2  # points: ..., trolley, hopper, cart
     assert abs(u[-2, 0]) == pytest.approx(1.0)
@@ -106,16 +106,16 @@ def test_multibody_energy_parts_and_effective_masses():
 
 
 def test_flexible_mode_shapes_deform_the_beams(tmp_path_factory, tmp_path):
-    """Flexible beams: the mode files carry both beam meshes; the first beam-bending mode
+    """Flexible beams: the mode files carry both beam meshes; the first beam mode
     has its largest displacement on a beam vertex near mid-span, and the displacement of
     the beam's rail line equals the beam's own modal deflection of that mode."""
     import meshio
     import numpy as np
 
-    from spreadsim.linear.modes import normal_modes
     from spreadsim.multibody.flexbody import load_flexible_beam
     from spreadsim.multibody.linearize import linearize_multibody
     from spreadsim.plot.multibody import write_mode_shapes
+    from spreadsim.vibration.naming import name_modes, numbered_modes, read_mode_file_name
 
     from .test_multibody_helpers import scenario as small_scenario
     from .test_multibody_helpers import small_modal_file
@@ -124,18 +124,18 @@ def test_flexible_mode_shapes_deform_the_beams(tmp_path_factory, tmp_path):
     fb = load_flexible_beam(path)
     sc = small_scenario()
     lin = linearize_multibody(sc, flex=[fb, fb], drive_condition="locked")
-    normal = normal_modes(lin.system)
-    pvd = write_mode_shapes(lin, normal.shapes, normal.frequencies_hz, normal.labels, tmp_path, max_modes=40)
-    files = sorted(pvd.parent.glob("mode_*.vtu"))
-    picked = [i for i in range(len(normal.labels)) if normal.frequencies_hz[i] > 0][: len(files)]
-    j = next(j for j, i in enumerate(picked) if normal.labels[i] == "beam mode")
-    mesh = meshio.read(files[j])
+    damped = damped_modes(lin.system)
+    modes = numbered_modes(damped, name_modes(lin.system, damped.shapes, damped.kinds))
+    pvd = write_mode_shapes(lin, damped.shapes, modes, tmp_path, max_modes=40)
+    files = {read_mode_file_name(p.name)[0]: p for p in pvd.parent.glob("mode_*.vtu")}
+    number = next(m.number for m in modes if m.number in files and damped.labels[m.column] == "beam mode")
+    mesh = meshio.read(files[number])
     u = mesh.point_data["displacement"]
     n_mesh = 2 * len(fb.nodes)
     top = int(np.argmax(np.linalg.norm(u, axis=1)))
     assert top < n_mesh
     assert 0.2 * fb.span < mesh.points[top, 0] < 0.8 * fb.span
-    q = lin.T @ normal.shapes[:, picked[j]]
+    q = lin.T @ np.real(damped.shapes[:, number - 1])
     for k in range(2):
         modal = (fb.mode_basis @ q[lin.beam_modal_index[k]]).reshape(-1, 3)
         frame = q[lin.beam_frame_index[k]][:3]

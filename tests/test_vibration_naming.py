@@ -161,3 +161,68 @@ def test_analytic_sketch_moves_the_hopper_with_the_outputs():
     top = disp["beam left"][0][:, 2]
     assert abs(top).argmax() == pytest.approx(len(top) // 2, abs=1)
     assert np.all(np.abs(disp["frame rails"][0]) == 0)
+
+
+def test_one_number_and_one_name_per_mode_in_every_file(tmp_path_factory, tmp_path):
+    """The multibody model with flexible beams, written by the vibration stage: ``modes.csv``,
+    ``mode_table.csv``, ``vibration.nc`` and the ``mode_shapes/*.vtu`` file names give every
+    mode the same (number, name, frequency); the mode-shape files are the first oscillatory
+    modes, the collection says the same, the summary's table (the
+    report's) is part of it, and an undamped normal mode carries the name of the damped mode
+    it is named after in ``effective_mass.csv``."""
+    import meshio
+    import pandas as pd
+    import xarray as xr
+
+    from spreadsim.stages.vibration import vibration_results, write_vibration
+    from spreadsim.vibration.naming import read_mode_file_name
+
+    path, _ = small_modal_file(tmp_path_factory.getbasetemp())
+    sc = small_scenario(f"multibody.modal_file='{path}'", "vibration.campbell_positions=0", "vibration.fill_levels=[]")
+    summary = write_vibration(vibration_results("multibody", sc, fast=True), tmp_path, sc)
+
+    def key(number, name, frequency):
+        return int(number), str(name), f"{float(frequency):.4g}"
+
+    modes = pd.read_csv(tmp_path / "modes.csv")
+    table = pd.read_csv(tmp_path / "mode_table.csv")
+    with xr.open_dataset(tmp_path / "vibration.nc") as ds:
+        nc = list(zip(ds["mode"].values, ds["mode_name"].values, ds["natural_frequency"].values))
+        nc_frequency = ds["natural_frequency"].values
+    in_csv = [key(*r) for r in zip(modes["mode"], modes["name"], modes["natural_frequency_Hz"])]
+    assert [n for n, _, _ in in_csv] == list(range(1, len(in_csv) + 1))
+    assert len({name for _, name, _ in in_csv}) == len(in_csv)
+    assert in_csv == [key(*r) for r in zip(table["mode"], table["name"], table["frequency_Hz"])]
+    assert in_csv == [key(*r) for r in nc]
+    assert modes["natural_frequency_Hz"].to_numpy() == pytest.approx(nc_frequency, rel=1e-13)
+    assert table["frequency_Hz"].to_numpy() == pytest.approx(nc_frequency, rel=1e-13)
+    assert any("," in name for _, name, _ in in_csv)  # the beams' names survive the file names
+
+    files = sorted((tmp_path / "mode_shapes").glob("*.vtu"))
+    in_files = [key(*read_mode_file_name(p.name)) for p in files]
+    oscillatory = [k for k, kind in zip(in_csv, modes["kind"]) if kind == "oscillatory"]
+    assert in_files == oscillatory[: len(files)] and len(files) == min(20, len(oscillatory))
+    pvd = (tmp_path / "mode_shapes" / "modes.pvd").read_text()
+    import re
+
+    listed = [(int(t), f, n) for t, f, n in re.findall(r'timestep="(\d+)" part="0" file="([^"]+)" name="([^"]+)"', pvd)]
+    assert [(n, f) for n, f, _ in listed] == [(k[0], p.name) for k, p in zip(in_files, files)]
+    assert [name for _, _, name in listed] == [k[1] for k in in_files]
+    assert meshio.read(files[0]).point_data["displacement"].shape[1] == 3
+
+    assert {key(r["mode"], r["name"], r["frequency_hz"]) for r in summary["mode_table"]} <= set(in_csv)
+    named = dict((k[1], k[0]) for k in in_csv)
+    assert [named[n] for n in summary["mode_names"]] == [k[0] for k in oscillatory]
+    mass = pd.read_csv(tmp_path / "effective_mass.csv")
+    twins = mass.dropna(subset=["complex_mode"])
+    for number, name in zip(twins["complex_mode"], twins["name"]):
+        assert named[name] == int(number)
+    in_table = {
+        int(m): int(n)
+        for m, n, kind in zip(table["mode"], table["normal_mode"], table["kind"])
+        if kind == "oscillatory"
+    }
+    assert {int(m): int(n) for n, m in zip(twins["normal_mode"], twins["complex_mode"])} == in_table
+    assert not set(mass.loc[mass["complex_mode"].isna(), "name"]) & set(named)  # no name for two modes
+    energy = pd.read_csv(tmp_path / "modal_energy.csv")
+    assert {(int(n), str(name)) for n, name in zip(energy["mode"], energy["name"])} == {k[:2] for k in in_csv}

@@ -595,8 +595,9 @@ CSV_UNITS = frozenset(
 
 #: Columns named by what they count rather than by a quantity with a unit: the 1-based
 #: mode numbers (``mode``: a complex mode of ``modes.csv``, ``normal_mode``: an undamped
-#: normal mode of ``effective_mass.csv``). Text columns (labels, kinds, names) need no unit either.
-CSV_INDEX_COLUMNS = frozenset({"mode", "normal_mode"})
+#: normal mode of ``effective_mass.csv``, ``complex_mode``: there, the complex mode whose
+#: name the normal mode carries). Text columns (labels, kinds, names) need no unit either.
+CSV_INDEX_COLUMNS = frozenset({"mode", "normal_mode", "complex_mode"})
 
 _COMMAND_LINE: list[str] | None = None
 

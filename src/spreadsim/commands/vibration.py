@@ -151,9 +151,10 @@ def _run(args: argparse.Namespace) -> int:
     with output_folder(args, "vibration") as folder, _steps_on_terminal(args):
         results = vibration_results(args.model, scenario, fast=args.fast, inputs=inputs, folder=folder)
         summary = write_vibration(results, folder, scenario, plots=not args.no_plots)
-    f_max = summary["frequency_range_hz"][1]
     modes = ", ".join(
-        f"{lab} {f:.3g} Hz" for lab, f in zip(summary["mode_labels"], summary["frequencies_hz"]) if f <= f_max
+        f"mode {r['mode']} {r['name']} {r['frequency_hz']:.3g} Hz"
+        for r in summary["mode_table"]
+        if r["kind"] == "oscillatory"
     )
     peak = summary["frf_peak_magnitude"]
     peak_text = (

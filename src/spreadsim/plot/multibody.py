@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
+from xml.sax.saxutils import escape as xml_escape
 
 import numpy as np
 import xarray as xr
 
 from spreadsim.multibody.flexbody import FlexibleBeam
+from spreadsim.vibration.naming import NumberedMode, mode_file_name
 
 from .save import save_figure
 
@@ -272,8 +275,7 @@ def _rotated_offset(angles: np.ndarray, offset: np.ndarray) -> np.ndarray:
 def write_mode_shapes(
     linearization: Any,
     shapes: np.ndarray,
-    frequencies_hz: np.ndarray,
-    labels: tuple[str, ...],
+    modes: Sequence[NumberedMode],
     folder: Path,
     max_modes: int = 20,
 ) -> Path:
@@ -283,18 +285,22 @@ def write_mode_shapes(
 
     Each file holds the two beams' meshes (deformed by their frame's motion and modal
     coordinates), the trolley, hopper and cart as points and the hanger as a line; the
-    displacement is scaled to 1 m at the largest point of the mode.
+    displacement is scaled to 1 m at the largest point of the mode. The file names
+    (:func:`~spreadsim.vibration.naming.mode_file_name`) and the collection (time: the
+    number, ``name``) carry the number, name and frequency of ``modes``: those of
+    ``modes.csv``. (meshio's ``.vtu`` writer drops field data, so the files hold none.)
 
     Parameters
     ----------
     linearization
         :class:`~spreadsim.multibody.linearize.MultibodyLinearization`.
-    shapes : (n_i, n_modes)
-        Real mode shapes in the independent coordinates (e.g. ``NormalModes.shapes``).
-    frequencies_hz, labels
-        Frequency and label of each mode (the file names carry both).
+    shapes : (n_i, n_modes), real or complex
+        Mode shapes in the independent coordinates (``DampedModes.shapes``: the real part,
+        largest entry 1, is drawn).
+    modes
+        The modes of the columns of ``shapes`` (:func:`~spreadsim.vibration.naming.numbered_modes`).
     max_modes
-        Write the first ``max_modes`` modes above 0 Hz.
+        Write the first ``max_modes`` oscillatory modes.
     """
     import meshio
 
@@ -319,9 +325,11 @@ def write_mode_shapes(
     cells.append(("vertex", (n_mesh + np.arange(len(names)))[:, None]))
     cells.append(("line", np.array([[n_mesh + names.index("trolley"), n_mesh + names.index("hopper")]])))
     entries = []
-    picked = [i for i in range(shapes.shape[1]) if frequencies_hz[i] > 0.0][:max_modes]
-    for j, i in enumerate(picked):
-        q = lin.T @ shapes[: lin.T.shape[1], i]  # coordinates beyond the model's (slosh) are not drawn
+    picked = [m for m in modes if m.kind == "oscillatory"][:max_modes]
+    width = max(2, len(str(max((m.number for m in picked), default=1))))
+    for mode in picked:
+        # coordinates beyond the model's (slosh) are not drawn
+        q = lin.T @ np.real(shapes[: lin.T.shape[1], mode.column])
         u = np.zeros_like(ref)
         for k, fb in enumerate(beams):
             frame = q[lin.beam_frame_index[k]]
@@ -332,15 +340,17 @@ def write_mode_shapes(
             u[n_mesh + m] = q[lin.points[nm][1]]
         scale = np.abs(u).max()
         u = u / scale if scale > 0 else u
-        name = f"mode_{j + 1:02d}_{frequencies_hz[i]:.3g}Hz.vtu"
-        meshio.write(
-            folder / name,
-            meshio.Mesh(
-                ref, cells, point_data={"displacement": u}, field_data={"frequency_Hz": np.array([frequencies_hz[i]])}
-            ),
+        name = mode_file_name(mode, width)
+        meshio.write(folder / name, meshio.Mesh(ref, cells, point_data={"displacement": u}))
+        entries.append(
+            f'    <DataSet timestep="{mode.number}" part="0" file="{xml_escape(name, _QUOTE)}" '
+            f'name="{xml_escape(mode.name, _QUOTE)}"/>'
         )
-        entries.append(f'    <DataSet timestep="{j + 1}" part="0" file="{name}" name="{labels[i]}"/>')
     return _write_pvd(folder / "modes.pvd", entries)
+
+
+#: the double quote escaped in XML attribute values (besides &, <, >)
+_QUOTE = {'"': "&quot;"}
 
 
 def _write_pvd(path: Path, entries: list[str]) -> Path:

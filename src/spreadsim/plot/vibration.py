@@ -33,10 +33,11 @@ def _in_band(results: VibrationResults) -> list[int]:
     return [int(k) for k in d.oscillatory if d.frequencies_hz[k] <= f_max]
 
 
-def _name(results: VibrationResults, k: int) -> str:
-    """Name of damped mode ``k`` (from where its energy is; its label if not named)."""
-    names = getattr(results, "names", None)
-    return names.names[k] if names is not None else results.damped.labels[k]
+def _mode(results: VibrationResults, k: int) -> str:
+    """``"mode <number>: <name>"`` of damped mode ``k`` (its column), as every output numbers
+    and names it (:func:`~spreadsim.vibration.naming.numbered_modes`)."""
+    mode = results.modes[k]
+    return f"mode {mode.number}: {mode.name}"
 
 
 def _modes_figure(results: VibrationResults, path: Path, plt) -> Path:
@@ -59,7 +60,7 @@ def _modes_on_machine(results: VibrationResults, path: Path, plt) -> Path:
         ax = fig.add_subplot(rows, cols, i + 1, projection="3d")
         draw_machine(ax, results.sketch, d.shapes[:, k], fontsize=7)
         ax.set_title(
-            f"mode {k + 1}: {_name(results, k)}\n{d.frequencies_hz[k]:.3g} Hz, ζ = {d.damping_ratios[k]:.3g}",
+            f"{_mode(results, k)}\n{d.frequencies_hz[k]:.3g} Hz, ζ = {d.damping_ratios[k]:.3g}",
             fontsize=9,
         )
     above = len([k for k in d.oscillatory if d.frequencies_hz[k] > results.summary["frequency_range_hz"][1]])
@@ -100,7 +101,7 @@ def _modes_bars(results: VibrationResults, path: Path, plt) -> Path:
         ax.set_ylim(-1.1, 1.1)
         ax.axhline(0, color="k", lw=0.5)
         ax.set_title(
-            f"mode {k + 1}: {_name(results, k)}: {d.frequencies_hz[k]:.3g} Hz, ζ = {d.damping_ratios[k]:.3g}",
+            f"{_mode(results, k)}: {d.frequencies_hz[k]:.3g} Hz, ζ = {d.damping_ratios[k]:.3g}",
             fontsize=9,
         )
         ax.set_ylabel("shape (max = 1) [-]", fontsize=8)
@@ -191,7 +192,7 @@ def _participation_figure(results: VibrationResults, path: Path, plt) -> Path:
     top.sort(key=lambda k: -all_shares[k])
     rest = float(sum(all_shares[k] for k in range(len(all_shares)) if k not in top))
     direct = 100 * s["variance_share_direct"]
-    names = [f"mode {k + 1}: {_name(results, k)} ({results.damped.frequencies_hz[k]:.3g} Hz)" for k in top]
+    names = [f"{_mode(results, k)} ({results.damped.frequencies_hz[k]:.3g} Hz)" for k in top]
     names += [f"{len(all_shares) - len(top)} other modes", "direct (feed-through)"]
     values = [all_shares[k] for k in top] + [rest, direct]
     colours = [f"C{i % 10}" for i in range(len(top))] + ["0.7", "0.5"]
@@ -214,7 +215,7 @@ def _participation_figure(results: VibrationResults, path: Path, plt) -> Path:
     for i, k in enumerate(top[:6]):
         curve = ds["modal_frf_magnitude"].values[k]
         if curve.max() > floor:
-            ax2.loglog(f, curve, lw=0.9, color=colours[i], label=f"mode {k + 1}: {_name(results, k)}")
+            ax2.loglog(f, curve, lw=0.9, color=colours[i], label=f"{_mode(results, k)}")
     ax2.loglog(f, total, color="k", lw=1.4, label="total")
     ax2.set_xlim(f[0], f[-1])
     ax2.set_ylim(bottom=floor)

@@ -300,9 +300,8 @@ def _name_modes(
     if "operating_point" in record:
         from spreadsim.plot.multibody import write_mode_shapes
 
-        normal = results.normal
         results.mode_files = functools.partial(
-            write_mode_shapes, record["operating_point"], normal.shapes, normal.frequencies_hz, results.normal_names
+            write_mode_shapes, record["operating_point"], results.damped.shapes, results.modes
         )
     return reference
 
@@ -495,8 +494,8 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
             len(m.get("normal_frequencies_hz") or []),
             len(m.get("frequencies_hz") or []),
             ", ".join(
-                f"{lab} {f:.3g} Hz"
-                for lab, f in list(zip(m.get("mode_labels") or [], m.get("frequencies_hz") or []))[:4]
+                f"{name} {f:.3g} Hz"
+                for name, f in list(zip(m.get("mode_names") or [], m.get("frequencies_hz") or []))[:4]
             ),
             float(m.get("wall_time_s") or 0.0),
         )

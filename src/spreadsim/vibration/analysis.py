@@ -28,6 +28,7 @@ from spreadsim.scenario import ScenarioError, Vibration
 
 from .energy import modal_energy
 from .frf import frequency_grid, frequency_response, modal_contributions, peak
+from .naming import NumberedMode, name_results
 from .psd import WelchEstimate, confidence_factors, interpolated_white_psd, random_force_table, response_psd, welch_psd
 
 __all__ = ["VibrationResults", "analyse", "input_psd_level", "RandomResponse", "RANDOM_INPUTS"]
@@ -63,9 +64,13 @@ class VibrationResults:
     maps : frequency maps (``position``, ``fill``) when computed
     mode_files : writer of mode-shape files (ParaView) into a folder, returning the
         collection file; None when the model has no geometry (the analytic models)
-    names, normal_names, mode_rows : names of the damped modes
-        (:class:`~spreadsim.vibration.naming.ModeNames`), of the normal modes, and the
-        table of modes, set by :func:`~spreadsim.vibration.naming.name_results`
+    names, modes, normal_names, mode_rows : names of the damped modes
+        (:class:`~spreadsim.vibration.naming.ModeNames`), their numbers, names and
+        frequencies as every output gives them
+        (:func:`~spreadsim.vibration.naming.numbered_modes`), the names of the normal
+        modes, and the table of modes, set by :func:`~spreadsim.vibration.naming.name_results`
+        (:func:`analyse` names the modes; the vibration stage names them again with the
+        model's own description)
     sketch : the machine drawing whose displacement shows a mode
         (:class:`~spreadsim.vibration.sketch.MachineSketch`), None if not made
     """
@@ -80,6 +85,7 @@ class VibrationResults:
     maps: dict[str, xr.Dataset] = field(default_factory=dict)
     mode_files: Callable[[Path], Path] | None = None
     names: Any = None
+    modes: tuple[NumberedMode, ...] = ()
     normal_names: tuple[str, ...] = ()
     mode_rows: list[dict[str, Any]] = field(default_factory=list)
     sketch: Any = None
@@ -88,14 +94,18 @@ class VibrationResults:
         """Write ``vibration.nc`` (CF-1.10), CSV tables, the state-space files into ``folder``.
 
         Mode numbers are 1-based everywhere: ``mode`` counts the complex (damped) modes
-        of ``modes.csv`` and ``modal_energy.csv``, ``normal_mode`` the undamped normal modes
-        of ``effective_mass.csv``, ``map_mode`` the normal modes of the frequency maps.
+        of ``modes.csv`` and ``modal_energy.csv``, with the names and frequencies of
+        :attr:`modes`; ``normal_mode`` the undamped normal modes of ``effective_mass.csv``
+        (each with the ``complex_mode`` whose name it carries), ``map_mode`` the normal modes of
+        the frequency maps.
         ``scenario``: the analysed scenario (named in ``vibration.nc``).
         """
         from spreadsim.results import write_netcdf
 
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
+        if not self.modes:
+            name_results(self)
         ds = self.dataset
         for name, m in self.maps.items():
             ds = ds.merge(
@@ -124,16 +134,18 @@ class VibrationResults:
         write_state_space(self.state_space, folder)
 
     def modes_table(self) -> Any:
-        """Damped modes: 1-based number ``mode``, frequency, damping, label (pandas DataFrame)."""
+        """Damped modes: 1-based number ``mode``, name, label, kind, frequency, damping,
+        eigenvalue (pandas DataFrame)."""
         import pandas as pd
 
         d = self.damped
         return pd.DataFrame(
             {
-                "mode": np.arange(1, len(d.kinds) + 1),
+                "mode": [m.number for m in self.modes],
+                "name": [m.name for m in self.modes],
                 "label": d.labels,
-                "kind": d.kinds,
-                "natural_frequency_Hz": d.frequencies_hz,
+                "kind": [m.kind for m in self.modes],
+                "natural_frequency_Hz": [m.frequency_hz for m in self.modes],
                 "damped_frequency_Hz": d.damped_frequencies_hz,
                 "damping_ratio_1": d.damping_ratios,
                 "eigenvalue_real_1/s": d.eigenvalues.real,
@@ -142,13 +154,17 @@ class VibrationResults:
         )
 
     def effective_mass_table(self) -> Any:
-        """Normal modes (1-based ``normal_mode``) with effective mass [kg] per direction, its
-        cumulative share and the participation factor of each input."""
+        """Normal modes (1-based ``normal_mode``; ``complex_mode``: the number of the damped
+        mode whose name it carries, empty for none) with effective mass [kg] per direction, its cumulative share
+        and the participation factor of each input."""
         import pandas as pd
 
         n = self.normal
+        twin = self.dataset["mode_of_normal_mode"].values
         data: dict[str, Any] = {
             "normal_mode": np.arange(1, len(n.labels) + 1),
+            "complex_mode": np.array([int(k) if k > 0 else None for k in twin], dtype=object),
+            "name": list(self.normal_names),
             "label": n.labels,
             "natural_frequency_Hz": n.frequencies_hz,
         }
@@ -174,7 +190,8 @@ class VibrationResults:
                     share = 100.0 * table[k, j] / totals[k] if totals[k] > 0 else 0.0
                     rows.append(
                         {
-                            "mode": k + 1,
+                            "mode": self.modes[k].number,
+                            "name": self.modes[k].name,
                             "label": self.damped.labels[k],
                             "family": family,
                             "part": part,
@@ -294,7 +311,7 @@ def _frf_peak(damped: DampedModes, f: np.ndarray, magnitude: np.ndarray) -> tupl
         near = min(undamped, key=lambda i: abs(damped.frequencies_hz[i] - f_peak))
         if abs(damped.frequencies_hz[near] - f_peak) <= 0.01 * damped.frequencies_hz[near]:
             note = (
-                f"the largest response is at the undamped mode {damped.labels[near]!r} "
+                f"the largest response is at the undamped mode {near + 1} "
                 f"({damped.frequencies_hz[near]:.4g} Hz): unbounded at resonance without damping "
                 f"(|H| {h_peak:.3g} on the grid only measures its distance from the pole)"
             )
@@ -541,7 +558,7 @@ def _summary(
         "damping_ratios": [float(v) for v in damped.damping_ratios[osc]],
         "mode_labels": [damped.labels[i] for i in osc],
         "non_oscillatory_modes": [
-            {"label": damped.labels[i], "eigenvalue_1/s": float(damped.eigenvalues[i].real)}
+            {"mode": i + 1, "label": damped.labels[i], "eigenvalue_1/s": float(damped.eigenvalues[i].real)}
             for i in range(n_modes)
             if damped.kinds[i] != "oscillatory"
         ],
@@ -648,16 +665,19 @@ def analyse(
     summary["timing_s"] = {"analysis": time.perf_counter() - t0}
     if undamped:
         summary["undamped_modes"] = [
-            {"label": damped.labels[i], "frequency_hz": float(damped.frequencies_hz[i])} for i in undamped
+            {"mode": i + 1, "label": damped.labels[i], "frequency_hz": float(damped.frequencies_hz[i])}
+            for i in undamped
         ]
         notes["psd_output_rms"] = notes["psd_output_rms_in_frf_band"] = (
             "undamped modes ("
-            + ", ".join(damped.labels[i] for i in undamped)
+            + ", ".join(f"mode {i + 1}" for i in undamped)
             + ") make the response variance to white noise unbounded"
         )
         summary["psd_output_rms"] = summary["psd_output_rms_in_frf_band"] = float("nan")
     if notes:
         summary["notes"] = notes
-    return VibrationResults(
+    results = VibrationResults(
         system=system, damped=damped, normal=normal, dataset=ds, summary=summary, state_space=ss, welch=welch
     )
+    name_results(results)
+    return results

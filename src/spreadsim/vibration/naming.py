@@ -20,10 +20,18 @@ tells a stiff contact mode ("trolley wheels on rails") from a working mode.
 
 Without per-part matrices the coordinate label of :func:`~spreadsim.linear.modes.classify`
 is used.
+
+One numbering and one name per mode: :func:`numbered_modes` gives every damped mode its
+1-based number (the order of ``modes.csv``: by natural frequency), its unique name and its
+natural frequency, and every writer takes them from it -- ``modes.csv``,
+``mode_table.csv``, ``modal_energy.csv``, ``vibration.nc`` (``mode``, ``mode_name``), the
+summary and report, the figures and the mode-shape files (:func:`mode_file_name`).
 """
 
 from __future__ import annotations
 
+import re
+import urllib.parse
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -37,6 +45,10 @@ from spreadsim.linear.system import SecondOrderSystem
 from .tracking import mac_matrix
 
 __all__ = [
+    "NumberedMode",
+    "numbered_modes",
+    "mode_file_name",
+    "read_mode_file_name",
     "ModeNames",
     "name_modes",
     "unique_names",
@@ -46,6 +58,7 @@ __all__ = [
     "match_normal_modes",
     "Describe",
     "name_results",
+    "normal_mode_names",
     "write_mode_table",
     "MODE_TABLE_COLUMNS",
     "map_tracks",
@@ -162,6 +175,95 @@ class ModeNames:
     kinetic_share: np.ndarray
     potential_part: tuple[str, ...]
     potential_share: np.ndarray
+
+
+@dataclass(frozen=True)
+class NumberedMode:
+    """One damped mode as every output of the vibration stage numbers and names it.
+
+    Attributes
+    ----------
+    number : int
+        1-based mode number: the order of ``modes.csv`` (damped modes by natural frequency).
+    name : str
+        The mode's unique name (:func:`name_modes`).
+    frequency_hz : float
+        Natural frequency ``|λ|/2π`` of the damped mode [Hz].
+    kind : str
+        ``"oscillatory"``, ``"overdamped"`` or ``"rigid body"``.
+    column : int
+        Column of the mode in :class:`~spreadsim.linear.modes.DampedModes` (``number - 1``).
+    """
+
+    number: int
+    name: str
+    frequency_hz: float
+    kind: str
+    column: int
+
+
+def numbered_modes(damped: DampedModes, names: ModeNames | Sequence[str]) -> tuple[NumberedMode, ...]:
+    """The number, name and frequency of every damped mode: the one numbering every writer uses.
+
+    Parameters
+    ----------
+    damped
+        The damped modes, in their order (by natural frequency).
+    names
+        Their names (:class:`ModeNames`, or one unique string per mode).
+
+    Returns
+    -------
+    tuple of NumberedMode
+        One per damped mode, numbered from 1 in the order of ``damped``.
+
+    Raises
+    ------
+    ValueError
+        When the names are not one unique string per mode.
+    """
+    given = tuple(names.names if isinstance(names, ModeNames) else names)
+    if len(given) != len(damped.kinds) or len(set(given)) != len(given):
+        raise ValueError(f"{len(given)} names for {len(damped.kinds)} modes, or repeated names: {given}")
+    return tuple(
+        NumberedMode(k + 1, given[k], float(damped.frequencies_hz[k]), damped.kinds[k], k) for k in range(len(given))
+    )
+
+
+#: characters a mode name keeps in a file name (space becomes "_"; the rest is %-encoded):
+#: portable on Linux, macOS and Windows
+_FILE_SAFE = "-.,()[]+&'=~!#$@;^{}"
+
+#: ``mode_<number>_<frequency>Hz_<name>.vtu``
+_MODE_FILE = re.compile(r"^mode_(?P<number>\d+)_(?P<frequency>[^_]+)Hz_(?P<name>.*)\.vtu$")
+
+
+def mode_file_name(mode: NumberedMode, width: int = 2) -> str:
+    """File name of a mode's shape: ``mode_07_8.376Hz_beams_torsion_1,_in_phase.vtu``.
+
+    The number (zero-padded to ``width`` digits, so that the files list in mode order),
+    the natural frequency to 4 significant digits and the name: spaces written as ``_``,
+    ``_``, ``%`` and the characters a file name cannot hold %-encoded, so that
+    :func:`read_mode_file_name` gives the name back exactly.
+    """
+    token = urllib.parse.quote(mode.name.replace("%", "%25").replace("_", "%5F"), safe=_FILE_SAFE + " %")
+    return f"mode_{mode.number:0{width}d}_{mode.frequency_hz:.4g}Hz_{token.replace(' ', '_')}.vtu"
+
+
+def read_mode_file_name(file_name: str) -> tuple[int, str, float]:
+    """``(number, name, frequency [Hz])`` of a file named by :func:`mode_file_name` (the
+    frequency to the 4 significant digits of the name).
+
+    Raises
+    ------
+    ValueError
+        When ``file_name`` is not such a name.
+    """
+    match = _MODE_FILE.match(file_name)
+    if match is None:
+        raise ValueError(f"{file_name!r} is not a mode-shape file name (mode_<number>_<frequency>Hz_<name>.vtu)")
+    name = urllib.parse.unquote(match["name"].replace("_", " "))
+    return int(match["number"]), name, float(match["frequency"])
 
 
 def _shares(parts: Mapping[str, np.ndarray], phi: np.ndarray) -> dict[str, float]:
@@ -334,13 +436,14 @@ def mode_table(
     masses [kg] along X, Y, Z of the undamped mode of the same shape."""
     index, mac = match_normal_modes(system, damped, normal)
     rows = []
-    for k in range(len(damped.kinds)):
+    for mode in numbered_modes(damped, names):
+        k = mode.column
         row: dict[str, Any] = {
-            "mode": k + 1,
-            "name": names.names[k],
+            "mode": mode.number,
+            "name": mode.name,
             "label": damped.labels[k],
-            "kind": damped.kinds[k],
-            "frequency_hz": float(damped.frequencies_hz[k]),
+            "kind": mode.kind,
+            "frequency_hz": mode.frequency_hz,
             "damping_ratio": float(damped.damping_ratios[k]),
             "in_band": bool(damped.frequencies_hz[k] <= band_hz),
             "kinetic_energy_in": names.kinetic_part[k],
@@ -357,23 +460,64 @@ def mode_table(
     return rows
 
 
+def normal_mode_names(
+    damped: DampedModes, names: ModeNames, own: Sequence[str], index: np.ndarray
+) -> tuple[tuple[str, ...], np.ndarray]:
+    """Names of the undamped normal modes, and the damped mode each is named after.
+
+    A normal mode with an oscillatory damped mode of the same shape (``index``, from
+    :func:`match_normal_modes`) carries that mode's name exactly; the others keep their
+    ``own`` name, with " (undamped)" (and " (2)", ...) where a damped mode has it, so that
+    no name stands for two modes.
+
+    Returns
+    -------
+    names : tuple of str
+        One unique name per normal mode.
+    mode : (n_normal,) int
+        The 1-based number of the damped mode each is named after; 0 for none.
+    """
+    out = list(own)
+    twin = np.zeros(len(own), dtype=int)
+    for k, j in enumerate(index):
+        if j >= 0 and damped.kinds[k] == "oscillatory":
+            out[j], twin[j] = names.names[k], k + 1
+    taken = {out[j] for j in range(len(out)) if twin[j]} | set(names.names)
+    for j in range(len(out)):
+        if twin[j]:
+            continue
+        name = out[j] if out[j] not in taken else f"{out[j]} (undamped)"
+        base, repeat = name, 1
+        while name in taken:
+            repeat += 1
+            name = f"{base} ({repeat})"
+        out[j] = name
+        taken.add(name)
+    return tuple(out), twin
+
+
 def name_results(results: Any, describe: Describe | None = None) -> None:
     """Name the modes of a :class:`~spreadsim.vibration.analysis.VibrationResults` and add
-    the table of modes.
+    the table of modes: the one place that writes the modes' names into its dataset and
+    summary (called again, it replaces them).
 
-    Sets ``results.names`` (:class:`ModeNames` of the damped modes) and
-    ``results.normal_names`` (names of the undamped modes, those of the damped mode of
-    the same shape where there is one), adds ``mode_name`` and ``normal_name`` to the
-    dataset and to the summary ``mode_names`` (oscillatory modes, as ``mode_labels``),
-    ``analysis_band_hz`` (``vibration.f_max``, the FRF's upper end: modes above it are
-    stiff contact and constraint modes, or beam modes no input of the analysis reaches),
-    ``mode_table`` (the rows of :func:`mode_table` inside the band) and
-    ``modes_above_band`` (count, frequency range and name, frequency, where the
-    potential energy is of each).
+    Sets ``results.names`` (:class:`ModeNames` of the damped modes), ``results.modes``
+    (:func:`numbered_modes`) and ``results.normal_names`` (:func:`normal_mode_names`),
+    adds to the dataset ``mode_name`` (per ``mode``), ``normal_name`` and
+    ``mode_of_normal_mode`` (per ``normal_mode``: the damped mode it is named after, 0 for
+    none) and ``normal_mode_of_mode`` (per ``mode``: the undamped mode of the same shape,
+    0 for none), and to the summary ``mode_names`` (oscillatory modes, as
+    ``mode_labels``), the ``name`` of each entry of ``variance_share_by_mode``,
+    ``non_oscillatory_modes`` and ``undamped_modes``, ``analysis_band_hz``
+    (``vibration.f_max``, the FRF's upper end: modes above it are stiff contact and
+    constraint modes, or beam modes no input of the analysis reaches), ``mode_table``
+    (the rows of :func:`mode_table` inside the band) and ``modes_above_band`` (count,
+    frequency range and number, name, frequency, where the potential energy is of each).
     """
     system, damped, normal = results.system, results.damped, results.normal
     band = float(results.summary["frequency_range_hz"][1])
     names = name_modes(system, damped.shapes, damped.kinds, describe)
+    modes = numbered_modes(damped, names)
     index, _ = match_normal_modes(system, damped, normal)
     own = name_modes(
         system,
@@ -381,28 +525,38 @@ def name_results(results: Any, describe: Describe | None = None) -> None:
         ["rigid body" if f == 0 else "oscillatory" for f in normal.frequencies_hz],
         describe,
     )
-    normal_names = list(own.names)
-    for k, j in enumerate(index):
-        if j >= 0 and damped.kinds[k] == "oscillatory":
-            normal_names[j] = names.names[k]
-    normal_names = list(unique_names(normal_names))
+    normal_names, named_after = normal_mode_names(damped, names, own.names, index)
     results.names = names
-    results.normal_names = tuple(normal_names)
+    results.modes = modes
+    results.normal_names = normal_names
     ds = results.dataset
     ds["mode_name"] = (
         "mode",
-        np.array(names.names, dtype=str),
+        np.array([m.name for m in modes], dtype=str),
         {"long_name": "name of the complex mode from where its energy is", "units": "1"},
+    )
+    ds["normal_mode_of_mode"] = (
+        "mode",
+        np.where(index >= 0, index + 1, 0),
+        {"long_name": "undamped normal mode of the same shape as the complex mode (0: none)", "units": "1"},
     )
     ds["normal_name"] = (
         "normal_mode",
         np.array(normal_names, dtype=str),
-        {"long_name": "name of the undamped normal mode", "units": "1"},
+        {"long_name": "name of the undamped normal mode (that of its complex mode)", "units": "1"},
+    )
+    ds["mode_of_normal_mode"] = (
+        "normal_mode",
+        named_after,
+        {"long_name": "complex mode whose name the undamped normal mode carries (0: none)", "units": "1"},
     )
     rows = mode_table(system, damped, normal, names, band)
     results.mode_rows = rows
     s = results.summary
-    s["mode_names"] = [names.names[i] for i in damped.oscillatory]
+    s["mode_names"] = [modes[i].name for i in damped.oscillatory]
+    for key in ("variance_share_by_mode", "non_oscillatory_modes", "undamped_modes"):
+        for entry in s.get(key, []):
+            entry["name"] = modes[entry["mode"] - 1].name
     s["analysis_band_hz"] = band
     s["mode_table"] = [r for r in rows if r["in_band"]]
     above = [r for r in rows if not r["in_band"]]
@@ -444,7 +598,7 @@ MODE_TABLE_COLUMNS = (
 
 def write_mode_table(rows: Sequence[Mapping[str, Any]], path: Any) -> Any:
     """Write the table of modes (all modes, ``in_band`` telling which are in the analysis
-    band) as CSV; returns the path."""
+    band) as CSV, numbers to 15 significant digits as ``modes.csv``; returns the path."""
     import csv
     from pathlib import Path
 
@@ -455,7 +609,7 @@ def write_mode_table(rows: Sequence[Mapping[str, Any]], path: Any) -> Any:
         for r in rows:
             w.writerow(
                 [
-                    "" if r.get(key) is None else (f"{r[key]:.10g}" if isinstance(r[key], float) else r[key])
+                    "" if r.get(key) is None else (f"{r[key]:.15g}" if isinstance(r[key], float) else r[key])
                     for _, key in MODE_TABLE_COLUMNS
                 ]
             )
