@@ -218,9 +218,7 @@ def test_one_number_and_one_name_per_mode_in_every_file(tmp_path_factory, tmp_pa
     for number, name in zip(twins["complex_mode"], twins["name"]):
         assert named[name] == int(number)
     in_table = {
-        int(m): int(n)
-        for m, n, kind in zip(table["mode"], table["normal_mode"], table["kind"])
-        if kind == "oscillatory"
+        int(m): int(n) for m, n, kind in zip(table["mode"], table["normal_mode"], table["kind"]) if kind != "overdamped"
     }
     assert {int(m): int(n) for n, m in zip(twins["normal_mode"], twins["complex_mode"])} == in_table
     assert not set(mass.loc[mass["complex_mode"].isna(), "name"]) & set(named)  # no name for two modes

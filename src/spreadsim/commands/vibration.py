@@ -152,7 +152,7 @@ def _run(args: argparse.Namespace) -> int:
         results = vibration_results(args.model, scenario, fast=args.fast, inputs=inputs, folder=folder)
         summary = write_vibration(results, folder, scenario, plots=not args.no_plots)
     modes = ", ".join(
-        f"mode {r['mode']} {r['name']} {r['frequency_hz']:.3g} Hz"
+        f"mode {r['mode']} {r['name']} ({r['frequency_hz']:.3g} Hz)"
         for r in summary["mode_table"]
         if r["kind"] == "oscillatory"
     )

@@ -142,8 +142,8 @@ def multibody_moving_load(scenario: Scenario, flex: list[FlexibleBeam], speed: f
     Raises
     ------
     ValueError
-        When the trolley is not at ``speed`` while its wheels pass mid-span (the
-        acceleration too low for the span): raise ``drive.x.a_max``.
+        When the trolley is not at ``speed`` (within 1 %) while its wheels pass mid-span,
+        e.g. an acceleration too low for the span (raise ``drive.x.a_max``).
     """
     span = scenario.machine.beams.span
     static = simulate_multibody(parked_scenario(scenario), flex).dataset
@@ -151,10 +151,11 @@ def multibody_moving_load(scenario: Scenario, flex: list[FlexibleBeam], speed: f
     x = run["trolley_x"].values
     near = np.abs(x - 0.5 * span) <= scenario.multibody.wheelbase
     v = run["trolley_x_dot"].values[near]
-    if not near.any() or np.max(np.abs(v - speed)) > SPEED_TOLERANCE * speed:
+    off = float(np.max(np.abs(v - speed))) if near.any() else float("inf")
+    if off > SPEED_TOLERANCE * speed:
         raise ValueError(
-            f"the trolley does not cross mid-span at {speed:g} m/s (drive.x.a_max = {scenario.drive.x.a_max:g} m/s² "
-            "is too low for the span): raise drive.x.a_max"
+            f"the trolley does not cross mid-span at {speed:g} m/s (off by up to {off:.3g} m/s within a wheelbase of "
+            f"it): raise drive.x.a_max (now {scenario.drive.x.a_max:g} m/s²) if it is still accelerating there"
         )
     return MovingTrolley(
         t=run["t"].values,

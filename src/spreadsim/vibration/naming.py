@@ -465,10 +465,11 @@ def normal_mode_names(
 ) -> tuple[tuple[str, ...], np.ndarray]:
     """Names of the undamped normal modes, and the damped mode each is named after.
 
-    A normal mode with an oscillatory damped mode of the same shape (``index``, from
-    :func:`match_normal_modes`) carries that mode's name exactly; the others keep their
-    ``own`` name, with " (undamped)" (and " (2)", ...) where a damped mode has it, so that
-    no name stands for two modes.
+    A normal mode with an oscillatory or rigid-body damped mode of the same shape
+    (``index``, from :func:`match_normal_modes`) carries that mode's name exactly; the
+    others (those whose damped modes are overdamped) keep their ``own`` name, with
+    " (undamped)" (and " (2)", ...) where a damped mode has it, so that no name stands for
+    two modes.
 
     Returns
     -------
@@ -480,7 +481,7 @@ def normal_mode_names(
     out = list(own)
     twin = np.zeros(len(own), dtype=int)
     for k, j in enumerate(index):
-        if j >= 0 and damped.kinds[k] == "oscillatory":
+        if j >= 0 and damped.kinds[k] != "overdamped":
             out[j], twin[j] = names.names[k], k + 1
     taken = {out[j] for j in range(len(out)) if twin[j]} | set(names.names)
     for j in range(len(out)):
