@@ -99,11 +99,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         "vibration",
         help="linear vibration analysis: modes, FRF, PSD, participation, energy, state space",
         description="Linearize a model about its operating point and analyse it: damped and undamped modes with "
-        "labels, effective masses and participation factors, frequency responses, the output PSD under a "
+        "names, effective masses and participation factors, frequency responses, the output PSD under a "
         "white input (checked against a simulated random response), modal energies, frequency maps over "
         "trolley position and fill level, and the state-space model. Writes OUT/vibration.nc, modes.csv, "
-        "effective_mass.csv, modal_energy.csv, statespace.npz/.json, figures and OUT/summary.json "
-        "(docs/vibration.md). Mode numbers are 1-based.",
+        "mode_table.csv, effective_mass.csv, modal_energy.csv, statespace.npz/.json, figures, for the multibody "
+        "model mode_shapes/*.vtu, and OUT/summary.json (docs/vibration.md). Mode numbers are 1-based; a mode "
+        "has one number and one name in every file.",
         examples=[
             ("spreadsim vibration paper -o vib --fast", "the flex7 model, shorter random-response check"),
             (
