@@ -93,14 +93,16 @@ STATUS_TEXT = {
     "skipped": "skipped",
     "not run": "not run",
     "failed": "FAILED",
+    "failed checks": "FAILED its checks (result kept)",
     "interrupted": "interrupted",
 }
 
 MAX_EMBED_BYTES = 8 * 2**20
 
 #: The statuses of a stage whose result is in its folder after the run (``ran``,
-#: ``cached``, ``kept``: :data:`spreadsim.chain.plan.USABLE`).
-PRESENT_STATUSES = ("ran", "cached", "kept")
+#: ``cached``, ``kept``: :data:`spreadsim.chain.plan.USABLE`; ``failed checks``: kept,
+#: marked failed, its failed checks shown in the verdict table).
+PRESENT_STATUSES = ("ran", "cached", "kept", "failed checks")
 
 
 #: Every key of a stage summary the report reads, by stage; ``"*"``: the keys any stage
@@ -916,7 +918,8 @@ def _run_table(out: Path, run: dict[str, Any], names: list[str], descriptions: d
         wall = r.get("wall_time_s")
         log = r.get("log")
         log_cell = f'<a href="{_e(log)}">{_e(log)}</a>' if log and (out / log).is_file() else "–"
-        note = f"<br><span class='note'>{_e(r.get('message', ''))}</span>" if r.get("message") else ""
+        why = "why it ran: " if status == "ran" else ""
+        note = f"<br><span class='note'>{why}{_e(r.get('message', ''))}</span>" if r.get("message") else ""
         rows.append(
             f"<tr><td><a href='#stage-{_e(n)}'>{_e(n)}</a></td>"
             f"<td>{_e(descriptions.get(n, r.get('description', '')))}</td>"

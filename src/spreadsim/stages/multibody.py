@@ -259,30 +259,21 @@ ONEWAY_REPLAY = (
 
 
 def equivalent_slosh(scenario: Scenario, inputs: StageInputs | None) -> tuple[Any, dict[str, Any]]:
-    """The equivalent slosh model and where it came from.
-
-    Calibrated from the CFD when the slosh stage's model (``slosh.slosh_model``) is there
-    and usable for this hopper; else potential theory with ``slosh.rom_damping_ratio``,
-    the reason given (``{"source": ..., "reason": ...}``).
-    """
-    from spreadsim.slosh.calibrate import CalibratedSloshModel
-    from spreadsim.slosh.equivalent import EquivalentSloshModel
+    """The equivalent slosh model (None: the concrete moves with the hopper) and where it
+    came from, by the one rule of :func:`spreadsim.slosh.selection.select_slosh_model`:
+    the slosh stage's calibration (``slosh.slosh_model``) when it is of this hopper and
+    concrete, else potential theory with a damping valid for this concrete; a file given
+    on the command line (``--slosh-model``) that does not fit is an error."""
+    from spreadsim.slosh.selection import select_slosh_model
 
     path = inputs.get("slosh.slosh_model") if inputs is not None else None
+    explicit = bool(inputs is not None and inputs.origin("slosh.slosh_model") == "command line")
+    model, info = select_slosh_model(scenario, path, explicit=explicit, axes="xy")
     if path is None:
-        reason = "no calibrated slosh model (the slosh stage did not run)"
-    else:
-        calibration = CalibratedSloshModel.from_json(path)
-        try:
-            return EquivalentSloshModel.from_calibration(calibration, scenario), {
-                "source": "CFD calibration",
-                "file": str(path),
-                "reason": None,
-            }
-        except ValueError as exc:
-            reason = str(exc)
-    fallback = f"potential theory, damping slosh.rom_damping_ratio = {scenario.slosh.rom_damping_ratio:g}"
-    return EquivalentSloshModel.from_scenario(scenario), {"source": fallback, "reason": reason}
+        info["reason"] = "no calibrated slosh model (the slosh stage did not run)" + (
+            f"; {info['reason']}" if info.get("reason") else ""
+        )
+    return model, info
 
 
 # --------------------------------------------------------------------------- running
@@ -435,12 +426,16 @@ def _twoway_in_model(
     results = simulate_multibody(scenario, flex, slosh=model)
     results.summary["coupling"] = "twoway"
     results.dataset.attrs["coupling"] = "twoway"
+    what = (
+        f"the equivalent slosh model's {len(model.modes)} modes as bodies in the frame of the hopper on its hanger, "
+        "coupled exactly"
+        if model is not None
+        else "no slosh modes: the concrete moves with the hopper"
+    )
     info = {
         "concrete_loads_source": "equivalent",
         "slosh_model": source,
-        "concrete_loads": f"the equivalent slosh model's {len(model.modes)} modes as bodies in the frame of the hopper "
-        "on its hanger, coupled exactly; "
-        f"slosh model: {_source_text(source)}",
+        "concrete_loads": f"{what}; slosh model: {_source_text(source)}",
     }
     return results, info
 
@@ -510,26 +505,36 @@ def coupling_routes(
 
     from .cosim import oneway_on_motion, oneway_validity
 
+    t0 = time.perf_counter()
     rigid = simulate_multibody(scenario, flex, coupling="none")
-    rigid.summary.update({"concrete_loads_source": "none", "concrete_loads": "none: rigid concrete"})
+    rigid.summary.update({"concrete_loads_source": "none", "concrete_loads": ROUTES["none"][1]})
+    rigid.summary["wall_time_s"] = time.perf_counter() - t0
     model, source = equivalent_slosh(scenario, inputs)
+    t0 = time.perf_counter()
     one, _ = oneway_on_motion(scenario, flex, rigid.dataset, model)
+    one.summary["wall_time_s"] = time.perf_counter() - t0
     model, _ = equivalent_slosh(scenario, inputs)
+    t0 = time.perf_counter()
     replay, _ = oneway_on_motion(scenario, flex, two.dataset, model)
+    replay.summary["wall_time_s"] = time.perf_counter() - t0
     for run, what in ((one, ONEWAY_PAPER), (replay, ONEWAY_REPLAY)):
         run.summary.update({"concrete_loads_source": "equivalent", "concrete_loads": what, "slosh_model": source})
     for name, run in (("rigid", rigid), ("oneway", one), ("oneway_replay", replay)):
         (folder / name).mkdir()
         write_multibody(run, flex, folder / name, scenario, plots=False)
     routes = route_table({"none": rigid, "oneway": one, "replay": replay, "twoway": two})
-    routes["oneway_validity"] = oneway_validity(scenario, model, float(two.dataset["t"].values[-1]), ONEWAY_TOLERANCE)
+    if model is not None:
+        routes["oneway_validity"] = oneway_validity(
+            scenario, model, float(two.dataset["t"].values[-1]), ONEWAY_TOLERANCE
+        )
     routes["_datasets"] = {"none": rigid.dataset, "oneway": one.dataset, "twoway": two.dataset}
+    routes["_rigid"] = rigid
     return routes
 
 
 #: the coupling routes of :func:`route_table`: label and what each is
 ROUTES = {
-    "none": ("rigid concrete", "the concrete rides rigidly in the hopper mass"),
+    "none": ("rigid concrete", "the concrete rides rigidly in the hopper particle (the paper's §2 assumption)"),
     "oneway": ("one-way (the paper's route)", ONEWAY_PAPER),
     "replay": ("one-way loads on the two-way motion", ONEWAY_REPLAY),
     "twoway": (
@@ -623,6 +628,103 @@ def route_checks(routes: dict[str, Any]) -> list[dict[str, Any]]:
     return records
 
 
+#: tolerance of the rigid-concrete multibody run's sway (peak, period) against rigid5's on
+#: the same move: the multibody trolley also drives its wheels' spin (2 x 59 kg of 2000 kg
+#: in X) through a servo on the motor encoder and a gear mesh; measured +0.3 % (peak)
+SWAY_TOLERANCE = 0.01
+#: tolerance of its largest rail deflection against flex7's trolley deflection plus the
+#: beam's own weight: the FE beam's shear and local rail compliance (+10.7 % on the paper's
+#: beam, docs/multibody.md) are added to flex7's Euler-Bernoulli k(x); the rest is the
+#: wheel positions about the trolley centroid and the dynamics
+DEFLECTION_TOLERANCE = 0.05
+#: the FE beam's compliance beyond Euler-Bernoulli k(x) (shear and local rail compliance,
+#: the paper's 8 m beam: docs/multibody.md, "Validation")
+FE_SHEAR_SOFTENING = 0.107
+
+
+def _sway_period(t: np.ndarray, theta: np.ndarray, after: float) -> float | None:
+    """Mean period [s] of ``theta`` between its upward zero crossings after ``after``."""
+    keep = t > after
+    tt, y = t[keep], theta[keep]
+    k = np.where((y[:-1] < 0.0) & (y[1:] >= 0.0))[0]
+    if len(k) < 2:
+        return None
+    crossings = tt[k] - y[k] * (tt[k + 1] - tt[k]) / (y[k + 1] - y[k])
+    return float(np.diff(crossings).mean())
+
+
+def cross_model_checks(scenario: Scenario, rigid: Any, inputs: StageInputs | None) -> list[dict[str, Any]]:
+    """Check records of the rigid-concrete multibody run against the Lagrange models of the
+    same move, from their results when the chain ran them (artifacts
+    ``simulate_rigid5.summary``/``.timeseries``, ``simulate_flex7.summary``): sway peak and
+    period against rigid5 (:data:`SWAY_TOLERANCE`); the largest rail deflection against
+    flex7's trolley deflection with the FE beam's shear softening and the beam's own weight
+    ``5 w r^4 / (384 EI)`` (:data:`DEFLECTION_TOLERANCE`)."""
+    import xarray as xr
+
+    from spreadsim.checks import check
+    from spreadsim.section import section_properties
+
+    records: list[dict[str, Any]] = []
+    if inputs is None:
+        return records
+    ds = rigid.dataset
+    r5 = inputs.get("simulate_rigid5.summary") if inputs.has("simulate_rigid5.summary") else None
+    if r5 is not None:
+        ref = json.loads(r5.read_text(encoding="utf-8"))
+        records.append(
+            check(
+                "cross-check",
+                "multibody with rigid concrete vs rigid5: peak sway angle θ_x",
+                rigid.summary.get("peak_theta_x_rad"),
+                ref.get("peak_theta_x_rad"),
+                "rigid5 on the same move (simulate_rigid5)",
+                "rad",
+                SWAY_TOLERANCE,
+                note="the multibody trolley also drives its wheels' spin through its servo and gear mesh",
+            )
+        )
+        ts = inputs.get("simulate_rigid5.timeseries") if inputs.has("simulate_rigid5.timeseries") else None
+        move_end = float(ref.get("move_end_s") or 0.0)
+        if ts is not None:
+            with xr.open_dataset(ts, engine="h5netcdf") as r5ds:
+                period_ref = _sway_period(r5ds["t"].values, r5ds["theta_x"].values, move_end)
+            records.append(
+                check(
+                    "cross-check",
+                    "multibody with rigid concrete vs rigid5: sway period after the move",
+                    _sway_period(ds["t"].values, ds["theta_x"].values, move_end),
+                    period_ref,
+                    "rigid5 on the same move (simulate_rigid5), upward zero crossings",
+                    "s",
+                    SWAY_TOLERANCE,
+                    note="the multibody trolley also drives its wheels' spin through its servo and gear mesh",
+                )
+            )
+    f7 = inputs.get("simulate_flex7.summary") if inputs.has("simulate_flex7.summary") else None
+    if f7 is not None and rigid.summary.get("max_beam_deflection_m"):
+        ref = json.loads(f7.read_text(encoding="utf-8"))
+        beams = scenario.machine.beams
+        props = section_properties(beams.section)
+        w = beams.material.rho * props.area * scenario.environment.gravity
+        own_weight = 5.0 * w * beams.span**4 / (384.0 * beams.material.E * props.I_yy)
+        z = abs(float(ref.get("min_z_m") or 0.0))
+        records.append(
+            check(
+                "cross-check",
+                "multibody flexible beams vs flex7: largest rail deflection",
+                rigid.summary.get("max_beam_deflection_m"),
+                z * (1.0 + FE_SHEAR_SOFTENING) + own_weight,
+                "flex7's largest trolley deflection (simulate_flex7) x 1.107 (the FE beam's shear and local rail "
+                "compliance) + the beam's own weight 5 w r^4 / (384 EI)",
+                "m",
+                DEFLECTION_TOLERANCE,
+                note="the rest is where the wheels stand about the trolley centroid and the beams' dynamics",
+            )
+        )
+    return records
+
+
 def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
     """Stage entry point for ``spreadsim run``: the headline run couples the equivalent
     slosh model (calibrated on the slosh stage's CFD when there) two-way, its modes as
@@ -639,6 +741,7 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
     two.summary["routes"] = routes
     two.summary["routes_wall_time_s"] = time.perf_counter() - t0
     two.summary.setdefault("checks", []).extend(route_checks(routes))
+    two.summary["checks"].extend(cross_model_checks(scenario, routes.pop("_rigid"), options.inputs))
     if options.fast:
         sim = scenario.simulation
         two.summary["fast_changes"] = fast_changes(
