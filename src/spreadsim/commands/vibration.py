@@ -100,11 +100,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         "vibration",
         help="linear vibration analysis: modes, FRF, PSD, participation, energy, state space",
         description="Linearize a model about its operating point and analyse it: damped and undamped modes with "
-        "labels, effective masses and participation factors, frequency responses, the output PSD under a "
+        "names, effective masses and participation factors, frequency responses, the output PSD under a "
         "white input (checked against a simulated random response), modal energies, frequency maps over "
         "trolley position and fill level, and the state-space model. Writes OUT/vibration.nc, modes.csv, "
-        "effective_mass.csv, modal_energy.csv, statespace.npz/.json, figures and OUT/summary.json "
-        "(docs/vibration.md). Mode numbers are 1-based.",
+        "mode_table.csv, effective_mass.csv, modal_energy.csv, statespace.npz/.json, figures, for the multibody "
+        "model mode_shapes/*.vtu, and OUT/summary.json (docs/vibration.md). Mode numbers are 1-based; a mode "
+        "has one number and one name in every file.",
         examples=[
             ("spreadsim vibration paper -o vib --fast", "the flex7 model, shorter random-response check"),
             (
@@ -154,9 +155,10 @@ def _run(args: argparse.Namespace) -> int:
     with output_folder(args, "vibration") as folder, _steps_on_terminal(args):
         results = vibration_results(args.model, scenario, fast=args.fast, inputs=inputs, folder=folder)
         summary = write_vibration(results, folder, scenario, plots=not args.no_plots)
-    f_max = summary["frequency_range_hz"][1]
     modes = ", ".join(
-        f"{lab} {f:.3g} Hz" for lab, f in zip(summary["mode_labels"], summary["frequencies_hz"]) if f <= f_max
+        f"mode {r['mode']} {r['name']} ({r['frequency_hz']:.3g} Hz)"
+        for r in summary["mode_table"]
+        if r["kind"] == "oscillatory"
     )
     peak = summary["frf_peak_magnitude"]
     peak_text = (
