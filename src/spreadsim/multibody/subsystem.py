@@ -225,6 +225,12 @@ class MultibodySubsystem:
         ini = self.scenario.initial
         if any(v != 0.0 for v in (ini.theta_x, ini.theta_y, ini.x_dot, ini.theta_x_dot, ini.theta_y_dot, ini.l_offset)):
             self._apply_initial_motion()
+        # the outputs read the current configuration: make it the initial state, speeds included,
+        # before the first step (a master reads the hopper's and the sway's rates at t = 0)
+        import exudyn as exu
+
+        state = mbs.systemData.GetSystemState(configuration=exu.ConfigurationType.Initial)
+        mbs.systemData.SetSystemState(state, configuration=exu.ConfigurationType.Current)
         self._settings = self.settings(self.scenario.simulation.t_end)
         self.t = 0.0
 
