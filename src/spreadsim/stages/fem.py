@@ -248,9 +248,10 @@ def beam_checks(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
                 "torsion",
                 "torsion_1_hz",
                 "first torsion",
-                0.05,
-                "5 %: the RBE3 end ties restrain the flanges' warping partly, which Vlasov's free-warping formula does not "
-                "(bare I-beam: -4 %, docs/validation.md)",
+                0.07,
+                "7 %: the RBE3 end ties restrain the flanges' warping partly, which Vlasov's free-warping formula does not "
+                "(bare I-beam: -4 %, docs/validation.md), the more the longer the span (8 m: +1.5 %, 12 m: +4.4 %), and "
+                "the --fast mesh's two elements across a flange stiffen it by up to a further 1 % (12 m: +5.2 %)",
             ),
         ):
             rows.append(
