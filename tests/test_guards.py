@@ -81,7 +81,7 @@ def test_a_result_that_fails_its_checks_fails_the_command_and_stays_marked_faile
     line = _one_line(capsys.readouterr().err)
     assert code == 1
     assert "2 checks failed" in line and "first torsion" in line and "Craig-Bampton" in line
-    assert "tolerance 5 %" in line and "--keep-failed" in line and str(out) in line
+    assert "tolerance 7 %" in line and "--keep-failed" in line and str(out) in line
     assert is_complete(out)  # kept for inspection
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "failed" and len(summary["failed_checks"]) == 2
