@@ -335,12 +335,12 @@ def test_fill_map_with_two_slosh_modes_runs_and_leaves_out_the_empty_and_the_uns
 
 @pytest.mark.slow
 def test_the_chain_runs_the_vibration_stage_with_two_slosh_modes(tmp_path, spreadsim_cmd):
-    """``spreadsim run paper --fast --only beam,vibration --set vibration.slosh_modes=2``:
+    """``spreadsim run paper --fast --only beam --only vibration --set vibration.slosh_modes=2``:
     the chain's vibration stage (every model, the fill map of every fill) completes with
     two slosh modes per axis, its fills without slosh modes left out with their reasons."""
     out = tmp_path / "run"
     cmd = spreadsim_cmd + [
-        "run", "paper", "-o", str(out), "--fast", "--only", "beam,vibration", "-q",
+        "run", "paper", "-o", str(out), "--fast", "--only", "beam", "--only", "vibration", "-q",
         "--set", "vibration.slosh_modes=2",
     ]  # fmt: skip
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
