@@ -135,6 +135,22 @@ def test_integrator_failure_exits_1_with_time_and_writes_nothing(tmp_path):
     assert not out.exists()
 
 
+def test_log_messages_go_to_the_standard_error_of_the_moment():
+    """A caller of main() that swaps sys.stderr between commands gets each command's warnings."""
+    import contextlib
+    import io
+    import logging
+
+    from spreadsim.cli import main
+
+    for k in range(2):
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            assert main(["rheology", "--slump-flow", "600"]) == 0
+            logging.getLogger("spreadsim.test").warning("warning %d", k)
+        assert f"spreadsim: spreadsim.test: warning {k}" in err.getvalue()
+
+
 def test_equations_json_and_latex():
     res = run("equations", "--model", "flex7", "--format", "json")
     assert res.returncode == 0, res.stderr

@@ -223,7 +223,7 @@ def test_the_chain_refuses_a_stage_beyond_its_limit_before_any_stage_runs(tmp_pa
     assert main(args) == 2
     line = _one_line(capsys.readouterr().err)
     assert line.startswith("spreadsim: error: multibody.time_step: ") and "coordinate-steps" in line
-    assert not (out / "summary.json").exists()  # nothing written but the empty folder the lock made
+    assert not out.exists() and not (tmp_path / ".chain.lock").exists()  # nothing written, no empty folder left
     assert main([*args, "--allow-large"]) == 1  # --allow-large: the first stage starts
     assert "stage equations started" in capsys.readouterr().err
 

@@ -251,6 +251,35 @@ def test_report_refuses_another_commands_result(tmp_path, capsys):
     assert _snapshot(out) == before
 
 
+def test_equations_overwrites_only_its_own_output(tmp_path, capsys):
+    mine = tmp_path / "mine.tex"
+    mine.write_text("\\section{my notes}\n")
+    assert main(["equations", "-o", str(mine)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"-o {mine}: the file exists and is no output of 'spreadsim equations'" in err[0]
+    assert mine.read_text() == "\\section{my notes}\n"
+    for fmt, name in (("latex", "eq.tex"), ("json", "eq.json")):  # its own earlier output is replaced
+        path = tmp_path / name
+        assert main(["equations", "--format", fmt, "-o", str(path)]) == 0
+        assert main(["equations", "--format", fmt, "--model", "flex7", "-o", str(path)]) == 0
+        assert "flex7" in path.read_text()[:200]
+
+
+def test_report_writes_over_no_page_or_pdf_of_the_users(tmp_path, capsys):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "summary.json").write_text("{}")
+    page, pdf = tmp_path / "page.html", tmp_path / "mine.pdf"
+    page.write_text("<p>my page</p>\n")
+    pdf.write_bytes(b"%PDF-1.4 mine\n")
+    assert main(["report", str(out), "--html", str(page)]) == 2
+    assert f"--html {page}: the file exists and is no spreadsim report" in capsys.readouterr().err
+    assert main(["report", str(out), "--html", str(tmp_path / "mine.html"), "--pdf"]) == 2
+    assert f"--pdf: {pdf} exists and is no spreadsim report" in capsys.readouterr().err
+    assert page.read_text() == "<p>my page</p>\n" and pdf.read_bytes() == b"%PDF-1.4 mine\n"
+    assert not (tmp_path / "mine.html").exists()
+
+
 def test_a_result_beside_files_of_its_names_goes_into_a_new_folder(tmp_path):
     out = tmp_path / "mine"
     out.mkdir()

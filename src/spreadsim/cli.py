@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import importlib
+import logging
 import os
 import sys
 from collections.abc import Iterator, Sequence
@@ -185,11 +186,26 @@ def message_printer(args: argparse.Namespace) -> Any:
     return say
 
 
+class _StderrHandler(logging.StreamHandler):  # type: ignore[type-arg]
+    """A log handler writing to the ``sys.stderr`` of the moment, not the one it was made
+    with: a caller of :func:`main` in the same process that swaps ``sys.stderr`` between
+    commands (to capture each command's output) gets each command's warnings with it."""
+
+    def __init__(self) -> None:
+        super().__init__(sys.stderr)
+
+    @property  # type: ignore[override]
+    def stream(self) -> Any:
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value: Any) -> None:  # StreamHandler sets it; the current sys.stderr is used
+        pass
+
+
 def _configure_logging(args: argparse.Namespace) -> None:
     """Log messages of spreadsim's modules on standard error: debug with ``--verbose``,
     errors only with ``--quiet``, else warnings."""
-    import logging
-
     level = (
         logging.DEBUG
         if getattr(args, "verbose", False)
@@ -200,7 +216,7 @@ def _configure_logging(args: argparse.Namespace) -> None:
     log = logging.getLogger("spreadsim")
     log.setLevel(level)
     if not any(getattr(h, "_spreadsim", False) for h in log.handlers):
-        handler = logging.StreamHandler(sys.stderr)
+        handler = _StderrHandler()
         handler.setFormatter(logging.Formatter("spreadsim: %(name)s: %(message)s"))
         handler._spreadsim = True  # type: ignore[attr-defined]
         log.addHandler(handler)

@@ -71,6 +71,8 @@ def locked_output(out: Path, stream: TextIO | None) -> Iterator[TextIO]:
     TextIO
         ``stream``, or for ``None`` a duplicate of the terminal's stderr (closed at the
         end): while a stage runs, file descriptor 2 itself goes to the stage's log.
+        ``out`` and ``out/logs``, made here, are removed again at the end while they are
+        empty (a run refused before it wrote anything).
 
     Raises
     ------
@@ -79,6 +81,7 @@ def locked_output(out: Path, stream: TextIO | None) -> Iterator[TextIO]:
     """
     own_stream = None
     with folder_lock(out), handling_interrupts():
+        made = [p for p in (out, out / "logs") if not p.exists()]
         out.mkdir(parents=True, exist_ok=True)
         (out / "logs").mkdir(exist_ok=True)
         if stream is None:
@@ -93,6 +96,9 @@ def locked_output(out: Path, stream: TextIO | None) -> Iterator[TextIO]:
         finally:
             if own_stream is not None:
                 own_stream.close()
+            for folder in reversed(made):  # a run refused before it wrote anything leaves no empty folder
+                with contextlib.suppress(OSError):
+                    folder.rmdir()
 
 
 # --------------------------------------------------------------------------- the stage log
