@@ -7,16 +7,16 @@ Run: .venv/bin/python scripts/probe_bad_inputs.py
 
 from __future__ import annotations
 
-import contextlib
-import io
 import sys
 import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from spreadsim import results
-from spreadsim.cli import main  # noqa: E402
+from probe_common import call  # noqa: E402
+
+from spreadsim import results  # noqa: E402
 from spreadsim.report import run as run_with_report  # noqa: E402
 from tests.test_bad_inputs import CASES, COMMANDS  # noqa: E402
 
@@ -39,18 +39,18 @@ def probe() -> None:
         for name, args in COMMANDS.items():
             counts = {"clean": 0, "traceback": 0, "silent": 0}
             for key, value in CASES:
-                err = io.StringIO()
-                try:
-                    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-                        code = main([*args, "-o", str(out), "--set", f"{key}={value}"])
-                except Reached:
+                result = call([*args, "-o", str(out), "--set", f"{key}={value}"], stops=(Reached,))
+                if result.stopped:
                     counts["silent"] += 1
                     continue
-                except Exception:
-                    counts["traceback"] += 1
-                    continue
-                lines = err.getvalue().strip().splitlines()
-                ok = code == 2 and len(lines) == 1 and key in lines[0] and not out.exists()
+                lines = result.lines
+                ok = (
+                    not result.traceback
+                    and result.code == 2
+                    and len(lines) == 1
+                    and key in lines[0]
+                    and not out.exists()
+                )
                 counts["clean" if ok else "traceback"] += 1
             print(f"| {name} | {len(CASES)} | {counts['clean']} | {counts['traceback']} | {counts['silent']} |")
 

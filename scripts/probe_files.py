@@ -34,6 +34,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -495,168 +496,164 @@ def _delete(rel: str) -> Callable[[Path], None]:
 def cases(inputs: Inputs) -> list[Case]:
     """Every case of the probe, by class."""
     f = inputs.file
+    found: list[Case] = []
+
+    def add(group: str, name: str, args: Sequence[str], *names: str | Path, **kwargs: Any) -> None:
+        found.append(Case(group, name, list(args), names=tuple(str(n) for n in names), **kwargs))
+
     mb = ["multibody", "paper", "--fast", "--no-plots", "-o", "out"]
     vib = ["vibration", "paper", "--model", "rigid5", "--fast", "--no-plots", "-o", "out"]
     sim = ["simulate", "paper", "--model", "rigid5", "--no-plots", "-o", "out"]
     flex7 = ["simulate", "paper", "--model", "flex7", "--no-plots", "-o", "out"]
-    out: list[Case] = []
+    slosh = ["slosh", "paper", "--fast", "--no-plots", "-o", "out"]
 
     # 1. files handed between stages
     for name in ("truncated", "empty", "random", "folder", "mass_not_positive_definite", "nan_mass"):
-        path = f(f"{name}.npz")
-        out.append(Case("files", f"multibody --modal-file: {name.replace('_', ' ')}", [*mb, "--modal-file", str(path)],
-                        names=("--modal-file", str(path))))  # fmt: skip
-    path = f("single_array.npy")
-    out.append(Case("files", "multibody --modal-file: a single .npy array", [*mb, "--modal-file", str(path)],
-                    names=("--modal-file", str(path))))  # fmt: skip
-    path = f("truncated.npz")
-    out.append(Case("files", "multibody.modal_file = a truncated modal file",
-                    [*mb, "--set", f"multibody.modal_file='{path}'"], names=("multibody.modal_file", str(path))))  # fmt: skip
-    for name in ("missing_column", "no_header", "no_format_line", "only_header", "text_cell", "nan_cell",
-                 "decreasing_time", "empty", "binary"):  # fmt: skip
-        path = f(f"{name}.csv")
-        out.append(Case("files", f"multibody --loads: {name.replace('_', ' ')}",
-                        [*mb, "--coupling", "oneway", "--loads", str(path)], names=("--loads", str(path))))  # fmt: skip
-    for name in ("malformed", "missing_key", "list", "negative_frequency", "nan_frequency", "no_modes",
-                 "negative_mass", "empty"):  # fmt: skip
-        path = f(f"{name}.json")
-        out.append(Case("files", f"multibody --slosh-model: {name.replace('_', ' ')}",
-                        [*mb, "--coupling", "twoway", "--slosh-model", str(path)], names=("--slosh-model", str(path))))  # fmt: skip
+        p = str(f(f"{name}.npz"))
+        add("files", f"multibody --modal-file: {name.replace('_', ' ')}", [*mb, "--modal-file", p], "--modal-file", p)
+    p = str(f("single_array.npy"))
+    add("files", "multibody --modal-file: a single .npy array", [*mb, "--modal-file", p], "--modal-file", p)
+    p = str(f("truncated.npz"))
+    add("files", "multibody.modal_file = a truncated modal file", [*mb, "--set", f"multibody.modal_file='{p}'"],
+        "multibody.modal_file", p)  # fmt: skip
+    loads = ("missing_column", "no_header", "no_format_line", "only_header", "text_cell", "nan_cell", "decreasing_time",
+             "empty", "binary")  # fmt: skip
+    for name in loads:
+        p = str(f(f"{name}.csv"))
+        add("files", f"multibody --loads: {name.replace('_', ' ')}", [*mb, "--coupling", "oneway", "--loads", p],
+            "--loads", p)  # fmt: skip
+    models = ("malformed", "missing_key", "list", "negative_frequency", "nan_frequency", "no_modes", "negative_mass",
+              "empty")  # fmt: skip
+    for name in models:
+        p = str(f(f"{name}.json"))
+        add("files", f"multibody --slosh-model: {name.replace('_', ' ')}",
+            [*mb, "--coupling", "twoway", "--slosh-model", p], "--slosh-model", p)  # fmt: skip
     for name in ("malformed", "negative_frequency", "nan_frequency", "negative_mass"):
-        path = f(f"{name}.json")
-        out.append(Case("files", f"vibration --slosh-model: {name.replace('_', ' ')}",
-                        [*vib, "--set", "vibration.slosh_modes=2", "--slosh-model", str(path)],
-                        names=("--slosh-model", str(path))))  # fmt: skip
-    study = ["study", "-o", "out"]
+        p = str(f(f"{name}.json"))
+        add("files", f"vibration --slosh-model: {name.replace('_', ' ')}",
+            [*vib, "--set", "vibration.slosh_modes=2", "--slosh-model", p], "--slosh-model", p)  # fmt: skip
     for name, what, fragment in (
         ("study_syntax.toml", "TOML syntax error", "TOML syntax error"),
         ("study_dated.toml", "a date as the description", "study description"),
         ("study_unknown_key.toml", "an unknown section", "nonsense"),
     ):
-        out.append(Case("files", f"study: {what}", [study[0], str(f(name)), *study[1:]], names=(str(f(name)), fragment)))
-    out.append(Case("files", "study: a folder as the study file", [study[0], str(inputs.root), *study[1:]],
-                    names=(str(inputs.root), "folder")))  # fmt: skip
+        add("files", f"study: {what}", ["study", str(f(name)), "-o", "out"], f(name), fragment)
+    add("files", "study: a folder as the study file", ["study", str(inputs.root), "-o", "out"], inputs.root, "folder")
     for address, fragment in (("not a url", "no dask scheduler address"), ("http://localhost:8787", "web address")):
-        out.append(Case("files", f"study --scheduler {address!r}",
-                        [study[0], str(f("study.toml")), *study[1:], "--scheduler", address],
-                        names=(f"--scheduler {address!r}", fragment)))  # fmt: skip
-    out.append(Case("files", "equations -o an existing folder", ["equations", "-o", "folder"],
-                    names=("-o folder", "is a folder"), setup=lambda d: (d / "folder").mkdir()))  # fmt: skip
+        add("files", f"study --scheduler {address!r}", ["study", str(f("study.toml")), "-o", "out", "--scheduler", address],
+            f"--scheduler {address!r}", fragment)  # fmt: skip
+    add("files", "equations -o an existing folder", ["equations", "-o", "folder"], "-o folder", "is a folder",
+        setup=lambda d: (d / "folder").mkdir())  # fmt: skip
 
-    # 2. tampered caches: the chain run of CHAIN_ARGS, then one file of a result changed
-    keep = ("out/notes.txt",)
+    # 2. tampered caches: the chain run of CHAIN_ARGS, then one file of a result changed, and the run again
+    user = {"owned": ("out",), "keep": ("out/notes.txt",)}
     base = _then(_copy(inputs.chain), _user_file("out/notes.txt"))
+    rigid5, flex = "out/simulate_rigid5", "out/simulate_flex7"
     for name, tamper, stage, mention in (
         ("simulate_rigid5/summary.json edited (a value changed)",
-         _edit_json("out/simulate_rigid5/summary.json", lambda d: d.update(peak_theta_x_rad=0.01)),
+         _edit_json(f"{rigid5}/summary.json", lambda d: d.update(peak_theta_x_rad=0.01)), "simulate_rigid5",
+         "summary.json"),
+        ("simulate_rigid5/summary.json: one digit changed, same size", _same_size_edit(f"{rigid5}/summary.json"),
          "simulate_rigid5", "summary.json"),
-        ("simulate_rigid5/summary.json: one digit changed, same size",
-         _same_size_edit("out/simulate_rigid5/summary.json"), "simulate_rigid5", "summary.json"),
-        ("simulate_flex7/timeseries.nc truncated", _truncate("out/simulate_flex7/timeseries.nc"),
-         "simulate_flex7", "timeseries.nc"),
-        ("simulate_rigid5/timeseries.csv deleted", _delete("out/simulate_rigid5/timeseries.csv"),
-         "simulate_rigid5", "timeseries.csv"),
-        ("simulate_flex7/summary.json not JSON", _write("out/simulate_flex7/summary.json", '{"status": '),
-         "simulate_flex7", "summary.json"),
-        ("simulate_flex7/.stage.json deleted", _delete("out/simulate_flex7/.stage.json"),
-         "simulate_flex7", ".stage.json"),
+        ("simulate_flex7/timeseries.nc truncated", _truncate(f"{flex}/timeseries.nc"), "simulate_flex7",
+         "timeseries.nc"),
+        ("simulate_rigid5/timeseries.csv deleted", _delete(f"{rigid5}/timeseries.csv"), "simulate_rigid5",
+         "timeseries.csv"),
+        ("simulate_flex7/summary.json not JSON", _write(f"{flex}/summary.json", '{"status": '), "simulate_flex7",
+         "summary.json"),
+        ("simulate_flex7/.stage.json deleted", _delete(f"{flex}/.stage.json"), "simulate_flex7", ".stage.json"),
         ("equations/rigid5.tex edited", _same_size_edit("out/equations/rigid5.tex"), "equations", "rigid5.tex"),
     ):  # fmt: skip
-        out.append(Case("caches", name, CHAIN_ARGS, bad=False, check=reran(stage, mention),
-                        setup=_then(base, tamper), owned=("out",), keep=keep))  # fmt: skip
-    out.append(Case("caches", "the chain's own summary.json not JSON", CHAIN_ARGS, bad=False, check=all_reused,
-                    setup=_then(base, _write("out/summary.json", "{")), owned=("out",), keep=keep))  # fmt: skip
+        add("caches", name, CHAIN_ARGS, bad=False, check=reran(stage, mention), setup=_then(base, tamper), **user)
+    add("caches", "the chain's own summary.json not JSON", CHAIN_ARGS, bad=False, check=all_reused,
+        setup=_then(base, _write("out/summary.json", "{")), **user)  # fmt: skip
 
     # 3. --force and output folders
-    out.append(Case("folders", "simulate --force into a folder with the user's summary.json and notes.txt",
-                    [*sim, "--force"], names=("summary.json",), bad=False,
-                    check=result_written("simulate", "timeseries.nc"),
-                    setup=_then(_user_file("out/summary.json", '{"mine": true}\n'), _user_file("out/notes.txt"))))  # fmt: skip
-    out.append(Case("folders", "simulate --force into a folder with the user's notes.txt", [*sim, "--force"],
-                    bad=False, check=result_written("simulate", "timeseries.nc"), setup=_user_file("out/notes.txt")))  # fmt: skip
-    out.append(Case("folders", "simulate into a folder with the user's notes.txt (no --force)", sim,
-                    names=("-o out", "--force"), setup=_user_file("out/notes.txt")))  # fmt: skip
-    out.append(Case("folders", "simulate again into its own result, the user's notes.txt beside it", sim, bad=False,
-                    check=result_written("simulate", "timeseries.nc"),
-                    setup=_then(_copy(inputs.simulate), _user_file("out/notes.txt")), owned=("out",),
-                    keep=("out/notes.txt",)))  # fmt: skip
-    out.append(Case("folders", "beam --force on a simulate result",
-                    ["beam", "paper", "--fast", "--no-plots", "-o", "out", "--force"], names=("-o out", "simulate"),
-                    setup=_copy(inputs.simulate)))  # fmt: skip
-    out.append(Case("folders", "run --only equations on a simulate result",
-                    ["run", "paper", "--only", "equations", "-o", "out"], names=("out", "simulate"),
-                    setup=_copy(inputs.simulate)))  # fmt: skip
-    out.append(Case("folders", "study on a simulate result", ["study", str(f("study.toml")), "-o", "out"],
-                    names=("-o out", "simulate"), setup=_copy(inputs.simulate)))  # fmt: skip
-    out.append(Case("folders", "run --force of one stage, the user's notes.txt in the run's folder",
-                    ["run", "paper", "-o", "out", "--fast", "--only", "simulate_rigid5", "--force", "--no-report"],
-                    bad=False, check=stage_ran("simulate_rigid5"),
-                    setup=_then(base), owned=("out",), keep=keep))  # fmt: skip
-    out.append(Case("folders", "equations -o the user's existing file", ["equations", "-o", "mine.tex"],
-                    names=("-o mine.tex",), setup=_user_file("mine.tex", "\\section{my notes}\n")))  # fmt: skip
-    out.append(Case("folders", "equations -o its own earlier output", ["equations", "-o", "eq.tex"], bad=False,
-                    check=starts_with("eq.tex", "% spreadsim model rigid5"),
-                    setup=lambda d: _must(call(["equations", "-o", str(d / "eq.tex")])), owned=("eq.tex",)))  # fmt: skip
-    out.append(Case("folders", "equations --format json -o its own earlier output",
-                    ["equations", "--format", "json", "-o", "eq.json"], bad=False,
-                    check=starts_with("eq.json", '{\n  "model": "rigid5"'),
-                    setup=lambda d: _must(call(["equations", "--format", "json", "-o", str(d / "eq.json")])),
-                    owned=("eq.json",)))  # fmt: skip
-    out.append(Case("folders", "report --html the user's existing file",
-                    ["report", "out", "--html", "mine.html"], names=("--html mine.html",),
-                    setup=_then(_copy(inputs.chain), _user_file("mine.html", "<p>my page</p>\n")), owned=("out",)))  # fmt: skip
-    out.append(Case("folders", "report --pdf beside the user's page.pdf",
-                    ["report", "out", "--html", "page.html", "--pdf"], names=("--pdf", "page.pdf"),
-                    setup=_then(_copy(inputs.chain), _user_file("page.pdf", "%PDF-1.4 the user's\n")), owned=("out",)))  # fmt: skip
+    written = result_written("simulate", "timeseries.nc")
+    add("folders", "simulate --force into a folder with the user's summary.json and notes.txt", [*sim, "--force"],
+        "summary.json", bad=False, check=written,
+        setup=_then(_user_file("out/summary.json", '{"mine": true}\n'), _user_file("out/notes.txt")))  # fmt: skip
+    add("folders", "simulate --force into a folder with the user's notes.txt", [*sim, "--force"], bad=False,
+        check=written, setup=_user_file("out/notes.txt"))  # fmt: skip
+    add("folders", "simulate into a folder with the user's notes.txt (no --force)", sim, "-o out", "--force",
+        setup=_user_file("out/notes.txt"))  # fmt: skip
+    add("folders", "simulate again into its own result, the user's notes.txt beside it", sim, bad=False,
+        check=written, setup=_then(_copy(inputs.simulate), _user_file("out/notes.txt")), **user)  # fmt: skip
+    add("folders", "beam --force on a simulate result", ["beam", "paper", "--fast", "--no-plots", "-o", "out", "--force"],
+        "-o out", "simulate", setup=_copy(inputs.simulate))  # fmt: skip
+    add("folders", "run --only equations on a simulate result", ["run", "paper", "--only", "equations", "-o", "out"],
+        "out", "simulate", setup=_copy(inputs.simulate))  # fmt: skip
+    add("folders", "study on a simulate result", ["study", str(f("study.toml")), "-o", "out"], "-o out", "simulate",
+        setup=_copy(inputs.simulate))  # fmt: skip
+    add("folders", "run --force of one stage, the user's notes.txt in the run's folder",
+        ["run", "paper", "-o", "out", "--fast", "--only", "simulate_rigid5", "--force", "--no-report"], bad=False,
+        check=stage_ran("simulate_rigid5"), setup=base, **user)  # fmt: skip
+    add("folders", "equations -o the user's existing file", ["equations", "-o", "mine.tex"], "-o mine.tex",
+        setup=_user_file("mine.tex", "\\section{my notes}\n"))  # fmt: skip
+    for fmt, name, start in (("latex", "eq.tex", "% spreadsim model rigid5"), ("json", "eq.json", '{\n  "model"')):
+        add("folders", f"equations --format {fmt} -o its own earlier output",
+            ["equations", "--format", fmt, "-o", name], bad=False, check=starts_with(name, start),
+            setup=_earlier(["equations", "--format", fmt, "-o", name]), owned=(name,))  # fmt: skip
+    add("folders", "report --html the user's existing file", ["report", "out", "--html", "mine.html"],
+        "--html mine.html", setup=_then(_copy(inputs.chain), _user_file("mine.html", "<p>my page</p>\n")),
+        owned=("out",))  # fmt: skip
+    add("folders", "report --pdf beside the user's page.pdf", ["report", "out", "--html", "page.html", "--pdf"],
+        "--pdf", "page.pdf", setup=_then(_copy(inputs.chain), _user_file("page.pdf", "%PDF-1.4 the user's\n")),
+        owned=("out",))  # fmt: skip
 
     # 4. work guards
-    slosh = ["slosh", "paper", "--fast", "--no-plots", "-o", "out"]
-    for args, key, what in (
-        ([*slosh, "--set", "slosh.write_interval=1e-7"], "slosh.sample_interval", "slosh.write_interval=1e-7"),
-        ([*slosh, "--set", "slosh.write_interval=1e-7", "--set", "slosh.sample_interval=1e-7"],
-         "slosh.write_interval", "slosh.write_interval=1e-7, sample_interval=1e-7"),
-        ([*mb, "--set", "multibody.time_step=1e-9"], "multibody.time_step", "multibody.time_step=1e-9"),
-        ([*flex7, "--set", "simulation.max_steps=1000000000", "--set", "simulation.rtol=1e-300"],
-         "simulation.max_steps", "flex7, simulation.max_steps=1e9, rtol=1e-300"),
-        (["vibration", "paper", "--model", "rigid5", "--no-plots", "-o", "out", "--set",
-          "vibration.random_duration=1e7"], "vibration.random_duration", "vibration.random_duration=1e7"),
-        ([*CHAIN_ARGS, "--set", "multibody.time_step=1e-9", "--only", "multibody", "--only", "beam"],
-         "multibody.time_step", "run: multibody.time_step=1e-9"),
-    ):  # fmt: skip
-        names = (key,) if key == "slosh.sample_interval" else (key, "--allow-large")
-        out.append(Case("guards", what, args, names=names))
-    out.append(Case("guards", "simulation.max_steps=1e12", [*sim, "--set", "simulation.max_steps=1000000000000"],
-                    names=("simulation.max_steps",)))  # fmt: skip
-    out.append(Case("guards", "simulation.atol=1e-30 (the step underflows at the start)",
-                    [*flex7, "--set", "simulation.atol=1e-30"]))  # fmt: skip
-    out.append(Case("guards", "simulation.atol=1e-200", [*flex7, "--set", "simulation.atol=1e-200"],
-                    names=("simulation.atol",)))  # fmt: skip
-    out.append(Case("guards", "slosh.n_procs=64 (the CFD replaced by a stop)", [*slosh, "--set", "slosh.n_procs=64"],
-                    bad=False, check=warned("slosh.n_procs = 64"), stop_work=True))  # fmt: skip
+    large = "--allow-large"
+    add("guards", "slosh.write_interval=1e-7", [*slosh, "--set", "slosh.write_interval=1e-7"], "slosh.sample_interval")
+    add("guards", "slosh.write_interval=1e-7, sample_interval=1e-7",
+        [*slosh, "--set", "slosh.write_interval=1e-7", "--set", "slosh.sample_interval=1e-7"],
+        "slosh.write_interval", large)  # fmt: skip
+    add("guards", "multibody.time_step=1e-9", [*mb, "--set", "multibody.time_step=1e-9"], "multibody.time_step", large)
+    add("guards", "flex7, simulation.max_steps=1e9, rtol=1e-300",
+        [*flex7, "--set", "simulation.max_steps=1000000000", "--set", "simulation.rtol=1e-300"],
+        "simulation.max_steps", large)  # fmt: skip
+    add("guards", "simulation.max_steps=1e12", [*sim, "--set", "simulation.max_steps=1000000000000"],
+        "simulation.max_steps")  # fmt: skip
+    add("guards", "vibration.random_duration=1e7",
+        ["vibration", "paper", "--model", "rigid5", "--no-plots", "-o", "out", "--set", "vibration.random_duration=1e7"],
+        "vibration.random_duration", large)  # fmt: skip
+    add("guards", "run: multibody.time_step=1e-9",
+        [*CHAIN_ARGS, "--only", "beam", "--only", "multibody", "--set", "multibody.time_step=1e-9"],
+        "multibody.time_step", large)  # fmt: skip
+    add(
+        "guards", "simulation.atol=1e-30 (the step underflows at the start)", [*flex7, "--set", "simulation.atol=1e-30"]
+    )
+    add("guards", "simulation.atol=1e-200", [*flex7, "--set", "simulation.atol=1e-200"], "simulation.atol")
+    add("guards", "slosh.n_procs=64 (the CFD replaced by a stop)", [*slosh, "--set", "slosh.n_procs=64"], bad=False,
+        check=warned("slosh.n_procs = 64"), stop_work=True)  # fmt: skip
 
     # 5. --set values and scenario files
     for command in (sim, CHAIN_ARGS):
-        out.append(Case("values", f"{command[0]} --set with a line break",
-                        [*command, "--set", "machine.hopper.mass=1\nmachine.trolley.mass=2"],
-                        names=("machine.hopper.mass", "one line")))  # fmt: skip
-    bom = str(f("scenario_bom.toml"))
-    out.append(Case("values", "a scenario file with a byte-order mark",
-                    ["simulate", bom, "--model", "rigid5", "--no-plots", "-o", "out"], bad=False,
-                    check=same_scenario_as(inputs, "scenario.toml")))  # fmt: skip
-    for name, what, fragment in (
-        ("scenario_folder.toml", "a folder as the scenario", "is a folder"),
-        ("scenario_dated.toml", "a TOML date as a value", "machine.hopper.mass"),
-        ("scenario_latin1.toml", "a scenario file in Latin-1", "utf-8"),
-        ("scenario_empty.toml", "an empty scenario file", "empty"),
-        ("scenario_duplicate.toml", "a scenario file with a table defined twice", "simulation"),
-        ("no_such_scenario.toml", "a scenario file that does not exist", "no_such_scenario.toml"),
-    ):
-        path = str(f(name))
-        out.append(Case("values", what, ["simulate", path, "--model", "rigid5", "-o", "out"], names=(path, fragment)
-                        if name != "scenario_dated.toml" else (fragment,)))  # fmt: skip
-    out.append(Case("values", "--set without '='", [*sim, "--set", "machine.hopper.mass"],
-                    names=("machine.hopper.mass",)))  # fmt: skip
-    return out
+        add("values", f"{command[0]} --set with a line break",
+            [*command, "--set", "machine.hopper.mass=1\nmachine.trolley.mass=2"], "machine.hopper.mass", "one line")  # fmt: skip
+    add("values", "a scenario file with a byte-order mark",
+        ["simulate", str(f("scenario_bom.toml")), "--model", "rigid5", "--no-plots", "-o", "out"], bad=False,
+        check=same_scenario_as(inputs, "scenario.toml"))  # fmt: skip
+    for name, what, *fragments in (
+        ("scenario_folder.toml", "a folder as the scenario", f("scenario_folder.toml"), "is a folder"),
+        ("scenario_dated.toml", "a TOML date as a value", "machine.hopper.mass", "valid number"),
+        ("scenario_latin1.toml", "a scenario file in Latin-1", f("scenario_latin1.toml"), "utf-8"),
+        ("scenario_empty.toml", "an empty scenario file", f("scenario_empty.toml"), "no scenario values"),
+        ("scenario_duplicate.toml", "a scenario file with a table defined twice", f("scenario_duplicate.toml"),
+         "simulation"),
+        ("no_such_scenario.toml", "a scenario file that does not exist", f("no_such_scenario.toml"), "not found"),
+    ):  # fmt: skip
+        add("values", what, ["simulate", str(f(name)), "--model", "rigid5", "-o", "out"], *fragments)
+    add("values", "--set without '='", [*sim, "--set", "machine.hopper.mass"], "machine.hopper.mass", "key=value")
+    return found
+
+
+def _earlier(args: list[str]) -> Callable[[Path], None]:
+    """The command's own earlier output, made in the case's folder."""
+
+    def setup(folder: Path) -> None:
+        _must(call(args))
+
+    return setup
 
 
 # --------------------------------------------------------------------------- running and sorting
@@ -676,7 +673,9 @@ def _failed_marked(folder: Path) -> bool:
         return False
 
 
-def classify(case: Case, folder: Path, result: Call, inputs_change: FolderChange, change: FolderChange) -> tuple[str, str]:
+def classify(
+    case: Case, folder: Path, result: Call, inputs_change: FolderChange, change: FolderChange
+) -> tuple[str, str]:
     """The outcome of ``case`` and a line saying why."""
     lost = [f"inputs/{p}" for p in inputs_change.changed + inputs_change.vanished]
     lost += [p for p in change.changed + change.vanished if not _owned(p, case)]
@@ -788,7 +787,9 @@ def table(found: Sequence[Result]) -> str:
 def _main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("-v", "--verbose", action="store_true", help="a line per case while the probe runs")
-    parser.add_argument("--only", action="append", default=[], choices=list(CLASSES), help="only this class, repeatable")
+    parser.add_argument(
+        "--only", action="append", default=[], choices=list(CLASSES), help="only this class, repeatable"
+    )
     args = parser.parse_args(argv)
     start = time.perf_counter()
     say = (lambda line: print(line, file=sys.stderr, flush=True)) if args.verbose else None

@@ -60,18 +60,33 @@ NOTHING = FolderChange()
         (_case(), _call(2, "spreadsim: error: a\nspreadsim: error: b\n"), NOTHING, NOTHING, "other"),
         (_case(), _call(2, "spreadsim: error: a\n"), NOTHING, FolderChange(new=["out"]), "other"),
         (_case(), _call(1, "spreadsim: error: integration stopped\n"), NOTHING, NOTHING, "failed run"),
-        (_case(), _call(None, error="Traceback (most recent call last):\nZeroDivisionError\n"), NOTHING, NOTHING,
-         "traceback"),  # fmt: skip
+        (
+            _case(),
+            _call(None, error="Traceback (most recent call last):\nZeroDivisionError\n"),
+            NOTHING,
+            NOTHING,
+            "traceback",
+        ),
         (_case(), _call(2, "Traceback (most recent call last):\n"), NOTHING, NOTHING, "traceback"),
         (_case(), _call(0), NOTHING, NOTHING, "silent"),
         (_case(bad=False, check=lambda d, r: None), _call(0), NOTHING, NOTHING, "right result"),
         (_case(bad=False, check=lambda d, r: "served from the cache"), _call(0), NOTHING, NOTHING, "silent"),
         (_case(), _call(2, "spreadsim: error: a\n"), FolderChange(changed=["bad/loads.csv"]), NOTHING, "data loss"),
         (_case(owned=("out",)), _call(0), NOTHING, FolderChange(changed=["out/summary.json"]), "silent"),
-        (_case(owned=("out",), keep=("out/notes.txt",)), _call(0), NOTHING, FolderChange(vanished=["out/notes.txt"]),
-         "data loss"),  # fmt: skip
-        (_case(bad=False, check=lambda d, r: None, stop_work=True), _call(None, stopped=True), NOTHING, NOTHING,
-         "right result"),  # fmt: skip
+        (
+            _case(owned=("out",), keep=("out/notes.txt",)),
+            _call(0),
+            NOTHING,
+            FolderChange(vanished=["out/notes.txt"]),
+            "data loss",
+        ),
+        (
+            _case(bad=False, check=lambda d, r: None, stop_work=True),
+            _call(None, stopped=True),
+            NOTHING,
+            NOTHING,
+            "right result",
+        ),
     ],
 )
 def test_the_probe_sorts_each_outcome(case, result, inputs, change, outcome, tmp_path):

@@ -86,7 +86,10 @@ def _run(args: argparse.Namespace) -> int:
 REPORT_TITLE = "<title>spreadsim report"
 #: The title of the printed page (``spreadsim report ...``) in a PDF's information
 #: dictionary: a PDF string, as text or in UTF-16 (hex digits after the byte-order mark).
-PDF_TITLES = (b"/Title (spreadsim report", b"/Title <FEFF" + "spreadsim report".encode("utf-16-be").hex().upper().encode())
+PDF_TITLES = (
+    b"/Title (spreadsim report",
+    b"/Title <FEFF" + "spreadsim report".encode("utf-16-be").hex().upper().encode(),
+)
 
 
 def _someone_elses(path: Path, ours: Callable[[bytes], bool]) -> bool:
