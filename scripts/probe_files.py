@@ -154,6 +154,7 @@ def make_inputs(root: Path) -> Inputs:
     (root / "bad").mkdir(parents=True, exist_ok=True)
     with in_folder(root):
         _must(call(["beam", "paper", "--fast", "-o", "beam", "--no-plots", "-q"]))
+        _must(call(["beam", "paper", "--fast", "-o", "beam10", "--no-plots", "-q", "--set", "machine.beams.span=10"]))
         _must(call(["simulate", "paper", "--model", "rigid5", "-o", "simulate", "--no-plots", "-q"]))
         _must(call([*CHAIN_ARGS[:3], "chain", *CHAIN_ARGS[4:]]))
     _write_good_loads(inputs.loads)
@@ -219,7 +220,12 @@ def _good_slosh_model() -> object:
 
 
 def _write_good_slosh_model(path: Path) -> None:
-    _good_slosh_model().to_json(path)  # type: ignore[attr-defined]
+    import dataclasses
+
+    model = _good_slosh_model()
+    model.to_json(path)  # type: ignore[attr-defined]
+    wide = dataclasses.replace(model, width_m=2.4)  # type: ignore[type-var]
+    wide.to_json(path.parent / "bad" / "another_hopper.json")
 
 
 def _bad_modal_files(inputs: Inputs) -> None:
@@ -513,6 +519,13 @@ def cases(inputs: Inputs) -> list[Case]:
         add("files", f"multibody --modal-file: {name.replace('_', ' ')}", [*mb, "--modal-file", p], "--modal-file", p)
     p = str(f("single_array.npy"))
     add("files", "multibody --modal-file: a single .npy array", [*mb, "--modal-file", p], "--modal-file", p)
+    for name in ("truncated", "mass_not_positive_definite"):
+        p = str(f(f"{name}.npz"))
+        add("files", f"vibration --model multibody --modal-file: {name.replace('_', ' ')}",
+            ["vibration", "paper", "--model", "multibody", "--fast", "-o", "out", "--modal-file", p], "--modal-file", p)  # fmt: skip
+    p = str(inputs.root / "beam10" / "beam_modal.npz")
+    add("files", "multibody --modal-file: the good file of a 10 m beam (the scenario's span is 8 m)",
+        [*mb, "--coupling", "none", "--modal-file", p], "--modal-file", p)  # fmt: skip
     p = str(f("truncated.npz"))
     add("files", "multibody.modal_file = a truncated modal file", [*mb, "--set", f"multibody.modal_file='{p}'"],
         "multibody.modal_file", p)  # fmt: skip
@@ -528,7 +541,10 @@ def cases(inputs: Inputs) -> list[Case]:
         p = str(f(f"{name}.json"))
         add("files", f"multibody --slosh-model: {name.replace('_', ' ')}",
             [*mb, "--coupling", "twoway", "--slosh-model", p], "--slosh-model", p)  # fmt: skip
-    for name in ("malformed", "negative_frequency", "nan_frequency", "negative_mass"):
+    p = str(f("another_hopper.json"))
+    add("files", "multibody --slosh-model: the good model of a 2.4 m wide hopper (the scenario's is 1.6 m)",
+        [*mb, "--coupling", "twoway", "--modal-file", str(inputs.modal), "--slosh-model", p], "--slosh-model", p)  # fmt: skip
+    for name in ("malformed", "negative_frequency", "nan_frequency", "negative_mass", "another_hopper"):
         p = str(f(f"{name}.json"))
         add("files", f"vibration --slosh-model: {name.replace('_', ' ')}",
             [*vib, "--set", "vibration.slosh_modes=2", "--slosh-model", p], "--slosh-model", p)  # fmt: skip

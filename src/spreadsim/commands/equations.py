@@ -36,7 +36,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         default="latex",
         help="latex (equations, default) or json (mass matrix, forcing, symbols and their descriptions)",
     )
-    p.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of standard output")
+    p.add_argument(
+        "-o",
+        "--output",
+        metavar="FILE",
+        help="write to FILE instead of standard output (a new file, or an earlier output of this command)",
+    )
     p.set_defaults(func=_run)
 
 

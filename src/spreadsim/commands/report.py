@@ -26,7 +26,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         ],
     )
     p.add_argument("output", metavar="OUT", help="output folder of 'spreadsim run'")
-    p.add_argument("--html", metavar="FILE", help="write the page here instead of OUT/report.html")
+    p.add_argument(
+        "--html",
+        metavar="FILE",
+        help="write the page here instead of OUT/report.html (a new file, or an earlier spreadsim report)",
+    )
     p.add_argument(
         "--pdf",
         action="store_true",
