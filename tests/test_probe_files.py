@@ -16,14 +16,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 import probe_files  # noqa: E402
 from probe_common import Call, FolderChange  # noqa: E402
 
-#: Cases that do not end well yet, with their outcome. The code at fault is below the
-#: command layer: a modal file of another span is taken for the scenario's beams (the
-#: multibody model takes the beams from the file and the span from the scenario), and
-#: ``simulation.atol=1e-200`` lets the compiled integrator divide by zero.
-OPEN = {
-    "multibody --modal-file: the good file of a 10 m beam (the scenario's span is 8 m)": "silent",
-    "simulation.atol=1e-200": "traceback",
-}
+#: Cases that do not end well yet, with their outcome (when one is fixed, take it out):
+#: none.
+OPEN: dict[str, str] = {}
 
 
 @pytest.mark.slow

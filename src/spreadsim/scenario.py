@@ -508,8 +508,12 @@ class Vibration(_Section):
 
 class Simulation(_Section):
     t_end: float = Field(20.0, gt=0.0, le=1e5, description="simulated time [s]")
-    rtol: float = Field(1e-8, gt=0.0, lt=1.0, description="relative tolerance [-]")
-    atol: float = Field(1e-10, gt=0.0, description="absolute tolerance [state units]")
+    rtol: float = Field(
+        1e-8, ge=1e-14, lt=1.0, description="relative tolerance [-] (at least 1e-14: double precision holds ~16 digits)"
+    )
+    atol: float = Field(
+        1e-10, ge=1e-14, description="absolute tolerance [state units] (at least 1e-14: the error norm divides by it)"
+    )
     output_dt: float = Field(0.01, gt=0.0, description="output sample interval [s]")
     max_steps: int = Field(10_000_000, ge=10, description="integrator step limit [-]")
 

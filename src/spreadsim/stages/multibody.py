@@ -135,9 +135,15 @@ def beams_for(scenario: Scenario, modal_file: Path | None) -> list[FlexibleBeam]
             "multibody: machine.beams.support = free_free has no supports; use simply_supported or clamped"
         )
     mb = scenario.multibody
-    fb = truncate_beam(
-        load_flexible_beam(modal_file, support), mb.beam_modes, mb.beam_static_correction, mb.beam_static_tolerance
-    )
+    beam = load_flexible_beam(modal_file, support)
+    span = scenario.machine.beams.span
+    if abs(beam.span - span) > 1e-6 * span:
+        raise ScenarioError(
+            "machine.beams.span",
+            f"the modal file {modal_file} holds a beam of {beam.span:g} m span, the scenario's beams span {span:g} m: "
+            "make the modal file of this machine (spreadsim beam) or give the scenario of the file's",
+        )
+    fb = truncate_beam(beam, mb.beam_modes, mb.beam_static_correction, mb.beam_static_tolerance)
     return [fb, fb]
 
 
