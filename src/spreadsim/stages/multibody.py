@@ -140,8 +140,9 @@ def beams_for(scenario: Scenario, modal_file: Path | None) -> list[FlexibleBeam]
     if abs(beam.span - span) > 1e-6 * span:
         raise ScenarioError(
             "machine.beams.span",
-            f"the modal file {modal_file} holds a beam of {beam.span:g} m span, the scenario's beams span {span:g} m: "
-            "make the modal file of this machine (spreadsim beam) or give the scenario of the file's",
+            f"the modal file {modal_file} (--modal-file, multibody.modal_file or the beam stage's) holds a beam of "
+            f"{beam.span:g} m span, the scenario's beams span {span:g} m: make the modal file of this machine "
+            "(spreadsim beam) or give the scenario of the file's",
         )
     fb = truncate_beam(beam, mb.beam_modes, mb.beam_static_correction, mb.beam_static_tolerance)
     return [fb, fb]
@@ -741,11 +742,9 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
 
     folder = Path(folder)
     two, flex = multibody_results(scenario, folder, "twoway", bool(options.fast), options.inputs)
-    t0 = time.perf_counter()
     routes = coupling_routes(scenario, two, flex, folder, options.inputs)
     datasets = routes.pop("_datasets")
     two.summary["routes"] = routes
-    two.summary["routes_wall_time_s"] = time.perf_counter() - t0
     two.summary.setdefault("checks", []).extend(route_checks(routes))
     two.summary["checks"].extend(cross_model_checks(scenario, routes.pop("_rigid"), options.inputs))
     if options.fast:
