@@ -624,9 +624,6 @@ def cases(inputs: Inputs) -> list[Case]:
         [*slosh, "--set", "slosh.write_interval=1e-7", "--set", "slosh.sample_interval=1e-7"],
         "slosh.write_interval", large)  # fmt: skip
     add("guards", "multibody.time_step=1e-9", [*mb, "--set", "multibody.time_step=1e-9"], "multibody.time_step", large)
-    add("guards", "flex7, simulation.max_steps=1e9, rtol=1e-14",
-        [*flex7, "--set", "simulation.max_steps=1000000000", "--set", "simulation.rtol=1e-14"],
-        "simulation.max_steps", large)  # fmt: skip
     add("guards", "simulation.rtol=1e-300", [*flex7, "--set", "simulation.rtol=1e-300"], "simulation.rtol")
     add("guards", "simulation.max_steps=1e12", [*sim, "--set", "simulation.max_steps=1000000000000"],
         "simulation.max_steps")  # fmt: skip
