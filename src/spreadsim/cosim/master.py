@@ -31,7 +31,15 @@ from typing import Any, Protocol
 import numpy as np
 import xarray as xr
 
-__all__ = ["SloshSlot", "MultibodySlot", "CouplingLog", "cosimulate", "hopper_frame", "MULTIBODY_STEPS_PER_MACRO_STEP"]
+__all__ = [
+    "SloshSlot",
+    "MultibodySlot",
+    "CouplingLog",
+    "cosimulate",
+    "hopper_frame",
+    "hanger_couple",
+    "MULTIBODY_STEPS_PER_MACRO_STEP",
+]
 
 
 class MultibodySlot(Protocol):
@@ -146,6 +154,15 @@ def hopper_frame(theta_x: float, theta_y: float) -> np.ndarray:
     return ry @ rx
 
 
+def hanger_couple(R: np.ndarray, moment: Any, length: float) -> np.ndarray:
+    """Force [N] on the suspension point (its opposite on the hopper centroid) of the couple
+    through the hanger that carries ``moment`` about the centroid (hopper axes ``R``,
+    :func:`hopper_frame`): with ``u`` the hanger's direction (suspension -> hopper) and
+    ``L`` its length, ``(-L u) x F = M`` for the moment's part across the hanger."""
+    u = R @ np.array([0.0, 0.0, -1.0])
+    return np.cross(u, R @ np.asarray(moment, dtype=float)) / length
+
+
 @dataclass(frozen=True)
 class _CouplingSettings:
     """How :func:`cosimulate` couples the two subsystems (its keyword arguments)."""
@@ -191,10 +208,7 @@ def _coupled_pass(
     force = R @ extra
     at_suspension = None
     if cfg.tilt and "sloshing_moment_mean" in out:
-        # a moment M about the centroid, carried by the hanger of length L along u (suspension
-        # -> hopper): F on the suspension point, -F on the hopper, (-L u) x F = M
-        u = R @ np.array([0.0, 0.0, -1.0])
-        at_suspension = np.cross(u, R @ np.asarray(out["sloshing_moment_mean"], dtype=float)) / cfg.hanger_length
+        at_suspension = hanger_couple(R, out["sloshing_moment_mean"], cfg.hanger_length)
         force = force - at_suspension
     multibody.set_input(force, at_suspension)
     multibody.step(h)

@@ -156,7 +156,7 @@ def rom_force_table(
         the couple that carries the sloshing masses' moment about the centroid through the
         hanger.
     """
-    from spreadsim.cosim.master import hopper_frame
+    from spreadsim.cosim.master import hanger_couple, hopper_frame
 
     slosh = slosh if slosh is not None else EquivalentSloshModel.from_scenario(scenario)
     g0 = np.array([0.0, 0.0, -scenario.environment.gravity])
@@ -175,8 +175,7 @@ def rom_force_table(
         slosh.step(float(t[k]), a_frame, np.array([aa[1], -aa[0], 0.0]))
         out = slosh.outputs()
         extra = R @ (np.asarray(out["force_mean"]) + slosh.mass * (a_frame - g0))
-        u = R @ np.array([0.0, 0.0, -1.0])
-        at_suspension = np.cross(u, R @ np.asarray(out["sloshing_moment_mean"])) / length
+        at_suspension = hanger_couple(R, out["sloshing_moment_mean"], length)
         t_mid = float(0.5 * (t[k - 1] + t[k]))
         rows.append([t_mid] + [float(v) for v in extra - at_suspension])
         rows_s.append([t_mid] + [float(v) for v in at_suspension])
