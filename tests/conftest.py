@@ -96,3 +96,17 @@ def fast_chain(tmp_path_factory: pytest.TempPathFactory) -> ChainRun:
                 )
             )
     return ChainRun(out=out, **json.loads(record.read_text()))
+
+
+def calibration_source(scenario) -> dict:
+    """The ``source`` block a slosh calibration records of its CFD run's concrete and walls
+    (what :func:`spreadsim.slosh.selection.select_slosh_model` compares with the scenario),
+    for the scenario's own concrete."""
+    c = scenario.concrete
+    return {
+        "rheology": c.rheology,
+        "kinematic_viscosity_m2_s": c.viscosity / c.density,
+        "yield_stress_pa": c.yield_stress if c.rheology != "newtonian" else 0.0,
+        "flow_index": 1.0,
+        "wall": scenario.slosh.wall,
+    }

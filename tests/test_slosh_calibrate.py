@@ -22,6 +22,8 @@ from spreadsim.slosh.equivalent import EquivalentSloshModel
 from spreadsim.slosh.solve import solve
 from spreadsim.stages.slosh_case import case_from_scenario
 
+from .conftest import calibration_source
+
 NU = 20.0 / 2400.0  # paper concrete, kinematic viscosity [m^2/s]
 
 
@@ -170,15 +172,7 @@ def test_with_slosh_records_which_slosh_model_it_used() -> None:
 
     sc = load_scenario(None)
     geo = sc.machine.hopper.geometry
-    c = sc.concrete
-    # what the slosh stage records of the CFD run's concrete and walls (the selection compares it)
-    concrete = {
-        "rheology": c.rheology,
-        "kinematic_viscosity_m2_s": c.viscosity / c.density,
-        "yield_stress_pa": 0.0,
-        "flow_index": 1.0,
-        "wall": sc.slosh.wall,
-    }
+    concrete = calibration_source(sc)
     base = linearize("rigid5", sc)
     plain = with_slosh(base, sc, 2)
     assert slosh_model_source(plain)["source"] == SOURCE_THEORY

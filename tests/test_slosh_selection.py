@@ -29,6 +29,8 @@ from spreadsim.slosh.selection import (
     select_slosh_model,
 )
 
+from .conftest import calibration_source
+
 G = 9.80665
 NU_PAPER = 20.0 / 2400.0
 
@@ -49,13 +51,7 @@ def calibration(scenario: Scenario, **changes) -> CalibratedSloshModel:
         loading="initial_velocity",
         acceptable=True,
         regime="oscillating",
-        source={
-            "rheology": c.rheology,
-            "kinematic_viscosity_m2_s": c.viscosity / c.density,
-            "yield_stress_pa": c.yield_stress if c.rheology != "newtonian" else 0.0,
-            "flow_index": 1.0,
-            "wall": scenario.slosh.wall,
-        },
+        source=calibration_source(scenario),
     )
     return dataclasses.replace(base, **changes)
 

@@ -34,7 +34,7 @@ from spreadsim.linear.modes import damped_modes, normal_modes
 from spreadsim.slosh.equivalent import slosh_modes
 from spreadsim.vibration.slosh import SLOSH_PART, with_slosh
 
-from .conftest import scenario_with
+from .conftest import calibration_source, scenario_with
 
 
 def _hand_mode(length: float, breadth: float, h: float, rho: float, g: float) -> tuple[float, float, float]:
@@ -268,11 +268,6 @@ def _calibration_with_three_orders(sc, path):
         )
         for md in modes
     )  # fmt: skip
-    c = sc.concrete
-    concrete = {  # what the slosh stage records of its CFD run's concrete and walls
-        "rheology": c.rheology, "kinematic_viscosity_m2_s": c.viscosity / c.density, "yield_stress_pa": 0.0,
-        "flow_index": 1.0, "wall": sc.slosh.wall,
-    }  # fmt: skip
     CalibratedSloshModel(
         fitted,
         geo.width,
@@ -282,7 +277,7 @@ def _calibration_with_three_orders(sc, path):
         g,
         "initial_velocity",
         acceptable=True,
-        source=concrete,
+        source=calibration_source(sc),
     ).to_json(path)
     return path
 
