@@ -193,7 +193,7 @@ def test_a_gauge_of_a_micrometre_is_refused_by_its_value(guarded, tmp_path, caps
     _one_clean_line(capsys, args, "machine.beams.gauge: 1e-06 m", "flange_width")
 
 
-STUDY = """stage = "python:spreadsim.study.testfunctions:ishigami"
+STUDY = """stage = "python:tests.study_functions:ishigami"
 responses = ["f"]
 [variables.x1]
 range = [-3.14, 3.14]

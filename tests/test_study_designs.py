@@ -24,7 +24,7 @@ PI = math.pi
 
 def _spec(**extra):
     data = {
-        "stage": "python:spreadsim.study.testfunctions:ishigami",
+        "stage": "python:tests.study_functions:ishigami",
         "variables": {"x1": {"range": [-PI, PI]}, "x2": {"range": [-PI, PI]}, "x3": {"range": [-PI, PI]}},
         "responses": ["f"],
         "design": {"method": "lhs", "samples": 20},

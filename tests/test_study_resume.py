@@ -17,12 +17,12 @@ import pytest
 
 from spreadsim.study import load_study, open_client
 from spreadsim.study.designs import build_design, point_key
-from spreadsim.study.testfunctions import ishigami
+from tests.study_functions import ishigami
 
 N_POINTS = 320
 STUDY = f"""
 name = "resume"
-stage = "python:spreadsim.study.testfunctions:ishigami_slow"
+stage = "python:tests.study_functions:ishigami_slow"
 seed = 5
 responses = ["f", "x1_sq"]
 

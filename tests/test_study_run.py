@@ -12,10 +12,10 @@ import pytest
 
 from spreadsim.scenario import ScenarioError
 from spreadsim.study import open_client, parse_study, run_study, write_outputs
-from spreadsim.study.testfunctions import ISHIGAMI_B, ishigami, ishigami_exact
+from tests.study_functions import ISHIGAMI_B, ishigami, ishigami_exact
 
 PI = math.pi
-ISHIGAMI = "python:spreadsim.study.testfunctions:ishigami"
+ISHIGAMI = "python:tests.study_functions:ishigami"
 CUBE = {"x1": {"range": [-PI, PI]}, "x2": {"range": [-PI, PI]}, "x3": {"range": [-PI, PI]}}
 
 
@@ -75,7 +75,7 @@ def test_one_at_a_time_effects_are_the_analytic_ranges(client, tmp_path):
 def test_nsga2_finds_the_schaffer_pareto_front(client, tmp_path):
     spec = parse_study(
         {
-            "stage": "python:spreadsim.study.testfunctions:schaffer",
+            "stage": "python:tests.study_functions:schaffer",
             "seed": 1,
             "variables": {"x": {"range": [-4.0, 6.0]}},
             "responses": ["f1", "f2"],
@@ -101,7 +101,7 @@ def test_nsga2_finds_the_schaffer_pareto_front(client, tmp_path):
 def test_failing_points_are_recorded_and_do_not_stop_the_study(client, tmp_path):
     spec = parse_study(
         {
-            "stage": "python:spreadsim.study.testfunctions:failing_half",
+            "stage": "python:tests.study_functions:failing_half",
             "variables": {"x": {"range": [0.0, 1.0]}},
             "responses": ["f"],
             "design": {"method": "full_factorial", "levels": 11},
@@ -219,7 +219,7 @@ def test_a_stage_added_to_the_registry_is_studied_without_changes(monkeypatch):
     monkeypatch.setattr(
         stages,
         "STAGES",
-        (*stages.STAGES, stages.Stage("weight", "test stage", "spreadsim.study.testfunctions:weight_stage")),
+        (*stages.STAGES, stages.Stage("weight", "test stage", "tests.study_functions:weight_stage")),
     )
     spec = parse(
         {
@@ -262,7 +262,7 @@ def test_single_objective_optimizers_and_constraint_penalty(client, tmp_path, me
     # min x^2 over [-4, 6]: x = 0; with (x - 2)^2 <= 1 (x in [1, 3]): x = 1 on the constraint
     spec = parse_study(
         {
-            "stage": "python:spreadsim.study.testfunctions:schaffer",
+            "stage": "python:tests.study_functions:schaffer",
             "seed": 4,
             "variables": {"x": {"range": [-4.0, 6.0], "nominal": 3.0}},
             "responses": ["f1", "f2"],
@@ -295,7 +295,7 @@ def test_point_that_kills_its_worker_is_recorded_as_failed(tmp_path):
 
     spec = parse_study(
         {
-            "stage": "python:spreadsim.study.testfunctions:crashing_top",
+            "stage": "python:tests.study_functions:crashing_top",
             "variables": {"x": {"range": [0.0, 1.0]}},
             "responses": ["f"],
             "design": {"method": "full_factorial", "levels": 12},

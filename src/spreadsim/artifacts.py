@@ -1,8 +1,9 @@
 """Results that stages hand to each other: named files with their content hashes.
 
 A stage declares the artifacts it produces (``Stage.produces``: name -> file in its
-folder, e.g. ``"modal_file": "beam_modal.npz"``) and those it may consume
-(``Stage.consumes``: ``"beam.modal_file"``). The chain gives each stage a
+folder, e.g. ``"modal_file": "beam_modal.npz"``) and the stages whose artifacts it may
+consume (``Stage.uses``; an artifact is named ``"stage.name"``, e.g.
+``"beam.modal_file"``). The chain gives each stage a
 :class:`StageInputs` holding the artifacts of its finished upstream stages; a standalone
 command builds one from its options (``--modal-file``, ``--slosh-model``, ``--loads``).
 The stage asks for what it uses, :meth:`StageInputs.get` records it, and the chain keys

@@ -53,7 +53,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from functools import reduce
 from typing import Any
 
 import numpy as np
@@ -66,7 +65,6 @@ __all__ = [
     "check",
     "verdict_counts",
     "fast_changes",
-    "scenario_value",
     "finite_number",
     "failed_checks",
     "describe_check",
@@ -190,12 +188,6 @@ def verdict_counts(checks: Iterable[Mapping[str, Any]]) -> dict[str, int]:
     for c in checks:
         counts[str(c.get("verdict", "info")) if c.get("verdict") in VERDICTS else "info"] += 1
     return counts
-
-
-def scenario_value(scenario: Any, key: str) -> Any:
-    """The value of the dotted ``key`` of ``scenario`` (attribute access: only this key
-    counts as read for the cache)."""
-    return reduce(getattr, key.split("."), scenario)
 
 
 def fast_changes(pairs: Mapping[str, Sequence[Any]]) -> dict[str, list[Any]]:

@@ -12,7 +12,6 @@ import numpy as np
 
 __all__ = [
     "potential_frequency",
-    "viscous_decay_rate",
     "peak",
     "settle_time",
     "DampedSine",
@@ -30,17 +29,6 @@ def potential_frequency(width: float, depth: float, gravity: float = 9.80665, mo
     """
     k = mode * math.pi / width
     return math.sqrt(gravity * k * math.tanh(k * depth)) / (2.0 * math.pi)
-
-
-def viscous_decay_rate(width: float, kinematic_viscosity: float, mode: int = 1) -> float:
-    """Amplitude decay rate 2 nu k^2 [1/s] of a linear standing wave with free-slip walls.
-
-    Leading-order term of the linear viscous solution of Wu, Eatock Taylor & Greaves
-    (2001) (and Lamb 1932 §348): with free-slip side walls and bottom the only
-    dissipation is in the irrotational wave motion itself, independent of depth.
-    """
-    k = mode * math.pi / width
-    return 2.0 * kinematic_viscosity * k * k
 
 
 def peak(t: np.ndarray, eta: np.ndarray, t_min: float = 0.0) -> tuple[float, float]:

@@ -223,19 +223,8 @@ def _simulate_batched(model: str, job: BatchJob, valid: list[tuple[str, Scenario
         start = time.perf_counter()
         ds = simulate_batch(model, [s for _, s in members])
         wall = (time.perf_counter() - start) / len(members)
-        metrics = {
-            name: ds[name].values
-            for name in (
-                "status",
-                "t_reached",
-                "n_accepted",
-                "peak_theta_x",
-                "peak_theta_y",
-                "residual_theta_x",
-                "residual_theta_y",
-                "peak_abs_z",
-            )
-        }
+        # every per-variant metric of the batch kernel (its BATCH_METRICS), by the name it gives it
+        metrics = {name: ds[name].values for name, var in ds.data_vars.items() if var.dims == ("variant",)}
         for b, (key, scenario) in enumerate(members):
             m = {name: float(values[b]) for name, values in metrics.items()}
             if m["status"] != 0:

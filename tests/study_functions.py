@@ -1,7 +1,7 @@
 """Analytic functions with known answers, as ``python:`` stages of a study.
 
 They test the study machinery (designs, sensitivity, optimization, resume) without
-the physics: ``stage = "python:spreadsim.study.testfunctions:ishigami"``.
+the physics: ``stage = "python:tests.study_functions:ishigami"``.
 """
 
 from __future__ import annotations
