@@ -9,11 +9,12 @@ itself is :func:`spreadsim.motion.profile.servo_force`).
 
 from __future__ import annotations
 
-import math
-
+from spreadsim.motion.profile import loop_gains
 from spreadsim.scenario import Scenario
 
 __all__ = ["feed_masses", "loop_gains"]
+
+# the loop law is the servo's (motion.profile), shared with the multibody drives
 
 
 def feed_masses(scenario: Scenario) -> dict[str, float]:
@@ -21,10 +22,3 @@ def feed_masses(scenario: Scenario) -> dict[str, float]:
     mach = scenario.machine
     moving = mach.trolley.mass + mach.hopper.mass
     return {"x": moving, "y": moving + mach.cart.mass}
-
-
-def loop_gains(feed_mass: float, bandwidth: float) -> tuple[float, float]:
-    """Stiffness [N/m] and damping [N s/m] of the position loop of ``bandwidth`` [Hz] on
-    ``feed_mass`` [kg]: ``m w²`` and ``2 m w`` with ``w = 2 pi bandwidth`` (critical damping)."""
-    omega = 2.0 * math.pi * bandwidth
-    return feed_mass * omega**2, 2.0 * feed_mass * omega

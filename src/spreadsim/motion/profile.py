@@ -110,6 +110,16 @@ def shaped_move(tau, distance, v_max, a_max, times, amplitudes, t_jerk=0.0):
 
 
 @njit(cache=True)
+def loop_gains(mass, bandwidth):
+    """``(stiffness, damping)`` [N/m, N s/m] of the servo's position loop of ``bandwidth``
+    [Hz] on ``mass`` [kg]: ``m w²`` and ``2 m w`` with ``w = 2 pi bandwidth`` -- a
+    critically damped second-order loop. The one formula of the Lagrange models and the
+    multibody servo."""
+    w = 2.0 * math.pi * bandwidth
+    return mass * w * w, 2.0 * mass * w
+
+
+@njit(cache=True)
 def servo_force(target, v_ref, a_ref, pos, vel, mass, resistance, stiffness, damping, limit):
     """Axis force [N] of the speed controller that follows a move: feedforward of the
     reference acceleration and travel resistance, ``mass * a_ref + resistance * v_ref``, plus

@@ -11,14 +11,13 @@ as a load. :func:`motor_torque` is the torque a motor reports for the output ser
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from spreadsim.motion.profile import jerk_time, servo_force, shaped_move
+from spreadsim.motion.profile import jerk_time, loop_gains, servo_force, shaped_move
 from spreadsim.motion.shapers import UNSHAPED, Shaper
 from spreadsim.scenario import Drive
 
@@ -105,11 +104,9 @@ def drive_command(
     s_ref, v_ref, a_ref = shaped_move(
         t - d.start_time, d.distance, d.v_max, d.a_max, *shaper.arrays(), jerk_time(d.a_max, d.j_max)
     )
-    w = 2.0 * math.pi * d.bandwidth
+    stiffness, damping = loop_gains(mass, d.bandwidth)
     return float(
-        servo_force(
-            start + s_ref, v_ref, a_ref, pos, vel, mass, resistance, mass * w * w, 2.0 * mass * w, d.force_limit
-        )
+        servo_force(start + s_ref, v_ref, a_ref, pos, vel, mass, resistance, stiffness, damping, d.force_limit)
     )
 
 
@@ -121,7 +118,6 @@ class DriveLine:
     drive: Drive
     mass: float  # fed-forward mass of the axis [kg]
     resistance: float  # travel resistance [N s/m]
-    omega: float  # loop bandwidth [rad/s]
     times: np.ndarray  # shaper impulse times [s]
     amplitudes: np.ndarray
     t_jerk: float
@@ -157,7 +153,6 @@ def drive_lines(model: SpreaderModel, shapers: Mapping[str, Shaper]) -> list[Dri
                 d,
                 feed[mot.axis],
                 resistance,
-                2.0 * math.pi * d.bandwidth,
                 times,
                 amplitudes,
                 jerk_time(d.a_max, d.j_max),
@@ -197,9 +192,10 @@ def install_loop_gains(mbs: Any, lines: list[DriveLine]) -> None:
     for line in lines:
         if line.drive.mode != "velocity":
             continue
-        mot, mass, w = line.motor, line.mass, line.omega
-        mbs.SetObjectParameter(mot.pd, "stiffness", mot.share * mass * w * w)
-        mbs.SetObjectParameter(mot.pd, "damping", mot.share * 2.0 * mass * w)
+        stiffness, damping = loop_gains(line.mass, line.drive.bandwidth)
+        # the motors of one axis share its loop: a share of 1/2 scales the gains exactly
+        mbs.SetObjectParameter(line.motor.pd, "stiffness", line.motor.share * stiffness)
+        mbs.SetObjectParameter(line.motor.pd, "damping", line.motor.share * damping)
 
 
 def update_drives(mbs: Any, lines: list[DriveLine], t: float) -> None:
@@ -230,15 +226,14 @@ def update_drives(mbs: Any, lines: list[DriveLine], t: float) -> None:
         s_ref, v_ref, a_ref = shaped_move(
             t - d.start_time, d.distance, d.v_max, d.a_max, line.times, line.amplitudes, line.t_jerk
         )
-        mass, w = line.mass, line.omega
+        mass = line.mass
+        stiffness, damping = loop_gains(mass, d.bandwidth)
         s_now = float(np.ravel(mbs.GetNodeOutput(mot.node, ov.Coordinates))[0])
         v_now = float(np.ravel(mbs.GetNodeOutput(mot.node, ov.Coordinates_t))[0])
-        total = servo_force(
-            s_ref, v_ref, a_ref, s_now, v_now, mass, line.resistance, mass * w * w, 2.0 * mass * w, d.force_limit
-        )
+        total = servo_force(s_ref, v_ref, a_ref, s_now, v_now, mass, line.resistance, stiffness, damping, d.force_limit)
         unsaturated = abs(total) < d.force_limit  # saturated: exactly at the limit
         mbs.SetObjectParameter(mot.pd, "activeConnector", unsaturated)
         mbs.SetObjectParameter(mot.pd, "offset", s_ref)
         # the loop's spring-damper is in the model; the load is the rest of the law: feedforward
-        feedforward = mass * a_ref + line.resistance * v_ref + 2.0 * mass * w * v_ref
+        feedforward = mass * a_ref + line.resistance * v_ref + damping * v_ref
         mbs.SetLoadParameter(mot.load, "load", mot.share * (feedforward if unsaturated else total))
