@@ -7,7 +7,10 @@ Every result file of folder A is compared with the same file of folder B:
 * ``summary.json`` and other JSON: every value, recursively, bit for bit, except wall
   times and the run's own time stamps (keys listed in ``VOLATILE_KEYS``);
 * CSV and other text: line by line, except comment lines that carry the run's time;
-* NumPy ``.npz``: every array bit for bit;
+* NumPy ``.npz``: every array bit for bit (but the provenance record);
+* in every string, the run folder's own path is replaced by ``<run>`` first; file digests
+  (``sha256``) and cache keys (``key``) are not compared, as the files and the code they
+  hash carry time stamps and the code changes;
 * figures (``.png``, ``.svg``, ``.gif``), logs, the HTML report and the CFD's own case
   folder are not compared (their bytes hold times, paths and the renderer's metadata).
 
@@ -42,7 +45,14 @@ VOLATILE_KEYS = {
     "created_utc",
     "pid",
     "timing_s",
+    "started_utc",
+    "real_time_factor",
+    "sha256",
+    "key",
+    "provenance",
 }
+#: the two run folders' own paths, replaced by ``<run>`` in strings before comparing
+_ROOTS: list[str] = []
 SKIPPED_SUFFIXES = {".png", ".svg", ".gif", ".log", ".html", ".pdf", ".complete", ".lock"}
 
 
@@ -67,6 +77,9 @@ def _compare_values(a: object, b: object, where: str, out: list[str]) -> None:
             _compare_values(x, y, f"{where}[{i}]", out)
     elif isinstance(a, float) and isinstance(b, float) and np.isnan(a) and np.isnan(b):
         return
+    elif isinstance(a, str) and isinstance(b, str) and _ROOTS:
+        if a.replace(_ROOTS[0], "<run>") != b.replace(_ROOTS[1], "<run>"):
+            out.append(f"{where}: {a!r} != {b!r}")
     elif a != b or type(a) is not type(b):
         out.append(f"{where}: {a!r} != {b!r}")
 
@@ -106,6 +119,8 @@ def compare_npz(a: Path, b: Path) -> list[str]:
     out: list[str] = []
     with np.load(a, allow_pickle=False) as za, np.load(b, allow_pickle=False) as zb:
         for key in sorted(set(za.files) | set(zb.files)):
+            if _volatile(key):
+                continue
             if key not in za.files or key not in zb.files:
                 out.append(f"{key}: only in one file")
             elif not _equal_arrays(za[key], zb[key]):
@@ -141,6 +156,7 @@ def result_files(folder: Path) -> set[Path]:
 
 def compare_folders(a: Path, b: Path) -> dict[str, list[str]]:
     """Differences of each result file of ``a`` and ``b`` (files named relative to the folders)."""
+    _ROOTS[:] = [str(a.resolve()), str(b.resolve())]
     fa, fb = result_files(a), result_files(b)
     report: dict[str, list[str]] = {}
     for rel in sorted(fa ^ fb):
