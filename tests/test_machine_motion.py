@@ -80,6 +80,61 @@ def test_stress_field_at_the_worst_instant_has_the_summary_maximum(run, tmp_path
     assert nonwhite_share(png) > 0.2
 
 
+def test_worst_instant_is_the_largest_stress_of_every_sample(run) -> None:
+    """The worst instant against a sample-by-sample search through :func:`stress_field`
+    (a second route through the recovery, one sample at a time)."""
+    from spreadsim.multibody.stress import stress_at_worst_instant, stress_field
+
+    _, results, flex, _ = run
+    ds = results.dataset
+    st = stress_at_worst_instant(flex, ds)
+    peaks = [
+        (float(np.max(stress_field(fb, ds[f"beam{k}_q"].values[i])[1])), i, k)
+        for k, fb in enumerate(flex)
+        for i in range(ds.sizes["t"])
+    ]
+    worst, i, k = max(peaks)
+    assert st.max_von_mises == pytest.approx(worst, rel=1e-12)
+    assert (st.index, st.beam) == (i, k)
+
+
+def test_recovered_stresses_carry_the_statics_bending_moment(run) -> None:
+    """A static load on the reduced beam: the bending moment the recovered element stresses
+    carry through a cross-section, sum(sigma_xx dA (z_c - z)), equals the statics moment
+    P x / 2 of a simply supported beam under a mid-span load P, and their axial resultant is
+    small (Euler-Bernoulli statics; the torsion and warping of the eccentric rail load are
+    self-equilibrated and add no moment). 3 %: element-centroid stresses of the coarse
+    test mesh, Craig-Bampton basis (measured 2.1 % at L/4, 0.8 % at 3L/8)."""
+    from spreadsim.section import section_properties
+
+    s, _, flex, _ = run
+    fb = flex[0]
+    span = s.machine.beams.span
+    props = section_properties(s.machine.beams.section)
+    x_nodes = fb.nodes[:, 0]
+    top = np.isclose(fb.nodes[:, 2], fb.nodes[:, 2].max())
+    mid = np.isclose(x_nodes, x_nodes[np.argmin(np.abs(x_nodes - span / 2))])
+    loaded = np.flatnonzero(top & mid)
+    load = 1.0e4
+    f = np.zeros(fb.mode_basis.shape[0])
+    f[3 * loaded + 2] = -load / len(loaded)
+    q = np.linalg.solve(fb.K, fb.mode_basis.T @ f)
+    sigma_xx = np.einsum("eiq,q->ei", fb.cb_stress, q)[:, 0]
+    corners = fb.nodes[fb.elements]
+    centre = corners.mean(axis=1)
+    size = corners.max(axis=1) - corners.min(axis=1)
+    area = size[:, 1] * size[:, 2]
+    columns = np.unique(np.round(centre[:, 0], 9))
+    for x_target in (span / 4, 3 * span / 8):
+        x = columns[np.argmin(np.abs(columns - x_target))]
+        cut = np.isclose(centre[:, 0], x)
+        assert area[cut].sum() == pytest.approx(props.area, rel=1e-9)
+        moment = float(np.sum(sigma_xx[cut] * area[cut] * (props.centroid_z - centre[cut, 2])))
+        assert moment == pytest.approx(load * x / 2, rel=0.03)
+        axial = float(np.sum(sigma_xx[cut] * area[cut]))
+        assert abs(axial) < 0.1 * moment / s.machine.beams.section.height
+
+
 def test_vtu_series_holds_every_part(run, tmp_path) -> None:
     import meshio
 

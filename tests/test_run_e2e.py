@@ -77,7 +77,12 @@ def test_fast_paper_chain_caches_reruns_dependents_and_reports(tmp_path, fast_ch
     assert {n for n, s in statuses.items() if s == "ran"} == readers
     assert {n for n, s in statuses.items() if s == "cached"} == set(names) - readers
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["stages"]["simulate_rigid5"]["peak_f_x_N"] is not None
+    faster = summary["stages"]["simulate_rigid5"]
+    # the trapezoid's end: start + distance / v_max + v_max / a_max (0.5 + 4 / 0.5 + 0.5 / 0.4 s)
+    drive = load_scenario(None).drive.x
+    assert faster["move_end_s"] == pytest.approx(drive.start_time + drive.distance / 0.5 + 0.5 / drive.a_max, rel=1e-12)
+    slower = json.loads((fast_chain.out / "simulate_rigid5" / "summary.json").read_text())
+    assert faster["peak_theta_x_rad"] != pytest.approx(slower["peak_theta_x_rad"], rel=1e-3)
 
     # the CFD's result reaches the multibody model: a stiffer concrete re-runs the CFD and
     # the multibody stage (its slosh model is calibrated from the CFD), and its results change
