@@ -5,7 +5,7 @@ OUT ?= out
 RUN_ARGS ?= --fast
 PYTEST_ARGS ?=
 
-.PHONY: setup run lint test bench clean
+.PHONY: setup run lint test test-quick bench clean
 
 LINTED = src tests benchmarks scripts examples
 
@@ -23,6 +23,10 @@ lint: setup
 
 test: setup lint
 	$(VENV)/bin/python -m pytest -n 2 --durations=15 $(PYTEST_ARGS)
+
+# the daily subset: the unit and physics tests that run in seconds (not slow, not heavy)
+test-quick: setup
+	$(VENV)/bin/python -m pytest -n 2 -m quick $(PYTEST_ARGS)
 
 bench: setup
 	$(VENV)/bin/python benchmarks/bench_models.py

@@ -110,3 +110,14 @@ def calibration_source(scenario) -> dict:
         "flow_index": 1.0,
         "wall": scenario.slosh.wall,
     }
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark every test that is neither ``slow`` nor ``heavy`` as ``quick``: the daily subset
+    (``pytest -m quick``); ``make test`` runs everything."""
+    quick = pytest.mark.quick
+    for item in items:
+        if "fast_chain" in getattr(item, "fixturenames", ()):  # runs the whole chain, directly or through a fixture
+            item.add_marker(pytest.mark.heavy)
+        if item.get_closest_marker("slow") is None and item.get_closest_marker("heavy") is None:
+            item.add_marker(quick)

@@ -38,6 +38,7 @@ def test_public_names_are_the_objects_not_modules():
 
 
 @pytest.mark.parametrize("name", FUNCTIONS)
+@pytest.mark.heavy
 def test_public_function_has_a_numpydoc_example_that_runs(name):
     """Each public function documents its parameters and carries an Examples section whose
     doctest passes (results compared as printed)."""

@@ -136,6 +136,7 @@ def guarded(monkeypatch):
 @pytest.mark.parametrize("command", list(COMMANDS))
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(case=st.sampled_from(CASES))
+@pytest.mark.heavy
 def test_a_bad_value_is_one_clean_line_naming_the_key(command, case, guarded, tmp_path, capsys):
     key, value = case
     out = tmp_path / "out"

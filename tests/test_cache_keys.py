@@ -106,6 +106,7 @@ def _changed(scenario: Scenario, key: str, annotation: typing.Any) -> Scenario |
     return None
 
 
+@pytest.mark.heavy
 def test_changing_any_scenario_leaf_reruns_exactly_the_stages_that_read_it(monkeypatch, tmp_path):
     monkeypatch.setattr(stages_module, "STAGES", WALK)
     base = load_scenario(None)
@@ -139,6 +140,7 @@ def test_changing_any_scenario_leaf_reruns_exactly_the_stages_that_read_it(monke
     assert tried >= 0.9 * len(leaves), f"only {tried} of {len(leaves)} leaves could be changed"
 
 
+@pytest.mark.heavy
 def test_the_import_closure_holds_the_lazily_imported_modules_the_stages_run():
     def rel(stage: str) -> set[str]:
         return {str(p.relative_to(PACKAGE)) for p in import_closure(stage_by_name(stage).module)}
@@ -151,6 +153,7 @@ def test_the_import_closure_holds_the_lazily_imported_modules_the_stages_run():
         assert rel(stage.name), stage.name
 
 
+@pytest.mark.heavy
 def test_editing_any_module_of_a_closure_changes_the_fingerprint_and_no_other(tmp_path):
     root = tmp_path / "spreadsim"
     shutil.copytree(PACKAGE, root, ignore=shutil.ignore_patterns("__pycache__"))

@@ -33,6 +33,7 @@ def test_init_writes_commented_paper_scenario(tmp_path):
 
 
 @pytest.mark.parametrize("model", ["rigid5", "flex7"])
+@pytest.mark.heavy
 def test_simulate_writes_timeseries_summary_and_figures(tmp_path, model):
     out = tmp_path / "out"
     short = ("--set", "simulation.t_end=6.0", "--set", "drive.x.distance=1.0")  # the 1 m move ends at 4 s
@@ -94,6 +95,7 @@ def test_simulate_writes_timeseries_summary_and_figures(tmp_path, model):
         (["--set", "drive.x.mode=fly"], "drive.x.mode"),
     ],
 )
+@pytest.mark.heavy
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, args, needle):
     out = tmp_path / "out"
     res = run("simulate", "paper", "-o", str(out), *args)
@@ -193,6 +195,7 @@ def test_killed_run_leaves_no_folder_that_looks_finished(tmp_path):
     assert not any(is_complete(p) for p in tmp_path.iterdir())
 
 
+@pytest.mark.heavy
 def test_run_executes_every_registered_analytic_stage(tmp_path):
     out = tmp_path / "chain"
     res = run(

@@ -112,6 +112,7 @@ def test_explicit_gauss_seidel_reports_a_larger_coupling_error():
     assert max(explicit.error) > max(iterated.error)
 
 
+@pytest.mark.heavy
 def test_oneway_holds_for_a_light_concrete_and_fails_for_the_papers():
     """The paper's one-way route (the slosh model's loads on the hopper motion of the run
     with rigid concrete, in the hopper frame) follows the two-way run within 2 % of the

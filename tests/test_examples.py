@@ -25,6 +25,7 @@ def test_sway_frequencies_example():
     assert re.search(r"residual sway [0-9.]+ mm", out)
 
 
+@pytest.mark.heavy
 def test_beam_deflection_example():
     out = _run("beam_deflection_along_span.py")
     worst = float(re.search(r"largest relative difference: ([0-9.e+-]+)", out).group(1))
@@ -37,6 +38,7 @@ def test_every_example_is_run_by_some_test():
         assert example.name in tests_text, f"no test runs examples/{example.name}"
 
 
+@pytest.mark.heavy
 def test_study_beam_section_example(tmp_path):
     """examples/study_beam_section.toml, cut down with --set: the one-at-a-time sweeps give
     the steel mass slopes of the I-section (web: 2 t_w L rho per metre of height; flange:
@@ -90,6 +92,7 @@ def test_sway_vs_servo_bandwidth_example():
     assert max(damping) > 10 * max(damping[0], damping[-1])
 
 
+@pytest.mark.heavy
 def test_study_cycle_time_example(tmp_path):
     """examples/study_cycle_time.toml: with the plain trapezoid no acceleration limit of
     the grid meets the 0.01 rad residual sway; every shaped move does, and the fastest

@@ -42,6 +42,7 @@ def out(tmp_path_factory) -> Path:
     return folder
 
 
+@pytest.mark.heavy
 def test_outputs_written(out):
     assert is_complete(out)
     summary = json.loads((out / "summary.json").read_text())

@@ -42,6 +42,7 @@ def test_cb_reproduces_full_free_free_and_supported_frequencies(reduced):
     assert np.all(f_cb[6:16] >= f_free[6:16] * (1 - 1e-9)) and np.all(f_cb_ss >= f_ss * (1 - 1e-9))
 
 
+@pytest.mark.heavy
 def test_reduced_stiffness_symmetric_psd_with_six_rigid_modes(reduced):
     b, fe, supported, free, cb, _ = reduced
     K, M = cb.K, cb.M

@@ -49,6 +49,7 @@ def _files(out: Path, pattern: str) -> list[Path]:
     )
 
 
+@pytest.mark.heavy
 def test_every_netcdf_file_follows_cf_1_10(out):
     files = _files(out, "*.nc")
     assert {
@@ -90,6 +91,7 @@ def _is_number(text: str) -> bool:
     return True
 
 
+@pytest.mark.heavy
 def test_every_csv_column_name_carries_its_unit(out):
     files = _files(out, "*.csv")
     assert {
@@ -111,6 +113,7 @@ def test_every_csv_column_name_carries_its_unit(out):
             )
 
 
+@pytest.mark.heavy
 def test_mode_numbers_are_one_based_and_named_for_what_they_count(out):
     for model in ("rigid5", "flex7", "multibody"):
         folder = out / "vibration" / model
@@ -141,6 +144,7 @@ def _keys(doc: Any, path: str = "") -> list[str]:
     return []
 
 
+@pytest.mark.heavy
 def test_every_summary_has_one_wall_time(out):
     summaries = _files(out, "summary.json")
     assert len(summaries) >= 10

@@ -75,6 +75,7 @@ def test_a_failed_check_is_described_on_one_line_and_marks_the_summary():
     assert warning is not None and "accepted with --keep-failed" in warning
 
 
+@pytest.mark.heavy
 def test_a_result_that_fails_its_checks_fails_the_command_and_stays_marked_failed(tmp_path, capsys):
     out = tmp_path / "beam"
     code = main(["beam", "paper", "--fast", "--no-plots", "--set", LOCKING, "-o", str(out)])
@@ -93,6 +94,7 @@ def test_a_result_that_fails_its_checks_fails_the_command_and_stays_marked_faile
     assert json.loads((out / "summary.json").read_text())["status"] == "failed"
 
 
+@pytest.mark.heavy
 def test_the_chain_stops_at_a_failed_result_also_when_it_is_reused(tmp_path, capsys):
     out = tmp_path / "chain"
     args = ["run", "paper", "--fast", "--only", "beam", "--no-report", "--set", LOCKING, "-o", str(out)]
@@ -211,6 +213,7 @@ def test_work_beyond_its_limit_is_refused_before_it_starts_unless_allowed(
         main([*args, "--allow-large"])
 
 
+@pytest.mark.heavy
 def test_the_chain_refuses_a_stage_beyond_its_limit_before_any_stage_runs(tmp_path, capsys, monkeypatch):
     from spreadsim.chain.registry import Stage
 

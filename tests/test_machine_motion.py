@@ -52,6 +52,7 @@ def run(tmp_path_factory):
     return s, results, flex, surface
 
 
+@pytest.mark.heavy
 def test_stress_field_at_the_worst_instant_has_the_summary_maximum(run, tmp_path) -> None:
     import meshio
 
@@ -213,6 +214,7 @@ def test_drawing_scales_the_small_displacements_only(run) -> None:
     )
 
 
+@pytest.mark.heavy
 def test_animation_frames_show_the_machine_and_print_the_scale(run, tmp_path) -> None:
     from PIL import Image
 

@@ -85,6 +85,7 @@ def test_the_shaped_move_keeps_the_distance_and_lasts_the_shaper_longer():
         assert shaped_move(t, *MOVE, u_t, u_a) == trapezoid(t, *MOVE)
 
 
+@pytest.mark.heavy
 def test_shaped_moves_leave_the_paper_hopper_still_on_flex7_and_the_multibody_model(tmp_path):
     """The paper's 4 m trolley move: the trapezoid leaves the hopper swinging by 0.14 rad;
     a ZV shaper designed on the linear model's sway mode cuts the residual below 5 % at
@@ -146,6 +147,7 @@ def test_the_jerk_limited_move_ramps_its_acceleration_at_j_max_and_keeps_the_dis
     assert np.abs(np.gradient(s, t) - v).max() < 1e-6 and np.abs(np.gradient(v, t) - a).max() < 1e-3
 
 
+@pytest.mark.heavy
 def test_the_optimal_shaper_is_the_shortest_that_keeps_its_band():
     """Zero vibration at the design mode, at most the tolerance over the band, shorter
     than ZVD and EI where they are more robust than needed; the band of a single

@@ -137,6 +137,7 @@ def assert_report_layout(info: dict) -> None:
     assert info["scenario_folded"]
 
 
+@pytest.mark.heavy
 def test_report_renders_in_headless_chromium(tmp_path, monkeypatch):
     monkeypatch.setattr(stages_module, "STAGES", (*FAKE_STAGES, Stage("not_run", "a stage skipped here", "x:y")))
     out = tmp_path / "out"

@@ -101,6 +101,7 @@ def test_sway_frequency_cart_direction_with_held_cart_mass():
 
 
 @pytest.mark.parametrize("x", [1.0, 2.5, 4.0, 6.5])
+@pytest.mark.heavy
 def test_flex7_static_deflection_equals_weight_share_over_k(x):
     """Released from undeflected beams, the trolley settles at z = -(M+m) g / (2 k(x))."""
     sc = scenario_with(

@@ -74,6 +74,7 @@ def test_viscous_decay_matches_linear_viscous_solution(tmp_path: Path) -> None:
     assert np.all(np.abs(y[i][-1]) < 0.8 * A0)
 
 
+@pytest.mark.heavy
 def test_paper_case_conserves_volume_and_sloshes_toward_the_initial_velocity(tmp_path: Path) -> None:
     s = load_scenario(None, ["slosh.cells_x=60", "slosh.cells_z=40", "slosh.n_procs=1"])
     r = solve(case_from_scenario(s), tmp_path / "case", depth=s.machine.hopper.geometry.depth)
@@ -113,6 +114,7 @@ def accelerated(tmp_path_factory: pytest.TempPathFactory):
     return solve(case_from_scenario(s), tmp_path_factory.mktemp("accel") / "case")
 
 
+@pytest.mark.heavy
 def test_prescribed_acceleration_gives_the_inertial_force_and_tilt(accelerated) -> None:
     """Hopper accelerating at a constant a_x: on average the walls carry -rho A a_x and the
     surface tilts by a_x / g (quasi-static)."""
@@ -166,6 +168,7 @@ def test_equivalent_model_with_fitted_damping_reproduces_the_cfd_loads(accelerat
     assert np.mean(my_cfd[whole]) == pytest.approx(my_steady, rel=0.03)
 
 
+@pytest.mark.heavy
 def test_bingham_plug_barely_moves_and_creeps_as_stokes_flow_at_the_viscosity_cap(tmp_path: Path) -> None:
     """A tilted surface (mode-1 cosine, amplitude A) in concrete whose yield stress far exceeds the
     gravity shear ~ rho g h k A does not level (plug). The regularized model lets it creep like a
@@ -256,6 +259,7 @@ def test_dambreak_front_follows_martin_and_moyce(tmp_path: Path) -> None:
     assert abs(summary["volume_change_rel"]) < 0.005
 
 
+@pytest.mark.heavy
 def test_cli_slosh_writes_a_complete_result_folder(tmp_path: Path) -> None:
     out = tmp_path / "out"
     proc = subprocess.run(
@@ -322,6 +326,7 @@ def test_cli_slosh_reports_bad_input_in_one_line(tmp_path: Path) -> None:
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.heavy
 def test_swaying_hopper_from_a_rigid5_run_sloshes_far_less_than_a_rigid_one(tmp_path: Path) -> None:
     """slosh.loading = 'simulation': the body force and rotation of the hopper swinging on its hanger
     (tilt, Euler and centrifugal terms). Before the move the concrete stays at rest; over the start
@@ -431,6 +436,7 @@ def test_funnel_concrete_at_rest_stays_at_rest(tmp_path: Path) -> None:
     assert np.max(np.abs(r.eta["left_obs"])) < 1e-3 and np.max(np.abs(r.eta["centre"])) < 1e-3
 
 
+@pytest.mark.heavy
 def test_funnel_paper_case_sloshes_between_the_frequencies_of_the_bounding_rectangles(tmp_path: Path) -> None:
     """The paper's -0.4 m/s start in the funnel section runs to the end. Its first mode must lie between the
     potential-theory frequencies of the rectangular tanks of the same free-surface width that the funnel
@@ -482,6 +488,7 @@ def box_x(tmp_path_factory: pytest.TempPathFactory):
     return solve(box_case(initial_velocity=0.05), tmp_path_factory.mktemp("box_x") / "case")
 
 
+@pytest.mark.heavy
 def test_3d_box_first_x_mode_matches_potential_theory_and_y_loads_vanish(box_x) -> None:
     """Mode (1, 0) of the rectangular tank: omega^2 = g k tanh(k h), k = pi / W. The
     observation sections sit W/6 off the walls, on the nodes of mode 3."""
@@ -510,6 +517,7 @@ def test_3d_box_conserves_volume_and_reports_totals(box_x) -> None:
     assert s["loads_are"] == "totals of the 3D box"
 
 
+@pytest.mark.heavy
 def test_3d_box_total_force_is_the_2d_force_per_metre_times_the_depth(tmp_path: Path) -> None:
     """The paper hopper (viscous concrete, no-slip walls on all sides) as a 3D box and as a
     2D section on the same 0.1 m cells: the box's total X force against the section's
@@ -539,6 +547,7 @@ def test_3d_box_total_force_is_the_2d_force_per_metre_times_the_depth(tmp_path: 
     assert load_table(r2).static[1] == pytest.approx(tab.static[1], rel=1e-6)
 
 
+@pytest.mark.heavy
 def test_3d_box_y_acceleration_drives_the_y_mode(tmp_path: Path) -> None:
     """A 50 ms pulse of a_y = 2 m/s^2 (cart travel) acts as a body force: mode (0, 1), k = pi / D,
     rings at the front and back observation sections (D/6 off the walls); X stays quiet."""

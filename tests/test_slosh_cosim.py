@@ -14,6 +14,7 @@ from spreadsim.slosh.solve import solve
 from spreadsim.stages.slosh_case import case_from_scenario
 
 
+@pytest.mark.heavy
 def test_macro_steps_match_a_continuous_run_and_respond_to_new_inputs(tmp_path: Path) -> None:
     s = load_scenario(
         None,

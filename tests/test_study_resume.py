@@ -82,6 +82,7 @@ def study_file(tmp_path):
     return path
 
 
+@pytest.mark.heavy
 def test_killed_worker_is_replaced_and_resume_recomputes_nothing(study_file, tmp_path):
     out = tmp_path / "out"
     with open_client(n_workers=2) as client:
@@ -128,6 +129,7 @@ def test_killed_worker_is_replaced_and_resume_recomputes_nothing(study_file, tmp
     )
 
 
+@pytest.mark.heavy
 def test_killed_command_resumes_computing_only_the_missing_points(study_file, tmp_path):
     out = tmp_path / "out"
     proc = _cli(str(study_file), "-o", str(out), "--workers", "2", start_new_session=True)

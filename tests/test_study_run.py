@@ -29,6 +29,7 @@ def _spec(**data):
     return parse_study({"stage": ISHIGAMI, "variables": CUBE, "responses": ["f"], **data})
 
 
+@pytest.mark.heavy
 def test_ishigami_sobol_indices_and_optimum(client, tmp_path):
     spec = _spec(
         seed=3,
@@ -207,6 +208,7 @@ def test_output_folder_holding_a_study_needs_resume(client, tmp_path):
         run_study(other, tmp_path, client, resume=True, progress=False)
 
 
+@pytest.mark.heavy
 def test_a_stage_added_to_the_registry_is_studied_without_changes(monkeypatch):
     """Any stage of spreadsim.chain.registry.STAGES runs per point, in a child process (its own
     main thread; a crash fails that point only), nested summary keys joined by dots."""
@@ -258,6 +260,7 @@ def test_a_stage_added_to_the_registry_is_studied_without_changes(monkeypatch):
     ("method", "constraints", "x_opt"),
     [("nelder-mead", [], 0.0), ("powell", [], 0.0), ("differential_evolution", [{"response": "f2", "max": 1.0}], 1.0)],
 )
+@pytest.mark.heavy
 def test_single_objective_optimizers_and_constraint_penalty(client, tmp_path, method, constraints, x_opt):
     # min x^2 over [-4, 6]: x = 0; with (x - 2)^2 <= 1 (x in [1, 3]): x = 1 on the constraint
     spec = parse_study(
@@ -288,6 +291,7 @@ def test_single_objective_optimizers_and_constraint_penalty(client, tmp_path, me
     assert again.summary["n_computed_this_run"] == 0 and again.optimization["best"] == opt["best"]
 
 
+@pytest.mark.heavy
 def test_point_that_kills_its_worker_is_recorded_as_failed(tmp_path):
     """A point whose evaluation kills the worker process (as a segfault would) is isolated
     from its batch and stored as failed; the rest of the study completes."""

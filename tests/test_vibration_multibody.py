@@ -33,6 +33,7 @@ def test_multibody_and_rigid5_linearizations_agree(condition):
         assert _frequency(mb, label) == pytest.approx(_frequency(an, label), rel=0.01)
 
 
+@pytest.mark.heavy
 def test_cli_multibody_model(tmp_path, spreadsim_cmd):
     out = tmp_path / "vib"
     cmd = spreadsim_cmd + ["vibration", "paper", "--model", "multibody", "-o", str(out), "--fast", "--set", RIGID[0]]
@@ -105,6 +106,7 @@ def test_multibody_energy_parts_and_effective_masses():
     assert pot[b, pot_names.index("hanger")] / pot[b].sum() > 0.99
 
 
+@pytest.mark.heavy
 def test_flexible_mode_shapes_deform_the_beams(tmp_path_factory, tmp_path):
     """Flexible beams: the mode files carry both beam meshes; the first beam mode
     has its largest displacement on a beam vertex near mid-span, and the displacement of

@@ -66,6 +66,7 @@ def test_analytic_models_name_the_same_modes_alike():
     assert "trolley roll" in name_modes(system, modes.shapes, modes.kinds).names  # flex7
 
 
+@pytest.mark.heavy
 def test_flexible_beam_modes_are_named_by_their_fe_class(flexible):
     """The beams' deformation projected on the FE modes names them: a mode whose energy is
     in the beams is 'beams <class> <order>, in phase|anti-phase' or one beam's; the
@@ -163,6 +164,7 @@ def test_analytic_sketch_moves_the_hopper_with_the_outputs():
     assert np.all(np.abs(disp["frame rails"][0]) == 0)
 
 
+@pytest.mark.heavy
 def test_one_number_and_one_name_per_mode_in_every_file(tmp_path_factory, tmp_path):
     """The multibody model with flexible beams, written by the vibration stage: ``modes.csv``,
     ``mode_table.csv``, ``vibration.nc`` and the ``mode_shapes/*.vtu`` file names give every

@@ -68,6 +68,7 @@ def test_frequency_maps_follow_beam_stiffness_and_fill():
     np.testing.assert_allclose(held, held[:1].repeat(len(held), axis=0), rtol=1e-9)  # rigid beams: no x dependence
 
 
+@pytest.mark.heavy
 def test_cli_writes_summary_tables_figures(tmp_path, spreadsim_cmd):
     out = tmp_path / "vib"
     cmd = spreadsim_cmd + [
@@ -129,6 +130,7 @@ def test_cli_rejects_unknown_output_with_exit_2(tmp_path, spreadsim_cmd):
     assert not (tmp_path / "v").exists()
 
 
+@pytest.mark.heavy
 def test_rail_input_end_to_end_flex7_and_skipped_for_rigid5(tmp_path, monkeypatch):
     """frf_input = r_left: flex7 analyses it (hopper bounce peak ≈ 1/(2ζ) of the half lift,
     the Welch check declined with a reason, the export in the rate convention); rigid5
