@@ -154,7 +154,7 @@ def stages_to_run(selection: Selection, force: bool, is_cached: Callable[[Stage,
 class Step:
     """What one stage does in a run.
 
-    ``status`` is the status of its :class:`~spreadsim.chain.run.StageRecord` (``"kept"``,
+    ``status`` is the status of its :class:`~spreadsim.chain.record.StageRecord` (``"kept"``,
     ``"skipped"``, ``"cached"``, ``"ran"`` for one that is to run), or ``"refused"``: it was
     named in ``--only`` but a result it needs is missing, which stops the run (``message``
     lists the missing stages with their status, ``missing`` names them).

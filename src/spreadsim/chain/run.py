@@ -65,6 +65,7 @@ from spreadsim.scenario import Scenario, ScenarioError
 from .cache import CacheState, cache_state, code_fingerprint, stored_meta, versions
 from .plan import USABLE, Selection, expected_times, next_step, select_stages, stages_to_run, timing_key
 from .progress import ProgressDisplay, format_seconds
+from .record import StageRecord
 from .registry import Stage
 from .sandbox import locked_output, run_stage
 
@@ -89,26 +90,6 @@ ReportWriter = Callable[[Path, TextIO], Path | None]
 
 
 # --------------------------------------------------------------------------- records
-@dataclass
-class StageRecord:
-    """What happened to one stage in one ``spreadsim run``.
-
-    ``status`` is ``"ran"``, ``"cached"`` (reused), ``"kept"`` (not selected, a current
-    earlier result exists), ``"skipped"``, ``"not run"``, ``"failed"``, ``"failed checks"``
-    (its result, kept in its folder, fails one of its own checks: ``failed_checks``) or
-    ``"interrupted"``.
-    """
-
-    name: str
-    status: str
-    key: str
-    description: str = ""
-    wall_time_s: float | None = None
-    message: str = ""
-    log: str | None = None
-    failed_checks: list[str] = field(default_factory=list)
-
-
 @dataclass
 class ChainResult:
     """Outcome of :func:`run_chain` (``failed_checks``: the checks that failed in results

@@ -23,7 +23,7 @@ import time
 import traceback
 from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NoReturn, TextIO
+from typing import Any, NoReturn, TextIO
 
 from spreadsim import __version__, dependencies
 from spreadsim.artifacts import StageInputs, StageOptions
@@ -35,10 +35,8 @@ from spreadsim.scenario import Scenario, ScenarioError
 
 from .cache import STAGE_META, stage_key
 from .progress import ProgressDisplay, format_seconds
+from .record import StageRecord
 from .registry import Stage
-
-if TYPE_CHECKING:  # the record belongs to the chain; a stage run only fills it in
-    from .run import StageRecord
 
 __all__ = ["LOG_FORMAT", "LOG_TAIL_LINES", "locked_output", "log_tail", "run_stage"]
 

@@ -23,7 +23,7 @@ from spreadsim.errors import SimulationError
 from spreadsim.scenario import Scenario, scenario_hash
 
 from .drive import drive_lines, install_loop_gains, motor_torque, update_drives
-from .energy import EnergySensors, add_energy_sensors
+from .energy_sensors import EnergySensors, add_energy_sensors
 from .flexbody import FlexibleBeam
 from .model import build_model
 
