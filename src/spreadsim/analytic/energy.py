@@ -33,7 +33,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -43,8 +43,7 @@ from spreadsim.codegen.numba_backend import compiled_model
 from spreadsim.scenario import Scenario
 from spreadsim.symbolic.models import build_model, parameter_values
 
-if TYPE_CHECKING:  # only for the annotation: simulation imports this module
-    from .simulation import NumericInputs
+from .inputs import NumericInputs
 
 __all__ = [
     "ENERGY_MAX_DT",

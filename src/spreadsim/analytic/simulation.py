@@ -28,6 +28,7 @@ from spreadsim.symbolic.models import MODELS, build_model, parameter_values
 from .checks import run_checks
 from .drive import feed_masses, loop_gains
 from .energy import energy_grid, lagrange_energy_balance
+from .inputs import NumericInputs
 from .shaping import drive_shapers
 
 __all__ = [
@@ -87,25 +88,6 @@ def _long_name(name: str) -> str:
 
 
 _N_DRIVE = 16 + 2 * MAX_IMPULSES  # see the kernel's drive rows
-
-
-@dataclass(frozen=True)
-class NumericInputs:
-    """Everything the compiled kernel needs for one run (arrays in kernel layout)."""
-
-    model: str
-    state0: np.ndarray
-    params: np.ndarray
-    drive: np.ndarray
-    tables: np.ndarray
-    loads: np.ndarray
-    limits: np.ndarray
-    breaks: np.ndarray
-    t_out: np.ndarray
-    move_end: float
-    rtol: float
-    atol: float
-    max_steps: int
 
 
 def move_duration(d: Drive, shaper: Shaper = UNSHAPED) -> float:
