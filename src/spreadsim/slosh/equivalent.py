@@ -50,7 +50,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
-    from .calibrate import CalibratedSloshModel
+    from .slosh_model import CalibratedSloshModel
 
 __all__ = ["SloshMode", "EquivalentSloshModel", "slosh_modes", "damping_from_cfd"]
 

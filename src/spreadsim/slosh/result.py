@@ -198,7 +198,7 @@ class SloshResult:
     def _first_mode_summary(self, cal: Any) -> dict[str, float]:
         """Mode 1 of the calibration (NaN without one) and potential theory's frequency; the decay
         rate is the slowest one (``zeta w``, or ``w (zeta - sqrt(zeta^2 - 1))`` when overdamped)."""
-        from .calibrate import slow_decay_rate
+        from .modefit import slow_decay_rate
 
         sec, c = self.case.section, self.case
         m1 = cal.first_mode

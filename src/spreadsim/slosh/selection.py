@@ -42,10 +42,10 @@ from typing import Any
 from spreadsim.errors import InputFileError, SpreadsimError
 from spreadsim.scenario import Scenario, Slosh
 
-from .calibrate import CalibratedSloshModel
 from .damping import laminar_damping, mode1_response_amplitude, yield_check
 from .equivalent import EquivalentSloshModel
 from .mesh import HopperSection
+from .slosh_model import CalibratedSloshModel
 
 __all__ = [
     "select_slosh_model",
