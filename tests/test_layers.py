@@ -58,6 +58,12 @@ def test_the_package_keeps_both_contracts():
             "def _peek():\n    from spreadsim.vibration import analysis\n\n    return analysis",
             "spreadsim.linear is not allowed to import spreadsim.vibration",
         ),
+        # an import for type checkers only counts too
+        (
+            "linear/system.py",
+            "from typing import TYPE_CHECKING\n\nif TYPE_CHECKING:\n    from spreadsim.report import build",
+            "spreadsim.linear is not allowed to import spreadsim.report",
+        ),
         # two modules of one package importing each other
         (
             "linear/system.py",

@@ -15,13 +15,9 @@ line's ``--help``) starts without numpy, sympy, numba or exudyn.
 
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
 from typing import TYPE_CHECKING, Any
 
-try:
-    __version__ = version("spreadsim")
-except PackageNotFoundError:  # running from a source tree without installation
-    __version__ = "0.0.0+unknown"
+from .version import __version__ as __version__
 
 if TYPE_CHECKING:  # the same names, for type checkers and editors
     from .analytic.linearize import linearize as linearize

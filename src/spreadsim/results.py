@@ -31,11 +31,12 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__, interrupts
+from . import interrupts
 from .checks import mark_summary
 from .dependencies import file_digest
 from .errors import SpreadsimError, UsageError
 from .scenario import Scenario, scenario_hash
+from .version import __version__
 
 __all__ = [
     "atomic_output_dir",

@@ -30,10 +30,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from spreadsim import __version__, dependencies
+from spreadsim import dependencies
 from spreadsim.artifacts import StageInputs
 from spreadsim.results import is_complete, result_changes
 from spreadsim.scenario import Scenario, dotted_value
+from spreadsim.version import __version__
 
 from .registry import Stage
 

@@ -25,13 +25,14 @@ from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any, NoReturn, TextIO
 
-from spreadsim import __version__, dependencies
+from spreadsim import dependencies
 from spreadsim.artifacts import StageInputs, StageOptions
 from spreadsim.checks import mark_summary
 from spreadsim.errors import SpreadsimError, StageError
 from spreadsim.interrupts import handling_interrupts, interrupted
 from spreadsim.results import atomic_output_dir, folder_lock, provenance, write_summary
 from spreadsim.scenario import Scenario, ScenarioError
+from spreadsim.version import __version__
 
 from .cache import STAGE_META, stage_key
 from .progress import ProgressDisplay, format_seconds
