@@ -109,6 +109,6 @@ def test_a_call_reports_an_escaped_exception_and_the_parsers_exit(monkeypatch):
 
     assert call(["simulate", "--no-such-option"]).code == 2
     assert call(["--version"]).code == 0
-    monkeypatch.setattr("spreadsim.commands.rheology._run", boom)
+    monkeypatch.setattr("spreadsim.commands.rheology.run", boom)
     crashed = call(["rheology", "--slump-flow", "600"])
     assert crashed.code is None and crashed.traceback and "ZeroDivisionError" in crashed.error

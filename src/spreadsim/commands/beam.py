@@ -6,56 +6,13 @@ import argparse
 import math
 from pathlib import Path
 
-from spreadsim.cli import (
-    add_command,
-    add_output_arguments,
-    add_plots_argument,
-    add_scenario_arguments,
-    add_verbosity_arguments,
-    check_work,
-    output_folder,
-    scenario_from_args,
-)
 from spreadsim.results import write_summary
 from spreadsim.scenario import ScenarioError
 
-
-def register(sub: argparse._SubParsersAction) -> None:
-    p = add_command(
-        sub,
-        "beam",
-        help="hex mesh, modes, Craig-Bampton reduction and open modal file of a cart beam",
-        description="Mesh the cart beam (I-beam + guide rail + rack) with HexS2 solids, compute its modes, "
-        "reduce it (Craig-Bampton) and write OUT/beam_modal.npz (the modal file of the multibody model, "
-        "docs/modal-file.md), VTU files for ParaView, figures and OUT/summary.json.",
-        examples=[
-            ("spreadsim beam paper -o beam --fast", "coarse mesh, a first look (seconds)"),
-            (
-                "spreadsim beam paper -o beam --moving-load 0.5",
-                "also the trolley crossing at 0.5 m/s (dynamic amplification)",
-            ),
-            (
-                "spreadsim beam paper -o beam --set machine.beams.section.height=0.6 --no-plots",
-                "a deeper section, data files only",
-            ),
-        ],
-    )
-    add_scenario_arguments(p)
-    add_output_arguments(p)
-    p.add_argument(
-        "--moving-load",
-        type=float,
-        default=None,
-        metavar="SPEED",
-        help="also run the trolley weight across the simply supported beam at SPEED [m/s] (OUT/moving_load.csv)",
-    )
-    p.add_argument("--fast", action="store_true", help="coarse mesh for a quick look")
-    add_plots_argument(p, "PNG figures")
-    add_verbosity_arguments(p)
-    p.set_defaults(func=_run)
+from .options import check_work, output_folder, scenario_from_args
 
 
-def _run(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     speed = args.moving_load
     if speed is not None and not (math.isfinite(speed) and speed > 0):

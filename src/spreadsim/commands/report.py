@@ -9,38 +9,7 @@ from pathlib import Path
 from spreadsim.errors import UsageError
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    from spreadsim.cli import add_command
-
-    p = add_command(
-        sub,
-        "report",
-        help="rebuild OUT/report.html from the results of 'spreadsim run'",
-        description="Rebuild the HTML report of a chain run from the files in its output folder (summaries, figures, "
-        "equations), without running any stage. 'spreadsim run' writes it anyway; this is for a page "
-        "elsewhere or after a run with --no-report.",
-        examples=[
-            ("spreadsim report out", "rewrite out/report.html"),
-            ("spreadsim report out --html /tmp/spreader.html", "the page somewhere else"),
-            ("spreadsim report out --pdf", "also print it to out/report.pdf (headless Chromium)"),
-        ],
-    )
-    p.add_argument("output", metavar="OUT", help="output folder of 'spreadsim run'")
-    p.add_argument(
-        "--html",
-        metavar="FILE",
-        help="write the page here instead of OUT/report.html (a new file, or an earlier spreadsim report)",
-    )
-    p.add_argument(
-        "--pdf",
-        action="store_true",
-        help="also print the page to OUT/report.pdf (beside --html FILE: FILE with .pdf) with headless Chromium, "
-        "folded parts open",
-    )
-    p.set_defaults(func=_run)
-
-
-def _run(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     import json
 
     from spreadsim.report import build_report

@@ -13,36 +13,7 @@ from spreadsim.scenario import ScenarioError
 SLUMP_FLOW_RANGE = (0.2, 1.5)
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    from spreadsim.cli import add_command
-
-    p = add_command(
-        sub,
-        "rheology",
-        help="yield stress from the slump-flow diameter (Roussel & Coussot 2005)",
-        description="Estimate the yield stress of fresh concrete from the final spread diameter of a slump-flow test "
-        "(EN 12350-8) with Roussel & Coussot's thin-layer formula tau0 = 225 rho g V^2 / (128 pi^2 R^5), "
-        "and print the --set options that give it to the CFD (Bingham concrete).",
-        examples=[
-            ("spreadsim rheology --slump-flow 650", "a 650 mm spread (values above 5 are millimetres)"),
-            ("spreadsim rheology --slump-flow 0.7 --density 2300 --json", "as JSON, for a script"),
-        ],
-    )
-    p.add_argument(
-        "--slump-flow",
-        dest="slump_flow",
-        type=float,
-        required=True,
-        metavar="D",
-        help="final spread diameter [m] (values > 5 are read as mm)",
-    )
-    p.add_argument("--density", type=float, default=2400.0, help="concrete density [kg/m^3] (default 2400)")
-    p.add_argument("--volume", type=float, default=None, help="sample volume [m^3] (default: Abrams cone, 5.5 L)")
-    p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.set_defaults(func=_run)
-
-
-def _run(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     from spreadsim.slosh.rheology import ABRAMS_CONE_VOLUME, yield_stress_from_slump_flow
 
     d = args.slump_flow

@@ -8,70 +8,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from spreadsim.cli import (
-    add_allow_large,
-    add_command,
-    add_deprecated_flag,
-    add_output_arguments,
-    add_plots_argument,
-    add_verbosity_arguments,
-    check_work,
-    output_folder,
-)
 from spreadsim.results import provenance, write_summary
 from spreadsim.scenario import ScenarioError
 
-
-def register(sub: argparse._SubParsersAction) -> None:
-    p = add_command(
-        sub,
-        "slosh",
-        help="free-surface CFD of the concrete in the hopper (interFoam); or --case dambreak",
-        description="Simulate the sloshing of the concrete in the hopper during the scenario's move with OpenFOAM's "
-        "interFoam (2D section or 3D box, Newtonian or Bingham/Herschel-Bulkley concrete) and write the "
-        "surface elevations, wall loads (loads.csv for the multibody model), wall pressures, volume, "
-        "OUT/slosh.nc, the equivalent slosh model calibrated on the run (slosh_model.json), figures, VTK "
-        "files and OUT/summary.json. Needs OpenFOAM on PATH.\n\n"
-        "With --case dambreak it runs the Martin & Moyce (1952) dam-break validation instead (no SCENARIO).",
-        examples=[
-            ("spreadsim slosh paper -o slosh --fast", "coarse mesh and a short run (under a minute)"),
-            ("spreadsim slosh paper -o slosh --set concrete.viscosity=60", "a stiffer concrete, full resolution"),
-            ("spreadsim slosh --case dambreak -o dambreak --fast", "the dam-break validation"),
-        ],
-    )
-    p.add_argument(
-        "scenario",
-        metavar="SCENARIO",
-        nargs="?",
-        default=None,
-        help="scenario TOML file, or 'paper' for the built-in paper spreader",
-    )
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario value (dotted key, TOML value), repeatable",
-    )
-    p.add_argument(
-        "--case",
-        choices=["scenario", "dambreak"],
-        default="scenario",
-        help="'dambreak': the Martin & Moyce (1952) validation instead of the scenario",
-    )
-    add_output_arguments(p)
-    add_allow_large(p)
-    p.add_argument("--fast", action="store_true", help="coarse mesh and a short run (smoke run)")
-    add_plots_argument(p, "PNG/GIF figures and the VTK export")
-    add_deprecated_flag(p, "--no-figures", "--no-plots (it also skips the VTK export)", dest="no_figures")
-    add_deprecated_flag(p, "--no-vtk", "--no-plots (it also skips the figures)", dest="no_vtk")
-    add_verbosity_arguments(p)
-    p.set_defaults(func=_run)
+from .options import check_work, output_folder
 
 
-def _run(args: argparse.Namespace) -> int:
-    from spreadsim.cli import scenario_from_args
+def run(args: argparse.Namespace) -> int:
+    from .options import scenario_from_args
 
     if args.case == "dambreak":
         from spreadsim.stages.dambreak import run_dambreak

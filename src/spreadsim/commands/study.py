@@ -26,74 +26,12 @@ STUDY_FILES = (
 )
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    from spreadsim.cli import (
-        add_allow_large,
-        add_command,
-        add_deprecated_flag,
-        add_keep_failed,
-        add_plots_argument,
-        add_verbosity_arguments,
-    )
-
-    p = add_command(
-        sub,
-        "study",
-        help="design study: DOE, sensitivity and optimization over design variables (dask)",
-        description="Evaluate a stage (simulate, beam, multibody, vibration, ...) at many points of a design space "
-        "described by a study file: a design of experiments, a Sobol or Morris sensitivity analysis, or an "
-        "optimization (pymoo), in parallel on a dask cluster. Every finished point is stored in OUT, so an "
-        "interrupted study continues with --resume. Writes OUT/results.parquet, results.csv, study.nc, "
-        "OUT/summary.json and figures (docs/study.md).",
-        examples=[
-            ("spreadsim study examples/study_beam_section.toml -o study", "the example study on one worker per core"),
-            ("spreadsim study examples/study_beam_section.toml -o study --resume", "continue an interrupted study"),
-            (
-                "spreadsim study my_study.toml -o study --scheduler tcp://10.0.0.5:8786 --set design.samples=64",
-                "on an existing dask cluster, more samples",
-            ),
-        ],
-    )
-    p.add_argument("study", metavar="STUDY", help="study TOML file (see docs/study.md)")
-    p.add_argument(
-        "-o", "--output", required=True, metavar="OUT", help="output folder (holds the resumable point store)"
-    )
-    p.add_argument(
-        "--scheduler",
-        metavar="ADDR",
-        default=None,
-        help="address of an existing dask scheduler (default: a LocalCluster, one worker per core)",
-    )
-    p.add_argument(
-        "--workers", type=int, default=None, metavar="N", help="workers of the LocalCluster (default: one per core)"
-    )
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a study-file value (dotted key, TOML value), repeatable; e.g. design.samples=8",
-    )
-    p.add_argument(
-        "--resume", action="store_true", help="continue the study in OUT, computing only the points not stored yet"
-    )
-    add_plots_argument(p, "figures")
-    add_verbosity_arguments(p)
-    add_deprecated_flag(p, "--no-progress", "--quiet", dest="quiet")
-    p.add_argument(
-        "--force", action="store_true", help="write into OUT even if it holds files of no study (they are kept)"
-    )
-    add_allow_large(p)
-    add_keep_failed(p)
-    p.set_defaults(func=_run)
-
-
-def _run(args: argparse.Namespace) -> int:
-    from spreadsim.cli import check_work
+def run(args: argparse.Namespace) -> int:
     from spreadsim.scenario import ScenarioError
     from spreadsim.study import load_study
     from spreadsim.study.estimate import check_responses, check_stage, study_work
+
+    from .options import check_work
 
     if args.scheduler is not None:
         from spreadsim.study.execute import check_scheduler_address

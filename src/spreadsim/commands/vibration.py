@@ -13,19 +13,7 @@ import logging
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
-from spreadsim.cli import (
-    add_command,
-    add_output_arguments,
-    add_plots_argument,
-    add_scenario_arguments,
-    add_verbosity_arguments,
-    check_input_file,
-    check_work,
-    inputs_from_args,
-    message_printer,
-    output_folder,
-    scenario_from_args,
-)
+from .options import check_input_file, check_work, inputs_from_args, message_printer, output_folder, scenario_from_args
 
 #: The loggers whose INFO records are the steps of the vibration analysis (the stage's and
 #: the analysis'); other modules' INFO records (the beam FE of the multibody model, the
@@ -92,56 +80,7 @@ def _steps_on_terminal(args: argparse.Namespace) -> Iterator[None]:
             handler.removeFilter(not_step)
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    from spreadsim.model_names import VIBRATION_MODELS
-
-    p = add_command(
-        sub,
-        "vibration",
-        help="linear vibration analysis: modes, FRF, PSD, participation, energy, state space",
-        description="Linearize a model about its operating point and analyse it: damped and undamped modes with "
-        "names, effective masses and participation factors, frequency responses, the output PSD under a "
-        "white input (checked against a simulated random response), modal energies, frequency maps over "
-        "trolley position and fill level, and the state-space model. Writes OUT/vibration.nc, modes.csv, "
-        "mode_table.csv, effective_mass.csv, modal_energy.csv, statespace.npz/.json, figures, for the multibody "
-        "model mode_shapes/*.vtu, and OUT/summary.json (docs/vibration.md). Mode numbers are 1-based; a mode "
-        "has one number and one name in every file.",
-        examples=[
-            ("spreadsim vibration paper -o vib --fast", "the flex7 model, shorter random-response check"),
-            (
-                "spreadsim vibration paper --model rigid5 -o vib5 --set vibration.frf_output='theta_x'",
-                "another model and output",
-            ),
-            (
-                "spreadsim vibration paper --model multibody -o vibmb --modal-file beam/beam_modal.npz",
-                "the multibody model on a given modal file",
-            ),
-        ],
-    )
-    add_scenario_arguments(p)
-    p.add_argument("--model", choices=VIBRATION_MODELS, default="flex7", help="model to linearize (default flex7)")
-    add_output_arguments(p)
-    p.add_argument(
-        "--modal-file",
-        metavar="FILE",
-        default=None,
-        help="beam modal file (beam_modal.npz of 'spreadsim beam') for --model multibody; "
-        "without it (and multibody.modal_file) the beam FE is computed into OUT/beam",
-    )
-    p.add_argument(
-        "--slosh-model",
-        metavar="FILE",
-        default=None,
-        help="calibrated slosh model (slosh_model.json of 'spreadsim slosh') for vibration.slosh_modes; "
-        "without it slosh.rom_damping_ratio is used",
-    )
-    p.add_argument("--fast", action="store_true", help="shorter random-response check and coarser maps")
-    add_plots_argument(p, "PNG figures and the mode-shape files")
-    add_verbosity_arguments(p)
-    p.set_defaults(func=_run)
-
-
-def _run(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     from spreadsim.stages.vibration import vibration_results, write_vibration
     from spreadsim.stages.workload import vibration_work
 
