@@ -298,7 +298,7 @@ def test_a_result_beside_files_of_its_names_goes_into_a_new_folder(tmp_path):
 
 
 def test_result_changes_names_each_file_and_what_happened(tmp_path, monkeypatch):
-    from spreadsim import results
+    from spreadsim.results import folders  # where result_changes reads the files
 
     out = tmp_path / "r"
     with atomic_output_dir(out, "beam") as folder:
@@ -308,14 +308,14 @@ def test_result_changes_names_each_file_and_what_happened(tmp_path, monkeypatch)
     (out / "a.txt").write_text("9876543210")
     (out / "b.txt").write_text("01234")
     (out / "c.txt").unlink()
-    real = results.file_digest
+    real = folders.file_digest
 
     def unreadable(path):
         if Path(path).name == "d.txt":
             raise PermissionError(13, "Permission denied")
         return real(path)
 
-    monkeypatch.setattr(results, "file_digest", unreadable)  # root reads any file: a refused read, made up
+    monkeypatch.setattr(folders, "file_digest", unreadable)  # root reads any file: a refused read, made up
     assert result_changes(out) == [
         "a.txt changed since it was written (its SHA-256 differs)",
         "b.txt is shorter than when it was written (5 of 10 bytes: truncated or edited)",

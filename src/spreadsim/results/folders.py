@@ -1,16 +1,15 @@
-"""Result writing shared by every stage: atomic output folders, summary.json, provenance,
-self-describing NetCDF (CF-1.10) and CSV files (a unit in every column name).
+"""Result folders as transactions: atomic output folders, ``.complete`` markers, SHA-256.
 
-A stage writes everything into a temporary sibling folder, which is renamed onto the
-requested output folder only when complete, so an interrupted run never leaves a folder
-that looks finished. Its ``.complete`` marker names the command and records the SHA-256
-of every file of the result, so a later reader can tell whether a file was changed,
-truncated or removed since (:func:`result_changes`). An output folder is replaced only
-when it is a finished result of the same command, and then only the files that result
-wrote; a folder of other files is refused (or, with ``force``, written into beside its
-other files, never over one of them); another command's result is refused also with
-``force``. So ``-o`` never deletes or overwrites a file it did not write.
-``summary.json`` always carries a ``provenance`` block.
+Owns :func:`atomic_output_dir`: a stage writes everything into a temporary sibling folder,
+which is renamed onto the requested output folder only when complete, so an interrupted run
+never leaves a folder that looks finished. Its ``.complete`` marker names the command and
+records the SHA-256 of every file of the result, so a later reader can tell whether a file
+was changed, truncated or removed since (:func:`result_changes`). An output folder is
+replaced only when it is a finished result of the same command, and then only the files
+that result wrote; a folder of other files is refused (or, with ``force``, written into
+beside its other files, never over one of them); another command's result is refused also
+with ``force`` (:func:`check_output_folder`). So ``-o`` never deletes or overwrites a file
+it did not write. A writer holds the folder's lock (:func:`folder_lock`) meanwhile.
 """
 
 from __future__ import annotations
@@ -19,28 +18,27 @@ import contextlib
 import datetime as _dt
 import fcntl
 import json
-import math
 import os
-import platform
-import shlex
 import shutil
 import tempfile
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from . import interrupts
-from .checks import mark_summary
-from .dependencies import file_digest
-from .errors import SpreadsimError, UsageError
-from .scenario import Scenario, scenario_hash
-from .version import __version__
+from spreadsim import interrupts
+from spreadsim.dependencies import file_digest
+from spreadsim.errors import SpreadsimError, UsageError
+from spreadsim.version import __version__
 
 __all__ = [
+    "COMPLETE_MARKER",
+    "RESULT_SUMMARY",
     "atomic_output_dir",
     "check_output_folder",
+    "check_results_finite",
+    "clean_stale_partials",
     "folder_lock",
     "marker_command",
     "write_marker",
@@ -48,21 +46,7 @@ __all__ = [
     "name_list",
     "recorded_files",
     "result_changes",
-    "provenance",
-    "write_summary",
-    "read_summary",
-    "mark_result",
     "remove_tree",
-    "to_jsonable",
-    "CF_CONVENTIONS",
-    "CSV_UNITS",
-    "CSV_INDEX_COLUMNS",
-    "set_command_line",
-    "command_line",
-    "write_netcdf",
-    "csv_column",
-    "csv_column_unit",
-    "write_csv",
 ]
 
 COMPLETE_MARKER = ".complete"
@@ -545,329 +529,3 @@ def check_results_finite(folder: str | Path) -> None:
 def is_complete(path: str | Path) -> bool:
     """True when ``path`` is a result folder whose writing finished."""
     return (Path(path) / COMPLETE_MARKER).is_file()
-
-
-def provenance(scenario: Scenario | None = None, **extra: Any) -> dict[str, Any]:
-    """Version, scenario hash, platform and time of a result."""
-    info: dict[str, Any] = {
-        "spreadsim_version": __version__,
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "created_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-        "host": platform.node(),
-    }
-    if scenario is not None:
-        info["scenario_name"] = scenario.name
-        info["scenario_hash"] = scenario_hash(scenario)
-    info.update(extra)
-    return info
-
-
-def to_jsonable(value: Any) -> Any:
-    """Convert numpy scalars/arrays and non-finite floats into JSON-safe values (NaN -> None)."""
-    if isinstance(value, dict):
-        return {str(k): to_jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [to_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return to_jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        return to_jsonable(value.item())
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, Path):
-        return str(value)
-    return value
-
-
-def write_summary(folder: str | Path, summary: dict[str, Any]) -> Path:
-    """Write ``summary.json`` (sorted keys, JSON-safe) into ``folder``."""
-    path = Path(folder) / "summary.json"
-    path.write_text(json.dumps(to_jsonable(summary), indent=2, sort_keys=True) + "\n", encoding="utf-8")
-    return path
-
-
-def read_summary(folder: str | Path) -> dict[str, Any]:
-    """Read a folder's ``summary.json``."""
-    return json.loads((Path(folder) / "summary.json").read_text(encoding="utf-8"))
-
-
-def mark_result(folder: str | Path, where: str = "") -> list[str]:
-    """Mark the ``summary.json`` in ``folder`` by its checks
-    (:func:`spreadsim.checks.mark_summary`: ``status``, ``failed_checks``) and write it back.
-
-    Parameters
-    ----------
-    folder
-        A result folder (a command's, before it is made final); one without a
-        ``summary.json`` (a result without checks) is left as it is.
-    where
-        Prefixed to each failed check's words (e.g. the stage name).
-
-    Returns
-    -------
-    list of str
-        Each failed check in words (empty: none failed).
-    """
-    path = Path(folder) / "summary.json"
-    if not path.is_file():
-        return []
-    try:
-        summary = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return []
-    if not isinstance(summary, dict):
-        return []
-    mark_summary(summary, where)
-    write_summary(folder, summary)
-    return list(summary.get("failed_checks") or [])
-
-
-# --------------------------------------------------------------------------- data files
-#: The conventions every NetCDF file of spreadsim follows (global attribute ``Conventions``).
-CF_CONVENTIONS = "CF-1.10"
-
-#: Units a CSV column name may end with (``name_unit``, e.g. ``t_s``, ``natural_frequency_Hz``,
-#: ``damping_ratio_1``): the CF unit without spaces and ``^`` (:func:`csv_column`); ``1`` is a
-#: dimensionless quantity, as in CF.
-CSV_UNITS = frozenset(
-    {
-        "1",
-        "percent",
-        "deg",
-        "rad",
-        "rad/s",
-        "rad/s2",
-        "s",
-        "1/s",
-        "Hz",
-        "m",
-        "m2",
-        "m3",
-        "m/s",
-        "m/s2",
-        "m/s3",
-        "kg",
-        "N",
-        "N/m",
-        "Nm",
-        "Nm/m",
-        "Ns",
-        "Ns/m",
-        "J",
-        "W",
-        "Pa",
-        "Pas",
-        "kg/m3",
-        "m2/Hz",
-        "N2/Hz",
-        "kg-0.5",
-        "kg0.5/s2",
-    }
-)
-
-#: Columns named by what they count rather than by a quantity with a unit: the 1-based
-#: mode numbers (``mode``: a complex mode of ``modes.csv``, ``normal_mode``: an undamped
-#: normal mode of ``effective_mass.csv``, ``complex_mode``: there, the complex mode whose
-#: name the normal mode carries). Text columns (labels, kinds, names) need no unit either.
-CSV_INDEX_COLUMNS = frozenset({"mode", "normal_mode", "complex_mode"})
-
-_COMMAND_LINE: list[str] | None = None
-
-
-def set_command_line(argv: Sequence[str]) -> None:
-    """Record the arguments of the ``spreadsim`` command of this process (for ``history``)."""
-    global _COMMAND_LINE
-    _COMMAND_LINE = [str(a) for a in argv]
-
-
-def command_line() -> str:
-    """The ``spreadsim`` command line of this process, or a note that spreadsim was called from Python."""
-    if _COMMAND_LINE is None:
-        return "spreadsim Python API"
-    return shlex.join(["spreadsim", *_COMMAND_LINE])
-
-
-def _atomic_file(path: Path, write: Any) -> Path:
-    """Call ``write(tmp)`` for a temporary sibling of ``path`` and rename it onto ``path``."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
-
-
-def write_netcdf(
-    ds: Any,
-    path: str | Path,
-    *,
-    command: str,
-    scenario: Scenario | None = None,
-    variables: Mapping[str, tuple[str, str]] | None = None,
-    title: str | None = None,
-    attrs: Mapping[str, Any] | None = None,
-) -> Path:
-    """Write ``ds`` as a self-describing NetCDF file (CF-1.10), atomically.
-
-    Every data variable and coordinate gets ``long_name`` and ``units`` from
-    ``variables`` (``name -> (long_name, units)``) or keeps those it has; the global
-    attributes are ``Conventions``, ``title``, ``history`` (time, version and command
-    line that made the file), ``source``, ``spreadsim_version`` and, with a scenario,
-    ``scenario_name`` and ``scenario_hash``. The caller's dataset is not changed.
-
-    Parameters
-    ----------
-    ds
-        The :class:`xarray.Dataset`.
-    path
-        The ``.nc`` file; written under a temporary name and renamed when complete.
-    command
-        What made the file within the command line, e.g. ``"simulate rigid5"``.
-    scenario
-        The scenario the data belong to (its hash and name become global attributes).
-    variables
-        Long names and units by variable name; dimensionless quantities and labels take ``"1"``.
-    title
-        The ``title`` attribute (default: the dataset's own, else ``"spreadsim <command>"``).
-    attrs
-        Further global attributes (e.g. ``study_hash``).
-
-    Raises
-    ------
-    ValueError
-        A variable without a long name or a unit (neither in ``variables`` nor on it).
-    """
-    path = Path(path)
-    out = ds.copy(deep=False)
-    table = dict(variables or {})
-    unknown = sorted(set(table) - set(out.variables))
-    missing = []
-    for name in out.variables:
-        var = out.variables[name]
-        info = table.get(str(name))
-        if info is not None:
-            long_name, units = info
-            var.attrs["long_name"], var.attrs["units"] = str(long_name), str(units)
-        if not str(var.attrs.get("long_name", "")).strip() or not str(var.attrs.get("units", "")).strip():
-            missing.append(str(name))
-    if missing or unknown:
-        raise ValueError(
-            f"{path.name}: "
-            + "; ".join(
-                ([f"no long_name/units for {', '.join(missing)}"] if missing else [])
-                + ([f"long names given for variables it does not hold: {', '.join(unknown)}"] if unknown else [])
-            )
-        )
-    created = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
-    history = f"{created} spreadsim {__version__}: {command_line()} ({command})"
-    if out.attrs.get("history"):
-        history = f"{out.attrs['history']}\n{history}"
-    out.attrs.update(dict(attrs or {}))
-    out.attrs.update(
-        Conventions=CF_CONVENTIONS,
-        title=title or str(out.attrs.get("title") or f"spreadsim {command}"),
-        history=history,
-        source=f"spreadsim {__version__}",
-        spreadsim_version=__version__,
-    )
-    if scenario is not None:
-        out.attrs.update(scenario_name=scenario.name, scenario_hash=scenario_hash(scenario))
-    return _atomic_file(path, lambda tmp: out.to_netcdf(tmp, engine="h5netcdf"))
-
-
-def csv_column(name: str, units: str) -> str:
-    """The CSV column name of quantity ``name`` in CF units ``units``: ``name_unit``, the
-    unit without spaces and ``^`` (``"N m"`` -> ``Nm``, ``"m/s^2"`` -> ``m/s2``, ``"%"`` -> ``percent``).
-
-    Raises
-    ------
-    ValueError
-        A unit not in :data:`CSV_UNITS`.
-    """
-    unit = "percent" if units == "%" else units.replace(" ", "").replace("^", "")
-    if unit not in CSV_UNITS:
-        raise ValueError(
-            f"column {name!r}: unit {units!r} is not one of the CSV units ({', '.join(sorted(CSV_UNITS))})"
-        )
-    return f"{name}_{unit}"
-
-
-def csv_column_unit(column: str) -> str | None:
-    """The unit at the end of a CSV column name (one of :data:`CSV_UNITS`), or None."""
-    for unit in sorted(CSV_UNITS, key=len, reverse=True):
-        if column.endswith(f"_{unit}") and len(column) > len(unit) + 1:
-            return unit
-    return None
-
-
-def _is_text(values: np.ndarray) -> bool:
-    """True for a column of labels (strings; None allowed in an object column)."""
-    if values.dtype.kind in "US":
-        return True
-    return values.dtype.kind == "O" and all(v is None or isinstance(v, str) for v in values.ravel().tolist())
-
-
-def write_csv(
-    path: str | Path, columns: Mapping[str, Any], *, comments: Sequence[str] = (), fmt: str = "%.10g"
-) -> Path:
-    """Write a table as CSV, atomically: a header line of column names, then one line per row.
-
-    Every column name carries its unit (``name_unit``, :func:`csv_column`), except the
-    mode numbers of :data:`CSV_INDEX_COLUMNS` and text columns (labels).
-
-    Parameters
-    ----------
-    path
-        The ``.csv`` file.
-    columns
-        Column name -> values (all of one length; numbers, or text for labels).
-    comments
-        Lines written before the header, each prefixed ``# `` (a file format's preamble).
-    fmt
-        printf format of the floating-point values.
-
-    Raises
-    ------
-    ValueError
-        A column name without a unit, or columns of different lengths.
-    """
-    import csv
-
-    names = list(columns)
-    data = [np.asarray(columns[n]) for n in names]
-    bad = [
-        n for n, v in zip(names, data) if csv_column_unit(n) is None and n not in CSV_INDEX_COLUMNS and not _is_text(v)
-    ]
-    if bad:
-        raise ValueError(
-            f"{Path(path).name}: column(s) {', '.join(bad)} carry no unit; name them <quantity>_<unit> "
-            f"with a unit of {', '.join(sorted(CSV_UNITS))} (1: dimensionless)"
-        )
-    lengths = {len(v) for v in data}
-    if len(lengths) > 1:
-        raise ValueError(f"{Path(path).name}: columns of different lengths {sorted(lengths)}")
-
-    def cell(v: Any) -> str:
-        if v is None:
-            return ""
-        if isinstance(v, (bool, np.bool_)):
-            return str(bool(v))
-        if isinstance(v, (int, np.integer)):
-            return str(int(v))
-        if isinstance(v, (float, np.floating)):
-            return fmt % float(v)
-        return str(v)
-
-    def write(tmp: Path) -> None:
-        with open(tmp, "w", newline="", encoding="utf-8") as fh:
-            fh.write("".join(f"# {line}\n" for line in comments))
-            writer = csv.writer(fh, lineterminator="\n")
-            writer.writerow(names)
-            for row in zip(*(v.tolist() for v in data)) if data else ():
-                writer.writerow([cell(v) for v in row])
-
-    return _atomic_file(Path(path), write)
