@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import importlib
 from dataclasses import dataclass
-from typing import Any
 
 from spreadsim.version import __version__
 
@@ -29,7 +28,7 @@ class CommandFunction:
 
     path: str
 
-    def __call__(self, args: argparse.Namespace) -> Any:
+    def __call__(self, args: argparse.Namespace) -> int | None:
         module, _, attribute = self.path.partition(":")
         return getattr(importlib.import_module(module), attribute)(args)
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
 
 from spreadsim.chain import registry
 from spreadsim.model_names import ANALYTIC_MODELS, VIBRATION_MODELS
@@ -51,15 +50,15 @@ class Arg:
     keywords when the parser is built (values read then: the stages of the registry)."""
 
     names: tuple[str, ...]
-    options: Mapping[str, Any] = field(default_factory=dict)
-    computed: Callable[[], Mapping[str, Any]] | None = None
+    options: Mapping[str, object] = field(default_factory=dict)
+    computed: Callable[[], Mapping[str, object]] | None = None
 
     def add_to(self, parser: argparse.ArgumentParser) -> None:
         extra = self.computed() if self.computed is not None else {}
         parser.add_argument(*self.names, **self.options, **extra)
 
 
-def arg(*names: str, computed: Callable[[], Mapping[str, Any]] | None = None, **options: Any) -> Arg:
+def arg(*names: str, computed: Callable[[], Mapping[str, object]] | None = None, **options: object) -> Arg:
     """:class:`Arg` written like ``add_argument``."""
     return Arg(names, options, computed)
 
@@ -70,8 +69,8 @@ class Shared:
     :mod:`spreadsim.commands.options` (one name and help text in every command)."""
 
     add: Callable[..., None]
-    params: tuple[Any, ...] = ()
-    keywords: Mapping[str, Any] = field(default_factory=dict)
+    params: tuple[object, ...] = ()
+    keywords: Mapping[str, object] = field(default_factory=dict)
 
     def add_to(self, parser: argparse.ArgumentParser) -> None:
         self.add(parser, *self.params, **self.keywords)
@@ -145,12 +144,12 @@ def _stage_names() -> list[str]:
     return [s.name for s in registry.STAGES]
 
 
-def _only_choices() -> dict[str, Any]:
+def _only_choices() -> dict[str, object]:
     names = _stage_names()
     return {"choices": names, "help": f"run only these stages ({', '.join(names)}); repeatable"}
 
 
-def _skip_choices() -> dict[str, Any]:
+def _skip_choices() -> dict[str, object]:
     return {"choices": _stage_names()}
 
 
