@@ -5,9 +5,11 @@ Every result file of folder A is compared with the same file of folder B:
 * NetCDF (``.nc``): every variable and coordinate, bit for bit (NaN equal to NaN), and
   every attribute except the provenance ones that name the time of the run;
 * ``summary.json`` and other JSON: every value, recursively, bit for bit, except wall
-  times and the run's own time stamps (keys listed in ``VOLATILE_KEYS``);
+  times and the run's own time stamps (keys listed in ``VOLATILE_KEYS``, and every key
+  ending in ``_utc``); a path into the run folder is compared relative to it;
 * CSV and other text: line by line, except comment lines that carry the run's time;
-* NumPy ``.npz``: every array bit for bit;
+* NumPy ``.npz``: every array bit for bit (a JSON text entry, like a modal file's
+  ``provenance``, value by value as JSON);
 * figures (``.png``, ``.svg``, ``.gif``), logs, the HTML report and the CFD's own case
   folder are not compared (their bytes hold times, paths and the renderer's metadata).
 
@@ -42,12 +44,37 @@ VOLATILE_KEYS = {
     "created_utc",
     "pid",
     "timing_s",
+    "started_utc",
+    # simulated time over wall time
+    "real_time_factor",
+    # the content hash of an input artifact: the files hashed hold time stamps (provenance, NetCDF
+    # history), so their hashes differ between any two runs; the files themselves are compared
+    "sha256",
+    # the cache key of a stage in the run's summary: made of the fingerprint of the stage's code
+    # and its inputs' hashes, it changes with any change of the code (and with those time stamps)
+    "key",
 }
 SKIPPED_SUFFIXES = {".png", ".svg", ".gif", ".log", ".html", ".pdf", ".complete", ".lock"}
 
 
 def _volatile(key: str) -> bool:
-    return key in VOLATILE_KEYS or "wall_time" in key or key.endswith("_wall_s") or key.startswith("timing")
+    return (
+        key in VOLATILE_KEYS
+        or "wall_time" in key
+        or key.endswith("_wall_s")
+        or key.startswith("timing")
+        or key.endswith("_utc")
+    )
+
+
+#: The two run folders being compared (absolute, as text): a path into each is compared relative to it.
+_ROOTS = ("", "")
+
+
+def _in_run(a: str, b: str) -> bool:
+    """Whether ``a`` and ``b`` name the same place relative to their run folders."""
+    ra, rb = _ROOTS
+    return bool(ra) and a.startswith(ra + "/") and b.startswith(rb + "/") and a[len(ra) :] == b[len(rb) :]
 
 
 def _compare_values(a: object, b: object, where: str, out: list[str]) -> None:
@@ -66,6 +93,8 @@ def _compare_values(a: object, b: object, where: str, out: list[str]) -> None:
         for i, (x, y) in enumerate(zip(a, b, strict=True)):
             _compare_values(x, y, f"{where}[{i}]", out)
     elif isinstance(a, float) and isinstance(b, float) and np.isnan(a) and np.isnan(b):
+        return
+    elif isinstance(a, str) and isinstance(b, str) and _in_run(a, b):
         return
     elif a != b or type(a) is not type(b):
         out.append(f"{where}: {a!r} != {b!r}")
@@ -108,9 +137,22 @@ def compare_npz(a: Path, b: Path) -> list[str]:
         for key in sorted(set(za.files) | set(zb.files)):
             if key not in za.files or key not in zb.files:
                 out.append(f"{key}: only in one file")
+            elif za[key].dtype.kind == "U" and za[key].ndim == 0 and zb[key].dtype.kind == "U":
+                _compare_text_entry(str(za[key]), str(zb[key]), key, out)
             elif not _equal_arrays(za[key], zb[key]):
                 out.append(f"{key}: values differ")
     return out
+
+
+def _compare_text_entry(a: str, b: str, key: str, out: list[str]) -> None:
+    """A text entry of an ``.npz``: as JSON when it is JSON (e.g. a provenance block), else as text."""
+    try:
+        ja, jb = json.loads(a), json.loads(b)
+    except ValueError:
+        if a != b:
+            out.append(f"{key}: values differ")
+        return
+    _compare_values(ja, jb, key, out)
 
 
 def compare_text(a: Path, b: Path) -> list[str]:
@@ -141,6 +183,8 @@ def result_files(folder: Path) -> set[Path]:
 
 def compare_folders(a: Path, b: Path) -> dict[str, list[str]]:
     """Differences of each result file of ``a`` and ``b`` (files named relative to the folders)."""
+    global _ROOTS
+    _ROOTS = (str(a.resolve()), str(b.resolve()))
     fa, fb = result_files(a), result_files(b)
     report: dict[str, list[str]] = {}
     for rel in sorted(fa ^ fb):
