@@ -28,12 +28,12 @@ from pathlib import Path
 
 from spreadsim.cosim.master import cosimulate
 from spreadsim.fem.beam import analyse_beam
+from spreadsim.machine.routes import rom_force_table
 from spreadsim.multibody.flexbody import load_flexible_beam, truncate_beam
 from spreadsim.multibody.simulate import table_force
 from spreadsim.multibody.subsystem import MultibodySubsystem
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh.equivalent import EquivalentSloshModel
-from spreadsim.stages.cosim import rom_force_table
 from spreadsim.stages.fem import write_beam_outputs
 
 

@@ -18,12 +18,13 @@ import tempfile
 import time
 from pathlib import Path
 
+from spreadsim.machine.slosh_case import case_from_scenario
+from spreadsim.plot.slosh import result_figures
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh.foam import write_case
+from spreadsim.slosh.outputs import write_outputs
 from spreadsim.slosh.result import read_result
 from spreadsim.slosh.run import run_solver, run_utility
-from spreadsim.stages.slosh_case import case_from_scenario
-from spreadsim.stages.slosh_outputs import write_outputs
 
 
 def bench(n_procs: int, cells: tuple[int, int], t_end: float, workdir: Path) -> dict[str, float]:
@@ -55,10 +56,10 @@ def bench(n_procs: int, cells: tuple[int, int], t_end: float, workdir: Path) -> 
     out = workdir / f"out_{n_procs}"
     out.mkdir()
     t0 = time.perf_counter()
-    write_outputs(result, out, case_dir=None, figures=False, vtk=False)
+    write_outputs(result, out, case_dir=None, figures=None, vtk=False)
     t["write_tables_py"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    write_outputs(result, out, case_dir=root, figures=True, vtk=True)
+    write_outputs(result, out, case_dir=root, figures=result_figures, vtk=True)
     t["figures_gif_vtk"] = time.perf_counter() - t0 - 0.0
     py = t["write_case_py"] + t["read_parse_py"] + t["write_tables_py"]
     of = t["mesh_setfields_of"] + t["interfoam_of"]

@@ -121,8 +121,8 @@ def test_oneway_holds_for_a_light_concrete_and_fails_for_the_papers():
     and -4.1 % (first order -0.51 %, -5.1 %). The same loads replayed on the two-way run's
     own motion give the two-way sway back within 1 % for both (the load transfer, the
     couple through the hanger included)."""
+    from spreadsim.machine.routes import oneway_validity, oneway_vs_twoway
     from spreadsim.slosh.equivalent import EquivalentSloshModel
-    from spreadsim.stages.cosim import oneway_validity, oneway_vs_twoway
 
     base = ('multibody.beams="rigid"', "simulation.t_end=20.0", "simulation.output_dt=0.01")
     light_s, paper_s = scenario(*base, "concrete.density=240.0"), scenario(*base)
@@ -159,8 +159,8 @@ def test_two_way_run_keeps_the_whole_sensor_series():
     coupling switched off (iterations accepted, the slosh model's mass made negligible)
     it equals the monolithic run of the same move (within 1 % of the swing: each macro-step
     restarts the generalized-alpha integrator, measured 0.26 %)."""
+    from spreadsim.machine.routes import cosimulate_paper
     from spreadsim.multibody.simulate import simulate_multibody
-    from spreadsim.stages.cosim import cosimulate_paper
 
     s = scenario(
         'multibody.beams="rigid"', "simulation.t_end=2.0", "simulation.output_dt=0.01", "concrete.density=1e-3"

@@ -90,8 +90,8 @@ def test_shaped_moves_leave_the_paper_hopper_still_on_flex7_and_the_multibody_mo
     a ZV shaper designed on the linear model's sway mode cuts the residual below 5 % at
     1.1 times the move time (flex7) and below 10 % on the multibody model; ZVD, also
     insensitive to the frequency's error, below 1 %."""
+    from spreadsim.machine.move_plan import plan_moves
     from spreadsim.scenario import load_scenario
-    from spreadsim.stages.move_plan import plan_moves
 
     rows = {
         r.name: r.row
@@ -165,8 +165,8 @@ def test_the_optimal_shaper_is_the_shortest_that_keeps_its_band():
 
 
 def test_plan_rows_name_the_profile_and_its_peak_jerk():
+    from spreadsim.machine.move_plan import plan_moves
     from spreadsim.scenario import load_scenario
-    from spreadsim.stages.move_plan import plan_moves
 
     rows = [r.row for r in plan_moves(load_scenario(None, ["drive.x.j_max=0.8"]), "x", ("trapezoid", "zv"), ("flex7",))]
     assert [r["name"] for r in rows] == ["trapezoid", "zv"]
@@ -186,8 +186,8 @@ def test_plan_rows_name_the_profile_and_its_peak_jerk():
 def test_plan_of_one_axis_times_that_axis_move_while_the_other_moves():
     """The cart's Y trapezoid (1 m at 0.5 m/s, 0.25 m/s²: d/v + v/a = 4 s) is timed on its
     own, not by the end of the paper's longer X move (11 s)."""
+    from spreadsim.machine.move_plan import plan_moves
     from spreadsim.scenario import load_scenario
-    from spreadsim.stages.move_plan import plan_moves
 
     values = ["drive.y.mode='velocity'", "drive.y.distance=1.0", "drive.y.v_max=0.5", "drive.y.a_max=0.25"]
     row = plan_moves(load_scenario(None, values), "y", ("trapezoid",), ("flex7",))[0].row

@@ -7,10 +7,11 @@ from __future__ import annotations
 import pytest
 
 from spreadsim.fem.beam import analyse_beam
+from spreadsim.machine.beams import beams_for
+from spreadsim.machine.shaping import drive_shapers
 from spreadsim.multibody.moving_load import multibody_moving_load
 from spreadsim.scenario import Multibody, load_scenario
 from spreadsim.stages.fem import write_beam_outputs
-from spreadsim.stages.multibody import beams_for
 
 #: largest difference of the dynamic amplification factors [-] (docs/multibody.md, "Time step")
 DAF_TOLERANCE = 1e-3
@@ -29,7 +30,7 @@ def test_multibody_daf_at_the_default_step_matches_the_fe_stage(tmp_path):
     speed = sc.drive.x.v_max
     fe = analyse_beam(sc, fast=True, moving_load_speed=speed)
     write_beam_outputs(fe, tmp_path, plots=False)
-    mb = multibody_moving_load(sc, beams_for(sc, tmp_path / "beam_modal.npz"), speed)
+    mb = multibody_moving_load(sc, beams_for(sc, tmp_path / "beam_modal.npz"), speed, drive_shapers)
     assert mb.w_static > 0 and mb.daf >= 1.0 - DAF_TOLERANCE
     assert mb.daf == pytest.approx(fe.moving_load.daf, abs=DAF_TOLERANCE)
     assert fe.moving_load_fryba_daf is not None

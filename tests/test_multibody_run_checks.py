@@ -157,7 +157,7 @@ def test_a_repeated_macro_step_is_the_same_step():
 
 
 def test_cosimulated_slosh_model_passes_the_energy_balance():
-    from spreadsim.stages.cosim import cosimulate_paper
+    from spreadsim.machine.routes import cosimulate_paper
 
     run = cosimulate_paper(scenario_with(RIGID, "simulation.t_end=4.0"), None)
     energy = _check(run.summary, "energy balance")

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from spreadsim.artifacts import StageInputs
+from spreadsim.machine.routes import cosimulate_paper
 from spreadsim.multibody.simulate import simulate_multibody
 from spreadsim.slosh.equivalent import EquivalentSloshModel
-from spreadsim.stages.cosim import cosimulate_paper
 from spreadsim.stages.multibody import compare_couplings, multibody_results
 
 from .conftest import scenario_with
@@ -152,8 +152,8 @@ def test_twoway_with_the_cfd_agrees_with_twoway_with_the_model_calibrated_on_it(
     with interFoam itself (restarted every 0.04 s) and with the equivalent model calibrated
     on a free-decay CFD run of the same mesh give sway histories within 3 % of the peak of
     each other, both in the frame of the hopper on its hanger."""
+    from spreadsim.machine.slosh_case import case_from_scenario
     from spreadsim.stages.slosh import run_case
-    from spreadsim.stages.slosh_case import case_from_scenario
 
     sets = (
         *RIGID,

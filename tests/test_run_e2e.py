@@ -16,9 +16,9 @@ import pytest
 from spreadsim.chain.cache import STAGE_META
 from spreadsim.chain.plan import order_stages
 from spreadsim.chain.registry import STAGES
+from spreadsim.machine.slosh_case import FAST_T_END
 from spreadsim.results import is_complete
 from spreadsim.scenario import load_scenario
-from spreadsim.stages.slosh_case import FAST_T_END
 
 from .test_report_browser import assert_page_ok, check_in_browser
 

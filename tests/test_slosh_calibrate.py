@@ -15,12 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from spreadsim.machine.slosh_case import case_from_scenario
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh import analysis
 from spreadsim.slosh.calibrate import CalibratedSloshModel, calibrate, fit_damped_modes, load_errors
 from spreadsim.slosh.equivalent import EquivalentSloshModel
 from spreadsim.slosh.solve import solve
-from spreadsim.stages.slosh_case import case_from_scenario
 
 from .conftest import calibration_source
 

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from spreadsim.machine.slosh_case import case_from_scenario
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh import analysis
 from spreadsim.slosh.case import SloshCase
@@ -23,7 +24,6 @@ from spreadsim.slosh.mesh import ColumnMesh, HopperSection
 from spreadsim.slosh.rheology import Rheology
 from spreadsim.slosh.solve import solve
 from spreadsim.stages.dambreak import MARTIN_MOYCE_T, MARTIN_MOYCE_Z
-from spreadsim.stages.slosh_case import case_from_scenario
 
 W, H, DEPTH, A0 = 0.5, 0.4, 0.25, 0.005  # small tank for the standing-wave tests [m]
 
@@ -529,7 +529,7 @@ def test_3d_box_total_force_is_the_2d_force_per_metre_times_the_depth(tmp_path: 
     assert a["start_impulse_x_Ns"] == pytest.approx(b["start_impulse_x_Ns"], rel=0.02)
     assert a["peak_height_m"] == pytest.approx(b["peak_height_m"], rel=0.03)
     # the load table of the box holds its totals; its weight is the box's concrete
-    from spreadsim.stages.slosh_outputs import load_table
+    from spreadsim.slosh.outputs import load_table
 
     tab = load_table(r3)
     assert tab.model == "3d" and tab.depth == pytest.approx(depth)

@@ -7,11 +7,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from spreadsim.machine.slosh_case import case_from_scenario
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh.cosim import SloshSubsystem
 from spreadsim.slosh.equivalent import EquivalentSloshModel
 from spreadsim.slosh.solve import solve
-from spreadsim.stages.slosh_case import case_from_scenario
 
 
 def test_macro_steps_match_a_continuous_run_and_respond_to_new_inputs(tmp_path: Path) -> None:

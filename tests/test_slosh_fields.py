@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from spreadsim.machine.slosh_case import case_from_scenario
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh.fields import PAPER_FIG7_TIMES, fields_dataset, hydrostatic_pressure, read_section_fields
-from spreadsim.stages.slosh_case import case_from_scenario
 
 RHO, RHO_AIR, G = 2400.0, 1.2, 9.80665
 

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from spreadsim.errors import InputFileError, StageError
+from spreadsim.machine.slosh_case import case_from_scenario
 from spreadsim.scenario import ScenarioError, load_scenario
 from spreadsim.slosh import analysis
 from spreadsim.slosh.loading import trapezoid_acceleration
@@ -18,7 +19,6 @@ from spreadsim.slosh.loads import LoadTable, read_loads, write_loads
 from spreadsim.slosh.mesh import ColumnMesh, HopperSection
 from spreadsim.slosh.rheology import Rheology, viscosity_model_dict, yield_stress_from_slump_flow
 from spreadsim.slosh.run import OpenFOAMNotFound, SolverDiverged, SolverKilled, run_solver
-from spreadsim.stages.slosh_case import case_from_scenario
 
 
 # --------------------------------------------------------------------------- mesh

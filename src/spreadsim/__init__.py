@@ -26,12 +26,13 @@ except PackageNotFoundError:  # running from a source tree without installation
 if TYPE_CHECKING:  # the same names, for type checkers and editors
     from .analytic.linearize import linearize as linearize
     from .analytic.simulation import SimulationResults as SimulationResults
-    from .analytic.simulation import simulate as simulate
-    from .analytic.simulation import simulate_batch as simulate_batch
     from .fem.beam import analyse_beam as beam_modes
     from .linear.system import SecondOrderSystem as SecondOrderSystem
+    from .machine.models import simulate as simulate
+    from .machine.models import simulate_batch as simulate_batch
+    from .machine.models import simulate_multibody as simulate_multibody
+    from .machine.slosh_case import case_from_scenario as slosh_case
     from .multibody.linearize import linearize_multibody as linearize_multibody
-    from .multibody.simulate import simulate_multibody as simulate_multibody
     from .report.run import run_chain as run_chain
     from .scenario import Scenario as Scenario
     from .scenario import ScenarioError as ScenarioError
@@ -40,7 +41,6 @@ if TYPE_CHECKING:  # the same names, for type checkers and editors
     from .scenario import scenario_hash as scenario_hash
     from .scenario import with_values as with_values
     from .slosh.solve import solve as solve_slosh
-    from .stages.slosh_case import case_from_scenario as slosh_case
     from .symbolic.models import equations as equations
     from .vibration.analysis import analyse as vibration_analysis
 
@@ -53,13 +53,13 @@ _PUBLIC: dict[str, tuple[str, str]] = {
     "scenario_hash": ("scenario", "scenario_hash"),
     "with_values": ("scenario", "with_values"),
     "equations": ("symbolic.models", "equations"),
-    "simulate": ("analytic.simulation", "simulate"),
-    "simulate_batch": ("analytic.simulation", "simulate_batch"),
+    "simulate": ("machine.models", "simulate"),
+    "simulate_batch": ("machine.models", "simulate_batch"),
     "SimulationResults": ("analytic.simulation", "SimulationResults"),
     "beam_modes": ("fem.beam", "analyse_beam"),
-    "slosh_case": ("stages.slosh_case", "case_from_scenario"),
+    "slosh_case": ("machine.slosh_case", "case_from_scenario"),
     "solve_slosh": ("slosh.solve", "solve"),
-    "simulate_multibody": ("multibody.simulate", "simulate_multibody"),
+    "simulate_multibody": ("machine.models", "simulate_multibody"),
     "linearize_multibody": ("multibody.linearize", "linearize_multibody"),
     "linearize": ("analytic.linearize", "linearize"),
     "vibration_analysis": ("vibration.analysis", "analyse"),

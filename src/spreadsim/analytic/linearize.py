@@ -39,6 +39,7 @@ import numpy as np
 import sympy as sp
 
 from spreadsim.linear.system import SecondOrderSystem
+from spreadsim.model_names import DISPLACEMENT_INPUTS, RAIL_INPUTS
 from spreadsim.scenario import Scenario, ScenarioError
 from spreadsim.symbolic.models import MODELS, build_model, parameter_values
 
@@ -53,13 +54,6 @@ _UNITS = {
     "x": "m", "y": "m", "l": "m", "z": "m", "theta_x": "rad", "theta_y": "rad", "theta_M": "rad",
     "f_x": "N", "f_y": "N", "F_hx": "N", "F_hy": "N", "F_hz": "N", "r_left": "m", "r_right": "m",
 }  # fmt: skip
-
-#: rail-profile / support displacement inputs [m] (flex7 only: rigid5 has rigid rails
-#: and no vertical trolley coordinate, so it has no such inputs)
-RAIL_INPUTS = ("r_left", "r_right")
-#: displacement inputs of any linear model: the rail profiles, and the ground motion under
-#: the cart wheels (the multibody model only)
-DISPLACEMENT_INPUTS = (*RAIL_INPUTS, "ground_z")
 
 
 @dataclass(frozen=True)

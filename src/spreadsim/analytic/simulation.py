@@ -19,6 +19,8 @@ import xarray as xr
 
 from spreadsim.codegen.numba_backend import compiled_model
 from spreadsim.errors import SimulationError
+from spreadsim.motion.moves import move_duration
+from spreadsim.motion.moves import move_end_time as _move_end_time
 from spreadsim.motion.profile import MAX_IMPULSES, jerk_time, move_corners, move_phases
 from spreadsim.motion.shapers import UNSHAPED, Shaper
 from spreadsim.results import csv_column, provenance, write_csv, write_netcdf, write_summary
@@ -108,12 +110,6 @@ class NumericInputs:
     max_steps: int
 
 
-def move_duration(d: Drive, shaper: Shaper = UNSHAPED) -> float:
-    """Duration [s] of the drive's move from its start, with ``shaper``'s impulses and the jerk ramps (0: no move)."""
-    t_a, t_c, _ = move_phases(d.distance, d.v_max, d.a_max)
-    return 2.0 * t_a + t_c + shaper.duration + jerk_time(d.a_max, d.j_max) if d.distance != 0.0 else 0.0
-
-
 def check_move_ends(
     scenario: Scenario, shapers: dict[str, Shaper] | None = None, axes: tuple[str, ...] = ("x", "y")
 ) -> None:
@@ -200,16 +196,9 @@ def _drive_breaks(d: Drive, shaper: Shaper = UNSHAPED) -> list[float]:
 
 
 def move_end_time(scenario: Scenario, shapers: dict[str, Shaper] | None = None) -> float:
-    """Time [s] after which no drive changes its command any more (end of the last move)."""
-    shapers = drive_shapers(scenario) if shapers is None else shapers
-    ends = [0.0]
-    for axis in ("x", "y"):
-        d = getattr(scenario.drive, axis)
-        if d.mode == "velocity":
-            ends.append(d.start_time + move_duration(d, shapers[axis]))
-        elif d.mode == "force":
-            ends.append(d.force_table[-1][0] if d.force_table else d.force_end)
-    return max(ends)
+    """Time [s] after which no drive changes its command any more (end of the last move;
+    ``shapers`` default: the scenario's, :func:`drive_shapers`)."""
+    return _move_end_time(scenario, drive_shapers(scenario) if shapers is None else shapers)
 
 
 def _drive_row(d: Drive, start: float, feed_mass: float, resistance: float, shaper: Shaper = UNSHAPED) -> np.ndarray:
@@ -247,15 +236,16 @@ def _initial_state(model: str, scenario: Scenario, values: dict[str, float]) -> 
     return np.array([q[n] for n in names] + [rates.get(n, 0.0) for n in names], dtype=float)
 
 
-def numeric_inputs(model: str, scenario: Scenario) -> NumericInputs:
-    """Arrays for the compiled kernel of ``model`` from a validated scenario."""
+def numeric_inputs(model: str, scenario: Scenario, shapers: dict[str, Shaper] | None = None) -> NumericInputs:
+    """Arrays for the compiled kernel of ``model`` from a validated scenario, the drives
+    shaped by ``shapers`` (default: the scenario's, :func:`drive_shapers`)."""
     if model not in MODELS:
         raise ValueError(f"unknown model {model!r}; accepted: {', '.join(MODELS)}")
     values = parameter_values(model, scenario)  # also validates the model name
     params = np.array(list(values.values()), dtype=float)
     mach = scenario.machine
     feed = feed_masses(scenario)
-    shapers = drive_shapers(scenario)
+    shapers = drive_shapers(scenario) if shapers is None else shapers
     drive = np.stack(
         [
             _drive_row(scenario.drive.x, scenario.initial.x, feed["x"], mach.damping.x, shapers["x"]),
@@ -457,8 +447,12 @@ def _summary(
     return summary
 
 
-def simulate(model: str, scenario: Scenario) -> SimulationResults:
+def simulate(model: str, scenario: Scenario, shapers: dict[str, Shaper] | None = None) -> SimulationResults:
     """Simulate ``model`` (``rigid5`` or ``flex7``) over the scenario's time span.
+
+    ``shapers``: the input shaper of each drive axis, designed by the caller
+    (:func:`spreadsim.machine.shaping.drive_shapers`: the one that can shape a slosh mode);
+    default the scenario's sway shapers (:func:`~spreadsim.analytic.shaping.drive_shapers`).
 
     Raises
     ------
@@ -473,7 +467,7 @@ def simulate(model: str, scenario: Scenario) -> SimulationResults:
     >>> round(run.summary["peak_theta_x_rad"], 3), run.dataset["theta_x"].shape
     (0.14, (2001,))
     """
-    inputs = numeric_inputs(model, scenario)
+    inputs = numeric_inputs(model, scenario, shapers)
     kernel = compiled_model(model)
     n_state = inputs.state0.shape[0]
     # the dense output on a finer grid for the energy balance; the output samples are the same
@@ -523,7 +517,7 @@ def simulate(model: str, scenario: Scenario) -> SimulationResults:
     summary = _summary(model, scenario, inputs, ds, stats, wall)
     balance = lagrange_energy_balance(model, scenario, inputs, t_fine, s_fine, output_index)
     summary["energy_balance"] = balance.summary()
-    shapers = drive_shapers(scenario)
+    shapers = drive_shapers(scenario) if shapers is None else shapers
     moves = {
         axis: (d.start_time, d.start_time + move_duration(d, shapers[axis]))
         for axis, d in (("x", scenario.drive.x), ("y", scenario.drive.y))
@@ -537,12 +531,13 @@ def simulate(model: str, scenario: Scenario) -> SimulationResults:
     return SimulationResults(model=model, dataset=ds, summary=summary)
 
 
-def simulate_batch(model: str, scenarios: list[Scenario]) -> xr.Dataset:
+def simulate_batch(model: str, scenarios: list[Scenario], shapers: list[dict[str, Shaper]] | None = None) -> xr.Dataset:
     """Simulate many variants of one model in parallel (numba ``prange``), keeping metrics only.
 
     All variants must share the output grid, tolerances and force tables; they may
     differ in every machine parameter, initial condition and move. Returns a Dataset
     over ``variant`` with the status and the sway/deflection metrics of each variant.
+    ``shapers``: each variant's input shapers (:func:`simulate`'s), default its own.
 
     Examples
     --------
@@ -554,7 +549,8 @@ def simulate_batch(model: str, scenarios: list[Scenario]) -> xr.Dataset:
     """
     if not scenarios:
         raise ValueError("simulate_batch needs at least one scenario")
-    all_inputs = [numeric_inputs(model, s) for s in scenarios]
+    designed = [None] * len(scenarios) if shapers is None else shapers  # each variant's, by default its own
+    all_inputs = [numeric_inputs(model, s, d) for s, d in zip(scenarios, designed, strict=True)]
     first = all_inputs[0]
     for other in all_inputs[1:]:
         if other.t_out.shape != first.t_out.shape or not np.array_equal(other.t_out, first.t_out):

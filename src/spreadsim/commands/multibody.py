@@ -85,7 +85,7 @@ def _run(args: argparse.Namespace) -> int:
     if scenario.multibody.modal_file:  # it takes the place of --modal-file: checked the same way
         check_input_file("multibody.modal_file", Path(scenario.multibody.modal_file).expanduser(), "beam.modal_file")
     check_work(multibody_work(scenario, args.fast, args.coupling, modal_file=args.modal_file is not None), args)
-    from spreadsim.stages.multibody import run_multibody
+    from spreadsim.standalone import run_multibody
 
     inputs = inputs_from_args(
         {

@@ -66,8 +66,8 @@ def _run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from spreadsim.results import provenance, write_summary
-    from spreadsim.stages.plan import write_plan
     from spreadsim.stages.workload import plan_work
+    from spreadsim.standalone import write_plan
 
     t0 = time.perf_counter()
     scenario = scenario_from_args(args)

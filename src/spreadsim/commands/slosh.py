@@ -91,8 +91,9 @@ def _run(args: argparse.Namespace) -> int:
     if args.scenario is None:
         raise ScenarioError("", "spreadsim slosh needs SCENARIO (a TOML file or 'paper') unless --case dambreak")
     scenario = scenario_from_args(args)
-    from spreadsim.stages.slosh import progress_printer, run_case
-    from spreadsim.stages.slosh_case import case_from_scenario
+    from spreadsim.machine.slosh_case import case_from_scenario
+    from spreadsim.slosh.run import progress_printer
+    from spreadsim.stages.slosh import run_case
     from spreadsim.stages.workload import slosh_work
 
     check_work(slosh_work(scenario, args.fast), args)

@@ -142,8 +142,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from spreadsim.stages.vibration import vibration_results, write_vibration
+    from spreadsim.stages.vibration import write_vibration
     from spreadsim.stages.workload import vibration_work
+    from spreadsim.standalone import vibration_results
 
     scenario = scenario_from_args(args)
     if args.model == "multibody" and scenario.multibody.modal_file:  # in the place of --modal-file

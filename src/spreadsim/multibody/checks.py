@@ -14,8 +14,6 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import xarray as xr
 
-from spreadsim.analytic.shaping import drive_shapers
-from spreadsim.analytic.simulation import move_duration, move_end_time
 from spreadsim.checks import (
     EnergyBalance,
     bounded_response_checks,
@@ -24,6 +22,7 @@ from spreadsim.checks import (
     growth_floors,
     saturation_share,
 )
+from spreadsim.motion.moves import move_duration, move_end_time
 
 if TYPE_CHECKING:  # only for the annotation: the subsystem does not need its checks' module
     from .subsystem import MultibodySubsystem
@@ -69,7 +68,7 @@ def run_checks(sub: MultibodySubsystem, ds: xr.Dataset, balance: EnergyBalance |
     Parameters
     ----------
     sub
-        The subsystem after its run (scenario, model and drive lines).
+        The subsystem after its run (scenario, model, drive lines and their shapers).
     ds
         The run's series (:meth:`~spreadsim.multibody.subsystem.MultibodySubsystem.collect`).
     balance
@@ -92,7 +91,7 @@ def run_checks(sub: MultibodySubsystem, ds: xr.Dataset, balance: EnergyBalance |
         for b, name in enumerate(("left", "right")):
             deflections[f"rail_deflection_{name}"] = uz[:, b, :].min(axis=1)
         largest.append(float(np.max(np.abs(uz))))
-    shapers = drive_shapers(scenario)
+    shapers = sub.shapers
     mb = scenario.multibody
     saturation = {}
     for k, mot in enumerate(model.motors):

@@ -7,6 +7,9 @@ mass (:func:`feed_mass`) plus a loop of bandwidth ``drive.*.bandwidth``, saturat
 (:func:`install_loop_gains` sets its gains once); before every step
 :func:`update_drives` moves its set point along the move and applies the rest of the law
 as a load. :func:`motor_torque` is the torque a motor reports for the output series.
+
+The input shaper of each axis is an input of the model (:func:`given_shapers`): it is
+designed on the linear models by the caller (:func:`spreadsim.machine.shaping.drive_shapers`).
 """
 
 from __future__ import annotations
@@ -18,13 +21,15 @@ from typing import Any
 
 import numpy as np
 
+from spreadsim.errors import SpreadsimError
 from spreadsim.motion.profile import jerk_time, servo_force, shaped_move
 from spreadsim.motion.shapers import UNSHAPED, Shaper
-from spreadsim.scenario import Drive
+from spreadsim.scenario import Drive, Scenario
 
 from .model import Motor, SpreaderModel
 
 __all__ = [
+    "given_shapers",
     "feed_mass",
     "drive_command",
     "DriveLine",
@@ -128,6 +133,30 @@ class DriveLine:
     shaper: Shaper  # the axis's shaper (times and amplitudes above are its padded arrays)
 
 
+def given_shapers(scenario: Scenario, shapers: Mapping[str, Shaper] | None) -> dict[str, Shaper]:
+    """The input shaper of each axis the model drives its moves with: ``shapers``, designed by
+    the caller (:func:`spreadsim.machine.shaping.drive_shapers`), or for None the plain
+    moves of a scenario that shapes none.
+
+    Raises
+    ------
+    SpreadsimError
+        ``shapers`` None while a drive shapes its move (``drive.<axis>.shaper``): the
+        multibody model does not design shapers.
+    """
+    if shapers is not None:
+        return {axis: shapers[axis] for axis in ("x", "y")}
+    for axis in ("x", "y"):
+        d = getattr(scenario.drive, axis)
+        if d.shaper != "none" and d.mode == "velocity" and d.distance != 0.0:
+            raise SpreadsimError(
+                f"multibody: drive.{axis}.shaper = {d.shaper!r}, but the model was given no shapers: the input "
+                "shapers are designed on the linear model (spreadsim.machine.shaping.drive_shapers(scenario)) "
+                "and handed in as shapers="
+            )
+    return {"x": UNSHAPED, "y": UNSHAPED}
+
+
 def drive_lines(model: SpreaderModel, shapers: Mapping[str, Shaper]) -> list[DriveLine]:
     """One :class:`DriveLine` per motor of ``model``, in the order of ``model.motors``.
 
@@ -137,7 +166,7 @@ def drive_lines(model: SpreaderModel, shapers: Mapping[str, Shaper]) -> list[Dri
         The built multibody model (its scenario, motors and moving masses).
     shapers
         The input shaper of each axis (``"x"``, ``"y"``), as
-        :func:`~spreadsim.analytic.shaping.drive_shapers` gives them.
+        :func:`~spreadsim.machine.shaping.drive_shapers` gives them (:func:`given_shapers`).
 
     Returns
     -------

@@ -23,10 +23,8 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
-from spreadsim.analytic.linearize import (
-    DISPLACEMENT_INPUTS,  # rail profile under the left / right wheel line, ground under the cart wheels
-)
 from spreadsim.linear.system import SecondOrderSystem
+from spreadsim.model_names import DISPLACEMENT_INPUTS  # rail profile under each wheel line, ground under the cart
 from spreadsim.scenario import Scenario, with_values
 
 from .flexbody import FlexibleBeam

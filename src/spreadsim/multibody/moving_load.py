@@ -13,16 +13,19 @@ shaper designed on the hopper's sway (``drive.x.shaper = "zv"``, Singer & Seerin
 so that the hopper crosses the span without swinging: the FE load is a constant force,
 and a swinging hopper adds its pendulum tension, ``m g θ₀²`` at twice the sway frequency
 for a swing of amplitude ``θ₀``, which is not the beams' dynamics (docs/multibody.md,
-"Time step").
+"Time step"). The shaper is designed by the caller's ``design_shapers`` (the linear model's
+sway: :func:`spreadsim.machine.shaping.drive_shapers`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
 
+from spreadsim.motion.shapers import Shaper
 from spreadsim.scenario import Scenario, with_values
 
 from .flexbody import FlexibleBeam
@@ -122,7 +125,12 @@ def midspan_deflection(dataset: xr.Dataset, span: float) -> np.ndarray:
     return -at_mid.mean(axis=1)
 
 
-def multibody_moving_load(scenario: Scenario, flex: list[FlexibleBeam], speed: float) -> MovingTrolley:
+def multibody_moving_load(
+    scenario: Scenario,
+    flex: list[FlexibleBeam],
+    speed: float,
+    design_shapers: Callable[[Scenario], Mapping[str, Shaper]],
+) -> MovingTrolley:
     """The trolley of the multibody model crossing the flexible beams once at ``speed``.
 
     Parameters
@@ -130,9 +138,12 @@ def multibody_moving_load(scenario: Scenario, flex: list[FlexibleBeam], speed: f
     scenario
         The scenario (its ``multibody.time_step``, beams, trolley, hopper and drive).
     flex
-        The two flexible beams (:func:`~spreadsim.stages.multibody.beams_for`).
+        The two flexible beams (:func:`~spreadsim.machine.beams.beams_for`).
     speed
         Crossing speed [m/s] (the FE stage's ``--moving-load`` speed).
+    design_shapers
+        The input shapers of a scenario's drives (:func:`spreadsim.machine.shaping.drive_shapers`),
+        called on the crossing's scenario (:func:`crossing_scenario`).
 
     Returns
     -------
@@ -147,7 +158,8 @@ def multibody_moving_load(scenario: Scenario, flex: list[FlexibleBeam], speed: f
     """
     span = scenario.machine.beams.span
     static = simulate_multibody(parked_scenario(scenario), flex).dataset
-    run = simulate_multibody(crossing_scenario(scenario, speed), flex).dataset
+    crossing = crossing_scenario(scenario, speed)
+    run = simulate_multibody(crossing, flex, shapers=design_shapers(crossing)).dataset
     x = run["trolley_x"].values
     near = np.abs(x - 0.5 * span) <= scenario.multibody.wheelbase
     v = run["trolley_x_dot"].values[near]

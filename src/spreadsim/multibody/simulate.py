@@ -10,11 +10,12 @@ drive itself), runs it over ``simulation.t_end`` and summarizes the run
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
 
+from spreadsim.motion.shapers import Shaper
 from spreadsim.scenario import Scenario
 
 from .flexbody import FlexibleBeam
@@ -54,6 +55,7 @@ def simulate_multibody(
     coupling: str = "none",
     hopper_force: Callable[[float], np.ndarray] | None = None,
     suspension_force: Callable[[float], np.ndarray] | None = None,
+    shapers: Mapping[str, Shaper] | None = None,
     **build: Any,
 ) -> MultibodyResults:
     """Simulate the multibody model over ``simulation.t_end``.
@@ -72,7 +74,10 @@ def simulate_multibody(
         ``f(t) -> (F_x, F_y, F_z)`` for one-way coupling.
     suspension_force
         With ``"oneway"``: a force [N] on the trolley's suspension point at ``t`` (the hanger's
-        end of a load couple on the hopper, :func:`spreadsim.stages.cosim.rom_force_table`), or None.
+        end of a load couple on the hopper, :func:`spreadsim.machine.routes.rom_force_table`), or None.
+    shapers
+        The input shaper of each drive axis (:func:`spreadsim.machine.shaping.drive_shapers`);
+        None for a scenario whose moves are not shaped.
     build
         Keyword arguments of :func:`~spreadsim.multibody.model.build_model`.
 
@@ -95,6 +100,7 @@ def simulate_multibody(
         flex,
         hopper_force if coupling == "oneway" else None,
         suspension_force if coupling == "oneway" else None,
+        shapers=shapers,
         **build,
     )
     sub.init()

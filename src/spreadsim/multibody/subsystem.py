@@ -13,16 +13,17 @@ from __future__ import annotations
 import copy
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
 import xarray as xr
 
 from spreadsim.errors import SimulationError
+from spreadsim.motion.shapers import Shaper
 from spreadsim.scenario import Scenario, scenario_hash
 
-from .drive import drive_lines, install_loop_gains, motor_torque, update_drives
+from .drive import drive_lines, given_shapers, install_loop_gains, motor_torque, update_drives
 from .energy import EnergySensors, add_energy_sensors
 from .flexbody import FlexibleBeam
 from .model import build_model
@@ -42,6 +43,10 @@ class MultibodySubsystem:
     hopper_force
         Optional ``f(t) -> (F_x, F_y, F_z)`` [N] on the hopper centroid, evaluated before
         each step (one-way loads); :meth:`set_input` overrides it during co-simulation.
+    shapers
+        The input shaper of each drive axis, designed by the caller
+        (:func:`spreadsim.machine.shaping.drive_shapers`); None for a scenario whose moves
+        are not shaped (:func:`~spreadsim.multibody.drive.given_shapers`).
     build
         Extra keyword arguments of :func:`~spreadsim.multibody.model.build_model`.
     """
@@ -52,6 +57,8 @@ class MultibodySubsystem:
         flex: list[FlexibleBeam] | None = None,
         hopper_force: Callable[[float], np.ndarray] | None = None,
         suspension_force: Callable[[float], np.ndarray] | None = None,
+        *,
+        shapers: Mapping[str, Shaper] | None = None,
         **build: Any,
     ) -> None:
         self.scenario = scenario
@@ -65,9 +72,9 @@ class MultibodySubsystem:
         self.t = 0.0
         self.wall_time = 0.0
         self.n_steps = 0
-        from spreadsim.analytic.shaping import drive_shapers
-
-        self._drive_lines = drive_lines(self.model, drive_shapers(scenario))  # one per motor, as model.motors
+        #: the input shaper of each axis (:func:`~spreadsim.multibody.drive.given_shapers`)
+        self.shapers = given_shapers(scenario, shapers)
+        self._drive_lines = drive_lines(self.model, self.shapers)  # one per motor, as model.motors
         #: keep the sensor series of every :meth:`step` (macro-steps of a co-simulation),
         #: not only of the last; a :meth:`restore` drops those after the restored time
         self.accumulate = False

@@ -16,7 +16,15 @@ from spreadsim.slosh.fields import PAPER_FIG7_TIMES
 
 from .save import save_figure
 
-__all__ = ["snapshot_figure", "peak_map_figure", "series_figure", "animation_gif", "fields_figure", "PAPER_TIMES"]
+__all__ = [
+    "snapshot_figure",
+    "peak_map_figure",
+    "series_figure",
+    "animation_gif",
+    "fields_figure",
+    "result_figures",
+    "PAPER_TIMES",
+]
 
 #: Times of the paper's Fig. 7 [s].
 PAPER_TIMES = PAPER_FIG7_TIMES
@@ -347,3 +355,21 @@ def dambreak_figure(
     out = save_figure(fig, Path(path))
     plt.close(fig)
     return out
+
+
+def result_figures(result: Any, fields: Any, folder: Path) -> dict[str, str]:
+    """The figures of a slosh result folder (:func:`spreadsim.slosh.outputs.write_outputs`'s
+    ``figures``): snapshots, peak map, series, the animation and, with the section
+    ``fields``, their velocity and pressure; returns name -> file in ``folder``."""
+    files = {}
+    snapshot_figure(result, folder / "snapshots.png")
+    peak_map_figure(result, folder / "peak_map.png")
+    series_figure(result, folder / "series.png")
+    files.update(snapshots="snapshots.png", peak_map="peak_map.png", series="series.png")
+    if animation_gif(result, folder / "slosh.gif") is not None:
+        files["animation"] = "slosh.gif"
+    if fields is not None:
+        fields_figure(fields, folder / "velocity.png", "velocity")
+        fields_figure(fields, folder / "pressure.png", "pressure")
+        files.update(velocity="velocity.png", pressure="pressure.png")
+    return files

@@ -19,12 +19,14 @@ import re
 import shutil
 import signal
 import subprocess
+import sys
 import threading
 import time
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from spreadsim.artifacts import ProgressCallback
 from spreadsim.errors import StageError
@@ -39,6 +41,7 @@ __all__ = [
     "run_utility",
     "run_solver",
     "log_tail",
+    "progress_printer",
 ]
 
 STAGE = "slosh"
@@ -326,3 +329,37 @@ def _terminate(proc: subprocess.Popen) -> None:
         except ProcessLookupError:
             pass
         proc.wait()
+
+
+def progress_printer(label: str = "slosh", stream: Any = None) -> ProgressCallback:
+    """A progress callback for a CFD run that prints the simulated time, redrawn in place
+    at most 4 times a second (and at the end).
+
+    Parameters
+    ----------
+    label
+        What the line calls the run (``"slosh"``, ``"dam break"``).
+    stream
+        Where the line goes; None: standard error.
+
+    Returns
+    -------
+    ProgressCallback
+        ``show(t, t_end, unit)`` printing ``label: t = t / t_end s (%), wall time``.
+    """
+    out = stream if stream is not None else sys.stderr
+    state = {"last": 0.0}
+    start = time.perf_counter()
+
+    def show(t: float, total: float, unit: str) -> None:  # unit: "s simulated", shown as the "s" of t
+        now = time.perf_counter()
+        if now - state["last"] < 0.25 and t < total:
+            return
+        state["last"] = now
+        pct = 100.0 * min(1.0, t / total) if total > 0 else 100.0
+        out.write(f"\r{label}: t = {t:7.3f} / {total:g} s ({pct:5.1f} %), {now - start:6.1f} s wall")
+        if t >= total * (1 - 1e-9):
+            out.write("\n")
+        out.flush()
+
+    return show

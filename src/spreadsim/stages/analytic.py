@@ -14,6 +14,7 @@ import numpy as np
 
 from spreadsim.analytic.simulation import SimulationResults, check_move_ends, simulate
 from spreadsim.checks import check, fast_changes
+from spreadsim.machine.shaping import drive_shapers
 from spreadsim.plot.timeseries import plot_simulation
 from spreadsim.scenario import Scenario, with_values
 
@@ -70,15 +71,17 @@ def run_simulation(
     ``folder``; returns the summary (``fast``: a looser tolerance, rtol >= :data:`FAST_RTOL`,
     recorded in ``fast_changes``) with its ``checks``: the run's own (energy balance, bounded response) and
     :func:`simulation_checks`. A move that does not end before ``simulation.t_end`` is refused
-    (:func:`~spreadsim.analytic.simulation.check_move_ends`)."""
+    (:func:`~spreadsim.analytic.simulation.check_move_ends`); the drives are shaped by the
+    scenario's shapers (:func:`~spreadsim.machine.shaping.drive_shapers`)."""
     t0 = time.perf_counter()
     changes: dict[str, list[Any]] = {}
     if fast:
         rtol = scenario.simulation.rtol
         changes = fast_changes({"simulation.rtol": (rtol, max(rtol, FAST_RTOL))})
         scenario = with_values(scenario, {"simulation.rtol": max(rtol, FAST_RTOL)})
-    check_move_ends(scenario)
-    results = simulate(model, scenario)
+    shapers = drive_shapers(scenario)
+    check_move_ends(scenario, shapers)
+    results = simulate(model, scenario, shapers)
     results.summary["checks"] = [*results.summary.get("checks", []), *simulation_checks(model, scenario, results)]
     if fast:
         results.summary["fast_changes"] = changes

@@ -79,9 +79,8 @@ def run_dambreak(folder: Path, progress: bool = True, fast: bool = False, figure
 
     from spreadsim.results import write_csv
     from spreadsim.slosh.read import read_field_series
+    from spreadsim.slosh.run import progress_printer
     from spreadsim.slosh.solve import solve
-
-    from .slosh import progress_printer
 
     t0 = time.perf_counter()
     a = COLUMN_WIDTH

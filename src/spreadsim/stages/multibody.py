@@ -2,8 +2,13 @@
 
 What it takes from other stages comes in as artifacts (:mod:`spreadsim.artifacts`): the
 beam FE stage's modal file and, when the slosh stage ran, its wall loads and its
-calibrated equivalent slosh model. ``run_stage`` is the ``spreadsim run`` entry;
-``run_multibody`` is what ``spreadsim multibody`` calls with an explicit coupling.
+calibrated equivalent slosh model. It computes no other stage's work: flexible beams need
+the modal file (``multibody.modal_file`` or the artifact ``beam.modal_file``), which
+``spreadsim multibody`` without ``--modal-file`` obtains by running the chain's ``beam``
+stage (:func:`spreadsim.standalone.run_multibody`). ``run_stage`` is the ``spreadsim run``
+entry; ``run_multibody`` is what ``spreadsim multibody`` calls with an explicit coupling.
+The drives' input shapers are the scenario's (:mod:`spreadsim.machine.shaping`), the
+concrete's routes :mod:`spreadsim.machine.routes`'.
 
 Concrete loads (``coupling``):
 
@@ -34,9 +39,10 @@ import numpy as np
 
 from spreadsim.artifacts import StageInputs
 from spreadsim.checks import fast_changes
-from spreadsim.dependencies import record_file
 from spreadsim.errors import SpreadsimError
-from spreadsim.multibody.flexbody import FlexibleBeam, load_flexible_beam, truncate_beam
+from spreadsim.machine.beams import beams_for, modal_file_path
+from spreadsim.machine.models import simulate_multibody
+from spreadsim.multibody.flexbody import FlexibleBeam
 from spreadsim.scenario import Scenario, ScenarioError, with_values
 
 __all__ = [
@@ -46,9 +52,6 @@ __all__ = [
     "write_multibody",
     "compare_couplings",
     "concrete_surface_of",
-    "beams_for",
-    "modal_file_path",
-    "beams_from_fe",
     "ConcreteLoads",
     "concrete_loads",
     "COUPLINGS",
@@ -84,68 +87,6 @@ FIGURE_CAPTIONS = {
         "side view and the section at the largest stress, with the yield strength."
     ),
 }
-
-
-def modal_file_path(scenario: Scenario, inputs: StageInputs | None) -> Path | None:
-    """The modal file to use: ``multibody.modal_file`` if set (its content is recorded
-    as an input), else the artifact ``beam.modal_file``; None if neither is there."""
-    if scenario.multibody.modal_file:
-        path = Path(scenario.multibody.modal_file).expanduser()
-        if not path.is_file():
-            raise ScenarioError("multibody.modal_file", f"{path} does not exist")
-        return record_file(path)
-    return inputs.get("beam.modal_file") if inputs is not None else None
-
-
-def beams_from_fe(scenario: Scenario, folder: Path, fast: bool = False, say: Callable[[str], None] = print) -> Path:
-    """Run the beam FE stage into ``folder`` (saying so) and return its modal file."""
-    from spreadsim.fem.beam import analyse_beam
-    from spreadsim.stages.fem import write_beam_outputs
-
-    say(f"no modal file given (--modal-file or multibody.modal_file): computing the beam FE chain into {folder}")
-    folder.mkdir(parents=True, exist_ok=True)
-    result = analyse_beam(scenario, fast=fast)
-    write_beam_outputs(result, folder, plots=False)
-    return folder / "beam_modal.npz"
-
-
-def beams_for(scenario: Scenario, modal_file: Path | None) -> list[FlexibleBeam] | None:
-    """The two flexible cart beams of the scenario from ``modal_file`` (``None`` for rigid beams).
-
-    Both beams share the file (the cart's beams are identical). Each beam keeps
-    ``multibody.beam_modes`` normal modes plus the static correction of
-    ``multibody.beam_static_correction`` to ``multibody.beam_static_tolerance``
-    (:func:`~spreadsim.multibody.flexbody.truncate_beam`).
-
-    Raises
-    ------
-    SpreadsimError
-        Flexible beams without a modal file, or free-free beams.
-    """
-    if scenario.multibody.beams == "rigid":
-        return None
-    if modal_file is None:
-        raise SpreadsimError(
-            "multibody: flexible beams need a modal file: run the beam stage (spreadsim run), "
-            "or give --modal-file / multibody.modal_file, or set multibody.beams = 'rigid'"
-        )
-    support = scenario.machine.beams.support
-    if support == "free_free":
-        raise SpreadsimError(
-            "multibody: machine.beams.support = free_free has no supports; use simply_supported or clamped"
-        )
-    mb = scenario.multibody
-    beam = load_flexible_beam(modal_file, support)
-    span = scenario.machine.beams.span
-    if abs(beam.span - span) > 1e-6 * span:
-        raise ScenarioError(
-            "machine.beams.span",
-            f"the modal file {modal_file} (--modal-file, multibody.modal_file or the beam stage's) holds a beam of "
-            f"{beam.span:g} m span, the scenario's beams span {span:g} m: make the modal file of this machine "
-            "(spreadsim beam) or give the scenario of the file's",
-        )
-    fb = truncate_beam(beam, mb.beam_modes, mb.beam_static_correction, mb.beam_static_tolerance)
-    return [fb, fb]
 
 
 # --------------------------------------------------------------------------- concrete loads
@@ -199,7 +140,7 @@ def cfd_load_table(scenario: Scenario, loads_csv: Path) -> list[list[float]]:
     if scenario.slosh.acceleration_table:
         acc = np.asarray(scenario.slosh.acceleration_table, dtype=float)
     else:
-        from spreadsim.analytic.shaping import drive_shaper
+        from spreadsim.machine.shaping import drive_shaper
 
         d = scenario.drive.x
         acc = trapezoid_acceleration(
@@ -317,9 +258,10 @@ def multibody_results(
     """The multibody run with ``coupling`` and its flexible beams.
 
     ``inputs`` holds the artifacts it may use (``beam.modal_file``, ``slosh.loads``,
-    ``slosh.summary``, ``slosh.slosh_model``); without a modal file for flexible beams
-    the beam FE chain is computed into ``folder/beam`` (and ``say`` says so). ``flex``:
-    the beams of an earlier call on the same scenario (not loaded again).
+    ``slosh.summary``, ``slosh.slosh_model``); flexible beams need the modal file
+    (``multibody.modal_file`` or ``beam.modal_file``: :func:`~spreadsim.machine.beams.beams_for`
+    refuses them without). ``flex``: the beams of an earlier call on the same scenario (not
+    loaded again). ``say``: the progress messages.
     """
     if coupling not in COUPLINGS:
         raise ScenarioError("--coupling", f"must be one of {', '.join(COUPLINGS)} (got {coupling!r})")
@@ -333,14 +275,12 @@ def multibody_results(
         )
     modal = modal_file_path(scenario, inputs)
     if flex is None:
-        if modal is None and scenario.multibody.beams == "flexible":
-            modal = beams_from_fe(scenario, folder / "beam", fast, say)
         flex = beams_for(scenario, modal)
     loads_info: dict[str, Any] = {}
     if coupling == "twoway":
         results, loads_info = _twoway_in_model(scenario, flex, inputs)
     elif coupling == "twoway-cfd":
-        from .cosim import cosimulate_cfd
+        from spreadsim.machine.routes import cosimulate_cfd
 
         results = cosimulate_cfd(scenario, flex, workdir=folder / "cosim_cfd", fast=fast)
         loads_info = {
@@ -348,14 +288,14 @@ def multibody_results(
             "concrete_loads": "two-way co-simulation with the CFD (interFoam restarted per macro-step)",
         }
     else:
-        from spreadsim.multibody.simulate import simulate_multibody, table_force
+        from spreadsim.multibody.simulate import table_force
 
         if coupling == "oneway":
             loads = concrete_loads(scenario, inputs)
             table = loads.table
             loads_info = {"concrete_loads_source": loads.source, "concrete_loads": loads.description}
             if table is None:
-                from .cosim import oneway_on_motion
+                from spreadsim.machine.routes import oneway_on_motion
 
                 say("multibody: run with rigid concrete for the hopper motion that drives the slosh model (one-way)")
                 model, source = equivalent_slosh(scenario, inputs)
@@ -427,8 +367,6 @@ def _twoway_in_model(
 ) -> tuple[Any, dict[str, Any]]:
     """The multibody model with the equivalent slosh model's modes as bodies on the hopper
     (exact two-way coupling, no co-simulation)."""
-    from spreadsim.multibody.simulate import simulate_multibody
-
     model, source = equivalent_slosh(scenario, inputs)
     results = simulate_multibody(scenario, flex, slosh=model)
     results.summary["coupling"] = "twoway"
@@ -506,11 +444,9 @@ def coupling_routes(
     two-way run's own motion (``folder/oneway_replay``, which must give the two-way sway
     back). Returns the route table for the summary (:func:`route_table`) with the
     validity criterion of the one-way assumption
-    (:func:`~spreadsim.stages.cosim.oneway_validity`) and the runs' datasets under
+    (:func:`~spreadsim.machine.routes.oneway_validity`) and the runs' datasets under
     ``"_datasets"``."""
-    from spreadsim.multibody.simulate import simulate_multibody
-
-    from .cosim import oneway_on_motion, oneway_validity
+    from spreadsim.machine.routes import oneway_on_motion, oneway_validity
 
     t0 = time.perf_counter()
     rigid = simulate_multibody(scenario, flex, coupling="none")

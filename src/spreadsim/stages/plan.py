@@ -7,6 +7,8 @@ import logging
 from pathlib import Path
 from typing import Any
 
+from spreadsim.artifacts import StageInputs
+
 __all__ = ["run_stage", "write_plan", "profile_column", "FIGURE_CAPTIONS"]
 
 FIGURE_CAPTIONS = {
@@ -23,19 +25,32 @@ FIGURE_CAPTIONS = {
 
 
 def write_plan(
-    scenario: Any, axis: str, profiles: list[str], checks: list[str], folder: Path, say: Any = None, plots: bool = True
+    scenario: Any,
+    axis: str,
+    profiles: list[str],
+    checks: list[str],
+    folder: Path,
+    say: Any = None,
+    plots: bool = True,
+    inputs: StageInputs | None = None,
 ) -> dict[str, Any]:
-    """Run :func:`~spreadsim.stages.move_plan.plan_moves` and write ``profiles.csv`` (the rows'
+    """Run :func:`~spreadsim.machine.move_plan.plan_moves` and write ``profiles.csv`` (the rows'
     keys with their unit: :func:`profile_column`) and (``plots``) the figures into ``folder``; returns
-    the summary (``profiles`` rows, ``checked_on``: the models ``checks`` the moves ran on, ``figures``)."""
+    the summary (``profiles`` rows, ``checked_on``: the models ``checks`` the moves ran on, ``figures``).
+    The multibody model's flexible beams (``checks`` with ``multibody``) need the modal file,
+    ``multibody.modal_file`` or the artifact ``beam.modal_file`` of ``inputs``
+    (``spreadsim plan`` obtains it by running the chain's ``beam`` stage:
+    :func:`spreadsim.standalone.write_plan`)."""
     import numpy as np
 
+    from spreadsim.machine.beams import modal_file_path
+    from spreadsim.machine.move_plan import fill_sensitivity, plan_moves, sensitivity
     from spreadsim.plot.plan import plot_plan
     from spreadsim.results import write_csv
 
-    from .move_plan import fill_sensitivity, plan_moves, sensitivity
-
-    results = plan_moves(scenario, axis, profiles, checks, folder, say=say or (lambda _m: None))
+    flexible = "multibody" in checks and scenario.multibody.beams == "flexible"
+    modal = modal_file_path(scenario, inputs) if flexible else None
+    results = plan_moves(scenario, axis, profiles, checks, folder, say=say or (lambda _m: None), modal_file=modal)
     rows = [r.row for r in results]
     columns = list(dict.fromkeys(k for row in rows for k in row))
     write_csv(

@@ -1,125 +1,23 @@
-"""The ``slosh`` stage of the chain: scenario -> interFoam run -> result files + summary."""
+"""The ``slosh`` stage of the chain: scenario -> interFoam run -> result files + summary.
+
+The case is the scenario's (:func:`spreadsim.machine.slosh_case.case_from_scenario`); the
+run, its checks and its files are :func:`spreadsim.slosh.folder.run_case`'s, the figures
+:func:`spreadsim.plot.slosh.result_figures`'.
+"""
 
 from __future__ import annotations
 
-import logging
-import sys
-import time
 from pathlib import Path
 from typing import Any
 
 from spreadsim.artifacts import ProgressCallback, StageOptions
 from spreadsim.checks import fast_changes
+from spreadsim.machine.slosh_case import case_from_scenario
 from spreadsim.scenario import Scenario
 from spreadsim.slosh.case import SloshCase
-from spreadsim.slosh.checks import slosh_checks
-from spreadsim.slosh.solve import solve
+from spreadsim.slosh.folder import run_case as run_into
 
-from .slosh_case import case_from_scenario
-from .slosh_outputs import write_outputs
-
-__all__ = ["run_stage", "run_case", "progress_printer", "log_solver_summary"]
-
-log = logging.getLogger(__name__)
-
-
-def progress_printer(label: str = "slosh", stream: Any = None) -> ProgressCallback:
-    """A progress callback for a CFD run that prints the simulated time, redrawn in place
-    at most 4 times a second (and at the end).
-
-    Parameters
-    ----------
-    label
-        What the line calls the run (``"slosh"``, ``"dam break"``).
-    stream
-        Where the line goes; None: standard error.
-
-    Returns
-    -------
-    ProgressCallback
-        ``show(t, t_end, unit)`` printing ``label: t = t / t_end s (%), wall time``.
-    """
-    out = stream if stream is not None else sys.stderr
-    state = {"last": 0.0}
-    start = time.perf_counter()
-
-    def show(t: float, total: float, unit: str) -> None:  # unit: "s simulated", shown as the "s" of t
-        now = time.perf_counter()
-        if now - state["last"] < 0.25 and t < total:
-            return
-        state["last"] = now
-        pct = 100.0 * min(1.0, t / total) if total > 0 else 100.0
-        out.write(f"\r{label}: t = {t:7.3f} / {total:g} s ({pct:5.1f} %), {now - start:6.1f} s wall")
-        if t >= total * (1 - 1e-9):
-            out.write("\n")
-        out.flush()
-
-    return show
-
-
-#: A CFD run whose largest Courant number exceeds its limit by this factor blew up.
-COURANT_BLOWUP = 2.0
-
-
-def check_cfd_result(summary: dict[str, Any], max_courant: float, max_volume_change: float = 0.01) -> None:
-    """A CFD run is a result only if it kept its concrete and its time step.
-
-    Raises
-    ------
-    SpreadsimError
-        When the concrete volume changed by more than ``max_volume_change`` (relative;
-        ``slosh.max_volume_change``) or the Courant number exceeded ``COURANT_BLOWUP``
-        times its limit, or a headline value is not finite.
-    """
-    import math
-
-    from spreadsim.errors import SpreadsimError
-
-    change = summary.get("volume_change_max_rel")
-    if change is None or not math.isfinite(change):
-        raise SpreadsimError("slosh: the concrete volume of the CFD run is not finite: the run diverged")
-    if change > max_volume_change:
-        raise SpreadsimError(
-            f"slosh: the concrete volume changed by {100 * change:.3g} % (more than slosh.max_volume_change = "
-            f"{100 * max_volume_change:g} %): not a result; lower slosh.max_courant or slosh.max_time_step"
-        )
-    courant = summary.get("max_courant")
-    if courant is not None and math.isfinite(courant) and courant > COURANT_BLOWUP * max_courant:
-        raise SpreadsimError(
-            f"slosh: the Courant number reached {courant:.3g} (limit slosh.max_courant = {max_courant:g}): the "
-            "time step could not follow the flow; lower slosh.max_time_step"
-        )
-    for key in ("peak_height_m", "max_force_x_N"):
-        value = summary.get(key)
-        if value is None or not math.isfinite(value):
-            raise SpreadsimError(f"slosh: {key} of the CFD run is not finite: the run diverged")
-
-
-def log_solver_summary(result: Any, summary: dict[str, Any]) -> None:
-    """Log (INFO, into the stage log of ``spreadsim run``) what the solver did: time
-    steps, Courant number, volume, wall time, and the solver log's last time step."""
-    run = getattr(result, "run", None)
-    log.info(
-        "slosh: interFoam reached t = %.4g s in %s time steps on %s cells (%s rank(s)); largest Courant number %.3g, "
-        "largest volume change %.3g (relative); solver %.1f s wall",
-        float(result.t[-1]) if len(result.t) else float("nan"),
-        summary.get("time_steps"),
-        summary.get("mesh_cells"),
-        summary.get("n_procs"),
-        float(summary.get("max_courant") or float("nan")),
-        float(summary.get("volume_change_max_rel") or float("nan")),
-        float((summary.get("timing_s") or {}).get("solver", float("nan"))),
-    )
-    if run is not None and run.log and Path(run.log).is_file():
-        from spreadsim.slosh.run import log_tail
-
-        tail = log_tail(Path(run.log), 40).splitlines()
-        start = max((i for i, line in enumerate(tail) if line.startswith("Time =")), default=0)
-        log.info(
-            "slosh: last time step of the solver log %s:\n%s",
-            Path(*Path(run.log).parts[-2:]),
-            "\n".join("    " + line for line in tail[start:]),
-        )
+__all__ = ["run_stage", "run_case"]
 
 
 def run_case(
@@ -132,32 +30,25 @@ def run_case(
     max_volume_change: float = 0.01,
     scenario: Scenario | None = None,
 ) -> dict[str, Any]:
-    """Solve ``case`` with its OpenFOAM case in ``folder/case`` and write the result files.
+    """Solve ``case`` in ``folder/case`` and write the result files, with (``figures``) the
+    figures (:func:`spreadsim.slosh.folder.run_case`, whose summary it returns)."""
+    from spreadsim.plot.slosh import result_figures
 
-    ``progress``: called as ``progress(t, case.t_end, "s simulated")`` after each solver
-    step (:func:`progress_printer` prints it), or None. The run must pass
-    :func:`check_cfd_result`. ``scenario``: the scenario of ``case`` (named in ``slosh.nc``).
-    Returns the summary dict (without provenance): ``wall_time_s`` the whole, ``timing_s``
-    its parts (``solver``, ``python``: reading the results, ``output``: writing the files),
-    ``checks`` (:func:`~spreadsim.slosh.checks.slosh_checks`).
-    """
-    t0 = time.perf_counter()
-    result = solve(case, folder / "case", progress=progress, depth=depth)
-    summary = result.summary()
-    check_cfd_result(summary, case.max_courant, max_volume_change)
-    summary["checks"] = slosh_checks(summary, result.t, result.observation)
-    log_solver_summary(result, summary)
-    t1 = time.perf_counter()
-    files = write_outputs(result, folder, case_dir=folder / "case", figures=figures, vtk=vtk, scenario=scenario)
-    summary.setdefault("timing_s", {})["output"] = time.perf_counter() - t1
-    summary["wall_time_s"] = time.perf_counter() - t0
-    summary["files"] = files
-    return summary
+    return run_into(
+        case,
+        folder,
+        progress=progress,
+        depth=depth,
+        figures=result_figures if figures else None,
+        vtk=vtk,
+        max_volume_change=max_volume_change,
+        scenario=scenario,
+    )
 
 
 def run_stage(scenario: Scenario, folder: Path, options: StageOptions) -> dict[str, Any]:
     """Stage entry point for ``spreadsim run`` (``options.fast``: a third of the cells each way,
-    at most :data:`~spreadsim.stages.slosh_case.FAST_T_END`, the values changed in ``fast_changes``)."""
+    at most :data:`~spreadsim.machine.slosh_case.FAST_T_END`, the values changed in ``fast_changes``)."""
     case = case_from_scenario(scenario, fast=options.fast)
     summary = run_case(
         case,

@@ -1,7 +1,10 @@
 """Vibration stage: linearize a model of the scenario, analyse it, write results.
 
 Used by ``spreadsim vibration`` (one model) and by ``spreadsim run`` (the analytic
-models, plus the multibody model when its package is installed).
+models, plus the multibody model when its package is installed). The multibody model's
+flexible beams need the modal file (``multibody.modal_file`` or the artifact
+``beam.modal_file``); ``spreadsim vibration --model multibody`` without ``--modal-file``
+obtains it by running the chain's ``beam`` stage (:func:`spreadsim.standalone.vibration_results`).
 """
 
 from __future__ import annotations
@@ -111,14 +114,12 @@ def _linearizer(
     model: str,
     scenario: Scenario,
     record: dict[str, Any],
-    fast: bool = False,
     inputs: StageInputs | None = None,
-    folder: Path | None = None,
 ) -> Callable[..., SecondOrderSystem]:
     """Linear model of ``model`` at a trolley position (default: the operating point);
     the multibody model also leaves its full linearization in ``record``. Its flexible
     beams come from the modal file (``multibody.modal_file`` or the artifact
-    ``beam.modal_file`` of ``inputs``), else the beam FE is computed into ``folder/beam``."""
+    ``beam.modal_file`` of ``inputs``)."""
     if model in MODELS:
         return lambda **kw: linearize(model, scenario, **kw)
     if model == "multibody":
@@ -126,19 +127,16 @@ def _linearizer(
             raise ScenarioError(
                 "--model", "the multibody model is not available in this installation (spreadsim.multibody missing)"
             )
+        from spreadsim.machine.beams import beams_for, modal_file_path
         from spreadsim.multibody.linearize import linearize_multibody
-
-        from .multibody import beams_for, beams_from_fe, modal_file_path
 
         modal = modal_file_path(scenario, inputs)
         if modal is None and scenario.multibody.beams == "flexible":
-            if folder is None:
-                raise ScenarioError(
-                    "multibody.modal_file",
-                    "the multibody model's flexible beams need a modal file "
-                    "(multibody.modal_file, or the beam stage's result)",
-                )
-            modal = beams_from_fe(scenario, Path(folder) / "beam", fast)
+            raise ScenarioError(
+                "multibody.modal_file",
+                "the multibody model's flexible beams need a modal file "
+                "(multibody.modal_file, or the beam stage's result)",
+            )
         flex = beams_for(scenario, modal)  # the flexible beams serve every point
 
         def at(
@@ -200,13 +198,13 @@ def _fast_scenario(scenario: Scenario) -> Scenario:
 
 
 def _linear_models(
-    model: str, scenario: Scenario, record: dict[str, Any], fast: bool, inputs: StageInputs | None, folder: Path | None
+    model: str, scenario: Scenario, record: dict[str, Any], inputs: StageInputs | None
 ) -> Callable[..., SecondOrderSystem]:
     """``lin(trolley_position=None, parameters=None, fill=1.0)``: the linear model of ``model``
     (:func:`_linearizer`) with the ``vibration.slosh_modes`` slosh modes of the hopper
     filled to ``fill`` > 0 (calibrated on the slosh stage's run when ``inputs`` has it)."""
     vib = scenario.vibration
-    rigid_concrete = _linearizer(model, scenario, record, fast, inputs, folder)
+    rigid_concrete = _linearizer(model, scenario, record, inputs)
     calibration = _calibration(inputs) if vib.slosh_modes else None
     # the user's file is refused, not replaced, when it does not fit the scenario's own fill
     explicit = bool(inputs is not None and inputs.origin("slosh.slosh_model") == "command line")
@@ -432,22 +430,21 @@ def _fill_map(
 
 
 def vibration_results(
-    model: str, scenario: Scenario, *, fast: bool = False, inputs: StageInputs | None = None, folder: Path | None = None
+    model: str, scenario: Scenario, *, fast: bool = False, inputs: StageInputs | None = None
 ) -> VibrationResults:
     """Linearize ``model`` of ``scenario`` and run the whole vibration analysis.
 
     ``fast`` shortens the random-response check (40 s, 5 s Welch segments), uses 5
     map positions and 300 base frequencies. ``inputs``: artifacts of other stages
-    (``beam.modal_file`` for the multibody model); ``folder``: where a missing modal
-    file is computed (``folder/beam``). Each step is logged (INFO) as it starts
-    (``rigid5: linearize``, ``rigid5: modes``, ...).
+    (``beam.modal_file`` for the multibody model's flexible beams, ``slosh.slosh_model``).
+    Each step is logged (INFO) as it starts (``rigid5: linearize``, ``rigid5: modes``, ...).
     """
     t0 = time.perf_counter()
     if fast:
         scenario = _fast_scenario(scenario)
     vib = scenario.vibration
     record: dict[str, Any] = {}  # the multibody model's linearization at the operating point
-    lin = _linear_models(model, scenario, record, fast, inputs, folder)
+    lin = _linear_models(model, scenario, record, inputs)
     _log.info("%s: linearize", model)
     system = lin()
     slosh_source = slosh_model_source(system)

@@ -302,7 +302,7 @@ def slosh_work(scenario: Scenario, fast: bool = False, t_end: float | None = Non
     ``slosh.max_time_step`` and lands on every snapshot and sample time), and snapshots ×
     cells × :data:`SNAPSHOT_BYTES_PER_CELL` (the field snapshots of the case folder). Warns
     when ``slosh.n_procs`` asks for more MPI ranks than the machine has cores."""
-    from .slosh_case import cell_counts
+    from spreadsim.machine.slosh_case import cell_counts
 
     sl, geo = scenario.slosh, scenario.machine.hopper.geometry
     three_d = sl.dimension == "3d"

@@ -142,7 +142,8 @@ def scenario_responses(scenario: Scenario) -> dict[str, float]:
     """Responses that follow from the scenario alone: steel mass of the two cart beams
     [kg], static midspan deflection under trolley + hopper weight split on the two beams
     (simply supported, 48 EI) [m], the deflection limit span/750 [m] and the move end [s]."""
-    from spreadsim.analytic.simulation import move_end_time
+    from spreadsim.machine.shaping import drive_shapers
+    from spreadsim.motion.moves import move_end_time
     from spreadsim.section import beam_steel_mass, section_properties
 
     beams = scenario.machine.beams
@@ -153,7 +154,7 @@ def scenario_responses(scenario: Scenario) -> dict[str, float]:
         "beam_steel_mass_kg": 2.0 * beam_steel_mass(beams),
         "beam_static_deflection_m": 0.5 * weight * beams.span**3 / (48.0 * EI),
         "span_over_750_m": beams.span / 750.0,
-        "move_end_s": move_end_time(scenario),
+        "move_end_s": move_end_time(scenario, drive_shapers(scenario)),
     }
 
 
@@ -213,7 +214,8 @@ def _batch_group(scenario: Scenario) -> tuple[Any, ...]:
 
 
 def _simulate_batched(model: str, job: BatchJob, valid: list[tuple[str, Scenario]]) -> list[PointResult]:
-    from spreadsim.analytic.simulation import STATUS_TEXT, simulate_batch, simulation_metrics
+    from spreadsim.analytic.simulation import STATUS_TEXT, simulation_metrics
+    from spreadsim.machine.models import simulate_batch
 
     groups: dict[tuple[Any, ...], list[tuple[str, Scenario]]] = {}
     for key, scenario in valid:
@@ -341,7 +343,7 @@ def evaluate_batch(job: BatchJob) -> list[PointResult]:
     if model is not None:
         if set(job.responses) <= set(BATCH_RESPONSES) | set(SCENARIO_RESPONSES):
             return invalid + _simulate_batched(model, job, valid)
-        from spreadsim.analytic.simulation import simulate
+        from spreadsim.machine.models import simulate
 
         return invalid + _run_per_point(job, valid, lambda s: simulate(model, s).summary)
     return invalid + _run_per_point(job, valid, _stage_runner(job))

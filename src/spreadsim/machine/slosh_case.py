@@ -1,5 +1,6 @@
 """The slosh case of a scenario: mesh and loading from the scenario's hopper, concrete and
-move (:func:`case_from_scenario`, ``spreadsim.slosh_case``), with the loading kinematics
+move (:func:`case_from_scenario`, ``spreadsim.slosh_case``), the move shaped as the
+scenario's drives shape it (:mod:`spreadsim.machine.shaping`), with the loading kinematics
 from the analytic model when ``slosh.loading = "simulation"``."""
 
 from __future__ import annotations
@@ -9,12 +10,13 @@ from typing import Any
 
 import numpy as np
 
-from spreadsim.analytic.shaping import drive_shaper
 from spreadsim.scenario import ScenarioError
 from spreadsim.slosh.case import SloshCase, auto_procs
 from spreadsim.slosh.loading import swaying_hopper_frame, trapezoid_acceleration
 from spreadsim.slosh.mesh import ColumnMesh, HopperSection
 from spreadsim.slosh.rheology import rheology_from_concrete
+
+from .shaping import drive_shaper, drive_shapers
 
 __all__ = ["case_from_scenario", "acceleration_from_simulation", "cell_counts", "FAST_T_END"]
 
@@ -35,7 +37,7 @@ def acceleration_from_simulation(
     """
     from spreadsim.analytic.simulation import simulate
 
-    ds = simulate(model, scenario).dataset
+    ds = simulate(model, scenario, drive_shapers(scenario)).dataset
     t = ds["t"].values
     sel = t <= t_end + 1e-9
     if not sel.any() or t[sel][-1] < t_end - 1e-6:

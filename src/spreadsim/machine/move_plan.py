@@ -1,5 +1,6 @@
 """Motion planning of one axis: the scenario's move under each profile (the plain
-trapezoid and the input shapers), evaluated on the models, for ``spreadsim plan``."""
+trapezoid and the input shapers, designed by :mod:`spreadsim.machine.shaping`), evaluated
+on the models, for ``spreadsim plan``."""
 
 from __future__ import annotations
 
@@ -48,6 +49,7 @@ def plan_moves(
     checks: Sequence[str] = ("flex7",),
     folder: Path | None = None,
     say: Callable[[str], None] = lambda _m: None,
+    modal_file: Path | None = None,
 ) -> list[ProfileResult]:
     """Evaluate each profile of the scenario's move along ``axis`` on the ``checks`` models.
 
@@ -56,12 +58,15 @@ def plan_moves(
     acceleration steps), ``residual_sway_rad`` / ``residual_sway_m`` (flex7's), and per model
     ``<model>_residual_sway_rad`` (largest sway after the move), ``<model>_residual_sway_m``
     (hopper centroid) and ``<model>_peak_drive_force_N``; the CFD gives ``slosh_residual_height_m`` (largest
-    surface elevation at the walls after the move). ``folder`` holds the runs that need
-    files (a beam FE for flexible multibody beams, the CFD cases).
+    surface elevation at the walls after the move). ``folder`` holds the runs that write
+    files (the CFD cases); ``modal_file``: the beam modal file of the multibody model's
+    flexible beams (``multibody.modal_file`` or the beam stage's, :func:`~spreadsim.machine.beams.modal_file_path`).
     """
-    from spreadsim.analytic.shaping import drive_shaper
-    from spreadsim.analytic.simulation import check_move_ends, move_duration
+    from spreadsim.analytic.simulation import check_move_ends
+    from spreadsim.motion.moves import move_duration
     from spreadsim.motion.shapers import UNSHAPED
+
+    from .shaping import drive_shaper
 
     d = getattr(scenario.drive, axis)
     _check_plan_request(d, axis, profiles, checks)
@@ -87,7 +92,7 @@ def plan_moves(
             res.series = _check_on_flex7(sc, axis, sway, length, end, row)
         if "multibody" in checks:
             say(f"{p}: multibody")
-            flex = _check_on_multibody(sc, sway, length, end, row, flex, folder, say)
+            flex = _check_on_multibody(sc, sway, length, end, row, flex, modal_file)
         if "slosh" in checks:
             say(f"{p}: slosh CFD")
             _check_on_slosh(sc, p, end, row, folder)
@@ -116,7 +121,7 @@ def _check_on_flex7(
     """Run the profile's scenario ``sc`` on flex7 until 10 s after the move's ``end``; add its
     residual sway (angle ``sway``; hopper centroid at ``length``) and peak drive force to
     ``row`` and return the series the figures draw."""
-    from spreadsim.analytic.simulation import simulate
+    from .models import simulate
 
     r = simulate("flex7", with_values(sc, {"simulation.t_end": max(sc.simulation.t_end, end + 10.0)}))
     ds = r.dataset
@@ -141,23 +146,19 @@ def _check_on_multibody(
     end: float,
     row: dict[str, Any],
     flex: Any,
-    folder: Path | None,
-    say: Callable[[str], None],
+    modal_file: Path | None,
 ) -> Any:
     """Run ``sc`` on the multibody model until 10 s after the move's ``end`` and add its
     residual sway (angle ``sway``; hopper centroid at ``length``) to ``row``.
 
     ``flex``: the flexible beams of an earlier profile, or None when not built yet (then
-    they are built once, from the modal file or a beam FE in ``folder``, for the profiles
-    that follow); returns them.
+    they are built once, from ``modal_file``, for the profiles that follow); returns them.
     """
-    from spreadsim.multibody.simulate import simulate_multibody
-
-    from .multibody import beams_for, beams_from_fe, modal_file_path
+    from .beams import beams_for
+    from .models import simulate_multibody
 
     if flex is None and sc.multibody.beams == "flexible":
-        modal = modal_file_path(sc, None) or beams_from_fe(sc, Path(folder or ".") / "beam", say=say)
-        flex = beams_for(sc, modal)
+        flex = beams_for(sc, modal_file)
     r = simulate_multibody(with_values(sc, {"simulation.t_end": max(sc.simulation.t_end, end + 10.0)}), flex)
     ds = r.dataset
     th = _residual_after(ds["t"].values, ds[sway].values, end)
@@ -170,7 +171,8 @@ def _check_on_slosh(sc: Scenario, p: str, end: float, row: dict[str, Any], folde
     ``end``) in ``folder``/slosh_<p> and add the residual and peak surface height to ``row``."""
     import xarray as xr
 
-    from .slosh import run_case
+    from spreadsim.slosh.folder import run_case
+
     from .slosh_case import case_from_scenario
 
     cfd = with_values(sc, {"slosh.loading": "acceleration", "slosh.acceleration_table": [], "slosh.t_end": end + 4.0})
@@ -179,7 +181,6 @@ def _check_on_slosh(sc: Scenario, p: str, end: float, row: dict[str, Any], folde
         case_from_scenario(cfd, fast=False),
         case_dir,
         depth=cfd.machine.hopper.geometry.depth,
-        figures=False,
         vtk=False,
         max_volume_change=cfd.slosh.max_volume_change,
     )
@@ -219,7 +220,7 @@ def _peak_jerk(d: Any, shaper: Any) -> float | None:
 def sensitivity(scenario: Scenario, axis: str, profiles: Sequence[str], ratios: np.ndarray) -> dict[str, np.ndarray]:
     """Residual vibration of each profile's shaper against ``f / f_design`` (the classic
     sensitivity curve, Singer & Seering 1990), at the design mode's damping."""
-    from spreadsim.analytic.shaping import design_modes, drive_shaper
+    from .shaping import design_modes, drive_shaper
 
     out = {}
     for p in profiles:
@@ -234,8 +235,9 @@ def fill_sensitivity(
 ) -> dict[str, np.ndarray]:
     """Residual of each profile (designed at the scenario's fill) on the sway mode at other
     fill levels (the hopper mass of each fill; the linear rigid5 model)."""
-    from spreadsim.analytic.shaping import design_modes, drive_shaper
     from spreadsim.hopper import hopper_mass_at_fill
+
+    from .shaping import design_modes, drive_shaper
 
     out = {}
     for p in profiles:

@@ -1,9 +1,11 @@
-"""Co-simulations of a scenario: the multibody model coupled two-way with the equivalent
-slosh model (:func:`cosimulate_paper`) or with the CFD itself (:func:`cosimulate_cfd`)
-through the master of :mod:`spreadsim.cosim.master`, the one-way loads of the
-equivalent model on a known hopper motion (:func:`rom_force_table`,
-:func:`oneway_on_motion`), and the comparison of the routes (:func:`oneway_vs_twoway`).
-Every route puts the concrete in the frame of the hopper on its hanger."""
+"""The routes of the concrete's loads onto the multibody model of a scenario: co-simulations
+of the multibody model coupled two-way with the equivalent slosh model
+(:func:`cosimulate_paper`) or with the CFD itself (:func:`cosimulate_cfd`) through the
+master of :mod:`spreadsim.cosim.master`, the one-way loads of the equivalent model on a
+known hopper motion (:func:`rom_force_table`, :func:`oneway_on_motion`), whether the
+one-way assumption holds (:func:`oneway_validity`) and the comparison of the routes
+(:func:`oneway_vs_twoway`). Every route puts the concrete in the frame of the hopper on its
+hanger; the multibody model drives the scenario's shaped moves (:mod:`spreadsim.machine.shaping`)."""
 
 from __future__ import annotations
 
@@ -19,6 +21,8 @@ from spreadsim.scenario import Scenario, ScenarioError, with_values
 from spreadsim.slosh.cosim import SloshSubsystem
 from spreadsim.slosh.equivalent import EquivalentSloshModel
 
+from .models import simulate_multibody
+from .shaping import drive_shapers
 from .slosh_case import case_from_scenario
 
 __all__ = [
@@ -27,6 +31,7 @@ __all__ = [
     "cfd_subsystem",
     "rom_force_table",
     "oneway_on_motion",
+    "oneway_validity",
     "oneway_vs_twoway",
 ]
 
@@ -56,7 +61,7 @@ def _twoway(
     step = min(mb.time_step, macro_step / MULTIBODY_STEPS_PER_MACRO_STEP)
     if step < mb.time_step:
         scenario = with_values(scenario, {"multibody.time_step": step})
-    sub = MultibodySubsystem(scenario, flex)
+    sub = MultibodySubsystem(scenario, flex, shapers=drive_shapers(scenario))
     sub.init()
     sub.accumulate = True
     concrete_mass = getattr(slosh, "mass", None)
@@ -191,7 +196,7 @@ def oneway_on_motion(scenario: Scenario, flex: Any, motion: xr.Dataset, slosh: A
     one-way run equals the two-way run where the concrete's feedback on the sway is
     negligible. ``slosh`` None (the concrete moves with the hopper): no loads. Returns the
     one-way run's results and the load table."""
-    from spreadsim.multibody.simulate import simulate_multibody, table_force
+    from spreadsim.multibody.simulate import table_force
 
     if slosh is None:  # the concrete moves with the hopper: no loads beyond its rigid motion
         t = [float(motion["t"].values[0]), float(motion["t"].values[-1])]
@@ -253,8 +258,6 @@ def oneway_vs_twoway(scenario: Scenario, flex: Any = None) -> dict[str, float]:
     Returns peak sway angles [rad] and the largest sway differences [rad] relative to the
     two-way peak.
     """
-    from spreadsim.multibody.simulate import simulate_multibody
-
     two = simulate_multibody(scenario, flex, slosh=EquivalentSloshModel.from_scenario(scenario)).dataset
     rigid = simulate_multibody(scenario, flex).dataset
     one, _ = oneway_on_motion(scenario, flex, rigid, EquivalentSloshModel.from_scenario(scenario))

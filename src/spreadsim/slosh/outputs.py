@@ -1,6 +1,7 @@
 """Files of a slosh result folder: CSV tables, loads, NetCDF, figures and VTK.
 
-Layout written by :func:`write_outputs` (all SI units)::
+Layout written by :func:`write_outputs` (all SI units; the figures are drawn by the
+``figures`` writer it is given, :func:`spreadsim.plot.slosh.result_figures`)::
 
     surface.csv        t_s + elevation above the rest level at the sampled columns [m]
     loads.csv          hopper loads for the multibody model (format: spreadsim.slosh.loads)
@@ -23,20 +24,33 @@ Layout written by :func:`write_outputs` (all SI units)::
 from __future__ import annotations
 
 import shutil
+from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from spreadsim.results import write_csv, write_netcdf
-from spreadsim.slosh.loads import LoadTable, write_loads
-from spreadsim.slosh.result import SloshResult
-from spreadsim.slosh.run import run_utility
+
+from .loads import LoadTable, write_loads
+from .result import SloshResult
+from .run import run_utility
 
 if TYPE_CHECKING:
     from spreadsim.scenario import Scenario
 
-__all__ = ["write_outputs", "load_table"]
+__all__ = ["write_outputs", "load_table", "FigureWriter", "FILES"]
+
+#: ``figures(result, fields, folder) -> {name: file}``: draws a result's figures into
+#: ``folder`` (``fields``: the section fields of :mod:`spreadsim.slosh.fields`, or None
+#: without the case folder), e.g. :func:`spreadsim.plot.slosh.result_figures`
+FigureWriter = Callable[[SloshResult, Any, Path], dict[str, str]]
+
+#: the entries of :func:`write_outputs`' file table, in the order of the layout above
+FILES = (
+    "surface", "loads", "wall_pressure", "volume", "netcdf", "slosh_model",
+    "snapshots", "peak_map", "series", "animation", "fields", "velocity", "pressure", "vtk",
+)  # fmt: skip
 
 
 def load_table(result: SloshResult) -> LoadTable:
@@ -69,13 +83,15 @@ def write_outputs(
     result: SloshResult,
     folder: str | Path,
     case_dir: Path | None = None,
-    figures: bool = True,
+    figures: FigureWriter | None = None,
     vtk: bool = True,
     scenario: Scenario | None = None,
 ) -> dict[str, str]:
-    """Write the result files into ``folder``; returns name -> relative path.
+    """Write the result files into ``folder``; returns name -> relative path (in the order of :data:`FILES`).
 
-    ``scenario``: the scenario of the run (its hash and name go into ``slosh.nc``).
+    ``figures``: draws the figures (None: no figures); ``vtk``: the ``foamToVTK`` export of
+    the case in ``case_dir``; ``scenario``: the scenario of the run (its hash and name go
+    into ``slosh.nc``).
     """
     out = Path(folder)
     files: dict[str, str] = {}
@@ -111,17 +127,9 @@ def write_outputs(
     files["netcdf"] = "slosh.nc"
     result.calibration().to_json(out / "slosh_model.json")
     files["slosh_model"] = "slosh_model.json"
-    if figures:
-        from spreadsim.plot import slosh as plot
-
-        plot.snapshot_figure(result, out / "snapshots.png")
-        plot.peak_map_figure(result, out / "peak_map.png")
-        plot.series_figure(result, out / "series.png")
-        files.update(snapshots="snapshots.png", peak_map="peak_map.png", series="series.png")
-        if plot.animation_gif(result, out / "slosh.gif") is not None:
-            files["animation"] = "slosh.gif"
+    fields = None
     if case_dir is not None:
-        from spreadsim.slosh.fields import fields_dataset, read_section_fields
+        from .fields import fields_dataset, read_section_fields
 
         fields = read_section_fields(case_dir, result.case)
         write_netcdf(
@@ -132,12 +140,8 @@ def write_outputs(
             title="spreadsim slosh CFD: velocity, pressure and phase fraction at the paper's Fig. 7 instants",
         )
         files["fields"] = "fields.nc"
-        if figures:
-            from spreadsim.plot import slosh as plot
-
-            plot.fields_figure(fields, out / "velocity.png", "velocity")
-            plot.fields_figure(fields, out / "pressure.png", "pressure")
-            files.update(velocity="velocity.png", pressure="pressure.png")
+    if figures is not None:
+        files.update(figures(result, fields, out))
     if vtk and case_dir is not None and shutil.which("foamToVTK"):
         times = ",".join(
             f"{result.t_fields[j]:g}"
@@ -147,4 +151,4 @@ def write_outputs(
         if (case_dir / "VTK").is_dir():
             shutil.move(str(case_dir / "VTK"), str(out / "vtk"))
             files["vtk"] = "vtk/"
-    return files
+    return {name: files[name] for name in sorted(files, key=FILES.index)}
