@@ -512,7 +512,7 @@ def linearize_multibody(
         Trolley and cart position [m]; default ``vibration.trolley_position`` (else mid-span)
         and ``initial.y``.
     flex
-        The two flexible beams (:func:`~spreadsim.stages.multibody.beams_for`); needed
+        The two flexible beams (:func:`~spreadsim.machine.beams.beams_for`); needed
         when the beams are flexible.
     drive_condition
         ``servo`` (the speed loop as spring-damper), ``free`` (no motor) or ``locked``
@@ -555,7 +555,7 @@ def linearize_multibody(
         from spreadsim.errors import SpreadsimError
 
         raise SpreadsimError(
-            "linearize_multibody: flexible beams need flex= (spreadsim.stages.multibody.beams_for with the "
+            "linearize_multibody: flexible beams need flex= (spreadsim.machine.beams.beams_for with the "
             "beam modal file), or beams='rigid'"
         )
     sub = MultibodySubsystem(s, flex, hold_trolley=(cond == "locked"))

@@ -492,7 +492,7 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
 
     Each model writes into ``folder/<model>/``; the stage summary holds each model's
     summary and repeats flex7's headline keys at the top level. With a rail input
-    (``vibration.frf_input`` in :data:`~spreadsim.analytic.linearize.DISPLACEMENT_INPUTS`) the models without it are
+    (``vibration.frf_input`` in :data:`~spreadsim.model_names.DISPLACEMENT_INPUTS`) the models without it are
     skipped, their entry giving the reason; the headline keys then come from the first
     model that has it (``headline_model``).
     """
