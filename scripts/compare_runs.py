@@ -5,9 +5,13 @@ Every result file of folder A is compared with the same file of folder B:
 * NetCDF (``.nc``): every variable and coordinate, bit for bit (NaN equal to NaN), and
   every attribute except the provenance ones that name the time of the run;
 * ``summary.json`` and other JSON: every value, recursively, bit for bit, except wall
-  times and the run's own time stamps (keys listed in ``VOLATILE_KEYS``);
+  times and the run's own time stamps (keys listed in ``VOLATILE_KEYS``), what is made of
+  them (the SHA-256 of an upstream file in a stage's ``inputs``: the file holds its time
+  stamps; a chain record's cache key: those digests and the code's fingerprint,
+  :func:`_derived`), and the paths of the two run folders themselves in strings (a path
+  into A and the same path into B are equal);
 * CSV and other text: line by line, except comment lines that carry the run's time;
-* NumPy ``.npz``: every array bit for bit;
+* NumPy ``.npz``: every array bit for bit, a JSON text (the provenance) value by value as above;
 * figures (``.png``, ``.svg``, ``.gif``), logs, the HTML report and the CFD's own case
   folder are not compared (their bytes hold times, paths and the renderer's metadata).
 
@@ -19,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -42,7 +47,12 @@ VOLATILE_KEYS = {
     "created_utc",
     "pid",
     "timing_s",
+    "real_time_factor",  # simulated time / wall time
+    "started_utc",
 }
+#: the two run folders being compared (set by :func:`compare_folders`): a path into one
+#: and the same path into the other name the same file
+_roots: tuple[str, str] = ("", "")
 SKIPPED_SUFFIXES = {".png", ".svg", ".gif", ".log", ".html", ".pdf", ".complete", ".lock"}
 
 
@@ -50,10 +60,25 @@ def _volatile(key: str) -> bool:
     return key in VOLATILE_KEYS or "wall_time" in key or key.endswith("_wall_s") or key.startswith("timing")
 
 
+def _derived(where: str, key: str) -> bool:
+    """Whether ``key`` at ``where`` is made of volatile values: the SHA-256 of an upstream
+    result file in a stage's ``inputs`` (the file holds its time stamps), or the cache key
+    of a stage record in the chain's ``run`` list (those digests and the code's fingerprint)."""
+    return (key == "sha256" and ".inputs." in where) or (
+        key == "key" and re.search(r"\.run\[\d+\]$", where) is not None
+    )
+
+
+def _same_place(a: str, b: str) -> bool:
+    """Whether ``a`` (of run A) and ``b`` (of run B) are the same once each run folder's own path is taken out."""
+    root_a, root_b = _roots
+    return bool(root_a) and a.replace(root_a, "<run>") == b.replace(root_b, "<run>")
+
+
 def _compare_values(a: object, b: object, where: str, out: list[str]) -> None:
     if isinstance(a, dict) and isinstance(b, dict):
         for key in sorted(set(a) | set(b)):
-            if _volatile(str(key)):
+            if _volatile(str(key)) or _derived(where, str(key)):
                 continue
             if key not in a or key not in b:
                 out.append(f"{where}.{key}: only in {'B' if key not in a else 'A'}")
@@ -66,6 +91,8 @@ def _compare_values(a: object, b: object, where: str, out: list[str]) -> None:
         for i, (x, y) in enumerate(zip(a, b, strict=True)):
             _compare_values(x, y, f"{where}[{i}]", out)
     elif isinstance(a, float) and isinstance(b, float) and np.isnan(a) and np.isnan(b):
+        return
+    elif isinstance(a, str) and isinstance(b, str) and _same_place(a, b):
         return
     elif a != b or type(a) is not type(b):
         out.append(f"{where}: {a!r} != {b!r}")
@@ -108,9 +135,22 @@ def compare_npz(a: Path, b: Path) -> list[str]:
         for key in sorted(set(za.files) | set(zb.files)):
             if key not in za.files or key not in zb.files:
                 out.append(f"{key}: only in one file")
+            elif _json_text(za[key]) is not None and _json_text(zb[key]) is not None:
+                _compare_values(_json_text(za[key]), _json_text(zb[key]), key, out)
             elif not _equal_arrays(za[key], zb[key]):
                 out.append(f"{key}: values differ")
     return out
+
+
+def _json_text(array: np.ndarray) -> object | None:
+    """The JSON object a 0-d text array holds (a modal file's provenance), else None."""
+    if array.dtype.kind != "U" or array.ndim != 0:
+        return None
+    try:
+        value = json.loads(str(array))
+    except ValueError:
+        return None
+    return value if isinstance(value, dict) else None
 
 
 def compare_text(a: Path, b: Path) -> list[str]:
@@ -141,6 +181,8 @@ def result_files(folder: Path) -> set[Path]:
 
 def compare_folders(a: Path, b: Path) -> dict[str, list[str]]:
     """Differences of each result file of ``a`` and ``b`` (files named relative to the folders)."""
+    global _roots
+    _roots = (str(a.resolve()), str(b.resolve()))
     fa, fb = result_files(a), result_files(b)
     report: dict[str, list[str]] = {}
     for rel in sorted(fa ^ fb):
