@@ -39,18 +39,12 @@ from .run import run_utility
 if TYPE_CHECKING:
     from spreadsim.scenario import Scenario
 
-__all__ = ["write_outputs", "load_table", "FigureWriter", "FILES"]
+__all__ = ["write_outputs", "load_table", "FigureWriter"]
 
 #: ``figures(result, fields, folder) -> {name: file}``: draws a result's figures into
 #: ``folder`` (``fields``: the section fields of :mod:`spreadsim.slosh.fields`, or None
 #: without the case folder), e.g. :func:`spreadsim.plot.slosh.result_figures`
 FigureWriter = Callable[[SloshResult, Any, Path], dict[str, str]]
-
-#: the entries of :func:`write_outputs`' file table, in the order of the layout above
-FILES = (
-    "surface", "loads", "wall_pressure", "volume", "netcdf", "slosh_model",
-    "snapshots", "peak_map", "series", "animation", "fields", "velocity", "pressure", "vtk",
-)  # fmt: skip
 
 
 def load_table(result: SloshResult) -> LoadTable:
@@ -87,7 +81,7 @@ def write_outputs(
     vtk: bool = True,
     scenario: Scenario | None = None,
 ) -> dict[str, str]:
-    """Write the result files into ``folder``; returns name -> relative path (in the order of :data:`FILES`).
+    """Write the result files into ``folder``; returns name -> relative path.
 
     ``figures``: draws the figures (None: no figures); ``vtk``: the ``foamToVTK`` export of
     the case in ``case_dir``; ``scenario``: the scenario of the run (its hash and name go
@@ -151,4 +145,4 @@ def write_outputs(
         if (case_dir / "VTK").is_dir():
             shutil.move(str(case_dir / "VTK"), str(out / "vtk"))
             files["vtk"] = "vtk/"
-    return {name: files[name] for name in sorted(files, key=FILES.index)}
+    return files

@@ -3,6 +3,8 @@ upstream stages into one domain computation and writes its files, figures and su
 
 They sit above the domain packages (:mod:`spreadsim.analytic`, :mod:`spreadsim.fem`,
 :mod:`spreadsim.slosh`, :mod:`spreadsim.multibody`, :mod:`spreadsim.vibration`,
-:mod:`spreadsim.cosim`) and :mod:`spreadsim.plot`, and below the chain
+:mod:`spreadsim.cosim`), the machine of a scenario assembled from them
+(:mod:`spreadsim.machine`) and :mod:`spreadsim.plot`, and below the chain
 (:mod:`spreadsim.chain`), which loads them by the import path of each registered stage.
+No stage imports another: what two stages share lives below them.
 """
