@@ -7,13 +7,13 @@ import math
 import numpy as np
 import pytest
 
+from spreadsim.linear.frf import frequency_grid, frequency_response, modal_contributions, output_state_matrices, peak
 from spreadsim.linear.modes import damped_modes, normal_modes
+from spreadsim.linear.psd import interpolated_white_psd, random_force_table, welch_psd
 from spreadsim.linear.statespace import read_state_space, state_space, write_state_space
 from spreadsim.linear.system import SecondOrderSystem
 from spreadsim.scenario import Vibration
 from spreadsim.vibration.analysis import analyse
-from spreadsim.vibration.frf import frequency_grid, frequency_response, modal_contributions, output_state_matrices, peak
-from spreadsim.vibration.psd import interpolated_white_psd, random_force_table, welch_psd
 
 M1, M2, K1, K2, C1, C2 = 3.0, 1.5, 2.0e4, 8.0e3, 15.0, 6.0
 

@@ -11,11 +11,11 @@ import sympy as sp
 
 from spreadsim.analytic.linearize import linearize
 from spreadsim.analytic.simulation import simulate
+from spreadsim.linear.frf import frequency_response
+from spreadsim.linear.modal_energy import modal_energy
 from spreadsim.linear.modes import damped_modes, normal_modes
 from spreadsim.section import section_properties
 from spreadsim.symbolic.models import equations, parameter_values
-from spreadsim.vibration.energy import modal_energy
-from spreadsim.vibration.frf import frequency_response
 
 from .conftest import CONSERVATIVE, scenario_with
 

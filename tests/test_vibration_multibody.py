@@ -69,10 +69,10 @@ def test_multibody_energy_parts_and_effective_masses():
     restoring stiffness of a pendulum on a spring)."""
     import numpy as np
 
+    from spreadsim.linear.modal_energy import modal_energy
     from spreadsim.linear.modes import normal_modes
     from spreadsim.multibody.linearize import linearize_multibody
     from spreadsim.section import section_properties
-    from spreadsim.vibration.energy import modal_energy
 
     sc = scenario_with(*RIGID, "drive.y.mode='free'")
     system = linearize_multibody(sc, drive_condition="servo").system
@@ -159,9 +159,9 @@ def test_multibody_rail_and_ground_inputs_static_limits_and_state_space():
 
     import numpy as np
 
+    from spreadsim.linear.frf import frequency_response
     from spreadsim.linear.statespace import state_space
     from spreadsim.multibody.linearize import linearize_multibody
-    from spreadsim.vibration.frf import frequency_response
 
     sc = scenario_with(*RIGID)
     system = linearize_multibody(sc, parts=False).system

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from spreadsim.analytic.linearize import linearize
+from spreadsim.linear.frequency_map import frequency_map
 from spreadsim.linear.modes import damped_modes, normal_modes
 from spreadsim.multibody.flexbody import load_flexible_beam
 from spreadsim.multibody.linearize import linearize_multibody
 from spreadsim.multibody.shapes import MultibodyShapes
-from spreadsim.vibration.campbell import frequency_map
 from spreadsim.vibration.naming import match_normal_modes, mode_table, name_modes, unique_names
 from spreadsim.vibration.sketch import analytic_sketch
 

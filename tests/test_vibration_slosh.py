@@ -215,7 +215,7 @@ def test_slosh_parts_and_effective_masses():
     after = normal_modes(system).effective_mass
     for d in before:
         assert after[d].sum() == pytest.approx(before[d].sum(), rel=1e-9)
-    from spreadsim.vibration.energy import modal_energy
+    from spreadsim.linear.modal_energy import modal_energy
 
     modes = damped_modes(system)
     names, kinetic = modal_energy(system, modes)["kinetic"]

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from spreadsim.vibration.tracking import mac_matrix, track_modes
+from spreadsim.linear.tracking import mac_matrix, track_modes
 
 
 def _sweep(coupling: float, ratios: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:

@@ -21,7 +21,7 @@ integrator state (named ``r``) after ``q`` and ``q̇``:
     D = [Ca M⁻¹B_f + Du_f, Ca M⁻¹Bv_r],
 
 so the exported transfer function from ``ṙ`` is ``H(s)/s`` (``H`` from ``r``, as
-:func:`~spreadsim.vibration.frf.frequency_response` gives it) and every ``q̇`` state is
+:func:`~spreadsim.linear.frf.frequency_response` gives it) and every ``q̇`` state is
 the physical velocity. ``rate_inputs`` in the metadata maps each rate input to its
 displacement.
 """

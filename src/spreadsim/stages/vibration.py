@@ -25,6 +25,7 @@ from spreadsim.analytic.linearize import DISPLACEMENT_INPUTS, linearize
 from spreadsim.artifacts import StageInputs
 from spreadsim.checks import fast_changes
 from spreadsim.hopper import hopper_mass_at_fill
+from spreadsim.linear.frequency_map import frequency_map
 from spreadsim.linear.modes import UnstableOperatingPoint
 from spreadsim.linear.system import SecondOrderSystem
 from spreadsim.model_names import VIBRATION_MODELS
@@ -32,7 +33,6 @@ from spreadsim.results import provenance, write_summary
 from spreadsim.scenario import Scenario, ScenarioError, parse_scenario, with_values
 from spreadsim.symbolic.models import MODELS
 from spreadsim.vibration.analysis import RandomResponse, VibrationResults, analyse
-from spreadsim.vibration.campbell import frequency_map
 from spreadsim.vibration.checks import vibration_checks
 from spreadsim.vibration.naming import map_tracks, name_results, write_mode_table
 from spreadsim.vibration.sketch import analytic_sketch

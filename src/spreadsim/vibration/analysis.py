@@ -20,16 +20,23 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from spreadsim.linear.frf import frequency_grid, frequency_response, modal_contributions, peak
+from spreadsim.linear.modal_energy import modal_energy
 from spreadsim.linear.modes import DampedModes, NormalModes, damped_modes, normal_modes
+from spreadsim.linear.psd import (
+    WelchEstimate,
+    confidence_factors,
+    interpolated_white_psd,
+    random_force_table,
+    response_psd,
+    welch_psd,
+)
 from spreadsim.linear.statespace import StateSpaceModel, state_space, write_state_space
 from spreadsim.linear.system import SecondOrderSystem
 from spreadsim.results import csv_column, write_csv
 from spreadsim.scenario import ScenarioError, Vibration
 
-from .energy import modal_energy
-from .frf import frequency_grid, frequency_response, modal_contributions, peak
 from .naming import NumberedMode, name_results
-from .psd import WelchEstimate, confidence_factors, interpolated_white_psd, random_force_table, response_psd, welch_psd
 
 __all__ = ["VibrationResults", "analyse", "input_psd_level", "RandomResponse", "RANDOM_INPUTS"]
 

@@ -41,8 +41,7 @@ import scipy.optimize
 
 from spreadsim.linear.modes import DampedModes, NormalModes, classify
 from spreadsim.linear.system import SecondOrderSystem
-
-from .tracking import mac_matrix
+from spreadsim.linear.tracking import mac_matrix
 
 __all__ = [
     "NumberedMode",

@@ -15,9 +15,8 @@ import numpy as np
 import scipy.optimize
 import xarray as xr
 
-from spreadsim.linear.modes import UnstableOperatingPoint, normal_modes
-from spreadsim.linear.system import SecondOrderSystem
-
+from .modes import UnstableOperatingPoint, normal_modes
+from .system import SecondOrderSystem
 from .tracking import mac_matrix, track_modes
 
 __all__ = ["frequency_map"]
@@ -37,7 +36,7 @@ def frequency_map(
     Returns a dataset with ``natural_frequency(name, normal_mode)`` [Hz] and
     ``mode_label(name, normal_mode)`` (``normal_mode`` 1-based); column j follows one mode from point to point
     (sorted by frequency at the first point, then tracked by the MAC between neighbouring
-    points, :func:`~spreadsim.vibration.tracking.track_modes`).
+    points, :func:`~spreadsim.linear.tracking.track_modes`).
 
     Also ``{name}_tracking_mac(name, normal_mode)``, the MAC of each track between a
     point and the one before (1 at the first); the attribute ``events`` (JSON) lists the

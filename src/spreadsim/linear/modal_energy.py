@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from spreadsim.linear.modes import DampedModes
-from spreadsim.linear.system import SecondOrderSystem
+from .modes import DampedModes
+from .system import SecondOrderSystem
 
 __all__ = ["modal_energy", "ENERGY_FAMILIES"]
 

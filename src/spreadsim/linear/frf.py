@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from spreadsim.linear.modes import DampedModes
-from spreadsim.linear.system import SecondOrderSystem
+from .modes import DampedModes
+from .system import SecondOrderSystem
 
 __all__ = ["frequency_grid", "frequency_response", "output_state_matrices", "modal_contributions", "peak"]
 
