@@ -50,7 +50,7 @@ def bench(n_procs: int, cells: tuple[int, int], t_end: float, workdir: Path) -> 
     t["interfoam_cpu_s"] = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
     t0 = time.perf_counter()
     result = read_result(root, case, info, depth=s.machine.hopper.geometry.depth)
-    summary = result.summary()
+    summary = result.summary.to_json()
     t["read_parse_py"] = time.perf_counter() - t0
     out = workdir / f"out_{n_procs}"
     out.mkdir()

@@ -57,7 +57,7 @@ def main() -> None:
         f = zero_crossing_frequency(ds["t"].values, ds["theta_x"].values)
         print(f"{label}: simulated {f:.5f} Hz, analytic {expected:.5f} Hz, error {100 * (f / expected - 1):+.3f} %")
     move = simulate("rigid5", load_scenario())
-    print(f"paper move: residual sway {move.summary['residual_sway_amplitude_m'] * 1e3:.1f} mm after the 4 m move")
+    print(f"paper move: residual sway {move.summary.residual_sway_amplitude_m * 1e3:.1f} mm after the 4 m move")
 
 
 if __name__ == "__main__":

@@ -173,7 +173,7 @@ def test_two_way_run_keeps_the_whole_sensor_series():
     for name in ("trolley_x", "theta_x", "hopper_z"):
         a, b = two.dataset[name].values, one.dataset[name].values
         assert np.abs(a - b).max() <= 1e-2 * max(np.abs(b - b[0]).max(), 1e-6), name
-    assert two.summary["max_coupling_error"] <= s.multibody.coupling_tolerance
+    assert two.summary.extra["max_coupling_error"] <= s.multibody.coupling_tolerance
     assert "coupling_error" in two.dataset and two.dataset.sizes["t_macro"] == round(2.0 / s.multibody.coupling_dt)
 
 

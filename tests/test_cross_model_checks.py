@@ -58,8 +58,8 @@ def test_cross_model_checks_pass_on_agreement_and_fail_on_a_broken_result(tmp_pa
     )
     (tmp_path / "ok").mkdir()
     good = cross_model_checks(sc, rigid, _inputs(tmp_path / "ok", 2.237, 0.14, z))
-    assert [c["verdict"] for c in good] == ["pass", "pass", "pass"]
+    assert [c.verdict for c in good] == ["pass", "pass", "pass"]
     (tmp_path / "bad").mkdir()
     bad = cross_model_checks(sc, rigid, _inputs(tmp_path / "bad", 2.237 * 1.03, 0.14 * 1.05, z * 1.3))
-    assert [c["verdict"] for c in bad] == ["fail", "fail", "fail"]
+    assert [c.verdict for c in bad] == ["fail", "fail", "fail"]
     assert cross_model_checks(sc, rigid, StageInputs()) == []

@@ -169,7 +169,7 @@ def test_an_empty_fill_list_means_no_fill_map():
         None, ["vibration.fill_levels=[]", "vibration.random_duration=0", "vibration.campbell_positions=0"]
     )
     res = vibration_results("rigid5", scenario, fast=True)
-    assert "fill" not in res.maps and res.summary["fill_map"] == "none: vibration.fill_levels is empty"
+    assert "fill" not in res.maps and res.summary.fill_map == "none: vibration.fill_levels is empty"
 
 
 # --------------------------------------------------------------------------- work

@@ -222,7 +222,7 @@ def test_animation_frames_show_the_machine_and_print_the_scale(run, tmp_path) ->
     s, results, flex, surface = run
     info = write_machine_outputs(s, results.dataset, flex, tmp_path, surface)
     assert set(info["files"]) == {"machine.gif", "vtu/machine.pvd", "stress.png", "vtu/stress_worst.vtu"}
-    assert info["stress_max_Pa"] == pytest.approx(results.summary["max_stress_Pa"], rel=1e-12)
+    assert info["stress_max_Pa"] == pytest.approx(results.summary.max_stress_Pa, rel=1e-12)
     gif = Image.open(tmp_path / "machine.gif")
     assert gif.n_frames == info["frames"] == len(frame_indices(len(results.dataset["t"])))
     gif.seek(0)

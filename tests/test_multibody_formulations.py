@@ -62,10 +62,10 @@ def _paper_move(beam, formulation: str, step: float) -> dict[str, float]:
     after = t > 12.5  # the move (0.5 s start, 11 s long) is over
     i = np.flatnonzero(np.sign(theta[after][:-1]) * np.sign(theta[after][1:]) < 0)
     return {
-        "deflection": result.summary["max_beam_deflection_m"],
-        "sway peak": result.summary["peak_theta_x_rad"],
+        "deflection": result.summary.max_beam_deflection_m,
+        "sway peak": result.summary.peak_theta_x_rad,
         "sway period": 2.0 * float(np.mean(np.diff(t[after][i]))),
-        "rack force peak": max(result.summary["max_rack_force_N"].values()),
+        "rack force peak": max(result.summary.max_rack_force_N.values()),
     }
 
 

@@ -186,10 +186,10 @@ def test_wheel_lift_off_under_an_upward_hopper_load(unilateral):
     )
     r = simulate_multibody(s, coupling="oneway")
     f = r.dataset["wheel_force_z"].values
-    assert r.summary["wheel_lift_off"]
+    assert r.summary.wheel_lift_off
     if unilateral:
         assert f.min() >= 0.0
-        assert r.summary["wheel_lift_off_time_s"] >= 0.1
+        assert r.summary.wheel_lift_off_time_s >= 0.1
         assert r.dataset["trolley_z"].values.max() > 0.01  # thrown up by the hanger
     else:
         assert f.min() < -0.2 * W / 4

@@ -16,6 +16,8 @@ from spreadsim.multibody.energy import multibody_energy_balance
 from spreadsim.multibody.results import summarize
 from spreadsim.multibody.simulate import simulate_multibody
 from spreadsim.multibody.subsystem import MultibodySubsystem
+from spreadsim.records import Check
+from spreadsim.summaries import MultibodySummary
 
 from .conftest import scenario_with
 from .test_multibody_helpers import scenario as small_beam_scenario
@@ -24,25 +26,25 @@ from .test_multibody_helpers import small_modal_file
 RIGID = "multibody.beams='rigid'"
 
 
-def _check(summary: dict, words: str) -> dict:
-    found = [c for c in summary["checks"] if words in c["quantity"]]
-    assert len(found) == 1, [c["quantity"] for c in summary["checks"]]
+def _check(summary: MultibodySummary, words: str) -> Check:
+    found = [c for c in summary.checks if words in c.quantity]
+    assert len(found) == 1, [c.quantity for c in summary.checks]
     return found[0]
 
 
-def _verdicts(summary: dict) -> dict[str, str]:
-    return {c["quantity"]: c["verdict"] for c in summary["checks"]}
+def _verdicts(summary: MultibodySummary) -> dict[str, str]:
+    return {c.quantity: c.verdict for c in summary.checks}
 
 
 def test_paper_move_on_rigid_beams_passes_every_check():
     run = simulate_multibody(scenario_with(RIGID))
     assert "fail" not in _verdicts(run.summary).values(), _verdicts(run.summary)
     energy = _check(run.summary, "energy balance")
-    assert energy["value"] < 5e-4  # measured 9.9e-5; the tolerance 1e-2 covers 20 ms output (docs/validation.md)
-    account = run.summary["energy_balance"]
+    assert energy.value < 5e-4  # measured 9.9e-5; the tolerance 1e-2 covers 20 ms output (docs/validation.md)
+    account = run.summary.energy_balance
     assert account["supplied_J"]["drive: trolley"] == pytest.approx(1364.0, rel=0.01)
     assert account["dissipated_J"]["trolley wheels on rails"] == pytest.approx(773.4, rel=0.01)  # B_x v² over the move
-    assert _check(run.summary, "envelope after the move")["value"] < 1.0  # the sway decays after the move
+    assert _check(run.summary, "envelope after the move").value < 1.0  # the sway decays after the move
 
 
 def test_slosh_modes_as_bodies_are_in_the_account():
@@ -51,9 +53,9 @@ def test_slosh_modes_as_bodies_are_in_the_account():
     sc = scenario_with(RIGID)
     run = simulate_multibody(sc, slosh=EquivalentSloshModel.from_scenario(sc))
     assert "fail" not in _verdicts(run.summary).values(), _verdicts(run.summary)
-    account = run.summary["energy_balance"]
+    account = run.summary.energy_balance
     assert account["dissipated_J"]["slosh modes"] > 0.0 and "potential: slosh modes" in account["stored_change_J"]
-    assert _check(run.summary, "energy balance")["value"] < 5e-4
+    assert _check(run.summary, "energy balance").value < 5e-4
 
 
 def test_flexible_beams_balance_with_the_moving_contact_points(tmp_path_factory):
@@ -65,11 +67,11 @@ def test_flexible_beams_balance_with_the_moving_contact_points(tmp_path_factory)
     flex = [load_flexible_beam(path), load_flexible_beam(path)]
     run = simulate_multibody(small_beam_scenario("simulation.t_end=4.0"), flex)
     energy = _check(run.summary, "energy balance")
-    assert energy["verdict"] == "pass" and energy["value"] < 1e-3, energy
-    account = run.summary["energy_balance"]
+    assert energy.verdict == "pass" and energy.value < 1e-3, energy
+    account = run.summary.energy_balance
     assert account["supplied_J"]["moving wheel-rail contact points"] < -1.0  # rolling into the sag
     assert account["stored_change_J"]["potential: beams (elastic)"] > 1.0
-    assert _check(run.summary, "largest beam or trolley deflection")["verdict"] == "pass"
+    assert _check(run.summary, "largest beam or trolley deflection").verdict == "pass"
 
 
 def test_damper_feeding_energy_in_fails_the_balance():
@@ -89,9 +91,9 @@ def test_damper_feeding_energy_in_fails_the_balance():
         sub.step(sc.simulation.t_end)
         return summarize(sub, sub.collect(), "none")
 
-    assert _check(run(False), "energy balance")["verdict"] == "pass"
+    assert _check(run(False), "energy balance").verdict == "pass"
     record = _check(run(True), "energy balance")
-    assert record["verdict"] == "fail" and record["value"] > 0.05
+    assert record.verdict == "fail" and record.value > 0.05
 
 
 def test_items_without_energy_terms_make_the_balance_info(tmp_path_factory):
@@ -107,7 +109,7 @@ def test_items_without_energy_terms_make_the_balance_info(tmp_path_factory):
     missing = multibody_energy_balance(sub, sub.energy_sensors)
     assert isinstance(missing, list) and any("FFRF" in m for m in missing)
     record = _check(summarize(sub, sub.collect(), "none"), "energy balance")
-    assert record["verdict"] == "info" and "FFRF" in record["note"]
+    assert record.verdict == "info" and "FFRF" in record.note
 
 
 def test_resonant_hopper_load_fails_the_growth_check():
@@ -116,9 +118,9 @@ def test_resonant_hopper_load_fails_the_growth_check():
     table = [[round(k * 0.05, 2), round(1000.0 * math.sin(w * k * 0.05), 3), 0.0, 0.0] for k in range(401)]
     run = simulate_multibody(scenario_with(RIGID, f"excitation.hopper_force_table={table}"), coupling="oneway")
     growth = _check(run.summary, "envelope after the move")
-    assert growth["verdict"] == "fail" and growth["value"] > 1.3
+    assert growth.verdict == "fail" and growth.value > 1.3
     energy = _check(run.summary, "energy balance")
-    assert energy["verdict"] == "pass" and run.summary["energy_balance"]["supplied_J"]["hopper loads"] > 100.0
+    assert energy.verdict == "pass" and run.summary.energy_balance["supplied_J"]["hopper loads"] > 100.0
 
 
 @pytest.mark.parametrize(
@@ -131,7 +133,7 @@ def test_resonant_hopper_load_fails_the_growth_check():
 )
 def test_broken_inputs_fail_their_bound(overrides, words):
     run = simulate_multibody(scenario_with(RIGID, *overrides))
-    assert _check(run.summary, words)["verdict"] == "fail"
+    assert _check(run.summary, words).verdict == "fail"
 
 
 def test_a_repeated_macro_step_is_the_same_step():
@@ -161,5 +163,5 @@ def test_cosimulated_slosh_model_passes_the_energy_balance():
 
     run = cosimulate_paper(scenario_with(RIGID, "simulation.t_end=4.0"), None)
     energy = _check(run.summary, "energy balance")
-    assert energy["verdict"] == "pass" and energy["value"] < 5e-3, energy
-    assert "hopper loads" in run.summary["energy_balance"]["supplied_J"]  # the co-simulated concrete's work
+    assert energy.verdict == "pass" and energy.value < 5e-3, energy
+    assert "hopper loads" in run.summary.energy_balance["supplied_J"]  # the co-simulated concrete's work

@@ -176,7 +176,7 @@ def test_twoway_with_the_cfd_agrees_with_twoway_with_the_model_calibrated_on_it(
     assert summary["calibration"]["calibrated"], summary["calibration"]["reason"]
     inputs = StageInputs.from_paths({"slosh.slosh_model": tmp_path / "calibration" / "slosh_model.json"})
     model, _ = multibody_results(s, tmp_path / "model", "twoway", inputs=inputs)
-    assert model.summary["slosh_model"]["source"] == "CFD calibration"
+    assert model.summary.slosh_model.source == "CFD calibration"
     (tmp_path / "cfd").mkdir()
     cfd, _ = multibody_results(s, tmp_path / "cfd", "twoway-cfd")
     t = model.dataset["t"].values

@@ -15,15 +15,17 @@ import pytest
 
 from spreadsim.chain import registry as stages_module
 from spreadsim.chain.registry import Stage
-from spreadsim.checks import check, fast_changes, verdict_counts
+from spreadsim.checks import CHECK_KEYS, check, fast_changes, verdict_counts
 from spreadsim.cli import main
 from spreadsim.plot.equations import break_latex, mathtext_compatible, parse_latex, render_latex_lines
-from spreadsim.report.build import SUMMARY_KEYS, model_value, overall_verdict, summary_value
+from spreadsim.records import Check, MissingFields, Summary
+from spreadsim.report.build import STAGE_RECORDS, VerdictRow, overall_verdict, stage_record
 from spreadsim.report.run import run_chain
 from spreadsim.report.scenario_table import doc_sources, scenario_rows
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh.checks import slosh_checks
 from spreadsim.stages.analytic import residual_sway_frequency
+from spreadsim.summaries import MultibodySummary, SloshSummary, VibrationStageSummary, VibrationSummary
 
 SAMPLE_LATEX = (
     r"""% spreadsim model toy: M(q) \ddot q = f(q, \dot q, t, u)
@@ -95,7 +97,7 @@ def fake_slosh(scenario, folder: Path, options) -> dict:
         "volume_change_max_rel": 1e-6,
     }
     summary["checks"] = [
-        *slosh_checks(summary, t, eta),
+        *slosh_checks(SloshSummary.from_json(summary), t, eta),
         check("analytic", "wall pressure vs hydrostatic", 14.2, 14.1, "rho g h", "kPa", 0.001),
     ]
     if options.fast:
@@ -265,14 +267,17 @@ def test_scenario_sources_come_from_the_docs_tables():
 
 
 def test_check_verdicts_overall_line_and_sway_frequency_from_a_time_series():
-    assert check("analytic", "q", 1.02, 1.0, "ref", "Hz", 0.03)["verdict"] == "pass"
-    assert check("analytic", "q", 1.05, 1.0, "ref", "Hz", 0.03)["verdict"] == "fail"
-    assert check("paper", "q", 0.3, 0.5, "ref", "s", None, absolute=True)["deviation"] == pytest.approx(-0.2)
-    assert check("paper", "q", 0.3, 0.5, "ref", "s", None, absolute=True)["verdict"] == "info"  # no tolerance
-    assert check("paper", "q", None, 0.5, "ref", "s", 0.1, absolute=True)["verdict"] == "info"  # no number
-    assert check("paper", "q", float("nan"), 0.5, "ref", "s", 0.1)["value"] is None
-    rows = [{**check("analytic", f"q{k}", 1.0 + 0.02 * k, 1.0, "ref", "", 0.03), "stage": "s"} for k in range(3)]
-    assert verdict_counts(rows) == {"pass": 2, "fail": 1, "info": 0}
+    assert check("analytic", "q", 1.02, 1.0, "ref", "Hz", 0.03).verdict == "pass"
+    assert check("analytic", "q", 1.05, 1.0, "ref", "Hz", 0.03).verdict == "fail"
+    assert check("paper", "q", 0.3, 0.5, "ref", "s", None, absolute=True).deviation == pytest.approx(-0.2)
+    assert check("paper", "q", 0.3, 0.5, "ref", "s", None, absolute=True).verdict == "info"  # no tolerance
+    assert check("paper", "q", None, 0.5, "ref", "s", 0.1, absolute=True).verdict == "info"  # no number
+    assert check("paper", "q", float("nan"), 0.5, "ref", "s", 0.1).value is None
+    c = check("paper", "q", 0.3, 0.5, "ref", "s", 0.25, absolute=True, note="n", explanation="e")
+    assert Check.from_json(c.to_json()) == c and list(c.to_json()) == list(CHECK_KEYS)
+    rows = [VerdictRow("s", check("analytic", f"q{k}", 1.0 + 0.02 * k, 1.0, "ref", "", 0.03)) for k in range(3)]
+    assert verdict_counts(r.check for r in rows) == {"pass": 2, "fail": 1, "info": 0}
+    assert verdict_counts(r.check.to_json() for r in rows) == {"pass": 2, "fail": 1, "info": 0}  # the JSON too
     assert overall_verdict(rows) == ("Overall: 1 of 3 checks FAIL: q2 (s); 2 pass.", "bad")
     assert overall_verdict(rows[:2])[1] == "ok"
     t = np.arange(0.0, 40.0, 0.01)
@@ -304,48 +309,50 @@ def test_fast_report_lists_every_value_the_fast_mode_changed(tmp_path, monkeypat
     assert "fast mode (--fast) used instead of the scenario's values: slosh.cells_x" in log and "finished in" in log
 
 
-def test_summary_keys_are_read_through_the_declared_list():
-    assert summary_value({"t_end_s": 4.0}, "slosh", "t_end_s") == 4.0
-    assert summary_value({"checks": []}, "beam", "checks") == []  # a key of every stage
-    with pytest.raises(KeyError, match="does not declare"):
-        summary_value({"peak_time_s": 0.3}, "slosh", "peak_time_s")
-    assert model_value({"mode_table": [1]}, "vibration", "mode_table") == [1]
-    with pytest.raises(KeyError, match="does not declare"):
-        model_value({"x": 1}, "vibration", "x")
+def test_stage_summaries_are_read_into_their_records():
+    """The report reads each stage's summary as its typed record: known fields as
+    attributes, the rest kept as written; a summary without a field its record always has
+    parses leniently (the field reads as None and stays missing) or, strictly, fails."""
+    slosh = stage_record("slosh", {"t_end_s": 4.0, "mine": [1, 2]})
+    assert isinstance(slosh, SloshSummary) and slosh.t_end_s == 4.0 and slosh.peak_time_s is None
+    assert slosh.extra == {"mine": [1, 2]} and slosh.to_json() == {"t_end_s": 4.0, "mine": [1, 2]}
+    other = stage_record(
+        "fatigue", {"checks": [check("sanity", "q", 0.1, 0.0, "ref", "", 1.0, absolute=True).to_json()], "x": 1}
+    )
+    assert type(other) is Summary and other.checks[0].verdict == "pass" and other.extra == {"x": 1}
+    with pytest.raises(MissingFields, match="SloshSummary: summary without .*peak_height_m"):
+        stage_record("slosh", {"t_end_s": 4.0}, strict=True)
+    assert set(STAGE_RECORDS) == {s.name for s in stages_module.STAGES}
 
 
 @pytest.mark.slow
-def test_the_keys_the_report_reads_exist_in_a_fresh_run(fast_chain):
-    """Every summary key of SUMMARY_KEYS is in the fast chain's summaries, so a key renamed
-    in a stage fails here instead of silently emptying a row of the report."""
+def test_the_fast_chain_summaries_parse_into_their_records(fast_chain):
+    """Every stage summary of the fast chain parses strictly into its typed record (a key
+    renamed in a stage is a missing field here instead of a silently empty row of the
+    report), gives its JSON back unchanged, and has what the report reads."""
     assert fast_chain.returncode == 0, fast_chain.stderr[-3000:]
     stages = json.loads((fast_chain.out / "summary.json").read_text())["stages"]
-    missing = []
-    for stage, keys in SUMMARY_KEYS.items():
-        if stage == "*":
-            continue
-        for key in keys:
-            if key.startswith("models.*."):
-                missing += [
-                    f"{stage}.models.{m}.{key[9:]}"
-                    for m, info in stages[stage]["models"].items()
-                    if "skipped" not in info and key[9:] not in info
-                ]
-            elif key not in stages[stage]:
-                missing.append(f"{stage}.{key}")
-    expected = {
-        "checks": ("simulate_rigid5", "simulate_flex7", "slosh", "beam", "vibration"),
-        "fast_changes": ("simulate_rigid5", "simulate_flex7", "slosh", "beam", "multibody", "vibration"),
-        "inputs": tuple(stages),
-    }
-    missing += [f"{stage}.{key}" for key, names in expected.items() for stage in names if key not in stages[stage]]
-    assert not missing, f"summary keys the report reads are missing: {missing}"
-    assert set(expected) | {"figures"} == set(SUMMARY_KEYS["*"])
-    # the stages' checks are complete records, and the fast run's slosh values are the ones listed
-    from spreadsim.checks import CHECK_KEYS
-
-    for stage in expected["checks"]:
-        for c in stages[stage]["checks"]:
-            assert set(CHECK_KEYS) <= set(c) and c["verdict"] in ("pass", "fail", "info"), (stage, c)
-    sl = stages["slosh"]
-    assert sl["fast_changes"]["slosh.cells_x"] == [load_scenario(None).slosh.cells_x, sl["mesh_cells_x"]]
+    records = {}
+    for stage in stages:
+        own = json.loads((fast_chain.out / stage / "summary.json").read_text())
+        record = stage_record(stage, own, strict=True)  # MissingFields names a missing field
+        assert type(record) is STAGE_RECORDS[stage], stage
+        assert record.to_json() == own, stage
+        records[stage] = record
+    for stage in ("simulate_rigid5", "simulate_flex7", "slosh", "beam", "vibration"):
+        assert records[stage].checks and all(c.verdict in ("pass", "fail", "info") for c in records[stage].checks)
+    for stage in ("simulate_rigid5", "simulate_flex7", "slosh", "beam", "multibody", "vibration"):
+        assert records[stage].fast_changes, stage
+    assert all(r.inputs is not None for r in records.values())
+    # what the report reads beyond the fields every record has
+    assert isinstance(records["slosh"], SloshSummary) and records["slosh"].t_end_s is not None
+    mb = records["multibody"]
+    assert isinstance(mb, MultibodySummary) and mb.routes.rows and mb.concrete_loads and mb.slosh_model is not None
+    vib = records["vibration"]
+    assert isinstance(vib, VibrationStageSummary)
+    for model, info in vib.models.items():
+        assert isinstance(info, VibrationSummary), model
+        assert info.mode_table and info.modes_above_band is not None and info.slosh_model is not None, model
+        assert info.position_map_events is not None and info.fill_map_events is not None, model
+    sl = records["slosh"]
+    assert sl.fast_changes["slosh.cells_x"] == [load_scenario(None).slosh.cells_x, sl.mesh_cells_x]

@@ -17,6 +17,7 @@ import spreadsim.analytic.simulation as simulation
 from spreadsim.analytic.energy import energy_grid, lagrange_energy_balance
 from spreadsim.analytic.simulation import numeric_inputs, simulate
 from spreadsim.checks import (
+    Check,
     EnergyBalance,
     bounded_response_checks,
     cumulative_work,
@@ -39,9 +40,9 @@ VALID = {
 }
 
 
-def _by_quantity(checks: list[dict], words: str) -> dict:
-    found = [c for c in checks if words in c["quantity"]]
-    assert len(found) == 1, [c["quantity"] for c in checks]
+def _by_quantity(checks: tuple[Check, ...], words: str) -> Check:
+    found = [c for c in checks if words in c.quantity]
+    assert len(found) == 1, [c.quantity for c in checks]
     return found[0]
 
 
@@ -82,9 +83,9 @@ def test_envelopes_need_two_windows_and_bounds_fail_on_nan():
     assert envelope_amplitudes(t, np.sin(t), 7.0, 2.0) is None
     a0, a1 = envelope_amplitudes(t, np.exp(0.2 * t) * np.sin(2 * np.pi * t), 2.0, 1.0)
     assert a1 / a0 == pytest.approx(math.exp(0.2 * 7.0), rel=0.05)
-    assert upper_bound_check("x", float("nan"), 1.0, "s")["verdict"] == "fail"
-    assert upper_bound_check("x", None, 1.0, "s")["verdict"] == "info"
-    assert upper_bound_check("x", 0.5, 1.0, "s")["verdict"] == "pass"
+    assert upper_bound_check("x", float("nan"), 1.0, "s").verdict == "fail"
+    assert upper_bound_check("x", None, 1.0, "s").verdict == "info"
+    assert upper_bound_check("x", 0.5, 1.0, "s").verdict == "pass"
     assert saturation_share(t, np.where(t < 5.0, 3.0, 1.0), 3.0, 0.0, 10.0) == pytest.approx(0.5, abs=0.01)
 
 
@@ -96,11 +97,11 @@ def test_growth_check_on_synthetic_series():
     def growth(y):
         return bounded_response_checks("m", t, 10.0, 1.0, growth_floors({"y": y}), 0 * t, None, 8.0, {})[0]
 
-    assert growth(swing)["verdict"] == "pass"
-    assert growth(np.exp(-0.1 * t) * swing)["verdict"] == "pass"
-    assert growth(growing)["verdict"] == "fail"
+    assert growth(swing).verdict == "pass"
+    assert growth(np.exp(-0.1 * t) * swing).verdict == "pass"
+    assert growth(growing).verdict == "fail"
     tiny_after = np.where(t < 10, 1.0, 1e-4 * (1 + t)) * swing  # grows, but stays below 5 % of the swing
-    assert growth(tiny_after)["verdict"] == "pass"
+    assert growth(tiny_after).verdict == "pass"
 
 
 # ------------------------------------------------------------------ analytic runs
@@ -137,18 +138,18 @@ def test_kinetic_energy_from_the_mass_matrix_is_the_models(model):
 @pytest.mark.parametrize("machine", list(VALID))
 def test_valid_machines_pass_every_check(model, machine):
     run = simulate(model, scenario_with(*VALID[machine]))
-    verdicts = {c["quantity"]: c["verdict"] for c in run.summary["checks"]}
+    verdicts = {c.quantity: c.verdict for c in run.summary.checks}
     assert "fail" not in verdicts.values(), verdicts
-    energy = _by_quantity(run.summary["checks"], "energy balance")
-    assert energy["value"] < 5e-5  # the tolerance 1e-3 leaves a margin of 20 (docs/validation.md)
-    assert set(run.summary["energy_balance"]["dissipated_J"]) >= {"trolley travel", "suspension"}
+    energy = _by_quantity(run.summary.checks, "energy balance")
+    assert energy.value < 5e-5  # the tolerance 1e-3 leaves a margin of 20 (docs/validation.md)
+    assert set(run.summary.energy_balance["dissipated_J"]) >= {"trolley travel", "suspension"}
 
 
 @pytest.mark.parametrize("model", ["rigid5", "flex7"])
 def test_conservative_run_is_checked_as_conservation(model):
     run = simulate(model, scenario_with(*CONSERVATIVE, "initial.theta_x=0.1", "initial.x=4.0", "simulation.t_end=10"))
-    record = _by_quantity(run.summary["checks"], "energy conservation")
-    assert record["verdict"] == "pass" and record["value"] < 1e-6
+    record = _by_quantity(run.summary.checks, "energy conservation")
+    assert record.verdict == "pass" and record.value < 1e-6
 
 
 @pytest.mark.parametrize(
@@ -167,7 +168,7 @@ def test_energy_balance_fails_with_a_damper_of_the_wrong_sign(monkeypatch, model
     kernel's parameter vector); the energy terms come from the scenario, so the balance
     shows the damper's work twice."""
     sc = scenario_with(*overrides)
-    assert _by_quantity(simulate(model, sc).summary["checks"], "energy balance")["verdict"] == "pass"
+    assert _by_quantity(simulate(model, sc).summary.checks, "energy balance").verdict == "pass"
     real = simulation.numeric_inputs
     index = [p.name for p in build_model(model).parameters].index(parameter)
 
@@ -178,33 +179,33 @@ def test_energy_balance_fails_with_a_damper_of_the_wrong_sign(monkeypatch, model
         return dataclasses.replace(inputs, params=params)
 
     monkeypatch.setattr(simulation, "numeric_inputs", flipped)
-    record = _by_quantity(simulate(model, sc).summary["checks"], "energy balance")
-    assert record["verdict"] == "fail" and record["value"] > 1e-2
+    record = _by_quantity(simulate(model, sc).summary.checks, "energy balance")
+    assert record.verdict == "fail" and record.value > 1e-2
 
 
 @pytest.mark.parametrize("model", ["rigid5", "flex7"])
 def test_resonant_hopper_load_fails_the_growth_check(model):
     run = simulate(model, scenario_with(_resonant_table(1000.0)))
-    growth = _by_quantity(run.summary["checks"], "envelope after the move")
-    assert growth["verdict"] == "fail" and growth["value"] > 1.3
-    assert _by_quantity(run.summary["checks"], "energy balance")["verdict"] == "pass"  # the physics is right
+    growth = _by_quantity(run.summary.checks, "envelope after the move")
+    assert growth.verdict == "fail" and growth.value > 1.3
+    assert _by_quantity(run.summary.checks, "energy balance").verdict == "pass"  # the physics is right
 
 
 def test_beam_without_stiffness_fails_the_deflection_check():
     run = simulate("flex7", scenario_with("machine.beams.material.E=1e3"))
-    record = _by_quantity(run.summary["checks"], "largest beam or trolley deflection")
-    assert record["verdict"] == "fail" and record["value"] > 1e3  # the trolley falls kilometres
+    record = _by_quantity(run.summary.checks, "largest beam or trolley deflection")
+    assert record.verdict == "fail" and record.value > 1e3  # the trolley falls kilometres
 
 
 def test_weak_drive_fails_the_saturation_check():
     run = simulate(
         "rigid5", scenario_with("drive.x.force_limit=2000")
     )  # below the 3.6 kN the move's acceleration needs
-    record = _by_quantity(run.summary["checks"], "at the drive's limit")
-    assert record["verdict"] == "fail" and record["value"] > 0.5
+    record = _by_quantity(run.summary.checks, "at the drive's limit")
+    assert record.verdict == "fail" and record.value > 0.5
 
 
 def test_swing_beyond_45_degrees_fails_the_hanger_check():
     run = simulate("rigid5", scenario_with("initial.theta_x=0.9", "simulation.t_end=4.0"))
-    record = _by_quantity(run.summary["checks"], "angle of the hanger")
-    assert record["verdict"] == "fail" and record["value"] >= 0.9
+    record = _by_quantity(run.summary.checks, "angle of the hanger")
+    assert record.verdict == "fail" and record.value >= 0.9

@@ -27,7 +27,7 @@ def test_energy_conserved_without_damping_and_drive(model):
         "initial.l_offset=0.002", "simulation.t_end=20.0", "simulation.rtol=1e-12", "simulation.atol=1e-13",
     )  # fmt: skip
     res = simulate(model, sc)
-    assert res.summary["energy_drift_rel"] < 1e-8
+    assert res.summary.energy_drift_rel < 1e-8
     assert float(np.ptp(res.dataset["kinetic_energy"].values)) > 1e3  # energy does slosh between T and V
 
 
@@ -39,12 +39,12 @@ def test_a_run_driven_by_a_hopper_force_is_not_held_to_energy_conservation():
     driven = simulate(
         "rigid5", scenario_with(*base, "excitation.hopper_force_table=[[0.0, 500.0, 0.0, 0.0], [2.0, 500.0, 0.0, 0.0]]")
     )
-    assert driven.summary["energy_drift_rel"] is None
+    assert driven.summary.energy_drift_rel is None
     ds = driven.dataset
     energy = ds["kinetic_energy"].values + ds["potential_energy"].values
     work = 500.0 * (ds["hopper_x"].values[-1] - ds["hopper_x"].values[0])
     assert energy[-1] - energy[0] == pytest.approx(work, rel=1e-6)
-    assert simulate("rigid5", scenario_with(*base, "initial.theta_x=0.01")).summary["energy_drift_rel"] < 1e-6
+    assert simulate("rigid5", scenario_with(*base, "initial.theta_x=0.01")).summary.energy_drift_rel < 1e-6
 
 
 @pytest.mark.parametrize("model", ["rigid5", "flex7"])
@@ -196,5 +196,5 @@ def test_batch_matches_single_runs():
     for b, sc in enumerate(scenarios):
         single = simulate("flex7", sc)
         assert float(batch["status"][b]) == 0
-        assert float(batch["peak_theta_x"][b]) == pytest.approx(single.summary["peak_theta_x_rad"], rel=1e-9)
-        assert float(batch["peak_abs_z"][b]) == pytest.approx(single.summary["peak_z_m"], rel=1e-9)
+        assert float(batch["peak_theta_x"][b]) == pytest.approx(single.summary.peak_theta_x_rad, rel=1e-9)
+        assert float(batch["peak_abs_z"][b]) == pytest.approx(single.summary.peak_z_m, rel=1e-9)

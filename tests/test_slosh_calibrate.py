@@ -235,7 +235,7 @@ def truncated(r, t_end: float):
         force=r.force[sf],
         moment=r.moment[sf],
         case=r.case.with_(t_end=t_end),
-        extra={"depth": r.depth},
+        section_depth=r.depth,
     )
 
 
@@ -274,7 +274,7 @@ def test_calibrated_mode_1_is_potential_theory_and_the_model_reproduces_the_cfd_
     hand = load_errors(paper_8s, None, 0.056, n_modes=3)
     assert cal.fx_rms_rel < 0.6 * hand.fx_rms_rel
     # the summary carries it, first_mode_* from the multi-mode fit
-    summ = paper_8s.summary()
+    summ = paper_8s.summary.to_json()
     assert summ["first_mode_hz"] == m1.frequency_hz
     assert summ["calibration"]["acceptable"] is True
     assert summ["calibration"]["modes"][0]["frequency_sigma_hz"] > 0
@@ -301,7 +301,7 @@ def test_short_and_long_records_give_the_same_first_mode_within_their_uncertaint
     # and 3 s (1.5 periods of the 0.3 m fill) is refused, not fitted
     too_short = calibrate(truncated(fill03_8s, 3.0))
     assert not too_short.calibrated and "too short" in too_short.reason
-    assert math.isnan(truncated(fill03_8s, 3.0).summary()["first_mode_hz"])
+    assert math.isnan(truncated(fill03_8s, 3.0).summary.to_json()["first_mode_hz"])
 
 
 def standing_wave_run(tmp_path_factory: pytest.TempPathFactory, wall: str, viscosity: float):
@@ -395,7 +395,7 @@ def synthetic_run(zeta: float, *overrides: str, amplitude: float = 0.01, noise: 
         z_pressure=zero,
         p_left=np.zeros((0, 0)),
         p_right=np.zeros((0, 0)),
-        extra={"depth": 2.4},
+        section_depth=2.4,
     )
 
 

@@ -77,7 +77,7 @@ def test_viscous_decay_matches_linear_viscous_solution(tmp_path: Path) -> None:
 def test_paper_case_conserves_volume_and_sloshes_toward_the_initial_velocity(tmp_path: Path) -> None:
     s = load_scenario(None, ["slosh.cells_x=60", "slosh.cells_z=40", "slosh.n_procs=1"])
     r = solve(case_from_scenario(s), tmp_path / "case", depth=s.machine.hopper.geometry.depth)
-    summ = r.summary()
+    summ = r.summary.to_json()
     assert abs(summ["volume_change_max_rel"]) < 0.005  # mass conservation over the 4 s
     # concrete moving in -x piles up at the left wall first, a quarter period or so later
     assert summ["peak_side"] == "left"
@@ -218,7 +218,7 @@ def test_paper_case_mesh_convergence_of_peak_height_and_time(tmp_path: Path) -> 
                 "slosh.write_interval=0.25",
             ],
         )
-        summ = solve(case_from_scenario(s), tmp_path / f"m{nx}").summary()
+        summ = solve(case_from_scenario(s), tmp_path / f"m{nx}").summary.to_json()
         assert summ["peak_side"] == "left" and summ["observation_offset_m"] == 0.05
         peaks.append((summ["peak_height_m"], summ["peak_time_s"]))
     (h1, t1), (h2, t2), (h3, t3) = peaks
@@ -345,7 +345,7 @@ def test_swaying_hopper_from_a_rigid5_run_sloshes_far_less_than_a_rigid_one(tmp_
         r = solve(case, tmp_path / loading)
         rest = r.t < 0.45  # drive.x.start_time = 0.5 s
         assert np.max(np.abs(r.eta["left_obs"][rest])) < 1e-3
-        assert abs(r.summary()["volume_change_max_rel"]) < 0.005
+        assert abs(r.summary.to_json()["volume_change_max_rel"]) < 0.005
         peaks[loading] = float(np.max(np.abs(r.eta["left_obs"])))
     assert peaks["acceleration"] > 0.03
     assert peaks["simulation"] < 0.6 * peaks["acceleration"]
@@ -426,7 +426,7 @@ def test_funnel_concrete_at_rest_stays_at_rest(tmp_path: Path) -> None:
     r = solve(case, tmp_path / "case")
     u = _last_field(tmp_path / "case", "U")
     assert np.max(np.abs(u)) < 2e-3  # measured 1.5e-4 m/s (air above the surface); it diverged before the fix
-    summ = r.summary()
+    summ = r.summary.to_json()
     assert abs(summ["volume_change_max_rel"]) < 1e-6
     assert np.max(np.abs(r.eta["left_obs"])) < 1e-3 and np.max(np.abs(r.eta["centre"])) < 1e-3
 
@@ -442,7 +442,7 @@ def test_funnel_paper_case_sloshes_between_the_frequencies_of_the_bounding_recta
     )
     geo = s.machine.hopper.geometry
     r = solve(case_from_scenario(s), tmp_path / "case", depth=geo.depth)
-    summ = r.summary()
+    summ = r.summary.to_json()
     f_low = analysis.potential_frequency(geo.width, geo.fill_height - geo.funnel_height)
     f_high = analysis.potential_frequency(geo.width, geo.fill_height)
     assert f_low < summ["first_mode_hz"] < f_high  # measured 0.581 Hz in (0.427, 0.635) on 60 x 40
@@ -485,7 +485,7 @@ def box_x(tmp_path_factory: pytest.TempPathFactory):
 def test_3d_box_first_x_mode_matches_potential_theory_and_y_loads_vanish(box_x) -> None:
     """Mode (1, 0) of the rectangular tank: omega^2 = g k tanh(k h), k = pi / W. The
     observation sections sit W/6 off the walls, on the nodes of mode 3."""
-    s = box_x.summary()
+    s = box_x.summary.to_json()
     f10 = analysis.potential_frequency(BOX_W, DEPTH)
     assert s["dimension"] == "3d" and s["mesh_cells"] == 20 * 12 * 16
     assert s["first_mode_potential_theory_hz"] == pytest.approx(f10)
@@ -501,7 +501,7 @@ def test_3d_box_first_x_mode_matches_potential_theory_and_y_loads_vanish(box_x) 
 
 
 def test_3d_box_conserves_volume_and_reports_totals(box_x) -> None:
-    s = box_x.summary()
+    s = box_x.summary.to_json()
     assert abs(s["volume_change_max_rel"]) < 1e-3
     assert s["volume_m3"] == pytest.approx(BOX_W * BOX_D * DEPTH, rel=1e-6)
     assert s["area_m2"] == pytest.approx(BOX_W * DEPTH, rel=1e-6)
@@ -522,7 +522,7 @@ def test_3d_box_total_force_is_the_2d_force_per_metre_times_the_depth(tmp_path: 
     depth = s2.machine.hopper.geometry.depth
     r3 = solve(case_from_scenario(s3), tmp_path / "c3")
     r2 = solve(case_from_scenario(s2), tmp_path / "c2", depth=depth)
-    a, b = r3.summary(), r2.summary()
+    a, b = r3.summary.to_json(), r2.summary.to_json()
     assert a["mesh_cells_y"] == 24 and a["cell_size_m"][2] == pytest.approx(0.1)
     assert a["max_force_x_N"] == pytest.approx(b["max_force_x_N"], rel=0.05)
     assert abs(a["max_force_x_N"]) <= abs(b["max_force_x_N"])  # the extra walls only drag
@@ -548,7 +548,7 @@ def test_3d_box_y_acceleration_drives_the_y_mode(tmp_path: Path) -> None:
         ),
         tmp_path / "case",
     )
-    s = r.summary()
+    s = r.summary.to_json()
     f01 = analysis.potential_frequency(BOX_D, DEPTH)
     assert s["first_mode_y_potential_theory_hz"] == pytest.approx(f01)
     fit = analysis.fit_damped_sine(r.t, r.antisymmetric_y, t_min=0.1)

@@ -142,11 +142,11 @@ def test_analysis_variance_shares_sum_to_one():
     settings = Vibration(f_min=0.5, f_max=200.0, frf_input="u", frf_output="x2", psd_output="a2", random_duration=0.0)
     res = analyse(system, settings)
     total = (
-        sum(res.summary["variance_share_by_mode"][k]["share"] for k in range(len(res.damped.kinds)))
-        + res.summary["variance_share_direct"]
+        sum(res.summary.variance_share_by_mode[k]["share"] for k in range(len(res.damped.kinds)))
+        + res.summary.variance_share_direct
     )
     assert total == pytest.approx(1.0, rel=1e-9)
-    assert len(res.summary["frequencies_hz"]) == 2
+    assert len(res.summary.frequencies_hz) == 2
     table = res.energy_table()
     shares = table.groupby(["mode", "family"])["share_percent"].sum()
     np.testing.assert_allclose(shares.values, 100.0, rtol=1e-9)
@@ -297,11 +297,11 @@ def test_rail_input_psd_uses_the_displacement_level():
         f_min=0.5, f_max=200.0, frf_input="r", frf_output="x", psd_output="a", random_duration=0.0, rail_psd=2.0e-9
     )
     res = analyse(system, settings)
-    assert res.summary["input_psd_level"] == 2.0e-9 and res.summary["input_psd_unit"] == "m^2/Hz"
+    assert res.summary.input_psd_level == 2.0e-9 and res.summary.input_psd_unit == "m^2/Hz"
     np.testing.assert_allclose(
         res.dataset["input_psd"].values,
         interpolated_white_psd(res.dataset["frequency"].values, 2.0e-9, settings.random_dt),
     )
-    total = sum(m["share"] for m in res.summary["variance_share_by_mode"]) + res.summary["variance_share_direct"]
+    total = sum(m["share"] for m in res.summary.variance_share_by_mode) + res.summary.variance_share_direct
     assert total == pytest.approx(1.0, rel=1e-9)
-    assert res.summary["frf_peak_frequency_hz"] == pytest.approx(math.sqrt(SDOF_K / SDOF_M) / (2 * math.pi), rel=0.02)
+    assert res.summary.frf_peak_frequency_hz == pytest.approx(math.sqrt(SDOF_K / SDOF_M) / (2 * math.pi), rel=0.02)

@@ -23,7 +23,7 @@ def test_linear_psd_agrees_with_welch_of_the_simulated_response():
     Welch PSD lies in its 99 % confidence band around |H|² S_u in ~99 % of bins, its
     integral is the signal variance (Parseval), and the linear variance matches."""
     sc = scenario_with("vibration.random_duration=200.0", "vibration.campbell_positions=0", "vibration.fill_levels=[]")
-    check = vibration_results("rigid5", sc).summary["random_response_check"]
+    check = vibration_results("rigid5", sc).summary.random_response_check
     assert check["performed"] and check["bins_compared"] > 300
     assert check["fraction_outside_99pct_band"] < 0.05
     assert check["parseval_error"] < 0.01
@@ -39,7 +39,7 @@ def test_undamped_free_trolley_vibration_run_completes_at_the_pendulum_frequency
         "vibration.drive_condition='free'", "vibration.campbell_positions=0", "vibration.fill_levels=[]",
     )  # fmt: skip
     res = vibration_results("rigid5", sc, fast=True)
-    assert res.summary["random_response_check"]["performed"]
+    assert res.summary.random_response_check["performed"]
     g, M, m, l = sc.environment.gravity, sc.machine.trolley.mass, sc.machine.hopper.mass, sc.machine.hopper.length
     expected = math.sqrt(g * (M + m) / (M * l)) / (2 * math.pi)
     normal = res.normal
@@ -185,7 +185,7 @@ def test_an_undamped_model_gives_a_finite_frf_and_says_its_peak_is_unbounded():
         "rigid5", scenario_with("vibration.drive_condition='locked'", *UNDAMPED_FREE[5:]), fast=True
     )
     assert math.isfinite(
-        locked.summary["frf_peak_magnitude"]
+        locked.summary.frf_peak_magnitude
     )  # the held trolley (a grid point on a pole used to be singular)
 
 

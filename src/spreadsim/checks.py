@@ -2,12 +2,13 @@
 
 A stage that can compare a result with a reference (the paper, a closed form, a
 conservation law, a finer model) puts the comparison in its summary as
-``summary["checks"]``, a list of :func:`check` records; the report shows them in its
-verdict table without recomputing anything. A stage whose ``--fast`` mode runs with
+``summary["checks"]``, a list of :func:`check` records (:class:`~spreadsim.records.Check`,
+written as the JSON object of :meth:`~spreadsim.records.Check.to_json`); the report shows
+them in its verdict table without recomputing anything. A stage whose ``--fast`` mode runs with
 other values than the scenario's records them in ``summary["fast_changes"]``
 (:func:`fast_changes`), which the report lists in its fast-mode banner.
 
-A check record (a JSON object) has the keys
+A check record (:class:`~spreadsim.records.Check`; in ``summary.json`` a JSON object) has the fields
 
 ``quantity``
     What is compared, in words.
@@ -50,6 +51,7 @@ either way, to be inspected.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -58,10 +60,12 @@ from typing import Any
 import numpy as np
 
 from .errors import ChecksFailed
+from .records import CHECK_FIELDS, Check
 
 __all__ = [
     "VERDICTS",
     "CHECK_KEYS",
+    "Check",
     "check",
     "verdict_counts",
     "fast_changes",
@@ -90,20 +94,7 @@ __all__ = [
 VERDICTS: tuple[str, ...] = ("pass", "fail", "info")
 
 #: The keys of every check record (``explanation`` may be empty).
-CHECK_KEYS: tuple[str, ...] = (
-    "group",
-    "quantity",
-    "value",
-    "reference",
-    "unit",
-    "reference_source",
-    "tolerance",
-    "absolute",
-    "deviation",
-    "verdict",
-    "note",
-    "explanation",
-)
+CHECK_KEYS: tuple[str, ...] = CHECK_FIELDS
 
 
 def finite_number(value: Any) -> float | None:
@@ -127,8 +118,8 @@ def check(
     absolute: bool = False,
     note: str = "",
     explanation: str = "",
-) -> dict[str, Any]:
-    """One check record (see the module docstring for its keys).
+) -> Check:
+    """One check record (see the module docstring for its fields).
 
     Parameters
     ----------
@@ -152,8 +143,9 @@ def check(
 
     Returns
     -------
-    dict
-        The record, with ``deviation`` and ``verdict`` computed.
+    Check
+        The record, with ``deviation`` and ``verdict`` computed (``.to_json()``: the
+        record of ``summary.json``).
     """
     v, r = finite_number(value), finite_number(reference)
     deviation: float | None = None
@@ -166,27 +158,28 @@ def check(
         verdict = "info"
     else:
         verdict = "pass" if abs(deviation) <= tolerance else "fail"
-    return {
-        "group": group,
-        "quantity": quantity,
-        "value": v,
-        "reference": r,
-        "unit": unit,
-        "reference_source": reference_source,
-        "tolerance": tolerance,
-        "absolute": bool(absolute),
-        "deviation": deviation,
-        "verdict": verdict,
-        "note": note,
-        "explanation": explanation,
-    }
+    return Check(
+        group=group,
+        quantity=quantity,
+        value=v,
+        reference=r,
+        unit=unit,
+        reference_source=reference_source,
+        tolerance=tolerance,
+        absolute=bool(absolute),
+        deviation=deviation,
+        verdict=verdict,
+        note=note,
+        explanation=explanation,
+    )
 
 
-def verdict_counts(checks: Iterable[Mapping[str, Any]]) -> dict[str, int]:
-    """How many checks have each verdict (``{"pass": n, "fail": n, "info": n}``)."""
+def verdict_counts(checks: Iterable[Check | Mapping[str, Any]]) -> dict[str, int]:
+    """How many checks have each verdict (``{"pass": n, "fail": n, "info": n}``; records or their JSON)."""
     counts = dict.fromkeys(VERDICTS, 0)
     for c in checks:
-        counts[str(c.get("verdict", "info")) if c.get("verdict") in VERDICTS else "info"] += 1
+        verdict = c.verdict if isinstance(c, Check) else c.get("verdict")
+        counts[str(verdict) if verdict in VERDICTS else "info"] += 1
     return counts
 
 
@@ -211,8 +204,16 @@ def fast_changes(pairs: Mapping[str, Sequence[Any]]) -> dict[str, list[Any]]:
 
 
 def failed_checks(checks: Iterable[Any] | None) -> list[dict[str, Any]]:
-    """The check records among ``checks`` whose verdict is ``fail`` (other entries ignored)."""
-    return [dict(c) for c in checks or () if isinstance(c, Mapping) and c.get("verdict") == "fail"]
+    """The check records among ``checks`` (records or their JSON) whose verdict is ``fail``,
+    as JSON records (other entries ignored)."""
+    out = []
+    for c in checks or ():
+        if isinstance(c, Check):
+            if c.failed:
+                out.append(c.to_json())
+        elif isinstance(c, Mapping) and c.get("verdict") == "fail":
+            out.append(dict(c))
+    return out
 
 
 def _number_text(value: Any, unit: str) -> str:
@@ -222,10 +223,12 @@ def _number_text(value: Any, unit: str) -> str:
     return f"{v:.4g} {unit}".rstrip() if unit else f"{v:.4g}"
 
 
-def describe_check(c: Mapping[str, Any]) -> str:
-    """One check in words, on one line: quantity, value, reference (with its source),
-    deviation and tolerance, e.g. ``beam first torsion: 3D FE against the formula = 12.47 Hz,
-    reference 12.28 Hz (Vlasov torsion), deviation +1.5 % (tolerance 5 %)``."""
+def describe_check(c: Check | Mapping[str, Any]) -> str:
+    """One check (a record or its JSON) in words, on one line: quantity, value, reference
+    (with its source), deviation and tolerance, e.g. ``beam first torsion: 3D FE against the
+    formula = 12.47 Hz, reference 12.28 Hz (Vlasov torsion), deviation +1.5 % (tolerance 5 %)``."""
+    if isinstance(c, Check):
+        c = c.to_json()
     unit = str(c.get("unit") or "")
     absolute = bool(c.get("absolute"))
     deviation, tolerance = finite_number(c.get("deviation")), finite_number(c.get("tolerance"))
@@ -244,7 +247,9 @@ def describe_check(c: Mapping[str, Any]) -> str:
 def mark_summary(summary: dict[str, Any], where: str = "") -> list[dict[str, Any]]:
     """Mark a result's summary by its checks, in place: ``status`` ``"failed"`` with
     ``failed_checks`` (each failed check in words, :func:`describe_check`) when a check of
-    ``summary["checks"]`` failed, else ``"complete"``.
+    ``summary["checks"]`` failed, else ``"complete"``. Check records
+    (:class:`~spreadsim.records.Check`) among ``summary["checks"]`` are replaced by their
+    JSON records, as ``summary.json`` holds them.
 
     Parameters
     ----------
@@ -258,6 +263,9 @@ def mark_summary(summary: dict[str, Any], where: str = "") -> list[dict[str, Any
     list of dict
         The failed check records (empty: the result passed its checks).
     """
+    checks = summary.get("checks")
+    if isinstance(checks, (list, tuple)) and any(isinstance(c, Check) for c in checks):
+        summary["checks"] = [c.to_json() if isinstance(c, Check) else c for c in checks]
     failed = failed_checks(summary.get("checks"))
     if failed:
         summary["status"] = "failed"
@@ -399,7 +407,7 @@ class EnergyBalance:
 
 def energy_balance_check(
     label: str, balance: EnergyBalance, tolerance: float, reference_source: str, note: str
-) -> dict[str, Any]:
+) -> Check:
     """The check record of an :class:`EnergyBalance`: its :meth:`~EnergyBalance.relative_residual`
     against 0 within ``tolerance`` (group ``conservation``).
 
@@ -451,7 +459,7 @@ def envelope_amplitudes(t: np.ndarray, y: np.ndarray, start: float, window: floa
 
 def upper_bound_check(
     quantity: str, value: Any, bound: float, reference_source: str, unit: str = "", note: str = ""
-) -> dict[str, Any]:
+) -> Check:
     """A non-negative ``value`` that must not exceed ``bound`` (group ``sanity``).
 
     Recorded as a check against 0 with the absolute tolerance ``bound``; a value that is
@@ -462,13 +470,13 @@ def upper_bound_check(
 
 def _bound_record(
     group: str, quantity: str, value: Any, bound: float, reference_source: str, unit: str, note: str
-) -> dict[str, Any]:
+) -> Check:
     """:func:`check` of a non-negative ``value`` against 0 within ``bound``; a value given but
     not finite (NaN, inf) fails with its value left out (JSON has no such numbers)."""
     record = check(group, quantity, value, 0.0, reference_source, unit, bound, absolute=True, note=note)
     if value is not None and finite_number(value) is None:
-        record["verdict"] = "fail"
-        record["note"] = (note + "; " if note else "") + f"the value is not a finite number ({value!r})"
+        note = (note + "; " if note else "") + f"the value is not a finite number ({value!r})"
+        record = dataclasses.replace(record, verdict="fail", note=note)
     return record
 
 
@@ -555,7 +563,7 @@ def bounded_response_checks(
     deflection: float | None,
     span: float,
     saturation: Mapping[str, float | None],
-) -> list[dict[str, Any]]:
+) -> list[Check]:
     """The bounded-response checks of one run of a gantry with a hanging load (group ``sanity``).
 
     * the oscillations do not grow after the move: the largest ratio over ``oscillations``

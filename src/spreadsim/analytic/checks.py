@@ -10,12 +10,12 @@ group ``sanity``). :func:`~spreadsim.analytic.simulation.simulate` puts them int
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 import xarray as xr
 
 from spreadsim.checks import (
+    Check,
     EnergyBalance,
     bounded_response_checks,
     energy_balance_check,
@@ -51,7 +51,7 @@ def run_checks(
     move_end: float,
     moves: dict[str, tuple[float, float]],
     work_dt: float,
-) -> list[dict[str, Any]]:
+) -> list[Check]:
     """The energy balance and bounded-response checks of one run.
 
     Parameters
@@ -74,7 +74,7 @@ def run_checks(
 
     Returns
     -------
-    list of dict
+    list of Check
         The check records.
     """
     records = [

@@ -38,6 +38,7 @@ from typing import Literal
 import numpy as np
 import sympy as sp
 
+from spreadsim.linear.operating import OperatingPoint
 from spreadsim.linear.system import SecondOrderSystem
 from spreadsim.scenario import Scenario, ScenarioError
 from spreadsim.symbolic.models import MODELS, build_model, parameter_values
@@ -429,16 +430,18 @@ def linearize(
     coords = tuple(c.coordinates[i] for i in keep)
     rows = _output_rows(c, q0, p, keep, len(mats.inputs))
     holding = c.grad_v(*q0, *p)[:, 0]
-    operating = {
-        "model": model,
-        "trolley_position_m": float(x0),
-        "cart_position_m": float(y0),
-        "drive_condition": condition,
-        "hopper_mass_kg": values["m"],
-        "holding_force_x_N": float(holding[c.coordinates.index("x")]),
-        "holding_force_y_N": float(holding[c.coordinates.index("y")]),
-        **{f"{name}_eq": float(q0[i]) for i, name in enumerate(c.coordinates)},
-    }
+    operating = OperatingPoint(
+        hopper_mass_kg=values["m"],
+        trolley_position_m=float(x0),
+        cart_position_m=float(y0),
+        description={
+            "model": model,
+            "drive_condition": condition,
+            "holding_force_x_N": float(holding[c.coordinates.index("x")]),
+            "holding_force_y_N": float(holding[c.coordinates.index("y")]),
+            **{f"{name}_eq": float(q0[i]) for i, name in enumerate(c.coordinates)},
+        },
+    )
     return SecondOrderSystem(
         M=mats.M[sub],
         C=mats.C[sub],

@@ -21,8 +21,10 @@ from spreadsim.codegen.numba_backend import compiled_model
 from spreadsim.errors import SimulationError
 from spreadsim.motion.profile import MAX_IMPULSES, jerk_time, move_corners, move_phases
 from spreadsim.motion.shapers import UNSHAPED, Shaper
+from spreadsim.records import Check
 from spreadsim.results import csv_column, provenance, write_csv, write_netcdf, write_summary
 from spreadsim.scenario import Drive, Scenario, ScenarioError
+from spreadsim.summaries import SimulationSummary
 from spreadsim.symbolic.models import MODELS, build_model, parameter_values
 
 from .checks import run_checks
@@ -32,6 +34,7 @@ from .shaping import drive_shapers
 
 __all__ = [
     "SimulationResults",
+    "SimulationSummary",
     "NumericInputs",
     "numeric_inputs",
     "simulate",
@@ -304,7 +307,7 @@ def numeric_inputs(model: str, scenario: Scenario) -> NumericInputs:
 
 @dataclass
 class SimulationResults:
-    """Time series and key scalars of one simulation.
+    """Time series and key scalars of one simulation (a :class:`~spreadsim.records.Result`).
 
     Attributes
     ----------
@@ -313,16 +316,26 @@ class SimulationResults:
     summary : key scalars (peak sway, residual sway, peak z, energy drift, solver
         statistics, provenance), the run's energy account (``energy_balance``) and its
         checks (``checks``: energy balance and bounded response, :mod:`spreadsim.analytic.checks`);
-        written as ``summary.json``.
+        written as ``summary.json`` (:class:`~spreadsim.summaries.SimulationSummary`; given
+        as its JSON dict, it is read into one).
     """
 
     model: str
     dataset: xr.Dataset
-    summary: dict[str, Any] = field(default_factory=dict)
+    summary: SimulationSummary = field(default_factory=lambda: SimulationSummary.from_json({}))
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.summary, SimulationSummary):
+            self.summary = SimulationSummary.from_json(self.summary)
 
     @property
     def status(self) -> str:
-        return str(self.summary["solver"]["status"])
+        return str(self.summary.solver["status"])
+
+    @property
+    def checks(self) -> tuple[Check, ...]:
+        """The run's checks (those of its summary)."""
+        return self.summary.checks or ()
 
     def to_xarray(self) -> xr.Dataset:
         return self.dataset
@@ -334,7 +347,7 @@ class SimulationResults:
         write_netcdf(ds, folder / "timeseries.nc", command=f"simulate {self.model}")
         names = ["t", *ds.data_vars]
         write_csv(folder / "timeseries.csv", {csv_column(str(n), ds[n].attrs["units"]): ds[n].values for n in names})
-        write_summary(folder, self.summary)
+        write_summary(folder, self.summary.to_json())
 
 
 def simulation_metrics(
@@ -399,7 +412,7 @@ def simulation_metrics(
 
 def _summary(
     model: str, scenario: Scenario, inputs: NumericInputs, ds: xr.Dataset, stats: np.ndarray, wall: float
-) -> dict[str, Any]:
+) -> SimulationSummary:
     t = ds["t"].values
     after = t >= inputs.move_end
     tx, ty = np.abs(ds["theta_x"].values), np.abs(ds["theta_y"].values)
@@ -454,7 +467,7 @@ def _summary(
         z = ds["z"].values
         summary["min_z_m"] = float(z.min())
         summary["peak_theta_M_rad"] = float(np.abs(ds["theta_M"].values).max())
-    return summary
+    return SimulationSummary(**summary)
 
 
 def simulate(model: str, scenario: Scenario) -> SimulationResults:
@@ -470,7 +483,7 @@ def simulate(model: str, scenario: Scenario) -> SimulationResults:
     --------
     >>> import spreadsim
     >>> run = spreadsim.simulate("rigid5", spreadsim.load_scenario(None))
-    >>> round(run.summary["peak_theta_x_rad"], 3), run.dataset["theta_x"].shape
+    >>> round(run.summary.peak_theta_x_rad, 3), run.dataset["theta_x"].shape
     (0.14, (2001,))
     """
     inputs = numeric_inputs(model, scenario)
@@ -522,7 +535,7 @@ def simulate(model: str, scenario: Scenario) -> SimulationResults:
     ds.attrs.update(model=model, scenario_name=scenario.name, title=f"spreadsim {model} simulation")
     summary = _summary(model, scenario, inputs, ds, stats, wall)
     balance = lagrange_energy_balance(model, scenario, inputs, t_fine, s_fine, output_index)
-    summary["energy_balance"] = balance.summary()
+    summary.energy_balance = balance.summary()
     shapers = drive_shapers(scenario)
     moves = {
         axis: (d.start_time, d.start_time + move_duration(d, shapers[axis]))
@@ -530,10 +543,10 @@ def simulate(model: str, scenario: Scenario) -> SimulationResults:
         if d.mode == "velocity" and d.distance != 0.0
     }
     work_dt = float(np.max(np.diff(t_fine))) if t_fine.size > 1 else 0.0
-    summary["energy_balance"]["work_grid_interval_s"] = work_dt
-    summary["checks"] = run_checks(model, scenario, ds, balance, inputs.move_end, moves, work_dt)
-    ds.attrs["scenario_hash"] = summary["provenance"]["scenario_hash"]
-    ds.attrs["spreadsim_version"] = summary["provenance"]["spreadsim_version"]
+    summary.energy_balance["work_grid_interval_s"] = work_dt
+    summary.checks = tuple(run_checks(model, scenario, ds, balance, inputs.move_end, moves, work_dt))
+    ds.attrs["scenario_hash"] = summary.provenance["scenario_hash"]
+    ds.attrs["spreadsim_version"] = summary.provenance["spreadsim_version"]
     return SimulationResults(model=model, dataset=ds, summary=summary)
 
 

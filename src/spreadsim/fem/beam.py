@@ -11,18 +11,27 @@ import logging
 import os
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from spreadsim.checks import Check, check
 from spreadsim.fem import assembly, bc, modal, reduction, timoshenko
 from spreadsim.fem.mesh import BeamMeshData, estimate_dofs, mesh_beam
 from spreadsim.fem.moving_load import MovingLoadResult, fe_moving_load, fryba_daf
 from spreadsim.scenario import BeamMesh, Beams, Scenario, ScenarioError
-from spreadsim.section import section_properties, section_rectangles
+from spreadsim.section import beam_steel_mass, section_properties, section_rectangles
+from spreadsim.summaries import BeamSummary, MovingLoad
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = [
     "BeamAnalysis",
+    "BeamSummary",
+    "beam_summary",
+    "beam_checks",
     "analyse_beam",
     "moving_load_on",
     "estimate_memory",
@@ -77,7 +86,13 @@ def estimate_memory(n_dofs: int, elements_along: int, n_vectors: int) -> int:
 
 @dataclass
 class BeamAnalysis:
-    """Everything the beam stage computed (arrays in SI units)."""
+    """Everything the beam stage computed (arrays in SI units; a :class:`~spreadsim.records.Result`).
+
+    ``summary`` (:func:`beam_summary`, made on each access) holds the scalars of
+    ``summary.json`` and the checks; ``dataset`` the modes as a table (:meth:`to_xarray`).
+    ``beam1d_classes`` are the classes of the 1D Timoshenko beam's modes ``beam1d_hz``;
+    ``extra`` is left to the caller.
+    """
 
     scenario: Scenario
     mesh: BeamMeshData
@@ -98,10 +113,88 @@ class BeamAnalysis:
     moving_load: MovingLoadResult | None = None
     moving_load_fryba_daf: float | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    beam1d_classes: list[str] = field(default_factory=list)
 
     @property
     def frequencies_hz(self) -> np.ndarray:
         return self.modes.frequencies_hz
+
+    @property
+    def summary(self) -> BeamSummary:
+        """The scalars and short lists of ``summary.json``, with the checks (:func:`beam_summary`)."""
+        return beam_summary(self)
+
+    @property
+    def checks(self) -> tuple[Check, ...]:
+        """The checks: first frequencies against the beam formulas, Craig-Bampton against the full model, mesh volume."""
+        return self.summary.checks or ()
+
+    @property
+    def dataset(self) -> xr.Dataset:
+        """The modes as a table (:meth:`to_xarray`, made on each access)."""
+        return self.to_xarray()
+
+    def to_xarray(self) -> xr.Dataset:
+        """The supported beam's modes over ``mode`` (1-based): frequency, class, effective
+        mass per direction and the Craig-Bampton model's frequency; the 1D Timoshenko
+        beam's over ``beam1d_mode``."""
+        import xarray as xr
+
+        f = np.asarray(self.frequencies_hz, dtype=float)
+        n = len(f)
+        cb = np.full(n, np.nan)
+        k = min(n, len(self.cb_supported_hz))
+        cb[:k] = self.cb_supported_hz[:k]
+        ds = xr.Dataset(
+            {
+                "natural_frequency": (
+                    "mode",
+                    f,
+                    {"units": "Hz", "long_name": "natural frequency of the supported beam"},
+                ),
+                "mode_class": (
+                    "mode",
+                    np.array(self.classes, dtype=str),
+                    {"units": "1", "long_name": "class of the mode"},
+                ),
+                "effective_mass": (
+                    ("mode", "direction"),
+                    np.asarray(self.effective_mass, dtype=float),
+                    {"units": "kg", "long_name": "effective mass about the middle of the span"},
+                ),
+                "craig_bampton_frequency": (
+                    "mode",
+                    cb,
+                    {"units": "Hz", "long_name": "natural frequency of the Craig-Bampton model on the supports"},
+                ),
+                "beam1d_frequency": (
+                    "beam1d_mode",
+                    np.asarray(self.beam1d_hz, dtype=float),
+                    {"units": "Hz", "long_name": "natural frequency of the 1D Timoshenko beam"},
+                ),
+            },
+            coords={
+                "mode": ("mode", np.arange(1, n + 1), {"units": "1", "long_name": "mode number"}),
+                "direction": ("direction", ["x", "y", "z"], {"units": "1", "long_name": "direction"}),
+                "beam1d_mode": (
+                    "beam1d_mode",
+                    np.arange(1, len(self.beam1d_hz) + 1),
+                    {"units": "1", "long_name": "mode number of the 1D beam"},
+                ),
+            },
+            attrs={"title": "spreadsim beam FE modes"},
+        )
+        return ds
+
+    def write(self, folder: str | Path) -> None:
+        """Write ``beam_modes.nc`` (:meth:`to_xarray`, CF-1.10) and ``summary.json`` into
+        ``folder``. The beam stage writes the modal file, VTU files and figures instead
+        (:func:`spreadsim.stages.fem.write_beam_outputs`)."""
+        from spreadsim.results import write_netcdf, write_summary
+
+        folder = Path(folder)
+        write_netcdf(self.to_xarray(), folder / "beam_modes.nc", command="beam", scenario=self.scenario)
+        write_summary(folder, self.summary.to_json())
 
     def mode_node_displacements(self) -> np.ndarray:
         """(n_basis_nodes, 3, n_modes)."""
@@ -169,7 +262,7 @@ def analyse_beam(
         cb_hz,
         timing,
     )
-    result.extra["timoshenko_1d_classes"] = beam1d_classes
+    result.beam1d_classes = list(beam1d_classes)
     if moving_load_speed is not None:
         _run_moving_load(result, factor, moving_load_speed)
     return result
@@ -338,3 +431,122 @@ def moving_load_on(
     return fe_moving_load(
         result.supported, result.modes, result.rail_line, factor, P, speed, b.damping_ratio if zeta is None else zeta
     )
+
+
+# --------------------------------------------------------------------------- summary and checks
+def beam_summary(result: BeamAnalysis) -> BeamSummary:
+    """Scalars and short lists for ``summary.json``, with the checks (:func:`beam_checks`)."""
+    b = result.scenario.machine.beams
+    f = result.frequencies_hz
+    n_cmp = min(10, len(f), len(result.cb_supported_hz))
+    offset = 6 if b.support == "free_free" else 0
+    cb_err = np.abs(result.cb_supported_hz[offset:n_cmp] / f[offset:n_cmp] - 1) if n_cmp > offset else np.zeros(0)
+    first = {}
+    for name in ("vertical_bending", "lateral_bending", "torsion"):
+        hit = [fk for fk, c in zip(f, result.classes) if c == name]
+        first[name] = hit[0] if hit else None
+    ml = result.moving_load
+    summary = BeamSummary(
+        frequencies_hz=[float(x) for x in f],
+        mode_classes=list(result.classes),
+        n_dofs=result.fe.n_dofs,
+        n_elements=result.mesh.n_elements,
+        n_nodes=int(result.fe.nodes.shape[0]),
+        element="HexS2",
+        support=b.support,
+        tie=b.tie,
+        mesh_volume_relative_error=result.mesh.volume() / (section_properties(b.section).area * b.span) - 1.0,
+        first_frequency_by_class_hz=first,
+        analytic_ss_hz=result.analytic,
+        timoshenko_1d_hz=[float(x) for x in result.beam1d_hz],
+        timoshenko_1d_classes=list(result.beam1d_classes),
+        effective_mass_kg={d: [float(v) for v in result.effective_mass[:, k]] for k, d in enumerate(("x", "y", "z"))},
+        beam_mass_kg=beam_steel_mass(b),
+        craig_bampton={
+            "n_boundary_dofs": result.cb.n_boundary,
+            "n_fixed_interface_modes": int(len(result.cb.fixed_interface_hz)),
+            "reduced_size": int(result.cb.K.shape[0]),
+            "frequencies_hz": [float(x) for x in result.cb_supported_hz[: len(f)]],
+            "max_relative_error_first_10": float(cb_err.max()) if cb_err.size else None,
+        },
+        modal_file="beam_modal.npz",
+        timing_s=dict(result.timing),
+        moving_load=None
+        if ml is None
+        else MovingLoad(
+            moving_load_daf=ml.daf,
+            moving_load_speed_m_s=ml.speed,
+            moving_load_force_n=ml.force,
+            moving_load_daf_fryba_undamped=result.moving_load_fryba_daf,
+            moving_load_damping_ratio=b.damping_ratio,
+        ),
+    )
+    summary.checks = tuple(beam_checks(summary))
+    return summary
+
+
+def beam_checks(summary: BeamSummary) -> list[Check]:
+    """The beam stage's checks: first frequencies of the 3D FE against the simply supported
+    beam formulas, the Craig-Bampton reduction against the full model, the mesh volume."""
+    rows = []
+    first = summary.first_frequency_by_class_hz or {}
+    analytic = summary.analytic_ss_hz or {}
+    if summary.support == "simply_supported":
+        bending = (
+            "3 %: the rail and rack beside the web couple bending and torsion, which the uncoupled formula leaves out "
+            "(3D against 1D on this section: lateral -1.3 %, docs/validation.md)"
+        )
+        for cls, key, label, tol, note in (
+            ("vertical_bending", "vertical_bending_1_hz", "first vertical bending", 0.03, bending),
+            ("lateral_bending", "lateral_bending_1_hz", "first lateral bending", 0.03, bending),
+            (
+                "torsion",
+                "torsion_1_hz",
+                "first torsion",
+                0.07,
+                "7 %: the RBE3 end ties restrain the flanges' warping partly, which Vlasov's free-warping formula does not "
+                "(bare I-beam: -4 %, docs/validation.md), the more the longer the span (8 m: +1.5 %, 12 m: +4.4 %), and "
+                "the --fast mesh's two elements across a flange stiffen it by up to a further 1 % (12 m: +5.2 %)",
+            ),
+        ):
+            rows.append(
+                check(
+                    "analytic",
+                    f"beam {label}: 3D FE against the formula",
+                    first.get(cls),
+                    analytic.get(key),
+                    "simply supported Timoshenko beam / Vlasov torsion (docs/fem.md)",
+                    "Hz",
+                    tol,
+                    note=note,
+                )
+            )
+    cb = summary.craig_bampton or {}
+    rows.append(
+        check(
+            "reduction",
+            "Craig-Bampton against the full FE model, first 10 frequencies (largest relative error)",
+            cb.get("max_relative_error_first_10"),
+            0.0,
+            "the full FE model",
+            "",
+            0.01,
+            absolute=True,
+            note="1 %: the reduced model stands for the beam in the multibody model; the scenario's "
+            "machine.beams.cb_modes aims at 0.5 % (docs/scenario.md)",
+        )
+    )
+    rows.append(
+        check(
+            "mesh",
+            "beam mesh volume against section area × span (relative error)",
+            summary.mesh_volume_relative_error,
+            0.0,
+            "the exact prismatic geometry",
+            "",
+            1e-6,
+            absolute=True,
+            note="hexahedra fill a prismatic section exactly: round-off only",
+        )
+    )
+    return rows

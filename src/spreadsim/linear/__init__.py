@@ -7,6 +7,7 @@ The Lagrange models (:mod:`spreadsim.analytic.linearize`) and the multibody mode
 (:mod:`spreadsim.vibration`) consumes them.
 """
 
+from .operating import OperatingPoint, SloshCoupling
 from .system import SecondOrderSystem
 
-__all__ = ["SecondOrderSystem"]
+__all__ = ["SecondOrderSystem", "OperatingPoint", "SloshCoupling"]

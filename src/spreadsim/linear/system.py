@@ -16,9 +16,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
+
+from .operating import OperatingPoint
 
 __all__ = ["SecondOrderSystem"]
 
@@ -50,8 +51,10 @@ class SecondOrderSystem:
         Output matrices on displacement, velocity and acceleration.
     units : mapping
         Unit of each coordinate, input and output name.
-    operating_point : mapping
-        Description of where the model was linearized (model, positions [m], ...).
+    operating_point : OperatingPoint
+        Where the model was linearized: hopper mass, positions, slosh modes typed, the
+        rest as the model describes it (:class:`~spreadsim.linear.operating.OperatingPoint`;
+        a plain mapping of its entries is read into one).
     mass_parts, damping_parts, stiffness_parts : mapping of str to (n, n) arrays
         Contribution of each part (trolley, hopper, beams, suspension, ...) to
         ``M``, ``C`` and ``K``; each family sums to its matrix. Empty if unknown.
@@ -78,7 +81,7 @@ class SecondOrderSystem:
     Cv: np.ndarray
     Ca: np.ndarray
     units: Mapping[str, str] = field(default_factory=dict)
-    operating_point: Mapping[str, Any] = field(default_factory=dict)
+    operating_point: OperatingPoint = field(default_factory=OperatingPoint)
     mass_parts: Mapping[str, np.ndarray] = field(default_factory=dict)
     damping_parts: Mapping[str, np.ndarray] = field(default_factory=dict)
     stiffness_parts: Mapping[str, np.ndarray] = field(default_factory=dict)
@@ -110,6 +113,7 @@ class SecondOrderSystem:
         if du.shape != (n_y, n_u):
             raise ValueError(f"SecondOrderSystem.Du: shape {du.shape}, expected ({n_y}, {n_u})")
         object.__setattr__(self, "Du", _frozen(du))
+        object.__setattr__(self, "operating_point", OperatingPoint.from_json(self.operating_point))
         for family in ("mass_parts", "damping_parts", "stiffness_parts", "rigid_directions"):
             parts = {k: _frozen(v) for k, v in getattr(self, family).items()}
             object.__setattr__(self, family, parts)

@@ -9,7 +9,7 @@ response (:func:`spreadsim.checks.bounded_response_checks`, group ``sanity``);
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import xarray as xr
@@ -17,6 +17,7 @@ import xarray as xr
 from spreadsim.analytic.shaping import drive_shapers
 from spreadsim.analytic.simulation import move_duration, move_end_time
 from spreadsim.checks import (
+    Check,
     EnergyBalance,
     bounded_response_checks,
     check,
@@ -36,7 +37,7 @@ ENERGY_BALANCE_TOLERANCE = 1e-2
 _SOURCE = "work-energy theorem of the exudyn model's bodies, springs, dampers, drives and loads (docs/validation.md)"
 
 
-def _energy_record(balance: EnergyBalance | list[str], output_dt: float, time_step: float) -> dict[str, Any]:
+def _energy_record(balance: EnergyBalance | list[str], output_dt: float, time_step: float) -> Check:
     """The energy balance's record, or an ``info`` record naming the items it cannot account for."""
     if isinstance(balance, list):
         return check(
@@ -63,7 +64,7 @@ def _energy_record(balance: EnergyBalance | list[str], output_dt: float, time_st
     return energy_balance_check("multibody", balance, ENERGY_BALANCE_TOLERANCE, _SOURCE, note)
 
 
-def run_checks(sub: MultibodySubsystem, ds: xr.Dataset, balance: EnergyBalance | list[str]) -> list[dict[str, Any]]:
+def run_checks(sub: MultibodySubsystem, ds: xr.Dataset, balance: EnergyBalance | list[str]) -> list[Check]:
     """The energy balance and bounded-response checks of one multibody run.
 
     Parameters

@@ -26,6 +26,7 @@ import scipy.linalg as sla
 from spreadsim.analytic.linearize import (
     DISPLACEMENT_INPUTS,  # rail profile under the left / right wheel line, ground under the cart wheels
 )
+from spreadsim.linear.operating import OperatingPoint
 from spreadsim.linear.system import SecondOrderSystem
 from spreadsim.scenario import Scenario, with_values
 
@@ -589,17 +590,19 @@ def linearize_multibody(
         Cv=np.zeros_like(Cd),
         Ca=Ca,
         units=_linear_units(names, units, ind),
-        operating_point={
-            "x": float(x),
-            "y": float(y),
-            "hopper_mass_kg": s.machine.hopper.mass,
-            "constraint_correction": float(correct_constraints),
-            "n_constraints": float(C.shape[1]),
-            "hanger_rigid": float(mb.hanger == "rigid"),
-            "beams_flexible": float(mb.beams == "flexible"),
-            "drive_locked": float(cond == "locked"),
-            "g": s.environment.gravity,
-        },
+        operating_point=OperatingPoint(
+            hopper_mass_kg=s.machine.hopper.mass,
+            description={
+                "x": float(x),
+                "y": float(y),
+                "constraint_correction": float(correct_constraints),
+                "n_constraints": float(C.shape[1]),
+                "hanger_rigid": float(mb.hanger == "rigid"),
+                "beams_flexible": float(mb.beams == "flexible"),
+                "drive_locked": float(cond == "locked"),
+                "g": s.environment.gravity,
+            },
+        ),
         mass_parts=mass_parts,
         damping_parts=damping_parts,
         stiffness_parts=stiffness_parts,

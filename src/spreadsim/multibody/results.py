@@ -10,13 +10,16 @@ writes ``timeseries.nc`` and ``summary.json``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import xarray as xr
 
 from spreadsim.checks import EnergyBalance
+from spreadsim.records import Check
 from spreadsim.results import provenance, write_netcdf, write_summary
+from spreadsim.summaries import MultibodySummary
 
 from .checks import run_checks
 from .energy import multibody_energy_balance
@@ -26,31 +29,41 @@ from .model import SpreaderModel
 if TYPE_CHECKING:  # only for the annotation: the subsystem does not need its results' module
     from .subsystem import MultibodySubsystem
 
-__all__ = ["MultibodyResults", "summarize", "beam_stress"]
+__all__ = ["MultibodyResults", "MultibodySummary", "summarize", "beam_stress"]
 
 
 @dataclass
 class MultibodyResults:
-    """Time series and key scalars of one multibody run (``dataset``, ``summary``)."""
+    """Time series and key scalars of one multibody run (``dataset``, ``summary``; a
+    :class:`~spreadsim.records.Result`). ``summary`` is a
+    :class:`~spreadsim.summaries.MultibodySummary`; given as its JSON dict (:func:`summarize`'s),
+    it is read into one."""
 
     dataset: xr.Dataset
-    summary: dict[str, Any] = field(default_factory=dict)
+    summary: MultibodySummary = field(default_factory=lambda: MultibodySummary.from_json({}))
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.summary, MultibodySummary):
+            self.summary = MultibodySummary.from_json(self.summary)
+
+    @property
+    def checks(self) -> tuple[Check, ...]:
+        """The run's checks (those of its summary)."""
+        return self.summary.checks or ()
 
     def to_xarray(self) -> xr.Dataset:
         """The run's series (the ``dataset`` itself, as the other models' results give theirs)."""
         return self.dataset
 
-    def write(self, folder: Any) -> None:
+    def write(self, folder: str | Path) -> None:
         """Write ``timeseries.nc`` and ``summary.json`` into ``folder``."""
-        from pathlib import Path
-
         folder = Path(folder)
         write_netcdf(
             self.dataset,
             folder / "timeseries.nc",
-            command=f"multibody ({self.summary.get('coupling', 'none')} coupling)",
+            command=f"multibody ({self.summary.coupling or 'none'} coupling)",
         )
-        write_summary(folder, self.summary)
+        write_summary(folder, self.summary.to_json())
 
 
 def beam_stress(model: SpreaderModel, ds: xr.Dataset) -> dict[str, Any]:
@@ -105,9 +118,10 @@ def summarize(sub: MultibodySubsystem, ds: xr.Dataset, coupling: str) -> dict[st
     Returns
     -------
     dict
-        Peak sway, wheel and cart-wheel forces, motor torques, beam deflection and stress,
-        timings, the run's energy account (``energy_balance``), its checks (``checks``:
-        energy balance and bounded response, :mod:`spreadsim.multibody.checks`) and provenance.
+        The JSON of the run's :class:`~spreadsim.summaries.MultibodySummary`: peak sway,
+        wheel and cart-wheel forces, motor torques, beam deflection and stress, timings, the
+        run's energy account (``energy_balance``), its checks (``checks``: energy balance and
+        bounded response, :mod:`spreadsim.multibody.checks`, as records) and provenance.
     """
     m = sub.model
     t = ds["t"].values

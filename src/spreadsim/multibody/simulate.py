@@ -81,7 +81,7 @@ def simulate_multibody(
     >>> import spreadsim
     >>> scenario = spreadsim.with_values(spreadsim.load_scenario(None), {"multibody.beams": "rigid", "simulation.t_end": 2.0})
     >>> run = spreadsim.simulate_multibody(scenario)
-    >>> round(run.summary["peak_theta_x_rad"], 3), run.summary["n_ode2"]
+    >>> round(run.summary.peak_theta_x_rad, 3), run.summary.n_ode2
     (0.078, 20)
     """
     if coupling not in ("none", "oneway"):

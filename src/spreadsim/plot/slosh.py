@@ -90,25 +90,25 @@ def snapshot_figure(result: Any, path: str | Path, times: Sequence[float] = PAPE
 def peak_map_figure(result: Any, path: str | Path) -> Path:
     """Surface at the peak time with the observation section and the peak height (Fig. 8-like)."""
     plt = _plt()
-    s = result.summary()
-    j = int(np.argmin(np.abs(result.t_fields - s["peak_time_s"])))
+    s = result.summary
+    j = int(np.argmin(np.abs(result.t_fields - s.peak_time_s)))
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 3.8))
     _draw(ax, result, j)
     zf = result.case.section.fill_height
-    xo = s["observation_x_m"]
+    xo = s.observation_x_m
     ax.axvline(xo, color="m", lw=1.0, label=f"observation section x = {xo:.3f} m")
-    ax.annotate("", xy=(xo, zf + s["peak_height_m"]), xytext=(xo, zf), arrowprops={"arrowstyle": "<->", "color": "m"})
-    ax.text(xo + 0.02, zf + 0.5 * s["peak_height_m"], f"{1000 * s['peak_height_m']:.0f} mm", color="m", fontsize=8)
+    ax.annotate("", xy=(xo, zf + s.peak_height_m), xytext=(xo, zf), arrowprops={"arrowstyle": "<->", "color": "m"})
+    ax.text(xo + 0.02, zf + 0.5 * s.peak_height_m, f"{1000 * s.peak_height_m:.0f} mm", color="m", fontsize=8)
     ax.legend(fontsize=7, loc="upper right")
-    ax2.plot(result.t, 1000 * result.observation, label=f"observation section ({s['peak_side']})")
-    wall = result.eta["left_wall" if s["peak_side"] == "left" else "right_wall"]
+    ax2.plot(result.t, 1000 * result.observation, label=f"observation section ({s.peak_side})")
+    wall = result.eta["left_wall" if s.peak_side == "left" else "right_wall"]
     ax2.plot(result.t, 1000 * wall, lw=0.8, label="wall column")
-    ax2.plot([s["peak_time_s"]], [1000 * s["peak_height_m"]], "mo")
+    ax2.plot([s.peak_time_s], [1000 * s.peak_height_m], "mo")
     ax2.axhline(0, color="0.5", lw=0.5)
     ax2.set_xlabel("t [s]")
     ax2.set_ylabel("elevation above rest level [mm]")
     ax2.legend(fontsize=7)
-    ax2.set_title(f"peak {1000 * s['peak_height_m']:.1f} mm at t = {s['peak_time_s']:.2f} s", fontsize=9)
+    ax2.set_title(f"peak {1000 * s.peak_height_m:.1f} mm at t = {s.peak_time_s:.2f} s", fontsize=9)
     fig.tight_layout()
     out = Path(path)
     save_figure(fig, out)

@@ -28,7 +28,7 @@ def _unit(results: VibrationResults, name: str) -> str:
 
 def _in_band(results: VibrationResults) -> list[int]:
     """Oscillatory modes inside the analysed frequency band."""
-    f_max = results.summary["frequency_range_hz"][1]
+    f_max = results.summary.frequency_range_hz[1]
     d = results.damped
     return [int(k) for k in d.oscillatory if d.frequencies_hz[k] <= f_max]
 
@@ -63,9 +63,9 @@ def _modes_on_machine(results: VibrationResults, path: Path, plt) -> Path:
             f"{_mode(results, k)}\n{d.frequencies_hz[k]:.3g} Hz, ζ = {d.damping_ratios[k]:.3g}",
             fontsize=9,
         )
-    above = len([k for k in d.oscillatory if d.frequencies_hz[k] > results.summary["frequency_range_hz"][1]])
+    above = len([k for k in d.oscillatory if d.frequencies_hz[k] > results.summary.frequency_range_hz[1]])
     fig.suptitle(
-        f"{results.summary.get('model', '')}: mode shapes up to {results.summary['frequency_range_hz'][1]:g} Hz on the machine "
+        f"{results.summary.model or ''}: mode shapes up to {results.summary.frequency_range_hz[1]:g} Hz on the machine "
         f"(cf. paper Fig. 12); {above} mode(s) above the band not drawn",
         fontsize=11,
     )
@@ -108,7 +108,7 @@ def _modes_bars(results: VibrationResults, path: Path, plt) -> Path:
     for ax in list(axes.flat)[len(osc) :]:
         ax.axis("off")
     fig.suptitle(
-        f"{results.summary.get('model', '')}: mode shapes up to {results.summary['frequency_range_hz'][1]:g} Hz (cf. paper Fig. 12)"
+        f"{results.summary.model or ''}: mode shapes up to {results.summary.frequency_range_hz[1]:g} Hz (cf. paper Fig. 12)"
     )
     return _save(fig, path, plt)
 
@@ -116,17 +116,17 @@ def _modes_bars(results: VibrationResults, path: Path, plt) -> Path:
 def _frf_figure(results: VibrationResults, path: Path, plt) -> Path:
     ds = results.dataset
     s = results.summary
-    h = ds["frf_magnitude"].sel(output=s["frf_output"], input=s["frf_input"])
-    ph = ds["frf_phase"].sel(output=s["frf_output"], input=s["frf_input"])
+    h = ds["frf_magnitude"].sel(output=s.frf_output, input=s.frf_input)
+    ph = ds["frf_phase"].sel(output=s.frf_output, input=s.frf_input)
     f = ds["frequency"].values
     fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
     ax1.loglog(f, h, color="C0")
     ax1.plot(
-        [s["frf_peak_frequency_hz"]],
-        [s["frf_peak_magnitude"]],
+        [s.frf_peak_frequency_hz],
+        [s.frf_peak_magnitude],
         "o",
         color="C3",
-        label=f"peak {s['frf_peak_frequency_hz']:.3g} Hz",
+        label=f"peak {s.frf_peak_frequency_hz:.3g} Hz",
     )
     marked = [k for k in results.damped.oscillatory if f[0] <= results.damped.frequencies_hz[k] <= f[-1]]
     for i, k in enumerate(marked):
@@ -138,21 +138,19 @@ def _frf_figure(results: VibrationResults, path: Path, plt) -> Path:
             label="natural frequencies" if i == 0 else None,
         )
     ax1.set_xlim(f[0], f[-1])
-    ax1.set_ylabel(f"|H| [{s['frf_peak_unit']}]")
+    ax1.set_ylabel(f"|H| [{s.frf_peak_unit}]")
     ax1.legend(fontsize=8)
     ax2.semilogx(f, ph, color="C1")
     ax2.set_ylabel("phase [deg]")
     ax2.set_xlabel("frequency [Hz]")
-    fig.suptitle(
-        f"{s.get('model', '')}: FRF {s['frf_output']} / {s['frf_input']} of the hopper centroid (cf. paper Fig. 13)"
-    )
+    fig.suptitle(f"{s.model or ''}: FRF {s.frf_output} / {s.frf_input} of the hopper centroid (cf. paper Fig. 13)")
     return _save(fig, path, plt)
 
 
 def _psd_figure(results: VibrationResults, path: Path, plt) -> Path:
     ds = results.dataset
     s = results.summary
-    unit = s["psd_output_unit"]
+    unit = s.psd_output_unit
     fig, ax = plt.subplots(figsize=(8, 4.5))
     ax.loglog(ds["frequency"], ds["output_psd"], color="C0", label="linear model |H|² S_u")
     if "welch_psd" in ds:
@@ -165,14 +163,14 @@ def _psd_figure(results: VibrationResults, path: Path, plt) -> Path:
             w,
             color="C1",
             lw=0.8,
-            label=f"Welch, simulated ({s['random_response_check']['segments']} segments)",
+            label=f"Welch, simulated ({s.random_response_check['segments']} segments)",
         )
         ax.fill_between(fw[keep], w * lo, w * hi, color="C1", alpha=0.2, label="99 % confidence band")
         ax.set_xlim(ds["frequency"].values[0], ds["frequency"].values[-1])
     ax.set_xlabel("frequency [Hz]")
-    ax.set_ylabel(f"PSD of {s['psd_output']} [({unit})²/Hz]")
+    ax.set_ylabel(f"PSD of {s.psd_output} [({unit})²/Hz]")
     ax.legend()
-    ax.set_title(f"{s.get('model', '')}: PSD of {s['psd_output']} under white {s['frf_input']} (cf. paper Fig. 14)")
+    ax.set_title(f"{s.model or ''}: PSD of {s.psd_output} under white {s.frf_input} (cf. paper Fig. 14)")
     return _save(fig, path, plt)
 
 
@@ -191,7 +189,7 @@ def _participation_figure(results: VibrationResults, path: Path, plt) -> Path:
     ]
     top.sort(key=lambda k: -all_shares[k])
     rest = float(sum(all_shares[k] for k in range(len(all_shares)) if k not in top))
-    direct = 100 * s["variance_share_direct"]
+    direct = 100 * s.variance_share_direct
     names = [f"{_mode(results, k)} ({results.damped.frequencies_hz[k]:.3g} Hz)" for k in top]
     names += [f"{len(all_shares) - len(top)} other modes", "direct (feed-through)"]
     values = [all_shares[k] for k in top] + [rest, direct]
@@ -203,14 +201,14 @@ def _participation_figure(results: VibrationResults, path: Path, plt) -> Path:
     ax1.axvline(0, color="k", lw=0.5)
     for yi, v in zip(y, values):
         ax1.text(max(v, 0.0), yi, f" {v:.3g} %", va="center", ha="left", fontsize=7)
-    ax1.set_xlabel(f"share of the variance of {s['psd_output']} [%]")
+    ax1.set_xlabel(f"share of the variance of {s.psd_output} [%]")
     ax1.set_xlim(min(0.0, min(values)) * 1.25 - 1, max(values) * 1.25 + 1)
     ax1.set_title(
-        f"under white {s['frf_input']}: modes with a share ≥ {MIN_SHARE_PERCENT:g} % (at most {TOP_CONTRIBUTIONS}); all sum to 100 %",
+        f"under white {s.frf_input}: modes with a share ≥ {MIN_SHARE_PERCENT:g} % (at most {TOP_CONTRIBUTIONS}); all sum to 100 %",
         fontsize=9,
     )
     f = ds["frequency"].values
-    total = ds["frf_magnitude"].sel(output=s["frf_output"], input=s["frf_input"]).values
+    total = ds["frf_magnitude"].sel(output=s.frf_output, input=s.frf_input).values
     floor = 1e-4 * float(total.max())
     for i, k in enumerate(top[:6]):
         curve = ds["modal_frf_magnitude"].values[k]
@@ -219,11 +217,11 @@ def _participation_figure(results: VibrationResults, path: Path, plt) -> Path:
     ax2.loglog(f, total, color="k", lw=1.4, label="total")
     ax2.set_xlim(f[0], f[-1])
     ax2.set_ylim(bottom=floor)
-    ax2.set_title(f"contributions of the largest to H({s['frf_output']}/{s['frf_input']})", fontsize=9)
+    ax2.set_title(f"contributions of the largest to H({s.frf_output}/{s.frf_input})", fontsize=9)
     ax2.set_xlabel("frequency [Hz]")
-    ax2.set_ylabel(f"|H_k| [{s['frf_peak_unit']}]")
+    ax2.set_ylabel(f"|H_k| [{s.frf_peak_unit}]")
     ax2.legend(fontsize=7, loc="lower left")
-    fig.suptitle(f"{s.get('model', '')}: modal participation (cf. paper Fig. 15)")
+    fig.suptitle(f"{s.model or ''}: modal participation (cf. paper Fig. 15)")
     fig.tight_layout()
     return _save(fig, path, plt)
 
@@ -237,7 +235,7 @@ def _maps_figure(results: VibrationResults, path: Path, plt) -> Path:
     from spreadsim.vibration.naming import track_names
 
     maps = results.maps
-    f_max = results.summary["frequency_range_hz"][1]
+    f_max = results.summary.frequency_range_hz[1]
     shown: dict[str, list[int]] = {}
     for name, m in maps.items():
         f = m["natural_frequency"].values
@@ -291,9 +289,7 @@ def _maps_figure(results: VibrationResults, path: Path, plt) -> Path:
         handles.append(h)
         labels.append(kind)
     fig.legend(handles, labels, loc="center right", fontsize=7, frameon=False)
-    fig.suptitle(
-        f"{results.summary.get('model', '')}: natural frequencies while the machine works (modes followed by MAC)"
-    )
+    fig.suptitle(f"{results.summary.model or ''}: natural frequencies while the machine works (modes followed by MAC)")
     fig.tight_layout(rect=(0, 0, 1 - 3.2 / (5.6 * len(maps) + 3.2), 1))
     return _save_keep(fig, path, plt)
 
@@ -322,7 +318,7 @@ def _energy_figure(results: VibrationResults, path: Path, plt) -> Path:
         )
         ax.set_ylabel(f"{fam} energy share [%]")
         ax.legend(fontsize=7)
-    fig.suptitle(f"{results.summary.get('model', '')}: modal energy distribution per part")
+    fig.suptitle(f"{results.summary.model or ''}: modal energy distribution per part")
     fig.tight_layout()
     return _save(fig, path, plt)
 

@@ -16,12 +16,27 @@ import datetime as _dt
 import html
 import json
 import sys
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
 from spreadsim.checks import finite_number
+from spreadsim.records import Check, Summary
 from spreadsim.results import result_changes
+from spreadsim.summaries import (
+    BeamSummary,
+    CouplingRoutes,
+    EquationsSummary,
+    MultibodySummary,
+    OnewayValidity,
+    PlanSummary,
+    RouteRow,
+    SimulationSummary,
+    SloshSummary,
+    VibrationStageSummary,
+    VibrationSummary,
+)
 
 from .scenario_table import DOCS_SCENARIO, scenario_rows
 
@@ -31,9 +46,9 @@ __all__ = [
     "verdict_rows",
     "overall_verdict",
     "fast_mode_changes",
-    "summary_value",
-    "model_value",
-    "SUMMARY_KEYS",
+    "stage_record",
+    "STAGE_RECORDS",
+    "VerdictRow",
     "FIGURE_CAPTIONS",
 ]
 
@@ -105,25 +120,39 @@ MAX_EMBED_BYTES = 8 * 2**20
 PRESENT_STATUSES = ("ran", "cached", "kept", "failed checks")
 
 
-#: Every key of a stage summary the report reads, by stage; ``"*"``: the keys any stage
-#: may write (the stage protocol, docs/run.md), ``models.*.key``: a key of each model's
-#: summary in ``models``. The report reads them through :func:`summary_value` and
-#: :func:`model_value` only, so a key renamed in a stage fails
-#: tests/test_report_build.py instead of silently emptying a row.
-SUMMARY_KEYS: dict[str, tuple[str, ...]] = {
-    "*": ("checks", "fast_changes", "figures", "inputs"),
-    "slosh": ("t_end_s",),
-    "multibody": ("routes", "concrete_loads", "slosh_model"),
-    "vibration": (
-        "models",
-        "models.*.mode_table",
-        "models.*.analysis_band_hz",
-        "models.*.modes_above_band",
-        "models.*.position_map_events",
-        "models.*.fill_map_events",
-        "models.*.slosh_model",
-    ),
+#: The record type of each stage's ``summary.json``: the report parses every stage summary
+#: into its record (:func:`stage_record`; a stage not listed: the generic
+#: :class:`~spreadsim.records.Summary` of the stage protocol's keys) and reads its
+#: attributes, so a key renamed in a stage is a field its record misses
+#: (tests/test_report_build.py parses the fast chain's summaries strictly).
+STAGE_RECORDS: dict[str, type[Summary]] = {
+    "equations": EquationsSummary,
+    "simulate_rigid5": SimulationSummary,
+    "simulate_flex7": SimulationSummary,
+    "slosh": SloshSummary,
+    "beam": BeamSummary,
+    "multibody": MultibodySummary,
+    "vibration": VibrationStageSummary,
+    "plan": PlanSummary,
 }
+
+
+def stage_record(stage: str, data: Mapping[str, Any], *, strict: bool = False) -> Summary:
+    """The summary of ``stage`` (a ``summary.json``'s object) as its record (:data:`STAGE_RECORDS`).
+
+    ``strict``: refuse a summary without a field its record always has
+    (:class:`~spreadsim.records.MissingFields`); else a missing field reads as None.
+    """
+    return STAGE_RECORDS.get(stage, Summary).from_json(data, strict=strict)
+
+
+@dataclass(frozen=True)
+class VerdictRow:
+    """One row of the verdict table: a check of a stage's summary."""
+
+    stage: str
+    check: Check
+
 
 #: Order of the groups of checks in the verdict table, and their meaning.
 CHECK_GROUPS: dict[str, str] = {
@@ -137,52 +166,26 @@ CHECK_GROUPS: dict[str, str] = {
 }
 
 
-def summary_value(summary: dict[str, Any] | None, stage: str, key: str, default: Any = None) -> Any:
-    """``summary[key]`` of ``stage``'s summary (``default`` if absent).
-
-    Raises
-    ------
-    KeyError
-        If ``key`` is not declared for ``stage`` (or for every stage, ``"*"``) in :data:`SUMMARY_KEYS`.
-    """
-    if key not in SUMMARY_KEYS.get(stage, ()) and key not in SUMMARY_KEYS["*"]:
-        raise KeyError(f"the report reads {stage}'s summary key {key!r}, which SUMMARY_KEYS does not declare")
-    if not isinstance(summary, dict):
-        return default
-    return summary.get(key, default)
-
-
-def model_value(info: dict[str, Any] | None, stage: str, key: str, default: Any = None) -> Any:
-    """``info[key]`` of one model's summary in ``stage``'s ``models`` (declared as ``models.*.key``)."""
-    if f"models.*.{key}" not in SUMMARY_KEYS.get(stage, ()):
-        raise KeyError(f"the report reads {stage}'s model summary key {key!r}, which SUMMARY_KEYS does not declare")
-    return info.get(key, default) if isinstance(info, dict) else default
-
-
-def verdict_rows(stages: dict[str, Any], order: Iterable[str] = ()) -> list[dict[str, Any]]:
-    """The check records of every stage's summary (``checks``), each with its ``stage``,
-    sorted by group (:data:`CHECK_GROUPS`) and then stage order (``order``)."""
+def verdict_rows(stages: Mapping[str, Summary], order: Iterable[str] = ()) -> list[VerdictRow]:
+    """The checks of every stage's summary (``checks``), each with its ``stage``, sorted by
+    group (:data:`CHECK_GROUPS`) and then stage order (``order``)."""
     names = list(order) + [n for n in stages if n not in order]
-    rows = []
-    for name in names:
-        for c in summary_value(stages.get(name), name, "checks") or []:
-            if isinstance(c, dict) and "quantity" in c and "verdict" in c:
-                rows.append({**c, "stage": name})
+    rows = [VerdictRow(name, c) for name in names if name in stages for c in stages[name].checks or ()]
     groups = list(CHECK_GROUPS)
     return sorted(
         rows,
-        key=lambda c: (
-            groups.index(c.get("group")) if c.get("group") in groups else len(groups),
-            names.index(c["stage"]),
+        key=lambda r: (
+            groups.index(r.check.group) if r.check.group in groups else len(groups),
+            names.index(r.stage),
         ),
     )
 
 
-def overall_verdict(rows: list[dict[str, Any]]) -> tuple[str, str]:
+def overall_verdict(rows: list[VerdictRow]) -> tuple[str, str]:
     """The overall line of the verdict table and its CSS class (``ok``, ``bad``, ``note``)."""
     from spreadsim.checks import verdict_counts
 
-    n = verdict_counts(rows)
+    n = verdict_counts(r.check for r in rows)
     judged = n["pass"] + n["fail"]
     info = (
         f"; {n['info']} shown for information (no tolerance: the reference gives no number, or a number is missing)"
@@ -192,20 +195,20 @@ def overall_verdict(rows: list[dict[str, Any]]) -> tuple[str, str]:
     if not rows:
         return "No stage with a check ran in this output folder.", "note"
     if n["fail"]:
-        failed = ", ".join(f"{c['quantity']} ({c['stage']})" for c in rows if c["verdict"] == "fail")
+        failed = ", ".join(f"{r.check.quantity} ({r.stage})" for r in rows if r.check.verdict == "fail")
         return f"Overall: {n['fail']} of {judged} checks FAIL: {failed}; {n['pass']} pass{info}.", "bad"
     if not judged:
         return f"Overall: no check with a tolerance{info}.", "note"
     return f"Overall: all {judged} checks with a tolerance pass{info}.", "ok"
 
 
-def fast_mode_changes(stages: dict[str, Any], order: Iterable[str] = ()) -> list[tuple[str, str, Any, Any]]:
+def fast_mode_changes(stages: Mapping[str, Summary], order: Iterable[str] = ()) -> list[tuple[str, str, Any, Any]]:
     """``(stage, scenario key, scenario value, value used)`` of every value a stage's fast
     mode changed (its summary's ``fast_changes``)."""
     names = list(order) + [n for n in stages if n not in order]
     rows = []
     for name in names:
-        changes = summary_value(stages.get(name), name, "fast_changes") or {}
+        changes = (stages[name].fast_changes if name in stages else None) or {}
         for key, pair in changes.items() if isinstance(changes, dict) else []:
             if isinstance(pair, (list, tuple)) and len(pair) == 2:
                 rows.append((name, str(key), pair[0], pair[1]))
@@ -292,13 +295,12 @@ def _figure_files(folder: Path) -> list[Path]:
 def _figures(
     out: Path,
     stage: str,
-    summary: dict[str, Any],
+    summary: Summary,
     extra: Iterable[tuple[Path, str]] = (),
     counter: list[int] | None = None,
 ) -> str:
     folder = out / stage
-    own = summary_value(summary, stage, "figures")
-    own = own if isinstance(own, dict) else {}
+    own = summary.figures if isinstance(summary.figures, dict) else {}
     known = [k.split("/", 1)[1] for k in FIGURE_CAPTIONS if k.startswith(f"{stage}/")]
 
     def order(p: Path) -> tuple:
@@ -307,7 +309,7 @@ def _figures(
 
     files = sorted(_figure_files(folder), key=order)
     items = [(p, _caption(stage, p.relative_to(folder).as_posix(), own)) for p in files] + list(extra)
-    t_end = finite_number(summary_value(summary, "slosh", "t_end_s")) if stage == "slosh" else None
+    t_end = finite_number(summary.t_end_s) if stage == "slosh" and isinstance(summary, SloshSummary) else None
     if t_end is not None and t_end < 4.0:
         note = f" This run simulated {t_end:g} s: only the times within it are shown."
         items = [(p, c + note if p.name == "snapshots.png" else c) for p, c in items]
@@ -325,10 +327,12 @@ def _figures(
     return "\n".join(parts)
 
 
-def _scalars(summary: dict[str, Any], limit: int = 40) -> str:
+def _scalars(summary: Summary, limit: int = 40) -> str:
+    """The summary's numbers and short lists, as its ``summary.json`` has them (folded)."""
+    data = summary.to_json()
     rows = []
-    for key in sorted(summary):
-        value = summary[key]
+    for key in sorted(data):
+        value = data[key]
         if key in ("provenance", "figures", "files") or isinstance(value, dict):
             continue
         if isinstance(value, list) and (len(value) > 12 or any(isinstance(v, (dict, list)) for v in value)):
@@ -467,11 +471,11 @@ def _equations_section(out: Path, present: bool) -> str:
     return "\n".join(parts)
 
 
-def _deviation_text(c: dict[str, Any]) -> str:
-    d = finite_number(c.get("deviation"))
+def _deviation_text(c: Check) -> str:
+    d = finite_number(c.deviation)
     if d is None:
         return "–"
-    return f"{d:+.3g} {c.get('unit', '')}".rstrip() if c.get("absolute") else f"{100 * d:+.2f} %"
+    return f"{d:+.3g} {c.unit}".rstrip() if c.absolute else f"{100 * d:+.2f} %"
 
 
 def _check_number(value: Any) -> str:
@@ -480,14 +484,14 @@ def _check_number(value: Any) -> str:
     return f"{v:.6g}" if v is not None and 1e4 <= abs(v) < 1e7 else _fmt(v)
 
 
-def _tolerance_text(c: dict[str, Any]) -> str:
-    tol = finite_number(c.get("tolerance"))
+def _tolerance_text(c: Check) -> str:
+    tol = finite_number(c.tolerance)
     if tol is None:
         return "–"
-    return f"±{tol:g} {c.get('unit', '')}".rstrip() if c.get("absolute") else f"±{100 * tol:.3g} %"
+    return f"±{tol:g} {c.unit}".rstrip() if c.absolute else f"±{100 * tol:.3g} %"
 
 
-def _verdict_section(rows: list[dict[str, Any]], docs: Path | None = None) -> str:
+def _verdict_section(rows: list[VerdictRow], docs: Path | None = None) -> str:
     """The verdict table: each stage's checks with reference, tolerance and verdict, an
     overall line first, and the reasons why our numbers differ from the paper's."""
     line, cls = overall_verdict(rows)
@@ -505,27 +509,28 @@ def _verdict_section(rows: list[dict[str, Any]], docs: Path | None = None) -> st
     ]
     why: list[str] = []
     group = None
-    for c in rows:
-        if c.get("group") != group:
-            group = c.get("group")
+    for row in rows:
+        c, stage = row.check, row.stage
+        if c.group != group:
+            group = c.group
             table.append(
                 f"<tr class='group'><th colspan='7'>{_e(group)}: {_e(CHECK_GROUPS.get(str(group), ''))}</th></tr>"
             )
-        verdict = str(c.get("verdict", "info"))
-        unit = _e(c.get("unit", ""))
+        verdict = str(c.verdict)
+        unit = _e(c.unit)
         link = ""
-        if c.get("explanation"):
+        if c.explanation:
             anchor = f"why-{len(why) + 1}"
-            why.append(f"<li id='{anchor}'><b>{_e(c['quantity'])}</b> ({_e(c['stage'])}): {_e(c['explanation'])}</li>")
+            why.append(f"<li id='{anchor}'><b>{_e(c.quantity)}</b> ({_e(stage)}): {_e(c.explanation)}</li>")
             link = f" <a href='#{anchor}'>why it differs from the paper</a>"
-        note = f"<br><span class='note'>{_e(c.get('note', ''))}</span>" if c.get("note") else ""
-        ref = "–" if c.get("reference") is None else f"{_e(_check_number(c['reference']))} {unit}"
+        note = f"<br><span class='note'>{_e(c.note)}</span>" if c.note else ""
+        ref = "–" if c.reference is None else f"{_e(_check_number(c.reference))} {unit}"
         table.append(
-            f"<tr class='verdict-{_e(verdict)}'><td>{_e(c['quantity'])} "
-            f"<span class='file'>({_e(c['stage'])})</span>{note}{link}</td>"
-            f"<td class='num'>{_e(_check_number(c.get('value')))} {unit if c.get('value') is not None else ''}</td>"
+            f"<tr class='verdict-{_e(verdict)}'><td>{_e(c.quantity)} "
+            f"<span class='file'>({_e(stage)})</span>{note}{link}</td>"
+            f"<td class='num'>{_e(_check_number(c.value))} {unit if c.value is not None else ''}</td>"
             f"<td class='num'>{ref}</td>"
-            f"<td>{_e(c.get('reference_source', ''))}</td><td class='num'>{_e(_deviation_text(c))}</td>"
+            f"<td>{_e(c.reference_source)}</td><td class='num'>{_e(_deviation_text(c))}</td>"
             f"<td class='num'>{_e(_tolerance_text(c))}</td><td class='v-{_e(verdict)}'>{_e(verdict)}</td></tr>"
         )
     table.append("</table></div>")
@@ -544,9 +549,9 @@ def _verdict_section(rows: list[dict[str, Any]], docs: Path | None = None) -> st
     return "\n".join(parts)
 
 
-def _fast_banner(changes: list[tuple[str, str, Any, Any]], stages: dict[str, Any], order: Iterable[str]) -> str:
+def _fast_banner(changes: list[tuple[str, str, Any, Any]], stages: Mapping[str, Summary], order: Iterable[str]) -> str:
     """The fast-mode banner: every value the stages' fast mode used instead of the scenario's."""
-    quiet = [n for n in order if n in stages and not summary_value(stages[n], n, "fast_changes")]
+    quiet = [n for n in order if n in stages and not stages[n].fast_changes]
     rows = "".join(
         f"<tr><td>{_e(stage)}</td><td><code>{_e(key)}</code></td><td class='num'>{_e(_fmt(full))}</td>"
         f"<td class='num'><b>{_e(_fmt(used))}</b></td></tr>"
@@ -596,37 +601,40 @@ def _chain_status(doc: dict[str, Any]) -> str:
     return status
 
 
-def _coupling_comparison(summary: dict[str, Any]) -> str:
+#: The rows of the coupling-route table: label and the quantity of a route's row (its unit is the routes' ``units[key]``).
+ROUTE_QUANTITIES: tuple[tuple[str, str, Callable[[RouteRow], float | None]], ...] = (
+    ("peak_theta_x_rad", "peak sway angle θ_x", lambda r: r.peak_theta_x_rad),
+    ("peak_hopper_sway_m", "peak hopper sway", lambda r: r.peak_hopper_sway_m),
+    ("max_beam_deflection_m", "largest rail deflection", lambda r: r.max_beam_deflection_m),
+    ("max_stress_Pa", "largest beam stress", lambda r: r.max_stress_Pa),
+    ("max_cart_wheel_force_N", "largest cart wheel force", lambda r: r.max_cart_wheel_force_N),
+    ("min_wheel_force_N", "smallest trolley wheel force", lambda r: r.min_wheel_force_N),
+)
+
+
+def _coupling_comparison(summary: Summary) -> str:
     """The multibody stage's coupling routes on the same move, one table: rigid concrete,
     the paper's one-way route and the headline two-way run."""
-    routes = summary_value(summary, "multibody", "routes")
-    if not isinstance(routes, dict) or not routes.get("rows"):
+    routes = summary.routes if isinstance(summary, MultibodySummary) else None
+    if not isinstance(routes, CouplingRoutes) or not routes.rows:
         return ""
-    labels = {
-        "peak_theta_x_rad": "peak sway angle θ_x",
-        "peak_hopper_sway_m": "peak hopper sway",
-        "max_beam_deflection_m": "largest rail deflection",
-        "max_stress_Pa": "largest beam stress",
-        "max_cart_wheel_force_N": "largest cart wheel force",
-        "min_wheel_force_N": "smallest trolley wheel force",
-    }
-    rows_by_route = routes["rows"]
-    units = routes.get("units", {})
-    head = "".join(f"<th>{_e(r['label'])}</th>" for r in rows_by_route.values())
+    rows_by_route = routes.rows
+    units = routes.units or {}
+    head = "".join(f"<th>{_e(r.label)}</th>" for r in rows_by_route.values())
     rows = [f"<table><tr><th>quantity</th>{head}</tr>"]
-    for key, label in labels.items():
-        if all(r.get(key) is None for r in rows_by_route.values()):
+    for key, label, quantity in ROUTE_QUANTITIES:
+        if all(quantity(r) is None for r in rows_by_route.values()):
             continue
-        cells = "".join(f"<td class='num'>{_e(_fmt(r.get(key)))}</td>" for r in rows_by_route.values())
+        cells = "".join(f"<td class='num'>{_e(_fmt(quantity(r)))}</td>" for r in rows_by_route.values())
         rows.append(f"<tr><td>{_e(label)} [{_e(units.get(key, ''))}]</td>{cells}</tr>")
     cells = "".join(
         "<td class='num'>"
-        + ("–" if r.get("max_sway_difference_rel") is None else _e(f"{100 * r['max_sway_difference_rel']:.2f} %"))
+        + ("–" if r.max_sway_difference_rel is None else _e(f"{100 * r.max_sway_difference_rel:.2f} %"))
         + "</td>"
         for r in rows_by_route.values()
     )
     rows.append(f"<tr><td>largest sway-angle difference from two-way / two-way peak</td>{cells}</tr></table>")
-    what = "".join(f"<li>{_e(r['label'])}: {_e(r.get('what', ''))}</li>" for r in rows_by_route.values())
+    what = "".join(f"<li>{_e(r.label)}: {_e('' if r.what is None else r.what)}</li>" for r in rows_by_route.values())
     return (
         "<h3>Coupling routes: rigid concrete, the paper's one-way route, two-way</h3>"
         f"<ul>{what}</ul>"
@@ -635,20 +643,20 @@ def _coupling_comparison(summary: dict[str, Any]) -> str:
         "and the hopper's angular acceleration at the height of each slosh mode's mass (docs/multibody.md). "
         "The paper's one-way route takes its loads from the motion with rigid concrete; replayed on the two-way "
         "run's own motion the same loads must give the two-way sway back.</p>"
-        + _validity_text(routes.get("oneway_validity"))
+        + _validity_text(routes.oneway_validity)
         + "".join(rows)
     )
 
 
-def _validity_text(crit: Any) -> str:
+def _validity_text(crit: OnewayValidity | None) -> str:
     """One paragraph: the hand model's criterion of the one-way assumption."""
-    if not isinstance(crit, dict) or finite_number(crit.get("frequency_shift_rel")) is None:
+    if crit is None or finite_number(crit.frequency_shift_rel) is None:
         return ""
     return (
         "<p>Hand model of the one-way assumption (held suspension point, the X slosh modes in the hopper frame): "
-        f"the concrete moves the pendulum from {crit['pendulum_frequency_rigid_Hz']:.4f} Hz to "
-        f"{crit['pendulum_frequency_coupled_Hz']:.4f} Hz ({100 * crit['frequency_shift_rel']:+.2f} %), a phase drift of "
-        f"{crit['phase_drift_rad']:.2f} rad over {crit['duration_s']:.0f} s that a one-way run cannot follow.</p>"
+        f"the concrete moves the pendulum from {crit.pendulum_frequency_rigid_Hz:.4f} Hz to "
+        f"{crit.pendulum_frequency_coupled_Hz:.4f} Hz ({100 * crit.frequency_shift_rel:+.2f} %), a phase drift of "
+        f"{crit.phase_drift_rad:.2f} rad over {crit.duration_s:.0f} s that a one-way run cannot follow.</p>"
     )
 
 
@@ -658,50 +666,59 @@ def _mass(value: Any) -> str:
     return "–" if v is None else ("0" if abs(v) < 1e-3 else f"{v:.4g}")
 
 
-def _mode_tables(summary: dict[str, Any]) -> str:
+def _models(summary: Summary | None) -> dict[str, Summary]:
+    """The vibration stage's summary of each model (empty for any other stage)."""
+    return (summary.models or {}) if isinstance(summary, VibrationStageSummary) else {}
+
+
+def _mode_tables(summary: Summary) -> str:
     """Table of modes of each vibration model (``mode_table`` of its summary): number,
     name, frequency, damping ratio, kind, effective masses, where the potential energy is;
     the modes above the analysis band listed apart, and the crossings and veerings of the
     frequency maps."""
     parts = []
-    for model, info in (summary_value(summary, "vibration", "models") or {}).items():
-        if not isinstance(info, dict) or not model_value(info, "vibration", "mode_table"):
+    for model, info in _models(summary).items():
+        if not isinstance(info, VibrationSummary) or not info.mode_table:
             continue
-        band = finite_number(model_value(info, "vibration", "analysis_band_hz"))
+        band = finite_number(info.analysis_band_hz)
         rows = [
             "<table><tr><th>mode</th><th>name</th><th>frequency [Hz]</th><th>damping ratio [-]</th><th>kind</th>"
             "<th>effective mass X [kg]</th><th>Y [kg]</th><th>Z [kg]</th><th>potential energy mostly in</th></tr>"
         ]
-        for r in info["mode_table"]:
+        for r in info.mode_table:
+            masses = (r.effective_mass_X_kg, r.effective_mass_Y_kg, r.effective_mass_Z_kg)
+            energy = (
+                ("" if r.potential_energy_in is None else r.potential_energy_in) if r.kind == "oscillatory" else "–"
+            )
             rows.append(
-                f"<tr><td class='num'>{_e(r['mode'])}</td><td>{_e(r['name'])}</td>"
-                f"<td class='num'>{_e(_fmt(finite_number(r['frequency_hz'])))}</td>"
-                f"<td class='num'>{_e(_fmt(finite_number(r['damping_ratio'])))}</td><td>{_e(r['kind'])}</td>"
-                + "".join(f"<td class='num'>{_e(_mass(r.get(f'effective_mass_{d}_kg')))}</td>" for d in "XYZ")
-                + f"<td>{_e(r.get('potential_energy_in', '') if r['kind'] == 'oscillatory' else '–')}</td></tr>"
+                f"<tr><td class='num'>{_e(r.mode)}</td><td>{_e(r.name)}</td>"
+                f"<td class='num'>{_e(_fmt(finite_number(r.frequency_hz)))}</td>"
+                f"<td class='num'>{_e(_fmt(finite_number(r.damping_ratio)))}</td><td>{_e(r.kind)}</td>"
+                + "".join(f"<td class='num'>{_e(_mass(m))}</td>" for m in masses)
+                + f"<td>{_e(energy)}</td></tr>"
             )
         rows.append("</table>")
-        above = model_value(info, "vibration", "modes_above_band") or {}
+        above = info.modes_above_band
         extra = ""
-        if above.get("count"):
-            lo, hi = (above.get("frequency_range_hz") or [None, None])[:2]
+        if above is not None and above.count:
+            lo, hi = (above.frequency_range_hz or [None, None])[:2]
             items = "".join(
-                f"<li>{_e(m['mode'])}: {_e(m['name'])}, {_e(_fmt(finite_number(m['frequency_hz'])))} Hz"
-                f"{' (' + _e(m['potential_energy_in']) + ')' if m.get('potential_energy_in') else ''}</li>"
-                for m in above.get("modes", [])
+                f"<li>{_e(m.mode)}: {_e(m.name)}, {_e(_fmt(finite_number(m.frequency_hz)))} Hz"
+                f"{' (' + _e(m.potential_energy_in) + ')' if m.potential_energy_in else ''}</li>"
+                for m in above.modes or ()
             )
             extra = (
-                f"<details><summary>{_e(above['count'])} modes above the band, "
+                f"<details><summary>{_e(above.count)} modes above the band, "
                 f"{_e(_fmt(finite_number(lo)))}–{_e(_fmt(finite_number(hi)))} Hz "
                 "(stiff contact and constraint modes, higher beam modes): not drawn in the figures</summary>"
                 f"<ul>{items}</ul></details>"
             )
         events = []
-        for name in ("position", "fill"):
-            for ev in model_value(info, "vibration", f"{name}_map_events") or []:
-                where = ev.get(name)
+        for name, map_events in (("position", info.position_map_events), ("fill", info.fill_map_events)):
+            for ev in map_events or ():
+                where = ev.position if name == "position" else ev.fill
                 at = f"{_fmt(where[0])}–{_fmt(where[1])}" if isinstance(where, list) else _fmt(where)
-                events.append(f"{ev['kind']} of {ev['modes'][0]} and {ev['modes'][1]} at {name} {at}")
+                events.append(f"{ev.kind} of {ev.modes[0]} and {ev.modes[1]} at {name} {at}")
         ev_text = f"<p>Frequency maps (modes followed by MAC): {_e('; '.join(events))}.</p>" if events else ""
         parts.append(
             f"<h3>Modes of {_e(model)} up to {_e(_fmt(band))} Hz</h3>"
@@ -712,29 +729,35 @@ def _mode_tables(summary: dict[str, Any]) -> str:
     return "".join(parts)
 
 
-def _data_flow(stages: dict[str, Any]) -> str:
+def _data_flow(stages: Mapping[str, Summary]) -> str:
     """What each stage took from the others, and which concrete loads and slosh model the
     multibody and vibration stages used (the summaries' ``inputs``, ``concrete_loads`` and
     ``slosh_model``)."""
     rows = []
     for name, summary in stages.items():
-        for artifact, info in (summary_value(summary, name, "inputs") or {}).items():
+        for artifact, info in (summary.inputs or {}).items():
+            origin = "" if info.origin is None else info.origin
+            sha = "" if info.sha256 is None else info.sha256
             rows.append(
-                f"<tr><td>{_e(name)}</td><td><code>{_e(artifact)}</code></td><td>{_e(info.get('from', ''))}</td>"
-                f"<td><code>{_e(str(info.get('sha256', ''))[:12])}</code></td></tr>"
+                f"<tr><td>{_e(name)}</td><td><code>{_e(artifact)}</code></td><td>{_e(origin)}</td>"
+                f"<td><code>{_e(str(sha)[:12])}</code></td></tr>"
             )
     notes = []
-    mb = stages.get("multibody") or {}
-    if summary_value(mb, "multibody", "concrete_loads"):
-        notes.append(f"<li>Multibody concrete loads: {_e(summary_value(mb, 'multibody', 'concrete_loads'))}.</li>")
-    models = summary_value(stages.get("vibration"), "vibration", "models") or {}
+    mb = stages.get("multibody")
+    mb = mb if isinstance(mb, MultibodySummary) else None
+    if mb is not None and mb.concrete_loads:
+        notes.append(f"<li>Multibody concrete loads: {_e(mb.concrete_loads)}.</li>")
+    models = _models(stages.get("vibration"))
     for name, src in (
-        ("multibody", summary_value(mb, "multibody", "slosh_model")),
-        *((f"vibration ({m})", model_value(info, "vibration", "slosh_model")) for m, info in models.items()),
+        ("multibody", mb.slosh_model if mb is not None else None),
+        *(
+            (f"vibration ({m})", info.slosh_model if isinstance(info, VibrationSummary) else None)
+            for m, info in models.items()
+        ),
     ):
-        if isinstance(src, dict) and src.get("source") not in (None, "none"):
-            why = f" — {src['reason']}" if src.get("reason") else ""
-            notes.append(f"<li>{_e(name)} slosh model: {_e(src['source'])}{_e(why)}.</li>")
+        if src is not None and src.source not in (None, "none"):
+            why = f" — {src.reason}" if src.reason else ""
+            notes.append(f"<li>{_e(name)} slosh model: {_e(src.source)}{_e(why)}.</li>")
     if not rows and not notes:
         return ""
     table = (
@@ -840,9 +863,9 @@ def _read_results(out: Path) -> tuple[dict[str, Any], dict[str, Any], list[str]]
     return doc, scenario, problems
 
 
-def stage_summaries(out: str | Path, doc: dict[str, Any]) -> tuple[dict[str, Any], dict[str, str], dict[str, str]]:
+def stage_summaries(out: str | Path, doc: dict[str, Any]) -> tuple[dict[str, Summary], dict[str, str], dict[str, str]]:
     """The summary of each stage whose result the last run left in ``out``, read from
-    its folder, and what is wrong with the others.
+    its folder into its record (:func:`stage_record`), and what is wrong with the others.
 
     Parameters
     ----------
@@ -855,10 +878,11 @@ def stage_summaries(out: str | Path, doc: dict[str, Any]) -> tuple[dict[str, Any
     Returns
     -------
     stages
-        Stage name -> its summary (without ``provenance``).
+        Stage name -> its summary record.
     unreadable
         Stage name -> a line saying why its ``summary.json`` cannot be used (missing,
-        not JSON, no JSON object) and that its section stays empty.
+        not JSON, no JSON object, a check record without its keys) and that its section
+        stays empty.
     changed
         Stage name -> a line saying that its ``summary.json``, shown as it is, changed
         since the stage wrote it.
@@ -870,7 +894,7 @@ def stage_summaries(out: str | Path, doc: dict[str, Any]) -> tuple[dict[str, Any
     else:
         names = [str(n) for n in doc.get("stages", {}) or {}]
     again = f"the next spreadsim run on {out} runs the stage again"
-    stages: dict[str, Any] = {}
+    stages: dict[str, Summary] = {}
     unreadable: dict[str, str] = {}
     changed: dict[str, str] = {}
     for n in names:
@@ -888,8 +912,13 @@ def stage_summaries(out: str | Path, doc: dict[str, Any]) -> tuple[dict[str, Any
         if not isinstance(summary, dict):
             unreadable[n] = f"{n}/summary.json holds no JSON object; the {n} section is left empty; {again}"
             continue
-        summary.pop("provenance", None)
-        stages[n] = summary
+        try:
+            stages[n] = stage_record(n, summary)
+        except (TypeError, ValueError, AttributeError) as exc:
+            unreadable[n] = (
+                f"{n}/summary.json is no {n} summary ({type(exc).__name__}: {exc}); the {n} section is left empty; {again}"
+            )
+            continue
         if result_changes(out / n, ["summary.json"]):
             changed[n] = (
                 f"{n}/summary.json changed since the stage wrote it (its SHA-256 differs); shown as it is; {again}"
@@ -934,11 +963,11 @@ def _run_table(out: Path, run: dict[str, Any], names: list[str], descriptions: d
 def _overview(
     out: Path,
     doc: dict[str, Any],
-    stages: dict[str, Any],
+    stages: dict[str, Summary],
     run: dict[str, Any],
     names: list[str],
     descriptions: dict[str, str],
-    verdicts: list[dict[str, Any]],
+    verdicts: list[VerdictRow],
     changes: list[tuple[str, str, Any, Any]],
 ) -> str:
     """Body of the overview: chain status, overall verdict, fast-mode banner, the failed
@@ -969,7 +998,7 @@ def _stage_body(
     out: Path,
     n: str,
     paper: str,
-    stages: dict[str, Any],
+    stages: dict[str, Summary],
     run: dict[str, Any],
     counter: list[int],
     unreadable: str = "",

@@ -3,11 +3,14 @@ theory, volume conservation (records of :func:`spreadsim.checks.check`)."""
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from spreadsim.checks import check, finite_number
+from spreadsim.checks import Check, check, finite_number
+
+if TYPE_CHECKING:
+    from spreadsim.summaries import SloshSummary
 
 __all__ = [
     "slosh_checks",
@@ -50,7 +53,7 @@ _WHY_FLAT = (
 )
 
 
-def slosh_checks(summary: dict[str, Any], t: np.ndarray, eta_observation: np.ndarray) -> list[dict[str, Any]]:
+def slosh_checks(summary: SloshSummary, t: np.ndarray, eta_observation: np.ndarray) -> list[Check]:
     """The checks of one CFD run.
 
     Parameters
@@ -64,7 +67,7 @@ def slosh_checks(summary: dict[str, Any], t: np.ndarray, eta_observation: np.nda
 
     Returns
     -------
-    list of dict
+    list of Check
         Check records: the peak time and the flat surface against the paper's Fig. 7, the
         peak height (shown, not given by the paper), the first mode against potential
         theory, the volume change.
@@ -77,7 +80,7 @@ def slosh_checks(summary: dict[str, Any], t: np.ndarray, eta_observation: np.nda
         check(
             "paper",
             "peak height of the surface above the rest level",
-            summary.get("peak_height_m"),
+            summary.peak_height_m,
             None,
             "paper §7, Fig. 8: drawn, no number given",
             "m",
@@ -88,7 +91,7 @@ def slosh_checks(summary: dict[str, Any], t: np.ndarray, eta_observation: np.nda
         check(
             "conservation",
             "concrete volume change over the run (largest, relative)",
-            summary.get("volume_change_max_rel"),
+            summary.volume_change_max_rel,
             0.0,
             "incompressible phases: exactly 0",
             "",
@@ -100,13 +103,13 @@ def slosh_checks(summary: dict[str, Any], t: np.ndarray, eta_observation: np.nda
     return rows
 
 
-def _peak_time_check(summary: dict[str, Any], t: np.ndarray) -> dict[str, Any]:
+def _peak_time_check(summary: SloshSummary, t: np.ndarray) -> Check:
     """The time of the highest surface against the paper's 0.5 s, within half the spacing
     of its snapshots; for information only where the paper's statement does not apply: a
     run loaded otherwise than by the paper's initial velocity (its peak follows the move),
     or one that ends before the paper's window of the peak (0.5 + 0.25 s) does."""
     t_end = float(t[-1]) if t.size else float("nan")
-    loading = summary.get("loading", "initial_velocity")
+    loading = summary.loading if summary.loading is not None else "initial_velocity"
     tolerance: float | None = PEAK_TIME_TOLERANCE_S
     note = "±0.25 s: half the spacing of the paper's first two Fig. 7 snapshots (0 and 0.5 s), its time resolution"
     if loading != "initial_velocity":
@@ -124,7 +127,7 @@ def _peak_time_check(summary: dict[str, Any], t: np.ndarray) -> dict[str, Any]:
     return check(
         "paper",
         "time of the highest concrete surface (observation section)",
-        summary.get("peak_time_s"),
+        summary.peak_time_s,
         PAPER_PEAK_TIME_S,
         "paper §7, Fig. 7: the fluctuation is largest at t = 0.5 s",
         "s",
@@ -135,7 +138,7 @@ def _peak_time_check(summary: dict[str, Any], t: np.ndarray) -> dict[str, Any]:
     )
 
 
-def _flat_surface_check(summary: dict[str, Any], t: np.ndarray, a: np.ndarray) -> dict[str, Any]:
+def _flat_surface_check(summary: SloshSummary, t: np.ndarray, a: np.ndarray) -> Check:
     """The largest elevation ``a`` (absolute, at times ``t``) after the paper's 2.5 s
     relative to its peak, with a note on when the surface settled (or not: the run ended
     first)."""
@@ -143,7 +146,7 @@ def _flat_surface_check(summary: dict[str, Any], t: np.ndarray, a: np.ndarray) -
     ratio = None
     if t.size and t_end >= PAPER_FLAT_TIME_S and a.max() > 0:
         ratio = float(a[t >= PAPER_FLAT_TIME_S].max() / a.max())
-    settle, settle_fit = finite_number(summary.get("settle_time_s")), finite_number(summary.get("settle_time_fit_s"))
+    settle, settle_fit = finite_number(summary.settle_time_s), finite_number(summary.settle_time_fit_s)
     if ratio is None:
         note = f"not reached: the run simulated {t_end:g} s"
     elif settle is not None:
@@ -165,16 +168,16 @@ def _flat_surface_check(summary: dict[str, Any], t: np.ndarray, a: np.ndarray) -
     )
 
 
-def _first_mode_check(summary: dict[str, Any]) -> dict[str, Any]:
+def _first_mode_check(summary: SloshSummary) -> Check:
     """The CFD's first sloshing frequency against potential theory, within 2 % plus the
     run's damping ratio (a viscous liquid sloshes lower)."""
-    zeta = finite_number(summary.get("first_mode_damping_ratio"))
+    zeta = finite_number(summary.first_mode_damping_ratio)
     tol = CFD_FREQUENCY_TOLERANCE + (zeta or 0.0)
     return check(
         "analytic",
         "first sloshing frequency against inviscid potential theory",
-        summary.get("first_mode_hz"),
-        summary.get("first_mode_potential_theory_hz"),
+        summary.first_mode_hz,
+        summary.first_mode_potential_theory_hz,
         "f = √(g k tanh(k h))/(2π), k = π/W (linear potential theory)",
         "Hz",
         tol,

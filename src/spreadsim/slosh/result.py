@@ -1,20 +1,29 @@
-"""Results of one slosh run: time series, profiles, loads, and their summary."""
+"""Results of one slosh run: time series, profiles, loads, and their summary
+(:class:`SloshResult`, a :class:`~spreadsim.records.Result`)."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from spreadsim.records import Check
+from spreadsim.summaries import SloshBox, SloshRun, SloshSummary
 
 from . import analysis
 from .case import ALPHA, WALL_PRESSURE_POINTS, SloshCase
 from .read import read_field_series, read_forces, read_table
 from .run import RunInfo
 
-__all__ = ["SloshResult", "read_result"]
+if TYPE_CHECKING:
+    import xarray as xr
+
+    from spreadsim.scenario import Scenario
+
+__all__ = ["SloshResult", "SloshSummary", "read_result"]
 
 #: Forces within this time of the start are the impulsive start (initial-velocity loading).
 IMPULSE_WINDOW = 0.01
@@ -32,6 +41,11 @@ class SloshResult:
     for the 2D section [N/m, N m/m, m^2], **totals of the box** for the 3D box [N, N m, m^3]
     (:attr:`per_unit_depth`, :attr:`total_factor`). ``alpha_fields`` and the profile
     ``eta_profile`` are the section (2D) or the mid-depth y row of the box (3D).
+    ``section_depth`` is the hopper depth a 2D section stands for [m] (:attr:`depth`).
+
+    The run's summary is :attr:`summary` (a :class:`~spreadsim.summaries.SloshSummary`,
+    with its :attr:`checks`), its series :attr:`dataset` (:meth:`to_xarray`); ``extra``
+    is left to the caller (spreadsim keeps nothing in it).
     """
 
     case: SloshCase
@@ -58,6 +72,19 @@ class SloshResult:
     extra: dict[str, Any] = field(default_factory=dict)
     force_y: np.ndarray = field(default_factory=lambda: np.zeros(0))
     column_y: dict[str, float] = field(default_factory=dict)
+    section_depth: float = 1.0
+    _calibration: Any = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if "depth" in self.extra and self.section_depth == 1.0:  # where the depth was kept before
+            import warnings
+
+            warnings.warn(
+                "SloshResult(extra={'depth': ...}) is deprecated: give section_depth=...",
+                DeprecationWarning,
+                stacklevel=3,
+            )
+            self.section_depth = float(self.extra["depth"])
 
     # ------------------------------------------------------------------ units
     @property
@@ -67,9 +94,10 @@ class SloshResult:
 
     @property
     def depth(self) -> float:
-        """Hopper depth along Y [m]: the box depth (3D) or the ``depth`` given to :func:`read_result` (2D)."""
+        """Hopper depth along Y [m]: the box depth (3D) or :attr:`section_depth` (2D; the ``depth``
+        given to :func:`read_result`)."""
         m = self.case.mesh
-        return float(m.depth) if m.depth is not None else float(self.extra.get("depth", 1.0))
+        return float(m.depth) if m.depth is not None else float(self.section_depth)
 
     @property
     def total_factor(self) -> float:
@@ -115,20 +143,23 @@ class SloshResult:
     def calibration(self) -> Any:
         """The equivalent slosh model calibrated on this run (:func:`spreadsim.slosh.calibrate.calibrate`).
 
-        Computed once and kept in :attr:`extra` (``"calibration"``). Returns a
+        Computed once and kept. Returns a
         :class:`~spreadsim.slosh.calibrate.CalibratedSloshModel`; when the run cannot be
         calibrated it has no modes and a ``reason``.
         """
-        cached = self.extra.get("calibration")
-        if cached is None:
+        if self._calibration is None:
             from .calibrate import calibrate
 
-            cached = calibrate(self)
-            self.extra["calibration"] = cached
-        return cached
+            self._calibration = calibrate(self)
+        return self._calibration
 
-    def summary(self) -> dict[str, Any]:
-        """Scalar results for ``summary.json``.
+    @property
+    def summary(self) -> SloshSummary:
+        """Scalar results for ``summary.json`` and the run's checks
+        (:func:`~spreadsim.slosh.checks.slosh_checks`), computed on each access.
+
+        (A method before: ``result.summary()`` still gives the dict, with a
+        DeprecationWarning, for one release.)
 
         ``first_mode_hz`` / ``first_mode_damping_ratio`` (and ``first_mode_decay_per_s``)
         are mode 1 of the multi-mode fit of :meth:`calibration` (natural frequency; NaN
@@ -138,6 +169,8 @@ class SloshResult:
         ``settle_time_fit_s`` is the envelope of the single damped-sine fit
         (:meth:`first_mode`).
         """
+        from .checks import slosh_checks
+
         cal = self.calibration()
         out: dict[str, Any] = {
             **self._surface_summary(),
@@ -148,23 +181,47 @@ class SloshResult:
             "calibration": cal.summary(),
         }
         if not math.isfinite(out["settle_time_s"]):
-            out.setdefault("notes", {})["settle_time_s"] = (
-                f"the surface did not stay below 5 % of its peak within the "
+            out["notes"] = {
+                "settle_time_s": f"the surface did not stay below 5 % of its peak within the "
                 f"{self.case.t_end:g} s run (settle_time_fit_s extrapolates the fitted decay)"
-            )
+            }
         if self.case.mesh.is_3d:
-            out.update(self._box_summary())
+            out["box"] = SloshBox(**self._box_summary())
         if self.run is not None:
-            out.update(
-                {
-                    "wall_time_s": self.run.wall_time + self.python_time,
-                    "timing_s": {"solver": self.run.wall_time, "python": self.python_time},
-                    "n_procs": self.run.n_procs,
-                    "time_steps": self.run.n_steps,
-                    "max_courant": self.run.max_courant,
-                }
+            out["wall_time_s"] = self.run.wall_time + self.python_time
+            out["timing_s"] = {"solver": self.run.wall_time, "python": self.python_time}
+            out["run"] = SloshRun(
+                n_procs=self.run.n_procs, time_steps=self.run.n_steps, max_courant=self.run.max_courant
             )
-        return out
+        summary = SloshSummary(**out)
+        summary.checks = tuple(slosh_checks(summary, self.t, self.observation))
+        return summary
+
+    @property
+    def checks(self) -> tuple[Check, ...]:
+        """The run's checks: the paper's Fig. 7 statements, potential theory, volume conservation."""
+        return self.summary.checks or ()
+
+    @property
+    def dataset(self) -> xr.Dataset:
+        """All series as an :class:`xarray.Dataset` (:meth:`to_xarray`, made on each access)."""
+        return self.to_xarray()
+
+    def write(self, folder: str | Path, scenario: Scenario | None = None) -> None:
+        """Write ``slosh.nc`` (CF-1.10; ``scenario``: the run's, named in it) and
+        ``summary.json`` into ``folder``. The slosh stage writes these and more (tables, the
+        calibrated model, figures: :func:`spreadsim.stages.slosh_outputs.write_outputs`)."""
+        from spreadsim.results import write_netcdf, write_summary
+
+        folder = Path(folder)
+        write_netcdf(
+            self.to_xarray(),
+            folder / "slosh.nc",
+            command="slosh",
+            scenario=scenario,
+            title="spreadsim slosh CFD (OpenFOAM interFoam)",
+        )
+        write_summary(folder, self.summary.to_json())
 
     def _surface_summary(self) -> dict[str, Any]:
         """Peak surface heights at the observation section, the wall and over the profile, and the settling times."""
@@ -299,7 +356,7 @@ class SloshResult:
             "first_mode_y_potential_theory_hz": analysis.potential_frequency(self.depth, mean_depth, c.gravity),
         }
 
-    def to_xarray(self) -> Any:
+    def to_xarray(self) -> xr.Dataset:
         """All series as an :class:`xarray.Dataset` (one time coordinate per sampling)."""
         names = list(self.eta)
         ds = self._series_dataset(names)
@@ -451,8 +508,8 @@ def read_result(case_dir: Path, case: SloshCase, run: RunInfo | None = None, dep
         run=run,
         force_y=fo["force"][:n][:, 1] / thick,
         column_y=column_y,
+        section_depth=depth,
     )
-    res.extra["depth"] = depth
     if not all(np.all(np.isfinite(v)) for v in (res.force, res.volume, t)):
         raise ValueError("non-finite values in the solver output")
     if not math.isfinite(float(np.sum(eta_profile))):

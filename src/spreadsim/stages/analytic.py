@@ -13,7 +13,8 @@ from typing import Any
 import numpy as np
 
 from spreadsim.analytic.simulation import SimulationResults, check_move_ends, simulate
-from spreadsim.checks import check, fast_changes
+from spreadsim.artifacts import StageOptions
+from spreadsim.checks import Check, check, fast_changes
 from spreadsim.plot.timeseries import plot_simulation
 from spreadsim.scenario import Scenario, with_values
 
@@ -39,12 +40,12 @@ def residual_sway_frequency(t: np.ndarray, theta: np.ndarray, after: float) -> f
     return float((idx.size - 1) / (tc[-1] - tc[0]))
 
 
-def simulation_checks(model: str, scenario: Scenario, results: SimulationResults) -> list[dict[str, Any]]:
+def simulation_checks(model: str, scenario: Scenario, results: SimulationResults) -> list[Check]:
     """The simulate stage's check: the residual sway after the move against the pendulum
     on a held trolley, ``sqrt(g/l)/(2 pi)``."""
 
     ds = results.dataset
-    after = float(results.summary.get("move_end_s") or 0.0) + 1.0
+    after = float(results.summary.move_end_s or 0.0) + 1.0
     f = residual_sway_frequency(ds["t"].values, ds["theta_x"].values, after)
     length, g = scenario.machine.hopper.length, scenario.environment.gravity
     return [
@@ -79,10 +80,10 @@ def run_simulation(
         scenario = with_values(scenario, {"simulation.rtol": max(rtol, FAST_RTOL)})
     check_move_ends(scenario)
     results = simulate(model, scenario)
-    results.summary["checks"] = [*results.summary.get("checks", []), *simulation_checks(model, scenario, results)]
+    results.summary.add_checks(simulation_checks(model, scenario, results))
     if fast:
-        results.summary["fast_changes"] = changes
-    solver = results.summary.get("solver") or {}
+        results.summary.fast_changes = changes
+    solver = results.summary.solver or {}
     logging.getLogger(__name__).info(
         "%s: %s; %s, %s accepted / %s rejected steps, %s right-hand sides, rtol %g, atol %g; simulated %g s",
         model,
@@ -93,20 +94,20 @@ def run_simulation(
         solver.get("n_rhs"),
         solver.get("rtol", float("nan")),
         solver.get("atol", float("nan")),
-        results.summary.get("t_end_s", float("nan")),
+        results.summary.t_end_s,
     )
     if plots:
         plot_simulation(results.dataset, folder)
-    results.summary["wall_time_s"] = time.perf_counter() - t0
+    results.summary.wall_time_s = time.perf_counter() - t0
     results.write(folder)
-    return results.summary
+    return results.summary.to_json()
 
 
-def stage_rigid5(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
+def stage_rigid5(scenario: Scenario, folder: Path, options: StageOptions) -> dict[str, Any]:
     """``spreadsim run`` stage: simulate rigid5 and write its results and figures."""
     return run_simulation("rigid5", scenario, folder, options.fast)
 
 
-def stage_flex7(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
+def stage_flex7(scenario: Scenario, folder: Path, options: StageOptions) -> dict[str, Any]:
     """``spreadsim run`` stage: simulate flex7 and write its results and figures."""
     return run_simulation("flex7", scenario, folder, options.fast)

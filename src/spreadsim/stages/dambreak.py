@@ -111,7 +111,7 @@ def run_dambreak(folder: Path, progress: bool = True, fast: bool = False, figure
         "max_abs_dZ_vs_martin_moyce": float(np.max(np.abs(dZ))),
         "mean_dZ_vs_martin_moyce": float(np.mean(dZ)),
         "timing_s": {"solver": result.run.wall_time if result.run else None},
-        "volume_change_rel": result.summary()["volume_change_rel"],
+        "volume_change_rel": result.summary.volume_change_rel,
     }
     if figures:
         try:

@@ -11,14 +11,16 @@ import time
 from pathlib import Path
 from typing import Any
 
+from spreadsim.artifacts import StageOptions
 from spreadsim.plot.equations import HEADLINE, break_latex, parse_latex, render_latex_lines
+from spreadsim.scenario import Scenario
 from spreadsim.symbolic.export import to_latex
 from spreadsim.symbolic.models import MODELS
 
 __all__ = ["run_stage"]
 
 
-def run_stage(scenario: Any, folder: Path, options: Any) -> dict[str, Any]:
+def run_stage(scenario: Scenario, folder: Path, options: StageOptions) -> dict[str, Any]:
     """Stage entry point: write ``<model>.tex``, one PNG and SVG per equation and ``equations.json``.
 
     The equations do not depend on scenario values (they are symbolic in the parameters).

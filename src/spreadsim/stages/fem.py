@@ -7,19 +7,26 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from spreadsim.checks import check, fast_changes
+from spreadsim.artifacts import StageOptions
+from spreadsim.checks import fast_changes
 from spreadsim.errors import SpreadsimError
 from spreadsim.fem import assembly
-from spreadsim.fem.beam import FAST_CB_MODES, FAST_N_MODES, BeamAnalysis, analyse_beam, stage_mesh
+from spreadsim.fem.beam import (  # beam_summary, beam_checks: here before, for their callers
+    FAST_CB_MODES,
+    FAST_N_MODES,
+    BeamAnalysis,
+    analyse_beam,
+    beam_checks,
+    beam_summary,
+    stage_mesh,
+)
 from spreadsim.fem.moving_load import MovingLoadResult
 from spreadsim.scenario import Scenario
-from spreadsim.section import beam_steel_mass, section_properties
 
 __all__ = ["write_beam_outputs", "run_stage", "beam_summary", "beam_checks", "fast_beam_changes"]
 
@@ -45,14 +52,14 @@ def write_beam_outputs(result: BeamAnalysis, folder: Path, plots: bool = True) -
         from spreadsim.plot.beam import plot_modes
 
         plot_modes(folder / "modes.png", fe.nodes[line, 0], disp[line], result.frequencies_hz, result.classes)
-    summary = beam_summary(result)
+    summary = result.summary
     if result.moving_load is not None:
         _write_moving_load(folder, result.moving_load, plots)
     result.timing["write"] = time.perf_counter() - t0
-    summary["timing_s"] = dict(result.timing)
-    summary["wall_time_s"] = sum(result.timing.values())  # the phases of timing_s, one after the other
-    summary["provenance"] = provenance(s)
-    return summary
+    summary.timing_s = dict(result.timing)
+    summary.wall_time_s = sum(result.timing.values())  # the phases of timing_s, one after the other
+    summary.provenance = provenance(s)
+    return summary.to_json()
 
 
 def _modal_file_data(result: BeamAnalysis, disp: np.ndarray) -> dict[str, Any]:
@@ -168,55 +175,6 @@ def _write_vtu(folder: Path, result: BeamAnalysis, disp: np.ndarray) -> None:
     )
 
 
-def beam_summary(result: BeamAnalysis) -> dict[str, Any]:
-    """Scalars and short lists for ``summary.json``."""
-    b = result.scenario.machine.beams
-    f = result.frequencies_hz
-    n_cmp = min(10, len(f), len(result.cb_supported_hz))
-    offset = 6 if b.support == "free_free" else 0
-    cb_err = np.abs(result.cb_supported_hz[offset:n_cmp] / f[offset:n_cmp] - 1) if n_cmp > offset else np.zeros(0)
-    first = {}
-    for name in ("vertical_bending", "lateral_bending", "torsion"):
-        hit = [fk for fk, c in zip(f, result.classes) if c == name]
-        first[name] = hit[0] if hit else None
-    out: dict[str, Any] = {
-        "frequencies_hz": [float(x) for x in f],
-        "mode_classes": list(result.classes),
-        "n_dofs": result.fe.n_dofs,
-        "n_elements": result.mesh.n_elements,
-        "n_nodes": int(result.fe.nodes.shape[0]),
-        "element": "HexS2",
-        "support": b.support,
-        "tie": b.tie,
-        "mesh_volume_relative_error": result.mesh.volume() / (section_properties(b.section).area * b.span) - 1.0,
-        "first_frequency_by_class_hz": first,
-        "analytic_ss_hz": result.analytic,
-        "timoshenko_1d_hz": [float(x) for x in result.beam1d_hz],
-        "timoshenko_1d_classes": list(result.extra.get("timoshenko_1d_classes", [])),
-        "effective_mass_kg": {
-            d: [float(v) for v in result.effective_mass[:, k]] for k, d in enumerate(("x", "y", "z"))
-        },
-        "beam_mass_kg": beam_steel_mass(b),
-        "craig_bampton": {
-            "n_boundary_dofs": result.cb.n_boundary,
-            "n_fixed_interface_modes": int(len(result.cb.fixed_interface_hz)),
-            "reduced_size": int(result.cb.K.shape[0]),
-            "frequencies_hz": [float(x) for x in result.cb_supported_hz[: len(f)]],
-            "max_relative_error_first_10": float(cb_err.max()) if cb_err.size else None,
-        },
-        "modal_file": "beam_modal.npz",
-        "timing_s": dict(result.timing),
-    }
-    out["checks"] = beam_checks(out)
-    if result.moving_load is not None:
-        out["moving_load_daf"] = result.moving_load.daf
-        out["moving_load_speed_m_s"] = result.moving_load.speed
-        out["moving_load_force_n"] = result.moving_load.force
-        out["moving_load_daf_fryba_undamped"] = result.moving_load_fryba_daf
-        out["moving_load_damping_ratio"] = b.damping_ratio
-    return out
-
-
 def fast_beam_changes(scenario: Scenario) -> dict[str, list[Any]]:
     """The scenario values a fast run of the beam FE replaces (``{key: [scenario, used]}``)."""
     b = scenario.machine.beams
@@ -230,74 +188,7 @@ def fast_beam_changes(scenario: Scenario) -> dict[str, list[Any]]:
     return fast_changes(pairs)
 
 
-def beam_checks(summary: Mapping[str, Any]) -> list[dict[str, Any]]:
-    """The beam stage's checks: first frequencies of the 3D FE against the simply supported
-    beam formulas, the Craig-Bampton reduction against the full model, the mesh volume."""
-    rows = []
-    first = summary.get("first_frequency_by_class_hz") or {}
-    analytic = summary.get("analytic_ss_hz") or {}
-    if summary.get("support") == "simply_supported":
-        bending = (
-            "3 %: the rail and rack beside the web couple bending and torsion, which the uncoupled formula leaves out "
-            "(3D against 1D on this section: lateral -1.3 %, docs/validation.md)"
-        )
-        for cls, key, label, tol, note in (
-            ("vertical_bending", "vertical_bending_1_hz", "first vertical bending", 0.03, bending),
-            ("lateral_bending", "lateral_bending_1_hz", "first lateral bending", 0.03, bending),
-            (
-                "torsion",
-                "torsion_1_hz",
-                "first torsion",
-                0.07,
-                "7 %: the RBE3 end ties restrain the flanges' warping partly, which Vlasov's free-warping formula does not "
-                "(bare I-beam: -4 %, docs/validation.md), the more the longer the span (8 m: +1.5 %, 12 m: +4.4 %), and "
-                "the --fast mesh's two elements across a flange stiffen it by up to a further 1 % (12 m: +5.2 %)",
-            ),
-        ):
-            rows.append(
-                check(
-                    "analytic",
-                    f"beam {label}: 3D FE against the formula",
-                    first.get(cls),
-                    analytic.get(key),
-                    "simply supported Timoshenko beam / Vlasov torsion (docs/fem.md)",
-                    "Hz",
-                    tol,
-                    note=note,
-                )
-            )
-    cb = summary.get("craig_bampton") or {}
-    rows.append(
-        check(
-            "reduction",
-            "Craig-Bampton against the full FE model, first 10 frequencies (largest relative error)",
-            cb.get("max_relative_error_first_10"),
-            0.0,
-            "the full FE model",
-            "",
-            0.01,
-            absolute=True,
-            note="1 %: the reduced model stands for the beam in the multibody model; the scenario's "
-            "machine.beams.cb_modes aims at 0.5 % (docs/scenario.md)",
-        )
-    )
-    rows.append(
-        check(
-            "mesh",
-            "beam mesh volume against section area × span (relative error)",
-            summary.get("mesh_volume_relative_error"),
-            0.0,
-            "the exact prismatic geometry",
-            "",
-            1e-6,
-            absolute=True,
-            note="hexahedra fill a prismatic section exactly: round-off only",
-        )
-    )
-    return rows
-
-
-def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
+def run_stage(scenario: Scenario, folder: Path, options: StageOptions) -> dict[str, Any]:
     """Stage entry point for ``spreadsim run`` (``options.fast``: coarse mesh, fewer modes,
     the values changed in ``fast_changes``)."""
     fast = bool(getattr(options, "fast", False))

@@ -22,6 +22,7 @@ Concrete loads (``coupling``):
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import time
@@ -32,8 +33,8 @@ from typing import Any
 
 import numpy as np
 
-from spreadsim.artifacts import StageInputs
-from spreadsim.checks import fast_changes
+from spreadsim.artifacts import StageInputs, StageOptions
+from spreadsim.checks import Check, fast_changes
 from spreadsim.dependencies import record_file
 from spreadsim.errors import SpreadsimError
 from spreadsim.multibody.flexbody import FlexibleBeam, load_flexible_beam, truncate_beam
@@ -297,7 +298,7 @@ def run_multibody(
     into ``folder`` (:func:`multibody_results`, then :func:`write_multibody`)."""
     t0 = time.perf_counter()
     results, flex = multibody_results(scenario, Path(folder), coupling, fast, inputs, say)
-    results.summary["wall_time_s"] = time.perf_counter() - t0
+    results.summary.wall_time_s = time.perf_counter() - t0
     return write_multibody(results, flex, Path(folder), scenario, plots)
 
 
@@ -401,12 +402,12 @@ def write_multibody(
         paths = plot_multibody(results.dataset, folder)
         machine = write_machine_outputs(scenario, results.dataset, flex, folder, surface)
         paths += [folder / f for f in machine["files"]] + list(extra_figures or [])
-        results.summary["machine_animation"] = machine
-        results.summary["figures"] = {p.name: FIGURE_CAPTIONS[p.name] for p in paths if p.name in FIGURE_CAPTIONS}
-    if "wall_time_s" in results.summary:
-        results.summary["wall_time_s"] += time.perf_counter() - t0
+        results.summary.machine_animation = machine
+        results.summary.figures = {p.name: FIGURE_CAPTIONS[p.name] for p in paths if p.name in FIGURE_CAPTIONS}
+    if results.summary.wall_time_s is not None:
+        results.summary.wall_time_s += time.perf_counter() - t0
     results.write(folder)
-    return results.summary
+    return results.summary.to_json()
 
 
 def concrete_surface_of(scenario: Scenario, inputs: StageInputs | None) -> Any:
@@ -577,7 +578,7 @@ def route_table(runs: dict[str, Any]) -> dict[str, Any]:
     return {"rows": rows, "units": dict(COMPARED), "reference": "twoway"}
 
 
-def route_checks(routes: dict[str, Any]) -> list[dict[str, Any]]:
+def route_checks(routes: dict[str, Any]) -> list[Check]:
     """Check records of the routes: the replayed one-way loads give the two-way sway back
     (within :data:`REPLAY_TOLERANCE`: the load transfer, a check that fails on a broken
     coupling); the paper's one-way route against two-way (valid for this machine within
@@ -630,7 +631,7 @@ def route_checks(routes: dict[str, Any]) -> list[dict[str, Any]]:
         ),
     )
     if not valid:
-        record["verdict"] = "info"
+        record = dataclasses.replace(record, verdict="info")
     records.append(record)
     return records
 
@@ -660,7 +661,7 @@ def _sway_period(t: np.ndarray, theta: np.ndarray, after: float) -> float | None
     return float(np.diff(crossings).mean())
 
 
-def cross_model_checks(scenario: Scenario, rigid: Any, inputs: StageInputs | None) -> list[dict[str, Any]]:
+def cross_model_checks(scenario: Scenario, rigid: Any, inputs: StageInputs | None) -> list[Check]:
     """Check records of the rigid-concrete multibody run against the Lagrange models of the
     same move, from their results when the chain ran them (artifacts
     ``simulate_rigid5.summary``/``.timeseries``, ``simulate_flex7.summary``): sway peak and
@@ -672,7 +673,7 @@ def cross_model_checks(scenario: Scenario, rigid: Any, inputs: StageInputs | Non
     from spreadsim.checks import check
     from spreadsim.section import section_properties
 
-    records: list[dict[str, Any]] = []
+    records: list[Check] = []
     if inputs is None:
         return records
     ds = rigid.dataset
@@ -732,7 +733,7 @@ def cross_model_checks(scenario: Scenario, rigid: Any, inputs: StageInputs | Non
     return records
 
 
-def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
+def run_stage(scenario: Scenario, folder: Path, options: StageOptions) -> dict[str, Any]:
     """Stage entry point for ``spreadsim run``: the headline run couples the equivalent
     slosh model (calibrated on the slosh stage's CFD when there) two-way, its modes as
     bodies in the frame of the hopper on its hanger; beside it rigid concrete
@@ -743,23 +744,23 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
     folder = Path(folder)
     two, flex = multibody_results(scenario, folder, "twoway", bool(options.fast), options.inputs)
     routes = coupling_routes(scenario, two, flex, folder, options.inputs)
-    datasets = routes.pop("_datasets")
-    two.summary["routes"] = routes
-    two.summary.setdefault("checks", []).extend(route_checks(routes))
-    two.summary["checks"].extend(cross_model_checks(scenario, routes.pop("_rigid"), options.inputs))
+    datasets, rigid = routes.pop("_datasets"), routes.pop("_rigid")
+    two.summary.routes = routes
+    two.summary.add_checks(route_checks(routes))
+    two.summary.add_checks(cross_model_checks(scenario, rigid, options.inputs))
     if options.fast:
         sim = scenario.simulation
-        two.summary["fast_changes"] = fast_changes(
+        two.summary.fast_changes = fast_changes(
             {"simulation.output_dt": (sim.output_dt, max(sim.output_dt, FAST_OUTPUT_DT))}
         )
     logging.getLogger(__name__).info(
         "multibody two-way: %s steps of %g s to t = %g s, %s ODE2 coordinates, %.3g × real time; concrete loads: %s",
-        two.summary.get("n_steps"),
-        two.summary.get("time_step_s"),
-        two.summary.get("t_end_s"),
-        two.summary.get("n_ode2"),
-        two.summary.get("real_time_factor") or float("nan"),
-        two.summary.get("concrete_loads"),
+        two.summary.n_steps,
+        two.summary.time_step_s,
+        two.summary.t_end_s,
+        two.summary.n_ode2,
+        two.summary.real_time_factor or float("nan"),
+        two.summary.concrete_loads,
     )
     routes_figure = plot_routes({ROUTES[k][0]: ds for k, ds in datasets.items()}, folder)
     summary = write_multibody(

@@ -5,7 +5,11 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from spreadsim.artifacts import StageOptions
+    from spreadsim.scenario import Scenario
 
 __all__ = ["run_stage", "write_plan", "profile_column", "FIGURE_CAPTIONS"]
 
@@ -23,7 +27,13 @@ FIGURE_CAPTIONS = {
 
 
 def write_plan(
-    scenario: Any, axis: str, profiles: list[str], checks: list[str], folder: Path, say: Any = None, plots: bool = True
+    scenario: Scenario,
+    axis: str,
+    profiles: list[str],
+    checks: list[str],
+    folder: Path,
+    say: Any = None,
+    plots: bool = True,
 ) -> dict[str, Any]:
     """Run :func:`~spreadsim.stages.move_plan.plan_moves` and write ``profiles.csv`` (the rows'
     keys with their unit: :func:`profile_column`) and (``plots``) the figures into ``folder``; returns
@@ -70,7 +80,7 @@ def profile_column(key: str) -> str:
     return f"{key}_1"  # shaper_impulses, *_vs_trapezoid: dimensionless
 
 
-def run_stage(scenario: Any, folder: Path, options: Any) -> dict[str, Any]:
+def run_stage(scenario: Scenario, folder: Path, options: StageOptions) -> dict[str, Any]:
     """``spreadsim run`` stage: nothing to compare unless a drive names a shaper; then
     that axis's scenario shaper against the trapezoid and the other shapers on flex7."""
     shaped = [axis for axis in ("x", "y") if getattr(scenario.drive, axis).shaper != "none"]

@@ -12,7 +12,6 @@ from spreadsim.artifacts import ProgressCallback, StageOptions
 from spreadsim.checks import fast_changes
 from spreadsim.scenario import Scenario
 from spreadsim.slosh.case import SloshCase
-from spreadsim.slosh.checks import slosh_checks
 from spreadsim.slosh.solve import solve
 
 from .slosh_case import case_from_scenario
@@ -143,9 +142,8 @@ def run_case(
     """
     t0 = time.perf_counter()
     result = solve(case, folder / "case", progress=progress, depth=depth)
-    summary = result.summary()
+    summary = result.summary.to_json()  # with its checks (spreadsim.slosh.checks.slosh_checks)
     check_cfd_result(summary, case.max_courant, max_volume_change)
-    summary["checks"] = slosh_checks(summary, result.t, result.observation)
     log_solver_summary(result, summary)
     t1 = time.perf_counter()
     files = write_outputs(result, folder, case_dir=folder / "case", figures=figures, vtk=vtk, scenario=scenario)

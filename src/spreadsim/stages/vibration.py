@@ -6,6 +6,7 @@ models, plus the multibody model when its package is installed).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import importlib.util
 import json
@@ -19,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from spreadsim.analytic.linearize import DISPLACEMENT_INPUTS, linearize
-from spreadsim.artifacts import StageInputs
+from spreadsim.artifacts import StageInputs, StageOptions
 from spreadsim.checks import fast_changes
 from spreadsim.hopper import hopper_mass_at_fill
 from spreadsim.linear.modes import UnstableOperatingPoint
@@ -452,7 +453,8 @@ def vibration_results(
     system = lin()
     slosh_source = slosh_model_source(system)
     _check_frf_input(model, vib, system)
-    x0 = float(system.operating_point.get("trolley_position_m", 0.5 * scenario.machine.beams.span))
+    x0 = system.operating_point.trolley_position_m
+    x0 = float(x0 if x0 is not None else 0.5 * scenario.machine.beams.span)
     results = _analysed(model, system, vib, _random_response(model, scenario, x0), x0)
     reference = _name_modes(results, model, system, scenario, record)
     _frequency_maps(results, model, scenario, lin, reference, x0, inputs)
@@ -478,19 +480,19 @@ def write_vibration(results: VibrationResults, folder: Path, scenario: Scenario,
     if results.mode_rows:
         write_mode_table(results.mode_rows, Path(folder) / "mode_table.csv")
     figures = plot_vibration(results, folder) if plots else []
-    summary = dict(results.summary)
-    summary["figures"] = [p.name for p in figures]
+    summary = dataclasses.replace(results.summary)
+    summary.figures = [p.name for p in figures]
     if results.mode_files is not None and plots:
         pvd = results.mode_files(Path(folder) / "mode_shapes")
-        summary["mode_shape_files"] = str(pvd.relative_to(folder))
-    summary["checks"] = vibration_checks(str(summary.get("model")), scenario, summary)
-    summary["provenance"] = provenance(scenario, stage="vibration", model=summary.get("model"))
-    summary["wall_time_s"] = float(summary.get("wall_time_s") or 0.0) + time.perf_counter() - t0
-    write_summary(folder, summary)
-    return summary
+        summary.mode_shape_files = str(pvd.relative_to(folder))
+    summary.checks = tuple(vibration_checks(str(summary.model), scenario, summary))
+    summary.provenance = provenance(scenario, stage="vibration", model=summary.model)
+    summary.wall_time_s = float(summary.wall_time_s or 0.0) + time.perf_counter() - t0
+    write_summary(folder, summary.to_json())
+    return summary.to_json()
 
 
-def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
+def run_stage(scenario: Scenario, folder: Path, options: StageOptions) -> dict[str, Any]:
     """``spreadsim run`` stage: vibration analysis of rigid5, flex7 (and multibody if installed).
 
     Each model writes into ``folder/<model>/``; the stage summary holds each model's

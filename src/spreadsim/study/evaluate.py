@@ -332,5 +332,5 @@ def evaluate_batch(job: BatchJob) -> list[PointResult]:
             return invalid + _simulate_batched(model, job, valid)
         from spreadsim.analytic.simulation import simulate
 
-        return invalid + _run_per_point(job, valid, lambda s: simulate(model, s).summary)
+        return invalid + _run_per_point(job, valid, lambda s: simulate(model, s).summary.to_json())
     return invalid + _run_per_point(job, valid, _stage_runner(job))

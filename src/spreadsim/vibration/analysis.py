@@ -23,15 +23,17 @@ import xarray as xr
 from spreadsim.linear.modes import DampedModes, NormalModes, damped_modes, normal_modes
 from spreadsim.linear.statespace import StateSpaceModel, state_space, write_state_space
 from spreadsim.linear.system import SecondOrderSystem
-from spreadsim.results import csv_column, write_csv
-from spreadsim.scenario import ScenarioError, Vibration
+from spreadsim.records import Check
+from spreadsim.results import csv_column, write_csv, write_summary
+from spreadsim.scenario import Scenario, ScenarioError, Vibration
+from spreadsim.summaries import VibrationSummary
 
 from .energy import modal_energy
 from .frf import frequency_grid, frequency_response, modal_contributions, peak
 from .naming import NumberedMode, name_results
 from .psd import WelchEstimate, confidence_factors, interpolated_white_psd, random_force_table, response_psd, welch_psd
 
-__all__ = ["VibrationResults", "analyse", "input_psd_level", "RandomResponse", "RANDOM_INPUTS"]
+__all__ = ["VibrationResults", "VibrationSummary", "analyse", "input_psd_level", "RandomResponse", "RANDOM_INPUTS"]
 
 #: inputs a random force table can drive: table column of each hopper force component
 RANDOM_INPUTS = {"F_hx": 0, "F_hy": 1, "F_hz": 2}
@@ -51,14 +53,16 @@ log = logging.getLogger(__name__)
 
 @dataclass
 class VibrationResults:
-    """Everything the vibration stage writes.
+    """Everything the vibration stage writes (a :class:`~spreadsim.records.Result`).
 
     Attributes
     ----------
     system : SecondOrderSystem
     damped, normal : the complex and the undamped modes
-    dataset : xarray.Dataset with FRF, PSD, modes, tables (units in attributes)
-    summary : dict of key scalars for ``summary.json``
+    dataset : xarray.Dataset with FRF, PSD, modes, tables (units in attributes); with the
+        frequency maps merged in: :meth:`to_xarray`
+    summary : the key scalars of ``summary.json`` (:class:`~spreadsim.summaries.VibrationSummary`;
+        given as its JSON dict, it is read into one)
     state_space : StateSpaceModel
     welch : WelchEstimate or None
     maps : frequency maps (``position``, ``fill``) when computed
@@ -79,7 +83,7 @@ class VibrationResults:
     damped: DampedModes
     normal: NormalModes
     dataset: xr.Dataset
-    summary: dict[str, Any]
+    summary: VibrationSummary
     state_space: StateSpaceModel
     welch: WelchEstimate | None = None
     maps: dict[str, xr.Dataset] = field(default_factory=dict)
@@ -90,8 +94,33 @@ class VibrationResults:
     mode_rows: list[dict[str, Any]] = field(default_factory=list)
     sketch: Any = None
 
-    def write(self, folder: str | Path, scenario: Any = None) -> None:
-        """Write ``vibration.nc`` (CF-1.10), CSV tables, the state-space files into ``folder``.
+    def __post_init__(self) -> None:
+        if not isinstance(self.summary, VibrationSummary):
+            self.summary = VibrationSummary.from_json(self.summary)
+
+    @property
+    def checks(self) -> tuple[Check, ...]:
+        """The analysis' checks (those of its summary; the vibration stage makes them)."""
+        return self.summary.checks or ()
+
+    def to_xarray(self) -> xr.Dataset:
+        """The dataset with the frequency maps merged in (their frequencies and labels as
+        ``<map>_map_frequency``, ``<map>_map_label`` over ``map_mode``): ``vibration.nc``."""
+        ds = self.dataset
+        for name, m in self.maps.items():
+            ds = ds.merge(
+                m.rename(
+                    {
+                        "natural_frequency": f"{name}_map_frequency",
+                        "mode_label": f"{name}_map_label",
+                        "normal_mode": "map_mode",
+                    }
+                )
+            )
+        return ds
+
+    def write(self, folder: str | Path, scenario: Scenario | None = None) -> None:
+        """Write ``vibration.nc`` (CF-1.10), CSV tables, the state-space files and ``summary.json`` into ``folder``.
 
         Mode numbers are 1-based everywhere: ``mode`` counts the complex (damped) modes
         of ``modes.csv`` and ``modal_energy.csv``, with the names and frequencies of
@@ -106,21 +135,11 @@ class VibrationResults:
         folder.mkdir(parents=True, exist_ok=True)
         if not self.modes:
             name_results(self)
-        ds = self.dataset
-        for name, m in self.maps.items():
-            ds = ds.merge(
-                m.rename(
-                    {
-                        "natural_frequency": f"{name}_map_frequency",
-                        "mode_label": f"{name}_map_label",
-                        "normal_mode": "map_mode",
-                    }
-                )
-            )
+        ds = self.to_xarray()
         write_netcdf(
             ds,
             folder / "vibration.nc",
-            command=f"vibration {self.summary.get('model', '')}".strip(),
+            command=f"vibration {self.summary.model or ''}".strip(),
             scenario=scenario,
             variables=_cf_table(ds, self.maps),
             title="spreadsim vibration analysis",
@@ -132,6 +151,7 @@ class VibrationResults:
         ):
             write_csv(folder / name, {c: table[c].to_numpy() for c in table.columns}, fmt="%.15g")
         write_state_space(self.state_space, folder)
+        write_summary(folder, self.summary.to_json())
 
     def modes_table(self) -> Any:
         """Damped modes: 1-based number ``mode``, name, label, kind, frequency, damping,
@@ -553,7 +573,7 @@ def _summary(
     osc = damped.oscillatory
     n_modes = len(damped.kinds)
     return {
-        "operating_point": dict(system.operating_point),
+        "operating_point": system.operating_point,
         "frequencies_hz": [float(v) for v in damped.frequencies_hz[osc]],
         "damping_ratios": [float(v) for v in damped.damping_ratios[osc]],
         "mode_labels": [damped.labels[i] for i in osc],
@@ -584,6 +604,11 @@ def _summary(
         "random_response_check": check,
         "frequency_range_hz": [settings.f_min, settings.f_max],
         "n_frequencies": int(len(f)),
+        # the modes' names and tables: set by spreadsim.vibration.naming.name_results
+        "mode_names": [],
+        "analysis_band_hz": float(settings.f_max),
+        "mode_table": [],
+        "modes_above_band": {},
     }
 
 
@@ -677,7 +702,13 @@ def analyse(
     if notes:
         summary["notes"] = notes
     results = VibrationResults(
-        system=system, damped=damped, normal=normal, dataset=ds, summary=summary, state_space=ss, welch=welch
+        system=system,
+        damped=damped,
+        normal=normal,
+        dataset=ds,
+        summary=VibrationSummary(**summary),
+        state_space=ss,
+        welch=welch,
     )
     name_results(results)
     return results

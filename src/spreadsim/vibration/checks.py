@@ -5,11 +5,12 @@ simulated random response (records of :func:`spreadsim.checks.check`)."""
 from __future__ import annotations
 
 import math
-from typing import Any
 
-from spreadsim.checks import check, finite_number
+from spreadsim.checks import Check, check, finite_number
+from spreadsim.linear.operating import OperatingPoint
 from spreadsim.scenario import Scenario
 from spreadsim.section import beam_steel_mass
+from spreadsim.summaries import VibrationSummary
 
 __all__ = ["vibration_checks", "moving_mass_x", "PSD_OUTSIDE_LIMIT"]
 
@@ -50,7 +51,7 @@ def moving_mass_x(model: str, scenario: Scenario) -> tuple[float, str]:
     )
 
 
-def _sway_reference(scenario: Scenario, operating_point: dict[str, Any]) -> tuple[float, str]:
+def _sway_reference(scenario: Scenario, operating_point: OperatingPoint | None) -> tuple[float, str]:
     """The held pendulum's frequency [Hz] and its source: sqrt(g/l)/2π with rigid concrete,
     with slosh modes the hand model of the hopper in its own frame
     (:func:`spreadsim.slosh.pendulum.hopper_pendulum`) with the X modes the analysis coupled
@@ -59,10 +60,11 @@ def _sway_reference(scenario: Scenario, operating_point: dict[str, Any]) -> tupl
     from spreadsim.slosh.pendulum import hopper_pendulum
 
     g, length = scenario.environment.gravity, scenario.machine.hopper.length
-    n = int(operating_point.get("slosh_modes_per_axis") or 0)
+    slosh = operating_point.slosh if operating_point is not None else None
+    n = slosh.modes_per_axis if slosh is not None else 0
     if n == 0:
         return math.sqrt(g / length) / (2 * math.pi), "pendulum on a held trolley, f = √(g/l)/(2π)"
-    recorded = [operating_point.get(f"slosh_x{2 * j + 1}_hz") for j in range(n)]
+    recorded = [slosh.frequencies_hz.get(f"x{2 * j + 1}") for j in range(n)]
     eq = EquivalentSloshModel.from_scenario(scenario, n_modes=n, axes="x")
     eq = EquivalentSloshModel(
         eq.width, eq.depth, eq.fill_height, eq.density, eq.gravity, n_modes=n, axes="x",
@@ -75,7 +77,7 @@ def _sway_reference(scenario: Scenario, operating_point: dict[str, Any]) -> tupl
     )
 
 
-def vibration_checks(model: str, scenario: Scenario, summary: dict[str, Any]) -> list[dict[str, Any]]:
+def vibration_checks(model: str, scenario: Scenario, summary: VibrationSummary) -> list[Check]:
     """The checks of one model's vibration analysis.
 
     Parameters
@@ -90,20 +92,20 @@ def vibration_checks(model: str, scenario: Scenario, summary: dict[str, Any]) ->
 
     Returns
     -------
-    list of dict
+    list of Check
         Check records.
     """
     rows = []
     sway = next(
         (
             finite_number(f)
-            for f, lab in zip(summary.get("frequencies_hz") or [], summary.get("mode_labels") or [])
+            for f, lab in zip(summary.frequencies_hz or [], summary.mode_labels or [])
             if lab == "sway X"
         ),
         None,
     )
     if sway is not None:
-        reference, source = _sway_reference(scenario, summary.get("operating_point") or {})
+        reference, source = _sway_reference(scenario, summary.operating_point)
         rows.append(
             check(
                 "analytic",
@@ -117,7 +119,7 @@ def vibration_checks(model: str, scenario: Scenario, summary: dict[str, Any]) ->
                 "fixed point",
             )
         )
-    total = finite_number((summary.get("effective_mass_total_kg") or {}).get("X"))
+    total = finite_number((summary.effective_mass_total_kg or {}).get("X"))
     if total is not None:
         mass, parts = moving_mass_x(model, scenario)
         rows.append(
@@ -132,7 +134,7 @@ def vibration_checks(model: str, scenario: Scenario, summary: dict[str, Any]) ->
                 note="the effective masses of all modes sum to ιᵀMι, the mass that moves with a rigid translation: round-off only",
             )
         )
-    rr = summary.get("random_response_check") or {}
+    rr = summary.random_response_check or {}
     if rr.get("performed"):
         rows.append(
             check(

@@ -516,7 +516,7 @@ def name_results(results: Any, describe: Describe | None = None) -> None:
     frequency range and number, name, frequency, where the potential energy is of each).
     """
     system, damped, normal = results.system, results.damped, results.normal
-    band = float(results.summary["frequency_range_hz"][1])
+    band = float(results.summary.frequency_range_hz[1])
     names = name_modes(system, damped.shapes, damped.kinds, describe)
     modes = numbered_modes(damped, names)
     index, _ = match_normal_modes(system, damped, normal)
@@ -554,14 +554,14 @@ def name_results(results: Any, describe: Describe | None = None) -> None:
     rows = mode_table(system, damped, normal, names, band)
     results.mode_rows = rows
     s = results.summary
-    s["mode_names"] = [modes[i].name for i in damped.oscillatory]
-    for key in ("variance_share_by_mode", "non_oscillatory_modes", "undamped_modes"):
-        for entry in s.get(key, []):
+    s.mode_names = [modes[i].name for i in damped.oscillatory]
+    for entries in (s.variance_share_by_mode, s.non_oscillatory_modes, s.undamped_modes):
+        for entry in entries or []:
             entry["name"] = modes[entry["mode"] - 1].name
-    s["analysis_band_hz"] = band
-    s["mode_table"] = [r for r in rows if r["in_band"]]
+    s.analysis_band_hz = band
+    s.mode_table = [r for r in rows if r["in_band"]]
     above = [r for r in rows if not r["in_band"]]
-    s["modes_above_band"] = {
+    s.modes_above_band = {
         "count": len(above),
         "frequency_range_hz": [above[0]["frequency_hz"], above[-1]["frequency_hz"]] if above else [],
         "modes": [

@@ -180,8 +180,8 @@ def analytic_sketch(system: SecondOrderSystem, scenario: Scenario) -> MachineSke
     the trolley (their only shape in that model).
     """
     op = system.operating_point
-    x0 = float(op.get("trolley_position_m", 0.5 * scenario.machine.beams.span))
-    y0 = float(op.get("cart_position_m", scenario.initial.y))
+    x0 = float(op.trolley_position_m if op.trolley_position_m is not None else 0.5 * scenario.machine.beams.span)
+    y0 = float(op.cart_position_m if op.cart_position_m is not None else scenario.initial.y)
     lines, anchors = machine_lines(scenario, x0, y0)
     coords = system.coordinates
     span = scenario.machine.beams.span

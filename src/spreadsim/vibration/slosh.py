@@ -59,6 +59,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from spreadsim.linear.operating import SloshCoupling
 from spreadsim.linear.system import SecondOrderSystem
 from spreadsim.scenario import Scenario, ScenarioError
 from spreadsim.slosh.selection import SOURCE_CALIBRATION as SELECTED_CALIBRATION
@@ -93,8 +94,8 @@ def slosh_model_source(system: SecondOrderSystem) -> dict[str, Any]:
     (potential theory and ``slosh.rom_damping_ratio``) or ``"none"`` (no slosh modes);
     ``reason`` says why a given calibration was not used (else None).
     """
-    op = system.operating_point
-    return {"source": op.get("slosh_model_source", "none"), "reason": op.get("slosh_model_reason")}
+    slosh = system.operating_point.slosh
+    return {"source": slosh.source, "reason": slosh.reason} if slosh is not None else {"source": "none", "reason": None}
 
 
 def _position_row(system: SecondOrderSystem, name: str) -> np.ndarray:
@@ -144,7 +145,8 @@ def _sloshing_masses(
     """Sloshing mass per axis [kg]; refused when it exceeds the hopper's mass."""
     per_axis = {a: float(sum(md.mass for md in modes if md.axis == a)) for a in axes}
     sloshing = max(per_axis.values())
-    hopper_mass = float(system.operating_point.get("hopper_mass_kg", scenario.machine.hopper.mass))
+    recorded = system.operating_point.hopper_mass_kg
+    hopper_mass = float(recorded if recorded is not None else scenario.machine.hopper.mass)
     if sloshing > hopper_mass:
         raise ScenarioError(
             "machine.hopper.mass",
@@ -310,8 +312,7 @@ def with_slosh(
     axes = "".join(rows)
     eq, source, reason = _equivalent_model(scenario, axes, n_modes, calibration, explicit)
     if eq is None:  # the concrete moves with the hopper: no slosh modes, and the reason recorded
-        operating = dict(system.operating_point)
-        operating.update({"slosh_modes_per_axis": 0, "slosh_model_source": source, "slosh_model_reason": reason})
+        operating = dataclasses.replace(system.operating_point, slosh=SloshCoupling(0, source, reason))
         return dataclasses.replace(system, operating_point=operating)
     modes = _first_modes(eq, axes, n_modes)
     g = scenario.environment.gravity
@@ -328,13 +329,15 @@ def with_slosh(
 
     mass_parts, stiffness_parts, damping_parts = _slosh_parts(system, terms, k_new)
     pad_vector = np.zeros(k_new)  # a rigid translation leaves the concrete at rest relative to the hopper
-    operating = dict(system.operating_point)
-    operating.update({
-        "slosh_modes_per_axis": n_modes, "slosh_model_source": source, "slosh_model_reason": reason,
-        **{f"sloshing_mass_{a}_kg": m for a, m in per_axis.items()},
-        **{f"slosh_{md.axis}{md.order}_hz": md.omega(g, eq.fill_height) / (2.0 * math.pi) for md in modes},
-        **{f"{name}_arm_above_centroid_m": arm for name, arm in terms.arms.items()},
-    })  # fmt: skip
+    coupling = SloshCoupling(
+        n_modes,
+        source,
+        reason,
+        sloshing_mass_kg=per_axis,
+        frequencies_hz={f"{md.axis}{md.order}": md.omega(g, eq.fill_height) / (2.0 * math.pi) for md in modes},
+        arms_m=dict(terms.arms),
+    )
+    operating = dataclasses.replace(system.operating_point, slosh=coupling)
     return SecondOrderSystem(
         M=M,
         C=C,
