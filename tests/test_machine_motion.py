@@ -60,7 +60,7 @@ def test_stress_field_at_the_worst_instant_has_the_summary_maximum(run, tmp_path
 
     s, results, flex, _ = run
     st = stress_at_worst_instant(flex, results.dataset)
-    summary = results.summary
+    summary = results.summary.to_json()
     assert st.max_von_mises == pytest.approx(summary["max_stress_Pa"], rel=1e-12)
     assert float(np.max(np.concatenate(st.von_mises))) == pytest.approx(summary["max_stress_Pa"], rel=1e-12)
     assert st.time == pytest.approx(summary["stress"]["time_s"]) and st.element == summary["stress"]["element"]

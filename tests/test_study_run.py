@@ -188,7 +188,7 @@ def test_flex7_batches_equal_the_per_point_simulation(client, tmp_path):
                 f"machine.beams.section.height={row['machine.beams.section.height']!r}",
             ],
         )
-        summary = simulate("flex7", s).summary
+        summary = simulate("flex7", s).summary.to_json()
         for r in ("peak_theta_x_rad", "peak_z_m", "residual_sway_amplitude_rad"):
             assert row[r] == pytest.approx(summary[r], rel=1e-12), (key, r)
 

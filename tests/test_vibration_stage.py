@@ -146,11 +146,11 @@ def test_rail_input_end_to_end_flex7_and_skipped_for_rigid5(tmp_path, monkeypatc
     )
     res = vibration_results("flex7", sc)
     s = res.summary
-    assert s["frf_peak_unit"] == "m/m" and s["input_psd_level"] == sc.vibration.rail_psd
+    assert s.frf_peak_unit == "m/m" and s.input_psd_level == sc.vibration.rail_psd
     hop = [k for k, lab in enumerate(res.damped.labels) if lab == "hopper bounce"][0]
-    assert s["frf_peak_frequency_hz"] == pytest.approx(res.damped.frequencies_hz[hop], rel=0.01)
-    assert s["frf_peak_magnitude"] == pytest.approx(0.5 / (2 * res.damped.damping_ratios[hop]), rel=0.15)
-    assert not s["random_response_check"]["performed"] and "rail" in s["random_response_check"]["reason"]
+    assert s.frf_peak_frequency_hz == pytest.approx(res.damped.frequencies_hz[hop], rel=0.01)
+    assert s.frf_peak_magnitude == pytest.approx(0.5 / (2 * res.damped.damping_ratios[hop]), rel=0.15)
+    assert not s.random_response_check["performed"] and "rail" in s.random_response_check["reason"]
     assert res.state_space.rate_inputs == {"r_left_dot": "r_left", "r_right_dot": "r_right"}
     with pytest.raises(ScenarioError, match="flex7"):
         vibration_results("rigid5", sc)
@@ -178,9 +178,9 @@ def test_an_undamped_model_gives_a_finite_frf_and_says_its_peak_is_unbounded():
     res = vibration_results("rigid5", scenario_with(*UNDAMPED_FREE), fast=True)
     s = res.summary
     assert np.all(np.isfinite(res.dataset["frf_magnitude"].values))
-    assert math.isnan(s["frf_peak_magnitude"]) and "undamped" in s["notes"]["frf_peak_magnitude"]
-    assert math.isnan(s["psd_output_rms"]) and "unbounded" in s["notes"]["psd_output_rms"]
-    assert {m["label"] for m in s["undamped_modes"]} >= {"hopper bounce"}
+    assert math.isnan(s.frf_peak_magnitude) and "undamped" in s.notes["frf_peak_magnitude"]
+    assert math.isnan(s.psd_output_rms) and "unbounded" in s.notes["psd_output_rms"]
+    assert {m["label"] for m in s.undamped_modes} >= {"hopper bounce"}
     locked = vibration_results(
         "rigid5", scenario_with("vibration.drive_condition='locked'", *UNDAMPED_FREE[5:]), fast=True
     )

@@ -159,8 +159,8 @@ class BeamAnalysis:
                 ),
                 "effective_mass": (
                     ("mode", "direction"),
-                    np.asarray(self.effective_mass, dtype=float),
-                    {"units": "kg", "long_name": "effective mass about the middle of the span"},
+                    np.asarray(self.effective_mass, dtype=float)[:, :3],
+                    {"units": "kg", "long_name": "effective mass of the translation along each direction"},
                 ),
                 "craig_bampton_frequency": (
                     "mode",
