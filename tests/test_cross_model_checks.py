@@ -13,6 +13,7 @@ from spreadsim.artifacts import StageInputs
 from spreadsim.results import write_netcdf
 from spreadsim.section import section_properties
 from spreadsim.stages.multibody import FE_SHEAR_SOFTENING, cross_model_checks
+from spreadsim.summaries import MultibodySummary
 
 from .conftest import scenario_with
 
@@ -54,7 +55,7 @@ def test_cross_model_checks_pass_on_agreement_and_fail_on_a_broken_result(tmp_pa
     deflection = abs(z) * (1 + FE_SHEAR_SOFTENING) + own
     rigid = SimpleNamespace(
         dataset=xr.Dataset({"theta_x": (("t",), _swing(t, 2.237, 0.14))}, {"t": t}),
-        summary={"peak_theta_x_rad": 0.14, "max_beam_deflection_m": deflection},
+        summary=MultibodySummary.from_json({"peak_theta_x_rad": 0.14, "max_beam_deflection_m": deflection}),
     )
     (tmp_path / "ok").mkdir()
     good = cross_model_checks(sc, rigid, _inputs(tmp_path / "ok", 2.237, 0.14, z))

@@ -374,9 +374,10 @@ def multibody_results(
                 "concrete_loads_source": "none",
                 "concrete_loads": "none: the concrete rides rigidly in the hopper mass",
             }
-    results.summary.update(loads_info)
+    for key, value in loads_info.items():  # concrete_loads_source, concrete_loads, slosh_model, peak_concrete_load_x_N
+        setattr(results.summary, key, value)
     if modal is not None:
-        results.summary["modal_file"] = str(modal)
+        results.summary.modal_file = str(modal)
     return results, flex
 
 
@@ -432,7 +433,7 @@ def _twoway_in_model(
 
     model, source = equivalent_slosh(scenario, inputs)
     results = simulate_multibody(scenario, flex, slosh=model)
-    results.summary["coupling"] = "twoway"
+    results.summary.coupling = "twoway"
     results.dataset.attrs["coupling"] = "twoway"
     what = (
         f"the equivalent slosh model's {len(model.modes)} modes as bodies in the frame of the hopper on its hanger, "
@@ -469,7 +470,7 @@ def compare_couplings(oneway: Any, twoway: Any) -> dict[str, Any]:
     over the run relative to the two-way peak."""
     rows = {}
     for key, unit in COMPARED.items():
-        a, b = oneway.summary.get(key), twoway.summary.get(key)
+        a, b = getattr(oneway.summary, key), getattr(twoway.summary, key)
         if a is None or b is None:
             continue
         rows[key] = {
@@ -515,18 +516,19 @@ def coupling_routes(
 
     t0 = time.perf_counter()
     rigid = simulate_multibody(scenario, flex, coupling="none")
-    rigid.summary.update({"concrete_loads_source": "none", "concrete_loads": ROUTES["none"][1]})
-    rigid.summary["wall_time_s"] = time.perf_counter() - t0
+    rigid.summary.concrete_loads_source, rigid.summary.concrete_loads = "none", ROUTES["none"][1]
+    rigid.summary.wall_time_s = time.perf_counter() - t0
     model, source = equivalent_slosh(scenario, inputs)
     t0 = time.perf_counter()
     one, _ = oneway_on_motion(scenario, flex, rigid.dataset, model)
-    one.summary["wall_time_s"] = time.perf_counter() - t0
+    one.summary.wall_time_s = time.perf_counter() - t0
     model, _ = equivalent_slosh(scenario, inputs)
     t0 = time.perf_counter()
     replay, _ = oneway_on_motion(scenario, flex, two.dataset, model)
-    replay.summary["wall_time_s"] = time.perf_counter() - t0
+    replay.summary.wall_time_s = time.perf_counter() - t0
     for run, what in ((one, ONEWAY_PAPER), (replay, ONEWAY_REPLAY)):
-        run.summary.update({"concrete_loads_source": "equivalent", "concrete_loads": what, "slosh_model": source})
+        run.summary.concrete_loads_source, run.summary.concrete_loads = "equivalent", what
+        run.summary.slosh_model = source
     for name, run in (("rigid", rigid), ("oneway", one), ("oneway_replay", replay)):
         (folder / name).mkdir()
         write_multibody(run, flex, folder / name, scenario, plots=False)
@@ -571,8 +573,8 @@ def route_table(runs: dict[str, Any]) -> dict[str, Any]:
         th = np.interp(t2, run.dataset["t"].values, run.dataset["theta_x"].values)
         rows[key] = {
             "label": ROUTES[key][0],
-            "what": run.summary.get("concrete_loads", ROUTES[key][1]),
-            **{q: run.summary.get(q) for q in COMPARED},
+            "what": run.summary.concrete_loads if run.summary.concrete_loads is not None else ROUTES[key][1],
+            **{q: getattr(run.summary, q) for q in COMPARED},
             "max_sway_difference_rel": float(np.abs(th - th2).max() / peak) if peak else None,
         }
     return {"rows": rows, "units": dict(COMPARED), "reference": "twoway"}
@@ -684,7 +686,7 @@ def cross_model_checks(scenario: Scenario, rigid: Any, inputs: StageInputs | Non
             check(
                 "cross-check",
                 "multibody with rigid concrete vs rigid5: peak sway angle θ_x",
-                rigid.summary.get("peak_theta_x_rad"),
+                rigid.summary.peak_theta_x_rad,
                 ref.get("peak_theta_x_rad"),
                 "rigid5 on the same move (simulate_rigid5)",
                 "rad",
@@ -710,7 +712,7 @@ def cross_model_checks(scenario: Scenario, rigid: Any, inputs: StageInputs | Non
                 )
             )
     f7 = inputs.get("simulate_flex7.summary") if inputs.has("simulate_flex7.summary") else None
-    if f7 is not None and rigid.summary.get("max_beam_deflection_m"):
+    if f7 is not None and rigid.summary.max_beam_deflection_m:
         ref = json.loads(f7.read_text(encoding="utf-8"))
         beams = scenario.machine.beams
         props = section_properties(beams.section)
@@ -721,7 +723,7 @@ def cross_model_checks(scenario: Scenario, rigid: Any, inputs: StageInputs | Non
             check(
                 "cross-check",
                 "multibody flexible beams vs flex7: largest rail deflection",
-                rigid.summary.get("max_beam_deflection_m"),
+                rigid.summary.max_beam_deflection_m,
                 z * (1.0 + FE_SHEAR_SOFTENING) + own_weight,
                 "flex7's largest trolley deflection (simulate_flex7) x 1.107 (the FE beam's shear and local rail "
                 "compliance) + the beam's own weight 5 w r^4 / (384 EI)",

@@ -283,7 +283,7 @@ def _analysed(
             raise ScenarioError("vibration.slosh_modes", f"{model}: {exc}; {FREE_SURFACE_REASON}") from None
         raise ScenarioError("vibration.drive_condition", f"{model} at x = {x0:g} m: {exc}; {_UNSTABLE_HINT}") from None
     if vib.slosh_modes:
-        results.summary["random_response_check"]["reason"] = (
+        results.summary.random_response_check["reason"] = (
             "vibration.slosh_modes > 0: the nonlinear models carry the concrete rigidly, so a simulated random "
             "response cannot check the slosh-coupled linear model"
         )
@@ -351,17 +351,19 @@ def _frequency_maps(
             ) from None
     if not vib.fill_levels:
         _log.info("%s: no frequencies vs fill level (vibration.fill_levels = [])", model)
-        results.summary["fill_map"] = "none: vibration.fill_levels is empty"
+        results.summary.fill_map = "none: vibration.fill_levels is empty"
     else:
         _log.info("%s: frequencies vs fill level", model)
         _fill_map(results, scenario, lin, reference, x0, inputs)
     for name, m in results.maps.items():
         f = m["natural_frequency"].values
-        results.summary[f"{name}_map_range_hz"] = {
+        ranges = {
             str(label): [float(f[:, j].min()), float(f[:, j].max())]
             for j, label in enumerate(m["mode_label"].values[0])
         }
-        results.summary.update(map_tracks(m, name, results.summary["analysis_band_hz"]))
+        setattr(results.summary, f"{name}_map_range_hz", ranges)  # position_map_range_hz, fill_map_range_hz
+        for key, value in map_tracks(m, name, results.summary.analysis_band_hz).items():
+            setattr(results.summary, key, value)  # {name}_map_tracks, {name}_map_events
 
 
 #: why the fill map with slosh modes leaves out the empty hopper
@@ -429,7 +431,7 @@ def _fill_map(
             raise
         left_out += [{"fill": f, "reason": f"{FREE_SURFACE_REASON} ({exc})"} for f in fills]
     if vib.slosh_modes:
-        results.summary["fill_map_left_out"] = sorted(left_out, key=lambda e: e["fill"])
+        results.summary.fill_map_left_out = sorted(left_out, key=lambda e: e["fill"])
 
 
 def vibration_results(
@@ -458,9 +460,9 @@ def vibration_results(
     results = _analysed(model, system, vib, _random_response(model, scenario, x0), x0)
     reference = _name_modes(results, model, system, scenario, record)
     _frequency_maps(results, model, scenario, lin, reference, x0, inputs)
-    results.summary["model"] = model
-    results.summary["slosh_model"] = slosh_source
-    results.summary["wall_time_s"] = time.perf_counter() - t0  # with the writing added by write_vibration
+    results.summary.model = model
+    results.summary.slosh_model = slosh_source
+    results.summary.wall_time_s = time.perf_counter() - t0  # with the writing added by write_vibration
     return results
 
 
