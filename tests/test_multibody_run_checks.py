@@ -79,7 +79,7 @@ def test_damper_feeding_energy_in_fails_the_balance():
     in the built model. The account takes every damper as passive, so the run's energy
     shows the damper's work twice."""
 
-    def run(flip: bool) -> dict:
+    def run(flip: bool) -> MultibodySummary:
         sc = scenario_with(RIGID, "simulation.t_end=4.0")
         sub = MultibodySubsystem(sc)
         if flip:
@@ -89,7 +89,7 @@ def test_damper_feeding_energy_in_fails_the_balance():
                 sub.model.mbs.SetObjectParameter(c, "damping", damping.tolist())
         sub.init()
         sub.step(sc.simulation.t_end)
-        return summarize(sub, sub.collect(), "none")
+        return MultibodySummary.from_json(summarize(sub, sub.collect(), "none"))
 
     assert _check(run(False), "energy balance").verdict == "pass"
     record = _check(run(True), "energy balance")
@@ -108,7 +108,7 @@ def test_items_without_energy_terms_make_the_balance_info(tmp_path_factory):
     sub.step(0.05)
     missing = multibody_energy_balance(sub, sub.energy_sensors)
     assert isinstance(missing, list) and any("FFRF" in m for m in missing)
-    record = _check(summarize(sub, sub.collect(), "none"), "energy balance")
+    record = _check(MultibodySummary.from_json(summarize(sub, sub.collect(), "none")), "energy balance")
     assert record.verdict == "info" and "FFRF" in record.note
 
 
