@@ -85,13 +85,14 @@ def test_the_shaped_move_keeps_the_distance_and_lasts_the_shaper_longer():
         assert shaped_move(t, *MOVE, u_t, u_a) == trapezoid(t, *MOVE)
 
 
+@pytest.mark.heavy
 def test_shaped_moves_leave_the_paper_hopper_still_on_flex7_and_the_multibody_model(tmp_path):
     """The paper's 4 m trolley move: the trapezoid leaves the hopper swinging by 0.14 rad;
     a ZV shaper designed on the linear model's sway mode cuts the residual below 5 % at
     1.1 times the move time (flex7) and below 10 % on the multibody model; ZVD, also
     insensitive to the frequency's error, below 1 %."""
+    from spreadsim.machine.move_plan import plan_moves
     from spreadsim.scenario import load_scenario
-    from spreadsim.stages.move_plan import plan_moves
 
     rows = {
         r.name: r.row
@@ -146,6 +147,7 @@ def test_the_jerk_limited_move_ramps_its_acceleration_at_j_max_and_keeps_the_dis
     assert np.abs(np.gradient(s, t) - v).max() < 1e-6 and np.abs(np.gradient(v, t) - a).max() < 1e-3
 
 
+@pytest.mark.heavy
 def test_the_optimal_shaper_is_the_shortest_that_keeps_its_band():
     """Zero vibration at the design mode, at most the tolerance over the band, shorter
     than ZVD and EI where they are more robust than needed; the band of a single
@@ -165,8 +167,8 @@ def test_the_optimal_shaper_is_the_shortest_that_keeps_its_band():
 
 
 def test_plan_rows_name_the_profile_and_its_peak_jerk():
+    from spreadsim.machine.move_plan import plan_moves
     from spreadsim.scenario import load_scenario
-    from spreadsim.stages.move_plan import plan_moves
 
     rows = [r.row for r in plan_moves(load_scenario(None, ["drive.x.j_max=0.8"]), "x", ("trapezoid", "zv"), ("flex7",))]
     assert [r["name"] for r in rows] == ["trapezoid", "zv"]
@@ -186,8 +188,8 @@ def test_plan_rows_name_the_profile_and_its_peak_jerk():
 def test_plan_of_one_axis_times_that_axis_move_while_the_other_moves():
     """The cart's Y trapezoid (1 m at 0.5 m/s, 0.25 m/s²: d/v + v/a = 4 s) is timed on its
     own, not by the end of the paper's longer X move (11 s)."""
+    from spreadsim.machine.move_plan import plan_moves
     from spreadsim.scenario import load_scenario
-    from spreadsim.stages.move_plan import plan_moves
 
     values = ["drive.y.mode='velocity'", "drive.y.distance=1.0", "drive.y.v_max=0.5", "drive.y.a_max=0.25"]
     row = plan_moves(load_scenario(None, values), "y", ("trapezoid",), ("flex7",))[0].row

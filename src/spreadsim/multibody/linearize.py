@@ -23,11 +23,9 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
-from spreadsim.analytic.linearize import (
-    DISPLACEMENT_INPUTS,  # rail profile under the left / right wheel line, ground under the cart wheels
-)
 from spreadsim.linear.operating import OperatingPoint
 from spreadsim.linear.system import SecondOrderSystem
+from spreadsim.model_names import DISPLACEMENT_INPUTS  # rail profile under each wheel line, ground under the cart
 from spreadsim.scenario import Scenario, with_values
 
 from .flexbody import FlexibleBeam
@@ -515,7 +513,7 @@ def linearize_multibody(
         Trolley and cart position [m]; default ``vibration.trolley_position`` (else mid-span)
         and ``initial.y``.
     flex
-        The two flexible beams (:func:`~spreadsim.stages.multibody.beams_for`); needed
+        The two flexible beams (:func:`~spreadsim.machine.beams.beams_for`); needed
         when the beams are flexible.
     drive_condition
         ``servo`` (the speed loop as spring-damper), ``free`` (no motor) or ``locked``
@@ -558,7 +556,7 @@ def linearize_multibody(
         from spreadsim.errors import SpreadsimError
 
         raise SpreadsimError(
-            "linearize_multibody: flexible beams need flex= (spreadsim.stages.multibody.beams_for with the "
+            "linearize_multibody: flexible beams need flex= (spreadsim.machine.beams.beams_for with the "
             "beam modal file), or beams='rigid'"
         )
     sub = MultibodySubsystem(s, flex, hold_trolley=(cond == "locked"))
