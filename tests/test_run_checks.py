@@ -172,8 +172,8 @@ def test_energy_balance_fails_with_a_damper_of_the_wrong_sign(monkeypatch, model
     real = simulation.numeric_inputs
     index = [p.name for p in build_model(model).parameters].index(parameter)
 
-    def flipped(name, scenario):
-        inputs = real(name, scenario)
+    def flipped(name, scenario, shapers=None):
+        inputs = real(name, scenario, shapers)
         params = inputs.params.copy()
         params[index] = -params[index]
         return dataclasses.replace(inputs, params=params)

@@ -394,7 +394,7 @@ class SloshResult:
         )
         return ds
 
-    def _series_dataset(self, names: list[str]) -> Any:
+    def _series_dataset(self, names: list[str]) -> xr.Dataset:
         """The series that the 2D section and the 3D box share, each on its time coordinate;
         ``names``: the sample columns in the order of ``eta``'s columns."""
         import xarray as xr
@@ -425,7 +425,7 @@ class SloshResult:
             },
         )
 
-    def _describe_variables(self, ds: Any) -> None:
+    def _describe_variables(self, ds: xr.Dataset) -> None:
         """Long names of the variables in ``ds``, and the units of its coordinates (the
         variables' units are set already)."""
         per_text = " per unit depth" if self.per_unit_depth else ""
