@@ -17,9 +17,15 @@
 How a field is written (:func:`field_spec`): a plain field always (``null`` when None); an
 *optional* field only when it holds a value (its key is absent otherwise); a *flattened*
 group (a :class:`Record` of keys that appear together, e.g. the 3D box's keys of a slosh
-run) with its keys at the top level, all or none. A record read from JSON remembers which
-keys it had, so that ``from_json(d).to_json() == d`` for every ``d`` it reads (missing keys
-stay missing, nulls stay null).
+run) with its keys at the top level, all or none; a *nested* record (:func:`nested`: one,
+a tuple or a dict of them) as its JSON object. A JSON value assigned to a typed field is
+read into its type. A record read from JSON remembers which keys it had, so that
+``from_json(d).to_json() == d`` for every ``d`` it reads (missing keys stay missing, nulls
+stay null).
+
+The summaries and check records were dicts: ``summary["key"]`` (``get``, ``[key] =
+value``, ``update``) and ``check["verdict"]`` still work for one release, each with a
+DeprecationWarning.
 """
 
 from __future__ import annotations
