@@ -61,7 +61,7 @@ def test_stress_field_at_the_worst_instant_has_the_summary_maximum(run, tmp_path
 
     s, results, flex, _ = run
     st = stress_at_worst_instant(flex, results.dataset)
-    summary = results.summary
+    summary = results.summary.to_json()
     assert st.max_von_mises == pytest.approx(summary["max_stress_Pa"], rel=1e-12)
     assert float(np.max(np.concatenate(st.von_mises))) == pytest.approx(summary["max_stress_Pa"], rel=1e-12)
     assert st.time == pytest.approx(summary["stress"]["time_s"]) and st.element == summary["stress"]["element"]
@@ -224,7 +224,7 @@ def test_animation_frames_show_the_machine_and_print_the_scale(run, tmp_path) ->
     s, results, flex, surface = run
     info = write_machine_outputs(s, results.dataset, flex, tmp_path, surface)
     assert set(info["files"]) == {"machine.gif", "vtu/machine.pvd", "stress.png", "vtu/stress_worst.vtu"}
-    assert info["stress_max_Pa"] == pytest.approx(results.summary["max_stress_Pa"], rel=1e-12)
+    assert info["stress_max_Pa"] == pytest.approx(results.summary.max_stress_Pa, rel=1e-12)
     gif = Image.open(tmp_path / "machine.gif")
     assert gif.n_frames == info["frames"] == len(frame_indices(len(results.dataset["t"])))
     gif.seek(0)

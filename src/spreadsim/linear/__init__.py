@@ -13,6 +13,7 @@ The Lagrange models (:mod:`spreadsim.analytic.linearize`) and the multibody mode
 the checks and the slosh modes) consumes them.
 """
 
+from .operating import OperatingPoint, SloshCoupling
 from .system import SecondOrderSystem
 
-__all__ = ["SecondOrderSystem"]
+__all__ = ["SecondOrderSystem", "OperatingPoint", "SloshCoupling"]

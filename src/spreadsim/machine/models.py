@@ -50,7 +50,7 @@ def simulate(model: str, scenario: Scenario) -> SimulationResults:
     --------
     >>> import spreadsim
     >>> run = spreadsim.simulate("rigid5", spreadsim.load_scenario(None))
-    >>> round(run.summary["peak_theta_x_rad"], 3), run.dataset["theta_x"].shape
+    >>> round(run.summary.peak_theta_x_rad, 3), run.dataset["theta_x"].shape
     (0.14, (2001,))
     """
     from spreadsim.analytic.simulation import simulate as run
@@ -115,7 +115,7 @@ def simulate_multibody(scenario: Scenario, flex: list[FlexibleBeam] | None = Non
     >>> import spreadsim
     >>> scenario = spreadsim.with_values(spreadsim.load_scenario(None), {"multibody.beams": "rigid", "simulation.t_end": 2.0})
     >>> run = spreadsim.simulate_multibody(scenario)
-    >>> round(run.summary["peak_theta_x_rad"], 3), run.summary["n_ode2"]
+    >>> round(run.summary.peak_theta_x_rad, 3), run.summary.n_ode2
     (0.078, 20)
     """
     from spreadsim.multibody.simulate import simulate_multibody as run

@@ -16,7 +16,6 @@ from spreadsim.errors import SpreadsimError
 from spreadsim.scenario import Scenario
 
 from .case import SloshCase
-from .checks import slosh_checks
 from .outputs import FigureWriter, write_outputs
 from .solve import solve
 
@@ -108,9 +107,8 @@ def run_case(
     """
     t0 = time.perf_counter()
     result = solve(case, folder / "case", progress=progress, depth=depth)
-    summary = result.summary()
+    summary = result.summary.to_json()  # with its checks (spreadsim.slosh.checks.slosh_checks)
     check_cfd_result(summary, case.max_courant, max_volume_change)
-    summary["checks"] = slosh_checks(summary, result.t, result.observation)
     log_solver_summary(result, summary)
     t1 = time.perf_counter()
     files = write_outputs(result, folder, case_dir=folder / "case", figures=figures, vtk=vtk, scenario=scenario)

@@ -27,6 +27,7 @@ Concrete loads (``coupling``):
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import time
@@ -37,8 +38,8 @@ from typing import Any
 
 import numpy as np
 
-from spreadsim.artifacts import StageInputs
-from spreadsim.checks import fast_changes
+from spreadsim.artifacts import StageInputs, StageOptions
+from spreadsim.checks import Check, fast_changes
 from spreadsim.errors import SpreadsimError
 from spreadsim.machine.beams import beams_for, modal_file_path
 from spreadsim.machine.models import simulate_multibody
@@ -238,7 +239,7 @@ def run_multibody(
     into ``folder`` (:func:`multibody_results`, then :func:`write_multibody`)."""
     t0 = time.perf_counter()
     results, flex = multibody_results(scenario, Path(folder), coupling, fast, inputs, say)
-    results.summary["wall_time_s"] = time.perf_counter() - t0
+    results.summary.wall_time_s = time.perf_counter() - t0
     return write_multibody(results, flex, Path(folder), scenario, plots)
 
 
@@ -313,9 +314,10 @@ def multibody_results(
                 "concrete_loads_source": "none",
                 "concrete_loads": "none: the concrete rides rigidly in the hopper mass",
             }
-    results.summary.update(loads_info)
+    for key, value in loads_info.items():  # concrete_loads_source, concrete_loads, slosh_model, peak_concrete_load_x_N
+        setattr(results.summary, key, value)
     if modal is not None:
-        results.summary["modal_file"] = str(modal)
+        results.summary.modal_file = str(modal)
     return results, flex
 
 
@@ -341,12 +343,12 @@ def write_multibody(
         paths = plot_multibody(results.dataset, folder)
         machine = write_machine_outputs(scenario, results.dataset, flex, folder, surface)
         paths += [folder / f for f in machine["files"]] + list(extra_figures or [])
-        results.summary["machine_animation"] = machine
-        results.summary["figures"] = {p.name: FIGURE_CAPTIONS[p.name] for p in paths if p.name in FIGURE_CAPTIONS}
-    if "wall_time_s" in results.summary:
-        results.summary["wall_time_s"] += time.perf_counter() - t0
+        results.summary.machine_animation = machine
+        results.summary.figures = {p.name: FIGURE_CAPTIONS[p.name] for p in paths if p.name in FIGURE_CAPTIONS}
+    if results.summary.wall_time_s is not None:
+        results.summary.wall_time_s += time.perf_counter() - t0
     results.write(folder)
-    return results.summary
+    return results.summary.to_json()
 
 
 def concrete_surface_of(scenario: Scenario, inputs: StageInputs | None) -> Any:
@@ -369,7 +371,7 @@ def _twoway_in_model(
     (exact two-way coupling, no co-simulation)."""
     model, source = equivalent_slosh(scenario, inputs)
     results = simulate_multibody(scenario, flex, slosh=model)
-    results.summary["coupling"] = "twoway"
+    results.summary.coupling = "twoway"
     results.dataset.attrs["coupling"] = "twoway"
     what = (
         f"the equivalent slosh model's {len(model.modes)} modes as bodies in the frame of the hopper on its hanger, "
@@ -406,7 +408,7 @@ def compare_couplings(oneway: Any, twoway: Any) -> dict[str, Any]:
     over the run relative to the two-way peak."""
     rows = {}
     for key, unit in COMPARED.items():
-        a, b = oneway.summary.get(key), twoway.summary.get(key)
+        a, b = getattr(oneway.summary, key), getattr(twoway.summary, key)
         if a is None or b is None:
             continue
         rows[key] = {
@@ -450,18 +452,19 @@ def coupling_routes(
 
     t0 = time.perf_counter()
     rigid = simulate_multibody(scenario, flex, coupling="none")
-    rigid.summary.update({"concrete_loads_source": "none", "concrete_loads": ROUTES["none"][1]})
-    rigid.summary["wall_time_s"] = time.perf_counter() - t0
+    rigid.summary.concrete_loads_source, rigid.summary.concrete_loads = "none", ROUTES["none"][1]
+    rigid.summary.wall_time_s = time.perf_counter() - t0
     model, source = equivalent_slosh(scenario, inputs)
     t0 = time.perf_counter()
     one, _ = oneway_on_motion(scenario, flex, rigid.dataset, model)
-    one.summary["wall_time_s"] = time.perf_counter() - t0
+    one.summary.wall_time_s = time.perf_counter() - t0
     model, _ = equivalent_slosh(scenario, inputs)
     t0 = time.perf_counter()
     replay, _ = oneway_on_motion(scenario, flex, two.dataset, model)
-    replay.summary["wall_time_s"] = time.perf_counter() - t0
+    replay.summary.wall_time_s = time.perf_counter() - t0
     for run, what in ((one, ONEWAY_PAPER), (replay, ONEWAY_REPLAY)):
-        run.summary.update({"concrete_loads_source": "equivalent", "concrete_loads": what, "slosh_model": source})
+        run.summary.concrete_loads_source, run.summary.concrete_loads = "equivalent", what
+        run.summary.slosh_model = source
     for name, run in (("rigid", rigid), ("oneway", one), ("oneway_replay", replay)):
         (folder / name).mkdir()
         write_multibody(run, flex, folder / name, scenario, plots=False)
@@ -506,14 +509,14 @@ def route_table(runs: dict[str, Any]) -> dict[str, Any]:
         th = np.interp(t2, run.dataset["t"].values, run.dataset["theta_x"].values)
         rows[key] = {
             "label": ROUTES[key][0],
-            "what": run.summary.get("concrete_loads", ROUTES[key][1]),
-            **{q: run.summary.get(q) for q in COMPARED},
+            "what": run.summary.concrete_loads if run.summary.concrete_loads is not None else ROUTES[key][1],
+            **{q: getattr(run.summary, q) for q in COMPARED},
             "max_sway_difference_rel": float(np.abs(th - th2).max() / peak) if peak else None,
         }
     return {"rows": rows, "units": dict(COMPARED), "reference": "twoway"}
 
 
-def route_checks(routes: dict[str, Any]) -> list[dict[str, Any]]:
+def route_checks(routes: dict[str, Any]) -> list[Check]:
     """Check records of the routes: the replayed one-way loads give the two-way sway back
     (within :data:`REPLAY_TOLERANCE`: the load transfer, a check that fails on a broken
     coupling); the paper's one-way route against two-way (valid for this machine within
@@ -566,7 +569,7 @@ def route_checks(routes: dict[str, Any]) -> list[dict[str, Any]]:
         ),
     )
     if not valid:
-        record["verdict"] = "info"
+        record = dataclasses.replace(record, verdict="info")
     records.append(record)
     return records
 
@@ -596,7 +599,7 @@ def _sway_period(t: np.ndarray, theta: np.ndarray, after: float) -> float | None
     return float(np.diff(crossings).mean())
 
 
-def cross_model_checks(scenario: Scenario, rigid: Any, inputs: StageInputs | None) -> list[dict[str, Any]]:
+def cross_model_checks(scenario: Scenario, rigid: Any, inputs: StageInputs | None) -> list[Check]:
     """Check records of the rigid-concrete multibody run against the Lagrange models of the
     same move, from their results when the chain ran them (artifacts
     ``simulate_rigid5.summary``/``.timeseries``, ``simulate_flex7.summary``): sway peak and
@@ -608,7 +611,7 @@ def cross_model_checks(scenario: Scenario, rigid: Any, inputs: StageInputs | Non
     from spreadsim.checks import check
     from spreadsim.section import section_properties
 
-    records: list[dict[str, Any]] = []
+    records: list[Check] = []
     if inputs is None:
         return records
     ds = rigid.dataset
@@ -619,7 +622,7 @@ def cross_model_checks(scenario: Scenario, rigid: Any, inputs: StageInputs | Non
             check(
                 "cross-check",
                 "multibody with rigid concrete vs rigid5: peak sway angle θ_x",
-                rigid.summary.get("peak_theta_x_rad"),
+                rigid.summary.peak_theta_x_rad,
                 ref.get("peak_theta_x_rad"),
                 "rigid5 on the same move (simulate_rigid5)",
                 "rad",
@@ -645,7 +648,7 @@ def cross_model_checks(scenario: Scenario, rigid: Any, inputs: StageInputs | Non
                 )
             )
     f7 = inputs.get("simulate_flex7.summary") if inputs.has("simulate_flex7.summary") else None
-    if f7 is not None and rigid.summary.get("max_beam_deflection_m"):
+    if f7 is not None and rigid.summary.max_beam_deflection_m:
         ref = json.loads(f7.read_text(encoding="utf-8"))
         beams = scenario.machine.beams
         props = section_properties(beams.section)
@@ -656,7 +659,7 @@ def cross_model_checks(scenario: Scenario, rigid: Any, inputs: StageInputs | Non
             check(
                 "cross-check",
                 "multibody flexible beams vs flex7: largest rail deflection",
-                rigid.summary.get("max_beam_deflection_m"),
+                rigid.summary.max_beam_deflection_m,
                 z * (1.0 + FE_SHEAR_SOFTENING) + own_weight,
                 "flex7's largest trolley deflection (simulate_flex7) x 1.107 (the FE beam's shear and local rail "
                 "compliance) + the beam's own weight 5 w r^4 / (384 EI)",
@@ -668,7 +671,7 @@ def cross_model_checks(scenario: Scenario, rigid: Any, inputs: StageInputs | Non
     return records
 
 
-def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
+def run_stage(scenario: Scenario, folder: Path, options: StageOptions) -> dict[str, Any]:
     """Stage entry point for ``spreadsim run``: the headline run couples the equivalent
     slosh model (calibrated on the slosh stage's CFD when there) two-way, its modes as
     bodies in the frame of the hopper on its hanger; beside it rigid concrete
@@ -679,23 +682,23 @@ def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
     folder = Path(folder)
     two, flex = multibody_results(scenario, folder, "twoway", bool(options.fast), options.inputs)
     routes = coupling_routes(scenario, two, flex, folder, options.inputs)
-    datasets = routes.pop("_datasets")
-    two.summary["routes"] = routes
-    two.summary.setdefault("checks", []).extend(route_checks(routes))
-    two.summary["checks"].extend(cross_model_checks(scenario, routes.pop("_rigid"), options.inputs))
+    datasets, rigid = routes.pop("_datasets"), routes.pop("_rigid")
+    two.summary.routes = routes
+    two.summary.add_checks(route_checks(routes))
+    two.summary.add_checks(cross_model_checks(scenario, rigid, options.inputs))
     if options.fast:
         sim = scenario.simulation
-        two.summary["fast_changes"] = fast_changes(
+        two.summary.fast_changes = fast_changes(
             {"simulation.output_dt": (sim.output_dt, max(sim.output_dt, FAST_OUTPUT_DT))}
         )
     logging.getLogger(__name__).info(
         "multibody two-way: %s steps of %g s to t = %g s, %s ODE2 coordinates, %.3g × real time; concrete loads: %s",
-        two.summary.get("n_steps"),
-        two.summary.get("time_step_s"),
-        two.summary.get("t_end_s"),
-        two.summary.get("n_ode2"),
-        two.summary.get("real_time_factor") or float("nan"),
-        two.summary.get("concrete_loads"),
+        two.summary.n_steps,
+        two.summary.time_step_s,
+        two.summary.t_end_s,
+        two.summary.n_ode2,
+        two.summary.real_time_factor or float("nan"),
+        two.summary.concrete_loads,
     )
     routes_figure = plot_routes({ROUTES[k][0]: ds for k, ds in datasets.items()}, folder)
     summary = write_multibody(

@@ -5,9 +5,12 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from spreadsim.artifacts import StageInputs
+from spreadsim.artifacts import StageInputs, StageOptions
+
+if TYPE_CHECKING:
+    from spreadsim.scenario import Scenario
 
 __all__ = ["run_stage", "write_plan", "profile_column", "FIGURE_CAPTIONS"]
 
@@ -25,7 +28,7 @@ FIGURE_CAPTIONS = {
 
 
 def write_plan(
-    scenario: Any,
+    scenario: Scenario,
     axis: str,
     profiles: list[str],
     checks: list[str],
@@ -85,7 +88,7 @@ def profile_column(key: str) -> str:
     return f"{key}_1"  # shaper_impulses, *_vs_trapezoid: dimensionless
 
 
-def run_stage(scenario: Any, folder: Path, options: Any) -> dict[str, Any]:
+def run_stage(scenario: Scenario, folder: Path, options: StageOptions) -> dict[str, Any]:
     """``spreadsim run`` stage: nothing to compare unless a drive names a shaper; then
     that axis's scenario shaper against the trapezoid and the other shapers on flex7."""
     shaped = [axis for axis in ("x", "y") if getattr(scenario.drive, axis).shaper != "none"]

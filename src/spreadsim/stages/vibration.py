@@ -9,6 +9,7 @@ obtains it by running the chain's ``beam`` stage (:func:`spreadsim.standalone.vi
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import importlib.util
 import json
@@ -22,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from spreadsim.analytic.linearize import DISPLACEMENT_INPUTS, linearize
-from spreadsim.artifacts import StageInputs
+from spreadsim.artifacts import StageInputs, StageOptions
 from spreadsim.checks import fast_changes
 from spreadsim.hopper import hopper_mass_at_fill
 from spreadsim.linear.frequency_map import frequency_map
@@ -280,7 +281,7 @@ def _analysed(
             raise ScenarioError("vibration.slosh_modes", f"{model}: {exc}; {FREE_SURFACE_REASON}") from None
         raise ScenarioError("vibration.drive_condition", f"{model} at x = {x0:g} m: {exc}; {_UNSTABLE_HINT}") from None
     if vib.slosh_modes:
-        results.summary["random_response_check"]["reason"] = (
+        results.summary.random_response_check["reason"] = (
             "vibration.slosh_modes > 0: the nonlinear models carry the concrete rigidly, so a simulated random "
             "response cannot check the slosh-coupled linear model"
         )
@@ -348,17 +349,19 @@ def _frequency_maps(
             ) from None
     if not vib.fill_levels:
         _log.info("%s: no frequencies vs fill level (vibration.fill_levels = [])", model)
-        results.summary["fill_map"] = "none: vibration.fill_levels is empty"
+        results.summary.fill_map = "none: vibration.fill_levels is empty"
     else:
         _log.info("%s: frequencies vs fill level", model)
         _fill_map(results, scenario, lin, reference, x0, inputs)
     for name, m in results.maps.items():
         f = m["natural_frequency"].values
-        results.summary[f"{name}_map_range_hz"] = {
+        ranges = {
             str(label): [float(f[:, j].min()), float(f[:, j].max())]
             for j, label in enumerate(m["mode_label"].values[0])
         }
-        results.summary.update(map_tracks(m, name, results.summary["analysis_band_hz"]))
+        setattr(results.summary, f"{name}_map_range_hz", ranges)  # position_map_range_hz, fill_map_range_hz
+        for key, value in map_tracks(m, name, results.summary.analysis_band_hz).items():
+            setattr(results.summary, key, value)  # {name}_map_tracks, {name}_map_events
 
 
 #: why the fill map with slosh modes leaves out the empty hopper
@@ -426,7 +429,7 @@ def _fill_map(
             raise
         left_out += [{"fill": f, "reason": f"{FREE_SURFACE_REASON} ({exc})"} for f in fills]
     if vib.slosh_modes:
-        results.summary["fill_map_left_out"] = sorted(left_out, key=lambda e: e["fill"])
+        results.summary.fill_map_left_out = sorted(left_out, key=lambda e: e["fill"])
 
 
 def vibration_results(
@@ -449,13 +452,14 @@ def vibration_results(
     system = lin()
     slosh_source = slosh_model_source(system)
     _check_frf_input(model, vib, system)
-    x0 = float(system.operating_point.get("trolley_position_m", 0.5 * scenario.machine.beams.span))
+    x0 = system.operating_point.trolley_position_m
+    x0 = float(x0 if x0 is not None else 0.5 * scenario.machine.beams.span)
     results = _analysed(model, system, vib, _random_response(model, scenario, x0), x0)
     reference = _name_modes(results, model, system, scenario, record)
     _frequency_maps(results, model, scenario, lin, reference, x0, inputs)
-    results.summary["model"] = model
-    results.summary["slosh_model"] = slosh_source
-    results.summary["wall_time_s"] = time.perf_counter() - t0  # with the writing added by write_vibration
+    results.summary.model = model
+    results.summary.slosh_model = slosh_source
+    results.summary.wall_time_s = time.perf_counter() - t0  # with the writing added by write_vibration
     return results
 
 
@@ -475,19 +479,19 @@ def write_vibration(results: VibrationResults, folder: Path, scenario: Scenario,
     if results.mode_rows:
         write_mode_table(results.mode_rows, Path(folder) / "mode_table.csv")
     figures = plot_vibration(results, folder) if plots else []
-    summary = dict(results.summary)
-    summary["figures"] = [p.name for p in figures]
+    summary = dataclasses.replace(results.summary)
+    summary.figures = [p.name for p in figures]
     if results.mode_files is not None and plots:
         pvd = results.mode_files(Path(folder) / "mode_shapes")
-        summary["mode_shape_files"] = str(pvd.relative_to(folder))
-    summary["checks"] = vibration_checks(str(summary.get("model")), scenario, summary)
-    summary["provenance"] = provenance(scenario, stage="vibration", model=summary.get("model"))
-    summary["wall_time_s"] = float(summary.get("wall_time_s") or 0.0) + time.perf_counter() - t0
-    write_summary(folder, summary)
-    return summary
+        summary.mode_shape_files = str(pvd.relative_to(folder))
+    summary.checks = tuple(vibration_checks(str(summary.model), scenario, summary))
+    summary.provenance = provenance(scenario, stage="vibration", model=summary.model)
+    summary.wall_time_s = float(summary.wall_time_s or 0.0) + time.perf_counter() - t0
+    write_summary(folder, summary.to_json())
+    return summary.to_json()
 
 
-def run_stage(scenario: Scenario, folder: Path, options: Any) -> dict[str, Any]:
+def run_stage(scenario: Scenario, folder: Path, options: StageOptions) -> dict[str, Any]:
     """``spreadsim run`` stage: vibration analysis of rigid5, flex7 (and multibody if installed).
 
     Each model writes into ``folder/<model>/``; the stage summary holds each model's
