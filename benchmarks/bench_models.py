@@ -19,8 +19,8 @@ import numpy as np
 import sympy as sp
 from scipy.integrate import solve_ivp
 
-from spreadsim.analytic.simulation import numeric_inputs, simulate_batch
 from spreadsim.codegen.numba_backend import compiled_model
+from spreadsim.lagrange.simulation import numeric_inputs, simulate_batch
 from spreadsim.scenario import load_scenario
 from spreadsim.symbolic.models import equations
 

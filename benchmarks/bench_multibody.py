@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 
 from spreadsim.cosim.master import cosimulate
-from spreadsim.fem.beam import analyse_beam
+from spreadsim.fem.beam import beam_modes
 from spreadsim.machine.routes import rom_force_table
 from spreadsim.multibody.flexbody import load_flexible_beam, truncate_beam
 from spreadsim.multibody.simulate import table_force
@@ -71,7 +71,7 @@ def main() -> None:
         path = Path(args.modal_file) if args.modal_file else None
         if path is None:
             start = time.perf_counter()
-            result = analyse_beam(base, fast=True)
+            result = beam_modes(base, fast=True)
             write_beam_outputs(result, Path(tmp), plots=False)
             path = Path(tmp) / "beam_modal.npz"
             print(f"modal file (FE stage, --fast mesh): {time.perf_counter() - start:.1f} s")
@@ -170,7 +170,7 @@ def main() -> None:
 
 
 def _rigid5_ms() -> float:
-    from spreadsim.analytic.simulation import simulate
+    from spreadsim.lagrange.simulation import simulate
 
     scenario = load_scenario(None)
     simulate("rigid5", scenario)  # compile / load the kernel

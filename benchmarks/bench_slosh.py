@@ -18,7 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from spreadsim.machine.slosh_case import case_from_scenario
+from spreadsim.machine.slosh_case import slosh_case
 from spreadsim.plot.slosh import result_figures
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh.foam import write_case
@@ -32,7 +32,7 @@ def bench(n_procs: int, cells: tuple[int, int], t_end: float, workdir: Path) -> 
         None,
         [f"slosh.cells_x={cells[0]}", f"slosh.cells_z={cells[1]}", f"slosh.n_procs={n_procs}", f"slosh.t_end={t_end}"],
     )
-    case = case_from_scenario(s)
+    case = slosh_case(s)
     root = workdir / f"case_{n_procs}"
     t = {}
     t0 = time.perf_counter()

@@ -37,7 +37,7 @@ import numpy as np
 import pandas as pd
 import psutil
 
-from spreadsim.analytic.simulation import simulate
+from spreadsim.lagrange.simulation import simulate
 from spreadsim.study import StudySpec, open_client, parse_study, run_study
 from spreadsim.study.designs import build_design, point_key
 from spreadsim.study.evaluate import point_scenario, scenario_responses

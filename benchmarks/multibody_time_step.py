@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from spreadsim.fem.beam import analyse_beam
+from spreadsim.fem.beam import beam_modes
 from spreadsim.multibody.flexbody import load_flexible_beam, truncate_beam
 from spreadsim.multibody.simulate import simulate_multibody
 from spreadsim.scenario import load_scenario
@@ -71,7 +71,7 @@ def main() -> None:
         path = Path(args.modal_file) if args.modal_file else None
         if path is None:
             scenario = load_scenario(None)
-            write_beam_outputs(analyse_beam(scenario, fast=True), Path(tmp), plots=False)
+            write_beam_outputs(beam_modes(scenario, fast=True), Path(tmp), plots=False)
             path = Path(tmp) / "beam_modal.npz"
         scenario = load_scenario(None)
         mb = scenario.multibody

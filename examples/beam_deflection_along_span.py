@@ -11,7 +11,7 @@ k(x) = 3 E I r / (x^2 (r - x)^2) (paper eq. 16).
 from __future__ import annotations
 
 from spreadsim import load_scenario
-from spreadsim.analytic.simulation import simulate
+from spreadsim.lagrange.simulation import simulate
 from spreadsim.section import section_properties
 
 

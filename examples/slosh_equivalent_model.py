@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from spreadsim.analytic.simulation import simulate
+from spreadsim.lagrange.simulation import simulate
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh.equivalent import EquivalentSloshModel
 from spreadsim.slosh.loading import trapezoid_acceleration

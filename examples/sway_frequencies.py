@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from spreadsim import load_scenario
-from spreadsim.analytic.simulation import simulate
+from spreadsim.lagrange.simulation import simulate
 
 
 def zero_crossing_frequency(t: np.ndarray, signal: np.ndarray) -> float:

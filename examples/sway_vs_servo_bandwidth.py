@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 from spreadsim import load_scenario
-from spreadsim.analytic.linearize import linearize
+from spreadsim.lagrange.linearize import linearize
 from spreadsim.linear.modes import damped_modes
 
 

@@ -19,7 +19,7 @@ def test_public_names_are_the_objects_not_modules():
     """``from spreadsim import simulate`` gives the function, also after its module was imported."""
     import importlib
 
-    importlib.import_module("spreadsim.analytic.simulation")
+    importlib.import_module("spreadsim.lagrange.simulation")
     from spreadsim import run_chain, simulate
 
     assert inspect.isfunction(simulate) and simulate.__name__ == "simulate"

@@ -108,7 +108,7 @@ def test_the_cases_cover_the_scenario():
 
 
 def test_the_names_the_schema_accepts_are_the_models_names():
-    from spreadsim.analytic.linearize import DISPLACEMENT_INPUTS, linearize
+    from spreadsim.lagrange.linearize import DISPLACEMENT_INPUTS, linearize
     from spreadsim.multibody.linearize import FORCE_INPUTS
     from spreadsim.scenario import load_scenario
 

@@ -17,12 +17,12 @@ from pathlib import Path
 import pytest
 
 from spreadsim import results
-from spreadsim.checks import check, describe_check, judge_failed, mark_summary
 from spreadsim.cli import main
 from spreadsim.errors import ChecksFailed
 from spreadsim.results import atomic_output_dir, clean_stale_partials, is_complete
 from spreadsim.scenario import load_scenario, with_values
 from spreadsim.stages.workload import LIMITS, refuse_large, slosh_work, stage_work
+from spreadsim.verdicts import check, describe_check, judge_failed, mark_summary
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -148,11 +148,11 @@ def test_an_empty_plan_list_is_an_input_error(option, value, tmp_path, capsys, t
 
 
 def test_a_shaper_that_does_no_shaping_is_a_warning_with_the_reason(caplog):
-    from spreadsim.analytic import shaping
+    from spreadsim.lagrange import shaping
 
     shaping._WARNED.clear()  # warned once per process: start afresh
     base = load_scenario(None, ["drive.x.shaper='zv'"])
-    with caplog.at_level(logging.WARNING, logger="spreadsim.analytic.shaping"):
+    with caplog.at_level(logging.WARNING, logger="spreadsim.lagrange.shaping"):
         shaped = shaping.drive_shaper(with_values(base, {"drive.x.shaper_frequency": 0.46}), "x")
         assert shaped.duration > 1.0 and not caplog.records  # detuned by 3 %: it still shapes
         degenerate = shaping.drive_shaper(with_values(base, {"drive.x.shaper_frequency": 1e6}), "x")

@@ -16,7 +16,7 @@ SLOSH_SHAPED = ["drive.x.shaper='zv'", "drive.x.shaper_modes=['sway', 'slosh']"]
 def test_the_slosh_mode_of_a_shaper_is_an_input_of_its_design():
     """analytic designs the sway mode itself and refuses a slosh mode it is not given; the
     machine gives it: the first potential-theory mode, damping slosh.rom_damping_ratio."""
-    from spreadsim.analytic import shaping
+    from spreadsim.lagrange import shaping
     from spreadsim.machine.shaping import design_modes, drive_shaper, slosh_design_mode
     from spreadsim.slosh.equivalent import EquivalentSloshModel
 

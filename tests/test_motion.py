@@ -173,7 +173,7 @@ def test_plan_rows_name_the_profile_and_its_peak_jerk():
     rows = [r.row for r in plan_moves(load_scenario(None, ["drive.x.j_max=0.8"]), "x", ("trapezoid", "zv"), ("flex7",))]
     assert [r["name"] for r in rows] == ["trapezoid", "zv"]
     assert rows[0]["peak_jerk_m_s3"] == pytest.approx(0.8, rel=1e-6)  # the S-curve's ramps
-    from spreadsim.analytic.simulation import drive_shapers
+    from spreadsim.lagrange.simulation import drive_shapers
 
     first = max(drive_shapers(load_scenario(None, ["drive.x.j_max=0.8", "drive.x.shaper='zv'"]))["x"].amplitudes)
     assert rows[1]["peak_jerk_m_s3"] == pytest.approx(first * 0.8, rel=1e-3)  # the two impulses' ramps do not overlap

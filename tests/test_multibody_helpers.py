@@ -22,13 +22,13 @@ _CACHE: dict[str, tuple[Path, object]] = {}
 
 def small_modal_file(base: Path) -> tuple[Path, object]:
     """Modal file of the small paper beam in ``base`` and its FE analysis (made once per process)."""
-    from spreadsim.fem.beam import analyse_beam
+    from spreadsim.fem.beam import beam_modes
     from spreadsim.stages.fem import write_beam_outputs
 
     if "small" not in _CACHE:
         folder = base / "mb_beam"
         folder.mkdir(parents=True, exist_ok=True)
-        result = analyse_beam(load_scenario(None, SMALL_BEAM), mesh_request=SMALL_MESH)
+        result = beam_modes(load_scenario(None, SMALL_BEAM), mesh_request=SMALL_MESH)
         write_beam_outputs(result, folder, plots=False)
         _CACHE["small"] = (folder / "beam_modal.npz", result)
     return _CACHE["small"]

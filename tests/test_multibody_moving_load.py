@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from spreadsim.fem.beam import analyse_beam
+from spreadsim.fem.beam import beam_modes
 from spreadsim.machine.beams import beams_for
 from spreadsim.machine.shaping import drive_shapers
 from spreadsim.multibody.moving_load import multibody_moving_load
@@ -28,7 +28,7 @@ def test_multibody_daf_at_the_default_step_matches_the_fe_stage(tmp_path):
     sc = load_scenario(None)
     assert sc.multibody.time_step == Multibody().time_step
     speed = sc.drive.x.v_max
-    fe = analyse_beam(sc, fast=True, moving_load_speed=speed)
+    fe = beam_modes(sc, fast=True, moving_load_speed=speed)
     write_beam_outputs(fe, tmp_path, plots=False)
     mb = multibody_moving_load(sc, beams_for(sc, tmp_path / "beam_modal.npz"), speed, drive_shapers)
     assert mb.w_static > 0 and mb.daf >= 1.0 - DAF_TOLERANCE

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from spreadsim.analytic.simulation import simulate
+from spreadsim.lagrange.simulation import simulate
 from spreadsim.multibody.flexbody import load_flexible_beam
 from spreadsim.multibody.simulate import simulate_multibody
 from spreadsim.multibody.subsystem import MultibodySubsystem

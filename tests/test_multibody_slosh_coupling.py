@@ -152,7 +152,7 @@ def test_twoway_with_the_cfd_agrees_with_twoway_with_the_model_calibrated_on_it(
     with interFoam itself (restarted every 0.04 s) and with the equivalent model calibrated
     on a free-decay CFD run of the same mesh give sway histories within 3 % of the peak of
     each other, both in the frame of the hopper on its hanger."""
-    from spreadsim.machine.slosh_case import case_from_scenario
+    from spreadsim.machine.slosh_case import slosh_case
     from spreadsim.stages.slosh import run_case
 
     sets = (
@@ -166,7 +166,7 @@ def test_twoway_with_the_cfd_agrees_with_twoway_with_the_model_calibrated_on_it(
     )
     s = scenario_with(*sets, "slosh.t_end=8.0")
     summary = run_case(
-        case_from_scenario(s),
+        slosh_case(s),
         tmp_path / "calibration",
         progress=None,
         depth=s.machine.hopper.geometry.depth,

@@ -15,7 +15,6 @@ import pytest
 
 from spreadsim.chain import registry as stages_module
 from spreadsim.chain.registry import Stage
-from spreadsim.checks import CHECK_KEYS, check, fast_changes, verdict_counts
 from spreadsim.cli import main
 from spreadsim.plot.equations import break_latex, mathtext_compatible, parse_latex, render_latex_lines
 from spreadsim.records import Check, MissingFields, Summary
@@ -24,8 +23,9 @@ from spreadsim.report.run import run_chain
 from spreadsim.report.scenario_table import doc_sources, scenario_rows
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh.checks import slosh_checks
-from spreadsim.stages.analytic import residual_sway_frequency
+from spreadsim.stages.simulate import residual_sway_frequency
 from spreadsim.summaries import MultibodySummary, SloshSummary, VibrationStageSummary, VibrationSummary
+from spreadsim.verdicts import CHECK_KEYS, check, fast_changes, verdict_counts
 
 SAMPLE_LATEX = (
     r"""% spreadsim model toy: M(q) \ddot q = f(q, \dot q, t, u)

@@ -43,7 +43,7 @@ def assert_follows_the_protocol(result: object, folder: Path) -> Summary:
 
 
 def test_simulation_results(tmp_path):
-    from spreadsim.analytic.simulation import simulate
+    from spreadsim.lagrange.simulation import simulate
     from spreadsim.summaries import SimulationSummary
 
     run = simulate("flex7", load_scenario(None))
@@ -62,15 +62,15 @@ def test_multibody_results(tmp_path):
 
 
 def test_vibration_results(tmp_path):
-    from spreadsim.analytic.linearize import linearize
+    from spreadsim.lagrange.linearize import linearize
     from spreadsim.summaries import ModeRow, VibrationSummary
-    from spreadsim.vibration.analysis import analyse
+    from spreadsim.vibration.analysis import vibration_analysis
 
     sc = load_scenario(None)
     system = linearize("rigid5", sc)
     assert system.operating_point.hopper_mass_kg == sc.machine.hopper.mass  # typed, not a dict entry
     assert system.operating_point["hopper_mass_kg"] == sc.machine.hopper.mass  # and still the mapping it reads as
-    results = analyse(system, sc.vibration.model_copy(update={"random_duration": 0.0}))
+    results = vibration_analysis(system, sc.vibration.model_copy(update={"random_duration": 0.0}))
     summary = assert_follows_the_protocol(results, tmp_path / "rigid5")
     assert isinstance(summary, VibrationSummary) and all(isinstance(r, ModeRow) for r in summary.mode_table)
     assert summary.operating_point.trolley_position_m == pytest.approx(0.5 * sc.machine.beams.span)
@@ -110,8 +110,8 @@ def test_beam_analysis(tmp_path_factory):
 
 
 def test_the_old_dict_access_still_works_with_a_warning():
-    from spreadsim.analytic.simulation import simulate
-    from spreadsim.checks import check
+    from spreadsim.lagrange.simulation import simulate
+    from spreadsim.verdicts import check
 
     run = simulate("rigid5", load_scenario(None))
     with pytest.warns(DeprecationWarning, match="summary.peak_theta_x_rad"):

@@ -13,10 +13,12 @@ import math
 import numpy as np
 import pytest
 
-import spreadsim.analytic.simulation as simulation
-from spreadsim.analytic.energy import energy_grid, lagrange_energy_balance
-from spreadsim.analytic.simulation import numeric_inputs, simulate
-from spreadsim.checks import (
+import spreadsim.lagrange.simulation as simulation
+from spreadsim.codegen.numba_backend import compiled_model
+from spreadsim.lagrange.energy import energy_grid, lagrange_energy_balance
+from spreadsim.lagrange.simulation import numeric_inputs, simulate
+from spreadsim.symbolic.models import build_model
+from spreadsim.verdicts import (
     Check,
     EnergyBalance,
     bounded_response_checks,
@@ -26,8 +28,6 @@ from spreadsim.checks import (
     saturation_share,
     upper_bound_check,
 )
-from spreadsim.codegen.numba_backend import compiled_model
-from spreadsim.symbolic.models import build_model
 
 from .conftest import CONSERVATIVE, scenario_with
 

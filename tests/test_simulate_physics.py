@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from spreadsim.analytic.simulation import simulate, simulate_batch
+from spreadsim.lagrange.simulation import simulate, simulate_batch
 from spreadsim.section import section_properties
 
 from .conftest import CONSERVATIVE, scenario_with

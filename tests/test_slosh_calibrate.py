@@ -15,12 +15,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from spreadsim.machine.slosh_case import case_from_scenario
+from spreadsim.machine.slosh_case import slosh_case
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh import analysis
 from spreadsim.slosh.calibrate import CalibratedSloshModel, calibrate, fit_damped_modes, load_errors
 from spreadsim.slosh.equivalent import EquivalentSloshModel
-from spreadsim.slosh.solve import solve
+from spreadsim.slosh.solve import solve_slosh
 
 from .conftest import calibration_source
 
@@ -167,7 +167,7 @@ def test_a_broken_slosh_model_file_raises_an_input_file_error_not_a_value_error(
 
 
 def test_with_slosh_records_which_slosh_model_it_used() -> None:
-    from spreadsim.analytic.linearize import linearize
+    from spreadsim.lagrange.linearize import linearize
     from spreadsim.vibration.slosh import SOURCE_CALIBRATION, SOURCE_THEORY, slosh_model_source, with_slosh
 
     sc = load_scenario(None)
@@ -241,7 +241,7 @@ def truncated(r, t_end: float):
 
 def paper_run(tmp_path_factory: pytest.TempPathFactory, name: str, *overrides: str):
     s = load_scenario(None, ["slosh.cells_x=32", "slosh.cells_z=24", "slosh.n_procs=1", "slosh.t_end=8.0", *overrides])
-    return solve(case_from_scenario(s), tmp_path_factory.mktemp(name) / "case", depth=s.machine.hopper.geometry.depth)
+    return solve_slosh(slosh_case(s), tmp_path_factory.mktemp(name) / "case", depth=s.machine.hopper.geometry.depth)
 
 
 @pytest.fixture(scope="module")
@@ -316,8 +316,8 @@ def standing_wave_run(tmp_path_factory: pytest.TempPathFactory, wall: str, visco
             f"concrete.viscosity={viscosity}",
         ],
     )
-    case = case_from_scenario(s).with_(initial_velocity=0.0, surface_amplitude=0.01, t_end=5.0)
-    return solve(case, tmp_path_factory.mktemp(f"sw_{wall}_{viscosity:g}") / "case")
+    case = slosh_case(s).with_(initial_velocity=0.0, surface_amplitude=0.01, t_end=5.0)
+    return solve_slosh(case, tmp_path_factory.mktemp(f"sw_{wall}_{viscosity:g}") / "case")
 
 
 @pytest.mark.slow
@@ -351,7 +351,7 @@ def synthetic_run(zeta: float, *overrides: str, amplitude: float = 0.01, noise: 
     from spreadsim.slosh.result import SloshResult
 
     s = load_scenario(None, ["slosh.cells_x=16", "slosh.cells_z=12", *overrides])
-    case = case_from_scenario(s).with_(initial_velocity=0.0, surface_amplitude=amplitude, t_end=t_end)
+    case = slosh_case(s).with_(initial_velocity=0.0, surface_amplitude=amplitude, t_end=t_end)
     sec = case.section
     xr, zr = case.reference_point
     mdl = EquivalentSloshModel(

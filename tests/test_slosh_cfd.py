@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from spreadsim.machine.slosh_case import case_from_scenario
+from spreadsim.machine.slosh_case import slosh_case
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh import analysis
 from spreadsim.slosh.case import SloshCase
@@ -22,7 +22,7 @@ from spreadsim.slosh.equivalent import EquivalentSloshModel, damping_from_cfd
 from spreadsim.slosh.loads import read_loads
 from spreadsim.slosh.mesh import ColumnMesh, HopperSection
 from spreadsim.slosh.rheology import Rheology
-from spreadsim.slosh.solve import solve
+from spreadsim.slosh.solve import solve_slosh
 from spreadsim.stages.dambreak import MARTIN_MOYCE_T, MARTIN_MOYCE_Z
 
 W, H, DEPTH, A0 = 0.5, 0.4, 0.25, 0.005  # small tank for the standing-wave tests [m]
@@ -48,7 +48,7 @@ def wall_signal(result) -> np.ndarray:
 
 
 def test_first_mode_frequency_matches_linear_potential_theory(tmp_path: Path) -> None:
-    r = solve(standing_wave(1.0e-6), tmp_path / "case")
+    r = solve_slosh(standing_wave(1.0e-6), tmp_path / "case")
     fit = analysis.fit_damped_sine(r.t, wall_signal(r))
     f1 = analysis.potential_frequency(W, DEPTH)
     assert fit.frequency == pytest.approx(f1, rel=0.02)
@@ -59,7 +59,7 @@ def test_viscous_decay_matches_linear_viscous_solution(tmp_path: Path) -> None:
     """Wu, Eatock Taylor & Greaves (2001): the amplitude of a small standing wave in a
     viscous liquid decays at the rate of the linear viscous normal mode (2 nu k^2 for small nu)."""
     nu = 5.0e-3
-    r = solve(standing_wave(nu), tmp_path / "case")
+    r = solve_slosh(standing_wave(nu), tmp_path / "case")
     decay, freq = analysis.viscous_wave_root(W, DEPTH, nu)
     y = wall_signal(r)
     fit = analysis.fit_damped_sine(r.t, y)
@@ -77,7 +77,7 @@ def test_viscous_decay_matches_linear_viscous_solution(tmp_path: Path) -> None:
 @pytest.mark.heavy
 def test_paper_case_conserves_volume_and_sloshes_toward_the_initial_velocity(tmp_path: Path) -> None:
     s = load_scenario(None, ["slosh.cells_x=60", "slosh.cells_z=40", "slosh.n_procs=1"])
-    r = solve(case_from_scenario(s), tmp_path / "case", depth=s.machine.hopper.geometry.depth)
+    r = solve_slosh(slosh_case(s), tmp_path / "case", depth=s.machine.hopper.geometry.depth)
     summ = r.summary.to_json()
     assert abs(summ["volume_change_max_rel"]) < 0.005  # mass conservation over the 4 s
     # concrete moving in -x piles up at the left wall first, a quarter period or so later
@@ -111,7 +111,7 @@ def accelerated(tmp_path_factory: pytest.TempPathFactory):
             "slosh.acceleration_table=[[0.0, 1.0, 0.0], [10.0, 1.0, 0.0]]",
         ],
     )
-    return solve(case_from_scenario(s), tmp_path_factory.mktemp("accel") / "case")
+    return solve_slosh(slosh_case(s), tmp_path_factory.mktemp("accel") / "case")
 
 
 @pytest.mark.heavy
@@ -187,7 +187,7 @@ def test_bingham_plug_barely_moves_and_creeps_as_stokes_flow_at_the_viscosity_ca
             surface_amplitude=a0,
             wall="slip",
         )
-        res = solve(case, tmp_path / name)
+        res = solve_slosh(case, tmp_path / name)
         return res.t, 0.5 * (res.eta["left_wall"] - res.eta["right_wall"])
 
     t_n, y_n = run(Rheology("newtonian", 2400.0, 20.0), "newtonian")
@@ -221,7 +221,7 @@ def test_paper_case_mesh_convergence_of_peak_height_and_time(tmp_path: Path) -> 
                 "slosh.write_interval=0.25",
             ],
         )
-        summ = solve(case_from_scenario(s), tmp_path / f"m{nx}").summary.to_json()
+        summ = solve_slosh(slosh_case(s), tmp_path / f"m{nx}").summary.to_json()
         assert summ["peak_side"] == "left" and summ["observation_offset_m"] == 0.05
         peaks.append((summ["peak_height_m"], summ["peak_time_s"]))
     (h1, t1), (h2, t2), (h3, t3) = peaks
@@ -345,9 +345,9 @@ def test_swaying_hopper_from_a_rigid5_run_sloshes_far_less_than_a_rigid_one(tmp_
                 f"slosh.loading='{loading}'",
             ],
         )
-        case = case_from_scenario(s)
+        case = slosh_case(s)
         assert bool(case.rotation) == (loading == "simulation")
-        r = solve(case, tmp_path / loading)
+        r = solve_slosh(case, tmp_path / loading)
         rest = r.t < 0.45  # drive.x.start_time = 0.5 s
         assert np.max(np.abs(r.eta["left_obs"][rest])) < 1e-3
         assert abs(r.summary.to_json()["volume_change_max_rel"]) < 0.005
@@ -380,7 +380,7 @@ def test_funnel_reconstruct_gives_a_mirror_symmetric_potential_flow(tmp_path: Pa
     from spreadsim.slosh.solve import make_mesh
 
     s = load_scenario(None, [*FUNNEL, "slosh.cells_x=12", "slosh.cells_z=9"])
-    case = case_from_scenario(s).with_(surface_amplitude=0.0)
+    case = slosh_case(s).with_(surface_amplitude=0.0)
     root = tmp_path / "pot"
     write_case(case, root)
     make_mesh(case, root)
@@ -427,8 +427,8 @@ def test_funnel_concrete_at_rest_stays_at_rest(tmp_path: Path) -> None:
             "slosh.write_interval=0.5",
         ],
     )
-    case = case_from_scenario(s)
-    r = solve(case, tmp_path / "case")
+    case = slosh_case(s)
+    r = solve_slosh(case, tmp_path / "case")
     u = _last_field(tmp_path / "case", "U")
     assert np.max(np.abs(u)) < 2e-3  # measured 1.5e-4 m/s (air above the surface); it diverged before the fix
     summ = r.summary.to_json()
@@ -447,7 +447,7 @@ def test_funnel_paper_case_sloshes_between_the_frequencies_of_the_bounding_recta
         None, [*FUNNEL, "slosh.cells_x=40", "slosh.cells_z=27", "slosh.t_end=4.0", "slosh.write_interval=1.0"]
     )
     geo = s.machine.hopper.geometry
-    r = solve(case_from_scenario(s), tmp_path / "case", depth=geo.depth)
+    r = solve_slosh(slosh_case(s), tmp_path / "case", depth=geo.depth)
     summ = r.summary.to_json()
     f_low = analysis.potential_frequency(geo.width, geo.fill_height - geo.funnel_height)
     f_high = analysis.potential_frequency(geo.width, geo.fill_height)
@@ -485,7 +485,7 @@ def box_case(
 @pytest.fixture(scope="module")
 def box_x(tmp_path_factory: pytest.TempPathFactory):
     """3D box released with a uniform X velocity of 0.05 m/s, 2.5 periods of mode (1, 0)."""
-    return solve(box_case(initial_velocity=0.05), tmp_path_factory.mktemp("box_x") / "case")
+    return solve_slosh(box_case(initial_velocity=0.05), tmp_path_factory.mktemp("box_x") / "case")
 
 
 @pytest.mark.heavy
@@ -528,8 +528,8 @@ def test_3d_box_total_force_is_the_2d_force_per_metre_times_the_depth(tmp_path: 
     s3 = load_scenario(None, [*sets, "slosh.dimension='3d'"])
     s2 = load_scenario(None, sets)
     depth = s2.machine.hopper.geometry.depth
-    r3 = solve(case_from_scenario(s3), tmp_path / "c3")
-    r2 = solve(case_from_scenario(s2), tmp_path / "c2", depth=depth)
+    r3 = solve_slosh(slosh_case(s3), tmp_path / "c3")
+    r2 = solve_slosh(slosh_case(s2), tmp_path / "c2", depth=depth)
     a, b = r3.summary.to_json(), r2.summary.to_json()
     assert a["mesh_cells_y"] == 24 and a["cell_size_m"][2] == pytest.approx(0.1)
     assert a["max_force_x_N"] == pytest.approx(b["max_force_x_N"], rel=0.05)
@@ -551,7 +551,7 @@ def test_3d_box_total_force_is_the_2d_force_per_metre_times_the_depth(tmp_path: 
 def test_3d_box_y_acceleration_drives_the_y_mode(tmp_path: Path) -> None:
     """A 50 ms pulse of a_y = 2 m/s^2 (cart travel) acts as a body force: mode (0, 1), k = pi / D,
     rings at the front and back observation sections (D/6 off the walls); X stays quiet."""
-    r = solve(
+    r = solve_slosh(
         box_case(
             t_end=1.6, acceleration_y=((0.0, 2.0), (0.05, 2.0), (0.051, 0.0), (10.0, 0.0)), observation_offset=BOX_D / 6
         ),

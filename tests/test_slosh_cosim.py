@@ -7,11 +7,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from spreadsim.machine.slosh_case import case_from_scenario
+from spreadsim.machine.slosh_case import slosh_case
 from spreadsim.scenario import load_scenario
-from spreadsim.slosh.cosim import SloshSubsystem
 from spreadsim.slosh.equivalent import EquivalentSloshModel
-from spreadsim.slosh.solve import solve
+from spreadsim.slosh.solve import solve_slosh
+from spreadsim.slosh.subsystem import SloshSubsystem
 
 
 @pytest.mark.heavy
@@ -27,8 +27,8 @@ def test_macro_steps_match_a_continuous_run_and_respond_to_new_inputs(tmp_path: 
             "slosh.acceleration_table=[[0.0, 1.0, 0.0], [10.0, 1.0, 0.0]]",
         ],
     )
-    case = case_from_scenario(s)
-    ref = solve(case, tmp_path / "ref")
+    case = slosh_case(s)
+    ref = solve_slosh(case, tmp_path / "ref")
     depth = 2.0
     sub = SloshSubsystem(case.with_(acceleration=()), tmp_path / "cosim", depth=depth)
     sub.init(0.0, (1.0, 0.0, 0.0), macro_step=0.2)

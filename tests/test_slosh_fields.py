@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from spreadsim.machine.slosh_case import case_from_scenario
+from spreadsim.machine.slosh_case import slosh_case
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh.fields import PAPER_FIG7_TIMES, fields_dataset, hydrostatic_pressure, read_section_fields
 
@@ -37,12 +37,12 @@ def test_hydrostatic_pressure_of_a_full_and_a_half_full_column() -> None:
 def short_run(tmp_path_factory: pytest.TempPathFactory):
     """The paper's hopper (coarse), 0.6 s of the paper's initial-velocity case: the Fig. 7
     instants 0 and 0.5 s are inside, 1.5 to 4 s beyond."""
-    from spreadsim.slosh.solve import solve
+    from spreadsim.slosh.solve import solve_slosh
 
     s = load_scenario(None, ["slosh.cells_x=24", "slosh.cells_z=16", "slosh.n_procs=1", "slosh.t_end=0.6"])
-    case = case_from_scenario(s)
+    case = slosh_case(s)
     folder = tmp_path_factory.mktemp("fields")
-    solve(case, folder / "case", depth=s.machine.hopper.geometry.depth)
+    solve_slosh(case, folder / "case", depth=s.machine.hopper.geometry.depth)
     return case, folder / "case"
 
 

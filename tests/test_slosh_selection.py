@@ -228,12 +228,12 @@ def test_laminar_damping_estimate_against_the_cfd_of_a_concrete_ten_times_as_vis
     section, 0.234 (+21 %). The paper concrete's CFD lies 19 % above its theory on the same mesh
     (0.0468 / 0.0393, the no-slip contact line, docs/slosh.md): the estimate keeps its accuracy
     up to here, and at 500 Pa s (CFD 0.84, theory 0.52) it does not -- the selection refuses it."""
-    from spreadsim.machine.slosh_case import case_from_scenario
-    from spreadsim.slosh.solve import solve
+    from spreadsim.machine.slosh_case import slosh_case
+    from spreadsim.slosh.solve import solve_slosh
 
     s = load_scenario(None, ["slosh.cells_x=32", "slosh.cells_z=24", "slosh.n_procs=1", "concrete.viscosity=200"])
-    case = case_from_scenario(s).with_(initial_velocity=0.0, surface_amplitude=0.01, t_end=5.0)
-    cal = calibrate(solve(case, tmp_path_factory.mktemp("mu200") / "case"))
+    case = slosh_case(s).with_(initial_velocity=0.0, surface_amplitude=0.01, t_end=5.0)
+    cal = calibrate(solve_slosh(case, tmp_path_factory.mktemp("mu200") / "case"))
     assert cal.regime == "oscillating" and cal.acceptable, cal.reason
     z_cfd = cal.modes[0].damping_ratio
     theory_2d = analysis.boundary_layer_damping(1.6, 0.6, 200.0 / 2400.0)

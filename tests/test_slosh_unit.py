@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from spreadsim.errors import InputFileError, StageError
-from spreadsim.machine.slosh_case import case_from_scenario
+from spreadsim.machine.slosh_case import slosh_case
 from spreadsim.scenario import ScenarioError, load_scenario
 from spreadsim.slosh import analysis
 from spreadsim.slosh.loading import trapezoid_acceleration
@@ -78,7 +78,7 @@ def test_funnel_too_tall_for_the_interleaved_cell_order_is_a_scenario_error() ->
         ],
     )
     with pytest.raises(ScenarioError) as info:
-        case_from_scenario(s)
+        slosh_case(s)
     assert info.value.key == "machine.hopper.geometry.funnel_height"
 
 
@@ -166,9 +166,9 @@ def test_load_table_round_trip(tmp_path: Path) -> None:
 def test_scenario_slosh_section_and_checks() -> None:
     s = load_scenario(None)
     assert s.slosh.initial_velocity == -0.4 and s.slosh.t_end == 4.0
-    case = case_from_scenario(s)
+    case = slosh_case(s)
     assert case.initial_velocity == -0.4 and not case.acceleration
-    acc = case_from_scenario(load_scenario(None, ["slosh.loading='acceleration'"]))
+    acc = slosh_case(load_scenario(None, ["slosh.loading='acceleration'"]))
     assert acc.initial_velocity == 0.0 and len(acc.acceleration) > 4
     with pytest.raises(ScenarioError, match="slosh.observation_offset"):
         load_scenario(None, ["slosh.observation_offset=0.9"])
@@ -262,7 +262,7 @@ def test_swaying_hopper_frame_cancels_the_lateral_gravity_of_a_quasi_static_pend
 
 def test_simulation_loading_takes_the_rigid5_sway_of_the_scenario_move() -> None:
     s = load_scenario(None, ["slosh.loading='simulation'", "slosh.t_end=3.0"])
-    case = case_from_scenario(s)
+    case = slosh_case(s)
     acc, rot = np.array(case.acceleration), np.array(case.rotation)
     assert acc.shape == rot.shape and acc[-1, 0] == pytest.approx(3.0)
     assert case.initial_velocity == 0.0
@@ -331,7 +331,7 @@ def test_3d_box_refuses_the_funnel_and_y_loads_in_2d() -> None:
     with pytest.raises(ValueError, match="rectangular only"):
         ColumnMesh(HopperSection(1.6, 1.2, 0.6, "funnel", 0.4, 0.4), 8, 6, depth=2.4, cells_y=4)
     with pytest.raises(ScenarioError, match="slosh.dimension"):
-        case_from_scenario(load_scenario(None, ["slosh.dimension='3d'", "machine.hopper.geometry.shape='funnel'"]))
+        slosh_case(load_scenario(None, ["slosh.dimension='3d'", "machine.hopper.geometry.shape='funnel'"]))
     from spreadsim.slosh.case import SloshCase
 
     with pytest.raises(ValueError, match="3D box"):
@@ -356,7 +356,7 @@ def test_3d_scenario_mesh_table_y_and_slow_warning() -> None:
             "slosh.acceleration_table_y=[[0.0, 0.5], [9.0, 0.5]]",
         ],
     )
-    c = case_from_scenario(s)
+    c = slosh_case(s)
     assert (c.mesh.cells_x, c.mesh.cells_y, c.mesh.cells_z) == (16, 24, 12)  # cells_y = 0: the X cell size
     assert c.acceleration_y == ((0.0, 0.5), (9.0, 0.5)) and c.acceleration  # drive.x trapezoid in X
     w = three_d_warning(c)
@@ -374,10 +374,10 @@ def test_3d_scenario_mesh_table_y_and_slow_warning() -> None:
             "drive.y.a_max=0.3",
         ],
     )
-    ay = np.array(case_from_scenario(s).acceleration_y)
+    ay = np.array(slosh_case(s).acceleration_y)
     assert ay[:, 1].max() == pytest.approx(0.3) and ay[:, 1].min() == pytest.approx(-0.3)
     s2 = load_scenario(None, ["slosh.loading='acceleration'", "slosh.acceleration_table_y=[[0.0, 0.5], [9.0, 0.5]]"])
-    assert case_from_scenario(s2).acceleration_y == ()
+    assert slosh_case(s2).acceleration_y == ()
     # a given X table and the drive.y move: the Y table is still the drive.y trapezoid
     s3 = load_scenario(
         None,
@@ -392,7 +392,7 @@ def test_3d_scenario_mesh_table_y_and_slow_warning() -> None:
             "drive.y.a_max=0.3",
         ],
     )
-    c3 = case_from_scenario(s3)
+    c3 = slosh_case(s3)
     assert c3.acceleration == ((0.0, 0.2, 0.0), (9.0, 0.2, 0.0))
     assert np.array_equal(np.array(c3.acceleration_y), ay)
 

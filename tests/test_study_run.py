@@ -158,7 +158,7 @@ def test_same_seed_gives_identical_designs_and_results(client, tmp_path):
 def test_flex7_batches_equal_the_per_point_simulation(client, tmp_path):
     """The vectorized batch (simulate_batch) and the per-point simulate() give the same
     responses, whatever the batch size and the worker a point lands on."""
-    from spreadsim.analytic.simulation import simulate
+    from spreadsim.lagrange.simulation import simulate
     from spreadsim.scenario import load_scenario
 
     base_set = ["simulation.t_end=16.0", "simulation.rtol=1e-7"]

@@ -13,7 +13,7 @@ from spreadsim.linear.psd import interpolated_white_psd, random_force_table, wel
 from spreadsim.linear.statespace import read_state_space, state_space, write_state_space
 from spreadsim.linear.system import SecondOrderSystem
 from spreadsim.scenario import Vibration
-from spreadsim.vibration.analysis import analyse
+from spreadsim.vibration.analysis import vibration_analysis
 
 M1, M2, K1, K2, C1, C2 = 3.0, 1.5, 2.0e4, 8.0e3, 15.0, 6.0
 
@@ -140,7 +140,7 @@ def test_welch_parseval_on_a_random_response():
 def test_analysis_variance_shares_sum_to_one():
     system = two_dof()
     settings = Vibration(f_min=0.5, f_max=200.0, frf_input="u", frf_output="x2", psd_output="a2", random_duration=0.0)
-    res = analyse(system, settings)
+    res = vibration_analysis(system, settings)
     total = (
         sum(res.summary.variance_share_by_mode[k]["share"] for k in range(len(res.damped.kinds)))
         + res.summary.variance_share_direct
@@ -156,7 +156,7 @@ def test_modal_decomposition_with_a_free_undamped_axis_and_repeated_modes():
     """A free, undamped trolley and cart (double zero eigenvalues, Jordan blocks) and
     equal X / Y sway frequencies (a repeated, semisimple pair): the per-cluster dual
     vectors keep every other mode's term exact, the rigid-body block takes the rest."""
-    from spreadsim.analytic.linearize import linearize
+    from spreadsim.lagrange.linearize import linearize
 
     from .conftest import CONSERVATIVE, scenario_with
 
@@ -296,7 +296,7 @@ def test_rail_input_psd_uses_the_displacement_level():
     settings = Vibration(
         f_min=0.5, f_max=200.0, frf_input="r", frf_output="x", psd_output="a", random_duration=0.0, rail_psd=2.0e-9
     )
-    res = analyse(system, settings)
+    res = vibration_analysis(system, settings)
     assert res.summary.input_psd_level == 2.0e-9 and res.summary.input_psd_unit == "m^2/Hz"
     np.testing.assert_allclose(
         res.dataset["input_psd"].values,

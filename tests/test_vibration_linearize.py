@@ -9,8 +9,8 @@ import pytest
 import scipy.optimize
 import sympy as sp
 
-from spreadsim.analytic.linearize import linearize
-from spreadsim.analytic.simulation import simulate
+from spreadsim.lagrange.linearize import linearize
+from spreadsim.lagrange.simulation import simulate
 from spreadsim.linear.frf import frequency_response
 from spreadsim.linear.modal_energy import modal_energy
 from spreadsim.linear.modes import damped_modes, normal_modes

@@ -7,7 +7,7 @@ import subprocess
 
 import pytest
 
-from spreadsim.analytic.linearize import linearize
+from spreadsim.lagrange.linearize import linearize
 from spreadsim.linear.modes import damped_modes
 from spreadsim.multibody.linearize import linearized_system
 

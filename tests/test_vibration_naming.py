@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from spreadsim.analytic.linearize import linearize
+from spreadsim.lagrange.linearize import linearize
 from spreadsim.linear.frequency_map import frequency_map
 from spreadsim.linear.modes import damped_modes, normal_modes
 from spreadsim.multibody.flexbody import load_flexible_beam

@@ -29,7 +29,7 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from spreadsim.analytic.linearize import linearize
+from spreadsim.lagrange.linearize import linearize
 from spreadsim.linear.modes import damped_modes, normal_modes
 from spreadsim.slosh.equivalent import slosh_modes
 from spreadsim.vibration.slosh import SLOSH_PART, with_slosh

@@ -20,14 +20,14 @@ from typing import TYPE_CHECKING, Any
 from .version import __version__ as __version__
 
 if TYPE_CHECKING:  # the same names, for type checkers and editors
-    from .analytic.linearize import linearize as linearize
-    from .analytic.simulation import SimulationResults as SimulationResults
-    from .fem.beam import analyse_beam as beam_modes
+    from .fem.beam import beam_modes as beam_modes
+    from .lagrange.linearize import linearize as linearize
+    from .lagrange.simulation import SimulationResults as SimulationResults
     from .linear.system import SecondOrderSystem as SecondOrderSystem
     from .machine.models import simulate as simulate
     from .machine.models import simulate_batch as simulate_batch
     from .machine.models import simulate_multibody as simulate_multibody
-    from .machine.slosh_case import case_from_scenario as slosh_case
+    from .machine.slosh_case import slosh_case as slosh_case
     from .multibody.linearize import linearize_multibody as linearize_multibody
     from .report.run import run_chain as run_chain
     from .scenario import Scenario as Scenario
@@ -36,9 +36,9 @@ if TYPE_CHECKING:  # the same names, for type checkers and editors
     from .scenario import parse_scenario as parse_scenario
     from .scenario import scenario_hash as scenario_hash
     from .scenario import with_values as with_values
-    from .slosh.solve import solve as solve_slosh
+    from .slosh.solve import solve_slosh as solve_slosh
     from .symbolic.models import equations as equations
-    from .vibration.analysis import analyse as vibration_analysis
+    from .vibration.analysis import vibration_analysis as vibration_analysis
 
 #: public name -> (module, name in it)
 _PUBLIC: dict[str, tuple[str, str]] = {
@@ -51,14 +51,14 @@ _PUBLIC: dict[str, tuple[str, str]] = {
     "equations": ("symbolic.models", "equations"),
     "simulate": ("machine.models", "simulate"),
     "simulate_batch": ("machine.models", "simulate_batch"),
-    "SimulationResults": ("analytic.simulation", "SimulationResults"),
-    "beam_modes": ("fem.beam", "analyse_beam"),
-    "slosh_case": ("machine.slosh_case", "case_from_scenario"),
-    "solve_slosh": ("slosh.solve", "solve"),
+    "SimulationResults": ("lagrange.simulation", "SimulationResults"),
+    "beam_modes": ("fem.beam", "beam_modes"),
+    "slosh_case": ("machine.slosh_case", "slosh_case"),
+    "solve_slosh": ("slosh.solve", "solve_slosh"),
     "simulate_multibody": ("machine.models", "simulate_multibody"),
     "linearize_multibody": ("multibody.linearize", "linearize_multibody"),
-    "linearize": ("analytic.linearize", "linearize"),
-    "vibration_analysis": ("vibration.analysis", "analyse"),
+    "linearize": ("lagrange.linearize", "linearize"),
+    "vibration_analysis": ("vibration.analysis", "vibration_analysis"),
     "SecondOrderSystem": ("linear.system", "SecondOrderSystem"),
     "run_chain": ("report.run", "run_chain"),
 }

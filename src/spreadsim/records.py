@@ -1,7 +1,7 @@
 """The records every result shares: the check record, the typed summary and the result protocol.
 
 * :class:`Check`: one comparison of a result with a reference (made by
-  :func:`spreadsim.checks.check`); ``to_json()`` is the record of ``summary.json``'s
+  :func:`spreadsim.verdicts.check`); ``to_json()`` is the record of ``summary.json``'s
   ``checks`` list, ``from_json()`` reads it back.
 * :class:`Summary`: the base of the typed summary records
   (:mod:`spreadsim.summaries`: one per result type and stage). A record's fields are the
@@ -62,7 +62,7 @@ _OPTIONAL, _PARSE, _DUMP, _GROUP, _KEY = "optional", "parse", "dump", "group", "
 # --------------------------------------------------------------------------- checks
 @dataclass(frozen=True)
 class Check:
-    """One check of a result against a reference (:func:`spreadsim.checks.check` makes it).
+    """One check of a result against a reference (:func:`spreadsim.verdicts.check` makes it).
 
     Attributes
     ----------
@@ -337,11 +337,11 @@ class Summary(Record):
 
     Attributes
     ----------
-    checks : the result's checks (:mod:`spreadsim.checks`); None: the result makes none
+    checks : the result's checks (:mod:`spreadsim.verdicts`); None: the result makes none
     fast_changes : ``{key: [scenario value, value used]}`` of a ``--fast`` run
     figures : the figures (``{file: caption}``, or their names)
     inputs : the artifacts a stage consumed, by name (the chain's record, :class:`ArtifactUse`)
-    status, failed_checks : ``complete`` / ``failed`` and the failed checks in words (:func:`spreadsim.checks.mark_summary`)
+    status, failed_checks : ``complete`` / ``failed`` and the failed checks in words (:func:`spreadsim.verdicts.mark_summary`)
     wall_time_s, timing_s : the whole wall time and its parts [s]
     provenance : who made the result from what (:func:`spreadsim.results.provenance`)
     extra : every key of the summary the record does not type, as written (a stage or

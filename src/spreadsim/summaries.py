@@ -8,7 +8,7 @@ that fill them, so that the report (and any reader of a run folder) parses a sta
 
 | record | result (``.summary``) | stage folders |
 |---|---|---|
-| :class:`SimulationSummary` | :class:`~spreadsim.analytic.simulation.SimulationResults` | ``simulate_rigid5``, ``simulate_flex7`` |
+| :class:`SimulationSummary` | :class:`~spreadsim.lagrange.simulation.SimulationResults` | ``simulate_rigid5``, ``simulate_flex7`` |
 | :class:`SloshSummary` | :class:`~spreadsim.slosh.result.SloshResult` | ``slosh`` |
 | :class:`BeamSummary` | :class:`~spreadsim.fem.beam.BeamAnalysis` | ``beam`` |
 | :class:`MultibodySummary` | :class:`~spreadsim.multibody.results.MultibodyResults` | ``multibody`` |
@@ -56,7 +56,7 @@ __all__ = [
 # --------------------------------------------------------------------------- analytic models
 @dataclass(kw_only=True)
 class SimulationSummary(Summary):
-    """One run of ``rigid5`` / ``flex7`` (:func:`spreadsim.analytic.simulation.simulate`).
+    """One run of ``rigid5`` / ``flex7`` (:func:`spreadsim.lagrange.simulation.simulate`).
 
     Attributes
     ----------
@@ -71,7 +71,7 @@ class SimulationSummary(Summary):
     energy_change_J : E(t_end) - E(0)
     energy_drift_rel, energy_drift_note : relative drift of a conservative run (None otherwise)
     solver : method, status, message, tolerances and step counts of the integrator
-    energy_balance : the run's energy account (:meth:`spreadsim.checks.EnergyBalance.summary`)
+    energy_balance : the run's energy account (:meth:`spreadsim.verdicts.EnergyBalance.summary`)
     """
 
     model: str

@@ -126,7 +126,7 @@ STAGES: tuple[Stage, ...] = (
     Stage(
         "simulate_rigid5",
         "5-DOF liquid-solid Lagrange model (paper eq. 9)",
-        "spreadsim.stages.analytic:stage_rigid5",
+        "spreadsim.stages.simulate:stage_rigid5",
         produces={"summary": "summary.json", "timeseries": "timeseries.nc"},
         estimate_s=(10, 10),
         summary_keys=_SIMULATE_KEYS,
@@ -134,7 +134,7 @@ STAGES: tuple[Stage, ...] = (
     Stage(
         "simulate_flex7",
         "7-DOF rigid-flexible Lagrange model (paper §5)",
-        "spreadsim.stages.analytic:stage_flex7",
+        "spreadsim.stages.simulate:stage_flex7",
         produces={"summary": "summary.json"},
         estimate_s=(5, 5),
         summary_keys=(*_SIMULATE_KEYS, "min_z_m", "peak_theta_M_rad", "peak_z_m"),

@@ -20,7 +20,7 @@ values, and whose files still have the SHA-256 recorded when it finished, is reu
 ``force`` re-runs it. A result with a file changed, removed or unreadable since runs
 again, and the progress display and the stage log say which file
 (:func:`~spreadsim.chain.cache.cache_state`). A result that fails one of its own checks
-(:mod:`spreadsim.checks`) stays in its folder, its summary marked ``status = "failed"``
+(:mod:`spreadsim.verdicts`) stays in its folder, its summary marked ``status = "failed"``
 with the failed checks, and stops the run (:class:`~spreadsim.errors.ChecksFailed`)
 unless ``keep_failed``; reused from the cache it stops the run again, so a failed result
 is never taken for a good one. Before any stage runs, the work of each stage that will
@@ -47,7 +47,6 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from spreadsim.artifacts import Artifact, StageInputs
-from spreadsim.checks import judge_failed, mark_summary
 from spreadsim.errors import ChecksFailed, SpreadsimError, StageError, UsageError
 from spreadsim.results import (
     check_output_folder,
@@ -61,6 +60,7 @@ from spreadsim.results import (
     write_summary,
 )
 from spreadsim.scenario import Scenario, ScenarioError
+from spreadsim.verdicts import judge_failed, mark_summary
 
 from .cache import CacheState, cache_state, code_fingerprint, stored_meta, versions
 from .plan import USABLE, Selection, expected_times, next_step, select_stages, stages_to_run, timing_key

@@ -27,11 +27,11 @@ from typing import Any, NoReturn, TextIO
 
 from spreadsim import dependencies
 from spreadsim.artifacts import StageInputs, StageOptions
-from spreadsim.checks import mark_summary
 from spreadsim.errors import SpreadsimError, StageError
 from spreadsim.interrupts import handling_interrupts, interrupted
 from spreadsim.results import atomic_output_dir, folder_lock, provenance, write_summary
 from spreadsim.scenario import Scenario, ScenarioError
+from spreadsim.verdicts import mark_summary
 from spreadsim.version import __version__
 
 from .cache import STAGE_META, stage_key
@@ -183,7 +183,7 @@ class _LoggedProgress:
 
 def _log_outcome(log: TextIO, summary: Mapping[str, Any]) -> None:
     """The stage's checks and the values its fast mode changed, at the end of its log."""
-    from spreadsim.checks import verdict_counts
+    from spreadsim.verdicts import verdict_counts
 
     checks = [c for c in summary.get("checks") or [] if isinstance(c, dict)]
     if checks:

@@ -17,7 +17,7 @@ def run(args: argparse.Namespace) -> int:
     speed = args.moving_load
     if speed is not None and not (math.isfinite(speed) and speed > 0):
         raise ScenarioError("--moving-load", f"speed must be a finite number > 0 m/s (got {speed!r})")
-    from spreadsim.fem.beam import analyse_beam
+    from spreadsim.fem.beam import beam_modes
     from spreadsim.stages.fem import write_beam_outputs
     from spreadsim.stages.workload import beam_work
 
@@ -25,7 +25,7 @@ def run(args: argparse.Namespace) -> int:
 
     out = Path(args.output)
     with output_folder(args, "beam") as folder:
-        result = analyse_beam(scenario, fast=args.fast, moving_load_speed=speed)
+        result = beam_modes(scenario, fast=args.fast, moving_load_speed=speed)
         summary = write_beam_outputs(result, folder, plots=not args.no_plots)
         write_summary(folder, summary)
     f = ", ".join(f"{x:.2f}" for x in summary["frequencies_hz"][:6])

@@ -256,7 +256,7 @@ def enforce_checks(failed: Sequence[str], args: argparse.Namespace, where: str |
     ChecksFailed
         When a check failed and ``--keep-failed`` was not given.
     """
-    from spreadsim.checks import judge_failed
+    from spreadsim.verdicts import judge_failed
 
     warning = judge_failed(list(failed), keep_failed=bool(getattr(args, "keep_failed", False)), where=str(where))
     if warning is not None:

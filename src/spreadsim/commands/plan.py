@@ -29,7 +29,7 @@ def run(args: argparse.Namespace) -> int:
         )
     if not checks:
         raise ScenarioError("--check", f"names no model (got {args.check!r}); give some of flex7, multibody, slosh")
-    from spreadsim.analytic.simulation import check_move_ends
+    from spreadsim.lagrange.simulation import check_move_ends
     from spreadsim.motion.shapers import UNSHAPED
 
     check_move_ends(scenario, {"x": UNSHAPED, "y": UNSHAPED}, axes=(args.axis,))  # the plain move, before its estimate

@@ -35,14 +35,14 @@ def run(args: argparse.Namespace) -> int:
     if args.scenario is None:
         raise ScenarioError("", "spreadsim slosh needs SCENARIO (a TOML file or 'paper') unless --case dambreak")
     scenario = scenario_from_args(args)
-    from spreadsim.machine.slosh_case import case_from_scenario
+    from spreadsim.machine.slosh_case import slosh_case
     from spreadsim.slosh.run import progress_printer
     from spreadsim.stages.slosh import run_case
     from spreadsim.stages.workload import slosh_work
 
     check_work(slosh_work(scenario, args.fast), args)
 
-    case = case_from_scenario(scenario, fast=args.fast)
+    case = slosh_case(scenario, fast=args.fast)
     with output_folder(args, "slosh") as folder:
         summary = run_case(
             case,

@@ -18,7 +18,7 @@ Per macro-step ``[t_n, t_n + H]``:
 
 Any slosh object with ``init / step / outputs / rollback`` fits the slot: the
 equivalent mechanical model :class:`~spreadsim.slosh.equivalent.EquivalentSloshModel`
-or the CFD :class:`~spreadsim.slosh.cosim.SloshSubsystem`.
+or the CFD :class:`~spreadsim.slosh.subsystem.SloshSubsystem`.
 """
 
 from __future__ import annotations

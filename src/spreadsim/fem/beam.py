@@ -1,6 +1,6 @@
 """The beam FE chain of a scenario's cart beam: hexahedral mesh -> assembly -> supports and
 ties -> supported modes -> Craig-Bampton reduction of the free beam -> the beam-theory
-cross-check and, on request, the moving trolley load. :func:`analyse_beam` computes and
+cross-check and, on request, the moving trolley load. :func:`beam_modes` computes and
 writes nothing (``spreadsim.beam_modes``); the beam stage
 (:mod:`spreadsim.stages.fem`) writes its files.
 """
@@ -16,13 +16,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from spreadsim.checks import Check, check
+from spreadsim.deprecation import renamed
 from spreadsim.fem import assembly, bc, modal, reduction, timoshenko
 from spreadsim.fem.mesh import BeamMeshData, estimate_dofs, mesh_beam
 from spreadsim.fem.moving_load import MovingLoadResult, fe_moving_load, fryba_daf
 from spreadsim.scenario import BeamMesh, Beams, Scenario, ScenarioError
 from spreadsim.section import beam_steel_mass, section_properties, section_rectangles
 from spreadsim.summaries import BeamSummary, MovingLoad
+from spreadsim.verdicts import Check, check
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -32,7 +33,7 @@ __all__ = [
     "BeamSummary",
     "beam_summary",
     "beam_checks",
-    "analyse_beam",
+    "beam_modes",
     "moving_load_on",
     "estimate_memory",
     "stage_mesh",
@@ -201,7 +202,7 @@ class BeamAnalysis:
         return self.supported.node_displacements(self.modes.shapes)
 
 
-def analyse_beam(
+def beam_modes(
     scenario: Scenario,
     fast: bool = False,
     moving_load_speed: float | None = None,
@@ -550,3 +551,7 @@ def beam_checks(summary: BeamSummary) -> list[Check]:
         )
     )
     return rows
+
+
+#: the old name, for one release
+analyse_beam = renamed("spreadsim.fem.beam.analyse_beam", beam_modes)

@@ -7,7 +7,7 @@ any such system answers: frequency responses and modal contributions
 mode tracking by MAC (:mod:`~spreadsim.linear.tracking`) and frequency maps over a
 parameter (:mod:`~spreadsim.linear.frequency_map`).
 
-The Lagrange models (:mod:`spreadsim.analytic.linearize`) and the multibody model
+The Lagrange models (:mod:`spreadsim.lagrange.linearize`) and the multibody model
 (:mod:`spreadsim.multibody.linearize`) produce these systems; the machine's vibration analysis
 (:mod:`spreadsim.vibration`: mode names by machine part, the machine sketch of a mode,
 the checks and the slosh modes) consumes them.

@@ -4,7 +4,7 @@ Each model package knows its own physics only; what one model takes from another
 scenario is decided here, once for every stage and command:
 
 * :mod:`~spreadsim.machine.shaping`: the input shaper of each drive, designed on the
-  linear rigid5 model (:mod:`spreadsim.analytic.shaping`) with the concrete's slosh mode
+  linear rigid5 model (:mod:`spreadsim.lagrange.shaping`) with the concrete's slosh mode
   from the slosh model, handed to every model that drives the move;
 * :mod:`~spreadsim.machine.models`: the models run with those shapers
   (``spreadsim.simulate``, ``simulate_batch``, ``simulate_multibody``);

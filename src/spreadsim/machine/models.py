@@ -15,7 +15,7 @@ from .shaping import drive_shapers
 if TYPE_CHECKING:
     import xarray as xr
 
-    from spreadsim.analytic.simulation import SimulationResults
+    from spreadsim.lagrange.simulation import SimulationResults
     from spreadsim.multibody.flexbody import FlexibleBeam
     from spreadsim.multibody.results import MultibodyResults
     from spreadsim.scenario import Scenario
@@ -26,7 +26,7 @@ __all__ = ["simulate", "simulate_batch", "simulate_multibody"]
 def simulate(model: str, scenario: Scenario) -> SimulationResults:
     """Simulate the analytic ``model`` (``rigid5`` or ``flex7``) over the scenario's time
     span, its drives shaped by the scenario's shapers
-    (:func:`spreadsim.analytic.simulation.simulate` with :func:`~spreadsim.machine.shaping.drive_shapers`).
+    (:func:`spreadsim.lagrange.simulation.simulate` with :func:`~spreadsim.machine.shaping.drive_shapers`).
 
     Parameters
     ----------
@@ -53,14 +53,14 @@ def simulate(model: str, scenario: Scenario) -> SimulationResults:
     >>> round(run.summary.peak_theta_x_rad, 3), run.dataset["theta_x"].shape
     (0.14, (2001,))
     """
-    from spreadsim.analytic.simulation import simulate as run
+    from spreadsim.lagrange.simulation import simulate as run
 
     return run(model, scenario, drive_shapers(scenario))
 
 
 def simulate_batch(model: str, scenarios: Sequence[Scenario]) -> xr.Dataset:
     """Simulate many variants of one analytic model in parallel, keeping metrics only, each
-    variant's drives shaped by its own shapers (:func:`spreadsim.analytic.simulation.simulate_batch`).
+    variant's drives shaped by its own shapers (:func:`spreadsim.lagrange.simulation.simulate_batch`).
 
     Parameters
     ----------
@@ -83,7 +83,7 @@ def simulate_batch(model: str, scenarios: Sequence[Scenario]) -> xr.Dataset:
     >>> batch.sizes["variant"], [int(v) for v in batch["status"].values]  # 0: ok (STATUS_TEXT)
     (2, [0, 0])
     """
-    from spreadsim.analytic.simulation import simulate_batch as run
+    from spreadsim.lagrange.simulation import simulate_batch as run
 
     return run(model, list(scenarios), [drive_shapers(s) for s in scenarios])
 

@@ -62,7 +62,7 @@ def plan_moves(
     files (the CFD cases); ``modal_file``: the beam modal file of the multibody model's
     flexible beams (``multibody.modal_file`` or the beam stage's, :func:`~spreadsim.machine.beams.modal_file_path`).
     """
-    from spreadsim.analytic.simulation import check_move_ends
+    from spreadsim.lagrange.simulation import check_move_ends
     from spreadsim.motion.moves import move_duration
     from spreadsim.motion.shapers import UNSHAPED
 
@@ -173,12 +173,12 @@ def _check_on_slosh(sc: Scenario, p: str, end: float, row: dict[str, Any], folde
 
     from spreadsim.slosh.folder import run_case
 
-    from .slosh_case import case_from_scenario
+    from .slosh_case import slosh_case
 
     cfd = with_values(sc, {"slosh.loading": "acceleration", "slosh.acceleration_table": [], "slosh.t_end": end + 4.0})
     case_dir = Path(folder or ".") / f"slosh_{p}"
     summary = run_case(
-        case_from_scenario(cfd, fast=False),
+        slosh_case(cfd, fast=False),
         case_dir,
         depth=cfd.machine.hopper.geometry.depth,
         vtk=False,

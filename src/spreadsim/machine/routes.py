@@ -18,12 +18,12 @@ import xarray as xr
 
 from spreadsim.cosim.master import MULTIBODY_STEPS_PER_MACRO_STEP, CouplingLog, SloshSlot, cosimulate
 from spreadsim.scenario import Scenario, ScenarioError, with_values
-from spreadsim.slosh.cosim import SloshSubsystem
 from spreadsim.slosh.equivalent import EquivalentSloshModel
+from spreadsim.slosh.subsystem import SloshSubsystem
 
 from .models import simulate_multibody
 from .shaping import drive_shapers
-from .slosh_case import case_from_scenario
+from .slosh_case import slosh_case
 
 __all__ = [
     "cosimulate_paper",
@@ -41,7 +41,7 @@ def cfd_subsystem(scenario: Scenario, workdir: str | Path, fast: bool = False) -
     (2D section; the Y direction is the equivalent model's)."""
     if scenario.slosh.dimension == "3d":
         raise ScenarioError("slosh.dimension", "the co-simulation subsystem runs the 2D section; set it to '2d'")
-    case = case_from_scenario(scenario, fast=fast).with_(acceleration=(), rotation=(), initial_velocity=0.0, n_procs=1)
+    case = slosh_case(scenario, fast=fast).with_(acceleration=(), rotation=(), initial_velocity=0.0, n_procs=1)
     y = EquivalentSloshModel.from_scenario(scenario, axes="y")
     xr_, zr = case.reference_point
     y.reference_point = (xr_, 0.5 * scenario.machine.hopper.geometry.depth, zr)
@@ -123,7 +123,7 @@ def cosimulate_paper(scenario: Scenario, flex: Any, slosh: Any = None) -> Any:
 
 def cosimulate_cfd(scenario: Scenario, flex: Any, workdir: Any = None, fast: bool = False) -> Any:
     """Two-way coupling of the multibody model with the CFD itself
-    (:class:`~spreadsim.slosh.cosim.SloshSubsystem`, interFoam restarted every
+    (:class:`~spreadsim.slosh.subsystem.SloshSubsystem`, interFoam restarted every
     macro-step; for short runs). The macro-step is ``multibody.coupling_dt`` but at
     least 0.02 s (each restart costs about the solver's start-up)."""
     import contextlib

@@ -1,5 +1,5 @@
 """The input shaper of each drive of a scenario: designed on the linear rigid5 model
-(:mod:`spreadsim.analytic.shaping`) with the concrete's first slosh mode from the slosh
+(:mod:`spreadsim.lagrange.shaping`) with the concrete's first slosh mode from the slosh
 model (:func:`slosh_design_mode`), the one design every model of the scenario is driven with
 (the analytic models, the multibody model, the CFD's loading)."""
 
@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from spreadsim.analytic import shaping
+from spreadsim.lagrange import shaping
 from spreadsim.motion.shapers import Shaper
 
 __all__ = ["slosh_design_mode", "design_modes", "drive_shaper", "drive_shapers"]
@@ -28,12 +28,12 @@ def slosh_design_mode(scenario: Any, axis: str) -> tuple[float, float]:
 
 def design_modes(scenario: Any, axis: str) -> list[tuple[str, float, float]]:
     """``(mode, frequency [Hz], damping ratio)`` of each mode the shaper of ``drive.<axis>``
-    cancels (:func:`spreadsim.analytic.shaping.design_modes` with :func:`slosh_design_mode`)."""
+    cancels (:func:`spreadsim.lagrange.shaping.design_modes` with :func:`slosh_design_mode`)."""
     return shaping.design_modes(scenario, axis, slosh_design_mode)
 
 
 def drive_shaper(scenario: Any, axis: str) -> Shaper:
-    """The input shaper of ``drive.<axis>`` (:func:`spreadsim.analytic.shaping.drive_shaper`
+    """The input shaper of ``drive.<axis>`` (:func:`spreadsim.lagrange.shaping.drive_shaper`
     with :func:`slosh_design_mode`)."""
     return shaping.drive_shaper(scenario, axis, slosh_design_mode)
 

@@ -1,5 +1,5 @@
 """The slosh case of a scenario: mesh and loading from the scenario's hopper, concrete and
-move (:func:`case_from_scenario`, ``spreadsim.slosh_case``), the move shaped as the
+move (:func:`slosh_case`, ``spreadsim.slosh_case``), the move shaped as the
 scenario's drives shape it (:mod:`spreadsim.machine.shaping`), with the loading kinematics
 from the analytic model when ``slosh.loading = "simulation"``."""
 
@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from spreadsim.deprecation import renamed
 from spreadsim.scenario import ScenarioError
 from spreadsim.slosh.case import SloshCase, auto_procs
 from spreadsim.slosh.loading import swaying_hopper_frame, trapezoid_acceleration
@@ -18,7 +19,7 @@ from spreadsim.slosh.rheology import rheology_from_concrete
 
 from .shaping import drive_shaper, drive_shapers
 
-__all__ = ["case_from_scenario", "acceleration_from_simulation", "cell_counts", "FAST_T_END"]
+__all__ = ["slosh_case", "acceleration_from_simulation", "cell_counts", "FAST_T_END"]
 
 log = logging.getLogger(__name__)
 
@@ -35,7 +36,7 @@ def acceleration_from_simulation(
     acceleration, sway angle and rates up to ``t_end``: the CFD then sees the trolley's
     real start and stop instead of the ideal trapezoid.
     """
-    from spreadsim.analytic.simulation import simulate
+    from spreadsim.lagrange.simulation import simulate
 
     ds = simulate(model, scenario, drive_shapers(scenario)).dataset
     t = ds["t"].values
@@ -65,7 +66,7 @@ def acceleration_from_simulation(
 FAST_T_END = 6.0
 
 
-def case_from_scenario(scenario: Any, fast: bool = False) -> SloshCase:
+def slosh_case(scenario: Any, fast: bool = False) -> SloshCase:
     """Build the :class:`SloshCase` of a scenario (``fast``: a third of the cells each way,
     at most :data:`FAST_T_END`).
 
@@ -203,3 +204,7 @@ def _acceleration_tables(scenario: Any, t_end: float, three_d: bool) -> tuple[_T
             ty = trapezoid_acceleration(dy.distance, dy.v_max, dy.a_max, dy.start_time, t_end, shaper_y, dy.j_max)
             accel_y = tuple((float(r[0]), float(r[1])) for r in ty)
     return accel, accel_y
+
+
+#: the old name, for one release
+case_from_scenario = renamed("spreadsim.stages.slosh_case.case_from_scenario", slosh_case)

@@ -1,6 +1,6 @@
 """How long a drive's move lasts and when the last move of a scenario ends, for a given
 input shaper of each axis (the shapers are an input: they are designed on the models,
-:mod:`spreadsim.analytic.shaping`, :mod:`spreadsim.machine.shaping`)."""
+:mod:`spreadsim.lagrange.shaping`, :mod:`spreadsim.machine.shaping`)."""
 
 from __future__ import annotations
 

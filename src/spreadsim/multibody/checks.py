@@ -1,8 +1,8 @@
 """The checks every multibody run passes before it is a result.
 
-:func:`run_checks` gives the records (:func:`spreadsim.checks.check`) of one run: its
+:func:`run_checks` gives the records (:func:`spreadsim.verdicts.check`) of one run: its
 energy balance (:mod:`spreadsim.multibody.energy`, group ``conservation``) and its bounded
-response (:func:`spreadsim.checks.bounded_response_checks`, group ``sanity``);
+response (:func:`spreadsim.verdicts.bounded_response_checks`, group ``sanity``);
 :func:`~spreadsim.multibody.results.summarize` puts them into the run's ``summary["checks"]``.
 """
 
@@ -14,7 +14,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import xarray as xr
 
-from spreadsim.checks import (
+from spreadsim.motion.moves import move_duration, move_end_time
+from spreadsim.verdicts import (
     Check,
     EnergyBalance,
     bounded_response_checks,
@@ -23,7 +24,6 @@ from spreadsim.checks import (
     growth_floors,
     saturation_share,
 )
-from spreadsim.motion.moves import move_duration, move_end_time
 
 if TYPE_CHECKING:  # only for the annotation: the subsystem does not need its checks' module
     from .subsystem import MultibodySubsystem

@@ -45,7 +45,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from spreadsim.checks import EnergyBalance, cumulative_work
+from spreadsim.verdicts import EnergyBalance, cumulative_work
 
 from .energy_sensors import IDEAL_CONSTRAINTS, EnergySensors, _body_of_marker, _matrix, add_energy_sensors
 

@@ -16,10 +16,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import xarray as xr
 
-from spreadsim.checks import EnergyBalance
 from spreadsim.records import Check
 from spreadsim.results import provenance, write_netcdf, write_summary
 from spreadsim.summaries import MultibodySummary
+from spreadsim.verdicts import EnergyBalance
 
 from .checks import run_checks
 from .energy import multibody_energy_balance

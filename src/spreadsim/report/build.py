@@ -21,7 +21,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
-from spreadsim.checks import finite_number
 from spreadsim.records import Check, Summary
 from spreadsim.results import result_changes
 from spreadsim.summaries import (
@@ -37,6 +36,7 @@ from spreadsim.summaries import (
     VibrationStageSummary,
     VibrationSummary,
 )
+from spreadsim.verdicts import finite_number
 
 from .scenario_table import DOCS_SCENARIO, scenario_rows
 
@@ -183,7 +183,7 @@ def verdict_rows(stages: Mapping[str, Summary], order: Iterable[str] = ()) -> li
 
 def overall_verdict(rows: list[VerdictRow]) -> tuple[str, str]:
     """The overall line of the verdict table and its CSS class (``ok``, ``bad``, ``note``)."""
-    from spreadsim.checks import verdict_counts
+    from spreadsim.verdicts import verdict_counts
 
     n = verdict_counts(r.check for r in rows)
     judged = n["pass"] + n["fail"]

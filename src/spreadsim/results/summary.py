@@ -2,7 +2,7 @@
 
 Owns :func:`write_summary` and :func:`read_summary`, :func:`to_jsonable` (numpy values and
 non-finite floats as JSON: NaN is ``null``) and :func:`mark_result` (``status`` and
-``failed_checks`` of a summary from its checks, :func:`spreadsim.checks.mark_summary`).
+``failed_checks`` of a summary from its checks, :func:`spreadsim.verdicts.mark_summary`).
 ``summary.json`` always carries a ``provenance`` block (:mod:`spreadsim.results.provenance`).
 """
 
@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from spreadsim.checks import mark_summary
+from spreadsim.verdicts import mark_summary
 
 __all__ = ["to_jsonable", "write_summary", "read_summary", "mark_result"]
 
@@ -51,7 +51,7 @@ def read_summary(folder: str | Path) -> dict[str, Any]:
 
 def mark_result(folder: str | Path, where: str = "") -> list[str]:
     """Mark the ``summary.json`` in ``folder`` by its checks
-    (:func:`spreadsim.checks.mark_summary`: ``status``, ``failed_checks``) and write it back.
+    (:func:`spreadsim.verdicts.mark_summary`: ``status``, ``failed_checks``) and write it back.
 
     Parameters
     ----------

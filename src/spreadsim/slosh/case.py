@@ -3,7 +3,7 @@
 :class:`SloshCase` is plain data: section, mesh, rheology, loading, times. The loading's
 tables are made in :mod:`spreadsim.slosh.loading`, the case directory is written by
 :func:`spreadsim.slosh.foam.write_case`, and a scenario's case is built by
-:func:`spreadsim.machine.slosh_case.case_from_scenario`.
+:func:`spreadsim.machine.slosh_case.slosh_case`.
 """
 
 from __future__ import annotations

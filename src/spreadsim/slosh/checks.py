@@ -1,5 +1,5 @@
 """The slosh stage's checks of its CFD run: the paper's Fig. 7 statements, potential
-theory, volume conservation (records of :func:`spreadsim.checks.check`)."""
+theory, volume conservation (records of :func:`spreadsim.verdicts.check`)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from spreadsim.checks import Check, check, finite_number
+from spreadsim.verdicts import Check, check, finite_number
 
 if TYPE_CHECKING:
     from spreadsim.summaries import SloshSummary

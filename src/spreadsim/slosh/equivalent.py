@@ -1,7 +1,7 @@
 """Equivalent mechanical slosh model: one spring-mass oscillator per slosh mode.
 
 The cheap stand-in for the CFD in the co-simulation slot (same ``init / step /
-outputs`` as :class:`~spreadsim.slosh.cosim.SloshSubsystem`). It is linear potential
+outputs`` as :class:`~spreadsim.slosh.subsystem.SloshSubsystem`). It is linear potential
 theory of a rectangular tank (width ``W`` along X, depth ``D`` along Y, fill ``h``)
 written as oscillators (Graham & Rodriguez 1952; Dodge 2000, *The new "Dynamic
 Behavior of Liquids in Moving Containers"*, §3): for the antisymmetric modes

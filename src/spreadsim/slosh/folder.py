@@ -17,7 +17,7 @@ from spreadsim.scenario import Scenario
 
 from .case import SloshCase
 from .outputs import FigureWriter, write_outputs
-from .solve import solve
+from .solve import solve_slosh
 
 __all__ = ["run_case", "check_cfd_result", "log_solver_summary", "COURANT_BLOWUP"]
 
@@ -106,7 +106,7 @@ def run_case(
     (:func:`~spreadsim.slosh.checks.slosh_checks`).
     """
     t0 = time.perf_counter()
-    result = solve(case, folder / "case", progress=progress, depth=depth)
+    result = solve_slosh(case, folder / "case", progress=progress, depth=depth)
     summary = result.summary.to_json()  # with its checks (spreadsim.slosh.checks.slosh_checks)
     check_cfd_result(summary, case.max_courant, max_volume_change)
     log_solver_summary(result, summary)

@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 
 from spreadsim.artifacts import ProgressCallback
+from spreadsim.deprecation import renamed
 from spreadsim.errors import StageError
 
 from .case import SloshCase, three_d_warning
@@ -14,12 +15,12 @@ from .foam import write_case
 from .result import SloshResult, read_result
 from .run import STAGE, check_openfoam, log_tail, run_solver, run_utility
 
-__all__ = ["solve", "make_mesh"]
+__all__ = ["solve_slosh", "make_mesh"]
 
 log = logging.getLogger(__name__)
 
 
-def solve(
+def solve_slosh(
     case: SloshCase,
     workdir: str | Path,
     progress: ProgressCallback | None = None,
@@ -86,3 +87,7 @@ def make_mesh(case: SloshCase, root: Path) -> None:
         run_utility(root, "renumberMesh", ["-overwrite", "-dict", "system/renumberMeshDict"])
     if case.uses_set_fields:
         run_utility(root, "setFields")
+
+
+#: the old name, for one release
+solve = renamed("spreadsim.slosh.solve.solve", solve_slosh)

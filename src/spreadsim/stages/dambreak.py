@@ -80,13 +80,13 @@ def run_dambreak(folder: Path, progress: bool = True, fast: bool = False, figure
     from spreadsim.results import write_csv
     from spreadsim.slosh.read import read_field_series
     from spreadsim.slosh.run import progress_printer
-    from spreadsim.slosh.solve import solve
+    from spreadsim.slosh.solve import solve_slosh
 
     t0 = time.perf_counter()
     a = COLUMN_WIDTH
     case = dambreak_case(a=a, cells_per_a=10 if fast else 16)
     cb = progress_printer("dam break") if progress else None
-    result = solve(case, Path(folder) / "case", progress=cb)
+    result = solve_slosh(case, Path(folder) / "case", progress=cb)
     t, alpha = read_field_series(Path(folder) / "case", "alpha.concrete")
     x = front_positions(case, t, alpha)
     g = case.gravity

@@ -13,20 +13,20 @@ from typing import Any
 import numpy as np
 
 from spreadsim.artifacts import StageOptions
-from spreadsim.checks import fast_changes
 from spreadsim.errors import SpreadsimError
 from spreadsim.fem import assembly
 from spreadsim.fem.beam import (  # beam_summary, beam_checks: here before, for their callers
     FAST_CB_MODES,
     FAST_N_MODES,
     BeamAnalysis,
-    analyse_beam,
     beam_checks,
+    beam_modes,
     beam_summary,
     stage_mesh,
 )
 from spreadsim.fem.moving_load import MovingLoadResult
 from spreadsim.scenario import Scenario
+from spreadsim.verdicts import fast_changes
 
 __all__ = ["write_beam_outputs", "run_stage", "beam_summary", "beam_checks", "fast_beam_changes"]
 
@@ -192,7 +192,7 @@ def run_stage(scenario: Scenario, folder: Path, options: StageOptions) -> dict[s
     """Stage entry point for ``spreadsim run`` (``options.fast``: coarse mesh, fewer modes,
     the values changed in ``fast_changes``)."""
     fast = bool(getattr(options, "fast", False))
-    result = analyse_beam(scenario, fast=fast)
+    result = beam_modes(scenario, fast=fast)
     summary = write_beam_outputs(result, Path(folder))
     if fast:
         summary["fast_changes"] = fast_beam_changes(scenario)

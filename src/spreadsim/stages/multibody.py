@@ -39,12 +39,12 @@ from typing import Any
 import numpy as np
 
 from spreadsim.artifacts import StageInputs, StageOptions
-from spreadsim.checks import Check, fast_changes
 from spreadsim.errors import SpreadsimError
 from spreadsim.machine.beams import beams_for, modal_file_path
 from spreadsim.machine.models import simulate_multibody
 from spreadsim.multibody.flexbody import FlexibleBeam
 from spreadsim.scenario import Scenario, ScenarioError, with_values
+from spreadsim.verdicts import Check, fast_changes
 
 __all__ = [
     "run_stage",
@@ -522,7 +522,7 @@ def route_checks(routes: dict[str, Any]) -> list[Check]:
     coupling); the paper's one-way route against two-way (valid for this machine within
     :data:`ONEWAY_TOLERANCE`, shown as not valid otherwise, with the hand model's criterion
     in the note)."""
-    from spreadsim.checks import check
+    from spreadsim.verdicts import check
 
     rows = routes["rows"]
     records = []
@@ -608,8 +608,8 @@ def cross_model_checks(scenario: Scenario, rigid: Any, inputs: StageInputs | Non
     ``5 w r^4 / (384 EI)`` (:data:`DEFLECTION_TOLERANCE`)."""
     import xarray as xr
 
-    from spreadsim.checks import check
     from spreadsim.section import section_properties
+    from spreadsim.verdicts import check
 
     records: list[Check] = []
     if inputs is None:

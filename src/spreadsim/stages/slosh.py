@@ -1,6 +1,6 @@
 """The ``slosh`` stage of the chain: scenario -> interFoam run -> result files + summary.
 
-The case is the scenario's (:func:`spreadsim.machine.slosh_case.case_from_scenario`); the
+The case is the scenario's (:func:`spreadsim.machine.slosh_case.slosh_case`); the
 run, its checks and its files are :func:`spreadsim.slosh.folder.run_case`'s, the figures
 :func:`spreadsim.plot.slosh.result_figures`'.
 """
@@ -11,11 +11,11 @@ from pathlib import Path
 from typing import Any
 
 from spreadsim.artifacts import ProgressCallback, StageOptions
-from spreadsim.checks import fast_changes
-from spreadsim.machine.slosh_case import case_from_scenario
+from spreadsim.machine.slosh_case import slosh_case
 from spreadsim.scenario import Scenario
 from spreadsim.slosh.case import SloshCase
 from spreadsim.slosh.folder import run_case as run_into
+from spreadsim.verdicts import fast_changes
 
 __all__ = ["run_stage", "run_case"]
 
@@ -49,7 +49,7 @@ def run_case(
 def run_stage(scenario: Scenario, folder: Path, options: StageOptions) -> dict[str, Any]:
     """Stage entry point for ``spreadsim run`` (``options.fast``: a third of the cells each way,
     at most :data:`~spreadsim.machine.slosh_case.FAST_T_END`, the values changed in ``fast_changes``)."""
-    case = case_from_scenario(scenario, fast=options.fast)
+    case = slosh_case(scenario, fast=options.fast)
     summary = run_case(
         case,
         Path(folder),

@@ -22,10 +22,9 @@ from typing import Any
 
 import numpy as np
 
-from spreadsim.analytic.linearize import DISPLACEMENT_INPUTS, linearize
 from spreadsim.artifacts import StageInputs, StageOptions
-from spreadsim.checks import fast_changes
 from spreadsim.hopper import hopper_mass_at_fill
+from spreadsim.lagrange.linearize import DISPLACEMENT_INPUTS, linearize
 from spreadsim.linear.frequency_map import frequency_map
 from spreadsim.linear.modes import UnstableOperatingPoint
 from spreadsim.linear.system import SecondOrderSystem
@@ -33,7 +32,8 @@ from spreadsim.model_names import VIBRATION_MODELS
 from spreadsim.results import provenance, write_summary
 from spreadsim.scenario import Scenario, ScenarioError, parse_scenario, with_values
 from spreadsim.symbolic.models import MODELS
-from spreadsim.vibration.analysis import RandomResponse, VibrationResults, analyse
+from spreadsim.verdicts import fast_changes
+from spreadsim.vibration.analysis import RandomResponse, VibrationResults, vibration_analysis
 from spreadsim.vibration.checks import vibration_checks
 from spreadsim.vibration.naming import map_tracks, name_results, write_mode_table
 from spreadsim.vibration.sketch import analytic_sketch
@@ -96,7 +96,7 @@ def random_response_scenario(
 
 
 def _analytic_random_response(model: str, scenario: Scenario, trolley_position: float, output: str) -> RandomResponse:
-    from spreadsim.analytic.simulation import simulate
+    from spreadsim.lagrange.simulation import simulate
 
     def respond(table: np.ndarray) -> tuple[float, np.ndarray]:
         sc = random_response_scenario(scenario, table, trolley_position, scenario.vibration.drive_condition)
@@ -266,7 +266,7 @@ def _random_response(model: str, scenario: Scenario, x0: float) -> RandomRespons
 def _analysed(
     model: str, system: SecondOrderSystem, vib: Any, respond: RandomResponse | None, x0: float
 ) -> VibrationResults:
-    """:func:`~spreadsim.vibration.analysis.analyse` of ``system`` (its steps logged under
+    """:func:`~spreadsim.vibration.analysis.vibration_analysis` of ``system`` (its steps logged under
     the model's name), an unstable operating point said as a bad input.
 
     Raises
@@ -275,7 +275,7 @@ def _analysed(
         On ``vibration.drive_condition`` when the operating point is unstable.
     """
     try:
-        results = analyse(system, vib, random_response=respond, label=model)
+        results = vibration_analysis(system, vib, random_response=respond, label=model)
     except UnstableOperatingPoint as exc:
         if vib.slosh_modes and "slosh_" in str(exc):
             raise ScenarioError("vibration.slosh_modes", f"{model}: {exc}; {FREE_SURFACE_REASON}") from None

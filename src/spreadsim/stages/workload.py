@@ -105,7 +105,7 @@ ODE_STEPS_PER_S: dict[str, float] = {"rigid5": 130.0, "flex7": 220.0}
 #: States (coordinates and rates) and series in ``timeseries.nc`` of the analytic models.
 ODE_STATES: dict[str, int] = {"rigid5": 10, "flex7": 14}
 ODE_FIELDS: dict[str, int] = {"rigid5": 23, "flex7": 30}
-#: Loosest rtol of a fast simulation (``spreadsim.stages.analytic.FAST_RTOL``).
+#: Loosest rtol of a fast simulation (``spreadsim.stages.simulate.FAST_RTOL``).
 FAST_RTOL = 1e-6
 
 #: Multibody coordinates besides the beams' (trolley, hopper, cart, wheels, drive lines:

@@ -3,9 +3,9 @@
 Three kinds of stage:
 
 * ``simulate_rigid5`` / ``simulate_flex7``: the variants of a batch are integrated
-  together by :func:`spreadsim.analytic.simulation.simulate_batch` (numba ``prange``) when every
+  together by :func:`spreadsim.lagrange.simulation.simulate_batch` (numba ``prange``) when every
   response is one of its metrics (:data:`BATCH_RESPONSES`), else one
-  :func:`spreadsim.analytic.simulation.simulate` per point; the responses carry the names of
+  :func:`spreadsim.lagrange.simulation.simulate` per point; the responses carry the names of
   ``simulate``'s ``summary.json`` either way.
 * any other stage of :data:`spreadsim.chain.registry.STAGES`: its function runs per point in a
   child process (:mod:`spreadsim.study.child`; its own main thread, which gmsh needs,
@@ -16,7 +16,7 @@ Three kinds of stage:
 
 A point whose scenario does not validate is ``invalid`` with the validation error; a
 point whose run raises is ``failed`` with the error, and so is one whose result fails one
-of its own checks (:mod:`spreadsim.checks`) unless the study keeps failed results
+of its own checks (:mod:`spreadsim.verdicts`) unless the study keeps failed results
 (``--keep-failed``); none of them stops the batch.
 """
 
@@ -31,9 +31,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from spreadsim.checks import describe_check, failed_checks
 from spreadsim.errors import SpreadsimError
 from spreadsim.scenario import Scenario, ScenarioError, parse_scenario, set_dotted
+from spreadsim.verdicts import describe_check, failed_checks
 
 from .spec import PYTHON_STAGE_PREFIX, SIMULATE_STAGES
 
@@ -214,7 +214,7 @@ def _batch_group(scenario: Scenario) -> tuple[Any, ...]:
 
 
 def _simulate_batched(model: str, job: BatchJob, valid: list[tuple[str, Scenario]]) -> list[PointResult]:
-    from spreadsim.analytic.simulation import STATUS_TEXT, simulation_metrics
+    from spreadsim.lagrange.simulation import STATUS_TEXT, simulation_metrics
     from spreadsim.machine.models import simulate_batch
 
     groups: dict[tuple[Any, ...], list[tuple[str, Scenario]]] = {}

@@ -41,7 +41,7 @@ __all__ = [
 #: ``stage = "python:module:function"`` runs a plain Python callable (no scenario).
 PYTHON_STAGE_PREFIX = "python:"
 
-#: Stages evaluated in vectorized batches with :func:`spreadsim.analytic.simulation.simulate_batch`.
+#: Stages evaluated in vectorized batches with :func:`spreadsim.lagrange.simulation.simulate_batch`.
 SIMULATE_STAGES: dict[str, str] = {"simulate_rigid5": "rigid5", "simulate_flex7": "flex7"}
 
 

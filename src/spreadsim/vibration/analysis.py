@@ -1,6 +1,6 @@
 """The whole vibration analysis of one linearized system, as a dataset and a summary.
 
-``analyse`` is model-agnostic: it reads a :class:`SecondOrderSystem` and the
+``vibration_analysis`` is model-agnostic: it reads a :class:`SecondOrderSystem` and the
 scenario's ``[vibration]`` settings, computes modes, effective masses, FRFs, modal
 contributions, the output PSD, energy tables and (when given a way to simulate the
 nonlinear model under a random input) the Welch check of the PSD. It logs (INFO) each
@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from spreadsim.deprecation import renamed
 from spreadsim.linear.frf import frequency_grid, frequency_response, modal_contributions, peak
 from spreadsim.linear.modal_energy import modal_energy
 from spreadsim.linear.modes import DampedModes, NormalModes, damped_modes, normal_modes
@@ -40,7 +41,14 @@ from spreadsim.summaries import VibrationSummary
 
 from .naming import NumberedMode, name_results
 
-__all__ = ["VibrationResults", "VibrationSummary", "analyse", "input_psd_level", "RandomResponse", "RANDOM_INPUTS"]
+__all__ = [
+    "VibrationResults",
+    "VibrationSummary",
+    "vibration_analysis",
+    "input_psd_level",
+    "RandomResponse",
+    "RANDOM_INPUTS",
+]
 
 #: inputs a random force table can drive: table column of each hopper force component
 RANDOM_INPUTS = {"F_hx": 0, "F_hy": 1, "F_hz": 2}
@@ -80,7 +88,7 @@ class VibrationResults:
         frequencies as every output gives them
         (:func:`~spreadsim.vibration.naming.numbered_modes`), the names of the normal
         modes, and the table of modes, set by :func:`~spreadsim.vibration.naming.name_results`
-        (:func:`analyse` names the modes; the vibration stage names them again with the
+        (:func:`vibration_analysis` names the modes; the vibration stage names them again with the
         model's own description)
     sketch : the machine drawing whose displacement shows a mode
         (:class:`~spreadsim.vibration.sketch.MachineSketch`), None if not made
@@ -627,7 +635,7 @@ def _log_step(label: str, step: str) -> None:
         log.info("%s", step)
 
 
-def analyse(
+def vibration_analysis(
     system: SecondOrderSystem,
     settings: Vibration | None = None,
     *,
@@ -639,7 +647,7 @@ def analyse(
     Parameters
     ----------
     system
-        Linearized model: from :func:`~spreadsim.analytic.linearize.linearize`, or built
+        Linearized model: from :func:`~spreadsim.lagrange.linearize.linearize`, or built
         from plain matrices (:class:`~spreadsim.linear.system.SecondOrderSystem`).
     settings
         ``scenario.vibration``; None: the defaults of the ``[vibration]`` section.
@@ -719,3 +727,7 @@ def analyse(
     )
     name_results(results)
     return results
+
+
+#: the old name, for one release
+analyse = renamed("spreadsim.vibration.analysis.analyse", vibration_analysis)

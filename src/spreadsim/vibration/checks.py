@@ -1,16 +1,16 @@
 """The vibration stage's checks of each model's analysis: the sway mode against the
 pendulum, the effective masses against the masses that move, the linear PSD against a
-simulated random response (records of :func:`spreadsim.checks.check`)."""
+simulated random response (records of :func:`spreadsim.verdicts.check`)."""
 
 from __future__ import annotations
 
 import math
 
-from spreadsim.checks import Check, check, finite_number
 from spreadsim.linear.operating import OperatingPoint
 from spreadsim.scenario import Scenario
 from spreadsim.section import beam_steel_mass
 from spreadsim.summaries import VibrationSummary
+from spreadsim.verdicts import Check, check, finite_number
 
 __all__ = ["vibration_checks", "moving_mass_x", "PSD_OUTSIDE_LIMIT"]
 

@@ -287,7 +287,7 @@ class SimulationResults:
         energy and hopper position, each with a ``units`` attribute.
     summary : key scalars (peak sway, residual sway, peak z, energy drift, solver
         statistics, provenance), the run's energy account (``energy_balance``) and its
-        checks (``checks``: energy balance and bounded response, :mod:`spreadsim.analytic.checks`);
+        checks (``checks``: energy balance and bounded response, :mod:`spreadsim.lagrange.checks`);
         written as ``summary.json`` (:class:`~spreadsim.summaries.SimulationSummary`; given
         as its JSON dict, it is read into one).
     """
@@ -447,7 +447,7 @@ def simulate(model: str, scenario: Scenario, shapers: dict[str, Shaper] | None =
 
     ``shapers``: the input shaper of each drive axis, designed by the caller
     (:func:`spreadsim.machine.shaping.drive_shapers`: the one that can shape a slosh mode);
-    default the scenario's sway shapers (:func:`~spreadsim.analytic.shaping.drive_shapers`).
+    default the scenario's sway shapers (:func:`~spreadsim.lagrange.shaping.drive_shapers`).
 
     Raises
     ------

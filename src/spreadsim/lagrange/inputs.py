@@ -1,9 +1,9 @@
 """The numeric inputs of one run of the compiled kernel of the Lagrange models.
 
 Owns :class:`NumericInputs`, the arrays in the kernel's layout that
-:func:`spreadsim.analytic.simulation.numeric_inputs` assembles from a scenario and that
-both the integration (:mod:`spreadsim.analytic.simulation`) and the energy account
-(:mod:`spreadsim.analytic.energy`) read. It sits below both.
+:func:`spreadsim.lagrange.simulation.numeric_inputs` assembles from a scenario and that
+both the integration (:mod:`spreadsim.lagrange.simulation`) and the energy account
+(:mod:`spreadsim.lagrange.energy`) read. It sits below both.
 """
 
 from __future__ import annotations

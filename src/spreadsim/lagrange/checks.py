@@ -1,9 +1,9 @@
 """The checks every run of the Lagrange models passes before it is a result.
 
-:func:`run_checks` gives the records (:func:`spreadsim.checks.check`) of one run of
-``rigid5`` or ``flex7``: its energy balance (:mod:`spreadsim.analytic.energy`, group
-``conservation``) and its bounded response (:func:`spreadsim.checks.bounded_response_checks`,
-group ``sanity``). :func:`~spreadsim.analytic.simulation.simulate` puts them into the run's
+:func:`run_checks` gives the records (:func:`spreadsim.verdicts.check`) of one run of
+``rigid5`` or ``flex7``: its energy balance (:mod:`spreadsim.lagrange.energy`, group
+``conservation``) and its bounded response (:func:`spreadsim.verdicts.bounded_response_checks`,
+group ``sanity``). :func:`~spreadsim.lagrange.simulation.simulate` puts them into the run's
 ``summary["checks"]``.
 """
 
@@ -14,7 +14,8 @@ import math
 import numpy as np
 import xarray as xr
 
-from spreadsim.checks import (
+from spreadsim.scenario import Scenario
+from spreadsim.verdicts import (
     Check,
     EnergyBalance,
     bounded_response_checks,
@@ -22,7 +23,6 @@ from spreadsim.checks import (
     growth_floors,
     saturation_share,
 )
-from spreadsim.scenario import Scenario
 
 from .energy import ENERGY_BALANCE_TOLERANCE, ENERGY_MAX_DT
 
@@ -30,7 +30,7 @@ __all__ = ["run_checks", "energy_note"]
 
 
 def energy_note(dt: float) -> str:
-    """Why the energy balance's tolerance (:data:`~spreadsim.analytic.energy.ENERGY_BALANCE_TOLERANCE`),
+    """Why the energy balance's tolerance (:data:`~spreadsim.lagrange.energy.ENERGY_BALANCE_TOLERANCE`),
     for works integrated every ``dt`` [s]."""
     return (
         f"{ENERGY_BALANCE_TOLERANCE:g}: valid runs leave at most 1.6e-5 (paper move, 12 m span, 10 t funnel "
@@ -64,7 +64,7 @@ def run_checks(
         The run's series (``theta_x``, ``theta_y``, ``f_x``, ``f_y``; flex7
         ``deflection_left``, ``deflection_right``).
     balance
-        The run's energy account (:func:`~spreadsim.analytic.energy.lagrange_energy_balance`).
+        The run's energy account (:func:`~spreadsim.lagrange.energy.lagrange_energy_balance`).
     move_end
         End of the last move [s].
     moves

@@ -1,5 +1,5 @@
 """``spreadsim run`` stages ``simulate_rigid5`` and ``simulate_flex7``: the compiled Lagrange
-model of :mod:`spreadsim.analytic.simulation` run on the scenario, its check against the
+model of :mod:`spreadsim.lagrange.simulation` run on the scenario, its check against the
 pendulum, its files and figures."""
 
 from __future__ import annotations
@@ -12,12 +12,12 @@ from typing import Any
 
 import numpy as np
 
-from spreadsim.analytic.simulation import SimulationResults, check_move_ends, simulate
 from spreadsim.artifacts import StageOptions
-from spreadsim.checks import Check, check, fast_changes
+from spreadsim.lagrange.simulation import SimulationResults, check_move_ends, simulate
 from spreadsim.machine.shaping import drive_shapers
 from spreadsim.plot.timeseries import plot_simulation
 from spreadsim.scenario import Scenario, with_values
+from spreadsim.verdicts import Check, check, fast_changes
 
 __all__ = ["FAST_RTOL", "residual_sway_frequency", "simulation_checks", "run_simulation", "stage_rigid5", "stage_flex7"]
 
@@ -72,7 +72,7 @@ def run_simulation(
     ``folder``; returns the summary (``fast``: a looser tolerance, rtol >= :data:`FAST_RTOL`,
     recorded in ``fast_changes``) with its ``checks``: the run's own (energy balance, bounded response) and
     :func:`simulation_checks`. A move that does not end before ``simulation.t_end`` is refused
-    (:func:`~spreadsim.analytic.simulation.check_move_ends`); the drives are shaped by the
+    (:func:`~spreadsim.lagrange.simulation.check_move_ends`); the drives are shaped by the
     scenario's shapers (:func:`~spreadsim.machine.shaping.drive_shapers`)."""
     t0 = time.perf_counter()
     changes: dict[str, list[Any]] = {}

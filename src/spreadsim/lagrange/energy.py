@@ -18,7 +18,7 @@ integrated over a run:
   symbolic model's ``energy_parts``;
 * the drives' power ``f_x ẋ + f_y ẏ`` and the hopper load's power ``F_h · ṙ_h``
   (ṙ_h = ∂r_h/∂q q̇) with the inputs of the compiled kernel, on both sides of every jump
-  of the drive command (:func:`~spreadsim.checks.cumulative_work`).
+  of the drive command (:func:`~spreadsim.verdicts.cumulative_work`).
 
 The energy terms use the scenario's parameters, not the arrays handed to the kernel, so
 a kernel that integrates other equations than the model's energies fails the balance.
@@ -38,10 +38,10 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from spreadsim.checks import EnergyBalance, cumulative_work
 from spreadsim.codegen.numba_backend import compiled_model
 from spreadsim.scenario import Scenario
 from spreadsim.symbolic.models import build_model, parameter_values
+from spreadsim.verdicts import EnergyBalance, cumulative_work
 
 from .inputs import NumericInputs
 
