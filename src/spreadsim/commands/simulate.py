@@ -8,7 +8,7 @@ from .options import check_work, output_folder, scenario_from_args
 
 
 def run(args: argparse.Namespace) -> int:
-    from spreadsim.stages import analytic as sim
+    from spreadsim.stages import simulate as sim
     from spreadsim.stages.workload import simulation_work
 
     scenario = scenario_from_args(args)
