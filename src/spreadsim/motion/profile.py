@@ -109,14 +109,13 @@ def shaped_move(tau, distance, v_max, a_max, times, amplitudes, t_jerk=0.0):
     return s, v, a
 
 
-@njit(cache=True)
-def loop_gains(mass, bandwidth):
+def loop_gains(mass: float, bandwidth: float) -> tuple[float, float]:
     """``(stiffness, damping)`` [N/m, N s/m] of the servo's position loop of ``bandwidth``
     [Hz] on ``mass`` [kg]: ``m w²`` and ``2 m w`` with ``w = 2 pi bandwidth`` -- a
     critically damped second-order loop. The one formula of the Lagrange models and the
-    multibody servo."""
-    w = 2.0 * math.pi * bandwidth
-    return mass * w * w, 2.0 * mass * w
+    multibody servo (plain Python: it sets the kernels' parameters, it is not called in them)."""
+    omega = 2.0 * math.pi * bandwidth
+    return mass * omega**2, 2.0 * mass * omega
 
 
 @njit(cache=True)
