@@ -18,8 +18,14 @@ from spreadsim.chain import cache as cache_module
 from spreadsim.chain import registry as stages_module
 from spreadsim.chain.cache import cache_state, code_fingerprint, import_closure
 from spreadsim.chain.registry import STAGES, Stage, stage_by_name
-from spreadsim.chain.run import run_chain
+from spreadsim.report.run import run_chain as _run_chain_with_report
 from spreadsim.scenario import Scenario, ScenarioError, dotted_value, load_scenario, with_values
+
+
+def run_chain(scenario, out, **options):
+    """The chain without its report (``spreadsim.run_chain(..., report=False)``)."""
+    return _run_chain_with_report(scenario, out, report=False, **options)
+
 
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "spreadsim"
 

@@ -14,13 +14,19 @@ from pathlib import Path
 import pytest
 
 from spreadsim.chain import registry as stages_module
-from spreadsim.chain.run import run_chain
 from spreadsim.cli import main
 from spreadsim.errors import UsageError
+from spreadsim.report.run import run_chain as _run_chain_with_report
 from spreadsim.results import atomic_output_dir, marker_command, result_changes
 from spreadsim.scenario import load_scenario
 
 from .test_run_chain import FAKES
+
+
+def run_chain(scenario, out, **options):
+    """The chain without its report (``spreadsim.run_chain(..., report=False)``)."""
+    return _run_chain_with_report(scenario, out, report=False, **options)
+
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -22,11 +22,17 @@ from spreadsim.chain.cache import stored_meta
 from spreadsim.chain.plan import order_stages
 from spreadsim.chain.progress import ProgressDisplay
 from spreadsim.chain.registry import Stage
-from spreadsim.chain.run import run_chain
 from spreadsim.cli import main
 from spreadsim.errors import SpreadsimError, StageError, UsageError
+from spreadsim.report.run import run_chain as _run_chain_with_report
 from spreadsim.results import is_complete
 from spreadsim.scenario import load_scenario
+
+
+def run_chain(scenario, out, **options):
+    """The chain without its report (``spreadsim.run_chain(..., report=False)``)."""
+    return _run_chain_with_report(scenario, out, report=False, **options)
+
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -56,7 +56,7 @@ def with_modal_file(
     if inputs is not None and inputs.has("beam.modal_file"):
         return inputs
     from spreadsim.chain.registry import stage_by_name
-    from spreadsim.chain.run import run_chain
+    from spreadsim.chain.run import ChainOptions, run_chain
 
     folder = Path(folder)
     stage = stage_by_name("beam")
@@ -64,7 +64,8 @@ def with_modal_file(
         "no modal file given (--modal-file or multibody.modal_file): running the chain's beam stage "
         f"(as spreadsim run --only beam) into {BEAM_FOLDER}/ of the output folder"
     )
-    result = run_chain(scenario, folder, fast=fast, only=(stage.name,), quiet=True, allow_large=True, stream=sys.stderr)
+    options = ChainOptions(fast=fast, only=(stage.name,), quiet=True, allow_large=True, stream=sys.stderr)
+    result = run_chain(scenario, folder, options)
     record = result.record(stage.name)
     took = f" in {record.wall_time_s:.1f} s" if record.status == "ran" and record.wall_time_s is not None else ""
     modal = folder / stage.name / stage.produces["modal_file"]

@@ -42,7 +42,7 @@ import os
 import time
 import traceback
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -69,7 +69,7 @@ from .record import StageRecord
 from .registry import Stage
 from .sandbox import locked_output, run_stage
 
-__all__ = ["StageRecord", "ChainResult", "ReportWriter", "RUN_FILES", "run_chain"]
+__all__ = ["StageRecord", "ChainResult", "ChainOptions", "ReportWriter", "RUN_FILES", "run_chain"]
 
 #: The files a run writes in its folder besides the stage folders and the stages' logs
 #: ``logs/<stage>.log``: a folder that no run wrote and that holds one of them is refused.
@@ -111,27 +111,36 @@ class ChainResult:
 
 
 # --------------------------------------------------------------------------- the chain
+@dataclass(frozen=True)
+class ChainOptions:
+    """How :func:`run_chain` runs: the keyword parameters of the public
+    :func:`spreadsim.run_chain`, documented there (``fast``, ``only``, ``skip``, ``force``,
+    ``stages``, ``stream``, ``tty``, ``quiet``, ``keep_failed``, ``allow_large``)."""
+
+    fast: bool = False
+    only: Sequence[str] = ()
+    skip: Sequence[str] = ()
+    force: bool = False
+    stages: Sequence[Stage] | None = None
+    stream: TextIO | None = None
+    tty: bool | None = None
+    quiet: bool = False
+    keep_failed: bool = False
+    allow_large: bool = False
+
+
 def run_chain(
     scenario: Scenario,
     out: str | Path,
+    options: ChainOptions | None = None,
     *,
-    fast: bool = False,
-    only: Sequence[str] = (),
-    skip: Sequence[str] = (),
-    force: bool = False,
-    stages: Sequence[Stage] | None = None,
-    stream: TextIO | None = None,
-    tty: bool | None = None,
     write_report: ReportWriter | None = None,
-    quiet: bool = False,
-    keep_failed: bool = False,
-    allow_large: bool = False,
 ) -> ChainResult:
     """Run the chain on ``scenario`` into ``out``, reusing current results.
 
-    The parameters other than ``write_report`` are those of the public
-    :func:`spreadsim.run_chain` (:func:`spreadsim.report.run.run_chain`, which calls this
-    with its report builder), documented there.
+    ``options`` (:class:`ChainOptions`, default: all defaults) are the keyword parameters
+    of the public :func:`spreadsim.run_chain` (:func:`spreadsim.report.run.run_chain`,
+    which calls this with them and its report builder), documented there.
 
     Parameters
     ----------
@@ -140,8 +149,6 @@ def run_chain(
         ``out``, also after a failure or an interrupt; its path is the result's
         ``report_path``. Default: no report. An exception from it is said on ``stream``
         and does not replace the chain's own outcome.
-    quiet
-        No progress display (what ``write_report`` says still goes to ``stream``).
 
     Returns
     -------
@@ -160,15 +167,15 @@ def run_chain(
     """
     from . import registry as stages_module  # looked up at call time: tests swap the registry's STAGES
 
-    selection = select_stages(stages_module.STAGES if stages is None else stages, only, skip)
+    options = ChainOptions() if options is None else options
+    chain = stages_module.STAGES if options.stages is None else options.stages
+    selection = select_stages(chain, options.only, options.skip)
     out = _check_run_folder(out, selection.chain)
     for stage in selection.chain:  # a stage folder that holds somebody's files stops the run before anything runs
         if stage.name in selection.selected:
             check_output_folder(out / stage.name, stage.name)
-    with locked_output(out, stream) as terminal:
-        return _run_locked(
-            selection, scenario, out, fast, force, terminal, tty, write_report, quiet, keep_failed, allow_large
-        )
+    with locked_output(out, options.stream) as terminal:
+        return _run_locked(selection, scenario, out, replace(options, stream=terminal), write_report)
 
 
 def _check_run_folder(out: str | Path, chain: Sequence[Stage]) -> Path:
@@ -205,17 +212,7 @@ def _written_by_a_run(folder: Path) -> bool:
 
 
 def _run_locked(
-    selection: Selection,
-    scenario: Scenario,
-    out: Path,
-    fast: bool,
-    force: bool,
-    stream: TextIO,
-    tty: bool | None,
-    write_report: ReportWriter | None,
-    quiet: bool,
-    keep_failed: bool,
-    allow_large: bool,
+    selection: Selection, scenario: Scenario, out: Path, options: ChainOptions, write_report: ReportWriter | None
 ) -> ChainResult:
     """The run, under the lock of ``out``: the work estimate of the stages to run, the
     stages, then the summary and the report, which are written however the stages ended."""
@@ -226,18 +223,20 @@ def _run_locked(
         stage.name: code_fingerprint(stage) for stage in selection.chain
     }  # the source does not change during a run
     verified: dict[Path, list[str] | None] = {}  # each stage folder's files are hashed once a run
-    will_run = stages_to_run(selection, force, _cache_probe(selection.chain, scenario, out, fast, codes, verified))
-    _check_work(will_run, scenario, fast, allow_large, stream)  # before anything is written
+    fast, stream = options.fast, options.stream
+    assert stream is not None  # the lock's terminal
+    will_run = stages_to_run(
+        selection, options.force, _cache_probe(selection.chain, scenario, out, fast, codes, verified)
+    )
+    _check_work(will_run, scenario, fast, options.allow_large, stream)  # before anything is written
     _prepare_folder(out, scenario, selection.chain, fast, started)
     timings = _load_timings(out)
     display = ProgressDisplay(
-        io.StringIO() if quiet else stream,
+        io.StringIO() if options.quiet else stream,
         expected_times(selection.chain, will_run, timings, fast),
-        tty=False if quiet else tty,
+        tty=False if options.quiet else options.tty,
     )  # quiet: no progress lines
-    run = _ChainRun(
-        selection, scenario, out, fast, force, codes, display, timings, len(will_run), verified, keep_failed
-    )
+    run = _ChainRun(selection, scenario, out, options, codes, display, timings, len(will_run), verified)
     error: StageError | None = None
     status = "complete"
     try:
@@ -332,19 +331,17 @@ class _ChainRun:
         selection: Selection,
         scenario: Scenario,
         out: Path,
-        fast: bool,
-        force: bool,
+        options: ChainOptions,
         codes: Mapping[str, str],
         display: ProgressDisplay,
         timings: dict[str, float],
         n_run: int,
         verified: dict[Path, list[str] | None],
-        keep_failed: bool = False,
     ) -> None:
-        self.selection, self.scenario, self.out, self.fast, self.force = selection, scenario, out, fast, force
+        self.selection, self.scenario, self.out = selection, scenario, out
+        self.fast, self.force, self.keep_failed = options.fast, options.force, options.keep_failed
         self.codes, self.display, self.timings, self.verified = codes, display, timings, verified
         self.damage: dict[str, str] = {}  # stage -> what was wrong with the files of its earlier result
-        self.keep_failed = keep_failed
         self.failed_checks: list[str] = []  # the failed checks of results accepted with keep_failed
         self.n_run, self.k_run = n_run, 0  # the first estimate of the stages to run, and how many did
         self.records: list[StageRecord] = []

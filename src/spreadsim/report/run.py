@@ -99,9 +99,7 @@ def run_chain(
     ['simulate_rigid5']
     """
     # the chain module's attribute, looked up at call time, so that a stand-in put there reaches this function too
-    return chain_run.run_chain(
-        scenario,
-        out,
+    options = chain_run.ChainOptions(
         fast=fast,
         only=only,
         skip=skip,
@@ -109,11 +107,11 @@ def run_chain(
         stages=stages,
         stream=stream,
         tty=tty,
-        write_report=_build_report_safely if report else None,
         quiet=quiet,
         keep_failed=keep_failed,
         allow_large=allow_large,
     )
+    return chain_run.run_chain(scenario, out, options, write_report=_build_report_safely if report else None)
 
 
 def _build_report_safely(out: Path, stream: TextIO) -> Path | None:
