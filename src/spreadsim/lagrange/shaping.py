@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from spreadsim.motion.shapers import UNSHAPED, Shaper, convolve, ei, optimal, residual_ratio, shaper
-from spreadsim.scenario import ScenarioError
+from spreadsim.scenario import Scenario, ScenarioError
 
 __all__ = [
     "drive_shaper",
@@ -40,7 +40,7 @@ NO_SHAPING_RESIDUAL = 0.9
 _WARNED: set[tuple[str, float]] = set()  # (axis, shaper_frequency) already warned of in this process
 
 
-def design_modes(scenario: Any, axis: str, slosh_mode: SloshMode | None = None) -> list[tuple[str, float, float]]:
+def design_modes(scenario: Scenario, axis: str, slosh_mode: SloshMode | None = None) -> list[tuple[str, float, float]]:
     """``(mode, frequency [Hz], damping ratio)`` of each mode in ``drive.<axis>.shaper_modes``.
 
     The sway: the hopper's pendulum mode along the axis of the rigid5 model linearized
@@ -92,7 +92,7 @@ def design_modes(scenario: Any, axis: str, slosh_mode: SloshMode | None = None) 
     return out
 
 
-def fill_bands(scenario: Any, axis: str, slosh_mode: SloshMode | None = None) -> list[tuple[float, float]]:
+def fill_bands(scenario: Scenario, axis: str, slosh_mode: SloshMode | None = None) -> list[tuple[float, float]]:
     """Per mode of ``shaper_modes``, the range of its frequency [Hz] over the fills of
     ``vibration.fill_levels`` (the hopper mass of each fill for the sway, the concrete
     depth for the slosh mode, ``slosh_mode`` as in :func:`design_modes`; an empty hopper is
@@ -117,7 +117,7 @@ def fill_bands(scenario: Any, axis: str, slosh_mode: SloshMode | None = None) ->
     return [(float(freqs[:, k].min()), float(freqs[:, k].max())) for k in range(freqs.shape[1])]
 
 
-def drive_shaper(scenario: Any, axis: str, slosh_mode: SloshMode | None = None) -> Shaper:
+def drive_shaper(scenario: Scenario, axis: str, slosh_mode: SloshMode | None = None) -> Shaper:
     """The shaper of ``drive.<axis>``: unshaped unless ``shaper`` is set and the drive
     makes a move; else one shaper per mode of :func:`design_modes` (``slosh_mode``: the
     slosh mode's, there), convolved; the ``optimal`` one keeps ``shaper_tolerance`` over
@@ -151,7 +151,7 @@ def drive_shaper(scenario: Any, axis: str, slosh_mode: SloshMode | None = None) 
     return out
 
 
-def no_shaping_reason(scenario: Any, axis: str, shaped: Shaper, slosh_mode: SloshMode | None = None) -> str:
+def no_shaping_reason(scenario: Scenario, axis: str, shaped: Shaper, slosh_mode: SloshMode | None = None) -> str:
     """Why the shaper ``shaped`` of ``drive.<axis>``, designed at its ``shaper_frequency``,
     does no shaping ("" when it does): it leaves at least :data:`NO_SHAPING_RESIDUAL` of
     the unshaped move's residual vibration of the mode it should cancel, the first of
@@ -173,6 +173,6 @@ def no_shaping_reason(scenario: Any, axis: str, shaped: Shaper, slosh_mode: Slos
     )
 
 
-def drive_shapers(scenario: Any, slosh_mode: SloshMode | None = None) -> dict[str, Shaper]:
+def drive_shapers(scenario: Scenario, slosh_mode: SloshMode | None = None) -> dict[str, Shaper]:
     """The input shaper of each drive axis (:func:`drive_shaper`)."""
     return {axis: drive_shaper(scenario, axis, slosh_mode) for axis in ("x", "y")}

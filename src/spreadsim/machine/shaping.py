@@ -6,15 +6,15 @@ model (:func:`slosh_design_mode`), the one design every model of the scenario is
 from __future__ import annotations
 
 import math
-from typing import Any
 
 from spreadsim.lagrange import shaping
 from spreadsim.motion.shapers import Shaper
+from spreadsim.scenario import Scenario
 
 __all__ = ["slosh_design_mode", "design_modes", "drive_shaper", "drive_shapers"]
 
 
-def slosh_design_mode(scenario: Any, axis: str) -> tuple[float, float]:
+def slosh_design_mode(scenario: Scenario, axis: str) -> tuple[float, float]:
     """Frequency [Hz] and damping ratio of the concrete's first slosh mode along ``axis``
     that a shaper of ``shaper_modes = [..., "slosh"]`` cancels: potential theory of the
     scenario's hopper (:meth:`~spreadsim.slosh.equivalent.EquivalentSloshModel.from_scenario`,
@@ -26,18 +26,18 @@ def slosh_design_mode(scenario: Any, axis: str) -> tuple[float, float]:
     return f, scenario.slosh.rom_damping_ratio
 
 
-def design_modes(scenario: Any, axis: str) -> list[tuple[str, float, float]]:
+def design_modes(scenario: Scenario, axis: str) -> list[tuple[str, float, float]]:
     """``(mode, frequency [Hz], damping ratio)`` of each mode the shaper of ``drive.<axis>``
     cancels (:func:`spreadsim.lagrange.shaping.design_modes` with :func:`slosh_design_mode`)."""
     return shaping.design_modes(scenario, axis, slosh_design_mode)
 
 
-def drive_shaper(scenario: Any, axis: str) -> Shaper:
+def drive_shaper(scenario: Scenario, axis: str) -> Shaper:
     """The input shaper of ``drive.<axis>`` (:func:`spreadsim.lagrange.shaping.drive_shaper`
     with :func:`slosh_design_mode`)."""
     return shaping.drive_shaper(scenario, axis, slosh_design_mode)
 
 
-def drive_shapers(scenario: Any) -> dict[str, Shaper]:
+def drive_shapers(scenario: Scenario) -> dict[str, Shaper]:
     """The input shaper of each drive axis (:func:`drive_shaper`), as the models take them."""
     return {axis: drive_shaper(scenario, axis) for axis in ("x", "y")}

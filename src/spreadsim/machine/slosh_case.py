@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from spreadsim.deprecation import renamed
-from spreadsim.scenario import ScenarioError
+from spreadsim.scenario import Scenario, ScenarioError
 from spreadsim.slosh.case import SloshCase, auto_procs
 from spreadsim.slosh.loading import swaying_hopper_frame, trapezoid_acceleration
 from spreadsim.slosh.mesh import ColumnMesh, HopperSection
@@ -28,7 +28,7 @@ _Table2 = tuple[tuple[float, float], ...]  # rows (t, a_y)
 
 
 def acceleration_from_simulation(
-    scenario: Any, t_end: float, centroid_height: float, width: float, model: str = "rigid5"
+    scenario: Scenario, t_end: float, centroid_height: float, width: float, model: str = "rigid5"
 ) -> tuple[np.ndarray, np.ndarray]:
     """Tables of :func:`swaying_hopper_frame` from a spreadsim simulation of the scenario's move.
 
@@ -66,7 +66,7 @@ def acceleration_from_simulation(
 FAST_T_END = 6.0
 
 
-def slosh_case(scenario: Any, fast: bool = False) -> SloshCase:
+def slosh_case(scenario: Scenario, fast: bool = False) -> SloshCase:
     """Build the :class:`SloshCase` of a scenario (``fast``: a third of the cells each way,
     at most :data:`FAST_T_END`).
 
@@ -118,7 +118,7 @@ def slosh_case(scenario: Any, fast: bool = False) -> SloshCase:
     return case
 
 
-def _checked_section(scenario: Any, three_d: bool) -> HopperSection:
+def _checked_section(scenario: Scenario, three_d: bool) -> HopperSection:
     """The hopper's section, refused for a 3D funnel and for a concrete not ten times
     heavier than the CFD's air."""
     geo = scenario.machine.hopper.geometry
@@ -151,7 +151,7 @@ def cell_counts(sl: Any, geo: Any, fast: bool, three_d: bool) -> tuple[int, int,
     return nx, nz, ny, t_end
 
 
-def _loading(scenario: Any, t_end: float, three_d: bool) -> tuple[float, _Table3, _Table2, _Table3]:
+def _loading(scenario: Scenario, t_end: float, three_d: bool) -> tuple[float, _Table3, _Table2, _Table3]:
     """The case's loading after ``slosh.loading``: initial velocity, acceleration table
     ``(t, a_x, a_z)``, Y acceleration table ``(t, a_y)`` (3D box) and the swaying hopper's
     rotation table (``"simulation"``); the unused ones 0 or empty."""
@@ -179,7 +179,7 @@ def _loading(scenario: Any, t_end: float, three_d: bool) -> tuple[float, _Table3
     return u0, accel, accel_y, rotation
 
 
-def _acceleration_tables(scenario: Any, t_end: float, three_d: bool) -> tuple[_Table3, _Table2]:
+def _acceleration_tables(scenario: Scenario, t_end: float, three_d: bool) -> tuple[_Table3, _Table2]:
     """``slosh.loading = "acceleration"``: the X table ``(t, a_x, a_z)`` from
     ``slosh.acceleration_table`` or the ``drive.x`` trapezoid (with its shaper), and in the
     3D box the Y table ``(t, a_y)`` from ``slosh.acceleration_table_y`` or the ``drive.y``

@@ -11,6 +11,7 @@ import numpy as np
 import xarray as xr
 
 from spreadsim.multibody.flexbody import FlexibleBeam
+from spreadsim.scenario import Scenario
 from spreadsim.vibration.naming import NumberedMode, mode_file_name
 
 from .save import save_figure
@@ -209,7 +210,7 @@ def write_vtu_series(motion: Any, folder: Path) -> Path:
 
 
 def write_machine_outputs(
-    scenario: Any, ds: xr.Dataset, flex: list[FlexibleBeam] | None, folder: Path, surface: Any = None
+    scenario: Scenario, ds: xr.Dataset, flex: list[FlexibleBeam] | None, folder: Path, surface: Any = None
 ) -> dict[str, Any]:
     """The machine in motion and the beam stress of a run, into ``folder``.
 

@@ -50,6 +50,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
+    from spreadsim.scenario import Scenario
+
     from .slosh_model import CalibratedSloshModel
 
 __all__ = ["SloshMode", "EquivalentSloshModel", "slosh_modes", "damping_from_cfd"]
@@ -350,7 +352,7 @@ class EquivalentSloshModel:
     @classmethod
     def from_scenario(
         cls,
-        scenario: Any,
+        scenario: Scenario,
         damping_ratio: float | Sequence[float] | None = None,
         n_modes: int | None = None,
         axes: str = "xy",
@@ -385,7 +387,7 @@ class EquivalentSloshModel:
     def from_calibration(
         cls,
         model: CalibratedSloshModel,
-        scenario: Any,
+        scenario: Scenario,
         axes: str = "xy",
         n_modes: int | None = None,
         reference_point: tuple[float, float, float] | None = None,
