@@ -261,7 +261,7 @@ class SloshModelSource(Record):
 @dataclass(kw_only=True)
 class RouteRow(Record):
     """One coupling route of the multibody stage on the same move (the :data:`COMPARED
-    <spreadsim.stages.multibody.COMPARED>` quantities of its run and its largest sway-angle
+    <spreadsim.machine.routes.COMPARED>` quantities of its run and its largest sway-angle
     difference from the two-way run, relative to the two-way peak)."""
 
     label: str

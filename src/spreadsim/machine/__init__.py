@@ -12,7 +12,11 @@ scenario is decided here, once for every stage and command:
   hopper, loaded by the scenario's move (``spreadsim.slosh_case``);
 * :mod:`~spreadsim.machine.beams`: the multibody model's flexible cart beams from a modal file;
 * :mod:`~spreadsim.machine.routes`: the co-simulations and one-way routes of the concrete's
-  loads on the multibody model;
+  loads on the multibody model, their table and checks;
+* :mod:`~spreadsim.machine.concrete_loads`: which one-way loads and which equivalent slosh
+  model carry the concrete on the multibody model's hopper;
+* :mod:`~spreadsim.machine.cross_checks`: the multibody run with rigid concrete checked
+  against the Lagrange models of the same move;
 * :mod:`~spreadsim.machine.move_plan`: shaped moves compared on the models (``spreadsim plan``).
 
 It sits above the model packages (:mod:`spreadsim.multibody`, :mod:`spreadsim.cosim` and

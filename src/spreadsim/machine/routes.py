@@ -4,11 +4,14 @@ of the multibody model coupled two-way with the equivalent slosh model
 master of :mod:`spreadsim.cosim.master`, the one-way loads of the equivalent model on a
 known hopper motion (:func:`rom_force_table`, :func:`oneway_on_motion`), whether the
 one-way assumption holds (:func:`oneway_validity`) and the comparison of the routes
-(:func:`oneway_vs_twoway`). Every route puts the concrete in the frame of the hopper on its
+(:func:`oneway_vs_twoway`); the two-way run with the slosh modes as bodies
+(:func:`twoway_in_model`), the table of the routes of a run (:func:`route_table`) and its
+checks (:func:`route_checks`). Every route puts the concrete in the frame of the hopper on its
 hanger; the multibody model drives the scenario's shaped moves (:mod:`spreadsim.machine.shaping`)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 from typing import Any
@@ -20,7 +23,9 @@ from spreadsim.cosim.master import MULTIBODY_STEPS_PER_MACRO_STEP, CouplingLog, 
 from spreadsim.scenario import Scenario, ScenarioError, with_values
 from spreadsim.slosh.equivalent import EquivalentSloshModel
 from spreadsim.slosh.subsystem import SloshSubsystem
+from spreadsim.verdicts import Check
 
+from .concrete_loads import ONEWAY_PAPER, ONEWAY_REPLAY, source_text
 from .models import simulate_multibody
 from .shaping import drive_shapers
 from .slosh_case import slosh_case
@@ -33,6 +38,14 @@ __all__ = [
     "oneway_on_motion",
     "oneway_validity",
     "oneway_vs_twoway",
+    "twoway_in_model",
+    "COMPARED",
+    "compare_couplings",
+    "ROUTES",
+    "ONEWAY_TOLERANCE",
+    "REPLAY_TOLERANCE",
+    "route_table",
+    "route_checks",
 ]
 
 
@@ -277,3 +290,160 @@ def oneway_vs_twoway(scenario: Scenario, flex: Any = None) -> dict[str, float]:
         "max_difference_rigid_twoway_rel": float(np.abs(th0 - th2).max() / peak2),
         "max_difference_replay_twoway_rel": float(np.abs(th_r - th2).max() / peak2),
     }
+
+
+def twoway_in_model(scenario: Scenario, flex: Any, model: Any, source: dict[str, Any]) -> tuple[Any, dict[str, Any]]:
+    """The multibody model with the equivalent slosh model ``model`` (None: the concrete
+    moves with the hopper; ``source``: where it came from,
+    :func:`~spreadsim.machine.concrete_loads.equivalent_slosh`) as bodies on the hopper
+    (exact two-way coupling, no co-simulation), and the summary's concrete-load keys."""
+    results = simulate_multibody(scenario, flex, slosh=model)
+    results.summary.coupling = "twoway"
+    results.dataset.attrs["coupling"] = "twoway"
+    what = (
+        f"the equivalent slosh model's {len(model.modes)} modes as bodies in the frame of the hopper on its hanger, "
+        "coupled exactly"
+        if model is not None
+        else "no slosh modes: the concrete moves with the hopper"
+    )
+    info = {
+        "concrete_loads_source": "equivalent",
+        "slosh_model": source,
+        "concrete_loads": f"{what}; slosh model: {source_text(source)}",
+    }
+    return results, info
+
+
+# --------------------------------------------------------------------------- the routes compared
+#: summary keys compared between the one-way and the two-way run [unit]
+COMPARED = {
+    "peak_theta_x_rad": "rad",
+    "peak_hopper_sway_m": "m",
+    "max_beam_deflection_m": "m",
+    "max_stress_Pa": "Pa",
+    "max_cart_wheel_force_N": "N",
+    "min_wheel_force_N": "N",
+}
+
+
+def compare_couplings(oneway: Any, twoway: Any) -> dict[str, Any]:
+    """One-way against two-way: each :data:`COMPARED` quantity of both runs and the
+    relative difference (two-way as reference), and the largest sway-angle difference
+    over the run relative to the two-way peak."""
+    rows = {}
+    for key, unit in COMPARED.items():
+        a, b = getattr(oneway.summary, key), getattr(twoway.summary, key)
+        if a is None or b is None:
+            continue
+        rows[key] = {
+            "oneway": float(a),
+            "twoway": float(b),
+            "unit": unit,
+            "difference_rel": float((a - b) / b) if b else None,
+        }
+    t1, t2 = oneway.dataset["t"].values, twoway.dataset["t"].values
+    th1 = np.interp(t2, t1, oneway.dataset["theta_x"].values)
+    th2 = twoway.dataset["theta_x"].values
+    peak = float(np.abs(th2).max())
+    return {
+        "quantities": rows,
+        "max_sway_difference_rel": float(np.abs(th1 - th2).max() / peak) if peak else None,
+        "note": "one-way: the concrete loads of the paper's route applied to the hopper, the hopper's response not fed "
+        "back; two-way: the calibrated slosh model's modes as bodies on the hopper",
+    }
+
+
+#: the coupling routes of :func:`route_table`: label and what each is
+ROUTES = {
+    "none": ("rigid concrete", "the concrete rides rigidly in the hopper particle (the paper's §2 assumption)"),
+    "oneway": ("one-way (the paper's route)", ONEWAY_PAPER),
+    "replay": ("one-way loads on the two-way motion", ONEWAY_REPLAY),
+    "twoway": (
+        "two-way (headline)",
+        "the equivalent slosh model's modes as bodies in the hopper frame, coupled exactly",
+    ),
+    "twoway-cfd": ("two-way with the CFD", "co-simulation with interFoam in the hopper frame"),
+}
+
+#: tolerance of the one-way route against two-way: the largest sway-angle difference over
+#: the run relative to the two-way peak below which the paper's one-way assumption holds
+ONEWAY_TOLERANCE = 0.05
+#: tolerance of the replayed one-way loads against two-way (the load transfer's check): the
+#: co-simulation of the same model in the same frame agrees to 1 % (docs/multibody.md)
+REPLAY_TOLERANCE = 0.02
+
+
+def route_table(runs: dict[str, Any]) -> dict[str, Any]:
+    """Each run's :data:`COMPARED` quantities and its largest sway-angle difference from
+    the two-way run (relative to its peak), one row per route of :data:`ROUTES`."""
+    two = runs["twoway"]
+    t2, th2 = two.dataset["t"].values, two.dataset["theta_x"].values
+    peak = float(np.abs(th2).max())
+    rows = {}
+    for key, run in runs.items():
+        th = np.interp(t2, run.dataset["t"].values, run.dataset["theta_x"].values)
+        rows[key] = {
+            "label": ROUTES[key][0],
+            "what": run.summary.concrete_loads if run.summary.concrete_loads is not None else ROUTES[key][1],
+            **{q: getattr(run.summary, q) for q in COMPARED},
+            "max_sway_difference_rel": float(np.abs(th - th2).max() / peak) if peak else None,
+        }
+    return {"rows": rows, "units": dict(COMPARED), "reference": "twoway"}
+
+
+def route_checks(routes: dict[str, Any]) -> list[Check]:
+    """Check records of the routes: the replayed one-way loads give the two-way sway back
+    (within :data:`REPLAY_TOLERANCE`: the load transfer, a check that fails on a broken
+    coupling); the paper's one-way route against two-way (valid for this machine within
+    :data:`ONEWAY_TOLERANCE`, shown as not valid otherwise, with the hand model's criterion
+    in the note)."""
+    from spreadsim.verdicts import check
+
+    rows = routes["rows"]
+    records = []
+    replay = rows.get("replay")
+    if replay is not None and replay["max_sway_difference_rel"] is not None:
+        records.append(
+            check(
+                "cross-check",
+                "one-way loads replayed on the two-way motion vs two-way: largest sway-angle difference / two-way peak",
+                replay["max_sway_difference_rel"],
+                0.0,
+                "the two-way run: the slosh model driven by the hopper's own motion exerts the two-way loads",
+                "1",
+                REPLAY_TOLERANCE,
+                absolute=True,
+                note="the same linear slosh model on the same motion must give the same loads; what is left is the "
+                "load table's sampling and the frame taken at mid-sample",
+            )
+        )
+    one = rows.get("oneway")
+    if one is None or one["max_sway_difference_rel"] is None:
+        return records
+    diff = one["max_sway_difference_rel"]
+    valid = diff <= ONEWAY_TOLERANCE
+    crit = routes.get("oneway_validity", {})
+    record = check(
+        "cross-check",
+        "paper's one-way route vs two-way: largest sway-angle difference / two-way peak"
+        + ("" if valid else " -- one-way route not valid for this machine"),
+        diff,
+        0.0,
+        "two-way run with the slosh modes in the hopper frame (docs/multibody.md)",
+        "1",
+        ONEWAY_TOLERANCE,
+        absolute=True,
+        note="the one-way loads cannot feel the concrete's feedback on the sway; within 5 % of the sway peak the "
+        "paper's assumption holds"
+        + (
+            f"; hand model: the concrete shifts the pendulum by {100 * crit['frequency_shift_rel']:+.2f} % "
+            f"({crit['pendulum_frequency_rigid_Hz']:.4f} -> {crit['pendulum_frequency_coupled_Hz']:.4f} Hz), "
+            f"a phase drift of {crit['phase_drift_rad']:.2f} rad over {crit['duration_s']:.0f} s"
+            if crit
+            else ""
+        ),
+    )
+    if not valid:
+        record = dataclasses.replace(record, verdict="info")
+    records.append(record)
+    return records

@@ -57,6 +57,7 @@ __all__ = [
     "SOURCE_FITTED",
     "SOURCE_SET",
     "SOURCE_LAMINAR",
+    "NO_CALIBRATION",
 ]
 
 #: ``source`` of a model calibrated on a CFD run
@@ -69,6 +70,10 @@ SOURCE_FITTED = "potential theory, damping slosh.rom_damping_ratio"
 SOURCE_SET = "potential theory, damping slosh.rom_damping_ratio as set in the scenario"
 #: ... of potential theory with the laminar boundary-layer damping of the scenario's concrete
 SOURCE_LAMINAR = "potential theory, laminar boundary-layer damping"
+
+
+#: the start of ``reason`` when no calibration file is given (every consumer says the same)
+NO_CALIBRATION = "no calibrated slosh model (the slosh stage did not run)"
 
 
 class SloshModelError(SpreadsimError):
@@ -152,8 +157,9 @@ def select_slosh_model(
         ``{"source": ..., "reason": ..., "file": ...}``: ``source`` one of
         :data:`SOURCE_CALIBRATION`, :data:`SOURCE_RIGID`, :data:`SOURCE_FITTED`,
         :data:`SOURCE_SET`, :data:`SOURCE_LAMINAR`; ``reason`` the criterion and its numbers
-        (and why a chain calibration was not used), None for a plain oscillating
-        calibration; ``file`` the calibration the model came from (None otherwise).
+        (and why a chain calibration was not used; without a file it starts with
+        :data:`NO_CALIBRATION`), None for a plain oscillating calibration; ``file`` the
+        calibration the model came from (None otherwise).
 
     Raises
     ------
@@ -180,7 +186,9 @@ def select_slosh_model(
     if n < 1:
         raise ValueError("n_modes must be >= 1")
     if calibration_path is None:
-        return _for_this_concrete(scenario, axes, n)
+        model, info = _for_this_concrete(scenario, axes, n)
+        info["reason"] = NO_CALIBRATION + (f"; {info['reason']}" if info.get("reason") else "")
+        return model, info
     if isinstance(calibration_path, CalibratedSloshModel):
         cal, path = calibration_path, Path("(the given calibration)")
     else:

@@ -8,7 +8,10 @@ the modal file (``multibody.modal_file`` or the artifact ``beam.modal_file``), w
 stage (:func:`spreadsim.standalone.run_multibody`). ``run_stage`` is the ``spreadsim run``
 entry; ``run_multibody`` is what ``spreadsim multibody`` calls with an explicit coupling.
 The drives' input shapers are the scenario's (:mod:`spreadsim.machine.shaping`), the
-concrete's routes :mod:`spreadsim.machine.routes`'.
+concrete's routes, their table and checks :mod:`spreadsim.machine.routes`', the concrete's
+loads and slosh model :mod:`spreadsim.machine.concrete_loads`', the checks against the
+Lagrange models :mod:`spreadsim.machine.cross_checks`'; this module reads the artifacts,
+runs them and writes the files.
 
 Concrete loads (``coupling``):
 
@@ -27,21 +30,44 @@ Concrete loads (``coupling``):
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from spreadsim.artifacts import StageInputs, StageOptions
-from spreadsim.errors import SpreadsimError
 from spreadsim.machine.beams import beams_for, modal_file_path
+from spreadsim.machine.concrete_loads import (
+    ONEWAY_PAPER,
+    ONEWAY_REPLAY,
+    ConcreteLoads,
+    cfd_loads_refusal,
+    check_load_table,
+    concrete_loads,
+    equivalent_slosh,
+    source_text,
+)
+from spreadsim.machine.cross_checks import (
+    DEFLECTION_TOLERANCE,
+    FE_SHEAR_SOFTENING,
+    SWAY_TOLERANCE,
+    LagrangeResults,
+)
+from spreadsim.machine.cross_checks import cross_model_checks as rigid_run_checks
 from spreadsim.machine.models import simulate_multibody
+from spreadsim.machine.routes import (
+    COMPARED,
+    ONEWAY_TOLERANCE,
+    REPLAY_TOLERANCE,
+    ROUTES,
+    compare_couplings,
+    route_checks,
+    route_table,
+)
 from spreadsim.multibody.flexbody import FlexibleBeam
 from spreadsim.scenario import Scenario, ScenarioError, with_values
 from spreadsim.verdicts import Check, fast_changes
@@ -56,6 +82,19 @@ __all__ = [
     "ConcreteLoads",
     "concrete_loads",
     "COUPLINGS",
+    "cross_model_checks",
+    "lagrange_results",
+    "route_table",
+    "route_checks",
+    "ROUTES",
+    "COMPARED",
+    "ONEWAY_PAPER",
+    "ONEWAY_REPLAY",
+    "ONEWAY_TOLERANCE",
+    "REPLAY_TOLERANCE",
+    "SWAY_TOLERANCE",
+    "DEFLECTION_TOLERANCE",
+    "FE_SHEAR_SOFTENING",
 ]
 
 COUPLINGS = ("none", "oneway", "twoway", "twoway-cfd")
@@ -90,139 +129,55 @@ FIGURE_CAPTIONS = {
 }
 
 
-# --------------------------------------------------------------------------- concrete loads
-@dataclass(frozen=True)
-class ConcreteLoads:
-    """A one-way load history of the concrete on the hopper, beyond its rigid motion.
-
-    Attributes
-    ----------
-    table
-        Rows ``[t, F_x, F_y, F_z]`` [s, N] (the format of ``excitation.hopper_force_table``),
-        or None when made from an uncoupled run (``source`` ``"equivalent"``).
-    source
-        ``"cfd"``, ``"table"`` or ``"equivalent"``.
-    description
-        One line for the summary and the report.
-    """
-
-    table: list[list[float]] | None
-    source: str
-    description: str
-
-
+# --------------------------------------------------------------------------- the artifacts read
 def _slosh_summary(inputs: StageInputs | None) -> dict[str, Any] | None:
     path = inputs.get("slosh.summary") if inputs is not None else None
     return json.loads(path.read_text(encoding="utf-8")) if path is not None else None
 
 
-def _cfd_follows_move(scenario: Scenario, slosh: dict[str, Any]) -> str:
-    """``""`` when the slosh run's hopper followed the machine's move, else why not."""
-    if slosh.get("loading") != "acceleration":
-        return (
-            f"the CFD run was loaded by {slosh.get('loading', 'an unknown loading')} (slosh.loading), "
-            "not by the machine's move"
-        )
-    return (
-        "the CFD run followed the move in a level hopper (slosh.loading = 'acceleration'), but the hopper tilts with "
-        "its hanger: its loads belong to another frame"
-    )
-
-
-def cfd_load_table(scenario: Scenario, loads_csv: Path) -> list[list[float]]:
-    """The CFD wall loads as a one-way table: ``loads.csv`` minus the loads of the
-    concrete moving rigidly with the hopper (weight and ``-m a`` of the applied hopper
-    acceleration), which the multibody hopper mass already carries."""
-    from spreadsim.slosh.loading import trapezoid_acceleration
-    from spreadsim.slosh.loads import read_loads
-
-    table = read_loads(loads_csv)
-    fd, _ = table.dynamic()
-    if scenario.slosh.acceleration_table:
-        acc = np.asarray(scenario.slosh.acceleration_table, dtype=float)
-    else:
-        from spreadsim.machine.shaping import drive_shaper
-
-        d = scenario.drive.x
-        acc = trapezoid_acceleration(
-            d.distance, d.v_max, d.a_max, d.start_time, float(table.t[-1]), drive_shaper(scenario, "x"), d.j_max
-        )
-    mass = -table.static[1] / scenario.environment.gravity  # F_z at rest = -m g
-    ax = np.interp(table.t, acc[:, 0], acc[:, 1], left=0.0, right=0.0)
-    az = np.interp(table.t, acc[:, 0], acc[:, 2], left=0.0, right=0.0)
-    fx = fd[:, 0] + mass * ax
-    fz = fd[:, 1] + mass * az
-    rows = [[float(t), float(x), 0.0, float(z)] for t, x, z in zip(table.t, fx, fz)]
-    if rows and rows[0][0] > 0.0:
-        rows.insert(0, [0.0, 0.0, 0.0, 0.0])
-    return rows
-
-
-def concrete_loads(scenario: Scenario, inputs: StageInputs | None) -> ConcreteLoads:
-    """The one-way concrete loads of the paper's route for this scenario (see the module).
-
-    CFD loads (artifact ``slosh.loads``) are used unless the slosh stage's summary
-    (``slosh.summary``) shows that its run did not follow the machine's move; loads given
-    without a summary (``--loads``) are taken as the user's word.
-    """
+def _concrete_loads(scenario: Scenario, inputs: StageInputs | None) -> ConcreteLoads:
+    """The one-way concrete loads (:func:`~spreadsim.machine.concrete_loads.concrete_loads`)
+    from the artifacts ``slosh.summary`` and ``slosh.loads`` (the loads read only when used)."""
     slosh = _slosh_summary(inputs)
     has_loads = inputs is not None and inputs.has("slosh.loads")
-    reason = (
-        "no CFD loads (the slosh stage did not run)"
-        if not has_loads
-        else ("" if slosh is None else _cfd_follows_move(scenario, slosh))
-    )
-    if has_loads and not reason:
-        loads = inputs.get("slosh.loads")  # type: ignore[union-attr]
-        assert loads is not None
-        what = (
-            f"{slosh.get('mesh_cells', '?')} cells, {slosh.get('t_end_s', '?')} s"
-            if slosh
-            else inputs.origin("slosh.loads")
-        )  # type: ignore[union-attr]
-        return ConcreteLoads(
-            cfd_load_table(scenario, loads),
-            "cfd",
-            f"CFD wall loads ({loads.name}, {what}), the concrete's rigid motion removed; zero after the CFD record",
-        )
-    if scenario.excitation.hopper_force_table:
-        return ConcreteLoads(
-            [list(map(float, r)) for r in scenario.excitation.hopper_force_table],
-            "table",
-            "excitation.hopper_force_table",
-        )
-    return ConcreteLoads(None, "equivalent", f"{ONEWAY_PAPER} (CFD loads not used: {reason})")
+    refusal = cfd_loads_refusal(scenario, has_loads, slosh)
+    loads = inputs.get("slosh.loads") if inputs is not None and has_loads and not refusal else None
+    origin = inputs.origin("slosh.loads") if inputs is not None else ""
+    return concrete_loads(scenario, loads, refusal, slosh, origin)
 
 
-#: what the one-way route's loads are when no CFD loads or table are given
-ONEWAY_PAPER = (
-    "equivalent spring-mass slosh model driven by the hopper motion of the run with rigid concrete (the paper's "
-    "assumption: the concrete does not change the hopper's motion), in the frame of the hopper on its hanger, "
-    "its loads applied without feedback"
-)
-#: ... and replayed on the two-way run's own motion (a check of the load transfer)
-ONEWAY_REPLAY = (
-    "the same slosh model's loads computed on the two-way run's own hopper motion and applied without feedback: "
-    "must give the two-way sway back"
-)
-
-
-def equivalent_slosh(scenario: Scenario, inputs: StageInputs | None) -> tuple[Any, dict[str, Any]]:
-    """The equivalent slosh model (None: the concrete moves with the hopper) and where it
-    came from, by the one rule of :func:`spreadsim.slosh.selection.select_slosh_model`:
-    the slosh stage's calibration (``slosh.slosh_model``) when it is of this hopper and
-    concrete, else potential theory with a damping valid for this concrete; a file given
-    on the command line (``--slosh-model``) that does not fit is an error."""
-    from spreadsim.slosh.selection import select_slosh_model
-
+def _equivalent_slosh(scenario: Scenario, inputs: StageInputs | None) -> tuple[Any, dict[str, Any]]:
+    """The equivalent slosh model (:func:`~spreadsim.machine.concrete_loads.equivalent_slosh`)
+    of the artifact ``slosh.slosh_model`` (the user's when given on the command line)."""
     path = inputs.get("slosh.slosh_model") if inputs is not None else None
     explicit = bool(inputs is not None and inputs.origin("slosh.slosh_model") == "command line")
-    model, info = select_slosh_model(scenario, path, explicit=explicit, axes="xy")
-    if path is None:
-        info["reason"] = "no calibrated slosh model (the slosh stage did not run)" + (
-            f"; {info['reason']}" if info.get("reason") else ""
-        )
-    return model, info
+    return equivalent_slosh(scenario, path, explicit)
+
+
+def lagrange_results(inputs: StageInputs | None) -> LagrangeResults:
+    """The Lagrange models' results the cross-model checks compare with, from the artifacts
+    ``simulate_rigid5.summary``/``.timeseries`` and ``simulate_flex7.summary``."""
+    if inputs is None:
+        return LagrangeResults()
+    r5 = inputs.get("simulate_rigid5.summary") if inputs.has("simulate_rigid5.summary") else None
+    rigid5 = sway = None
+    if r5 is not None:
+        import xarray as xr
+
+        rigid5 = json.loads(r5.read_text(encoding="utf-8"))
+        ts = inputs.get("simulate_rigid5.timeseries") if inputs.has("simulate_rigid5.timeseries") else None
+        if ts is not None:
+            with xr.open_dataset(ts, engine="h5netcdf") as r5ds:
+                sway = (r5ds["t"].values, r5ds["theta_x"].values)
+    f7 = inputs.get("simulate_flex7.summary") if inputs.has("simulate_flex7.summary") else None
+    flex7 = json.loads(f7.read_text(encoding="utf-8")) if f7 is not None else None
+    return LagrangeResults(rigid5, sway, flex7)
+
+
+def cross_model_checks(scenario: Scenario, rigid: Any, inputs: StageInputs | None) -> list[Check]:
+    """:func:`spreadsim.machine.cross_checks.cross_model_checks` of the rigid-concrete run
+    against the Lagrange models' results among ``inputs`` (:func:`lagrange_results`)."""
+    return rigid_run_checks(scenario, rigid, lagrange_results(inputs))
 
 
 # --------------------------------------------------------------------------- running
@@ -279,7 +234,9 @@ def multibody_results(
         flex = beams_for(scenario, modal)
     loads_info: dict[str, Any] = {}
     if coupling == "twoway":
-        results, loads_info = _twoway_in_model(scenario, flex, inputs)
+        from spreadsim.machine.routes import twoway_in_model
+
+        results, loads_info = twoway_in_model(scenario, flex, *_equivalent_slosh(scenario, inputs))
     elif coupling == "twoway-cfd":
         from spreadsim.machine.routes import cosimulate_cfd
 
@@ -292,20 +249,20 @@ def multibody_results(
         from spreadsim.multibody.simulate import table_force
 
         if coupling == "oneway":
-            loads = concrete_loads(scenario, inputs)
+            loads = _concrete_loads(scenario, inputs)
             table = loads.table
             loads_info = {"concrete_loads_source": loads.source, "concrete_loads": loads.description}
             if table is None:
                 from spreadsim.machine.routes import oneway_on_motion
 
                 say("multibody: run with rigid concrete for the hopper motion that drives the slosh model (one-way)")
-                model, source = equivalent_slosh(scenario, inputs)
+                model, source = _equivalent_slosh(scenario, inputs)
                 rigid = simulate_multibody(scenario, flex, coupling="none")
                 results, table = oneway_on_motion(scenario, flex, rigid.dataset, model)
                 loads_info["slosh_model"] = source
-                loads_info["concrete_loads"] = ONEWAY_PAPER + f"; slosh model: {_source_text(source)}"
+                loads_info["concrete_loads"] = ONEWAY_PAPER + f"; slosh model: {source_text(source)}"
             else:
-                _check_load_table(table)
+                check_load_table(table)
                 results = simulate_multibody(scenario, flex, coupling="oneway", hopper_force=table_force(table))
             loads_info["peak_concrete_load_x_N"] = float(np.max(np.abs(np.asarray(table)[:, 1]))) if table else 0.0
         else:
@@ -364,79 +321,6 @@ def concrete_surface_of(scenario: Scenario, inputs: StageInputs | None) -> Any:
     return concrete_surface(path, scenario.machine.hopper.geometry.fill_height, summary)
 
 
-def _twoway_in_model(
-    scenario: Scenario, flex: list[FlexibleBeam] | None, inputs: StageInputs | None
-) -> tuple[Any, dict[str, Any]]:
-    """The multibody model with the equivalent slosh model's modes as bodies on the hopper
-    (exact two-way coupling, no co-simulation)."""
-    model, source = equivalent_slosh(scenario, inputs)
-    results = simulate_multibody(scenario, flex, slosh=model)
-    results.summary.coupling = "twoway"
-    results.dataset.attrs["coupling"] = "twoway"
-    what = (
-        f"the equivalent slosh model's {len(model.modes)} modes as bodies in the frame of the hopper on its hanger, "
-        "coupled exactly"
-        if model is not None
-        else "no slosh modes: the concrete moves with the hopper"
-    )
-    info = {
-        "concrete_loads_source": "equivalent",
-        "slosh_model": source,
-        "concrete_loads": f"{what}; slosh model: {_source_text(source)}",
-    }
-    return results, info
-
-
-def _source_text(source: dict[str, Any]) -> str:
-    return source["source"] + (f" ({source['reason']})" if source.get("reason") else "")
-
-
-#: summary keys compared between the one-way and the two-way run [unit]
-COMPARED = {
-    "peak_theta_x_rad": "rad",
-    "peak_hopper_sway_m": "m",
-    "max_beam_deflection_m": "m",
-    "max_stress_Pa": "Pa",
-    "max_cart_wheel_force_N": "N",
-    "min_wheel_force_N": "N",
-}
-
-
-def compare_couplings(oneway: Any, twoway: Any) -> dict[str, Any]:
-    """One-way against two-way: each :data:`COMPARED` quantity of both runs and the
-    relative difference (two-way as reference), and the largest sway-angle difference
-    over the run relative to the two-way peak."""
-    rows = {}
-    for key, unit in COMPARED.items():
-        a, b = getattr(oneway.summary, key), getattr(twoway.summary, key)
-        if a is None or b is None:
-            continue
-        rows[key] = {
-            "oneway": float(a),
-            "twoway": float(b),
-            "unit": unit,
-            "difference_rel": float((a - b) / b) if b else None,
-        }
-    t1, t2 = oneway.dataset["t"].values, twoway.dataset["t"].values
-    th1 = np.interp(t2, t1, oneway.dataset["theta_x"].values)
-    th2 = twoway.dataset["theta_x"].values
-    peak = float(np.abs(th2).max())
-    return {
-        "quantities": rows,
-        "max_sway_difference_rel": float(np.abs(th1 - th2).max() / peak) if peak else None,
-        "note": "one-way: the concrete loads of the paper's route applied to the hopper, the hopper's response not fed "
-        "back; two-way: the calibrated slosh model's modes as bodies on the hopper",
-    }
-
-
-def _check_load_table(table: list[list[float]]) -> None:
-    arr = np.asarray(table, dtype=float)
-    if arr.ndim != 2 or arr.shape[1] != 4 or not np.all(np.isfinite(arr)):
-        raise SpreadsimError("multibody: the concrete load table is not finite rows [t, F_x, F_y, F_z]")
-    if np.any(np.diff(arr[:, 0]) <= 0.0):
-        raise SpreadsimError("multibody: the concrete load table's times do not increase strictly")
-
-
 def coupling_routes(
     scenario: Scenario, two: Any, flex: list[FlexibleBeam] | None, folder: Path, inputs: StageInputs | None
 ) -> dict[str, Any]:
@@ -454,11 +338,11 @@ def coupling_routes(
     rigid = simulate_multibody(scenario, flex, coupling="none")
     rigid.summary.concrete_loads_source, rigid.summary.concrete_loads = "none", ROUTES["none"][1]
     rigid.summary.wall_time_s = time.perf_counter() - t0
-    model, source = equivalent_slosh(scenario, inputs)
+    model, source = _equivalent_slosh(scenario, inputs)
     t0 = time.perf_counter()
     one, _ = oneway_on_motion(scenario, flex, rigid.dataset, model)
     one.summary.wall_time_s = time.perf_counter() - t0
-    model, _ = equivalent_slosh(scenario, inputs)
+    model, _ = _equivalent_slosh(scenario, inputs)
     t0 = time.perf_counter()
     replay, _ = oneway_on_motion(scenario, flex, two.dataset, model)
     replay.summary.wall_time_s = time.perf_counter() - t0
@@ -476,199 +360,6 @@ def coupling_routes(
     routes["_datasets"] = {"none": rigid.dataset, "oneway": one.dataset, "twoway": two.dataset}
     routes["_rigid"] = rigid
     return routes
-
-
-#: the coupling routes of :func:`route_table`: label and what each is
-ROUTES = {
-    "none": ("rigid concrete", "the concrete rides rigidly in the hopper particle (the paper's §2 assumption)"),
-    "oneway": ("one-way (the paper's route)", ONEWAY_PAPER),
-    "replay": ("one-way loads on the two-way motion", ONEWAY_REPLAY),
-    "twoway": (
-        "two-way (headline)",
-        "the equivalent slosh model's modes as bodies in the hopper frame, coupled exactly",
-    ),
-    "twoway-cfd": ("two-way with the CFD", "co-simulation with interFoam in the hopper frame"),
-}
-
-#: tolerance of the one-way route against two-way: the largest sway-angle difference over
-#: the run relative to the two-way peak below which the paper's one-way assumption holds
-ONEWAY_TOLERANCE = 0.05
-#: tolerance of the replayed one-way loads against two-way (the load transfer's check): the
-#: co-simulation of the same model in the same frame agrees to 1 % (docs/multibody.md)
-REPLAY_TOLERANCE = 0.02
-
-
-def route_table(runs: dict[str, Any]) -> dict[str, Any]:
-    """Each run's :data:`COMPARED` quantities and its largest sway-angle difference from
-    the two-way run (relative to its peak), one row per route of :data:`ROUTES`."""
-    two = runs["twoway"]
-    t2, th2 = two.dataset["t"].values, two.dataset["theta_x"].values
-    peak = float(np.abs(th2).max())
-    rows = {}
-    for key, run in runs.items():
-        th = np.interp(t2, run.dataset["t"].values, run.dataset["theta_x"].values)
-        rows[key] = {
-            "label": ROUTES[key][0],
-            "what": run.summary.concrete_loads if run.summary.concrete_loads is not None else ROUTES[key][1],
-            **{q: getattr(run.summary, q) for q in COMPARED},
-            "max_sway_difference_rel": float(np.abs(th - th2).max() / peak) if peak else None,
-        }
-    return {"rows": rows, "units": dict(COMPARED), "reference": "twoway"}
-
-
-def route_checks(routes: dict[str, Any]) -> list[Check]:
-    """Check records of the routes: the replayed one-way loads give the two-way sway back
-    (within :data:`REPLAY_TOLERANCE`: the load transfer, a check that fails on a broken
-    coupling); the paper's one-way route against two-way (valid for this machine within
-    :data:`ONEWAY_TOLERANCE`, shown as not valid otherwise, with the hand model's criterion
-    in the note)."""
-    from spreadsim.verdicts import check
-
-    rows = routes["rows"]
-    records = []
-    replay = rows.get("replay")
-    if replay is not None and replay["max_sway_difference_rel"] is not None:
-        records.append(
-            check(
-                "cross-check",
-                "one-way loads replayed on the two-way motion vs two-way: largest sway-angle difference / two-way peak",
-                replay["max_sway_difference_rel"],
-                0.0,
-                "the two-way run: the slosh model driven by the hopper's own motion exerts the two-way loads",
-                "1",
-                REPLAY_TOLERANCE,
-                absolute=True,
-                note="the same linear slosh model on the same motion must give the same loads; what is left is the "
-                "load table's sampling and the frame taken at mid-sample",
-            )
-        )
-    one = rows.get("oneway")
-    if one is None or one["max_sway_difference_rel"] is None:
-        return records
-    diff = one["max_sway_difference_rel"]
-    valid = diff <= ONEWAY_TOLERANCE
-    crit = routes.get("oneway_validity", {})
-    record = check(
-        "cross-check",
-        "paper's one-way route vs two-way: largest sway-angle difference / two-way peak"
-        + ("" if valid else " -- one-way route not valid for this machine"),
-        diff,
-        0.0,
-        "two-way run with the slosh modes in the hopper frame (docs/multibody.md)",
-        "1",
-        ONEWAY_TOLERANCE,
-        absolute=True,
-        note="the one-way loads cannot feel the concrete's feedback on the sway; within 5 % of the sway peak the "
-        "paper's assumption holds"
-        + (
-            f"; hand model: the concrete shifts the pendulum by {100 * crit['frequency_shift_rel']:+.2f} % "
-            f"({crit['pendulum_frequency_rigid_Hz']:.4f} -> {crit['pendulum_frequency_coupled_Hz']:.4f} Hz), "
-            f"a phase drift of {crit['phase_drift_rad']:.2f} rad over {crit['duration_s']:.0f} s"
-            if crit
-            else ""
-        ),
-    )
-    if not valid:
-        record = dataclasses.replace(record, verdict="info")
-    records.append(record)
-    return records
-
-
-#: tolerance of the rigid-concrete multibody run's sway (peak, period) against rigid5's on
-#: the same move: the multibody trolley also drives its wheels' spin (2 x 59 kg of 2000 kg
-#: in X) through a servo on the motor encoder and a gear mesh; measured +0.3 % (peak)
-SWAY_TOLERANCE = 0.01
-#: tolerance of its largest rail deflection against flex7's trolley deflection plus the
-#: beam's own weight: the FE beam's shear and local rail compliance (+10.7 % on the paper's
-#: beam, docs/multibody.md) are added to flex7's Euler-Bernoulli k(x); the rest is the
-#: wheel positions about the trolley centroid and the dynamics
-DEFLECTION_TOLERANCE = 0.05
-#: the FE beam's compliance beyond Euler-Bernoulli k(x) (shear and local rail compliance,
-#: the paper's 8 m beam: docs/multibody.md, "Validation")
-FE_SHEAR_SOFTENING = 0.107
-
-
-def _sway_period(t: np.ndarray, theta: np.ndarray, after: float) -> float | None:
-    """Mean period [s] of ``theta`` between its upward zero crossings after ``after``."""
-    keep = t > after
-    tt, y = t[keep], theta[keep]
-    k = np.where((y[:-1] < 0.0) & (y[1:] >= 0.0))[0]
-    if len(k) < 2:
-        return None
-    crossings = tt[k] - y[k] * (tt[k + 1] - tt[k]) / (y[k + 1] - y[k])
-    return float(np.diff(crossings).mean())
-
-
-def cross_model_checks(scenario: Scenario, rigid: Any, inputs: StageInputs | None) -> list[Check]:
-    """Check records of the rigid-concrete multibody run against the Lagrange models of the
-    same move, from their results when the chain ran them (artifacts
-    ``simulate_rigid5.summary``/``.timeseries``, ``simulate_flex7.summary``): sway peak and
-    period against rigid5 (:data:`SWAY_TOLERANCE`); the largest rail deflection against
-    flex7's trolley deflection with the FE beam's shear softening and the beam's own weight
-    ``5 w r^4 / (384 EI)`` (:data:`DEFLECTION_TOLERANCE`)."""
-    import xarray as xr
-
-    from spreadsim.section import section_properties
-    from spreadsim.verdicts import check
-
-    records: list[Check] = []
-    if inputs is None:
-        return records
-    ds = rigid.dataset
-    r5 = inputs.get("simulate_rigid5.summary") if inputs.has("simulate_rigid5.summary") else None
-    if r5 is not None:
-        ref = json.loads(r5.read_text(encoding="utf-8"))
-        records.append(
-            check(
-                "cross-check",
-                "multibody with rigid concrete vs rigid5: peak sway angle θ_x",
-                rigid.summary.peak_theta_x_rad,
-                ref.get("peak_theta_x_rad"),
-                "rigid5 on the same move (simulate_rigid5)",
-                "rad",
-                SWAY_TOLERANCE,
-                note="the multibody trolley also drives its wheels' spin through its servo and gear mesh",
-            )
-        )
-        ts = inputs.get("simulate_rigid5.timeseries") if inputs.has("simulate_rigid5.timeseries") else None
-        move_end = float(ref.get("move_end_s") or 0.0)
-        if ts is not None:
-            with xr.open_dataset(ts, engine="h5netcdf") as r5ds:
-                period_ref = _sway_period(r5ds["t"].values, r5ds["theta_x"].values, move_end)
-            records.append(
-                check(
-                    "cross-check",
-                    "multibody with rigid concrete vs rigid5: sway period after the move",
-                    _sway_period(ds["t"].values, ds["theta_x"].values, move_end),
-                    period_ref,
-                    "rigid5 on the same move (simulate_rigid5), upward zero crossings",
-                    "s",
-                    SWAY_TOLERANCE,
-                    note="the multibody trolley also drives its wheels' spin through its servo and gear mesh",
-                )
-            )
-    f7 = inputs.get("simulate_flex7.summary") if inputs.has("simulate_flex7.summary") else None
-    if f7 is not None and rigid.summary.max_beam_deflection_m:
-        ref = json.loads(f7.read_text(encoding="utf-8"))
-        beams = scenario.machine.beams
-        props = section_properties(beams.section)
-        w = beams.material.rho * props.area * scenario.environment.gravity
-        own_weight = 5.0 * w * beams.span**4 / (384.0 * beams.material.E * props.I_yy)
-        z = abs(float(ref.get("min_z_m") or 0.0))
-        records.append(
-            check(
-                "cross-check",
-                "multibody flexible beams vs flex7: largest rail deflection",
-                rigid.summary.max_beam_deflection_m,
-                z * (1.0 + FE_SHEAR_SOFTENING) + own_weight,
-                "flex7's largest trolley deflection (simulate_flex7) x 1.107 (the FE beam's shear and local rail "
-                "compliance) + the beam's own weight 5 w r^4 / (384 EI)",
-                "m",
-                DEFLECTION_TOLERANCE,
-                note="the rest is where the wheels stand about the trolley centroid and the beams' dynamics",
-            )
-        )
-    return records
 
 
 def run_stage(scenario: Scenario, folder: Path, options: StageOptions) -> dict[str, Any]:
