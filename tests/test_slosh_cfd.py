@@ -18,12 +18,12 @@ from spreadsim.machine.slosh_case import slosh_case
 from spreadsim.scenario import load_scenario
 from spreadsim.slosh import analysis
 from spreadsim.slosh.case import SloshCase
+from spreadsim.slosh.dambreak import MARTIN_MOYCE_T, MARTIN_MOYCE_Z
 from spreadsim.slosh.equivalent import EquivalentSloshModel, damping_from_cfd
 from spreadsim.slosh.loads import read_loads
 from spreadsim.slosh.mesh import ColumnMesh, HopperSection
 from spreadsim.slosh.rheology import Rheology
 from spreadsim.slosh.solve import solve_slosh
-from spreadsim.stages.dambreak import MARTIN_MOYCE_T, MARTIN_MOYCE_Z
 
 W, H, DEPTH, A0 = 0.5, 0.4, 0.25, 0.005  # small tank for the standing-wave tests [m]
 
