@@ -18,7 +18,7 @@ from .options import check_input_file, check_work, inputs_from_args, message_pri
 #: The loggers whose INFO records are the steps of the vibration analysis (the stage's and
 #: the analysis'); other modules' INFO records (the beam FE of the multibody model, the
 #: ODE solver) are not steps and stay off the terminal, as the CLI's logging keeps them.
-STEP_LOGGERS = ("spreadsim.stages.vibration", "spreadsim.vibration")
+STEP_LOGGERS = ("spreadsim.stages.vibration", "spreadsim.machine.vibration", "spreadsim.vibration")
 
 
 def _is_step(record: logging.LogRecord) -> bool:

@@ -1,4 +1,5 @@
-"""Vibration stage: linearize a model of the scenario, analyse it, write results.
+"""Vibration stage: read the artifacts a model's analysis takes, run it
+(:func:`spreadsim.machine.vibration.model_vibration`), write the results.
 
 Used by ``spreadsim vibration`` (one model) and by ``spreadsim run`` (the analytic
 models, plus the multibody model when its package is installed). The multibody model's
@@ -11,33 +12,28 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import importlib.util
-import json
 import logging
-import math
 import time
-from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from spreadsim.artifacts import StageInputs, StageOptions
-from spreadsim.hopper import hopper_mass_at_fill
-from spreadsim.lagrange.linearize import DISPLACEMENT_INPUTS, linearize
-from spreadsim.linear.frequency_map import frequency_map
-from spreadsim.linear.modes import UnstableOperatingPoint
-from spreadsim.linear.system import SecondOrderSystem
+from spreadsim.lagrange.linearize import DISPLACEMENT_INPUTS
+from spreadsim.machine.beams import modal_file_path
+from spreadsim.machine.vibration import (
+    VibrationInputs,
+    model_vibration,
+    random_response_scenario,
+)
+from spreadsim.machine.vibration import multibody_available as _multibody_available
 from spreadsim.model_names import VIBRATION_MODELS
 from spreadsim.results import provenance, write_summary
-from spreadsim.scenario import Scenario, ScenarioError, parse_scenario, with_values
+from spreadsim.scenario import Scenario, ScenarioError, with_values
 from spreadsim.symbolic.models import MODELS
 from spreadsim.verdicts import fast_changes
-from spreadsim.vibration.analysis import RandomResponse, VibrationResults, vibration_analysis
+from spreadsim.vibration.analysis import VibrationResults
 from spreadsim.vibration.checks import vibration_checks
-from spreadsim.vibration.naming import map_tracks, name_results, write_mode_table
-from spreadsim.vibration.sketch import analytic_sketch
-from spreadsim.vibration.slosh import slosh_model_source, with_slosh
+from spreadsim.vibration.naming import write_mode_table
 
 __all__ = [
     "VIBRATION_MODELS",
@@ -49,133 +45,6 @@ __all__ = [
 ]
 
 _log = logging.getLogger(__name__)
-
-
-def _multibody_available() -> bool:
-    try:
-        return importlib.util.find_spec("spreadsim.multibody.linearize") is not None
-    except ModuleNotFoundError:  # no spreadsim.multibody package at all
-        return False
-
-
-def random_response_scenario(
-    scenario: Scenario, table: np.ndarray, trolley_position: float, condition: str
-) -> Scenario:
-    """The scenario of the time-domain random-response check.
-
-    The machine is parked at the operating point, starts at rest in static
-    equilibrium, and the drives act as in the linearization (a velocity drive with a
-    zero-length move holds its position through the same servo loop).
-    """
-    data = scenario.to_dict(record=False)  # a derived scenario: its reads are recorded when made
-    vib = scenario.vibration
-    data["initial"].update(
-        x=trolley_position,
-        theta_x=0.0,
-        theta_y=0.0,
-        x_dot=0.0,
-        y_dot=0.0,
-        theta_x_dot=0.0,
-        theta_y_dot=0.0,
-        l_offset=0.0,
-        settle=True,
-    )
-    for axis in ("x", "y"):
-        drive = data["drive"][axis]
-        mode = drive["mode"]
-        if condition == "servo" or (condition == "scenario" and mode == "velocity"):
-            drive.update(mode="velocity", distance=0.0)
-        else:
-            drive.update(mode="free", force_table=[])
-    data["excitation"]["hopper_force_table"] = table.tolist()
-    # Samples at a fixed phase of the table's interpolation intervals would see a
-    # biased variance (σ² at the knots, σ²/2 half-way); an output interval of dt/π
-    # spreads the sampling phases uniformly.
-    data["simulation"].update(t_end=float(table[-1, 0]), output_dt=vib.random_dt / math.pi, rtol=1e-7, atol=1e-10)
-    return parse_scenario(data)
-
-
-def _analytic_random_response(model: str, scenario: Scenario, trolley_position: float, output: str) -> RandomResponse:
-    from spreadsim.lagrange.simulation import simulate
-
-    def respond(table: np.ndarray) -> tuple[float, np.ndarray]:
-        sc = random_response_scenario(scenario, table, trolley_position, scenario.vibration.drive_condition)
-        if sc.vibration.drive_condition == "locked":
-            raise ScenarioError(
-                "vibration.drive_condition",
-                "the random-response check cannot simulate locked drives; set vibration.random_duration = 0",
-            )
-        result = simulate(model, sc)
-        return 1.0 / sc.simulation.output_dt, result.dataset[output].values
-
-    return respond
-
-
-def _linearizer(
-    model: str,
-    scenario: Scenario,
-    record: dict[str, Any],
-    inputs: StageInputs | None = None,
-) -> Callable[..., SecondOrderSystem]:
-    """Linear model of ``model`` at a trolley position (default: the operating point);
-    the multibody model also leaves its full linearization in ``record``. Its flexible
-    beams come from the modal file (``multibody.modal_file`` or the artifact
-    ``beam.modal_file`` of ``inputs``)."""
-    if model in MODELS:
-        return lambda **kw: linearize(model, scenario, **kw)
-    if model == "multibody":
-        if not _multibody_available():
-            raise ScenarioError(
-                "--model", "the multibody model is not available in this installation (spreadsim.multibody missing)"
-            )
-        from spreadsim.machine.beams import beams_for, modal_file_path
-        from spreadsim.multibody.linearize import linearize_multibody
-
-        modal = modal_file_path(scenario, inputs)
-        if modal is None and scenario.multibody.beams == "flexible":
-            raise ScenarioError(
-                "multibody.modal_file",
-                "the multibody model's flexible beams need a modal file "
-                "(multibody.modal_file, or the beam stage's result)",
-            )
-        flex = beams_for(scenario, modal)  # the flexible beams serve every point
-
-        def at(
-            trolley_position: float | None = None, parameters: Mapping[str, float] | None = None
-        ) -> SecondOrderSystem:
-            unknown = set(parameters or {}) - {"m"}
-            if unknown:
-                raise ScenarioError(
-                    "vibration.fill_levels",
-                    f"the multibody linearization takes the hopper mass m only, not {', '.join(sorted(unknown))}",
-                )
-            sc = with_values(scenario, {"machine.hopper.mass": float(parameters["m"])}) if parameters else scenario
-            main = (
-                trolley_position is None and not parameters
-            )  # the operating point itself: with the per-part split and mode-shape map
-            lin = linearize_multibody(sc, x=trolley_position, flex=flex, parts=main)
-            if main:
-                record["operating_point"] = lin
-            return lin.system
-
-        return at
-    raise ScenarioError("--model", f"unknown model {model!r}; accepted: {', '.join(VIBRATION_MODELS)}")
-
-
-_UNSTABLE_HINT = (
-    "hold the trolley (vibration.drive_condition = 'servo' or 'locked', or drive.x.mode = 'velocity') or move the "
-    "operating point (vibration.trolley_position)"
-)
-
-
-def _with_fill(scenario: Scenario, fraction: float) -> Scenario:
-    """The scenario with its hopper filled to ``fraction`` of the fill height (the slosh
-    modes' depth; the volume fraction for the rectangular hopper)."""
-    if fraction == 1.0:
-        return scenario
-    return with_values(
-        scenario, {"machine.hopper.geometry.fill_height": fraction * scenario.machine.hopper.geometry.fill_height}
-    )
 
 
 #: The most a fast run (``--fast``) uses of each ``vibration`` setting.
@@ -198,274 +67,37 @@ def _fast_scenario(scenario: Scenario) -> Scenario:
     return with_values(scenario, {f"vibration.{k}": v for k, v in _fast_settings(scenario.vibration).items()})
 
 
-def _linear_models(
-    model: str, scenario: Scenario, record: dict[str, Any], inputs: StageInputs | None
-) -> Callable[..., SecondOrderSystem]:
-    """``lin(trolley_position=None, parameters=None, fill=1.0)``: the linear model of ``model``
-    (:func:`_linearizer`) with the ``vibration.slosh_modes`` slosh modes of the hopper
-    filled to ``fill`` > 0 (calibrated on the slosh stage's run when ``inputs`` has it)."""
-    vib = scenario.vibration
-    rigid_concrete = _linearizer(model, scenario, record, inputs)
-    calibration = _calibration(inputs) if vib.slosh_modes else None
-    # the user's file is refused, not replaced, when it does not fit the scenario's own fill
+def vibration_inputs(model: str, scenario: Scenario, inputs: StageInputs | None) -> VibrationInputs:
+    """What the analysis of ``model`` takes from the artifacts: the modal file of the
+    multibody model's flexible beams (``multibody.modal_file`` or ``beam.modal_file``) and,
+    with ``vibration.slosh_modes``, the slosh stage's calibration (``slosh.slosh_model``;
+    the user's when given on the command line). Only what the analysis uses is read."""
+    modal = modal_file_path(scenario, inputs) if model == "multibody" and _multibody_available() else None
+    calibration = inputs.get("slosh.slosh_model") if inputs is not None and scenario.vibration.slosh_modes else None
     explicit = bool(inputs is not None and inputs.origin("slosh.slosh_model") == "command line")
-
-    def lin(
-        trolley_position: float | None = None, parameters: Mapping[str, float] | None = None, fill: float = 1.0
-    ) -> SecondOrderSystem:
-        system = rigid_concrete(trolley_position=trolley_position, parameters=parameters)
-        if vib.slosh_modes == 0:
-            return system
-        return with_slosh(
-            system,
-            _with_fill(scenario, fill),
-            vib.slosh_modes,
-            calibration=calibration,
-            explicit=explicit and fill == 1.0,
-        )
-
-    return lin
-
-
-def _check_frf_input(model: str, vib: Any, system: SecondOrderSystem) -> None:
-    """Refuse a rail/ground displacement FRF input the model does not have.
-
-    Raises
-    ------
-    ScenarioError
-        On ``vibration.frf_input``, naming the inputs the model has.
-    """
-    if vib.frf_input in DISPLACEMENT_INPUTS and vib.frf_input not in system.inputs:
-        raise ScenarioError(
-            "vibration.frf_input",
-            f"{vib.frf_input} is a rail/ground displacement input that {model} does not have (rigid5 has rigid rails and no "
-            f"vertical trolley coordinate; flex7 has r_left, r_right; the multibody model r_left, r_right, ground_z): "
-            f"use another --model, or one of {', '.join(system.inputs)}",
-        )
-
-
-def _random_response(model: str, scenario: Scenario, x0: float) -> RandomResponse | None:
-    """The simulated response of the PSD's Welch check at trolley position ``x0``: only the
-    analytic models simulate it (drives not locked, concrete rigid, an output they have)."""
-    vib = scenario.vibration
-    if model in MODELS and vib.drive_condition != "locked" and vib.slosh_modes == 0:
-        if vib.psd_output in (
-            "hopper_x",
-            "hopper_y",
-            "hopper_z",
-            "hopper_ax",
-            "hopper_ay",
-            "hopper_az",
-            "theta_x",
-            "theta_y",
-        ):
-            return _analytic_random_response(model, scenario, x0, vib.psd_output)
-    return None
-
-
-def _analysed(
-    model: str, system: SecondOrderSystem, vib: Any, respond: RandomResponse | None, x0: float
-) -> VibrationResults:
-    """:func:`~spreadsim.vibration.analysis.vibration_analysis` of ``system`` (its steps logged under
-    the model's name), an unstable operating point said as a bad input.
-
-    Raises
-    ------
-    ScenarioError
-        On ``vibration.drive_condition`` when the operating point is unstable.
-    """
-    try:
-        results = vibration_analysis(system, vib, random_response=respond, label=model)
-    except UnstableOperatingPoint as exc:
-        if vib.slosh_modes and "slosh_" in str(exc):
-            raise ScenarioError("vibration.slosh_modes", f"{model}: {exc}; {FREE_SURFACE_REASON}") from None
-        raise ScenarioError("vibration.drive_condition", f"{model} at x = {x0:g} m: {exc}; {_UNSTABLE_HINT}") from None
-    if vib.slosh_modes:
-        results.summary.random_response_check["reason"] = (
-            "vibration.slosh_modes > 0: the nonlinear models carry the concrete rigidly, so a simulated random "
-            "response cannot check the slosh-coupled linear model"
-        )
-    return results
-
-
-def _name_modes(
-    results: VibrationResults, model: str, system: SecondOrderSystem, scenario: Scenario, record: Mapping[str, Any]
-) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
-    """Name the modes of ``results`` and give them a sketch (the multibody model: on the
-    machine's parts, with its mode-shape files); returns the reference the frequency maps
-    follow the modes from: ``(normal mode shapes, M, their names)``."""
-    describe = None
-    if "operating_point" in record:
-        from spreadsim.multibody.shapes import MultibodyShapes
-
-        on_machine = MultibodyShapes(record["operating_point"], scenario)
-        describe, results.sketch = on_machine.describe, on_machine.sketch
-    elif model in MODELS:
-        results.sketch = analytic_sketch(system, scenario)
-    name_results(results, describe)
-    reference = (results.normal.shapes, system.M, results.normal_names)
-    if "operating_point" in record:
-        from spreadsim.plot.multibody import write_mode_shapes
-
-        results.mode_files = functools.partial(
-            write_mode_shapes, record["operating_point"], results.damped.shapes, results.modes
-        )
-    return reference
-
-
-def _frequency_maps(
-    results: VibrationResults,
-    model: str,
-    scenario: Scenario,
-    lin: Callable[..., SecondOrderSystem],
-    reference: tuple[np.ndarray, np.ndarray, tuple[str, ...]],
-    x0: float,
-    inputs: StageInputs | None = None,
-) -> None:
-    """The maps of the natural frequencies over trolley position and fill level into
-    ``results.maps`` (those ``vibration.campbell_positions`` and ``vibration.fill_levels``
-    ask for), with their ranges and tracks in its summary.
-
-    Raises
-    ------
-    ScenarioError
-        On ``vibration.campbell_positions`` when a position of the map is unstable.
-    """
-    vib = scenario.vibration
-    if vib.campbell_positions > 0:
-        _log.info("%s: frequencies vs trolley position", model)
-        x_min, x_max = scenario.travel_range
-        positions = np.linspace(x_min, x_max, vib.campbell_positions)
-        try:
-            results.maps["position"] = frequency_map(
-                lambda x: lin(trolley_position=x), positions, "position", "m", reference, x0
-            )
-        except UnstableOperatingPoint as exc:
-            raise ScenarioError(
-                "vibration.campbell_positions",
-                f"{model}: the frequency map over trolley positions meets an unstable "
-                f"point ({exc}); a trolley without a holding drive rests on the sagging beams only at mid-span: "
-                f"{_UNSTABLE_HINT}, or set vibration.campbell_positions = 0",
-            ) from None
-    if not vib.fill_levels:
-        _log.info("%s: no frequencies vs fill level (vibration.fill_levels = [])", model)
-        results.summary.fill_map = "none: vibration.fill_levels is empty"
-    else:
-        _log.info("%s: frequencies vs fill level", model)
-        _fill_map(results, scenario, lin, reference, x0, inputs)
-    for name, m in results.maps.items():
-        f = m["natural_frequency"].values
-        ranges = {
-            str(label): [float(f[:, j].min()), float(f[:, j].max())]
-            for j, label in enumerate(m["mode_label"].values[0])
-        }
-        setattr(results.summary, f"{name}_map_range_hz", ranges)  # position_map_range_hz, fill_map_range_hz
-        for key, value in map_tracks(m, name, results.summary.analysis_band_hz).items():
-            setattr(results.summary, key, value)  # {name}_map_tracks, {name}_map_events
-
-
-#: why the fill map with slosh modes leaves out the empty hopper
-EMPTY_HOPPER_REASON = (
-    "empty hopper: no concrete to slosh (the slosh coordinates would have no mass), so it is not on the map of "
-    "the model with vibration.slosh_modes > 0"
-)
-
-#: why it leaves out a fill at which the hanging hopper is unstable
-FREE_SURFACE_REASON = (
-    "the hanging hopper is statically unstable at this fill: the free surface's heeling moment (the slosh modes' "
-    "m_n g^2/omega_n^2, over all modes rho g B W^3/12, as in a ship's free-surface effect) exceeds the pendulum's "
-    "gravity stiffness m g L of the lighter hopper"
-)
-
-
-def _no_slosh_model(scenario: Scenario, fill: float, inputs: StageInputs | None) -> str | None:
-    """Why no slosh model can be made for the hopper filled to ``fill`` (None: one can):
-    :func:`spreadsim.slosh.selection.select_slosh_model`'s refusal, e.g. a shallow fill whose
-    Stokes layer is too thick for the laminar damping estimate without a calibration."""
-    from spreadsim.slosh.selection import SloshModelError, select_slosh_model
-
-    try:
-        select_slosh_model(_with_fill(scenario, fill), _calibration(inputs), axes="xy")
-    except SloshModelError as exc:
-        return f"no slosh model for this fill: {exc}"
-    return None
-
-
-def _fill_map(
-    results: VibrationResults,
-    scenario: Scenario,
-    lin: Callable[..., SecondOrderSystem],
-    reference: tuple[np.ndarray, np.ndarray, tuple[str, ...]],
-    x0: float,
-    inputs: StageInputs | None = None,
-) -> None:
-    """The map of the natural frequencies over ``vibration.fill_levels`` into ``results.maps["fill"]``.
-
-    With slosh modes, the fills at which the model has no slosh coordinates (the empty
-    hopper) or is statically unstable (:data:`FREE_SURFACE_REASON`) are left out, each
-    with its reason in the summary's ``fill_map_left_out``; every point of the map then
-    has the same coordinates, so its modes can be followed from fill to fill.
-    """
-    vib = scenario.vibration
-    fills = sorted(vib.fill_levels)
-    left_out: list[dict[str, Any]] = []
-    if vib.slosh_modes:
-        left_out = [{"fill": f, "reason": EMPTY_HOPPER_REASON} for f in fills if f <= 0.0]
-        fills = [f for f in fills if f > 0.0]
-        no_model = {f: why for f in fills if (why := _no_slosh_model(scenario, f, inputs)) is not None}
-        left_out += [{"fill": f, "reason": why} for f, why in no_model.items()]
-        fills = [f for f in fills if f not in no_model]
-    masses = {f: hopper_mass_at_fill(scenario, f) for f in fills}
-    try:
-        if fills:
-            results.maps["fill"] = frequency_map(
-                lambda f: lin(trolley_position=x0, parameters={"m": masses[f]}, fill=f),
-                fills, "fill", "1", reference, 1.0, skip_unstable=bool(vib.slosh_modes),
-            )  # fmt: skip
-            unstable = json.loads(results.maps["fill"].attrs["left_out"])
-            left_out += [{"fill": e["fill"], "reason": f"{FREE_SURFACE_REASON} ({e['reason']})"} for e in unstable]
-    except UnstableOperatingPoint as exc:  # at every fill (else frequency_map leaves the unstable ones out)
-        if not vib.slosh_modes:
-            raise
-        left_out += [{"fill": f, "reason": f"{FREE_SURFACE_REASON} ({exc})"} for f in fills]
-    if vib.slosh_modes:
-        results.summary.fill_map_left_out = sorted(left_out, key=lambda e: e["fill"])
+    return VibrationInputs(modal, calibration, explicit)
 
 
 def vibration_results(
     model: str, scenario: Scenario, *, fast: bool = False, inputs: StageInputs | None = None
 ) -> VibrationResults:
-    """Linearize ``model`` of ``scenario`` and run the whole vibration analysis.
+    """Linearize ``model`` of ``scenario`` and run the whole vibration analysis
+    (:func:`~spreadsim.machine.vibration.model_vibration`), the multibody model's
+    mode-shape files to write (``results.mode_files``).
 
     ``fast`` shortens the random-response check (40 s, 5 s Welch segments), uses 5
     map positions and 300 base frequencies. ``inputs``: artifacts of other stages
     (``beam.modal_file`` for the multibody model's flexible beams, ``slosh.slosh_model``).
     Each step is logged (INFO) as it starts (``rigid5: linearize``, ``rigid5: modes``, ...).
     """
-    t0 = time.perf_counter()
     if fast:
         scenario = _fast_scenario(scenario)
-    vib = scenario.vibration
-    record: dict[str, Any] = {}  # the multibody model's linearization at the operating point
-    lin = _linear_models(model, scenario, record, inputs)
-    _log.info("%s: linearize", model)
-    system = lin()
-    slosh_source = slosh_model_source(system)
-    _check_frf_input(model, vib, system)
-    x0 = system.operating_point.trolley_position_m
-    x0 = float(x0 if x0 is not None else 0.5 * scenario.machine.beams.span)
-    results = _analysed(model, system, vib, _random_response(model, scenario, x0), x0)
-    reference = _name_modes(results, model, system, scenario, record)
-    _frequency_maps(results, model, scenario, lin, reference, x0, inputs)
-    results.summary.model = model
-    results.summary.slosh_model = slosh_source
-    results.summary.wall_time_s = time.perf_counter() - t0  # with the writing added by write_vibration
+    results, operating_point = model_vibration(model, scenario, vibration_inputs(model, scenario, inputs))
+    if operating_point is not None:  # the multibody model: its mode shapes on the machine's parts
+        from spreadsim.plot.multibody import write_mode_shapes
+
+        results.mode_files = functools.partial(write_mode_shapes, operating_point, results.damped.shapes, results.modes)
     return results
-
-
-def _calibration(inputs: StageInputs | None) -> Path | None:
-    """The slosh stage's calibrated equivalent model (artifact ``slosh.slosh_model``, its file), or None."""
-    return inputs.get("slosh.slosh_model") if inputs is not None else None
 
 
 def write_vibration(results: VibrationResults, folder: Path, scenario: Scenario, plots: bool = True) -> dict[str, Any]:
