@@ -17,6 +17,8 @@ scenario is decided here, once for every stage and command:
   model carry the concrete on the multibody model's hopper;
 * :mod:`~spreadsim.machine.cross_checks`: the multibody run with rigid concrete checked
   against the Lagrange models of the same move;
+* :mod:`~spreadsim.machine.vibration`: the vibration analysis of one model (linearized,
+  with the concrete's slosh modes, its frequency maps over position and fill);
 * :mod:`~spreadsim.machine.move_plan`: shaped moves compared on the models (``spreadsim plan``).
 
 It sits above the model packages (:mod:`spreadsim.multibody`, :mod:`spreadsim.cosim` and
