@@ -20,6 +20,11 @@ from pathlib import Path
 
 from spreadsim.cli import main
 
+# the study probes run the analytic test functions of tests/study_functions.py (python:tests.study_functions:...)
+_SOURCE_TREE = str(Path(__file__).resolve().parent.parent)
+if _SOURCE_TREE not in sys.path:
+    sys.path.append(_SOURCE_TREE)
+
 __all__ = ["Call", "FolderChange", "call", "snapshot", "compare", "in_folder"]
 
 

@@ -299,7 +299,7 @@ def _bad_slosh_models(inputs: Inputs) -> None:
         inputs.file(name).write_text(content, encoding="utf-8")
 
 
-STUDY = """stage = "python:spreadsim.study.testfunctions:ishigami"
+STUDY = """stage = "python:tests.study_functions:ishigami"
 responses = ["f"]
 [variables.x1]
 range = [-3.14, 3.14]
