@@ -67,7 +67,7 @@ from .plan import USABLE, Selection, expected_times, next_step, select_stages, s
 from .progress import ProgressDisplay, format_seconds
 from .record import StageRecord
 from .registry import Stage
-from .sandbox import locked_output, run_stage
+from .sandbox import StageJob, locked_output, run_stage
 
 __all__ = ["StageRecord", "ChainResult", "ChainOptions", "ReportWriter", "RUN_FILES", "run_chain"]
 
@@ -423,7 +423,8 @@ class _ChainRun:
         self.k_run += 1
         rec.log = f"logs/{stage.name}.log"
         label = f"[{self.k_run}/{max(self.n_run, self.k_run)}] {stage.name}"
-        run_stage(stage, self.scenario, self.out, self.fast, inputs, self.display, label, rec, self.codes[stage.name])
+        job = StageJob(stage, self.scenario, self.out, self.fast, inputs, rec, self.codes[stage.name])
+        run_stage(job, self.display, label)
         # the next run's ETA: the time of this one, kept even if a later stage fails
         self.timings[timing_key(stage.name, self.fast)] = float(rec.wall_time_s or 0.0)
         (self.out / "logs" / "timings.json").write_text(json.dumps(self.timings, indent=1, sort_keys=True) + "\n")

@@ -22,6 +22,7 @@ import threading
 import time
 import traceback
 from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn, TextIO
 
@@ -39,7 +40,7 @@ from .progress import ProgressDisplay, format_seconds
 from .record import StageRecord
 from .registry import Stage
 
-__all__ = ["LOG_FORMAT", "LOG_TAIL_LINES", "locked_output", "log_tail", "run_stage"]
+__all__ = ["LOG_FORMAT", "LOG_TAIL_LINES", "StageJob", "locked_output", "log_tail", "run_stage"]
 
 #: Lines of a failed stage's log shown on the terminal and kept in its error.
 LOG_TAIL_LINES = 25
@@ -241,41 +242,36 @@ def _start_log(log_path: Path, stage: Stage, fast: bool, inputs: StageInputs, wh
 
 
 # --------------------------------------------------------------------------- one stage
-def run_stage(
-    stage: Stage,
-    scenario: Scenario,
-    out: Path,
-    fast: bool,
-    inputs: StageInputs,
-    display: ProgressDisplay,
-    label: str,
-    rec: StageRecord,
-    code: str,
-) -> None:
+@dataclass(frozen=True)
+class StageJob:
+    """One stage to run: the stage, its scenario, the run's folder, whether fast, its
+    inputs, its record and the fingerprint of its code (the parameters of :func:`run_stage`)."""
+
+    stage: Stage
+    scenario: Scenario
+    out: Path
+    fast: bool
+    inputs: StageInputs
+    rec: StageRecord
+    code: str
+
+
+def run_stage(job: StageJob, display: ProgressDisplay, label: str) -> None:
     """Run ``stage`` into ``out/<stage>/``, its output into ``out/logs/<stage>.log``.
 
     Parameters
     ----------
-    stage
-        The stage.
-    scenario
-        Validated scenario.
-    out
-        The run's output folder (locked by :func:`locked_output`).
-    fast
-        Coarse meshes and short times.
-    inputs
-        The artifacts of its upstream stages.
+    job
+        The stage (:class:`StageJob`): its scenario (validated), the run's output folder
+        (locked by :func:`locked_output`), fast or not, the artifacts of its upstream
+        stages, its record -- whose message says why it runs (written at the top of the
+        log), and which gets the stage's cache key and wall time, and on a failure its
+        status ``"failed"`` and the reason -- and the fingerprint of its code
+        (:func:`spreadsim.chain.cache.code_fingerprint`).
     display
         The chain's progress line; told when the stage starts, progresses and ends.
     label
         The stage on the progress line, e.g. ``"[3/6] slosh"``.
-    rec
-        Its record: its message says why it runs (written at the top of the log); it
-        gets the stage's cache key and wall time, and on a failure its status
-        ``"failed"`` and the reason.
-    code
-        The fingerprint of the stage's code (:func:`spreadsim.chain.cache.code_fingerprint`).
 
     Raises
     ------
@@ -286,12 +282,13 @@ def run_stage(
     KeyboardInterrupt
         On Ctrl-C or SIGTERM, also one a solver turned into its own error.
     """
+    stage, out, rec = job.stage, job.out, job.rec
     log_path = out / "logs" / f"{stage.name}.log"
-    _start_log(log_path, stage, fast, inputs, rec.message)
+    _start_log(log_path, stage, job.fast, job.inputs, rec.message)
     display.start_stage(stage.name, label)
     t0 = time.perf_counter()
     try:
-        failure = _run_captured(stage, scenario, out, fast, inputs, display, rec, code, log_path, t0)
+        failure = _run_captured(job, display, log_path, t0)
     except KeyboardInterrupt:
         display.end_stage(f"{label}: interrupted after {format_seconds(time.perf_counter() - t0)}; nothing of it kept")
         raise
@@ -302,24 +299,13 @@ def run_stage(
     _raise_failure(failure, stage, display, label, rec, log_path)
 
 
-def _run_captured(
-    stage: Stage,
-    scenario: Scenario,
-    out: Path,
-    fast: bool,
-    inputs: StageInputs,
-    display: ProgressDisplay,
-    rec: StageRecord,
-    code: str,
-    log_path: Path,
-    t0: float,
-) -> Exception | None:
+def _run_captured(job: StageJob, display: ProgressDisplay, log_path: Path, t0: float) -> Exception | None:
     """Run the stage with its output in its log; the error it failed with, if any (its
     traceback goes to the log, where the tail shown on the terminal comes from)."""
     with _capture_output(log_path) as log:
-        options = StageOptions(fast=fast, inputs=inputs, on_progress=_LoggedProgress(display, log))
+        options = StageOptions(fast=job.fast, inputs=job.inputs, on_progress=_LoggedProgress(display, log))
         try:
-            _write_result(stage, scenario, out, fast, inputs, options, rec, code, log, t0)
+            _write_result(job, options, log, t0)
         except Exception as exc:
             if interrupted():  # a solver turned the user's Ctrl-C into its own error
                 raise KeyboardInterrupt from exc
@@ -328,23 +314,13 @@ def _run_captured(
     return None
 
 
-def _write_result(
-    stage: Stage,
-    scenario: Scenario,
-    out: Path,
-    fast: bool,
-    inputs: StageInputs,
-    options: StageOptions,
-    rec: StageRecord,
-    code: str,
-    log: TextIO,
-    t0: float,
-) -> None:
+def _write_result(job: StageJob, options: StageOptions, log: TextIO, t0: float) -> None:
     """Call the stage function into a temporary folder that becomes ``out/<stage>/`` with
     its summary and cache record (:data:`~spreadsim.chain.cache.STAGE_META`) only if all
     of it was written."""
+    stage, scenario, fast, inputs, rec, code = job.stage, job.scenario, job.fast, job.inputs, job.rec, job.code
     function = stage.load()
-    with atomic_output_dir(out / stage.name, command=stage.name, lock=False) as folder:
+    with atomic_output_dir(job.out / stage.name, command=stage.name, lock=False) as folder:
         with dependencies.recording() as used:
             summary = function(scenario, folder, options)
         if not isinstance(summary, dict):

@@ -367,6 +367,24 @@ class _OutputPsd:
     variance_band: float  # over the frequency grid only
 
 
+@dataclass(frozen=True)
+class _Analysed:
+    """What the analysis of one system found, for the dataset and the summary: its modes,
+    the FRF ``H`` on the grid ``f`` and the modal contributions to its FRF output, the
+    output PSD, and the indices of the FRF input and output and of the PSD output."""
+
+    system: SecondOrderSystem
+    damped: DampedModes
+    normal: NormalModes
+    f: np.ndarray
+    H: np.ndarray
+    contrib: np.ndarray
+    psd: _OutputPsd
+    i_in: int
+    i_out: int
+    i_psd: int
+
+
 def _output_psd(
     system: SecondOrderSystem,
     settings: Vibration,
@@ -457,20 +475,10 @@ def _welch_check(
     }
 
 
-def _dataset(
-    system: SecondOrderSystem,
-    damped: DampedModes,
-    normal: NormalModes,
-    energy: dict[str, Any],
-    f: np.ndarray,
-    H: np.ndarray,
-    contrib: np.ndarray,
-    psd: _OutputPsd,
-    i_in: int,
-    i_out: int,
-    i_psd: int,
-) -> xr.Dataset:
+def _dataset(a: _Analysed, energy: dict[str, Any]) -> xr.Dataset:
     """Modes, FRF, modal FRF contributions, PSDs, participation, effective masses and energy shares."""
+    system, damped, normal, f, H, contrib, psd = a.system, a.damped, a.normal, a.f, a.H, a.contrib, a.psd
+    i_in, i_out, i_psd = a.i_in, a.i_out, a.i_psd
     units = system.units
     in_name, out_name, psd_name = system.inputs[i_in], system.outputs[i_out], system.outputs[i_psd]
     n_modes = len(damped.kinds)
@@ -569,20 +577,10 @@ def _with_welch(
     return ds
 
 
-def _summary(
-    system: SecondOrderSystem,
-    settings: Vibration,
-    damped: DampedModes,
-    normal: NormalModes,
-    f: np.ndarray,
-    peak_at: tuple[float, float],
-    psd: _OutputPsd,
-    check: dict[str, Any],
-    i_in: int,
-    i_out: int,
-    i_psd: int,
-) -> dict[str, Any]:
+def _summary(a: _Analysed, settings: Vibration, peak_at: tuple[float, float], check: dict[str, Any]) -> dict[str, Any]:
     """Key scalars for ``summary.json`` (without timing, undamped-mode notes)."""
+    system, damped, normal, f, psd = a.system, a.damped, a.normal, a.f, a.psd
+    i_in, i_out, i_psd = a.i_in, a.i_out, a.i_psd
     units = system.units
     in_name, out_name, psd_name = system.inputs[i_in], system.outputs[i_out], system.outputs[i_psd]
     osc = damped.oscillatory
@@ -695,13 +693,14 @@ def vibration_analysis(
     _log_step(label, "tables")
     energy = modal_energy(system, damped)
     ss = state_space(system)
-    ds = _dataset(system, damped, normal, energy, f, H, contrib, psd, i_in, i_out, i_psd)
+    analysed = _Analysed(system, damped, normal, f, H, contrib, psd, i_in, i_out, i_psd)
+    ds = _dataset(analysed, energy)
     if welch is not None:
         ds = _with_welch(ds, system, settings, welch, psd, i_in, i_psd)
     ds.attrs.update({f"unit_{k}": v for k, v in system.units.items()})
     ds.attrs["frf_units"] = "H[output, input] in (unit of output)/(unit of input)"
 
-    summary = _summary(system, settings, damped, normal, f, (f_peak, h_peak), psd, check, i_in, i_out, i_psd)
+    summary = _summary(analysed, settings, (f_peak, h_peak), check)
     summary["timing_s"] = {"analysis": time.perf_counter() - t0}
     if undamped:
         summary["undamped_modes"] = [
